@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.20)
+project(quatvk VERSION 0.1.0 LANGUAGES C CXX)
+
+option(QUATVK_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(QUATVK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(QUATVK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUATVK_WERROR "Treat compiler warnings as errors" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(cmake/Shaders.cmake)
+
+find_package(Vulkan REQUIRED)           # headers (libvulkan-dev); the loader is opened by volk at run time
+find_path(VOLK_INCLUDE_DIR volk.h PATHS /usr/include REQUIRED)
+find_file(VOLK_SOURCE volk.c PATHS ${VOLK_INCLUDE_DIR} REQUIRED NO_DEFAULT_PATH)
+find_package(Threads REQUIRED)
+
+set(QUATVK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-missing-field-initializers)
+if(QUATVK_WERROR)
+  list(APPEND QUATVK_WARNINGS -Werror)
+endif()
+if(QUATVK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---- shaders: compiled at build time, embedded as generated headers -------------------------------
+file(GLOB QUATVK_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
+quatvk_compile_shaders(quatvk_shaders ${CMAKE_CURRENT_BINARY_DIR}/generated OUT_INCLUDE_DIR ${QUATVK_SHADERS})
+
+# ---- the library ------------------------------------------------------------------------------------
+file(GLOB_RECURSE QUATVK_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/src/*.cpp)
+add_library(quatvk STATIC ${QUATVK_LIB_SOURCES} ${VOLK_SOURCE})
+add_library(quatvk::quatvk ALIAS quatvk)
+add_dependencies(quatvk quatvk_shaders)
+set_source_files_properties(${VOLK_SOURCE} PROPERTIES COMPILE_OPTIONS "-w")
+target_compile_definitions(quatvk PRIVATE VK_NO_PROTOTYPES)
+target_include_directories(quatvk
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_BINARY_DIR}/generated ${VOLK_INCLUDE_DIR})
+target_link_libraries(quatvk PRIVATE Vulkan::Headers PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
+target_compile_options(quatvk PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${QUATVK_WARNINGS}>)
+set_target_properties(quatvk PROPERTIES EXPORT_NAME quatvk)
+
+# ---- the command-line tool --------------------------------------------------------------------------
+file(GLOB QUATVK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp)
+list(FILTER QUATVK_CLI_SOURCES EXCLUDE REGEX "/main\\.cpp$")
+add_library(quatvk_cli_lib STATIC ${QUATVK_CLI_SOURCES})
+target_include_directories(quatvk_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/cli)
+target_link_libraries(quatvk_cli_lib PUBLIC quatvk)
+target_compile_options(quatvk_cli_lib PRIVATE ${QUATVK_WARNINGS})
+add_executable(quatvk_cli host/cli/main.cpp)
+target_link_libraries(quatvk_cli PRIVATE quatvk_cli_lib)
+set_target_properties(quatvk_cli PROPERTIES OUTPUT_NAME quatvk)
+target_compile_options(quatvk_cli PRIVATE ${QUATVK_WARNINGS})
+
+# ---- install + CMake package ------------------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS quatvk EXPORT quatvkTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS quatvk_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY host/include/quatvk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT quatvkTargets NAMESPACE quatvk:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatvk)
+configure_package_config_file(cmake/quatvkConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/quatvkConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatvk)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/quatvkConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quatvkConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/quatvkConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatvk)
+
+if(QUATVK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(QUATVK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,7 @@
+file(GLOB QUATVK_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS QUATVK_BENCH_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE quatvk)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host/src)
+endforeach()

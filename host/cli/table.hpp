@@ -1,0 +1,58 @@
+// Reading and writing numeric tables for the command-line tool: CSV text (files or stdin/stdout)
+// and NumPy .npy files. Bad file contents throw quatvk::InputError with a message that names the
+// file, line and column; output files are written atomically (temporary file + rename).
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace quatvk::cli {
+
+enum class TableFormat { csv, npy };
+
+struct Table {
+    std::string source;             ///< name used in messages: the path as given, or "<stdin>"
+    TableFormat format = TableFormat::csv;
+    std::size_t rows = 0, cols = 0;
+    std::vector<double> values;     ///< row-major, rows * cols
+    std::vector<std::size_t> lines; ///< 1-based source line of each row (.npy: row index + 1)
+
+    /// values[r * cols + c]; throws quatvk::InvalidArgument when out of range.
+    double at(std::size_t r, std::size_t c) const;
+    /// Location of a cell for messages (row, col are 0-based table indices):
+    /// "file.csv:LINE:COL", "<stdin>:LINE:COL", "file.npy:row R, column C" (1-based).
+    std::string where(std::size_t row, std::size_t col) const;
+    /// Location of a whole row: "file.csv:LINE", "file.npy:row R".
+    std::string where(std::size_t row) const;
+};
+
+struct ReadSpec {
+    std::vector<std::size_t> cols;  ///< allowed column counts ({4}, {9}, {1, 2}); empty = any (but consistent)
+    bool allowNaN = false;          ///< accept NaN and +-inf
+    bool allowEmpty = false;        ///< accept a table without rows
+    std::string what;               ///< e.g. "quaternions (x,y,z,w)", used in messages
+};
+
+/// Reads a table. "-" or "" = stdin (CSV). A name ending in ".npy" (any case) is read as NumPy
+/// (v1.0/2.0/3.0, dtype '<f4' or '<f8', 1-D = N x 1 or 2-D, C order); anything else as CSV text
+/// (a file starting with the .npy magic bytes is read as .npy whatever its name).
+Table readTable(const std::string& path, const ReadSpec& spec);
+
+/// The parsers behind readTable, on data already in memory; `source` is the name used in messages.
+Table parseCsv(std::string_view text, const std::string& source, const ReadSpec& spec);
+Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec& spec);
+
+/// Writes rows x cols values (row-major). "-" or "" = stdout as CSV; ".npy" (any case) = NumPy
+/// v1.0, float64 for the double overload, float32 for the float overload; anything else = CSV
+/// (comma separated, 9 significant digits, "\n" line endings, no header). Files are replaced
+/// atomically via a temporary ".NAME.tmp.PID.N" in the same directory; on failure the temporary
+/// is removed, the target is left as it was, and quatvk::Error naming the file is thrown. An
+/// existing target that is not a regular file (/dev/null, a FIFO) is written in place.
+/// values.size() != rows * cols throws quatvk::InvalidArgument.
+void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const double> values);
+void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const float> values);
+
+}  // namespace quatvk::cli

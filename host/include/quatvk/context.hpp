@@ -1,0 +1,80 @@
+// The root object: one Vulkan instance, one device, one compute queue. Move-only; every GPU
+// operation takes a Context&. Vulkan types stay out of the public headers.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace quatvk {
+
+struct ContextOptions {
+    /// Device choice: "" = the QUATVK_DEVICE environment variable if set, else the best device
+    /// (discrete > integrated > virtual > CPU such as lavapipe). Otherwise an index into the
+    /// device list or a case-insensitive substring of the device name.
+    std::string device;
+    /// Enable VK_LAYER_KHRONOS_validation and a debug messenger that counts its messages.
+    /// Also switched on by QUATVK_VALIDATION=1. Synchronization validation follows the layer's
+    /// own VK_LAYER_ENABLES variable.
+    bool validation = false;
+    /// Receives every validation message (severity "error", "warning", "info"). Default: stderr.
+    std::function<void(const char* severity, const char* message)> onMessage;
+
+    // ---- knobs for tests (0 / false = the device's own limits) --------------------------------
+    /// Upper bound on one storage-buffer binding, in bytes (caps maxStorageBufferRange).
+    std::uint64_t maxBindingBytes = 0;
+    /// Upper bound on the device memory one submit may use, in bytes.
+    std::uint64_t maxBatchBytes = 0;
+    /// Use device-local buffers plus host staging copies even where memory is host-visible.
+    bool forceStaging = false;
+};
+
+struct DeviceInfo {
+    std::uint32_t index = 0;
+    std::string name;
+    std::string type;  ///< "discrete", "integrated", "virtual", "cpu", "other"
+    std::uint32_t apiVersion = 0;
+    std::string driver;
+    bool suitable = false;
+    std::string rejected;  ///< why it is not suitable (empty if suitable)
+    std::uint64_t maxStorageBufferRange = 0;
+    std::uint32_t maxComputeWorkGroupCount = 0;     ///< x dimension
+    std::uint32_t maxComputeWorkGroupInvocations = 0;
+    std::uint32_t subgroupSize = 0;
+    std::uint64_t deviceLocalBytes = 0;             ///< size of the largest device-local heap
+    bool hostVisibleDeviceMemory = false;           ///< unified memory: no staging copies needed
+    double timestampPeriodNs = 0;
+};
+
+class Context {
+public:
+    explicit Context(ContextOptions options = {});
+    ~Context();
+    Context(Context&&) noexcept;
+    Context& operator=(Context&&) noexcept;
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+
+    const DeviceInfo& device() const;
+    /// Whether buffers are written and read directly in mapped device memory (else staging).
+    bool directMapping() const;
+    /// Validation messages seen so far (only counted with validation on).
+    std::uint64_t validationErrors() const;
+    std::uint64_t validationWarnings() const;
+    /// Device time of the last operation's dispatches, in nanoseconds (timestamp queries);
+    /// 0 if the queue has no timestamp support.
+    double lastDeviceTimeNs() const;
+
+    /// Every Vulkan device with the reasons why a device is unsuitable. Throws NoLoaderError.
+    static std::vector<DeviceInfo> enumerate();
+
+    struct Impl;
+    Impl& impl() { return *impl_; }
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace quatvk

@@ -1,0 +1,118 @@
+// Small double-precision helpers shared by the CPU reference (host/src/cpu/*.cpp). Internal: not
+// installed, not part of the public API. Everything here computes in double whatever the element
+// type of the caller's spans.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <string>
+
+#include "quatvk/errors.hpp"
+#include "quatvk/types.hpp"
+
+namespace quatvk::cpu::detail {
+
+// ---- loads and stores (float <-> double) ----------------------------------------------------------
+
+template <class T> inline Quatd load(const QuatT<T>& q) {
+    return {double(q.x), double(q.y), double(q.z), double(q.w)};
+}
+template <class T> inline Vec3d load(const Vec3T<T>& v) { return {double(v.x), double(v.y), double(v.z)}; }
+template <class T> inline Mat3d load(const Mat3T<T>& m) {
+    Mat3d r{};
+    for (int i = 0; i < 9; ++i) r.m[i] = double(m.m[i]);
+    return r;
+}
+template <class T> inline AxisAngled load(const AxisAngleT<T>& a) {
+    return {double(a.x), double(a.y), double(a.z), double(a.angle)};
+}
+
+template <class T> inline QuatT<T> store(const Quatd& q) {
+    return {static_cast<T>(q.x), static_cast<T>(q.y), static_cast<T>(q.z), static_cast<T>(q.w)};
+}
+template <class T> inline Vec3T<T> storeVec(const Vec3d& v) {
+    return {static_cast<T>(v.x), static_cast<T>(v.y), static_cast<T>(v.z)};
+}
+template <class T> inline Mat3T<T> storeMat(const Mat3d& m) {
+    Mat3T<T> r{};
+    for (int i = 0; i < 9; ++i) r.m[i] = static_cast<T>(m.m[i]);
+    return r;
+}
+template <class T> inline AxisAngleT<T> storeAxisAngle(const AxisAngled& a) {
+    return {static_cast<T>(a.x), static_cast<T>(a.y), static_cast<T>(a.z), static_cast<T>(a.angle)};
+}
+
+// ---- quaternion arithmetic -------------------------------------------------------------------------
+
+inline double dot(const Quatd& a, const Quatd& b) { return a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w; }
+inline double norm2(const Quatd& q) { return dot(q, q); }
+inline double norm(const Quatd& q) { return std::sqrt(norm2(q)); }
+
+inline Quatd scale(const Quatd& q, double s) { return {q.x * s, q.y * s, q.z * s, q.w * s}; }
+/// q/|q|; a zero quaternion gives NaNs.
+inline Quatd normalized(const Quatd& q) { return scale(q, 1.0 / norm(q)); }
+inline Quatd conj(const Quatd& q) { return {-q.x, -q.y, -q.z, q.w}; }
+
+/// Hamilton product a*b: the rotation b followed by the rotation a.
+inline Quatd mul(const Quatd& a, const Quatd& b) {
+    return {a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+            a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
+}
+
+/// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive. The flip is
+/// computed as 0 - c so that it never produces a negative zero.
+template <class T> inline QuatT<T> canonicalT(const QuatT<T>& q) {
+    bool flip = q.w < T(0) ||
+                (q.w == T(0) && (q.x < T(0) || (q.x == T(0) && (q.y < T(0) || (q.y == T(0) && q.z < T(0))))));
+    if (!flip) return q;
+    return {T(0) - q.x, T(0) - q.y, T(0) - q.z, T(0) - q.w};
+}
+inline Quatd canonical(const Quatd& q) { return canonicalT(q); }
+
+/// Rotation of p by the unit quaternion q (v + 2w(u x v) + 2u x (u x v)).
+inline Vec3d rotateUnit(const Quatd& q, const Vec3d& p) {
+    // t = 2 (u x p)
+    double tx = 2.0 * (q.y * p.z - q.z * p.y);
+    double ty = 2.0 * (q.z * p.x - q.x * p.z);
+    double tz = 2.0 * (q.x * p.y - q.y * p.x);
+    // p' = p + w t + u x t
+    return {p.x + q.w * tx + (q.y * tz - q.z * ty),
+            p.y + q.w * ty + (q.z * tx - q.x * tz),
+            p.z + q.w * tz + (q.x * ty - q.y * tx)};
+}
+
+/// The rotation by `angle` radians about the coordinate axis `axis` (0 = x, 1 = y, 2 = z).
+inline Quatd elementary(int axis, double angle) {
+    double s = std::sin(0.5 * angle), c = std::cos(0.5 * angle);
+    Quatd q{0.0, 0.0, 0.0, c};
+    if (axis == 0) q.x = s;
+    else if (axis == 1) q.y = s;
+    else q.z = s;
+    return q;
+}
+
+inline double component(const Quatd& q, int i) { return i == 0 ? q.x : i == 1 ? q.y : i == 2 ? q.z : q.w; }
+inline double& component(Quatd& q, int i) { return i == 0 ? q.x : i == 1 ? q.y : i == 2 ? q.z : q.w; }
+
+// ---- argument checks -------------------------------------------------------------------------------
+
+/// Throws InvalidArgument "op: `arg` has N elements, expected M (what)" unless got == expected.
+inline void requireSize(const char* op, const char* arg, std::size_t got, std::size_t expected,
+                        const char* what) {
+    if (got == expected) return;
+    throw InvalidArgument(std::string(op) + ": `" + arg + "` has " + std::to_string(got) +
+                          " elements, expected " + std::to_string(expected) + " (" + what + ")");
+}
+
+/// As requireSize, but a size of 1 (broadcast) is also accepted.
+inline void requireSizeOrOne(const char* op, const char* arg, std::size_t got, std::size_t expected,
+                             const char* what) {
+    if (got == expected || got == 1) return;
+    throw InvalidArgument(std::string(op) + ": `" + arg + "` has " + std::to_string(got) +
+                          " elements, expected 1 (broadcast) or " + std::to_string(expected) + " (" +
+                          what + ")");
+}
+
+}  // namespace quatvk::cpu::detail

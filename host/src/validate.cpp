@@ -1,0 +1,345 @@
+// The validation suite (see validate.hpp): GPU vs the double CPU reference.
+#include "quatvk/validate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+#include "quatvk/cpu.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/tolerances.hpp"
+
+namespace quatvk {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+std::string fmt(const Quat& q) {
+    char b[128];
+    std::snprintf(b, sizeof b, "(%.9g, %.9g, %.9g, %.9g)", q.x, q.y, q.z, q.w);
+    return b;
+}
+std::string fmt(const Quatd& q) {
+    char b[160];
+    std::snprintf(b, sizeof b, "(%.12g, %.12g, %.12g, %.12g)", q.x, q.y, q.z, q.w);
+    return b;
+}
+template <class T> std::string fmt(const Vec3T<T>& v) {
+    char b[128];
+    std::snprintf(b, sizeof b, "(%.9g, %.9g, %.9g)", double(v.x), double(v.y), double(v.z));
+    return b;
+}
+template <class T> std::string fmt(const AxisAngleT<T>& a) {
+    char b[160];
+    std::snprintf(b, sizeof b, "(%.9g, %.9g, %.9g; %.9g)", double(a.x), double(a.y), double(a.z), double(a.angle));
+    return b;
+}
+template <class T> std::string fmt(const Mat3T<T>& m) {
+    std::ostringstream os;
+    os.precision(9);
+    os << "[";
+    for (int i = 0; i < 9; ++i) os << (i ? (i % 3 ? ", " : "; ") : "") << double(m.m[i]);
+    os << "]";
+    return os.str();
+}
+
+template <class T> Quatd qd(const QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
+template <class T> Vec3d vd(const Vec3T<T>& v) { return {double(v.x), double(v.y), double(v.z)}; }
+
+double diff4(const Quat& a, const Quatd& b) {
+    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
+}
+/// Quaternion outputs of conversions: exact comparison, except that where the reference w is so
+/// small that the canonical sign (w >= 0) is decided by rounding, -q counts as the same answer.
+double diffCanonical(const Quat& a, const Quatd& b) {
+    double e = diff4(a, b);
+    if (std::fabs(b.w) <= kQuatTol) e = std::min(e, diff4(a, {-b.x, -b.y, -b.z, -b.w}));
+    return e;
+}
+double angleDiff(double a, double b) {
+    double d = std::fabs(a - b);
+    return std::min(d, std::fabs(d - 2 * kPi));  // -pi and pi are the same angle
+}
+
+/// Inputs: random unit quaternions plus the edge cases every operation must get right.
+std::vector<Quat> quatInputs(std::size_t n, std::mt19937_64& rng) {
+    std::vector<Quatd> qs;
+    auto axisAngle = [](double x, double y, double z, double angle) {
+        double s = std::sin(angle / 2) / std::sqrt(x * x + y * y + z * z);
+        return Quatd{x * s, y * s, z * s, std::cos(angle / 2)};
+    };
+    qs.push_back({0, 0, 0, 1});
+    qs.push_back({0, 0, 0, -1});
+    for (double angle : {kPi, kPi - 1e-6, kPi - 1e-3, 1e-7, 1e-5, 1e-3, 0.1, kPi / 2})
+        for (auto ax : {Vec3d{1, 0, 0}, Vec3d{0, 1, 0}, Vec3d{0, 0, 1}, Vec3d{1, 1, 1}, Vec3d{-1, 2, 0.5}}) {
+            Quatd q = axisAngle(ax.x, ax.y, ax.z, angle);
+            qs.push_back(q);
+            qs.push_back({-q.x, -q.y, -q.z, -q.w});
+        }
+    // Gimbal lock (and near it) for every sequence.
+    std::size_t nseq = 0;
+    const EulerSeq* seqs = EulerSeq::all(&nseq);
+    for (std::size_t s = 0; s < nseq; ++s) {
+        double lock = seqs[s].proper() ? 0.0 : kPi / 2;
+        double lock2 = seqs[s].proper() ? kPi : -kPi / 2;
+        for (double mid : {lock, lock2, lock + (seqs[s].proper() ? 1e-3 : -1e-3)}) {
+            Vec3d ang{0.7, mid, -0.4};
+            Quatd q;
+            cpu::fromEuler<double>(std::span(&ang, 1), seqs[s], std::span(&q, 1));
+            qs.push_back(q);
+        }
+    }
+    std::normal_distribution<double> g(0, 1);
+    while (qs.size() < n + 100) {
+        Quatd q{g(rng), g(rng), g(rng), g(rng)};
+        double s = 1 / std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+        qs.push_back({q.x * s, q.y * s, q.z * s, q.w * s});
+    }
+    std::vector<Quat> out(qs.size());
+    for (std::size_t i = 0; i < qs.size(); ++i) out[i] = {float(qs[i].x), float(qs[i].y), float(qs[i].z), float(qs[i].w)};
+    return out;
+}
+
+struct Tracker {
+    ValidationRow row;
+    void add(double err, std::size_t i, const std::function<std::string()>& describe) {
+        if (std::isnan(row.maxError)) return;  // a NaN already is the worst
+        if (std::isnan(err) || err > row.maxError) {
+            row.maxError = err;
+            row.worst = "index " + std::to_string(i) + ": " + describe();
+        }
+    }
+    ValidationRow done(std::size_t n) {
+        row.n = n;
+        row.pass = !std::isnan(row.maxError) && row.maxError <= row.tolerance;
+        return row;
+    }
+};
+
+Tracker track(const char* op, double tol) {
+    Tracker t;
+    t.row.op = op;
+    t.row.tolerance = tol;
+    return t;
+}
+
+}  // namespace
+
+std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) {
+    std::mt19937_64 rng(opt.seed);
+    std::vector<ValidationRow> rows;
+    std::vector<Quat> q = quatInputs(opt.n, rng);
+    const std::size_t n = q.size();
+    std::vector<Quatd> qdv(n);
+    for (std::size_t i = 0; i < n; ++i) qdv[i] = qd(q[i]);
+
+    // Non-unit inputs for the algebra (scale in [0.5, 2]).
+    std::uniform_real_distribution<double> scale(0.5, 2.0);
+    std::vector<Quat> qs(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        float s = float(scale(rng));
+        qs[i] = {q[i].x * s, q[i].y * s, q[i].z * s, q[i].w * s};
+    }
+    std::vector<Quatd> qsd(n);
+    for (std::size_t i = 0; i < n; ++i) qsd[i] = qd(qs[i]);
+
+    std::vector<Quat> gq(n);
+    std::vector<Quatd> cq(n);
+    auto quatRow = [&](const char* op, std::span<const Quat> in, bool relative, bool canonicalSign) {
+        Tracker t = track(op, kQuatTol);
+        for (std::size_t i = 0; i < gq.size(); ++i) {
+            double mag = relative ? std::max(1.0, std::sqrt(cq[i].x * cq[i].x + cq[i].y * cq[i].y + cq[i].z * cq[i].z + cq[i].w * cq[i].w)) : 1.0;
+            double e = (canonicalSign ? diffCanonical(gq[i], cq[i]) : diff4(gq[i], cq[i])) / mag;
+            t.add(e, i, [&] { return "in " + (in.empty() ? std::string("-") : fmt(in[i])) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+        }
+        rows.push_back(t.done(gq.size()));
+    };
+
+    // ---- algebra ----
+    gpu::normalize(ctx, qs, gq);
+    cpu::normalize<double>(qsd, cq);
+    quatRow("normalize", qs, false, false);
+    gpu::conjugate(ctx, qs, gq);
+    cpu::conjugate<double>(qsd, cq);
+    quatRow("conjugate", qs, false, false);
+    gpu::inverse(ctx, qs, gq);
+    cpu::inverse<double>(qsd, cq);
+    quatRow("inverse", qs, true, false);
+    {
+        std::vector<Quat> b(q.rbegin(), q.rend());
+        std::vector<Quatd> bd(qdv.rbegin(), qdv.rend());
+        gpu::multiply(ctx, q, b, gq);
+        cpu::multiply<double>(qdv, bd, cq);
+        quatRow("multiply", q, false, false);
+        gpu::multiply(ctx, std::span(q).first(1), b, gq);
+        cpu::multiply<double>(std::span(qdv).first(1), bd, cq);
+        quatRow("multiply (broadcast a)", b, false, false);
+    }
+    {
+        std::uniform_real_distribution<double> u(-10, 10);
+        std::vector<Vec3> p(n), gp(n);
+        std::vector<Vec3d> pd(n), cp(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            p[i] = {float(u(rng)), float(u(rng)), float(u(rng))};
+            pd[i] = vd(p[i]);
+        }
+        for (int bc = 0; bc < 2; ++bc) {
+            std::span<const Quat> qq = bc ? std::span<const Quat>(q).subspan(7, 1) : std::span<const Quat>(q);
+            std::vector<Quatd> qqd(qq.size());
+            for (std::size_t i = 0; i < qq.size(); ++i) qqd[i] = qd(qq[i]);
+            gpu::rotate(ctx, qq, p, gp);
+            cpu::rotate<double>(qqd, pd, cp);
+            Tracker t = track(bc ? "rotate (one q)" : "rotate", kPointRelTol);
+            for (std::size_t i = 0; i < n; ++i) {
+                double mag = std::max(1.0, std::sqrt(cp[i].x * cp[i].x + cp[i].y * cp[i].y + cp[i].z * cp[i].z));
+                double e = std::max({std::fabs(gp[i].x - cp[i].x), std::fabs(gp[i].y - cp[i].y), std::fabs(gp[i].z - cp[i].z)}) / mag;
+                t.add(e, i, [&] { return "p " + fmt(p[i]) + " gpu " + fmt(gp[i]) + " cpu " + fmt(cp[i]); });
+            }
+            rows.push_back(t.done(n));
+        }
+    }
+
+    // ---- matrices ----
+    {
+        std::vector<Mat3> gm(n);
+        std::vector<Mat3d> cm(n);
+        gpu::toMatrix(ctx, qs, gm);
+        cpu::toMatrix<double>(qsd, cm);
+        Tracker t = track("toMatrix", kMatrixTol);
+        for (std::size_t i = 0; i < n; ++i) {
+            double e = 0;
+            for (int k = 0; k < 9; ++k) e = std::max(e, std::fabs(gm[i].m[k] - cm[i].m[k]));
+            t.add(e, i, [&] { return "q " + fmt(qs[i]) + " gpu " + fmt(gm[i]) + " cpu " + fmt(cm[i]); });
+        }
+        rows.push_back(t.done(n));
+        // fromMatrix on float matrices of the unit inputs (rounded, so not exactly orthogonal).
+        std::vector<Mat3> m(n);
+        cpu::toMatrix<float>(q, m);
+        std::vector<Mat3d> md(n);
+        for (std::size_t i = 0; i < n; ++i)
+            for (int k = 0; k < 9; ++k) md[i].m[k] = m[i].m[k];
+        gpu::fromMatrix(ctx, m, gq);
+        cpu::fromMatrix<double>(md, cq);
+        Tracker f = track("fromMatrix", kQuatTol);
+        for (std::size_t i = 0; i < n; ++i)
+            f.add(diffCanonical(gq[i], cq[i]), i, [&] { return "m " + fmt(m[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+        rows.push_back(f.done(n));
+    }
+
+    // ---- rotation vectors and axis-angle ----
+    {
+        std::vector<Vec3> gv(n);
+        std::vector<Vec3d> cv(n);
+        gpu::toRotvec(ctx, qs, gv);
+        cpu::toRotvec<double>(qsd, cv);
+        Tracker t = track("toRotvec", kAngleTol);
+        for (std::size_t i = 0; i < n; ++i) {
+            auto d3 = [&](double sgn) {
+                return std::max({std::fabs(gv[i].x - sgn * cv[i].x), std::fabs(gv[i].y - sgn * cv[i].y), std::fabs(gv[i].z - sgn * cv[i].z)});
+            };
+            double e = d3(1);
+            double angle = std::sqrt(cv[i].x * cv[i].x + cv[i].y * cv[i].y + cv[i].z * cv[i].z);
+            if (kPi - angle < 1e-5) e = std::min(e, d3(-1));  // at pi, v and -v are the same rotation
+            t.add(e, i, [&] { return "q " + fmt(qs[i]) + " gpu " + fmt(gv[i]) + " cpu " + fmt(cv[i]); });
+        }
+        rows.push_back(t.done(n));
+        std::vector<Vec3> v(n);
+        std::vector<Vec3d> vdv(n);
+        std::uniform_real_distribution<double> u(-4, 4);
+        for (std::size_t i = 0; i < n; ++i) {
+            v[i] = i < n / 2 ? Vec3{float(cv[i].x), float(cv[i].y), float(cv[i].z)}
+                             : Vec3{float(u(rng)), float(u(rng)), float(u(rng))};
+            vdv[i] = vd(v[i]);
+        }
+        gpu::fromRotvec(ctx, v, gq);
+        cpu::fromRotvec<double>(vdv, cq);
+        Tracker f = track("fromRotvec", kQuatTol);
+        for (std::size_t i = 0; i < n; ++i)
+            f.add(diffCanonical(gq[i], cq[i]), i, [&] { return "v " + fmt(v[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+        rows.push_back(f.done(n));
+
+        std::vector<AxisAngle> ga(n);
+        std::vector<AxisAngled> ca(n);
+        gpu::toAxisAngle(ctx, qs, ga);
+        cpu::toAxisAngle<double>(qsd, ca);
+        Tracker a = track("toAxisAngle", kAngleTol);
+        for (std::size_t i = 0; i < n; ++i) {
+            auto d4 = [&](double sgn) {
+                return std::max({std::fabs(ga[i].x - sgn * ca[i].x), std::fabs(ga[i].y - sgn * ca[i].y),
+                                 std::fabs(ga[i].z - sgn * ca[i].z), std::fabs(ga[i].angle - ca[i].angle)});
+            };
+            double e = d4(1);
+            if (kPi - ca[i].angle < 1e-5) e = std::min(e, d4(-1));
+            a.add(e, i, [&] { return "q " + fmt(qs[i]) + " gpu " + fmt(ga[i]) + " cpu " + fmt(ca[i]); });
+        }
+        rows.push_back(a.done(n));
+        std::vector<AxisAngle> aa(n);
+        std::vector<AxisAngled> aad(n);
+        std::uniform_real_distribution<double> ang(-7, 7);
+        for (std::size_t i = 0; i < n; ++i) {
+            aa[i] = {float(ca[i].x * 2), float(ca[i].y * 2), float(ca[i].z * 2), i % 2 ? float(ca[i].angle) : float(ang(rng))};
+            aad[i] = {aa[i].x, aa[i].y, aa[i].z, aa[i].angle};
+        }
+        gpu::fromAxisAngle(ctx, aa, gq);
+        cpu::fromAxisAngle<double>(aad, cq);
+        Tracker fa = track("fromAxisAngle", kQuatTol);
+        for (std::size_t i = 0; i < n; ++i)
+            fa.add(diffCanonical(gq[i], cq[i]), i, [&] { return "a " + fmt(aa[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+        rows.push_back(fa.done(n));
+    }
+
+    // ---- Euler angles, all 24 sequences ----
+    {
+        std::size_t nseq = 0;
+        const EulerSeq* seqs = EulerSeq::all(&nseq);
+        Tracker te = track("toEuler (24 sequences)", kAngleTol);
+        Tracker tf = track("fromEuler (24 sequences)", kQuatTol);
+        std::vector<Vec3> ge(n);
+        std::vector<Vec3d> ce(n);
+        std::vector<std::uint8_t> gg(n), cg(n);
+        for (std::size_t s = 0; s < nseq; ++s) {
+            const EulerSeq& seq = seqs[s];
+            gpu::toEuler(ctx, q, seq, ge, gg);
+            cpu::toEuler<double>(qdv, seq, ce, cg);
+            for (std::size_t i = 0; i < n; ++i) {
+                double e;
+                if (gg[i] || cg[i]) {
+                    // At gimbal lock only the rotation is defined: compare what the angles describe.
+                    Vec3d a = vd(ge[i]);
+                    Quatd r1, r2;
+                    cpu::fromEuler<double>(std::span(&a, 1), seq, std::span(&r1, 1));
+                    cpu::fromEuler<double>(std::span(&ce[i], 1), seq, std::span(&r2, 1));
+                    double dot = std::fabs(r1.x * r2.x + r1.y * r2.y + r1.z * r2.z + r1.w * r2.w);
+                    e = 2 * std::acos(std::min(1.0, dot));
+                } else {
+                    e = std::max({angleDiff(ge[i].x, ce[i].x), angleDiff(ge[i].y, ce[i].y), angleDiff(ge[i].z, ce[i].z)});
+                }
+                te.add(e, i, [&] {
+                    return seq.name() + " q " + fmt(q[i]) + " gpu " + fmt(ge[i]) + (gg[i] ? " (gimbal)" : "") + " cpu " +
+                           fmt(ce[i]) + (cg[i] ? " (gimbal)" : "");
+                });
+            }
+            // fromEuler of the reference angles (rounded to float).
+            std::vector<Vec3> e(n);
+            std::vector<Vec3d> ed(n);
+            for (std::size_t i = 0; i < n; ++i) {
+                e[i] = {float(ce[i].x), float(ce[i].y), float(ce[i].z)};
+                ed[i] = vd(e[i]);
+            }
+            gpu::fromEuler(ctx, e, seq, gq);
+            cpu::fromEuler<double>(ed, seq, cq);
+            for (std::size_t i = 0; i < n; ++i)
+                tf.add(diffCanonical(gq[i], cq[i]), i,
+                       [&] { return seq.name() + " angles " + fmt(e[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+        }
+        rows.push_back(te.done(n * nseq));
+        rows.push_back(tf.done(n * nseq));
+    }
+    return rows;
+}
+
+}  // namespace quatvk

@@ -1,0 +1,355 @@
+// Context: instance, validation messenger, device choice, queue, pools, pipeline cache.
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+
+#include "vk/vk.hpp"
+
+namespace quatvk::vk {
+
+const char* resultName(VkResult r) {
+    switch (r) {
+#define QVK_R(x) case x: return #x;
+        QVK_R(VK_SUCCESS) QVK_R(VK_NOT_READY) QVK_R(VK_TIMEOUT) QVK_R(VK_INCOMPLETE)
+        QVK_R(VK_ERROR_OUT_OF_HOST_MEMORY) QVK_R(VK_ERROR_OUT_OF_DEVICE_MEMORY)
+        QVK_R(VK_ERROR_INITIALIZATION_FAILED) QVK_R(VK_ERROR_DEVICE_LOST) QVK_R(VK_ERROR_MEMORY_MAP_FAILED)
+        QVK_R(VK_ERROR_LAYER_NOT_PRESENT) QVK_R(VK_ERROR_EXTENSION_NOT_PRESENT) QVK_R(VK_ERROR_FEATURE_NOT_PRESENT)
+        QVK_R(VK_ERROR_INCOMPATIBLE_DRIVER) QVK_R(VK_ERROR_TOO_MANY_OBJECTS) QVK_R(VK_ERROR_FORMAT_NOT_SUPPORTED)
+        QVK_R(VK_ERROR_FRAGMENTED_POOL) QVK_R(VK_ERROR_OUT_OF_POOL_MEMORY) QVK_R(VK_ERROR_UNKNOWN)
+#undef QVK_R
+        default: return "VkResult(unknown)";
+    }
+}
+
+void fail(VkResult r, const char* call, const char* file, int line) {
+    std::ostringstream os;
+    const char* base = std::strrchr(file, '/');
+    os << "Vulkan call failed: " << call << " returned " << resultName(r) << " (" << int(r) << ") at "
+       << (base ? base + 1 : file) << ":" << line;
+    switch (r) {
+        case VK_ERROR_DEVICE_LOST: throw DeviceLostError(os.str() + "; the device was lost (driver reset or crash)", r);
+        case VK_ERROR_OUT_OF_DEVICE_MEMORY:
+        case VK_ERROR_OUT_OF_HOST_MEMORY:
+            throw OutOfMemoryError(os.str() + "; try a smaller input", r);
+        default: throw VulkanError(os.str(), r);
+    }
+}
+
+}  // namespace quatvk::vk
+
+namespace quatvk {
+namespace {
+
+const char* kInstallHint =
+    "To run on the CPU with Mesa's software Vulkan driver (lavapipe), install it: "
+    "sudo apt-get install mesa-vulkan-drivers libvulkan1";
+
+void initLoader() {
+    static std::once_flag once;
+    static VkResult result = VK_SUCCESS;
+    std::call_once(once, [] { result = volkInitialize(); });
+    if (result != VK_SUCCESS)
+        throw NoLoaderError(std::string("quatvk: no Vulkan loader (libvulkan.so.1) could be opened. ") + kInstallHint,
+                            result);
+}
+
+std::string typeName(VkPhysicalDeviceType t) {
+    switch (t) {
+        case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
+        case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
+        case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
+        case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
+        default: return "other";
+    }
+}
+
+int typeRank(VkPhysicalDeviceType t) {
+    switch (t) {
+        case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
+        case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
+        case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
+        case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
+        default: return 0;
+    }
+}
+
+VKAPI_ATTR VkBool32 VKAPI_CALL onDebugMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                              VkDebugUtilsMessageTypeFlagsEXT,
+                                              const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
+    auto* impl = static_cast<Context::Impl*>(user);
+    const char* sev = "info";
+    if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
+        sev = "error";
+        impl->errors++;
+    } else if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
+        sev = "warning";
+        impl->warnings++;
+    }
+    const char* msg = data && data->pMessage ? data->pMessage : "";
+    if (impl->options.onMessage) impl->options.onMessage(sev, msg);
+    else std::fprintf(stderr, "quatvk: validation %s: %s\n", sev, msg);
+    return VK_FALSE;
+}
+
+struct Candidate {
+    VkPhysicalDevice dev;
+    DeviceInfo info;
+    std::uint32_t family;
+};
+
+std::vector<Candidate> describeDevices(VkInstance instance) {
+    std::uint32_t count = 0;
+    QVK_CHECK(vkEnumeratePhysicalDevices(instance, &count, nullptr));
+    std::vector<VkPhysicalDevice> devs(count);
+    QVK_CHECK(vkEnumeratePhysicalDevices(instance, &count, devs.data()));
+    std::vector<Candidate> out;
+    for (std::uint32_t i = 0; i < count; ++i) {
+        VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+        VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &sub};
+        VkPhysicalDeviceProperties& p = p2.properties;
+        vkGetPhysicalDeviceProperties(devs[i], &p);
+        if (p.apiVersion >= VK_API_VERSION_1_1) vkGetPhysicalDeviceProperties2(devs[i], &p2);
+        VkPhysicalDeviceMemoryProperties mem;
+        vkGetPhysicalDeviceMemoryProperties(devs[i], &mem);
+        Candidate c{devs[i], {}, 0};
+        DeviceInfo& d = c.info;
+        d.index = i;
+        d.name = p.deviceName;
+        d.type = typeName(p.deviceType);
+        d.apiVersion = p.apiVersion;
+        d.maxStorageBufferRange = p.limits.maxStorageBufferRange;
+        d.maxComputeWorkGroupCount = p.limits.maxComputeWorkGroupCount[0];
+        d.maxComputeWorkGroupInvocations = p.limits.maxComputeWorkGroupInvocations;
+        d.subgroupSize = sub.subgroupSize;
+        d.deviceLocalBytes = vk::largestDeviceLocalHeap(mem);
+        d.hostVisibleDeviceMemory = vk::chooseDirectMapping(mem, p.deviceType);
+        d.timestampPeriodNs = p.limits.timestampPeriod;
+        std::ostringstream drv;
+        drv << VK_API_VERSION_MAJOR(p.apiVersion) << "." << VK_API_VERSION_MINOR(p.apiVersion) << "."
+            << VK_API_VERSION_PATCH(p.apiVersion);
+        d.driver = "Vulkan " + drv.str();
+
+        std::uint32_t nf = 0;
+        vkGetPhysicalDeviceQueueFamilyProperties(devs[i], &nf, nullptr);
+        std::vector<VkQueueFamilyProperties> fams(nf);
+        vkGetPhysicalDeviceQueueFamilyProperties(devs[i], &nf, fams.data());
+        int family = -1;
+        for (std::uint32_t f = 0; f < nf; ++f)
+            if (fams[f].queueFlags & VK_QUEUE_COMPUTE_BIT) {
+                // Prefer a family that also has timestamps.
+                if (family < 0 || (fams[f].timestampValidBits && !fams[std::uint32_t(family)].timestampValidBits))
+                    family = int(f);
+            }
+        if (p.apiVersion < VK_API_VERSION_1_1) d.rejected = "needs Vulkan 1.1, device offers " + drv.str();
+        else if (family < 0) d.rejected = "no compute queue";
+        else if (!(sub.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) ||
+                 !(sub.supportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT))
+            d.rejected = "no subgroup arithmetic in compute shaders";
+        d.suitable = d.rejected.empty();
+        c.family = family < 0 ? 0 : std::uint32_t(family);
+        out.push_back(std::move(c));
+    }
+    return out;
+}
+
+std::string lower(std::string s) {
+    for (char& ch : s) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+    return s;
+}
+
+bool layerAvailable(const char* name) {
+    std::uint32_t n = 0;
+    vkEnumerateInstanceLayerProperties(&n, nullptr);
+    std::vector<VkLayerProperties> layers(n);
+    vkEnumerateInstanceLayerProperties(&n, layers.data());
+    for (auto& l : layers)
+        if (std::strcmp(l.layerName, name) == 0) return true;
+    return false;
+}
+
+VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* messengerInfo) {
+    VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+    app.pApplicationName = "quatvk";
+    app.pEngineName = "quatvk";
+    app.apiVersion = VK_API_VERSION_1_1;
+    VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+    ci.pApplicationInfo = &app;
+    const char* layer = "VK_LAYER_KHRONOS_validation";
+    const char* ext = VK_EXT_DEBUG_UTILS_EXTENSION_NAME;
+    if (validation) {
+        if (!layerAvailable(layer))
+            throw VulkanError("quatvk: validation requested but VK_LAYER_KHRONOS_validation is not installed "
+                              "(sudo apt-get install vulkan-validationlayers)", VK_ERROR_LAYER_NOT_PRESENT);
+        ci.enabledLayerCount = 1;
+        ci.ppEnabledLayerNames = &layer;
+        ci.enabledExtensionCount = 1;
+        ci.ppEnabledExtensionNames = &ext;
+        ci.pNext = messengerInfo;  // also catches messages of vkCreateInstance / vkDestroyInstance
+    }
+    VkInstance instance = VK_NULL_HANDLE;
+    VkResult r = vkCreateInstance(&ci, nullptr, &instance);
+    if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
+        throw NoDeviceError(std::string("quatvk: no Vulkan driver is installed (vkCreateInstance: "
+                                        "VK_ERROR_INCOMPATIBLE_DRIVER). ") + kInstallHint, r);
+    QVK_CHECK(r);
+    volkLoadInstanceOnly(instance);
+    return instance;
+}
+
+bool envTrue(const char* name) {
+    const char* v = std::getenv(name);
+    return v && *v && std::strcmp(v, "0") != 0;
+}
+
+}  // namespace
+
+Context::Impl::~Impl() {
+    if (device) {
+        vkd.vkDeviceWaitIdle(device);
+        for (auto& [key, k] : kernels) {
+            vkd.vkDestroyPipeline(device, k->pipeline, nullptr);
+            vkd.vkDestroyPipelineLayout(device, k->layout, nullptr);
+            vkd.vkDestroyDescriptorSetLayout(device, k->setLayout, nullptr);
+        }
+        kernels.clear();
+        if (pipelineCache) vkd.vkDestroyPipelineCache(device, pipelineCache, nullptr);
+        if (commandPool) vkd.vkDestroyCommandPool(device, commandPool, nullptr);
+        vkd.vkDestroyDevice(device, nullptr);
+    }
+    if (messenger) vkDestroyDebugUtilsMessengerEXT(instance, messenger, nullptr);
+    if (instance) vkDestroyInstance(instance, nullptr);
+}
+
+std::vector<DeviceInfo> Context::enumerate() {
+    initLoader();
+    VkInstance instance = createInstance(false, nullptr);
+    std::vector<DeviceInfo> out;
+    try {
+        for (auto& c : describeDevices(instance)) out.push_back(c.info);
+    } catch (...) {
+        vkDestroyInstance(instance, nullptr);
+        throw;
+    }
+    vkDestroyInstance(instance, nullptr);
+    return out;
+}
+
+Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
+    Impl& m = *impl_;
+    m.options = std::move(options);
+    if (envTrue("QUATVK_VALIDATION")) m.options.validation = true;
+    initLoader();
+
+    VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
+    mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
+                     VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+    mi.pfnUserCallback = onDebugMessage;
+    mi.pUserData = &m;
+    m.instance = createInstance(m.options.validation, &mi);
+    if (m.options.validation) QVK_CHECK(vkCreateDebugUtilsMessengerEXT(m.instance, &mi, nullptr, &m.messenger));
+
+    auto cands = describeDevices(m.instance);
+    std::string want = m.options.device;
+    if (want.empty())
+        if (const char* env = std::getenv("QUATVK_DEVICE")) want = env;
+
+    auto listing = [&] {
+        std::ostringstream os;
+        for (auto& c : cands)
+            os << "\n  [" << c.info.index << "] " << c.info.name << " (" << c.info.type << ")"
+               << (c.info.suitable ? "" : ": rejected, " + c.info.rejected);
+        return os.str();
+    };
+    const Candidate* chosen = nullptr;
+    if (!want.empty()) {
+        bool numeric = std::all_of(want.begin(), want.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); });
+        for (auto& c : cands) {
+            bool match = numeric ? std::to_string(c.info.index) == want
+                                 : lower(c.info.name).find(lower(want)) != std::string::npos;
+            if (!match) continue;
+            if (!c.info.suitable)
+                throw NoDeviceError("quatvk: device '" + want + "' is not usable: " + c.info.rejected + listing(), 0);
+            chosen = &c;
+            break;
+        }
+        if (!chosen)
+            throw NoDeviceError("quatvk: no Vulkan device matches '" + want + "' (index or name substring). Devices:" +
+                                    (cands.empty() ? std::string(" none") : listing()), 0);
+    } else {
+        for (auto& c : cands)
+            if (c.info.suitable) {
+                VkPhysicalDeviceProperties pc, pb;
+                vkGetPhysicalDeviceProperties(c.dev, &pc);
+                if (chosen) vkGetPhysicalDeviceProperties(chosen->dev, &pb);
+                if (!chosen || typeRank(pc.deviceType) > typeRank(pb.deviceType)) chosen = &c;
+            }
+        if (!chosen)
+            throw NoDeviceError("quatvk: no usable Vulkan device." +
+                                    (cands.empty() ? std::string(" The loader found none.") : " Devices:" + listing()) +
+                                    "\n" + kInstallHint,
+                                0);
+    }
+    m.physical = chosen->dev;
+    m.info = chosen->info;
+    m.queueFamily = chosen->family;
+    vkGetPhysicalDeviceProperties(m.physical, &m.props);
+    vkGetPhysicalDeviceMemoryProperties(m.physical, &m.memProps);
+    {
+        std::uint32_t nf = 0;
+        vkGetPhysicalDeviceQueueFamilyProperties(m.physical, &nf, nullptr);
+        std::vector<VkQueueFamilyProperties> fams(nf);
+        vkGetPhysicalDeviceQueueFamilyProperties(m.physical, &nf, fams.data());
+        m.timestampValidBits = fams[m.queueFamily].timestampValidBits;
+    }
+
+    float priority = 1.0f;
+    VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+    qi.queueFamilyIndex = m.queueFamily;
+    qi.queueCount = 1;
+    qi.pQueuePriorities = &priority;
+    VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+    di.queueCreateInfoCount = 1;
+    di.pQueueCreateInfos = &qi;
+    QVK_CHECK(vkCreateDevice(m.physical, &di, nullptr, &m.device));
+    volkLoadDeviceTable(&m.vkd, m.device);
+    m.vkd.vkGetDeviceQueue(m.device, m.queueFamily, 0, &m.queue);
+
+    VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    pi.queueFamilyIndex = m.queueFamily;
+    QVK_CHECK(m.vkd.vkCreateCommandPool(m.device, &pi, nullptr, &m.commandPool));
+    VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    QVK_CHECK(m.vkd.vkCreatePipelineCache(m.device, &ci, nullptr, &m.pipelineCache));
+
+    m.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
+    const VkPhysicalDeviceLimits& L = m.props.limits;
+    m.limits.maxBindingBytes = L.maxStorageBufferRange;
+    if (m.options.maxBindingBytes) m.limits.maxBindingBytes = std::min<std::uint64_t>(m.limits.maxBindingBytes, m.options.maxBindingBytes);
+    m.limits.maxGroupsX = L.maxComputeWorkGroupCount[0];
+    m.limits.offsetAlignment = std::max<std::uint64_t>(L.minStorageBufferOffsetAlignment, L.minTexelBufferOffsetAlignment);
+    // One submit uses at most a quarter of the device-local heap, 1 GiB, and one allocation.
+    std::uint64_t heap = m.info.deviceLocalBytes ? m.info.deviceLocalBytes : (1ull << 30);
+    VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3};
+    vkGetPhysicalDeviceProperties2(m.physical, &p2);
+    std::uint64_t budget = std::min<std::uint64_t>(heap / 4, 1ull << 30);
+    if (m3.maxMemoryAllocationSize) budget = std::min<std::uint64_t>(budget, m3.maxMemoryAllocationSize);
+    if (m.options.maxBatchBytes) budget = std::min<std::uint64_t>(budget, m.options.maxBatchBytes);
+    m.limits.maxBatchBytes = budget;
+}
+
+Context::~Context() = default;
+Context::Context(Context&&) noexcept = default;
+Context& Context::operator=(Context&&) noexcept = default;
+
+const DeviceInfo& Context::device() const { return impl_->info; }
+bool Context::directMapping() const { return impl_->direct; }
+std::uint64_t Context::validationErrors() const { return impl_->errors; }
+std::uint64_t Context::validationWarnings() const { return impl_->warnings; }
+double Context::lastDeviceTimeNs() const { return impl_->lastDeviceTimeNs; }
+
+}  // namespace quatvk

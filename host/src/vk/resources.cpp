@@ -1,0 +1,391 @@
+// Buffers, kernels, the batch recorder and the element-wise runner.
+#include <algorithm>
+#include <cstring>
+#include <string>
+#include <utility>
+
+#include "vk/vk.hpp"
+
+namespace quatvk::vk {
+
+std::span<const std::uint32_t> spirv(ShaderId id);
+
+Buffer& Buffer::operator=(Buffer&& o) noexcept {
+    if (this != &o) {
+        this->~Buffer();
+        buffer = std::exchange(o.buffer, VkBuffer(VK_NULL_HANDLE));
+        memory = std::exchange(o.memory, VkDeviceMemory(VK_NULL_HANDLE));
+        view = std::exchange(o.view, VkBufferView(VK_NULL_HANDLE));
+        mapped = std::exchange(o.mapped, nullptr);
+        size = o.size;
+        coherent = o.coherent;
+        owner = std::exchange(o.owner, nullptr);
+    }
+    return *this;
+}
+
+Buffer::~Buffer() {
+    if (!owner) return;
+    auto& d = owner->vkd;
+    if (view) d.vkDestroyBufferView(owner->device, view, nullptr);
+    if (buffer) d.vkDestroyBuffer(owner->device, buffer, nullptr);
+    if (memory) d.vkFreeMemory(owner->device, memory, nullptr);  // unmaps implicitly
+    owner = nullptr;
+    buffer = VK_NULL_HANDLE;
+    memory = VK_NULL_HANDLE;
+    view = VK_NULL_HANDLE;
+    mapped = nullptr;
+}
+
+}  // namespace quatvk::vk
+
+namespace quatvk {
+
+vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelView) {
+    vk::Buffer b;
+    b.owner = this;
+    b.size = std::max<VkDeviceSize>(bytes, 16);
+    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bi.size = b.size;
+    bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+    if (texelView) bi.usage |= VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
+    bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    QVK_CHECK(vkd.vkCreateBuffer(device, &bi, nullptr, &b.buffer));
+    VkMemoryRequirements req;
+    vkd.vkGetBufferMemoryRequirements(device, b.buffer, &req);
+
+    const auto DL = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, HV = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT,
+               HC = VK_MEMORY_PROPERTY_HOST_COHERENT_BIT, CA = VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
+    int type = -1;
+    bool map = true;
+    switch (mem) {
+        case Mem::device:
+            if (direct) type = vk::pickMemoryType(memProps, req.memoryTypeBits, DL | HV, HC | CA, 0);
+            else {
+                type = vk::pickMemoryType(memProps, req.memoryTypeBits, 0, DL, HV);
+                map = false;
+            }
+            break;
+        case Mem::upload: type = vk::pickMemoryType(memProps, req.memoryTypeBits, HV, HC, DL | CA); break;
+        case Mem::readback: type = vk::pickMemoryType(memProps, req.memoryTypeBits, HV, CA | HC, DL); break;
+    }
+    if (type < 0) throw VulkanError("quatvk: no suitable memory type for a buffer of " + std::to_string(bytes) + " bytes", 0);
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = std::uint32_t(type);
+    QVK_CHECK(vkd.vkAllocateMemory(device, &ai, nullptr, &b.memory));
+    QVK_CHECK(vkd.vkBindBufferMemory(device, b.buffer, b.memory, 0));
+    b.coherent = memProps.memoryTypes[type].propertyFlags & HC;
+    if (map) QVK_CHECK(vkd.vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
+    if (texelView) {
+        VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+        vi.buffer = b.buffer;
+        vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+        vi.range = VK_WHOLE_SIZE;
+        QVK_CHECK(vkd.vkCreateBufferView(device, &vi, nullptr, &b.view));
+    }
+    return b;
+}
+
+vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
+                                  std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec) {
+    std::vector<std::int32_t> key = spec;
+    key.push_back(std::int32_t(workgroupSize));
+    auto it = kernels.find({id, key});
+    if (it != kernels.end()) return *it->second;
+
+    auto k = std::make_unique<vk::Kernel>();
+    k->bindings = bindings;
+    k->workgroupSize = workgroupSize;
+    std::vector<VkDescriptorSetLayoutBinding> lb(bindings.size());
+    for (std::size_t i = 0; i < bindings.size(); ++i)
+        lb[i] = {std::uint32_t(i), bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    li.bindingCount = std::uint32_t(lb.size());
+    li.pBindings = lb.data();
+    QVK_CHECK(vkd.vkCreateDescriptorSetLayout(device, &li, nullptr, &k->setLayout));
+    VkPushConstantRange pcr{VK_SHADER_STAGE_COMPUTE_BIT, 0, 64};
+    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    pli.setLayoutCount = 1;
+    pli.pSetLayouts = &k->setLayout;
+    pli.pushConstantRangeCount = 1;
+    pli.pPushConstantRanges = &pcr;
+    QVK_CHECK(vkd.vkCreatePipelineLayout(device, &pli, nullptr, &k->layout));
+
+    auto code = vk::spirv(id);
+    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    mi.codeSize = code.size_bytes();
+    mi.pCode = code.data();
+    VkShaderModule module = VK_NULL_HANDLE;
+    QVK_CHECK(vkd.vkCreateShaderModule(device, &mi, nullptr, &module));
+
+    std::vector<std::int32_t> values;
+    values.push_back(std::int32_t(workgroupSize));
+    values.insert(values.end(), spec.begin(), spec.end());
+    std::vector<VkSpecializationMapEntry> entries(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i)
+        entries[i] = {std::uint32_t(i), std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
+    VkSpecializationInfo si{std::uint32_t(entries.size()), entries.data(), values.size() * sizeof(std::int32_t), values.data()};
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", &si};
+    ci.layout = k->layout;
+    VkResult r = vkd.vkCreateComputePipelines(device, pipelineCache, 1, &ci, nullptr, &k->pipeline);
+    vkd.vkDestroyShaderModule(device, module, nullptr);
+    QVK_CHECK(r);
+    return *kernels.emplace(std::make_pair(id, key), std::move(k)).first->second;
+}
+
+}  // namespace quatvk
+
+namespace quatvk::vk {
+
+Batch::Batch(Context::Impl& ctx) : ctx_(ctx) {
+    auto& d = ctx_.vkd;
+    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    ai.commandPool = ctx_.commandPool;
+    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    ai.commandBufferCount = 1;
+    {
+        std::lock_guard lock(ctx_.mutex);
+        QVK_CHECK(d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
+    }
+    VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    QVK_CHECK(d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
+    if (ctx_.timestampValidBits) {
+        VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        qi.queryCount = 2;
+        QVK_CHECK(d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
+    }
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    QVK_CHECK(d.vkBeginCommandBuffer(cmd_, &bi));
+    if (queries_) d.vkCmdResetQueryPool(cmd_, queries_, 0, 2);
+}
+
+Batch::~Batch() {
+    auto& d = ctx_.vkd;
+    if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
+    for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
+    if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
+    if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
+    if (cmd_) {
+        std::lock_guard lock(ctx_.mutex);
+        d.vkFreeCommandBuffers(ctx_.device, ctx_.commandPool, 1, &cmd_);
+    }
+}
+
+Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
+    if (recordingDispatches_) throw Error("quatvk internal: upload after the first dispatch of a batch");
+    auto dev = std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::device, texelView));
+    Buffer* target = dev.get();
+    if (!ctx_.direct) {
+        auto st = std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::upload));
+        copies_.push_back({st.get(), dev.get(), bytes});
+        target = st.get();
+        buffers_.push_back(std::move(st));
+    }
+    if (bytes) std::memcpy(target->mapped, data, bytes);
+    if (!target->coherent) {
+        VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, target->memory, 0, VK_WHOLE_SIZE};
+        QVK_CHECK(ctx_.vkd.vkFlushMappedMemoryRanges(ctx_.device, 1, &r));
+    }
+    buffers_.push_back(std::move(dev));
+    return *buffers_.back();
+}
+
+Buffer& Batch::output(VkDeviceSize bytes, void* dst) {
+    auto dev = std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::device));
+    Buffer* staging = nullptr;
+    if (!ctx_.direct) {
+        buffers_.push_back(std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::readback)));
+        staging = buffers_.back().get();
+    }
+    buffers_.push_back(std::move(dev));
+    readbacks_.push_back({buffers_.back().get(), staging, dst, bytes});
+    return *buffers_.back();
+}
+
+Buffer& Batch::scratch(VkDeviceSize bytes) {
+    buffers_.push_back(std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::device)));
+    return *buffers_.back();
+}
+
+void Batch::beginDispatches() {
+    if (recordingDispatches_) return;
+    recordingDispatches_ = true;
+    auto& d = ctx_.vkd;
+    for (auto& c : copies_) {
+        VkBufferCopy region{0, 0, c.bytes ? c.bytes : 16};
+        d.vkCmdCopyBuffer(cmd_, c.staging->buffer, c.device->buffer, 1, &region);
+    }
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_HOST_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
+                           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    if (queries_) d.vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
+}
+
+VkDescriptorSet Batch::allocateSet(Kernel& k) {
+    auto& d = ctx_.vkd;
+    if (setsLeft_ == 0) {
+        constexpr std::uint32_t kSets = 64;
+        VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * 8},
+                                        {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, kSets * 4}};
+        VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+        pi.maxSets = kSets;
+        pi.poolSizeCount = 2;
+        pi.pPoolSizes = sizes;
+        VkDescriptorPool pool;
+        QVK_CHECK(d.vkCreateDescriptorPool(ctx_.device, &pi, nullptr, &pool));
+        pools_.push_back(pool);
+        setsLeft_ = kSets;
+    }
+    --setsLeft_;
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = pools_.back();
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &k.setLayout;
+    VkDescriptorSet set;
+    QVK_CHECK(d.vkAllocateDescriptorSets(ctx_.device, &ai, &set));
+    return set;
+}
+
+void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
+                     std::uint32_t groupsX, std::span<const Buffer* const> texels) {
+    beginDispatches();
+    auto& d = ctx_.vkd;
+    VkDescriptorSet set = allocateSet(k);
+    std::vector<VkDescriptorBufferInfo> infos(ranges.size());
+    std::vector<VkWriteDescriptorSet> writes;
+    std::size_t ri = 0, ti = 0;
+    for (std::size_t b = 0; b < k.bindings.size(); ++b) {
+        VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        w.dstSet = set;
+        w.dstBinding = std::uint32_t(b);
+        w.descriptorCount = 1;
+        w.descriptorType = k.bindings[b];
+        if (k.bindings[b] == VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER) {
+            w.pTexelBufferView = &texels[ti++]->view;
+        } else {
+            const Range& r = ranges[ri];
+            infos[ri] = {r.buffer->buffer, r.offset, std::max<VkDeviceSize>(r.bytes, 4)};
+            w.pBufferInfo = &infos[ri++];
+        }
+        writes.push_back(w);
+    }
+    d.vkUpdateDescriptorSets(ctx_.device, std::uint32_t(writes.size()), writes.data(), 0, nullptr);
+    d.vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.pipeline);
+    d.vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout, 0, 1, &set, 0, nullptr);
+    if (pushBytes) d.vkCmdPushConstants(cmd_, k.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+    if (groupsX) d.vkCmdDispatch(cmd_, groupsX, 1, 1);
+    anyDispatch_ = true;
+}
+
+void Batch::barrier() {
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    ctx_.vkd.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
+                                  &mb, 0, nullptr, 0, nullptr);
+}
+
+void Batch::finish() {
+    auto& d = ctx_.vkd;
+    beginDispatches();
+    if (queries_) d.vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, 1);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
+    d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                           VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    bool anyCopy = false;
+    for (auto& r : readbacks_)
+        if (r.staging) {
+            VkBufferCopy region{0, 0, r.bytes ? r.bytes : 16};
+            d.vkCmdCopyBuffer(cmd_, r.device->buffer, r.staging->buffer, 1, &region);
+            anyCopy = true;
+        }
+    if (anyCopy) {
+        VkMemoryBarrier hb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        hb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        hb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &hb, 0, nullptr, 0,
+                               nullptr);
+    }
+    QVK_CHECK(d.vkEndCommandBuffer(cmd_));
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &cmd_;
+    {
+        std::lock_guard lock(ctx_.mutex);
+        QVK_CHECK(d.vkQueueSubmit(ctx_.queue, 1, &si, fence_));
+    }
+    QVK_CHECK(d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
+    finished_ = true;
+    if (queries_) {
+        std::uint64_t ts[2] = {0, 0};
+        QVK_CHECK(d.vkGetQueryPoolResults(ctx_.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+                                          VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+        std::uint64_t mask = ctx_.timestampValidBits >= 64 ? ~0ull : ((1ull << ctx_.timestampValidBits) - 1);
+        std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
+        ctx_.lastDeviceTimeNs += double(dt) * ctx_.props.limits.timestampPeriod;
+    }
+    for (auto& r : readbacks_) {
+        Buffer* src = r.staging ? r.staging : r.device;
+        if (!src->coherent) {
+            VkMappedMemoryRange mr{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, src->memory, 0, VK_WHOLE_SIZE};
+            QVK_CHECK(d.vkInvalidateMappedMemoryRanges(ctx_.device, 1, &mr));
+        }
+        if (r.bytes) std::memcpy(r.dst, src->mapped, r.bytes);
+    }
+}
+
+void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
+    ctx.lastDeviceTimeNs = 0;
+    if (call.n == 0) return;
+    std::vector<std::uint32_t> perItem;
+    std::uint32_t bcast = 0;
+    for (std::size_t s = 0; s < call.streams.size(); ++s) {
+        const Stream& st = call.streams[s];
+        if (st.count == call.n) perItem.push_back(st.elemBytes);
+        else if (st.count == 1 && st.in) bcast |= 1u << s;
+        else throw InvalidArgument("quatvk internal: stream " + std::to_string(s) + " has " + std::to_string(st.count) +
+                                   " elements for " + std::to_string(call.n) + " items");
+    }
+    std::uint32_t perGroup = call.workgroupSize * call.itemsPerInvocation;
+    std::size_t nb = std::max<std::size_t>(call.bindingCount, call.streams.size());
+    std::vector<VkDescriptorType> types(nb, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    Kernel* k;
+    {
+        std::lock_guard lock(ctx.mutex);
+        k = &ctx.kernel(call.shader, types, call.workgroupSize, call.spec);
+    }
+    for (const BatchPlan& bp : planChunks(call.n, perItem, perGroup, ctx.limits)) {
+        Batch batch(ctx);
+        std::vector<Buffer*> bufs(call.streams.size());
+        for (std::size_t s = 0; s < call.streams.size(); ++s) {
+            const Stream& st = call.streams[s];
+            if (bcast & (1u << s)) bufs[s] = &batch.upload(st.in, st.elemBytes);
+            else if (st.in)
+                bufs[s] = &batch.upload(static_cast<const char*>(st.in) + bp.first * st.elemBytes, bp.count * st.elemBytes);
+            else bufs[s] = &batch.output(bp.count * st.elemBytes, static_cast<char*>(st.out) + bp.first * st.elemBytes);
+        }
+        std::vector<Range> ranges(nb);
+        for (std::size_t s = call.streams.size(); s < nb; ++s) ranges[s] = {&batch.scratch(16), 0, 16};
+        for (const Chunk& c : bp.chunks) {
+            for (std::size_t s = 0; s < call.streams.size(); ++s) {
+                std::uint32_t eb = call.streams[s].elemBytes;
+                if (bcast & (1u << s)) ranges[s] = {bufs[s], 0, eb};
+                else ranges[s] = {bufs[s], (c.first - bp.first) * eb, c.count * eb};
+            }
+            ElementPush pc{std::uint32_t(c.count), bcast, {call.params[0], call.params[1], call.params[2], call.params[3]}};
+            std::uint32_t groups = std::uint32_t((c.count + perGroup - 1) / perGroup);
+            batch.dispatch(*k, ranges, &pc, sizeof(pc), groups);
+        }
+        batch.finish();
+    }
+}
+
+}  // namespace quatvk::vk

@@ -1,0 +1,193 @@
+// Internal Vulkan layer: check macro, the Context implementation, buffers, kernels and the batch
+// recorder that every operation uses. Only files under host/src include this header.
+#pragma once
+
+#include <volk.h>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "quatvk/context.hpp"
+#include "quatvk/errors.hpp"
+#include "vk/memory.hpp"
+#include "vk/plan.hpp"
+
+namespace quatvk::vk {
+
+/// Throws the VulkanError subclass that matches `r`, naming the call and the source location.
+[[noreturn]] void fail(VkResult r, const char* call, const char* file, int line);
+const char* resultName(VkResult r);
+
+#define QVK_CHECK(call)                                                   \
+    do {                                                                  \
+        VkResult qvk_r_ = (call);                                         \
+        if (qvk_r_ != VK_SUCCESS) ::quatvk::vk::fail(qvk_r_, #call, __FILE__, __LINE__); \
+    } while (0)
+
+enum class ShaderId : std::uint32_t {
+#define QUATVK_SHADER(name) name,
+#include "shaders/all.inc"
+#undef QUATVK_SHADER
+    count_
+};
+
+struct Buffer {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkBufferView view = VK_NULL_HANDLE;  ///< optional RGBA32F texel view
+    void* mapped = nullptr;
+    VkDeviceSize size = 0;
+    bool coherent = true;
+    Context::Impl* owner = nullptr;
+
+    Buffer() = default;
+    Buffer(Buffer&& o) noexcept { *this = std::move(o); }
+    Buffer& operator=(Buffer&& o) noexcept;
+    ~Buffer();
+};
+
+struct Kernel {
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    std::vector<VkDescriptorType> bindings;
+    std::uint32_t workgroupSize = 64;
+};
+
+/// Storage-buffer binding of a byte range of a buffer.
+struct Range {
+    const Buffer* buffer;
+    VkDeviceSize offset;
+    VkDeviceSize bytes;
+};
+
+}  // namespace quatvk::vk
+
+namespace quatvk {
+
+struct Context::Impl {
+    ContextOptions options;
+    DeviceInfo info;
+    VkInstance instance = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+    VkPhysicalDevice physical = VK_NULL_HANDLE;
+    VkDevice device = VK_NULL_HANDLE;
+    VolkDeviceTable vkd{};
+    VkQueue queue = VK_NULL_HANDLE;
+    std::uint32_t queueFamily = 0;
+    VkCommandPool commandPool = VK_NULL_HANDLE;
+    VkPipelineCache pipelineCache = VK_NULL_HANDLE;
+    VkPhysicalDeviceProperties props{};
+    VkPhysicalDeviceMemoryProperties memProps{};
+    std::uint32_t timestampValidBits = 0;
+    bool direct = true;
+    vk::PlanLimits limits{};
+
+    std::mutex mutex;  ///< serialises submissions and the kernel cache
+    std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
+
+    std::atomic<std::uint64_t> errors{0}, warnings{0};
+    double lastDeviceTimeNs = 0;
+
+    Impl() = default;
+    ~Impl();
+
+    /// Memory classes: data the device reads/writes (device-local; host-visible when direct),
+    /// upload staging, readback staging.
+    enum class Mem { device, upload, readback };
+    vk::Buffer createBuffer(VkDeviceSize bytes, Mem mem, bool texelView = false);
+
+    /// Pipeline for a shader with the given descriptor types; spec constant 0 is the workgroup
+    /// size, the others follow in order (ids 1, 2, ...).
+    vk::Kernel& kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
+                       std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec = {});
+};
+
+}  // namespace quatvk
+
+namespace quatvk::vk {
+
+/// One command buffer, one submit, one wait. Uploads go straight into mapped memory on
+/// direct-mapping devices, else into staging buffers copied on the device; downloads likewise.
+/// Barriers: host/transfer writes -> compute before the first dispatch; compute -> compute
+/// where the caller asks (`barrier()`); compute -> transfer/host before downloads.
+class Batch {
+public:
+    explicit Batch(Context::Impl& ctx);
+    ~Batch();
+    Batch(const Batch&) = delete;
+    Batch& operator=(const Batch&) = delete;
+
+    /// Device buffer holding a copy of `bytes` of host data (staged if needed).
+    Buffer& upload(const void* data, VkDeviceSize bytes, bool texelView = false);
+    /// Device buffer for results; read back into `dst` when the batch finishes.
+    Buffer& output(VkDeviceSize bytes, void* dst);
+    /// Device buffer that never leaves the device (scratch).
+    Buffer& scratch(VkDeviceSize bytes);
+
+    void dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
+                  std::uint32_t groupsX, std::span<const Buffer* const> texels = {});
+    /// compute write -> compute read, for dependent dispatches.
+    void barrier();
+    /// Submits, waits, copies results to their host destinations. Adds device time to ctx.
+    void finish();
+
+private:
+    struct Pending;
+    Context::Impl& ctx_;
+    VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+    VkFence fence_ = VK_NULL_HANDLE;
+    VkQueryPool queries_ = VK_NULL_HANDLE;
+    std::vector<VkDescriptorPool> pools_;
+    std::uint32_t setsLeft_ = 0;
+    std::vector<std::unique_ptr<Buffer>> buffers_;
+    struct Readback { Buffer* device; Buffer* staging; void* dst; VkDeviceSize bytes; };
+    std::vector<Readback> readbacks_;
+    struct Copy { Buffer* staging; Buffer* device; VkDeviceSize bytes; };
+    std::vector<Copy> copies_;
+    bool recordingDispatches_ = false;
+    bool finished_ = false;
+    bool anyDispatch_ = false;
+
+    VkDescriptorSet allocateSet(Kernel& k);
+    void beginDispatches();
+};
+
+/// Push constants shared by the element-wise kernels (see shaders/common.glsl).
+struct ElementPush {
+    std::uint32_t n;        ///< items in this chunk
+    std::uint32_t bcast;    ///< bit b set: binding b holds one element for all items
+    std::uint32_t p[4];     ///< kernel-specific parameters
+};
+
+/// One data stream of an element-wise call: an input (in != nullptr) or an output.
+struct Stream {
+    const void* in = nullptr;
+    void* out = nullptr;
+    std::size_t count = 0;          ///< n, or 1 for a broadcast input
+    std::uint32_t elemBytes = 0;
+};
+
+struct ElementwiseCall {
+    ShaderId shader;
+    std::vector<std::int32_t> spec;  ///< specialization constants 1.. (0 is the workgroup size)
+    std::vector<Stream> streams;     ///< bound at bindings 0, 1, ... in order
+    std::size_t n = 0;
+    std::array<std::uint32_t, 4> params{};
+    std::uint32_t itemsPerInvocation = 1;
+    std::uint32_t workgroupSize = 64;
+    std::uint32_t bindingCount = 0;  ///< bindings the shader declares (>= streams; extra get a dummy)
+};
+
+/// Runs an element-wise kernel over n items: plans chunks within the binding and group-count
+/// limits and batches within the memory budget, one submit per batch.
+void runElementwise(Context::Impl& ctx, const ElementwiseCall& call);
+
+}  // namespace quatvk::vk

@@ -1,0 +1,56 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Element-wise conversions and algebra. The operation is specialization constant 1 (OP); every
+// binding is a tightly packed float array (Quat = 4 floats, Vec3 = 3, Mat3 = 9 row-major,
+// AxisAngle = 4), binding 2 of toEuler holds one uint flag per item.
+#include "common.glsl"
+#include "quat.glsl"
+
+layout(constant_id = 1) const int OP = 0;
+
+layout(std430, binding = 0) readonly buffer In0 { float in0[]; };
+layout(std430, binding = 1) buffer Io1 { float io1[]; };
+layout(std430, binding = 2) buffer Io2 { float io2[]; };
+layout(std430, binding = 2) buffer Flags { uint flags[]; };
+
+const int OP_NORMALIZE = 0, OP_CONJUGATE = 1, OP_INVERSE = 2, OP_MULTIPLY = 3, OP_ROTATE = 4,
+          OP_TO_MATRIX = 5, OP_FROM_MATRIX = 6, OP_TO_ROTVEC = 7, OP_FROM_ROTVEC = 8,
+          OP_TO_AXIS_ANGLE = 9, OP_FROM_AXIS_ANGLE = 10, OP_TO_EULER = 11, OP_FROM_EULER = 12;
+
+vec4 load4_0(uint e) { return vec4(in0[4u * e], in0[4u * e + 1u], in0[4u * e + 2u], in0[4u * e + 3u]); }
+vec4 load4_1(uint e) { return vec4(io1[4u * e], io1[4u * e + 1u], io1[4u * e + 2u], io1[4u * e + 3u]); }
+vec3 load3_0(uint e) { return vec3(in0[3u * e], in0[3u * e + 1u], in0[3u * e + 2u]); }
+vec3 load3_1(uint e) { return vec3(io1[3u * e], io1[3u * e + 1u], io1[3u * e + 2u]); }
+void store4_1(uint i, vec4 v) { io1[4u * i] = v.x; io1[4u * i + 1u] = v.y; io1[4u * i + 2u] = v.z; io1[4u * i + 3u] = v.w; }
+void store4_2(uint i, vec4 v) { io2[4u * i] = v.x; io2[4u * i + 1u] = v.y; io2[4u * i + 2u] = v.z; io2[4u * i + 3u] = v.w; }
+void store3_1(uint i, vec3 v) { io1[3u * i] = v.x; io1[3u * i + 1u] = v.y; io1[3u * i + 2u] = v.z; }
+void store3_2(uint i, vec3 v) { io2[3u * i] = v.x; io2[3u * i + 1u] = v.y; io2[3u * i + 2u] = v.z; }
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.n) return;
+    ivec3 ax = ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u));
+    bool intrinsic = pc.p1 != 0u;
+    if (OP == OP_NORMALIZE) store4_1(i, qvk_normalize(load4_0(i)));
+    else if (OP == OP_CONJUGATE) store4_1(i, qvk_conj(load4_0(i)));
+    else if (OP == OP_INVERSE) store4_1(i, qvk_inverse(load4_0(i)));
+    else if (OP == OP_MULTIPLY) store4_2(i, qvk_mul(load4_0(qvk_elem(0u, i)), load4_1(qvk_elem(1u, i))));
+    else if (OP == OP_ROTATE) store3_2(i, qvk_rotate(qvk_normalize(load4_0(qvk_elem(0u, i))), load3_1(i)));
+    else if (OP == OP_TO_MATRIX) {
+        float m[9];
+        qvk_to_matrix(load4_0(i), m);
+        for (uint c = 0u; c < 9u; ++c) io1[9u * i + c] = m[c];
+    } else if (OP == OP_FROM_MATRIX) {
+        float m[9];
+        for (uint c = 0u; c < 9u; ++c) m[c] = in0[9u * i + c];
+        store4_1(i, qvk_from_matrix(m));
+    } else if (OP == OP_TO_ROTVEC) store3_1(i, qvk_to_rotvec(load4_0(i)));
+    else if (OP == OP_FROM_ROTVEC) store4_1(i, qvk_from_rotvec(load3_0(i)));
+    else if (OP == OP_TO_AXIS_ANGLE) store4_1(i, qvk_to_axis_angle(load4_0(i)));
+    else if (OP == OP_FROM_AXIS_ANGLE) store4_1(i, qvk_from_axis_angle(load4_0(i)));
+    else if (OP == OP_TO_EULER) {
+        uint g;
+        store3_1(i, qvk_to_euler(load4_0(i), ax, intrinsic, uintBitsToFloat(pc.p2), g));
+        flags[i] = g;
+    } else if (OP == OP_FROM_EULER) store4_1(i, qvk_from_euler(load3_0(i), ax, intrinsic));
+}

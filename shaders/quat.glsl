@@ -1,0 +1,220 @@
+// quat.glsl: the one home of the GPU quaternion math. Layout x, y, z, w (vec4 .xyzw, scalar last),
+// Hamilton product, p' = q p q*. Transcendental functions are our own: lavapipe's built-in acos
+// and atan were measured 1.6e-4 and 2e-5 rad off, far outside the 4e-6 rad budget.
+#ifndef QUATVK_QUAT_GLSL
+#define QUATVK_QUAT_GLSL
+
+const float QVK_PI = 3.14159265358979;
+const float QVK_PI_2 = 1.57079632679490;
+const float QVK_PI_4 = 0.785398163397448;
+
+// ---- accurate scalar functions (float32; errors measured by tests/gpu_math_test.cpp) ----------
+
+// atan(t) for |t| <= tan(pi/8): Taylor series to t^17, truncation error < 3e-9.
+float qvk_atan_core(float t) {
+    float z = t * t;
+    float p = -1.0 / 17.0;
+    p = p * z + 1.0 / 15.0;
+    p = p * z - 1.0 / 13.0;
+    p = p * z + 1.0 / 11.0;
+    p = p * z - 1.0 / 9.0;
+    p = p * z + 1.0 / 7.0;
+    p = p * z - 1.0 / 5.0;
+    p = p * z + 1.0 / 3.0;
+    return t - t * z * p;
+}
+
+// atan(x) for 0 <= x <= 1.
+float qvk_atan01(float x) {
+    if (x <= 0.41421356) return qvk_atan_core(x);
+    return QVK_PI_4 + qvk_atan_core((x - 1.0) / (x + 1.0));
+}
+
+// atan2(y, x) in [-pi, pi]; atan2(0, 0) = 0.
+float qvk_atan2(float y, float x) {
+    float ax = abs(x), ay = abs(y);
+    float r;
+    if (ax == 0.0 && ay == 0.0) r = 0.0;
+    else if (ay <= ax) r = qvk_atan01(ay / ax);
+    else r = QVK_PI_2 - qvk_atan01(ax / ay);
+    if (x < 0.0) r = QVK_PI - r;
+    return y < 0.0 ? -r : r;
+}
+
+// (sin r, cos r) for |r| <= pi/4: Taylor series, truncation error < 2e-9.
+vec2 qvk_sincos_core(float r) {
+    float z = r * r;
+    float s = ((((1.0 / 362880.0) * z - 1.0 / 5040.0) * z + 1.0 / 120.0) * z - 1.0 / 6.0) * z;
+    float c = (((((-1.0 / 3628800.0) * z + 1.0 / 40320.0) * z - 1.0 / 720.0) * z + 1.0 / 24.0) * z - 0.5) * z;
+    return vec2(r + r * s, 1.0 + c);
+}
+
+// (sin x, cos x): Cody-Waite reduction by pi/2 in three parts (exact for |x| < ~6000).
+vec2 qvk_sincos(float x) {
+    float k = floor(x * 0.636619772 + 0.5);
+    float r = ((x - k * 1.5703125) - k * 4.837512969970703e-4) - k * 7.549790126404332e-8;
+    vec2 sc = qvk_sincos_core(r);
+    int q = int(k) & 3;
+    if (q == 0) return sc;
+    if (q == 1) return vec2(sc.y, -sc.x);
+    if (q == 2) return -sc;
+    return vec2(-sc.y, sc.x);
+}
+
+// ---- quaternion algebra -------------------------------------------------------------------------
+
+vec4 qvk_mul(vec4 a, vec4 b) {
+    return vec4(a.w * b.xyz + b.w * a.xyz + cross(a.xyz, b.xyz), a.w * b.w - dot(a.xyz, b.xyz));
+}
+
+vec4 qvk_conj(vec4 q) { return vec4(-q.xyz, q.w); }
+
+vec4 qvk_normalize(vec4 q) { return q * inversesqrt(dot(q, q)); }
+
+vec4 qvk_inverse(vec4 q) { return qvk_conj(q) / dot(q, q); }
+
+// p' = q p q* for unit q: p + 2w(u x p) + 2u x (u x p).
+vec3 qvk_rotate(vec4 q, vec3 p) {
+    vec3 t = 2.0 * cross(q.xyz, p);
+    return p + q.w * t + cross(q.xyz, t);
+}
+
+// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive.
+vec4 qvk_canonical(vec4 q) {
+    bool neg = q.w < 0.0 ||
+               (q.w == 0.0 && (q.x < 0.0 || (q.x == 0.0 && (q.y < 0.0 || (q.y == 0.0 && q.z < 0.0)))));
+    return neg ? -q : q;
+}
+
+// ---- conversions ----------------------------------------------------------------------------------
+
+// Row-major 3x3 of the rotation q/|q|: m[3r + c].
+void qvk_to_matrix(vec4 q, out float m[9]) {
+    float s = 2.0 / dot(q, q);
+    float xx = q.x * q.x * s, yy = q.y * q.y * s, zz = q.z * q.z * s;
+    float xy = q.x * q.y * s, xz = q.x * q.z * s, yz = q.y * q.z * s;
+    float wx = q.w * q.x * s, wy = q.w * q.y * s, wz = q.w * q.z * s;
+    m[0] = 1.0 - (yy + zz); m[1] = xy - wz;         m[2] = xz + wy;
+    m[3] = xy + wz;         m[4] = 1.0 - (xx + zz); m[5] = yz - wx;
+    m[6] = xz - wy;         m[7] = yz + wx;         m[8] = 1.0 - (xx + yy);
+}
+
+// Shepperd's method: branch on the largest of trace and the diagonal, normalise, w >= 0.
+vec4 qvk_from_matrix(float m[9]) {
+    float tr = m[0] + m[4] + m[8];
+    vec4 q;
+    if (tr >= m[0] && tr >= m[4] && tr >= m[8]) {
+        float w = 0.5 * sqrt(max(1.0 + tr, 0.0));
+        float s = 0.25 / w;
+        q = vec4((m[7] - m[5]) * s, (m[2] - m[6]) * s, (m[3] - m[1]) * s, w);
+    } else if (m[0] >= m[4] && m[0] >= m[8]) {
+        float x = 0.5 * sqrt(max(1.0 + m[0] - m[4] - m[8], 0.0));
+        float s = 0.25 / x;
+        q = vec4(x, (m[1] + m[3]) * s, (m[2] + m[6]) * s, (m[7] - m[5]) * s);
+    } else if (m[4] >= m[8]) {
+        float y = 0.5 * sqrt(max(1.0 - m[0] + m[4] - m[8], 0.0));
+        float s = 0.25 / y;
+        q = vec4((m[1] + m[3]) * s, y, (m[5] + m[7]) * s, (m[2] - m[6]) * s);
+    } else {
+        float z = 0.5 * sqrt(max(1.0 - m[0] - m[4] + m[8], 0.0));
+        float s = 0.25 / z;
+        q = vec4((m[2] + m[6]) * s, (m[5] + m[7]) * s, z, (m[3] - m[1]) * s);
+    }
+    return qvk_canonical(qvk_normalize(q));
+}
+
+// Rotation vector (angle in [0, pi]) of q/|q|.
+vec3 qvk_to_rotvec(vec4 q) {
+    q = qvk_canonical(q);
+    float s = length(q.xyz);
+    float scale;
+    if (s < 1e-4 * q.w) {
+        float r = s / q.w;  // atan(r)/r = 1 - r^2/3 + ...
+        scale = 2.0 / q.w * (1.0 - r * r / 3.0);
+    } else {
+        scale = 2.0 * qvk_atan2(s, q.w) / s;
+    }
+    return q.xyz * scale;
+}
+
+vec4 qvk_from_rotvec(vec3 v) {
+    float th = length(v);
+    vec2 sc = qvk_sincos(0.5 * th);
+    float k = th < 1e-4 ? 0.5 - th * th / 48.0 : sc.x / th;
+    return qvk_canonical(vec4(v * k, sc.y));
+}
+
+vec4 qvk_to_axis_angle(vec4 q) {
+    q = qvk_canonical(q);
+    float s = length(q.xyz);
+    if (s == 0.0) return vec4(1.0, 0.0, 0.0, 0.0);
+    return vec4(q.xyz / s, 2.0 * qvk_atan2(s, q.w));
+}
+
+vec4 qvk_from_axis_angle(vec4 a) {
+    float n = length(a.xyz);
+    if (n == 0.0) return vec4(0.0, 0.0, 0.0, 1.0);
+    vec2 sc = qvk_sincos(0.5 * a.w);
+    return qvk_canonical(vec4(a.xyz * (sc.x / n), sc.y));
+}
+
+// Elementary rotation about axis i (0 = x, 1 = y, 2 = z).
+vec4 qvk_axis_quat(int i, float angle) {
+    vec2 sc = qvk_sincos(0.5 * angle);
+    vec4 q = vec4(0.0, 0.0, 0.0, sc.y);
+    q[i] = sc.x;
+    return q;
+}
+
+// Euler angles, scipy's conventions: extrinsic "xyz" (a, b, c) is R = Rz(c) Ry(b) Rx(a); intrinsic
+// "XYZ" is R = Rx(a) Ry(b) Rz(c).
+vec4 qvk_from_euler(vec3 ang, ivec3 ax, bool intrinsic) {
+    vec4 qa = qvk_axis_quat(ax.x, ang.x), qb = qvk_axis_quat(ax.y, ang.y), qc = qvk_axis_quat(ax.z, ang.z);
+    vec4 q = intrinsic ? qvk_mul(qvk_mul(qa, qb), qc) : qvk_mul(qc, qvk_mul(qb, qa));
+    return qvk_canonical(q);
+}
+
+float qvk_wrap_pi(float a) {
+    if (a < -QVK_PI) return a + 2.0 * QVK_PI;
+    if (a > QVK_PI) return a - 2.0 * QVK_PI;
+    return a;
+}
+
+// Bernardes & Viollet 2022 (as scipy): returns the angles; gimbal = 1 at gimbal lock, where the
+// third angle is set to 0. eps: threshold on the middle angle (radians).
+vec3 qvk_to_euler(vec4 q, ivec3 ax, bool intrinsic, float eps, out uint gimbal) {
+    bool extrinsic = !intrinsic;
+    int i = ax.x, j = ax.y, k = ax.z;
+    if (intrinsic) { i = ax.z; k = ax.x; }
+    bool proper = i == k;
+    if (proper) k = 3 - i - j;
+    float sgn = float((i - j) * (j - k) * (k - i) / 2);
+    float a, b, c, d;
+    if (proper) {
+        a = q.w; b = q[i]; c = q[j]; d = q[k] * sgn;
+    } else {
+        a = q.w - q[j]; b = q[i] + q[k] * sgn; c = q[j] + q.w; d = q[k] * sgn - q[i];
+    }
+    vec3 r;
+    r.y = 2.0 * qvk_atan2(sqrt(c * c + d * d), sqrt(a * a + b * b));
+    int lock = abs(r.y) <= eps ? 1 : (abs(r.y - QVK_PI) <= eps ? 2 : 0);
+    float halfSum = qvk_atan2(b, a), halfDiff = qvk_atan2(d, c);
+    if (lock == 0) {
+        r.x = halfSum - halfDiff;
+        r.z = halfSum + halfDiff;
+    } else {
+        // The third angle (after the intrinsic reversal below) is 0.
+        float other = lock == 1 ? 2.0 * halfSum : 2.0 * halfDiff * (extrinsic ? -1.0 : 1.0);
+        if (extrinsic) { r.z = 0.0; r.x = other; }
+        else { r.x = 0.0; r.z = other; }
+    }
+    if (!proper) {
+        r.z *= sgn;
+        r.y -= QVK_PI_2;
+    }
+    if (intrinsic) r = r.zyx;
+    gimbal = lock == 0 ? 0u : 1u;
+    return vec3(qvk_wrap_pi(r.x), qvk_wrap_pi(r.y), qvk_wrap_pi(r.z));
+}
+
+#endif

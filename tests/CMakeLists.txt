@@ -1,0 +1,22 @@
+find_package(Catch2 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)   # test-only independent reference
+include(Catch)
+
+file(GLOB QUATVK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(quatvk_tests main.cpp support.cpp ${QUATVK_TEST_SOURCES})
+target_link_libraries(quatvk_tests PRIVATE quatvk quatvk_cli_lib Catch2::Catch2 Eigen3::Eigen)
+target_include_directories(quatvk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/host/src)
+target_compile_definitions(quatvk_tests PRIVATE
+  QUATVK_CLI_PATH="$<TARGET_FILE:quatvk_cli>"
+  QUATVK_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  QUATVK_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(quatvk_tests quatvk_cli)
+
+# Exit code 77 = no Vulkan device: CTest reports the test as skipped, never as passed.
+set(QUATVK_TEST_ENV "LP_NUM_THREADS=1")
+catch_discover_tests(quatvk_tests
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${QUATVK_TEST_ENV}")
+# The GPU tests once more with synchronization validation on.
+catch_discover_tests(quatvk_tests TEST_SPEC "[gpu]" TEST_PREFIX "syncval:"
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
+  "${QUATVK_TEST_ENV};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;QUATVK_SYNC_VALIDATION=1")

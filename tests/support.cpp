@@ -1,0 +1,92 @@
+#include "support.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+
+#include "quatvk/errors.hpp"
+
+namespace quatvk_test {
+namespace {
+
+std::atomic<std::uint64_t> gMessages{0};
+
+quatvk::ContextOptions withValidation(quatvk::ContextOptions o) {
+    o.validation = true;
+    o.onMessage = [](const char* severity, const char* message) {
+        gMessages++;
+        std::fprintf(stderr, "VALIDATION %s: %s\n", severity, message);
+    };
+    return o;
+}
+
+std::unique_ptr<quatvk::Context>& shared() {
+    static std::unique_ptr<quatvk::Context> ctx;
+    return ctx;
+}
+
+}  // namespace
+
+quatvk::Context makeContext(quatvk::ContextOptions options) {
+    try {
+        return quatvk::Context(withValidation(std::move(options)));
+    } catch (const quatvk::NoDeviceError& e) {
+        std::fprintf(stderr, "SKIPPED: no Vulkan device: %s\n", e.what());
+        std::exit(77);
+    } catch (const quatvk::NoLoaderError& e) {
+        std::fprintf(stderr, "SKIPPED: no Vulkan loader: %s\n", e.what());
+        std::exit(77);
+    }
+}
+
+quatvk::Context& gpu() {
+    auto& ctx = shared();
+    if (!ctx) ctx = std::make_unique<quatvk::Context>(makeContext({}));
+    return *ctx;
+}
+
+int finish(int rc) {
+    shared().reset();  // destroying the device and instance can report messages too
+    if (gMessages > 0) {
+        std::fprintf(stderr, "FAILED: %llu Vulkan validation message(s), see above\n", (unsigned long long)gMessages.load());
+        return rc ? rc : 1;
+    }
+    return rc;
+}
+
+std::vector<quatvk::Quatd> randomQuatsd(std::size_t n, unsigned seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::vector<quatvk::Quatd> out(n);
+    for (auto& q : out) {
+        double x = g(rng), y = g(rng), z = g(rng), w = g(rng);
+        double s = 1.0 / std::sqrt(x * x + y * y + z * z + w * w);
+        q = {x * s, y * s, z * s, w * s};
+    }
+    return out;
+}
+
+std::vector<quatvk::Quat> randomQuats(std::size_t n, unsigned seed) {
+    auto d = randomQuatsd(n, seed);
+    std::vector<quatvk::Quat> out(n);
+    for (std::size_t i = 0; i < n; ++i)
+        out[i] = {float(d[i].x), float(d[i].y), float(d[i].z), float(d[i].w)};
+    return out;
+}
+
+double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b) {
+    double na = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z + a.w * a.w);
+    double nb = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z + b.w * b.w);
+    double d = std::fabs(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w) / (na * nb);
+    // 2*acos(d) is ill-conditioned near d = 1; use the chord instead.
+    double dx = a.x / na - b.x / nb, dy = a.y / na - b.y / nb, dz = a.z / na - b.z / nb, dw = a.w / na - b.w / nb;
+    double sx = a.x / na + b.x / nb, sy = a.y / na + b.y / nb, sz = a.z / na + b.z / nb, sw = a.w / na + b.w / nb;
+    double m = std::sqrt(dx * dx + dy * dy + dz * dz + dw * dw), p = std::sqrt(sx * sx + sy * sy + sz * sz + sw * sw);
+    (void)d;
+    return 4.0 * std::atan2(std::min(m, p), std::max(m, p));
+}
+
+}  // namespace quatvk_test

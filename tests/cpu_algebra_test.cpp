@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -153,11 +154,17 @@ TEST_CASE("multiply broadcasts an operand of size 1", "[cpu]") {
         CHECK(maxAbsDiff(both[i], toEigen(a[0]) * toEigen(a[0])) < 1e-15);
     }
     SECTION("in place, with the broadcast operand read before it is overwritten") {
+        // out aliases both operands; the size-1 operand is the first element of out
+        std::vector<Quatd> expectA(40), expectB(40);
+        const std::vector<Quatd> first{b[0]};
+        cpu::multiply<double>(first, b, expectA);
+        cpu::multiply<double>(b, first, expectB);
         std::vector<Quatd> buf = b;
-        std::vector<Quatd> expect(40);
-        cpu::multiply<double>(b, a, expect);
-        cpu::multiply<double>(buf, a, buf);  // out aliases a
-        for (std::size_t i = 0; i < 40; ++i) CHECK(maxAbsDiff(buf[i], expect[i]) == 0.0);
+        cpu::multiply<double>(std::span<const Quatd>(buf.data(), 1), buf, buf);
+        for (std::size_t i = 0; i < 40; ++i) CHECK(maxAbsDiff(buf[i], expectA[i]) == 0.0);
+        buf = b;
+        cpu::multiply<double>(buf, std::span<const Quatd>(buf.data(), 1), buf);
+        for (std::size_t i = 0; i < 40; ++i) CHECK(maxAbsDiff(buf[i], expectB[i]) == 0.0);
     }
 }
 

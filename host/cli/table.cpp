@@ -353,7 +353,7 @@ Table parseCsv(std::string_view text, const std::string& source, const ReadSpec&
         if (first == line.size() || line[first] == '#') continue;
 
         splitFields(line, source, lineNo, fields);
-        const std::string at = source + ":" + std::to_string(lineNo);
+        auto at = [&] { return source + ":" + std::to_string(lineNo); };
 
         row.clear();
         std::optional<std::size_t> bad;
@@ -373,7 +373,7 @@ Table parseCsv(std::string_view text, const std::string& source, const ReadSpec&
                 seenContent = true;
                 continue;
             }
-            std::string msg = at + ":" + std::to_string(*bad + 1) + ": ";
+            std::string msg = at() + ":" + std::to_string(*bad + 1) + ": ";
             if (badKind == NumParse::outOfRange) {
                 msg += "number out of range: " + quoteToken(fields[*bad]);
             } else {
@@ -389,18 +389,18 @@ Table parseCsv(std::string_view text, const std::string& source, const ReadSpec&
 
         if (t.rows == 0) {
             if (!colsAllowed(spec, fields.size()))
-                inputError(at + ": expected " + columnChoice(spec.cols) + forWhat(spec) + ", got " +
+                inputError(at() + ": expected " + columnChoice(spec.cols) + forWhat(spec) + ", got " +
                            std::to_string(fields.size()));
             t.cols = fields.size();
             firstDataLine = lineNo;
         } else if (fields.size() != t.cols) {
-            inputError(at + ": expected " + columnChoice({t.cols}) + forWhat(spec) + " (as in line " +
+            inputError(at() + ": expected " + columnChoice({t.cols}) + forWhat(spec) + " (as in line " +
                        std::to_string(firstDataLine) + "), got " + std::to_string(fields.size()));
         }
         if (!spec.allowNaN) {
             for (std::size_t k = 0; k < row.size(); ++k)
                 if (!std::isfinite(row[k]))
-                    inputError(at + ":" + std::to_string(k + 1) + ": non-finite value " + quoteToken(fields[k]) +
+                    inputError(at() + ":" + std::to_string(k + 1) + ": non-finite value " + quoteToken(fields[k]) +
                                " (NaN and infinity are not allowed here)");
         }
         t.values.insert(t.values.end(), row.begin(), row.end());
@@ -525,6 +525,7 @@ public:
         if (::stat(path.c_str(), &st) == 0) {
             if (S_ISDIR(st.st_mode)) writeError(path, EISDIR);
             if (!S_ISREG(st.st_mode)) {  // /dev/null, a FIFO, a terminal: write in place
+                std::fflush(stdout);         // keep the order if this is /dev/stdout
                 fd_ = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
                 if (fd_ < 0) writeError(path, errno);
                 return;

@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
@@ -49,21 +50,6 @@ template <class T> std::string fmt(const Mat3T<T>& m) {
 
 template <class T> Quatd qd(const QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
 template <class T> Vec3d vd(const Vec3T<T>& v) { return {double(v.x), double(v.y), double(v.z)}; }
-
-double diff4(const Quat& a, const Quatd& b) {
-    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
-}
-/// Quaternion outputs of conversions: exact comparison, except that where the reference w is so
-/// small that the canonical sign (w >= 0) is decided by rounding, -q counts as the same answer.
-double diffCanonical(const Quat& a, const Quatd& b) {
-    double e = diff4(a, b);
-    if (std::fabs(b.w) <= kQuatTol) e = std::min(e, diff4(a, {-b.x, -b.y, -b.z, -b.w}));
-    return e;
-}
-double angleDiff(double a, double b) {
-    double d = std::fabs(a - b);
-    return std::min(d, std::fabs(d - 2 * kPi));  // -pi and pi are the same angle
-}
 
 /// Inputs: random unit quaternions plus the edge cases every operation must get right.
 std::vector<Quat> quatInputs(std::size_t n, std::mt19937_64& rng) {
@@ -153,7 +139,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         Tracker t = track(op, kQuatTol);
         for (std::size_t i = 0; i < gq.size(); ++i) {
             double mag = relative ? std::max(1.0, std::sqrt(cq[i].x * cq[i].x + cq[i].y * cq[i].y + cq[i].z * cq[i].z + cq[i].w * cq[i].w)) : 1.0;
-            double e = (canonicalSign ? diffCanonical(gq[i], cq[i]) : diff4(gq[i], cq[i])) / mag;
+            double e = compare::quat(gq[i], cq[i], canonicalSign) / mag;
             t.add(e, i, [&] { return "in " + (in.empty() ? std::string("-") : fmt(in[i])) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         }
         rows.push_back(t.done(gq.size()));
@@ -175,8 +161,8 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         gpu::multiply(ctx, q, b, gq);
         cpu::multiply<double>(qdv, bd, cq);
         quatRow("multiply", q, false, false);
-        gpu::multiply(ctx, std::span(q).first(1), b, gq);
-        cpu::multiply<double>(std::span(qdv).first(1), bd, cq);
+        gpu::multiply(ctx, std::span(q).last(1), b, gq);
+        cpu::multiply<double>(std::span(qdv).last(1), bd, cq);
         quatRow("multiply (broadcast a)", b, false, false);
     }
     {
@@ -188,15 +174,14 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
             pd[i] = vd(p[i]);
         }
         for (int bc = 0; bc < 2; ++bc) {
-            std::span<const Quat> qq = bc ? std::span<const Quat>(q).subspan(7, 1) : std::span<const Quat>(q);
+            std::span<const Quat> qq = bc ? std::span<const Quat>(q).last(1) : std::span<const Quat>(q);
             std::vector<Quatd> qqd(qq.size());
             for (std::size_t i = 0; i < qq.size(); ++i) qqd[i] = qd(qq[i]);
             gpu::rotate(ctx, qq, p, gp);
             cpu::rotate<double>(qqd, pd, cp);
             Tracker t = track(bc ? "rotate (one q)" : "rotate", kPointRelTol);
             for (std::size_t i = 0; i < n; ++i) {
-                double mag = std::max(1.0, std::sqrt(cp[i].x * cp[i].x + cp[i].y * cp[i].y + cp[i].z * cp[i].z));
-                double e = std::max({std::fabs(gp[i].x - cp[i].x), std::fabs(gp[i].y - cp[i].y), std::fabs(gp[i].z - cp[i].z)}) / mag;
+                double e = compare::point(gp[i], cp[i]);
                 t.add(e, i, [&] { return "p " + fmt(p[i]) + " gpu " + fmt(gp[i]) + " cpu " + fmt(cp[i]); });
             }
             rows.push_back(t.done(n));
@@ -211,8 +196,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::toMatrix<double>(qsd, cm);
         Tracker t = track("toMatrix", kMatrixTol);
         for (std::size_t i = 0; i < n; ++i) {
-            double e = 0;
-            for (int k = 0; k < 9; ++k) e = std::max(e, std::fabs(gm[i].m[k] - cm[i].m[k]));
+            double e = compare::matrix(gm[i], cm[i]);
             t.add(e, i, [&] { return "q " + fmt(qs[i]) + " gpu " + fmt(gm[i]) + " cpu " + fmt(cm[i]); });
         }
         rows.push_back(t.done(n));
@@ -226,7 +210,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::fromMatrix<double>(md, cq);
         Tracker f = track("fromMatrix", kQuatTol);
         for (std::size_t i = 0; i < n; ++i)
-            f.add(diffCanonical(gq[i], cq[i]), i, [&] { return "m " + fmt(m[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            f.add(compare::quat(gq[i], cq[i], true), i, [&] { return "m " + fmt(m[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         rows.push_back(f.done(n));
     }
 
@@ -238,12 +222,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::toRotvec<double>(qsd, cv);
         Tracker t = track("toRotvec", kAngleTol);
         for (std::size_t i = 0; i < n; ++i) {
-            auto d3 = [&](double sgn) {
-                return std::max({std::fabs(gv[i].x - sgn * cv[i].x), std::fabs(gv[i].y - sgn * cv[i].y), std::fabs(gv[i].z - sgn * cv[i].z)});
-            };
-            double e = d3(1);
-            double angle = std::sqrt(cv[i].x * cv[i].x + cv[i].y * cv[i].y + cv[i].z * cv[i].z);
-            if (kPi - angle < 1e-5) e = std::min(e, d3(-1));  // at pi, v and -v are the same rotation
+            double e = compare::rotvec(gv[i], cv[i]);
             t.add(e, i, [&] { return "q " + fmt(qs[i]) + " gpu " + fmt(gv[i]) + " cpu " + fmt(cv[i]); });
         }
         rows.push_back(t.done(n));
@@ -259,7 +238,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::fromRotvec<double>(vdv, cq);
         Tracker f = track("fromRotvec", kQuatTol);
         for (std::size_t i = 0; i < n; ++i)
-            f.add(diffCanonical(gq[i], cq[i]), i, [&] { return "v " + fmt(v[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            f.add(compare::quat(gq[i], cq[i], true), i, [&] { return "v " + fmt(v[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         rows.push_back(f.done(n));
 
         std::vector<AxisAngle> ga(n);
@@ -268,12 +247,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::toAxisAngle<double>(qsd, ca);
         Tracker a = track("toAxisAngle", kAngleTol);
         for (std::size_t i = 0; i < n; ++i) {
-            auto d4 = [&](double sgn) {
-                return std::max({std::fabs(ga[i].x - sgn * ca[i].x), std::fabs(ga[i].y - sgn * ca[i].y),
-                                 std::fabs(ga[i].z - sgn * ca[i].z), std::fabs(ga[i].angle - ca[i].angle)});
-            };
-            double e = d4(1);
-            if (kPi - ca[i].angle < 1e-5) e = std::min(e, d4(-1));
+            double e = compare::axisAngle(ga[i], ca[i]);
             a.add(e, i, [&] { return "q " + fmt(qs[i]) + " gpu " + fmt(ga[i]) + " cpu " + fmt(ca[i]); });
         }
         rows.push_back(a.done(n));
@@ -288,7 +262,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::fromAxisAngle<double>(aad, cq);
         Tracker fa = track("fromAxisAngle", kQuatTol);
         for (std::size_t i = 0; i < n; ++i)
-            fa.add(diffCanonical(gq[i], cq[i]), i, [&] { return "a " + fmt(aa[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            fa.add(compare::quat(gq[i], cq[i], true), i, [&] { return "a " + fmt(aa[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         rows.push_back(fa.done(n));
     }
 
@@ -306,18 +280,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
             gpu::toEuler(ctx, q, seq, ge, gg);
             cpu::toEuler<double>(qdv, seq, ce, cg);
             for (std::size_t i = 0; i < n; ++i) {
-                double e;
-                if (gg[i] || cg[i]) {
-                    // At gimbal lock only the rotation is defined: compare what the angles describe.
-                    Vec3d a = vd(ge[i]);
-                    Quatd r1, r2;
-                    cpu::fromEuler<double>(std::span(&a, 1), seq, std::span(&r1, 1));
-                    cpu::fromEuler<double>(std::span(&ce[i], 1), seq, std::span(&r2, 1));
-                    double dot = std::fabs(r1.x * r2.x + r1.y * r2.y + r1.z * r2.z + r1.w * r2.w);
-                    e = 2 * std::acos(std::min(1.0, dot));
-                } else {
-                    e = std::max({angleDiff(ge[i].x, ce[i].x), angleDiff(ge[i].y, ce[i].y), angleDiff(ge[i].z, ce[i].z)});
-                }
+                double e = compare::euler(ge[i], gg[i], ce[i], cg[i], seq);
                 te.add(e, i, [&] {
                     return seq.name() + " q " + fmt(q[i]) + " gpu " + fmt(ge[i]) + (gg[i] ? " (gimbal)" : "") + " cpu " +
                            fmt(ce[i]) + (cg[i] ? " (gimbal)" : "");
@@ -333,7 +296,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
             gpu::fromEuler(ctx, e, seq, gq);
             cpu::fromEuler<double>(ed, seq, cq);
             for (std::size_t i = 0; i < n; ++i)
-                tf.add(diffCanonical(gq[i], cq[i]), i,
+                tf.add(compare::quat(gq[i], cq[i], true), i,
                        [&] { return seq.name() + " angles " + fmt(e[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         }
         rows.push_back(te.done(n * nseq));

@@ -1,0 +1,346 @@
+// quatvk convert / compose / rotate.
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <span>
+
+#include "commands.hpp"
+#include "quatvk/compare.hpp"
+#include "quatvk/cpu.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/tolerances.hpp"
+
+namespace quatvk::cli {
+namespace {
+
+enum class Kind { quat, matrix, rotvec, axisAngle, euler };
+
+Kind parseKind(const std::string& s, const char* opt) {
+    if (s == "quat") return Kind::quat;
+    if (s == "matrix") return Kind::matrix;
+    if (s == "rotvec") return Kind::rotvec;
+    if (s == "axis-angle") return Kind::axisAngle;
+    if (s == "euler") return Kind::euler;
+    throw UsageError(std::string("--") + opt + ": unknown kind '" + s + "' (expected quat, matrix, rotvec, axis-angle or euler)");
+}
+
+std::size_t columns(Kind k) {
+    switch (k) {
+        case Kind::quat: return 4;
+        case Kind::matrix: return 9;
+        case Kind::rotvec: return 3;
+        case Kind::axisAngle: return 4;
+        case Kind::euler: return 3;
+    }
+    return 0;
+}
+
+const char* describe(Kind k) {
+    switch (k) {
+        case Kind::quat: return "quaternions (x,y,z,w)";
+        case Kind::matrix: return "rotation matrices (9 numbers, row-major)";
+        case Kind::rotvec: return "rotation vectors (x,y,z)";
+        case Kind::axisAngle: return "axis-angle rows (ax,ay,az,angle)";
+        case Kind::euler: return "Euler angles (3 per row)";
+    }
+    return "";
+}
+
+struct Inputs {
+    std::vector<Quat> q;
+    std::vector<Mat3> m;
+    std::vector<Vec3> v;  // rotvec or euler (radians)
+    std::vector<AxisAngle> a;
+};
+
+/// Reads the input of `kind` (angles converted to radians), checking what rotations require.
+Inputs readInputs(const Table& t, Kind kind, bool degrees) {
+    Inputs in;
+    const float toRad = degrees ? float(std::numbers::pi / 180.0) : 1.0f;
+    switch (kind) {
+        case Kind::quat: in.q = toQuats(t); break;
+        case Kind::matrix: in.m = toMatrices(t); break;
+        case Kind::rotvec:
+        case Kind::euler:
+            in.v = toVec3(t);
+            for (auto& v : in.v) v = {v.x * toRad, v.y * toRad, v.z * toRad};
+            break;
+        case Kind::axisAngle:
+            in.a.resize(t.rows);
+            for (std::size_t r = 0; r < t.rows; ++r) {
+                in.a[r] = {float(t.at(r, 0)), float(t.at(r, 1)), float(t.at(r, 2)), float(t.at(r, 3)) * toRad};
+                if (in.a[r].x == 0 && in.a[r].y == 0 && in.a[r].z == 0 && in.a[r].angle != 0)
+                    throw InputError(t.where(r, 0) + ": axis is zero but the angle is not; the rotation is undefined");
+            }
+            break;
+    }
+    return in;
+}
+
+template <class T> std::vector<QuatT<T>> cast(const std::vector<Quat>& q) {
+    std::vector<QuatT<T>> o(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) o[i] = {T(q[i].x), T(q[i].y), T(q[i].z), T(q[i].w)};
+    return o;
+}
+template <class T> std::vector<Vec3T<T>> cast(const std::vector<Vec3>& v) {
+    std::vector<Vec3T<T>> o(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) o[i] = {T(v[i].x), T(v[i].y), T(v[i].z)};
+    return o;
+}
+
+/// Everything that comes out of a conversion (one of the vectors is used).
+template <class T> struct Outputs {
+    std::vector<QuatT<T>> q;
+    std::vector<Mat3T<T>> m;
+    std::vector<Vec3T<T>> v;
+    std::vector<AxisAngleT<T>> a;
+    std::vector<std::uint8_t> gimbal;
+};
+
+/// The conversion on the CPU reference in precision T (float: --device cpu; double: --check).
+template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, const EulerSeq& seq) {
+    std::vector<QuatT<T>> q;
+    switch (from) {
+        case Kind::quat: {
+            auto qq = cast<T>(in.q);
+            q.resize(qq.size());
+            cpu::normalize<T>(qq, q);
+            for (auto& e : q) e = cpu::canonical(e);
+            break;
+        }
+        case Kind::matrix: {
+            std::vector<Mat3T<T>> m(in.m.size());
+            for (std::size_t i = 0; i < m.size(); ++i)
+                for (int k = 0; k < 9; ++k) m[i].m[k] = T(in.m[i].m[k]);
+            q.resize(m.size());
+            cpu::fromMatrix<T>(m, q);
+            break;
+        }
+        case Kind::rotvec: {
+            auto v = cast<T>(in.v);
+            q.resize(v.size());
+            cpu::fromRotvec<T>(v, q);
+            break;
+        }
+        case Kind::axisAngle: {
+            std::vector<AxisAngleT<T>> a(in.a.size());
+            for (std::size_t i = 0; i < a.size(); ++i) a[i] = {T(in.a[i].x), T(in.a[i].y), T(in.a[i].z), T(in.a[i].angle)};
+            q.resize(a.size());
+            cpu::fromAxisAngle<T>(a, q);
+            break;
+        }
+        case Kind::euler: {
+            auto v = cast<T>(in.v);
+            q.resize(v.size());
+            cpu::fromEuler<T>(v, seq, q);
+            break;
+        }
+    }
+    Outputs<T> out;
+    const std::size_t n = q.size();
+    switch (to) {
+        case Kind::quat: out.q = q; break;
+        case Kind::matrix: out.m.resize(n); cpu::toMatrix<T>(q, out.m); break;
+        case Kind::rotvec: out.v.resize(n); cpu::toRotvec<T>(q, out.v); break;
+        case Kind::axisAngle: out.a.resize(n); cpu::toAxisAngle<T>(q, out.a); break;
+        case Kind::euler:
+            out.v.resize(n);
+            out.gimbal.resize(n);
+            cpu::toEuler<T>(q, seq, out.v, out.gimbal);
+            break;
+    }
+    return out;
+}
+
+Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, const EulerSeq& seq) {
+    std::vector<Quat> q;
+    switch (from) {
+        case Kind::quat:
+            q.resize(in.q.size());
+            gpu::normalize(ctx, in.q, q);
+            for (auto& e : q) e = cpu::canonical(e);
+            break;
+        case Kind::matrix: q.resize(in.m.size()); gpu::fromMatrix(ctx, in.m, q); break;
+        case Kind::rotvec: q.resize(in.v.size()); gpu::fromRotvec(ctx, in.v, q); break;
+        case Kind::axisAngle: q.resize(in.a.size()); gpu::fromAxisAngle(ctx, in.a, q); break;
+        case Kind::euler: q.resize(in.v.size()); gpu::fromEuler(ctx, in.v, seq, q); break;
+    }
+    Outputs<float> out;
+    const std::size_t n = q.size();
+    switch (to) {
+        case Kind::quat: out.q = q; break;
+        case Kind::matrix: out.m.resize(n); gpu::toMatrix(ctx, q, out.m); break;
+        case Kind::rotvec: out.v.resize(n); gpu::toRotvec(ctx, q, out.v); break;
+        case Kind::axisAngle: out.a.resize(n); gpu::toAxisAngle(ctx, q, out.a); break;
+        case Kind::euler:
+            out.v.resize(n);
+            out.gimbal.resize(n);
+            gpu::toEuler(ctx, q, seq, out.v, out.gimbal);
+            break;
+    }
+    return out;
+}
+
+void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind to, const EulerSeq& seq,
+                     const std::string& source) {
+    switch (to) {
+        case Kind::quat: {
+            Checker c("quaternion components", kQuatTol);
+            for (std::size_t i = 0; i < got.q.size(); ++i) c.add(compare::quat(got.q[i], ref.q[i], true), i, source);
+            c.finish();
+            break;
+        }
+        case Kind::matrix: {
+            Checker c("matrix entries", kMatrixTol);
+            for (std::size_t i = 0; i < got.m.size(); ++i) c.add(compare::matrix(got.m[i], ref.m[i]), i, source);
+            c.finish();
+            break;
+        }
+        case Kind::rotvec: {
+            Checker c("rotation vectors (rad)", kAngleTol);
+            for (std::size_t i = 0; i < got.v.size(); ++i) c.add(compare::rotvec(got.v[i], ref.v[i]), i, source);
+            c.finish();
+            break;
+        }
+        case Kind::axisAngle: {
+            Checker c("axis-angle", kAngleTol);
+            for (std::size_t i = 0; i < got.a.size(); ++i) c.add(compare::axisAngle(got.a[i], ref.a[i]), i, source);
+            c.finish();
+            break;
+        }
+        case Kind::euler: {
+            Checker c("Euler angles (rad)", kAngleTol);
+            for (std::size_t i = 0; i < got.v.size(); ++i)
+                c.add(compare::euler(got.v[i], got.gimbal[i], ref.v[i], ref.gimbal[i], seq), i, source);
+            c.finish();
+            break;
+        }
+    }
+}
+
+std::vector<float> flatten(const Outputs<float>& o, Kind to, bool degrees) {
+    std::vector<float> f;
+    const float k = degrees ? float(180.0 / std::numbers::pi) : 1.0f;
+    switch (to) {
+        case Kind::quat: for (auto& q : o.q) f.insert(f.end(), {q.x, q.y, q.z, q.w}); break;
+        case Kind::matrix: for (auto& m : o.m) f.insert(f.end(), m.m, m.m + 9); break;
+        case Kind::rotvec:
+        case Kind::euler: for (auto& v : o.v) f.insert(f.end(), {v.x * k, v.y * k, v.z * k}); break;
+        case Kind::axisAngle: for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * k}); break;
+    }
+    return f;
+}
+
+}  // namespace
+
+int cmdConvert(const std::vector<std::string>& argv) {
+    auto specs = withCommon({
+        {"from", 0, true, "input kind: quat, matrix, rotvec, axis-angle, euler", "KIND"},
+        {"to", 0, true, "output kind: quat, matrix, rotvec, axis-angle, euler", "KIND"},
+        {"seq", 0, true, "Euler sequence as scipy names it: xyz (extrinsic) or XYZ (intrinsic), any of\nthe 12 axis orders (e.g. zxz, ZYX); required with euler", "SEQ"},
+        {"degrees", 0, false, "angles (Euler, axis-angle, rotation vectors) in degrees, in and out", ""},
+        {"input", 'i', true, "input file (.csv or .npy; '-' or none = stdin)", "IN"},
+        {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
+    });
+    if (handleHelp(argv, "quatvk convert --from KIND --to KIND [--seq SEQ] [--degrees] [-i IN] [-o OUT]", specs,
+                   "Rows in, rows out, in order. Quaternions are x,y,z,w and come out with w >= 0;\n"
+                   "matrices are 9 numbers, row-major (p' = R p). Euler angles follow scipy: first and\n"
+                   "third in [-pi, pi], second in [-pi/2, pi/2] (Tait-Bryan) or [0, pi] (proper); at gimbal\n"
+                   "lock the third angle is 0 and a warning counts the rows."))
+        return kOk;
+    Args args(argv, specs);
+    Kind from = parseKind(args.required("from"), "from"), to = parseKind(args.required("to"), "to");
+    EulerSeq seq;
+    if (from == Kind::euler || to == Kind::euler) seq = EulerSeq::parse(args.required("seq"));
+    else if (args.flag("seq")) throw UsageError("--seq is only used with --from euler or --to euler");
+    bool degrees = args.flag("degrees");
+    Backend be(args);
+
+    Table t = readTable(args.value("input", "-"), {{columns(from)}, false, false, describe(from)});
+    Inputs in = readInputs(t, from, degrees);
+    Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
+    if (be.check()) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source);
+    std::size_t locked = 0, first = 0;
+    for (std::size_t i = 0; i < out.gimbal.size(); ++i)
+        if (out.gimbal[i] && !locked++) first = i;
+    if (locked)
+        std::fprintf(stderr, "quatvk convert: warning: %zu row(s) at gimbal lock (third angle set to 0), first at %s\n",
+                     locked, t.where(first).c_str());
+    writeTable(args.value("output", "-"), t.rows, columns(to), flatten(out, to, degrees));
+    return kOk;
+}
+
+int cmdCompose(const std::vector<std::string>& argv) {
+    auto specs = withCommon({
+        {"a", 'a', true, "quaternions a (x,y,z,w), one row or one per row of b", "A"},
+        {"b", 'b', true, "quaternions b (x,y,z,w), one row or one per row of a", "B"},
+        {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
+    });
+    if (handleHelp(argv, "quatvk compose -a A -b B [-o OUT]", specs,
+                   "Hamilton products a*b: the rotation that applies b first, then a. A file of one\n"
+                   "row is used for every row of the other. Products are not renormalised."))
+        return kOk;
+    Args args(argv, specs);
+    std::string pa = args.required("a"), pb = args.required("b");
+    if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("-a and -b cannot both be stdin");
+    Backend be(args);
+    Table ta = readTable(pa, {{4}, false, false, "quaternions (x,y,z,w)"});
+    Table tb = readTable(pb, {{4}, false, false, "quaternions (x,y,z,w)"});
+    if (ta.rows != tb.rows && ta.rows != 1 && tb.rows != 1)
+        throw InputError(ta.source + " has " + std::to_string(ta.rows) + " rows and " + tb.source + " has " +
+                         std::to_string(tb.rows) + "; they must match, or one must have a single row");
+    auto a = toQuats(ta), b = toQuats(tb);
+    std::size_t n = std::max(a.size(), b.size());
+    std::vector<Quat> out(n);
+    if (be.cpu()) cpu::multiply<float>(a, b, out);
+    else gpu::multiply(be.ctx(), a, b, out);
+    if (be.check()) {
+        std::vector<Quatd> ref(n);
+        cpu::multiply<double>(cast<double>(a), cast<double>(b), ref);
+        Checker c("quaternion components", kQuatTol);
+        for (std::size_t i = 0; i < n; ++i) c.add(compare::quat(out[i], ref[i], false), i, ta.rows == n ? ta.source : tb.source);
+        c.finish();
+    }
+    std::vector<float> f;
+    for (auto& q : out) f.insert(f.end(), {q.x, q.y, q.z, q.w});
+    writeTable(args.value("output", "-"), n, 4, f);
+    return kOk;
+}
+
+int cmdRotate(const std::vector<std::string>& argv) {
+    auto specs = withCommon({
+        {"quat", 'q', true, "quaternions (x,y,z,w): one row for all points, or one per point", "Q"},
+        {"points", 'p', true, "points (x,y,z)", "P"},
+        {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
+    });
+    if (handleHelp(argv, "quatvk rotate --quat Q --points P [-o OUT]", specs,
+                   "Rotated points p' = q p q* (q normalised first), one row x,y,z per point."))
+        return kOk;
+    Args args(argv, specs);
+    std::string pq = args.required("quat"), pp = args.required("points");
+    if ((pq == "-" || pq.empty()) && (pp == "-" || pp.empty())) throw UsageError("--quat and --points cannot both be stdin");
+    Backend be(args);
+    Table tq = readTable(pq, {{4}, false, false, "quaternions (x,y,z,w)"});
+    Table tp = readTable(pp, {{3}, false, true, "points (x,y,z)"});
+    if (tq.rows != 1 && tq.rows != tp.rows)
+        throw InputError(tq.source + " has " + std::to_string(tq.rows) + " rows and " + tp.source + " has " +
+                         std::to_string(tp.rows) + "; give one quaternion, or one per point");
+    auto q = toQuats(tq);
+    auto p = toVec3(tp);
+    std::vector<Vec3> out(p.size());
+    if (be.cpu()) cpu::rotate<float>(q, p, out);
+    else gpu::rotate(be.ctx(), q, p, out);
+    if (be.check()) {
+        std::vector<Vec3d> ref(p.size());
+        cpu::rotate<double>(cast<double>(q), cast<double>(p), ref);
+        Checker c("points (relative)", kPointRelTol);
+        for (std::size_t i = 0; i < p.size(); ++i) c.add(compare::point(out[i], ref[i]), i, tp.source);
+        c.finish();
+    }
+    std::vector<float> f;
+    for (auto& v : out) f.insert(f.end(), {v.x, v.y, v.z});
+    writeTable(args.value("output", "-"), p.size(), 3, f);
+    return kOk;
+}
+
+}  // namespace quatvk::cli

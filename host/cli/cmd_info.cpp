@@ -1,0 +1,183 @@
+// quatvk demo / devices / validate.
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <span>
+
+#include "commands.hpp"
+#include "quatvk/compare.hpp"
+#include "quatvk/cpu.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/tolerances.hpp"
+#include "quatvk/validate.hpp"
+
+namespace quatvk::cli {
+namespace {
+
+std::string jsonEscape(const std::string& s) {
+    std::string o;
+    for (char c : s) {
+        if (c == '"' || c == '\\') o += '\\', o += c;
+        else if (c == '\n') o += "\\n";
+        else if (static_cast<unsigned char>(c) < 0x20) {
+            char b[8];
+            std::snprintf(b, sizeof b, "\\u%04x", c);
+            o += b;
+        } else o += c;
+    }
+    return o;
+}
+
+}  // namespace
+
+int cmdDevices(const std::vector<std::string>& argv) {
+    std::vector<OptionSpec> specs = {{"json", 0, false, "print JSON", ""}, {"help", 'h', false, "show this help", ""}};
+    if (handleHelp(argv, "quatvk devices [--json]", specs,
+                   "Every Vulkan device, its type and the limits that matter, why any is unusable,\n"
+                   "and the one quatvk chooses (QUATVK_DEVICE = index or name substring overrides)."))
+        return kOk;
+    Args args(argv, specs);
+    auto devs = Context::enumerate();
+    std::string chosen;
+    std::string chooseError;
+    try {
+        Context ctx;
+        chosen = ctx.device().name;
+    } catch (const NoDeviceError& e) {
+        chooseError = e.what();
+    }
+    if (args.flag("json")) {
+        std::printf("{\"devices\": [");
+        for (std::size_t i = 0; i < devs.size(); ++i) {
+            const auto& d = devs[i];
+            std::printf("%s\n  {\"index\": %u, \"name\": \"%s\", \"type\": \"%s\", \"api\": \"%s\", \"suitable\": %s, "
+                        "\"rejected\": \"%s\", \"maxStorageBufferRange\": %llu, \"maxComputeWorkGroupCount\": %u, "
+                        "\"maxComputeWorkGroupInvocations\": %u, \"subgroupSize\": %u, \"deviceLocalBytes\": %llu, "
+                        "\"unifiedMemory\": %s, \"chosen\": %s}",
+                        i ? "," : "", d.index, jsonEscape(d.name).c_str(), d.type.c_str(), d.driver.c_str(),
+                        d.suitable ? "true" : "false", jsonEscape(d.rejected).c_str(),
+                        (unsigned long long)d.maxStorageBufferRange, d.maxComputeWorkGroupCount,
+                        d.maxComputeWorkGroupInvocations, d.subgroupSize, (unsigned long long)d.deviceLocalBytes,
+                        d.hostVisibleDeviceMemory ? "true" : "false", d.name == chosen ? "true" : "false");
+        }
+        std::printf("\n], \"chosen\": \"%s\", \"error\": \"%s\"}\n", jsonEscape(chosen).c_str(), jsonEscape(chooseError).c_str());
+    } else {
+        if (devs.empty()) std::printf("no Vulkan devices\n");
+        for (const auto& d : devs) {
+            std::printf("[%u] %s%s\n    type %s, %s, max binding %llu MiB, max groups %u, max invocations %u, subgroup %u, "
+                        "device memory %llu MiB%s\n",
+                        d.index, d.name.c_str(), d.name == chosen ? "   <- chosen" : "", d.type.c_str(), d.driver.c_str(),
+                        (unsigned long long)(d.maxStorageBufferRange >> 20), d.maxComputeWorkGroupCount,
+                        d.maxComputeWorkGroupInvocations, d.subgroupSize, (unsigned long long)(d.deviceLocalBytes >> 20),
+                        d.hostVisibleDeviceMemory ? " (unified: no staging copies)" : " (staging copies)");
+            if (!d.suitable) std::printf("    rejected: %s\n", d.rejected.c_str());
+        }
+        if (!chooseError.empty()) std::printf("%s\n", chooseError.c_str());
+    }
+    return chosen.empty() ? kDeviceError : kOk;
+}
+
+int cmdValidate(const std::vector<std::string>& argv) {
+    std::vector<OptionSpec> specs = {
+        {"n", 'n', true, "random items per operation (edge cases are added), default 4096", "N"},
+        {"seed", 0, true, "random seed, default 1", "S"},
+        {"json", 0, false, "print JSON", ""},
+        {"device", 0, true, "Vulkan device: index or name substring", "NAME|INDEX"},
+        {"help", 'h', false, "show this help", ""},
+    };
+    if (handleHelp(argv, "quatvk validate [--n N] [--seed S] [--json] [--device D]", specs,
+                   "Runs every GPU operation against the double CPU reference on random and edge-case\n"
+                   "inputs (0 and 180 degrees, q and -q, tiny angles, gimbal lock in all 24 Euler\n"
+                   "sequences) and prints op, N, max error, tolerance, verdict. Exit 1 if any fails."))
+        return kOk;
+    Args args(argv, specs);
+    long long n = args.integer("n", 4096), seed = args.integer("seed", 1);
+    if (n < 1) throw UsageError("--n must be at least 1");
+    ContextOptions o;
+    o.device = args.value("device", "");
+    Context ctx(o);
+    auto rows = validate(ctx, {std::size_t(n), std::uint64_t(seed)});
+    bool ok = true;
+    for (const auto& r : rows) ok = ok && r.pass;
+    if (args.flag("json")) {
+        std::printf("{\"device\": \"%s\", \"pass\": %s, \"ops\": [", jsonEscape(ctx.device().name).c_str(), ok ? "true" : "false");
+        for (std::size_t i = 0; i < rows.size(); ++i)
+            std::printf("%s\n  {\"op\": \"%s\", \"n\": %zu, \"maxError\": %.3e, \"tolerance\": %.3e, \"pass\": %s, \"worst\": \"%s\"}",
+                        i ? "," : "", jsonEscape(rows[i].op).c_str(), rows[i].n, rows[i].maxError, rows[i].tolerance,
+                        rows[i].pass ? "true" : "false", jsonEscape(rows[i].worst).c_str());
+        std::printf("\n]}\n");
+    } else {
+        std::printf("device: %s\n\n%-26s %9s %11s %11s  %s\n", ctx.device().name.c_str(), "op", "N", "max error", "tolerance", "verdict");
+        for (const auto& r : rows)
+            std::printf("%-26s %9zu %11.3e %11.3e  %s\n", r.op.c_str(), r.n, r.maxError, r.tolerance, r.pass ? "ok" : "FAIL");
+        for (const auto& r : rows)
+            if (!r.pass) std::printf("\nFAIL %s: worst at %s\n", r.op.c_str(), r.worst.c_str());
+        std::printf("\n%s\n", ok ? "all operations within tolerance" : "some operations are OUT OF TOLERANCE");
+    }
+    return ok ? kOk : kCheckFailed;
+}
+
+int cmdDemo(const std::vector<std::string>& argv) {
+    std::vector<OptionSpec> specs = {{"device", 0, true, "Vulkan device: index or name substring", "NAME|INDEX"},
+                                     {"help", 'h', false, "show this help", ""}};
+    if (handleHelp(argv, "quatvk demo [--device D]", specs,
+                   "Converts a built-in set of rotations on the GPU (quaternion -> matrix, rotation\n"
+                   "vector, Euler xyz), checks every number against the CPU reference, prints a table."))
+        return kOk;
+    Args args(argv, specs);
+    ContextOptions o;
+    o.device = args.value("device", "");
+    Context ctx(o);
+    constexpr double d2r = std::numbers::pi / 180.0;
+    struct Named { const char* name; double ax, ay, az, deg; };
+    const Named set[] = {{"identity", 1, 0, 0, 0},       {"90 deg about x", 1, 0, 0, 90}, {"90 deg about y", 0, 1, 0, 90},
+                         {"90 deg about z", 0, 0, 1, 90}, {"180 deg about x", 1, 0, 0, 180}, {"120 deg about (1,1,1)", 1, 1, 1, 120},
+                         {"45 deg about y", 0, 1, 0, 45}, {"0.01 deg about z", 0, 0, 1, 0.01}, {"-30 deg about (0,1,1)", 0, 1, 1, -30}};
+    const std::size_t n = std::size(set);
+    std::vector<AxisAngle> aa(n);
+    for (std::size_t i = 0; i < n; ++i) aa[i] = {float(set[i].ax), float(set[i].ay), float(set[i].az), float(set[i].deg * d2r)};
+    std::vector<Quat> q(n);
+    std::vector<Mat3> m(n);
+    std::vector<Vec3> rv(n), eu(n);
+    std::vector<std::uint8_t> lock(n);
+    EulerSeq seq = EulerSeq::parse("xyz");
+    gpu::fromAxisAngle(ctx, aa, q);
+    gpu::toMatrix(ctx, q, m);
+    gpu::toRotvec(ctx, q, rv);
+    gpu::toEuler(ctx, q, seq, eu, lock);
+
+    std::vector<AxisAngled> aad(n);
+    for (std::size_t i = 0; i < n; ++i) aad[i] = {aa[i].x, aa[i].y, aa[i].z, aa[i].angle};
+    std::vector<Quatd> cq(n);
+    std::vector<Mat3d> cm(n);
+    std::vector<Vec3d> crv(n), ceu(n);
+    std::vector<std::uint8_t> clock(n);
+    cpu::fromAxisAngle<double>(aad, cq);
+    cpu::toMatrix<double>(cq, cm);
+    cpu::toRotvec<double>(cq, crv);
+    cpu::toEuler<double>(cq, seq, ceu, clock);
+
+    std::printf("quatvk demo on %s (%s)\n\n", ctx.device().name.c_str(), ctx.device().type.c_str());
+    std::printf("%-22s %-40s %-30s %-28s %s\n", "rotation", "quaternion x,y,z,w (GPU)", "rotation vector (rad)", "euler xyz (deg)", "max err vs CPU");
+    bool ok = true;
+    for (std::size_t i = 0; i < n; ++i) {
+        double e = std::max({compare::quat(q[i], cq[i], true) / kQuatTol, compare::matrix(m[i], cm[i]) / kMatrixTol,
+                             compare::rotvec(rv[i], crv[i]) / kAngleTol,
+                             compare::euler(eu[i], lock[i], ceu[i], clock[i], seq) / kAngleTol});
+        double abs = std::max({compare::quat(q[i], cq[i], true), compare::matrix(m[i], cm[i]), compare::rotvec(rv[i], crv[i]),
+                               compare::euler(eu[i], lock[i], ceu[i], clock[i], seq)});
+        ok = ok && e <= 1.0;
+        char qs[64], rs[64], es[64];
+        std::snprintf(qs, sizeof qs, "%9.6f %9.6f %9.6f %9.6f", q[i].x, q[i].y, q[i].z, q[i].w);
+        std::snprintf(rs, sizeof rs, "%8.5f %8.5f %8.5f", rv[i].x, rv[i].y, rv[i].z);
+        std::snprintf(es, sizeof es, "%8.3f %8.3f %8.3f", eu[i].x / d2r, eu[i].y / d2r, eu[i].z / d2r);
+        std::printf("%-22s %-40s %-30s %-28s %.1e %s\n", set[i].name, qs, rs, es, abs, e <= 1.0 ? "ok" : "FAIL");
+    }
+    std::printf("\nmatrix of '%s' (row-major, GPU):\n", set[5].name);
+    for (int r = 0; r < 3; ++r) std::printf("  %9.6f %9.6f %9.6f\n", m[5](r, 0), m[5](r, 1), m[5](r, 2));
+    std::printf("\n%s (tolerances: quaternion/matrix %.0e, angles %.0e rad)\n",
+                ok ? "all GPU results agree with the CPU reference" : "GPU results are OUT OF TOLERANCE", kQuatTol, kAngleTol);
+    return ok ? kOk : kCheckFailed;
+}
+
+}  // namespace quatvk::cli

@@ -1,0 +1,187 @@
+#include "commands.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+
+namespace quatvk::cli {
+
+std::vector<OptionSpec> withCommon(std::vector<OptionSpec> specs) {
+    specs.push_back({"device", 0, true, "Vulkan device: index, name substring, or 'cpu' for the double CPU reference\n(default: $QUATVK_DEVICE, else the best device)", "NAME|INDEX|cpu"});
+    specs.push_back({"check", 0, false, "also run the CPU reference and exit 1 (writing nothing) if any element is\nout of tolerance", ""});
+    specs.push_back({"help", 'h', false, "show this help", ""});
+    return specs;
+}
+
+Backend::Backend(const Args& args) {
+    device_ = args.value("device", "");
+    cpu_ = device_ == "cpu";
+    check_ = args.flag("check");
+}
+
+Context& Backend::ctx() {
+    if (!ctx_) {
+        ContextOptions o;
+        o.device = device_;
+        ctx_ = std::make_unique<Context>(o);
+    }
+    return *ctx_;
+}
+
+void Checker::add(double err, std::size_t row, const std::string& source) {
+    if (std::isnan(err) || err > tol_) ++bad_;
+    if (std::isnan(worst_)) return;  // a NaN is already the worst
+    if (std::isnan(err) || err > worst_ || where_.empty()) {
+        worst_ = err;
+        where_ = source + " row " + std::to_string(row + 1);
+    }
+}
+
+void Checker::finish() const {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "check: %s max error %.3g (tolerance %.3g)", what_.c_str(), worst_, tol_);
+    if (bad_) throw CheckFailure(std::string(buf) + ": " + std::to_string(bad_) + " element(s) out of tolerance, worst at " + where_ + "; no output written");
+    std::fprintf(stderr, "%s: ok\n", buf);
+}
+
+namespace {
+
+void requireCols(const Table& t, std::size_t need) {
+    if (t.cols < need)
+        throw InputError(t.source + ": expected at least " + std::to_string(need) + " columns, got " + std::to_string(t.cols));
+}
+
+}  // namespace
+
+std::vector<Quat> toQuats(const Table& t, std::size_t c0) {
+    requireCols(t, c0 + 4);
+    std::vector<Quat> q(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        q[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
+        double n2 = double(q[r].x) * q[r].x + double(q[r].y) * q[r].y + double(q[r].z) * q[r].z + double(q[r].w) * q[r].w;
+        if (!(n2 > 1e-30) || !std::isfinite(n2))
+            throw InputError(t.where(r) + ": quaternion (x,y,z,w) has zero or non-finite norm; it is not a rotation");
+    }
+    return q;
+}
+
+std::vector<Vec3> toVec3(const Table& t, std::size_t c0) {
+    requireCols(t, c0 + 3);
+    std::vector<Vec3> v(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) v[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2))};
+    return v;
+}
+
+std::vector<Mat3> toMatrices(const Table& t) {
+    requireCols(t, 9);
+    std::vector<Mat3> m(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        double a[9];
+        for (int k = 0; k < 9; ++k) {
+            a[k] = t.at(r, std::size_t(k));
+            m[r].m[k] = float(a[k]);
+        }
+        // R^T R = I and det R = +1 within a tolerance that admits noisy data.
+        double worst = 0;
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) {
+                double d = 0;
+                for (int k = 0; k < 3; ++k) d += a[3 * k + i] * a[3 * k + j];
+                worst = std::max(worst, std::fabs(d - (i == j ? 1.0 : 0.0)));
+            }
+        double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
+        if (det <= 0)
+            throw InputError(t.where(r) + ": matrix has determinant " + std::to_string(det) + "; a rotation has +1 (a reflection is not a rotation)");
+        if (worst > 0.05)
+            throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + std::to_string(worst) + " > 0.05); rows are 9 numbers, row-major");
+    }
+    return m;
+}
+
+std::vector<float> column(const Table& t, std::size_t col) {
+    requireCols(t, col + 1);
+    std::vector<float> v(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) v[r] = float(t.at(r, col));
+    return v;
+}
+
+bool handleHelp(const std::vector<std::string>& argv, const std::string& usage, const std::vector<OptionSpec>& specs,
+                const std::string& description) {
+    for (const auto& a : argv)
+        if (a == "--help" || a == "-h") {
+            std::cout << helpText(usage, specs) << (description.empty() ? "" : "\n" + description + "\n");
+            return true;
+        }
+    return false;
+}
+
+namespace {
+
+struct Command {
+    const char* name;
+    int (*fn)(const std::vector<std::string>&);
+    const char* summary;
+};
+
+const Command kCommands[] = {
+    {"demo", cmdDemo, "convert a built-in set of rotations on the GPU, check against the CPU, print a table"},
+    {"devices", cmdDevices, "list Vulkan devices, their limits, and the one quatvk would choose"},
+    {"validate", cmdValidate, "run every GPU operation against the CPU reference; exit 1 if out of tolerance"},
+    {"convert", cmdConvert, "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles"},
+    {"compose", cmdCompose, "quaternion products a*b (b applied first)"},
+    {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
+};
+
+void usage(std::FILE* f) {
+    std::fprintf(f, "usage: quatvk <command> [options]   (quatvk <command> --help for its options)\n\ncommands:\n");
+    for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
+    std::fprintf(f,
+                 "\nexit codes: 0 ok, 1 check or validation failure, 2 usage error or bad input, 3 Vulkan/device error\n"
+                 "files: .csv (comma or white space separated, # comments, optional header) or .npy (float32/64,\n"
+                 "2-D); '-' or no option = stdin/stdout as CSV. Quaternions are x,y,z,w; matrices 9 numbers row-major.\n");
+}
+
+}  // namespace
+
+int run(int argc, char** argv) {
+    if (argc < 2) {
+        usage(stderr);
+        return kBadInput;
+    }
+    std::string name = argv[1];
+    if (name == "--help" || name == "-h" || name == "help") {
+        usage(stdout);
+        return kOk;
+    }
+    std::vector<std::string> rest(argv + 2, argv + argc);
+    for (const auto& c : kCommands) {
+        if (name != c.name) continue;
+        try {
+            return c.fn(rest);
+        } catch (const CheckFailure& e) {
+            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
+            return kCheckFailed;
+        } catch (const UsageError& e) {
+            std::fprintf(stderr, "quatvk %s: %s (see quatvk %s --help)\n", c.name, e.what(), c.name);
+            return kBadInput;
+        } catch (const InvalidArgument& e) {
+            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
+            return kBadInput;
+        } catch (const InputError& e) {
+            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
+            return kBadInput;
+        } catch (const VulkanError& e) {
+            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
+            return kDeviceError;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
+            return kBadInput;
+        }
+    }
+    std::fprintf(stderr, "quatvk: unknown command '%s'\n\n", name.c_str());
+    usage(stderr);
+    return kBadInput;
+}
+
+}  // namespace quatvk::cli

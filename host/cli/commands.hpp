@@ -1,0 +1,78 @@
+// The quatvk command: shared plumbing of the subcommands (device choice, --check, exit codes,
+// typed views of input tables). Each subcommand lives in its own cmd_*.cpp.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "args.hpp"
+#include "quatvk/context.hpp"
+#include "quatvk/errors.hpp"
+#include "quatvk/types.hpp"
+#include "table.hpp"
+
+namespace quatvk::cli {
+
+/// Exit codes of the tool.
+enum Exit : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kDeviceError = 3 };
+
+/// A --check (or validate) comparison out of tolerance: exit code 1.
+class CheckFailure : public quatvk::Error {
+public:
+    using quatvk::Error::Error;
+};
+
+/// Options every data subcommand takes: --device, --check, --help.
+std::vector<OptionSpec> withCommon(std::vector<OptionSpec> specs);
+
+/// The compute backend chosen by --device: the GPU context, or the CPU reference for "cpu".
+class Backend {
+public:
+    explicit Backend(const Args& args);
+    bool cpu() const { return cpu_; }
+    bool check() const { return check_; }
+    Context& ctx();  ///< opens the device on first use
+private:
+    bool cpu_ = false, check_ = false;
+    std::string device_;
+    std::unique_ptr<Context> ctx_;
+};
+
+/// Collects the worst --check error of one output and throws CheckFailure when out of tolerance.
+class Checker {
+public:
+    Checker(std::string what, double tolerance) : what_(std::move(what)), tol_(tolerance) {}
+    void add(double err, std::size_t row, const std::string& source);
+    /// Prints "check: WHAT max error E (tolerance T): ok" to stderr, or throws CheckFailure.
+    void finish() const;
+private:
+    std::string what_;
+    double tol_;
+    double worst_ = 0;
+    std::string where_;
+    std::size_t bad_ = 0;
+};
+
+/// Typed views of input tables; each checks what the numbers must satisfy and names the cell.
+std::vector<Quat> toQuats(const Table& t, std::size_t firstCol = 0);
+std::vector<Vec3> toVec3(const Table& t, std::size_t firstCol = 0);
+std::vector<Mat3> toMatrices(const Table& t);
+std::vector<float> column(const Table& t, std::size_t col);
+
+/// Prints help and returns true when --help was given.
+bool handleHelp(const std::vector<std::string>& argv, const std::string& usage, const std::vector<OptionSpec>& specs,
+                const std::string& description);
+
+int cmdDemo(const std::vector<std::string>& argv);
+int cmdDevices(const std::vector<std::string>& argv);
+int cmdValidate(const std::vector<std::string>& argv);
+int cmdConvert(const std::vector<std::string>& argv);
+int cmdCompose(const std::vector<std::string>& argv);
+int cmdRotate(const std::vector<std::string>& argv);
+
+/// Runs the tool: maps exceptions to messages and exit codes.
+int run(int argc, char** argv);
+
+}  // namespace quatvk::cli

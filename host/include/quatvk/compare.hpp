@@ -1,0 +1,22 @@
+// Error measures between a float32 result and the double reference, as the validation contract
+// defines them (tolerances.hpp). Shared by `quatvk validate`, `--check` and the tests.
+#pragma once
+
+#include "quatvk/types.hpp"
+
+namespace quatvk::compare {
+
+/// Max component difference. With canonicalSign, where the reference w is within kQuatTol of 0
+/// (the w >= 0 sign is then decided by rounding), -q counts as the same answer.
+double quat(const Quat& got, const Quatd& ref, bool canonicalSign);
+double matrix(const Mat3& got, const Mat3d& ref);
+/// Rotation vectors: at angle pi, v and -v are the same rotation.
+double rotvec(const Vec3& got, const Vec3d& ref);
+double axisAngle(const AxisAngle& got, const AxisAngled& ref);
+/// Euler angles: max angle difference (mod 2 pi); where either side reports gimbal lock, the
+/// angle of the rotation between what the two angle triples describe.
+double euler(const Vec3& got, bool gotGimbal, const Vec3d& ref, bool refGimbal, const EulerSeq& seq);
+/// Points: max component difference relative to max(1, |ref|).
+double point(const Vec3& got, const Vec3d& ref);
+
+}  // namespace quatvk::compare

@@ -36,7 +36,7 @@ void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::spa
     const Quatd a0 = load(a[0]), b0 = load(b[0]);  // read before any write (out may alias a or b)
     for (std::size_t i = 0; i < n; ++i) {
         Quatd qa = bcA ? a0 : load(a[i]);
-        Quatd qb = load(b[bcB ? 0 : i]);
+        Quatd qb = bcB ? b0 : load(b[i]);
         out[i] = store<T>(mul(qa, qb));
     }
 }

@@ -311,9 +311,16 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     qi.queueFamilyIndex = m.queueFamily;
     qi.queueCount = 1;
     qi.pQueuePriorities = &priority;
+    VkPhysicalDeviceFeatures have{}, enable{};
+    vkGetPhysicalDeviceFeatures(m.physical, &have);
+    enable.shaderInt64 = have.shaderInt64;
+    enable.shaderFloat64 = have.shaderFloat64;
+    m.shaderInt64 = have.shaderInt64;
+    m.shaderFloat64 = have.shaderFloat64;
     VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
+    di.pEnabledFeatures = &enable;
     QVK_CHECK(vkCreateDevice(m.physical, &di, nullptr, &m.device));
     volkLoadDeviceTable(&m.vkd, m.device);
     m.vkd.vkGetDeviceQueue(m.device, m.queueFamily, 0, &m.queue);

@@ -167,6 +167,7 @@ Batch::~Batch() {
     auto& d = ctx_.vkd;
     if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
     for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
+    for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
     if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
     if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
     if (cmd_) {
@@ -252,8 +253,20 @@ VkDescriptorSet Batch::allocateSet(Kernel& k) {
     return set;
 }
 
+VkBufferView Batch::texelView(const Buffer& b, VkDeviceSize offset, VkDeviceSize bytes) {
+    VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+    vi.buffer = b.buffer;
+    vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    vi.offset = offset;
+    vi.range = bytes;
+    VkBufferView view;
+    QVK_CHECK(ctx_.vkd.vkCreateBufferView(ctx_.device, &vi, nullptr, &view));
+    views_.push_back(view);
+    return view;
+}
+
 void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
-                     std::uint32_t groupsX, std::span<const Buffer* const> texels) {
+                     std::uint32_t groupsX, std::span<const VkBufferView> texels) {
     beginDispatches();
     auto& d = ctx_.vkd;
     VkDescriptorSet set = allocateSet(k);
@@ -267,7 +280,7 @@ void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push,
         w.descriptorCount = 1;
         w.descriptorType = k.bindings[b];
         if (k.bindings[b] == VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER) {
-            w.pTexelBufferView = &texels[ti++]->view;
+            w.pTexelBufferView = &texels[ti++];
         } else {
             const Range& r = ranges[ri];
             infos[ri] = {r.buffer->buffer, r.offset, std::max<VkDeviceSize>(r.bytes, 4)};

@@ -88,6 +88,8 @@ struct Context::Impl {
     VkPhysicalDeviceMemoryProperties memProps{};
     std::uint32_t timestampValidBits = 0;
     bool direct = true;
+    bool shaderInt64 = false;   ///< enabled where supported (64-bit stores in the fast kernels)
+    bool shaderFloat64 = false; ///< enabled where supported
     vk::PlanLimits limits{};
 
     std::mutex mutex;  ///< serialises submissions and the kernel cache
@@ -132,8 +134,15 @@ public:
     /// Device buffer that never leaves the device (scratch).
     Buffer& scratch(VkDeviceSize bytes);
 
+    /// An RGBA32F storage-texel-buffer view of bytes [offset, offset + bytes) of a buffer created
+    /// with texelView = true (offset aligned to minTexelBufferOffsetAlignment, bytes a multiple of
+    /// 16 or VK_WHOLE_SIZE). Owned by the batch.
+    VkBufferView texelView(const Buffer& b, VkDeviceSize offset, VkDeviceSize bytes);
+
+    /// Binds `ranges` to the kernel's storage-buffer bindings and `texels` to its texel-buffer
+    /// bindings, each in binding order, pushes constants, dispatches groupsX workgroups.
     void dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
-                  std::uint32_t groupsX, std::span<const Buffer* const> texels = {});
+                  std::uint32_t groupsX, std::span<const VkBufferView> texels = {});
     /// compute write -> compute read, for dependent dispatches.
     void barrier();
     /// Submits, waits, copies results to their host destinations. Adds device time to ctx.
@@ -146,6 +155,7 @@ private:
     VkFence fence_ = VK_NULL_HANDLE;
     VkQueryPool queries_ = VK_NULL_HANDLE;
     std::vector<VkDescriptorPool> pools_;
+    std::vector<VkBufferView> views_;
     std::uint32_t setsLeft_ = 0;
     std::vector<std::unique_ptr<Buffer>> buffers_;
     struct Readback { Buffer* device; Buffer* staging; void* dst; VkDeviceSize bytes; };

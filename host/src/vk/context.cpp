@@ -170,6 +170,11 @@ bool layerAvailable(const char* name) {
     return false;
 }
 
+bool envTrue(const char* name) {
+    const char* v = std::getenv(name);
+    return v && *v && std::strcmp(v, "0") != 0;
+}
+
 VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* messengerInfo) {
     VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
     app.pApplicationName = "quatvk";
@@ -178,7 +183,7 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
     VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
     ci.pApplicationInfo = &app;
     const char* layer = "VK_LAYER_KHRONOS_validation";
-    const char* ext = VK_EXT_DEBUG_UTILS_EXTENSION_NAME;
+    const char* exts[] = {VK_EXT_DEBUG_UTILS_EXTENSION_NAME, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME};
     if (validation) {
         if (!layerAvailable(layer))
             throw VulkanError("quatvk: validation requested but VK_LAYER_KHRONOS_validation is not installed "
@@ -186,8 +191,19 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
         ci.enabledLayerCount = 1;
         ci.ppEnabledLayerNames = &layer;
         ci.enabledExtensionCount = 1;
-        ci.ppEnabledExtensionNames = &ext;
+        ci.ppEnabledExtensionNames = exts;
         ci.pNext = messengerInfo;  // also catches messages of vkCreateInstance / vkDestroyInstance
+    }
+    // Synchronization validation on request (QUATVK_SYNC_VALIDATION=1); the layer's own
+    // VK_LAYER_ENABLES variable works as well where the layer reads it.
+    static const VkValidationFeatureEnableEXT syncval = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+    VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+    if (validation && envTrue("QUATVK_SYNC_VALIDATION")) {
+        features.enabledValidationFeatureCount = 1;
+        features.pEnabledValidationFeatures = &syncval;
+        features.pNext = ci.pNext;
+        ci.pNext = &features;
+        ci.enabledExtensionCount = 2;
     }
     VkInstance instance = VK_NULL_HANDLE;
     VkResult r = vkCreateInstance(&ci, nullptr, &instance);
@@ -199,10 +215,6 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
     return instance;
 }
 
-bool envTrue(const char* name) {
-    const char* v = std::getenv(name);
-    return v && *v && std::strcmp(v, "0") != 0;
-}
 
 }  // namespace
 

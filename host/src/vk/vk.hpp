@@ -143,6 +143,7 @@ public:
     /// bindings, each in binding order, pushes constants, dispatches groupsX workgroups.
     void dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
                   std::uint32_t groupsX, std::span<const VkBufferView> texels = {});
+    VkCommandBuffer commandBuffer() const { return cmd_; }  ///< for tests that record raw commands
     /// compute write -> compute read, for dependent dispatches.
     void barrier();
     /// Submits, waits, copies results to their host destinations. Adds device time to ctx.

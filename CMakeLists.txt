@@ -45,7 +45,7 @@ target_compile_definitions(quatvk PRIVATE VK_NO_PROTOTYPES)
 target_include_directories(quatvk
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_BINARY_DIR}/generated ${VOLK_INCLUDE_DIR})
-target_link_libraries(quatvk PRIVATE Vulkan::Headers PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
+target_link_libraries(quatvk PRIVATE $<BUILD_INTERFACE:Vulkan::Headers> PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_options(quatvk PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${QUATVK_WARNINGS}>)
 set_target_properties(quatvk PROPERTIES EXPORT_NAME quatvk)
 

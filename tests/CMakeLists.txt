@@ -21,3 +21,9 @@ catch_discover_tests(quatvk_tests
 catch_discover_tests(quatvk_tests TEST_SPEC "[gpu]" TEST_PREFIX "syncval:"
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
   "${QUATVK_TEST_ENV};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;QUATVK_SYNC_VALIDATION=1")
+
+# The installed package: cmake --install, then a downstream project with find_package(quatvk).
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer_work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(install_consumer PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1" TIMEOUT 300)

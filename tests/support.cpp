@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <string>
 
 #include "quatvk/errors.hpp"
 
@@ -31,6 +32,9 @@ std::unique_ptr<quatvk::Context>& shared() {
 }  // namespace
 
 quatvk::Context makeContext(quatvk::ContextOptions options) {
+    // CI sets QUATVK_REQUIRE_DEVICE=1: there a missing device fails the test instead of skipping it.
+    const char* require = std::getenv("QUATVK_REQUIRE_DEVICE");
+    if (require && *require && std::string(require) != "0") return quatvk::Context(withValidation(std::move(options)));
     try {
         return quatvk::Context(withValidation(std::move(options)));
     } catch (const quatvk::NoDeviceError& e) {

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# quatvk quick start: installs what is missing (Debian 12 packages), builds, then
+#   scripts/quick.sh demo            runs `quatvk demo` on the built-in rotations
+#   scripts/quick.sh test            runs the whole test suite (CTest, lavapipe, validation layer)
+#   scripts/quick.sh sanitize        builds the tests with ASan + UBSan and runs them
+#   scripts/quick.sh <cmd> [args]    runs `quatvk <cmd> [args]`
+# Environment: BUILD_DIR (default build, or build-asan for sanitize), JOBS (default nproc).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(build-essential cmake ninja-build pkg-config
+          libvulkan-dev libvulkan-volk-dev mesa-vulkan-drivers vulkan-validationlayers
+          glslang-tools libglm-dev catch2 libeigen3-dev)
+
+install_missing() {
+    local missing=()
+    for p in "${PACKAGES[@]}"; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+    done
+    if ((${#missing[@]} == 0)); then
+        echo "quatvk: all build dependencies are installed"
+        return
+    fi
+    echo "quatvk: installing missing Debian packages: ${missing[*]}"
+    local sudo=()
+    if [[ $(id -u) != 0 ]]; then
+        command -v sudo >/dev/null || { echo "quatvk: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+        sudo=(sudo)
+    fi
+    "${sudo[@]}" apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+build() {  # build DIR [cmake args...]
+    local dir=$1; shift
+    cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+    cmake --build "$dir" -j "${JOBS:-$(nproc)}"
+}
+
+run_tests() {  # run_tests DIR
+    # One lavapipe thread per test process: ctest runs as many processes as there are cores.
+    # In CI a missing Vulkan device is a failure, never a skip.
+    if [[ "${CI:-}" == true ]]; then export QUATVK_REQUIRE_DEVICE=1; fi
+    export LP_NUM_THREADS=1
+    (cd "$1" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600)
+}
+
+cmd=${1:-demo}
+[[ $# -gt 0 ]] && shift
+install_missing
+case "$cmd" in
+    test)
+        build "${BUILD_DIR:-build}"
+        run_tests "${BUILD_DIR:-build}"
+        ;;
+    sanitize)
+        build "${BUILD_DIR:-build-asan}" -DQUATVK_SANITIZE=ON -DQUATVK_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+        # lavapipe and the validation layer are not built with ASan: leak checks would report
+        # their allocations, so only errors in quatvk's own code stop the run.
+        ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 run_tests "${BUILD_DIR:-build-asan}"
+        ;;
+    *)
+        build "${BUILD_DIR:-build}" -DQUATVK_BUILD_TESTS=OFF -DQUATVK_BUILD_BENCH=OFF
+        exec "${BUILD_DIR:-build}/quatvk" "$cmd" "$@"
+        ;;
+esac

@@ -14,13 +14,13 @@ target_compile_definitions(quatvk_tests PRIVATE VK_NO_PROTOTYPES
 add_dependencies(quatvk_tests quatvk_cli)
 
 # Exit code 77 = no Vulkan device: CTest reports the test as skipped, never as passed.
-set(QUATVK_TEST_ENV "LP_NUM_THREADS=1")
-catch_discover_tests(quatvk_tests
-  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${QUATVK_TEST_ENV}")
-# The GPU tests once more with synchronization validation on.
+# (scripts/quick.sh sets LP_NUM_THREADS=1 so that ctest -j does not oversubscribe the cores.)
+# catch_discover_tests splits list values, so each run gets exactly one environment variable.
+catch_discover_tests(quatvk_tests PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "QUATVK_VALIDATION=1")
+# The GPU tests once more with synchronization validation on (Context enables it through
+# VkValidationFeaturesEXT when QUATVK_SYNC_VALIDATION=1; layer 1.3.239 also reads VK_LAYER_ENABLES).
 catch_discover_tests(quatvk_tests TEST_SPEC "[gpu]" TEST_PREFIX "syncval:"
-  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
-  "${QUATVK_TEST_ENV};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;QUATVK_SYNC_VALIDATION=1")
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "QUATVK_SYNC_VALIDATION=1")
 
 # The installed package: cmake --install, then a downstream project with find_package(quatvk).
 add_test(NAME install_consumer

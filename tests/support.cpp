@@ -5,7 +5,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <string>
 
 #include "quatvk/errors.hpp"
@@ -59,6 +64,46 @@ int finish(int rc) {
         return rc ? rc : 1;
     }
     return rc;
+}
+
+std::string tempDir(const std::string& tag) {
+    static int counter = 0;
+    auto dir = std::filesystem::temp_directory_path() /
+               ("quatvk_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir.string();
+}
+
+std::string writeFile(const std::string& dir, const std::string& name, const std::string& text) {
+    std::string path = dir + "/" + name;
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+}
+
+std::string readFile(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+CliResult runCli(const std::string& args, const std::string& stdinText, const std::string& dir) {
+    std::string work = dir.empty() ? tempDir("cli") : dir;
+    std::string in = writeFile(work, ".stdin", stdinText);
+    std::string cmd = "cd '" + work + "' && '" QUATVK_CLI_PATH "' " + args + " <'" + in + "' >'" + work + "/.stdout' 2>'" +
+                      work + "/.stderr'";
+    int status = std::system(cmd.c_str());
+    CliResult r;
+    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = readFile(work + "/.stdout");
+    r.err = readFile(work + "/.stderr");
+    // The tool runs with QUATVK_VALIDATION=1 under ctest: its validation messages fail the run too.
+    if (r.err.find("quatvk: validation ") != std::string::npos) {
+        gMessages++;
+        std::fprintf(stderr, "VALIDATION message from quatvk %s:\n%s\n", args.c_str(), r.err.c_str());
+    }
+    return r;
 }
 
 std::vector<quatvk::Quatd> randomQuatsd(std::size_t n, unsigned seed) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <random>
+#include <string>
 #include <vector>
 
 #include "quatvk/context.hpp"
@@ -25,6 +26,19 @@ std::vector<quatvk::Quatd> randomQuatsd(std::size_t n, unsigned seed);
 
 /// Angle in radians of the rotation a^-1 b (0 if a and b are the same rotation, sign-invariant).
 double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b);
+
+/// Result of running the quatvk tool.
+struct CliResult {
+    int rc = -1;
+    std::string out, err;
+};
+/// Runs `quatvk ARGS` (a shell-quoted argument string) in `dir`, stdin from `stdinText`.
+CliResult runCli(const std::string& args, const std::string& stdinText = "", const std::string& dir = "");
+/// A fresh empty directory under the system temp dir, for CLI tests.
+std::string tempDir(const std::string& tag);
+/// Writes `text` to dir/name and returns the path.
+std::string writeFile(const std::string& dir, const std::string& name, const std::string& text);
+std::string readFile(const std::string& path);
 
 template <class T> quatvk::Quatd toD(const quatvk::QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
 

@@ -1,0 +1,176 @@
+// The quatvk tool: convert, compose, rotate, validate, devices, demo — outputs, exit codes, messages.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "support.hpp"
+
+using quatvk_test::runCli;
+using quatvk_test::tempDir;
+using quatvk_test::writeFile;
+
+namespace {
+
+std::vector<double> numbers(const std::string& csv) {
+    std::vector<double> v;
+    std::string s = csv;
+    for (char& c : s)
+        if (c == ',') c = ' ';
+    std::istringstream is(s);
+    double x;
+    while (is >> x) v.push_back(x);
+    return v;
+}
+
+}  // namespace
+
+TEST_CASE("cli: convert rotvec -> quat -> matrix -> euler with --check", "[cli][gpu]") {
+    auto r = runCli("convert --from rotvec --to quat --check", "0 0 1.5707963267948966\n3.14159265 0 0\n");
+    REQUIRE(r.rc == 0);
+    auto q = numbers(r.out);
+    REQUIRE(q.size() == 8);
+    CHECK(q[2] == Approx(std::sqrt(0.5)).margin(1e-6));
+    CHECK(q[3] == Approx(std::sqrt(0.5)).margin(1e-6));
+    CHECK(std::fabs(q[4]) == Approx(1).margin(1e-6));
+    CHECK(q[7] >= 0);
+    CHECK_THAT(r.err, Catch::Contains("check: quaternion components max error"));
+
+    // Matrix output is 9 numbers per row, row-major: Rz(90) = [0 -1 0; 1 0 0; 0 0 1].
+    auto m = runCli("convert --from quat --to matrix", "0,0,0.70710678,0.70710678\n");
+    REQUIRE(m.rc == 0);
+    auto v = numbers(m.out);
+    REQUIRE(v.size() == 9);
+    CHECK(v[1] == Approx(-1).margin(1e-6));
+    CHECK(v[3] == Approx(1).margin(1e-6));
+    CHECK(v[8] == Approx(1).margin(1e-6));
+
+    // Euler in degrees, intrinsic ZYX (yaw, pitch, roll).
+    auto e = runCli("convert --from euler --to euler --seq ZYX --degrees --check", "30 20 10\n");
+    REQUIRE(e.rc == 0);
+    auto ang = numbers(e.out);
+    REQUIRE(ang.size() == 3);
+    CHECK(ang[0] == Approx(30).margin(1e-4));
+    CHECK(ang[1] == Approx(20).margin(1e-4));
+    CHECK(ang[2] == Approx(10).margin(1e-4));
+}
+
+TEST_CASE("cli: --device cpu gives the reference result; gimbal lock warns", "[cli][gpu]") {
+    auto r = runCli("convert --from euler --to euler --seq xyz --device cpu", "0.3 1.5707963267948966 0.2\n");
+    REQUIRE(r.rc == 0);
+    auto a = numbers(r.out);
+    REQUIRE(a.size() == 3);
+    CHECK(a[2] == 0.0);
+    CHECK_THAT(r.err, Catch::Contains("gimbal lock") && Catch::Contains("<stdin>:1"));
+}
+
+TEST_CASE("cli: files in and out, .npy output, header line, comments", "[cli][gpu]") {
+    std::string dir = tempDir("convert");
+    writeFile(dir, "q.csv", "# two rotations\nx,y,z,w\n0 0 0 1\n1 0 0 0\n");
+    auto r = runCli("convert --from quat --to axis-angle -i q.csv -o out.csv", "", dir);
+    REQUIRE(r.rc == 0);
+    auto v = numbers(quatvk_test::readFile(dir + "/out.csv"));
+    REQUIRE(v.size() == 8);
+    CHECK(v[0] == 1.0);  // identity: axis (1,0,0), angle 0
+    CHECK(v[3] == 0.0);
+    CHECK(v[7] == Approx(3.14159265).margin(1e-6));
+    auto n = runCli("convert --from quat --to rotvec -i q.csv -o out.npy", "", dir);
+    REQUIRE(n.rc == 0);
+    std::string npy = quatvk_test::readFile(dir + "/out.npy");
+    CHECK(npy.substr(1, 5) == "NUMPY");
+    CHECK_THAT(npy, Catch::Contains("(2, 3)"));
+}
+
+TEST_CASE("cli: bad input names file, line and column; exit 2; no output file", "[cli][gpu]") {
+    std::string dir = tempDir("bad");
+    writeFile(dir, "cols.csv", "0 0 0 1\n0 0 1\n");
+    writeFile(dir, "text.csv", "0 0 0 1\n0 abc 0 1\n");
+    writeFile(dir, "nan.csv", "0 0 0 1\nnan 0 0 1\n");
+    writeFile(dir, "zero.csv", "0 0 0 1\n0 0 0 0\n");
+    writeFile(dir, "empty.csv", "# nothing\n");
+    writeFile(dir, "refl.csv", "1 0 0 0 1 0 0 0 -1\n");
+    struct Case { std::string args, message; };
+    const Case cases[] = {
+        {"convert --from quat --to matrix -i cols.csv -o out.csv", "cols.csv:2"},
+        {"convert --from quat --to matrix -i text.csv -o out.csv", "text.csv:2:2"},
+        {"convert --from quat --to matrix -i nan.csv -o out.csv", "nan.csv:2:1"},
+        {"convert --from quat --to matrix -i zero.csv -o out.csv", "zero.csv:2"},
+        {"convert --from quat --to matrix -i empty.csv -o out.csv", "no rows"},
+        {"convert --from matrix --to quat -i refl.csv -o out.csv", "determinant"},
+        {"convert --from quat --to matrix -i missing.csv -o out.csv", "missing.csv"},
+    };
+    for (const auto& c : cases) {
+        auto r = runCli(c.args, "", dir);
+        INFO(c.args << "\nstderr: " << r.err);
+        CHECK(r.rc == 2);
+        CHECK_THAT(r.err, Catch::Contains(c.message));
+        CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
+    }
+}
+
+TEST_CASE("cli: usage errors exit 2 and say what is wrong", "[cli]") {
+    struct Case { std::string args, message; };
+    const Case cases[] = {
+        {"convert --from quat", "missing required option --to"},
+        {"convert --from quaternion --to matrix", "unknown kind 'quaternion'"},
+        {"convert --from euler --to quat", "--seq"},
+        {"convert --from euler --seq xyx2 --to quat", "xyx2"},
+        {"convert --from quat --to matrix --bogus", "--bogus"},
+        {"frobnicate", "unknown command"},
+        {"compose -a - -b -", "both be stdin"},
+    };
+    for (const auto& c : cases) {
+        auto r = runCli(c.args);
+        INFO(c.args << "\nstderr: " << r.err);
+        CHECK(r.rc == 2);
+        CHECK_THAT(r.err, Catch::Contains(c.message));
+    }
+    auto h = runCli("convert --help");
+    CHECK(h.rc == 0);
+    CHECK_THAT(h.out, Catch::Contains("--from") && Catch::Contains("--seq"));
+}
+
+TEST_CASE("cli: compose and rotate with broadcasting; row-count mismatch", "[cli][gpu]") {
+    std::string dir = tempDir("compose");
+    writeFile(dir, "a.csv", "0 0 0.70710678 0.70710678\n");                       // Rz(90)
+    writeFile(dir, "b.csv", "0.70710678 0 0 0.70710678\n0 0 0 1\n");             // Rx(90), identity
+    writeFile(dir, "p.csv", "0 1 0\n1 0 0\n");
+    auto c = runCli("compose -a a.csv -b b.csv -o ab.csv --check", "", dir);
+    REQUIRE(c.rc == 0);
+    auto r = runCli("rotate --quat ab.csv --points p.csv --check", "", dir);
+    REQUIRE(r.rc == 0);
+    auto v = numbers(r.out);
+    REQUIRE(v.size() == 6);
+    // Rz(90) Rx(90) (0,1,0) = Rz(90) (0,0,1) = (0,0,1); Rz(90) I (1,0,0) = (0,1,0).
+    CHECK(v[2] == Approx(1).margin(1e-6));
+    CHECK(v[4] == Approx(1).margin(1e-6));
+    writeFile(dir, "three.csv", "0 0 0 1\n0 0 0 1\n0 0 0 1\n");
+    auto bad = runCli("rotate --quat three.csv --points p.csv -o out.csv", "", dir);
+    CHECK(bad.rc == 2);
+    CHECK_THAT(bad.err, Catch::Contains("three.csv has 3 rows"));
+    CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
+}
+
+TEST_CASE("cli: validate, devices and demo", "[cli][gpu]") {
+    auto v = runCli("validate --n 300");
+    CHECK(v.rc == 0);
+    CHECK_THAT(v.out, Catch::Contains("toEuler (24 sequences)") && Catch::Contains("all operations within tolerance"));
+    auto j = runCli("validate --n 50 --json");
+    CHECK(j.rc == 0);
+    CHECK_THAT(j.out, Catch::Contains("\"pass\": true"));
+    auto d = runCli("devices --json");
+    CHECK(d.rc == 0);
+    CHECK_THAT(d.out, Catch::Contains("\"chosen\": true"));
+    auto nodev = runCli("devices", "", "");
+    CHECK(nodev.rc == 0);
+    auto demo = runCli("demo");
+    CHECK(demo.rc == 0);
+    CHECK_THAT(demo.out, Catch::Contains("all GPU results agree"));
+}
+
+TEST_CASE("cli: no matching device is a device error (exit 3) that lists the devices", "[cli][gpu]") {
+    auto r = runCli("convert --from quat --to matrix --device no-such-gpu", "0 0 0 1\n");
+    CHECK(r.rc == 3);
+    CHECK_THAT(r.err, Catch::Contains("no-such-gpu") && Catch::Contains("llvmpipe"));
+}

@@ -42,6 +42,10 @@ run_tests() {  # run_tests DIR
     # In CI a missing Vulkan device is a failure, never a skip.
     if [[ "${CI:-}" == true ]]; then export QUATVK_REQUIRE_DEVICE=1; fi
     export LP_NUM_THREADS=1
+    # The tests run on lavapipe (Mesa's software Vulkan), also on machines that have a GPU.
+    local icd
+    icd=$(ls /usr/share/vulkan/icd.d/lvp_icd.*.json 2>/dev/null | head -n 1 || true)
+    if [[ -n $icd ]]; then export VK_ICD_FILENAMES=$icd VK_DRIVER_FILES=$icd; fi
     (cd "$1" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600)
 }
 

@@ -88,10 +88,23 @@ std::string readFile(const std::string& path) {
     return ss.str();
 }
 
+namespace {
+CliResult runIn(const std::string& env, const std::string& args, const std::string& stdinText, const std::string& dir);
+}
+
 CliResult runCli(const std::string& args, const std::string& stdinText, const std::string& dir) {
+    return runIn("", args, stdinText, dir);
+}
+
+CliResult runCliEnv(const std::string& env, const std::string& args, const std::string& stdinText) {
+    return runIn(env, args, stdinText, "");
+}
+
+namespace {
+CliResult runIn(const std::string& env, const std::string& args, const std::string& stdinText, const std::string& dir) {
     std::string work = dir.empty() ? tempDir("cli") : dir;
     std::string in = writeFile(work, ".stdin", stdinText);
-    std::string cmd = "cd '" + work + "' && '" QUATVK_CLI_PATH "' " + args + " <'" + in + "' >'" + work + "/.stdout' 2>'" +
+    std::string cmd = "cd '" + work + "' && " + env + " '" QUATVK_CLI_PATH "' " + args + " <'" + in + "' >'" + work + "/.stdout' 2>'" +
                       work + "/.stderr'";
     int status = std::system(cmd.c_str());
     CliResult r;
@@ -105,6 +118,7 @@ CliResult runCli(const std::string& args, const std::string& stdinText, const st
     }
     return r;
 }
+}  // namespace
 
 std::vector<quatvk::Quatd> randomQuatsd(std::size_t n, unsigned seed) {
     std::mt19937_64 rng(seed);

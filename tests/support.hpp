@@ -34,6 +34,8 @@ struct CliResult {
 };
 /// Runs `quatvk ARGS` (a shell-quoted argument string) in `dir`, stdin from `stdinText`.
 CliResult runCli(const std::string& args, const std::string& stdinText = "", const std::string& dir = "");
+/// runCli with extra environment assignments ("A=1 B=2") for the tool.
+CliResult runCliEnv(const std::string& env, const std::string& args, const std::string& stdinText = "");
 /// A fresh empty directory under the system temp dir, for CLI tests.
 std::string tempDir(const std::string& tag);
 /// Writes `text` to dir/name and returns the path.

@@ -1,0 +1,120 @@
+// Spherical linear interpolation (SLERP), normalised linear interpolation (NLERP) and keyframe
+// tracks sampled by SLERP: the GPU path (quatvk::gpu, float32, Context first) and the double
+// CPU reference (quatvk::cpu, float or double spans, double arithmetic) with the same signatures.
+//
+// Semantics (both paths):
+//  - Non-unit inputs are NORMALISED first: slerp(q0, q1, t) interpolates q0/|q0| and q1/|q1|, and
+//    the result is a unit quaternion. A zero (or non-finite) quaternion gives NaNs.
+//  - Shortest arc: if dot(q0, q1) < 0 the interpolation goes towards -q1, so the result at t = 1
+//    is -q1/|q1| (the same rotation as q1). At dot(q0, q1) = 0 exactly (the two rotations are 180
+//    degrees apart and the arc is not unique) q1 is used as given, never -q1; a dot of -0.0 counts
+//    as 0. Within float rounding of 180 degrees (|dot| below about 1e-7) the GPU, which computes
+//    the dot product in float32, may take the other arc; compare::slerp accepts either there.
+//  - t = 0 gives q0/|q0| and t = 1 the sign-adjusted q1/|q1|, within the accuracy bound below
+//    (in practice a few float ulp), not bit for bit: the inputs are normalised in float32.
+//  - t outside [0, 1] extrapolates along the same great arc (constant angular speed).
+//  - NLERP: normalize((1 - t) a + t b) of the normalised inputs with the same shortest-arc rule.
+//    Cheaper than SLERP but NOT constant speed (equal steps in t give unequal angles, except
+//    that t = 0.5 is the midpoint by symmetry); it equals SLERP at t = 0, 0.5 and 1.
+//  - Shapes: out.size() = N; q0, q1 and t each have N elements or one (broadcast): N pairs with N
+//    times, one pair with N times, one time for N pairs.
+//
+// Accuracy of the GPU path against the double reference, every component, unit inputs:
+//    t in [0, 1]:      <= kSlerpTol = 1e-6 (measured max about 3e-7 on lavapipe, near 0 and 180
+//                      degrees included); approximation error of the polynomial 5.0e-8.
+//    t outside [0, 1]: <= kSlerpTol * max(1, |t|, |1 - t|) (extrapolation amplifies rounding).
+//    NLERP: <= kSlerpTol.
+// The GPU fast path is Eberly's trig-free polynomial SLERP on the half angle (shaders/slerp.glsl);
+// extrapolation uses accurate own atan2 / sin (lavapipe's built-in acos and atan are not).
+//
+// Keyframe tracks (scipy's Slerp semantics, batched): T tracks in CSR layout. Track j has the
+// keys keyOffsets[j] .. keyOffsets[j + 1] - 1 (at least one) at strictly increasing finite times,
+// and the queries queryOffsets[j] .. queryOffsets[j + 1] - 1. A query at time t in
+// [times[k], times[k + 1]] is slerp(keys[k], keys[k + 1], (t - times[k]) / (times[k + 1] - times[k]))
+// (shortest arc between consecutive keys). A query exactly on an interior key returns that key
+// (normalised); on the last key, the last key with the sign the shortest-arc rule gives it from
+// the key before. A track with ONE key is constant: every query returns that key, whatever its
+// time. A query outside its track's key range, or with a NaN time, is an error (TrackRangeError
+// naming the first such query: track, index and time) unless clamp is set, in which case the time
+// is clamped to the range first (a NaN time is an error even then). On error the contents of
+// `out` are unspecified (the GPU writes NaNs for the bad queries).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "quatvk/context.hpp"
+#include "quatvk/errors.hpp"
+#include "quatvk/types.hpp"
+
+namespace quatvk {
+
+/// Accuracy bound of SLERP/NLERP on the GPU, per quaternion component, unit inputs, t in [0, 1].
+inline constexpr double kSlerpTol = 1e-6;
+/// Below this |dot| of the normalised inputs the shortest arc is decided by rounding; comparisons
+/// (compare::slerp) accept either arc there.
+inline constexpr double kSlerpArcEps = 1e-6;
+
+/// Keyframes of T tracks in CSR layout (see above). keyOffsets has T + 1 entries, starting at 0
+/// and ending at times.size() == keys.size().
+template <class T> struct KeyframeTracksT {
+    std::span<const std::uint32_t> keyOffsets;
+    std::span<const T> times;
+    std::span<const QuatT<T>> keys;
+    std::size_t tracks() const { return keyOffsets.empty() ? 0 : keyOffsets.size() - 1; }
+};
+using KeyframeTracks = KeyframeTracksT<float>;
+using KeyframeTracksd = KeyframeTracksT<double>;
+
+/// A query outside its track's key range (or with a NaN time) without clamping.
+class TrackRangeError : public InvalidArgument {
+public:
+    TrackRangeError(const std::string& what, std::size_t track, std::size_t query, double time)
+        : InvalidArgument(what), track(track), query(query), time(time) {}
+    std::size_t track;  ///< track index (0-based)
+    std::size_t query;  ///< index into queryTimes
+    double time;        ///< the query's time
+};
+
+}  // namespace quatvk
+
+namespace quatvk::cpu {
+
+template <class T>
+void slerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out);
+template <class T>
+void nlerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out);
+/// queryOffsets: T + 1 entries (0 .. queryTimes.size()); out.size() == queryTimes.size().
+/// Structural errors (offsets, empty tracks, key times not strictly increasing or not finite)
+/// throw InvalidArgument naming the track and key; range errors throw TrackRangeError.
+template <class T>
+void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const T> queryTimes, std::span<QuatT<T>> out, bool clamp = false);
+
+/// One SLERP / NLERP in double (the reference of the batched functions). flipAtZero: at
+/// dot = 0 interpolate towards -q1 (the other of the two arcs; for comparisons only).
+Quatd slerpOne(const Quatd& q0, const Quatd& q1, double t, bool flipAtZero = false);
+Quatd nlerpOne(const Quatd& q0, const Quatd& q1, double t, bool flipAtZero = false);
+
+}  // namespace quatvk::cpu
+
+namespace quatvk::gpu {
+
+void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
+void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
+void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const float> queryTimes, std::span<Quat> out, bool clamp = false);
+
+}  // namespace quatvk::gpu
+
+namespace quatvk::compare {
+
+/// Max component difference of a float SLERP (NLERP) result from the double reference of the
+/// same inputs. Where the shortest arc is ambiguous (|dot| of the normalised inputs below
+/// kSlerpArcEps), the nearer of the two arcs' results counts.
+double slerp(const Quat& got, const Quatd& q0, const Quatd& q1, double t);
+double nlerp(const Quat& got, const Quatd& q0, const Quatd& q1, double t);
+
+}  // namespace quatvk::compare

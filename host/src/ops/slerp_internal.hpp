@@ -1,0 +1,39 @@
+// Internal parts of SLERP shared by the GPU path (ops/slerp.cpp), the CPU reference
+// (cpu/slerp.cpp), the tests and the benchmark: the shader-variant switch and the track checks.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "quatvk/slerp.hpp"
+
+namespace quatvk::detail {
+
+/// Which GPU kernels run: fast = RGBA32F texel-buffer loads + u64vec2 stores (needs shaderInt64),
+/// plain = storage buffers only. automatic = fast where the device has shaderInt64.
+enum class SlerpPath { automatic, fast, plain };
+
+/// The path `automatic` resolves to on this context.
+SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path);
+
+void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+                std::span<const float> t, std::span<Quat> out);
+void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
+                      std::span<const std::uint32_t> queryOffsets, std::span<const float> queryTimes,
+                      std::span<Quat> out, bool clamp);
+
+/// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
+/// every track has a key; key times finite and strictly increasing; out size. Throws
+/// InvalidArgument naming the track and key.
+template <class T>
+void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                 std::size_t queries, std::size_t outSize);
+
+/// The TrackRangeError of query `query` (time `time`) of track `track`.
+template <class T>
+TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks, std::size_t track, std::size_t query,
+                                double time);
+
+}  // namespace quatvk::detail

@@ -1,0 +1,90 @@
+// slerp.glsl: SLERP and NLERP on the GPU (included by slerp*.comp). Layout x, y, z, w as in quat.glsl.
+//
+// Conventions (the same as the CPU reference, host/src/cpu/slerp.cpp):
+//  - Inputs are normalised first (q / |q|); a zero quaternion gives NaNs.
+//  - Shortest arc: if dot(q0, q1) < 0 interpolate towards -q1. dot = 0 (exactly 180 degrees apart
+//    as rotations; the arc is not unique): q1 is used as given. -0.0 counts as 0.
+//  - t outside [0, 1] extrapolates along the same great arc.
+//
+// Fast path (t in [0, 1]): a trig-free polynomial in the style of Eberly ("A Fast and Accurate
+// Algorithm for Computing SLERP", 2011), applied to the HALF angle. With theta the angle between
+// the unit 4-vectors a and b (cos theta = d = dot(a, b) in [0, 1] after the sign flip) and
+// phi = theta / 2 (c = cos phi = sqrt((1 + d) / 2) in [0.7071, 1]):
+//     slerp = s0 a + s1 b,  s0 = sin((1 - t) theta) / sin theta,  s1 = sin(t theta) / sin theta
+//     sin(tau phi) / sin(phi) = f(tau, c)  and  sin theta = 2 sin(phi) c, so
+//     s0 = f(2 - 2t, c) / (2c),  s1 = f(2t, c) / (2c),   tau in [0, 2].
+// f is expanded in u = c - 1 in [-0.293, 0] as Eberly's nested product
+//     f = tau (1 + u (A1 tau^2 - B1) (1 + u (A2 tau^2 - B2) (1 + u (A3 tau^2 - B3) (1 + u (A4 tau^2 - B4)))))
+// The Taylor series has A_i = 1 / (i (2i + 1)), B_i = i / (2i + 1). The constants below were refitted
+// (minimax, Lawson-weighted Gauss-Newton over a 241 x 241 grid of tau in [0, 2] and phi in
+// [0, pi/4], error weighted by 1 / (2c) so that it is the error of s0 and s1) under the constraints
+// B1 = 4 A1 - 1 and B2 = 4 A2, which make f(0, c) = 0 and f(2, c) = 2c exactly (so t = 0 and t = 1
+// need no special case). See tools/fit_slerp_poly.cpp. Approximation error of s0, s1 in exact
+// arithmetic: 5.0e-8 (checked on a 1001 x 1001 grid); float32 evaluation adds about 1e-7.
+// Degree 4 in u; the unrefitted Taylor form needs degree 7 for the same accuracy.
+#ifndef QUATVK_SLERP_GLSL
+#define QUATVK_SLERP_GLSL
+
+#include "quat.glsl"
+
+const float QVK_SLERP_A1 = 0.3333333116065505;
+const float QVK_SLERP_B1 = 4.0 * QVK_SLERP_A1 - 1.0;  // exact in float
+const float QVK_SLERP_A2 = 0.10005356886916232;
+const float QVK_SLERP_B2 = 4.0 * QVK_SLERP_A2;        // exact in float
+const float QVK_SLERP_A3 = 0.046436648115570869;
+const float QVK_SLERP_B3 = 0.41727175217704043;
+const float QVK_SLERP_A4 = 0.036738379323465645;
+const float QVK_SLERP_B4 = 0.60165206886507516;
+
+// (s0, s1) for unit a, b with d = dot(a, b) in [0, 1] and t in [0, 1].
+vec2 qvk_slerp_weights_poly(float d, float t) {
+    float r = inversesqrt(2.0 + 2.0 * d);  // 1 / (2 cos phi)
+    float u = (1.0 + d) * r - 1.0;         // cos phi - 1
+    vec2 tau = vec2(2.0 - 2.0 * t, 2.0 * t);
+    vec2 t2 = tau * tau;
+    vec2 acc = 1.0 + u * (QVK_SLERP_A4 * t2 - QVK_SLERP_B4);
+    acc = 1.0 + (u * (QVK_SLERP_A3 * t2 - QVK_SLERP_B3)) * acc;
+    acc = 1.0 + (u * (QVK_SLERP_A2 * t2 - QVK_SLERP_B2)) * acc;
+    vec2 tr = tau * r;
+    return tr + tr * ((u * (QVK_SLERP_A1 * t2 - QVK_SLERP_B1)) * acc);
+}
+
+// (s0, s1) for unit a, b with dot(a, b) >= 0 and any finite t: the angle from the chord lengths
+// (accurate near 0), our own sin, a series where theta * max(1, |t|, |1 - t|) < 1e-3.
+vec2 qvk_slerp_weights_general(vec4 a, vec4 b, float t) {
+    float theta = 2.0 * qvk_atan2(length(a - b), length(a + b));
+    float t0 = 1.0 - t;
+    float m = max(1.0, max(abs(t), abs(t0)));
+    if (theta * m < 1e-3) {
+        float th2 = theta * theta * (1.0 / 6.0);
+        return vec2(t0 + t0 * ((1.0 - t0 * t0) * th2), t + t * ((1.0 - t * t) * th2));
+    }
+    float inv = 1.0 / qvk_sincos(theta).x;
+    return vec2(qvk_sincos(t0 * theta).x, qvk_sincos(t * theta).x) * inv;
+}
+
+// SLERP of q0 / |q0| and q1 / |q1| (shortest arc, see the conventions above).
+vec4 qvk_slerp(vec4 q0, vec4 q1, float t) {
+    float ra = inversesqrt(dot(q0, q0)), rb = inversesqrt(dot(q1, q1));
+    float d = dot(q0, q1) * (ra * rb);
+    if (d < 0.0) {
+        rb = -rb;
+        d = -d;
+    }
+    d = min(d, 1.0);
+    vec2 s;
+    if (t >= 0.0 && t <= 1.0) s = qvk_slerp_weights_poly(d, t);
+    else s = qvk_slerp_weights_general(q0 * ra, q1 * rb, t);
+    return q0 * (s.x * ra) + q1 * (s.y * rb);
+}
+
+// NLERP: normalize((1 - t) a + t b) of the normalised inputs, shortest arc. Cheaper than SLERP
+// but not constant speed.
+vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
+    float ra = inversesqrt(dot(q0, q0)), rb = inversesqrt(dot(q1, q1));
+    if (dot(q0, q1) < 0.0) rb = -rb;
+    vec4 m = q0 * ((1.0 - t) * ra) + q1 * (t * rb);
+    return m * inversesqrt(dot(m, m));
+}
+
+#endif

@@ -178,7 +178,7 @@ TEST_CASE("cli: no matching device is a device error (exit 3) that lists the dev
 TEST_CASE("cli: without any Vulkan driver the error says how to install lavapipe (exit 3)", "[cli]") {
     auto r = runCli("convert --from quat --to matrix", "0 0 0 1\n", "");
     REQUIRE(r.rc == 0);  // sanity: works with the driver
-    auto none = quatvk_test::runCliEnv("VK_ICD_FILENAMES=/nonexistent/icd.json VK_DRIVER_FILES=/nonexistent/icd.json",
+    auto none = quatvk_test::runCliEnv("QUATVK_VALIDATION=0 VK_ICD_FILENAMES=/nonexistent/icd.json VK_DRIVER_FILES=/nonexistent/icd.json",
                                        "convert --from quat --to matrix", "0 0 0 1\n");
     CHECK(none.rc == 3);
     CHECK_THAT(none.err, Catch::Contains("mesa-vulkan-drivers"));

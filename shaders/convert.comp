@@ -12,17 +12,22 @@ layout(std430, binding = 0) readonly buffer In0 { float in0[]; };
 layout(std430, binding = 1) buffer Io1 { float io1[]; };
 layout(std430, binding = 2) buffer Io2 { float io2[]; };
 layout(std430, binding = 2) buffer Flags { uint flags[]; };
+// The same bindings seen as vec4 arrays: one load or store per quaternion (scalar loads are slow
+// on lavapipe, which lowers each to a per-lane loop).
+layout(std430, binding = 0) readonly buffer In0v { vec4 in0v[]; };
+layout(std430, binding = 1) buffer Io1v { vec4 io1v[]; };
+layout(std430, binding = 2) buffer Io2v { vec4 io2v[]; };
 
 const int OP_NORMALIZE = 0, OP_CONJUGATE = 1, OP_INVERSE = 2, OP_MULTIPLY = 3, OP_ROTATE = 4,
           OP_TO_MATRIX = 5, OP_FROM_MATRIX = 6, OP_TO_ROTVEC = 7, OP_FROM_ROTVEC = 8,
           OP_TO_AXIS_ANGLE = 9, OP_FROM_AXIS_ANGLE = 10, OP_TO_EULER = 11, OP_FROM_EULER = 12;
 
-vec4 load4_0(uint e) { return vec4(in0[4u * e], in0[4u * e + 1u], in0[4u * e + 2u], in0[4u * e + 3u]); }
-vec4 load4_1(uint e) { return vec4(io1[4u * e], io1[4u * e + 1u], io1[4u * e + 2u], io1[4u * e + 3u]); }
+vec4 load4_0(uint e) { return in0v[e]; }
+vec4 load4_1(uint e) { return io1v[e]; }
 vec3 load3_0(uint e) { return vec3(in0[3u * e], in0[3u * e + 1u], in0[3u * e + 2u]); }
 vec3 load3_1(uint e) { return vec3(io1[3u * e], io1[3u * e + 1u], io1[3u * e + 2u]); }
-void store4_1(uint i, vec4 v) { io1[4u * i] = v.x; io1[4u * i + 1u] = v.y; io1[4u * i + 2u] = v.z; io1[4u * i + 3u] = v.w; }
-void store4_2(uint i, vec4 v) { io2[4u * i] = v.x; io2[4u * i + 1u] = v.y; io2[4u * i + 2u] = v.z; io2[4u * i + 3u] = v.w; }
+void store4_1(uint i, vec4 v) { io1v[i] = v; }
+void store4_2(uint i, vec4 v) { io2v[i] = v; }
 void store3_1(uint i, vec3 v) { io1[3u * i] = v.x; io1[3u * i + 1u] = v.y; io1[3u * i + 2u] = v.z; }
 void store3_2(uint i, vec3 v) { io2[3u * i] = v.x; io2[3u * i + 1u] = v.y; io2[3u * i + 2u] = v.z; }
 

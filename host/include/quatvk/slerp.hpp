@@ -93,10 +93,10 @@ template <class T>
 void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
                   std::span<const T> queryTimes, std::span<QuatT<T>> out, bool clamp = false);
 
-/// One SLERP / NLERP in double (the reference of the batched functions). flipAtZero: at
-/// dot = 0 interpolate towards -q1 (the other of the two arcs; for comparisons only).
-Quatd slerpOne(const Quatd& q0, const Quatd& q1, double t, bool flipAtZero = false);
-Quatd nlerpOne(const Quatd& q0, const Quatd& q1, double t, bool flipAtZero = false);
+/// One SLERP / NLERP in double (the reference of the batched functions). shortest = false
+/// interpolates towards q1 as given, the long way round where dot(q0, q1) < 0.
+Quatd slerpOne(const Quatd& q0, const Quatd& q1, double t, bool shortest = true);
+Quatd nlerpOne(const Quatd& q0, const Quatd& q1, double t, bool shortest = true);
 
 }  // namespace quatvk::cpu
 

@@ -71,8 +71,8 @@ using KeyframeTracksd = KeyframeTracksT<double>;
 /// A query outside its track's key range (or with a NaN time) without clamping.
 class TrackRangeError : public InvalidArgument {
 public:
-    TrackRangeError(const std::string& what, std::size_t track, std::size_t query, double time)
-        : InvalidArgument(what), track(track), query(query), time(time) {}
+    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime)
+        : InvalidArgument(what), track(trackIndex), query(queryIndex), time(queryTime) {}
     std::size_t track;  ///< track index (0-based)
     std::size_t query;  ///< index into queryTimes
     double time;        ///< the query's time

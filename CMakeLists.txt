@@ -48,6 +48,10 @@ target_include_directories(quatvk
 target_link_libraries(quatvk PRIVATE $<BUILD_INTERFACE:Vulkan::Headers> PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_options(quatvk PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${QUATVK_WARNINGS}>)
 set_target_properties(quatvk PROPERTIES EXPORT_NAME quatvk)
+if(QUATVK_SANITIZE)
+  # A sanitized static library needs the sanitizer runtimes wherever it is linked (also downstream).
+  target_link_options(quatvk INTERFACE -fsanitize=address,undefined)
+endif()
 
 # ---- the command-line tool --------------------------------------------------------------------------
 file(GLOB QUATVK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp)

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 #include <vector>
+#include <cstring>
+#include <thread>
 
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
@@ -218,4 +220,19 @@ TEST_CASE("gpu: synchronization validation is on in the syncval run and reports 
     for (auto& m : seen) hazard = hazard || m.find("SYNC-HAZARD-WRITE-AFTER-WRITE") != std::string::npos;
     INFO("messages: " << seen.size() << (seen.empty() ? std::string() : ", first: " + seen.front()));
     CHECK(hazard);
+}
+
+TEST_CASE("gpu: one Context used from several threads at once", "[gpu][convert][threads]") {
+    const std::size_t n = 20000;
+    auto q = quatvk_test::randomQuats(n, 21);
+    std::vector<Mat3> expect(n);
+    gpu::toMatrix(G(), q, expect);
+    std::vector<std::vector<Mat3>> got(4, std::vector<Mat3>(n));
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+        threads.emplace_back([&, t] {
+            for (int r = 0; r < 3; ++r) gpu::toMatrix(G(), q, got[std::size_t(t)]);
+        });
+    for (auto& th : threads) th.join();
+    for (const auto& g : got) CHECK(std::memcmp(g.data(), expect.data(), n * sizeof(Mat3)) == 0);
 }

@@ -228,7 +228,6 @@ Context::Impl::~Impl() {
         }
         kernels.clear();
         if (pipelineCache) vkd.vkDestroyPipelineCache(device, pipelineCache, nullptr);
-        if (commandPool) vkd.vkDestroyCommandPool(device, commandPool, nullptr);
         vkd.vkDestroyDevice(device, nullptr);
     }
     if (messenger) vkDestroyDebugUtilsMessengerEXT(instance, messenger, nullptr);
@@ -337,10 +336,6 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     volkLoadDeviceTable(&m.vkd, m.device);
     m.vkd.vkGetDeviceQueue(m.device, m.queueFamily, 0, &m.queue);
 
-    VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-    pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-    pi.queueFamilyIndex = m.queueFamily;
-    QVK_CHECK(m.vkd.vkCreateCommandPool(m.device, &pi, nullptr, &m.commandPool));
     VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
     QVK_CHECK(m.vkd.vkCreatePipelineCache(m.device, &ci, nullptr, &m.pipelineCache));
 

@@ -141,14 +141,16 @@ namespace quatvk::vk {
 
 Batch::Batch(Context::Impl& ctx) : ctx_(ctx) {
     auto& d = ctx_.vkd;
+    // A command pool of its own: recording from several threads at once needs no lock.
+    VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+    pi.queueFamilyIndex = ctx_.queueFamily;
+    QVK_CHECK(d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
     VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-    ai.commandPool = ctx_.commandPool;
+    ai.commandPool = pool_;
     ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     ai.commandBufferCount = 1;
-    {
-        std::lock_guard lock(ctx_.mutex);
-        QVK_CHECK(d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
-    }
+    QVK_CHECK(d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
     VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
     QVK_CHECK(d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
     if (ctx_.timestampValidBits) {
@@ -170,10 +172,7 @@ Batch::~Batch() {
     for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
     if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
     if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
-    if (cmd_) {
-        std::lock_guard lock(ctx_.mutex);
-        d.vkFreeCommandBuffers(ctx_.device, ctx_.commandPool, 1, &cmd_);
-    }
+    if (pool_) d.vkDestroyCommandPool(ctx_.device, pool_, nullptr);  // frees cmd_
 }
 
 Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {

@@ -82,7 +82,6 @@ struct Context::Impl {
     VolkDeviceTable vkd{};
     VkQueue queue = VK_NULL_HANDLE;
     std::uint32_t queueFamily = 0;
-    VkCommandPool commandPool = VK_NULL_HANDLE;
     VkPipelineCache pipelineCache = VK_NULL_HANDLE;
     VkPhysicalDeviceProperties props{};
     VkPhysicalDeviceMemoryProperties memProps{};
@@ -92,7 +91,7 @@ struct Context::Impl {
     bool shaderFloat64 = false; ///< enabled where supported
     vk::PlanLimits limits{};
 
-    std::mutex mutex;  ///< serialises submissions and the kernel cache
+    std::mutex mutex;  ///< serialises queue submissions and the kernel cache (each Batch has its own pools)
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
 
     std::atomic<std::uint64_t> errors{0}, warnings{0};
@@ -152,6 +151,7 @@ public:
 private:
     struct Pending;
     Context::Impl& ctx_;
+    VkCommandPool pool_ = VK_NULL_HANDLE;
     VkCommandBuffer cmd_ = VK_NULL_HANDLE;
     VkFence fence_ = VK_NULL_HANDLE;
     VkQueryPool queries_ = VK_NULL_HANDLE;

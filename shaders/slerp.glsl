@@ -63,18 +63,35 @@ vec2 qvk_slerp_weights_general(vec4 a, vec4 b, float t) {
     return vec2(qvk_sincos(t0 * theta).x, qvk_sincos(t * theta).x) * inv;
 }
 
-// SLERP of q0 / |q0| and q1 / |q1| (shortest arc, see the conventions above).
-vec4 qvk_slerp(vec4 q0, vec4 q1, float t) {
-    float ra = inversesqrt(dot(q0, q0)), rb = inversesqrt(dot(q1, q1));
+// Normalisation and the shortest-arc sign: q0 * ra and q1 * rb are the unit inputs to interpolate
+// (rb < 0 where dot(q0, q1) < 0); returns d = cos theta in [0, 1].
+float qvk_slerp_prepare(vec4 q0, vec4 q1, out float ra, out float rb) {
+    ra = inversesqrt(dot(q0, q0));
+    rb = inversesqrt(dot(q1, q1));
     float d = dot(q0, q1) * (ra * rb);
-    if (d < 0.0) {
-        rb = -rb;
-        d = -d;
+    rb = d < 0.0 ? -rb : rb;
+    return min(abs(d), 1.0);
+}
+
+// SLERP of q0 / |q0| and q1 / |q1| for t in [0, 1] (the polynomial only).
+vec4 qvk_slerp01(vec4 q0, vec4 q1, float t) {
+    float ra, rb;
+    float d = qvk_slerp_prepare(q0, q1, ra, rb);
+    vec2 s = qvk_slerp_weights_poly(d, t);
+    return q0 * (s.x * ra) + q1 * (s.y * rb);
+}
+
+// SLERP of q0 / |q0| and q1 / |q1| for any t (shortest arc, see the conventions above).
+// extrapolate = false promises t in [0, 1]. lavapipe runs both sides of every branch (masked), so
+// kernels make `extrapolate` a specialization constant, true only where some t is outside [0, 1].
+vec4 qvk_slerp(vec4 q0, vec4 q1, float t, bool extrapolate) {
+    float ra, rb;
+    float d = qvk_slerp_prepare(q0, q1, ra, rb);
+    vec2 s = qvk_slerp_weights_poly(d, clamp(t, 0.0, 1.0));
+    if (extrapolate) {
+        vec2 g = qvk_slerp_weights_general(q0 * ra, q1 * rb, t);
+        s = (t >= 0.0 && t <= 1.0) ? s : g;  // NaN t: g (NaN)
     }
-    d = min(d, 1.0);
-    vec2 s;
-    if (t >= 0.0 && t <= 1.0) s = qvk_slerp_weights_poly(d, t);
-    else s = qvk_slerp_weights_general(q0 * ra, q1 * rb, t);
     return q0 * (s.x * ra) + q1 * (s.y * rb);
 }
 

@@ -7,6 +7,9 @@
 // Host side: host/src/ops/slerp.cpp.
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int OP = 0;  // 0 = slerp, 1 = nlerp
+// 1: some t of the chunk is outside [0, 1] (or NaN). lavapipe executes both sides of every branch
+// (masked), so the extrapolation code is compiled in only where it is needed.
+layout(constant_id = 2) const int EXTRAP = 0;
 
 layout(push_constant) uniform Push {
     uint n;      // items in this chunk
@@ -38,7 +41,7 @@ vec4 loadT4(uint i) { return vec4(inT[4u * i], inT[4u * i + 1u], inT[4u * i + 2u
 void store(uint e, vec4 q) { outQ[e] = q; }
 #endif
 
-vec4 interp(vec4 a, vec4 b, float t) { return OP == 1 ? qvk_nlerp(a, b, t) : qvk_slerp(a, b, t); }
+vec4 interp(vec4 a, vec4 b, float t) { return OP == 1 ? qvk_nlerp(a, b, t) : qvk_slerp(a, b, t, EXTRAP != 0); }
 
 void main() {
     uint i = gl_GlobalInvocationID.x;

@@ -4,7 +4,8 @@
 // Bindings, in order (all offsets local to the chunk):
 //   0: keys (Quat)           1: key times (float, 4 per texel in the fast path)
 //   2: query times (float, 4 per texel in the fast path)
-//   3: key offsets (uint, nTracks + 1)   4: query offsets (uint, nTracks + 1)
+//   3: per track (first key, key count, first key time, last key time) as 4 floats (the counts are
+//      exact: < 2^24 keys per chunk)   4: query offsets (uint, nTracks + 1)
 //   5: first track of each workgroup's queries (uint, groups + 1; the last entry is nTracks - 1)
 //   6: out (Quat)            7: error flags (uint; atomicMin of the first bad query index)
 // A query outside its track's key range (without clamping) or with a NaN time writes NaNs and
@@ -27,12 +28,13 @@ layout(push_constant) uniform Push {
 layout(binding = 0, rgba32f) uniform readonly imageBuffer inKeys;
 layout(binding = 1, rgba32f) uniform readonly imageBuffer inKeyTimes;
 layout(binding = 2, rgba32f) uniform readonly imageBuffer inTimes;
+layout(binding = 3, rgba32f) uniform readonly imageBuffer inTracks;
 #else
 layout(std430, binding = 0) readonly buffer InKeys { vec4 inKeys[]; };
 layout(std430, binding = 1) readonly buffer InKeyTimes { float inKeyTimes[]; };
 layout(std430, binding = 2) readonly buffer InTimes { float inTimes[]; };
+layout(std430, binding = 3) readonly buffer InTracks { vec4 inTracks[]; };
 #endif
-layout(std430, binding = 3) readonly buffer KeyOffsets { uint keyOffsets[]; };
 layout(std430, binding = 4) readonly buffer QueryOffsets { uint queryOffsets[]; };
 layout(std430, binding = 5) readonly buffer GroupTracks { uint groupTracks[]; };
 #if QVK_FAST
@@ -46,6 +48,7 @@ layout(std430, binding = 7) buffer Flags { uint flags[]; };
 vec4 key(uint k) { return imageLoad(inKeys, int(k)); }
 float keyTime(uint k) { return imageLoad(inKeyTimes, int(k >> 2u))[k & 3u]; }
 vec4 times4(uint i) { return imageLoad(inTimes, int(i)); }
+vec4 trackInfo(uint j) { return imageLoad(inTracks, int(j)); }
 void store(uint e, vec4 q) {
     outQ[e] = u64vec2(packUint2x32(floatBitsToUint(q.xy)), packUint2x32(floatBitsToUint(q.zw)));
 }
@@ -53,6 +56,7 @@ void store(uint e, vec4 q) {
 vec4 key(uint k) { return inKeys[k]; }
 float keyTime(uint k) { return inKeyTimes[k]; }
 vec4 times4(uint i) { return vec4(inTimes[4u * i], inTimes[4u * i + 1u], inTimes[4u * i + 2u], inTimes[4u * i + 3u]); }
+vec4 trackInfo(uint j) { return inTracks[j]; }
 void store(uint e, vec4 q) { outQ[e] = q; }
 #endif
 
@@ -69,10 +73,11 @@ uint findTrack(uint g, uint lo, uint hi) {
 
 // The sample of track j at time t; ok = false for a time outside the range (or NaN).
 vec4 sampleTrack(uint j, float t, out bool ok) {
-    uint k0 = keyOffsets[j], k1 = keyOffsets[j + 1u];
+    vec4 info = trackInfo(j);
+    uint k0 = uint(info.x), k1 = k0 + uint(info.y);
     ok = !isnan(t);
     if (k1 - k0 == 1u) return qvk_normalize(key(k0));  // a constant track
-    float ta = keyTime(k0), tb = keyTime(k1 - 1u);
+    float ta = info.z, tb = info.w;
     if (pc.clampMode != 0u) t = t < ta ? ta : (t > tb ? tb : t);
     ok = ok && t >= ta && t <= tb;
     if (!ok) return vec4(0.0);
@@ -84,7 +89,7 @@ vec4 sampleTrack(uint j, float t, out bool ok) {
         else hi = mid;
     }
     float t0 = keyTime(lo), t1 = keyTime(hi);
-    return qvk_slerp(key(lo), key(hi), (t - t0) / (t1 - t0));
+    return qvk_slerp01(key(lo), key(hi), min((t - t0) / (t1 - t0), 1.0));
 }
 
 void main() {

@@ -131,6 +131,7 @@ const Command kCommands[] = {
     {"convert", cmdConvert, "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles"},
     {"compose", cmdCompose, "quaternion products a*b (b applied first)"},
     {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
+    {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},
 };
 
 void usage(std::FILE* f) {

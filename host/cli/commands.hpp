@@ -71,6 +71,7 @@ int cmdValidate(const std::vector<std::string>& argv);
 int cmdConvert(const std::vector<std::string>& argv);
 int cmdCompose(const std::vector<std::string>& argv);
 int cmdRotate(const std::vector<std::string>& argv);
+int cmdSlerp(const std::vector<std::string>& argv);
 
 /// Runs the tool: maps exceptions to messages and exit codes.
 int run(int argc, char** argv);

@@ -13,6 +13,7 @@
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
+#include "validate_slerp.hpp"
 
 namespace quatvk {
 namespace {
@@ -302,6 +303,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         rows.push_back(te.done(n * nseq));
         rows.push_back(tf.done(n * nseq));
     }
+    appendSlerpRows(ctx, opt, rows);  // SLERP, NLERP, keyframe tracks (validate_slerp.cpp)
     return rows;
 }
 

@@ -20,12 +20,14 @@
 //    times, one pair with N times, one time for N pairs.
 //
 // Accuracy of the GPU path against the double reference, every component, unit inputs:
-//    t in [0, 1]:      <= kSlerpTol = 1e-6 (measured max about 3e-7 on lavapipe, near 0 and 180
-//                      degrees included); approximation error of the polynomial 5.0e-8.
+//    t in [0, 1]:      <= kSlerpTol = 1e-6 (measured max 3.7e-7 on lavapipe over 4M random pairs
+//                      and the edge cases, near 0 and 180 degrees included); the polynomial's own
+//                      approximation error is 5.0e-8, the rest is float32 rounding.
 //    t outside [0, 1]: <= kSlerpTol * max(1, |t|, |1 - t|) (extrapolation amplifies rounding).
 //    NLERP: <= kSlerpTol.
-// The GPU fast path is Eberly's trig-free polynomial SLERP on the half angle (shaders/slerp.glsl);
-// extrapolation uses accurate own atan2 / sin (lavapipe's built-in acos and atan are not).
+// The GPU path is Eberly's trig-free polynomial SLERP on the half angle (shaders/slerp.glsl, degree 4,
+// coefficients refitted by tools/fit_slerp_poly.cpp); extrapolation uses accurate own atan2 / sin
+// (lavapipe's built-in acos and atan are not accurate enough).
 //
 // Keyframe tracks (scipy's Slerp semantics, batched): T tracks in CSR layout. Track j has the
 // keys keyOffsets[j] .. keyOffsets[j + 1] - 1 (at least one) at strictly increasing finite times,
@@ -42,6 +44,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 
@@ -106,6 +109,36 @@ void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std
 void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
 void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                   std::span<const float> queryTimes, std::span<Quat> out, bool clamp = false);
+
+/// The same operations with device buffers kept from call to call, for repeated work (every frame
+/// of an animation, benchmarks). The free functions above allocate fresh buffers per call; on
+/// direct-mapped devices such as lavapipe the first touch of fresh memory (page faults) costs
+/// more than the kernel itself, and a workspace avoids it after its first call. It holds at most
+/// one submit's worth of device memory (the device's per-batch budget) and grows as needed. On
+/// devices that need staging copies it behaves like the free functions. Must be destroyed before
+/// its Context; not thread-safe (one workspace per thread).
+class SlerpWorkspace {
+public:
+    explicit SlerpWorkspace(Context& ctx);
+    ~SlerpWorkspace();
+    SlerpWorkspace(SlerpWorkspace&&) noexcept;
+    SlerpWorkspace& operator=(SlerpWorkspace&&) noexcept;
+    SlerpWorkspace(const SlerpWorkspace&) = delete;
+    SlerpWorkspace& operator=(const SlerpWorkspace&) = delete;
+
+    void slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
+    void nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
+    void sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                      std::span<const float> queryTimes, std::span<Quat> out, bool clamp = false);
+    /// Device memory held, in bytes.
+    std::size_t bytes() const;
+
+    struct Impl;
+    Impl& impl() { return *impl_; }
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace quatvk::gpu
 

@@ -18,11 +18,12 @@ enum class SlerpPath { automatic, fast, plain };
 /// The path `automatic` resolves to on this context.
 SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path);
 
+/// The GPU operations behind quatvk::gpu; ws = nullptr: fresh buffers per call.
 void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                std::span<const float> t, std::span<Quat> out);
+                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr);
 void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
                       std::span<const std::uint32_t> queryOffsets, std::span<const float> queryTimes,
-                      std::span<Quat> out, bool clamp);
+                      std::span<Quat> out, bool clamp, gpu::SlerpWorkspace* ws = nullptr);
 
 /// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
 /// every track has a key; key times finite and strictly increasing; out size. Throws

@@ -1,0 +1,483 @@
+// GPU SLERP / NLERP (shaders/slerp.comp, slerp_plain.comp) and keyframe tracks
+// (shaders/slerp_tracks.comp, slerp_tracks_plain.comp). Semantics: quatvk/slerp.hpp.
+//
+// Two kernel variants (DESIGN §8): the fast one reads its inputs through RGBA32F storage texel
+// buffers and writes u64vec2 (needs shaderInt64), the plain one uses storage buffers only. Both
+// handle 4 items per invocation; t (or the query times) of a trailing partial group of 4 travel in
+// the push constants, so the caller's arrays are uploaded as they are (no padded copies).
+// lavapipe runs both sides of every branch, so the extrapolation code (t outside [0, 1]) is a
+// specialization constant, switched on only for chunks that need it.
+#include <algorithm>
+#include <cstring>
+#include <vector>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
+#include "ops/check.hpp"
+#include "ops/slerp_internal.hpp"
+#include "quatvk/slerp.hpp"
+#include "vk/vk.hpp"
+
+namespace quatvk::gpu {
+
+struct SlerpWorkspace::Impl {
+    Context* ctx = nullptr;
+    std::vector<std::unique_ptr<vk::Buffer>> slots;  ///< reused in the same order by every batch
+};
+
+}  // namespace quatvk::gpu
+
+namespace quatvk::detail {
+namespace {
+
+constexpr std::uint32_t kWorkgroup = 64;
+constexpr std::uint32_t kPerInvocation = 4;
+constexpr std::uint32_t kPerGroup = kWorkgroup * kPerInvocation;
+
+struct PairsPush {
+    std::uint32_t n, bcast;
+    float tconst;
+    std::uint32_t pad;
+    float tail[4];
+};
+static_assert(sizeof(PairsPush) == 32);
+
+struct TracksPush {
+    std::uint32_t n, nTracks, clampMode, flagIndex, mode, pad[3];
+    float tail[4];
+};
+static_assert(sizeof(TracksPush) == 48);
+
+/// Whether any t is outside [0, 1] or NaN (a loop the compiler vectorises).
+bool anyOutside01(const float* t, std::size_t n) {
+    bool bad = false;
+    for (std::size_t i = 0; i < n; ++i) bad |= !(t[i] >= 0.0f && t[i] <= 1.0f);
+    return bad;
+}
+
+/// Large persistent host-visible buffers: ask for transparent huge pages, which makes their first
+/// touch (a page fault per 4 KiB otherwise, very slow in virtual machines) much cheaper.
+void adviseHugePages(const vk::Buffer& b) {
+#ifdef __linux__
+    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+    if (!b.mapped || b.size < 2 * kHuge) return;
+    std::uintptr_t p = reinterpret_cast<std::uintptr_t>(b.mapped);
+    std::uintptr_t first = (p + kHuge - 1) & ~(kHuge - 1), last = (p + b.size) & ~(kHuge - 1);
+    if (last > first) (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+    (void)b;
+#endif
+}
+
+/// Inputs and outputs of one batch: on a direct-mapped device the workspace's buffers, written
+/// and read here (huge pages, reused between calls); otherwise the batch's own (staged) buffers.
+class Io {
+public:
+    Io(Context::Impl& m, vk::Batch& batch, gpu::SlerpWorkspace& ws)
+        : m_(m), batch_(batch), ws_(m.direct ? &ws.impl() : nullptr) {}
+
+    vk::Buffer& in(const void* src, VkDeviceSize bytes, bool texel) {
+        if (!ws_) return batch_.upload(src, bytes, texel);
+        vk::Buffer& b = slot(bytes, texel);
+        if (bytes) std::memcpy(b.mapped, src, bytes);
+        if (!b.coherent) {
+            VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, b.memory, 0, VK_WHOLE_SIZE};
+            QVK_CHECK(m_.vkd.vkFlushMappedMemoryRanges(m_.device, 1, &r));
+        }
+        return b;
+    }
+    vk::Buffer& out(void* dst, VkDeviceSize bytes) {
+        if (!ws_) return batch_.output(bytes, dst);
+        vk::Buffer& b = slot(bytes, false);
+        reads_.push_back({&b, dst, bytes});
+        return b;
+    }
+    /// Submits, waits, copies the results out.
+    void finish() {
+        batch_.finish();
+        for (const Read& r : reads_) {
+            if (!r.buffer->coherent) {
+                VkMappedMemoryRange mr{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, r.buffer->memory, 0, VK_WHOLE_SIZE};
+                QVK_CHECK(m_.vkd.vkInvalidateMappedMemoryRanges(m_.device, 1, &mr));
+            }
+            if (r.bytes) std::memcpy(r.dst, r.buffer->mapped, r.bytes);
+        }
+    }
+
+private:
+    vk::Buffer& slot(VkDeviceSize bytes, bool texel) {
+        auto& slots = ws_->slots;
+        if (next_ == slots.size()) slots.emplace_back();
+        auto& p = slots[next_++];
+        if (!p || p->size < bytes || (texel && !p->view)) {
+            p.reset();  // free the old memory first
+            // Round up (1/8 spare) so that slowly growing calls do not reallocate every time.
+            VkDeviceSize want = std::max<VkDeviceSize>(bytes + bytes / 8, 256);
+            want = (want + 255) / 256 * 256;
+            if (texel)  // the buffer's whole texel view stays within maxTexelBufferElements
+                want = std::max<VkDeviceSize>(bytes, std::min<VkDeviceSize>(want, VkDeviceSize(m_.props.limits.maxTexelBufferElements) * 16));
+            p = std::make_unique<vk::Buffer>(m_.createBuffer(want, Context::Impl::Mem::device, texel));
+            adviseHugePages(*p);
+        }
+        return *p;
+    }
+
+    struct Read {
+        vk::Buffer* buffer;
+        void* dst;
+        VkDeviceSize bytes;
+    };
+    Context::Impl& m_;
+    vk::Batch& batch_;
+    gpu::SlerpWorkspace::Impl* ws_;
+    std::size_t next_ = 0;
+    std::vector<Read> reads_;
+};
+
+/// Limits for one call: texel views count against maxTexelBufferElements, and every binding offset
+/// is 16-byte aligned at least (chunks of t then start on a texel boundary).
+vk::PlanLimits limitsFor(Context::Impl& m, bool fast) {
+    vk::PlanLimits L = m.limits;
+    L.offsetAlignment = std::max<std::uint64_t>(L.offsetAlignment, 16);
+    if (fast)
+        L.maxBindingBytes = std::min<std::uint64_t>(L.maxBindingBytes, std::uint64_t(m.props.limits.maxTexelBufferElements) * 16);
+    return L;
+}
+
+vk::Kernel& kernelFor(Context::Impl& m, vk::ShaderId id, const std::vector<VkDescriptorType>& types,
+                      const std::vector<std::int32_t>& spec) {
+    std::lock_guard lock(m.mutex);
+    return m.kernel(id, types, kWorkgroup, spec);
+}
+
+/// The caller's workspace, or `own` (a workspace for this call only) if there is none.
+gpu::SlerpWorkspace& workspaceFor(Context& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr<gpu::SlerpWorkspace>& own) {
+    if (ws && ws->impl().ctx != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
+    if (ws) return *ws;
+    own = std::make_unique<gpu::SlerpWorkspace>(ctx);
+    return *own;
+}
+
+}  // namespace
+
+SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) {
+    if (path == SlerpPath::automatic) return ctx.impl().shaderInt64 ? SlerpPath::fast : SlerpPath::plain;
+    if (path == SlerpPath::fast && !ctx.impl().shaderInt64)
+        throw InvalidArgument("quatvk: the fast SLERP kernels need shaderInt64, which this device lacks");
+    return path;
+}
+
+void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws) {
+    const char* op = nlerp ? "nlerp" : "slerp";
+    const std::size_t n = out.size();
+    checkBroadcast(op, "q0", q0.size(), n);
+    checkBroadcast(op, "q1", q1.size(), n);
+    checkBroadcast(op, "t", t.size(), n);
+    Context::Impl& m = ctx.impl();
+    m.lastDeviceTimeNs = 0;
+    if (n == 0) return;
+    std::unique_ptr<gpu::SlerpWorkspace> own;
+    gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
+    const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
+    // n == 1: every input counts as broadcast (the kernel reads element 0 either way).
+    const bool b0 = q0.size() != n || n == 1, b1 = q1.size() != n || n == 1, bt = t.size() != n || n == 1;
+    const std::uint32_t bcast = (b0 ? 1u : 0u) | (b1 ? 2u : 0u) | (bt ? 4u : 0u);
+
+    std::vector<std::uint32_t> perItem{16};  // out
+    if (!b0) perItem.push_back(16);
+    if (!b1) perItem.push_back(16);
+    if (!bt) perItem.push_back(4);
+    std::uint64_t itemBytes = 0;
+    for (auto b : perItem) itemBytes += b;
+    vk::PlanLimits L = limitsFor(m, fast);
+    // Whole-buffer texel views of a batch's inputs stay within maxTexelBufferElements.
+    if (fast)
+        L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, std::uint64_t(m.props.limits.maxTexelBufferElements) * itemBytes);
+
+    const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    // Spec constants: OP (0 slerp, 1 nlerp), EXTRAP (the extrapolation code, only for chunks with a
+    // t outside [0, 1]).
+    auto kernel = [&](bool extrapolate) -> vk::Kernel& {
+        std::vector<std::int32_t> spec{nlerp ? 1 : 0, extrapolate && !nlerp ? 1 : 0};
+        return fast ? kernelFor(m, vk::ShaderId::slerp, {TX, TX, TX, SB}, spec)
+                    : kernelFor(m, vk::ShaderId::slerp_plain, {SB, SB, SB, SB}, spec);
+    };
+
+    double deviceNs = 0;
+    for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
+        vk::Batch batch(m);
+        Io io(m, batch, w);
+        auto in = [&](std::span<const Quat> q, bool bc) -> vk::Buffer& {
+            return bc ? io.in(q.data(), 16, fast) : io.in(q.data() + bp.first, bp.count * 16, fast);
+        };
+        vk::Buffer& bq0 = in(q0, b0);
+        vk::Buffer& bq1 = in(q1, b1);
+        vk::Buffer& btb = bt ? bq0 : io.in(t.data() + bp.first, bp.count * 4, fast);
+        vk::Buffer& bo = io.out(out.data() + bp.first, bp.count * 16);
+        for (const vk::Chunk& c : bp.chunks) {
+            const std::size_t local = c.first - bp.first, full4 = c.count / 4;
+            const bool extrapolate = bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count);
+            vk::Kernel& k = kernel(extrapolate);
+            PairsPush pc{std::uint32_t(c.count), bcast, bt ? t[0] : 0.0f, 0, {0, 0, 0, 0}};
+            if (!bt)
+                for (std::size_t e = 4 * full4; e < c.count; ++e) pc.tail[e - 4 * full4] = t[c.first + e];
+            const std::uint32_t groups = std::uint32_t((c.count + kPerGroup - 1) / kPerGroup);
+            if (fast) {
+                VkBufferView views[3] = {
+                    b0 ? batch.texelView(bq0, 0, 16) : batch.texelView(bq0, local * 16, c.count * 16),
+                    b1 ? batch.texelView(bq1, 0, 16) : batch.texelView(bq1, local * 16, c.count * 16),
+                    // t: the complete groups of 4 (a dummy view where there are none; never read)
+                    (bt || full4 == 0) ? batch.texelView(bq0, 0, 16) : batch.texelView(btb, local * 4, full4 * 16)};
+                vk::Range r{&bo, local * 16, c.count * 16};
+                batch.dispatch(k, std::span(&r, 1), &pc, sizeof pc, groups, views);
+            } else {
+                vk::Range r[4] = {{&bq0, b0 ? 0 : local * 16, b0 ? 16 : c.count * 16},
+                                  {&bq1, b1 ? 0 : local * 16, b1 ? 16 : c.count * 16},
+                                  {&btb, local * 4, full4 * 16},
+                                  {&bo, local * 16, c.count * 16}};
+                if (bt || full4 == 0) r[2] = {&bq0, 0, 16};
+                batch.dispatch(k, r, &pc, sizeof pc, groups);
+            }
+        }
+        io.finish();
+        deviceNs += m.lastDeviceTimeNs;
+        m.lastDeviceTimeNs = 0;
+    }
+    m.lastDeviceTimeNs = deviceNs;
+}
+
+namespace {
+
+/// One dispatch of the tracks kernel: tracks [j0, j1), queries [g0, g1) (a track with more queries
+/// than one dispatch takes is split over several chunks).
+struct TrackChunk {
+    std::size_t j0, j1, g0, g1;
+};
+
+std::vector<TrackChunk> planTracks(const KeyframeTracks& tr, std::span<const std::uint32_t> qoff, std::uint64_t maxKeys,
+                                   std::uint64_t maxQueries) {
+    std::vector<TrackChunk> out;
+    const std::size_t nt = tr.tracks();
+    const auto& ko = tr.keyOffsets;
+    std::size_t j = 0, g = 0;
+    while (true) {
+        while (j < nt && qoff[j + 1] <= g) ++j;  // tracks without (remaining) queries
+        if (j == nt) break;
+        g = std::max<std::size_t>(g, qoff[j]);
+        if (ko[j + 1] - ko[j] > maxKeys)
+            throw InvalidArgument("quatvk::sampleTracks: track " + std::to_string(j) + " has " +
+                                  std::to_string(ko[j + 1] - ko[j]) + " keys, more than one binding holds (" +
+                                  std::to_string(maxKeys) + ")");
+        if (qoff[j + 1] - g > maxQueries) {
+            out.push_back({j, j + 1, g, g + maxQueries});
+            g += maxQueries;
+            continue;
+        }
+        std::size_t j1 = j + 1;
+        while (j1 < nt && ko[j1 + 1] - ko[j] <= maxKeys && qoff[j1 + 1] - g <= maxQueries) ++j1;
+        out.push_back({j, j1, g, qoff[j1]});
+        g = qoff[j1];
+        j = j1;
+    }
+    return out;
+}
+
+/// Host-side tables of one chunk: offsets rebased to the chunk, the first track of each
+/// workgroup's queries, and the key times padded to whole texels.
+struct PreparedChunk {
+    std::vector<std::uint32_t> koff, qoff, groupTracks;
+    std::vector<float> keyTimes;
+    std::vector<float> trackInfo;  ///< per track: first key, key count, first and last key time
+    std::uint64_t bytes = 0;  ///< device memory the chunk needs
+};
+
+PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const TrackChunk& c) {
+    PreparedChunk p;
+    const std::size_t nt = c.j1 - c.j0, nq = c.g1 - c.g0;
+    const std::uint32_t kb = tracks.keyOffsets[c.j0];
+    p.koff.resize(nt + 1);
+    p.qoff.resize(nt + 1);
+    p.trackInfo.resize(4 * nt);
+    for (std::size_t i = 0; i <= nt; ++i) {
+        p.koff[i] = tracks.keyOffsets[c.j0 + i] - kb;
+        p.qoff[i] = std::uint32_t(std::clamp<std::size_t>(qoff[c.j0 + i], c.g0, c.g1) - c.g0);
+    }
+    for (std::size_t i = 0; i < nt; ++i) {
+        const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
+        p.trackInfo[4 * i] = float(k0 - kb);  // exact: a chunk has fewer than 2^24 keys
+        p.trackInfo[4 * i + 1] = float(k1 - k0);
+        p.trackInfo[4 * i + 2] = tracks.times[k0];
+        p.trackInfo[4 * i + 3] = tracks.times[k1 - 1];
+    }
+    const std::size_t groups = (nq + kPerGroup - 1) / kPerGroup;
+    p.groupTracks.resize(groups + 1);
+    std::size_t j = 0;
+    for (std::size_t w = 0; w < groups; ++w) {
+        const std::size_t g = w * kPerGroup;
+        while (p.qoff[j + 1] <= g) ++j;
+        p.groupTracks[w] = std::uint32_t(j);
+    }
+    p.groupTracks[groups] = std::uint32_t(nt - 1);
+    const std::size_t nk = p.koff[nt];
+    p.keyTimes.assign((nk + 3) / 4 * 4, 0.0f);
+    std::memcpy(p.keyTimes.data(), tracks.times.data() + kb, nk * sizeof(float));
+    p.bytes = nk * 16 + p.keyTimes.size() * 4 + nq * 20 + (5 * nt + 1 + groups + 1) * 4 + 64;
+    return p;
+}
+
+}  // namespace
+
+void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
+                      std::span<const float> qt, std::span<Quat> out, bool clamp, gpu::SlerpWorkspace* ws) {
+    checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size());
+    Context::Impl& m = ctx.impl();
+    m.lastDeviceTimeNs = 0;
+    if (qt.empty()) return;
+    std::unique_ptr<gpu::SlerpWorkspace> own;
+    gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
+    const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
+    const vk::PlanLimits L = limitsFor(m, fast);
+    const std::uint64_t maxKeys = std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / 16, 1), 1u << 24);
+    std::uint64_t maxQueries = std::min<std::uint64_t>(L.maxBindingBytes / 16, std::uint64_t(L.maxGroupsX) * kPerGroup);
+    maxQueries = std::min<std::uint64_t>(maxQueries, L.maxBatchBytes / 64);  // room for keys in a batch
+    maxQueries -= maxQueries % 4;
+    if (maxQueries == 0) throw InvalidArgument("quatvk::sampleTracks: device limits too small for one group of 4 queries");
+    const std::vector<TrackChunk> chunks = planTracks(tracks, qoff, maxKeys, maxQueries);
+
+    const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, TX, SB, SB, SB, SB}, {})
+                         : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB}, {});
+
+    double deviceNs = 0;
+    for (std::size_t c0 = 0; c0 < chunks.size();) {
+        // One batch: as many chunks as the memory budget allows (at least one).
+        std::vector<PreparedChunk> prep;
+        std::uint64_t used = 0;
+        std::size_t c1 = c0;
+        while (c1 < chunks.size()) {
+            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1]);
+            if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
+            used += p.bytes;
+            prep.push_back(std::move(p));
+            ++c1;
+        }
+        std::vector<std::uint32_t> flags(c1 - c0, 0);
+        {
+            vk::Batch batch(m);
+            Io io(m, batch, w);
+            struct Bound {
+                vk::Buffer *keys, *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out;
+            };
+            std::vector<Bound> bound;
+            for (std::size_t i = c0; i < c1; ++i) {
+                const TrackChunk& c = chunks[i];
+                const PreparedChunk& p = prep[i - c0];
+                const std::size_t nq = c.g1 - c.g0, nk = p.koff.back();
+                Bound b;
+                b.keys = &io.in(tracks.keys.data() + tracks.keyOffsets[c.j0], nk * 16, fast);
+                b.keyTimes = &io.in(p.keyTimes.data(), p.keyTimes.size() * 4, fast);
+                b.times = &io.in(qt.data() + c.g0, nq * 4, fast);
+                b.trackInfo = &io.in(p.trackInfo.data(), p.trackInfo.size() * 4, fast);
+                b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
+                b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
+                b.out = &io.out(out.data() + c.g0, nq * 16);
+                bound.push_back(b);
+            }
+            vk::Buffer& flagBuf = io.out(flags.data(), flags.size() * 4);
+            auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups) {
+                const Bound& b = bound[i];
+                const PreparedChunk& p = prep[i];
+                const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0;
+                std::vector<vk::Range> r;
+                std::vector<VkBufferView> views;
+                // Texel bindings: whole texels only (a dummy view where there are none; never read).
+                auto texel = [&](vk::Buffer* buf, VkDeviceSize bytes) {
+                    if (fast) views.push_back(batch.texelView(bytes >= 16 ? *buf : *b.keys, 0, bytes >= 16 ? bytes / 16 * 16 : 16));
+                    else r.push_back({buf, 0, std::max<VkDeviceSize>(bytes, 16)});
+                };
+                texel(b.keys, p.koff.back() * 16);
+                texel(b.keyTimes, p.keyTimes.size() * 4);
+                texel(b.times, nq * 4);
+                texel(b.trackInfo, p.trackInfo.size() * 4);
+                r.push_back({b.qoff, 0, p.qoff.size() * 4});
+                r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
+                r.push_back({b.out, 0, nq * 16});
+                r.push_back({&flagBuf, 0, flags.size() * 4});
+                batch.dispatch(k, r, &pc, sizeof pc, groups, views);
+            };
+            // Initialise the error flags, then sample every chunk.
+            TracksPush init{std::uint32_t(flags.size()), 0, 0, 0, 1, {0, 0, 0}, {0, 0, 0, 0}};
+            dispatch(0, init, 1);
+            batch.barrier();
+            for (std::size_t i = c0; i < c1; ++i) {
+                const TrackChunk& c = chunks[i];
+                const std::size_t nq = c.g1 - c.g0, full4 = nq / 4;
+                TracksPush pc{std::uint32_t(nq), std::uint32_t(c.j1 - c.j0), clamp ? 1u : 0u, std::uint32_t(i - c0), 0,
+                              {0, 0, 0}, {0, 0, 0, 0}};
+                for (std::size_t e = 4 * full4; e < nq; ++e) pc.tail[e - 4 * full4] = qt[c.g0 + e];
+                dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
+            }
+            io.finish();
+            deviceNs += m.lastDeviceTimeNs;
+            m.lastDeviceTimeNs = 0;
+        }
+        for (std::size_t i = c0; i < c1; ++i) {
+            const std::uint32_t f = flags[i - c0];
+            if (f == 0xffffffffu) continue;
+            const std::size_t g = chunks[i].g0 + f;
+            // The track of query g: the last j with qoff[j] <= g (tracks without queries skipped).
+            const std::size_t j = std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
+            m.lastDeviceTimeNs = deviceNs;
+            throw trackRangeError("sampleTracks", tracks, j, g, double(qt[g]));
+        }
+        c0 = c1;
+    }
+    m.lastDeviceTimeNs = deviceNs;
+}
+
+}  // namespace quatvk::detail
+
+namespace quatvk::gpu {
+
+void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+    detail::slerpPairs(ctx, detail::SlerpPath::automatic, false, q0, q1, t, out);
+}
+
+void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+    detail::slerpPairs(ctx, detail::SlerpPath::automatic, true, q0, q1, t, out);
+}
+
+void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const float> queryTimes, std::span<Quat> out, bool clamp) {
+    detail::sampleTracksWith(ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, clamp);
+}
+
+SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>()) { impl_->ctx = &ctx; }
+SlerpWorkspace::~SlerpWorkspace() = default;
+SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;
+SlerpWorkspace& SlerpWorkspace::operator=(SlerpWorkspace&&) noexcept = default;
+
+void SlerpWorkspace::slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+    detail::slerpPairs(*impl_->ctx, detail::SlerpPath::automatic, false, q0, q1, t, out, this);
+}
+
+void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+    detail::slerpPairs(*impl_->ctx, detail::SlerpPath::automatic, true, q0, q1, t, out, this);
+}
+
+void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                                  std::span<const float> queryTimes, std::span<Quat> out, bool clamp) {
+    detail::sampleTracksWith(*impl_->ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, clamp, this);
+}
+
+std::size_t SlerpWorkspace::bytes() const {
+    std::size_t b = 0;
+    for (const auto& s : impl_->slots)
+        if (s) b += s->size;
+    return b;
+}
+
+}  // namespace quatvk::gpu

@@ -45,7 +45,8 @@ void checkRoundTrip(Context& ctx, std::size_t n, unsigned seed) {
 }  // namespace
 
 TEST_CASE("gpu: N = 0, 1, 255, 257 and 100000 elements", "[gpu][convert]") {
-    for (std::size_t n : {0, 1, 63, 64, 65, 255, 257, 100000}) checkRoundTrip(G(), n, unsigned(n + 1));
+    // Growing, then shrinking: recycled buffers (larger than needed, holding old data) must not leak.
+    for (std::size_t n : {0, 1, 63, 64, 65, 255, 257, 100000, 300, 2}) checkRoundTrip(G(), n, unsigned(n + 1));
 }
 
 TEST_CASE("gpu: more elements than one binding holds are chunked (injected 4 KiB binding limit)", "[gpu][convert][chunk]") {

@@ -221,6 +221,7 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
 Context::Impl::~Impl() {
     if (device) {
         vkd.vkDeviceWaitIdle(device);
+        for (auto& pool : freeBuffers) pool.clear();
         for (auto& [key, k] : kernels) {
             vkd.vkDestroyPipeline(device, k->pipeline, nullptr);
             vkd.vkDestroyPipelineLayout(device, k->layout, nullptr);

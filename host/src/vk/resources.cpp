@@ -19,6 +19,7 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
         mapped = std::exchange(o.mapped, nullptr);
         size = o.size;
         coherent = o.coherent;
+        memClass = o.memClass;
         owner = std::exchange(o.owner, nullptr);
     }
     return *this;
@@ -44,11 +45,13 @@ namespace quatvk {
 vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelView) {
     vk::Buffer b;
     b.owner = this;
+    b.memClass = std::uint8_t(mem);
     b.size = std::max<VkDeviceSize>(bytes, 16);
     VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     bi.size = b.size;
     bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-    if (texelView) bi.usage |= VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
+    // Device buffers can always get texel views: a recycled buffer may serve either use.
+    if (texelView || mem == Mem::device) bi.usage |= VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
     bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     QVK_CHECK(vkd.vkCreateBuffer(device, &bi, nullptr, &b.buffer));
     VkMemoryRequirements req;
@@ -85,6 +88,50 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
         QVK_CHECK(vkd.vkCreateBufferView(device, &vi, nullptr, &b.view));
     }
     return b;
+}
+
+std::unique_ptr<vk::Buffer> Context::Impl::acquireBuffer(VkDeviceSize bytes, Mem mem, bool texelView) {
+    {
+        std::lock_guard lock(mutex);
+        auto& pool = freeBuffers[int(mem)];
+        // The smallest free buffer that fits and wastes at most half of itself.
+        std::size_t best = pool.size();
+        for (std::size_t i = 0; i < pool.size(); ++i) {
+            VkDeviceSize sz = pool[i]->size;
+            if (sz >= bytes && sz / 2 <= std::max<VkDeviceSize>(bytes, 4096) && (best == pool.size() || sz < pool[best]->size))
+                best = i;
+        }
+        if (best < pool.size()) {
+            auto b = std::move(pool[best]);
+            pool.erase(pool.begin() + std::ptrdiff_t(best));
+            freeBytes -= b->size;
+            if (texelView && !b->view) {
+                VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+                vi.buffer = b->buffer;
+                vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+                vi.range = VK_WHOLE_SIZE;
+                QVK_CHECK(vkd.vkCreateBufferView(device, &vi, nullptr, &b->view));
+            }
+            return b;
+        }
+    }
+    return std::make_unique<vk::Buffer>(createBuffer(bytes, mem, texelView));
+}
+
+void Context::Impl::recycleBuffer(std::unique_ptr<vk::Buffer> b) {
+    if (!b || !b->buffer) return;
+    std::lock_guard lock(mutex);
+    // Keep at most kMaxFreeBytes: the most recently used buffers stay, older ones are freed.
+    const VkDeviceSize kMaxFreeBytes = std::min<VkDeviceSize>(limits.maxBatchBytes * 2, VkDeviceSize(1) << 30);
+    if (b->size > kMaxFreeBytes) return;
+    std::size_t mem = b->memClass;
+    freeBytes += b->size;
+    freeBuffers[mem].push_back(std::move(b));
+    for (auto& pool : freeBuffers)
+        while (freeBytes > kMaxFreeBytes && !pool.empty()) {
+            freeBytes -= pool.front()->size;
+            pool.erase(pool.begin());
+        }
 }
 
 vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
@@ -168,6 +215,7 @@ Batch::Batch(Context::Impl& ctx) : ctx_(ctx) {
 Batch::~Batch() {
     auto& d = ctx_.vkd;
     if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
+    for (auto& b : buffers_) ctx_.recycleBuffer(std::move(b));
     for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
     for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
     if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
@@ -177,10 +225,10 @@ Batch::~Batch() {
 
 Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
     if (recordingDispatches_) throw Error("quatvk internal: upload after the first dispatch of a batch");
-    auto dev = std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::device, texelView));
+    auto dev = ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, texelView);
     Buffer* target = dev.get();
     if (!ctx_.direct) {
-        auto st = std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::upload));
+        auto st = ctx_.acquireBuffer(bytes, Context::Impl::Mem::upload, false);
         copies_.push_back({st.get(), dev.get(), bytes});
         target = st.get();
         buffers_.push_back(std::move(st));
@@ -195,10 +243,10 @@ Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
 }
 
 Buffer& Batch::output(VkDeviceSize bytes, void* dst) {
-    auto dev = std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::device));
+    auto dev = ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, false);
     Buffer* staging = nullptr;
     if (!ctx_.direct) {
-        buffers_.push_back(std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::readback)));
+        buffers_.push_back(ctx_.acquireBuffer(bytes, Context::Impl::Mem::readback, false));
         staging = buffers_.back().get();
     }
     buffers_.push_back(std::move(dev));
@@ -207,7 +255,7 @@ Buffer& Batch::output(VkDeviceSize bytes, void* dst) {
 }
 
 Buffer& Batch::scratch(VkDeviceSize bytes) {
-    buffers_.push_back(std::make_unique<Buffer>(ctx_.createBuffer(bytes, Context::Impl::Mem::device)));
+    buffers_.push_back(ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, false));
     return *buffers_.back();
 }
 

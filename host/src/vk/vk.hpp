@@ -45,6 +45,7 @@ struct Buffer {
     void* mapped = nullptr;
     VkDeviceSize size = 0;
     bool coherent = true;
+    std::uint8_t memClass = 0;  ///< Context::Impl::Mem it was allocated as
     Context::Impl* owner = nullptr;
 
     Buffer() = default;
@@ -104,6 +105,13 @@ struct Context::Impl {
     /// upload staging, readback staging.
     enum class Mem { device, upload, readback };
     vk::Buffer createBuffer(VkDeviceSize bytes, Mem mem, bool texelView = false);
+    /// A buffer of at least `bytes` from the free list (already mapped and paged in: fresh memory
+    /// costs page faults that can exceed a kernel's run time), or a new one. Batches return their
+    /// buffers with recycleBuffer when they end; the list holds at most 2 batch budgets (<= 1 GiB).
+    std::unique_ptr<vk::Buffer> acquireBuffer(VkDeviceSize bytes, Mem mem, bool texelView);
+    void recycleBuffer(std::unique_ptr<vk::Buffer> b);
+    std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
+    VkDeviceSize freeBytes = 0;
 
     /// Pipeline for a shader with the given descriptor types; spec constant 0 is the workgroup
     /// size, the others follow in order (ids 1, 2, ...).

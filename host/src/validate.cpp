@@ -14,6 +14,7 @@
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
 #include "validate_slerp.hpp"
+#include "validate_align.hpp"
 
 namespace quatvk {
 namespace {
@@ -304,6 +305,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         rows.push_back(tf.done(n * nseq));
     }
     appendSlerpRows(ctx, opt, rows);  // SLERP, NLERP, keyframe tracks (validate_slerp.cpp)
+    appendAlignRows(ctx, opt, rows);  // Horn alignment and rotation means (validate_align.cpp)
     return rows;
 }
 

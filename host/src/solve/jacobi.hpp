@@ -18,4 +18,17 @@ struct SymEigen4 {
 /// gives non-finite values (the caller flags it).
 SymEigen4 eigenSym4(const double a[16]);
 
+/// The largest eigenpair and all four eigenvalues of the symmetric matrix a (row-major, upper
+/// triangle read), for the many small problems of the batched paths: Newton's method on the
+/// characteristic polynomial from `upper` (an upper bound of the largest eigenvalue, e.g. the
+/// trace of a positive semi-definite matrix), the eigenvector from the adjugate of a - lambda I,
+/// the other eigenvalues from the deflated polynomial. About 5x faster than eigenSym4; it
+/// returns false (and the caller uses eigenSym4) unless the result is sound: a relative gap
+/// lambda0 - lambda1 of at least 1e-3 of the largest |entry| of a - (tr a / 4) I, quick
+/// convergence (a multiple root converges slowly and only to about eps^(1/m)), and a residual
+/// |a v - lambda0 v| within 1e-12 of that entry. values[] descending, vector unit. Accuracy
+/// (tests/jacobi_test.cpp): eigenvalues within about 1e-11 of the largest |entry| (the deflated
+/// smaller ones lose a few digits), the eigenvector within about 1e-11 of Jacobi's.
+bool topEigenSym4(const double a[16], double upper, double values[4], double vector[4]);
+
 }  // namespace quatvk::solve

@@ -1,0 +1,280 @@
+// quatvk align / mean: Horn's absolute orientation and the mean of rotations (quatvk/align.hpp).
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "commands.hpp"
+#include "quatvk/align.hpp"
+
+namespace quatvk::cli {
+namespace {
+
+const char* kFlagsHelp =
+    "flags (an integer bit set; 0 = a sound, unique answer; a flagged problem still gets its best\n"
+    "answer):\n"
+    "  1  too few points: fewer than 3 distinct source points with positive weight (align), an\n"
+    "     empty group (mean)\n"
+    "  2  degenerate: coincident or collinear points, zero spread, or an eigenvalue gap too small\n"
+    "     for a unique answer (the mean of +90 and -90 degrees about y, say); the rotation given is\n"
+    "     the optimal one closest to the identity\n"
+    "  4  total weight not positive: identity, zero translation\n"
+    "  8  NaN or infinity in the data (never from files: those are rejected)\n";
+
+std::string num(double v) {
+    if (!std::isfinite(v)) return "null";
+    char b[40];
+    std::snprintf(b, sizeof b, "%.10g", v);
+    return b;
+}
+
+/// Group structure of a table whose first column is an integer group id: offsets (CSR) and the
+/// ids in order. Groups must be contiguous.
+struct Groups {
+    std::vector<std::uint32_t> offsets{0};
+    std::vector<long long> ids;
+};
+
+long long groupId(const Table& t, std::size_t r) {
+    double v = t.at(r, 0);
+    if (!(v == std::floor(v)) || std::fabs(v) > 9007199254740992.0)
+        throw InputError(t.where(r, 0) + ": group id " + num(v) + " is not an integer");
+    return static_cast<long long>(v);
+}
+
+Groups readGroups(const Table& t) {
+    Groups g;
+    std::map<long long, std::size_t> seen;  // id -> first row
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        long long id = groupId(t, r);
+        if (r == 0 || id != g.ids.back()) {
+            auto [it, fresh] = seen.emplace(id, r);
+            if (!fresh)
+                throw InputError(t.where(r, 0) + ": group " + std::to_string(id) + " appears again after other groups (it began at " +
+                                 t.where(it->second) + "); the rows of a group must be contiguous");
+            if (r) g.offsets.push_back(std::uint32_t(r));
+            g.ids.push_back(id);
+        }
+    }
+    g.offsets.push_back(std::uint32_t(t.rows));
+    if (t.rows == 0) g.offsets.assign(1, 0);
+    return g;
+}
+
+/// Both tables list the same groups, row by row.
+void sameGroups(const Table& a, const Table& b) {
+    for (std::size_t r = 0; r < a.rows; ++r) {
+        long long ia = groupId(a, r), ib = groupId(b, r);
+        if (ia != ib)
+            throw InputError(b.where(r, 0) + ": group id " + std::to_string(ib) + " differs from " + std::to_string(ia) + " at " +
+                             a.where(r, 0) + "; the files must be row-aligned");
+    }
+}
+
+void sameRows(const Table& a, const Table& b, const char* what) {
+    if (a.rows == b.rows) return;
+    const Table& longer = a.rows > b.rows ? a : b;
+    const Table& shorter = a.rows > b.rows ? b : a;
+    throw InputError(b.source + " has " + std::to_string(b.rows) + " rows and " + a.source + " has " + std::to_string(a.rows) +
+                     "; " + what + " must be row-aligned (" + longer.where(shorter.rows) + " has no partner)");
+}
+
+std::vector<float> readWeights(const std::string& path, const Table& ref) {
+    Table tw = readTable(path, {{1}, false, true, "weights (one per row)"});
+    sameRows(ref, tw, "the weights");
+    std::vector<float> w = column(tw, 0);
+    for (std::size_t r = 0; r < tw.rows; ++r)
+        if (w[r] < 0)
+            throw InputError(tw.where(r, 0) + ": negative weight " + num(tw.at(r, 0)) + "; weights must be >= 0");
+    return w;
+}
+
+
+/// Writes text to a file (atomically: temporary + rename) or to stdout for "-" / "".
+void writeText(const std::string& path, const std::string& text) {
+    if (path.empty() || path == "-") {
+        std::fwrite(text.data(), 1, text.size(), stdout);
+        return;
+    }
+    std::string tmp = path + ".tmp." + std::to_string(::getpid());
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw Error("cannot write " + path + ": " + std::strerror(errno));
+    bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    ok = std::fclose(f) == 0 && ok;
+    if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+        int e = errno;
+        std::remove(tmp.c_str());
+        throw Error("cannot write " + path + ": " + std::strerror(e));
+    }
+}
+
+/// Rotation error in units of the contract: radians, divided by the conditioning allowance
+/// max(1, 0.25 / relative gap) (2e-6 rad holds where the gap is at least 1/4 of the largest
+/// eigenvalue; below, float32 sums move the answer by about 5e-7 / gap).
+double rotationCheck(const Quatd& got, const Quatd& ref, const double* eig) {
+    double d = std::fabs(got.x * ref.x + got.y * ref.y + got.z * ref.z + got.w * ref.w);
+    double m = 0, p = 0;
+    double s = got.x * ref.x + got.y * ref.y + got.z * ref.z + got.w * ref.w < 0 ? -1 : 1;
+    const double g[4] = {got.x, got.y, got.z, got.w}, r[4] = {ref.x, ref.y, ref.z, ref.w};
+    for (int k = 0; k < 4; ++k) m += (g[k] - s * r[k]) * (g[k] - s * r[k]), p += (g[k] + s * r[k]) * (g[k] + s * r[k]);
+    (void)d;
+    double angle = 4 * std::atan2(std::sqrt(m), std::sqrt(p));
+    double relgap = eig ? (eig[0] - eig[1]) / std::max(std::fabs(eig[0]), 1e-300) : 1.0;
+    return angle / std::max(1.0, 0.25 / std::max(relgap, 1e-300));
+}
+
+}  // namespace
+
+int cmdAlign(const std::vector<std::string>& argv) {
+    auto specs = withCommon({
+        {"src", 0, true, "source points a (x,y,z per row; with --groups: id,x,y,z)", "A"},
+        {"dst", 0, true, "target points b, row-aligned with A", "B"},
+        {"weights", 'w', true, "weights >= 0, one per row (default: all 1)", "W"},
+        {"scale", 0, false, "also fit the scale s (Umeyama's least-squares scale)", ""},
+        {"groups", 0, false, "a leading integer group id per row: one problem per group (groups contiguous)", ""},
+        {"json", 0, false, "JSON instead of CSV: the same fields plus matrix, eigenvalues, weight, group id", ""},
+        {"output", 'o', true, "output file ('-' or none = stdout; .npy for NumPy)", "OUT"},
+    });
+    if (handleHelp(argv, "quatvk align --src A --dst B [--weights W] [--scale] [--groups] [--json] [-o OUT]", specs,
+                   std::string("Finds the rotation q, translation t and scale s (1 unless --scale) that minimise\n"
+                               "sum w |b - (s R(q) a + t)|^2 (Horn's closed form with quaternions; never a reflection).\n"
+                               "Output: one CSV row per problem (per group, in input order):\n"
+                               "  qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags\n"
+                               "with b ~= scale R(q) a + t, qw >= 0, rmsd = sqrt(sum w |b - (s R a + t)|^2 / sum w).\n"
+                               "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n") +
+                       kFlagsHelp))
+        return kOk;
+    Args args(argv, specs);
+    std::string pa = args.required("src"), pb = args.required("dst");
+    if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("--src and --dst cannot both be stdin");
+    const bool grouped = args.flag("groups"), json = args.flag("json");
+    AlignOptions options;
+    options.scale = args.flag("scale");
+    Backend be(args);
+    const std::size_t c0 = grouped ? 1 : 0;
+    const char* what = grouped ? "points (id,x,y,z)" : "points (x,y,z)";
+    Table ta = readTable(pa, {{3 + c0}, false, grouped, what});
+    Table tb = readTable(pb, {{3 + c0}, false, grouped, what});
+    sameRows(ta, tb, "source and target points");
+    Groups g;
+    if (grouped) {
+        g = readGroups(ta);
+        sameGroups(ta, tb);
+    } else {
+        if (ta.rows < 3)
+            throw InputError(ta.source + " has " + std::to_string(ta.rows) + " point(s); a rotation needs at least 3 (use --groups to get flagged answers for small groups)");
+        g.offsets = {0, std::uint32_t(ta.rows)};
+        g.ids = {0};
+    }
+    std::vector<Vec3> a = toVec3(ta, c0), b = toVec3(tb, c0);
+    std::vector<float> w;
+    if (auto pw = args.value("weights")) w = readWeights(*pw, ta);
+    const std::size_t G = g.ids.size();
+    std::vector<AlignResult> out(G);
+    if (be.cpu()) cpu::alignGroups<float>(a, b, g.offsets, out, w, options);
+    else gpu::alignGroups(be.ctx(), a, b, g.offsets, out, w, options);
+    if (be.check()) {
+        std::vector<AlignResult> ref(G);
+        cpu::alignGroups<float>(a, b, g.offsets, ref, w, options);
+        Checker c("rotation (rad, per unit of conditioning)", kAlignRotationTol);
+        for (std::size_t i = 0; i < G; ++i) {
+            double e = out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
+                       : ref[i].flags ? 0.0
+                                      : rotationCheck(out[i].q, ref[i].q, ref[i].eigenvalues);
+            c.add(e, g.offsets[i], ta.source);
+        }
+        c.finish();
+    }
+    std::size_t flagged = 0, first = 0;
+    for (std::size_t i = 0; i < G; ++i)
+        if (out[i].flags && !flagged++) first = i;
+    if (flagged)
+        std::fprintf(stderr, "quatvk align: warning: %zu problem(s) flagged (see --help), first: %s, flags %u\n", flagged,
+                     grouped ? ("group " + std::to_string(g.ids[first])).c_str() : "the only one", out[first].flags);
+    const std::string outPath = args.value("output", "-");
+    if (json) {
+        std::string s = "[\n";
+        for (std::size_t i = 0; i < G; ++i) {
+            const AlignResult& r = out[i];
+            s += "  {";
+            if (grouped) s += "\"group\": " + std::to_string(g.ids[i]) + ", ";
+            s += "\"q\": [" + num(r.q.x) + ", " + num(r.q.y) + ", " + num(r.q.z) + ", " + num(r.q.w) + "], ";
+            s += "\"t\": [" + num(r.translation.x) + ", " + num(r.translation.y) + ", " + num(r.translation.z) + "], ";
+            s += "\"scale\": " + num(r.scale) + ", \"rmsd\": " + num(r.rmsd) + ", \"flags\": " + std::to_string(r.flags) + ", ";
+            s += "\"points\": " + std::to_string(g.offsets[i + 1] - g.offsets[i]) + ", \"weight\": " + num(r.weight) + ", ";
+            s += "\"matrix\": [";
+            for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
+            s += "], \"eigenvalues\": [";
+            for (int k = 0; k < 4; ++k) s += (k ? ", " : "") + num(r.eigenvalues[k]);
+            s += "]}";
+            s += i + 1 < G ? ",\n" : "\n";
+        }
+        s += "]\n";
+        writeText(outPath, s);
+    } else {
+        std::vector<double> v;
+        v.reserve(G * 10);
+        for (const AlignResult& r : out)
+            v.insert(v.end(), {r.q.x, r.q.y, r.q.z, r.q.w, r.translation.x, r.translation.y, r.translation.z, r.scale, r.rmsd,
+                               double(r.flags)});
+        writeTable(outPath, G, 10, v);
+    }
+    return kOk;
+}
+
+int cmdMean(const std::vector<std::string>& argv) {
+    auto specs = withCommon({
+        {"input", 'i', true, "quaternions x,y,z,w per row (with --groups: id,x,y,z,w); '-' or none = stdin", "Q"},
+        {"weights", 'w', true, "weights >= 0, one per row (default: all 1)", "W"},
+        {"groups", 0, false, "a leading integer group id per row: one mean per group (groups contiguous)", ""},
+        {"output", 'o', true, "output file ('-' or none = stdout; .npy for NumPy)", "OUT"},
+    });
+    if (handleHelp(argv, "quatvk mean -i Q [--weights W] [--groups] [-o OUT]", specs,
+                   std::string("The mean rotation (Markley et al. 2007): the principal eigenvector of sum w q q^T of\n"
+                               "the normalised inputs. q and -q count the same; the mean of +90 and -90 degrees\n"
+                               "about y is the identity (averaging the matrices would give a singular one).\n"
+                               "Output: one row x,y,z,w (w >= 0) per group (one row without --groups). Groups\n"
+                               "whose mean is not unique are reported on stderr with their flags:\n") +
+                       kFlagsHelp))
+        return kOk;
+    Args args(argv, specs);
+    const bool grouped = args.flag("groups");
+    Backend be(args);
+    const std::size_t c0 = grouped ? 1 : 0;
+    Table tq = readTable(args.value("input", "-"), {{4 + c0}, false, false, grouped ? "quaternions (id,x,y,z,w)" : "quaternions (x,y,z,w)"});
+    Groups g;
+    if (grouped) g = readGroups(tq);
+    else g.offsets = {0, std::uint32_t(tq.rows)}, g.ids = {0};
+    std::vector<Quat> q = toQuats(tq, c0);
+    std::vector<float> w;
+    if (auto pw = args.value("weights")) w = readWeights(*pw, tq);
+    const std::size_t G = g.ids.size();
+    std::vector<MeanResult> out(G);
+    if (be.cpu()) cpu::meanGroups<float>(q, g.offsets, out, w);
+    else gpu::meanGroups(be.ctx(), q, g.offsets, out, w);
+    if (be.check()) {
+        std::vector<MeanResult> ref(G);
+        cpu::meanGroups<float>(q, g.offsets, ref, w);
+        Checker c("mean rotation (rad)", kAlignRotationTol);
+        for (std::size_t i = 0; i < G; ++i)
+            c.add(out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity() : rotationCheck(out[i].q, ref[i].q, nullptr),
+                  g.offsets[i], tq.source);
+        c.finish();
+    }
+    for (std::size_t i = 0; i < G; ++i)
+        if (out[i].flags)
+            std::fprintf(stderr, "quatvk mean: warning: %s: flags %u%s\n", grouped ? ("group " + std::to_string(g.ids[i])).c_str() : "the mean",
+                         out[i].flags, out[i].flags & kAlignDegenerate ? " (not unique: the candidate closest to the identity is given)" : "");
+    std::vector<double> v;
+    for (const MeanResult& r : out) v.insert(v.end(), {r.q.x, r.q.y, r.q.z, r.q.w});
+    writeTable(args.value("output", "-"), G, 4, v);
+    return kOk;
+}
+
+}  // namespace quatvk::cli

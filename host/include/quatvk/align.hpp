@@ -1,0 +1,182 @@
+// Rotation from point motion and the mean of rotations.
+//
+//  - align: Horn's absolute orientation (closed form with unit quaternions, 1987). Given source
+//    points a_i, target points b_i and optional weights w_i >= 0, finds the rotation R (a unit
+//    quaternion, w >= 0), the translation t and, if asked, the scale s minimising
+//        sum_i w_i |b_i - (s R a_i + t)|^2 .
+//    R is always a proper rotation (det R = +1): reflections are never returned, also where the
+//    data are a mirror image (the best rotation is returned instead, as Umeyama's corrected SVD
+//    solution and Eigen::umeyama do). The scale is the least-squares scale of Umeyama (1991),
+//    Eigen::umeyama(src, dst, true) and scipy: s = lambda_max / sum w |a - abar|^2.
+//  - mean: the quaternion mean of Markley et al. (2007): the principal eigenvector of
+//    M = sum_i w_i q_i q_i^T (q_i normalised first). Sign-invariant (q and -q count the same),
+//    and correct where averaging rotation matrices is not (the mean of +90 and -90 degrees about
+//    y is the identity).
+//
+// Both come as one problem of any size and as batches of independent problems in ragged groups:
+// `offsets` (CSR) holds groups + 1 non-decreasing indices with offsets[0] = 0 and
+// offsets[groups] = the number of points; group g is [offsets[g], offsets[g + 1]). Empty groups
+// are allowed (they come back flagged).
+//
+// quatvk::gpu reduces the per-point sums on the device (float32, centred by a shift point: the
+// rounded mean of a sample for one problem, each group's own float centroid in a first pass for
+// groups; many partial sums per problem, no float atomics: results are bitwise identical run to
+// run) and finishes each problem on the host in double; quatvk::cpu is the double-precision
+// reference with the same signatures (centred exactly, two passes). Both share the host finish:
+// Horn's 4x4 symmetric eigenproblem by cyclic Jacobi in double (the GPU path first tries a
+// faster closed-form solve of the largest eigenpair, falling back to Jacobi wherever that one is
+// not clearly sound).
+//
+// Performance (bench/bench_align.cpp, lavapipe on 2 cores, with an AlignWorkspace): one problem
+// of 2^24 points reduces in about 1/3.4 of the time of a plain one-thread C++ loop over the same
+// data (device time; the copy into mapped memory makes the whole call about 1.4x); 10^5 groups
+// of 16 points take about 1/2.3 of a loop of Eigen::umeyama end to end (1/1.6 with the rmsd
+// pass). The host finish (about 0.3 us per problem on one core) dominates small groups.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "quatvk/context.hpp"
+#include "quatvk/types.hpp"
+
+namespace quatvk {
+
+/// Bits of AlignResult::flags and MeanResult::flags (`quatvk align` prints them as an integer).
+/// 0 = a sound, unique answer. A flagged problem still returns the best answer it has.
+enum AlignFlags : std::uint32_t {
+    /// Fewer than 3 distinct source points with positive weight (align), no quaternion at all
+    /// (mean). Such an alignment is also flagged kAlignDegenerate.
+    kAlignFewPoints = 1u << 0,
+    /// The answer is not unique: coincident or collinear points (rotation about the line free),
+    /// zero spread of the source or target, or an eigenvalue gap lambda0 - lambda1 at most
+    /// kAlignDegenerateGap times the scale (align: sqrt(Saa Sbb), the bound of every eigenvalue of
+    /// Horn's matrix; mean: the total weight). The rotation returned is the optimal one closest
+    /// to the identity: the identity projected onto the eigenvectors whose eigenvalues lie within
+    /// the gap of the largest (sign-invariant; the mean of +90 and -90 degrees about y is the
+    /// identity, two points on a line give the smallest rotation that fits).
+    kAlignDegenerate = 1u << 1,
+    /// Total weight <= 0 or not finite; the answer is the identity with zero translation.
+    kAlignBadWeight = 1u << 2,
+    /// NaN or infinity in the input (the sums are not finite); the answer is the identity, zero
+    /// translation, scale 1, rmsd and eigenvalues NaN.
+    kAlignNonFinite = 1u << 3,
+};
+
+/// Relative eigenvalue gap below which a problem is flagged kAlignDegenerate (see AlignFlags). The
+/// float32 sums of the GPU path carry relative errors near 1e-7, so this sits 100x above them;
+/// it flags points within about 0.2 % of their spread from a line.
+inline constexpr double kAlignDegenerateGap = 1e-5;
+
+/// Accuracy contract of the GPU path against the CPU reference (float32 data): rotations within
+/// 2e-6 rad where the problem is well conditioned (eigenvalue gap at least 1/4 of the largest
+/// eigenvalue); elsewhere about 5e-7 rad / (relative gap). Means of rotations: 2e-6 rad.
+inline constexpr double kAlignRotationTol = 2e-6;
+
+struct AlignOptions {
+    bool scale = false;    ///< also fit the scale s (else s = 1)
+    /// rmsd from the residuals b - (s R a + t) themselves, in a second pass over the data once
+    /// the fit is known (GPU: a second submit that uploads the data again). false: rmsd from the
+    /// sums of the first pass alone (see AlignResult::rmsd), faster, coarse for tight fits.
+    bool rmsdPass = true;
+};
+
+struct AlignResult {
+    Quatd q{0, 0, 0, 1};        ///< the rotation, unit, canonical sign (w >= 0)
+    Mat3d matrix{{1, 0, 0, 0, 1, 0, 0, 0, 1}};  ///< R(q), row-major, column vectors: b = s R a + t
+    Vec3d translation{0, 0, 0};  ///< t = bbar - s R abar
+    double scale = 1;            ///< s (1 unless AlignOptions::scale)
+    double rmsd = 0;             ///< sqrt(sum w |b - (s R a + t)|^2 / sum w) (see below)
+    /// Eigenvalues of Horn's symmetric 4x4 matrix N of the centred weighted cross-covariance
+    /// S = sum w (a - abar)(b - bbar)^T, descending. eigenvalues[0] = sum w (b - bbar).R(a - abar)
+    /// at the optimum; eigenvalues[0] - eigenvalues[1] is the gap that decides uniqueness.
+    double eigenvalues[4] = {0, 0, 0, 0};
+    double weight = 0;           ///< sum w (the point count without weights)
+    std::uint32_t flags = 0;     ///< AlignFlags bits
+};
+// rmsd: with AlignOptions::rmsdPass (the default) it is summed from the residuals in a second
+// pass (GPU: float32 residuals of centred data, relative error ~1e-6 down to rmsd ~1e-7 times the
+// spread). Without it, rmsd = sqrt((Sbb - 2 s lambda0 + s^2 Saa) / W) from the first pass's sums
+// (Saa, Sbb: centred weighted sums of squares), as QCP and most Horn implementations do; the
+// cancellation leaves rmsd^2 an absolute error of about 1e-7 (Saa + Sbb) / W on the GPU path
+// (float32 sums; 1e-16 on the CPU reference): fine for rmsd well above 1e-3 of the spread,
+// coarse below.
+
+struct MeanResult {
+    Quatd q{0, 0, 0, 1};         ///< the mean rotation, unit, canonical sign (w >= 0)
+    double eigenvalues[4] = {0, 0, 0, 0};  ///< of M = sum w q q^T, descending (sum = total weight)
+    double weight = 0;           ///< sum w (the count without weights)
+    std::uint32_t flags = 0;     ///< AlignFlags bits
+};
+
+namespace cpu {
+
+/// One problem. src and dst have the same size; weights empty (all 1) or one per point.
+/// T = float or double; the arithmetic is double.
+template <class T>
+AlignResult align(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const T> weights = {},
+                  AlignOptions options = {});
+/// Independent problems in ragged groups (see the header comment); out has one entry per group.
+template <class T>
+void alignGroups(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const std::uint32_t> offsets,
+                 std::span<AlignResult> out, std::span<const T> weights = {}, AlignOptions options = {});
+
+/// Markley's mean of q (normalised first); weights empty (all 1) or one per quaternion.
+template <class T> MeanResult mean(std::span<const QuatT<T>> q, std::span<const T> weights = {});
+template <class T>
+void meanGroups(std::span<const QuatT<T>> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
+                std::span<const T> weights = {});
+
+}  // namespace cpu
+
+namespace gpu {
+
+/// As cpu::align, float32 data; any number of points (chunked across bindings and submits).
+AlignResult align(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights = {},
+                  AlignOptions options = {});
+/// As cpu::alignGroups; one invocation per group, as many groups per dispatch as the limits allow.
+void alignGroups(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
+                 std::span<AlignResult> out, std::span<const float> weights = {}, AlignOptions options = {});
+
+MeanResult mean(Context& ctx, std::span<const Quat> q, std::span<const float> weights = {});
+void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
+                std::span<const float> weights = {});
+
+/// The same operations with device buffers kept from call to call, for repeated work. The free
+/// functions above get fresh device memory per call; on direct-mapped devices such as lavapipe
+/// the first touch of fresh memory (page faults) can cost more than the reduction itself, and a
+/// workspace pays it once. A second pass over the same data in one call (the rmsd pass) copies
+/// nothing. Holds up to one submit's worth of device memory (the device's per-batch budget).
+/// On devices with staging copies it behaves as the free functions. Must be destroyed before its
+/// Context; not thread-safe (one workspace per thread).
+class AlignWorkspace {
+public:
+    explicit AlignWorkspace(Context& ctx);
+    ~AlignWorkspace();
+    AlignWorkspace(AlignWorkspace&&) noexcept;
+    AlignWorkspace& operator=(AlignWorkspace&&) noexcept;
+    AlignWorkspace(const AlignWorkspace&) = delete;
+    AlignWorkspace& operator=(const AlignWorkspace&) = delete;
+
+    AlignResult align(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights = {},
+                      AlignOptions options = {});
+    void alignGroups(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
+                     std::span<AlignResult> out, std::span<const float> weights = {}, AlignOptions options = {});
+    MeanResult mean(std::span<const Quat> q, std::span<const float> weights = {});
+    void meanGroups(std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
+                    std::span<const float> weights = {});
+    /// Device memory held, in bytes.
+    std::size_t bytes() const;
+
+    struct Impl;
+    Impl& impl() { return *impl_; }
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gpu
+
+}  // namespace quatvk

@@ -1,0 +1,191 @@
+// GPU Horn's absolute orientation (align.hpp): per-point sums on the device
+// (shaders/horn.comp via ops/reduce.cpp), combined in double and finished on the host; then,
+// with AlignOptions::rmsdPass, a second pass that sums the residuals of the fit.
+#include <algorithm>
+#include <cmath>
+
+#include "cpu/detail.hpp"
+#include "ops/check.hpp"
+#include "ops/reduce.hpp"
+#include "quatvk/align.hpp"
+#include "solve/finish.hpp"
+#include "solve/parallel.hpp"
+
+namespace quatvk::gpu {
+namespace {
+
+constexpr std::uint32_t kParamFloats = 12;  // rows of s R with T in the fourth column
+
+reduce::Kernel hornKernel(bool weighted, bool residual, bool groups = false) {
+    reduce::Kernel k;
+    k.shader = vk::ShaderId::horn;
+    k.streams = 3;
+    k.partialFloats = residual ? 2 : groups ? solve::kHornGroupPartialFloats : solve::kHornPartialFloats;
+    k.weighted = weighted;
+    k.pass = residual ? 1 : 0;
+    k.paramFloats = residual ? kParamFloats : 0;
+    return k;
+}
+
+/// A shift point near the centroid: the mean of up to 64 evenly spaced points, rounded to float
+/// (a float, so that the device's subtraction p - shift is exact for nearby points and the host
+/// knows the shift exactly).
+Vec3 shiftOf(const Vec3* p, std::size_t n) {
+    if (n == 0) return {0, 0, 0};
+    std::size_t m = std::min<std::size_t>(n, 64);
+    double s[3] = {0, 0, 0};
+    for (std::size_t k = 0; k < m; ++k) {
+        const Vec3& v = p[k * n / m];
+        s[0] += v.x, s[1] += v.y, s[2] += v.z;
+    }
+    return {float(s[0] / double(m)), float(s[1] / double(m)), float(s[2] / double(m))};
+}
+
+struct One {
+    const Vec3* src;
+    const Vec3* dst;
+    const float* w;
+    std::size_t n;
+};
+
+solve::HornSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const One& p) {
+    solve::HornSums s;
+    if (p.n == 0) return s;
+    Vec3 sa = shiftOf(p.src, p.n), sb = shiftOf(p.dst, p.n);
+    const float p0[4] = {sa.x, sa.y, sa.z, 0}, p1[4] = {sb.x, sb.y, sb.z, 0};
+    const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
+    s.shiftA = {sa.x, sa.y, sa.z};
+    s.shiftB = {sb.x, sb.y, sb.z};
+    reduce::one(c, ws, hornKernel(p.w != nullptr, false), streams, p.n, p0, p1, {},
+                [&](std::size_t, std::size_t count, const float* part) {
+                    for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kHornPartialFloats);
+                });
+    return s;
+}
+
+/// Whether a result gets a residual pass (flagged non-finite or weightless ones keep theirs).
+bool wantsResidual(const AlignResult& r) { return !(r.flags & (kAlignNonFinite | kAlignBadWeight)); }
+
+/// The fit in the kernel's frame: d_b - (M d_a + T) = b - (s R a + t), for d = p - shift.
+void fitParams(const AlignResult& r, const Vec3d& shiftA, const Vec3d& shiftB, float* out) {
+    Vec3d ra = cpu::detail::rotateUnit(r.q, shiftA);
+    double T[3] = {r.translation.x + r.scale * ra.x - shiftB.x, r.translation.y + r.scale * ra.y - shiftB.y,
+                   r.translation.z + r.scale * ra.z - shiftB.z};
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) out[4 * i + j] = float(r.scale * r.matrix(i, j));
+        out[4 * i + 3] = float(T[i]);
+    }
+}
+
+
+/// The second pass for one problem (shift as in its sums).
+void residualOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const solve::HornSums& s, AlignResult& r) {
+    if (p.n == 0 || !wantsResidual(r)) return;
+    float prm[kParamFloats];
+    fitParams(r, s.shiftA, s.shiftB, prm);
+    const float p0[4] = {float(s.shiftA.x), float(s.shiftA.y), float(s.shiftA.z), 0};
+    const float p1[4] = {float(s.shiftB.x), float(s.shiftB.y), float(s.shiftB.z), 0};
+    const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
+    double ss = 0;
+    reduce::one(c, ws, hornKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
+                [&](std::size_t, std::size_t count, const float* part) {
+                    for (std::size_t i = 0; i < count; ++i) ss += part[2 * i + 1];
+                });
+    r.rmsd = std::sqrt(std::max(ss, 0.0) / r.weight);
+}
+
+}  // namespace
+
+AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights,
+                                  AlignOptions options) {
+    detail::checkSize("align", "dst", dst.size(), src.size());
+    if (!weights.empty()) detail::checkSize("align", "weights", weights.size(), src.size());
+    auto& c = impl_->ctx->impl();
+    auto& ws = impl_->buffers;
+    ws.beginCall();
+    c.lastDeviceTimeNs = 0;
+    One p{src.data(), dst.data(), weights.empty() ? nullptr : weights.data(), src.size()};
+    solve::HornSums s = sumsOne(c, ws, p);
+    AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+    if (options.rmsdPass) residualOne(c, ws, p, s, r);
+    return r;
+}
+
+void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
+                                 std::span<AlignResult> out, std::span<const float> weights, AlignOptions options) {
+    detail::checkSize("alignGroups", "dst", dst.size(), src.size());
+    if (!weights.empty()) detail::checkSize("alignGroups", "weights", weights.size(), src.size());
+    solve::checkOffsets("quatvk::alignGroups", offsets, src.size(), out.size());
+    auto& c = impl_->ctx->impl();
+    auto& ws = impl_->buffers;
+    ws.beginCall();
+    c.lastDeviceTimeNs = 0;
+    const std::size_t G = out.size();
+    const float* w = weights.empty() ? nullptr : weights.data();
+    auto oneOf = [&](std::size_t g) {
+        std::size_t b = offsets[g];
+        return One{src.data() + b, dst.data() + b, w ? w + b : nullptr, offsets[g + 1] - b};
+    };
+    const reduce::Stream streams[3] = {{src.data(), 12}, {dst.data(), 12}, {w, 4}};
+    auto& fit = ws.fit;  // the fits in the kernel's frame, for the residual pass
+    if (options.rmsdPass) fit.resize(G * kParamFloats);
+    // Pass 1: the sums of every group; each chunk finished on the host as soon as it is back.
+    std::vector<std::size_t> big;
+    reduce::groups(c, ws, hornKernel(w != nullptr, false, true), streams, offsets, big, {},
+                   [&](std::size_t first, std::size_t count, const float* part) {
+                       solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                           for (std::size_t i = i0; i < i1; ++i) {
+                               const std::size_t g = first + i;
+                               const float* pg = part + i * solve::kHornGroupPartialFloats;
+                               One p = oneOf(g);
+                               solve::HornSums s;
+                               s.addPartial(pg);
+                               s.shiftA = {pg[18], pg[19], pg[20]};  // the kernel's shift: the group's float centroid
+                               s.shiftB = {pg[21], pg[22], pg[23]};
+                               out[g] = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+                               if (!options.rmsdPass) continue;
+                               float* f = &fit[g * kParamFloats];
+                               if (p.n && wantsResidual(out[g])) {
+                                   // The residual pass shifts by the group's first point.
+                                   fitParams(out[g], {p.src[0].x, p.src[0].y, p.src[0].z}, {p.dst[0].x, p.dst[0].y, p.dst[0].z}, f);
+                               } else {
+                                   std::fill(f, f + kParamFloats, 0.0f);
+                               }
+                           }
+                       });
+                   });
+    // Groups too large for one chunk: reduced as single problems (their own shift and chunks).
+    std::vector<solve::HornSums> bigSums(big.size());
+    for (std::size_t i = 0; i < big.size(); ++i) {
+        One p = oneOf(big[i]);
+        bigSums[i] = sumsOne(c, ws, p);
+        out[big[i]] = solve::finishAlign(bigSums[i], options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+        if (options.rmsdPass) std::fill(&fit[big[i] * kParamFloats], &fit[big[i] * kParamFloats] + kParamFloats, 0.0f);
+    }
+    if (!options.rmsdPass) return;
+    // Pass 2: the residuals of every fit.
+    std::vector<std::size_t> big2;  // the same groups as `big`
+    reduce::groups(c, ws, hornKernel(w != nullptr, true), streams, offsets, big2, fit,
+                   [&](std::size_t first, std::size_t count, const float* part) {
+                       for (std::size_t i = 0; i < count; ++i) {
+                           const std::size_t g = first + i;
+                           if (offsets[g + 1] > offsets[g] && wantsResidual(out[g]))
+                               out[g].rmsd = std::sqrt(std::max(double(part[2 * i + 1]), 0.0) / out[g].weight);
+                       }
+                   });
+    for (std::size_t i = 0; i < big.size(); ++i) residualOne(c, ws, oneOf(big[i]), bigSums[i], out[big[i]]);
+}
+
+AlignResult align(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights,
+                  AlignOptions options) {
+    AlignWorkspace ws(ctx);
+    return ws.align(src, dst, weights, options);
+}
+
+void alignGroups(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
+                 std::span<AlignResult> out, std::span<const float> weights, AlignOptions options) {
+    AlignWorkspace ws(ctx);
+    ws.alignGroups(src, dst, offsets, out, weights, options);
+}
+
+}  // namespace quatvk::gpu

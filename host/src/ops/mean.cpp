@@ -1,0 +1,84 @@
+// GPU mean of rotations (align.hpp): M = sum w q q^T on the device (shaders/mean.comp via
+// ops/reduce.cpp), combined in double; principal eigenvector on the host.
+#include <cmath>
+
+#include "ops/check.hpp"
+#include "ops/reduce.hpp"
+#include "quatvk/align.hpp"
+#include "solve/finish.hpp"
+#include "solve/parallel.hpp"
+
+namespace quatvk::gpu {
+namespace {
+
+reduce::Kernel meanKernel(bool weighted) {
+    reduce::Kernel k;
+    k.shader = vk::ShaderId::mean;
+    k.streams = 2;
+    k.partialFloats = solve::kMeanPartialFloats;
+    k.weighted = weighted;
+    return k;
+}
+
+solve::MeanSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const Quat* q, const float* w, std::size_t n) {
+    solve::MeanSums s;
+    if (n == 0) return s;
+    const float unused[4] = {0, 0, 0, 0};
+    const reduce::Stream streams[2] = {{q, 16}, {w, 4}};
+    reduce::one(c, ws, meanKernel(w != nullptr), streams, n, unused, unused, {},
+                [&](std::size_t, std::size_t count, const float* part) {
+                    for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kMeanPartialFloats);
+                });
+    return s;
+}
+
+}  // namespace
+
+MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> weights) {
+    if (!weights.empty()) detail::checkSize("mean", "weights", weights.size(), q.size());
+    auto& c = impl_->ctx->impl();
+    auto& ws = impl_->buffers;
+    ws.beginCall();
+    c.lastDeviceTimeNs = 0;
+    return solve::finishMean(sumsOne(c, ws, q.data(), weights.empty() ? nullptr : weights.data(), q.size()), q.size(), true);
+}
+
+void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
+                                std::span<const float> weights) {
+    if (!weights.empty()) detail::checkSize("meanGroups", "weights", weights.size(), q.size());
+    solve::checkOffsets("quatvk::meanGroups", offsets, q.size(), out.size());
+    auto& c = impl_->ctx->impl();
+    auto& ws = impl_->buffers;
+    ws.beginCall();
+    c.lastDeviceTimeNs = 0;
+    const float* w = weights.empty() ? nullptr : weights.data();
+    const reduce::Stream streams[2] = {{q.data(), 16}, {w, 4}};
+    std::vector<std::size_t> big;
+    reduce::groups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
+                   [&](std::size_t first, std::size_t count, const float* part) {
+                       solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                           for (std::size_t i = i0; i < i1; ++i) {
+                               solve::MeanSums s;
+                               s.addPartial(part + i * solve::kMeanPartialFloats);
+                               out[first + i] = solve::finishMean(s, offsets[first + i + 1] - offsets[first + i], true);
+                           }
+                       });
+                   });
+    for (std::size_t g : big) {  // groups too large for one chunk: reduced as single problems
+        std::size_t b = offsets[g], n = offsets[g + 1] - b;
+        out[g] = solve::finishMean(sumsOne(c, ws, q.data() + b, w ? w + b : nullptr, n), n, true);
+    }
+}
+
+MeanResult mean(Context& ctx, std::span<const Quat> q, std::span<const float> weights) {
+    AlignWorkspace ws(ctx);
+    return ws.mean(q, weights);
+}
+
+void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
+                std::span<const float> weights) {
+    AlignWorkspace ws(ctx);
+    ws.meanGroups(q, offsets, out, weights);
+}
+
+}  // namespace quatvk::gpu

@@ -1,0 +1,96 @@
+// The reduction runner shared by the Horn and mean kernels (shaders/horn.comp, mean.comp):
+// streams of tightly packed items read through RGBA32F texel views (plus the same bytes as
+// storage buffers for the ragged ends), partial sums written per invocation, combined by the
+// caller in double in index order. Internal.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "quatvk/align.hpp"
+#include "vk/vk.hpp"
+
+namespace quatvk::reduce {
+
+/// Device buffers kept from batch to batch and call to call (direct-mapped devices only; with
+/// staging, the batch's own buffers are used). Reusing memory matters on lavapipe, where the first
+/// touch of fresh memory (a page fault per 4 KiB in a virtual machine) costs more than the kernel:
+/// buffers of 4 MiB and more are also advised to use transparent huge pages. An input slot
+/// remembers what it holds (source pointer and size, within one call), so that a second pass over
+/// the same data in the same call copies nothing.
+struct Buffers {
+    struct Slot {
+        std::unique_ptr<vk::Buffer> buffer;
+        const void* src = nullptr;  ///< contents: [src, src + bytes) as of call `call`
+        std::uint64_t bytes = 0, call = 0;
+        bool used = false;          ///< taken in the current batch
+    };
+    std::vector<Slot> slots;
+    std::uint64_t call = 1;         ///< bumped by beginCall(): earlier contents are stale
+    // Host scratch kept between calls as well (fresh host memory faults in just as slowly).
+    std::vector<std::uint32_t> offsets;
+    std::vector<float> params, readback, fit;
+    void beginCall() { ++call; }
+    std::size_t bytes() const;
+};
+
+/// One input stream; data == nullptr: absent (a dummy is bound; e.g. no weights).
+struct Stream {
+    const void* data = nullptr;
+    std::uint32_t elemBytes = 0;
+};
+
+/// A reduction kernel whose bindings are: texel views of the S streams (0 .. S-1), the same
+/// streams as storage buffers (S .. 2S-1), the group offsets (2S), per-group parameters (2S+1),
+/// the partials (2S+2); spec constants GROUPS, WEIGHTED, BLOCKS (= itemsPerInvocation / 4),
+/// INNER, PASS.
+struct Kernel {
+    vk::ShaderId shader;
+    std::uint32_t streams = 0;
+    std::uint32_t partialFloats = 0;
+    bool weighted = false;
+    std::uint32_t itemsPerInvocation = 1024;  ///< one-problem mode, a multiple of 4
+    std::uint32_t inner = 16;                 ///< blocks per local sum
+    std::uint32_t workgroupSize = 64;
+    std::uint32_t pass = 0;                   ///< kernel-specific (horn: 0 sums, 1 residuals)
+    std::uint32_t paramFloats = 0;            ///< parameters per group (one set in one-problem mode)
+};
+
+/// Push constants of the reduction kernels.
+struct Push {
+    std::uint32_t n = 0, groups = 0, base = 0, pad = 0;
+    float p0[4] = {0, 0, 0, 0}, p1[4] = {0, 0, 0, 0};
+};
+
+/// Receives the partials of one chunk, right after its batch finished: `count` partials of
+/// kernel.partialFloats floats at `partials` (valid during the call only), numbered from `first`
+/// (one(): partial index, in order; groups(): group index). Chunks arrive in order.
+using Sink = std::function<void(std::size_t first, std::size_t count, const float* partials)>;
+
+/// One problem of n items (streams[s] holds n items each). p0, p1: the push-constant parameters;
+/// params: kernel.paramFloats floats (or empty).
+void one(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<const Stream> streams, std::size_t n,
+         const float p0[4], const float p1[4], std::span<const float> params, const Sink& sink);
+
+/// CSR groups over the streams (offsets: groups + 1 entries, checked by the caller): one partial
+/// per group. A group with more items than one chunk can hold (one binding, one batch) is not
+/// reduced (the sink never sees it) but listed in `big`, in order, for the caller to reduce with
+/// one(). params: kernel.paramFloats floats per group (or empty).
+void groups(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<const Stream> streams,
+            std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
+            const Sink& sink);
+
+}  // namespace quatvk::reduce
+
+namespace quatvk::gpu {
+
+struct AlignWorkspace::Impl {
+    Context* ctx = nullptr;
+    reduce::Buffers buffers;
+};
+
+}  // namespace quatvk::gpu

@@ -1,0 +1,82 @@
+// The host finish of Horn's absolute orientation and of the quaternion mean, shared by the GPU
+// path (float partial sums from the device, combined in double) and the CPU reference (double
+// sums of exactly centred data). Internal: not installed.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "quatvk/align.hpp"
+
+namespace quatvk::solve {
+
+/// Weighted sums of one alignment problem, relative to shift points (any points; the closer to
+/// the centroids, the less the host's centring cancels): d_a = a - shiftA, d_b = b - shiftB.
+struct HornSums {
+    double w = 0;            ///< sum w
+    double sa[3] = {0, 0, 0};  ///< sum w d_a
+    double sb[3] = {0, 0, 0};  ///< sum w d_b
+    double sab[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  ///< sum w d_a[k] d_b[l], at 3k + l
+    double saa = 0, sbb = 0;   ///< sum w |d_a|^2, sum w |d_b|^2
+    Vec3d shiftA{0, 0, 0}, shiftB{0, 0, 0};
+
+    /// Adds a partial in the device layout (kHornPartialFloats floats, see shaders/horn.comp).
+    void addPartial(const float* p) {
+        w += p[0];
+        for (int k = 0; k < 3; ++k) sa[k] += p[1 + k], sb[k] += p[4 + k];
+        for (int k = 0; k < 9; ++k) sab[k] += p[7 + k];
+        saa += p[16];
+        sbb += p[17];
+    }
+};
+/// Floats per partial in the device layout: w, sa[3], sb[3], sab[9], saa, sbb.
+inline constexpr std::uint32_t kHornPartialFloats = 18;
+/// Grouped mode: the 18, then the group's shifts shiftA[3], shiftB[3] (its float centroid).
+inline constexpr std::uint32_t kHornGroupPartialFloats = 24;
+
+/// R, t, s, rmsd, eigenvalues and flags from the sums. fewPoints: the caller found fewer than 3
+/// distinct source points with positive weight. fast: try topEigenSym4 first (Jacobi where it
+/// declines); else Jacobi alone (the CPU reference).
+AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool fast = false);
+
+/// Weighted sums of one mean problem over normalised quaternions q (x, y, z, w order).
+struct MeanSums {
+    double w = 0;                 ///< sum w
+    double m[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  ///< sum w q_i q_j, upper triangle row by row: xx xy xz xw yy yz yw zz zw ww
+
+    void addPartial(const float* p) {
+        w += p[0];
+        for (int k = 0; k < 10; ++k) m[k] += p[1 + k];
+    }
+};
+/// Floats per partial: w, m[10], one pad.
+inline constexpr std::uint32_t kMeanPartialFloats = 12;
+
+/// The mean from the sums; count = number of quaternions (0 flags kAlignFewPoints). fast: as in
+/// finishAlign.
+MeanResult finishMean(const MeanSums& s, std::size_t count, bool fast = false);
+
+/// Throws InvalidArgument unless offsets is a CSR index of `groups` groups over n items
+/// (groups + 1 entries, offsets[0] = 0, non-decreasing, offsets[groups] = n). `op` names the call.
+void checkOffsets(const char* op, std::span<const std::uint32_t> offsets, std::size_t n, std::size_t groups);
+
+/// Whether the source points with positive weight (all, if w is null) include 3 distinct ones.
+/// Scans only until it finds them (three reads for typical data).
+template <class T> bool threeDistinct(const Vec3T<T>* p, const T* w, std::size_t n) {
+    const Vec3T<T>* first = nullptr;
+    const Vec3T<T>* second = nullptr;
+    auto same = [](const Vec3T<T>* a, const Vec3T<T>* b) { return a->x == b->x && a->y == b->y && a->z == b->z; };
+    for (std::size_t i = 0; i < n; ++i) {
+        if (w && !(w[i] > T(0))) continue;
+        const Vec3T<T>* c = p + i;
+        if (!first) first = c;
+        else if (same(c, first)) continue;
+        else if (!second) second = c;
+        else if (!same(c, second)) return true;
+    }
+    return false;
+}
+
+}  // namespace quatvk::solve

@@ -1,0 +1,255 @@
+#version 450
+// Per-point sums of Horn's absolute orientation (host side: host/src/ops/horn.cpp and
+// host/src/ops/reduce.cpp; finish: host/src/solve/finish.cpp).
+//
+// For d_a = a - shiftA and d_b = b - shiftB, each partial holds 18 floats:
+//   w, sum w d_a (3), sum w d_b (3), sum w d_a[k] d_b[l] (9, row k), sum w |d_a|^2, sum w |d_b|^2.
+// The host adds the partials in double, in index order (bitwise deterministic, no atomics).
+//
+// PASS == 1 (residuals): with the fit known, each partial holds 2 floats: w and
+//   sum w |d_b - (M d_a + T)|^2, M = s R and T = t + s R shiftA - shiftB from the parameters
+//   (3 vec4 per group, rows of M with T in .w; one set in one-problem mode): the rmsd from the
+//   residuals themselves, not from the cancellation Sbb - 2 s lambda + s^2 Saa.
+//
+// GROUPS == 0: one problem; invocation i sums the points of 4-point blocks [i*BLOCKS, (i+1)*BLOCKS)
+//              of the chunk and writes partial i. The shift is the host's (push constants).
+// GROUPS == 1: CSR groups; invocation g sums group g and writes partial g: two passes over
+//              the group, the first for its centroid (the shift, appended to the partial as
+//              6 more floats: 24 per group), the second for the centred sums. PASS 1 uses the
+//              group's first point as the shift (the host knows it exactly).
+//
+// Data path (lavapipe, DESIGN.md section 8): the points are tightly packed float[3N], read
+// through RGBA32F storage texel buffers, 3 texels = 4 points (one block); the last partial block
+// of the chunk (1 to 3 points, which no whole texel covers) and the group shifts are read from
+// the same bytes bound as storage buffers. No shared memory, no barriers: sums live in
+// registers, INNER blocks at a time in a local sum that is then added to the running total (a
+// two-level sum: float32 rounding grows with sqrt(INNER) + sqrt(points / INNER / 4) instead of
+// sqrt(points)).
+layout(local_size_x_id = 0) in;
+layout(constant_id = 1) const int GROUPS = 0;
+layout(constant_id = 2) const int WEIGHTED = 0;
+layout(constant_id = 3) const int BLOCKS = 256;
+layout(constant_id = 4) const int INNER = 16;
+layout(constant_id = 5) const int PASS = 0;
+
+layout(binding = 0, rgba32f) uniform readonly imageBuffer srcTex;
+layout(binding = 1, rgba32f) uniform readonly imageBuffer dstTex;
+layout(binding = 2, rgba32f) uniform readonly imageBuffer wTex;
+layout(std430, binding = 3) readonly buffer SrcF { float srcF[]; };
+layout(std430, binding = 4) readonly buffer DstF { float dstF[]; };
+layout(std430, binding = 5) readonly buffer WF { float wF[]; };
+layout(std430, binding = 6) readonly buffer Offsets { uint offs[]; };
+layout(std430, binding = 7) readonly buffer Params { vec4 prm[]; };
+layout(std430, binding = 8) writeonly buffer Partials { float partial[]; };
+
+layout(push_constant) uniform Push {
+    uint n;       // points in this chunk
+    uint groups;  // GROUPS: groups in this chunk
+    uint base;    // GROUPS: offs[] is absolute; base = the point index of the chunk's first point
+    uint pad;
+    vec4 shiftA;  // !GROUPS: shift of the source points (xyz)
+    vec4 shiftB;  // !GROUPS: shift of the target points
+} pc;
+
+struct Sums {
+    float w;
+    vec3 a, b, ab0, ab1, ab2;
+    float aa, bb;
+};
+
+Sums zeroSums() { return Sums(0.0, vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), 0.0, 0.0); }
+
+mat3 fitM;  // PASS 1: the fit, d_a -> M d_a + T
+vec3 fitT;
+
+void loadFit(uint g) {
+    vec4 r0 = prm[3u * g], r1 = prm[3u * g + 1u], r2 = prm[3u * g + 2u];
+    fitM = transpose(mat3(r0.xyz, r1.xyz, r2.xyz));  // GLSL matrices are column-major
+    fitT = vec3(r0.w, r1.w, r2.w);
+}
+
+void add(inout Sums s, float w, vec3 a, vec3 b) {
+    if (PASS == 1) {
+        vec3 d = b - (fitM * a + fitT);
+        s.w += w;
+        s.aa += w * dot(d, d);
+        return;
+    }
+    vec3 wa = w * a;
+    s.w += w;
+    s.a += wa;
+    s.b += w * b;
+    s.ab0 += wa.x * b;
+    s.ab1 += wa.y * b;
+    s.ab2 += wa.z * b;
+    s.aa += dot(wa, a);
+    s.bb += w * dot(b, b);
+}
+
+void merge(inout Sums s, Sums t) {
+    s.w += t.w;
+    s.a += t.a;
+    s.b += t.b;
+    s.ab0 += t.ab0;
+    s.ab1 += t.ab1;
+    s.ab2 += t.ab2;
+    s.aa += t.aa;
+    s.bb += t.bb;
+}
+
+void storeAt(uint o, Sums s) {
+    partial[o] = s.w;
+    partial[o + 1u] = s.a.x; partial[o + 2u] = s.a.y; partial[o + 3u] = s.a.z;
+    partial[o + 4u] = s.b.x; partial[o + 5u] = s.b.y; partial[o + 6u] = s.b.z;
+    partial[o + 7u] = s.ab0.x; partial[o + 8u] = s.ab0.y; partial[o + 9u] = s.ab0.z;
+    partial[o + 10u] = s.ab1.x; partial[o + 11u] = s.ab1.y; partial[o + 12u] = s.ab1.z;
+    partial[o + 13u] = s.ab2.x; partial[o + 14u] = s.ab2.y; partial[o + 15u] = s.ab2.z;
+    partial[o + 16u] = s.aa;
+    partial[o + 17u] = s.bb;
+}
+
+void store(uint slot, Sums s) {
+    if (PASS == 1) {
+        partial[2u * slot] = s.w;
+        partial[2u * slot + 1u] = s.aa;
+    } else {
+        storeAt(18u * slot, s);
+    }
+}
+
+vec3 srcAt(uint i) { return vec3(srcF[3u * i], srcF[3u * i + 1u], srcF[3u * i + 2u]); }
+vec3 dstAt(uint i) { return vec3(dstF[3u * i], dstF[3u * i + 1u], dstF[3u * i + 2u]); }
+float wAt(uint i) { return WEIGHTED != 0 ? wF[i] : 1.0; }
+
+// Block k (points 4k .. 4k+3), whole texels only: k < pc.n / 4.
+struct Block {
+    vec3 a[4];
+    vec3 b[4];
+    vec4 w;
+};
+
+Block loadBlock(uint k) {
+    Block B;
+    int t = int(3u * k);
+    vec4 a0 = imageLoad(srcTex, t), a1 = imageLoad(srcTex, t + 1), a2 = imageLoad(srcTex, t + 2);
+    vec4 b0 = imageLoad(dstTex, t), b1 = imageLoad(dstTex, t + 1), b2 = imageLoad(dstTex, t + 2);
+    B.a[0] = a0.xyz; B.a[1] = vec3(a0.w, a1.xy); B.a[2] = vec3(a1.zw, a2.x); B.a[3] = a2.yzw;
+    B.b[0] = b0.xyz; B.b[1] = vec3(b0.w, b1.xy); B.b[2] = vec3(b1.zw, b2.x); B.b[3] = b2.yzw;
+    B.w = WEIGHTED != 0 ? imageLoad(wTex, int(k)) : vec4(1.0);
+    return B;
+}
+
+void mainOne() {
+    uint inv = gl_GlobalInvocationID.x;
+    uint nBlocks = (pc.n + 3u) >> 2;
+    uint b0 = inv * uint(BLOCKS);
+    if (b0 >= nBlocks) return;
+    uint b1 = min(b0 + uint(BLOCKS), nBlocks);
+    uint full = pc.n >> 2;
+    uint bf = min(b1, full);
+    vec3 sA = pc.shiftA.xyz, sB = pc.shiftB.xyz;
+    if (PASS == 1) loadFit(0u);
+    Sums tot = zeroSums();
+    for (uint j = b0; j < bf; j += uint(INNER)) {
+        uint je = min(j + uint(INNER), bf);
+        Sums s = zeroSums();
+        for (uint k = j; k < je; ++k) {
+            Block B = loadBlock(k);
+            add(s, B.w.x, B.a[0] - sA, B.b[0] - sB);
+            add(s, B.w.y, B.a[1] - sA, B.b[1] - sB);
+            add(s, B.w.z, B.a[2] - sA, B.b[2] - sB);
+            add(s, B.w.w, B.a[3] - sA, B.b[3] - sB);
+        }
+        merge(tot, s);
+    }
+    if (b1 > full) {  // the chunk's last, partial block
+        Sums s = zeroSums();
+        for (uint i = 4u * full; i < pc.n; ++i) add(s, wAt(i), srcAt(i) - sA, dstAt(i) - sB);
+        merge(tot, s);
+    }
+    store(inv, tot);
+}
+
+void addMasked(inout Sums s, uint i, uint i0, uint i1, float w, vec3 a, vec3 b, vec3 sA, vec3 sB) {
+    bool inside = i >= i0 && i < i1;  // select, never multiply: a neighbour's NaN must not leak in
+    add(s, inside ? w : 0.0, inside ? a - sA : vec3(0.0), inside ? b - sB : vec3(0.0));
+}
+
+// Sum of p - p0 over the group's points [i0, i1) (pass 1 of the exact centring).
+vec3 sumFrom(uint i0, uint i1, vec3 p0, bool dst) {
+    vec3 t = vec3(0.0);
+    uint full = pc.n >> 2;
+    uint j0 = i0 >> 2, j1 = (i1 + 3u) >> 2;
+    uint jf = min(j1, full);
+    for (uint j = j0; j < jf; j += uint(INNER)) {
+        uint je = min(j + uint(INNER), jf);
+        vec3 s = vec3(0.0);
+        for (uint k = j; k < je; ++k) {
+            Block B = loadBlock(k);
+            for (uint m = 0u; m < 4u; ++m) {
+                uint i = 4u * k + m;
+                bool inside = i >= i0 && i < i1;
+                s += inside ? (dst ? B.b[m] : B.a[m]) - p0 : vec3(0.0);
+            }
+        }
+        t += s;
+    }
+    if (j1 > full)
+        for (uint i = max(4u * full, i0); i < i1; ++i) t += (dst ? dstAt(i) : srcAt(i)) - p0;
+    return t;
+}
+
+void mainGroups() {
+    uint g = gl_GlobalInvocationID.x;
+    if (g >= pc.groups) return;
+    uint i0 = offs[g] - pc.base, i1 = offs[g + 1u] - pc.base;
+    Sums tot = zeroSums();
+    vec3 sA = vec3(0.0), sB = vec3(0.0);
+    if (i1 > i0) {
+        sA = srcAt(i0);
+        sB = dstAt(i0);
+        if (PASS == 1) {
+            loadFit(g);  // the host's fit is relative to the group's first point
+        } else {
+            // Pass 1: shift by the group's centroid (as float, reported to the host with the
+            // sums), so that pass 2 sums centred products (small running sums, few lost digits).
+            float inv = 1.0 / float(i1 - i0);
+            sA += sumFrom(i0, i1, sA, false) * inv;
+            sB += sumFrom(i0, i1, sB, true) * inv;
+        }
+        uint full = pc.n >> 2;
+        uint j0 = i0 >> 2, j1 = (i1 + 3u) >> 2;
+        uint jf = min(j1, full);
+        for (uint j = j0; j < jf; j += uint(INNER)) {
+            uint je = min(j + uint(INNER), jf);
+            Sums s = zeroSums();
+            for (uint k = j; k < je; ++k) {
+                Block B = loadBlock(k);
+                uint i = 4u * k;
+                addMasked(s, i, i0, i1, B.w.x, B.a[0], B.b[0], sA, sB);
+                addMasked(s, i + 1u, i0, i1, B.w.y, B.a[1], B.b[1], sA, sB);
+                addMasked(s, i + 2u, i0, i1, B.w.z, B.a[2], B.b[2], sA, sB);
+                addMasked(s, i + 3u, i0, i1, B.w.w, B.a[3], B.b[3], sA, sB);
+            }
+            merge(tot, s);
+        }
+        if (j1 > full) {  // points in the chunk's last, partial block
+            Sums s = zeroSums();
+            for (uint i = max(4u * full, i0); i < i1; ++i) add(s, wAt(i), srcAt(i) - sA, dstAt(i) - sB);
+            merge(tot, s);
+        }
+    }
+    if (PASS == 1) {
+        store(g, tot);
+    } else {
+        uint o = 24u * g;  // 18 sums, then the shifts
+        storeAt(o, tot);
+        partial[o + 18u] = sA.x; partial[o + 19u] = sA.y; partial[o + 20u] = sA.z;
+        partial[o + 21u] = sB.x; partial[o + 22u] = sB.y; partial[o + 23u] = sB.z;
+    }
+}
+
+void main() {
+    if (GROUPS != 0) mainGroups();
+    else mainOne();
+}

@@ -1,0 +1,174 @@
+// The quatvk tool: align and mean — outputs, flags, exit codes and the messages of bad input.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support.hpp"
+
+using quatvk_test::runCli;
+using quatvk_test::tempDir;
+using quatvk_test::writeFile;
+
+namespace {
+
+std::vector<double> numbers(const std::string& csv) {
+    std::vector<double> v;
+    std::string s = csv;
+    for (char& c : s)
+        if (c == ',' || c == '[' || c == ']') c = ' ';
+    std::istringstream is(s);
+    double x;
+    while (is >> x) v.push_back(x);
+    return v;
+}
+
+/// Points a and b = Rz(90) a + (1, 2, 3), optionally with a leading group id (rows / per groups).
+struct Files {
+    std::string dir, a, b, ga, gb;
+};
+
+Files makeFiles() {
+    Files f;
+    f.dir = tempDir("align");
+    std::string a, b, ga, gb;
+    const double pts[8][3] = {{1, 0, 0}, {0, 2, 0}, {0, 0, 3}, {1, 1, 0}, {-1, 2, 1}, {2, -1, 1}, {0.5, 0.5, -2}, {-2, -1, -1}};
+    for (int i = 0; i < 8; ++i) {
+        const double* p = pts[i];
+        char la[128], lb[128];
+        std::snprintf(la, sizeof la, "%.17g,%.17g,%.17g\n", p[0], p[1], p[2]);
+        std::snprintf(lb, sizeof lb, "%.17g,%.17g,%.17g\n", -p[1] + 1, p[0] + 2, p[2] + 3);
+        a += la;
+        b += lb;
+        ga += std::to_string(i / 4 + 10) + "," + la;
+        gb += std::to_string(i / 4 + 10) + "," + lb;
+    }
+    f.a = writeFile(f.dir, "a.csv", a);
+    f.b = writeFile(f.dir, "b.csv", b);
+    f.ga = writeFile(f.dir, "ga.csv", ga);
+    f.gb = writeFile(f.dir, "gb.csv", gb);
+    return f;
+}
+
+}  // namespace
+
+TEST_CASE("cli: align recovers a known motion (CSV row, --check, --device cpu, --json, groups)", "[cli][gpu]") {
+    Files f = makeFiles();
+    for (const char* extra : {"--check", "--device cpu", "--scale --check"}) {
+        auto r = runCli(std::string("align --src a.csv --dst b.csv ") + extra, "", f.dir);
+        INFO(extra << ": " << r.err);
+        REQUIRE(r.rc == 0);
+        auto v = numbers(r.out);
+        REQUIRE(v.size() == 10);  // qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags
+        CHECK(v[2] == Approx(std::sqrt(0.5)).margin(1e-6));
+        CHECK(v[3] == Approx(std::sqrt(0.5)).margin(1e-6));
+        CHECK(v[4] == Approx(1).margin(1e-5));
+        CHECK(v[5] == Approx(2).margin(1e-5));
+        CHECK(v[6] == Approx(3).margin(1e-5));
+        CHECK(v[7] == Approx(1).margin(1e-6));
+        CHECK(v[8] < 1e-5);
+        CHECK(v[9] == 0);
+    }
+    auto j = runCli("align --src ga.csv --dst gb.csv --groups --json -o out.json", "", f.dir);
+    REQUIRE(j.rc == 0);
+    std::string json = quatvk_test::readFile(f.dir + "/out.json");
+    CHECK_THAT(json, Catch::Contains("\"group\": 10") && Catch::Contains("\"group\": 11") && Catch::Contains("\"matrix\"") &&
+                         Catch::Contains("\"eigenvalues\"") && Catch::Contains("\"flags\": 0"));
+    auto g = runCli("align --src ga.csv --dst gb.csv --groups", "", f.dir);
+    REQUIRE(g.rc == 0);
+    auto v = numbers(g.out);
+    REQUIRE(v.size() == 20);
+    CHECK(v[13] == Approx(std::sqrt(0.5)).margin(1e-6));
+}
+
+TEST_CASE("cli: align flags small and degenerate groups, weights", "[cli][gpu]") {
+    std::string dir = tempDir("align_flags");
+    // group 1: two points (too few, degenerate); group 2: collinear; group 3: a sound triangle.
+    writeFile(dir, "a.csv", "1,0,0,0\n1,1,0,0\n2,0,0,0\n2,1,0,0\n2,2,0,0\n3,0,0,0\n3,1,0,0\n3,0,1,0\n");
+    writeFile(dir, "b.csv", "1,0,0,0\n1,0,1,0\n2,0,0,0\n2,0,1,0\n2,0,2,0\n3,0,0,0\n3,0,1,0\n3,-1,0,0\n");
+    auto r = runCli("align --src a.csv --dst b.csv --groups", "", dir);
+    REQUIRE(r.rc == 0);
+    auto v = numbers(r.out);
+    REQUIRE(v.size() == 30);
+    CHECK(v[9] == 3);   // too few points + degenerate
+    CHECK(v[19] == 2);  // collinear
+    CHECK(v[29] == 0);
+    CHECK(v[22] == Approx(std::sqrt(0.5)).margin(1e-6));  // the smallest rotation that fits the line: Rz(90)
+    CHECK_THAT(r.err, Catch::Contains("2 problem(s) flagged"));
+    // Zero weights on a whole group: flagged 4 (and 1: no point with positive weight).
+    writeFile(dir, "w.csv", "1\n1\n1\n1\n1\n0\n0\n0\n");
+    auto w = runCli("align --src a.csv --dst b.csv --groups --weights w.csv", "", dir);
+    REQUIRE(w.rc == 0);
+    auto vw = numbers(w.out);
+    REQUIRE(vw.size() == 30);
+    CHECK((int(vw[29]) & 4) != 0);
+}
+
+TEST_CASE("cli: align and mean reject bad input naming file and row, write nothing", "[cli][gpu]") {
+    Files f = makeFiles();
+    writeFile(f.dir, "short.csv", "1,2,3\n4,5,6\n7,8,9\n");
+    auto r = runCli("align --src a.csv --dst short.csv -o out.csv", "", f.dir);
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("short.csv has 3 rows") && Catch::Contains("a.csv:4 has no partner"));
+    CHECK(quatvk_test::readFile(f.dir + "/out.csv").empty());
+    writeFile(f.dir, "nan.csv", "1,2,3\n4,nan,6\n7,8,9\n1,1,1\n2,2,2\n3,3,3\n4,4,4\n5,5,5\n");
+    auto n = runCli("align --src nan.csv --dst b.csv", "", f.dir);
+    CHECK(n.rc == 2);
+    CHECK_THAT(n.err, Catch::Contains("nan.csv:2:2"));
+    writeFile(f.dir, "w.csv", "1\n1\n1\n1\n-2\n1\n1\n1\n");
+    auto w = runCli("align --src a.csv --dst b.csv --weights w.csv", "", f.dir);
+    CHECK(w.rc == 2);
+    CHECK_THAT(w.err, Catch::Contains("w.csv:5:1: negative weight -2"));
+    writeFile(f.dir, "w7.csv", "1\n1\n1\n1\n1\n1\n1\n");
+    auto w7 = runCli("align --src a.csv --dst b.csv --weights w7.csv", "", f.dir);
+    CHECK(w7.rc == 2);
+    CHECK_THAT(w7.err, Catch::Contains("w7.csv has 7 rows"));
+    writeFile(f.dir, "two.csv", "1,2,3\n4,5,6\n");
+    auto t = runCli("align --src two.csv --dst two.csv", "", f.dir);
+    CHECK(t.rc == 2);
+    CHECK_THAT(t.err, Catch::Contains("two.csv has 2 point(s); a rotation needs at least 3"));
+    writeFile(f.dir, "g1.csv", "1,0,0,0\n2,1,0,0\n1,2,0,0\n");
+    auto g = runCli("align --src g1.csv --dst g1.csv --groups", "", f.dir);
+    CHECK(g.rc == 2);
+    CHECK_THAT(g.err, Catch::Contains("g1.csv:3:1: group 1 appears again"));
+    writeFile(f.dir, "g2.csv", "1,0,0,0\n1,1,0,0\n1,2,0,0\n");
+    writeFile(f.dir, "g3.csv", "1,0,0,0\n2,1,0,0\n2,2,0,0\n");
+    auto g2 = runCli("align --src g2.csv --dst g3.csv --groups", "", f.dir);
+    CHECK(g2.rc == 2);
+    CHECK_THAT(g2.err, Catch::Contains("g3.csv:2:1: group id 2 differs from 1"));
+    writeFile(f.dir, "frac.csv", "1.5,0,0,0\n");
+    CHECK_THAT(runCli("align --src frac.csv --dst frac.csv --groups", "", f.dir).err, Catch::Contains("is not an integer"));
+    auto m = runCli("mean", "0,0,0,1\n0,0,0,0\n");
+    CHECK(m.rc == 2);
+    CHECK_THAT(m.err, Catch::Contains("<stdin>:2") && Catch::Contains("zero or non-finite norm"));
+    CHECK(runCli("align --src a.csv", "", f.dir).rc == 2);  // missing --dst
+    auto h = runCli("align --help");
+    CHECK(h.rc == 0);
+    CHECK_THAT(h.out, Catch::Contains("qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags") && Catch::Contains("8  NaN"));
+}
+
+TEST_CASE("cli: mean of +-90 degrees about y is the identity; groups; sign invariance; --check", "[cli][gpu]") {
+    auto r = runCli("mean --check", "0,0.70710678,0,0.70710678\n0,-0.70710678,0,0.70710678\n");
+    REQUIRE(r.rc == 0);
+    auto v = numbers(r.out);
+    REQUIRE(v.size() == 4);
+    CHECK(v[3] == Approx(1).margin(1e-6));
+    CHECK_THAT(r.err, Catch::Contains("flags 2"));
+    auto g = runCli("mean --groups", "5,0,0,0.3,1\n5,0,0,-0.3,-1\n5,0,0,0.3,-1\n7,0,0,-1,0\n");
+    REQUIRE(g.rc == 0);
+    auto m = numbers(g.out);
+    REQUIRE(m.size() == 8);
+    // Group 5: q, -q (the same rotation) and its inverse: the mean is the identity's neighbour on
+    // the z axis, sign-invariant; w >= 0 always.
+    CHECK(m[3] >= 0);
+    CHECK(m[7] >= 0);
+    CHECK(std::fabs(m[6]) == Approx(1).margin(1e-6));  // group 7: a half turn about z
+    auto w = runCli("mean --device cpu", "0,0,0.38268343,0.92387953\n0,0,-0.38268343,-0.92387953\n");
+    REQUIRE(w.rc == 0);
+    auto wv = numbers(w.out);
+    REQUIRE(wv.size() == 4);
+    CHECK(wv[2] == Approx(0.38268343).margin(1e-6));
+}

@@ -9,22 +9,12 @@
 
 #include "support.hpp"
 
+using quatvk_test::numbers;
 using quatvk_test::runCli;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
 
 namespace {
-
-std::vector<double> numbers(const std::string& csv) {
-    std::vector<double> v;
-    std::string s = csv;
-    for (char& c : s)
-        if (c == ',' || c == '[' || c == ']') c = ' ';
-    std::istringstream is(s);
-    double x;
-    while (is >> x) v.push_back(x);
-    return v;
-}
 
 /// Points a and b = Rz(90) a + (1, 2, 3), optionally with a leading group id (rows / per groups).
 struct Files {

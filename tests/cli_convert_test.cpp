@@ -7,24 +7,10 @@
 
 #include "support.hpp"
 
+using quatvk_test::numbers;
 using quatvk_test::runCli;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
-
-namespace {
-
-std::vector<double> numbers(const std::string& csv) {
-    std::vector<double> v;
-    std::string s = csv;
-    for (char& c : s)
-        if (c == ',') c = ' ';
-    std::istringstream is(s);
-    double x;
-    while (is >> x) v.push_back(x);
-    return v;
-}
-
-}  // namespace
 
 TEST_CASE("cli: convert rotvec -> quat -> matrix -> euler with --check", "[cli][gpu]") {
     auto r = runCli("convert --from rotvec --to quat --check", "0 0 1.5707963267948966\n3.14159265 0 0\n");

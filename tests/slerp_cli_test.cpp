@@ -7,24 +7,10 @@
 
 #include "support.hpp"
 
+using quatvk_test::numbers;
 using quatvk_test::runCli;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
-
-namespace {
-
-std::vector<double> numbers(const std::string& csv) {
-    std::vector<double> v;
-    std::string s = csv;
-    for (char& c : s)
-        if (c == ',') c = ' ';
-    std::istringstream is(s);
-    double x;
-    while (is >> x) v.push_back(x);
-    return v;
-}
-
-}  // namespace
 
 TEST_CASE("cli slerp: pairs with --check, nlerp, --device cpu, shortest arc, extrapolation", "[cli][gpu][slerp]") {
     // Rz(60) -> Rz(120) at 0.5 is Rz(90); identity -> -Rz(90) takes the short way (to Rz(90));

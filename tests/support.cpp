@@ -92,6 +92,17 @@ namespace {
 CliResult runIn(const std::string& env, const std::string& args, const std::string& stdinText, const std::string& dir);
 }
 
+std::vector<double> numbers(const std::string& csv) {
+    std::string s = csv;
+    for (char& c : s)
+        if (c == ',') c = ' ';
+    std::istringstream is(s);
+    std::vector<double> v;
+    double x;
+    while (is >> x) v.push_back(x);
+    return v;
+}
+
 CliResult runCli(const std::string& args, const std::string& stdinText, const std::string& dir) {
     return runIn("", args, stdinText, dir);
 }

@@ -41,6 +41,8 @@ std::string tempDir(const std::string& tag);
 /// Writes `text` to dir/name and returns the path.
 std::string writeFile(const std::string& dir, const std::string& name, const std::string& text);
 std::string readFile(const std::string& path);
+/// The numbers of a CSV text (commas or white space), in order.
+std::vector<double> numbers(const std::string& csv);
 
 template <class T> quatvk::Quatd toD(const quatvk::QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
 

@@ -7,7 +7,6 @@
 #include <string>
 
 #ifdef __linux__
-#include <sys/mman.h>
 #endif
 
 namespace quatvk::reduce {
@@ -35,18 +34,6 @@ Limits limitsFor(const Context::Impl& c) {
     Limits l{c.limits, std::uint64_t(c.props.limits.maxTexelBufferElements) * 16};
     l.plan.maxBindingBytes = std::min(l.plan.maxBindingBytes, l.texelBytes);
     return l;
-}
-
-void adviseHugePages(const vk::Buffer& b) {
-#ifdef __linux__
-    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-    if (!b.mapped || b.size < 2 * kHuge) return;
-    std::uintptr_t p = reinterpret_cast<std::uintptr_t>(b.mapped);
-    std::uintptr_t first = (p + kHuge - 1) & ~(kHuge - 1), last = (p + b.size) & ~(kHuge - 1);
-    if (last > first) (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-#else
-    (void)b;
-#endif
 }
 
 /// Inputs and outputs of one batch: on a direct-mapped device, the workspace's buffers, written
@@ -118,7 +105,6 @@ private:
             // The buffer's whole texel view stays within maxTexelBufferElements (inputs are planned so).
             want = std::max<std::uint64_t>(bytes, std::min<std::uint64_t>(want, std::uint64_t(c_.props.limits.maxTexelBufferElements) * 16));
             best->buffer = std::make_unique<vk::Buffer>(c_.createBuffer(want, Context::Impl::Mem::device, true));
-            adviseHugePages(*best->buffer);
         }
         best->used = true;
         best->src = nullptr;

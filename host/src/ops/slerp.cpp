@@ -12,7 +12,6 @@
 #include <vector>
 
 #ifdef __linux__
-#include <sys/mman.h>
 #endif
 
 #include "ops/check.hpp"
@@ -55,20 +54,6 @@ bool anyOutside01(const float* t, std::size_t n) {
     bool bad = false;
     for (std::size_t i = 0; i < n; ++i) bad |= !(t[i] >= 0.0f && t[i] <= 1.0f);
     return bad;
-}
-
-/// Large persistent host-visible buffers: ask for transparent huge pages, which makes their first
-/// touch (a page fault per 4 KiB otherwise, very slow in virtual machines) much cheaper.
-void adviseHugePages(const vk::Buffer& b) {
-#ifdef __linux__
-    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-    if (!b.mapped || b.size < 2 * kHuge) return;
-    std::uintptr_t p = reinterpret_cast<std::uintptr_t>(b.mapped);
-    std::uintptr_t first = (p + kHuge - 1) & ~(kHuge - 1), last = (p + b.size) & ~(kHuge - 1);
-    if (last > first) (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-#else
-    (void)b;
-#endif
 }
 
 /// Inputs and outputs of one batch: on a direct-mapped device the workspace's buffers, written
@@ -119,7 +104,6 @@ private:
             if (texel)  // the buffer's whole texel view stays within maxTexelBufferElements
                 want = std::max<VkDeviceSize>(bytes, std::min<VkDeviceSize>(want, VkDeviceSize(m_.props.limits.maxTexelBufferElements) * 16));
             p = std::make_unique<vk::Buffer>(m_.createBuffer(want, Context::Impl::Mem::device, texel));
-            adviseHugePages(*p);
         }
         return *p;
     }

@@ -1,5 +1,9 @@
 // Buffers, kernels, the batch recorder and the element-wise runner.
 #include <algorithm>
+#include <cstdint>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 #include <cstring>
 #include <string>
 #include <utility>
@@ -41,6 +45,23 @@ Buffer::~Buffer() {
 }  // namespace quatvk::vk
 
 namespace quatvk {
+namespace {
+
+/// Large mapped buffers: ask for transparent huge pages, which makes their first touch (a page
+/// fault per 4 KiB otherwise, very slow in virtual machines) much cheaper.
+void adviseHugePages(const vk::Buffer& b) {
+#ifdef __linux__
+    constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+    if (!b.mapped || b.size < 2 * kHuge) return;
+    std::uintptr_t p = reinterpret_cast<std::uintptr_t>(b.mapped);
+    std::uintptr_t first = (p + kHuge - 1) & ~(kHuge - 1), last = (p + b.size) & ~(kHuge - 1);
+    if (last > first) (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+    (void)b;
+#endif
+}
+
+}  // namespace
 
 vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelView) {
     vk::Buffer b;
@@ -79,7 +100,10 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
     QVK_CHECK(vkd.vkAllocateMemory(device, &ai, nullptr, &b.memory));
     QVK_CHECK(vkd.vkBindBufferMemory(device, b.buffer, b.memory, 0));
     b.coherent = memProps.memoryTypes[type].propertyFlags & HC;
-    if (map) QVK_CHECK(vkd.vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
+    if (map) {
+        QVK_CHECK(vkd.vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
+        adviseHugePages(b);
+    }
     if (texelView) {
         VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
         vi.buffer = b.buffer;

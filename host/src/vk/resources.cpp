@@ -364,7 +364,6 @@ void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push,
     d.vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout, 0, 1, &set, 0, nullptr);
     if (pushBytes) d.vkCmdPushConstants(cmd_, k.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
     if (groupsX) d.vkCmdDispatch(cmd_, groupsX, 1, 1);
-    anyDispatch_ = true;
 }
 
 void Batch::barrier() {

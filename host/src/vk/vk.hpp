@@ -157,7 +157,6 @@ public:
     void finish();
 
 private:
-    struct Pending;
     Context::Impl& ctx_;
     VkCommandPool pool_ = VK_NULL_HANDLE;
     VkCommandBuffer cmd_ = VK_NULL_HANDLE;
@@ -173,7 +172,6 @@ private:
     std::vector<Copy> copies_;
     bool recordingDispatches_ = false;
     bool finished_ = false;
-    bool anyDispatch_ = false;
 
     VkDescriptorSet allocateSet(Kernel& k);
     void beginDispatches();

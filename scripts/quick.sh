@@ -31,10 +31,10 @@ install_missing() {
     DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
-build() {  # build DIR [cmake args...]
-    local dir=$1; shift
+build() {  # build DIR TARGET [cmake args...]   (TARGET "all" = everything)
+    local dir=$1 target=$2; shift 2
     cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
-    cmake --build "$dir" -j "${JOBS:-$(nproc)}"
+    cmake --build "$dir" -j "${JOBS:-$(nproc)}" --target "$target"
 }
 
 run_tests() {  # run_tests DIR
@@ -46,7 +46,7 @@ run_tests() {  # run_tests DIR
     local icd
     icd=$(ls /usr/share/vulkan/icd.d/lvp_icd.*.json 2>/dev/null | head -n 1 || true)
     if [[ -n $icd ]]; then export VK_ICD_FILENAMES=$icd VK_DRIVER_FILES=$icd; fi
-    (cd "$1" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600)
+    (cd "$1" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600 --no-tests=error)
 }
 
 cmd=${1:-demo}
@@ -54,17 +54,18 @@ cmd=${1:-demo}
 install_missing
 case "$cmd" in
     test)
-        build "${BUILD_DIR:-build}"
+        build "${BUILD_DIR:-build}" all -DQUATVK_BUILD_TESTS=ON -DQUATVK_SANITIZE=OFF
         run_tests "${BUILD_DIR:-build}"
         ;;
     sanitize)
-        build "${BUILD_DIR:-build-asan}" -DQUATVK_SANITIZE=ON -DQUATVK_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+        build "${BUILD_DIR:-build-asan}" all -DQUATVK_SANITIZE=ON -DQUATVK_BUILD_TESTS=ON -DQUATVK_BUILD_BENCH=OFF \
+            -DCMAKE_BUILD_TYPE=RelWithDebInfo
         # lavapipe and the validation layer are not built with ASan: leak checks would report
         # their allocations, so only errors in quatvk's own code stop the run.
         ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 run_tests "${BUILD_DIR:-build-asan}"
         ;;
     *)
-        build "${BUILD_DIR:-build}" -DQUATVK_BUILD_TESTS=OFF -DQUATVK_BUILD_BENCH=OFF
+        build "${BUILD_DIR:-build}" quatvk_cli -DQUATVK_SANITIZE=OFF
         exec "${BUILD_DIR:-build}/quatvk" "$cmd" "$@"
         ;;
 esac

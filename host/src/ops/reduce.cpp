@@ -99,12 +99,12 @@ private:
             for (auto& s : ws_.slots)
                 if (!s.used && (!best || s.buffer->size > best->buffer->size)) best = &s;
             if (!best) best = &ws_.slots.emplace_back();
-            best->buffer.reset();  // free the old memory first
+            c_.recycleBuffer(std::move(best->buffer));  // back to the Context's free list
             std::uint64_t want = std::max<std::uint64_t>(bytes + bytes / 8, 256);
             want = (want + 255) / 256 * 256;
             // The buffer's whole texel view stays within maxTexelBufferElements (inputs are planned so).
             want = std::max<std::uint64_t>(bytes, std::min<std::uint64_t>(want, std::uint64_t(c_.props.limits.maxTexelBufferElements) * 16));
-            best->buffer = std::make_unique<vk::Buffer>(c_.createBuffer(want, Context::Impl::Mem::device, true));
+            best->buffer = c_.acquireBuffer(want, Context::Impl::Mem::device, true);
         }
         best->used = true;
         best->src = nullptr;
@@ -328,7 +328,11 @@ std::size_t Buffers::bytes() const {
 namespace quatvk::gpu {
 
 AlignWorkspace::AlignWorkspace(Context& ctx) : impl_(std::make_unique<Impl>()) { impl_->ctx = &ctx; }
-AlignWorkspace::~AlignWorkspace() = default;
+AlignWorkspace::~AlignWorkspace() {
+    // The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
+    if (impl_)
+        for (auto& slot : impl_->buffers.slots) impl_->ctx->impl().recycleBuffer(std::move(slot.buffer));
+}
 AlignWorkspace::AlignWorkspace(AlignWorkspace&&) noexcept = default;
 AlignWorkspace& AlignWorkspace::operator=(AlignWorkspace&&) noexcept = default;
 std::size_t AlignWorkspace::bytes() const { return impl_->buffers.bytes(); }

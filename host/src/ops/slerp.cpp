@@ -97,13 +97,13 @@ private:
         if (next_ == slots.size()) slots.emplace_back();
         auto& p = slots[next_++];
         if (!p || p->size < bytes || (texel && !p->view)) {
-            p.reset();  // free the old memory first
+            m_.recycleBuffer(std::move(p));  // back to the Context's free list
             // Round up (1/8 spare) so that slowly growing calls do not reallocate every time.
             VkDeviceSize want = std::max<VkDeviceSize>(bytes + bytes / 8, 256);
             want = (want + 255) / 256 * 256;
             if (texel)  // the buffer's whole texel view stays within maxTexelBufferElements
                 want = std::max<VkDeviceSize>(bytes, std::min<VkDeviceSize>(want, VkDeviceSize(m_.props.limits.maxTexelBufferElements) * 16));
-            p = std::make_unique<vk::Buffer>(m_.createBuffer(want, Context::Impl::Mem::device, texel));
+            p = m_.acquireBuffer(want, Context::Impl::Mem::device, texel);
         }
         return *p;
     }
@@ -440,7 +440,11 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
 }
 
 SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>()) { impl_->ctx = &ctx; }
-SlerpWorkspace::~SlerpWorkspace() = default;
+SlerpWorkspace::~SlerpWorkspace() {
+    // The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
+    if (impl_)
+        for (auto& b : impl_->slots) impl_->ctx->impl().recycleBuffer(std::move(b));
+}
 SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;
 SlerpWorkspace& SlerpWorkspace::operator=(SlerpWorkspace&&) noexcept = default;
 

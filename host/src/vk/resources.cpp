@@ -122,7 +122,10 @@ std::unique_ptr<vk::Buffer> Context::Impl::acquireBuffer(VkDeviceSize bytes, Mem
         std::size_t best = pool.size();
         for (std::size_t i = 0; i < pool.size(); ++i) {
             VkDeviceSize sz = pool[i]->size;
-            if (sz >= bytes && sz / 2 <= std::max<VkDeviceSize>(bytes, 4096) && (best == pool.size() || sz < pool[best]->size))
+            // A whole-buffer texel view must stay within maxTexelBufferElements.
+            bool viewOk = !texelView || pool[i]->view || sz <= VkDeviceSize(props.limits.maxTexelBufferElements) * 16;
+            if (sz >= bytes && viewOk && sz / 2 <= std::max<VkDeviceSize>(bytes, 4096) &&
+                (best == pool.size() || sz < pool[best]->size))
                 best = i;
         }
         if (best < pool.size()) {

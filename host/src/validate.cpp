@@ -13,6 +13,7 @@
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
+#include "validate_row.hpp"
 #include "validate_slerp.hpp"
 #include "validate_align.hpp"
 
@@ -92,28 +93,8 @@ std::vector<Quat> quatInputs(std::size_t n, std::mt19937_64& rng) {
     return out;
 }
 
-struct Tracker {
-    ValidationRow row;
-    void add(double err, std::size_t i, const std::function<std::string()>& describe) {
-        if (std::isnan(row.maxError)) return;  // a NaN already is the worst
-        if (std::isnan(err) || err > row.maxError) {
-            row.maxError = err;
-            row.worst = "index " + std::to_string(i) + ": " + describe();
-        }
-    }
-    ValidationRow done(std::size_t n) {
-        row.n = n;
-        row.pass = !std::isnan(row.maxError) && row.maxError <= row.tolerance;
-        return row;
-    }
-};
-
-Tracker track(const char* op, double tol) {
-    Tracker t;
-    t.row.op = op;
-    t.row.tolerance = tol;
-    return t;
-}
+using Tracker = detail::RowTracker;
+Tracker track(const char* op, double tol) { return Tracker(op, tol); }
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 // allowance max(1, 0.25 / relative eigenvalue gap) (see kAlignRotationTol); a flag that differs
 // counts as an infinite error.
 #include "validate_align.hpp"
+#include "validate_row.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -40,25 +41,7 @@ std::string describe(const AlignResult& g, const AlignResult& c) {
     return b;
 }
 
-struct Row {
-    ValidationRow r;
-    Row(const char* op, double tol) {
-        r.op = op;
-        r.tolerance = tol;
-    }
-    void add(double e, const std::string& where) {
-        if (std::isnan(r.maxError)) return;
-        if (std::isnan(e) || e > r.maxError || r.worst.empty()) {
-            r.maxError = e;
-            r.worst = where;
-        }
-    }
-    ValidationRow done(std::size_t n) {
-        r.n = n;
-        r.pass = !std::isnan(r.maxError) && r.maxError <= r.tolerance;
-        return r;
-    }
-};
+using Row = detail::RowTracker;
 
 /// Points around `centre` (anisotropic spread 1 : 0.6 : 0.3), moved rigidly (and scaled) with noise.
 void makePoints(std::mt19937_64& rng, std::size_t n, Vec3d centre, double scale, double noise, std::vector<Vec3>& a,

@@ -1,5 +1,6 @@
 // The SLERP rows of the validation suite: GPU vs the double CPU reference (quatvk/slerp.hpp).
 #include "validate_slerp.hpp"
+#include "validate_row.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -42,25 +43,7 @@ Quatd randomUnit(std::mt19937_64& rng) {
     return {q.x * s, q.y * s, q.z * s, q.w * s};
 }
 
-struct Row {
-    ValidationRow row;
-    Row(const char* op, double tol) {
-        row.op = op;
-        row.tolerance = tol;
-    }
-    void add(double err, std::size_t i, const std::function<std::string()>& describe) {
-        if (std::isnan(row.maxError)) return;
-        if (std::isnan(err) || err > row.maxError) {
-            row.maxError = err;
-            row.worst = "index " + std::to_string(i) + ": " + describe();
-        }
-    }
-    ValidationRow done(std::size_t n) {
-        row.n = n;
-        row.pass = !std::isnan(row.maxError) && row.maxError <= row.tolerance;
-        return row;
-    }
-};
+using Row = detail::RowTracker;
 
 }  // namespace
 

@@ -21,7 +21,9 @@
 
 using quatvk::Quat;
 using quatvk::Quatd;
+using quatvk_test::axisAngle;
 using quatvk_test::toD;
+using quatvk_test::toF;
 namespace cpu = quatvk::cpu;
 namespace gpu = quatvk::gpu;
 using quatvk::detail::SlerpPath;
@@ -30,11 +32,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-Quatd axisAngle(double x, double y, double z, double angle) {
-    double s = std::sin(angle / 2) / std::sqrt(x * x + y * y + z * z);
-    return {x * s, y * s, z * s, std::cos(angle / 2)};
-}
-Quat f(const Quatd& q) { return {float(q.x), float(q.y), float(q.z), float(q.w)}; }
 Quatd neg(const Quatd& q) { return {-q.x, -q.y, -q.z, -q.w}; }
 Quatd scaled(const Quatd& q, double s) { return {q.x * s, q.y * s, q.z * s, q.w * s}; }
 double dot(const Quatd& a, const Quatd& b) { return a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w; }
@@ -197,8 +194,8 @@ TEST_CASE("slerp cpu: broadcast shapes and argument errors", "[cpu][slerp]") {
     std::vector<Quat> af(7), bf(7), of(7);
     std::vector<float> tf(t.begin(), t.end());
     for (std::size_t i = 0; i < 7; ++i) {
-        af[i] = f(a[i]);
-        bf[i] = f(b[i]);
+        af[i] = toF(a[i]);
+        bf[i] = toF(b[i]);
     }
     cpu::slerp<float>(af, bf, tf, of);
     for (std::size_t i = 0; i < 7; ++i) CHECK(maxDiff(of[i], slerp1(toD(af[i]), toD(bf[i]), tf[i])) < 6e-8);
@@ -310,10 +307,10 @@ TEST_CASE("slerp gpu: constant angular speed and the 60/120 degree blend", "[gpu
     std::vector<float> t;
     for (int k = 0; k <= 10; ++k) t.push_back(float(k / 10.0));
     for (SlerpPath p : kPaths) {
-        auto g = run(ctx, p, false, {f(q0)}, {f(q1)}, t);
+        auto g = run(ctx, p, false, {toF(q0)}, {toF(q1)}, t);
         for (int k = 0; k < 10; ++k)
             CHECK(quatvk_test::rotationDistance(toD(g[k]), toD(g[k + 1])) == Approx(0.28).margin(4e-6));
-        auto m = run(ctx, p, false, {f(axisAngle(0, 0, 1, kPi / 3))}, {f(axisAngle(0, 0, 1, 2 * kPi / 3))}, {0.5f});
+        auto m = run(ctx, p, false, {toF(axisAngle(0, 0, 1, kPi / 3))}, {toF(axisAngle(0, 0, 1, 2 * kPi / 3))}, {0.5f});
         CHECK(maxDiff(m[0], axisAngle(0, 0, 1, kPi / 2)) < 3e-7);
     }
 }

@@ -18,7 +18,9 @@ using quatvk::KeyframeTracks;
 using quatvk::KeyframeTracksd;
 using quatvk::Quat;
 using quatvk::Quatd;
+using quatvk_test::axisAngle;
 using quatvk_test::toD;
+using quatvk_test::toF;
 namespace cpu = quatvk::cpu;
 namespace gpu = quatvk::gpu;
 using quatvk::detail::SlerpPath;
@@ -27,11 +29,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-Quatd axisAngle(double x, double y, double z, double angle) {
-    double s = std::sin(angle / 2) / std::sqrt(x * x + y * y + z * z);
-    return {x * s, y * s, z * s, std::cos(angle / 2)};
-}
-Quat f(const Quatd& q) { return {float(q.x), float(q.y), float(q.z), float(q.w)}; }
 double maxDiff(const Quatd& a, const Quatd& b) {
     return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
 }
@@ -44,7 +41,7 @@ struct Tracks {
     void add(const std::vector<std::pair<double, Quatd>>& k, const std::vector<double>& q) {
         for (auto& [t, key] : k) {
             times.push_back(float(t));
-            keys.push_back(f(key));
+            keys.push_back(toF(key));
         }
         koff.push_back(std::uint32_t(keys.size()));
         for (double t : q) qt.push_back(float(t));

@@ -151,6 +151,11 @@ std::vector<quatvk::Quat> randomQuats(std::size_t n, unsigned seed) {
     return out;
 }
 
+quatvk::Quatd axisAngle(double x, double y, double z, double angle) {
+    double s = std::sin(angle / 2) / std::sqrt(x * x + y * y + z * z);
+    return {x * s, y * s, z * s, std::cos(angle / 2)};
+}
+
 double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b) {
     double na = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z + a.w * a.w);
     double nb = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z + b.w * b.w);

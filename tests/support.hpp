@@ -44,6 +44,10 @@ std::string readFile(const std::string& path);
 /// The numbers of a CSV text (commas or white space), in order.
 std::vector<double> numbers(const std::string& csv);
 
+/// The unit quaternion of the rotation by `angle` about (x, y, z) (normalised).
+quatvk::Quatd axisAngle(double x, double y, double z, double angle);
+inline quatvk::Quat toF(const quatvk::Quatd& q) { return {float(q.x), float(q.y), float(q.z), float(q.w)}; }
+
 template <class T> quatvk::Quatd toD(const quatvk::QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
 
 }  // namespace quatvk_test

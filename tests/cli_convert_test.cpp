@@ -86,13 +86,7 @@ TEST_CASE("cli: bad input names file, line and column; exit 2; no output file", 
         {"convert --from matrix --to quat -i refl.csv -o out.csv", "determinant"},
         {"convert --from quat --to matrix -i missing.csv -o out.csv", "missing.csv"},
     };
-    for (const auto& c : cases) {
-        auto r = runCli(c.args, "", dir);
-        INFO(c.args << "\nstderr: " << r.err);
-        CHECK(r.rc == 2);
-        CHECK_THAT(r.err, Catch::Contains(c.message));
-        CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
-    }
+    for (const auto& c : cases) quatvk_test::checkRejected(c.args, c.message, dir);
 }
 
 TEST_CASE("cli: usage errors exit 2 and say what is wrong", "[cli]") {

@@ -120,13 +120,7 @@ TEST_CASE("cli slerp: bad input names file, line and column; exit 2; no output f
         {"slerp --keys k.csv -o out.csv", "--times"},
         {"slerp --keys - --times - -o out.csv", "both be stdin"},
     };
-    for (const auto& c : cases) {
-        auto r = runCli(c.args, "", dir);
-        INFO(c.args << "\nstderr: " << r.err);
-        CHECK(r.rc == 2);
-        CHECK_THAT(r.err, Catch::Contains(c.message));
-        CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
-    }
+    for (const auto& c : cases) quatvk_test::checkRejected(c.args, c.message, dir);
     auto h = runCli("slerp --help");
     CHECK(h.rc == 0);
     CHECK_THAT(h.out, Catch::Contains("--pairs") && Catch::Contains("--clamp") && Catch::Contains("normalised"));

@@ -1,5 +1,7 @@
 #include "support.hpp"
 
+#include <catch2/catch.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -101,6 +103,14 @@ std::vector<double> numbers(const std::string& csv) {
     double x;
     while (is >> x) v.push_back(x);
     return v;
+}
+
+void checkRejected(const std::string& args, const std::string& message, const std::string& dir) {
+    auto r = runCli(args, "", dir);
+    INFO(args << "\nstderr: " << r.err);
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains(message));
+    CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
 }
 
 CliResult runCli(const std::string& args, const std::string& stdinText, const std::string& dir) {

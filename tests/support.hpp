@@ -36,6 +36,9 @@ struct CliResult {
 CliResult runCli(const std::string& args, const std::string& stdinText = "", const std::string& dir = "");
 /// runCli with extra environment assignments ("A=1 B=2") for the tool.
 CliResult runCliEnv(const std::string& env, const std::string& args, const std::string& stdinText = "");
+/// Runs `quatvk ARGS` in `dir` and checks the bad-input contract: exit code 2, `message` in stderr,
+/// and no dir/out.csv written.
+void checkRejected(const std::string& args, const std::string& message, const std::string& dir);
 /// A fresh empty directory under the system temp dir, for CLI tests.
 std::string tempDir(const std::string& tag);
 /// Writes `text` to dir/name and returns the path.

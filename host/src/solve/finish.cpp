@@ -42,7 +42,7 @@ Quatd unitCanonical(Quatd q) { return cpu::detail::canonical(cpu::detail::normal
 
 /// eigenSym4, or the fast path where it applies (its eigenvector as vectors[0]).
 SymEigen4 eigen(const double a[16], double upper, bool fast) {
-    SymEigen4 e{};
+    SymEigen4 e;  // not value-initialised: a memset of 168 bytes per call shows in the batched finish
     if (fast && topEigenSym4(a, upper, e.values, e.vectors[0])) {
         e.sweeps = -1;
         return e;

@@ -99,6 +99,17 @@ double adjugate4(const double a[4][4], double adj[4][4]) {
     return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
 }
 
+/// det A of a symmetric 4x4 from the 2x2 minors of its first two and last two rows (Laplace).
+double det4(const double a[4][4]) {
+    const double s0 = a[0][0] * a[1][1] - a[1][0] * a[0][1], s1 = a[0][0] * a[1][2] - a[1][0] * a[0][2];
+    const double s2 = a[0][0] * a[1][3] - a[1][0] * a[0][3], s3 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
+    const double s4 = a[0][1] * a[1][3] - a[1][1] * a[0][3], s5 = a[0][2] * a[1][3] - a[1][2] * a[0][3];
+    const double c5 = a[2][2] * a[3][3] - a[3][2] * a[2][3], c4 = a[2][1] * a[3][3] - a[3][1] * a[2][3];
+    const double c3 = a[2][1] * a[3][2] - a[3][1] * a[2][2], c2 = a[2][0] * a[3][3] - a[3][0] * a[2][3];
+    const double c1 = a[2][0] * a[3][2] - a[3][0] * a[2][2], c0 = a[2][0] * a[3][1] - a[3][0] * a[2][1];
+    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+}
+
 /// Newton's method on the monic quartic x^4 + c[2] x^2 + c[1] x + c[0] from x (above its largest
 /// root: monotone); at most 30 steps (a multiple root converges only linearly). Returns the
 /// steps taken, 30 meaning not converged.
@@ -125,17 +136,18 @@ bool topEigenSym4(const double in[16], double upper, double values[4], double ve
     double b[4][4];
     for (int i = 0; i < 4; ++i)
         for (int j = i; j < 4; ++j) b[i][j] = b[j][i] = in[4 * i + j] - (i == j ? m : 0.0);
+    // tr B^2 and tr B^3 = sum (B^2)_ij B_ij over the upper triangle (B and B^2 symmetric).
     double t2 = 0, t3 = 0, norm = 0;
     for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) {
-            double bij = b[i][j];
-            double b2ij = b[i][0] * b[0][j] + b[i][1] * b[1][j] + b[i][2] * b[2][j] + b[i][3] * b[3][j];
-            t2 += bij * bij;
-            t3 += b2ij * bij;
+        for (int j = i; j < 4; ++j) {
+            const double bij = b[i][j], f = i == j ? 1.0 : 2.0;
+            const double b2ij = b[i][0] * b[0][j] + b[i][1] * b[1][j] + b[i][2] * b[2][j] + b[i][3] * b[3][j];
+            t2 += f * bij * bij;
+            t3 += f * b2ij * bij;
             norm = std::max(norm, std::fabs(bij));
         }
     double adj[4][4];
-    const double det = adjugate4(b, adj);
+    const double det = det4(b);
     const double poly[4] = {det, -t3 / 3.0, -0.5 * t2, 0.0};
     if (!(norm > 0) || !std::isfinite(t3 + det)) return false;
     const double tol = 1e-15 * norm;

@@ -2,24 +2,27 @@
 // Per-point sums of Horn's absolute orientation (host side: host/src/ops/horn.cpp and
 // host/src/ops/reduce.cpp; finish: host/src/solve/finish.cpp).
 //
-// For d_a = a - shiftA and d_b = b - shiftB, each partial holds 18 floats:
+// For d_a = a - shiftA and d_b = b - shiftB, each partial holds 18 floats (in 5 vec4):
 //   w, sum w d_a (3), sum w d_b (3), sum w d_a[k] d_b[l] (9, row k), sum w |d_a|^2, sum w |d_b|^2.
 // The host adds the partials in double, in index order (bitwise deterministic, no atomics).
 //
-// PASS == 1 (residuals): with the fit known, each partial holds 2 floats: w and
+// PASS == 1 (residuals): with the fit known, each partial holds 2 floats (in 1 vec4): w and
 //   sum w |d_b - (M d_a + T)|^2, M = s R and T = t + s R shiftA - shiftB from the parameters
 //   (3 vec4 per group, rows of M with T in .w; one set in one-problem mode): the rmsd from the
 //   residuals themselves, not from the cancellation Sbb - 2 s lambda + s^2 Saa.
 //
 // GROUPS == 0: one problem; invocation i sums the points of 4-point blocks [i*BLOCKS, (i+1)*BLOCKS)
 //              of the chunk and writes partial i. The shift is the host's (push constants).
-// GROUPS == 1: CSR groups; invocation g sums group g and writes partial g in one read of the
-//              group: running means and co-moments about them (West's weighted update, merged
-//              INNER blocks at a time), so the sums come centred (sum w d_a = sum w d_b = 0) and
-//              the means follow as the shifts (6 more floats: 24 per group). Measured on
-//              lavapipe, 10^5 groups of 16 points: 14.4 ms device with the earlier two passes
-//              (centroid, then centred sums), 5.3 ms with this one. PASS 1 uses the group's
-//              first point as the shift (the host knows it exactly).
+// GROUPS == 1: CSR groups; invocation g sums group g and writes partial g (6 vec4, layout in
+//              host/src/solve/finish.hpp) in one read of the group: each 4-point block is summed
+//              about the running means, then merged (means move, co-moments gain
+//              P - Sa Sb^T / W: one division per block), INNER blocks at a time into a local set
+//              that is merged into the total (Chan et al.), so the sums come centred and the
+//              means follow as the shifts. The partial also counts the distinct source points
+//              with positive weight (up to 3), so the host need not read the group again.
+//              Measured on lavapipe, 10^5 groups of 16 points: 14.4 ms device with the earlier
+//              two passes (centroid, then centred sums), 5.3 ms with one. PASS 1 uses the
+//              group's first point as the shift (the host knows it exactly).
 //
 // Data path (lavapipe, DESIGN.md section 8): the points are tightly packed float[3N], read
 // through RGBA32F storage texel buffers, 3 texels = 4 points (one block); the last partial block
@@ -43,7 +46,7 @@ layout(std430, binding = 4) readonly buffer DstF { float dstF[]; };
 layout(std430, binding = 5) readonly buffer WF { float wF[]; };
 layout(std430, binding = 6) readonly buffer Offsets { uint offs[]; };
 layout(std430, binding = 7) readonly buffer Params { vec4 prm[]; };
-layout(std430, binding = 8) writeonly buffer Partials { float partial[]; };
+layout(std430, binding = 8) writeonly buffer Partials { vec4 partial4[]; };  // vec4: 4x fewer stores
 
 layout(push_constant) uniform Push {
     uint n;       // points in this chunk
@@ -100,23 +103,18 @@ void merge(inout Sums s, Sums t) {
     s.bb += t.bb;
 }
 
-void storeAt(uint o, Sums s) {
-    partial[o] = s.w;
-    partial[o + 1u] = s.a.x; partial[o + 2u] = s.a.y; partial[o + 3u] = s.a.z;
-    partial[o + 4u] = s.b.x; partial[o + 5u] = s.b.y; partial[o + 6u] = s.b.z;
-    partial[o + 7u] = s.ab0.x; partial[o + 8u] = s.ab0.y; partial[o + 9u] = s.ab0.z;
-    partial[o + 10u] = s.ab1.x; partial[o + 11u] = s.ab1.y; partial[o + 12u] = s.ab1.z;
-    partial[o + 13u] = s.ab2.x; partial[o + 14u] = s.ab2.y; partial[o + 15u] = s.ab2.z;
-    partial[o + 16u] = s.aa;
-    partial[o + 17u] = s.bb;
-}
-
+// One partial of the one-problem mode: 5 vec4 (w, sa, sb, sab rows, saa, sbb, one pad);
+// residual pass: 1 vec4 (w, sum of squares, 2 pads).
 void store(uint slot, Sums s) {
     if (PASS == 1) {
-        partial[2u * slot] = s.w;
-        partial[2u * slot + 1u] = s.aa;
+        partial4[slot] = vec4(s.w, s.aa, 0.0, 0.0);
     } else {
-        storeAt(18u * slot, s);
+        uint o = 5u * slot;
+        partial4[o] = vec4(s.w, s.a);
+        partial4[o + 1u] = vec4(s.b, s.ab0.x);
+        partial4[o + 2u] = vec4(s.ab0.yz, s.ab1.xy);
+        partial4[o + 3u] = vec4(s.ab1.z, s.ab2);
+        partial4[o + 4u] = vec4(s.aa, s.bb, 0.0, 0.0);
     }
 }
 
@@ -217,9 +215,36 @@ void westMerge(inout Moments m, Moments t) {
     m.w = wn;
 }
 
-void westMasked(inout Moments m, uint i, uint i0, uint i1, float w, vec3 a, vec3 b) {
-    bool inside = i >= i0 && i < i1;  // select, never multiply: a neighbour's NaN must not leak in
-    westAdd(m, inside ? w : 0.0, inside ? a : m.ma, inside ? b : m.mb);
+// Adds the sums s of a block taken about m's running means (s.a = sum w d_a, s.b = sum w d_b,
+// the products and squares likewise): the means move by s.a / W_new, s.b / W_new and the
+// co-moments gain s.ab - s.a s.b^T / W_new (one division per block, not per point).
+void mergeShifted(inout Moments m, Sums s) {
+    float wn = m.w + s.w;
+    float inv = wn != 0.0 ? 1.0 / wn : 0.0;
+    vec3 da = s.a * inv, db = s.b * inv;
+    m.ma += da;
+    m.mb += db;
+    m.c.ab0 += s.ab0 - s.a.x * db;
+    m.c.ab1 += s.ab1 - s.a.y * db;
+    m.c.ab2 += s.ab2 - s.a.z * db;
+    m.c.aa += s.aa - dot(s.a, da);
+    m.c.bb += s.bb - dot(s.b, db);
+    m.w = wn;
+}
+
+
+// Distinct source points with positive weight among those seen (0 to 3; the host flags a group
+// with fewer than 3 as too few points): the first two kept, compared exactly as the host does.
+uint nd = 0u;
+vec3 d0, d1;
+
+void seen(bool use, vec3 a) {
+    bool first = nd == 0u;
+    bool second = nd == 1u && any(notEqual(a, d0));
+    bool third = nd == 2u && any(notEqual(a, d0)) && any(notEqual(a, d1));
+    d0 = use && first ? a : d0;
+    d1 = use && second ? a : d1;
+    nd += use && (first || second || third) ? 1u : 0u;
 }
 
 void addMasked(inout Sums s, uint i, uint i0, uint i1, float w, vec3 a, vec3 b, vec3 sA, vec3 sB) {
@@ -272,22 +297,32 @@ void mainGroups() {
             for (uint k = j; k < je; ++k) {
                 Block B = loadBlock(k);
                 uint i = 4u * k;
-                westMasked(t, i, i0, i1, B.w.x, B.a[0], B.b[0]);
-                westMasked(t, i + 1u, i0, i1, B.w.y, B.a[1], B.b[1]);
-                westMasked(t, i + 2u, i0, i1, B.w.z, B.a[2], B.b[2]);
-                westMasked(t, i + 3u, i0, i1, B.w.w, B.a[3], B.b[3]);
+                for (uint p = 0u; p < 4u; ++p) seen(i + p >= i0 && i + p < i1 && B.w[p] > 0.0, B.a[p]);
+                Sums s = zeroSums();
+                addMasked(s, i, i0, i1, B.w.x, B.a[0], B.b[0], t.ma, t.mb);
+                addMasked(s, i + 1u, i0, i1, B.w.y, B.a[1], B.b[1], t.ma, t.mb);
+                addMasked(s, i + 2u, i0, i1, B.w.z, B.a[2], B.b[2], t.ma, t.mb);
+                addMasked(s, i + 3u, i0, i1, B.w.w, B.a[3], B.b[3], t.ma, t.mb);
+                mergeShifted(t, s);
             }
             if (j == j0) m = t;
             else westMerge(m, t);
         }
         if (j1 > full)  // points in the chunk's last, partial block
-            for (uint i = max(4u * full, i0); i < i1; ++i) westAdd(m, wAt(i), srcAt(i), dstAt(i));
+            for (uint i = max(4u * full, i0); i < i1; ++i) {
+                float w = wAt(i);
+                vec3 a = srcAt(i);
+                seen(w > 0.0, a);
+                westAdd(m, w, a, dstAt(i));
+            }
     }
-    m.c.w = m.w;
-    uint o = 24u * g;  // 18 sums (about the means), then the means as the shifts
-    storeAt(o, m.c);
-    partial[o + 18u] = m.ma.x; partial[o + 19u] = m.ma.y; partial[o + 20u] = m.ma.z;
-    partial[o + 21u] = m.mb.x; partial[o + 22u] = m.mb.y; partial[o + 23u] = m.mb.z;
+    uint o = 6u * g;  // 6 vec4: the sums about the means, then the means (the shifts)
+    partial4[o] = vec4(m.w, float(nd), m.c.aa, m.c.bb);
+    partial4[o + 1u] = vec4(m.c.ab0, 0.0);
+    partial4[o + 2u] = vec4(m.c.ab1, 0.0);
+    partial4[o + 3u] = vec4(m.c.ab2, 0.0);
+    partial4[o + 4u] = vec4(m.ma, 0.0);
+    partial4[o + 5u] = vec4(m.mb, 0.0);
 }
 
 void main() {

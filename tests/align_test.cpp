@@ -429,6 +429,44 @@ TEST_CASE("align gpu: a weight of 2 equals a duplicated point; reflections never
     CHECK(rotationDistance(m.q, cpuAlign(Problem{p.a, p.b, {}, {}, {}, 1}, true).q) < 2e-6);
 }
 
+TEST_CASE("alignGroups gpu: fewer than 3 distinct points (counted on the device) flagged per group as on the CPU",
+          "[gpu][align]") {
+    auto& ctx = quatvk_test::gpu();
+    // Groups starting anywhere in the 4-point blocks, duplicates in different blocks, a third
+    // distinct point only with zero weight, and a last group in the chunk's partial block.
+    std::vector<std::uint32_t> sizes{5, 3, 7, 2, 9, 6, 4, 11, 3};
+    std::vector<std::uint32_t> off = offsetsOf(sizes);
+    Problem p = makeProblem(off.back(), 31, 1.0, {1, 2, 3}, 0.0, 1.0, true);
+    auto setGroup = [&](std::size_t g, std::initializer_list<int> pattern) {  // point k of group g := base point pattern[k]
+        std::size_t k = 0;
+        for (int b : pattern) {
+            p.a[off[g] + k] = p.a[off[g] + std::size_t(b)];
+            p.b[off[g] + k] = p.b[off[g] + std::size_t(b)];
+            ++k;
+        }
+    };
+    setGroup(0, {0, 0, 0, 0, 0});              // 1 distinct
+    setGroup(2, {0, 1, 0, 1, 1, 0, 0});        // 2 distinct, spread over two blocks
+    setGroup(4, {0, 1, 0, 1, 0, 1, 0, 1, 8});  // 3 distinct: the last point is new
+    setGroup(5, {0, 1, 2, 0, 1, 2});
+    p.w[off[5] + 2] = 0;                       // the third distinct point weighs nothing
+    p.w[off[5] + 5] = 0;
+    setGroup(8, {0, 1, 1});                    // the last group, in the chunk's partial block
+    for (int weighted = 0; weighted < 2; ++weighted) {
+        std::span<const float> w = weighted ? std::span<const float>(p.w) : std::span<const float>();
+        std::vector<AlignResult> c(sizes.size()), g(sizes.size());
+        cpu::alignGroups<float>(p.a, p.b, off, c, w);
+        gpu::alignGroups(ctx, p.a, p.b, off, g, w);
+        std::vector<bool> few(sizes.size());
+        for (std::size_t k = 0; k < sizes.size(); ++k) {
+            INFO("group " << k << " weighted " << weighted);
+            CHECK(g[k].flags == c[k].flags);
+            few[k] = (g[k].flags & kAlignFewPoints) != 0;
+        }
+        CHECK(few == std::vector<bool>{true, false, true, true, false, weighted == 1, false, false, true});
+    }
+}
+
 TEST_CASE("alignGroups gpu: sizes 0..3, ragged groups, groups larger than a binding", "[gpu][align]") {
     auto& ctx = quatvk_test::gpu();
     ContextOptions o;

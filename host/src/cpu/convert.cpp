@@ -33,25 +33,6 @@ constexpr double kPi = std::numbers::pi;
 
 // ---- matrices --------------------------------------------------------------------------------------
 
-/// Rotation matrix of q/|q| (s = 2/|q|^2 absorbs the normalisation).
-Mat3d quatToMatrix(const Quatd& q) {
-    const double s = 2.0 / norm2(q);
-    const double xx = q.x * q.x, yy = q.y * q.y, zz = q.z * q.z;
-    const double xy = q.x * q.y, xz = q.x * q.z, yz = q.y * q.z;
-    const double xw = q.x * q.w, yw = q.y * q.w, zw = q.z * q.w;
-    Mat3d m{};
-    m(0, 0) = 1.0 - s * (yy + zz);
-    m(0, 1) = s * (xy - zw);
-    m(0, 2) = s * (xz + yw);
-    m(1, 0) = s * (xy + zw);
-    m(1, 1) = 1.0 - s * (xx + zz);
-    m(1, 2) = s * (yz - xw);
-    m(2, 0) = s * (xz - yw);
-    m(2, 1) = s * (yz + xw);
-    m(2, 2) = 1.0 - s * (xx + yy);
-    return m;
-}
-
 /// Shepperd / Markley: each branch computes 4*c*q for the component c of largest magnitude, read
 /// from the largest of trace, m00, m11, m22, so the divisor is never small (no failure near 180
 /// degrees as with the trace-only formula).

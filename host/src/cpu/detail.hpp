@@ -71,6 +71,25 @@ template <class T> inline QuatT<T> canonicalT(const QuatT<T>& q) {
 }
 inline Quatd canonical(const Quatd& q) { return canonicalT(q); }
 
+/// The rotation matrix of q (any non-zero norm: scaled by 2 / |q|^2).
+inline Mat3d quatToMatrix(const Quatd& q) {
+    const double s = 2.0 / norm2(q);
+    const double xx = q.x * q.x, yy = q.y * q.y, zz = q.z * q.z;
+    const double xy = q.x * q.y, xz = q.x * q.z, yz = q.y * q.z;
+    const double xw = q.x * q.w, yw = q.y * q.w, zw = q.z * q.w;
+    Mat3d m{};
+    m(0, 0) = 1.0 - s * (yy + zz);
+    m(0, 1) = s * (xy - zw);
+    m(0, 2) = s * (xz + yw);
+    m(1, 0) = s * (xy + zw);
+    m(1, 1) = 1.0 - s * (xx + zz);
+    m(1, 2) = s * (yz - xw);
+    m(2, 0) = s * (xz - yw);
+    m(2, 1) = s * (yz + xw);
+    m(2, 2) = 1.0 - s * (xx + yy);
+    return m;
+}
+
 /// Rotation of p by the unit quaternion q (v + 2w(u x v) + 2u x (u x v)).
 inline Vec3d rotateUnit(const Quatd& q, const Vec3d& p) {
     // t = 2 (u x p)

@@ -20,7 +20,7 @@ reduce::Kernel hornKernel(bool weighted, bool residual, bool groups = false) {
     reduce::Kernel k;
     k.shader = vk::ShaderId::horn;
     k.streams = 3;
-    k.partialFloats = residual ? 2 : groups ? solve::kHornGroupPartialFloats : solve::kHornPartialFloats;
+    k.partialFloats = residual ? solve::kHornResidualFloats : groups ? solve::kHornGroupPartialFloats : solve::kHornPartialFloats;
     k.weighted = weighted;
     k.pass = residual ? 1 : 0;
     k.paramFloats = residual ? kParamFloats : 0;
@@ -89,7 +89,7 @@ void residualOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const solv
     double ss = 0;
     reduce::one(c, ws, hornKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
                 [&](std::size_t, std::size_t count, const float* part) {
-                    for (std::size_t i = 0; i < count; ++i) ss += part[2 * i + 1];
+                    for (std::size_t i = 0; i < count; ++i) ss += part[solve::kHornResidualFloats * i + 1];
                 });
     r.rmsd = std::sqrt(std::max(ss, 0.0) / r.weight);
 }
@@ -138,11 +138,9 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                                const std::size_t g = first + i;
                                const float* pg = part + i * solve::kHornGroupPartialFloats;
                                One p = oneOf(g);
-                               solve::HornSums s;
-                               s.addPartial(pg);
-                               s.shiftA = {pg[18], pg[19], pg[20]};  // the kernel's shift: the group's float centroid
-                               s.shiftB = {pg[21], pg[22], pg[23]};
-                               out[g] = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+                               int distinct = 0;  // counted on the device (the host would read every group again)
+                               const solve::HornSums s = solve::groupSums(pg, distinct);
+                               out[g] = solve::finishAlign(s, options.scale, distinct < 3, true);
                                if (!options.rmsdPass) continue;
                                float* f = &fit[g * kParamFloats];
                                if (p.n && wantsResidual(out[g])) {
@@ -170,7 +168,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                        for (std::size_t i = 0; i < count; ++i) {
                            const std::size_t g = first + i;
                            if (offsets[g + 1] > offsets[g] && wantsResidual(out[g]))
-                               out[g].rmsd = std::sqrt(std::max(double(part[2 * i + 1]), 0.0) / out[g].weight);
+                               out[g].rmsd = std::sqrt(std::max(double(part[solve::kHornResidualFloats * i + 1]), 0.0) / out[g].weight);
                        }
                    });
     for (std::size_t i = 0; i < big.size(); ++i) residualOne(c, ws, oneOf(big[i]), bigSums[i], out[big[i]]);

@@ -40,10 +40,11 @@ Quatd closestInTopSpace(const SymEigen4& e, double tol, const double ref[4]) {
 
 Quatd unitCanonical(Quatd q) { return cpu::detail::canonical(cpu::detail::normalized(q)); }
 
-/// eigenSym4, or the fast path where it applies (its eigenvector as vectors[0]).
-SymEigen4 eigen(const double a[16], double upper, bool fast) {
+/// eigenSym4, or the fast path where it applies (its eigenvector as vectors[0]); traces: as
+/// topEigenSym4 takes them, where the caller knows them.
+SymEigen4 eigen(const double a[16], double upper, bool fast, const Traces* traces = nullptr) {
     SymEigen4 e;  // not value-initialised: a memset of 168 bytes per call shows in the batched finish
-    if (fast && topEigenSym4(a, upper, e.values, e.vectors[0])) {
+    if (fast && (traces ? topEigenSym4(a, upper, e.values, e.vectors[0], *traces) : topEigenSym4(a, upper, e.values, e.vectors[0]))) {
         e.sweeps = -1;
         return e;
     }
@@ -56,9 +57,12 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
     AlignResult r;
     r.weight = s.w;
     if (fewPoints) r.flags |= kAlignFewPoints | kAlignDegenerate;
-    bool finite = std::isfinite(s.w) && allFinite(s.sa, 3) && allFinite(s.sb, 3) && allFinite(s.sab, 9) &&
-                  std::isfinite(s.saa) && std::isfinite(s.sbb) && std::isfinite(s.shiftA.x) && std::isfinite(s.shiftA.y) &&
-                  std::isfinite(s.shiftA.z) && std::isfinite(s.shiftB.x) && std::isfinite(s.shiftB.y) && std::isfinite(s.shiftB.z);
+    // x * 0 is 0 for finite x and NaN for inf or NaN: one test for all 23 numbers.
+    double z = s.w * 0.0 + s.saa * 0.0 + s.sbb * 0.0 + s.shiftA.x * 0.0 + s.shiftA.y * 0.0 + s.shiftA.z * 0.0 +
+               s.shiftB.x * 0.0 + s.shiftB.y * 0.0 + s.shiftB.z * 0.0;
+    for (int k = 0; k < 3; ++k) z += s.sa[k] * 0.0 + s.sb[k] * 0.0;
+    for (int k = 0; k < 9; ++k) z += s.sab[k] * 0.0;
+    bool finite = z == 0.0;
     if (!finite) {
         r.flags |= kAlignNonFinite;
         r.rmsd = kNaN;
@@ -95,7 +99,12 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
         Syz - Szy,       Szx - Sxz,        Sxy - Syx,        Sxx + Syy + Szz,
     };
     // Every eigenvalue of N is at most (Saa + Sbb) / 2 (the rmsd formula is never negative).
-    SymEigen4 e = eigen(N, 0.5 * (Saa + Sbb), fast);
+    // N is traceless, tr N^2 = 4 |S|^2, tr N^3 = 24 det S: the fast path's traces for 3x3 work.
+    const double detS = Sxx * (Syy * Szz - Syz * Szy) - Sxy * (Syx * Szz - Syz * Szx) + Sxz * (Syx * Szy - Syy * Szx);
+    double s2 = 0;
+    for (double v : S) s2 += v * v;
+    const Traces traces{0.0, 4 * s2, 24 * detS};
+    SymEigen4 e = eigen(N, 0.5 * (Saa + Sbb), fast, &traces);
     for (int k = 0; k < 4; ++k) r.eigenvalues[k] = e.values[k];
     const double tol = kAlignDegenerateGap * std::sqrt(Saa * Sbb);
     bool degenerate = zeroA || zeroB || !(e.values[0] - e.values[1] > tol);
@@ -112,11 +121,13 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
     // lambda = q^T N q (the largest eigenvalue, or its value at the tie-broken q).
     const double qv[4] = {q.x, q.y, q.z, q.w};
     double lambda = 0;
-    for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) lambda += qv[i] * N[4 * i + j] * qv[j];
+    for (int i = 0; i < 4; ++i) {
+        lambda += qv[i] * N[5 * i] * qv[i];
+        for (int j = i + 1; j < 4; ++j) lambda += 2 * qv[i] * N[4 * i + j] * qv[j];
+    }
 
     r.q = q;
-    cpu::toMatrix<double>(std::span<const Quatd>(&q, 1), std::span<Mat3d>(&r.matrix, 1));
+    r.matrix = cpu::detail::quatToMatrix(q);
     double sc = 1;
     if (fitScale && !zeroA) sc = std::max(lambda, 0.0) / Saa;
     r.scale = sc;

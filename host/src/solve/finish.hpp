@@ -31,10 +31,29 @@ struct HornSums {
         sbb += p[17];
     }
 };
-/// Floats per partial in the device layout: w, sa[3], sb[3], sab[9], saa, sbb.
-inline constexpr std::uint32_t kHornPartialFloats = 18;
-/// Grouped mode: the 18, then the group's shifts shiftA[3], shiftB[3] (its float centroid).
+/// Floats per partial in the device layout (5 vec4): w, sa[3], sb[3], sab[9], saa, sbb, 2 pads.
+inline constexpr std::uint32_t kHornPartialFloats = 20;
+/// Grouped mode (6 vec4, sums about the group's running means, so sa = sb = 0):
+/// w, distinct source points (0 to 3), saa, sbb | sab row 0, pad | row 1, pad | row 2, pad |
+/// mean of a, pad | mean of b, pad.
 inline constexpr std::uint32_t kHornGroupPartialFloats = 24;
+/// Residual pass (1 vec4): w, sum w |residual|^2, 2 pads.
+inline constexpr std::uint32_t kHornResidualFloats = 4;
+
+/// The sums of one group from its partial in the grouped layout; `distinct` gets the device's
+/// count of distinct source points with positive weight (at most 3).
+inline HornSums groupSums(const float* p, int& distinct) {
+    HornSums s;
+    s.w = p[0];
+    distinct = int(p[1]);
+    s.saa = p[2];
+    s.sbb = p[3];
+    for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < 3; ++l) s.sab[3 * k + l] = p[4 + 4 * k + l];
+    s.shiftA = {p[16], p[17], p[18]};
+    s.shiftB = {p[20], p[21], p[22]};
+    return s;
+}
 
 /// R, t, s, rmsd, eigenvalues and flags from the sums. fewPoints: the caller found fewer than 3
 /// distinct source points with positive weight. fast: try topEigenSym4 first (Jacobi where it

@@ -130,21 +130,31 @@ int newtonFromAbove(const double* c, double& x, double tol) {
 }  // namespace
 
 bool topEigenSym4(const double in[16], double upper, double values[4], double vector[4]) {
-    // Shift to trace zero: B = A - m I, p(mu) = mu^4 + c2 mu^2 + c1 mu + c0 (Newton's identities:
-    // c2 = -tr(B^2) / 2, c1 = -tr(B^3) / 3, c0 = det B).
     const double m = 0.25 * (in[0] + in[5] + in[10] + in[15]);
     double b[4][4];
     for (int i = 0; i < 4; ++i)
         for (int j = i; j < 4; ++j) b[i][j] = b[j][i] = in[4 * i + j] - (i == j ? m : 0.0);
     // tr B^2 and tr B^3 = sum (B^2)_ij B_ij over the upper triangle (B and B^2 symmetric).
-    double t2 = 0, t3 = 0, norm = 0;
+    double t2 = 0, t3 = 0;
     for (int i = 0; i < 4; ++i)
         for (int j = i; j < 4; ++j) {
             const double bij = b[i][j], f = i == j ? 1.0 : 2.0;
             const double b2ij = b[i][0] * b[0][j] + b[i][1] * b[1][j] + b[i][2] * b[2][j] + b[i][3] * b[3][j];
             t2 += f * bij * bij;
             t3 += f * b2ij * bij;
-            norm = std::max(norm, std::fabs(bij));
+        }
+    return topEigenSym4(in, upper, values, vector, Traces{m, t2, t3});
+}
+
+bool topEigenSym4(const double in[16], double upper, double values[4], double vector[4], const Traces& traces) {
+    // Shift to trace zero: B = A - m I, p(mu) = mu^4 + c2 mu^2 + c1 mu + c0 (Newton's identities:
+    // c2 = -tr(B^2) / 2, c1 = -tr(B^3) / 3, c0 = det B).
+    const double m = traces.mean, t2 = traces.t2, t3 = traces.t3;
+    double b[4][4], norm = 0;
+    for (int i = 0; i < 4; ++i)
+        for (int j = i; j < 4; ++j) {
+            b[i][j] = b[j][i] = in[4 * i + j] - (i == j ? m : 0.0);
+            norm = std::max(norm, std::fabs(b[i][j]));
         }
     double adj[4][4];
     const double det = det4(b);

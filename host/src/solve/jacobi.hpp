@@ -31,4 +31,13 @@ SymEigen4 eigenSym4(const double a[16]);
 /// smaller ones lose a few digits), the eigenvector within about 1e-11 of Jacobi's.
 bool topEigenSym4(const double a[16], double upper, double values[4], double vector[4]);
 
+/// The traces topEigenSym4 needs, where the caller has them cheaper: for B = a - mean I,
+/// mean = tr(a) / 4, t2 = tr(B^2), t3 = tr(B^3). Horn's matrix N of a 3x3 cross-covariance S is
+/// traceless with tr N^2 = 4 |S|_F^2 and tr N^3 = 24 det S (tests/jacobi_test.cpp checks both).
+struct Traces {
+    double mean, t2, t3;
+};
+/// topEigenSym4 with the traces given (the same result up to their rounding).
+bool topEigenSym4(const double a[16], double upper, double values[4], double vector[4], const Traces& traces);
+
 }  // namespace quatvk::solve

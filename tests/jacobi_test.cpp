@@ -177,3 +177,38 @@ TEST_CASE("topEigenSym4: the fast path agrees with Jacobi, declines close pairs"
     const double zero[16] = {};
     CHECK_FALSE(quatvk::solve::topEigenSym4(zero, 0, values, v));
 }
+
+TEST_CASE("topEigenSym4 with Horn's traces: tr N = 0, tr N^2 = 4|S|^2, tr N^3 = 24 det S", "[cpu][jacobi]") {
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (int t = 0; t < 200; ++t) {
+        double S[9];
+        for (double& x : S) x = u(rng) * (t % 2 ? 1.0 : 1e3);
+        const double Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7], Szz = S[8];
+        const double N[16] = {Sxx - Syy - Szz, Sxy + Syx, Szx + Sxz, Syz - Szy,  Sxy + Syx, -Sxx + Syy - Szz, Syz + Szy, Szx - Sxz,
+                              Szx + Sxz, Syz + Szy, -Sxx - Syy + Szz, Sxy - Syx, Syz - Szy, Szx - Sxz, Sxy - Syx, Sxx + Syy + Szz};
+        double t1 = 0, t2 = 0, t3 = 0, s2 = 0;
+        for (int i = 0; i < 4; ++i) {
+            t1 += N[5 * i];
+            for (int j = 0; j < 4; ++j) {
+                double n2 = 0;
+                for (int k = 0; k < 4; ++k) n2 += N[4 * i + k] * N[4 * k + j];
+                t2 += N[4 * i + j] * N[4 * i + j];
+                t3 += n2 * N[4 * j + i];
+            }
+        }
+        for (double x : S) s2 += x * x;
+        const double detS = Sxx * (Syy * Szz - Syz * Szy) - Sxy * (Syx * Szz - Syz * Szx) + Sxz * (Syx * Szy - Syy * Szx);
+        const double scale = t % 2 ? 1.0 : 1e3;
+        CHECK(std::fabs(t1) <= 1e-14 * scale);
+        CHECK(std::fabs(t2 - 4 * s2) <= 1e-13 * scale * scale);
+        CHECK(std::fabs(t3 - 24 * detS) <= 1e-12 * scale * scale * scale);
+        // The given traces and the computed ones lead to the same eigenpair.
+        double v1[4], v2[4], e1[4], e2[4];
+        bool ok1 = quatvk::solve::topEigenSym4(N, 1e300, e1, v1);
+        bool ok2 = quatvk::solve::topEigenSym4(N, 1e300, e2, v2, quatvk::solve::Traces{0.0, 4 * s2, 24 * detS});
+        CHECK(ok1 == ok2);
+        if (ok1 && ok2)
+            for (int k = 0; k < 4; ++k) CHECK(std::fabs(e1[k] - e2[k]) <= 1e-12 * scale);
+    }
+}

@@ -26,8 +26,8 @@
 //
 // Data path (lavapipe, DESIGN.md section 8): the points are tightly packed float[3N], read
 // through RGBA32F storage texel buffers, 3 texels = 4 points (one block); the last partial block
-// of the chunk (1 to 3 points, which no whole texel covers) and the group shifts are read from
-// the same bytes bound as storage buffers. No shared memory, no barriers: sums live in
+// of the chunk (1 to 3 points) and the groups' first points are read point by point from the same
+// views. No shared memory, no barriers: sums live in
 // registers, INNER blocks at a time in a local sum that is then added to the running total (a
 // two-level sum: float32 rounding grows with sqrt(INNER) + sqrt(points / INNER / 4) instead of
 // sqrt(points)).
@@ -41,9 +41,9 @@ layout(constant_id = 5) const int PASS = 0;
 layout(binding = 0, rgba32f) uniform readonly imageBuffer srcTex;
 layout(binding = 1, rgba32f) uniform readonly imageBuffer dstTex;
 layout(binding = 2, rgba32f) uniform readonly imageBuffer wTex;
-layout(std430, binding = 3) readonly buffer SrcF { float srcF[]; };
-layout(std430, binding = 4) readonly buffer DstF { float dstF[]; };
-layout(std430, binding = 5) readonly buffer WF { float wF[]; };
+// bindings 3 to 5 (the streams as storage buffers in the reduction runner's layout): unused here,
+// every read goes through the texel views, whose 2^27 texels reach further than
+// maxStorageBufferRange (128 MiB on lavapipe): 10^5 groups of up to 1000 points in one dispatch.
 layout(std430, binding = 6) readonly buffer Offsets { uint offs[]; };
 layout(std430, binding = 7) readonly buffer Params { vec4 prm[]; };
 layout(std430, binding = 8) writeonly buffer Partials { vec4 partial4[]; };  // vec4: 4x fewer stores
@@ -118,9 +118,21 @@ void store(uint slot, Sums s) {
     }
 }
 
-vec3 srcAt(uint i) { return vec3(srcF[3u * i], srcF[3u * i + 1u], srcF[3u * i + 2u]); }
-vec3 dstAt(uint i) { return vec3(dstF[3u * i], dstF[3u * i + 1u], dstF[3u * i + 2u]); }
-float wAt(uint i) { return WEIGHTED != 0 ? wF[i] : 1.0; }
+// Point i from its texel(s): floats 3i .. 3i+2 start at component (3i) mod 4 of texel 3i / 4 and
+// run into the next texel from component 2 on. The views cover the data rounded up to whole
+// texels (host/src/ops/reduce.cpp), so the texels read here exist.
+vec3 pointAt(bool dst, uint i) {
+    uint f = 3u * i;
+    int t = int(f >> 2u);
+    uint c = f & 3u;
+    vec4 v0 = dst ? imageLoad(dstTex, t) : imageLoad(srcTex, t);
+    if (c <= 1u) return c == 0u ? v0.xyz : v0.yzw;
+    vec4 v1 = dst ? imageLoad(dstTex, t + 1) : imageLoad(srcTex, t + 1);
+    return c == 2u ? vec3(v0.zw, v1.x) : vec3(v0.w, v1.xy);
+}
+vec3 srcAt(uint i) { return pointAt(false, i); }
+vec3 dstAt(uint i) { return pointAt(true, i); }
+float wAt(uint i) { return WEIGHTED != 0 ? imageLoad(wTex, int(i >> 2u))[i & 3u] : 1.0; }
 
 // Block k (points 4k .. 4k+3), whole texels only: k < pc.n / 4.
 struct Block {

@@ -24,6 +24,7 @@ reduce::Kernel hornKernel(bool weighted, bool residual, bool groups = false) {
     k.weighted = weighted;
     k.pass = residual ? 1 : 0;
     k.paramFloats = residual ? kParamFloats : 0;
+    k.texelOnly = true;
     return k;
 }
 

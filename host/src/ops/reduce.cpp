@@ -30,11 +30,19 @@ struct Limits {
     std::uint64_t texelBytes;
 };
 
-Limits limitsFor(const Context::Impl& c) {
+Limits limitsFor(const Context::Impl& c, const Kernel& k) {
     Limits l{c.limits, std::uint64_t(c.props.limits.maxTexelBufferElements) * 16};
-    l.plan.maxBindingBytes = std::min(l.plan.maxBindingBytes, l.texelBytes);
+    if (k.texelOnly) {
+        // Views reach 16 bytes past the data (the last, partial texel): keep that within the limit.
+        l.plan.maxBindingBytes = l.texelBytes - 16;
+        if (c.options.maxBindingBytes) l.plan.maxBindingBytes = std::min<std::uint64_t>(l.plan.maxBindingBytes, c.options.maxBindingBytes);
+    } else {
+        l.plan.maxBindingBytes = std::min(l.plan.maxBindingBytes, l.texelBytes);
+    }
     return l;
 }
+
+std::uint64_t ceil16(std::uint64_t v) { return (v + 15) / 16 * 16; }
 
 /// Inputs and outputs of one batch: on a direct-mapped device, the workspace's buffers, written
 /// and read in place; otherwise the batch's own (staged) buffers.
@@ -55,7 +63,7 @@ public:
                     s.used = true;
                     return *s.buffer;
                 }
-        Buffers::Slot& s = slot(bytes);
+        Buffers::Slot& s = slot(texel ? ceil16(bytes) : bytes);  // texel views may cover the last, partial texel
         if (bytes) std::memcpy(s.buffer->mapped, src, bytes);
         if (!s.buffer->coherent) {
             VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, s.buffer->memory, 0, VK_WHOLE_SIZE};
@@ -137,20 +145,23 @@ Uploads uploadStreams(Io& io, std::span<const Stream> streams, std::size_t first
 
 /// Records one dispatch over items [first, first + count) of the batch's uploads (item offsets
 /// relative to the batch), with the given offsets, parameters and partials ranges.
-void record(vk::Batch& b, vk::Kernel& k, std::span<const Stream> streams, const Uploads& u, std::size_t first,
-            std::size_t count, vk::Range offsets, vk::Range params, vk::Range out, const Push& push, std::uint32_t groupsX) {
+void record(vk::Batch& b, vk::Kernel& k, const Kernel& kd, std::span<const Stream> streams, const Uploads& u,
+            std::size_t first, std::size_t count, vk::Range offsets, vk::Range params, vk::Range out, const Push& push,
+            std::uint32_t groupsX) {
     std::vector<VkBufferView> views;
     std::vector<vk::Range> ranges;
     for (std::size_t s = 0; s < streams.size(); ++s) {
         const vk::Buffer* buf = u.stream[s];
-        std::uint64_t e = streams[s].elemBytes, whole = count * e / 16 * 16;
-        if (!buf || whole == 0) views.push_back(u.dummy->view);
-        else views.push_back(b.texelView(*buf, first * e, whole));
+        // Whole texels only, or (texelOnly) the data rounded up to whole texels: the uploads leave
+        // room for that, and the kernel masks what lies past the data.
+        std::uint64_t e = streams[s].elemBytes, bytes = kd.texelOnly ? ceil16(count * e) : count * e / 16 * 16;
+        if (!buf || bytes == 0) views.push_back(u.dummy->view);
+        else views.push_back(b.texelView(*buf, first * e, bytes));
     }
     for (std::size_t s = 0; s < streams.size(); ++s) {
         const vk::Buffer* buf = u.stream[s];
         std::uint64_t e = streams[s].elemBytes;
-        if (!buf || count == 0) ranges.push_back({u.dummy, 0, 16});
+        if (!buf || count == 0 || kd.texelOnly) ranges.push_back({u.dummy, 0, 16});
         else ranges.push_back({buf, first * e, count * e});
     }
     ranges.push_back(offsets);
@@ -164,7 +175,7 @@ void record(vk::Batch& b, vk::Kernel& k, std::span<const Stream> streams, const 
 void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream> streams, std::size_t n,
          const float p0[4], const float p1[4], std::span<const float> params, const Sink& sink) {
     if (n == 0) return;
-    Limits L = limitsFor(c);
+    Limits L = limitsFor(c, kd);
     std::vector<std::uint32_t> elems;
     std::uint64_t maxElem = 1, perItem = 0;
     for (const Stream& s : streams)
@@ -200,7 +211,7 @@ void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream
             std::copy(p0, p0 + 4, push.p0);
             std::copy(p1, p1 + 4, push.p1);
             std::uint32_t groupsX = std::uint32_t((slots[i] + kd.workgroupSize - 1) / kd.workgroupSize);
-            record(b, k, streams, u, ch.first - bp.first, ch.count, {u.dummy, 0, 16}, prm, {&out, outOff[i], slots[i] * pf * 4},
+            record(b, k, kd, streams, u, ch.first - bp.first, ch.count, {u.dummy, 0, 16}, prm, {&out, outOff[i], slots[i] * pf * 4},
                    push, groupsX);
         }
         io.finish();
@@ -217,7 +228,7 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
     const std::size_t G = offsets.size() - 1;
     if (G == 0) return;
     const std::uint64_t pf = kd.partialFloats;
-    Limits L = limitsFor(c);
+    Limits L = limitsFor(c, kd);
     const std::uint64_t align = std::max<std::uint64_t>(1, L.plan.offsetAlignment);
     std::uint64_t maxElem = 1, perItem = 0, granule = 1;
     for (const Stream& s : streams)
@@ -309,7 +320,7 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
             std::uint32_t groupsX = std::uint32_t((push.groups + kd.workgroupSize - 1) / kd.workgroupSize);
             vk::Range prm{u.dummy, 0, 16};
             if (prmBuf && ch.g1 > ch.g0) prm = {prmBuf, prmAt[i], (ch.g1 - ch.g0) * prmF * 4};
-            record(b, k, streams, u, ch.p0 - pB, items, {&offBuf, offAt[i], (ch.g1 - ch.g0 + 1) * 4}, prm,
+            record(b, k, kd, streams, u, ch.p0 - pB, items, {&offBuf, offAt[i], (ch.g1 - ch.g0 + 1) * 4}, prm,
                    {&out, outAt[i], (ch.g1 - ch.g0) * pf * 4}, push, groupsX);
         }
         io.finish();

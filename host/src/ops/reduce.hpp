@@ -58,6 +58,10 @@ struct Kernel {
     std::uint32_t workgroupSize = 64;
     std::uint32_t pass = 0;                   ///< kernel-specific (horn: 0 sums, 1 residuals)
     std::uint32_t paramFloats = 0;            ///< parameters per group (one set in one-problem mode)
+    /// The kernel reads its streams only through the texel views (which then cover the data
+    /// rounded up to whole texels): chunks are cut by maxTexelBufferElements alone, not by
+    /// maxStorageBufferRange, and the storage-buffer bindings of the streams get a dummy.
+    bool texelOnly = false;
 };
 
 /// Push constants of the reduction kernels.

@@ -252,7 +252,8 @@ Batch::~Batch() {
 
 Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
     if (recordingDispatches_) throw Error("quatvk internal: upload after the first dispatch of a batch");
-    auto dev = ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, texelView);
+    // Texel data: room for a view over the last, partial texel as well.
+    auto dev = ctx_.acquireBuffer(texelView ? (bytes + 15) / 16 * 16 : bytes, Context::Impl::Mem::device, texelView);
     Buffer* target = dev.get();
     if (!ctx_.direct) {
         auto st = ctx_.acquireBuffer(bytes, Context::Impl::Mem::upload, false);

@@ -29,6 +29,9 @@ struct ContextOptions {
     std::uint64_t maxBatchBytes = 0;
     /// Use device-local buffers plus host staging copies even where memory is host-visible.
     bool forceStaging = false;
+    /// Copy every input into device buffers even where the device could read the caller's memory
+    /// in place (VK_EXT_external_memory_host on direct-mapped devices, used by default).
+    bool noHostImport = false;
 };
 
 struct DeviceInfo {

@@ -6,9 +6,6 @@
 #include <numeric>
 #include <string>
 
-#ifdef __linux__
-#endif
-
 namespace quatvk::reduce {
 namespace {
 
@@ -67,6 +64,21 @@ public:
         return *s.buffer;
     }
 
+    /// A stream of the caller's input (unchanged during the call), bound at `offset` plus
+    /// offsets aligned to `align`: on a direct device that can import host memory, the caller's
+    /// own pages with no copy (vk::Batch::import); otherwise (or where the pointer is not aligned
+    /// enough, or the driver refuses) a copy as in().
+    struct Input {
+        const vk::Buffer* buffer;
+        VkDeviceSize offset;
+    };
+    Input caller(const void* src, std::uint64_t bytes, std::uint64_t align) {
+        VkDeviceSize offset = 0;
+        if (direct_)
+            if (const vk::Buffer* b = b_.import(src, bytes, align, offset)) return {b, offset};
+        return {&in(src, bytes, true, true), 0};
+    }
+
     /// The batch's one output buffer; read it with result() after finish().
     const vk::Buffer& out(std::uint64_t bytes) {
         if (!direct_) {
@@ -118,19 +130,28 @@ private:
     const vk::Buffer* out_ = nullptr;
 };
 
-/// The per-batch device buffers of the streams and the dummy bound in place of absent ones.
+/// The per-batch device buffers of the streams (the batch's first item at byte `base` of each)
+/// and the dummy bound in place of absent ones.
 struct Uploads {
     std::vector<const vk::Buffer*> stream;
+    std::vector<VkDeviceSize> base;
     const vk::Buffer* dummy = nullptr;  // 16 zero bytes with a texel view
 };
 
-Uploads uploadStreams(Io& io, std::span<const Stream> streams, std::size_t first, std::size_t count) {
+/// `align`: the binding offset alignment the chunks of the batch are planned for.
+Uploads uploadStreams(Io& io, std::span<const Stream> streams, std::size_t first, std::size_t count, std::uint64_t align) {
     static const float zeros[4] = {0, 0, 0, 0};
     Uploads u;
     u.dummy = &io.in(zeros, sizeof zeros, true, true);
     for (const Stream& s : streams) {
-        if (!s.data) u.stream.push_back(nullptr);
-        else u.stream.push_back(&io.in(static_cast<const char*>(s.data) + first * s.elemBytes, count * s.elemBytes, true, true));
+        if (!s.data) {
+            u.stream.push_back(nullptr);
+            u.base.push_back(0);
+        } else {
+            Io::Input in = io.caller(static_cast<const char*>(s.data) + first * s.elemBytes, count * s.elemBytes, align);
+            u.stream.push_back(in.buffer);
+            u.base.push_back(in.offset);
+        }
     }
     return u;
 }
@@ -145,13 +166,13 @@ void record(vk::Batch& b, vk::Kernel& k, std::span<const Stream> streams, const 
         const vk::Buffer* buf = u.stream[s];
         std::uint64_t e = streams[s].elemBytes, whole = count * e / 16 * 16;
         if (!buf || whole == 0) views.push_back(u.dummy->view);
-        else views.push_back(b.texelView(*buf, first * e, whole));
+        else views.push_back(b.texelView(*buf, u.base[s] + first * e, whole));
     }
     for (std::size_t s = 0; s < streams.size(); ++s) {
         const vk::Buffer* buf = u.stream[s];
         std::uint64_t e = streams[s].elemBytes;
         if (!buf || count == 0) ranges.push_back({u.dummy, 0, 16});
-        else ranges.push_back({buf, first * e, count * e});
+        else ranges.push_back({buf, u.base[s] + first * e, count * e});
     }
     ranges.push_back(offsets);
     ranges.push_back(params);
@@ -182,7 +203,7 @@ void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream
     for (const vk::BatchPlan& bp : vk::planChunks(n, elems, kd.workgroupSize * perInv, L.plan)) {
         vk::Batch b(c);
         Io io(c, b, ws);
-        Uploads u = uploadStreams(io, streams, bp.first, bp.count);
+        Uploads u = uploadStreams(io, streams, bp.first, bp.count, align);
         vk::Range prm{u.dummy, 0, 16};
         if (!params.empty()) prm = {&io.in(params.data(), params.size_bytes(), false, false), 0, params.size_bytes()};
         std::vector<std::uint64_t> slots, outOff;
@@ -274,7 +295,7 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
         const std::uint64_t pE = offsets[g];
         vk::Batch b(c);
         Io io(c, b, ws);
-        Uploads u = uploadStreams(io, streams, pB, pE - pB);
+        Uploads u = uploadStreams(io, streams, pB, pE - pB, align);
         // Offsets and parameters of every chunk, and its partials, each region aligned for its binding.
         auto& offHost = ws.offsets;
         auto& prmHost = ws.params;

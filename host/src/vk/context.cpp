@@ -170,6 +170,16 @@ bool layerAvailable(const char* name) {
     return false;
 }
 
+bool hasDeviceExtension(VkPhysicalDevice dev, const char* name) {
+    std::uint32_t n = 0;
+    if (vkEnumerateDeviceExtensionProperties(dev, nullptr, &n, nullptr) != VK_SUCCESS) return false;
+    std::vector<VkExtensionProperties> exts(n);
+    if (vkEnumerateDeviceExtensionProperties(dev, nullptr, &n, exts.data()) != VK_SUCCESS) return false;
+    for (auto& e : exts)
+        if (std::strcmp(e.extensionName, name) == 0) return true;
+    return false;
+}
+
 bool envTrue(const char* name) {
     const char* v = std::getenv(name);
     return v && *v && std::strcmp(v, "0") != 0;
@@ -329,10 +339,34 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     enable.shaderFloat64 = have.shaderFloat64;
     m.shaderInt64 = have.shaderInt64;
     m.shaderFloat64 = have.shaderFloat64;
+    m.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
+    // Zero-copy inputs on direct devices: VK_EXT_external_memory_host, where storage (texel)
+    // buffers over host allocations are importable.
+    std::vector<const char*> exts;
+    if (m.direct && !m.options.noHostImport && hasDeviceExtension(m.physical, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME)) {
+        VkPhysicalDeviceExternalBufferInfo ebi{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_BUFFER_INFO};
+        ebi.usage = vk::kImportUsage;
+        ebi.handleType = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
+        VkExternalBufferProperties ebp{VK_STRUCTURE_TYPE_EXTERNAL_BUFFER_PROPERTIES};
+        vkGetPhysicalDeviceExternalBufferProperties(m.physical, &ebi, &ebp);
+        const VkExternalMemoryProperties& em = ebp.externalMemoryProperties;
+        VkPhysicalDeviceExternalMemoryHostPropertiesEXT hp{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_MEMORY_HOST_PROPERTIES_EXT};
+        VkPhysicalDeviceProperties2 hp2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &hp};
+        vkGetPhysicalDeviceProperties2(m.physical, &hp2);
+        const VkDeviceSize a = hp.minImportedHostPointerAlignment;
+        if ((em.externalMemoryFeatures & VK_EXTERNAL_MEMORY_FEATURE_IMPORTABLE_BIT) &&
+            (em.compatibleHandleTypes & VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT) && a && (a & (a - 1)) == 0) {
+            exts.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
+            m.hostImport = true;
+            m.importAlignment = a;
+        }
+    }
     VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
     di.pEnabledFeatures = &enable;
+    di.enabledExtensionCount = std::uint32_t(exts.size());
+    di.ppEnabledExtensionNames = exts.empty() ? nullptr : exts.data();
     QVK_CHECK(vkCreateDevice(m.physical, &di, nullptr, &m.device));
     volkLoadDeviceTable(&m.vkd, m.device);
     m.vkd.vkGetDeviceQueue(m.device, m.queueFamily, 0, &m.queue);
@@ -340,7 +374,6 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
     QVK_CHECK(m.vkd.vkCreatePipelineCache(m.device, &ci, nullptr, &m.pipelineCache));
 
-    m.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
     const VkPhysicalDeviceLimits& L = m.props.limits;
     m.limits.maxBindingBytes = L.maxStorageBufferRange;
     if (m.options.maxBindingBytes) m.limits.maxBindingBytes = std::min<std::uint64_t>(m.limits.maxBindingBytes, m.options.maxBindingBytes);
@@ -353,6 +386,7 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     vkGetPhysicalDeviceProperties2(m.physical, &p2);
     std::uint64_t budget = std::min<std::uint64_t>(heap / 4, 1ull << 30);
     if (m3.maxMemoryAllocationSize) budget = std::min<std::uint64_t>(budget, m3.maxMemoryAllocationSize);
+    m.maxAllocationBytes = m3.maxMemoryAllocationSize;
     if (m.options.maxBatchBytes) budget = std::min<std::uint64_t>(budget, m.options.maxBatchBytes);
     m.limits.maxBatchBytes = budget;
 }

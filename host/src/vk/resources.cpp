@@ -23,6 +23,7 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
         mapped = std::exchange(o.mapped, nullptr);
         size = o.size;
         coherent = o.coherent;
+        imported = o.imported;
         memClass = o.memClass;
         owner = std::exchange(o.owner, nullptr);
     }
@@ -34,7 +35,7 @@ Buffer::~Buffer() {
     auto& d = owner->vkd;
     if (view) d.vkDestroyBufferView(owner->device, view, nullptr);
     if (buffer) d.vkDestroyBuffer(owner->device, buffer, nullptr);
-    if (memory) d.vkFreeMemory(owner->device, memory, nullptr);  // unmaps implicitly
+    if (memory) d.vkFreeMemory(owner->device, memory, nullptr);  // unmaps implicitly; an import leaves the host memory alone
     owner = nullptr;
     buffer = VK_NULL_HANDLE;
     memory = VK_NULL_HANDLE;
@@ -146,7 +147,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::acquireBuffer(VkDeviceSize bytes, Mem
 }
 
 void Context::Impl::recycleBuffer(std::unique_ptr<vk::Buffer> b) {
-    if (!b || !b->buffer) return;
+    if (!b || !b->buffer || b->imported) return;  // an import ends with the call that lent the memory
     std::lock_guard lock(mutex);
     // Keep at most kMaxFreeBytes: the most recently used buffers stay, older ones are freed.
     const VkDeviceSize kMaxFreeBytes = std::min<VkDeviceSize>(limits.maxBatchBytes * 2, VkDeviceSize(1) << 30);
@@ -159,6 +160,63 @@ void Context::Impl::recycleBuffer(std::unique_ptr<vk::Buffer> b) {
             freeBytes -= pool.front()->size;
             pool.erase(pool.begin());
         }
+}
+
+std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
+                                                      VkDeviceSize& offset) {
+    offset = 0;
+    if (!hostImport || !direct || !p || bytes == 0 || bytes < importMinBytes) return nullptr;
+    const auto handle = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
+    const std::uintptr_t a = std::uintptr_t(importAlignment), at = reinterpret_cast<std::uintptr_t>(p);
+    const std::uintptr_t base = at & ~(a - 1), end = (at + std::uintptr_t(bytes) + a - 1) & ~(a - 1);
+    const VkDeviceSize off = at - base, size = end - base;
+    auto fallback = [&]() -> std::unique_ptr<vk::Buffer> {
+        hostImportFallbacks++;
+        return nullptr;
+    };
+    // The callers bind at `off` plus aligned offsets: `off` itself must be aligned for them.
+    if (off % std::max<VkDeviceSize>(offsetAlignment, 1) != 0) return fallback();
+    if (maxAllocationBytes && size > maxAllocationBytes) return fallback();
+    void* host = reinterpret_cast<void*>(base);
+    VkMemoryHostPointerPropertiesEXT hp{VK_STRUCTURE_TYPE_MEMORY_HOST_POINTER_PROPERTIES_EXT};
+    if (vkd.vkGetMemoryHostPointerPropertiesEXT(device, handle, host, &hp) != VK_SUCCESS || hp.memoryTypeBits == 0)
+        return fallback();
+
+    auto b = std::make_unique<vk::Buffer>();
+    b->owner = this;
+    b->imported = true;
+    b->size = size;
+    VkExternalMemoryBufferCreateInfo ext{VK_STRUCTURE_TYPE_EXTERNAL_MEMORY_BUFFER_CREATE_INFO};
+    ext.handleTypes = handle;
+    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO, &ext};
+    bi.size = size;
+    bi.usage = vk::kImportUsage;
+    bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    if (vkd.vkCreateBuffer(device, &bi, nullptr, &b->buffer) != VK_SUCCESS) {
+        b->buffer = VK_NULL_HANDLE;
+        return fallback();
+    }
+    VkMemoryRequirements req;
+    vkd.vkGetBufferMemoryRequirements(device, b->buffer, &req);
+    // A host-coherent type the pointer allows (lavapipe has one): the device then sees what the
+    // host wrote before the submit with no flush (an imported allocation is never mapped).
+    int type = vk::pickMemoryType(memProps, req.memoryTypeBits & hp.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
+                                  VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0);
+    if (type < 0 || req.size > size) return fallback();  // ~Buffer destroys the buffer
+    VkImportMemoryHostPointerInfoEXT imp{VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT};
+    imp.handleType = handle;
+    imp.pHostPointer = host;
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO, &imp};
+    ai.allocationSize = size;
+    ai.memoryTypeIndex = std::uint32_t(type);
+    if (vkd.vkAllocateMemory(device, &ai, nullptr, &b->memory) != VK_SUCCESS) {
+        b->memory = VK_NULL_HANDLE;
+        return fallback();
+    }
+    if (vkd.vkBindBufferMemory(device, b->buffer, b->memory, 0) != VK_SUCCESS) return fallback();
+    offset = off;
+    hostImports++;
+    return b;
 }
 
 vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
@@ -242,9 +300,10 @@ Batch::Batch(Context::Impl& ctx) : ctx_(ctx) {
 Batch::~Batch() {
     auto& d = ctx_.vkd;
     if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
-    for (auto& b : buffers_) ctx_.recycleBuffer(std::move(b));
+    // Views and descriptor sets before the buffers they refer to (imported ones are destroyed).
     for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
     for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
+    for (auto& b : buffers_) ctx_.recycleBuffer(std::move(b));
     if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
     if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
     if (pool_) d.vkDestroyCommandPool(ctx_.device, pool_, nullptr);  // frees cmd_
@@ -267,6 +326,14 @@ Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
     }
     buffers_.push_back(std::move(dev));
     return *buffers_.back();
+}
+
+const Buffer* Batch::import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
+    if (recordingDispatches_) throw Error("quatvk internal: import after the first dispatch of a batch");
+    auto b = ctx_.importHost(data, bytes, offsetAlignment, offset);
+    if (!b) return nullptr;
+    buffers_.push_back(std::move(b));
+    return buffers_.back().get();
 }
 
 Buffer& Batch::output(VkDeviceSize bytes, void* dst) {

@@ -45,6 +45,7 @@ struct Buffer {
     void* mapped = nullptr;
     VkDeviceSize size = 0;
     bool coherent = true;
+    bool imported = false;      ///< wraps a caller's host memory (importHost): never recycled
     std::uint8_t memClass = 0;  ///< Context::Impl::Mem it was allocated as
     Context::Impl* owner = nullptr;
 
@@ -61,6 +62,10 @@ struct Kernel {
     std::vector<VkDescriptorType> bindings;
     std::uint32_t workgroupSize = 64;
 };
+
+/// Usage of buffers over imported host memory: read by the kernels as storage buffers and
+/// through texel views.
+constexpr VkBufferUsageFlags kImportUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
 
 /// Storage-buffer binding of a byte range of a buffer.
 struct Range {
@@ -92,6 +97,17 @@ struct Context::Impl {
     bool shaderFloat64 = false; ///< enabled where supported
     vk::PlanLimits limits{};
 
+    /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the
+    /// extension with importable storage (texel) buffers, unless ContextOptions::noHostImport.
+    bool hostImport = false;
+    VkDeviceSize importAlignment = 0;      ///< minImportedHostPointerAlignment
+    VkDeviceSize maxAllocationBytes = 0;   ///< maxMemoryAllocationSize (0: unknown)
+    /// Inputs below this size are copied (a memcpy of a few KiB is cheaper than an import);
+    /// tests set it to 0.
+    VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
+    /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
+    std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
+
     std::mutex mutex;  ///< serialises queue submissions and the kernel cache (each Batch has its own pools)
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
 
@@ -110,6 +126,15 @@ struct Context::Impl {
     /// buffers with recycleBuffer when they end; the list holds at most 2 batch budgets (<= 1 GiB).
     std::unique_ptr<vk::Buffer> acquireBuffer(VkDeviceSize bytes, Mem mem, bool texelView);
     void recycleBuffer(std::unique_ptr<vk::Buffer> b);
+    /// The caller's read-only host range [p, p + bytes) as a device buffer, no copy: the pages
+    /// around it (p rounded down, p + bytes rounded up to importAlignment: pages are mapped
+    /// whole) imported with VK_EXT_external_memory_host. `offset` receives the byte offset of p
+    /// in the buffer, a multiple of `offsetAlignment` (how the caller binds it). nullptr where
+    /// the import is off, the range is below importMinBytes, p is not aligned enough, or the
+    /// driver refuses: the caller copies instead. The buffer must be destroyed (not recycled)
+    /// before the call that lent the memory returns; Batch::import does so.
+    std::unique_ptr<vk::Buffer> importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
+                                           VkDeviceSize& offset);
     std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
     VkDeviceSize freeBytes = 0;
 
@@ -136,6 +161,11 @@ public:
 
     /// Device buffer holding a copy of `bytes` of host data (staged if needed).
     Buffer& upload(const void* data, VkDeviceSize bytes, bool texelView = false);
+    /// The caller's host range [data, data + bytes), unchanged until finish(), as a device buffer
+    /// with no copy (Context::Impl::importHost; direct devices only), kept until the batch ends.
+    /// nullptr where it cannot be imported (the caller uploads instead); `offset` receives the
+    /// byte offset of data in the buffer, a multiple of offsetAlignment.
+    const Buffer* import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset);
     /// Device buffer for results; read back into `dst` when the batch finishes.
     Buffer& output(VkDeviceSize bytes, void* dst);
     /// Device buffer that never leaves the device (scratch).

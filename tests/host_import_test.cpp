@@ -1,18 +1,23 @@
 // Zero-copy inputs (VK_EXT_external_memory_host): on direct-mapped devices the reductions of
-// align/alignGroups/mean/meanGroups read the caller's own pages instead of a copy. Results with the
+// align/alignGroups/mean/meanGroups, SLERP/NLERP pairs and the element-wise operations read the
+// caller's own pages instead of a copy. Results with the
 // import on and off must be bitwise equal; misaligned spans fall back to the copy silently; tiny
 // inputs inside one page, inputs across many pages and many batches; and the import must actually
 // happen on lavapipe (counted on Context::Impl), so that this file fails if it silently never does.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <random>
 #include <span>
 #include <vector>
 
+#include "ops/slerp_internal.hpp"
 #include "quatvk/align.hpp"
 #include "quatvk/cpu.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/slerp.hpp"
 #include "support.hpp"
 #include "vk/vk.hpp"
 
@@ -274,9 +279,13 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
     };
     for (int kind = 0; kind < 3; ++kind) {
         const std::size_t count = kind == 0 ? 5 : 1000;
-        std::size_t ia = findStart(p.a, count, kind), ib = findStart(p.b, count, kind);
+        // b's span must lie on the same kind of page boundary: the images of a's points are copied
+        // to a suitable place of a second array.
+        std::vector<Vec3> bStore(p.b.size());
+        std::size_t ia = findStart(p.a, count, kind), ib = findStart(bStore, count, kind);
+        std::copy(p.b.begin() + std::ptrdiff_t(ia), p.b.begin() + std::ptrdiff_t(ia + count), bStore.begin() + std::ptrdiff_t(ib));
         INFO("kind " << kind << " a[" << ia << "] b[" << ib << "]");
-        std::span<const Vec3> a = std::span<const Vec3>(p.a).subspan(ia, count), b = std::span<const Vec3>(p.b).subspan(ib, count);
+        std::span<const Vec3> a = std::span<const Vec3>(p.a).subspan(ia, count), b = std::span<const Vec3>(bStore).subspan(ib, count);
         Counter c(on);
         AlignResult x = gpu::align(on, a, b);
         CHECK(sameBits(x, gpu::align(off, a, b)));
@@ -339,4 +348,104 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
     }
     CHECK(off.impl().hostImports == 0);
     CHECK(smallOff.impl().hostImports == 0);
+}
+
+template <class T> bool sameBytes(const std::vector<T>& x, const std::vector<T>& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(T)) == 0;
+}
+
+TEST_CASE("host import: SLERP pairs and element-wise operations read the caller's arrays, same bits", "[gpu][import]") {
+    auto& on = quatvk_test::gpu();
+    Context off = quatvk_test::makeContext(noImport());
+    ContextOptions so;
+    so.maxBindingBytes = 4096;  // many dispatches and submits, each importing its own slice
+    so.maxBatchBytes = 65536;
+    Context small = quatvk_test::makeContext(so);
+    small.impl().importMinBytes = 0;  // its slices are below the default threshold
+    const bool expectImport = on.impl().hostImport;
+    if (isLavapipe(on)) REQUIRE(expectImport);
+    const std::uint64_t align = on.impl().limits.offsetAlignment;
+    const std::size_t n = 50003;
+    // Room for spans starting at element 0, 1 or 4.
+    std::vector<Quat> q0 = quatvk_test::randomQuats(n + 4, 41), q1 = quatvk_test::randomQuats(n + 4, 42);
+    std::vector<float> t(n + 4);
+    std::mt19937 rng(43);
+    for (auto& e : t) e = float(rng() % 1001) / 1000.0f;
+
+    using quatvk::detail::SlerpPath;
+    std::vector<SlerpPath> paths{SlerpPath::plain};
+    if (on.impl().shaderInt64) paths.push_back(SlerpPath::fast);
+    for (SlerpPath path : paths)
+        for (int nl = 0; nl < 2; ++nl)
+            for (std::size_t k : {0u, 1u}) {
+                // k = 1: the quaternions stay 16-byte aligned (imported), t is 4 bytes off (copied).
+                INFO("path " << int(path) << " nlerp " << nl << " first element " << k);
+                std::span<const Quat> a = std::span<const Quat>(q0).subspan(k, n), b = std::span<const Quat>(q1).subspan(k, n);
+                std::span<const float> tt = std::span<const float>(t).subspan(k, n);
+                std::vector<Quat> x(n), y(n), z(n), xb(n), yb(n);
+                Counter c(on), cs(small);
+                gpu::SlerpWorkspace ws(on);
+                quatvk::detail::slerpPairs(on, path, nl != 0, a, b, tt, x, &ws);
+                const std::uint64_t imp = c.imports(), fb = c.fallbacks();
+                quatvk::detail::slerpPairs(off, path, nl != 0, a, b, tt, y);
+                quatvk::detail::slerpPairs(small, path, nl != 0, a, b, tt, z);
+                CHECK(sameBytes(x, y));
+                CHECK(sameBytes(x, z));
+                // Broadcast q1 and t: copied (one element), q0 read in place.
+                quatvk::detail::slerpPairs(on, path, nl != 0, a, b.first(1), tt.first(1), xb);
+                quatvk::detail::slerpPairs(off, path, nl != 0, a, b.first(1), tt.first(1), yb);
+                CHECK(sameBytes(xb, yb));
+                double worst = 0;
+                for (std::size_t i = 0; i < n; i += 7) {
+                    Quatd r = nl ? cpu::nlerpOne(quatvk_test::toD(a[i]), quatvk_test::toD(b[i]), tt[i])
+                                 : cpu::slerpOne(quatvk_test::toD(a[i]), quatvk_test::toD(b[i]), tt[i]);
+                    worst = std::max({worst, std::abs(x[i].x - r.x), std::abs(x[i].y - r.y), std::abs(x[i].z - r.z), std::abs(x[i].w - r.w)});
+                }
+                CHECK(worst < 1e-6);
+                if (expectImport) {
+                    CHECK(imp == 2u + (aligned(tt.data(), align) ? 1u : 0u));
+                    CHECK(fb == (aligned(tt.data(), align) ? 0u : 1u));
+                    CHECK(cs.imports() >= 3u * 20u);  // small: each of the many submits imports q0, q1, t
+                }
+            }
+
+    // Element-wise operations (runElementwise): quaternions and 12-byte points; points at an odd
+    // element are 12 bytes off (copied), at a multiple of 4 elements aligned (imported).
+    std::vector<Vec3> pts(n + 4);
+    for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = {float(i % 17) - 8, float(i % 5) * 0.5f, 1.0f + float(i % 3)};
+    for (std::size_t k : {0u, 1u, 4u}) {
+        INFO("element-wise, first element " << k);
+        std::span<const Quat> a = std::span<const Quat>(q0).subspan(k, n);
+        std::span<const Vec3> pp = std::span<const Vec3>(pts).subspan(k, n);
+        std::vector<Mat3> mx(n), my(n), mz(n);
+        std::vector<Vec3> rx(n), ry(n), rz(n);
+        std::vector<Quat> fx(n), fy(n);
+        Counter c(on), cs(small);
+        gpu::toMatrix(on, a, mx);
+        gpu::rotate(on, a, pp, rx);
+        gpu::fromRotvec(on, pp, fx);
+        const std::uint64_t imp = c.imports(), fb = c.fallbacks();
+        gpu::toMatrix(off, a, my);
+        gpu::rotate(off, a, pp, ry);
+        gpu::fromRotvec(off, pp, fy);
+        gpu::toMatrix(small, a, mz);
+        gpu::rotate(small, a, pp, rz);
+        CHECK(sameBytes(mx, my));
+        CHECK(sameBytes(mx, mz));
+        CHECK(sameBytes(rx, ry));
+        CHECK(sameBytes(rx, rz));
+        CHECK(sameBytes(fx, fy));
+        std::vector<Mat3> mc(n);
+        cpu::toMatrix<float>(a, mc);
+        double worst = 0;
+        for (std::size_t i = 0; i < n; ++i)
+            for (int e = 0; e < 9; ++e) worst = std::max(worst, double(std::abs(mx[i].m[e] - mc[i].m[e])));
+        CHECK(worst < 2e-6);
+        if (expectImport) {
+            const std::uint64_t pAligned = aligned(pp.data(), align) ? 1u : 0u;
+            CHECK(imp == 2u + 2u * pAligned);  // q twice; the points twice where aligned
+            CHECK(fb == 2u * (1u - pAligned));
+            CHECK(cs.imports() >= 2u * 20u);
+        }
+    }
 }

@@ -11,9 +11,6 @@
 #include <cstring>
 #include <vector>
 
-#ifdef __linux__
-#endif
-
 #include "ops/check.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/slerp.hpp"
@@ -72,6 +69,19 @@ public:
             QVK_CHECK(m_.vkd.vkFlushMappedMemoryRanges(m_.device, 1, &r));
         }
         return b;
+    }
+    /// A stream of the caller's input, unchanged during the call, bound at `offset` plus offsets
+    /// aligned to `align`: the caller's own pages where the device can import them (no copy;
+    /// vk::Batch::import), else a copy as in().
+    struct Input {
+        const vk::Buffer* buffer;
+        VkDeviceSize offset;
+    };
+    Input caller(const void* src, VkDeviceSize bytes, bool texel, VkDeviceSize align) {
+        VkDeviceSize offset = 0;
+        if (ws_)
+            if (const vk::Buffer* b = batch_.import(src, bytes, align, offset)) return {b, offset};
+        return {&in(src, bytes, texel), 0};
     }
     vk::Buffer& out(void* dst, VkDeviceSize bytes) {
         if (!ws_) return batch_.output(bytes, dst);
@@ -194,12 +204,12 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
         vk::Batch batch(m);
         Io io(m, batch, w);
-        auto in = [&](std::span<const Quat> q, bool bc) -> vk::Buffer& {
-            return bc ? io.in(q.data(), 16, fast) : io.in(q.data() + bp.first, bp.count * 16, fast);
+        // Broadcast inputs (one element) are copied; per-item ones read in place where possible.
+        auto in = [&](std::span<const Quat> q, bool bc) -> Io::Input {
+            return bc ? Io::Input{&io.in(q.data(), 16, fast), 0} : io.caller(q.data() + bp.first, bp.count * 16, fast, L.offsetAlignment);
         };
-        vk::Buffer& bq0 = in(q0, b0);
-        vk::Buffer& bq1 = in(q1, b1);
-        vk::Buffer& btb = bt ? bq0 : io.in(t.data() + bp.first, bp.count * 4, fast);
+        const Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
+        const Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
         vk::Buffer& bo = io.out(out.data() + bp.first, bp.count * 16);
         for (const vk::Chunk& c : bp.chunks) {
             const std::size_t local = c.first - bp.first, full4 = c.count / 4;
@@ -211,18 +221,19 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
             const std::uint32_t groups = std::uint32_t((c.count + kPerGroup - 1) / kPerGroup);
             if (fast) {
                 VkBufferView views[3] = {
-                    b0 ? batch.texelView(bq0, 0, 16) : batch.texelView(bq0, local * 16, c.count * 16),
-                    b1 ? batch.texelView(bq1, 0, 16) : batch.texelView(bq1, local * 16, c.count * 16),
+                    batch.texelView(*bq0.buffer, bq0.offset + (b0 ? 0 : local * 16), b0 ? 16 : c.count * 16),
+                    batch.texelView(*bq1.buffer, bq1.offset + (b1 ? 0 : local * 16), b1 ? 16 : c.count * 16),
                     // t: the complete groups of 4 (a dummy view where there are none; never read)
-                    (bt || full4 == 0) ? batch.texelView(bq0, 0, 16) : batch.texelView(btb, local * 4, full4 * 16)};
+                    (bt || full4 == 0) ? batch.texelView(*bq0.buffer, bq0.offset, 16)
+                                       : batch.texelView(*btb.buffer, btb.offset + local * 4, full4 * 16)};
                 vk::Range r{&bo, local * 16, c.count * 16};
                 batch.dispatch(k, std::span(&r, 1), &pc, sizeof pc, groups, views);
             } else {
-                vk::Range r[4] = {{&bq0, b0 ? 0 : local * 16, b0 ? 16 : c.count * 16},
-                                  {&bq1, b1 ? 0 : local * 16, b1 ? 16 : c.count * 16},
-                                  {&btb, local * 4, full4 * 16},
+                vk::Range r[4] = {{bq0.buffer, bq0.offset + (b0 ? 0 : local * 16), b0 ? 16 : c.count * 16},
+                                  {bq1.buffer, bq1.offset + (b1 ? 0 : local * 16), b1 ? 16 : c.count * 16},
+                                  {btb.buffer, btb.offset + local * 4, full4 * 16},
                                   {&bo, local * 16, c.count * 16}};
-                if (bt || full4 == 0) r[2] = {&bq0, 0, 16};
+                if (bt || full4 == 0) r[2] = {bq0.buffer, bq0.offset, 16};
                 batch.dispatch(k, r, &pc, sizeof pc, groups);
             }
         }

@@ -517,13 +517,18 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
     }
     for (const BatchPlan& bp : planChunks(call.n, perItem, perGroup, ctx.limits)) {
         Batch batch(ctx);
-        std::vector<Buffer*> bufs(call.streams.size());
+        std::vector<const Buffer*> bufs(call.streams.size());
+        std::vector<VkDeviceSize> base(call.streams.size(), 0);  // byte offset of the batch's first item
         for (std::size_t s = 0; s < call.streams.size(); ++s) {
             const Stream& st = call.streams[s];
             if (bcast & (1u << s)) bufs[s] = &batch.upload(st.in, st.elemBytes);
-            else if (st.in)
-                bufs[s] = &batch.upload(static_cast<const char*>(st.in) + bp.first * st.elemBytes, bp.count * st.elemBytes);
-            else bufs[s] = &batch.output(bp.count * st.elemBytes, static_cast<char*>(st.out) + bp.first * st.elemBytes);
+            else if (st.in) {
+                // The caller's input in place where the device can import it, else a copy.
+                const void* src = static_cast<const char*>(st.in) + bp.first * st.elemBytes;
+                const VkDeviceSize bytes = bp.count * st.elemBytes;
+                bufs[s] = batch.import(src, bytes, ctx.limits.offsetAlignment, base[s]);
+                if (!bufs[s]) bufs[s] = &batch.upload(src, bytes);
+            } else bufs[s] = &batch.output(bp.count * st.elemBytes, static_cast<char*>(st.out) + bp.first * st.elemBytes);
         }
         std::vector<Range> ranges(nb);
         for (std::size_t s = call.streams.size(); s < nb; ++s) ranges[s] = {&batch.scratch(16), 0, 16};
@@ -531,7 +536,7 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
             for (std::size_t s = 0; s < call.streams.size(); ++s) {
                 std::uint32_t eb = call.streams[s].elemBytes;
                 if (bcast & (1u << s)) ranges[s] = {bufs[s], 0, eb};
-                else ranges[s] = {bufs[s], (c.first - bp.first) * eb, c.count * eb};
+                else ranges[s] = {bufs[s], base[s] + (c.first - bp.first) * eb, c.count * eb};
             }
             ElementPush pc{std::uint32_t(c.count), bcast, {call.params[0], call.params[1], call.params[2], call.params[3]}};
             std::uint32_t groups = std::uint32_t((c.count + perGroup - 1) / perGroup);

@@ -135,14 +135,13 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     reduce::groups(c, ws, hornKernel(w != nullptr, false, true), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
                        solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                           // Four groups at a time in vector lanes (distinct points counted on the device).
+                           solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0, options.scale,
+                                                    out.data() + first + i0);
+                           if (!options.rmsdPass) return;
                            for (std::size_t i = i0; i < i1; ++i) {
                                const std::size_t g = first + i;
-                               const float* pg = part + i * solve::kHornGroupPartialFloats;
                                One p = oneOf(g);
-                               int distinct = 0;  // counted on the device (the host would read every group again)
-                               const solve::HornSums s = solve::groupSums(pg, distinct);
-                               out[g] = solve::finishAlign(s, options.scale, distinct < 3, true);
-                               if (!options.rmsdPass) continue;
                                float* f = &fit[g * kParamFloats];
                                if (p.n && wantsResidual(out[g])) {
                                    // The residual pass shifts by the group's first point.

@@ -77,6 +77,12 @@ inline constexpr std::uint32_t kMeanPartialFloats = 12;
 /// finishAlign.
 MeanResult finishMean(const MeanSums& s, std::size_t count, bool fast = false);
 
+/// finishAlign(groupSums(p), fitScale, distinct < 3, true) for `count` partials in the grouped
+/// layout at `partials`, into out[0 .. count): four groups at a time in vector lanes
+/// (host/src/solve/finish_batch.cpp); the rare groups that leave the fast path (flags, ties, no
+/// convergence) go through finishAlign itself.
+void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out);
+
 /// Throws InvalidArgument unless offsets is a CSR index of `groups` groups over n items
 /// (groups + 1 entries, offsets[0] = 0, non-decreasing, offsets[groups] = n). `op` names the call.
 void checkOffsets(const char* op, std::span<const std::uint32_t> offsets, std::size_t n, std::size_t groups);

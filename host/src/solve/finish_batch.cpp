@@ -1,0 +1,255 @@
+// Batched host finish of the grouped Horn problems (see finish.hpp, finishAlignGroups): the
+// arithmetic of finishAlign's fast path, four groups at a time in the lanes of GCC vector types
+// (AVX2 where the CPU has it, SSE2 pairs otherwise; chosen at run time). Each lane is computed on
+// its own (no operation mixes lanes), so a group's result does not depend on which groups share
+// its batch or on the thread count. Lanes that leave the fast path (too few points, non-finite or
+// weightless sums, zero spread, a close eigenvalue pair, no convergence) are redone by the scalar
+// finishAlign, which decides them exactly as before.
+//
+// Measured (callgrind, 10^5 groups of 16 points): scalar finishAlign 1682 instructions per group,
+// this path about half of that; the Viete step's acos / cos / sin stay scalar (libm).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "cpu/detail.hpp"
+#include "solve/finish.hpp"
+
+// The vector helpers below are always inlined into finish4's clones: no vector crosses a call.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace quatvk::solve {
+namespace {
+
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+
+#define QVK_INLINE inline __attribute__((always_inline))
+
+QVK_INLINE v4d splat(double x) { return v4d{x, x, x, x}; }
+QVK_INLINE v4d vabs(v4d x) {
+    v4l bits;
+    std::memcpy(&bits, &x, sizeof x);
+    bits &= v4l{0x7fffffffffffffffll, 0x7fffffffffffffffll, 0x7fffffffffffffffll, 0x7fffffffffffffffll};
+    std::memcpy(&x, &bits, sizeof x);
+    return x;
+}
+/// m ? a : b per lane (m from a comparison: all ones or zero).
+QVK_INLINE v4d sel(v4l m, v4d a, v4d b) { return m ? a : b; }
+QVK_INLINE v4d vmin(v4d a, v4d b) { return a < b ? a : b; }
+QVK_INLINE v4d vmax(v4d a, v4d b) { return a > b ? a : b; }
+QVK_INLINE v4d vsqrt(v4d x) {
+    for (int l = 0; l < 4; ++l) x[l] = __builtin_sqrt(x[l]);
+    return x;
+}
+QVK_INLINE bool none(v4l m) { return !(m[0] | m[1] | m[2] | m[3]); }
+
+/// 4x4 determinant of the symmetric b (Laplace over the first two and last two rows), as det4.
+QVK_INLINE v4d det4(const v4d b[4][4]) {
+    const v4d s0 = b[0][0] * b[1][1] - b[1][0] * b[0][1], s1 = b[0][0] * b[1][2] - b[1][0] * b[0][2];
+    const v4d s2 = b[0][0] * b[1][3] - b[1][0] * b[0][3], s3 = b[0][1] * b[1][2] - b[1][1] * b[0][2];
+    const v4d s4 = b[0][1] * b[1][3] - b[1][1] * b[0][3], s5 = b[0][2] * b[1][3] - b[1][2] * b[0][3];
+    const v4d c5 = b[2][2] * b[3][3] - b[3][2] * b[2][3], c4 = b[2][1] * b[3][3] - b[3][1] * b[2][3];
+    const v4d c3 = b[2][1] * b[3][2] - b[3][1] * b[2][2], c2 = b[2][0] * b[3][3] - b[3][0] * b[2][3];
+    const v4d c1 = b[2][0] * b[3][2] - b[3][0] * b[2][2], c0 = b[2][0] * b[3][1] - b[3][0] * b[2][1];
+    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+}
+
+/// det of the 3x3 of a at rows r0 < r1 < r2 and columns c0 < c1 < c2.
+QVK_INLINE v4d det3(const v4d a[4][4], int r0, int r1, int r2, int c0, int c1, int c2) {
+    return a[r0][c0] * (a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]) - a[r0][c1] * (a[r1][c0] * a[r2][c2] - a[r1][c2] * a[r2][c0]) +
+           a[r0][c2] * (a[r1][c0] * a[r2][c1] - a[r1][c1] * a[r2][c0]);
+}
+
+/// The minor of a without row r and column c.
+QVK_INLINE v4d minor3(const v4d a[4][4], int r, int c) {
+    int rr[3], cc[3];
+    for (int i = 0, k = 0; i < 4; ++i)
+        if (i != r) rr[k++] = i;
+    for (int j = 0, k = 0; j < 4; ++j)
+        if (j != c) cc[k++] = j;
+    return det3(a, rr[0], rr[1], rr[2], cc[0], cc[1], cc[2]);
+}
+
+/// The column of adj(a) (a symmetric) with the largest |diagonal| entry, per lane (the first of
+/// equals, as topEigenSym4): adj[j][k] = (-1)^(j+k) minor(k, j) = (-1)^(j+k) minor(j, k).
+QVK_INLINE void adjColumn(const v4d a[4][4], v4d v[4]) {
+    v4d best = vabs(minor3(a, 0, 0));
+    for (int j = 0; j < 4; ++j) v[j] = j == 0 ? minor3(a, 0, 0) : (j % 2 ? -minor3(a, j, 0) : minor3(a, j, 0));
+    for (int k = 1; k < 4; ++k) {
+        const v4d dk = minor3(a, k, k);
+        const v4l take = vabs(dk) > best;
+        best = sel(take, vabs(dk), best);
+        for (int j = 0; j < 4; ++j) {
+            const v4d c = j == k ? dk : ((j + k) % 2 ? -minor3(a, j, k) : minor3(a, j, k));
+            v[j] = sel(take, c, v[j]);
+        }
+    }
+}
+
+#undef QVK_INLINE
+
+/// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
+__attribute__((target_clones("avx2", "default"))) void finish4(const float* const p[4], int n, bool fitScale,
+                                                             AlignResult* const out[4], bool slow[4]) {
+    v4d W, saa, sbb, S[9], A[3], B[3], distinct;
+    for (int l = 0; l < 4; ++l) {
+        const float* g = p[l < n ? l : 0];  // pad with the first group: same arithmetic, result dropped
+        W[l] = g[0];
+        distinct[l] = g[1];
+        saa[l] = g[2];
+        sbb[l] = g[3];
+        for (int k = 0; k < 3; ++k)
+            for (int j = 0; j < 3; ++j) S[3 * k + j][l] = g[4 + 4 * k + j];
+        for (int k = 0; k < 3; ++k) {
+            A[k][l] = g[16 + k];
+            B[k][l] = g[20 + k];
+        }
+    }
+    // The scalar path's special cases: non-finite sums, no weight, fewer than 3 distinct points.
+    v4d z = W * 0.0 + saa * 0.0 + sbb * 0.0;
+    for (int k = 0; k < 9; ++k) z += S[k] * 0.0;
+    for (int k = 0; k < 3; ++k) z += A[k] * 0.0 + B[k] * 0.0;
+    v4l bad = ~(z == 0.0) | ~(W > 0.0) | (distinct < 3.0);
+    const v4d Saa = vmax(splat(0.0), saa), Sbb = vmax(splat(0.0), sbb);
+    // Zero spread (the scalar path's identity answer).
+    bad |= ~(Saa > 1e-20 * W * (A[0] * A[0] + A[1] * A[1] + A[2] * A[2]));
+    bad |= ~(Sbb > 1e-20 * W * (B[0] * B[0] + B[1] * B[1] + B[2] * B[2]));
+
+    const v4d Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7], Szz = S[8];
+    v4d N[4][4];
+    N[0][0] = Sxx - Syy - Szz, N[0][1] = Sxy + Syx, N[0][2] = Szx + Sxz, N[0][3] = Syz - Szy;
+    N[1][1] = -Sxx + Syy - Szz, N[1][2] = Syz + Szy, N[1][3] = Szx - Sxz;
+    N[2][2] = -Sxx - Syy + Szz, N[2][3] = Sxy - Syx;
+    N[3][3] = Sxx + Syy + Szz;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < i; ++j) N[i][j] = N[j][i];
+    const v4d detS = Sxx * (Syy * Szz - Syz * Szy) - Sxy * (Syx * Szz - Syz * Szx) + Sxz * (Syx * Szy - Syy * Szx);
+    v4d s2 = splat(0.0);
+    for (int k = 0; k < 9; ++k) s2 += S[k] * S[k];
+    const v4d t2 = 4.0 * s2, t3 = 24.0 * detS;
+    v4d norm = splat(0.0);
+    for (int i = 0; i < 4; ++i)
+        for (int j = i; j < 4; ++j) norm = vmax(norm, vabs(N[i][j]));
+    const v4d det = det4(N);
+    const v4d c0 = det, c1 = -t3 / 3.0, c2 = -0.5 * t2;
+    bad |= ~(norm > 0.0);
+    {
+        v4d f = t3 + det;
+        bad |= ~(f * 0.0 == 0.0);
+    }
+    const v4d tol = 1e-15 * norm;
+    // Newton from above on the quartic (as topEigenSym4; converged lanes stop moving).
+    v4d mu = vmin(0.5 * (Saa + Sbb), vsqrt(0.75 * t2)) + 1e-12 * norm;
+    v4l active = ~bad;
+    int it = 0;
+    for (; it < 30 && !none(active); ++it) {
+        v4d x2 = mu * mu;
+        v4d pv = (x2 + c2) * x2 + c1 * mu + c0;
+        v4d dp = (4.0 * x2 + 2.0 * c2) * mu + c1;
+        active &= dp > 0.0;
+        v4d step = pv / sel(active, dp, splat(1.0));
+        mu -= sel(active, step, splat(0.0));
+        active &= ~(vabs(step) <= tol);
+    }
+    bad |= active;  // not converged in 30 steps
+    // The deflated cubic: Viete's roots, per lane (libm), the largest polished by one Newton step.
+    const v4d ca = mu, cb = c2 + mu * mu, cc = c1 + mu * cb;
+    const v4d pp = cb - ca * ca / 3.0, qq = (2.0 * ca * ca / 27.0 - cb / 3.0) * ca + cc;
+    const v4d rr = vsqrt(vmax(splat(0.0), -pp / 3.0));
+    v4d y0 = splat(0.0), y1 = splat(0.0), y2 = splat(0.0);
+    for (int l = 0; l < 4; ++l) {
+        if (bad[l] || !(rr[l] > 0)) continue;
+        const double arg = std::clamp(-qq[l] / (2 * rr[l] * rr[l] * rr[l]), -1.0, 1.0);
+        const double phi = std::acos(arg) / 3, cphi = std::cos(phi), sphi = std::sin(phi);
+        y0[l] = 2 * rr[l] * cphi;
+        y1[l] = rr[l] * (-cphi + std::sqrt(3.0) * sphi);
+        y2[l] = rr[l] * (-cphi - std::sqrt(3.0) * sphi);
+    }
+    v4d nu = y0 - ca / 3.0;
+    {
+        v4d q = ((nu + ca) * nu + cb) * nu + cc, dq = (3.0 * nu + 2.0 * ca) * nu + cb;
+        v4l ok = dq > 1e-8 * norm * norm;
+        nu -= sel(ok, q / sel(ok, dq, splat(1.0)), splat(0.0));
+    }
+    bad |= ~(mu - nu >= 1e-3 * norm);
+    const v4d l3 = y1 - ca / 3.0, l4 = y2 - ca / 3.0;
+    // Eigenvector: a column of adj(N - mu I).
+    v4d C[4][4];
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) C[i][j] = i == j ? N[i][j] - mu : N[i][j];
+    v4d v[4];
+    adjColumn(C, v);
+    v4d vn = vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    bad |= ~(vn > 0.0);
+    const v4d vinv = 1.0 / sel(vn > 0.0, vn, splat(1.0));
+    for (auto& x : v) x *= vinv;
+    v4d res = splat(0.0);
+    for (int i = 0; i < 4; ++i) res = vmax(res, vabs(N[i][0] * v[0] + N[i][1] * v[1] + N[i][2] * v[2] + N[i][3] * v[3] - mu * v[i]));
+    bad |= ~(res <= 1e-12 * norm);
+    const v4d e0 = mu, e1 = nu, e2 = vmin(l3, nu), e3 = vmin(l4, nu);
+    // finishAlign: the gap decides uniqueness (a tie goes to the scalar path's tie-break).
+    bad |= ~(e0 - e1 > kAlignDegenerateGap * vsqrt(Saa * Sbb));
+    // q: normalised, canonical sign (w > 0; w == 0 with a sign rule: the scalar path).
+    v4d qn = vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    v4d qi = 1.0 / sel(qn > 0.0, qn, splat(1.0));
+    v4d qx = v[0] * qi, qy = v[1] * qi, qz = v[2] * qi, qw = v[3] * qi;
+    bad |= qw == 0.0;
+    v4l flip = qw < 0.0;
+    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz), qw = sel(flip, 0.0 - qw, qw);
+    const v4d qv[4] = {qx, qy, qz, qw};
+    v4d lambda = splat(0.0);
+    for (int i = 0; i < 4; ++i) {
+        lambda += qv[i] * N[i][i] * qv[i];
+        for (int j = i + 1; j < 4; ++j) lambda += 2.0 * qv[i] * N[i][j] * qv[j];
+    }
+    v4d sc = fitScale ? vmax(lambda, splat(0.0)) / sel(Saa > 0.0, Saa, splat(1.0)) : splat(1.0);
+    // Rotation matrix (cpu::detail::quatToMatrix) and R abar.
+    const v4d s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw);
+    const v4d xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz, xw = qx * qw, yw = qy * qw,
+              zw = qz * qw;
+    v4d M[9] = {1.0 - s * (yy + zz), s * (xy - zw),       s * (xz + yw),
+                s * (xy + zw),       1.0 - s * (xx + zz), s * (yz - xw),
+                s * (xz - yw),       s * (yz + xw),       1.0 - s * (xx + yy)};
+    v4d ms = (Sbb - 2.0 * sc * lambda + sc * sc * Saa) / W;
+    v4d rmsd = vsqrt(vmax(ms, splat(0.0)));
+    for (int l = 0; l < n; ++l) {
+        slow[l] = bad[l] != 0;
+        if (slow[l]) continue;
+        AlignResult& r = *out[l];
+        r.q = {qx[l], qy[l], qz[l], qw[l]};
+        for (int k = 0; k < 9; ++k) r.matrix.m[k] = M[k][l];
+        const Vec3d abar{A[0][l], A[1][l], A[2][l]};
+        const Vec3d ra = cpu::detail::rotateUnit(r.q, abar);
+        r.translation = {B[0][l] - sc[l] * ra.x, B[1][l] - sc[l] * ra.y, B[2][l] - sc[l] * ra.z};
+        r.scale = sc[l];
+        r.rmsd = rmsd[l];
+        r.eigenvalues[0] = e0[l], r.eigenvalues[1] = e1[l], r.eigenvalues[2] = e2[l], r.eigenvalues[3] = e3[l];
+        r.weight = W[l];
+        r.flags = 0;
+    }
+}
+
+}  // namespace
+
+void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out) {
+    for (std::size_t i = 0; i < count; i += 4) {
+        const int n = int(std::min<std::size_t>(4, count - i));
+        const float* p[4];
+        AlignResult* o[4];
+        for (int l = 0; l < 4; ++l) {
+            p[l] = partials + (i + std::size_t(l < n ? l : 0)) * kHornGroupPartialFloats;
+            o[l] = out + i + std::size_t(l < n ? l : 0);
+        }
+        bool slow[4] = {false, false, false, false};
+        finish4(p, n, fitScale, o, slow);
+        for (int l = 0; l < n; ++l)
+            if (slow[l]) {
+                int distinct = 0;
+                const HornSums s = groupSums(p[l], distinct);
+                *o[l] = finishAlign(s, fitScale, distinct < 3, true);
+            }
+    }
+}
+
+}  // namespace quatvk::solve

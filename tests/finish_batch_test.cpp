@@ -1,0 +1,145 @@
+// The batched host finish of grouped Horn problems (host/src/solve/finish_batch.cpp) against the
+// scalar finishAlign it must reproduce: same flags, same values to rounding, the special cases
+// handed to the scalar path unchanged, and results independent of how the groups are sliced.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstddef>
+#include <cstring>
+#include <algorithm>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "solve/finish.hpp"
+
+using quatvk::AlignResult;
+namespace solve = quatvk::solve;
+
+namespace {
+
+constexpr std::size_t kF = solve::kHornGroupPartialFloats;
+
+/// The grouped partial (device layout) of points a -> b = R a + t (+ noise), centred in double.
+void makePartial(float* p, std::mt19937_64& rng, int n, double noise, double spread, bool flat = false) {
+    std::normal_distribution<double> g(0, 1);
+    const double c = std::cos(0.7), s = std::sin(0.7);
+    std::vector<double> a(3 * std::size_t(n)), b(3 * std::size_t(n));
+    for (int i = 0; i < n; ++i) {
+        double x = spread * g(rng), y = spread * g(rng), z = flat ? 0.0 : spread * g(rng);
+        a[3 * i] = x, a[3 * i + 1] = y, a[3 * i + 2] = z;
+        b[3 * i] = c * x - s * y + 1 + noise * g(rng);
+        b[3 * i + 1] = s * x + c * y - 2 + noise * g(rng);
+        b[3 * i + 2] = z + 3 + noise * g(rng);
+    }
+    double ma[3] = {0, 0, 0}, mb[3] = {0, 0, 0};
+    for (int i = 0; i < n; ++i)
+        for (int k = 0; k < 3; ++k) ma[k] += a[3 * i + k] / n, mb[k] += b[3 * i + k] / n;
+    double S[9] = {}, saa = 0, sbb = 0;
+    for (int i = 0; i < n; ++i)
+        for (int k = 0; k < 3; ++k) {
+            saa += (a[3 * i + k] - ma[k]) * (a[3 * i + k] - ma[k]);
+            sbb += (b[3 * i + k] - mb[k]) * (b[3 * i + k] - mb[k]);
+            for (int l = 0; l < 3; ++l) S[3 * k + l] += (a[3 * i + k] - ma[k]) * (b[3 * i + l] - mb[l]);
+        }
+    std::memset(p, 0, kF * sizeof(float));
+    p[0] = float(n), p[1] = float(std::min(n, 3)), p[2] = float(saa), p[3] = float(sbb);
+    for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < 3; ++l) p[4 + 4 * k + l] = float(S[3 * k + l]);
+    for (int k = 0; k < 3; ++k) p[16 + k] = float(ma[k]), p[20 + k] = float(mb[k]);
+}
+
+AlignResult scalar(const float* p, bool scale) {
+    int distinct = 0;
+    const solve::HornSums s = solve::groupSums(p, distinct);
+    return solve::finishAlign(s, scale, distinct < 3, true);
+}
+
+/// Every double and the flags bitwise equal (not the padding).
+bool sameBits(const AlignResult& x, const AlignResult& y) {
+    return std::memcmp(&x, &y, offsetof(AlignResult, flags)) == 0 && x.flags == y.flags;
+}
+
+/// The largest difference, each quantity on its own scale: q and the matrix absolute, the
+/// translation and scale relative, the eigenvalues relative to the largest, and the rmsd through
+/// rmsd^2 relative to the spread (it comes from the cancellation Sbb - 2 s lambda + s^2 Saa).
+double maxDiff(const AlignResult& x, const AlignResult& y) {
+    double d = 0;
+    auto put = [&d](double a, double b, double scale) {
+        if (!(std::isnan(a) && std::isnan(b))) d = std::max(d, std::fabs(a - b) / scale);
+    };
+    put(x.q.x, y.q.x, 1), put(x.q.y, y.q.y, 1), put(x.q.z, y.q.z, 1), put(x.q.w, y.q.w, 1);
+    for (int k = 0; k < 9; ++k) put(x.matrix.m[k], y.matrix.m[k], 1);
+    const double t = std::max({1.0, std::fabs(y.translation.x), std::fabs(y.translation.y), std::fabs(y.translation.z)});
+    put(x.translation.x, y.translation.x, t), put(x.translation.y, y.translation.y, t), put(x.translation.z, y.translation.z, t);
+    put(x.scale, y.scale, std::max(1.0, std::fabs(y.scale)));
+    const double e = std::max(1.0, std::fabs(y.eigenvalues[0]));
+    for (int k = 0; k < 4; ++k) put(x.eigenvalues[k], y.eigenvalues[k], e);
+    put(x.rmsd * x.rmsd, y.rmsd * y.rmsd, e / std::max(1.0, y.weight));
+    put(x.weight, y.weight, 1);
+    return d;
+}
+
+}  // namespace
+
+TEST_CASE("finishAlignGroups: the vector lanes reproduce finishAlign, special cases included", "[cpu][align]") {
+    std::mt19937_64 rng(11);
+    std::vector<float> parts;
+    auto add = [&]() -> float* {
+        parts.resize(parts.size() + kF);
+        return parts.data() + parts.size() - kF;
+    };
+    for (int i = 0; i < 40; ++i) makePartial(add(), rng, 3 + i % 20, i % 3 ? 1e-3 : 0.0, i % 2 ? 1.0 : 250.0);
+    makePartial(add(), rng, 10, 0.0, 1.0, true);           // flat points: a unique rotation still
+    makePartial(add(), rng, 2, 0.0, 1.0);                  // 2 points: few, degenerate
+    float* p = add();
+    makePartial(p, rng, 8, 0.0, 1.0);
+    p[1] = 2;                                              // the device found 2 distinct points
+    p = add();
+    makePartial(p, rng, 8, 0.0, 1.0);
+    p[0] = 0;                                              // no weight
+    p = add();
+    makePartial(p, rng, 8, 0.0, 1.0);
+    p[5] = std::numeric_limits<float>::quiet_NaN();        // non-finite sums
+    p = add();
+    makePartial(p, rng, 8, 0.0, 1.0);
+    p[20] = std::numeric_limits<float>::infinity();        // non-finite mean
+    p = add();
+    makePartial(p, rng, 8, 0.0, 1.0);
+    for (int k = 2; k < 16; ++k) p[k] = 0;                 // zero spread
+    p = add();
+    makePartial(p, rng, 8, 0.0, 1.0);
+    for (int k = 4; k < 16; ++k) p[k] = 0;                 // no cross-covariance: every rotation ties
+    // 180 degrees about x (w = 0: the canonical sign's tie rule), S = diag(1, -1, -1).
+    p = add();
+    std::memset(p, 0, kF * sizeof(float));
+    p[0] = 4, p[1] = 3, p[2] = 3, p[3] = 3, p[4] = 1, p[9] = -1, p[14] = -1;
+    const std::size_t G = parts.size() / kF;
+    for (int scale = 0; scale < 2; ++scale) {
+        std::vector<AlignResult> out(G), ref(G);
+        solve::finishAlignGroups(parts.data(), G, scale == 1, out.data());
+        std::size_t fast = 0;
+        for (std::size_t g = 0; g < G; ++g) {
+            ref[g] = scalar(parts.data() + g * kF, scale == 1);
+            INFO("group " << g << " scale " << scale);
+            CHECK(out[g].flags == ref[g].flags);
+            CHECK(maxDiff(out[g], ref[g]) < 1e-12);
+            if (!sameBits(out[g], ref[g])) ++fast;
+        }
+        // Most sound groups take the vector path (bits may differ from the scalar rounding there).
+        CHECK(fast > 0);
+        CHECK(ref[40].flags == 0);                          // flat
+        for (std::size_t g = 41; g < 48; ++g) CHECK(ref[g].flags != 0);  // the special ones, flagged by finishAlign
+        CHECK(ref[48].flags == 0);                          // the 180 degree turn: w = 0, x > 0
+        CHECK(ref[48].q.w == 0.0);
+        CHECK(ref[48].q.x == Approx(1.0));
+        for (std::size_t g = 41; g < G; ++g) CHECK(sameBits(out[g], ref[g]));  // the scalar path itself
+        // Any slicing (threads, counts not a multiple of 4): bitwise the same results.
+        for (std::size_t cut : {std::size_t(1), std::size_t(3), std::size_t(5), std::size_t(22)}) {
+            std::vector<AlignResult> sliced(G);
+            solve::finishAlignGroups(parts.data(), cut, scale == 1, sliced.data());
+            solve::finishAlignGroups(parts.data() + cut * kF, G - cut, scale == 1, sliced.data() + cut);
+            for (std::size_t g = 0; g < G; ++g) CHECK(sameBits(sliced[g], out[g]));
+        }
+    }
+}

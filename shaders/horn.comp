@@ -141,11 +141,14 @@ struct Block {
     vec4 w;
 };
 
+// Block k; in the chunk's last, partial block the texels past the data are clamped to the last
+// one the view has (the caller masks those points).
 Block loadBlock(uint k) {
     Block B;
-    int t = int(3u * k);
-    vec4 a0 = imageLoad(srcTex, t), a1 = imageLoad(srcTex, t + 1), a2 = imageLoad(srcTex, t + 2);
-    vec4 b0 = imageLoad(dstTex, t), b1 = imageLoad(dstTex, t + 1), b2 = imageLoad(dstTex, t + 2);
+    int t = int(3u * k), last = int((3u * pc.n + 3u) >> 2) - 1;
+    int t1 = min(t + 1, last), t2 = min(t + 2, last);
+    vec4 a0 = imageLoad(srcTex, t), a1 = imageLoad(srcTex, t1), a2 = imageLoad(srcTex, t2);
+    vec4 b0 = imageLoad(dstTex, t), b1 = imageLoad(dstTex, t1), b2 = imageLoad(dstTex, t2);
     B.a[0] = a0.xyz; B.a[1] = vec3(a0.w, a1.xy); B.a[2] = vec3(a1.zw, a2.x); B.a[3] = a2.yzw;
     B.b[0] = b0.xyz; B.b[1] = vec3(b0.w, b1.xy); B.b[2] = vec3(b1.zw, b2.x); B.b[3] = b2.yzw;
     B.w = WEIGHTED != 0 ? imageLoad(wTex, int(k)) : vec4(1.0);
@@ -183,31 +186,16 @@ void mainOne() {
     store(inv, tot);
 }
 
-// PASS 0 of the groups: one pass of West's weighted update (1979; Welford's for weights): the
-// running means and the co-moments about them, C += w W_old / W_new (a - ma_old)(b - mb_old)^T,
-// so the sums are centred exactly (the host's centring then cancels nothing) without a second
-// read of the group. The running means (float) go to the host as the group's shifts.
+// PASS 0 of the groups: running means and the co-moments about them (block sums about the
+// current means merged per block, local sets merged per INNER blocks), so the sums come centred
+// (the host's centring then cancels nothing) without a second read of the group. The running
+// means (float) go to the host as the group's shifts.
 struct Moments {
     float w;
     vec3 ma, mb;
     Sums c;  // c.a, c.b stay 0: sums about the running means
 };
 
-void westAdd(inout Moments m, float w, vec3 a, vec3 b) {
-    float wn = m.w + w;
-    float r = wn != 0.0 ? w / wn : 0.0;  // the new point's share of the weight
-    vec3 da = a - m.ma, db = b - m.mb;
-    m.ma += r * da;
-    m.mb += r * db;
-    float s = m.w * r;  // w W_old / W_new
-    vec3 sda = s * da;
-    m.c.ab0 += sda.x * db;
-    m.c.ab1 += sda.y * db;
-    m.c.ab2 += sda.z * db;
-    m.c.aa += dot(sda, da);
-    m.c.bb += s * dot(db, db);
-    m.w = wn;
-}
 
 // Chan, Golub and LeVeque's merge of two sets of moments (the two-level sum: rounding grows
 // with the INNER blocks of a local set plus the number of sets, not with the whole group).
@@ -268,17 +256,17 @@ void mainGroups() {
     uint g = gl_GlobalInvocationID.x;
     if (g >= pc.groups) return;
     uint i0 = offs[g] - pc.base, i1 = offs[g + 1u] - pc.base;
-    uint full = pc.n >> 2;
+    // Every block that holds a point of the group, the last partial block of the chunk too
+    // (masked): a group's sums do not depend on where the chunks end.
     uint j0 = i0 >> 2, j1 = (i1 + 3u) >> 2;
-    uint jf = min(j1, full);
     if (PASS == 1) {
         // The residuals of the host's fit, relative to the group's first point.
         Sums tot = zeroSums();
         if (i1 > i0) {
             vec3 sA = srcAt(i0), sB = dstAt(i0);
             loadFit(g);
-            for (uint j = j0; j < jf; j += uint(INNER)) {
-                uint je = min(j + uint(INNER), jf);
+            for (uint j = j0; j < j1; j += uint(INNER)) {
+                uint je = min(j + uint(INNER), j1);
                 Sums s = zeroSums();
                 for (uint k = j; k < je; ++k) {
                     Block B = loadBlock(k);
@@ -290,11 +278,6 @@ void mainGroups() {
                 }
                 merge(tot, s);
             }
-            if (j1 > full) {  // points in the chunk's last, partial block
-                Sums s = zeroSums();
-                for (uint i = max(4u * full, i0); i < i1; ++i) add(s, wAt(i), srcAt(i) - sA, dstAt(i) - sB);
-                merge(tot, s);
-            }
         }
         store(g, tot);
         return;
@@ -303,8 +286,8 @@ void mainGroups() {
     if (i1 > i0) {
         m.ma = srcAt(i0);
         m.mb = dstAt(i0);
-        for (uint j = j0; j < jf; j += uint(INNER)) {
-            uint je = min(j + uint(INNER), jf);
+        for (uint j = j0; j < j1; j += uint(INNER)) {
+            uint je = min(j + uint(INNER), j1);
             Moments t = Moments(0.0, m.ma, m.mb, zeroSums());
             for (uint k = j; k < je; ++k) {
                 Block B = loadBlock(k);
@@ -320,13 +303,6 @@ void mainGroups() {
             if (j == j0) m = t;
             else westMerge(m, t);
         }
-        if (j1 > full)  // points in the chunk's last, partial block
-            for (uint i = max(4u * full, i0); i < i1; ++i) {
-                float w = wAt(i);
-                vec3 a = srcAt(i);
-                seen(w > 0.0, a);
-                westAdd(m, w, a, dstAt(i));
-            }
     }
     uint o = 6u * g;  // 6 vec4: the sums about the means, then the means (the shifts)
     partial4[o] = vec4(m.w, float(nd), m.c.aa, m.c.bb);

@@ -332,11 +332,20 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
         std::vector<AlignResult> x(offs.size() - 1), y(offs.size() - 1);
         Counter c(small);
         gpu::alignGroups(small, a, b, offs, x, w);
+        const std::uint64_t submitsOn = small.lastSubmits();
         gpu::alignGroups(smallOff, a, b, offs, y, w);
+        const std::uint64_t submitsOff = smallOff.lastSubmits();
+        // A group's sums do not depend on how the groups were cut into chunks and batches.
         std::size_t differ = 0;
         for (std::size_t g = 0; g < x.size(); ++g) differ += !sameBits(x[g], y[g]);
         CHECK(differ == 0);
-        if (expectImport) CHECK(c.imports() >= 3u * 2u * 20u);
+        if (expectImport) {
+            // Inputs read in place take none of the 64 KiB batch budget: far fewer batches, each
+            // importing its three streams (two passes).
+            INFO("submits with import " << submitsOn << ", without " << submitsOff);
+            CHECK(submitsOn * 4 < submitsOff);
+            CHECK(c.imports() >= 3u * 2u);
+        }
         CHECK(c.fallbacks() == 0);
     }
     {
@@ -448,4 +457,36 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
             CHECK(cs.imports() >= 2u * 20u);
         }
     }
+}
+
+TEST_CASE("alignGroups: ragged groups read in place go in one batch and one dispatch", "[gpu][align]") {
+    // 2000 groups of 3 to 1000 points (~1M points, 25 MB of input) under a 1 MiB batch budget: read
+    // in place, the inputs take none of it (the partials and offsets do), so one submit and one
+    // dispatch; copied, they need dozens. The bench runs the full 10^5 groups (5e7 points).
+    ContextOptions o;
+    o.maxBatchBytes = 1 << 20;
+    Context on = quatvk_test::makeContext(o);
+    o.noHostImport = true;
+    Context off = quatvk_test::makeContext(o);
+    std::mt19937 rng(3);
+    std::vector<std::uint32_t> offs{0};
+    for (int g = 0; g < 2000; ++g) offs.push_back(offs.back() + 3 + std::uint32_t(rng() % 998));
+    Points p = makePoints(offs.back(), 35);
+    std::vector<AlignResult> x(offs.size() - 1), y(offs.size() - 1);
+    gpu::alignGroups(on, p.a, p.b, offs, x, p.w, {false, false});
+    const std::uint64_t submitsOn = on.lastSubmits(), dispatchesOn = on.lastDispatches();
+    gpu::alignGroups(off, p.a, p.b, offs, y, p.w, {false, false});
+    INFO("with import: " << submitsOn << " submits, " << dispatchesOn << " dispatches; without: " << off.lastSubmits() << ", "
+                         << off.lastDispatches());
+    if (on.impl().hostImport) {
+        CHECK(submitsOn == 1);
+        CHECK(dispatchesOn == 1);
+    }
+    CHECK(off.lastSubmits() > 10);
+    std::size_t differ = 0;
+    for (std::size_t g = 0; g < x.size(); ++g) differ += !sameBits(x[g], y[g]);
+    CHECK(differ == 0);
+    // The rmsd pass: one more dispatch over the same batch plan.
+    gpu::alignGroups(on, p.a, p.b, offs, x, p.w);
+    if (on.impl().hostImport) CHECK(on.lastDispatches() == 2);
 }

@@ -69,6 +69,10 @@ public:
     /// Device time of the last operation's dispatches, in nanoseconds (timestamp queries);
     /// 0 if the queue has no timestamp support.
     double lastDeviceTimeNs() const;
+    /// Queue submissions (batches) and compute dispatches of the last operation: how it was cut
+    /// by the device's limits and the memory budget (ContextOptions::maxBatchBytes).
+    std::uint64_t lastSubmits() const;
+    std::uint64_t lastDispatches() const;
 
     /// Every Vulkan device with the reasons why a device is unsuitable. Throws NoLoaderError.
     static std::vector<DeviceInfo> enumerate();

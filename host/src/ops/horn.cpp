@@ -104,7 +104,7 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     auto& c = impl_->ctx->impl();
     auto& ws = impl_->buffers;
     ws.beginCall();
-    c.lastDeviceTimeNs = 0;
+    c.beginCall();
     One p{src.data(), dst.data(), weights.empty() ? nullptr : weights.data(), src.size()};
     solve::HornSums s = sumsOne(c, ws, p);
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
@@ -120,7 +120,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     auto& c = impl_->ctx->impl();
     auto& ws = impl_->buffers;
     ws.beginCall();
-    c.lastDeviceTimeNs = 0;
+    c.beginCall();
     const std::size_t G = out.size();
     const float* w = weights.empty() ? nullptr : weights.data();
     auto oneOf = [&](std::size_t g) {

@@ -39,7 +39,7 @@ MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> 
     auto& c = impl_->ctx->impl();
     auto& ws = impl_->buffers;
     ws.beginCall();
-    c.lastDeviceTimeNs = 0;
+    c.beginCall();
     return solve::finishMean(sumsOne(c, ws, q.data(), weights.empty() ? nullptr : weights.data(), q.size()), q.size(), true);
 }
 
@@ -50,7 +50,7 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
     auto& c = impl_->ctx->impl();
     auto& ws = impl_->buffers;
     ws.beginCall();
-    c.lastDeviceTimeNs = 0;
+    c.beginCall();
     const float* w = weights.empty() ? nullptr : weights.data();
     const reduce::Stream streams[2] = {{q.data(), 16}, {w, 4}};
     std::vector<std::size_t> big;

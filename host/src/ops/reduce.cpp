@@ -251,11 +251,15 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
     const std::uint64_t pf = kd.partialFloats;
     Limits L = limitsFor(c, kd);
     const std::uint64_t align = std::max<std::uint64_t>(1, L.plan.offsetAlignment);
+    // perItem: the device memory an item takes in a batch. Streams the device reads in place
+    // (host import, see Io::caller) take none, so on such devices the budget bounds only the
+    // offsets and partials: 10^5 groups of up to 1000 points in one batch and one dispatch.
     std::uint64_t maxElem = 1, perItem = 0, granule = 1;
     for (const Stream& s : streams)
         if (s.data) {
             maxElem = std::max<std::uint64_t>(maxElem, s.elemBytes);
-            perItem += s.elemBytes;
+            const bool inPlace = c.hostImport && c.direct && reinterpret_cast<std::uintptr_t>(s.data) % align == 0;
+            if (!inPlace) perItem += s.elemBytes;
             granule = std::lcm(granule, align / std::gcd<std::uint64_t>(align, s.elemBytes));
         }
     // Device memory per group: its offset, parameters and partial (+ alignment slack per chunk).
@@ -263,8 +267,8 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
     const std::uint64_t perGroup = 4 + pf * 4 + prmF * 4, perChunk = 6 * align + 64;
     const std::uint64_t batchBytes = L.plan.maxBatchBytes;
     std::uint64_t capItems = std::min(L.plan.maxBindingBytes, L.texelBytes) / maxElem;
-    if (batchBytes > perGroup + perChunk + 64) capItems = std::min(capItems, (batchBytes - perGroup - perChunk - 64) / perItem);
-    else capItems = 0;
+    if (batchBytes <= perGroup + perChunk + 64) capItems = 0;
+    else if (perItem) capItems = std::min(capItems, (batchBytes - perGroup - perChunk - 64) / perItem);
     capItems -= capItems % granule;
     if (capItems == 0)
         throw InvalidArgument("quatvk: device limits too small for one group of " + std::to_string(granule) + " items (binding " +

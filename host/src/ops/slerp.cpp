@@ -171,7 +171,7 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
     checkBroadcast(op, "q1", q1.size(), n);
     checkBroadcast(op, "t", t.size(), n);
     Context::Impl& m = ctx.impl();
-    m.lastDeviceTimeNs = 0;
+    m.beginCall();
     if (n == 0) return;
     std::unique_ptr<gpu::SlerpWorkspace> own;
     gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
@@ -329,7 +329,7 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
                       std::span<const float> qt, std::span<Quat> out, bool clamp, gpu::SlerpWorkspace* ws) {
     checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size());
     Context::Impl& m = ctx.impl();
-    m.lastDeviceTimeNs = 0;
+    m.beginCall();
     if (qt.empty()) return;
     std::unique_ptr<gpu::SlerpWorkspace> own;
     gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);

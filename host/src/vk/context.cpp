@@ -400,5 +400,7 @@ bool Context::directMapping() const { return impl_->direct; }
 std::uint64_t Context::validationErrors() const { return impl_->errors; }
 std::uint64_t Context::validationWarnings() const { return impl_->warnings; }
 double Context::lastDeviceTimeNs() const { return impl_->lastDeviceTimeNs; }
+std::uint64_t Context::lastSubmits() const { return impl_->lastSubmits; }
+std::uint64_t Context::lastDispatches() const { return impl_->lastDispatches; }
 
 }  // namespace quatvk

@@ -410,6 +410,7 @@ VkBufferView Batch::texelView(const Buffer& b, VkDeviceSize offset, VkDeviceSize
 void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
                      std::uint32_t groupsX, std::span<const VkBufferView> texels) {
     beginDispatches();
+    ++ctx_.lastDispatches;
     auto& d = ctx_.vkd;
     VkDescriptorSet set = allocateSet(k);
     std::vector<VkDescriptorBufferInfo> infos(ranges.size());
@@ -475,6 +476,7 @@ void Batch::finish() {
     {
         std::lock_guard lock(ctx_.mutex);
         QVK_CHECK(d.vkQueueSubmit(ctx_.queue, 1, &si, fence_));
+        ++ctx_.lastSubmits;
     }
     QVK_CHECK(d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
     finished_ = true;
@@ -497,7 +499,7 @@ void Batch::finish() {
 }
 
 void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
-    ctx.lastDeviceTimeNs = 0;
+    ctx.beginCall();
     if (call.n == 0) return;
     std::vector<std::uint32_t> perItem;
     std::uint32_t bcast = 0;

@@ -113,6 +113,14 @@ struct Context::Impl {
 
     std::atomic<std::uint64_t> errors{0}, warnings{0};
     double lastDeviceTimeNs = 0;
+    /// Queue submissions and dispatches of the last operation (Context::lastSubmits / lastDispatches).
+    std::atomic<std::uint64_t> lastSubmits{0}, lastDispatches{0};
+    /// Resets the last operation's device time and counts: called as each operation starts.
+    void beginCall() {
+        lastDeviceTimeNs = 0;
+        lastSubmits = 0;
+        lastDispatches = 0;
+    }
 
     Impl() = default;
     ~Impl();

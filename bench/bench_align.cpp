@@ -250,17 +250,30 @@ int main(int argc, char** argv) {
         double gw = bench::median(tg.wall), gd = bench::median(tg.dev), g2w = bench::median(tg2.wall), g2d = bench::median(tg2.dev);
         double ew = withEigen ? bench::median(te.wall) : 0, cw = bench::median(tc.wall), ow = bench::median(to.wall);
         double base = withEigen ? ew : cw;
+        // Paired ratios (the Eigen loop and the GPU call of the same pass): this VM's speed drifts
+        // between phases, and a pair shares its phase.
+        std::vector<double> paired;
+        if (withEigen)
+            for (std::size_t p = 0; p < te.wall.size(); ++p) paired.push_back(te.wall[p] / tg.wall[p]);
+        ws.alignGroups(d.a, d.b, off, g, {}, {false, false});
+        const auto submits = ctx.lastSubmits(), dispatches = ctx.lastDispatches();
+        std::printf("   one call: %llu submit(s), %llu dispatch(es)\n", (unsigned long long)submits, (unsigned long long)dispatches);
         std::printf("   %-40s %10s %10s %12s %9s\n", "", "device ms", "wall ms", "groups/s", withEigen ? "vs Eigen" : "vs cpu::");
         std::printf("   %-40s %10.2f %10.2f %12.3g %8.2fx\n", "GPU alignGroups (rmsd from sums)", gd * 1e3, gw * 1e3, double(G) / gw, base / gw);
         std::printf("   %-40s %10.2f %10.2f %12.3g %8.2fx\n", "GPU alignGroups (+ rmsd residual pass)", g2d * 1e3, g2w * 1e3, double(G) / g2w,
                     base / g2w);
         std::printf("   %-40s %10s %10.2f %12.3g %8.2fx\n", "  one-shot gpu::alignGroups (fresh memory)", "", ow * 1e3, double(G) / ow, base / ow);
         if (withEigen) std::printf("   %-40s %10s %10.2f %12.3g %8.2fx\n", "loop of Eigen::umeyama (double)", "", ew * 1e3, double(G) / ew, 1.0);
+        if (withEigen)
+            std::printf("   paired per pass (Eigen loop / GPU call, same phase): median %.2fx, min %.2fx, max %.2fx\n",
+                        bench::median(paired), *std::min_element(paired.begin(), paired.end()),
+                        *std::max_element(paired.begin(), paired.end()));
         std::printf("   %-40s %10s %10.2f %12.3g %8.2fx\n\n", "quatvk::cpu::alignGroups (3 passes)", "", cw * 1e3, double(G) / cw, base / cw);
         bench::Json j;
         j.str("case", name).num("groups", double(G)).num("points", double(P)).num("gpu_wall_s", gw).num("gpu_device_s", gd)
             .num("gpu_rmsd_pass_wall_s", g2w).num("gpu_rmsd_pass_device_s", g2d).num("eigen_umeyama_loop_s", ew).num("cpu_groups_s", cw)
-            .num("speedup_wall_vs_baseline", base / gw).num("gpu_oneshot_wall_s", ow).num("gpu_vs_cpu_rad", worst).str("baseline", withEigen ? "Eigen::umeyama loop" : "cpu::alignGroups");
+            .num("speedup_wall_vs_baseline", base / gw).num("gpu_oneshot_wall_s", ow).num("gpu_vs_cpu_rad", worst).str("baseline", withEigen ? "Eigen::umeyama loop" : "cpu::alignGroups")
+            .num("submits", double(submits)).num("dispatches", double(dispatches)).num("paired_speedup_median", withEigen ? bench::median(paired) : 0);
         rows.push_back(j);
     };
     groupsCase("2. 100,000 groups of 16 points, end to end", std::vector<std::uint32_t>(100000, 16), true);

@@ -29,7 +29,8 @@
 //
 // Performance (bench/bench_align.cpp, lavapipe on 2 cores, with an AlignWorkspace): one problem
 // of 2^24 points reduces in about 1/3.4 of the time of a plain one-thread C++ loop over the same
-// data (device time; the copy into mapped memory makes the whole call about 1.4x); 10^5 groups
+// data (device time; the whole call takes about as long where the device imports host memory and
+// reads the inputs in place, else the copy into mapped memory leaves about 1/1.4); 10^5 groups
 // of 16 points take about 1/2.3 of a loop of Eigen::umeyama end to end (1/1.6 with the rmsd
 // pass). The host finish (about 0.3 us per problem on one core) dominates small groups.
 #pragma once

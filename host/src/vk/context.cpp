@@ -5,6 +5,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#if defined(__unix__) || defined(__APPLE__)
+#include <unistd.h>
+#endif
 
 #include "vk/vk.hpp"
 
@@ -178,6 +181,16 @@ bool hasDeviceExtension(VkPhysicalDevice dev, const char* name) {
     for (auto& e : exts)
         if (std::strcmp(e.extensionName, name) == 0) return true;
     return false;
+}
+
+/// The host's page size (the unit in which memory is mapped).
+VkDeviceSize hostPageSize() {
+#if defined(__unix__) || defined(__APPLE__)
+    long p = sysconf(_SC_PAGESIZE);
+    return p > 0 ? VkDeviceSize(p) : 4096;
+#else
+    return 4096;
+#endif
 }
 
 bool envTrue(const char* name) {
@@ -354,8 +367,11 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
         VkPhysicalDeviceProperties2 hp2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &hp};
         vkGetPhysicalDeviceProperties2(m.physical, &hp2);
         const VkDeviceSize a = hp.minImportedHostPointerAlignment;
+        // importHost rounds a range out to this alignment: the rounded range is mapped memory only
+        // where the alignment is at most the page size (pages are mapped whole).
         if ((em.externalMemoryFeatures & VK_EXTERNAL_MEMORY_FEATURE_IMPORTABLE_BIT) &&
-            (em.compatibleHandleTypes & VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT) && a && (a & (a - 1)) == 0) {
+            (em.compatibleHandleTypes & VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT) && a && (a & (a - 1)) == 0 &&
+            a <= hostPageSize()) {
             exts.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
             m.hostImport = true;
             m.importAlignment = a;

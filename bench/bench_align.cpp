@@ -241,8 +241,11 @@ int main(int argc, char** argv) {
         Timing tg, tg2, te, tc, to;
         ws.alignGroups(d.a, d.b, off, g2);  // warm-up
         for (int p = 0; p < passes; ++p) {
-            tg.add(timed([&] { ws.alignGroups(d.a, d.b, off, g, {}, {false, false}); }), ctx.lastDeviceTimeNs() * 1e-9);
-            tg2.add(timed([&] { ws.alignGroups(d.a, d.b, off, g2); }), ctx.lastDeviceTimeNs() * 1e-9);
+            // The call first, then its device time (not both as arguments: their order is unspecified).
+            double w = timed([&] { ws.alignGroups(d.a, d.b, off, g, {}, {false, false}); });
+            tg.add(w, ctx.lastDeviceTimeNs() * 1e-9);
+            w = timed([&] { ws.alignGroups(d.a, d.b, off, g2); });
+            tg2.add(w, ctx.lastDeviceTimeNs() * 1e-9);
             if (p < 2) to.add(timed([&] { gpu::alignGroups(ctx, d.a, d.b, off, g, {}, {false, false}); }), 0);
             if (withEigen) te.add(timed(eigenLoop), 0);
             if (p < 2) tc.add(timed([&] { cpu::alignGroups<float>(d.a, d.b, off, c); }), 0);
@@ -309,7 +312,8 @@ int main(int argc, char** argv) {
         std::printf("4. mean of N = %zu quaternions\n   check: GPU vs CPU %.3g rad\n", N, angle(gm.q, cm.q));
         Timing tg, tp;
         for (int p = 0; p < passes; ++p) {
-            tg.add(timed([&] { gSink = gSink + ws.mean(q).q.w; }), ctx.lastDeviceTimeNs() * 1e-9);
+            double w = timed([&] { gSink = gSink + ws.mean(q).q.w; });
+            tg.add(w, ctx.lastDeviceTimeNs() * 1e-9);
             tp.add(timed([&] { gSink = gSink + plainMean(); }), 0);
         }
         double gd = bench::median(tg.dev), gw = bench::median(tg.wall), pl = bench::median(tp.wall);

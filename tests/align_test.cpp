@@ -20,6 +20,8 @@ using quatvk_test::rotationDistance;
 
 namespace {
 
+using quatvk_test::sameBits;
+
 struct Problem {
     std::vector<Vec3> a, b;  // float data, as the GPU sees it
     std::vector<float> w;
@@ -89,15 +91,6 @@ void requireSoundRotation(const AlignResult& r) {
     REQUIRE(det(r.matrix) == Approx(1).margin(1e-12));
 }
 
-bool sameBits(const AlignResult& x, const AlignResult& y) {
-    auto eq = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
-    bool same = eq(x.q.x, y.q.x) && eq(x.q.y, y.q.y) && eq(x.q.z, y.q.z) && eq(x.q.w, y.q.w) && eq(x.scale, y.scale) &&
-                eq(x.rmsd, y.rmsd) && eq(x.weight, y.weight) && x.flags == y.flags && eq(x.translation.x, y.translation.x) &&
-                eq(x.translation.y, y.translation.y) && eq(x.translation.z, y.translation.z);
-    for (int k = 0; k < 4; ++k) same = same && eq(x.eigenvalues[k], y.eigenvalues[k]);
-    for (int k = 0; k < 9; ++k) same = same && eq(x.matrix.m[k], y.matrix.m[k]);
-    return same;
-}
 
 /// GPU result within the accuracy contract of the CPU reference: 2e-6 rad where the relative
 /// eigenvalue gap is at least 1/4 (well conditioned), else the error model 5e-7 / gap.

@@ -12,11 +12,14 @@
 #include <vector>
 
 #include "solve/finish.hpp"
+#include "support.hpp"
 
 using quatvk::AlignResult;
 namespace solve = quatvk::solve;
 
 namespace {
+
+using quatvk_test::sameBits;
 
 constexpr std::size_t kF = solve::kHornGroupPartialFloats;
 
@@ -55,10 +58,6 @@ AlignResult scalar(const float* p, bool scale) {
     return solve::finishAlign(s, scale, distinct < 3, true);
 }
 
-/// Every double and the flags bitwise equal (not the padding).
-bool sameBits(const AlignResult& x, const AlignResult& y) {
-    return std::memcmp(&x, &y, offsetof(AlignResult, flags)) == 0 && x.flags == y.flags;
-}
 
 /// The largest difference, each quantity on its own scale: q and the matrix absolute, the
 /// translation and scale relative, the eigenvalues relative to the largest, and the rmsd through

@@ -25,20 +25,9 @@ using namespace quatvk;
 
 namespace {
 
-bool sameBits(const AlignResult& x, const AlignResult& y) {
-    auto eq = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
-    bool same = eq(x.q.x, y.q.x) && eq(x.q.y, y.q.y) && eq(x.q.z, y.q.z) && eq(x.q.w, y.q.w) && eq(x.scale, y.scale) &&
-                eq(x.rmsd, y.rmsd) && eq(x.weight, y.weight) && x.flags == y.flags && eq(x.translation.x, y.translation.x) &&
-                eq(x.translation.y, y.translation.y) && eq(x.translation.z, y.translation.z);
-    for (int k = 0; k < 4; ++k) same = same && eq(x.eigenvalues[k], y.eigenvalues[k]);
-    for (int k = 0; k < 9; ++k) same = same && eq(x.matrix.m[k], y.matrix.m[k]);
-    return same;
-}
+using quatvk_test::sameBits;
 
-bool sameBits(const MeanResult& a, const MeanResult& b) {
-    return std::memcmp(&a.q, &b.q, sizeof a.q) == 0 && std::memcmp(a.eigenvalues, b.eigenvalues, sizeof a.eigenvalues) == 0 &&
-           std::memcmp(&a.weight, &b.weight, sizeof a.weight) == 0 && a.flags == b.flags;
-}
+
 
 struct Points {
     std::vector<Vec3> a, b;

@@ -17,6 +17,8 @@ using quatvk_test::rotationDistance;
 
 namespace {
 
+using quatvk_test::sameBits;
+
 Quatd mul(const Quatd& a, const Quatd& b) {
     Quatd x[1] = {a}, y[1] = {b}, o[1];
     cpu::multiply<double>(x, y, o);
@@ -43,10 +45,6 @@ std::vector<Quat> cluster(const Quatd& q0, std::size_t n, double spread, unsigne
     return out;
 }
 
-bool sameBits(const MeanResult& a, const MeanResult& b) {
-    return std::memcmp(&a.q, &b.q, sizeof a.q) == 0 && std::memcmp(a.eigenvalues, b.eigenvalues, sizeof a.eigenvalues) == 0 &&
-           std::memcmp(&a.weight, &b.weight, sizeof a.weight) == 0 && a.flags == b.flags;
-}
 
 std::vector<std::uint32_t> offsetsOf(const std::vector<std::uint32_t>& sizes) {
     std::vector<std::uint32_t> o{0};

@@ -1,3 +1,4 @@
+#include <cstring>
 #include "support.hpp"
 
 #include <catch2/catch.hpp>
@@ -176,6 +177,21 @@ double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b) {
     double m = std::sqrt(dx * dx + dy * dy + dz * dz + dw * dw), p = std::sqrt(sx * sx + sy * sy + sz * sz + sw * sw);
     (void)d;
     return 4.0 * std::atan2(std::min(m, p), std::max(m, p));
+}
+
+bool sameBits(const quatvk::AlignResult& x, const quatvk::AlignResult& y) {
+    auto eq = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+    bool same = eq(x.q.x, y.q.x) && eq(x.q.y, y.q.y) && eq(x.q.z, y.q.z) && eq(x.q.w, y.q.w) && eq(x.scale, y.scale) &&
+                eq(x.rmsd, y.rmsd) && eq(x.weight, y.weight) && x.flags == y.flags && eq(x.translation.x, y.translation.x) &&
+                eq(x.translation.y, y.translation.y) && eq(x.translation.z, y.translation.z);
+    for (int k = 0; k < 4; ++k) same = same && eq(x.eigenvalues[k], y.eigenvalues[k]);
+    for (int k = 0; k < 9; ++k) same = same && eq(x.matrix.m[k], y.matrix.m[k]);
+    return same;
+}
+
+bool sameBits(const quatvk::MeanResult& a, const quatvk::MeanResult& b) {
+    return std::memcmp(&a.q, &b.q, sizeof a.q) == 0 && std::memcmp(a.eigenvalues, b.eigenvalues, sizeof a.eigenvalues) == 0 &&
+           std::memcmp(&a.weight, &b.weight, sizeof a.weight) == 0 && a.flags == b.flags;
 }
 
 }  // namespace quatvk_test

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "quatvk/context.hpp"
+#include "quatvk/align.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk_test {
@@ -52,5 +53,9 @@ quatvk::Quatd axisAngle(double x, double y, double z, double angle);
 inline quatvk::Quat toF(const quatvk::Quatd& q) { return {float(q.x), float(q.y), float(q.z), float(q.w)}; }
 
 template <class T> quatvk::Quatd toD(const quatvk::QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
+
+/// Every double and the flags of two results bitwise equal (determinism, import on/off, slicing).
+bool sameBits(const quatvk::AlignResult& x, const quatvk::AlignResult& y);
+bool sameBits(const quatvk::MeanResult& x, const quatvk::MeanResult& y);
 
 }  // namespace quatvk_test

@@ -8,15 +8,17 @@
 //
 // Measured (callgrind, 10^5 groups of 16 points): scalar finishAlign 1682 instructions per group,
 // this path about half of that; the Viete step's acos / cos / sin stay scalar (libm).
+// The vector helpers (here and in solve/minors.hpp) are always inlined into finish4's clones: no
+// vector crosses a call, so GCC's note on the AVX calling convention does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "cpu/detail.hpp"
 #include "solve/finish.hpp"
-
-// The vector helpers below are always inlined into finish4's clones: no vector crosses a call.
-#pragma GCC diagnostic ignored "-Wpsabi"
+#include "solve/minors.hpp"
 
 namespace quatvk::solve {
 namespace {
@@ -43,17 +45,6 @@ QVK_INLINE v4d vsqrt(v4d x) {
     return x;
 }
 QVK_INLINE bool none(v4l m) { return !(m[0] | m[1] | m[2] | m[3]); }
-
-/// 4x4 determinant of the symmetric b (Laplace over the first two and last two rows), as det4.
-QVK_INLINE v4d det4(const v4d b[4][4]) {
-    const v4d s0 = b[0][0] * b[1][1] - b[1][0] * b[0][1], s1 = b[0][0] * b[1][2] - b[1][0] * b[0][2];
-    const v4d s2 = b[0][0] * b[1][3] - b[1][0] * b[0][3], s3 = b[0][1] * b[1][2] - b[1][1] * b[0][2];
-    const v4d s4 = b[0][1] * b[1][3] - b[1][1] * b[0][3], s5 = b[0][2] * b[1][3] - b[1][2] * b[0][3];
-    const v4d c5 = b[2][2] * b[3][3] - b[3][2] * b[2][3], c4 = b[2][1] * b[3][3] - b[3][1] * b[2][3];
-    const v4d c3 = b[2][1] * b[3][2] - b[3][1] * b[2][2], c2 = b[2][0] * b[3][3] - b[3][0] * b[2][3];
-    const v4d c1 = b[2][0] * b[3][2] - b[3][0] * b[2][2], c0 = b[2][0] * b[3][1] - b[3][0] * b[2][1];
-    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
-}
 
 /// det of the 3x3 of a at rows r0 < r1 < r2 and columns c0 < c1 < c2.
 QVK_INLINE v4d det3(const v4d a[4][4], int r0, int r1, int r2, int c0, int c1, int c2) {
@@ -131,7 +122,7 @@ __attribute__((target_clones("avx2", "default"))) void finish4(const float* cons
     v4d norm = splat(0.0);
     for (int i = 0; i < 4; ++i)
         for (int j = i; j < 4; ++j) norm = vmax(norm, vabs(N[i][j]));
-    const v4d det = det4(N);
+    const v4d det = minors4(N).det();
     const v4d c0 = det, c1 = -t3 / 3.0, c2 = -0.5 * t2;
     bad |= ~(norm > 0.0);
     {

@@ -3,6 +3,7 @@
 // t = tan(angle) so that |angle| <= pi/4 (the form that converges quadratically and keeps the
 // accumulated rotation orthogonal to rounding).
 #include "solve/jacobi.hpp"
+#include "solve/minors.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -74,12 +75,9 @@ namespace {
 
 /// The adjugate of a 4x4 (adj A = det(A) A^-1) from its twelve 2x2 minors; returns det A.
 double adjugate4(const double a[4][4], double adj[4][4]) {
-    const double s0 = a[0][0] * a[1][1] - a[1][0] * a[0][1], s1 = a[0][0] * a[1][2] - a[1][0] * a[0][2];
-    const double s2 = a[0][0] * a[1][3] - a[1][0] * a[0][3], s3 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
-    const double s4 = a[0][1] * a[1][3] - a[1][1] * a[0][3], s5 = a[0][2] * a[1][3] - a[1][2] * a[0][3];
-    const double c5 = a[2][2] * a[3][3] - a[3][2] * a[2][3], c4 = a[2][1] * a[3][3] - a[3][1] * a[2][3];
-    const double c3 = a[2][1] * a[3][2] - a[3][1] * a[2][2], c2 = a[2][0] * a[3][3] - a[3][0] * a[2][3];
-    const double c1 = a[2][0] * a[3][2] - a[3][0] * a[2][2], c0 = a[2][0] * a[3][1] - a[3][0] * a[2][1];
+    const Minors4<double> m = minors4(a);
+    const double s0 = m.s0, s1 = m.s1, s2 = m.s2, s3 = m.s3, s4 = m.s4, s5 = m.s5;
+    const double c0 = m.c0, c1 = m.c1, c2 = m.c2, c3 = m.c3, c4 = m.c4, c5 = m.c5;
     adj[0][0] = a[1][1] * c5 - a[1][2] * c4 + a[1][3] * c3;
     adj[0][1] = -a[0][1] * c5 + a[0][2] * c4 - a[0][3] * c3;
     adj[0][2] = a[3][1] * s5 - a[3][2] * s4 + a[3][3] * s3;
@@ -96,18 +94,7 @@ double adjugate4(const double a[4][4], double adj[4][4]) {
     adj[3][1] = a[0][0] * c3 - a[0][1] * c1 + a[0][2] * c0;
     adj[3][2] = -a[3][0] * s3 + a[3][1] * s1 - a[3][2] * s0;
     adj[3][3] = a[2][0] * s3 - a[2][1] * s1 + a[2][2] * s0;
-    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
-}
-
-/// det A of a symmetric 4x4 from the 2x2 minors of its first two and last two rows (Laplace).
-double det4(const double a[4][4]) {
-    const double s0 = a[0][0] * a[1][1] - a[1][0] * a[0][1], s1 = a[0][0] * a[1][2] - a[1][0] * a[0][2];
-    const double s2 = a[0][0] * a[1][3] - a[1][0] * a[0][3], s3 = a[0][1] * a[1][2] - a[1][1] * a[0][2];
-    const double s4 = a[0][1] * a[1][3] - a[1][1] * a[0][3], s5 = a[0][2] * a[1][3] - a[1][2] * a[0][3];
-    const double c5 = a[2][2] * a[3][3] - a[3][2] * a[2][3], c4 = a[2][1] * a[3][3] - a[3][1] * a[2][3];
-    const double c3 = a[2][1] * a[3][2] - a[3][1] * a[2][2], c2 = a[2][0] * a[3][3] - a[3][0] * a[2][3];
-    const double c1 = a[2][0] * a[3][2] - a[3][0] * a[2][2], c0 = a[2][0] * a[3][1] - a[3][0] * a[2][1];
-    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+    return m.det();
 }
 
 /// Newton's method on the monic quartic x^4 + c[2] x^2 + c[1] x + c[0] from x (above its largest
@@ -157,7 +144,7 @@ bool topEigenSym4(const double in[16], double upper, double values[4], double ve
             norm = std::max(norm, std::fabs(b[i][j]));
         }
     double adj[4][4];
-    const double det = det4(b);
+    const double det = minors4(b).det();
     const double poly[4] = {det, -t3 / 3.0, -0.5 * t2, 0.0};
     if (!(norm > 0) || !std::isfinite(t3 + det)) return false;
     const double tol = 1e-15 * norm;

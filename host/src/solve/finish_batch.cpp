@@ -6,8 +6,10 @@
 // weightless sums, zero spread, a close eigenvalue pair, no convergence) are redone by the scalar
 // finishAlign, which decides them exactly as before.
 //
-// Measured (callgrind, 10^5 groups of 16 points): scalar finishAlign 1682 instructions per group,
-// this path about half of that; the Viete step's acos / cos / sin stay scalar (libm).
+// Measured (10^5 groups of 16 points, one thread): scalar finishAlign 243 ns and 1682
+// instructions (callgrind) per group, this path 109 ns and 774, of which 336 are the Viete step's
+// acos / cos / sin, still scalar (libm).
+//
 // The vector helpers (here and in solve/minors.hpp) are always inlined into finish4's clones: no
 // vector crosses a call, so GCC's note on the AVX calling convention does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -81,8 +83,13 @@ QVK_INLINE void adjColumn(const v4d a[4][4], v4d v[4]) {
 #undef QVK_INLINE
 
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
-__attribute__((target_clones("avx2", "default"))) void finish4(const float* const p[4], int n, bool fitScale,
-                                                             AlignResult* const out[4], bool slow[4]) {
+#if defined(__x86_64__) && defined(__GNUC__)
+#define QVK_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define QVK_CLONES  // other architectures: the vector types lower to what the baseline has
+#endif
+
+QVK_CLONES void finish4(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
     v4d W, saa, sbb, S[9], A[3], B[3], distinct;
     for (int l = 0; l < 4; ++l) {
         const float* g = p[l < n ? l : 0];  // pad with the first group: same arithmetic, result dropped

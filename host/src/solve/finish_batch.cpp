@@ -31,7 +31,8 @@ typedef long long v4l __attribute__((vector_size(32)));
 #define QVK_INLINE inline __attribute__((always_inline))
 
 QVK_INLINE v4d splat(double x) { return v4d{x, x, x, x}; }
-QVK_INLINE v4d vabs(v4d x) {
+QVK_INLINE v4d vabs(const v4d& in) {
+    v4d x = in;
     v4l bits;
     std::memcpy(&bits, &x, sizeof x);
     bits &= v4l{0x7fffffffffffffffll, 0x7fffffffffffffffll, 0x7fffffffffffffffll, 0x7fffffffffffffffll};
@@ -39,14 +40,15 @@ QVK_INLINE v4d vabs(v4d x) {
     return x;
 }
 /// m ? a : b per lane (m from a comparison: all ones or zero).
-QVK_INLINE v4d sel(v4l m, v4d a, v4d b) { return m ? a : b; }
-QVK_INLINE v4d vmin(v4d a, v4d b) { return a < b ? a : b; }
-QVK_INLINE v4d vmax(v4d a, v4d b) { return a > b ? a : b; }
-QVK_INLINE v4d vsqrt(v4d x) {
+QVK_INLINE v4d sel(const v4l& m, const v4d& a, const v4d& b) { return m ? a : b; }
+QVK_INLINE v4d vmin(const v4d& a, const v4d& b) { return a < b ? a : b; }
+QVK_INLINE v4d vmax(const v4d& a, const v4d& b) { return a > b ? a : b; }
+QVK_INLINE v4d vsqrt(const v4d& in) {
+    v4d x = in;
     for (int l = 0; l < 4; ++l) x[l] = __builtin_sqrt(x[l]);
     return x;
 }
-QVK_INLINE bool none(v4l m) { return !(m[0] | m[1] | m[2] | m[3]); }
+QVK_INLINE bool none(const v4l& m) { return !(m[0] | m[1] | m[2] | m[3]); }
 
 /// det of the 3x3 of a at rows r0 < r1 < r2 and columns c0 < c1 < c2.
 QVK_INLINE v4d det3(const v4d a[4][4], int r0, int r1, int r2, int c0, int c1, int c2) {

@@ -114,9 +114,14 @@ TEST_CASE("finishAlignGroups: the vector lanes reproduce finishAlign, special ca
     std::memset(p, 0, kF * sizeof(float));
     p[0] = 4, p[1] = 3, p[2] = 3, p[3] = 3, p[4] = 1, p[9] = -1, p[14] = -1;
     const std::size_t G = parts.size() / kF;
+    // Both builds of the lanes: the baseline one (SSE2 pairs on x86-64) and AVX2 where the CPU has it.
+    std::vector<int> isas{0};
+    if (solve::finishAlignGroupsHasAvx2()) isas.push_back(1);
+    for (int isa : isas)
     for (int scale = 0; scale < 2; ++scale) {
+        INFO("isa " << isa);
         std::vector<AlignResult> out(G), ref(G);
-        solve::finishAlignGroups(parts.data(), G, scale == 1, out.data());
+        solve::finishAlignGroups(parts.data(), G, scale == 1, out.data(), isa);
         std::size_t fast = 0;
         for (std::size_t g = 0; g < G; ++g) {
             ref[g] = scalar(parts.data() + g * kF, scale == 1);
@@ -136,8 +141,8 @@ TEST_CASE("finishAlignGroups: the vector lanes reproduce finishAlign, special ca
         // Any slicing (threads, counts not a multiple of 4): bitwise the same results.
         for (std::size_t cut : {std::size_t(1), std::size_t(3), std::size_t(5), std::size_t(22)}) {
             std::vector<AlignResult> sliced(G);
-            solve::finishAlignGroups(parts.data(), cut, scale == 1, sliced.data());
-            solve::finishAlignGroups(parts.data() + cut * kF, G - cut, scale == 1, sliced.data() + cut);
+            solve::finishAlignGroups(parts.data(), cut, scale == 1, sliced.data(), isa);
+            solve::finishAlignGroups(parts.data() + cut * kF, G - cut, scale == 1, sliced.data() + cut, isa);
             for (std::size_t g = 0; g < G; ++g) CHECK(sameBits(sliced[g], out[g]));
         }
     }

@@ -81,7 +81,11 @@ MeanResult finishMean(const MeanSums& s, std::size_t count, bool fast = false);
 /// layout at `partials`, into out[0 .. count): four groups at a time in vector lanes
 /// (host/src/solve/finish_batch.cpp); the rare groups that leave the fast path (flags, ties, no
 /// convergence) go through finishAlign itself.
-void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out);
+/// isa: -1 the best build for this CPU, 0 the baseline build, 1 the AVX2 build (where the CPU has
+/// it; tests run both).
+void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out, int isa = -1);
+/// Whether finishAlignGroups has an AVX2 build for this CPU.
+bool finishAlignGroupsHasAvx2();
 
 /// Throws InvalidArgument unless offsets is a CSR index of `groups` groups over n items
 /// (groups + 1 entries, offsets[0] = 0, non-decreasing, offsets[groups] = n). `op` names the call.

@@ -1,14 +1,15 @@
 // Batched host finish of the grouped Horn problems (see finish.hpp, finishAlignGroups): the
 // arithmetic of finishAlign's fast path, four groups at a time in the lanes of GCC vector types
-// (AVX2 where the CPU has it, SSE2 pairs otherwise; chosen at run time). Each lane is computed on
+// (AVX2 where the CPU has it, the baseline ISA's pairs otherwise; chosen at run time). Each lane is computed on
 // its own (no operation mixes lanes), so a group's result does not depend on which groups share
 // its batch or on the thread count. Lanes that leave the fast path (too few points, non-finite or
 // weightless sums, zero spread, a close eigenvalue pair, no convergence) are redone by the scalar
 // finishAlign, which decides them exactly as before.
 //
 // Measured (10^5 groups of 16 points, one thread): scalar finishAlign 243 ns and 1682
-// instructions (callgrind) per group, this path 109 ns and 774, of which 336 are the Viete step's
-// acos / cos / sin, still scalar (libm).
+// instructions (callgrind) per group, this path 109-112 ns (AVX2 build; the baseline SSE2 build
+// 181 ns) and 774 instructions, of which 336 are the Viete step's acos / cos / sin, still scalar
+// (libm).
 //
 // The vector helpers (here and in solve/minors.hpp) are always inlined into finish4's clones: no
 // vector crosses a call, so GCC's note on the AVX calling convention does not apply.
@@ -82,16 +83,11 @@ QVK_INLINE void adjColumn(const v4d a[4][4], v4d v[4]) {
     }
 }
 
-#undef QVK_INLINE
+
 
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
-#if defined(__x86_64__) && defined(__GNUC__)
-#define QVK_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define QVK_CLONES  // other architectures: the vector types lower to what the baseline has
-#endif
-
-QVK_CLONES void finish4(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
+/// Always inlined into the two entry points below: the baseline build and the AVX2 one.
+QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
     v4d W, saa, sbb, S[9], A[3], B[3], distinct;
     for (int l = 0; l < 4; ++l) {
         const float* g = p[l < n ? l : 0];  // pad with the first group: same arithmetic, result dropped
@@ -230,9 +226,43 @@ QVK_CLONES void finish4(const float* const p[4], int n, bool fitScale, AlignResu
     }
 }
 
+using Finish4 = void (*)(const float* const[4], int, bool, AlignResult* const[4], bool[4]);
+
+void finish4Baseline(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
+    finish4(p, n, fitScale, out, slow);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void finish4Avx2(const float* const p[4], int n, bool fitScale, AlignResult* const out[4],
+                                                  bool slow[4]) {
+    finish4(p, n, fitScale, out, slow);
+}
+#endif
+
+/// The build for this CPU (AVX2 where it has it), or the one `isa` asks for.
+Finish4 pick(int isa) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    static const bool avx2 = __builtin_cpu_supports("avx2");
+    if (isa == 1 || (isa < 0 && avx2)) return avx2 ? finish4Avx2 : finish4Baseline;
+#endif
+    (void)isa;
+    return finish4Baseline;
+}
+
+#undef QVK_INLINE
+
 }  // namespace
 
-void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out) {
+bool finishAlignGroupsHasAvx2() {
+#if defined(__x86_64__) && defined(__GNUC__)
+    return __builtin_cpu_supports("avx2");
+#else
+    return false;
+#endif
+}
+
+void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out, int isa) {
+    const Finish4 lanes = pick(isa);
     for (std::size_t i = 0; i < count; i += 4) {
         const int n = int(std::min<std::size_t>(4, count - i));
         const float* p[4];
@@ -242,7 +272,7 @@ void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, 
             o[l] = out + i + std::size_t(l < n ? l : 0);
         }
         bool slow[4] = {false, false, false, false};
-        finish4(p, n, fitScale, o, slow);
+        lanes(p, n, fitScale, o, slow);
         for (int l = 0; l < n; ++l)
             if (slow[l]) {
                 int distinct = 0;

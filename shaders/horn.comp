@@ -26,8 +26,8 @@
 //
 // Data path (lavapipe, DESIGN.md section 8): the points are tightly packed float[3N], read
 // through RGBA32F storage texel buffers, 3 texels = 4 points (one block); the last partial block
-// of the chunk (1 to 3 points) and the groups' first points are read point by point from the same
-// views. No shared memory, no barriers: sums live in
+// of the chunk is read as a whole block (texel indices clamped to the view, points past the data
+// masked), the groups' first points point by point from the same views. No shared memory, no barriers: sums live in
 // registers, INNER blocks at a time in a local sum that is then added to the running total (a
 // two-level sum: float32 rounding grows with sqrt(INNER) + sqrt(points / INNER / 4) instead of
 // sqrt(points)).
@@ -132,7 +132,6 @@ vec3 pointAt(bool dst, uint i) {
 }
 vec3 srcAt(uint i) { return pointAt(false, i); }
 vec3 dstAt(uint i) { return pointAt(true, i); }
-float wAt(uint i) { return WEIGHTED != 0 ? imageLoad(wTex, int(i >> 2u))[i & 3u] : 1.0; }
 
 // Block k (points 4k .. 4k+3), whole texels only: k < pc.n / 4.
 struct Block {
@@ -153,6 +152,17 @@ Block loadBlock(uint k) {
     B.b[0] = b0.xyz; B.b[1] = vec3(b0.w, b1.xy); B.b[2] = vec3(b1.zw, b2.x); B.b[3] = b2.yzw;
     B.w = WEIGHTED != 0 ? imageLoad(wTex, int(k)) : vec4(1.0);
     return B;
+}
+
+bool inRange(uint i, uint i0, uint i1) { return i >= i0 && i < i1; }
+
+// Adds the points of block B (points i .. i+3) that lie in [i0, i1), relative to (sA, sB). Select,
+// never multiply: a neighbour's NaN (or the bytes past the data) must not leak in.
+void addBlock(inout Sums s, Block B, uint i, uint i0, uint i1, vec3 sA, vec3 sB) {
+    for (uint p = 0u; p < 4u; ++p) {
+        bool inside = inRange(i + p, i0, i1);
+        add(s, inside ? B.w[p] : 0.0, inside ? B.a[p] - sA : vec3(0.0), inside ? B.b[p] - sB : vec3(0.0));
+    }
 }
 
 void mainOne() {
@@ -178,9 +188,9 @@ void mainOne() {
         }
         merge(tot, s);
     }
-    if (b1 > full) {  // the chunk's last, partial block
+    if (b1 > full) {  // the chunk's last, partial block (masked)
         Sums s = zeroSums();
-        for (uint i = 4u * full; i < pc.n; ++i) add(s, wAt(i), srcAt(i) - sA, dstAt(i) - sB);
+        addBlock(s, loadBlock(full), 4u * full, 0u, pc.n, sA, sB);
         merge(tot, s);
     }
     store(inv, tot);
@@ -196,10 +206,9 @@ struct Moments {
     Sums c;  // c.a, c.b stay 0: sums about the running means
 };
 
-
 // Chan, Golub and LeVeque's merge of two sets of moments (the two-level sum: rounding grows
 // with the INNER blocks of a local set plus the number of sets, not with the whole group).
-void westMerge(inout Moments m, Moments t) {
+void chanMerge(inout Moments m, Moments t) {
     float wn = m.w + t.w;
     float r = wn != 0.0 ? t.w / wn : 0.0;
     vec3 da = t.ma - m.ma, db = t.mb - m.mb;
@@ -232,7 +241,6 @@ void mergeShifted(inout Moments m, Sums s) {
     m.w = wn;
 }
 
-
 // Distinct source points with positive weight among those seen (0 to 3; the host flags a group
 // with fewer than 3 as too few points): the first two kept, compared exactly as the host does.
 uint nd = 0u;
@@ -245,11 +253,6 @@ void seen(bool use, vec3 a) {
     d0 = use && first ? a : d0;
     d1 = use && second ? a : d1;
     nd += use && (first || second || third) ? 1u : 0u;
-}
-
-void addMasked(inout Sums s, uint i, uint i0, uint i1, float w, vec3 a, vec3 b, vec3 sA, vec3 sB) {
-    bool inside = i >= i0 && i < i1;
-    add(s, inside ? w : 0.0, inside ? a - sA : vec3(0.0), inside ? b - sB : vec3(0.0));
 }
 
 void mainGroups() {
@@ -268,14 +271,7 @@ void mainGroups() {
             for (uint j = j0; j < j1; j += uint(INNER)) {
                 uint je = min(j + uint(INNER), j1);
                 Sums s = zeroSums();
-                for (uint k = j; k < je; ++k) {
-                    Block B = loadBlock(k);
-                    uint i = 4u * k;
-                    addMasked(s, i, i0, i1, B.w.x, B.a[0], B.b[0], sA, sB);
-                    addMasked(s, i + 1u, i0, i1, B.w.y, B.a[1], B.b[1], sA, sB);
-                    addMasked(s, i + 2u, i0, i1, B.w.z, B.a[2], B.b[2], sA, sB);
-                    addMasked(s, i + 3u, i0, i1, B.w.w, B.a[3], B.b[3], sA, sB);
-                }
+                for (uint k = j; k < je; ++k) addBlock(s, loadBlock(k), 4u * k, i0, i1, sA, sB);
                 merge(tot, s);
             }
         }
@@ -292,16 +288,13 @@ void mainGroups() {
             for (uint k = j; k < je; ++k) {
                 Block B = loadBlock(k);
                 uint i = 4u * k;
-                for (uint p = 0u; p < 4u; ++p) seen(i + p >= i0 && i + p < i1 && B.w[p] > 0.0, B.a[p]);
+                for (uint p = 0u; p < 4u; ++p) seen(inRange(i + p, i0, i1) && B.w[p] > 0.0, B.a[p]);
                 Sums s = zeroSums();
-                addMasked(s, i, i0, i1, B.w.x, B.a[0], B.b[0], t.ma, t.mb);
-                addMasked(s, i + 1u, i0, i1, B.w.y, B.a[1], B.b[1], t.ma, t.mb);
-                addMasked(s, i + 2u, i0, i1, B.w.z, B.a[2], B.b[2], t.ma, t.mb);
-                addMasked(s, i + 3u, i0, i1, B.w.w, B.a[3], B.b[3], t.ma, t.mb);
+                addBlock(s, B, i, i0, i1, t.ma, t.mb);
                 mergeShifted(t, s);
             }
             if (j == j0) m = t;
-            else westMerge(m, t);
+            else chanMerge(m, t);
         }
     }
     uint o = 6u * g;  // 6 vec4: the sums about the means, then the means (the shifts)

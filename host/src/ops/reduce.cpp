@@ -258,8 +258,7 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
     for (const Stream& s : streams)
         if (s.data) {
             maxElem = std::max<std::uint64_t>(maxElem, s.elemBytes);
-            const bool inPlace = c.hostImport && c.direct && reinterpret_cast<std::uintptr_t>(s.data) % align == 0;
-            if (!inPlace) perItem += s.elemBytes;
+            if (!c.importable(s.data, align)) perItem += s.elemBytes;
             granule = std::lcm(granule, align / std::gcd<std::uint64_t>(align, s.elemBytes));
         }
     // Device memory per group: its offset, parameters and partial (+ alignment slack per chunk).

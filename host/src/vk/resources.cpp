@@ -165,7 +165,7 @@ void Context::Impl::recycleBuffer(std::unique_ptr<vk::Buffer> b) {
 std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
                                                       VkDeviceSize& offset) {
     offset = 0;
-    if (!hostImport || !direct || !p || bytes == 0 || bytes < importMinBytes) return nullptr;
+    if (!importable(p, 1) || bytes == 0 || bytes < importMinBytes) return nullptr;
     const auto handle = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
     const std::uintptr_t a = std::uintptr_t(importAlignment), at = reinterpret_cast<std::uintptr_t>(p);
     const std::uintptr_t base = at & ~(a - 1), end = (at + std::uintptr_t(bytes) + a - 1) & ~(a - 1);
@@ -175,7 +175,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
         return nullptr;
     };
     // The callers bind at `off` plus aligned offsets: `off` itself must be aligned for them.
-    if (off % std::max<VkDeviceSize>(offsetAlignment, 1) != 0) return fallback();
+    if (!importable(p, offsetAlignment)) return fallback();
     if (maxAllocationBytes && size > maxAllocationBytes) return fallback();
     void* host = reinterpret_cast<void*>(base);
     VkMemoryHostPointerPropertiesEXT hp{VK_STRUCTURE_TYPE_MEMORY_HOST_POINTER_PROPERTIES_EXT};

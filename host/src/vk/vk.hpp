@@ -4,6 +4,7 @@
 
 #include <volk.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstdint>
@@ -143,6 +144,14 @@ struct Context::Impl {
     /// before the call that lent the memory returns; Batch::import does so.
     std::unique_ptr<vk::Buffer> importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
                                            VkDeviceSize& offset);
+    /// Whether importHost can take memory at p bound at offsets aligned to `offsetAlignment`
+    /// (the import is on and p's offset in its page is aligned): what planners may count as read
+    /// in place. Size and driver refusals are importHost's alone (then it copies).
+    bool importable(const void* p, VkDeviceSize offsetAlignment) const {
+        if (!hostImport || !direct || !p) return false;
+        const auto at = reinterpret_cast<std::uintptr_t>(p);
+        return (at & (std::uintptr_t(importAlignment) - 1)) % std::max<VkDeviceSize>(offsetAlignment, 1) == 0;
+    }
     std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
     VkDeviceSize freeBytes = 0;
 

@@ -100,37 +100,30 @@ TEST_CASE("cli: align flags small and degenerate groups, weights", "[cli][gpu]")
 TEST_CASE("cli: align and mean reject bad input naming file and row, write nothing", "[cli][gpu]") {
     Files f = makeFiles();
     writeFile(f.dir, "short.csv", "1,2,3\n4,5,6\n7,8,9\n");
-    auto r = runCli("align --src a.csv --dst short.csv -o out.csv", "", f.dir);
-    CHECK(r.rc == 2);
-    CHECK_THAT(r.err, Catch::Contains("short.csv has 3 rows") && Catch::Contains("a.csv:4 has no partner"));
-    CHECK(quatvk_test::readFile(f.dir + "/out.csv").empty());
     writeFile(f.dir, "nan.csv", "1,2,3\n4,nan,6\n7,8,9\n1,1,1\n2,2,2\n3,3,3\n4,4,4\n5,5,5\n");
-    auto n = runCli("align --src nan.csv --dst b.csv", "", f.dir);
-    CHECK(n.rc == 2);
-    CHECK_THAT(n.err, Catch::Contains("nan.csv:2:2"));
     writeFile(f.dir, "w.csv", "1\n1\n1\n1\n-2\n1\n1\n1\n");
-    auto w = runCli("align --src a.csv --dst b.csv --weights w.csv", "", f.dir);
-    CHECK(w.rc == 2);
-    CHECK_THAT(w.err, Catch::Contains("w.csv:5:1: negative weight -2"));
     writeFile(f.dir, "w7.csv", "1\n1\n1\n1\n1\n1\n1\n");
-    auto w7 = runCli("align --src a.csv --dst b.csv --weights w7.csv", "", f.dir);
-    CHECK(w7.rc == 2);
-    CHECK_THAT(w7.err, Catch::Contains("w7.csv has 7 rows"));
     writeFile(f.dir, "two.csv", "1,2,3\n4,5,6\n");
-    auto t = runCli("align --src two.csv --dst two.csv", "", f.dir);
-    CHECK(t.rc == 2);
-    CHECK_THAT(t.err, Catch::Contains("two.csv has 2 point(s); a rotation needs at least 3"));
     writeFile(f.dir, "g1.csv", "1,0,0,0\n2,1,0,0\n1,2,0,0\n");
-    auto g = runCli("align --src g1.csv --dst g1.csv --groups", "", f.dir);
-    CHECK(g.rc == 2);
-    CHECK_THAT(g.err, Catch::Contains("g1.csv:3:1: group 1 appears again"));
     writeFile(f.dir, "g2.csv", "1,0,0,0\n1,1,0,0\n1,2,0,0\n");
     writeFile(f.dir, "g3.csv", "1,0,0,0\n2,1,0,0\n2,2,0,0\n");
-    auto g2 = runCli("align --src g2.csv --dst g3.csv --groups", "", f.dir);
-    CHECK(g2.rc == 2);
-    CHECK_THAT(g2.err, Catch::Contains("g3.csv:2:1: group id 2 differs from 1"));
     writeFile(f.dir, "frac.csv", "1.5,0,0,0\n");
-    CHECK_THAT(runCli("align --src frac.csv --dst frac.csv --groups", "", f.dir).err, Catch::Contains("is not an integer"));
+    struct Case {
+        const char* args;
+        const char* message;
+    };
+    const Case cases[] = {
+        {"align --src a.csv --dst short.csv -o out.csv", "short.csv has 3 rows"},
+        {"align --src a.csv --dst short.csv -o out.csv", "a.csv:4 has no partner"},
+        {"align --src nan.csv --dst b.csv -o out.csv", "nan.csv:2:2"},
+        {"align --src a.csv --dst b.csv --weights w.csv -o out.csv", "w.csv:5:1: negative weight -2"},
+        {"align --src a.csv --dst b.csv --weights w7.csv -o out.csv", "w7.csv has 7 rows"},
+        {"align --src two.csv --dst two.csv -o out.csv", "two.csv has 2 point(s); a rotation needs at least 3"},
+        {"align --src g1.csv --dst g1.csv --groups -o out.csv", "g1.csv:3:1: group 1 appears again"},
+        {"align --src g2.csv --dst g3.csv --groups -o out.csv", "g3.csv:2:1: group id 2 differs from 1"},
+        {"align --src frac.csv --dst frac.csv --groups -o out.csv", "is not an integer"},
+    };
+    for (const auto& c : cases) quatvk_test::checkRejected(c.args, c.message, f.dir);
     auto m = runCli("mean", "0,0,0,1\n0,0,0,0\n");
     CHECK(m.rc == 2);
     CHECK_THAT(m.err, Catch::Contains("<stdin>:2") && Catch::Contains("zero or non-finite norm"));

@@ -84,3 +84,5 @@ endif()
 if(QUATVK_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+# ---- the Python module quatvk (pybind11; QUATVK_BUILD_PYTHON, default ON where found) -------------
+add_subdirectory(python)

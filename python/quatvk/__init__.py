@@ -1,0 +1,64 @@
+"""quatvk: batched quaternion math on Vulkan compute shaders, from numpy.
+
+Conventions (as the C++ library and the CLI): quaternions x, y, z, w (scalar last); Hamilton
+product, ``multiply(a, b)`` applies b first; column vectors, ``p' = R p``; Euler sequences named
+as scipy names them (lower case extrinsic, upper case intrinsic); conversions that produce a
+quaternion give the canonical sign w >= 0.
+
+Every function takes numpy arrays shaped like scipy's ((N, 4) quaternions, (N, 3, 3) matrices,
+(N, 3) vectors; a single (4,) input gives an unbatched result) and an optional keyword ``ctx=``
+(a :class:`Context`); without it a per-process default context is created on first use.
+float32 C-contiguous inputs are handed to the library in place, without a copy; other inputs
+(float64, non-contiguous) are converted to float32 once. Outputs are new arrays. The GIL is
+released during every library call.
+
+``Rotation`` and ``Slerp`` mirror scipy.spatial.transform's; ``quatvk.dask`` applies the
+functions to Dask arrays chunk by chunk. See docs/python.md.
+"""
+
+from ._quatvk import (  # noqa: F401
+    AlignResult,
+    Context,
+    DeviceLostError,
+    MeanResult,
+    NoDeviceError,
+    NoLoaderError,
+    OutOfMemoryError,
+    VulkanError,
+    align,
+    align_groups,
+    conjugate,
+    devices,
+    from_axis_angle,
+    from_euler,
+    from_matrix,
+    from_rotvec,
+    inverse,
+    mean,
+    mean_groups,
+    multiply,
+    nlerp,
+    normalize,
+    rotate,
+    sample_tracks,
+    slerp,
+    to_axis_angle,
+    to_euler,
+    to_matrix,
+    to_rotvec,
+    validate,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AlignResult", "Context", "DeviceLostError", "MeanResult", "NoDeviceError", "NoLoaderError",
+    "OutOfMemoryError", "VulkanError", "align", "align_groups", "conjugate", "devices",
+    "from_axis_angle", "from_euler", "from_matrix", "from_rotvec", "inverse", "mean", "mean_groups",
+    "multiply", "nlerp", "normalize", "rotate", "sample_tracks", "slerp", "to_axis_angle",
+    "to_euler", "to_matrix", "to_rotvec", "validate",
+]
+
+from .rotation import Rotation, Slerp  # noqa: E402,F401
+
+__all__ += ["Rotation", "Slerp"]

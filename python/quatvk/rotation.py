@@ -1,0 +1,352 @@
+"""``quatvk.Rotation`` and ``quatvk.Slerp``: scipy.spatial.transform's classes (scipy 1.10 API) on
+quatvk's batched calls, so that ``from quatvk import Rotation, Slerp`` can replace
+``from scipy.spatial.transform import Rotation, Slerp`` for batched work.
+
+A Rotation holds a batch of float32 unit quaternions (x, y, z, w) and an optional Context; every
+method is one batched library call (``apply(..., inverse=True)`` is two: conjugate, rotate).
+Differences from scipy (see docs/python.md):
+
+- Data are float32 (scipy: float64); results carry float32 rounding, within the library's
+  tolerances (2e-6 per quaternion or matrix component, 4e-6 rad per angle).
+- ``from_matrix``, ``from_rotvec``, ``from_euler``, ``mean`` and ``align_vectors`` give the
+  canonical sign w >= 0; scipy's sign may differ (the same rotation). ``from_quat``, ``inv``,
+  ``*`` and ``Slerp`` keep the signs as scipy does.
+- ``from_matrix`` raises ValueError for a reflection (det <= 0) or a matrix far from a rotation
+  (|R^T R - I| > 0.05); scipy returns some rotation for any matrix.
+- Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning
+  and rule (third angle 0).
+- Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
+  ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline``.
+"""
+import warnings
+
+import numpy as np
+
+from . import _quatvk as _q
+
+__all__ = ["Rotation", "Slerp"]
+
+_AXES = "xyz"
+
+
+def _check_seq(seq, need3=False):
+    if not isinstance(seq, str) or not 1 <= len(seq) <= 3:
+        raise ValueError(f"Expected axis specification to be a non-empty string of upto 3 characters, got {seq}")
+    if need3 and len(seq) != 3:
+        raise ValueError(f"Expected 3 axes, got {seq}.")
+    if not (set(seq) <= set("xyz") or set(seq) <= set("XYZ")):
+        raise ValueError(f"Expected axes from `seq` to be from ['x', 'y', 'z'] or ['X', 'Y', 'Z'], got {seq}")
+    if any(a == b for a, b in zip(seq, seq[1:])):
+        raise ValueError(f"Expected consecutive axes to be different, got {seq}")
+
+
+def _next_axis(low):
+    last = low[-1]
+    for a in _AXES:
+        if a != last and a not in low:
+            return a
+    return next(a for a in _AXES if a != last)
+
+
+def _pad(seq):
+    """A 1- or 2-axis sequence as a 3-axis one whose extra angles are 0 (the same rotation)."""
+    low = seq.lower()
+    while len(low) < 3:
+        low += _next_axis(low)
+    return low.upper() if seq.isupper() else low
+
+
+class Rotation:
+    """Rotations in 3 dimensions, a batch of float32 unit quaternions (scipy 1.10's API).
+
+    Rotation(quat, normalize=True, copy=True, *, ctx=None): quat (4,) or (N, 4), x, y, z, w.
+    ``ctx`` (a quatvk.Context, None = the default) is used by this rotation's methods and passed
+    on to the rotations they return.
+    """
+
+    def __init__(self, quat, normalize=True, copy=True, *, ctx=None):
+        self._ctx = ctx
+        q = np.asarray(quat)
+        if q.ndim not in (1, 2) or q.shape[-1] != 4:
+            raise ValueError(f"Expected `quat` to have shape (4,) or (N x 4), got {q.shape}.")
+        self._single = q.ndim == 1
+        if normalize:
+            q = _q.normalize(q, ctx=ctx)  # ValueError for zero, NaN or infinite quaternions
+        else:
+            q = np.array(q, dtype=np.float32, copy=copy, order="C")
+        self._quat = q.reshape(-1, 4)
+
+    @classmethod
+    def _wrap(cls, quat, ctx, single=None):
+        """A Rotation around a float32 array the library wrote (no copy, no normalisation)."""
+        r = cls.__new__(cls)
+        r._ctx = ctx
+        r._single = quat.ndim == 1 if single is None else single
+        r._quat = quat.reshape(-1, 4)
+        return r
+
+    def _out(self, arr):
+        """An unbatched result for a single rotation."""
+        return arr[0] if self._single else arr
+
+    def _arg(self):
+        return self._quat[0] if self._single else self._quat
+
+    # ---- construction ---------------------------------------------------------------------------
+
+    @classmethod
+    def from_quat(cls, quat, *, ctx=None):
+        """From quaternions (4,) or (N, 4), scalar last; normalised (the sign is kept)."""
+        return cls(quat, normalize=True, ctx=ctx)
+
+    @classmethod
+    def from_matrix(cls, matrix, *, ctx=None):
+        """From rotation matrices (3, 3) or (N, 3, 3) (w >= 0). Reflections and matrices far from a
+        rotation raise ValueError."""
+        m = np.asarray(matrix)
+        if m.ndim not in (2, 3) or m.shape[-2:] != (3, 3):
+            raise ValueError(f"Expected `matrix` to have shape (3, 3), or (N, 3, 3), got {m.shape}")
+        return cls._wrap(_q.from_matrix(m, ctx=ctx), ctx)
+
+    @classmethod
+    def from_rotvec(cls, rotvec, degrees=False, *, ctx=None):
+        """From rotation vectors (3,) or (N, 3), radians unless degrees=True (w >= 0)."""
+        v = np.asarray(rotvec)
+        if v.ndim not in (1, 2) or v.shape[-1] != 3:
+            raise ValueError(f"Expected `rot_vec` to have shape (3,) or (N, 3), got {v.shape}")
+        return cls._wrap(_q.from_rotvec(v, degrees=degrees, ctx=ctx), ctx)
+
+    @classmethod
+    def from_euler(cls, seq, angles, degrees=False, *, ctx=None):
+        """From Euler angles, scipy's sequences: 1 to 3 axes, 'xyz' extrinsic, 'XYZ' intrinsic
+        (w >= 0). angles: float / (N,) / (N, 1) for one axis, (k,) or (N, k) for k axes."""
+        _check_seq(seq)
+        k = len(seq)
+        a = np.asarray(angles)
+        if a.dtype != np.float32:
+            a = a.astype(np.float64)
+        if k == 1 and a.ndim <= 1:
+            single = a.ndim == 0
+            a = a.reshape(-1, 1)
+        elif a.ndim == 1 and a.shape[0] == k:
+            single = True
+            a = a.reshape(1, k)
+        elif a.ndim == 2 and a.shape[1] == k:
+            single = False
+        else:
+            raise ValueError(f"Expected angles to have shape (N, {k}) or ({k},) for a {k}-axis sequence, got {a.shape}.")
+        if k < 3:
+            a = np.concatenate([a, np.zeros((a.shape[0], 3 - k), a.dtype)], axis=1)
+            seq = _pad(seq)
+        q = _q.from_euler(a, seq, degrees=degrees, ctx=ctx)
+        return cls._wrap(q[0] if single else q, ctx)
+
+    @classmethod
+    def identity(cls, num=None, *, ctx=None):
+        """The identity rotation, or num of them."""
+        q = np.zeros((1 if num is None else num, 4), np.float32)
+        q[:, 3] = 1
+        return cls._wrap(q[0] if num is None else q, ctx)
+
+    @classmethod
+    def random(cls, num=None, random_state=None, *, ctx=None):
+        """Uniformly distributed random rotations (normal samples of R^4, normalised, as scipy:
+        the same random_state gives scipy's rotations, in float32)."""
+        if random_state is None:
+            rs = np.random.mtrand._rand
+        elif isinstance(random_state, (int, np.integer)):
+            rs = np.random.RandomState(random_state)
+        else:
+            rs = random_state
+        sample = rs.normal(size=(num, 4) if num is not None else 4)
+        return cls(sample, normalize=True, ctx=ctx)
+
+    @classmethod
+    def concatenate(cls, rotations):
+        """One Rotation of all the given ones, in order."""
+        rotations = list(rotations)
+        if not all(isinstance(r, Rotation) for r in rotations):
+            raise TypeError("input must contain Rotation objects only")
+        ctx = rotations[0]._ctx if rotations else None
+        q = np.concatenate([r._quat for r in rotations]) if rotations else np.zeros((0, 4), np.float32)
+        return cls._wrap(q, ctx, single=False)
+
+    @classmethod
+    def align_vectors(cls, a, b, weights=None, return_sensitivity=False, *, ctx=None):
+        """The rotation that best maps the vectors b onto a (scipy's meaning: minimises
+        1/2 sum w |a_i - R b_i|^2, no translation), and scipy's rmsd = sqrt(sum w |a - R b|^2).
+
+        One call of quatvk.align on the vectors and their negatives (centroid 0: Horn's fit then
+        has no translation and the same optimum). Warns as scipy where the rotation is not unique.
+        """
+        if return_sensitivity:
+            raise NotImplementedError("quatvk.Rotation.align_vectors: return_sensitivity is not supported")
+        a = np.asarray(a)
+        b = np.asarray(b)
+        if a.ndim != 2 or a.shape[-1] != 3:
+            raise ValueError(f"Expected input `a` to have shape (N, 3), got {a.shape}")
+        if b.ndim != 2 or b.shape[-1] != 3:
+            raise ValueError(f"Expected input `b` to have shape (N, 3), got {b.shape}")
+        if a.shape != b.shape:
+            raise ValueError(f"Expected inputs `a` and `b` to have same shapes, got {a.shape} and {b.shape} respectively.")
+        src = np.concatenate([b, -b]).astype(np.float32)
+        dst = np.concatenate([a, -a]).astype(np.float32)
+        w = None
+        if weights is not None:
+            weights = np.asarray(weights)
+            if weights.ndim != 1 or weights.shape[0] != a.shape[0]:
+                raise ValueError(f"Expected `weights` to have shape (N,), got {weights.shape}")
+            w = np.concatenate([weights, weights]).astype(np.float32)
+        r = _q.align(src, dst, w, ctx=ctx)
+        if r.flags & 2:
+            warnings.warn("Optimal rotation is not uniquely or poorly defined for the given sets of vectors.",
+                          UserWarning, stacklevel=2)
+        rmsd = float(r.rmsd * np.sqrt(r.weight / 2))
+        return cls._wrap(r.quat.astype(np.float32), ctx), rmsd
+
+    # ---- conversion -------------------------------------------------------------------------------
+
+    def as_quat(self):
+        """Quaternions (4,) or (N, 4), x, y, z, w, float32 (a copy)."""
+        return self._out(self._quat).copy()
+
+    def as_matrix(self):
+        """Rotation matrices (3, 3) or (N, 3, 3), column vectors."""
+        return _q.to_matrix(self._arg(), ctx=self._ctx)
+
+    def as_rotvec(self, degrees=False):
+        """Rotation vectors (3,) or (N, 3), angle in [0, pi] (degrees if degrees=True)."""
+        return _q.to_rotvec(self._arg(), degrees=degrees, ctx=self._ctx)
+
+    def as_euler(self, seq, degrees=False):
+        """Euler angles (3,) or (N, 3) in a 3-axis sequence, scipy's ranges; at gimbal lock the
+        third angle is 0 and a UserWarning is issued, as scipy does."""
+        _check_seq(seq, need3=True)
+        angles, lock = _q.to_euler(self._arg(), seq, degrees=degrees, ctx=self._ctx)
+        if np.any(lock):
+            warnings.warn("Gimbal lock detected. Setting third angle to zero since it is not possible to uniquely "
+                          "determine all angles.", UserWarning, stacklevel=2)
+        return angles
+
+    def magnitude(self):
+        """Rotation angles in radians, in [0, pi]: () or (N,)."""
+        return _q.to_axis_angle(self._arg(), ctx=self._ctx)[1]
+
+    # ---- algebra -------------------------------------------------------------------------------------
+
+    def apply(self, vectors, inverse=False):
+        """Rotated vectors R v (R^T v if inverse): vectors (3,) or (N, 3) with one rotation, or N
+        rotations with one vector or N vectors. The result is (3,) only for one rotation and one
+        (3,) vector."""
+        v = np.asarray(vectors)
+        if v.ndim not in (1, 2) or v.shape[-1] != 3:
+            raise ValueError(f"Expected input of shape (3,) or (P, 3), got {v.shape}.")
+        nv = 1 if v.ndim == 1 else v.shape[0]
+        nr = len(self._quat)
+        if not (self._single or nr == 1 or nv == 1 or nr == nv):
+            raise ValueError("Expected equal numbers of rotations and vectors , or a single rotation, or a single "
+                             f"vector, got {nr} rotations and {nv} vectors.")
+        q = self._arg()
+        if inverse:
+            q = _q.conjugate(q, ctx=self._ctx)
+        if not self._single and v.ndim == 1:
+            v = v.reshape(1, 3)
+        return _q.rotate(q, v, ctx=self._ctx)
+
+    def inv(self):
+        """The inverse rotations (-x, -y, -z, w), as scipy."""
+        return Rotation._wrap(_q.conjugate(self._arg(), ctx=self._ctx), self._ctx)
+
+    def __mul__(self, other):
+        """Composition: (p * q).apply(v) = p.apply(q.apply(v)). Either side may hold one rotation."""
+        if not isinstance(other, Rotation):
+            return NotImplemented
+        n1, n2 = len(self._quat), len(other._quat)
+        if not (n1 == 1 or n2 == 1 or n1 == n2):
+            raise ValueError("Expected equal number of rotations in both or a single rotation in either object, got "
+                             f"{n1} rotations in first and {n2} rotations in second object.")
+        q = _q.multiply(self._arg(), other._arg(), ctx=self._ctx)
+        return Rotation._wrap(q, self._ctx)
+
+    def mean(self, weights=None):
+        """Markley's mean rotation (w >= 0), optionally weighted (N,) >= 0."""
+        q = self._quat
+        if weights is not None:
+            weights = np.asarray(weights)
+            if weights.ndim != 1 or weights.shape[0] != len(q):
+                raise ValueError(f"Expected `weights` to have shape ({len(q)},), got {weights.shape}.")
+            if np.any(weights < 0):
+                raise ValueError("`weights` must be non-negative.")
+        r = _q.mean(q, weights, ctx=self._ctx)
+        return Rotation._wrap(r.quat.astype(np.float32), self._ctx)
+
+    # ---- container ----------------------------------------------------------------------------------
+
+    @property
+    def single(self):
+        """Whether this holds one rotation (unbatched) rather than a batch."""
+        return self._single
+
+    def __len__(self):
+        if self._single:
+            raise TypeError("Single rotation has no len")
+        return len(self._quat)
+
+    def __getitem__(self, indexer):
+        if self._single:
+            raise TypeError("Single rotation is not subscriptable.")
+        q = self._quat[indexer]
+        return Rotation._wrap(np.ascontiguousarray(q), self._ctx)
+
+    def __bool__(self):
+        return True
+
+    def __repr__(self):
+        return f"quatvk.Rotation.from_quat({self._out(self._quat).tolist()!r})"
+
+    def __getstate__(self):
+        return {"quat": self._quat, "single": self._single}
+
+    def __setstate__(self, state):
+        self._quat, self._single, self._ctx = state["quat"], state["single"], None
+
+
+class Slerp:
+    """Spherical linear interpolation of rotations (scipy's Slerp): Slerp(times, rotations)(t).
+
+    times: (K,) strictly increasing; rotations: a Rotation of K >= 2. Calling with a scalar or
+    (M,) times in [times[0], times[-1]] returns a Rotation (one call of quatvk.sample_tracks).
+    Times are float64 here; the library samples in its own time precision (see sample_tracks).
+    """
+
+    def __init__(self, times, rotations):
+        if not isinstance(rotations, Rotation):
+            raise TypeError("`rotations` must be a `Rotation` instance.")
+        if rotations.single or len(rotations) == 1:
+            raise ValueError("`rotations` must be a sequence of at least 2 rotations.")
+        times = np.asarray(times, dtype=np.float64)
+        if times.ndim != 1:
+            raise ValueError(f"Expected times to be specified in a 1 dimensional array, got {times.ndim} dimensions.")
+        if times.shape[0] != len(rotations):
+            raise ValueError("Expected number of rotations to be equal to number of timestamps given, got "
+                             f"{len(rotations)} rotations and {times.shape[0]} timestamps.")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("Times must be in strictly increasing order.")
+        self.times = times
+        self.timedelta = np.diff(times)
+        self.rotations = rotations
+        self._keys = rotations._quat
+        self._offsets = np.array([0, len(times)], np.int64)
+
+    def __call__(self, times):
+        t = np.asarray(times, dtype=np.float64)
+        if t.ndim > 1:
+            raise ValueError("`times` must be at most 1-dimensional.")
+        single = t.ndim == 0
+        t = t.reshape(-1)
+        if np.any(t < self.times[0]) or np.any(t > self.times[-1]):
+            raise ValueError(f"Interpolation times must be within the range [{self.times[0]}, {self.times[-1]}], "
+                             "both inclusive.")
+        q = _q.sample_tracks(self._offsets, self.times, self._keys, np.array([0, len(t)], np.int64), t,
+                             ctx=self.rotations._ctx)
+        return Rotation._wrap(q[0] if single else q, self.rotations._ctx)

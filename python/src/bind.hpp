@@ -1,0 +1,114 @@
+// Shared pieces of the Python binding: the Context wrapper (GPU device or the CPU reference),
+// numpy input/output helpers (zero-copy spans for float32 C-contiguous arrays) and the checks of
+// input values that the library leaves to its callers (the CLI makes the same ones).
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <sys/types.h>
+
+#include "quatvk/context.hpp"
+#include "quatvk/errors.hpp"
+#include "quatvk/types.hpp"
+
+namespace quatvk::py_bind {
+
+namespace py = pybind11;
+
+/// Validation-layer messages seen by any Context of this process (the tests fail on any).
+extern std::atomic<std::uint64_t> gValidationMessages;
+
+/// A Python-side Context: either a Vulkan device (quatvk::Context) or the double CPU reference
+/// (quatvk::cpu, float data). Remembers the process that created it: a Vulkan context cannot be
+/// used in a process forked from its creator.
+class QvkContext {
+public:
+    /// spec: "" = the CLI's default choice ($QUATVK_DEVICE, else the best device), "cpu", an index
+    /// or a name substring. Call without the GIL.
+    explicit QvkContext(const std::string& spec);
+    ~QvkContext();
+    QvkContext(const QvkContext&) = delete;
+    QvkContext& operator=(const QvkContext&) = delete;
+
+    bool cpu() const { return cpu_; }
+    /// The Vulkan context; throws VulkanError when used in a forked child.
+    Context& gpu();
+    const std::string& spec() const { return spec_; }
+    pid_t pid() const { return pid_; }
+    Context* raw() { return ctx_.get(); }
+
+private:
+    std::string spec_;
+    bool cpu_ = false;
+    pid_t pid_;
+    std::unique_ptr<Context> ctx_;
+};
+
+/// ctx argument of every function: None = the per-process default context.
+std::shared_ptr<QvkContext> resolve(const py::object& ctx);
+
+/// Every data pointer handed to the library by the last call on this thread (debug hook for the
+/// zero-copy tests), and how many inputs had to be converted (copied) by it.
+struct CallRecord {
+    std::vector<std::uintptr_t> pointers;
+    std::size_t converted = 0;
+};
+CallRecord& lastCall();
+
+/// A numpy input as the library sees it: a float32 C-contiguous array (the caller's own buffer
+/// where it already was one, else a converted copy that this object keeps alive).
+struct In {
+    py::array arr;
+    const void* ptr = nullptr;
+    std::size_t n = 0;     ///< elements (quaternions, vectors, matrices, scalars)
+    bool single = false;   ///< an unbatched input: (4,), (3,), (3, 3) or a scalar
+    std::string name;
+    template <class T> std::span<const T> span() const { return {static_cast<const T*>(ptr), n}; }
+    template <class T> const T& at(std::size_t i) const { return static_cast<const T*>(ptr)[i]; }
+};
+
+/// Item shapes of the inputs.
+enum class Item { quat, vec3, mat3, axisAngle, scalar };
+
+/// Converts obj (any array-like) to an In of the given item shape; raises ValueError naming `name`
+/// on a wrong shape. Only a float32 C-contiguous aligned ndarray is used in place.
+In input(const py::handle& obj, const std::string& fn, const std::string& name, Item item);
+/// The same for float64 data (track times): used in place when already float64 C-contiguous.
+In inputDouble(const py::handle& obj, const std::string& fn, const std::string& name);
+/// Index arrays (CSR offsets): any integer array, converted to uint32, checked: n + 1 entries
+/// from 0 to `total`, non-decreasing.
+std::vector<std::uint32_t> offsetsInput(const py::handle& obj, const std::string& fn, const std::string& name,
+                                        std::size_t total);
+
+/// Value checks (no GIL needed); throw InvalidArgument naming function, argument and index.
+void checkQuats(const In& in, const std::string& fn);
+void checkFinite(const In& in, const std::string& fn);
+void checkMatrices(const In& in, const std::string& fn);
+void checkWeights(const In& in, const std::string& fn);
+
+/// A fresh float32 array of n items of the given trailing shape (no leading axis if single).
+py::array_t<float> output(bool single, std::size_t n, std::vector<py::ssize_t> item);
+template <class T> T* outPtr(py::array& a) { return static_cast<T*>(a.mutable_data()); }
+
+/// Broadcast size of inputs that each have N elements or one; throws ValueError otherwise.
+std::size_t broadcast(const std::string& fn, std::initializer_list<const In*> ins);
+
+/// sampleTracks through one adapter for the library's time type (see ops.cpp).
+void sampleTracksAdapter(const std::shared_ptr<QvkContext>& c, std::span<const std::uint32_t> keyOffsets,
+                         std::span<const double> keyTimes, std::span<const Quat> keys,
+                         std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                         std::span<Quat> out, bool clamp);
+
+void bindOps(py::module_& m);
+void bindAlign(py::module_& m);
+
+}  // namespace quatvk::py_bind

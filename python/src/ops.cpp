@@ -1,0 +1,387 @@
+// Element-wise operations, conversions, SLERP/NLERP and keyframe tracks. Each function: inputs as
+// spans (in place for float32 C-contiguous arrays), the value checks and the library call without
+// the GIL, one fresh float32 output array written by the library.
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "bind.hpp"
+#include "quatvk/cpu.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/slerp.hpp"
+
+namespace quatvk::py_bind {
+
+namespace {
+
+/// One library call on the GPU (quatvk::gpu, Context first) or the CPU reference (quatvk::cpu<float>).
+#define QVK_CALL(c, fn, ...)                              \
+    do {                                                  \
+        if ((c)->cpu()) ::quatvk::cpu::fn<float>(__VA_ARGS__); \
+        else ::quatvk::gpu::fn((c)->gpu(), __VA_ARGS__);  \
+    } while (0)
+
+void begin() { lastCall() = {}; }
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+/// A float32 copy of `in` with every value multiplied by k in double (degrees -> radians).
+In scaled(const In& in, double k) {
+    py::array_t<float> a(std::vector<py::ssize_t>(in.arr.shape(), in.arr.shape() + in.arr.ndim()));
+    const float* s = static_cast<const float*>(in.ptr);
+    float* d = a.mutable_data();
+    for (py::ssize_t i = 0; i < in.arr.size(); ++i) d[i] = float(double(s[i]) * k);
+    In r = in;
+    r.arr = a;
+    r.ptr = a.data();
+    lastCall().converted++;
+    lastCall().pointers.back() = reinterpret_cast<std::uintptr_t>(r.ptr);
+    return r;
+}
+
+void scaleInPlace(py::array& a, double k) {
+    float* d = static_cast<float*>(a.mutable_data());
+    for (py::ssize_t i = 0; i < a.size(); ++i) d[i] = float(double(d[i]) * k);
+}
+
+using Unary = void (*)(const std::shared_ptr<QvkContext>&, std::span<const Quat>, std::span<Quat>);
+
+py::array quatUnary(const char* fn, const py::object& q, const py::object& ctx, Unary op) {
+    begin();
+    auto c = resolve(ctx);
+    In a = input(q, fn, "q", Item::quat);
+    py::array out = output(a.single, a.n, {4});
+    Quat* o = outPtr<Quat>(out);
+    {
+        py::gil_scoped_release nogil;
+        checkQuats(a, fn);
+        op(c, a.span<Quat>(), {o, a.n});
+    }
+    return out;
+}
+
+const char* kQuatNote =
+    "\n\nq: (4,) or (N, 4) quaternions x, y, z, w (scalar last). float32 C-contiguous arrays are read in"
+    "\nplace (no copy); any other array (float64, non-contiguous) is converted to float32 once."
+    "\nReturns a new float32 array. Raises ValueError for a wrong shape, NaN/infinity or a zero quaternion.";
+
+}  // namespace
+
+void bindOps(py::module_& m) {
+    auto kw = [] { return py::arg("ctx") = py::none(); };
+
+    m.def("normalize", [](const py::object& q, const py::object& ctx) {
+        return quatUnary("normalize", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, normalize, a, o); });
+    }, py::arg("q"), py::kw_only(), kw(), (std::string("q / |q| (the sign is kept).") + kQuatNote).c_str());
+    m.def("conjugate", [](const py::object& q, const py::object& ctx) {
+        return quatUnary("conjugate", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, conjugate, a, o); });
+    }, py::arg("q"), py::kw_only(), kw(), (std::string("(-x, -y, -z, w).") + kQuatNote).c_str());
+    m.def("inverse", [](const py::object& q, const py::object& ctx) {
+        return quatUnary("inverse", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, inverse, a, o); });
+    }, py::arg("q"), py::kw_only(), kw(), (std::string("conj(q) / |q|^2 (Hamilton).") + kQuatNote).c_str());
+
+    m.def("multiply", [](const py::object& a, const py::object& b, const py::object& ctx) {
+        const char* fn = "multiply";
+        begin();
+        auto c = resolve(ctx);
+        In ia = input(a, fn, "a", Item::quat), ib = input(b, fn, "b", Item::quat);
+        const std::size_t n = broadcast(fn, {&ia, &ib});
+        py::array out = output(ia.single && ib.single, n, {4});
+        Quat* o = outPtr<Quat>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(ia, fn);
+            checkQuats(ib, fn);
+            QVK_CALL(c, multiply, ia.span<Quat>(), ib.span<Quat>(), std::span<Quat>(o, n));
+        }
+        return out;
+    }, py::arg("a"), py::arg("b"), py::kw_only(), kw(), R"doc(Hamilton products a * b (b applied first, then a).
+
+a, b: (4,) or (N, 4), x, y, z, w; either may be a single quaternion (broadcast to the other).
+The result is unbatched (4,) when both are. float32 C-contiguous inputs are read in place;
+others are converted once. Raises ValueError on shapes that do not broadcast, NaN, zero norm.)doc");
+
+    m.def("rotate", [](const py::object& q, const py::object& points, const py::object& ctx) {
+        const char* fn = "rotate";
+        begin();
+        auto c = resolve(ctx);
+        In iq = input(q, fn, "q", Item::quat), ip = input(points, fn, "points", Item::vec3);
+        const std::size_t n = broadcast(fn, {&iq, &ip});
+        py::array out = output(iq.single && ip.single, n, {3});
+        Vec3* o = outPtr<Vec3>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(iq, fn);
+            checkFinite(ip, fn);
+            std::vector<Vec3> rep;  // one point for many rotations: repeated (a copy)
+            std::span<const Vec3> p = ip.span<Vec3>();
+            if (ip.n == 1 && n != 1) {
+                rep.assign(n, ip.at<Vec3>(0));
+                p = rep;
+            }
+            QVK_CALL(c, rotate, iq.span<Quat>(), p, std::span<Vec3>(o, n));
+        }
+        return out;
+    }, py::arg("q"), py::arg("points"), py::kw_only(), kw(), R"doc(Rotated points p' = q p q* (= R(q) p, column vectors), q normalised first.
+
+q: (4,) or (N, 4); points: (3,) or (N, 3). One quaternion for all points, one per point, or
+one point for N quaternions (that point is repeated: a copy). float32 C-contiguous inputs are
+read in place, others converted once.)doc");
+
+    m.def("to_matrix", [](const py::object& q, const py::object& ctx) {
+        const char* fn = "to_matrix";
+        begin();
+        auto c = resolve(ctx);
+        In a = input(q, fn, "q", Item::quat);
+        py::array out = output(a.single, a.n, {3, 3});
+        Mat3* o = outPtr<Mat3>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(a, fn);
+            QVK_CALL(c, toMatrix, a.span<Quat>(), std::span<Mat3>(o, a.n));
+        }
+        return out;
+    }, py::arg("q"), py::kw_only(), kw(), (std::string("Rotation matrices R(q / |q|): (3, 3) or (N, 3, 3), column vectors (p' = R p).") + kQuatNote).c_str());
+
+    m.def("from_matrix", [](const py::object& mats, const py::object& ctx) {
+        const char* fn = "from_matrix";
+        begin();
+        auto c = resolve(ctx);
+        In a = input(mats, fn, "matrix", Item::mat3);
+        py::array out = output(a.single, a.n, {4});
+        Quat* o = outPtr<Quat>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkMatrices(a, fn);
+            QVK_CALL(c, fromMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
+        }
+        return out;
+    }, py::arg("matrix"), py::kw_only(), kw(), R"doc(Quaternions (canonical sign, w >= 0) of rotation matrices.
+
+matrix: (3, 3) or (N, 3, 3), column vectors. Shepperd's branch on the largest of trace and
+diagonal, then normalised: a slightly non-orthogonal matrix gives a nearby rotation. Raises
+ValueError for NaN, det <= 0 (a reflection) or |R^T R - I| > 0.05 (not a rotation; scipy
+instead returns some rotation for any matrix).)doc");
+
+    m.def("to_rotvec", [](const py::object& q, bool degrees, const py::object& ctx) {
+        const char* fn = "to_rotvec";
+        begin();
+        auto c = resolve(ctx);
+        In a = input(q, fn, "q", Item::quat);
+        py::array out = output(a.single, a.n, {3});
+        Vec3* o = outPtr<Vec3>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(a, fn);
+            QVK_CALL(c, toRotvec, a.span<Quat>(), std::span<Vec3>(o, a.n));
+            if (degrees) scaleInPlace(out, 1 / kDeg);
+        }
+        return out;
+    }, py::arg("q"), py::arg("degrees") = false, py::kw_only(), kw(),
+       (std::string("Rotation vectors (axis * angle, angle in [0, pi]; degrees if degrees=True): (3,) or (N, 3).") + kQuatNote).c_str());
+
+    m.def("from_rotvec", [](const py::object& v, bool degrees, const py::object& ctx) {
+        const char* fn = "from_rotvec";
+        begin();
+        auto c = resolve(ctx);
+        In a = input(v, fn, "rotvec", Item::vec3);
+        if (degrees) a = scaled(a, kDeg);
+        py::array out = output(a.single, a.n, {4});
+        Quat* o = outPtr<Quat>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkFinite(a, fn);
+            QVK_CALL(c, fromRotvec, a.span<Vec3>(), std::span<Quat>(o, a.n));
+        }
+        return out;
+    }, py::arg("rotvec"), py::arg("degrees") = false, py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of rotation vectors (3,) or (N, 3) (radians; degrees=True: degrees, converted in a copy).
+
+float32 C-contiguous input is read in place (radians), others converted once.)doc");
+
+    m.def("to_axis_angle", [](const py::object& q, const py::object& ctx) {
+        const char* fn = "to_axis_angle";
+        begin();
+        auto c = resolve(ctx);
+        In a = input(q, fn, "q", Item::quat);
+        py::array out = output(a.single, a.n, {4});
+        AxisAngle* o = outPtr<AxisAngle>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(a, fn);
+            QVK_CALL(c, toAxisAngle, a.span<Quat>(), std::span<AxisAngle>(o, a.n));
+        }
+        py::object ell = py::module_::import("builtins").attr("Ellipsis");
+        py::object axis = out[py::make_tuple(ell, py::slice(0, 3, 1))];
+        py::object angle = out[py::make_tuple(ell, py::int_(3))];
+        return py::make_tuple(axis, angle);
+    }, py::arg("q"), py::kw_only(), kw(),
+       (std::string("(axis, angle): unit axes (3,) or (N, 3) and angles in [0, pi] () or (N,); the identity's axis is (1, 0, 0).\n"
+                    "Both are views of one float32 (N, 4) array [x, y, z, angle] written by the library.") + kQuatNote).c_str());
+
+    m.def("from_axis_angle", [](const py::object& axis, const py::object& angle, const py::object& ctx) {
+        const char* fn = "from_axis_angle";
+        begin();
+        auto c = resolve(ctx);
+        In a;
+        if (angle.is_none()) {
+            a = input(axis, fn, "axis_angle", Item::axisAngle);
+        } else {
+            In ax = input(axis, fn, "axis", Item::vec3), an = input(angle, fn, "angle", Item::scalar);
+            const std::size_t n = broadcast(fn, {&ax, &an});
+            py::array_t<float> packed(std::vector<py::ssize_t>{py::ssize_t(n), 4});
+            float* d = packed.mutable_data();
+            for (std::size_t i = 0; i < n; ++i) {
+                const float* v = &ax.at<float>(3 * (ax.n == 1 ? 0 : i));
+                d[4 * i] = v[0], d[4 * i + 1] = v[1], d[4 * i + 2] = v[2];
+                d[4 * i + 3] = an.at<float>(an.n == 1 ? 0 : i);
+            }
+            a.arr = packed;
+            a.ptr = packed.data();
+            a.n = n;
+            a.single = ax.single && an.single;
+            a.name = "axis_angle";
+            lastCall().converted++;
+            lastCall().pointers = {reinterpret_cast<std::uintptr_t>(a.ptr)};
+        }
+        py::array out = output(a.single, a.n, {4});
+        Quat* o = outPtr<Quat>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkFinite(a, fn);
+            QVK_CALL(c, fromAxisAngle, a.span<AxisAngle>(), std::span<Quat>(o, a.n));
+        }
+        return out;
+    }, py::arg("axis"), py::arg("angle") = py::none(), py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of axis-angle pairs.
+
+from_axis_angle(axis_angle): (4,) or (N, 4) rows [x, y, z, angle], read in place if float32
+C-contiguous. from_axis_angle(axis, angle): axes (3,) / (N, 3) and angles () / (N,), packed
+into one array (a copy). The axis need not be unit (it is normalised); a zero axis gives the
+identity. Angles in radians.)doc");
+
+    m.def("to_euler", [](const py::object& q, const std::string& seq, bool degrees, const py::object& ctx) {
+        const char* fn = "to_euler";
+        begin();
+        auto c = resolve(ctx);
+        const EulerSeq s = EulerSeq::parse(seq);
+        In a = input(q, fn, "q", Item::quat);
+        py::array out = output(a.single, a.n, {3});
+        std::vector<py::ssize_t> gshape;
+        if (!a.single) gshape.push_back(py::ssize_t(a.n));
+        py::array_t<bool> gimbal(gshape);
+        Vec3* o = outPtr<Vec3>(out);
+        auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
+        static_assert(sizeof(bool) == 1);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(a, fn);
+            QVK_CALL(c, toEuler, a.span<Quat>(), s, std::span<Vec3>(o, a.n), std::span<std::uint8_t>(g, a.n));
+            if (degrees) scaleInPlace(out, 1 / kDeg);
+        }
+        return py::make_tuple(out, gimbal);
+    }, py::arg("q"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(),
+       (std::string("(angles, gimbal): Euler angles (3,) or (N, 3) in the sequence seq, scipy's names and ranges (lower case\n"
+                    "extrinsic 'xyz', upper case intrinsic 'XYZ'), and bool gimbal-lock flags () or (N,). At gimbal lock\n"
+                    "(middle angle within 1e-6 rad of its lock value) the third angle is 0 and the flag is set.") + kQuatNote).c_str());
+
+    m.def("from_euler", [](const py::object& angles, const std::string& seq, bool degrees, const py::object& ctx) {
+        const char* fn = "from_euler";
+        begin();
+        auto c = resolve(ctx);
+        const EulerSeq s = EulerSeq::parse(seq);
+        In a = input(angles, fn, "angles", Item::vec3);
+        if (degrees) a = scaled(a, kDeg);
+        py::array out = output(a.single, a.n, {4});
+        Quat* o = outPtr<Quat>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkFinite(a, fn);
+            QVK_CALL(c, fromEuler, a.span<Vec3>(), s, std::span<Quat>(o, a.n));
+        }
+        return out;
+    }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of Euler angles (3,) or (N, 3) in the sequence seq (scipy's names: 'xyz'
+extrinsic, R = Rz(c) Ry(b) Rx(a); 'XYZ' intrinsic, R = Rx(a) Ry(b) Rz(c); all 24 sequences of three axes).
+Radians unless degrees=True (then converted in a copy). float32 C-contiguous input is read in place.)doc");
+
+    auto interp = [](const char* fn, bool nl) {
+        return [fn, nl](const py::object& q0, const py::object& q1, const py::object& t, const py::object& ctx) {
+            begin();
+            auto c = resolve(ctx);
+            In a = input(q0, fn, "q0", Item::quat), b = input(q1, fn, "q1", Item::quat), it = input(t, fn, "t", Item::scalar);
+            const std::size_t n = broadcast(fn, {&a, &b, &it});
+            py::array out = output(a.single && b.single && it.single, n, {4});
+            Quat* o = outPtr<Quat>(out);
+            {
+                py::gil_scoped_release nogil;
+                checkQuats(a, fn);
+                checkQuats(b, fn);
+                checkFinite(it, fn);
+                std::span<Quat> os(o, n);
+                if (nl) QVK_CALL(c, nlerp, a.span<Quat>(), b.span<Quat>(), it.span<float>(), os);
+                else QVK_CALL(c, slerp, a.span<Quat>(), b.span<Quat>(), it.span<float>(), os);
+            }
+            return out;
+        };
+    };
+    const char* interpDoc = R"doc(
+
+q0, q1: (4,) or (N, 4); t: scalar or (N,). Each has N elements or one (N pairs with N times,
+one pair with N times, one time for N pairs); unbatched (4,) when all three are. Inputs are
+normalised; the shortest arc is taken (towards -q1 when dot < 0; at dot = 0 exactly q1 as
+given); t outside [0, 1] extrapolates. float32 C-contiguous inputs are read in place.)doc";
+    m.def("slerp", interp("slerp", false), py::arg("q0"), py::arg("q1"), py::arg("t"), py::kw_only(), kw(),
+          (std::string("Spherical linear interpolation, constant angular speed.") + interpDoc).c_str());
+    m.def("nlerp", interp("nlerp", true), py::arg("q0"), py::arg("q1"), py::arg("t"), py::kw_only(), kw(),
+          (std::string("Normalised linear interpolation normalize((1 - t) q0 + t q1) (not constant speed; equals slerp at t = 0, 0.5, 1).") + interpDoc).c_str());
+
+    m.def("sample_tracks", [](const py::object& keyOffsets, const py::object& keyTimes, const py::object& keys,
+                              const py::object& queryOffsets, const py::object& queryTimes, bool clamp, const py::object& ctx) {
+        const char* fn = "sample_tracks";
+        begin();
+        auto c = resolve(ctx);
+        In kt = inputDouble(keyTimes, fn, "key_times");
+        In k = input(keys, fn, "keys", Item::quat);
+        In qt = inputDouble(queryTimes, fn, "query_times");
+        if (k.single) throw InvalidArgument(std::string(fn) + ": keys must have shape (K, 4)");
+        if (k.n != kt.n)
+            throw InvalidArgument(std::string(fn) + ": keys has " + std::to_string(k.n) + " rows and key_times " + std::to_string(kt.n));
+        auto koff = offsetsInput(keyOffsets, fn, "key_offsets", kt.n);
+        auto qoff = offsetsInput(queryOffsets, fn, "query_offsets", qt.n);
+        if (koff.size() != qoff.size())
+            throw InvalidArgument(std::string(fn) + ": key_offsets has " + std::to_string(koff.size() - 1) + " tracks and query_offsets " +
+                                  std::to_string(qoff.size() - 1));
+        py::array out = output(false, qt.n, {4});
+        Quat* o = outPtr<Quat>(out);
+        {
+            py::gil_scoped_release nogil;
+            checkQuats(k, fn);
+            sampleTracksAdapter(c, koff, kt.span<double>(), k.span<Quat>(), qoff, qt.span<double>(), {o, qt.n}, clamp);
+        }
+        return out;
+    }, py::arg("key_offsets"), py::arg("key_times"), py::arg("keys"), py::arg("query_offsets"), py::arg("query_times"),
+       py::arg("clamp") = false, py::kw_only(), kw(), R"doc(Keyframe tracks sampled by SLERP (scipy's Slerp semantics, many tracks in one call).
+
+T tracks in CSR layout: key_offsets (T + 1,) integers from 0 to K; key_times (K,) strictly
+increasing within each track; keys (K, 4); query_offsets (T + 1,) from 0 to Q; query_times (Q,).
+Returns (Q, 4): query i of track j interpolates the two keys around its time. A track of one
+key is constant. A query outside its track's range (or a NaN time) raises ValueError naming
+track, query and time, unless clamp=True (the time is clamped first). Times are accepted as
+float64 (converted to the library's time type once); keys are read in place if float32
+C-contiguous.)doc");
+}
+
+/// The one place that knows the time type of quatvk::{gpu,cpu}::sampleTracks (float today; the
+/// tracks work changes it to double: then pass the spans straight through).
+void sampleTracksAdapter(const std::shared_ptr<QvkContext>& c, std::span<const std::uint32_t> keyOffsets,
+                         std::span<const double> keyTimes, std::span<const Quat> keys,
+                         std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                         std::span<Quat> out, bool clamp) {
+    using TrackTime = float;
+    std::vector<TrackTime> kt(keyTimes.begin(), keyTimes.end()), qt(queryTimes.begin(), queryTimes.end());
+    KeyframeTracksT<TrackTime> tracks{keyOffsets, kt, keys};
+    if (c->cpu()) cpu::sampleTracks<TrackTime>(tracks, queryOffsets, qt, out, clamp);
+    else gpu::sampleTracks(c->gpu(), tracks, queryOffsets, qt, out, clamp);
+}
+
+}  // namespace quatvk::py_bind

@@ -1,0 +1,12 @@
+# The Python tests (pytest), one CTest test per file, with the module from ${QUATVK_PYTHON_DIR}.
+# Exit code 77 = no Vulkan device (conftest.py): CTest reports the test as skipped, never as passed.
+# QUATVK_VALIDATION=1 as for the C++ tests: any validation message fails the test (conftest.py).
+file(GLOB QUATVK_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
+foreach(t ${QUATVK_PY_TESTS})
+  get_filename_component(name ${t} NAME_WE)
+  add_test(NAME python:${name}
+    COMMAND ${QUATVK_PYTHON_EXECUTABLE} -m pytest ${t} -q -p no:cacheprovider
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(python:${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
+endforeach()

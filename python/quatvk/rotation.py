@@ -254,8 +254,10 @@ class Rotation:
         return _q.rotate(q, v, ctx=self._ctx)
 
     def inv(self):
-        """The inverse rotations (-x, -y, -z, w), as scipy."""
-        return Rotation._wrap(_q.conjugate(self._arg(), ctx=self._ctx), self._ctx)
+        """The inverse rotations with scipy's sign: (x, y, z, -w) (= -conjugate, the same rotation)."""
+        q = _q.conjugate(self._arg(), ctx=self._ctx)
+        np.negative(q, out=q)
+        return Rotation._wrap(q, self._ctx)
 
     def __mul__(self, other):
         """Composition: (p * q).apply(v) = p.apply(q.apply(v)). Either side may hold one rotation."""

@@ -8,5 +8,13 @@ foreach(t ${QUATVK_PY_TESTS})
     COMMAND ${QUATVK_PYTHON_EXECUTABLE} -m pytest ${t} -q -p no:cacheprovider
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(python:${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
-    ENVIRONMENT "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
+    ENVIRONMENT "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1;QUATVK_BINARY_DIR=${CMAKE_BINARY_DIR}")
+endforeach()
+# The GPU-heavy files once more with synchronization validation (as the C++ [gpu] tests).
+foreach(name test_functions test_threads)
+  add_test(NAME python-syncval:${name}
+    COMMAND ${QUATVK_PYTHON_EXECUTABLE} -m pytest ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py -q -p no:cacheprovider
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(python-syncval:${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;QUATVK_SYNC_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
 endforeach()

@@ -408,3 +408,14 @@ def test_validate(gpu):
     assert {"op", "n", "max_error", "tolerance", "pass", "worst"} <= set(rows[0])
     with pytest.raises(ValueError):
         quatvk.validate(n=8, ctx=quatvk.Context("cpu"))
+
+
+def test_validation_layer_is_on_when_asked(gpu):
+    """Under CTest (QUATVK_VALIDATION=1) the Khronos layer is really loaded into this process, so
+    the per-test check of validation messages (conftest.py) means something."""
+    import os
+    if os.environ.get("QUATVK_VALIDATION") != "1":
+        import pytest
+        pytest.skip("QUATVK_VALIDATION is not 1 (CTest sets it)")
+    with open("/proc/self/maps") as f:
+        assert "libVkLayer_khronos_validation" in f.read()

@@ -3,6 +3,7 @@
 // the GIL, one fresh float32 output array written by the library.
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -334,6 +335,39 @@ given); t outside [0, 1] extrapolates. float32 C-contiguous inputs are read in p
           (std::string("Spherical linear interpolation, constant angular speed.") + interpDoc).c_str());
     m.def("nlerp", interp("nlerp", true), py::arg("q0"), py::arg("q1"), py::arg("t"), py::kw_only(), kw(),
           (std::string("Normalised linear interpolation normalize((1 - t) q0 + t q1) (not constant speed; equals slerp at t = 0, 0.5, 1).") + interpDoc).c_str());
+
+    m.def("_time_cpp", [](const std::string& op, const py::object& a, const py::object& b, const py::object& t, int repeats,
+                          const py::object& ctx) {
+        // For bench/bench_python.py: the same library call timed in a C++ loop (no Python in between),
+        // seconds per call, to compare with the call from Python.
+        auto c = resolve(ctx);
+        In qa = input(a, "_time_cpp", "a", Item::quat);
+        std::vector<double> times;
+        std::vector<Quat> outq(qa.n);
+        std::vector<Mat3> outm(qa.n);
+        if (op == "slerp") {
+            In qb = input(b, "_time_cpp", "b", Item::quat), it = input(t, "_time_cpp", "t", Item::scalar);
+            const std::size_t n = broadcast("_time_cpp", {&qa, &qb, &it});
+            outq.resize(n);
+            py::gil_scoped_release nogil;
+            for (int r = 0; r < repeats; ++r) {
+                auto t0 = std::chrono::steady_clock::now();
+                QVK_CALL(c, slerp, qa.span<Quat>(), qb.span<Quat>(), it.span<float>(), std::span<Quat>(outq));
+                times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            }
+        } else if (op == "to_matrix") {
+            py::gil_scoped_release nogil;
+            for (int r = 0; r < repeats; ++r) {
+                auto t0 = std::chrono::steady_clock::now();
+                QVK_CALL(c, toMatrix, qa.span<Quat>(), std::span<Mat3>(outm));
+                times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            }
+        } else {
+            throw py::value_error("_time_cpp: op is 'to_matrix' or 'slerp'");
+        }
+        return times;
+    }, py::arg("op"), py::arg("a"), py::arg("b") = py::none(), py::arg("t") = py::none(), py::arg("repeats") = 100,
+       py::kw_only(), kw());
 
     m.def("sample_tracks", [](const py::object& keyOffsets, const py::object& keyTimes, const py::object& keys,
                               const py::object& queryOffsets, const py::object& queryTimes, bool clamp, const py::object& ctx) {

@@ -419,3 +419,20 @@ def test_validation_layer_is_on_when_asked(gpu):
         pytest.skip("QUATVK_VALIDATION is not 1 (CTest sets it)")
     with open("/proc/self/maps") as f:
         assert "libVkLayer_khronos_validation" in f.read()
+
+
+def test_q_and_minus_q_are_one_rotation(ctx, tol):
+    q = mixed_quats(n=500, seed=50)
+    assert np.abs(quatvk.to_matrix(q, ctx=ctx) - quatvk.to_matrix(-q, ctx=ctx)).max() <= tol["kMatrixTol"]
+    # conversions to rotation vectors, axis-angle and Euler angles bring q to its canonical sign first
+    assert np.array_equal(quatvk.to_rotvec(q, ctx=ctx), quatvk.to_rotvec(-q, ctx=ctx))
+    assert np.array_equal(quatvk.to_axis_angle(q, ctx=ctx)[0], quatvk.to_axis_angle(-q, ctx=ctx)[0])
+    for seq in ("xyz", "ZXZ"):
+        # equal angles; at w = 0 exactly the GPU path may give -pi where the CPU gives pi (the same angle)
+        d = np.abs(quatvk.to_euler(q, seq, ctx=ctx)[0].astype(float) - quatvk.to_euler(-q, seq, ctx=ctx)[0])
+        assert np.minimum(d, 2 * np.pi - d).max() <= 1e-6
+    p = np.random.default_rng(51).normal(size=(len(q), 3)).astype(np.float32)
+    assert np.abs(quatvk.rotate(q, p, ctx=ctx) - quatvk.rotate(-q, p, ctx=ctx)).max() <= 4 * tol["kPointRelTol"]
+    # the mean does not care about signs
+    m1, m2 = quatvk.mean(q[:50], ctx=ctx), quatvk.mean(np.concatenate([q[:25], -q[25:50]]), ctx=ctx)
+    assert rot_angle_err(m1.quat, m2.quat)[0] <= tol["kAlignRotationTol"]

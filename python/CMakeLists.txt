@@ -22,6 +22,10 @@ if(Python_FOUND AND Python_NumPy_FOUND AND pybind11_FOUND AND NOT QUATVK_SANITIZ
   set(_quatvk_python_default ON)   # a sanitized module could not be imported by a plain interpreter
 endif()
 option(QUATVK_BUILD_PYTHON "Build the Python module quatvk (pybind11, numpy)" ${_quatvk_python_default})
+if(QUATVK_BUILD_PYTHON AND QUATVK_SANITIZE)
+  message(STATUS "quatvk: Python module not built with QUATVK_SANITIZE (a plain interpreter cannot load an ASan module)")
+  return()
+endif()
 if(NOT QUATVK_BUILD_PYTHON)
   if(NOT _quatvk_python_default)
     message(STATUS "quatvk: Python module not built (needs python3-dev, python3-numpy, pybind11-dev; off with QUATVK_SANITIZE)")

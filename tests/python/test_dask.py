@@ -15,7 +15,8 @@ import quatvk.dask as qd
 
 distributed = pytest.importorskip("distributed")
 
-# 10^7 quaternions: see docs/python.md for the measured time of this test on the 2-core CI VM.
+# 10^7 quaternions as the issue asks: the whole file took 13-40 s on the 2-core VM (measured while
+# other builds ran), well under the ~60 s budget, so the full size stays.
 N_QUATS = int(os.environ.get("QUATVK_DASK_N", 10_000_000))
 N_GROUPS = 100_000
 

@@ -49,7 +49,6 @@ def quat_err(a, b):
 def rot_angle_err(a, b):
     """Angle of the rotation a^-1 b in radians, per quaternion pair (sign-invariant)."""
     a, b = unit64(np.reshape(a, (-1, 4))), unit64(np.reshape(b, (-1, 4)))
-    d = np.abs(np.sum(a * b, axis=1)).clip(0, 1)
     # 2 acos(d) is badly conditioned near d = 1; use the norm of the difference instead.
     diff = np.minimum(np.linalg.norm(a - b, axis=1), np.linalg.norm(a + b, axis=1))
     return 4 * np.arcsin(np.clip(diff / 2, 0, 1))

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation as R
 from scipy.spatial.transform import Slerp as ScipySlerp
 
 import quatvk
-from qdata import SEQS, edge_quats, quat_err, random_quats, rot_angle_err, mixed_quats, unit64
+from qdata import SEQS, quat_err, random_quats, rot_angle_err, mixed_quats, unit64
 
 
 @pytest.fixture(params=["gpu", "cpu"])

@@ -8,8 +8,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "commands.hpp"
 #include "quatvk/align.hpp"
 
@@ -34,6 +32,12 @@ std::string num(double v) {
     return b;
 }
 
+std::string exact(double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return b;
+}
+
 /// Group structure of a table whose first column is an integer group id: offsets (CSR) and the
 /// ids in order. Groups must be contiguous.
 struct Groups {
@@ -43,8 +47,14 @@ struct Groups {
 
 long long groupId(const Table& t, std::size_t r) {
     double v = t.at(r, 0);
-    if (!(v == std::floor(v)) || std::fabs(v) > 9007199254740992.0)
-        throw InputError(t.where(r, 0) + ": group id " + num(v) + " is not an integer");
+    if (!(v == std::floor(v)))
+        throw InputError(t.where(r, 0) + ": group id " + exact(v) + " is not an integer");
+    // From 2^53 on a double no longer holds every integer: 9007199254740993 reads as ...992 and
+    // two groups would merge. Such ids are refused rather than silently joined.
+    if (std::fabs(v) >= 9007199254740992.0)
+        throw InputError(t.where(r, 0) + ": group id " + exact(v) +
+                         " is too large: ids must lie strictly between -2^53 and 2^53 (9007199254740992), where every "
+                         "integer is exact; renumber the groups");
     return static_cast<long long>(v);
 }
 
@@ -95,24 +105,6 @@ std::vector<float> readWeights(const std::string& path, const Table& ref) {
     return w;
 }
 
-
-/// Writes text to a file (atomically: temporary + rename) or to stdout for "-" / "".
-void writeText(const std::string& path, const std::string& text) {
-    if (path.empty() || path == "-") {
-        std::fwrite(text.data(), 1, text.size(), stdout);
-        return;
-    }
-    std::string tmp = path + ".tmp." + std::to_string(::getpid());
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw Error("cannot write " + path + ": " + std::strerror(errno));
-    bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    ok = std::fclose(f) == 0 && ok;
-    if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-        int e = errno;
-        std::remove(tmp.c_str());
-        throw Error("cannot write " + path + ": " + std::strerror(e));
-    }
-}
 
 /// Rotation error in units of the contract: radians, divided by the conditioning allowance
 /// max(1, 0.25 / relative gap) (2e-6 rad holds where the gap is at least 1/4 of the largest
@@ -261,9 +253,11 @@ int cmdMean(const std::vector<std::string>& argv) {
     if (be.check()) {
         std::vector<MeanResult> ref(G);
         cpu::meanGroups<float>(q, g.offsets, ref, w);
-        Checker c("mean rotation (rad)", kAlignRotationTol);
+        Checker c("mean rotation (rad, per unit of conditioning)", kAlignRotationTol);
         for (std::size_t i = 0; i < G; ++i)
-            c.add(out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity() : rotationCheck(out[i].q, ref[i].q, nullptr),
+            c.add(out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
+                  : ref[i].flags                ? 0.0
+                                                : rotationCheck(out[i].q, ref[i].q, ref[i].eigenvalues),
                   g.offsets[i], tq.source);
         c.finish();
     }

@@ -1,4 +1,5 @@
 // quatvk convert / compose / rotate.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -297,8 +298,14 @@ int cmdCompose(const std::vector<std::string>& argv) {
     if (be.check()) {
         std::vector<Quatd> ref(n);
         cpu::multiply<double>(cast<double>(a), cast<double>(b), ref);
-        Checker c("quaternion components", kQuatTol);
-        for (std::size_t i = 0; i < n; ++i) c.add(compare::quat(out[i], ref[i], false), i, ta.rows == n ? ta.source : tb.source);
+        // Products are not renormalised: |a b| = |a| |b|, and float32 rounding grows with it, so
+        // the tolerance is relative to max(1, |a b|) (absolute for unit inputs).
+        Checker c("quaternion components (relative to max(1, |a b|))", kQuatTol);
+        for (std::size_t i = 0; i < n; ++i) {
+            const Quatd& r = ref[i];
+            const double scale = std::max(1.0, std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z + r.w * r.w));
+            c.add(compare::quat(out[i], r, false) / scale, i, ta.rows == n ? ta.source : tb.source);
+        }
         c.finish();
     }
     std::vector<float> f;

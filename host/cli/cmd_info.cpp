@@ -1,6 +1,7 @@
 // quatvk demo / devices / validate.
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <span>
 
@@ -37,16 +38,32 @@ int cmdDevices(const std::vector<std::string>& argv) {
                    "and the one quatvk chooses (QUATVK_DEVICE = index or name substring overrides)."))
         return kOk;
     Args args(argv, specs);
-    auto devs = Context::enumerate();
+    const bool json = args.flag("json");
+    std::vector<DeviceInfo> devs;
     std::string chosen;
     std::string chooseError;
+    const char* env = std::getenv("QUATVK_DEVICE");
+    const bool envCpu = env && std::string(env) == "cpu";
+    auto strip = [](const std::string& m) { return m.rfind("quatvk: ", 0) == 0 ? m.substr(8) : m; };
     try {
-        Context ctx;
-        chosen = ctx.device().name;
-    } catch (const NoDeviceError& e) {
-        chooseError = e.what();
+        devs = Context::enumerate();
+    } catch (const VulkanError& e) {
+        if (!json) throw;
+        chooseError = strip(e.what());  // no loader or no driver: the JSON still comes out
     }
-    if (args.flag("json")) {
+    if (chooseError.empty()) {
+        if (envCpu) {
+            chosen = "cpu";  // QUATVK_DEVICE=cpu: the data commands use the CPU reference
+        } else {
+            try {
+                Context ctx;
+                chosen = ctx.device().name;
+            } catch (const VulkanError& e) {
+                chooseError = strip(e.what());
+            }
+        }
+    }
+    if (json) {
         std::printf("{\"devices\": [");
         for (std::size_t i = 0; i < devs.size(); ++i) {
             const auto& d = devs[i];
@@ -72,6 +89,7 @@ int cmdDevices(const std::vector<std::string>& argv) {
                         d.hostVisibleDeviceMemory ? " (unified: no staging copies)" : " (staging copies)");
             if (!d.suitable) std::printf("    rejected: %s\n", d.rejected.c_str());
         }
+        if (envCpu) std::printf("QUATVK_DEVICE=cpu: the data commands use the double CPU reference\n");
         if (!chooseError.empty()) std::printf("%s\n", chooseError.c_str());
     }
     return chosen.empty() ? kDeviceError : kOk;
@@ -95,6 +113,10 @@ int cmdValidate(const std::vector<std::string>& argv) {
     if (n < 1) throw UsageError("--n must be at least 1");
     ContextOptions o;
     o.device = args.value("device", "");
+    const char* env = std::getenv("QUATVK_DEVICE");
+    if (o.device == "cpu" || (o.device.empty() && env && std::string(env) == "cpu"))
+        throw UsageError(std::string("validate compares a Vulkan device against the CPU reference; 'cpu' ") +
+                         (o.device.empty() ? "(from QUATVK_DEVICE) " : "") + "is not a Vulkan device: give --device NAME|INDEX");
     Context ctx(o);
     auto rows = validate(ctx, {std::size_t(n), std::uint64_t(seed)});
     bool ok = true;

@@ -1,8 +1,11 @@
 #include "commands.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <new>
 #include <iostream>
 
 namespace quatvk::cli {
@@ -16,6 +19,8 @@ std::vector<OptionSpec> withCommon(std::vector<OptionSpec> specs) {
 
 Backend::Backend(const Args& args) {
     device_ = args.value("device", "");
+    if (device_.empty())
+        if (const char* env = std::getenv("QUATVK_DEVICE")) device_ = env;  // --device wins over the environment
     cpu_ = device_ == "cpu";
     check_ = args.flag("check");
 }
@@ -91,10 +96,17 @@ std::vector<Mat3> toMatrices(const Table& t) {
                 worst = std::max(worst, std::fabs(d - (i == j ? 1.0 : 0.0)));
             }
         double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
-        if (det <= 0)
-            throw InputError(t.where(r) + ": matrix has determinant " + std::to_string(det) + "; a rotation has +1 (a reflection is not a rotation)");
-        if (worst > 0.05)
-            throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + std::to_string(worst) + " > 0.05); rows are 9 numbers, row-major");
+        auto g = [](double v) {
+            char b[32];
+            std::snprintf(b, sizeof b, "%.6g", v);
+            return std::string(b);
+        };
+        if (std::fabs(det) < 1e-12)
+            throw InputError(t.where(r) + ": matrix is singular (determinant " + g(det) + "); a rotation has determinant +1");
+        if (det < 0)
+            throw InputError(t.where(r) + ": matrix has determinant " + g(det) + "; a rotation has +1 (a reflection is not a rotation)");
+        if (!(worst <= 0.05))
+            throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + g(worst) + " > 0.05); rows are 9 numbers, row-major");
     }
     return m;
 }
@@ -139,14 +151,67 @@ void usage(std::FILE* f) {
     std::fprintf(f, "usage: quatvk <command> [options]   (quatvk <command> --help for its options)\n\ncommands:\n");
     for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
     std::fprintf(f,
-                 "\nexit codes: 0 ok, 1 check or validation failure, 2 usage error or bad input, 3 Vulkan/device error\n"
+                 "\nexit codes: 0 ok, 1 check or validation failure, 2 usage error or bad input, 3 Vulkan/device or\n"
+                 "system error (out of memory, output not writable); 128+N killed by signal N (130 SIGINT)\n"
                  "files: .csv (comma or white space separated, # comments, optional header) or .npy (float32/64,\n"
                  "2-D); '-' or no option = stdin/stdout as CSV. Quaternions are x,y,z,w; matrices 9 numbers row-major.\n");
 }
 
 }  // namespace
 
+namespace {
+
+/// The message of an exception without the library's own "quatvk: " prefix (the tool adds
+/// "quatvk COMMAND: ").
+std::string message(const std::exception& e) {
+    std::string m = e.what();
+    if (m.rfind("quatvk: ", 0) == 0) m.erase(0, 8);
+    return m;
+}
+
+int dispatch(const Command& c, const std::vector<std::string>& rest) {
+    try {
+        return c.fn(rest);
+    } catch (const CheckFailure& e) {
+        std::fprintf(stderr, "quatvk %s: %s\n", c.name, message(e).c_str());
+        return kCheckFailed;
+    } catch (const UsageError& e) {
+        std::fprintf(stderr, "quatvk %s: %s (see quatvk %s --help)\n", c.name, message(e).c_str(), c.name);
+        return kBadInput;
+    } catch (const InvalidArgument& e) {
+        std::fprintf(stderr, "quatvk %s: %s\n", c.name, message(e).c_str());
+        return kBadInput;
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "quatvk %s: %s\n", c.name, message(e).c_str());
+        return kBadInput;
+    } catch (const VulkanError& e) {
+        std::fprintf(stderr, "quatvk %s: %s\n", c.name, message(e).c_str());
+        return kDeviceError;
+    } catch (const SystemError& e) {
+        std::fprintf(stderr, "quatvk %s: %s\n", c.name, message(e).c_str());
+        return kSystemError;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "quatvk %s: out of memory (the input is too large for this machine's memory)\n", c.name);
+        return kSystemError;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "quatvk %s: %s\n", c.name, message(e).c_str());
+        return kBadInput;
+    }
+}
+
+/// Text written to stdout (reports, help, JSON) must have arrived: a full disk or a closed
+/// stdout is exit 3, never 0.
+int finishStdout(const char* name, int rc) {
+    std::string err;
+    if (flushStdout(err)) return rc;
+    std::fprintf(stderr, "quatvk%s%s: cannot write <stdout>: %s\n", *name ? " " : "", name, err.c_str());
+    return kSystemError;
+}
+
+}  // namespace
+
 int run(int argc, char** argv) {
+    initProcess();
     if (argc < 2) {
         usage(stderr);
         return kBadInput;
@@ -154,32 +219,12 @@ int run(int argc, char** argv) {
     std::string name = argv[1];
     if (name == "--help" || name == "-h" || name == "help") {
         usage(stdout);
-        return kOk;
+        return finishStdout("", kOk);
     }
     std::vector<std::string> rest(argv + 2, argv + argc);
     for (const auto& c : kCommands) {
         if (name != c.name) continue;
-        try {
-            return c.fn(rest);
-        } catch (const CheckFailure& e) {
-            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
-            return kCheckFailed;
-        } catch (const UsageError& e) {
-            std::fprintf(stderr, "quatvk %s: %s (see quatvk %s --help)\n", c.name, e.what(), c.name);
-            return kBadInput;
-        } catch (const InvalidArgument& e) {
-            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
-            return kBadInput;
-        } catch (const InputError& e) {
-            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
-            return kBadInput;
-        } catch (const VulkanError& e) {
-            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
-            return kDeviceError;
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "quatvk %s: %s\n", c.name, e.what());
-            return kBadInput;
-        }
+        return finishStdout(c.name, dispatch(c, rest));
     }
     std::fprintf(stderr, "quatvk: unknown command '%s'\n\n", name.c_str());
     usage(stderr);

@@ -11,12 +11,15 @@
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/types.hpp"
+#include "output.hpp"
 #include "table.hpp"
 
 namespace quatvk::cli {
 
-/// Exit codes of the tool.
-enum Exit : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kDeviceError = 3 };
+/// Exit codes of the tool. 3 covers every failure of the environment rather than of the input:
+/// the Vulkan device, memory, and output that cannot be written (full disk, closed stdout).
+/// A run ended by SIGINT, SIGTERM or SIGHUP exits 128 + the signal number (130, 143, 129).
+enum Exit : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kDeviceError = 3, kSystemError = 3 };
 
 /// A --check (or validate) comparison out of tolerance: exit code 1.
 class CheckFailure : public quatvk::Error {

@@ -1,7 +1,6 @@
 #include "table.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -10,7 +9,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 #include <optional>
 #include <system_error>
@@ -19,11 +17,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "output.hpp"
 #include "quatvk/errors.hpp"
 
 namespace quatvk::cli {
-
-namespace fs = std::filesystem;
 
 // ---- small helpers ----------------------------------------------------------------------------------
 
@@ -104,6 +101,38 @@ NumParse parseNumber(std::string_view tok, double& out) {
     if (ec == std::errc::result_out_of_range) return p == e ? NumParse::outOfRange : NumParse::notNumber;
     if (ec != std::errc() || p != e) return NumParse::notNumber;
     return NumParse::ok;
+}
+
+/// Header text: valid UTF-8 without control characters; `letter` is set when it holds a letter
+/// ('_' and any non-ASCII character count as one).
+bool printableText(std::string_view f, bool& letter) {
+    for (std::size_t i = 0; i < f.size();) {
+        const auto c = static_cast<unsigned char>(f[i]);
+        if (c < 0x80) {
+            if (c < 0x20 || c == 0x7f) return false;
+            if (std::isalpha(c) || c == '_') letter = true;
+            ++i;
+            continue;
+        }
+        const std::size_t len = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+        if (len == 0 || i + len > f.size()) return false;
+        for (std::size_t k = 1; k < len; ++k)
+            if ((static_cast<unsigned char>(f[i + k]) & 0xc0) != 0x80) return false;
+        letter = true;
+        i += len;
+    }
+    return true;
+}
+
+/// A header line holds names: every field printable text (no binary garbage), and some field
+/// with a letter ("x,y,z,w", "qx [1]", "angle (deg)"; not "-,-,-" nor "\x00\x01"). Returns the
+/// index of the field that disqualifies the line, or nullopt for a header.
+std::optional<std::size_t> notHeader(const std::vector<std::string_view>& fields) {
+    bool letter = false;
+    for (std::size_t k = 0; k < fields.size(); ++k)
+        if (!printableText(fields[k], letter)) return k;
+    if (!letter) return 0;
+    return std::nullopt;
 }
 
 bool isBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
@@ -369,10 +398,14 @@ Table parseCsv(std::string_view text, const std::string& source, const ReadSpec&
             }
         }
         if (bad) {
-            if (!seenContent && row.empty() && badKind == NumParse::notNumber) {  // header line
+            const std::optional<std::size_t> notName = notHeader(fields);
+            if (!seenContent && row.empty() && badKind == NumParse::notNumber && !notName) {  // header line
                 seenContent = true;
                 continue;
             }
+            if (!seenContent && row.empty() && badKind == NumParse::notNumber)
+                inputError(at() + ":" + std::to_string(*notName + 1) + ": not a number: " + quoteToken(fields[*notName]) +
+                           " (and not a header line either: a header holds names, printable text with letters)");
             std::string msg = at() + ":" + std::to_string(*bad + 1) + ": ";
             if (badKind == NumParse::outOfRange) {
                 msg += "number out of range: " + quoteToken(fields[*bad]);
@@ -497,7 +530,12 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
 }
 
 Table readTable(const std::string& path, const ReadSpec& spec) {
-    if (isStdio(path)) return parseCsv(readAll(stdin, "<stdin>"), "<stdin>", spec);
+    if (isStdio(path)) {
+        if (stdioWasClosed(0)) throw InputError("cannot read <stdin>: stdin is closed");
+        const std::string data = readAll(stdin, "<stdin>");
+        if (std::string_view(data).substr(0, 6) == kNpyMagic) return parseNpy(data, "<stdin>", spec);  // .npy piped in
+        return parseCsv(data, "<stdin>", spec);
+    }
     const std::string data = readFile(path);
     if (hasNpyExtension(path) || std::string_view(data).substr(0, 6) == kNpyMagic) return parseNpy(data, path, spec);
     return parseCsv(data, path, spec);
@@ -507,99 +545,10 @@ Table readTable(const std::string& path, const ReadSpec& spec) {
 
 namespace {
 
-[[noreturn]] void writeError(const std::string& path, int err) {
-    throw Error("cannot write " + (isStdio(path) ? std::string("<stdout>") : path) + ": " + std::strerror(err));
-}
-
-/// An output destination: stdout, a special file written in place, or a regular file replaced
-/// atomically through a temporary in the same directory.
-class Output {
-public:
-    explicit Output(const std::string& path) : path_(path) {
-        if (isStdio(path)) {
-            std::fflush(stdout);
-            fd_ = STDOUT_FILENO;
-            return;
-        }
-        struct stat st {};
-        if (::stat(path.c_str(), &st) == 0) {
-            if (S_ISDIR(st.st_mode)) writeError(path, EISDIR);
-            if (!S_ISREG(st.st_mode)) {  // /dev/null, a FIFO, a terminal: write in place
-                std::fflush(stdout);         // keep the order if this is /dev/stdout
-                fd_ = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
-                if (fd_ < 0) writeError(path, errno);
-                return;
-            }
-        }
-        fs::path target(path);
-        std::error_code ec;
-        if (fs::is_symlink(fs::symlink_status(target, ec))) {
-            const fs::path resolved = fs::weakly_canonical(target, ec);
-            if (!ec) target = resolved;  // replace the file the link points to, not the link
-        }
-        std::string name = target.filename().string();
-        if (name.empty() || name == "." || name == "..") writeError(path, EISDIR);
-        if (name.size() > 200) name.resize(200);
-        static std::atomic<unsigned> counter{0};
-        const std::string tmpName = "." + name + ".tmp." + std::to_string(::getpid()) + "." +
-                                    std::to_string(counter.fetch_add(1));
-        target_ = target.string();
-        temp_ = (target.parent_path() / tmpName).string();
-        fd_ = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd_ < 0) {
-            const int err = errno;
-            temp_.clear();
-            writeError(path, err);
-        }
-    }
-
-    Output(const Output&) = delete;
-    Output& operator=(const Output&) = delete;
-
-    ~Output() {
-        if (fd_ >= 0 && fd_ != STDOUT_FILENO) ::close(fd_);
-        if (!temp_.empty()) ::unlink(temp_.c_str());
-    }
-
-    void write(std::string_view data) {
-        const char* p = data.data();
-        std::size_t n = data.size();
-        while (n > 0) {
-            const ssize_t w = ::write(fd_, p, n);
-            if (w < 0) {
-                if (errno == EINTR) continue;
-                writeError(path_, errno);
-            }
-            if (w == 0) writeError(path_, EIO);
-            p += w;
-            n -= static_cast<std::size_t>(w);
-        }
-    }
-
-    void commit() {
-        if (fd_ == STDOUT_FILENO) {
-            fd_ = -1;
-            return;
-        }
-        if (!temp_.empty() && ::fsync(fd_) != 0) writeError(path_, errno);
-        const int fd = fd_;
-        fd_ = -1;
-        if (::close(fd) != 0) writeError(path_, errno);
-        if (!temp_.empty()) {
-            if (::rename(temp_.c_str(), target_.c_str()) != 0) writeError(path_, errno);
-            temp_.clear();
-        }
-    }
-
-private:
-    std::string path_, target_, temp_;
-    int fd_ = -1;
-};
-
 constexpr std::size_t kChunk = 1 << 20;
 
 template <class T>
-void writeCsv(Output& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
+void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
     std::string buf;
     buf.reserve(kChunk + 1024);
     for (std::size_t r = 0; r < rows; ++r) {
@@ -620,7 +569,7 @@ void writeCsv(Output& out, std::size_t rows, std::size_t cols, std::span<const T
 }
 
 template <class T>
-void writeNpy(Output& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
+void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
     static_assert(sizeof(T) == 4 || sizeof(T) == 8);
     using Bits = std::conditional_t<sizeof(T) == 8, std::uint64_t, std::uint32_t>;
     std::string dict = std::string("{'descr': '") + (sizeof(T) == 8 ? "<f8" : "<f4") +
@@ -654,7 +603,7 @@ void writeTableImpl(const std::string& path, std::size_t rows, std::size_t cols,
         throw InvalidArgument("writeTable(" + path + "): " + std::to_string(values.size()) + " values for a " +
                               std::to_string(rows) + " x " + std::to_string(cols) + " table");
     const bool npy = !isStdio(path) && hasNpyExtension(path);
-    Output out(path);
+    OutputFile out(path);
     if (npy) {
         writeNpy(out, rows, cols, values);
     } else {

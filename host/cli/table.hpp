@@ -1,6 +1,6 @@
 // Reading and writing numeric tables for the command-line tool: CSV text (files or stdin/stdout)
 // and NumPy .npy files. Bad file contents throw quatvk::InputError with a message that names the
-// file, line and column; output files are written atomically (temporary file + rename).
+// file, line and column; output files are written atomically (see output.hpp).
 #pragma once
 
 #include <cstddef>
@@ -47,10 +47,10 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
 
 /// Writes rows x cols values (row-major). "-" or "" = stdout as CSV; ".npy" (any case) = NumPy
 /// v1.0, float64 for the double overload, float32 for the float overload; anything else = CSV
-/// (comma separated, 9 significant digits, "\n" line endings, no header). Files are replaced
-/// atomically via a temporary ".NAME.tmp.PID.N" in the same directory; on failure the temporary
-/// is removed, the target is left as it was, and quatvk::Error naming the file is thrown. An
-/// existing target that is not a regular file (/dev/null, a FIFO) is written in place.
+/// (comma separated, 9 significant digits, "\n" line endings, no header). Written through
+/// OutputFile (output.hpp): files appear whole or not at all (anonymous temporary + linkat), the
+/// target's mode is kept, special files and /dev/stdout are written in place; any failure throws
+/// SystemError naming the file and leaves the target as it was.
 /// values.size() != rows * cols throws quatvk::InvalidArgument.
 void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const double> values);
 void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const float> values);

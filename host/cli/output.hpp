@@ -1,0 +1,77 @@
+// The one output writer of the command-line tool (tables, JSON, text reports) and the process
+// set-up that keeps it safe: occupied standard descriptors, signal handlers, stdout checks.
+//
+// Destinations, decided by the path:
+//  - "-" or "": stdout (fd 1), written directly.
+//  - /dev/stdout, /dev/stderr, /dev/fd/N, /proc/self/fd/N: that open descriptor, written
+//    directly, so `-o /dev/stdout >> log` appends as the shell set it up.
+//  - an existing file that is not a regular file (/dev/null, a FIFO, a terminal): opened and
+//    written in place (no truncation, no temporary).
+//  - a regular file (existing or new): written to an anonymous temporary (O_TMPFILE) in the
+//    target's directory, fsync'ed, then linked into place (linkat; over an existing file through
+//    a short-lived hidden name and rename). Where the file system refuses O_TMPFILE, a named
+//    temporary ".NAME.tmp.PID.N" (O_EXCL, O_NOFOLLOW) + rename; SIGINT/SIGTERM/SIGHUP remove it.
+//    Replacing keeps the existing file's permission bits (and owner where allowed); a target
+//    without write permission is refused; a symbolic link is written through (the file it
+//    points to is replaced, the link stays); a dangling link is refused.
+// Every failure throws SystemError ("cannot write PATH: reason"), exit code 3; the target is
+// then left as it was.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "quatvk/errors.hpp"
+
+namespace quatvk::cli {
+
+/// The environment failed, not the input: output cannot be written, memory is short, a standard
+/// stream is closed. Exit code 3 (like a device error).
+class SystemError : public quatvk::Error {
+public:
+    using quatvk::Error::Error;
+};
+
+class OutputFile {
+public:
+    /// Opens the destination (see above). Throws SystemError.
+    explicit OutputFile(const std::string& path);
+    OutputFile(const OutputFile&) = delete;
+    OutputFile& operator=(const OutputFile&) = delete;
+    /// Without commit(): the temporary is discarded, the target is untouched.
+    ~OutputFile();
+
+    void write(std::string_view data);
+    /// Makes the output visible: fsync + link/rename for files. Throws SystemError.
+    void commit();
+
+    /// The name used in messages: the path, or "<stdout>".
+    const std::string& name() const { return name_; }
+
+private:
+    enum class Mode { direct, anonymous, named };
+    [[noreturn]] void fail(int err) const;
+
+    std::string path_, name_, target_, temp_;
+    Mode mode_ = Mode::direct;
+    int fd_ = -1, slot_ = -1;  // slot_: the signal handler's entry for a named temporary
+    bool ownsFd_ = false, existed_ = false;
+    unsigned keepMode_ = 0, keepUid_ = 0, keepGid_ = 0;
+};
+
+/// Writes text to a file through OutputFile, or to stdout for "-" / "".
+void writeText(const std::string& path, std::string_view text);
+
+/// Once at the start of the tool: fds 0-2 that are closed get a placeholder (/dev/null, opened
+/// so that reading fd 0 or writing fd 1 fails with EBADF, as on a closed descriptor) so that no
+/// file opened later becomes stdin/stdout; SIGINT, SIGTERM and SIGHUP (unless ignored, as under
+/// nohup) remove any named temporary and exit 128 + signal number.
+void initProcess();
+
+/// Whether fd (0, 1 or 2) was closed when the tool started (initProcess put a placeholder there).
+bool stdioWasClosed(int fd);
+
+/// Flushes stdout; on a write error (full disk, closed stdout) returns false and sets `error`.
+bool flushStdout(std::string& error);
+
+}  // namespace quatvk::cli

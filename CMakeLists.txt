@@ -84,3 +84,9 @@ endif()
 if(QUATVK_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# ---- fuzzing (libFuzzer; clang only; scripts/fuzz.sh builds and runs the targets) ----------------------
+option(QUATVK_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+if(QUATVK_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

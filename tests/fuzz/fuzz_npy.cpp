@@ -1,0 +1,42 @@
+// libFuzzer target: the .npy reader, header and body (parseNpy). The first byte picks the read
+// spec; the rest is the file. Rejections must be quatvk::InputError (never a crash, a huge
+// allocation or another exception); an accepted table must be consistent.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <string_view>
+
+#include "quatvk/errors.hpp"
+#include "table.hpp"
+
+using namespace quatvk::cli;
+
+namespace {
+void check(bool ok) {
+    if (!ok) std::abort();
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    if (size == 0) return 0;
+    const std::uint8_t mode = data[0];
+    static const std::vector<std::size_t> choices[] = {{4}, {3}, {9}, {1, 2}, {}, {1}, {4, 5}, {2}};
+    ReadSpec spec;
+    spec.cols = choices[mode & 7];
+    spec.allowNaN = (mode & 8) != 0;
+    spec.allowEmpty = (mode & 16) != 0;
+    const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
+    try {
+        const Table t = parseNpy(bytes, "fuzz.npy", spec);
+        check(t.format == TableFormat::npy);
+        check(t.values.size() == t.rows * t.cols || (t.rows == 0 && t.values.empty()));
+        check(t.lines.size() == t.rows);
+        check(t.rows > 0 || spec.allowEmpty);
+        // Every value came out of the file: the data cannot be larger than the file.
+        check(t.values.size() * 4 <= bytes.size());
+        for (std::size_t i = 0; i < t.values.size(); ++i) check(spec.allowNaN || std::isfinite(t.values[i]));
+    } catch (const quatvk::InputError&) {
+    }
+    return 0;
+}

@@ -1,5 +1,6 @@
 // quatvk demo / devices / validate.
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <numbers>
@@ -117,6 +118,11 @@ int cmdValidate(const std::vector<std::string>& argv) {
     if (o.device == "cpu" || (o.device.empty() && env && std::string(env) == "cpu"))
         throw UsageError(std::string("validate compares a Vulkan device against the CPU reference; 'cpu' ") +
                          (o.device.empty() ? "(from QUATVK_DEVICE) " : "") + "is not a Vulkan device: give --device NAME|INDEX");
+    // Measured on lavapipe: about 1.6 KiB of host memory per item (inputs, GPU buffers, the
+    // double references of every operation) on top of ~130 MiB; checked before any work.
+    constexpr long long kBytesPerItem = 2048, kBase = 256ll << 20;
+    const std::uint64_t need = n > (1ll << 50) ? UINT64_MAX : std::uint64_t(n * kBytesPerItem + kBase);
+    requireMemory(need, "validate --n " + std::to_string(n) + " (about 2 KiB per item)", "use a smaller --n");
     Context ctx(o);
     auto rows = validate(ctx, {std::size_t(n), std::uint64_t(seed)});
     bool ok = true;

@@ -1,5 +1,6 @@
 #include "output.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <climits>
@@ -12,6 +13,7 @@
 
 #include <fcntl.h>
 #include <pthread.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -349,6 +351,58 @@ void initProcess() {
         if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;  // nohup
         ::sigaction(sig, &sa, nullptr);
     }
+}
+
+namespace {
+
+std::uint64_t readNumberFile(const char* path) {
+    std::FILE* f = std::fopen(path, "r");
+    if (!f) return 0;
+    char buf[64] = {0};
+    const bool ok = std::fgets(buf, sizeof buf, f) != nullptr;
+    std::fclose(f);
+    if (!ok || buf[0] < '0' || buf[0] > '9') return 0;  // "max" = no limit
+    return std::strtoull(buf, nullptr, 10);
+}
+
+std::string gib(std::uint64_t bytes) {
+    char b[48];
+    std::snprintf(b, sizeof b, "%.1f GiB", static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0));
+    return b;
+}
+
+}  // namespace
+
+std::uint64_t availableMemory() {
+    std::uint64_t avail = 0;
+    if (std::FILE* f = std::fopen("/proc/meminfo", "r")) {
+        char line[256];
+        while (std::fgets(line, sizeof line, f))
+            if (std::strncmp(line, "MemAvailable:", 13) == 0) avail = std::strtoull(line + 13, nullptr, 10) * 1024;
+        std::fclose(f);
+    }
+    if (avail == 0) {
+        const long pages = ::sysconf(_SC_AVPHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+        if (pages > 0 && page > 0) avail = static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page);
+    }
+    if (avail == 0) avail = UINT64_MAX;  // unknown: do not refuse
+    const std::uint64_t cgMax = readNumberFile("/sys/fs/cgroup/memory.max");
+    if (cgMax > 0) {
+        const std::uint64_t cur = readNumberFile("/sys/fs/cgroup/memory.current");
+        avail = std::min(avail, cgMax > cur ? cgMax - cur : 0);
+    }
+    for (int res : {RLIMIT_AS, RLIMIT_DATA}) {
+        struct rlimit rl {};
+        if (::getrlimit(res, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) avail = std::min<std::uint64_t>(avail, rl.rlim_cur);
+    }
+    return avail;
+}
+
+void requireMemory(std::uint64_t bytes, const std::string& what, const std::string& advice) {
+    const std::uint64_t avail = availableMemory();
+    if (bytes <= avail) return;
+    throw SystemError("out of memory: " + what + " needs " + gib(bytes) + ", " + gib(avail) +
+                      " are available (MemAvailable, cgroup and ulimit limits); " + advice);
 }
 
 bool stdioWasClosed(int fd) { return fd >= 0 && fd <= 2 && gClosed[fd]; }

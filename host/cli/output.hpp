@@ -18,6 +18,7 @@
 // then left as it was.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -67,6 +68,16 @@ void writeText(const std::string& path, std::string_view text);
 /// file opened later becomes stdin/stdout; SIGINT, SIGTERM and SIGHUP (unless ignored, as under
 /// nohup) remove any named temporary and exit 128 + signal number.
 void initProcess();
+
+/// Bytes of memory this process can still allocate: MemAvailable (/proc/meminfo; else
+/// sysconf), lowered by a cgroup memory limit (memory.max - memory.current) and RLIMIT_AS/DATA.
+std::uint64_t availableMemory();
+
+/// Throws SystemError "out of memory: WHAT needs X, Y are available" (exit 3) when `bytes` is
+/// more than availableMemory(): a clear message at once, instead of std::bad_alloc or the
+/// kernel's OOM killer after minutes of work.
+void requireMemory(std::uint64_t bytes, const std::string& what,
+                   const std::string& advice = "split the input into smaller files");
 
 /// Whether fd (0, 1 or 2) was closed when the tool started (initProcess put a placeholder there).
 bool stdioWasClosed(int fd);

@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include <fcntl.h>
+#include <sys/types.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -27,6 +28,7 @@ namespace quatvk::cli {
 namespace {
 
 constexpr std::string_view kNpyMagic{"\x93NUMPY", 6};
+constexpr std::size_t kNpyMaxHeader = 1 << 20;  // numpy writes a few hundred bytes; 1 MiB is plenty
 
 bool isStdio(const std::string& path) { return path.empty() || path == "-"; }
 
@@ -165,37 +167,6 @@ void splitFields(std::string_view line, const std::string& source, std::size_t l
         fields.push_back(line.substr(start, i - start));
         afterComma = false;
     }
-}
-
-std::string readAll(std::FILE* f, const std::string& name) {
-    std::string data;
-    char buf[1 << 16];
-    while (true) {
-        const std::size_t got = std::fread(buf, 1, sizeof buf, f);
-        data.append(buf, got);
-        if (got < sizeof buf) {
-            if (std::ferror(f)) {
-                const int err = errno;
-                throw InputError("cannot read " + name + ": " + std::strerror(err));
-            }
-            break;
-        }
-    }
-    return data;
-}
-
-std::string readFile(const std::string& path) {
-    errno = 0;
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) {
-        const int err = errno;
-        throw InputError("cannot open " + path + ": " + std::strerror(err));
-    }
-    struct Closer {
-        std::FILE* f;
-        ~Closer() { std::fclose(f); }
-    } closer{f};
-    return readAll(f, path);
 }
 
 // ---- .npy header ------------------------------------------------------------------------------------
@@ -445,10 +416,7 @@ Table parseCsv(std::string_view text, const std::string& source, const ReadSpec&
     return t;
 }
 
-Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec& spec) {
-    Table t;
-    t.source = source;
-    t.format = TableFormat::npy;
+NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, const ReadSpec& spec) {
     auto fail = [&](const std::string& what) { inputError(source + ": " + what); };
 
     const std::size_t magicLen = std::min(kNpyMagic.size(), bytes.size());
@@ -464,6 +432,9 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
         if (bytes.size() < 12) fail("truncated .npy file (" + std::to_string(bytes.size()) + " bytes)");
         headerStart = 12;
         headerLen = static_cast<std::size_t>(loadLE(bytes.data() + 8, 4));
+        if (headerLen > kNpyMaxHeader)
+            fail("the .npy header claims " + std::to_string(headerLen) + " bytes (at most " + std::to_string(kNpyMaxHeader) +
+                 " are accepted)");
     } else {
         fail("unsupported .npy format version " + std::to_string(major) + "." + std::to_string(minor) +
              " (supported: 1.0, 2.0, 3.0)");
@@ -474,11 +445,11 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
 
     const NpyHeader h = NpyHeaderParser(bytes.substr(headerStart, headerLen), source).parse();
 
-    std::size_t itemSize = 0;
+    NpyLayout l;
     if (h.descr == "<f8") {
-        itemSize = 8;
+        l.itemSize = 8;
     } else if (h.descr == "<f4") {
-        itemSize = 4;
+        l.itemSize = 4;
     } else {
         fail("unsupported dtype " + quoteToken(h.descr) +
              " (need little-endian float32 '<f4' or float64 '<f8'; convert with a.astype(numpy.float64))");
@@ -488,32 +459,53 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
     if (h.fortran)
         fail("fortran_order True is not supported (save a C-ordered array, e.g. numpy.ascontiguousarray(a))");
 
-    const std::uint64_t rows = h.shape[0];
-    const std::uint64_t cols = h.shape.size() == 2 ? h.shape[1] : 1;
+    l.rows = h.shape[0];
+    l.cols = h.shape.size() == 2 ? h.shape[1] : 1;
+    l.oneDim = h.shape.size() == 1;
+    l.shape = shapeText(h.shape);
     constexpr std::uint64_t maxU = std::numeric_limits<std::uint64_t>::max();
-    if ((cols != 0 && rows > maxU / cols) || (rows * cols > maxU / itemSize) ||
-        rows * cols * itemSize > std::numeric_limits<std::size_t>::max())
-        fail("array too large: shape " + shapeText(h.shape));
-    const std::size_t count = static_cast<std::size_t>(rows * cols);
-    const std::size_t dataBytes = count * itemSize;
-    const std::size_t dataStart = headerStart + headerLen;
-    const std::size_t have = bytes.size() - dataStart;
-    if (have < dataBytes)
-        fail("truncated .npy file (shape " + shapeText(h.shape) + " " + (itemSize == 8 ? "float64" : "float32") +
-             " needs " + std::to_string(dataBytes) + " data bytes, the file has " + std::to_string(have) + ")");
-    if (have > dataBytes)
-        fail(std::to_string(have - dataBytes) +
-             " unexpected bytes after the array data (only one array per file is supported)");
+    if ((l.cols != 0 && l.rows > maxU / l.cols) || (l.rows * l.cols > maxU / l.itemSize) ||
+        l.rows * l.cols * l.itemSize > std::numeric_limits<std::size_t>::max() / 2)
+        fail("array too large: shape " + l.shape);
+    l.count = l.rows * l.cols;
+    l.dataBytes = l.count * l.itemSize;
+    l.dataStart = headerStart + headerLen;
 
-    const bool emptyVector = h.shape.size() == 1 && rows == 0;
-    if (!emptyVector && !colsAllowed(spec, static_cast<std::size_t>(cols)))
-        fail("expected " + columnChoice(spec.cols) + forWhat(spec) + ", got " + std::to_string(cols) +
-             " (shape " + shapeText(h.shape) + ")");
+    const bool emptyVector = l.oneDim && l.rows == 0;
+    if (!emptyVector && !colsAllowed(spec, static_cast<std::size_t>(l.cols)))
+        fail("expected " + columnChoice(spec.cols) + forWhat(spec) + ", got " + std::to_string(l.cols) + " (shape " +
+             l.shape + ")");
+    return l;
+}
 
-    t.rows = static_cast<std::size_t>(rows);
-    t.cols = emptyVector ? (spec.cols.size() == 1 ? spec.cols[0] : 0) : static_cast<std::size_t>(cols);
+namespace {
+
+void checkNpyDataSize(const NpyLayout& l, std::uint64_t have, const std::string& source) {
+    if (have < l.dataBytes)
+        inputError(source + ": truncated .npy file (shape " + l.shape + " " + (l.itemSize == 8 ? "float64" : "float32") +
+                   " needs " + std::to_string(l.dataBytes) + " data bytes, the file has " + std::to_string(have) + ")");
+    if (have > l.dataBytes)
+        inputError(source + ": " + std::to_string(have - l.dataBytes) +
+                   " unexpected bytes after the array data (only one array per file is supported)");
+}
+
+std::uint64_t npyTableBytes(const NpyLayout& l) { return l.count * sizeof(double) + l.rows * sizeof(std::size_t); }
+
+}  // namespace
+
+Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec& spec) {
+    Table t;
+    t.source = source;
+    t.format = TableFormat::npy;
+    const NpyLayout l = parseNpyLayout(bytes, source, spec);
+    checkNpyDataSize(l, bytes.size() - l.dataStart, source);
+
+    const bool emptyVector = l.oneDim && l.rows == 0;
+    const std::size_t count = static_cast<std::size_t>(l.count), itemSize = l.itemSize;
+    t.rows = static_cast<std::size_t>(l.rows);
+    t.cols = emptyVector ? (spec.cols.size() == 1 ? spec.cols[0] : 0) : static_cast<std::size_t>(l.cols);
     t.values.resize(count);
-    const char* data = bytes.data() + dataStart;
+    const char* data = bytes.data() + l.dataStart;
     for (std::size_t i = 0; i < count; ++i) {
         const std::uint64_t bits = loadLE(data + i * itemSize, itemSize);
         const double v = itemSize == 8 ? std::bit_cast<double>(bits)
@@ -529,16 +521,104 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
     return t;
 }
 
+namespace {
+
+/// Reads from fd until `want` bytes are in `out` (or end of file).
+void readUpTo(int fd, std::string& out, std::size_t want, const std::string& name) {
+    char buf[1 << 16];
+    while (out.size() < want) {
+        const std::size_t n = std::min(sizeof buf, want - out.size());
+        const ssize_t got = ::read(fd, buf, n);
+        if (got < 0) {
+            if (errno == EINTR) continue;
+            const int err = errno;
+            throw InputError("cannot read " + name + ": " + std::strerror(err));
+        }
+        if (got == 0) return;
+        out.append(buf, static_cast<std::size_t>(got));
+    }
+}
+
+std::string mib(std::uint64_t bytes) {
+    char b[48];
+    std::snprintf(b, sizeof b, "%.1f MiB", static_cast<double>(bytes) / (1024.0 * 1024.0));
+    return b;
+}
+
+}  // namespace
+
+namespace {
+
+/// Reads a table from an open descriptor; `path` names it in messages ("<stdin>" for fd 0).
+Table readFd(int fd, const std::string& path, bool npyName, const ReadSpec& spec) {
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+        const int err = errno;
+        throw InputError("cannot read " + path + ": " + std::strerror(err));
+    }
+    if (S_ISDIR(st.st_mode)) throw InputError("cannot read " + path + ": " + std::strerror(EISDIR));
+    const bool regular = S_ISREG(st.st_mode);
+    // A regular file read from its start (stdin may have been read from before: use the offset).
+    std::uint64_t fileSize = 0;
+    if (regular) {
+        const off_t pos = ::lseek(fd, 0, SEEK_CUR);
+        fileSize = static_cast<std::uint64_t>(st.st_size) - std::min<std::uint64_t>(static_cast<std::uint64_t>(st.st_size),
+                                                                                     pos > 0 ? static_cast<std::uint64_t>(pos) : 0);
+    }
+
+    // The preamble first: a .npy header says how much memory the table needs before any of
+    // the data is read, and a regular file's real size is checked against it.
+    std::string data;
+    readUpTo(fd, data, 12, path);
+    const bool magic = std::string_view(data).substr(0, 6) == kNpyMagic;
+    const bool npy = npyName || magic;
+    if (magic && data.size() >= 10) {
+        const auto major = static_cast<unsigned char>(data[6]);
+        const std::size_t headerEnd =
+            major == 1        ? 10 + static_cast<std::size_t>(loadLE(data.data() + 8, 2))
+            : data.size() >= 12 ? 12 + std::min<std::size_t>(static_cast<std::size_t>(loadLE(data.data() + 8, 4)), kNpyMaxHeader + 1)
+                                : 12;
+        readUpTo(fd, data, headerEnd, path);
+        const NpyLayout l = parseNpyLayout(data, path, spec);
+        if (regular) checkNpyDataSize(l, fileSize - std::min<std::uint64_t>(fileSize, l.dataStart), path);
+        requireMemory(l.dataStart + l.dataBytes + npyTableBytes(l),
+                      "reading " + path + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")");
+        // One byte more than the data: trailing bytes in a pipe are found too.
+        const std::uint64_t want = l.dataStart + l.dataBytes + 1;
+        data.reserve(static_cast<std::size_t>(want));
+        readUpTo(fd, data, static_cast<std::size_t>(want), path);
+        if (!regular && data.size() == want)
+            inputError(path + ": unexpected bytes after the array data (only one array per file is supported)");
+        return parseNpy(data, path, spec);
+    }
+    // CSV: the text and the numbers it becomes (8 bytes for each value of at least 2 characters,
+    // one line number per row) need about twice the file's size.
+    if (regular) {
+        requireMemory(2 * fileSize, "reading " + path + " (" + mib(fileSize) + " of CSV text)");
+        data.reserve(static_cast<std::size_t>(fileSize) + 1);
+    }
+    readUpTo(fd, data, std::numeric_limits<std::size_t>::max(), path);
+    if (npy) return parseNpy(data, path, spec);  // a short or damaged .npy: parseNpy names what is wrong
+    return parseCsv(data, path, spec);
+}
+
+}  // namespace
+
 Table readTable(const std::string& path, const ReadSpec& spec) {
     if (isStdio(path)) {
         if (stdioWasClosed(0)) throw InputError("cannot read <stdin>: stdin is closed");
-        const std::string data = readAll(stdin, "<stdin>");
-        if (std::string_view(data).substr(0, 6) == kNpyMagic) return parseNpy(data, "<stdin>", spec);  // .npy piped in
-        return parseCsv(data, "<stdin>", spec);
+        return readFd(STDIN_FILENO, "<stdin>", false, spec);  // .npy piped in is recognised by its magic
     }
-    const std::string data = readFile(path);
-    if (hasNpyExtension(path) || std::string_view(data).substr(0, 6) == kNpyMagic) return parseNpy(data, path, spec);
-    return parseCsv(data, path, spec);
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+        const int err = errno;
+        throw InputError("cannot open " + path + ": " + std::strerror(err));
+    }
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
+    return readFd(fd, path, hasNpyExtension(path), spec);
 }
 
 // ---- writing ----------------------------------------------------------------------------------------

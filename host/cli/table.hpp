@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <string_view>
@@ -44,6 +45,18 @@ Table readTable(const std::string& path, const ReadSpec& spec);
 /// The parsers behind readTable, on data already in memory; `source` is the name used in messages.
 Table parseCsv(std::string_view text, const std::string& source, const ReadSpec& spec);
 Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec& spec);
+
+/// What a .npy preamble and header say, before any data is read (readTable checks the data size
+/// against the file's real size and the memory it needs against the memory available first).
+struct NpyLayout {
+    std::uint64_t rows = 0, cols = 0, count = 0, dataBytes = 0;
+    std::size_t itemSize = 0, dataStart = 0;  ///< bytes per value (4 or 8); offset of the data
+    bool oneDim = false;
+    std::string shape;  ///< "(R, C)" for messages
+};
+/// Parses the preamble and header in `bytes` (which may end anywhere after the header). Throws
+/// quatvk::InputError like parseNpy.
+NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, const ReadSpec& spec);
 
 /// Writes rows x cols values (row-major). "-" or "" = stdout as CSV; ".npy" (any case) = NumPy
 /// v1.0, float64 for the double overload, float32 for the float overload; anything else = CSV

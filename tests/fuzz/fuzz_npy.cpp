@@ -27,6 +27,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     spec.allowNaN = (mode & 8) != 0;
     spec.allowEmpty = (mode & 16) != 0;
     const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
+    // The header-only parse (what readTable checks before reading the data) agrees with the
+    // full parse: whenever the file is accepted, its layout is too, with the same shape.
+    bool layoutOk = false;
+    NpyLayout layout;
+    try {
+        layout = parseNpyLayout(bytes, "fuzz.npy", spec);
+        layoutOk = true;
+        check(layout.dataStart <= bytes.size());
+        check(layout.dataBytes == layout.count * layout.itemSize);
+    } catch (const quatvk::InputError&) {
+    }
     try {
         const Table t = parseNpy(bytes, "fuzz.npy", spec);
         check(t.format == TableFormat::npy);
@@ -36,6 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         // Every value came out of the file: the data cannot be larger than the file.
         check(t.values.size() * 4 <= bytes.size());
         for (std::size_t i = 0; i < t.values.size(); ++i) check(spec.allowNaN || std::isfinite(t.values[i]));
+        check(layoutOk && layout.rows == t.rows && layout.dataStart + layout.dataBytes == bytes.size());
     } catch (const quatvk::InputError&) {
     }
     return 0;

@@ -58,6 +58,7 @@ const std::string kMatrix = "1,0,0,0,1,0,0,0,1\n-1,0,0,0,-1,0,0,0,1\n";
 std::string setup(const std::string& tag) {
     std::string dir = tempDir(tag);
     writeFile(dir, "q.csv", kQ);
+    writeFile(dir, "pairs.csv", "0,0,0,1,0,0,1,0,0.5\n");
     writeFile(dir, "a.csv", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
     writeFile(dir, "b.csv", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
     std::string big;
@@ -66,7 +67,7 @@ std::string setup(const std::string& tag) {
     return dir;
 }
 
-const std::vector<std::string> kInputs{"a.csv", "b.csv", "big.csv", "q.csv"};
+const std::vector<std::string> kInputs{"a.csv", "b.csv", "big.csv", "pairs.csv", "q.csv"};
 
 std::vector<std::string> plus(std::vector<std::string> v, std::vector<std::string> more) {
     v.insert(v.end(), more.begin(), more.end());
@@ -99,8 +100,11 @@ TEST_CASE("cli output: a closed stdout does not take the output file (hole 1)", 
         r = sh(dir, "$Q compose -a q.csv -b q.csv -o comp.csv" + dev + " <&- >&-");
         CHECK(r.rc == 0);
         CHECK(fs::exists(dir + "/comp.csv"));
+        r = sh(dir, "$Q slerp --pairs pairs.csv -o slerp.npy" + dev + " >&-");
+        CHECK(r.rc == 0);
+        CHECK(readFile(dir + "/slerp.npy").substr(0, 6) == "\x93NUMPY");
     }
-    CHECK(entries(dir) == plus(kInputs, {"comp.csv", "mean.csv", "out.csv", "out.json", "out.npy"}));
+    CHECK(entries(dir) == plus(kInputs, {"comp.csv", "mean.csv", "out.csv", "out.json", "out.npy", "slerp.npy"}));
     // Output meant for the closed stdout itself fails: exit 3, with a message.
     auto r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu >&-");
     CHECK(r.rc == 3);
@@ -191,6 +195,10 @@ TEST_CASE("cli output: -o /dev/stdout, /dev/fd/N append where the shell appends 
     r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/fd/3 3>>log3");
     CHECK(r.rc == 0);
     CHECK(readFile(dir + "/log3") == "three\n" + kMatrix);
+    // A descriptor the shell did not give is never one the tool opened itself.
+    r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/fd/7");
+    CHECK(r.rc == 3);
+    CHECK_THAT(r.err, Catch::Contains("cannot write /dev/fd/7: descriptor 7 was not open when quatvk started"));
     // '>' truncates, as the shell decided; /dev/stderr is fd 2.
     r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/stdout > log");
     CHECK(readFile(dir + "/log") == kMatrix);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bitset>
 #include <cerrno>
 #include <climits>
 #include <csignal>
@@ -22,6 +23,10 @@ namespace quatvk::cli {
 namespace {
 
 bool gClosed[3] = {false, false, false};
+// Descriptors open when the tool started (set by initProcess): only those can be named as
+// /dev/fd/N, never one the tool opened itself (an input file, the Vulkan driver's).
+bool gInitDone = false;
+std::bitset<1024> gInherited;
 
 // ---- named temporaries the signal handler removes ---------------------------------------------------
 
@@ -147,6 +152,9 @@ OutputFile::OutputFile(const std::string& path) : path_(path), name_(isStdio(pat
         const int fd = isStdio(path) ? STDOUT_FILENO : *fdAlias(path);
         mode_ = Mode::direct;
         fd_ = fd;
+        if (gInitDone && fd > 2 && (fd >= int(gInherited.size()) || !gInherited[std::size_t(fd)]))
+            throw SystemError("cannot write " + path + ": descriptor " + std::to_string(fd) +
+                              " was not open when quatvk started (give it with the shell, e.g. " + std::to_string(fd) + ">file)");
         if (fd == STDOUT_FILENO && std::fflush(stdout) != 0) fail(errno);  // keep the order of earlier text
         if (fd == STDERR_FILENO) std::fflush(stderr);
         const int fl = ::fcntl(fd, F_GETFL);
@@ -328,6 +336,8 @@ void writeText(const std::string& path, std::string_view text) {
 // ---- process set-up ---------------------------------------------------------------------------------
 
 void initProcess() {
+    for (std::size_t fd = 3; fd < gInherited.size(); ++fd) gInherited[fd] = ::fcntl(int(fd), F_GETFD) != -1;
+    gInitDone = true;
     for (int fd = 0; fd <= 2; ++fd) {
         if (::fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
         // Reading a placeholder stdin or writing a placeholder stdout fails with EBADF, as the

@@ -149,9 +149,11 @@ TEST_CASE("cli contract: devices with QUATVK_DEVICE=cpu, .npy dtypes per command
     const Case cases[] = {{"convert --from quat --to matrix -i q.csv", "c.npy", "'<f4'"},
                           {"compose -a q.csv -b q.csv", "p.npy", "'<f4'"},
                           {"rotate --quat q.csv --points q3.csv", "r.npy", "'<f4'"},
+                          {"slerp --pairs pairs.csv", "s.npy", "'<f4'"},
                           {"mean -i q.csv", "m.npy", "'<f8'"},
                           {"align --src a.csv --dst a.csv", "a.npy", "'<f8'"}};
     writeFile(dir, "q3.csv", "1 2 3\n4 5 6\n");
+    writeFile(dir, "pairs.csv", "0,0,0,1,0,0,1,0,0.5\n");
     for (const Case& c : cases) {
         for (const char* dev : {"", " --device cpu"}) {
             INFO(c.args << dev);

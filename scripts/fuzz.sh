@@ -5,6 +5,7 @@
 #   scripts/fuzz.sh                    every target, FUZZ_SECONDS each (default 60)
 #   scripts/fuzz.sh csv npy            only these targets
 # Environment: FUZZ_SECONDS, FUZZ_BUILD_DIR (default build-fuzz), JOBS (default nproc).
+# Needs the build dependencies scripts/quick.sh installs (.ci/run runs it first); adds clang itself.
 # New inputs the fuzzer finds stay in FUZZ_BUILD_DIR/corpus (the committed seeds are not touched);
 # a crashing input is written to FUZZ_BUILD_DIR/artifacts/ (keep it in tests/fuzz/regressions/).
 set -euo pipefail

@@ -33,7 +33,7 @@ namespace {
 /// Starts quatvk with `args` in `dir`, stdin /dev/null, stdout and stderr to dir/.out and
 /// dir/.err; `noTmpfile` sets QUATVK_NO_TMPFILE=1 (forces the named temporary). Everything is
 /// prepared before fork: the child of this (threaded) test process only makes system calls.
-pid_t spawn(const std::string& dir, const std::vector<std::string>& args, bool noTmpfile) {
+pid_t spawn(const std::string& dir, const std::vector<std::string>& args, bool noTmpfile, bool ignoreHup = false) {
     std::vector<std::string> env;
     for (char** e = environ; *e; ++e)
         if (std::string(*e).rfind("QUATVK_NO_TMPFILE=", 0) != 0) env.emplace_back(*e);
@@ -59,6 +59,7 @@ pid_t spawn(const std::string& dir, const std::vector<std::string>& args, bool n
         // The test runner may have blocked or ignored signals; the tool starts with defaults.
         ::sigprocmask(SIG_SETMASK, &none, nullptr);
         for (int s : {SIGINT, SIGTERM, SIGHUP}) ::signal(s, SIG_DFL);
+        if (ignoreHup) ::signal(SIGHUP, SIG_IGN);  // as nohup starts it
         ::execve(QUATVK_CLI_PATH, argv.data(), envp.data());
         ::_exit(127);
     }
@@ -184,4 +185,18 @@ TEST_CASE("cli signals: a run blocked reading a FIFO exits 128 + signal and writ
         CHECK(WEXITSTATUS(status) == 128 + sig);
         CHECK(entries(dir) == std::vector<std::string>{"in.csv"});
     }
+}
+
+TEST_CASE("cli signals: under nohup (SIGHUP ignored at start) SIGHUP stays ignored", "[cli]") {
+    const std::string dir = tempDir("signals_nohup");
+    makeInput(dir + "/big.npy", 400000);
+    const pid_t pid = spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"},
+                            false, true);
+    REQUIRE(waitForTemp(pid, dir, false));
+    REQUIRE(::kill(pid, SIGHUP) == 0);
+    int status = 0;
+    REQUIRE(::waitpid(pid, &status, 0) == pid);
+    CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+    CHECK(fs::file_size(dir + "/out.csv") > 20u * 1000 * 1000);
+    CHECK(entries(dir) == std::vector<std::string>{"big.npy", "out.csv"});
 }

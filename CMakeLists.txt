@@ -86,3 +86,10 @@ if(QUATVK_BUILD_BENCH)
 endif()
 # ---- the Python module quatvk (pybind11; QUATVK_BUILD_PYTHON, default ON where found) -------------
 add_subdirectory(python)
+
+
+# ---- fuzzing (libFuzzer; clang only; scripts/fuzz.sh builds and runs the targets) ----------------------
+option(QUATVK_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+if(QUATVK_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
     // ---- keyframe tracks ----------------------------------------------------------------------------
     const std::size_t nTracks = 10000, nKeys = 64, nQueries = 256;
     std::vector<std::uint32_t> koff{0}, qoff{0};
-    std::vector<float> times, qt;
+    std::vector<double> times, qt;
     std::vector<Quat> keys;
     times.reserve(nTracks * nKeys);
     keys.reserve(nTracks * nKeys);
@@ -192,13 +192,13 @@ int main(int argc, char** argv) {
     for (std::size_t j = 0; j < nTracks; ++j) {
         double tk = u01(rng);
         for (std::size_t k = 0; k < nKeys; ++k) {
-            times.push_back(float(tk));
+            times.push_back(tk);
             keys.push_back(randomUnit(rng));
             tk += gap(rng);  // non-uniform
         }
         koff.push_back(std::uint32_t(keys.size()));
         const double ta = times[koff[j]], tb = times.back();
-        for (std::size_t q = 0; q < nQueries; ++q) qt.push_back(float(ta + (tb - ta) * u01(rng)));
+        for (std::size_t q = 0; q < nQueries; ++q) qt.push_back(ta + (tb - ta) * u01(rng));
         qoff.push_back(std::uint32_t(qt.size()));
     }
     const std::size_t M = qt.size();
@@ -207,16 +207,15 @@ int main(int argc, char** argv) {
     std::vector<GpuRun> truns;
     if (haveFast)
         truns.push_back({"tracks gpu workspace (fast)",
-                         [&] { detail::sampleTracksWith(ctx, SlerpPath::fast, tr, qoff, qt, tout, false, &wsFast); }});
+                         [&] { detail::sampleTracksWith(ctx, SlerpPath::fast, tr, qoff, qt, tout, {}, &wsFast); }});
     truns.push_back({"tracks gpu workspace (plain SSBO)",
-                     [&] { detail::sampleTracksWith(ctx, SlerpPath::plain, tr, qoff, qt, tout, false, &wsPlain); }});
+                     [&] { detail::sampleTracksWith(ctx, SlerpPath::plain, tr, qoff, qt, tout, {}, &wsPlain); }});
     truns.push_back({"tracks gpu one-shot", [&] { gpu::sampleTracks(ctx, tr, qoff, qt, tout); }});
     std::vector<Quatd> tref(M);
     {
-        std::vector<double> td(times.begin(), times.end()), qd(qt.begin(), qt.end());
         std::vector<Quatd> kd(keys.size());
         for (std::size_t i = 0; i < keys.size(); ++i) kd[i] = {keys[i].x, keys[i].y, keys[i].z, keys[i].w};
-        cpu::sampleTracks<double>(KeyframeTracksd{koff, td, kd}, qoff, qd, tref);
+        cpu::sampleTracks<double>(KeyframeTracksd{koff, times, kd}, qoff, qt, tref);
     }
     std::vector<double> terr;
     for (auto& r : truns) {
@@ -233,12 +232,12 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < keys.size(); ++i) gkeys[i] = glm::quat(keys[i].w, keys[i].x, keys[i].y, keys[i].z);
     auto glmTracks = [&] {
         for (std::size_t j = 0; j < nTracks; ++j) {
-            const float* b = times.data() + koff[j];
-            const float* e = times.data() + koff[j + 1] - 1;
+            const double* b = times.data() + koff[j];
+            const double* e = times.data() + koff[j + 1] - 1;
             for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
-                const float x = qt[g];
+                const double x = qt[g];
                 std::size_t i = std::size_t(std::upper_bound(b, e, x) - times.data()) - 1;
-                float u = (x - times[i]) / (times[i + 1] - times[i]);
+                float u = float((x - times[i]) / (times[i + 1] - times[i]));
                 gtout[g] = glm::slerp(gkeys[i], gkeys[i + 1], u);
             }
         }

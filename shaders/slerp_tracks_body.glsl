@@ -1,18 +1,22 @@
 // Body of the keyframe-track sampling kernels (slerp_tracks.comp: fast path, slerp_tracks_plain.comp:
-// plain SSBOs). One dispatch samples a chunk of tracks in CSR layout; every query finds its track
-// and then its key interval by binary search, and is interpolated by SLERP (slerp.glsl).
+// plain SSBOs). One dispatch samples a chunk of tracks in CSR layout; every query finds its track,
+// then its key interval by binary search, and is interpolated in the mode INTERP
+// (quatvk/tracks.hpp). Times are double-float pairs (hi, lo), rebased on their track's first key
+// time on the host: the search compares pairs, the fraction comes from pair differences.
 // Bindings, in order (all offsets local to the chunk):
-//   0: keys (Quat)           1: key times (float, 4 per texel in the fast path)
-//   2: query times (float, 4 per texel in the fast path)
-//   3: per track (first key, key count, first key time, last key time) as 4 floats (the counts are
-//      exact: < 2^24 keys per chunk)   4: query offsets (uint, nTracks + 1)
+//   0: keys (Quat)   1: key times ((hi, lo) pairs, 2 per texel in the fast path)
+//   2: query times ((hi, lo) pairs, padded to 4 queries)   3: per track (first key, key count)
+//   4: query offsets (uint, nTracks + 1)
 //   5: first track of each workgroup's queries (uint, groups + 1; the last entry is nTracks - 1)
-//   6: out (Quat)            7: error flags (uint; atomicMin of the first bad query index)
-// A query outside its track's key range (without clamping) or with a NaN time writes NaNs and
+//   6: out (Quat)    7: error flags (uint; atomicMin of the first bad query index)
+//   8: in-tangents, 9: out-tangents (Quat; cubicspline only, else a dummy binding)
+// A query outside its track's key range (Extrapolate::error) or with a NaN time writes NaNs and
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
 // Host side: host/src/ops/slerp.cpp.
 layout(local_size_x_id = 0) in;
+layout(constant_id = 1) const int INTERP = 0;  // 0 slerp, 1 nlerp, 2 step, 3 cubicspline
+layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP extrapolation code compiled in)
 
 layout(push_constant) uniform Push {
     uint n;          // queries in this chunk (mode 1: flags to initialise)
@@ -21,20 +25,22 @@ layout(push_constant) uniform Push {
     uint flagIndex;
     uint mode;       // 0: sample, 1: initialise the flags
     uint pad0, pad1, pad2;
-    vec4 tail;       // query times 4 * (n / 4) ... n - 1
 } pc;
 
 #if QVK_FAST
 layout(binding = 0, rgba32f) uniform readonly imageBuffer inKeys;
 layout(binding = 1, rgba32f) uniform readonly imageBuffer inKeyTimes;
 layout(binding = 2, rgba32f) uniform readonly imageBuffer inTimes;
-layout(binding = 3, rgba32f) uniform readonly imageBuffer inTracks;
+layout(binding = 8, rgba32f) uniform readonly imageBuffer inTanIn;
+layout(binding = 9, rgba32f) uniform readonly imageBuffer inTanOut;
 #else
 layout(std430, binding = 0) readonly buffer InKeys { vec4 inKeys[]; };
-layout(std430, binding = 1) readonly buffer InKeyTimes { float inKeyTimes[]; };
-layout(std430, binding = 2) readonly buffer InTimes { float inTimes[]; };
-layout(std430, binding = 3) readonly buffer InTracks { vec4 inTracks[]; };
+layout(std430, binding = 1) readonly buffer InKeyTimes { vec2 inKeyTimes[]; };
+layout(std430, binding = 2) readonly buffer InTimes { vec2 inTimes[]; };
+layout(std430, binding = 8) readonly buffer InTanIn { vec4 inTanIn[]; };
+layout(std430, binding = 9) readonly buffer InTanOut { vec4 inTanOut[]; };
 #endif
+layout(std430, binding = 3) readonly buffer InTracks { uvec2 trackInfo[]; };
 layout(std430, binding = 4) readonly buffer QueryOffsets { uint queryOffsets[]; };
 layout(std430, binding = 5) readonly buffer GroupTracks { uint groupTracks[]; };
 #if QVK_FAST
@@ -46,19 +52,42 @@ layout(std430, binding = 7) buffer Flags { uint flags[]; };
 
 #if QVK_FAST
 vec4 key(uint k) { return imageLoad(inKeys, int(k)); }
-float keyTime(uint k) { return imageLoad(inKeyTimes, int(k >> 2u))[k & 3u]; }
-vec4 times4(uint i) { return imageLoad(inTimes, int(i)); }
-vec4 trackInfo(uint j) { return imageLoad(inTracks, int(j)); }
+vec4 tanIn(uint k) { return imageLoad(inTanIn, int(k)); }
+vec4 tanOut(uint k) { return imageLoad(inTanOut, int(k)); }
+vec2 keyTime(uint k) {
+    vec4 p = imageLoad(inKeyTimes, int(k >> 1u));
+    return (k & 1u) != 0u ? p.zw : p.xy;
+}
+// The times of queries 4i .. 4i + 3 as (hi, lo) pairs.
+void times4(uint i, out vec4 a, out vec4 b) {
+    a = imageLoad(inTimes, int(2u * i));
+    b = imageLoad(inTimes, int(2u * i + 1u));
+}
 void store(uint e, vec4 q) {
     outQ[e] = u64vec2(packUint2x32(floatBitsToUint(q.xy)), packUint2x32(floatBitsToUint(q.zw)));
 }
 #else
 vec4 key(uint k) { return inKeys[k]; }
-float keyTime(uint k) { return inKeyTimes[k]; }
-vec4 times4(uint i) { return vec4(inTimes[4u * i], inTimes[4u * i + 1u], inTimes[4u * i + 2u], inTimes[4u * i + 3u]); }
-vec4 trackInfo(uint j) { return inTracks[j]; }
+vec4 tanIn(uint k) { return inTanIn[k]; }
+vec4 tanOut(uint k) { return inTanOut[k]; }
+vec2 keyTime(uint k) { return inKeyTimes[k]; }
+void times4(uint i, out vec4 a, out vec4 b) {
+    a = vec4(inTimes[4u * i], inTimes[4u * i + 1u]);
+    b = vec4(inTimes[4u * i + 2u], inTimes[4u * i + 3u]);
+}
 void store(uint e, vec4 q) { outQ[e] = q; }
 #endif
+
+// a <= b for normalised (hi, lo) pairs (hi = float(x), lo = float(x - hi)).
+bool pairLE(vec2 a, vec2 b) { return a.x < b.x || (a.x == b.x && a.y <= b.y); }
+// a - b in float: the hi difference is exact where a and b are within a factor 2 (Sterbenz), else
+// rounded once relative to the result; `precise` keeps the compiler from reassociating.
+float pairDiff(vec2 a, vec2 b) {
+    precise float h = a.x - b.x;
+    precise float l = a.y - b.y;
+    precise float r = h + l;
+    return r;
+}
 
 // The track of query g: the last j in [lo, hi] with queryOffsets[j] <= g (tracks without queries
 // are skipped by that rule).
@@ -71,25 +100,45 @@ uint findTrack(uint g, uint lo, uint hi) {
     return lo;
 }
 
-// The sample of track j at time t; ok = false for a time outside the range (or NaN).
-vec4 sampleTrack(uint j, float t, out bool ok) {
-    vec4 info = trackInfo(j);
-    uint k0 = uint(info.x), k1 = k0 + uint(info.y);
-    ok = !isnan(t);
-    if (k1 - k0 == 1u) return qvk_normalize(key(k0));  // a constant track
-    float ta = info.z, tb = info.w;
-    if (pc.clampMode != 0u) t = t < ta ? ta : (t > tb ? tb : t);
-    ok = ok && t >= ta && t <= tb;
+// The sample of track j at time t; ok = false for a time outside the range (without clamp or
+// extend) or a NaN time.
+vec4 sampleTrack(uint j, vec2 t, out bool ok) {
+    uvec2 info = trackInfo[j];
+    uint k0 = info.x, k1 = k0 + info.y;
+    ok = !isnan(t.x) && !isnan(t.y);
+    if (info.y == 1u) return qvk_normalize(key(k0));  // a constant track
+    vec2 ta = keyTime(k0), tb = keyTime(k1 - 1u);
+    bool before = !pairLE(ta, t), after = !pairLE(t, tb);
+    if (pc.clampMode != 0u || (INTERP == 2 && EXTEND != 0)) {
+        t = before ? ta : (after ? tb : t);
+        before = false;
+        after = false;
+    }
+    if (EXTEND == 0) ok = ok && !before && !after;
     if (!ok) return vec4(0.0);
-    // Invariant: keyTime(lo) <= t, hi = lo + (keys left); the interval is [lo, lo + 1].
+    // Invariant: keyTime(lo) <= t (or lo = k0), hi = lo + (keys left); the interval is [lo, lo + 1].
     uint lo = k0, hi = k1 - 1u;
     while (hi - lo > 1u) {
         uint mid = (lo + hi) >> 1;
-        if (keyTime(mid) <= t) lo = mid;
+        if (pairLE(keyTime(mid), t)) lo = mid;
         else hi = mid;
     }
-    float t0 = keyTime(lo), t1 = keyTime(hi);
-    return qvk_slerp01(key(lo), key(hi), min((t - t0) / (t1 - t0), 1.0));
+    vec2 t0 = keyTime(lo), t1 = keyTime(hi);
+    float d = pairDiff(t1, t0);
+    float u = pairDiff(t, t0) / d;
+    vec4 a = key(lo), b = key(hi);
+    vec4 q;
+    if (INTERP == 0) q = qvk_slerp01(a, b, clamp(u, 0.0, 1.0));
+    else if (INTERP == 1) q = qvk_nlerp(a, b, clamp(u, 0.0, 1.0));
+    else if (INTERP == 2) q = qvk_normalize(u >= 1.0 ? b : a);
+    else {
+        float s = clamp(u, 0.0, 1.0), s2 = s * s, s3 = s2 * s;
+        vec4 p = (2.0 * s3 - 3.0 * s2 + 1.0) * a + (d * (s3 - 2.0 * s2 + s)) * tanOut(lo) + (3.0 * s2 - 2.0 * s3) * b +
+                 (d * (s3 - s2)) * tanIn(hi);
+        q = qvk_normalize(p);
+    }
+    if (EXTEND != 0 && INTERP != 2) q = (before || after) ? qvk_slerp(a, b, u, true) : q;
+    return q;
 }
 
 void main() {
@@ -101,7 +150,9 @@ void main() {
     }
     uint base = 4u * i;
     if (base >= pc.n) return;
-    vec4 t4 = base + 4u <= pc.n ? times4(i) : pc.tail;
+    vec4 ta, tb;
+    times4(i, ta, tb);
+    vec2 t4[4] = vec2[4](ta.xy, ta.zw, tb.xy, tb.zw);
     uint w = gl_WorkGroupID.x;
     uint lo = groupTracks[w], hi = groupTracks[w + 1u];
     for (uint k = 0u; k < 4u; ++k) {

@@ -36,28 +36,28 @@ double maxDiff(const Quatd& a, const Quatd& b) {
 /// Tracks in float (for the GPU and cpu<float>) with their double copies (for the reference).
 struct Tracks {
     std::vector<std::uint32_t> koff{0}, qoff{0};
-    std::vector<float> times, qt;
+    std::vector<double> times, qt;
     std::vector<Quat> keys;
     void add(const std::vector<std::pair<double, Quatd>>& k, const std::vector<double>& q) {
         for (auto& [t, key] : k) {
-            times.push_back(float(t));
+            times.push_back(t);
             keys.push_back(toF(key));
         }
         koff.push_back(std::uint32_t(keys.size()));
-        for (double t : q) qt.push_back(float(t));
+        for (double t : q) qt.push_back(t);
         qoff.push_back(std::uint32_t(qt.size()));
     }
     KeyframeTracks view() const { return {koff, times, keys}; }
     std::vector<Quatd> reference(bool clamp) const {
-        std::vector<double> td(times.begin(), times.end()), qd(qt.begin(), qt.end());
         std::vector<Quatd> kd(keys.size()), out(qt.size());
         for (std::size_t i = 0; i < keys.size(); ++i) kd[i] = toD(keys[i]);
-        cpu::sampleTracks<double>(KeyframeTracksd{koff, td, kd}, qoff, qd, out, clamp);
+        cpu::sampleTracks<double>(KeyframeTracksd{koff, times, kd}, qoff, qt, out, clamp);
         return out;
     }
     std::vector<Quat> gpu(quatvk::Context& ctx, SlerpPath p, bool clamp, gpu::SlerpWorkspace* ws = nullptr) const {
         std::vector<Quat> out(qt.size());
-        quatvk::detail::sampleTracksWith(ctx, p, view(), qoff, qt, out, clamp, ws);
+        quatvk::detail::sampleTracksWith(ctx, p, view(), qoff, qt, out,
+                                         {quatvk::Interp::slerp, clamp ? quatvk::Extrapolate::clamp : quatvk::Extrapolate::error}, ws);
         return out;
     }
 };
@@ -146,7 +146,7 @@ TEST_CASE("slerp tracks cpu: range errors name track and time; clamp; NaN; struc
     cpu::sampleTracks<float>(tr.view(), tr.qoff, tr.qt, out, true);
     CHECK(maxDiff(toD(out[2]), toD(tr.keys[3])) < 1e-7);  // clamped to the last key
     CHECK(maxDiff(toD(out[3]), toD(tr.keys[2])) < 1e-7);  // clamped to the first key
-    tr.qt[0] = std::numeric_limits<float>::quiet_NaN();
+    tr.qt[0] = std::numeric_limits<double>::quiet_NaN();
     CHECK_THROWS_WITH(cpu::sampleTracks<float>(tr.view(), tr.qoff, tr.qt, out, true), Catch::Contains("NaN"));
 
     auto msg = [](const Tracks& t) {
@@ -167,17 +167,17 @@ TEST_CASE("slerp tracks cpu: range errors name track and time; clamp; NaN; struc
     order.add({{0.0, axisAngle(0, 0, 1, 0)}, {1.0, axisAngle(0, 0, 1, 1)}, {1.0, axisAngle(0, 0, 1, 2)}}, {0.5});
     CHECK_THAT(msg(order), Catch::Contains("strictly increasing") && Catch::Contains("key 2"));
     Tracks sizes = order;
-    sizes.times[2] = 2.0f;
+    sizes.times[2] = 2.0;
     sizes.qoff.back() = 5;
     CHECK_THAT(msg(sizes), Catch::Contains("queryOffsets"));
     Tracks inf = order;
-    inf.times[2] = std::numeric_limits<float>::infinity();
+    inf.times[2] = std::numeric_limits<double>::infinity();
     CHECK_THAT(msg(inf), Catch::Contains("non-finite"));
     std::vector<Quat> wrong(3);
     CHECK_THROWS_WITH(cpu::sampleTracks<float>(tr.view(), tr.qoff, tr.qt, wrong), Catch::Contains("out has 3"));
     // No tracks at all.
     std::vector<std::uint32_t> zero{0};
-    cpu::sampleTracks<float>(KeyframeTracks{zero, {}, {}}, zero, std::span<const float>(), std::span<Quat>());
+    cpu::sampleTracks<float>(KeyframeTracks{zero, {}, {}}, zero, std::span<const double>(), std::span<Quat>());
 }
 
 TEST_CASE("slerp tracks gpu: ragged tracks within 1e-6 of the reference, both kernels, clamp", "[gpu][slerp]") {
@@ -219,24 +219,24 @@ TEST_CASE("slerp tracks gpu: the first query outside its range is reported with 
     std::size_t j1 = 150, j2 = 40;
     while (tr.qoff[j1 + 1] == tr.qoff[j1] || tr.koff[j1 + 1] - tr.koff[j1] < 2) ++j1;
     while (tr.qoff[j2 + 1] == tr.qoff[j2] || tr.koff[j2 + 1] - tr.koff[j2] < 2) ++j2;
-    tr.qt[tr.qoff[j1]] = tr.times[tr.koff[j1 + 1] - 1] + 1.0f;
-    tr.qt[tr.qoff[j2 + 1] - 1] = tr.times[tr.koff[j2]] - 0.5f;
+    tr.qt[tr.qoff[j1]] = tr.times[tr.koff[j1 + 1] - 1] + 1.0;
+    tr.qt[tr.qoff[j2 + 1] - 1] = tr.times[tr.koff[j2]] - 0.5;
     const std::size_t bad = tr.qoff[j2 + 1] - 1;
     for (SlerpPath p : kPaths) {
         std::vector<Quat> out(tr.qt.size());
         try {
-            quatvk::detail::sampleTracksWith(ctx, p, tr.view(), tr.qoff, tr.qt, out, false);
+            quatvk::detail::sampleTracksWith(ctx, p, tr.view(), tr.qoff, tr.qt, out, {});
             FAIL("no TrackRangeError");
         } catch (const quatvk::TrackRangeError& e) {
             CHECK(e.track == j2);
             CHECK(e.query == bad);
-            CHECK(e.time == double(tr.qt[bad]));
+            CHECK(e.time == tr.qt[bad]);
             CHECK_THAT(e.what(), Catch::Contains("track " + std::to_string(j2)));
         }
         CHECK(std::isnan(out[bad].w));  // never garbage
         // NaN times are errors even with clamping.
         Tracks n = tr;
-        n.qt[bad] = std::numeric_limits<float>::quiet_NaN();
+        n.qt[bad] = std::numeric_limits<double>::quiet_NaN();
         CHECK_THROWS_AS(n.gpu(ctx, p, true), quatvk::TrackRangeError);
         // With clamping every query is fine.
         CHECK(worst(tr.gpu(ctx, p, true), tr.reference(true)) <= quatvk::kSlerpTol);

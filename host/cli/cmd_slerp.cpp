@@ -1,4 +1,5 @@
-// quatvk slerp: SLERP (or NLERP) of quaternion pairs, and keyframe tracks sampled by SLERP.
+// quatvk slerp: SLERP (or NLERP) of quaternion pairs, and keyframe tracks sampled by SLERP
+// (the same as quatvk sample --interp slerp: cmd_sample.cpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,15 +10,10 @@
 #include "commands.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/slerp.hpp"
+#include "sample.hpp"
 
 namespace quatvk::cli {
 namespace {
-
-std::string num(double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, "%.9g", v);
-    return b;
-}
 
 /// The quaternion in columns c0 .. c0 + 3 of row r; `name` for messages.
 Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name) {
@@ -66,110 +62,11 @@ int runPairs(const Args& args, Backend& be) {
     return kOk;
 }
 
-/// Integer track id in column 0 of row r.
-long long trackId(const Table& t, std::size_t r) {
-    double v = t.at(r, 0);
-    if (v != std::floor(v) || std::fabs(v) > 9.0e15)
-        throw InputError(t.where(r, 0) + ": track id " + num(v) + " is not an integer");
-    return static_cast<long long>(v);
-}
-
 int runTracks(const Args& args, Backend& be) {
-    const bool withIds = args.flag("tracks"), clamp = args.flag("clamp");
-    if (args.flag("nlerp")) throw UsageError("--nlerp goes with --pairs; keyframe tracks are sampled by SLERP");
-    const std::string pk = args.required("keys"), pt = args.required("times");
-    if ((pk == "-" || pk.empty()) && (pt == "-" || pt.empty())) throw UsageError("--keys and --times cannot both be stdin");
-    const std::size_t c0 = withIds ? 1 : 0;  // first column after the track id
-    Table tk = readTable(pk, {{withIds ? 6u : 5u}, false, false,
-                              withIds ? "keys (track,time,x,y,z,w)" : "keys (time,x,y,z,w)"});
-    Table tq = readTable(pt, {{withIds ? 2u : 1u}, false, true, withIds ? "queries (track,time)" : "query times"});
-
-    // Tracks in the order of their first row in K; the rows of a track must be contiguous.
-    std::map<long long, std::size_t> index;  // track id -> track
-    std::vector<long long> ids;
-    std::vector<std::size_t> firstRow;
-    std::vector<std::uint32_t> koff{0};
-    std::vector<float> times(tk.rows);
-    std::vector<Quat> keys(tk.rows);
-    for (std::size_t r = 0; r < tk.rows; ++r) {
-        const long long id = withIds ? trackId(tk, r) : 0;
-        if (ids.empty() || id != ids.back()) {
-            if (auto it = index.find(id); it != index.end())
-                throw InputError(tk.where(r, 0) + ": track " + std::to_string(id) + " appears again after track " +
-                                 std::to_string(ids.back()) + " (its keys start at " + tk.where(firstRow[it->second]) +
-                                 "); the rows of a track must be contiguous");
-            if (!ids.empty()) koff.push_back(std::uint32_t(r));
-            index[id] = ids.size();
-            ids.push_back(id);
-            firstRow.push_back(r);
-        }
-        times[r] = float(tk.at(r, c0));
-        keys[r] = quatAt(tk, r, c0 + 1, "(x,y,z,w)");
-        if (r > firstRow.back() && !(times[r] > times[r - 1]))
-            throw InputError(tk.where(r, c0) + ": key time " + num(times[r]) + " is not after the previous key's " +
-                             num(times[r - 1]) + " (" + tk.where(r - 1) + ")" +
-                             (withIds ? " of track " + std::to_string(id) : std::string()) +
-                             "; key times must be strictly increasing (as float32)");
-    }
-    koff.push_back(std::uint32_t(tk.rows));
-    const std::size_t nt = ids.size();
-
-    // Queries grouped by track (stable), results scattered back to T's order.
-    const std::size_t m = tq.rows;
-    std::vector<std::size_t> trackOf(m);
-    std::vector<std::uint32_t> qoff(nt + 1, 0);
-    for (std::size_t r = 0; r < m; ++r) {
-        std::size_t j = 0;
-        if (withIds) {
-            const long long id = trackId(tq, r);
-            auto it = index.find(id);
-            if (it == index.end())
-                throw InputError(tq.where(r, 0) + ": track " + std::to_string(id) + " has no keys in " + tk.source);
-            j = it->second;
-        }
-        trackOf[r] = j;
-        ++qoff[j + 1];
-    }
-    for (std::size_t j = 0; j < nt; ++j) qoff[j + 1] += qoff[j];
-    std::vector<std::size_t> order(m);  // sorted position -> row of T
-    {
-        std::vector<std::uint32_t> next(qoff.begin(), qoff.end() - 1);
-        for (std::size_t r = 0; r < m; ++r) order[next[trackOf[r]]++] = r;
-    }
-    std::vector<float> qt(m);
-    for (std::size_t s = 0; s < m; ++s) qt[s] = float(tq.at(order[s], c0));
-
-    std::vector<Quat> sorted(m);
-    KeyframeTracks tracks{koff, times, keys};
-    try {
-        if (be.cpu()) cpu::sampleTracks<float>(tracks, qoff, qt, sorted, clamp);
-        else gpu::sampleTracks(be.ctx(), tracks, qoff, qt, sorted, clamp);
-    } catch (const TrackRangeError& e) {
-        const std::size_t r = order[e.query], j = e.track;
-        const std::size_t k0 = koff[j], k1 = koff[j + 1] - 1;
-        throw InputError(tq.where(r, c0) + ": time " + num(e.time) + " is outside the key range [" + num(times[k0]) + ", " +
-                         num(times[k1]) + "]" + (withIds ? " of track " + std::to_string(ids[j]) : std::string()) + " (" +
-                         tk.where(firstRow[j]) + "-" + std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) +
-                         "); --clamp clamps query times to the range");
-    }
-    if (be.check()) {
-        std::vector<double> timesd(times.begin(), times.end()), qtd(qt.begin(), qt.end());
-        std::vector<Quatd> keysd(keys.size()), ref(m);
-        for (std::size_t i = 0; i < keys.size(); ++i) keysd[i] = toD(keys[i]);
-        cpu::sampleTracks<double>(KeyframeTracksd{koff, timesd, keysd}, qoff, qtd, ref, clamp);
-        Checker c("quaternion components", kSlerpTol);
-        for (std::size_t s = 0; s < m; ++s) {
-            const Quat& g = sorted[s];
-            double e = std::max({std::fabs(g.x - ref[s].x), std::fabs(g.y - ref[s].y), std::fabs(g.z - ref[s].z),
-                                 std::fabs(g.w - ref[s].w)});
-            c.add(e, order[s], tq.source);
-        }
-        c.finish();
-    }
-    std::vector<Quat> out(m);
-    for (std::size_t s = 0; s < m; ++s) out[order[s]] = sorted[s];
-    writeTable(args.value("output", "-"), m, 4, flatten(out));
-    return kOk;
+    if (args.flag("nlerp")) throw UsageError("--nlerp goes with --pairs; keyframe tracks are sampled by SLERP (quatvk sample --interp nlerp for NLERP)");
+    SampleMode mode;
+    mode.options = {Interp::slerp, args.flag("clamp") ? Extrapolate::clamp : Extrapolate::error};
+    return runSample(args, be, mode, "--clamp clamps query times to the range");
 }
 
 }  // namespace

@@ -132,6 +132,7 @@ const Command kCommands[] = {
     {"compose", cmdCompose, "quaternion products a*b (b applied first)"},
     {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
     {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},
+    {"sample", cmdSample, "keyframe tracks sampled at query times: slerp, nlerp, step, glTF cubicspline"},
     {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"}, {"mean", cmdMean, "mean rotation of quaternions (Markley), per group"},
 };
 

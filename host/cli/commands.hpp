@@ -72,6 +72,7 @@ int cmdConvert(const std::vector<std::string>& argv);
 int cmdCompose(const std::vector<std::string>& argv);
 int cmdRotate(const std::vector<std::string>& argv);
 int cmdSlerp(const std::vector<std::string>& argv);
+int cmdSample(const std::vector<std::string>& argv);
 int cmdAlign(const std::vector<std::string>& argv), cmdMean(const std::vector<std::string>& argv);
 
 /// Runs the tool: maps exceptions to messages and exit codes.

@@ -137,46 +137,68 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
     pairsRow("nlerp", true, in.q0, in.q1, in.t, false);
 
     // ---- keyframe tracks: ragged, 1 to 40 keys, non-uniform times, queries on and between keys ----
-    for (int clamp = 0; clamp < 2; ++clamp) {
+    // Every sampler mode; times offset by 600 s (a float32 time would be 61 us coarse there).
+    struct Variant {
+        const char* name;
+        TrackOptions opt;
+        double tol;
+    };
+    const Variant variants[] = {
+        {"sampleTracks (ragged)", {Interp::slerp, Extrapolate::error}, kSlerpTol},
+        {"sampleTracks (clamp)", {Interp::slerp, Extrapolate::clamp}, kSlerpTol},
+        {"sampleTracks (extend)", {Interp::slerp, Extrapolate::extend}, 2 * kSlerpTol},  // |u| <= 2 outside
+        {"sampleTracks nlerp", {Interp::nlerp, Extrapolate::clamp}, kSlerpTol},
+        {"sampleTracks step", {Interp::step, Extrapolate::clamp}, kSlerpTol},
+        {"sampleTracks cubicspline", {Interp::cubicspline, Extrapolate::clamp}, 2 * kSlerpTol},
+    };
+    for (const Variant& v : variants) {
+        const bool outside = v.opt.extrapolate != Extrapolate::error;
         std::vector<std::uint32_t> koff{0}, qoff{0};
-        std::vector<float> times, qt;
-        std::vector<Quat> keys;
+        std::vector<double> times, qt;
+        std::vector<Quat> keys, tin, tout;
         std::uniform_int_distribution<int> nk(1, 40), nq(0, 30);
         std::uniform_real_distribution<double> gap(0.01, 2.0), u(0, 1), step(-0.6, 0.6);
         const std::size_t tracks = std::max<std::size_t>(opt.n / 16, 8);
         for (std::size_t j = 0; j < tracks; ++j) {
-            const int k = nk(rng);
-            double t = 10 * u(rng) - 5;
+            const int k = v.opt.interp == Interp::cubicspline ? std::max(2, nk(rng)) : nk(rng);
+            double t = 600 + 10 * u(rng) - 5;
             Quatd q = randomUnit(rng);
             for (int i = 0; i < k; ++i) {
-                times.push_back(float(t));
+                times.push_back(t);
                 keys.push_back(qf(q));
+                tin.push_back(qf({0.3 * step(rng), 0.3 * step(rng), 0.3 * step(rng), 0.3 * step(rng)}));
+                tout.push_back(qf({0.3 * step(rng), 0.3 * step(rng), 0.3 * step(rng), 0.3 * step(rng)}));
                 t += gap(rng);
                 q = mul(q, axisAngle(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 3.0 * u(rng)));
-                if (u(rng) < 0.3) q = {-q.x, -q.y, -q.z, -q.w};
+                if (u(rng) < 0.3 && v.opt.interp != Interp::cubicspline) q = {-q.x, -q.y, -q.z, -q.w};
             }
             koff.push_back(std::uint32_t(keys.size()));
-            const float ta = times[koff[j]], tb = times.back();
+            const std::size_t k0 = koff[j], k1 = keys.size() - 1;
+            const double ta = times[k0], tb = times.back();
+            const double ga = k > 1 ? times[k0 + 1] - ta : 1.0, gb = k > 1 ? tb - times[k1 - 1] : 1.0;
             const int m = nq(rng);
             for (int i = 0; i < m; ++i) {
                 double r = u(rng);
-                float x;
-                if (r < 0.2) x = times[koff[j] + std::size_t(u(rng) * k) % std::size_t(k)];  // exactly on a key
-                else if (clamp && r > 0.8) x = float(r > 0.9 ? ta - 1.0 - u(rng) : tb + 1.0 + u(rng));
-                else x = float(ta + (tb - ta) * u(rng));
+                double x;
+                if (r < 0.2) x = times[k0 + std::size_t(u(rng) * k) % std::size_t(k)];  // exactly on a key
+                else if (outside && r > 0.8) x = r > 0.9 ? ta - ga * u(rng) : tb + gb * u(rng);  // |u| <= 2
+                else x = ta + (tb - ta) * u(rng);
                 qt.push_back(x);
             }
             qoff.push_back(std::uint32_t(qt.size()));
         }
-        KeyframeTracks tr{koff, times, keys};
+        KeyframeTracks tr{koff, times, keys, tin, tout};
         std::vector<Quat> got(qt.size());
         std::vector<Quatd> ref(qt.size());
-        std::vector<double> timesd(times.begin(), times.end()), qtd(qt.begin(), qt.end());
-        std::vector<Quatd> keysd(keys.size());
-        for (std::size_t i = 0; i < keys.size(); ++i) keysd[i] = qd(keys[i]);
-        gpu::sampleTracks(ctx, tr, qoff, qt, got, clamp != 0);
-        cpu::sampleTracks<double>(KeyframeTracksd{koff, timesd, keysd}, qoff, qtd, ref, clamp != 0);
-        Row r(clamp ? "sampleTracks (clamp)" : "sampleTracks (ragged)", kSlerpTol);
+        std::vector<Quatd> keysd(keys.size()), tind(keys.size()), toutd(keys.size());
+        for (std::size_t i = 0; i < keys.size(); ++i) {
+            keysd[i] = qd(keys[i]);
+            tind[i] = qd(tin[i]);
+            toutd[i] = qd(tout[i]);
+        }
+        gpu::sampleTracks(ctx, tr, qoff, qt, got, v.opt);
+        cpu::sampleTracks<double>(KeyframeTracksd{koff, times, keysd, tind, toutd}, qoff, qt, ref, v.opt);
+        Row r(v.name, v.tol);
         for (std::size_t i = 0; i < qt.size(); ++i) {
             double e = std::max({std::fabs(got[i].x - ref[i].x), std::fabs(got[i].y - ref[i].y),
                                  std::fabs(got[i].z - ref[i].z), std::fabs(got[i].w - ref[i].w)});

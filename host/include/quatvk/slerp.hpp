@@ -1,5 +1,5 @@
 // Spherical linear interpolation (SLERP), normalised linear interpolation (NLERP) and keyframe
-// tracks sampled by SLERP: the GPU path (quatvk::gpu, float32, Context first) and the double
+// tracks (declared in quatvk/tracks.hpp): the GPU path (quatvk::gpu, float32, Context first) and the double
 // CPU reference (quatvk::cpu, float or double spans, double arithmetic) with the same signatures.
 //
 // Semantics (both paths):
@@ -29,17 +29,8 @@
 // coefficients refitted by tools/fit_slerp_poly.cpp); extrapolation uses accurate own atan2 / sin
 // (lavapipe's built-in acos and atan are not accurate enough).
 //
-// Keyframe tracks (scipy's Slerp semantics, batched): T tracks in CSR layout. Track j has the
-// keys keyOffsets[j] .. keyOffsets[j + 1] - 1 (at least one) at strictly increasing finite times,
-// and the queries queryOffsets[j] .. queryOffsets[j + 1] - 1. A query at time t in
-// [times[k], times[k + 1]] is slerp(keys[k], keys[k + 1], (t - times[k]) / (times[k + 1] - times[k]))
-// (shortest arc between consecutive keys). A query exactly on an interior key returns that key
-// (normalised); on the last key, the last key with the sign the shortest-arc rule gives it from
-// the key before. A track with ONE key is constant: every query returns that key, whatever its
-// time. A query outside its track's key range, or with a NaN time, is an error (TrackRangeError
-// naming the first such query: track, index and time) unless clamp is set, in which case the time
-// is clamped to the range first (a NaN time is an error even then). On error the contents of
-// `out` are unspecified (the GPU writes NaNs for the bad queries).
+// Keyframe tracks (scipy's Slerp semantics and glTF's samplers, batched, double times):
+// quatvk/tracks.hpp, included here.
 #pragma once
 
 #include <cstddef>
@@ -50,6 +41,7 @@
 
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/tracks.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk {
@@ -60,27 +52,6 @@ inline constexpr double kSlerpTol = 1e-6;
 /// (compare::slerp) accept either arc there.
 inline constexpr double kSlerpArcEps = 1e-6;
 
-/// Keyframes of T tracks in CSR layout (see above). keyOffsets has T + 1 entries, starting at 0
-/// and ending at times.size() == keys.size().
-template <class T> struct KeyframeTracksT {
-    std::span<const std::uint32_t> keyOffsets;
-    std::span<const T> times;
-    std::span<const QuatT<T>> keys;
-    std::size_t tracks() const { return keyOffsets.empty() ? 0 : keyOffsets.size() - 1; }
-};
-using KeyframeTracks = KeyframeTracksT<float>;
-using KeyframeTracksd = KeyframeTracksT<double>;
-
-/// A query outside its track's key range (or with a NaN time) without clamping.
-class TrackRangeError : public InvalidArgument {
-public:
-    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime)
-        : InvalidArgument(what), track(trackIndex), query(queryIndex), time(queryTime) {}
-    std::size_t track;  ///< track index (0-based)
-    std::size_t query;  ///< index into queryTimes
-    double time;        ///< the query's time
-};
-
 }  // namespace quatvk
 
 namespace quatvk::cpu {
@@ -89,13 +60,6 @@ template <class T>
 void slerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out);
 template <class T>
 void nlerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out);
-/// queryOffsets: T + 1 entries (0 .. queryTimes.size()); out.size() == queryTimes.size().
-/// Structural errors (offsets, empty tracks, key times not strictly increasing or not finite)
-/// throw InvalidArgument naming the track and key; range errors throw TrackRangeError.
-template <class T>
-void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
-                  std::span<const T> queryTimes, std::span<QuatT<T>> out, bool clamp = false);
-
 /// One SLERP / NLERP in double (the reference of the batched functions). shortest = false
 /// interpolates towards q1 as given, the long way round where dot(q0, q1) < 0.
 Quatd slerpOne(const Quatd& q0, const Quatd& q1, double t, bool shortest = true);
@@ -107,8 +71,6 @@ namespace quatvk::gpu {
 
 void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
 void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
-void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
-                  std::span<const float> queryTimes, std::span<Quat> out, bool clamp = false);
 
 /// The same operations with device buffers kept from call to call, for repeated work (every frame
 /// of an animation, benchmarks). The free functions above allocate fresh buffers per call; on
@@ -129,7 +91,9 @@ public:
     void slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
     void nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
     void sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
-                      std::span<const float> queryTimes, std::span<Quat> out, bool clamp = false);
+                      std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options = {});
+    void sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                      std::span<const double> queryTimes, std::span<Quat> out, bool clamp);
     /// Device memory held, in bytes.
     std::size_t bytes() const;
 

@@ -1,4 +1,4 @@
-// CPU reference: SLERP, NLERP and keyframe tracks, all arithmetic in double. Independent of the
+// CPU reference: SLERP and NLERP (keyframe tracks: cpu/tracks.cpp), all arithmetic in double. Independent of the
 // shader: the textbook weights sin((1 - t) theta) / sin theta and sin(t theta) / sin theta, with the
 // angle from the chord lengths (2 atan2(|a - b|, |a + b|), accurate near 0 where acos(dot) is not)
 // and a series where the angle is tiny. Semantics: quatvk/slerp.hpp.
@@ -88,40 +88,11 @@ void nlerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span
     pairs("nlerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return nlerpUnit(a, b, x, true); });
 }
 
-template <class T>
-void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
-                  std::span<const T> queryTimes, std::span<QuatT<T>> out, bool clamp) {
-    quatvk::detail::checkTracks("sampleTracks", tracks, queryOffsets, queryTimes.size(), out.size());
-    const std::size_t nt = tracks.tracks();
-    for (std::size_t j = 0; j < nt; ++j) {
-        const std::size_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
-        const double ta = double(tracks.times[k0]), tb = double(tracks.times[k1 - 1]);
-        for (std::size_t g = queryOffsets[j]; g < queryOffsets[j + 1]; ++g) {
-            double t = double(queryTimes[g]);
-            if (std::isnan(t)) throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t);
-            if (k1 - k0 == 1) {
-                out[g] = store<T>(normalized(load(tracks.keys[k0])));
-                continue;
-            }
-            if (clamp) t = std::clamp(t, ta, tb);
-            if (!(t >= ta && t <= tb)) throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t);
-            // The last key time <= t, but at most the second to last key.
-            auto first = tracks.times.begin() + std::ptrdiff_t(k0), last = tracks.times.begin() + std::ptrdiff_t(k1 - 1);
-            std::size_t i = std::size_t(std::upper_bound(first, last, static_cast<T>(t)) - tracks.times.begin()) - 1;
-            const double t0 = double(tracks.times[i]), t1 = double(tracks.times[i + 1]);
-            out[g] = store<T>(slerpUnit(normalized(load(tracks.keys[i])), normalized(load(tracks.keys[i + 1])),
-                                        (t - t0) / (t1 - t0), true));
-        }
-    }
-}
-
 #define QUATVK_INSTANTIATE(T)                                                                              \
     template void slerp<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<const T>,      \
                            std::span<QuatT<T>>);                                                           \
     template void nlerp<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<const T>,      \
-                           std::span<QuatT<T>>);                                                           \
-    template void sampleTracks<T>(const KeyframeTracksT<T>&, std::span<const std::uint32_t>, std::span<const T>, \
-                                  std::span<QuatT<T>>, bool);
+                           std::span<QuatT<T>>);
 
 QUATVK_INSTANTIATE(float)
 QUATVK_INSTANTIATE(double)
@@ -129,81 +100,6 @@ QUATVK_INSTANTIATE(double)
 #undef QUATVK_INSTANTIATE
 
 }  // namespace quatvk::cpu
-
-namespace quatvk::detail {
-
-template <class T>
-void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
-                 std::size_t queries, std::size_t outSize) {
-    const std::string p = std::string("quatvk::") + op + ": ";
-    auto fail = [&](const std::string& what) { throw InvalidArgument(p + what); };
-    const auto& ko = tracks.keyOffsets;
-    if (ko.empty()) fail("keyOffsets is empty; it needs tracks + 1 entries (one entry, 0, for no tracks)");
-    if (queryOffsets.size() != ko.size())
-        fail("queryOffsets has " + std::to_string(queryOffsets.size()) + " entries and keyOffsets " +
-             std::to_string(ko.size()) + "; both need tracks + 1");
-    if (tracks.times.size() != tracks.keys.size())
-        fail("times has " + std::to_string(tracks.times.size()) + " elements and keys " +
-             std::to_string(tracks.keys.size()) + "; one time per key");
-    if (outSize != queries)
-        fail("out has " + std::to_string(outSize) + " elements, expected " + std::to_string(queries) +
-             " (one per query time)");
-    if (tracks.keys.size() > 0xffffffffull || queries > 0xffffffffull)
-        fail("more than 2^32 - 1 keys or queries");
-    if (ko.front() != 0 || ko.back() != tracks.keys.size())
-        fail("keyOffsets must start at 0 and end at the number of keys (" + std::to_string(tracks.keys.size()) +
-             "), got " + std::to_string(ko.front()) + " and " + std::to_string(ko.back()));
-    if (queryOffsets.front() != 0 || queryOffsets.back() != queries)
-        fail("queryOffsets must start at 0 and end at the number of queries (" + std::to_string(queries) + "), got " +
-             std::to_string(queryOffsets.front()) + " and " + std::to_string(queryOffsets.back()));
-    const std::size_t nt = ko.size() - 1;
-    for (std::size_t j = 0; j < nt; ++j) {
-        if (queryOffsets[j + 1] < queryOffsets[j])
-            fail("queryOffsets decreases at track " + std::to_string(j) + " (" + std::to_string(queryOffsets[j]) +
-                 " then " + std::to_string(queryOffsets[j + 1]) + ")");
-        if (ko[j + 1] < ko[j])
-            fail("keyOffsets decreases at track " + std::to_string(j) + " (" + std::to_string(ko[j]) + " then " +
-                 std::to_string(ko[j + 1]) + ")");
-        if (ko[j + 1] == ko[j]) fail("track " + std::to_string(j) + " has no keys (every track needs at least one)");
-        for (std::size_t k = ko[j]; k < ko[j + 1]; ++k) {
-            const double tk = double(tracks.times[k]);
-            if (!std::isfinite(tk))
-                fail("track " + std::to_string(j) + ": key " + std::to_string(k) + " has a non-finite time");
-            if (k > ko[j] && !(tk > double(tracks.times[k - 1])))
-                fail("track " + std::to_string(j) + ": key times must be strictly increasing, but key " +
-                     std::to_string(k) + " has time " + std::to_string(tk) + " after " +
-                     std::to_string(double(tracks.times[k - 1])) + " (key " + std::to_string(k - 1) + ")");
-        }
-    }
-}
-
-template <class T>
-TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks, std::size_t track, std::size_t query,
-                                double time) {
-    const std::size_t k0 = tracks.keyOffsets[track], k1 = tracks.keyOffsets[track + 1];
-    char buf[320];
-    if (std::isnan(time))
-        std::snprintf(buf, sizeof buf, "quatvk::%s: query %zu of track %zu has a NaN time", op, query, track);
-    else
-        std::snprintf(buf, sizeof buf,
-                      "quatvk::%s: query %zu at time %.9g is outside the key range [%.9g, %.9g] of track %zu "
-                      "(clamp = true clamps it)",
-                      op, query, time, double(tracks.times[k0]), double(tracks.times[k1 - 1]), track);
-    return TrackRangeError(buf, track, query, time);
-}
-
-#define QUATVK_INSTANTIATE(T)                                                                                   \
-    template void checkTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>,       \
-                                 std::size_t, std::size_t);                                                     \
-    template TrackRangeError trackRangeError<T>(const char*, const KeyframeTracksT<T>&, std::size_t, std::size_t, \
-                                                double);
-
-QUATVK_INSTANTIATE(float)
-QUATVK_INSTANTIATE(double)
-
-#undef QUATVK_INSTANTIATE
-
-}  // namespace quatvk::detail
 
 namespace quatvk::compare {
 

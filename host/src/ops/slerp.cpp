@@ -1,5 +1,5 @@
 // GPU SLERP / NLERP (shaders/slerp.comp, slerp_plain.comp) and keyframe tracks
-// (shaders/slerp_tracks.comp, slerp_tracks_plain.comp). Semantics: quatvk/slerp.hpp.
+// (shaders/slerp_tracks.comp, slerp_tracks_plain.comp). Semantics: quatvk/slerp.hpp, quatvk/tracks.hpp.
 //
 // Two kernel variants (DESIGN §8): the fast one reads its inputs through RGBA32F storage texel
 // buffers and writes u64vec2 (needs shaderInt64), the plain one uses storage buffers only. Both
@@ -42,9 +42,8 @@ static_assert(sizeof(PairsPush) == 32);
 
 struct TracksPush {
     std::uint32_t n, nTracks, clampMode, flagIndex, mode, pad[3];
-    float tail[4];
 };
-static_assert(sizeof(TracksPush) == 48);
+static_assert(sizeof(TracksPush) == 32);
 
 /// Whether any t is outside [0, 1] or NaN (a loop the compiler vectorises).
 bool anyOutside01(const float* t, std::size_t n) {
@@ -280,32 +279,45 @@ std::vector<TrackChunk> planTracks(const KeyframeTracks& tr, std::span<const std
     return out;
 }
 
+/// x as a double-float pair: hi = float(x), lo = float(x - hi).
+inline void splitTime(double x, float* dst) {
+    const float hi = float(x);
+    dst[0] = hi;
+    dst[1] = float(x - double(hi));
+}
+
 /// Host-side tables of one chunk: offsets rebased to the chunk, the first track of each
-/// workgroup's queries, and the key times padded to whole texels.
+/// workgroup's queries, and the key and query times as (hi, lo) pairs rebased on their track's
+/// first key time (in double), padded to whole texels.
 struct PreparedChunk {
     std::vector<std::uint32_t> koff, qoff, groupTracks;
-    std::vector<float> keyTimes;
-    std::vector<float> trackInfo;  ///< per track: first key, key count, first and last key time
-    std::uint64_t bytes = 0;  ///< device memory the chunk needs
+    std::vector<float> keyTimes, queryTimes;
+    std::vector<std::uint32_t> trackInfo;  ///< per track: first key, key count
+    std::uint64_t bytes = 0;               ///< device memory the chunk needs
 };
 
-PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const TrackChunk& c) {
+PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, std::span<const double> qt,
+                           const TrackChunk& c, bool cubic) {
     PreparedChunk p;
     const std::size_t nt = c.j1 - c.j0, nq = c.g1 - c.g0;
     const std::uint32_t kb = tracks.keyOffsets[c.j0];
     p.koff.resize(nt + 1);
     p.qoff.resize(nt + 1);
-    p.trackInfo.resize(4 * nt);
+    p.trackInfo.resize((2 * nt + 3) / 4 * 4);  // whole 16-byte units
     for (std::size_t i = 0; i <= nt; ++i) {
         p.koff[i] = tracks.keyOffsets[c.j0 + i] - kb;
         p.qoff[i] = std::uint32_t(std::clamp<std::size_t>(qoff[c.j0 + i], c.g0, c.g1) - c.g0);
     }
+    const std::size_t nk = p.koff[nt];
+    p.keyTimes.assign((nk + 1) / 2 * 4, 0.0f);
+    p.queryTimes.assign((nq + 3) / 4 * 8, 0.0f);
     for (std::size_t i = 0; i < nt; ++i) {
         const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
-        p.trackInfo[4 * i] = float(k0 - kb);  // exact: a chunk has fewer than 2^24 keys
-        p.trackInfo[4 * i + 1] = float(k1 - k0);
-        p.trackInfo[4 * i + 2] = tracks.times[k0];
-        p.trackInfo[4 * i + 3] = tracks.times[k1 - 1];
+        p.trackInfo[2 * i] = k0 - kb;
+        p.trackInfo[2 * i + 1] = k1 - k0;
+        const double base = tracks.times[k0];
+        for (std::uint32_t k = k0; k < k1; ++k) splitTime(tracks.times[k] - base, &p.keyTimes[2 * (k - kb)]);
+        for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(qt[c.g0 + g] - base, &p.queryTimes[2 * g]);
     }
     const std::size_t groups = (nq + kPerGroup - 1) / kPerGroup;
     p.groupTracks.resize(groups + 1);
@@ -316,24 +328,23 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
         p.groupTracks[w] = std::uint32_t(j);
     }
     p.groupTracks[groups] = std::uint32_t(nt - 1);
-    const std::size_t nk = p.koff[nt];
-    p.keyTimes.assign((nk + 3) / 4 * 4, 0.0f);
-    std::memcpy(p.keyTimes.data(), tracks.times.data() + kb, nk * sizeof(float));
-    p.bytes = nk * 16 + p.keyTimes.size() * 4 + nq * 20 + (5 * nt + 1 + groups + 1) * 4 + 64;
+    p.bytes = nk * 16 * (cubic ? 3 : 1) + p.keyTimes.size() * 4 + p.queryTimes.size() * 4 + nq * 16 +
+              (4 * nt + 1 + groups + 1) * 4 + 64;
     return p;
 }
 
 }  // namespace
 
 void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
-                      std::span<const float> qt, std::span<Quat> out, bool clamp, gpu::SlerpWorkspace* ws) {
-    checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size());
+                      std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
+    checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
     Context::Impl& m = ctx.impl();
     m.beginCall();
     if (qt.empty()) return;
     std::unique_ptr<gpu::SlerpWorkspace> own;
     gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
+    const bool cubic = opt.interp == Interp::cubicspline;
     const vk::PlanLimits L = limitsFor(m, fast);
     const std::uint64_t maxKeys = std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / 16, 1), 1u << 24);
     std::uint64_t maxQueries = std::min<std::uint64_t>(L.maxBindingBytes / 16, std::uint64_t(L.maxGroupsX) * kPerGroup);
@@ -343,8 +354,9 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
     const std::vector<TrackChunk> chunks = planTracks(tracks, qoff, maxKeys, maxQueries);
 
     const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, TX, SB, SB, SB, SB}, {})
-                         : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB}, {});
+    const std::vector<std::int32_t> spec{int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0};
+    vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX}, spec)
+                         : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, spec);
 
     double deviceNs = 0;
     for (std::size_t c0 = 0; c0 < chunks.size();) {
@@ -353,7 +365,7 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1]);
+            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], cubic);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -364,18 +376,22 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
             vk::Batch batch(m);
             Io io(m, batch, w);
             struct Bound {
-                vk::Buffer *keys, *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out;
+                Io::Input keys, tanIn, tanOut;
+                vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out;
             };
             std::vector<Bound> bound;
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
                 const PreparedChunk& p = prep[i - c0];
-                const std::size_t nq = c.g1 - c.g0, nk = p.koff.back();
+                const std::size_t nq = c.g1 - c.g0, nk = p.koff.back(), kb = tracks.keyOffsets[c.j0];
                 Bound b;
-                b.keys = &io.in(tracks.keys.data() + tracks.keyOffsets[c.j0], nk * 16, fast);
+                // Keys (and tangents) are read in place where the device can import them.
+                b.keys = io.caller(tracks.keys.data() + kb, nk * 16, fast, L.offsetAlignment);
+                b.tanIn = cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
+                b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.keyTimes = &io.in(p.keyTimes.data(), p.keyTimes.size() * 4, fast);
-                b.times = &io.in(qt.data() + c.g0, nq * 4, fast);
-                b.trackInfo = &io.in(p.trackInfo.data(), p.trackInfo.size() * 4, fast);
+                b.times = &io.in(p.queryTimes.data(), p.queryTimes.size() * 4, fast);
+                b.trackInfo = &io.in(p.trackInfo.data(), p.trackInfo.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
                 b.out = &io.out(out.data() + c.g0, nq * 16);
@@ -385,34 +401,34 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
             auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups) {
                 const Bound& b = bound[i];
                 const PreparedChunk& p = prep[i];
-                const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0;
+                const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;
                 std::vector<VkBufferView> views;
-                // Texel bindings: whole texels only (a dummy view where there are none; never read).
-                auto texel = [&](vk::Buffer* buf, VkDeviceSize bytes) {
-                    if (fast) views.push_back(batch.texelView(bytes >= 16 ? *buf : *b.keys, 0, bytes >= 16 ? bytes / 16 * 16 : 16));
-                    else r.push_back({buf, 0, std::max<VkDeviceSize>(bytes, 16)});
+                auto texel = [&](const Io::Input& in, VkDeviceSize bytes) {
+                    if (fast) views.push_back(batch.texelView(*in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)));
+                    else r.push_back({in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)});
                 };
-                texel(b.keys, p.koff.back() * 16);
-                texel(b.keyTimes, p.keyTimes.size() * 4);
-                texel(b.times, nq * 4);
-                texel(b.trackInfo, p.trackInfo.size() * 4);
+                texel(b.keys, nk * 16);
+                texel({b.keyTimes, 0}, p.keyTimes.size() * 4);
+                texel({b.times, 0}, p.queryTimes.size() * 4);
+                r.push_back({b.trackInfo, 0, p.trackInfo.size() * 4});
                 r.push_back({b.qoff, 0, p.qoff.size() * 4});
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
-                r.push_back({b.out, 0, nq * 16});
+                r.push_back({b.out, 0, std::max<VkDeviceSize>(nq * 16, 16)});
                 r.push_back({&flagBuf, 0, flags.size() * 4});
+                texel(b.tanIn, nk * 16);
+                texel(b.tanOut, nk * 16);
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
             // Initialise the error flags, then sample every chunk.
-            TracksPush init{std::uint32_t(flags.size()), 0, 0, 0, 1, {0, 0, 0}, {0, 0, 0, 0}};
+            TracksPush init{std::uint32_t(flags.size()), 0, 0, 0, 1, {0, 0, 0}};
             dispatch(0, init, 1);
             batch.barrier();
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
-                const std::size_t nq = c.g1 - c.g0, full4 = nq / 4;
-                TracksPush pc{std::uint32_t(nq), std::uint32_t(c.j1 - c.j0), clamp ? 1u : 0u, std::uint32_t(i - c0), 0,
-                              {0, 0, 0}, {0, 0, 0, 0}};
-                for (std::size_t e = 4 * full4; e < nq; ++e) pc.tail[e - 4 * full4] = qt[c.g0 + e];
+                const std::size_t nq = c.g1 - c.g0;
+                TracksPush pc{std::uint32_t(nq), std::uint32_t(c.j1 - c.j0),
+                              opt.extrapolate == Extrapolate::clamp ? 1u : 0u, std::uint32_t(i - c0), 0, {0, 0, 0}};
                 dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
             }
             io.finish();
@@ -426,7 +442,7 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
             // The track of query g: the last j with qoff[j] <= g (tracks without queries skipped).
             const std::size_t j = std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
             m.lastDeviceTimeNs = deviceNs;
-            throw trackRangeError("sampleTracks", tracks, j, g, double(qt[g]));
+            throw trackRangeError("sampleTracks", tracks, j, g, qt[g]);
         }
         c0 = c1;
     }
@@ -446,8 +462,14 @@ void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std
 }
 
 void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
-                  std::span<const float> queryTimes, std::span<Quat> out, bool clamp) {
-    detail::sampleTracksWith(ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, clamp);
+                  std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
+    detail::sampleTracksWith(ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options);
+}
+
+void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<Quat> out, bool clamp) {
+    detail::sampleTracksWith(ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out,
+                             {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
 SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>()) { impl_->ctx = &ctx; }
@@ -468,8 +490,13 @@ void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, s
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
-                                  std::span<const float> queryTimes, std::span<Quat> out, bool clamp) {
-    detail::sampleTracksWith(*impl_->ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, clamp, this);
+                                  std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
+    detail::sampleTracksWith(*impl_->ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
+}
+
+void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                                  std::span<const double> queryTimes, std::span<Quat> out, bool clamp) {
+    sampleTracks(tracks, queryOffsets, queryTimes, out, TrackOptions{Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
 std::size_t SlerpWorkspace::bytes() const {

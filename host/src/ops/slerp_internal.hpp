@@ -22,15 +22,15 @@ SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path);
 void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
                 std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr);
 void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
-                      std::span<const std::uint32_t> queryOffsets, std::span<const float> queryTimes,
-                      std::span<Quat> out, bool clamp, gpu::SlerpWorkspace* ws = nullptr);
+                      std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                      std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr);
 
 /// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
-/// every track has a key; key times finite and strictly increasing; out size. Throws
-/// InvalidArgument naming the track and key.
+/// every track has a key; key times finite and strictly increasing; out size; tangents present
+/// (cubicspline). Throws InvalidArgument naming the track and key. (Host code: cpu/tracks.cpp.)
 template <class T>
 void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
-                 std::size_t queries, std::size_t outSize);
+                 std::size_t queries, std::size_t outSize, Interp interp = Interp::slerp);
 
 /// The TrackRangeError of query `query` (time `time`) of track `track`.
 template <class T>

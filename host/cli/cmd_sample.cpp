@@ -1,0 +1,221 @@
+// quatvk sample: keyframe tracks sampled at query times (glTF's samplers, NLERP, and scipy's
+// RotationSpline), many tracks per call. Also behind quatvk slerp --keys/--times.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <span>
+
+#include "commands.hpp"
+#include "quatvk/slerp.hpp"
+#include "quatvk/tracks.hpp"
+#include "sample.hpp"
+
+namespace quatvk::cli {
+namespace {
+
+std::string num(double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return b;
+}
+
+/// The quaternion in columns c0 .. c0 + 3 of row r; `name` for messages. zeroOk: tangents.
+Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name, bool zeroOk = false) {
+    Quat q{float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
+    double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
+    if (!std::isfinite(n2) || (!zeroOk && !(n2 > 1e-30)))
+        throw InputError(t.where(r, c0) + ": quaternion " + name + " (columns " + std::to_string(c0 + 1) + "-" +
+                         std::to_string(c0 + 4) + ") has " + (zeroOk ? "a non-finite" : "zero or non-finite") +
+                         " norm" + (zeroOk ? "" : "; it is not a rotation"));
+    return q;
+}
+
+/// Integer track id in column 0 of row r.
+long long trackId(const Table& t, std::size_t r) {
+    double v = t.at(r, 0);
+    if (v != std::floor(v) || std::fabs(v) > 9.0e15)
+        throw InputError(t.where(r, 0) + ": track id " + num(v) + " is not an integer");
+    return static_cast<long long>(v);
+}
+
+double maxDiff(const Quat& g, const Quatd& r) {
+    return std::max({std::fabs(g.x - r.x), std::fabs(g.y - r.y), std::fabs(g.z - r.z), std::fabs(g.w - r.w)});
+}
+
+}  // namespace
+
+int runSample(const Args& args, Backend& be, const SampleMode& mode, const char* clampHint) {
+    const bool withIds = args.flag("tracks");
+    const bool cubic = !mode.spline && mode.options.interp == Interp::cubicspline;
+    const std::string pk = args.required("keys"), pt = args.required("times");
+    if ((pk == "-" || pk.empty()) && (pt == "-" || pt.empty())) throw UsageError("--keys and --times cannot both be stdin");
+    const std::size_t c0 = withIds ? 1 : 0;  // first column after the track id
+    const std::size_t keyCols = c0 + (cubic ? 13 : 5);
+    const std::string keyWhat = std::string("keys (") + (withIds ? "track," : "") +
+                                (cubic ? "time,in_x,in_y,in_z,in_w,x,y,z,w,out_x,out_y,out_z,out_w)" : "time,x,y,z,w)");
+    Table tk = readTable(pk, {{keyCols}, false, false, keyWhat});
+    Table tq = readTable(pt, {{c0 + 1}, false, true, withIds ? "queries (track,time)" : "query times"});
+
+    // Tracks in the order of their first row in K; the rows of a track must be contiguous.
+    std::map<long long, std::size_t> index;  // track id -> track
+    std::vector<long long> ids;
+    std::vector<std::size_t> firstRow;
+    std::vector<std::uint32_t> koff{0};
+    std::vector<double> times(tk.rows);
+    std::vector<Quat> keys(tk.rows), tin(cubic ? tk.rows : 0), tout(cubic ? tk.rows : 0);
+    auto trackName = [&](long long id) { return withIds ? " of track " + std::to_string(id) : std::string(); };
+    for (std::size_t r = 0; r < tk.rows; ++r) {
+        const long long id = withIds ? trackId(tk, r) : 0;
+        if (ids.empty() || id != ids.back()) {
+            if (auto it = index.find(id); it != index.end())
+                throw InputError(tk.where(r, 0) + ": track " + std::to_string(id) + " appears again after track " +
+                                 std::to_string(ids.back()) + " (its keys start at " + tk.where(firstRow[it->second]) +
+                                 "); the rows of a track must be contiguous");
+            if (!ids.empty()) koff.push_back(std::uint32_t(r));
+            index[id] = ids.size();
+            ids.push_back(id);
+            firstRow.push_back(r);
+        }
+        times[r] = tk.at(r, c0);
+        if (cubic) {
+            tin[r] = quatAt(tk, r, c0 + 1, "in-tangent", true);
+            keys[r] = quatAt(tk, r, c0 + 5, "(x,y,z,w)");
+            tout[r] = quatAt(tk, r, c0 + 9, "out-tangent", true);
+        } else {
+            keys[r] = quatAt(tk, r, c0 + 1, "(x,y,z,w)");
+        }
+        if (r > firstRow.back() && !(times[r] > times[r - 1]))
+            throw InputError(tk.where(r, c0) + ": key time " + num(times[r]) + " is not after the previous key's " +
+                             num(times[r - 1]) + " (" + tk.where(r - 1) + ")" + trackName(id) +
+                             "; key times must be strictly increasing");
+    }
+    koff.push_back(std::uint32_t(tk.rows));
+    const std::size_t nt = ids.size();
+    if (mode.spline)
+        for (std::size_t j = 0; j < nt; ++j)
+            if (koff[j + 1] - koff[j] < 2)
+                throw InputError(tk.where(firstRow[j]) + ": track" + (withIds ? " " + std::to_string(ids[j]) : std::string()) +
+                                 " has one key; a rotation spline needs at least two");
+
+    // Queries grouped by track (stable), results scattered back to T's order.
+    const std::size_t m = tq.rows;
+    std::vector<std::size_t> trackOf(m);
+    std::vector<std::uint32_t> qoff(nt + 1, 0);
+    for (std::size_t r = 0; r < m; ++r) {
+        std::size_t j = 0;
+        if (withIds) {
+            const long long id = trackId(tq, r);
+            auto it = index.find(id);
+            if (it == index.end())
+                throw InputError(tq.where(r, 0) + ": track " + std::to_string(id) + " has no keys in " + tk.source);
+            j = it->second;
+        }
+        trackOf[r] = j;
+        ++qoff[j + 1];
+    }
+    if (nt == 0 && m > 0) throw InputError(tq.where(0) + ": there are queries but " + tk.source + " has no keys");
+    for (std::size_t j = 0; j < nt; ++j) qoff[j + 1] += qoff[j];
+    std::vector<std::size_t> order(m);  // sorted position -> row of T
+    {
+        std::vector<std::uint32_t> next(qoff.begin(), qoff.end() - 1);
+        for (std::size_t r = 0; r < m; ++r) order[next[trackOf[r]]++] = r;
+    }
+    std::vector<double> qt(m);
+    for (std::size_t s = 0; s < m; ++s) qt[s] = tq.at(order[s], c0);
+
+    auto rangeError = [&](const TrackRangeError& e) {
+        const std::size_t r = order[e.query], j = e.track;
+        const std::size_t k0 = koff[j], k1 = koff[j + 1] - 1;
+        return InputError(tq.where(r, c0) + ": time " + num(e.time) + " is outside the key range [" + num(times[k0]) +
+                          ", " + num(times[k1]) + "]" + trackName(ids[j]) + " (" + tk.where(firstRow[j]) + "-" +
+                          std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) + "); " + clampHint);
+    };
+
+    const std::size_t outCols = 4;
+    std::vector<float> sortedVals(m * outCols);
+    std::vector<Quat> sorted(m);
+    KeyframeTracks tracks{koff, times, keys, tin, tout};
+    try {
+        if (be.cpu()) cpu::sampleTracks<float>(tracks, qoff, qt, sorted, mode.options);
+        else gpu::sampleTracks(be.ctx(), tracks, qoff, qt, sorted, mode.options);
+    } catch (const TrackRangeError& e) {
+        throw rangeError(e);
+    }
+    if (be.check()) {
+        auto toD = [](const std::vector<Quat>& v) {
+            std::vector<Quatd> d(v.size());
+            for (std::size_t i = 0; i < v.size(); ++i) d[i] = {v[i].x, v[i].y, v[i].z, v[i].w};
+            return d;
+        };
+        std::vector<Quatd> keysd = toD(keys), tind = toD(tin), toutd = toD(tout), ref(m);
+        cpu::sampleTracks<double>(KeyframeTracksd{koff, times, keysd, tind, toutd}, qoff, qt, ref, mode.options);
+        // Extrapolation amplifies rounding: the error over max(1, |u|) counts (quatvk/tracks.hpp).
+        Checker c("quaternion components", cubic ? 2 * kSlerpTol : kSlerpTol);
+        for (std::size_t s = 0; s < m; ++s) {
+            std::size_t j = trackOf[order[s]];
+            const std::size_t k0 = koff[j], k1 = koff[j + 1] - 1;
+            double scale = 1;
+            if (mode.options.extrapolate == Extrapolate::extend && k1 > k0 && (qt[s] < times[k0] || qt[s] > times[k1]))
+                scale = std::max(1.0, qt[s] < times[k0] ? (times[k0] - qt[s]) / (times[k0 + 1] - times[k0]) + 1
+                                                        : (qt[s] - times[k1]) / (times[k1] - times[k1 - 1]) + 1);
+            c.add(maxDiff(sorted[s], ref[s]) / scale, order[s], tq.source);
+        }
+        c.finish();
+    }
+    for (std::size_t s = 0; s < m; ++s) {
+        const std::size_t r = order[s];
+        const Quat& q = sorted[s];
+        float* o = &sortedVals[r * outCols];
+        o[0] = q.x;
+        o[1] = q.y;
+        o[2] = q.z;
+        o[3] = q.w;
+    }
+    writeTable(args.value("output", "-"), m, outCols, sortedVals);
+    return kOk;
+}
+
+int cmdSample(const std::vector<std::string>& argv) {
+    auto specs = withCommon({
+        {"keys", 0, true,
+         "keyframes: rows time,x,y,z,w (cubicspline: time,in_x..in_w,x..w,out_x..out_w; with --tracks a\n"
+         "track id first)", "K"},
+        {"times", 0, true, "query times: rows time (with --tracks: track,time)", "T"},
+        {"tracks", 0, false, "K and T start with an integer track id; the rows of a track are contiguous in K, in any order in T", ""},
+        {"interp", 0, true, "slerp (default; glTF LINEAR), nlerp, step, cubicspline (glTF)", "MODE"},
+        {"extrapolate", 0, true, "outside a track's key range: error (default), clamp, extend", "HOW"},
+        {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
+    });
+    if (handleHelp(argv,
+                   "quatvk sample --keys K --times T [--tracks] [--interp slerp|nlerp|step|cubicspline]\n"
+                   "              [--extrapolate error|clamp|extend] [-o OUT]",
+                   specs,
+                   "Samples keyframe tracks at query times, one output row x,y,z,w per row of T in T's order.\n"
+                   "Times are read and kept as double. Key times strictly increasing per track.\n"
+                   "  slerp        SLERP between the keys around the query, shortest arc (scipy's Slerp)\n"
+                   "  nlerp        normalised linear interpolation, shortest arc (cheap, not constant speed)\n"
+                   "  step         the key at or before the query\n"
+                   "  cubicspline  glTF's cubic Hermite on the components with the keys' in/out tangents\n"
+                   "               (scaled by the interval length), normalised\n"
+                   "Outside a track's range: error (names the row), clamp (the end key), extend (the end\n"
+                   "interval's motion continued at constant angular velocity; step holds the end key).\n"
+                   "A track with one key is constant. Guide: docs/tracks.md."))
+        return kOk;
+    Args args(argv, specs);
+    SampleMode mode;
+    const std::string interp = args.value("interp", "slerp"), ex = args.value("extrapolate", "error");
+    if (interp == "slerp") mode.options.interp = Interp::slerp;
+    else if (interp == "nlerp") mode.options.interp = Interp::nlerp;
+    else if (interp == "step") mode.options.interp = Interp::step;
+    else if (interp == "cubicspline") mode.options.interp = Interp::cubicspline;
+    else throw UsageError("--interp: unknown mode '" + interp + "' (slerp, nlerp, step, cubicspline)");
+    if (ex == "error") mode.options.extrapolate = Extrapolate::error;
+    else if (ex == "clamp") mode.options.extrapolate = Extrapolate::clamp;
+    else if (ex == "extend") mode.options.extrapolate = Extrapolate::extend;
+    else throw UsageError("--extrapolate: unknown value '" + ex + "' (error, clamp, extend)");
+    Backend be(args);
+    return runSample(args, be, mode, "--extrapolate clamp or extend accepts it");
+}
+
+}  // namespace quatvk::cli

@@ -1,0 +1,123 @@
+// Keyframe tracks, batched: T rotation tracks in CSR layout sampled at many query times in one call,
+// by SLERP, NLERP, STEP or glTF 2.0's CUBICSPLINE, with a choice of extrapolation. The GPU path
+// (quatvk::gpu, float32 rotations, Context first) and the double CPU reference (quatvk::cpu) have
+// the same semantics. Included by quatvk/slerp.hpp. Guide: docs/tracks.md.
+//
+// Times are double everywhere (a float32 time is only good to 61 us at t = 600 s). The GPU path
+// rebases every track's times on its first key in double on the host and uploads them as
+// double-float (hi, lo) pairs; the device's binary search compares pairs and forms the fraction
+// (t - t_k) / (t_{k+1} - t_k) from pair differences, so the fraction keeps float32 accuracy for
+// tracks up to 10^5 s long with keys 1 ms apart.
+//
+// Layout: track j has the keys keyOffsets[j] .. keyOffsets[j + 1] - 1 (at least one) at strictly
+// increasing finite times, and the queries queryOffsets[j] .. queryOffsets[j + 1] - 1 (any order,
+// any number). out[g] is the sample of query g.
+//
+// Modes (TrackOptions::interp), for a query at t in [times[k], times[k + 1]], u = (t - t_k) / (t_{k+1} - t_k):
+//   slerp        slerp(keys[k], keys[k + 1], u), shortest arc between consecutive keys (glTF LINEAR,
+//                scipy's Slerp). Exactly on an interior key: that key (normalised).
+//   nlerp        normalize((1 - u) a + u b) of the normalised keys, shortest arc (cheap, not
+//                constant speed; equals slerp at u = 0, 1/2, 1).
+//   step         keys[k] for t in [t_k, t_{k+1}), the last key at the last key time (glTF STEP).
+//   cubicspline  glTF CUBICSPLINE: with d = t_{k+1} - t_k, the Hermite cubic on the components
+//                  p = (2u^3 - 3u^2 + 1) v_k + d (u^3 - 2u^2 + u) b_k + (-2u^3 + 3u^2) v_{k+1} + d (u^3 - u^2) a_{k+1}
+//                then normalised; v = keys, a = inTangents, b = outTangents (each keys.size()
+//                elements; required in this mode, ignored otherwise). No sign flips: keys and
+//                tangents are used as given (glTF's exporters make them consistent).
+// Every mode normalises the result (keys need not be unit). A track with ONE key is constant in
+// every mode and for every time (a NaN time is still an error).
+//
+// Extrapolation (TrackOptions::extrapolate), for a query outside [first key time, last key time]:
+//   error   (default; scipy's) TrackRangeError naming the first such query (track, index, time).
+//   clamp   the time is clamped to the range first (the end key's value).
+//   extend  the first (last) interval's motion continues at constant angular velocity: SLERP
+//           extrapolation of that interval's two keys, slerp(k_0, k_1, u) with u < 0 (u > 1); for
+//           nlerp and cubicspline the same SLERP extrapolation of the end interval's two keys (their
+//           average motion); for step, the end key (a step track does not move).
+// A NaN query time is an error in every mode. On error the contents of `out` are unspecified (the
+// GPU writes NaNs for the bad queries).
+//
+// Accuracy of the GPU path against the double reference (every component, unit keys):
+//   slerp, nlerp, step: <= kSlerpTol = 1e-6 inside the range (step: exact for unit keys);
+//   cubicspline: <= 2e-6 (float32 Hermite sum of four terms, then normalised);
+//   extend: <= kSlerpTol * max(1, |u|) with u the extrapolated fraction.
+// Measured numbers: docs/tracks.md.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "quatvk/context.hpp"
+#include "quatvk/errors.hpp"
+#include "quatvk/types.hpp"
+
+namespace quatvk {
+
+/// How a track is interpolated between keys (glTF 2.0 sampler modes plus NLERP).
+enum class Interp { slerp, nlerp, step, cubicspline };
+/// What a query outside its track's key range gives.
+enum class Extrapolate { error, clamp, extend };
+
+struct TrackOptions {
+    Interp interp = Interp::slerp;
+    Extrapolate extrapolate = Extrapolate::error;
+};
+
+/// Keyframes of T tracks in CSR layout (see above). keyOffsets has T + 1 entries, starting at 0
+/// and ending at times.size() == keys.size(). Times are double; T is the rotations' scalar type.
+template <class T> struct KeyframeTracksT {
+    std::span<const std::uint32_t> keyOffsets;
+    std::span<const double> times;
+    std::span<const QuatT<T>> keys;
+    std::span<const QuatT<T>> inTangents = {};   ///< cubicspline only: a_k (glTF in-tangent)
+    std::span<const QuatT<T>> outTangents = {};  ///< cubicspline only: b_k (glTF out-tangent)
+    std::size_t tracks() const { return keyOffsets.empty() ? 0 : keyOffsets.size() - 1; }
+};
+using KeyframeTracks = KeyframeTracksT<float>;
+using KeyframeTracksd = KeyframeTracksT<double>;
+
+/// A query outside its track's key range (or with a NaN time) with Extrapolate::error.
+class TrackRangeError : public InvalidArgument {
+public:
+    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime)
+        : InvalidArgument(what), track(trackIndex), query(queryIndex), time(queryTime) {}
+    std::size_t track;  ///< track index (0-based)
+    std::size_t query;  ///< index into queryTimes
+    double time;        ///< the query's time
+};
+
+/// The names used by the CLI and messages ("slerp", "nlerp", "step", "cubicspline"; "error",
+/// "clamp", "extend").
+const char* name(Interp i);
+const char* name(Extrapolate e);
+
+}  // namespace quatvk
+
+namespace quatvk::cpu {
+
+/// queryOffsets: T + 1 entries (0 .. queryTimes.size()); out.size() == queryTimes.size().
+/// Structural errors (offsets, empty tracks, key times not strictly increasing or not finite,
+/// missing tangents for cubicspline) throw InvalidArgument naming the track and key; range errors
+/// throw TrackRangeError. Arithmetic in double.
+template <class T>
+void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<QuatT<T>> out, TrackOptions options = {});
+/// The same, slerp with clamp = Extrapolate::clamp (true) or Extrapolate::error (false).
+template <class T>
+void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<QuatT<T>> out, bool clamp);
+
+}  // namespace quatvk::cpu
+
+namespace quatvk::gpu {
+
+/// The GPU path (one dispatch per chunk of tracks; many tracks and queries per dispatch). See
+/// also SlerpWorkspace::sampleTracks (quatvk/slerp.hpp) for repeated calls.
+void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options = {});
+void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<Quat> out, bool clamp);
+
+}  // namespace quatvk::gpu

@@ -1,0 +1,194 @@
+// CPU reference of keyframe tracks (quatvk/tracks.hpp): every mode and extrapolation in double, and
+// the structural checks and range errors shared with the GPU path (host/src/ops/slerp.cpp).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "cpu/detail.hpp"
+#include "ops/slerp_internal.hpp"
+#include "quatvk/slerp.hpp"
+#include "quatvk/tracks.hpp"
+
+namespace quatvk {
+
+const char* name(Interp i) {
+    switch (i) {
+        case Interp::slerp: return "slerp";
+        case Interp::nlerp: return "nlerp";
+        case Interp::step: return "step";
+        case Interp::cubicspline: return "cubicspline";
+    }
+    return "?";
+}
+
+const char* name(Extrapolate e) {
+    switch (e) {
+        case Extrapolate::error: return "error";
+        case Extrapolate::clamp: return "clamp";
+        case Extrapolate::extend: return "extend";
+    }
+    return "?";
+}
+
+}  // namespace quatvk
+
+namespace quatvk::cpu {
+
+using namespace detail;
+
+namespace {
+
+/// glTF's cubic Hermite on the components (not normalised): v0, b0 (out-tangent of key k), v1, a1
+/// (in-tangent of key k + 1), interval length d, fraction u.
+Quatd hermite(const Quatd& v0, const Quatd& b0, const Quatd& v1, const Quatd& a1, double d, double u) {
+    const double u2 = u * u, u3 = u2 * u;
+    const double h00 = 2 * u3 - 3 * u2 + 1, h10 = d * (u3 - 2 * u2 + u), h01 = -2 * u3 + 3 * u2, h11 = d * (u3 - u2);
+    auto c = [&](double a, double b, double e, double f) { return h00 * a + h10 * b + h01 * e + h11 * f; };
+    return {c(v0.x, b0.x, v1.x, a1.x), c(v0.y, b0.y, v1.y, a1.y), c(v0.z, b0.z, v1.z, a1.z), c(v0.w, b0.w, v1.w, a1.w)};
+}
+
+}  // namespace
+
+template <class T>
+void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<QuatT<T>> out, TrackOptions opt) {
+    quatvk::detail::checkTracks("sampleTracks", tracks, queryOffsets, queryTimes.size(), out.size(), opt.interp);
+    const std::size_t nt = tracks.tracks();
+    const auto key = [&](std::size_t k) { return normalized(load(tracks.keys[k])); };
+    for (std::size_t j = 0; j < nt; ++j) {
+        const std::size_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
+        const double ta = tracks.times[k0], tb = tracks.times[k1 - 1];
+        for (std::size_t g = queryOffsets[j]; g < queryOffsets[j + 1]; ++g) {
+            double t = queryTimes[g];
+            if (std::isnan(t)) throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t);
+            if (k1 - k0 == 1) {
+                out[g] = store<T>(key(k0));
+                continue;
+            }
+            const bool outside = !(t >= ta && t <= tb);
+            if (outside && opt.extrapolate == Extrapolate::error)
+                throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t);
+            if (opt.extrapolate == Extrapolate::clamp || (outside && opt.interp == Interp::step)) t = std::clamp(t, ta, tb);
+            // The last key time <= t, but at most the second to last key (the first key before the range).
+            auto first = tracks.times.begin() + std::ptrdiff_t(k0), last = tracks.times.begin() + std::ptrdiff_t(k1 - 1);
+            std::size_t i = std::size_t(std::upper_bound(first, last, t) - tracks.times.begin());
+            i = i > k0 ? i - 1 : k0;
+            const double t0 = tracks.times[i], t1 = tracks.times[i + 1];
+            const double u = (t - t0) / (t1 - t0);
+            Quatd q;
+            if (u < 0 || u > 1) q = slerpOne(key(i), key(i + 1), u, true);  // extend
+            else switch (opt.interp) {
+                case Interp::slerp: q = slerpOne(key(i), key(i + 1), u, true); break;
+                case Interp::nlerp: q = nlerpOne(key(i), key(i + 1), u, true); break;
+                case Interp::step: q = key(u >= 1 ? i + 1 : i); break;
+                case Interp::cubicspline:
+                    q = normalized(hermite(load(tracks.keys[i]), load(tracks.outTangents[i]), load(tracks.keys[i + 1]),
+                                           load(tracks.inTangents[i + 1]), t1 - t0, u));
+                    break;
+            }
+            out[g] = store<T>(q);
+        }
+    }
+}
+
+template <class T>
+void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                  std::span<const double> queryTimes, std::span<QuatT<T>> out, bool clamp) {
+    sampleTracks<T>(tracks, queryOffsets, queryTimes, out,
+                    TrackOptions{Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
+}
+
+#define QUATVK_INSTANTIATE(T)                                                                                 \
+    template void sampleTracks<T>(const KeyframeTracksT<T>&, std::span<const std::uint32_t>, std::span<const double>, \
+                                  std::span<QuatT<T>>, TrackOptions);                                         \
+    template void sampleTracks<T>(const KeyframeTracksT<T>&, std::span<const std::uint32_t>, std::span<const double>, \
+                                  std::span<QuatT<T>>, bool);
+
+QUATVK_INSTANTIATE(float)
+QUATVK_INSTANTIATE(double)
+
+#undef QUATVK_INSTANTIATE
+
+}  // namespace quatvk::cpu
+
+namespace quatvk::detail {
+
+template <class T>
+void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
+                 std::size_t queries, std::size_t outSize, Interp interp) {
+    const std::string p = std::string("quatvk::") + op + ": ";
+    auto fail = [&](const std::string& what) { throw InvalidArgument(p + what); };
+    const auto& ko = tracks.keyOffsets;
+    if (ko.empty()) fail("keyOffsets is empty; it needs tracks + 1 entries (one entry, 0, for no tracks)");
+    if (queryOffsets.size() != ko.size())
+        fail("queryOffsets has " + std::to_string(queryOffsets.size()) + " entries and keyOffsets " +
+             std::to_string(ko.size()) + "; both need tracks + 1");
+    if (tracks.times.size() != tracks.keys.size())
+        fail("times has " + std::to_string(tracks.times.size()) + " elements and keys " +
+             std::to_string(tracks.keys.size()) + "; one time per key");
+    if (interp == Interp::cubicspline &&
+        (tracks.inTangents.size() != tracks.keys.size() || tracks.outTangents.size() != tracks.keys.size()))
+        fail("cubicspline needs one in- and one out-tangent per key: " + std::to_string(tracks.keys.size()) +
+             " keys, " + std::to_string(tracks.inTangents.size()) + " in-tangents, " +
+             std::to_string(tracks.outTangents.size()) + " out-tangents");
+    if (outSize != queries)
+        fail("out has " + std::to_string(outSize) + " elements, expected " + std::to_string(queries) +
+             " (one per query time)");
+    if (tracks.keys.size() > 0xffffffffull || queries > 0xffffffffull)
+        fail("more than 2^32 - 1 keys or queries");
+    if (ko.front() != 0 || ko.back() != tracks.keys.size())
+        fail("keyOffsets must start at 0 and end at the number of keys (" + std::to_string(tracks.keys.size()) +
+             "), got " + std::to_string(ko.front()) + " and " + std::to_string(ko.back()));
+    if (queryOffsets.front() != 0 || queryOffsets.back() != queries)
+        fail("queryOffsets must start at 0 and end at the number of queries (" + std::to_string(queries) + "), got " +
+             std::to_string(queryOffsets.front()) + " and " + std::to_string(queryOffsets.back()));
+    const std::size_t nt = ko.size() - 1;
+    for (std::size_t j = 0; j < nt; ++j) {
+        if (queryOffsets[j + 1] < queryOffsets[j])
+            fail("queryOffsets decreases at track " + std::to_string(j) + " (" + std::to_string(queryOffsets[j]) +
+                 " then " + std::to_string(queryOffsets[j + 1]) + ")");
+        if (ko[j + 1] < ko[j])
+            fail("keyOffsets decreases at track " + std::to_string(j) + " (" + std::to_string(ko[j]) + " then " +
+                 std::to_string(ko[j + 1]) + ")");
+        if (ko[j + 1] == ko[j]) fail("track " + std::to_string(j) + " has no keys (every track needs at least one)");
+        for (std::size_t k = ko[j]; k < ko[j + 1]; ++k) {
+            const double tk = tracks.times[k];
+            if (!std::isfinite(tk))
+                fail("track " + std::to_string(j) + ": key " + std::to_string(k) + " has a non-finite time");
+            if (k > ko[j] && !(tk > tracks.times[k - 1])) {
+                char b[200];
+                std::snprintf(b, sizeof b, "key %zu has time %.17g after %.17g (key %zu)", k, tk, tracks.times[k - 1], k - 1);
+                fail("track " + std::to_string(j) + ": key times must be strictly increasing, but " + b);
+            }
+        }
+    }
+}
+
+template <class T>
+TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks, std::size_t track, std::size_t query,
+                                double time) {
+    const std::size_t k0 = tracks.keyOffsets[track], k1 = tracks.keyOffsets[track + 1];
+    char buf[320];
+    if (std::isnan(time))
+        std::snprintf(buf, sizeof buf, "quatvk::%s: query %zu of track %zu has a NaN time", op, query, track);
+    else
+        std::snprintf(buf, sizeof buf,
+                      "quatvk::%s: query %zu at time %.17g is outside the key range [%.17g, %.17g] of track %zu "
+                      "(Extrapolate::clamp or extend accept it)",
+                      op, query, time, tracks.times[k0], tracks.times[k1 - 1], track);
+    return TrackRangeError(buf, track, query, time);
+}
+
+#define QUATVK_INSTANTIATE(T)                                                                                   \
+    template void checkTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>,       \
+                                 std::size_t, std::size_t, Interp);                                             \
+    template TrackRangeError trackRangeError<T>(const char*, const KeyframeTracksT<T>&, std::size_t, std::size_t, \
+                                                double);
+
+QUATVK_INSTANTIATE(float)
+QUATVK_INSTANTIATE(double)
+
+#undef QUATVK_INSTANTIATE
+
+}  // namespace quatvk::detail

@@ -48,6 +48,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
@@ -121,3 +122,46 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
                   std::span<const double> queryTimes, std::span<Quat> out, bool clamp);
 
 }  // namespace quatvk::gpu
+
+// ---- Smooth rotation splines (scipy.spatial.transform.RotationSpline semantics, batched) ---------
+//
+// Per track (at least two keys, strictly increasing times): the rotation between consecutive keys
+// k, k + 1 is key_k * exp(r(tau)), tau = t - t_k, with r a cubic in tau (r(0) = 0, r(t_{k+1} - t_k)
+// = the rotation vector of key_k^-1 key_{k+1}); the angular rates at the interior keys are solved so
+// that rate and acceleration are continuous (a block-tridiagonal system with the nonlinear term
+// iterated, at most 10 times, to 1e-9 relative, as scipy 1.10 does), the end rates are the end
+// intervals' mean rates. Fitted on the host in double; sampled in double on the CPU.
+// Outside a track's range: error (Extrapolate::error, the default), the end key's rotation with zero
+// rate and acceleration (clamp), or scipy's behaviour (extend: the end segment's cubic continued).
+// Rates are the angular velocity (rad/s) and acceleration (rad/s^2) as scipy's spline(t, 1) and
+// spline(t, 2) return them.
+
+namespace quatvk {
+
+/// Fitted splines of T tracks: the keys (normalised, double) and, per segment, the cubic's
+/// coefficients r(tau) = ((c3 tau + c2) tau + c1) tau (3 Vec3d per segment, segment k of track j at
+/// index k - j, i.e. keys minus tracks segments in all).
+struct RotationSplines {
+    std::vector<std::uint32_t> keyOffsets;
+    std::vector<double> times;
+    std::vector<Quatd> keys;
+    std::vector<Vec3d> coeffs;  ///< per segment: c3, c2, c1
+    std::size_t tracks() const { return keyOffsets.empty() ? 0 : keyOffsets.size() - 1; }
+};
+
+}  // namespace quatvk
+
+namespace quatvk::cpu {
+
+/// Fits every track (InvalidArgument naming the track for fewer than two keys or bad times).
+template <class T>
+RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks);
+
+/// Samples the splines: out[g] (and where not empty rates[g], accelerations[g], each of
+/// queryTimes.size() elements) for query g of its track (queryOffsets as for sampleTracks).
+/// Range errors throw TrackRangeError.
+void sampleRotationSplines(const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
+                           std::span<const double> queryTimes, std::span<Quatd> out, std::span<Vec3d> rates = {},
+                           std::span<Vec3d> accelerations = {}, Extrapolate extrapolate = Extrapolate::error);
+
+}  // namespace quatvk::cpu

@@ -9,13 +9,14 @@
 //   4: query offsets (uint, nTracks + 1)
 //   5: first track of each workgroup's queries (uint, groups + 1; the last entry is nTracks - 1)
 //   6: out (Quat)    7: error flags (uint; atomicMin of the first bad query index)
-//   8: in-tangents, 9: out-tangents (Quat; cubicspline only, else a dummy binding)
+//   8: in-tangents, 9: out-tangents (Quat; cubicspline only, else a dummy binding); rotation
+//      spline: 8 holds the segment cubics, 3 texels (c3, c2, c1) per key (the segment starting there)
 // A query outside its track's key range (Extrapolate::error) or with a NaN time writes NaNs and
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
 // Host side: host/src/ops/slerp.cpp.
 layout(local_size_x_id = 0) in;
-layout(constant_id = 1) const int INTERP = 0;  // 0 slerp, 1 nlerp, 2 step, 3 cubicspline
+layout(constant_id = 1) const int INTERP = 0;  // 0 slerp, 1 nlerp, 2 step, 3 cubicspline, 4 rotation spline
 layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP extrapolation code compiled in)
 
 layout(push_constant) uniform Push {
@@ -128,6 +129,16 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok) {
     float u = pairDiff(t, t0) / d;
     vec4 a = key(lo), b = key(hi);
     vec4 q;
+    if (INTERP == 4) {
+        // RotationSpline: key_lo * exp(r(tau)); extend continues the end segment's cubic (scipy).
+        float tau = pairDiff(t, t0);
+        vec3 r = ((tanIn(3u * lo).xyz * tau + tanIn(3u * lo + 1u).xyz) * tau + tanIn(3u * lo + 2u).xyz) * tau;
+        float th = length(r);
+        vec2 sc = qvk_sincos(0.5 * th);
+        float k = th < 1e-3 ? 0.5 - th * th / 48.0 : sc.x / th;
+        // Normalised: far outside the range (|r| beyond ~6000 rad) the float32 sine is not reduced.
+        return qvk_normalize(qvk_mul(a, vec4(r * k, sc.y)));
+    }
     if (INTERP == 0) q = qvk_slerp01(a, b, clamp(u, 0.0, 1.0));
     else if (INTERP == 1) q = qvk_nlerp(a, b, clamp(u, 0.0, 1.0));
     else if (INTERP == 2) q = qvk_normalize(u >= 1.0 ? b : a);
@@ -137,7 +148,8 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok) {
                  (d * (s3 - s2)) * tanIn(hi);
         q = qvk_normalize(p);
     }
-    if (EXTEND != 0 && INTERP != 2) q = (before || after) ? qvk_slerp(a, b, u, true) : q;
+    // Normalised: far extrapolation (large |u|) amplifies the rounding of the weights.
+    if (EXTEND != 0 && INTERP != 2) q = (before || after) ? qvk_normalize(qvk_slerp(a, b, u, true)) : q;
     return q;
 }
 

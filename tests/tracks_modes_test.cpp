@@ -340,3 +340,50 @@ TEST_CASE("rotation splines cpu: scipy's RotationSpline (rotations, rates, accel
     CHECK_THROWS_WITH(cpu::fitRotationSplines(KeyframeTracks{one, std::span(times).first(1), std::span(keys).first(1)}),
                       Catch::Contains("track 0 has one key"));
 }
+
+TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the CPU, both kernels, extend and clamp", "[gpu][tracks]") {
+    auto& ctx = quatvk_test::gpu();
+    auto K = fixture("spline_keys.csv"), T = fixture("spline_times.csv"), E = fixture("spline_expect.csv");
+    std::vector<std::uint32_t> koff{0}, qoff{0};
+    std::vector<double> times, qt;
+    std::vector<Quat> keys;
+    for (std::size_t r = 0; r < K.rows; ++r) {
+        if (r > 0 && K.at(r, 0) != K.at(r - 1, 0)) koff.push_back(std::uint32_t(r));
+        times.push_back(K.at(r, 1));
+        keys.push_back(toF(Quatd{K.at(r, 2), K.at(r, 3), K.at(r, 4), K.at(r, 5)}));
+    }
+    koff.push_back(std::uint32_t(K.rows));
+    for (std::size_t r = 0; r < T.rows; ++r) {
+        if (r > 0 && T.at(r, 0) != T.at(r - 1, 0)) qoff.push_back(std::uint32_t(r));
+        qt.push_back(T.at(r, 1));
+    }
+    qoff.push_back(std::uint32_t(T.rows));
+    auto s = cpu::fitRotationSplines(KeyframeTracks{koff, times, keys});
+    for (Extrapolate ex : {Extrapolate::extend, Extrapolate::clamp}) {
+        std::vector<Quatd> ref(qt.size());
+        cpu::sampleRotationSplines(s, qoff, qt, ref, {}, {}, ex);
+        for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
+            std::vector<Quat> g(qt.size());
+            quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g, ex);
+            double vsCpu = 0, vsScipy = 0;
+            for (std::size_t r = 0; r < qt.size(); ++r) {
+                vsCpu = std::max(vsCpu, maxDiff(toD(g[r]), ref[r]));  // the same sign as the CPU
+                if (ex == Extrapolate::extend)
+                    vsScipy = std::max(vsScipy, angleBetween(toD(g[r]), {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
+            }
+            INFO(quatvk::name(ex) << (p == SlerpPath::fast ? " fast" : " plain") << ": vs cpu " << vsCpu << ", vs scipy " << vsScipy << " rad");
+            CHECK(vsCpu <= 1e-6);
+            CHECK(vsScipy <= 1e-6);
+        }
+    }
+    std::vector<Quat> g(qt.size());
+    CHECK_THROWS_AS(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g), quatvk::TrackRangeError);
+    // Ragged: 200 tracks of 2..300 keys at 1e5 s, against the CPU.
+    Tracks tr = ragged(200, 300, 40, 77, true, 1e5, 2);
+    auto rs = cpu::fitRotationSplines(tr.view());
+    std::vector<Quatd> ref(tr.qt.size());
+    cpu::sampleRotationSplines(rs, tr.qoff, tr.qt, ref, {}, {}, Extrapolate::extend);
+    std::vector<Quat> out(tr.qt.size());
+    quatvk::gpu::sampleRotationSplines(ctx, rs, tr.qoff, tr.qt, out, Extrapolate::extend);
+    CHECK(worst(out, ref) <= 2e-6);
+}

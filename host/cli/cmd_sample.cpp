@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <span>
 
@@ -14,9 +15,13 @@
 namespace quatvk::cli {
 namespace {
 
+/// The shortest of %.15g, %.16g, %.17g that reads back as v.
 std::string num(double v) {
     char b[64];
-    std::snprintf(b, sizeof b, "%.17g", v);
+    for (int p = 15; p <= 17; ++p) {
+        std::snprintf(b, sizeof b, "%.*g", p, v);
+        if (std::strtod(b, nullptr) == v) break;
+    }
     return b;
 }
 
@@ -132,10 +137,43 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
                           std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) + "); " + clampHint);
     };
 
-    const std::size_t outCols = 4;
+    const std::size_t outCols = mode.rates ? 10 : 4;
     std::vector<float> sortedVals(m * outCols);
     std::vector<Quat> sorted(m);
     KeyframeTracks tracks{koff, times, keys, tin, tout};
+    if (mode.spline) {
+        const RotationSplines splines = cpu::fitRotationSplines(tracks);
+        std::vector<Quatd> ref(m);
+        std::vector<Vec3d> w(mode.rates ? m : 0), a(mode.rates ? m : 0);
+        try {
+            if (be.cpu() || be.check() || mode.rates)
+                cpu::sampleRotationSplines(splines, qoff, qt, ref, w, a, mode.options.extrapolate);
+            if (!be.cpu()) gpu::sampleRotationSplines(be.ctx(), splines, qoff, qt, sorted, mode.options.extrapolate);
+        } catch (const TrackRangeError& e) {
+            throw rangeError(e);
+        }
+        if (be.cpu())
+            for (std::size_t s = 0; s < m; ++s) sorted[s] = {float(ref[s].x), float(ref[s].y), float(ref[s].z), float(ref[s].w)};
+        else if (be.check()) {
+            Checker c("quaternion components", 2 * kSlerpTol);
+            for (std::size_t s = 0; s < m; ++s) c.add(maxDiff(sorted[s], ref[s]), order[s], tq.source);
+            c.finish();
+        }
+        for (std::size_t s = 0; s < m; ++s) {
+            float* o = &sortedVals[order[s] * outCols];
+            const Quat& q = sorted[s];
+            o[0] = q.x;
+            o[1] = q.y;
+            o[2] = q.z;
+            o[3] = q.w;
+            if (mode.rates) {
+                const double v[6] = {w[s].x, w[s].y, w[s].z, a[s].x, a[s].y, a[s].z};
+                for (int i = 0; i < 6; ++i) o[4 + i] = float(v[i]);
+            }
+        }
+        writeTable(args.value("output", "-"), m, outCols, sortedVals);
+        return kOk;
+    }
     try {
         if (be.cpu()) cpu::sampleTracks<float>(tracks, qoff, qt, sorted, mode.options);
         else gpu::sampleTracks(be.ctx(), tracks, qoff, qt, sorted, mode.options);
@@ -183,13 +221,14 @@ int cmdSample(const std::vector<std::string>& argv) {
          "track id first)", "K"},
         {"times", 0, true, "query times: rows time (with --tracks: track,time)", "T"},
         {"tracks", 0, false, "K and T start with an integer track id; the rows of a track are contiguous in K, in any order in T", ""},
-        {"interp", 0, true, "slerp (default; glTF LINEAR), nlerp, step, cubicspline (glTF)", "MODE"},
+        {"interp", 0, true, "slerp (default; glTF LINEAR), nlerp, step, cubicspline (glTF), spline (scipy's\nRotationSpline)", "MODE"},
         {"extrapolate", 0, true, "outside a track's key range: error (default), clamp, extend", "HOW"},
+        {"rates", 0, false, "spline only: rows x,y,z,w,wx,wy,wz,ax,ay,az (angular rate rad/s, acceleration rad/s^2)", ""},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
     if (handleHelp(argv,
-                   "quatvk sample --keys K --times T [--tracks] [--interp slerp|nlerp|step|cubicspline]\n"
-                   "              [--extrapolate error|clamp|extend] [-o OUT]",
+                   "quatvk sample --keys K --times T [--tracks] [--interp slerp|nlerp|step|cubicspline|spline]\n"
+                   "              [--extrapolate error|clamp|extend] [--rates] [-o OUT]",
                    specs,
                    "Samples keyframe tracks at query times, one output row x,y,z,w per row of T in T's order.\n"
                    "Times are read and kept as double. Key times strictly increasing per track.\n"
@@ -198,8 +237,11 @@ int cmdSample(const std::vector<std::string>& argv) {
                    "  step         the key at or before the query\n"
                    "  cubicspline  glTF's cubic Hermite on the components with the keys' in/out tangents\n"
                    "               (scaled by the interval length), normalised\n"
+                   "  spline       scipy's RotationSpline (continuous angular rate and acceleration), fitted\n"
+                   "               per track in double; --rates adds rate and acceleration (double, host)\n"
                    "Outside a track's range: error (names the row), clamp (the end key), extend (the end\n"
-                   "interval's motion continued at constant angular velocity; step holds the end key).\n"
+                   "interval's motion continued at constant angular velocity; step holds the end key;\n"
+                   "spline continues the end segment's cubic, as scipy does; clamp gives zero rates).\n"
                    "A track with one key is constant. Guide: docs/tracks.md."))
         return kOk;
     Args args(argv, specs);
@@ -209,7 +251,10 @@ int cmdSample(const std::vector<std::string>& argv) {
     else if (interp == "nlerp") mode.options.interp = Interp::nlerp;
     else if (interp == "step") mode.options.interp = Interp::step;
     else if (interp == "cubicspline") mode.options.interp = Interp::cubicspline;
-    else throw UsageError("--interp: unknown mode '" + interp + "' (slerp, nlerp, step, cubicspline)");
+    else if (interp == "spline") mode.spline = true;
+    else throw UsageError("--interp: unknown mode '" + interp + "' (slerp, nlerp, step, cubicspline, spline)");
+    mode.rates = args.flag("rates");
+    if (mode.rates && !mode.spline) throw UsageError("--rates goes with --interp spline");
     if (ex == "error") mode.options.extrapolate = Extrapolate::error;
     else if (ex == "clamp") mode.options.extrapolate = Extrapolate::clamp;
     else if (ex == "extend") mode.options.extrapolate = Extrapolate::extend;

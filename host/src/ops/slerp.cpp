@@ -335,18 +335,23 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
 
 }  // namespace
 
-void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
-                      std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
-    checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
+namespace {
+
+/// The tracks kernel for a glTF mode (spline = nullptr) or a rotation spline (INTERP 4; spline:
+/// the segment cubics as 3 vec4 per key, tracks.keys the normalised keys in float).
+void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
+               std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
+               const std::vector<float>* spline) {
     Context::Impl& m = ctx.impl();
     m.beginCall();
     if (qt.empty()) return;
     std::unique_ptr<gpu::SlerpWorkspace> own;
     gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
-    const bool cubic = opt.interp == Interp::cubicspline;
+    const bool cubic = opt.interp == Interp::cubicspline && !spline;
     const vk::PlanLimits L = limitsFor(m, fast);
-    const std::uint64_t maxKeys = std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / 16, 1), 1u << 24);
+    const std::uint64_t maxKeys =
+        std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / (spline ? 48 : 16), 1), 1u << 24);
     std::uint64_t maxQueries = std::min<std::uint64_t>(L.maxBindingBytes / 16, std::uint64_t(L.maxGroupsX) * kPerGroup);
     maxQueries = std::min<std::uint64_t>(maxQueries, L.maxBatchBytes / 64);  // room for keys in a batch
     maxQueries -= maxQueries % 4;
@@ -354,7 +359,7 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
     const std::vector<TrackChunk> chunks = planTracks(tracks, qoff, maxKeys, maxQueries);
 
     const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    const std::vector<std::int32_t> spec{int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0};
+    const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0};
     vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX}, spec)
                          : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, spec);
 
@@ -365,7 +370,7 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], cubic);
+            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], cubic || spline);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -387,7 +392,8 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
                 Bound b;
                 // Keys (and tangents) are read in place where the device can import them.
                 b.keys = io.caller(tracks.keys.data() + kb, nk * 16, fast, L.offsetAlignment);
-                b.tanIn = cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
+                b.tanIn = spline ? io.caller(spline->data() + 12 * kb, nk * 48, fast, L.offsetAlignment)
+                          : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.keyTimes = &io.in(p.keyTimes.data(), p.keyTimes.size() * 4, fast);
                 b.times = &io.in(p.queryTimes.data(), p.queryTimes.size() * 4, fast);
@@ -416,7 +422,7 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
                 r.push_back({b.out, 0, std::max<VkDeviceSize>(nq * 16, 16)});
                 r.push_back({&flagBuf, 0, flags.size() * 4});
-                texel(b.tanIn, nk * 16);
+                texel(b.tanIn, nk * (spline ? 48 : 16));
                 texel(b.tanOut, nk * 16);
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
@@ -447,6 +453,39 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
         c0 = c1;
     }
     m.lastDeviceTimeNs = deviceNs;
+}
+
+}  // namespace
+
+void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
+                      std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
+    checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
+    runTracks(ctx, path, tracks, qoff, qt, out, opt, ws, nullptr);
+}
+
+void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
+                       std::span<const double> qt, std::span<Quat> out, Extrapolate extrapolate, gpu::SlerpWorkspace* ws) {
+    const std::size_t nt = s.tracks(), nk = s.keys.size();
+    if (s.keyOffsets.empty() || s.times.size() != nk || s.coeffs.size() != 3 * (nk - nt))
+        throw InvalidArgument("quatvk::sampleRotationSplines: the RotationSplines are not as fitRotationSplines makes them");
+    std::vector<Quat> keys(nk);
+    std::vector<float> coeffs(12 * nk, 0.0f);
+    for (std::size_t k = 0; k < nk; ++k) keys[k] = {float(s.keys[k].x), float(s.keys[k].y), float(s.keys[k].z), float(s.keys[k].w)};
+    for (std::size_t j = 0; j < nt; ++j)
+        for (std::size_t k = s.keyOffsets[j]; k + 1 < s.keyOffsets[j + 1]; ++k)
+            for (int c = 0; c < 3; ++c) {
+                const Vec3d& v = s.coeffs[3 * (k - j) + std::size_t(c)];
+                float* d = &coeffs[12 * k + 4 * std::size_t(c)];
+                d[0] = float(v.x);
+                d[1] = float(v.y);
+                d[2] = float(v.z);
+            }
+    const KeyframeTracks view{s.keyOffsets, s.times, keys};
+    checkTracks("sampleRotationSplines", view, qoff, qt.size(), out.size());
+    for (std::size_t j = 0; j < nt; ++j)
+        if (s.keyOffsets[j + 1] - s.keyOffsets[j] < 2)
+            throw InvalidArgument("quatvk::sampleRotationSplines: track " + std::to_string(j) + " has one key");
+    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &coeffs);
 }
 
 }  // namespace quatvk::detail
@@ -492,6 +531,11 @@ void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, s
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                                   std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
     detail::sampleTracksWith(*impl_->ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
+}
+
+void sampleRotationSplines(Context& ctx, const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
+                           std::span<const double> queryTimes, std::span<Quat> out, Extrapolate extrapolate) {
+    detail::sampleSplinesWith(ctx, detail::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, extrapolate);
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,

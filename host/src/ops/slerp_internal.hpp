@@ -25,6 +25,10 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
                       std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                       std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr);
 
+void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& splines,
+                       std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                       std::span<Quat> out, Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
+
 /// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
 /// every track has a key; key times finite and strictly increasing; out size; tangents present
 /// (cubicspline). Throws InvalidArgument naming the track and key. (Host code: cpu/tracks.cpp.)

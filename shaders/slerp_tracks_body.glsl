@@ -10,7 +10,8 @@
 //   5: first track of each workgroup's queries (uint, groups + 1; the last entry is nTracks - 1)
 //   6: out (Quat)    7: error flags (uint; atomicMin of the first bad query index)
 //   8: in-tangents, 9: out-tangents (Quat; cubicspline only, else a dummy binding); rotation
-//      spline: 8 holds the segment cubics, 3 texels (c3, c2, c1) per key (the segment starting there)
+//      spline: 8 holds the segment cubics, 6 texels (c3, c2, c1, e2, e1, R) per key (the segment
+//      starting there)
 // A query outside its track's key range (Extrapolate::error) or with a NaN time writes NaNs and
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
@@ -131,8 +132,12 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok) {
     vec4 q;
     if (INTERP == 4) {
         // RotationSpline: key_lo * exp(r(tau)); extend continues the end segment's cubic (scipy).
-        float tau = pairDiff(t, t0);
-        vec3 r = ((tanIn(3u * lo).xyz * tau + tanIn(3u * lo + 1u).xyz) * tau + tanIn(3u * lo + 2u).xyz) * tau;
+        // The expansion about the nearer end of the segment (host/src/ops/slerp.cpp, sampleSplinesWith).
+        float tau = pairDiff(t, t0), sig = pairDiff(t, t1);
+        uint c = 6u * lo;
+        vec3 c3 = tanIn(c).xyz, r;
+        if (tau <= 0.5 * d) r = ((c3 * tau + tanIn(c + 1u).xyz) * tau + tanIn(c + 2u).xyz) * tau;
+        else r = ((c3 * sig + tanIn(c + 3u).xyz) * sig + tanIn(c + 4u).xyz) * sig + tanIn(c + 5u).xyz;
         float th = length(r);
         vec2 sc = qvk_sincos(0.5 * th);
         float k = th < 1e-3 ? 0.5 - th * th / 48.0 : sc.x / th;

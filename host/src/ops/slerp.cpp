@@ -297,7 +297,7 @@ struct PreparedChunk {
 };
 
 PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, std::span<const double> qt,
-                           const TrackChunk& c, bool cubic) {
+                           const TrackChunk& c, std::uint64_t keyBytes) {
     PreparedChunk p;
     const std::size_t nt = c.j1 - c.j0, nq = c.g1 - c.g0;
     const std::uint32_t kb = tracks.keyOffsets[c.j0];
@@ -328,7 +328,7 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
         p.groupTracks[w] = std::uint32_t(j);
     }
     p.groupTracks[groups] = std::uint32_t(nt - 1);
-    p.bytes = nk * 16 * (cubic ? 3 : 1) + p.keyTimes.size() * 4 + p.queryTimes.size() * 4 + nq * 16 +
+    p.bytes = nk * keyBytes + p.keyTimes.size() * 4 + p.queryTimes.size() * 4 + nq * 16 +
               (4 * nt + 1 + groups + 1) * 4 + 64;
     return p;
 }
@@ -351,7 +351,7 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
     const bool cubic = opt.interp == Interp::cubicspline && !spline;
     const vk::PlanLimits L = limitsFor(m, fast);
     const std::uint64_t maxKeys =
-        std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / (spline ? 48 : 16), 1), 1u << 24);
+        std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / (spline ? 96 : 16), 1), 1u << 24);
     std::uint64_t maxQueries = std::min<std::uint64_t>(L.maxBindingBytes / 16, std::uint64_t(L.maxGroupsX) * kPerGroup);
     maxQueries = std::min<std::uint64_t>(maxQueries, L.maxBatchBytes / 64);  // room for keys in a batch
     maxQueries -= maxQueries % 4;
@@ -370,7 +370,7 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], cubic || spline);
+            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], spline ? 112 : cubic ? 48 : 16);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -392,7 +392,7 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
                 Bound b;
                 // Keys (and tangents) are read in place where the device can import them.
                 b.keys = io.caller(tracks.keys.data() + kb, nk * 16, fast, L.offsetAlignment);
-                b.tanIn = spline ? io.caller(spline->data() + 12 * kb, nk * 48, fast, L.offsetAlignment)
+                b.tanIn = spline ? io.caller(spline->data() + 24 * kb, nk * 96, fast, L.offsetAlignment)
                           : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.keyTimes = &io.in(p.keyTimes.data(), p.keyTimes.size() * 4, fast);
@@ -422,7 +422,7 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
                 r.push_back({b.out, 0, std::max<VkDeviceSize>(nq * 16, 16)});
                 r.push_back({&flagBuf, 0, flags.size() * 4});
-                texel(b.tanIn, nk * (spline ? 48 : 16));
+                texel(b.tanIn, nk * (spline ? 96 : 16));
                 texel(b.tanOut, nk * 16);
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
@@ -469,17 +469,27 @@ void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& s, s
     if (s.keyOffsets.empty() || s.times.size() != nk || s.coeffs.size() != 3 * (nk - nt))
         throw InvalidArgument("quatvk::sampleRotationSplines: the RotationSplines are not as fitRotationSplines makes them");
     std::vector<Quat> keys(nk);
-    std::vector<float> coeffs(12 * nk, 0.0f);
+    // Per key (the segment starting there), 6 texels: the cubic about tau = 0 (c3, c2, c1) and about
+    // tau = dt (e2, e1, R: r(dt + s) = ((c3 s + e2) s + e1) s + R), so that the device evaluates
+    // the expansion about the nearer end (smaller terms, less float32 cancellation).
+    std::vector<float> coeffs(24 * nk, 0.0f);
     for (std::size_t k = 0; k < nk; ++k) keys[k] = {float(s.keys[k].x), float(s.keys[k].y), float(s.keys[k].z), float(s.keys[k].w)};
     for (std::size_t j = 0; j < nt; ++j)
-        for (std::size_t k = s.keyOffsets[j]; k + 1 < s.keyOffsets[j + 1]; ++k)
-            for (int c = 0; c < 3; ++c) {
-                const Vec3d& v = s.coeffs[3 * (k - j) + std::size_t(c)];
-                float* d = &coeffs[12 * k + 4 * std::size_t(c)];
-                d[0] = float(v.x);
-                d[1] = float(v.y);
-                d[2] = float(v.z);
+        for (std::size_t k = s.keyOffsets[j]; k + 1 < s.keyOffsets[j + 1]; ++k) {
+            const Vec3d* c = &s.coeffs[3 * (k - j)];
+            const double h = s.times[k + 1] - s.times[k];
+            auto at = [&](auto f) { return Vec3d{f(c[0].x, c[1].x, c[2].x), f(c[0].y, c[1].y, c[2].y), f(c[0].z, c[1].z, c[2].z)}; };
+            const Vec3d e2 = at([&](double a, double b, double) { return 3 * a * h + b; });
+            const Vec3d e1 = at([&](double a, double b, double d) { return (3 * a * h + 2 * b) * h + d; });
+            const Vec3d R = at([&](double a, double b, double d) { return ((a * h + b) * h + d) * h; });
+            const Vec3d all[6] = {c[0], c[1], c[2], e2, e1, R};
+            for (int i = 0; i < 6; ++i) {
+                float* d = &coeffs[24 * k + 4 * std::size_t(i)];
+                d[0] = float(all[i].x);
+                d[1] = float(all[i].y);
+                d[2] = float(all[i].z);
             }
+        }
     const KeyframeTracks view{s.keyOffsets, s.times, keys};
     checkTracks("sampleRotationSplines", view, qoff, qt.size(), out.size());
     for (std::size_t j = 0; j < nt; ++j)

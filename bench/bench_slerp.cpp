@@ -1,5 +1,5 @@
 // SLERP throughput: pairwise SLERP at N = 4,194,304 and keyframe tracks (10,000 tracks x 64 keys x
-// 256 queries) on the GPU, against single-threaded CPU loops (glm::slerp, quatvk::cpu) in the
+// 256 queries; slerp, then step, cubicspline and rotation splines: tracks_* records) on the GPU, against single-threaded CPU loops (glm::slerp, quatvk::cpu) in the
 // same run. Results are checked against the double reference before anything is timed; every
 // measurement is the median of several interleaved passes (GPU and CPU runs alternate, so a
 // slow phase of the machine hits both).
@@ -275,6 +275,98 @@ int main(int argc, char** argv) {
         bench::Json j;
         j.str("bench", "slerp_tracks").str("variant", "upper_bound + glm::slerp loop (1 thread)").num("queries", double(M))
             .num("wall_ms", glmTS * 1e3).num("mqueries_per_s", double(M) / glmTS / 1e6);
+        json.push_back(j);
+    }
+    // Issue 10's records: tracks_step, tracks_cubicspline, tracks_spline (rotations on the GPU; the
+    // double CPU reference with rates and accelerations), each against the CPU reference (one
+    // thread, double) on the same tracks. Every GPU result is checked before it is timed.
+    {
+        // cubicspline keys sign-consistent along each track (as glTF exporters write them): the
+        // Hermite sum of keys on opposite hemispheres passes near zero, where normalising
+        // amplifies rounding (quatvk/tracks.hpp).
+        std::vector<Quat> ckeys = keys;
+        for (std::size_t j = 0; j < nTracks; ++j)
+            for (std::size_t k = koff[j] + 1; k < koff[j + 1]; ++k) {
+                const Quat& a = ckeys[k - 1];
+                Quat& b = ckeys[k];
+                if (a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w < 0) b = {-b.x, -b.y, -b.z, -b.w};
+            }
+        std::vector<Quat> tin(keys.size()), toutT(keys.size());
+        std::uniform_real_distribution<double> small(-0.1, 0.1);
+        for (std::size_t i = 0; i < keys.size(); ++i) {
+            tin[i] = {float(small(rng)), float(small(rng)), float(small(rng)), float(small(rng))};
+            toutT[i] = {float(small(rng)), float(small(rng)), float(small(rng)), float(small(rng))};
+        }
+        std::vector<Quatd> kd(keys.size()), ind(keys.size()), outd(keys.size()), ref(M);
+        for (std::size_t i = 0; i < keys.size(); ++i) {
+            kd[i] = {ckeys[i].x, ckeys[i].y, ckeys[i].z, ckeys[i].w};
+            ind[i] = {tin[i].x, tin[i].y, tin[i].z, tin[i].w};
+            outd[i] = {toutT[i].x, toutT[i].y, toutT[i].z, toutT[i].w};
+        }
+        const KeyframeTracks trc{koff, times, ckeys, tin, toutT};
+        const KeyframeTracksd trd{koff, times, kd, ind, outd};
+        struct Mode {
+            const char* bench;
+            Interp interp;
+            double tol;
+        };
+        gpu::SlerpWorkspace ws(ctx);
+        for (const Mode& md : {Mode{"tracks_step", Interp::step, kSlerpTol}, Mode{"tracks_cubicspline", Interp::cubicspline, 2 * kSlerpTol}}) {
+            const TrackOptions o{md.interp, Extrapolate::error};
+            cpu::sampleTracks<double>(trd, qoff, qt, ref, o);
+            ws.sampleTracks(trc, qoff, qt, tout, o);
+            const double err = maxError(tout, ref);
+            if (!(err <= md.tol)) {
+                std::fprintf(stderr, "FAILED: %s is out of tolerance (%g)\n", md.bench, err);
+                return 1;
+            }
+            std::vector<double> dev, wall, cpuT;
+            for (int p = 0; p < passes; ++p) {
+                double t0 = bench::now();
+                ws.sampleTracks(trc, qoff, qt, tout, o);
+                wall.push_back(bench::now() - t0);
+                dev.push_back(ctx.lastDeviceTimeNs() * 1e-9);
+                t0 = bench::now();
+                cpu::sampleTracks<double>(trd, qoff, qt, ref, o);
+                cpuT.push_back(bench::now() - t0);
+            }
+            const double d = bench::median(dev), w = bench::median(wall), c = bench::median(cpuT);
+            std::printf("%-20s gpu workspace device %8.2f ms wall %8.2f ms; cpu reference (1 thread) %8.2f ms; x cpu %6.2f (wall %6.2f); max error %.3g\n",
+                        md.bench, d * 1e3, w * 1e3, c * 1e3, c / d, c / w, err);
+            bench::Json j;
+            j.str("bench", md.bench).num("queries", double(M)).num("device_ms", d * 1e3).num("wall_ms", w * 1e3)
+                .num("cpu_reference_ms", c * 1e3).num("ratio_vs_cpu_device", c / d).num("ratio_vs_cpu_wall", c / w).num("max_error", err);
+            json.push_back(j);
+        }
+        // Rotation splines: fit (host, double), GPU rotations, CPU rotations + rates + accelerations.
+        double t0 = bench::now();
+        const RotationSplines sp = cpu::fitRotationSplines(trc);
+        const double fit = bench::now() - t0;
+        std::vector<Vec3d> rates(M), acc(M);
+        cpu::sampleRotationSplines(sp, qoff, qt, ref, rates, acc);
+        gpu::sampleRotationSplines(ctx, sp, qoff, qt, tout);
+        const double err = maxError(tout, ref);
+        if (!(err <= 2 * kSlerpTol)) {
+            std::fprintf(stderr, "FAILED: tracks_spline is out of tolerance (%g)\n", err);
+            return 1;
+        }
+        std::vector<double> dev, wall, cpuT;
+        for (int p = 0; p < passes; ++p) {
+            t0 = bench::now();
+            gpu::sampleRotationSplines(ctx, sp, qoff, qt, tout);
+            wall.push_back(bench::now() - t0);
+            dev.push_back(ctx.lastDeviceTimeNs() * 1e-9);
+            t0 = bench::now();
+            cpu::sampleRotationSplines(sp, qoff, qt, ref, rates, acc);
+            cpuT.push_back(bench::now() - t0);
+        }
+        const double d = bench::median(dev), w = bench::median(wall), c = bench::median(cpuT);
+        std::printf("%-20s fit %8.2f ms (host); gpu rotations device %8.2f ms wall %8.2f ms; cpu with rates (1 thread) %8.2f ms; max error %.3g\n",
+                    "tracks_spline", fit * 1e3, d * 1e3, w * 1e3, c * 1e3, err);
+        bench::Json j;
+        j.str("bench", "tracks_spline").num("queries", double(M)).num("fit_ms", fit * 1e3).num("device_ms", d * 1e3)
+            .num("wall_ms", w * 1e3).num("cpu_reference_with_rates_ms", c * 1e3).num("ratio_vs_cpu_device", c / d)
+            .num("ratio_vs_cpu_wall", c / w).num("max_error", err);
         json.push_back(j);
     }
     bench::writeJson(jsonPath, json);

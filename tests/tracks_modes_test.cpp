@@ -252,7 +252,7 @@ TEST_CASE("tracks gpu: every mode and extrapolation vs the CPU reference, ragged
 
 TEST_CASE("tracks: long takes at 0, 600 and 1e5 s within 1e-6 rad of scipy's Slerp, GPU and CPU", "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
-    for (const char* tag : {"0", "600", "1e5"}) {
+    for (const char* tag : {"0", "600", "1e5", "span"}) {
         const std::string base = std::string("slerp_long_") + tag;
         auto K = fixture(base + "_keys.csv"), T = fixture(base + "_times.csv"), E = fixture(base + "_expect.csv");
         Tracks tr;

@@ -39,8 +39,12 @@
 //
 // Accuracy of the GPU path against the double reference (every component, unit keys):
 //   slerp, nlerp, step: <= kSlerpTol = 1e-6 inside the range (step: exact for unit keys);
-//   cubicspline: <= 2e-6 (float32 Hermite sum of four terms, then normalised);
-//   extend: <= kSlerpTol * max(1, |u|) with u the extrapolated fraction.
+//   cubicspline: <= 2e-6 where the Hermite sum p has |p| >= 0.5 (sign-consistent keys, moderate
+//                tangents, as exporters write them); the error grows like 1e-7 / |p| (normalising
+//                a short p amplifies the float32 rounding of the sum);
+//   extend: <= kSlerpTol * max(1, |u|) with u the extrapolated fraction (result renormalised);
+//   rotation splines (gpu::sampleRotationSplines): <= 2e-6 inside the range; outside it the error
+//                grows with the size of the extrapolated rotation vector (float32).
 // Measured numbers: docs/tracks.md.
 #pragma once
 

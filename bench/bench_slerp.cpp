@@ -338,13 +338,15 @@ int main(int argc, char** argv) {
                 .num("cpu_reference_ms", c * 1e3).num("ratio_vs_cpu_device", c / d).num("ratio_vs_cpu_wall", c / w).num("max_error", err);
             json.push_back(j);
         }
-        // Rotation splines: fit (host, double), GPU rotations, CPU rotations + rates + accelerations.
+        // Rotation splines: fit (host, double), then rotations + rates + accelerations on the GPU
+        // and with the CPU reference.
         double t0 = bench::now();
         const RotationSplines sp = cpu::fitRotationSplines(trc);
         const double fit = bench::now() - t0;
         std::vector<Vec3d> rates(M), acc(M);
+        std::vector<Vec3> grates(M), gacc(M);
         cpu::sampleRotationSplines(sp, qoff, qt, ref, rates, acc);
-        gpu::sampleRotationSplines(ctx, sp, qoff, qt, tout);
+        gpu::sampleRotationSplines(ctx, sp, qoff, qt, tout, grates, gacc);
         const double err = maxError(tout, ref);
         if (!(err <= 2 * kSlerpTol)) {
             std::fprintf(stderr, "FAILED: tracks_spline is out of tolerance (%g)\n", err);
@@ -353,7 +355,7 @@ int main(int argc, char** argv) {
         std::vector<double> dev, wall, cpuT;
         for (int p = 0; p < passes; ++p) {
             t0 = bench::now();
-            gpu::sampleRotationSplines(ctx, sp, qoff, qt, tout);
+            gpu::sampleRotationSplines(ctx, sp, qoff, qt, tout, grates, gacc);
             wall.push_back(bench::now() - t0);
             dev.push_back(ctx.lastDeviceTimeNs() * 1e-9);
             t0 = bench::now();
@@ -361,7 +363,7 @@ int main(int argc, char** argv) {
             cpuT.push_back(bench::now() - t0);
         }
         const double d = bench::median(dev), w = bench::median(wall), c = bench::median(cpuT);
-        std::printf("%-20s fit %8.2f ms (host); gpu rotations device %8.2f ms wall %8.2f ms; cpu with rates (1 thread) %8.2f ms; max error %.3g\n",
+        std::printf("%-20s fit %8.2f ms (host); gpu with rates device %8.2f ms wall %8.2f ms; cpu with rates (1 thread) %8.2f ms; max error %.3g\n",
                     "tracks_spline", fit * 1e3, d * 1e3, w * 1e3, c * 1e3, err);
         bench::Json j;
         j.str("bench", "tracks_spline").num("queries", double(M)).num("fit_ms", fit * 1e3).num("device_ms", d * 1e3)

@@ -9,6 +9,8 @@
 //   4: query offsets (uint, nTracks + 1)
 //   5: first track of each workgroup's queries (uint, groups + 1; the last entry is nTracks - 1)
 //   6: out (Quat)    7: error flags (uint; atomicMin of the first bad query index)
+//   10, 11: angular rate, acceleration (vec4 per query; rotation spline with RATES only, else a
+//      dummy binding never written)
 //   8: in-tangents, 9: out-tangents (Quat; cubicspline only, else a dummy binding); rotation
 //      spline: 8 holds the segment cubics, 6 texels (c3, c2, c1, e2, e1, R) per key (the segment
 //      starting there)
@@ -19,6 +21,7 @@
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int INTERP = 0;  // 0 slerp, 1 nlerp, 2 step, 3 cubicspline, 4 rotation spline
 layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP extrapolation code compiled in)
+layout(constant_id = 3) const int RATES = 0;   // rotation spline: 1 = also angular rate and acceleration
 
 layout(push_constant) uniform Push {
     uint n;          // queries in this chunk (mode 1: flags to initialise)
@@ -51,6 +54,8 @@ layout(std430, binding = 6) writeonly buffer Out { u64vec2 outQ[]; };
 layout(std430, binding = 6) writeonly buffer Out { vec4 outQ[]; };
 #endif
 layout(std430, binding = 7) buffer Flags { uint flags[]; };
+layout(std430, binding = 10) writeonly buffer OutRate { vec4 outRate[]; };
+layout(std430, binding = 11) writeonly buffer OutAcc { vec4 outAcc[]; };
 
 #if QVK_FAST
 vec4 key(uint k) { return imageLoad(inKeys, int(k)); }
@@ -102,15 +107,57 @@ uint findTrack(uint g, uint lo, uint hi) {
     return lo;
 }
 
+// sum c[i] z^i (Horner), 7 terms.
+float qvk_series7(float z, float c0, float c1, float c2, float c3, float c4, float c5, float c6) {
+    return c0 + z * (c1 + z * (c2 + z * (c3 + z * (c4 + z * (c5 + z * c6)))));
+}
+
+// Angular rate and acceleration of the rotation exp(r) from d(rotvec)/dt = rd and its derivative
+// rdd, as scipy's RotationSpline computes them (host/src/cpu/spline.cpp in double). The
+// coefficients k2 = (n - sin n)/n^3, k1' = (2 - 2 cos n - n sin n)/n^4 and
+// k2' = (-2n + 3 sin n - n cos n)/n^5 cancel badly in float32 for small n: below n = 2 they come
+// from their Taylor series (7 terms, truncation below 1e-11 relative); k1 = (1 - cos n)/n^2 from
+// the half-angle sine.
+void splineRates(vec3 r, vec3 rd, vec3 rdd, out vec3 rate, out vec3 acc) {
+    float n = length(r), z = n * n;
+    float h = 0.5 * n;
+    vec2 sch = qvk_sincos(h);
+    float sinc = h < 1e-3 ? 1.0 - h * h / 6.0 : sch.x / h;
+    float k1 = 0.5 * sinc * sinc;
+    float k2, a1, a2;
+    if (n < 2.0) {
+        k2 = qvk_series7(z, 1.0 / 6.0, -1.0 / 120.0, 1.0 / 5040.0, -1.0 / 362880.0, 2.505210838544172e-08,
+                         -1.6059043836821613e-10, 7.6471637318198164e-13);
+        a1 = qvk_series7(z, 1.0 / 12.0, -1.0 / 180.0, 1.0 / 6720.0, -1.0 / 453600.0, 2.08767569878681e-08,
+                         -1.376489471727567e-10, 6.6912682653423392e-13);
+        a2 = qvk_series7(z, -1.0 / 60.0, 1.0 / 1260.0, -1.0 / 60480.0, 1.0 / 4989600.0, -1.6059043836821615e-09,
+                         9.1765964781837793e-12, -3.936040156083729e-14);
+    } else {
+        vec2 sc = qvk_sincos(n);
+        k2 = (n - sc.x) / (z * n);
+        a1 = (2.0 - 2.0 * sc.y - n * sc.x) / (z * z);
+        a2 = (-2.0 * n + 3.0 * sc.x - n * sc.y) / (z * z * n);
+    }
+    // (I - k1 [r]x + k2 [r]x^2) v
+    vec3 crd = cross(r, rd);
+    rate = rd - k1 * crd + k2 * cross(r, crd);
+    vec3 crdd = cross(r, rdd);
+    vec3 ccp = cross(r, crd), dccp = cross(rd, crd);
+    acc = rdd - k1 * crdd + k2 * cross(r, crdd) + dot(r, rd) * (a1 * crd + a2 * ccp) + k2 * dccp;
+}
+
 // The sample of track j at time t; ok = false for a time outside the range (without clamp or
 // extend) or a NaN time.
-vec4 sampleTrack(uint j, vec2 t, out bool ok) {
+vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     uvec2 info = trackInfo[j];
     uint k0 = info.x, k1 = k0 + info.y;
     ok = !isnan(t.x) && !isnan(t.y);
+    rate = vec3(0.0);
+    acc = vec3(0.0);
     if (info.y == 1u) return qvk_normalize(key(k0));  // a constant track
     vec2 ta = keyTime(k0), tb = keyTime(k1 - 1u);
     bool before = !pairLE(ta, t), after = !pairLE(t, tb);
+    bool held = pc.clampMode != 0u && (before || after);  // clamped: zero rate and acceleration
     if (pc.clampMode != 0u || (INTERP == 2 && EXTEND != 0)) {
         t = before ? ta : (after ? tb : t);
         before = false;
@@ -135,9 +182,20 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok) {
         // The expansion about the nearer end of the segment (host/src/ops/slerp.cpp, sampleSplinesWith).
         float tau = pairDiff(t, t0), sig = pairDiff(t, t1);
         uint c = 6u * lo;
-        vec3 c3 = tanIn(c).xyz, r;
-        if (tau <= 0.5 * d) r = ((c3 * tau + tanIn(c + 1u).xyz) * tau + tanIn(c + 2u).xyz) * tau;
-        else r = ((c3 * sig + tanIn(c + 3u).xyz) * sig + tanIn(c + 4u).xyz) * sig + tanIn(c + 5u).xyz;
+        vec3 c3 = tanIn(c).xyz, r, rd, rdd;
+        bool nearStart = tau <= 0.5 * d;
+        float x = nearStart ? tau : sig;
+        vec3 p2 = tanIn(nearStart ? c + 1u : c + 3u).xyz, p1 = tanIn(nearStart ? c + 2u : c + 4u).xyz;
+        r = ((c3 * x + p2) * x + p1) * x + (nearStart ? vec3(0.0) : tanIn(c + 5u).xyz);
+        if (RATES != 0) {
+            rd = (3.0 * c3 * x + 2.0 * p2) * x + p1;
+            rdd = 6.0 * c3 * x + 2.0 * p2;
+            splineRates(r, rd, rdd, rate, acc);
+            if (held) {
+                rate = vec3(0.0);
+                acc = vec3(0.0);
+            }
+        }
         float th = length(r);
         vec2 sc = qvk_sincos(0.5 * th);
         float k = th < 1e-3 ? 0.5 - th * th / 48.0 : sc.x / th;
@@ -178,12 +236,19 @@ void main() {
             uint j = findTrack(g, lo, hi);
             lo = j;  // queries are sorted by track
             bool ok;
-            vec4 q = sampleTrack(j, t4[k], ok);
+            vec3 rate, acc;
+            vec4 q = sampleTrack(j, t4[k], ok, rate, acc);
             if (!ok) {
                 q = vec4(uintBitsToFloat(0x7fc00000u));
+                rate = q.xyz;
+                acc = q.xyz;
                 atomicMin(flags[pc.flagIndex], g);
             }
             store(g, q);
+            if (RATES != 0) {
+                outRate[g] = vec4(rate, 0.0);
+                outAcc[g] = vec4(acc, 0.0);
+            }
         }
     }
 }

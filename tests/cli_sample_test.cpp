@@ -95,9 +95,14 @@ TEST_CASE("cli sample: spline --rates against scipy's RotationSpline; long take 
         double rot = 0, rel = 0;
         for (std::size_t i = 0; i < got.rows; ++i) {
             rot = std::max(rot, angleBetween(&got.values[10 * i], &want.values[10 * i]));
-            for (int k = 4; k < 10; ++k) {
-                const double g = got.at(i, std::size_t(k)), w = want.at(i, std::size_t(k));
-                rel = std::max(rel, std::fabs(g - w) / (1e-6 + 1e-5 * std::fabs(w)));
+            for (int v = 4; v < 10; v += 3) {  // rate, then acceleration: relative to the vector's length
+                double n = 0, d = 0;
+                for (int k = v; k < v + 3; ++k) {
+                    const double g = got.at(i, std::size_t(k)), w = want.at(i, std::size_t(k));
+                    n += w * w;
+                    d = std::max(d, std::fabs(g - w));
+                }
+                rel = std::max(rel, d / (1e-6 + 1e-5 * std::sqrt(n)));
             }
         }
         INFO("rotation " << rot << " rad; rates/accelerations " << rel << " of the tolerance");

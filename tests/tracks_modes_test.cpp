@@ -91,7 +91,8 @@ struct Tracks {
 
 /// Ragged tracks of 1..maxKeys keys (times from `offset`), queries inside and (outside) up to one
 /// end interval beyond the range; tangents small random quaternions.
-Tracks ragged(std::size_t tracks, int maxKeys, int maxQueries, unsigned seed, bool outside, double offset, int minKeys = 1) {
+Tracks ragged(std::size_t tracks, int maxKeys, int maxQueries, unsigned seed, bool outside, double offset, int minKeys = 1,
+              double minGap = 0.001, double maxAngle = 2.0) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
     Tracks tr;
@@ -107,8 +108,8 @@ Tracks ragged(std::size_t tracks, int maxKeys, int maxQueries, unsigned seed, bo
             k.push_back(q);
             a.push_back({0.2 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5)});
             b.push_back({0.2 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5)});
-            x += 0.001 + 0.5 * u(rng);
-            Quatd step = axisAngle(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 2.0 * u(rng));
+            x += minGap + 0.5 * u(rng);
+            Quatd step = axisAngle(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, maxAngle * u(rng));
             q = quatvk_test::toD(toF(Quatd{q.w * step.x + q.x * step.w + q.y * step.z - q.z * step.y,
                                            q.w * step.y - q.x * step.z + q.y * step.w + q.z * step.x,
                                            q.w * step.z + q.x * step.y - q.y * step.x + q.z * step.w,
@@ -359,31 +360,58 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
     }
     qoff.push_back(std::uint32_t(T.rows));
     auto s = cpu::fitRotationSplines(KeyframeTracks{koff, times, keys});
+    // Error of a rate or acceleration vector: max |got - want| over its components / (1e-6 + 1e-5 |want|)
+    // (1 = the tolerance; relative to the vector's length, float32 has no more for a small component).
+    auto rel = [](const quatvk::Vec3& g, double x, double y, double z) {
+        const double n = std::sqrt(x * x + y * y + z * z);
+        return std::max({std::fabs(g.x - x), std::fabs(g.y - y), std::fabs(g.z - z)}) / (1e-6 + 1e-5 * n);
+    };
     for (Extrapolate ex : {Extrapolate::extend, Extrapolate::clamp}) {
         std::vector<Quatd> ref(qt.size());
-        cpu::sampleRotationSplines(s, qoff, qt, ref, {}, {}, ex);
+        std::vector<Vec3d> rw(qt.size()), ra(qt.size());
+        cpu::sampleRotationSplines(s, qoff, qt, ref, rw, ra, ex);
         for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
-            std::vector<Quat> g(qt.size());
-            quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g, ex);
-            double vsCpu = 0, vsScipy = 0;
+            std::vector<Quat> g(qt.size()), g2(qt.size());
+            std::vector<quatvk::Vec3> gw(qt.size()), ga(qt.size());
+            quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g, gw, ga, ex);
+            quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g2, {}, {}, ex);
+            CHECK(std::memcmp(g.data(), g2.data(), g.size() * sizeof(Quat)) == 0);  // rates change nothing
+            double vsCpu = 0, vsScipy = 0, rateCpu = 0, rateScipy = 0;
             for (std::size_t r = 0; r < qt.size(); ++r) {
                 vsCpu = std::max(vsCpu, maxDiff(toD(g[r]), ref[r]));  // the same sign as the CPU
-                if (ex == Extrapolate::extend)
+                rateCpu = std::max({rateCpu, rel(gw[r], rw[r].x, rw[r].y, rw[r].z), rel(ga[r], ra[r].x, ra[r].y, ra[r].z)});
+                if (ex == Extrapolate::extend) {
                     vsScipy = std::max(vsScipy, angleBetween(toD(g[r]), {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
+                    rateScipy = std::max({rateScipy, rel(gw[r], E.at(r, 4), E.at(r, 5), E.at(r, 6)),
+                                          rel(ga[r], E.at(r, 7), E.at(r, 8), E.at(r, 9))});
+                }
             }
-            INFO(quatvk::name(ex) << (p == SlerpPath::fast ? " fast" : " plain") << ": vs cpu " << vsCpu << ", vs scipy " << vsScipy << " rad");
+            INFO(quatvk::name(ex) << (p == SlerpPath::fast ? " fast" : " plain") << ": vs cpu " << vsCpu << ", vs scipy "
+                                  << vsScipy << " rad; rates/accelerations vs cpu " << rateCpu << ", vs scipy " << rateScipy
+                                  << " of the tolerance");
             CHECK(vsCpu <= 1e-6);
             CHECK(vsScipy <= 1e-6);
+            CHECK(rateCpu <= 1.0);
+            CHECK(rateScipy <= 1.0);
         }
     }
     std::vector<Quat> g(qt.size());
     CHECK_THROWS_AS(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g), quatvk::TrackRangeError);
-    // Ragged: 200 tracks of 2..300 keys at 1e5 s, against the CPU.
-    Tracks tr = ragged(200, 300, 40, 77, true, 1e5, 2);
+    // Ragged: 200 tracks of 2..300 well-spaced keys (0.2 .. 0.7 s apart, up to 1.2 rad) at 1e5 s,
+    // against the CPU. (Keys 1 ms apart next to keys 0.5 s apart make the rate iteration diverge,
+    // in scipy as here.)
+    Tracks tr = ragged(200, 300, 40, 77, true, 1e5, 2, 0.2, 1.2);
     auto rs = cpu::fitRotationSplines(tr.view());
     std::vector<Quatd> ref(tr.qt.size());
-    cpu::sampleRotationSplines(rs, tr.qoff, tr.qt, ref, {}, {}, Extrapolate::extend);
+    std::vector<Vec3d> rw(tr.qt.size()), ra(tr.qt.size());
+    cpu::sampleRotationSplines(rs, tr.qoff, tr.qt, ref, rw, ra, Extrapolate::extend);
     std::vector<Quat> out(tr.qt.size());
-    quatvk::gpu::sampleRotationSplines(ctx, rs, tr.qoff, tr.qt, out, Extrapolate::extend);
+    std::vector<quatvk::Vec3> gw(tr.qt.size()), ga(tr.qt.size());
+    quatvk::gpu::sampleRotationSplines(ctx, rs, tr.qoff, tr.qt, out, gw, ga, Extrapolate::extend);
     CHECK(worst(out, ref) <= 2e-6);
+    double rates = 0;
+    for (std::size_t r = 0; r < tr.qt.size(); ++r)
+        rates = std::max({rates, rel(gw[r], rw[r].x, rw[r].y, rw[r].z), rel(ga[r], ra[r].x, ra[r].y, ra[r].z)});
+    INFO("ragged: rates/accelerations " << rates << " of the tolerance");
+    CHECK(rates <= 1.0);
 }

@@ -145,19 +145,34 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         const RotationSplines splines = cpu::fitRotationSplines(tracks);
         std::vector<Quatd> ref(m);
         std::vector<Vec3d> w(mode.rates ? m : 0), a(mode.rates ? m : 0);
+        std::vector<Vec3> gw(mode.rates ? m : 0), ga(mode.rates ? m : 0);
         try {
-            if (be.cpu() || be.check() || mode.rates)
-                cpu::sampleRotationSplines(splines, qoff, qt, ref, w, a, mode.options.extrapolate);
-            if (!be.cpu()) gpu::sampleRotationSplines(be.ctx(), splines, qoff, qt, sorted, mode.options.extrapolate);
+            if (be.cpu() || be.check()) cpu::sampleRotationSplines(splines, qoff, qt, ref, w, a, mode.options.extrapolate);
+            if (!be.cpu()) gpu::sampleRotationSplines(be.ctx(), splines, qoff, qt, sorted, gw, ga, mode.options.extrapolate);
         } catch (const TrackRangeError& e) {
             throw rangeError(e);
         }
-        if (be.cpu())
+        if (be.cpu()) {
             for (std::size_t s = 0; s < m; ++s) sorted[s] = {float(ref[s].x), float(ref[s].y), float(ref[s].z), float(ref[s].w)};
-        else if (be.check()) {
+            for (std::size_t s = 0; s < gw.size(); ++s) {
+                gw[s] = {float(w[s].x), float(w[s].y), float(w[s].z)};
+                ga[s] = {float(a[s].x), float(a[s].y), float(a[s].z)};
+            }
+        } else if (be.check()) {
             Checker c("quaternion components", 2 * kSlerpTol);
             for (std::size_t s = 0; s < m; ++s) c.add(maxDiff(sorted[s], ref[s]), order[s], tq.source);
             c.finish();
+            if (mode.rates) {
+                // max component |gpu - cpu| / (1e-6 + 1e-5 |cpu vector|) of the rate and of the
+                // acceleration: tolerance 1.
+                Checker r("rates and accelerations (error / (1e-6 + 1e-5 |vector|))", 1.0);
+                auto e = [](const Vec3& g, const Vec3d& x) {
+                    const double n = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
+                    return std::max({std::fabs(g.x - x.x), std::fabs(g.y - x.y), std::fabs(g.z - x.z)}) / (1e-6 + 1e-5 * n);
+                };
+                for (std::size_t s = 0; s < m; ++s) r.add(std::max(e(gw[s], w[s]), e(ga[s], a[s])), order[s], tq.source);
+                r.finish();
+            }
         }
         for (std::size_t s = 0; s < m; ++s) {
             float* o = &sortedVals[order[s] * outCols];
@@ -167,8 +182,8 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
             o[2] = q.z;
             o[3] = q.w;
             if (mode.rates) {
-                const double v[6] = {w[s].x, w[s].y, w[s].z, a[s].x, a[s].y, a[s].z};
-                for (int i = 0; i < 6; ++i) o[4 + i] = float(v[i]);
+                const float v[6] = {gw[s].x, gw[s].y, gw[s].z, ga[s].x, ga[s].y, ga[s].z};
+                for (int i = 0; i < 6; ++i) o[4 + i] = v[i];
             }
         }
         writeTable(args.value("output", "-"), m, outCols, sortedVals);
@@ -238,7 +253,7 @@ int cmdSample(const std::vector<std::string>& argv) {
                    "  cubicspline  glTF's cubic Hermite on the components with the keys' in/out tangents\n"
                    "               (scaled by the interval length), normalised\n"
                    "  spline       scipy's RotationSpline (continuous angular rate and acceleration), fitted\n"
-                   "               per track in double; --rates adds rate and acceleration (double, host)\n"
+                   "               per track in double; --rates adds the angular rate and acceleration\n"
                    "Outside a track's range: error (names the row), clamp (the end key), extend (the end\n"
                    "interval's motion continued at constant angular velocity; step holds the end key;\n"
                    "spline continues the end segment's cubic, as scipy does; clamp gives zero rates).\n"

@@ -134,8 +134,8 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
 // = the rotation vector of key_k^-1 key_{k+1}); the angular rates at the interior keys are solved so
 // that rate and acceleration are continuous (a block-tridiagonal system with the nonlinear term
 // iterated, at most 10 times, to 1e-9 relative, as scipy 1.10 does), the end rates are the end
-// intervals' mean rates. Fitted on the host in double; sampled in double on the CPU (rotations,
-// rates, accelerations) or on the GPU (rotations, float32).
+// intervals' mean rates. Fitted on the host in double; sampled in double on the CPU or in float32
+// on the GPU (rotations, and on request rates and accelerations).
 // Outside a track's range: error (Extrapolate::error, the default), the end key's rotation with zero
 // rate and acceleration (clamp), or scipy's behaviour (extend: the end segment's cubic continued).
 // Rates are the angular velocity (rad/s) and acceleration (rad/s^2) as scipy's spline(t, 1) and
@@ -173,10 +173,11 @@ void sampleRotationSplines(const RotationSplines& splines, std::span<const std::
 
 namespace quatvk::gpu {
 
-/// The rotations of fitted splines on the GPU (float32; the cubic in rotation vectors evaluated per
-/// query, then key * exp(r)). Rates and accelerations: cpu::sampleRotationSplines (double).
+/// Fitted splines sampled on the GPU (float32): the cubic in rotation vectors per query, then
+/// key * exp(r); where rates / accelerations are not empty (queryTimes.size() elements each) also
+/// the angular rate (rad/s) and acceleration (rad/s^2), as cpu::sampleRotationSplines.
 void sampleRotationSplines(Context& ctx, const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
-                           std::span<const double> queryTimes, std::span<Quat> out,
-                           Extrapolate extrapolate = Extrapolate::error);
+                           std::span<const double> queryTimes, std::span<Quat> out, std::span<Vec3> rates = {},
+                           std::span<Vec3> accelerations = {}, Extrapolate extrapolate = Extrapolate::error);
 
 }  // namespace quatvk::gpu

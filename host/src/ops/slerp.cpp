@@ -341,7 +341,7 @@ namespace {
 /// the segment cubics as 3 vec4 per key, tracks.keys the normalised keys in float).
 void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const std::vector<float>* spline) {
+               const std::vector<float>* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}) {
     Context::Impl& m = ctx.impl();
     m.beginCall();
     if (qt.empty()) return;
@@ -359,9 +359,13 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
     const std::vector<TrackChunk> chunks = planTracks(tracks, qoff, maxKeys, maxQueries);
 
     const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0};
-    vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX}, spec)
-                         : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, spec);
+    const bool withRates = spline && (!rates.empty() || !accel.empty());
+    const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
+                                         withRates ? 1 : 0};
+    vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX, SB, SB}, spec)
+                         : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, spec);
+    // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
+    std::vector<float> rate4, acc4;
 
     double deviceNs = 0;
     for (std::size_t c0 = 0; c0 < chunks.size();) {
@@ -382,8 +386,15 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
             Io io(m, batch, w);
             struct Bound {
                 Io::Input keys, tanIn, tanOut;
-                vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out;
+                vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out, *rate, *acc;
             };
+            std::size_t batchQueries = 0;
+            for (std::size_t i = c0; i < c1; ++i) batchQueries += chunks[i].g1 - chunks[i].g0;
+            if (withRates) {
+                rate4.assign(4 * batchQueries, 0.0f);
+                acc4.assign(4 * batchQueries, 0.0f);
+            }
+            std::size_t local = 0;  // first query of the chunk within the batch
             std::vector<Bound> bound;
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
@@ -401,6 +412,9 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
                 b.out = &io.out(out.data() + c.g0, nq * 16);
+                b.rate = withRates ? &io.out(rate4.data() + 4 * local, nq * 16) : b.out;  // else never written
+                b.acc = withRates ? &io.out(acc4.data() + 4 * local, nq * 16) : b.out;
+                local += nq;
                 bound.push_back(b);
             }
             vk::Buffer& flagBuf = io.out(flags.data(), flags.size() * 4);
@@ -424,6 +438,8 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
                 r.push_back({&flagBuf, 0, flags.size() * 4});
                 texel(b.tanIn, nk * (spline ? 96 : 16));
                 texel(b.tanOut, nk * 16);
+                r.push_back({b.rate, 0, std::max<VkDeviceSize>(nq * 16, 16)});
+                r.push_back({b.acc, 0, std::max<VkDeviceSize>(nq * 16, 16)});
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
             // Initialise the error flags, then sample every chunk.
@@ -440,6 +456,14 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
             io.finish();
             deviceNs += m.lastDeviceTimeNs;
             m.lastDeviceTimeNs = 0;
+            if (withRates) {
+                std::size_t at = 0;
+                for (std::size_t i = c0; i < c1; ++i)
+                    for (std::size_t g = chunks[i].g0; g < chunks[i].g1; ++g, ++at) {
+                        if (!rates.empty()) rates[g] = {rate4[4 * at], rate4[4 * at + 1], rate4[4 * at + 2]};
+                        if (!accel.empty()) accel[g] = {acc4[4 * at], acc4[4 * at + 1], acc4[4 * at + 2]};
+                    }
+            }
         }
         for (std::size_t i = c0; i < c1; ++i) {
             const std::uint32_t f = flags[i - c0];
@@ -464,7 +488,8 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
 }
 
 void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
-                       std::span<const double> qt, std::span<Quat> out, Extrapolate extrapolate, gpu::SlerpWorkspace* ws) {
+                       std::span<const double> qt, std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accel,
+                       Extrapolate extrapolate, gpu::SlerpWorkspace* ws) {
     const std::size_t nt = s.tracks(), nk = s.keys.size();
     if (s.keyOffsets.empty() || s.times.size() != nk || s.coeffs.size() != 3 * (nk - nt))
         throw InvalidArgument("quatvk::sampleRotationSplines: the RotationSplines are not as fitRotationSplines makes them");
@@ -495,7 +520,9 @@ void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& s, s
     for (std::size_t j = 0; j < nt; ++j)
         if (s.keyOffsets[j + 1] - s.keyOffsets[j] < 2)
             throw InvalidArgument("quatvk::sampleRotationSplines: track " + std::to_string(j) + " has one key");
-    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &coeffs);
+    if ((!rates.empty() && rates.size() != qt.size()) || (!accel.empty() && accel.size() != qt.size()))
+        throw InvalidArgument("quatvk::sampleRotationSplines: rates and accelerations, where given, need one element per query");
+    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &coeffs, rates, accel);
 }
 
 }  // namespace quatvk::detail
@@ -544,8 +571,10 @@ void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const 
 }
 
 void sampleRotationSplines(Context& ctx, const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
-                           std::span<const double> queryTimes, std::span<Quat> out, Extrapolate extrapolate) {
-    detail::sampleSplinesWith(ctx, detail::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, extrapolate);
+                           std::span<const double> queryTimes, std::span<Quat> out, std::span<Vec3> rates,
+                           std::span<Vec3> accelerations, Extrapolate extrapolate) {
+    detail::sampleSplinesWith(ctx, detail::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, rates,
+                              accelerations, extrapolate);
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,

@@ -27,7 +27,8 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
 
 void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& splines,
                        std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
-                       std::span<Quat> out, Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
+                       std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accelerations,
+                       Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
 
 /// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
 /// every track has a key; key times finite and strictly increasing; out size; tangents present

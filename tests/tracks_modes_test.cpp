@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ops/slerp_internal.hpp"
+#include "vk/vk.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tracks.hpp"
 #include "support.hpp"
@@ -414,4 +415,23 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
         rates = std::max({rates, rel(gw[r], rw[r].x, rw[r].y, rw[r].z), rel(ga[r], ra[r].x, ra[r].y, ra[r].z)});
     INFO("ragged: rates/accelerations " << rates << " of the tolerance");
     CHECK(rates <= 1.0);
+}
+
+TEST_CASE("tracks gpu: keys and tangents read in place (host import) give the same bits as copies", "[gpu][tracks][import]") {
+    auto& on = quatvk_test::gpu();
+    quatvk::ContextOptions o;
+    o.noHostImport = true;
+    quatvk::Context off = quatvk_test::makeContext(o);
+    // 400 tracks of up to 100 keys: ~20,000 keys (320 KB per stream), far above the import minimum.
+    Tracks tr = ragged(400, 100, 20, 21, true, 600, 2);
+    for (const TrackOptions& opt : {TrackOptions{Interp::slerp, Extrapolate::extend}, TrackOptions{Interp::cubicspline, Extrapolate::clamp}}) {
+        const std::uint64_t i0 = on.impl().hostImports;
+        auto a = tr.gpu(on, SlerpPath::automatic, opt);
+        const std::uint64_t imported = on.impl().hostImports - i0;
+        auto b = tr.gpu(off, SlerpPath::automatic, opt);
+        INFO(quatvk::name(opt.interp) << ": " << imported << " streams imported");
+        if (on.impl().hostImport) CHECK(imported >= (opt.interp == Interp::cubicspline ? 3u : 1u));
+        CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)) == 0);
+        CHECK(worst(a, tr.reference(opt)) <= 2e-6);
+    }
 }

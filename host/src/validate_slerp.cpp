@@ -206,6 +206,53 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         }
         rows.push_back(r.done(qt.size()));
     }
+    // Rotation splines (scipy's RotationSpline): well-spaced keys at 600 s, queries inside and up
+    // to one interval outside (extend, scipy's behaviour); rotations, and rates and accelerations
+    // (error / (1e-6 + 1e-5 |vector|), tolerance 1).
+    {
+        std::vector<std::uint32_t> koff{0}, qoff{0};
+        std::vector<double> times, qt;
+        std::vector<Quat> keys;
+        std::uniform_int_distribution<int> nk(2, 30), nq(0, 30);
+        std::uniform_real_distribution<double> gap(0.2, 1.0), u(0, 1);
+        const std::size_t tracks = std::max<std::size_t>(opt.n / 16, 8);
+        for (std::size_t j = 0; j < tracks; ++j) {
+            const int k = nk(rng);
+            double t = 600 + 10 * u(rng);
+            Quatd q = randomUnit(rng);
+            for (int i = 0; i < k; ++i) {
+                times.push_back(t);
+                keys.push_back(qf(q));
+                t += gap(rng);
+                q = mul(q, axisAngle(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 1.2 * u(rng)));
+            }
+            koff.push_back(std::uint32_t(keys.size()));
+            const double ta = times[koff[j]], tb = times.back();
+            const int m = nq(rng);
+            for (int i = 0; i < m; ++i) qt.push_back(ta - 0.5 + (tb - ta + 1.0) * u(rng));
+            qoff.push_back(std::uint32_t(qt.size()));
+        }
+        const RotationSplines sp = cpu::fitRotationSplines(KeyframeTracks{koff, times, keys});
+        std::vector<Quat> got(qt.size());
+        std::vector<Vec3> gw(qt.size()), ga(qt.size());
+        std::vector<Quatd> ref(qt.size());
+        std::vector<Vec3d> rw(qt.size()), ra(qt.size());
+        gpu::sampleRotationSplines(ctx, sp, qoff, qt, got, gw, ga, Extrapolate::extend);
+        cpu::sampleRotationSplines(sp, qoff, qt, ref, rw, ra, Extrapolate::extend);
+        Row r("rotation spline", 2 * kSlerpTol), rr("rotation spline rates", 1.0);
+        auto rel = [](const Vec3& got3, const Vec3d& x) {
+            const double len = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
+            return std::max({std::fabs(got3.x - x.x), std::fabs(got3.y - x.y), std::fabs(got3.z - x.z)}) / (1e-6 + 1e-5 * len);
+        };
+        for (std::size_t i = 0; i < qt.size(); ++i) {
+            double e = std::max({std::fabs(got[i].x - ref[i].x), std::fabs(got[i].y - ref[i].y),
+                                 std::fabs(got[i].z - ref[i].z), std::fabs(got[i].w - ref[i].w)});
+            r.add(e, i, [&] { return "time " + std::to_string(qt[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(qf(ref[i])); });
+            rr.add(std::max(rel(gw[i], rw[i]), rel(ga[i], ra[i])), i, [&] { return "time " + std::to_string(qt[i]); });
+        }
+        rows.push_back(r.done(qt.size()));
+        rows.push_back(rr.done(qt.size()));
+    }
 }
 
 }  // namespace quatvk

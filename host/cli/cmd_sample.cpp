@@ -25,17 +25,6 @@ std::string num(double v) {
     return b;
 }
 
-/// The quaternion in columns c0 .. c0 + 3 of row r; `name` for messages. zeroOk: tangents.
-Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name, bool zeroOk = false) {
-    Quat q{float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
-    double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
-    if (!std::isfinite(n2) || (!zeroOk && !(n2 > 1e-30)))
-        throw InputError(t.where(r, c0) + ": quaternion " + name + " (columns " + std::to_string(c0 + 1) + "-" +
-                         std::to_string(c0 + 4) + ") has " + (zeroOk ? "a non-finite" : "zero or non-finite") +
-                         " norm" + (zeroOk ? "" : "; it is not a rotation"));
-    return q;
-}
-
 /// Integer track id in column 0 of row r.
 long long trackId(const Table& t, std::size_t r) {
     double v = t.at(r, 0);
@@ -49,6 +38,16 @@ double maxDiff(const Quat& g, const Quatd& r) {
 }
 
 }  // namespace
+
+Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name, bool zeroOk) {
+    Quat q{float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
+    double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
+    if (!std::isfinite(n2) || (!zeroOk && !(n2 > 1e-30)))
+        throw InputError(t.where(r, c0) + ": quaternion " + name + " (columns " + std::to_string(c0 + 1) + "-" +
+                         std::to_string(c0 + 4) + ") has " + (zeroOk ? "a non-finite" : "zero or non-finite") +
+                         " norm" + (zeroOk ? "" : "; it is not a rotation"));
+    return q;
+}
 
 int runSample(const Args& args, Backend& be, const SampleMode& mode, const char* clampHint) {
     const bool withIds = args.flag("tracks");

@@ -15,16 +15,6 @@
 namespace quatvk::cli {
 namespace {
 
-/// The quaternion in columns c0 .. c0 + 3 of row r; `name` for messages.
-Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name) {
-    Quat q{float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
-    double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
-    if (!(n2 > 1e-30) || !std::isfinite(n2))
-        throw InputError(t.where(r, c0) + ": quaternion " + name + " (columns " + std::to_string(c0 + 1) + "-" +
-                         std::to_string(c0 + 4) + ") has zero or non-finite norm; it is not a rotation");
-    return q;
-}
-
 Quatd toD(const Quat& q) { return {q.x, q.y, q.z, q.w}; }
 
 std::vector<float> flatten(const std::vector<Quat>& q) {

@@ -13,6 +13,10 @@ struct SampleMode {
     bool rates = false;    ///< spline only: also the angular rate and acceleration
 };
 
+/// The quaternion in columns c0 .. c0 + 3 of row r of t (float32); `name` for messages. Zero or
+/// non-finite norm is an InputError naming the cell (zeroOk: only non-finite, for tangents).
+Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name, bool zeroOk = false);
+
 /// Reads --keys/--times (with --tracks ids), samples, writes -o. `clampHint` names the option
 /// that accepts out-of-range queries in messages ("--clamp" for slerp, else "--extrapolate").
 int runSample(const Args& args, Backend& be, const SampleMode& mode, const char* clampHint);

@@ -318,7 +318,7 @@ class Slerp:
 
     times: (K,) strictly increasing; rotations: a Rotation of K >= 2. Calling with a scalar or
     (M,) times in [times[0], times[-1]] returns a Rotation (one call of quatvk.sample_tracks).
-    Times are float64 here; the library samples in its own time precision (see sample_tracks).
+    Times are float64, in the library too (long takes keep their precision).
     """
 
     def __init__(self, times, rotations):

@@ -401,21 +401,19 @@ increasing within each track; keys (K, 4); query_offsets (T + 1,) from 0 to Q; q
 Returns (Q, 4): query i of track j interpolates the two keys around its time. A track of one
 key is constant. A query outside its track's range (or a NaN time) raises ValueError naming
 track, query and time, unless clamp=True (the time is clamped first). Times are accepted as
-float64 (converted to the library's time type once); keys are read in place if float32
+float64 (the library's time type: long takes keep their precision); keys are read in place if float32
 C-contiguous.)doc");
 }
 
-/// The one place that knows the time type of quatvk::{gpu,cpu}::sampleTracks (float today; the
-/// tracks work changes it to double: then pass the spans straight through).
+/// The one place that calls quatvk::{gpu,cpu}::sampleTracks: times are double in the library too,
+/// so the spans go straight through.
 void sampleTracksAdapter(const std::shared_ptr<QvkContext>& c, std::span<const std::uint32_t> keyOffsets,
                          std::span<const double> keyTimes, std::span<const Quat> keys,
                          std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                          std::span<Quat> out, bool clamp) {
-    using TrackTime = float;
-    std::vector<TrackTime> kt(keyTimes.begin(), keyTimes.end()), qt(queryTimes.begin(), queryTimes.end());
-    KeyframeTracksT<TrackTime> tracks{keyOffsets, kt, keys};
-    if (c->cpu()) cpu::sampleTracks<TrackTime>(tracks, queryOffsets, qt, out, clamp);
-    else gpu::sampleTracks(c->gpu(), tracks, queryOffsets, qt, out, clamp);
+    KeyframeTracks tracks{keyOffsets, keyTimes, keys};
+    if (c->cpu()) cpu::sampleTracks<float>(tracks, queryOffsets, queryTimes, out, clamp);
+    else gpu::sampleTracks(c->gpu(), tracks, queryOffsets, queryTimes, out, clamp);
 }
 
 }  // namespace quatvk::py_bind

@@ -53,12 +53,20 @@ if(QUATVK_SANITIZE)
   target_link_options(quatvk INTERFACE -fsanitize=address,undefined)
 endif()
 
+# ---- the demo: take generator, pipeline, plots and report (library-level, linked by the CLI) -------
+find_package(nlohmann_json 3 REQUIRED)  # Debian nlohmann-json3-dev (header-only)
+file(GLOB QUATVK_DEMO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/demo/*.cpp)
+add_library(quatvk_demo STATIC ${QUATVK_DEMO_SOURCES})
+target_include_directories(quatvk_demo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/demo)
+target_link_libraries(quatvk_demo PUBLIC quatvk PRIVATE nlohmann_json::nlohmann_json)
+target_compile_options(quatvk_demo PRIVATE ${QUATVK_WARNINGS})
+
 # ---- the command-line tool --------------------------------------------------------------------------
 file(GLOB QUATVK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp)
 list(FILTER QUATVK_CLI_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(quatvk_cli_lib STATIC ${QUATVK_CLI_SOURCES})
 target_include_directories(quatvk_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/cli)
-target_link_libraries(quatvk_cli_lib PUBLIC quatvk)
+target_link_libraries(quatvk_cli_lib PUBLIC quatvk quatvk_demo)
 target_compile_options(quatvk_cli_lib PRIVATE ${QUATVK_WARNINGS})
 add_executable(quatvk_cli host/cli/main.cpp)
 target_link_libraries(quatvk_cli PRIVATE quatvk_cli_lib)

@@ -10,7 +10,8 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libvulkan-dev libvulkan-volk-dev mesa-vulkan-drivers vulkan-validationlayers
-          glslang-tools libglm-dev catch2 libeigen3-dev)
+          glslang-tools libglm-dev catch2 libeigen3-dev
+          nlohmann-json3-dev)
 
 install_missing() {
     local missing=()

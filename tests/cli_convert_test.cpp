@@ -144,9 +144,9 @@ TEST_CASE("cli: validate, devices and demo", "[cli][gpu]") {
     CHECK_THAT(d.out, Catch::Contains("\"chosen\": true"));
     auto nodev = runCli("devices", "", "");
     CHECK(nodev.rc == 0);
-    auto demo = runCli("demo");
+    auto demo = runCli("demo --seconds 0.5 --performers 1 --out " + tempDir("cli-demo") + "/out");  // the full check: demo_cli_test.cpp
     CHECK(demo.rc == 0);
-    CHECK_THAT(demo.out, Catch::Contains("all GPU results agree"));
+    CHECK_THAT(demo.out, Catch::Contains("all stages ok"));
 }
 
 TEST_CASE("cli: no matching device is a device error (exit 3) that lists the devices", "[cli][gpu]") {

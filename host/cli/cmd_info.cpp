@@ -1,14 +1,9 @@
-// quatvk demo / devices / validate.
+// quatvk devices / validate (quatvk demo lives in cmd_demo.cpp).
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <span>
 
 #include "commands.hpp"
-#include "quatvk/compare.hpp"
-#include "quatvk/cpu.hpp"
-#include "quatvk/ops.hpp"
-#include "quatvk/tolerances.hpp"
 #include "quatvk/validate.hpp"
 
 namespace quatvk::cli {
@@ -114,69 +109,6 @@ int cmdValidate(const std::vector<std::string>& argv) {
             if (!r.pass) std::printf("\nFAIL %s: worst at %s\n", r.op.c_str(), r.worst.c_str());
         std::printf("\n%s\n", ok ? "all operations within tolerance" : "some operations are OUT OF TOLERANCE");
     }
-    return ok ? kOk : kCheckFailed;
-}
-
-int cmdDemo(const std::vector<std::string>& argv) {
-    std::vector<OptionSpec> specs = {{"device", 0, true, "Vulkan device: index or name substring", "NAME|INDEX"},
-                                     {"help", 'h', false, "show this help", ""}};
-    if (handleHelp(argv, "quatvk demo [--device D]", specs,
-                   "Converts a built-in set of rotations on the GPU (quaternion -> matrix, rotation\n"
-                   "vector, Euler xyz), checks every number against the CPU reference, prints a table."))
-        return kOk;
-    Args args(argv, specs);
-    ContextOptions o;
-    o.device = args.value("device", "");
-    Context ctx(o);
-    constexpr double d2r = std::numbers::pi / 180.0;
-    struct Named { const char* name; double ax, ay, az, deg; };
-    const Named set[] = {{"identity", 1, 0, 0, 0},       {"90 deg about x", 1, 0, 0, 90}, {"90 deg about y", 0, 1, 0, 90},
-                         {"90 deg about z", 0, 0, 1, 90}, {"180 deg about x", 1, 0, 0, 180}, {"120 deg about (1,1,1)", 1, 1, 1, 120},
-                         {"45 deg about y", 0, 1, 0, 45}, {"0.01 deg about z", 0, 0, 1, 0.01}, {"-30 deg about (0,1,1)", 0, 1, 1, -30}};
-    const std::size_t n = std::size(set);
-    std::vector<AxisAngle> aa(n);
-    for (std::size_t i = 0; i < n; ++i) aa[i] = {float(set[i].ax), float(set[i].ay), float(set[i].az), float(set[i].deg * d2r)};
-    std::vector<Quat> q(n);
-    std::vector<Mat3> m(n);
-    std::vector<Vec3> rv(n), eu(n);
-    std::vector<std::uint8_t> lock(n);
-    EulerSeq seq = EulerSeq::parse("xyz");
-    gpu::fromAxisAngle(ctx, aa, q);
-    gpu::toMatrix(ctx, q, m);
-    gpu::toRotvec(ctx, q, rv);
-    gpu::toEuler(ctx, q, seq, eu, lock);
-
-    std::vector<AxisAngled> aad(n);
-    for (std::size_t i = 0; i < n; ++i) aad[i] = {aa[i].x, aa[i].y, aa[i].z, aa[i].angle};
-    std::vector<Quatd> cq(n);
-    std::vector<Mat3d> cm(n);
-    std::vector<Vec3d> crv(n), ceu(n);
-    std::vector<std::uint8_t> clock(n);
-    cpu::fromAxisAngle<double>(aad, cq);
-    cpu::toMatrix<double>(cq, cm);
-    cpu::toRotvec<double>(cq, crv);
-    cpu::toEuler<double>(cq, seq, ceu, clock);
-
-    std::printf("quatvk demo on %s (%s)\n\n", ctx.device().name.c_str(), ctx.device().type.c_str());
-    std::printf("%-22s %-40s %-30s %-28s %s\n", "rotation", "quaternion x,y,z,w (GPU)", "rotation vector (rad)", "euler xyz (deg)", "max err vs CPU");
-    bool ok = true;
-    for (std::size_t i = 0; i < n; ++i) {
-        double e = std::max({compare::quat(q[i], cq[i], true) / kQuatTol, compare::matrix(m[i], cm[i]) / kMatrixTol,
-                             compare::rotvec(rv[i], crv[i]) / kAngleTol,
-                             compare::euler(eu[i], lock[i], ceu[i], clock[i], seq) / kAngleTol});
-        double abs = std::max({compare::quat(q[i], cq[i], true), compare::matrix(m[i], cm[i]), compare::rotvec(rv[i], crv[i]),
-                               compare::euler(eu[i], lock[i], ceu[i], clock[i], seq)});
-        ok = ok && e <= 1.0;
-        char qs[64], rs[64], es[64];
-        std::snprintf(qs, sizeof qs, "%9.6f %9.6f %9.6f %9.6f", q[i].x, q[i].y, q[i].z, q[i].w);
-        std::snprintf(rs, sizeof rs, "%8.5f %8.5f %8.5f", rv[i].x, rv[i].y, rv[i].z);
-        std::snprintf(es, sizeof es, "%8.3f %8.3f %8.3f", eu[i].x / d2r, eu[i].y / d2r, eu[i].z / d2r);
-        std::printf("%-22s %-40s %-30s %-28s %.1e %s\n", set[i].name, qs, rs, es, abs, e <= 1.0 ? "ok" : "FAIL");
-    }
-    std::printf("\nmatrix of '%s' (row-major, GPU):\n", set[5].name);
-    for (int r = 0; r < 3; ++r) std::printf("  %9.6f %9.6f %9.6f\n", m[5](r, 0), m[5](r, 1), m[5](r, 2));
-    std::printf("\n%s (tolerances: quaternion/matrix %.0e, angles %.0e rad)\n",
-                ok ? "all GPU results agree with the CPU reference" : "GPU results are OUT OF TOLERANCE", kQuatTol, kAngleTol);
     return ok ? kOk : kCheckFailed;
 }
 

@@ -125,7 +125,7 @@ struct Command {
 };
 
 const Command kCommands[] = {
-    {"demo", cmdDemo, "convert a built-in set of rotations on the GPU, check against the CPU, print a table"},
+    {"demo", cmdDemo, "a motion-capture session (or a BVH take) processed on the GPU, checked, with a report"},
     {"devices", cmdDevices, "list Vulkan devices, their limits, and the one quatvk would choose"},
     {"validate", cmdValidate, "run every GPU operation against the CPU reference; exit 1 if out of tolerance"},
     {"convert", cmdConvert, "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles"},

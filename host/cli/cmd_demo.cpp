@@ -1,0 +1,245 @@
+// quatvk demo: a motion-capture session processed on the GPU, checked against the CPU reference
+// and the ground truth, written up as a report. The work is library-level code in host/demo/
+// (take.hpp, pipeline.hpp, report.hpp); this file is options, output folder and export.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <system_error>
+
+#include "commands.hpp"
+#include "pipeline.hpp"
+#include "report.hpp"
+#include "take.hpp"
+
+namespace quatvk::cli {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr const char* kMarker = ".quatvk-demo";  // marks a folder this command wrote (and may replace)
+
+struct DemoOptions {
+    demo::TakeOptions take;
+    std::string out = "quatvk-demo";
+    std::string device;
+    bool json = false, exportNpy = false;
+};
+
+DemoOptions parseOptions(const Args& args) {
+    DemoOptions o;
+    long long performers = args.integer("performers", 32);
+    if (performers < 1 || performers > 4096) throw UsageError("--performers must be 1..4096, got " + std::to_string(performers));
+    o.take.performers = std::size_t(performers);
+    double seconds = args.number("seconds", 20);
+    if (!(seconds >= 0.1 && seconds <= 600)) throw UsageError("--seconds must be 0.1..600, got " + args.value("seconds", ""));
+    o.take.seconds = seconds;
+    long long segments = args.integer("segments", long(demo::kBuiltinSegments));
+    if (segments < 2 || segments > long(demo::kBuiltinSegments))
+        throw UsageError("--segments must be 2.." + std::to_string(demo::kBuiltinSegments) + ", got " + std::to_string(segments));
+    o.take.segments = std::size_t(segments);
+    double noise = args.number("noise", 1.0);
+    if (!(noise >= 0 && noise <= 50)) throw UsageError("--noise (mm) must be 0..50, got " + args.value("noise", ""));
+    o.take.noise = noise / 1000;
+    long long seed = args.integer("seed", 1);
+    if (seed < 0) throw UsageError("--seed must be >= 0, got " + std::to_string(seed));
+    o.take.seed = std::uint64_t(seed);
+    o.out = args.value("out", "quatvk-demo");
+    if (o.out.empty()) throw UsageError("--out needs a folder name");
+    o.device = args.value("device", "");
+    if (o.device == "cpu") throw UsageError("--device cpu: the demo compares a Vulkan device with the CPU reference; name a Vulkan device");
+    o.json = args.flag("json");
+    o.exportNpy = args.flag("export");
+    // about 10^7 pose problems at most (memory: ~0.5 KB per problem)
+    double groups = double(o.take.performers) * (o.take.seconds * o.take.rate + 1) * double(o.take.segments);
+    if (groups > 1e7)
+        throw UsageError("the take would have " + std::to_string(std::llround(groups)) +
+                         " pose problems (performers x frames x segments); at most 10^7");
+    return o;
+}
+
+/// The folder must be new, empty, or one this command wrote before (it holds the marker file).
+void checkReplaceable(const fs::path& out) {
+    std::error_code ec;
+    if (!fs::exists(fs::symlink_status(out, ec))) return;
+    if (!fs::is_directory(fs::symlink_status(out, ec)))
+        throw UsageError("--out " + out.string() + " exists and is not a folder; not replacing it");
+    if (fs::is_empty(out, ec)) return;
+    if (!fs::exists(out / kMarker))
+        throw UsageError("--out " + out.string() + " exists and was not written by quatvk demo (no " + kMarker +
+                         " file); not replacing it");
+}
+
+void writeText(const fs::path& p, const std::string& s) {
+    std::ofstream f(p, std::ios::binary);
+    f << s;
+    f.close();
+    if (!f) throw Error("cannot write " + p.string());
+}
+
+/// Writes everything into a temporary sibling folder, then swaps it into place.
+void writeOutput(const fs::path& out, const std::vector<demo::ReportFile>& files, const std::function<void(const fs::path&)>& extra) {
+    fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+    std::string name = out.filename().string();
+    if (name.empty() || name == "." || name == "..") throw UsageError("--out must name a folder (got '" + out.string() + "')");
+    fs::path tmp = parent / ("." + name + ".tmp." + std::to_string(getpid()));
+    fs::path old = parent / ("." + name + ".old." + std::to_string(getpid()));
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    try {
+        fs::create_directories(tmp);
+        for (const auto& f : files) writeText(tmp / f.name, f.contents);
+        if (extra) extra(tmp);
+        writeText(tmp / kMarker, "written by quatvk demo; the next run replaces this folder\n");
+        bool had = fs::exists(fs::symlink_status(out, ec));
+        if (had) fs::rename(out, old);
+        try {
+            fs::rename(tmp, out);
+        } catch (...) {
+            if (had) fs::rename(old, out, ec);
+            throw;
+        }
+        if (had) fs::remove_all(old, ec);
+    } catch (const fs::filesystem_error& e) {
+        fs::remove_all(tmp, ec);
+        throw Error(std::string("cannot write the report folder: ") + e.what());
+    } catch (...) {
+        fs::remove_all(tmp, ec);
+        throw;
+    }
+}
+
+void exportNpy(const fs::path& dir, const demo::Take& take, const demo::PipelineResult& r) {
+    auto put = [&](const char* name, std::size_t rows, std::size_t cols, const std::vector<float>& v) {
+        writeTable((dir / name).string(), rows, cols, v);
+    };
+    const std::size_t G = take.groups(), N = take.src.size();
+    std::vector<float> v;
+    auto points = [&](const std::vector<Vec3>& p, const char* name) {
+        v.assign(N * 4, 0);
+        for (std::size_t g = 0; g < G; ++g)
+            for (std::uint32_t i = take.offsets[g]; i < take.offsets[g + 1]; ++i)
+                v[4 * i] = float(g), v[4 * i + 1] = p[i].x, v[4 * i + 2] = p[i].y, v[4 * i + 3] = p[i].z;
+        put(name, N, 4, v);
+    };
+    points(take.src, "markers_src.npy");
+    points(take.dst, "markers_dst.npy");
+    put("marker_weights.npy", N, 1, take.weight);
+    v.assign(G * 10, 0);
+    for (std::size_t g = 0; g < G; ++g) {
+        float* o = &v[10 * g];
+        o[0] = r.poseQ[g].x, o[1] = r.poseQ[g].y, o[2] = r.poseQ[g].z, o[3] = r.poseQ[g].w;
+        o[4] = r.poseT[g].x, o[5] = r.poseT[g].y, o[6] = r.poseT[g].z, o[7] = 1, o[8] = 0, o[9] = float(r.poseFlags[g]);
+    }
+    put("poses.npy", G, 10, v);
+    const std::size_t T = r.keyOffsets.size() - 1, K = r.keys.size(), Q = r.queryTimes.size();
+    v.assign(K * 6, 0);
+    for (std::size_t j = 0; j < T; ++j)
+        for (std::uint32_t k = r.keyOffsets[j]; k < r.keyOffsets[j + 1]; ++k) {
+            float* o = &v[6 * k];
+            o[0] = float(j), o[1] = float(r.keyTimes[k]), o[2] = r.keys[k].x, o[3] = r.keys[k].y, o[4] = r.keys[k].z, o[5] = r.keys[k].w;
+        }
+    put("keys.npy", K, 6, v);
+    v.assign(Q * 2, 0);
+    for (std::size_t j = 0; j < T; ++j)
+        for (std::uint32_t i = r.queryOffsets[j]; i < r.queryOffsets[j + 1]; ++i) v[2 * i] = float(j), v[2 * i + 1] = float(r.queryTimes[i]);
+    put("queries.npy", Q, 2, v);
+    auto quats = [&](const std::vector<Quat>& q, const char* name) {
+        v.resize(q.size() * 4);
+        for (std::size_t i = 0; i < q.size(); ++i) v[4 * i] = q[i].x, v[4 * i + 1] = q[i].y, v[4 * i + 2] = q[i].z, v[4 * i + 3] = q[i].w;
+        put(name, q.size(), 4, v);
+    };
+    quats(r.slerpOut, "tracks_slerp.npy");
+    quats(r.nlerpOut, "tracks_nlerp.npy");
+    quats(r.filled, "poses_filled.npy");
+    quats(r.relative, "joints.npy");
+}
+
+}  // namespace
+
+int cmdDemo(const std::vector<std::string>& argv) {
+    std::vector<OptionSpec> specs = {
+        {"performers", 0, true, "performers in the built-in crowd (default 32)", "N"},
+        {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20)", "S"},
+        {"segments", 0, true, "segments per skeleton, 2..21 (default 21)", "N"},
+        {"noise", 0, true, "marker noise, standard deviation per coordinate in mm (default 1)", "MM"},
+        {"seed", 0, true, "random seed of the take (default 1)", "S"},
+        {"out", 0, true, "report folder, replaced on each run (default quatvk-demo)", "DIR"},
+        {"json", 0, false, "print summary.json instead of the table", ""},
+        {"export", 0, false, "also write the take, poses and tracks as .npy files (the CLI's layouts)", ""},
+        {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)", "NAME|INDEX"},
+        {"help", 'h', false, "show this help", ""},
+    };
+    if (handleHelp(argv, "quatvk demo [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] [--out DIR] [--json] [--export] [--device D]",
+                   specs,
+                   "A motion-capture session of a crowd (built in, from the seed: ~20 rigid segments per\n"
+                   "performer, 4-8 markers each, noise and occlusion) processed on the GPU in batched calls:\n"
+                   "  1 poses     markers -> segment poses (alignGroups, weights = visibility)\n"
+                   "  2 resample  keyframe tracks at 30 Hz -> 240 Hz (sampleTracks SLERP, nlerp NLERP)\n"
+                   "  3 joints    parent^-1 * child (inverse, multiply), Euler angles of three joints\n"
+                   "  4 means     mean orientation per segment and over the crowd (meanGroups)\n"
+                   "  5 validate  every stage against the CPU reference and the ground truth\n"
+                   "Prints one line per stage; writes DIR/report.html, the plots as .svg, summary.json.\n"
+                   "Exit 1 if any stage is out of tolerance (vs the CPU or beyond the noise bound)."))
+        return kOk;
+    Args args(argv, specs);
+    DemoOptions o = parseOptions(args);
+    fs::path out(o.out);
+    checkReplaceable(out);
+    auto t0 = std::chrono::steady_clock::now();
+    auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    const bool tty = isatty(STDERR_FILENO) == 1;
+    auto progress = [&](std::string_view stage, double fraction) {
+        if (!tty || since() < 1.0) return;
+        std::fprintf(stderr, "\r\033[Kquatvk demo: %3.0f%%  %6.1f s  %.*s", fraction * 100, since(), int(stage.size()), stage.data());
+        if (fraction >= 1) std::fprintf(stderr, "\r\033[K");
+        std::fflush(stderr);
+    };
+
+    ContextOptions co;
+    co.device = o.device;
+    Context ctx(co);
+    progress("generating the take", 0);
+    demo::RunInfo info;
+    demo::Take take;
+    auto tg = std::chrono::steady_clock::now();
+    take = demo::generateTake(o.take);
+    info.generateMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tg).count();
+    demo::PipelineOptions po;
+    po.progress = progress;
+    demo::PipelineResult r = demo::runPipeline(ctx, take, po);
+    info.device = ctx.device().name;
+    info.deviceType = ctx.device().type;
+    info.driver = ctx.device().driver;
+    info.command = "quatvk demo";
+    for (const auto& a : argv) info.command += " " + a;
+    info.exported = o.exportNpy;
+    info.seconds = since();
+    auto files = demo::buildReport(take, r, info);
+    writeOutput(out, files, o.exportNpy ? std::function<void(const fs::path&)>([&](const fs::path& d) { exportNpy(d, take, r); })
+                                         : std::function<void(const fs::path&)>());
+    if (tty) std::fprintf(stderr, "\r\033[K");
+    if (o.json) {
+        std::fputs(files[0].contents.c_str(), stdout);
+    } else {
+        std::printf("quatvk demo: %s: %zu performers x %zu segments x %zu frames at %.0f Hz (%.1f s), %zu marker points, noise %.2g mm\n",
+                    take.source.c_str(), take.performers, take.segments(), take.frames, take.rate, take.duration(), take.src.size(),
+                    take.noise * 1000);
+        std::printf("device: %s (%s); GPU ms = wall time of the stage's library calls, CPU ms = the double CPU reference\n\n",
+                    info.device.c_str(), info.deviceType.c_str());
+        std::fputs(demo::stageTable(r).c_str(), stdout);
+        std::printf("\n");
+        for (const auto& s : r.rows)
+            if (!s.note.empty()) std::printf("  %-18s %s\n", s.name.c_str(), s.note.c_str());
+        std::printf("\ntruth bound: stage 1 = 7 sigma / sqrt(lambda_min) of each problem's visible markers (sigma = noise + float32 "
+                    "rounding); later stages add their interpolation error and the bounds of their inputs\n");
+        std::printf("%s in %.1f s; report: %s\n", r.ok ? "all stages ok" : "SOME STAGES FAILED", info.seconds,
+                    (out / "report.html").string().c_str());
+    }
+    return r.ok ? kOk : kCheckFailed;
+}
+
+}  // namespace quatvk::cli

@@ -1,0 +1,115 @@
+// The demo's pipeline: a motion-capture take processed by batched quatvk calls, stage by stage,
+// each stage re-run on the CPU reference and compared with it and with the ground truth.
+//
+//  1 poses     alignGroups: every segment of every frame of every performer (weights = visibility)
+//  2 resample  per-segment keyframe tracks (keys at ~30 Hz from stage 1, flagged frames dropped)
+//              sampled at 240 Hz with sampleTracks (SLERP) and, with the same key intervals,
+//              nlerp (NLERP); flagged stage-1 frames are filled from the SLERP track
+//  3 joints    parent^-1 * child for every joint (inverse, multiply), then toEuler for three
+//              joints with gimbal-lock flags
+//  4 means     meanGroups: every segment over the session and one segment over the performers
+//              per frame (one call)
+//  5 validate  (part of every stage above) the CPU reference on the same inputs, compared with
+//              the library's tolerances; the recovery error against the ground truth, compared
+//              with the bound the marker noise explains (see truthBound in each row)
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <span>
+
+#include "quatvk/align.hpp"
+#include "quatvk/context.hpp"
+#include "quatvk/types.hpp"
+#include "take.hpp"
+
+namespace quatvk::demo {
+
+struct StageRow {
+    std::string name;        ///< "1 poses", ...
+    std::string calls;       ///< the library calls of the stage
+    std::size_t items = 0;   ///< problems / queries / rotations processed
+    double gpuMs = 0, cpuMs = 0;
+    double maxErrVsCpu = 0;  ///< in `errUnit`
+    double tolVsCpu = 0;     ///< the library's tolerance for it (for stage 1 and 4 scaled by conditioning, see worstRatio)
+    double worstCpuRatio = 0;  ///< max over items of error / its tolerance (<= 1 passes)
+    std::string errUnit;     ///< "rad", "component"
+    bool hasTruth = false;
+    double truthMedian = 0, truthP99 = 0, truthMax = 0;  ///< rad
+    double truthBoundMax = 0;      ///< the largest per-item bound (rad)
+    double worstTruthRatio = 0;    ///< max over items of truth error / its bound (<= 1 passes)
+    std::size_t truthOver = 0;     ///< items beyond their bound
+    std::string note;
+    bool ok = true;
+};
+
+struct PipelineOptions {
+    double keyRate = 30;      ///< key frames per second (every round(rate / keyRate)-th frame)
+    double queryRate = 240;   ///< resampling rate
+    std::string eulerSeq = "YXZ";
+    /// Up to three segments whose joint (relative to the parent) gets Euler angles; empty = the
+    /// built-in knee, hip and shoulder where present, else the first three joints.
+    std::vector<int> eulerJoints;
+    /// Called at the start of every stage (name) and at its end (fraction of all stages done).
+    std::function<void(std::string_view stage, double fraction)> progress;
+};
+
+struct PipelineResult {
+    std::vector<StageRow> rows;  ///< stages 1-4 (several rows per stage) and "5 validation"
+    bool ok = true;
+
+    // stage 1
+    std::vector<Quat> poseQ;               ///< per group (stage-1 result, unfilled)
+    std::vector<Vec3> poseT;
+    std::vector<std::uint32_t> poseFlags;  ///< AlignFlags
+    std::vector<std::uint8_t> flagged;     ///< per group: not trusted (flags != 0)
+    std::vector<double> poseErr, poseBound;  ///< per group: truth angle error and bound (rad); flagged: of the fill
+    std::size_t flaggedCount = 0, fewMarkerCount = 0;
+    bool flaggedMatchesVisibility = true;  ///< flagged <=> fewer than 3 visible markers
+    // stage 2 (tracks = performer * segments + segment)
+    std::vector<std::uint32_t> keyOffsets, queryOffsets;
+    std::vector<double> keyTimes, queryTimes;
+    std::vector<Quat> keys, slerpOut, nlerpOut;
+    std::vector<Quatd> truthAtQuery;
+    std::size_t gridQueries = 0;           ///< the first gridQueries of every track are the 240 Hz grid
+    std::vector<Quat> filled;              ///< per group: stage 1, flagged frames from the SLERP track
+    // stage 3
+    std::vector<int> jointSeg;             ///< joint j -> segment (its parent is the skeleton's)
+    std::vector<Quat> relative;            ///< [(p * frames + f) * joints + j]
+    std::vector<int> eulerJoints;          ///< joint indices (into jointSeg)
+    std::string eulerSeq;
+    std::vector<Vec3> euler, eulerTruth;   ///< [(k * performers + p) * frames + f]
+    std::vector<std::uint8_t> gimbal;
+    std::size_t gimbalCount = 0, nearLockCount = 0;
+    // stage 4
+    std::vector<MeanResult> means;         ///< performers * segments session means, then frames crowd means
+    int crowdSegment = 0;
+    double keyRateActual = 0;
+};
+
+/// Runs the pipeline on the GPU context and on the CPU reference.
+PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& options = {});
+
+/// The stage-1 bound on the rotation error that the marker noise explains for one problem:
+/// 7 sigma / sqrt(lambda_min) of the visible markers' centred inertia sum (|a|^2 I - a a^T);
+/// translation bound 7 sigma (1/sqrt(n) + |abar| / sqrt(lambda_min)). sigma includes the float32
+/// rounding of the positions. Infinite with fewer than 3 visible markers.
+struct PoseBound {
+    double rotation, translation;
+};
+PoseBound poseBound(const Vec3* src, const float* weight, std::size_t n, double sigma);
+
+/// The one place where the demo calls sampleTracks (GPU and CPU reference): times in double here,
+/// converted to what the library's signature takes.
+void sampleTracksGpu(Context& ctx, std::span<const std::uint32_t> keyOffsets, std::span<const double> keyTimes,
+                     std::span<const Quat> keys, std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                     std::span<Quat> out, bool clamp);
+/// The times exactly as sampleTracksGpu hands them to the library (float32 today), for the CPU
+/// reference of the same call: it is compared on the same inputs.
+std::vector<double> asLibraryTimes(std::span<const double> times);
+
+}  // namespace quatvk::demo

@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libvulkan-dev libvulkan-volk-dev mesa-vulkan-drivers vulkan-validationlayers
           glslang-tools libglm-dev catch2 libeigen3-dev
-          nlohmann-json3-dev)
+          nlohmann-json3-dev zlib1g-dev libxml2-utils chromium assimp-testmodels)
 
 install_missing() {
     local missing=()

@@ -12,6 +12,8 @@ target_compile_definitions(quatvk_tests PRIVATE VK_NO_PROTOTYPES
   QUATVK_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   QUATVK_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(quatvk_tests quatvk_cli)
+find_package(ZLIB REQUIRED)  # demo_cli_test decodes Chromium's screenshot
+target_link_libraries(quatvk_tests PRIVATE quatvk_demo nlohmann_json::nlohmann_json ZLIB::ZLIB)  # the demo's tests (demo_*_test.cpp)
 
 # Exit code 77 = no Vulkan device: CTest reports the test as skipped, never as passed.
 # (scripts/quick.sh sets LP_NUM_THREADS=1 so that ctest -j does not oversubscribe the cores.)

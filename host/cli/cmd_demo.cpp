@@ -155,7 +155,25 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
     quats(r.slerpOut, "tracks_slerp.npy");
     quats(r.nlerpOut, "tracks_nlerp.npy");
     quats(r.filled, "poses_filled.npy");
+    quats(r.jointA, "joint_parent_inv.npy");
+    quats(r.jointB, "joint_child.npy");
     quats(r.relative, "joints.npy");
+    quats(r.eulerIn, "euler_in.npy");
+    v.resize(r.nlerpT.size() * 9);
+    for (std::size_t i = 0; i < r.nlerpT.size(); ++i) {
+        const Quat &a = r.nlerpQ0[i], &b = r.nlerpQ1[i];
+        float* o = &v[9 * i];
+        o[0] = a.x, o[1] = a.y, o[2] = a.z, o[3] = a.w, o[4] = b.x, o[5] = b.y, o[6] = b.z, o[7] = b.w, o[8] = r.nlerpT[i];
+    }
+    put("nlerp_pairs.npy", r.nlerpT.size(), 9, v);
+    v.resize(r.meanIn.size() * 5);
+    for (std::size_t m = 0; m + 1 < r.meanOffsets.size(); ++m)
+        for (std::uint32_t i = r.meanOffsets[m]; i < r.meanOffsets[m + 1]; ++i) {
+            const Quat& q = r.meanIn[i];
+            float* o = &v[5 * i];
+            o[0] = float(m), o[1] = q.x, o[2] = q.y, o[3] = q.z, o[4] = q.w;
+        }
+    put("mean_in.npy", r.meanIn.size(), 5, v);
 }
 
 }  // namespace
@@ -210,6 +228,7 @@ int cmdDemo(const std::vector<std::string>& argv) {
     info.generateMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tg).count();
     demo::PipelineOptions po;
     po.progress = progress;
+    po.keepInputs = o.exportNpy;
     demo::PipelineResult r = demo::runPipeline(ctx, take, po);
     info.device = ctx.device().name;
     info.deviceType = ctx.device().type;

@@ -231,10 +231,10 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
                 double tol = kAlignRotationTol * allowance;
                 // float32 inputs far from the origin: 4 roundings of the largest coordinate through
                 // the problem's conditioning (1 / sqrt(lambda_min) of the markers' inertia)
-                std::uint32_t b0 = take.offsets[g], n = take.offsets[g + 1] - b0;
-                PoseBound pb = poseBound(take.src.data() + b0, take.weight.data() + b0, n, 1.0);
+                std::uint32_t b0 = take.offsets[g], nb = take.offsets[g + 1] - b0;
+                PoseBound pb = poseBound(take.src.data() + b0, take.weight.data() + b0, nb, 1.0);
                 double big = 0;
-                for (std::uint32_t k = b0; k < b0 + n; ++k)
+                for (std::uint32_t k = b0; k < b0 + nb; ++k)
                     if (take.weight[k] > 0)
                         big = std::max({big, std::fabs(double(take.dst[k].x)), std::fabs(double(take.dst[k].y)), std::fabs(double(take.dst[k].z))});
                 double inputTol = 4 * big * 0x1.0p-24 * pb.rotation / kSigmas;
@@ -428,6 +428,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     s2a.note = std::string(kr) + (s2a.note.empty() ? "" : "; " + s2a.note);
     R.rows.push_back(s2a);
     R.rows.push_back(s2b);
+    if (opt.keepInputs) R.nlerpQ0 = std::move(q0), R.nlerpQ1 = std::move(q1), R.nlerpT = std::move(u);
     q0 = {}, q1 = {}, u = {}, tq0 = {}, tq1 = {};
 
     // ---- stage 3: joint rotations and Euler angles -----------------------------------------------
@@ -475,6 +476,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
             }
         t.into(s3a);
     }
+    if (opt.keepInputs) R.jointA = std::move(A), R.jointB = std::move(B);
     inv = {}, A = {}, B = {};
     R.rows.push_back(s3a);
 
@@ -512,6 +514,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     R.euler.resize(NE);
     R.gimbal.resize(NE);
     s3b.gpuMs = timeMs([&] { gpu::toEuler(ctx, ein, seq, R.euler, R.gimbal); });
+    if (opt.keepInputs) R.eulerIn = ein;
     {
         std::vector<Quatd> ed = toD(ein);
         std::vector<Vec3d> ref(NE), tru(NE);
@@ -574,6 +577,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     s4.items = NM;
     R.means.resize(NM);
     s4.gpuMs = timeMs([&] { gpu::meanGroups(ctx, mq, moff, R.means); });
+    if (opt.keepInputs) R.meanIn = mq, R.meanOffsets = moff;
     {
         std::vector<Quatd> md = toD(mq);
         std::vector<MeanResult> ref(NM), tru(NM);

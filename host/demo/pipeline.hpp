@@ -54,6 +54,8 @@ struct PipelineOptions {
     /// Up to three segments whose joint (relative to the parent) gets Euler angles; empty = the
     /// built-in knee, hip and shoulder where present, else the first three joints.
     std::vector<int> eulerJoints;
+    /// Keep the inputs of stages 2-4 (NLERP pairs, joint factors, Euler and mean inputs) in the result (for --export).
+    bool keepInputs = false;
     /// Called at the start of every stage (name) and at its end (fraction of all stages done).
     std::function<void(std::string_view stage, double fraction)> progress;
 };
@@ -87,6 +89,10 @@ struct PipelineResult {
     std::size_t gimbalCount = 0, nearLockCount = 0;
     // stage 4
     std::vector<MeanResult> means;         ///< performers * segments session means, then frames crowd means
+    // stage inputs, with PipelineOptions::keepInputs
+    std::vector<Quat> nlerpQ0, nlerpQ1, jointA, jointB, eulerIn, meanIn;
+    std::vector<float> nlerpT;
+    std::vector<std::uint32_t> meanOffsets;
     int crowdSegment = 0;
     double keyRateActual = 0;
 };

@@ -287,11 +287,11 @@ Take generateTake(const TakeOptions& o) {
         }
     }
     take.truthAt = [motion](std::size_t p, double t, Quatd* out) { motion->orientations(p, t, out); };
-    placeMarkers(take, o.seed ^ 0x5eedull);
+    placeMarkers(take, o.seed ^ 0x5eedull, o.occlusionRate, o.dropoutRate);
     return take;
 }
 
-void placeMarkers(Take& take, std::uint64_t seed) {
+void placeMarkers(Take& take, std::uint64_t seed, double occlusionRate, double dropoutRate) {
     const Skeleton& sk = take.skeleton;
     const std::size_t S = sk.size(), F = take.frames, P = take.performers;
     Rng rng(seed);
@@ -323,8 +323,8 @@ void placeMarkers(Take& take, std::uint64_t seed) {
     take.dst.resize(points);
     take.weight.resize(points);
 
-    // Occlusion: per marker, spells of 0.03..0.3 s starting at 0.4 per second; per segment, rarer
-    // spells (0.04 per second, 0.04..0.25 s) in which only 0..2 of its markers stay visible.
+    // Occlusion: per marker, spells of 0.03..0.3 s (occlusionRate per second); per segment, rarer
+    // spells (dropoutRate per second, 0.04..0.25 s) in which only 0..2 of its markers stay visible.
     const double dt = 1 / take.rate;
     std::vector<double> markerUntil(perFrame), segUntil(S);
     std::vector<int> segKeep(S);
@@ -338,14 +338,14 @@ void placeMarkers(Take& take, std::uint64_t seed) {
             for (std::size_t s = 0; s < S; ++s) {
                 std::size_t g = take.group(p, f, s);
                 take.offsets[g] = std::uint32_t(i);
-                if (t >= segUntil[s] && occ.uniform() < 0.04 * dt) {
+                if (t >= segUntil[s] && occ.uniform() < dropoutRate * dt) {
                     segUntil[s] = t + occ.uniform(0.04, 0.25);
                     segKeep[s] = int(occ.next() % 3);
                 }
                 const Quatd& q = take.trueQ[g];
                 const Vec3d& T = take.trueT[g];
                 for (std::uint32_t k = take.markerOffsets[s]; k < take.markerOffsets[s + 1]; ++k, ++i) {
-                    if (t >= markerUntil[k] && occ.uniform() < 0.4 * dt) markerUntil[k] = t + occ.uniform(0.03, 0.3);
+                    if (t >= markerUntil[k] && occ.uniform() < occlusionRate * dt) markerUntil[k] = t + occ.uniform(0.03, 0.3);
                     bool hidden = t < markerUntil[k] || (t < segUntil[s] && int(k - take.markerOffsets[s]) >= segKeep[s]);
                     const Vec3d& a = take.markerLocal[k];
                     Vec3d b = vadd(T, qrot(q, a));

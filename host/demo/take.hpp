@@ -69,6 +69,8 @@ struct TakeOptions {
     double noise = 0.001;          ///< metres
     std::uint64_t seed = 1;
     double rate = 120;
+    double occlusionRate = 0.4;    ///< per marker: occlusion spells (0.03..0.3 s) starting per second
+    double dropoutRate = 0.04;     ///< per segment: spells (0.04..0.25 s) with only 0..2 markers visible, per second
 };
 
 /// The built-in crowd: every performer walks, turns and reaches with its own smooth joint angle
@@ -80,7 +82,7 @@ Take generateTake(const TakeOptions& options);
 /// distinct angles, so any three visible markers are far from collinear) and fills src, dst,
 /// weight, offsets of `take` from take.trueQ / take.trueT with noise and occlusion.
 /// take.skeleton, performers, frames, rate, noise, trueQ and trueT must be set.
-void placeMarkers(Take& take, std::uint64_t seed);
+void placeMarkers(Take& take, std::uint64_t seed, double occlusionRate = 0.4, double dropoutRate = 0.04);
 
 /// Deterministic random numbers (splitmix64), the same on every platform.
 class Rng {

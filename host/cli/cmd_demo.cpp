@@ -6,11 +6,14 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
 
+#include "bvh.hpp"
+#include "bvh_take.hpp"
 #include "commands.hpp"
 #include "pipeline.hpp"
 #include "report.hpp"
@@ -24,6 +27,7 @@ constexpr const char* kMarker = ".quatvk-demo";  // marks a folder this command 
 
 struct DemoOptions {
     demo::TakeOptions take;
+    std::string bvh;
     std::string out = "quatvk-demo";
     std::string device;
     bool json = false, exportNpy = false;
@@ -31,11 +35,16 @@ struct DemoOptions {
 
 DemoOptions parseOptions(const Args& args) {
     DemoOptions o;
-    long long performers = args.integer("performers", 32);
+    o.bvh = args.value("bvh", "");
+    if (args.flag("bvh") && o.bvh.empty()) throw UsageError("--bvh needs a file name");
+    const bool bvh = !o.bvh.empty();
+    if (bvh && args.flag("segments")) throw UsageError("--segments applies to the built-in skeleton; a BVH file brings its own");
+    long long performers = args.integer("performers", bvh ? 1 : 32);
     if (performers < 1 || performers > 4096) throw UsageError("--performers must be 1..4096, got " + std::to_string(performers));
     o.take.performers = std::size_t(performers);
-    double seconds = args.number("seconds", 20);
-    if (!(seconds >= 0.1 && seconds <= 600)) throw UsageError("--seconds must be 0.1..600, got " + args.value("seconds", ""));
+    double seconds = args.number("seconds", bvh ? 0 : 20);  // BVH: 0 = the whole take
+    if (!(seconds >= 0.1 && seconds <= 600) && !(bvh && !args.flag("seconds")))
+        throw UsageError("--seconds must be 0.1..600, got " + args.value("seconds", ""));
     o.take.seconds = seconds;
     long long segments = args.integer("segments", long(demo::kBuiltinSegments));
     if (segments < 2 || segments > long(demo::kBuiltinSegments))
@@ -53,8 +62,8 @@ DemoOptions parseOptions(const Args& args) {
     if (o.device == "cpu") throw UsageError("--device cpu: the demo compares a Vulkan device with the CPU reference; name a Vulkan device");
     o.json = args.flag("json");
     o.exportNpy = args.flag("export");
-    // about 10^7 pose problems at most (memory: ~0.5 KB per problem)
-    double groups = double(o.take.performers) * (o.take.seconds * o.take.rate + 1) * double(o.take.segments);
+    // about 10^7 pose problems at most (memory: ~0.5 KB per problem); a BVH take is checked once read
+    double groups = bvh ? 0 : double(o.take.performers) * (o.take.seconds * o.take.rate + 1) * double(o.take.segments);
     if (groups > 1e7)
         throw UsageError("the take would have " + std::to_string(std::llround(groups)) +
                          " pose problems (performers x frames x segments); at most 10^7");
@@ -180,8 +189,9 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
 
 int cmdDemo(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> specs = {
-        {"performers", 0, true, "performers in the built-in crowd (default 32)", "N"},
-        {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20)", "S"},
+        {"bvh", 0, true, "process a BVH motion-capture file instead of the built-in crowd (virtual\nmarkers are placed on its skeleton)", "FILE"},
+        {"performers", 0, true, "performers in the built-in crowd (default 32; with --bvh: copies of the\ntake with their own noise, default 1)", "N"},
+        {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20; with --bvh:\nthe first S seconds, default all)", "S"},
         {"segments", 0, true, "segments per skeleton, 2..21 (default 21)", "N"},
         {"noise", 0, true, "marker noise, standard deviation per coordinate in mm (default 1)", "MM"},
         {"seed", 0, true, "random seed of the take (default 1)", "S"},
@@ -191,7 +201,7 @@ int cmdDemo(const std::vector<std::string>& argv) {
         {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)", "NAME|INDEX"},
         {"help", 'h', false, "show this help", ""},
     };
-    if (handleHelp(argv, "quatvk demo [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] [--out DIR] [--json] [--export] [--device D]",
+    if (handleHelp(argv, "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] [--out DIR] [--json] [--export] [--device D]",
                    specs,
                    "A motion-capture session of a crowd (built in, from the seed: ~20 rigid segments per\n"
                    "performer, 4-8 markers each, noise and occlusion) processed on the GPU in batched calls:\n"
@@ -207,6 +217,14 @@ int cmdDemo(const std::vector<std::string>& argv) {
     DemoOptions o = parseOptions(args);
     fs::path out(o.out);
     checkReplaceable(out);
+    std::optional<demo::Bvh> bvh;
+    if (!o.bvh.empty()) {
+        bvh = demo::readBvh(o.bvh);  // bad input: InputError naming file and line (exit 2), nothing written
+        double frames = o.take.seconds > 0 ? std::min(double(bvh->frames), std::floor(o.take.seconds / bvh->frameTime + 1e-9) + 1)
+                                           : double(bvh->frames);
+        if (double(o.take.performers) * frames * double(bvh->joints.size()) > 1e7)
+            throw UsageError("the take would have more than 10^7 pose problems (performers x frames x joints)");
+    }
     auto t0 = std::chrono::steady_clock::now();
     auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
     const bool tty = isatty(STDERR_FILENO) == 1;
@@ -224,7 +242,16 @@ int cmdDemo(const std::vector<std::string>& argv) {
     demo::RunInfo info;
     demo::Take take;
     auto tg = std::chrono::steady_clock::now();
-    take = demo::generateTake(o.take);
+    if (bvh) {
+        demo::BvhTakeOptions bo;
+        bo.performers = o.take.performers;
+        bo.seconds = o.take.seconds;
+        bo.noise = o.take.noise;
+        bo.seed = o.take.seed;
+        take = demo::takeFromBvh(ctx, *bvh, bo);
+    } else {
+        take = demo::generateTake(o.take);
+    }
     info.generateMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tg).count();
     demo::PipelineOptions po;
     po.progress = progress;
@@ -247,6 +274,7 @@ int cmdDemo(const std::vector<std::string>& argv) {
         std::printf("quatvk demo: %s: %zu performers x %zu segments x %zu frames at %.0f Hz (%.1f s), %zu marker points, noise %.2g mm\n",
                     take.source.c_str(), take.performers, take.segments(), take.frames, take.rate, take.duration(), take.src.size(),
                     take.noise * 1000);
+        if (!take.note.empty()) std::printf("%s\n", take.note.c_str());
         std::printf("device: %s (%s); GPU ms = wall time of the stage's library calls, CPU ms = the double CPU reference\n\n",
                     info.device.c_str(), info.deviceType.c_str());
         std::fputs(demo::stageTable(r).c_str(), stdout);

@@ -152,6 +152,7 @@ PoseBound poseBound(const Vec3* src, const float* weight, std::size_t n, double 
 
 PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& opt) {
     PipelineResult R;
+    R.rows = take.prepRows;
     const std::size_t P = take.performers, F = take.frames, S = take.segments(), G = take.groups();
     if (S < 2) throw InvalidArgument("the pipeline needs at least 2 segments (a joint)");
     const int stages = 4;
@@ -174,7 +175,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
         gpu::multiply(ctx, q, q, o);
         std::vector<Vec3> e(1);
         std::vector<std::uint8_t> lock(1);
-        gpu::toEuler(ctx, q, EulerSeq::parse(opt.eulerSeq), e, lock);
+        gpu::toEuler(ctx, q, EulerSeq::parse("YXZ"), e, lock);
         std::vector<MeanResult> mr(1);
         std::vector<std::uint32_t> moff = {0, 1};
         gpu::meanGroups(ctx, q, moff, mr);
@@ -481,9 +482,9 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     R.rows.push_back(s3a);
 
     // Euler angles of three joints.
-    EulerSeq seq = EulerSeq::parse(opt.eulerSeq);
+    EulerSeq seq = EulerSeq::parse(!opt.eulerSeq.empty() ? opt.eulerSeq : !take.eulerSeq.empty() ? take.eulerSeq : "YXZ");
     R.eulerSeq = seq.name();
-    std::vector<int> pick = opt.eulerJoints;
+    std::vector<int> pick = !opt.eulerJoints.empty() ? opt.eulerJoints : take.eulerSegments;
     if (pick.empty())
         for (const char* n : {"left_shank", "left_thigh", "left_upper_arm"})
             if (int s = take.skeleton.find(n); s > 0) pick.push_back(s);

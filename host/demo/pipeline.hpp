@@ -25,34 +25,18 @@
 #include "quatvk/align.hpp"
 #include "quatvk/context.hpp"
 #include "quatvk/types.hpp"
+#include "stage.hpp"
 #include "take.hpp"
 
 namespace quatvk::demo {
 
-struct StageRow {
-    std::string name;        ///< "1 poses", ...
-    std::string calls;       ///< the library calls of the stage
-    std::size_t items = 0;   ///< problems / queries / rotations processed
-    double gpuMs = 0, cpuMs = 0;
-    double maxErrVsCpu = 0;  ///< in `errUnit`
-    double tolVsCpu = 0;     ///< the library's tolerance for it (for stage 1 and 4 scaled by conditioning, see worstRatio)
-    double worstCpuRatio = 0;  ///< max over items of error / its tolerance (<= 1 passes)
-    std::string errUnit;     ///< "rad", "component"
-    bool hasTruth = false;
-    double truthMedian = 0, truthP99 = 0, truthMax = 0;  ///< rad
-    double truthBoundMax = 0;      ///< the largest per-item bound (rad)
-    double worstTruthRatio = 0;    ///< max over items of truth error / its bound (<= 1 passes)
-    std::size_t truthOver = 0;     ///< items beyond their bound
-    std::string note;
-    bool ok = true;
-};
 
 struct PipelineOptions {
     double keyRate = 30;      ///< key frames per second (every round(rate / keyRate)-th frame)
     double queryRate = 240;   ///< resampling rate
-    std::string eulerSeq = "YXZ";
+    std::string eulerSeq;  ///< "" = the take's hint, else "YXZ" (flexion, abduction, twist of the built-in skeleton)
     /// Up to three segments whose joint (relative to the parent) gets Euler angles; empty = the
-    /// built-in knee, hip and shoulder where present, else the first three joints.
+    /// take's hint, else the built-in knee, hip and shoulder where present, else the first three joints.
     std::vector<int> eulerJoints;
     /// Keep the inputs of stages 2-4 (NLERP pairs, joint factors, Euler and mean inputs) in the result (for --export).
     bool keepInputs = false;

@@ -85,7 +85,7 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
 std::string stageTable(const PipelineResult& r) {
     std::string out;
     char b[400];
-    std::snprintf(b, sizeof b, "%-18s %-18s %9s %9s %9s %8s  %-19s %-36s %s\n", "stage", "calls", "items", "GPU ms", "CPU ms",
+    std::snprintf(b, sizeof b, "%-18s %-27s %9s %9s %9s %8s  %-19s %-36s %s\n", "stage", "calls", "items", "GPU ms", "CPU ms",
                   "speed-up", "max err vs CPU", "truth err median/p99/max (bound) deg", "verdict");
     out += b;
     for (const auto& s : r.rows) {
@@ -93,7 +93,7 @@ std::string stageTable(const PipelineResult& r) {
         std::string truth = s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + "/" + fmt("%.3g", s.truthP99 * kDeg) + "/" +
                                              fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
                                        : (s.name.rfind("5", 0) == 0 ? fmt("%.2f of bound", s.worstTruthRatio) : "-");
-        std::snprintf(b, sizeof b, "%-18s %-18s %9zu %9.1f %9.1f %7.1fx  %-19s %-36s %s\n", s.name.c_str(), s.calls.c_str(), s.items,
+        std::snprintf(b, sizeof b, "%-18s %-27s %9zu %9.1f %9.1f %7.1fx  %-19s %-36s %s\n", s.name.c_str(), s.calls.c_str(), s.items,
                       s.gpuMs, s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
         out += b;
     }
@@ -316,7 +316,7 @@ std::string plotFigure(const Take& take, const PipelineResult& r, bool standalon
         std::size_t f = std::size_t(std::llround(double(F - 1) * k / (instants - 1)));
         std::size_t g0 = take.group(0, f, 0);
         const Quatd& rootQ = take.trueQ[g0];
-        Vec3d fwd = qrot(rootQ, {1, 0, 0});
+        Vec3d fwd = qrot(rootQ, take.forward);
         double yaw = std::atan2(fwd.y, fwd.x);
         Quatd unyaw = qaxis(0, 0, 1, -yaw);
         Vec3d origin = take.trueT[g0];

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "quatvk/types.hpp"
+#include "stage.hpp"
 
 namespace quatvk::demo {
 
@@ -53,6 +54,14 @@ struct Take {
     std::vector<Quatd> trueQ;                  ///< per group
     std::vector<Vec3d> trueT;                  ///< per group
     TruthFn truthAt;
+
+    /// Rows of the work that built the take (BVH: Euler -> quaternions, forward kinematics), shown first.
+    std::vector<StageRow> prepRows;
+    /// Hints for stage 3: Euler sequence and the segments whose joints get Euler angles ("" / empty: defaults).
+    std::string eulerSeq;
+    std::vector<int> eulerSegments;
+    std::string note;  ///< e.g. the unit assumed for a BVH file
+    Vec3d forward{1, 0, 0};  ///< the direction the performer faces, in the root segment's frame (for the plots)
 
     std::size_t segments() const { return skeleton.size(); }
     std::size_t groups() const { return performers * frames * segments(); }

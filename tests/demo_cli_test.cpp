@@ -112,6 +112,7 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
         {"--segments 1", "--segments must be"},
         {"--segments 99", "--segments must be"},
         {"--noise -1", "--noise"},
+        {"--noise 6", "--noise (mm) must be 0..5"},
         {"--seed -3", "--seed must be"},
         {"--device cpu", "--device cpu"},
         {"--bogus", "--bogus"},

@@ -51,7 +51,9 @@ DemoOptions parseOptions(const Args& args) {
         throw UsageError("--segments must be 2.." + std::to_string(demo::kBuiltinSegments) + ", got " + std::to_string(segments));
     o.take.segments = std::size_t(segments);
     double noise = args.number("noise", 1.0);
-    if (!(noise >= 0 && noise <= 50)) throw UsageError("--noise (mm) must be 0..50, got " + args.value("noise", ""));
+    // The truth bound is first order in the noise: it holds while the noise is small against the
+    // marker clusters (radius 2.5..13 cm); at 10 mm it was measured to fail now and then.
+    if (!(noise >= 0 && noise <= 5)) throw UsageError("--noise (mm) must be 0..5, got " + args.value("noise", ""));
     o.take.noise = noise / 1000;
     long long seed = args.integer("seed", 1);
     if (seed < 0) throw UsageError("--seed must be >= 0, got " + std::to_string(seed));
@@ -193,7 +195,7 @@ int cmdDemo(const std::vector<std::string>& argv) {
         {"performers", 0, true, "performers in the built-in crowd (default 32; with --bvh: copies of the\ntake with their own noise, default 1)", "N"},
         {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20; with --bvh:\nthe first S seconds, default all)", "S"},
         {"segments", 0, true, "segments per skeleton, 2..21 (default 21)", "N"},
-        {"noise", 0, true, "marker noise, standard deviation per coordinate in mm (default 1)", "MM"},
+        {"noise", 0, true, "marker noise, standard deviation per coordinate in mm, 0..5 (default 1)", "MM"},
         {"seed", 0, true, "random seed of the take (default 1)", "S"},
         {"out", 0, true, "report folder, replaced on each run (default quatvk-demo)", "DIR"},
         {"json", 0, false, "print summary.json instead of the table", ""},

@@ -127,6 +127,7 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
         auto t0 = std::chrono::steady_clock::now();
         gpu::fromEuler(ctx, ang, seq, q);
         row.gpuMs += ms(t0);
+        row.deviceMs += ctx.lastDeviceTimeNs() / 1e6;
         t0 = std::chrono::steady_clock::now();
         cpu::fromEuler<double>(angD, seq, qd);
         row.cpuMs += ms(t0);
@@ -182,7 +183,9 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
         }
         auto t0 = std::chrono::steady_clock::now();
         gpu::multiply(ctx, a, b, out);
+        row.deviceMs += ctx.lastDeviceTimeNs() / 1e6;
         gpu::rotate(ctx, a, t, r);  // the parent's orientation (the world turn for roots) applied to the offset
+        row.deviceMs += ctx.lastDeviceTimeNs() / 1e6;
         row.gpuMs += ms(t0);
         t0 = std::chrono::steady_clock::now();
         cpu::multiply<double>(ad, bd, outd);

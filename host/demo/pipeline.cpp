@@ -202,6 +202,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     {
         std::vector<AlignResult> res(G);
         s1.gpuMs = timeMs([&] { gpu::alignGroups(ctx, take.src, take.dst, take.offsets, res, take.weight, ao); });
+    s1.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
         for (std::size_t g = 0; g < G; ++g) {
             R.poseQ[g] = toQf(res[g].q);
             R.poseT[g] = toVf(res[g].translation);
@@ -344,10 +345,11 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     s2a.items = s2b.items = NQ;
     R.slerpOut.resize(NQ);
     s2a.gpuMs = timeMs([&] { sampleTracksGpu(ctx, R.keyOffsets, R.keyTimes, R.keys, R.queryOffsets, R.queryTimes, R.slerpOut, true); });
+    s2a.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
     // NLERP over the same key intervals (the host finds each query's interval).
     std::vector<Quat> q0(NQ), q1(NQ);
     std::vector<float> u(NQ);
-    std::vector<Quatd> tq0(NQ), tq1(NQ);
+    std::vector<std::uint32_t> keyA(NQ);  // each query's first key (for the truth-key NLERP below)
     double searchMs = timeMs([&] {
         for (std::size_t j = 0; j < T; ++j) {
             std::size_t k0 = R.keyOffsets[j], k1 = R.keyOffsets[j + 1];
@@ -361,12 +363,13 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
                 double span = R.keyTimes[b] - R.keyTimes[a];
                 u[i] = float(span > 0 ? (t - R.keyTimes[a]) / span : 0.0);
                 q0[i] = R.keys[a], q1[i] = R.keys[b];
-                tq0[i] = trueKeys[a], tq1[i] = trueKeys[b];
+                keyA[i] = std::uint32_t(a);
             }
         }
     });
     R.nlerpOut.resize(NQ);
     s2b.gpuMs = timeMs([&] { gpu::nlerp(ctx, q0, q1, u, R.nlerpOut); });
+    s2b.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
     s2b.note = "the host's search of each query's key interval (" + std::to_string(int(std::lround(searchMs))) + " ms) is not counted";
     {
         std::vector<Quatd> keysD = toD(R.keys), ref(NQ);
@@ -398,16 +401,16 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
                     R.truthAtQuery[i] = buf[s];
                 }
         }
-        std::vector<Quatd> interp(NQ), interpN(NQ);
+        std::vector<Quatd> interp(NQ);
         KeyframeTracksd tr{R.keyOffsets, R.keyTimes, trueKeys};
         cpu::sampleTracks<double>(tr, R.queryOffsets, R.queryTimes, interp, true);
-        std::vector<double> ud(u.begin(), u.end());
-        cpu::nlerp<double>(tq0, tq1, ud, interpN);
         Accum ta, tb;
         for (std::size_t j = 0; j < T; ++j)
             for (std::size_t i = R.queryOffsets[j]; i < R.queryOffsets[j + 1]; ++i) {
                 ta.add(qangle(R.slerpOut[i], R.truthAtQuery[i]), qangle(interp[i], R.truthAtQuery[i]) + trackKeyBound[j]);
-                tb.add(qangle(R.nlerpOut[i], R.truthAtQuery[i]), qangle(interpN[i], R.truthAtQuery[i]) + trackKeyBound[j]);
+                std::uint32_t a = keyA[i], b = std::min(a + 1, R.keyOffsets[j + 1] - 1);
+                Quatd n = cpu::nlerpOne(trueKeys[a], trueKeys[b], double(u[i]));  // NLERP of the exact keys
+                tb.add(qangle(R.nlerpOut[i], R.truthAtQuery[i]), qangle(n, R.truthAtQuery[i]) + trackKeyBound[j]);
             }
         ta.into(s2a);
         tb.into(s2b);
@@ -430,7 +433,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     R.rows.push_back(s2a);
     R.rows.push_back(s2b);
     if (opt.keepInputs) R.nlerpQ0 = std::move(q0), R.nlerpQ1 = std::move(q1), R.nlerpT = std::move(u);
-    q0 = {}, q1 = {}, u = {}, tq0 = {}, tq1 = {};
+    q0 = {}, q1 = {}, u = {}, keyA = {};
 
     // ---- stage 3: joint rotations and Euler angles -----------------------------------------------
     progress("3 joints (inverse, multiply, toEuler)", 2);
@@ -444,6 +447,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     std::vector<Quat> inv(G), A(NJ), B(NJ);
     R.relative.resize(NJ);
     s3a.gpuMs = timeMs([&] { gpu::inverse(ctx, R.filled, inv); });
+    s3a.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
     for (std::size_t pf = 0; pf < P * F; ++pf)
         for (std::size_t j = 0; j < J; ++j) {
             std::size_t s = std::size_t(R.jointSeg[j]), par = std::size_t(take.skeleton.parent[s]);
@@ -451,6 +455,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
             B[pf * J + j] = R.filled[pf * S + s];
         }
     s3a.gpuMs += timeMs([&] { gpu::multiply(ctx, A, B, R.relative); });
+    s3a.deviceMs += ctx.lastDeviceTimeNs() / 1e6;
     std::vector<Quatd> relTrue(NJ);
     std::vector<double> relBound(NJ);
     {
@@ -515,6 +520,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     R.euler.resize(NE);
     R.gimbal.resize(NE);
     s3b.gpuMs = timeMs([&] { gpu::toEuler(ctx, ein, seq, R.euler, R.gimbal); });
+    s3b.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
     if (opt.keepInputs) R.eulerIn = ein;
     {
         std::vector<Quatd> ed = toD(ein);
@@ -578,6 +584,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     s4.items = NM;
     R.means.resize(NM);
     s4.gpuMs = timeMs([&] { gpu::meanGroups(ctx, mq, moff, R.means); });
+    s4.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
     if (opt.keepInputs) R.meanIn = mq, R.meanOffsets = moff;
     {
         std::vector<Quatd> md = toD(mq);
@@ -609,6 +616,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     for (const auto& r : R.rows) {
         s5.items += r.items;
         s5.gpuMs += r.gpuMs;
+        s5.deviceMs += r.deviceMs;
         s5.cpuMs += r.cpuMs;
         s5.worstCpuRatio = std::max(s5.worstCpuRatio, r.worstCpuRatio);
         s5.worstTruthRatio = std::max(s5.worstTruthRatio, r.worstTruthRatio);

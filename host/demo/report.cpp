@@ -56,6 +56,7 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
                   {"calls", s.calls},
                   {"items", s.items},
                   {"gpu_ms", s.gpuMs},
+                  {"device_ms", s.deviceMs},
                   {"cpu_ms", s.cpuMs},
                   {"speedup", s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0},
                   {"max_err_vs_cpu", finiteOr(s.maxErrVsCpu, -1)},
@@ -429,12 +430,12 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
                   r.ok ? "every stage within tolerance" : "SOME STAGES FAILED");
     h += std::string("<p>") + buf + "</p>\n<p>Command: <code>" + htmlEscape(info.command) + "</code></p>\n";
     h += "<h2>Stages</h2>\n<table>\n<tr><th class=\"l\">stage</th><th class=\"l\">library calls</th><th>items</th><th>GPU ms</th>"
-         "<th>CPU ms</th><th>speed-up</th><th>max err vs CPU</th><th>truth err median / p99 / max (deg)</th><th>bound (deg)</th>"
+         "<th>of it device ms</th><th>CPU ms</th><th>speed-up</th><th>max err vs CPU</th><th>truth err median / p99 / max (deg)</th><th>bound (deg)</th>"
          "<th>verdict</th></tr>\n";
     for (const auto& s : r.rows) {
         std::snprintf(buf, sizeof buf,
-                      "<tr><td class=\"l\">%s</td><td class=\"l\">%s</td><td>%zu</td><td>%.1f</td><td>%.1f</td><td>%.1fx</td><td>%.1e %s</td>",
-                      htmlEscape(s.name).c_str(), htmlEscape(s.calls).c_str(), s.items, s.gpuMs, s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0,
+                      "<tr><td class=\"l\">%s</td><td class=\"l\">%s</td><td>%zu</td><td>%.1f</td><td>%.1f</td><td>%.1f</td><td>%.1fx</td><td>%.1e %s</td>",
+                      htmlEscape(s.name).c_str(), htmlEscape(s.calls).c_str(), s.items, s.gpuMs, s.deviceMs, s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0,
                       s.maxErrVsCpu, htmlEscape(s.errUnit).c_str());
         h += buf;
         if (s.hasTruth)
@@ -449,7 +450,8 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
         if (!s.note.empty()) h += "<li><b>" + htmlEscape(s.name) + "</b>: " + htmlEscape(s.note) + "</li>\n";
     h += "</ul>\n";
     h += "<p>GPU ms: wall time of the stage's batched library calls (one call per operation, after a warm-up that compiles the "
-         "pipelines). CPU ms: the double-precision CPU reference (quatvk::cpu) on the same inputs. Max err vs CPU is held to the "
+         "pipelines); device ms: the part the device spent in its kernels (timestamp queries), the rest is data movement "
+         "and the host's share of the work (Horn's 4x4 eigenproblems and the means' are finished on the host). CPU ms: the double-precision CPU reference (quatvk::cpu) on the same inputs. Max err vs CPU is held to the "
          "library's tolerances (quaternion components 2e-6, angles 4e-6 rad, SLERP 1e-6, rotations from alignGroups and "
          "meanGroups 2e-6 rad scaled by conditioning as <code>quatvk validate</code> does, or, for alignGroups, 4 float32 "
          "roundings of the largest input coordinate through the problem's conditioning where that is larger). The truth error is "

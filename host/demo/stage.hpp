@@ -11,6 +11,7 @@ struct StageRow {
     std::string calls;       ///< the library calls of the stage
     std::size_t items = 0;   ///< problems / queries / rotations processed
     double gpuMs = 0, cpuMs = 0;
+    double deviceMs = 0;     ///< of gpuMs: the device's own time (timestamp queries; 0 if unsupported)
     double maxErrVsCpu = 0;  ///< in `errUnit`
     double tolVsCpu = 0;     ///< the library's tolerance for it (for stage 1 and 4 scaled by conditioning, see worstRatio)
     double worstCpuRatio = 0;  ///< max over items of error / its tolerance (<= 1 passes)

@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <functional>
 #include <optional>
@@ -229,18 +232,50 @@ int cmdDemo(const std::vector<std::string>& argv) {
     }
     auto t0 = std::chrono::steady_clock::now();
     auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    // Progress on a terminal only: the stage, the share of stages done and the elapsed time,
+    // redrawn twice a second by a ticker once the run has taken more than a second.
     const bool tty = isatty(STDERR_FILENO) == 1;
+    std::mutex pm;
+    std::condition_variable pcv;
+    std::string stageName = "generating the take";
+    double stageFraction = 0;
+    bool finished = false;
     auto progress = [&](std::string_view stage, double fraction) {
-        if (!tty || since() < 1.0) return;
-        std::fprintf(stderr, "\r\033[Kquatvk demo: %3.0f%%  %6.1f s  %.*s", fraction * 100, since(), int(stage.size()), stage.data());
-        if (fraction >= 1) std::fprintf(stderr, "\r\033[K");
-        std::fflush(stderr);
+        std::lock_guard<std::mutex> lock(pm);
+        stageName = std::string(stage);
+        stageFraction = fraction;
     };
+    std::thread ticker;
+    if (tty)
+        ticker = std::thread([&] {
+            std::unique_lock<std::mutex> lock(pm);
+            while (!pcv.wait_for(lock, std::chrono::milliseconds(500), [&] { return finished; }))
+                if (since() > 1.0) {
+                    std::fprintf(stderr, "\r\033[Kquatvk demo: %3.0f%%  %6.1f s  %s", stageFraction * 100, since(), stageName.c_str());
+                    std::fflush(stderr);
+                }
+            std::fprintf(stderr, "\r\033[K");
+            std::fflush(stderr);
+        });
+    struct Stop {
+        std::mutex& m;
+        std::condition_variable& cv;
+        bool& done;
+        std::thread& t;
+        void stop() {
+            {
+                std::lock_guard<std::mutex> lock(m);
+                done = true;
+            }
+            cv.notify_all();
+            if (t.joinable()) t.join();
+        }
+        ~Stop() { stop(); }
+    } stopTicker{pm, pcv, finished, ticker};
 
     ContextOptions co;
     co.device = o.device;
     Context ctx(co);
-    progress("generating the take", 0);
     demo::RunInfo info;
     demo::Take take;
     auto tg = std::chrono::steady_clock::now();
@@ -266,10 +301,11 @@ int cmdDemo(const std::vector<std::string>& argv) {
     for (const auto& a : argv) info.command += " " + a;
     info.exported = o.exportNpy;
     info.seconds = since();
+    progress("writing the report", 1);
     auto files = demo::buildReport(take, r, info);
     writeOutput(out, files, o.exportNpy ? std::function<void(const fs::path&)>([&](const fs::path& d) { exportNpy(d, take, r); })
                                          : std::function<void(const fs::path&)>());
-    if (tty) std::fprintf(stderr, "\r\033[K");
+    stopTicker.stop();  // before the table: stdout and stderr may share the terminal
     if (o.json) {
         std::fputs(files[0].contents.c_str(), stdout);
     } else {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # quatvk quick start: installs what is missing (Debian 12 packages), builds, then
-#   scripts/quick.sh demo            runs `quatvk demo` on the built-in rotations
+#   scripts/quick.sh demo            runs `quatvk demo`: a built-in motion-capture session on the GPU, with a report
 #   scripts/quick.sh test            runs the whole test suite (CTest, lavapipe, validation layer)
 #   scripts/quick.sh sanitize        builds the tests with ASan + UBSan and runs them
 #   scripts/quick.sh <cmd> [args]    runs `quatvk <cmd> [args]`

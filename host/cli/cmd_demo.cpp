@@ -194,9 +194,9 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
 
 int cmdDemo(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> specs = {
-        {"bvh", 0, true, "process a BVH motion-capture file instead of the built-in crowd (virtual\nmarkers are placed on its skeleton)", "FILE"},
-        {"performers", 0, true, "performers in the built-in crowd (default 32; with --bvh: copies of the\ntake with their own noise, default 1)", "N"},
-        {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20; with --bvh:\nthe first S seconds, default all)", "S"},
+        {"bvh", 0, true, "process a BVH motion-capture file instead of the built-in crowd (virtual markers are placed on its skeleton)", "FILE"},
+        {"performers", 0, true, "performers in the built-in crowd (default 32; with --bvh: copies of the take with their own noise, default 1)", "N"},
+        {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20; with --bvh: the first S seconds, default all)", "S"},
         {"segments", 0, true, "segments per skeleton, 2..21 (default 21)", "N"},
         {"noise", 0, true, "marker noise, standard deviation per coordinate in mm, 0..5 (default 1)", "MM"},
         {"seed", 0, true, "random seed of the take (default 1)", "S"},

@@ -150,17 +150,10 @@ PoseBound poseBound(const Vec3* src, const float* weight, std::size_t n, double 
     return {rot, kSigmas * sigma / std::sqrt(double(k)) + rot * abar};
 }
 
-PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& opt) {
-    PipelineResult R;
-    R.rows = take.prepRows;
-    const std::size_t P = take.performers, F = take.frames, S = take.segments(), G = take.groups();
-    if (S < 2) throw InvalidArgument("the pipeline needs at least 2 segments (a joint)");
-    const int stages = 4;
-    auto progress = [&](const char* name, int done) {
-        if (opt.progress) opt.progress(name, double(done) / stages);
-    };
+namespace {
 
-    // Warm-up: the first dispatch of each pipeline compiles its shader; keep that out of the timings.
+/// The first dispatch of each pipeline compiles its shader: keep that out of the timings.
+void warmUp(Context& ctx) {
     {
         std::vector<Vec3> a = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
         std::vector<std::uint32_t> off = {0, 3};
@@ -183,10 +176,12 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
         std::vector<double> kt = {0.0}, qt = {0.0};
         sampleTracksGpu(ctx, ko, kt, q, qo, qt, o, true);
     }
-    double sigma = std::sqrt(take.noise * take.noise + 0.0);  // float rounding added per problem below
+}
 
-    // ---- stage 1: markers -> segment poses -----------------------------------------------------------
-    progress("1 poses (alignGroups)", 0);
+/// Stage 1: markers -> segment poses, checked against the CPU and the truth; flags vs visibility.
+void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
+    const std::size_t G = take.groups();
+    const double sigma = take.noise;  // float32 rounding is added below
     StageRow s1;
     s1.name = "1 poses";
     s1.calls = "alignGroups";
@@ -294,9 +289,11 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
         if (!R.flaggedMatchesVisibility) s1.ok = false;
     }
     R.rows.push_back(s1);
+}
 
-    // ---- stage 2: keyframe tracks at ~30 Hz, resampled at 240 Hz ---------------------------------
-    progress("2 resample (sampleTracks, nlerp)", 1);
+/// Stage 2: keyframe tracks at ~30 Hz resampled at 240 Hz (SLERP, NLERP); fills the flagged frames.
+void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, PipelineResult& R) {
+    const std::size_t P = take.performers, F = take.frames, S = take.segments(), G = take.groups();
     const std::size_t T = P * S;
     const std::size_t step = std::max<std::size_t>(1, std::size_t(std::llround(take.rate / opt.keyRate)));
     R.keyRateActual = take.rate / double(step);
@@ -434,9 +431,11 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     R.rows.push_back(s2b);
     if (opt.keepInputs) R.nlerpQ0 = std::move(q0), R.nlerpQ1 = std::move(q1), R.nlerpT = std::move(u);
     q0 = {}, q1 = {}, u = {}, keyA = {};
+}
 
-    // ---- stage 3: joint rotations and Euler angles -----------------------------------------------
-    progress("3 joints (inverse, multiply, toEuler)", 2);
+/// Stage 3: joint rotations parent^-1 * child, Euler angles of three joints.
+void stageJoints(Context& ctx, const Take& take, const PipelineOptions& opt, PipelineResult& R) {
+    const std::size_t P = take.performers, F = take.frames, S = take.segments(), G = take.groups();
     for (std::size_t s = 0; s < S; ++s)
         if (take.skeleton.parent[s] >= 0) R.jointSeg.push_back(int(s));
     const std::size_t J = R.jointSeg.size(), NJ = P * F * J;
@@ -551,9 +550,11 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
                    std::to_string(R.nearLockCount) + " frame(s) within 15 deg of lock";
     }
     R.rows.push_back(s3b);
+}
 
-    // ---- stage 4: means ----------------------------------------------------------------------------
-    progress("4 means (meanGroups)", 3);
+/// Stage 4: session means per segment and crowd means per frame, in one meanGroups call.
+void stageMeans(Context& ctx, const Take& take, const PipelineOptions& opt, PipelineResult& R) {
+    const std::size_t P = take.performers, F = take.frames, S = take.segments();
     int crowd = take.skeleton.find("head");
     R.crowdSegment = crowd < 0 ? 0 : crowd;
     const std::size_t NM = P * S + F;
@@ -608,8 +609,10 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
               " frames), " + std::to_string(F) + " crowd means of " + take.skeleton.names[std::size_t(R.crowdSegment)] +
               " (over " + std::to_string(P) + " performers, per frame)";
     R.rows.push_back(s4);
+}
 
-    // ---- stage 5: the validation summary ----------------------------------------------------------
+/// Stage 5: the validation summary over every row.
+void stageSummary(PipelineResult& R) {
     StageRow s5;
     s5.name = "5 validation";
     s5.calls = "CPU reference + truth";
@@ -630,6 +633,27 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
               std::to_string(s5.worstTruthRatio).substr(0, 6);
     R.rows.push_back(s5);
     R.ok = s5.ok;
+}
+
+}  // namespace
+
+PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& opt) {
+    if (take.segments() < 2) throw InvalidArgument("the pipeline needs at least 2 segments (a joint)");
+    PipelineResult R;
+    R.rows = take.prepRows;
+    auto progress = [&](const char* name, int done) {
+        if (opt.progress) opt.progress(name, done / 4.0);
+    };
+    warmUp(ctx);
+    progress("1 poses (alignGroups)", 0);
+    stagePoses(ctx, take, R);
+    progress("2 resample (sampleTracks, nlerp)", 1);
+    stageResample(ctx, take, opt, R);
+    progress("3 joints (inverse, multiply, toEuler)", 2);
+    stageJoints(ctx, take, opt, R);
+    progress("4 means (meanGroups)", 3);
+    stageMeans(ctx, take, opt, R);
+    stageSummary(R);
     progress("done", 4);
     return R;
 }

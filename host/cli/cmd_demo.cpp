@@ -313,12 +313,12 @@ int cmdDemo(const std::vector<std::string>& argv) {
                     take.source.c_str(), take.performers, take.segments(), take.frames, take.rate, take.duration(), take.src.size(),
                     take.noise * 1000);
         if (!take.note.empty()) std::printf("%s\n", take.note.c_str());
-        std::printf("device: %s (%s); GPU ms = wall time of the stage's library calls, CPU ms = the double CPU reference\n\n",
+        std::printf("device: %s (%s); GPU ms = wall time of the stage's library calls, CPU ms = the double CPU reference, comp = quaternion component\n\n",
                     info.device.c_str(), info.deviceType.c_str());
         std::fputs(demo::stageTable(r).c_str(), stdout);
         std::printf("\n");
         for (const auto& s : r.rows)
-            if (!s.note.empty()) std::printf("  %-18s %s\n", s.name.c_str(), s.note.c_str());
+            std::printf("  %-17s %s%s%s\n", s.name.c_str(), s.calls.c_str(), s.note.empty() ? "" : ": ", s.note.c_str());
         std::printf("\ntruth bound: stage 1 = 7 sigma / sqrt(lambda_min) of each problem's visible markers (sigma = noise + float32 "
                     "rounding); later stages add their interpolation error and the bounds of their inputs\n");
         std::printf("%s in %.1f s; report: %s\n", r.ok ? "all stages ok" : "SOME STAGES FAILED", info.seconds,

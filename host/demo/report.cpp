@@ -86,16 +86,17 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
 std::string stageTable(const PipelineResult& r) {
     std::string out;
     char b[400];
-    std::snprintf(b, sizeof b, "%-18s %-27s %9s %9s %9s %8s  %-19s %-36s %s\n", "stage", "calls", "items", "GPU ms", "CPU ms",
-                  "speed-up", "max err vs CPU", "truth err median/p99/max (bound) deg", "verdict");
+    std::snprintf(b, sizeof b, "%-17s %9s %8s %8s %8s  %-17s %-28s %s\n", "stage", "items", "GPU ms", "CPU ms", "speed-up",
+                  "max err vs CPU", "truth err deg: median/p99/max (bound)", "verdict");
     out += b;
     for (const auto& s : r.rows) {
-        std::string err = fmt("%.1e", s.maxErrVsCpu) + " " + s.errUnit;
-        std::string truth = s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + "/" + fmt("%.3g", s.truthP99 * kDeg) + "/" +
+        std::string unit = s.errUnit == "component" ? "comp" : s.errUnit;
+        std::string err = fmt("%.1e", s.maxErrVsCpu) + " " + unit;
+        std::string truth = s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
                                              fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
-                                       : (s.name.rfind("5", 0) == 0 ? fmt("%.2f of bound", s.worstTruthRatio) : "-");
-        std::snprintf(b, sizeof b, "%-18s %-27s %9zu %9.1f %9.1f %7.1fx  %-19s %-36s %s\n", s.name.c_str(), s.calls.c_str(), s.items,
-                      s.gpuMs, s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
+                                       : (s.name.rfind("5", 0) == 0 ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
+        std::snprintf(b, sizeof b, "%-17s %9zu %8.1f %8.1f %7.1fx  %-17s %-37s %s\n", s.name.c_str(), s.items, s.gpuMs, s.cpuMs,
+                      s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
         out += b;
     }
     return out;
@@ -441,8 +442,10 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
         if (s.hasTruth)
             h += "<td>" + fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " + fmt("%.3g", s.truthMax * kDeg) +
                  "</td><td>" + fmt("%.2g", s.truthBoundMax * kDeg) + "</td>";
-        else
+        else if (s.name.rfind("5", 0) == 0)
             h += "<td>" + fmt("%.2f", s.worstTruthRatio) + " of the bound (worst)</td><td>-</td>";
+        else
+            h += "<td>-</td><td>-</td>";
         h += std::string("<td class=\"") + (s.ok ? "ok\">ok" : "fail\">FAIL") + "</td></tr>\n";
     }
     h += "</table>\n<ul>\n";

@@ -382,7 +382,7 @@ std::string plotThroughput(const PipelineResult& r, const RunInfo& info, bool st
     p.series = {g, c};
     if (caption)
         *caption = "(e) Items per second of each stage's library calls (wall time; log scale) on " + info.device +
-                   " and of the double-precision CPU reference on the same inputs (one thread where the reference is serial).";
+                   " and of the double-precision CPU reference on the same inputs (which runs on one thread).";
     return svg::document({p}, 900, 340, "", standalone);
 }
 

@@ -140,7 +140,7 @@ TEST_CASE("bvh take: forward kinematics on the GPU matches a direct double evalu
     Quatd spine = qmul(root, qaxis(0, 0, 1, 90 * d));
     CHECK(qangle(t.trueQ[t.group(0, 0, 1)], spine) < 1e-6);
     Vec3d sp = vadd(rp, qrot(root, {0, 1.0, 0}));  // offset 10 units = 1 m
-    CHECK(vnorm(vsub(t.trueT[t.group(0, 0, 1)], sp)) < 1e-9);
+    CHECK(vnorm(vsub(t.trueT[t.group(0, 0, 1)], sp)) < 1e-7);  // the angles go through float32 (as the GPU gets them)
     Quatd leg = qmul(root, qaxis(1, 0, 0, 45 * d));
     CHECK(qangle(t.trueQ[t.group(0, 0, 2)], leg) < 1e-6);
     // the truth between frames is the SLERP of the frames

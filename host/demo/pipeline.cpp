@@ -197,7 +197,7 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
     {
         std::vector<AlignResult> res(G);
         s1.gpuMs = timeMs([&] { gpu::alignGroups(ctx, take.src, take.dst, take.offsets, res, take.weight, ao); });
-    s1.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
+        s1.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
         for (std::size_t g = 0; g < G; ++g) {
             R.poseQ[g] = toQf(res[g].q);
             R.poseT[g] = toVf(res[g].translation);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # quatvk quick start: installs what is missing (Debian 12 packages), builds, then
-#   scripts/quick.sh demo            runs `quatvk demo` on the built-in rotations
+#   scripts/quick.sh demo            runs `quatvk demo`: a built-in motion-capture session on the GPU, with a report
 #   scripts/quick.sh test            runs the whole test suite (CTest, lavapipe, validation layer)
 #   scripts/quick.sh sanitize        builds the tests with ASan + UBSan and runs them
 #   scripts/quick.sh <cmd> [args]    runs `quatvk <cmd> [args]`
@@ -11,7 +11,8 @@ cd "$(dirname "$0")/.."
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libvulkan-dev libvulkan-volk-dev mesa-vulkan-drivers vulkan-validationlayers
           glslang-tools libglm-dev catch2 libeigen3-dev
-          pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-dask python3-distributed)
+          pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-dask python3-distributed
+          nlohmann-json3-dev zlib1g-dev libxml2-utils chromium assimp-testmodels)
 
 install_missing() {
     local missing=()

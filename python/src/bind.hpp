@@ -18,6 +18,7 @@
 
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/tracks.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk::py_bind {
@@ -102,13 +103,13 @@ template <class T> T* outPtr(py::array& a) { return static_cast<T*>(a.mutable_da
 /// Broadcast size of inputs that each have N elements or one; throws ValueError otherwise.
 std::size_t broadcast(const std::string& fn, std::initializer_list<const In*> ins);
 
-/// sampleTracks through one adapter for the library's time type (see ops.cpp).
-void sampleTracksAdapter(const std::shared_ptr<QvkContext>& c, std::span<const std::uint32_t> keyOffsets,
-                         std::span<const double> keyTimes, std::span<const Quat> keys,
-                         std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
-                         std::span<Quat> out, bool clamp);
+/// Mode names of the tracks API ("slerp", "nlerp", "step", "cubicspline"; "error", "clamp",
+/// "extend"); throw InvalidArgument naming the function, the argument and the valid names.
+Interp parseInterp(const std::string& fn, const std::string& s);
+Extrapolate parseExtrapolate(const std::string& fn, const std::string& s);
 
 void bindOps(py::module_& m);
 void bindAlign(py::module_& m);
+void bindTracks(py::module_& m);
 
 }  // namespace quatvk::py_bind

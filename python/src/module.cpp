@@ -495,4 +495,5 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
 
     bindOps(m);
     bindAlign(m);
+    bindTracks(m);
 }

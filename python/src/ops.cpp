@@ -1,4 +1,4 @@
-// Element-wise operations, conversions, SLERP/NLERP and keyframe tracks. Each function: inputs as
+// Element-wise operations, conversions and SLERP/NLERP (keyframe tracks: tracks.cpp). Each function: inputs as
 // spans (in place for float32 C-contiguous arrays), the value checks and the library call without
 // the GIL, one fresh float32 output array written by the library.
 #include <pybind11/stl.h>
@@ -368,52 +368,6 @@ given); t outside [0, 1] extrapolates. float32 C-contiguous inputs are read in p
         return times;
     }, py::arg("op"), py::arg("a"), py::arg("b") = py::none(), py::arg("t") = py::none(), py::arg("repeats") = 100,
        py::kw_only(), kw());
-
-    m.def("sample_tracks", [](const py::object& keyOffsets, const py::object& keyTimes, const py::object& keys,
-                              const py::object& queryOffsets, const py::object& queryTimes, bool clamp, const py::object& ctx) {
-        const char* fn = "sample_tracks";
-        begin();
-        auto c = resolve(ctx);
-        In kt = inputDouble(keyTimes, fn, "key_times");
-        In k = input(keys, fn, "keys", Item::quat);
-        In qt = inputDouble(queryTimes, fn, "query_times");
-        if (k.single) throw InvalidArgument(std::string(fn) + ": keys must have shape (K, 4)");
-        if (k.n != kt.n)
-            throw InvalidArgument(std::string(fn) + ": keys has " + std::to_string(k.n) + " rows and key_times " + std::to_string(kt.n));
-        auto koff = offsetsInput(keyOffsets, fn, "key_offsets", kt.n);
-        auto qoff = offsetsInput(queryOffsets, fn, "query_offsets", qt.n);
-        if (koff.size() != qoff.size())
-            throw InvalidArgument(std::string(fn) + ": key_offsets has " + std::to_string(koff.size() - 1) + " tracks and query_offsets " +
-                                  std::to_string(qoff.size() - 1));
-        py::array out = output(false, qt.n, {4});
-        Quat* o = outPtr<Quat>(out);
-        {
-            py::gil_scoped_release nogil;
-            checkQuats(k, fn);
-            sampleTracksAdapter(c, koff, kt.span<double>(), k.span<Quat>(), qoff, qt.span<double>(), {o, qt.n}, clamp);
-        }
-        return out;
-    }, py::arg("key_offsets"), py::arg("key_times"), py::arg("keys"), py::arg("query_offsets"), py::arg("query_times"),
-       py::arg("clamp") = false, py::kw_only(), kw(), R"doc(Keyframe tracks sampled by SLERP (scipy's Slerp semantics, many tracks in one call).
-
-T tracks in CSR layout: key_offsets (T + 1,) integers from 0 to K; key_times (K,) strictly
-increasing within each track; keys (K, 4); query_offsets (T + 1,) from 0 to Q; query_times (Q,).
-Returns (Q, 4): query i of track j interpolates the two keys around its time. A track of one
-key is constant. A query outside its track's range (or a NaN time) raises ValueError naming
-track, query and time, unless clamp=True (the time is clamped first). Times are accepted as
-float64 (the library's time type: long takes keep their precision); keys are read in place if float32
-C-contiguous.)doc");
-}
-
-/// The one place that calls quatvk::{gpu,cpu}::sampleTracks: times are double in the library too,
-/// so the spans go straight through.
-void sampleTracksAdapter(const std::shared_ptr<QvkContext>& c, std::span<const std::uint32_t> keyOffsets,
-                         std::span<const double> keyTimes, std::span<const Quat> keys,
-                         std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
-                         std::span<Quat> out, bool clamp) {
-    KeyframeTracks tracks{keyOffsets, keyTimes, keys};
-    if (c->cpu()) cpu::sampleTracks<float>(tracks, queryOffsets, queryTimes, out, clamp);
-    else gpu::sampleTracks(c->gpu(), tracks, queryOffsets, queryTimes, out, clamp);
 }
 
 }  // namespace quatvk::py_bind

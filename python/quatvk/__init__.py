@@ -12,7 +12,7 @@ float32 C-contiguous inputs are handed to the library in place, without a copy; 
 (float64, non-contiguous) are converted to float32 once. Outputs are new arrays. The GIL is
 released during every library call.
 
-``Rotation`` and ``Slerp`` mirror scipy.spatial.transform's; ``quatvk.dask`` applies the
+``Rotation``, ``Slerp`` and ``RotationSpline`` mirror scipy.spatial.transform's; ``quatvk.dask`` applies the
 functions to Dask arrays chunk by chunk. See docs/python.md.
 """
 
@@ -40,6 +40,9 @@ from ._quatvk import (  # noqa: F401
     nlerp,
     normalize,
     rotate,
+    RotationSplines,
+    fit_rotation_splines,
+    sample_rotation_splines,
     sample_tracks,
     slerp,
     to_axis_angle,
@@ -55,10 +58,11 @@ __all__ = [
     "AlignResult", "Context", "DeviceLostError", "MeanResult", "NoDeviceError", "NoLoaderError",
     "OutOfMemoryError", "VulkanError", "align", "align_groups", "conjugate", "devices",
     "from_axis_angle", "from_euler", "from_matrix", "from_rotvec", "inverse", "mean", "mean_groups",
-    "multiply", "nlerp", "normalize", "rotate", "sample_tracks", "slerp", "to_axis_angle",
+    "multiply", "nlerp", "normalize", "rotate", "RotationSplines", "fit_rotation_splines",
+    "sample_rotation_splines", "sample_tracks", "slerp", "to_axis_angle",
     "to_euler", "to_matrix", "to_rotvec", "validate",
 ]
 
-from .rotation import Rotation, Slerp  # noqa: E402,F401
+from .rotation import Rotation, RotationSpline, Slerp  # noqa: E402,F401
 
-__all__ += ["Rotation", "Slerp"]
+__all__ += ["Rotation", "Slerp", "RotationSpline"]

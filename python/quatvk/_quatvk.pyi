@@ -2,9 +2,9 @@
 
 Arrays: quaternions (4,) or (N, 4) x, y, z, w; matrices (3, 3) or (N, 3, 3); vectors (3,) or
 (N, 3). float32 C-contiguous inputs are read in place; others are converted once. Outputs are
-new float32 arrays (align/mean results: float64).
+new float32 arrays (align/mean results and sample_rotation_splines on Context("cpu"): float64).
 """
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Literal, Optional, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -89,7 +89,39 @@ def from_euler(angles: ArrayLike, seq: str, degrees: bool = False, *, ctx: Optio
 def slerp(q0: ArrayLike, q1: ArrayLike, t: ArrayLike, *, ctx: Optional[Context] = None) -> F32: ...
 def nlerp(q0: ArrayLike, q1: ArrayLike, t: ArrayLike, *, ctx: Optional[Context] = None) -> F32: ...
 def sample_tracks(key_offsets: ArrayLike, key_times: ArrayLike, keys: ArrayLike, query_offsets: ArrayLike,
-                  query_times: ArrayLike, clamp: bool = False, *, ctx: Optional[Context] = None) -> F32: ...
+                  query_times: ArrayLike, clamp: Optional[bool] = None, *,
+                  interp: Literal["slerp", "nlerp", "step", "cubicspline"] = "slerp",
+                  extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
+                  in_tangents: Optional[ArrayLike] = None, out_tangents: Optional[ArrayLike] = None,
+                  ctx: Optional[Context] = None) -> F32: ...
+
+
+class RotationSplines:
+    @property
+    def tracks(self) -> int: ...
+    @property
+    def key_offsets(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def times(self) -> F64: ...
+    @property
+    def keys(self) -> F64: ...
+    @property
+    def coeffs(self) -> F64: ...
+
+
+def fit_rotation_splines(key_offsets: ArrayLike, key_times: ArrayLike, keys: ArrayLike) -> RotationSplines: ...
+@overload
+def sample_rotation_splines(splines: RotationSplines, query_offsets: ArrayLike, query_times: ArrayLike,
+                            order: Literal[0] = 0, *, extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
+                            ctx: Optional[Context] = None) -> np.ndarray: ...
+@overload
+def sample_rotation_splines(splines: RotationSplines, query_offsets: ArrayLike, query_times: ArrayLike,
+                            order: Literal[1], *, extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
+                            ctx: Optional[Context] = None) -> Tuple[np.ndarray, np.ndarray]: ...
+@overload
+def sample_rotation_splines(splines: RotationSplines, query_offsets: ArrayLike, query_times: ArrayLike,
+                            order: Literal[2], *, extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
+                            ctx: Optional[Context] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 def align(src: ArrayLike, dst: ArrayLike, weights: Optional[ArrayLike] = None, scale: bool = False, *,
           ctx: Optional[Context] = None) -> AlignResult: ...
 def align_groups(src: ArrayLike, dst: ArrayLike, offsets: ArrayLike, weights: Optional[ArrayLike] = None,

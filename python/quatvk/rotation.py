@@ -1,6 +1,6 @@
-"""``quatvk.Rotation`` and ``quatvk.Slerp``: scipy.spatial.transform's classes (scipy 1.10 API) on
-quatvk's batched calls, so that ``from quatvk import Rotation, Slerp`` can replace
-``from scipy.spatial.transform import Rotation, Slerp`` for batched work.
+"""``quatvk.Rotation``, ``quatvk.Slerp`` and ``quatvk.RotationSpline``: scipy.spatial.transform's classes (scipy 1.10 API) on
+quatvk's batched calls, so that ``from quatvk import Rotation, Slerp, RotationSpline`` can replace
+``from scipy.spatial.transform import Rotation, Slerp, RotationSpline`` for batched work.
 
 A Rotation holds a batch of float32 unit quaternions (x, y, z, w) and an optional Context; every
 method is one batched library call (``apply(..., inverse=True)`` is two: conjugate, rotate).
@@ -16,7 +16,9 @@ Differences from scipy (see docs/python.md):
 - Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning
   and rule (third angle 0).
 - Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
-  ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline``.
+  ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator``
+  (a PPoly in scipy; quatvk keeps the fit in a RotationSplines).
+- ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
 """
 import warnings
 
@@ -24,7 +26,7 @@ import numpy as np
 
 from . import _quatvk as _q
 
-__all__ = ["Rotation", "Slerp"]
+__all__ = ["Rotation", "Slerp", "RotationSpline"]
 
 _AXES = "xyz"
 
@@ -352,3 +354,54 @@ class Slerp:
         q = _q.sample_tracks(self._offsets, self.times, self._keys, np.array([0, len(t)], np.int64), t,
                              ctx=self.rotations._ctx)
         return Rotation._wrap(q[0] if single else q, self.rotations._ctx)
+
+
+class RotationSpline:
+    """Smooth rotation interpolation with continuous angular rate and acceleration (scipy 1.10's
+    RotationSpline): RotationSpline(times, rotations)(t, order=0).
+
+    times: (K,) strictly increasing; rotations: a Rotation of K >= 2. The spline is fitted once on
+    the host in double (quatvk.fit_rotation_splines, scipy's algorithm); every call is one batched
+    quatvk.sample_rotation_splines on the rotations' context (GPU float32, or the double reference
+    on Context("cpu")). Calling with a scalar or (M,) times returns a Rotation (order=0), the
+    angular rates (order=1, (M, 3) or (3,), rad/s) or the angular accelerations (order=2, rad/s^2),
+    float64 arrays as scipy's. Times outside [times[0], times[-1]] extrapolate as scipy's do (the
+    end segment's cubic continued). A NaN time raises ValueError (scipy returns NaN).
+    """
+
+    def __init__(self, times, rotations):
+        if not isinstance(rotations, Rotation):
+            raise TypeError("`rotations` must be a `Rotation` instance.")
+        if rotations.single:
+            raise ValueError("`rotations` must be a sequence of rotations.")
+        if len(rotations) == 1:
+            raise ValueError("`rotations` must contain at least 2 rotations.")
+        times = np.asarray(times, dtype=np.float64)
+        if times.ndim != 1:
+            raise ValueError("`times` must be 1-dimensional.")
+        if len(times) != len(rotations):
+            raise ValueError("Expected number of rotations to be equal to number of timestamps given, got "
+                             f"{len(rotations)} rotations and {len(times)} timestamps.")
+        if not np.all(np.isfinite(times)):
+            raise ValueError("Values in `times` must be finite.")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("Values in `times` must be in a strictly increasing order.")
+        self.times = times
+        self.rotations = rotations
+        self._splines = _q.fit_rotation_splines(np.array([0, len(times)], np.int64), times, rotations._quat)
+
+    def __call__(self, times, order=0):
+        if order not in [0, 1, 2]:
+            raise ValueError("`order` must be 0, 1 or 2.")
+        t = np.asarray(times, dtype=np.float64)
+        if t.ndim > 1:
+            raise ValueError("`times` must be at most 1-dimensional.")
+        single = t.ndim == 0
+        t = np.ascontiguousarray(t.reshape(-1))
+        res = _q.sample_rotation_splines(self._splines, np.array([0, len(t)], np.int64), t, order,
+                                         extrapolate="extend", ctx=self.rotations._ctx)
+        if order == 0:
+            q = np.ascontiguousarray(res, dtype=np.float32)
+            return Rotation._wrap(q[0] if single else q, self.rotations._ctx)
+        out = np.asarray(res[order], dtype=np.float64)
+        return out[0] if single else out

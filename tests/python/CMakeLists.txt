@@ -11,7 +11,7 @@ foreach(t ${QUATVK_PY_TESTS})
     ENVIRONMENT "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1;QUATVK_BINARY_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
 # The GPU-heavy files once more with synchronization validation (as the C++ [gpu] tests).
-foreach(name test_functions test_threads)
+foreach(name test_functions test_threads test_tracks)
   add_test(NAME python-syncval:${name}
     COMMAND ${QUATVK_PYTHON_EXECUTABLE} -m pytest ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py -q -p no:cacheprovider
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

@@ -325,3 +325,57 @@ def test_long_take_vs_scipy_slerp(offset, ctx):
     assert rot_angle_err(got, ref).max() <= 1e-6
     ours = quatvk.Slerp(times, Rotation.from_quat(q32, ctx=ctx))(qt)
     assert rot_angle_err(ours.as_quat(), ref).max() <= 1e-6
+
+
+# ---- the GIL ------------------------------------------------------------------------------------
+
+def _python_runs_during(call):
+    """Runs call() in a thread while this thread records time stamps in a Python loop; returns the
+    call's duration and the longest gap between stamps inside it (a call holding the GIL shows a gap
+    as long as itself)."""
+    import threading
+    import time
+    span, started = [], threading.Event()
+
+    def worker():
+        started.set()
+        t0 = time.perf_counter()
+        call()
+        span.extend([t0, time.perf_counter()])
+
+    th = threading.Thread(target=worker)
+    stamps = []
+    th.start()
+    started.wait()
+    while th.is_alive():
+        stamps.append(time.perf_counter())
+    th.join()
+    t0, t1 = span
+    inside = [t0] + [s for s in stamps if t0 < s < t1] + [t1]
+    return t1 - t0, max(np.diff(inside))
+
+
+@pytest.mark.parametrize("what", ["sample_tracks", "fit", "sample_splines"])
+def test_gil_released(what, gpu, cpu):
+    n = 1_000_000
+    rng = np.random.default_rng(80)
+    kt = np.cumsum(rng.uniform(0.5, 1.0, size=200))
+    keys = R.random(200, random_state=81).as_quat().astype(np.float32)
+    qt = rng.uniform(kt[0], kt[-1], size=n)
+    if what == "sample_tracks":
+        def call():
+            quatvk.sample_tracks([0, len(kt)], kt, keys, [0, n], qt, ctx=gpu)
+    elif what == "fit":
+        kt_big = np.cumsum(rng.uniform(0.5, 1.0, size=200_000))
+        keys_big = R.random(len(kt_big), random_state=82).as_quat()
+
+        def call():
+            quatvk.fit_rotation_splines([0, len(kt_big)], kt_big, keys_big)
+    else:
+        s = quatvk.fit_rotation_splines([0, len(kt)], kt, keys)
+
+        def call():
+            quatvk.sample_rotation_splines(s, [0, n], qt, 2, ctx=cpu)
+    duration, gap = _python_runs_during(call)
+    assert duration > 0.02, duration  # long enough to tell
+    assert gap < 0.5 * duration, (gap, duration)

@@ -109,7 +109,8 @@ class RotationSplines:
     def coeffs(self) -> F64: ...
 
 
-def fit_rotation_splines(key_offsets: ArrayLike, key_times: ArrayLike, keys: ArrayLike) -> RotationSplines: ...
+def fit_rotation_splines(key_offsets: ArrayLike, key_times: ArrayLike, keys: ArrayLike, *,
+                         ctx: Optional[Context] = None) -> RotationSplines: ...
 @overload
 def sample_rotation_splines(splines: RotationSplines, query_offsets: ArrayLike, query_times: ArrayLike,
                             order: Literal[0] = 0, *, extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,

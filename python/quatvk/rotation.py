@@ -1,5 +1,5 @@
-"""``quatvk.Rotation``, ``quatvk.Slerp`` and ``quatvk.RotationSpline``: scipy.spatial.transform's classes (scipy 1.10 API) on
-quatvk's batched calls, so that ``from quatvk import Rotation, Slerp, RotationSpline`` can replace
+"""``quatvk.Rotation``, ``quatvk.Slerp`` and ``quatvk.RotationSpline``: scipy.spatial.transform's
+classes (scipy 1.10 API) on quatvk's batched calls, so that ``from quatvk import Rotation, Slerp, RotationSpline`` can replace
 ``from scipy.spatial.transform import Rotation, Slerp, RotationSpline`` for batched work.
 
 A Rotation holds a batch of float32 unit quaternions (x, y, z, w) and an optional Context; every

@@ -195,9 +195,11 @@ Sample it with sample_rotation_splines.)doc")
             return "quatvk.RotationSplines(tracks=" + std::to_string(s.tracks()) + ", keys=" + std::to_string(s.keys.size()) + ")";
         });
 
-    m.def("fit_rotation_splines", [](const py::object& keyOffsets, const py::object& keyTimes, const py::object& keys) {
+    m.def("fit_rotation_splines", [](const py::object& keyOffsets, const py::object& keyTimes, const py::object& keys,
+                                     const py::object& ctx) {
         const std::string fn = "fit_rotation_splines";
         lastCall() = {};
+        if (!ctx.is_none()) resolve(ctx);  // type check only: the fit always runs on the host
         In kt = inputDouble(keyTimes, fn, "key_times");
         auto k = keysDouble(keys, fn);
         checkSameCount(fn, "keys", std::size_t(k.shape(0)), "key_times", kt.n);
@@ -209,13 +211,14 @@ Sample it with sample_rotation_splines.)doc")
             *s = cpu::fitRotationSplines<double>(tracks);
         }
         return s;
-    }, py::arg("key_offsets"), py::arg("key_times"), py::arg("keys"),
+    }, py::arg("key_offsets"), py::arg("key_times"), py::arg("keys"), py::kw_only(), py::arg("ctx") = py::none(),
        R"doc(Fits a rotation spline to every track (scipy.spatial.transform.RotationSpline, batched).
 
 key_offsets (T + 1,), key_times (K,), keys (K, 4) as for sample_tracks; every track needs at least
 two keys at strictly increasing times. The fit runs on the host in double (keys of any dtype are
 converted to float64) and gives a RotationSplines, sampled by sample_rotation_splines. Bad input
-(one-key track, times not increasing, zero or NaN key) raises ValueError naming track and key.)doc");
+(one-key track, times not increasing, zero or NaN key) raises ValueError naming track and key.
+ctx is accepted as by every function (type-checked) but not used: the fit runs on the host.)doc");
 
     m.def("sample_rotation_splines", [](const SplinesPtr& s, const py::object& queryOffsets, const py::object& queryTimes,
                                         int order, const py::object& extrapolate, const py::object& ctx) -> py::object {

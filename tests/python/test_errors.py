@@ -71,6 +71,19 @@ CASES = [
     (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:3], [0, 1], [0.5]), "keys has 3 rows"),
     (lambda: quatvk.sample_tracks([0, 1, 2], [0.0, 1.0], Q[:2], [0, 1], [0.5]), "tracks"),
     (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [np.nan], clamp=True), "track 0"),
+    (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [0.5], interp="cubic"), "'cubicspline'"),
+    (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [0.5], extrapolate="wrap"), "'extend'"),
+    (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [0.5], True, extrapolate="error"), "contradicts"),
+    (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [0.5], interp="cubicspline"), "in_tangents"),
+    (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [0.5], interp="cubicspline",
+                                  in_tangents=Q[:2], out_tangents=Q[:3]), "keys' shape"),
+    (lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [2.0], interp="step"), "track 0"),
+    (lambda: quatvk.fit_rotation_splines([0, 1, 2], [0.0, 1.0], Q[:2]), "track 0 has one key"),
+    (lambda: quatvk.fit_rotation_splines([0, 2], [0.0, 0.0], Q[:2]), "track 0"),
+    (lambda: quatvk.fit_rotation_splines([0, 2], [0.0, 1.0], zero_at(Q, 1)[:2]), r"keys\[1\]"),
+    (lambda: quatvk.sample_rotation_splines(quatvk.fit_rotation_splines([0, 2], [0.0, 1.0], Q[:2]), [0, 1], [2.0]),
+     "time 2"),
+    (lambda: quatvk.RotationSpline([0.0, 1.0], quatvk.Rotation.from_quat(Q[:2]))([0.5], order=3), "order"),
 ]
 
 
@@ -124,6 +137,9 @@ def test_bad_calls_do_not_leak():
         lambda: quatvk.align(big[:, :3], big[:, :3]),
         lambda: quatvk.to_euler(big.astype(np.float64), "zyx"),
         lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [2.0]),
+        lambda: quatvk.sample_tracks([0, 2], [0.0, 1.0], Q[:2], [0, 1], [2.0], interp="cubicspline",
+                                     in_tangents=Q[:2], out_tangents=Q[:2]),
+        lambda: quatvk.fit_rotation_splines([0, 1, 2], [0.0, 1.0], Q[:2]),
         lambda: quatvk.multiply(Q, Q[:3]),
     ]
 

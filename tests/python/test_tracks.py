@@ -204,8 +204,8 @@ def assert_vec_close(got, ref):
 @pytest.mark.parametrize("k", [2, 3, 12])
 def test_rotation_spline_vs_scipy(k, ctx):
     times, q32, t = spline_case(k, seed=40 + k)
-    ref = ScipySpline(times, R.from_quat(q32.astype(np.float64)))
     ours = RotationSpline(times, Rotation.from_quat(q32, ctx=ctx))
+    ref = ScipySpline(times, R.from_quat(ours.rotations.as_quat().astype(np.float64)))
     got = ours(t)
     assert isinstance(got, Rotation) and len(got) == len(t)
     assert rot_angle_err(got.as_quat(), ref(t).as_quat()).max() <= 1e-6
@@ -325,6 +325,23 @@ def test_long_take_vs_scipy_slerp(offset, ctx):
     assert rot_angle_err(got, ref).max() <= 1e-6
     ours = quatvk.Slerp(times, Rotation.from_quat(q32, ctx=ctx))(qt)
     assert rot_angle_err(ours.as_quat(), ref).max() <= 1e-6
+
+
+@pytest.mark.parametrize("offset", [600.0, 1e5])
+def test_long_take_rotation_spline_vs_scipy(offset, ctx):
+    """Keys 1-2 ms apart at t = offset: rotations, rates and accelerations vs scipy's RotationSpline
+    given the same (normalised float32) keys; inside the range and 5 ms beyond each end."""
+    rng = np.random.default_rng(int(offset) % 991)
+    k = 300
+    times = offset + np.cumsum(rng.uniform(1e-3, 2e-3, size=k))
+    rots = R.random(random_state=4) * R.from_rotvec(np.cumsum(rng.normal(scale=0.002, size=(k, 3)), axis=0))
+    ours = RotationSpline(times, Rotation.from_quat(rots.as_quat().astype(np.float32), ctx=ctx))
+    # scipy gets the keys quatvk holds (the rates amplify key rounding by 1 / dt = 1000 / s)
+    ref = ScipySpline(times, R.from_quat(ours.rotations.as_quat().astype(np.float64)))
+    qt = np.concatenate([rng.uniform(times[0], times[-1], size=2000), times, [times[0] - 5e-3, times[-1] + 5e-3]])
+    assert rot_angle_err(ours(qt).as_quat(), ref(qt).as_quat()).max() <= 1e-6
+    assert_vec_close(ours(qt, 1), ref(qt, 1))
+    assert_vec_close(ours(qt, 2), ref(qt, 2))
 
 
 # ---- the GIL ------------------------------------------------------------------------------------

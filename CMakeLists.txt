@@ -81,8 +81,6 @@ if(QUATVK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(QUATVK_BUILD_BENCH)
-  add_subdirectory(bench)
-endif()
+add_subdirectory(bench)   # quatvk_bench_lib always (the CLI's `bench`); the bench_* programs if QUATVK_BUILD_BENCH
 # ---- the Python module quatvk (pybind11; QUATVK_BUILD_PYTHON, default ON where found) -------------
 add_subdirectory(python)

@@ -1,12 +1,37 @@
-# Benchmarks: one executable per bench/*.cpp, never part of ctest. Each prints a table and
-# writes JSON (see bench/common.hpp). GLM and Eigen are the CPU baselines.
+# quatvk_bench_lib: the measurement machinery of `quatvk bench` (always built: the CLI links it).
+# GLM and Eigen are the CPU baselines; nlohmann-json writes the JSON.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-file(GLOB QUATVK_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-foreach(src IN LISTS QUATVK_BENCH_SOURCES)
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE quatvk Eigen3::Eigen)
-  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host/src ${CMAKE_CURRENT_SOURCE_DIR}
-                             ${CMAKE_BINARY_DIR}/generated)
-  target_compile_definitions(${name} PRIVATE VK_NO_PROTOTYPES)
-endforeach()
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Git QUIET)
+set(QUATVK_GIT_COMMIT "unknown")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                  OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0)
+    execute_process(COMMAND ${GIT_EXECUTABLE} status --porcelain --untracked-files=no WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                    OUTPUT_VARIABLE _dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    set(QUATVK_GIT_COMMIT "${_commit}")
+    if(_dirty)
+      string(APPEND QUATVK_GIT_COMMIT "-dirty")
+    endif()
+  endif()
+endif()
+add_library(quatvk_bench_lib STATIC bench_lib.cpp bench_svg.cpp git_commit.cpp)
+set_source_files_properties(git_commit.cpp PROPERTIES COMPILE_DEFINITIONS "QUATVK_GIT_COMMIT=\"${QUATVK_GIT_COMMIT}\"")
+target_include_directories(quatvk_bench_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(quatvk_bench_lib PUBLIC quatvk nlohmann_json::nlohmann_json PRIVATE Eigen3::Eigen)
+target_compile_options(quatvk_bench_lib PRIVATE ${QUATVK_WARNINGS})
+target_link_libraries(quatvk_cli_lib PUBLIC quatvk_bench_lib)
+
+# The old bench programs, now thin wrappers over the library (never part of ctest).
+if(QUATVK_BUILD_BENCH)
+  foreach(spec "bench_convert|to_matrix,rotate" "bench_slerp|slerp,nlerp,tracks"
+               "bench_align|align,align_groups,align_groups_ragged,mean,mean_groups")
+    string(REPLACE "|" ";" parts "${spec}")
+    list(GET parts 0 name)
+    list(GET parts 1 ops)
+    add_executable(${name} bench_wrapper.cpp)
+    target_link_libraries(${name} PRIVATE quatvk_bench_lib)
+    target_compile_definitions(${name} PRIVATE QUATVK_BENCH_NAME="${name}" QUATVK_BENCH_OPS="${ops}")
+  endforeach()
+endif()

@@ -133,6 +133,7 @@ const Command kCommands[] = {
     {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
     {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},
     {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"}, {"mean", cmdMean, "mean rotation of quaternions (Markley), per group"},
+    {"bench", cmdBench, "time every operation against CPU baselines in one run; JSON, SVG (docs/bench.md)"},
 };
 
 void usage(std::FILE* f) {

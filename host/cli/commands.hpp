@@ -73,6 +73,7 @@ int cmdCompose(const std::vector<std::string>& argv);
 int cmdRotate(const std::vector<std::string>& argv);
 int cmdSlerp(const std::vector<std::string>& argv);
 int cmdAlign(const std::vector<std::string>& argv), cmdMean(const std::vector<std::string>& argv);
+int cmdBench(const std::vector<std::string>& argv);
 
 /// Runs the tool: maps exceptions to messages and exit codes.
 int run(int argc, char** argv);

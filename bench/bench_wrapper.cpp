@@ -1,0 +1,30 @@
+// bench_convert / bench_slerp / bench_align: thin wrappers over `quatvk bench` (bench_lib) for one
+// group of operations. QUATVK_BENCH_OPS (a compile definition) lists them.
+//   bench_NAME [out.json] [--quick]
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <sstream>
+
+#include "bench_lib.hpp"
+
+int main(int argc, char** argv) {
+    quatvk::bench::Options o;
+    std::string json = QUATVK_BENCH_NAME ".json";
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--quick") == 0) o.quick = true;
+        else json = argv[i];
+    }
+    std::stringstream ops(QUATVK_BENCH_OPS);
+    for (std::string op; std::getline(ops, op, ',');) o.ops.push_back(op);
+    o.fixedCosts = false;
+    try {
+        auto rep = quatvk::bench::run(o);
+        quatvk::bench::writeFileAtomic(json, quatvk::bench::toJson(rep).dump(2) + "\n");
+        std::printf("wrote %s\n", json.c_str());
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
+        return 1;
+    }
+    return 0;
+}

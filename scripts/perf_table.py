@@ -1,0 +1,97 @@
+#!/usr/bin/python3
+"""The README's Performance section (Markdown) from the JSON of one `quatvk bench` run.
+
+    /usr/bin/python3 scripts/perf_table.py bench.json [--n N] > perf.md
+
+Per operation, at the largest n measured (or --n N where measured): throughput of the GPU
+(device time, the call, end to end) against the CPU reference and the fastest one-thread
+baseline, with the baseline/GPU ratio paired per pass; then the small-call costs (n = 1, 64,
+1024, 16384) and the fixed costs. Every figure comes from the one file: nothing is typed in.
+"""
+import argparse
+import json
+import sys
+
+
+def mps(items_per_s):
+    return "–" if items_per_s is None else f"{items_per_s / 1e6:.3g} M/s"
+
+
+def ms(v):
+    if v is None:
+        return "–"
+    return f"{v * 1e3:.3g} µs" if v < 1 else f"{v:.3g} ms"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("json")
+    ap.add_argument("--n", type=int, help="the size to tabulate (default: the largest measured per op)")
+    a = ap.parse_args()
+    with open(a.json) as f:
+        d = json.load(f)
+    h, res = d["header"], d["results"]
+    ratios = {(r["op"], r["n"], r["baseline"]): r for r in d.get("paired_ratios", [])}
+    ops = list(d.get("bytes_per_item", {}).keys())
+    rec = {}
+    for r in res:
+        rec[(r["op"], r["n"], r["backend"])] = r
+
+    out = []
+    out.append(f"Measured with `quatvk bench{' --quick' if h.get('quick') else ''}` on {h['device']} ({h['device_type']}, "
+               f"{h['driver']}); CPU {h['cpu_model']}, {h['threads']} threads; memcpy {h['memcpy_gb_per_s']:.3g} GB/s"
+               + (f", device copy kernel {h['device_copy_gb_per_s']:.3g} GB/s" if h.get("device_copy_gb_per_s") else "")
+               + f"; {h['date']}, commit `{h['git_commit'][:12]}`"
+               + (" — validation layer ON, not representative" if h.get("validation") else "") + ".")
+    out.append("")
+    out.append("| operation | n | GPU (device time) | GPU call | GPU end to end | CPU reference | best 1-thread baseline | baseline / GPU end to end (paired) |")
+    out.append("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for op in ops:
+        sizes = sorted({r["n"] for r in res if r["op"] == op and r["backend"] == "gpu" and r["n"] is not None})
+        if not sizes:
+            continue
+        n = a.n if a.n in sizes else sizes[-1]
+        g = rec.get((op, n, "gpu"))
+        c = rec.get((op, n, "cpu_ref"))
+        others = [rec[k] for k in rec if k[0] == op and k[1] == n and k[2] not in ("gpu", "cpu_ref")]
+        best = max(others, key=lambda r: r["items_per_s"] or 0) if others else c
+        e2e = n / (g["e2e_ms"] / 1e3) if g and g["e2e_ms"] else None
+        wall = n / (g["wall_ms"] / 1e3) if g and g["wall_ms"] else None
+        dev = n / (g["device_ms"] / 1e3) if g and g["device_ms"] else None
+        pr = ratios.get((op, n, best["backend"])) if best else None
+        ratio = pr.get("baseline_over_gpu_e2e") if pr else None
+        out.append(f"| {op} | {n:,} | {mps(dev)} | {mps(wall)} | {mps(e2e)} | {mps(c['items_per_s'] if c else None)} | "
+                   f"{mps(best['items_per_s']) + ' (' + best['backend'] + ')' if best else '–'} | "
+                   f"{'–' if ratio is None else f'{ratio:.2f}×'} |")
+    out.append("")
+    small = [n for n in (1, 64, 1024, 16384) if any(r["n"] == n and r["backend"] == "gpu" and r["op"] in ops for r in res)]
+    if small:
+        out.append("Per-call time (wall) of small calls, GPU / CPU reference:")
+        out.append("")
+        out.append("| operation | " + " | ".join(f"n = {n:,}" for n in small) + " |")
+        out.append("|---|" + "---:|" * len(small))
+        for op in ops:
+            cells = []
+            for n in small:
+                g, c = rec.get((op, n, "gpu")), rec.get((op, n, "cpu_ref"))
+                cells.append(f"{ms(g['wall_ms']) if g else '–'} / {ms(c['wall_ms']) if c else '–'}")
+            if any(c != "– / –" for c in cells):
+                out.append(f"| {op} | " + " | ".join(cells) + " |")
+        out.append("")
+    cross = d.get("crossover_vs_cpu_ref", {})
+    if cross:
+        out.append("GPU end to end faster than the CPU reference from n = (measured sizes; – = not at the largest size): "
+                   + ", ".join(f"{op} {'–' if v is None else f'{v:,}'}" for op, v in cross.items()) + ".")
+        out.append("")
+    fixed = [r for r in res if r["op"] not in ops]
+    if fixed:
+        out.append("| fixed cost | n | wall | device |")
+        out.append("|---|---:|---:|---:|")
+        for r in fixed:
+            nstr = "" if r["n"] is None else f"{r['n']:,}"
+            out.append(f"| {r['op']} | {nstr} | {ms(r['wall_ms'])} | {ms(r['device_ms'])} |")
+    print("\n".join(out))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

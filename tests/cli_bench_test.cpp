@@ -1,0 +1,92 @@
+// quatvk bench: the JSON schema of a small run (timings are never asserted) and its usage errors.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <regex>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+using quatvk_test::runCli;
+using quatvk_test::tempDir;
+
+TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented JSON schema", "[cli][bench]") {
+    (void)quatvk_test::gpu();  // no device: exit 77 (skipped), never a pass
+    const std::string dir = tempDir("bench");
+    const std::string json = dir + "/b.json", svg = dir + "/b.svg";
+    auto r = runCli("bench --quick --ops to_matrix --sizes 1024 --json " + json + " --svg " + svg);
+    INFO(r.err);
+    REQUIRE(r.rc == 0);
+    CHECK_THAT(r.out, Catch::Contains("check: matrix entries max error"));
+    auto j = nlohmann::json::parse(quatvk_test::readFile(json));
+
+    // Header: every field, with its type.
+    REQUIRE(j.contains("header"));
+    const auto& h = j["header"];
+    for (const char* k : {"device", "driver", "cpu_model", "date", "git_commit", "device_type"}) {
+        INFO(k);
+        REQUIRE(h.contains(k));
+        CHECK(h[k].is_string());
+        CHECK(!h[k].get<std::string>().empty());
+    }
+    CHECK(h["threads"].is_number_integer());
+    CHECK(h["threads"].get<int>() >= 1);
+    CHECK(h["memcpy_gb_per_s"].is_number());
+    CHECK(h["memcpy_gb_per_s"].get<double>() > 0);
+    CHECK((h["device_copy_gb_per_s"].is_number() || h["device_copy_gb_per_s"].is_null()));
+    CHECK(std::regex_match(h["date"].get<std::string>(), std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ)")));
+    CHECK(std::regex_match(h["git_commit"].get<std::string>(), std::regex(R"(([0-9a-f]{40}(-dirty)?)|unknown)")));
+    CHECK(h["quick"] == true);
+
+    // Records: exactly the nine fields, the types right, the backends from the documented set.
+    REQUIRE(j["results"].is_array());
+    const std::set<std::string> fields = {"op", "backend", "n", "device_ms", "wall_ms", "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"};
+    const std::set<std::string> backends = {"gpu", "cpu_ref", "glm", "eigen", "plain_loop"};
+    std::set<std::string> ops, backendsAt1024;
+    for (const auto& rec : j["results"]) {
+        INFO(rec.dump());
+        REQUIRE(rec.is_object());
+        std::set<std::string> keys;
+        for (auto it = rec.begin(); it != rec.end(); ++it) keys.insert(it.key());
+        CHECK(keys == fields);
+        REQUIRE(rec["op"].is_string());
+        CHECK(std::regex_match(rec["op"].get<std::string>(), std::regex("[a-z][a-z0-9_]*")));
+        REQUIRE(rec["backend"].is_string());
+        CHECK(backends.count(rec["backend"].get<std::string>()) == 1);
+        CHECK((rec["n"].is_null() || (rec["n"].is_number_integer() && rec["n"].get<long long>() >= 1)));
+        for (const char* k : {"device_ms", "wall_ms", "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"})
+            CHECK((rec[k].is_null() || (rec[k].is_number() && rec[k].get<double>() >= 0)));
+        CHECK(rec["wall_ms"].is_number());  // every record has a measured time
+        ops.insert(rec["op"].get<std::string>());
+        if (rec["op"] == "to_matrix") {
+            CHECK(rec["n"] == 1024);
+            backendsAt1024.insert(rec["backend"].get<std::string>());
+            CHECK(rec["items_per_s"].is_number());
+            CHECK(rec["e2e_ms"].is_number());
+            if (rec["backend"] != "gpu") CHECK(rec["device_ms"].is_null());  // no device time on the CPU
+        }
+    }
+    CHECK(backendsAt1024 == std::set<std::string>{"gpu", "cpu_ref", "glm"});
+    for (const char* fixed : {"context_create", "empty_dispatch", "first_dispatch_to_matrix", "to_matrix_1000_calls_of_1000",
+                              "to_matrix_1_call_of_1000000", "cli_convert_cold_cache", "cli_convert_warm_cache"}) {
+        INFO(fixed);
+        CHECK(ops.count(fixed) == 1);
+    }
+    CHECK(ops.count("slerp") == 0);  // --ops limits the run
+    CHECK_THAT(quatvk_test::readFile(svg), Catch::StartsWith("<svg"));
+}
+
+TEST_CASE("cli: bench rejects unknown ops and bad sizes, writing nothing", "[cli][bench]") {
+    const std::string dir = tempDir("bench_bad");
+    auto r = runCli("bench --ops to_matrix,spin --json " + dir + "/x.json");
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("unknown operation 'spin'"));
+    r = runCli("bench --ops to_matrix --sizes 1024,0 --json " + dir + "/x.json");
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("'0' is not a positive integer"));
+    r = runCli("bench --sizes 2^x");
+    CHECK(r.rc == 2);
+    CHECK(!std::filesystem::exists(dir + "/x.json"));
+}

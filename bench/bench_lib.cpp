@@ -837,19 +837,36 @@ struct Runner {
         const double minSample = opt.quick ? 1e-3 : 2e-3, budget = opt.quick ? 0.4 : 3.0;
         const int maxPasses = opt.quick ? 5 : 7;
         double passTime = 0;
+        bool allSingle = true;
+        std::vector<double> t0s, d0s;
         for (auto& f : fns) {  // warm-up, and the repetitions that make one sample >= minSample
-            double t = timeReps(f.f, 1);
+            double dev = 0;
+            double t = timeReps(f.f, 1, f.gpu ? &dev : nullptr);
             f.reps = int(std::clamp(std::ceil(minSample / std::max(t, 1e-9)), 1.0, 100000.0));
             passTime += t * f.reps;
+            allSingle = allSingle && t >= 0.05;
+            t0s.push_back(t);
+            d0s.push_back(dev);
         }
         const int passes = int(std::clamp(std::floor(budget / std::max(passTime, 1e-9)), 3.0, double(maxPasses)));
-        for (int p = 0; p < passes; ++p)
+        int p0 = 0;
+        if (allSingle) {
+            // Every call took >= 50 ms (large n; the GPU was warmed by the check, the baselines'
+            // outputs are already touched): the warm-up round is an interleaved pass, kept.
+            for (std::size_t k = 0; k < fns.size(); ++k) {
+                fns[k].reps = 1;
+                fns[k].wall.push_back(t0s[k]);
+                fns[k].dev.push_back(d0s[k]);
+            }
+            p0 = 1;
+        }
+        for (int p = p0; p < passes; ++p)
             for (auto& f : fns) {
                 double dev = 0;
                 f.wall.push_back(timeReps(f.f, f.reps, f.gpu ? &dev : nullptr));
                 f.dev.push_back(dev);
             }
-        const double n = c.items, bpi = c.items > 0 ? c.bytes / c.items : 0;
+        const double n = c.items;
         const Fn& g = fns[0];
         const Fn* e2e = c.gpuE2e ? &fns[1] : nullptr;
         const double gd = median(g.dev), gw = median(g.wall), ge = e2e ? median(e2e->wall) : gw;
@@ -890,7 +907,6 @@ struct Runner {
             pr.passes = passes;
             rep.ratios.push_back(pr);
         }
-        (void)bpi;
         log("%-30s %9s check: %s max error %.3g (tolerance %.3g); %d passes; %s / gpu (paired, wall):", "", "", cr.what.c_str(), cr.worst,
             cr.tol, passes, "baseline");
         for (auto& pr : rep.ratios)
@@ -966,7 +982,7 @@ const std::vector<std::string>& allOps() {
 }
 
 std::vector<std::size_t> defaultSizes(bool quick) {
-    if (quick) return {1, 64, 1024, 16384, std::size_t(1) << 18};
+    if (quick) return {1, 64, 1024, 16384, std::size_t(1) << 18, std::size_t(1) << 20};
     std::vector<std::size_t> s = {1, 64};
     for (int e = 10; e <= 24; e += 2) s.push_back(std::size_t(1) << e);
     return s;
@@ -1028,6 +1044,7 @@ Report run(const Options& opt) {
                   {"git_commit", gitCommit()},
                   {"quick", opt.quick},
                   {"sizes", sizes},
+                  {"ops", ops},
                   {"group_count", groups},
                   {"direct_mapping", ctx.directMapping()}};
     R.log("quatvk bench on %s (%s, %s); CPU %s, %u threads; memcpy %.3g GB/s; device copy kernel %.3g GB/s%s\n", dv.name.c_str(),
@@ -1080,9 +1097,10 @@ Report run(const Options& opt) {
             again.push_back(now() - c0);
             Case c = makeCase(op, fresh, isGroupOp(op) ? 1000 : 1024);
             const auto& f = c.gpuE2e ? c.gpuE2e : c.gpu;
-            double dev = 0;
-            const double first = R.timeReps(f, 1, &dev);
-            fixed("first_dispatch_" + op, c.items, first, dev);
+            const double t1 = now();
+            f();
+            const double first = now() - t1;
+            fixed("first_dispatch_" + op, c.items, first, fresh.lastDeviceTimeNs() * 1e-9);
         }
         fixed("context_create_again", std::nullopt, median(again));
         // 1,000 calls of 1,000 items against one call of 10^6 (to_matrix).

@@ -58,7 +58,7 @@ public:
 
 /// Every operation name, in run order.
 const std::vector<std::string>& allOps();
-/// Default sizes: full 1, 64, 2^10, 2^12, ..., 2^24; quick 1, 64, 2^10, 2^14, 2^18.
+/// Default sizes: full 1, 64, 2^10, 2^12, ..., 2^24; quick 1, 64, 2^10, 2^14, 2^18, 2^20.
 std::vector<std::size_t> defaultSizes(bool quick);
 
 /// Runs the benchmark. Throws CheckError (a result out of tolerance), std::invalid_argument (an

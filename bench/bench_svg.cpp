@@ -45,20 +45,22 @@ std::string svg(const Report& rep) {
     for (const auto& r : rep.results) {
         if (std::find(order.begin(), order.end(), r.op) == order.end() || !r.n || !r.items_per_s) continue;
         s[r.op][r.backend].push_back({*r.n, *r.items_per_s});
+        if (r.backend == "gpu" && r.e2e_ms && *r.e2e_ms > 0) s[r.op]["gpu_e2e"].push_back({*r.n, *r.n / (*r.e2e_ms * 1e-3)});
     }
     const double memcpy = rep.header.value("memcpy_gb_per_s", 0.0);
     const double devcopy = rep.header.contains("device_copy_gb_per_s") && rep.header["device_copy_gb_per_s"].is_number()
                                ? rep.header["device_copy_gb_per_s"].get<double>()
                                : 0.0;
-    const int cols = 3, pw = 360, ph = 260, ml = 60, mr = 12, mt = 28, mb = 40;
+    const int cols = 3, pw = 360, ph = 260, ml = 60, mr = 24, mt = 28, mb = 40;
     const int rows = int((order.size() + cols - 1) / cols);
-    const int W = cols * pw, H = rows * ph + 70;
+    const int W = cols * pw + 20, H = rows * ph + 80;
     std::ostringstream o;
     o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
     o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
     o << "<text x=\"10\" y=\"18\" font-size=\"14\">quatvk bench: items/s vs n on " << esc(rep.header.value("device", std::string("?")))
       << " (" << esc(rep.header.value("date", std::string())) << ", " << esc(rep.header.value("git_commit", std::string())).substr(0, 12)
-      << "); GPU from device time; dashed: memcpy ceiling, dotted: device copy kernel ceiling</text>\n";
+      << ")</text>\n<text x=\"10\" y=\"52\">gpu: device time; gpu e2e (thin dashed): end to end from and to the caller's memory; "
+         "grey dashed: memcpy ceiling; grey dotted: device copy kernel ceiling</text>\n";
     // legend
     int lx = 10;
     for (const auto& [b, c] : kColour) {
@@ -68,7 +70,7 @@ std::string svg(const Report& rep) {
     }
     for (std::size_t k = 0; k < order.size(); ++k) {
         const std::string& op = order[k];
-        const int x0 = int(k % cols) * pw, y0 = 50 + int(k / cols) * ph;
+        const int x0 = int(k % cols) * pw, y0 = 64 + int(k / cols) * ph;
         const double bpi = [&] {
             for (const auto& [o2, b] : rep.bytesPerItem)
                 if (o2 == op) return b;
@@ -105,12 +107,16 @@ std::string svg(const Report& rep) {
             std::sort(pts.begin(), pts.end());
             auto it = kColour.find(b);
             const std::string col = it == kColour.end() ? "#000" : it->second;
+            const bool e2e = b == "gpu_e2e";
+            const std::string col2 = e2e ? kColour.at("gpu") : col;
             if (pts.size() > 1) {
-                o << "<polyline fill=\"none\" stroke=\"" << col << "\" stroke-width=\"1.8\" points=\"";
+                o << "<polyline fill=\"none\" stroke=\"" << col2 << "\" stroke-width=\"" << (e2e ? "1" : "1.8")
+                  << (e2e ? "\" stroke-dasharray=\"4,2" : "") << "\" points=\"";
                 for (auto [n, y] : pts) o << fmt(X(n)) << ',' << fmt(Y(y)) << ' ';
                 o << "\"/>\n";
             }
-            for (auto [n, y] : pts) o << "<circle cx=\"" << fmt(X(n)) << "\" cy=\"" << fmt(Y(y)) << "\" r=\"2.5\" fill=\"" << col << "\"/>\n";
+            for (auto [n, y] : pts)
+                o << "<circle cx=\"" << fmt(X(n)) << "\" cy=\"" << fmt(Y(y)) << "\" r=\"" << (e2e ? "1.5" : "2.5") << "\" fill=\"" << col2 << "\"/>\n";
         }
         o << "</g>\n";
     }

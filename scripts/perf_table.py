@@ -32,7 +32,7 @@ def main():
         d = json.load(f)
     h, res = d["header"], d["results"]
     ratios = {(r["op"], r["n"], r["baseline"]): r for r in d.get("paired_ratios", [])}
-    ops = list(d.get("bytes_per_item", {}).keys())
+    ops = h.get("ops") or list(d.get("bytes_per_item", {}).keys())
     rec = {}
     for r in res:
         rec[(r["op"], r["n"], r["backend"])] = r

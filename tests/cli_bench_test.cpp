@@ -39,6 +39,8 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
     CHECK(std::regex_match(h["date"].get<std::string>(), std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ)")));
     CHECK(std::regex_match(h["git_commit"].get<std::string>(), std::regex(R"(([0-9a-f]{40}(-dirty)?)|unknown)")));
     CHECK(h["quick"] == true);
+    CHECK(h["ops"] == nlohmann::json::array({"to_matrix"}));
+    CHECK(h["sizes"] == nlohmann::json::array({1024}));
 
     // Records: exactly the nine fields, the types right, the backends from the documented set.
     REQUIRE(j["results"].is_array());
@@ -66,6 +68,7 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
             CHECK(rec["items_per_s"].is_number());
             CHECK(rec["e2e_ms"].is_number());
             if (rec["backend"] != "gpu") CHECK(rec["device_ms"].is_null());  // no device time on the CPU
+            else CHECK(rec["roofline_fraction"].is_number());
         }
     }
     CHECK(backendsAt1024 == std::set<std::string>{"gpu", "cpu_ref", "glm"});

@@ -1,4 +1,5 @@
 // quatvk bench: every operation against its CPU baselines in one run (bench/bench_lib.hpp).
+#include <algorithm>
 #include <climits>
 #include <cstdio>
 #include <sstream>
@@ -58,7 +59,7 @@ int cmdBench(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> specs = {
         {"quick", 0, false, "small sizes, fewer passes, 10^4 groups (under 2 minutes on 2 cores)", ""},
         {"ops", 0, true, "comma-separated operations (default: all; see below)", "LIST"},
-        {"sizes", 0, true, "comma-separated element counts, e.g. 1,64,2^10,2^20 (default: 1, 64,\n2^10 ... 2^24 by 4x; quick: 1, 64, 2^10, 2^14, 2^18)", "LIST"},
+        {"sizes", 0, true, "comma-separated element counts, e.g. 1,64,2^10,2^20 (default: 1, 64,\n2^10 ... 2^24 by 4x; quick: 1, 64, 2^10, 2^14, 2^18, 2^20)", "LIST"},
         {"json", 0, true, "write the header and the records as JSON (docs/bench.md)", "FILE"},
         {"svg", 0, true, "draw items/s against n per operation with baselines and ceilings", "FILE"},
         {"no-fixed", 0, false, "leave out the fixed-cost and start-up records", ""},

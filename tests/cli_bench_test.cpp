@@ -1,6 +1,7 @@
 // quatvk bench: the JSON schema of a small run (timings are never asserted) and its usage errors.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <regex>
 #include <set>
@@ -79,6 +80,15 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
     }
     CHECK(ops.count("slerp") == 0);  // --ops limits the run
     CHECK_THAT(quatvk_test::readFile(svg), Catch::StartsWith("<svg"));
+
+    // The README's Performance table comes from this JSON through scripts/perf_table.py.
+    const std::string cmd = "/usr/bin/python3 " QUATVK_SOURCE_DIR "/scripts/perf_table.py " + json + " > " + dir + "/perf.md";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const std::string md = quatvk_test::readFile(dir + "/perf.md");
+    CHECK_THAT(md, Catch::Contains("| to_matrix | 1,024 |"));
+    CHECK_THAT(md, Catch::Contains("(glm) |"));
+    CHECK_THAT(md, Catch::Contains("| first_dispatch_to_matrix | 1,024 |"));
+    CHECK_THAT(md, Catch::Contains("| cli_convert_cold_cache | 1,000 |"));
 }
 
 TEST_CASE("cli: bench rejects unknown ops and bad sizes, writing nothing", "[cli][bench]") {

@@ -11,6 +11,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libvulkan-dev libvulkan-volk-dev mesa-vulkan-drivers vulkan-validationlayers
           glslang-tools libglm-dev catch2 libeigen3-dev
+          libfast-float-dev
           pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-dask python3-distributed)
 
 install_missing() {

@@ -2,6 +2,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <optional>
 #include <numbers>
 #include <span>
 
@@ -182,45 +186,42 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
     return out;
 }
 
-void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind to, const EulerSeq& seq,
-                     const std::string& source) {
+Checker makeChecker(Kind to) {
     switch (to) {
-        case Kind::quat: {
-            Checker c("quaternion components", kQuatTol);
-            for (std::size_t i = 0; i < got.q.size(); ++i) c.add(compare::quat(got.q[i], ref.q[i], true), i, source);
-            c.finish();
+        case Kind::quat: return Checker("quaternion components", kQuatTol);
+        case Kind::matrix: return Checker("matrix entries", kMatrixTol);
+        case Kind::rotvec: return Checker("rotation vectors (rad)", kAngleTol);
+        case Kind::axisAngle: return Checker("axis-angle", kAngleTol);
+        case Kind::euler: break;
+    }
+    return Checker("Euler angles (rad)", kAngleTol);
+}
+
+/// Adds one chunk's errors to `c`; `base` is the index of the chunk's first row in the input.
+void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind to, const EulerSeq& seq,
+                     const std::string& source, Checker& c, std::size_t base) {
+    switch (to) {
+        case Kind::quat:
+            for (std::size_t i = 0; i < got.q.size(); ++i) c.add(compare::quat(got.q[i], ref.q[i], true), base + i, source);
             break;
-        }
-        case Kind::matrix: {
-            Checker c("matrix entries", kMatrixTol);
-            for (std::size_t i = 0; i < got.m.size(); ++i) c.add(compare::matrix(got.m[i], ref.m[i]), i, source);
-            c.finish();
+        case Kind::matrix:
+            for (std::size_t i = 0; i < got.m.size(); ++i) c.add(compare::matrix(got.m[i], ref.m[i]), base + i, source);
             break;
-        }
-        case Kind::rotvec: {
-            Checker c("rotation vectors (rad)", kAngleTol);
-            for (std::size_t i = 0; i < got.v.size(); ++i) c.add(compare::rotvec(got.v[i], ref.v[i]), i, source);
-            c.finish();
+        case Kind::rotvec:
+            for (std::size_t i = 0; i < got.v.size(); ++i) c.add(compare::rotvec(got.v[i], ref.v[i]), base + i, source);
             break;
-        }
-        case Kind::axisAngle: {
-            Checker c("axis-angle", kAngleTol);
-            for (std::size_t i = 0; i < got.a.size(); ++i) c.add(compare::axisAngle(got.a[i], ref.a[i]), i, source);
-            c.finish();
+        case Kind::axisAngle:
+            for (std::size_t i = 0; i < got.a.size(); ++i) c.add(compare::axisAngle(got.a[i], ref.a[i]), base + i, source);
             break;
-        }
-        case Kind::euler: {
-            Checker c("Euler angles (rad)", kAngleTol);
+        case Kind::euler:
             for (std::size_t i = 0; i < got.v.size(); ++i)
-                c.add(compare::euler(got.v[i], got.gimbal[i], ref.v[i], ref.gimbal[i], seq), i, source);
-            c.finish();
+                c.add(compare::euler(got.v[i], got.gimbal[i], ref.v[i], ref.gimbal[i], seq), base + i, source);
             break;
-        }
     }
 }
 
-std::vector<float> flatten(const Outputs<float>& o, Kind to, bool degrees) {
-    std::vector<float> f;
+void flatten(const Outputs<float>& o, Kind to, bool degrees, std::vector<float>& f) {
+    f.clear();
     const float k = degrees ? float(180.0 / std::numbers::pi) : 1.0f;
     switch (to) {
         case Kind::quat: for (auto& q : o.q) f.insert(f.end(), {q.x, q.y, q.z, q.w}); break;
@@ -229,7 +230,48 @@ std::vector<float> flatten(const Outputs<float>& o, Kind to, bool degrees) {
         case Kind::euler: for (auto& v : o.v) f.insert(f.end(), {v.x * k, v.y * k, v.z * k}); break;
         case Kind::axisAngle: for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * k}); break;
     }
-    return f;
+}
+
+/// Two inputs read in step, chunk after chunk (the same number of rows from each; a reader
+/// returns fewer than asked only at its end): rows pair up, or an input of a single row (`a`
+/// always may be one, `b` when bMayBroadcast) goes with every row of the other. body(a, b, aOne,
+/// bOne) gets each pair of chunks. Rows that do not pair up throw InputError(mismatch(rows of a,
+/// rows of b)), the totals counted to the end of both inputs.
+template <class Mismatch, class Body>
+void pairedChunks(TableReader& ra, TableReader& rb, std::size_t chunk, bool bMayBroadcast, const Mismatch& mismatch,
+                  const Body& body) {
+    const auto ta = ra.totalRows(), tb = rb.totalRows();
+    if (ta && tb && *ta != *tb && *ta != 1 && !(bMayBroadcast && *tb == 1)) throw InputError(mismatch(*ta, *tb));
+    Table a, b;
+    bool ha = ra.next(a, chunk), hb = rb.next(b, chunk);
+    auto fail = [&]() {
+        std::size_t na = a.firstRow + a.rows, nb = b.firstRow + b.rows;
+        Table rest;
+        while (ra.next(rest, chunk)) na += rest.rows;
+        while (rb.next(rest, chunk)) nb += rest.rows;
+        throw InputError(mismatch(na, nb));
+    };
+    const bool aOne = ha && a.rows == 1 && chunk > 1;  // fewer rows than asked: the whole input
+    const bool bOne = bMayBroadcast && hb && b.rows == 1 && chunk > 1;
+    if (aOne) {
+        for (; hb; hb = rb.next(b, chunk)) body(a, b, true, bOne);
+    } else if (bOne) {
+        for (; ha; ha = ra.next(a, chunk)) body(a, b, false, true);
+    } else {
+        while (ha || hb) {
+            if (!ha || !hb || a.rows != b.rows) fail();
+            body(a, b, false, false);
+            ha = ra.next(a, chunk);
+            hb = rb.next(b, chunk);
+        }
+    }
+}
+
+/// Rows of a paired output for a .npy header (known when both inputs are .npy).
+std::optional<std::size_t> pairedRows(const TableReader& ra, const TableReader& rb) {
+    const auto ta = ra.totalRows(), tb = rb.totalRows();
+    if (!ta || !tb) return std::nullopt;
+    return *ta == 1 ? *tb : *ta;
 }
 
 }  // namespace
@@ -257,17 +299,40 @@ int cmdConvert(const std::vector<std::string>& argv) {
     bool degrees = args.flag("degrees");
     Backend be(args);
 
-    Table t = readTable(args.value("input", "-"), {{columns(from)}, false, false, describe(from)});
-    Inputs in = readInputs(t, from, degrees);
-    Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
-    if (be.check()) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source);
-    std::size_t locked = 0, first = 0;
-    for (std::size_t i = 0; i < out.gimbal.size(); ++i)
-        if (out.gimbal[i] && !locked++) first = i;
+    const std::string outPath = args.value("output", "-");
+    TableReader reader(args.value("input", "-"), {{columns(from)}, false, false, describe(from)});
+    // Chunk after chunk (bounded memory) into a file; one pass where the output is a stream, or
+    // a .npy whose row count is only known at the end of a CSV input.
+    const bool npyOut = TableWriter::isNpy(outPath);
+    std::size_t chunk = streamChunkRows();
+    if (!streamableOutput(outPath) || (npyOut && !reader.totalRows())) chunk = std::numeric_limits<std::size_t>::max();
+    std::optional<Checker> checker;
+    if (be.check()) checker.emplace(makeChecker(to));
+    std::unique_ptr<TableWriter> writer;
+    Table t;
+    std::vector<float> flat;
+    std::size_t locked = 0;
+    std::string firstLocked;
+    while (reader.next(t, chunk)) {
+        Inputs in = readInputs(t, from, degrees);
+        Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
+        if (checker) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
+        for (std::size_t i = 0; i < out.gimbal.size(); ++i)
+            if (out.gimbal[i] && !locked++) firstLocked = t.where(i);
+        flatten(out, to, degrees, flat);
+        if (!writer) {
+            std::optional<std::size_t> rows;
+            if (npyOut) rows = reader.totalRows() ? *reader.totalRows() : t.rows;
+            writer = std::make_unique<TableWriter>(outPath, columns(to), rows);
+        }
+        writer->append(flat);
+    }
+    if (checker) checker->finish();
     if (locked)
         std::fprintf(stderr, "quatvk convert: warning: %zu row(s) at gimbal lock (third angle set to 0), first at %s\n",
-                     locked, t.where(first).c_str());
-    writeTable(args.value("output", "-"), t.rows, columns(to), flatten(out, to, degrees));
+                     locked, firstLocked.c_str());
+    if (!writer) writer = std::make_unique<TableWriter>(outPath, columns(to), std::optional<std::size_t>(0));
+    writer->commit();
     return kOk;
 }
 
@@ -285,32 +350,46 @@ int cmdCompose(const std::vector<std::string>& argv) {
     std::string pa = args.required("a"), pb = args.required("b");
     if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("-a and -b cannot both be stdin");
     Backend be(args);
-    Table ta = readTable(pa, {{4}, false, false, "quaternions (x,y,z,w)"});
-    Table tb = readTable(pb, {{4}, false, false, "quaternions (x,y,z,w)"});
-    if (ta.rows != tb.rows && ta.rows != 1 && tb.rows != 1)
-        throw InputError(ta.source + " has " + std::to_string(ta.rows) + " rows and " + tb.source + " has " +
-                         std::to_string(tb.rows) + "; they must match, or one must have a single row");
-    auto a = toQuats(ta), b = toQuats(tb);
-    std::size_t n = std::max(a.size(), b.size());
-    std::vector<Quat> out(n);
-    if (be.cpu()) cpu::multiply<float>(a, b, out);
-    else gpu::multiply(be.ctx(), a, b, out);
-    if (be.check()) {
-        std::vector<Quatd> ref(n);
-        cpu::multiply<double>(cast<double>(a), cast<double>(b), ref);
-        // Products are not renormalised: |a b| = |a| |b|, and float32 rounding grows with it, so
-        // the tolerance is relative to max(1, |a b|) (absolute for unit inputs).
-        Checker c("quaternion components (relative to max(1, |a b|))", kQuatTol);
-        for (std::size_t i = 0; i < n; ++i) {
-            const Quatd& r = ref[i];
-            const double scale = std::max(1.0, std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z + r.w * r.w));
-            c.add(compare::quat(out[i], r, false) / scale, i, ta.rows == n ? ta.source : tb.source);
-        }
-        c.finish();
-    }
+    const std::string outPath = args.value("output", "-");
+    TableReader ra(pa, {{4}, false, false, "quaternions (x,y,z,w)"});
+    TableReader rb(pb, {{4}, false, false, "quaternions (x,y,z,w)"});
+    const bool npyOut = TableWriter::isNpy(outPath);
+    std::size_t chunk = streamChunkRows();
+    if (!streamableOutput(outPath) || (npyOut && !pairedRows(ra, rb))) chunk = std::numeric_limits<std::size_t>::max();
+    auto mismatch = [&](std::size_t na, std::size_t nb) {
+        return ra.source() + " has " + std::to_string(na) + " rows and " + rb.source() + " has " + std::to_string(nb) +
+               "; they must match, or one must have a single row";
+    };
+    // Products are not renormalised: |a b| = |a| |b|, and float32 rounding grows with it, so
+    // the tolerance is relative to max(1, |a b|) (absolute for unit inputs).
+    std::optional<Checker> checker;
+    if (be.check()) checker.emplace("quaternion components (relative to max(1, |a b|))", kQuatTol);
+    std::unique_ptr<TableWriter> writer;
     std::vector<float> f;
-    for (auto& q : out) f.insert(f.end(), {q.x, q.y, q.z, q.w});
-    writeTable(args.value("output", "-"), n, 4, f);
+    pairedChunks(ra, rb, chunk, true, mismatch, [&](const Table& ta, const Table& tb, bool aOne, bool bOne) {
+        auto a = toQuats(ta), b = toQuats(tb);
+        const std::size_t n = std::max(a.size(), b.size());
+        std::vector<Quat> out(n);
+        if (be.cpu()) cpu::multiply<float>(a, b, out);
+        else gpu::multiply(be.ctx(), a, b, out);
+        const Table& lead = (!aOne || bOne) ? ta : tb;  // the input whose rows the output follows
+        if (checker) {
+            std::vector<Quatd> ref(n);
+            cpu::multiply<double>(cast<double>(a), cast<double>(b), ref);
+            for (std::size_t i = 0; i < n; ++i) {
+                const Quatd& r = ref[i];
+                const double scale = std::max(1.0, std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z + r.w * r.w));
+                checker->add(compare::quat(out[i], r, false) / scale, lead.firstRow + i, lead.source);
+            }
+        }
+        f.clear();
+        for (auto& q : out) f.insert(f.end(), {q.x, q.y, q.z, q.w});
+        if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(pairedRows(ra, rb).value_or(n)) : std::nullopt);
+        writer->append(f);
+    });
+    if (checker) checker->finish();
+    if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, std::optional<std::size_t>(0));
+    writer->commit();
     return kOk;
 }
 
@@ -327,26 +406,39 @@ int cmdRotate(const std::vector<std::string>& argv) {
     std::string pq = args.required("quat"), pp = args.required("points");
     if ((pq == "-" || pq.empty()) && (pp == "-" || pp.empty())) throw UsageError("--quat and --points cannot both be stdin");
     Backend be(args);
-    Table tq = readTable(pq, {{4}, false, false, "quaternions (x,y,z,w)"});
-    Table tp = readTable(pp, {{3}, false, true, "points (x,y,z)"});
-    if (tq.rows != 1 && tq.rows != tp.rows)
-        throw InputError(tq.source + " has " + std::to_string(tq.rows) + " rows and " + tp.source + " has " +
-                         std::to_string(tp.rows) + "; give one quaternion, or one per point");
-    auto q = toQuats(tq);
-    auto p = toVec3(tp);
-    std::vector<Vec3> out(p.size());
-    if (be.cpu()) cpu::rotate<float>(q, p, out);
-    else gpu::rotate(be.ctx(), q, p, out);
-    if (be.check()) {
-        std::vector<Vec3d> ref(p.size());
-        cpu::rotate<double>(cast<double>(q), cast<double>(p), ref);
-        Checker c("points (relative)", kPointRelTol);
-        for (std::size_t i = 0; i < p.size(); ++i) c.add(compare::point(out[i], ref[i]), i, tp.source);
-        c.finish();
-    }
+    const std::string outPath = args.value("output", "-");
+    TableReader rq(pq, {{4}, false, false, "quaternions (x,y,z,w)"});
+    TableReader rp(pp, {{3}, false, true, "points (x,y,z)"});
+    const bool npyOut = TableWriter::isNpy(outPath);
+    std::size_t chunk = streamChunkRows();
+    if (!streamableOutput(outPath) || (npyOut && !pairedRows(rq, rp))) chunk = std::numeric_limits<std::size_t>::max();
+    auto mismatch = [&](std::size_t nq, std::size_t np) {
+        return rq.source() + " has " + std::to_string(nq) + " rows and " + rp.source() + " has " + std::to_string(np) +
+               "; give one quaternion, or one per point";
+    };
+    std::optional<Checker> checker;
+    if (be.check()) checker.emplace("points (relative)", kPointRelTol);
+    std::unique_ptr<TableWriter> writer;
     std::vector<float> f;
-    for (auto& v : out) f.insert(f.end(), {v.x, v.y, v.z});
-    writeTable(args.value("output", "-"), p.size(), 3, f);
+    pairedChunks(rq, rp, chunk, false, mismatch, [&](const Table& tq, const Table& tp, bool, bool) {
+        auto q = toQuats(tq);
+        auto p = toVec3(tp);
+        std::vector<Vec3> out(p.size());
+        if (be.cpu()) cpu::rotate<float>(q, p, out);
+        else gpu::rotate(be.ctx(), q, p, out);
+        if (checker) {
+            std::vector<Vec3d> ref(p.size());
+            cpu::rotate<double>(cast<double>(q), cast<double>(p), ref);
+            for (std::size_t i = 0; i < p.size(); ++i) checker->add(compare::point(out[i], ref[i]), tp.firstRow + i, tp.source);
+        }
+        f.clear();
+        for (auto& v : out) f.insert(f.end(), {v.x, v.y, v.z});
+        if (!writer) writer = std::make_unique<TableWriter>(outPath, 3, npyOut ? std::optional<std::size_t>(pairedRows(rq, rp).value_or(p.size())) : std::nullopt);
+        writer->append(f);
+    });
+    if (checker) checker->finish();
+    if (!writer) writer = std::make_unique<TableWriter>(outPath, 3, std::optional<std::size_t>(0));
+    writer->commit();
     return kOk;
 }
 

@@ -41,28 +41,42 @@ std::vector<float> flatten(const std::vector<Quat>& q) {
 int runPairs(const Args& args, Backend& be) {
     if (args.flag("tracks") || args.flag("clamp")) throw UsageError("--tracks and --clamp go with --keys/--times, not --pairs");
     const bool nlerp = args.flag("nlerp");
-    Table t = readTable(args.required("pairs"), {{9}, false, true, "pairs (x0,y0,z0,w0,x1,y1,z1,w1,t)"});
-    const std::size_t n = t.rows;
-    std::vector<Quat> q0(n), q1(n), out(n);
-    std::vector<float> tt(n);
-    for (std::size_t r = 0; r < n; ++r) {
-        q0[r] = quatAt(t, r, 0, "q0");
-        q1[r] = quatAt(t, r, 4, "q1");
-        tt[r] = float(t.at(r, 8));
-    }
-    if (be.cpu()) (nlerp ? cpu::nlerp<float> : cpu::slerp<float>)(q0, q1, tt, out);
-    else if (nlerp) gpu::nlerp(be.ctx(), q0, q1, tt, out);
-    else gpu::slerp(be.ctx(), q0, q1, tt, out);
-    if (be.check()) {
-        Checker c("quaternion components", kSlerpTol);  // extrapolated rows: error / max(1, |t|, |1 - t|)
-        for (std::size_t i = 0; i < n; ++i) {
-            double e = nlerp ? compare::nlerp(out[i], toD(q0[i]), toD(q1[i]), tt[i])
-                             : compare::slerp(out[i], toD(q0[i]), toD(q1[i]), tt[i]);
-            c.add(e / std::max({1.0, std::fabs(double(tt[i])), std::fabs(1.0 - tt[i])}), i, t.source);
+    // Chunk after chunk into a file (bounded memory; see docs/cli_io.md), one pass to stdout or
+    // to a .npy whose row count a CSV input only gives at its end.
+    const std::string outPath = args.value("output", "-");
+    TableReader reader(args.required("pairs"), {{9}, false, true, "pairs (x0,y0,z0,w0,x1,y1,z1,w1,t)"});
+    const bool npyOut = TableWriter::isNpy(outPath);
+    std::size_t chunk = streamChunkRows();
+    if (!streamableOutput(outPath) || (npyOut && !reader.totalRows())) chunk = std::numeric_limits<std::size_t>::max();
+    std::optional<Checker> checker;
+    if (be.check()) checker.emplace("quaternion components", kSlerpTol);  // extrapolated rows: error / max(1, |t|, |1 - t|)
+    std::unique_ptr<TableWriter> writer;
+    Table t;
+    while (reader.next(t, chunk)) {
+        const std::size_t n = t.rows;
+        std::vector<Quat> q0(n), q1(n), out(n);
+        std::vector<float> tt(n);
+        for (std::size_t r = 0; r < n; ++r) {
+            q0[r] = quatAt(t, r, 0, "q0");
+            q1[r] = quatAt(t, r, 4, "q1");
+            tt[r] = float(t.at(r, 8));
         }
-        c.finish();
+        if (be.cpu()) (nlerp ? cpu::nlerp<float> : cpu::slerp<float>)(q0, q1, tt, out);
+        else if (nlerp) gpu::nlerp(be.ctx(), q0, q1, tt, out);
+        else gpu::slerp(be.ctx(), q0, q1, tt, out);
+        if (checker) {
+            for (std::size_t i = 0; i < n; ++i) {
+                double e = nlerp ? compare::nlerp(out[i], toD(q0[i]), toD(q1[i]), tt[i])
+                                 : compare::slerp(out[i], toD(q0[i]), toD(q1[i]), tt[i]);
+                checker->add(e / std::max({1.0, std::fabs(double(tt[i])), std::fabs(1.0 - tt[i])}), t.firstRow + i, t.source);
+            }
+        }
+        if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(reader.totalRows().value_or(n)) : std::nullopt);
+        writer->append(flatten(out));
     }
-    writeTable(args.value("output", "-"), n, 4, flatten(out));
+    if (checker) checker->finish();
+    if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, std::optional<std::size_t>(0));
+    writer->commit();
     return kOk;
 }
 

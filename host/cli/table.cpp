@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -17,6 +18,8 @@
 #include <sys/types.h>
 #include <sys/stat.h>
 #include <unistd.h>
+
+#include <fast_float/fast_float.h>
 
 #include "output.hpp"
 #include "quatvk/errors.hpp"
@@ -99,6 +102,11 @@ NumParse parseNumber(std::string_view tok, double& out) {
         if (b != e && (*b == '+' || *b == '-')) return NumParse::notNumber;
     }
     if (b == e) return NumParse::notNumber;
+    // fast_float (locale-independent, the same grammar as std::from_chars' general format) on
+    // the common path; it reports no overflow or underflow, so an infinite or zero result is
+    // parsed again by std::from_chars, which does ("1e999" is out of range, "inf" is not).
+    auto ff = fast_float::from_chars(b, e, out, fast_float::chars_format::general);
+    if (ff.ec == std::errc() && ff.ptr == e && out != 0 && !std::isinf(out)) return NumParse::ok;
     auto [p, ec] = std::from_chars(b, e, out, std::chars_format::general);
     if (ec == std::errc::result_out_of_range) return p == e ? NumParse::outOfRange : NumParse::notNumber;
     if (ec != std::errc() || p != e) return NumParse::notNumber;
@@ -321,8 +329,8 @@ double Table::at(std::size_t r, std::size_t c) const {
 }
 
 std::string Table::where(std::size_t row) const {
-    const std::size_t line = row < lines.size() ? lines[row] : row + 1;
-    if (format == TableFormat::npy) return source + ":row " + std::to_string(row + 1);
+    const std::size_t line = row < lines.size() ? lines[row] : firstRow + row + 1;
+    if (format == TableFormat::npy) return source + ":row " + std::to_string(firstRow + row + 1);
     return source + ":" + std::to_string(line);
 }
 
@@ -333,83 +341,101 @@ std::string Table::where(std::size_t row, std::size_t col) const {
 
 // ---- reading ----------------------------------------------------------------------------------------
 
+namespace {
+
+/// What the CSV reader knows between lines (and between chunks of a TableReader).
+struct CsvState {
+    std::size_t lineNo = 0, firstDataLine = 0, cols = 0;
+    bool seenContent = false;  // a header or data line was seen
+    std::vector<std::string_view> fields;
+    std::vector<double> row;
+};
+
+/// One line of CSV text (without its '\n'): a data row is appended to t (values, lines, rows).
+void csvLine(std::string_view line, CsvState& st, Table& t, const std::string& source, const ReadSpec& spec) {
+    std::vector<std::string_view>& fields = st.fields;
+    std::vector<double>& row = st.row;
+    const std::size_t lineNo = ++st.lineNo;
+    std::size_t first = 0;
+    while (first < line.size() && isBlank(line[first])) ++first;
+    if (first == line.size() || line[first] == '#') return;
+
+    splitFields(line, source, lineNo, fields);
+    auto at = [&] { return source + ":" + std::to_string(lineNo); };
+
+    row.clear();
+    std::optional<std::size_t> bad;
+    NumParse badKind = NumParse::ok;
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+        double v = 0;
+        const NumParse r = parseNumber(fields[k], v);
+        if (r == NumParse::ok) {
+            row.push_back(v);
+        } else if (!bad) {
+            bad = k;
+            badKind = r;
+        }
+    }
+    if (bad) {
+        const std::optional<std::size_t> notName = notHeader(fields);
+        if (!st.seenContent && row.empty() && badKind == NumParse::notNumber && !notName) {  // header line
+            st.seenContent = true;
+            return;
+        }
+        if (!st.seenContent && row.empty() && badKind == NumParse::notNumber)
+            inputError(at() + ":" + std::to_string(*notName + 1) + ": not a number: " + quoteToken(fields[*notName]) +
+                       " (and not a header line either: a header holds names, printable text with letters)");
+        std::string msg = at() + ":" + std::to_string(*bad + 1) + ": ";
+        if (badKind == NumParse::outOfRange) {
+            msg += "number out of range: " + quoteToken(fields[*bad]);
+        } else {
+            msg += "not a number: " + quoteToken(fields[*bad]);
+            if (row.empty())
+                msg += st.firstDataLine == 0 ? std::string(" (only one header line is allowed)")
+                                             : " (a header line is only allowed before the first data line, line " +
+                                                   std::to_string(st.firstDataLine) + ")";
+        }
+        inputError(msg);
+    }
+    st.seenContent = true;
+
+    if (st.firstDataLine == 0) {
+        if (!colsAllowed(spec, fields.size()))
+            inputError(at() + ": expected " + columnChoice(spec.cols) + forWhat(spec) + ", got " +
+                       std::to_string(fields.size()));
+        st.cols = fields.size();
+        st.firstDataLine = lineNo;
+    } else if (fields.size() != st.cols) {
+        inputError(at() + ": expected " + columnChoice({st.cols}) + forWhat(spec) + " (as in line " +
+                   std::to_string(st.firstDataLine) + "), got " + std::to_string(fields.size()));
+    }
+    if (!spec.allowNaN) {
+        for (std::size_t k = 0; k < row.size(); ++k)
+            if (!std::isfinite(row[k]))
+                inputError(at() + ":" + std::to_string(k + 1) + ": non-finite value " + quoteToken(fields[k]) +
+                           " (NaN and infinity are not allowed here)");
+    }
+    t.cols = st.cols;
+    t.values.insert(t.values.end(), row.begin(), row.end());
+    t.lines.push_back(lineNo);
+    ++t.rows;
+}
+
+}  // namespace
+
 Table parseCsv(std::string_view text, const std::string& source, const ReadSpec& spec) {
     Table t;
     t.source = source;
     t.format = TableFormat::csv;
     if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
 
-    std::vector<std::string_view> fields;
-    std::vector<double> row;
-    std::size_t pos = 0, lineNo = 0, firstDataLine = 0;
-    bool seenContent = false;  // a header or data line was seen
+    CsvState st;
+    std::size_t pos = 0;
     while (pos < text.size()) {
         const std::size_t nl = text.find('\n', pos);
         std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
         pos = (nl == std::string_view::npos) ? text.size() : nl + 1;
-        ++lineNo;
-        std::size_t first = 0;
-        while (first < line.size() && isBlank(line[first])) ++first;
-        if (first == line.size() || line[first] == '#') continue;
-
-        splitFields(line, source, lineNo, fields);
-        auto at = [&] { return source + ":" + std::to_string(lineNo); };
-
-        row.clear();
-        std::optional<std::size_t> bad;
-        NumParse badKind = NumParse::ok;
-        for (std::size_t k = 0; k < fields.size(); ++k) {
-            double v = 0;
-            const NumParse r = parseNumber(fields[k], v);
-            if (r == NumParse::ok) {
-                row.push_back(v);
-            } else if (!bad) {
-                bad = k;
-                badKind = r;
-            }
-        }
-        if (bad) {
-            const std::optional<std::size_t> notName = notHeader(fields);
-            if (!seenContent && row.empty() && badKind == NumParse::notNumber && !notName) {  // header line
-                seenContent = true;
-                continue;
-            }
-            if (!seenContent && row.empty() && badKind == NumParse::notNumber)
-                inputError(at() + ":" + std::to_string(*notName + 1) + ": not a number: " + quoteToken(fields[*notName]) +
-                           " (and not a header line either: a header holds names, printable text with letters)");
-            std::string msg = at() + ":" + std::to_string(*bad + 1) + ": ";
-            if (badKind == NumParse::outOfRange) {
-                msg += "number out of range: " + quoteToken(fields[*bad]);
-            } else {
-                msg += "not a number: " + quoteToken(fields[*bad]);
-                if (row.empty())
-                    msg += firstDataLine == 0 ? std::string(" (only one header line is allowed)")
-                                              : " (a header line is only allowed before the first data line, line " +
-                                                    std::to_string(firstDataLine) + ")";
-            }
-            inputError(msg);
-        }
-        seenContent = true;
-
-        if (t.rows == 0) {
-            if (!colsAllowed(spec, fields.size()))
-                inputError(at() + ": expected " + columnChoice(spec.cols) + forWhat(spec) + ", got " +
-                           std::to_string(fields.size()));
-            t.cols = fields.size();
-            firstDataLine = lineNo;
-        } else if (fields.size() != t.cols) {
-            inputError(at() + ": expected " + columnChoice({t.cols}) + forWhat(spec) + " (as in line " +
-                       std::to_string(firstDataLine) + "), got " + std::to_string(fields.size()));
-        }
-        if (!spec.allowNaN) {
-            for (std::size_t k = 0; k < row.size(); ++k)
-                if (!std::isfinite(row[k]))
-                    inputError(at() + ":" + std::to_string(k + 1) + ": non-finite value " + quoteToken(fields[k]) +
-                               " (NaN and infinity are not allowed here)");
-        }
-        t.values.insert(t.values.end(), row.begin(), row.end());
-        t.lines.push_back(lineNo);
-        ++t.rows;
+        csvLine(line, st, t, source, spec);
     }
     if (t.rows == 0 && spec.cols.size() == 1) t.cols = spec.cols[0];
     checkEmpty(t, spec);
@@ -493,6 +519,27 @@ std::uint64_t npyTableBytes(const NpyLayout& l) { return l.count * sizeof(double
 
 }  // namespace
 
+namespace {
+
+/// count values of itemSize bytes (little-endian float32/float64) into t.values and t.lines
+/// (t.rows, t.cols, t.firstRow set); non-finite values are refused unless allowed.
+void npyValues(const char* data, std::size_t count, std::size_t itemSize, Table& t, const ReadSpec& spec) {
+    t.values.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint64_t bits = loadLE(data + i * itemSize, itemSize);
+        const double v = itemSize == 8 ? std::bit_cast<double>(bits)
+                                       : static_cast<double>(std::bit_cast<float>(static_cast<std::uint32_t>(bits)));
+        if (!spec.allowNaN && !std::isfinite(v))
+            inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " + formatDouble(v) +
+                       " (NaN and infinity are not allowed here)");
+        t.values[i] = v;
+    }
+    t.lines.resize(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) t.lines[r] = t.firstRow + r + 1;
+}
+
+}  // namespace
+
 Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec& spec) {
     Table t;
     t.source = source;
@@ -504,19 +551,7 @@ Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec
     const std::size_t count = static_cast<std::size_t>(l.count), itemSize = l.itemSize;
     t.rows = static_cast<std::size_t>(l.rows);
     t.cols = emptyVector ? (spec.cols.size() == 1 ? spec.cols[0] : 0) : static_cast<std::size_t>(l.cols);
-    t.values.resize(count);
-    const char* data = bytes.data() + l.dataStart;
-    for (std::size_t i = 0; i < count; ++i) {
-        const std::uint64_t bits = loadLE(data + i * itemSize, itemSize);
-        const double v = itemSize == 8 ? std::bit_cast<double>(bits)
-                                       : static_cast<double>(std::bit_cast<float>(static_cast<std::uint32_t>(bits)));
-        if (!spec.allowNaN && !std::isfinite(v))
-            inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " + formatDouble(v) +
-                       " (NaN and infinity are not allowed here)");
-        t.values[i] = v;
-    }
-    t.lines.resize(t.rows);
-    for (std::size_t r = 0; r < t.rows; ++r) t.lines[r] = r + 1;
+    npyValues(bytes.data() + l.dataStart, count, itemSize, t, spec);
     checkEmpty(t, spec);
     return t;
 }
@@ -621,38 +656,204 @@ Table readTable(const std::string& path, const ReadSpec& spec) {
     return readFd(fd, path, hasNpyExtension(path), spec);
 }
 
+// ---- reading chunk after chunk ----------------------------------------------------------------------
+
+struct TableReader::State {
+    std::string source;
+    ReadSpec spec;
+    int fd = -1;
+    bool ownsFd = false, regular = false, npy = false, eof = false;
+    std::uint64_t fileSize = 0;
+    NpyLayout layout;
+    std::uint64_t npyRowsLeft = 0, npyDataRead = 0;
+    std::string buf;      // bytes read and not yet parsed start at pos
+    std::size_t pos = 0;
+    CsvState csv;
+    std::size_t rowsSoFar = 0;
+    ~State() {
+        if (ownsFd && fd >= 0) ::close(fd);
+    }
+};
+
+TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std::make_unique<State>()) {
+    State& s = *s_;
+    s.spec = spec;
+    bool npyName = false;
+    if (isStdio(path)) {
+        if (stdioWasClosed(0)) throw InputError("cannot read <stdin>: stdin is closed");
+        s.source = "<stdin>";
+        s.fd = STDIN_FILENO;
+    } else {
+        s.source = path;
+        s.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (s.fd < 0) {
+            const int err = errno;
+            throw InputError("cannot open " + path + ": " + std::strerror(err));
+        }
+        s.ownsFd = true;
+        npyName = hasNpyExtension(path);
+    }
+    struct stat st {};
+    if (::fstat(s.fd, &st) != 0) {
+        const int err = errno;
+        throw InputError("cannot read " + s.source + ": " + std::strerror(err));
+    }
+    if (S_ISDIR(st.st_mode)) throw InputError("cannot read " + s.source + ": " + std::strerror(EISDIR));
+    s.regular = S_ISREG(st.st_mode);
+    if (s.regular) {
+        const off_t p = ::lseek(s.fd, 0, SEEK_CUR);
+        s.fileSize = static_cast<std::uint64_t>(st.st_size) -
+                     std::min<std::uint64_t>(static_cast<std::uint64_t>(st.st_size), p > 0 ? static_cast<std::uint64_t>(p) : 0);
+    }
+    readUpTo(s.fd, s.buf, 12, s.source);
+    const bool magic = std::string_view(s.buf).substr(0, 6) == kNpyMagic;
+    s.npy = npyName || magic;
+    if (magic && s.buf.size() >= 10) {
+        const auto major = static_cast<unsigned char>(s.buf[6]);
+        const std::size_t headerEnd =
+            major == 1         ? 10 + static_cast<std::size_t>(loadLE(s.buf.data() + 8, 2))
+            : s.buf.size() >= 12 ? 12 + std::min<std::size_t>(static_cast<std::size_t>(loadLE(s.buf.data() + 8, 4)), kNpyMaxHeader + 1)
+                                 : 12;
+        readUpTo(s.fd, s.buf, headerEnd, s.source);
+        s.layout = parseNpyLayout(s.buf, s.source, spec);
+        const NpyLayout& l = s.layout;
+        if (s.regular) checkNpyDataSize(l, s.fileSize - std::min<std::uint64_t>(s.fileSize, l.dataStart), s.source);
+        requireMemory(l.dataStart + l.dataBytes + npyTableBytes(l),
+                      "reading " + s.source + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")");
+        s.npyRowsLeft = l.rows;
+        s.pos = l.dataStart;  // the data read with the header (if any) starts here
+        return;
+    }
+    if (s.npy) {  // a short or damaged .npy: parseNpy names what is wrong
+        readUpTo(s.fd, s.buf, std::numeric_limits<std::size_t>::max(), s.source);
+        (void)parseNpy(s.buf, s.source, spec);
+        inputError(s.source + ": not a NumPy .npy file (bad magic bytes)");  // not reached: parseNpy throws
+    }
+    if (s.regular) requireMemory(2 * s.fileSize, "reading " + s.source + " (" + mib(s.fileSize) + " of CSV text)");
+    if (std::string_view(s.buf).substr(0, 3) == "\xEF\xBB\xBF") s.pos = 3;  // UTF-8 byte order mark
+}
+
+TableReader::~TableReader() = default;
+
+const std::string& TableReader::source() const { return s_->source; }
+
+std::optional<std::size_t> TableReader::totalRows() const {
+    if (s_->npy) return static_cast<std::size_t>(s_->layout.rows);
+    return std::nullopt;
+}
+
+bool TableReader::next(Table& t, std::size_t maxRows) {
+    State& s = *s_;
+    maxRows = std::max<std::size_t>(maxRows, 1);
+    t.source = s.source;
+    t.format = s.npy ? TableFormat::npy : TableFormat::csv;
+    t.rows = 0;
+    t.values.clear();
+    t.lines.clear();
+    t.firstRow = s.rowsSoFar;
+    if (s.npy) {
+        const NpyLayout& l = s.layout;
+        const bool emptyVector = l.oneDim && l.rows == 0;
+        t.cols = emptyVector ? (s.spec.cols.size() == 1 ? s.spec.cols[0] : 0) : static_cast<std::size_t>(l.cols);
+        const std::size_t rows = static_cast<std::size_t>(std::min<std::uint64_t>(maxRows, s.npyRowsLeft));
+        if (rows > 0) {
+            const std::size_t bytes = rows * t.cols * l.itemSize;
+            readUpTo(s.fd, s.buf, s.pos + bytes, s.source);
+            if (s.buf.size() < s.pos + bytes) checkNpyDataSize(l, s.npyDataRead + (s.buf.size() - s.pos), s.source);
+            t.rows = rows;
+            npyValues(s.buf.data() + s.pos, rows * t.cols, l.itemSize, t, s.spec);
+            s.buf.clear();
+            s.pos = 0;
+            s.npyRowsLeft -= rows;
+            s.npyDataRead += bytes;
+            s.rowsSoFar += rows;
+            if (s.npyRowsLeft == 0 && !s.regular) {  // one byte more: trailing bytes in a pipe are found too
+                readUpTo(s.fd, s.buf, 1, s.source);
+                if (!s.buf.empty())
+                    inputError(s.source + ": unexpected bytes after the array data (only one array per file is supported)");
+            }
+            return true;
+        }
+        if (s.rowsSoFar == 0 && !s.regular) {
+            readUpTo(s.fd, s.buf, s.pos + 1, s.source);
+            if (s.buf.size() > s.pos)
+                inputError(s.source + ": unexpected bytes after the array data (only one array per file is supported)");
+        }
+        if (s.rowsSoFar == 0) checkEmpty(t, s.spec);
+        return false;
+    }
+    constexpr std::size_t kBlock = 1 << 22;
+    while (t.rows < maxRows) {
+        const std::size_t nl = s.buf.find('\n', s.pos);
+        if (nl != std::string::npos) {
+            const std::string_view line(s.buf.data() + s.pos, nl - s.pos);
+            s.pos = nl + 1;
+            csvLine(line, s.csv, t, s.source, s.spec);
+            continue;
+        }
+        if (s.eof) {
+            if (s.pos < s.buf.size()) {
+                const std::string_view line(s.buf.data() + s.pos, s.buf.size() - s.pos);
+                s.pos = s.buf.size();
+                csvLine(line, s.csv, t, s.source, s.spec);
+                continue;
+            }
+            break;
+        }
+        s.buf.erase(0, s.pos);
+        s.pos = 0;
+        const std::size_t before = s.buf.size();
+        readUpTo(s.fd, s.buf, before + kBlock, s.source);
+        if (s.buf.size() == before) s.eof = true;
+    }
+    s.rowsSoFar += t.rows;
+    if (t.rows > 0) return true;
+    t.cols = s.csv.cols;
+    if (s.rowsSoFar == 0 && s.spec.cols.size() == 1) t.cols = s.spec.cols[0];
+    if (s.rowsSoFar == 0) checkEmpty(t, s.spec);
+    return false;
+}
+
 // ---- writing ----------------------------------------------------------------------------------------
 
 namespace {
 
 constexpr std::size_t kChunk = 1 << 20;
 
+/// Appends rows of values as CSV text (9 significant digits: std::to_chars, the same as
+/// printf's %.9g), writing to `out` whenever 1 MiB has collected.
 template <class T>
-void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
-    std::string buf;
-    buf.reserve(kChunk + 1024);
+void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
+    const std::size_t rows = cols ? values.size() / cols : 0;
     for (std::size_t r = 0; r < rows; ++r) {
+        const std::size_t at = buf.size();
+        buf.resize(at + cols * 32);  // a float or double in 9 digits takes at most 16 characters
+        char* p = buf.data() + at;
+        char* const end = buf.data() + buf.size();
         for (std::size_t c = 0; c < cols; ++c) {
-            if (c) buf += ',';
-            char num[64];
-            auto res = std::to_chars(num, num + sizeof num, static_cast<double>(values[r * cols + c]),
-                                     std::chars_format::general, 9);
-            buf.append(num, res.ptr);
+            if (c) *p++ = ',';
+            p = std::to_chars(p, end, static_cast<double>(values[r * cols + c]), std::chars_format::general, 9).ptr;
         }
-        buf += '\n';
+        *p++ = '\n';
+        buf.resize(static_cast<std::size_t>(p - buf.data()));
         if (buf.size() >= kChunk) {
             out.write(buf);
             buf.clear();
         }
     }
-    out.write(buf);
 }
 
 template <class T>
-void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
-    static_assert(sizeof(T) == 4 || sizeof(T) == 8);
-    using Bits = std::conditional_t<sizeof(T) == 8, std::uint64_t, std::uint32_t>;
-    std::string dict = std::string("{'descr': '") + (sizeof(T) == 8 ? "<f8" : "<f4") +
+void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
+    std::string buf;
+    buf.reserve(kChunk + 1024);
+    appendCsv(out, buf, cols, values.first(rows * cols));
+    out.write(buf);
+}
+
+/// The .npy v1.0 preamble and header of a rows x cols array of float32 (4) or float64 (8).
+std::string npyHeaderBytes(std::size_t itemSize, std::size_t rows, std::size_t cols) {
+    std::string dict = std::string("{'descr': '") + (itemSize == 8 ? "<f8" : "<f4") +
                        "', 'fortran_order': False, 'shape': (" + std::to_string(rows) + ", " + std::to_string(cols) +
                        "), }";
     const std::size_t unpadded = 10 + dict.size() + 1;
@@ -665,16 +866,36 @@ void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<con
     storeLE(len, dict.size(), 2);
     buf.append(len, 2);
     buf += dict;
-    for (const T v : values) {
-        char b[sizeof(T)];
-        storeLE(b, std::bit_cast<Bits>(v), sizeof(T));
-        buf.append(b, sizeof(T));
-        if (buf.size() >= kChunk) {
-            out.write(buf);
-            buf.clear();
+    return buf;
+}
+
+/// The array data of a .npy file: on a little-endian host the values' own bytes, written as
+/// they are (no copy); elsewhere converted in 1 MiB pieces.
+template <class T>
+void appendNpyData(OutputFile& out, std::span<const T> values) {
+    static_assert(sizeof(T) == 4 || sizeof(T) == 8);
+    if constexpr (std::endian::native == std::endian::little) {
+        out.write(std::string_view(reinterpret_cast<const char*>(values.data()), values.size_bytes()));
+    } else {
+        using Bits = std::conditional_t<sizeof(T) == 8, std::uint64_t, std::uint32_t>;
+        std::string buf;
+        for (const T v : values) {
+            char b[sizeof(T)];
+            storeLE(b, std::bit_cast<Bits>(v), sizeof(T));
+            buf.append(b, sizeof(T));
+            if (buf.size() >= kChunk) {
+                out.write(buf);
+                buf.clear();
+            }
         }
+        out.write(buf);
     }
-    out.write(buf);
+}
+
+template <class T>
+void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
+    out.write(npyHeaderBytes(sizeof(T), rows, cols));
+    appendNpyData(out, values);
 }
 
 template <class T>
@@ -700,6 +921,81 @@ void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std
 
 void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const float> values) {
     writeTableImpl(path, rows, cols, values);
+}
+
+struct TableWriter::State {
+    explicit State(const std::string& target) : out(target) {}
+    OutputFile out;
+    std::string path, buf;
+    std::size_t cols = 0, written = 0;
+    std::optional<std::size_t> rows;
+    bool npy = false;
+};
+
+bool TableWriter::isNpy(const std::string& path) { return !isStdio(path) && hasNpyExtension(path); }
+
+TableWriter::TableWriter(const std::string& path, std::size_t cols, std::optional<std::size_t> rows)
+    : s_(std::make_unique<State>(path)) {
+    State& s = *s_;
+    s.path = path;
+    s.cols = cols;
+    s.rows = rows;
+    s.npy = isNpy(path);
+    if (s.npy) {
+        if (!rows) throw InvalidArgument("TableWriter(" + path + "): a .npy output needs the row count first");
+        s.out.write(npyHeaderBytes(4, *rows, cols));
+    } else {
+        s.buf.reserve(kChunk + 1024);
+    }
+}
+
+TableWriter::~TableWriter() = default;
+
+void TableWriter::append(std::span<const float> values) {
+    State& s = *s_;
+    if (s.cols == 0 ? !values.empty() : values.size() % s.cols != 0)
+        throw InvalidArgument("TableWriter(" + s.path + "): " + std::to_string(values.size()) +
+                              " values are not whole rows of " + std::to_string(s.cols));
+    const std::size_t rows = s.cols ? values.size() / s.cols : 0;
+    if (s.rows && s.written + rows > *s.rows)
+        throw InvalidArgument("TableWriter(" + s.path + "): more than the " + std::to_string(*s.rows) + " rows announced");
+    s.written += rows;
+    if (s.npy) appendNpyData(s.out, values);
+    else appendCsv(s.out, s.buf, s.cols, values);
+}
+
+void TableWriter::commit() {
+    State& s = *s_;
+    if (s.rows && s.written != *s.rows)
+        throw InvalidArgument("TableWriter(" + s.path + "): " + std::to_string(s.written) + " rows written, " +
+                              std::to_string(*s.rows) + " announced");
+    if (!s.buf.empty()) s.out.write(s.buf);
+    s.buf.clear();
+    s.out.commit();
+}
+
+// ---- streaming policy --------------------------------------------------------------------------------
+
+/// Rows per chunk of a streamed conversion: QUATVK_CHUNK_ROWS (a test hook) or 2^18 (every
+/// buffer of a chunk stays under glibc's 32 MiB mmap threshold, so chunks reuse the heap).
+std::size_t streamChunkRows() {
+    if (const char* e = std::getenv("QUATVK_CHUNK_ROWS")) {
+        char* end = nullptr;
+        const unsigned long long v = std::strtoull(e, &end, 10);
+        if (end != e && *end == '\0' && v > 0) return static_cast<std::size_t>(std::max<unsigned long long>(v, 2));
+    }
+    return std::size_t(1) << 18;
+}
+
+/// Output that may be written chunk after chunk: a regular file, or a path that does not exist
+/// yet (written atomically by OutputFile, so nothing is visible before the run succeeded).
+/// Stdout, the descriptors under /dev and /proc and existing special files (a FIFO) are written
+/// in place; there the whole input is read and checked first, so a bad row never leaves half an
+/// output behind.
+bool streamableOutput(const std::string& out) {
+    if (out.empty() || out == "-" || out.rfind("/dev/", 0) == 0 || out.rfind("/proc/", 0) == 0) return false;
+    struct stat st {};
+    return !(::stat(out.c_str(), &st) == 0 && !S_ISREG(st.st_mode));  // a FIFO, a device: written in place
 }
 
 }  // namespace quatvk::cli

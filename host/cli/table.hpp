@@ -5,6 +5,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -20,6 +22,7 @@ struct Table {
     std::size_t rows = 0, cols = 0;
     std::vector<double> values;     ///< row-major, rows * cols
     std::vector<std::size_t> lines; ///< 1-based source line of each row (.npy: row index + 1)
+    std::size_t firstRow = 0;       ///< index of row 0 in the whole input (a chunk of a TableReader)
 
     /// values[r * cols + c]; throws quatvk::InvalidArgument when out of range.
     double at(std::size_t r, std::size_t c) const;
@@ -57,6 +60,52 @@ struct NpyLayout {
 /// Parses the preamble and header in `bytes` (which may end anywhere after the header). Throws
 /// quatvk::InputError like parseNpy.
 NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, const ReadSpec& spec);
+
+/// Reads a table chunk after chunk (bounded memory): the same formats, checks and messages as
+/// readTable (file:line:column, .npy row and column counted over the whole input). The memory
+/// check of readTable is kept as it is (the whole input against the memory available).
+class TableReader {
+public:
+    TableReader(const std::string& path, const ReadSpec& spec);
+    ~TableReader();
+    TableReader(const TableReader&) = delete;
+    TableReader& operator=(const TableReader&) = delete;
+    /// Replaces `chunk` with the next rows (at most maxRows >= 1; chunk.firstRow = rows read
+    /// before). Returns false, with chunk.rows == 0, at the end of the input; an input without
+    /// rows then throws "no rows" unless spec.allowEmpty. Throws quatvk::InputError.
+    bool next(Table& chunk, std::size_t maxRows);
+    const std::string& source() const;
+    /// The number of rows, when known before reading (.npy).
+    std::optional<std::size_t> totalRows() const;
+    struct State;
+private:
+    std::unique_ptr<State> s_;
+};
+
+/// Writes a table chunk after chunk through one OutputFile: nothing is visible at the target
+/// until commit(). A .npy target needs the row count first (`rows`); commit() checks it.
+class TableWriter {
+public:
+    TableWriter(const std::string& path, std::size_t cols, std::optional<std::size_t> rows);
+    ~TableWriter();
+    TableWriter(const TableWriter&) = delete;
+    TableWriter& operator=(const TableWriter&) = delete;
+    void append(std::span<const float> values);  ///< whole rows, row-major
+    void commit();
+    /// Whether `path` is written as .npy (which needs the row count up front).
+    static bool isNpy(const std::string& path);
+private:
+    struct State;
+    std::unique_ptr<State> s_;
+};
+
+/// Rows per chunk of a streamed command: QUATVK_CHUNK_ROWS (a test hook; at least 2) or 2^18.
+std::size_t streamChunkRows();
+/// Whether an output may be written chunk after chunk: a regular file or a new path, written
+/// atomically by OutputFile. Stdout, /dev and /proc paths and existing special files (FIFOs) are
+/// written in place, so there the whole input is read and checked first (one pass) and a bad row
+/// never leaves half an output.
+bool streamableOutput(const std::string& path);
 
 /// Writes rows x cols values (row-major). "-" or "" = stdout as CSV; ".npy" (any case) = NumPy
 /// v1.0, float64 for the double overload, float32 for the float overload; anything else = CSV

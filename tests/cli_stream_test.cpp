@@ -1,0 +1,305 @@
+// Reading and writing tables chunk after chunk (issue 12, part 3): TableReader gives the same
+// rows, line numbers and messages as readTable whatever the chunk size; `quatvk convert` streamed
+// in small chunks (QUATVK_CHUNK_ROWS) writes the same bytes as one pass, and a bad row in a later
+// chunk leaves nothing at the target.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "support.hpp"
+#include "table.hpp"
+
+namespace fs = std::filesystem;
+using namespace quatvk::cli;
+using quatvk_test::readFile;
+using quatvk_test::runCli;
+using quatvk_test::runCliEnv;
+using quatvk_test::tempDir;
+using quatvk_test::writeFile;
+
+namespace {
+
+ReadSpec spec(std::vector<std::size_t> cols, bool allowEmpty = false) {
+    ReadSpec s;
+    s.cols = std::move(cols);
+    s.allowEmpty = allowEmpty;
+    s.what = "things";
+    return s;
+}
+
+/// All chunks of `path` read `chunk` rows at a time, joined; checks firstRow of every chunk.
+Table readChunks(const std::string& path, const ReadSpec& s, std::size_t chunk, std::size_t* chunks = nullptr) {
+    TableReader rd(path, s);
+    Table all, c;
+    std::size_t n = 0;
+    while (rd.next(c, chunk)) {
+        CHECK(c.rows <= chunk);
+        CHECK(c.firstRow == all.rows);
+        CHECK(c.lines.size() == c.rows);
+        CHECK(c.values.size() == c.rows * c.cols);
+        all.source = c.source;
+        all.format = c.format;
+        all.cols = c.cols;
+        all.values.insert(all.values.end(), c.values.begin(), c.values.end());
+        all.lines.insert(all.lines.end(), c.lines.begin(), c.lines.end());
+        all.rows += c.rows;
+        ++n;
+    }
+    CHECK(c.rows == 0);
+    if (chunks) *chunks = n;
+    return all;
+}
+
+std::string randomQuatCsv(std::size_t n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g;
+    std::string s = "# random rotations\nx,y,z,w\n";
+    char buf[160];
+    for (std::size_t i = 0; i < n; ++i) {
+        std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g,%.9g\n", g(rng), g(rng), g(rng), g(rng));
+        s += buf;
+        if (i % 37 == 5) s += "\n# a comment between rows\n";
+    }
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("table reader: chunks of any size give the rows, lines and values of one pass", "[cli]") {
+    const std::string dir = tempDir("stream_reader");
+    const std::string csv = "\xEF\xBB\xBFx,y,z\n# comment\n1,2,3\n\n4 5 6\n7,8,9\n10,11,12\n# end\n13,14,15\n16,17,18\n19,20,21";
+    const std::string path = writeFile(dir, "p.csv", csv);
+    const Table one = parseCsv(csv, path, spec({3}));
+    REQUIRE(one.rows == 7);
+    for (std::size_t chunk : {1u, 2u, 3u, 7u, 100u}) {
+        std::size_t chunks = 0;
+        const Table t = readChunks(path, spec({3}), chunk, &chunks);
+        CHECK(chunks == (7 + chunk - 1) / chunk);
+        CHECK(t.rows == one.rows);
+        CHECK(t.cols == 3);
+        CHECK(t.values == one.values);
+        CHECK(t.lines == one.lines);
+    }
+    // .npy float64 and float32, several chunks; row numbers count over the whole file.
+    std::vector<double> d(11 * 4);
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] = 0.25 * double(i) - 3;
+    std::vector<float> f(d.begin(), d.end());
+    writeTable(dir + "/d.npy", 11, 4, d);
+    writeTable(dir + "/f.npy", 11, 4, f);
+    for (const char* name : {"/d.npy", "/f.npy"}) {
+        TableReader probe(dir + name, spec({4}));
+        CHECK(probe.totalRows() == std::optional<std::size_t>(11));
+        const Table t = readChunks(dir + name, spec({4}), 3);
+        CHECK(t.rows == 11);
+        CHECK(t.values == d);
+        CHECK(t.lines.back() == 11);
+    }
+    // An empty input: "no rows" at the end unless allowed.
+    writeFile(dir, "empty.csv", "# nothing\n");
+    CHECK_THROWS_WITH(readChunks(dir + "/empty.csv", spec({3}), 2), Catch::Contains("empty.csv: no rows"));
+    CHECK(readChunks(dir + "/empty.csv", spec({3}, true), 2).rows == 0);
+}
+
+TEST_CASE("table reader: a bad row in a later chunk names its line and column", "[cli]") {
+    const std::string dir = tempDir("stream_reader_bad");
+    std::string csv;
+    for (int i = 0; i < 9; ++i) csv += "1,2,3\n";
+    writeFile(dir, "text.csv", csv + "4,abc,6\n");
+    writeFile(dir, "cols.csv", csv + "4,5\n");
+    writeFile(dir, "nan.csv", csv + "4,5,nan\n");
+    CHECK_THROWS_WITH(readChunks(dir + "/text.csv", spec({3}), 4), Catch::Contains("text.csv:10:2: not a number: 'abc'"));
+    CHECK_THROWS_WITH(readChunks(dir + "/cols.csv", spec({3}), 4),
+                      Catch::Contains("cols.csv:10: expected 3 columns for things (as in line 1), got 2"));
+    CHECK_THROWS_WITH(readChunks(dir + "/nan.csv", spec({3}), 4), Catch::Contains("nan.csv:10:3: non-finite value 'nan'"));
+    // .npy: the row counts over the whole file, not the chunk.
+    std::vector<double> d(10 * 3, 0.5);
+    d[8 * 3 + 1] = std::nan("");
+    writeTable(dir + "/nan.npy", 10, 3, d);
+    CHECK_THROWS_WITH(readChunks(dir + "/nan.npy", spec({3}), 4), Catch::Contains("nan.npy:row 9, column 2: non-finite value"));
+    // A truncated .npy is found before any row is read (the file's size against its header).
+    const std::string npy = readFile(dir + "/nan.npy");
+    writeFile(dir, "short.npy", npy.substr(0, npy.size() - 5));
+    CHECK_THROWS_WITH(readChunks(dir + "/short.npy", spec({3}), 4), Catch::Contains("short.npy: truncated .npy file"));
+}
+
+TEST_CASE("cli stream: convert in small chunks writes the bytes of one pass", "[cli][gpu]") {
+    const std::string dir = tempDir("stream_convert");
+    writeFile(dir, "q.csv", randomQuatCsv(1000, 7));
+    struct Case { std::string from, to, in, out, extra; };
+    const Case cases[] = {
+        {"quat", "matrix", "q.csv", "m.csv", ""},
+        {"quat", "matrix", "q.csv", "m.npy", ""},  // CSV in, .npy out: one pass (rows unknown before the end)
+        {"quat", "euler", "q.csv", "e.csv", "--seq ZYX --degrees"},
+        {"quat", "quat", "q.csv", "q.npy", ""},
+    };
+    for (const auto& c : cases) {
+        for (const char* device : {"", "--device cpu"}) {
+            INFO(c.from << " -> " << c.to << " " << c.out << " " << device);
+            const std::string args = "convert --from " + c.from + " --to " + c.to + " " + c.extra + " " + device + " --check -i '" +
+                                     dir + "/" + c.in + "' -o '" + dir + "/";
+            auto one = runCli(args + "one_" + c.out + "'");
+            REQUIRE(one.rc == 0);
+            auto many = runCliEnv("QUATVK_CHUNK_ROWS=7", args + "many_" + c.out + "'");
+            REQUIRE(many.rc == 0);
+            CHECK(readFile(dir + "/one_" + c.out) == readFile(dir + "/many_" + c.out));
+            CHECK(one.err == many.err);  // the same --check line (worst error and its row)
+        }
+    }
+    // .npy in (float32, several chunks) -> .npy and CSV out.
+    auto mk = runCli("convert --from quat --to quat -i '" + dir + "/q.csv' -o '" + dir + "/q.npy'");
+    REQUIRE(mk.rc == 0);
+    for (const char* out : {"mq.npy", "mq.csv"}) {
+        const std::string args = "convert --from quat --to matrix -i '" + dir + "/q.npy' -o '" + dir + "/";
+        REQUIRE(runCli(args + "one_" + out + "'").rc == 0);
+        REQUIRE(runCliEnv("QUATVK_CHUNK_ROWS=13", args + "many_" + out + "'").rc == 0);
+        CHECK(readFile(dir + "/one_" + std::string(out)) == readFile(dir + "/many_" + std::string(out)));
+    }
+    // The gimbal-lock warning names the row in the whole file, also from a later chunk.
+    std::string eul;
+    for (int i = 0; i < 20; ++i) eul += "0.1 0.2 0.3\n";
+    eul += "0.3 1.5707963267948966 0.2\n";
+    writeFile(dir, "e.csv", eul);
+    auto g = runCliEnv("QUATVK_CHUNK_ROWS=6", "convert --from euler --to euler --seq xyz --device cpu -i '" + dir + "/e.csv' -o '" +
+                                                  dir + "/g.csv'");
+    REQUIRE(g.rc == 0);
+    CHECK_THAT(g.err, Catch::Contains("1 row(s) at gimbal lock") && Catch::Contains("e.csv:21"));
+}
+
+TEST_CASE("cli stream: a bad row in a later chunk leaves nothing at the target", "[cli][gpu]") {
+    const std::string dir = tempDir("stream_bad");
+    std::string csv = randomQuatCsv(100, 3);
+    const std::size_t lines = static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n'));
+    csv += "0 0 0 1\n0 0 abc 1\n";
+    writeFile(dir, "bad.csv", csv);
+    writeFile(dir, "zero.csv", randomQuatCsv(50, 4) + "0 0 0 0\n");
+    const std::string zeroText = readFile(dir + "/zero.csv");
+    const std::string zeroLine = std::to_string(std::count(zeroText.begin(), zeroText.end(), '\n'));
+    writeFile(dir, "old.csv", "keep me\n");
+    struct Case { std::string in, out, message; };
+    const Case cases[] = {
+        {"bad.csv", "new.csv", "bad.csv:" + std::to_string(lines + 2) + ":3: not a number: 'abc'"},
+        {"bad.csv", "old.csv", "bad.csv:" + std::to_string(lines + 2) + ":3: not a number: 'abc'"},
+        {"zero.csv", "new.csv", "zero.csv:" + zeroLine + ": quaternion (x,y,z,w) has zero or non-finite norm"},
+    };
+    for (const auto& c : cases) {
+        for (const char* device : {"", "--device cpu"}) {
+            INFO(c.in << " -> " << c.out << " " << device);
+            auto r = runCliEnv("QUATVK_CHUNK_ROWS=8", "convert --from quat --to matrix " + std::string(device) + " -i '" + dir + "/" +
+                                                          c.in + "' -o '" + dir + "/" + c.out + "'");
+            CHECK(r.rc == 2);
+            CHECK_THAT(r.err, Catch::Contains(c.message));
+            CHECK_FALSE(fs::exists(dir + "/new.csv"));
+            CHECK(readFile(dir + "/old.csv") == "keep me\n");
+            std::size_t files = 0;
+            for (const auto& e : fs::directory_iterator(dir)) {
+                (void)e;
+                ++files;
+            }
+            CHECK(files == 3);  // bad.csv, zero.csv, old.csv (runCliEnv keeps its .stdin, .stdout elsewhere)
+        }
+    }
+}
+
+TEST_CASE("cli stream: compose and rotate in small chunks write the bytes of one pass", "[cli][gpu]") {
+    const std::string dir = tempDir("stream_pairs");
+    writeFile(dir, "a.csv", randomQuatCsv(60, 11));
+    writeFile(dir, "b.csv", randomQuatCsv(60, 12));
+    writeFile(dir, "one.csv", "0.1 0.2 0.3 0.9\n");
+    std::string pts;
+    for (int i = 0; i < 60; ++i) pts += std::to_string(i) + " " + std::to_string(0.5 * i) + " -1\n";
+    writeFile(dir, "p.csv", pts);
+    REQUIRE(runCli("convert --from quat --to quat -i '" + dir + "/a.csv' -o '" + dir + "/a.npy'").rc == 0);
+    REQUIRE(runCli("convert --from quat --to quat -i '" + dir + "/b.csv' -o '" + dir + "/b.npy'").rc == 0);
+    const std::string d = "'" + dir + "/";
+    const std::string cases[] = {
+        "compose -a " + d + "a.csv' -b " + d + "b.csv' --check",
+        "compose -a " + d + "one.csv' -b " + d + "b.csv' --check",
+        "compose -a " + d + "a.csv' -b " + d + "one.csv' --check",
+        "compose -a " + d + "a.npy' -b " + d + "b.npy' --check",
+        "rotate --quat " + d + "a.csv' --points " + d + "p.csv' --check",
+        "rotate --quat " + d + "one.csv' --points " + d + "p.csv' --check",
+    };
+    int k = 0;
+    for (const auto& c : cases) {
+        for (const char* ext : {".csv", ".npy"}) {
+            for (const char* device : {"", " --device cpu"}) {
+                INFO(c << ext << device);
+                const std::string out = dir + "/out" + std::to_string(k++);
+                auto one = runCli(c + device + " -o '" + out + "_one" + ext + "'");
+                REQUIRE(one.rc == 0);
+                auto many = runCliEnv("QUATVK_CHUNK_ROWS=7", c + device + " -o '" + out + "_many" + ext + "'");
+                REQUIRE(many.rc == 0);
+                CHECK(readFile(out + "_one" + ext) == readFile(out + "_many" + ext));
+                CHECK(one.err == many.err);
+            }
+        }
+    }
+    // Row counts that do not pair up: found in a later chunk, named with the totals; nothing written.
+    writeFile(dir, "b61.csv", randomQuatCsv(61, 13));
+    auto m = runCliEnv("QUATVK_CHUNK_ROWS=7", "compose -a " + d + "a.csv' -b " + d + "b61.csv' -o " + d + "m.csv'");
+    CHECK(m.rc == 2);
+    CHECK_THAT(m.err, Catch::Contains("a.csv has 60 rows and " + dir + "/b61.csv has 61; they must match"));
+    auto r = runCliEnv("QUATVK_CHUNK_ROWS=7", "rotate --quat " + d + "b61.csv' --points " + d + "p.csv' -o " + d + "m.csv'");
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("b61.csv has 61 rows and " + dir + "/p.csv has 60; give one quaternion, or one per point"));
+    auto r1 = runCliEnv("QUATVK_CHUNK_ROWS=7", "rotate --quat " + d + "a.csv' --points " + d + "one.csv' -o " + d + "m.csv'");
+    CHECK(r1.rc == 2);  // one point is not broadcast over many quaternions (one.csv has 4 columns anyway)
+    CHECK_FALSE(fs::exists(dir + "/m.csv"));
+}
+
+TEST_CASE("cli stream: slerp --pairs in small chunks writes the bytes of one pass", "[cli][gpu]") {
+    const std::string dir = tempDir("stream_slerp");
+    std::string pairs;
+    for (int i = 0; i < 50; ++i) {
+        const double a = 0.05 * i;
+        pairs += "0 0 " + std::to_string(std::sin(a)) + " " + std::to_string(std::cos(a)) + " " + std::to_string(std::sin(2 * a)) +
+                 " 0 0 " + std::to_string(std::cos(2 * a)) + " " + std::to_string(0.02 * i) + "\n";
+    }
+    writeFile(dir, "pairs.csv", pairs);
+    for (const char* ext : {".csv", ".npy"}) {
+        for (const char* extra : {"", " --nlerp", " --device cpu"}) {
+            INFO(ext << extra);
+            const std::string c = "slerp --pairs '" + dir + "/pairs.csv' --check" + std::string(extra) + " -o '" + dir + "/out";
+            auto one = runCli(c + "_one" + ext + "'");
+            REQUIRE(one.rc == 0);
+            auto many = runCliEnv("QUATVK_CHUNK_ROWS=6", c + "_many" + ext + "'");
+            REQUIRE(many.rc == 0);
+            CHECK(readFile(dir + "/out_one" + ext) == readFile(dir + "/out_many" + ext));
+            CHECK(one.err == many.err);
+        }
+    }
+    writeFile(dir, "bad.csv", pairs + "0 0 0 0 0 0 0 1 0.5\n");
+    auto b = runCliEnv("QUATVK_CHUNK_ROWS=6", "slerp --pairs '" + dir + "/bad.csv' -o '" + dir + "/bad_out.csv'");
+    CHECK(b.rc == 2);
+    CHECK_THAT(b.err, Catch::Contains("bad.csv:51:1: quaternion q0"));
+    CHECK_FALSE(fs::exists(dir + "/bad_out.csv"));
+}
+
+TEST_CASE("cli stream: a FIFO target is written in one pass, so a bad later row sends it nothing", "[cli]") {
+    const std::string dir = tempDir("stream_fifo");
+    std::string csv = randomQuatCsv(40, 5);
+    writeFile(dir, "good.csv", csv);
+    writeFile(dir, "bad.csv", csv + "0 0 x 1\n");
+    for (const char* in : {"bad.csv", "good.csv"}) {
+        INFO(in);
+        const std::string cmd = "cd '" + dir + "' && rm -f f got && mkfifo f && { cat f > got & pid=$!; QUATVK_CHUNK_ROWS=7 '" QUATVK_CLI_PATH
+                                "' convert --from quat --to matrix --device cpu -i " + std::string(in) +
+                                " -o f 2>err; echo $? > rc; : 1<> f; wait $pid; }";  // <>: never blocks, ends a waiting cat
+        REQUIRE(std::system(cmd.c_str()) == 0);
+        const std::string got = readFile(dir + "/got");
+        if (std::string(in) == "bad.csv") {
+            CHECK(readFile(dir + "/rc") == "2\n");
+            CHECK_THAT(readFile(dir + "/err"), Catch::Contains("bad.csv:") && Catch::Contains(": not a number: 'x'"));
+            CHECK(got.empty());
+        } else {
+            CHECK(readFile(dir + "/rc") == "0\n");
+            CHECK(std::count(got.begin(), got.end(), '\n') == 40);
+        }
+    }
+}

@@ -303,3 +303,43 @@ TEST_CASE("cli stream: a FIFO target is written in one pass, so a bad later row 
         }
     }
 }
+
+TEST_CASE("table writer: CSV text is printf's %.9g, also when formatted on several threads", "[cli]") {
+    const std::string dir = tempDir("stream_writer");
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<float> u(-1, 1);
+    const std::size_t rows = 70000, cols = 9;  // several pieces of 16384 rows: the threaded path
+    std::vector<float> v(rows * cols);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = i % 97 == 0 ? 0.0f : i % 89 == 0 ? 1e-30f * u(rng) : u(rng) * (i % 7 == 0 ? 1e6f : 1.0f);
+    std::string want;
+    char buf[64];
+    for (std::size_t r = 0; r < rows; ++r)
+        for (std::size_t c = 0; c < cols; ++c) {
+            std::snprintf(buf, sizeof buf, "%.9g", double(v[r * cols + c]));
+            want += buf;
+            want += c + 1 == cols ? '\n' : ',';
+        }
+    writeTable(dir + "/w.csv", rows, cols, v);
+    CHECK(readFile(dir + "/w.csv") == want);
+    // The streaming writer, in uneven pieces, gives the same bytes; .npy holds the floats as they are.
+    TableWriter w(dir + "/s.csv", cols, std::nullopt);
+    TableWriter n(dir + "/s.npy", cols, rows);
+    for (std::size_t r0 = 0; r0 < rows;) {
+        const std::size_t k = std::min<std::size_t>(rows - r0, r0 % 3 == 0 ? 40000 : 1234);
+        w.append(std::span<const float>(v).subspan(r0 * cols, k * cols));
+        n.append(std::span<const float>(v).subspan(r0 * cols, k * cols));
+        r0 += k;
+    }
+    CHECK_FALSE(fs::exists(dir + "/s.csv"));  // nothing visible before commit
+    w.commit();
+    n.commit();
+    CHECK(readFile(dir + "/s.csv") == want);
+    const Table t = readTable(dir + "/s.npy", spec({cols}));
+    REQUIRE(t.rows == rows);
+    for (std::size_t i = 0; i < v.size(); ++i)
+        if (t.values[i] != double(v[i])) FAIL("value " << i << " differs");
+    // A .npy writer refuses a row count other than the one announced.
+    TableWriter bad(dir + "/bad.npy", cols, rows + 1);
+    bad.append(v);
+    CHECK_THROWS(bad.commit());
+}

@@ -12,7 +12,9 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <exception>
 #include <system_error>
+#include <thread>
 
 #include <fcntl.h>
 #include <sys/types.h>
@@ -820,10 +822,10 @@ namespace {
 
 constexpr std::size_t kChunk = 1 << 20;
 
-/// Appends rows of values as CSV text (9 significant digits: std::to_chars, the same as
-/// printf's %.9g), writing to `out` whenever 1 MiB has collected.
+/// Appends whole rows of values to `buf` as CSV text: 9 significant digits (std::to_chars in
+/// the general format, the same text as printf's %.9g), ',' between values, '\n' after a row.
 template <class T>
-void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
+void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values) {
     const std::size_t rows = cols ? values.size() / cols : 0;
     for (std::size_t r = 0; r < rows; ++r) {
         const std::size_t at = buf.size();
@@ -836,11 +838,55 @@ void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<co
         }
         *p++ = '\n';
         buf.resize(static_cast<std::size_t>(p - buf.data()));
-        if (buf.size() >= kChunk) {
-            out.write(buf);
-            buf.clear();
-        }
     }
+}
+
+/// Writes rows of values as CSV text. Formatting (std::to_chars, most of the time of a CSV
+/// output) is split over the cores in pieces of whole rows, each into its own buffer; the
+/// pieces are written in order, so the bytes are those of one thread. `buf` holds text still
+/// to be written before these rows, and what is left of it afterwards (at most 1 MiB).
+template <class T>
+void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
+    const std::size_t rows = cols ? values.size() / cols : 0;
+    constexpr std::size_t kRowsPerPiece = 16384;
+    const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
+    const std::size_t parts = std::min<std::size_t>(std::min<std::size_t>(hw, 16), rows / kRowsPerPiece);
+    if (parts < 2) {
+        for (std::size_t r0 = 0; r0 < rows; r0 += kRowsPerPiece) {
+            const std::size_t n = std::min(kRowsPerPiece, rows - r0);
+            formatCsvRows(buf, cols, values.subspan(r0 * cols, n * cols));
+            if (buf.size() >= kChunk) {
+                out.write(buf);
+                buf.clear();
+            }
+        }
+        return;
+    }
+    std::vector<std::string> texts(parts);
+    std::vector<std::exception_ptr> errors(parts);
+    {
+        std::vector<std::thread> threads;
+        threads.reserve(parts);
+        for (std::size_t k = 0; k < parts; ++k) {
+            threads.emplace_back([&, k] {
+                try {
+                    const std::size_t r0 = rows * k / parts, r1 = rows * (k + 1) / parts;
+                    texts[k].reserve((r1 - r0) * cols * 13);
+                    formatCsvRows(texts[k], cols, values.subspan(r0 * cols, (r1 - r0) * cols));
+                } catch (...) {
+                    errors[k] = std::current_exception();
+                }
+            });
+        }
+        for (auto& t : threads) t.join();
+    }
+    for (const auto& e : errors)
+        if (e) std::rethrow_exception(e);
+    if (!buf.empty()) {
+        out.write(buf);
+        buf.clear();
+    }
+    for (const auto& t : texts) out.write(t);
 }
 
 template <class T>

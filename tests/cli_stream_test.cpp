@@ -343,3 +343,28 @@ TEST_CASE("table writer: CSV text is printf's %.9g, also when formatted on sever
     bad.append(v);
     CHECK_THROWS(bad.commit());
 }
+
+TEST_CASE("table reader: CSV parsed on several threads gives the rows, lines and messages of one thread", "[cli]") {
+    const std::string dir = tempDir("stream_parallel");
+    const std::string csv = randomQuatCsv(100000, 9);  // comments and blank lines every 37 rows
+    const std::string path = writeFile(dir, "q.csv", csv);
+    const Table one = parseCsv(csv, path, spec({4}));
+    REQUIRE(one.rows == 100000);
+    for (std::size_t chunk : {std::size_t(1) << 18, std::size_t(40000), std::size_t(16385), std::size_t(1000)}) {
+        INFO(chunk);
+        const Table t = readChunks(path, spec({4}), chunk);
+        CHECK(t.rows == one.rows);
+        CHECK(t.values == one.values);
+        CHECK(t.lines == one.lines);
+    }
+    // Bad lines far into the file: the first one in file order is named, whatever the pieces.
+    std::string bad = csv;
+    const std::size_t at1 = bad.find('\n', bad.size() / 2) + 1;   // start of a line in the middle
+    bad.insert(at1, "1,2,3,oops\n");
+    const std::size_t line1 = static_cast<std::size_t>(std::count(bad.begin(), bad.begin() + at1, '\n')) + 1;
+    bad += "1,2,3\n";  // a later error of another kind must not win
+    writeFile(dir, "bad.csv", bad);
+    for (std::size_t chunk : {std::size_t(1) << 18, std::size_t(30000)})
+        CHECK_THROWS_WITH(readChunks(dir + "/bad.csv", spec({4}), chunk),
+                          Catch::Equals(dir + "/bad.csv:" + std::to_string(line1) + ":4: not a number: 'oops'"));
+}

@@ -658,6 +658,75 @@ Table readTable(const std::string& path, const ReadSpec& spec) {
     return readFd(fd, path, hasNpyExtension(path), spec);
 }
 
+namespace {
+
+constexpr std::size_t kParseLinesPerPiece = 8192;
+
+/// Parses `lines` complete lines of CSV text (each ending in '\n'), all after the first data
+/// line, into t: split over the cores in pieces at line boundaries, each parsed into its own
+/// table with a copy of the state, then joined in order with the line numbers shifted. Any
+/// error sends the whole text through the one-thread parser again, so that the message is the
+/// one of the first bad line in the file.
+void parseCsvLinesParallel(std::string_view text, std::size_t lines, CsvState& st, Table& t, const std::string& source,
+                           const ReadSpec& spec) {
+    const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
+    const std::size_t parts = std::min<std::size_t>(std::min<std::size_t>(hw, 16), lines / kParseLinesPerPiece);
+    auto oneThread = [&] {
+        std::size_t pos = 0;
+        while (pos < text.size()) {
+            const std::size_t nl = text.find('\n', pos);
+            csvLine(text.substr(pos, nl - pos), st, t, source, spec);
+            pos = nl + 1;
+        }
+    };
+    if (parts < 2) return oneThread();
+    std::vector<std::size_t> cut(parts + 1, text.size());
+    cut[0] = 0;
+    for (std::size_t k = 1; k < parts; ++k) {
+        const std::size_t nl = text.find('\n', std::max(cut[k - 1], text.size() * k / parts));
+        cut[k] = nl == std::string_view::npos ? text.size() : nl + 1;
+    }
+    std::vector<Table> pieces(parts);
+    std::vector<CsvState> states(parts, st);
+    std::vector<char> failed(parts, 0);
+    {
+        std::vector<std::thread> threads;
+        threads.reserve(parts);
+        for (std::size_t k = 0; k < parts; ++k) {
+            threads.emplace_back([&, k] {
+                try {
+                    CsvState& ls = states[k];
+                    ls.lineNo = 0;
+                    Table& lt = pieces[k];
+                    lt.values.reserve((cut[k + 1] - cut[k]) / 4);
+                    std::size_t pos = cut[k];
+                    while (pos < cut[k + 1]) {
+                        const std::size_t nl = text.find('\n', pos);
+                        csvLine(text.substr(pos, nl - pos), ls, lt, source, spec);
+                        pos = nl + 1;
+                    }
+                } catch (...) {
+                    failed[k] = 1;
+                }
+            });
+        }
+        for (auto& th : threads) th.join();
+    }
+    if (std::find(failed.begin(), failed.end(), 1) != failed.end()) return oneThread();
+    std::size_t base = st.lineNo;
+    for (std::size_t k = 0; k < parts; ++k) {
+        Table& lt = pieces[k];
+        t.values.insert(t.values.end(), lt.values.begin(), lt.values.end());
+        for (const std::size_t l : lt.lines) t.lines.push_back(base + l);
+        t.rows += lt.rows;
+        base += states[k].lineNo;
+    }
+    if (t.rows > 0) t.cols = st.cols;
+    st.lineNo = base;
+}
+
+}  // namespace
+
 // ---- reading chunk after chunk ----------------------------------------------------------------------
 
 struct TableReader::State {
@@ -784,8 +853,26 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
         if (s.rowsSoFar == 0) checkEmpty(t, s.spec);
         return false;
     }
-    constexpr std::size_t kBlock = 1 << 22;
+    constexpr std::size_t kBlock = 1 << 24;
     while (t.rows < maxRows) {
+        // After the first data line, many complete lines at once are parsed on all cores (no
+        // more lines than rows still wanted: a chunk never holds more than maxRows rows).
+        const std::size_t need = maxRows - t.rows;
+        if (s.csv.firstDataLine != 0 && need >= 2 * kParseLinesPerPiece) {
+            std::size_t end = s.pos, lines = 0;
+            const char* const data = s.buf.data();
+            while (lines < need) {
+                const void* nlp = std::memchr(data + end, '\n', s.buf.size() - end);
+                if (!nlp) break;
+                end = static_cast<std::size_t>(static_cast<const char*>(nlp) - data) + 1;
+                ++lines;
+            }
+            if (lines > 0) {  // (fewer than two pieces' worth: parsed on one thread)
+                parseCsvLinesParallel(std::string_view(data + s.pos, end - s.pos), lines, s.csv, t, s.source, s.spec);
+                s.pos = end;
+                continue;
+            }
+        }
         const std::size_t nl = s.buf.find('\n', s.pos);
         if (nl != std::string::npos) {
             const std::string_view line(s.buf.data() + s.pos, nl - s.pos);

@@ -1109,15 +1109,15 @@ void TableWriter::commit() {
 
 // ---- streaming policy --------------------------------------------------------------------------------
 
-/// Rows per chunk of a streamed conversion: QUATVK_CHUNK_ROWS (a test hook) or 2^18 (every
-/// buffer of a chunk stays under glibc's 32 MiB mmap threshold, so chunks reuse the heap).
+/// Rows per chunk of a streamed command: QUATVK_CHUNK_ROWS (a test hook) or 2^16 (every buffer
+/// of a chunk stays under glibc's 32 MiB mmap threshold and in the caches; chunks reuse the heap).
 std::size_t streamChunkRows() {
     if (const char* e = std::getenv("QUATVK_CHUNK_ROWS")) {
         char* end = nullptr;
         const unsigned long long v = std::strtoull(e, &end, 10);
         if (end != e && *end == '\0' && v > 0) return static_cast<std::size_t>(std::max<unsigned long long>(v, 2));
     }
-    return std::size_t(1) << 18;
+    return std::size_t(1) << 16;
 }
 
 /// Output that may be written chunk after chunk: a regular file, or a path that does not exist

@@ -99,7 +99,7 @@ private:
     std::unique_ptr<State> s_;
 };
 
-/// Rows per chunk of a streamed command: QUATVK_CHUNK_ROWS (a test hook; at least 2) or 2^18.
+/// Rows per chunk of a streamed command: QUATVK_CHUNK_ROWS (a test hook; at least 2) or 2^16.
 std::size_t streamChunkRows();
 /// Whether an output may be written chunk after chunk: a regular file or a new path, written
 /// atomically by OutputFile. Stdout, /dev and /proc paths and existing special files (FIFOs) are

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <span>
 
+#include "cpu/detail.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/tolerances.hpp"
 
@@ -12,52 +13,57 @@ namespace quatvk::compare {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+// NaN anywhere (result or reference) makes a measure NaN, which every caller counts as out of
+// tolerance (std::max/min would drop it).
+using cpu::detail::maxNan;
+using cpu::detail::minNan;
 
 double diff4(const Quat& a, const Quatd& b, double s) {
-    return std::max({std::fabs(a.x - s * b.x), std::fabs(a.y - s * b.y), std::fabs(a.z - s * b.z), std::fabs(a.w - s * b.w)});
+    return maxNan(maxNan(std::fabs(a.x - s * b.x), std::fabs(a.y - s * b.y)),
+                  maxNan(std::fabs(a.z - s * b.z), std::fabs(a.w - s * b.w)));
 }
 double diff3(const Vec3& a, const Vec3d& b, double s) {
-    return std::max({std::fabs(a.x - s * b.x), std::fabs(a.y - s * b.y), std::fabs(a.z - s * b.z)});
+    return maxNan(maxNan(std::fabs(a.x - s * b.x), std::fabs(a.y - s * b.y)), std::fabs(a.z - s * b.z));
 }
 double angleDiff(double a, double b) {
     double d = std::fabs(a - b);
-    return std::min(d, std::fabs(d - 2 * kPi));
+    return minNan(d, std::fabs(d - 2 * kPi));
 }
 
 }  // namespace
 
 double quat(const Quat& got, const Quatd& ref, bool canonicalSign) {
     double e = diff4(got, ref, 1);
-    if (canonicalSign && std::fabs(ref.w) <= kQuatTol) e = std::min(e, diff4(got, ref, -1));
+    if (canonicalSign && std::fabs(ref.w) <= kQuatTol) e = minNan(e, diff4(got, ref, -1));
     return e;
 }
 
 double matrix(const Mat3& got, const Mat3d& ref) {
     double e = 0;
-    for (int k = 0; k < 9; ++k) e = std::max(e, std::fabs(got.m[k] - ref.m[k]));
+    for (int k = 0; k < 9; ++k) e = maxNan(e, std::fabs(got.m[k] - ref.m[k]));
     return e;
 }
 
 double rotvec(const Vec3& got, const Vec3d& ref) {
     double e = diff3(got, ref, 1);
     double angle = std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z);
-    if (kPi - angle < 1e-5) e = std::min(e, diff3(got, ref, -1));
+    if (kPi - angle < 1e-5) e = minNan(e, diff3(got, ref, -1));
     return e;
 }
 
 double axisAngle(const AxisAngle& got, const AxisAngled& ref) {
     auto d = [&](double s) {
-        return std::max({std::fabs(got.x - s * ref.x), std::fabs(got.y - s * ref.y), std::fabs(got.z - s * ref.z),
-                         std::fabs(got.angle - ref.angle)});
+        return maxNan(maxNan(std::fabs(got.x - s * ref.x), std::fabs(got.y - s * ref.y)),
+                      maxNan(std::fabs(got.z - s * ref.z), std::fabs(got.angle - ref.angle)));
     };
     double e = d(1);
-    if (kPi - ref.angle < 1e-5) e = std::min(e, d(-1));
+    if (kPi - ref.angle < 1e-5) e = minNan(e, d(-1));
     return e;
 }
 
 double euler(const Vec3& got, bool gotGimbal, const Vec3d& ref, bool refGimbal, const EulerSeq& seq) {
     if (!gotGimbal && !refGimbal)
-        return std::max({angleDiff(got.x, ref.x), angleDiff(got.y, ref.y), angleDiff(got.z, ref.z)});
+        return maxNan(maxNan(angleDiff(got.x, ref.x), angleDiff(got.y, ref.y)), angleDiff(got.z, ref.z));
     Vec3d a{got.x, got.y, got.z};
     Quatd r1, r2;
     cpu::fromEuler<double>(std::span(&a, 1), seq, std::span(&r1, 1));
@@ -67,11 +73,11 @@ double euler(const Vec3& got, bool gotGimbal, const Vec3d& ref, bool refGimbal, 
                          (r1.w - r2.w) * (r1.w - r2.w));
     double p = std::sqrt((r1.x + r2.x) * (r1.x + r2.x) + (r1.y + r2.y) * (r1.y + r2.y) + (r1.z + r2.z) * (r1.z + r2.z) +
                          (r1.w + r2.w) * (r1.w + r2.w));
-    return 4 * std::atan2(std::min(m, p), std::max(m, p));
+    return 4 * std::atan2(minNan(m, p), maxNan(m, p));
 }
 
 double point(const Vec3& got, const Vec3d& ref) {
-    double mag = std::max(1.0, std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z));
+    double mag = maxNan(1.0, std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z));
     return diff3(got, ref, 1) / mag;
 }
 

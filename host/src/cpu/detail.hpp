@@ -115,6 +115,13 @@ inline Quatd elementary(int axis, double angle) {
 inline double component(const Quatd& q, int i) { return i == 0 ? q.x : i == 1 ? q.y : i == 2 ? q.z : q.w; }
 inline double& component(Quatd& q, int i) { return i == 0 ? q.x : i == 1 ? q.y : i == 2 ? q.z : q.w; }
 
+// ---- error measures --------------------------------------------------------------------------------
+
+/// max(a, b) that keeps a NaN (std::max(e, NaN) returns e, which hid NaN results from --check).
+inline double maxNan(double a, double b) { return (a != a || b != b) ? a + b : (a < b ? b : a); }
+/// min(a, b) that keeps a NaN: an alternative answer never hides a NaN.
+inline double minNan(double a, double b) { return (a != a || b != b) ? a + b : (b < a ? b : a); }
+
 // ---- argument checks -------------------------------------------------------------------------------
 
 /// Throws InvalidArgument "op: `arg` has N elements, expected M (what)" unless got == expected.

@@ -210,8 +210,10 @@ namespace quatvk::compare {
 namespace {
 
 double maxDiff(const Quat& got, const Quatd& ref) {
-    return std::max({std::fabs(double(got.x) - ref.x), std::fabs(double(got.y) - ref.y),
-                     std::fabs(double(got.z) - ref.z), std::fabs(double(got.w) - ref.w)});
+    // NaN anywhere counts as out of tolerance (std::max would drop it).
+    using cpu::detail::maxNan;
+    return maxNan(maxNan(std::fabs(double(got.x) - ref.x), std::fabs(double(got.y) - ref.y)),
+                  maxNan(std::fabs(double(got.z) - ref.z), std::fabs(double(got.w) - ref.w)));
 }
 
 }  // namespace
@@ -223,7 +225,7 @@ double slerp(const Quat& got, const Quatd& q0, const Quatd& q1, double t) {
     if (std::fabs(d) < kSlerpArcEps && !std::isnan(e)) {
         // The arc is decided by rounding: the result of the other arc counts as well.
         Quatd other = cpu::slerpOne(q0, d < 0 ? q1 : cpu::detail::scale(q1, -1.0), t, false);
-        e = std::min(e, maxDiff(got, other));
+        e = cpu::detail::minNan(e, maxDiff(got, other));
     }
     return e;
 }
@@ -234,7 +236,7 @@ double nlerp(const Quat& got, const Quatd& q0, const Quatd& q1, double t) {
     double d = cpu::detail::dot(a, b);
     if (std::fabs(d) < kSlerpArcEps && !std::isnan(e)) {
         Quatd other = cpu::nlerpOne(q0, d < 0 ? q1 : cpu::detail::scale(q1, -1.0), t, false);
-        e = std::min(e, maxDiff(got, other));
+        e = cpu::detail::minNan(e, maxDiff(got, other));
     }
     return e;
 }

@@ -1,0 +1,83 @@
+// compare:: error measures count a NaN anywhere (result or reference) as out of tolerance: every
+// measure returns NaN, which RowTracker (validate) and the CLI's Checker (--check) treat as a
+// failure. std::max(e, NaN) returns e, which hid NaN results before (issue 8, hole 5).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "quatvk/compare.hpp"
+#include "quatvk/cpu.hpp"
+#include "quatvk/slerp.hpp"
+
+using namespace quatvk;
+
+namespace {
+const float kNanF = std::numeric_limits<float>::quiet_NaN();
+const double kNanD = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+TEST_CASE("compare: a NaN in any component of the result or the reference is out of tolerance", "[cpu][compare]") {
+    for (int k = 0; k < 4; ++k) {
+        INFO("component " << k);
+        Quat g{0, 0, 0, 1};
+        Quatd r{0, 0, 0, 1};
+        CHECK(compare::quat(g, r, true) == 0);
+        (&g.x)[k] = kNanF;
+        CHECK(std::isnan(compare::quat(g, r, true)));
+        CHECK(std::isnan(compare::quat(g, r, false)));
+        Quat g2{0, 0, 0, 1};
+        Quatd r2{0, 0, 0, 1};
+        (&r2.x)[k] = kNanD;
+        CHECK(std::isnan(compare::quat(g2, r2, true)));
+        // Near w = 0 the -q alternative is tried: it must not hide the NaN either.
+        Quat g3{1, 0, 0, 0};
+        Quatd r3{1, 0, 0, 0};
+        (&g3.x)[k] = kNanF;
+        CHECK(std::isnan(compare::quat(g3, r3, true)));
+        // SLERP / NLERP measures.
+        Quat s{0, 0, 0, 1};
+        (&s.x)[k] = kNanF;
+        CHECK(std::isnan(compare::slerp(s, {0, 0, 0, 1}, {0, 0, 0, 1}, 0.5)));
+        CHECK(std::isnan(compare::nlerp(s, {0, 0, 0, 1}, {0, 0, 0, 1}, 0.5)));
+        CHECK(std::isnan(compare::slerp(s, {0, 0, 0, 1}, {1, 0, 0, 0}, 0.5)));  // dot 0: other arc tried
+        CHECK(std::isnan(compare::nlerp(s, {0, 0, 0, 1}, {1, 0, 0, 0}, 0.5)));
+        AxisAngle a{1, 0, 0, 0.5f};
+        (&a.x)[k] = kNanF;
+        CHECK(std::isnan(compare::axisAngle(a, {1, 0, 0, 0.5})));
+        AxisAngle api{1, 0, 0, 3.14159265f};
+        (&api.x)[k] = kNanF;
+        CHECK(std::isnan(compare::axisAngle(api, {1, 0, 0, 3.14159265358979})));
+    }
+    for (int k = 0; k < 9; ++k) {
+        INFO("matrix entry " << k);
+        Mat3 g{};
+        Mat3d r{};
+        for (int i = 0; i < 3; ++i) g.m[4 * i] = 1, r.m[4 * i] = 1;
+        CHECK(compare::matrix(g, r) == 0);
+        g.m[k] = kNanF;
+        CHECK(std::isnan(compare::matrix(g, r)));
+        g.m[k] = r.m[k] == 1 ? 1.0f : 0.0f;
+        r.m[k] = kNanD;
+        CHECK(std::isnan(compare::matrix(g, r)));
+    }
+    EulerSeq seq = EulerSeq::parse("xyz");
+    for (int k = 0; k < 3; ++k) {
+        INFO("vector component " << k);
+        Vec3 v{0.1f, 0.2f, 0.3f};
+        Vec3d vd{0.1, 0.2, 0.3};
+        (&v.x)[k] = kNanF;
+        CHECK(std::isnan(compare::rotvec(v, vd)));
+        CHECK(std::isnan(compare::point(v, vd)));
+        CHECK(std::isnan(compare::euler(v, false, vd, false, seq)));
+        CHECK(std::isnan(compare::euler(v, true, vd, false, seq)));  // gimbal path: rotation distance
+        Vec3 pi{3.14159265f, 0, 0};
+        (&pi.x)[k] = kNanF;
+        CHECK(std::isnan(compare::rotvec(pi, {3.14159265358979, 0, 0})));  // angle pi: -v tried
+        Vec3 ok{0.1f, 0.2f, 0.3f};
+        Vec3d bad = vd;
+        (&bad.x)[k] = kNanD;
+        CHECK(std::isnan(compare::point(ok, bad)));
+        CHECK(std::isnan(compare::rotvec(ok, bad)));
+    }
+}

@@ -31,31 +31,55 @@ void store4_2(uint i, vec4 v) { io2v[i] = v; }
 void store3_1(uint i, vec3 v) { io1[3u * i] = v.x; io1[3u * i + 1u] = v.y; io1[3u * i + 2u] = v.z; }
 void store3_2(uint i, vec3 v) { io2[3u * i] = v.x; io2[3u * i + 1u] = v.y; io2[3u * i + 2u] = v.z; }
 
+// Non-finite input (NaN or infinity in any component of an input element): an all-NaN output
+// element, as the CPU reference (host/src/cpu/detail.hpp). Tested on the exponent bits, which no
+// floating-point optimisation can fold away. conjugate is a sign flip and passes values through.
+bool bad1(float x) { return (floatBitsToUint(x) & 0x7f800000u) == 0x7f800000u; }
+bool bad3(vec3 v) { return any(equal(floatBitsToUint(v) & uvec3(0x7f800000u), uvec3(0x7f800000u))); }
+bool bad4(vec4 v) { return any(equal(floatBitsToUint(v) & uvec4(0x7f800000u), uvec4(0x7f800000u))); }
+float qnan() { return uintBitsToFloat(0x7fc00000u); }
+vec4 nan4(bool bad, vec4 r) { return bad ? vec4(qnan()) : r; }
+vec3 nan3(bool bad, vec3 r) { return bad ? vec3(qnan()) : r; }
+
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= pc.n) return;
     ivec3 ax = ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u));
     bool intrinsic = pc.p1 != 0u;
-    if (OP == OP_NORMALIZE) store4_1(i, qvk_normalize(load4_0(i)));
+    if (OP == OP_NORMALIZE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_normalize(q))); }
     else if (OP == OP_CONJUGATE) store4_1(i, qvk_conj(load4_0(i)));
-    else if (OP == OP_INVERSE) store4_1(i, qvk_inverse(load4_0(i)));
-    else if (OP == OP_MULTIPLY) store4_2(i, qvk_mul(load4_0(qvk_elem(0u, i)), load4_1(qvk_elem(1u, i))));
-    else if (OP == OP_ROTATE) store3_2(i, qvk_rotate(qvk_normalize(load4_0(qvk_elem(0u, i))), load3_1(i)));
-    else if (OP == OP_TO_MATRIX) {
+    else if (OP == OP_INVERSE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_inverse(q))); }
+    else if (OP == OP_MULTIPLY) {
+        vec4 a = load4_0(qvk_elem(0u, i)), b = load4_1(qvk_elem(1u, i));
+        store4_2(i, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
+    } else if (OP == OP_ROTATE) {
+        vec4 q = load4_0(qvk_elem(0u, i));
+        vec3 p = load3_1(i);
+        store3_2(i, nan3(bad4(q) || bad3(p), qvk_rotate(qvk_normalize(q), p)));
+    } else if (OP == OP_TO_MATRIX) {
         float m[9];
-        qvk_to_matrix(load4_0(i), m);
-        for (uint c = 0u; c < 9u; ++c) io1[9u * i + c] = m[c];
+        vec4 q = load4_0(i);
+        qvk_to_matrix(q, m);
+        bool b = bad4(q);
+        for (uint c = 0u; c < 9u; ++c) io1[9u * i + c] = b ? qnan() : m[c];
     } else if (OP == OP_FROM_MATRIX) {
         float m[9];
-        for (uint c = 0u; c < 9u; ++c) m[c] = in0[9u * i + c];
-        store4_1(i, qvk_from_matrix(m));
-    } else if (OP == OP_TO_ROTVEC) store3_1(i, qvk_to_rotvec(load4_0(i)));
-    else if (OP == OP_FROM_ROTVEC) store4_1(i, qvk_from_rotvec(load3_0(i)));
-    else if (OP == OP_TO_AXIS_ANGLE) store4_1(i, qvk_to_axis_angle(load4_0(i)));
-    else if (OP == OP_FROM_AXIS_ANGLE) store4_1(i, qvk_from_axis_angle(load4_0(i)));
+        bool b = false;
+        for (uint c = 0u; c < 9u; ++c) {
+            m[c] = in0[9u * i + c];
+            b = b || bad1(m[c]);
+        }
+        store4_1(i, nan4(b, qvk_from_matrix(m)));
+    } else if (OP == OP_TO_ROTVEC) { vec4 q = load4_0(i); store3_1(i, nan3(bad4(q), qvk_to_rotvec(q))); }
+    else if (OP == OP_FROM_ROTVEC) { vec3 v = load3_0(i); store4_1(i, nan4(bad3(v), qvk_from_rotvec(v))); }
+    else if (OP == OP_TO_AXIS_ANGLE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_to_axis_angle(q))); }
+    else if (OP == OP_FROM_AXIS_ANGLE) { vec4 a = load4_0(i); store4_1(i, nan4(bad4(a), qvk_from_axis_angle(a))); }
     else if (OP == OP_TO_EULER) {
         uint g;
-        store3_1(i, qvk_to_euler(load4_0(i), ax, intrinsic, uintBitsToFloat(pc.p2), g));
-        flags[i] = g;
-    } else if (OP == OP_FROM_EULER) store4_1(i, qvk_from_euler(load3_0(i), ax, intrinsic));
+        vec4 q = load4_0(i);
+        vec3 e = qvk_to_euler(q, ax, intrinsic, uintBitsToFloat(pc.p2), g);
+        bool b = bad4(q);
+        store3_1(i, nan3(b, e));
+        flags[i] = b ? 0u : g;
+    } else if (OP == OP_FROM_EULER) { vec3 e = load3_0(i); store4_1(i, nan4(bad3(e), qvk_from_euler(e, ax, intrinsic))); }
 }

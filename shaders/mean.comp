@@ -1,4 +1,5 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Per-quaternion sums of Markley's mean (host side: host/src/ops/mean.cpp and ops/reduce.cpp;
 // finish: host/src/solve/finish.cpp). Each partial holds 12 floats:
 //   w, sum w u_i u_j (10: xx xy xz xw yy yz yw zz zw ww), pad
@@ -9,6 +10,7 @@
 // GROUPS == 1: CSR groups; invocation g sums group g.
 // Quaternions are read one RGBA32F texel each; weights 4 per texel, the chunk's last partial
 // texel of weights from the storage-buffer binding of the same bytes.
+#include "quat.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int GROUPS = 0;
 layout(constant_id = 2) const int WEIGHTED = 0;
@@ -42,7 +44,7 @@ struct Sums {
 Sums zeroSums() { return Sums(0.0, vec4(0.0), vec3(0.0), vec3(0.0)); }
 
 void add(inout Sums s, float w, vec4 q) {
-    vec4 u = normalize(q);
+    vec4 u = qvk_normalize(q);  // scaled first: components up to FLT_MAX
     vec4 wu = w * u;
     s.w += w;
     s.d += wu * u;

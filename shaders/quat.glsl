@@ -69,14 +69,58 @@ vec4 qvk_mul(vec4 a, vec4 b) {
 
 vec4 qvk_conj(vec4 q) { return vec4(-q.xyz, q.w); }
 
-vec4 qvk_normalize(vec4 q) { return q * inversesqrt(dot(q, q)); }
+// ---- scaling before squaring ------------------------------------------------------------------------
+// |q|^2 of a float32 quaternion overflows for components above ~1.8e19 and underflows below
+// ~1e-19. Every function that squares its input first scales it by a power of two (exact) so that
+// its largest component lies in [0.5, 1): any finite input from the smallest normal float to
+// FLT_MAX then gives the rotation of that input. Zero, NaN and infinity are passed through as they
+// are (a zero quaternion still gives NaN, NaN/infinity give NaN: see the bad-input table in
+// docs/reliability.md). Subnormal components may be flushed to zero by the device.
 
-vec4 qvk_inverse(vec4 q) { return qvk_conj(q) / dot(q, q); }
+// 2^k for -126 <= k <= 127.
+float qvk_pow2(int k) { return uintBitsToFloat(uint(k + 127) << 23); }
 
-// p' = q p q* for unit q: p + 2w(u x p) + 2u x (u x p).
+// The exponent e with m in [2^(e-1), 2^e) for positive normal m (biased exponent - 126).
+int qvk_exponent(float m) { return int((floatBitsToUint(m) >> 23) & 255u) - 126; }
+
+// x * 2^-e in two steps (each factor a normal float for e in [-126, 128]); f receives the factors.
+vec4 qvk_rescale4(vec4 q, out vec2 f) {
+    float m = max(max(abs(q.x), abs(q.y)), max(abs(q.z), abs(q.w)));
+    f = vec2(1.0);
+    if (!(m > 0.0) || isinf(m)) return q;  // zero, NaN, infinity: unchanged
+    int e = qvk_exponent(m), h = e / 2;
+    f = vec2(qvk_pow2(-h), qvk_pow2(h - e));
+    return (q * f.x) * f.y;
+}
+vec4 qvk_rescale(vec4 q) { vec2 f; return qvk_rescale4(q, f); }
+vec3 qvk_rescale3(vec3 v, out vec2 f) {
+    float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
+    f = vec2(1.0);
+    if (!(m > 0.0) || isinf(m)) return v;
+    int e = qvk_exponent(m), h = e / 2;
+    f = vec2(qvk_pow2(-h), qvk_pow2(h - e));
+    return (v * f.x) * f.y;
+}
+
+vec4 qvk_normalize(vec4 q) {
+    q = qvk_rescale(q);
+    return q * inversesqrt(dot(q, q));
+}
+
+// conj(q) / |q|^2 = conj(r) / |r|^2 * 2^-e with r = q 2^-e.
+vec4 qvk_inverse(vec4 q) {
+    vec2 f;
+    vec4 r = qvk_rescale4(q, f);
+    return ((qvk_conj(r) / dot(r, r)) * f.x) * f.y;
+}
+
+// p' = q p q* for unit q: p + 2w(u x p) + 2u x (u x p). p is scaled like q above (rotation is
+// linear), so points up to FLT_MAX rotate without overflow inside (a result above FLT_MAX is inf).
 vec3 qvk_rotate(vec4 q, vec3 p) {
-    vec3 t = 2.0 * cross(q.xyz, p);
-    return p + q.w * t + cross(q.xyz, t);
+    vec2 f;
+    vec3 s = qvk_rescale3(p, f);
+    vec3 t = 2.0 * cross(q.xyz, s);
+    return ((s + q.w * t + cross(q.xyz, t)) / f.x) / f.y;
 }
 
 // Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive.
@@ -90,6 +134,7 @@ vec4 qvk_canonical(vec4 q) {
 
 // Row-major 3x3 of the rotation q/|q|: m[3r + c].
 void qvk_to_matrix(vec4 q, out float m[9]) {
+    q = qvk_rescale(q);
     float s = 2.0 / dot(q, q);
     float xx = q.x * q.x * s, yy = q.y * q.y * s, zz = q.z * q.z * s;
     float xy = q.x * q.y * s, xz = q.x * q.z * s, yz = q.y * q.z * s;
@@ -125,7 +170,7 @@ vec4 qvk_from_matrix(float m[9]) {
 
 // Rotation vector (angle in [0, pi]) of q/|q|.
 vec3 qvk_to_rotvec(vec4 q) {
-    q = qvk_canonical(q);
+    q = qvk_canonical(qvk_rescale(q));
     float s = length(q.xyz);
     float scale;
     if (s < 1e-4 * q.w) {
@@ -145,13 +190,15 @@ vec4 qvk_from_rotvec(vec3 v) {
 }
 
 vec4 qvk_to_axis_angle(vec4 q) {
-    q = qvk_canonical(q);
+    q = qvk_canonical(qvk_rescale(q));
     float s = length(q.xyz);
     if (s == 0.0) return vec4(1.0, 0.0, 0.0, 0.0);
     return vec4(q.xyz / s, 2.0 * qvk_atan2(s, q.w));
 }
 
 vec4 qvk_from_axis_angle(vec4 a) {
+    vec2 f;
+    a.xyz = qvk_rescale3(a.xyz, f);  // axes of any finite length (1e-30 .. 3e38)
     float n = length(a.xyz);
     if (n == 0.0) return vec4(0.0, 0.0, 0.0, 1.0);
     vec2 sc = qvk_sincos(0.5 * a.w);
@@ -183,6 +230,7 @@ float qvk_wrap_pi(float a) {
 // Bernardes & Viollet 2022 (as scipy): returns the angles; gimbal = 1 at gimbal lock, where the
 // third angle is set to 0. eps: threshold on the middle angle (radians).
 vec3 qvk_to_euler(vec4 q, ivec3 ax, bool intrinsic, float eps, out uint gimbal) {
+    q = qvk_rescale(q);
     bool extrinsic = !intrinsic;
     int i = ax.x, j = ax.y, k = ax.z;
     if (intrinsic) { i = ax.z; k = ax.x; }

@@ -75,6 +75,8 @@ float qvk_slerp_prepare(vec4 q0, vec4 q1, out float ra, out float rb) {
 
 // SLERP of q0 / |q0| and q1 / |q1| for t in [0, 1] (the polynomial only).
 vec4 qvk_slerp01(vec4 q0, vec4 q1, float t) {
+    q0 = qvk_rescale(q0);
+    q1 = qvk_rescale(q1);
     float ra, rb;
     float d = qvk_slerp_prepare(q0, q1, ra, rb);
     vec2 s = qvk_slerp_weights_poly(d, t);
@@ -85,6 +87,8 @@ vec4 qvk_slerp01(vec4 q0, vec4 q1, float t) {
 // extrapolate = false promises t in [0, 1]. lavapipe runs both sides of every branch (masked), so
 // kernels make `extrapolate` a specialization constant, true only where some t is outside [0, 1].
 vec4 qvk_slerp(vec4 q0, vec4 q1, float t, bool extrapolate) {
+    q0 = qvk_rescale(q0);  // components of any finite size (see qvk_rescale in quat.glsl)
+    q1 = qvk_rescale(q1);
     float ra, rb;
     float d = qvk_slerp_prepare(q0, q1, ra, rb);
     vec2 s = qvk_slerp_weights_poly(d, clamp(t, 0.0, 1.0));
@@ -98,6 +102,8 @@ vec4 qvk_slerp(vec4 q0, vec4 q1, float t, bool extrapolate) {
 // NLERP: normalize((1 - t) a + t b) of the normalised inputs, shortest arc. Cheaper than SLERP
 // but not constant speed.
 vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
+    q0 = qvk_rescale(q0);
+    q1 = qvk_rescale(q1);
     float ra = inversesqrt(dot(q0, q0)), rb = inversesqrt(dot(q1, q1));
     if (dot(q0, q1) < 0.0) rb = -rb;
     vec4 m = q0 * ((1.0 - t) * ra) + q1 * (t * rb);

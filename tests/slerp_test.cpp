@@ -386,13 +386,23 @@ TEST_CASE("slerp gpu: a workspace reuses its buffers, grows, and gives the same 
     CHECK_THROWS_AS(quatvk::detail::slerpPairs(other, SlerpPath::automatic, false, a, b, t, got, &ws), quatvk::InvalidArgument);
 }
 
-TEST_CASE("slerp gpu: NaN t and zero quaternions give NaN, not garbage", "[gpu][slerp]") {
+TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it; zero quaternions give NaN", "[gpu][slerp]") {
     auto& ctx = quatvk_test::gpu();
     std::vector<Quat> a{{0, 0, 0, 1}, {0, 0, 0, 0}}, b{{0, 1, 0, 0}, {0, 1, 0, 0}};
-    std::vector<float> t{std::numeric_limits<float>::quiet_NaN(), 0.5f};
+    std::vector<float> t{0.25f, 0.5f};
     for (SlerpPath p : kPaths) {
         auto g = run(ctx, p, false, a, b, t);
-        CHECK(std::isnan(g[0].w));
+        CHECK(!std::isnan(g[0].w));
         CHECK(std::isnan(g[1].w));
+        for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), -1e30f, 65537.0f}) {
+            std::vector<float> tb{0.5f, bad};
+            for (bool nl : {false, true}) {
+                INFO("t " << bad << " nlerp " << nl);
+                CHECK_THROWS_WITH(run(ctx, p, nl, a, b, tb), Catch::Contains("t[1]"));
+                std::vector<Quat> o(2);
+                if (nl) CHECK_THROWS_WITH(quatvk::cpu::nlerp<float>(a, b, tb, o), Catch::Contains("t[1]"));
+                else CHECK_THROWS_WITH(quatvk::cpu::slerp<float>(a, b, tb, o), Catch::Contains("t[1]"));
+            }
+        }
     }
 }

@@ -12,7 +12,9 @@
 //    the dot product in float32, may take the other arc; compare::slerp accepts either there.
 //  - t = 0 gives q0/|q0| and t = 1 the sign-adjusted q1/|q1|, within the accuracy bound below
 //    (in practice a few float ulp), not bit for bit: the inputs are normalised in float32.
-//  - t outside [0, 1] extrapolates along the same great arc (constant angular speed).
+//  - t outside [0, 1] extrapolates along the same great arc (constant angular speed); t must be
+//    finite with |t| <= kSlerpMaxT, else InvalidArgument naming the index (both paths).
+//  - Quaternion components of any finite float32 size are fine (scaled before squaring).
 //  - NLERP: normalize((1 - t) a + t b) of the normalised inputs with the same shortest-arc rule.
 //    Cheaper than SLERP but NOT constant speed (equal steps in t give unequal angles, except
 //    that t = 0.5 is the midpoint by symmetry); it equals SLERP at t = 0, 0.5 and 1.
@@ -59,6 +61,10 @@ inline constexpr double kSlerpTol = 1e-6;
 /// Below this |dot| of the normalised inputs the shortest arc is decided by rounding; comparisons
 /// (compare::slerp) accept either arc there.
 inline constexpr double kSlerpArcEps = 1e-6;
+/// slerp / nlerp take times t with |t| <= kSlerpMaxT (2^16): a NaN, infinite or larger t is an
+/// InvalidArgument naming its index, on the GPU and the CPU alike (extrapolation beyond that many
+/// arc lengths has no float32 accuracy left: the bound is kSlerpTol * |t|).
+inline constexpr double kSlerpMaxT = 65536.0;
 
 /// Keyframes of T tracks in CSR layout (see above). keyOffsets has T + 1 entries, starting at 0
 /// and ending at times.size() == keys.size().

@@ -1,5 +1,6 @@
 // CPU reference: quaternion algebra (normalize, conjugate, inverse, multiply, rotate, canonical).
-// All arithmetic in double. Outputs may alias inputs of the same type (in-place use is allowed):
+// All arithmetic in double. A NaN or infinity in an input element gives an all-NaN output element
+// (not for conjugate, a sign flip). Outputs may alias inputs of the same type (in-place use is allowed):
 // each element is read completely before it is written, and broadcast inputs are read once.
 #include "cpu/detail.hpp"
 #include "quatvk/cpu.hpp"
@@ -10,7 +11,7 @@ using namespace detail;
 
 template <class T> void normalize(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
     requireSize("normalize", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) out[i] = store<T>(normalized(load(q[i])));
+    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = store<T>(finite(d) ? normalized(d) : nanQuat()); }
 }
 
 template <class T> void conjugate(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
@@ -22,7 +23,7 @@ template <class T> void inverse(std::span<const QuatT<T>> q, std::span<QuatT<T>>
     requireSize("inverse", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) {
         Quatd d = load(q[i]);
-        out[i] = store<T>(scale(conj(d), 1.0 / norm2(d)));
+        out[i] = store<T>(finite(d) ? scale(conj(d), 1.0 / norm2(d)) : nanQuat());
     }
 }
 
@@ -37,7 +38,7 @@ void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::spa
     for (std::size_t i = 0; i < n; ++i) {
         Quatd qa = bcA ? a0 : load(a[i]);
         Quatd qb = bcB ? b0 : load(b[i]);
-        out[i] = store<T>(mul(qa, qb));
+        out[i] = store<T>(finite(qa) && finite(qb) ? mul(qa, qb) : nanQuat());
     }
 }
 
@@ -51,7 +52,8 @@ void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<
     const Quatd q0 = normalized(load(q[0]));
     for (std::size_t i = 0; i < n; ++i) {
         Quatd u = bc ? q0 : normalized(load(q[i]));
-        out[i] = storeVec<T>(rotateUnit(u, load(p[i])));
+        const Vec3d pi = load(p[i]);
+        out[i] = storeVec<T>(finite(u) && finite(pi) ? rotateUnit(u, pi) : nanVec());
     }
 }
 

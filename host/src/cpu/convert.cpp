@@ -193,32 +193,32 @@ Quatd eulerToQuat(const Vec3d& t, const EulerSeq& seq) {
 
 template <class T> void toMatrix(std::span<const QuatT<T>> q, std::span<Mat3T<T>> out) {
     requireSize("toMatrix", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) out[i] = storeMat<T>(quatToMatrix(load(q[i])));
+    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeMat<T>(finite(d) ? quatToMatrix(d) : nanMat()); }
 }
 
 template <class T> void fromMatrix(std::span<const Mat3T<T>> m, std::span<QuatT<T>> out) {
     requireSize("fromMatrix", "out", out.size(), m.size(), "size of m");
-    for (std::size_t i = 0; i < m.size(); ++i) out[i] = store<T>(matrixToQuat(load(m[i])));
+    for (std::size_t i = 0; i < m.size(); ++i) { const Mat3d d = load(m[i]); out[i] = store<T>(finite(d) ? matrixToQuat(d) : nanQuat()); }
 }
 
 template <class T> void toRotvec(std::span<const QuatT<T>> q, std::span<Vec3T<T>> out) {
     requireSize("toRotvec", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) out[i] = storeVec<T>(quatToRotvec(load(q[i])));
+    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeVec<T>(finite(d) ? quatToRotvec(d) : nanVec()); }
 }
 
 template <class T> void fromRotvec(std::span<const Vec3T<T>> v, std::span<QuatT<T>> out) {
     requireSize("fromRotvec", "out", out.size(), v.size(), "size of v");
-    for (std::size_t i = 0; i < v.size(); ++i) out[i] = store<T>(rotvecToQuat(load(v[i])));
+    for (std::size_t i = 0; i < v.size(); ++i) { const Vec3d d = load(v[i]); out[i] = store<T>(finite(d) ? rotvecToQuat(d) : nanQuat()); }
 }
 
 template <class T> void toAxisAngle(std::span<const QuatT<T>> q, std::span<AxisAngleT<T>> out) {
     requireSize("toAxisAngle", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) out[i] = storeAxisAngle<T>(quatToAxisAngle(load(q[i])));
+    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeAxisAngle<T>(finite(d) ? quatToAxisAngle(d) : nanAxisAngle()); }
 }
 
 template <class T> void fromAxisAngle(std::span<const AxisAngleT<T>> a, std::span<QuatT<T>> out) {
     requireSize("fromAxisAngle", "out", out.size(), a.size(), "size of a");
-    for (std::size_t i = 0; i < a.size(); ++i) out[i] = store<T>(axisAngleToQuat(load(a[i])));
+    for (std::size_t i = 0; i < a.size(); ++i) { const AxisAngled d = load(a[i]); out[i] = store<T>(finite(d) ? axisAngleToQuat(d) : nanQuat()); }
 }
 
 template <class T>
@@ -228,8 +228,9 @@ void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angl
     requireSize("toEuler", "angles", angles.size(), q.size(), "size of q");
     if (!gimbal.empty()) requireSize("toEuler", "gimbal", gimbal.size(), q.size(), "size of q, or empty");
     for (std::size_t i = 0; i < q.size(); ++i) {
-        Vec3d e{};
-        const bool locked = quatToEuler(load(q[i]), seq, e);
+        Vec3d e = nanVec();
+        const Quatd d = load(q[i]);
+        const bool locked = finite(d) && quatToEuler(d, seq, e);
         angles[i] = storeVec<T>(e);
         if (!gimbal.empty()) gimbal[i] = locked ? 1 : 0;
     }
@@ -239,7 +240,7 @@ template <class T>
 void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out) {
     requireValidSeq("fromEuler", seq);
     requireSize("fromEuler", "out", out.size(), angles.size(), "size of angles");
-    for (std::size_t i = 0; i < angles.size(); ++i) out[i] = store<T>(eulerToQuat(load(angles[i]), seq));
+    for (std::size_t i = 0; i < angles.size(); ++i) { const Vec3d d = load(angles[i]); out[i] = store<T>(finite(d) ? eulerToQuat(d, seq) : nanQuat()); }
 }
 
 #define QUATVK_INSTANTIATE(T)                                                                       \

@@ -115,6 +115,29 @@ inline Quatd elementary(int axis, double angle) {
 inline double component(const Quatd& q, int i) { return i == 0 ? q.x : i == 1 ? q.y : i == 2 ? q.z : q.w; }
 inline double& component(Quatd& q, int i) { return i == 0 ? q.x : i == 1 ? q.y : i == 2 ? q.z : q.w; }
 
+// ---- non-finite inputs -------------------------------------------------------------------------------
+// Element-wise operations (not conjugate, a pure sign flip): an input element with a NaN or an
+// infinity gives an output element of all NaN (and no gimbal flag), as the shaders do.
+
+inline bool finite(double a) { return std::isfinite(a); }
+inline bool finite(const Quatd& q) { return finite(q.x) && finite(q.y) && finite(q.z) && finite(q.w); }
+inline bool finite(const Vec3d& v) { return finite(v.x) && finite(v.y) && finite(v.z); }
+inline bool finite(const AxisAngled& a) { return finite(a.x) && finite(a.y) && finite(a.z) && finite(a.angle); }
+inline bool finite(const Mat3d& m) {
+    for (double x : m.m)
+        if (!finite(x)) return false;
+    return true;
+}
+inline constexpr double kNan = __builtin_nan("");
+inline Quatd nanQuat() { return {kNan, kNan, kNan, kNan}; }
+inline Vec3d nanVec() { return {kNan, kNan, kNan}; }
+inline AxisAngled nanAxisAngle() { return {kNan, kNan, kNan, kNan}; }
+inline Mat3d nanMat() {
+    Mat3d m{};
+    for (double& x : m.m) x = kNan;
+    return m;
+}
+
 // ---- error measures --------------------------------------------------------------------------------
 
 /// max(a, b) that keeps a NaN (std::max(e, NaN) returns e, which hid NaN results from --check).

@@ -57,6 +57,7 @@ void pairs(const char* op, std::span<const QuatT<T>> q0, std::span<const QuatT<T
     requireSizeOrOne(op, "q1", q1.size(), n, "size of out");
     requireSizeOrOne(op, "t", t.size(), n, "size of out");
     if (n == 0) return;
+    quatvk::detail::checkSlerpTimes<T>(op, t);
     // Broadcast inputs are read once, before any write (out may alias q0 or q1).
     const Quatd a0 = normalized(load(q0[0])), b0 = normalized(load(q1[0]));
     const double t00 = double(t[0]);

@@ -1,6 +1,7 @@
 // GPU conversions and algebra: thin wrappers over shaders/convert.comp.
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <vector>
 
 #include "ops/check.hpp"
@@ -24,6 +25,65 @@ void unary(Context& ctx, Op op, const char* name, std::span<const In> in, std::s
     call.streams = {{in.data(), nullptr, in.size(), sizeof(In)}, {nullptr, out.data(), out.size(), sizeof(Out)}};
     call.bindingCount = 3;
     vk::runElementwise(ctx.impl(), call);
+}
+
+// ---- range reduction of large angles on the host ---------------------------------------------------
+// The device reduces angles in float32 (Cody-Waite, pi/2 in three parts) and forms |v| of a
+// rotation vector in float32: both lose about 1e-7 of the angle, fine for angles of a few radians
+// but 0.01-1.5 rad off at 1e5..1e10 rad. Angles above kHostReduceAbove are therefore reduced on the
+// host in double, into a copy of the input (inputs without such angles are read in place as
+// before): r = atan2(sin x, cos x) in [-pi, pi] (glibc reduces every double exactly; error ~1e-16
+// rad for any finite float32 x up to FLT_MAX), |v| of a rotation vector from exact double squares. The device then converts the reduced
+// value (|r| <= pi). Non-finite angles are left alone (the result is NaN, as on the CPU).
+// 16 rad: below it the device's own float32 |v| (relative error ~1e-7) keeps the quaternion within
+// 8e-7 of the reference, and its three-part reduction is exact.
+constexpr double kHostReduceAbove = 16.0;
+
+double reduce2Pi(double x) {
+    // glibc's sin and cos reduce any double exactly (Payne-Hanek); atan2 brings the angle back.
+    return std::atan2(std::sin(x), std::cos(x));
+}
+
+bool bigAngle(float a) { return std::fabs(a) > float(kHostReduceAbove) && std::isfinite(a); }
+
+/// in, or a copy with the large rotation vectors replaced by v * (r / |v|) (same rotation).
+std::span<const Vec3> reducedRotvecs(std::span<const Vec3> in, std::vector<Vec3>& copy) {
+    auto big = [](const Vec3& v) {  // |v| > kHostReduceAbove, in double (no overflow), finite
+        const double x = v.x, y = v.y, z = v.z, t2 = x * x + y * y + z * z;
+        return t2 > kHostReduceAbove * kHostReduceAbove && std::isfinite(t2);
+    };
+    auto it = std::find_if(in.begin(), in.end(), big);
+    if (it == in.end()) return in;
+    copy.assign(in.begin(), in.end());
+    for (std::size_t i = std::size_t(it - in.begin()); i < copy.size(); ++i) {
+        if (!big(copy[i])) continue;
+        const double x = copy[i].x, y = copy[i].y, z = copy[i].z;
+        const double th = std::sqrt(x * x + y * y + z * z);  // as the CPU reference
+        const double f = reduce2Pi(th) / th;
+        copy[i] = {float(x * f), float(y * f), float(z * f)};
+    }
+    return copy;
+}
+
+std::span<const AxisAngle> reducedAxisAngles(std::span<const AxisAngle> in, std::vector<AxisAngle>& copy) {
+    auto big = [](const AxisAngle& a) { return bigAngle(a.angle); };
+    auto it = std::find_if(in.begin(), in.end(), big);
+    if (it == in.end()) return in;
+    copy.assign(in.begin(), in.end());
+    for (std::size_t i = std::size_t(it - in.begin()); i < copy.size(); ++i)
+        if (big(copy[i])) copy[i].angle = float(reduce2Pi(copy[i].angle));
+    return copy;
+}
+
+std::span<const Vec3> reducedEuler(std::span<const Vec3> in, std::vector<Vec3>& copy) {
+    auto big = [](const Vec3& v) { return bigAngle(v.x) || bigAngle(v.y) || bigAngle(v.z); };
+    auto it = std::find_if(in.begin(), in.end(), big);
+    if (it == in.end()) return in;
+    copy.assign(in.begin(), in.end());
+    for (std::size_t i = std::size_t(it - in.begin()); i < copy.size(); ++i)
+        for (float* a : {&copy[i].x, &copy[i].y, &copy[i].z})
+            if (bigAngle(*a)) *a = float(reduce2Pi(*a));
+    return copy;
 }
 
 std::uint32_t packAxes(const EulerSeq& s) {
@@ -63,12 +123,18 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
 void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) { unary(ctx, kToMatrix, "toMatrix", q, out); }
 void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) { unary(ctx, kFromMatrix, "fromMatrix", m, out); }
 void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) { unary(ctx, kToRotvec, "toRotvec", q, out); }
-void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) { unary(ctx, kFromRotvec, "fromRotvec", v, out); }
+void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
+    detail::checkSize("fromRotvec", "out", out.size(), v.size());
+    std::vector<Vec3> copy;
+    unary(ctx, kFromRotvec, "fromRotvec", reducedRotvecs(v, copy), out);
+}
 void toAxisAngle(Context& ctx, std::span<const Quat> q, std::span<AxisAngle> out) {
     unary(ctx, kToAxisAngle, "toAxisAngle", q, out);
 }
 void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> out) {
-    unary(ctx, kFromAxisAngle, "fromAxisAngle", a, out);
+    detail::checkSize("fromAxisAngle", "out", out.size(), a.size());
+    std::vector<AxisAngle> copy;
+    unary(ctx, kFromAxisAngle, "fromAxisAngle", reducedAxisAngles(a, copy), out);
 }
 
 void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles, std::span<std::uint8_t> gimbal) {
@@ -87,7 +153,9 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
 }
 
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out) {
-    unary(ctx, kFromEuler, "fromEuler", angles, out, {packAxes(seq), seq.intrinsic ? 1u : 0u, 0, 0});
+    detail::checkSize("fromEuler", "out", out.size(), angles.size());
+    std::vector<Vec3> copy;
+    unary(ctx, kFromEuler, "fromEuler", reducedEuler(angles, copy), out, {packAxes(seq), seq.intrinsic ? 1u : 0u, 0, 0});
 }
 
 }  // namespace quatvk::gpu

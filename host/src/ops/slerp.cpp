@@ -173,6 +173,7 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
     Context::Impl& m = ctx.impl();
     m.beginCall();
     if (n == 0) return;
+    checkSlerpTimes<float>(op, t);
     std::unique_ptr<gpu::SlerpWorkspace> own;
     gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;

@@ -25,6 +25,16 @@ void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks
                       std::span<const std::uint32_t> queryOffsets, std::span<const float> queryTimes,
                       std::span<Quat> out, bool clamp, gpu::SlerpWorkspace* ws = nullptr);
 
+/// slerp / nlerp times (both paths): throws InvalidArgument naming the first t that is not
+/// finite or has |t| > kSlerpMaxT.
+template <class T> void checkSlerpTimes(const char* op, std::span<const T> t) {
+    for (std::size_t i = 0; i < t.size(); ++i)
+        if (!(t[i] >= T(-kSlerpMaxT) && t[i] <= T(kSlerpMaxT)))
+            throw InvalidArgument(std::string("quatvk::") + op + ": t[" + std::to_string(i) + "] = " + std::to_string(double(t[i])) +
+                                  " is not a finite time within +-" + std::to_string(long(kSlerpMaxT)) +
+                                  " (kSlerpMaxT: extrapolation beyond it has no float32 accuracy left)");
+}
+
 /// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
 /// every track has a key; key times finite and strictly increasing; out size. Throws
 /// InvalidArgument naming the track and key.

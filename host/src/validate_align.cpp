@@ -127,6 +127,19 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
             }
             off.push_back(std::uint32_t(q.size()));
         }
+        // One large noisy cluster about the identity (rotation-vector noise 0.5 rad, random signs):
+        // 262,144 rows, where one invocation's float32 sums were 4e-4 rad off (issue 8, hole 6).
+        {
+            std::normal_distribution<double> nz(0, 0.5);
+            const std::size_t big = std::size_t(1) << 18;
+            for (std::size_t i = 0; i < big; ++i) {
+                double x = nz(rng), y = nz(rng), z = nz(rng), th = std::sqrt(x * x + y * y + z * z);
+                double k = (rng() & 1 ? -1 : 1) * (th < 1e-9 ? 0.5 : std::sin(0.5 * th) / th);
+                q.push_back({float(k * x), float(k * y), float(k * z), float((k < 0 ? -1 : 1) * std::cos(0.5 * th))});
+            }
+            off.push_back(std::uint32_t(q.size()));
+            ++groups;
+        }
         const float h = float(std::sqrt(0.5));
         q.push_back({0, h, 0, h});
         q.push_back({0, -h, 0, h});

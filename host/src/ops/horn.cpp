@@ -25,6 +25,10 @@ reduce::Kernel hornKernel(bool weighted, bool residual, bool groups = false) {
     k.pass = residual ? 1 : 0;
     k.paramFloats = residual ? kParamFloats : 0;
     k.texelOnly = true;
+    // Groups above this size are reduced as single problems (many partials, combined in double):
+    // one invocation's float32 running sums were 4e-5 rad off for one group of 1M points. The
+    // same for both passes (the residual pass must see the same `big` groups).
+    k.maxGroupItems = 4096;
     return k;
 }
 

@@ -11,12 +11,17 @@
 namespace quatvk::gpu {
 namespace {
 
+constexpr std::uint64_t kMeanGroupMaxItems = 4096;
+
 reduce::Kernel meanKernel(bool weighted) {
     reduce::Kernel k;
     k.shader = vk::ShaderId::mean;
     k.streams = 2;
     k.partialFloats = solve::kMeanPartialFloats;
     k.weighted = weighted;
+    // One invocation sums a whole group in float32 (blocks of 64 merged): fine up to a few thousand
+    // rotations; larger groups are reduced as single problems (1024 per partial, partials in double).
+    k.maxGroupItems = kMeanGroupMaxItems;
     return k;
 }
 

@@ -274,7 +274,9 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
                               std::to_string(L.plan.maxBindingBytes) + " bytes, batch " + std::to_string(batchBytes) + " bytes)");
     const std::uint64_t maxGroupsChunk = std::uint64_t(L.plan.maxGroupsX) * kd.workgroupSize;
     auto down = [granule](std::uint64_t i) { return i - i % granule; };
-    auto isBig = [&](std::size_t g) { return offsets[g + 1] - down(offsets[g]) > capItems; };
+    auto isBig = [&](std::size_t g) {
+        return offsets[g + 1] - down(offsets[g]) > capItems || (kd.maxGroupItems && offsets[g + 1] - offsets[g] > kd.maxGroupItems);
+    };
     vk::Kernel& k = pipeline(c, kd, true);
 
     struct ChunkG {

@@ -62,6 +62,10 @@ struct Kernel {
     /// rounded up to whole texels): chunks are cut by maxTexelBufferElements alone, not by
     /// maxStorageBufferRange, and the storage-buffer bindings of the streams get a dummy.
     bool texelOnly = false;
+    /// groups(): groups with more items than this (0: no limit) go to `big` (reduced by one(),
+    /// many partials combined in double) instead of one invocation's float sums, whose rounding
+    /// grows with the group (a single mean group of 1M rotations was 2.6e-3 rad off).
+    std::uint64_t maxGroupItems = 0;
 };
 
 /// Push constants of the reduction kernels.

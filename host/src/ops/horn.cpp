@@ -109,10 +109,12 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
-    One p{src.data(), dst.data(), weights.empty() ? nullptr : weights.data(), src.size()};
+    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), src.size());
+    One p{src.data(), dst.data(), wsc.data, src.size()};
     solve::HornSums s = sumsOne(c, ws, p);
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
     if (options.rmsdPass) residualOne(c, ws, p, s, r);
+    reduce::unscale(r, wsc.factor(0));
     return r;
 }
 
@@ -126,7 +128,8 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     ws.beginCall();
     c.beginCall();
     const std::size_t G = out.size();
-    const float* w = weights.empty() ? nullptr : weights.data();
+    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), offsets);
+    const float* w = wsc.data;
     auto oneOf = [&](std::size_t g) {
         std::size_t b = offsets[g];
         return One{src.data() + b, dst.data() + b, w ? w + b : nullptr, offsets[g + 1] - b};
@@ -164,7 +167,11 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
         out[big[i]] = solve::finishAlign(bigSums[i], options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
         if (options.rmsdPass) std::fill(&fit[big[i] * kParamFloats], &fit[big[i] * kParamFloats] + kParamFloats, 0.0f);
     }
-    if (!options.rmsdPass) return;
+    auto unscaleAll = [&] {
+        if (!wsc.exp.empty())
+            for (std::size_t g = 0; g < G; ++g) reduce::unscale(out[g], wsc.factor(g));
+    };
+    if (!options.rmsdPass) return unscaleAll();
     // Pass 2: the residuals of every fit.
     std::vector<std::size_t> big2;  // the same groups as `big`
     reduce::groups(c, ws, hornKernel(w != nullptr, true), streams, offsets, big2, fit,
@@ -176,6 +183,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                        }
                    });
     for (std::size_t i = 0; i < big.size(); ++i) residualOne(c, ws, oneOf(big[i]), bigSums[i], out[big[i]]);
+    unscaleAll();
 }
 
 AlignResult align(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights,

@@ -45,7 +45,10 @@ MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> 
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
-    return solve::finishMean(sumsOne(c, ws, q.data(), weights.empty() ? nullptr : weights.data(), q.size()), q.size(), true);
+    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), q.size());
+    MeanResult r = solve::finishMean(sumsOne(c, ws, q.data(), wsc.data, q.size()), q.size(), true);
+    reduce::unscale(r, wsc.factor(0));
+    return r;
 }
 
 void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
@@ -56,7 +59,8 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
-    const float* w = weights.empty() ? nullptr : weights.data();
+    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), offsets);
+    const float* w = wsc.data;
     const reduce::Stream streams[2] = {{q.data(), 16}, {w, 4}};
     std::vector<std::size_t> big;
     reduce::groups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
@@ -73,6 +77,8 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
         std::size_t b = offsets[g], n = offsets[g + 1] - b;
         out[g] = solve::finishMean(sumsOne(c, ws, q.data() + b, w ? w + b : nullptr, n), n, true);
     }
+    if (!wsc.exp.empty())
+        for (std::size_t g = 0; g + 1 < offsets.size(); ++g) reduce::unscale(out[g], wsc.factor(g));
 }
 
 MeanResult mean(Context& ctx, std::span<const Quat> q, std::span<const float> weights) {

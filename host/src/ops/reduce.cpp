@@ -2,7 +2,9 @@
 #include "ops/reduce.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <string>
 
@@ -352,6 +354,60 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
         io.finish();
         for (std::size_t i = 0; i < chunks.size(); ++i) sink(chunks[i].g0, chunks[i].g1 - chunks[i].g0, io.result() + outAt[i] / 4);
     }
+}
+
+double WeightScale::factor(std::size_t g) const { return exp.empty() ? 1.0 : std::ldexp(1.0, exp[g]); }
+
+namespace {
+template <class Off> WeightScale scaleWeightsOf(const float* w, std::span<const Off> offsets) {
+    WeightScale r;
+    r.data = w;
+    if (!w || offsets.size() < 2) return r;
+    const std::size_t G = offsets.size() - 1;
+    std::vector<int> e(G, 0);
+    bool any = false;
+    for (std::size_t g = 0; g < G; ++g) {
+        float mx = 0, mn = std::numeric_limits<float>::infinity();
+        bool finite = true;
+        for (std::size_t i = offsets[g]; i < offsets[g + 1]; ++i) {
+            const float a = std::fabs(w[i]);
+            finite = finite && std::isfinite(a);
+            mx = std::max(mx, a);
+            if (a > 0) mn = std::min(mn, a);
+        }
+        // Non-finite weights are left as they are (the problem is flagged either way).
+        if (!finite || !(mx > 0)) continue;
+        if (mx > 0x1p20f || mx < 0x1p-20f || mn < 0x1p-100f) {
+            e[g] = std::ilogb(mx) + 1;
+            any = any || e[g] != 0;
+        }
+    }
+    if (!any) return r;
+    r.copy.resize(offsets[G]);
+    for (std::size_t g = 0; g < G; ++g)
+        for (std::size_t i = offsets[g]; i < offsets[g + 1]; ++i) r.copy[i] = float(std::ldexp(double(w[i]), -e[g]));
+    r.exp = std::move(e);
+    r.data = r.copy.data();
+    return r;
+}
+}  // namespace
+
+WeightScale scaleWeights(const float* w, std::span<const std::uint32_t> offsets) { return scaleWeightsOf(w, offsets); }
+WeightScale scaleWeights(const float* w, std::size_t n) {
+    const std::uint64_t whole[2] = {0, n};
+    return scaleWeightsOf(w, std::span<const std::uint64_t>(whole));
+}
+
+void unscale(AlignResult& r, double f) {
+    if (f == 1.0) return;
+    r.weight *= f;
+    for (double& e : r.eigenvalues) e *= f;
+}
+
+void unscale(MeanResult& r, double f) {
+    if (f == 1.0) return;
+    r.weight *= f;
+    for (double& e : r.eigenvalues) e *= f;
 }
 
 std::size_t Buffers::bytes() const {

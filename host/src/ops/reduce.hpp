@@ -92,6 +92,24 @@ void groups(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<con
             std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
             const Sink& sink);
 
+/// Weights prepared for the device's float32 sums (issue 8, hole 7): where a problem's (group's)
+/// largest |w| lies outside [2^-20, 2^20], or it has a non-zero weight below 2^-100 (subnormal
+/// weights such as 1e-45 are flushed to zero by devices), its weights are multiplied by 2^-e
+/// (exact) so that the largest lies in [0.5, 1). Results mean the same: rotation, translation,
+/// scale and rmsd do not depend on a common factor of the weights; weight and eigenvalues are
+/// scaled back (unscale). Only then is a copy made; otherwise `data` is the caller's pointer.
+struct WeightScale {
+    std::vector<float> copy;
+    std::vector<int> exp;  ///< per problem (empty: none scaled)
+    const float* data = nullptr;
+    double factor(std::size_t g) const;
+};
+/// offsets: CSR of the problems ({0, n} for one problem). w == nullptr: no weights.
+WeightScale scaleWeights(const float* w, std::span<const std::uint32_t> offsets);
+WeightScale scaleWeights(const float* w, std::size_t n);  ///< one problem of n items
+void unscale(AlignResult& r, double factor);
+void unscale(MeanResult& r, double factor);
+
 }  // namespace quatvk::reduce
 
 namespace quatvk::gpu {

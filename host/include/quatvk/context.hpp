@@ -67,10 +67,12 @@ public:
     std::uint64_t validationErrors() const;
     std::uint64_t validationWarnings() const;
     /// Device time of the last operation's dispatches, in nanoseconds (timestamp queries);
-    /// 0 if the queue has no timestamp support.
+    /// 0 if the queue has no timestamp support. "Last operation": the calling thread's last
+    /// operation on this Context (these figures are kept per thread; other threads' concurrent
+    /// operations do not change them).
     double lastDeviceTimeNs() const;
-    /// Queue submissions (batches) and compute dispatches of the last operation: how it was cut
-    /// by the device's limits and the memory budget (ContextOptions::maxBatchBytes).
+    /// Queue submissions (batches) and compute dispatches of the calling thread's last operation:
+    /// how it was cut by the device's limits and the memory budget (ContextOptions::maxBatchBytes).
     std::uint64_t lastSubmits() const;
     std::uint64_t lastDispatches() const;
 

@@ -148,9 +148,8 @@ std::vector<Candidate> describeDevices(VkInstance instance) {
             }
         if (p.apiVersion < VK_API_VERSION_1_1) d.rejected = "needs Vulkan 1.1, device offers " + drv.str();
         else if (family < 0) d.rejected = "no compute queue";
-        else if (!(sub.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) ||
-                 !(sub.supportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT))
-            d.rejected = "no subgroup arithmetic in compute shaders";
+        // No shader uses subgroup operations (reductions combine per-invocation partials on the
+        // host in a fixed order), so devices without subgroup arithmetic are fine.
         d.suitable = d.rejected.empty();
         c.family = family < 0 ? 0 : std::uint32_t(family);
         out.push_back(std::move(c));
@@ -348,10 +347,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     qi.pQueuePriorities = &priority;
     VkPhysicalDeviceFeatures have{}, enable{};
     vkGetPhysicalDeviceFeatures(m.physical, &have);
-    enable.shaderInt64 = have.shaderInt64;
-    enable.shaderFloat64 = have.shaderFloat64;
+    enable.shaderInt64 = have.shaderInt64;  // the u64vec2 stores of the fast SLERP kernels; no shader uses float64
     m.shaderInt64 = have.shaderInt64;
-    m.shaderFloat64 = have.shaderFloat64;
     m.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
     // Zero-copy inputs on direct devices: VK_EXT_external_memory_host, where storage (texel)
     // buffers over host allocations are importable.
@@ -415,8 +412,8 @@ const DeviceInfo& Context::device() const { return impl_->info; }
 bool Context::directMapping() const { return impl_->direct; }
 std::uint64_t Context::validationErrors() const { return impl_->errors; }
 std::uint64_t Context::validationWarnings() const { return impl_->warnings; }
-double Context::lastDeviceTimeNs() const { return impl_->lastDeviceTimeNs; }
-std::uint64_t Context::lastSubmits() const { return impl_->lastSubmits; }
-std::uint64_t Context::lastDispatches() const { return impl_->lastDispatches; }
+double Context::lastDeviceTimeNs() const { return impl_->stats().deviceNs; }
+std::uint64_t Context::lastSubmits() const { return impl_->stats().submits; }
+std::uint64_t Context::lastDispatches() const { return impl_->stats().dispatches; }
 
 }  // namespace quatvk

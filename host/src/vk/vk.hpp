@@ -13,6 +13,8 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include "quatvk/context.hpp"
@@ -95,7 +97,6 @@ struct Context::Impl {
     std::uint32_t timestampValidBits = 0;
     bool direct = true;
     bool shaderInt64 = false;   ///< enabled where supported (64-bit stores in the fast kernels)
-    bool shaderFloat64 = false; ///< enabled where supported
     vk::PlanLimits limits{};
 
     /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the
@@ -113,15 +114,42 @@ struct Context::Impl {
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
 
     std::atomic<std::uint64_t> errors{0}, warnings{0};
-    double lastDeviceTimeNs = 0;
-    /// Queue submissions and dispatches of the last operation (Context::lastSubmits / lastDispatches).
-    std::atomic<std::uint64_t> lastSubmits{0}, lastDispatches{0};
-    /// Resets the last operation's device time and counts: called as each operation starts.
-    void beginCall() {
-        lastDeviceTimeNs = 0;
-        lastSubmits = 0;
-        lastDispatches = 0;
+
+    /// Statistics of one operation (Context::lastDeviceTimeNs / lastSubmits / lastDispatches). They
+    /// are kept per calling thread: operations from several threads on one Context run at the same
+    /// time, and each thread reads back its own last operation's figures (a shared counter was
+    /// reset and accumulated by concurrent batches: a data race, and wrong figures).
+    struct CallStats {
+        double deviceNs = 0;
+        std::uint64_t submits = 0, dispatches = 0;
+    };
+    std::mutex statsMutex;
+    std::unordered_map<std::thread::id, CallStats> statsByThread;
+    /// This thread's statistics (an entry per thread that ever ran an operation on this Context;
+    /// only that thread touches its entry; the map itself is guarded by statsMutex).
+    CallStats& stats() {
+        std::lock_guard lock(statsMutex);
+        return statsByThread[std::this_thread::get_id()];
     }
+    /// Reads and writes one field of this thread's CallStats (the member names the operations
+    /// used when the figures were shared: `m.lastDeviceTimeNs += x` and so on).
+    template <class T, T CallStats::*F> class ThreadStat {
+    public:
+        explicit ThreadStat(Impl* c) : c_(c) {}
+        ThreadStat(const ThreadStat&) = delete;
+        ThreadStat& operator=(const ThreadStat&) = delete;
+        operator T() const { return c_->stats().*F; }
+        ThreadStat& operator=(T v) { c_->stats().*F = v; return *this; }
+        ThreadStat& operator+=(T v) { c_->stats().*F += v; return *this; }
+        ThreadStat& operator++() { ++(c_->stats().*F); return *this; }
+    private:
+        Impl* c_;
+    };
+    ThreadStat<double, &CallStats::deviceNs> lastDeviceTimeNs{this};
+    ThreadStat<std::uint64_t, &CallStats::submits> lastSubmits{this};
+    ThreadStat<std::uint64_t, &CallStats::dispatches> lastDispatches{this};
+    /// Resets this thread's last-operation figures: called as each operation starts.
+    void beginCall() { stats() = CallStats{}; }
 
     Impl() = default;
     ~Impl();

@@ -3,7 +3,13 @@ project(quatvk VERSION 0.1.0 LANGUAGES C CXX)
 
 option(QUATVK_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(QUATVK_BUILD_BENCH "Build the benchmarks in bench/" ON)
-option(QUATVK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# OFF, ON (AddressSanitizer + UndefinedBehaviorSanitizer) or "thread" (ThreadSanitizer).
+set(QUATVK_SANITIZE OFF CACHE STRING "Sanitizers: OFF, ON (address + undefined) or thread")
+if(QUATVK_SANITIZE STREQUAL "thread")
+  set(QUATVK_SANITIZE_FLAGS -fsanitize=thread)
+elseif(QUATVK_SANITIZE)
+  set(QUATVK_SANITIZE_FLAGS -fsanitize=address,undefined)
+endif()
 option(QUATVK_WERROR "Treat compiler warnings as errors" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -26,9 +32,12 @@ set(QUATVK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-con
 if(QUATVK_WERROR)
   list(APPEND QUATVK_WARNINGS -Werror)
 endif()
-if(QUATVK_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+if(QUATVK_SANITIZE_FLAGS)
+  add_compile_options(${QUATVK_SANITIZE_FLAGS} -fno-omit-frame-pointer)
+  if(NOT QUATVK_SANITIZE STREQUAL "thread")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+  add_link_options(${QUATVK_SANITIZE_FLAGS})
 endif()
 
 # ---- shaders: compiled at build time, embedded as generated headers -------------------------------
@@ -48,9 +57,9 @@ target_include_directories(quatvk
 target_link_libraries(quatvk PRIVATE $<BUILD_INTERFACE:Vulkan::Headers> PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_options(quatvk PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${QUATVK_WARNINGS}>)
 set_target_properties(quatvk PROPERTIES EXPORT_NAME quatvk)
-if(QUATVK_SANITIZE)
+if(QUATVK_SANITIZE_FLAGS)
   # A sanitized static library needs the sanitizer runtimes wherever it is linked (also downstream).
-  target_link_options(quatvk INTERFACE -fsanitize=address,undefined)
+  target_link_options(quatvk INTERFACE ${QUATVK_SANITIZE_FLAGS})
 endif()
 
 # ---- the command-line tool --------------------------------------------------------------------------

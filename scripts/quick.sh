@@ -3,6 +3,8 @@
 #   scripts/quick.sh demo            runs `quatvk demo` on the built-in rotations
 #   scripts/quick.sh test            runs the whole test suite (CTest, lavapipe, validation layer)
 #   scripts/quick.sh sanitize        builds the tests with ASan + UBSan and runs them
+#   scripts/quick.sh tsan            builds the tests with ThreadSanitizer (build-tsan) and runs the
+#                                    concurrency tests ([threads]; lavapipe under TSan is slow)
 #   scripts/quick.sh <cmd> [args]    runs `quatvk <cmd> [args]`
 # Environment: BUILD_DIR (default build, or build-asan for sanitize), JOBS (default nproc).
 set -euo pipefail
@@ -37,7 +39,7 @@ build() {  # build DIR TARGET [cmake args...]   (TARGET "all" = everything)
     cmake --build "$dir" -j "${JOBS:-$(nproc)}" --target "$target"
 }
 
-run_tests() {  # run_tests DIR
+run_tests() {  # run_tests DIR [ctest arguments]
     # One lavapipe thread per test process: ctest runs as many processes as there are cores.
     # In CI a missing Vulkan device is a failure, never a skip.
     if [[ "${CI:-}" == true ]]; then export QUATVK_REQUIRE_DEVICE=1; fi
@@ -46,7 +48,8 @@ run_tests() {  # run_tests DIR
     local icd
     icd=$(ls /usr/share/vulkan/icd.d/lvp_icd.*.json 2>/dev/null | head -n 1 || true)
     if [[ -n $icd ]]; then export VK_ICD_FILENAMES=$icd VK_DRIVER_FILES=$icd; fi
-    (cd "$1" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600 --no-tests=error)
+    local dir=$1; shift
+    (cd "$dir" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600 --no-tests=error "$@")
 }
 
 cmd=${1:-demo}
@@ -63,6 +66,16 @@ case "$cmd" in
         # lavapipe and the validation layer are not built with ASan: leak checks would report
         # their allocations, so only errors in quatvk's own code stop the run.
         ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 run_tests "${BUILD_DIR:-build-asan}"
+        ;;
+    tsan)
+        build "${BUILD_DIR:-build-tsan}" quatvk_tests -DQUATVK_SANITIZE=thread -DQUATVK_BUILD_TESTS=ON -DQUATVK_BUILD_BENCH=OFF \
+            -DCMAKE_BUILD_TYPE=RelWithDebInfo
+        # Reports from inside lavapipe, the loader and the validation layer (not built with TSan,
+        # so their own locking is invisible to it) are suppressed by tests/tsan.supp; a report in
+        # quatvk's code fails the run (halt_on_error, exitcode 66).
+        export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66 second_deadlock_stack=1"
+        export QUATVK_THREAD_SECONDS=${QUATVK_THREAD_SECONDS:-4}
+        run_tests "${BUILD_DIR:-build-tsan}" -R "^threads:"
         ;;
     *)
         build "${BUILD_DIR:-build}" quatvk_cli -DQUATVK_SANITIZE=OFF

@@ -76,6 +76,12 @@ public:
     std::uint64_t lastSubmits() const;
     std::uint64_t lastDispatches() const;
 
+    /// False once the device was lost (VK_ERROR_DEVICE_LOST from any call: a driver reset or
+    /// crash): every later operation on this Context throws DeviceLostError at once; create a new
+    /// Context. Other failures (OutOfMemoryError, bad arguments) leave it usable, and the next
+    /// call works as usual.
+    bool usable() const;
+
     /// Every Vulkan device with the reasons why a device is unsuitable. Throws NoLoaderError.
     static std::vector<DeviceInfo> enumerate();
 

@@ -410,6 +410,7 @@ Context& Context::operator=(Context&&) noexcept = default;
 
 const DeviceInfo& Context::device() const { return impl_->info; }
 bool Context::directMapping() const { return impl_->direct; }
+bool Context::usable() const { return !impl_->lost; }
 std::uint64_t Context::validationErrors() const { return impl_->errors; }
 std::uint64_t Context::validationWarnings() const { return impl_->warnings; }
 double Context::lastDeviceTimeNs() const { return impl_->stats().deviceNs; }

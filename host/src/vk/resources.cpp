@@ -75,7 +75,7 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
     // Device buffers can always get texel views: a recycled buffer may serve either use.
     if (texelView || mem == Mem::device) bi.usage |= VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
     bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-    QVK_CHECK(vkd.vkCreateBuffer(device, &bi, nullptr, &b.buffer));
+    QVK_CHECK_ON(*this, vkd.vkCreateBuffer(device, &bi, nullptr, &b.buffer));
     VkMemoryRequirements req;
     vkd.vkGetBufferMemoryRequirements(device, b.buffer, &req);
 
@@ -98,11 +98,11 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
     VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     ai.allocationSize = req.size;
     ai.memoryTypeIndex = std::uint32_t(type);
-    QVK_CHECK(vkd.vkAllocateMemory(device, &ai, nullptr, &b.memory));
-    QVK_CHECK(vkd.vkBindBufferMemory(device, b.buffer, b.memory, 0));
+    QVK_CHECK_ON(*this, vkd.vkAllocateMemory(device, &ai, nullptr, &b.memory));
+    QVK_CHECK_ON(*this, vkd.vkBindBufferMemory(device, b.buffer, b.memory, 0));
     b.coherent = memProps.memoryTypes[type].propertyFlags & HC;
     if (map) {
-        QVK_CHECK(vkd.vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
+        QVK_CHECK_ON(*this, vkd.vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
         adviseHugePages(b);
     }
     if (texelView) {
@@ -110,7 +110,7 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
         vi.buffer = b.buffer;
         vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
         vi.range = VK_WHOLE_SIZE;
-        QVK_CHECK(vkd.vkCreateBufferView(device, &vi, nullptr, &b.view));
+        QVK_CHECK_ON(*this, vkd.vkCreateBufferView(device, &vi, nullptr, &b.view));
     }
     return b;
 }
@@ -138,7 +138,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::acquireBuffer(VkDeviceSize bytes, Mem
                 vi.buffer = b->buffer;
                 vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
                 vi.range = VK_WHOLE_SIZE;
-                QVK_CHECK(vkd.vkCreateBufferView(device, &vi, nullptr, &b->view));
+                QVK_CHECK_ON(*this, vkd.vkCreateBufferView(device, &vi, nullptr, &b->view));
             }
             return b;
         }
@@ -235,21 +235,21 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
     VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     li.bindingCount = std::uint32_t(lb.size());
     li.pBindings = lb.data();
-    QVK_CHECK(vkd.vkCreateDescriptorSetLayout(device, &li, nullptr, &k->setLayout));
+    QVK_CHECK_ON(*this, vkd.vkCreateDescriptorSetLayout(device, &li, nullptr, &k->setLayout));
     VkPushConstantRange pcr{VK_SHADER_STAGE_COMPUTE_BIT, 0, 64};
     VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     pli.setLayoutCount = 1;
     pli.pSetLayouts = &k->setLayout;
     pli.pushConstantRangeCount = 1;
     pli.pPushConstantRanges = &pcr;
-    QVK_CHECK(vkd.vkCreatePipelineLayout(device, &pli, nullptr, &k->layout));
+    QVK_CHECK_ON(*this, vkd.vkCreatePipelineLayout(device, &pli, nullptr, &k->layout));
 
     auto code = vk::spirv(id);
     VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     mi.codeSize = code.size_bytes();
     mi.pCode = code.data();
     VkShaderModule module = VK_NULL_HANDLE;
-    QVK_CHECK(vkd.vkCreateShaderModule(device, &mi, nullptr, &module));
+    QVK_CHECK_ON(*this, vkd.vkCreateShaderModule(device, &mi, nullptr, &module));
 
     std::vector<std::int32_t> values;
     values.push_back(std::int32_t(workgroupSize));
@@ -263,7 +263,7 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
     ci.layout = k->layout;
     VkResult r = vkd.vkCreateComputePipelines(device, pipelineCache, 1, &ci, nullptr, &k->pipeline);
     vkd.vkDestroyShaderModule(device, module, nullptr);
-    QVK_CHECK(r);
+    QVK_CHECK_ON(*this, r);
     return *kernels.emplace(std::make_pair(id, key), std::move(k)).first->second;
 }
 
@@ -272,28 +272,31 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
 namespace quatvk::vk {
 
 Batch::Batch(Context::Impl& ctx) : ctx_(ctx) {
+    if (ctx_.lost)
+        throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
+                              "create a new Context", VK_ERROR_DEVICE_LOST);
     auto& d = ctx_.vkd;
     // A command pool of its own: recording from several threads at once needs no lock.
     VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
     pi.queueFamilyIndex = ctx_.queueFamily;
-    QVK_CHECK(d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
+    QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
     VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     ai.commandPool = pool_;
     ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     ai.commandBufferCount = 1;
-    QVK_CHECK(d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
+    QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
     VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-    QVK_CHECK(d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
+    QVK_CHECK_ON(ctx_, d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
     if (ctx_.timestampValidBits) {
         VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
         qi.queryCount = 2;
-        QVK_CHECK(d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
+        QVK_CHECK_ON(ctx_, d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
     }
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    QVK_CHECK(d.vkBeginCommandBuffer(cmd_, &bi));
+    QVK_CHECK_ON(ctx_, d.vkBeginCommandBuffer(cmd_, &bi));
     if (queries_) d.vkCmdResetQueryPool(cmd_, queries_, 0, 2);
 }
 
@@ -323,7 +326,7 @@ Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
     if (bytes) std::memcpy(target->mapped, data, bytes);
     if (!target->coherent) {
         VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, target->memory, 0, VK_WHOLE_SIZE};
-        QVK_CHECK(ctx_.vkd.vkFlushMappedMemoryRanges(ctx_.device, 1, &r));
+        QVK_CHECK_ON(ctx_, ctx_.vkd.vkFlushMappedMemoryRanges(ctx_.device, 1, &r));
     }
     buffers_.push_back(std::move(dev));
     return *buffers_.back();
@@ -381,7 +384,7 @@ VkDescriptorSet Batch::allocateSet(Kernel& k) {
         pi.poolSizeCount = 2;
         pi.pPoolSizes = sizes;
         VkDescriptorPool pool;
-        QVK_CHECK(d.vkCreateDescriptorPool(ctx_.device, &pi, nullptr, &pool));
+        QVK_CHECK_ON(ctx_, d.vkCreateDescriptorPool(ctx_.device, &pi, nullptr, &pool));
         pools_.push_back(pool);
         setsLeft_ = kSets;
     }
@@ -391,7 +394,7 @@ VkDescriptorSet Batch::allocateSet(Kernel& k) {
     ai.descriptorSetCount = 1;
     ai.pSetLayouts = &k.setLayout;
     VkDescriptorSet set;
-    QVK_CHECK(d.vkAllocateDescriptorSets(ctx_.device, &ai, &set));
+    QVK_CHECK_ON(ctx_, d.vkAllocateDescriptorSets(ctx_.device, &ai, &set));
     return set;
 }
 
@@ -402,7 +405,7 @@ VkBufferView Batch::texelView(const Buffer& b, VkDeviceSize offset, VkDeviceSize
     vi.offset = offset;
     vi.range = bytes;
     VkBufferView view;
-    QVK_CHECK(ctx_.vkd.vkCreateBufferView(ctx_.device, &vi, nullptr, &view));
+    QVK_CHECK_ON(ctx_, ctx_.vkd.vkCreateBufferView(ctx_.device, &vi, nullptr, &view));
     views_.push_back(view);
     return view;
 }
@@ -469,20 +472,20 @@ void Batch::finish() {
         d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &hb, 0, nullptr, 0,
                                nullptr);
     }
-    QVK_CHECK(d.vkEndCommandBuffer(cmd_));
+    QVK_CHECK_ON(ctx_, d.vkEndCommandBuffer(cmd_));
     VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
     si.commandBufferCount = 1;
     si.pCommandBuffers = &cmd_;
     {
         std::lock_guard lock(ctx_.mutex);
-        QVK_CHECK(d.vkQueueSubmit(ctx_.queue, 1, &si, fence_));
+        QVK_CHECK_ON(ctx_, d.vkQueueSubmit(ctx_.queue, 1, &si, fence_));
         ++ctx_.lastSubmits;
     }
-    QVK_CHECK(d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
+    QVK_CHECK_ON(ctx_, d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
     finished_ = true;
     if (queries_) {
         std::uint64_t ts[2] = {0, 0};
-        QVK_CHECK(d.vkGetQueryPoolResults(ctx_.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+        QVK_CHECK_ON(ctx_, d.vkGetQueryPoolResults(ctx_.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
         std::uint64_t mask = ctx_.timestampValidBits >= 64 ? ~0ull : ((1ull << ctx_.timestampValidBits) - 1);
         std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
@@ -492,7 +495,7 @@ void Batch::finish() {
         Buffer* src = r.staging ? r.staging : r.device;
         if (!src->coherent) {
             VkMappedMemoryRange mr{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, src->memory, 0, VK_WHOLE_SIZE};
-            QVK_CHECK(d.vkInvalidateMappedMemoryRanges(ctx_.device, 1, &mr));
+            QVK_CHECK_ON(ctx_, d.vkInvalidateMappedMemoryRanges(ctx_.device, 1, &mr));
         }
         if (r.bytes) std::memcpy(r.dst, src->mapped, r.bytes);
     }

@@ -34,6 +34,17 @@ const char* resultName(VkResult r);
         if (qvk_r_ != VK_SUCCESS) ::quatvk::vk::fail(qvk_r_, #call, __FILE__, __LINE__); \
     } while (0)
 
+/// QVK_CHECK for calls on a Context's device: a VK_ERROR_DEVICE_LOST also marks the Context
+/// lost (Context::usable() false; later operations throw DeviceLostError at once).
+#define QVK_CHECK_ON(impl, call)                                          \
+    do {                                                                  \
+        VkResult qvk_r_ = (call);                                         \
+        if (qvk_r_ != VK_SUCCESS) {                                       \
+            if (qvk_r_ == VK_ERROR_DEVICE_LOST) (impl).lost = true;       \
+            ::quatvk::vk::fail(qvk_r_, #call, __FILE__, __LINE__);        \
+        }                                                                 \
+    } while (0)
+
 enum class ShaderId : std::uint32_t {
 #define QUATVK_SHADER(name) name,
 #include "shaders/all.inc"
@@ -114,6 +125,8 @@ struct Context::Impl {
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
 
     std::atomic<std::uint64_t> errors{0}, warnings{0};
+    /// Set when a call on the device returned VK_ERROR_DEVICE_LOST (see Context::usable).
+    std::atomic<bool> lost{false};
 
     /// Statistics of one operation (Context::lastDeviceTimeNs / lastSubmits / lastDispatches). They
     /// are kept per calling thread: operations from several threads on one Context run at the same

@@ -209,6 +209,7 @@ void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream
         }
     L.plan.maxBatchBytes = std::min(L.plan.maxBatchBytes, L.texelBytes / maxElem * perItem);
     const std::uint32_t perInv = kd.itemsPerInvocation;
+    L.plan.itemMultiple = perInv;  // results independent of the chunking (where chunks hold >= perInv items)
     vk::Kernel& k = pipeline(c, kd, false);
     const std::uint64_t align = std::max<std::uint64_t>(1, L.plan.offsetAlignment);
     const std::uint64_t pf = kd.partialFloats;

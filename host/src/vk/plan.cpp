@@ -32,7 +32,10 @@ std::vector<BatchPlan> planChunks(std::size_t n, std::span<const std::uint32_t> 
         throw InvalidArgument("quatvk: device limits too small for one aligned block of " + std::to_string(granule) +
                               " items (binding " + std::to_string(limits.maxBindingBytes) + " bytes, batch " +
                               std::to_string(limits.maxBatchBytes) + " bytes)");
+    const std::uint64_t unit = std::lcm(granule, std::max<std::uint64_t>(limits.itemMultiple, 1));
+    if (chunk >= unit) chunk -= chunk % unit;
     if (batch >= chunk) batch -= batch % chunk;
+    else if (batch >= unit) batch -= batch % unit;
     else batch -= batch % granule;
 
     for (std::size_t first = 0; first < n;) {

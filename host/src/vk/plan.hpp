@@ -15,6 +15,10 @@ struct PlanLimits {
     std::uint32_t maxGroupsX = 65535;            ///< maxComputeWorkGroupCount[0]
     std::uint64_t maxBatchBytes = 1ull << 28;     ///< device memory one submit may use
     std::uint64_t offsetAlignment = 256;          ///< minStorageBufferOffsetAlignment (and texel)
+    /// Chunks and batches are cut at multiples of this many items wherever the limits hold that
+    /// many (reductions: the items of one partial, so that partial sums, and with them results,
+    /// do not depend on where chunks end).
+    std::uint64_t itemMultiple = 1;
 };
 
 struct Chunk {

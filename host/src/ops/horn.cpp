@@ -99,6 +99,48 @@ void residualOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const solv
     r.rmsd = std::sqrt(std::max(ss, 0.0) / r.weight);
 }
 
+/// Whether every point and weight of a problem is finite.
+bool finiteInputs(const One& p) {
+    for (std::size_t i = 0; i < p.n; ++i) {
+        if (!std::isfinite(p.src[i].x) || !std::isfinite(p.src[i].y) || !std::isfinite(p.src[i].z) || !std::isfinite(p.dst[i].x) ||
+            !std::isfinite(p.dst[i].y) || !std::isfinite(p.dst[i].z))
+            return false;
+        if (p.w && !std::isfinite(p.w[i])) return false;
+    }
+    return true;
+}
+
+/// A problem flagged kAlignNonFinite although all its inputs are finite: the points are so large
+/// (up to FLT_MAX) that the device's float32 sums overflowed. Solved again from copies of the
+/// points scaled by 2^-e (exact; the largest coordinate in [0.5, 1)), then translation and rmsd
+/// scaled back by 2^e and the eigenvalues by 2^2e (rotation and scale do not change), so the GPU
+/// gives the answer the double CPU reference gives. ws.beginCall() first: the copies are new
+/// host memory whose address may repeat.
+AlignResult alignScaled(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
+    float mx = 0;
+    for (std::size_t i = 0; i < p.n; ++i)
+        mx = std::max({mx, std::fabs(p.src[i].x), std::fabs(p.src[i].y), std::fabs(p.src[i].z), std::fabs(p.dst[i].x),
+                       std::fabs(p.dst[i].y), std::fabs(p.dst[i].z)});
+    const int e = mx > 0 ? std::ilogb(mx) + 1 : 0;
+    std::vector<Vec3> a(p.n), b(p.n);
+    for (std::size_t i = 0; i < p.n; ++i) {
+        a[i] = {std::ldexp(p.src[i].x, -e), std::ldexp(p.src[i].y, -e), std::ldexp(p.src[i].z, -e)};
+        b[i] = {std::ldexp(p.dst[i].x, -e), std::ldexp(p.dst[i].y, -e), std::ldexp(p.dst[i].z, -e)};
+    }
+    ws.beginCall();
+    const One q{a.data(), b.data(), p.w, p.n};
+    solve::HornSums s = sumsOne(c, ws, q);
+    AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(q.src, q.w, q.n), true);
+    if (options.rmsdPass) residualOne(c, ws, q, s, r);
+    const double k = std::ldexp(1.0, e);
+    r.translation = {r.translation.x * k, r.translation.y * k, r.translation.z * k};
+    r.rmsd *= k;
+    for (double& v : r.eigenvalues) v *= k * k;
+    return r;
+}
+
+bool needsRescale(const AlignResult& r, const One& p) { return (r.flags & kAlignNonFinite) && p.n && finiteInputs(p); }
+
 }  // namespace
 
 AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights,
@@ -114,6 +156,7 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     solve::HornSums s = sumsOne(c, ws, p);
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
     if (options.rmsdPass) residualOne(c, ws, p, s, r);
+    if (needsRescale(r, p)) r = alignScaled(c, ws, p, options);
     reduce::unscale(r, wsc.factor(0));
     return r;
 }
@@ -168,6 +211,8 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
         if (options.rmsdPass) std::fill(&fit[big[i] * kParamFloats], &fit[big[i] * kParamFloats] + kParamFloats, 0.0f);
     }
     auto unscaleAll = [&] {
+        for (std::size_t g = 0; g < G; ++g)
+            if (needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
         if (!wsc.exp.empty())
             for (std::size_t g = 0; g < G; ++g) reduce::unscale(out[g], wsc.factor(g));
     };

@@ -13,6 +13,19 @@
 //    and correct where averaging rotation matrices is not (the mean of +90 and -90 degrees about
 //    y is the identity).
 //
+// Input ranges (GPU and CPU alike): any finite float32 points, quaternions and weights. The GPU
+// path scales on the host where the device's float32 sums would overflow or underflow: each
+// problem's weights by a power of two where they are subnormal, tiny or huge (1e-45 .. 3e38
+// work), and the points of a problem whose sums overflowed (coordinates up to FLT_MAX) in a
+// second pass from scaled copies; results mean the same (weight, eigenvalues, translation and
+// rmsd are scaled back). NaN or infinity in points, quaternions or weights: flagged
+// kAlignNonFinite (or kAlignBadWeight where the total weight is not finite), the same flags on
+// both paths. Negative weights are used as given (the sums are linear): a total <= 0 is flagged
+// kAlignBadWeight; a positive total with some negative weights is computed (not a least-squares
+// fit any more) identically on both paths. A zero quaternion in a mean: kAlignNonFinite.
+// Groups above 4096 items are reduced as single problems (many partials in double), so one
+// large group is as accurate as the one-problem call (a single float32 accumulation was not).
+//
 // Both come as one problem of any size and as batches of independent problems in ragged groups:
 // `offsets` (CSR) holds groups + 1 non-decreasing indices with offsets[0] = 0 and
 // offsets[groups] = the number of points; group g is [offsets[g], offsets[g + 1]). Empty groups

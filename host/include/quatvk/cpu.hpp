@@ -7,6 +7,16 @@
 //    input of size 1 is broadcast to all outputs.
 //  - Quaternion -> X conversions use the rotation of q/|q| (non-unit input is accepted).
 //  - X -> quaternion conversions return the canonical sign: w >= 0 (see canonical()).
+//  - Non-finite input (GPU and CPU alike): an input element with a NaN or an infinity in any
+//    component gives an output element of all NaN (toEuler: gimbal flag 0); conjugate, a sign
+//    flip, passes values through. A zero quaternion gives NaN. Every finite float32 input gives a
+//    finite result that is the rotation of that input: components from 1e-38 to FLT_MAX (the GPU
+//    scales by a power of two before squaring; subnormal components may be flushed to zero by a
+//    device), angles of any size (the GPU path reduces angles above 16 rad on the host in double;
+//    measured GPU-vs-CPU error 1.7e-7 per component up to 3e38 rad). Only a result that float32
+//    cannot hold (a rotated point beyond FLT_MAX, the inverse of a quaternion below 1e-38) is inf.
+//    Matrices are not checked: fromMatrix of a non-orthogonal, scaled or reflection matrix is
+//    Shepperd's formula on the given entries, normalised (the same on both paths).
 #pragma once
 
 #include <cstdint>

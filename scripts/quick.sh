@@ -6,7 +6,8 @@
 #   scripts/quick.sh tsan            builds the tests with ThreadSanitizer (build-tsan) and runs the
 #                                    concurrency tests ([threads]; lavapipe under TSan is slow)
 #   scripts/quick.sh <cmd> [args]    runs `quatvk <cmd> [args]`
-# Environment: BUILD_DIR (default build, or build-asan for sanitize), JOBS (default nproc).
+# Environment: BUILD_DIR (default build, or build-asan for sanitize, build-tsan for tsan), JOBS
+# (default nproc), QUATVK_THREAD_SECONDS (tsan: seconds of the 8-thread test, default 4).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -57,6 +57,7 @@ void pairs(const char* op, std::span<const QuatT<T>> q0, std::span<const QuatT<T
     requireSizeOrOne(op, "q1", q1.size(), n, "size of out");
     requireSizeOrOne(op, "t", t.size(), n, "size of out");
     if (n == 0) return;
+    quatvk::detail::checkSlerpTimes<T>(op, t);
     // Broadcast inputs are read once, before any write (out may alias q0 or q1).
     const Quatd a0 = normalized(load(q0[0])), b0 = normalized(load(q1[0]));
     const double t00 = double(t[0]);
@@ -106,8 +107,10 @@ namespace quatvk::compare {
 namespace {
 
 double maxDiff(const Quat& got, const Quatd& ref) {
-    return std::max({std::fabs(double(got.x) - ref.x), std::fabs(double(got.y) - ref.y),
-                     std::fabs(double(got.z) - ref.z), std::fabs(double(got.w) - ref.w)});
+    // NaN anywhere counts as out of tolerance (std::max would drop it).
+    using cpu::detail::maxNan;
+    return maxNan(maxNan(std::fabs(double(got.x) - ref.x), std::fabs(double(got.y) - ref.y)),
+                  maxNan(std::fabs(double(got.z) - ref.z), std::fabs(double(got.w) - ref.w)));
 }
 
 }  // namespace
@@ -119,7 +122,7 @@ double slerp(const Quat& got, const Quatd& q0, const Quatd& q1, double t) {
     if (std::fabs(d) < kSlerpArcEps && !std::isnan(e)) {
         // The arc is decided by rounding: the result of the other arc counts as well.
         Quatd other = cpu::slerpOne(q0, d < 0 ? q1 : cpu::detail::scale(q1, -1.0), t, false);
-        e = std::min(e, maxDiff(got, other));
+        e = cpu::detail::minNan(e, maxDiff(got, other));
     }
     return e;
 }
@@ -130,7 +133,7 @@ double nlerp(const Quat& got, const Quatd& q0, const Quatd& q1, double t) {
     double d = cpu::detail::dot(a, b);
     if (std::fabs(d) < kSlerpArcEps && !std::isnan(e)) {
         Quatd other = cpu::nlerpOne(q0, d < 0 ? q1 : cpu::detail::scale(q1, -1.0), t, false);
-        e = std::min(e, maxDiff(got, other));
+        e = cpu::detail::minNan(e, maxDiff(got, other));
     }
     return e;
 }

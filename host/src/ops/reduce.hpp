@@ -62,6 +62,10 @@ struct Kernel {
     /// rounded up to whole texels): chunks are cut by maxTexelBufferElements alone, not by
     /// maxStorageBufferRange, and the storage-buffer bindings of the streams get a dummy.
     bool texelOnly = false;
+    /// groups(): groups with more items than this (0: no limit) go to `big` (reduced by one(),
+    /// many partials combined in double) instead of one invocation's float sums, whose rounding
+    /// grows with the group (a single mean group of 1M rotations was 2.6e-3 rad off).
+    std::uint64_t maxGroupItems = 0;
 };
 
 /// Push constants of the reduction kernels.
@@ -87,6 +91,24 @@ void one(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<const 
 void groups(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<const Stream> streams,
             std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
             const Sink& sink);
+
+/// Weights prepared for the device's float32 sums (issue 8, hole 7): where a problem's (group's)
+/// largest |w| lies outside [2^-20, 2^20], or it has a non-zero weight below 2^-100 (subnormal
+/// weights such as 1e-45 are flushed to zero by devices), its weights are multiplied by 2^-e
+/// (exact) so that the largest lies in [0.5, 1). Results mean the same: rotation, translation,
+/// scale and rmsd do not depend on a common factor of the weights; weight and eigenvalues are
+/// scaled back (unscale). Only then is a copy made; otherwise `data` is the caller's pointer.
+struct WeightScale {
+    std::vector<float> copy;
+    std::vector<int> exp;  ///< per problem (empty: none scaled)
+    const float* data = nullptr;
+    double factor(std::size_t g) const;
+};
+/// offsets: CSR of the problems ({0, n} for one problem). w == nullptr: no weights.
+WeightScale scaleWeights(const float* w, std::span<const std::uint32_t> offsets);
+WeightScale scaleWeights(const float* w, std::size_t n);  ///< one problem of n items
+void unscale(AlignResult& r, double factor);
+void unscale(MeanResult& r, double factor);
 
 }  // namespace quatvk::reduce
 

@@ -192,7 +192,8 @@ TEST_CASE("bad input: NaN key or query times of tracks are an InvalidArgument on
     auto& ctx = quatvk_test::gpu();
     std::vector<std::uint32_t> koff{0, 3}, qoff{0, 2};
     std::vector<Quat> keys = quatvk_test::randomQuats(3, 11);
-    std::vector<float> times{0, 1, 2}, badTimes{0, kNan, 2}, queries{0.5f, kNan}, ok{0.5f, 1.5f};
+    const double dNan = std::numeric_limits<double>::quiet_NaN();
+    std::vector<double> times{0, 1, 2}, badTimes{0, dNan, 2}, queries{0.5, dNan}, ok{0.5, 1.5};
     std::vector<Quat> out(2);
     CHECK_THROWS_AS(gpu::sampleTracks(ctx, KeyframeTracks{koff, badTimes, keys}, qoff, ok, out), InvalidArgument);
     CHECK_THROWS_AS(cpu::sampleTracks<float>(KeyframeTracks{koff, badTimes, keys}, qoff, ok, out), InvalidArgument);

@@ -30,7 +30,8 @@ namespace {
 struct Inputs {
     std::vector<Quat> q, q1;
     std::vector<Vec3> v, a, b;
-    std::vector<float> t, keyTimes, queryTimes;
+    std::vector<float> t;
+    std::vector<double> keyTimes, queryTimes;
     std::vector<Quat> keys;
     std::vector<std::uint32_t> keyOff, queryOff, groupOff, meanOff;
 };
@@ -52,11 +53,11 @@ Inputs makeInputs() {
     auto kq = quatvk_test::randomQuats(200 * 16, 4);
     for (std::size_t j = 0; j < 200; ++j) {
         for (int k = 0; k < 16; ++k) {
-            in.keyTimes.push_back(float(k) * 0.5f + float(j % 3));
+            in.keyTimes.push_back(double(k) * 0.5 + double(j % 3));
             in.keys.push_back(kq[j * 16 + std::size_t(k)]);
         }
         in.keyOff.push_back(std::uint32_t(in.keys.size()));
-        for (int k = 0; k < 64; ++k) in.queryTimes.push_back(float(j % 3) + 7.5f * u01(rng));
+        for (int k = 0; k < 64; ++k) in.queryTimes.push_back(double(j % 3) + 7.5 * double(u01(rng)));
         in.queryOff.push_back(std::uint32_t(in.queryTimes.size()));
     }
     // 500 groups of 16 points for alignGroups

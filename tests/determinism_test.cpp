@@ -63,7 +63,8 @@ struct Data {
     std::vector<Vec3> v, a, b;
     std::vector<Mat3> m;
     std::vector<AxisAngle> aa;
-    std::vector<float> t, w, keyTimes, queryTimes;
+    std::vector<float> t, w;
+    std::vector<double> keyTimes, queryTimes;
     std::vector<Quat> keys;
     std::vector<std::uint32_t> keyOff{0}, queryOff{0}, groups{0}, meanGroups{0};
 };
@@ -98,11 +99,11 @@ Data make() {
     auto kq = quatvk_test::randomQuats(300 * 12, 34);
     for (std::size_t j = 0; j < 300; ++j) {
         for (int k = 0; k < 12; ++k) {
-            d.keyTimes.push_back(float(k) + 0.25f * float(j % 4));
+            d.keyTimes.push_back(double(k) + 0.25 * double(j % 4));
             d.keys.push_back(kq[j * 12 + std::size_t(k)]);
         }
         d.keyOff.push_back(std::uint32_t(d.keys.size()));
-        for (int k = 0; k < 50; ++k) d.queryTimes.push_back(0.25f * float(j % 4) + 11 * u01(rng));
+        for (int k = 0; k < 50; ++k) d.queryTimes.push_back(0.25 * double(j % 4) + 11 * double(u01(rng)));
         d.queryOff.push_back(std::uint32_t(d.queryTimes.size()));
     }
     while (d.groups.back() < n) d.groups.push_back(std::min<std::uint32_t>(std::uint32_t(n), d.groups.back() + rng() % 300));

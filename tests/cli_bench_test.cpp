@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <regex>
 #include <set>
 
@@ -102,4 +103,29 @@ TEST_CASE("cli: bench rejects unknown ops and bad sizes, writing nothing", "[cli
     r = runCli("bench --sizes 2^x");
     CHECK(r.rc == 2);
     CHECK(!std::filesystem::exists(dir + "/x.json"));
+}
+
+TEST_CASE("cli: bench runs the track sampler modes and rotation splines, checked, with their baselines", "[cli][bench]") {
+    (void)quatvk_test::gpu();  // no device: exit 77 (skipped), never a pass
+    const std::string dir = tempDir("bench_tracks");
+    const std::string json = dir + "/t.json";
+    auto r = runCli("bench --quick --ops tracks_step,tracks_cubicspline,tracks_spline --sizes 1024 --no-fixed --json " + json);
+    INFO(r.err);
+    REQUIRE(r.rc == 0);
+    CHECK_THAT(r.out, Catch::Contains("check: step sample quaternion components max error"));
+    CHECK_THAT(r.out, Catch::Contains("check: cubicspline sample quaternion components max error"));
+    CHECK_THAT(r.out, Catch::Contains("check: spline (rotation components / 2e-6, rates and accelerations"));
+    auto j = nlohmann::json::parse(quatvk_test::readFile(json));
+    std::map<std::string, std::set<std::string>> backends;
+    for (const auto& rec : j["results"]) {
+        INFO(rec.dump());
+        CHECK(rec["n"] == 1024);
+        CHECK(rec["wall_ms"].is_number());
+        backends[rec["op"].get<std::string>()].insert(rec["backend"].get<std::string>());
+    }
+    const std::set<std::string> loop = {"gpu", "cpu_ref", "plain_loop"};
+    CHECK(backends["tracks_step"] == loop);
+    CHECK(backends["tracks_cubicspline"] == loop);
+    CHECK(backends["tracks_spline"] == std::set<std::string>{"gpu", "cpu_ref"});
+    CHECK(backends.size() == 3);  // --no-fixed: no fixed-cost records
 }

@@ -223,6 +223,14 @@ TEST_CASE("npy reading: versions, 1-D arrays, Python 2 headers", "[cli]") {
                                    "a.npy", spec({4}, "quaternions (x,y,z,w)")),
                           Equals("a.npy: expected 4 columns for quaternions (x,y,z,w), got 3 (shape (1, 3))"));
     }
+    SECTION("rows without columns are refused, not counted (fuzz_npy: (1357810937, 0) asked for 10 GB)") {
+        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1357810937, 0), }", ""),
+                                   "a.npy", {}),
+                          Equals("a.npy: a 2-D array needs at least one column, got shape (1357810937, 0)"));
+        ReadSpec empty = spec({});
+        empty.allowEmpty = true;
+        CHECK(parseNpy(npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 0), }", ""), "a.npy", empty).rows == 0);
+    }
     SECTION("NaN rejected with its position") {
         const std::vector<double> bad{1.0, 2.0, std::nan(""), 4.0};
         const std::string bytes = npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f64Bytes(bad));

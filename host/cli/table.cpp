@@ -491,6 +491,9 @@ NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, cons
     l.cols = h.shape.size() == 2 ? h.shape[1] : 1;
     l.oneDim = h.shape.size() == 1;
     l.shape = shapeText(h.shape);
+    // Rows without columns hold no data but would still cost a line entry each (a 20-byte header
+    // claiming (10^9, 0) asked for 8 GB: found by fuzz_npy).
+    if (l.cols == 0 && l.rows != 0) fail("a 2-D array needs at least one column, got shape " + l.shape);
     constexpr std::uint64_t maxU = std::numeric_limits<std::uint64_t>::max();
     if ((l.cols != 0 && l.rows > maxU / l.cols) || (l.rows * l.cols > maxU / l.itemSize) ||
         l.rows * l.cols * l.itemSize > std::numeric_limits<std::size_t>::max() / 2)

@@ -398,6 +398,8 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
     }
     std::vector<Quat> g(qt.size());
     CHECK_THROWS_AS(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g), quatvk::TrackRangeError);
+    // The GPU path names itself, as the CPU path does (it said sampleTracks).
+    CHECK_THROWS_WITH(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g), Catch::StartsWith("quatvk::sampleRotationSplines"));
     // Ragged: 200 tracks of 2..300 well-spaced keys (0.2 .. 0.7 s apart, up to 1.2 rad) at 1e5 s,
     // against the CPU. (Keys 1 ms apart next to keys 0.5 s apart make the rate iteration diverge,
     // in scipy as here.)

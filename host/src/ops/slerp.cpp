@@ -473,7 +473,7 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
             // The track of query g: the last j with qoff[j] <= g (tracks without queries skipped).
             const std::size_t j = std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
             m.lastDeviceTimeNs = deviceNs;
-            throw trackRangeError("sampleTracks", tracks, j, g, qt[g]);
+            throw trackRangeError(spline ? "sampleRotationSplines" : "sampleTracks", tracks, j, g, qt[g]);
         }
         c0 = c1;
     }

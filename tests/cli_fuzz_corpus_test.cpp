@@ -12,6 +12,7 @@
 #include "args.hpp"
 #include "quatvk/errors.hpp"
 #include "support.hpp"
+#include "fuzz/spec.hpp"
 #include "table.hpp"
 
 namespace fs = std::filesystem;
@@ -28,15 +29,6 @@ std::vector<fs::path> inputs(const std::string& target) {
             if (e.is_regular_file()) out.push_back(e.path());
     }
     return out;
-}
-
-ReadSpec specFor(unsigned char mode) {
-    static const std::vector<std::size_t> choices[] = {{4}, {3}, {9}, {1, 2}, {}, {1}, {4, 5}, {2}};
-    ReadSpec spec;
-    spec.cols = choices[mode & 7];
-    spec.allowNaN = (mode & 8) != 0;
-    spec.allowEmpty = (mode & 16) != 0;
-    return spec;
 }
 
 /// true = accepted, false = rejected with InputError; anything else fails the test.
@@ -61,15 +53,15 @@ TEST_CASE("fuzz corpus: CSV and .npy seeds and regression inputs are accepted or
         const std::string bytes = quatvk_test::readFile(p.string());
         if (bytes.empty()) continue;
         const std::string_view body = std::string_view(bytes).substr(1);
-        csvAccepted += acceptedOrInputError([&] { (void)parseCsv(body, "fuzz.csv", specFor(bytes[0])); });
+        csvAccepted += acceptedOrInputError([&] { (void)parseCsv(body, "fuzz.csv", fuzzReadSpec(bytes[0])); });
     }
     for (const auto& p : npy) {
         INFO(p.string());
         const std::string bytes = quatvk_test::readFile(p.string());
         if (bytes.empty()) continue;
         const std::string_view body = std::string_view(bytes).substr(1);
-        const bool layout = acceptedOrInputError([&] { (void)parseNpyLayout(body, "fuzz.npy", specFor(bytes[0])); });
-        const bool full = acceptedOrInputError([&] { (void)parseNpy(body, "fuzz.npy", specFor(bytes[0])); });
+        const bool layout = acceptedOrInputError([&] { (void)parseNpyLayout(body, "fuzz.npy", fuzzReadSpec(bytes[0])); });
+        const bool full = acceptedOrInputError([&] { (void)parseNpy(body, "fuzz.npy", fuzzReadSpec(bytes[0])); });
         CHECK((layout || !full));  // whatever parseNpy accepts, the header-only parse accepts
         npyAccepted += full;
     }

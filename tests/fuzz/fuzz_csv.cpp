@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "quatvk/errors.hpp"
+#include "spec.hpp"
 #include "table.hpp"
 
 using namespace quatvk::cli;
@@ -21,11 +22,7 @@ void check(bool ok) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     if (size == 0) return 0;
     const std::uint8_t mode = data[0];
-    static const std::vector<std::size_t> choices[] = {{4}, {3}, {9}, {1, 2}, {}, {1}, {4, 5}, {2}};
-    ReadSpec spec;
-    spec.cols = choices[mode & 7];
-    spec.allowNaN = (mode & 8) != 0;
-    spec.allowEmpty = (mode & 16) != 0;
+    ReadSpec spec = fuzzReadSpec(mode);
     spec.what = "fuzz rows";
     const std::string_view text(reinterpret_cast<const char*>(data + 1), size - 1);
     try {

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "quatvk/errors.hpp"
+#include "spec.hpp"
 #include "table.hpp"
 
 using namespace quatvk::cli;
@@ -21,11 +22,7 @@ void check(bool ok) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     if (size == 0) return 0;
     const std::uint8_t mode = data[0];
-    static const std::vector<std::size_t> choices[] = {{4}, {3}, {9}, {1, 2}, {}, {1}, {4, 5}, {2}};
-    ReadSpec spec;
-    spec.cols = choices[mode & 7];
-    spec.allowNaN = (mode & 8) != 0;
-    spec.allowEmpty = (mode & 16) != 0;
+    const ReadSpec spec = fuzzReadSpec(mode);
     const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
     // The header-only parse (what readTable checks before reading the data) agrees with the
     // full parse: whenever the file is accepted, its layout is too, with the same shape.

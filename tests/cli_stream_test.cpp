@@ -288,12 +288,13 @@ TEST_CASE("cli stream: a FIFO target is written in one pass, so a bad later row 
     writeFile(dir, "bad.csv", csv + "0 0 x 1\n");
     for (const char* in : {"bad.csv", "good.csv"}) {
         INFO(in);
-        // fd 3 holds the FIFO open (<> never blocks) from before cat starts until quatvk is done, so
-        // cat's open cannot wait for a writer that came and went already (quatvk may never open
-        // f on bad input); cat and quatvk do not inherit it, so cat sees EOF once fd 3 closes.
-        const std::string cmd = "cd '" + dir + "' && rm -f f got && mkfifo f && { exec 3<> f; cat f 3>&- > got & pid=$!; "
-                                "QUATVK_CHUNK_ROWS=7 '" QUATVK_CLI_PATH "' convert --from quat --to matrix --device cpu -i " +
-                                std::string(in) + " -o f 2>err 3>&-; echo $? > rc; exec 3>&-; wait $pid; }";
+        // The shell opens both ends before anything runs (fd 3 read-write never blocks, then fd 4
+        // read-only finds that writer), so no open can wait for a writer that came and went
+        // (quatvk never opens f on bad input); cat reads fd 4, and sees EOF once fd 3 closes.
+        const std::string cmd = "cd '" + dir + "' && rm -f f got && mkfifo f && { exec 3<> f 4< f; "
+                                "cat <&4 3>&- 4<&- > got & pid=$!; exec 4<&-; QUATVK_CHUNK_ROWS=7 '" QUATVK_CLI_PATH
+                                "' convert --from quat --to matrix --device cpu -i " + std::string(in) +
+                                " -o f 2>err 3>&-; echo $? > rc; exec 3>&-; wait $pid; }";
         REQUIRE(std::system(cmd.c_str()) == 0);
         const std::string got = readFile(dir + "/got");
         if (std::string(in) == "bad.csv") {

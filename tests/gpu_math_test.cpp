@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "support.hpp"
-#include "vk/vk.hpp"
+#include "ops/elementwise.hpp"
 
 using namespace quatvk;
 
@@ -27,9 +27,9 @@ TEST_CASE("gpu: own atan2 and sincos are accurate to float rounding; built-ins a
     }
     const std::size_t n = ab.size() / 2;
     std::vector<float> out(6 * n);
-    vk::ElementwiseCall call{vk::ShaderId::mathprobe, {}, {}, n, {}};
+    ops::ElementwiseCall call{vk::ShaderId::mathprobe, {}, {}, n, {}};
     call.streams = {{ab.data(), nullptr, n, 8}, {nullptr, out.data(), n, 24}};
-    vk::runElementwise(quatvk_test::gpu().impl(), call);
+    ops::runElementwise(quatvk_test::gpu().impl(), call);
 
     double ownAtan = 0, builtinAtan = 0, ownSin = 0, builtinSin = 0, ownSinSmall = 0;
     for (std::size_t i = 0; i < n; ++i) {

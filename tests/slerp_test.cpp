@@ -17,7 +17,7 @@
 #include "quatvk/errors.hpp"
 #include "quatvk/slerp.hpp"
 #include "support.hpp"
-#include "validate_slerp.hpp"
+#include "validate/validate_slerp.hpp"
 
 using quatvk::Quat;
 using quatvk::Quatd;

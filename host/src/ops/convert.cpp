@@ -7,7 +7,7 @@
 #include "ops/check.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
-#include "vk/vk.hpp"
+#include "ops/elementwise.hpp"
 
 namespace quatvk::gpu {
 namespace {
@@ -21,10 +21,10 @@ template <class In, class Out>
 void unary(Context& ctx, Op op, const char* name, std::span<const In> in, std::span<Out> out,
            std::array<std::uint32_t, 4> params = {}) {
     detail::checkSize(name, "out", out.size(), in.size());
-    vk::ElementwiseCall call{vk::ShaderId::convert, {op}, {}, in.size(), params};
+    ops::ElementwiseCall call{vk::ShaderId::convert, {op}, {}, in.size(), params};
     call.streams = {{in.data(), nullptr, in.size(), sizeof(In)}, {nullptr, out.data(), out.size(), sizeof(Out)}};
     call.bindingCount = 3;
-    vk::runElementwise(ctx.impl(), call);
+    ops::runElementwise(ctx.impl(), call);
 }
 
 // ---- range reduction of large angles on the host ---------------------------------------------------
@@ -100,24 +100,24 @@ void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, st
     std::size_t n = out.size();
     detail::checkBroadcast("multiply", "a", a.size(), n);
     detail::checkBroadcast("multiply", "b", b.size(), n);
-    vk::ElementwiseCall call{vk::ShaderId::convert, {kMultiply}, {}, n, {}};
+    ops::ElementwiseCall call{vk::ShaderId::convert, {kMultiply}, {}, n, {}};
     call.streams = {{a.data(), nullptr, a.size(), sizeof(Quat)},
                     {b.data(), nullptr, b.size(), sizeof(Quat)},
                     {nullptr, out.data(), n, sizeof(Quat)}};
     call.bindingCount = 3;
-    vk::runElementwise(ctx.impl(), call);
+    ops::runElementwise(ctx.impl(), call);
 }
 
 void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std::span<Vec3> out) {
     std::size_t n = p.size();
     detail::checkSize("rotate", "out", out.size(), n);
     detail::checkBroadcast("rotate", "q", q.size(), n);
-    vk::ElementwiseCall call{vk::ShaderId::convert, {kRotate}, {}, n, {}};
+    ops::ElementwiseCall call{vk::ShaderId::convert, {kRotate}, {}, n, {}};
     call.streams = {{q.data(), nullptr, q.size(), sizeof(Quat)},
                     {p.data(), nullptr, n, sizeof(Vec3)},
                     {nullptr, out.data(), n, sizeof(Vec3)}};
     call.bindingCount = 3;
-    vk::runElementwise(ctx.impl(), call);
+    ops::runElementwise(ctx.impl(), call);
 }
 
 void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) { unary(ctx, kToMatrix, "toMatrix", q, out); }
@@ -142,13 +142,13 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
     detail::checkSize("toEuler", "angles", angles.size(), n);
     if (!gimbal.empty()) detail::checkSize("toEuler", "gimbal", gimbal.size(), n);
     std::vector<std::uint32_t> flags(n);
-    vk::ElementwiseCall call{vk::ShaderId::convert, {kToEuler}, {}, n,
+    ops::ElementwiseCall call{vk::ShaderId::convert, {kToEuler}, {}, n,
                              {packAxes(seq), seq.intrinsic ? 1u : 0u, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0}};
     call.streams = {{q.data(), nullptr, n, sizeof(Quat)},
                     {nullptr, angles.data(), n, sizeof(Vec3)},
                     {nullptr, flags.data(), n, sizeof(std::uint32_t)}};
     call.bindingCount = 3;
-    vk::runElementwise(ctx.impl(), call);
+    ops::runElementwise(ctx.impl(), call);
     for (std::size_t i = 0; i < gimbal.size(); ++i) gimbal[i] = std::uint8_t(flags[i]);
 }
 

@@ -1,4 +1,4 @@
-// The reduction runner shared by the Horn and mean kernels (shaders/horn.comp, mean.comp):
+// The reduction runner shared by the Horn and mean kernels (shaders/align.comp, mean.comp):
 // streams of tightly packed items read through RGBA32F texel views (plus the same bytes as
 // storage buffers for the ragged ends), partial sums written per invocation, combined by the
 // caller in double in index order. Internal.
@@ -56,7 +56,7 @@ struct Kernel {
     std::uint32_t itemsPerInvocation = 1024;  ///< one-problem mode, a multiple of 4
     std::uint32_t inner = 16;                 ///< blocks per local sum
     std::uint32_t workgroupSize = 64;
-    std::uint32_t pass = 0;                   ///< kernel-specific (horn: 0 sums, 1 residuals)
+    std::uint32_t pass = 0;                   ///< kernel-specific (align: 0 sums, 1 residuals)
     std::uint32_t paramFloats = 0;            ///< parameters per group (one set in one-problem mode)
     /// The kernel reads its streams only through the texel views (which then cover the data
     /// rounded up to whole texels): chunks are cut by maxTexelBufferElements alone, not by

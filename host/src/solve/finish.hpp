@@ -22,7 +22,7 @@ struct HornSums {
     double saa = 0, sbb = 0;   ///< sum w |d_a|^2, sum w |d_b|^2
     Vec3d shiftA{0, 0, 0}, shiftB{0, 0, 0};
 
-    /// Adds a partial in the device layout (kHornPartialFloats floats, see shaders/horn.comp).
+    /// Adds a partial in the device layout (kHornPartialFloats floats, see shaders/align.comp).
     void addPartial(const float* p) {
         w += p[0];
         for (int k = 0; k < 3; ++k) sa[k] += p[1 + k], sb[k] += p[4 + k];

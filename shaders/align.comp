@@ -1,5 +1,5 @@
 #version 450
-// Per-point sums of Horn's absolute orientation (host side: host/src/ops/horn.cpp and
+// Per-point sums of Horn's absolute orientation (host side: host/src/ops/align.cpp and
 // host/src/ops/reduce.cpp; finish: host/src/solve/finish.cpp).
 //
 // For d_a = a - shiftA and d_b = b - shiftB, each partial holds 18 floats (in 5 vec4):

@@ -1,5 +1,5 @@
 // GPU Horn's absolute orientation (align.hpp): per-point sums on the device
-// (shaders/horn.comp via ops/reduce.cpp), combined in double and finished on the host; then,
+// (shaders/align.comp via ops/reduce.cpp), combined in double and finished on the host; then,
 // with AlignOptions::rmsdPass, a second pass that sums the residuals of the fit.
 #include <algorithm>
 #include <cmath>
@@ -16,9 +16,9 @@ namespace {
 
 constexpr std::uint32_t kParamFloats = 12;  // rows of s R with T in the fourth column
 
-reduce::Kernel hornKernel(bool weighted, bool residual, bool groups = false) {
+reduce::Kernel alignKernel(bool weighted, bool residual, bool groups = false) {
     reduce::Kernel k;
-    k.shader = vk::ShaderId::horn;
+    k.shader = vk::ShaderId::align;
     k.streams = 3;
     k.partialFloats = residual ? solve::kHornResidualFloats : groups ? solve::kHornGroupPartialFloats : solve::kHornPartialFloats;
     k.weighted = weighted;
@@ -61,7 +61,7 @@ solve::HornSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const One& p) {
     const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
     s.shiftA = {sa.x, sa.y, sa.z};
     s.shiftB = {sb.x, sb.y, sb.z};
-    reduce::one(c, ws, hornKernel(p.w != nullptr, false), streams, p.n, p0, p1, {},
+    reduce::one(c, ws, alignKernel(p.w != nullptr, false), streams, p.n, p0, p1, {},
                 [&](std::size_t, std::size_t count, const float* part) {
                     for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kHornPartialFloats);
                 });
@@ -92,7 +92,7 @@ void residualOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const solv
     const float p1[4] = {float(s.shiftB.x), float(s.shiftB.y), float(s.shiftB.z), 0};
     const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
     double ss = 0;
-    reduce::one(c, ws, hornKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
+    reduce::one(c, ws, alignKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
                 [&](std::size_t, std::size_t count, const float* part) {
                     for (std::size_t i = 0; i < count; ++i) ss += part[solve::kHornResidualFloats * i + 1];
                 });
@@ -182,7 +182,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     if (options.rmsdPass) fit.resize(G * kParamFloats);
     // Pass 1: the sums of every group; each chunk finished on the host as soon as it is back.
     std::vector<std::size_t> big;
-    reduce::groups(c, ws, hornKernel(w != nullptr, false, true), streams, offsets, big, {},
+    reduce::groups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
                        solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
                            // Four groups at a time in vector lanes (distinct points counted on the device).
@@ -219,7 +219,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     if (!options.rmsdPass) return unscaleAll();
     // Pass 2: the residuals of every fit.
     std::vector<std::size_t> big2;  // the same groups as `big`
-    reduce::groups(c, ws, hornKernel(w != nullptr, true), streams, offsets, big2, fit,
+    reduce::groups(c, ws, alignKernel(w != nullptr, true), streams, offsets, big2, fit,
                    [&](std::size_t first, std::size_t count, const float* part) {
                        for (std::size_t i = 0; i < count; ++i) {
                            const std::size_t g = first + i;

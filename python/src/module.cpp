@@ -1,11 +1,15 @@
 // The extension module quatvk._quatvk: contexts, devices, errors, input handling, validate().
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <thread>
+#include <vector>
 
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include "bind.hpp"
@@ -218,9 +222,70 @@ int widthOf(const In& in) {
 
 }  // namespace
 
+namespace {
+
+// The value checks scan the whole input before every call, so they must run at memory speed: a
+// first pass over blocks of items folds a "bad" bit with integer operations the compiler
+// vectorises (no early exit, no double conversion); only a block with a bad item is scanned again
+// item by item to name the first one. The bit tests are exact: a float is NaN or infinite iff
+// its exponent bits are all ones; a quaternion's double norm is zero iff all four floats are
+// +-0, and non-finite iff one of them is (the squares of finite floats cannot overflow a double).
+constexpr std::size_t kCheckBlock = 1024;
+
+inline std::uint32_t bitsAt(const float* d, std::size_t i) {
+    std::uint32_t u;
+    std::memcpy(&u, d + i, 4);
+    return u;
+}
+
+/// Whether any of the floats d[0 .. count) is NaN or infinite.
+bool anyNonFinite(const float* d, std::size_t count) {
+    std::uint32_t bad = 0;
+    for (std::size_t i = 0; i < count; ++i) bad |= std::uint32_t((bitsAt(d, i) & 0x7f800000u) == 0x7f800000u);
+    return bad != 0;
+}
+
+/// Whether any quaternion of q[0 .. count) has a non-finite component or is all zero.
+bool anyBadQuat(const float* d, std::size_t count) {
+    std::uint32_t bad = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t a = bitsAt(d, 4 * i), b = bitsAt(d, 4 * i + 1), c = bitsAt(d, 4 * i + 2), e = bitsAt(d, 4 * i + 3);
+        const std::uint32_t inf = std::uint32_t((a & 0x7f800000u) == 0x7f800000u) | std::uint32_t((b & 0x7f800000u) == 0x7f800000u) |
+                                  std::uint32_t((c & 0x7f800000u) == 0x7f800000u) | std::uint32_t((e & 0x7f800000u) == 0x7f800000u);
+        const std::uint32_t zero = std::uint32_t(((a | b | c | e) & 0x7fffffffu) == 0u);
+        bad |= inf | zero;
+    }
+    return bad != 0;
+}
+
+}  // namespace
+
+/// The index of the first block of kCheckBlock items (of n) for which bad(first, count) holds, or
+/// n if none. Large inputs are scanned by several threads (each its own contiguous range, so the
+/// first bad block overall is the smallest found), small ones by this one.
+template <class Bad> std::size_t firstBadBlock(std::size_t n, const Bad& bad) {
+    auto scan = [&](std::size_t from, std::size_t to) {
+        for (std::size_t first = from; first < to; first += kCheckBlock)
+            if (bad(first, std::min(kCheckBlock, n - first))) return first;
+        return n;
+    };
+    constexpr std::size_t kThreadItems = std::size_t(1) << 18;
+    const std::size_t threads = std::min<std::size_t>({std::max(1u, std::thread::hardware_concurrency()), 8, n / kThreadItems});
+    if (threads < 2) return scan(0, n);
+    const std::size_t blocks = (n + kCheckBlock - 1) / kCheckBlock, per = (blocks + threads - 1) / threads;
+    std::vector<std::size_t> found(threads, n);
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < threads; ++t)
+        pool.emplace_back([&, t] { found[t] = scan(std::min(n, t * per * kCheckBlock), std::min(n, (t + 1) * per * kCheckBlock)); });
+    found[0] = scan(0, std::min(n, per * kCheckBlock));
+    for (auto& th : pool) th.join();
+    return *std::min_element(found.begin(), found.end());
+}
+
 void checkQuats(const In& in, const std::string& fn) {
     const float* d = static_cast<const float*>(in.ptr);
-    for (std::size_t i = 0; i < in.n; ++i) {
+    const std::size_t first = firstBadBlock(in.n, [d](std::size_t f, std::size_t c) { return anyBadQuat(d + 4 * f, c); });
+    for (std::size_t i = first; i < std::min(in.n, first + kCheckBlock); ++i) {
         const float* q = d + 4 * i;
         const double n2 = double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] + double(q[3]) * q[3];
         if (!std::isfinite(n2) || n2 == 0.0)
@@ -231,11 +296,12 @@ void checkQuats(const In& in, const std::string& fn) {
 
 void checkFinite(const In& in, const std::string& fn) {
     const float* d = static_cast<const float*>(in.ptr);
-    const int w = widthOf(in);
-    for (std::size_t i = 0; i < in.n; ++i)
-        for (int k = 0; k < w; ++k)
-            if (!std::isfinite(d[std::size_t(w) * i + std::size_t(k)]))
-                throw InvalidArgument(fn + ": " + where(in, i) + " = " + fmt(d + std::size_t(w) * i, w) + ": NaN or infinity");
+    const std::size_t w = std::size_t(widthOf(in));
+    const std::size_t first = firstBadBlock(in.n, [d, w](std::size_t f, std::size_t c) { return anyNonFinite(d + w * f, w * c); });
+    for (std::size_t i = first; i < std::min(in.n, first + kCheckBlock); ++i)
+        for (std::size_t k = 0; k < w; ++k)
+            if (!std::isfinite(d[w * i + k]))
+                throw InvalidArgument(fn + ": " + where(in, i) + " = " + fmt(d + w * i, int(w)) + ": NaN or infinity");
 }
 
 void checkMatrices(const In& in, const std::string& fn) {
@@ -276,11 +342,93 @@ void checkWeights(const In& in, const std::string& fn) {
         }
 }
 
+namespace {
+
+// Output memory for large results. numpy takes a fresh mapping from the C library for every large
+// array, and on first touch every 4 KiB page of it faults; for a 64 MB result that costs more than
+// the GPU work itself (measured: a 4M-pair slerp spent about half its time there). Large outputs
+// therefore come from this pool: blocks aligned to 2 MiB with transparent huge pages advised, and
+// blocks of arrays that Python has freed kept (at most kPoolKeep bytes) for the next output of a
+// similar size, already paged in. The arrays are ordinary writeable numpy arrays whose base
+// object returns the block here when the last reference goes.
+constexpr std::size_t kPoolMin = std::size_t(1) << 20;      // below: numpy's own allocation
+constexpr std::size_t kHuge = std::size_t(2) << 20;
+constexpr std::size_t kPoolKeep = std::size_t(512) << 20;   // freed bytes kept for reuse
+
+struct Block {
+    void* p = nullptr;
+    std::size_t bytes = 0;
+};
+
+class OutputPool {
+public:
+    Block take(std::size_t want) {
+        const std::size_t bytes = (want + kHuge - 1) / kHuge * kHuge;
+        {
+            std::lock_guard lock(m_);
+            // The smallest kept block that fits and wastes at most half of itself.
+            std::size_t best = free_.size();
+            for (std::size_t i = 0; i < free_.size(); ++i)
+                if (free_[i].bytes >= bytes && free_[i].bytes / 2 <= bytes && (best == free_.size() || free_[i].bytes < free_[best].bytes))
+                    best = i;
+            if (best != free_.size()) {
+                Block b = free_[best];
+                free_.erase(free_.begin() + std::ptrdiff_t(best));
+                kept_ -= b.bytes;
+                return b;
+            }
+        }
+        // Map 2 MiB more, keep the 2 MiB-aligned part (huge pages need the alignment).
+        void* raw = ::mmap(nullptr, bytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (raw == MAP_FAILED) throw std::bad_alloc();
+        const auto at = reinterpret_cast<std::uintptr_t>(raw);
+        const auto aligned = (at + kHuge - 1) / kHuge * kHuge;
+        if (aligned > at) ::munmap(raw, aligned - at);
+        const std::size_t tail = (at + bytes + kHuge) - (aligned + bytes);
+        if (tail) ::munmap(reinterpret_cast<void*>(aligned + bytes), tail);
+#ifdef MADV_HUGEPAGE
+        ::madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
+#endif
+        return {reinterpret_cast<void*>(aligned), bytes};
+    }
+    void give(Block b) {
+        std::lock_guard lock(m_);
+        free_.push_back(b);
+        kept_ += b.bytes;
+        while (kept_ > kPoolKeep) {  // drop the oldest kept blocks
+            ::munmap(free_.front().p, free_.front().bytes);
+            kept_ -= free_.front().bytes;
+            free_.erase(free_.begin());
+        }
+    }
+
+private:
+    std::mutex m_;
+    std::vector<Block> free_;
+    std::size_t kept_ = 0;
+};
+
+OutputPool& outputPool() {
+    static auto* pool = new OutputPool();  // never destroyed: arrays may outlive module teardown
+    return *pool;
+}
+
+}  // namespace
+
 py::array_t<float> output(bool single, std::size_t n, std::vector<py::ssize_t> item) {
     std::vector<py::ssize_t> shape;
     if (!single) shape.push_back(py::ssize_t(n));
     shape.insert(shape.end(), item.begin(), item.end());
-    return py::array_t<float>(shape);
+    std::size_t count = 1;
+    for (py::ssize_t d : shape) count *= std::size_t(d);
+    if (count * sizeof(float) < kPoolMin) return py::array_t<float>(shape);
+    auto* block = new Block(outputPool().take(count * sizeof(float)));
+    py::capsule base(block, [](void* p) {
+        auto* b = static_cast<Block*>(p);
+        outputPool().give(*b);
+        delete b;
+    });
+    return py::array_t<float>(shape, static_cast<float*>(block->p), base);
 }
 
 std::size_t broadcast(const std::string& fn, std::initializer_list<const In*> ins) {

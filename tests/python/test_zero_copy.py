@@ -78,3 +78,65 @@ def test_outputs_are_fresh_float32_arrays(gpu):
     ro = q.copy()
     ro.flags.writeable = False  # read-only inputs are fine (the library only reads them)
     assert np.array_equal(quatvk.to_matrix(ro, ctx=gpu), m1)
+
+
+def test_large_outputs_reuse_freed_memory_never_live_memory(gpu):
+    # Outputs of 1 MiB and more come from quatvk's pool of huge-page blocks (module.cpp
+    # OutputPool): a freed result's block serves the next result of similar size, paged in; a
+    # live result's block never does.
+    q1, q2 = random_quats(200_000), random_quats(200_000)  # 7.2 MB of matrices each
+    want1, want2 = quatvk.to_matrix(q1, ctx=gpu).copy(), quatvk.to_matrix(q2, ctx=gpu).copy()
+    m1 = quatvk.to_matrix(q1, ctx=gpu)
+    assert m1.dtype == np.float32 and m1.flags.c_contiguous and m1.flags.writeable and m1.shape == (200_000, 3, 3)
+    m2 = quatvk.to_matrix(q2, ctx=gpu)
+    assert m1.ctypes.data != m2.ctypes.data
+    assert np.array_equal(m1, want1) and np.array_equal(m2, want2)
+    at1 = m1.ctypes.data
+    del m1
+    m3 = quatvk.to_matrix(q2, ctx=gpu)  # may take m1's freed block
+    assert m3.ctypes.data != m2.ctypes.data
+    assert np.array_equal(m3, want2) and np.array_equal(m2, want2)
+    m3[:] = 0  # writing one result leaves the others alone
+    assert np.array_equal(m2, want2)
+    views = [quatvk.slerp(q1, q2, 0.25, ctx=gpu)[::2] for _ in range(3)]  # a view keeps its block alive
+    assert len({v.ctypes.data for v in views}) == 3
+    for v in views:
+        assert np.array_equal(v, views[0])
+    del at1
+
+
+def test_value_checks_name_the_first_bad_element_in_any_block(gpu):
+    # The checks fold a "bad" bit over blocks of 1024 items before naming the element: a bad item
+    # in a later block, the last item, -0.0 zeros and the largest finite floats.
+    q = random_quats(5000)
+    for i in (1023, 1024, 3000, 4999):
+        bad = q.copy()
+        bad[i] = [-0.0, 0.0, -0.0, 0.0]
+        with pytest.raises(ValueError, match=rf"q\[{i}\] = \(-0, 0, -0, 0\)"):
+            quatvk.to_matrix(bad, ctx=gpu)
+        bad = q.copy()
+        bad[i, 2] = np.inf
+        with pytest.raises(ValueError, match=rf"q\[{i}\] = .*inf"):
+            quatvk.normalize(bad, ctx=gpu)
+    two = q.copy()
+    two[[2500, 4000], 0] = np.nan
+    with pytest.raises(ValueError, match=r"q\[2500\]"):
+        quatvk.to_matrix(two, ctx=gpu)
+    big = q.copy()
+    big[4321] = [3.4e38, 0, 0, 0]  # finite: its double norm does not overflow
+    assert np.isfinite(quatvk.to_matrix(big, ctx=gpu)).all()
+    pts = np.ones((3000, 3), np.float32)
+    pts[2049, 1] = np.nan
+    with pytest.raises(ValueError, match=r"points\[2049\] = .*NaN or infinity"):
+        quatvk.rotate(q[:3000], pts, ctx=gpu)
+
+
+def test_value_checks_of_large_inputs_split_over_threads_still_name_the_first(gpu):
+    # From 2^19 items the checks run on several threads (one contiguous range each): the error
+    # names the first bad element overall, wherever the ranges are cut.
+    q = random_quats(600_000)
+    for bad in ([599_999], [450_000, 599_999], [70, 450_000], [299_999, 300_000]):
+        b = q.copy()
+        b[bad, 3] = np.nan
+        with pytest.raises(ValueError, match=rf"q\[{bad[0]}\] = "):
+            quatvk.inverse(b, ctx=gpu)

@@ -1,5 +1,7 @@
 #include "table.hpp"
 
+#include "format_g9.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cctype>
@@ -924,7 +926,10 @@ void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values
         char* const end = buf.data() + buf.size();
         for (std::size_t c = 0; c < cols; ++c) {
             if (c) *p++ = ',';
-            p = std::to_chars(p, end, static_cast<double>(values[r * cols + c]), std::chars_format::general, 9).ptr;
+            if constexpr (std::is_same_v<T, float>)
+                p = formatG9(p, values[r * cols + c]);  // the same characters, faster (format_g9.hpp)
+            else
+                p = std::to_chars(p, end, static_cast<double>(values[r * cols + c]), std::chars_format::general, 9).ptr;
         }
         *p++ = '\n';
         buf.resize(static_cast<std::size_t>(p - buf.data()));

@@ -8,9 +8,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
+
+#include <sys/stat.h>
 
 #include "support.hpp"
 #include "table.hpp"
@@ -42,7 +46,7 @@ Table readChunks(const std::string& path, const ReadSpec& s, std::size_t chunk, 
         CHECK(c.rows <= chunk);
         CHECK(c.firstRow == all.rows);
         CHECK(c.lines.size() == c.rows);
-        CHECK(c.values.size() == c.rows * c.cols);
+        CHECK(c.values.size() + c.f32.size() == c.rows * c.cols);  // one of the two holds the values
         all.source = c.source;
         all.format = c.format;
         all.cols = c.cols;
@@ -371,4 +375,77 @@ TEST_CASE("table reader: CSV parsed on several threads gives the rows, lines and
     for (std::size_t chunk : {std::size_t(1) << 18, std::size_t(30000)})
         CHECK_THROWS_WITH(readChunks(dir + "/bad.csv", spec({4}), chunk),
                           Catch::Equals(dir + "/bad.csv:" + std::to_string(line1) + ":4: not a number: 'oops'"));
+}
+
+TEST_CASE("table reader: float32 .npy inputs as Table::f32 (ReadSpec::float32), the same rows and messages", "[cli]") {
+    const std::string dir = tempDir("stream_reader_f32");
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+    std::vector<float> v(1000 * 4);
+    for (auto& x : v) x = u(rng);
+    writeTable(dir + "/q.npy", 1000, 4, std::span<const float>(v));
+    ReadSpec s = spec({4});
+    s.float32 = true;
+    for (std::size_t chunk : {std::size_t(1), std::size_t(7), std::size_t(256), std::size_t(5000)}) {
+        TableReader rd(dir + "/q.npy", s);
+        Table c;
+        std::vector<float> all;
+        while (rd.next(c, chunk)) {
+            CHECK(c.values.empty());
+            REQUIRE(c.f32.size() == c.rows * 4);
+            CHECK(c.lines.size() == c.rows);
+            CHECK(c.at(c.rows - 1, 3) == double(c.f32.back()));
+            CHECK(c.where(c.rows - 1) == dir + "/q.npy:row " + std::to_string(c.firstRow + c.rows));
+            all.insert(all.end(), c.f32.begin(), c.f32.end());
+        }
+        CHECK(all == v);  // bit for bit: no conversion on the way
+    }
+    // The same non-finite message as the float64 path, row and column over the whole file.
+    std::vector<float> bad = v;
+    bad[777 * 4 + 2] = std::numeric_limits<float>::infinity();
+    writeTable(dir + "/bad.npy", 1000, 4, std::span<const float>(bad));
+    CHECK_THROWS_WITH(readChunks(dir + "/bad.npy", s, 100), Catch::Contains("bad.npy:row 778, column 3: non-finite value inf"));
+    // float64 files still fill values (converted once, as always).
+    std::vector<double> d(v.begin(), v.end());
+    writeTable(dir + "/d.npy", 1000, 4, std::span<const double>(d));
+    const Table t = readChunks(dir + "/d.npy", s, 300);
+    CHECK(t.values == d);
+    // A header whose length puts the data at an odd offset: the values are copied, not misread.
+    std::string npy = readFile(dir + "/q.npy");
+    const std::size_t headerLen = std::size_t(static_cast<unsigned char>(npy[8])) | (std::size_t(static_cast<unsigned char>(npy[9])) << 8);
+    std::string odd = npy.substr(0, 10) + npy.substr(10, headerLen - 1) + " \n" + npy.substr(10 + headerLen);
+    odd[8] = static_cast<char>((headerLen + 1) & 0xff);
+    odd[9] = static_cast<char>((headerLen + 1) >> 8);
+    writeFile(dir, "odd.npy", odd);
+    TableReader rd(dir + "/odd.npy", s);
+    Table c;
+    REQUIRE(rd.next(c, 5000));
+    CHECK(std::vector<float>(c.f32.begin(), c.f32.end()) == v);
+}
+
+TEST_CASE("cli convert: a float32 .npy read from a FIFO (not a regular file), and one with bytes after its data", "[cli][gpu]") {
+    const std::string dir = tempDir("stream_f32_pipe");
+    std::vector<float> q(3000 * 4, 0.5f);
+    writeTable(dir + "/q.npy", 3000, 4, std::span<const float>(q));
+    writeFile(dir, "trail.npy", readFile(dir + "/q.npy") + "x");
+    for (const char* chunk : {"64", "100000"}) {
+        for (const char* in : {"q", "trail"}) {
+            const std::string fifo = dir + "/" + in + ".fifo", out = dir + "/" + in + ".out.npy";
+            fs::remove(fifo);
+            REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+            // The writer is started in the background; quatvk opens the FIFO before anything can fail.
+            auto r = runCliEnv("(cat '" + dir + "/" + in + ".npy' > '" + fifo + "' &) && QUATVK_CHUNK_ROWS=" + chunk,
+                               "convert --from quat --to matrix -i '" + fifo + "' -o '" + out + "'");
+            if (std::string(in) == "q") {
+                CHECK(r.rc == 0);
+                const Table m = readTable(out, spec({9}));
+                CHECK(m.rows == 3000);
+                CHECK(std::abs(m.at(2999, 0)) < 1e-6);  // 120 degrees about (1,1,1)/sqrt(3): R[0][0] = 0
+            } else {
+                CHECK(r.rc != 0);
+                CHECK_THAT(r.err, Catch::Contains("unexpected bytes after the array data"));
+                CHECK(!fs::exists(out));
+            }
+        }
+    }
 }

@@ -163,7 +163,10 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
         case Kind::quat:
             q.resize(in.q.size());
             gpu::normalize(ctx, in.q, q);
-            for (auto& e : q) e = cpu::canonical(e);
+            // The canonical sign (w >= 0) for the output; a matrix does not depend on it (each of
+            // its terms is a product of two components, bitwise the same for q and -q).
+            if (to != Kind::matrix)
+                for (auto& e : q) e = cpu::canonical(e);
             break;
         case Kind::matrix: q.resize(in.m.size()); gpu::fromMatrix(ctx, in.m, q); break;
         case Kind::rotvec: q.resize(in.v.size()); gpu::fromRotvec(ctx, in.v, q); break;
@@ -220,16 +223,26 @@ void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind
     }
 }
 
-void flatten(const Outputs<float>& o, Kind to, bool degrees, std::vector<float>& f) {
+/// The rows of `o` as floats: a view of o itself where the values go out as they are
+/// (quaternions, matrices, radians), else converted into `f`.
+std::span<const float> flatten(const Outputs<float>& o, Kind to, bool degrees, std::vector<float>& f) {
+    auto floats = [](const auto& v, std::size_t per) {
+        return std::span<const float>(reinterpret_cast<const float*>(v.data()), v.size() * per);
+    };
+    static_assert(sizeof(Mat3) == 36 && sizeof(Vec3) == 12 && sizeof(AxisAngle) == 16);
+    if (to == Kind::quat) return floats(o.q, 4);
+    if (to == Kind::matrix) return floats(o.m, 9);
+    if (!degrees) return to == Kind::axisAngle ? floats(o.a, 4) : floats(o.v, 3);
     f.clear();
-    const float k = degrees ? float(180.0 / std::numbers::pi) : 1.0f;
+    const float k = float(180.0 / std::numbers::pi);
     switch (to) {
-        case Kind::quat: for (auto& q : o.q) f.insert(f.end(), {q.x, q.y, q.z, q.w}); break;
-        case Kind::matrix: for (auto& m : o.m) f.insert(f.end(), m.m, m.m + 9); break;
+        case Kind::quat:
+        case Kind::matrix: break;
         case Kind::rotvec:
         case Kind::euler: for (auto& v : o.v) f.insert(f.end(), {v.x * k, v.y * k, v.z * k}); break;
         case Kind::axisAngle: for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * k}); break;
     }
+    return f;
 }
 
 /// Two inputs read in step, chunk after chunk (the same number of rows from each; a reader
@@ -300,7 +313,7 @@ int cmdConvert(const std::vector<std::string>& argv) {
     Backend be(args);
 
     const std::string outPath = args.value("output", "-");
-    TableReader reader(args.value("input", "-"), {{columns(from)}, false, false, describe(from)});
+    TableReader reader(args.value("input", "-"), {{columns(from)}, false, false, describe(from), true});
     // Chunk after chunk (bounded memory) into a file; one pass where the output is a stream, or
     // a .npy whose row count is only known at the end of a CSV input.
     const bool npyOut = TableWriter::isNpy(outPath);
@@ -319,13 +332,13 @@ int cmdConvert(const std::vector<std::string>& argv) {
         if (checker) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
         for (std::size_t i = 0; i < out.gimbal.size(); ++i)
             if (out.gimbal[i] && !locked++) firstLocked = t.where(i);
-        flatten(out, to, degrees, flat);
+        const std::span<const float> rows = flatten(out, to, degrees, flat);
         if (!writer) {
             std::optional<std::size_t> rows;
             if (npyOut) rows = reader.totalRows() ? *reader.totalRows() : t.rows;
             writer = std::make_unique<TableWriter>(outPath, columns(to), rows);
         }
-        writer->append(flat);
+        writer->append(rows);
     }
     if (checker) checker->finish();
     if (locked)
@@ -351,8 +364,8 @@ int cmdCompose(const std::vector<std::string>& argv) {
     if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("-a and -b cannot both be stdin");
     Backend be(args);
     const std::string outPath = args.value("output", "-");
-    TableReader ra(pa, {{4}, false, false, "quaternions (x,y,z,w)"});
-    TableReader rb(pb, {{4}, false, false, "quaternions (x,y,z,w)"});
+    TableReader ra(pa, {{4}, false, false, "quaternions (x,y,z,w)", true});
+    TableReader rb(pb, {{4}, false, false, "quaternions (x,y,z,w)", true});
     const bool npyOut = TableWriter::isNpy(outPath);
     std::size_t chunk = streamChunkRows();
     if (!streamableOutput(outPath) || (npyOut && !pairedRows(ra, rb))) chunk = std::numeric_limits<std::size_t>::max();
@@ -407,8 +420,8 @@ int cmdRotate(const std::vector<std::string>& argv) {
     if ((pq == "-" || pq.empty()) && (pp == "-" || pp.empty())) throw UsageError("--quat and --points cannot both be stdin");
     Backend be(args);
     const std::string outPath = args.value("output", "-");
-    TableReader rq(pq, {{4}, false, false, "quaternions (x,y,z,w)"});
-    TableReader rp(pp, {{3}, false, true, "points (x,y,z)"});
+    TableReader rq(pq, {{4}, false, false, "quaternions (x,y,z,w)", true});
+    TableReader rp(pp, {{3}, false, true, "points (x,y,z)", true});
     const bool npyOut = TableWriter::isNpy(outPath);
     std::size_t chunk = streamChunkRows();
     if (!streamableOutput(outPath) || (npyOut && !pairedRows(rq, rp))) chunk = std::numeric_limits<std::size_t>::max();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -62,6 +63,16 @@ void requireCols(const Table& t, std::size_t need) {
 std::vector<Quat> toQuats(const Table& t, std::size_t c0) {
     requireCols(t, c0 + 4);
     std::vector<Quat> q(t.rows);
+    if (!t.f32.empty() && t.cols == 4 && c0 == 0) {
+        // float32 in: one copy, and the norm test as a vectorised pass before any message.
+        std::memcpy(q.data(), t.f32.data(), t.rows * sizeof(Quat));
+        bool bad = false;
+        for (std::size_t r = 0; r < t.rows; ++r) {
+            const double n2 = double(q[r].x) * q[r].x + double(q[r].y) * q[r].y + double(q[r].z) * q[r].z + double(q[r].w) * q[r].w;
+            bad |= !(n2 > 1e-30) || !(n2 <= std::numeric_limits<double>::max());
+        }
+        if (!bad) return q;
+    }
     for (std::size_t r = 0; r < t.rows; ++r) {
         q[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
         double n2 = double(q[r].x) * q[r].x + double(q[r].y) * q[r].y + double(q[r].z) * q[r].z + double(q[r].w) * q[r].w;
@@ -74,6 +85,10 @@ std::vector<Quat> toQuats(const Table& t, std::size_t c0) {
 std::vector<Vec3> toVec3(const Table& t, std::size_t c0) {
     requireCols(t, c0 + 3);
     std::vector<Vec3> v(t.rows);
+    if (!t.f32.empty() && t.cols == 3 && c0 == 0) {
+        std::memcpy(v.data(), t.f32.data(), t.rows * sizeof(Vec3));
+        return v;
+    }
     for (std::size_t r = 0; r < t.rows; ++r) v[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2))};
     return v;
 }

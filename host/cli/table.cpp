@@ -329,7 +329,7 @@ double Table::at(std::size_t r, std::size_t c) const {
     if (r >= rows || c >= cols)
         throw InvalidArgument("Table::at(" + std::to_string(r) + ", " + std::to_string(c) + ") out of range for a " +
                               std::to_string(rows) + " x " + std::to_string(cols) + " table");
-    return values[r * cols + c];
+    return values.empty() && !f32.empty() ? double(f32[r * cols + c]) : values[r * cols + c];
 }
 
 std::string Table::where(std::size_t row) const {
@@ -545,6 +545,38 @@ void npyValues(const char* data, std::size_t count, std::size_t itemSize, Table&
     for (std::size_t r = 0; r < t.rows; ++r) t.lines[r] = t.firstRow + r + 1;
 }
 
+/// count little-endian float32 values at data as t.f32: in place where data is aligned for float
+/// (on a little-endian host), else copied into `copy`. Non-finite values are refused unless
+/// allowed: a vectorised scan of the exponent bits, then the first bad value named as npyValues
+/// does.
+void npyFloats(const char* data, std::size_t count, Table& t, const ReadSpec& spec, std::vector<float>& copy) {
+    static_assert(std::endian::native == std::endian::little || std::endian::native == std::endian::big);
+    if (std::endian::native == std::endian::little && reinterpret_cast<std::uintptr_t>(data) % alignof(float) == 0) {
+        t.f32 = std::span<const float>(reinterpret_cast<const float*>(data), count);
+    } else {
+        copy.resize(count);
+        for (std::size_t i = 0; i < count; ++i)
+            copy[i] = std::bit_cast<float>(static_cast<std::uint32_t>(loadLE(data + i * 4, 4)));
+        t.f32 = copy;
+    }
+    if (!spec.allowNaN) {
+        constexpr std::size_t kBlock = 4096;
+        for (std::size_t first = 0; first < count; first += kBlock) {
+            const std::size_t n = std::min(kBlock, count - first);
+            std::uint32_t bad = 0;
+            for (std::size_t i = 0; i < n; ++i)
+                bad |= std::uint32_t((std::bit_cast<std::uint32_t>(t.f32[first + i]) & 0x7f800000u) == 0x7f800000u);
+            if (!bad) continue;
+            for (std::size_t i = first; i < first + n; ++i)
+                if (!std::isfinite(t.f32[i]))
+                    inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " + formatDouble(double(t.f32[i])) +
+                               " (NaN and infinity are not allowed here)");
+        }
+    }
+    t.lines.resize(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) t.lines[r] = t.firstRow + r + 1;
+}
+
 }  // namespace
 
 Table parseNpy(std::string_view bytes, const std::string& source, const ReadSpec& spec) {
@@ -746,6 +778,8 @@ struct TableReader::State {
     std::size_t pos = 0;
     CsvState csv;
     std::size_t rowsSoFar = 0;
+    std::vector<float> f32copy;  // Table::f32 of a chunk that was not aligned in buf
+    bool clearBeforeRead = false;  // buf holds the last chunk's data (Table::f32 of the caller)
     ~State() {
         if (ownsFd && fd >= 0) ::close(fd);
     }
@@ -825,8 +859,13 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
     t.format = s.npy ? TableFormat::npy : TableFormat::csv;
     t.rows = 0;
     t.values.clear();
+    t.f32 = {};
     t.lines.clear();
     t.firstRow = s.rowsSoFar;
+    if (s.clearBeforeRead) {
+        s.buf.clear();
+        s.clearBeforeRead = false;
+    }
     if (s.npy) {
         const NpyLayout& l = s.layout;
         const bool emptyVector = l.oneDim && l.rows == 0;
@@ -837,15 +876,22 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
             readUpTo(s.fd, s.buf, s.pos + bytes, s.source);
             if (s.buf.size() < s.pos + bytes) checkNpyDataSize(l, s.npyDataRead + (s.buf.size() - s.pos), s.source);
             t.rows = rows;
-            npyValues(s.buf.data() + s.pos, rows * t.cols, l.itemSize, t, s.spec);
-            s.buf.clear();
+            if (s.spec.float32 && l.itemSize == 4) {
+                // Table::f32 points into buf until the next call, which clears buf first.
+                npyFloats(s.buf.data() + s.pos, rows * t.cols, t, s.spec, s.f32copy);
+                s.clearBeforeRead = true;
+            } else {
+                npyValues(s.buf.data() + s.pos, rows * t.cols, l.itemSize, t, s.spec);
+                s.buf.clear();
+            }
             s.pos = 0;
             s.npyRowsLeft -= rows;
             s.npyDataRead += bytes;
             s.rowsSoFar += rows;
             if (s.npyRowsLeft == 0 && !s.regular) {  // one byte more: trailing bytes in a pipe are found too
-                readUpTo(s.fd, s.buf, 1, s.source);
-                if (!s.buf.empty())
+                std::string more;  // (not into buf: it may hold this chunk's Table::f32)
+                readUpTo(s.fd, more, 1, s.source);
+                if (!more.empty())
                     inputError(s.source + ": unexpected bytes after the array data (only one array per file is supported)");
             }
             return true;

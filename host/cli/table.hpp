@@ -20,11 +20,15 @@ struct Table {
     std::string source;             ///< name used in messages: the path as given, or "<stdin>"
     TableFormat format = TableFormat::csv;
     std::size_t rows = 0, cols = 0;
-    std::vector<double> values;     ///< row-major, rows * cols
+    std::vector<double> values;     ///< row-major, rows * cols (empty where f32 holds the values)
+    /// The values as float32, row-major, rows * cols, where a reader was asked for them
+    /// (ReadSpec::float32) and the input is a float32 .npy: the bytes as read, no conversion.
+    /// Valid until the reader that filled it reads again (or is destroyed).
+    std::span<const float> f32;
     std::vector<std::size_t> lines; ///< 1-based source line of each row (.npy: row index + 1)
     std::size_t firstRow = 0;       ///< index of row 0 in the whole input (a chunk of a TableReader)
 
-    /// values[r * cols + c]; throws quatvk::InvalidArgument when out of range.
+    /// values[r * cols + c] (or f32's); throws quatvk::InvalidArgument when out of range.
     double at(std::size_t r, std::size_t c) const;
     /// Location of a cell for messages (row, col are 0-based table indices):
     /// "file.csv:LINE:COL", "<stdin>:LINE:COL", "file.npy:row R, column C" (1-based).
@@ -38,6 +42,9 @@ struct ReadSpec {
     bool allowNaN = false;          ///< accept NaN and +-inf
     bool allowEmpty = false;        ///< accept a table without rows
     std::string what;               ///< e.g. "quaternions (x,y,z,w)", used in messages
+    /// TableReader: a float32 .npy input is handed over as Table::f32 (no float64 copy); other
+    /// inputs fill Table::values as always.
+    bool float32 = false;
 };
 
 /// Reads a table. "-" or "" = stdin (CSV). A name ending in ".npy" (any case) is read as NumPy

@@ -71,12 +71,19 @@ TEST_CASE("cli limits: a .npy header is checked against the file's real size fir
     CHECK(f.r.rc == 2);
     CHECK_THAT(f.r.err, Catch::Contains("<stdin>: truncated .npy file"));
     const auto t0 = std::chrono::steady_clock::now();
-    const std::string cmd = "cd '" + dir + "' && cat claim2.npy | '" QUATVK_CLI_PATH "' convert --from quat --to matrix --device cpu -o out.csv 2>pipe.err";
+    // (-o -: a whole-input read, which must fit in memory; streamed into a file, the same input
+    // fails as truncated at its first chunk, below.)
+    const std::string cmd = "cd '" + dir + "' && cat claim2.npy | '" QUATVK_CLI_PATH "' convert --from quat --to matrix --device cpu -o - >/dev/null 2>pipe.err";
     const int status = std::system(cmd.c_str());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 3));
     CHECK_THAT(readFile(dir + "/pipe.err"), Catch::Contains("out of memory: reading <stdin> (shape (100000000000000, 4), float64) needs"));
     CHECK(seconds < 5);
+    const std::string streamed = "cd '" + dir + "' && cat claim2.npy | '" QUATVK_CLI_PATH "' convert --from quat --to matrix --device cpu -o out.csv 2>pipe2.err";
+    const int status2 = std::system(streamed.c_str());
+    CHECK((WIFEXITED(status2) && WEXITSTATUS(status2) == 2));
+    CHECK_THAT(readFile(dir + "/pipe2.err"), Catch::Contains("<stdin>: truncated .npy file"));
+    CHECK_FALSE(fs::exists(dir + "/out.csv"));
     // A v2.0 header that claims 4 GB of header.
     std::string v2 = "\x93NUMPY\x02";
     v2 += std::string("\0\xff\xff\xff\xff", 5);
@@ -97,19 +104,34 @@ TEST_CASE("cli limits: a huge sparse .npy or CSV fails at once with out of memor
         if ((made = sparseFile(dir + "/big.npy", head, static_cast<long long>(head.size()) + rows * 32))) break;
     }
     REQUIRE(made);
-    auto t = timed("convert --from quat --to matrix --device cpu -i big.npy -o out.csv", "", dir);
+    // Read whole (the output is stdout, written only after every row was checked): the input must
+    // fit in memory, refused before anything is read.
+    auto t = timed("convert --from quat --to matrix --device cpu -i big.npy -o -", "", dir);
     CHECK(t.r.rc == 3);
     CHECK_THAT(t.r.err, Catch::Contains("out of memory: reading big.npy (shape " + shape + ", float64) needs") &&
                             Catch::Contains("are available"));
     CHECK(t.seconds < 5);
+    CHECK(t.r.out.empty());
+    // Streamed into a file: memory is taken a chunk at a time, so the size is no obstacle; the
+    // first chunk's zero rows are the error.
+    auto s = timed("convert --from quat --to matrix --device cpu -i big.npy -o out.csv", "", dir);
+    CHECK(s.r.rc == 2);
+    CHECK_THAT(s.r.err, Catch::Contains("big.npy:row 1: quaternion (x,y,z,w) has zero or non-finite norm"));
+    CHECK(s.seconds < 5);
     CHECK_FALSE(fs::exists(dir + "/out.csv"));
     fs::remove(dir + "/big.npy");
 
     REQUIRE(sparseFile(dir + "/big.csv", "0,0,0,1\n", 1ll << 40));  // 1 TiB of "CSV"
-    auto c = timed("convert --from quat --to matrix --device cpu -i big.csv -o out.csv", "", dir);
+    auto c = timed("convert --from quat --to matrix --device cpu -i big.csv -o -", "", dir);
     CHECK(c.r.rc == 3);
     CHECK_THAT(c.r.err, Catch::Contains("out of memory: reading big.csv (1048576.0 MiB of CSV text) needs 2048.0 GiB"));
     CHECK(c.seconds < 5);
+    // Streamed: line 2 (NUL bytes, no newline) is refused once it passes 64 MiB.
+    auto l = timed("convert --from quat --to matrix --device cpu -i big.csv -o out.csv", "", dir);
+    CHECK(l.r.rc == 2);
+    CHECK_THAT(l.r.err, Catch::Contains("big.csv:2: line longer than 64 MiB"));
+    CHECK(l.seconds < 10);
+    CHECK_FALSE(fs::exists(dir + "/out.csv"));
     fs::remove(dir + "/big.csv");
 }
 

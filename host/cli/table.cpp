@@ -698,6 +698,9 @@ Table readTable(const std::string& path, const ReadSpec& spec) {
 namespace {
 
 constexpr std::size_t kParseLinesPerPiece = 8192;
+/// The longest CSV line a streamed read accepts (a row of numbers is far shorter; without a
+/// bound, a file without newlines would be read into memory whole).
+constexpr std::size_t kMaxLineBytes = std::size_t(64) << 20;
 
 /// Parses `lines` complete lines of CSV text (each ending in '\n'), all after the first data
 /// line, into t: split over the cores in pieces at line boundaries, each parsed into its own
@@ -780,6 +783,10 @@ struct TableReader::State {
     std::size_t rowsSoFar = 0;
     std::vector<float> f32copy;  // Table::f32 of a chunk that was not aligned in buf
     bool clearBeforeRead = false;  // buf holds the last chunk's data (Table::f32 of the caller)
+    // Memory the whole input needs (checked at the first next() that reads it all at once).
+    std::uint64_t wholeBytes = 0;
+    std::string wholeWhat;
+    bool memoryChecked = false;
     ~State() {
         if (ownsFd && fd >= 0) ::close(fd);
     }
@@ -828,8 +835,10 @@ TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std
         s.layout = parseNpyLayout(s.buf, s.source, spec);
         const NpyLayout& l = s.layout;
         if (s.regular) checkNpyDataSize(l, s.fileSize - std::min<std::uint64_t>(s.fileSize, l.dataStart), s.source);
-        requireMemory(l.dataStart + l.dataBytes + npyTableBytes(l),
-                      "reading " + s.source + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")");
+        // The memory check waits for the first next(): a whole-input read needs it all, a streamed
+        // one a chunk's worth.
+        s.wholeBytes = l.dataStart + l.dataBytes + npyTableBytes(l);
+        s.wholeWhat = "reading " + s.source + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")";
         s.npyRowsLeft = l.rows;
         s.pos = l.dataStart;  // the data read with the header (if any) starts here
         return;
@@ -839,7 +848,10 @@ TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std
         (void)parseNpy(s.buf, s.source, spec);
         inputError(s.source + ": not a NumPy .npy file (bad magic bytes)");  // not reached: parseNpy throws
     }
-    if (s.regular) requireMemory(2 * s.fileSize, "reading " + s.source + " (" + mib(s.fileSize) + " of CSV text)");
+    if (s.regular) {
+        s.wholeBytes = 2 * s.fileSize;
+        s.wholeWhat = "reading " + s.source + " (" + mib(s.fileSize) + " of CSV text)";
+    }
     if (std::string_view(s.buf).substr(0, 3) == "\xEF\xBB\xBF") s.pos = 3;  // UTF-8 byte order mark
 }
 
@@ -865,6 +877,14 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
     if (s.clearBeforeRead) {
         s.buf.clear();
         s.clearBeforeRead = false;
+    }
+    if (!s.memoryChecked) {
+        // Read whole (all rows at once): all of the input must fit, checked before anything is
+        // read. Streamed (fewer rows a chunk): memory is taken a chunk at a time, so only what a
+        // chunk needs counts (the CSV reader also refuses lines longer than kMaxLineBytes).
+        s.memoryChecked = true;
+        const bool whole = s.npy ? maxRows >= s.npyRowsLeft : maxRows == std::numeric_limits<std::size_t>::max();
+        if (whole) requireMemory(s.wholeBytes, s.wholeWhat);
     }
     if (s.npy) {
         const NpyLayout& l = s.layout;
@@ -942,6 +962,9 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
         }
         s.buf.erase(0, s.pos);
         s.pos = 0;
+        if (s.buf.size() > kMaxLineBytes)
+            inputError(s.source + ":" + std::to_string(s.csv.lineNo + 1) + ": line longer than " +
+                       std::to_string(kMaxLineBytes >> 20) + " MiB (is this a CSV text file?)");
         const std::size_t before = s.buf.size();
         readUpTo(s.fd, s.buf, before + kBlock, s.source);
         if (s.buf.size() == before) s.eof = true;

@@ -293,7 +293,7 @@ def test_align_vs_scipy(ctx, tol):
     assert abs(sc.scale - 2.5) < 1e-3
 
 
-def horn_gap(a, b):
+def align_gap(a, b):
     """Relative eigenvalue gap (lambda0 - lambda1) / lambda0 of Horn's matrix of centred a -> b."""
     a = a - a.mean(axis=0)
     b = b - b.mean(axis=0)
@@ -327,7 +327,7 @@ def test_align_groups(ctx, gpu, cpu, tol):
     for g in np.flatnonzero(good):
         a, b = src[off[g]:off[g + 1]].astype(float), dst[off[g]:off[g + 1]].astype(float)
         ref, _ = R.align_vectors(b - b.mean(axis=0), a - a.mean(axis=0))
-        gap = horn_gap(a, b)
+        gap = align_gap(a, b)
         bound = tol["kAlignRotationTol"] if gap >= 0.25 else 5e-7 / gap * 4
         assert rot_angle_err(out["quat"][g], ref.as_quat())[0] <= bound, (g, gap)
         checked += gap >= 0.25

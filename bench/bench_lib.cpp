@@ -715,7 +715,7 @@ Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
         // tracks.hpp: step <= kSlerpTol; cubicspline <= 2e-6 for sign-consistent keys, moderate tangents
         c.check = [p, o, cubic, g = c.gpu, g2 = c.gpuE2e] {
             auto ref = modesRefD(*p, p->checkedTracks(), o);
-            CheckResult w{0, cubic ? 2 * kSlerpTol : kSlerpTol, cubic ? "cubicspline sample quaternion components" : "step sample quaternion components"};
+            CheckResult w{0, cubic ? kSplineTol : kSlerpTol, cubic ? "cubicspline sample quaternion components" : "step sample quaternion components"};
             for (auto* f : {&g, &g2}) {
                 (*f)();
                 for (std::size_t i = 0; i < ref.size(); ++i) {
@@ -793,7 +793,7 @@ Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
                                        ref, rw, ra);
             auto rel = [](const Vec3& v, const Vec3d& r) {
                 const double m = std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z);
-                return std::max({std::fabs(v.x - r.x), std::fabs(v.y - r.y), std::fabs(v.z - r.z)}) / (1e-6 + 1e-5 * m);
+                return std::max({std::fabs(v.x - r.x), std::fabs(v.y - r.y), std::fabs(v.z - r.z)}) / (kRateAbsTol + kRateRelTol * m);
             };
             CheckResult w{0, 1.0, "spline (rotation components / 2e-6, rates and accelerations / (1e-6 + 1e-5 |ref|)) worst fraction"};
             for (std::size_t i = 0; i < nq; ++i) {

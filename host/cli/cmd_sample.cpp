@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "quatvk/slerp.hpp"
+#include "quatvk/tolerances.hpp"
 #include "quatvk/tracks.hpp"
 #include "sample.hpp"
 
@@ -158,7 +159,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
                 ga[s] = {float(a[s].x), float(a[s].y), float(a[s].z)};
             }
         } else if (be.check()) {
-            Checker c("quaternion components", 2 * kSlerpTol);
+            Checker c("quaternion components", kSplineTol);
             for (std::size_t s = 0; s < m; ++s) c.add(maxDiff(sorted[s], ref[s]), order[s], tq.source);
             c.finish();
             if (mode.rates) {
@@ -167,7 +168,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
                 Checker r("rates and accelerations (error / (1e-6 + 1e-5 |vector|))", 1.0);
                 auto e = [](const Vec3& g, const Vec3d& x) {
                     const double n = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
-                    return std::max({std::fabs(g.x - x.x), std::fabs(g.y - x.y), std::fabs(g.z - x.z)}) / (1e-6 + 1e-5 * n);
+                    return std::max({std::fabs(g.x - x.x), std::fabs(g.y - x.y), std::fabs(g.z - x.z)}) / (kRateAbsTol + kRateRelTol * n);
                 };
                 for (std::size_t s = 0; s < m; ++s) r.add(std::max(e(gw[s], w[s]), e(ga[s], a[s])), order[s], tq.source);
                 r.finish();
@@ -203,7 +204,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         std::vector<Quatd> keysd = toD(keys), tind = toD(tin), toutd = toD(tout), ref(m);
         cpu::sampleTracks<double>(KeyframeTracksd{koff, times, keysd, tind, toutd}, qoff, qt, ref, mode.options);
         // Extrapolation amplifies rounding: the error over max(1, |u|) counts (quatvk/tracks.hpp).
-        Checker c("quaternion components", cubic ? 2 * kSlerpTol : kSlerpTol);
+        Checker c("quaternion components", cubic ? kSplineTol : kSlerpTol);
         for (std::size_t s = 0; s < m; ++s) {
             std::size_t j = trackOf[order[s]];
             const std::size_t k0 = koff[j], k1 = koff[j + 1] - 1;

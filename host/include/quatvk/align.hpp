@@ -54,6 +54,7 @@
 #include <span>
 
 #include "quatvk/context.hpp"
+#include "quatvk/tolerances.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk {
@@ -79,15 +80,10 @@ enum AlignFlags : std::uint32_t {
     kAlignNonFinite = 1u << 3,
 };
 
-/// Relative eigenvalue gap below which a problem is flagged kAlignDegenerate (see AlignFlags). The
-/// float32 sums of the GPU path carry relative errors near 1e-7, so this sits 100x above them;
-/// it flags points within about 0.2 % of their spread from a line.
-inline constexpr double kAlignDegenerateGap = 1e-5;
-
-/// Accuracy contract of the GPU path against the CPU reference (float32 data): rotations within
-/// 2e-6 rad where the problem is well conditioned (eigenvalue gap at least 1/4 of the largest
-/// eigenvalue); elsewhere about 5e-7 rad / (relative gap). Means of rotations: 2e-6 rad.
-inline constexpr double kAlignRotationTol = 2e-6;
+// kAlignDegenerateGap (the gap of kAlignDegenerate) and kAlignRotationTol (the accuracy contract
+// of the GPU path: rotations within 2e-6 rad where the eigenvalue gap is at least 1/4 of the
+// largest eigenvalue, elsewhere about 5e-7 rad / (relative gap); means of rotations 2e-6 rad) are
+// in quatvk/tolerances.hpp, included here.
 
 struct AlignOptions {
     bool scale = false;    ///< also fit the scale s (else s = 1)

@@ -43,16 +43,14 @@
 
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/tolerances.hpp"
 #include "quatvk/tracks.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk {
 
-/// Accuracy bound of SLERP/NLERP on the GPU, per quaternion component, unit inputs, t in [0, 1].
-inline constexpr double kSlerpTol = 1e-6;
-/// Below this |dot| of the normalised inputs the shortest arc is decided by rounding; comparisons
-/// (compare::slerp) accept either arc there.
-inline constexpr double kSlerpArcEps = 1e-6;
+// kSlerpTol (the accuracy bound above) and kSlerpArcEps (the |dot| below which either arc is
+// accepted) are in quatvk/tolerances.hpp, included here.
 /// slerp / nlerp take times t with |t| <= kSlerpMaxT (2^16): a NaN, infinite or larger t is an
 /// InvalidArgument naming its index, on the GPU and the CPU alike (extrapolation beyond that many
 /// arc lengths has no float32 accuracy left: the bound is kSlerpTol * |t|).

@@ -47,7 +47,7 @@ double matrix(const Mat3& got, const Mat3d& ref) {
 double rotvec(const Vec3& got, const Vec3d& ref) {
     double e = diff3(got, ref, 1);
     double angle = std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z);
-    if (kPi - angle < 1e-5) e = minNan(e, diff3(got, ref, -1));
+    if (kPi - angle < kAntipodalEps) e = minNan(e, diff3(got, ref, -1));
     return e;
 }
 
@@ -57,7 +57,7 @@ double axisAngle(const AxisAngle& got, const AxisAngled& ref) {
                       maxNan(std::fabs(got.z - s * ref.z), std::fabs(got.angle - ref.angle)));
     };
     double e = d(1);
-    if (kPi - ref.angle < 1e-5) e = minNan(e, d(-1));
+    if (kPi - ref.angle < kAntipodalEps) e = minNan(e, d(-1));
     return e;
 }
 

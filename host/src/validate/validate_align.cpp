@@ -15,6 +15,7 @@
 
 #include "quatvk/align.hpp"
 #include "quatvk/cpu.hpp"
+#include "quatvk/tolerances.hpp"
 
 namespace quatvk {
 namespace {
@@ -76,7 +77,7 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         std::vector<float> w(a.size());
         std::uniform_real_distribution<float> u(0.1f, 3.0f);
         for (auto& x : w) x = u(rng);
-        Row rot("align (one problem)", kAlignRotationTol), rms("align rmsd (relative)", 1e-4);
+        Row rot("align (one problem)", kAlignRotationTol), rms("align rmsd (relative)", kAlignRmsdRelTol);
         std::size_t count = 0;
         for (int variant = 0; variant < 3; ++variant) {
             std::span<const float> wv = variant == 1 ? std::span<const float>(w) : std::span<const float>();

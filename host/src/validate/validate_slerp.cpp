@@ -11,6 +11,7 @@
 #include <string>
 
 #include "quatvk/slerp.hpp"
+#include "quatvk/tolerances.hpp"
 
 namespace quatvk {
 namespace {
@@ -149,7 +150,7 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         {"sampleTracks (extend)", {Interp::slerp, Extrapolate::extend}, 2 * kSlerpTol},  // |u| <= 2 outside
         {"sampleTracks nlerp", {Interp::nlerp, Extrapolate::clamp}, kSlerpTol},
         {"sampleTracks step", {Interp::step, Extrapolate::clamp}, kSlerpTol},
-        {"sampleTracks cubicspline", {Interp::cubicspline, Extrapolate::clamp}, 2 * kSlerpTol},
+        {"sampleTracks cubicspline", {Interp::cubicspline, Extrapolate::clamp}, kSplineTol},
     };
     for (const Variant& v : variants) {
         const bool outside = v.opt.extrapolate != Extrapolate::error;
@@ -239,10 +240,10 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         std::vector<Vec3d> rw(qt.size()), ra(qt.size());
         gpu::sampleRotationSplines(ctx, sp, qoff, qt, got, gw, ga, Extrapolate::extend);
         cpu::sampleRotationSplines(sp, qoff, qt, ref, rw, ra, Extrapolate::extend);
-        Row r("rotation spline", 2 * kSlerpTol), rr("rotation spline rates", 1.0);
+        Row r("rotation spline", kSplineTol), rr("rotation spline rates", 1.0);
         auto rel = [](const Vec3& got3, const Vec3d& x) {
             const double len = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
-            return std::max({std::fabs(got3.x - x.x), std::fabs(got3.y - x.y), std::fabs(got3.z - x.z)}) / (1e-6 + 1e-5 * len);
+            return std::max({std::fabs(got3.x - x.x), std::fabs(got3.y - x.y), std::fabs(got3.z - x.z)}) / (kRateAbsTol + kRateRelTol * len);
         };
         for (std::size_t i = 0; i < qt.size(); ++i) {
             double e = std::max({std::fabs(got[i].x - ref[i].x), std::fabs(got[i].y - ref[i].y),

@@ -113,16 +113,7 @@ template <class T, class F> auto gather(const std::vector<T>& v, const std::vect
 }
 
 /// Rotation angle of a^-1 b, sign-invariant, accurate near 0.
-double angle(const Quatd& a, const Quatd& b) {
-    const double s = a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w < 0 ? -1 : 1;
-    double m = 0, p = 0;
-    const double av[4] = {a.x, a.y, a.z, a.w}, bv[4] = {b.x, b.y, b.z, b.w};
-    for (int k = 0; k < 4; ++k) {
-        m += (av[k] - s * bv[k]) * (av[k] - s * bv[k]);
-        p += (av[k] + s * bv[k]) * (av[k] + s * bv[k]);
-    }
-    return 4 * std::atan2(std::sqrt(m), std::sqrt(p));
-}
+double angle(const Quatd& a, const Quatd& b) { return compare::rotationAngle(a, b); }
 
 // ---- one (op, size) case ------------------------------------------------------------------------
 struct CheckResult {

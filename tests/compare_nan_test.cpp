@@ -81,3 +81,23 @@ TEST_CASE("compare: a NaN in any component of the result or the reference is out
         CHECK(std::isnan(compare::rotvec(ok, bad)));
     }
 }
+
+TEST_CASE("compare: rotationAngle is the sign-insensitive angle of a^-1 b; alignRotation divides by the allowance",
+          "[cpu][compare]") {
+    const double a = 0.3;
+    const Quatd id{0, 0, 0, 1}, q{std::sin(a / 2), 0, 0, std::cos(a / 2)}, nq{-q.x, -q.y, -q.z, -q.w};
+    CHECK(compare::rotationAngle(id, id) == 0);
+    CHECK(compare::rotationAngle(q, nq) == 0);
+    CHECK(std::fabs(compare::rotationAngle(id, q) - a) < 1e-15);
+    CHECK(std::fabs(compare::rotationAngle(id, nq) - a) < 1e-15);
+    const Quatd tiny{1e-9, 0, 0, 1};  // angle 2e-9: acos would give 0 or 2.1e-8
+    CHECK(std::fabs(compare::rotationAngle(id, tiny) - 2e-9) < 1e-20);
+    CHECK(std::isnan(compare::rotationAngle(id, {kNanD, 0, 0, 1})));
+    // Allowance max(1, kAlignWellConditionedGap / relgap): 1 at relgap >= 1/4, 25 at relgap 0.01.
+    const double wellConditioned[4] = {4, 2, 1, 0}, poor[4] = {1, 0.99, 0, 0};
+    CHECK(compare::alignAllowance(nullptr) == 1);
+    CHECK(compare::alignAllowance(wellConditioned) == 1);
+    CHECK(std::fabs(compare::alignAllowance(poor) - 25) < 1e-9);
+    CHECK(std::fabs(compare::alignRotation(id, q, poor) - a / 25) < 1e-12);
+    CHECK(compare::alignRotation(id, q, nullptr) == compare::rotationAngle(id, q));
+}

@@ -16,6 +16,7 @@
 #include <unistd.h>
 #include <string>
 
+#include "quatvk/compare.hpp"
 #include "quatvk/errors.hpp"
 
 namespace quatvk_test {
@@ -170,13 +171,7 @@ quatvk::Quatd axisAngle(double x, double y, double z, double angle) {
 double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b) {
     double na = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z + a.w * a.w);
     double nb = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z + b.w * b.w);
-    double d = std::fabs(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w) / (na * nb);
-    // 2*acos(d) is ill-conditioned near d = 1; use the chord instead.
-    double dx = a.x / na - b.x / nb, dy = a.y / na - b.y / nb, dz = a.z / na - b.z / nb, dw = a.w / na - b.w / nb;
-    double sx = a.x / na + b.x / nb, sy = a.y / na + b.y / nb, sz = a.z / na + b.z / nb, sw = a.w / na + b.w / nb;
-    double m = std::sqrt(dx * dx + dy * dy + dz * dz + dw * dw), p = std::sqrt(sx * sx + sy * sy + sz * sz + sw * sw);
-    (void)d;
-    return 4.0 * std::atan2(std::min(m, p), std::max(m, p));
+    return quatvk::compare::rotationAngle({a.x / na, a.y / na, a.z / na, a.w / na}, {b.x / nb, b.y / nb, b.z / nb, b.w / nb});
 }
 
 bool sameBits(const quatvk::AlignResult& x, const quatvk::AlignResult& y) {

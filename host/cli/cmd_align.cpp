@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "quatvk/align.hpp"
+#include "quatvk/compare.hpp"
 
 namespace quatvk::cli {
 namespace {
@@ -105,22 +106,6 @@ std::vector<float> readWeights(const std::string& path, const Table& ref) {
     return w;
 }
 
-
-/// Rotation error in units of the contract: radians, divided by the conditioning allowance
-/// max(1, 0.25 / relative gap) (2e-6 rad holds where the gap is at least 1/4 of the largest
-/// eigenvalue; below, float32 sums move the answer by about 5e-7 / gap).
-double rotationCheck(const Quatd& got, const Quatd& ref, const double* eig) {
-    double d = std::fabs(got.x * ref.x + got.y * ref.y + got.z * ref.z + got.w * ref.w);
-    double m = 0, p = 0;
-    double s = got.x * ref.x + got.y * ref.y + got.z * ref.z + got.w * ref.w < 0 ? -1 : 1;
-    const double g[4] = {got.x, got.y, got.z, got.w}, r[4] = {ref.x, ref.y, ref.z, ref.w};
-    for (int k = 0; k < 4; ++k) m += (g[k] - s * r[k]) * (g[k] - s * r[k]), p += (g[k] + s * r[k]) * (g[k] + s * r[k]);
-    (void)d;
-    double angle = 4 * std::atan2(std::sqrt(m), std::sqrt(p));
-    double relgap = eig ? (eig[0] - eig[1]) / std::max(std::fabs(eig[0]), 1e-300) : 1.0;
-    return angle / std::max(1.0, 0.25 / std::max(relgap, 1e-300));
-}
-
 }  // namespace
 
 int cmdAlign(const std::vector<std::string>& argv) {
@@ -178,7 +163,7 @@ int cmdAlign(const std::vector<std::string>& argv) {
         for (std::size_t i = 0; i < G; ++i) {
             double e = out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
                        : ref[i].flags ? 0.0
-                                      : rotationCheck(out[i].q, ref[i].q, ref[i].eigenvalues);
+                                      : compare::alignRotation(out[i].q, ref[i].q, ref[i].eigenvalues);
             c.add(e, g.offsets[i], ta.source);
         }
         c.finish();
@@ -257,7 +242,7 @@ int cmdMean(const std::vector<std::string>& argv) {
         for (std::size_t i = 0; i < G; ++i)
             c.add(out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
                   : ref[i].flags                ? 0.0
-                                                : rotationCheck(out[i].q, ref[i].q, ref[i].eigenvalues),
+                                                : compare::alignRotation(out[i].q, ref[i].q, ref[i].eigenvalues),
                   g.offsets[i], tq.source);
         c.finish();
     }

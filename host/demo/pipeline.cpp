@@ -104,8 +104,6 @@ struct CpuAccum {  // GPU vs CPU errors against per-item tolerances
     }
 };
 
-double relGap(const double* ev) { return (ev[0] - ev[1]) / std::max(std::fabs(ev[0]), 1e-300); }
-
 /// Quaternion components, sign-invariant (a track's arc decides the sign, both paths follow it).
 double quatDiff(const Quat& g, const Quatd& r) {
     double a = std::max({std::fabs(g.x - r.x), std::fabs(g.y - r.y), std::fabs(g.z - r.z), std::fabs(g.w - r.w)});
@@ -216,7 +214,7 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
                 std::size_t g = g0 + i;
                 if (ref[i].flags != R.poseFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
-                double allowance = std::max(1.0, 0.25 / std::max(relGap(ref[i].eigenvalues), 1e-300));
+                double allowance = compare::alignAllowance(ref[i].eigenvalues);
                 double tol = kAlignRotationTol * allowance;
                 // float32 inputs far from the origin: 4 roundings of the largest coordinate through
                 // the problem's conditioning (1 / sqrt(lambda_min) of the markers' inertia)
@@ -586,7 +584,7 @@ void stageMeans(Context& ctx, const Take& take, const PipelineOptions& opt, Pipe
         CpuAccum c;
         Accum t;
         for (std::size_t m = 0; m < NM; ++m) {
-            double allowance = std::max(1.0, 0.25 / std::max(relGap(ref[m].eigenvalues), 1e-300));
+            double allowance = compare::alignAllowance(ref[m].eigenvalues);
             c.add(qangle(R.means[m].q, ref[m].q), kAlignRotationTol * allowance);
             double worst = 0;
             for (std::uint32_t i = moff[m]; i < moff[m + 1]; ++i) worst = std::max(worst, mbound[i]);

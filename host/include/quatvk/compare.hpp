@@ -19,4 +19,16 @@ double euler(const Vec3& got, bool gotGimbal, const Vec3d& ref, bool refGimbal, 
 /// Points: max component difference relative to max(1, |ref|).
 double point(const Vec3& got, const Vec3d& ref);
 
+/// Angle in radians of the rotation a^-1 b (a, b unit quaternions), sign-insensitive (q and -q
+/// are the same rotation): 4 atan2(|a - s b|, |a + s b|) with s the sign of dot(a, b) (+1 at 0).
+/// Accurate near 0, where 2 acos(|dot|) is not. NaN in, NaN out.
+double rotationAngle(const Quatd& a, const Quatd& b);
+/// The conditioning allowance of align and mean: max(1, kAlignWellConditionedGap / relgap) with
+/// relgap = (eigenvalues[0] - eigenvalues[1]) / |eigenvalues[0]| (descending eigenvalues of the
+/// reference); kAlignRotationTol times it bounds the rotation error. Null: 1.
+double alignAllowance(const double* eigenvalues);
+/// rotationAngle(got, ref) / alignAllowance(eigenvalues): an align / mean rotation error in units
+/// that kAlignRotationTol bounds (eigenvalues: the reference's; null: no allowance).
+double alignRotation(const Quatd& got, const Quatd& ref, const double* eigenvalues);
+
 }  // namespace quatvk::compare

@@ -68,17 +68,33 @@ double euler(const Vec3& got, bool gotGimbal, const Vec3d& ref, bool refGimbal, 
     Quatd r1, r2;
     cpu::fromEuler<double>(std::span(&a, 1), seq, std::span(&r1, 1));
     cpu::fromEuler<double>(std::span(&ref, 1), seq, std::span(&r2, 1));
-    // Angle of r1^-1 r2 from the chord lengths (accurate near 0, unlike acos).
-    double m = std::sqrt((r1.x - r2.x) * (r1.x - r2.x) + (r1.y - r2.y) * (r1.y - r2.y) + (r1.z - r2.z) * (r1.z - r2.z) +
-                         (r1.w - r2.w) * (r1.w - r2.w));
-    double p = std::sqrt((r1.x + r2.x) * (r1.x + r2.x) + (r1.y + r2.y) * (r1.y + r2.y) + (r1.z + r2.z) * (r1.z + r2.z) +
-                         (r1.w + r2.w) * (r1.w + r2.w));
-    return 4 * std::atan2(minNan(m, p), maxNan(m, p));
+    return rotationAngle(r1, r2);
 }
 
 double point(const Vec3& got, const Vec3d& ref) {
     double mag = maxNan(1.0, std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z));
     return diff3(got, ref, 1) / mag;
+}
+
+double rotationAngle(const Quatd& a, const Quatd& b) {
+    const double s = a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w < 0 ? -1 : 1;
+    const double x[4] = {a.x, a.y, a.z, a.w}, y[4] = {b.x, b.y, b.z, b.w};
+    double m = 0, p = 0;  // |a - s b|^2, |a + s b|^2
+    for (int k = 0; k < 4; ++k) {
+        m += (x[k] - s * y[k]) * (x[k] - s * y[k]);
+        p += (x[k] + s * y[k]) * (x[k] + s * y[k]);
+    }
+    return 4 * std::atan2(std::sqrt(m), std::sqrt(p));
+}
+
+double alignAllowance(const double* eigenvalues) {
+    if (!eigenvalues) return 1.0;
+    const double relgap = (eigenvalues[0] - eigenvalues[1]) / std::max(std::fabs(eigenvalues[0]), 1e-300);
+    return std::max(1.0, kAlignWellConditionedGap / std::max(relgap, 1e-300));
+}
+
+double alignRotation(const Quatd& got, const Quatd& ref, const double* eigenvalues) {
+    return rotationAngle(got, ref) / alignAllowance(eigenvalues);
 }
 
 }  // namespace quatvk::compare

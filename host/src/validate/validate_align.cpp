@@ -1,7 +1,7 @@
 // Validation rows for align / alignGroups / mean / meanGroups: the GPU path against the double CPU
 // reference on random problems (noise, weights, scale, a far centroid, ragged groups including
 // sizes 0 to 3 and degenerate ones). Rotation errors are in radians divided by the conditioning
-// allowance max(1, 0.25 / relative eigenvalue gap) (see kAlignRotationTol); a flag that differs
+// allowance max(1, 0.25 / relative eigenvalue gap) (compare::alignRotation, kAlignRotationTol); a flag that differs
 // counts as an infinite error.
 #include "validate_align.hpp"
 #include "validate_row.hpp"
@@ -14,25 +14,19 @@
 #include <string>
 
 #include "quatvk/align.hpp"
+#include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/tolerances.hpp"
 
 namespace quatvk {
 namespace {
 
-double angle(const Quatd& a, const Quatd& b) {
-    double s = a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w < 0 ? -1 : 1;
-    const double x[4] = {a.x, a.y, a.z, a.w}, y[4] = {b.x, b.y, b.z, b.w};
-    double m = 0, p = 0;
-    for (int k = 0; k < 4; ++k) m += (x[k] - s * y[k]) * (x[k] - s * y[k]), p += (x[k] + s * y[k]) * (x[k] + s * y[k]);
-    return 4 * std::atan2(std::sqrt(m), std::sqrt(p));
-}
+using compare::rotationAngle;
 
 double conditioned(const AlignResult& g, const AlignResult& c) {
     if (g.flags != c.flags) return std::numeric_limits<double>::infinity();
     if (c.flags) return 0;
-    double relgap = (c.eigenvalues[0] - c.eigenvalues[1]) / std::max(std::fabs(c.eigenvalues[0]), 1e-300);
-    return angle(g.q, c.q) / std::max(1.0, 0.25 / std::max(relgap, 1e-300));
+    return compare::alignRotation(g.q, c.q, c.eigenvalues);
 }
 
 std::string describe(const AlignResult& g, const AlignResult& c) {
@@ -151,14 +145,14 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         cpu::meanGroups<float>(q, off, cm);
         Row mg("meanGroups", kAlignRotationTol), m1("mean (one set)", kAlignRotationTol);
         for (std::size_t i = 0; i < groups; ++i) {
-            double e = gm[i].flags != cm[i].flags ? std::numeric_limits<double>::infinity() : angle(gm[i].q, cm[i].q);
+            double e = gm[i].flags != cm[i].flags ? std::numeric_limits<double>::infinity() : rotationAngle(gm[i].q, cm[i].q);
             mg.add(e, "group " + std::to_string(i) + ": flags " + std::to_string(gm[i].flags) + " / " + std::to_string(cm[i].flags));
         }
         // The +-90 degree pair must average to the identity.
-        mg.add(angle(gm.back().q, {0, 0, 0, 1}), "the mean of +-90 degrees about y is not the identity");
+        mg.add(rotationAngle(gm.back().q, {0, 0, 0, 1}), "the mean of +-90 degrees about y is not the identity");
         rows.push_back(mg.done(groups));
         MeanResult g1 = gpu::mean(ctx, q), c1 = cpu::mean<float>(q);
-        m1.add(g1.flags != c1.flags ? std::numeric_limits<double>::infinity() : angle(g1.q, c1.q), "all quaternions");
+        m1.add(g1.flags != c1.flags ? std::numeric_limits<double>::infinity() : rotationAngle(g1.q, c1.q), "all quaternions");
         rows.push_back(m1.done(q.size()));
     }
 }

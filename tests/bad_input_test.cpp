@@ -202,3 +202,34 @@ TEST_CASE("bad input: NaN key or query times of tracks are an InvalidArgument on
     CHECK_THROWS_AS(gpu::sampleTracks(ctx, KeyframeTracks{koff, times, keys}, qoff, queries, out, true), InvalidArgument);
     CHECK_THROWS_AS(cpu::sampleTracks<float>(KeyframeTracks{koff, times, keys}, qoff, queries, out, true), InvalidArgument);
 }
+
+TEST_CASE("bad input: size and offsets errors have one message style on GPU and CPU, naming the op and the argument",
+          "[gpu][badinput]") {
+    auto& ctx = quatvk_test::gpu();
+    auto message = [](auto&& f) {
+        try {
+            f();
+        } catch (const InvalidArgument& e) {
+            return std::string(e.what());
+        }
+        return std::string("no InvalidArgument");
+    };
+    std::vector<Quat> q(2, Quat{0, 0, 0, 1}), out3(3);
+    std::vector<Quatd> qd(2, Quatd{0, 0, 0, 1}), outd3(3);
+    CHECK(message([&] { gpu::normalize(ctx, q, out3); }) == "quatvk::normalize: `out` has 3 elements, expected 2");
+    CHECK(message([&] { cpu::normalize<double>(qd, outd3); }) ==
+          "quatvk::cpu::normalize: `out` has 3 elements, expected 2 (size of q)");
+    std::vector<Quat> a(3, Quat{0, 0, 0, 1}), b2(2, Quat{0, 0, 0, 1}), o3(3);
+    CHECK(message([&] { gpu::multiply(ctx, a, b2, o3); }) ==
+          "quatvk::multiply: `b` has 2 elements, expected 1 (broadcast) or 3");
+    // Group offsets: the same checks and words on both paths.
+    Pts p = points(8, 1.0, 5);
+    std::vector<std::uint32_t> offsets{0, 4, 3, 8};
+    std::vector<AlignResult> r(3);
+    CHECK(message([&] { gpu::alignGroups(ctx, p.a, p.b, offsets, r); }) == "quatvk::alignGroups: offsets decrease at group 1");
+    CHECK(message([&] { cpu::alignGroups<float>(p.a, p.b, offsets, r); }) ==
+          "quatvk::cpu::alignGroups: offsets decrease at group 1");
+    std::vector<AlignResult> r2(2);
+    CHECK(message([&] { gpu::alignGroups(ctx, p.a, p.b, offsets, r2); }) ==
+          "quatvk::alignGroups: `offsets` has 4 elements, expected 3 (groups + 1)");
+}

@@ -173,7 +173,7 @@ TEST_CASE("gpu: span size mismatches throw InvalidArgument", "[gpu][convert]") {
     std::vector<Quat> a(2), b(3), o3(3);
     CHECK_THROWS_AS(gpu::multiply(G(), a, b, o3), InvalidArgument);
     std::vector<Vec3> p(4), po(4);
-    CHECK_THROWS_WITH(gpu::rotate(G(), q, p, po), Catch::Contains("q has 3 elements"));
+    CHECK_THROWS_WITH(gpu::rotate(G(), q, p, po), Catch::Contains("`q` has 3 elements"));
 }
 
 TEST_CASE("gpu: the validation layer reports misuse (the tests would see it)", "[gpu][validation]") {

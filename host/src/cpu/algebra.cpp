@@ -10,17 +10,17 @@ namespace quatvk::cpu {
 using namespace detail;
 
 template <class T> void normalize(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
-    requireSize("normalize", "out", out.size(), q.size(), "size of q");
+    checkSize("cpu::normalize", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = store<T>(finite(d) ? normalized(d) : nanQuat()); }
 }
 
 template <class T> void conjugate(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
-    requireSize("conjugate", "out", out.size(), q.size(), "size of q");
+    checkSize("cpu::conjugate", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) out[i] = store<T>(conj(load(q[i])));
 }
 
 template <class T> void inverse(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
-    requireSize("inverse", "out", out.size(), q.size(), "size of q");
+    checkSize("cpu::inverse", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) {
         Quatd d = load(q[i]);
         out[i] = store<T>(finite(d) ? scale(conj(d), 1.0 / norm2(d)) : nanQuat());
@@ -30,8 +30,8 @@ template <class T> void inverse(std::span<const QuatT<T>> q, std::span<QuatT<T>>
 template <class T>
 void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::span<QuatT<T>> out) {
     const std::size_t n = out.size();
-    requireSizeOrOne("multiply", "a", a.size(), n, "size of out");
-    requireSizeOrOne("multiply", "b", b.size(), n, "size of out");
+    checkBroadcast("cpu::multiply", "a", a.size(), n, "size of out");
+    checkBroadcast("cpu::multiply", "b", b.size(), n, "size of out");
     if (n == 0) return;
     const bool bcA = a.size() == 1 && n != 1, bcB = b.size() == 1 && n != 1;
     const Quatd a0 = load(a[0]), b0 = load(b[0]);  // read before any write (out may alias a or b)
@@ -45,8 +45,8 @@ void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::spa
 template <class T>
 void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out) {
     const std::size_t n = p.size();
-    requireSizeOrOne("rotate", "q", q.size(), n, "size of p");
-    requireSize("rotate", "out", out.size(), n, "size of p");
+    checkBroadcast("cpu::rotate", "q", q.size(), n, "size of p");
+    checkSize("cpu::rotate", "out", out.size(), n, "size of p");
     if (n == 0) return;
     const bool bc = q.size() == 1;
     const Quatd q0 = normalized(load(q[0]));

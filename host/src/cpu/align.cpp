@@ -62,18 +62,18 @@ AlignResult alignRange(const Vec3T<T>* src, const Vec3T<T>* dst, const T* w, std
 template <class T>
 AlignResult align(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const T> weights,
                   AlignOptions options) {
-    detail::requireSize("quatvk::cpu::align", "dst", dst.size(), src.size(), "one per source point");
-    if (!weights.empty()) detail::requireSize("quatvk::cpu::align", "weights", weights.size(), src.size(), "one per point, or none");
+    detail::checkSize("cpu::align", "dst", dst.size(), src.size(), "one per source point");
+    if (!weights.empty()) detail::checkSize("cpu::align", "weights", weights.size(), src.size(), "one per point, or none");
     return alignRange(src.data(), dst.data(), weights.empty() ? nullptr : weights.data(), src.size(), options);
 }
 
 template <class T>
 void alignGroups(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const std::uint32_t> offsets,
                  std::span<AlignResult> out, std::span<const T> weights, AlignOptions options) {
-    const char* op = "quatvk::cpu::alignGroups";
-    detail::requireSize(op, "dst", dst.size(), src.size(), "one per source point");
-    if (!weights.empty()) detail::requireSize(op, "weights", weights.size(), src.size(), "one per point, or none");
-    solve::checkOffsets(op, offsets, src.size(), out.size());
+    const char* op = "cpu::alignGroups";
+    detail::checkSize(op, "dst", dst.size(), src.size(), "one per source point");
+    if (!weights.empty()) detail::checkSize(op, "weights", weights.size(), src.size(), "one per point, or none");
+    detail::checkOffsets(op, offsets, src.size(), out.size());
     for (std::size_t g = 0; g < out.size(); ++g) {
         std::size_t b = offsets[g], n = offsets[g + 1] - offsets[g];
         out[g] = alignRange(src.data() + b, dst.data() + b, weights.empty() ? nullptr : weights.data() + b, n, options);

@@ -192,32 +192,32 @@ Quatd eulerToQuat(const Vec3d& t, const EulerSeq& seq) {
 // ---- public entry points ----------------------------------------------------------------------------
 
 template <class T> void toMatrix(std::span<const QuatT<T>> q, std::span<Mat3T<T>> out) {
-    requireSize("toMatrix", "out", out.size(), q.size(), "size of q");
+    checkSize("cpu::toMatrix", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeMat<T>(finite(d) ? quatToMatrix(d) : nanMat()); }
 }
 
 template <class T> void fromMatrix(std::span<const Mat3T<T>> m, std::span<QuatT<T>> out) {
-    requireSize("fromMatrix", "out", out.size(), m.size(), "size of m");
+    checkSize("cpu::fromMatrix", "out", out.size(), m.size(), "size of m");
     for (std::size_t i = 0; i < m.size(); ++i) { const Mat3d d = load(m[i]); out[i] = store<T>(finite(d) ? matrixToQuat(d) : nanQuat()); }
 }
 
 template <class T> void toRotvec(std::span<const QuatT<T>> q, std::span<Vec3T<T>> out) {
-    requireSize("toRotvec", "out", out.size(), q.size(), "size of q");
+    checkSize("cpu::toRotvec", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeVec<T>(finite(d) ? quatToRotvec(d) : nanVec()); }
 }
 
 template <class T> void fromRotvec(std::span<const Vec3T<T>> v, std::span<QuatT<T>> out) {
-    requireSize("fromRotvec", "out", out.size(), v.size(), "size of v");
+    checkSize("cpu::fromRotvec", "out", out.size(), v.size(), "size of v");
     for (std::size_t i = 0; i < v.size(); ++i) { const Vec3d d = load(v[i]); out[i] = store<T>(finite(d) ? rotvecToQuat(d) : nanQuat()); }
 }
 
 template <class T> void toAxisAngle(std::span<const QuatT<T>> q, std::span<AxisAngleT<T>> out) {
-    requireSize("toAxisAngle", "out", out.size(), q.size(), "size of q");
+    checkSize("cpu::toAxisAngle", "out", out.size(), q.size(), "size of q");
     for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeAxisAngle<T>(finite(d) ? quatToAxisAngle(d) : nanAxisAngle()); }
 }
 
 template <class T> void fromAxisAngle(std::span<const AxisAngleT<T>> a, std::span<QuatT<T>> out) {
-    requireSize("fromAxisAngle", "out", out.size(), a.size(), "size of a");
+    checkSize("cpu::fromAxisAngle", "out", out.size(), a.size(), "size of a");
     for (std::size_t i = 0; i < a.size(); ++i) { const AxisAngled d = load(a[i]); out[i] = store<T>(finite(d) ? axisAngleToQuat(d) : nanQuat()); }
 }
 
@@ -225,8 +225,8 @@ template <class T>
 void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angles,
              std::span<std::uint8_t> gimbal) {
     requireValidSeq("toEuler", seq);
-    requireSize("toEuler", "angles", angles.size(), q.size(), "size of q");
-    if (!gimbal.empty()) requireSize("toEuler", "gimbal", gimbal.size(), q.size(), "size of q, or empty");
+    checkSize("cpu::toEuler", "angles", angles.size(), q.size(), "size of q");
+    if (!gimbal.empty()) checkSize("cpu::toEuler", "gimbal", gimbal.size(), q.size(), "size of q, or empty");
     for (std::size_t i = 0; i < q.size(); ++i) {
         Vec3d e = nanVec();
         const Quatd d = load(q[i]);
@@ -239,7 +239,7 @@ void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angl
 template <class T>
 void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out) {
     requireValidSeq("fromEuler", seq);
-    requireSize("fromEuler", "out", out.size(), angles.size(), "size of angles");
+    checkSize("cpu::fromEuler", "out", out.size(), angles.size(), "size of angles");
     for (std::size_t i = 0; i < angles.size(); ++i) { const Vec3d d = load(angles[i]); out[i] = store<T>(finite(d) ? eulerToQuat(d, seq) : nanQuat()); }
 }
 

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <string>
 
+#include "common/checks.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/types.hpp"
 
@@ -145,23 +146,10 @@ inline double maxNan(double a, double b) { return (a != a || b != b) ? a + b : (
 /// min(a, b) that keeps a NaN: an alternative answer never hides a NaN.
 inline double minNan(double a, double b) { return (a != a || b != b) ? a + b : (b < a ? b : a); }
 
-// ---- argument checks -------------------------------------------------------------------------------
+// ---- argument checks: common/checks.hpp, one helper for the GPU and the CPU entry points ----------
 
-/// Throws InvalidArgument "op: `arg` has N elements, expected M (what)" unless got == expected.
-inline void requireSize(const char* op, const char* arg, std::size_t got, std::size_t expected,
-                        const char* what) {
-    if (got == expected) return;
-    throw InvalidArgument(std::string(op) + ": `" + arg + "` has " + std::to_string(got) +
-                          " elements, expected " + std::to_string(expected) + " (" + what + ")");
-}
-
-/// As requireSize, but a size of 1 (broadcast) is also accepted.
-inline void requireSizeOrOne(const char* op, const char* arg, std::size_t got, std::size_t expected,
-                             const char* what) {
-    if (got == expected || got == 1) return;
-    throw InvalidArgument(std::string(op) + ": `" + arg + "` has " + std::to_string(got) +
-                          " elements, expected 1 (broadcast) or " + std::to_string(expected) + " (" +
-                          what + ")");
-}
+using quatvk::detail::checkBroadcast;
+using quatvk::detail::checkOffsets;
+using quatvk::detail::checkSize;
 
 }  // namespace quatvk::cpu::detail

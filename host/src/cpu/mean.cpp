@@ -24,16 +24,16 @@ template <class T> MeanResult meanRange(const QuatT<T>* q, const T* w, std::size
 }  // namespace
 
 template <class T> MeanResult mean(std::span<const QuatT<T>> q, std::span<const T> weights) {
-    if (!weights.empty()) detail::requireSize("quatvk::cpu::mean", "weights", weights.size(), q.size(), "one per quaternion, or none");
+    if (!weights.empty()) detail::checkSize("cpu::mean", "weights", weights.size(), q.size(), "one per quaternion, or none");
     return meanRange(q.data(), weights.empty() ? nullptr : weights.data(), q.size());
 }
 
 template <class T>
 void meanGroups(std::span<const QuatT<T>> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
                 std::span<const T> weights) {
-    const char* op = "quatvk::cpu::meanGroups";
-    if (!weights.empty()) detail::requireSize(op, "weights", weights.size(), q.size(), "one per quaternion, or none");
-    solve::checkOffsets(op, offsets, q.size(), out.size());
+    const char* op = "cpu::meanGroups";
+    if (!weights.empty()) detail::checkSize(op, "weights", weights.size(), q.size(), "one per quaternion, or none");
+    detail::checkOffsets(op, offsets, q.size(), out.size());
     for (std::size_t g = 0; g < out.size(); ++g) {
         std::size_t b = offsets[g], n = offsets[g + 1] - offsets[g];
         out[g] = meanRange(q.data() + b, weights.empty() ? nullptr : weights.data() + b, n);

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "cpu/detail.hpp"
-#include "ops/slerp_internal.hpp"
+#include "common/checks.hpp"
 #include "quatvk/slerp.hpp"
 
 namespace quatvk::cpu {
@@ -53,9 +53,9 @@ template <class T, class F>
 void pairs(const char* op, std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t,
            std::span<QuatT<T>> out, F&& f) {
     const std::size_t n = out.size();
-    requireSizeOrOne(op, "q0", q0.size(), n, "size of out");
-    requireSizeOrOne(op, "q1", q1.size(), n, "size of out");
-    requireSizeOrOne(op, "t", t.size(), n, "size of out");
+    checkBroadcast(op, "q0", q0.size(), n, "size of out");
+    checkBroadcast(op, "q1", q1.size(), n, "size of out");
+    checkBroadcast(op, "t", t.size(), n, "size of out");
     if (n == 0) return;
     quatvk::detail::checkSlerpTimes<T>(op, t);
     // Broadcast inputs are read once, before any write (out may alias q0 or q1).
@@ -81,12 +81,12 @@ Quatd nlerpOne(const Quatd& q0, const Quatd& q1, double t, bool shortest) {
 
 template <class T>
 void slerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out) {
-    pairs("slerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return slerpUnit(a, b, x, true); });
+    pairs("cpu::slerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return slerpUnit(a, b, x, true); });
 }
 
 template <class T>
 void nlerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out) {
-    pairs("nlerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return nlerpUnit(a, b, x, true); });
+    pairs("cpu::nlerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return nlerpUnit(a, b, x, true); });
 }
 
 #define QUATVK_INSTANTIATE(T)                                                                              \

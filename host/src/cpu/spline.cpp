@@ -8,7 +8,7 @@
 #include <string>
 
 #include "cpu/detail.hpp"
-#include "ops/slerp_internal.hpp"
+#include "common/checks.hpp"
 #include "quatvk/tracks.hpp"
 
 namespace quatvk::cpu {

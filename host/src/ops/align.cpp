@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "cpu/detail.hpp"
-#include "ops/check.hpp"
+#include "common/checks.hpp"
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
 #include "solve/finish.hpp"
@@ -165,7 +165,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                                  std::span<AlignResult> out, std::span<const float> weights, AlignOptions options) {
     detail::checkSize("alignGroups", "dst", dst.size(), src.size());
     if (!weights.empty()) detail::checkSize("alignGroups", "weights", weights.size(), src.size());
-    solve::checkOffsets("quatvk::alignGroups", offsets, src.size(), out.size());
+    detail::checkOffsets("quatvk::alignGroups", offsets, src.size(), out.size());
     auto& c = impl_->ctx->impl();
     auto& ws = impl_->buffers;
     ws.beginCall();

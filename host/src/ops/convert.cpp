@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "ops/check.hpp"
+#include "common/checks.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
 #include "ops/elementwise.hpp"

@@ -2,7 +2,7 @@
 // ops/reduce.cpp), combined in double; principal eigenvector on the host.
 #include <cmath>
 
-#include "ops/check.hpp"
+#include "common/checks.hpp"
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
 #include "solve/finish.hpp"
@@ -54,7 +54,7 @@ MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> 
 void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
                                 std::span<const float> weights) {
     if (!weights.empty()) detail::checkSize("meanGroups", "weights", weights.size(), q.size());
-    solve::checkOffsets("quatvk::meanGroups", offsets, q.size(), out.size());
+    detail::checkOffsets("quatvk::meanGroups", offsets, q.size(), out.size());
     auto& c = impl_->ctx->impl();
     auto& ws = impl_->buffers;
     ws.beginCall();

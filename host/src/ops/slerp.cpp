@@ -11,7 +11,7 @@
 #include <cstring>
 #include <vector>
 
-#include "ops/check.hpp"
+#include "common/checks.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/slerp.hpp"
 #include "vk/vk.hpp"

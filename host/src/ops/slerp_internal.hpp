@@ -30,26 +30,4 @@ void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& spli
                        std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accelerations,
                        Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
 
-/// slerp / nlerp times (both paths): throws InvalidArgument naming the first t that is not
-/// finite or has |t| > kSlerpMaxT.
-template <class T> void checkSlerpTimes(const char* op, std::span<const T> t) {
-    for (std::size_t i = 0; i < t.size(); ++i)
-        if (!(t[i] >= T(-kSlerpMaxT) && t[i] <= T(kSlerpMaxT)))
-            throw InvalidArgument(std::string("quatvk::") + op + ": t[" + std::to_string(i) + "] = " + std::to_string(double(t[i])) +
-                                  " is not a finite time within +-" + std::to_string(long(kSlerpMaxT)) +
-                                  " (kSlerpMaxT: extrapolation beyond it has no float32 accuracy left)");
-}
-
-/// Structural checks of sampleTracks (both paths): offsets sizes, first and last values, order;
-/// every track has a key; key times finite and strictly increasing; out size; tangents present
-/// (cubicspline). Throws InvalidArgument naming the track and key. (Host code: cpu/tracks.cpp.)
-template <class T>
-void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
-                 std::size_t queries, std::size_t outSize, Interp interp = Interp::slerp);
-
-/// The TrackRangeError of query `query` (time `time`) of track `track`.
-template <class T>
-TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks, std::size_t track, std::size_t query,
-                                double time);
-
 }  // namespace quatvk::detail

@@ -138,19 +138,6 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
     return r;
 }
 
-void checkOffsets(const char* op, std::span<const std::uint32_t> offsets, std::size_t n, std::size_t groups) {
-    if (offsets.size() != groups + 1)
-        throw InvalidArgument(std::string(op) + ": `offsets` has " + std::to_string(offsets.size()) +
-                              " elements, expected " + std::to_string(groups + 1) + " (groups + 1)");
-    if (offsets[0] != 0) throw InvalidArgument(std::string(op) + ": offsets[0] must be 0");
-    for (std::size_t g = 0; g < groups; ++g)
-        if (offsets[g + 1] < offsets[g])
-            throw InvalidArgument(std::string(op) + ": offsets decrease at group " + std::to_string(g));
-    if (offsets[groups] != n)
-        throw InvalidArgument(std::string(op) + ": offsets end at " + std::to_string(offsets[groups]) + ", expected " +
-                              std::to_string(n) + " (the number of items)");
-}
-
 MeanResult finishMean(const MeanSums& s, std::size_t count, bool fast) {
     MeanResult r;
     r.weight = s.w;

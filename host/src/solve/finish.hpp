@@ -87,10 +87,6 @@ void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, 
 /// Whether finishAlignGroups has an AVX2 build for this CPU.
 bool finishAlignGroupsHasAvx2();
 
-/// Throws InvalidArgument unless offsets is a CSR index of `groups` groups over n items
-/// (groups + 1 entries, offsets[0] = 0, non-decreasing, offsets[groups] = n). `op` names the call.
-void checkOffsets(const char* op, std::span<const std::uint32_t> offsets, std::size_t n, std::size_t groups);
-
 /// Whether the source points with positive weight (all, if w is null) include 3 distinct ones.
 /// Scans only until it finds them (three reads for typical data).
 template <class T> bool threeDistinct(const Vec3T<T>* p, const T* w, std::size_t n) {

@@ -1,4 +1,5 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Per-point sums of Horn's absolute orientation (host side: host/src/ops/align.cpp and
 // host/src/ops/reduce.cpp; finish: host/src/solve/finish.cpp).
 //
@@ -20,50 +21,33 @@
 //              that is merged into the total (Chan et al.), so the sums come centred and the
 //              means follow as the shifts. The partial also counts the distinct source points
 //              with positive weight (up to 3), so the host need not read the group again.
-//              Measured on lavapipe, 10^5 groups of 16 points: 14.4 ms device with the earlier
-//              two passes (centroid, then centred sums), 5.3 ms with one. PASS 1 uses the
-//              group's first point as the shift (the host knows it exactly).
+//              PASS 1 uses the group's first point as the shift (the host knows it exactly).
 //
-// Data path (lavapipe, DESIGN.md section 8): the points are tightly packed float[3N], read
-// through RGBA32F storage texel buffers, 3 texels = 4 points (one block); the last partial block
-// of the chunk is read as a whole block (texel indices clamped to the view, points past the data
-// masked), the groups' first points point by point from the same views. No shared memory, no barriers: sums live in
-// registers, INNER blocks at a time in a local sum that is then added to the running total (a
-// two-level sum: float32 rounding grows with sqrt(INNER) + sqrt(points / INNER / 4) instead of
-// sqrt(points)).
-layout(local_size_x_id = 0) in;
-layout(constant_id = 1) const int GROUPS = 0;
-layout(constant_id = 2) const int WEIGHTED = 0;
-layout(constant_id = 3) const int BLOCKS = 256;
-layout(constant_id = 4) const int INNER = 16;
+// Data path: the points are tightly packed float[3N], read through RGBA32F storage texel
+// buffers, 3 texels = 4 points (one block); the last partial block of the chunk is read as a
+// whole block (texel indices clamped to the view, points past the data masked), the groups'
+// first points point by point from the same views. No shared memory, no barriers: sums live in
+// registers, summed in two levels (REDUCE_INNER_LOOP in reduce.glsl).
+#define REDUCE_STREAMS 3
+#include "reduce.glsl"
 layout(constant_id = 5) const int PASS = 0;
 
 layout(binding = 0, rgba32f) uniform readonly imageBuffer srcTex;
 layout(binding = 1, rgba32f) uniform readonly imageBuffer dstTex;
 layout(binding = 2, rgba32f) uniform readonly imageBuffer wTex;
-// bindings 3 to 5 (the streams as storage buffers in the reduction runner's layout): unused here,
+// Bindings 3 to 5 (the streams as storage buffers in the reduction runner's layout): unused here,
 // every read goes through the texel views, whose 2^27 texels reach further than
 // maxStorageBufferRange (128 MiB on lavapipe): 10^5 groups of up to 1000 points in one dispatch.
-layout(std430, binding = 6) readonly buffer Offsets { uint offs[]; };
-layout(std430, binding = 7) readonly buffer Params { vec4 prm[]; };
-layout(std430, binding = 8) writeonly buffer Partials { vec4 partial4[]; };  // vec4: 4x fewer stores
-
-layout(push_constant) uniform Push {
-    uint n;       // points in this chunk
-    uint groups;  // GROUPS: groups in this chunk
-    uint base;    // GROUPS: offs[] is absolute; base = the point index of the chunk's first point
-    uint pad;
-    vec4 shiftA;  // !GROUPS: shift of the source points (xyz)
-    vec4 shiftB;  // !GROUPS: shift of the target points
-} pc;
+// Bindings 6 to 8 (offsets, parameters, partials): reduce.glsl.
 
 struct Sums {
     float w;
     vec3 a, b, ab0, ab1, ab2;
-    float aa, bb;
+    float aa, bb;  // PASS 0: sum w |d_a|^2, sum w |d_b|^2
+    float rr;      // PASS 1: sum w |d_b - (M d_a + T)|^2 (the residuals)
 };
 
-Sums zeroSums() { return Sums(0.0, vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), 0.0, 0.0); }
+Sums zeroSums() { return Sums(0.0, vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), 0.0, 0.0, 0.0); }
 
 mat3 fitM;  // PASS 1: the fit, d_a -> M d_a + T
 vec3 fitT;
@@ -78,7 +62,7 @@ void add(inout Sums s, float w, vec3 a, vec3 b) {
     if (PASS == 1) {
         vec3 d = b - (fitM * a + fitT);
         s.w += w;
-        s.aa += w * dot(d, d);
+        s.rr += w * dot(d, d);
         return;
     }
     vec3 wa = w * a;
@@ -101,20 +85,20 @@ void merge(inout Sums s, Sums t) {
     s.ab2 += t.ab2;
     s.aa += t.aa;
     s.bb += t.bb;
+    s.rr += t.rr;
 }
 
 // One partial of the one-problem mode: 5 vec4 (w, sa, sb, sab rows, saa, sbb, one pad);
 // residual pass: 1 vec4 (w, sum of squares, 2 pads).
 void store(uint slot, Sums s) {
     if (PASS == 1) {
-        partial4[slot] = vec4(s.w, s.aa, 0.0, 0.0);
+        storePartial(slot, 1u, 0u, vec4(s.w, s.rr, 0.0, 0.0));
     } else {
-        uint o = 5u * slot;
-        partial4[o] = vec4(s.w, s.a);
-        partial4[o + 1u] = vec4(s.b, s.ab0.x);
-        partial4[o + 2u] = vec4(s.ab0.yz, s.ab1.xy);
-        partial4[o + 3u] = vec4(s.ab1.z, s.ab2);
-        partial4[o + 4u] = vec4(s.aa, s.bb, 0.0, 0.0);
+        storePartial(slot, 5u, 0u, vec4(s.w, s.a));
+        storePartial(slot, 5u, 1u, vec4(s.b, s.ab0.x));
+        storePartial(slot, 5u, 2u, vec4(s.ab0.yz, s.ab1.xy));
+        storePartial(slot, 5u, 3u, vec4(s.ab1.z, s.ab2));
+        storePartial(slot, 5u, 4u, vec4(s.aa, s.bb, 0.0, 0.0));
     }
 }
 
@@ -176,18 +160,13 @@ void mainOne() {
     vec3 sA = pc.shiftA.xyz, sB = pc.shiftB.xyz;
     if (PASS == 1) loadFit(0u);
     Sums tot = zeroSums();
-    for (uint j = b0; j < bf; j += uint(INNER)) {
-        uint je = min(j + uint(INNER), bf);
-        Sums s = zeroSums();
-        for (uint k = j; k < je; ++k) {
-            Block B = loadBlock(k);
-            add(s, B.w.x, B.a[0] - sA, B.b[0] - sB);
-            add(s, B.w.y, B.a[1] - sA, B.b[1] - sB);
-            add(s, B.w.z, B.a[2] - sA, B.b[2] - sB);
-            add(s, B.w.w, B.a[3] - sA, B.b[3] - sB);
-        }
-        merge(tot, s);
-    }
+    REDUCE_INNER_LOOP(b0, bf, Sums s = zeroSums(), {
+        Block B = loadBlock(k);
+        add(s, B.w.x, B.a[0] - sA, B.b[0] - sB);
+        add(s, B.w.y, B.a[1] - sA, B.b[1] - sB);
+        add(s, B.w.z, B.a[2] - sA, B.b[2] - sB);
+        add(s, B.w.w, B.a[3] - sA, B.b[3] - sB);
+    }, merge(tot, s))
     if (b1 > full) {  // the chunk's last, partial block (masked)
         Sums s = zeroSums();
         addBlock(s, loadBlock(full), 4u * full, 0u, pc.n, sA, sB);
@@ -268,12 +247,8 @@ void mainGroups() {
         if (i1 > i0) {
             vec3 sA = srcAt(i0), sB = dstAt(i0);
             loadFit(g);
-            for (uint j = j0; j < j1; j += uint(INNER)) {
-                uint je = min(j + uint(INNER), j1);
-                Sums s = zeroSums();
-                for (uint k = j; k < je; ++k) addBlock(s, loadBlock(k), 4u * k, i0, i1, sA, sB);
-                merge(tot, s);
-            }
+            REDUCE_INNER_LOOP(j0, j1, Sums s = zeroSums(), addBlock(s, loadBlock(k), 4u * k, i0, i1, sA, sB),
+                              merge(tot, s))
         }
         store(g, tot);
         return;
@@ -282,28 +257,22 @@ void mainGroups() {
     if (i1 > i0) {
         m.ma = srcAt(i0);
         m.mb = dstAt(i0);
-        for (uint j = j0; j < j1; j += uint(INNER)) {
-            uint je = min(j + uint(INNER), j1);
-            Moments t = Moments(0.0, m.ma, m.mb, zeroSums());
-            for (uint k = j; k < je; ++k) {
-                Block B = loadBlock(k);
-                uint i = 4u * k;
-                for (uint p = 0u; p < 4u; ++p) seen(inRange(i + p, i0, i1) && B.w[p] > 0.0, B.a[p]);
-                Sums s = zeroSums();
-                addBlock(s, B, i, i0, i1, t.ma, t.mb);
-                mergeShifted(t, s);
-            }
-            if (j == j0) m = t;
-            else chanMerge(m, t);
-        }
+        REDUCE_INNER_LOOP(j0, j1, Moments t = Moments(0.0, m.ma, m.mb, zeroSums()), {
+            Block B = loadBlock(k);
+            uint i = 4u * k;
+            for (uint p = 0u; p < 4u; ++p) seen(inRange(i + p, i0, i1) && B.w[p] > 0.0, B.a[p]);
+            Sums s = zeroSums();
+            addBlock(s, B, i, i0, i1, t.ma, t.mb);
+            mergeShifted(t, s);
+        }, if (j == j0) m = t; else chanMerge(m, t))
     }
-    uint o = 6u * g;  // 6 vec4: the sums about the means, then the means (the shifts)
-    partial4[o] = vec4(m.w, float(nd), m.c.aa, m.c.bb);
-    partial4[o + 1u] = vec4(m.c.ab0, 0.0);
-    partial4[o + 2u] = vec4(m.c.ab1, 0.0);
-    partial4[o + 3u] = vec4(m.c.ab2, 0.0);
-    partial4[o + 4u] = vec4(m.ma, 0.0);
-    partial4[o + 5u] = vec4(m.mb, 0.0);
+    // 6 vec4: the sums about the means, then the means (the shifts)
+    storePartial(g, 6u, 0u, vec4(m.w, float(nd), m.c.aa, m.c.bb));
+    storePartial(g, 6u, 1u, vec4(m.c.ab0, 0.0));
+    storePartial(g, 6u, 2u, vec4(m.c.ab1, 0.0));
+    storePartial(g, 6u, 3u, vec4(m.c.ab2, 0.0));
+    storePartial(g, 6u, 4u, vec4(m.ma, 0.0));
+    storePartial(g, 6u, 5u, vec4(m.mb, 0.0));
 }
 
 void main() {

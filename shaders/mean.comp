@@ -11,28 +11,14 @@
 // Quaternions are read one RGBA32F texel each; weights 4 per texel, the chunk's last partial
 // texel of weights from the storage-buffer binding of the same bytes.
 #include "quat.glsl"
-layout(local_size_x_id = 0) in;
-layout(constant_id = 1) const int GROUPS = 0;
-layout(constant_id = 2) const int WEIGHTED = 0;
-layout(constant_id = 3) const int BLOCKS = 256;
-layout(constant_id = 4) const int INNER = 16;
+#define REDUCE_STREAMS 2
+#include "reduce.glsl"
 
 layout(binding = 0, rgba32f) uniform readonly imageBuffer qTex;
 layout(binding = 1, rgba32f) uniform readonly imageBuffer wTex;
 layout(std430, binding = 2) readonly buffer QF { float qF[]; };
 layout(std430, binding = 3) readonly buffer WF { float wF[]; };
-layout(std430, binding = 4) readonly buffer Offsets { uint offs[]; };
-// binding 5: per-group parameters of the reduction runner, unused here
-layout(std430, binding = 6) writeonly buffer Partials { float partial[]; };
-
-layout(push_constant) uniform Push {
-    uint n;
-    uint groups;
-    uint base;
-    uint pad;
-    vec4 unused0;
-    vec4 unused1;
-} pc;
+// Bindings 4 to 6 (offsets, parameters (unused here), partials): reduce.glsl.
 
 struct Sums {
     float w;
@@ -59,14 +45,11 @@ void merge(inout Sums s, Sums t) {
     s.o1 += t.o1;
 }
 
+// 3 vec4: w, xx xy xz xw | yy yz yw zz | zw ww, pad (the 12 floats in the order above).
 void store(uint slot, Sums s) {
-    uint o = 12u * slot;
-    partial[o] = s.w;
-    partial[o + 1u] = s.d.x; partial[o + 2u] = s.o0.x; partial[o + 3u] = s.o0.y; partial[o + 4u] = s.o0.z;
-    partial[o + 5u] = s.d.y; partial[o + 6u] = s.o1.x; partial[o + 7u] = s.o1.y;
-    partial[o + 8u] = s.d.z; partial[o + 9u] = s.o1.z;
-    partial[o + 10u] = s.d.w;
-    partial[o + 11u] = 0.0;
+    storePartial(slot, 3u, 0u, vec4(s.w, s.d.x, s.o0.x, s.o0.y));
+    storePartial(slot, 3u, 1u, vec4(s.o0.z, s.d.y, s.o1.x, s.o1.y));
+    storePartial(slot, 3u, 2u, vec4(s.d.z, s.o1.z, s.d.w, 0.0));
 }
 
 // Weights of quaternions 4k .. 4k+3 (block k).
@@ -102,18 +85,13 @@ void main() {
     }
     Sums tot = zeroSums();
     uint j0 = i0 >> 2, j1 = (i1 + 3u) >> 2;
-    for (uint j = j0; j < j1; j += uint(INNER)) {
-        uint je = min(j + uint(INNER), j1);
-        Sums s = zeroSums();
-        for (uint k = j; k < je; ++k) {
-            vec4 w = weights(k);
-            uint i = 4u * k;
-            addMasked(s, i, i0, i1, w.x);
-            addMasked(s, i + 1u, i0, i1, w.y);
-            addMasked(s, i + 2u, i0, i1, w.z);
-            addMasked(s, i + 3u, i0, i1, w.w);
-        }
-        merge(tot, s);
-    }
+    REDUCE_INNER_LOOP(j0, j1, Sums s = zeroSums(), {
+        vec4 w = weights(k);
+        uint i = 4u * k;
+        addMasked(s, i, i0, i1, w.x);
+        addMasked(s, i + 1u, i0, i1, w.y);
+        addMasked(s, i + 2u, i0, i1, w.z);
+        addMasked(s, i + 3u, i0, i1, w.w);
+    }, merge(tot, s))
     store(slot, tot);
 }

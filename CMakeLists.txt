@@ -108,3 +108,11 @@ option(QUATVK_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF
 if(QUATVK_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# ---- tools (the coefficient fit behind shaders/slerp.glsl; not part of the build by default) ------
+option(QUATVK_BUILD_TOOLS "Build the programs in tools/ (fit_slerp_poly: refits the SLERP polynomial)" OFF)
+if(QUATVK_BUILD_TOOLS)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  add_executable(fit_slerp_poly tools/fit_slerp_poly.cpp)
+  target_link_libraries(fit_slerp_poly PRIVATE Eigen3::Eigen)
+endif()

@@ -1,6 +1,7 @@
 // quat.glsl: the one home of the GPU quaternion math. Layout x, y, z, w (vec4 .xyzw, scalar last),
 // Hamilton product, p' = q p q*. Transcendental functions are our own: lavapipe's built-in acos
-// and atan were measured 1.6e-4 and 2e-5 rad off, far outside the 4e-6 rad budget.
+// and atan are not accurate enough for the angle bound kAngleTol (tests/gpu_math_test.cpp
+// measures both; the figures are in the README).
 #ifndef QUATVK_QUAT_GLSL
 #define QUATVK_QUAT_GLSL
 

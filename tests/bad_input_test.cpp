@@ -226,7 +226,8 @@ TEST_CASE("bad input: size and offsets errors have one message style on GPU and 
     Pts p = points(8, 1.0, 5);
     std::vector<std::uint32_t> offsets{0, 4, 3, 8};
     std::vector<AlignResult> r(3);
-    CHECK(message([&] { gpu::alignGroups(ctx, p.a, p.b, offsets, r); }) == "quatvk::alignGroups: offsets decrease at group 1");
+    CHECK(message([&] { gpu::alignGroups(ctx, p.a, p.b, offsets, r); }) ==
+          "quatvk::alignGroups: offsets decrease at group 1");
     CHECK(message([&] { cpu::alignGroups<float>(p.a, p.b, offsets, r); }) ==
           "quatvk::cpu::alignGroups: offsets decrease at group 1");
     std::vector<AlignResult> r2(2);

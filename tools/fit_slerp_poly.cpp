@@ -1,5 +1,6 @@
 // Fits the coefficients of the trig-free SLERP polynomial in shaders/slerp.glsl (run once; the
-// result is pasted there as constants). Not part of the build:
+// result is pasted there as constants). Built only with -DQUATVK_BUILD_TOOLS=ON (target
+// fit_slerp_poly), or by hand:
 //
 //   g++ -O2 -std=c++20 -I/usr/include/eigen3 tools/fit_slerp_poly.cpp -o /tmp/fit && /tmp/fit 4 240 800
 //

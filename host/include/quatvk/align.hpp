@@ -31,21 +31,17 @@
 // offsets[groups] = the number of points; group g is [offsets[g], offsets[g + 1]). Empty groups
 // are allowed (they come back flagged).
 //
-// quatvk::gpu reduces the per-point sums on the device (float32, centred by a shift point: the
-// rounded mean of a sample for one problem, each group's own float centroid in a first pass for
-// groups; many partial sums per problem, no float atomics: results are bitwise identical run to
-// run) and finishes each problem on the host in double; quatvk::cpu is the double-precision
-// reference with the same signatures (centred exactly, two passes). Both share the host finish:
-// Horn's 4x4 symmetric eigenproblem by cyclic Jacobi in double (the GPU path first tries a
-// faster closed-form solve of the largest eigenpair, falling back to Jacobi wherever that one is
-// not clearly sound).
-//
-// Performance (bench/bench_align.cpp, lavapipe on 2 cores, with an AlignWorkspace): one problem
-// of 2^24 points reduces in about 1/3.4 of the time of a plain one-thread C++ loop over the same
-// data (device time; the whole call takes about as long where the device imports host memory and
-// reads the inputs in place, else the copy into mapped memory leaves about 1/1.4); 10^5 groups
-// of 16 points take about 1/2.3 of a loop of Eigen::umeyama end to end (1/1.6 with the rmsd
-// pass). The host finish (about 0.3 us per problem on one core) dominates small groups.
+// quatvk::gpu reduces the per-point sums on the device in float32, in many partial sums per
+// problem without float atomics (results are bitwise identical run to run), and finishes each
+// problem on the host in double. One problem: the sums are centred by a shift point (the rounded
+// mean of a sample). Groups: one read of each group, its sums taken about running means that are
+// merged block by block (Chan et al.), so they come centred and the means become the shifts; the
+// distinct-point count for kAlignFewPoints is taken in the same read. The optional rmsd pass
+// reads the data once more with the fit known. quatvk::cpu is the double-precision reference
+// with the same signatures (centred exactly, two passes). Both share the host finish: Horn's 4x4
+// symmetric eigenproblem, by cyclic Jacobi in double; the GPU path first tries a closed-form
+// solve of the largest eigenpair (for groups four at a time in vector lanes), falling back to
+// Jacobi wherever that one is not clearly sound. Measured speed: README.md, Performance.
 #pragma once
 
 #include <cstddef>

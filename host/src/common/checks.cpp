@@ -25,8 +25,8 @@ void checkSize(const char* op, const char* arg, std::size_t got, std::size_t wan
 
 void checkBroadcast(const char* op, const char* arg, std::size_t got, std::size_t n, const char* what) {
     if (got != n && got != 1)
-        failArgument(op, std::string("`") + arg + "` has " + std::to_string(got) + " elements, expected 1 (broadcast) or " +
-                             std::to_string(n) + because(what));
+        failArgument(op, std::string("`") + arg + "` has " + std::to_string(got) +
+                             " elements, expected 1 (broadcast) or " + std::to_string(n) + because(what));
 }
 
 void checkOffsets(const char* op, std::span<const std::uint32_t> offsets, std::size_t n, std::size_t groups) {
@@ -82,7 +82,8 @@ void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<con
                 fail("track " + std::to_string(j) + ": key " + std::to_string(k) + " has a non-finite time");
             if (k > ko[j] && !(tk > tracks.times[k - 1])) {
                 char b[200];
-                std::snprintf(b, sizeof b, "key %zu has time %.17g after %.17g (key %zu)", k, tk, tracks.times[k - 1], k - 1);
+                std::snprintf(b, sizeof b, "key %zu has time %.17g after %.17g (key %zu)", k, tk, tracks.times[k - 1],
+                              k - 1);
                 fail("track " + std::to_string(j) + ": key times must be strictly increasing, but " + b);
             }
         }

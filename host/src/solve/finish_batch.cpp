@@ -6,10 +6,8 @@
 // weightless sums, zero spread, a close eigenvalue pair, no convergence) are redone by the scalar
 // finishAlign, which decides them exactly as before.
 //
-// Measured (10^5 groups of 16 points, one thread): scalar finishAlign 243 ns and 1682
-// instructions (callgrind) per group, this path 109-112 ns (AVX2 build; the baseline SSE2 build
-// 181 ns) and 774 instructions, of which 336 are the Viete step's acos / cos / sin, still scalar
-// (libm).
+// The Viete step's acos / cos / sin stay scalar (libm) in every lane. Measured cost per group:
+// README.md (Performance) and NOTES.md.
 //
 // The vector helpers (here and in solve/minors.hpp) are always inlined into finish4's clones: no
 // vector crosses a call, so GCC's note on the AVX calling convention does not apply.

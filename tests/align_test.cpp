@@ -350,13 +350,9 @@ TEST_CASE("align gpu: far centroid (1000x the spread), 10^6 points: rotation 1e-
 }
 
 TEST_CASE("align gpu: chunk and batch boundaries (small bindings), staging, determinism", "[gpu][align]") {
-    ContextOptions o;
-    o.maxBindingBytes = 4096;  // 340 points per dispatch
-    o.maxBatchBytes = 65536;   // a few thousand points per submit
-    Context small = quatvk_test::makeContext(o);
-    ContextOptions so;
-    so.forceStaging = true;
-    Context staged = quatvk_test::makeContext(so);
+    // 4 KiB bindings: 340 points per dispatch; 64 KiB batches: a few thousand points per submit
+    Context small = quatvk_test::makeContext(quatvk_test::contextOptions("small"));
+    Context staged = quatvk_test::makeContext(quatvk_test::contextOptions("staged"));
     auto& ctx = quatvk_test::gpu();
     for (std::size_t n : {339u, 340u, 341u, 681u, 2039u, 2040u, 2041u, 9001u}) {
         for (int weighted = 0; weighted < 2; ++weighted) {

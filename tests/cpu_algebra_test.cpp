@@ -22,9 +22,7 @@ namespace {
 
 Eigen::Quaterniond toEigen(const Quatd& q) { return Eigen::Quaterniond(q.w, q.x, q.y, q.z); }
 
-double maxAbsDiff(const Quatd& a, const Quatd& b) {
-    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
-}
+using quatvk_test::maxAbsDiff;
 double maxAbsDiff(const Quatd& a, const Eigen::Quaterniond& b) {
     return maxAbsDiff(a, Quatd{b.x(), b.y(), b.z(), b.w()});
 }

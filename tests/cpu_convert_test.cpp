@@ -25,7 +25,8 @@ using quatvk_test::rotationDistance;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using quatvk_test::kPi;
+using quatvk_test::maxAbsDiff;
 
 Eigen::Quaterniond toEigen(const Quatd& q) { return Eigen::Quaterniond(q.w, q.x, q.y, q.z); }
 Quatd fromEigen(const Eigen::Quaterniond& q) { return {q.x(), q.y(), q.z(), q.w()}; }
@@ -37,17 +38,6 @@ Mat3d fromEigen(const Eigen::Matrix3d& e) {
     return m;
 }
 
-double maxAbsDiff(const Mat3d& a, const Mat3d& b) {
-    double d = 0;
-    for (int i = 0; i < 9; ++i) d = std::max(d, std::fabs(a.m[i] - b.m[i]));
-    return d;
-}
-double maxAbsDiff(const Quatd& a, const Quatd& b) {
-    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
-}
-double maxAbsDiff(const Vec3d& a, const Vec3d& b) {
-    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z)});
-}
 double len(const Vec3d& v) { return std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z); }
 Quatd neg(const Quatd& q) { return {-q.x, -q.y, -q.z, -q.w}; }
 

@@ -25,7 +25,8 @@ using quatvk_test::rotationDistance;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using quatvk_test::kPi;
+using quatvk_test::maxAbsDiff;
 
 std::vector<EulerSeq> allSeqs() {
     std::size_t n = 0;
@@ -61,10 +62,6 @@ Eigen::Matrix3d eigenEuler(const Vec3d& a, const EulerSeq& s) {
 }
 
 Eigen::Matrix3d eigenMatrix(const Quatd& q) { return Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix(); }
-
-double maxAbsDiff(const Quatd& a, const Quatd& b) {
-    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
-}
 
 /// |a - b| modulo 2 pi.
 double angleDiff(double a, double b) {

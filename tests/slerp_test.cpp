@@ -30,7 +30,7 @@ using quatvk::detail::SlerpPath;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using quatvk_test::kPi;
 
 Quatd neg(const Quatd& q) { return {-q.x, -q.y, -q.z, -q.w}; }
 Quatd scaled(const Quatd& q, double s) { return {q.x * s, q.y * s, q.z * s, q.w * s}; }

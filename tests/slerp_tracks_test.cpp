@@ -27,7 +27,7 @@ using quatvk::detail::SlerpPath;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using quatvk_test::kPi;
 
 double maxDiff(const Quatd& a, const Quatd& b) {
     return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <string>
@@ -166,6 +167,39 @@ std::vector<quatvk::Quat> randomQuats(std::size_t n, unsigned seed) {
 quatvk::Quatd axisAngle(double x, double y, double z, double angle) {
     double s = std::sin(angle / 2) / std::sqrt(x * x + y * y + z * z);
     return {x * s, y * s, z * s, std::cos(angle / 2)};
+}
+
+std::vector<NamedOptions> contextMatrix() {
+    std::vector<NamedOptions> m;
+    quatvk::ContextOptions small;
+    small.maxBindingBytes = 4096;
+    small.maxBatchBytes = 65536;
+    m.push_back({"small", small});
+    quatvk::ContextOptions staged;
+    staged.forceStaging = true;
+    m.push_back({"staged", staged});
+    quatvk::ContextOptions noImport;
+    noImport.noHostImport = true;
+    m.push_back({"no import", noImport});
+    return m;
+}
+
+quatvk::ContextOptions contextOptions(const std::string& name) {
+    for (const NamedOptions& n : contextMatrix())
+        if (name == n.name) return n.options;
+    throw std::invalid_argument("no test context named '" + name + "'");
+}
+
+double maxAbsDiff(const quatvk::Quatd& a, const quatvk::Quatd& b) {
+    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z), std::fabs(a.w - b.w)});
+}
+double maxAbsDiff(const quatvk::Vec3d& a, const quatvk::Vec3d& b) {
+    return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z)});
+}
+double maxAbsDiff(const quatvk::Mat3d& a, const quatvk::Mat3d& b) {
+    double d = 0;
+    for (int i = 0; i < 9; ++i) d = std::max(d, std::fabs(a.m[i] - b.m[i]));
+    return d;
 }
 
 double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b) {

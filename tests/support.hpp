@@ -1,6 +1,7 @@
 // Shared helpers for the tests.
 #pragma once
 
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -17,6 +18,25 @@ quatvk::Context& gpu();
 
 /// A fresh context with extra options (validation on), for chunking and staging tests.
 quatvk::Context makeContext(quatvk::ContextOptions options);
+
+/// The named test contexts: "small" (4 KiB bindings: 256 quaternions or about 340 points per
+/// dispatch; 64 KiB per submit), "staged" (device buffers plus staging copies), "no import"
+/// (inputs copied, never read in place). Pass one to makeContext.
+struct NamedOptions {
+    const char* name;
+    quatvk::ContextOptions options;
+};
+std::vector<NamedOptions> contextMatrix();
+/// The options of the context named `name` in contextMatrix().
+quatvk::ContextOptions contextOptions(const std::string& name);
+
+// ---- prelude: small helpers every test file may use ---------------------------------------------
+
+inline constexpr double kPi = std::numbers::pi;
+/// Max absolute component difference.
+double maxAbsDiff(const quatvk::Quatd& a, const quatvk::Quatd& b);
+double maxAbsDiff(const quatvk::Vec3d& a, const quatvk::Vec3d& b);
+double maxAbsDiff(const quatvk::Mat3d& a, const quatvk::Mat3d& b);
 
 /// Called by main() after the session: fails the run if any context saw a validation message.
 int finish(int rc);

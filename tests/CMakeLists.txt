@@ -29,3 +29,22 @@ add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer_work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1" TIMEOUT 300)
+
+# Test-only shaders (tests/shaders/*.comp), compiled into the test program, not the library:
+# each becomes tests/shaders/<name>.spv.h (const uint32_t quatvk_spv_<name>[]) under the build
+# tree, run through vk::ShaderId::test. They include the library's GLSL from shaders/.
+file(GLOB QUATVK_TEST_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
+set(QUATVK_TEST_SPV)
+foreach(src IN LISTS QUATVK_TEST_SHADERS)
+  get_filename_component(name ${src} NAME_WE)
+  set(hdr ${CMAKE_CURRENT_BINARY_DIR}/generated/tests/shaders/${name}.spv.h)
+  add_custom_command(OUTPUT ${hdr}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/generated/tests/shaders
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.1 --quiet -g0 -I${CMAKE_SOURCE_DIR}/shaders
+            --vn quatvk_spv_${name} --depfile ${hdr}.d -o ${hdr} ${src}
+    MAIN_DEPENDENCY ${src} DEPFILE ${hdr}.d COMMENT "glslang tests/shaders/${name}.comp" VERBATIM)
+  list(APPEND QUATVK_TEST_SPV ${hdr})
+endforeach()
+add_custom_target(quatvk_test_shaders DEPENDS ${QUATVK_TEST_SPV})
+add_dependencies(quatvk_tests quatvk_test_shaders)
+target_include_directories(quatvk_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -8,6 +8,7 @@
 
 #include "support.hpp"
 #include "ops/elementwise.hpp"
+#include "tests/shaders/mathprobe.spv.h"  // quatvk_spv_mathprobe, from tests/shaders/mathprobe.comp
 
 using namespace quatvk;
 
@@ -27,7 +28,8 @@ TEST_CASE("gpu: own atan2 and sincos are accurate to float rounding; built-ins a
     }
     const std::size_t n = ab.size() / 2;
     std::vector<float> out(6 * n);
-    ops::ElementwiseCall call{vk::ShaderId::mathprobe, {}, {}, n, {}};
+    vk::setTestSpirv({quatvk_spv_mathprobe, sizeof quatvk_spv_mathprobe / sizeof(std::uint32_t)});
+    ops::ElementwiseCall call{vk::ShaderId::test, {}, {}, n, {}};
     call.streams = {{ab.data(), nullptr, n, 8}, {nullptr, out.data(), n, 24}};
     ops::runElementwise(quatvk_test::gpu().impl(), call);
 

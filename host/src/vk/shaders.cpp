@@ -11,8 +11,12 @@ namespace quatvk::vk::spv {
 
 namespace quatvk::vk {
 
+static std::span<const std::uint32_t> testSpirv;
+void setTestSpirv(std::span<const std::uint32_t> code) { testSpirv = code; }
+
 std::span<const std::uint32_t> spirv(ShaderId id) {
     switch (id) {
+        case ShaderId::test: return testSpirv;
 #define QUATVK_SHADER(name) \
     case ShaderId::name: return {spv::quatvk_spv_##name, sizeof(spv::quatvk_spv_##name) / sizeof(std::uint32_t)};
 #include "shaders/all.inc"

@@ -49,8 +49,11 @@ enum class ShaderId : std::uint32_t {
 #define QUATVK_SHADER(name) name,
 #include "shaders/all.inc"
 #undef QUATVK_SHADER
+    test,  ///< SPIR-V supplied by the tests (tests/shaders/) through setTestSpirv
     count_
 };
+/// Tests only: the SPIR-V that ShaderId::test runs; set once, before the first kernel of it.
+void setTestSpirv(std::span<const std::uint32_t> code);
 
 struct Buffer {
     VkBuffer buffer = VK_NULL_HANDLE;

@@ -2,7 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Test probe for the scalar functions of quat.glsl: for each input pair (a, b) writes
 // own atan2(a, b), built-in atan(a, b), own sin(a), own cos(a), built-in sin(a), built-in cos(a).
-// Used by tests/gpu_math_test.cpp to measure both on the device.
+// Used by tests/gpu_math_test.cpp to measure both on the device; compiled into the test program
+// only (tests/CMakeLists.txt), run as vk::ShaderId::test.
 #include "common.glsl"
 #include "quat.glsl"
 

@@ -147,7 +147,7 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
                                   AlignOptions options) {
     detail::checkSize("align", "dst", dst.size(), src.size());
     if (!weights.empty()) detail::checkSize("align", "weights", weights.size(), src.size());
-    auto& c = impl_->ctx->impl();
+    auto& c = impl_->ctx();
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
@@ -166,7 +166,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     detail::checkSize("alignGroups", "dst", dst.size(), src.size());
     if (!weights.empty()) detail::checkSize("alignGroups", "weights", weights.size(), src.size());
     solve::checkOffsets("quatvk::alignGroups", offsets, src.size(), out.size());
-    auto& c = impl_->ctx->impl();
+    auto& c = impl_->ctx();
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();

@@ -41,7 +41,7 @@ solve::MeanSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const Quat* q, co
 
 MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> weights) {
     if (!weights.empty()) detail::checkSize("mean", "weights", weights.size(), q.size());
-    auto& c = impl_->ctx->impl();
+    auto& c = impl_->ctx();
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
@@ -55,7 +55,7 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
                                 std::span<const float> weights) {
     if (!weights.empty()) detail::checkSize("meanGroups", "weights", weights.size(), q.size());
     solve::checkOffsets("quatvk::meanGroups", offsets, q.size(), out.size());
-    auto& c = impl_->ctx->impl();
+    auto& c = impl_->ctx();
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();

@@ -16,26 +16,16 @@
 
 namespace quatvk::reduce {
 
-/// Device buffers kept from batch to batch and call to call (direct-mapped devices only; with
-/// staging, the batch's own buffers are used). Reusing memory matters on lavapipe, where the first
-/// touch of fresh memory (a page fault per 4 KiB in a virtual machine) costs more than the kernel:
-/// buffers of 4 MiB and more are also advised to use transparent huge pages. An input slot
-/// remembers what it holds (source pointer and size, within one call), so that a second pass over
-/// the same data in the same call copies nothing.
+/// What a workspace keeps from call to call: the device buffers (vk::Slots: reused across batches
+/// and calls, and a second pass over the same data in one call copies nothing) and host scratch
+/// (fresh host memory faults in just as slowly as fresh device memory).
 struct Buffers {
-    struct Slot {
-        std::unique_ptr<vk::Buffer> buffer;
-        const void* src = nullptr;  ///< contents: [src, src + bytes) as of call `call`
-        std::uint64_t bytes = 0, call = 0;
-        bool used = false;          ///< taken in the current batch
-    };
-    std::vector<Slot> slots;
-    std::uint64_t call = 1;         ///< bumped by beginCall(): earlier contents are stale
-    // Host scratch kept between calls as well (fresh host memory faults in just as slowly).
+    explicit Buffers(Context::Impl& ctx) : slots(ctx) {}
+    vk::Slots slots;
     std::vector<std::uint32_t> offsets;
-    std::vector<float> params, readback, fit;
-    void beginCall() { ++call; }
-    std::size_t bytes() const;
+    std::vector<float> params, fit;
+    void beginCall() { slots.beginCall(); }
+    std::size_t bytes() const { return slots.bytes(); }
 };
 
 /// One input stream; data == nullptr: absent (a dummy is bound; e.g. no weights).
@@ -114,9 +104,11 @@ void unscale(MeanResult& r, double factor);
 
 namespace quatvk::gpu {
 
+/// Holds the Context::Impl (through its buffers), which a move of the Context does not change.
 struct AlignWorkspace::Impl {
-    Context* ctx = nullptr;
+    explicit Impl(Context::Impl& c) : buffers(c) {}
     reduce::Buffers buffers;
+    Context::Impl& ctx() { return buffers.slots.owner(); }
 };
 
 }  // namespace quatvk::gpu

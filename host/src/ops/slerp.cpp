@@ -18,9 +18,10 @@
 
 namespace quatvk::gpu {
 
+/// The buffers kept between calls; holds the Context::Impl (unchanged when the Context moves).
 struct SlerpWorkspace::Impl {
-    Context* ctx = nullptr;
-    std::vector<std::unique_ptr<vk::Buffer>> slots;  ///< reused in the same order by every batch
+    explicit Impl(Context::Impl& c) : slots(c) {}
+    vk::Slots slots;
 };
 
 }  // namespace quatvk::gpu
@@ -52,129 +53,44 @@ bool anyOutside01(const float* t, std::size_t n) {
     return bad;
 }
 
-/// Inputs and outputs of one batch: on a direct-mapped device the workspace's buffers, written
-/// and read here (huge pages, reused between calls); otherwise the batch's own (staged) buffers.
-class Io {
-public:
-    Io(Context::Impl& m, vk::Batch& batch, gpu::SlerpWorkspace& ws)
-        : m_(m), batch_(batch), ws_(m.direct ? &ws.impl() : nullptr) {}
-
-    vk::Buffer& in(const void* src, VkDeviceSize bytes, bool texel) {
-        if (!ws_) return batch_.upload(src, bytes, texel);
-        vk::Buffer& b = slot(bytes, texel);
-        if (bytes) std::memcpy(b.mapped, src, bytes);
-        if (!b.coherent) {
-            VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, b.memory, 0, VK_WHOLE_SIZE};
-            QVK_CHECK(m_.vkd.vkFlushMappedMemoryRanges(m_.device, 1, &r));
-        }
-        return b;
-    }
-    /// A stream of the caller's input, unchanged during the call, bound at `offset` plus offsets
-    /// aligned to `align`: the caller's own pages where the device can import them (no copy;
-    /// vk::Batch::import), else a copy as in().
-    struct Input {
-        const vk::Buffer* buffer;
-        VkDeviceSize offset;
-    };
-    Input caller(const void* src, VkDeviceSize bytes, bool texel, VkDeviceSize align) {
-        VkDeviceSize offset = 0;
-        if (ws_)
-            if (const vk::Buffer* b = batch_.import(src, bytes, align, offset)) return {b, offset};
-        return {&in(src, bytes, texel), 0};
-    }
-    vk::Buffer& out(void* dst, VkDeviceSize bytes) {
-        if (!ws_) return batch_.output(bytes, dst);
-        vk::Buffer& b = slot(bytes, false);
-        reads_.push_back({&b, dst, bytes});
-        return b;
-    }
-    /// Submits, waits, copies the results out.
-    void finish() {
-        batch_.finish();
-        for (const Read& r : reads_) {
-            if (!r.buffer->coherent) {
-                VkMappedMemoryRange mr{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, r.buffer->memory, 0, VK_WHOLE_SIZE};
-                QVK_CHECK(m_.vkd.vkInvalidateMappedMemoryRanges(m_.device, 1, &mr));
-            }
-            if (r.bytes) std::memcpy(r.dst, r.buffer->mapped, r.bytes);
-        }
-    }
-
-private:
-    vk::Buffer& slot(VkDeviceSize bytes, bool texel) {
-        auto& slots = ws_->slots;
-        if (next_ == slots.size()) slots.emplace_back();
-        auto& p = slots[next_++];
-        if (!p || p->size < bytes || (texel && !p->view)) {
-            m_.recycleBuffer(std::move(p));  // back to the Context's free list
-            // Round up (1/8 spare) so that slowly growing calls do not reallocate every time.
-            VkDeviceSize want = std::max<VkDeviceSize>(bytes + bytes / 8, 256);
-            want = (want + 255) / 256 * 256;
-            if (texel)  // the buffer's whole texel view stays within maxTexelBufferElements
-                want = std::max<VkDeviceSize>(bytes, std::min<VkDeviceSize>(want, VkDeviceSize(m_.props.limits.maxTexelBufferElements) * 16));
-            p = m_.acquireBuffer(want, Context::Impl::Mem::device, texel);
-        }
-        return *p;
-    }
-
-    struct Read {
-        vk::Buffer* buffer;
-        void* dst;
-        VkDeviceSize bytes;
-    };
-    Context::Impl& m_;
-    vk::Batch& batch_;
-    gpu::SlerpWorkspace::Impl* ws_;
-    std::size_t next_ = 0;
-    std::vector<Read> reads_;
-};
-
 /// Limits for one call: texel views count against maxTexelBufferElements, and every binding offset
 /// is 16-byte aligned at least (chunks of t then start on a texel boundary).
-vk::PlanLimits limitsFor(Context::Impl& m, bool fast) {
-    vk::PlanLimits L = m.limits;
+vk::PlanLimits limitsFor(const Context::Impl& m, bool fast) {
+    vk::PlanLimits L = vk::limits(m, fast ? vk::Binding::texel : vk::Binding::storage);
     L.offsetAlignment = std::max<std::uint64_t>(L.offsetAlignment, 16);
-    if (fast)
-        L.maxBindingBytes = std::min<std::uint64_t>(L.maxBindingBytes, std::uint64_t(m.props.limits.maxTexelBufferElements) * 16);
     return L;
 }
 
-vk::Kernel& kernelFor(Context::Impl& m, vk::ShaderId id, const std::vector<VkDescriptorType>& types,
-                      const std::vector<std::int32_t>& spec) {
-    std::lock_guard lock(m.mutex);
-    return m.kernel(id, types, kWorkgroup, spec);
-}
-
-/// The caller's workspace, or `own` (a workspace for this call only) if there is none.
-gpu::SlerpWorkspace& workspaceFor(Context& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr<gpu::SlerpWorkspace>& own) {
-    if (ws && ws->impl().ctx != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
-    if (ws) return *ws;
-    own = std::make_unique<gpu::SlerpWorkspace>(ctx);
-    return *own;
+/// The buffers of the caller's workspace, or `own` (buffers for this call only) if there is none.
+vk::Slots& slotsFor(Context::Impl& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr<vk::Slots>& own) {
+    if (ws && &ws->impl().slots.owner() != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
+    vk::Slots& s = ws ? ws->impl().slots : *(own = std::make_unique<vk::Slots>(ctx));
+    s.beginCall();  // the caller's memory may have changed since the last call
+    return s;
 }
 
 }  // namespace
 
-SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) {
-    if (path == SlerpPath::automatic) return ctx.impl().shaderInt64 ? SlerpPath::fast : SlerpPath::plain;
-    if (path == SlerpPath::fast && !ctx.impl().shaderInt64)
+SlerpPath resolveSlerpPath(const Context::Impl& ctx, SlerpPath path) {
+    if (path == SlerpPath::automatic) return ctx.shaderInt64 ? SlerpPath::fast : SlerpPath::plain;
+    if (path == SlerpPath::fast && !ctx.shaderInt64)
         throw InvalidArgument("quatvk: the fast SLERP kernels need shaderInt64, which this device lacks");
     return path;
 }
 
-void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
                 std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws) {
     const char* op = nlerp ? "nlerp" : "slerp";
     const std::size_t n = out.size();
     checkBroadcast(op, "q0", q0.size(), n);
     checkBroadcast(op, "q1", q1.size(), n);
     checkBroadcast(op, "t", t.size(), n);
-    Context::Impl& m = ctx.impl();
+    Context::Impl& m = ctx;
     m.beginCall();
     if (n == 0) return;
     checkSlerpTimes<float>(op, t);
-    std::unique_ptr<gpu::SlerpWorkspace> own;
-    gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
+    std::unique_ptr<vk::Slots> own;
+    vk::Slots& slots = slotsFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
     // n == 1: every input counts as broadcast (the kernel reads element 0 either way).
     const bool b0 = q0.size() != n || n == 1, b1 = q1.size() != n || n == 1, bt = t.size() != n || n == 1;
@@ -189,28 +105,28 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
     vk::PlanLimits L = limitsFor(m, fast);
     // Whole-buffer texel views of a batch's inputs stay within maxTexelBufferElements.
     if (fast)
-        L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, std::uint64_t(m.props.limits.maxTexelBufferElements) * itemBytes);
+        L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, vk::texelViewBytes(m) / 16 * itemBytes);
 
     const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     // Spec constants: OP (0 slerp, 1 nlerp), EXTRAP (the extrapolation code, only for chunks with a
     // t outside [0, 1]).
     auto kernel = [&](bool extrapolate) -> vk::Kernel& {
         std::vector<std::int32_t> spec{nlerp ? 1 : 0, extrapolate && !nlerp ? 1 : 0};
-        return fast ? kernelFor(m, vk::ShaderId::slerp, {TX, TX, TX, SB}, spec)
-                    : kernelFor(m, vk::ShaderId::slerp_plain, {SB, SB, SB, SB}, spec);
+        return fast ? m.kernel(vk::ShaderId::slerp, {TX, TX, TX, SB}, kWorkgroup, spec)
+                    : m.kernel(vk::ShaderId::slerp_plain, {SB, SB, SB, SB}, kWorkgroup, spec);
     };
 
     double deviceNs = 0;
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
-        vk::Batch batch(m);
-        Io io(m, batch, w);
+        vk::Batch batch(m, &slots);
+        vk::Io& io = batch.io();
         // Broadcast inputs (one element) are copied; per-item ones read in place where possible.
-        auto in = [&](std::span<const Quat> q, bool bc) -> Io::Input {
-            return bc ? Io::Input{&io.in(q.data(), 16, fast), 0} : io.caller(q.data() + bp.first, bp.count * 16, fast, L.offsetAlignment);
+        auto in = [&](std::span<const Quat> q, bool bc) -> vk::Io::Input {
+            return bc ? vk::Io::Input{&io.in(q.data(), 16, fast), 0} : io.caller(q.data() + bp.first, bp.count * 16, fast, L.offsetAlignment);
         };
-        const Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
-        const Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
-        vk::Buffer& bo = io.out(out.data() + bp.first, bp.count * 16);
+        const vk::Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
+        const vk::Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
+        vk::Buffer& bo = io.out(bp.count * 16, out.data() + bp.first);
         for (const vk::Chunk& c : bp.chunks) {
             const std::size_t local = c.first - bp.first, full4 = c.count / 4;
             const bool extrapolate = bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count);
@@ -237,7 +153,7 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
                 batch.dispatch(k, r, &pc, sizeof pc, groups);
             }
         }
-        io.finish();
+        batch.finish();
         deviceNs += m.lastDeviceTimeNs;
         m.lastDeviceTimeNs = 0;
     }
@@ -246,39 +162,7 @@ void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> 
 
 namespace {
 
-/// One dispatch of the tracks kernel: tracks [j0, j1), queries [g0, g1) (a track with more queries
-/// than one dispatch takes is split over several chunks).
-struct TrackChunk {
-    std::size_t j0, j1, g0, g1;
-};
-
-std::vector<TrackChunk> planTracks(const KeyframeTracks& tr, std::span<const std::uint32_t> qoff, std::uint64_t maxKeys,
-                                   std::uint64_t maxQueries) {
-    std::vector<TrackChunk> out;
-    const std::size_t nt = tr.tracks();
-    const auto& ko = tr.keyOffsets;
-    std::size_t j = 0, g = 0;
-    while (true) {
-        while (j < nt && qoff[j + 1] <= g) ++j;  // tracks without (remaining) queries
-        if (j == nt) break;
-        g = std::max<std::size_t>(g, qoff[j]);
-        if (ko[j + 1] - ko[j] > maxKeys)
-            throw InvalidArgument("quatvk::sampleTracks: track " + std::to_string(j) + " has " +
-                                  std::to_string(ko[j + 1] - ko[j]) + " keys, more than one binding holds (" +
-                                  std::to_string(maxKeys) + ")");
-        if (qoff[j + 1] - g > maxQueries) {
-            out.push_back({j, j + 1, g, g + maxQueries});
-            g += maxQueries;
-            continue;
-        }
-        std::size_t j1 = j + 1;
-        while (j1 < nt && ko[j1 + 1] - ko[j] <= maxKeys && qoff[j1 + 1] - g <= maxQueries) ++j1;
-        out.push_back({j, j1, g, qoff[j1]});
-        g = qoff[j1];
-        j = j1;
-    }
-    return out;
-}
+using vk::TrackChunk;
 
 /// x as a double-float pair: hi = float(x), lo = float(x - hi).
 inline void splitTime(double x, float* dst) {
@@ -340,31 +224,26 @@ namespace {
 
 /// The tracks kernel for a glTF mode (spline = nullptr) or a rotation spline (INTERP 4; spline:
 /// the segment cubics as 3 vec4 per key, tracks.keys the normalised keys in float).
-void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
+void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
                const std::vector<float>* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}) {
-    Context::Impl& m = ctx.impl();
+    Context::Impl& m = ctx;
     m.beginCall();
     if (qt.empty()) return;
-    std::unique_ptr<gpu::SlerpWorkspace> own;
-    gpu::SlerpWorkspace& w = workspaceFor(ctx, ws, own);
+    std::unique_ptr<vk::Slots> own;
+    vk::Slots& slots = slotsFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
     const bool cubic = opt.interp == Interp::cubicspline && !spline;
     const vk::PlanLimits L = limitsFor(m, fast);
-    const std::uint64_t maxKeys =
-        std::min<std::uint64_t>(std::max<std::uint64_t>(L.maxBindingBytes / (spline ? 96 : 16), 1), 1u << 24);
-    std::uint64_t maxQueries = std::min<std::uint64_t>(L.maxBindingBytes / 16, std::uint64_t(L.maxGroupsX) * kPerGroup);
-    maxQueries = std::min<std::uint64_t>(maxQueries, L.maxBatchBytes / 64);  // room for keys in a batch
-    maxQueries -= maxQueries % 4;
-    if (maxQueries == 0) throw InvalidArgument("quatvk::sampleTracks: device limits too small for one group of 4 queries");
-    const std::vector<TrackChunk> chunks = planTracks(tracks, qoff, maxKeys, maxQueries);
+    const vk::TrackCaps caps = vk::trackCaps(L, spline ? 96 : 16, kPerGroup);
+    const std::vector<TrackChunk> chunks = vk::planTracks(tracks.keyOffsets, qoff, caps.maxKeys, caps.maxQueries);
 
     const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     const bool withRates = spline && (!rates.empty() || !accel.empty());
     const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
                                          withRates ? 1 : 0};
-    vk::Kernel& k = fast ? kernelFor(m, vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX, SB, SB}, spec)
-                         : kernelFor(m, vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, spec);
+    vk::Kernel& k = fast ? m.kernel(vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX, SB, SB}, kWorkgroup, spec)
+                         : m.kernel(vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, kWorkgroup, spec);
     // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
     std::vector<float> rate4, acc4;
 
@@ -383,10 +262,10 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
         }
         std::vector<std::uint32_t> flags(c1 - c0, 0);
         {
-            vk::Batch batch(m);
-            Io io(m, batch, w);
+            vk::Batch batch(m, &slots);
+            vk::Io& io = batch.io();
             struct Bound {
-                Io::Input keys, tanIn, tanOut;
+                vk::Io::Input keys, tanIn, tanOut;
                 vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out, *rate, *acc;
             };
             std::size_t batchQueries = 0;
@@ -412,20 +291,20 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
                 b.trackInfo = &io.in(p.trackInfo.data(), p.trackInfo.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
-                b.out = &io.out(out.data() + c.g0, nq * 16);
-                b.rate = withRates ? &io.out(rate4.data() + 4 * local, nq * 16) : b.out;  // else never written
-                b.acc = withRates ? &io.out(acc4.data() + 4 * local, nq * 16) : b.out;
+                b.out = &io.out(nq * 16, out.data() + c.g0);
+                b.rate = withRates ? &io.out(nq * 16, rate4.data() + 4 * local) : b.out;  // else never written
+                b.acc = withRates ? &io.out(nq * 16, acc4.data() + 4 * local) : b.out;
                 local += nq;
                 bound.push_back(b);
             }
-            vk::Buffer& flagBuf = io.out(flags.data(), flags.size() * 4);
+            vk::Buffer& flagBuf = io.out(flags.size() * 4, flags.data());
             auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups) {
                 const Bound& b = bound[i];
                 const PreparedChunk& p = prep[i];
                 const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;
                 std::vector<VkBufferView> views;
-                auto texel = [&](const Io::Input& in, VkDeviceSize bytes) {
+                auto texel = [&](const vk::Io::Input& in, VkDeviceSize bytes) {
                     if (fast) views.push_back(batch.texelView(*in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)));
                     else r.push_back({in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)});
                 };
@@ -454,7 +333,7 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
                               opt.extrapolate == Extrapolate::clamp ? 1u : 0u, std::uint32_t(i - c0), 0, {0, 0, 0}};
                 dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
             }
-            io.finish();
+            batch.finish();
             deviceNs += m.lastDeviceTimeNs;
             m.lastDeviceTimeNs = 0;
             if (withRates) {
@@ -482,13 +361,13 @@ void runTracks(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::
 
 }  // namespace
 
-void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
+void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                       std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
     checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
     runTracks(ctx, path, tracks, qoff, qt, out, opt, ws, nullptr);
 }
 
-void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
+void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
                        std::span<const double> qt, std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accel,
                        Extrapolate extrapolate, gpu::SlerpWorkspace* ws) {
     const std::size_t nt = s.tracks(), nk = s.keys.size();
@@ -549,26 +428,23 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
                              {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
-SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>()) { impl_->ctx = &ctx; }
-SlerpWorkspace::~SlerpWorkspace() {
-    // The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
-    if (impl_)
-        for (auto& b : impl_->slots) impl_->ctx->impl().recycleBuffer(std::move(b));
-}
+SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(ctx.impl())) {}
+// The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
+SlerpWorkspace::~SlerpWorkspace() = default;
 SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;
 SlerpWorkspace& SlerpWorkspace::operator=(SlerpWorkspace&&) noexcept = default;
 
 void SlerpWorkspace::slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
-    detail::slerpPairs(*impl_->ctx, detail::SlerpPath::automatic, false, q0, q1, t, out, this);
+    detail::slerpPairs(impl_->slots.owner(), detail::SlerpPath::automatic, false, q0, q1, t, out, this);
 }
 
 void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
-    detail::slerpPairs(*impl_->ctx, detail::SlerpPath::automatic, true, q0, q1, t, out, this);
+    detail::slerpPairs(impl_->slots.owner(), detail::SlerpPath::automatic, true, q0, q1, t, out, this);
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                                   std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
-    detail::sampleTracksWith(*impl_->ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
+    detail::sampleTracksWith(impl_->slots.owner(), detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
 }
 
 void sampleRotationSplines(Context& ctx, const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
@@ -583,11 +459,6 @@ void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const 
     sampleTracks(tracks, queryOffsets, queryTimes, out, TrackOptions{Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
-std::size_t SlerpWorkspace::bytes() const {
-    std::size_t b = 0;
-    for (const auto& s : impl_->slots)
-        if (s) b += s->size;
-    return b;
-}
+std::size_t SlerpWorkspace::bytes() const { return impl_->slots.bytes(); }
 
 }  // namespace quatvk::gpu

@@ -16,19 +16,37 @@ namespace quatvk::detail {
 enum class SlerpPath { automatic, fast, plain };
 
 /// The path `automatic` resolves to on this context.
-SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path);
+SlerpPath resolveSlerpPath(const Context::Impl& ctx, SlerpPath path);
+inline SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) { return resolveSlerpPath(ctx.impl(), path); }
 
-/// The GPU operations behind quatvk::gpu; ws = nullptr: fresh buffers per call.
-void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+/// The GPU operations behind quatvk::gpu; ws = nullptr: fresh buffers per call. They take the
+/// Context::Impl (what a workspace holds: a move of the Context does not change it).
+void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
                 std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr);
-void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
+void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                       std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                       std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr);
 
-void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& splines,
+void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines& splines,
                        std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                        std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accelerations,
                        Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
+
+inline void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+                       std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr) {
+    slerpPairs(ctx.impl(), path, nlerp, q0, q1, t, out, ws);
+}
+inline void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
+                             std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                             std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr) {
+    sampleTracksWith(ctx.impl(), path, tracks, queryOffsets, queryTimes, out, options, ws);
+}
+inline void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& splines,
+                              std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                              std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accelerations,
+                              Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr) {
+    sampleSplinesWith(ctx.impl(), path, splines, queryOffsets, queryTimes, out, rates, accelerations, extrapolate, ws);
+}
 
 /// slerp / nlerp times (both paths): throws InvalidArgument naming the first t that is not
 /// finite or has |t| > kSlerpMaxT.

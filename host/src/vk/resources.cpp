@@ -223,6 +223,7 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
                                   std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec) {
     std::vector<std::int32_t> key = spec;
     key.push_back(std::int32_t(workgroupSize));
+    std::lock_guard lock(kernelMutex);
     auto it = kernels.find({id, key});
     if (it != kernels.end()) return *it->second;
 
@@ -271,7 +272,7 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
 
 namespace quatvk::vk {
 
-Batch::Batch(Context::Impl& ctx) : ctx_(ctx) {
+Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
     if (ctx_.lost)
         throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
                               "create a new Context", VK_ERROR_DEVICE_LOST);
@@ -306,65 +307,16 @@ Batch::~Batch() {
     // Views and descriptor sets before the buffers they refer to (imported ones are destroyed).
     for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
     for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
-    for (auto& b : buffers_) ctx_.recycleBuffer(std::move(b));
     if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
     if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
     if (pool_) d.vkDestroyCommandPool(ctx_.device, pool_, nullptr);  // frees cmd_
-}
-
-Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
-    if (recordingDispatches_) throw Error("quatvk internal: upload after the first dispatch of a batch");
-    // Texel data: room for a view over the last, partial texel as well.
-    auto dev = ctx_.acquireBuffer(texelView ? (bytes + 15) / 16 * 16 : bytes, Context::Impl::Mem::device, texelView);
-    Buffer* target = dev.get();
-    if (!ctx_.direct) {
-        auto st = ctx_.acquireBuffer(bytes, Context::Impl::Mem::upload, false);
-        copies_.push_back({st.get(), dev.get(), bytes});
-        target = st.get();
-        buffers_.push_back(std::move(st));
-    }
-    if (bytes) std::memcpy(target->mapped, data, bytes);
-    if (!target->coherent) {
-        VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, target->memory, 0, VK_WHOLE_SIZE};
-        QVK_CHECK_ON(ctx_, ctx_.vkd.vkFlushMappedMemoryRanges(ctx_.device, 1, &r));
-    }
-    buffers_.push_back(std::move(dev));
-    return *buffers_.back();
-}
-
-const Buffer* Batch::import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
-    if (recordingDispatches_) throw Error("quatvk internal: import after the first dispatch of a batch");
-    auto b = ctx_.importHost(data, bytes, offsetAlignment, offset);
-    if (!b) return nullptr;
-    buffers_.push_back(std::move(b));
-    return buffers_.back().get();
-}
-
-Buffer& Batch::output(VkDeviceSize bytes, void* dst) {
-    auto dev = ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, false);
-    Buffer* staging = nullptr;
-    if (!ctx_.direct) {
-        buffers_.push_back(ctx_.acquireBuffer(bytes, Context::Impl::Mem::readback, false));
-        staging = buffers_.back().get();
-    }
-    buffers_.push_back(std::move(dev));
-    readbacks_.push_back({buffers_.back().get(), staging, dst, bytes});
-    return *buffers_.back();
-}
-
-Buffer& Batch::scratch(VkDeviceSize bytes) {
-    buffers_.push_back(ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, false));
-    return *buffers_.back();
 }
 
 void Batch::beginDispatches() {
     if (recordingDispatches_) return;
     recordingDispatches_ = true;
     auto& d = ctx_.vkd;
-    for (auto& c : copies_) {
-        VkBufferCopy region{0, 0, c.bytes ? c.bytes : 16};
-        d.vkCmdCopyBuffer(cmd_, c.staging->buffer, c.device->buffer, 1, &region);
-    }
+    io_.recordUploads(cmd_);
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_HOST_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
@@ -458,14 +410,7 @@ void Batch::finish() {
     mb.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
     d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                            VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
-    bool anyCopy = false;
-    for (auto& r : readbacks_)
-        if (r.staging) {
-            VkBufferCopy region{0, 0, r.bytes ? r.bytes : 16};
-            d.vkCmdCopyBuffer(cmd_, r.device->buffer, r.staging->buffer, 1, &region);
-            anyCopy = true;
-        }
-    if (anyCopy) {
+    if (io_.recordReadbacks(cmd_)) {
         VkMemoryBarrier hb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         hb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
         hb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
@@ -491,14 +436,7 @@ void Batch::finish() {
         std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
         ctx_.lastDeviceTimeNs += double(dt) * ctx_.props.limits.timestampPeriod;
     }
-    for (auto& r : readbacks_) {
-        Buffer* src = r.staging ? r.staging : r.device;
-        if (!src->coherent) {
-            VkMappedMemoryRange mr{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, src->memory, 0, VK_WHOLE_SIZE};
-            QVK_CHECK_ON(ctx_, d.vkInvalidateMappedMemoryRanges(ctx_.device, 1, &mr));
-        }
-        if (r.bytes) std::memcpy(r.dst, src->mapped, r.bytes);
-    }
+    io_.readBack();
 }
 
 }  // namespace quatvk::vk

@@ -19,6 +19,7 @@
 
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
+#include "vk/io.hpp"
 #include "vk/memory.hpp"
 #include "vk/plan.hpp"
 
@@ -121,7 +122,8 @@ struct Context::Impl {
     /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
     std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
 
-    std::mutex mutex;  ///< serialises queue submissions and the kernel cache (each Batch has its own pools)
+    std::mutex mutex;  ///< serialises queue submissions and the free list (each Batch has its own pools)
+    std::mutex kernelMutex;  ///< guards `kernels` (kernel() locks it itself)
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
 
     std::atomic<std::uint64_t> errors{0}, warnings{0};
@@ -197,7 +199,7 @@ struct Context::Impl {
     VkDeviceSize freeBytes = 0;
 
     /// Pipeline for a shader with the given descriptor types; spec constant 0 is the workgroup
-    /// size, the others follow in order (ids 1, 2, ...).
+    /// size, the others follow in order (ids 1, 2, ...). Thread-safe (locks kernelMutex).
     vk::Kernel& kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
                        std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec = {});
 };
@@ -206,28 +208,34 @@ struct Context::Impl {
 
 namespace quatvk::vk {
 
-/// One command buffer, one submit, one wait. Uploads go straight into mapped memory on
-/// direct-mapping devices, else into staging buffers copied on the device; downloads likewise.
-/// Barriers: host/transfer writes -> compute before the first dispatch; compute -> compute
-/// where the caller asks (`barrier()`); compute -> transfer/host before downloads.
+/// One command buffer, one submit, one wait, with the data movement of its Io (io()): inputs,
+/// imports, outputs, staging and readback. Barriers: host/transfer writes -> compute before the
+/// first dispatch; compute -> compute where the caller asks (`barrier()`); compute ->
+/// transfer/host before readback.
 class Batch {
 public:
-    explicit Batch(Context::Impl& ctx);
+    /// slots: the buffers to reuse for io().in / io().out (nullptr: fresh ones from the free list).
+    explicit Batch(Context::Impl& ctx, Slots* slots = nullptr);
     ~Batch();
     Batch(const Batch&) = delete;
     Batch& operator=(const Batch&) = delete;
 
+    Io& io() { return io_; }
+
+    // Shorthands of io() (the element-wise run loop uses them).
     /// Device buffer holding a copy of `bytes` of host data (staged if needed).
-    Buffer& upload(const void* data, VkDeviceSize bytes, bool texelView = false);
+    Buffer& upload(const void* data, VkDeviceSize bytes, bool texelView = false) { return io_.in(data, bytes, texelView); }
     /// The caller's host range [data, data + bytes), unchanged until finish(), as a device buffer
     /// with no copy (Context::Impl::importHost; direct devices only), kept until the batch ends.
     /// nullptr where it cannot be imported (the caller uploads instead); `offset` receives the
     /// byte offset of data in the buffer, a multiple of offsetAlignment.
-    const Buffer* import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset);
+    const Buffer* import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
+        return io_.import(data, bytes, offsetAlignment, offset);
+    }
     /// Device buffer for results; read back into `dst` when the batch finishes.
-    Buffer& output(VkDeviceSize bytes, void* dst);
+    Buffer& output(VkDeviceSize bytes, void* dst) { return io_.out(bytes, dst); }
     /// Device buffer that never leaves the device (scratch).
-    Buffer& scratch(VkDeviceSize bytes);
+    Buffer& scratch(VkDeviceSize bytes) { return io_.scratch(bytes); }
 
     /// An RGBA32F storage-texel-buffer view of bytes [offset, offset + bytes) of a buffer created
     /// with texelView = true (offset aligned to minTexelBufferOffsetAlignment, bytes a multiple of
@@ -246,6 +254,7 @@ public:
 
 private:
     Context::Impl& ctx_;
+    Io io_;
     VkCommandPool pool_ = VK_NULL_HANDLE;
     VkCommandBuffer cmd_ = VK_NULL_HANDLE;
     VkFence fence_ = VK_NULL_HANDLE;
@@ -253,11 +262,6 @@ private:
     std::vector<VkDescriptorPool> pools_;
     std::vector<VkBufferView> views_;
     std::uint32_t setsLeft_ = 0;
-    std::vector<std::unique_ptr<Buffer>> buffers_;
-    struct Readback { Buffer* device; Buffer* staging; void* dst; VkDeviceSize bytes; };
-    std::vector<Readback> readbacks_;
-    struct Copy { Buffer* staging; Buffer* device; VkDeviceSize bytes; };
-    std::vector<Copy> copies_;
     bool recordingDispatches_ = false;
     bool finished_ = false;
 

@@ -1,0 +1,122 @@
+// The data path of the Vulkan layer (vk::Io, vk::Slots) and the workspaces built on it: a
+// workspace holds the Context::Impl, so moving its Context keeps it working; a slot that holds
+// the caller's bytes from earlier in the same call is reused with no copy, and a new call copies.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <utility>
+#include <vector>
+
+#include "ops/slerp_internal.hpp"
+#include "quatvk/align.hpp"
+#include "quatvk/slerp.hpp"
+#include "support.hpp"
+#include "vk/vk.hpp"
+
+using namespace quatvk;
+
+namespace {
+
+bool sameBits(std::span<const Quat> a, std::span<const Quat> b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size_bytes()) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("vk io: workspaces keep working after their Context is moved (constructed and assigned)", "[gpu][io]") {
+    const std::size_t n = 3000;
+    auto a = quatvk_test::randomQuats(n, 41), b = quatvk_test::randomQuats(n, 42);
+    std::vector<float> t(n);
+    for (std::size_t i = 0; i < n; ++i) t[i] = float(i % 97) / 96.0f;
+    std::vector<Vec3> src(n), dst(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        src[i] = {float(i % 13), float(i % 7) - 3.0f, float(i % 5)};
+        dst[i] = {src[i].y + 1.0f, -src[i].x, src[i].z + 2.0f};  // a rotation about z plus a shift
+    }
+
+    Context assigned = quatvk_test::makeContext({});  // declared first: it ends up holding the workspaces' Impl and outlives them
+    Context first = quatvk_test::makeContext({});
+    gpu::SlerpWorkspace sws(first);
+    gpu::AlignWorkspace aws(first);
+    std::vector<Quat> before(n), after(n), ref(n);
+    sws.slerp(a, b, t, before);
+    const AlignResult alignBefore = aws.align(src, dst);
+    const MeanResult meanBefore = aws.mean(a);
+    REQUIRE(sws.bytes() > 0);
+
+    Context moved(std::move(first));  // first is empty now; the workspaces' Context::Impl lives on in `moved`
+    sws.slerp(a, b, t, after);
+    CHECK(sameBits(after, before));
+    gpu::slerp(moved, a, b, t, ref);
+    CHECK(sameBits(after, ref));
+    CHECK(quatvk_test::sameBits(aws.align(src, dst), alignBefore));
+    CHECK(quatvk_test::sameBits(aws.mean(a), meanBefore));
+    // The moved-to Context is the workspace's Context (not "another Context").
+    CHECK_NOTHROW(detail::slerpPairs(moved, detail::SlerpPath::automatic, false, a, b, t, after, &sws));
+    CHECK(sameBits(after, before));
+
+    assigned = std::move(moved);  // the old Impl of `assigned` is destroyed, the workspaces' one moves in
+    std::fill(after.begin(), after.end(), Quat{0, 0, 0, 0});
+    sws.nlerp(a, b, t, after);
+    gpu::nlerp(assigned, a, b, t, ref);
+    CHECK(sameBits(after, ref));
+    CHECK(quatvk_test::sameBits(aws.align(src, dst), alignBefore));
+    Context other = quatvk_test::makeContext({});
+    CHECK_THROWS_AS(detail::slerpPairs(other, detail::SlerpPath::automatic, false, a, b, t, after, &sws), InvalidArgument);
+}
+
+TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is reused with no copy; a new call copies",
+          "[gpu][io]") {
+    ContextOptions o;
+    o.noHostImport = true;  // copies only (an import would bind the caller's memory itself)
+    Context ctx = quatvk_test::makeContext(o);
+    auto& m = ctx.impl();
+    if (!m.direct) {
+        SUCCEED("staging device: slots are not used");
+        return;
+    }
+    std::vector<float> host(1000);
+    for (std::size_t i = 0; i < host.size(); ++i) host[i] = float(i);
+    vk::Slots slots(m);
+    slots.beginCall();
+    const vk::Buffer* first = nullptr;
+    {
+        vk::Batch batch(m, &slots);
+        first = &batch.io().in(host.data(), host.size() * 4, true, true);
+        CHECK(first->view != VK_NULL_HANDLE);  // texel data: a whole-buffer view
+        CHECK(first->size >= host.size() * 4);
+        // The same source twice in one batch: two slots (a slot serves one use per batch).
+        const vk::Buffer& second = batch.io().in(host.data(), host.size() * 4, true, true);
+        CHECK(&second != first);
+        batch.finish();
+    }
+    host[0] = -1.0f;  // the contract says unchanged during the call: a changed value shows whether a copy was made
+    {
+        vk::Batch batch(m, &slots);
+        const vk::Buffer& again = batch.io().in(host.data(), host.size() * 4, true, true);
+        CHECK(&again == first);
+        CHECK(static_cast<const float*>(again.mapped)[0] == 0.0f);  // no copy: the old bytes
+        // Host scratch (stable = false) is always copied.
+        const vk::Buffer& scratch = batch.io().in(host.data(), host.size() * 4, false, false);
+        CHECK(static_cast<const float*>(scratch.mapped)[0] == -1.0f);
+        batch.finish();
+    }
+    slots.beginCall();
+    {
+        vk::Batch batch(m, &slots);
+        const vk::Buffer& fresh = batch.io().in(host.data(), host.size() * 4, true, true);
+        CHECK(static_cast<const float*>(fresh.mapped)[0] == -1.0f);  // a new call: copied
+        batch.finish();
+    }
+    const std::size_t held = slots.bytes();
+    CHECK(held >= 2 * host.size() * 4);
+    {
+        // Outputs kept for result(): readable after the batch finished.
+        vk::Batch batch(m, &slots);
+        const vk::Buffer& out = batch.io().out(64);
+        std::memset(out.mapped, 0x3f, 64);
+        batch.finish();
+        CHECK(static_cast<const unsigned char*>(batch.io().result(out))[63] == 0x3f);
+    }
+    CHECK(slots.bytes() == held);  // reused, not grown
+}

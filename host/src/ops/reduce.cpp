@@ -12,9 +12,9 @@ namespace quatvk::reduce {
 namespace {
 
 vk::Kernel& pipeline(Context::Impl& c, const Kernel& k, bool groups) {
-    std::vector<VkDescriptorType> types(k.streams, VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER);
-    types.resize(2 * k.streams + 3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
-    return c.kernel(k.shader, types, k.workgroupSize,
+    if (vk::layoutOf(k.shader).size() != 2 * k.streams + 3)
+        throw Error("quatvk internal: the reduction's stream count does not match its shader's layout");
+    return c.kernel(k.shader, k.workgroupSize,
                     {groups ? 1 : 0, k.weighted ? 1 : 0, std::int32_t(k.itemsPerInvocation / 4), std::int32_t(k.inner),
                      std::int32_t(k.pass)});
 }

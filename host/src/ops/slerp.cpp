@@ -107,13 +107,11 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     if (fast)
         L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, vk::texelViewBytes(m) / 16 * itemBytes);
 
-    const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     // Spec constants: OP (0 slerp, 1 nlerp), EXTRAP (the extrapolation code, only for chunks with a
     // t outside [0, 1]).
     auto kernel = [&](bool extrapolate) -> vk::Kernel& {
         std::vector<std::int32_t> spec{nlerp ? 1 : 0, extrapolate && !nlerp ? 1 : 0};
-        return fast ? m.kernel(vk::ShaderId::slerp, {TX, TX, TX, SB}, kWorkgroup, spec)
-                    : m.kernel(vk::ShaderId::slerp_plain, {SB, SB, SB, SB}, kWorkgroup, spec);
+        return m.kernel(fast ? vk::ShaderId::slerp : vk::ShaderId::slerp_plain, kWorkgroup, spec);
     };
 
     double deviceNs = 0;
@@ -238,12 +236,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     const vk::TrackCaps caps = vk::trackCaps(L, spline ? 96 : 16, kPerGroup);
     const std::vector<TrackChunk> chunks = vk::planTracks(tracks.keyOffsets, qoff, caps.maxKeys, caps.maxQueries);
 
-    const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     const bool withRates = spline && (!rates.empty() || !accel.empty());
     const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
                                          withRates ? 1 : 0};
-    vk::Kernel& k = fast ? m.kernel(vk::ShaderId::slerp_tracks, {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX, SB, SB}, kWorkgroup, spec)
-                         : m.kernel(vk::ShaderId::slerp_tracks_plain, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, kWorkgroup, spec);
+    vk::Kernel& k = m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
     // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
     std::vector<float> rate4, acc4;
 

@@ -1,0 +1,175 @@
+// The batch recorder (see batch.hpp).
+#include "vk/batch.hpp"
+
+#include <algorithm>
+
+namespace quatvk::vk {
+
+Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
+    if (ctx_.lost)
+        throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
+                              "create a new Context", VK_ERROR_DEVICE_LOST);
+    auto& d = ctx_.vkd;
+    // A command pool of its own: recording from several threads at once needs no lock.
+    VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+    pi.queueFamilyIndex = ctx_.queueFamily;
+    QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
+    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    ai.commandPool = pool_;
+    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    ai.commandBufferCount = 1;
+    QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
+    VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    QVK_CHECK_ON(ctx_, d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
+    if (ctx_.timestampValidBits) {
+        VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        qi.queryCount = 2;
+        QVK_CHECK_ON(ctx_, d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
+    }
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    QVK_CHECK_ON(ctx_, d.vkBeginCommandBuffer(cmd_, &bi));
+    if (queries_) d.vkCmdResetQueryPool(cmd_, queries_, 0, 2);
+}
+
+Batch::~Batch() {
+    auto& d = ctx_.vkd;
+    if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
+    // Views and descriptor sets before the buffers they refer to (imported ones are destroyed).
+    for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
+    for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
+    if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
+    if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
+    if (pool_) d.vkDestroyCommandPool(ctx_.device, pool_, nullptr);  // frees cmd_
+}
+
+void Batch::beginDispatches() {
+    if (recordingDispatches_) return;
+    recordingDispatches_ = true;
+    auto& d = ctx_.vkd;
+    io_.recordUploads(cmd_);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_HOST_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
+                           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    if (queries_) d.vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
+}
+
+VkDescriptorSet Batch::allocateSet(Kernel& k) {
+    auto& d = ctx_.vkd;
+    if (setsLeft_ == 0) {
+        constexpr std::uint32_t kSets = 64;
+        VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * 8},
+                                        {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, kSets * 4}};
+        VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+        pi.maxSets = kSets;
+        pi.poolSizeCount = 2;
+        pi.pPoolSizes = sizes;
+        VkDescriptorPool pool;
+        QVK_CHECK_ON(ctx_, d.vkCreateDescriptorPool(ctx_.device, &pi, nullptr, &pool));
+        pools_.push_back(pool);
+        setsLeft_ = kSets;
+    }
+    --setsLeft_;
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = pools_.back();
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &k.setLayout;
+    VkDescriptorSet set;
+    QVK_CHECK_ON(ctx_, d.vkAllocateDescriptorSets(ctx_.device, &ai, &set));
+    return set;
+}
+
+VkBufferView Batch::texelView(const Buffer& b, VkDeviceSize offset, VkDeviceSize bytes) {
+    VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+    vi.buffer = b.buffer;
+    vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    vi.offset = offset;
+    vi.range = bytes;
+    VkBufferView view;
+    QVK_CHECK_ON(ctx_, ctx_.vkd.vkCreateBufferView(ctx_.device, &vi, nullptr, &view));
+    views_.push_back(view);
+    return view;
+}
+
+void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
+                     std::uint32_t groupsX, std::span<const VkBufferView> texels) {
+    beginDispatches();
+    ++ctx_.lastDispatches;
+    auto& d = ctx_.vkd;
+    VkDescriptorSet set = allocateSet(k);
+    std::vector<VkDescriptorBufferInfo> infos(ranges.size());
+    std::vector<VkWriteDescriptorSet> writes;
+    std::size_t ri = 0, ti = 0;
+    for (std::size_t b = 0; b < k.bindings.size(); ++b) {
+        VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        w.dstSet = set;
+        w.dstBinding = std::uint32_t(b);
+        w.descriptorCount = 1;
+        w.descriptorType = k.bindings[b];
+        if (k.bindings[b] == VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER) {
+            w.pTexelBufferView = &texels[ti++];
+        } else {
+            const Range& r = ranges[ri];
+            infos[ri] = {r.buffer->buffer, r.offset, std::max<VkDeviceSize>(r.bytes, 4)};
+            w.pBufferInfo = &infos[ri++];
+        }
+        writes.push_back(w);
+    }
+    d.vkUpdateDescriptorSets(ctx_.device, std::uint32_t(writes.size()), writes.data(), 0, nullptr);
+    d.vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.pipeline);
+    d.vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout, 0, 1, &set, 0, nullptr);
+    if (pushBytes) d.vkCmdPushConstants(cmd_, k.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+    if (groupsX) d.vkCmdDispatch(cmd_, groupsX, 1, 1);
+}
+
+void Batch::barrier() {
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    ctx_.vkd.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
+                                  &mb, 0, nullptr, 0, nullptr);
+}
+
+void Batch::finish() {
+    auto& d = ctx_.vkd;
+    beginDispatches();
+    if (queries_) d.vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, 1);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
+    d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                           VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    if (io_.recordReadbacks(cmd_)) {
+        VkMemoryBarrier hb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        hb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        hb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &hb, 0, nullptr, 0,
+                               nullptr);
+    }
+    QVK_CHECK_ON(ctx_, d.vkEndCommandBuffer(cmd_));
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &cmd_;
+    {
+        std::lock_guard lock(ctx_.mutex);
+        QVK_CHECK_ON(ctx_, d.vkQueueSubmit(ctx_.queue, 1, &si, fence_));
+        ++ctx_.lastSubmits;
+    }
+    QVK_CHECK_ON(ctx_, d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
+    finished_ = true;
+    if (queries_) {
+        std::uint64_t ts[2] = {0, 0};
+        QVK_CHECK_ON(ctx_, d.vkGetQueryPoolResults(ctx_.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+                                          VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+        std::uint64_t mask = ctx_.timestampValidBits >= 64 ? ~0ull : ((1ull << ctx_.timestampValidBits) - 1);
+        std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
+        ctx_.lastDeviceTimeNs += double(dt) * ctx_.props.limits.timestampPeriod;
+    }
+    io_.readBack();
+}
+
+}  // namespace quatvk::vk

@@ -1,0 +1,139 @@
+// Context::Impl: the instance, device, queue, limits, import state, the buffer free list, the
+// kernel cache and the per-thread call statistics of one Context. Internal: operations reach it
+// through vk::Batch / vk::Io and Context::Impl::kernel.
+#pragma once
+
+#include <volk.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "quatvk/context.hpp"
+#include "vk/buffer.hpp"
+#include "vk/check.hpp"
+#include "vk/kernel.hpp"
+#include "vk/plan.hpp"
+
+namespace quatvk {
+
+struct Context::Impl {
+    ContextOptions options;
+    DeviceInfo info;
+    VkInstance instance = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+    VkPhysicalDevice physical = VK_NULL_HANDLE;
+    VkDevice device = VK_NULL_HANDLE;
+    VolkDeviceTable vkd{};
+    VkQueue queue = VK_NULL_HANDLE;
+    std::uint32_t queueFamily = 0;
+    VkPipelineCache pipelineCache = VK_NULL_HANDLE;
+    VkPhysicalDeviceProperties props{};
+    VkPhysicalDeviceMemoryProperties memProps{};
+    std::uint32_t timestampValidBits = 0;
+    bool direct = true;
+    bool shaderInt64 = false;   ///< enabled where supported (64-bit stores in the fast kernels)
+    vk::PlanLimits limits{};
+
+    /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the
+    /// extension with importable storage (texel) buffers, unless ContextOptions::noHostImport.
+    bool hostImport = false;
+    VkDeviceSize importAlignment = 0;      ///< minImportedHostPointerAlignment
+    VkDeviceSize maxAllocationBytes = 0;   ///< maxMemoryAllocationSize (0: unknown)
+    /// Inputs below this size are copied (a memcpy of a few KiB is cheaper than an import);
+    /// tests set it to 0.
+    VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
+    /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
+    std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
+
+    std::mutex mutex;  ///< serialises queue submissions and the free list (each Batch has its own pools)
+    std::mutex kernelMutex;  ///< guards `kernels` (kernel() locks it itself)
+    std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
+
+    std::atomic<std::uint64_t> errors{0}, warnings{0};
+    /// Set when a call on the device returned VK_ERROR_DEVICE_LOST (see Context::usable).
+    std::atomic<bool> lost{false};
+
+    /// Statistics of one operation (Context::lastDeviceTimeNs / lastSubmits / lastDispatches). They
+    /// are kept per calling thread: operations from several threads on one Context run at the same
+    /// time, and each thread reads back its own last operation's figures (a shared counter was
+    /// reset and accumulated by concurrent batches: a data race, and wrong figures).
+    struct CallStats {
+        double deviceNs = 0;
+        std::uint64_t submits = 0, dispatches = 0;
+    };
+    std::mutex statsMutex;
+    std::unordered_map<std::thread::id, CallStats> statsByThread;
+    /// This thread's statistics (an entry per thread that ever ran an operation on this Context;
+    /// only that thread touches its entry; the map itself is guarded by statsMutex).
+    CallStats& stats() {
+        std::lock_guard lock(statsMutex);
+        return statsByThread[std::this_thread::get_id()];
+    }
+    /// Reads and writes one field of this thread's CallStats (the member names the operations
+    /// used when the figures were shared: `m.lastDeviceTimeNs += x` and so on).
+    template <class T, T CallStats::*F> class ThreadStat {
+    public:
+        explicit ThreadStat(Impl* c) : c_(c) {}
+        ThreadStat(const ThreadStat&) = delete;
+        ThreadStat& operator=(const ThreadStat&) = delete;
+        operator T() const { return c_->stats().*F; }
+        ThreadStat& operator=(T v) { c_->stats().*F = v; return *this; }
+        ThreadStat& operator+=(T v) { c_->stats().*F += v; return *this; }
+        ThreadStat& operator++() { ++(c_->stats().*F); return *this; }
+    private:
+        Impl* c_;
+    };
+    ThreadStat<double, &CallStats::deviceNs> lastDeviceTimeNs{this};
+    ThreadStat<std::uint64_t, &CallStats::submits> lastSubmits{this};
+    ThreadStat<std::uint64_t, &CallStats::dispatches> lastDispatches{this};
+    /// Resets this thread's last-operation figures: called as each operation starts.
+    void beginCall() { stats() = CallStats{}; }
+
+    Impl() = default;
+    ~Impl();
+
+    /// Memory classes: data the device reads/writes (device-local; host-visible when direct),
+    /// upload staging, readback staging.
+    enum class Mem { device, upload, readback };
+    vk::Buffer createBuffer(VkDeviceSize bytes, Mem mem, bool texelView = false);
+    /// A buffer of at least `bytes` from the free list (already mapped and paged in: fresh memory
+    /// costs page faults that can exceed a kernel's run time), or a new one. Batches return their
+    /// buffers with recycleBuffer when they end; the list holds at most 2 batch budgets (<= 1 GiB).
+    std::unique_ptr<vk::Buffer> acquireBuffer(VkDeviceSize bytes, Mem mem, bool texelView);
+    void recycleBuffer(std::unique_ptr<vk::Buffer> b);
+    /// The caller's read-only host range [p, p + bytes) as a device buffer, no copy: the pages
+    /// around it (p rounded down, p + bytes rounded up to importAlignment: pages are mapped
+    /// whole) imported with VK_EXT_external_memory_host. `offset` receives the byte offset of p
+    /// in the buffer, a multiple of `offsetAlignment` (how the caller binds it). nullptr where
+    /// the import is off, the range is below importMinBytes, p is not aligned enough, or the
+    /// driver refuses: the caller copies instead. The buffer must be destroyed (not recycled)
+    /// before the call that lent the memory returns; Batch::import does so.
+    std::unique_ptr<vk::Buffer> importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
+                                           VkDeviceSize& offset);
+    /// Whether importHost can take memory at p bound at offsets aligned to `offsetAlignment`
+    /// (the import is on and p's offset in its page is aligned): what planners may count as read
+    /// in place. Size and driver refusals are importHost's alone (then it copies).
+    bool importable(const void* p, VkDeviceSize offsetAlignment) const {
+        if (!hostImport || !direct || !p) return false;
+        const auto at = reinterpret_cast<std::uintptr_t>(p);
+        return (at & (std::uintptr_t(importAlignment) - 1)) % std::max<VkDeviceSize>(offsetAlignment, 1) == 0;
+    }
+    std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
+    VkDeviceSize freeBytes = 0;
+
+    /// Pipeline for a shader with the given descriptor types; spec constant 0 is the workgroup
+    /// size, the others follow in order (ids 1, 2, ...). Thread-safe (locks kernelMutex).
+    vk::Kernel& kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
+                       std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec = {});
+    /// The same with the shader's declared layout (vk::layoutOf).
+    vk::Kernel& kernel(vk::ShaderId id, std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec = {});
+};
+
+}  // namespace quatvk

@@ -163,8 +163,9 @@ void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint
 /// the first touch of fresh memory (page faults) can cost more than the reduction itself, and a
 /// workspace pays it once. A second pass over the same data in one call (the rmsd pass) copies
 /// nothing. Holds up to one submit's worth of device memory (the device's per-batch budget).
-/// On devices with staging copies it behaves as the free functions. Must be destroyed before its
-/// Context; not thread-safe (one workspace per thread).
+/// On devices with staging copies it behaves as the free functions. It holds the Context's
+/// implementation, so moving the Context keeps it working; destroy it before the Context that
+/// last holds that implementation. Not thread-safe (one workspace per thread).
 class AlignWorkspace {
 public:
     explicit AlignWorkspace(Context& ctx);

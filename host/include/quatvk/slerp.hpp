@@ -83,8 +83,10 @@ void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std
 /// direct-mapped devices such as lavapipe the first touch of fresh memory (page faults) costs
 /// more than the kernel itself, and a workspace avoids it after its first call. It holds at most
 /// one submit's worth of device memory (the device's per-batch budget) and grows as needed. On
-/// devices that need staging copies it behaves like the free functions. Must be destroyed before
-/// its Context; not thread-safe (one workspace per thread).
+/// devices that need staging copies it behaves like the free functions. It holds the Context's
+/// implementation, so moving the Context (construction or assignment) keeps it working; destroy
+/// it before the Context that last holds that implementation. Not thread-safe (one workspace per
+/// thread).
 class SlerpWorkspace {
 public:
     explicit SlerpWorkspace(Context& ctx);

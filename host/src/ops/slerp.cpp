@@ -114,7 +114,7 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         return m.kernel(fast ? vk::ShaderId::slerp : vk::ShaderId::slerp_plain, kWorkgroup, spec);
     };
 
-    double deviceNs = 0;
+    // Each batch adds its device time to this thread's figures (Context::lastDeviceTimeNs).
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
         vk::Batch batch(m, &slots);
         vk::Io& io = batch.io();
@@ -152,10 +152,7 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
             }
         }
         batch.finish();
-        deviceNs += m.lastDeviceTimeNs;
-        m.lastDeviceTimeNs = 0;
     }
-    m.lastDeviceTimeNs = deviceNs;
 }
 
 namespace {
@@ -243,7 +240,6 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
     std::vector<float> rate4, acc4;
 
-    double deviceNs = 0;
     for (std::size_t c0 = 0; c0 < chunks.size();) {
         // One batch: as many chunks as the memory budget allows (at least one).
         std::vector<PreparedChunk> prep;
@@ -330,8 +326,6 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
             }
             batch.finish();
-            deviceNs += m.lastDeviceTimeNs;
-            m.lastDeviceTimeNs = 0;
             if (withRates) {
                 std::size_t at = 0;
                 for (std::size_t i = c0; i < c1; ++i)
@@ -347,12 +341,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             const std::size_t g = chunks[i].g0 + f;
             // The track of query g: the last j with qoff[j] <= g (tracks without queries skipped).
             const std::size_t j = std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
-            m.lastDeviceTimeNs = deviceNs;
             throw trackRangeError(spline ? "sampleRotationSplines" : "sampleTracks", tracks, j, g, qt[g]);
         }
         c0 = c1;
     }
-    m.lastDeviceTimeNs = deviceNs;
 }
 
 }  // namespace

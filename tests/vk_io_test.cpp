@@ -9,6 +9,7 @@
 
 #include "ops/slerp_internal.hpp"
 #include "quatvk/align.hpp"
+#include "quatvk/ops.hpp"
 #include "quatvk/slerp.hpp"
 #include "support.hpp"
 #include "vk/vk.hpp"
@@ -119,4 +120,46 @@ TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is 
         CHECK(static_cast<const unsigned char*>(batch.io().result(out))[63] == 0x3f);
     }
     CHECK(slots.bytes() == held);  // reused, not grown
+}
+
+TEST_CASE("vk batch: a finished batch's command pool, fence and descriptor pools serve the next batch", "[gpu][io]") {
+    Context ctx = quatvk_test::makeContext({});
+    auto& m = ctx.impl();
+    auto q = quatvk_test::randomQuats(1000, 43);
+    std::vector<Mat3> first(q.size()), again(q.size());
+    gpu::toMatrix(ctx, q, first);
+    REQUIRE(m.freeBatchObjects.size() == 1);  // kept, reset
+    const VkCommandPool pool = m.freeBatchObjects[0].pool;
+    const VkFence fence = m.freeBatchObjects[0].fence;
+    for (int i = 0; i < 3; ++i) {
+        gpu::toMatrix(ctx, q, again);
+        CHECK(std::memcmp(first.data(), again.data(), first.size() * sizeof(Mat3)) == 0);
+    }
+    REQUIRE(m.freeBatchObjects.size() == 1);  // one batch at a time: one set, reused
+    CHECK(m.freeBatchObjects[0].pool == pool);
+    CHECK(m.freeBatchObjects[0].fence == fence);
+    {
+        // Two batches at once take two sets; both come back.
+        vk::Batch a(m), b(m);
+        CHECK(m.freeBatchObjects.empty());
+        a.finish();
+        b.finish();
+    }
+    CHECK(m.freeBatchObjects.size() == 2);
+    // More than 64 dispatches in one batch take a second descriptor pool (64 sets each); the next
+    // batch gets both back, reset, and needs no third.
+    vk::Kernel& k = m.kernel(vk::ShaderId::slerp_plain, 64, {0, 0});
+    const std::uint32_t push[8] = {};
+    for (int round = 0; round < 2; ++round) {
+        vk::Batch batch(m);
+        vk::Buffer& scratch = batch.io().scratch(64);
+        const vk::Range r[4] = {{&scratch, 0, 16}, {&scratch, 16, 16}, {&scratch, 32, 16}, {&scratch, 48, 16}};
+        for (int i = 0; i < 70; ++i) batch.dispatch(k, r, push, sizeof push, 0);
+        batch.finish();
+    }
+    CHECK(m.freeBatchObjects.size() == 2);
+    CHECK(m.freeBatchObjects.back().descriptorPools.size() == 2);
+    // A batch destroyed unfinished (an exception in flight) destroys its objects instead.
+    { vk::Batch dropped(m); }
+    CHECK(m.freeBatchObjects.size() == 1);
 }

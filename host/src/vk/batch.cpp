@@ -10,23 +10,38 @@ Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
         throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
                               "create a new Context", VK_ERROR_DEVICE_LOST);
     auto& d = ctx_.vkd;
-    // A command pool of its own: recording from several threads at once needs no lock.
-    VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-    pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
-    pi.queueFamilyIndex = ctx_.queueFamily;
-    QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
-    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-    ai.commandPool = pool_;
-    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-    ai.commandBufferCount = 1;
-    QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
-    VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-    QVK_CHECK_ON(ctx_, d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
-    if (ctx_.timestampValidBits) {
-        VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        qi.queryCount = 2;
-        QVK_CHECK_ON(ctx_, d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
+    {
+        // The objects of an earlier batch, reset, where there are any.
+        std::lock_guard lock(ctx_.mutex);
+        if (!ctx_.freeBatchObjects.empty()) {
+            Context::Impl::BatchObjects o = std::move(ctx_.freeBatchObjects.back());
+            ctx_.freeBatchObjects.pop_back();
+            pool_ = o.pool;
+            cmd_ = o.cmd;
+            fence_ = o.fence;
+            queries_ = o.queries;
+            pools_ = std::move(o.descriptorPools);
+        }
+    }
+    if (!pool_) {
+        // A command pool of its own: recording from several threads at once needs no lock.
+        VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+        pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+        pi.queueFamilyIndex = ctx_.queueFamily;
+        QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
+        VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        ai.commandPool = pool_;
+        ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        ai.commandBufferCount = 1;
+        QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
+        VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+        QVK_CHECK_ON(ctx_, d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
+        if (ctx_.timestampValidBits) {
+            VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+            qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+            qi.queryCount = 2;
+            QVK_CHECK_ON(ctx_, d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
+        }
     }
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -37,12 +52,24 @@ Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
 Batch::~Batch() {
     auto& d = ctx_.vkd;
     if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
-    // Views and descriptor sets before the buffers they refer to (imported ones are destroyed).
-    for (auto p : pools_) d.vkDestroyDescriptorPool(ctx_.device, p, nullptr);
+    Context::Impl::BatchObjects o{pool_, cmd_, fence_, queries_, std::move(pools_)};
+    // A finished batch's objects are reset and kept for the next batch (descriptor sets before
+    // the views and buffers they refer to); after an error they are destroyed.
+    bool keep = finished_ && !ctx_.lost;
+    if (keep)
+        for (auto p : o.descriptorPools) keep = keep && d.vkResetDescriptorPool(ctx_.device, p, 0) == VK_SUCCESS;
+    if (keep) keep = d.vkResetCommandPool(ctx_.device, o.pool, 0) == VK_SUCCESS && d.vkResetFences(ctx_.device, 1, &o.fence) == VK_SUCCESS;
+    if (keep) {
+        std::lock_guard lock(ctx_.mutex);
+        if (ctx_.freeBatchObjects.size() < Context::Impl::kMaxFreeBatchObjects) {
+            ctx_.freeBatchObjects.push_back(std::move(o));
+            keep = true;
+        } else {
+            keep = false;
+        }
+    }
+    if (!keep) ctx_.destroy(o);
     for (auto v : views_) d.vkDestroyBufferView(ctx_.device, v, nullptr);
-    if (queries_) d.vkDestroyQueryPool(ctx_.device, queries_, nullptr);
-    if (fence_) d.vkDestroyFence(ctx_.device, fence_, nullptr);
-    if (pool_) d.vkDestroyCommandPool(ctx_.device, pool_, nullptr);  // frees cmd_
 }
 
 void Batch::beginDispatches() {
@@ -60,8 +87,12 @@ void Batch::beginDispatches() {
 
 VkDescriptorSet Batch::allocateSet(Kernel& k) {
     auto& d = ctx_.vkd;
+    constexpr std::uint32_t kSets = 64;
+    if (setsLeft_ == 0 && nextPool_ < pools_.size()) {  // a pool of an earlier batch, reset
+        ++nextPool_;
+        setsLeft_ = kSets;
+    }
     if (setsLeft_ == 0) {
-        constexpr std::uint32_t kSets = 64;
         VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kSets * 8},
                                         {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, kSets * 4}};
         VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
@@ -71,11 +102,12 @@ VkDescriptorSet Batch::allocateSet(Kernel& k) {
         VkDescriptorPool pool;
         QVK_CHECK_ON(ctx_, d.vkCreateDescriptorPool(ctx_.device, &pi, nullptr, &pool));
         pools_.push_back(pool);
+        nextPool_ = pools_.size();
         setsLeft_ = kSets;
     }
     --setsLeft_;
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pools_.back();
+    ai.descriptorPool = pools_[nextPool_ - 1];
     ai.descriptorSetCount = 1;
     ai.pSetLayouts = &k.setLayout;
     VkDescriptorSet set;

@@ -66,7 +66,8 @@ private:
     VkCommandBuffer cmd_ = VK_NULL_HANDLE;
     VkFence fence_ = VK_NULL_HANDLE;
     VkQueryPool queries_ = VK_NULL_HANDLE;
-    std::vector<VkDescriptorPool> pools_;
+    std::vector<VkDescriptorPool> pools_;  ///< pools_[0, nextPool_) in use, the rest reset and unused
+    std::size_t nextPool_ = 0;
     std::vector<VkBufferView> views_;
     std::uint32_t setsLeft_ = 0;
     bool recordingDispatches_ = false;

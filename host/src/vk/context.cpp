@@ -240,9 +240,19 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
 
 }  // namespace
 
+void Context::Impl::destroy(BatchObjects& o) {
+    for (auto p : o.descriptorPools) vkd.vkDestroyDescriptorPool(device, p, nullptr);
+    if (o.queries) vkd.vkDestroyQueryPool(device, o.queries, nullptr);
+    if (o.fence) vkd.vkDestroyFence(device, o.fence, nullptr);
+    if (o.pool) vkd.vkDestroyCommandPool(device, o.pool, nullptr);  // frees the command buffer
+    o = {};
+}
+
 Context::Impl::~Impl() {
     if (device) {
         vkd.vkDeviceWaitIdle(device);
+        for (auto& o : freeBatchObjects) destroy(o);
+        freeBatchObjects.clear();
         for (auto& pool : freeBuffers) pool.clear();
         for (auto& [key, k] : kernels) {
             vkd.vkDestroyPipeline(device, k->pipeline, nullptr);

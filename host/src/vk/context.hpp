@@ -125,6 +125,19 @@ struct Context::Impl {
         const auto at = reinterpret_cast<std::uintptr_t>(p);
         return (at & (std::uintptr_t(importAlignment) - 1)) % std::max<VkDeviceSize>(offsetAlignment, 1) == 0;
     }
+    /// The objects of a finished batch, reset, kept for the next one (creating a command pool,
+    /// fence, query pool and descriptor pool per batch dominated small calls). Guarded by mutex;
+    /// at most kMaxFreeBatchObjects (about one per thread that runs batches at once).
+    struct BatchObjects {
+        VkCommandPool pool = VK_NULL_HANDLE;
+        VkCommandBuffer cmd = VK_NULL_HANDLE;
+        VkFence fence = VK_NULL_HANDLE;
+        VkQueryPool queries = VK_NULL_HANDLE;
+        std::vector<VkDescriptorPool> descriptorPools;
+    };
+    static constexpr std::size_t kMaxFreeBatchObjects = 8;
+    std::vector<BatchObjects> freeBatchObjects;
+    void destroy(BatchObjects& o);
     std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
     VkDeviceSize freeBytes = 0;
 

@@ -49,6 +49,7 @@ file(GLOB_RECURSE QUATVK_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 add_library(quatvk STATIC ${QUATVK_LIB_SOURCES} ${VOLK_SOURCE})
 add_library(quatvk::quatvk ALIAS quatvk)
 add_dependencies(quatvk quatvk_shaders)
+target_include_directories(quatvk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # shaders/ops.h: op ids shared with the GLSL
 set_source_files_properties(${VOLK_SOURCE} PROPERTIES COMPILE_OPTIONS "-w")
 target_compile_definitions(quatvk PRIVATE VK_NO_PROTOTYPES)
 target_include_directories(quatvk

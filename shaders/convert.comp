@@ -1,8 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Element-wise conversions and algebra. The operation is specialization constant 1 (OP); every
+// Element-wise conversions and algebra. The operation is specialization constant 1 (OP, ids in ops.h); every
 // binding is a tightly packed float array (Quat = 4 floats, Vec3 = 3, Mat3 = 9 row-major,
 // AxisAngle = 4), binding 2 of toEuler holds one uint flag per item.
+#include "ops.h"
 #include "common.glsl"
 #include "quat.glsl"
 
@@ -17,10 +18,6 @@ layout(std430, binding = 2) buffer Flags { uint flags[]; };
 layout(std430, binding = 0) readonly buffer In0v { vec4 in0v[]; };
 layout(std430, binding = 1) buffer Io1v { vec4 io1v[]; };
 layout(std430, binding = 2) buffer Io2v { vec4 io2v[]; };
-
-const int OP_NORMALIZE = 0, OP_CONJUGATE = 1, OP_INVERSE = 2, OP_MULTIPLY = 3, OP_ROTATE = 4,
-          OP_TO_MATRIX = 5, OP_FROM_MATRIX = 6, OP_TO_ROTVEC = 7, OP_FROM_ROTVEC = 8,
-          OP_TO_AXIS_ANGLE = 9, OP_FROM_AXIS_ANGLE = 10, OP_TO_EULER = 11, OP_FROM_EULER = 12;
 
 vec4 load4_0(uint e) { return in0v[e]; }
 vec4 load4_1(uint e) { return io1v[e]; }
@@ -46,23 +43,23 @@ void main() {
     if (i >= pc.n) return;
     ivec3 ax = ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u));
     bool intrinsic = pc.p1 != 0u;
-    if (OP == OP_NORMALIZE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_normalize(q))); }
-    else if (OP == OP_CONJUGATE) store4_1(i, qvk_conj(load4_0(i)));
-    else if (OP == OP_INVERSE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_inverse(q))); }
-    else if (OP == OP_MULTIPLY) {
+    if (OP == QVK_OP_NORMALIZE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_normalize(q))); }
+    else if (OP == QVK_OP_CONJUGATE) store4_1(i, qvk_conj(load4_0(i)));
+    else if (OP == QVK_OP_INVERSE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_inverse(q))); }
+    else if (OP == QVK_OP_MULTIPLY) {
         vec4 a = load4_0(qvk_elem(0u, i)), b = load4_1(qvk_elem(1u, i));
         store4_2(i, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
-    } else if (OP == OP_ROTATE) {
+    } else if (OP == QVK_OP_ROTATE) {
         vec4 q = load4_0(qvk_elem(0u, i));
         vec3 p = load3_1(i);
         store3_2(i, nan3(bad4(q) || bad3(p), qvk_rotate(qvk_normalize(q), p)));
-    } else if (OP == OP_TO_MATRIX) {
+    } else if (OP == QVK_OP_TO_MATRIX) {
         float m[9];
         vec4 q = load4_0(i);
         qvk_to_matrix(q, m);
         bool b = bad4(q);
         for (uint c = 0u; c < 9u; ++c) io1[9u * i + c] = b ? qnan() : m[c];
-    } else if (OP == OP_FROM_MATRIX) {
+    } else if (OP == QVK_OP_FROM_MATRIX) {
         float m[9];
         bool b = false;
         for (uint c = 0u; c < 9u; ++c) {
@@ -70,16 +67,16 @@ void main() {
             b = b || bad1(m[c]);
         }
         store4_1(i, nan4(b, qvk_from_matrix(m)));
-    } else if (OP == OP_TO_ROTVEC) { vec4 q = load4_0(i); store3_1(i, nan3(bad4(q), qvk_to_rotvec(q))); }
-    else if (OP == OP_FROM_ROTVEC) { vec3 v = load3_0(i); store4_1(i, nan4(bad3(v), qvk_from_rotvec(v))); }
-    else if (OP == OP_TO_AXIS_ANGLE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_to_axis_angle(q))); }
-    else if (OP == OP_FROM_AXIS_ANGLE) { vec4 a = load4_0(i); store4_1(i, nan4(bad4(a), qvk_from_axis_angle(a))); }
-    else if (OP == OP_TO_EULER) {
+    } else if (OP == QVK_OP_TO_ROTVEC) { vec4 q = load4_0(i); store3_1(i, nan3(bad4(q), qvk_to_rotvec(q))); }
+    else if (OP == QVK_OP_FROM_ROTVEC) { vec3 v = load3_0(i); store4_1(i, nan4(bad3(v), qvk_from_rotvec(v))); }
+    else if (OP == QVK_OP_TO_AXIS_ANGLE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_to_axis_angle(q))); }
+    else if (OP == QVK_OP_FROM_AXIS_ANGLE) { vec4 a = load4_0(i); store4_1(i, nan4(bad4(a), qvk_from_axis_angle(a))); }
+    else if (OP == QVK_OP_TO_EULER) {
         uint g;
         vec4 q = load4_0(i);
         vec3 e = qvk_to_euler(q, ax, intrinsic, uintBitsToFloat(pc.p2), g);
         bool b = bad4(q);
         store3_1(i, nan3(b, e));
         flags[i] = b ? 0u : g;
-    } else if (OP == OP_FROM_EULER) { vec3 e = load3_0(i); store4_1(i, nan4(bad3(e), qvk_from_euler(e, ax, intrinsic))); }
+    } else if (OP == QVK_OP_FROM_EULER) { vec3 e = load3_0(i); store4_1(i, nan4(bad3(e), qvk_from_euler(e, ax, intrinsic))); }
 }

@@ -1,4 +1,4 @@
-// GPU conversions and algebra: thin wrappers over shaders/convert.comp.
+// GPU conversions and algebra: thin wrappers over shaders/convert.comp (op ids: shaders/ops.h).
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -8,17 +8,14 @@
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
 #include "ops/elementwise.hpp"
+#include "shaders/ops.h"
 
 namespace quatvk::gpu {
 namespace {
 
-enum Op : std::int32_t {
-    kNormalize = 0, kConjugate, kInverse, kMultiply, kRotate, kToMatrix, kFromMatrix, kToRotvec,
-    kFromRotvec, kToAxisAngle, kFromAxisAngle, kToEuler, kFromEuler
-};
 
 template <class In, class Out>
-void unary(Context& ctx, Op op, const char* name, std::span<const In> in, std::span<Out> out,
+void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> in, std::span<Out> out,
            std::array<std::uint32_t, 4> params = {}) {
     detail::checkSize(name, "out", out.size(), in.size());
     ops::ElementwiseCall call{vk::ShaderId::convert, {op}, {}, in.size(), params};
@@ -92,15 +89,15 @@ std::uint32_t packAxes(const EulerSeq& s) {
 
 }  // namespace
 
-void normalize(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, kNormalize, "normalize", q, out); }
-void conjugate(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, kConjugate, "conjugate", q, out); }
-void inverse(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, kInverse, "inverse", q, out); }
+void normalize(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, QVK_OP_NORMALIZE, "normalize", q, out); }
+void conjugate(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, QVK_OP_CONJUGATE, "conjugate", q, out); }
+void inverse(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, QVK_OP_INVERSE, "inverse", q, out); }
 
 void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out) {
     std::size_t n = out.size();
     detail::checkBroadcast("multiply", "a", a.size(), n);
     detail::checkBroadcast("multiply", "b", b.size(), n);
-    ops::ElementwiseCall call{vk::ShaderId::convert, {kMultiply}, {}, n, {}};
+    ops::ElementwiseCall call{vk::ShaderId::convert, {QVK_OP_MULTIPLY}, {}, n, {}};
     call.streams = {{a.data(), nullptr, a.size(), sizeof(Quat)},
                     {b.data(), nullptr, b.size(), sizeof(Quat)},
                     {nullptr, out.data(), n, sizeof(Quat)}};
@@ -112,7 +109,7 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
     std::size_t n = p.size();
     detail::checkSize("rotate", "out", out.size(), n);
     detail::checkBroadcast("rotate", "q", q.size(), n);
-    ops::ElementwiseCall call{vk::ShaderId::convert, {kRotate}, {}, n, {}};
+    ops::ElementwiseCall call{vk::ShaderId::convert, {QVK_OP_ROTATE}, {}, n, {}};
     call.streams = {{q.data(), nullptr, q.size(), sizeof(Quat)},
                     {p.data(), nullptr, n, sizeof(Vec3)},
                     {nullptr, out.data(), n, sizeof(Vec3)}};
@@ -120,21 +117,21 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
     ops::runElementwise(ctx.impl(), call);
 }
 
-void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) { unary(ctx, kToMatrix, "toMatrix", q, out); }
-void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) { unary(ctx, kFromMatrix, "fromMatrix", m, out); }
-void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) { unary(ctx, kToRotvec, "toRotvec", q, out); }
+void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) { unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out); }
+void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) { unary(ctx, QVK_OP_FROM_MATRIX, "fromMatrix", m, out); }
+void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) { unary(ctx, QVK_OP_TO_ROTVEC, "toRotvec", q, out); }
 void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     detail::checkSize("fromRotvec", "out", out.size(), v.size());
     std::vector<Vec3> copy;
-    unary(ctx, kFromRotvec, "fromRotvec", reducedRotvecs(v, copy), out);
+    unary(ctx, QVK_OP_FROM_ROTVEC, "fromRotvec", reducedRotvecs(v, copy), out);
 }
 void toAxisAngle(Context& ctx, std::span<const Quat> q, std::span<AxisAngle> out) {
-    unary(ctx, kToAxisAngle, "toAxisAngle", q, out);
+    unary(ctx, QVK_OP_TO_AXIS_ANGLE, "toAxisAngle", q, out);
 }
 void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> out) {
     detail::checkSize("fromAxisAngle", "out", out.size(), a.size());
     std::vector<AxisAngle> copy;
-    unary(ctx, kFromAxisAngle, "fromAxisAngle", reducedAxisAngles(a, copy), out);
+    unary(ctx, QVK_OP_FROM_AXIS_ANGLE, "fromAxisAngle", reducedAxisAngles(a, copy), out);
 }
 
 void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles, std::span<std::uint8_t> gimbal) {
@@ -142,7 +139,7 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
     detail::checkSize("toEuler", "angles", angles.size(), n);
     if (!gimbal.empty()) detail::checkSize("toEuler", "gimbal", gimbal.size(), n);
     std::vector<std::uint32_t> flags(n);
-    ops::ElementwiseCall call{vk::ShaderId::convert, {kToEuler}, {}, n,
+    ops::ElementwiseCall call{vk::ShaderId::convert, {QVK_OP_TO_EULER}, {}, n,
                              {packAxes(seq), seq.intrinsic ? 1u : 0u, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0}};
     call.streams = {{q.data(), nullptr, n, sizeof(Quat)},
                     {nullptr, angles.data(), n, sizeof(Vec3)},
@@ -155,7 +152,7 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out) {
     detail::checkSize("fromEuler", "out", out.size(), angles.size());
     std::vector<Vec3> copy;
-    unary(ctx, kFromEuler, "fromEuler", reducedEuler(angles, copy), out, {packAxes(seq), seq.intrinsic ? 1u : 0u, 0, 0});
+    unary(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {packAxes(seq), seq.intrinsic ? 1u : 0u, 0, 0});
 }
 
 }  // namespace quatvk::gpu

@@ -1,0 +1,21 @@
+// Element-wise operation ids: the one home of the numbering, included by shaders/convert.comp
+// (the OP specialization constant) and by host/src/ops/convert.cpp. Plain #defines, so that the
+// same file is valid GLSL and C++.
+#ifndef QUATVK_OPS_H
+#define QUATVK_OPS_H
+
+#define QVK_OP_NORMALIZE 0
+#define QVK_OP_CONJUGATE 1
+#define QVK_OP_INVERSE 2
+#define QVK_OP_MULTIPLY 3
+#define QVK_OP_ROTATE 4
+#define QVK_OP_TO_MATRIX 5
+#define QVK_OP_FROM_MATRIX 6
+#define QVK_OP_TO_ROTVEC 7
+#define QVK_OP_FROM_ROTVEC 8
+#define QVK_OP_TO_AXIS_ANGLE 9
+#define QVK_OP_FROM_AXIS_ANGLE 10
+#define QVK_OP_TO_EULER 11
+#define QVK_OP_FROM_EULER 12
+
+#endif

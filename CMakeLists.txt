@@ -41,8 +41,13 @@ if(QUATVK_SANITIZE_FLAGS)
 endif()
 
 # ---- shaders: compiled at build time, embedded as generated headers -------------------------------
-file(GLOB QUATVK_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
-quatvk_compile_shaders(quatvk_shaders ${CMAKE_CURRENT_BINARY_DIR}/generated OUT_INCLUDE_DIR ${QUATVK_SHADERS})
+# Kernels with a fast and a plain variant (shaders/io.glsl) are compiled from one source by defines.
+set(QVK_SH ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
+file(GLOB QUATVK_SHADERS CONFIGURE_DEPENDS ${QVK_SH}/*.comp)
+list(REMOVE_ITEM QUATVK_SHADERS ${QVK_SH}/convert.comp)
+quatvk_compile_shaders(quatvk_shaders ${CMAKE_CURRENT_BINARY_DIR}/generated OUT_INCLUDE_DIR ${QUATVK_SHADERS}
+  VARIANT convert ${QVK_SH}/convert.comp QVK_FAST=1
+  VARIANT convert_plain ${QVK_SH}/convert.comp QVK_FAST=0)
 
 # ---- the library ------------------------------------------------------------------------------------
 file(GLOB_RECURSE QUATVK_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/src/*.cpp)

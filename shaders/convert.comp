@@ -1,32 +1,26 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Element-wise conversions and algebra. The operation is specialization constant 1 (OP, ids in ops.h); every
-// binding is a tightly packed float array (Quat = 4 floats, Vec3 = 3, Mat3 = 9 row-major,
-// AxisAngle = 4), binding 2 of toEuler holds one uint flag per item.
+// Element-wise conversions and algebra, compiled twice (cmake/Shaders.cmake): QVK_FAST=1 (ShaderId
+// convert: texel loads, 64-bit stores) and QVK_FAST=0 (convert_plain: storage buffers); see io.glsl.
+// The operation is specialization constant 1 (OP, ids in ops.h). Each invocation handles 4
+// consecutive items, so that every record size fills whole 16-byte texels (4 Quat / AxisAngle = 4
+// texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
+// the last n % 4 items of a chunk as a padded group of their own). Bindings:
+//   0: input a (every op)          1: input b (multiply: Quat, rotate: Vec3; else a dummy)
+//   2: output (every op)           3: toEuler's gimbal flags, one byte per item (4 per uint; else a dummy)
+// A broadcast input (push constant bcast, bit 0: a, bit 1: b) is one record, used by every item.
+// Host side: host/src/ops/convert.cpp, host/src/ops/elementwise.cpp (runElementwise4).
+#include "io.glsl"
 #include "ops.h"
 #include "common.glsl"
 #include "quat.glsl"
 
 layout(constant_id = 1) const int OP = 0;
 
-layout(std430, binding = 0) readonly buffer In0 { float in0[]; };
-layout(std430, binding = 1) buffer Io1 { float io1[]; };
-layout(std430, binding = 2) buffer Io2 { float io2[]; };
-layout(std430, binding = 2) buffer Flags { uint flags[]; };
-// The same bindings seen as vec4 arrays: one load or store per quaternion (scalar loads are slow
-// on lavapipe, which lowers each to a per-lane loop).
-layout(std430, binding = 0) readonly buffer In0v { vec4 in0v[]; };
-layout(std430, binding = 1) buffer Io1v { vec4 io1v[]; };
-layout(std430, binding = 2) buffer Io2v { vec4 io2v[]; };
-
-vec4 load4_0(uint e) { return in0v[e]; }
-vec4 load4_1(uint e) { return io1v[e]; }
-vec3 load3_0(uint e) { return vec3(in0[3u * e], in0[3u * e + 1u], in0[3u * e + 2u]); }
-vec3 load3_1(uint e) { return vec3(io1[3u * e], io1[3u * e + 1u], io1[3u * e + 2u]); }
-void store4_1(uint i, vec4 v) { io1v[i] = v; }
-void store4_2(uint i, vec4 v) { io2v[i] = v; }
-void store3_1(uint i, vec3 v) { io1[3u * i] = v.x; io1[3u * i + 1u] = v.y; io1[3u * i + 2u] = v.z; }
-void store3_2(uint i, vec3 v) { io2[3u * i] = v.x; io2[3u * i + 1u] = v.y; io2[3u * i + 2u] = v.z; }
+QVK_IN4(0, inA)
+QVK_IN4(1, inB)
+QVK_OUT4(2, outR)
+layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 
 // Non-finite input (NaN or infinity in any component of an input element): an all-NaN output
 // element, as the CPU reference (host/src/cpu/detail.hpp). Tested on the exponent bits, which no
@@ -38,45 +32,122 @@ float qnan() { return uintBitsToFloat(0x7fc00000u); }
 vec4 nan4(bool bad, vec4 r) { return bad ? vec4(qnan()) : r; }
 vec3 nan3(bool bad, vec3 r) { return bad ? vec3(qnan()) : r; }
 
+// Quaternion k (0..3) of this invocation's group g from input a or b (texel 0 when broadcast).
+vec4 quatA(uint g, uint k) { return (pc.bcast & 1u) != 0u ? inA(0u) : inA(4u * g + k); }
+vec4 quatB(uint g, uint k) { return (pc.bcast & 2u) != 0u ? inB(0u) : inB(4u * g + k); }
+// The four Vec3 of group g of input a or b.
+void vec3A(uint g, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) { qvk_unpack3(inA(3u * g), inA(3u * g + 1u), inA(3u * g + 2u), v0, v1, v2, v3); }
+void vec3B(uint g, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) { qvk_unpack3(inB(3u * g), inB(3u * g + 1u), inB(3u * g + 2u), v0, v1, v2, v3); }
+void storeVec3(uint g, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
+    vec4 a, b, c;
+    qvk_pack3(v0, v1, v2, v3, a, b, c);
+    outR(3u * g, a);
+    outR(3u * g + 1u, b);
+    outR(3u * g + 2u, c);
+}
+
+// ---- one item of each operation (the same code for both variants) ----------------------------------
+ivec3 axes() { return ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u)); }
+bool intrinsicSeq() { return pc.p1 != 0u; }
+
+vec4 quat1(vec4 q) {
+    if (OP == QVK_OP_NORMALIZE) return nan4(bad4(q), qvk_normalize(q));
+    if (OP == QVK_OP_CONJUGATE) return qvk_conj(q);
+    if (OP == QVK_OP_INVERSE) return nan4(bad4(q), qvk_inverse(q));
+    if (OP == QVK_OP_TO_AXIS_ANGLE) return nan4(bad4(q), qvk_to_axis_angle(q));
+    return nan4(bad4(q), qvk_from_axis_angle(q));  // QVK_OP_FROM_AXIS_ANGLE
+}
+vec4 fromVec3(vec3 v) {
+    if (OP == QVK_OP_FROM_ROTVEC) return nan4(bad3(v), qvk_from_rotvec(v));
+    return nan4(bad3(v), qvk_from_euler(v, axes(), intrinsicSeq()));  // QVK_OP_FROM_EULER
+}
+vec3 rotate1(vec4 q, vec3 p) { return nan3(bad4(q) || bad3(p), qvk_rotate(qvk_normalize(q), p)); }
+vec3 toRotvec1(vec4 q) { return nan3(bad4(q), qvk_to_rotvec(q)); }
+vec3 toEuler1(vec4 q, out uint flag) {
+    uint g;
+    vec3 e = qvk_to_euler(q, axes(), intrinsicSeq(), uintBitsToFloat(pc.p2), g);
+    bool b = bad4(q);
+    flag = b ? 0u : (g & 255u);
+    return nan3(b, e);
+}
+void toMatrix1(vec4 q, out float m[9]) {
+    qvk_to_matrix(q, m);
+    if (bad4(q))
+        for (int c = 0; c < 9; ++c) m[c] = qnan();
+}
+vec4 fromMatrix1(float m[9]) {
+    bool b = false;
+    for (int c = 0; c < 9; ++c) b = b || bad1(m[c]);
+    return nan4(b, qvk_from_matrix(m));
+}
+
+// ---- groups of 4 items ---------------------------------------------------------------------------------
+void toMatrix4(uint g) {
+    float m0[9], m1[9], m2[9], m3[9];
+    toMatrix1(quatA(g, 0u), m0);
+    toMatrix1(quatA(g, 1u), m1);
+    toMatrix1(quatA(g, 2u), m2);
+    toMatrix1(quatA(g, 3u), m3);
+    vec4 t[9];
+    t[0] = vec4(m0[0], m0[1], m0[2], m0[3]);
+    t[1] = vec4(m0[4], m0[5], m0[6], m0[7]);
+    t[2] = vec4(m0[8], m1[0], m1[1], m1[2]);
+    t[3] = vec4(m1[3], m1[4], m1[5], m1[6]);
+    t[4] = vec4(m1[7], m1[8], m2[0], m2[1]);
+    t[5] = vec4(m2[2], m2[3], m2[4], m2[5]);
+    t[6] = vec4(m2[6], m2[7], m2[8], m3[0]);
+    t[7] = vec4(m3[1], m3[2], m3[3], m3[4]);
+    t[8] = vec4(m3[5], m3[6], m3[7], m3[8]);
+    for (uint j = 0u; j < 9u; ++j) outR(9u * g + j, t[j]);
+}
+
+void fromMatrix4(uint g) {
+    vec4 t[9];
+    for (uint j = 0u; j < 9u; ++j) t[j] = inA(9u * g + j);
+    float m0[9], m1[9], m2[9], m3[9];
+    m0 = float[9](t[0].x, t[0].y, t[0].z, t[0].w, t[1].x, t[1].y, t[1].z, t[1].w, t[2].x);
+    m1 = float[9](t[2].y, t[2].z, t[2].w, t[3].x, t[3].y, t[3].z, t[3].w, t[4].x, t[4].y);
+    m2 = float[9](t[4].z, t[4].w, t[5].x, t[5].y, t[5].z, t[5].w, t[6].x, t[6].y, t[6].z);
+    m3 = float[9](t[6].w, t[7].x, t[7].y, t[7].z, t[7].w, t[8].x, t[8].y, t[8].z, t[8].w);
+    outR(4u * g, fromMatrix1(m0));
+    outR(4u * g + 1u, fromMatrix1(m1));
+    outR(4u * g + 2u, fromMatrix1(m2));
+    outR(4u * g + 3u, fromMatrix1(m3));
+}
+
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= pc.n) return;
-    ivec3 ax = ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u));
-    bool intrinsic = pc.p1 != 0u;
-    if (OP == QVK_OP_NORMALIZE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_normalize(q))); }
-    else if (OP == QVK_OP_CONJUGATE) store4_1(i, qvk_conj(load4_0(i)));
-    else if (OP == QVK_OP_INVERSE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_inverse(q))); }
-    else if (OP == QVK_OP_MULTIPLY) {
-        vec4 a = load4_0(qvk_elem(0u, i)), b = load4_1(qvk_elem(1u, i));
-        store4_2(i, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
-    } else if (OP == QVK_OP_ROTATE) {
-        vec4 q = load4_0(qvk_elem(0u, i));
-        vec3 p = load3_1(i);
-        store3_2(i, nan3(bad4(q) || bad3(p), qvk_rotate(qvk_normalize(q), p)));
-    } else if (OP == QVK_OP_TO_MATRIX) {
-        float m[9];
-        vec4 q = load4_0(i);
-        qvk_to_matrix(q, m);
-        bool b = bad4(q);
-        for (uint c = 0u; c < 9u; ++c) io1[9u * i + c] = b ? qnan() : m[c];
-    } else if (OP == QVK_OP_FROM_MATRIX) {
-        float m[9];
-        bool b = false;
-        for (uint c = 0u; c < 9u; ++c) {
-            m[c] = in0[9u * i + c];
-            b = b || bad1(m[c]);
+    uint g = gl_GlobalInvocationID.x;
+    if (4u * g >= pc.n) return;
+    if (OP == QVK_OP_MULTIPLY) {
+        for (uint k = 0u; k < 4u; ++k) {
+            vec4 a = quatA(g, k), b = quatB(g, k);
+            outR(4u * g + k, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
         }
-        store4_1(i, nan4(b, qvk_from_matrix(m)));
-    } else if (OP == QVK_OP_TO_ROTVEC) { vec4 q = load4_0(i); store3_1(i, nan3(bad4(q), qvk_to_rotvec(q))); }
-    else if (OP == QVK_OP_FROM_ROTVEC) { vec3 v = load3_0(i); store4_1(i, nan4(bad3(v), qvk_from_rotvec(v))); }
-    else if (OP == QVK_OP_TO_AXIS_ANGLE) { vec4 q = load4_0(i); store4_1(i, nan4(bad4(q), qvk_to_axis_angle(q))); }
-    else if (OP == QVK_OP_FROM_AXIS_ANGLE) { vec4 a = load4_0(i); store4_1(i, nan4(bad4(a), qvk_from_axis_angle(a))); }
-    else if (OP == QVK_OP_TO_EULER) {
-        uint g;
-        vec4 q = load4_0(i);
-        vec3 e = qvk_to_euler(q, ax, intrinsic, uintBitsToFloat(pc.p2), g);
-        bool b = bad4(q);
-        store3_1(i, nan3(b, e));
-        flags[i] = b ? 0u : g;
-    } else if (OP == QVK_OP_FROM_EULER) { vec3 e = load3_0(i); store4_1(i, nan4(bad3(e), qvk_from_euler(e, ax, intrinsic))); }
+    } else if (OP == QVK_OP_ROTATE) {
+        vec3 p0, p1, p2, p3;
+        vec3B(g, p0, p1, p2, p3);
+        storeVec3(g, rotate1(quatA(g, 0u), p0), rotate1(quatA(g, 1u), p1), rotate1(quatA(g, 2u), p2),
+                  rotate1(quatA(g, 3u), p3));
+    } else if (OP == QVK_OP_TO_MATRIX) {
+        toMatrix4(g);
+    } else if (OP == QVK_OP_FROM_MATRIX) {
+        fromMatrix4(g);
+    } else if (OP == QVK_OP_TO_ROTVEC) {
+        storeVec3(g, toRotvec1(quatA(g, 0u)), toRotvec1(quatA(g, 1u)), toRotvec1(quatA(g, 2u)), toRotvec1(quatA(g, 3u)));
+    } else if (OP == QVK_OP_TO_EULER) {
+        uint f0, f1, f2, f3;
+        vec3 e0 = toEuler1(quatA(g, 0u), f0), e1 = toEuler1(quatA(g, 1u), f1), e2 = toEuler1(quatA(g, 2u), f2),
+             e3 = toEuler1(quatA(g, 3u), f3);
+        storeVec3(g, e0, e1, e2, e3);
+        flags[g] = f0 | (f1 << 8) | (f2 << 16) | (f3 << 24);
+    } else if (OP == QVK_OP_FROM_ROTVEC || OP == QVK_OP_FROM_EULER) {
+        vec3 v0, v1, v2, v3;
+        vec3A(g, v0, v1, v2, v3);
+        outR(4u * g, fromVec3(v0));
+        outR(4u * g + 1u, fromVec3(v1));
+        outR(4u * g + 2u, fromVec3(v2));
+        outR(4u * g + 3u, fromVec3(v3));
+    } else {  // normalize, conjugate, inverse, toAxisAngle, fromAxisAngle: Quat -> Quat
+        for (uint k = 0u; k < 4u; ++k) outR(4u * g + k, quat1(quatA(g, k)));
+    }
 }

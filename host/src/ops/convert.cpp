@@ -14,14 +14,16 @@ namespace quatvk::gpu {
 namespace {
 
 
+/// Record sizes as the kernel sees them.
+template <class T> ops::ElementStream input(std::span<const T> s) { return {s.data(), nullptr, s.size(), sizeof(T)}; }
+template <class T> ops::ElementStream output(std::span<T> s) { return {nullptr, s.data(), s.size(), sizeof(T)}; }
+
 template <class In, class Out>
 void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> in, std::span<Out> out,
            std::array<std::uint32_t, 4> params = {}) {
     detail::checkSize(name, "out", out.size(), in.size());
-    ops::ElementwiseCall call{vk::ShaderId::convert, {op}, {}, in.size(), params};
-    call.streams = {{in.data(), nullptr, in.size(), sizeof(In)}, {nullptr, out.data(), out.size(), sizeof(Out)}};
-    call.bindingCount = 3;
-    ops::runElementwise(ctx.impl(), call);
+    ops::ConvertCall call{op, in.size(), params, {input(in), {}}, {output(out), {}}};
+    ops::runConvert(ctx.impl(), call);
 }
 
 // ---- range reduction of large angles on the host ---------------------------------------------------
@@ -97,24 +99,16 @@ void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, st
     std::size_t n = out.size();
     detail::checkBroadcast("multiply", "a", a.size(), n);
     detail::checkBroadcast("multiply", "b", b.size(), n);
-    ops::ElementwiseCall call{vk::ShaderId::convert, {QVK_OP_MULTIPLY}, {}, n, {}};
-    call.streams = {{a.data(), nullptr, a.size(), sizeof(Quat)},
-                    {b.data(), nullptr, b.size(), sizeof(Quat)},
-                    {nullptr, out.data(), n, sizeof(Quat)}};
-    call.bindingCount = 3;
-    ops::runElementwise(ctx.impl(), call);
+    ops::ConvertCall call{QVK_OP_MULTIPLY, n, {}, {input(a), input(b)}, {output(out), {}}};
+    ops::runConvert(ctx.impl(), call);
 }
 
 void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std::span<Vec3> out) {
     std::size_t n = p.size();
     detail::checkSize("rotate", "out", out.size(), n);
     detail::checkBroadcast("rotate", "q", q.size(), n);
-    ops::ElementwiseCall call{vk::ShaderId::convert, {QVK_OP_ROTATE}, {}, n, {}};
-    call.streams = {{q.data(), nullptr, q.size(), sizeof(Quat)},
-                    {p.data(), nullptr, n, sizeof(Vec3)},
-                    {nullptr, out.data(), n, sizeof(Vec3)}};
-    call.bindingCount = 3;
-    ops::runElementwise(ctx.impl(), call);
+    ops::ConvertCall call{QVK_OP_ROTATE, n, {}, {input(q), input(p)}, {output(out), {}}};
+    ops::runConvert(ctx.impl(), call);
 }
 
 void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) { unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out); }
@@ -138,15 +132,13 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
     std::size_t n = q.size();
     detail::checkSize("toEuler", "angles", angles.size(), n);
     if (!gimbal.empty()) detail::checkSize("toEuler", "gimbal", gimbal.size(), n);
-    std::vector<std::uint32_t> flags(n);
-    ops::ElementwiseCall call{vk::ShaderId::convert, {QVK_OP_TO_EULER}, {}, n,
-                             {packAxes(seq), seq.intrinsic ? 1u : 0u, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0}};
-    call.streams = {{q.data(), nullptr, n, sizeof(Quat)},
-                    {nullptr, angles.data(), n, sizeof(Vec3)},
-                    {nullptr, flags.data(), n, sizeof(std::uint32_t)}};
-    call.bindingCount = 3;
-    ops::runElementwise(ctx.impl(), call);
-    for (std::size_t i = 0; i < gimbal.size(); ++i) gimbal[i] = std::uint8_t(flags[i]);
+    // The gimbal flags, one byte per item, written by the kernel (into the caller's array where
+    // it can be imported); computed and dropped where the caller wants none.
+    ops::ConvertCall call{QVK_OP_TO_EULER, n,
+                          {packAxes(seq), seq.intrinsic ? 1u : 0u, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0},
+                          {input(q), {}},
+                          {output(angles), ops::ElementStream{nullptr, gimbal.empty() ? nullptr : gimbal.data(), n, 1}}};
+    ops::runConvert(ctx.impl(), call);
 }
 
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out) {

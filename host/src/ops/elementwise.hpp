@@ -37,7 +37,33 @@ struct ElementwiseCall {
 };
 
 /// Runs an element-wise kernel over n items: plans chunks within the binding and group-count
-/// limits and batches within the memory budget, one submit per batch.
+/// limits and batches within the memory budget, one submit per batch. The generic loop (storage
+/// buffers, any record size; test kernels such as mathprobe).
 void runElementwise(Context::Impl& ctx, const ElementwiseCall& call);
+
+/// One call of the conversion and algebra kernels (shaders/convert.comp): 4 items per invocation,
+/// bindings 0, 1 inputs and 2, 3 outputs (see the shader's header).
+struct ConvertCall {
+    std::int32_t op = 0;                   ///< QVK_OP_* (shaders/ops.h)
+    std::size_t n = 0;
+    std::array<std::uint32_t, 4> params{};  ///< push constants p0..p3
+    /// Inputs at bindings 0, 1: count n, or 1 for a broadcast input (Quat only); elemBytes 0 = unused.
+    std::array<ElementStream, 2> inputs{};
+    /// Outputs at bindings 2, 3: count n; out == nullptr with elemBytes != 0: computed and discarded.
+    std::array<ElementStream, 2> outputs{};
+};
+
+/// Whether element-wise calls on ctx take the fast kernel variant (ShaderId::convert: texel-buffer
+/// loads, 64-bit stores), which needs shaderInt64; else the plain one (convert_plain: storage
+/// buffers only). Same results bit for bit. Tests force the plain variant by clearing
+/// Context::Impl::shaderInt64 (which sends SLERP's automatic path to plain as well).
+inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.shaderInt64; }
+
+/// Runs a ConvertCall: chunks on whole 4-item groups (whole texels for every record size) within
+/// the binding, texel and group-count limits, batches within the memory budget, one submit per
+/// batch. Inputs are read in place where the device can import them, else copied; outputs are
+/// written in place into the caller's memory where it can be imported, else read back. The last
+/// n % 4 items of a chunk run as one padded group of their own (copied in, read back).
+void runConvert(Context::Impl& ctx, const ConvertCall& call);
 
 }  // namespace quatvk::ops

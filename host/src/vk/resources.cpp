@@ -163,7 +163,7 @@ void Context::Impl::recycleBuffer(std::unique_ptr<vk::Buffer> b) {
 }
 
 std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
-                                                      VkDeviceSize& offset) {
+                                                      VkDeviceSize& offset, bool output) {
     offset = 0;
     if (!importable(p, 1) || bytes == 0 || bytes < importMinBytes) return nullptr;
     const auto handle = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
@@ -171,7 +171,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
     const std::uintptr_t base = at & ~(a - 1), end = (at + std::uintptr_t(bytes) + a - 1) & ~(a - 1);
     const VkDeviceSize off = at - base, size = end - base;
     auto fallback = [&]() -> std::unique_ptr<vk::Buffer> {
-        hostImportFallbacks++;
+        (output ? outputImportFallbacks : hostImportFallbacks)++;
         return nullptr;
     };
     // The callers bind at `off` plus aligned offsets: `off` itself must be aligned for them.
@@ -215,7 +215,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
     }
     if (vkd.vkBindBufferMemory(device, b->buffer, b->memory, 0) != VK_SUCCESS) return fallback();
     offset = off;
-    hostImports++;
+    (output ? outputImports : hostImports)++;
     return b;
 }
 
@@ -335,6 +335,14 @@ Buffer& Batch::upload(const void* data, VkDeviceSize bytes, bool texelView) {
 const Buffer* Batch::import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
     if (recordingDispatches_) throw Error("quatvk internal: import after the first dispatch of a batch");
     auto b = ctx_.importHost(data, bytes, offsetAlignment, offset);
+    if (!b) return nullptr;
+    buffers_.push_back(std::move(b));
+    return buffers_.back().get();
+}
+
+const Buffer* Batch::importOutput(void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
+    if (recordingDispatches_) throw Error("quatvk internal: import after the first dispatch of a batch");
+    auto b = ctx_.importHost(data, bytes, offsetAlignment, offset, true);
     if (!b) return nullptr;
     buffers_.push_back(std::move(b));
     return buffers_.back().get();

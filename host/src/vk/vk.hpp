@@ -120,6 +120,8 @@ struct Context::Impl {
     VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
     /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
     std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
+    /// The same for outputs written in place (Batch::importOutput; the element-wise kernels).
+    std::atomic<std::uint64_t> outputImports{0}, outputImportFallbacks{0};
 
     std::mutex mutex;  ///< serialises queue submissions and the kernel cache (each Batch has its own pools)
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
@@ -183,8 +185,9 @@ struct Context::Impl {
     /// the import is off, the range is below importMinBytes, p is not aligned enough, or the
     /// driver refuses: the caller copies instead. The buffer must be destroyed (not recycled)
     /// before the call that lent the memory returns; Batch::import does so.
+    /// `output`: the range is written by the device (counted in outputImports*, not hostImports*).
     std::unique_ptr<vk::Buffer> importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
-                                           VkDeviceSize& offset);
+                                           VkDeviceSize& offset, bool output = false);
     /// Whether importHost can take memory at p bound at offsets aligned to `offsetAlignment`
     /// (the import is on and p's offset in its page is aligned): what planners may count as read
     /// in place. Size and driver refusals are importHost's alone (then it copies).
@@ -224,6 +227,10 @@ public:
     /// nullptr where it cannot be imported (the caller uploads instead); `offset` receives the
     /// byte offset of data in the buffer, a multiple of offsetAlignment.
     const Buffer* import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset);
+    /// The caller's output range [data, data + bytes) as a device buffer the kernels write in
+    /// place (as import(); the memory is host-coherent, so the results are there after finish()).
+    /// nullptr where it cannot be imported: the caller uses output() instead.
+    const Buffer* importOutput(void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset);
     /// Device buffer for results; read back into `dst` when the batch finishes.
     Buffer& output(VkDeviceSize bytes, void* dst);
     /// Device buffer that never leaves the device (scratch).

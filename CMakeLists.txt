@@ -44,10 +44,14 @@ endif()
 # Kernels with a fast and a plain variant (shaders/io.glsl) are compiled from one source by defines.
 set(QVK_SH ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 file(GLOB QUATVK_SHADERS CONFIGURE_DEPENDS ${QVK_SH}/*.comp)
-list(REMOVE_ITEM QUATVK_SHADERS ${QVK_SH}/convert.comp)
+list(REMOVE_ITEM QUATVK_SHADERS ${QVK_SH}/convert.comp ${QVK_SH}/slerp_pairs.comp ${QVK_SH}/slerp_tracks.comp)
 quatvk_compile_shaders(quatvk_shaders ${CMAKE_CURRENT_BINARY_DIR}/generated OUT_INCLUDE_DIR ${QUATVK_SHADERS}
   VARIANT convert ${QVK_SH}/convert.comp QVK_FAST=1
-  VARIANT convert_plain ${QVK_SH}/convert.comp QVK_FAST=0)
+  VARIANT convert_plain ${QVK_SH}/convert.comp QVK_FAST=0
+  VARIANT slerp ${QVK_SH}/slerp_pairs.comp QVK_FAST=1
+  VARIANT slerp_plain ${QVK_SH}/slerp_pairs.comp QVK_FAST=0
+  VARIANT slerp_tracks ${QVK_SH}/slerp_tracks.comp QVK_FAST=1
+  VARIANT slerp_tracks_plain ${QVK_SH}/slerp_tracks.comp QVK_FAST=0)
 
 # ---- the library ------------------------------------------------------------------------------------
 file(GLOB_RECURSE QUATVK_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/src/*.cpp)

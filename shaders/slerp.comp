@@ -1,7 +1,0 @@
-#version 450
-#extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
-// Pairwise SLERP / NLERP, fast path: texel-buffer loads, 4 items per invocation, u64vec2 stores.
-#define QVK_FAST 1
-#include "slerp.glsl"
-#include "slerp_pairs.glsl"

@@ -1,4 +1,5 @@
-// Conventions of the element-wise kernels (host side: vk::ElementPush, vk::runElementwise).
+// Push block of the element-wise kernels (host side: ops::ElementPush; ops::runConvert for
+// convert.comp, ops::runElementwise for test kernels such as mathprobe.comp).
 #ifndef QUATVK_COMMON_GLSL
 #define QUATVK_COMMON_GLSL
 
@@ -9,8 +10,5 @@ layout(push_constant) uniform Push {
     uint bcast;  // bit b: binding b holds one element used by every item
     uint p0, p1, p2, p3;
 } pc;
-
-// Element index of item i in binding b (0 for a broadcast binding).
-uint qvk_elem(uint b, uint i) { return (pc.bcast & (1u << b)) != 0u ? 0u : i; }
 
 #endif

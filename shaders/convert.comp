@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Element-wise conversions and algebra, compiled twice (cmake/Shaders.cmake): QVK_FAST=1 (ShaderId
-// convert: texel loads, 64-bit stores) and QVK_FAST=0 (convert_plain: storage buffers); see io.glsl.
+// convert: texel-buffer loads) and QVK_FAST=0 (convert_plain: storage-buffer loads); both store
+// vec4s (see io.glsl).
 // The operation is specialization constant 1 (OP, ids in ops.h). Each invocation handles 4
 // consecutive items, so that every record size fills whole 16-byte texels (4 Quat / AxisAngle = 4
 // texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
@@ -19,7 +20,7 @@ layout(constant_id = 1) const int OP = 0;
 
 QVK_IN4(0, inA)
 QVK_IN4(1, inB)
-QVK_OUT4(2, outR)
+QVK_OUT4_VEC4(2, outR)  // vec4 stores: see io.glsl
 layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 
 // Non-finite input (NaN or infinity in any component of an input element): an all-NaN output

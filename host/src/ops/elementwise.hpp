@@ -54,9 +54,11 @@ struct ConvertCall {
 };
 
 /// Whether element-wise calls on ctx take the fast kernel variant (ShaderId::convert: texel-buffer
-/// loads, 64-bit stores), which needs shaderInt64; else the plain one (convert_plain: storage
-/// buffers only). Same results bit for bit. Tests force the plain variant by clearing
-/// Context::Impl::shaderInt64 (which sends SLERP's automatic path to plain as well).
+/// loads) or the plain one (convert_plain: storage-buffer loads); both store vec4s and give the
+/// same results bit for bit. The rule is SLERP's: fast where the device has shaderInt64 (the
+/// element-wise fast kernel itself needs only RGBA32F storage texel buffers, which every Vulkan
+/// device has). Tests force the plain variant by clearing Context::Impl::shaderInt64 (which sends
+/// SLERP's automatic path to plain as well).
 inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.shaderInt64; }
 
 /// Runs a ConvertCall: chunks on whole 4-item groups (whole texels for every record size) within

@@ -39,6 +39,10 @@ public:
     const Buffer* import(const void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
         return io_.import(data, bytes, offsetAlignment, offset);
     }
+    /// The caller's output range written in place by the kernels (Io::importOutput), or nullptr.
+    const Buffer* importOutput(void* data, VkDeviceSize bytes, VkDeviceSize offsetAlignment, VkDeviceSize& offset) {
+        return io_.importOutput(data, bytes, offsetAlignment, offset);
+    }
     /// Device buffer for results; read back into `dst` when the batch finishes.
     Buffer& output(VkDeviceSize bytes, void* dst) { return io_.out(bytes, dst); }
     /// Device buffer that never leaves the device (scratch).

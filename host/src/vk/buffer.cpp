@@ -164,7 +164,7 @@ void Context::Impl::recycleBuffer(std::unique_ptr<vk::Buffer> b) {
 }
 
 std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
-                                                      VkDeviceSize& offset) {
+                                                      VkDeviceSize& offset, bool output) {
     offset = 0;
     if (!importable(p, 1) || bytes == 0 || bytes < importMinBytes) return nullptr;
     const auto handle = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
@@ -172,7 +172,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
     const std::uintptr_t base = at & ~(a - 1), end = (at + std::uintptr_t(bytes) + a - 1) & ~(a - 1);
     const VkDeviceSize off = at - base, size = end - base;
     auto fallback = [&]() -> std::unique_ptr<vk::Buffer> {
-        hostImportFallbacks++;
+        (output ? outputImportFallbacks : hostImportFallbacks)++;
         return nullptr;
     };
     // The callers bind at `off` plus aligned offsets: `off` itself must be aligned for them.
@@ -216,7 +216,7 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
     }
     if (vkd.vkBindBufferMemory(device, b->buffer, b->memory, 0) != VK_SUCCESS) return fallback();
     offset = off;
-    hostImports++;
+    (output ? outputImports : hostImports)++;
     return b;
 }
 

@@ -51,6 +51,8 @@ struct Context::Impl {
     VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
     /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
     std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
+    /// The same for outputs written in place (Io::importOutput; the element-wise kernels).
+    std::atomic<std::uint64_t> outputImports{0}, outputImportFallbacks{0};
 
     std::mutex mutex;  ///< serialises queue submissions and the free list (each Batch has its own pools)
     std::mutex kernelMutex;  ///< guards `kernels` (kernel() locks it itself)
@@ -115,8 +117,9 @@ struct Context::Impl {
     /// the import is off, the range is below importMinBytes, p is not aligned enough, or the
     /// driver refuses: the caller copies instead. The buffer must be destroyed (not recycled)
     /// before the call that lent the memory returns; Batch::import does so.
+    /// `output`: the range is written by the device (counted in outputImports*, not hostImports*).
     std::unique_ptr<vk::Buffer> importHost(const void* p, VkDeviceSize bytes, VkDeviceSize offsetAlignment,
-                                           VkDeviceSize& offset);
+                                           VkDeviceSize& offset, bool output = false);
     /// Whether importHost can take memory at p bound at offsets aligned to `offsetAlignment`
     /// (the import is on and p's offset in its page is aligned): what planners may count as read
     /// in place. Size and driver refusals are importHost's alone (then it copies).

@@ -131,6 +131,13 @@ const Buffer* Io::import(const void* src, VkDeviceSize bytes, VkDeviceSize align
     return &take(std::move(b));
 }
 
+const Buffer* Io::importOutput(void* dst, VkDeviceSize bytes, VkDeviceSize align, VkDeviceSize& offset) {
+    if (sealed_) throw Error("quatvk internal: an import after the first dispatch of a batch");
+    auto b = ctx_.importHost(dst, bytes, align, offset, true);
+    if (!b) return nullptr;
+    return &take(std::move(b));
+}
+
 Io::Input Io::caller(const void* src, VkDeviceSize bytes, bool texel, VkDeviceSize align) {
     VkDeviceSize offset = 0;
     if (ctx_.direct)

@@ -98,6 +98,10 @@ public:
     /// The caller's range imported with no copy (Context::Impl::importHost), or nullptr where it
     /// cannot be (then copy it); `offset`: the byte offset of src in the buffer.
     const Buffer* import(const void* src, VkDeviceSize bytes, VkDeviceSize align, VkDeviceSize& offset);
+    /// The caller's output range [dst, dst + bytes) imported for the kernels to write in place (the
+    /// memory is host-coherent, so the results are there after the wait), or nullptr where it
+    /// cannot be (then use out()).
+    const Buffer* importOutput(void* dst, VkDeviceSize bytes, VkDeviceSize align, VkDeviceSize& offset);
 
     /// A device buffer for results, copied to `dst` when the batch finishes; dst == nullptr: kept
     /// on the host side instead, readable with result() after the batch finished.

@@ -164,3 +164,20 @@ TEST_CASE("cli: without any Vulkan driver the error says how to install lavapipe
     CHECK_THAT(none.err, Catch::Contains("mesa-vulkan-drivers"));
     CHECK(none.out.empty());
 }
+
+TEST_CASE("cli convert --device auto: --check says where the calls ran", "[cli][gpu]") {
+    const std::string in = "0,0,0,1\n0.5,0.5,0.5,0.5\n";
+    auto a = quatvk_test::runCli("convert --from quat --to matrix --device auto --check", in);
+    CHECK(a.rc == 0);
+    // lavapipe (a CPU device): the built-in crossover keeps element-wise calls on the host.
+    CHECK_THAT(a.err, Catch::Contains("ok; ran on: "));
+    CHECK_THAT(a.err, Catch::Contains("(auto policy)"));
+    auto d = quatvk_test::runCli("convert --from quat --to matrix --check", in);
+    CHECK(d.rc == 0);
+    CHECK_THAT(d.err, Catch::Contains("ok; ran on: device "));
+    CHECK(d.out == a.out);
+    auto c = quatvk_test::runCli("convert --from quat --to matrix --device cpu --check", in);
+    CHECK_THAT(c.err, Catch::Contains("ok; ran on: CPU reference"));
+    auto e = quatvk_test::runCliEnv("QUATVK_DEVICE=auto", "convert --from quat --to matrix --check", in);
+    CHECK_THAT(e.err, Catch::Contains("(auto policy)"));
+}

@@ -340,7 +340,7 @@ int cmdConvert(const std::vector<std::string>& argv) {
         }
         writer->append(rows);
     }
-    if (checker) checker->finish();
+    if (checker) checker->finish(be.ranOn());
     if (locked)
         std::fprintf(stderr, "quatvk convert: warning: %zu row(s) at gimbal lock (third angle set to 0), first at %s\n",
                      locked, firstLocked.c_str());
@@ -400,7 +400,7 @@ int cmdCompose(const std::vector<std::string>& argv) {
         if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(pairedRows(ra, rb).value_or(n)) : std::nullopt);
         writer->append(f);
     });
-    if (checker) checker->finish();
+    if (checker) checker->finish(be.ranOn());
     if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, std::optional<std::size_t>(0));
     writer->commit();
     return kOk;
@@ -449,7 +449,7 @@ int cmdRotate(const std::vector<std::string>& argv) {
         if (!writer) writer = std::make_unique<TableWriter>(outPath, 3, npyOut ? std::optional<std::size_t>(pairedRows(rq, rp).value_or(p.size())) : std::nullopt);
         writer->append(f);
     });
-    if (checker) checker->finish();
+    if (checker) checker->finish(be.ranOn());
     if (!writer) writer = std::make_unique<TableWriter>(outPath, 3, std::optional<std::size_t>(0));
     writer->commit();
     return kOk;

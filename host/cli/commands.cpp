@@ -12,7 +12,7 @@
 namespace quatvk::cli {
 
 std::vector<OptionSpec> withCommon(std::vector<OptionSpec> specs) {
-    specs.push_back({"device", 0, true, "Vulkan device: index, name substring, or 'cpu' for the double CPU reference\n(default: $QUATVK_DEVICE, else the best device)", "NAME|INDEX|cpu"});
+    specs.push_back({"device", 0, true, "Vulkan device: index, name substring, 'cpu' for the double CPU reference, or\n'auto' (the best device; element-wise calls below the crossover run on the host)\n(default: $QUATVK_DEVICE, else the best device)", "NAME|INDEX|cpu|auto"});
     specs.push_back({"check", 0, false, "also run the CPU reference and exit 1 (writing nothing) if any element is\nout of tolerance", ""});
     specs.push_back({"help", 'h', false, "show this help", ""});
     return specs;
@@ -44,11 +44,25 @@ void Checker::add(double err, std::size_t row, const std::string& source) {
     }
 }
 
-void Checker::finish() const {
+std::string Backend::ranOn() const {
+    if (cpu_) return "CPU reference";
+    if (!ctx_) return "nothing";
+    const auto c = ctx_->pathCounts();
+    const bool autoPolicy = ctx_->policy() == DevicePolicy::automatic;
+    if (!c.host) return "device " + ctx_->device().name + (autoPolicy ? " (auto policy)" : "");
+    if (!c.device) return "host (auto policy)";
+    return "device " + ctx_->device().name + " " + std::to_string(c.device) + " calls, host " + std::to_string(c.host) +
+           " calls (auto policy)";
+}
+
+void Checker::finish(const std::string& ranOn) const {
     char buf[256];
     std::snprintf(buf, sizeof buf, "check: %s max error %.3g (tolerance %.3g)", what_.c_str(), worst_, tol_);
-    if (bad_) throw CheckFailure(std::string(buf) + ": " + std::to_string(bad_) + " element(s) out of tolerance, worst at " + where_ + "; no output written");
-    std::fprintf(stderr, "%s: ok\n", buf);
+    const std::string ran = ranOn.empty() ? "" : "; ran on: " + ranOn;
+    if (bad_)
+        throw CheckFailure(std::string(buf) + ": " + std::to_string(bad_) + " element(s) out of tolerance, worst at " + where_ +
+                           ran + "; no output written");
+    std::fprintf(stderr, "%s: ok%s\n", buf, ran.c_str());
 }
 
 namespace {

@@ -37,6 +37,9 @@ public:
     bool cpu() const { return cpu_; }
     bool check() const { return check_; }
     Context& ctx();  ///< opens the device on first use
+    /// Where the calls ran, for --check output: "CPU reference", "device", "host (auto policy)",
+    /// or "device N calls, host M calls (auto policy)".
+    std::string ranOn() const;
 private:
     bool cpu_ = false, check_ = false;
     std::string device_;
@@ -48,8 +51,9 @@ class Checker {
 public:
     Checker(std::string what, double tolerance) : what_(std::move(what)), tol_(tolerance) {}
     void add(double err, std::size_t row, const std::string& source);
-    /// Prints "check: WHAT max error E (tolerance T): ok" to stderr, or throws CheckFailure.
-    void finish() const;
+    /// Prints "check: WHAT max error E (tolerance T): ok" to stderr (with "; ran on: RAN" where
+    /// given), or throws CheckFailure.
+    void finish(const std::string& ranOn = "") const;
 private:
     std::string what_;
     double tol_;

@@ -516,7 +516,10 @@ Context(device=None)
     device=None: the same choice as the quatvk CLI: $QUATVK_DEVICE if set, else the best
     device (discrete > integrated > virtual > CPU such as lavapipe).
     A str: "cpu" for the CPU reference (quatvk::cpu: float32 data, double arithmetic, no
-    Vulkan), else a case-insensitive substring of the device name, or a decimal index.
+    Vulkan); "auto" for the best device with the automatic policy (element-wise calls smaller
+    than the crossover of their operation on that device run on the host's cores, with the same
+    tolerances; ctx.last_path tells which ran); else a case-insensitive substring of the device
+    name, or a decimal index.
     An int: the index in quatvk.devices().
 With QUATVK_VALIDATION=1 the Khronos validation layer is on and every message is printed to
 stderr and counted (quatvk._quatvk._validation_messages()).
@@ -561,6 +564,21 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
                                "Queue submissions of the last operation on this context (any thread).")
         .def_property_readonly("last_dispatches", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().lastDispatches(); },
                                "Compute dispatches of the last operation on this context (any thread).")
+        .def_property_readonly("policy", [](QvkContext& c) -> std::string {
+            if (c.cpu()) return "cpu";
+            return c.gpu().policy() == DevicePolicy::automatic ? "auto" : "device";
+        }, "'device' (every call on the Vulkan device), 'auto' (Context('auto'): element-wise calls below the\n"
+           "crossover size run on the host's cores) or 'cpu'.")
+        .def_property_readonly("last_path", [](QvkContext& c) -> std::string {
+            if (c.cpu()) return "cpu";
+            switch (c.gpu().lastPath()) {
+                case CallPath::device: return "device";
+                case CallPath::host: return "host";
+                case CallPath::none: break;
+            }
+            return "none";
+        }, "Where this thread's last operation on this context ran: 'device', 'host' (the auto policy kept it on\n"
+           "the CPU cores), 'none' (no operation yet), or 'cpu' for Context('cpu').")
         .def_property_readonly("validation_errors", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationErrors(); })
         .def_property_readonly("validation_warnings", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationWarnings(); })
         .def("__repr__", [](QvkContext& c) {

@@ -140,3 +140,19 @@ def test_value_checks_of_large_inputs_split_over_threads_still_name_the_first(gp
         b[bad, 3] = np.nan
         with pytest.raises(ValueError, match=rf"q\[{bad[0]}\] = "):
             quatvk.inverse(b, ctx=gpu)
+
+
+def test_auto_context_runs_small_element_wise_calls_on_the_host():
+    auto = quatvk.Context("auto")
+    assert auto.policy == "auto" and auto.last_path == "none"
+    q = random_quats(10)
+    m = quatvk.to_matrix(q, ctx=auto)
+    # lavapipe is a CPU device: the built-in crossover keeps element-wise calls on the host
+    assert auto.last_path == ("host" if auto.device["type"] == "cpu" else auto.last_path)
+    assert np.array_equal(m, quatvk.to_matrix(q, ctx=quatvk.Context("cpu")))  # bitwise the CPU reference
+    quatvk.slerp(q, q, 0.5, ctx=auto)
+    assert auto.last_path == "device"
+    dev = quatvk.Context()
+    quatvk.to_matrix(q, ctx=dev)
+    assert dev.policy == "device" and dev.last_path == "device"
+    assert quatvk.Context("cpu").last_path == "cpu"

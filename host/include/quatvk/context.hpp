@@ -10,11 +10,28 @@
 
 namespace quatvk {
 
+/// Where operations run: `device` (every call on the Vulkan device) or `automatic` (an
+/// element-wise call below the crossover size of its operation on this kind of device runs on the
+/// host's cores instead: the CPU reference, float32 data, double arithmetic, on contiguous slices
+/// per thread; the same tolerances and the same API). Context::lastPath() tells which ran.
+enum class DevicePolicy { device, automatic };
+
+/// Where a call ran (Context::lastPath).
+enum class CallPath { none, device, host };
+
 struct ContextOptions {
     /// Device choice: "" = the QUATVK_DEVICE environment variable if set, else the best device
     /// (discrete > integrated > virtual > CPU such as lavapipe). Otherwise an index into the
-    /// device list or a case-insensitive substring of the device name.
+    /// device list or a case-insensitive substring of the device name. "auto" (also as
+    /// QUATVK_DEVICE=auto): the best device with policy = DevicePolicy::automatic.
     std::string device;
+    /// See DevicePolicy. The element-wise operations (normalize, conjugate, inverse, multiply,
+    /// rotate and the conversions) follow it; SLERP, tracks, align and mean always run on the device.
+    DevicePolicy policy = DevicePolicy::device;
+    /// DevicePolicy::automatic: calls with fewer items than this run on the host, for every
+    /// element-wise operation (0 = the built-in crossover of each operation for this kind of
+    /// device; docs/auto_policy.md lists them and how they were measured).
+    std::uint64_t autoCrossover = 0;
     /// Enable VK_LAYER_KHRONOS_validation and a debug messenger that counts its messages.
     /// Also switched on by QUATVK_VALIDATION=1. Synchronization validation follows the layer's
     /// own VK_LAYER_ENABLES variable.
@@ -75,6 +92,17 @@ public:
     /// how it was cut by the device's limits and the memory budget (ContextOptions::maxBatchBytes).
     std::uint64_t lastSubmits() const;
     std::uint64_t lastDispatches() const;
+    /// Where the calling thread's last operation on this Context ran: CallPath::host where the
+    /// automatic policy kept it on the CPU cores, CallPath::device where it was dispatched,
+    /// CallPath::none before any operation.
+    CallPath lastPath() const;
+    /// The policy in effect (ContextOptions::policy, or automatic for device "auto").
+    DevicePolicy policy() const;
+    /// Operations run so far on this Context (all threads), by where they ran.
+    struct PathCounts {
+        std::uint64_t device = 0, host = 0;
+    };
+    PathCounts pathCounts() const;
 
     /// False once the device was lost (VK_ERROR_DEVICE_LOST from any call: a driver reset or
     /// crash): every later operation on this Context throws DeviceLostError at once; create a new

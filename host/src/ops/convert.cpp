@@ -7,6 +7,8 @@
 #include "common/checks.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
+#include "hostpath/hostpath.hpp"
+#include "hostpath/policy.hpp"
 #include "ops/elementwise.hpp"
 #include "shaders/ops.h"
 
@@ -91,14 +93,34 @@ std::uint32_t packAxes(const EulerSeq& s) {
 
 }  // namespace
 
-void normalize(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, QVK_OP_NORMALIZE, "normalize", q, out); }
-void conjugate(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, QVK_OP_CONJUGATE, "conjugate", q, out); }
-void inverse(Context& ctx, std::span<const Quat> q, std::span<Quat> out) { unary(ctx, QVK_OP_INVERSE, "inverse", q, out); }
+/// The automatic policy's host path for a call of n items (ContextOptions::policy): true where it ran.
+#define QVK_HOST_PATH(op, n, ...)                                                        \
+    if (hostpath::onHost(ctx.impl(), hostpath::Op::op, (n))) {                            \
+        hostpath::op(__VA_ARGS__);                                                        \
+        return;                                                                           \
+    }
+
+void normalize(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
+    detail::checkSize("normalize", "out", out.size(), q.size());
+    QVK_HOST_PATH(normalize, q.size(), q, out)
+    unary(ctx, QVK_OP_NORMALIZE, "normalize", q, out);
+}
+void conjugate(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
+    detail::checkSize("conjugate", "out", out.size(), q.size());
+    QVK_HOST_PATH(conjugate, q.size(), q, out)
+    unary(ctx, QVK_OP_CONJUGATE, "conjugate", q, out);
+}
+void inverse(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
+    detail::checkSize("inverse", "out", out.size(), q.size());
+    QVK_HOST_PATH(inverse, q.size(), q, out)
+    unary(ctx, QVK_OP_INVERSE, "inverse", q, out);
+}
 
 void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out) {
     std::size_t n = out.size();
     detail::checkBroadcast("multiply", "a", a.size(), n);
     detail::checkBroadcast("multiply", "b", b.size(), n);
+    QVK_HOST_PATH(multiply, n, a, b, out)
     ops::ConvertCall call{QVK_OP_MULTIPLY, n, {}, {input(a), input(b)}, {output(out), {}}};
     ops::runConvert(ctx.impl(), call);
 }
@@ -107,23 +129,40 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
     std::size_t n = p.size();
     detail::checkSize("rotate", "out", out.size(), n);
     detail::checkBroadcast("rotate", "q", q.size(), n);
+    QVK_HOST_PATH(rotate, n, q, p, out)
     ops::ConvertCall call{QVK_OP_ROTATE, n, {}, {input(q), input(p)}, {output(out), {}}};
     ops::runConvert(ctx.impl(), call);
 }
 
-void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) { unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out); }
-void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) { unary(ctx, QVK_OP_FROM_MATRIX, "fromMatrix", m, out); }
-void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) { unary(ctx, QVK_OP_TO_ROTVEC, "toRotvec", q, out); }
+void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) {
+    detail::checkSize("toMatrix", "out", out.size(), q.size());
+    QVK_HOST_PATH(toMatrix, q.size(), q, out)
+    unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out);
+}
+void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) {
+    detail::checkSize("fromMatrix", "out", out.size(), m.size());
+    QVK_HOST_PATH(fromMatrix, m.size(), m, out)
+    unary(ctx, QVK_OP_FROM_MATRIX, "fromMatrix", m, out);
+}
+void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) {
+    detail::checkSize("toRotvec", "out", out.size(), q.size());
+    QVK_HOST_PATH(toRotvec, q.size(), q, out)
+    unary(ctx, QVK_OP_TO_ROTVEC, "toRotvec", q, out);
+}
 void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     detail::checkSize("fromRotvec", "out", out.size(), v.size());
+    QVK_HOST_PATH(fromRotvec, v.size(), v, out)  // (the host reduces large angles exactly itself)
     std::vector<Vec3> copy;
     unary(ctx, QVK_OP_FROM_ROTVEC, "fromRotvec", reducedRotvecs(v, copy), out);
 }
 void toAxisAngle(Context& ctx, std::span<const Quat> q, std::span<AxisAngle> out) {
+    detail::checkSize("toAxisAngle", "out", out.size(), q.size());
+    QVK_HOST_PATH(toAxisAngle, q.size(), q, out)
     unary(ctx, QVK_OP_TO_AXIS_ANGLE, "toAxisAngle", q, out);
 }
 void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> out) {
     detail::checkSize("fromAxisAngle", "out", out.size(), a.size());
+    QVK_HOST_PATH(fromAxisAngle, a.size(), a, out)
     std::vector<AxisAngle> copy;
     unary(ctx, QVK_OP_FROM_AXIS_ANGLE, "fromAxisAngle", reducedAxisAngles(a, copy), out);
 }
@@ -132,6 +171,7 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
     std::size_t n = q.size();
     detail::checkSize("toEuler", "angles", angles.size(), n);
     if (!gimbal.empty()) detail::checkSize("toEuler", "gimbal", gimbal.size(), n);
+    QVK_HOST_PATH(toEuler, n, q, seq, angles, gimbal)
     // The gimbal flags, one byte per item, written by the kernel (into the caller's array where
     // it can be imported); computed and dropped where the caller wants none.
     ops::ConvertCall call{QVK_OP_TO_EULER, n,
@@ -143,8 +183,11 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
 
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out) {
     detail::checkSize("fromEuler", "out", out.size(), angles.size());
+    QVK_HOST_PATH(fromEuler, angles.size(), angles, seq, out)
     std::vector<Vec3> copy;
     unary(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {packAxes(seq), seq.intrinsic ? 1u : 0u, 0, 0});
 }
+
+#undef QVK_HOST_PATH
 
 }  // namespace quatvk::gpu

@@ -285,6 +285,13 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     m.options = std::move(options);
     if (envTrue("QUATVK_VALIDATION")) m.options.validation = true;
+    // "auto": the best device (or QUATVK_DEVICE's) with the automatic policy.
+    if (m.options.device.empty())
+        if (const char* env = std::getenv("QUATVK_DEVICE"); env && std::string(env) == "auto") m.options.device = "auto";
+    if (m.options.device == "auto") {
+        m.options.device.clear();
+        m.options.policy = DevicePolicy::automatic;
+    }
     initLoader();
 
     VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
@@ -299,7 +306,7 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     auto cands = describeDevices(m.instance);
     std::string want = m.options.device;
     if (want.empty())
-        if (const char* env = std::getenv("QUATVK_DEVICE")) want = env;
+        if (const char* env = std::getenv("QUATVK_DEVICE"); env && std::string(env) != "auto") want = env;
 
     auto listing = [&] {
         std::ostringstream os;
@@ -426,5 +433,8 @@ std::uint64_t Context::validationWarnings() const { return impl_->warnings; }
 double Context::lastDeviceTimeNs() const { return impl_->stats().deviceNs; }
 std::uint64_t Context::lastSubmits() const { return impl_->stats().submits; }
 std::uint64_t Context::lastDispatches() const { return impl_->stats().dispatches; }
+CallPath Context::lastPath() const { return impl_->stats().path; }
+DevicePolicy Context::policy() const { return impl_->options.policy; }
+Context::PathCounts Context::pathCounts() const { return {impl_->deviceCalls.load(), impl_->hostCalls.load()}; }
 
 }  // namespace quatvk

@@ -69,6 +69,7 @@ struct Context::Impl {
     struct CallStats {
         double deviceNs = 0;
         std::uint64_t submits = 0, dispatches = 0;
+        CallPath path = CallPath::none;  ///< Context::lastPath
     };
     std::mutex statsMutex;
     std::unordered_map<std::thread::id, CallStats> statsByThread;
@@ -96,7 +97,14 @@ struct Context::Impl {
     ThreadStat<std::uint64_t, &CallStats::submits> lastSubmits{this};
     ThreadStat<std::uint64_t, &CallStats::dispatches> lastDispatches{this};
     /// Resets this thread's last-operation figures: called as each operation starts.
-    void beginCall() { stats() = CallStats{}; }
+    void beginCall() {
+        CallStats& s = stats();
+        s = CallStats{};
+        s.path = CallPath::device;
+        ++deviceCalls;
+    }
+    /// Context::pathCounts (the host path counts itself: hostpath::onHost).
+    std::atomic<std::uint64_t> deviceCalls{0}, hostCalls{0};
 
     Impl() = default;
     ~Impl();

@@ -29,7 +29,7 @@ constexpr std::uint32_t kSentinel = 0x7fbadbadu;  // a NaN pattern no kernel wri
 template <class T> std::vector<T> sentinel(std::size_t n) {
     std::vector<T> v(n);
     std::vector<std::uint32_t> w(n * sizeof(T) / 4, kSentinel);
-    std::memcpy(v.data(), w.data(), n * sizeof(T));
+    if (n) std::memcpy(v.data(), w.data(), n * sizeof(T));
     return v;
 }
 template <class T> std::string bytes(const std::vector<T>& v) {
@@ -38,7 +38,7 @@ template <class T> std::string bytes(const std::vector<T>& v) {
 /// Whether any 4-byte word of v still holds the sentinel.
 template <class T> bool unwritten(const std::vector<T>& v) {
     std::vector<std::uint32_t> w(v.size() * sizeof(T) / 4);
-    std::memcpy(w.data(), v.data(), w.size() * 4);
+    if (!w.empty()) std::memcpy(w.data(), v.data(), w.size() * 4);
     for (auto x : w)
         if (x == kSentinel) return true;
     return false;

@@ -108,19 +108,10 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
     // Every binding offset 16-byte aligned at least and chunks cut at whole groups of 4 items: a
     // chunk's records then start on a texel boundary for every record size. Texel views count
     // against maxTexelBufferElements.
-    vk::PlanLimits L = ctx.limits;
+    vk::PlanLimits L = vk::limits(ctx, fast ? vk::Binding::texel : vk::Binding::storage);
     L.offsetAlignment = std::max<std::uint64_t>(L.offsetAlignment, 16);
     L.itemMultiple = kItemsPerInvocation;
-    if (fast)
-        L.maxBindingBytes = std::min<std::uint64_t>(L.maxBindingBytes, std::uint64_t(ctx.props.limits.maxTexelBufferElements) * 16);
-
-    const VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    vk::Kernel* k;
-    {
-        std::lock_guard lock(ctx.mutex);
-        k = fast ? &ctx.kernel(vk::ShaderId::convert, {TX, TX, SB, SB}, kConvertWorkgroup, {call.op})
-                 : &ctx.kernel(vk::ShaderId::convert_plain, {SB, SB, SB, SB}, kConvertWorkgroup, {call.op});
-    }
+    vk::Kernel* k = &ctx.kernel(fast ? vk::ShaderId::convert : vk::ShaderId::convert_plain, kConvertWorkgroup, {call.op});
     const std::uint32_t perGroup = kConvertWorkgroup * kItemsPerInvocation;
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, perGroup, L)) {
         vk::Batch batch(ctx);

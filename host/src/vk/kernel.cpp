@@ -22,6 +22,9 @@ constexpr VkDescriptorType kTracksPlain[] = {SB, SB, SB, SB, SB, SB, SB, SB, SB,
 // mean: S = 2 (rotations, weights).
 constexpr VkDescriptorType kAlign[] = {TX, TX, TX, SB, SB, SB, SB, SB, SB};
 constexpr VkDescriptorType kMean[] = {TX, TX, SB, SB, SB, SB, SB};
+// convert.comp: inputs a and b (texel views in the fast variant), output, gimbal flags.
+constexpr VkDescriptorType kConvert[] = {TX, TX, SB, SB};
+constexpr VkDescriptorType kConvertPlain[] = {SB, SB, SB, SB};
 
 }  // namespace
 
@@ -33,6 +36,8 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::slerp_tracks_plain: return kTracksPlain;
         case ShaderId::align: return kAlign;
         case ShaderId::mean: return kMean;
+        case ShaderId::convert: return kConvert;
+        case ShaderId::convert_plain: return kConvertPlain;
         default: return {};
     }
 }

@@ -10,14 +10,25 @@ namespace quatvk::hostpath {
 std::uint64_t builtinCrossover(Op op, std::string_view type) {
     constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
     if (type == "cpu") {
-        // A CPU device (lavapipe, llvmpipe) runs the kernels on the same cores as the host path:
-        // measured per call, paired (docs/auto_policy.md), the host path is as fast or faster at
-        // every size for these operations.
-        (void)op;
+        // A CPU device (lavapipe, llvmpipe) runs the kernels on the same cores as the host path.
+        // Measured per call, paired (docs/auto_policy.md: 2-core VM, Mesa 22.3 lavapipe, sizes
+        // 1 .. 2^22): the first size from which the device won at every larger size, between the
+        // two measured sizes around it; kNever where the host won at the largest size too.
+        switch (op) {
+            case Op::normalize: case Op::conjugate: case Op::inverse: case Op::toMatrix: return kNever;
+            case Op::multiply: return std::uint64_t(1) << 19;
+            case Op::rotate: return std::uint64_t(1) << 17;
+            case Op::fromMatrix: case Op::toRotvec: case Op::toAxisAngle: case Op::fromEuler: return 8192;
+            case Op::fromRotvec: return 16384;
+            case Op::fromAxisAngle: return 32768;
+            case Op::toEuler: return 4096;
+            case Op::count_: break;
+        }
         return kNever;
     }
-    // Other devices: not measured on real hardware yet; a dispatch costs tens of microseconds
-    // and the host path moves ~100 M items/s, so below this many items the host is assumed to win.
+    // Other devices: not measured on real hardware yet. A dispatch costs tens of microseconds and
+    // the host path moves tens of millions of items a second, so below 2^16 items the host is
+    // taken to win (an estimate; ContextOptions::autoCrossover overrides it).
     return std::uint64_t(1) << 16;
 }
 

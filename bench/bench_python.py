@@ -6,7 +6,7 @@
 Measures, in one process, medians of interleaved repetitions:
   1. a one-element to_matrix from Python vs the same library call in a C++ loop (the binding's
      _time_cpp hook: no Python between calls), and scipy's Rotation.from_quat(q).as_matrix() of
-     one rotation;
+     one rotation; the same call on Context("auto") (the host path);
   2. slerp of 4,194,304 pairs from numpy vs the same call from C++;
   3. to_matrix of 2,000,000 quaternions from a numpy array vs scipy's
      Rotation.from_quat(q).as_matrix().
@@ -57,6 +57,14 @@ def main():
         one["scipy_us"] = 1e6 * median_time(lambda: R.from_quat(q64).as_matrix(), reps)
     except ImportError:
         R = None
+    # the same call with the auto policy (Context("auto")): a one-element call stays on the host
+    auto = quatvk.Context("auto" if args.device is None else args.device)
+    if auto.policy == "auto":
+        quatvk.to_matrix(q1, ctx=auto)
+        one["auto_us"] = 1e6 * median_time(lambda: quatvk.to_matrix(q1, ctx=auto), reps)
+        one["auto_path"] = auto.last_path
+        if "scipy_us" in one:
+            one["auto_over_scipy"] = one["auto_us"] / one["scipy_us"]
     results["one_element_to_matrix"] = one
 
     # 2. slerp of 4,194,304 pairs

@@ -20,10 +20,14 @@ namespace {
 template <class T> ops::ElementStream input(std::span<const T> s) { return {s.data(), nullptr, s.size(), sizeof(T)}; }
 template <class T> ops::ElementStream output(std::span<T> s) { return {nullptr, s.data(), s.size(), sizeof(T)}; }
 
+/// One input, one output. `host`: the automatic policy's host path for this operation (nullptr:
+/// the caller has taken that decision already).
 template <class In, class Out>
 void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> in, std::span<Out> out,
-           std::array<std::uint32_t, 4> params = {}) {
+           std::array<std::uint32_t, 4> params = {}, hostpath::Op hostOp = hostpath::Op::count_,
+           void (*host)(std::span<const In>, std::span<Out>) = nullptr) {
     detail::checkSize(name, "out", out.size(), in.size());
+    if (host && hostpath::onHost(ctx.impl(), hostOp, in.size())) return host(in, out);
     ops::ConvertCall call{op, in.size(), params, {input(in), {}}, {output(out), {}}};
     ops::runConvert(ctx.impl(), call);
 }
@@ -101,19 +105,13 @@ std::uint32_t packAxes(const EulerSeq& s) {
     }
 
 void normalize(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
-    detail::checkSize("normalize", "out", out.size(), q.size());
-    QVK_HOST_PATH(normalize, q.size(), q, out)
-    unary(ctx, QVK_OP_NORMALIZE, "normalize", q, out);
+    unary(ctx, QVK_OP_NORMALIZE, "normalize", q, out, {}, hostpath::Op::normalize, hostpath::normalize);
 }
 void conjugate(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
-    detail::checkSize("conjugate", "out", out.size(), q.size());
-    QVK_HOST_PATH(conjugate, q.size(), q, out)
-    unary(ctx, QVK_OP_CONJUGATE, "conjugate", q, out);
+    unary(ctx, QVK_OP_CONJUGATE, "conjugate", q, out, {}, hostpath::Op::conjugate, hostpath::conjugate);
 }
 void inverse(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
-    detail::checkSize("inverse", "out", out.size(), q.size());
-    QVK_HOST_PATH(inverse, q.size(), q, out)
-    unary(ctx, QVK_OP_INVERSE, "inverse", q, out);
+    unary(ctx, QVK_OP_INVERSE, "inverse", q, out, {}, hostpath::Op::inverse, hostpath::inverse);
 }
 
 void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out) {
@@ -135,19 +133,13 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
 }
 
 void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) {
-    detail::checkSize("toMatrix", "out", out.size(), q.size());
-    QVK_HOST_PATH(toMatrix, q.size(), q, out)
-    unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out);
+    unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out, {}, hostpath::Op::toMatrix, hostpath::toMatrix);
 }
 void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) {
-    detail::checkSize("fromMatrix", "out", out.size(), m.size());
-    QVK_HOST_PATH(fromMatrix, m.size(), m, out)
-    unary(ctx, QVK_OP_FROM_MATRIX, "fromMatrix", m, out);
+    unary(ctx, QVK_OP_FROM_MATRIX, "fromMatrix", m, out, {}, hostpath::Op::fromMatrix, hostpath::fromMatrix);
 }
 void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) {
-    detail::checkSize("toRotvec", "out", out.size(), q.size());
-    QVK_HOST_PATH(toRotvec, q.size(), q, out)
-    unary(ctx, QVK_OP_TO_ROTVEC, "toRotvec", q, out);
+    unary(ctx, QVK_OP_TO_ROTVEC, "toRotvec", q, out, {}, hostpath::Op::toRotvec, hostpath::toRotvec);
 }
 void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     detail::checkSize("fromRotvec", "out", out.size(), v.size());
@@ -156,9 +148,7 @@ void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     unary(ctx, QVK_OP_FROM_ROTVEC, "fromRotvec", reducedRotvecs(v, copy), out);
 }
 void toAxisAngle(Context& ctx, std::span<const Quat> q, std::span<AxisAngle> out) {
-    detail::checkSize("toAxisAngle", "out", out.size(), q.size());
-    QVK_HOST_PATH(toAxisAngle, q.size(), q, out)
-    unary(ctx, QVK_OP_TO_AXIS_ANGLE, "toAxisAngle", q, out);
+    unary(ctx, QVK_OP_TO_AXIS_ANGLE, "toAxisAngle", q, out, {}, hostpath::Op::toAxisAngle, hostpath::toAxisAngle);
 }
 void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> out) {
     detail::checkSize("fromAxisAngle", "out", out.size(), a.size());

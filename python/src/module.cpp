@@ -270,7 +270,9 @@ template <class Bad> std::size_t firstBadBlock(std::size_t n, const Bad& bad) {
         return n;
     };
     constexpr std::size_t kThreadItems = std::size_t(1) << 18;
-    const std::size_t threads = std::min<std::size_t>({std::max(1u, std::thread::hardware_concurrency()), 8, n / kThreadItems});
+    if (n < 2 * kThreadItems) return scan(0, n);  // (before hardware_concurrency(): it reads /sys)
+    static const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+    const std::size_t threads = std::min<std::size_t>({cores, 8, n / kThreadItems});
     if (threads < 2) return scan(0, n);
     const std::size_t blocks = (n + kCheckBlock - 1) / kCheckBlock, per = (blocks + threads - 1) / threads;
     std::vector<std::size_t> found(threads, n);

@@ -13,7 +13,9 @@ namespace quatvk::solve {
 /// Calls fn(begin, end) on contiguous slices of [0, n): on the calling thread alone below
 /// `minParallel` items, else on up to hardware_concurrency() threads (at most 16).
 template <class F> void parallelFor(std::size_t n, std::size_t minParallel, F&& fn) {
-    std::size_t threads = std::min<std::size_t>(16, std::max(1u, std::thread::hardware_concurrency()));
+    // hardware_concurrency() reads /sys on every call (glibc): read it once per process.
+    static const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+    std::size_t threads = std::min<std::size_t>(16, cores);
     if (n < minParallel || threads < 2) {
         if (n) fn(std::size_t(0), n);
         return;

@@ -332,13 +332,13 @@ int cmdConvert(const std::vector<std::string>& argv) {
         if (checker) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
         for (std::size_t i = 0; i < out.gimbal.size(); ++i)
             if (out.gimbal[i] && !locked++) firstLocked = t.where(i);
-        const std::span<const float> rows = flatten(out, to, degrees, flat);
+        const std::span<const float> values = flatten(out, to, degrees, flat);
         if (!writer) {
             std::optional<std::size_t> rows;
             if (npyOut) rows = reader.totalRows() ? *reader.totalRows() : t.rows;
             writer = std::make_unique<TableWriter>(outPath, columns(to), rows);
         }
-        writer->append(rows);
+        writer->append(values);
     }
     if (checker) checker->finish(be.ranOn());
     if (locked)

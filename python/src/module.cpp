@@ -2,17 +2,18 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
-#include <thread>
 #include <vector>
 
 #include <sys/mman.h>
 #include <unistd.h>
 
 #include "bind.hpp"
+#include "solve/parallel.hpp"
 #include "quatvk/validate.hpp"
 
 namespace quatvk::py_bind {
@@ -261,27 +262,21 @@ bool anyBadQuat(const float* d, std::size_t count) {
 }  // namespace
 
 /// The index of the first block of kCheckBlock items (of n) for which bad(first, count) holds, or
-/// n if none. Large inputs are scanned by several threads (each its own contiguous range, so the
-/// first bad block overall is the smallest found), small ones by this one.
+/// n if none. From 2^19 items the blocks are scanned on the cores (solve::parallelFor: contiguous
+/// slices; each stops at its first bad block, the smallest found wins).
 template <class Bad> std::size_t firstBadBlock(std::size_t n, const Bad& bad) {
-    auto scan = [&](std::size_t from, std::size_t to) {
-        for (std::size_t first = from; first < to; first += kCheckBlock)
-            if (bad(first, std::min(kCheckBlock, n - first))) return first;
-        return n;
-    };
-    constexpr std::size_t kThreadItems = std::size_t(1) << 18;
-    if (n < 2 * kThreadItems) return scan(0, n);  // (before hardware_concurrency(): it reads /sys)
-    static const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
-    const std::size_t threads = std::min<std::size_t>({cores, 8, n / kThreadItems});
-    if (threads < 2) return scan(0, n);
-    const std::size_t blocks = (n + kCheckBlock - 1) / kCheckBlock, per = (blocks + threads - 1) / threads;
-    std::vector<std::size_t> found(threads, n);
-    std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < threads; ++t)
-        pool.emplace_back([&, t] { found[t] = scan(std::min(n, t * per * kCheckBlock), std::min(n, (t + 1) * per * kCheckBlock)); });
-    found[0] = scan(0, std::min(n, per * kCheckBlock));
-    for (auto& th : pool) th.join();
-    return *std::min_element(found.begin(), found.end());
+    const std::size_t blocks = (n + kCheckBlock - 1) / kCheckBlock;
+    std::atomic<std::size_t> first{blocks};
+    solve::parallelFor(blocks, (std::size_t(1) << 19) / kCheckBlock, [&](std::size_t b0, std::size_t b1) {
+        for (std::size_t b = b0; b < b1 && b < first.load(std::memory_order_relaxed); ++b)
+            if (bad(b * kCheckBlock, std::min(kCheckBlock, n - b * kCheckBlock))) {
+                std::size_t cur = first.load();
+                while (b < cur && !first.compare_exchange_weak(cur, b)) {
+                }
+                return;
+            }
+    });
+    return std::min(n, first.load() * kCheckBlock);
 }
 
 void checkQuats(const In& in, const std::string& fn) {

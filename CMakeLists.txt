@@ -45,9 +45,18 @@ endif()
 set(QVK_SH ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 file(GLOB QUATVK_SHADERS CONFIGURE_DEPENDS ${QVK_SH}/*.comp)
 list(REMOVE_ITEM QUATVK_SHADERS ${QVK_SH}/convert.comp ${QVK_SH}/slerp_pairs.comp ${QVK_SH}/slerp_tracks.comp)
+# convert.comp: one kernel per element-wise operation and variant (convert_<op>, convert_<op>_plain;
+# the order is the QVK_OP_* numbering of shaders/ops.h, which host/src/ops/elementwise.cpp relies on).
+set(QVK_CONVERT_OPS normalize conjugate inverse multiply rotate to_matrix from_matrix to_rotvec from_rotvec
+    to_axis_angle from_axis_angle to_euler from_euler)
+set(QVK_CONVERT_VARIANTS)
+foreach(op IN LISTS QVK_CONVERT_OPS)
+  string(TOUPPER ${op} OP)
+  list(APPEND QVK_CONVERT_VARIANTS VARIANT convert_${op} ${QVK_SH}/convert.comp QVK_FAST=1,QVK_OP=QVK_OP_${OP}
+                                   VARIANT convert_${op}_plain ${QVK_SH}/convert.comp QVK_FAST=0,QVK_OP=QVK_OP_${OP})
+endforeach()
 quatvk_compile_shaders(quatvk_shaders ${CMAKE_CURRENT_BINARY_DIR}/generated OUT_INCLUDE_DIR ${QUATVK_SHADERS}
-  VARIANT convert ${QVK_SH}/convert.comp QVK_FAST=1
-  VARIANT convert_plain ${QVK_SH}/convert.comp QVK_FAST=0
+  ${QVK_CONVERT_VARIANTS}
   VARIANT slerp ${QVK_SH}/slerp_pairs.comp QVK_FAST=1
   VARIANT slerp_plain ${QVK_SH}/slerp_pairs.comp QVK_FAST=0
   VARIANT slerp_tracks ${QVK_SH}/slerp_tracks.comp QVK_FAST=1

@@ -1,9 +1,13 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Element-wise conversions and algebra, compiled twice (cmake/Shaders.cmake): QVK_FAST=1 (ShaderId
-// convert: texel-buffer loads) and QVK_FAST=0 (convert_plain: storage-buffer loads); both store
-// vec4s (see io.glsl).
-// The operation is specialization constant 1 (OP, ids in ops.h). Each invocation handles 4
+// Element-wise conversions and algebra. Compiled once per operation and variant (cmake/Shaders.cmake,
+// CMakeLists.txt): QVK_OP (ids in ops.h) picks the operation, QVK_FAST=1 (ShaderId convert_<op>:
+// texel-buffer loads) or QVK_FAST=0 (convert_<op>_plain: storage-buffer loads); both store vec4s
+// (see io.glsl). The operation is a preprocessor choice, not a specialization constant, so that each
+// SPIR-V module holds one operation's code only: lavapipe translates and optimises the whole module
+// at pipeline creation even when the driver's shader cache has the machine code, and the module
+// with all thirteen operations took ~45 ms of that per pipeline against ~6 ms for one operation
+// (first toMatrix call with a warm Mesa cache, docs/elementwise.md). Each invocation handles 4
 // consecutive items, so that every record size fills whole 16-byte texels (4 Quat / AxisAngle = 4
 // texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
 // the last n % 4 items of a chunk as a padded group of their own). Bindings:
@@ -16,7 +20,10 @@
 #include "common.glsl"
 #include "quat.glsl"
 
-layout(constant_id = 1) const int OP = 0;
+#ifndef QVK_OP
+#error "QVK_OP must be defined (one of the QVK_OP_* ids of ops.h)"
+#endif
+#define QVK_IS(name) (QVK_OP == QVK_OP_##name)
 
 QVK_IN4(0, inA)
 QVK_IN4(1, inB)
@@ -51,17 +58,30 @@ void storeVec3(uint g, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
 ivec3 axes() { return ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u)); }
 bool intrinsicSeq() { return pc.p1 != 0u; }
 
+#if QVK_IS(NORMALIZE) || QVK_IS(CONJUGATE) || QVK_IS(INVERSE) || QVK_IS(TO_AXIS_ANGLE) || QVK_IS(FROM_AXIS_ANGLE)
 vec4 quat1(vec4 q) {
-    if (OP == QVK_OP_NORMALIZE) return nan4(bad4(q), qvk_normalize(q));
-    if (OP == QVK_OP_CONJUGATE) return qvk_conj(q);
-    if (OP == QVK_OP_INVERSE) return nan4(bad4(q), qvk_inverse(q));
-    if (OP == QVK_OP_TO_AXIS_ANGLE) return nan4(bad4(q), qvk_to_axis_angle(q));
-    return nan4(bad4(q), qvk_from_axis_angle(q));  // QVK_OP_FROM_AXIS_ANGLE
+#if QVK_IS(NORMALIZE)
+    return nan4(bad4(q), qvk_normalize(q));
+#elif QVK_IS(CONJUGATE)
+    return qvk_conj(q);
+#elif QVK_IS(INVERSE)
+    return nan4(bad4(q), qvk_inverse(q));
+#elif QVK_IS(TO_AXIS_ANGLE)
+    return nan4(bad4(q), qvk_to_axis_angle(q));
+#else
+    return nan4(bad4(q), qvk_from_axis_angle(q));
+#endif
 }
+#endif
+#if QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER)
 vec4 fromVec3(vec3 v) {
-    if (OP == QVK_OP_FROM_ROTVEC) return nan4(bad3(v), qvk_from_rotvec(v));
-    return nan4(bad3(v), qvk_from_euler(v, axes(), intrinsicSeq()));  // QVK_OP_FROM_EULER
+#if QVK_IS(FROM_ROTVEC)
+    return nan4(bad3(v), qvk_from_rotvec(v));
+#else
+    return nan4(bad3(v), qvk_from_euler(v, axes(), intrinsicSeq()));
+#endif
 }
+#endif
 vec3 rotate1(vec4 q, vec3 p) { return nan3(bad4(q) || bad3(p), qvk_rotate(qvk_normalize(q), p)); }
 vec3 toRotvec1(vec4 q) { return nan3(bad4(q), qvk_to_rotvec(q)); }
 vec3 toEuler1(vec4 q, out uint flag) {
@@ -119,36 +139,36 @@ void fromMatrix4(uint g) {
 void main() {
     uint g = gl_GlobalInvocationID.x;
     if (4u * g >= pc.n) return;
-    if (OP == QVK_OP_MULTIPLY) {
-        for (uint k = 0u; k < 4u; ++k) {
-            vec4 a = quatA(g, k), b = quatB(g, k);
-            outR(4u * g + k, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
-        }
-    } else if (OP == QVK_OP_ROTATE) {
-        vec3 p0, p1, p2, p3;
-        vec3B(g, p0, p1, p2, p3);
-        storeVec3(g, rotate1(quatA(g, 0u), p0), rotate1(quatA(g, 1u), p1), rotate1(quatA(g, 2u), p2),
-                  rotate1(quatA(g, 3u), p3));
-    } else if (OP == QVK_OP_TO_MATRIX) {
-        toMatrix4(g);
-    } else if (OP == QVK_OP_FROM_MATRIX) {
-        fromMatrix4(g);
-    } else if (OP == QVK_OP_TO_ROTVEC) {
-        storeVec3(g, toRotvec1(quatA(g, 0u)), toRotvec1(quatA(g, 1u)), toRotvec1(quatA(g, 2u)), toRotvec1(quatA(g, 3u)));
-    } else if (OP == QVK_OP_TO_EULER) {
-        uint f0, f1, f2, f3;
-        vec3 e0 = toEuler1(quatA(g, 0u), f0), e1 = toEuler1(quatA(g, 1u), f1), e2 = toEuler1(quatA(g, 2u), f2),
-             e3 = toEuler1(quatA(g, 3u), f3);
-        storeVec3(g, e0, e1, e2, e3);
-        flags[g] = f0 | (f1 << 8) | (f2 << 16) | (f3 << 24);
-    } else if (OP == QVK_OP_FROM_ROTVEC || OP == QVK_OP_FROM_EULER) {
-        vec3 v0, v1, v2, v3;
-        vec3A(g, v0, v1, v2, v3);
-        outR(4u * g, fromVec3(v0));
-        outR(4u * g + 1u, fromVec3(v1));
-        outR(4u * g + 2u, fromVec3(v2));
-        outR(4u * g + 3u, fromVec3(v3));
-    } else {  // normalize, conjugate, inverse, toAxisAngle, fromAxisAngle: Quat -> Quat
-        for (uint k = 0u; k < 4u; ++k) outR(4u * g + k, quat1(quatA(g, k)));
+#if QVK_IS(MULTIPLY)
+    for (uint k = 0u; k < 4u; ++k) {
+        vec4 a = quatA(g, k), b = quatB(g, k);
+        outR(4u * g + k, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
     }
+#elif QVK_IS(ROTATE)
+    vec3 p0, p1, p2, p3;
+    vec3B(g, p0, p1, p2, p3);
+    storeVec3(g, rotate1(quatA(g, 0u), p0), rotate1(quatA(g, 1u), p1), rotate1(quatA(g, 2u), p2),
+              rotate1(quatA(g, 3u), p3));
+#elif QVK_IS(TO_MATRIX)
+    toMatrix4(g);
+#elif QVK_IS(FROM_MATRIX)
+    fromMatrix4(g);
+#elif QVK_IS(TO_ROTVEC)
+    storeVec3(g, toRotvec1(quatA(g, 0u)), toRotvec1(quatA(g, 1u)), toRotvec1(quatA(g, 2u)), toRotvec1(quatA(g, 3u)));
+#elif QVK_IS(TO_EULER)
+    uint f0, f1, f2, f3;
+    vec3 e0 = toEuler1(quatA(g, 0u), f0), e1 = toEuler1(quatA(g, 1u), f1), e2 = toEuler1(quatA(g, 2u), f2),
+         e3 = toEuler1(quatA(g, 3u), f3);
+    storeVec3(g, e0, e1, e2, e3);
+    flags[g] = f0 | (f1 << 8) | (f2 << 16) | (f3 << 24);
+#elif QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER)
+    vec3 v0, v1, v2, v3;
+    vec3A(g, v0, v1, v2, v3);
+    outR(4u * g, fromVec3(v0));
+    outR(4u * g + 1u, fromVec3(v1));
+    outR(4u * g + 2u, fromVec3(v2));
+    outR(4u * g + 3u, fromVec3(v3));
+#else  // normalize, conjugate, inverse, toAxisAngle, fromAxisAngle: Quat -> Quat
+    for (uint k = 0u; k < 4u; ++k) outR(4u * g + k, quat1(quatA(g, k)));
+#endif
 }

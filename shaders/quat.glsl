@@ -26,18 +26,24 @@ float qvk_atan_core(float t) {
 }
 
 // atan(x) for 0 <= x <= 1.
+// Written with selects, not branches: lavapipe runs both arms of a divergent branch, and the
+// branchy forms of qvk_atan01 and qvk_atan2 evaluated the series four times per atan2 (toEuler,
+// three atan2 an item, took ~30 % less device time with one; the values are bitwise the same).
 float qvk_atan01(float x) {
-    if (x <= 0.41421356) return qvk_atan_core(x);
-    return QVK_PI_4 + qvk_atan_core((x - 1.0) / (x + 1.0));
+    bool small = x <= 0.41421356;
+    float r = qvk_atan_core(small ? x : (x - 1.0) / (x + 1.0));
+    return small ? r : QVK_PI_4 + r;
 }
 
 // atan2(y, x) in [-pi, pi]; atan2(0, 0) = 0.
+// One series evaluation on min/max (selects, as qvk_atan01): the same values as the branchy form
+// atan01(|y|/|x|) for |y| <= |x|, else pi/2 - atan01(|x|/|y|).
 float qvk_atan2(float y, float x) {
     float ax = abs(x), ay = abs(y);
-    float r;
+    bool steep = ay > ax;
+    float r = qvk_atan01((steep ? ax : ay) / (steep ? ay : ax));
+    r = steep ? QVK_PI_2 - r : r;
     if (ax == 0.0 && ay == 0.0) r = 0.0;
-    else if (ay <= ax) r = qvk_atan01(ay / ax);
-    else r = QVK_PI_2 - qvk_atan01(ax / ay);
     if (x < 0.0) r = QVK_PI - r;
     return y < 0.0 ? -r : r;
 }

@@ -1,5 +1,5 @@
-// The element-wise kernels' two variants (docs/elementwise.md): the fast one (ShaderId::convert,
-// texel-buffer loads, 64-bit stores) and the plain one (convert_plain, storage buffers only) must
+// The element-wise kernels' two variants (docs/elementwise.md): the fast one (ShaderId::convert_<op>,
+// texel-buffer loads) and the plain one (convert_<op>_plain, storage buffers only) must
 // give the same bytes for every operation, at sizes around the 4-item groups (tails), across chunk
 // boundaries (a small binding limit), with broadcast inputs, NaN inputs, staging copies and with
 // host import off. The plain variant is forced by clearing Context::Impl::shaderInt64 (the device

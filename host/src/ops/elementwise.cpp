@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cstring>
+#include <iterator>
 #include <string>
+
+#include "shaders/ops.h"
 
 namespace quatvk::ops {
 
@@ -83,6 +86,25 @@ struct Tail {
 
 }  // namespace
 
+// The kernel of each operation: convert_<op> / convert_<op>_plain, in QVK_OP_* order (the list
+// QVK_CONVERT_OPS in CMakeLists.txt compiles them).
+vk::ShaderId convertShader(std::int32_t op, bool fast) {
+    using S = vk::ShaderId;
+    static constexpr S kFast[] = {S::convert_normalize, S::convert_conjugate, S::convert_inverse, S::convert_multiply,
+                                  S::convert_rotate, S::convert_to_matrix, S::convert_from_matrix, S::convert_to_rotvec,
+                                  S::convert_from_rotvec, S::convert_to_axis_angle, S::convert_from_axis_angle,
+                                  S::convert_to_euler, S::convert_from_euler};
+    static constexpr S kPlain[] = {S::convert_normalize_plain, S::convert_conjugate_plain, S::convert_inverse_plain,
+                                   S::convert_multiply_plain, S::convert_rotate_plain, S::convert_to_matrix_plain,
+                                   S::convert_from_matrix_plain, S::convert_to_rotvec_plain, S::convert_from_rotvec_plain,
+                                   S::convert_to_axis_angle_plain, S::convert_from_axis_angle_plain,
+                                   S::convert_to_euler_plain, S::convert_from_euler_plain};
+    static_assert(QVK_OP_NORMALIZE == 0 && QVK_OP_TO_MATRIX == 5 && QVK_OP_FROM_EULER == 12 &&
+                  std::size(kFast) == QVK_OP_FROM_EULER + 1 && std::size(kPlain) == std::size(kFast));
+    if (op < 0 || std::size_t(op) >= std::size(kFast)) throw Error("quatvk internal: no element-wise operation " + std::to_string(op));
+    return fast ? kFast[op] : kPlain[op];
+}
+
 void runConvert(Context::Impl& ctx, const ConvertCall& call) {
     ctx.beginCall();
     const std::size_t n = call.n;
@@ -111,7 +133,7 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
     vk::PlanLimits L = vk::limits(ctx, fast ? vk::Binding::texel : vk::Binding::storage);
     L.offsetAlignment = std::max<std::uint64_t>(L.offsetAlignment, 16);
     L.itemMultiple = kItemsPerInvocation;
-    vk::Kernel* k = &ctx.kernel(fast ? vk::ShaderId::convert : vk::ShaderId::convert_plain, kConvertWorkgroup, {call.op});
+    vk::Kernel* k = &ctx.kernel(convertShader(call.op, fast), kConvertWorkgroup, {});
     const std::uint32_t perGroup = kConvertWorkgroup * kItemsPerInvocation;
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, perGroup, L)) {
         vk::Batch batch(ctx);

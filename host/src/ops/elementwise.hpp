@@ -53,8 +53,11 @@ struct ConvertCall {
     std::array<ElementStream, 2> outputs{};
 };
 
-/// Whether element-wise calls on ctx take the fast kernel variant (ShaderId::convert: texel-buffer
-/// loads) or the plain one (convert_plain: storage-buffer loads); both store vec4s and give the
+/// The kernel of operation op (QVK_OP_*): its fast variant (ShaderId::convert_<op>) or its plain one.
+vk::ShaderId convertShader(std::int32_t op, bool fast);
+
+/// Whether element-wise calls on ctx take the fast kernel variant (ShaderId::convert_<op>:
+/// texel-buffer loads) or the plain one (convert_<op>_plain: storage-buffer loads); both store vec4s and give the
 /// same results bit for bit. The rule is SLERP's: fast where the device has shaderInt64 (the
 /// element-wise fast kernel itself needs only RGBA32F storage texel buffers, which every Vulkan
 /// device has). Tests force the plain variant by clearing Context::Impl::shaderInt64 (which sends

@@ -18,11 +18,14 @@ target_link_libraries(quatvk_tests PRIVATE quatvk_demo nlohmann_json::nlohmann_j
 # Exit code 77 = no Vulkan device: CTest reports the test as skipped, never as passed.
 # (scripts/quick.sh sets LP_NUM_THREADS=1 so that ctest -j does not oversubscribe the cores.)
 # catch_discover_tests splits list values, so each run gets exactly one environment variable.
-catch_discover_tests(quatvk_tests PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "QUATVK_VALIDATION=1")
+# A test whose name Catch cannot match (a ';' in a TEST_CASE name splits it into CTest entries that
+# select nothing) would pass without running: "No test cases matched" fails it instead.
+catch_discover_tests(quatvk_tests PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "QUATVK_VALIDATION=1"
+  FAIL_REGULAR_EXPRESSION "No test cases matched")
 # The GPU tests once more with synchronization validation on (Context enables it through
 # VkValidationFeaturesEXT when QUATVK_SYNC_VALIDATION=1; layer 1.3.239 also reads VK_LAYER_ENABLES).
 catch_discover_tests(quatvk_tests TEST_SPEC "[gpu]" TEST_PREFIX "syncval:"
-  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "QUATVK_SYNC_VALIDATION=1")
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "QUATVK_SYNC_VALIDATION=1" FAIL_REGULAR_EXPRESSION "No test cases matched")
 
 # The installed package: cmake --install, then a downstream project with find_package(quatvk).
 add_test(NAME install_consumer

@@ -301,7 +301,7 @@ TEST_CASE("align cpu: far centroid (1000x the spread), 10^6 points, noise-free",
     CHECK(dist(r.translation, p.t) < 1e-5 * norm(p.t));
 }
 
-TEST_CASE("align cpu: groups equal one call per group; bad offsets are rejected", "[cpu][align]") {
+TEST_CASE("align cpu: groups equal one call per group, bad offsets are rejected", "[cpu][align]") {
     Problem p = makeProblem(200, 4, 1, {1, 1, 1}, 0.01, 1, true);
     std::vector<std::uint32_t> off = offsetsOf({0, 1, 2, 3, 50, 144});
     std::vector<AlignResult> out(6);
@@ -398,7 +398,7 @@ TEST_CASE("align gpu: degenerate problems flagged as on the CPU", "[gpu][align]"
     CHECK((gpu::align(ctx, p.a, p.b).flags & kAlignNonFinite) != 0);
 }
 
-TEST_CASE("align gpu: a weight of 2 equals a duplicated point; reflections never returned", "[gpu][align]") {
+TEST_CASE("align gpu: a weight of 2 equals a duplicated point, reflections never returned", "[gpu][align]") {
     auto& ctx = quatvk_test::gpu();
     Problem p = makeProblem(3000, 15, 1.0, {2, 0, 0}, 0.05, 1.0, true);
     for (auto& w : p.w) w = std::round(w);

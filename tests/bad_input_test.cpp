@@ -127,7 +127,7 @@ TEST_CASE("bad input: NaN / infinity in points or weights, negative weights: the
     }
 }
 
-TEST_CASE("bad input: zero and NaN quaternions in a mean are flagged alike; element-wise a zero quaternion gives NaN", "[gpu][badinput]") {
+TEST_CASE("bad input: zero and NaN quaternions in a mean are flagged alike, element-wise a zero quaternion gives NaN", "[gpu][badinput]") {
     auto& ctx = quatvk_test::gpu();
     std::vector<Quat> q = quatvk_test::randomQuats(40, 8);
     for (Quat bad : {Quat{0, 0, 0, 0}, Quat{kNan, 0, 0, 1}, Quat{0, kInf, 0, 1}}) {

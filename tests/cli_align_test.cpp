@@ -133,7 +133,7 @@ TEST_CASE("cli: align and mean reject bad input naming file and row, write nothi
     CHECK_THAT(h.out, Catch::Contains("qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags") && Catch::Contains("8  NaN"));
 }
 
-TEST_CASE("cli: mean of +-90 degrees about y is the identity; groups; sign invariance; --check", "[cli][gpu]") {
+TEST_CASE("cli: mean of +-90 degrees about y is the identity, groups, sign invariance, --check", "[cli][gpu]") {
     auto r = runCli("mean --check", "0,0.70710678,0,0.70710678\n0,-0.70710678,0,0.70710678\n");
     REQUIRE(r.rc == 0);
     auto v = numbers(r.out);

@@ -42,7 +42,7 @@ TEST_CASE("cli: convert rotvec -> quat -> matrix -> euler with --check", "[cli][
     CHECK(ang[2] == Approx(10).margin(1e-4));
 }
 
-TEST_CASE("cli: --device cpu gives the reference result; gimbal lock warns", "[cli][gpu]") {
+TEST_CASE("cli: --device cpu gives the reference result, gimbal lock warns", "[cli][gpu]") {
     auto r = runCli("convert --from euler --to euler --seq xyz --device cpu", "0.3 1.5707963267948966 0.2\n");
     REQUIRE(r.rc == 0);
     auto a = numbers(r.out);
@@ -68,7 +68,7 @@ TEST_CASE("cli: files in and out, .npy output, header line, comments", "[cli][gp
     CHECK_THAT(npy, Catch::Contains("(2, 3)"));
 }
 
-TEST_CASE("cli: bad input names file, line and column; exit 2; no output file", "[cli][gpu]") {
+TEST_CASE("cli: bad input names file, line and column, exit 2, no output file", "[cli][gpu]") {
     std::string dir = tempDir("bad");
     writeFile(dir, "cols.csv", "0 0 0 1\n0 0 1\n");
     writeFile(dir, "text.csv", "0 0 0 1\n0 abc 0 1\n");
@@ -111,7 +111,7 @@ TEST_CASE("cli: usage errors exit 2 and say what is wrong", "[cli]") {
     CHECK_THAT(h.out, Catch::Contains("--from") && Catch::Contains("--seq"));
 }
 
-TEST_CASE("cli: compose and rotate with broadcasting; row-count mismatch", "[cli][gpu]") {
+TEST_CASE("cli: compose and rotate with broadcasting, row-count mismatch", "[cli][gpu]") {
     std::string dir = tempDir("compose");
     writeFile(dir, "a.csv", "0 0 0.70710678 0.70710678\n");                       // Rz(90)
     writeFile(dir, "b.csv", "0.70710678 0 0 0.70710678\n0 0 0 1\n");             // Rx(90), identity

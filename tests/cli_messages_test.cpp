@@ -100,7 +100,7 @@ TEST_CASE("cli messages: devices --json without a driver still prints JSON (hole
     CHECK_THAT(text.err, Catch::Contains("mesa-vulkan-drivers"));
 }
 
-TEST_CASE("cli contract: QUATVK_DEVICE=cpu works like --device cpu; --device wins (item 12)", "[cli]") {
+TEST_CASE("cli contract: QUATVK_DEVICE=cpu works like --device cpu, --device wins (item 12)", "[cli]") {
     const std::string dir = tempDir("msg_env_cpu");
     writeFile(dir, "q.csv", "0,0,0,1\n0,0,1,0\n");
     writeFile(dir, "a.csv", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");

@@ -81,7 +81,7 @@ TEST_CASE("cli sample: every mode with --check, slerp --keys is sample --interp 
     CHECK(cv[14] == Approx(std::sin(3.14159265358979 / 8)).margin(1e-6));  // symmetric: the midpoint
 }
 
-TEST_CASE("cli sample: spline --rates against scipy's RotationSpline; long take at 1e5 s against scipy's Slerp", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: spline --rates against scipy's RotationSpline, long take at 1e5 s against scipy's Slerp", "[cli][gpu][tracks]") {
     std::string dir = tempDir("sample_spline");
     for (const char* dev : {"", " --device cpu"}) {
         auto r = runCli("sample --tracks --keys " + kFixtures + "spline_keys.csv --times " + kFixtures +
@@ -122,7 +122,7 @@ TEST_CASE("cli sample: spline --rates against scipy's RotationSpline; long take 
     CHECK(worst <= 1e-6);
 }
 
-TEST_CASE("cli sample: bad input names file, line, track and time; exit 2; no output file", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: bad input names file, line, track and time, exit 2, no output file", "[cli][gpu][tracks]") {
     std::string dir = tempDir("sample_bad");
     writeFile(dir, "k.csv", "0, 0,0,0,1\n1, 0,0,1,0\n");
     writeFile(dir, "unsorted.csv", "0, 0,0,0,1\n2, 0,0,1,0\n1, 0,1,0,0\n");

@@ -82,7 +82,7 @@ TEST_CASE("compare: a NaN in any component of the result or the reference is out
     }
 }
 
-TEST_CASE("compare: rotationAngle is the sign-insensitive angle of a^-1 b; alignRotation divides by the allowance",
+TEST_CASE("compare: rotationAngle is the sign-insensitive angle of a^-1 b, alignRotation divides by the allowance",
           "[cpu][compare]") {
     const double a = 0.3;
     const Quatd id{0, 0, 0, 1}, q{std::sin(a / 2), 0, 0, std::cos(a / 2)}, nq{-q.x, -q.y, -q.z, -q.w};

@@ -184,7 +184,7 @@ TEST_CASE("rotate matches Eigen and the rotation matrix", "[cpu]") {
     }
 }
 
-TEST_CASE("rotate: Rz(90 deg) maps x to y; broadcast of one q", "[cpu]") {
+TEST_CASE("rotate: Rz(90 deg) maps x to y, broadcast of one q", "[cpu]") {
     const double h = std::sqrt(0.5);
     std::vector<Quatd> rz{{0, 0, h, h}};
     std::vector<Vec3d> p{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, out(3);

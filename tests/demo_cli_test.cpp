@@ -126,6 +126,16 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
         CHECK(r.err.find(msg) != std::string::npos);
         CHECK(entries(dir).empty());
     }
+    {  // QUATVK_DEVICE=cpu (honoured by the data commands) is refused like --device cpu, and says so
+        std::string sub = dir + "/envcpu";
+        std::filesystem::create_directories(sub);
+        auto r = quatvk_test::runCliEnv("cd '" + sub + "' && QUATVK_DEVICE=cpu", "demo --seconds 0.5 --performers 1 --out rep");
+        INFO("stderr: " << r.err);
+        CHECK(r.rc == 2);
+        CHECK(r.err.find("QUATVK_DEVICE=cpu") != std::string::npos);
+        CHECK(entries(sub).empty());
+        std::filesystem::remove(sub);
+    }
     // an existing folder that the demo did not write is never replaced
     fs::create_directories(dir + "/mine");
     { std::ofstream(dir + "/mine/keep.txt") << "precious"; }

@@ -79,7 +79,7 @@ std::vector<Call> calls() {
 
 }  // namespace
 
-TEST_CASE("device faults: no driver gives NoDeviceError; the CLI exits 3 with advice; --device cpu works", "[gpu][faults]") {
+TEST_CASE("device faults: no driver gives NoDeviceError, the CLI exits 3 with advice, --device cpu works", "[gpu][faults]") {
     const std::string manifest = missingDriverManifest();
     {
         // Validation off here: the loader itself reports the missing library through the messenger.
@@ -151,7 +151,7 @@ TEST_CASE("device faults: out of device memory at submit and at fence wait -> Ou
     std::printf("device faults: %d injected VK_ERROR_OUT_OF_DEVICE_MEMORY at vkQueueSubmit / vkWaitForFences\n", injected);
 }
 
-TEST_CASE("device faults: device lost at submit, allocation or fence wait -> DeviceLostError; the Context is then unusable",
+TEST_CASE("device faults: device lost at submit, allocation or fence wait -> DeviceLostError, the Context is then unusable",
           "[gpu][faults]") {
     int injected = 0;
     for (fault::Site site : {fault::Site::submit, fault::Site::allocate, fault::Site::wait})

@@ -12,7 +12,7 @@
 
 using namespace quatvk;
 
-TEST_CASE("gpu: own atan2 and sincos are accurate to float rounding; built-ins are not trusted", "[gpu][math]") {
+TEST_CASE("gpu: own atan2 and sincos are accurate to float rounding, built-ins are not trusted", "[gpu][math]") {
     // atan2 over the whole circle at several radii; sincos over [-100, 100].
     std::vector<float> ab;
     const int m = 20000;

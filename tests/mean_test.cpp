@@ -136,7 +136,7 @@ TEST_CASE("meanGroups cpu: one call per group", "[cpu][mean]") {
     for (std::size_t g = 1; g < 5; ++g) CHECK(sameBits(out[g], cpu::mean<float>(std::span(q).subspan(off[g], off[g + 1] - off[g]))));
 }
 
-TEST_CASE("mean gpu: matches the CPU reference; sign invariance; +-90 degrees", "[gpu][mean]") {
+TEST_CASE("mean gpu: matches the CPU reference, sign invariance, +-90 degrees", "[gpu][mean]") {
     auto& ctx = quatvk_test::gpu();
     for (std::size_t n : {1u, 2u, 5u, 1023u, 1025u, 4097u, 100001u}) {
         for (int weighted = 0; weighted < 2; ++weighted) {

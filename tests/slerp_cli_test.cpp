@@ -90,7 +90,7 @@ TEST_CASE("cli slerp: keyframes, tracks in T's order, clamp, .npy output", "[cli
     CHECK(x[6] == Approx(1).margin(1e-6));
 }
 
-TEST_CASE("cli slerp: bad input names file, line and column; exit 2; no output file", "[cli][gpu][slerp]") {
+TEST_CASE("cli slerp: bad input names file, line and column, exit 2, no output file", "[cli][gpu][slerp]") {
     std::string dir = tempDir("slerpbad");
     writeFile(dir, "zero.csv", "0 0 0 1  0 0 1 0  0.5\n0 0 0 1  0 0 0 0  0.5\n");
     writeFile(dir, "cols.csv", "0 0 0 1  0 0 1 0\n");

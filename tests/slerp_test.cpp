@@ -115,7 +115,7 @@ TEST_CASE("slerp cpu: agrees with Eigen's Quaterniond::slerp", "[cpu][slerp]") {
     CHECK(maxDiff(slerp1(q0, q1, 0.4), Quatd{e.x(), e.y(), e.z(), e.w()}) < 1e-12);
 }
 
-TEST_CASE("slerp cpu: constant angular speed; nlerp is not, except at t = 0.5", "[cpu][slerp]") {
+TEST_CASE("slerp cpu: constant angular speed, nlerp is not, except at t = 0.5", "[cpu][slerp]") {
     Quatd q0 = axisAngle(1, 2, 3, 0.3), q1 = mul(q0, axisAngle(-1, 0.5, 2, 2.8));  // 160 degrees apart
     const int steps = 10;
     std::vector<double> sl, nl;
@@ -271,7 +271,7 @@ TEST_CASE("slerp gpu: within 1e-6 of the reference on edge cases and random pair
     }
 }
 
-TEST_CASE("slerp gpu: t = 0 and t = 1 within a few ulp; exactly 180 degrees; identical and opposite inputs", "[gpu][slerp]") {
+TEST_CASE("slerp gpu: t = 0 and t = 1 within a few ulp, exactly 180 degrees, identical and opposite inputs", "[gpu][slerp]") {
     auto& ctx = quatvk_test::gpu();
     auto a = quatvk_test::randomQuats(300, 5), b = quatvk_test::randomQuats(300, 6);
     for (SlerpPath p : kPaths) {
@@ -386,7 +386,7 @@ TEST_CASE("slerp gpu: a workspace reuses its buffers, grows, and gives the same 
     CHECK_THROWS_AS(quatvk::detail::slerpPairs(other, SlerpPath::automatic, false, a, b, t, got, &ws), quatvk::InvalidArgument);
 }
 
-TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it; zero quaternions give NaN", "[gpu][slerp]") {
+TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it, zero quaternions give NaN", "[gpu][slerp]") {
     auto& ctx = quatvk_test::gpu();
     std::vector<Quat> a{{0, 0, 0, 1}, {0, 0, 0, 0}}, b{{0, 1, 0, 0}, {0, 1, 0, 0}};
     std::vector<float> t{0.25f, 0.5f};

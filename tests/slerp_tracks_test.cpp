@@ -129,7 +129,7 @@ TEST_CASE("slerp tracks cpu: non-uniform key times, queries on and between keys,
     CHECK(maxDiff(s.reference(false)[0], {k.x / nk, k.y / nk, k.z / nk, k.w / nk}) < 1e-15);
 }
 
-TEST_CASE("slerp tracks cpu: range errors name track and time; clamp; NaN; structural errors", "[cpu][slerp]") {
+TEST_CASE("slerp tracks cpu: range errors name track and time, clamp, NaN, structural errors", "[cpu][slerp]") {
     Tracks tr;
     tr.add({{0.0, axisAngle(0, 0, 1, 0)}, {2.0, axisAngle(0, 0, 1, 1)}}, {1.0});
     tr.add({{10.0, axisAngle(1, 0, 0, 0)}, {11.0, axisAngle(1, 0, 0, 1)}}, {10.5, 12.5, 9.0});

@@ -66,7 +66,7 @@ TEST_CASE("vk io: workspaces keep working after their Context is moved (construc
     CHECK_THROWS_AS(detail::slerpPairs(other, detail::SlerpPath::automatic, false, a, b, t, after, &sws), InvalidArgument);
 }
 
-TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is reused with no copy; a new call copies",
+TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is reused with no copy, a new call copies",
           "[gpu][io]") {
     ContextOptions o;
     o.noHostImport = true;  // copies only (an import would bind the caller's memory itself)

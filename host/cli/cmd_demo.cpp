@@ -11,6 +11,7 @@
 #include <functional>
 #include <optional>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
@@ -65,6 +66,8 @@ DemoOptions parseOptions(const Args& args) {
     if (o.out.empty()) throw UsageError("--out needs a folder name");
     o.device = args.value("device", "");
     if (o.device == "cpu") throw UsageError("--device cpu: the demo compares a Vulkan device with the CPU reference; name a Vulkan device");
+    if (const char* env = std::getenv("QUATVK_DEVICE"); o.device.empty() && env && std::string(env) == "cpu")
+        throw UsageError("QUATVK_DEVICE=cpu: the demo compares a Vulkan device with the CPU reference; unset it or give --device NAME|INDEX");
     o.json = args.flag("json");
     o.exportNpy = args.flag("export");
     // about 10^7 pose problems at most (memory: ~0.5 KB per problem); a BVH take is checked once read

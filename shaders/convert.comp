@@ -33,9 +33,18 @@ layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 // Non-finite input (NaN or infinity in any component of an input element): an all-NaN output
 // element, as the CPU reference (host/src/cpu/detail.hpp). Tested on the exponent bits, which no
 // floating-point optimisation can fold away. conjugate is a sign flip and passes values through.
-bool bad1(float x) { return (floatBitsToUint(x) & 0x7f800000u) == 0x7f800000u; }
-bool bad3(vec3 v) { return any(equal(floatBitsToUint(v) & uvec3(0x7f800000u), uvec3(0x7f800000u))); }
-bool bad4(vec4 v) { return any(equal(floatBitsToUint(v) & uvec4(0x7f800000u), uvec4(0x7f800000u))); }
+// With a = the bits without the sign, x is NaN or infinite iff a >= 0x7f800000 (exponent all
+// ones), so the largest a of a record decides: a max and one compare (an any(equal(...)) form of
+// the same test cost lavapipe far more, see docs/elementwise.md).
+bool bad1(float x) { return (floatBitsToUint(x) & 0x7fffffffu) >= 0x7f800000u; }
+bool bad3(vec3 v) {
+    uvec3 a = floatBitsToUint(v) & 0x7fffffffu;
+    return max(max(a.x, a.y), a.z) >= 0x7f800000u;
+}
+bool bad4(vec4 v) {
+    uvec4 a = floatBitsToUint(v) & 0x7fffffffu;
+    return max(max(a.x, a.y), max(a.z, a.w)) >= 0x7f800000u;
+}
 float qnan() { return uintBitsToFloat(0x7fc00000u); }
 vec4 nan4(bool bad, vec4 r) { return bad ? vec4(qnan()) : r; }
 vec3 nan3(bool bad, vec3 r) { return bad ? vec3(qnan()) : r; }

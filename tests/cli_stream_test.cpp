@@ -5,13 +5,18 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <random>
 #include <span>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <sys/stat.h>
@@ -447,5 +452,298 @@ TEST_CASE("cli convert: a float32 .npy read from a FIFO (not a regular file), an
                 CHECK(!fs::exists(out));
             }
         }
+    }
+}
+
+// ---- CSV straight to float32, and parsing / formatting on several threads ----------------------------
+
+namespace {
+
+/// Sets the CSV thread count for the scope (setCsvThreadsForTesting), back to the default after.
+struct CsvThreads {
+    explicit CsvThreads(std::size_t n) { setCsvThreadsForTesting(n); }
+    ~CsvThreads() { setCsvThreadsForTesting(0); }
+};
+
+/// All chunks of a float32 reader joined: the values (from Table::f32) and the line numbers.
+std::pair<std::vector<float>, std::vector<std::size_t>> readF32(const std::string& path, std::size_t chunk,
+                                                                std::vector<std::size_t> cols = {4}) {
+    ReadSpec s = spec(std::move(cols));
+    s.float32 = true;
+    TableReader rd(path, s);
+    Table c;
+    std::vector<float> v;
+    std::vector<std::size_t> lines;
+    while (rd.next(c, chunk)) {
+        CHECK(c.values.empty());
+        REQUIRE(c.f32.size() == c.rows * c.cols);
+        v.insert(v.end(), c.f32.begin(), c.f32.end());
+        lines.insert(lines.end(), c.lines.begin(), c.lines.end());
+    }
+    return {v, lines};
+}
+
+/// n lines "i,-0.5,i/8,1e-3" (quick to make), a comment or blank line now and then.
+std::string plainCsv(std::size_t n) {
+    std::string s;
+    s.reserve(n * 28);
+    char buf[32];
+    for (std::size_t i = 1; i <= n; ++i) {
+        if (i % 1001 == 0) s += "# comment\n";
+        if (i % 997 == 0) s += "\n";
+        s.append(buf, std::to_chars(buf, buf + sizeof buf, i).ptr);
+        s += ",-0.5,";
+        s.append(buf, std::to_chars(buf, buf + sizeof buf, double(i) / 8).ptr);
+        s += ",1e-3\n";
+    }
+    return s;
+}
+
+std::size_t lineOf(const std::string& text, std::size_t at) {
+    return static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n')) + 1;
+}
+
+}  // namespace
+
+TEST_CASE("table reader: float32 CSV is parsed straight to the nearest float (no double rounding)", "[cli]") {
+    const std::string dir = tempDir("csv_f32");
+    // Decimal strings near a float halfway point, where the double nearest them is the halfway
+    // point itself (or on its other side), so double-then-float rounds the wrong way.
+    const char* hard[] = {"3.01748788356781", "0.022958890534937382", "0.2623329609632492", "103.05913925170898",
+                          "15.279781818389893"};
+    std::string csv;
+    for (const char* h : hard) csv += std::string(h) + " 1 1 1\n";
+    // 1 + 2^-24 (exactly halfway between 1 and the next float) plus 10^-33: the float above 1.
+    csv += "1.000000059604644775390625000000001,0,0,1\n";
+    csv += "1e-50,-0,1.4e-45,+3.4028235e38\n";  // underflow to 0 (kept a number), -0, the least subnormal, FLT_MAX
+    writeFile(dir, "hard.csv", csv);
+    const auto [v, lines] = readF32(dir + "/hard.csv", 1000);
+    REQUIRE(v.size() == 7 * 4);
+    for (std::size_t i = 0; i < std::size(hard); ++i) {
+        INFO(hard[i]);
+        // x87 long double (64-bit mantissa) then float is right here: these strings are ~1e-16
+        // (relative) from the halfway point, far more than 2^-64.
+        const float want = static_cast<float>(std::strtold(hard[i], nullptr));
+        CHECK(v[i * 4] == want);
+        CHECK(v[i * 4] != static_cast<float>(std::strtod(hard[i], nullptr)));  // a real double-rounding case
+        CHECK(v[i * 4 + 1] == 1.0f);
+    }
+    CHECK(v[20] == std::nextafter(1.0f, 2.0f));
+    CHECK(static_cast<float>(std::strtod("1.000000059604644775390625000000001", nullptr)) == 1.0f);
+    CHECK(v[24] == 0.0f);
+    CHECK(std::signbit(v[25]));
+    CHECK(v[26] == std::numeric_limits<float>::denorm_min());
+    CHECK(v[27] == std::numeric_limits<float>::max());
+    CHECK(lines == std::vector<std::size_t>{1, 2, 3, 4, 5, 6, 7});
+    // The double parse of the same file is as before (Table::values, doubles).
+    const Table d = readChunks(dir + "/hard.csv", spec({4}), 1000);
+    CHECK(d.values[0] == 3.01748788356781);
+
+    // Beyond float32 but not beyond double: out of range, with line and column (the double path
+    // let it become an infinite float). Beyond double, non-finite and malformed tokens: the
+    // messages of the double path.
+    struct Bad { std::string text, message; };
+    const Bad bad[] = {
+        {"1 2 3 4\n0 0 1e39 1\n", "b.csv:2:3: number out of range: '1e39' (beyond float32: |x| > 3.40282347e+38)"},
+        {"1 2 3 4\n0 0 0 -3.5e38\n", "b.csv:2:4: number out of range: '-3.5e38' (beyond float32: |x| > 3.40282347e+38)"},
+        {"1 2 3 4\n3.40282357e38 0 0 1\n", "b.csv:2:1: number out of range: '3.40282357e38' (beyond float32"},
+        {"1 2 3 4\n0 0 1e999 1\n", "b.csv:2:3: number out of range: '1e999'"},
+        {"1 2 3 4\n0 1e-400 0 1\n", "b.csv:2:2: number out of range: '1e-400'"},
+        {"1 2 3 4\n0 0 inf 1\n", "b.csv:2:3: non-finite value 'inf' (NaN and infinity are not allowed here)"},
+        {"1 2 3 4\n0 0 nan 1\n", "b.csv:2:3: non-finite value 'nan'"},
+        {"1 2 3 4\n0 +-1 0 1\n", "b.csv:2:2: not a number: '+-1'"},
+        {"1 2 3 4\n0 1.5x 0 1\n", "b.csv:2:2: not a number: '1.5x'"},
+    };
+    for (const auto& b : bad) {
+        INFO(b.text);
+        writeFile(dir, "b.csv", b.text);
+        CHECK_THROWS_WITH(readF32(dir + "/b.csv", 1000), Catch::Contains(dir + "/" + b.message));
+    }
+    // Nine significant digits (what quatvk and numpy write) name a float exactly: the float32
+    // parse equals float(the double parse), bit for bit.
+    const std::string q = randomQuatCsv(5000, 17);
+    writeFile(dir, "q.csv", q);
+    const auto [f, fl] = readF32(dir + "/q.csv", 777);
+    const Table qd = parseCsv(q, dir + "/q.csv", spec({4}));
+    REQUIRE(f.size() == qd.values.size());
+    for (std::size_t i = 0; i < f.size(); ++i)
+        if (f[i] != static_cast<float>(qd.values[i])) FAIL("value " << i << " differs");
+    CHECK(fl == qd.lines);
+}
+
+TEST_CASE("table reader: CSV on 1 to 7 threads gives the same floats and lines bit for bit, and the first error", "[cli]") {
+    const std::string dir = tempDir("csv_threads");
+    const std::string big = plainCsv(1500000);  // about 30 MB: several 16 MiB reads, many parse pieces
+    writeFile(dir, "big.csv", big);
+    std::vector<float> one;
+    std::vector<std::size_t> oneLines;
+    {
+        CsvThreads t1(1);
+        std::tie(one, oneLines) = readF32(dir + "/big.csv", std::numeric_limits<std::size_t>::max());
+    }
+    REQUIRE(oneLines.size() == 1500000);
+    CHECK(oneLines.back() == lineOf(big, big.size() - 1));
+    CHECK(one[4 * 1234 + 2] == 1235.0f / 8);
+    for (std::size_t threads : {2u, 7u}) {
+        CsvThreads tn(threads);
+        for (std::size_t chunk : {std::numeric_limits<std::size_t>::max(), std::size_t(100000)}) {
+            INFO(threads << " threads, chunks of " << chunk);
+            const auto [v, lines] = readF32(dir + "/big.csv", chunk);
+            CHECK(std::memcmp(v.data(), one.data(), one.size() * sizeof(float)) == 0);
+            CHECK(v.size() == one.size());
+            CHECK(lines == oneLines);
+        }
+    }
+
+    // A bad number on line 1,500,000, far into a later read and a later piece.
+    std::string bad = big;
+    const std::size_t l15 = [&] {
+        std::size_t at = 0;
+        for (std::size_t l = 1; l < 1500000; ++l) at = bad.find('\n', at) + 1;
+        return at;
+    }();
+    REQUIRE(std::isdigit(static_cast<unsigned char>(bad[l15])));  // a data line, not a comment
+    const std::size_t c3 = bad.find(',', bad.find(',', l15) + 1) + 1;  // the third field
+    bad[c3] = 'x';
+    const std::string tok = bad.substr(c3, bad.find(',', c3) - c3);
+    writeFile(dir, "bad.csv", bad);
+    for (std::size_t threads : {1u, 7u}) {
+        CsvThreads tn(threads);
+        for (std::size_t chunk : {std::numeric_limits<std::size_t>::max(), std::size_t(1) << 16}) {
+            INFO(threads << " threads, chunks of " << chunk);
+            CHECK_THROWS_WITH(readF32(dir + "/bad.csv", chunk),
+                              Catch::Equals(dir + "/bad.csv:1500000:3: not a number: '" + tok + "'"));
+        }
+    }
+}
+
+TEST_CASE("csv parse: an error on the first line of the second thread's piece, and errors in two pieces", "[cli]") {
+    // parseCsv (whole text): line 1 is read alone (the first data line), then the rest in
+    // pieces cut at the first line start after each 1/parts of it; each piece counts its own
+    // lines, and the first error in file order is the one named.
+    const std::string text = plainCsv(200000);
+    const std::size_t bodyAt = text.find('\n') + 1;
+    const std::string_view body = std::string_view(text).substr(bodyAt);  // (the text ends in '\n')
+    auto pieceStart = [&](std::size_t k, std::size_t parts) { return bodyAt + body.find('\n', body.size() * k / parts) + 1; };
+    {
+        CsvThreads t1(1);
+        const Table one = parseCsv(text, "t.csv", spec({4}));
+        CsvThreads t2(2);
+        const Table two = parseCsv(text, "t.csv", spec({4}));
+        CHECK(two.values == one.values);
+        CHECK(two.lines == one.lines);
+    }
+    // A bad first field at the first line of piece 1 of 2 (replaced in place: the cut stays).
+    std::string bad = text;
+    const std::size_t p1 = pieceStart(1, 2);
+    REQUIRE(bad[p1] != '#');
+    REQUIRE(bad[p1] != '\n');
+    bad[p1] = 'z';
+    const std::string tok1 = bad.substr(p1, bad.find(',', p1) - p1);
+    const std::string msg1 = "t.csv:" + std::to_string(lineOf(bad, p1)) + ":1: not a number: '" + tok1 + "'";
+    for (std::size_t threads : {1u, 2u}) {
+        CsvThreads tn(threads);
+        CHECK_THROWS_WITH(parseCsv(bad, "t.csv", spec({4})), Catch::Equals(msg1));
+    }
+    // And a wrong column count near the end of piece 0: that one comes first in the file.
+    const std::size_t p0 = bad.rfind('\n', p1 - 2) + 1;  // the last line of piece 0
+    REQUIRE(std::isdigit(static_cast<unsigned char>(bad[p0])));
+    const std::size_t comma = bad.find(',', p0);
+    bad[comma] = ';';  // "i;-0.5" is not a number (and the line has 3 fields)
+    const std::string msg0 = "t.csv:" + std::to_string(lineOf(bad, p0)) + ":1: not a number: '" +
+                             bad.substr(p0, bad.find(',', comma + 1) - p0) + "'";
+    for (std::size_t threads : {1u, 2u, 5u}) {
+        CsvThreads tn(threads);
+        CHECK_THROWS_WITH(parseCsv(bad, "t.csv", spec({4})), Catch::Equals(msg0));
+    }
+    // Errors in pieces 3 and 5 of 7: the one in piece 3 is named.
+    std::string bad7 = text;
+    const std::size_t a = pieceStart(3, 7) + 2, b = pieceStart(5, 7) + 2;
+    REQUIRE(std::isdigit(static_cast<unsigned char>(bad7[a])));
+    REQUIRE(std::isdigit(static_cast<unsigned char>(bad7[b])));
+    bad7[a] = 'q';
+    bad7[b] = 'q';
+    auto fieldAt = [&](std::size_t at) {
+        const std::size_t s = bad7.rfind('\n', at) + 1;
+        return bad7.substr(s, bad7.find(',', s) - s);
+    };
+    const std::string msg3 = "t.csv:" + std::to_string(lineOf(bad7, a)) + ":1: not a number: '" + fieldAt(a) + "'";
+    for (std::size_t threads : {1u, 7u}) {
+        CsvThreads tn(threads);
+        CHECK_THROWS_WITH(parseCsv(bad7, "t.csv", spec({4})), Catch::Equals(msg3));
+    }
+}
+
+TEST_CASE("table writer: CSV formatted on 1 to 7 threads, whole or chunk after chunk, is byte-identical", "[cli]") {
+    const std::string dir = tempDir("csv_write_threads");
+    std::mt19937 rng(33);
+    std::uniform_real_distribution<float> u(-1, 1);
+    const std::size_t rows = 150000, cols = 9;
+    std::vector<float> v(rows * cols);
+    for (std::size_t i = 0; i < v.size(); ++i)
+        v[i] = i % 101 == 0 ? -0.0f : i % 89 == 0 ? 1e-40f * u(rng) : i % 83 == 0 ? -3.4e38f * u(rng) : u(rng);
+    const std::span<const float> all(v);
+    auto streamed = [&](const std::string& path) {
+        TableWriter w(path, cols, std::nullopt);
+        for (std::size_t r0 = 0; r0 < rows; r0 += 65536) w.append(all.subspan(r0 * cols, std::min<std::size_t>(65536, rows - r0) * cols));
+        w.commit();
+    };
+    std::string one;
+    {
+        CsvThreads t1(1);
+        writeTable(dir + "/one.csv", rows, cols, all);
+        one = readFile(dir + "/one.csv");
+        streamed(dir + "/one_s.csv");
+        CHECK(readFile(dir + "/one_s.csv") == one);
+    }
+    REQUIRE(std::count(one.begin(), one.end(), '\n') == std::ptrdiff_t(rows));
+    for (std::size_t threads : {2u, 3u, 7u}) {
+        INFO(threads);
+        CsvThreads tn(threads);
+        writeTable(dir + "/n.csv", rows, cols, all);
+        CHECK(readFile(dir + "/n.csv") == one);
+        streamed(dir + "/n_s.csv");
+        CHECK(readFile(dir + "/n_s.csv") == one);
+    }
+    // float64 rows (std::to_chars) likewise.
+    const std::vector<double> d(v.begin(), v.end());
+    std::string oneD;
+    {
+        CsvThreads t1(1);
+        writeTable(dir + "/d1.csv", rows, cols, std::span<const double>(d));
+        oneD = readFile(dir + "/d1.csv");
+    }
+    CsvThreads t3(3);
+    writeTable(dir + "/d3.csv", rows, cols, std::span<const double>(d));
+    CHECK(readFile(dir + "/d3.csv") == oneD);
+    CHECK(oneD == one);  // a float's %.9g is the same text either way
+}
+
+TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one thread; a late bad row names its line", "[cli][gpu]") {
+    const std::string dir = tempDir("csv_cli_threads");
+    writeFile(dir, "q.csv", randomQuatCsv(150000, 41));  // about 6 MB: three chunks, several pieces each
+    for (const char* device : {"--device auto", "--device cpu"}) {
+        INFO(device);
+        const std::string args = std::string("convert --from quat --to matrix ") + device + " -i '" + dir + "/q.csv' -o '" + dir + "/";
+        REQUIRE(runCliEnv("QUATVK_CSV_THREADS=1", args + "one.csv'").rc == 0);
+        REQUIRE(runCliEnv("QUATVK_CSV_THREADS=5", args + "five.csv'").rc == 0);
+        REQUIRE(runCli(args + "dflt.csv'").rc == 0);
+        const std::string one = readFile(dir + "/one.csv");
+        CHECK(std::count(one.begin(), one.end(), '\n') == 150000);
+        CHECK(readFile(dir + "/five.csv") == one);
+        CHECK(readFile(dir + "/dflt.csv") == one);
+    }
+    // A bad number in the last chunk: its exact line and column, and nothing at the target.
+    std::string q = readFile(dir + "/q.csv");
+    const std::size_t at = q.rfind('\n', q.size() - 2) + 1;  // the last line
+    q.insert(at, "0.5,0.5,0.5,0.5.5\n");
+    writeFile(dir, "bad.csv", q);
+    const std::size_t line = lineOf(q, at);
+    for (const char* threads : {"QUATVK_CSV_THREADS=1", "QUATVK_CSV_THREADS=4"}) {
+        INFO(threads);
+        auto r = runCliEnv(threads, "convert --from quat --to matrix -i '" + dir + "/bad.csv' -o '" + dir + "/out.csv'");
+        CHECK(r.rc == 2);
+        CHECK_THAT(r.err, Catch::Contains("bad.csv:" + std::to_string(line) + ":4: not a number: '0.5.5'"));
+        CHECK_FALSE(fs::exists(dir + "/out.csv"));
     }
 }

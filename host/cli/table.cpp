@@ -3,6 +3,7 @@
 #include "format_g9.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -16,6 +17,7 @@
 #include <optional>
 #include <exception>
 #include <system_error>
+#include <type_traits>
 #include <thread>
 
 #include <fcntl.h>
@@ -96,7 +98,7 @@ void checkEmpty(const Table& t, const ReadSpec& spec) {
         inputError(t.source + ": no rows" + (spec.what.empty() ? "" : " (expected " + spec.what + ")"));
 }
 
-enum class NumParse { ok, notNumber, outOfRange };
+enum class NumParse { ok, notNumber, outOfRange, outOfFloatRange };
 
 NumParse parseNumber(std::string_view tok, double& out) {
     const char* b = tok.data();
@@ -114,6 +116,41 @@ NumParse parseNumber(std::string_view tok, double& out) {
     auto [p, ec] = std::from_chars(b, e, out, std::chars_format::general);
     if (ec == std::errc::result_out_of_range) return p == e ? NumParse::outOfRange : NumParse::notNumber;
     if (ec != std::errc() || p != e) return NumParse::notNumber;
+    return NumParse::ok;
+}
+
+/// The float32 parse (ReadSpec::float32 CSV input): fast_float straight into a float, so the
+/// value is the correctly rounded float of the decimal text (a double first, then a float, can
+/// round twice: "3.01748788356781" is 3.01748776f read directly, 3.017488f through a double).
+/// Which tokens are numbers, and which are out of range, is decided as by the double parse
+/// above: a zero, infinite or unparsed float result is parsed again as a double, so "1e-50"
+/// stays a number (it becomes 0, as float(double) did), "1e-400" and "1e999" stay "out of
+/// range" (beyond double), "inf" and "nan" stay non-finite values. A number that is finite as a
+/// double but rounds to infinity as a float ("1e39", "3.5e38": |x| >= FLT_MAX + half an ulp)
+/// is outOfFloatRange: refused with its line and column (the double path let it become an
+/// infinite float32 in the caller, a "non-finite norm" message for a quaternion, none at all for
+/// a rotation vector).
+NumParse parseNumber(std::string_view tok, float& out) {
+    const char* b = tok.data();
+    const char* e = b + tok.size();
+    if (b != e && *b == '+') {
+        ++b;
+        if (b != e && (*b == '+' || *b == '-')) return NumParse::notNumber;
+    }
+    if (b == e) return NumParse::notNumber;
+    float f = 0;
+    const auto ff = fast_float::from_chars(b, e, f, fast_float::chars_format::general);
+    const bool parsed = ff.ec == std::errc() && ff.ptr == e;
+    if (parsed && f != 0 && !std::isinf(f)) {
+        out = f;
+        return NumParse::ok;
+    }
+    double d = 0;
+    const NumParse r = parseNumber(tok, d);
+    if (r != NumParse::ok) return r;
+    if (ff.ptr != e) f = static_cast<float>(d);  // (fast_float and the double parse take the same text)
+    if (std::isinf(f) && std::isfinite(d)) return NumParse::outOfFloatRange;
+    out = f;
     return NumParse::ok;
 }
 
@@ -353,12 +390,20 @@ struct CsvState {
     bool seenContent = false;  // a header or data line was seen
     std::vector<std::string_view> fields;
     std::vector<double> row;
+    std::vector<float> rowF;  // the row of a float32 parse
 };
 
-/// One line of CSV text (without its '\n'): a data row is appended to t (values, lines, rows).
-void csvLine(std::string_view line, CsvState& st, Table& t, const std::string& source, const ReadSpec& spec) {
+/// One line of CSV text (without its '\n'): a data row is appended to `vals` (t.values, or the
+/// float32 values of a ReadSpec::float32 reader) and to t (lines, rows).
+template <class T>
+void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals, const std::string& source,
+             const ReadSpec& spec) {
+    static_assert(std::is_same_v<T, double> || std::is_same_v<T, float>);
     std::vector<std::string_view>& fields = st.fields;
-    std::vector<double>& row = st.row;
+    std::vector<T>& row = [&]() -> std::vector<T>& {
+        if constexpr (std::is_same_v<T, float>) return st.rowF;
+        else return st.row;
+    }();
     const std::size_t lineNo = ++st.lineNo;
     std::size_t first = 0;
     while (first < line.size() && isBlank(line[first])) ++first;
@@ -371,7 +416,7 @@ void csvLine(std::string_view line, CsvState& st, Table& t, const std::string& s
     std::optional<std::size_t> bad;
     NumParse badKind = NumParse::ok;
     for (std::size_t k = 0; k < fields.size(); ++k) {
-        double v = 0;
+        T v = 0;
         const NumParse r = parseNumber(fields[k], v);
         if (r == NumParse::ok) {
             row.push_back(v);
@@ -392,6 +437,8 @@ void csvLine(std::string_view line, CsvState& st, Table& t, const std::string& s
         std::string msg = at() + ":" + std::to_string(*bad + 1) + ": ";
         if (badKind == NumParse::outOfRange) {
             msg += "number out of range: " + quoteToken(fields[*bad]);
+        } else if (badKind == NumParse::outOfFloatRange) {
+            msg += "number out of range: " + quoteToken(fields[*bad]) + " (beyond float32: |x| > 3.40282347e+38)";
         } else {
             msg += "not a number: " + quoteToken(fields[*bad]);
             if (row.empty())
@@ -420,12 +467,122 @@ void csvLine(std::string_view line, CsvState& st, Table& t, const std::string& s
                            " (NaN and infinity are not allowed here)");
     }
     t.cols = st.cols;
-    t.values.insert(t.values.end(), row.begin(), row.end());
+    vals.insert(vals.end(), row.begin(), row.end());
     t.lines.push_back(lineNo);
     ++t.rows;
 }
 
+
+std::atomic<std::size_t> gThreadsForTesting{0};
+
+/// Threads for parsing and formatting CSV text: hardware_concurrency() (read once: glibc reads
+/// /sys on every call), at most 16; QUATVK_CSV_THREADS (a test hook, 1..16, read once) or
+/// setCsvThreadsForTesting() override it.
+std::size_t csvThreads() {
+    static const std::size_t cores = [] {
+        if (const char* e = std::getenv("QUATVK_CSV_THREADS")) {
+            char* end = nullptr;
+            const unsigned long v = std::strtoul(e, &end, 10);
+            if (end != e && *end == '\0' && v > 0) return static_cast<std::size_t>(std::min<unsigned long>(v, 16));
+        }
+        return std::min<std::size_t>(16, std::max(1u, std::thread::hardware_concurrency()));
+    }();
+    const std::size_t forced = gThreadsForTesting.load(std::memory_order_relaxed);
+    return forced ? forced : cores;
+}
+
+/// Calls fn(k) for k in [0, parts): parts - 1 new threads and the calling thread (part 0).
+/// Returns what each part threw (null where it did not).
+template <class F> std::vector<std::exception_ptr> runParts(std::size_t parts, F&& fn) {
+    std::vector<std::exception_ptr> errors(parts);
+    auto call = [&](std::size_t k) {
+        try {
+            fn(k);
+        } catch (...) {
+            errors[k] = std::current_exception();
+        }
+    };
+    std::vector<std::thread> threads;
+    threads.reserve(parts);
+    try {
+        for (std::size_t k = 1; k < parts; ++k) threads.emplace_back(call, k);
+    } catch (...) {  // no thread to be had: the parts not started run here
+        for (std::size_t k = threads.size() + 1; k < parts; ++k) call(k);
+    }
+    call(0);
+    for (auto& th : threads) th.join();
+    return errors;
+}
+
+/// Bytes of CSV text per parse piece: an input under two pieces (1 MiB) is parsed on one thread.
+constexpr std::size_t kParseBytesPerPiece = std::size_t(1) << 19;
+/// Lines a TableReader chunk needs before it tries the threaded parse.
+constexpr std::size_t kParseMinLines = 16384;
+
+/// Parses complete lines of CSV text (each ending in '\n'), all after the first data line, into
+/// t and vals: split over the cores in pieces at line boundaries (about kParseBytesPerPiece or
+/// more each), each parsed into its own table with a copy of the state (line numbers counted
+/// from the piece's start), then joined in order with the line numbers shifted by the lines of
+/// the pieces before. Any error sends the whole text through the one-thread parser again, so
+/// the message is that of the first bad line in the file, with its exact line number (a piece
+/// cannot name its lines before the pieces ahead of it are counted, and an error is rare).
+template <class T>
+void parseCsvLinesParallel(std::string_view text, CsvState& st, Table& t, std::vector<T>& vals, const std::string& source,
+                           const ReadSpec& spec) {
+    const std::size_t parts = std::min(csvThreads(), text.size() / kParseBytesPerPiece);
+    auto oneThread = [&] {
+        std::size_t pos = 0;
+        while (pos < text.size()) {
+            const std::size_t nl = text.find('\n', pos);
+            csvLine(text.substr(pos, nl - pos), st, t, vals, source, spec);
+            pos = nl + 1;
+        }
+    };
+    if (parts < 2) return oneThread();
+    std::vector<std::size_t> cut(parts + 1, text.size());
+    cut[0] = 0;
+    for (std::size_t k = 1; k < parts; ++k) {
+        const std::size_t nl = text.find('\n', std::max(cut[k - 1], text.size() * k / parts));
+        cut[k] = nl == std::string_view::npos ? text.size() : nl + 1;
+    }
+    struct Piece {
+        Table t;
+        std::vector<T> vals;
+        CsvState st;
+    };
+    std::vector<Piece> pieces(parts);
+    const auto errors = runParts(parts, [&](std::size_t k) {
+        Piece& p = pieces[k];
+        p.st = st;
+        p.st.lineNo = 0;
+        p.vals.reserve((cut[k + 1] - cut[k]) / 4);
+        p.t.lines.reserve((cut[k + 1] - cut[k]) / 16);
+        std::size_t pos = cut[k];
+        while (pos < cut[k + 1]) {
+            const std::size_t nl = text.find('\n', pos);
+            csvLine(text.substr(pos, nl - pos), p.st, p.t, p.vals, source, spec);
+            pos = nl + 1;
+        }
+    });
+    for (const auto& e : errors)
+        if (e) return oneThread();
+    std::size_t base = st.lineNo, rows = 0;
+    for (const Piece& p : pieces) rows += p.t.rows;
+    vals.reserve(vals.size() + rows * st.cols);
+    t.lines.reserve(t.lines.size() + rows);
+    for (Piece& p : pieces) {
+        vals.insert(vals.end(), p.vals.begin(), p.vals.end());
+        for (const std::size_t l : p.t.lines) t.lines.push_back(base + l);
+        t.rows += p.t.rows;
+        base += p.st.lineNo;
+    }
+    if (t.rows > 0) t.cols = st.cols;
+    st.lineNo = base;
+}
+
 }  // namespace
+
+void setCsvThreadsForTesting(std::size_t threads) { gThreadsForTesting.store(threads, std::memory_order_relaxed); }
 
 Table parseCsv(std::string_view text, const std::string& source, const ReadSpec& spec) {
     Table t;
@@ -435,12 +592,20 @@ Table parseCsv(std::string_view text, const std::string& source, const ReadSpec&
 
     CsvState st;
     std::size_t pos = 0;
-    while (pos < text.size()) {
+    // Line by line up to the first data line (header, comments, the column count), then the
+    // complete lines after it on all cores, then a last line without its '\n'.
+    while (pos < text.size() && st.firstDataLine == 0) {
         const std::size_t nl = text.find('\n', pos);
         std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
         pos = (nl == std::string_view::npos) ? text.size() : nl + 1;
-        csvLine(line, st, t, source, spec);
+        csvLine(line, st, t, t.values, source, spec);
     }
+    const std::size_t lastNl = text.rfind('\n');
+    if (pos < text.size() && lastNl != std::string_view::npos && lastNl >= pos) {
+        parseCsvLinesParallel(text.substr(pos, lastNl + 1 - pos), st, t, t.values, source, spec);
+        pos = lastNl + 1;
+    }
+    if (pos < text.size()) csvLine(text.substr(pos), st, t, t.values, source, spec);
     if (t.rows == 0 && spec.cols.size() == 1) t.cols = spec.cols[0];
     checkEmpty(t, spec);
     return t;
@@ -697,73 +862,9 @@ Table readTable(const std::string& path, const ReadSpec& spec) {
 
 namespace {
 
-constexpr std::size_t kParseLinesPerPiece = 8192;
 /// The longest CSV line a streamed read accepts (a row of numbers is far shorter; without a
 /// bound, a file without newlines would be read into memory whole).
 constexpr std::size_t kMaxLineBytes = std::size_t(64) << 20;
-
-/// Parses `lines` complete lines of CSV text (each ending in '\n'), all after the first data
-/// line, into t: split over the cores in pieces at line boundaries, each parsed into its own
-/// table with a copy of the state, then joined in order with the line numbers shifted. Any
-/// error sends the whole text through the one-thread parser again, so that the message is the
-/// one of the first bad line in the file.
-void parseCsvLinesParallel(std::string_view text, std::size_t lines, CsvState& st, Table& t, const std::string& source,
-                           const ReadSpec& spec) {
-    const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
-    const std::size_t parts = std::min<std::size_t>(std::min<std::size_t>(hw, 16), lines / kParseLinesPerPiece);
-    auto oneThread = [&] {
-        std::size_t pos = 0;
-        while (pos < text.size()) {
-            const std::size_t nl = text.find('\n', pos);
-            csvLine(text.substr(pos, nl - pos), st, t, source, spec);
-            pos = nl + 1;
-        }
-    };
-    if (parts < 2) return oneThread();
-    std::vector<std::size_t> cut(parts + 1, text.size());
-    cut[0] = 0;
-    for (std::size_t k = 1; k < parts; ++k) {
-        const std::size_t nl = text.find('\n', std::max(cut[k - 1], text.size() * k / parts));
-        cut[k] = nl == std::string_view::npos ? text.size() : nl + 1;
-    }
-    std::vector<Table> pieces(parts);
-    std::vector<CsvState> states(parts, st);
-    std::vector<char> failed(parts, 0);
-    {
-        std::vector<std::thread> threads;
-        threads.reserve(parts);
-        for (std::size_t k = 0; k < parts; ++k) {
-            threads.emplace_back([&, k] {
-                try {
-                    CsvState& ls = states[k];
-                    ls.lineNo = 0;
-                    Table& lt = pieces[k];
-                    lt.values.reserve((cut[k + 1] - cut[k]) / 4);
-                    std::size_t pos = cut[k];
-                    while (pos < cut[k + 1]) {
-                        const std::size_t nl = text.find('\n', pos);
-                        csvLine(text.substr(pos, nl - pos), ls, lt, source, spec);
-                        pos = nl + 1;
-                    }
-                } catch (...) {
-                    failed[k] = 1;
-                }
-            });
-        }
-        for (auto& th : threads) th.join();
-    }
-    if (std::find(failed.begin(), failed.end(), 1) != failed.end()) return oneThread();
-    std::size_t base = st.lineNo;
-    for (std::size_t k = 0; k < parts; ++k) {
-        Table& lt = pieces[k];
-        t.values.insert(t.values.end(), lt.values.begin(), lt.values.end());
-        for (const std::size_t l : lt.lines) t.lines.push_back(base + l);
-        t.rows += lt.rows;
-        base += states[k].lineNo;
-    }
-    if (t.rows > 0) t.cols = st.cols;
-    st.lineNo = base;
-}
 
 }  // namespace
 
@@ -782,6 +883,7 @@ struct TableReader::State {
     CsvState csv;
     std::size_t rowsSoFar = 0;
     std::vector<float> f32copy;  // Table::f32 of a chunk that was not aligned in buf
+    std::vector<float> csvF32;   // Table::f32 of a CSV chunk (ReadSpec::float32)
     bool clearBeforeRead = false;  // buf holds the last chunk's data (Table::f32 of the caller)
     // Memory the whole input needs (checked at the first next() that reads it all at once).
     std::uint64_t wholeBytes = 0;
@@ -864,6 +966,60 @@ std::optional<std::size_t> TableReader::totalRows() const {
     return std::nullopt;
 }
 
+namespace {
+
+/// The CSV rows of one TableReader::next(): at most maxRows rows into t (lines, rows, cols) and
+/// vals, reading more of the input as needed.
+template <class T> void readCsvRows(TableReader::State& s, Table& t, std::vector<T>& vals, std::size_t maxRows) {
+    constexpr std::size_t kBlock = 1 << 24;
+    while (t.rows < maxRows) {
+        // After the first data line, many complete lines at once are parsed on all cores (no
+        // more lines than rows still wanted: a chunk never holds more than maxRows rows).
+        const std::size_t need = maxRows - t.rows;
+        if (s.csv.firstDataLine != 0 && need >= kParseMinLines) {
+            std::size_t end = s.pos, lines = 0;
+            const char* const data = s.buf.data();
+            while (lines < need) {
+                const void* nlp = std::memchr(data + end, '\n', s.buf.size() - end);
+                if (!nlp) break;
+                end = static_cast<std::size_t>(static_cast<const char*>(nlp) - data) + 1;
+                ++lines;
+            }
+            if (lines > 0) {  // (under two pieces' worth: parsed on one thread)
+                parseCsvLinesParallel(std::string_view(data + s.pos, end - s.pos), s.csv, t, vals, s.source, s.spec);
+                s.pos = end;
+                continue;
+            }
+        }
+        const std::size_t nl = s.buf.find('\n', s.pos);
+        if (nl != std::string::npos) {
+            const std::string_view line(s.buf.data() + s.pos, nl - s.pos);
+            s.pos = nl + 1;
+            csvLine(line, s.csv, t, vals, s.source, s.spec);
+            continue;
+        }
+        if (s.eof) {
+            if (s.pos < s.buf.size()) {
+                const std::string_view line(s.buf.data() + s.pos, s.buf.size() - s.pos);
+                s.pos = s.buf.size();
+                csvLine(line, s.csv, t, vals, s.source, s.spec);
+                continue;
+            }
+            break;
+        }
+        s.buf.erase(0, s.pos);
+        s.pos = 0;
+        if (s.buf.size() > kMaxLineBytes)
+            inputError(s.source + ":" + std::to_string(s.csv.lineNo + 1) + ": line longer than " +
+                       std::to_string(kMaxLineBytes >> 20) + " MiB (is this a CSV text file?)");
+        const std::size_t before = s.buf.size();
+        readUpTo(s.fd, s.buf, before + kBlock, s.source);
+        if (s.buf.size() == before) s.eof = true;
+    }
+}
+
+}  // namespace
+
 bool TableReader::next(Table& t, std::size_t maxRows) {
     State& s = *s_;
     maxRows = std::max<std::size_t>(maxRows, 1);
@@ -924,50 +1080,14 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
         if (s.rowsSoFar == 0) checkEmpty(t, s.spec);
         return false;
     }
-    constexpr std::size_t kBlock = 1 << 24;
-    while (t.rows < maxRows) {
-        // After the first data line, many complete lines at once are parsed on all cores (no
-        // more lines than rows still wanted: a chunk never holds more than maxRows rows).
-        const std::size_t need = maxRows - t.rows;
-        if (s.csv.firstDataLine != 0 && need >= 2 * kParseLinesPerPiece) {
-            std::size_t end = s.pos, lines = 0;
-            const char* const data = s.buf.data();
-            while (lines < need) {
-                const void* nlp = std::memchr(data + end, '\n', s.buf.size() - end);
-                if (!nlp) break;
-                end = static_cast<std::size_t>(static_cast<const char*>(nlp) - data) + 1;
-                ++lines;
-            }
-            if (lines > 0) {  // (fewer than two pieces' worth: parsed on one thread)
-                parseCsvLinesParallel(std::string_view(data + s.pos, end - s.pos), lines, s.csv, t, s.source, s.spec);
-                s.pos = end;
-                continue;
-            }
-        }
-        const std::size_t nl = s.buf.find('\n', s.pos);
-        if (nl != std::string::npos) {
-            const std::string_view line(s.buf.data() + s.pos, nl - s.pos);
-            s.pos = nl + 1;
-            csvLine(line, s.csv, t, s.source, s.spec);
-            continue;
-        }
-        if (s.eof) {
-            if (s.pos < s.buf.size()) {
-                const std::string_view line(s.buf.data() + s.pos, s.buf.size() - s.pos);
-                s.pos = s.buf.size();
-                csvLine(line, s.csv, t, s.source, s.spec);
-                continue;
-            }
-            break;
-        }
-        s.buf.erase(0, s.pos);
-        s.pos = 0;
-        if (s.buf.size() > kMaxLineBytes)
-            inputError(s.source + ":" + std::to_string(s.csv.lineNo + 1) + ": line longer than " +
-                       std::to_string(kMaxLineBytes >> 20) + " MiB (is this a CSV text file?)");
-        const std::size_t before = s.buf.size();
-        readUpTo(s.fd, s.buf, before + kBlock, s.source);
-        if (s.buf.size() == before) s.eof = true;
+    // CSV: float32 values parsed as floats (ReadSpec::float32; Table::f32 points into csvF32
+    // until the next call), or doubles into values.
+    if (s.spec.float32) {
+        s.csvF32.clear();
+        readCsvRows(s, t, s.csvF32, maxRows);
+        t.f32 = s.csvF32;
+    } else {
+        readCsvRows(s, t, t.values, maxRows);
     }
     s.rowsSoFar += t.rows;
     if (t.rows > 0) return true;
@@ -987,12 +1107,16 @@ constexpr std::size_t kChunk = 1 << 20;
 /// the general format, the same text as printf's %.9g), ',' between values, '\n' after a row.
 template <class T>
 void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values) {
+    // A float or double in 9 digits takes at most 16 characters (formatG9's bound; to_chars'
+    // longest is "-2.22507386e-308"), and one separator: the room of all rows is made at once
+    // (one resize, not a zero-filled resize per row), then cut to what was written.
+    constexpr std::size_t kMaxValue = 17;
     const std::size_t rows = cols ? values.size() / cols : 0;
+    const std::size_t at = buf.size();
+    buf.resize(at + rows * cols * kMaxValue);
+    char* p = buf.data() + at;
+    char* const end = buf.data() + buf.size();
     for (std::size_t r = 0; r < rows; ++r) {
-        const std::size_t at = buf.size();
-        buf.resize(at + cols * 32);  // a float or double in 9 digits takes at most 16 characters
-        char* p = buf.data() + at;
-        char* const end = buf.data() + buf.size();
         for (std::size_t c = 0; c < cols; ++c) {
             if (c) *p++ = ',';
             if constexpr (std::is_same_v<T, float>)
@@ -1001,8 +1125,8 @@ void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values
                 p = std::to_chars(p, end, static_cast<double>(values[r * cols + c]), std::chars_format::general, 9).ptr;
         }
         *p++ = '\n';
-        buf.resize(static_cast<std::size_t>(p - buf.data()));
     }
+    buf.resize(static_cast<std::size_t>(p - buf.data()));
 }
 
 /// Writes rows of values as CSV text. Formatting (std::to_chars, most of the time of a CSV
@@ -1013,8 +1137,7 @@ template <class T>
 void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
     const std::size_t rows = cols ? values.size() / cols : 0;
     constexpr std::size_t kRowsPerPiece = 16384;
-    const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
-    const std::size_t parts = std::min<std::size_t>(std::min<std::size_t>(hw, 16), rows / kRowsPerPiece);
+    const std::size_t parts = std::min(csvThreads(), rows / kRowsPerPiece);
     if (parts < 2) {
         for (std::size_t r0 = 0; r0 < rows; r0 += kRowsPerPiece) {
             const std::size_t n = std::min(kRowsPerPiece, rows - r0);
@@ -1027,23 +1150,10 @@ void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<co
         return;
     }
     std::vector<std::string> texts(parts);
-    std::vector<std::exception_ptr> errors(parts);
-    {
-        std::vector<std::thread> threads;
-        threads.reserve(parts);
-        for (std::size_t k = 0; k < parts; ++k) {
-            threads.emplace_back([&, k] {
-                try {
-                    const std::size_t r0 = rows * k / parts, r1 = rows * (k + 1) / parts;
-                    texts[k].reserve((r1 - r0) * cols * 13);
-                    formatCsvRows(texts[k], cols, values.subspan(r0 * cols, (r1 - r0) * cols));
-                } catch (...) {
-                    errors[k] = std::current_exception();
-                }
-            });
-        }
-        for (auto& t : threads) t.join();
-    }
+    const auto errors = runParts(parts, [&](std::size_t k) {
+        const std::size_t r0 = rows * k / parts, r1 = rows * (k + 1) / parts;
+        formatCsvRows(texts[k], cols, values.subspan(r0 * cols, (r1 - r0) * cols));
+    });
     for (const auto& e : errors)
         if (e) std::rethrow_exception(e);
     if (!buf.empty()) {

@@ -22,7 +22,8 @@ struct Table {
     std::size_t rows = 0, cols = 0;
     std::vector<double> values;     ///< row-major, rows * cols (empty where f32 holds the values)
     /// The values as float32, row-major, rows * cols, where a reader was asked for them
-    /// (ReadSpec::float32) and the input is a float32 .npy: the bytes as read, no conversion.
+    /// (ReadSpec::float32) and the input is a float32 .npy (the bytes as read, no conversion) or
+    /// CSV text (each number parsed straight to the nearest float).
     /// Valid until the reader that filled it reads again (or is destroyed).
     std::span<const float> f32;
     std::vector<std::size_t> lines; ///< 1-based source line of each row (.npy: row index + 1)
@@ -42,8 +43,9 @@ struct ReadSpec {
     bool allowNaN = false;          ///< accept NaN and +-inf
     bool allowEmpty = false;        ///< accept a table without rows
     std::string what;               ///< e.g. "quaternions (x,y,z,w)", used in messages
-    /// TableReader: a float32 .npy input is handed over as Table::f32 (no float64 copy); other
-    /// inputs fill Table::values as always.
+    /// TableReader: a float32 .npy input is handed over as Table::f32 (no float64 copy), CSV
+    /// text is parsed straight into Table::f32 (correctly rounded floats; a number beyond the
+    /// float32 range is "out of range"); float64 .npy inputs fill Table::values as always.
     bool float32 = false;
 };
 
@@ -105,6 +107,13 @@ private:
     struct State;
     std::unique_ptr<State> s_;
 };
+
+/// Test hook: the number of threads CSV text is parsed and formatted on (0 = the default:
+/// QUATVK_CSV_THREADS where set (1..16, read once), else
+/// std::thread::hardware_concurrency() read once, at most 16). Inputs and outputs under two
+/// pieces (about 1 MiB of text to parse, 32768 rows to format) stay on one thread anyway. The
+/// rows, lines, messages and bytes do not depend on it (tests/cli_stream_test.cpp).
+void setCsvThreadsForTesting(std::size_t threads);
 
 /// Rows per chunk of a streamed command: QUATVK_CHUNK_ROWS (a test hook; at least 2) or 2^16.
 std::size_t streamChunkRows();

@@ -747,3 +747,47 @@ TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one th
         CHECK_FALSE(fs::exists(dir + "/out.csv"));
     }
 }
+
+TEST_CASE("csv parse: the one-pass path for later data lines keeps the values and messages of the full parser", "[cli]") {
+    // Line 1 fixes the column count; line 2 takes the one-pass path where it can, the full
+    // parser (and its messages) where it cannot.
+    struct Ok { std::string line; std::vector<double> values; };
+    const Ok ok[] = {
+        {" 1\t2   3 \r", {1, 2, 3}}, {"1 ,2, 3", {1, 2, 3}}, {"+1,2,3", {1, 2, 3}}, {"0,-0,1e-50", {0, -0.0, 1e-50}},
+        {".5,-.25,1e3", {0.5, -0.25, 1000}}, {"1e-45 2 3", {1e-45, 2, 3}},
+    };
+    for (const auto& c : ok) {
+        INFO(c.line);
+        const Table t = parseCsv("7,8,9\n" + c.line + "\n", "f.csv", spec({3}));
+        REQUIRE(t.rows == 2);
+        CHECK(std::vector<double>(t.values.begin() + 3, t.values.end()) == c.values);
+        CHECK(t.lines == std::vector<std::size_t>{1, 2});
+    }
+    struct Bad { std::string line, message; };
+    const Bad bad[] = {
+        {"1, ,2", "f.csv:2:2: empty field"},
+        {"1,2,3,", "f.csv:2:4: empty field"},
+        {",1,2", "f.csv:2:1: empty field"},
+        {"1.5x,2,3", "f.csv:2:1: not a number: '1.5x'"},
+        {"1,2e,3", "f.csv:2:2: not a number: '2e'"},
+        {"1,2", "f.csv:2: expected 3 columns for things (as in line 1), got 2"},
+        {"1,2,3,4", "f.csv:2: expected 3 columns for things (as in line 1), got 4"},
+        {"1,nan,3", "f.csv:2:2: non-finite value 'nan'"},
+        {"1,2,-inf", "f.csv:2:3: non-finite value '-inf'"},
+        {"1,2,1e999", "f.csv:2:3: number out of range: '1e999'"},
+        {"1,2#,3", "f.csv:2:2: not a number: '2#'"},
+        {"x,y,z", "f.csv:2:1: not a number: 'x' (a header line is only allowed before the first data line, line 1)"},
+    };
+    for (const auto& c : bad) {
+        INFO(c.line);
+        CHECK_THROWS_WITH(parseCsv("7,8,9\n" + c.line + "\n", "f.csv", spec({3})), Catch::StartsWith(c.message));
+    }
+    // The float32 reader likewise (and its own range).
+    const std::string dir = tempDir("csv_fast_f32");
+    writeFile(dir, "f.csv", "7,8,9,1\n1 ,2, 3,1e39\n");
+    CHECK_THROWS_WITH(readF32(dir + "/f.csv", 100), Catch::Contains("f.csv:2:4: number out of range: '1e39' (beyond float32"));
+    writeFile(dir, "g.csv", "7,8,9,1\n\n# c\n 0.1\t-2 ,3e-3 1\n");
+    const auto [v, lines] = readF32(dir + "/g.csv", 100);
+    CHECK(v == std::vector<float>{7, 8, 9, 1, 0.1f, -2, 3e-3f, 1});
+    CHECK(lines == std::vector<std::size_t>{1, 4});
+}

@@ -393,6 +393,39 @@ struct CsvState {
     std::vector<float> rowF;  // the row of a float32 parse
 };
 
+/// The common case of a data line after the first one, in one pass: `cols` numbers separated
+/// by commas and/or white space, each one fast_float takes whole and finds finite and non-zero
+/// (the numbers parseNumber accepts without a second look). Writes them to out and returns
+/// true; returns false for anything else (a comment, a blank line, '+', a zero, NaN, a wrong
+/// field count, a malformed token...), which csvLine then parses as it always did, with its
+/// messages. A field here is what splitFields makes one (a run of characters other than ','
+/// and blanks), so the numbers are those of the full path.
+template <class T> bool fastRow(std::string_view line, std::size_t cols, T* out) {
+    const char* p = line.data();
+    const char* const end = p + line.size();
+    for (std::size_t k = 0; k < cols; ++k) {
+        const char* q = p;
+        while (q != end && isBlank(*q)) ++q;
+        if (k > 0) {
+            if (q != end && *q == ',') {
+                ++q;
+                while (q != end && isBlank(*q)) ++q;
+            } else if (q == p) {
+                return false;  // no separator
+            }
+        }
+        if (q == end || *q == '+' || *q == ',' || *q == '#') return false;
+        T v;
+        const auto r = fast_float::from_chars(q, end, v, fast_float::chars_format::general);
+        if (r.ec != std::errc() || v == 0 || !std::isfinite(v)) return false;
+        if (r.ptr != end && *r.ptr != ',' && !isBlank(*r.ptr)) return false;  // the field goes on: "1.5x", "1e"
+        out[k] = v;
+        p = r.ptr;
+    }
+    while (p != end && isBlank(*p)) ++p;
+    return p == end;  // (a ',' or another field: the full path)
+}
+
 /// One line of CSV text (without its '\n'): a data row is appended to `vals` (t.values, or the
 /// float32 values of a ReadSpec::float32 reader) and to t (lines, rows).
 template <class T>
@@ -404,6 +437,16 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
         if constexpr (std::is_same_v<T, float>) return st.rowF;
         else return st.row;
     }();
+    if (constexpr std::size_t kMaxFast = 16; st.firstDataLine != 0 && st.cols <= kMaxFast) {
+        T v[kMaxFast];
+        if (fastRow(line, st.cols, v)) {
+            vals.insert(vals.end(), v, v + st.cols);
+            t.lines.push_back(++st.lineNo);
+            t.cols = st.cols;
+            ++t.rows;
+            return;
+        }
+    }
     const std::size_t lineNo = ++st.lineNo;
     std::size_t first = 0;
     while (first < line.size() && isBlank(line[first])) ++first;

@@ -791,3 +791,43 @@ TEST_CASE("csv parse: the one-pass path for later data lines keeps the values an
     CHECK(v == std::vector<float>{7, 8, 9, 1, 0.1f, -2, 3e-3f, 1});
     CHECK(lines == std::vector<std::size_t>{1, 4});
 }
+
+TEST_CASE("table writer: CSV written on its own thread: write errors still thrown, nothing left without commit", "[cli]") {
+    const std::string dir = tempDir("csv_async_writer");
+    const std::size_t rows = 40000, cols = 9;  // several pieces: formatted on the threads, sent to the writer thread
+    std::vector<float> v(rows * cols, 0.25f);
+    const std::span<const float> all(v);
+    CsvThreads t2(2);
+    if (fs::exists("/dev/full")) {
+        // The error of the writer thread comes out of a later append() or commit().
+        auto fill = [&] {
+            TableWriter w("/dev/full", cols, std::nullopt);
+            for (int k = 0; k < 4; ++k) w.append(all);
+            w.commit();
+        };
+        CHECK_THROWS_WITH(fill(), Catch::Contains("cannot write /dev/full") && Catch::Contains("No space left"));
+    }
+    // Destroyed without commit() while text is queued: the target does not appear, no temporary stays.
+    {
+        TableWriter w(dir + "/t.csv", cols, std::nullopt);
+        for (int k = 0; k < 3; ++k) w.append(all);
+    }
+    CHECK(fs::is_empty(dir));
+    // Many small appends (gathered in one buffer) after large ones, and large after small: in
+    // order, the bytes of one thread.
+    for (int i = 0; i < 4; ++i)
+        for (std::size_t c = 0; c < cols; ++c) v[(7 * i + 3) * cols + c] = float(i) + 0.5f;  // mark a few rows
+    {
+        CsvThreads t1(1);
+        writeTable(dir + "/ref.csv", rows, cols, all);
+    }
+    TableWriter w(dir + "/mix.csv", cols, std::nullopt);
+    std::size_t r0 = 0;
+    for (const std::size_t n : {std::size_t(5), std::size_t(33000), std::size_t(1), std::size_t(2), std::size_t(6992)}) {
+        w.append(all.subspan(r0 * cols, n * cols));
+        r0 += n;
+    }
+    REQUIRE(r0 == rows);
+    w.commit();
+    CHECK(readFile(dir + "/mix.csv") == readFile(dir + "/ref.csv"));
+}

@@ -8,12 +8,15 @@
 #include <cctype>
 #include <cerrno>
 #include <charconv>
+#include <condition_variable>
+#include <deque>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <exception>
 #include <system_error>
@@ -1286,6 +1289,100 @@ void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std
     writeTableImpl(path, rows, cols, values);
 }
 
+namespace {
+
+/// CSV text of whole rows, formatted on the CSV threads in pieces of at least 16,384 rows (one
+/// string per piece, in order); under two pieces' worth, appended to `small` on this thread.
+/// Returns the pieces (empty when the rows went to `small`).
+template <class T> std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small) {
+    const std::size_t rows = cols ? values.size() / cols : 0;
+    constexpr std::size_t kRowsPerPiece = 16384;
+    const std::size_t parts = std::min(csvThreads(), rows / kRowsPerPiece);
+    if (parts < 2) {
+        formatCsvRows(small, cols, values);
+        return {};
+    }
+    std::vector<std::string> texts(parts);
+    const auto errors = runParts(parts, [&](std::size_t k) {
+        const std::size_t r0 = rows * k / parts, r1 = rows * (k + 1) / parts;
+        formatCsvRows(texts[k], cols, values.subspan(r0 * cols, (r1 - r0) * cols));
+    });
+    for (const auto& e : errors)
+        if (e) std::rethrow_exception(e);
+    return texts;
+}
+
+/// Writes batches of text to an OutputFile on its own thread, in order, so that the kernel's
+/// copy of one chunk's text into the page cache overlaps the parsing, conversion and formatting
+/// of the next. At most one batch waits while another is written (bounded memory). A write
+/// error is kept and thrown by the next push() or drain() (the same SystemError as a direct
+/// write). The OutputFile is only touched by this thread between start and stop().
+class AsyncWriter {
+public:
+    explicit AsyncWriter(OutputFile& out) : out_(out), thread_([this] { run(); }) {}
+    ~AsyncWriter() { stop(); }
+    AsyncWriter(const AsyncWriter&) = delete;
+    AsyncWriter& operator=(const AsyncWriter&) = delete;
+
+    void push(std::vector<std::string>&& batch) {
+        std::unique_lock lk(m_);
+        cv_.wait(lk, [&] { return queue_.empty() || error_; });
+        if (error_) std::rethrow_exception(error_);
+        queue_.push_back(std::move(batch));
+        cv_.notify_all();
+    }
+    /// Waits until everything pushed is written; throws a write error.
+    void drain() {
+        std::unique_lock lk(m_);
+        cv_.wait(lk, [&] { return (queue_.empty() && !busy_) || error_; });
+        if (error_) std::rethrow_exception(error_);
+    }
+    /// Ends the thread; batches not yet written are dropped (drain() first to keep them).
+    void stop() {
+        {
+            std::lock_guard lk(m_);
+            stop_ = true;
+            queue_.clear();
+        }
+        cv_.notify_all();
+        if (thread_.joinable()) thread_.join();
+    }
+
+private:
+    void run() {
+        std::unique_lock lk(m_);
+        while (true) {
+            cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
+            if (stop_) return;
+            std::vector<std::string> batch = std::move(queue_.front());
+            queue_.pop_front();
+            busy_ = true;
+            lk.unlock();
+            std::exception_ptr err;
+            try {
+                for (const auto& t : batch) out_.write(t);
+            } catch (...) {
+                err = std::current_exception();
+            }
+            batch.clear();
+            lk.lock();
+            busy_ = false;
+            if (err && !error_) error_ = err;
+            cv_.notify_all();
+        }
+    }
+
+    OutputFile& out_;
+    std::mutex m_;
+    std::condition_variable cv_;
+    std::deque<std::vector<std::string>> queue_;
+    bool stop_ = false, busy_ = false;
+    std::exception_ptr error_;
+    std::thread thread_;  // last: started once the members above exist
+};
+
+}  // namespace
+
 struct TableWriter::State {
     explicit State(const std::string& target) : out(target) {}
     OutputFile out;
@@ -1293,6 +1390,24 @@ struct TableWriter::State {
     std::size_t cols = 0, written = 0;
     std::optional<std::size_t> rows;
     bool npy = false;
+    // CSV: the writer thread (declared after `out`: stopped before it is destroyed); null where
+    // no thread could be had (then written here).
+    std::unique_ptr<AsyncWriter> async;
+    bool asyncTried = false;
+    void send(std::vector<std::string>&& batch) {
+        if (!asyncTried) {
+            asyncTried = true;
+            try {
+                async = std::make_unique<AsyncWriter>(out);
+            } catch (const std::system_error&) {  // no thread: written on this one
+            }
+        }
+        if (async) {
+            async->push(std::move(batch));
+        } else {
+            for (const auto& t : batch) out.write(t);
+        }
+    }
 };
 
 bool TableWriter::isNpy(const std::string& path) { return !isStdio(path) && hasNpyExtension(path); }
@@ -1307,8 +1422,6 @@ TableWriter::TableWriter(const std::string& path, std::size_t cols, std::optiona
     if (s.npy) {
         if (!rows) throw InvalidArgument("TableWriter(" + path + "): a .npy output needs the row count first");
         s.out.write(npyHeaderBytes(4, *rows, cols));
-    } else {
-        s.buf.reserve(kChunk + 1024);
     }
 }
 
@@ -1323,8 +1436,23 @@ void TableWriter::append(std::span<const float> values) {
     if (s.rows && s.written + rows > *s.rows)
         throw InvalidArgument("TableWriter(" + s.path + "): more than the " + std::to_string(*s.rows) + " rows announced");
     s.written += rows;
-    if (s.npy) appendNpyData(s.out, values);
-    else appendCsv(s.out, s.buf, s.cols, values);
+    if (s.npy) {
+        appendNpyData(s.out, values);
+        return;
+    }
+    // CSV: small appends gather in buf (sent at 1 MiB); large ones are formatted on all cores
+    // and sent with what buf held before them, in order.
+    std::vector<std::string> texts = formatCsvPieces(s.cols, values, s.buf);
+    if (!texts.empty()) {
+        if (!s.buf.empty()) texts.insert(texts.begin(), std::move(s.buf));
+        s.buf = std::string();
+        s.send(std::move(texts));
+    } else if (s.buf.size() >= kChunk) {
+        std::vector<std::string> one;
+        one.push_back(std::move(s.buf));
+        s.buf = std::string();
+        s.send(std::move(one));
+    }
 }
 
 void TableWriter::commit() {
@@ -1332,6 +1460,10 @@ void TableWriter::commit() {
     if (s.rows && s.written != *s.rows)
         throw InvalidArgument("TableWriter(" + s.path + "): " + std::to_string(s.written) + " rows written, " +
                               std::to_string(*s.rows) + " announced");
+    if (s.async) {  // everything sent is written (or its error thrown), then the thread ends
+        s.async->drain();
+        s.async->stop();
+    }
     if (!s.buf.empty()) s.out.write(s.buf);
     s.buf.clear();
     s.out.commit();

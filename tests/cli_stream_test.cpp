@@ -719,7 +719,7 @@ TEST_CASE("table writer: CSV formatted on 1 to 7 threads, whole or chunk after c
     CHECK(oneD == one);  // a float's %.9g is the same text either way
 }
 
-TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one thread; a late bad row names its line", "[cli][gpu]") {
+TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one thread, a late bad row names its line", "[cli][gpu]") {
     const std::string dir = tempDir("csv_cli_threads");
     writeFile(dir, "q.csv", randomQuatCsv(150000, 41));  // about 6 MB: three chunks, several pieces each
     for (const char* device : {"--device auto", "--device cpu"}) {

@@ -92,7 +92,9 @@ private:
 };
 
 /// Writes a table chunk after chunk through one OutputFile: nothing is visible at the target
-/// until commit(). A .npy target needs the row count first (`rows`); commit() checks it.
+/// until commit(). A .npy target needs the row count first (`rows`); commit() checks it. CSV
+/// text is formatted on the CSV threads and written on a writer thread of its own (in order; a
+/// write error is thrown by a later append() or commit()).
 class TableWriter {
 public:
     TableWriter(const std::string& path, std::size_t cols, std::optional<std::size_t> rows);

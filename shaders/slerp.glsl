@@ -110,4 +110,29 @@ vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
     return m * inversesqrt(dot(m, m));
 }
 
+// ---- unusable inputs (the pairs kernel's flag, Context::lastInputFlag) ---------------------------
+// Nonzero when a pair cannot be interpolated: a component of q0 or q1 is NaN or infinite, q0 or q1
+// is all zero (every component +0 or -0), or t is NaN or infinite. Tested on the bits only (the
+// exponent field 0x7f800000 all ones = NaN or infinity; the bits without the sign all zero = +-0),
+// so no floating-point optimisation can fold it away, and no rounding is involved.
+// It is a superset of (here: equal to) what the Python binding's host checks reject
+// (python/src/module.cpp checkQuats, checkFinite):
+//  - checkQuats rejects q when n2 = sum of double(q_i)^2 is non-finite or zero. A finite float
+//    is below 2^128, its square in double below 2^256 and the sum of four below 2^258: finite. So
+//    n2 is non-finite exactly when some q_i is NaN or infinite (its exponent bits all ones): flagged.
+//    n2 is a sum of non-negative terms, so it is zero exactly when every double(q_i)^2 is zero;
+//    the smallest non-zero float, 2^-149, squares to 2^-298, above the smallest double (2^-1074),
+//    so the square is zero only for q_i = +-0: all four +-0 is flagged.
+//  - checkFinite rejects t when it is NaN or infinite: its exponent bits all ones, flagged.
+// The loads cannot turn a rejected value into an accepted one: NaN and infinity stay NaN and
+// infinity, +-0 stays +-0 (a device that flushed subnormal inputs to zero would flag a quaternion
+// of subnormals, which the host accepts: a false alarm, after which the host checks run and pass).
+uint qvk_slerp_unusable(vec4 q0, vec4 q1, float t) {
+    uvec4 u0 = floatBitsToUint(q0), u1 = floatBitsToUint(q1);
+    uvec4 e = max(u0 & 0x7f800000u, u1 & 0x7f800000u);  // 0x7f800000 is the largest masked value
+    uint ex = max(max(max(e.x, e.y), max(e.z, e.w)), floatBitsToUint(t) & 0x7f800000u);
+    uint z0 = (u0.x | u0.y | u0.z | u0.w) & 0x7fffffffu, z1 = (u1.x | u1.y | u1.z | u1.w) & 0x7fffffffu;
+    return uint(ex == 0x7f800000u) | uint(z0 == 0u) | uint(z1 == 0u);
+}
+
 #endif

@@ -3,7 +3,12 @@
 // Pairwise SLERP / NLERP, compiled twice (cmake/Shaders.cmake): QVK_FAST=1 (ShaderId slerp) and
 // QVK_FAST=0 (slerp_plain); the data path is shaders/io.glsl.
 // Each invocation handles 4 consecutive items (t is read as one vec4). Bindings, in order:
-//   0: q0, 1: q1 (Quat = 4 floats), 2: t (float, 4 per texel), 3: out (Quat)
+//   0: q0, 1: q1 (Quat = 4 floats), 2: t (float, 4 per texel), 3: out (Quat),
+//   4: flag (uint): this chunk's own word (flags[0] of the bound range), ORed with 1 where an item
+//      has an unusable input (qvk_slerp_unusable in slerp.glsl: NaN or infinity in q0, q1 or t, or
+//      an all-zero q0 or q1). The host reads it with the results (Context::lastInputFlag).
+// bcast bit 3 (kInitFlags): the flag-clearing dispatch (flags[0 .. n) = 0, one word per
+// invocation) that each batch runs before its chunks, with a barrier in between.
 // QVK_FAST 1: inputs through RGBA32F storage texel buffers (imageLoad), results as u64vec2 stores
 // (shaderInt64); QVK_FAST 0: plain storage buffers only. The t values of a trailing partial group
 // of 4 (n % 4 items) come in the push constants, so no buffer needs padding.
@@ -29,11 +34,16 @@ QVK_IN4(0, loadQ0)
 QVK_IN4(1, loadQ1)
 QVK_IN4(2, loadT4)  // texel i: t of items 4i .. 4i + 3
 QVK_OUT4(3, store)
+layout(std430, binding = 4) buffer Flag { uint flags[]; };
 
 vec4 interp(vec4 a, vec4 b, float t) { return OP == 1 ? qvk_nlerp(a, b, t) : qvk_slerp(a, b, t, EXTRAP != 0); }
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
+    if ((pc.bcast & 8u) != 0u) {  // clear the flag words
+        if (i < pc.n) flags[i] = 0u;
+        return;
+    }
     uint base = 4u * i;
     if (base >= pc.n) return;
     vec4 t4;
@@ -42,12 +52,15 @@ void main() {
     else t4 = pc.tail;
     bool b0 = (pc.bcast & 1u) != 0u, b1 = (pc.bcast & 2u) != 0u;
     vec4 c0 = b0 ? loadQ0(0u) : vec4(0.0), c1 = b1 ? loadQ1(0u) : vec4(0.0);
+    uint bad = 0u;
     for (uint k = 0u; k < 4u; ++k) {
         uint e = base + k;
         if (e < pc.n) {
             vec4 a = b0 ? c0 : loadQ0(e);
             vec4 b = b1 ? c1 : loadQ1(e);
+            bad |= qvk_slerp_unusable(a, b, t4[k]);
             store(e, interp(a, b, t4[k]));
         }
     }
+    if (bad != 0u) atomicOr(flags[0], 1u);
 }

@@ -152,8 +152,8 @@ TEST_CASE("vk batch: a finished batch's command pool, fence and descriptor pools
     const std::uint32_t push[8] = {};
     for (int round = 0; round < 2; ++round) {
         vk::Batch batch(m);
-        vk::Buffer& scratch = batch.io().scratch(64);
-        const vk::Range r[4] = {{&scratch, 0, 16}, {&scratch, 16, 16}, {&scratch, 32, 16}, {&scratch, 48, 16}};
+        vk::Buffer& scratch = batch.io().scratch(80);
+        const vk::Range r[5] = {{&scratch, 0, 16}, {&scratch, 16, 16}, {&scratch, 32, 16}, {&scratch, 48, 16}, {&scratch, 64, 16}};
         for (int i = 0; i < 70; ++i) batch.dispatch(k, r, push, sizeof push, 0);
         batch.finish();
     }

@@ -58,10 +58,14 @@ private:
 std::shared_ptr<QvkContext> resolve(const py::object& ctx);
 
 /// Every data pointer handed to the library by the last call on this thread (debug hook for the
-/// zero-copy tests), and how many inputs had to be converted (copied) by it.
+/// zero-copy tests), how many inputs had to be converted (copied) by it, and when slerp / nlerp
+/// checked the input values.
 struct CallRecord {
     std::vector<std::uintptr_t> pointers;
     std::size_t converted = 0;
+    /// slerp / nlerp: when the value checks ran: "before" the call, "after" it (the kernel flagged
+    /// an input, did not report, or the call threw), "skipped" (the kernels saw every input usable).
+    const char* valueChecks = "";
 };
 CallRecord& lastCall();
 

@@ -653,8 +653,10 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
         py::dict d;
         d["pointers"] = lastCall().pointers;
         d["converted"] = lastCall().converted;
+        d["value_checks"] = std::string(lastCall().valueChecks);
         return d;
-    }, "Debug hook: the data addresses the last call on this thread handed to the library, and how many inputs it converted (copied).");
+    }, "Debug hook: the data addresses the last call on this thread handed to the library, how many inputs it converted (copied), "
+       "and for slerp / nlerp when the value checks ran ('before', 'after', 'skipped').");
 
     bindOps(m);
     bindAlign(m);

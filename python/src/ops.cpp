@@ -315,12 +315,42 @@ Radians unless degrees=True (then converted in a copy). float32 C-contiguous inp
             Quat* o = outPtr<Quat>(out);
             {
                 py::gil_scoped_release nogil;
-                checkQuats(a, fn);
-                checkQuats(b, fn);
-                checkFinite(it, fn);
-                std::span<Quat> os(o, n);
-                if (nl) QVK_CALL(c, nlerp, a.span<Quat>(), b.span<Quat>(), it.span<float>(), os);
-                else QVK_CALL(c, slerp, a.span<Quat>(), b.span<Quat>(), it.span<float>(), os);
+                auto checks = [&] {
+                    checkQuats(a, fn);
+                    checkQuats(b, fn);
+                    checkFinite(it, fn);
+                };
+                auto call = [&] {
+                    std::span<Quat> os(o, n);
+                    if (nl) QVK_CALL(c, nlerp, a.span<Quat>(), b.span<Quat>(), it.span<float>(), os);
+                    else QVK_CALL(c, slerp, a.span<Quat>(), b.span<Quat>(), it.span<float>(), os);
+                };
+                if (c->cpu()) {  // the CPU reference reports nothing: the checks first, as everywhere
+                    lastCall().valueChecks = "before";
+                    checks();
+                    call();
+                } else {
+                    // On a device the SLERP / NLERP kernels flag unusable inputs themselves
+                    // (Context::lastInputFlag; the flag is a superset of what the checks reject,
+                    // shaders/slerp.glsl), so the scan of the inputs runs only where it can find
+                    // something: after a call that threw (a bad input is then still reported as
+                    // the checks report it, naming its index), was flagged, or did not report
+                    // (notReported: an op or path without the flag; never skipped unseen). A
+                    // flagged call whose inputs pass the checks returns its result as usual.
+                    try {
+                        call();
+                    } catch (...) {
+                        lastCall().valueChecks = "after";
+                        checks();
+                        throw;
+                    }
+                    if (c->gpu().lastInputFlag() == InputFlag::clean) {
+                        lastCall().valueChecks = "skipped";
+                    } else {
+                        lastCall().valueChecks = "after";
+                        checks();
+                    }
+                }
             }
             return out;
         };

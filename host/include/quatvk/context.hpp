@@ -19,6 +19,13 @@ enum class DevicePolicy { device, automatic };
 /// Where a call ran (Context::lastPath).
 enum class CallPath { none, device, host };
 
+/// What the kernels of a call saw of their inputs (Context::lastInputFlag).
+enum class InputFlag {
+    notReported,  ///< the operation does not check its inputs on the device (or ran no kernel)
+    clean,        ///< checked: every input usable
+    flagged,      ///< checked: some input unusable (see Context::lastInputFlag)
+};
+
 struct ContextOptions {
     /// Device choice: "" = the QUATVK_DEVICE environment variable if set, else the best device
     /// (discrete > integrated > virtual > CPU such as lavapipe). Otherwise an index into the
@@ -96,6 +103,17 @@ public:
     /// automatic policy kept it on the CPU cores, CallPath::device where it was dispatched,
     /// CallPath::none before any operation.
     CallPath lastPath() const;
+    /// Whether the kernels of the calling thread's last operation on this Context saw an input
+    /// they cannot use. Reported only by gpu::slerp and gpu::nlerp (and SlerpWorkspace::slerp /
+    /// nlerp) of at least one pair that returned normally: InputFlag::flagged when a component of
+    /// q0 or q1 is NaN or infinite, q0 or q1 is all zero (+-0), or t is NaN or infinite (t the
+    /// library rejects before any kernel runs anyway), else InputFlag::clean. A tiny or huge but
+    /// finite non-zero quaternion is clean. Every other operation (tracks, splines, align, mean,
+    /// the element-wise ones and conversions on either path) and an empty call leave
+    /// InputFlag::notReported. Meaningful after a call that returned normally (one that threw may
+    /// leave an earlier call's value). It is a report, not an error: the results are computed as
+    /// usual (NaN where an input is unusable).
+    InputFlag lastInputFlag() const;
     /// The policy in effect (ContextOptions::policy, or automatic for device "auto").
     DevicePolicy policy() const;
     /// Operations run so far on this Context (all threads), by where they ran.

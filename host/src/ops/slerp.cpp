@@ -33,6 +33,9 @@ constexpr std::uint32_t kWorkgroup = 64;
 constexpr std::uint32_t kPerInvocation = 4;
 constexpr std::uint32_t kPerGroup = kWorkgroup * kPerInvocation;
 
+/// PairsPush::bcast bit 3: the dispatch that clears the flag words (shaders/slerp_pairs.comp).
+constexpr std::uint32_t kInitFlags = 8;
+
 struct PairsPush {
     std::uint32_t n, bcast;
     float tconst;
@@ -79,7 +82,7 @@ SlerpPath resolveSlerpPath(const Context::Impl& ctx, SlerpPath path) {
 }
 
 void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws) {
+                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws, bool checkTimes) {
     const char* op = nlerp ? "nlerp" : "slerp";
     const std::size_t n = out.size();
     checkBroadcast(op, "q0", q0.size(), n);
@@ -88,7 +91,7 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     Context::Impl& m = ctx;
     m.beginCall();
     if (n == 0) return;
-    checkSlerpTimes<float>(op, t);
+    if (checkTimes) checkSlerpTimes<float>(op, t);
     std::unique_ptr<vk::Slots> own;
     vk::Slots& slots = slotsFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
@@ -115,6 +118,11 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     };
 
     // Each batch adds its device time to this thread's figures (Context::lastDeviceTimeNs).
+    // Input flag (Context::lastInputFlag): each chunk ORs its own word (binding 4), at a multiple
+    // of the offset alignment so that no two dispatches touch the same bytes; the batch clears
+    // them first (one dispatch, then a barrier) and reads them back with the results.
+    bool flagged = false;
+    const std::size_t flagStride = std::size_t(L.offsetAlignment / 4);  // words
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
         vk::Batch batch(m, &slots);
         vk::Io& io = batch.io();
@@ -125,14 +133,11 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         const vk::Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
         const vk::Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
         vk::Buffer& bo = io.out(bp.count * 16, out.data() + bp.first);
-        for (const vk::Chunk& c : bp.chunks) {
+        std::vector<std::uint32_t> flags(bp.chunks.size() * flagStride, 0);
+        vk::Buffer& bf = io.out(flags.size() * 4, flags.data());
+        // One dispatch over chunk c's bindings with the flag range `flag`.
+        auto run = [&](const vk::Chunk& c, vk::Kernel& k, const PairsPush& pc, std::uint32_t groups, vk::Range flag) {
             const std::size_t local = c.first - bp.first, full4 = c.count / 4;
-            const bool extrapolate = bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count);
-            vk::Kernel& k = kernel(extrapolate);
-            PairsPush pc{std::uint32_t(c.count), bcast, bt ? t[0] : 0.0f, 0, {0, 0, 0, 0}};
-            if (!bt)
-                for (std::size_t e = 4 * full4; e < c.count; ++e) pc.tail[e - 4 * full4] = t[c.first + e];
-            const std::uint32_t groups = std::uint32_t((c.count + kPerGroup - 1) / kPerGroup);
             if (fast) {
                 VkBufferView views[3] = {
                     batch.texelView(*bq0.buffer, bq0.offset + (b0 ? 0 : local * 16), b0 ? 16 : c.count * 16),
@@ -140,19 +145,38 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
                     // t: the complete groups of 4 (a dummy view where there are none; never read)
                     (bt || full4 == 0) ? batch.texelView(*bq0.buffer, bq0.offset, 16)
                                        : batch.texelView(*btb.buffer, btb.offset + local * 4, full4 * 16)};
-                vk::Range r{&bo, local * 16, c.count * 16};
-                batch.dispatch(k, std::span(&r, 1), &pc, sizeof pc, groups, views);
+                vk::Range r[2] = {{&bo, local * 16, c.count * 16}, flag};
+                batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             } else {
-                vk::Range r[4] = {{bq0.buffer, bq0.offset + (b0 ? 0 : local * 16), b0 ? 16 : c.count * 16},
+                vk::Range r[5] = {{bq0.buffer, bq0.offset + (b0 ? 0 : local * 16), b0 ? 16 : c.count * 16},
                                   {bq1.buffer, bq1.offset + (b1 ? 0 : local * 16), b1 ? 16 : c.count * 16},
                                   {btb.buffer, btb.offset + local * 4, full4 * 16},
-                                  {&bo, local * 16, c.count * 16}};
+                                  {&bo, local * 16, c.count * 16},
+                                  flag};
                 if (bt || full4 == 0) r[2] = {bq0.buffer, bq0.offset, 16};
                 batch.dispatch(k, r, &pc, sizeof pc, groups);
             }
+        };
+        for (std::size_t ci = 0; ci < bp.chunks.size(); ++ci) {
+            const vk::Chunk& c = bp.chunks[ci];
+            const std::size_t full4 = c.count / 4;
+            const bool extrapolate = bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count);
+            vk::Kernel& k = kernel(extrapolate);
+            if (ci == 0) {  // clear the batch's flag words
+                const PairsPush init{std::uint32_t(flags.size()), kInitFlags, 0.0f, 0, {0, 0, 0, 0}};
+                run(c, k, init, std::uint32_t((flags.size() + kWorkgroup - 1) / kWorkgroup), {&bf, 0, flags.size() * 4});
+                batch.barrier();
+            }
+            PairsPush pc{std::uint32_t(c.count), bcast, bt ? t[0] : 0.0f, 0, {0, 0, 0, 0}};
+            if (!bt)
+                for (std::size_t e = 4 * full4; e < c.count; ++e) pc.tail[e - 4 * full4] = t[c.first + e];
+            const std::uint32_t groups = std::uint32_t((c.count + kPerGroup - 1) / kPerGroup);
+            run(c, k, pc, groups, {&bf, ci * flagStride * 4, 4});
         }
         batch.finish();
+        for (std::size_t ci = 0; ci < bp.chunks.size(); ++ci) flagged |= flags[ci * flagStride] != 0;
     }
+    m.stats().input = flagged ? InputFlag::flagged : InputFlag::clean;
 }
 
 namespace {

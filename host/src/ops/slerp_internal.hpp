@@ -21,8 +21,10 @@ inline SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) { return resolve
 
 /// The GPU operations behind quatvk::gpu; ws = nullptr: fresh buffers per call. They take the
 /// Context::Impl (what a workspace holds: a move of the Context does not change it).
+/// checkTimes = false (tests only): skip the host's check of t (checkSlerpTimes), so that a
+/// non-finite t reaches the kernel and its input flag (Context::lastInputFlag).
 void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr);
+                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr, bool checkTimes = true);
 void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                       std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                       std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr);
@@ -33,8 +35,8 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
                        Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
 
 inline void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                       std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr) {
-    slerpPairs(ctx.impl(), path, nlerp, q0, q1, t, out, ws);
+                       std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr, bool checkTimes = true) {
+    slerpPairs(ctx.impl(), path, nlerp, q0, q1, t, out, ws, checkTimes);
 }
 inline void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
                              std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,

@@ -434,6 +434,7 @@ double Context::lastDeviceTimeNs() const { return impl_->stats().deviceNs; }
 std::uint64_t Context::lastSubmits() const { return impl_->stats().submits; }
 std::uint64_t Context::lastDispatches() const { return impl_->stats().dispatches; }
 CallPath Context::lastPath() const { return impl_->stats().path; }
+InputFlag Context::lastInputFlag() const { return impl_->stats().input; }
 DevicePolicy Context::policy() const { return impl_->options.policy; }
 Context::PathCounts Context::pathCounts() const { return {impl_->deviceCalls.load(), impl_->hostCalls.load()}; }
 

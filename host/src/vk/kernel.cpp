@@ -10,9 +10,9 @@ namespace {
 
 constexpr VkDescriptorType TX = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 
-// SLERP pairs: q0, q1, t (texel views in the fast kernel), out.
-constexpr VkDescriptorType kSlerp[] = {TX, TX, TX, SB};
-constexpr VkDescriptorType kSlerpPlain[] = {SB, SB, SB, SB};
+// SLERP pairs: q0, q1, t (texel views in the fast kernel), out, input flag.
+constexpr VkDescriptorType kSlerp[] = {TX, TX, TX, SB, SB};
+constexpr VkDescriptorType kSlerpPlain[] = {SB, SB, SB, SB, SB};
 // Tracks: keys, key times, query times, track info, query offsets, group tracks, out, flags,
 // in-tangents (or spline cubics), out-tangents, rates, accelerations.
 constexpr VkDescriptorType kTracks[] = {TX, TX, TX, SB, SB, SB, SB, SB, TX, TX, SB, SB};

@@ -77,7 +77,10 @@ def main():
     for _ in range(rounds):
         py.append(median_time(lambda: quatvk.slerp(a, b, t, ctx=ctx), 3))
         cpp.append(statistics.median(quatvk._quatvk._time_cpp("slerp", a, b, t, repeats=3, ctx=ctx)))
-    s = {"n": n, "python_ms": 1e3 * statistics.median(py), "cpp_ms": 1e3 * statistics.median(cpp)}
+    quatvk.slerp(a, b, t, ctx=ctx)
+    checks = quatvk._quatvk._debug_last_call().get("value_checks", "before")
+    s = {"n": n, "python_ms": 1e3 * statistics.median(py), "cpp_ms": 1e3 * statistics.median(cpp),
+         "value_checks": checks}  # "skipped": the kernel's input flag replaced the host scan
     s["python_over_cpp"] = s["python_ms"] / s["cpp_ms"]
     results["slerp_pairs"] = s
 

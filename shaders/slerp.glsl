@@ -112,9 +112,13 @@ vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
 
 // ---- unusable inputs (the pairs kernel's flag, Context::lastInputFlag) ---------------------------
 // Nonzero when a pair cannot be interpolated: a component of q0 or q1 is NaN or infinite, q0 or q1
-// is all zero (every component +0 or -0), or t is NaN or infinite. Tested on the bits only (the
-// exponent field 0x7f800000 all ones = NaN or infinity; the bits without the sign all zero = +-0),
-// so no floating-point optimisation can fold it away, and no rounding is involved.
+// is all zero (every component +0 or -0), or t is NaN or infinite. Tested on the bits only, so no
+// floating-point optimisation can fold it away and no rounding is involved: with a = the bits of x
+// without the sign (floatBitsToUint(x) & 0x7fffffff), x is NaN or infinite iff its exponent field
+// is all ones ((bits & 0x7f800000) == 0x7f800000, the test of shaders/convert.comp) iff
+// a >= 0x7f800000, and x is +-0 iff a == 0. The largest a of a quaternion decides both.
+// (This form costs nothing measurable on lavapipe; an any(equal(...)) form of the same test made
+// the SLERP kernel about 45 % slower there.)
 // It is a superset of (here: equal to) what the Python binding's host checks reject
 // (python/src/module.cpp checkQuats, checkFinite):
 //  - checkQuats rejects q when n2 = sum of double(q_i)^2 is non-finite or zero. A finite float
@@ -128,11 +132,12 @@ vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
 // infinity, +-0 stays +-0 (a device that flushed subnormal inputs to zero would flag a quaternion
 // of subnormals, which the host accepts: a false alarm, after which the host checks run and pass).
 uint qvk_slerp_unusable(vec4 q0, vec4 q1, float t) {
-    uvec4 u0 = floatBitsToUint(q0), u1 = floatBitsToUint(q1);
-    uvec4 e = max(u0 & 0x7f800000u, u1 & 0x7f800000u);  // 0x7f800000 is the largest masked value
-    uint ex = max(max(max(e.x, e.y), max(e.z, e.w)), floatBitsToUint(t) & 0x7f800000u);
-    uint z0 = (u0.x | u0.y | u0.z | u0.w) & 0x7fffffffu, z1 = (u1.x | u1.y | u1.z | u1.w) & 0x7fffffffu;
-    return uint(ex == 0x7f800000u) | uint(z0 == 0u) | uint(z1 == 0u);
+    // m = the largest magnitude bits (sign cleared) of a quaternion: NaN or infinity where
+    // m >= 0x7f800000, all +-0 where m == 0; both at once: m - 1 >= 0x7f7fffff (unsigned, 0 wraps).
+    uvec4 a0 = floatBitsToUint(q0) & 0x7fffffffu, a1 = floatBitsToUint(q1) & 0x7fffffffu;
+    uint m0 = max(max(a0.x, a0.y), max(a0.z, a0.w)), m1 = max(max(a1.x, a1.y), max(a1.z, a1.w));
+    uint mt = floatBitsToUint(t) & 0x7fffffffu;
+    return uint(m0 - 1u >= 0x7f7fffffu) | uint(m1 - 1u >= 0x7f7fffffu) | uint(mt >= 0x7f800000u);
 }
 
 #endif

@@ -576,6 +576,18 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
             return "none";
         }, "Where this thread's last operation on this context ran: 'device', 'host' (the auto policy kept it on\n"
            "the CPU cores), 'none' (no operation yet), or 'cpu' for Context('cpu').")
+        .def_property_readonly("last_input_flag", [](QvkContext& c) -> std::string {
+            if (c.cpu()) return "not_reported";
+            switch (c.gpu().lastInputFlag()) {
+                case InputFlag::clean: return "clean";
+                case InputFlag::flagged: return "flagged";
+                case InputFlag::notReported: break;
+            }
+            return "not_reported";
+        }, "What the kernels of this thread's last operation on this context saw of its inputs (C++\n"
+           "Context::lastInputFlag): 'clean' or 'flagged' (a NaN, infinite or all-zero quaternion, a NaN or\n"
+           "infinite t) after slerp / nlerp on a device; 'not_reported' for every other operation, an empty call\n"
+           "and Context('cpu'). slerp / nlerp use it to skip their value scan when 'clean'.")
         .def_property_readonly("validation_errors", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationErrors(); })
         .def_property_readonly("validation_warnings", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationWarnings(); })
         .def("__repr__", [](QvkContext& c) {

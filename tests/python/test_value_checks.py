@@ -117,6 +117,15 @@ def test_good_input_skips_the_scan_only_on_the_device(gpu, cpu):
     assert last_checks() == "skipped"  # the kernel saw every input usable
     r2 = quatvk.nlerp(q0, q1, 0.5, ctx=gpu)
     assert last_checks() == "skipped"
+    assert gpu.last_input_flag == "clean"
+    bad = q1.copy()
+    bad[7] = 0
+    with pytest.raises(ValueError, match=r"q1\[7\]"):
+        quatvk.nlerp(q0, bad, 0.5, ctx=gpu)
+    assert gpu.last_input_flag == "flagged"
+    quatvk.to_matrix(q0, ctx=gpu)
+    assert gpu.last_input_flag == "not_reported"
+    assert cpu.last_input_flag == "not_reported"
     ref = quatvk.slerp(q0, q1, t, ctx=cpu)
     assert last_checks() == "before"
     assert np.abs(r - ref).max() < 1e-5

@@ -131,13 +131,16 @@ vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
 // The loads cannot turn a rejected value into an accepted one: NaN and infinity stay NaN and
 // infinity, +-0 stays +-0 (a device that flushed subnormal inputs to zero would flag a quaternion
 // of subnormals, which the host accepts: a false alarm, after which the host checks run and pass).
-uint qvk_slerp_unusable(vec4 q0, vec4 q1, float t) {
-    // m = the largest magnitude bits (sign cleared) of a quaternion: NaN or infinity where
-    // m >= 0x7f800000, all +-0 where m == 0; both at once: m - 1 >= 0x7f7fffff (unsigned, 0 wraps).
+// The test is split so that a kernel folds it over several pairs with three operations a pair:
+// qvk_slerp_magnitudes gives (the largest, the smallest) of a pair's per-quaternion magnitude
+// maxima and t's magnitude bits; fold them with max / min; qvk_slerp_unusable decides at the end.
+uvec2 qvk_slerp_magnitudes(vec4 q0, vec4 q1, float t) {
     uvec4 a0 = floatBitsToUint(q0) & 0x7fffffffu, a1 = floatBitsToUint(q1) & 0x7fffffffu;
     uint m0 = max(max(a0.x, a0.y), max(a0.z, a0.w)), m1 = max(max(a1.x, a1.y), max(a1.z, a1.w));
-    uint mt = floatBitsToUint(t) & 0x7fffffffu;
-    return uint(m0 - 1u >= 0x7f7fffffu) | uint(m1 - 1u >= 0x7f7fffffu) | uint(mt >= 0x7f800000u);
+    return uvec2(max(max(m0, m1), floatBitsToUint(t) & 0x7fffffffu), min(m0, m1));
 }
+// hi: the largest magnitude bits seen (NaN or infinity: >= 0x7f800000); lo: the smallest
+// quaternion maximum seen (an all-zero quaternion: 0). Start a fold at uvec2(0, 0xffffffff).
+bool qvk_slerp_unusable(uvec2 m) { return m.x >= 0x7f800000u || m.y == 0u; }
 
 #endif

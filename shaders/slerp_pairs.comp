@@ -5,8 +5,9 @@
 // Each invocation handles 4 consecutive items (t is read as one vec4). Bindings, in order:
 //   0: q0, 1: q1 (Quat = 4 floats), 2: t (float, 4 per texel), 3: out (Quat),
 //   4: flag (uint): this chunk's own word (flags[0] of the bound range), ORed with 1 where an item
-//      has an unusable input (qvk_slerp_unusable in slerp.glsl: NaN or infinity in q0, q1 or t, or
-//      an all-zero q0 or q1). The host reads it with the results (Context::lastInputFlag).
+//      has an unusable input (slerp.glsl qvk_slerp_magnitudes / qvk_slerp_unusable: NaN or infinity
+//      in q0, q1 or t, or an all-zero q0 or q1). The host reads it with the results
+//      (Context::lastInputFlag).
 // bcast bit 3 (kInitFlags): the flag-clearing dispatch (flags[0 .. n) = 0, one word per
 // invocation) that each batch runs before its chunks, with a barrier in between.
 // QVK_FAST 1: inputs through RGBA32F storage texel buffers (imageLoad), results as u64vec2 stores
@@ -52,15 +53,16 @@ void main() {
     else t4 = pc.tail;
     bool b0 = (pc.bcast & 1u) != 0u, b1 = (pc.bcast & 2u) != 0u;
     vec4 c0 = b0 ? loadQ0(0u) : vec4(0.0), c1 = b1 ? loadQ1(0u) : vec4(0.0);
-    uint bad = 0u;
+    uvec2 seen = uvec2(0u, 0xffffffffu);  // the input flag's fold (slerp.glsl)
     for (uint k = 0u; k < 4u; ++k) {
         uint e = base + k;
         if (e < pc.n) {
             vec4 a = b0 ? c0 : loadQ0(e);
             vec4 b = b1 ? c1 : loadQ1(e);
-            bad |= qvk_slerp_unusable(a, b, t4[k]);
+            uvec2 m = qvk_slerp_magnitudes(a, b, t4[k]);
+            seen = uvec2(max(seen.x, m.x), min(seen.y, m.y));
             store(e, interp(a, b, t4[k]));
         }
     }
-    if (bad != 0u) atomicOr(flags[0], 1u);
+    if (qvk_slerp_unusable(seen)) atomicOr(flags[0], 1u);
 }

@@ -119,8 +119,11 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
 
     // Each batch adds its device time to this thread's figures (Context::lastDeviceTimeNs).
     // Input flag (Context::lastInputFlag): each chunk ORs its own word (binding 4), at a multiple
-    // of the offset alignment so that no two dispatches touch the same bytes; the batch clears
-    // them first (one dispatch, then a barrier) and reads them back with the results.
+    // of the offset alignment so that no two dispatches touch the same bytes, read back with the
+    // results. The words are cleared before the chunks run: in the mapped memory on a direct,
+    // host-coherent device (before the submit, which makes host writes visible to the device;
+    // an extra dispatch and barrier cost a one-element call about 8 us on lavapipe), else by a
+    // clearing dispatch and a barrier.
     bool flagged = false;
     const std::size_t flagStride = std::size_t(L.offsetAlignment / 4);  // words
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
@@ -135,6 +138,8 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         vk::Buffer& bo = io.out(bp.count * 16, out.data() + bp.first);
         std::vector<std::uint32_t> flags(bp.chunks.size() * flagStride, 0);
         vk::Buffer& bf = io.out(flags.size() * 4, flags.data());
+        const bool hostClear = m.direct && bf.mapped && bf.coherent;
+        if (hostClear) std::memset(bf.mapped, 0, flags.size() * 4);
         // One dispatch over chunk c's bindings with the flag range `flag`.
         auto run = [&](const vk::Chunk& c, vk::Kernel& k, const PairsPush& pc, std::uint32_t groups, vk::Range flag) {
             const std::size_t local = c.first - bp.first, full4 = c.count / 4;
@@ -162,7 +167,7 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
             const std::size_t full4 = c.count / 4;
             const bool extrapolate = bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count);
             vk::Kernel& k = kernel(extrapolate);
-            if (ci == 0) {  // clear the batch's flag words
+            if (ci == 0 && !hostClear) {  // clear the batch's flag words on the device
                 const PairsPush init{std::uint32_t(flags.size()), kInitFlags, 0.0f, 0, {0, 0, 0, 0}};
                 run(c, k, init, std::uint32_t((flags.size() + kWorkgroup - 1) / kWorkgroup), {&bf, 0, flags.size() * 4});
                 batch.barrier();

@@ -117,8 +117,9 @@ vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
 // without the sign (floatBitsToUint(x) & 0x7fffffff), x is NaN or infinite iff its exponent field
 // is all ones ((bits & 0x7f800000) == 0x7f800000, the test of shaders/convert.comp) iff
 // a >= 0x7f800000, and x is +-0 iff a == 0. The largest a of a quaternion decides both.
-// (This form costs nothing measurable on lavapipe; an any(equal(...)) form of the same test made
-// the SLERP kernel about 45 % slower there.)
+// (Indicative, lavapipe on a busy 2-core machine: this form, folded over the 4 pairs of an
+// invocation, left the SLERP kernel's device time unchanged; a per-pair any(equal(...)) form of
+// the same test made it about 45 % slower.)
 // It is a superset of (here: equal to) what the Python binding's host checks reject
 // (python/src/module.cpp checkQuats, checkFinite):
 //  - checkQuats rejects q when n2 = sum of double(q_i)^2 is non-finite or zero. A finite float

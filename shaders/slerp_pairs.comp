@@ -9,7 +9,8 @@
 //      in q0, q1 or t, or an all-zero q0 or q1). The host reads it with the results
 //      (Context::lastInputFlag).
 // bcast bit 3 (kInitFlags): the flag-clearing dispatch (flags[0 .. n) = 0, one word per
-// invocation) that each batch runs before its chunks, with a barrier in between.
+// invocation) that a batch runs before its chunks, with a barrier in between, on devices where the
+// host cannot clear the words in mapped memory (staging, non-coherent memory).
 // QVK_FAST 1: inputs through RGBA32F storage texel buffers (imageLoad), results as u64vec2 stores
 // (shaderInt64); QVK_FAST 0: plain storage buffers only. The t values of a trailing partial group
 // of 4 (n % 4 items) come in the push constants, so no buffer needs padding.

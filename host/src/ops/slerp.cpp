@@ -7,6 +7,8 @@
 // the push constants, so the caller's arrays are uploaded as they are (no padded copies).
 // lavapipe runs both sides of every branch, so the extrapolation code (t outside [0, 1]) is a
 // specialization constant, switched on only for chunks that need it.
+// The pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t):
+// one word per chunk, read back with the results, reported as Context::lastInputFlag.
 #include <algorithm>
 #include <cstring>
 #include <vector>

@@ -110,4 +110,38 @@ vec4 qvk_nlerp(vec4 q0, vec4 q1, float t) {
     return m * inversesqrt(dot(m, m));
 }
 
+// ---- unusable inputs (the pairs kernel's flag, Context::lastInputFlag) ---------------------------
+// Nonzero when a pair cannot be interpolated: a component of q0 or q1 is NaN or infinite, q0 or q1
+// is all zero (every component +0 or -0), or t is NaN or infinite. Tested on the bits only, so no
+// floating-point optimisation can fold it away and no rounding is involved: with a = the bits of x
+// without the sign (floatBitsToUint(x) & 0x7fffffff), x is NaN or infinite iff its exponent field
+// is all ones ((bits & 0x7f800000) == 0x7f800000, the test of shaders/convert.comp) iff
+// a >= 0x7f800000, and x is +-0 iff a == 0. The largest a of a quaternion decides both.
+// (Indicative, lavapipe on a busy 2-core machine: this form, folded over the 4 pairs of an
+// invocation, left the SLERP kernel's device time unchanged; a per-pair any(equal(...)) form of
+// the same test made it about 45 % slower.)
+// It is a superset of (here: equal to) what the Python binding's host checks reject
+// (python/src/module.cpp checkQuats, checkFinite):
+//  - checkQuats rejects q when n2 = sum of double(q_i)^2 is non-finite or zero. A finite float
+//    is below 2^128, its square in double below 2^256 and the sum of four below 2^258: finite. So
+//    n2 is non-finite exactly when some q_i is NaN or infinite (its exponent bits all ones): flagged.
+//    n2 is a sum of non-negative terms, so it is zero exactly when every double(q_i)^2 is zero;
+//    the smallest non-zero float, 2^-149, squares to 2^-298, above the smallest double (2^-1074),
+//    so the square is zero only for q_i = +-0: all four +-0 is flagged.
+//  - checkFinite rejects t when it is NaN or infinite: its exponent bits all ones, flagged.
+// The loads cannot turn a rejected value into an accepted one: NaN and infinity stay NaN and
+// infinity, +-0 stays +-0 (a device that flushed subnormal inputs to zero would flag a quaternion
+// of subnormals, which the host accepts: a false alarm, after which the host checks run and pass).
+// The test is split so that a kernel folds it over several pairs with three operations a pair:
+// qvk_slerp_magnitudes gives (the largest, the smallest) of a pair's per-quaternion magnitude
+// maxima and t's magnitude bits; fold them with max / min; qvk_slerp_unusable decides at the end.
+uvec2 qvk_slerp_magnitudes(vec4 q0, vec4 q1, float t) {
+    uvec4 a0 = floatBitsToUint(q0) & 0x7fffffffu, a1 = floatBitsToUint(q1) & 0x7fffffffu;
+    uint m0 = max(max(a0.x, a0.y), max(a0.z, a0.w)), m1 = max(max(a1.x, a1.y), max(a1.z, a1.w));
+    return uvec2(max(max(m0, m1), floatBitsToUint(t) & 0x7fffffffu), min(m0, m1));
+}
+// hi: the largest magnitude bits seen (NaN or infinity: >= 0x7f800000); lo: the smallest
+// quaternion maximum seen (an all-zero quaternion: 0). Start a fold at uvec2(0, 0xffffffff).
+bool qvk_slerp_unusable(uvec2 m) { return m.x >= 0x7f800000u || m.y == 0u; }
+
 #endif

@@ -265,7 +265,7 @@ TEST_CASE("slerp input flag: several chunks and batches, staging, a workspace", 
     CHECK_FALSE(staged.directMapping());
 }
 
-TEST_CASE("slerp input flag: the public API reports it; other operations, empty calls and the host path do not",
+TEST_CASE("slerp input flag: the public API reports it, other operations, empty calls and the host path do not",
           "[gpu][slerp][flags]") {
     quatvk::Context ctx = quatvk_test::makeContext({});
     CHECK(ctx.lastInputFlag() == InputFlag::notReported);  // before any operation

@@ -108,6 +108,17 @@ vec3 qvk_rescale3(vec3 v, out vec2 f) {
     f = vec2(qvk_pow2(-h), qvk_pow2(h - e));
     return (v * f.x) * f.y;
 }
+// The same, with fi = (1 / f.x, 1 / f.y), also powers of two: undoing the scaling by multiplying
+// with fi gives the very values a division by f gives (both are the exact quotient rounded once),
+// without the divisions.
+vec3 qvk_rescale3i(vec3 v, out vec2 fi) {
+    float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
+    fi = vec2(1.0);
+    if (!(m > 0.0) || isinf(m)) return v;
+    int e = qvk_exponent(m), h = e / 2;
+    fi = vec2(qvk_pow2(h), qvk_pow2(e - h));
+    return (v * qvk_pow2(-h)) * qvk_pow2(h - e);
+}
 
 vec4 qvk_normalize(vec4 q) {
     q = qvk_rescale(q);
@@ -124,10 +135,10 @@ vec4 qvk_inverse(vec4 q) {
 // p' = q p q* for unit q: p + 2w(u x p) + 2u x (u x p). p is scaled like q above (rotation is
 // linear), so points up to FLT_MAX rotate without overflow inside (a result above FLT_MAX is inf).
 vec3 qvk_rotate(vec4 q, vec3 p) {
-    vec2 f;
-    vec3 s = qvk_rescale3(p, f);
+    vec2 fi;
+    vec3 s = qvk_rescale3i(p, fi);
     vec3 t = 2.0 * cross(q.xyz, s);
-    return ((s + q.w * t + cross(q.xyz, t)) / f.x) / f.y;
+    return ((s + q.w * t + cross(q.xyz, t)) * fi.x) * fi.y;
 }
 
 // Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive.

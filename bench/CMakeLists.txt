@@ -3,21 +3,15 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Git QUIET)
-set(QUATVK_GIT_COMMIT "unknown")
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                  OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
-  if(_rc EQUAL 0)
-    execute_process(COMMAND ${GIT_EXECUTABLE} status --porcelain --untracked-files=no WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                    OUTPUT_VARIABLE _dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-    set(QUATVK_GIT_COMMIT "${_commit}")
-    if(_dirty)
-      string(APPEND QUATVK_GIT_COMMIT "-dirty")
-    endif()
-  endif()
-endif()
+# The commit is read at build time (bench/git_commit.cmake), not when CMake configured the tree.
+add_custom_target(quatvk_git_commit
+  COMMAND ${CMAKE_COMMAND} -DGIT=${GIT_EXECUTABLE} -DSRC=${CMAKE_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h
+  COMMENT "git commit for the bench header" VERBATIM)
 add_library(quatvk_bench_lib STATIC bench_lib.cpp bench_svg.cpp git_commit.cpp)
-set_source_files_properties(git_commit.cpp PROPERTIES COMPILE_DEFINITIONS "QUATVK_GIT_COMMIT=\"${QUATVK_GIT_COMMIT}\"")
+add_dependencies(quatvk_bench_lib quatvk_git_commit)
+target_include_directories(quatvk_bench_lib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_include_directories(quatvk_bench_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quatvk_bench_lib PUBLIC quatvk nlohmann_json::nlohmann_json PRIVATE Eigen3::Eigen)
 target_compile_options(quatvk_bench_lib PRIVATE ${QUATVK_WARNINGS})

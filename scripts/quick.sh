@@ -4,7 +4,8 @@
 #   scripts/quick.sh test            runs the whole test suite (CTest, lavapipe, validation layer)
 #   scripts/quick.sh sanitize        builds the tests with ASan + UBSan and runs them
 #   scripts/quick.sh tsan            builds the tests with ThreadSanitizer (build-tsan) and runs the
-#                                    concurrency tests ([threads]; lavapipe under TSan is slow)
+#                                    concurrency tests ("threads:" names; lavapipe under TSan is
+#                                    slow) and the CLI's threaded CSV reader/formatter/writer tests
 #   scripts/quick.sh <cmd> [args]    runs `quatvk <cmd> [args]`
 # Environment: BUILD_DIR (default build, or build-asan for sanitize, build-tsan for tsan), JOBS
 # (default nproc), QUATVK_THREAD_SECONDS (tsan: seconds of the 8-thread test, default 4).
@@ -78,7 +79,8 @@ case "$cmd" in
         # quatvk's code fails the run (halt_on_error, exitcode 66).
         export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66 second_deadlock_stack=1"
         export QUATVK_THREAD_SECONDS=${QUATVK_THREAD_SECONDS:-4}
-        run_tests "${BUILD_DIR:-build-tsan}" -R "^threads:"
+        # plus the CLI's CSV reader, formatter and writer threads (in-process tests of host/cli/table.cpp)
+        run_tests "${BUILD_DIR:-build-tsan}" -R "^threads:|^table reader: CSV|^table writer: CSV|^csv parse:"
         ;;
     *)
         build "${BUILD_DIR:-build}" quatvk_cli -DQUATVK_SANITIZE=OFF

@@ -103,14 +103,19 @@ void checkEmpty(const Table& t, const ReadSpec& spec) {
 
 enum class NumParse { ok, notNumber, outOfRange, outOfFloatRange };
 
+/// One leading '+' is allowed (not "++" or "+-"); false for a token with no number after it.
+bool skipPlus(const char*& b, const char* e) {
+    if (b != e && *b == '+') {
+        ++b;
+        if (b != e && (*b == '+' || *b == '-')) return false;
+    }
+    return b != e;
+}
+
 NumParse parseNumber(std::string_view tok, double& out) {
     const char* b = tok.data();
     const char* e = b + tok.size();
-    if (b != e && *b == '+') {
-        ++b;
-        if (b != e && (*b == '+' || *b == '-')) return NumParse::notNumber;
-    }
-    if (b == e) return NumParse::notNumber;
+    if (!skipPlus(b, e)) return NumParse::notNumber;
     // fast_float (locale-independent, the same grammar as std::from_chars' general format) on
     // the common path; it reports no overflow or underflow, so an infinite or zero result is
     // parsed again by std::from_chars, which does ("1e999" is out of range, "inf" is not).
@@ -136,11 +141,7 @@ NumParse parseNumber(std::string_view tok, double& out) {
 NumParse parseNumber(std::string_view tok, float& out) {
     const char* b = tok.data();
     const char* e = b + tok.size();
-    if (b != e && *b == '+') {
-        ++b;
-        if (b != e && (*b == '+' || *b == '-')) return NumParse::notNumber;
-    }
-    if (b == e) return NumParse::notNumber;
+    if (!skipPlus(b, e)) return NumParse::notNumber;
     float f = 0;
     const auto ff = fast_float::from_chars(b, e, f, fast_float::chars_format::general);
     const bool parsed = ff.ec == std::errc() && ff.ptr == e;

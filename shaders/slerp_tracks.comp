@@ -28,6 +28,8 @@ layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int INTERP = 0;  // 0 slerp, 1 nlerp, 2 step, 3 cubicspline, 4 rotation spline
 layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP extrapolation code compiled in)
 layout(constant_id = 3) const int RATES = 0;   // rotation spline: 1 = also angular rate and acceleration
+layout(constant_id = 4) const int EVEN = 0;    // 1: try the evenly-spaced guess on tracks flagged even
+#define QVK_TRACK_STEPS 2  // key steps tried from the evenly-spaced guess before the binary search
 
 layout(push_constant) uniform Push {
     uint n;          // queries in this chunk (mode 1: flags to initialise)
@@ -140,6 +142,8 @@ void splineRates(vec3 r, vec3 rd, vec3 rdd, out vec3 rate, out vec3 acc) {
 // extend) or a NaN time.
 vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     uvec2 info = trackInfo[j];
+    bool even = (info.y & 0x80000000u) != 0u;  // keys evenly spaced: set by the host (prepareChunk)
+    info.y &= 0x7fffffffu;                     // the key count
     uint k0 = info.x, k1 = k0 + info.y;
     ok = !isnan(t.x) && !isnan(t.y);
     rate = vec3(0.0);
@@ -155,8 +159,35 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     }
     if (EXTEND == 0) ok = ok && !before && !after;
     if (!ok) return vec4(0.0);
-    // Invariant: keyTime(lo) <= t (or lo = k0), hi = lo + (keys left); the interval is [lo, lo + 1].
+    // The interval [lo, lo + 1]: lo = the last key with keyTime(lo) <= t, clamped to [k0, k1 - 2].
+    // Invariant of the search: keyTime(lo) <= t (or lo = k0), keyTime(hi) > t (or hi = k1 - 1).
+    // On tracks whose keys the host found evenly spaced (each key within one place of where an even
+    // spacing puts it), first a guess from t's fraction of the track's time span, checked and moved
+    // by up to QVK_TRACK_STEPS keys; where it brackets t the search below does nothing. Every
+    // narrowing keeps the invariant, so the result is the binary search's on any key times (on
+    // irregular keys the guess is not tried). lavapipe runs the code of a branch whether or not a
+    // lane takes it, so the guess is compiled in only where the host asks (EVEN, per chunk: most of
+    // its queries on even tracks); there it took ~20 % off the device time, and ~11 % was added to
+    // chunks of irregular keys when it was always compiled in.
     uint lo = k0, hi = k1 - 1u;
+    if (EVEN != 0 && even) {
+        float span = pairDiff(tb, ta);
+        float f = span > 0.0 ? clamp(pairDiff(t, ta) / span, 0.0, 1.0) : 0.0;
+        uint g = min(k0 + uint(f * float(info.y - 1u)), k1 - 2u);
+        for (int step = 0; step <= QVK_TRACK_STEPS; ++step) {
+            bool atLo = g == k0 || pairLE(keyTime(g), t);            // keyTime(g) <= t
+            bool atHi = g + 1u == k1 - 1u || !pairLE(keyTime(g + 1u), t);  // keyTime(g + 1) > t
+            if (atLo && atHi) {
+                lo = g;
+                hi = g + 1u;
+                break;
+            }
+            if (atLo) lo = max(lo, g + 1u);  // keyTime(g + 1) <= t too
+            else hi = min(hi, g);            // keyTime(g) > t
+            if (hi - lo <= 1u) break;
+            g = atLo ? g + 1u : g - 1u;
+        }
+    }
     while (hi - lo > 1u) {
         uint mid = (lo + hi) >> 1;
         if (pairLE(keyTime(mid), t)) lo = mid;

@@ -10,6 +10,7 @@
 // The pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t):
 // one word per chunk, read back with the results, reported as Context::lastInputFlag.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -200,15 +201,33 @@ inline void splitTime(double x, float* dst) {
 /// Host-side tables of one chunk: offsets rebased to the chunk, the first track of each
 /// workgroup's queries, and the key and query times as (hi, lo) pairs rebased on their track's
 /// first key time (in double), padded to whole texels.
+/// Bit 31 of a track's key count in the kernel's track table: its keys are evenly spaced, so the
+/// kernel tries a guess before its binary search (shaders/slerp_tracks.comp).
+constexpr std::uint32_t kEvenKeys = 0x80000000u;
+
+/// Whether every key of a track of n >= 3 keys lies within one place of where an even spacing of
+/// its time span puts it: then the kernel's guess is within its two steps of the answer for every
+/// query time.
+bool evenlySpaced(const double* t, std::size_t n) {
+    if (n < 3) return false;
+    const double span = t[n - 1] - t[0];
+    if (!(span > 0)) return false;
+    const double scale = double(n - 1) / span;
+    for (std::size_t k = 1; k + 1 < n; ++k)
+        if (!(std::fabs((t[k] - t[0]) * scale - double(k)) <= 1.0)) return false;
+    return true;
+}
+
 struct PreparedChunk {
     std::vector<std::uint32_t> koff, qoff, groupTracks;
     std::vector<float> keyTimes, queryTimes;
-    std::vector<std::uint32_t> trackInfo;  ///< per track: first key, key count
+    std::vector<std::uint32_t> trackInfo;  ///< per track: first key, key count (| kEvenKeys)
+    std::size_t evenQueries = 0;           ///< queries on tracks with evenly spaced keys
     std::uint64_t bytes = 0;               ///< device memory the chunk needs
 };
 
 PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, std::span<const double> qt,
-                           const TrackChunk& c, std::uint64_t keyBytes) {
+                           const TrackChunk& c, std::uint64_t keyBytes, bool guess) {
     PreparedChunk p;
     const std::size_t nt = c.j1 - c.j0, nq = c.g1 - c.g0;
     const std::uint32_t kb = tracks.keyOffsets[c.j0];
@@ -225,7 +244,9 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
     for (std::size_t i = 0; i < nt; ++i) {
         const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
         p.trackInfo[2 * i] = k0 - kb;
-        p.trackInfo[2 * i + 1] = k1 - k0;
+        const bool even = guess && evenlySpaced(tracks.times.data() + k0, k1 - k0);
+        p.trackInfo[2 * i + 1] = (k1 - k0) | (even ? kEvenKeys : 0u);
+        if (even) p.evenQueries += p.qoff[i + 1] - p.qoff[i];
         const double base = tracks.times[k0];
         for (std::uint32_t k = k0; k < k1; ++k) splitTime(tracks.times[k] - base, &p.keyTimes[2 * (k - kb)]);
         for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(qt[c.g0 + g] - base, &p.queryTimes[2 * g]);
@@ -265,9 +286,13 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     const std::vector<TrackChunk> chunks = vk::planTracks(tracks.keyOffsets, qoff, caps.maxKeys, caps.maxQueries);
 
     const bool withRates = spline && (!rates.empty() || !accel.empty());
-    const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
-                                         withRates ? 1 : 0};
-    vk::Kernel& k = m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
+    // EVEN (spec constant 4): the kernel with the evenly-spaced guess, for chunks with most of
+    // their queries on tracks of evenly spaced keys; both kernels give the same bits.
+    auto kernelFor = [&](bool even) -> vk::Kernel& {
+        const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
+                                             withRates ? 1 : 0, even ? 1 : 0};
+        return m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
+    };
     // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
     std::vector<float> rate4, acc4;
 
@@ -277,7 +302,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], spline ? 112 : cubic ? 48 : 16);
+            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], spline ? 112 : cubic ? 48 : 16, m.trackGuess);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -324,6 +349,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups) {
                 const Bound& b = bound[i];
                 const PreparedChunk& p = prep[i];
+                const std::size_t chunkQueries = chunks[c0 + i].g1 - chunks[c0 + i].g0;
+                const bool even = pc.mode == 0 && 2 * p.evenQueries > chunkQueries;
+                if (even) ++m.trackGuessDispatches;
+                vk::Kernel& k = kernelFor(even);
                 const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;
                 std::vector<VkBufferView> views;

@@ -1176,25 +1176,19 @@ void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values
     buf.resize(static_cast<std::size_t>(p - buf.data()));
 }
 
-/// Writes rows of values as CSV text. Formatting (std::to_chars, most of the time of a CSV
-/// output) is split over the cores in pieces of whole rows, each into its own buffer; the
-/// pieces are written in order, so the bytes are those of one thread. `buf` holds text still
-/// to be written before these rows, and what is left of it afterwards (at most 1 MiB).
-template <class T>
-void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
+/// Rows per piece of threaded CSV formatting, and the pieces for `rows` (under 2: one thread).
+constexpr std::size_t kCsvRowsPerPiece = 16384;
+std::size_t csvPieces(std::size_t rows) { return std::min(csvThreads(), rows / kCsvRowsPerPiece); }
+
+/// CSV text of whole rows, formatted on the CSV threads in pieces of at least 16,384 rows (one
+/// string per piece, in order); under two pieces' worth, appended to `small` on this thread.
+/// Returns the pieces (empty when the rows went to `small`).
+template <class T> std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small) {
     const std::size_t rows = cols ? values.size() / cols : 0;
-    constexpr std::size_t kRowsPerPiece = 16384;
-    const std::size_t parts = std::min(csvThreads(), rows / kRowsPerPiece);
+    const std::size_t parts = csvPieces(rows);
     if (parts < 2) {
-        for (std::size_t r0 = 0; r0 < rows; r0 += kRowsPerPiece) {
-            const std::size_t n = std::min(kRowsPerPiece, rows - r0);
-            formatCsvRows(buf, cols, values.subspan(r0 * cols, n * cols));
-            if (buf.size() >= kChunk) {
-                out.write(buf);
-                buf.clear();
-            }
-        }
-        return;
+        formatCsvRows(small, cols, values);
+        return {};
     }
     std::vector<std::string> texts(parts);
     const auto errors = runParts(parts, [&](std::size_t k) {
@@ -1203,6 +1197,29 @@ void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<co
     });
     for (const auto& e : errors)
         if (e) std::rethrow_exception(e);
+    return texts;
+}
+
+/// Writes rows of values as CSV text. Formatting (std::to_chars, most of the time of a CSV
+/// output) is split over the cores in pieces of whole rows, each into its own buffer
+/// (formatCsvPieces); the pieces are written in order, so the bytes are those of one thread.
+/// `buf` holds text still to be written before these rows, and what is left of it afterwards
+/// (at most 1 MiB).
+template <class T>
+void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
+    const std::size_t rows = cols ? values.size() / cols : 0;
+    if (csvPieces(rows) < 2) {
+        for (std::size_t r0 = 0; r0 < rows; r0 += kCsvRowsPerPiece) {
+            const std::size_t n = std::min(kCsvRowsPerPiece, rows - r0);
+            formatCsvRows(buf, cols, values.subspan(r0 * cols, n * cols));
+            if (buf.size() >= kChunk) {
+                out.write(buf);
+                buf.clear();
+            }
+        }
+        return;
+    }
+    const std::vector<std::string> texts = formatCsvPieces(cols, values, buf);
     if (!buf.empty()) {
         out.write(buf);
         buf.clear();
@@ -1291,27 +1308,6 @@ void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std
 }
 
 namespace {
-
-/// CSV text of whole rows, formatted on the CSV threads in pieces of at least 16,384 rows (one
-/// string per piece, in order); under two pieces' worth, appended to `small` on this thread.
-/// Returns the pieces (empty when the rows went to `small`).
-template <class T> std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small) {
-    const std::size_t rows = cols ? values.size() / cols : 0;
-    constexpr std::size_t kRowsPerPiece = 16384;
-    const std::size_t parts = std::min(csvThreads(), rows / kRowsPerPiece);
-    if (parts < 2) {
-        formatCsvRows(small, cols, values);
-        return {};
-    }
-    std::vector<std::string> texts(parts);
-    const auto errors = runParts(parts, [&](std::size_t k) {
-        const std::size_t r0 = rows * k / parts, r1 = rows * (k + 1) / parts;
-        formatCsvRows(texts[k], cols, values.subspan(r0 * cols, (r1 - r0) * cols));
-    });
-    for (const auto& e : errors)
-        if (e) std::rethrow_exception(e);
-    return texts;
-}
 
 /// Writes batches of text to an OutputFile on its own thread, in order, so that the kernel's
 /// copy of one chunk's text into the page cache overlaps the parsing, conversion and formatting

@@ -49,12 +49,16 @@ list(REMOVE_ITEM QUATVK_SHADERS ${QVK_SH}/convert.comp ${QVK_SH}/slerp_pairs.com
 # the order is the QVK_OP_* numbering of shaders/ops.h, which host/src/ops/elementwise.cpp relies on).
 set(QVK_CONVERT_OPS normalize conjugate inverse multiply rotate to_matrix from_matrix to_rotvec from_rotvec
     to_axis_angle from_axis_angle to_euler from_euler)
+# generated/shaders/convert_ops.inc lists them once more for C++ (QUATVK_CONVERT_OP(op), same order).
 set(QVK_CONVERT_VARIANTS)
+set(QVK_CONVERT_INC "")
 foreach(op IN LISTS QVK_CONVERT_OPS)
   string(TOUPPER ${op} OP)
   list(APPEND QVK_CONVERT_VARIANTS VARIANT convert_${op} ${QVK_SH}/convert.comp QVK_FAST=1,QVK_OP=QVK_OP_${OP}
                                    VARIANT convert_${op}_plain ${QVK_SH}/convert.comp QVK_FAST=0,QVK_OP=QVK_OP_${OP})
+  string(APPEND QVK_CONVERT_INC "QUATVK_CONVERT_OP(${op})\n")
 endforeach()
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/shaders/convert_ops.inc CONTENT "${QVK_CONVERT_INC}")
 quatvk_compile_shaders(quatvk_shaders ${CMAKE_CURRENT_BINARY_DIR}/generated OUT_INCLUDE_DIR ${QUATVK_SHADERS}
   ${QVK_CONVERT_VARIANTS}
   VARIANT slerp ${QVK_SH}/slerp_pairs.comp QVK_FAST=1

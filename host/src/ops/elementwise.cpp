@@ -87,20 +87,22 @@ struct Tail {
 }  // namespace
 
 // The kernel of each operation: convert_<op> / convert_<op>_plain, in QVK_OP_* order (the list
-// QVK_CONVERT_OPS in CMakeLists.txt compiles them).
+// QVK_CONVERT_OPS in CMakeLists.txt compiles them and writes shaders/convert_ops.inc).
 vk::ShaderId convertShader(std::int32_t op, bool fast) {
     using S = vk::ShaderId;
-    static constexpr S kFast[] = {S::convert_normalize, S::convert_conjugate, S::convert_inverse, S::convert_multiply,
-                                  S::convert_rotate, S::convert_to_matrix, S::convert_from_matrix, S::convert_to_rotvec,
-                                  S::convert_from_rotvec, S::convert_to_axis_angle, S::convert_from_axis_angle,
-                                  S::convert_to_euler, S::convert_from_euler};
-    static constexpr S kPlain[] = {S::convert_normalize_plain, S::convert_conjugate_plain, S::convert_inverse_plain,
-                                   S::convert_multiply_plain, S::convert_rotate_plain, S::convert_to_matrix_plain,
-                                   S::convert_from_matrix_plain, S::convert_to_rotvec_plain, S::convert_from_rotvec_plain,
-                                   S::convert_to_axis_angle_plain, S::convert_from_axis_angle_plain,
-                                   S::convert_to_euler_plain, S::convert_from_euler_plain};
-    static_assert(QVK_OP_NORMALIZE == 0 && QVK_OP_TO_MATRIX == 5 && QVK_OP_FROM_EULER == 12 &&
-                  std::size(kFast) == QVK_OP_FROM_EULER + 1 && std::size(kPlain) == std::size(kFast));
+#define QUATVK_CONVERT_OP(op) S::convert_##op,
+    static constexpr S kFast[] = {
+#include "shaders/convert_ops.inc"
+    };
+#undef QUATVK_CONVERT_OP
+#define QUATVK_CONVERT_OP(op) S::convert_##op##_plain,
+    static constexpr S kPlain[] = {
+#include "shaders/convert_ops.inc"
+    };
+#undef QUATVK_CONVERT_OP
+    static_assert(std::size(kFast) == QVK_OP_FROM_EULER + 1 && std::size(kPlain) == std::size(kFast),
+                  "QVK_CONVERT_OPS (CMakeLists.txt) must list every QVK_OP_* of shaders/ops.h, in order");
+    static_assert(kFast[QVK_OP_TO_MATRIX] == S::convert_to_matrix && kFast[QVK_OP_FROM_EULER] == S::convert_from_euler);
     if (op < 0 || std::size_t(op) >= std::size(kFast)) throw Error("quatvk internal: no element-wise operation " + std::to_string(op));
     return fast ? kFast[op] : kPlain[op];
 }

@@ -36,32 +36,11 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::slerp_tracks_plain: return kTracksPlain;
         case ShaderId::align: return kAlign;
         case ShaderId::mean: return kMean;
-        case ShaderId::convert_normalize: return kConvert;
-        case ShaderId::convert_normalize_plain: return kConvertPlain;
-        case ShaderId::convert_conjugate: return kConvert;
-        case ShaderId::convert_conjugate_plain: return kConvertPlain;
-        case ShaderId::convert_inverse: return kConvert;
-        case ShaderId::convert_inverse_plain: return kConvertPlain;
-        case ShaderId::convert_multiply: return kConvert;
-        case ShaderId::convert_multiply_plain: return kConvertPlain;
-        case ShaderId::convert_rotate: return kConvert;
-        case ShaderId::convert_rotate_plain: return kConvertPlain;
-        case ShaderId::convert_to_matrix: return kConvert;
-        case ShaderId::convert_to_matrix_plain: return kConvertPlain;
-        case ShaderId::convert_from_matrix: return kConvert;
-        case ShaderId::convert_from_matrix_plain: return kConvertPlain;
-        case ShaderId::convert_to_rotvec: return kConvert;
-        case ShaderId::convert_to_rotvec_plain: return kConvertPlain;
-        case ShaderId::convert_from_rotvec: return kConvert;
-        case ShaderId::convert_from_rotvec_plain: return kConvertPlain;
-        case ShaderId::convert_to_axis_angle: return kConvert;
-        case ShaderId::convert_to_axis_angle_plain: return kConvertPlain;
-        case ShaderId::convert_from_axis_angle: return kConvert;
-        case ShaderId::convert_from_axis_angle_plain: return kConvertPlain;
-        case ShaderId::convert_to_euler: return kConvert;
-        case ShaderId::convert_to_euler_plain: return kConvertPlain;
-        case ShaderId::convert_from_euler: return kConvert;
-        case ShaderId::convert_from_euler_plain: return kConvertPlain;
+#define QUATVK_CONVERT_OP(op)                      \
+    case ShaderId::convert_##op: return kConvert; \
+    case ShaderId::convert_##op##_plain: return kConvertPlain;
+#include "shaders/convert_ops.inc"
+#undef QUATVK_CONVERT_OP
         default: return {};
     }
 }

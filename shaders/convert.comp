@@ -2,8 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Element-wise conversions and algebra. Compiled once per operation and variant (cmake/Shaders.cmake,
 // CMakeLists.txt): QVK_OP (ids in ops.h) picks the operation, QVK_FAST=1 (ShaderId convert_<op>:
-// texel-buffer loads) or QVK_FAST=0 (convert_<op>_plain: storage-buffer loads); both store vec4s
-// (see io.glsl). The operation is a preprocessor choice, not a specialization constant, so that each
+// texel-buffer loads, 64-bit stores) or QVK_FAST=0 (convert_<op>_plain: storage buffers, vec4
+// loads and stores); see io.glsl. The operation is a preprocessor choice, not a specialization constant, so that each
 // SPIR-V module holds one operation's code only: lavapipe translates and optimises the whole module
 // at pipeline creation even when the driver's shader cache has the machine code, and the module
 // with all thirteen operations took ~45 ms of that per pipeline against ~6 ms for one operation
@@ -27,7 +27,7 @@
 
 QVK_IN4(0, inA)
 QVK_IN4(1, inB)
-QVK_OUT4_VEC4(2, outR)  // vec4 stores: see io.glsl
+QVK_OUT4(2, outR)  // fast: u64vec2 stores, plain: vec4 (io.glsl)
 layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 
 // Non-finite input (NaN or infinity in any component of an input element): an all-NaN output
@@ -64,8 +64,15 @@ void storeVec3(uint g, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
 }
 
 // ---- one item of each operation (the same code for both variants) ----------------------------------
-ivec3 axes() { return ivec3(int(pc.p0 & 3u), int((pc.p0 >> 2) & 3u), int((pc.p0 >> 4) & 3u)); }
-bool intrinsicSeq() { return pc.p1 != 0u; }
+// The Euler sequence of toEuler / fromEuler: specialization constants (one pipeline per sequence
+// used), so that the compiler folds the axis choice and the proper/Tait-Bryan and
+// intrinsic/extrinsic branches away (lavapipe runs every arm of a branch it cannot fold: as push
+// constants they cost toEuler ~20 % of its time). SEQ_AXES packs the three axes (2 bits each, as
+// ops::packAxes), SEQ_INTRINSIC is 1 for an intrinsic sequence.
+layout(constant_id = 1) const uint SEQ_AXES = 0u;
+layout(constant_id = 2) const uint SEQ_INTRINSIC = 0u;
+ivec3 axes() { return ivec3(int(SEQ_AXES & 3u), int((SEQ_AXES >> 2) & 3u), int((SEQ_AXES >> 4) & 3u)); }
+bool intrinsicSeq() { return SEQ_INTRINSIC != 0u; }
 
 #if QVK_IS(NORMALIZE) || QVK_IS(CONJUGATE) || QVK_IS(INVERSE) || QVK_IS(TO_AXIS_ANGLE) || QVK_IS(FROM_AXIS_ANGLE)
 vec4 quat1(vec4 q) {

@@ -10,10 +10,10 @@
 //   QVK_IN4(binding, name)   declares `vec4 name(uint j)`: texel j of an input binding
 //   QVK_OUT4(binding, name)  declares `void name(uint j, vec4 v)`: writes texel j of an output
 //                            (fast: u64vec2, plain: vec4; the SLERP kernels)
-//   QVK_OUT4_VEC4(binding, name)  the same with vec4 stores in both variants (the element-wise
-//                            kernels: on lavapipe, Mesa 22.3 / LLVM 15, their calls took 15-35 %
-//                            less CPU time with vec4 than with u64vec2 stores, toMatrix 63 vs 93 ms
-//                            for 2^22 items; docs/elementwise.md)
+//                            Every kernel stores through QVK_OUT4: on lavapipe (Mesa 22.3, LLVM 15)
+//                            each storage-buffer store is a loop over the SIMD lanes per component,
+//                            so two 64-bit components cost less than four 32-bit ones (toMatrix
+//                            at 2^22: 25 vs 31 ms of CPU time a call; docs/elementwise.md)
 // Host side: the fast kernels bind inputs as texel views (vk::Batch::texelView), the plain ones as
 // storage buffers; outputs are storage buffers in both (host/src/ops/elementwise.cpp, slerp.cpp).
 #ifndef QUATVK_IO_GLSL
@@ -42,10 +42,6 @@ u64vec2 qvk_pack64(vec4 v) { return u64vec2(packUint2x32(floatBitsToUint(v.xy)),
     layout(std430, binding = b) writeonly buffer name##_buf { vec4 name##_data[]; }; \
     void name(uint j, vec4 v) { name##_data[j] = v; }
 #endif
-
-#define QVK_OUT4_VEC4(b, name) \
-    layout(std430, binding = b) writeonly buffer name##_buf { vec4 name##_data[]; }; \
-    void name(uint j, vec4 v) { name##_data[j] = v; }
 
 // Four 12-byte records (Vec3) in three texels, and back.
 void qvk_unpack3(vec4 a, vec4 b, vec4 c, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) {

@@ -100,6 +100,16 @@ vec4 qvk_rescale4(vec4 q, out vec2 f) {
     return (q * f.x) * f.y;
 }
 vec4 qvk_rescale(vec4 q) { vec2 f; return qvk_rescale4(q, f); }
+// The same scaling in one multiplication, for functions of ratios of the components only (toEuler:
+// atan2 of linear forms): the largest component lands in [0.5, 1), or [0.5, 4) above 2^126, where
+// one factor 2^-e would not be a normal float. Away from underflow every power-of-two scaling gives
+// these functions the same values bit for bit, so this equals qvk_rescale's result there (tested:
+// the Euler checksums and the fast/plain comparison are unchanged); it costs toEuler ~7 % less.
+vec4 qvk_rescale_ratio(vec4 q) {
+    float m = max(max(abs(q.x), abs(q.y)), max(abs(q.z), abs(q.w)));
+    int e = (m > 0.0 && !isinf(m)) ? clamp(qvk_exponent(m), -126, 126) : 0;  // zero, NaN, inf: 2^0
+    return q * qvk_pow2(-e);
+}
 vec3 qvk_rescale3(vec3 v, out vec2 f) {
     float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
     f = vec2(1.0);
@@ -248,7 +258,7 @@ float qvk_wrap_pi(float a) {
 // Bernardes & Viollet 2022 (as scipy): returns the angles; gimbal = 1 at gimbal lock, where the
 // third angle is set to 0. eps: threshold on the middle angle (radians).
 vec3 qvk_to_euler(vec4 q, ivec3 ax, bool intrinsic, float eps, out uint gimbal) {
-    q = qvk_rescale(q);
+    q = qvk_rescale_ratio(q);
     bool extrinsic = !intrinsic;
     int i = ax.x, j = ax.y, k = ax.z;
     if (intrinsic) { i = ax.z; k = ax.x; }

@@ -25,10 +25,10 @@ template <class T> ops::ElementStream output(std::span<T> s) { return {nullptr, 
 template <class In, class Out>
 void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> in, std::span<Out> out,
            std::array<std::uint32_t, 4> params = {}, hostpath::Op hostOp = hostpath::Op::count_,
-           void (*host)(std::span<const In>, std::span<Out>) = nullptr) {
+           void (*host)(std::span<const In>, std::span<Out>) = nullptr, std::vector<std::int32_t> spec = {}) {
     detail::checkSize(name, "out", out.size(), in.size());
     if (host && hostpath::onHost(ctx.impl(), hostOp, in.size())) return host(in, out);
-    ops::ConvertCall call{op, in.size(), params, {input(in), {}}, {output(out), {}}};
+    ops::ConvertCall call{op, in.size(), params, {input(in), {}}, {output(out), {}}, std::move(spec)};
     ops::runConvert(ctx.impl(), call);
 }
 
@@ -94,6 +94,8 @@ std::span<const Vec3> reducedEuler(std::span<const Vec3> in, std::vector<Vec3>& 
 std::uint32_t packAxes(const EulerSeq& s) {
     return std::uint32_t(s.axis[0]) | std::uint32_t(s.axis[1]) << 2 | std::uint32_t(s.axis[2]) << 4;
 }
+/// The specialization constants SEQ_AXES, SEQ_INTRINSIC of convert.comp.
+std::vector<std::int32_t> seqSpec(const EulerSeq& s) { return {std::int32_t(packAxes(s)), s.intrinsic ? 1 : 0}; }
 
 }  // namespace
 
@@ -165,9 +167,10 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
     // The gimbal flags, one byte per item, written by the kernel (into the caller's array where
     // it can be imported); computed and dropped where the caller wants none.
     ops::ConvertCall call{QVK_OP_TO_EULER, n,
-                          {packAxes(seq), seq.intrinsic ? 1u : 0u, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0},
+                          {0, 0, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0},
                           {input(q), {}},
-                          {output(angles), ops::ElementStream{nullptr, gimbal.empty() ? nullptr : gimbal.data(), n, 1}}};
+                          {output(angles), ops::ElementStream{nullptr, gimbal.empty() ? nullptr : gimbal.data(), n, 1}},
+                          seqSpec(seq)};
     ops::runConvert(ctx.impl(), call);
 }
 
@@ -175,7 +178,8 @@ void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::sp
     detail::checkSize("fromEuler", "out", out.size(), angles.size());
     QVK_HOST_PATH(fromEuler, angles.size(), angles, seq, out)
     std::vector<Vec3> copy;
-    unary(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {packAxes(seq), seq.intrinsic ? 1u : 0u, 0, 0});
+    unary<Vec3, Quat>(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {}, hostpath::Op::count_, nullptr,
+                      seqSpec(seq));
 }
 
 #undef QVK_HOST_PATH

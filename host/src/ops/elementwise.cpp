@@ -135,7 +135,7 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
     vk::PlanLimits L = vk::limits(ctx, fast ? vk::Binding::texel : vk::Binding::storage);
     L.offsetAlignment = std::max<std::uint64_t>(L.offsetAlignment, 16);
     L.itemMultiple = kItemsPerInvocation;
-    vk::Kernel* k = &ctx.kernel(convertShader(call.op, fast), kConvertWorkgroup, {});
+    vk::Kernel* k = &ctx.kernel(convertShader(call.op, fast), kConvertWorkgroup, call.spec);
     const std::uint32_t perGroup = kConvertWorkgroup * kItemsPerInvocation;
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, perGroup, L)) {
         vk::Batch batch(ctx);

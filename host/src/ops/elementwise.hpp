@@ -51,14 +51,16 @@ struct ConvertCall {
     std::array<ElementStream, 2> inputs{};
     /// Outputs at bindings 2, 3: count n; out == nullptr with elemBytes != 0: computed and discarded.
     std::array<ElementStream, 2> outputs{};
+    /// Specialization constants 1.. (toEuler / fromEuler: the sequence; one pipeline per value).
+    std::vector<std::int32_t> spec{};
 };
 
 /// The kernel of operation op (QVK_OP_*): its fast variant (ShaderId::convert_<op>) or its plain one.
 vk::ShaderId convertShader(std::int32_t op, bool fast);
 
 /// Whether element-wise calls on ctx take the fast kernel variant (ShaderId::convert_<op>:
-/// texel-buffer loads) or the plain one (convert_<op>_plain: storage-buffer loads); both store vec4s and give the
-/// same results bit for bit. The rule is SLERP's: fast where the device has shaderInt64 (the
+/// texel-buffer loads, 64-bit stores) or the plain one (convert_<op>_plain: storage buffers, vec4
+/// loads and stores); both give the same results bit for bit. The rule is SLERP's: fast where the device has shaderInt64 (the
 /// element-wise fast kernel itself needs only RGBA32F storage texel buffers, which every Vulkan
 /// device has). Tests force the plain variant by clearing Context::Impl::shaderInt64 (which sends
 /// SLERP's automatic path to plain as well).

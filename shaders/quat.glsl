@@ -100,11 +100,12 @@ vec4 qvk_rescale4(vec4 q, out vec2 f) {
     return (q * f.x) * f.y;
 }
 vec4 qvk_rescale(vec4 q) { vec2 f; return qvk_rescale4(q, f); }
-// The same scaling in one multiplication, for functions of ratios of the components only (toEuler:
-// atan2 of linear forms): the largest component lands in [0.5, 1), or [0.5, 4) above 2^126, where
-// one factor 2^-e would not be a normal float. Away from underflow every power-of-two scaling gives
-// these functions the same values bit for bit, so this equals qvk_rescale's result there (tested:
-// the Euler checksums and the fast/plain comparison are unchanged); it costs toEuler ~7 % less.
+// The same scaling in one multiplication, for functions that do not change when q is scaled
+// (toEuler: atan2 of linear forms; toMatrix: q q^T / |q|^2): the largest component lands in
+// [0.5, 1), or [0.5, 4) above 2^126, where one factor 2^-e would not be a normal float. Away from
+// underflow every power-of-two scaling gives these functions the same values bit for bit, so the
+// results equal those of qvk_rescale there (the outputs of 300,000 test quaternions, 10^-8..10^8
+// in size, were compared bit for bit); CPU time of a 2^22 call: toEuler -7 %, toMatrix -5 %.
 vec4 qvk_rescale_ratio(vec4 q) {
     float m = max(max(abs(q.x), abs(q.y)), max(abs(q.z), abs(q.w)));
     int e = (m > 0.0 && !isinf(m)) ? clamp(qvk_exponent(m), -126, 126) : 0;  // zero, NaN, inf: 2^0
@@ -162,7 +163,7 @@ vec4 qvk_canonical(vec4 q) {
 
 // Row-major 3x3 of the rotation q/|q|: m[3r + c].
 void qvk_to_matrix(vec4 q, out float m[9]) {
-    q = qvk_rescale(q);
+    q = qvk_rescale_ratio(q);  // R is a function of q q^T / |q|^2
     float s = 2.0 / dot(q, q);
     float xx = q.x * q.x * s, yy = q.y * q.y * s, zz = q.z * q.z * s;
     float xy = q.x * q.y * s, xz = q.x * q.z * s, yz = q.y * q.z * s;

@@ -266,7 +266,7 @@ vec3 qvk_to_euler(vec4 q, ivec3 ax, bool intrinsic, float eps, out uint gimbal) 
     bool proper = i == k;
     if (proper) k = 3 - i - j;
     float sgn = float((i - j) * (j - k) * (k - i) / 2);
-    float a, b, c, d;
+    precise float a, b, c, d;  // precise: no factoring (q f) - (p f) -> (q - p) f, which overflows near FLT_MAX
     if (proper) {
         a = q.w; b = q[i]; c = q[j]; d = q[k] * sgn;
     } else {

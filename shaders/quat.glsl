@@ -132,7 +132,7 @@ vec3 qvk_rescale3i(vec3 v, out vec2 fi) {
 }
 
 vec4 qvk_normalize(vec4 q) {
-    q = qvk_rescale(q);
+    q = qvk_rescale_ratio(q);
     return q * inversesqrt(dot(q, q));
 }
 
@@ -199,7 +199,7 @@ vec4 qvk_from_matrix(float m[9]) {
 
 // Rotation vector (angle in [0, pi]) of q/|q|.
 vec3 qvk_to_rotvec(vec4 q) {
-    q = qvk_canonical(qvk_rescale(q));
+    q = qvk_canonical(qvk_rescale_ratio(q));
     float s = length(q.xyz);
     float scale;
     if (s < 1e-4 * q.w) {
@@ -219,7 +219,7 @@ vec4 qvk_from_rotvec(vec3 v) {
 }
 
 vec4 qvk_to_axis_angle(vec4 q) {
-    q = qvk_canonical(qvk_rescale(q));
+    q = qvk_canonical(qvk_rescale_ratio(q));
     float s = length(q.xyz);
     if (s == 0.0) return vec4(1.0, 0.0, 0.0, 0.0);
     return vec4(q.xyz / s, 2.0 * qvk_atan2(s, q.w));

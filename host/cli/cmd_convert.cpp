@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
 #include <limits>
 #include <memory>
@@ -51,43 +52,66 @@ const char* describe(Kind k) {
     return "";
 }
 
+/// One chunk's input: views of the table's float32 rows where they can be used as they are (a
+/// float32 .npy: the mapped file itself, imported by the device with no copy), else the copies
+/// in the *s vectors.
 struct Inputs {
-    std::vector<Quat> q;
-    std::vector<Mat3> m;
-    std::vector<Vec3> v;  // rotvec or euler (radians)
-    std::vector<AxisAngle> a;
+    std::span<const Quat> q;
+    std::span<const Mat3> m;
+    std::span<const Vec3> v;  // rotvec or euler (radians)
+    std::span<const AxisAngle> a;
+    std::vector<Quat> qs;
+    std::vector<Mat3> ms;
+    std::vector<Vec3> vs;
+    std::vector<AxisAngle> as;
 };
 
 /// Reads the input of `kind` (angles converted to radians), checking what rotations require.
-Inputs readInputs(const Table& t, Kind kind, bool degrees) {
-    Inputs in;
+void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
     const float toRad = degrees ? float(std::numbers::pi / 180.0) : 1.0f;
+    in.q = {};
+    in.m = {};
+    in.v = {};
+    in.a = {};
     switch (kind) {
-        case Kind::quat: in.q = toQuats(t); break;
-        case Kind::matrix: in.m = toMatrices(t); break;
+        case Kind::quat: in.q = quatsView(t, in.qs); break;
+        case Kind::matrix: in.m = matricesView(t, in.ms); break;
         case Kind::rotvec:
         case Kind::euler:
-            in.v = toVec3(t);
-            for (auto& v : in.v) v = {v.x * toRad, v.y * toRad, v.z * toRad};
-            break;
-        case Kind::axisAngle:
-            in.a.resize(t.rows);
-            for (std::size_t r = 0; r < t.rows; ++r) {
-                in.a[r] = {float(t.at(r, 0)), float(t.at(r, 1)), float(t.at(r, 2)), float(t.at(r, 3)) * toRad};
-                if (in.a[r].x == 0 && in.a[r].y == 0 && in.a[r].z == 0 && in.a[r].angle != 0)
-                    throw InputError(t.where(r, 0) + ": axis is zero but the angle is not; the rotation is undefined");
+            in.v = vec3View(t, in.vs);
+            if (degrees) {  // scaled: a copy
+                if (in.vs.empty()) in.vs.assign(in.v.begin(), in.v.end());
+                for (auto& v : in.vs) v = {v.x * toRad, v.y * toRad, v.z * toRad};
+                in.v = in.vs;
             }
             break;
+        case Kind::axisAngle: {
+            static_assert(sizeof(AxisAngle) == 4 * sizeof(float) && alignof(AxisAngle) == alignof(float));
+            const bool view = !degrees && !t.f32.empty() && t.cols == 4 && t.f32.size() == t.rows * 4 &&
+                              reinterpret_cast<std::uintptr_t>(t.f32.data()) % alignof(AxisAngle) == 0;
+            in.as.clear();
+            if (view) {
+                in.a = {reinterpret_cast<const AxisAngle*>(t.f32.data()), t.rows};
+            } else {
+                in.as.resize(t.rows);
+                for (std::size_t r = 0; r < t.rows; ++r)
+                    in.as[r] = {float(t.at(r, 0)), float(t.at(r, 1)), float(t.at(r, 2)), float(t.at(r, 3)) * toRad};
+                in.a = in.as;
+            }
+            for (std::size_t r = 0; r < in.a.size(); ++r)
+                if (in.a[r].x == 0 && in.a[r].y == 0 && in.a[r].z == 0 && in.a[r].angle != 0)
+                    throw InputError(t.where(r, 0) + ": axis is zero but the angle is not; the rotation is undefined");
+            break;
+        }
     }
-    return in;
 }
 
-template <class T> std::vector<QuatT<T>> cast(const std::vector<Quat>& q) {
+template <class T> std::vector<QuatT<T>> cast(std::span<const Quat> q) {
     std::vector<QuatT<T>> o(q.size());
     for (std::size_t i = 0; i < q.size(); ++i) o[i] = {T(q[i].x), T(q[i].y), T(q[i].z), T(q[i].w)};
     return o;
 }
-template <class T> std::vector<Vec3T<T>> cast(const std::vector<Vec3>& v) {
+template <class T> std::vector<Vec3T<T>> cast(std::span<const Vec3> v) {
     std::vector<Vec3T<T>> o(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) o[i] = {T(v[i].x), T(v[i].y), T(v[i].z)};
     return o;
@@ -323,11 +347,12 @@ int cmdConvert(const std::vector<std::string>& argv) {
     if (be.check()) checker.emplace(makeChecker(to));
     std::unique_ptr<TableWriter> writer;
     Table t;
+    Inputs in;
     std::vector<float> flat;
     std::size_t locked = 0;
     std::string firstLocked;
     while (reader.next(t, chunk)) {
-        Inputs in = readInputs(t, from, degrees);
+        readInputs(t, from, degrees, in);
         Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
         if (checker) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
         for (std::size_t i = 0; i < out.gimbal.size(); ++i)
@@ -380,7 +405,8 @@ int cmdCompose(const std::vector<std::string>& argv) {
     std::unique_ptr<TableWriter> writer;
     std::vector<float> f;
     pairedChunks(ra, rb, chunk, true, mismatch, [&](const Table& ta, const Table& tb, bool aOne, bool bOne) {
-        auto a = toQuats(ta), b = toQuats(tb);
+        std::vector<Quat> as, bs;
+        const std::span<const Quat> a = quatsView(ta, as), b = quatsView(tb, bs);
         const std::size_t n = std::max(a.size(), b.size());
         std::vector<Quat> out(n);
         if (be.cpu()) cpu::multiply<float>(a, b, out);
@@ -434,8 +460,10 @@ int cmdRotate(const std::vector<std::string>& argv) {
     std::unique_ptr<TableWriter> writer;
     std::vector<float> f;
     pairedChunks(rq, rp, chunk, false, mismatch, [&](const Table& tq, const Table& tp, bool, bool) {
-        auto q = toQuats(tq);
-        auto p = toVec3(tp);
+        std::vector<Quat> qs;
+        std::vector<Vec3> ps;
+        const std::span<const Quat> q = quatsView(tq, qs);
+        const std::span<const Vec3> p = vec3View(tp, ps);
         std::vector<Vec3> out(p.size());
         if (be.cpu()) cpu::rotate<float>(q, p, out);
         else gpu::rotate(be.ctx(), q, p, out);

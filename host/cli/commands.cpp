@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <span>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -107,15 +109,11 @@ std::vector<Vec3> toVec3(const Table& t, std::size_t c0) {
     return v;
 }
 
-std::vector<Mat3> toMatrices(const Table& t) {
-    requireCols(t, 9);
-    std::vector<Mat3> m(t.rows);
-    for (std::size_t r = 0; r < t.rows; ++r) {
-        double a[9];
-        for (int k = 0; k < 9; ++k) {
-            a[k] = t.at(r, std::size_t(k));
-            m[r].m[k] = float(a[k]);
-        }
+namespace {
+
+/// Throws InputError naming row r when the 9 numbers a (row-major) are not a rotation.
+void checkRotation(const Table& t, std::size_t r, const double* a) {
+    {
         // R^T R = I and det R = +1 within a tolerance that admits noisy data.
         double worst = 0;
         for (int i = 0; i < 3; ++i)
@@ -137,7 +135,69 @@ std::vector<Mat3> toMatrices(const Table& t) {
         if (!(worst <= 0.05))
             throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + g(worst) + " > 0.05); rows are 9 numbers, row-major");
     }
+}
+
+/// Table::f32 as n-float rows of T, in place, where the floats are there and aligned for T.
+template <class T> std::span<const T> f32Rows(const Table& t, std::size_t cols) {
+    static_assert(sizeof(T) % sizeof(float) == 0 && alignof(T) == alignof(float));
+    if (t.f32.empty() || t.cols != cols || t.f32.size() != t.rows * cols || sizeof(T) != cols * sizeof(float) ||
+        reinterpret_cast<std::uintptr_t>(t.f32.data()) % alignof(T) != 0)
+        return {};
+    return {reinterpret_cast<const T*>(t.f32.data()), t.rows};
+}
+
+}  // namespace
+
+std::vector<Mat3> toMatrices(const Table& t) {
+    requireCols(t, 9);
+    std::vector<Mat3> m(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        double a[9];
+        for (int k = 0; k < 9; ++k) {
+            a[k] = t.at(r, std::size_t(k));
+            m[r].m[k] = float(a[k]);
+        }
+        checkRotation(t, r, a);
+    }
     return m;
+}
+
+std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store) {
+    store.clear();
+    const std::span<const Quat> v = f32Rows<Quat>(t, 4);
+    if (!v.empty()) {
+        bool bad = false;  // the norm test of toQuats, a vectorised pass over the floats in place
+        for (const Quat& q : v) {
+            const double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
+            bad |= !(n2 > 1e-30) || !(n2 <= std::numeric_limits<double>::max());
+        }
+        if (!bad) return v;
+    }
+    store = toQuats(t);  // the copy, and the message naming the bad row
+    return store;
+}
+
+std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store) {
+    store.clear();
+    const std::span<const Vec3> v = f32Rows<Vec3>(t, 3);
+    if (!v.empty()) return v;
+    store = toVec3(t);
+    return store;
+}
+
+std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store) {
+    store.clear();
+    const std::span<const Mat3> v = f32Rows<Mat3>(t, 9);
+    if (v.empty()) {
+        store = toMatrices(t);
+        return store;
+    }
+    for (std::size_t r = 0; r < v.size(); ++r) {
+        double a[9];
+        for (int k = 0; k < 9; ++k) a[k] = double(v[r].m[k]);  // toMatrices' values: float(a[k]) is m[k]
+        checkRotation(t, r, a);
+    }
+    return v;
 }
 
 std::vector<float> column(const Table& t, std::size_t col) {

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,12 @@ std::vector<Quat> toQuats(const Table& t, std::size_t firstCol = 0);
 std::vector<Vec3> toVec3(const Table& t, std::size_t firstCol = 0);
 std::vector<Mat3> toMatrices(const Table& t);
 std::vector<float> column(const Table& t, std::size_t col);
+/// The same checks and messages, with no copy where the table's values are float32 rows of the
+/// type (Table::f32: a .npy chunk, in a mapped file or the read buffer): a view of them, valid
+/// as long as Table::f32 is; otherwise the to*() copy, kept in `store`.
+std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store);
+std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store);
+std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store);
 
 /// Prints help and returns true when --help was given.
 bool handleHelp(const std::vector<std::string>& argv, const std::string& usage, const std::vector<OptionSpec>& specs,

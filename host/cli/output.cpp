@@ -36,6 +36,15 @@ struct TempSlot {
 };
 TempSlot gSlots[8];
 
+}  // namespace
+
+void removeTemporariesInSignalHandler() {
+    for (auto& s : gSlots)
+        if (s.used.load() == 1) ::unlink(s.path);
+}
+
+namespace {
+
 int registerTemp(const std::string& path) {
     if (path.size() >= PATH_MAX) return -1;
     for (int i = 0; i < 8; ++i) {
@@ -54,8 +63,7 @@ void unregisterTemp(int& slot) {
 }
 
 extern "C" void onSignal(int sig) {
-    for (auto& s : gSlots)
-        if (s.used.load() == 1) ::unlink(s.path);
+    removeTemporariesInSignalHandler();
     ::_exit(128 + sig);
 }
 

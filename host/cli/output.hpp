@@ -69,6 +69,12 @@ void writeText(const std::string& path, std::string_view text);
 /// nohup) remove any named temporary and exit 128 + signal number.
 void initProcess();
 
+/// Removes the named temporaries of the OutputFiles still open (what the SIGINT handler does
+/// before it exits). Async-signal-safe (unlink(2) only): for other signal handlers that end the
+/// process (the SIGBUS handler of mapped inputs, mapped_file.hpp). An O_TMPFILE temporary needs
+/// nothing: it goes with the process.
+void removeTemporariesInSignalHandler();
+
 /// Bytes of memory this process can still allocate: MemAvailable (/proc/meminfo; else
 /// sysconf), lowered by a cgroup memory limit (memory.max - memory.current) and RLIMIT_AS/DATA.
 std::uint64_t availableMemory();

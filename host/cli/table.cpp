@@ -23,6 +23,8 @@
 #include <type_traits>
 #include <thread>
 
+#include <csignal>
+
 #include <fcntl.h>
 #include <sys/types.h>
 #include <sys/stat.h>
@@ -30,6 +32,7 @@
 
 #include <fast_float/fast_float.h>
 
+#include "mapped_file.hpp"
 #include "output.hpp"
 #include "quatvk/errors.hpp"
 
@@ -936,7 +939,23 @@ struct TableReader::State {
     std::uint64_t wholeBytes = 0;
     std::string wholeWhat;
     bool memoryChecked = false;
+    // A float32 .npy file read through a mapping (mapped_file.hpp): chunks are views of it.
+    std::unique_ptr<MappedFile> map;
+    std::vector<char> mapCopy;  // a chunk of a mapping without a lease
+    // Test hook QUATVK_TEST_STOP_NPY=before:K or after:K (optionally :PATH, for that input only):
+    // the reader of a mapped input stops itself (SIGSTOP) once, before chunk K (0-based) is
+    // touched, or after its values were checked (tests/cli_mmap_test.cpp truncates the file then).
+    long stopChunk = -1;
+    bool stopAfter = false;
+    std::size_t chunksOut = 0;
+    void stopHook(bool after) {
+        if (stopChunk >= 0 && after == stopAfter && chunksOut == static_cast<std::size_t>(stopChunk)) {
+            stopChunk = -1;
+            ::raise(SIGSTOP);
+        }
+    }
     ~State() {
+        map.reset();  // unmapped (and the lease released) before the descriptor is closed
         if (ownsFd && fd >= 0) ::close(fd);
     }
 };
@@ -990,6 +1009,24 @@ TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std
         s.wholeWhat = "reading " + s.source + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")";
         s.npyRowsLeft = l.rows;
         s.pos = l.dataStart;  // the data read with the header (if any) starts here
+        // A named regular float32 file: mapped, its chunks handed out in place (no read(), no
+        // copy; the device imports the pages). The size was checked against the header above.
+        if (s.ownsFd && s.regular && l.itemSize == 4 && l.dataBytes > 0 && npyMmapEnabled() &&
+            s.fileSize == l.dataStart + l.dataBytes && s.fileSize == static_cast<std::uint64_t>(st.st_size)) {
+            s.map = std::make_unique<MappedFile>(s.fd, static_cast<std::size_t>(s.fileSize), s.source);
+            if (!s.map->data()) s.map.reset();  // mmap refused: read() as before
+        }
+        if (s.map)
+            if (const char* e = std::getenv("QUATVK_TEST_STOP_NPY")) {  // WHEN:K or WHEN:K:PATH (that input only)
+                const std::string v = e;
+                const std::size_t c1 = v.find(':'), c2 = c1 == std::string::npos ? c1 : v.find(':', c1 + 1);
+                const std::string when = v.substr(0, c1);
+                const bool thisInput = c2 == std::string::npos || v.substr(c2 + 1) == s.source;
+                if (c1 != std::string::npos && thisInput && (when == "before" || when == "after")) {
+                    s.stopAfter = when == "after";
+                    s.stopChunk = std::strtol(v.c_str() + c1 + 1, nullptr, 10);
+                }
+            }
         return;
     }
     if (s.npy) {  // a short or damaged .npy: parseNpy names what is wrong
@@ -1011,6 +1048,11 @@ const std::string& TableReader::source() const { return s_->source; }
 std::optional<std::size_t> TableReader::totalRows() const {
     if (s_->npy) return static_cast<std::size_t>(s_->layout.rows);
     return std::nullopt;
+}
+
+std::span<const char> TableReader::mapping() const {
+    if (!s_->map) return {};
+    return {s_->map->data(), s_->map->size()};
 }
 
 namespace {
@@ -1094,6 +1136,43 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
         const bool emptyVector = l.oneDim && l.rows == 0;
         t.cols = emptyVector ? (s.spec.cols.size() == 1 ? s.spec.cols[0] : 0) : static_cast<std::size_t>(l.cols);
         const std::size_t rows = static_cast<std::size_t>(std::min<std::uint64_t>(maxRows, s.npyRowsLeft));
+        if (s.map) {
+            // The caller is done with the last chunk: its pages leave this process (streamed
+            // reads keep about one chunk resident), this chunk's are read ahead and mapped.
+            const std::size_t at = static_cast<std::size_t>(l.dataStart + s.npyDataRead);
+            s.map->releaseBefore(at);
+            if (rows == 0) {
+                s.map->releaseBefore(s.map->size());
+                if (s.rowsSoFar == 0) checkEmpty(t, s.spec);
+                return false;
+            }
+            const std::size_t bytes = rows * t.cols * l.itemSize;
+            s.stopHook(false);
+            // Under the lease a truncation waits for us: the chunks handed out so far were the
+            // file's, the next ones would not be.
+            if (s.map->changed())
+                inputError(s.source + ": the file was truncated or opened for writing by another process while being read");
+            s.map->prefetch(at, at + bytes);
+            t.rows = rows;
+            const char* data = s.map->data() + at;
+            if (s.spec.float32 && !s.map->leased()) {
+                // No lease: only this thread touches the mapping (a fault here is caught and
+                // named, mapped_file.hpp); the chunk goes on as a copy.
+                s.mapCopy.resize(bytes);
+                std::memcpy(s.mapCopy.data(), data, bytes);
+                data = s.mapCopy.data();
+            }
+            if (s.spec.float32)
+                npyFloats(data, rows * t.cols, t, s.spec, s.f32copy);  // Table::f32 in the mapping (or the copy)
+            else
+                npyValues(data, rows * t.cols, l.itemSize, t, s.spec);
+            s.stopHook(true);
+            ++s.chunksOut;
+            s.npyRowsLeft -= rows;
+            s.npyDataRead += bytes;
+            s.rowsSoFar += rows;
+            return true;
+        }
         if (rows > 0) {
             const std::size_t bytes = rows * t.cols * l.itemSize;
             readUpTo(s.fd, s.buf, s.pos + bytes, s.source);

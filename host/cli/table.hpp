@@ -73,6 +73,11 @@ NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, cons
 /// Reads a table chunk after chunk (bounded memory): the same formats, checks and messages as
 /// readTable (file:line:column, .npy row and column counted over the whole input). The memory
 /// check of readTable is kept as it is (the whole input against the memory available).
+/// A named regular float32 .npy file is memory-mapped (read-only) instead of read: a chunk's
+/// Table::f32 is a view of the file's pages, which the device imports with no copy; the pages of
+/// chunks already handed out leave the process at the next call (bounded resident memory), and
+/// a file truncated by another process while mapped ends the tool with a message (SIGBUS
+/// handler, mapped_file.hpp). float64 and other inputs are read with read() as before.
 class TableReader {
 public:
     TableReader(const std::string& path, const ReadSpec& spec);
@@ -86,6 +91,10 @@ public:
     const std::string& source() const;
     /// The number of rows, when known before reading (.npy).
     std::optional<std::size_t> totalRows() const;
+    /// The whole file where it is read through a read-only mapping (a named regular float32 .npy
+    /// file; off with QUATVK_NPY_MMAP=0, mapped_file.hpp): chunks' Table::f32 then point into it.
+    /// Empty where the input is read with read().
+    std::span<const char> mapping() const;
     struct State;
 private:
     std::unique_ptr<State> s_;

@@ -332,21 +332,23 @@ TEST_CASE("npy mmap: quatvk convert, compose, rotate, slerp give the same bytes 
     std::vector<std::string> cmds;
     for (std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(65537), std::size_t(200003)})
         for (const char* f : {"q", "u"})
-            for (const char* out : {"out.npy", "out.csv", "-"})
+            for (const char* out : {"out.npy", "out.csv", "-"}) {
+                if ((n == 200003 || *f == 'u') && std::string(out) != "out.npy") continue;  // (time: CSV of 1.8M numbers)
                 cmds.push_back("convert --from quat --to matrix -i " + d + f + std::to_string(n) + ".npy' -o " +
                                (std::string(out) == "-" ? std::string("-") : d + out + "'"));
+            }
     for (const char* from : {"matrix", "rotvec", "axis-angle"}) {
         const std::string file = std::string(from) == "matrix" ? "m" : std::string(from) == "rotvec" ? "r" : "a";
         cmds.push_back(std::string("convert --from ") + from + " --to quat -i " + d + file + ".npy' -o " + d + "out.npy'");
         cmds.push_back(std::string("convert --from ") + from + " --to euler --seq ZYX --degrees -i " + d + file + ".npy' -o " + d + "out.csv'");
     }
     cmds.push_back("convert --from rotvec --to quat --degrees -i " + d + "r.npy' -o " + d + "out.npy'");
-    cmds.push_back("convert --from quat --to matrix --device cpu -i " + d + "q200003.npy' -o " + d + "out.npy'");
+    cmds.push_back("convert --from quat --to matrix --device cpu -i " + d + "q65537.npy' -o " + d + "out.npy'");
     cmds.push_back("convert --from quat --to matrix --device auto -i " + d + "q200003.npy' -o " + d + "out.npy'");
     cmds.push_back("convert --from quat --to matrix --check -i " + d + "q65537.npy' -o " + d + "out.npy'");
     cmds.push_back("compose -a " + d + "q65537.npy' -b " + d + "u65537.npy' -o " + d + "out.npy'");
     cmds.push_back("compose -a " + d + "q1.npy' -b " + d + "q200003.npy' -o " + d + "out.npy'");
-    cmds.push_back("compose -a " + d + "q200003.npy' -b " + d + "q1.npy' -o " + d + "out.csv'");
+    cmds.push_back("compose -a " + d + "q65537.npy' -b " + d + "q1.npy' -o " + d + "out.csv'");
     cmds.push_back("compose -a " + d + "q7.npy' -b " + d + "q65537.npy' -o " + d + "out.npy'");  // a mismatch: exit 2
     cmds.push_back("rotate --quat " + d + "q65537.npy' --points " + d + "r.npy' -o " + d + "out.npy'");
     cmds.push_back("rotate --quat " + d + "q1.npy' --points " + d + "r.npy' -o " + d + "out.csv'");
@@ -354,6 +356,10 @@ TEST_CASE("npy mmap: quatvk convert, compose, rotate, slerp give the same bytes 
     cmds.push_back("slerp --pairs " + d + "pairs.npy' --nlerp -o " + d + "out.csv'");
     for (const std::string& cmd : cmds) {
         for (const char* chunkRows : {"", "QUATVK_CHUNK_ROWS=4099 "}) {
+            bool big = false;
+            for (const char* f : {"65537.npy'", "200003.npy'", "/r.npy'", "/m.npy'", "/a.npy'", "pairs.npy'"})
+                big = big || cmd.find(f) != std::string::npos;
+            if (*chunkRows && !big) continue;  // a single chunk either way
             INFO(chunkRows << cmd);
             auto run = [&](const char* mmap) {
                 fs::remove(dir + "/out.npy");

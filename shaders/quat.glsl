@@ -11,18 +11,18 @@ const float QVK_PI_4 = 0.785398163397448;
 
 // ---- accurate scalar functions (float32; errors measured by tests/gpu_math_test.cpp) ----------
 
-// atan(t) for |t| <= tan(pi/8): Taylor series to t^17, truncation error < 3e-9.
+// atan(t) for |t| <= tan(pi/8): t + t z P(z), z = t^2, P of degree 3 fitted to the relative error
+// of atan (least squares, reweighted towards minimax, on Chebyshev nodes; the fit lands on the
+// classic float coefficients, e.g. Cephes' atanf). Approximation error 2e-8 relative; in float32,
+// 0.87 ulp at most over [0, tan(pi/8)] (the t^17 Taylor series it replaced: 0.65 ulp, 4 more
+// multiply-adds; toEuler, three atan2 an item, -9 % CPU time). tests/gpu_math_test.cpp bounds atan2.
 float qvk_atan_core(float t) {
     float z = t * t;
-    float p = -1.0 / 17.0;
-    p = p * z + 1.0 / 15.0;
-    p = p * z - 1.0 / 13.0;
-    p = p * z + 1.0 / 11.0;
-    p = p * z - 1.0 / 9.0;
-    p = p * z + 1.0 / 7.0;
-    p = p * z - 1.0 / 5.0;
-    p = p * z + 1.0 / 3.0;
-    return t - t * z * p;
+    float p = 8.053719252e-2;
+    p = p * z - 1.387767792e-1;
+    p = p * z + 1.997770965e-1;
+    p = p * z - 3.333294988e-1;
+    return t + t * z * p;
 }
 
 // atan(x) for 0 <= x <= 1.

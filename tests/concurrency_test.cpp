@@ -22,6 +22,7 @@
 #include "quatvk/ops.hpp"
 #include "quatvk/slerp.hpp"
 #include "support.hpp"
+#include "vk/vk.hpp"
 
 using namespace quatvk;
 
@@ -202,5 +203,50 @@ TEST_CASE("threads: 8 threads of mixed operations on one Context give the one-th
         INFO(ops[i].name);
         CHECK(perOp[i] >= 1);
     }
+    CHECK(ctx.validationErrors() == 0);
+}
+
+TEST_CASE("threads: 4 threads on one staged Context with batches in flight give the one-thread results bit for bit", "[gpu][threads]") {
+    // forceStaging and 16 KiB batches: every thread's run loops keep up to 3 batches in flight
+    // (vk::BatchRing) while the others submit to the same queue and share the free lists.
+    ContextOptions o;
+    o.forceStaging = true;
+    o.maxBatchBytes = 16 << 10;
+    Context ctx = quatvk_test::makeContext(o);
+    const Inputs in = makeInputs();
+    const std::vector<Op> all = operations(in);
+    std::vector<Op> ops;
+    for (const Op& op : all)
+        if (std::string(op.name) == "toMatrix" || std::string(op.name) == "toEuler" || std::string(op.name) == "slerp" ||
+            std::string(op.name) == "nlerp" || std::string(op.name) == "fromRotvec")
+            ops.push_back(op);
+    std::vector<std::string> ref;
+    for (const Op& op : ops) ref.push_back(op.run(ctx));
+    REQUIRE(ctx.impl().maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
+    double seconds = 1;
+    if (const char* e = std::getenv("QUATVK_THREAD_SECONDS")) seconds = std::atof(e) / 2;
+    std::mutex mu;
+    std::vector<std::string> problems;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    std::vector<std::thread> threads;
+    for (int th = 0; th < 4; ++th)
+        threads.emplace_back([&, th] {
+            std::size_t k = std::size_t(th);
+            do {
+                const std::size_t i = k++ % ops.size();
+                try {
+                    if (ops[i].run(ctx) != ref[i]) {
+                        std::lock_guard lock(mu);
+                        problems.push_back(std::string(ops[i].name) + ": result differs from one thread");
+                    }
+                } catch (const std::exception& e) {
+                    std::lock_guard lock(mu);
+                    problems.push_back(std::string(ops[i].name) + ": threw " + e.what());
+                }
+            } while (std::chrono::steady_clock::now() < deadline);
+        });
+    for (auto& t : threads) t.join();
+    for (std::size_t i = 0; i < problems.size() && i < 20; ++i) UNSCOPED_INFO(problems[i]);
+    CHECK(problems.empty());
     CHECK(ctx.validationErrors() == 0);
 }

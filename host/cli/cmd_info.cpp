@@ -66,12 +66,13 @@ int cmdDevices(const std::vector<std::string>& argv) {
             std::printf("%s\n  {\"index\": %u, \"name\": \"%s\", \"type\": \"%s\", \"api\": \"%s\", \"suitable\": %s, "
                         "\"rejected\": \"%s\", \"maxStorageBufferRange\": %llu, \"maxComputeWorkGroupCount\": %u, "
                         "\"maxComputeWorkGroupInvocations\": %u, \"subgroupSize\": %u, \"deviceLocalBytes\": %llu, "
-                        "\"unifiedMemory\": %s, \"chosen\": %s}",
+                        "\"unifiedMemory\": %s, \"computeQueueFamily\": %u, \"transferQueueFamily\": %d, \"chosen\": %s}",
                         i ? "," : "", d.index, jsonEscape(d.name).c_str(), d.type.c_str(), d.driver.c_str(),
                         d.suitable ? "true" : "false", jsonEscape(d.rejected).c_str(),
                         (unsigned long long)d.maxStorageBufferRange, d.maxComputeWorkGroupCount,
                         d.maxComputeWorkGroupInvocations, d.subgroupSize, (unsigned long long)d.deviceLocalBytes,
-                        d.hostVisibleDeviceMemory ? "true" : "false", d.name == chosen ? "true" : "false");
+                        d.hostVisibleDeviceMemory ? "true" : "false", d.computeQueueFamily, int(d.transferQueueFamily),
+                        d.name == chosen ? "true" : "false");
         }
         std::printf("\n], \"chosen\": \"%s\", \"error\": \"%s\"}\n", jsonEscape(chosen).c_str(), jsonEscape(chooseError).c_str());
     } else {
@@ -83,6 +84,15 @@ int cmdDevices(const std::vector<std::string>& argv) {
                         (unsigned long long)(d.maxStorageBufferRange >> 20), d.maxComputeWorkGroupCount,
                         d.maxComputeWorkGroupInvocations, d.subgroupSize, (unsigned long long)(d.deviceLocalBytes >> 20),
                         d.hostVisibleDeviceMemory ? " (unified: no staging copies)" : " (staging copies)");
+            // Where the staging copies run (docs/architecture.md, "Data path").
+            if (d.suitable && d.hostVisibleDeviceMemory)
+                std::printf("    queues: compute family %u; no staging copies\n", d.computeQueueFamily);
+            else if (d.suitable && d.transferQueueFamily >= 0)
+                std::printf("    queues: compute family %u; staging copies on transfer family %d, overlapped with compute\n",
+                            d.computeQueueFamily, int(d.transferQueueFamily));
+            else if (d.suitable)
+                std::printf("    queues: compute family %u; staging copies on the compute queue (no transfer-only family)\n",
+                            d.computeQueueFamily);
             if (!d.suitable) std::printf("    rejected: %s\n", d.rejected.c_str());
         }
         if (envCpu) std::printf("QUATVK_DEVICE=cpu: the data commands use the double CPU reference\n");

@@ -73,6 +73,11 @@ struct DeviceInfo {
     std::uint64_t deviceLocalBytes = 0;             ///< size of the largest device-local heap
     bool hostVisibleDeviceMemory = false;           ///< unified memory: no staging copies needed
     double timestampPeriodNs = 0;
+    std::uint32_t computeQueueFamily = 0;           ///< the family of the queue quatvk runs on
+    /// A dedicated transfer queue family (TRANSFER without GRAPHICS/COMPUTE: a copy engine), or -1.
+    /// On devices that stage (hostVisibleDeviceMemory false) the staging copies run on a queue of
+    /// it, overlapped with the compute of other batches; otherwise on the compute queue.
+    std::int32_t transferQueueFamily = -1;
 };
 
 class Context {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstring>
 #include <iterator>
+#include <memory>
 #include <string>
 
 #include "shaders/ops.h"
@@ -30,8 +31,11 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
         std::lock_guard lock(ctx.mutex);
         k = &ctx.kernel(call.shader, types, call.workgroupSize, call.spec);
     }
-    for (const vk::BatchPlan& bp : vk::planChunks(call.n, perItem, perGroup, ctx.limits)) {
-        vk::Batch batch(ctx);
+    // Batches in flight (vk::BatchRing): on devices that stage, the copies of one overlap the
+    // compute of another; on direct-mapped ones each is waited for before the next.
+    vk::BatchRing ring(ctx);
+    for (const vk::BatchPlan& bp : vk::planChunks(call.n, perItem, perGroup, ring.plan(ctx.limits))) {
+        vk::Batch& batch = ring.next();
         std::vector<const vk::Buffer*> bufs(call.streams.size());
         std::vector<VkDeviceSize> base(call.streams.size(), 0);  // byte offset of the batch's first item
         for (std::size_t s = 0; s < call.streams.size(); ++s) {
@@ -57,8 +61,9 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
             std::uint32_t groups = std::uint32_t((c.count + perGroup - 1) / perGroup);
             batch.dispatch(*k, ranges, &pc, sizeof(pc), groups);
         }
-        batch.finish();
+        ring.submit();
     }
+    ring.drain();
 }
 
 }  // namespace quatvk::ops
@@ -137,8 +142,12 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
     L.itemMultiple = kItemsPerInvocation;
     vk::Kernel* k = &ctx.kernel(convertShader(call.op, fast), kConvertWorkgroup, {});
     const std::uint32_t perGroup = kConvertWorkgroup * kItemsPerInvocation;
+    // Batches in flight (vk::BatchRing): on devices that stage, the host and device copies of
+    // one overlap the compute of another; on direct-mapped ones each is waited for before the next.
+    vk::BatchRing ring(ctx);
+    L = ring.plan(L);
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, perGroup, L)) {
-        vk::Batch batch(ctx);
+        vk::Batch& batch = ring.next();
         std::array<Bound, 2> in{}, out{};
         std::array<VkDeviceSize, 2> inBytes{16, 16}, outBytes{16, 16};  // bytes per item as bound (dummy: 16)
         // Dummy bindings: one for unused inputs (never written), and for unused outputs a 16-byte
@@ -184,8 +193,10 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
             const vk::Buffer* b = batch.importOutput(dst, bytes, L.offsetAlignment, off);
             out[s] = b ? Bound{b, off} : Bound{&batch.output(bytes, dst), 0};
         }
-        // Tails: their padded inputs are uploaded before the first dispatch of the batch.
-        std::vector<Tail> tails;
+        // Tails: their padded inputs are uploaded before the first dispatch of the batch. Their
+        // results are read back into the Tails, which live until the batch's then() has copied them.
+        auto tailsHeld = std::make_shared<std::vector<Tail>>();
+        std::vector<Tail>& tails = *tailsHeld;
         for (const vk::Chunk& c : bp.chunks) {
             const std::size_t rem = c.count % kItemsPerInvocation;
             if (!rem) continue;
@@ -245,14 +256,18 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
             }
             dispatch(ins, outs, kItemsPerInvocation);
         }
-        batch.finish();
-        for (const Tail& t : tails)
-            for (std::size_t s = 0; s < 2; ++s) {
-                const ElementStream& st = call.outputs[s];
-                if (st.elemBytes && st.out)
-                    std::memcpy(static_cast<char*>(st.out) + t.first * st.elemBytes, t.result[s].data(), t.count * st.elemBytes);
-            }
+        if (!tails.empty())
+            batch.then([tailsHeld, outputs = call.outputs] {
+                for (const Tail& t : *tailsHeld)
+                    for (std::size_t s = 0; s < 2; ++s) {
+                        const ElementStream& st = outputs[s];
+                        if (st.elemBytes && st.out)
+                            std::memcpy(static_cast<char*>(st.out) + t.first * st.elemBytes, t.result[s].data(), t.count * st.elemBytes);
+                    }
+            });
+        ring.submit();
     }
+    ring.drain();
 }
 
 }  // namespace quatvk::ops

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 #include "common/checks.hpp"
@@ -127,10 +128,15 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     // host-coherent device (before the submit, which makes host writes visible to the device;
     // an extra dispatch and barrier cost a one-element call about 8 us on lavapipe), else by a
     // clearing dispatch and a barrier.
+    // Batches in flight (vk::BatchRing): on devices that stage, the copies of one overlap the
+    // compute of another; on direct-mapped ones each is waited for before the next (they share
+    // the Slots).
     bool flagged = false;
     const std::size_t flagStride = std::size_t(L.offsetAlignment / 4);  // words
+    vk::BatchRing ring(m);
+    L = ring.plan(L);
     for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
-        vk::Batch batch(m, &slots);
+        vk::Batch& batch = ring.next(&slots);
         vk::Io& io = batch.io();
         // Broadcast inputs (one element) are copied; per-item ones read in place where possible.
         auto in = [&](std::span<const Quat> q, bool bc) -> vk::Io::Input {
@@ -139,7 +145,9 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         const vk::Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
         const vk::Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
         vk::Buffer& bo = io.out(bp.count * 16, out.data() + bp.first);
-        std::vector<std::uint32_t> flags(bp.chunks.size() * flagStride, 0);
+        // The flag words are read back into `flags`, kept until the batch's then() has read them.
+        auto flagsHeld = std::make_shared<std::vector<std::uint32_t>>(bp.chunks.size() * flagStride, 0);
+        std::vector<std::uint32_t>& flags = *flagsHeld;
         vk::Buffer& bf = io.out(flags.size() * 4, flags.data());
         const bool hostClear = m.direct && bf.mapped && bf.coherent;
         if (hostClear) std::memset(bf.mapped, 0, flags.size() * 4);
@@ -181,9 +189,12 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
             const std::uint32_t groups = std::uint32_t((c.count + kPerGroup - 1) / kPerGroup);
             run(c, k, pc, groups, {&bf, ci * flagStride * 4, 4});
         }
-        batch.finish();
-        for (std::size_t ci = 0; ci < bp.chunks.size(); ++ci) flagged |= flags[ci * flagStride] != 0;
+        batch.then([flagsHeld, flagStride, chunks = bp.chunks.size(), &flagged] {
+            for (std::size_t ci = 0; ci < chunks; ++ci) flagged |= (*flagsHeld)[ci * flagStride] != 0;
+        });
+        ring.submit();
     }
+    ring.drain();
     m.stats().input = flagged ? InputFlag::flagged : InputFlag::clean;
 }
 

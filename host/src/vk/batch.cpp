@@ -21,6 +21,11 @@ Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
             fence_ = o.fence;
             queries_ = o.queries;
             pools_ = std::move(o.descriptorPools);
+            transferPool_ = o.transferPool;
+            transferCmd_[0] = o.transferCmd[0];
+            transferCmd_[1] = o.transferCmd[1];
+            semaphores_[0] = o.semaphores[0];
+            semaphores_[1] = o.semaphores[1];
         }
     }
     if (!pool_) {
@@ -43,22 +48,45 @@ Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
             QVK_CHECK_ON(ctx_, d.vkCreateQueryPool(ctx_.device, &qi, nullptr, &queries_));
         }
     }
+    // Staging copies on the transfer queue: their own command buffers and two semaphores (made
+    // once, kept with the batch objects).
+    split_ = ctx_.splitTransfers && !ctx_.direct;
+    if (split_ && !transferPool_) {
+        VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+        pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+        pi.queueFamilyIndex = ctx_.transferFamily;
+        QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &transferPool_));
+        VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        ai.commandPool = transferPool_;
+        ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        ai.commandBufferCount = 2;
+        QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, transferCmd_));
+        VkSemaphoreCreateInfo si{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+        for (auto& sem : semaphores_) QVK_CHECK_ON(ctx_, d.vkCreateSemaphore(ctx_.device, &si, nullptr, &sem));
+    }
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     QVK_CHECK_ON(ctx_, d.vkBeginCommandBuffer(cmd_, &bi));
     if (queries_) d.vkCmdResetQueryPool(cmd_, queries_, 0, 2);
+    if (split_)
+        for (auto c : transferCmd_) QVK_CHECK_ON(ctx_, d.vkBeginCommandBuffer(c, &bi));
 }
 
 Batch::~Batch() {
     auto& d = ctx_.vkd;
-    if (!finished_) d.vkDeviceWaitIdle(ctx_.device);  // an exception left work in flight
-    Context::Impl::BatchObjects o{pool_, cmd_, fence_, queries_, std::move(pools_)};
+    // An exception left work in flight: wait for it before its memory goes (a failed submit
+    // between the split submits leaves no fence to wait for: wait for the device).
+    if (fenceSubmitted_ && !finished_) d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX);
+    else if (anySubmitted_ && !finished_) d.vkDeviceWaitIdle(ctx_.device);
+    Context::Impl::BatchObjects o{pool_, cmd_, fence_, queries_, std::move(pools_), transferPool_,
+                                  {transferCmd_[0], transferCmd_[1]}, {semaphores_[0], semaphores_[1]}};
     // A finished batch's objects are reset and kept for the next batch (descriptor sets before
     // the views and buffers they refer to); after an error they are destroyed.
     bool keep = finished_ && !ctx_.lost;
     if (keep)
         for (auto p : o.descriptorPools) keep = keep && d.vkResetDescriptorPool(ctx_.device, p, 0) == VK_SUCCESS;
     if (keep) keep = d.vkResetCommandPool(ctx_.device, o.pool, 0) == VK_SUCCESS && d.vkResetFences(ctx_.device, 1, &o.fence) == VK_SUCCESS;
+    if (keep && o.transferPool) keep = d.vkResetCommandPool(ctx_.device, o.transferPool, 0) == VK_SUCCESS;
     if (keep) {
         std::lock_guard lock(ctx_.mutex);
         if (ctx_.freeBatchObjects.size() < Context::Impl::kMaxFreeBatchObjects) {
@@ -76,11 +104,14 @@ void Batch::beginDispatches() {
     if (recordingDispatches_) return;
     recordingDispatches_ = true;
     auto& d = ctx_.vkd;
-    io_.recordUploads(cmd_);
+    anyUploads_ = io_.recordUploads(split_ ? transferCmd_[0] : cmd_);
+    // Split: the upload copies are ordered before the kernels by semaphore 0 alone (left out of
+    // this barrier, so that synchronization validation checks the semaphore even where all the
+    // submits share one queue, as in the tests on lavapipe).
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_HOST_WRITE_BIT;
+    mb.srcAccessMask = (split_ ? 0 : VK_ACCESS_TRANSFER_WRITE_BIT) | VK_ACCESS_HOST_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-    d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
+    d.vkCmdPipelineBarrier(cmd_, (split_ ? 0 : VK_PIPELINE_STAGE_TRANSFER_BIT) | VK_PIPELINE_STAGE_HOST_BIT,
                            VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
     if (queries_) d.vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
 }
@@ -166,31 +197,80 @@ void Batch::barrier() {
                                   &mb, 0, nullptr, 0, nullptr);
 }
 
-void Batch::finish() {
+void Batch::submit() {
+    if (submitted_) throw Error("quatvk internal: a batch submitted twice");
+    submitted_ = true;
     auto& d = ctx_.vkd;
     beginDispatches();
     if (queries_) d.vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, 1);
+    // Split: the kernels are ordered before the readback copies by semaphore 1 alone (as above).
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
+    mb.dstAccessMask = (split_ ? 0 : VK_ACCESS_TRANSFER_READ_BIT) | VK_ACCESS_HOST_READ_BIT;
     d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                           VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
-    if (io_.recordReadbacks(cmd_)) {
+                           (split_ ? 0 : VK_PIPELINE_STAGE_TRANSFER_BIT) | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    VkCommandBuffer rb = split_ ? transferCmd_[1] : cmd_;
+    const bool anyReadbacks = io_.recordReadbacks(rb);
+    if (anyReadbacks) {
         VkMemoryBarrier hb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         hb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
         hb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &hb, 0, nullptr, 0,
+        d.vkCmdPipelineBarrier(rb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &hb, 0, nullptr, 0,
                                nullptr);
     }
     QVK_CHECK_ON(ctx_, d.vkEndCommandBuffer(cmd_));
-    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    si.commandBufferCount = 1;
-    si.pCommandBuffers = &cmd_;
+    if (split_)
+        for (auto c : transferCmd_) QVK_CHECK_ON(ctx_, d.vkEndCommandBuffer(c));
+    // Split: [upload on the transfer queue] -> semaphore 0 -> compute -> semaphore 1 -> [readback
+    // on the transfer queue], the fence on the last; the semaphores carry the memory dependencies
+    // (the buffers are CONCURRENT: no ownership transfers). Otherwise one submit.
+    VkSubmitInfo si[3] = {{VK_STRUCTURE_TYPE_SUBMIT_INFO}, {VK_STRUCTURE_TYPE_SUBMIT_INFO}, {VK_STRUCTURE_TYPE_SUBMIT_INFO}};
+    VkQueue queues[3] = {ctx_.queue, ctx_.queue, ctx_.queue};
+    std::uint32_t count = 0;
+    const VkPipelineStageFlags waitCompute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, waitCopy = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    const bool uploadSubmit = split_ && anyUploads_, readbackSubmit = split_ && anyReadbacks;
+    if (uploadSubmit) {
+        si[count].commandBufferCount = 1;
+        si[count].pCommandBuffers = &transferCmd_[0];
+        si[count].signalSemaphoreCount = 1;
+        si[count].pSignalSemaphores = &semaphores_[0];
+        queues[count++] = ctx_.transferQueue;
+    }
+    si[count].commandBufferCount = 1;
+    si[count].pCommandBuffers = &cmd_;
+    if (uploadSubmit) {
+        si[count].waitSemaphoreCount = 1;
+        si[count].pWaitSemaphores = &semaphores_[0];
+        si[count].pWaitDstStageMask = &waitCompute;
+    }
+    if (readbackSubmit) {
+        si[count].signalSemaphoreCount = 1;
+        si[count].pSignalSemaphores = &semaphores_[1];
+    }
+    queues[count++] = ctx_.queue;
+    if (readbackSubmit) {
+        si[count].commandBufferCount = 1;
+        si[count].pCommandBuffers = &transferCmd_[1];
+        si[count].waitSemaphoreCount = 1;
+        si[count].pWaitSemaphores = &semaphores_[1];
+        si[count].pWaitDstStageMask = &waitCopy;
+        queues[count++] = ctx_.transferQueue;
+    }
     {
         std::lock_guard lock(ctx_.mutex);
-        QVK_CHECK_ON(ctx_, d.vkQueueSubmit(ctx_.queue, 1, &si, fence_));
+        for (std::uint32_t i = 0; i < count; ++i) {
+            const bool last = i + 1 == count;
+            QVK_CHECK_ON(ctx_, d.vkQueueSubmit(queues[i], 1, &si[i], last ? fence_ : VK_NULL_HANDLE));
+            anySubmitted_ = true;
+            fenceSubmitted_ = last;
+        }
         ++ctx_.lastSubmits;
     }
+}
+
+void Batch::wait() {
+    auto& d = ctx_.vkd;
+    if (!fenceSubmitted_) throw Error("quatvk internal: wait() on a batch that was not submitted");
     QVK_CHECK_ON(ctx_, d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX));
     finished_ = true;
     if (queries_) {
@@ -202,6 +282,50 @@ void Batch::finish() {
         ctx_.lastDeviceTimeNs += double(dt) * ctx_.props.limits.timestampPeriod;
     }
     io_.readBack();
+    for (auto& f : then_) f();
+    then_.clear();
+}
+
+BatchRing::BatchRing(Context::Impl& ctx)
+    : ctx_(ctx), depth_(ctx.direct ? 1u : std::max<std::uint32_t>(ctx.pipelineDepth, 1)) {}
+
+BatchRing::~BatchRing() {
+    // Only after an exception are batches left: each waits for its own fence as it is destroyed.
+    while (!flight_.empty()) flight_.pop_front();
+}
+
+PlanLimits BatchRing::plan(PlanLimits L) const {
+    if (depth_ > 1) L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, std::max<std::uint64_t>(ctx_.pipelineBatchBytes, 1));
+    return L;
+}
+
+Batch& BatchRing::next(Slots* slots) {
+    if (open_) throw Error("quatvk internal: BatchRing::next() before the previous batch was submitted");
+    while (flight_.size() >= depth_) retireOldest();
+    flight_.push_back(std::make_unique<Batch>(ctx_, slots));
+    open_ = true;
+    return *flight_.back();
+}
+
+void BatchRing::submit() {
+    if (!open_) throw Error("quatvk internal: BatchRing::submit() without a batch");
+    open_ = false;
+    flight_.back()->submit();
+    const std::uint64_t n = flight_.size();
+    std::uint64_t seen = ctx_.maxBatchesInFlight.load();
+    while (n > seen && !ctx_.maxBatchesInFlight.compare_exchange_weak(seen, n)) {
+    }
+    if (depth_ == 1) retireOldest();
+}
+
+void BatchRing::drain() {
+    if (open_) throw Error("quatvk internal: BatchRing::drain() with a batch not submitted");
+    while (!flight_.empty()) retireOldest();
+}
+
+void BatchRing::retireOldest() {
+    flight_.front()->wait();
+    flight_.pop_front();
 }
 
 }  // namespace quatvk::vk

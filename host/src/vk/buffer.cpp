@@ -76,6 +76,15 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
     // Device buffers can always get texel views: a recycled buffer may serve either use.
     if (texelView || mem == Mem::device) bi.usage |= VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
     bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    // A dedicated transfer family: every buffer is shared by both families (CONCURRENT), so that
+    // the copies on the transfer queue and the kernels on the compute queue need no ownership
+    // transfers (docs/architecture.md, "Data path"). Untested on lavapipe (one family).
+    const std::uint32_t families[2] = {queueFamily, transferFamily};
+    if (transferFamily != queueFamily) {
+        bi.sharingMode = VK_SHARING_MODE_CONCURRENT;
+        bi.queueFamilyIndexCount = 2;
+        bi.pQueueFamilyIndices = families;
+    }
     QVK_CHECK_ON(*this, vkd.vkCreateBuffer(device, &bi, nullptr, &b.buffer));
     VkMemoryRequirements req;
     vkd.vkGetBufferMemoryRequirements(device, b.buffer, &req);

@@ -9,6 +9,7 @@
 #include <unistd.h>
 #endif
 
+#include "vk/queues.hpp"
 #include "vk/vk.hpp"
 
 namespace quatvk::vk {
@@ -139,13 +140,10 @@ std::vector<Candidate> describeDevices(VkInstance instance) {
         vkGetPhysicalDeviceQueueFamilyProperties(devs[i], &nf, nullptr);
         std::vector<VkQueueFamilyProperties> fams(nf);
         vkGetPhysicalDeviceQueueFamilyProperties(devs[i], &nf, fams.data());
-        int family = -1;
-        for (std::uint32_t f = 0; f < nf; ++f)
-            if (fams[f].queueFlags & VK_QUEUE_COMPUTE_BIT) {
-                // Prefer a family that also has timestamps.
-                if (family < 0 || (fams[f].timestampValidBits && !fams[std::uint32_t(family)].timestampValidBits))
-                    family = int(f);
-            }
+        const vk::QueueFamilies qf = vk::chooseQueueFamilies(fams);
+        const int family = qf.compute;
+        d.computeQueueFamily = family < 0 ? 0 : std::uint32_t(family);
+        d.transferQueueFamily = qf.transfer;
         if (p.apiVersion < VK_API_VERSION_1_1) d.rejected = "needs Vulkan 1.1, device offers " + drv.str();
         else if (family < 0) d.rejected = "no compute queue";
         // No shader uses subgroup operations (reductions combine per-invocation partials on the
@@ -244,7 +242,10 @@ void Context::Impl::destroy(BatchObjects& o) {
     for (auto p : o.descriptorPools) vkd.vkDestroyDescriptorPool(device, p, nullptr);
     if (o.queries) vkd.vkDestroyQueryPool(device, o.queries, nullptr);
     if (o.fence) vkd.vkDestroyFence(device, o.fence, nullptr);
+    for (auto sem : o.semaphores)
+        if (sem) vkd.vkDestroySemaphore(device, sem, nullptr);
     if (o.pool) vkd.vkDestroyCommandPool(device, o.pool, nullptr);  // frees the command buffer
+    if (o.transferPool) vkd.vkDestroyCommandPool(device, o.transferPool, nullptr);
     o = {};
 }
 
@@ -358,10 +359,10 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     }
 
     float priority = 1.0f;
-    VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
-    qi.queueFamilyIndex = m.queueFamily;
-    qi.queueCount = 1;
-    qi.pQueuePriorities = &priority;
+    VkDeviceQueueCreateInfo qi[2]{{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}, {VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}};
+    qi[0].queueFamilyIndex = m.queueFamily;
+    qi[0].queueCount = 1;
+    qi[0].pQueuePriorities = &priority;
     VkPhysicalDeviceFeatures have{}, enable{};
     vkGetPhysicalDeviceFeatures(m.physical, &have);
     enable.shaderInt64 = have.shaderInt64;  // the u64vec2 stores of the fast SLERP kernels; no shader uses float64
@@ -391,15 +392,31 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
             m.importAlignment = a;
         }
     }
+    // Devices that stage: a queue on the dedicated transfer family, where there is one, for the
+    // staging copies (docs/architecture.md, "Data path"). Untested on lavapipe (one family).
+    const bool dedicatedTransfer = !m.direct && m.info.transferQueueFamily >= 0;
+    if (dedicatedTransfer) {
+        qi[1].queueFamilyIndex = std::uint32_t(m.info.transferQueueFamily);
+        qi[1].queueCount = 1;
+        qi[1].pQueuePriorities = &priority;
+    }
     VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
-    di.queueCreateInfoCount = 1;
-    di.pQueueCreateInfos = &qi;
+    di.queueCreateInfoCount = dedicatedTransfer ? 2 : 1;
+    di.pQueueCreateInfos = qi;
     di.pEnabledFeatures = &enable;
     di.enabledExtensionCount = std::uint32_t(exts.size());
     di.ppEnabledExtensionNames = exts.empty() ? nullptr : exts.data();
     QVK_CHECK(vkCreateDevice(m.physical, &di, nullptr, &m.device));
     volkLoadDeviceTable(&m.vkd, m.device);
     m.vkd.vkGetDeviceQueue(m.device, m.queueFamily, 0, &m.queue);
+    m.transferQueue = m.queue;
+    m.transferFamily = m.queueFamily;
+    if (dedicatedTransfer) {
+        m.transferFamily = std::uint32_t(m.info.transferQueueFamily);
+        m.vkd.vkGetDeviceQueue(m.device, m.transferFamily, 0, &m.transferQueue);
+        m.splitTransfers = true;
+    }
+    if (!m.direct) m.pipelineDepth = Context::Impl::kStagingPipelineDepth;
 
     VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
     QVK_CHECK(m.vkd.vkCreatePipelineCache(m.device, &ci, nullptr, &m.pipelineCache));

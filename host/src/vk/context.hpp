@@ -33,6 +33,23 @@ struct Context::Impl {
     VolkDeviceTable vkd{};
     VkQueue queue = VK_NULL_HANDLE;
     std::uint32_t queueFamily = 0;
+    /// The queue of the staging copies: a queue of the dedicated transfer family on devices that
+    /// stage and have one (DeviceInfo::transferQueueFamily), else `queue` itself.
+    VkQueue transferQueue = VK_NULL_HANDLE;
+    std::uint32_t transferFamily = 0;
+    /// Staging copies in submits of their own on transferQueue (upload -> compute -> readback,
+    /// joined by semaphores) instead of in the compute command buffer. On where transferQueue is
+    /// a dedicated family's; tests set it on lavapipe (then all three submits go to `queue`).
+    bool splitTransfers = false;
+    /// Batches a run loop keeps in flight (vk::BatchRing): kStagingPipelineDepth on devices that
+    /// stage, 1 on direct-mapped ones (there the loops wait for each batch as before). Tests set it.
+    std::uint32_t pipelineDepth = 1;
+    static constexpr std::uint32_t kStagingPipelineDepth = 3;
+    /// With pipelineDepth > 1, the device memory one batch may use (limits.maxBatchBytes still
+    /// bounds it): a call of more is cut into batches whose copies overlap the others' compute.
+    std::uint64_t pipelineBatchBytes = std::uint64_t(32) << 20;
+    /// The most batches one vk::BatchRing had in flight at once (tests read it).
+    std::atomic<std::uint64_t> maxBatchesInFlight{0};
     VkPipelineCache pipelineCache = VK_NULL_HANDLE;
     VkPhysicalDeviceProperties props{};
     VkPhysicalDeviceMemoryProperties memProps{};
@@ -150,6 +167,11 @@ struct Context::Impl {
         VkFence fence = VK_NULL_HANDLE;
         VkQueryPool queries = VK_NULL_HANDLE;
         std::vector<VkDescriptorPool> descriptorPools;
+        /// splitTransfers: upload and readback command buffers (transferFamily) and the
+        /// semaphores upload -> compute, compute -> readback.
+        VkCommandPool transferPool = VK_NULL_HANDLE;
+        VkCommandBuffer transferCmd[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+        VkSemaphore semaphores[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
     };
     static constexpr std::size_t kMaxFreeBatchObjects = 8;
     std::vector<BatchObjects> freeBatchObjects;

@@ -166,12 +166,13 @@ const void* Io::result(const Buffer& out) const {
 
 Buffer& Io::scratch(VkDeviceSize bytes) { return take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, false)); }
 
-void Io::recordUploads(VkCommandBuffer cmd) {
+bool Io::recordUploads(VkCommandBuffer cmd) {
     sealed_ = true;
     for (const Copy& c : uploads_) {
         VkBufferCopy region{0, 0, c.bytes ? c.bytes : 16};
         ctx_.vkd.vkCmdCopyBuffer(cmd, c.staging->buffer, c.device->buffer, 1, &region);
     }
+    return !uploads_.empty();
 }
 
 bool Io::recordReadbacks(VkCommandBuffer cmd) {

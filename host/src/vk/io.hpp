@@ -115,7 +115,7 @@ public:
 
     // Called by the Batch: staging copies and the first barrier's inputs (before the first
     // dispatch), readback copies (after the last), host copies (after the wait).
-    void recordUploads(VkCommandBuffer cmd);
+    bool recordUploads(VkCommandBuffer cmd);  ///< whether there were any
     bool recordReadbacks(VkCommandBuffer cmd);
     void readBack();
 

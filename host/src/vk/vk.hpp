@@ -12,3 +12,4 @@
 #include "vk/kernel.hpp"
 #include "vk/memory.hpp"
 #include "vk/plan.hpp"
+#include "vk/queues.hpp"

@@ -6,15 +6,18 @@
 // all on the one queue). Validation and synchronization validation fail any test on a message.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "quatvk/errors.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/slerp.hpp"
 #include "support.hpp"
+#include "vk/fault.hpp"
 #include "vk/queues.hpp"
 #include "vk/vk.hpp"
 
@@ -241,4 +244,32 @@ TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches
         CHECK(staged.lastSubmits() >= 20);
     }
     CHECK(staged.impl().maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
+}
+
+TEST_CASE("staging pipeline: a failed submit or wait with batches in flight throws, waits for the rest, and the Context goes on", "[gpu][staging]") {
+    // Out of device memory at the 1st, 2nd, 5th or 8th vkQueueSubmit / vkWaitForFences of a
+    // call with dozens of batches: earlier batches are in flight (and, with split submits, a
+    // batch may have its upload submitted but not its compute). The call throws, the ring
+    // waits for what was submitted (validation reports nothing), and the next call is right.
+    Context direct = quatvk_test::makeContext({});
+    auto q = quatvk_test::randomQuats(4099, 31);
+    std::vector<Mat3> want(q.size()), got(q.size());
+    gpu::toMatrix(direct, q, want);
+    int injected = 0;
+    for (bool split : {false, true})
+        for (vk::fault::Site site : {vk::fault::Site::submit, vk::fault::Site::wait})
+            for (int skip : {0, 1, 4, 7}) {
+                INFO((split ? "split" : "one submit") << ", site " << int(site) << ", skip " << skip);
+                Context staged = stagedContext(2048, split);
+                vk::fault::inject(staged, site, VK_ERROR_OUT_OF_DEVICE_MEMORY, skip);
+                CHECK_THROWS_AS(gpu::toMatrix(staged, q, got), OutOfMemoryError);
+                injected += vk::fault::injected();
+                vk::fault::clear(staged);
+                CHECK(staged.usable());
+                std::fill(got.begin(), got.end(), Mat3{});
+                gpu::toMatrix(staged, q, got);
+                CHECK(std::memcmp(got.data(), want.data(), got.size() * sizeof(Mat3)) == 0);
+                CHECK(staged.validationErrors() == 0);
+            }
+    CHECK(injected == 16);
 }

@@ -464,6 +464,8 @@ py::dict deviceDict(const DeviceInfo& d) {
     r["subgroupSize"] = d.subgroupSize;
     r["deviceLocalBytes"] = d.deviceLocalBytes;
     r["unifiedMemory"] = d.hostVisibleDeviceMemory;
+    r["computeQueueFamily"] = d.computeQueueFamily;
+    r["transferQueueFamily"] = d.transferQueueFamily;  // -1: none (as `quatvk devices --json`)
     return r;
 }
 

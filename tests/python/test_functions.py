@@ -25,8 +25,11 @@ def test_context_and_devices(gpu, cpu):
     assert devs and sum(d["chosen"] for d in devs) == 1
     chosen = next(d for d in devs if d["chosen"])
     assert gpu.device["name"] == chosen["name"]
-    for key in ("index", "name", "type", "api", "suitable", "rejected", "maxStorageBufferRange", "unifiedMemory"):
+    for key in ("index", "name", "type", "api", "suitable", "rejected", "maxStorageBufferRange", "unifiedMemory",
+                "computeQueueFamily", "transferQueueFamily"):
         assert key in gpu.device
+    # lavapipe and integrated GPUs need no staging; a transfer-only family is reported as -1 or its index
+    assert isinstance(chosen["computeQueueFamily"], int) and chosen["transferQueueFamily"] >= -1
     assert quatvk.Context(chosen["index"]).device["name"] == chosen["name"]
     assert quatvk.Context(chosen["name"][:4].upper()).device["name"] == chosen["name"]
     assert cpu.is_cpu and cpu.device["name"] == "cpu" and not gpu.is_cpu

@@ -31,7 +31,7 @@ std::bitset<1024> gInherited;
 // ---- named temporaries the signal handler removes ---------------------------------------------------
 
 struct TempSlot {
-    std::atomic<int> used{0};
+    std::atomic<int> used{0};  ///< 0 free, 2 claimed (path being written), 1 holds a path
     char path[PATH_MAX];
 };
 TempSlot gSlots[8];
@@ -48,10 +48,13 @@ namespace {
 int registerTemp(const std::string& path) {
     if (path.size() >= PATH_MAX) return -1;
     for (int i = 0; i < 8; ++i) {
+        // Claim the slot first, then write its path: two threads never write one slot's path,
+        // and the signal handler reads only slots whose path is complete (used == 1).
         int expected = 0;
-        if (gSlots[i].used.load() == 0) {
+        if (gSlots[i].used.compare_exchange_strong(expected, 2)) {
             std::memcpy(gSlots[i].path, path.c_str(), path.size() + 1);
-            if (gSlots[i].used.compare_exchange_strong(expected, 1)) return i;
+            gSlots[i].used.store(1);
+            return i;
         }
     }
     return -1;

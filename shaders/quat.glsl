@@ -291,7 +291,9 @@ vec3 qvk_to_euler(vec4 q, ivec3 ax, bool intrinsic, float eps, out uint gimbal) 
     }
     if (intrinsic) r = r.zyx;
     gimbal = lock == 0 ? 0u : 1u;
-    return vec3(qvk_wrap_pi(r.x), qvk_wrap_pi(r.y), qvk_wrap_pi(r.z));
+    // r.y = 2 atan2(>= 0, >= 0) lies in [0, pi] (float(pi) at most), minus pi/2 for Tait-Bryan: it
+    // needs no wrapping.
+    return vec3(qvk_wrap_pi(r.x), r.y, qvk_wrap_pi(r.z));
 }
 
 #endif

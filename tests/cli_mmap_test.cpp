@@ -38,11 +38,11 @@ namespace fs = std::filesystem;
 using namespace quatvk;
 using namespace quatvk::cli;
 using quatvk_test::readFile;
+const auto entries = quatvk_test::dirEntries;
 using quatvk_test::runCliEnv;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
 
-extern "C" char** environ;
 
 namespace {
 
@@ -383,54 +383,9 @@ TEST_CASE("npy mmap: quatvk convert, compose, rotate, slerp give the same bytes 
 
 namespace {
 
-/// Starts quatvk with `args` in `dir` and the environment plus `extra`, stdin /dev/null, stdout and
-/// stderr to dir/.out and dir/.err. Everything is prepared before fork.
+/// Starts quatvk with `args` in `dir` and the environment plus `extra` (quatvk_test::spawnCli).
 pid_t spawn(const std::string& dir, const std::vector<std::string>& args, const std::vector<std::string>& extra) {
-    std::vector<std::string> env;
-    for (char** e = environ; *e; ++e) {
-        const std::string s = *e;
-        bool replaced = s.rfind("QUATVK_NO_TMPFILE=", 0) == 0 || s.rfind("QUATVK_TEST_STOP_NPY=", 0) == 0 ||
-                        s.rfind("QUATVK_NPY_MMAP=", 0) == 0;
-        for (const std::string& x : extra) replaced = replaced || s.rfind(x.substr(0, x.find('=') + 1), 0) == 0;
-        if (!replaced) env.push_back(s);
-    }
-    env.insert(env.end(), extra.begin(), extra.end());
-    std::vector<char*> envp, argv{const_cast<char*>(QUATVK_CLI_PATH)};
-    for (auto& e : env) envp.push_back(e.data());
-    envp.push_back(nullptr);
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    const std::string out = dir + "/.out", err = dir + "/.err";
-    sigset_t none;
-    sigemptyset(&none);
-    const pid_t pid = ::fork();
-    REQUIRE(pid >= 0);
-    if (pid == 0) {
-        if (::chdir(dir.c_str()) != 0) ::_exit(120);
-        const int i = ::open("/dev/null", O_RDONLY);
-        const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        ::dup2(i, 0);
-        ::dup2(o, 1);
-        ::dup2(e, 2);
-        ::sigprocmask(SIG_SETMASK, &none, nullptr);
-        for (int s : {SIGINT, SIGTERM, SIGHUP, SIGBUS}) ::signal(s, SIG_DFL);
-        struct rlimit noCore {0, 0};
-        ::setrlimit(RLIMIT_CORE, &noCore);
-        ::execve(QUATVK_CLI_PATH, argv.data(), envp.data());
-        ::_exit(127);
-    }
-    return pid;
-}
-
-std::vector<std::string> entries(const std::string& dir) {
-    std::vector<std::string> out;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        const std::string n = e.path().filename().string();
-        if (n != ".out" && n != ".err") out.push_back(n);
-    }
-    std::sort(out.begin(), out.end());
-    return out;
+    return quatvk_test::spawnCli(dir, args, extra);
 }
 
 }  // namespace

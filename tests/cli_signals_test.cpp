@@ -23,47 +23,18 @@
 
 namespace fs = std::filesystem;
 using quatvk_test::readFile;
+const auto entries = quatvk_test::dirEntries;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
 
-extern "C" char** environ;
 
 namespace {
 
-/// Starts quatvk with `args` in `dir`, stdin /dev/null, stdout and stderr to dir/.out and
-/// dir/.err; `noTmpfile` sets QUATVK_NO_TMPFILE=1 (forces the named temporary). Everything is
-/// prepared before fork: the child of this (threaded) test process only makes system calls.
+/// Starts quatvk with `args` in `dir` (quatvk_test::spawnCli); `noTmpfile` sets QUATVK_NO_TMPFILE=1
+/// (forces the named temporary).
 pid_t spawn(const std::string& dir, const std::vector<std::string>& args, bool noTmpfile, bool ignoreHup = false) {
-    std::vector<std::string> env;
-    for (char** e = environ; *e; ++e)
-        if (std::string(*e).rfind("QUATVK_NO_TMPFILE=", 0) != 0) env.emplace_back(*e);
-    if (noTmpfile) env.emplace_back("QUATVK_NO_TMPFILE=1");
-    std::vector<char*> envp, argv{const_cast<char*>(QUATVK_CLI_PATH)};
-    for (auto& e : env) envp.push_back(e.data());
-    envp.push_back(nullptr);
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    const std::string out = dir + "/.out", err = dir + "/.err";
-    sigset_t none;
-    sigemptyset(&none);
-    const pid_t pid = ::fork();
-    REQUIRE(pid >= 0);
-    if (pid == 0) {
-        if (::chdir(dir.c_str()) != 0) ::_exit(120);
-        const int i = ::open("/dev/null", O_RDONLY);
-        const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        ::dup2(i, 0);
-        ::dup2(o, 1);
-        ::dup2(e, 2);
-        // The test runner may have blocked or ignored signals; the tool starts with defaults.
-        ::sigprocmask(SIG_SETMASK, &none, nullptr);
-        for (int s : {SIGINT, SIGTERM, SIGHUP}) ::signal(s, SIG_DFL);
-        if (ignoreHup) ::signal(SIGHUP, SIG_IGN);  // as nohup starts it
-        ::execve(QUATVK_CLI_PATH, argv.data(), envp.data());
-        ::_exit(127);
-    }
-    return pid;
+    return quatvk_test::spawnCli(dir, args, noTmpfile ? std::vector<std::string>{"QUATVK_NO_TMPFILE=1"} : std::vector<std::string>{},
+                                 ignoreHup);
 }
 
 /// Waits until `pid` holds a file open under `dir` (its output temporary: O_TMPFILE shows as
@@ -89,16 +60,6 @@ bool waitForTemp(pid_t pid, const std::string& dir, bool named, const std::strin
         std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     return false;
-}
-
-std::vector<std::string> entries(const std::string& dir) {
-    std::vector<std::string> out;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        const std::string n = e.path().filename().string();
-        if (n != ".out" && n != ".err") out.push_back(n);
-    }
-    std::sort(out.begin(), out.end());
-    return out;
 }
 
 /// A .npy of n quaternions (float64): big enough that writing the CSV matrices takes a while.

@@ -13,12 +13,17 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <csignal>
+#include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <string>
 
 #include "quatvk/compare.hpp"
 #include "quatvk/errors.hpp"
+
+extern "C" char** environ;
 
 namespace quatvk_test {
 namespace {
@@ -221,6 +226,58 @@ bool sameBits(const quatvk::AlignResult& x, const quatvk::AlignResult& y) {
 bool sameBits(const quatvk::MeanResult& a, const quatvk::MeanResult& b) {
     return std::memcmp(&a.q, &b.q, sizeof a.q) == 0 && std::memcmp(a.eigenvalues, b.eigenvalues, sizeof a.eigenvalues) == 0 &&
            std::memcmp(&a.weight, &b.weight, sizeof a.weight) == 0 && a.flags == b.flags;
+}
+
+int spawnCli(const std::string& dir, const std::vector<std::string>& args, const std::vector<std::string>& env, bool ignoreHup) {
+    std::vector<std::string> vars;
+    auto hook = [](const std::string& s) {
+        return s.rfind("QUATVK_NO_TMPFILE=", 0) == 0 || s.rfind("QUATVK_NPY_MMAP=", 0) == 0 || s.rfind("QUATVK_TEST_", 0) == 0;
+    };
+    for (char** e = environ; *e; ++e) {
+        const std::string s = *e;
+        bool replaced = hook(s);
+        for (const std::string& x : env) replaced = replaced || s.rfind(x.substr(0, x.find('=') + 1), 0) == 0;
+        if (!replaced) vars.push_back(s);
+    }
+    vars.insert(vars.end(), env.begin(), env.end());
+    std::vector<char*> envp, argv{const_cast<char*>(QUATVK_CLI_PATH)};
+    for (auto& e : vars) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    const std::string out = dir + "/.out", err = dir + "/.err";
+    sigset_t none;
+    sigemptyset(&none);
+    struct rlimit noCore {0, 0};
+    const pid_t pid = ::fork();
+    if (pid < 0) throw std::runtime_error("spawnCli: fork failed");
+    if (pid == 0) {
+        if (::chdir(dir.c_str()) != 0) ::_exit(120);
+        const int i = ::open("/dev/null", O_RDONLY);
+        const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        ::dup2(i, 0);
+        ::dup2(o, 1);
+        ::dup2(e, 2);
+        // The test runner may have blocked or ignored signals; the tool starts with defaults.
+        ::sigprocmask(SIG_SETMASK, &none, nullptr);
+        for (int s : {SIGINT, SIGTERM, SIGHUP, SIGBUS}) ::signal(s, SIG_DFL);
+        if (ignoreHup) ::signal(SIGHUP, SIG_IGN);
+        ::setrlimit(RLIMIT_CORE, &noCore);
+        ::execve(QUATVK_CLI_PATH, argv.data(), envp.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+std::vector<std::string> dirEntries(const std::string& dir) {
+    std::vector<std::string> out;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        const std::string n = e.path().filename().string();
+        if (n != ".out" && n != ".err") out.push_back(n);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
 }
 
 }  // namespace quatvk_test

@@ -60,6 +60,16 @@ CliResult runCliEnv(const std::string& env, const std::string& args, const std::
 /// Runs `quatvk ARGS` in `dir` and checks the bad-input contract: exit code 2, `message` in stderr,
 /// and no dir/out.csv written.
 void checkRejected(const std::string& args, const std::string& message, const std::string& dir);
+/// Starts quatvk with `args` in `dir` (fork + execve; everything is prepared before the fork, so
+/// the child of a threaded test process only makes system calls): stdin /dev/null, stdout and
+/// stderr to dir/.out and dir/.err, default dispositions for SIGINT, SIGTERM, SIGHUP and SIGBUS
+/// (SIGHUP ignored with `ignoreHup`, as nohup starts a program), no core files, an empty signal
+/// mask. The environment is this process's without the CLI's test hooks (QUATVK_NO_TMPFILE,
+/// QUATVK_NPY_MMAP, QUATVK_TEST_*), plus `env` ("NAME=VALUE", replacing NAME). Returns the pid.
+int spawnCli(const std::string& dir, const std::vector<std::string>& args, const std::vector<std::string>& env = {},
+             bool ignoreHup = false);
+/// The names in `dir`, sorted, without spawnCli's .out and .err.
+std::vector<std::string> dirEntries(const std::string& dir);
 /// A fresh empty directory under the system temp dir, for CLI tests.
 std::string tempDir(const std::string& tag);
 /// Writes `text` to dir/name and returns the path.

@@ -5,6 +5,24 @@
 
 namespace quatvk::vk {
 
+namespace {
+
+/// A command pool of queue family `family` and `count` primary command buffers from it.
+void commandBuffers(Context::Impl& ctx, std::uint32_t family, VkCommandPool& pool, VkCommandBuffer* cmds, std::uint32_t count) {
+    auto& d = ctx.vkd;
+    VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+    pi.queueFamilyIndex = family;
+    QVK_CHECK_ON(ctx, d.vkCreateCommandPool(ctx.device, &pi, nullptr, &pool));
+    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    ai.commandPool = pool;
+    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    ai.commandBufferCount = count;
+    QVK_CHECK_ON(ctx, d.vkAllocateCommandBuffers(ctx.device, &ai, cmds));
+}
+
+}  // namespace
+
 Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
     if (ctx_.lost)
         throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
@@ -30,15 +48,7 @@ Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
     }
     if (!pool_) {
         // A command pool of its own: recording from several threads at once needs no lock.
-        VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-        pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
-        pi.queueFamilyIndex = ctx_.queueFamily;
-        QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &pool_));
-        VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-        ai.commandPool = pool_;
-        ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-        ai.commandBufferCount = 1;
-        QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, &cmd_));
+        commandBuffers(ctx_, ctx_.queueFamily, pool_, &cmd_, 1);
         VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
         QVK_CHECK_ON(ctx_, d.vkCreateFence(ctx_.device, &fi, nullptr, &fence_));
         if (ctx_.timestampValidBits) {
@@ -52,15 +62,7 @@ Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
     // once, kept with the batch objects).
     split_ = ctx_.splitTransfers && !ctx_.direct;
     if (split_ && !transferPool_) {
-        VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-        pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
-        pi.queueFamilyIndex = ctx_.transferFamily;
-        QVK_CHECK_ON(ctx_, d.vkCreateCommandPool(ctx_.device, &pi, nullptr, &transferPool_));
-        VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-        ai.commandPool = transferPool_;
-        ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-        ai.commandBufferCount = 2;
-        QVK_CHECK_ON(ctx_, d.vkAllocateCommandBuffers(ctx_.device, &ai, transferCmd_));
+        commandBuffers(ctx_, ctx_.transferFamily, transferPool_, transferCmd_, 2);
         VkSemaphoreCreateInfo si{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
         for (auto& sem : semaphores_) QVK_CHECK_ON(ctx_, d.vkCreateSemaphore(ctx_.device, &si, nullptr, &sem));
     }

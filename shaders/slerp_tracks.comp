@@ -8,7 +8,9 @@
 // time on the host: the search compares pairs, the fraction comes from pair differences.
 // Bindings, in order (all offsets local to the chunk):
 //   0: keys (Quat)   1: key times ((hi, lo) pairs, 2 per texel in the fast path)
-//   2: query times ((hi, lo) pairs, padded to 4 queries)   3: per track (first key, key count)
+//   2: query times ((hi, lo) pairs, padded to 4 queries)
+//   3: per track 4 words (first key, key count | flags, bucket table offset, bucket scale), then
+//      the bucket tables (see sampleTrack)
 //   4: query offsets (uint, nTracks + 1)
 //   5: first track of each workgroup's queries (uint, groups + 1; the last entry is nTracks - 1)
 //   6: out (Quat)    7: error flags (uint; atomicMin of the first bad query index)
@@ -28,7 +30,8 @@ layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int INTERP = 0;  // 0 slerp, 1 nlerp, 2 step, 3 cubicspline, 4 rotation spline
 layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP extrapolation code compiled in)
 layout(constant_id = 3) const int RATES = 0;   // rotation spline: 1 = also angular rate and acceleration
-layout(constant_id = 4) const int EVEN = 0;    // 1: try the evenly-spaced guess on tracks flagged even
+layout(constant_id = 4) const int EVEN = 0;    // 1: the evenly-spaced guess on tracks flagged even;
+                                               // 2: the bucket index on tracks that have one
 #define QVK_TRACK_STEPS 2  // key steps tried from the evenly-spaced guess before the binary search
 
 layout(push_constant) uniform Push {
@@ -52,7 +55,7 @@ layout(binding = 2, rgba32f) uniform readonly imageBuffer inTimes;
 layout(std430, binding = 1) readonly buffer InKeyTimes { vec2 inKeyTimes[]; };
 layout(std430, binding = 2) readonly buffer InTimes { vec2 inTimes[]; };
 #endif
-layout(std430, binding = 3) readonly buffer InTracks { uvec2 trackInfo[]; };
+layout(std430, binding = 3) readonly buffer InTracks { uint trackData[]; };
 layout(std430, binding = 4) readonly buffer QueryOffsets { uint queryOffsets[]; };
 layout(std430, binding = 5) readonly buffer GroupTracks { uint groupTracks[]; };
 layout(std430, binding = 7) buffer Flags { uint flags[]; };
@@ -141,9 +144,10 @@ void splineRates(vec3 r, vec3 rd, vec3 rdd, out vec3 rate, out vec3 acc) {
 // The sample of track j at time t; ok = false for a time outside the range (without clamp or
 // extend) or a NaN time.
 vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
-    uvec2 info = trackInfo[j];
-    bool even = (info.y & 0x80000000u) != 0u;  // keys evenly spaced: set by the host (prepareChunk)
-    info.y &= 0x7fffffffu;                     // the key count
+    uvec4 info = uvec4(trackData[4u * j], trackData[4u * j + 1u], trackData[4u * j + 2u], trackData[4u * j + 3u]);
+    bool even = (info.y & 0x80000000u) != 0u;     // keys evenly spaced: set by the host (prepareChunk)
+    bool bucketed = (info.y & 0x40000000u) != 0u;  // a bucket table at trackData[info.z]
+    info.y &= 0x3fffffffu;                         // the key count
     uint k0 = info.x, k1 = k0 + info.y;
     ok = !isnan(t.x) && !isnan(t.y);
     rate = vec3(0.0);
@@ -170,7 +174,7 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     // its queries on even tracks); there it took ~20 % off the device time, and ~11 % was added to
     // chunks of irregular keys when it was always compiled in.
     uint lo = k0, hi = k1 - 1u;
-    if (EVEN != 0 && even) {
+    if (EVEN == 1 && even) {
         float span = pairDiff(tb, ta);
         float f = span > 0.0 ? clamp(pairDiff(t, ta) / span, 0.0, 1.0) : 0.0;
         uint g = min(k0 + uint(f * float(info.y - 1u)), k1 - 2u);
@@ -187,6 +191,19 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
             if (hi - lo <= 1u) break;
             g = atLo ? g + 1u : g - 1u;
         }
+    }
+    // Bucket index (EVEN 2, tracks the host gave a table): bucket(x) = uint(min(max(x.x, 0), tb.x) * s)
+    // with s = uintBitsToFloat(info.w) a power of two, so the product is exact and the host computes
+    // the same buckets (bucketTable in host/src/ops/slerp.cpp). bucket() is monotone in the pair
+    // order, so every key of a lower bucket than t's is < t and every key of a higher one is > t:
+    // with start[b] = the first key (of the track) whose bucket is >= b, keyTime(k0 + start[b] - 1)
+    // <= t (or start[b] = 0) and keyTime(k0 + start[b + 1]) > t (or it is the last key). That is the
+    // search's invariant, so the search within gives the interval of the full one, bit for bit.
+    if (EVEN == 2 && bucketed) {
+        uint b = uint(clamp(t.x, 0.0, tb.x) * uintBitsToFloat(info.w));
+        uint s0 = trackData[info.z + b], s1 = trackData[info.z + b + 1u];
+        lo = max(k0 + s0, k0 + 1u) - 1u;
+        hi = min(k0 + s1, k1 - 1u);
     }
     while (hi - lo > 1u) {
         uint mid = (lo + hi) >> 1;

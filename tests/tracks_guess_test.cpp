@@ -3,9 +3,14 @@
 // binary search. The guess only narrows the search, so the kernel with it must give the bits of
 // the kernel without it, for every sampler, extrapolation and kernel variant, on even tracks (long
 // clock times, jitter, a dropped key, two and three keys, queries on keys and outside the range)
-// mixed with irregular ones; and it must really run (a dispatch counter).
+// mixed with irregular ones; and it must really run (a dispatch counter). The same for the bucket
+// index (EVEN 2) on uneven tracks: spells of dropped keys, key times that are equal as the
+// kernel's (hi, lo) pairs, single-key tracks, clustered keys, huge clock times, queries on keys,
+// next to them and outside the range.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -71,7 +76,108 @@ Data makeData(bool outside) {
     return d;
 }
 
-std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path, std::uint64_t& guessDispatches) {
+/// Uneven tracks for the bucket index (none of them evenly spaced, so every chunk takes EVEN 2).
+Data makeUneven(bool outside, bool forSplines) {
+    Data d;
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    auto track = [&](const std::vector<double>& kt, std::vector<double> qt) {
+        auto q = quatvk_test::randomQuats(kt.size(), unsigned(d.keys.size() + 3));
+        for (std::size_t k = 0; k < kt.size(); ++k) {
+            d.times.push_back(kt[k]);
+            d.keys.push_back(q[k]);
+            d.tin.push_back({0.1f, -0.2f, 0.05f, 0.3f});
+            d.tout.push_back({-0.1f, 0.2f, 0.15f, -0.3f});
+        }
+        d.koff.push_back(std::uint32_t(d.keys.size()));
+        const double a = kt.front(), b = kt.back(), pad = outside ? 0.25 * (b - a) + 0.1 : 0.0;
+        for (double t : kt) {  // on every key and next to it (within the range unless outside)
+            qt.push_back(t);
+            for (double e : {1e-9, 1e-6, 1e-3})
+                for (double v : {t - e * (1 + std::abs(t) * 1e-3), t + e * (1 + std::abs(t) * 1e-3)})
+                    if (outside || (v >= a && v <= b)) qt.push_back(v);
+        }
+        if (outside)
+            for (double v : {a - 1e9, a - 1.0, b + 1.0, b + 1e9, std::nextafter(a, -1e300), std::nextafter(b, 1e300)})
+                qt.push_back(v);
+        for (double& v : qt) v = outside ? v : std::clamp(v, a, b);
+        std::shuffle(qt.begin(), qt.end(), rng);  // queries in any order within a track
+        d.qt.insert(d.qt.end(), qt.begin(), qt.end());
+        d.qoff.push_back(std::uint32_t(d.qt.size()));
+    };
+    auto grid = [&](double t0, double t1, std::size_t n) {
+        std::vector<double> v(n);
+        for (std::size_t i = 0; i < n; ++i) v[i] = t0 + (t1 - t0) * u(rng);
+        return v;
+    };
+    // The demo's shape: 30 Hz keys with spells of 1..40 dropped ones, 240 Hz queries.
+    for (int tr = 0; tr < 3; ++tr) {
+        std::vector<double> kt, qt;
+        for (int f = 0; f < 600; ++f) {
+            if (f > 0 && f < 599 && u(rng) < 0.03) {
+                f += int(u(rng) * 40);
+                if (f >= 599) f = 598;
+            }
+            kt.push_back(double(f) / 30.0);
+        }
+        for (int i = 0; i <= 4800; ++i) qt.push_back(double(i) / 240.0 * (599.0 / 30.0) / 20.0);
+        track(kt, qt);
+    }
+    if (!forSplines) {
+        track({5.0}, {4.0, 5.0, 6.0});  // single keys
+        track({-3.0}, {-3.0});
+    }
+    track({0.0, 1.0}, grid(0.0, 1.0, 100));  // two keys (no table)
+    // Huge clock times with uneven gaps: the hi floats are coarse (ulp 256 s at 2e9 s, rebased
+    // on the first key: ulp of the span), the lo floats carry the rest.
+    {
+        std::vector<double> kt{2e9};
+        for (int k = 0; k < 400; ++k) kt.push_back(kt.back() + 0.01 + 3.0 * u(rng) * u(rng));
+        track(kt, grid(kt.front(), kt.back(), 3000));
+    }
+    // A span of 1e7 s (hi floats with an ulp of 1 s near the end) and gaps of 1e-3 .. 1e5 s.
+    {
+        std::vector<double> kt{-5e6};
+        for (int k = 0; k < 300; ++k) kt.push_back(kt.back() + std::pow(10.0, -3.0 + 8.0 * u(rng) * u(rng)));
+        track(kt, grid(kt.front(), kt.back(), 3000));
+    }
+    // Key times equal as the kernel's pairs: clusters 3e-11 s apart (two doubles' ulps) up to
+    // 2e5 s after the first key, where the pairs resolve ~2e-10 s, and queries on them.
+    if (!forSplines) {
+        std::vector<double> kt{0.0};
+        for (int k = 0; k < 200; ++k) kt.push_back(kt.back() + (k % 10 == 0 ? 1e3 + 1e3 * u(rng) : 3e-11));
+        track(kt, grid(kt.front(), kt.back(), 2000));
+    }
+    // Clustered: geometric gaps (most keys in the first bucket, one per bucket at the end).
+    {
+        std::vector<double> kt;
+        for (int k = 0; k < 60; ++k) kt.push_back(7.0 + std::pow(1.4, double(k)) * 1e-6);
+        track(kt, grid(kt.front(), kt.back(), 2000));
+    }
+    // Keys on bucket boundaries and one float below them: 81 keys over 40 s make buckets of
+    // 0.25 s (host/src/ops/slerp.cpp, bucketTable), so the integers start buckets; a bucket off by
+    // one float anywhere shows here.
+    {
+        std::vector<double> kt{1000.0};
+        for (int j = 1; j <= 40; ++j) {
+            kt.push_back(1000.0 + double(std::nextafter(float(j), 0.0f)));
+            kt.push_back(1000.0 + double(j));
+        }
+        std::vector<double> qt = grid(kt.front(), kt.back(), 500);
+        for (int j = 1; j <= 160; ++j) {  // every bucket boundary and the floats next to it
+            const float b = float(j) * 0.25f;
+            for (float v : {std::nextafter(b, 0.0f), b, std::nextafter(b, 1e30f)}) qt.push_back(1000.0 + double(v));
+        }
+        track(kt, qt);
+    }
+    // Few keys, random gaps.
+    track({1.0, 1.5, 4.0}, grid(1.0, 4.0, 200));
+    track({0.0, 0.001, 0.0015, 100.0, 100.5}, grid(0.0, 100.5, 500));
+    return d;
+}
+
+std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path, std::uint64_t& guessDispatches,
+                      std::uint64_t* bucketDispatches = nullptr) {
     quatvk::Context ctx = quatvk_test::makeContext({});
     ctx.impl().trackGuess = guess;
     KeyframeTracks tr{d.koff, d.times, d.keys};
@@ -82,6 +188,7 @@ std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path,
     std::vector<Quat> out(d.qt.size());
     quatvk::detail::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
     guessDispatches = ctx.impl().trackGuessDispatches.load();
+    if (bucketDispatches) *bucketDispatches = ctx.impl().trackBucketDispatches.load();
     return out;
 }
 
@@ -127,5 +234,67 @@ TEST_CASE("tracks gpu: rotation splines with the evenly-spaced guess give the bi
         CHECK(std::memcmp(out[0].data(), out[1].data(), out[0].size() * sizeof(Quat)) == 0);
         CHECK(std::memcmp(rate[0].data(), rate[1].data(), rate[0].size() * sizeof(quatvk::Vec3)) == 0);
         CHECK(std::memcmp(acc[0].data(), acc[1].data(), acc[0].size() * sizeof(quatvk::Vec3)) == 0);
+    }
+}
+
+TEST_CASE("tracks gpu: the bucket index gives the bits of the plain search on uneven tracks, every sampler, both kernels", "[gpu][slerp][tracks]") {
+    for (Extrapolate ex : {Extrapolate::error, Extrapolate::clamp, Extrapolate::extend}) {
+        const Data d = makeUneven(ex != Extrapolate::error, false);
+        // The data has keys that are one and the same (hi, lo) pair to the kernel.
+        std::size_t samePairs = 0;
+        for (std::size_t j = 0; j + 1 < d.koff.size(); ++j)
+            for (std::size_t k = d.koff[j] + 1; k < d.koff[j + 1]; ++k) {
+                const double base = d.times[d.koff[j]], x = d.times[k] - base, y = d.times[k - 1] - base;
+                samePairs += float(x) == float(y) && float(x - double(float(x))) == float(y - double(float(y)));
+            }
+        CHECK(samePairs > 0);
+        for (Interp in : {Interp::slerp, Interp::nlerp, Interp::step, Interp::cubicspline})
+            for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
+                INFO("interp " << int(in) << " extrapolate " << int(ex) << " path " << int(path));
+                std::uint64_t guessWith = 0, guessWithout = 0, with = 0, without = 0;
+                const auto a = run(true, d, {in, ex}, path, guessWith, &with);
+                const auto b = run(false, d, {in, ex}, path, guessWithout, &without);
+                CHECK(with > 0);  // the bucket kernel ran
+                CHECK(guessWith == 0);
+                CHECK(without == 0);
+                REQUIRE(a.size() == b.size());
+                std::size_t differ = 0, first = a.size();
+                for (std::size_t i = 0; i < a.size(); ++i)
+                    if (std::memcmp(&a[i], &b[i], sizeof(Quat)) != 0) {
+                        ++differ;
+                        first = std::min(first, i);
+                    }
+                INFO(differ << " queries differ, the first " << first << " (time " << (first < a.size() ? d.qt[first] : 0.0) << ")");
+                CHECK(differ == 0);
+            }
+    }
+}
+
+TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits without it on uneven tracks, rates too", "[gpu][slerp][tracks]") {
+    for (Extrapolate ex : {Extrapolate::clamp, Extrapolate::extend}) {
+        const Data d = makeUneven(true, true);
+        std::vector<quatvk::Quatd> kd(d.keys.size());
+        for (std::size_t i = 0; i < kd.size(); ++i) kd[i] = {d.keys[i].x, d.keys[i].y, d.keys[i].z, d.keys[i].w};
+        const quatvk::RotationSplines s = quatvk::cpu::fitRotationSplines(quatvk::KeyframeTracksd{d.koff, d.times, kd});
+        for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
+            INFO("extrapolate " << int(ex) << " path " << int(path));
+            std::vector<Quat> out[2];
+            std::vector<quatvk::Vec3> rate[2], acc[2];
+            std::uint64_t dispatches[2];
+            for (int g = 0; g < 2; ++g) {
+                quatvk::Context ctx = quatvk_test::makeContext({});
+                ctx.impl().trackGuess = g == 0;
+                out[g].resize(d.qt.size());
+                rate[g].resize(d.qt.size());
+                acc[g].resize(d.qt.size());
+                quatvk::detail::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
+                dispatches[g] = ctx.impl().trackBucketDispatches.load();
+            }
+            CHECK(dispatches[0] > 0);
+            CHECK(dispatches[1] == 0);
+            CHECK(std::memcmp(out[0].data(), out[1].data(), out[0].size() * sizeof(Quat)) == 0);
+            CHECK(std::memcmp(rate[0].data(), rate[1].data(), rate[0].size() * sizeof(quatvk::Vec3)) == 0);
+            CHECK(std::memcmp(acc[0].data(), acc[1].data(), acc[0].size() * sizeof(quatvk::Vec3)) == 0);
+        }
     }
 }

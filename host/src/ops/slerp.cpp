@@ -209,12 +209,11 @@ inline void splitTime(double x, float* dst) {
     dst[1] = float(x - double(hi));
 }
 
-/// Host-side tables of one chunk: offsets rebased to the chunk, the first track of each
-/// workgroup's queries, and the key and query times as (hi, lo) pairs rebased on their track's
-/// first key time (in double), padded to whole texels.
 /// Bit 31 of a track's key count in the kernel's track table: its keys are evenly spaced, so the
-/// kernel tries a guess before its binary search (shaders/slerp_tracks.comp).
+/// kernel tries a guess before its binary search (shaders/slerp_tracks.comp, EVEN 1).
 constexpr std::uint32_t kEvenKeys = 0x80000000u;
+/// Bit 30: the track has a bucket table (the kernel's EVEN 2).
+constexpr std::uint32_t kBucketKeys = 0x40000000u;
 
 /// Whether every key of a track of n >= 3 keys lies within one place of where an even spacing of
 /// its time span puts it: then the kernel's guess is within its two steps of the answer for every
@@ -229,39 +228,110 @@ bool evenlySpaced(const double* t, std::size_t n) {
     return true;
 }
 
+/// The bucket of a rebased time whose high float is hi, as the kernel computes it: s is a power of
+/// two, so the product is exact (float on both sides), and the function is monotone in the
+/// (hi, lo) pair order.
+inline std::uint32_t bucketOf(float hi, float last, float s) {
+    return std::uint32_t(std::clamp(hi, 0.0f, last) * s);
+}
+
+/// A track's bucket table, appended to `dst`: start[b] (b = 0 .. nb) = the first key (of the
+/// track) whose bucket is >= b, start[nb] = n, with nb = bucket(last key) + 1 buckets of equal
+/// width over the track's span (about one per key). The kernel looks up the bucket of a query
+/// and searches only between start[b] - 1 and start[b + 1] (shaders/slerp_tracks.comp). Returns
+/// the scale s (0: no table, the track is searched in full). hi: the keys' high floats, rebased.
+float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::vector<std::uint32_t>& dst) {
+    if (n < 3 || n > (1u << 22)) return 0.0f;
+    const float last = hiOf[(n - 1) * hiStride];
+    if (!(last > 1e-30f) || !std::isfinite(last)) return 0.0f;
+    // s = 2^e with last * s in (n, 2n]: nb in (n, 2n + 1].
+    int e = 0;
+    std::frexp(double(n) / double(last), &e);  // n / last = m * 2^e, m in [0.5, 1)
+    const float s = float(std::ldexp(1.0, e));
+    if (!(s > 0.0f) || !std::isfinite(s) || !std::isnormal(s)) return 0.0f;
+    const std::uint32_t nb = bucketOf(last, last, s) + 1;
+    const std::size_t at = dst.size();
+    dst.resize(at + nb + 1);
+    std::uint32_t b = 0;  // buckets [0, b) have their start
+    for (std::size_t k = 0; k < n; ++k) {
+        const std::uint32_t bk = bucketOf(hiOf[k * hiStride], last, s);
+        while (b <= bk) dst[at + b++] = std::uint32_t(k);
+    }
+    while (b <= nb) dst[at + b++] = std::uint32_t(n);
+    return s;
+}
+
+/// Host-side tables of one chunk: offsets rebased to the chunk, the first track of each
+/// workgroup's queries, the track table (+ bucket tables). The key and query times, (hi, lo)
+/// pairs rebased on their track's first key time (in double) and padded to whole texels, are
+/// written straight into the device buffers by writeKeyTimes / writeQueryTimes.
 struct PreparedChunk {
     std::vector<std::uint32_t> koff, qoff, groupTracks;
-    std::vector<float> keyTimes, queryTimes;
-    std::vector<std::uint32_t> trackInfo;  ///< per track: first key, key count (| kEvenKeys)
-    std::size_t evenQueries = 0;           ///< queries on tracks with evenly spaced keys
-    std::uint64_t bytes = 0;               ///< device memory the chunk needs
+    std::vector<std::uint32_t> trackData;  ///< per track: first key, key count | flags, bucket table, scale; then the tables
+    std::size_t keyTimeFloats = 0, queryTimeFloats = 0;
+    std::size_t evenQueries = 0;     ///< queries on tracks with evenly spaced keys
+    std::uint64_t bytes = 0;         ///< device memory the chunk needs
 };
 
-PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, std::span<const double> qt,
-                           const TrackChunk& c, std::uint64_t keyBytes, bool guess) {
+void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst, std::size_t floats) {
+    const std::uint32_t kb = tracks.keyOffsets[c.j0];
+    for (std::size_t j = c.j0; j < c.j1; ++j) {
+        const std::uint32_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
+        const double base = tracks.times[k0];
+        for (std::uint32_t k = k0; k < k1; ++k) splitTime(tracks.times[k] - base, dst + 2 * (k - kb));
+    }
+    const std::size_t used = 2 * std::size_t(tracks.keyOffsets[c.j1] - kb);
+    std::fill(dst + used, dst + floats, 0.0f);
+}
+
+void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
+                     float* dst) {
+    for (std::size_t i = 0; i + c.j0 < c.j1; ++i) {
+        const double base = tracks.times[tracks.keyOffsets[c.j0 + i]];
+        const double* src = qt.data() + c.g0;
+        for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(src[g] - base, dst + 2 * g);
+    }
+    const std::size_t used = 2 * (c.g1 - c.g0);
+    std::fill(dst + used, dst + p.queryTimeFloats, 0.0f);
+}
+
+PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const TrackChunk& c,
+                           std::uint64_t keyBytes, bool guess) {
     PreparedChunk p;
     const std::size_t nt = c.j1 - c.j0, nq = c.g1 - c.g0;
     const std::uint32_t kb = tracks.keyOffsets[c.j0];
     p.koff.resize(nt + 1);
     p.qoff.resize(nt + 1);
-    p.trackInfo.resize((2 * nt + 3) / 4 * 4);  // whole 16-byte units
+    p.trackData.resize(4 * nt);
     for (std::size_t i = 0; i <= nt; ++i) {
         p.koff[i] = tracks.keyOffsets[c.j0 + i] - kb;
         p.qoff[i] = std::uint32_t(std::clamp<std::size_t>(qoff[c.j0 + i], c.g0, c.g1) - c.g0);
     }
     const std::size_t nk = p.koff[nt];
-    p.keyTimes.assign((nk + 1) / 2 * 4, 0.0f);
-    p.queryTimes.assign((nq + 3) / 4 * 8, 0.0f);
+    p.keyTimeFloats = (nk + 1) / 2 * 4;
+    p.queryTimeFloats = (nq + 3) / 4 * 8;
+    std::vector<float> hi;  // one track's rebased high floats, as the kernel sees them
     for (std::size_t i = 0; i < nt; ++i) {
         const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
-        p.trackInfo[2 * i] = k0 - kb;
+        const std::size_t queries = p.qoff[i + 1] - p.qoff[i];
+        std::uint32_t* info = &p.trackData[4 * i];
+        info[0] = k0 - kb;
         const bool even = guess && evenlySpaced(tracks.times.data() + k0, k1 - k0);
-        p.trackInfo[2 * i + 1] = (k1 - k0) | (even ? kEvenKeys : 0u);
-        if (even) p.evenQueries += p.qoff[i + 1] - p.qoff[i];
-        const double base = tracks.times[k0];
-        for (std::uint32_t k = k0; k < k1; ++k) splitTime(tracks.times[k] - base, &p.keyTimes[2 * (k - kb)]);
-        for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(qt[c.g0 + g] - base, &p.queryTimes[2 * g]);
+        float scale = 0.0f;
+        if (guess && queries > 0 && k1 - k0 >= 3) {
+            hi.resize(k1 - k0);
+            const double base = tracks.times[k0];
+            for (std::uint32_t k = k0; k < k1; ++k) hi[k - k0] = float(tracks.times[k] - base);
+            info[2] = std::uint32_t(p.trackData.size());
+            scale = bucketTable(hi.data(), 1, hi.size(), p.trackData);
+            info = &p.trackData[4 * i];  // the table may have moved the vector
+        }
+        info[1] = (k1 - k0) | (even ? kEvenKeys : 0u) | (scale > 0.0f ? kBucketKeys : 0u);
+        if (scale == 0.0f) info[2] = 0;
+        std::memcpy(&info[3], &scale, 4);
+        if (even) p.evenQueries += queries;
     }
+    p.trackData.resize((p.trackData.size() + 3) / 4 * 4);  // whole 16-byte units
     const std::size_t groups = (nq + kPerGroup - 1) / kPerGroup;
     p.groupTracks.resize(groups + 1);
     std::size_t j = 0;
@@ -271,8 +341,8 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
         p.groupTracks[w] = std::uint32_t(j);
     }
     p.groupTracks[groups] = std::uint32_t(nt - 1);
-    p.bytes = nk * keyBytes + p.keyTimes.size() * 4 + p.queryTimes.size() * 4 + nq * 16 +
-              (4 * nt + 1 + groups + 1) * 4 + 64;
+    p.bytes = nk * keyBytes + p.keyTimeFloats * 4 + p.queryTimeFloats * 4 + nq * 16 +
+              (p.trackData.size() + 2 * nt + 1 + groups + 1) * 4 + 64;
     return p;
 }
 
@@ -297,11 +367,13 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     const std::vector<TrackChunk> chunks = vk::planTracks(tracks.keyOffsets, qoff, caps.maxKeys, caps.maxQueries);
 
     const bool withRates = spline && (!rates.empty() || !accel.empty());
-    // EVEN (spec constant 4): the kernel with the evenly-spaced guess, for chunks with most of
-    // their queries on tracks of evenly spaced keys; both kernels give the same bits.
-    auto kernelFor = [&](bool even) -> vk::Kernel& {
+    // EVEN (spec constant 4): 1 = the kernel with the evenly-spaced guess, for chunks with most of
+    // their queries on tracks of evenly spaced keys; 2 = the bucket index, for the other chunks
+    // (on the tracks that have a table); 0 = the full binary search (Context::Impl::trackGuess
+    // off). All give the same bits.
+    auto kernelFor = [&](int search) -> vk::Kernel& {
         const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
-                                             withRates ? 1 : 0, even ? 1 : 0};
+                                             withRates ? 1 : 0, search};
         return m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
     };
     // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
@@ -313,7 +385,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, qt, chunks[c1], spline ? 112 : cubic ? 48 : 16, m.trackGuess);
+            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1], spline ? 112 : cubic ? 48 : 16, m.trackGuess);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -345,9 +417,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 b.tanIn = spline ? io.caller(spline->data() + 24 * kb, nk * 96, fast, L.offsetAlignment)
                           : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
-                b.keyTimes = &io.in(p.keyTimes.data(), p.keyTimes.size() * 4, fast);
-                b.times = &io.in(p.queryTimes.data(), p.queryTimes.size() * 4, fast);
-                b.trackInfo = &io.in(p.trackInfo.data(), p.trackInfo.size() * 4, false);
+                // The times are split into (hi, lo) pairs straight into the device's buffers.
+                b.keyTimes = &io.in(p.keyTimeFloats * 4, fast, [&](void* d) { writeKeyTimes(tracks, c, static_cast<float*>(d), p.keyTimeFloats); });
+                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) { writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d)); });
+                b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
                 b.out = &io.out(nq * 16, out.data() + c.g0);
@@ -361,9 +434,13 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 const Bound& b = bound[i];
                 const PreparedChunk& p = prep[i];
                 const std::size_t chunkQueries = chunks[c0 + i].g1 - chunks[c0 + i].g0;
-                const bool even = pc.mode == 0 && 2 * p.evenQueries > chunkQueries;
-                if (even) ++m.trackGuessDispatches;
-                vk::Kernel& k = kernelFor(even);
+                // The evenly-spaced guess where most queries are on even tracks, else the bucket
+                // index (tracks without a table get the full search in that kernel too; one kernel
+                // for the rest, so that a warm-up call compiles the one later calls use).
+                const int search = pc.mode != 0 || !m.trackGuess ? 0 : 2 * p.evenQueries > chunkQueries ? 1 : 2;
+                if (search == 1) ++m.trackGuessDispatches;
+                if (search == 2) ++m.trackBucketDispatches;
+                vk::Kernel& k = kernelFor(search);
                 const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;
                 std::vector<VkBufferView> views;
@@ -372,9 +449,9 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                     else r.push_back({in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)});
                 };
                 texel(b.keys, nk * 16);
-                texel({b.keyTimes, 0}, p.keyTimes.size() * 4);
-                texel({b.times, 0}, p.queryTimes.size() * 4);
-                r.push_back({b.trackInfo, 0, p.trackInfo.size() * 4});
+                texel({b.keyTimes, 0}, p.keyTimeFloats * 4);
+                texel({b.times, 0}, p.queryTimeFloats * 4);
+                r.push_back({b.trackInfo, 0, p.trackData.size() * 4});
                 r.push_back({b.qoff, 0, p.qoff.size() * 4});
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
                 r.push_back({b.out, 0, std::max<VkDeviceSize>(nq * 16, 16)});

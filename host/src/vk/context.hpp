@@ -56,10 +56,11 @@ struct Context::Impl {
     std::uint32_t timestampValidBits = 0;
     bool direct = true;
     bool shaderInt64 = false;   ///< enabled where supported (64-bit stores in the fast kernels)
-    /// Tracks kernel: the evenly-spaced guess before the key search (tests clear it to compare the
-    /// two kernels bit for bit).
+    /// Tracks kernel: the evenly-spaced guess or the bucket index before the key search (tests
+    /// clear it to compare the kernels with the plain search bit for bit).
     bool trackGuess = true;
     std::atomic<std::uint64_t> trackGuessDispatches{0};  ///< dispatches of the tracks kernel with the guess
+    std::atomic<std::uint64_t> trackBucketDispatches{0};  ///< dispatches of the tracks kernel with the bucket index
     vk::PlanLimits limits{};
 
     /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the

@@ -124,6 +124,28 @@ Buffer& Io::in(const void* src, VkDeviceSize bytes, bool texel, bool stable) {
     return dev;
 }
 
+Buffer& Io::in(VkDeviceSize bytes, bool texel, const std::function<void(void*)>& write) {
+    if (sealed_) throw Error("quatvk internal: an input after the first dispatch of a batch");
+    Buffer* dev = nullptr;
+    Buffer* target = nullptr;
+    if (slots_) {
+        Slots::Slot& s = slot(texel ? ceil16(bytes) : bytes, texel);
+        s.src = nullptr;  // generated: never matched as a copy of the caller's bytes
+        s.bytes = bytes;
+        s.call = slots_->call_;
+        dev = target = s.buffer.get();
+    } else {
+        dev = target = &take(ctx_.acquireBuffer(texel ? ceil16(bytes) : bytes, Context::Impl::Mem::device, texel));
+        if (!ctx_.direct) {
+            target = &take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::upload, false));
+            uploads_.push_back({target, dev, bytes});
+        }
+    }
+    if (bytes) write(target->mapped);
+    flush(ctx_, *target);
+    return *dev;
+}
+
 const Buffer* Io::import(const void* src, VkDeviceSize bytes, VkDeviceSize align, VkDeviceSize& offset) {
     if (sealed_) throw Error("quatvk internal: an import after the first dispatch of a batch");
     auto b = ctx_.importHost(src, bytes, align, offset);

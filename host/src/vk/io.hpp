@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -85,6 +86,11 @@ public:
     /// bytes (an earlier batch or pass of this call) is used with no copy; otherwise host scratch
     /// whose address may come back with other contents.
     Buffer& in(const void* src, VkDeviceSize bytes, bool texel, bool stable = false);
+
+    /// A device buffer of `bytes` input bytes that write(p) produces in place: p points at the
+    /// mapped memory the device reads (a slot, a fresh buffer or, with staging, the upload buffer),
+    /// so that no host copy of a generated input is made and copied. write fills all `bytes`.
+    Buffer& in(VkDeviceSize bytes, bool texel, const std::function<void(void*)>& write);
 
     /// A stream of the caller's input (unchanged until the batch finishes), bound at `offset` plus
     /// offsets aligned to `align`: the caller's own pages where the device can import them (no

@@ -397,7 +397,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             vk::Io& io = batch.io();
             struct Bound {
                 vk::Io::Input keys, tanIn, tanOut;
-                vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks, *out, *rate, *acc;
+                vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks;
+                vk::Io::Input out, rate, acc;
             };
             std::size_t batchQueries = 0;
             for (std::size_t i = c0; i < c1; ++i) batchQueries += chunks[i].g1 - chunks[i].g0;
@@ -423,9 +424,13 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
-                b.out = &io.out(nq * 16, out.data() + c.g0);
-                b.rate = withRates ? &io.out(nq * 16, rate4.data() + 4 * local) : b.out;  // else never written
-                b.acc = withRates ? &io.out(nq * 16, acc4.data() + 4 * local) : b.out;
+                // Results straight into the caller's memory where the device can import it (no
+                // readback copy, no fresh device pages to fault in), else read back.
+                VkDeviceSize outOff = 0;
+                const vk::Buffer* imported = io.importOutput(out.data() + c.g0, nq * 16, L.offsetAlignment, outOff);
+                b.out = imported ? vk::Io::Input{imported, outOff} : vk::Io::Input{&io.out(nq * 16, out.data() + c.g0), 0};
+                b.rate = withRates ? vk::Io::Input{&io.out(nq * 16, rate4.data() + 4 * local), 0} : b.out;  // else never written
+                b.acc = withRates ? vk::Io::Input{&io.out(nq * 16, acc4.data() + 4 * local), 0} : b.out;
                 local += nq;
                 bound.push_back(b);
             }
@@ -454,12 +459,12 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 r.push_back({b.trackInfo, 0, p.trackData.size() * 4});
                 r.push_back({b.qoff, 0, p.qoff.size() * 4});
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
-                r.push_back({b.out, 0, std::max<VkDeviceSize>(nq * 16, 16)});
+                r.push_back({b.out.buffer, b.out.offset, std::max<VkDeviceSize>(nq * 16, 16)});
                 r.push_back({&flagBuf, 0, flags.size() * 4});
                 texel(b.tanIn, nk * (spline ? 96 : 16));
                 texel(b.tanOut, nk * 16);
-                r.push_back({b.rate, 0, std::max<VkDeviceSize>(nq * 16, 16)});
-                r.push_back({b.acc, 0, std::max<VkDeviceSize>(nq * 16, 16)});
+                r.push_back({b.rate.buffer, b.rate.offset, std::max<VkDeviceSize>(nq * 16, 16)});
+                r.push_back({b.acc.buffer, b.acc.offset, std::max<VkDeviceSize>(nq * 16, 16)});
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
             // Initialise the error flags, then sample every chunk.

@@ -18,6 +18,7 @@
 #include "common/checks.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/slerp.hpp"
+#include "solve/parallel.hpp"
 #include "vk/vk.hpp"
 
 namespace quatvk::gpu {
@@ -284,13 +285,18 @@ void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst
     std::fill(dst + used, dst + floats, 0.0f);
 }
 
+/// The query times, track by track, on several threads where the chunk has many queries (each
+/// query is written by one thread: the bytes do not depend on the thread count).
 void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
                      float* dst) {
-    for (std::size_t i = 0; i + c.j0 < c.j1; ++i) {
-        const double base = tracks.times[tracks.keyOffsets[c.j0 + i]];
-        const double* src = qt.data() + c.g0;
-        for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(src[g] - base, dst + 2 * g);
-    }
+    const std::size_t nt = c.j1 - c.j0;
+    solve::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
+        for (std::size_t i = i0; i < i1; ++i) {
+            const double base = tracks.times[tracks.keyOffsets[c.j0 + i]];
+            const double* src = qt.data() + c.g0;
+            for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(src[g] - base, dst + 2 * g);
+        }
+    });
     const std::size_t used = 2 * (c.g1 - c.g0);
     std::fill(dst + used, dst + p.queryTimeFloats, 0.0f);
 }

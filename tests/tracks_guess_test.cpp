@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "ops/slerp_internal.hpp"
@@ -295,6 +296,29 @@ TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits with
             CHECK(std::memcmp(out[0].data(), out[1].data(), out[0].size() * sizeof(Quat)) == 0);
             CHECK(std::memcmp(rate[0].data(), rate[1].data(), rate[0].size() * sizeof(quatvk::Vec3)) == 0);
             CHECK(std::memcmp(acc[0].data(), acc[1].data(), acc[0].size() * sizeof(quatvk::Vec3)) == 0);
+        }
+    }
+}
+
+TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split tracks, many chunks a batch, and staged", "[gpu][slerp][tracks]") {
+    const Data d = makeUneven(true, false);
+    const TrackOptions o{Interp::slerp, Extrapolate::extend};
+    std::uint64_t g = 0;
+    const auto ref = run(false, d, o, SlerpPath::plain, g);  // the plain search, default limits
+    for (const char* name : {"direct", "staged"}) {
+        quatvk::ContextOptions opt = std::string(name) == "staged" ? quatvk_test::contextOptions("staged") : quatvk::ContextOptions{};
+        opt.maxBindingBytes = 16384;  // 1024 keys or queries a dispatch: the 4801-query tracks are split
+        opt.maxBatchBytes = 256 * 1024;
+        for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
+            INFO(name << " path " << int(path));
+            quatvk::Context ctx = quatvk_test::makeContext(opt);
+            ctx.impl().importMinBytes = 0;  // every chunk's results written in place where it can be
+            KeyframeTracks tr{d.koff, d.times, d.keys};
+            std::vector<Quat> out(d.qt.size());
+            quatvk::detail::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
+            CHECK(ctx.impl().trackBucketDispatches.load() > 1);
+            if (std::string(name) == "direct" && ctx.impl().hostImport) CHECK(ctx.impl().outputImports.load() > 1);
+            CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);
         }
     }
 }

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "common/checks.hpp"
@@ -320,6 +321,8 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
     for (std::size_t i = 0; i < nt; ++i) {
         const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
         const std::size_t queries = p.qoff[i + 1] - p.qoff[i];
+        if (k1 - k0 >= kBucketKeys)  // the flags share the count's word (chunks hold far fewer keys)
+            throw Error("quatvk internal: track " + std::to_string(c.j0 + i) + " has 2^30 keys or more in one chunk");
         std::uint32_t* info = &p.trackData[4 * i];
         info[0] = k0 - kb;
         const bool even = guess && evenlySpaced(tracks.times.data() + k0, k1 - k0);

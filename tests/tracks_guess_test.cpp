@@ -322,3 +322,34 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
         }
     }
 }
+
+TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not written in place", "[gpu][slerp][tracks]") {
+    // Tracks: out over the keys themselves (as many queries as keys).
+    const Data d = makeUneven(false, false);
+    std::vector<double> qt(d.keys.size());
+    std::vector<std::uint32_t> qoff(d.koff.size());
+    for (std::size_t j = 0; j + 1 < d.koff.size(); ++j) {
+        qoff[j + 1] = d.koff[j + 1];
+        for (std::size_t k = d.koff[j]; k < d.koff[j + 1]; ++k)  // midway to the next key, or on the last
+            qt[k] = k + 1 < d.koff[j + 1] ? 0.5 * (d.times[k] + d.times[k + 1]) : d.times[k];
+    }
+    quatvk::Context ctx = quatvk_test::makeContext({});
+    ctx.impl().importMinBytes = 0;
+    const TrackOptions o{Interp::slerp, Extrapolate::error};
+    std::vector<Quat> expect(qt.size()), buf = d.keys;
+    quatvk::detail::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, d.keys}, qoff, qt, expect, o);
+    quatvk::detail::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, buf}, qoff, qt, buf, o);
+    CHECK(std::memcmp(buf.data(), expect.data(), buf.size() * sizeof(Quat)) == 0);
+    // SLERP pairs: out one element past q0 (each result overwrites the next pair's q0).
+    const std::size_t n = 20000;
+    std::vector<Quat> q = quatvk_test::randomQuats(n + 1, 5), q1 = quatvk_test::randomQuats(n, 6), ref(n);
+    std::vector<float> t(n);
+    for (std::size_t i = 0; i < n; ++i) t[i] = float(i % 97) / 96.0f;
+    for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
+        INFO("path " << int(path));
+        std::vector<Quat> a = q;
+        quatvk::detail::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, ref);
+        quatvk::detail::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, std::span<Quat>(a.data() + 1, n));
+        CHECK(std::memcmp(a.data() + 1, ref.data(), n * sizeof(Quat)) == 0);
+    }
+}

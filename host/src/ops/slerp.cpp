@@ -11,6 +11,7 @@
 // one word per chunk, read back with the results, reported as Context::lastInputFlag.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -76,6 +77,13 @@ vk::Slots& slotsFor(Context::Impl& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr
     vk::Slots& s = ws ? ws->impl().slots : *(own = std::make_unique<vk::Slots>(ctx));
     s.beginCall();  // the caller's memory may have changed since the last call
     return s;
+}
+
+/// Whether [a, a + na) and [b, b + nb) (bytes) overlap: a result that aliases an input is read
+/// back rather than written in place (another invocation may still read what it overwrites).
+bool overlaps(const void* a, std::size_t na, const void* b, std::size_t nb) {
+    const auto x = reinterpret_cast<std::uintptr_t>(a), y = reinterpret_cast<std::uintptr_t>(b);
+    return na && nb && x < y + nb && y < x + na;
 }
 
 }  // namespace
@@ -146,7 +154,13 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         };
         const vk::Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
         const vk::Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
-        vk::Buffer& bo = io.out(bp.count * 16, out.data() + bp.first);
+        // Results straight into the caller's memory where the device can import it, else read back.
+        VkDeviceSize outOff = 0;
+        const bool alias = overlaps(out.data(), n * 16, q0.data(), q0.size() * 16) ||
+                           overlaps(out.data(), n * 16, q1.data(), q1.size() * 16) ||
+                           overlaps(out.data(), n * 16, t.data(), t.size() * 4);
+        const vk::Buffer* imported = alias ? nullptr : io.importOutput(out.data() + bp.first, bp.count * 16, L.offsetAlignment, outOff);
+        const vk::Buffer& bo = imported ? *imported : io.out(bp.count * 16, out.data() + bp.first);
         // The flag words are read back into `flags`, kept until the batch's then() has read them.
         auto flagsHeld = std::make_shared<std::vector<std::uint32_t>>(bp.chunks.size() * flagStride, 0);
         std::vector<std::uint32_t>& flags = *flagsHeld;
@@ -163,13 +177,13 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
                     // t: the complete groups of 4 (a dummy view where there are none; never read)
                     (bt || full4 == 0) ? batch.texelView(*bq0.buffer, bq0.offset, 16)
                                        : batch.texelView(*btb.buffer, btb.offset + local * 4, full4 * 16)};
-                vk::Range r[2] = {{&bo, local * 16, c.count * 16}, flag};
+                vk::Range r[2] = {{&bo, outOff + local * 16, c.count * 16}, flag};
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             } else {
                 vk::Range r[5] = {{bq0.buffer, bq0.offset + (b0 ? 0 : local * 16), b0 ? 16 : c.count * 16},
                                   {bq1.buffer, bq1.offset + (b1 ? 0 : local * 16), b1 ? 16 : c.count * 16},
                                   {btb.buffer, btb.offset + local * 4, full4 * 16},
-                                  {&bo, local * 16, c.count * 16},
+                                  {&bo, outOff + local * 16, c.count * 16},
                                   flag};
                 if (bt || full4 == 0) r[2] = {bq0.buffer, bq0.offset, 16};
                 batch.dispatch(k, r, &pc, sizeof pc, groups);
@@ -385,6 +399,11 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                                              withRates ? 1 : 0, search};
         return m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
     };
+    // Results in place unless they alias what the kernel reads in place (keys, tangents).
+    const std::size_t outBytes = out.size() * 16, keyBytes = tracks.keys.size() * 16;
+    const bool outAliases = overlaps(out.data(), outBytes, tracks.keys.data(), keyBytes) ||
+                            overlaps(out.data(), outBytes, tracks.inTangents.data(), tracks.inTangents.size() * 16) ||
+                            overlaps(out.data(), outBytes, tracks.outTangents.data(), tracks.outTangents.size() * 16);
     // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
     std::vector<float> rate4, acc4;
 
@@ -436,7 +455,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 // Results straight into the caller's memory where the device can import it (no
                 // readback copy, no fresh device pages to fault in), else read back.
                 VkDeviceSize outOff = 0;
-                const vk::Buffer* imported = io.importOutput(out.data() + c.g0, nq * 16, L.offsetAlignment, outOff);
+                const vk::Buffer* imported =
+                    outAliases ? nullptr : io.importOutput(out.data() + c.g0, nq * 16, L.offsetAlignment, outOff);
                 b.out = imported ? vk::Io::Input{imported, outOff} : vk::Io::Input{&io.out(nq * 16, out.data() + c.g0), 0};
                 b.rate = withRates ? vk::Io::Input{&io.out(nq * 16, rate4.data() + 4 * local), 0} : b.out;  // else never written
                 b.acc = withRates ? vk::Io::Input{&io.out(nq * 16, acc4.data() + 4 * local), 0} : b.out;

@@ -27,6 +27,19 @@ constexpr Pow10 kPow10;
 constexpr double kPow10d[23] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
                                 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
+/// "00" "01" ... "99".
+struct DigitPairs {
+    char v[200];
+    constexpr DigitPairs() : v{} {
+        for (int i = 0; i < 100; ++i) {
+            v[2 * i] = static_cast<char>('0' + i / 10);
+            v[2 * i + 1] = static_cast<char>('0' + i % 10);
+        }
+    }
+};
+constexpr DigitPairs kDigitPairsTable;
+constexpr const char* kDigitPairs = kDigitPairsTable.v;
+
 char* slow(char* p, float v) {
     return std::to_chars(p, p + 32, static_cast<double>(v), std::chars_format::general, 9).ptr;
 }
@@ -94,11 +107,15 @@ char* formatG9(char* p, float v) {
         n = 100000000u;
         ++k;
     }
+    // n has 9 digits (1e8 <= n < 1e9): one, then four pairs from a table (half the divisions of a
+    // digit-by-digit loop; formatting is ~40 % of a CSV -> CSV conversion's CPU time).
     char d[9];
-    for (int i = 8; i >= 0; --i) {
-        d[i] = static_cast<char>('0' + n % 10);
-        n /= 10;
-    }
+    const std::uint32_t hi = n / 10000, lo = n % 10000, h4 = hi % 10000;
+    d[0] = static_cast<char>('0' + hi / 10000);
+    std::memcpy(d + 1, kDigitPairs + 2 * (h4 / 100), 2);
+    std::memcpy(d + 3, kDigitPairs + 2 * (h4 % 100), 2);
+    std::memcpy(d + 5, kDigitPairs + 2 * (lo / 100), 2);
+    std::memcpy(d + 7, kDigitPairs + 2 * (lo % 100), 2);
     int last = 8;  // last significant digit (trailing zeros are dropped, as %g does)
     while (last > 0 && d[last] == '0') --last;
     if (v < 0) *p++ = '-';

@@ -13,8 +13,8 @@ const float QVK_PI_4 = 0.785398163397448;
 
 // atan(t) for |t| <= tan(pi/8): t + t z P(z), z = t^2, P of degree 3 fitted to the relative error
 // of atan (least squares, reweighted towards minimax, on Chebyshev nodes; the fit lands on the
-// classic float coefficients, e.g. Cephes' atanf). Approximation error 2e-8 relative; in float32,
-// 0.87 ulp at most over [0, tan(pi/8)] (the t^17 Taylor series it replaced: 0.65 ulp, 4 more
+// classic float coefficients, e.g. Cephes' atanf). Approximation error 2e-8 relative; evaluated in float32
+// (numpy, no FMA), 0.87 ulp at most over [0, tan(pi/8)] (the t^17 Taylor series it replaced: 0.65 ulp, 4 more
 // multiply-adds; toEuler, three atan2 an item, -9 % CPU time). tests/gpu_math_test.cpp bounds atan2.
 float qvk_atan_core(float t) {
     float z = t * t;

@@ -193,6 +193,37 @@ std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path,
     return out;
 }
 
+/// The splines of d's tracks (fitted in double on the host).
+quatvk::RotationSplines splinesOf(const Data& d) {
+    std::vector<quatvk::Quatd> kd(d.keys.size());
+    for (std::size_t i = 0; i < kd.size(); ++i) kd[i] = {d.keys[i].x, d.keys[i].y, d.keys[i].z, d.keys[i].w};
+    return quatvk::cpu::fitRotationSplines(quatvk::KeyframeTracksd{d.koff, d.times, kd});
+}
+
+/// sampleSplinesWith with the key-search shortcuts on and off (Context::Impl::trackGuess): the
+/// shortcut's dispatches (`counter`) ran only with it on, and orientations, rates and
+/// accelerations are the same bits.
+void checkSplinesSameBits(const Data& d, const quatvk::RotationSplines& s, SlerpPath path, Extrapolate ex,
+                          std::atomic<std::uint64_t> quatvk::Context::Impl::*counter) {
+    std::vector<Quat> out[2];
+    std::vector<quatvk::Vec3> rate[2], acc[2];
+    std::uint64_t dispatches[2];
+    for (int g = 0; g < 2; ++g) {
+        quatvk::Context ctx = quatvk_test::makeContext({});
+        ctx.impl().trackGuess = g == 0;
+        out[g].resize(d.qt.size());
+        rate[g].resize(d.qt.size());
+        acc[g].resize(d.qt.size());
+        quatvk::detail::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
+        dispatches[g] = (ctx.impl().*counter).load();
+    }
+    CHECK(dispatches[0] > 0);
+    CHECK(dispatches[1] == 0);
+    CHECK(std::memcmp(out[0].data(), out[1].data(), out[0].size() * sizeof(Quat)) == 0);
+    CHECK(std::memcmp(rate[0].data(), rate[1].data(), rate[0].size() * sizeof(quatvk::Vec3)) == 0);
+    CHECK(std::memcmp(acc[0].data(), acc[1].data(), acc[0].size() * sizeof(quatvk::Vec3)) == 0);
+}
+
 }  // namespace
 
 TEST_CASE("tracks gpu: the evenly-spaced guess gives the bits of the plain search, every sampler, both kernels", "[gpu][slerp][tracks]") {
@@ -214,28 +245,9 @@ TEST_CASE("tracks gpu: the evenly-spaced guess gives the bits of the plain searc
 
 TEST_CASE("tracks gpu: rotation splines with the evenly-spaced guess give the bits without it, rates too", "[gpu][slerp][tracks]") {
     const Data d = makeData(true);
-    std::vector<quatvk::Quatd> kd(d.keys.size());
-    for (std::size_t i = 0; i < kd.size(); ++i) kd[i] = {d.keys[i].x, d.keys[i].y, d.keys[i].z, d.keys[i].w};
-    const quatvk::RotationSplines s = quatvk::cpu::fitRotationSplines(quatvk::KeyframeTracksd{d.koff, d.times, kd});
-    for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
-        std::vector<Quat> out[2];
-        std::vector<quatvk::Vec3> rate[2], acc[2];
-        std::uint64_t dispatches[2];
-        for (int g = 0; g < 2; ++g) {
-            quatvk::Context ctx = quatvk_test::makeContext({});
-            ctx.impl().trackGuess = g == 0;
-            out[g].resize(d.qt.size());
-            rate[g].resize(d.qt.size());
-            acc[g].resize(d.qt.size());
-            quatvk::detail::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], Extrapolate::extend);
-            dispatches[g] = ctx.impl().trackGuessDispatches.load();
-        }
-        CHECK(dispatches[0] > 0);
-        CHECK(dispatches[1] == 0);
-        CHECK(std::memcmp(out[0].data(), out[1].data(), out[0].size() * sizeof(Quat)) == 0);
-        CHECK(std::memcmp(rate[0].data(), rate[1].data(), rate[0].size() * sizeof(quatvk::Vec3)) == 0);
-        CHECK(std::memcmp(acc[0].data(), acc[1].data(), acc[0].size() * sizeof(quatvk::Vec3)) == 0);
-    }
+    const quatvk::RotationSplines s = splinesOf(d);
+    for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain})
+        checkSplinesSameBits(d, s, path, Extrapolate::extend, &quatvk::Context::Impl::trackGuessDispatches);
 }
 
 TEST_CASE("tracks gpu: the bucket index gives the bits of the plain search on uneven tracks, every sampler, both kernels", "[gpu][slerp][tracks]") {
@@ -274,28 +286,10 @@ TEST_CASE("tracks gpu: the bucket index gives the bits of the plain search on un
 TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits without it on uneven tracks, rates too", "[gpu][slerp][tracks]") {
     for (Extrapolate ex : {Extrapolate::clamp, Extrapolate::extend}) {
         const Data d = makeUneven(true, true);
-        std::vector<quatvk::Quatd> kd(d.keys.size());
-        for (std::size_t i = 0; i < kd.size(); ++i) kd[i] = {d.keys[i].x, d.keys[i].y, d.keys[i].z, d.keys[i].w};
-        const quatvk::RotationSplines s = quatvk::cpu::fitRotationSplines(quatvk::KeyframeTracksd{d.koff, d.times, kd});
+        const quatvk::RotationSplines s = splinesOf(d);
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
             INFO("extrapolate " << int(ex) << " path " << int(path));
-            std::vector<Quat> out[2];
-            std::vector<quatvk::Vec3> rate[2], acc[2];
-            std::uint64_t dispatches[2];
-            for (int g = 0; g < 2; ++g) {
-                quatvk::Context ctx = quatvk_test::makeContext({});
-                ctx.impl().trackGuess = g == 0;
-                out[g].resize(d.qt.size());
-                rate[g].resize(d.qt.size());
-                acc[g].resize(d.qt.size());
-                quatvk::detail::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
-                dispatches[g] = ctx.impl().trackBucketDispatches.load();
-            }
-            CHECK(dispatches[0] > 0);
-            CHECK(dispatches[1] == 0);
-            CHECK(std::memcmp(out[0].data(), out[1].data(), out[0].size() * sizeof(Quat)) == 0);
-            CHECK(std::memcmp(rate[0].data(), rate[1].data(), rate[0].size() * sizeof(quatvk::Vec3)) == 0);
-            CHECK(std::memcmp(acc[0].data(), acc[1].data(), acc[0].size() * sizeof(quatvk::Vec3)) == 0);
+            checkSplinesSameBits(d, s, path, ex, &quatvk::Context::Impl::trackBucketDispatches);
         }
     }
 }

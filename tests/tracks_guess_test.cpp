@@ -37,20 +37,25 @@ struct Data {
     std::vector<Quat> keys, tin, tout;
 };
 
+/// Appends one track with keys at times kt (random keys, seeded from the keys so far plus seed).
+void addKeys(Data& d, const std::vector<double>& kt, unsigned seed) {
+    auto q = quatvk_test::randomQuats(kt.size(), unsigned(d.keys.size()) + seed);
+    for (std::size_t k = 0; k < kt.size(); ++k) {
+        d.times.push_back(kt[k]);
+        d.keys.push_back(q[k]);
+        d.tin.push_back({0.1f, -0.2f, 0.05f, 0.3f});
+        d.tout.push_back({-0.1f, 0.2f, 0.15f, -0.3f});
+    }
+    d.koff.push_back(std::uint32_t(d.keys.size()));
+}
+
 /// Tracks of several kinds; query times on keys, between keys and (outside = true) beyond both ends.
 Data makeData(bool outside) {
     Data d;
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(0, 1);
     auto track = [&](std::vector<double> kt, std::size_t nq) {
-        auto q = quatvk_test::randomQuats(kt.size(), unsigned(d.keys.size() + 1));
-        for (std::size_t k = 0; k < kt.size(); ++k) {
-            d.times.push_back(kt[k]);
-            d.keys.push_back(q[k]);
-            d.tin.push_back({0.1f, -0.2f, 0.05f, 0.3f});
-            d.tout.push_back({-0.1f, 0.2f, 0.15f, -0.3f});
-        }
-        d.koff.push_back(std::uint32_t(d.keys.size()));
+        addKeys(d, kt, 1);
         const double a = kt.front(), b = kt.back(), pad = outside ? 0.25 * (b - a) + 0.1 : 0.0;
         for (std::size_t i = 0; i < nq; ++i) d.qt.push_back(a - pad + (b - a + 2 * pad) * u(rng));
         for (double t : kt) d.qt.push_back(t);  // exactly on every key
@@ -83,14 +88,7 @@ Data makeUneven(bool outside, bool forSplines) {
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(0, 1);
     auto track = [&](const std::vector<double>& kt, std::vector<double> qt) {
-        auto q = quatvk_test::randomQuats(kt.size(), unsigned(d.keys.size() + 3));
-        for (std::size_t k = 0; k < kt.size(); ++k) {
-            d.times.push_back(kt[k]);
-            d.keys.push_back(q[k]);
-            d.tin.push_back({0.1f, -0.2f, 0.05f, 0.3f});
-            d.tout.push_back({-0.1f, 0.2f, 0.15f, -0.3f});
-        }
-        d.koff.push_back(std::uint32_t(d.keys.size()));
+        addKeys(d, kt, 3);
         const double a = kt.front(), b = kt.back(), pad = outside ? 0.25 * (b - a) + 0.1 : 0.0;
         for (double t : kt) {  // on every key and next to it (within the range unless outside)
             qt.push_back(t);

@@ -76,18 +76,28 @@ void requireCols(const Table& t, std::size_t need) {
 
 }  // namespace
 
+namespace {
+
+/// Whether some quaternion has a zero or non-finite norm (toQuats' test, as one vectorisable pass
+/// with no message; the row is then found by toQuats' checked loop).
+bool anyBadNorm(std::span<const Quat> q) {
+    bool bad = false;
+    for (const Quat& e : q) {
+        const double n2 = double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z + double(e.w) * e.w;
+        bad |= !(n2 > 1e-30) || !(n2 <= std::numeric_limits<double>::max());
+    }
+    return bad;
+}
+
+}  // namespace
+
 std::vector<Quat> toQuats(const Table& t, std::size_t c0) {
     requireCols(t, c0 + 4);
     std::vector<Quat> q(t.rows);
     if (!t.f32.empty() && t.cols == 4 && c0 == 0) {
         // float32 in: one copy, and the norm test as a vectorised pass before any message.
         std::memcpy(q.data(), t.f32.data(), t.rows * sizeof(Quat));
-        bool bad = false;
-        for (std::size_t r = 0; r < t.rows; ++r) {
-            const double n2 = double(q[r].x) * q[r].x + double(q[r].y) * q[r].y + double(q[r].z) * q[r].z + double(q[r].w) * q[r].w;
-            bad |= !(n2 > 1e-30) || !(n2 <= std::numeric_limits<double>::max());
-        }
-        if (!bad) return q;
+        if (!anyBadNorm(q)) return q;
     }
     for (std::size_t r = 0; r < t.rows; ++r) {
         q[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
@@ -113,28 +123,26 @@ namespace {
 
 /// Throws InputError naming row r when the 9 numbers a (row-major) are not a rotation.
 void checkRotation(const Table& t, std::size_t r, const double* a) {
-    {
-        // R^T R = I and det R = +1 within a tolerance that admits noisy data.
-        double worst = 0;
-        for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) {
-                double d = 0;
-                for (int k = 0; k < 3; ++k) d += a[3 * k + i] * a[3 * k + j];
-                worst = std::max(worst, std::fabs(d - (i == j ? 1.0 : 0.0)));
-            }
-        double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
-        auto g = [](double v) {
-            char b[32];
-            std::snprintf(b, sizeof b, "%.6g", v);
-            return std::string(b);
-        };
-        if (std::fabs(det) < 1e-12)
-            throw InputError(t.where(r) + ": matrix is singular (determinant " + g(det) + "); a rotation has determinant +1");
-        if (det < 0)
-            throw InputError(t.where(r) + ": matrix has determinant " + g(det) + "; a rotation has +1 (a reflection is not a rotation)");
-        if (!(worst <= 0.05))
-            throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + g(worst) + " > 0.05); rows are 9 numbers, row-major");
-    }
+    // R^T R = I and det R = +1 within a tolerance that admits noisy data.
+    double worst = 0;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            double d = 0;
+            for (int k = 0; k < 3; ++k) d += a[3 * k + i] * a[3 * k + j];
+            worst = std::max(worst, std::fabs(d - (i == j ? 1.0 : 0.0)));
+        }
+    double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
+    auto g = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.6g", v);
+        return std::string(b);
+    };
+    if (std::fabs(det) < 1e-12)
+        throw InputError(t.where(r) + ": matrix is singular (determinant " + g(det) + "); a rotation has determinant +1");
+    if (det < 0)
+        throw InputError(t.where(r) + ": matrix has determinant " + g(det) + "; a rotation has +1 (a reflection is not a rotation)");
+    if (!(worst <= 0.05))
+        throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + g(worst) + " > 0.05); rows are 9 numbers, row-major");
 }
 
 /// Table::f32 as n-float rows of T, in place, where the floats are there and aligned for T.
@@ -165,14 +173,7 @@ std::vector<Mat3> toMatrices(const Table& t) {
 std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store) {
     store.clear();
     const std::span<const Quat> v = f32Rows<Quat>(t, 4);
-    if (!v.empty()) {
-        bool bad = false;  // the norm test of toQuats, a vectorised pass over the floats in place
-        for (const Quat& q : v) {
-            const double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
-            bad |= !(n2 > 1e-30) || !(n2 <= std::numeric_limits<double>::max());
-        }
-        if (!bad) return v;
-    }
+    if (!v.empty() && !anyBadNorm(v)) return v;  // toQuats' norm test on the floats in place
     store = toQuats(t);  // the copy, and the message naming the bad row
     return store;
 }

@@ -94,33 +94,18 @@ Slots::Slot& Io::slot(VkDeviceSize bytes, bool texel) {
 
 Buffer& Io::in(const void* src, VkDeviceSize bytes, bool texel, bool stable) {
     if (sealed_) throw Error("quatvk internal: an input after the first dispatch of a batch");
-    if (slots_) {
-        // The same bytes already there (an earlier batch or pass of this call): nothing to copy.
-        if (stable)
-            for (auto& s : slots_->slots_)
-                if (!s.used && s.buffer && s.call == slots_->call_ && s.src == src && s.bytes == bytes &&
-                    (!texel || s.buffer->view)) {
-                    s.used = true;
-                    return *s.buffer;
-                }
-        // Texel data: room for a view over the last, partial texel as well.
-        Slots::Slot& s = slot(texel ? ceil16(bytes) : bytes, texel);
-        if (bytes) std::memcpy(s.buffer->mapped, src, bytes);
-        flush(ctx_, *s.buffer);
-        s.src = stable ? src : nullptr;
-        s.bytes = bytes;
-        s.call = slots_->call_;
-        return *s.buffer;
-    }
-    Buffer& dev = take(ctx_.acquireBuffer(texel ? ceil16(bytes) : bytes, Context::Impl::Mem::device, texel));
-    Buffer* target = &dev;
-    if (!ctx_.direct) {
-        Buffer& st = take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::upload, false));
-        uploads_.push_back({&st, &dev, bytes});
-        target = &st;
-    }
-    if (bytes) std::memcpy(target->mapped, src, bytes);
-    flush(ctx_, *target);
+    // The same bytes already in a slot (an earlier batch or pass of this call): nothing to copy.
+    if (slots_ && stable)
+        for (auto& s : slots_->slots_)
+            if (!s.used && s.buffer && s.call == slots_->call_ && s.src == src && s.bytes == bytes &&
+                (!texel || s.buffer->view)) {
+                s.used = true;
+                return *s.buffer;
+            }
+    Buffer& dev = in(bytes, texel, [&](void* p) { std::memcpy(p, src, bytes); });
+    if (slots_ && stable)  // remember what the slot now holds, for the next pass of this call
+        for (auto& s : slots_->slots_)
+            if (s.buffer.get() == &dev) s.src = src;
     return dev;
 }
 
@@ -129,8 +114,9 @@ Buffer& Io::in(VkDeviceSize bytes, bool texel, const std::function<void(void*)>&
     Buffer* dev = nullptr;
     Buffer* target = nullptr;
     if (slots_) {
+        // Texel data: room for a view over the last, partial texel as well.
         Slots::Slot& s = slot(texel ? ceil16(bytes) : bytes, texel);
-        s.src = nullptr;  // generated: never matched as a copy of the caller's bytes
+        s.src = nullptr;  // generated (or a caller's copy: in(src, ...) records src after)
         s.bytes = bytes;
         s.call = slots_->call_;
         dev = target = s.buffer.get();

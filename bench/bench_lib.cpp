@@ -1330,6 +1330,51 @@ Report run(const Options& opt) {
         fixed("cli_convert_cold_cache", 1000.0, median(cold));
         fixed("cli_convert_warm_cache", 1000.0, median(warm));
         fixed("cli_convert_no_vulkan", 1000.0, median(cpu), std::nullopt, "cpu_ref");
+        if (!opt.quick) {
+            // File to file, as bench/convert_file.sh (which also times numpy + scipy): 2,000,000
+            // quaternions -> rotation matrices, .npy -> .npy and CSV -> CSV, process start to exit,
+            // warm driver cache; the default device (gpu) and --device cpu (cpu_ref), interleaved.
+            constexpr std::size_t kRows = 2000000;
+            const std::vector<Quat> q = quats(kRows, 12);
+            {
+                std::string h = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(kRows) + ", 4), }";
+                while ((10 + h.size() + 1) % 64 != 0) h += ' ';
+                h += '\n';
+                std::ofstream f(dir / "q.npy", std::ios::binary);
+                const unsigned char pre[8] = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0};
+                const unsigned char len[2] = {static_cast<unsigned char>(h.size() & 0xff), static_cast<unsigned char>(h.size() >> 8)};
+                f.write(reinterpret_cast<const char*>(pre), 8);
+                f.write(reinterpret_cast<const char*>(len), 2);
+                f.write(h.data(), std::streamsize(h.size()));
+                f.write(reinterpret_cast<const char*>(q.data()), std::streamsize(q.size() * sizeof(Quat)));
+                std::string csv;
+                csv.reserve(kRows * 48);
+                char line[128];
+                for (const Quat& e : q) {
+                    const int k = std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g\n", e.x, e.y, e.z, e.w);
+                    csv.append(line, std::size_t(k));
+                }
+                std::ofstream(dir / "q.csv", std::ios::binary).write(csv.data(), std::streamsize(csv.size()));
+                if (!f) throw std::runtime_error("cannot write the convert_file inputs in " + dir.string());
+            }
+            auto fileArgv = [&](const char* ext, bool onCpu) {
+                const std::string in = (dir / (std::string("q.") + ext)).string(), out = (dir / (std::string("m.") + ext)).string();
+                std::vector<std::string> a = {opt.cliExe, "convert", "--from", "quat", "--to", "matrix", "-i", in, "-o", out};
+                if (onCpu) a.insert(a.end(), {"--device", "cpu"});
+                else if (!opt.device.empty()) a.insert(a.end(), {"--device", opt.device});
+                return a;
+            };
+            const auto env = envFor(dir / "cache0");  // warm by now
+            runProcess(fileArgv("npy", false), env);  // warm-up: page cache
+            std::map<std::string, std::vector<double>> t;
+            for (int r = 0; r < 3; ++r)
+                for (const char* ext : {"npy", "csv"})
+                    for (bool onCpu : {false, true}) t[std::string(ext) + (onCpu ? "1" : "0")].push_back(runProcess(fileArgv(ext, onCpu), env));
+            for (const char* ext : {"npy", "csv"})
+                for (bool onCpu : {false, true})
+                    fixed(std::string("convert_file_") + ext, double(kRows), median(t[std::string(ext) + (onCpu ? "1" : "0")]),
+                          std::nullopt, onCpu ? "cpu_ref" : "gpu", true);
+        }
         std::error_code ec;
         fs::remove_all(dir, ec);
     }

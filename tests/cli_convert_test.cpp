@@ -181,3 +181,58 @@ TEST_CASE("cli convert --device auto: --check says where the calls ran", "[cli][
     auto e = quatvk_test::runCliEnv("QUATVK_DEVICE=auto", "convert --from quat --to matrix --check", in);
     CHECK_THAT(e.err, Catch::Contains("(auto policy)"));
 }
+
+TEST_CASE("cli convert: quaternions of any scale and either sign give the rotation of q/|q|", "[cli][gpu]") {
+    // To matrices, rotation vectors and axis-angle the quaternions go as they are (each gives the
+    // rotation of q/|q|, the same for q and -q); Euler angles and quaternions out take the
+    // normalised w >= 0 form first (an angle of pi would otherwise come out as -pi for -q). Every
+    // result must match the unit, w >= 0 form of each row.
+    const double rows[][4] = {{0.1, -0.2, 0.3, 0.9}, {0.5, 0.5, -0.5, 0.5}, {0.0, 0.0, 0.7071067811865476, 0.7071067811865476},
+                              {0.3, 0.1, -0.6, -0.2}, {1.0, 0.0, 0.0, 0.0}, {0.0, 0.6, 0.0, 0.8}};
+    const double scales[] = {1e-7, -1e-7, 1.0, -1.0, 3e5, -3e5};
+    std::ostringstream raw, unit;
+    raw.precision(9);
+    unit.precision(17);
+    for (const auto& q : rows) {
+        const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        const double s = q[3] < 0 ? -1.0 / n : 1.0 / n;
+        for (double k : scales) {
+            raw << q[0] * k << ',' << q[1] * k << ',' << q[2] * k << ',' << q[3] * k << '\n';
+            unit << q[0] * s << ',' << q[1] * s << ',' << q[2] * s << ',' << q[3] * s << '\n';
+        }
+    }
+    for (const char* to : {"matrix", "rotvec", "axis-angle", "euler --seq xyz", "euler --seq ZXZ", "quat"}) {
+        INFO(to);
+        auto a = runCli(std::string("convert --from quat --check --to ") + to, raw.str());
+        auto b = runCli(std::string("convert --from quat --to ") + to, unit.str());
+        REQUIRE(a.rc == 0);
+        REQUIRE(b.rc == 0);
+        CHECK_THAT(a.err, Catch::Contains("check:"));
+        const auto va = numbers(a.out), vb = numbers(b.out);
+        REQUIRE(va.size() == vb.size());
+        REQUIRE(!va.empty());
+        for (std::size_t i = 0; i < va.size(); ++i) {
+            INFO("value " << i);
+            CHECK(va[i] == Approx(vb[i]).margin(2e-6));
+        }
+    }
+}
+
+TEST_CASE("cli: --sync and QUATVK_SYNC=1 write the same file as the default", "[cli][gpu]") {
+    const std::string dir = tempDir("sync");
+    writeFile(dir, "q.csv", "0.1,0.2,0.3,0.9\n0,0,1,0\n");
+    auto plain = runCli("convert --from quat --to matrix -i q.csv -o a.npy", "", dir);
+    auto sync = runCli("convert --from quat --to matrix --sync -i q.csv -o b.npy", "", dir);
+    auto env = quatvk_test::runCliEnv("QUATVK_SYNC=1", "convert --from quat --to matrix -i " + dir + "/q.csv -o " + dir + "/c.npy");
+    REQUIRE(plain.rc == 0);
+    REQUIRE(sync.rc == 0);
+    REQUIRE(env.rc == 0);
+    const std::string a = quatvk_test::readFile(dir + "/a.npy");
+    CHECK(a.size() > 2 * 36);
+    CHECK(quatvk_test::readFile(dir + "/b.npy") == a);
+    CHECK(quatvk_test::readFile(dir + "/c.npy") == a);
+    // No temporaries left beside the outputs.
+    for (const std::string& e : quatvk_test::dirEntries(dir)) CHECK(e.find(".tmp.") == std::string::npos);
+    auto help = runCli("convert --help");
+    CHECK_THAT(help.out, Catch::Contains("--sync"));
+}

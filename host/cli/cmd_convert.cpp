@@ -9,6 +9,8 @@
 #include <optional>
 #include <numbers>
 #include <span>
+#include <type_traits>
+#include <utility>
 
 #include "commands.hpp"
 #include "quatvk/compare.hpp"
@@ -117,13 +119,25 @@ template <class T> std::vector<Vec3T<T>> cast(std::span<const Vec3> v) {
     return o;
 }
 
+/// An allocator whose resize() leaves new elements default-initialised (for these trivial types:
+/// not written), so an output vector is not zero-filled before the device or the CPU path
+/// overwrites every element of it.
+template <class T> struct NoInit : std::allocator<T> {
+    template <class U> struct rebind { using other = NoInit<U>; };
+    NoInit() = default;
+    template <class U> NoInit(const NoInit<U>&) noexcept {}
+    template <class U> void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) { ::new (static_cast<void*>(p)) U; }
+    template <class U, class... A> void construct(U* p, A&&... a) { ::new (static_cast<void*>(p)) U(std::forward<A>(a)...); }
+};
+template <class T> using OutVec = std::vector<T, NoInit<T>>;
+
 /// Everything that comes out of a conversion (one of the vectors is used).
 template <class T> struct Outputs {
-    std::vector<QuatT<T>> q;
-    std::vector<Mat3T<T>> m;
-    std::vector<Vec3T<T>> v;
-    std::vector<AxisAngleT<T>> a;
-    std::vector<std::uint8_t> gimbal;
+    OutVec<QuatT<T>> q;
+    OutVec<Mat3T<T>> m;
+    OutVec<Vec3T<T>> v;
+    OutVec<AxisAngleT<T>> a;
+    OutVec<std::uint8_t> gimbal;
 };
 
 /// The conversion on the CPU reference in precision T (float: --device cpu; double: --check).
@@ -168,7 +182,7 @@ template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, c
     Outputs<T> out;
     const std::size_t n = q.size();
     switch (to) {
-        case Kind::quat: out.q = q; break;
+        case Kind::quat: out.q.assign(q.begin(), q.end()); break;
         case Kind::matrix: out.m.resize(n); cpu::toMatrix<T>(q, out.m); break;
         case Kind::rotvec: out.v.resize(n); cpu::toRotvec<T>(q, out.v); break;
         case Kind::axisAngle: out.a.resize(n); cpu::toAxisAngle<T>(q, out.a); break;
@@ -182,25 +196,33 @@ template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, c
 }
 
 Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, const EulerSeq& seq) {
-    std::vector<Quat> q;
+    Outputs<float> out;
+    // Quaternions to matrices, rotation vectors or axis-angle: converted as they are, with no
+    // normalising pass. Each gives the rotation of q/|q|, and the same result for q and -q
+    // (toMatrix: every term is a product of two components; toRotvec, toAxisAngle: the w >= 0
+    // representative). toEuler keeps the pass: for -q it may give -pi where q gives pi.
+    if (from == Kind::quat && (to == Kind::matrix || to == Kind::rotvec || to == Kind::axisAngle)) {
+        const std::size_t n = in.q.size();
+        if (to == Kind::matrix) out.m.resize(n), gpu::toMatrix(ctx, in.q, out.m);
+        else if (to == Kind::rotvec) out.v.resize(n), gpu::toRotvec(ctx, in.q, out.v);
+        else out.a.resize(n), gpu::toAxisAngle(ctx, in.q, out.a);
+        return out;
+    }
+    OutVec<Quat> q;
     switch (from) {
-        case Kind::quat:
+        case Kind::quat:  // normalised, with the canonical sign (w >= 0)
             q.resize(in.q.size());
             gpu::normalize(ctx, in.q, q);
-            // The canonical sign (w >= 0) for the output; a matrix does not depend on it (each of
-            // its terms is a product of two components, bitwise the same for q and -q).
-            if (to != Kind::matrix)
-                for (auto& e : q) e = cpu::canonical(e);
+            for (auto& e : q) e = cpu::canonical(e);
             break;
         case Kind::matrix: q.resize(in.m.size()); gpu::fromMatrix(ctx, in.m, q); break;
         case Kind::rotvec: q.resize(in.v.size()); gpu::fromRotvec(ctx, in.v, q); break;
         case Kind::axisAngle: q.resize(in.a.size()); gpu::fromAxisAngle(ctx, in.a, q); break;
         case Kind::euler: q.resize(in.v.size()); gpu::fromEuler(ctx, in.v, seq, q); break;
     }
-    Outputs<float> out;
     const std::size_t n = q.size();
     switch (to) {
-        case Kind::quat: out.q = q; break;
+        case Kind::quat: out.q = std::move(q); break;
         case Kind::matrix: out.m.resize(n); gpu::toMatrix(ctx, q, out.m); break;
         case Kind::rotvec: out.v.resize(n); gpu::toRotvec(ctx, q, out.v); break;
         case Kind::axisAngle: out.a.resize(n); gpu::toAxisAngle(ctx, q, out.a); break;

@@ -16,6 +16,7 @@ namespace quatvk::cli {
 std::vector<OptionSpec> withCommon(std::vector<OptionSpec> specs) {
     specs.push_back({"device", 0, true, "Vulkan device: index, name substring, 'cpu' for the double CPU reference, or\n'auto' (the best device; element-wise calls below the crossover run on the host)\n(default: $QUATVK_DEVICE, else the best device)", "NAME|INDEX|cpu|auto"});
     specs.push_back({"check", 0, false, "also run the CPU reference and exit 1 (writing nothing) if any element is\nout of tolerance", ""});
+    specs.push_back({"sync", 0, false, "fsync each output file and its directory before quatvk exits (survives a power\nloss; slower; default: $QUATVK_SYNC)", ""});
     specs.push_back({"help", 'h', false, "show this help", ""});
     return specs;
 }
@@ -26,6 +27,7 @@ Backend::Backend(const Args& args) {
         if (const char* env = std::getenv("QUATVK_DEVICE")) device_ = env;  // --device wins over the environment
     cpu_ = device_ == "cpu";
     check_ = args.flag("check");
+    if (args.flag("sync")) setSyncOutputs(true);
 }
 
 Context& Backend::ctx() {

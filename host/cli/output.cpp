@@ -26,6 +26,7 @@ bool gClosed[3] = {false, false, false};
 // Descriptors open when the tool started (set by initProcess): only those can be named as
 // /dev/fd/N, never one the tool opened itself (an input file, the Vulkan driver's).
 bool gInitDone = false;
+int gSync = -1;  // -1: not decided yet (QUATVK_SYNC on first use)
 std::bitset<1024> gInherited;
 
 // ---- named temporaries the signal handler removes ---------------------------------------------------
@@ -148,6 +149,16 @@ void syncDir(const std::string& dir) {
 }
 
 }  // namespace
+
+bool syncOutputs() {
+    if (gSync < 0) {
+        const char* e = std::getenv("QUATVK_SYNC");
+        gSync = e && *e && std::strcmp(e, "0") != 0 ? 1 : 0;
+    }
+    return gSync == 1;
+}
+
+void setSyncOutputs(bool on) { gSync = on ? 1 : 0; }
 
 // ---- OutputFile -------------------------------------------------------------------------------------
 
@@ -293,7 +304,8 @@ void OutputFile::commit() {
         }
         return;
     }
-    if (::fsync(fd_) != 0) fail(errno);
+    const bool sync = syncOutputs();
+    if (sync && ::fsync(fd_) != 0) fail(errno);
     const std::size_t slash = target_.rfind('/');
     const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : target_.substr(0, slash);
     const std::string base = slash == std::string::npos ? target_ : target_.substr(slash + 1);
@@ -333,9 +345,9 @@ void OutputFile::commit() {
         const int fd = fd_;
         fd_ = -1;
         ownsFd_ = false;
-        ::close(fd);  // fsync'ed and linked: nothing can be lost any more
+        ::close(fd);  // linked: the data is the kernel's to write
     }
-    syncDir(dir);
+    if (sync) syncDir(dir);
 }
 
 void writeText(const std::string& path, std::string_view text) {

@@ -8,8 +8,9 @@
 //  - an existing file that is not a regular file (/dev/null, a FIFO, a terminal): opened and
 //    written in place (no truncation, no temporary).
 //  - a regular file (existing or new): written to an anonymous temporary (O_TMPFILE) in the
-//    target's directory, fsync'ed, then linked into place (linkat; over an existing file through
-//    a short-lived hidden name and rename). Where the file system refuses O_TMPFILE, a named
+//    target's directory, then linked into place (linkat; over an existing file through a
+//    short-lived hidden name and rename); with setSyncOutputs(true) (`--sync`, QUATVK_SYNC=1)
+//    the file is fsync'ed before and its directory after. Where the file system refuses O_TMPFILE, a named
 //    temporary ".NAME.tmp.PID.N" (O_EXCL, O_NOFOLLOW) + rename; SIGINT/SIGTERM/SIGHUP remove it.
 //    Replacing keeps the existing file's permission bits (and owner where allowed); a target
 //    without write permission is refused; a symbolic link is written through (the file it
@@ -43,7 +44,8 @@ public:
     ~OutputFile();
 
     void write(std::string_view data);
-    /// Makes the output visible: fsync + link/rename for files. Throws SystemError.
+    /// Makes the output visible: link/rename for files (fsync first and the directory after when
+    /// syncOutputs()). Throws SystemError.
     void commit();
 
     /// The name used in messages: the path, or "<stdout>".
@@ -59,6 +61,14 @@ private:
     bool ownsFd_ = false, existed_ = false;
     unsigned keepMode_ = 0, keepUid_ = 0, keepGid_ = 0;
 };
+
+/// Whether OutputFile::commit fsyncs a finished file and its directory: durable across a power
+/// loss or a kernel crash, at the cost of waiting for the disk (37 ms for a 72 MB file on the
+/// 2-core VM, 140 ms while other files' writeback is under way). Off by default, as for cp, gzip
+/// or numpy.save; either way no other process ever sees a partial file at the target, and a
+/// failed or interrupted run leaves the target as it was. Initially QUATVK_SYNC (set, not "0").
+bool syncOutputs();
+void setSyncOutputs(bool on);
 
 /// Writes text to a file through OutputFile, or to stdout for "-" / "".
 void writeText(const std::string& path, std::string_view text);

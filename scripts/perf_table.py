@@ -89,7 +89,8 @@ def main():
         out.append("|---|---:|---:|---:|")
         for r in fixed:
             nstr = "" if r["n"] is None else f"{r['n']:,}"
-            out.append(f"| {r['op']} | {nstr} | {ms(r['wall_ms'])} | {ms(r['device_ms'])} |")
+            name = r["op"] if r["backend"] == "gpu" else f"{r['op']} ({r['backend']})"
+            out.append(f"| {name} | {nstr} | {ms(r['wall_ms'])} | {ms(r['device_ms'])} |")
     print("\n".join(out))
 
 

@@ -437,3 +437,40 @@ TEST_CASE("tracks gpu: keys and tangents read in place (host import) give the sa
         CHECK(worst(a, tr.reference(opt)) <= 2e-6);
     }
 }
+
+TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of one pass, rates and accelerations too", "[gpu][tracks]") {
+    // The coefficients are written chunk by chunk into the device's buffers and the rates read
+    // back per chunk: many small chunks and batches, and staging, must give the same bits.
+    quatvk::ContextOptions o;
+    o.maxBindingBytes = 96 * 400;  // 400 keys of coefficients per dispatch
+    o.maxBatchBytes = 256 * 1024;
+    quatvk::Context small = quatvk_test::makeContext(o);
+    quatvk::ContextOptions st;
+    st.forceStaging = true;
+    quatvk::Context staged = quatvk_test::makeContext(st);
+    Tracks tr = ragged(120, 300, 60, 91, true, 600, 2, 0.2, 1.2);
+    auto rs = cpu::fitRotationSplines(tr.view());
+    const std::size_t n = tr.qt.size();
+    auto run = [&](quatvk::Context& ctx, SlerpPath p, std::vector<Quat>& q, std::vector<quatvk::Vec3>& w, std::vector<quatvk::Vec3>& a) {
+        q.assign(n, Quat{});
+        w.assign(n, quatvk::Vec3{});
+        a.assign(n, quatvk::Vec3{});
+        quatvk::detail::sampleSplinesWith(ctx, p, rs, tr.qoff, tr.qt, q, w, a, Extrapolate::extend);
+    };
+    for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
+        std::vector<Quat> q0, q1;
+        std::vector<quatvk::Vec3> w0, w1, a0, a1;
+        run(quatvk_test::gpu(), p, q0, w0, a0);
+        for (quatvk::Context* ctx : {&small, &staged}) {
+            INFO((p == SlerpPath::fast ? "fast" : "plain") << (ctx == &staged ? ", staging" : ", small limits"));
+            run(*ctx, p, q1, w1, a1);
+            CHECK(std::memcmp(q0.data(), q1.data(), n * sizeof(Quat)) == 0);
+            CHECK(std::memcmp(w0.data(), w1.data(), n * sizeof(quatvk::Vec3)) == 0);
+            CHECK(std::memcmp(a0.data(), a1.data(), n * sizeof(quatvk::Vec3)) == 0);
+        }
+        std::vector<Quatd> ref(n);
+        std::vector<Vec3d> rw(n), ra(n);
+        cpu::sampleRotationSplines(rs, tr.qoff, tr.qt, ref, rw, ra, Extrapolate::extend);
+        CHECK(worst(q0, ref) <= 2e-6);
+    }
+}

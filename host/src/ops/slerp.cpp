@@ -9,6 +9,7 @@
 // specialization constant, switched on only for chunks that need it.
 // The pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t):
 // one word per chunk, read back with the results, reported as Context::lastInputFlag.
+#include <functional>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -374,11 +375,15 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
 
 namespace {
 
+/// Writes the device layout of a rotation spline's coefficients, 24 floats per key, for keys
+/// [k0, k1) at d (every float, padding included).
+using SplineWriter = std::function<void(std::size_t k0, std::size_t k1, float* d)>;
+
 /// The tracks kernel for a glTF mode (spline = nullptr) or a rotation spline (INTERP 4; spline:
 /// the segment cubics as 3 vec4 per key, tracks.keys the normalised keys in float).
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const std::vector<float>* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}) {
+               const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}) {
     Context::Impl& m = ctx;
     m.beginCall();
     if (qt.empty()) return;
@@ -405,8 +410,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     const bool outAliases = overlaps(out.data(), outBytes, tracks.keys.data(), keyBytes) ||
                             overlaps(out.data(), outBytes, tracks.inTangents.data(), tracks.inTangents.size() * 16) ||
                             overlaps(out.data(), outBytes, tracks.outTangents.data(), tracks.outTangents.size() * 16);
-    // Rates and accelerations come back as vec4 per query (converted to Vec3 after each batch).
-    std::vector<float> rate4, acc4;
+    // Rates and accelerations come back as vec4 per query, converted to Vec3 from the batch's
+    // host-visible results (no host copy of the vec4s).
 
     for (std::size_t c0 = 0; c0 < chunks.size();) {
         // One batch: as many chunks as the memory budget allows (at least one).
@@ -429,13 +434,6 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 vk::Buffer *keyTimes, *times, *trackInfo, *qoff, *groupTracks;
                 vk::Io::Input out, rate, acc;
             };
-            std::size_t batchQueries = 0;
-            for (std::size_t i = c0; i < c1; ++i) batchQueries += chunks[i].g1 - chunks[i].g0;
-            if (withRates) {
-                rate4.assign(4 * batchQueries, 0.0f);
-                acc4.assign(4 * batchQueries, 0.0f);
-            }
-            std::size_t local = 0;  // first query of the chunk within the batch
             std::vector<Bound> bound;
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
@@ -444,7 +442,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 Bound b;
                 // Keys (and tangents) are read in place where the device can import them.
                 b.keys = io.caller(tracks.keys.data() + kb, nk * 16, fast, L.offsetAlignment);
-                b.tanIn = spline ? io.caller(spline->data() + 24 * kb, nk * 96, fast, L.offsetAlignment)
+                b.tanIn = spline ? vk::Io::Input{&io.in(nk * 96, fast, [&](void* d) { (*spline)(kb, kb + nk, static_cast<float*>(d)); }), 0}
                           : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 // The times are split into (hi, lo) pairs straight into the device's buffers.
@@ -459,9 +457,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 const vk::Buffer* imported =
                     outAliases ? nullptr : io.importOutput(out.data() + c.g0, nq * 16, L.offsetAlignment, outOff);
                 b.out = imported ? vk::Io::Input{imported, outOff} : vk::Io::Input{&io.out(nq * 16, out.data() + c.g0), 0};
-                b.rate = withRates ? vk::Io::Input{&io.out(nq * 16, rate4.data() + 4 * local), 0} : b.out;  // else never written
-                b.acc = withRates ? vk::Io::Input{&io.out(nq * 16, acc4.data() + 4 * local), 0} : b.out;
-                local += nq;
+                b.rate = withRates ? vk::Io::Input{&io.out(nq * 16), 0} : b.out;  // else never written
+                b.acc = withRates ? vk::Io::Input{&io.out(nq * 16), 0} : b.out;
                 bound.push_back(b);
             }
             vk::Buffer& flagBuf = io.out(flags.size() * 4, flags.data());
@@ -509,14 +506,15 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
             }
             batch.finish();
-            if (withRates) {
-                std::size_t at = 0;
-                for (std::size_t i = c0; i < c1; ++i)
-                    for (std::size_t g = chunks[i].g0; g < chunks[i].g1; ++g, ++at) {
-                        if (!rates.empty()) rates[g] = {rate4[4 * at], rate4[4 * at + 1], rate4[4 * at + 2]};
-                        if (!accel.empty()) accel[g] = {acc4[4 * at], acc4[4 * at + 1], acc4[4 * at + 2]};
+            if (withRates)
+                for (std::size_t i = c0; i < c1; ++i) {
+                    const float* r4 = static_cast<const float*>(io.result(*bound[i - c0].rate.buffer));
+                    const float* a4 = static_cast<const float*>(io.result(*bound[i - c0].acc.buffer));
+                    for (std::size_t g = chunks[i].g0, at = 0; g < chunks[i].g1; ++g, at += 4) {
+                        if (!rates.empty()) rates[g] = {r4[at], r4[at + 1], r4[at + 2]};
+                        if (!accel.empty()) accel[g] = {a4[at], a4[at + 1], a4[at + 2]};
                     }
-            }
+                }
         }
         for (std::size_t i = c0; i < c1; ++i) {
             const std::uint32_t f = flags[i - c0];
@@ -544,36 +542,46 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     const std::size_t nt = s.tracks(), nk = s.keys.size();
     if (s.keyOffsets.empty() || s.times.size() != nk || s.coeffs.size() != 3 * (nk - nt))
         throw InvalidArgument("quatvk::sampleRotationSplines: the RotationSplines are not as fitRotationSplines makes them");
-    std::vector<Quat> keys(nk);
+    // Keys as float32, not zero-filled first (every element is written).
+    std::unique_ptr<Quat[]> keys(new Quat[nk]);
+    for (std::size_t k = 0; k < nk; ++k) keys[k] = {float(s.keys[k].x), float(s.keys[k].y), float(s.keys[k].z), float(s.keys[k].w)};
     // Per key (the segment starting there), 6 texels: the cubic about tau = 0 (c3, c2, c1) and about
     // tau = dt (e2, e1, R: r(dt + s) = ((c3 s + e2) s + e1) s + R), so that the device evaluates
-    // the expansion about the nearer end (smaller terms, less float32 cancellation).
-    std::vector<float> coeffs(24 * nk, 0.0f);
-    for (std::size_t k = 0; k < nk; ++k) keys[k] = {float(s.keys[k].x), float(s.keys[k].y), float(s.keys[k].z), float(s.keys[k].w)};
-    for (std::size_t j = 0; j < nt; ++j)
-        for (std::size_t k = s.keyOffsets[j]; k + 1 < s.keyOffsets[j + 1]; ++k) {
+    // the expansion about the nearer end (smaller terms, less float32 cancellation). The last key
+    // of a track starts no segment: zeros. Written chunk by chunk straight into the device's
+    // buffers (no host array of 96 bytes per key).
+    const SplineWriter writeCoeffs = [&s](std::size_t k0, std::size_t k1, float* out) {
+        std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) - s.keyOffsets.begin()) - 1;
+        for (std::size_t k = k0; k < k1; ++k) {
+            while (k >= s.keyOffsets[j + 1]) ++j;
+            float* d = out + 24 * (k - k0);
+            if (k + 1 >= s.keyOffsets[j + 1]) {
+                std::fill(d, d + 24, 0.0f);
+                continue;
+            }
             const Vec3d* c = &s.coeffs[3 * (k - j)];
             const double h = s.times[k + 1] - s.times[k];
             auto at = [&](auto f) { return Vec3d{f(c[0].x, c[1].x, c[2].x), f(c[0].y, c[1].y, c[2].y), f(c[0].z, c[1].z, c[2].z)}; };
             const Vec3d e2 = at([&](double a, double b, double) { return 3 * a * h + b; });
-            const Vec3d e1 = at([&](double a, double b, double d) { return (3 * a * h + 2 * b) * h + d; });
-            const Vec3d R = at([&](double a, double b, double d) { return ((a * h + b) * h + d) * h; });
+            const Vec3d e1 = at([&](double a, double b, double d1) { return (3 * a * h + 2 * b) * h + d1; });
+            const Vec3d R = at([&](double a, double b, double d1) { return ((a * h + b) * h + d1) * h; });
             const Vec3d all[6] = {c[0], c[1], c[2], e2, e1, R};
             for (int i = 0; i < 6; ++i) {
-                float* d = &coeffs[24 * k + 4 * std::size_t(i)];
-                d[0] = float(all[i].x);
-                d[1] = float(all[i].y);
-                d[2] = float(all[i].z);
+                d[4 * i] = float(all[i].x);
+                d[4 * i + 1] = float(all[i].y);
+                d[4 * i + 2] = float(all[i].z);
+                d[4 * i + 3] = 0.0f;
             }
         }
-    const KeyframeTracks view{s.keyOffsets, s.times, keys};
+    };
+    const KeyframeTracks view{s.keyOffsets, s.times, std::span<const Quat>(keys.get(), nk)};
     checkTracks("sampleRotationSplines", view, qoff, qt.size(), out.size());
     for (std::size_t j = 0; j < nt; ++j)
         if (s.keyOffsets[j + 1] - s.keyOffsets[j] < 2)
             throw InvalidArgument("quatvk::sampleRotationSplines: track " + std::to_string(j) + " has one key");
     if ((!rates.empty() && rates.size() != qt.size()) || (!accel.empty() && accel.size() != qt.size()))
         throw InvalidArgument("quatvk::sampleRotationSplines: rates and accelerations, where given, need one element per query");
-    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &coeffs, rates, accel);
+    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &writeCoeffs, rates, accel);
 }
 
 }  // namespace quatvk::detail

@@ -147,3 +147,80 @@ TEST_CASE("finishAlignGroups: the vector lanes reproduce finishAlign, special ca
         }
     }
 }
+
+TEST_CASE("finishMeanGroups: the vector lanes reproduce finishMean, special cases included", "[cpu][mean]") {
+    constexpr std::size_t kM = solve::kMeanPartialFloats;
+    std::mt19937_64 rng(23);
+    std::normal_distribution<double> g(0, 1);
+    std::vector<float> parts;
+    std::vector<std::uint32_t> offsets{0};
+    // The device's partial of n quaternions about a random centre, spread `spread` (w, then
+    // sum w q_i q_j: xx xy xz xw yy yz yw zz zw ww), either sign at random.
+    auto add = [&](int n, double spread, double weight = 1.0) -> float* {
+        double c[4], cn = 0;
+        for (double& e : c) e = g(rng), cn += e * e;
+        double m[10] = {}, w = 0;
+        for (int i = 0; i < n; ++i) {
+            double q[4], qn = 0;
+            for (int k = 0; k < 4; ++k) q[k] = c[k] / std::sqrt(cn) + spread * g(rng), qn += q[k] * q[k];
+            for (double& e : q) e /= std::sqrt(qn) * (rng() & 1 ? -1 : 1);
+            for (int a = 0, k = 0; a < 4; ++a)
+                for (int b = a; b < 4; ++b) m[k++] += weight * q[a] * q[b];
+            w += weight;
+        }
+        parts.resize(parts.size() + kM, 0.0f);
+        float* p = parts.data() + parts.size() - kM;
+        p[0] = float(w);
+        for (int k = 0; k < 10; ++k) p[1 + k] = float(m[k]);
+        offsets.push_back(offsets.back() + std::uint32_t(n));
+        return p;
+    };
+    for (int i = 0; i < 60; ++i) add(1 + i % 17, i % 3 ? 0.05 : 0.4, i % 4 ? 1.0 : 250.0);
+    add(1, 0.0);                                          // one quaternion: M has rank 1, still unique
+    float* p = add(8, 0.1);
+    offsets.back() = offsets[offsets.size() - 2];         // no quaternions (count 0): flagged
+    p = add(8, 0.1);
+    p[0] = 0;                                             // no weight
+    p = add(8, 0.1);
+    p[3] = std::numeric_limits<float>::quiet_NaN();       // non-finite sums
+    p = add(8, 0.1);
+    for (int k = 1; k < 11; ++k) p[k] = 0;                // zero M: every rotation ties
+    p = add(2, 0.0);
+    const float half[10] = {0.5f, 0, 0, 0, 0, 0, 0, 0, 0, 0.5f};  // identity and 180 deg about x: a tie
+    p[0] = 1;
+    for (int k = 0; k < 10; ++k) p[1 + k] = half[k];
+    const std::size_t G = parts.size() / kM, special = 61;
+    auto scalar = [&](std::size_t i) {
+        solve::MeanSums s;
+        s.addPartial(parts.data() + i * kM);
+        return solve::finishMean(s, offsets[i + 1] - offsets[i], true);
+    };
+    auto diff = [](const quatvk::MeanResult& x, const quatvk::MeanResult& y) {
+        double d = std::max({std::fabs(x.q.x - y.q.x), std::fabs(x.q.y - y.q.y), std::fabs(x.q.z - y.q.z), std::fabs(x.q.w - y.q.w)});
+        for (int k = 0; k < 4; ++k) d = std::max(d, std::fabs(x.eigenvalues[k] - y.eigenvalues[k]) / std::max(1.0, y.weight));
+        return std::max(d, std::fabs(x.weight - y.weight));
+    };
+    for (int isa : {0, 1}) {
+        INFO("isa " << isa);
+        std::vector<quatvk::MeanResult> out(G);
+        solve::finishMeanGroups(parts.data(), offsets.data(), G, out.data(), isa);
+        std::size_t lanes = 0;
+        for (std::size_t i = 0; i < G; ++i) {
+            const quatvk::MeanResult ref = scalar(i);
+            INFO("group " << i);
+            CHECK(out[i].flags == ref.flags);
+            CHECK(diff(out[i], ref) < 1e-12);
+            if (!sameBits(out[i], ref)) ++lanes;
+            if (i >= special) CHECK(sameBits(out[i], ref));  // handed to the scalar path itself
+            if (i < special) CHECK(ref.flags == 0);
+            if (i > special) CHECK(ref.flags != 0);
+        }
+        CHECK(lanes > 0);  // most sound groups take the vector path (bits may differ there)
+        for (std::size_t cut : {std::size_t(1), std::size_t(3), std::size_t(6), std::size_t(33)}) {
+            std::vector<quatvk::MeanResult> sliced(G);
+            solve::finishMeanGroups(parts.data(), offsets.data(), cut, sliced.data(), isa);
+            solve::finishMeanGroups(parts.data() + cut * kM, offsets.data() + cut, G - cut, sliced.data() + cut, isa);
+            for (std::size_t i = 0; i < G; ++i) CHECK(sameBits(sliced[i], out[i]));
+        }
+    }
+}

@@ -66,11 +66,9 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
     reduce::groups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
                        solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
-                           for (std::size_t i = i0; i < i1; ++i) {
-                               solve::MeanSums s;
-                               s.addPartial(part + i * solve::kMeanPartialFloats);
-                               out[first + i] = solve::finishMean(s, offsets[first + i + 1] - offsets[first + i], true);
-                           }
+                           // Four groups at a time in vector lanes.
+                           solve::finishMeanGroups(part + i0 * solve::kMeanPartialFloats, offsets.data() + first + i0, i1 - i0,
+                                                   out.data() + first + i0);
                        });
                    });
     for (std::size_t g : big) {  // groups too large for one chunk: reduced as single problems

@@ -84,6 +84,11 @@ MeanResult finishMean(const MeanSums& s, std::size_t count, bool fast = false);
 /// isa: -1 the best build for this CPU, 0 the baseline build, 1 the AVX2 build (where the CPU has
 /// it; tests run both).
 void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out, int isa = -1);
+/// finishMean of `count` partials (kMeanPartialFloats each) at `partials`, group g of them with
+/// offsets[g + 1] - offsets[g] quaternions, into out[0 .. count): four at a time in vector lanes
+/// (finish_batch.cpp), the rare ones that leave the fast path (flags, ties) through finishMean.
+/// isa as finishAlignGroups.
+void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::size_t count, MeanResult* out, int isa = -1);
 /// Whether finishAlignGroups has an AVX2 build for this CPU.
 bool finishAlignGroupsHasAvx2();
 

@@ -1,5 +1,5 @@
-// Batched host finish of the grouped Horn problems (see finish.hpp, finishAlignGroups): the
-// arithmetic of finishAlign's fast path, four groups at a time in the lanes of GCC vector types
+// Batched host finish of the grouped Horn problems and means (see finish.hpp, finishAlignGroups,
+// finishMeanGroups): the arithmetic of finishAlign's and finishMean's fast paths, four groups at a time in the lanes of GCC vector types
 // (AVX2 where the CPU has it, the baseline ISA's pairs otherwise; chosen at run time). Each lane is computed on
 // its own (no operation mixes lanes), so a group's result does not depend on which groups share
 // its batch or on the thread count. Lanes that leave the fast path (too few points, non-finite or
@@ -83,6 +83,74 @@ QVK_INLINE void adjColumn(const v4d a[4][4], v4d v[4]) {
 
 
 
+/// topEigenSym4's fast path in four lanes, on traceless symmetric B (lanes) with t2 = tr B^2,
+/// t3 = tr B^3 and `upper` an upper bound of the largest eigenvalue: the largest eigenvalue mu, the
+/// next nu, the two smallest e2, e3 (descending; each at most nu) and the unit eigenvector v of
+/// mu. Lanes that leave the fast path (zero or non-finite B, no convergence, a close pair, a
+/// large residual) are set in `bad`; their values are garbage.
+QVK_INLINE void topEigen4(const v4d B[4][4], const v4d& t2, const v4d& t3, const v4d& upper, v4l& bad, v4d& mu, v4d& nu,
+                          v4d& e2, v4d& e3, v4d v[4]) {
+    v4d norm = splat(0.0);
+    for (int i = 0; i < 4; ++i)
+        for (int j = i; j < 4; ++j) norm = vmax(norm, vabs(B[i][j]));
+    const v4d det = minors4(B).det();
+    const v4d c0 = det, c1 = -t3 / 3.0, c2 = -0.5 * t2;
+    bad |= ~(norm > 0.0);
+    {
+        v4d f = t3 + det;
+        bad |= ~(f * 0.0 == 0.0);
+    }
+    const v4d tol = 1e-15 * norm;
+    // Newton from above on the quartic (as topEigenSym4; converged lanes stop moving).
+    mu = vmin(upper, vsqrt(0.75 * t2)) + 1e-12 * norm;
+    v4l active = ~bad;
+    int it = 0;
+    for (; it < 30 && !none(active); ++it) {
+        v4d x2 = mu * mu;
+        v4d pv = (x2 + c2) * x2 + c1 * mu + c0;
+        v4d dp = (4.0 * x2 + 2.0 * c2) * mu + c1;
+        active &= dp > 0.0;
+        v4d step = pv / sel(active, dp, splat(1.0));
+        mu -= sel(active, step, splat(0.0));
+        active &= ~(vabs(step) <= tol);
+    }
+    bad |= active;  // not converged in 30 steps
+    // The deflated cubic: Viete's roots, per lane (libm), the largest polished by one Newton step.
+    const v4d ca = mu, cb = c2 + mu * mu, cc = c1 + mu * cb;
+    const v4d pp = cb - ca * ca / 3.0, qq = (2.0 * ca * ca / 27.0 - cb / 3.0) * ca + cc;
+    const v4d rr = vsqrt(vmax(splat(0.0), -pp / 3.0));
+    v4d y0 = splat(0.0), y1 = splat(0.0), y2 = splat(0.0);
+    for (int l = 0; l < 4; ++l) {
+        if (bad[l] || !(rr[l] > 0)) continue;
+        const double arg = std::clamp(-qq[l] / (2 * rr[l] * rr[l] * rr[l]), -1.0, 1.0);
+        const double phi = std::acos(arg) / 3, cphi = std::cos(phi), sphi = std::sin(phi);
+        y0[l] = 2 * rr[l] * cphi;
+        y1[l] = rr[l] * (-cphi + std::sqrt(3.0) * sphi);
+        y2[l] = rr[l] * (-cphi - std::sqrt(3.0) * sphi);
+    }
+    nu = y0 - ca / 3.0;
+    {
+        v4d q = ((nu + ca) * nu + cb) * nu + cc, dq = (3.0 * nu + 2.0 * ca) * nu + cb;
+        v4l ok = dq > 1e-8 * norm * norm;
+        nu -= sel(ok, q / sel(ok, dq, splat(1.0)), splat(0.0));
+    }
+    bad |= ~(mu - nu >= 1e-3 * norm);
+    e2 = vmin(y1 - ca / 3.0, nu);
+    e3 = vmin(y2 - ca / 3.0, nu);
+    // Eigenvector: a column of adj(B - mu I).
+    v4d C[4][4];
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) C[i][j] = i == j ? B[i][j] - mu : B[i][j];
+    adjColumn(C, v);
+    v4d vn = vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    bad |= ~(vn > 0.0);
+    const v4d vinv = 1.0 / sel(vn > 0.0, vn, splat(1.0));
+    for (int i = 0; i < 4; ++i) v[i] *= vinv;
+    v4d res = splat(0.0);
+    for (int i = 0; i < 4; ++i) res = vmax(res, vabs(B[i][0] * v[0] + B[i][1] * v[1] + B[i][2] * v[2] + B[i][3] * v[3] - mu * v[i]));
+    bad |= ~(res <= 1e-12 * norm);
+}
+
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
 /// Always inlined into the two entry points below: the baseline build and the AVX2 one.
 QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
@@ -122,66 +190,9 @@ QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResu
     v4d s2 = splat(0.0);
     for (int k = 0; k < 9; ++k) s2 += S[k] * S[k];
     const v4d t2 = 4.0 * s2, t3 = 24.0 * detS;
-    v4d norm = splat(0.0);
-    for (int i = 0; i < 4; ++i)
-        for (int j = i; j < 4; ++j) norm = vmax(norm, vabs(N[i][j]));
-    const v4d det = minors4(N).det();
-    const v4d c0 = det, c1 = -t3 / 3.0, c2 = -0.5 * t2;
-    bad |= ~(norm > 0.0);
-    {
-        v4d f = t3 + det;
-        bad |= ~(f * 0.0 == 0.0);
-    }
-    const v4d tol = 1e-15 * norm;
-    // Newton from above on the quartic (as topEigenSym4; converged lanes stop moving).
-    v4d mu = vmin(0.5 * (Saa + Sbb), vsqrt(0.75 * t2)) + 1e-12 * norm;
-    v4l active = ~bad;
-    int it = 0;
-    for (; it < 30 && !none(active); ++it) {
-        v4d x2 = mu * mu;
-        v4d pv = (x2 + c2) * x2 + c1 * mu + c0;
-        v4d dp = (4.0 * x2 + 2.0 * c2) * mu + c1;
-        active &= dp > 0.0;
-        v4d step = pv / sel(active, dp, splat(1.0));
-        mu -= sel(active, step, splat(0.0));
-        active &= ~(vabs(step) <= tol);
-    }
-    bad |= active;  // not converged in 30 steps
-    // The deflated cubic: Viete's roots, per lane (libm), the largest polished by one Newton step.
-    const v4d ca = mu, cb = c2 + mu * mu, cc = c1 + mu * cb;
-    const v4d pp = cb - ca * ca / 3.0, qq = (2.0 * ca * ca / 27.0 - cb / 3.0) * ca + cc;
-    const v4d rr = vsqrt(vmax(splat(0.0), -pp / 3.0));
-    v4d y0 = splat(0.0), y1 = splat(0.0), y2 = splat(0.0);
-    for (int l = 0; l < 4; ++l) {
-        if (bad[l] || !(rr[l] > 0)) continue;
-        const double arg = std::clamp(-qq[l] / (2 * rr[l] * rr[l] * rr[l]), -1.0, 1.0);
-        const double phi = std::acos(arg) / 3, cphi = std::cos(phi), sphi = std::sin(phi);
-        y0[l] = 2 * rr[l] * cphi;
-        y1[l] = rr[l] * (-cphi + std::sqrt(3.0) * sphi);
-        y2[l] = rr[l] * (-cphi - std::sqrt(3.0) * sphi);
-    }
-    v4d nu = y0 - ca / 3.0;
-    {
-        v4d q = ((nu + ca) * nu + cb) * nu + cc, dq = (3.0 * nu + 2.0 * ca) * nu + cb;
-        v4l ok = dq > 1e-8 * norm * norm;
-        nu -= sel(ok, q / sel(ok, dq, splat(1.0)), splat(0.0));
-    }
-    bad |= ~(mu - nu >= 1e-3 * norm);
-    const v4d l3 = y1 - ca / 3.0, l4 = y2 - ca / 3.0;
-    // Eigenvector: a column of adj(N - mu I).
-    v4d C[4][4];
-    for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) C[i][j] = i == j ? N[i][j] - mu : N[i][j];
-    v4d v[4];
-    adjColumn(C, v);
-    v4d vn = vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
-    bad |= ~(vn > 0.0);
-    const v4d vinv = 1.0 / sel(vn > 0.0, vn, splat(1.0));
-    for (auto& x : v) x *= vinv;
-    v4d res = splat(0.0);
-    for (int i = 0; i < 4; ++i) res = vmax(res, vabs(N[i][0] * v[0] + N[i][1] * v[1] + N[i][2] * v[2] + N[i][3] * v[3] - mu * v[i]));
-    bad |= ~(res <= 1e-12 * norm);
-    const v4d e0 = mu, e1 = nu, e2 = vmin(l3, nu), e3 = vmin(l4, nu);
+    v4d mu, nu, e2, e3, v[4];
+    topEigen4(N, t2, t3, 0.5 * (Saa + Sbb), bad, mu, nu, e2, e3, v);
+    const v4d e0 = mu, e1 = nu;
     // finishAlign: the gap decides uniqueness (a tie goes to the scalar path's tie-break).
     bad |= ~(e0 - e1 > kAlignDegenerateGap * vsqrt(Saa * Sbb));
     // q: normalised, canonical sign (w > 0; w == 0 with a sign rule: the scalar path).
@@ -224,6 +235,70 @@ QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResu
     }
 }
 
+/// finishMean's fast path for the lanes of `n` (<= 4) mean problems (partials p, quaternion
+/// counts): M = sum w q q^T, its largest eigenvector through topEigen4; lanes that leave it (no
+/// quaternions, non-finite or weightless sums, a close eigenvalue pair or tie, w = 0) are marked
+/// in `slow`.
+QVK_INLINE void mean4(const float* const p[4], const std::uint32_t count[4], int n, MeanResult* const out[4], bool slow[4]) {
+    v4d W, m[10];
+    v4l bad = {0, 0, 0, 0};
+    for (int l = 0; l < 4; ++l) {
+        const int k = l < n ? l : 0;  // pad with the first problem: same arithmetic, result dropped
+        const float* g = p[k];
+        W[l] = g[0];
+        for (int j = 0; j < 10; ++j) m[j][l] = g[1 + j];
+        bad[l] = count[k] == 0 ? -1 : 0;
+    }
+    v4d z = W * 0.0;
+    for (int j = 0; j < 10; ++j) z += m[j] * 0.0;
+    bad |= ~(z == 0.0) | ~(W > 0.0);
+    // M (xx xy xz xw yy yz yw zz zw ww), shifted to trace zero: B = M - mean I.
+    const int at[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
+    const v4d mean = 0.25 * (m[0] + m[4] + m[7] + m[9]);
+    v4d B[4][4];
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) B[i][j] = i == j ? m[at[i][j]] - mean : m[at[i][j]];
+    // tr B^2 and tr B^3 over the upper triangle, in topEigenSym4's order.
+    v4d t2 = splat(0.0), t3 = splat(0.0);
+    for (int i = 0; i < 4; ++i)
+        for (int j = i; j < 4; ++j) {
+            const double f = i == j ? 1.0 : 2.0;
+            const v4d b2ij = B[i][0] * B[0][j] + B[i][1] * B[1][j] + B[i][2] * B[2][j] + B[i][3] * B[3][j];
+            t2 += f * B[i][j] * B[i][j];
+            t3 += f * b2ij * B[i][j];
+        }
+    v4d mu, nu, e2, e3, v[4];
+    topEigen4(B, t2, t3, W - mean, bad, mu, nu, e2, e3, v);
+    const v4d e0 = mu + mean, e1 = nu + mean;
+    // finishMean: the gap decides uniqueness (a tie goes to the scalar path's tie-break).
+    bad |= ~(e0 - e1 > kAlignDegenerateGap * W);
+    // q: normalised, canonical sign (w > 0; w == 0 with a sign rule: the scalar path).
+    const v4d qi = 1.0 / vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    v4d qx = v[0] * qi, qy = v[1] * qi, qz = v[2] * qi, qw = v[3] * qi;
+    bad |= qw == 0.0;
+    const v4l flip = qw < 0.0;
+    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz), qw = sel(flip, 0.0 - qw, qw);
+    for (int l = 0; l < n; ++l) {
+        slow[l] = bad[l] != 0;
+        if (slow[l]) continue;
+        MeanResult& r = *out[l];
+        r.q = {qx[l], qy[l], qz[l], qw[l]};
+        r.eigenvalues[0] = e0[l], r.eigenvalues[1] = e1[l], r.eigenvalues[2] = e2[l] + mean[l], r.eigenvalues[3] = e3[l] + mean[l];
+        r.weight = W[l];
+        r.flags = 0;
+    }
+}
+
+void mean4Baseline(const float* const p[4], const std::uint32_t count[4], int n, MeanResult* const out[4], bool slow[4]) {
+    mean4(p, count, n, out, slow);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void mean4Avx2(const float* const p[4], const std::uint32_t count[4], int n,
+                                                MeanResult* const out[4], bool slow[4]) {
+    mean4(p, count, n, out, slow);
+}
+#endif
+
 using Finish4 = void (*)(const float* const[4], int, bool, AlignResult* const[4], bool[4]);
 
 void finish4Baseline(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
@@ -257,6 +332,34 @@ bool finishAlignGroupsHasAvx2() {
 #else
     return false;
 #endif
+}
+
+void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::size_t count, MeanResult* out, int isa) {
+    auto lanes = mean4Baseline;
+#if defined(__x86_64__) && defined(__GNUC__)
+    static const bool avx2 = __builtin_cpu_supports("avx2");
+    if (avx2 && isa != 0) lanes = mean4Avx2;
+#endif
+    for (std::size_t i = 0; i < count; i += 4) {
+        const int n = int(std::min<std::size_t>(4, count - i));
+        const float* p[4];
+        std::uint32_t c[4];
+        MeanResult* o[4];
+        for (int l = 0; l < 4; ++l) {
+            const std::size_t g = i + std::size_t(l < n ? l : 0);
+            p[l] = partials + g * kMeanPartialFloats;
+            c[l] = offsets[g + 1] - offsets[g];
+            o[l] = out + g;
+        }
+        bool slow[4] = {false, false, false, false};
+        lanes(p, c, n, o, slow);
+        for (int l = 0; l < n; ++l)
+            if (slow[l]) {
+                MeanSums s;
+                s.addPartial(p[l]);
+                *o[l] = finishMean(s, c[l], true);
+            }
+    }
 }
 
 void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out, int isa) {

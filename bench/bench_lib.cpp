@@ -1336,7 +1336,7 @@ Report run(const Options& opt) {
             // warm driver cache; the default device (gpu) and --device cpu (cpu_ref), interleaved.
             constexpr std::size_t kRows = 2000000;
             const std::vector<Quat> q = quats(kRows, 12);
-            {
+            {  // the inputs, written here: the CLI's table writer is not linked into this library
                 std::string h = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(kRows) + ", 4), }";
                 while ((10 + h.size() + 1) % 64 != 0) h += ' ';
                 h += '\n';
@@ -1354,8 +1354,11 @@ Report run(const Options& opt) {
                     const int k = std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g\n", e.x, e.y, e.z, e.w);
                     csv.append(line, std::size_t(k));
                 }
-                std::ofstream(dir / "q.csv", std::ios::binary).write(csv.data(), std::streamsize(csv.size()));
-                if (!f) throw std::runtime_error("cannot write the convert_file inputs in " + dir.string());
+                std::ofstream c(dir / "q.csv", std::ios::binary);
+                c.write(csv.data(), std::streamsize(csv.size()));
+                f.close();
+                c.close();
+                if (!f || !c) throw std::runtime_error("cannot write the convert_file inputs in " + dir.string());
             }
             auto fileArgv = [&](const char* ext, bool onCpu) {
                 const std::string in = (dir / (std::string("q.") + ext)).string(), out = (dir / (std::string("m.") + ext)).string();

@@ -203,9 +203,16 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
     // representative). toEuler keeps the pass: for -q it may give -pi where q gives pi.
     if (from == Kind::quat && (to == Kind::matrix || to == Kind::rotvec || to == Kind::axisAngle)) {
         const std::size_t n = in.q.size();
-        if (to == Kind::matrix) out.m.resize(n), gpu::toMatrix(ctx, in.q, out.m);
-        else if (to == Kind::rotvec) out.v.resize(n), gpu::toRotvec(ctx, in.q, out.v);
-        else out.a.resize(n), gpu::toAxisAngle(ctx, in.q, out.a);
+        if (to == Kind::matrix) {
+            out.m.resize(n);
+            gpu::toMatrix(ctx, in.q, out.m);
+        } else if (to == Kind::rotvec) {
+            out.v.resize(n);
+            gpu::toRotvec(ctx, in.q, out.v);
+        } else {
+            out.a.resize(n);
+            gpu::toAxisAngle(ctx, in.q, out.a);
+        }
         return out;
     }
     OutVec<Quat> q;

@@ -26,7 +26,7 @@ bool gClosed[3] = {false, false, false};
 // Descriptors open when the tool started (set by initProcess): only those can be named as
 // /dev/fd/N, never one the tool opened itself (an input file, the Vulkan driver's).
 bool gInitDone = false;
-int gSync = -1;  // -1: not decided yet (QUATVK_SYNC on first use)
+std::atomic<int> gSync{-1};  // -1: not decided yet (QUATVK_SYNC on first use)
 std::bitset<1024> gInherited;
 
 // ---- named temporaries the signal handler removes ---------------------------------------------------
@@ -151,14 +151,17 @@ void syncDir(const std::string& dir) {
 }  // namespace
 
 bool syncOutputs() {
-    if (gSync < 0) {
+    int v = gSync.load(std::memory_order_relaxed);
+    if (v < 0) {
         const char* e = std::getenv("QUATVK_SYNC");
-        gSync = e && *e && std::strcmp(e, "0") != 0 ? 1 : 0;
+        v = e && *e && std::strcmp(e, "0") != 0 ? 1 : 0;
+        int unset = -1;
+        if (!gSync.compare_exchange_strong(unset, v, std::memory_order_relaxed)) v = unset;  // set meanwhile
     }
-    return gSync == 1;
+    return v == 1;
 }
 
-void setSyncOutputs(bool on) { gSync = on ? 1 : 0; }
+void setSyncOutputs(bool on) { gSync.store(on ? 1 : 0, std::memory_order_relaxed); }
 
 // ---- OutputFile -------------------------------------------------------------------------------------
 

@@ -9,10 +9,10 @@
 // specialization constant, switched on only for chunks that need it.
 // The pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t):
 // one word per chunk, read back with the results, reported as Context::lastInputFlag.
-#include <functional>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -379,8 +379,9 @@ namespace {
 /// [k0, k1) at d (every float, padding included).
 using SplineWriter = std::function<void(std::size_t k0, std::size_t k1, float* d)>;
 
-/// The tracks kernel for a glTF mode (spline = nullptr) or a rotation spline (INTERP 4; spline:
-/// the segment cubics as 3 vec4 per key, tracks.keys the normalised keys in float).
+/// The tracks kernel for a glTF mode (spline = nullptr) or a rotation spline (INTERP 4; spline
+/// writes each chunk's segment cubics, 6 vec4 per key, into the device's buffer; tracks.keys the
+/// normalised keys in float).
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
                const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}) {

@@ -1,10 +1,11 @@
 // Batched host finish of the grouped Horn problems and means (see finish.hpp, finishAlignGroups,
-// finishMeanGroups): the arithmetic of finishAlign's and finishMean's fast paths, four groups at a time in the lanes of GCC vector types
-// (AVX2 where the CPU has it, the baseline ISA's pairs otherwise; chosen at run time). Each lane is computed on
-// its own (no operation mixes lanes), so a group's result does not depend on which groups share
-// its batch or on the thread count. Lanes that leave the fast path (too few points, non-finite or
-// weightless sums, zero spread, a close eigenvalue pair, no convergence) are redone by the scalar
-// finishAlign, which decides them exactly as before.
+// finishMeanGroups): the arithmetic of finishAlign's and finishMean's fast paths, four groups at a
+// time in the lanes of GCC vector types (AVX2 where the CPU has it, the baseline ISA's pairs
+// otherwise; chosen at run time). Each lane is computed on its own (no operation mixes lanes), so a
+// group's result does not depend on which groups share its batch or on the thread count. Lanes
+// that leave the fast path (too few points, non-finite or weightless sums, zero spread, a close
+// eigenvalue pair, no convergence) are redone by the scalar finishAlign / finishMean, which decide
+// them exactly as before.
 //
 // The Viete step's acos / cos / sin stay scalar (libm) in every lane. Measured cost per group:
 // README.md (Performance) and NOTES.md.

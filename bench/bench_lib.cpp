@@ -782,13 +782,10 @@ Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
             std::vector<Vec3d> rw(nq), ra(nq);
             cpu::sampleRotationSplines(s, std::span<const std::uint32_t>(p->qoff.data(), tr + 1), std::span<const double>(p->qt.data(), nq),
                                        ref, rw, ra);
-            auto rel = [](const Vec3& v, const Vec3d& r) {
-                const double m = std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z);
-                return std::max({std::fabs(v.x - r.x), std::fabs(v.y - r.y), std::fabs(v.z - r.z)}) / (kRateAbsTol + kRateRelTol * m);
-            };
-            CheckResult w{0, 1.0, "spline (rotation components / 2e-6, rates and accelerations / (1e-6 + 1e-5 |ref|)) worst fraction"};
+            CheckResult w{0, 1.0, "spline (rotation components / 2e-6, rates and accelerations / their bounds) worst fraction"};
             for (std::size_t i = 0; i < nq; ++i) {
-                double e = std::max({compare::quat(p->out[i], ref[i], false) / 2e-6, rel(p->rates[i], rw[i]), rel(p->acc[i], ra[i])});
+                double e = std::max({compare::quat(p->out[i], ref[i], false) / 2e-6, compare::splineRate(p->rates[i], rw[i]),
+                                     compare::splineAcceleration(p->acc[i], ra[i], rw[i])});
                 if (std::isnan(e) || e > w.worst) w.worst = std::isnan(e) ? INFINITY : e;
             }
             return w;

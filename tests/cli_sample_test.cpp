@@ -157,3 +157,21 @@ TEST_CASE("cli sample: bad input names file, line, track and time, exit 2, no ou
     CHECK(h.rc == 0);
     CHECK_THAT(h.out, Catch::Contains("cubicspline") && Catch::Contains("--rates"));
 }
+
+TEST_CASE("cli sample: spline --rates --check passes where the acceleration is 0 and the rate is fast", "[cli][gpu][tracks]") {
+    // A two-key track turns 2.65 rad in 0.05 s, at a constant 53 rad/s (acceleration 0): the GPU's
+    // float32 acceleration is ~1e-7 |rate|^2, not 0, which the check's bound allows (the bound
+    // against |acceleration| alone reported 82 of these 101 rows, 44 times over).
+    const std::string dir = quatvk_test::tempDir("sample_fast");
+    quatvk_test::writeFile(dir, "k.csv", "0,0,0,0,1\n0.05,0.9,0.3,-0.2,0.2449490\n");
+    std::string t;
+    for (int i = 0; i <= 100; ++i) t += std::to_string(0.0005 * i) + "\n";
+    quatvk_test::writeFile(dir, "t.csv", t);
+    auto r = runCli("sample --keys k.csv --times t.csv --interp spline --rates --check", "", dir);
+    INFO(r.err);
+    CHECK(r.rc == 0);
+    CHECK_THAT(r.err, Catch::Contains("rates and accelerations"));
+    const auto v = numbers(r.out);
+    REQUIRE(v.size() == 101 * 10);
+    for (std::size_t i = 0; i < 101; ++i) CHECK(std::sqrt(v[10 * i + 4] * v[10 * i + 4] + v[10 * i + 5] * v[10 * i + 5] + v[10 * i + 6] * v[10 * i + 6]) > 50.0);
+}

@@ -14,6 +14,7 @@
 
 #include "ops/slerp_internal.hpp"
 #include "vk/vk.hpp"
+#include "quatvk/compare.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tracks.hpp"
 #include "support.hpp"
@@ -473,4 +474,54 @@ TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of on
         cpu::sampleRotationSplines(rs, tr.qoff, tr.qt, ref, rw, ra, Extrapolate::extend);
         CHECK(worst(q0, ref) <= 2e-6);
     }
+}
+
+TEST_CASE("rotation splines gpu: accelerations near a natural end of unrelated, fast keys are within their bound", "[gpu][tracks]") {
+    // Keys are independent random rotations 0.05 .. 0.35 s apart: rates of tens of rad/s. Where
+    // the acceleration is 0 (a two-key track turns at a constant rate; a natural end) its terms
+    // quadratic in the rate are still large; float32 keeps ~1e-7 of those terms, so the error is
+    // bounded against max(|acceleration|, |rate|^2) (compare::splineAcceleration), not against
+    // |acceleration| alone.
+    std::mt19937_64 rng(41);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::normal_distribution<double> g(0, 1);
+    std::vector<std::uint32_t> koff{0}, qoff{0};
+    std::vector<double> times, qt;
+    std::vector<Quat> keys;
+    for (int j = 0; j < 200; ++j) {
+        double t = 100 * u(rng);
+        const int n = j % 4 == 0 ? 2 + j % 3 : 20 + j % 60;  // every fourth track 2..4 keys
+        for (int k = 0; k < n; ++k) {
+            double q[4], s = 0;
+            for (double& e : q) e = g(rng), s += e * e;
+            s = std::sqrt(s);
+            keys.push_back({float(q[0] / s), float(q[1] / s), float(q[2] / s), float(q[3] / s)});
+            times.push_back(t);
+            if (k + 1 < n) t += 0.05 + 0.3 * u(rng);
+        }
+        koff.push_back(std::uint32_t(keys.size()));
+        const double t0 = times[koff[j]], t1 = times.back();
+        for (int i = 0; i < 300; ++i) qt.push_back(t0 + (t1 - t0) * u(rng));
+        for (double f : {0.0, 1e-9, 1e-4, 1e-2}) qt.push_back(t1 - f), qt.push_back(t0 + f);  // at and near both ends
+        qoff.push_back(std::uint32_t(qt.size()));
+    }
+    const auto s = cpu::fitRotationSplines(KeyframeTracks{koff, times, keys});
+    const std::size_t n = qt.size();
+    std::vector<Quatd> ref(n);
+    std::vector<Vec3d> rw(n), ra(n);
+    cpu::sampleRotationSplines(s, qoff, qt, ref, rw, ra, Extrapolate::extend);
+    std::vector<Quat> out(n);
+    std::vector<quatvk::Vec3> gw(n), ga(n);
+    quatvk::gpu::sampleRotationSplines(quatvk_test::gpu(), s, qoff, qt, out, gw, ga, Extrapolate::extend);
+    double rate = 0, acc = 0, pointwise = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        rate = std::max(rate, quatvk::compare::splineRate(gw[i], rw[i]));
+        acc = std::max(acc, quatvk::compare::splineAcceleration(ga[i], ra[i], rw[i]));
+        pointwise = std::max(pointwise, quatvk::compare::splineRate(ga[i], ra[i]));  // |acceleration| alone
+    }
+    INFO("rates " << rate << ", accelerations " << acc << " of their bounds; against |acceleration| alone " << pointwise);
+    CHECK(rate <= 1.0);
+    CHECK(acc <= 1.0);
+    CHECK(pointwise > 1.0);  // the case the bound is for is in the data
+    CHECK(worst(out, ref) <= 2e-6);
 }

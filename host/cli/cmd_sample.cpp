@@ -8,6 +8,7 @@
 #include <span>
 
 #include "commands.hpp"
+#include "quatvk/compare.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tolerances.hpp"
 #include "quatvk/tracks.hpp"
@@ -163,14 +164,11 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
             for (std::size_t s = 0; s < m; ++s) c.add(maxDiff(sorted[s], ref[s]), order[s], tq.source);
             c.finish();
             if (mode.rates) {
-                // max component |gpu - cpu| / (1e-6 + 1e-5 |cpu vector|) of the rate and of the
-                // acceleration: tolerance 1.
-                Checker r("rates and accelerations (error / (1e-6 + 1e-5 |vector|))", 1.0);
-                auto e = [](const Vec3& g, const Vec3d& x) {
-                    const double n = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
-                    return std::max({std::fabs(g.x - x.x), std::fabs(g.y - x.y), std::fabs(g.z - x.z)}) / (kRateAbsTol + kRateRelTol * n);
-                };
-                for (std::size_t s = 0; s < m; ++s) r.add(std::max(e(gw[s], w[s]), e(ga[s], a[s])), order[s], tq.source);
+                // max component |gpu - cpu| of the rate and of the acceleration over their bounds
+                // (compare::splineRate, splineAcceleration): tolerance 1.
+                Checker r("rates and accelerations (error / (1e-6 + 1e-5 |rate|), / (1e-6 + 1e-5 max(|acceleration|, |rate|^2)))", 1.0);
+                for (std::size_t s = 0; s < m; ++s)
+                    r.add(std::max(compare::splineRate(gw[s], w[s]), compare::splineAcceleration(ga[s], a[s], w[s])), order[s], tq.source);
                 r.finish();
             }
         }

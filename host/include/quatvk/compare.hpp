@@ -30,5 +30,12 @@ double alignAllowance(const double* eigenvalues);
 /// rotationAngle(got, ref) / alignAllowance(eigenvalues): an align / mean rotation error in units
 /// that kAlignRotationTol bounds (eigenvalues: the reference's; null: no allowance).
 double alignRotation(const Quatd& got, const Quatd& ref, const double* eigenvalues);
+/// A rotation spline's angular rate (rad/s): the max component difference over kRateAbsTol +
+/// kRateRelTol |ref|; the check passes at <= 1.
+double splineRate(const Vec3& got, const Vec3d& ref);
+/// Its angular acceleration (rad/s^2): the same with |ref| replaced by max(|ref|, |refRate|^2).
+/// The acceleration has terms quadratic in the rate; where they cancel (a natural end of a spline,
+/// where the acceleration is 0) float32 keeps about 1e-7 of their size, not of the result's.
+double splineAcceleration(const Vec3& got, const Vec3d& ref, const Vec3d& refRate);
 
 }  // namespace quatvk::compare

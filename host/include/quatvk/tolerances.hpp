@@ -45,7 +45,8 @@ inline constexpr double kSlerpArcEps = 1e-6;
 /// moderate tangents).
 inline constexpr double kSplineTol = 2 * kSlerpTol;
 /// Rotation-spline rates and accelerations: the error of each component counts against
-/// kRateAbsTol + kRateRelTol * |reference vector| (the check passes at ratio <= 1).
+/// kRateAbsTol + kRateRelTol * |reference vector| (accelerations: max(|reference|,
+/// |reference rate|^2)); the check passes at ratio <= 1 (compare::splineRate, splineAcceleration).
 inline constexpr double kRateAbsTol = 1e-6;
 inline constexpr double kRateRelTol = 1e-5;
 

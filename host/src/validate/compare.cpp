@@ -97,4 +97,14 @@ double alignRotation(const Quatd& got, const Quatd& ref, const double* eigenvalu
     return rotationAngle(got, ref) / alignAllowance(eigenvalues);
 }
 
+double splineRate(const Vec3& got, const Vec3d& ref) {
+    return diff3(got, ref, 1) / (kRateAbsTol + kRateRelTol * std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z));
+}
+
+double splineAcceleration(const Vec3& got, const Vec3d& ref, const Vec3d& refRate) {
+    const double scale = maxNan(std::sqrt(ref.x * ref.x + ref.y * ref.y + ref.z * ref.z),
+                                refRate.x * refRate.x + refRate.y * refRate.y + refRate.z * refRate.z);
+    return diff3(got, ref, 1) / (kRateAbsTol + kRateRelTol * scale);
+}
+
 }  // namespace quatvk::compare

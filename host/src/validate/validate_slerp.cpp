@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "quatvk/compare.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tolerances.hpp"
 
@@ -241,15 +242,12 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         gpu::sampleRotationSplines(ctx, sp, qoff, qt, got, gw, ga, Extrapolate::extend);
         cpu::sampleRotationSplines(sp, qoff, qt, ref, rw, ra, Extrapolate::extend);
         Row r("rotation spline", kSplineTol), rr("rotation spline rates", 1.0);
-        auto rel = [](const Vec3& got3, const Vec3d& x) {
-            const double len = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
-            return std::max({std::fabs(got3.x - x.x), std::fabs(got3.y - x.y), std::fabs(got3.z - x.z)}) / (kRateAbsTol + kRateRelTol * len);
-        };
         for (std::size_t i = 0; i < qt.size(); ++i) {
             double e = std::max({std::fabs(got[i].x - ref[i].x), std::fabs(got[i].y - ref[i].y),
                                  std::fabs(got[i].z - ref[i].z), std::fabs(got[i].w - ref[i].w)});
             r.add(e, i, [&] { return "time " + std::to_string(qt[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(qf(ref[i])); });
-            rr.add(std::max(rel(gw[i], rw[i]), rel(ga[i], ra[i])), i, [&] { return "time " + std::to_string(qt[i]); });
+            rr.add(std::max(compare::splineRate(gw[i], rw[i]), compare::splineAcceleration(ga[i], ra[i], rw[i])), i,
+                   [&] { return "time " + std::to_string(qt[i]); });
         }
         rows.push_back(r.done(qt.size()));
         rows.push_back(rr.done(qt.size()));

@@ -152,6 +152,17 @@ QVK_INLINE void topEigen4(const v4d B[4][4], const v4d& t2, const v4d& t3, const
     bad |= ~(res <= 1e-12 * norm);
 }
 
+/// The eigenvector v as a unit quaternion with the canonical sign (w > 0), per lane; lanes with
+/// w == 0 (whose sign rule is the scalar path's) are set in `bad`.
+QVK_INLINE void unitCanonical4(const v4d v[4], v4l& bad, v4d& qx, v4d& qy, v4d& qz, v4d& qw) {
+    const v4d qn = vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    const v4d qi = 1.0 / sel(qn > 0.0, qn, splat(1.0));
+    qx = v[0] * qi, qy = v[1] * qi, qz = v[2] * qi, qw = v[3] * qi;
+    bad |= qw == 0.0;
+    const v4l flip = qw < 0.0;
+    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz), qw = sel(flip, 0.0 - qw, qw);
+}
+
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
 /// Always inlined into the two entry points below: the baseline build and the AVX2 one.
 QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
@@ -196,13 +207,8 @@ QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResu
     const v4d e0 = mu, e1 = nu;
     // finishAlign: the gap decides uniqueness (a tie goes to the scalar path's tie-break).
     bad |= ~(e0 - e1 > kAlignDegenerateGap * vsqrt(Saa * Sbb));
-    // q: normalised, canonical sign (w > 0; w == 0 with a sign rule: the scalar path).
-    v4d qn = vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
-    v4d qi = 1.0 / sel(qn > 0.0, qn, splat(1.0));
-    v4d qx = v[0] * qi, qy = v[1] * qi, qz = v[2] * qi, qw = v[3] * qi;
-    bad |= qw == 0.0;
-    v4l flip = qw < 0.0;
-    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz), qw = sel(flip, 0.0 - qw, qw);
+    v4d qx, qy, qz, qw;
+    unitCanonical4(v, bad, qx, qy, qz, qw);
     const v4d qv[4] = {qx, qy, qz, qw};
     v4d lambda = splat(0.0);
     for (int i = 0; i < 4; ++i) {
@@ -273,12 +279,8 @@ QVK_INLINE void mean4(const float* const p[4], const std::uint32_t count[4], int
     const v4d e0 = mu + mean, e1 = nu + mean;
     // finishMean: the gap decides uniqueness (a tie goes to the scalar path's tie-break).
     bad |= ~(e0 - e1 > kAlignDegenerateGap * W);
-    // q: normalised, canonical sign (w > 0; w == 0 with a sign rule: the scalar path).
-    const v4d qi = 1.0 / vsqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
-    v4d qx = v[0] * qi, qy = v[1] * qi, qz = v[2] * qi, qw = v[3] * qi;
-    bad |= qw == 0.0;
-    const v4l flip = qw < 0.0;
-    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz), qw = sel(flip, 0.0 - qw, qw);
+    v4d qx, qy, qz, qw;
+    unitCanonical4(v, bad, qx, qy, qz, qw);
     for (int l = 0; l < n; ++l) {
         slow[l] = bad[l] != 0;
         if (slow[l]) continue;

@@ -27,7 +27,13 @@
 
 QVK_IN4(0, inA)
 QVK_IN4(1, inB)
-QVK_OUT4(2, outR)  // fast: u64vec2 stores, plain: vec4 (io.glsl)
+#if QVK_IS(TO_MATRIX)
+QVK_OUT_MAT3X4(2, outM)
+#elif QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER)
+QVK_OUT_VEC3X4(2, outV)
+#else
+QVK_OUT_QUAT4(2, outQ)
+#endif
 layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 
 // Non-finite input (NaN or infinity in any component of an input element): an all-NaN output
@@ -55,13 +61,13 @@ vec4 quatB(uint g, uint k) { return (pc.bcast & 2u) != 0u ? inB(0u) : inB(4u * g
 // The four Vec3 of group g of input a or b.
 void vec3A(uint g, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) { qvk_unpack3(inA(3u * g), inA(3u * g + 1u), inA(3u * g + 2u), v0, v1, v2, v3); }
 void vec3B(uint g, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) { qvk_unpack3(inB(3u * g), inB(3u * g + 1u), inB(3u * g + 2u), v0, v1, v2, v3); }
+#if QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER)
 void storeVec3(uint g, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
     vec4 a, b, c;
     qvk_pack3(v0, v1, v2, v3, a, b, c);
-    outR(3u * g, a);
-    outR(3u * g + 1u, b);
-    outR(3u * g + 2u, c);
+    outV(g, a, b, c);
 }
+#endif
 
 // ---- one item of each operation (the same code for both variants) ----------------------------------
 // The Euler sequence of toEuler / fromEuler: specialization constants (one pipeline per sequence
@@ -119,6 +125,7 @@ vec4 fromMatrix1(float m[9]) {
 }
 
 // ---- groups of 4 items ---------------------------------------------------------------------------------
+#if QVK_IS(TO_MATRIX)
 void toMatrix4(uint g) {
     float m0[9], m1[9], m2[9], m3[9];
     toMatrix1(quatA(g, 0u), m0);
@@ -135,9 +142,11 @@ void toMatrix4(uint g) {
     t[6] = vec4(m2[6], m2[7], m2[8], m3[0]);
     t[7] = vec4(m3[1], m3[2], m3[3], m3[4]);
     t[8] = vec4(m3[5], m3[6], m3[7], m3[8]);
-    for (uint j = 0u; j < 9u; ++j) outR(9u * g + j, t[j]);
+    outM(g, t);
 }
+#endif
 
+#if QVK_IS(FROM_MATRIX)
 void fromMatrix4(uint g) {
     vec4 t[9];
     for (uint j = 0u; j < 9u; ++j) t[j] = inA(9u * g + j);
@@ -146,20 +155,20 @@ void fromMatrix4(uint g) {
     m1 = float[9](t[2].y, t[2].z, t[2].w, t[3].x, t[3].y, t[3].z, t[3].w, t[4].x, t[4].y);
     m2 = float[9](t[4].z, t[4].w, t[5].x, t[5].y, t[5].z, t[5].w, t[6].x, t[6].y, t[6].z);
     m3 = float[9](t[6].w, t[7].x, t[7].y, t[7].z, t[7].w, t[8].x, t[8].y, t[8].z, t[8].w);
-    outR(4u * g, fromMatrix1(m0));
-    outR(4u * g + 1u, fromMatrix1(m1));
-    outR(4u * g + 2u, fromMatrix1(m2));
-    outR(4u * g + 3u, fromMatrix1(m3));
+    outQ(g, fromMatrix1(m0), fromMatrix1(m1), fromMatrix1(m2), fromMatrix1(m3));
 }
+#endif
 
 void main() {
     uint g = gl_GlobalInvocationID.x;
     if (4u * g >= pc.n) return;
 #if QVK_IS(MULTIPLY)
+    vec4 r[4];
     for (uint k = 0u; k < 4u; ++k) {
         vec4 a = quatA(g, k), b = quatB(g, k);
-        outR(4u * g + k, nan4(bad4(a) || bad4(b), qvk_mul(a, b)));
+        r[k] = nan4(bad4(a) || bad4(b), qvk_mul(a, b));
     }
+    outQ(g, r[0], r[1], r[2], r[3]);
 #elif QVK_IS(ROTATE)
     vec3 p0, p1, p2, p3;
     vec3B(g, p0, p1, p2, p3);
@@ -180,11 +189,8 @@ void main() {
 #elif QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER)
     vec3 v0, v1, v2, v3;
     vec3A(g, v0, v1, v2, v3);
-    outR(4u * g, fromVec3(v0));
-    outR(4u * g + 1u, fromVec3(v1));
-    outR(4u * g + 2u, fromVec3(v2));
-    outR(4u * g + 3u, fromVec3(v3));
+    outQ(g, fromVec3(v0), fromVec3(v1), fromVec3(v2), fromVec3(v3));
 #else  // normalize, conjugate, inverse, toAxisAngle, fromAxisAngle: Quat -> Quat
-    for (uint k = 0u; k < 4u; ++k) outR(4u * g + k, quat1(quatA(g, k)));
+    outQ(g, quat1(quatA(g, 0u)), quat1(quatA(g, 1u)), quat1(quatA(g, 2u)), quat1(quatA(g, 3u)));
 #endif
 }

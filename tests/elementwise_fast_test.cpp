@@ -2,8 +2,8 @@
 // texel-buffer loads) and the plain one (convert_<op>_plain, storage buffers only) must
 // give the same bytes for every operation, at sizes around the 4-item groups (tails), across chunk
 // boundaries (a small binding limit), with broadcast inputs, NaN inputs, staging copies and with
-// host import off. The plain variant is forced by clearing Context::Impl::shaderInt64 (the device
-// capability the host checks to pick the fast one). Every result is also checked against the CPU
+// host import off. The plain variant is forced by clearing Context::Impl::shaderInt64 or
+// Context::Impl::scalarBlockLayout (the device capabilities the host checks to pick the fast one). Every result is also checked against the CPU
 // reference, and outputs are pre-filled with a sentinel so an item the kernels never wrote shows.
 #include <catch2/catch.hpp>
 
@@ -241,9 +241,10 @@ TEST_CASE("element-wise: fast and plain kernels bitwise equal, every op, tails, 
         Context* ctx;
     };
     const Ctx contexts[] = {{"direct", &direct}, {"small chunks", &small}, {"staging", &staged}, {"no import", &noImport}};
-    const bool haveFast = direct.impl().shaderInt64;
+    const bool haveFast = ops::elementwiseFast(direct.impl());
+    const bool haveInt64 = direct.impl().shaderInt64, haveScalar = direct.impl().scalarBlockLayout;
     if (direct.device().type == "cpu") REQUIRE(haveFast);  // lavapipe: both variants are tested
-    if (!haveFast) WARN("device without shaderInt64: only the plain variant runs here");
+    if (!haveFast) WARN("device without shaderInt64 or scalar block layout: only the plain variant runs here");
 
     const std::uint64_t outImports0 = direct.impl().outputImports;
     const auto ops = allOps();
@@ -253,13 +254,16 @@ TEST_CASE("element-wise: fast and plain kernels bitwise equal, every op, tails, 
             for (const Op& op : ops) {
                 std::string reference;
                 for (const Ctx& c : contexts)
-                    for (int plain = 0; plain < (haveFast ? 2 : 1); ++plain) {
+                    // plain 0: fast; 1: plain (no shaderInt64); 2: plain (shaderInt64 without scalar block layout)
+                    for (int plain = 0; plain < (haveFast ? 3 : 1); ++plain) {
                         INFO(op.name << " n " << n << (withNaN ? " with NaN" : "") << ", " << c.name << ", "
-                                     << (plain || !haveFast ? "plain" : "fast"));
-                        c.ctx->impl().shaderInt64 = haveFast && !plain;
+                                     << (plain || !haveFast ? "plain" : "fast") << (plain == 2 ? " (no scalar layout)" : ""));
+                        c.ctx->impl().shaderInt64 = haveFast && plain != 1;
+                        c.ctx->impl().scalarBlockLayout = haveFast && plain != 2;
                         REQUIRE(ops::elementwiseFast(c.ctx->impl()) == (haveFast && !plain));
                         const std::string r = op.gpu(*c.ctx, in, true);
-                        c.ctx->impl().shaderInt64 = haveFast;
+                        c.ctx->impl().shaderInt64 = haveInt64;
+                        c.ctx->impl().scalarBlockLayout = haveScalar;
                         if (reference.empty()) reference = r;
                         CHECK((r == reference));
                     }

@@ -60,11 +60,11 @@ vk::ShaderId convertShader(std::int32_t op, bool fast);
 
 /// Whether element-wise calls on ctx take the fast kernel variant (ShaderId::convert_<op>:
 /// texel-buffer loads, 64-bit stores) or the plain one (convert_<op>_plain: storage buffers, vec4
-/// loads and stores); both give the same results bit for bit. The rule is SLERP's: fast where the device has shaderInt64 (the
-/// element-wise fast kernel itself needs only RGBA32F storage texel buffers, which every Vulkan
-/// device has). Tests force the plain variant by clearing Context::Impl::shaderInt64 (which sends
-/// SLERP's automatic path to plain as well).
-inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.shaderInt64; }
+/// loads and stores); both give the same results bit for bit. Fast where the device has shaderInt64
+/// and scalar block layout (the results of 4 items go out as u64vec4 at 16-byte offsets; the
+/// RGBA32F storage texel buffers of the loads every Vulkan device has). Tests force the plain
+/// variant by clearing Context::Impl::shaderInt64 (which sends SLERP's automatic path to plain as well).
+inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.shaderInt64 && ctx.scalarBlockLayout; }
 
 /// Runs a ConvertCall: chunks on whole 4-item groups (whole texels for every record size) within
 /// the binding, texel and group-count limits, batches within the memory budget, one submit per

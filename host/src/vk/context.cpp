@@ -371,6 +371,17 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     // Zero-copy inputs on direct devices: VK_EXT_external_memory_host, where storage (texel)
     // buffers over host allocations are importable.
     std::vector<const char*> exts;
+    // Scalar block layout: the element-wise fast kernels write 4 records at a time as u64vec4
+    // at 16-byte offsets (shaders/io.glsl); devices without it run the plain kernels.
+    VkPhysicalDeviceScalarBlockLayoutFeaturesEXT scalar{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SCALAR_BLOCK_LAYOUT_FEATURES_EXT};
+    if (hasDeviceExtension(m.physical, VK_EXT_SCALAR_BLOCK_LAYOUT_EXTENSION_NAME)) {
+        VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &scalar};
+        vkGetPhysicalDeviceFeatures2(m.physical, &f2);
+        if (scalar.scalarBlockLayout) {
+            exts.push_back(VK_EXT_SCALAR_BLOCK_LAYOUT_EXTENSION_NAME);
+            m.scalarBlockLayout = true;
+        }
+    }
     if (m.direct && !m.options.noHostImport && hasDeviceExtension(m.physical, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME)) {
         VkPhysicalDeviceExternalBufferInfo ebi{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_BUFFER_INFO};
         ebi.usage = vk::kImportUsage;
@@ -404,6 +415,7 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     di.queueCreateInfoCount = dedicatedTransfer ? 2 : 1;
     di.pQueueCreateInfos = qi;
     di.pEnabledFeatures = &enable;
+    if (m.scalarBlockLayout) di.pNext = &scalar;  // scalar.scalarBlockLayout = VK_TRUE (queried above), nothing chained
     di.enabledExtensionCount = std::uint32_t(exts.size());
     di.ppEnabledExtensionNames = exts.empty() ? nullptr : exts.data();
     QVK_CHECK(vkCreateDevice(m.physical, &di, nullptr, &m.device));

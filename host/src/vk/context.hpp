@@ -56,6 +56,8 @@ struct Context::Impl {
     std::uint32_t timestampValidBits = 0;
     bool direct = true;
     bool shaderInt64 = false;   ///< enabled where supported (64-bit stores in the fast kernels)
+    /// VK_EXT_scalar_block_layout, enabled where offered (the element-wise fast kernels' u64vec4 stores)
+    bool scalarBlockLayout = false;
     /// Tracks kernel: the evenly-spaced guess or the bucket index before the key search (tests
     /// clear it to compare the kernels with the plain search bit for bit).
     bool trackGuess = true;

@@ -365,7 +365,7 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     qi[0].pQueuePriorities = &priority;
     VkPhysicalDeviceFeatures have{}, enable{};
     vkGetPhysicalDeviceFeatures(m.physical, &have);
-    enable.shaderInt64 = have.shaderInt64;  // the u64vec2 stores of the fast SLERP kernels; no shader uses float64
+    enable.shaderInt64 = have.shaderInt64;  // the 64-bit stores of the fast kernels; no shader uses float64
     m.shaderInt64 = have.shaderInt64;
     m.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
     // Zero-copy inputs on direct devices: VK_EXT_external_memory_host, where storage (texel)

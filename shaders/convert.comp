@@ -104,7 +104,7 @@ vec4 fromVec3(vec3 v) {
 #endif
 }
 #endif
-vec3 rotate1(vec4 q, vec3 p) { return nan3(bad4(q) || bad3(p), qvk_rotate(qvk_normalize(q), p)); }
+vec3 rotate1(vec4 q, vec3 p) { return nan3(bad4(q) || bad3(p), qvk_rotate(q, p)); }
 vec3 toRotvec1(vec4 q) { return nan3(bad4(q), qvk_to_rotvec(q)); }
 vec3 toEuler1(vec4 q, out uint flag) {
     uint g;

@@ -143,12 +143,18 @@ vec4 qvk_inverse(vec4 q) {
     return ((qvk_conj(r) / dot(r, r)) * f.x) * f.y;
 }
 
-// p' = q p q* for unit q: p + 2w(u x p) + 2u x (u x p). p is scaled like q above (rotation is
-// linear), so points up to FLT_MAX rotate without overflow inside (a result above FLT_MAX is inf).
+// p' = R(q/|q|) p for any nonzero finite q: with t = (2 / |q|^2) (u x p), p' = p + w t + u x t
+// (for unit q the textbook p + 2w(u x p) + 2u x (u x p); the factor 1/|q|^2 is shared by both
+// terms, so q needs no normalising: one division instead of a square root, a division and four
+// products; rotate at 2^22 -6 % CPU time, docs/elementwise.md). q is scaled by a power of two first
+// (qvk_rescale_ratio: |q|^2 cannot overflow), and p like q in qvk_rescale3i (rotation is linear),
+// so points up to FLT_MAX rotate without overflow inside (a result above FLT_MAX is inf). A zero q
+// gives NaN (2 / 0 times a zero cross product).
 vec3 qvk_rotate(vec4 q, vec3 p) {
+    q = qvk_rescale_ratio(q);
     vec2 fi;
     vec3 s = qvk_rescale3i(p, fi);
-    vec3 t = 2.0 * cross(q.xyz, s);
+    vec3 t = (2.0 / dot(q, q)) * cross(q.xyz, s);
     return ((s + q.w * t + cross(q.xyz, t)) * fi.x) * fi.y;
 }
 
@@ -176,24 +182,29 @@ void qvk_to_matrix(vec4 q, out float m[9]) {
 // Shepperd's method: branch on the largest of trace and the diagonal, normalise, w >= 0.
 vec4 qvk_from_matrix(float m[9]) {
     float tr = m[0] + m[4] + m[8];
-    vec4 q;
-    if (tr >= m[0] && tr >= m[4] && tr >= m[8]) {
-        float w = 0.5 * sqrt(max(1.0 + tr, 0.0));
-        float s = 0.25 / w;
-        q = vec4((m[7] - m[5]) * s, (m[2] - m[6]) * s, (m[3] - m[1]) * s, w);
-    } else if (m[0] >= m[4] && m[0] >= m[8]) {
-        float x = 0.5 * sqrt(max(1.0 + m[0] - m[4] - m[8], 0.0));
-        float s = 0.25 / x;
-        q = vec4(x, (m[1] + m[3]) * s, (m[2] + m[6]) * s, (m[7] - m[5]) * s);
-    } else if (m[4] >= m[8]) {
-        float y = 0.5 * sqrt(max(1.0 - m[0] + m[4] - m[8], 0.0));
-        float s = 0.25 / y;
-        q = vec4((m[1] + m[3]) * s, y, (m[5] + m[7]) * s, (m[2] - m[6]) * s);
-    } else {
-        float z = 0.5 * sqrt(max(1.0 - m[0] - m[4] + m[8], 0.0));
-        float s = 0.25 / z;
-        q = vec4((m[2] + m[6]) * s, (m[5] + m[7]) * s, z, (m[3] - m[1]) * s);
-    }
+    // The case: 0 w (trace largest), 1 x, 2 y, 3 z (the largest diagonal element), as the branches
+    // of the textbook form; one square root and one division for the case taken, selects for the rest
+    // (lavapipe runs every arm of a branch: the four-arm form cost four of each).
+    bool cw = tr >= m[0] && tr >= m[4] && tr >= m[8];
+    bool cx = !cw && m[0] >= m[4] && m[0] >= m[8];
+    bool cy = !cw && !cx && m[4] >= m[8];
+    bool cz = !cw && !cx && !cy;
+    float d = cw ? 1.0 + tr
+            : cx ? 1.0 + m[0] - m[4] - m[8]
+            : cy ? 1.0 - m[0] + m[4] - m[8]
+                 : 1.0 - m[0] - m[4] + m[8];
+    float big = 0.5 * sqrt(max(d, 0.0));
+    float s = 0.25 / big;
+    float a = m[7] - m[5], b = m[2] - m[6], c = m[3] - m[1];  // 4 w x, 4 w y, 4 w z
+    float e = m[1] + m[3], f = m[2] + m[6], g = m[5] + m[7];  // 4 x y, 4 x z, 4 y z
+    vec4 q = vec4(cw ? a : cy ? e : f,
+                  cw ? b : cx ? e : g,
+                  cw ? c : cx ? f : g,
+                  cx ? a : cy ? b : c) * s;
+    if (cw) q.w = big;
+    if (cx) q.x = big;
+    if (cy) q.y = big;
+    if (cz) q.z = big;
     return qvk_canonical(qvk_normalize(q));
 }
 

@@ -106,10 +106,16 @@ vec4 qvk_rescale(vec4 q) { vec2 f; return qvk_rescale4(q, f); }
 // underflow every power-of-two scaling gives these functions the same values bit for bit, so the
 // results equal those of qvk_rescale there (the outputs of 300,000 test quaternions, 10^-8..10^8
 // in size, were compared bit for bit); CPU time of a 2^22 call: toEuler -7 %, toMatrix -5 %.
+// The factor is built from the exponent bits E of the largest magnitude alone: 2^(126 - E) for
+// E <= 252, 2^-126 above; a zero or subnormal largest component (E = 0) gets 2^126, which leaves
+// zero at zero and scales a subnormal as the clamp to -126 did; NaN and infinity inputs (E = 255)
+// are scaled by 2^-126 and stay non-finite (their results are NaN anyway). Three integer
+// operations instead of the exponent, the clamp, the tests and the select of the earlier form,
+// with the same bits for every finite input (CPU time of a 2^22 call: toEuler -6 %, fromMatrix -3 %).
 vec4 qvk_rescale_ratio(vec4 q) {
-    float m = max(max(abs(q.x), abs(q.y)), max(abs(q.z), abs(q.w)));
-    int e = (m > 0.0 && !isinf(m)) ? clamp(qvk_exponent(m), -126, 126) : 0;  // zero, NaN, inf: 2^0
-    return q * qvk_pow2(-e);
+    uvec4 a = floatBitsToUint(q) & 0x7fffffffu;
+    uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;  // the largest exponent field
+    return q * uintBitsToFloat((253u << 23) - min(m, 252u << 23));
 }
 vec3 qvk_rescale3(vec3 v, out vec2 f) {
     float m = max(max(abs(v.x), abs(v.y)), abs(v.z));

@@ -119,9 +119,9 @@ void toMatrix1(vec4 q, out float m[9]) {
         for (int c = 0; c < 9; ++c) m[c] = qnan();
 }
 vec4 fromMatrix1(float m[9]) {
-    bool b = false;
-    for (int c = 0; c < 9; ++c) b = b || bad1(m[c]);
-    return nan4(b, qvk_from_matrix(m));
+    uint a = 0u;  // the largest magnitude bits of the nine entries (bad4's test)
+    for (int c = 0; c < 9; ++c) a = max(a, floatBitsToUint(m[c]) & 0x7fffffffu);
+    return nan4(a >= 0x7f800000u, qvk_from_matrix(m));
 }
 
 // ---- groups of 4 items ---------------------------------------------------------------------------------

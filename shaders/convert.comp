@@ -42,7 +42,6 @@ layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 // With a = the bits without the sign, x is NaN or infinite iff a >= 0x7f800000 (exponent all
 // ones), so the largest a of a record decides: a max and one compare (an any(equal(...)) form of
 // the same test cost lavapipe far more, see docs/elementwise.md).
-bool bad1(float x) { return (floatBitsToUint(x) & 0x7fffffffu) >= 0x7f800000u; }
 bool bad3(vec3 v) {
     uvec3 a = floatBitsToUint(v) & 0x7fffffffu;
     return max(max(a.x, a.y), a.z) >= 0x7f800000u;

@@ -3,8 +3,9 @@
 // give the same bytes for every operation, at sizes around the 4-item groups (tails), across chunk
 // boundaries (a small binding limit), with broadcast inputs, NaN inputs, staging copies and with
 // host import off. The plain variant is forced by clearing Context::Impl::shaderInt64 or
-// Context::Impl::scalarBlockLayout (the device capabilities the host checks to pick the fast one). Every result is also checked against the CPU
-// reference, and outputs are pre-filled with a sentinel so an item the kernels never wrote shows.
+// Context::Impl::scalarBlockLayout (the device capabilities the host checks to pick the fast one).
+// Every result is also checked against the CPU reference, and outputs are pre-filled with a
+// sentinel so an item the kernels never wrote shows.
 #include <catch2/catch.hpp>
 
 #include <cmath>

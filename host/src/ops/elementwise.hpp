@@ -63,7 +63,8 @@ vk::ShaderId convertShader(std::int32_t op, bool fast);
 /// loads and stores); both give the same results bit for bit. Fast where the device has shaderInt64
 /// and scalar block layout (the results of 4 items go out as u64vec4 at 16-byte offsets; the
 /// RGBA32F storage texel buffers of the loads every Vulkan device has). Tests force the plain
-/// variant by clearing Context::Impl::shaderInt64 (which sends SLERP's automatic path to plain as well).
+/// variant by clearing Context::Impl::shaderInt64 (which sends SLERP's automatic path to plain as
+/// well) or Context::Impl::scalarBlockLayout (element-wise only).
 inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.shaderInt64 && ctx.scalarBlockLayout; }
 
 /// Runs a ConvertCall: chunks on whole 4-item groups (whole texels for every record size) within

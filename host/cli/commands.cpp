@@ -86,7 +86,7 @@ bool anyBadNorm(std::span<const Quat> q) {
     bool bad = false;
     for (const Quat& e : q) {
         const double n2 = double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z + double(e.w) * e.w;
-        bad |= !(n2 > 1e-30) || !(n2 <= std::numeric_limits<double>::max());
+        bad |= !(n2 > 0.0) || !(n2 <= std::numeric_limits<double>::max());
     }
     return bad;
 }
@@ -104,7 +104,7 @@ std::vector<Quat> toQuats(const Table& t, std::size_t c0) {
     for (std::size_t r = 0; r < t.rows; ++r) {
         q[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
         double n2 = double(q[r].x) * q[r].x + double(q[r].y) * q[r].y + double(q[r].z) * q[r].z + double(q[r].w) * q[r].w;
-        if (!(n2 > 1e-30) || !std::isfinite(n2))
+        if (!(n2 > 0.0) || !std::isfinite(n2))
             throw InputError(t.where(r) + ": quaternion (x,y,z,w) has zero or non-finite norm; it is not a rotation");
     }
     return q;

@@ -50,6 +50,11 @@ bool bad4(vec4 v) {
     uvec4 a = floatBitsToUint(v) & 0x7fffffffu;
     return max(max(a.x, a.y), max(a.z, a.w)) >= 0x7f800000u;
 }
+bool bad9(float m[9]) {
+    uint a = 0u;
+    for (int c = 0; c < 9; ++c) a = max(a, floatBitsToUint(m[c]) & 0x7fffffffu);
+    return a >= 0x7f800000u;
+}
 float qnan() { return uintBitsToFloat(0x7fc00000u); }
 vec4 nan4(bool bad, vec4 r) { return bad ? vec4(qnan()) : r; }
 vec3 nan3(bool bad, vec3 r) { return bad ? vec3(qnan()) : r; }
@@ -117,11 +122,7 @@ void toMatrix1(vec4 q, out float m[9]) {
     if (bad4(q))
         for (int c = 0; c < 9; ++c) m[c] = qnan();
 }
-vec4 fromMatrix1(float m[9]) {
-    uint a = 0u;  // the largest magnitude bits of the nine entries (bad4's test)
-    for (int c = 0; c < 9; ++c) a = max(a, floatBitsToUint(m[c]) & 0x7fffffffu);
-    return nan4(a >= 0x7f800000u, qvk_from_matrix(m));
-}
+vec4 fromMatrix1(float m[9]) { return nan4(bad9(m), qvk_from_matrix(m)); }
 
 // ---- groups of 4 items ---------------------------------------------------------------------------------
 #if QVK_IS(TO_MATRIX)

@@ -43,8 +43,8 @@ double maxDiff(const Quat& g, const Quatd& r) {
 
 Quat quatAt(const Table& t, std::size_t r, std::size_t c0, const char* name, bool zeroOk) {
     Quat q{float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
-    double n2 = double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
-    if (!std::isfinite(n2) || (!zeroOk && !(n2 > 0.0)))
+    const double n2 = normSquared(q);
+    if (zeroOk ? !finiteNorm(n2) : !rotationNorm(n2))
         throw InputError(t.where(r, c0) + ": quaternion " + name + " (columns " + std::to_string(c0 + 1) + "-" +
                          std::to_string(c0 + 4) + ") has " + (zeroOk ? "a non-finite" : "zero or non-finite") +
                          " norm" + (zeroOk ? "" : "; it is not a rotation"));

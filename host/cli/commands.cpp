@@ -84,10 +84,7 @@ namespace {
 /// with no message; the row is then found by toQuats' checked loop).
 bool anyBadNorm(std::span<const Quat> q) {
     bool bad = false;
-    for (const Quat& e : q) {
-        const double n2 = double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z + double(e.w) * e.w;
-        bad |= !(n2 > 0.0) || !(n2 <= std::numeric_limits<double>::max());
-    }
+    for (const Quat& e : q) bad |= !rotationNorm(normSquared(e));
     return bad;
 }
 
@@ -103,8 +100,7 @@ std::vector<Quat> toQuats(const Table& t, std::size_t c0) {
     }
     for (std::size_t r = 0; r < t.rows; ++r) {
         q[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2)), float(t.at(r, c0 + 3))};
-        double n2 = double(q[r].x) * q[r].x + double(q[r].y) * q[r].y + double(q[r].z) * q[r].z + double(q[r].w) * q[r].w;
-        if (!(n2 > 0.0) || !std::isfinite(n2))
+        if (!rotationNorm(normSquared(q[r])))
             throw InputError(t.where(r) + ": quaternion (x,y,z,w) has zero or non-finite norm; it is not a rotation");
     }
     return q;

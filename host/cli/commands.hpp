@@ -2,6 +2,7 @@
 // typed views of input tables). Each subcommand lives in its own cmd_*.cpp.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -62,6 +63,15 @@ private:
     std::string where_;
     std::size_t bad_ = 0;
 };
+
+/// |q|^2 in double (no overflow or underflow for any float32 q), and whether it is a norm a
+/// rotation can have: not zero, not NaN, not infinite. The one test of every quaternion input of
+/// the CLI (the library scales q itself, so any nonzero finite size works; as the Python module).
+inline double normSquared(const Quat& q) {
+    return double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w;
+}
+inline bool finiteNorm(double n2) { return n2 <= std::numeric_limits<double>::max(); }  // false for NaN and inf
+inline bool rotationNorm(double n2) { return n2 > 0.0 && finiteNorm(n2); }
 
 /// Typed views of input tables; each checks what the numbers must satisfy and names the cell.
 std::vector<Quat> toQuats(const Table& t, std::size_t firstCol = 0);

@@ -35,7 +35,9 @@ float qvk_atan01(float x) {
     return small ? r : QVK_PI_4 + r;
 }
 
-// atan2(y, x) in [-pi, pi]; atan2(0, 0) = 0.
+// atan2(y, x) in [-pi, pi]; atan2(0, 0) = 0. The signs of zeros do not matter: atan2(-0, x < 0) =
+// +pi, as atan2(+0, x < 0) (the CPU reference's toEuler turns -0 into +0 before std::atan2 for the
+// same results).
 // One series evaluation on min/max (selects, as qvk_atan01): the same values as the branchy form
 // atan01(|y|/|x|) for |y| <= |x|, else pi/2 - atan01(|x|/|y|).
 float qvk_atan2(float y, float x) {
@@ -117,6 +119,18 @@ vec4 qvk_rescale_ratio(vec4 q) {
     uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;  // the largest exponent field
     return q * uintBitsToFloat((253u << 23) - min(m, 252u << 23));
 }
+// qvk_rescale_ratio and the canonical sign (qvk_canonical's rule: the sign of the first non-zero
+// of w, x, y, z) in the same one multiplication: the sign goes into the factor. For the functions
+// of the rotation alone that take q with w >= 0 (toEuler, toRotvec, toAxisAngle), so that q and -q
+// give the same bits. The zero tests are on the magnitude bits (a subnormal counts as non-zero; a
+// NaN's result is NaN anyway). Integer operations only: toEuler took 9 % more CPU time with
+// qvk_canonical's compares and four selects after the scaling.
+vec4 qvk_rescale_ratio_canonical(vec4 q) {
+    uvec4 u = floatBitsToUint(q), a = u & 0x7fffffffu;
+    uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;
+    uint k = a.w != 0u ? u.w : (a.x != 0u ? u.x : (a.y != 0u ? u.y : u.z));
+    return q * uintBitsToFloat(((253u << 23) - min(m, 252u << 23)) | (k & 0x80000000u));
+}
 vec3 qvk_rescale3(vec3 v, out vec2 f) {
     float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
     f = vec2(1.0);
@@ -164,11 +178,13 @@ vec3 qvk_rotate(vec4 q, vec3 p) {
     return ((s + q.w * t + cross(q.xyz, t)) * fi.x) * fi.y;
 }
 
-// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive.
+// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive (+0 and -0 both
+// count as zero). The sign of the first non-zero of w, x, y, z decides: three selects and one
+// comparison (a NaN counts as non-zero and flips nothing). Zero components may come out -0 where
+// the CPU reference's come out +0 (equal as numbers; qvk_atan2 ignores the sign of a zero).
 vec4 qvk_canonical(vec4 q) {
-    bool neg = q.w < 0.0 ||
-               (q.w == 0.0 && (q.x < 0.0 || (q.x == 0.0 && (q.y < 0.0 || (q.y == 0.0 && q.z < 0.0)))));
-    return neg ? -q : q;
+    float k = !(q.w == 0.0) ? q.w : (!(q.x == 0.0) ? q.x : (!(q.y == 0.0) ? q.y : q.z));
+    return k < 0.0 ? -q : q;
 }
 
 // ---- conversions ----------------------------------------------------------------------------------
@@ -216,7 +232,7 @@ vec4 qvk_from_matrix(float m[9]) {
 
 // Rotation vector (angle in [0, pi]) of q/|q|.
 vec3 qvk_to_rotvec(vec4 q) {
-    q = qvk_canonical(qvk_rescale_ratio(q));
+    q = qvk_rescale_ratio_canonical(q);
     float s = length(q.xyz);
     float scale;
     if (s < 1e-4 * q.w) {
@@ -236,7 +252,7 @@ vec4 qvk_from_rotvec(vec3 v) {
 }
 
 vec4 qvk_to_axis_angle(vec4 q) {
-    q = qvk_canonical(qvk_rescale_ratio(q));
+    q = qvk_rescale_ratio_canonical(q);
     float s = length(q.xyz);
     if (s == 0.0) return vec4(1.0, 0.0, 0.0, 0.0);
     return vec4(q.xyz / s, 2.0 * qvk_atan2(s, q.w));
@@ -276,7 +292,7 @@ float qvk_wrap_pi(float a) {
 // Bernardes & Viollet 2022 (as scipy): returns the angles; gimbal = 1 at gimbal lock, where the
 // third angle is set to 0. eps: threshold on the middle angle (radians).
 vec3 qvk_to_euler(vec4 q, ivec3 ax, bool intrinsic, float eps, out uint gimbal) {
-    q = qvk_rescale_ratio(q);
+    q = qvk_rescale_ratio_canonical(q);  // q and -q give the same angles, bit for bit
     bool extrinsic = !intrinsic;
     int i = ax.x, j = ax.y, k = ax.z;
     if (intrinsic) { i = ax.z; k = ax.x; }

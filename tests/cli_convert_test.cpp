@@ -183,10 +183,10 @@ TEST_CASE("cli convert --device auto: --check says where the calls ran", "[cli][
 }
 
 TEST_CASE("cli convert: quaternions of any scale and either sign give the rotation of q/|q|", "[cli][gpu]") {
-    // To matrices, rotation vectors and axis-angle the quaternions go as they are (each gives the
-    // rotation of q/|q|, the same for q and -q); Euler angles and quaternions out take the
-    // normalised w >= 0 form first (an angle of pi would otherwise come out as -pi for -q). Every
-    // result must match the unit, w >= 0 form of each row.
+    // To matrices, rotation vectors, axis-angle and Euler angles the quaternions go as they are
+    // (each gives the rotation of q/|q|, the same for q and -q: the half-turn row 1,0,0,0 at
+    // negative scales checks that toEuler gives pi, not -pi); quaternions out take the normalised
+    // w >= 0 form. Every result must match the unit, w >= 0 form of each row.
     const double rows[][4] = {{0.1, -0.2, 0.3, 0.9}, {0.5, 0.5, -0.5, 0.5}, {0.0, 0.0, 0.7071067811865476, 0.7071067811865476},
                               {0.3, 0.1, -0.6, -0.2}, {1.0, 0.0, 0.0, 0.0}, {0.0, 0.6, 0.0, 0.8}};
     // 1e-30 and 1e30 as well: the CLI refuses only a zero norm, as the library and the Python

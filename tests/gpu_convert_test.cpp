@@ -167,6 +167,42 @@ TEST_CASE("gpu: closed forms", "[gpu][convert]") {
     CHECK(back.y == Approx(std::numbers::pi / 2).margin(1e-6));
 }
 
+TEST_CASE("gpu: toEuler gives q and -q the same angles bit for bit, w = 0 included, in all 24 sequences", "[gpu][convert]") {
+    // Half-turns (w = +0 and -0), quarter-turn gimbal cases and random quaternions.
+    std::vector<Quat> q = {{1, 0, 0, 0},    {-1, 0, 0, 0},    {0, 1, 0, 0},     {0, -1, 0, 0},     {0, 0, 1, 0},
+                           {0, 0, -1, 0},   {0.6f, 0.8f, 0, 0}, {-0.6f, -0.8f, 0, 0}, {0, 0.6f, -0.8f, 0}, {0, -0.6f, 0.8f, 0},
+                           {0.6f, 0, -0.8f, 0}, {-0.6f, 0, 0.8f, 0}, {0.5f, -0.5f, 0.5f, 0}, {1, 0, 0, -0.0f}, {0, 0, -1, -0.0f},
+                           {0.7071068f, 0, 0, 0.7071068f}, {0, 0.7071068f, 0, -0.7071068f}, {0.5f, 0.5f, 0.5f, -0.5f}};
+    const std::size_t nSpecial = q.size();
+    for (const Quat& r : quatvk_test::randomQuats(1000, 41)) q.push_back(r);
+    std::vector<Quat> neg(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) neg[i] = Quat{-q[i].x, -q[i].y, -q[i].z, -q[i].w};
+    std::size_t ns = 0;
+    const EulerSeq* seqs = EulerSeq::all(&ns);
+    for (std::size_t s = 0; s < ns; ++s) {
+        const EulerSeq& seq = seqs[s];
+        INFO("sequence " << seq.name());
+        std::vector<Vec3> a(q.size()), b(q.size());
+        std::vector<std::uint8_t> ga(q.size()), gb(q.size());
+        gpu::toEuler(G(), q, seq, a, ga);
+        gpu::toEuler(G(), neg, seq, b, gb);
+        std::size_t same = 0;
+        for (std::size_t i = 0; i < q.size(); ++i)
+            same += std::memcmp(&a[i], &b[i], sizeof(Vec3)) == 0 && ga[i] == gb[i];
+        CHECK(same == q.size());
+        // The half-turns and quarter-turns give the CPU reference's angles themselves, not only
+        // the same angles modulo 2 pi: where an outer angle is +-pi, both pick the same sign.
+        std::vector<Quatd> qd(nSpecial);
+        for (std::size_t i = 0; i < nSpecial; ++i) qd[i] = quatvk_test::toD(q[i]);
+        std::vector<Vec3d> ref(nSpecial);
+        cpu::toEuler<double>(qd, seq, ref);
+        double worst = 0;
+        for (std::size_t i = 0; i < nSpecial; ++i)
+            worst = std::max({worst, std::fabs(a[i].x - ref[i].x), std::fabs(a[i].y - ref[i].y), std::fabs(a[i].z - ref[i].z)});
+        CHECK(worst <= kAngleTol);
+    }
+}
+
 TEST_CASE("gpu: span size mismatches throw InvalidArgument", "[gpu][convert]") {
     std::vector<Quat> q(3), out(2);
     CHECK_THROWS_AS(gpu::normalize(G(), q, out), InvalidArgument);

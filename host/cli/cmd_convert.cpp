@@ -197,11 +197,11 @@ template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, c
 
 Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, const EulerSeq& seq) {
     Outputs<float> out;
-    // Quaternions to matrices, rotation vectors or axis-angle: converted as they are, with no
-    // normalising pass. Each gives the rotation of q/|q|, and the same result for q and -q
-    // (toMatrix: every term is a product of two components; toRotvec, toAxisAngle: the w >= 0
-    // representative). toEuler keeps the pass: for -q it may give -pi where q gives pi.
-    if (from == Kind::quat && (to == Kind::matrix || to == Kind::rotvec || to == Kind::axisAngle)) {
+    // Quaternions to matrices, rotation vectors, axis-angle or Euler angles: converted as they
+    // are, with no normalising pass. Each gives the rotation of q/|q|, and the same result for q
+    // and -q (toMatrix: every term is a product of two components; toRotvec, toAxisAngle, toEuler:
+    // the w >= 0 representative, bit for bit the same angles for -q since session 9).
+    if (from == Kind::quat && to != Kind::quat) {
         const std::size_t n = in.q.size();
         if (to == Kind::matrix) {
             out.m.resize(n);
@@ -209,9 +209,13 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
         } else if (to == Kind::rotvec) {
             out.v.resize(n);
             gpu::toRotvec(ctx, in.q, out.v);
-        } else {
+        } else if (to == Kind::axisAngle) {
             out.a.resize(n);
             gpu::toAxisAngle(ctx, in.q, out.a);
+        } else {
+            out.v.resize(n);
+            out.gimbal.resize(n);
+            gpu::toEuler(ctx, in.q, seq, out.v, out.gimbal);
         }
         return out;
     }

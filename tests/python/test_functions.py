@@ -209,6 +209,22 @@ def test_gimbal_lock(seq, ctx, tol):
     assert not lock2.any()
 
 
+@pytest.mark.parametrize("seq", SEQS)
+def test_euler_sign_invariant(seq, gpu, cpu, tol):
+    # q and -q are one rotation: the same angles bit for bit, half-turns (w = 0, where an outer
+    # angle is +-pi) included; and the GPU picks the CPU reference's sign of pi there.
+    half = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0.6, 0.8, 0, 0], [0, 0.6, -0.8, 0],
+                     [0.6, 0, -0.8, 0], [0.5, -0.5, 0.5, 0], [0, 0.7071068, 0, -0.7071068]], np.float32)
+    q = np.concatenate([half, -half, random_quats(200, seed=15)]).astype(np.float32)
+    for c in (gpu, cpu):
+        a, la = quatvk.to_euler(q, seq, ctx=c)
+        b, lb = quatvk.to_euler(-q, seq, ctx=c)
+        assert np.array_equal(a, b) and np.array_equal(la, lb)
+    g, _ = quatvk.to_euler(half, seq, ctx=gpu)
+    r, _ = quatvk.to_euler(half, seq, ctx=cpu)
+    assert np.abs(g - r).max() <= tol["kAngleTol"]  # not modulo 2 pi
+
+
 def test_euler_bad_sequence(gpu):
     q = random_quats(3)
     for bad in ("xyy", "abc", "xYz", "xy", ""):

@@ -152,6 +152,13 @@ bool quatToEuler(Quatd q, const EulerSeq& seq, Vec3d& out) {
         c = qj + q.w;
         d = qk - qi;
     }
+    // -0 becomes +0 (x + 0.0; no -ffast-math here): the angles do not depend on the signs of zero
+    // components, so exact half-turns give +pi whatever the zeros' signs (std::atan2(-0, -1) would
+    // be -pi), as in the shaders' qvk_atan2.
+    a += 0.0;
+    b += 0.0;
+    c += 0.0;
+    d += 0.0;
 
     double ang[3];
     ang[1] = 2.0 * std::atan2(std::hypot(c, d), std::hypot(a, b));  // in [0, pi]

@@ -234,3 +234,42 @@ TEST_CASE("cli contract: mean --check has align's conditioning allowance (item 1
     INFO("raw error " << raw << " rad, relative gap " << relgap << ", allowance x" << allowance);
     CHECK(raw <= quatvk::kAlignRotationTol * allowance);
 }
+
+TEST_CASE("cli contract: a value beyond float32 is refused with its place, from float64 .npy files and every command's CSV", "[cli]") {
+    // The library takes these values as float: 1e39 would become infinity (NaN results with exit
+    // 0 before session 9 for float64 .npy inputs and for align, mean and sample's CSV). Track ids
+    // and clock times stay double: 1e300 as a key time is no float32 value.
+    const std::string dir = tempDir("msg_float32_range");
+    const std::vector<double> rv{0.1, 0.2, 0.3, 1e39, 0, 0};
+    quatvk::cli::writeTable(dir + "/rv.npy", 2, 3, std::span<const double>(rv));
+    const std::vector<double> aa{1, 0, 0, 0.5, 0, 1, 0, -3.5e38};
+    quatvk::cli::writeTable(dir + "/aa.npy", 2, 4, std::span<const double>(aa));
+    writeFile(dir, "id.csv", "0,0,0,1\n0,0,0,1\n");
+    writeFile(dir, "a.csv", "0,0,0\n1,0,0\n0,1,0\n");
+    writeFile(dir, "b.csv", "0,0,0\n1,0,0\n0,1,1e39\n");
+    writeFile(dir, "ga.csv", "7,0,0,0\n7,1,0,0\n7,0,1,0\n");
+    writeFile(dir, "gb.csv", "7,0,0,0\n7,1,0,0\n7,0,1,-1e39\n");
+    writeFile(dir, "w.csv", "1\n1\n1e39\n");
+    writeFile(dir, "m.csv", "0,0,0,1\n0,0,0.7071068,0.7071068\n0,0,0,1\n");
+    writeFile(dir, "k.csv", "0,0,0,0,1\n1e300,0,0,1e39,0\n");
+    writeFile(dir, "t.csv", "0.5\n");
+    const std::string beyond = "number out of range: ";
+    checkRejected("convert --from rotvec --to quat -i rv.npy -o out.csv", "rv.npy:row 2, column 1: " + beyond + "1e+39 (beyond float32", dir);
+    checkRejected("convert --from rotvec --to quat --device cpu -i rv.npy -o out.csv", "rv.npy:row 2, column 1: " + beyond, dir);
+    checkRejected("convert --from axis-angle --to quat -i aa.npy -o out.csv", "aa.npy:row 2, column 4: " + beyond + "-3.5e+38", dir);
+    checkRejected("rotate --quat id.csv --points rv.npy -o out.csv", "rv.npy:row 2, column 1: " + beyond, dir);
+    checkRejected("align --src a.csv --dst b.csv -o out.csv", "b.csv:3:3: " + beyond + "'1e39' (beyond float32", dir);
+    checkRejected("align --src a.csv --dst b.csv --check -o out.csv", "b.csv:3:3: " + beyond, dir);
+    checkRejected("align --groups --src ga.csv --dst gb.csv -o out.csv", "gb.csv:3:4: " + beyond + "'-1e39'", dir);
+    checkRejected("align --src a.csv --dst a.csv --weights w.csv -o out.csv", "w.csv:3:1: " + beyond, dir);
+    checkRejected("mean -i m.csv --weights w.csv -o out.csv", "w.csv:3:1: " + beyond, dir);
+    checkRejected("sample --keys k.csv --times t.csv -o out.csv", "k.csv:2:4: " + beyond + "'1e39'", dir);
+    // The largest float32 itself is a value; so is a key time beyond float32.
+    writeFile(dir, "big.csv", "0,0,0\n1,0,0\n0,1,3.4028234e38\n");
+    CHECK(runCli("align --src a.csv --dst big.csv --device cpu", "", dir).rc != 2);
+    writeFile(dir, "kt.csv", "1e300,0,0,0,1\n2e300,0,0,1,0\n");
+    writeFile(dir, "tt.csv", "1.5e300\n");
+    auto r = runCli("sample --keys kt.csv --times tt.csv --device cpu", "", dir);
+    INFO(r.err);
+    CHECK(r.rc == 0);
+}

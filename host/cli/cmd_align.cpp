@@ -97,7 +97,7 @@ void sameRows(const Table& a, const Table& b, const char* what) {
 }
 
 std::vector<float> readWeights(const std::string& path, const Table& ref) {
-    Table tw = readTable(path, {{1}, false, true, "weights (one per row)"});
+    Table tw = readTable(path, {{1}, false, true, "weights (one per row)", false, 0});
     sameRows(ref, tw, "the weights");
     std::vector<float> w = column(tw, 0);
     for (std::size_t r = 0; r < tw.rows; ++r)
@@ -136,8 +136,8 @@ int cmdAlign(const std::vector<std::string>& argv) {
     Backend be(args);
     const std::size_t c0 = grouped ? 1 : 0;
     const char* what = grouped ? "points (id,x,y,z)" : "points (x,y,z)";
-    Table ta = readTable(pa, {{3 + c0}, false, grouped, what});
-    Table tb = readTable(pb, {{3 + c0}, false, grouped, what});
+    Table ta = readTable(pa, {{3 + c0}, false, grouped, what, false, c0});
+    Table tb = readTable(pb, {{3 + c0}, false, grouped, what, false, c0});
     sameRows(ta, tb, "source and target points");
     Groups g;
     if (grouped) {
@@ -224,7 +224,7 @@ int cmdMean(const std::vector<std::string>& argv) {
     const bool grouped = args.flag("groups");
     Backend be(args);
     const std::size_t c0 = grouped ? 1 : 0;
-    Table tq = readTable(args.value("input", "-"), {{4 + c0}, false, false, grouped ? "quaternions (id,x,y,z,w)" : "quaternions (x,y,z,w)"});
+    Table tq = readTable(args.value("input", "-"), {{4 + c0}, false, false, grouped ? "quaternions (id,x,y,z,w)" : "quaternions (x,y,z,w)", false, c0});
     Groups g;
     if (grouped) g = readGroups(tq);
     else g.offsets = {0, std::uint32_t(tq.rows)}, g.ids = {0};

@@ -60,7 +60,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     const std::size_t keyCols = c0 + (cubic ? 13 : 5);
     const std::string keyWhat = std::string("keys (") + (withIds ? "track," : "") +
                                 (cubic ? "time,in_x,in_y,in_z,in_w,x,y,z,w,out_x,out_y,out_z,out_w)" : "time,x,y,z,w)");
-    Table tk = readTable(pk, {{keyCols}, false, false, keyWhat});
+    Table tk = readTable(pk, {{keyCols}, false, false, keyWhat, false, c0 + 1});  // quaternions after the time
     Table tq = readTable(pt, {{c0 + 1}, false, true, withIds ? "queries (track,time)" : "query times"});
 
     // Tracks in the order of their first row in K; the rows of a track must be contiguous.

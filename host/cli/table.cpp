@@ -130,6 +130,9 @@ NumParse parseNumber(std::string_view tok, double& out) {
     return NumParse::ok;
 }
 
+/// A finite double that rounds to infinity as a float (|x| >= FLT_MAX + half an ulp).
+bool beyondFloat32(double v) { return std::isfinite(v) && std::isinf(static_cast<float>(v)); }
+
 /// The float32 parse (ReadSpec::float32 CSV input): fast_float straight into a float, so the
 /// value is the correctly rounded float of the decimal text (a double first, then a float, can
 /// round twice: "3.01748788356781" is 3.01748776f read directly, 3.017488f through a double).
@@ -446,7 +449,10 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
     }();
     if (constexpr std::size_t kMaxFast = 16; st.firstDataLine != 0 && st.cols <= kMaxFast) {
         T v[kMaxFast];
-        if (fastRow(line, st.cols, v)) {
+        bool ok = fastRow(line, st.cols, v);
+        if constexpr (std::is_same_v<T, double>)  // a value beyond float32 goes to the full path, which names it
+            for (std::size_t k = spec.firstFloat32Col(); ok && k < st.cols; ++k) ok = !beyondFloat32(v[k]);
+        if (ok) {
             vals.insert(vals.end(), v, v + st.cols);
             t.lines.push_back(++st.lineNo);
             t.cols = st.cols;
@@ -516,6 +522,11 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
                 inputError(at() + ":" + std::to_string(k + 1) + ": non-finite value " + quoteToken(fields[k]) +
                            " (NaN and infinity are not allowed here)");
     }
+    if constexpr (std::is_same_v<T, double>)
+        for (std::size_t k = spec.firstFloat32Col(); k < row.size(); ++k)
+            if (beyondFloat32(row[k]))
+                inputError(at() + ":" + std::to_string(k + 1) + ": number out of range: " + quoteToken(fields[k]) +
+                           " (beyond float32: |x| > 3.40282347e+38)");
     t.cols = st.cols;
     vals.insert(vals.end(), row.begin(), row.end());
     t.lines.push_back(lineNo);
@@ -754,6 +765,9 @@ void npyValues(const char* data, std::size_t count, std::size_t itemSize, Table&
         if (!spec.allowNaN && !std::isfinite(v))
             inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " + formatDouble(v) +
                        " (NaN and infinity are not allowed here)");
+        if (i % t.cols >= spec.firstFloat32Col() && beyondFloat32(v))
+            inputError(t.where(i / t.cols, i % t.cols) + ": number out of range: " + formatDouble(v) +
+                       " (beyond float32: |x| > 3.40282347e+38)");
         t.values[i] = v;
     }
     t.lines.resize(t.rows);

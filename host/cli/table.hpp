@@ -47,6 +47,13 @@ struct ReadSpec {
     /// text is parsed straight into Table::f32 (correctly rounded floats; a number beyond the
     /// float32 range is "out of range"); float64 .npy inputs fill Table::values as always.
     bool float32 = false;
+    /// Columns from this index on hold float32 data (the library takes them as float): a finite
+    /// value beyond float32's range (one that rounds to infinity as a float: "1e39") is refused
+    /// with its line and column ("number out of range"), from CSV text and float64 .npy files
+    /// alike. Columns before it (track ids, clock times) stay double. npos: no column; with
+    /// float32 every column is float32 data.
+    std::size_t float32From = std::string::npos;
+    std::size_t firstFloat32Col() const { return float32 ? 0 : float32From; }
 };
 
 /// Reads a table. "-" or "" = stdin (CSV). A name ending in ".npy" (any case) is read as NumPy

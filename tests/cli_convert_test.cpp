@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <sstream>
 
@@ -237,4 +238,29 @@ TEST_CASE("cli: --sync and QUATVK_SYNC=1 write the same file as the default", "[
     for (const std::string& e : quatvk_test::dirEntries(dir)) CHECK(e.find(".tmp.") == std::string::npos);
     auto help = runCli("convert --help");
     CHECK_THAT(help.out, Catch::Contains("--sync"));
+}
+
+TEST_CASE("cli convert: --degrees reduces large angles modulo 360 before rounding to float32 radians", "[cli][gpu]") {
+    // 100000.5 deg = 277 turns + 280.5 deg = -79.5 deg: the half angle's sine and cosine to 1e-7
+    // (float(100000.5 * pi / 180) was 1.3e-5 rad off, and --check passed: both paths shared it).
+    const double h = -79.5 * std::numbers::pi / 360.0;
+    struct Case { const char* args; const char* row; std::vector<double> want; };
+    const Case cases[] = {
+        {"--from euler --seq xyz", "100000.5 0 0\n", {std::sin(h), 0, 0, std::cos(h)}},
+        {"--from euler --seq ZYX", "0 0 -100000.5\n", {-std::sin(h), 0, 0, std::cos(h)}},
+        {"--from axis-angle", "1 0 0 100000.5\n", {std::sin(h), 0, 0, std::cos(h)}},
+        {"--from rotvec", "0 0 100000.5\n", {0, 0, std::sin(h), std::cos(h)}},
+    };
+    for (const auto& c : cases) {
+        for (const char* dev : {"", " --device cpu"}) {
+            const std::string args = std::string("convert ") + c.args + " --to quat --degrees --check" + dev;
+            INFO(args);
+            auto r = runCli(args, c.row);
+            REQUIRE(r.rc == 0);
+            auto v = numbers(r.out);
+            REQUIRE(v.size() == 4);
+            const double sgn = v[3] * c.want[3] < 0 ? -1.0 : 1.0;
+            for (int k = 0; k < 4; ++k) CHECK(v[k] == Approx(sgn * c.want[k]).margin(2e-7));
+        }
+    }
 }

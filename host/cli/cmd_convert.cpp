@@ -70,7 +70,6 @@ struct Inputs {
 
 /// Reads the input of `kind` (angles converted to radians), checking what rotations require.
 void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
-    const float toRad = degrees ? float(std::numbers::pi / 180.0) : 1.0f;
     in.q = {};
     in.m = {};
     in.v = {};
@@ -81,9 +80,11 @@ void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
         case Kind::rotvec:
         case Kind::euler:
             in.v = vec3View(t, in.vs);
-            if (degrees) {  // scaled: a copy
+            if (degrees) {  // scaled in a copy, reduced modulo 360 degrees in double first (types.hpp)
                 if (in.vs.empty()) in.vs.assign(in.v.begin(), in.v.end());
-                for (auto& v : in.vs) v = {v.x * toRad, v.y * toRad, v.z * toRad};
+                for (auto& v : in.vs)
+                    v = kind == Kind::rotvec ? rotvecRadiansFromDegrees(v.x, v.y, v.z)
+                                             : Vec3{radiansFromDegrees(v.x), radiansFromDegrees(v.y), radiansFromDegrees(v.z)};
                 in.v = in.vs;
             }
             break;
@@ -97,7 +98,8 @@ void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
             } else {
                 in.as.resize(t.rows);
                 for (std::size_t r = 0; r < t.rows; ++r)
-                    in.as[r] = {float(t.at(r, 0)), float(t.at(r, 1)), float(t.at(r, 2)), float(t.at(r, 3)) * toRad};
+                    in.as[r] = {float(t.at(r, 0)), float(t.at(r, 1)), float(t.at(r, 2)),
+                                degrees ? radiansFromDegrees(t.at(r, 3)) : float(t.at(r, 3))};
                 in.a = in.as;
             }
             for (std::size_t r = 0; r < in.a.size(); ++r)

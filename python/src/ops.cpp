@@ -28,12 +28,22 @@ void begin() { lastCall() = {}; }
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-/// A float32 copy of `in` with every value multiplied by k in double (degrees -> radians).
-In scaled(const In& in, double k) {
+/// A float32 copy of `in` in radians, from degrees: every value reduced modulo 360 in double and
+/// scaled (Euler angles), or each row's length (rotation vectors): quatvk::radiansFromDegrees,
+/// rotvecRadiansFromDegrees. 100000.5 degrees gives its rotation within float32 rounding (the
+/// plain float(x * pi / 180) was 1.3e-5 rad off).
+In toRadians(const In& in, bool rotvec) {
     py::array_t<float> a(std::vector<py::ssize_t>(in.arr.shape(), in.arr.shape() + in.arr.ndim()));
     const float* s = static_cast<const float*>(in.ptr);
     float* d = a.mutable_data();
-    for (py::ssize_t i = 0; i < in.arr.size(); ++i) d[i] = float(double(s[i]) * k);
+    if (rotvec) {
+        for (py::ssize_t i = 0; i + 2 < in.arr.size(); i += 3) {
+            const Vec3 v = rotvecRadiansFromDegrees(s[i], s[i + 1], s[i + 2]);
+            d[i] = v.x, d[i + 1] = v.y, d[i + 2] = v.z;
+        }
+    } else {
+        for (py::ssize_t i = 0; i < in.arr.size(); ++i) d[i] = radiansFromDegrees(s[i]);
+    }
     In r = in;
     r.arr = a;
     r.ptr = a.data();
@@ -188,7 +198,7 @@ instead returns some rotation for any matrix).)doc");
         begin();
         auto c = resolve(ctx);
         In a = input(v, fn, "rotvec", Item::vec3);
-        if (degrees) a = scaled(a, kDeg);
+        if (degrees) a = toRadians(a, true);
         py::array out = output(a.single, a.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
@@ -292,7 +302,7 @@ identity. Angles in radians.)doc");
         auto c = resolve(ctx);
         const EulerSeq s = EulerSeq::parse(seq);
         In a = input(angles, fn, "angles", Item::vec3);
-        if (degrees) a = scaled(a, kDeg);
+        if (degrees) a = toRadians(a, false);
         py::array out = output(a.single, a.n, {4});
         Quat* o = outPtr<Quat>(out);
         {

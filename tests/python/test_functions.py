@@ -455,3 +455,21 @@ def test_q_and_minus_q_are_one_rotation(ctx, tol):
     # the mean does not care about signs
     m1, m2 = quatvk.mean(q[:50], ctx=ctx), quatvk.mean(np.concatenate([q[:25], -q[25:50]]), ctx=ctx)
     assert rot_angle_err(m1.quat, m2.quat)[0] <= tol["kAlignRotationTol"]
+
+
+def test_degrees_reduced_before_rounding(ctx, tol):
+    # degrees=True reduces each angle (a rotation vector's length) modulo 360 in double before
+    # the float32 radians: 36000.5 deg is 0.5 deg, not float(36000.5 * pi / 180) (1.3e-5 rad off
+    # before session 9; 8.8e-3 rad at 1e8 deg).
+    rng = np.random.default_rng(16)
+    for scale in (360.0, 36000.0, 1e7):
+        a = rng.uniform(-scale, scale, size=(500, 3)).astype(np.float32)
+        for seq in ("xyz", "ZXZ"):
+            got = quatvk.from_euler(a, seq, degrees=True, ctx=ctx)
+            assert quat_err(got, R.from_euler(seq, a.astype(float), degrees=True).as_quat()) <= tol["kQuatTol"]
+        got = quatvk.from_rotvec(a, degrees=True, ctx=ctx)
+        assert quat_err(got, R.from_rotvec(a.astype(float), degrees=True).as_quat()) <= tol["kQuatTol"]
+    one = quatvk.from_euler(np.array([36000.5, 0, 0]), "xyz", degrees=True, ctx=ctx)
+    assert np.abs(one - [np.sin(np.radians(0.25)), 0, 0, np.cos(np.radians(0.25))]).max() <= 1e-7
+    r = quatvk.Rotation.from_rotvec([0, 0, 1e6], degrees=True, ctx=ctx).as_quat()
+    assert quat_err(r[None], R.from_rotvec([0, 0, 1e6], degrees=True).as_quat()[None]) <= tol["kQuatTol"]

@@ -3,8 +3,10 @@
 // (p' = R p). The float instantiations are the exact memory layout the shaders read and write.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 #include <string>
 #include <string_view>
 
@@ -59,5 +61,25 @@ struct EulerSeq {
     /// All 24 sequences (12 axis orders, extrinsic and intrinsic).
     static const EulerSeq* all(std::size_t* count);
 };
+
+/// Degrees to float radians for angles of any size: the angle is reduced modulo 360 in double
+/// first (std::remainder is exact), then scaled and rounded once. The result gives the same
+/// rotation (an Euler angle, the angle of an axis-angle pair) and stays accurate: 100000.5 deg is
+/// float(-79.5 pi / 180), where float(100000.5 * pi / 180) would be 1.3e-5 rad off. NaN and
+/// infinity stay what they are. (The CLI's --degrees and the Python module's degrees=True.)
+inline float radiansFromDegrees(double degrees) {
+    constexpr double k = std::numbers::pi / 180.0;
+    return std::isfinite(degrees) ? float(std::remainder(degrees, 360.0) * k) : float(degrees * k);
+}
+
+/// A rotation vector in degrees (its length is the angle) to float radians, reduced as
+/// radiansFromDegrees: the length modulo 360 in double, the direction kept (a remainder below 0
+/// turns the vector around, the same rotation).
+inline Vec3 rotvecRadiansFromDegrees(double x, double y, double z) {
+    constexpr double k = std::numbers::pi / 180.0;
+    const double n = std::sqrt(x * x + y * y + z * z);
+    const double s = std::isfinite(n) && n > 0 ? std::remainder(n, 360.0) / n * k : k;
+    return {float(x * s), float(y * s), float(z * s)};
+}
 
 }  // namespace quatvk

@@ -273,3 +273,35 @@ TEST_CASE("cli contract: a value beyond float32 is refused with its place, from 
     INFO(r.err);
     CHECK(r.rc == 0);
 }
+
+TEST_CASE("cli contract: a non-finite result is never written with exit 0 (compose, rotate, sample cubicspline)", "[cli][gpu]") {
+    const std::string dir = tempDir("msg_nonfinite_result");
+    writeFile(dir, "h.csv", "0,0,0,1\n3e38,0,0,3e38\n");
+    writeFile(dir, "q45.csv", "0,0,0.38268343,0.92387953\n");
+    writeFile(dir, "p.csv", "1,2,3\n3e38,3e38,0\n");
+    // Keys whose tangents cancel them at t = 0.5: the Hermite sum is zero, no rotation.
+    writeFile(dir, "cz.csv", "0,0,0,0,0,0,0,0,1,0,0,0,0\n1,0,0,0,0,0,0,0,-1,0,0,0,0\n");
+    writeFile(dir, "th.csv", "0.25\n0.5\n");
+    for (const char* dev : {"", " --device cpu"}) {
+        checkRejected(std::string("compose -a h.csv -b h.csv -o out.csv") + dev, "h.csv:2: the product is not finite (inf, ", dir);
+        checkRejected(std::string("rotate -q q45.csv -p p.csv -o out.csv") + dev, "p.csv:2: the rotated point is not finite (", dir);
+        checkRejected(std::string("sample --keys cz.csv --times th.csv --interp cubicspline -o out.csv") + dev,
+                      "th.csv:2: the sampled quaternion is not finite (", dir);
+    }
+    auto r = runCli("sample --keys cz.csv --times th.csv --interp cubicspline", "", dir);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK_THAT(r.err, Catch::Contains("its tangents cancel the keys"));
+}
+
+TEST_CASE("cli contract: slerp --pairs names a t beyond +-65536 by file, line and column, streamed or not", "[cli][gpu]") {
+    const std::string dir = tempDir("msg_slerp_t");
+    std::string rows;
+    for (int i = 0; i < 4; ++i) rows += "0,0,0,1,0,0,1,0,0.5\n";
+    writeFile(dir, "pc.csv", rows + "0,0,0,1,0,0,1,0,1e30\n");
+    checkRejected("slerp --pairs pc.csv -o out.csv", "pc.csv:5:9: t = 1e+30 is outside [-65536, 65536]", dir);
+    auto r = runCliEnv("QUATVK_CHUNK_ROWS=2", "slerp --pairs " + dir + "/pc.csv -o " + dir + "/out.csv");
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("pc.csv:5:9: t = 1e+30 is outside"));
+    CHECK_FALSE(fs::exists(dir + "/out.csv"));
+}

@@ -458,6 +458,7 @@ int cmdCompose(const std::vector<std::string>& argv) {
         }
         f.clear();
         for (auto& q : out) f.insert(f.end(), {q.x, q.y, q.z, q.w});
+        requireFinite(f, 4, lead, "product", "|a| |b| overflows float32 (3.4e38)");
         if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(pairedRows(ra, rb).value_or(n)) : std::nullopt);
         writer->append(f);
     });
@@ -509,6 +510,7 @@ int cmdRotate(const std::vector<std::string>& argv) {
         }
         f.clear();
         for (auto& v : out) f.insert(f.end(), {v.x, v.y, v.z});
+        requireFinite(f, 3, tp, "rotated point", "the point's coordinates overflow float32 (3.4e38) in the rotation");
         if (!writer) writer = std::make_unique<TableWriter>(outPath, 3, npyOut ? std::optional<std::size_t>(pairedRows(rq, rp).value_or(p.size())) : std::nullopt);
         writer->append(f);
     });

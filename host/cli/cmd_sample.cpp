@@ -184,6 +184,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
                 for (int i = 0; i < 6; ++i) o[4 + i] = v[i];
             }
         }
+        requireFinite(sortedVals, outCols, tq, "sampled rotation", "the rotation spline overflows float32 here");
         writeTable(args.value("output", "-"), m, outCols, sortedVals);
         return kOk;
     }
@@ -223,6 +224,9 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         o[2] = q.z;
         o[3] = q.w;
     }
+    requireFinite(sortedVals, outCols, tq, "sampled quaternion",
+                  cubic ? "the cubic spline's value is zero at this time (its tangents cancel the keys): no rotation"
+                        : "the interpolation overflows float32 here");
     writeTable(args.value("output", "-"), m, outCols, sortedVals);
     return kOk;
 }

@@ -45,7 +45,11 @@ int runPairs(const Args& args, Backend& be) {
         for (std::size_t r = 0; r < n; ++r) {
             q0[r] = quatAt(t, r, 0, "q0");
             q1[r] = quatAt(t, r, 4, "q1");
-            tt[r] = float(t.at(r, 8));
+            const double tr = t.at(r, 8);
+            if (!(std::fabs(tr) <= kSlerpMaxT))  // named here with its line (the library names t[i] of the chunk)
+                throw InputError(t.where(r, 8) + ": t = " + formatDouble(tr) + " is outside [-65536, 65536] (kSlerpMaxT: " +
+                                 "extrapolation beyond it has no float32 accuracy left)");
+            tt[r] = float(tr);
         }
         if (be.cpu()) (nlerp ? cpu::nlerp<float> : cpu::slerp<float>)(q0, q1, tt, out);
         else if (nlerp) gpu::nlerp(be.ctx(), q0, q1, tt, out);
@@ -57,8 +61,10 @@ int runPairs(const Args& args, Backend& be) {
                 checker->add(e / std::max({1.0, std::fabs(double(tt[i])), std::fabs(1.0 - tt[i])}), t.firstRow + i, t.source);
             }
         }
+        const std::vector<float> rows = flatten(out);
+        requireFinite(rows, 4, t, std::string(nlerp ? "nlerp" : "slerp") + " result", "the pair's quaternions overflow float32 here");
         if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(reader.totalRows().value_or(n)) : std::nullopt);
-        writer->append(flatten(out));
+        writer->append(rows);
     }
     if (checker) checker->finish();
     if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, std::optional<std::size_t>(0));

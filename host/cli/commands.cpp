@@ -1,6 +1,8 @@
 #include "commands.hpp"
+#include "format_g9.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -182,6 +184,23 @@ std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store) {
     if (!v.empty()) return v;
     store = toVec3(t);
     return store;
+}
+
+void requireFinite(std::span<const float> values, std::size_t cols, const Table& lead, const std::string& what,
+                   const std::string& why) {
+    std::uint32_t bad = 0;  // one pass over the exponent bits, then the first bad row named
+    for (float v : values) bad |= std::uint32_t((std::bit_cast<std::uint32_t>(v) & 0x7f800000u) == 0x7f800000u);
+    if (!bad) return;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        if (std::isfinite(values[i])) continue;
+        const std::size_t row = i / cols;
+        std::string nums;
+        for (std::size_t k = 0; k < cols; ++k) {
+            char buf[32];
+            nums += (k ? ", " : "") + std::string(buf, formatG9(buf, values[row * cols + k]));
+        }
+        throw InputError(lead.where(row) + ": the " + what + " is not finite (" + nums + "): " + why);
+    }
 }
 
 std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store) {

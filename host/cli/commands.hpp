@@ -85,6 +85,12 @@ std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store);
 std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store);
 std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store);
 
+/// A result that cannot be right is never written with exit 0: throws InputError (exit 2) naming
+/// the first row of `values` (rows of `cols` floats; row i follows row i of `lead`) that holds a
+/// NaN or an infinity, with its numbers and `why` (what in the input overflows float32).
+void requireFinite(std::span<const float> values, std::size_t cols, const Table& lead, const std::string& what,
+                   const std::string& why);
+
 /// Prints help and returns true when --help was given.
 bool handleHelp(const std::vector<std::string>& argv, const std::string& usage, const std::vector<OptionSpec>& specs,
                 const std::string& description);

@@ -74,12 +74,6 @@ std::string quoteToken(std::string_view s) {
     return out;
 }
 
-std::string formatDouble(double v) {
-    char buf[64];
-    auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 9);
-    return std::string(buf, res.ptr);
-}
-
 /// "4 columns", "1 or 2 columns", "3, 4 or 9 columns"
 std::string columnChoice(const std::vector<std::size_t>& cols) {
     std::string s;
@@ -1581,6 +1575,12 @@ bool streamableOutput(const std::string& out) {
     if (out.empty() || out == "-" || out.rfind("/dev/", 0) == 0 || out.rfind("/proc/", 0) == 0) return false;
     struct stat st {};
     return !(::stat(out.c_str(), &st) == 0 && !S_ISREG(st.st_mode));  // a FIFO, a device: written in place
+}
+
+std::string formatDouble(double v) {
+    char buf[64];
+    auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 9);
+    return std::string(buf, res.ptr);
 }
 
 }  // namespace quatvk::cli

@@ -151,4 +151,7 @@ bool streamableOutput(const std::string& path);
 void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const double> values);
 void writeTable(const std::string& path, std::size_t rows, std::size_t cols, std::span<const float> values);
 
+/// A number as messages write it: 9 significant digits, shortest form ("1e+39", "0.5").
+std::string formatDouble(double v);
+
 }  // namespace quatvk::cli

@@ -134,6 +134,7 @@ TEST_CASE("cli sample: bad input names file, line, track and time, exit 2, no ou
     writeFile(dir, "tt.csv", "1, 0.25\n5, 0.5\n");
     writeFile(dir, "tt1.csv", "1, 0.25\n");
     writeFile(dir, "tnan.csv", "0.5\nnan\n");
+    writeFile(dir, "toofar.csv", "0.5\n65538\n");
     struct Case {
         std::string args, message;
     };
@@ -147,6 +148,9 @@ TEST_CASE("cli sample: bad input names file, line, track and time, exit 2, no ou
         {"sample --tracks --keys one.csv --times tt.csv -o out.csv", "tt.csv:2:1: track 5 has no keys"},
         {"sample --tracks --keys one.csv --times tt1.csv --interp spline -o out.csv", "one.csv:1: track 1 has one key"},
         {"sample --keys k.csv --times far.csv --interp spline -o out.csv", "far.csv:2:1: time 1.25 is outside"},
+        {"sample --keys k.csv --times toofar.csv --extrapolate extend -o out.csv",
+         "toofar.csv:2:1: time 65538 lies 65538 end intervals outside the key range [0, 1] (k.csv:1-2); --extrapolate extend reaches 65536"},
+        {"sample --keys k.csv --times toofar.csv --extrapolate extend --device cpu -o out.csv", "toofar.csv:2:1: time 65538 lies"},
         {"sample --keys k.csv --times t.csv --interp bezier -o out.csv", "unknown mode 'bezier'"},
         {"sample --keys k.csv --times t.csv --extrapolate wrap -o out.csv", "unknown value 'wrap'"},
         {"sample --keys k.csv --times t.csv --rates -o out.csv", "--rates goes with --interp spline"},

@@ -96,10 +96,18 @@ Data makeUneven(bool outside, bool forSplines) {
                 for (double v : {t - e * (1 + std::abs(t) * 1e-3), t + e * (1 + std::abs(t) * 1e-3)})
                     if (outside || (v >= a && v <= b)) qt.push_back(v);
         }
+        // Far out: 60,000 end intervals (extend reaches 65,536: kSlerpMaxT), or 1e9 s on a one-key track.
+        const std::size_t nk = kt.size();
+        const double farA = nk > 1 ? a - 6e4 * (kt[1] - kt[0]) : a - 1e9, farB = nk > 1 ? b + 6e4 * (b - kt[nk - 2]) : b + 1e9;
         if (outside)
-            for (double v : {a - 1e9, a - 1.0, b + 1.0, b + 1e9, std::nextafter(a, -1e300), std::nextafter(b, 1e300)})
+            for (double v : {farA, a - 1.0, b + 1.0, farB, std::nextafter(a, -1e300), std::nextafter(b, 1e300)})
                 qt.push_back(v);
         for (double& v : qt) v = outside ? v : std::clamp(v, a, b);
+        if (outside && nk > 1)  // within extend's reach: |u| <= 65536 end intervals (kSlerpMaxT)
+            std::erase_if(qt, [&](double v) {
+                const double u = v < a ? (a - v) / (kt[1] - kt[0]) : v > b ? (v - b) / (b - kt[nk - 2]) : 0.0;
+                return u > 6e4;
+            });
         std::shuffle(qt.begin(), qt.end(), rng);  // queries in any order within a track
         d.qt.insert(d.qt.end(), qt.begin(), qt.end());
         d.qoff.push_back(std::uint32_t(d.qt.size()));

@@ -133,9 +133,13 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     auto rangeError = [&](const TrackRangeError& e) {
         const std::size_t r = order[e.query], j = e.track;
         const std::size_t k0 = koff[j], k1 = koff[j + 1] - 1;
-        return InputError(tq.where(r, c0) + ": time " + num(e.time) + " is outside the key range [" + num(times[k0]) +
-                          ", " + num(times[k1]) + "]" + trackName(ids[j]) + " (" + tk.where(firstRow[j]) + "-" +
-                          std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) + "); " + clampHint);
+        const std::string range = " the key range [" + num(times[k0]) + ", " + num(times[k1]) + "]" + trackName(ids[j]) +
+                                  " (" + tk.where(firstRow[j]) + "-" + std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) + ")";
+        if (e.fraction != 0)
+            return InputError(tq.where(r, c0) + ": time " + num(e.time) + " lies " + num(std::fabs(e.fraction)) +
+                              " end intervals outside" + range +
+                              "; --extrapolate extend reaches 65536 of them (beyond, float32 keeps no accuracy)");
+        return InputError(tq.where(r, c0) + ": time " + num(e.time) + " is outside" + range + "; " + clampHint);
     };
 
     const std::size_t outCols = mode.rates ? 10 : 4;

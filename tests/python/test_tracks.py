@@ -149,6 +149,32 @@ def test_clamp_flag_compatibility(ctx):
     assert np.isfinite(e).all()
 
 
+@pytest.mark.parametrize("interp", ["slerp", "nlerp", "step", "cubicspline"])
+def test_infinite_times_and_extend_reach(interp, ctx, tol):
+    # clamp takes +-inf (the end keys; the GPU turned inf into NaN and refused it), a one-key track
+    # too; extend reaches |u| <= 65536 end intervals (kSlerpMaxT, slerp's bound on t) and refuses
+    # farther or infinite times on both paths (the GPU gave garbage from ~1e8 and NaN at 1e20).
+    koff = np.array([0, 3, 4], np.uint32)
+    kt = np.array([0.0, 1.0, 3.0, 5.0])
+    keys = np.array([[0, 0, 0, 1], [0, 0, 0.6, 0.8], [0, 0, 1, 0], [0.6, 0, 0, 0.8]], np.float32)
+    tan = np.zeros_like(keys)
+    extra = {"in_tangents": tan, "out_tangents": tan} if interp == "cubicspline" else {}
+    qoff = np.array([0, 2, 4], np.uint32)
+    got = quatvk.sample_tracks(koff, kt, keys, qoff, [np.inf, -np.inf, np.inf, -1e300], interp=interp,
+                               extrapolate="clamp", ctx=ctx, **extra)
+    assert quat_err(got, keys[[2, 0, 3, 3]]) <= tol["kSlerpTol"]
+    reach = 3.0 + 2.0 * 65000  # 65000 last intervals out: accepted
+    for t, ok in ((reach, True), (3.0 + 2.0 * 65537, False), (np.inf, False), (-1e9, False)):
+        call = lambda: quatvk.sample_tracks(koff, kt, keys, qoff, [t, 0.5, 5.0, 5.0], interp=interp,
+                                            extrapolate="extend", ctx=ctx, **extra)
+        if ok or interp == "step":  # step extends nothing: the end key at any time
+            out = call()
+            assert np.isfinite(out).all()
+        else:
+            with pytest.raises(ValueError, match="end intervals outside the key range"):
+                call()
+
+
 def test_sample_tracks_bad_input(ctx):
     koff, kt, keys, qoff, qt = make_tracks([3, 4], seed=36)
     with pytest.raises(ValueError, match="'slerp', 'nlerp', 'step', 'cubicspline'"):

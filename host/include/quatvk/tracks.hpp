@@ -34,7 +34,9 @@
 //           extrapolation of that interval's two keys, slerp(k_0, k_1, u) with u < 0 (u > 1); for
 //           nlerp and cubicspline the same SLERP extrapolation of the end interval's two keys (their
 //           average motion); for step, the end key (a step track does not move).
-// A NaN query time is an error in every mode. On error the contents of `out` are unspecified (the
+// extend reaches |u| <= kSlerpMaxT (65536, slerp's bound on t); a query beyond, or at an infinite
+// time, is a TrackRangeError with its fraction (TrackRangeError::fraction). clamp takes infinite
+// times (the end keys). A NaN query time is an error in every mode. On error the contents of `out` are unspecified (the
 // GPU writes NaNs for the bad queries).
 //
 // Accuracy of the GPU path against the double reference (every component, unit keys):
@@ -83,14 +85,18 @@ template <class T> struct KeyframeTracksT {
 using KeyframeTracks = KeyframeTracksT<float>;
 using KeyframeTracksd = KeyframeTracksT<double>;
 
-/// A query outside its track's key range (or with a NaN time) with Extrapolate::error.
+/// A query outside its track's key range (or with a NaN time) with Extrapolate::error; with
+/// Extrapolate::extend, a query farther out than kSlerpMaxT (65536) end intervals (|u| > kSlerpMaxT,
+/// infinite times included: the rule of slerp's t; beyond it float32 keeps no accuracy) or a
+/// NaN time. Extrapolate::clamp takes every time but NaN, infinities included.
 class TrackRangeError : public InvalidArgument {
 public:
-    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime)
-        : InvalidArgument(what), track(trackIndex), query(queryIndex), time(queryTime) {}
+    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime, double u = 0)
+        : InvalidArgument(what), track(trackIndex), query(queryIndex), time(queryTime), fraction(u) {}
     std::size_t track;  ///< track index (0-based)
     std::size_t query;  ///< index into queryTimes
     double time;        ///< the query's time
+    double fraction;    ///< extend: the extrapolated fraction u of the end interval (|u| > kSlerpMaxT); else 0
 };
 
 /// The names used by the CLI and messages ("slerp", "nlerp", "step", "cubicspline"; "error",

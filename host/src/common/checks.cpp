@@ -92,24 +92,29 @@ void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<con
 
 template <class T>
 TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks, std::size_t track, std::size_t query,
-                                double time) {
+                                double time, double u) {
     const std::size_t k0 = tracks.keyOffsets[track], k1 = tracks.keyOffsets[track + 1];
-    char buf[320];
+    char buf[400];
     if (std::isnan(time))
         std::snprintf(buf, sizeof buf, "quatvk::%s: query %zu of track %zu has a NaN time", op, query, track);
+    else if (u != 0)
+        std::snprintf(buf, sizeof buf,
+                      "quatvk::%s: query %zu at time %.17g lies %.6g end intervals outside the key range [%.17g, %.17g] "
+                      "of track %zu: Extrapolate::extend reaches 65536 (kSlerpMaxT; beyond, float32 keeps no accuracy)",
+                      op, query, time, std::fabs(u), tracks.times[k0], tracks.times[k1 - 1], track);
     else
         std::snprintf(buf, sizeof buf,
                       "quatvk::%s: query %zu at time %.17g is outside the key range [%.17g, %.17g] of track %zu "
                       "(Extrapolate::clamp or extend accept it)",
                       op, query, time, tracks.times[k0], tracks.times[k1 - 1], track);
-    return TrackRangeError(buf, track, query, time);
+    return TrackRangeError(buf, track, query, time, u);
 }
 
 #define QUATVK_INSTANTIATE(T)                                                                                   \
     template void checkTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>,       \
                                  std::size_t, std::size_t, Interp);                                             \
     template TrackRangeError trackRangeError<T>(const char*, const KeyframeTracksT<T>&, std::size_t, std::size_t, \
-                                                double);
+                                                double, double);
 
 QUATVK_INSTANTIATE(float)
 QUATVK_INSTANTIATE(double)

@@ -5,6 +5,7 @@
 // it is used as given. Internal: not installed.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -47,9 +48,20 @@ template <class T>
 void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
                  std::size_t queries, std::size_t outSize, Interp interp = Interp::slerp);
 
-/// The TrackRangeError of query `query` (time `time`) of track `track`.
+/// The TrackRangeError of query `query` (time `time`) of track `track`; u != 0: Extrapolate::extend
+/// past |u| = kSlerpMaxT.
 template <class T>
 TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks, std::size_t track, std::size_t query,
-                                double time);
+                                double time, double u = 0);
+
+/// Extrapolate::extend's reach (both paths): the fraction u of the end interval that query time t
+/// extrapolates on the track of keys [k0, k1) (at least two), 0 inside the key range; the query is
+/// refused where |u| > kSlerpMaxT (the test is !(|u| <= kSlerpMaxT): infinite u too).
+inline double extendFraction(std::span<const double> times, std::size_t k0, std::size_t k1, double t) {
+    if (t < times[k0]) return (t - times[k0]) / (times[k0 + 1] - times[k0]);
+    if (t > times[k1 - 1]) return (t - times[k1 - 2]) / (times[k1 - 1] - times[k1 - 2]);
+    return 0;
+}
+inline bool beyondExtend(double u) { return !(std::fabs(u) <= kSlerpMaxT); }
 
 }  // namespace quatvk::detail

@@ -69,6 +69,10 @@ void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_
             const bool outside = !(t >= ta && t <= tb);
             if (outside && opt.extrapolate == Extrapolate::error)
                 throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t);
+            if (outside && opt.extrapolate == Extrapolate::extend && opt.interp != Interp::step) {
+                const double u = quatvk::detail::extendFraction(tracks.times, k0, k1, t);
+                if (quatvk::detail::beyondExtend(u)) throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t, u);
+            }
             if (opt.extrapolate == Extrapolate::clamp || (outside && opt.interp == Interp::step)) t = std::clamp(t, ta, tb);
             // The last key time <= t, but at most the second to last key (the first key before the range).
             auto first = tracks.times.begin() + std::ptrdiff_t(k0), last = tracks.times.begin() + std::ptrdiff_t(k1 - 1);

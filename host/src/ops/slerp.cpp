@@ -304,14 +304,23 @@ void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst
 
 /// The query times, track by track, on several threads where the chunk has many queries (each
 /// query is written by one thread: the bytes do not depend on the thread count).
+/// Where every time outside the range gives an end key (endKeys: clamp, extend with step; and a
+/// one-key track), an infinite time is sent as one second outside the range: the kernel then gives
+/// the end key, as the CPU reference does (inf - base split into hi and lo was NaN: refused).
 void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
-                     float* dst) {
+                     float* dst, bool endKeys) {
     const std::size_t nt = c.j1 - c.j0;
     solve::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
-            const double base = tracks.times[tracks.keyOffsets[c.j0 + i]];
+            const std::size_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
+            const double base = tracks.times[k0], last = tracks.times[k1 - 1];
+            const bool mapInf = endKeys || k1 - k0 == 1;
             const double* src = qt.data() + c.g0;
-            for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) splitTime(src[g] - base, dst + 2 * g);
+            for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) {
+                double t = src[g];
+                if (mapInf && std::isinf(t)) t = t > 0 ? last + 1.0 : base - 1.0;
+                splitTime(t - base, dst + 2 * g);
+            }
         }
     });
     const std::size_t used = 2 * (c.g1 - c.g0);
@@ -395,6 +404,19 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     const vk::PlanLimits L = limitsFor(m, fast);
     const vk::TrackCaps caps = vk::trackCaps(L, spline ? 96 : 16, kPerGroup);
     const std::vector<TrackChunk> chunks = vk::planTracks(tracks.keyOffsets, qoff, caps.maxKeys, caps.maxQueries);
+    const bool endKeys = opt.extrapolate == Extrapolate::clamp ||
+                         (opt.extrapolate == Extrapolate::extend && opt.interp == Interp::step && !spline);
+    if (opt.extrapolate == Extrapolate::extend && !spline && opt.interp != Interp::step) {
+        // extend's reach, checked as the CPU reference does (before any work is submitted).
+        for (std::size_t j = 0; j + 1 < tracks.keyOffsets.size(); ++j) {
+            const std::size_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
+            if (k1 - k0 < 2) continue;
+            for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
+                const double u = extendFraction(tracks.times, k0, k1, qt[g]);
+                if (beyondExtend(u)) throw trackRangeError("sampleTracks", tracks, j, g, qt[g], u);
+            }
+        }
+    }
 
     const bool withRates = spline && (!rates.empty() || !accel.empty());
     // EVEN (spec constant 4): 1 = the kernel with the evenly-spaced guess, for chunks with most of
@@ -448,7 +470,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 // The times are split into (hi, lo) pairs straight into the device's buffers.
                 b.keyTimes = &io.in(p.keyTimeFloats * 4, fast, [&](void* d) { writeKeyTimes(tracks, c, static_cast<float*>(d), p.keyTimeFloats); });
-                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) { writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d)); });
+                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) { writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys); });
                 b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);

@@ -67,8 +67,7 @@ TEST_CASE("args: accepted forms", "[cli]") {
     SECTION("values with '=' or starting with '-' via --name=") {
         CHECK(parse({"--from=a=b.csv"}).required("from") == "a=b.csv");
         CHECK(parse({"--from=--odd"}).required("from") == "--odd");
-        CHECK(parse({"--from="}).required("from").empty());
-        CHECK(parse({"--from", ""}).required("from").empty());
+        // An empty value is refused: "empty values" below.
     }
     SECTION("nothing given") {
         const Args a = parse({});
@@ -99,6 +98,13 @@ TEST_CASE("args: rejections name the offending argument", "[cli]") {
         CHECK_THROWS_WITH(parse({"-o", "-v"}), Contains("option '-o' needs a value, got option '-v'"));
         CHECK_THROWS_WITH(parse({"--angle"}), Contains("--angle VALUE"));
     }
+    SECTION("empty values (a script's unset variable) are refused, never read as stdin or stdout") {
+        CHECK_THROWS_WITH(parse({"--from", ""}), Equals("option --from got an empty value (FILE; '-' means stdin or stdout)"));
+        CHECK_THROWS_WITH(parse({"-i", ""}), Contains("option --from got an empty value"));
+        CHECK_THROWS_WITH(parse({"--from="}), Contains("option --from got an empty value"));
+        CHECK_THROWS_WITH(parse({"-i="}), Contains("option --from got an empty value"));
+        CHECK(parse({"-i", "-"}).value("from", "") == "-");
+    }
     SECTION("values given to flags") {
         CHECK_THROWS_WITH(parse({"--verbose=yes"}), Equals("option --verbose takes no value (got '--verbose=yes')"));
         CHECK_THROWS_WITH(parse({"-vx"}), Contains("takes no value") && Contains("'-vx'"));
@@ -118,7 +124,7 @@ TEST_CASE("args: rejections name the offending argument", "[cli]") {
     SECTION("bad integers and numbers") {
         CHECK_THROWS_WITH(parse({"-n", "abc"}).integer("count", 0), Equals("option --count expects an integer, got 'abc'"));
         CHECK_THROWS_WITH(parse({"-n", "1.5"}).integer("count", 0), Contains("expects an integer, got '1.5'"));
-        CHECK_THROWS_WITH(parse({"-n", ""}).integer("count", 0), Contains("expects an integer"));
+        CHECK_THROWS_WITH(parse({"-n", ""}), Contains("option --count got an empty value"));
         CHECK_THROWS_WITH(parse({"-n", "+-1"}).integer("count", 0), Contains("expects an integer"));
         CHECK_THROWS_WITH(parse({"-n", "99999999999999999999"}).integer("count", 0), Contains("out of range"));
         CHECK_THROWS_AS(parse({"-n", "x"}).integer("count", 0), UsageError);

@@ -251,6 +251,10 @@ TEST_CASE("cli convert: --degrees reduces large angles modulo 360 before roundin
         {"--from axis-angle", "1 0 0 100000.5\n", {std::sin(h), 0, 0, std::cos(h)}},
         {"--from rotvec", "0 0 100000.5\n", {0, 0, std::sin(h), std::cos(h)}},
     };
+    // --degrees where no angle goes in or out is refused, as --seq is.
+    auto r = runCli("convert --from quat --to matrix --degrees", "0,0,0,1\n");
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("--degrees is only used with Euler angles, rotation vectors or axis-angle"));
     for (const auto& c : cases) {
         for (const char* dev : {"", " --device cpu"}) {
             const std::string args = std::string("convert ") + c.args + " --to quat --degrees --check" + dev;

@@ -118,16 +118,16 @@ Args::Args(std::vector<std::string> argv, std::vector<OptionSpec> specs) : specs
             given_.emplace(s->longName, std::nullopt);
             continue;
         }
-        if (inlineValue) {
-            given_.emplace(s->longName, std::move(*inlineValue));
-            continue;
-        }
-        if (i + 1 >= argv.size())
+        if (!inlineValue && i + 1 >= argv.size())
             throw UsageError("option '" + arg + "' needs a value (" + display(*s) + " " + metavar(*s) + ")");
-        if (!isValueLike(argv[i + 1]))
+        if (!inlineValue && !isValueLike(argv[i + 1]))
             throw UsageError("option '" + arg + "' needs a value, got option '" + argv[i + 1] + "' (write " +
                              display(*s) + "=" + metavar(*s) + " for a value that starts with '-')");
-        given_.emplace(s->longName, argv[++i]);
+        std::string v = inlineValue ? std::move(*inlineValue) : argv[++i];
+        // An empty value is never meant (a script's unset variable): no silent stdin or stdout.
+        if (v.empty())
+            throw UsageError("option " + display(*s) + " got an empty value (" + metavar(*s) + "; '-' means stdin or stdout)");
+        given_.emplace(s->longName, std::move(v));
     }
 }
 

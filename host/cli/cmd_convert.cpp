@@ -369,6 +369,9 @@ int cmdConvert(const std::vector<std::string>& argv) {
     if (from == Kind::euler || to == Kind::euler) seq = EulerSeq::parse(args.required("seq"));
     else if (args.flag("seq")) throw UsageError("--seq is only used with --from euler or --to euler");
     bool degrees = args.flag("degrees");
+    auto angles = [](Kind k) { return k == Kind::euler || k == Kind::rotvec || k == Kind::axisAngle; };
+    if (degrees && !angles(from) && !angles(to))
+        throw UsageError("--degrees is only used with Euler angles, rotation vectors or axis-angle (--from or --to)");
     Backend be(args);
 
     const std::string outPath = args.value("output", "-");

@@ -97,6 +97,8 @@ std::vector<std::uint32_t> offsetsInput(const py::handle& obj, const std::string
 /// Value checks (no GIL needed); throw InvalidArgument naming function, argument and index.
 void checkQuats(const In& in, const std::string& fn);
 void checkFinite(const In& in, const std::string& fn);
+/// An Euler sequence argument: EulerSeq::parse, its error prefixed "fn: seq: " (ValueError).
+EulerSeq seqArg(const std::string& fn, const std::string& seq);
 void checkMatrices(const In& in, const std::string& fn);
 void checkWeights(const In& in, const std::string& fn);
 

@@ -291,6 +291,14 @@ void checkQuats(const In& in, const std::string& fn) {
     }
 }
 
+EulerSeq seqArg(const std::string& fn, const std::string& seq) {
+    try {
+        return EulerSeq::parse(seq);
+    } catch (const InvalidArgument& e) {
+        throw InvalidArgument(fn + ": seq: " + e.what());
+    }
+}
+
 void checkFinite(const In& in, const std::string& fn) {
     const float* d = static_cast<const float*>(in.ptr);
     const std::size_t w = std::size_t(widthOf(in));

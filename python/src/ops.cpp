@@ -252,7 +252,7 @@ float32 C-contiguous input is read in place (radians), others converted once.)do
             a.ptr = packed.data();
             a.n = n;
             a.single = ax.single && an.single;
-            a.name = "axis_angle";
+            a.name = "(axis, angle)";  // messages name the pair: "(axis, angle)[i] = (x, y, z, angle)"
             lastCall().converted++;
             lastCall().pointers = {reinterpret_cast<std::uintptr_t>(a.ptr)};
         }
@@ -275,7 +275,7 @@ identity. Angles in radians.)doc");
         const char* fn = "to_euler";
         begin();
         auto c = resolve(ctx);
-        const EulerSeq s = EulerSeq::parse(seq);
+        const EulerSeq s = seqArg(fn, seq);
         In a = input(q, fn, "q", Item::quat);
         py::array out = output(a.single, a.n, {3});
         std::vector<py::ssize_t> gshape;
@@ -300,7 +300,7 @@ identity. Angles in radians.)doc");
         const char* fn = "from_euler";
         begin();
         auto c = resolve(ctx);
-        const EulerSeq s = EulerSeq::parse(seq);
+        const EulerSeq s = seqArg(fn, seq);
         In a = input(angles, fn, "angles", Item::vec3);
         if (degrees) a = toRadians(a, false);
         py::array out = output(a.single, a.n, {4});

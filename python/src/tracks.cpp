@@ -104,6 +104,9 @@ void bindTracks(py::module_& m) {
         opt.interp = parseInterp(fn, interp);
         opt.extrapolate = extrapolateArg(fn, extrapolate);
         if (!clamp.is_none()) {
+            // A bool (numpy's too), as scipy's flags: clamp="yes" is a TypeError, not a failed cast.
+            if (!py::isinstance<py::bool_>(clamp) && !py::isinstance(clamp, py::module_::import("numpy").attr("bool_")))
+                throw py::type_error(fn + ": clamp must be a bool or None, not " + std::string(py::str(py::type::of(clamp).attr("__name__"))));
             const bool c = clamp.cast<bool>();
             if (!extrapolate.is_none() && c != (opt.extrapolate == Extrapolate::clamp))
                 throw InvalidArgument(fn + ": clamp=" + (c ? "True" : "False") + " contradicts extrapolate='" + name(opt.extrapolate) +

@@ -157,3 +157,18 @@ def test_bad_calls_do_not_leak():
     run(10000)
     grown = rss_kib() - before
     assert grown < 8 * 1024, f"resident memory grew by {grown} KiB over 10^4 bad calls"
+
+
+def test_messages_name_function_and_argument(gpu):
+    # An Euler sequence error names the function and `seq`; axis and angle given apart are named
+    # as the pair; a non-bool clamp is a TypeError (it was pybind11's RuntimeError of a failed cast).
+    with pytest.raises(ValueError, match=r'^to_euler: seq: invalid Euler sequence "xyy"'):
+        quatvk.to_euler([0, 0, 0, 1], "xyy", ctx=gpu)
+    with pytest.raises(ValueError, match=r'^from_euler: seq: invalid Euler sequence "abc"'):
+        quatvk.from_euler([0, 0, 0], "abc", ctx=gpu)
+    with pytest.raises(ValueError, match=r"^from_axis_angle: \(axis, angle\)\[1\] = \(0, 1, 0, nan\)"):
+        quatvk.from_axis_angle([[1, 0, 0], [0, 1, 0]], [0.5, np.nan], ctx=gpu)
+    keys = np.array([[0, 0, 0, 1], [0, 0, 1, 0]], np.float32)
+    with pytest.raises(TypeError, match="clamp must be a bool or None, not str"):
+        quatvk.sample_tracks([0, 2], [0.0, 1.0], keys, [0, 1], [0.5], clamp="yes", ctx=gpu)
+    assert np.array_equal(quatvk.sample_tracks([0, 2], [0.0, 1.0], keys, [0, 1], [5.0], clamp=np.True_, ctx=gpu), keys[1:])

@@ -231,8 +231,10 @@ class Rotation:
         return angles
 
     def magnitude(self):
-        """Rotation angles in radians, in [0, pi]: () or (N,)."""
-        return _q.to_axis_angle(self._arg(), ctx=self._ctx)[1]
+        """Rotation angles in radians, in [0, pi]: a float32 scalar (single rotation, as scipy's
+        scalar) or (N,)."""
+        m = _q.to_axis_angle(self._arg(), ctx=self._ctx)[1]
+        return m[()] if m.ndim == 0 else m
 
     # ---- algebra -------------------------------------------------------------------------------------
 

@@ -159,7 +159,7 @@ def test_inv_mul_magnitude(ctx, tol):
         r1 * r2[:5]
     m, sm = r1.magnitude(), s1.magnitude()
     assert m.shape == sm.shape and np.abs(m - sm).max() <= tol["kAngleTol"]
-    assert np.ndim(r1[0].magnitude()) == 0
+    assert np.ndim(r1[0].magnitude()) == 0 and np.isscalar(r1[0].magnitude())  # a scalar, as scipy's
 
 
 def test_mean(ctx, tol):

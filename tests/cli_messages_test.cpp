@@ -179,6 +179,19 @@ TEST_CASE("cli contract: group ids must lie below 2^53 in magnitude, never merge
     auto r = runCli("mean --groups --device cpu -i ok.csv", "", dir);
     CHECK(r.rc == 0);
     CHECK(numbers(r.out).size() == 12);
+    // Track ids follow the same rule and message (sample said "is not an integer" from 9e15 on).
+    writeFile(dir, "kt.csv", "9007199254740993,0,0,0,0,1\n9007199254740993,1,0,0,1,0\n");
+    writeFile(dir, "tt.csv", "9007199254740993,0.5\n");
+    checkRejected("sample --tracks --device cpu --keys kt.csv --times tt.csv -o out.csv",
+                  "kt.csv:1:1: track id 9007199254740992 is too large: ids must lie strictly between -2^53 and 2^53", dir);
+    writeFile(dir, "kt2.csv", "9007199254740991,0,0,0,0,1\n9007199254740991,1,0,0,1,0\n");
+    writeFile(dir, "tt2.csv", "9007199254740991,0.5\n");
+    CHECK(runCli("sample --tracks --device cpu --keys kt2.csv --times tt2.csv", "", dir).rc == 0);
+    // align --json into a .npy name is refused (it wrote JSON text into out.npy).
+    auto j = runCli("align --src pa.csv --dst pa.csv --json -o out.npy", "", dir);
+    CHECK(j.rc == 2);
+    CHECK_THAT(j.err, Catch::Contains("--json writes JSON text"));
+    CHECK_FALSE(fs::exists(dir + "/out.npy"));
 }
 
 TEST_CASE("cli contract: compose --check is relative for non-unit products (item 12)", "[cli]") {

@@ -33,12 +33,6 @@ std::string num(double v) {
     return b;
 }
 
-std::string exact(double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return b;
-}
-
 /// Group structure of a table whose first column is an integer group id: offsets (CSR) and the
 /// ids in order. Groups must be contiguous.
 struct Groups {
@@ -46,18 +40,7 @@ struct Groups {
     std::vector<long long> ids;
 };
 
-long long groupId(const Table& t, std::size_t r) {
-    double v = t.at(r, 0);
-    if (!(v == std::floor(v)))
-        throw InputError(t.where(r, 0) + ": group id " + exact(v) + " is not an integer");
-    // From 2^53 on a double no longer holds every integer: 9007199254740993 reads as ...992 and
-    // two groups would merge. Such ids are refused rather than silently joined.
-    if (std::fabs(v) >= 9007199254740992.0)
-        throw InputError(t.where(r, 0) + ": group id " + exact(v) +
-                         " is too large: ids must lie strictly between -2^53 and 2^53 (9007199254740992), where every "
-                         "integer is exact; renumber the groups");
-    return static_cast<long long>(v);
-}
+long long groupId(const Table& t, std::size_t r) { return integerId(t, r, "group id"); }
 
 Groups readGroups(const Table& t) {
     Groups g;
@@ -131,6 +114,9 @@ int cmdAlign(const std::vector<std::string>& argv) {
     std::string pa = args.required("src"), pb = args.required("dst");
     if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("--src and --dst cannot both be stdin");
     const bool grouped = args.flag("groups"), json = args.flag("json");
+    if (json && TableWriter::isNpy(args.value("output", "-")))
+        throw UsageError("--json writes JSON text: give a .json (or any non-.npy) output name, not '" +
+                         args.value("output", "-") + "'");
     AlignOptions options;
     options.scale = args.flag("scale");
     Backend be(args);

@@ -27,13 +27,7 @@ std::string num(double v) {
     return b;
 }
 
-/// Integer track id in column 0 of row r.
-long long trackId(const Table& t, std::size_t r) {
-    double v = t.at(r, 0);
-    if (v != std::floor(v) || std::fabs(v) > 9.0e15)
-        throw InputError(t.where(r, 0) + ": track id " + num(v) + " is not an integer");
-    return static_cast<long long>(v);
-}
+long long trackId(const Table& t, std::size_t r) { return integerId(t, r, "track id"); }
 
 double maxDiff(const Quat& g, const Quatd& r) {
     return std::max({std::fabs(g.x - r.x), std::fabs(g.y - r.y), std::fabs(g.z - r.z), std::fabs(g.w - r.w)});
@@ -263,7 +257,7 @@ int cmdSample(const std::vector<std::string>& argv) {
                    "Outside a track's range: error (names the row), clamp (the end key), extend (the end\n"
                    "interval's motion continued at constant angular velocity; step holds the end key;\n"
                    "spline continues the end segment's cubic, as scipy does; clamp gives zero rates).\n"
-                   "A track with one key is constant. Guide: docs/tracks.md."))
+                   "A track with one key is constant (spline: two keys at least). Guide: docs/tracks.md."))
         return kOk;
     Args args(argv, specs);
     SampleMode mode;

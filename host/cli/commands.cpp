@@ -186,6 +186,18 @@ std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store) {
     return store;
 }
 
+long long integerId(const Table& t, std::size_t r, const char* what) {
+    const double v = t.at(r, 0);
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    if (!(v == std::floor(v))) throw InputError(t.where(r, 0) + ": " + what + " " + b + " is not an integer");
+    if (std::fabs(v) >= 9007199254740992.0)
+        throw InputError(t.where(r, 0) + ": " + what + " " + b +
+                         " is too large: ids must lie strictly between -2^53 and 2^53 (9007199254740992), where every "
+                         "integer is exact; renumber them");
+    return static_cast<long long>(v);
+}
+
 void requireFinite(std::span<const float> values, std::size_t cols, const Table& lead, const std::string& what,
                    const std::string& why) {
     std::uint32_t bad = 0;  // one pass over the exponent bits, then the first bad row named

@@ -85,6 +85,11 @@ std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store);
 std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store);
 std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store);
 
+/// The integer id in column 0 of row r (what: "group id", "track id"): an integer strictly
+/// between -2^53 and 2^53, where a double holds every integer (9007199254740993 reads as ...992:
+/// two groups or tracks would merge); anything else is an InputError naming the cell.
+long long integerId(const Table& t, std::size_t r, const char* what);
+
 /// A result that cannot be right is never written with exit 0: throws InputError (exit 2) naming
 /// the first row of `values` (rows of `cols` floats; row i follows row i of `lead`) that holds a
 /// NaN or an infinity, with its numbers and `why` (what in the input overflows float32).

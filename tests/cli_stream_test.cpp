@@ -548,7 +548,7 @@ TEST_CASE("table reader: float32 CSV is parsed straight to the nearest float (no
         {"1 2 3 4\n0 0 0 -3.5e38\n", "b.csv:2:4: number out of range: '-3.5e38' (beyond float32: |x| > 3.40282347e+38)"},
         {"1 2 3 4\n3.40282357e38 0 0 1\n", "b.csv:2:1: number out of range: '3.40282357e38' (beyond float32"},
         {"1 2 3 4\n0 0 1e999 1\n", "b.csv:2:3: number out of range: '1e999'"},
-        {"1 2 3 4\n0 1e-400 0 1\n", "b.csv:2:2: number out of range: '1e-400'"},
+        {"1 2 3 4\n0 1e999 0 1\n", "b.csv:2:2: number out of range: '1e999'"},
         {"1 2 3 4\n0 0 inf 1\n", "b.csv:2:3: non-finite value 'inf' (NaN and infinity are not allowed here)"},
         {"1 2 3 4\n0 0 nan 1\n", "b.csv:2:3: non-finite value 'nan'"},
         {"1 2 3 4\n0 +-1 0 1\n", "b.csv:2:2: not a number: '+-1'"},
@@ -559,6 +559,16 @@ TEST_CASE("table reader: float32 CSV is parsed straight to the nearest float (no
         writeFile(dir, "b.csv", b.text);
         CHECK_THROWS_WITH(readF32(dir + "/b.csv", 1000), Catch::Contains(dir + "/" + b.message));
     }
+    // An underflow is the signed zero it rounds to (numpy's reading), in both parses; 1e999 is not.
+    writeFile(dir, "u.csv", "1 2 3 4\n0 1e-400 -1e-400 1\n0." + std::string(400, '0') + "1 0 0 1\n");  // 1e-401 written out
+    const auto [uf, ul] = readF32(dir + "/u.csv", 1000);
+    REQUIRE(uf.size() == 12);
+    CHECK((uf[5] == 0.0f && !std::signbit(uf[5]) && uf[6] == 0.0f && std::signbit(uf[6]) && uf[8] == 0.0f));
+    const Table ud = parseCsv(readFile(dir + "/u.csv"), dir + "/u.csv", spec({4}));
+    REQUIRE(ud.values.size() == 12);
+    CHECK(ud.values[5] == 0.0);
+    CHECK(std::signbit(ud.values[6]));
+    CHECK(ud.values[8] == 0.0);
     // Nine significant digits (what quatvk and numpy write) name a float exactly: the float32
     // parse equals float(the double parse), bit for bit.
     const std::string q = randomQuatCsv(5000, 17);

@@ -116,9 +116,21 @@ NumParse parseNumber(std::string_view tok, double& out) {
     // fast_float (locale-independent, the same grammar as std::from_chars' general format) on
     // the common path; it reports no overflow or underflow, so an infinite or zero result is
     // parsed again by std::from_chars, which does ("1e999" is out of range, "inf" is not).
-    auto ff = fast_float::from_chars(b, e, out, fast_float::chars_format::general);
-    if (ff.ec == std::errc() && ff.ptr == e && out != 0 && !std::isinf(out)) return NumParse::ok;
+    // An underflow ("1e-400", 0.000...1 past double's subnormals) is the number it rounds to, a
+    // signed zero, as numpy and strtod read it (session 9; it was "out of range" while "1e-50"
+    // was 0 for float32 data); an overflow ("1e999") stays out of range.
+    double fv = 0;
+    auto ff = fast_float::from_chars(b, e, fv, fast_float::chars_format::general);
+    const bool ffWhole = ff.ec == std::errc() && ff.ptr == e;
+    if (ffWhole && fv != 0 && !std::isinf(fv)) {
+        out = fv;
+        return NumParse::ok;
+    }
     auto [p, ec] = std::from_chars(b, e, out, std::chars_format::general);
+    if (ec == std::errc::result_out_of_range && p == e && ffWhole && fv == 0) {
+        out = fv;
+        return NumParse::ok;
+    }
     if (ec == std::errc::result_out_of_range) return p == e ? NumParse::outOfRange : NumParse::notNumber;
     if (ec != std::errc() || p != e) return NumParse::notNumber;
     return NumParse::ok;
@@ -132,7 +144,7 @@ bool beyondFloat32(double v) { return std::isfinite(v) && std::isinf(static_cast
 /// round twice: "3.01748788356781" is 3.01748776f read directly, 3.017488f through a double).
 /// Which tokens are numbers, and which are out of range, is decided as by the double parse
 /// above: a zero, infinite or unparsed float result is parsed again as a double, so "1e-50"
-/// stays a number (it becomes 0, as float(double) did), "1e-400" and "1e999" stay "out of
+/// stays a number (it becomes 0, as float(double) did), so does "1e-400", "1e999" stays "out of
 /// range" (beyond double), "inf" and "nan" stay non-finite values. A number that is finite as a
 /// double but rounds to infinity as a float ("1e39", "3.5e38": |x| >= FLT_MAX + half an ulp)
 /// is outOfFloatRange: refused with its line and column (the double path let it become an

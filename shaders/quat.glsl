@@ -123,8 +123,9 @@ vec4 qvk_rescale_ratio(vec4 q) {
 // of w, x, y, z) in the same one multiplication: the sign goes into the factor. For the functions
 // of the rotation alone that take q with w >= 0 (toEuler, toRotvec, toAxisAngle), so that q and -q
 // give the same bits. The zero tests are on the magnitude bits (a subnormal counts as non-zero; a
-// NaN's result is NaN anyway). Integer operations only: toEuler took 9 % more CPU time with
-// qvk_canonical's compares and four selects after the scaling.
+// NaN's result is NaN anyway). Integer operations only. CPU time of a 2^22 call: toEuler +5 %
+// (20.8-21.5 -> 22.0-23.4 ms) against no canonical sign, where qvk_canonical after the scaling cost
+// +9 %; toRotvec, which had qvk_canonical, -13 % device time (11.1 -> 9.7 ms).
 vec4 qvk_rescale_ratio_canonical(vec4 q) {
     uvec4 u = floatBitsToUint(q), a = u & 0x7fffffffu;
     uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;

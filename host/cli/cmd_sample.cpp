@@ -132,7 +132,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         if (e.fraction != 0)
             return InputError(tq.where(r, c0) + ": time " + num(e.time) + " lies " + num(std::fabs(e.fraction)) +
                               " end intervals outside" + range +
-                              "; --extrapolate extend reaches 65536 of them (beyond, float32 keeps no accuracy)");
+                              "; --extrapolate extend reaches " + num(kSlerpMaxT) + " of them (beyond, float32 keeps no accuracy)");
         return InputError(tq.where(r, c0) + ": time " + num(e.time) + " is outside" + range + "; " + clampHint);
     };
 

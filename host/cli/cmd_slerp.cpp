@@ -47,8 +47,9 @@ int runPairs(const Args& args, Backend& be) {
             q1[r] = quatAt(t, r, 4, "q1");
             const double tr = t.at(r, 8);
             if (!(std::fabs(tr) <= kSlerpMaxT))  // named here with its line (the library names t[i] of the chunk)
-                throw InputError(t.where(r, 8) + ": t = " + formatDouble(tr) + " is outside [-65536, 65536] (kSlerpMaxT: " +
-                                 "extrapolation beyond it has no float32 accuracy left)");
+                throw InputError(t.where(r, 8) + ": t = " + formatDouble(tr) + " is outside [-" + formatDouble(kSlerpMaxT) +
+                                 ", " + formatDouble(kSlerpMaxT) +
+                                 "] (kSlerpMaxT: extrapolation beyond it has no float32 accuracy left)");
             tt[r] = float(tr);
         }
         if (be.cpu()) (nlerp ? cpu::nlerp<float> : cpu::slerp<float>)(q0, q1, tt, out);

@@ -136,8 +136,12 @@ NumParse parseNumber(std::string_view tok, double& out) {
     return NumParse::ok;
 }
 
-/// A finite double that rounds to infinity as a float (|x| >= FLT_MAX + half an ulp).
+/// A finite double that rounds to infinity as a float (|x| >= FLT_MAX + half an ulp), and the one
+/// message for it (CSV in both parses, float64 .npy): "number out of range: TEXT (beyond float32 ...)".
 bool beyondFloat32(double v) { return std::isfinite(v) && std::isinf(static_cast<float>(v)); }
+std::string beyondFloat32Message(const std::string& text) {
+    return "number out of range: " + text + " (beyond float32: |x| > 3.40282347e+38)";
+}
 
 /// The float32 parse (ReadSpec::float32 CSV input): fast_float straight into a float, so the
 /// value is the correctly rounded float of the decimal text (a double first, then a float, can
@@ -500,7 +504,7 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
         if (badKind == NumParse::outOfRange) {
             msg += "number out of range: " + quoteToken(fields[*bad]);
         } else if (badKind == NumParse::outOfFloatRange) {
-            msg += "number out of range: " + quoteToken(fields[*bad]) + " (beyond float32: |x| > 3.40282347e+38)";
+            msg += beyondFloat32Message(quoteToken(fields[*bad]));
         } else {
             msg += "not a number: " + quoteToken(fields[*bad]);
             if (row.empty())
@@ -531,8 +535,7 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
     if constexpr (std::is_same_v<T, double>)
         for (std::size_t k = spec.firstFloat32Col(); k < row.size(); ++k)
             if (beyondFloat32(row[k]))
-                inputError(at() + ":" + std::to_string(k + 1) + ": number out of range: " + quoteToken(fields[k]) +
-                           " (beyond float32: |x| > 3.40282347e+38)");
+                inputError(at() + ":" + std::to_string(k + 1) + ": " + beyondFloat32Message(quoteToken(fields[k])));
     t.cols = st.cols;
     vals.insert(vals.end(), row.begin(), row.end());
     t.lines.push_back(lineNo);
@@ -772,8 +775,7 @@ void npyValues(const char* data, std::size_t count, std::size_t itemSize, Table&
             inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " + formatDouble(v) +
                        " (NaN and infinity are not allowed here)");
         if (i % t.cols >= spec.firstFloat32Col() && beyondFloat32(v))
-            inputError(t.where(i / t.cols, i % t.cols) + ": number out of range: " + formatDouble(v) +
-                       " (beyond float32: |x| > 3.40282347e+38)");
+            inputError(t.where(i / t.cols, i % t.cols) + ": " + beyondFloat32Message(formatDouble(v)));
         t.values[i] = v;
     }
     t.lines.resize(t.rows);

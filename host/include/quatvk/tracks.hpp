@@ -36,8 +36,8 @@
 //           average motion); for step, the end key (a step track does not move).
 // extend reaches |u| <= kSlerpMaxT (65536, slerp's bound on t); a query beyond, or at an infinite
 // time, is a TrackRangeError with its fraction (TrackRangeError::fraction). clamp takes infinite
-// times (the end keys). A NaN query time is an error in every mode. On error the contents of `out` are unspecified (the
-// GPU writes NaNs for the bad queries).
+// times (the end keys). A NaN query time is an error in every mode. On error the contents of
+// `out` are unspecified (the GPU writes NaNs for the bad queries).
 //
 // Accuracy of the GPU path against the double reference (every component, unit keys):
 //   slerp, nlerp, step: <= kSlerpTol = 1e-6 inside the range (step: exact for unit keys);

@@ -573,11 +573,11 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     // the expansion about the nearer end (smaller terms, less float32 cancellation). The last key
     // of a track starts no segment: zeros. Written chunk by chunk straight into the device's
     // buffers (no host array of 96 bytes per key).
-    const SplineWriter writeCoeffs = [&s](std::size_t k0, std::size_t k1, float* out) {
+    const SplineWriter writeCoeffs = [&s](std::size_t k0, std::size_t k1, float* dst) {
         std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) - s.keyOffsets.begin()) - 1;
         for (std::size_t k = k0; k < k1; ++k) {
             while (k >= s.keyOffsets[j + 1]) ++j;
-            float* d = out + 24 * (k - k0);
+            float* d = dst + 24 * (k - k0);
             if (k + 1 >= s.keyOffsets[j + 1]) {
                 std::fill(d, d + 24, 0.0f);
                 continue;

@@ -39,35 +39,53 @@ cmake --build "$build" -j "${JOBS:-$(nproc)}" --target "${targets[@]/#/fuzz_}"
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-summary=()
-for t in "${targets[@]}"; do
-    bin=$build/fuzz_$t
+# One target per core at a time: each fuzzer is single-threaded, so running them side by side
+# gives each the same executions as running them one after another, in less wall time.
+fuzz_one() {  # fuzz_one TARGET: replays the kept inputs, fuzzes; writes $build/fuzz-TARGET.summary
+    local t=$1 bin=$build/fuzz_$1 log=$build/fuzz-$1.log
     mkdir -p "$build/corpus/$t" "$build/artifacts"
+    rm -f "$build/fuzz-$t.summary"
     # Inputs that once crashed: each must now pass.
+    local kept=()
     shopt -s nullglob
     kept=(tests/fuzz/regressions/"$t"/*)
     shopt -u nullglob
     if ((${#kept[@]})); then
         echo "fuzz: $t: replaying ${#kept[@]} regression input(s)"
         "$bin" -runs=1 "${kept[@]}" >"$build/fuzz-$t-regressions.log" 2>&1 ||
-            { cat "$build/fuzz-$t-regressions.log"; echo "fuzz: $t: a regression input fails" >&2; exit 1; }
+            { cat "$build/fuzz-$t-regressions.log"; echo "fuzz: $t: a regression input fails" >&2; return 1; }
     fi
     echo "fuzz: $t: running for ${seconds} s"
-    log=$build/fuzz-$t.log
     if ! "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
             -artifact_prefix="$build/artifacts/$t-" "$build/corpus/$t" "tests/fuzz/corpus/$t" >"$log" 2>&1; then
         tail -n 60 "$log"
         echo "fuzz: $t: FAILED (crash, leak, timeout or sanitizer report; input in $build/artifacts/)" >&2
-        exit 1
+        return 1
     fi
     if grep -q "runtime error:\|ERROR: AddressSanitizer\|ERROR: LeakSanitizer" "$log"; then
         tail -n 60 "$log"
         echo "fuzz: $t: FAILED (sanitizer report)" >&2
-        exit 1
+        return 1
     fi
+    local execs cov
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
     cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1 | cut -d' ' -f2)
-    summary+=("$t: ${execs:-?} executions in ${seconds} s, coverage ${cov:-?} edges, corpus $(ls "$build/corpus/$t" | wc -l) new inputs")
+    echo "$t: ${execs:-?} executions in ${seconds} s, coverage ${cov:-?} edges, corpus $(ls "$build/corpus/$t" | wc -l) new inputs" \
+        >"$build/fuzz-$t.summary"
+}
+
+parallel=${JOBS:-$(nproc)}
+failed=0
+for ((i = 0; i < ${#targets[@]}; i += parallel)); do
+    pids=()
+    for t in "${targets[@]:i:parallel}"; do
+        fuzz_one "$t" &
+        pids+=($!)
+    done
+    for pid in "${pids[@]}"; do wait "$pid" || failed=1; done
 done
+((failed == 0)) || exit 1
+summary=()
+for t in "${targets[@]}"; do summary+=("$(cat "$build/fuzz-$t.summary")"); done
 printf 'fuzz: ok\n'
 printf '  %s\n' "${summary[@]}"

@@ -69,7 +69,10 @@ case "$cmd" in
             -DCMAKE_BUILD_TYPE=RelWithDebInfo
         # lavapipe and the validation layer are not built with ASan: leak checks would report
         # their allocations, so only errors in quatvk's own code stop the run.
-        ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 run_tests "${BUILD_DIR:-build-asan}"
+        # The "syncval:" copies of the GPU tests run the same quatvk code as the plain ones, only the
+        # validation layer differs; the plain build runs both, this one the plain ones under ASan.
+        ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 run_tests "${BUILD_DIR:-build-asan}" \
+            -E '^(syncval|python-syncval):'
         ;;
     tsan)
         build "${BUILD_DIR:-build-tsan}" quatvk_tests -DQUATVK_SANITIZE=thread -DQUATVK_BUILD_TESTS=ON -DQUATVK_BUILD_BENCH=OFF \

@@ -3,6 +3,19 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)   # test-only independent reference
 include(Catch)
 
 file(GLOB QUATVK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# A ThreadSanitizer build (scripts/quick.sh tsan) runs only the concurrency tests: build just the
+# files that hold them (found by their names, so a new "threads:" test is never left out).
+set(QUATVK_TSAN_TEST_REGEX "TEST_CASE\\(\"(threads:|table reader: CSV|table writer: CSV|csv parse:)")
+if(QUATVK_SANITIZE STREQUAL "thread")
+  set(tsan_sources)
+  foreach(src IN LISTS QUATVK_TEST_SOURCES)
+    file(STRINGS ${src} hits REGEX "${QUATVK_TSAN_TEST_REGEX}")
+    if(hits)
+      list(APPEND tsan_sources ${src})
+    endif()
+  endforeach()
+  set(QUATVK_TEST_SOURCES ${tsan_sources})
+endif()
 add_executable(quatvk_tests main.cpp support.cpp ${QUATVK_TEST_SOURCES})
 target_link_libraries(quatvk_tests PRIVATE quatvk quatvk_cli_lib Catch2::Catch2 Eigen3::Eigen Vulkan::Headers)
 target_include_directories(quatvk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/host/src

@@ -25,7 +25,7 @@ if(QUATVK_BUILD_BENCH)
     list(GET parts 0 name)
     list(GET parts 1 ops)
     add_executable(${name} bench_wrapper.cpp)
-    target_link_libraries(${name} PRIVATE quatvk_bench_lib)
+    target_link_libraries(${name} PRIVATE quatvk_bench_lib quatvk_cli_lib)  # cli_lib: the output writer
     target_compile_definitions(${name} PRIVATE QUATVK_BENCH_NAME="${name}" QUATVK_BENCH_OPS="${ops}")
   endforeach()
 endif()

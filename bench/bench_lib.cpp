@@ -1421,22 +1421,4 @@ nlohmann::json toJson(const Report& rep) {
     return {{"header", rep.header}, {"results", res}, {"paired_ratios", ratios}, {"crossover_vs_cpu_ref", cross}, {"bytes_per_item", bpi}};
 }
 
-void writeFileAtomic(const std::string& path, const std::string& text) {
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-    {
-        std::ofstream f(tmp, std::ios::binary);
-        if (!f) throw std::runtime_error("cannot write " + path);
-        f << text;
-        f.flush();
-        if (!f) {
-            std::remove(tmp.c_str());
-            throw std::runtime_error("cannot write " + path);
-        }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write " + path);
-    }
-}
-
 }  // namespace quatvk::bench

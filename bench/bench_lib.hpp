@@ -69,7 +69,4 @@ nlohmann::json toJson(const Report& report);
 /// Throughput against size per op, baselines and ceilings (memcpy and the device copy kernel).
 std::string svg(const Report& report);
 
-/// Writes text to path atomically (a temporary file in the same folder, then rename).
-void writeFileAtomic(const std::string& path, const std::string& text);
-
 }  // namespace quatvk::bench

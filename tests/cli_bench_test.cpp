@@ -7,6 +7,10 @@
 #include <regex>
 #include <set>
 
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/wait.h>
+
 #include <nlohmann/json.hpp>
 
 #include "support.hpp"
@@ -128,4 +132,87 @@ TEST_CASE("cli: bench runs the track sampler modes and rotation splines, checked
     CHECK(backends["tracks_cubicspline"] == loop);
     CHECK(backends["tracks_spline"] == std::set<std::string>{"gpu", "cpu_ref"});
     CHECK(backends.size() == 3);  // --no-fixed: no fixed-cost records
+}
+
+namespace {
+
+unsigned benchModeOf(const std::string& path) {
+    struct stat st {};
+    REQUIRE(::stat(path.c_str(), &st) == 0);
+    return st.st_mode & 07777;
+}
+
+}  // namespace
+
+TEST_CASE("cli: bench --json/--svg destinations are checked before the run, by the one output writer", "[cli][bench]") {
+    // No device needed: a destination that cannot be written ends the run before any timing
+    // (exit 3, the writer's message, nothing created); the old writer ran the whole benchmark
+    // first, then exited 2, and replaced read-only files.
+    const std::string dir = tempDir("bench_dest");
+    const std::string bench = "bench --quick --ops to_matrix --sizes 1 --no-fixed ";
+    quatvk_test::writeFile(dir, "ro.json", "keep\n");
+    REQUIRE(::chmod((dir + "/ro.json").c_str(), 0444) == 0);
+    std::filesystem::create_directory(dir + "/sub");
+    const std::pair<std::string, std::string> cases[] = {
+        {"--json nodir/b.json", "cannot write nodir/b.json: No such file or directory"},
+        {"--svg nodir/b.svg", "cannot write nodir/b.svg: No such file or directory"},
+        {"--json sub", "cannot write sub: Is a directory"},
+        {"--json ro.json", "cannot write ro.json: the file is read-only (mode 0444)"},
+        {"--json ok.json --svg ro.json", "cannot write ro.json: the file is read-only (mode 0444)"},
+    };
+    for (const auto& [opt, msg] : cases) {
+        INFO(opt);
+        auto r = runCli(bench + opt, "", dir);
+        INFO(r.out << r.err);
+        CHECK(r.rc == 3);
+        CHECK_THAT(r.err, Catch::Contains(msg));
+        CHECK(r.out.find("check:") == std::string::npos);  // nothing was measured
+        CHECK(quatvk_test::readFile(dir + "/ro.json") == "keep\n");
+        CHECK(benchModeOf(dir + "/ro.json") == 0444u);
+        CHECK_FALSE(std::filesystem::exists(dir + "/nodir"));
+        CHECK_FALSE(std::filesystem::exists(dir + "/ok.json"));
+        CHECK(std::filesystem::is_empty(dir + "/sub"));
+    }
+}
+
+TEST_CASE("cli: bench writes through links and into device nodes and FIFOs, never replacing them", "[cli][bench]") {
+    (void)quatvk_test::gpu();  // no device: exit 77 (skipped), never a pass
+    const std::string dir = tempDir("bench_special");
+    const std::string bench = "bench --quick --ops to_matrix --sizes 1 --no-fixed ";
+    // The device node: as root a null device of our own in the folder (a writer that replaced
+    // its target would replace the system's /dev/null as root); else /dev/null itself, which a
+    // user cannot replace.
+    const bool node = ::mknod((dir + "/null").c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0;
+    const std::string dev = node ? dir + "/null" : std::string("/dev/null");
+    struct stat before {}, st {};
+    REQUIRE(::stat(dev.c_str(), &before) == 0);
+    REQUIRE(S_ISCHR(before.st_mode));
+    // A symbolic link is written through (the file it names replaced, its mode kept); the device
+    // node and a FIFO are written in place.
+    quatvk_test::writeFile(dir, "real.json", "old\n");
+    REQUIRE(::chmod((dir + "/real.json").c_str(), 0600) == 0);
+    std::filesystem::create_symlink("real.json", dir + "/link.json");
+    auto r = runCli(bench + "--json link.json --svg '" + dev + "'", "", dir);
+    INFO(r.out << r.err);
+    REQUIRE(r.rc == 0);
+    CHECK(std::filesystem::is_symlink(dir + "/link.json"));
+    CHECK(nlohmann::json::parse(quatvk_test::readFile(dir + "/real.json"))["header"]["ops"] == nlohmann::json::array({"to_matrix"}));
+    CHECK(benchModeOf(dir + "/real.json") == 0600u);
+    REQUIRE(::lstat(dev.c_str(), &st) == 0);
+    CHECK(S_ISCHR(st.st_mode));
+    CHECK(st.st_ino == before.st_ino);
+    CHECK(st.st_rdev == before.st_rdev);
+    REQUIRE(::mkfifo((dir + "/fifo").c_str(), 0644) == 0);
+    const std::string cmd = "cd '" + dir + "' && { timeout 120 cat fifo > got & '" QUATVK_CLI_PATH "' " + bench +
+                            "--svg fifo --json '" + dev + "' >out 2>err; rc=$?; wait; exit $rc; }";
+    const int status = std::system(cmd.c_str());
+    INFO(quatvk_test::readFile(dir + "/out") << quatvk_test::readFile(dir + "/err"));
+    REQUIRE(WIFEXITED(status));
+    REQUIRE(WEXITSTATUS(status) == 0);
+    CHECK_THAT(quatvk_test::readFile(dir + "/got"), Catch::StartsWith("<svg"));
+    REQUIRE(::lstat((dir + "/fifo").c_str(), &st) == 0);
+    CHECK(S_ISFIFO(st.st_mode));
+    REQUIRE(::lstat(dev.c_str(), &st) == 0);
+    CHECK(S_ISCHR(st.st_mode));
+    CHECK(st.st_ino == before.st_ino);
 }

@@ -285,3 +285,26 @@ TEST_CASE("cli output: modes are kept, read-only targets and dangling links refu
         for (const char* n : {"dangling.csv", "link.csv", "real.csv", "sub"}) fs::remove(dir + "/" + n);
     }
 }
+
+TEST_CASE("cli output: a read-only file system is named as the cause, not the file's mode", "[cli]") {
+    const std::string dir = setup("out_rofs");
+    // A private mount namespace (unshare -rm: no privileges needed where user namespaces are on)
+    // with a tmpfs holding an existing, writable-mode file, then remounted read-only.
+    if (sh(dir, "unshare -rm true").rc != 0) {
+        WARN("unshare -rm is not available here: the read-only file system case is not checked");
+        return;
+    }
+    fs::create_directory(dir + "/ro");
+    const std::string mount = "unshare -rm sh -c 'mount -t tmpfs -o size=1m none ro && echo keep > ro/out.json && "
+                              "chmod 0644 ro/out.json && mount -o remount,ro ro && ";
+    for (const std::string cmd : {"$Q align --src a.csv --dst b.csv --json --device cpu -o ro/out.json",
+                                  "$Q convert --from quat --to matrix -i q.csv --device cpu -o ro/out.json",
+                                  "$Q convert --from quat --to matrix -i q.csv --device cpu -o ro/new.csv"}) {
+        INFO(cmd);
+        auto r = sh(dir, mount + cmd + "; rc=$?; cat ro/out.json >&2; exit $rc'");
+        CHECK(r.rc == 3);
+        CHECK_THAT(r.err, Catch::Contains("Read-only file system"));
+        CHECK(r.err.find("mode 0644") == std::string::npos);
+        CHECK_THAT(r.err, Catch::EndsWith("keep\n"));  // left as it was
+    }
+}

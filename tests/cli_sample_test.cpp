@@ -179,3 +179,71 @@ TEST_CASE("cli sample: spline --rates --check passes where the acceleration is 0
     REQUIRE(v.size() == 101 * 10);
     for (std::size_t i = 0; i < 101; ++i) CHECK(std::sqrt(v[10 * i + 4] * v[10 * i + 4] + v[10 * i + 5] * v[10 * i + 5] + v[10 * i + 6] * v[10 * i + 6]) > 50.0);
 }
+
+TEST_CASE("cli sample: an empty or comments-only times file is exit 2, as for every data input", "[cli][gpu][tracks]") {
+    std::string dir = tempDir("sample_empty");
+    writeFile(dir, "k.csv", "0, 0,0,0,1\n1, 0,0,1,0\n");
+    writeFile(dir, "kt.csv", "7, 0, 0,0,0,1\n7, 1, 0,0,1,0\n");
+    writeFile(dir, "empty.csv", "");
+    writeFile(dir, "comments.csv", "# query times\n# none yet\n\n");
+    for (const std::string dev : {"", " --device cpu"})
+        for (const std::string t : {"empty.csv", "comments.csv"})
+            for (const std::string cmd : {"sample --keys k.csv --times ", "sample --interp spline --keys k.csv --times ",
+                                          "slerp --keys k.csv --times ", "sample --tracks --keys kt.csv --times ",
+                                          "sample --extrapolate clamp --keys k.csv --times "}) {
+                INFO(cmd << t << dev);
+                auto r = runCli(cmd + t + " -o out.csv" + dev, "", dir);
+                CHECK(r.rc == 2);
+                CHECK_THAT(r.err, Catch::Contains(t + ": no rows"));
+                CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
+            }
+}
+
+TEST_CASE("cli sample: --extrapolate clamp (and slerp --clamp) takes +-inf times, NaN is refused by line", "[cli][gpu][tracks]") {
+    std::string dir = tempDir("sample_inf");
+    writeFile(dir, "k.csv", "0, 0,0,0,1\n1, 0,0,1,0\n");
+    writeFile(dir, "t.csv", "inf\n-inf\n0.5\n");
+    writeFile(dir, "kt.csv", "7, 0, 0,0,0,1\n7, 1, 0,0,1,0\n");
+    writeFile(dir, "tt.csv", "7, -inf\n7, inf\n");
+    const double s = std::sqrt(0.5);
+    for (const std::string dev : {"", " --device cpu", " --check"}) {
+        for (const std::string cmd : {"sample --extrapolate clamp", "sample --interp nlerp --extrapolate clamp",
+                                      "sample --interp spline --extrapolate clamp", "slerp --clamp"}) {
+            INFO(cmd << dev);
+            auto r = runCli(cmd + " --keys k.csv --times t.csv" + dev, "", dir);
+            INFO(r.err);
+            REQUIRE(r.rc == 0);
+            auto v = numbers(r.out);
+            REQUIRE(v.size() == 12);
+            CHECK(std::fabs(v[2] - 1) < 1e-6);   // +inf: the last key (0,0,1,0)
+            CHECK(std::fabs(v[3]) < 1e-6);
+            CHECK(std::fabs(v[7] - 1) < 1e-6);   // -inf: the first key (0,0,0,1)
+            CHECK(std::fabs(v[10] - s) < 1e-6);  // 0.5: half way
+            CHECK(std::fabs(v[11] - s) < 1e-6);
+        }
+        auto r = runCli("sample --tracks --extrapolate clamp --keys kt.csv --times tt.csv" + dev, "", dir);
+        INFO(r.err);
+        REQUIRE(r.rc == 0);
+        auto v = numbers(r.out);
+        REQUIRE(v.size() == 8);
+        CHECK(std::fabs(v[3] - 1) < 1e-6);
+        CHECK(std::fabs(v[6] - 1) < 1e-6);
+    }
+    // NaN is no time, in any mode; an infinite track id is no id; without clamp infinity stays refused.
+    writeFile(dir, "nan.csv", "0.5\nnan\n");
+    writeFile(dir, "tinf.csv", "inf, 0.5\n");
+    const std::pair<std::string, std::string> bad[] = {
+        {"sample --extrapolate clamp --keys k.csv --times nan.csv", "nan.csv:2:1: non-finite value nan (NaN is not a time"},
+        {"slerp --clamp --keys k.csv --times nan.csv", "nan.csv:2:1: non-finite value nan (NaN is not a time"},
+        {"sample --tracks --extrapolate clamp --keys kt.csv --times tinf.csv", "tinf.csv:1:1: non-finite value inf (a track id"},
+        {"sample --keys k.csv --times t.csv", "t.csv:1:1: non-finite value 'inf' (NaN and infinity are not allowed here)"},
+        {"sample --extrapolate extend --keys k.csv --times t.csv", "t.csv:1:1: non-finite value 'inf'"},
+    };
+    for (const auto& [cmd, msg] : bad) {
+        INFO(cmd);
+        auto r = runCli(cmd + " -o out.csv", "", dir);
+        CHECK(r.rc == 2);
+        CHECK_THAT(r.err, Catch::Contains(msg));
+        CHECK_FALSE(std::filesystem::exists(dir + "/out.csv"));
+    }
+}

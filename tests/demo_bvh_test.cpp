@@ -1,9 +1,11 @@
 // The demo's BVH reader and `quatvk demo --bvh` on the CMU takes Debian's assimp-testmodels ships.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "bvh.hpp"
@@ -190,4 +192,91 @@ TEST_CASE("demo cli: --bvh on the CMU takes of assimp-testmodels (01_01, Boxing_
     auto s = quatvk_test::runCli(std::string("demo --bvh ") + kCmu + " --segments 3 --out rep", "", dir);
     CHECK(s.rc == 2);
     CHECK_THAT(s.err, Catch::Contains("--segments applies to the built-in skeleton"));
+}
+
+TEST_CASE("bvh: joint names must be UTF-8 text without control characters (file, line, column)", "[demo][bvh]") {
+    const std::string s = kSmall;
+    rejects(replaced(s, "JOINT Spine", "JOINT Sp\x01ne"), "t.bvh:6:11: joint name 'Sp\\x01ne' has byte 0x01");
+    rejects(replaced(s, "JOINT Spine", std::string("JOINT Sp\0ne", 11)), "t.bvh:6:11: joint name 'Sp\\x00ne' has byte 0x00");
+    rejects(replaced(s, "ROOT Hips", "ROOT H\xfc" "fte"), "t.bvh:2:7: joint name 'H\\xFCfte' has byte 0xFC");  // Latin-1
+    rejects(replaced(s, "JOINT Leg", "JOINT L\x7f"), "t.bvh:15:10: joint name 'L\\x7F' has byte 0x7F");
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xc2\x85g"), "has byte 0xC2");          // C1 control (NEL)
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xed\xa0\x80g"), "has byte 0xED");      // a surrogate
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xc0\xafg"), "has byte 0xC0");          // overlong '/'
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xef\xbf\xbeg"), "has byte 0xEF");      // U+FFFE
+    rejects(replaced(s, "JOINT Leg", "JOINT Leg\xe2\x82"), "has byte 0xE2");         // cut short
+    // UTF-8 names (any script, tabs and spaces inside) stay as they are
+    Bvh b = parseBvh(replaced(replaced(s, "ROOT Hips", "ROOT H\xc3\xbc" "fte"), "JOINT Leg", "JOINT \xe8\x84\x9a\tleft \xf0\x9f\xa6\xb5"), "t.bvh");
+    CHECK(b.joints[0].name == "H\xc3\xbc" "fte");
+    CHECK(b.joints[2].name == "\xe8\x84\x9a\tleft \xf0\x9f\xa6\xb5");
+}
+
+TEST_CASE("demo cli: what a BVH header claims is bounded before anything is allocated", "[cli][demo][bvh]") {
+    // Exit 2 at once under a 2 GB address-space limit: the old reader reserved the 10^8 frames a
+    // 1 KB file declared ("out of memory", exit 3), the old pipeline built a 240 Hz grid over the
+    // 2e9 s that 3 frames of Frame Time: 1e9 span (unbounded, gigabytes).
+    std::string dir = quatvk_test::tempDir("demo-bvh-bounds");
+    const std::string s = kSmall;
+    quatvk_test::writeFile(dir, "frames.bvh", replaced(s, "Frames: 2", "Frames: 100000000"));
+    quatvk_test::writeFile(dir, "long.bvh", replaced(replaced(s, "Frames: 2", "Frames: 3"), "Frame Time: 0.01", "Frame Time: 1e9") +
+                                                "1 2 3 0 0 0 0 0 0 0\n");
+    const std::string env = "cd '" + dir + "' && ulimit -v 2000000 && timeout 60";
+    auto r = quatvk_test::runCliEnv(env, "demo --bvh frames.bvh --out rep");
+    INFO(r.out << r.err);
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("frames.bvh:30: the motion is truncated: 2 of the 100000000 frames declared"));
+    r = quatvk_test::runCliEnv(env, "demo --bvh long.bvh --out rep");
+    INFO(r.out << r.err);
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("long.bvh:27: 3 frames of Frame Time: 1e+09 s make a take of 2e+09 s; resampled at 240 Hz "
+                                      "its 3 tracks (performers x joints) would need 1.44e+12 points, at most 2e+07"));
+    r = quatvk_test::runCliEnv(env, "demo --bvh long.bvh --performers 4000 --out rep");
+    CHECK(r.rc == 2);
+    CHECK_THAT(r.err, Catch::Contains("at most 2e+07"));
+    CHECK_FALSE(fs::exists(dir + "/rep"));
+    CHECK(gridQueries(3, 2e9) > kMaxGridQueries);
+    CHECK(gridQueries(3, 1) == 3 * 241);
+}
+
+TEST_CASE("demo cli: joint names and file names cannot break the report's XML or JSON", "[cli][demo][bvh]") {
+    std::string dir = quatvk_test::tempDir("demo-bvh-names");
+    const std::string s = kSmall;
+    // a control character in a joint name: exit 2 naming file, line and column, nothing written
+    quatvk_test::writeFile(dir, "ctl.bvh", replaced(s, "JOINT Spine", "JOINT Sp\x01ne"));
+    quatvk_test::writeFile(dir, "latin1.bvh", replaced(s, "ROOT Hips", "ROOT H\xfc" "fte"));
+    for (const char* f : {"ctl.bvh", "latin1.bvh"}) {
+        auto r = quatvk_test::runCli(std::string("demo --bvh ") + f + " --out rep", "", dir);
+        INFO(r.err);
+        CHECK(r.rc == 2);
+        CHECK_THAT(r.err, Catch::Contains(std::string(f) + ":"));
+        CHECK_THAT(r.err, Catch::Contains("is not UTF-8 text without control characters"));
+        CHECK_FALSE(fs::exists(dir + "/rep"));
+    }
+}
+
+TEST_CASE("demo cli: UTF-8 joint names and a Latin-1 file name give a well-formed report, --out DIR/ is DIR", "[cli][gpu][demo][bvh]") {
+    (void)quatvk_test::gpu();
+    std::string dir = quatvk_test::tempDir("demo-bvh-utf8");
+    const std::string s = kSmall;
+    // H<u-umlaut>fte & <Spine>: UTF-8 and markup; the file's name is Latin-1 (not UTF-8), with a '<'
+    quatvk_test::writeFile(dir, "caf\xe9<1>.bvh",
+                           replaced(replaced(s, "ROOT Hips", "ROOT H\xc3\xbc" "fte & co"), "JOINT Leg", "JOINT <Leg> \"l\""));
+    auto r = quatvk_test::runCli("demo --bvh 'caf\xe9<1>.bvh' --out rep/", "", dir);
+    INFO(r.out << r.err);
+    REQUIRE(r.rc == 0);
+    CHECK(fs::exists(dir + "/rep/report.html"));
+    auto j = nlohmann::json::parse(quatvk_test::readFile(dir + "/rep/summary.json"));
+    CHECK(j["take"]["source"] == "caf\xef\xbf\xbd<1>.bvh");  // the byte that is not UTF-8 as U+FFFD
+    const std::string html = quatvk_test::readFile(dir + "/rep/report.html");
+    CHECK_THAT(html, Catch::Contains("caf\xef\xbf\xbd&lt;1&gt;.bvh"));
+    if (std::system("command -v xmllint >/dev/null 2>&1") == 0) {
+        CHECK(std::system(("xmllint --noout '" + dir + "/rep/report.html'").c_str()) == 0);
+        CHECK(std::system(("xmllint --noout '" + dir + "/rep'/*.svg").c_str()) == 0);
+    } else {
+        WARN("xmllint not installed (Debian libxml2-utils): XML well-formedness not checked");
+    }
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    CHECK(names == std::vector<std::string>{".stderr", ".stdin", ".stdout", "caf\xe9<1>.bvh", "rep"});
 }

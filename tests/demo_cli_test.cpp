@@ -277,3 +277,53 @@ TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][bro
                "/blank.png' 'file://" + dir + "/blank.html' >/dev/null 2>&1") == 0);
     CHECK(nonBackgroundShare(readFile(dir + "/blank.png"), w, h) < 0.001);
 }
+
+TEST_CASE("demo cli: an --out folder that cannot be written is exit 3 before the run", "[cli][demo]") {
+    // Checked before the device is opened: no stage runs (nothing on stdout), nothing is left.
+    std::string dir = tempDir("demo-out");
+    { std::ofstream(dir + "/afile") << "x"; }
+    const std::pair<std::string, std::string> cases[] = {
+        {"nodir/rep", "cannot write the report folder nodir/rep: No such file or directory"},
+        {"afile/rep", "cannot write the report folder afile/rep: Not a directory"},
+    };
+    for (const auto& [out, msg] : cases) {
+        auto r = runCli("demo --seconds 0.5 --performers 1 --out " + out, "", dir);
+        INFO(out << "\n" << r.out << r.err);
+        CHECK(r.rc == 3);
+        CHECK_THAT(r.err, Catch::Contains(msg));
+        CHECK(r.out.empty());
+        CHECK(entries(dir) == std::vector<std::string>{"afile"});
+    }
+    for (const char* out : {"/", ".", "..", "rep/.."}) {
+        auto r = runCli(std::string("demo --seconds 0.5 --performers 1 --out ") + out, "", dir);
+        INFO(out << "\n" << r.err);
+        CHECK(r.rc == 2);
+        CHECK_THAT(r.err, Catch::Contains("--out must name a folder"));
+        CHECK(r.out.empty());
+    }
+    // a read-only and a full file system (a private mount namespace; unshare -rm needs no
+    // privileges where user namespaces are on)
+    if (sh("unshare -rm true") != 0) {
+        WARN("unshare -rm is not available here: read-only and full file systems are not checked");
+        return;
+    }
+    fs::create_directories(dir + "/mnt");
+    const std::string q = QUATVK_CLI_PATH " demo --seconds 0.5 --performers 1 --out mnt/rep";
+    const std::pair<std::string, std::string> mounts[] = {
+        {"mount -t tmpfs -o ro,size=1m none mnt", "cannot write the report folder mnt/rep: Read-only file system"},
+        {"mount -t tmpfs -o size=64k none mnt && { dd if=/dev/zero of=mnt/fill bs=4k 2>/dev/null; true; }",
+         "cannot write the report folder mnt/rep: No space left on device"},
+    };
+    for (const auto& [mnt, msg] : mounts) {
+        INFO(mnt);
+        const int rc = sh("cd '" + dir + "' && unshare -rm sh -c '" + mnt + " && " + q + " >out.txt 2>err.txt; rc=$?; ls -A mnt >>err.txt; exit $rc'");
+        const std::string err = readFile(dir + "/err.txt"), out = readFile(dir + "/out.txt");
+        INFO(out << err);
+        CHECK(rc == 3);
+        CHECK_THAT(err, Catch::Contains(msg));
+        CHECK(out.empty());
+        CHECK(err.find(".rep.") == std::string::npos);  // no probe or temporary left in the folder
+        fs::remove(dir + "/err.txt");
+        fs::remove(dir + "/out.txt");
+    }
+}

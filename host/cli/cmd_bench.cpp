@@ -2,11 +2,13 @@
 #include <algorithm>
 #include <climits>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 #include <unistd.h>
 
 #include "bench_lib.hpp"
 #include "commands.hpp"
+#include "output.hpp"
 
 namespace quatvk::cli {
 
@@ -96,14 +98,23 @@ int cmdBench(const std::vector<std::string>& argv) {
         if (o.sizes.empty()) throw UsageError("--sizes: empty list");
     }
     o.cliExe = selfExe();
+    // The destinations are opened (checked) before the benchmark runs: a missing folder, a
+    // read-only target or a full disk is exit 3 at once, not after minutes of timing. Written
+    // by the one output writer (output.hpp): links written through, /dev/null and FIFOs in place.
+    std::optional<OutputFile> json, svg;
+    if (auto j = args.value("json")) json.emplace(*j);
+    if (auto s = args.value("svg")) svg.emplace(*s);
     bench::Report rep;
     try {
         rep = bench::run(o);
     } catch (const bench::CheckError& e) {
         throw CheckFailure(std::string(e.what()) + "; no output written");
     }
-    if (auto j = args.value("json")) bench::writeFileAtomic(*j, bench::toJson(rep).dump(2) + "\n");
-    if (auto s = args.value("svg")) bench::writeFileAtomic(*s, bench::svg(rep));
+    std::fflush(stdout);  // the run's table first where --json or --svg is stdout
+    if (json) json->write(bench::toJson(rep).dump(2) + "\n");
+    if (svg) svg->write(bench::svg(rep));
+    if (json) json->commit();
+    if (svg) svg->commit();
     std::printf("\nwall ms: the call (GPU: with a workspace where the API has one); e2e ms: from and to the caller's memory\n"
                 "with fresh buffers (the free function); M items/s, GB/s: GPU from device time, baselines from wall time;\n"
                 "roofline: GB/s over the device copy kernel (GPU) or memcpy (CPU). See docs/bench.md.\n");

@@ -1,6 +1,8 @@
 // quatvk demo: a motion-capture session processed on the GPU, checked against the CPU reference
 // and the ground truth, written up as a report. The work is library-level code in host/demo/
 // (take.hpp, pipeline.hpp, report.hpp); this file is options, output folder and export.
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -12,13 +14,14 @@
 #include <optional>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <system_error>
 
 #include "bvh.hpp"
 #include "bvh_take.hpp"
 #include "commands.hpp"
+#include "output.hpp"
 #include "pipeline.hpp"
 #include "report.hpp"
 #include "take.hpp"
@@ -90,27 +93,59 @@ void checkReplaceable(const fs::path& out) {
                          " file); not replacing it");
 }
 
-void writeText(const fs::path& p, const std::string& s) {
-    std::ofstream f(p, std::ios::binary);
-    f << s;
-    f.close();
-    if (!f) throw Error("cannot write " + p.string());
+/// --out as a folder path: "rep/" names the folder rep; ".", ".." and "/" name no folder that
+/// could be replaced (exit 2, before the run).
+fs::path outputFolder(const std::string& arg) {
+    std::string s = arg;
+    while (s.size() > 1 && s.back() == '/') s.pop_back();
+    const fs::path out(s);
+    const std::string name = out.filename().string();
+    if (name.empty() || name == "." || name == "..") throw UsageError("--out must name a folder (got '" + arg + "')");
+    return out;
 }
 
-/// Writes everything into a temporary sibling folder, then swaps it into place.
+fs::path tempSibling(const fs::path& out, const char* kind) {
+    const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+    return parent / ("." + out.filename().string() + "." + kind + "." + std::to_string(getpid()));
+}
+
+/// Before the run: the folder's parent must take a new folder with a file in it, as the report
+/// will need at the end (a missing or read-only parent, a read-only or full file system: exit 3
+/// now, not after the whole run). The probe is removed again, so that an interrupted run leaves
+/// nothing behind. Space for the whole report is not reserved: a disk that fills up during the
+/// run still fails at the end (exit 3, the old folder kept).
+void probeOutput(const fs::path& out) {
+    const fs::path tmp = tempSibling(out, "probe"), file = tmp / kMarker;
+    auto fail = [&](int err) {
+        std::error_code ec;
+        fs::remove_all(tmp, ec);
+        throw SystemError("cannot write the report folder " + out.string() + ": " + std::strerror(err));
+    };
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    if (::mkdir(tmp.c_str(), 0700) != 0) fail(errno);
+    const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+    if (fd < 0) fail(errno);
+    static const char kProbe[] = "written by quatvk demo: a check that the folder can be written\n";
+    const ssize_t n = ::write(fd, kProbe, sizeof kProbe - 1);
+    const int err = n < 0 ? errno : n != ssize_t(sizeof kProbe - 1) ? ENOSPC : 0;
+    if (::close(fd) != 0 && err == 0 && errno != EINTR) fail(errno);
+    if (err) fail(err);
+    fs::remove_all(tmp, ec);
+}
+
+/// Writes everything into a temporary sibling folder (each file through the one output writer,
+/// output.hpp), then swaps it into place. Failures are SystemError (exit 3), the old folder kept.
 void writeOutput(const fs::path& out, const std::vector<demo::ReportFile>& files, const std::function<void(const fs::path&)>& extra) {
-    fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-    std::string name = out.filename().string();
-    if (name.empty() || name == "." || name == "..") throw UsageError("--out must name a folder (got '" + out.string() + "')");
-    fs::path tmp = parent / ("." + name + ".tmp." + std::to_string(getpid()));
-    fs::path old = parent / ("." + name + ".old." + std::to_string(getpid()));
+    fs::path tmp = tempSibling(out, "tmp");
+    fs::path old = tempSibling(out, "old");
     std::error_code ec;
     fs::remove_all(tmp, ec);
     try {
         fs::create_directories(tmp);
-        for (const auto& f : files) writeText(tmp / f.name, f.contents);
+        for (const auto& f : files) writeText((tmp / f.name).string(), f.contents);
         if (extra) extra(tmp);
-        writeText(tmp / kMarker, "written by quatvk demo; the next run replaces this folder\n");
+        writeText((tmp / kMarker).string(), "written by quatvk demo; the next run replaces this folder\n");
         bool had = fs::exists(fs::symlink_status(out, ec));
         if (had) fs::rename(out, old);
         try {
@@ -122,7 +157,7 @@ void writeOutput(const fs::path& out, const std::vector<demo::ReportFile>& files
         if (had) fs::remove_all(old, ec);
     } catch (const fs::filesystem_error& e) {
         fs::remove_all(tmp, ec);
-        throw Error(std::string("cannot write the report folder: ") + e.what());
+        throw SystemError(std::string("cannot write the report folder: ") + e.what());
     } catch (...) {
         fs::remove_all(tmp, ec);
         throw;
@@ -223,7 +258,7 @@ int cmdDemo(const std::vector<std::string>& argv) {
         return kOk;
     Args args(argv, specs);
     DemoOptions o = parseOptions(args);
-    fs::path out(o.out);
+    const fs::path out = outputFolder(o.out);
     checkReplaceable(out);
     std::optional<demo::Bvh> bvh;
     if (!o.bvh.empty()) {
@@ -232,7 +267,20 @@ int cmdDemo(const std::vector<std::string>& argv) {
                                            : double(bvh->frames);
         if (double(o.take.performers) * frames * double(bvh->joints.size()) > 1e7)
             throw UsageError("the take would have more than 10^7 pose problems (performers x frames x joints)");
+        // The 240 Hz resampling grid of stage 2 grows with the take's duration, which the header
+        // sets (Frame Time: 1e9 with 3 frames is 63 years): bounded before anything is allocated.
+        const double seconds = (frames - 1) * bvh->frameTime;
+        const double tracks = double(o.take.performers) * double(bvh->joints.size());
+        if (const double grid = demo::gridQueries(tracks, seconds); !(grid <= demo::kMaxGridQueries)) {
+            char b[400];
+            std::snprintf(b, sizeof b,
+                          "%s:%zu: %.0f frames of Frame Time: %.6g s make a take of %.6g s; resampled at 240 Hz its %.0f "
+                          "tracks (performers x joints) would need %.3g points, at most %.3g (--seconds S takes the first S seconds)",
+                          bvh->source.c_str(), bvh->frameTimeLine, frames, bvh->frameTime, seconds, tracks, grid, demo::kMaxGridQueries);
+            throw InputError(b);
+        }
     }
+    probeOutput(out);
     auto t0 = std::chrono::steady_clock::now();
     auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
     // Progress on a terminal only: the stage, the share of stages done and the elapsed time,

@@ -55,7 +55,18 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     const std::string keyWhat = std::string("keys (") + (withIds ? "track," : "") +
                                 (cubic ? "time,in_x,in_y,in_z,in_w,x,y,z,w,out_x,out_y,out_z,out_w)" : "time,x,y,z,w)");
     Table tk = readTable(pk, {{keyCols}, false, false, keyWhat, false, c0 + 1});  // quaternions after the time
-    Table tq = readTable(pt, {{c0 + 1}, false, true, withIds ? "queries (track,time)" : "query times"});
+    // An empty times file is bad input (exit 2), as for every command that reads data. clamp
+    // takes +-inf times (the end keys; quatvk/tracks.hpp): read with infinities allowed, then
+    // NaN and non-finite track ids refused by line and column, as the reader would.
+    const bool infOk = mode.options.extrapolate == Extrapolate::clamp;
+    Table tq = readTable(pt, {{c0 + 1}, infOk, false, withIds ? "queries (track,time)" : "query times"});
+    if (infOk)
+        for (std::size_t r = 0; r < tq.rows; ++r)
+            for (std::size_t c = 0; c <= c0; ++c)
+                if (std::isnan(tq.at(r, c)) || (c < c0 && !std::isfinite(tq.at(r, c))))
+                    throw InputError(tq.where(r, c) + ": non-finite value " + num(tq.at(r, c)) +
+                                     (c < c0 ? " (a track id must be a finite integer)"
+                                             : " (NaN is not a time; --extrapolate clamp takes inf and -inf)"));
 
     // Tracks in the order of their first row in K; the rows of a track must be contiguous.
     std::map<long long, std::size_t> index;  // track id -> track

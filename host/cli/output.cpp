@@ -219,7 +219,9 @@ OutputFile::OutputFile(const std::string& path) : path_(path), name_(isStdio(pat
             ownsFd_ = true;
             return;
         }
-        if ((st.st_mode & 0222) == 0 || ::access(target.c_str(), W_OK) != 0) {
+        const bool noWriteBit = (st.st_mode & 0222) == 0;
+        if (!noWriteBit && ::access(target.c_str(), W_OK) != 0 && errno != EACCES) fail(errno);  // EROFS, ETXTBSY
+        if (noWriteBit || ::access(target.c_str(), W_OK) != 0) {
             char mode[16];
             std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
             throw SystemError("cannot write " + path + ": the file is read-only (mode " + mode +

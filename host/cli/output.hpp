@@ -13,7 +13,8 @@
 //    the file is fsync'ed before and its directory after. Where the file system refuses O_TMPFILE, a named
 //    temporary ".NAME.tmp.PID.N" (O_EXCL, O_NOFOLLOW) + rename; SIGINT/SIGTERM/SIGHUP remove it.
 //    Replacing keeps the existing file's permission bits (and owner where allowed); a target
-//    without write permission is refused; a symbolic link is written through (the file it
+//    without write permission is refused ("the file is read-only (mode 0444)"; on a read-only
+//    file system the system's reason, "Read-only file system"); a symbolic link is written through (the file it
 //    points to is replaced, the link stays); a dangling link is refused.
 // Every failure throws SystemError ("cannot write PATH: reason"), exit code 3; the target is
 // then left as it was.

@@ -1,12 +1,15 @@
 #include "bvh.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "quatvk/errors.hpp"
+#include "text.hpp"
 
 namespace quatvk::demo {
 
@@ -61,9 +64,14 @@ struct Lexer {
             fail(std::string("expected a number (") + what + "), found '" + std::string(w) + "'");
         return v;
     }
-    std::string restOfLine() {  // for joint names (may contain spaces in some exporters)
+    std::size_t column(std::size_t at) const {  // 1-based column of text[at] on its line
+        const std::size_t nl = text.rfind('\n', at == 0 ? 0 : at - 1);
+        return at == 0 || nl == std::string_view::npos ? at + 1 : at - nl;
+    }
+    std::string restOfLine(std::size_t* start = nullptr) {  // for joint names (may contain spaces in some exporters)
         while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t')) ++pos;
         std::size_t b = pos;
+        if (start) *start = b;
         while (pos < text.size() && text[pos] != '\n' && text[pos] != '\r') ++pos;
         std::string s(text.substr(b, pos - b));
         while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
@@ -84,8 +92,33 @@ void parseJoint(Lexer& lx, Bvh& b, int parent, int depth) {
     if (depth > 256) lx.fail("hierarchy nested deeper than 256 joints");
     BvhJoint j;
     j.line = lx.line;
-    j.name = lx.restOfLine();
+    std::size_t nameAt = 0;
+    j.name = lx.restOfLine(&nameAt);
     if (j.name.empty()) lx.fail("a joint without a name");
+    // The name goes into report.html, the SVG plots and summary.json: it must be text that XML
+    // and JSON carry (UTF-8, no control characters). Refused here, with its line and column,
+    // rather than written as a report that no reader accepts.
+    if (const std::size_t bad = text::firstBadByte(j.name); bad != std::string::npos) {
+        std::string shown;
+        for (std::size_t i = 0; i < j.name.size();) {
+            const std::size_t n = text::xmlCharLength(j.name, i);
+            if (n) {
+                shown.append(j.name, i, n);
+                i += n;
+                continue;
+            }
+            char hex[8];
+            std::snprintf(hex, sizeof hex, "\\x%02X", static_cast<unsigned>(static_cast<unsigned char>(j.name[i])));
+            shown += hex;
+            ++i;
+        }
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(j.name[bad])));
+        throw InputError(lx.source + ":" + std::to_string(j.line) + ":" + std::to_string(lx.column(nameAt) + bad) +
+                         ": joint name '" + shown + "' has byte " + hex +
+                         ", which is not UTF-8 text without control characters (save the file as UTF-8; "
+                         "names go into the XML and JSON of the report)");
+    }
     j.parent = parent;
     lx.expect("{");
     lx.expect("OFFSET");
@@ -144,17 +177,22 @@ Bvh parseBvh(std::string_view text, const std::string& source) {
     lx.expect("Frame");
     lx.expect("Time:");
     std::size_t ftLine = lx.line;
+    b.frameTimeLine = ftLine;
     b.frameTime = lx.number("frame time");
     if (!(b.frameTime > 0)) lx.fail("Frame Time: must be positive", ftLine);
     b.frames = std::size_t(nf);
     if (b.channels == 0) lx.fail("no joint has channels: nothing moves");
-    b.values.reserve(b.frames * b.channels);
     // The frames: one line each, exactly `channels` numbers.
     // move to the start of the next line
     while (lx.pos < text.size() && text[lx.pos] != '\n') {
         if (!std::isspace(static_cast<unsigned char>(text[lx.pos]))) lx.fail("unexpected text after the frame time");
         ++lx.pos;
     }
+    // What the header claims cannot make the reader allocate more than the file holds: a frame
+    // line takes at least 2 bytes per channel (a digit and a space or the newline). A file that
+    // claims more frames than it has ends as "truncated" below.
+    const std::size_t room = (text.size() - lx.pos) / 2;
+    b.values.reserve(std::min(room, b.frames * b.channels));
     std::size_t frame = 0;
     while (lx.pos < text.size()) {
         ++lx.pos, ++lx.line;  // past '\n'

@@ -34,6 +34,7 @@ struct Bvh {
     std::size_t channels = 0;            ///< values per frame
     std::size_t frames = 0;
     double frameTime = 0;                ///< seconds
+    std::size_t frameTimeLine = 0;       ///< the line of "Frame Time:" (for messages)
     std::vector<double> values;          ///< frames x channels, row-major
     std::size_t extraFrames = 0;         ///< frame lines after the declared count (ignored, as BVH readers do)
     double at(std::size_t frame, std::size_t channel) const { return values[frame * channels + channel]; }

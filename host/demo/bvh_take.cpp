@@ -46,7 +46,7 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
     const std::size_t J = bvh.joints.size();
     std::size_t F = bvh.frames;
     const double rate = 1 / bvh.frameTime;
-    if (o.seconds > 0) F = std::min(F, std::size_t(std::floor(o.seconds * rate + 1e-9)) + 1);
+    if (o.seconds > 0) F = std::size_t(std::min(double(F), std::floor(o.seconds * rate + 1e-9) + 1));  // in double: any rate
     double unit = o.metresPerUnit;
     std::string unitNote;
     if (!(unit > 0)) {

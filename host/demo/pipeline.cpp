@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -285,7 +286,10 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
 void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, PipelineResult& R) {
     const std::size_t P = take.performers, F = take.frames, S = take.segments(), G = take.groups();
     const std::size_t T = P * S;
-    const std::size_t step = std::max<std::size_t>(1, std::size_t(std::llround(take.rate / opt.keyRate)));
+    // every step-th frame is a key (step in double first: a header may claim any frame rate)
+    const double ratio = std::round(take.rate / opt.keyRate);
+    const std::size_t step = ratio >= double(std::max<std::size_t>(F, 1)) ? std::max<std::size_t>(F, 1)
+                                                                           : std::max<std::size_t>(1, std::size_t(ratio > 0 ? ratio : 1));
     R.keyRateActual = take.rate / double(step);
     const double dur = take.duration();
     const std::size_t Q = std::size_t(std::floor(dur * opt.queryRate + 1e-9)) + 1;
@@ -626,8 +630,18 @@ void stageSummary(PipelineResult& R) {
 
 }  // namespace
 
+double gridQueries(double tracks, double seconds, const PipelineOptions& opt) {
+    return tracks * (std::floor(seconds * opt.queryRate + 1e-9) + 1);
+}
+
 PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& opt) {
     if (take.segments() < 2) throw InvalidArgument("the pipeline needs at least 2 segments (a joint)");
+    if (const double q = gridQueries(double(take.performers) * double(take.segments()), take.duration(), opt); !(q <= kMaxGridQueries)) {
+        char b[300];
+        std::snprintf(b, sizeof b, "the take lasts %.6g s: resampled at %.6g Hz, its %zu tracks would need %.3g grid points; at most %.3g",
+                      take.duration(), opt.queryRate, take.performers * take.segments(), q, kMaxGridQueries);
+        throw InvalidArgument(b);
+    }
     PipelineResult R;
     R.rows = take.prepRows;
     auto progress = [&](const char* name, int done) {

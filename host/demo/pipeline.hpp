@@ -81,7 +81,15 @@ struct PipelineResult {
     double keyRateActual = 0;
 };
 
-/// Runs the pipeline on the GPU context and on the CPU reference.
+/// Stage 2's resampling grid: queries per track (duration x queryRate + 1) times the tracks
+/// (performers x segments), in double (a take's header can claim any duration). At most
+/// kMaxGridQueries (about 150 bytes each over the stage); the built-in take stays under it
+/// (10^7 pose problems at 120 Hz are 2 x 10^7 grid points).
+inline constexpr double kMaxGridQueries = 2e7;
+double gridQueries(double tracks, double seconds, const PipelineOptions& options = {});
+
+/// Runs the pipeline on the GPU context and on the CPU reference. Throws InvalidArgument, before
+/// any work, where the resampling grid would exceed kMaxGridQueries.
 PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& options = {});
 
 /// The stage-1 bound on the rotation error that the marker noise explains for one problem:

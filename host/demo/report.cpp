@@ -80,7 +80,9 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
         stages.push_back(o);
     }
     j["stages"] = stages;
-    return j.dump(2) + "\n";
+    // Joint names are checked when the BVH file is read; the command line and the file's path are
+    // whatever the user gave: bytes that are not UTF-8 become U+FFFD instead of an error after the run.
+    return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
 std::string stageTable(const PipelineResult& r) {

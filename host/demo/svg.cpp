@@ -6,6 +6,8 @@
 #include <limits>
 #include <map>
 
+#include "text.hpp"
+
 namespace quatvk::demo::svg {
 
 namespace {
@@ -66,7 +68,16 @@ std::string axisTitle(const Axis& a) { return a.unit.empty() ? a.label : a.label
 
 std::string escape(const std::string& s) {
     std::string o;
-    for (char c : s) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const char c = s[i];
+        if (const std::size_t n = text::xmlCharLength(s, i); n != 1) {
+            // a multi-byte character as it is; a byte XML cannot carry (a control character,
+            // invalid UTF-8: a Latin-1 file name) becomes U+FFFD, so the document stays well-formed
+            if (n == 0) o += "\xEF\xBF\xBD";
+            else o.append(s, i, n);
+            if (n > 1) i += n - 1;
+            continue;
+        }
         switch (c) {
             case '&': o += "&amp;"; break;
             case '<': o += "&lt;"; break;

@@ -58,7 +58,8 @@ std::string document(const std::vector<Plot>& panels, double panelWidth, double 
 std::vector<double> niceTicks(double lo, double hi, int target = 6);
 /// Tick label text: as few digits as the step needs.
 std::string tickText(double v, double step);
-/// XML text escaping (& < > " ').
+/// XML text escaping (& < > " '); a byte XML 1.0 cannot carry (control characters, invalid
+/// UTF-8) becomes U+FFFD (text.hpp).
 std::string escape(const std::string& s);
 
 }  // namespace quatvk::demo::svg

@@ -106,7 +106,13 @@ fs::path outputFolder(const std::string& arg) {
 
 fs::path tempSibling(const fs::path& out, const char* kind) {
     const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-    return parent / ("." + out.filename().string() + "." + kind + "." + std::to_string(getpid()));
+    std::string name = ".";  // appended piece by piece (GCC 12 warns falsely on "." + string)
+    name += out.filename().string();
+    name += '.';
+    name += kind;
+    name += '.';
+    name += std::to_string(getpid());
+    return parent / name;
 }
 
 /// Before the run: the folder's parent must take a new folder with a file in it, as the report

@@ -212,19 +212,31 @@ TEST_CASE("bvh: joint names must be UTF-8 text without control characters (file,
 }
 
 TEST_CASE("demo cli: what a BVH header claims is bounded before anything is allocated", "[cli][demo][bvh]") {
-    // Exit 2 at once under a 2 GB address-space limit: the old reader reserved the 10^8 frames a
-    // 1 KB file declared ("out of memory", exit 3), the old pipeline built a 240 Hz grid over the
-    // 2e9 s that 3 frames of Frame Time: 1e9 span (unbounded, gigabytes).
+    // Exit 2 at once: the old reader reserved the 10^8 frames of 600 channels that a 5 KB file
+    // declared (480 GB: "out of memory", exit 3), the old pipeline built a 240 Hz grid over the
+    // 2e9 s that 3 frames of Frame Time: 1e9 span (unbounded, gigabytes; the address-space limit
+    // below keeps such a run from taking the machine's memory; not under the sanitizers, whose
+    // shadow memory needs the address space).
     std::string dir = quatvk_test::tempDir("demo-bvh-bounds");
     const std::string s = kSmall;
-    quatvk_test::writeFile(dir, "frames.bvh", replaced(s, "Frames: 2", "Frames: 100000000"));
+    std::string wide = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+    for (int j = 1; j < 100; ++j)
+        wide += "  JOINT J" + std::to_string(j) + "\n  {\n    OFFSET 0 1 0\n"
+                "    CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  }\n";
+    wide += "}\nMOTION\nFrames: 100000000\nFrame Time: 0.01\n";
+    for (int c = 0; c < 600; ++c) wide += c ? " 0" : "0";
+    quatvk_test::writeFile(dir, "frames.bvh", wide + "\n");
     quatvk_test::writeFile(dir, "long.bvh", replaced(replaced(s, "Frames: 2", "Frames: 3"), "Frame Time: 0.01", "Frame Time: 1e9") +
                                                 "1 2 3 0 0 0 0 0 0 0\n");
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    const std::string env = "cd '" + dir + "' && timeout 60";
+#else
     const std::string env = "cd '" + dir + "' && ulimit -v 2000000 && timeout 60";
+#endif
     auto r = quatvk_test::runCliEnv(env, "demo --bvh frames.bvh --out rep");
     INFO(r.out << r.err);
     CHECK(r.rc == 2);
-    CHECK_THAT(r.err, Catch::Contains("frames.bvh:30: the motion is truncated: 2 of the 100000000 frames declared"));
+    CHECK_THAT(r.err, Catch::Contains("frames.bvh:506: the motion is truncated: 1 of the 100000000 frames declared"));
     r = quatvk_test::runCliEnv(env, "demo --bvh long.bvh --out rep");
     INFO(r.out << r.err);
     CHECK(r.rc == 2);

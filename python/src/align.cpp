@@ -92,7 +92,7 @@ void bindAlign(py::module_& m) {
         o.scale = scale;
         AlignResult r;
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkPoints(p, fn);
             std::span<const float> w = p.weighted ? p.w.span<float>() : std::span<const float>();
             r = QVK_CALL_R(c, align, p.src.span<Vec3>(), p.dst.span<Vec3>(), w, o);
@@ -119,7 +119,7 @@ Raises ValueError for shapes, NaN/infinity, negative weights.)doc");
         o.scale = scale;
         std::vector<AlignResult> res(g);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkPoints(p, fn);
             std::span<const float> w = p.weighted ? p.w.span<float>() : std::span<const float>();
             QVK_CALL_V(c, alignGroups, p.src.span<Vec3>(), p.dst.span<Vec3>(), off, std::span<AlignResult>(res), w, o);
@@ -163,7 +163,7 @@ the groups are cut into calls (bit for bit).)doc");
         }
         MeanResult r;
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(a, fn);
             if (w.ptr) checkWeights(w, fn);
             r = QVK_CALL_R(c, mean, a.span<Quat>(), w.ptr ? w.span<float>() : std::span<const float>());
@@ -188,7 +188,7 @@ weighted (N,) >= 0. Returns a MeanResult (quat float64 with w >= 0, eigenvalues,
         const std::size_t g = off.size() - 1;
         std::vector<MeanResult> res(g);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(a, fn);
             if (w.ptr) checkWeights(w, fn);
             QVK_CALL_V(c, meanGroups, a.span<Quat>(), off, std::span<MeanResult>(res), w.ptr ? w.span<float>() : std::span<const float>());

@@ -54,6 +54,23 @@ private:
     std::unique_ptr<Context> ctx_;
 };
 
+/// Releases the GIL around a library call (use it instead of py::gil_scoped_release). At
+/// interpreter exit the atexit handler of the module waits until no thread is inside such a scope;
+/// from then on a thread other than the exiting one that enters or leaves one stops there for good
+/// (sleeps, never takes the GIL again). Without it a daemon thread coming back from a call while the
+/// interpreter finalises would be ended by Python inside pybind11's noexcept destructor of
+/// gil_scoped_release: std::terminate, exit status 134.
+class NoGil {
+public:
+    NoGil();
+    ~NoGil();
+    NoGil(const NoGil&) = delete;
+    NoGil& operator=(const NoGil&) = delete;
+
+private:
+    PyThreadState* state_ = nullptr;
+};
+
 /// ctx argument of every function: None = the per-process default context.
 std::shared_ptr<QvkContext> resolve(const py::object& ctx);
 

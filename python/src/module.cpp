@@ -3,12 +3,15 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <thread>
 #include <vector>
 
+#include <pthread.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -19,6 +22,51 @@
 namespace quatvk::py_bind {
 
 std::atomic<std::uint64_t> gValidationMessages{0};
+
+// ---- the GIL around library calls, and interpreter exit -----------------------------------------------
+
+namespace {
+
+// Threads inside a NoGil scope, counted from the GIL's release until it is taken back (so the
+// exit handler cannot see 0 while a thread still waits for the GIL in ~NoGil).
+std::atomic<std::size_t> gCallsInFlight{0};
+std::atomic<bool> gExiting{false};
+thread_local bool tExitThread = false;  // the thread running the exit handler
+
+[[noreturn]] void stopHere() {
+    for (;;) std::this_thread::sleep_for(std::chrono::hours(24));
+}
+
+/// atexit handler (runs before the interpreter finalises, GIL held): waits until no other thread
+/// is inside a library call; threads that come back from one, or start one, from now on stop
+/// there (see NoGil). Daemon threads are ended by the process's exit as usual.
+void waitForCallsAtExit() {
+    tExitThread = true;
+    gExiting = true;
+    PyThreadState* s = PyEval_SaveThread();
+    while (gCallsInFlight.load() != 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    PyEval_RestoreThread(s);
+}
+
+}  // namespace
+
+NoGil::NoGil() {
+    if (gExiting.load() && !tExitThread) {
+        PyEval_SaveThread();
+        stopHere();
+    }
+    gCallsInFlight++;
+    state_ = PyEval_SaveThread();
+}
+
+NoGil::~NoGil() {
+    if (gExiting.load() && !tExitThread) {
+        gCallsInFlight--;
+        stopHere();
+    }
+    PyEval_RestoreThread(state_);
+    gCallsInFlight--;
+}
 
 // ---- contexts ---------------------------------------------------------------------------------------
 
@@ -64,7 +112,7 @@ std::shared_ptr<QvkContext>& gDefault = *new std::shared_ptr<QvkContext>();
 std::shared_ptr<QvkContext> defaultContext() {
     std::shared_ptr<QvkContext> result;
     {
-        py::gil_scoped_release nogil;
+        NoGil nogil;
         std::lock_guard lock(gDefaultMutex);
         if (gDefault && gDefault->pid() != ::getpid()) {
             // Inherited through fork: leaked on purpose (see ~QvkContext), a fresh one made here.
@@ -546,7 +594,7 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
                      spec = device.cast<std::string>();
                      if (spec.empty()) throw py::value_error("device name must not be empty (use None for the default)");
                  } else throw py::type_error("device must be None, a str or an int");
-                 py::gil_scoped_release nogil;
+                 NoGil nogil;
                  return std::make_shared<QvkContext>(spec);
              }),
              py::arg("device") = py::none())
@@ -608,7 +656,7 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
         std::vector<DeviceInfo> devs;
         std::string chosen;
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             devs = Context::enumerate();
             try {
                 QvkContext probe("");
@@ -633,7 +681,7 @@ Context() would pick). Raises NoLoaderError without a Vulkan loader.)doc");
         std::vector<ValidationRow> rows;
         if (n < 1) throw py::value_error("validate: n must be at least 1");
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             rows = quatvk::validate(c->gpu(), {n, seed});
         }
         py::list out;
@@ -666,11 +714,17 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
             new std::shared_ptr<QvkContext>(std::move(old));
             return;
         }
-        py::gil_scoped_release nogil;
+        NoGil nogil;
         old.reset();
     };
     m.def("_reset_default_context", resetDefault, "Destroys the per-process default context (a later call creates a new one).");
-    py::module_::import("atexit").attr("register")(py::cpp_function(resetDefault));
+    // At exit: first no thread inside a library call (see NoGil), then the default context goes.
+    py::module_::import("atexit").attr("register")(py::cpp_function([resetDefault] {
+        waitForCallsAtExit();
+        resetDefault();
+    }));
+    // A forked child has only the forking thread, which is never inside a call (it held the GIL).
+    ::pthread_atfork(nullptr, nullptr, [] { gCallsInFlight = 0; });
     m.def("_debug_last_call", [] {
         py::dict d;
         d["pointers"] = lastCall().pointers;

@@ -66,7 +66,7 @@ py::array quatUnary(const char* fn, const py::object& q, const py::object& ctx, 
     py::array out = output(a.single, a.n, {4});
     Quat* o = outPtr<Quat>(out);
     {
-        py::gil_scoped_release nogil;
+        NoGil nogil;
         checkQuats(a, fn);
         op(c, a.span<Quat>(), {o, a.n});
     }
@@ -102,7 +102,7 @@ void bindOps(py::module_& m) {
         py::array out = output(ia.single && ib.single, n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(ia, fn);
             checkQuats(ib, fn);
             QVK_CALL(c, multiply, ia.span<Quat>(), ib.span<Quat>(), std::span<Quat>(o, n));
@@ -123,7 +123,7 @@ others are converted once. Raises ValueError on shapes that do not broadcast, Na
         py::array out = output(iq.single && ip.single, n, {3});
         Vec3* o = outPtr<Vec3>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(iq, fn);
             checkFinite(ip, fn);
             std::vector<Vec3> rep;  // one point for many rotations: repeated (a copy)
@@ -149,7 +149,7 @@ read in place, others converted once.)doc");
         py::array out = output(a.single, a.n, {3, 3});
         Mat3* o = outPtr<Mat3>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(a, fn);
             QVK_CALL(c, toMatrix, a.span<Quat>(), std::span<Mat3>(o, a.n));
         }
@@ -164,7 +164,7 @@ read in place, others converted once.)doc");
         py::array out = output(a.single, a.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkMatrices(a, fn);
             QVK_CALL(c, fromMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
         }
@@ -184,7 +184,7 @@ instead returns some rotation for any matrix).)doc");
         py::array out = output(a.single, a.n, {3});
         Vec3* o = outPtr<Vec3>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(a, fn);
             QVK_CALL(c, toRotvec, a.span<Quat>(), std::span<Vec3>(o, a.n));
             if (degrees) scaleInPlace(out, 1 / kDeg);
@@ -202,7 +202,7 @@ instead returns some rotation for any matrix).)doc");
         py::array out = output(a.single, a.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkFinite(a, fn);
             QVK_CALL(c, fromRotvec, a.span<Vec3>(), std::span<Quat>(o, a.n));
         }
@@ -219,7 +219,7 @@ float32 C-contiguous input is read in place (radians), others converted once.)do
         py::array out = output(a.single, a.n, {4});
         AxisAngle* o = outPtr<AxisAngle>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(a, fn);
             QVK_CALL(c, toAxisAngle, a.span<Quat>(), std::span<AxisAngle>(o, a.n));
         }
@@ -259,7 +259,7 @@ float32 C-contiguous input is read in place (radians), others converted once.)do
         py::array out = output(a.single, a.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkFinite(a, fn);
             QVK_CALL(c, fromAxisAngle, a.span<AxisAngle>(), std::span<Quat>(o, a.n));
         }
@@ -285,7 +285,7 @@ identity. Angles in radians.)doc");
         auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
         static_assert(sizeof(bool) == 1);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(a, fn);
             QVK_CALL(c, toEuler, a.span<Quat>(), s, std::span<Vec3>(o, a.n), std::span<std::uint8_t>(g, a.n));
             if (degrees) scaleInPlace(out, 1 / kDeg);
@@ -306,7 +306,7 @@ identity. Angles in radians.)doc");
         py::array out = output(a.single, a.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkFinite(a, fn);
             QVK_CALL(c, fromEuler, a.span<Vec3>(), s, std::span<Quat>(o, a.n));
         }
@@ -324,7 +324,7 @@ Radians unless degrees=True (then converted in a copy). float32 C-contiguous inp
             py::array out = output(a.single && b.single && it.single, n, {4});
             Quat* o = outPtr<Quat>(out);
             {
-                py::gil_scoped_release nogil;
+                NoGil nogil;
                 auto checks = [&] {
                     checkQuats(a, fn);
                     checkQuats(b, fn);
@@ -389,14 +389,14 @@ given); t outside [0, 1] extrapolates. float32 C-contiguous inputs are read in p
             In qb = input(b, "_time_cpp", "b", Item::quat), it = input(t, "_time_cpp", "t", Item::scalar);
             const std::size_t n = broadcast("_time_cpp", {&qa, &qb, &it});
             outq.resize(n);
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             for (int r = 0; r < repeats; ++r) {
                 auto t0 = std::chrono::steady_clock::now();
                 QVK_CALL(c, slerp, qa.span<Quat>(), qb.span<Quat>(), it.span<float>(), std::span<Quat>(outq));
                 times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
             }
         } else if (op == "to_matrix") {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             for (int r = 0; r < repeats; ++r) {
                 auto t0 = std::chrono::steady_clock::now();
                 QVK_CALL(c, toMatrix, qa.span<Quat>(), std::span<Mat3>(outm));

@@ -140,7 +140,7 @@ void bindTracks(py::module_& m) {
         py::array out = output(false, qt.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(k, fn);
             if (cubic) {
                 checkFinite(ti, fn);
@@ -209,7 +209,7 @@ Sample it with sample_rotation_splines.)doc")
         auto koff = offsetsInput(keyOffsets, fn, "key_offsets", kt.n);
         auto s = std::make_shared<RotationSplines>();
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             KeyframeTracksd tracks{koff, kt.span<double>(), {reinterpret_cast<const Quatd*>(k.data()), kt.n}};
             *s = cpu::fitRotationSplines<double>(tracks);
         }
@@ -242,7 +242,7 @@ ctx is accepted as by every function (type-checked) but not used: the fit runs o
             if (order >= 1) rs = {reinterpret_cast<Vec3d*>(r.mutable_data()), qt.n};
             if (order >= 2) as = {reinterpret_cast<Vec3d*>(a.mutable_data()), qt.n};
             {
-                py::gil_scoped_release nogil;
+                NoGil nogil;
                 cpu::sampleRotationSplines(*s, qoff, qt.span<double>(), qs, rs, as, ex);
             }
             res[0] = q;
@@ -255,7 +255,7 @@ ctx is accepted as by every function (type-checked) but not used: the fit runs o
             if (order >= 1) rs = {reinterpret_cast<Vec3*>(r.mutable_data()), qt.n};
             if (order >= 2) as = {reinterpret_cast<Vec3*>(a.mutable_data()), qt.n};
             {
-                py::gil_scoped_release nogil;
+                NoGil nogil;
                 gpu::sampleRotationSplines(c->gpu(), *s, qoff, qt.span<double>(), qs, rs, as, ex);
             }
             res[0] = q;

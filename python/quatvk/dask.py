@@ -214,13 +214,14 @@ _ALIGN_POINTS = 4
 
 
 def _groups(func, point_args, offsets, weights, points_per_chunk, device, kwargs, fields, pad_to=1):
-    offsets = np.asarray(offsets)
-    if offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0 or np.any(np.diff(offsets) < 0):
-        raise ValueError(f"{func}: offsets must be a 1-D non-decreasing integer array starting at 0")
-    n = int(offsets[-1])
-    for a in point_args:
-        if a.shape[0] != n:
-            raise ValueError(f"{func}: offsets end at {n} but the data have {a.shape[0]} rows")
+    rows = point_args[0].shape[0]
+    for a in point_args[1:]:
+        if a.shape[0] != rows:
+            raise ValueError(f"{func}: the point arrays have {rows} and {a.shape[0]} rows")
+    if not isinstance(rows, (int, np.integer)) or isinstance(rows, bool):  # nan: unknown chunk sizes
+        raise ValueError(f"{func}: the number of rows must be known (dask: compute_chunk_sizes())")
+    # the single call's own check and message (integers only, 0 .. rows, non-decreasing)
+    offsets = quatvk._quatvk._check_offsets(offsets, int(rows), func)
     if points_per_chunk is None:
         first = point_args[0]
         points_per_chunk = first.chunksize[0] if isinstance(first, da.Array) else 1 << 20

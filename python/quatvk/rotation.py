@@ -20,6 +20,7 @@ Differences from scipy (see docs/python.md):
   (a PPoly in scipy; quatvk keeps the fit in a RotationSplines).
 - ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
 """
+import copy
 import warnings
 
 import numpy as np
@@ -264,14 +265,17 @@ class Rotation:
         return Rotation._wrap(q, self._ctx)
 
     def __mul__(self, other):
-        """Composition: (p * q).apply(v) = p.apply(q.apply(v)). Either side may hold one rotation."""
+        """Composition: (p * q).apply(v) = p.apply(q.apply(v)). Either side may hold one rotation.
+        The product is normalised, as scipy's (two calls: multiply, normalize)."""
         if not isinstance(other, Rotation):
             return NotImplemented
         n1, n2 = len(self._quat), len(other._quat)
         if not (n1 == 1 or n2 == 1 or n1 == n2):
             raise ValueError("Expected equal number of rotations in both or a single rotation in either object, got "
                              f"{n1} rotations in first and {n2} rotations in second object.")
-        q = _q.multiply(self._arg(), other._arg(), ctx=self._ctx)
+        # normalised as scipy's: a product of float32 unit quaternions is off the unit sphere by a few
+        # ulp, and chains (r = r * dr, rs *= q * rs) would compound it
+        q = _q.normalize(_q.multiply(self._arg(), other._arg(), ctx=self._ctx), ctx=self._ctx)
         return Rotation._wrap(q, self._ctx)
 
     def mean(self, weights=None):
@@ -310,11 +314,19 @@ class Rotation:
     def __repr__(self):
         return f"quatvk.Rotation.from_quat({self._out(self._quat).tolist()!r})"
 
+    # Pickling keeps the quaternions (a Context cannot be pickled: the restored rotation uses the
+    # default context); copy.copy and copy.deepcopy keep the context (a device, shared, not copied).
     def __getstate__(self):
         return {"quat": self._quat, "single": self._single}
 
     def __setstate__(self, state):
         self._quat, self._single, self._ctx = state["quat"], state["single"], None
+
+    def __copy__(self):
+        return Rotation._wrap(self._quat, self._ctx, single=self._single)
+
+    def __deepcopy__(self, memo):
+        return Rotation._wrap(self._quat.copy(), self._ctx, single=self._single)
 
 
 class Slerp:
@@ -391,6 +403,26 @@ class RotationSpline:
         self.times = times
         self.rotations = rotations
         self._splines = _q.fit_rotation_splines(np.array([0, len(times)], np.int64), times, rotations._quat)
+
+    # Pickled as times and key rotations, fitted again when restored (the fit is deterministic: the
+    # same spline); copies share the fit (read-only) and the context.
+    def __getstate__(self):
+        return {"times": self.times, "rotations": self.rotations}
+
+    def __setstate__(self, state):
+        self.__init__(state["times"], state["rotations"])
+
+    def __copy__(self):
+        s = RotationSpline.__new__(RotationSpline)
+        s.__dict__.update(self.__dict__)
+        return s
+
+    def __deepcopy__(self, memo):
+        s = RotationSpline.__new__(RotationSpline)
+        s.times = self.times.copy()
+        s.rotations = copy.deepcopy(self.rotations, memo)
+        s._splines = self._splines
+        return s
 
     def __call__(self, times, order=0):
         if order not in [0, 1, 2]:

@@ -101,6 +101,11 @@ struct In {
 /// Item shapes of the inputs.
 enum class Item { quat, vec3, mat3, axisAngle, scalar };
 
+/// obj (any array-like) as a C-contiguous array of dtype (obj itself where it already is one). A
+/// failed allocation raises MemoryError naming fn and name; anything else that numpy cannot
+/// convert raises ValueError "fn: name is not a numeric array".
+py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std::string& fn, const std::string& name);
+
 /// Converts obj (any array-like) to an In of the given item shape; raises ValueError naming `name`
 /// on a wrong shape. Only a float32 C-contiguous aligned ndarray is used in place.
 In input(const py::handle& obj, const std::string& fn, const std::string& name, Item item);

@@ -147,6 +147,29 @@ std::string shapeString(const py::array& a) {
     return s + ")";
 }
 
+}  // namespace
+
+py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std::string& fn, const std::string& name) {
+    auto& api = py::detail::npy_api::get();
+    PyObject* r = api.PyArray_FromAny_(obj.ptr(), py::dtype(dtype).release().ptr(), 0, 0,
+                                       py::detail::npy_api::NPY_ARRAY_ENSUREARRAY_ | py::array::c_style | py::array::forcecast,
+                                       nullptr);
+    if (r) return py::reinterpret_steal<py::array>(r);
+    if (PyErr_ExceptionMatches(PyExc_MemoryError)) {
+        // numpy could not allocate the converted copy: a MemoryError naming the argument (and numpy's
+        // "Unable to allocate ..."), not a complaint about the values.
+        py::error_already_set e;
+        const std::string what = py::str(e.value());
+        PyErr_SetString(PyExc_MemoryError, (fn + ": " + name + ": out of memory converting to a C-contiguous " +
+                                            std::string(py::str(py::handle(dtype))) + " array (" + what + ")").c_str());
+        throw py::error_already_set();
+    }
+    PyErr_Clear();
+    throw InvalidArgument(fn + ": " + name + " is not a numeric array");
+}
+
+namespace {
+
 template <class T> py::array asArray(const py::handle& obj, const std::string& fn, const std::string& name) {
     using Exact = py::array_t<T, py::array::c_style>;
     constexpr int kAligned = py::detail::npy_api::NPY_ARRAY_ALIGNED_;
@@ -155,8 +178,7 @@ template <class T> py::array asArray(const py::handle& obj, const std::string& f
         if (a.flags() & kAligned) return a;
     }
     // Converted once: float64 or other dtypes, non-contiguous or misaligned arrays, lists.
-    py::array a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a) throw InvalidArgument(fn + ": " + name + " is not a numeric array");
+    py::array a = convertArray(obj, py::dtype::of<T>(), fn, name);
     if (a.ptr() == obj.ptr() && !(a.flags() & kAligned)) {
         py::array_t<T, py::array::c_style> copy(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
         std::memcpy(copy.mutable_data(), a.data(), std::size_t(a.nbytes()));
@@ -586,9 +608,18 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
                  std::string spec;
                  if (device.is_none()) spec = "";
                  else if (py::isinstance<py::bool_>(device)) throw py::type_error("device must be None, a str or an int");
-                 else if (py::isinstance<py::int_>(device)) {
-                     long long i = device.cast<long long>();
-                     if (i < 0) throw py::value_error("device index must be >= 0");
+                 else if (py::isinstance<py::int_>(device) || (!py::isinstance<py::str>(device) && PyIndex_Check(device.ptr()))) {
+                     // an int or any integer type (numpy's): its exact value, however large
+                     const py::int_ index = py::reinterpret_steal<py::int_>(PyNumber_Index(device.ptr()));
+                     if (!index) throw py::error_already_set();
+                     int overflow = 0;
+                     const long long i = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+                     const std::string shown = py::str(py::handle(index));
+                     if (overflow < 0 || (!overflow && i < 0))
+                         throw py::value_error("Context: device index must be >= 0, got " + shown);
+                     if (overflow > 0 || i > 0xffffffffLL)
+                         throw py::value_error("Context: device index " + shown +
+                                               " is out of range (quatvk.devices() lists the devices, indices from 0)");
                      spec = std::to_string(i);
                  } else if (py::isinstance<py::str>(device)) {
                      spec = device.cast<std::string>();
@@ -701,6 +732,14 @@ Context() would pick). Raises NoLoaderError without a Vulkan loader.)doc");
 (as `quatvk validate`): n random items per operation plus the edge cases. Returns a list of
 dicts: op, n, max_error, tolerance, pass, worst.)doc");
 
+    m.def("_check_offsets", [](const py::object& offsets, std::size_t total, const std::string& fn, const std::string& name) {
+        const auto off = offsetsInput(offsets, fn, name, total);
+        py::array_t<std::int64_t> a(py::ssize_t(off.size()));
+        std::copy(off.begin(), off.end(), a.mutable_data());
+        return a;
+    }, py::arg("offsets"), py::arg("total"), py::arg("fn"), py::arg("name") = "offsets",
+       "The CSR offsets check of align_groups, mean_groups and the tracks calls (ValueError with their message), for\n"
+       "callers that cut groups before calling them (quatvk.dask): the offsets as int64.");
     m.def("_validation_messages", [] { return gValidationMessages.load(); },
           "Validation-layer messages seen by every Context of this process so far.");
     auto resetDefault = [] {
@@ -737,4 +776,30 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     bindOps(m);
     bindAlign(m);
     bindTracks(m);
+
+    // pybind11 lets cls.__new__(cls) make an instance without its C++ object, whose first use
+    // reads uninitialised memory. Context.__new__ therefore makes a whole Context (with the
+    // arguments of Context(...); pybind11 ignores the __init__ that follows), and the classes
+    // that only the library's calls return refuse __new__.
+    py::object instanceNew = py::reinterpret_borrow<py::object>(
+        reinterpret_cast<PyObject*>(py::detail::get_internals().instance_base)).attr("__new__");
+    py::object context = m.attr("Context");
+    py::object contextInit = context.attr("__init__");
+    context.attr("__new__") = py::staticmethod(py::cpp_function(
+        [instanceNew, context, contextInit](const py::object& cls, const py::args& args, const py::kwargs& kwargs) {
+            if (!PyType_Check(cls.ptr()) || !PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(cls.ptr()),
+                                                               reinterpret_cast<PyTypeObject*>(context.ptr())))
+                throw py::type_error("Context.__new__(X): X must be quatvk.Context or a subclass");
+            py::object self = instanceNew(cls);
+            contextInit(self, *args, **kwargs);
+            return self;
+        },
+        py::name("__new__")));
+    for (const char* name : {"AlignResult", "MeanResult", "RotationSplines"}) {
+        std::string cls = name;
+        std::string msg = "quatvk." + cls + " objects cannot be created directly; they are returned by " +
+                          (cls == "AlignResult" ? "quatvk.align" : cls == "MeanResult" ? "quatvk.mean" : "quatvk.fit_rotation_splines");
+        m.attr(name).attr("__new__") = py::staticmethod(py::cpp_function(
+            [msg](const py::args&, const py::kwargs&) -> py::object { throw py::type_error(msg); }, py::name("__new__")));
+    }
 }

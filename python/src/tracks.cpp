@@ -38,8 +38,7 @@ Extrapolate extrapolateArg(const std::string& fn, const py::object& o) {
 /// (K, 4) keys of any numeric dtype as float64 (the fit runs in double on the host), checked finite
 /// and non-zero (the fit normalises them).
 py::array_t<double> keysDouble(const py::handle& obj, const std::string& fn) {
-    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a) throw InvalidArgument(fn + ": keys is not a numeric array");
+    auto a = py::array_t<double>(convertArray(obj, py::dtype::of<double>(), fn, "keys"));
     if (a.ndim() != 2 || a.shape(1) != 4) {
         std::string shape = "(";
         for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));

@@ -129,3 +129,34 @@ def test_groups_never_split():
     assert cuts[0] == 0 and cuts[-1] == len(off) - 1 and np.all(np.diff(cuts) > 0)
     # chunk boundaries fall on group boundaries by construction
     assert set(off[cuts]) <= set(off)
+
+
+@pytest.mark.parametrize("offsets", [[0, 2.5, 7], np.array([0.0, 3.0, 7.0]), [0, 3, 2, 7], [1, 3, 7], [0, 3, 6],
+                                     [0, 3, 8], [0, -1, 7], [], [[0, 7]], [True, True]])
+def test_group_offsets_checked_as_the_single_call(client, offsets):
+    """The group helpers refuse what the single call refuses, with its exception and message (float
+    offsets were truncated: [0, 2.5, 7] cut at 2)."""
+    rng = np.random.default_rng(6)
+    src = rng.standard_normal((7, 3), dtype=np.float32)
+    q = quatvk.Rotation.random(7, random_state=7).as_quat()
+    for helper, single, args in ((qd.align_groups, quatvk.align_groups, (src, src)),
+                                 (qd.mean_groups, quatvk.mean_groups, (q,))):
+        with pytest.raises(ValueError) as want:
+            single(*args, offsets)
+        for data in (args, tuple(da.from_array(a, chunks=(3,) + a.shape[1:]) for a in args)):
+            with pytest.raises(ValueError) as got:
+                helper(*data, offsets)
+            assert str(got.value) == str(want.value)
+
+
+def test_group_offsets_of_any_integer_type(client):
+    rng = np.random.default_rng(8)
+    q = quatvk.Rotation.random(9, random_state=9).as_quat()
+    ref = quatvk.mean_groups(q, [0, 4, 9])
+    for off in ([0, 4, 9], np.array([0, 4, 9], np.uint16), (0, 4, 9)):
+        got = dask.compute(qd.mean_groups(da.from_array(q, chunks=(5, 4)), off, points_per_chunk=4))[0]
+        for k in ref:
+            assert np.array_equal(got[k], ref[k]), k
+    src = rng.standard_normal((9, 3), dtype=np.float32)
+    got = dask.compute(qd.align_groups(src, src + 1, np.array([0, 4, 9], np.int8)))[0]
+    assert np.array_equal(got["quat"], quatvk.align_groups(src, src + 1, [0, 4, 9])["quat"])

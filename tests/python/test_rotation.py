@@ -247,3 +247,30 @@ def test_rotation_uses_one_library_call_per_method(gpu):
     r.as_matrix()
     rec = quatvk._quatvk._debug_last_call()
     assert rec["pointers"] == [r._quat.ctypes.data] and rec["converted"] == 0
+
+
+def _norm_err(r):
+    return np.abs(np.linalg.norm(r.as_quat().astype(np.float64), axis=-1) - 1).max()
+
+
+def test_composition_stays_unit(ctx, tol):
+    """`*` normalises as scipy's: a chain r = r * dr stays on the unit sphere (without: |q| - 1 grew
+    by about 3e-8 per step, 6.4e-4 after 20,000), and scipy's own stability test stays finite."""
+    steps = 20000 if ctx.is_cpu else 2000  # a device call costs ~1 ms on lavapipe
+    r = Rotation.identity(ctx=ctx)
+    dr = Rotation.from_rotvec([1e-3, 2e-3, -0.5e-3], ctx=ctx)
+    for _ in range(steps):
+        r = r * dr
+    assert r.single and _norm_err(r) <= tol["kQuatTol"]
+    # the same chain on 1,000 rotations at once (scipy's test_multiplication_stability)
+    qs = Rotation.random(50, random_state=0, ctx=ctx)
+    rs = Rotation.random(1000, random_state=1, ctx=ctx)
+    worst = 0.0
+    for q in qs:
+        rs *= q * rs
+        worst = max(worst, _norm_err(rs))
+    assert np.all(np.isfinite(rs.as_quat())) and worst <= tol["kQuatTol"]
+    # still scipy's product (rs -> rs q rs doubles any difference per step: compare one step)
+    a, b = Rotation.random(300, random_state=2, ctx=ctx), Rotation.random(300, random_state=3, ctx=ctx)
+    ref = SR.from_quat(a.as_quat().astype(np.float64)) * SR.from_quat(b.as_quat().astype(np.float64))
+    assert quat_err((a * b).as_quat(), ref.as_quat()) <= tol["kQuatTol"]

@@ -50,12 +50,18 @@ target_compile_options(quatvk_python PRIVATE ${QUATVK_WARNINGS})
 set_target_properties(quatvk_python PROPERTIES OUTPUT_NAME _quatvk
   LIBRARY_OUTPUT_DIRECTORY ${QUATVK_PYTHON_DIR}/quatvk)
 
-# The pure-Python part, copied next to the extension at build time.
+# The pure-Python part, copied next to the extension at build time; __init__.py already when
+# configuring (and again whenever it changes), so that a tree not built yet is never imported as an
+# empty namespace package: its import names the missing extension and how to build it.
 file(GLOB QUATVK_PY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/quatvk/*.py
      ${CMAKE_CURRENT_SOURCE_DIR}/quatvk/*.pyi ${CMAKE_CURRENT_SOURCE_DIR}/quatvk/py.typed)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/quatvk/__init__.py ${QUATVK_PYTHON_DIR}/quatvk/__init__.py COPYONLY)
 set(_quatvk_py_out)
 foreach(f ${QUATVK_PY_FILES})
   get_filename_component(name ${f} NAME)
+  if(name STREQUAL "__init__.py")
+    continue()
+  endif()
   add_custom_command(OUTPUT ${QUATVK_PYTHON_DIR}/quatvk/${name}
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${f} ${QUATVK_PYTHON_DIR}/quatvk/${name}
     DEPENDS ${f} VERBATIM)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # quatvk quick start: installs what is missing (Debian 12 packages), builds, then
 #   scripts/quick.sh demo            runs `quatvk demo`: a built-in motion-capture session on the GPU, with a report
+#                                    (builds the CLI and the Python module, importable with PYTHONPATH=build/python)
 #   scripts/quick.sh test            runs the whole test suite (CTest, lavapipe, validation layer)
 #   scripts/quick.sh sanitize        builds the tests with ASan + UBSan and runs them
 #   scripts/quick.sh tsan            builds the tests with ThreadSanitizer (build-tsan) and runs the
@@ -84,6 +85,10 @@ case "$cmd" in
         ;;
     *)
         build "${BUILD_DIR:-build}" quatvk_cli -DQUATVK_SANITIZE=OFF
+        if [[ $cmd == demo ]] && grep -q '^QUATVK_BUILD_PYTHON:BOOL=ON' "${BUILD_DIR:-build}/CMakeCache.txt"; then
+            # the Python module too: the README's next example imports it from build/python
+            cmake --build "${BUILD_DIR:-build}" -j "${JOBS:-$(nproc)}" --target quatvk_python
+        fi
         exec "${BUILD_DIR:-build}/quatvk" "$cmd" "$@"
         ;;
 esac

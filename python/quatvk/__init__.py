@@ -16,6 +16,15 @@ released during every library call.
 functions to Dask arrays chunk by chunk. See docs/python.md.
 """
 
+import importlib.util as _util
+import os as _os
+
+if _util.find_spec(__name__ + "._quatvk") is None:  # the compiled extension is missing (an unbuilt tree)
+    raise ImportError(
+        f"quatvk: the compiled extension quatvk._quatvk is not in {_os.path.dirname(__file__)}: the build is "
+        "incomplete; build it with `cmake --build build --target quatvk_python` (or `bash scripts/quick.sh demo`)")
+del _util, _os
+
 from ._quatvk import (  # noqa: F401
     AlignResult,
     Context,

@@ -7,6 +7,11 @@
 //    input of size 1 is broadcast to all outputs.
 //  - Quaternion -> X conversions use the rotation of q/|q| (non-unit input is accepted).
 //  - X -> quaternion conversions return the canonical sign: w >= 0 (see canonical()).
+//  - Which calls normalise: normalize; every X -> quaternion conversion returns a unit quaternion;
+//    rotate and the quaternion -> X conversions use q/|q|. multiply, conjugate and inverse do not
+//    normalise their results: a product of float32 unit quaternions is off the unit sphere by a few
+//    ulp and chains of products compound it, so normalize the product where it is kept (Python's
+//    Rotation.__mul__ calls multiply, then normalize, as scipy's normalises).
 //  - Non-finite input (GPU and CPU alike): an input element with a NaN or an infinity in any
 //    component gives an output element of all NaN (toEuler: gimbal flag 0); conjugate, a sign
 //    flip, passes values through. A zero quaternion gives NaN. Every finite float32 input gives a

@@ -54,6 +54,23 @@ private:
     std::unique_ptr<Context> ctx_;
 };
 
+/// Releases the GIL around a library call (use it instead of py::gil_scoped_release). At
+/// interpreter exit the atexit handler of the module waits until no thread is inside such a scope;
+/// from then on a thread other than the exiting one that enters or leaves one stops there for good
+/// (sleeps, never takes the GIL again). Without it a daemon thread coming back from a call while the
+/// interpreter finalises would be ended by Python inside pybind11's noexcept destructor of
+/// gil_scoped_release: std::terminate, exit status 134.
+class NoGil {
+public:
+    NoGil();
+    ~NoGil();
+    NoGil(const NoGil&) = delete;
+    NoGil& operator=(const NoGil&) = delete;
+
+private:
+    PyThreadState* state_ = nullptr;
+};
+
 /// ctx argument of every function: None = the per-process default context.
 std::shared_ptr<QvkContext> resolve(const py::object& ctx);
 
@@ -83,6 +100,11 @@ struct In {
 
 /// Item shapes of the inputs.
 enum class Item { quat, vec3, mat3, axisAngle, scalar };
+
+/// obj (any array-like) as a C-contiguous array of dtype (obj itself where it already is one). A
+/// failed allocation raises MemoryError naming fn and name; anything else that numpy cannot
+/// convert raises ValueError "fn: name is not a numeric array".
+py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std::string& fn, const std::string& name);
 
 /// Converts obj (any array-like) to an In of the given item shape; raises ValueError naming `name`
 /// on a wrong shape. Only a float32 C-contiguous aligned ndarray is used in place.

@@ -38,8 +38,7 @@ Extrapolate extrapolateArg(const std::string& fn, const py::object& o) {
 /// (K, 4) keys of any numeric dtype as float64 (the fit runs in double on the host), checked finite
 /// and non-zero (the fit normalises them).
 py::array_t<double> keysDouble(const py::handle& obj, const std::string& fn) {
-    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a) throw InvalidArgument(fn + ": keys is not a numeric array");
+    auto a = py::array_t<double>(convertArray(obj, py::dtype::of<double>(), fn, "keys"));
     if (a.ndim() != 2 || a.shape(1) != 4) {
         std::string shape = "(";
         for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
@@ -140,7 +139,7 @@ void bindTracks(py::module_& m) {
         py::array out = output(false, qt.n, {4});
         Quat* o = outPtr<Quat>(out);
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             checkQuats(k, fn);
             if (cubic) {
                 checkFinite(ti, fn);
@@ -209,7 +208,7 @@ Sample it with sample_rotation_splines.)doc")
         auto koff = offsetsInput(keyOffsets, fn, "key_offsets", kt.n);
         auto s = std::make_shared<RotationSplines>();
         {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             KeyframeTracksd tracks{koff, kt.span<double>(), {reinterpret_cast<const Quatd*>(k.data()), kt.n}};
             *s = cpu::fitRotationSplines<double>(tracks);
         }
@@ -242,7 +241,7 @@ ctx is accepted as by every function (type-checked) but not used: the fit runs o
             if (order >= 1) rs = {reinterpret_cast<Vec3d*>(r.mutable_data()), qt.n};
             if (order >= 2) as = {reinterpret_cast<Vec3d*>(a.mutable_data()), qt.n};
             {
-                py::gil_scoped_release nogil;
+                NoGil nogil;
                 cpu::sampleRotationSplines(*s, qoff, qt.span<double>(), qs, rs, as, ex);
             }
             res[0] = q;
@@ -255,7 +254,7 @@ ctx is accepted as by every function (type-checked) but not used: the fit runs o
             if (order >= 1) rs = {reinterpret_cast<Vec3*>(r.mutable_data()), qt.n};
             if (order >= 2) as = {reinterpret_cast<Vec3*>(a.mutable_data()), qt.n};
             {
-                py::gil_scoped_release nogil;
+                NoGil nogil;
                 gpu::sampleRotationSplines(c->gpu(), *s, qoff, qt.span<double>(), qs, rs, as, ex);
             }
             res[0] = q;

@@ -1,7 +1,11 @@
 #!/usr/bin/python3
-"""The README's Performance section (Markdown) from the JSON of one `quatvk bench` run.
+"""The performance tables (Markdown) of README.md and docs/performance.md from one `quatvk bench` JSON.
 
-    /usr/bin/python3 scripts/perf_table.py bench.json [--n N] > perf.md
+    /usr/bin/python3 scripts/perf_table.py bench.json [--n N] [--summary] > perf.md
+
+--summary prints only the first part (the run's header line and the throughput table): the
+README's table. Without it the small-call, crossover and fixed-cost tables follow
+(docs/performance.md).
 
 Per operation, at the largest n measured (or --n N where measured): throughput of the GPU
 (device time, the call, end to end) against the CPU reference and the fastest one-thread
@@ -27,6 +31,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("json")
     ap.add_argument("--n", type=int, help="the size to tabulate (default: the largest measured per op)")
+    ap.add_argument("--summary", action="store_true", help="only the header line and the throughput table (README.md)")
     a = ap.parse_args()
     with open(a.json) as f:
         d = json.load(f)
@@ -42,6 +47,7 @@ def main():
                f"{h['driver']}); CPU {h['cpu_model']}, {h['threads']} threads; memcpy {h['memcpy_gb_per_s']:.3g} GB/s"
                + (f", device copy kernel {h['device_copy_gb_per_s']:.3g} GB/s" if h.get("device_copy_gb_per_s") else "")
                + f"; {h['date']}, commit `{h['git_commit'][:12]}`"
+               + (f", version {h['version']}" if h.get("version") else "")
                + (" — validation layer ON, not representative" if h.get("validation") else "") + ".")
     out.append("")
     out.append("| operation | n | GPU (device time) | GPU call | GPU end to end | CPU reference | best 1-thread baseline | baseline / GPU end to end (paired) |")
@@ -63,6 +69,9 @@ def main():
         out.append(f"| {op} | {n:,} | {mps(dev)} | {mps(wall)} | {mps(e2e)} | {mps(c['items_per_s'] if c else None)} | "
                    f"{mps(best['items_per_s']) + ' (' + best['backend'] + ')' if best else '–'} | "
                    f"{'–' if ratio is None else f'{ratio:.2f}×'} |")
+    if a.summary:
+        print("\n".join(out))
+        return
     out.append("")
     small = [n for n in (1, 64, 1024, 16384) if any(r["n"] == n and r["backend"] == "gpu" and r["op"] in ops for r in res)]
     if small:

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(quatvk VERSION 0.1.0 LANGUAGES C CXX)
+project(quatvk VERSION 0.10.0 LANGUAGES C CXX)  # the one place the version is set (CHANGELOG.md)
 
 option(QUATVK_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(QUATVK_BUILD_BENCH "Build the benchmarks in bench/" ON)
@@ -74,8 +74,10 @@ add_dependencies(quatvk quatvk_shaders)
 target_include_directories(quatvk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # shaders/ops.h: op ids shared with the GLSL
 set_source_files_properties(${VOLK_SOURCE} PROPERTIES COMPILE_OPTIONS "-w")
 target_compile_definitions(quatvk PRIVATE VK_NO_PROTOTYPES)
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated_include/quatvk/version.hpp @ONLY)
 target_include_directories(quatvk
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+         $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated_include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_BINARY_DIR}/generated ${VOLK_INCLUDE_DIR})
 target_link_libraries(quatvk PRIVATE $<BUILD_INTERFACE:Vulkan::Headers> PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_options(quatvk PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${QUATVK_WARNINGS}>)
@@ -110,6 +112,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS quatvk EXPORT quatvkTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS quatvk_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY host/include/quatvk DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated_include/quatvk/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quatvk)
 install(EXPORT quatvkTargets NAMESPACE quatvk:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatvk)
 configure_package_config_file(cmake/quatvkConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/quatvkConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quatvk)
@@ -138,7 +141,7 @@ if(QUATVK_BUILD_TOOLS)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   add_executable(fit_slerp_poly tools/fit_slerp_poly.cpp)
   target_link_libraries(fit_slerp_poly PRIVATE Eigen3::Eigen)
-  # Paired timings of the staging path (docs/architecture.md, "Data path").
+  # Paired timings of the staging path (docs/design/architecture.md, "Data path").
   add_executable(staging_bench tools/staging_bench.cpp)
   target_link_libraries(staging_bench PRIVATE quatvk)
   target_include_directories(staging_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_BINARY_DIR}/generated ${VOLK_INCLUDE_DIR})

@@ -1,5 +1,6 @@
 // quatvk::bench: see bench_lib.hpp and docs/bench.md.
 #include "bench_lib.hpp"
+#include "quatvk/version.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -1202,6 +1203,7 @@ Report run(const Options& opt) {
                   {"device_copy_kernel", "gpu::conjugate (16 B read + 16 B written per item), device time"},
                   {"date", utcNow()},
                   {"git_commit", gitCommit()},
+                  {"version", kVersion},
                   {"quick", opt.quick},
                   {"sizes", sizes},
                   {"ops", ops},

@@ -29,7 +29,7 @@ catch_discover_tests(quatvk_tests TEST_SPEC "[gpu]" TEST_PREFIX "syncval:"
 
 # The installed package: cmake --install, then a downstream project with find_package(quatvk).
 add_test(NAME install_consumer
-  COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+  COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DVERSION=${PROJECT_VERSION}
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer_work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES ENVIRONMENT "LP_NUM_THREADS=1" TIMEOUT 300)
 

@@ -1,12 +1,15 @@
 // Tests for the CLI's option parser (host/cli/args.*).
 #include <catch2/catch.hpp>
 
+#include <regex>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "args.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/version.hpp"
+#include "support.hpp"
 
 using quatvk::cli::Args;
 using quatvk::cli::helpText;
@@ -162,4 +165,19 @@ TEST_CASE("args: help text", "[cli]") {
                       Contains("\n" + std::string(11, ' ') + "second\n"));
     for (std::size_t p = 0, q; (q = w.find('\n', p)) != std::string::npos; p = q + 1) CHECK(q - p <= 80);
     CHECK(helpText("tool", {}) == "usage: tool\n");
+}
+
+TEST_CASE("cli: --version prints the version of the build", "[cli]") {
+    const std::string expected = std::string("quatvk ") + quatvk::kVersion + "\n";
+    CHECK(std::regex_match(quatvk::kVersion, std::regex(R"(\d+\.\d+\.\d+)")));
+    for (const char* form : {"--version", "version"}) {
+        INFO(form);
+        auto r = quatvk_test::runCli(form);
+        CHECK(r.rc == 0);
+        CHECK(r.out == expected);
+        CHECK(r.err.empty());
+    }
+    auto help = quatvk_test::runCli("--help");
+    CHECK(help.rc == 0);
+    CHECK_THAT(help.out, Contains("quatvk --version"));
 }

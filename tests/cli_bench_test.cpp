@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "quatvk/version.hpp"
 #include "support.hpp"
 
 using quatvk_test::runCli;
@@ -27,7 +28,7 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
     // Header: every field, with its type.
     REQUIRE(j.contains("header"));
     const auto& h = j["header"];
-    for (const char* k : {"device", "driver", "cpu_model", "date", "git_commit", "device_type"}) {
+    for (const char* k : {"device", "driver", "cpu_model", "date", "git_commit", "device_type", "version"}) {
         INFO(k);
         REQUIRE(h.contains(k));
         CHECK(h[k].is_string());
@@ -40,6 +41,7 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
     CHECK((h["device_copy_gb_per_s"].is_number() || h["device_copy_gb_per_s"].is_null()));
     CHECK(std::regex_match(h["date"].get<std::string>(), std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ)")));
     CHECK(std::regex_match(h["git_commit"].get<std::string>(), std::regex(R"(([0-9a-f]{40}(-dirty)?)|unknown)")));
+    CHECK(h["version"] == quatvk::kVersion);
     CHECK(h["quick"] == true);
     CHECK(h["ops"] == nlohmann::json::array({"to_matrix"}));
     CHECK(h["sizes"] == nlohmann::json::array({1024}));

@@ -1,5 +1,6 @@
 #include "commands.hpp"
 #include "format_g9.hpp"
+#include "quatvk/version.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -269,7 +270,8 @@ const Command kCommands[] = {
 };
 
 void usage(std::FILE* f) {
-    std::fprintf(f, "usage: quatvk <command> [options]   (quatvk <command> --help for its options)\n\ncommands:\n");
+    std::fprintf(f, "usage: quatvk <command> [options]   (quatvk <command> --help for its options;\n"
+                    "       quatvk --version prints the version)\n\ncommands:\n");
     for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
     std::fprintf(f,
                  "\nexit codes: 0 ok, 1 check or validation failure, 2 usage error or bad input, 3 Vulkan/device or\n"
@@ -340,6 +342,10 @@ int run(int argc, char** argv) {
     std::string name = argv[1];
     if (name == "--help" || name == "-h" || name == "help") {
         usage(stdout);
+        return finishStdout("", kOk);
+    }
+    if (name == "--version" || name == "version") {
+        std::printf("quatvk %s\n", kVersion);
         return finishStdout("", kOk);
     }
     std::vector<std::string> rest(argv + 2, argv + argc);

@@ -13,9 +13,10 @@ float32 C-contiguous inputs are handed to the library in place, without a copy; 
 released during every library call.
 
 ``Rotation``, ``Slerp`` and ``RotationSpline`` mirror scipy.spatial.transform's; ``quatvk.dask`` applies the
-functions to Dask arrays chunk by chunk. See docs/python.md.
+functions to Dask arrays chunk by chunk. See docs/guide/python.md.
 """
 
+from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `quatvk --version`)
 from ._quatvk import (  # noqa: F401
     AlignResult,
     Context,

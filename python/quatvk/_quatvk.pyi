@@ -9,6 +9,8 @@ from typing import Any, Dict, List, Literal, Optional, Tuple, Union, overload
 import numpy as np
 import numpy.typing as npt
 
+__version__: str
+
 ArrayLike = npt.ArrayLike
 F32 = npt.NDArray[np.float32]
 F64 = npt.NDArray[np.float64]

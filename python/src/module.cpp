@@ -15,6 +15,7 @@
 #include "bind.hpp"
 #include "solve/parallel.hpp"
 #include "quatvk/validate.hpp"
+#include "quatvk/version.hpp"
 
 namespace quatvk::py_bind {
 
@@ -487,6 +488,7 @@ using namespace quatvk::py_bind;
 
 PYBIND11_MODULE(_quatvk, m) {
     m.doc() = "quatvk: batched quaternion math on Vulkan compute shaders (the compiled core of the quatvk package)";
+    m.attr("__version__") = quatvk::kVersion;  // from CMake's project(VERSION), through quatvk/version.hpp
 
     static py::exception<VulkanError> vkError(m, "VulkanError", PyExc_RuntimeError);
     static py::exception<NoLoaderError> noLoader(m, "NoLoaderError", vkError.ptr());

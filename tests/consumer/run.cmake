@@ -7,6 +7,7 @@ if(rc)
   message(FATAL_ERROR "cmake --install failed: ${rc}")
 endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SRC} -B ${WORK}/build -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
+                        -DQUATVK_EXPECTED_VERSION=${VERSION}
                 RESULT_VARIABLE rc OUTPUT_QUIET)
 if(rc)
   message(FATAL_ERROR "configuring the consumer failed: ${rc}")
@@ -23,5 +24,9 @@ execute_process(COMMAND ${prefix}/bin/quatvk convert --from rotvec --to quat INP
                 OUTPUT_VARIABLE out RESULT_VARIABLE rc)
 if(rc OR NOT out MATCHES "^0,0,0.70710")
   message(FATAL_ERROR "the installed quatvk tool failed (${rc}): ${out}")
+endif()
+execute_process(COMMAND ${prefix}/bin/quatvk --version OUTPUT_VARIABLE out RESULT_VARIABLE rc)
+if(rc OR NOT out STREQUAL "quatvk ${VERSION}\n")
+  message(FATAL_ERROR "the installed quatvk --version says (${rc}) '${out}', the build ${VERSION}")
 endif()
 message(STATUS "installed package and tool work: ${out}")

@@ -1,4 +1,4 @@
-// quatvk::bench: see bench_lib.hpp and docs/bench.md.
+// quatvk::bench: see bench_lib.hpp and docs/performance.md.
 #include "bench_lib.hpp"
 #include "quatvk/version.hpp"
 

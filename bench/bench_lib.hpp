@@ -1,6 +1,6 @@
 // The measurement machinery behind `quatvk bench` (and the thin bench_* wrappers): every
 // operation against its CPU baselines in one run, results checked before timing, medians of
-// interleaved passes, one JSON shape. See docs/bench.md for the method and the fields.
+// interleaved passes, one JSON shape. See docs/performance.md for the method and the fields.
 #pragma once
 
 #include <cstddef>

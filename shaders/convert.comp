@@ -7,7 +7,7 @@
 // SPIR-V module holds one operation's code only: lavapipe translates and optimises the whole module
 // at pipeline creation even when the driver's shader cache has the machine code, and the module
 // with all thirteen operations took ~45 ms of that per pipeline against ~6 ms for one operation
-// (first toMatrix call with a warm Mesa cache, docs/elementwise.md). Each invocation handles 4
+// (first toMatrix call with a warm Mesa cache, docs/design/elementwise.md). Each invocation handles 4
 // consecutive items, so that every record size fills whole 16-byte texels (4 Quat / AxisAngle = 4
 // texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
 // the last n % 4 items of a chunk as a padded group of their own). Bindings:
@@ -41,7 +41,7 @@ layout(std430, binding = 3) writeonly buffer Flags { uint flags[]; };
 // floating-point optimisation can fold away. conjugate is a sign flip and passes values through.
 // With a = the bits without the sign, x is NaN or infinite iff a >= 0x7f800000 (exponent all
 // ones), so the largest a of a record decides: a max and one compare (an any(equal(...)) form of
-// the same test cost lavapipe far more, see docs/elementwise.md).
+// the same test cost lavapipe far more, see docs/design/elementwise.md).
 bool bad3(vec3 v) {
     uvec3 a = floatBitsToUint(v) & 0x7fffffffu;
     return max(max(a.x, a.y), a.z) >= 0x7f800000u;

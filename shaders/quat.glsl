@@ -1,7 +1,7 @@
 // quat.glsl: the one home of the GPU quaternion math. Layout x, y, z, w (vec4 .xyzw, scalar last),
 // Hamilton product, p' = q p q*. Transcendental functions are our own: lavapipe's built-in acos
 // and atan are not accurate enough for the angle bound kAngleTol (tests/gpu_math_test.cpp
-// measures both; the figures are in the README).
+// measures both; the figures are in docs/design/decisions.md).
 #ifndef QUATVK_QUAT_GLSL
 #define QUATVK_QUAT_GLSL
 
@@ -84,7 +84,7 @@ vec4 qvk_conj(vec4 q) { return vec4(-q.xyz, q.w); }
 // its largest component lies in [0.5, 1): any finite input from the smallest normal float to
 // FLT_MAX then gives the rotation of that input. Zero, NaN and infinity are passed through as they
 // are (a zero quaternion still gives NaN, NaN/infinity give NaN: see the bad-input table in
-// docs/reliability.md). Subnormal components may be flushed to zero by the device.
+// docs/design/reliability.md). Subnormal components may be flushed to zero by the device.
 
 // 2^k for -126 <= k <= 127.
 float qvk_pow2(int k) { return uintBitsToFloat(uint(k + 127) << 23); }
@@ -167,7 +167,7 @@ vec4 qvk_inverse(vec4 q) {
 // p' = R(q/|q|) p for any nonzero finite q: with t = (2 / |q|^2) (u x p), p' = p + w t + u x t
 // (for unit q the textbook p + 2w(u x p) + 2u x (u x p); the factor 1/|q|^2 is shared by both
 // terms, so q needs no normalising: one division instead of a square root, a division and four
-// products; rotate at 2^22 -6 % CPU time, docs/elementwise.md). q is scaled by a power of two first
+// products; rotate at 2^22 -6 % CPU time, docs/design/elementwise.md). q is scaled by a power of two first
 // (qvk_rescale_ratio: |q|^2 cannot overflow), and p like q in qvk_rescale3i (rotation is linear),
 // so points up to FLT_MAX rotate without overflow inside (a result above FLT_MAX is inf). A zero q
 // gives NaN (2 / 0 times a zero cross product).

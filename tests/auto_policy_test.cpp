@@ -102,7 +102,7 @@ TEST_CASE("auto policy: device \"auto\" and QUATVK_DEVICE=auto select it, the de
     CHECK(d.lastPath() == CallPath::device);
     CHECK(d.pathCounts().host == 0);
     // On a CPU device (lavapipe) the built-in crossover keeps every element-wise call on the host
-    // (docs/auto_policy.md); on other devices small calls do.
+    // (docs/design/auto_policy.md); on other devices small calls do.
     gpu::normalize(a, q, out);
     CHECK(a.lastPath() == CallPath::host);
     // SLERP is not element-wise: always the device.

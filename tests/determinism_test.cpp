@@ -3,7 +3,7 @@
 // and fed: a 4 KiB binding limit (many dispatches), a 64 KiB submit budget (many batches), host
 // import off (copies), staging copies. Thread counts: tests/concurrency_test.cpp. The one
 // exception (one-problem reductions under bindings or batches of fewer than 1024 items, a test
-// knob only) is explained below and in docs/reliability.md.
+// knob only) is explained below and in docs/design/reliability.md.
 #include <catch2/catch.hpp>
 
 #include <cstring>

@@ -1,4 +1,4 @@
-// The element-wise kernels' two variants (docs/elementwise.md): the fast one (ShaderId::convert_<op>,
+// The element-wise kernels' two variants (docs/design/elementwise.md): the fast one (ShaderId::convert_<op>,
 // texel-buffer loads) and the plain one (convert_<op>_plain, storage buffers only) must
 // give the same bytes for every operation, at sizes around the 4-item groups (tails), across chunk
 // boundaries (a small binding limit), with broadcast inputs, NaN inputs, staging copies and with

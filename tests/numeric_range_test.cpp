@@ -4,7 +4,7 @@
 // axis-angle axes of length 1e-30 .. 3e38, points up to 1e38; every GPU result against the double
 // CPU reference with the usual tolerances. Also the non-finite policy of the element-wise
 // operations: a NaN or infinite input element gives a non-finite output element on both paths.
-// The measured worst errors are printed (docs/reliability.md quotes them).
+// The measured worst errors are printed (docs/design/reliability.md quotes them).
 #include <catch2/catch.hpp>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Paired timing of the staging path (issue 12, section 4; docs/architecture.md, "Data path"):
+// Paired timing of the staging path (issue 12, section 4; docs/design/architecture.md, "Data path"):
 // toMatrix or SLERP of N items on a direct or a staged (forceStaging) Context, configurations
 // interleaved call by call in one process, min and median wall time of each. With
 // -DQVK_HAS_RING (this tree) "depth=K" sets Context::Impl::pipelineDepth (1: the batch-by-batch

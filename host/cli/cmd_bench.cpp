@@ -60,7 +60,7 @@ int cmdBench(const std::vector<std::string>& argv) {
         {"quick", 0, false, "small sizes, fewer passes, 10^4 groups (under 2 minutes on 2 cores)", ""},
         {"ops", 0, true, "comma-separated operations (default: all; see below)", "LIST"},
         {"sizes", 0, true, "comma-separated element counts, e.g. 1,64,2^10,2^20 (default: 1, 64,\n2^10 ... 2^24 by 4x; quick: 1, 64, 2^10, 2^14, 2^18, 2^20)", "LIST"},
-        {"json", 0, true, "write the header and the records as JSON (docs/bench.md)", "FILE"},
+        {"json", 0, true, "write the header and the records as JSON (docs/performance.md)", "FILE"},
         {"svg", 0, true, "draw items/s against n per operation with baselines and ceilings", "FILE"},
         {"no-fixed", 0, false, "leave out the fixed-cost and start-up records", ""},
         {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)", "NAME|INDEX"},
@@ -106,7 +106,7 @@ int cmdBench(const std::vector<std::string>& argv) {
     if (auto s = args.value("svg")) bench::writeFileAtomic(*s, bench::svg(rep));
     std::printf("\nwall ms: the call (GPU: with a workspace where the API has one); e2e ms: from and to the caller's memory\n"
                 "with fresh buffers (the free function); M items/s, GB/s: GPU from device time, baselines from wall time;\n"
-                "roofline: GB/s over the device copy kernel (GPU) or memcpy (CPU). See docs/bench.md.\n");
+                "roofline: GB/s over the device copy kernel (GPU) or memcpy (CPU). See docs/performance.md.\n");
     return kOk;
 }
 

@@ -84,7 +84,7 @@ int cmdDevices(const std::vector<std::string>& argv) {
                         (unsigned long long)(d.maxStorageBufferRange >> 20), d.maxComputeWorkGroupCount,
                         d.maxComputeWorkGroupInvocations, d.subgroupSize, (unsigned long long)(d.deviceLocalBytes >> 20),
                         d.hostVisibleDeviceMemory ? " (unified: no staging copies)" : " (staging copies)");
-            // Where the staging copies run (docs/architecture.md, "Data path").
+            // Where the staging copies run (docs/design/architecture.md, "Data path").
             if (d.suitable && d.hostVisibleDeviceMemory)
                 std::printf("    queues: compute family %u; no staging copies\n", d.computeQueueFamily);
             else if (d.suitable && d.transferQueueFamily >= 0)

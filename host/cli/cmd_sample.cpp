@@ -257,7 +257,7 @@ int cmdSample(const std::vector<std::string>& argv) {
                    "Outside a track's range: error (names the row), clamp (the end key), extend (the end\n"
                    "interval's motion continued at constant angular velocity; step holds the end key;\n"
                    "spline continues the end segment's cubic, as scipy does; clamp gives zero rates).\n"
-                   "A track with one key is constant (spline: two keys at least). Guide: docs/tracks.md."))
+                   "A track with one key is constant (spline: two keys at least). Guide: docs/guide/tracks.md."))
         return kOk;
     Args args(argv, specs);
     SampleMode mode;

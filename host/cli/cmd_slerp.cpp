@@ -27,7 +27,7 @@ std::vector<float> flatten(const std::vector<Quat>& q) {
 int runPairs(const Args& args, Backend& be) {
     if (args.flag("tracks") || args.flag("clamp")) throw UsageError("--tracks and --clamp go with --keys/--times, not --pairs");
     const bool nlerp = args.flag("nlerp");
-    // Chunk after chunk into a file (bounded memory; see docs/cli_io.md), one pass to stdout or
+    // Chunk after chunk into a file (bounded memory; see docs/guide/cli.md), one pass to stdout or
     // to a .npy whose row count a CSV input only gives at its end.
     const std::string outPath = args.value("output", "-");
     TableReader reader(args.required("pairs"), {{9}, false, true, "pairs (x0,y0,z0,w0,x1,y1,z1,w1,t)", false, 0});

@@ -266,7 +266,7 @@ const Command kCommands[] = {
     {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},
     {"sample", cmdSample, "keyframe tracks sampled at query times: slerp, nlerp, step, glTF cubicspline"},
     {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"}, {"mean", cmdMean, "mean rotation of quaternions (Markley), per group"},
-    {"bench", cmdBench, "time every operation against CPU baselines in one run; JSON, SVG (docs/bench.md)"},
+    {"bench", cmdBench, "time every operation against CPU baselines in one run; JSON, SVG (docs/performance.md)"},
 };
 
 void usage(std::FILE* f) {

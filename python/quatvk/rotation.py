@@ -4,7 +4,7 @@ classes (scipy 1.10 API) on quatvk's batched calls, so that ``from quatvk import
 
 A Rotation holds a batch of float32 unit quaternions (x, y, z, w) and an optional Context; every
 method is one batched library call (``apply(..., inverse=True)`` is two: conjugate, rotate).
-Differences from scipy (see docs/python.md):
+Differences from scipy (see docs/guide/python.md):
 
 - Data are float32 (scipy: float64); results carry float32 rounding, within the library's
   tolerances (2e-6 per quaternion or matrix component, 4e-6 rad per angle).

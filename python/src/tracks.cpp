@@ -173,7 +173,7 @@ track, query and time), 'clamp' (the end key), 'extend' (the end interval's SLER
 constant angular velocity; for step the end key). clamp=True is extrapolate='clamp' (kept from
 the first API); giving both in contradiction raises ValueError. A NaN time is always an error.
 Times are float64 (the library's time type: long takes keep their precision); keys and
-tangents are read in place if float32 C-contiguous. Semantics: docs/tracks.md.)doc");
+tangents are read in place if float32 C-contiguous. Semantics: docs/guide/tracks.md.)doc");
 
     py::class_<RotationSplines, std::shared_ptr<RotationSplines>>(m, "RotationSplines", R"doc(
 Rotation splines fitted to T keyframe tracks by fit_rotation_splines (scipy's RotationSpline,

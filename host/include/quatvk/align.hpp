@@ -41,7 +41,7 @@
 // with the same signatures (centred exactly, two passes). Both share the host finish: Horn's 4x4
 // symmetric eigenproblem, by cyclic Jacobi in double; the GPU path first tries a closed-form
 // solve of the largest eigenpair (for groups four at a time in vector lanes), falling back to
-// Jacobi wherever that one is not clearly sound. Measured speed: README.md, Performance.
+// Jacobi wherever that one is not clearly sound. Measured speed: docs/performance.md.
 #pragma once
 
 #include <cstddef>

@@ -37,7 +37,7 @@ struct ContextOptions {
     DevicePolicy policy = DevicePolicy::device;
     /// DevicePolicy::automatic: calls with fewer items than this run on the host, for every
     /// element-wise operation (0 = the built-in crossover of each operation for this kind of
-    /// device; docs/auto_policy.md lists them and how they were measured).
+    /// device; docs/design/auto_policy.md lists them and how they were measured).
     std::uint64_t autoCrossover = 0;
     /// Enable VK_LAYER_KHRONOS_validation and a debug messenger that counts its messages.
     /// Also switched on by QUATVK_VALIDATION=1. Synchronization validation follows the layer's

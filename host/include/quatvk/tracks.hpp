@@ -1,7 +1,7 @@
 // Keyframe tracks, batched: T rotation tracks in CSR layout sampled at many query times in one call,
 // by SLERP, NLERP, STEP or glTF 2.0's CUBICSPLINE, with a choice of extrapolation. The GPU path
 // (quatvk::gpu, float32 rotations, Context first) and the double CPU reference (quatvk::cpu) have
-// the same semantics. Included by quatvk/slerp.hpp. Guide: docs/tracks.md.
+// the same semantics. Included by quatvk/slerp.hpp. Guide: docs/guide/tracks.md.
 //
 // Times are double everywhere (a float32 time is only good to 61 us at t = 600 s). The GPU path
 // rebases every track's times on its first key in double on the host and uploads them as
@@ -47,7 +47,7 @@
 //   extend: <= kSlerpTol * max(1, |u|) with u the extrapolated fraction (result renormalised);
 //   rotation splines (gpu::sampleRotationSplines): <= 2e-6 inside the range; outside it the error
 //                grows with the size of the extrapolated rotation vector (float32).
-// Measured numbers: docs/tracks.md.
+// Measured numbers: docs/guide/tracks.md.
 #pragma once
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-// The automatic device policy (see policy.hpp and docs/auto_policy.md).
+// The automatic device policy (see policy.hpp and docs/design/auto_policy.md).
 #include "hostpath/policy.hpp"
 
 #include <limits>
@@ -11,7 +11,7 @@ std::uint64_t builtinCrossover(Op op, std::string_view type) {
     constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
     if (type == "cpu") {
         // A CPU device (lavapipe, llvmpipe) runs the kernels on the same cores as the host path.
-        // Measured per call, paired (docs/auto_policy.md: 2-core VM, Mesa 22.3 lavapipe, sizes
+        // Measured per call, paired (docs/design/auto_policy.md: 2-core VM, Mesa 22.3 lavapipe, sizes
         // 1 .. 2^22): the first size from which the device won at every larger size, between the
         // two measured sizes around it; kNever where the host won at the largest size too.
         switch (op) {

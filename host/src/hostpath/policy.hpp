@@ -16,7 +16,7 @@ enum class Op : std::uint8_t {
 };
 
 /// Items from which `op` runs on a device of `type` (DeviceInfo::type) under the automatic policy;
-/// below it the host path runs. docs/auto_policy.md says where each value comes from.
+/// below it the host path runs. docs/design/auto_policy.md says where each value comes from.
 std::uint64_t builtinCrossover(Op op, std::string_view type);
 
 /// Whether a call of n items of `op` runs on the host under the Context's policy; if so, starts

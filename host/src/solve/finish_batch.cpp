@@ -8,7 +8,7 @@
 // them exactly as before.
 //
 // The Viete step's acos / cos / sin stay scalar (libm) in every lane. Measured cost per group:
-// README.md (Performance) and NOTES.md.
+// docs/design/decisions.md ("Reductions").
 //
 // The vector helpers (here and in solve/minors.hpp) are always inlined into finish4's clones: no
 // vector crosses a call, so GCC's note on the AVX calling convention does not apply.

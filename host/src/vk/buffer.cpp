@@ -78,7 +78,7 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
     bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     // A dedicated transfer family: every buffer is shared by both families (CONCURRENT), so that
     // the copies on the transfer queue and the kernels on the compute queue need no ownership
-    // transfers (docs/architecture.md, "Data path"). Untested on lavapipe (one family).
+    // transfers (docs/design/architecture.md, "Data path"). Untested on lavapipe (one family).
     const std::uint32_t families[2] = {queueFamily, transferFamily};
     if (transferFamily != queueFamily) {
         bi.sharingMode = VK_SHARING_MODE_CONCURRENT;

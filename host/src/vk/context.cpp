@@ -404,7 +404,7 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
         }
     }
     // Devices that stage: a queue on the dedicated transfer family, where there is one, for the
-    // staging copies (docs/architecture.md, "Data path"). Untested on lavapipe (one family).
+    // staging copies (docs/design/architecture.md, "Data path"). Untested on lavapipe (one family).
     const bool dedicatedTransfer = !m.direct && m.info.transferQueueFamily >= 0;
     if (dedicatedTransfer) {
         qi[1].queueFamilyIndex = std::uint32_t(m.info.transferQueueFamily);

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Python call overhead and throughput of the quatvk module (the figures issue 13 asks for).
+"""Python call overhead and throughput of the quatvk module.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/bench_python.py [--quick] [--device D]
 

@@ -5,16 +5,16 @@
 // texel-buffer loads, 64-bit stores) or QVK_FAST=0 (convert_<op>_plain: storage buffers, vec4
 // loads and stores); see io.glsl. The operation is a preprocessor choice, not a specialization constant, so that each
 // SPIR-V module holds one operation's code only: lavapipe translates and optimises the whole module
-// at pipeline creation even when the driver's shader cache has the machine code, and the module
-// with all thirteen operations took ~45 ms of that per pipeline against ~6 ms for one operation
-// (first toMatrix call with a warm Mesa cache, docs/design/elementwise.md). Each invocation handles 4
+// at pipeline creation even when the driver's shader cache has the machine code, so a module with
+// every operation costs several times one operation's module per pipeline (measured:
+// docs/design/elementwise.md). Each invocation handles 4
 // consecutive items, so that every record size fills whole 16-byte texels (4 Quat / AxisAngle = 4
 // texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
 // the last n % 4 items of a chunk as a padded group of their own). Bindings:
 //   0: input a (every op)          1: input b (multiply: Quat, rotate: Vec3; else a dummy)
 //   2: output (every op)           3: toEuler's gimbal flags, one byte per item (4 per uint; else a dummy)
 // A broadcast input (push constant bcast, bit 0: a, bit 1: b) is one record, used by every item.
-// Host side: host/src/ops/convert.cpp, host/src/ops/elementwise.cpp (runElementwise4).
+// Host side: host/src/ops/convert.cpp, host/src/ops/elementwise.cpp (runConvert).
 #include "io.glsl"
 #include "ops.h"
 #include "common.glsl"

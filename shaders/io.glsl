@@ -15,8 +15,8 @@
 //                            as u64vec4 (and one u64vec2 where the count is odd); plain: vec4.
 // Why the widest stores: on lavapipe (Mesa 22.3, LLVM 15) each storage-buffer store is a loop over
 // the SIMD lanes, with a bounds test per component and a fixed cost per lane; so two 64-bit
-// components cost less than four 32-bit ones (toMatrix at 2^22: 25 vs 31 ms of CPU time a call)
-// and four less than two twice (toEuler -8 %, rotate and fromMatrix -4 %; docs/design/elementwise.md).
+// components cost less than four 32-bit ones, and four less than two twice (measured:
+// docs/design/elementwise.md).
 // Host side: the fast kernels bind inputs as texel views (vk::Batch::texelView), the plain ones as
 // storage buffers; outputs are storage buffers in both (host/src/ops/elementwise.cpp, slerp.cpp).
 #ifndef QUATVK_IO_GLSL

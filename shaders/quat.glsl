@@ -107,13 +107,13 @@ vec4 qvk_rescale(vec4 q) { vec2 f; return qvk_rescale4(q, f); }
 // [0.5, 1), or [0.5, 4) above 2^126, where one factor 2^-e would not be a normal float. Away from
 // underflow every power-of-two scaling gives these functions the same values bit for bit, so the
 // results equal those of qvk_rescale there (the outputs of 300,000 test quaternions, 10^-8..10^8
-// in size, were compared bit for bit); CPU time of a 2^22 call: toEuler -7 %, toMatrix -5 %.
+// in size, were compared bit for bit). Measured effect: docs/design/elementwise.md.
 // The factor is built from the exponent bits E of the largest magnitude alone: 2^(126 - E) for
 // E <= 252, 2^-126 above; a zero or subnormal largest component (E = 0) gets 2^126, which leaves
 // zero at zero and scales a subnormal as the clamp to -126 did; NaN and infinity inputs (E = 255)
 // are scaled by 2^-126 and stay non-finite (their results are NaN anyway). Three integer
-// operations instead of the exponent, the clamp, the tests and the select of the earlier form,
-// with the same bits for every finite input (CPU time of a 2^22 call: toEuler -6 %, fromMatrix -3 %).
+// operations, with the same bits for every finite input as the exponent, clamp and select they
+// replace.
 vec4 qvk_rescale_ratio(vec4 q) {
     uvec4 a = floatBitsToUint(q) & 0x7fffffffu;
     uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;  // the largest exponent field
@@ -123,9 +123,8 @@ vec4 qvk_rescale_ratio(vec4 q) {
 // of w, x, y, z) in the same one multiplication: the sign goes into the factor. For the functions
 // of the rotation alone that take q with w >= 0 (toEuler, toRotvec, toAxisAngle), so that q and -q
 // give the same bits. The zero tests are on the magnitude bits (a subnormal counts as non-zero; a
-// NaN's result is NaN anyway). Integer operations only. CPU time of a 2^22 call: toEuler +5 %
-// (20.8-21.5 -> 22.0-23.4 ms) against no canonical sign, where qvk_canonical after the scaling cost
-// +9 %; toRotvec, which had qvk_canonical, -13 % device time (11.1 -> 9.7 ms).
+// NaN's result is NaN anyway). Integer operations only: cheaper than qvk_canonical after the
+// scaling (figures: docs/design/elementwise.md).
 vec4 qvk_rescale_ratio_canonical(vec4 q) {
     uvec4 u = floatBitsToUint(q), a = u & 0x7fffffffu;
     uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;

@@ -1,4 +1,4 @@
-// Bad numeric input (issue 8): one documented behaviour per case, the same on the GPU and the CPU
+// Bad numeric input: one documented behaviour per case, the same on the GPU and the CPU
 // reference (docs/design/reliability.md, "Bad numeric input", has the table). Element-wise NaN/infinity:
 // tests/numeric_range_test.cpp; SLERP times: tests/slerp_test.cpp.
 #include <catch2/catch.hpp>

@@ -191,7 +191,7 @@ TEST_CASE("cli convert: quaternions of any scale and either sign give the rotati
     const double rows[][4] = {{0.1, -0.2, 0.3, 0.9}, {0.5, 0.5, -0.5, 0.5}, {0.0, 0.0, 0.7071067811865476, 0.7071067811865476},
                               {0.3, 0.1, -0.6, -0.2}, {1.0, 0.0, 0.0, 0.0}, {0.0, 0.6, 0.0, 0.8}};
     // 1e-30 and 1e30 as well: the CLI refuses only a zero norm, as the library and the Python
-    // module (it refused |q|^2 <= 1e-30 as "zero" before session 8).
+    // module (a threshold |q|^2 <= 1e-30 would refuse valid input).
     const double scales[] = {1e-30, -1e-20, 1e-7, -1e-7, 1.0, -1.0, 3e5, -3e5, 1e30};
     std::ostringstream raw, unit;
     raw.precision(9);

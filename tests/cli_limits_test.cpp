@@ -1,4 +1,4 @@
-// Sizes are checked before memory is taken (issue 8, item 9): a .npy header claiming a huge
+// Sizes are checked before memory is taken: a .npy header claiming a huge
 // shape is held against the file's real size and against the memory available; a huge sparse
 // file fails at once with "out of memory" (exit 3), never std::bad_alloc after seconds or the
 // OOM killer; so does validate --n 10^9.

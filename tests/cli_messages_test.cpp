@@ -1,4 +1,4 @@
-// Messages and contract points of the tool (issue 8, holes 11 and 12): .npy on stdin, binary
+// Messages and contract points of the tool: .npy on stdin, binary
 // garbage is not a header, singular and non-orthogonal matrices, one "quatvk CMD:" prefix,
 // devices --json without a driver, QUATVK_DEVICE=cpu, .npy dtypes, mean --check conditioning,
 // group ids beyond 2^53, compose --check on non-unit products.
@@ -31,7 +31,7 @@ const char* kNoDriver = "QUATVK_VALIDATION=0 VK_ICD_FILENAMES=/nonexistent/icd.j
 const std::string kMatrix = "1,0,0,0,1,0,0,0,1\n-1,0,0,0,-1,0,0,0,1\n";
 }  // namespace
 
-TEST_CASE("cli messages: a .npy file on stdin is read as .npy (hole 11)", "[cli]") {
+TEST_CASE("cli messages: a .npy file on stdin is read as .npy", "[cli]") {
     const std::string dir = tempDir("msg_npy_stdin");
     const std::vector<double> q{0, 0, 0, 1, 0, 0, 1, 0};
     quatvk::cli::writeTable(dir + "/q.npy", 2, 4, std::span<const double>(q));
@@ -44,7 +44,7 @@ TEST_CASE("cli messages: a .npy file on stdin is read as .npy (hole 11)", "[cli]
     CHECK_THAT(bad.err, Catch::Contains("<stdin>: truncated .npy file"));
 }
 
-TEST_CASE("cli messages: a first line of binary garbage is not a header (hole 11)", "[cli]") {
+TEST_CASE("cli messages: a first line of binary garbage is not a header", "[cli]") {
     const std::string dir = tempDir("msg_garbage");
     writeFile(dir, "g.csv", std::string("\x00\x01\x02,\xff\xfe,ab,cd\n0,0,0,1\n", 20));
     checkRejected("convert --from quat --to matrix --device cpu -i g.csv -o out.csv",
@@ -66,7 +66,7 @@ TEST_CASE("cli messages: a first line of binary garbage is not a header (hole 11
     CHECK(parseCsv("time,x\n1,2\n", "h.csv", {{2}, false, false, ""}).rows == 1);
 }
 
-TEST_CASE("cli messages: singular and non-orthogonal matrices are described in plain numbers (hole 11)", "[cli]") {
+TEST_CASE("cli messages: singular and non-orthogonal matrices are described in plain numbers", "[cli]") {
     const std::string dir = tempDir("msg_matrix");
     writeFile(dir, "zero.csv", "0,0,0,0,0,0,0,0,0\n");
     checkRejected("convert --from matrix --to quat --device cpu -i zero.csv -o out.csv",
@@ -83,14 +83,14 @@ TEST_CASE("cli messages: singular and non-orthogonal matrices are described in p
     checkRejected("convert --from matrix --to quat --device cpu -i scaled.csv -o out.csv", "(|R^T R - I| = 3 > 0.05)", dir);
 }
 
-TEST_CASE("cli messages: one 'quatvk CMD:' prefix on library errors (hole 11)", "[cli][gpu]") {
+TEST_CASE("cli messages: one 'quatvk CMD:' prefix on library errors", "[cli][gpu]") {
     auto r = runCli("convert --from quat --to matrix --device 99", "0,0,0,1\n");
     CHECK(r.rc == 3);
     CHECK_THAT(r.err, Catch::StartsWith("quatvk convert: no Vulkan device matches '99'"));
     CHECK_THAT(r.err, !Catch::Contains("quatvk: "));
 }
 
-TEST_CASE("cli messages: devices --json without a driver still prints JSON (hole 11)", "[cli]") {
+TEST_CASE("cli messages: devices --json without a driver still prints JSON", "[cli]") {
     auto r = runCliEnv(kNoDriver, "devices --json");
     CHECK(r.rc == 3);
     CHECK_THAT(r.out, Catch::StartsWith("{\"devices\": [") && Catch::Contains("], \"chosen\": \"\", \"error\": \"") &&
@@ -100,7 +100,7 @@ TEST_CASE("cli messages: devices --json without a driver still prints JSON (hole
     CHECK_THAT(text.err, Catch::Contains("mesa-vulkan-drivers"));
 }
 
-TEST_CASE("cli contract: QUATVK_DEVICE=cpu works like --device cpu, --device wins (item 12)", "[cli]") {
+TEST_CASE("cli contract: QUATVK_DEVICE=cpu works like --device cpu, --device wins", "[cli]") {
     const std::string dir = tempDir("msg_env_cpu");
     writeFile(dir, "q.csv", "0,0,0,1\n0,0,1,0\n");
     writeFile(dir, "a.csv", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
@@ -130,7 +130,7 @@ TEST_CASE("cli contract: QUATVK_DEVICE=cpu works like --device cpu, --device win
     CHECK_THAT(d.out, Catch::Contains("\"error\""));
 }
 
-TEST_CASE("cli contract: devices with QUATVK_DEVICE=cpu, .npy dtypes per command (item 12)", "[cli][gpu]") {
+TEST_CASE("cli contract: devices with QUATVK_DEVICE=cpu, .npy dtypes per command", "[cli][gpu]") {
     auto d = runCliEnv("QUATVK_DEVICE=cpu", "devices");
     CHECK(d.rc == 0);
     CHECK_THAT(d.out, Catch::Contains("QUATVK_DEVICE=cpu: the data commands use the double CPU reference"));
@@ -164,7 +164,7 @@ TEST_CASE("cli contract: devices with QUATVK_DEVICE=cpu, .npy dtypes per command
     }
 }
 
-TEST_CASE("cli contract: group ids must lie below 2^53 in magnitude, never merged (item 12)", "[cli]") {
+TEST_CASE("cli contract: group ids must lie below 2^53 in magnitude, never merged", "[cli]") {
     const std::string dir = tempDir("msg_groups");
     // 9007199254740993 reads as 9007199254740992: two groups would silently become one.
     writeFile(dir, "q.csv", "9007199254740993,0,0,0,1\n9007199254740992,0,0,1,0\n");
@@ -194,7 +194,7 @@ TEST_CASE("cli contract: group ids must lie below 2^53 in magnitude, never merge
     CHECK_FALSE(fs::exists(dir + "/out.npy"));
 }
 
-TEST_CASE("cli contract: compose --check is relative for non-unit products (item 12)", "[cli]") {
+TEST_CASE("cli contract: compose --check is relative for non-unit products", "[cli]") {
     const std::string dir = tempDir("msg_compose");
     // |a| |b| ~ 1e4: float32 products are ~1e-3 off in absolute terms, ~1e-7 relative.
     std::mt19937 rng(7);
@@ -215,7 +215,7 @@ TEST_CASE("cli contract: compose --check is relative for non-unit products (item
     CHECK(fs::exists(dir + "/out.csv"));
 }
 
-TEST_CASE("cli contract: mean --check has align's conditioning allowance (item 12)", "[cli][gpu]") {
+TEST_CASE("cli contract: mean --check has align's conditioning allowance", "[cli][gpu]") {
     const std::string dir = tempDir("msg_mean_check");
     // Uniformly random rotations: the eigenvalues of sum q q^T are close together (small gap),
     // the answer moves by ~5e-7 / gap under float32 sums, as align's --check allows.
@@ -250,7 +250,7 @@ TEST_CASE("cli contract: mean --check has align's conditioning allowance (item 1
 
 TEST_CASE("cli contract: a value beyond float32 is refused with its place, from float64 .npy files and every command's CSV", "[cli]") {
     // The library takes these values as float: 1e39 would become infinity (NaN results with exit
-    // 0 before session 9 for float64 .npy inputs and for align, mean and sample's CSV). Track ids
+    // 0 if float64 .npy inputs and align, mean and sample's CSV were not checked). Track ids
     // and clock times stay double: 1e300 as a key time is no float32 value.
     const std::string dir = tempDir("msg_float32_range");
     const std::vector<double> rv{0.1, 0.2, 0.3, 1e39, 0, 0};

@@ -1,4 +1,4 @@
-// Memory-mapped float32 .npy inputs of the element-wise commands (issue 12, section 3): the
+// Memory-mapped float32 .npy inputs of the element-wise commands: the
 // mapped path gives the same rows, messages and output bytes as read() (QUATVK_NPY_MMAP=0), for
 // odd header lengths, v1/v2/v3 headers, N = 0, 1, odd N and many chunks; the device imports the
 // mapped pages (counted); the pages of chunks already read leave the process; a file truncated

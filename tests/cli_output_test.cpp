@@ -77,7 +77,7 @@ std::vector<std::string> plus(std::vector<std::string> v, std::vector<std::strin
 
 }  // namespace
 
-TEST_CASE("cli output: a closed stdout does not take the output file (hole 1)", "[cli][gpu]") {
+TEST_CASE("cli output: a closed stdout does not take the output file", "[cli][gpu]") {
     const std::string dir = setup("out_closed");
     // The GPU path and the CPU path, CSV and .npy, tables and JSON.
     for (const std::string dev : {"", " --device cpu"}) {
@@ -119,7 +119,7 @@ TEST_CASE("cli output: a closed stdout does not take the output file (hole 1)", 
     CHECK_FALSE(fs::exists(dir + "/x.csv"));
 }
 
-TEST_CASE("cli output: write errors fail with exit 3 and a message, the target is left as it was (holes 2, 10)", "[cli]") {
+TEST_CASE("cli output: write errors fail with exit 3 and a message, the target is left as it was", "[cli]") {
     const std::string dir = setup("out_errors");
     const char* cmds[] = {
         "$Q convert --from quat --to matrix -i q.csv --device cpu",          // CSV to stdout
@@ -164,7 +164,7 @@ TEST_CASE("cli output: write errors fail with exit 3 and a message, the target i
     }
 }
 
-TEST_CASE("cli output: validate, devices and demo check stdout too (hole 10)", "[cli][gpu]") {
+TEST_CASE("cli output: validate, devices and demo check stdout too", "[cli][gpu]") {
     const std::string dir = setup("out_text");
     for (const char* c : {"$Q validate --n 20 --json", "$Q validate --n 20", "$Q devices", "$Q devices --json",
                           "$Q demo --seconds 1 --performers 1 --out demo-out"}) {
@@ -180,7 +180,7 @@ TEST_CASE("cli output: validate, devices and demo check stdout too (hole 10)", "
     }
 }
 
-TEST_CASE("cli output: -o /dev/stdout, /dev/fd/N append where the shell appends (hole 3)", "[cli]") {
+TEST_CASE("cli output: -o /dev/stdout, /dev/fd/N append where the shell appends", "[cli]") {
     const std::string dir = setup("out_append");
     writeFile(dir, "log", "old\n");
     auto r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/stdout >> log");
@@ -207,7 +207,7 @@ TEST_CASE("cli output: -o /dev/stdout, /dev/fd/N append where the shell appends 
     CHECK(readFile(dir + "/viaerr") == kMatrix);
 }
 
-TEST_CASE("cli output: special files are written in place, never replaced (hole 2)", "[cli]") {
+TEST_CASE("cli output: special files are written in place, never replaced", "[cli]") {
     const std::string dir = setup("out_special");
     REQUIRE(::mkfifo((dir + "/fifo").c_str(), 0644) == 0);
     auto r = sh(dir, "cat fifo > got & $Q convert --from quat --to matrix -i q.csv --device cpu -o fifo; rc=$?; wait; exit $rc");
@@ -226,7 +226,7 @@ TEST_CASE("cli output: special files are written in place, never replaced (hole 
     CHECK(entries(dir) == plus(kInputs, {"fifo", "got"}));
 }
 
-TEST_CASE("cli output: modes are kept, read-only targets and dangling links refused, links written through (item 12)", "[cli]") {
+TEST_CASE("cli output: modes are kept, read-only targets and dangling links refused, links written through", "[cli]") {
     const std::string dir = setup("out_modes");
     const std::string conv = "$Q convert --from quat --to matrix -i q.csv --device cpu -o ";
     for (const std::string env : {"", "QUATVK_NO_TMPFILE=1 "}) {

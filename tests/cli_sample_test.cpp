@@ -1,4 +1,4 @@
-// quatvk sample (issue 10): every mode through the CLI with --check, slerp --keys unchanged, the
+// quatvk sample: every mode through the CLI with --check, slerp --keys unchanged, the
 // rotation spline with --rates against scipy's fixture, a long take at 1e5 s, bad input (exit 2,
 // message naming file, line, track and time, no output file).
 #include <catch2/catch.hpp>

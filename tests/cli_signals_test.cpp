@@ -1,4 +1,4 @@
-// Runs of the tool killed midway (hole 8): SIGINT, SIGTERM and SIGHUP while the output is being
+// Runs of the tool killed midway: SIGINT, SIGTERM and SIGHUP while the output is being
 // written (O_TMPFILE and the named-temporary fallback) and while the input is still being read
 // from a FIFO; SIGKILL while writing. Nothing may be left behind, the target keeps its old
 // contents, and the exit status is 128 + the signal number.
@@ -76,7 +76,7 @@ void makeInput(const std::string& path, std::size_t n) {
 
 }  // namespace
 
-TEST_CASE("cli signals: SIGINT, SIGTERM, SIGHUP, SIGKILL midway through writing leave nothing behind (hole 8)", "[cli]") {
+TEST_CASE("cli signals: SIGINT, SIGTERM, SIGHUP, SIGKILL midway through writing leave nothing behind", "[cli]") {
     const std::string dir = tempDir("signals");
     makeInput(dir + "/big.npy", 400000);  // about 45 MB of CSV output
     struct Case {

@@ -1,4 +1,4 @@
-// Reading and writing tables chunk after chunk (issue 12, part 3): TableReader gives the same
+// Reading and writing tables chunk after chunk: TableReader gives the same
 // rows, line numbers and messages as readTable whatever the chunk size; `quatvk convert` streamed
 // in small chunks (QUATVK_CHUNK_ROWS) writes the same bytes as one pass, and a bad row in a later
 // chunk leaves nothing at the target.

@@ -1,6 +1,6 @@
 // compare:: error measures count a NaN anywhere (result or reference) as out of tolerance: every
 // measure returns NaN, which RowTracker (validate) and the CLI's Checker (--check) treat as a
-// failure. std::max(e, NaN) returns e, which hid NaN results before (issue 8, hole 5).
+// failure. std::max(e, NaN) returns e, which hid NaN results before.
 #include <catch2/catch.hpp>
 
 #include <cmath>

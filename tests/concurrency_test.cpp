@@ -1,4 +1,4 @@
-// Threads (issue 8): 8 threads issue mixed operations (conversions, SLERP/NLERP, keyframe tracks,
+// Threads: 8 threads issue mixed operations (conversions, SLERP/NLERP, keyframe tracks,
 // alignGroups, mean, meanGroups) on ONE Context for a few seconds; every result must equal the
 // one-thread result bit for bit, and each thread's Context::lastSubmits() / lastDispatches() must
 // be its own operation's (they are kept per thread). Run under ThreadSanitizer by

@@ -1,4 +1,4 @@
-// Determinism (issue 8): every operation family gives bitwise identical output for identical
+// Determinism: every operation family gives bitwise identical output for identical
 // input across runs (the same Context twice, a second Context) and across the ways a call is cut
 // and fed: a 4 KiB binding limit (many dispatches), a 64 KiB submit budget (many batches), host
 // import off (copies), staging copies. Thread counts: tests/concurrency_test.cpp. The one

@@ -1,4 +1,4 @@
-// Device faults (issue 8): no driver (a manifest naming a missing library) -> NoDeviceError and
+// Device faults: no driver (a manifest naming a missing library) -> NoDeviceError and
 // CLI exit 3 with the install advice, `--device cpu` still works; VK_ERROR_DEVICE_LOST and
 // VK_ERROR_OUT_OF_DEVICE_MEMORY injected at submit, allocation and fence wait (host/src/vk/fault.hpp
 // swaps the Context's own device-table entries) surface as DeviceLostError / OutOfMemoryError

@@ -1,4 +1,4 @@
-// GPU mean / meanGroups on large sets against the double reference (issue 8, hole 6).
+// GPU mean / meanGroups on large sets against the double reference.
 #include <catch2/catch.hpp>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// Finite float32 input of any size gives the rotation of that input on the GPU (issue 8, hole 4):
+// Finite float32 input of any size gives the rotation of that input on the GPU:
 // quaternion components from 1e-30 to FLT_MAX (scaled before squaring), rotation-vector / Euler /
 // axis-angle angles up to 1e10 rad and beyond (reduced on the host in double above 16 rad),
 // axis-angle axes of length 1e-30 .. 3e38, points up to 1e38; every GPU result against the double

@@ -1,4 +1,4 @@
-// Staging with batches in flight (issue 12, section 4; docs/design/architecture.md, "Data path"): the
+// Staging with batches in flight (docs/design/architecture.md, "Data path"): the
 // queue-family choice on synthetic family lists, and on lavapipe (forceStaging, small batches so
 // that dozens run) the element-wise operations and SLERP/NLERP bit for bit equal to the direct
 // path with up to 3 batches in flight, with the staging copies in the compute command buffer and

@@ -1,4 +1,4 @@
-// Keyframe tracks, issue 10: every sampler mode (slerp, nlerp, step, cubicspline) and
+// Keyframe tracks: every sampler mode (slerp, nlerp, step, cubicspline) and
 // extrapolation (error, clamp, extend) against closed forms and the CPU reference; GPU (both kernel
 // variants) against the CPU reference on ragged tracks of 1..1000 keys; long takes (offsets 0,
 // 600 and 1e5 s) and rotation splines against scipy's fixtures (tests/fixtures/gen_tracks.py).

@@ -1,5 +1,5 @@
-// Weights of any finite positive size for align / alignGroups / mean / meanGroups on the GPU
-// (issue 8, hole 7): subnormal (1e-45), tiny, huge (3e38) and mixed per group, against the double
+// Weights of any finite positive size for align / alignGroups / mean / meanGroups on the GPU:
+// subnormal (1e-45), tiny, huge (3e38) and mixed per group, against the double
 // CPU reference. The device sums in float32; the host scales each problem's weights by a power of
 // two first (ops/reduce.cpp, scaleWeights), so the answers mean the same.
 #include <catch2/catch.hpp>

@@ -1,8 +1,8 @@
-// Paired timing of the staging path (issue 12, section 4; docs/design/architecture.md, "Data path"):
+// Paired timing of the staging path (docs/design/architecture.md, "Data path"):
 // toMatrix or SLERP of N items on a direct or a staged (forceStaging) Context, configurations
 // interleaved call by call in one process, min and median wall time of each. With
-// -DQVK_HAS_RING (this tree) "depth=K" sets Context::Impl::pipelineDepth (1: the batch-by-batch
-// loop of before). Built with -DQUATVK_BUILD_TOOLS=ON; not part of the default build.
+// QVK_HAS_RING (defined by CMakeLists.txt) "depth=K" sets Context::Impl::pipelineDepth (1: one
+// batch at a time). Built with -DQUATVK_BUILD_TOOLS=ON; not part of the default build.
 //   staging_bench to_matrix|slerp N REPS CONFIG...   CONFIG = direct | staged | staged:depth=K | staged:mib=M (pipelineBatchBytes)
 #include <algorithm>
 #include <chrono>

@@ -202,7 +202,7 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
     // Quaternions to matrices, rotation vectors, axis-angle or Euler angles: converted as they
     // are, with no normalising pass. Each gives the rotation of q/|q|, and the same result for q
     // and -q (toMatrix: every term is a product of two components; toRotvec, toAxisAngle, toEuler:
-    // the w >= 0 representative, bit for bit the same angles for -q since session 9).
+    // the w >= 0 representative, bit for bit the same angles for -q).
     if (from == Kind::quat && to != Kind::quat) {
         const std::size_t n = in.q.size();
         if (to == Kind::matrix) {

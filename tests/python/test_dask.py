@@ -15,8 +15,8 @@ import quatvk.dask as qd
 
 distributed = pytest.importorskip("distributed")
 
-# 10^7 quaternions as the issue asks: the whole file took 13-40 s on the 2-core VM (measured while
-# other builds ran), well under the ~60 s budget, so the full size stays.
+# 10^7 quaternions: large enough for many chunks per worker, within the file's ~60 s budget on a
+# 2-core machine (timings: docs/guide/python.md).
 N_QUATS = int(os.environ.get("QUATVK_DASK_N", 10_000_000))
 N_GROUPS = 100_000
 

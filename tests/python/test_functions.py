@@ -460,7 +460,7 @@ def test_q_and_minus_q_are_one_rotation(ctx, tol):
 def test_degrees_reduced_before_rounding(ctx, tol):
     # degrees=True reduces each angle (a rotation vector's length) modulo 360 in double before
     # the float32 radians: 36000.5 deg is 0.5 deg, not float(36000.5 * pi / 180) (1.3e-5 rad off
-    # before session 9; 8.8e-3 rad at 1e8 deg).
+    # when reduced in float32; 8.8e-3 rad at 1e8 deg).
     rng = np.random.default_rng(16)
     for scale in (360.0, 36000.0, 1e7):
         a = rng.uniform(-scale, scale, size=(500, 3)).astype(np.float32)

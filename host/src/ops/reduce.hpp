@@ -1,7 +1,7 @@
 // The reduction runner shared by the Horn and mean kernels (shaders/align.comp, mean.comp):
-// streams of tightly packed items read through RGBA32F texel views (plus the same bytes as
-// storage buffers for the ragged ends), partial sums written per invocation, combined by the
-// caller in double in index order. Internal.
+// streams of tightly packed items read through RGBA32F texel views only (the last partial block
+// is masked), partial sums written per invocation, combined by the caller in double in index
+// order. Internal.
 #pragma once
 
 #include <cstddef>
@@ -82,7 +82,7 @@ void groups(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<con
             std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
             const Sink& sink);
 
-/// Weights prepared for the device's float32 sums (issue 8, hole 7): where a problem's (group's)
+/// Weights prepared for the device's float32 sums: where a problem's (group's)
 /// largest |w| lies outside [2^-20, 2^20], or it has a non-zero weight below 2^-100 (subnormal
 /// weights such as 1e-45 are flushed to zero by devices), its weights are multiplied by 2^-e
 /// (exact) so that the largest lies in [0.5, 1). Results mean the same: rotation, translation,

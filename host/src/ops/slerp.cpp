@@ -1,7 +1,8 @@
-// GPU SLERP / NLERP (shaders/slerp.comp, slerp_plain.comp) and keyframe tracks
-// (shaders/slerp_tracks.comp, slerp_tracks_plain.comp). Semantics: quatvk/slerp.hpp, quatvk/tracks.hpp.
+// GPU SLERP / NLERP (shaders/slerp_pairs.comp: ShaderIds slerp, slerp_plain) and keyframe tracks
+// (shaders/slerp_tracks.comp: slerp_tracks, slerp_tracks_plain). Semantics: quatvk/slerp.hpp,
+// quatvk/tracks.hpp.
 //
-// Two kernel variants (DESIGN §8): the fast one reads its inputs through RGBA32F storage texel
+// Two kernel variants (docs/design/elementwise.md, "Which variant runs"): the fast one reads its inputs through RGBA32F storage texel
 // buffers and writes u64vec2 (needs shaderInt64), the plain one uses storage buffers only. Both
 // handle 4 items per invocation; t (or the query times) of a trailing partial group of 4 travel in
 // the push constants, so the caller's arrays are uploaded as they are (no padded copies).
@@ -136,9 +137,8 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     // Input flag (Context::lastInputFlag): each chunk ORs its own word (binding 4), at a multiple
     // of the offset alignment so that no two dispatches touch the same bytes, read back with the
     // results. The words are cleared before the chunks run: in the mapped memory on a direct,
-    // host-coherent device (before the submit, which makes host writes visible to the device;
-    // an extra dispatch and barrier cost a one-element call about 8 us on lavapipe), else by a
-    // clearing dispatch and a barrier.
+    // host-coherent device (before the submit, which makes host writes visible to the device,
+    // saving a small call an extra dispatch and barrier), else by a clearing dispatch and a barrier.
     // Batches in flight (vk::BatchRing): on devices that stage, the copies of one overlap the
     // compute of another; on direct-mapped ones each is waited for before the next (they share
     // the Slots).
@@ -254,8 +254,8 @@ inline std::uint32_t bucketOf(float hi, float last, float s) {
 
 /// A track's bucket table, appended to `dst`: start[b] (b = 0 .. nb) = the first key (of the
 /// track) whose bucket is >= b, start[nb] = n, with nb = bucket(last key) + 1 buckets of equal
-/// width over the track's span (between one and two per key: two took ~5 % more off the device
-/// time than one on lavapipe, on the demo's shape). The kernel looks up the bucket of a query
+/// width over the track's span (between one and two per key; the choice is measured in
+/// docs/guide/tracks.md, "Uneven keys"). The kernel looks up the bucket of a query
 /// and searches only between start[b] - 1 and start[b + 1] (shaders/slerp_tracks.comp). Returns
 /// the scale s (0: no table, the track is searched in full). hi: the keys' high floats, rebased.
 float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::vector<std::uint32_t>& dst) {

@@ -123,7 +123,7 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
             off.push_back(std::uint32_t(q.size()));
         }
         // One large noisy cluster about the identity (rotation-vector noise 0.5 rad, random signs):
-        // 262,144 rows, where one invocation's float32 sums were 4e-4 rad off (issue 8, hole 6).
+        // 262,144 rows, where one invocation's float32 sums were 4e-4 rad off.
         {
             std::normal_distribution<double> nz(0, 0.5);
             const std::size_t big = std::size_t(1) << 18;

@@ -88,8 +88,8 @@ struct Context::Impl {
 
     /// Statistics of one operation (Context::lastDeviceTimeNs / lastSubmits / lastDispatches). They
     /// are kept per calling thread: operations from several threads on one Context run at the same
-    /// time, and each thread reads back its own last operation's figures (a shared counter was
-    /// reset and accumulated by concurrent batches: a data race, and wrong figures).
+    /// time, and each thread reads back its own last operation's figures (each entry is touched
+    /// by its own thread only).
     struct CallStats {
         double deviceNs = 0;
         std::uint64_t submits = 0, dispatches = 0;
@@ -104,8 +104,8 @@ struct Context::Impl {
         std::lock_guard lock(statsMutex);
         return statsByThread[std::this_thread::get_id()];
     }
-    /// Reads and writes one field of this thread's CallStats (the member names the operations
-    /// used when the figures were shared: `m.lastDeviceTimeNs += x` and so on).
+    /// Reads and writes one field of this thread's CallStats under a member name of its own, so
+    /// that operations write `m.lastDeviceTimeNs += x` and so on.
     template <class T, T CallStats::*F> class ThreadStat {
     public:
         explicit ThreadStat(Impl* c) : c_(c) {}

@@ -16,7 +16,6 @@ released during every library call.
 functions to Dask arrays chunk by chunk. See docs/guide/python.md.
 """
 
-from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `quatvk --version`)
 from ._quatvk import (  # noqa: F401
     AlignResult,
     Context,
@@ -53,7 +52,7 @@ from ._quatvk import (  # noqa: F401
     validate,
 )
 
-__version__ = "0.1.0"
+from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `quatvk --version`)
 
 __all__ = [
     "AlignResult", "Context", "DeviceLostError", "MeanResult", "NoDeviceError", "NoLoaderError",

@@ -1,7 +1,7 @@
 // quat.glsl: the one home of the GPU quaternion math. Layout x, y, z, w (vec4 .xyzw, scalar last),
 // Hamilton product, p' = q p q*. Transcendental functions are our own: lavapipe's built-in acos
 // and atan are not accurate enough for the angle bound kAngleTol (tests/gpu_math_test.cpp
-// measures both; the figures are in the README).
+// measures both; the figures are in docs/design/decisions.md).
 #ifndef QUATVK_QUAT_GLSL
 #define QUATVK_QUAT_GLSL
 
@@ -84,7 +84,7 @@ vec4 qvk_conj(vec4 q) { return vec4(-q.xyz, q.w); }
 // its largest component lies in [0.5, 1): any finite input from the smallest normal float to
 // FLT_MAX then gives the rotation of that input. Zero, NaN and infinity are passed through as they
 // are (a zero quaternion still gives NaN, NaN/infinity give NaN: see the bad-input table in
-// docs/reliability.md). Subnormal components may be flushed to zero by the device.
+// docs/design/reliability.md). Subnormal components may be flushed to zero by the device.
 
 // 2^k for -126 <= k <= 127.
 float qvk_pow2(int k) { return uintBitsToFloat(uint(k + 127) << 23); }
@@ -107,13 +107,13 @@ vec4 qvk_rescale(vec4 q) { vec2 f; return qvk_rescale4(q, f); }
 // [0.5, 1), or [0.5, 4) above 2^126, where one factor 2^-e would not be a normal float. Away from
 // underflow every power-of-two scaling gives these functions the same values bit for bit, so the
 // results equal those of qvk_rescale there (the outputs of 300,000 test quaternions, 10^-8..10^8
-// in size, were compared bit for bit); CPU time of a 2^22 call: toEuler -7 %, toMatrix -5 %.
+// in size, were compared bit for bit). Measured effect: docs/design/elementwise.md.
 // The factor is built from the exponent bits E of the largest magnitude alone: 2^(126 - E) for
 // E <= 252, 2^-126 above; a zero or subnormal largest component (E = 0) gets 2^126, which leaves
 // zero at zero and scales a subnormal as the clamp to -126 did; NaN and infinity inputs (E = 255)
 // are scaled by 2^-126 and stay non-finite (their results are NaN anyway). Three integer
-// operations instead of the exponent, the clamp, the tests and the select of the earlier form,
-// with the same bits for every finite input (CPU time of a 2^22 call: toEuler -6 %, fromMatrix -3 %).
+// operations, with the same bits for every finite input as the exponent, clamp and select they
+// replace.
 vec4 qvk_rescale_ratio(vec4 q) {
     uvec4 a = floatBitsToUint(q) & 0x7fffffffu;
     uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;  // the largest exponent field
@@ -123,9 +123,8 @@ vec4 qvk_rescale_ratio(vec4 q) {
 // of w, x, y, z) in the same one multiplication: the sign goes into the factor. For the functions
 // of the rotation alone that take q with w >= 0 (toEuler, toRotvec, toAxisAngle), so that q and -q
 // give the same bits. The zero tests are on the magnitude bits (a subnormal counts as non-zero; a
-// NaN's result is NaN anyway). Integer operations only. CPU time of a 2^22 call: toEuler +5 %
-// (20.8-21.5 -> 22.0-23.4 ms) against no canonical sign, where qvk_canonical after the scaling cost
-// +9 %; toRotvec, which had qvk_canonical, -13 % device time (11.1 -> 9.7 ms).
+// NaN's result is NaN anyway). Integer operations only: cheaper than qvk_canonical after the
+// scaling (figures: docs/design/elementwise.md).
 vec4 qvk_rescale_ratio_canonical(vec4 q) {
     uvec4 u = floatBitsToUint(q), a = u & 0x7fffffffu;
     uint m = max(max(a.x, a.y), max(a.z, a.w)) & 0x7f800000u;
@@ -167,7 +166,7 @@ vec4 qvk_inverse(vec4 q) {
 // p' = R(q/|q|) p for any nonzero finite q: with t = (2 / |q|^2) (u x p), p' = p + w t + u x t
 // (for unit q the textbook p + 2w(u x p) + 2u x (u x p); the factor 1/|q|^2 is shared by both
 // terms, so q needs no normalising: one division instead of a square root, a division and four
-// products; rotate at 2^22 -6 % CPU time, docs/elementwise.md). q is scaled by a power of two first
+// products; rotate at 2^22 -6 % CPU time, docs/design/elementwise.md). q is scaled by a power of two first
 // (qvk_rescale_ratio: |q|^2 cannot overflow), and p like q in qvk_rescale3i (rotation is linear),
 // so points up to FLT_MAX rotate without overflow inside (a result above FLT_MAX is inf). A zero q
 // gives NaN (2 / 0 times a zero cross product).

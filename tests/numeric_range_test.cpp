@@ -1,10 +1,10 @@
-// Finite float32 input of any size gives the rotation of that input on the GPU (issue 8, hole 4):
+// Finite float32 input of any size gives the rotation of that input on the GPU:
 // quaternion components from 1e-30 to FLT_MAX (scaled before squaring), rotation-vector / Euler /
 // axis-angle angles up to 1e10 rad and beyond (reduced on the host in double above 16 rad),
 // axis-angle axes of length 1e-30 .. 3e38, points up to 1e38; every GPU result against the double
 // CPU reference with the usual tolerances. Also the non-finite policy of the element-wise
 // operations: a NaN or infinite input element gives a non-finite output element on both paths.
-// The measured worst errors are printed (docs/reliability.md quotes them).
+// The measured worst errors are printed (docs/design/reliability.md quotes them).
 #include <catch2/catch.hpp>
 
 #include <algorithm>

@@ -13,7 +13,7 @@ float32 C-contiguous inputs are handed to the library in place, without a copy; 
 released during every library call.
 
 ``Rotation``, ``Slerp`` and ``RotationSpline`` mirror scipy.spatial.transform's; ``quatvk.dask`` applies the
-functions to Dask arrays chunk by chunk. See docs/python.md.
+functions to Dask arrays chunk by chunk. See docs/guide/python.md.
 """
 
 import importlib.util as _util
@@ -61,7 +61,7 @@ from ._quatvk import (  # noqa: F401
     validate,
 )
 
-__version__ = "0.1.0"
+from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `quatvk --version`)
 
 __all__ = [
     "AlignResult", "Context", "DeviceLostError", "MeanResult", "NoDeviceError", "NoLoaderError",

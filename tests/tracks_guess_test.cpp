@@ -38,10 +38,13 @@ struct Data {
 };
 
 /// Appends one track with keys at times kt (random keys, seeded from the keys so far plus seed).
-void addKeys(Data& d, const std::vector<double>& kt, unsigned seed) {
+/// smooth: keys turning at most 0.5 rad from one to the next (a rotation spline's rate iteration
+/// diverges on unrelated keys at uneven gaps, to rates and accelerations beyond float32).
+void addKeys(Data& d, const std::vector<double>& kt, unsigned seed, bool smooth = false) {
     auto q = quatvk_test::randomQuats(kt.size(), unsigned(d.keys.size()) + seed);
     for (std::size_t k = 0; k < kt.size(); ++k) {
         d.times.push_back(kt[k]);
+        if (smooth) q[k] = quatvk_test::toF(quatvk_test::axisAngle(0.3, 1.0, 0.2 * std::sin(0.1 * double(k)), 0.4 * std::sin(0.7 * double(k))));
         d.keys.push_back(q[k]);
         d.tin.push_back({0.1f, -0.2f, 0.05f, 0.3f});
         d.tout.push_back({-0.1f, 0.2f, 0.15f, -0.3f});
@@ -88,7 +91,7 @@ Data makeUneven(bool outside, bool forSplines) {
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(0, 1);
     auto track = [&](const std::vector<double>& kt, std::vector<double> qt) {
-        addKeys(d, kt, 3);
+        addKeys(d, kt, 3, forSplines);
         const double a = kt.front(), b = kt.back(), pad = outside ? 0.25 * (b - a) + 0.1 : 0.0;
         for (double t : kt) {  // on every key and next to it (within the range unless outside)
             qt.push_back(t);
@@ -145,7 +148,9 @@ Data makeUneven(bool outside, bool forSplines) {
     // A span of 1e7 s (hi floats with an ulp of 1 s near the end) and gaps of 1e-3 .. 1e5 s.
     {
         std::vector<double> kt{-5e6};
-        for (int k = 0; k < 300; ++k) kt.push_back(kt.back() + std::pow(10.0, -3.0 + 8.0 * u(rng) * u(rng)));
+        // (splines: gaps of 0.1 .. 10 s; on gaps 1e8 times apart the rate iteration diverges)
+        for (int k = 0; k < 300; ++k)
+            kt.push_back(kt.back() + (forSplines ? std::pow(10.0, -1.0 + 2.0 * u(rng) * u(rng)) : std::pow(10.0, -3.0 + 8.0 * u(rng) * u(rng))));
         track(kt, grid(kt.front(), kt.back(), 3000));
     }
     // Key times equal as the kernel's pairs: clusters 3e-11 s apart (two doubles' ulps) up to

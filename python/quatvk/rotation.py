@@ -368,7 +368,9 @@ class RotationSpline:
     on Context("cpu")). Calling with a scalar or (M,) times returns a Rotation (order=0), the
     angular rates (order=1, (M, 3) or (3,), rad/s) or the angular accelerations (order=2, rad/s^2),
     float64 arrays as scipy's. Times outside [times[0], times[-1]] extrapolate as scipy's do (the
-    end segment's cubic continued). A NaN time raises ValueError (scipy returns NaN).
+    end segment's cubic continued, evaluated in double on either context) up to 65,536 end
+    intervals past the ends; a time farther out, infinite or NaN raises ValueError (scipy returns
+    rounding noise there, then NaN). Key spacings from 1e-99 to 1e99 s (beyond, ValueError).
     """
 
     def __init__(self, times, rotations):

@@ -5,6 +5,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+#include <string>
 #include <numbers>
 #include <vector>
 
@@ -25,6 +29,78 @@ namespace {
     } while (0)
 
 void begin() { lastCall() = {}; }
+
+/// The float32 results of finite inputs are finite or an error: a row with a NaN or an infinity
+/// (only a result beyond float32's 3.4e38 can give one: the inputs were checked) is evaluated again
+/// in double on the host (the CPU reference); where that, rounded, fits float32 (the device's
+/// float32 intermediates overflowed, not the result) it replaces the row, else OverflowError names
+/// the row and its inputs. The GPU and the CPU reference refuse the same rows. The scan is one pass
+/// over the output; the rows are looked at only where it finds one.
+template <class R, int N> bool finiteRow(const R& r) {
+    const float* f = &r.x;
+    bool ok = true;
+    for (int c = 0; c < N; ++c) ok = ok && std::isfinite(f[c]);
+    return ok;
+}
+
+template <int N> std::string row(const float* f) {
+    std::string s = "[";
+    char b[32];
+    for (int c = 0; c < N; ++c) {
+        std::snprintf(b, sizeof b, "%s%.9g", c ? ", " : "", double(f[c]));
+        s += b;
+    }
+    return s + "]";
+}
+
+/// Whether any of the n floats at f is NaN or infinite (its exponent bits all ones).
+bool anyNonFinite(const float* f, std::size_t n) {
+    bool bad = false;
+    for (std::size_t i = 0; i < n; ++i) {
+        std::uint32_t u;
+        std::memcpy(&u, f + i, 4);
+        bad |= (u & 0x7f800000u) == 0x7f800000u;
+    }
+    return bad;
+}
+
+void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> out) {
+    if (!anyNonFinite(&out.data()->x, out.size() * 4)) return;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (finiteRow<Quat, 4>(out[i])) continue;
+        const Quat& a = ia.at<Quat>(ia.n == 1 ? 0 : i);
+        const Quat& b = ib.at<Quat>(ib.n == 1 ? 0 : i);
+        const Quatd ad{a.x, a.y, a.z, a.w}, bd{b.x, b.y, b.z, b.w};
+        Quatd pd;
+        cpu::multiply<double>({&ad, 1}, {&bd, 1}, {&pd, 1});
+        const Quat p{float(pd.x), float(pd.y), float(pd.z), float(pd.w)};
+        if (finiteRow<Quat, 4>(p)) {
+            out[i] = p;
+            continue;
+        }
+        throw std::overflow_error(std::string(fn) + ": row " + std::to_string(i) + ": the product of a = " + row<4>(&a.x) +
+                                  " and b = " + row<4>(&b.x) + " overflows float32 (|a| |b| beyond 3.4e38)");
+    }
+}
+
+void checkRotated(const char* fn, const In& iq, std::span<const Vec3> p, std::span<Vec3> out) {
+    if (!anyNonFinite(&out.data()->x, out.size() * 3)) return;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (finiteRow<Vec3, 3>(out[i])) continue;
+        const Quat& q = iq.at<Quat>(iq.n == 1 ? 0 : i);
+        const Quatd qd{q.x, q.y, q.z, q.w};
+        const Vec3d pd{p[i].x, p[i].y, p[i].z};
+        Vec3d rd;
+        cpu::rotate<double>({&qd, 1}, {&pd, 1}, {&rd, 1});
+        const Vec3 r{float(rd.x), float(rd.y), float(rd.z)};
+        if (finiteRow<Vec3, 3>(r)) {
+            out[i] = r;
+            continue;
+        }
+        throw std::overflow_error(std::string(fn) + ": row " + std::to_string(i) + ": the rotated point of q = " + row<4>(&q.x) +
+                                  " and point " + row<3>(&p[i].x) + " overflows float32 (a coordinate beyond 3.4e38)");
+    }
+}
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -106,13 +182,15 @@ void bindOps(py::module_& m) {
             checkQuats(ia, fn);
             checkQuats(ib, fn);
             QVK_CALL(c, multiply, ia.span<Quat>(), ib.span<Quat>(), std::span<Quat>(o, n));
+            checkProducts(fn, ia, ib, std::span<Quat>(o, n));
         }
         return out;
     }, py::arg("a"), py::arg("b"), py::kw_only(), kw(), R"doc(Hamilton products a * b (b applied first, then a).
 
 a, b: (4,) or (N, 4), x, y, z, w; either may be a single quaternion (broadcast to the other).
 The result is unbatched (4,) when both are. float32 C-contiguous inputs are read in place;
-others are converted once. Raises ValueError on shapes that do not broadcast, NaN, zero norm.)doc");
+others are converted once. Raises ValueError on shapes that do not broadcast, NaN, zero norm;
+OverflowError naming the row where a product exceeds float32 (|a| |b| beyond 3.4e38).)doc");
 
     m.def("rotate", [](const py::object& q, const py::object& points, const py::object& ctx) {
         const char* fn = "rotate";
@@ -133,13 +211,15 @@ others are converted once. Raises ValueError on shapes that do not broadcast, Na
                 p = rep;
             }
             QVK_CALL(c, rotate, iq.span<Quat>(), p, std::span<Vec3>(o, n));
+            checkRotated(fn, iq, p, std::span<Vec3>(o, n));
         }
         return out;
     }, py::arg("q"), py::arg("points"), py::kw_only(), kw(), R"doc(Rotated points p' = q p q* (= R(q) p, column vectors), q normalised first.
 
 q: (4,) or (N, 4); points: (3,) or (N, 3). One quaternion for all points, one per point, or
 one point for N quaternions (that point is repeated: a copy). float32 C-contiguous inputs are
-read in place, others converted once.)doc");
+read in place, others converted once. Raises OverflowError naming the row where a rotated
+coordinate exceeds float32 (3.4e38).)doc");
 
     m.def("to_matrix", [](const py::object& q, const py::object& ctx) {
         const char* fn = "to_matrix";

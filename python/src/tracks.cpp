@@ -272,7 +272,8 @@ query_offsets (T + 1,) from 0 to Q, query_times (Q,) float64 (any order). order=
 rotations (Q, 4); order=1 the tuple (rotations, angular rates (Q, 3) rad/s); order=2 the tuple
 (rotations, rates, angular accelerations (Q, 3) rad/s^2), as scipy's spline(t, 0/1/2).
 extrapolate: 'error' (default: ValueError naming track, query and time), 'clamp' (the end key,
-zero rate and acceleration), 'extend' (scipy's behaviour: the end segment's cubic continued).
+zero rate and acceleration), 'extend' (scipy's behaviour: the end segment's cubic continued,
+in double, up to 65,536 end intervals past the ends; farther out ValueError).
 On a Vulkan context the sampling runs on the GPU in float32 (float32 outputs); on
 Context("cpu") it is the library's double reference (float64 outputs).)doc");
 }

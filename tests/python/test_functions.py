@@ -473,3 +473,27 @@ def test_degrees_reduced_before_rounding(ctx, tol):
     assert np.abs(one - [np.sin(np.radians(0.25)), 0, 0, np.cos(np.radians(0.25))]).max() <= 1e-7
     r = quatvk.Rotation.from_rotvec([0, 0, 1e6], degrees=True, ctx=ctx).as_quat()
     assert quat_err(r[None], R.from_rotvec([0, 0, 1e6], degrees=True).as_quat()[None]) <= tol["kQuatTol"]
+
+
+def test_multiply_rotate_beyond_float32_raise_naming_the_row(gpu, cpu):
+    """A product of finite inputs beyond float32 (|a| |b| > 3.4e38) is an OverflowError naming the
+    row, the same on the GPU and the CPU (it returned [inf, 0, 0, nan] and [inf, 0, 0, 0])."""
+    big = np.array([3e38, 0, 0, 3e38], np.float32)
+    a = np.array([[0, 0, 0, 1], big, [1e19, 0, 0, 1e19]], np.float32)
+    for c in (gpu, cpu):
+        with pytest.raises(OverflowError, match="multiply: row 1: .*overflows float32"):
+            quatvk.multiply(a, a, ctx=c)
+        with pytest.raises(OverflowError, match="row 0"):
+            quatvk.multiply(big, big, ctx=c)
+        # Large but representable products are returned as they are (rows 0 and 2 alone).
+        ok = quatvk.multiply(a[[0, 2]], a[[0, 2]], ctx=c)
+        assert np.all(np.isfinite(ok))
+        np.testing.assert_allclose(ok[1], [2e38, 0, 0, 0], rtol=1e-6, atol=1e32)
+        # rotate: a point whose rotated coordinates exceed float32; one that fits is returned.
+        q = np.array([[0, 0, np.sin(np.pi / 8), np.cos(np.pi / 8)]] * 2, np.float32)  # 45 degrees about z
+        p = np.array([[1, 2, 3], [3e38, 3e38, 0]], np.float32)
+        with pytest.raises(OverflowError, match="rotate: row 1: .*overflows float32"):
+            quatvk.rotate(q, p, ctx=c)
+        r = quatvk.rotate(q[:1], np.array([[3e38, 0, 0]], np.float32), ctx=c)
+        assert np.all(np.isfinite(r))
+        np.testing.assert_allclose(r[0], [3e38 / np.sqrt(2), 3e38 / np.sqrt(2), 0], rtol=1e-5, atol=1e33)

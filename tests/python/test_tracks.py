@@ -422,3 +422,67 @@ def test_gil_released(what, gpu, cpu):
     duration, gap = _python_runs_during(call)
     assert duration > 0.02, duration  # long enough to tell
     assert gap < 0.5 * duration, (gap, duration)
+
+
+@pytest.mark.parametrize("t", [10.0, 30.0, 100.0, -40.0, 2.5])
+def test_rotation_spline_extend_far_past_the_ends_vs_scipy(t, ctx):
+    """Queries many end intervals past the keys: the end cubic continued as scipy's, within 1e-6 rad
+    (the GPU evaluated it in float32: 4.6e-5 rad off at 10 s, 0.03 at 100 s)."""
+    rv = np.array([[0, 0, 0], [0.3, 0.2, 0.1], [0.5, -0.4, 0.9]])
+    keys = R.from_rotvec(rv).as_quat().astype(np.float32)
+    ref = ScipySpline([0, 1, 2], R.from_quat(keys.astype(np.float64)))
+    ours = RotationSpline([0, 1, 2], Rotation.from_quat(keys, ctx=ctx))
+    assert np.max(rot_angle_err(ours(t).as_quat(), ref(t).as_quat())) <= 1e-6
+    for order in (1, 2):
+        got, want = ours(t, order), ref(t, order)
+        assert np.all(np.isfinite(got))
+        assert np.max(np.abs(got - want)) <= 1e-6 + 1e-5 * np.linalg.norm(want)
+
+
+@pytest.mark.parametrize("t", [1e5, 1e10, 1e300, np.inf])
+def test_rotation_spline_beyond_extend_reach_raises(t, ctx):
+    """Beyond 65,536 end intervals the spline refuses the query (it returned NaN, with no error)."""
+    keys = R.from_rotvec([[0, 0, 0], [0.3, 0.2, 0.1], [0.5, -0.4, 0.9]]).as_quat()
+    s = RotationSpline([0, 1, 2], Rotation.from_quat(keys, ctx=ctx))
+    for order in (0, 1, 2):
+        with pytest.raises(ValueError, match="end intervals outside the key range"):
+            s([0.5, t], order)
+
+
+def test_rotation_spline_keys_beyond_double_raise(ctx):
+    keys = R.from_rotvec([[0, 0, 0], [0.3, 0.2, 0.1], [0.5, -0.4, 0.9]]).as_quat()
+    with pytest.raises(ValueError, match="keys 0 and 1 are 1e\\+300 s apart"):
+        RotationSpline([0, 1e300, 2e300], Rotation.from_quat(keys, ctx=ctx))
+
+
+@pytest.mark.parametrize("h", [1e-46, 1e-40, 3e38, 1e100, 1e300])
+def test_slerp_key_spacing_beyond_float32_vs_scipy(h, ctx):
+    """Keys 1e-46 .. 1e300 s apart (beyond float32's range): as scipy's Slerp (they were ~0.5 rad
+    off on the GPU, with no error)."""
+    keys = R.from_rotvec([[0, 0, 0.1], [0.3, 0.2, 0.1], [0.5, -0.4, 0.9]]).as_quat().astype(np.float32)
+    times = np.array([5 * h, 6 * h, 7 * h])
+    q = np.array([5 * h, 5.3 * h, 6 * h, 6.75 * h, 7 * h])
+    ref = ScipySlerp(times, R.from_quat(keys.astype(np.float64)))(q).as_quat()
+    got = quatvk.Slerp(times, Rotation.from_quat(keys, ctx=ctx))(q).as_quat()
+    assert np.max(rot_angle_err(got, ref)) <= 1e-6
+
+
+@pytest.mark.parametrize("interp", MODES)
+@pytest.mark.parametrize("h", [1e-46, 3e38, 1e300])
+def test_sample_tracks_key_spacing_beyond_float32(interp, h, gpu, cpu):
+    """Every interpolation on a track of keys h apart next to an ordinary one: the GPU as Context("cpu")."""
+    keys = R.from_rotvec([[0, 0, 0.1], [0.3, 0.2, 0.1], [0.5, -0.4, 0.9]] * 2).as_quat().astype(np.float32)
+    kt = np.array([5 * h, 6 * h, 7 * h, 0.0, 0.5, 1.0])
+    qt = np.array([5 * h, 5.25 * h, 6.5 * h, 7 * h, 0.1, 0.9])
+    kw = {"interp": interp}
+    if interp == "cubicspline":
+        kw.update(in_tangents=np.full((6, 4), 0.02, np.float32), out_tangents=np.full((6, 4), -0.01, np.float32))
+    args = ([0, 3, 6], kt, keys, [0, 4, 6], qt)
+    for ex in ("error", "clamp", "extend"):
+        g = quatvk.sample_tracks(*args, extrapolate=ex, ctx=gpu, **kw)
+        c = quatvk.sample_tracks(*args, extrapolate=ex, ctx=cpu, **kw)
+        assert np.all(np.isfinite(g))
+        assert np.max(rot_angle_err(g, c)) <= 1e-6
+    with pytest.raises(ValueError, match="query 2 at time .* of track 0"):
+        quatvk.sample_tracks([0, 3, 6], kt, keys, [0, 4, 6], np.array([5 * h, 6 * h, 8 * h, 7 * h, 0.1, 0.9]),
+                             ctx=gpu, **kw)

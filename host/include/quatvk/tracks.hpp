@@ -7,7 +7,10 @@
 // rebases every track's times on its first key in double on the host and uploads them as
 // double-float (hi, lo) pairs; the device's binary search compares pairs and forms the fraction
 // (t - t_k) / (t_{k+1} - t_k) from pair differences, so the fraction keeps float32 accuracy for
-// tracks up to 10^5 s long with keys 1 ms apart.
+// tracks up to 10^5 s long with keys 1 ms apart. A track whose times those pairs cannot hold (two
+// keys less than 1e-30 s apart, or a span over 1e30 s; for cubicspline also a Hermite term, a key
+// component or interval x tangent component, over 1e37) is sampled in double on the host instead,
+// as the CPU reference does, in the same call: any finite key times give the reference's answer.
 //
 // Layout: track j has the keys keyOffsets[j] .. keyOffsets[j + 1] - 1 (at least one) at strictly
 // increasing finite times, and the queries queryOffsets[j] .. queryOffsets[j + 1] - 1 (any order,
@@ -45,8 +48,9 @@
 //                tangents, as exporters write them); the error grows like 1e-7 / |p| (normalising
 //                a short p amplifies the float32 rounding of the sum);
 //   extend: <= kSlerpTol * max(1, |u|) with u the extrapolated fraction (result renormalised);
-//   rotation splines (gpu::sampleRotationSplines): <= 2e-6 inside the range; outside it the error
-//                grows with the size of the extrapolated rotation vector (float32).
+//   rotation splines (gpu::sampleRotationSplines): <= 2e-6 inside the range; outside it (extend)
+//                the queries are evaluated in double on the host: the CPU reference's (scipy's)
+//                value rounded to float32.
 // Measured numbers: docs/tracks.md.
 #pragma once
 
@@ -143,7 +147,12 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
 // intervals' mean rates. Fitted on the host in double; sampled in double on the CPU or in float32
 // on the GPU (rotations, and on request rates and accelerations).
 // Outside a track's range: error (Extrapolate::error, the default), the end key's rotation with zero
-// rate and acceleration (clamp), or scipy's behaviour (extend: the end segment's cubic continued).
+// rate and acceleration (clamp), or scipy's behaviour (extend: the end segment's cubic continued,
+// evaluated in double on both paths). extend reaches |u| <= kSlerpMaxT (65536) end intervals, as for
+// keyframe tracks: a query farther out (or at an infinite time) is a TrackRangeError with its
+// fraction (the cubic grows like u^3: beyond, double keeps no accuracy, and it overflows far out).
+// The fit needs key spacings from 1e-99 to 1e99 s (the cubic's coefficients are per s^3). On the
+// GPU, a track whose segment cubics do not fit float32 is sampled in double on the host.
 // Rates are the angular velocity (rad/s) and acceleration (rad/s^2) as scipy's spline(t, 1) and
 // spline(t, 2) return them.
 

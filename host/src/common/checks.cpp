@@ -100,7 +100,7 @@ TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks
     else if (u != 0)
         std::snprintf(buf, sizeof buf,
                       "quatvk::%s: query %zu at time %.17g lies %.6g end intervals outside the key range [%.17g, %.17g] "
-                      "of track %zu: Extrapolate::extend reaches %.0f (kSlerpMaxT; beyond, float32 keeps no accuracy)",
+                      "of track %zu: Extrapolate::extend reaches %.0f (kSlerpMaxT; beyond, extrapolation keeps no accuracy)",
                       op, query, time, std::fabs(u), tracks.times[k0], tracks.times[k1 - 1], track, kSlerpMaxT);
     else
         std::snprintf(buf, sizeof buf,

@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "cpu/detail.hpp"
 #include "common/checks.hpp"
+#include "ops/slerp_internal.hpp"
 #include "quatvk/tracks.hpp"
 
 namespace quatvk::cpu {
@@ -204,6 +206,20 @@ RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks) {
         if (n < 2)
             throw InvalidArgument("quatvk::fitRotationSplines: track " + std::to_string(j) +
                                   " has one key; a rotation spline needs at least two");
+        // The cubic's coefficients are per s^3, s^2, s (c3 ~ angle / dt^3): beyond these spacings they
+        // overflow or underflow in double, and the spline no longer passes through its keys.
+        for (std::size_t k = k0; k + 1 < k0 + n; ++k) {
+            const double dt = s.times[k + 1] - s.times[k];
+            if (!(dt >= quatvk::detail::kSplineMinSpacing && dt <= quatvk::detail::kSplineMaxSpacing)) {
+                char b[300];
+                std::snprintf(b, sizeof b,
+                              "quatvk::fitRotationSplines: track %zu: keys %zu and %zu are %.9g s apart; a rotation "
+                              "spline needs key spacings from %g to %g s (its cubic is per s^3: beyond, double "
+                              "overflows or underflows)", j, k, k + 1, dt, quatvk::detail::kSplineMinSpacing,
+                              quatvk::detail::kSplineMaxSpacing);
+                throw InvalidArgument(b);
+            }
+        }
         fitTrack(&s.times[k0], &s.keys[k0], n, &s.coeffs[3 * (k0 - j)]);
     }
     return s;
@@ -220,36 +236,57 @@ void sampleRotationSplines(const RotationSplines& s, std::span<const std::uint32
         throw InvalidArgument(std::string("quatvk::") + op + ": queryOffsets needs tracks + 1 entries from 0 to the number of queries");
     if (out.size() != m || (!rates.empty() && rates.size() != m) || (!accel.empty() && accel.size() != m))
         throw InvalidArgument(std::string("quatvk::") + op + ": out (and rates, accelerations where given) need one element per query");
-    const KeyframeTracksd view{s.keyOffsets, s.times, s.keys};
     for (std::size_t j = 0; j < nt; ++j) {
         if (qoff[j + 1] < qoff[j]) throw InvalidArgument(std::string("quatvk::") + op + ": queryOffsets decreases at track " + std::to_string(j));
-        const std::size_t k0 = s.keyOffsets[j], k1 = s.keyOffsets[j + 1];
-        const double ta = s.times[k0], tb = s.times[k1 - 1];
         for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
-            double t = qt[g];
-            const bool outside = !(t >= ta && t <= tb);
-            if (std::isnan(t) || (outside && ex == Extrapolate::error))
-                throw quatvk::detail::trackRangeError(op, view, j, g, t);
-            const bool held = outside && ex == Extrapolate::clamp;
-            if (held) t = std::clamp(t, ta, tb);
-            // scipy: searchsorted(times, t, 'right') - 1, clipped to the segments.
-            auto first = s.times.begin() + std::ptrdiff_t(k0), last = s.times.begin() + std::ptrdiff_t(k1);
-            std::size_t i = std::size_t(std::upper_bound(first, last, t) - s.times.begin());
-            i = std::clamp<std::size_t>(i > 0 ? i - 1 : 0, k0, k1 - 2);
-            const Vec3d* c = &s.coeffs[3 * (i - j)];
-            const double tau = t - s.times[i];
-            const Vec3d r = mulS(add(mulS(add(mulS(c[0], tau), c[1]), tau), c[2]), tau);
-            out[g] = mul(s.keys[i], fromRotvec(r));
-            if (rates.empty() && accel.empty()) continue;
-            const Vec3d rd = add(mulS(add(mulS(c[0], 3 * tau), mulS(c[1], 2)), tau), c[2]);
-            const M3 Ti = rotvecDotToRate(r);
-            if (!rates.empty()) rates[g] = held ? Vec3d{0, 0, 0} : mv(Ti, rd);
-            if (!accel.empty()) {
-                const Vec3d rdd = add(mulS(c[0], 6 * tau), mulS(c[1], 2));
-                accel[g] = held ? Vec3d{0, 0, 0} : add(mv(Ti, rdd), accelNonlinear(r, rd));
-            }
+            quatvk::detail::checkSplineQuery(op, s, j, g, qt[g], ex);
+            quatvk::detail::sampleSplineAt(s, j, qt[g], ex, out[g], rates.empty() ? nullptr : &rates[g],
+                                           accel.empty() ? nullptr : &accel[g]);
         }
     }
 }
 
 }  // namespace quatvk::cpu
+
+namespace quatvk::detail {
+
+void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, std::size_t g, double t, Extrapolate ex) {
+    const std::size_t k0 = s.keyOffsets[j], k1 = s.keyOffsets[j + 1];
+    const bool outside = !(t >= s.times[k0] && t <= s.times[k1 - 1]);
+    if (!outside) return;
+    const KeyframeTracksd view{s.keyOffsets, s.times, s.keys};
+    if (std::isnan(t) || ex == Extrapolate::error) throw trackRangeError(op, view, j, g, t);
+    if (ex == Extrapolate::extend) {
+        // extend's reach, the keyframe tracks' rule: |u| <= kSlerpMaxT end intervals (the cubic grows
+        // like u^3; beyond, its double evaluation keeps no accuracy, and at ~1e100 it overflows).
+        const double u = extendFraction(s.times, k0, k1, t);
+        if (beyondExtend(u)) throw trackRangeError(op, view, j, g, t, u);
+    }
+}
+
+void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate, Vec3d* acc) {
+    using namespace quatvk::cpu;
+    using namespace quatvk::cpu::detail;
+    const std::size_t k0 = s.keyOffsets[j], k1 = s.keyOffsets[j + 1];
+    const double ta = s.times[k0], tb = s.times[k1 - 1];
+    const bool held = !(t >= ta && t <= tb) && ex == Extrapolate::clamp;
+    if (held) t = std::clamp(t, ta, tb);
+    // scipy: searchsorted(times, t, 'right') - 1, clipped to the segments.
+    auto first = s.times.begin() + std::ptrdiff_t(k0), last = s.times.begin() + std::ptrdiff_t(k1);
+    std::size_t i = std::size_t(std::upper_bound(first, last, t) - s.times.begin());
+    i = std::clamp<std::size_t>(i > 0 ? i - 1 : 0, k0, k1 - 2);
+    const Vec3d* c = &s.coeffs[3 * (i - j)];
+    const double tau = t - s.times[i];
+    const Vec3d r = mulS(add(mulS(add(mulS(c[0], tau), c[1]), tau), c[2]), tau);
+    q = mul(s.keys[i], fromRotvec(r));
+    if (!rate && !acc) return;
+    const Vec3d rd = add(mulS(add(mulS(c[0], 3 * tau), mulS(c[1], 2)), tau), c[2]);
+    const M3 Ti = rotvecDotToRate(r);
+    if (rate) *rate = held ? Vec3d{0, 0, 0} : mv(Ti, rd);
+    if (acc) {
+        const Vec3d rdd = add(mulS(c[0], 6 * tau), mulS(c[1], 2));
+        *acc = held ? Vec3d{0, 0, 0} : add(mv(Ti, rdd), accelNonlinear(r, rd));
+    }
+}
+
+}  // namespace quatvk::detail

@@ -291,12 +291,18 @@ struct PreparedChunk {
     std::uint64_t bytes = 0;         ///< device memory the chunk needs
 };
 
-void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst, std::size_t floats) {
+/// Per track, 1 where the host samples it (hostTracks); null or empty: none.
+using HostTracks = const std::vector<char>*;
+inline bool onHost(HostTracks host, std::size_t j) { return host && !host->empty() && (*host)[j]; }
+
+/// A track the host samples gets stand-in key times 0, 1, 2, ... (its own need not fit float32).
+void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst, std::size_t floats, HostTracks host) {
     const std::uint32_t kb = tracks.keyOffsets[c.j0];
     for (std::size_t j = c.j0; j < c.j1; ++j) {
         const std::uint32_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
         const double base = tracks.times[k0];
-        for (std::uint32_t k = k0; k < k1; ++k) splitTime(tracks.times[k] - base, dst + 2 * (k - kb));
+        const bool stand = onHost(host, j);
+        for (std::uint32_t k = k0; k < k1; ++k) splitTime(stand ? double(k - k0) : tracks.times[k] - base, dst + 2 * (k - kb));
     }
     const std::size_t used = 2 * std::size_t(tracks.keyOffsets[c.j1] - kb);
     std::fill(dst + used, dst + floats, 0.0f);
@@ -307,8 +313,9 @@ void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst
 /// Where every time outside the range gives an end key (endKeys: clamp, extend with step; and a
 /// one-key track), an infinite time is sent as one second outside the range: the kernel then gives
 /// the end key, as the CPU reference does (inf - base split into hi and lo was NaN: refused).
+/// The queries of a track the host samples are sent at its first (stand-in) key time.
 void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
-                     float* dst, bool endKeys) {
+                     float* dst, bool endKeys, HostTracks host) {
     const std::size_t nt = c.j1 - c.j0;
     solve::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
@@ -316,8 +323,9 @@ void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::
             const double base = tracks.times[k0], last = tracks.times[k1 - 1];
             const bool mapInf = endKeys || k1 - k0 == 1;
             const double* src = qt.data() + c.g0;
+            const bool stand = onHost(host, c.j0 + i);
             for (std::size_t g = p.qoff[i]; g < p.qoff[i + 1]; ++g) {
-                double t = src[g];
+                double t = stand ? base : src[g];
                 if (mapInf && std::isinf(t)) t = t > 0 ? last + 1.0 : base - 1.0;
                 splitTime(t - base, dst + 2 * g);
             }
@@ -328,7 +336,7 @@ void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::
 }
 
 PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const TrackChunk& c,
-                           std::uint64_t keyBytes, bool guess) {
+                           std::uint64_t keyBytes, bool trackGuess, HostTracks host) {
     PreparedChunk p;
     const std::size_t nt = c.j1 - c.j0, nq = c.g1 - c.g0;
     const std::uint32_t kb = tracks.keyOffsets[c.j0];
@@ -350,6 +358,7 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
             throw Error("quatvk internal: track " + std::to_string(c.j0 + i) + " has 2^30 keys or more in one chunk");
         std::uint32_t* info = &p.trackData[4 * i];
         info[0] = k0 - kb;
+        const bool guess = trackGuess && !onHost(host, c.j0 + i);  // stand-in times: the full search
         const bool even = guess && evenlySpaced(tracks.times.data() + k0, k1 - k0);
         float scale = 0.0f;
         if (guess && queries > 0 && k1 - k0 >= 3) {
@@ -393,7 +402,7 @@ using SplineWriter = std::function<void(std::size_t k0, std::size_t k1, float* d
 /// normalised keys in float).
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}) {
+               const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}, HostTracks host = nullptr) {
     Context::Impl& m = ctx;
     m.beginCall();
     if (qt.empty()) return;
@@ -442,7 +451,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1], spline ? 112 : cubic ? 48 : 16, m.trackGuess);
+            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1], spline ? 112 : cubic ? 48 : 16, m.trackGuess, host);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -469,8 +478,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                           : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 // The times are split into (hi, lo) pairs straight into the device's buffers.
-                b.keyTimes = &io.in(p.keyTimeFloats * 4, fast, [&](void* d) { writeKeyTimes(tracks, c, static_cast<float*>(d), p.keyTimeFloats); });
-                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) { writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys); });
+                b.keyTimes = &io.in(p.keyTimeFloats * 4, fast, [&](void* d) { writeKeyTimes(tracks, c, static_cast<float*>(d), p.keyTimeFloats, host); });
+                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) { writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys, host); });
                 b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
@@ -556,7 +565,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
 void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                       std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
     checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
-    runTracks(ctx, path, tracks, qoff, qt, out, opt, ws, nullptr);
+    // Tracks beyond the device's float32 range: sampled in double on the host after the device's run.
+    const std::vector<char> host = hostTracks(tracks, opt.interp);
+    runTracks(ctx, path, tracks, qoff, qt, out, opt, ws, nullptr, {}, {}, &host);
+    if (!host.empty()) sampleTracksOnHost(tracks, qoff, qt, out, opt, host);
 }
 
 void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
@@ -573,22 +585,18 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     // the expansion about the nearer end (smaller terms, less float32 cancellation). The last key
     // of a track starts no segment: zeros. Written chunk by chunk straight into the device's
     // buffers (no host array of 96 bytes per key).
-    const SplineWriter writeCoeffs = [&s](std::size_t k0, std::size_t k1, float* dst) {
+    std::vector<char> host;  // tracks sampled on the host (hostSplineTracks, after the checks below)
+    const SplineWriter writeCoeffs = [&s, &host](std::size_t k0, std::size_t k1, float* dst) {
         std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) - s.keyOffsets.begin()) - 1;
         for (std::size_t k = k0; k < k1; ++k) {
             while (k >= s.keyOffsets[j + 1]) ++j;
             float* d = dst + 24 * (k - k0);
-            if (k + 1 >= s.keyOffsets[j + 1]) {
+            if (k + 1 >= s.keyOffsets[j + 1] || (!host.empty() && host[j])) {  // no segment, or sampled on the host
                 std::fill(d, d + 24, 0.0f);
                 continue;
             }
-            const Vec3d* c = &s.coeffs[3 * (k - j)];
-            const double h = s.times[k + 1] - s.times[k];
-            auto at = [&](auto f) { return Vec3d{f(c[0].x, c[1].x, c[2].x), f(c[0].y, c[1].y, c[2].y), f(c[0].z, c[1].z, c[2].z)}; };
-            const Vec3d e2 = at([&](double a, double b, double) { return 3 * a * h + b; });
-            const Vec3d e1 = at([&](double a, double b, double d1) { return (3 * a * h + 2 * b) * h + d1; });
-            const Vec3d R = at([&](double a, double b, double d1) { return ((a * h + b) * h + d1) * h; });
-            const Vec3d all[6] = {c[0], c[1], c[2], e2, e1, R};
+            Vec3d all[6];
+            splineSegment(s, j, k, all);
             for (int i = 0; i < 6; ++i) {
                 d[4 * i] = float(all[i].x);
                 d[4 * i + 1] = float(all[i].y);
@@ -604,7 +612,29 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
             throw InvalidArgument("quatvk::sampleRotationSplines: track " + std::to_string(j) + " has one key");
     if ((!rates.empty() && rates.size() != qt.size()) || (!accel.empty() && accel.size() != qt.size()))
         throw InvalidArgument("quatvk::sampleRotationSplines: rates and accelerations, where given, need one element per query");
-    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &writeCoeffs, rates, accel);
+    host = hostSplineTracks(s, !rates.empty() || !accel.empty());
+    // Queries the host evaluates in double (after the device's run, which samples them at stand-in
+    // times or as it can): every query of a track beyond the device's range, and with extend every
+    // query outside its track's key range (the end cubic, continued, grows like u^3: float32 cannot
+    // follow it). Refused before any work: what the CPU reference refuses (extend's reach included).
+    std::vector<std::size_t> hostQueries;
+    for (std::size_t j = 0; j < nt; ++j) {
+        const bool all = !host.empty() && host[j];
+        if (!all && extrapolate != Extrapolate::extend) continue;
+        const double ta = s.times[s.keyOffsets[j]], tb = s.times[s.keyOffsets[j + 1] - 1];
+        for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
+            const bool outside = !(qt[g] >= ta && qt[g] <= tb);
+            if (all || outside) checkSplineQuery("sampleRotationSplines", s, j, g, qt[g], extrapolate);
+            if (all || outside) hostQueries.push_back(g);
+        }
+    }
+    runTracks(ctx, path, view, qoff, qt, out, {Interp::slerp, extrapolate}, ws, &writeCoeffs, rates, accel, &host);
+    std::size_t j = 0;
+    for (std::size_t g : hostQueries) {
+        while (qoff[j + 1] <= g) ++j;
+        sampleSplineOnHost(s, j, g, qt[g], extrapolate, out[g], rates.empty() ? nullptr : &rates[g],
+                           accel.empty() ? nullptr : &accel[g]);
+    }
 }
 
 }  // namespace quatvk::detail

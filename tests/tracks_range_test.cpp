@@ -37,6 +37,8 @@ double angleBetween(const Quatd& a, const Quatd& b) {
     return 2 * std::acos(std::min(1.0, d));
 }
 
+double unitNorm(const Quat& q) { return std::sqrt(toD(q).x * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w); }
+
 bool finite(const Quat& q) { return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w); }
 
 /// Three keys turning 0.4 and 0.9 rad.
@@ -72,6 +74,10 @@ TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sample
                     double worst = 0;
                     for (std::size_t r = 0; r < qt.size(); ++r) {
                         REQUIRE(finite(g[r]));
+                        // unit results on both paths (the CPU's cubicspline was a zero quaternion where
+                        // the Hermite sum's square overflowed double, keys 1e300 s apart)
+                        CHECK(std::fabs(unitNorm(g[r]) - 1) <= 1e-6);
+                        CHECK(std::fabs(unitNorm(ref[r]) - 1) <= 1e-6);
                         worst = std::max(worst, angleBetween(toD(g[r]), toD(ref[r])));
                     }
                     INFO("spacing " << h << ", " << quatvk::name(in) << ", " << quatvk::name(ex) << ": " << worst << " rad");

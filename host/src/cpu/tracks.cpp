@@ -40,10 +40,11 @@ using namespace detail;
 namespace {
 
 /// glTF's cubic Hermite on the components (not normalised): v0, b0 (out-tangent of key k), v1, a1
-/// (in-tangent of key k + 1), interval length d, fraction u.
-Quatd hermite(const Quatd& v0, const Quatd& b0, const Quatd& v1, const Quatd& a1, double d, double u) {
-    const double u2 = u * u, u3 = u2 * u;
-    const double h00 = 2 * u3 - 3 * u2 + 1, h10 = d * (u3 - 2 * u2 + u), h01 = -2 * u3 + 3 * u2, h11 = d * (u3 - u2);
+/// (in-tangent of key k + 1), interval length d, fraction u; times inv (1: the sum as glTF writes it).
+Quatd hermite(const Quatd& v0, const Quatd& b0, const Quatd& v1, const Quatd& a1, double d, double u, double inv = 1.0) {
+    const double u2 = u * u, u3 = u2 * u, di = d * inv;
+    const double h00 = (2 * u3 - 3 * u2 + 1) * inv, h10 = di * (u3 - 2 * u2 + u), h01 = (-2 * u3 + 3 * u2) * inv,
+                 h11 = di * (u3 - u2);
     auto c = [&](double a, double b, double e, double f) { return h00 * a + h10 * b + h01 * e + h11 * f; };
     return {c(v0.x, b0.x, v1.x, a1.x), c(v0.y, b0.y, v1.y, a1.y), c(v0.z, b0.z, v1.z, a1.z), c(v0.w, b0.w, v1.w, a1.w)};
 }
@@ -86,10 +87,26 @@ void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_
                 case Interp::slerp: q = slerpOne(key(i), key(i + 1), u, true); break;
                 case Interp::nlerp: q = nlerpOne(key(i), key(i + 1), u, true); break;
                 case Interp::step: q = key(u >= 1 ? i + 1 : i); break;
-                case Interp::cubicspline:
-                    q = normalized(hermite(load(tracks.keys[i]), load(tracks.outTangents[i]), load(tracks.keys[i + 1]),
-                                           load(tracks.inTangents[i + 1]), t1 - t0, u));
+                case Interp::cubicspline: {
+                    const Quatd v0 = load(tracks.keys[i]), b0 = load(tracks.outTangents[i]), v1 = load(tracks.keys[i + 1]),
+                                a1 = load(tracks.inTangents[i + 1]);
+                    Quatd p = hermite(v0, b0, v1, a1, t1 - t0, u);
+                    auto size = [](const Quatd& x) {
+                        return std::max(std::max(std::fabs(x.x), std::fabs(x.y)), std::max(std::fabs(x.z), std::fabs(x.w)));
+                    };
+                    // A sum beyond 1e150 (long intervals times tangents; its square, the norm, overflows
+                    // double): the sum over the interval length, which normalising does not see; then
+                    // scaled by a power of two into a range where the norm is exact to rounding.
+                    if (!(size(p) <= 1e150)) p = hermite(v0, b0, v1, a1, t1 - t0, u, 1 / (t1 - t0));
+                    const double m = size(p);
+                    if (m > 0 && std::isfinite(m) && (m > 1e150 || m < 1e-150)) {
+                        int e = 0;
+                        std::frexp(m, &e);
+                        p = scale(p, std::ldexp(1.0, -e));
+                    }
+                    q = normalized(p);
                     break;
+                }
             }
             out[g] = store<T>(q);
         }

@@ -113,7 +113,7 @@ TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sample
     }
 }
 
-TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference; beyond extend's reach both refuse", "[gpu][tracks]") {
+TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference, beyond extend's reach both refuse", "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     const std::vector<Quat> keys = threeKeys();
     const std::vector<double> times{0, 1, 2};
@@ -168,7 +168,7 @@ TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference;
     }
 }
 
-TEST_CASE("rotation splines: key spacings beyond float32 sampled as the CPU reference; beyond double the fit refuses", "[gpu][tracks]") {
+TEST_CASE("rotation splines: key spacings beyond float32 sampled as the CPU reference, beyond double the fit refuses", "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     const std::vector<Quat> keys = threeKeys();
     const std::vector<std::uint32_t> koff{0, 3};
@@ -194,7 +194,7 @@ TEST_CASE("rotation splines: key spacings beyond float32 sampled as the CPU refe
                       Catch::Contains("track 0: keys 0 and 1 are 1e+300 s apart"));
 }
 
-TEST_CASE("cli sample: spline extend far out and keys 1e300 s apart give the CPU's rows; beyond the reach exit 2", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: spline extend far out and keys 1e300 s apart give the CPU's rows, beyond the reach exit 2", "[cli][gpu][tracks]") {
     const std::string dir = quatvk_test::tempDir("sample_range");
     quatvk_test::writeFile(dir, "k.csv", "0, 0,0,0.0499792,0.9987503\n1, 0.08,0.26,0.05,0.96\n2, 0.6,-0.2,0.3,0.71\n");
     quatvk_test::writeFile(dir, "t.csv", "0.5\n10\n100\n-30\n");

@@ -105,10 +105,10 @@ std::vector<char> hostSplineTracks(const RotationSplines& s, bool withRates) {
         for (std::size_t k = k0; ok && k + 1 < k1; ++k) {
             Vec3d all[6];
             splineSegment(s, j, k, all);
-            const double h = s.times[k + 1] - s.times[k];
+            const double h = s.times[k + 1] - s.times[k], hp[4] = {1, h, h * h, h * h * h};
             for (int i = 0; i < 6 && ok; ++i)
                 for (double v : {all[i].x, all[i].y, all[i].z}) {
-                    const double a = std::fabs(v), term = a * std::pow(h, power[i]);
+                    const double a = std::fabs(v), term = a * hp[power[i]];
                     // Finite in float32 with room for the kernel's products; where float32 keeps
                     // less than its 24 bits (below 2^-100, a flushed subnormal at worst) the term
                     // must not matter (1e-9 rad).

@@ -19,7 +19,11 @@
 //              about the running means, then merged (means move, co-moments gain
 //              P - Sa Sb^T / W: one division per block), INNER blocks at a time into a local set
 //              that is merged into the total (Chan et al.), so the sums come centred and the
-//              means follow as the shifts. The partial also counts the distinct source points
+//              means follow as the shifts. Every point is first taken relative to the group's
+//              first point (exact for a small cluster far from the origin; the host adds it back
+//              in double), and the partial carries the block sums' size before centring, which
+//              tells the host how many digits the centring cancelled (a dominant weight far from
+//              the running means). The partial also counts the distinct source points
 //              with positive weight (up to 3), so the host need not read the group again.
 //              PASS 1 uses the group's first point as the shift (the host knows it exactly).
 //
@@ -253,22 +257,29 @@ void mainGroups() {
         store(g, tot);
         return;
     }
+    // Means relative to the group's first point (o): p - o is exact for a small cluster far from
+    // the origin, so the means' rounding is that of the cluster's size, not of its distance.
     Moments m = Moments(0.0, vec3(0.0), vec3(0.0), zeroSums());
+    float raw = 0.0;  // the block sums' sum w (|d_a|^2 + |d_b|^2) before centring (the cancellation)
     if (i1 > i0) {
-        m.ma = srcAt(i0);
-        m.mb = dstAt(i0);
+        vec3 oA = srcAt(i0), oB = dstAt(i0);
         REDUCE_INNER_LOOP(j0, j1, Moments t = Moments(0.0, m.ma, m.mb, zeroSums()), {
             Block B = loadBlock(k);
             uint i = 4u * k;
-            for (uint p = 0u; p < 4u; ++p) seen(inRange(i + p, i0, i1) && B.w[p] > 0.0, B.a[p]);
+            for (uint p = 0u; p < 4u; ++p) {
+                seen(inRange(i + p, i0, i1) && B.w[p] > 0.0, B.a[p]);
+                B.a[p] -= oA;
+                B.b[p] -= oB;
+            }
             Sums s = zeroSums();
             addBlock(s, B, i, i0, i1, t.ma, t.mb);
+            raw += s.aa + s.bb;
             mergeShifted(t, s);
         }, if (j == j0) m = t; else chanMerge(m, t))
     }
-    // 6 vec4: the sums about the means, then the means (the shifts)
+    // 6 vec4: the sums about the means, then the means relative to the first point
     storePartial(g, 6u, 0u, vec4(m.w, float(nd), m.c.aa, m.c.bb));
-    storePartial(g, 6u, 1u, vec4(m.c.ab0, 0.0));
+    storePartial(g, 6u, 1u, vec4(m.c.ab0, raw));
     storePartial(g, 6u, 2u, vec4(m.c.ab1, 0.0));
     storePartial(g, 6u, 3u, vec4(m.c.ab2, 0.0));
     storePartial(g, 6u, 4u, vec4(m.ma, 0.0));

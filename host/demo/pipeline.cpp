@@ -196,7 +196,7 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
     }
     // The CPU reference in slices (same inputs; its results are compared and dropped slice by slice).
     CpuAccum c1;
-    std::size_t flagMismatch = 0, inputAllowance = 0;
+    std::size_t flagMismatch = 0;
     {
         const std::size_t slice = 1 << 16;
         std::vector<AlignResult> ref;
@@ -214,27 +214,12 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
                 std::size_t g = g0 + i;
                 if (ref[i].flags != R.poseFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
-                double allowance = compare::alignAllowance(ref[i].eigenvalues);
-                double tol = kAlignRotationTol * allowance;
-                // float32 inputs far from the origin: 4 roundings of the largest coordinate through
-                // the problem's conditioning (1 / sqrt(lambda_min) of the markers' inertia)
-                std::uint32_t b0 = take.offsets[g], nb = take.offsets[g + 1] - b0;
-                PoseBound pb = poseBound(take.src.data() + b0, take.weight.data() + b0, nb, 1.0);
-                double big = 0;
-                for (std::uint32_t k = b0; k < b0 + nb; ++k)
-                    if (take.weight[k] > 0)
-                        big = std::max({big, std::fabs(double(take.dst[k].x)), std::fabs(double(take.dst[k].y)), std::fabs(double(take.dst[k].z))});
-                double inputTol = 4 * big * 0x1.0p-24 * pb.rotation / kSigmas;
-                double e = qangle(R.poseQ[g], ref[i].q);
-                if (e > tol && e <= inputTol) ++inputAllowance;
-                c1.add(e, std::max(tol, inputTol));
+                // The library's bound, wherever the marker cluster sits (the sums are centred exactly).
+                c1.add(qangle(R.poseQ[g], ref[i].q), kAlignRotationTol);
             }
         }
     }
     c1.into(s1, kAlignRotationTol, "rad");
-    if (inputAllowance)
-        s1.note += (s1.note.empty() ? "" : "; ") + std::to_string(inputAllowance) +
-                   " pose(s) beyond the library's 2e-6 rad but within the float32-input allowance (small marker clusters far from the origin)";
     if (flagMismatch) {
         s1.ok = false;
         s1.note += (s1.note.empty() ? "" : "; ") + std::to_string(flagMismatch) + " flag(s) differ from the CPU reference";

@@ -53,10 +53,12 @@ struct One {
     std::size_t n;
 };
 
-solve::HornSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const One& p) {
+/// The sums of one problem about (sa, sb) (default: shiftOf each).
+solve::HornSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const Vec3* shiftA = nullptr,
+                        const Vec3* shiftB = nullptr) {
     solve::HornSums s;
     if (p.n == 0) return s;
-    Vec3 sa = shiftOf(p.src, p.n), sb = shiftOf(p.dst, p.n);
+    Vec3 sa = shiftA ? *shiftA : shiftOf(p.src, p.n), sb = shiftB ? *shiftB : shiftOf(p.dst, p.n);
     const float p0[4] = {sa.x, sa.y, sa.z, 0}, p1[4] = {sb.x, sb.y, sb.z, 0};
     const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
     s.shiftA = {sa.x, sa.y, sa.z};
@@ -141,6 +143,31 @@ AlignResult alignScaled(Context::Impl& c, reduce::Buffers& ws, const One& p, con
 
 bool needsRescale(const AlignResult& r, const One& p) { return (r.flags & kAlignNonFinite) && p.n && finiteInputs(p); }
 
+/// The double CPU reference for one problem (the weights as the device saw them).
+AlignResult alignDouble(const One& p, const AlignOptions& options) {
+    return cpu::align<float>({p.src, p.n}, {p.dst, p.n}, p.w ? std::span<const float>(p.w, p.n) : std::span<const float>{},
+                             options);
+}
+
+/// One problem: the sums about a shift near the centroid; where they cancelled more than
+/// kMaxCancellation allows (a dominant weight far from the unweighted points' middle, or a shift
+/// far from the weighted centroid), once more about the weighted centroid (rounded to float), and
+/// where that is not enough either, in double on the host. The rmsd pass, overflow rescaling as
+/// before.
+AlignResult solveOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
+    solve::HornSums s = sumsOne(c, ws, p);
+    if (std::isfinite(s.w) && s.w > 0 && solve::cancellation(s) > solve::kMaxCancellation) {
+        const Vec3 ca{float(s.shiftA.x + s.sa[0] / s.w), float(s.shiftA.y + s.sa[1] / s.w), float(s.shiftA.z + s.sa[2] / s.w)};
+        const Vec3 cb{float(s.shiftB.x + s.sb[0] / s.w), float(s.shiftB.y + s.sb[1] / s.w), float(s.shiftB.z + s.sb[2] / s.w)};
+        if (std::isfinite(ca.x + ca.y + ca.z + cb.x + cb.y + cb.z)) s = sumsOne(c, ws, p, &ca, &cb);
+        if (solve::cancellation(s) > solve::kMaxCancellation && finiteInputs(p)) return alignDouble(p, options);
+    }
+    AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+    if (options.rmsdPass) residualOne(c, ws, p, s, r);
+    if (needsRescale(r, p)) r = alignScaled(c, ws, p, options);
+    return r;
+}
+
 }  // namespace
 
 AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights,
@@ -153,10 +180,7 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     c.beginCall();
     const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), src.size());
     One p{src.data(), dst.data(), wsc.data, src.size()};
-    solve::HornSums s = sumsOne(c, ws, p);
-    AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
-    if (options.rmsdPass) residualOne(c, ws, p, s, r);
-    if (needsRescale(r, p)) r = alignScaled(c, ws, p, options);
+    AlignResult r = solveOne(c, ws, p, options);
     reduce::unscale(r, wsc.factor(0));
     return r;
 }
@@ -181,19 +205,30 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     auto& fit = ws.fit;  // the fits in the kernel's frame, for the residual pass
     if (options.rmsdPass) fit.resize(G * kParamFloats);
     // Pass 1: the sums of every group; each chunk finished on the host as soon as it is back.
+    // Groups whose float32 sums cancelled too much (kAlignImprecise: a dominant weight far from
+    // the running means) are solved in double on the host instead, rmsd included.
     std::vector<std::size_t> big;
+    std::vector<char> exact(G, 0);
     reduce::groups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
                        solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
-                           // Four groups at a time in vector lanes (distinct points counted on the device).
+                           // Four groups at a time in vector lanes (distinct points counted on the device),
+                           // each group's means relative to its first points.
+                           const solve::GroupOrigins origins{src.data(), dst.data(), offsets.data() + first + i0};
                            solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0, options.scale,
-                                                    out.data() + first + i0);
+                                                    out.data() + first + i0, -1, &origins);
+                           for (std::size_t i = i0; i < i1; ++i) {
+                               const std::size_t g = first + i;
+                               if (!(out[g].flags & solve::kAlignImprecise)) continue;
+                               out[g] = alignDouble(oneOf(g), options);
+                               exact[g] = 1;
+                           }
                            if (!options.rmsdPass) return;
                            for (std::size_t i = i0; i < i1; ++i) {
                                const std::size_t g = first + i;
                                One p = oneOf(g);
                                float* f = &fit[g * kParamFloats];
-                               if (p.n && wantsResidual(out[g])) {
+                               if (p.n && wantsResidual(out[g]) && !exact[g]) {
                                    // The residual pass shifts by the group's first point.
                                    fitParams(out[g], {p.src[0].x, p.src[0].y, p.src[0].z}, {p.dst[0].x, p.dst[0].y, p.dst[0].z}, f);
                                } else {
@@ -202,17 +237,16 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                            }
                        });
                    });
-    // Groups too large for one chunk: reduced as single problems (their own shift and chunks).
-    std::vector<solve::HornSums> bigSums(big.size());
-    for (std::size_t i = 0; i < big.size(); ++i) {
-        One p = oneOf(big[i]);
-        bigSums[i] = sumsOne(c, ws, p);
-        out[big[i]] = solve::finishAlign(bigSums[i], options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
-        if (options.rmsdPass) std::fill(&fit[big[i] * kParamFloats], &fit[big[i] * kParamFloats] + kParamFloats, 0.0f);
+    // Groups too large for one chunk: reduced as single problems (their own shift and chunks, the
+    // residual pass included; the grouped residual pass leaves them alone).
+    for (std::size_t g : big) {
+        out[g] = solveOne(c, ws, oneOf(g), options);
+        exact[g] = 1;
+        if (options.rmsdPass) std::fill(&fit[g * kParamFloats], &fit[g * kParamFloats] + kParamFloats, 0.0f);
     }
     auto unscaleAll = [&] {
         for (std::size_t g = 0; g < G; ++g)
-            if (needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
+            if (!exact[g] && needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
         if (!wsc.exp.empty())
             for (std::size_t g = 0; g < G; ++g) reduce::unscale(out[g], wsc.factor(g));
     };
@@ -223,11 +257,10 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                    [&](std::size_t first, std::size_t count, const float* part) {
                        for (std::size_t i = 0; i < count; ++i) {
                            const std::size_t g = first + i;
-                           if (offsets[g + 1] > offsets[g] && wantsResidual(out[g]))
+                           if (offsets[g + 1] > offsets[g] && wantsResidual(out[g]) && !exact[g])
                                out[g].rmsd = std::sqrt(std::max(double(part[solve::kHornResidualFloats * i + 1]), 0.0) / out[g].weight);
                        }
                    });
-    for (std::size_t i = 0; i < big.size(); ++i) residualOne(c, ws, oneOf(big[i]), bigSums[i], out[big[i]]);
     unscaleAll();
 }
 

@@ -165,7 +165,8 @@ QVK_INLINE void unitCanonical4(const v4d v[4], v4l& bad, v4d& qx, v4d& qy, v4d& 
 
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
 /// Always inlined into the two entry points below: the baseline build and the AVX2 one.
-QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
+QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n, bool fitScale, AlignResult* const out[4],
+                        bool slow[4]) {
     v4d W, saa, sbb, S[9], A[3], B[3], distinct;
     for (int l = 0; l < 4; ++l) {
         const float* g = p[l < n ? l : 0];  // pad with the first group: same arithmetic, result dropped
@@ -175,10 +176,10 @@ QVK_INLINE void finish4(const float* const p[4], int n, bool fitScale, AlignResu
         sbb[l] = g[3];
         for (int k = 0; k < 3; ++k)
             for (int j = 0; j < 3; ++j) S[3 * k + j][l] = g[4 + 4 * k + j];
-        for (int k = 0; k < 3; ++k) {
-            A[k][l] = g[16 + k];
-            B[k][l] = g[20 + k];
-        }
+        const Vec3d& oa = origin[0][l < n ? l : 0];
+        const Vec3d& ob = origin[1][l < n ? l : 0];
+        A[0][l] = oa.x + g[16], A[1][l] = oa.y + g[17], A[2][l] = oa.z + g[18];
+        B[0][l] = ob.x + g[20], B[1][l] = ob.y + g[21], B[2][l] = ob.z + g[22];
     }
     // The scalar path's special cases: non-finite sums, no weight, fewer than 3 distinct points.
     v4d z = W * 0.0 + saa * 0.0 + sbb * 0.0;
@@ -302,16 +303,17 @@ __attribute__((target("avx2"))) void mean4Avx2(const float* const p[4], const st
 }
 #endif
 
-using Finish4 = void (*)(const float* const[4], int, bool, AlignResult* const[4], bool[4]);
+using Finish4 = void (*)(const float* const[4], const Vec3d[2][4], int, bool, AlignResult* const[4], bool[4]);
 
-void finish4Baseline(const float* const p[4], int n, bool fitScale, AlignResult* const out[4], bool slow[4]) {
-    finish4(p, n, fitScale, out, slow);
+void finish4Baseline(const float* const p[4], const Vec3d o[2][4], int n, bool fitScale, AlignResult* const out[4],
+                     bool slow[4]) {
+    finish4(p, o, n, fitScale, out, slow);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"))) void finish4Avx2(const float* const p[4], int n, bool fitScale, AlignResult* const out[4],
-                                                  bool slow[4]) {
-    finish4(p, n, fitScale, out, slow);
+__attribute__((target("avx2"))) void finish4Avx2(const float* const p[4], const Vec3d o[2][4], int n, bool fitScale,
+                                                  AlignResult* const out[4], bool slow[4]) {
+    finish4(p, o, n, fitScale, out, slow);
 }
 #endif
 
@@ -365,24 +367,35 @@ void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::
     }
 }
 
-void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out, int isa) {
+void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, AlignResult* out, int isa,
+                       const GroupOrigins* origins) {
     const Finish4 lanes = pick(isa);
     for (std::size_t i = 0; i < count; i += 4) {
         const int n = int(std::min<std::size_t>(4, count - i));
         const float* p[4];
         AlignResult* o[4];
+        Vec3d org[2][4] = {};
         for (int l = 0; l < 4; ++l) {
-            p[l] = partials + (i + std::size_t(l < n ? l : 0)) * kHornGroupPartialFloats;
-            o[l] = out + i + std::size_t(l < n ? l : 0);
+            const std::size_t g = i + std::size_t(l < n ? l : 0);
+            p[l] = partials + g * kHornGroupPartialFloats;
+            o[l] = out + g;
+            if (origins) org[0][l] = origins->originA(g), org[1][l] = origins->originB(g);
         }
         bool slow[4] = {false, false, false, false};
-        lanes(p, n, fitScale, o, slow);
-        for (int l = 0; l < n; ++l)
+        lanes(p, org, n, fitScale, o, slow);
+        for (int l = 0; l < n; ++l) {
             if (slow[l]) {
                 int distinct = 0;
-                const HornSums s = groupSums(p[l], distinct);
+                const HornSums s = groupSums(p[l], distinct, org[0][l], org[1][l]);
                 *o[l] = finishAlign(s, fitScale, distinct < 3, true);
             }
+            // The centring cancelled too much (raw: the block sums before centring, see
+            // kHornGroupPartialFloats): float32 kept too few digits of the spread.
+            const float* g = p[l];
+            const double centred = std::max(0.0, double(g[2])) + std::max(0.0, double(g[3]));
+            if (!(o[l]->flags & (kAlignNonFinite | kAlignBadWeight)) && !(double(g[7]) <= kMaxCancellation * centred))
+                o[l]->flags |= kAlignImprecise;
+        }
     }
 }
 

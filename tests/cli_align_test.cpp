@@ -155,3 +155,41 @@ TEST_CASE("cli: mean of +-90 degrees about y is the identity, groups, sign invar
     REQUIRE(wv.size() == 4);
     CHECK(wv[2] == Approx(0.38268343).margin(1e-6));
 }
+
+TEST_CASE("cli: align -w with one dominant weight (1e6, 1e10) gives the rotation of the double reference", "[cli][gpu]") {
+    std::string dir = tempDir("align_heavy");
+    std::string a, b;
+    std::uint64_t s = 12345;
+    auto next = [&s] {  // a small deterministic generator in [-1, 1)
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        return double(s >> 11) / double(1ull << 52) - 1.0;
+    };
+    for (int i = 0; i < 1000; ++i) {
+        const double p[3] = {0.5 + next(), 0.7 * next(), 0.4 * next() - 0.3};
+        char la[128], lb[128];
+        std::snprintf(la, sizeof la, "%.9g,%.9g,%.9g\n", p[0], p[1], p[2]);
+        std::snprintf(lb, sizeof lb, "%.9g,%.9g,%.9g\n", -p[1] + 1, p[0] + 2, p[2] + 3);  // Rz(90) a + (1, 2, 3)
+        a += la;
+        b += lb;
+    }
+    writeFile(dir, "a.csv", a);
+    writeFile(dir, "b.csv", b);
+    for (const char* heavy : {"1e6", "1e10"}) {
+        std::string w;
+        for (int i = 0; i < 1000; ++i) w += i == 617 ? std::string(heavy) + "\n" : "1\n";
+        writeFile(dir, "w.csv", w);
+        for (const char* extra : {"", "--check", "--device cpu"}) {
+            auto r = runCli(std::string("align --src a.csv --dst b.csv -w w.csv ") + extra, "", dir);
+            INFO(heavy << " " << extra << ": " << r.err);
+            REQUIRE(r.rc == 0);
+            auto v = numbers(r.out);
+            REQUIRE(v.size() == 10);
+            // Rz(90): (0, 0, sqrt 1/2, sqrt 1/2), within the float inputs' rounding.
+            CHECK(std::fabs(v[0]) < 1e-6);
+            CHECK(std::fabs(v[1]) < 1e-6);
+            CHECK(v[2] == Approx(std::sqrt(0.5)).margin(1e-6));
+            CHECK(v[3] == Approx(std::sqrt(0.5)).margin(1e-6));
+            CHECK(v[9] == 0);
+        }
+    }
+}

@@ -145,8 +145,8 @@ bool needsRescale(const AlignResult& r, const One& p) { return (r.flags & kAlign
 
 /// The double CPU reference for one problem (the weights as the device saw them).
 AlignResult alignDouble(const One& p, const AlignOptions& options) {
-    return cpu::align<float>({p.src, p.n}, {p.dst, p.n}, p.w ? std::span<const float>(p.w, p.n) : std::span<const float>{},
-                             options);
+    const std::span<const float> w = p.w ? std::span<const float>(p.w, p.n) : std::span<const float>{};
+    return cpu::align<float>({p.src, p.n}, {p.dst, p.n}, w, options);
 }
 
 /// One problem: the sums about a shift near the centroid; where they cancelled more than
@@ -157,8 +157,9 @@ AlignResult alignDouble(const One& p, const AlignOptions& options) {
 AlignResult solveOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
     solve::HornSums s = sumsOne(c, ws, p);
     if (std::isfinite(s.w) && s.w > 0 && solve::cancellation(s) > solve::kMaxCancellation) {
-        const Vec3 ca{float(s.shiftA.x + s.sa[0] / s.w), float(s.shiftA.y + s.sa[1] / s.w), float(s.shiftA.z + s.sa[2] / s.w)};
-        const Vec3 cb{float(s.shiftB.x + s.sb[0] / s.w), float(s.shiftB.y + s.sb[1] / s.w), float(s.shiftB.z + s.sb[2] / s.w)};
+        const double W = s.w;
+        const Vec3 ca{float(s.shiftA.x + s.sa[0] / W), float(s.shiftA.y + s.sa[1] / W), float(s.shiftA.z + s.sa[2] / W)};
+        const Vec3 cb{float(s.shiftB.x + s.sb[0] / W), float(s.shiftB.y + s.sb[1] / W), float(s.shiftB.z + s.sb[2] / W)};
         if (std::isfinite(ca.x + ca.y + ca.z + cb.x + cb.y + cb.z)) s = sumsOne(c, ws, p, &ca, &cb);
         if (solve::cancellation(s) > solve::kMaxCancellation && finiteInputs(p)) return alignDouble(p, options);
     }

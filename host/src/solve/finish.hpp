@@ -70,9 +70,11 @@ inline double cancellation(const HornSums& s) {
 /// Residual pass (1 vec4): w, sum w |residual|^2, 2 pads.
 inline constexpr std::uint32_t kHornResidualFloats = 4;
 
-/// The sums of one group from its partial in the grouped layout; `distinct` gets the device's
-/// count of distinct source points with positive weight (at most 3).
-inline HornSums groupSums(const float* p, int& distinct, const Vec3d& originA = {0, 0, 0}, const Vec3d& originB = {0, 0, 0}) {
+/// The sums of one group from its partial in the grouped layout (its means relative to originA,
+/// originB); `distinct` gets the device's count of distinct source points with positive weight
+/// (at most 3).
+inline HornSums groupSums(const float* p, int& distinct, const Vec3d& originA = {0, 0, 0},
+                          const Vec3d& originB = {0, 0, 0}) {
     HornSums s;
     s.w = p[0];
     distinct = int(p[1]);

@@ -165,8 +165,8 @@ QVK_INLINE void unitCanonical4(const v4d v[4], v4l& bad, v4d& qx, v4d& qy, v4d& 
 
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
 /// Always inlined into the two entry points below: the baseline build and the AVX2 one.
-QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n, bool fitScale, AlignResult* const out[4],
-                        bool slow[4]) {
+QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n, bool fitScale,
+                        AlignResult* const out[4], bool slow[4]) {
     v4d W, saa, sbb, S[9], A[3], B[3], distinct;
     for (int l = 0; l < 4; ++l) {
         const float* g = p[l < n ? l : 0];  // pad with the first group: same arithmetic, result dropped

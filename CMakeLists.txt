@@ -94,7 +94,8 @@ target_link_libraries(quatvk_demo PUBLIC quatvk PRIVATE nlohmann_json::nlohmann_
 target_compile_options(quatvk_demo PRIVATE ${QUATVK_WARNINGS})
 
 # ---- the command-line tool --------------------------------------------------------------------------
-file(GLOB QUATVK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp)
+file(GLOB QUATVK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/io/*.cpp)
 list(FILTER QUATVK_CLI_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(quatvk_cli_lib STATIC ${QUATVK_CLI_SOURCES})
 target_include_directories(quatvk_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/cli)

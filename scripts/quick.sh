@@ -79,7 +79,7 @@ case "$cmd" in
         # quatvk's code fails the run (halt_on_error, exitcode 66).
         export TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66 second_deadlock_stack=1"
         export QUATVK_THREAD_SECONDS=${QUATVK_THREAD_SECONDS:-4}
-        # plus the CLI's CSV reader, formatter and writer threads (in-process tests of host/cli/table.cpp)
+        # plus the CLI's CSV reader, formatter and writer threads (in-process tests of host/cli/io/)
         run_tests "${BUILD_DIR:-build-tsan}" -R "^threads:|^table reader: CSV|^table writer: CSV|^csv parse:"
         ;;
     *)

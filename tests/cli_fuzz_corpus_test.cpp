@@ -13,7 +13,7 @@
 #include "quatvk/errors.hpp"
 #include "support.hpp"
 #include "fuzz/spec.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace fs = std::filesystem;
 using namespace quatvk::cli;

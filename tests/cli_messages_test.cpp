@@ -15,7 +15,7 @@
 #include "quatvk/align.hpp"
 #include "quatvk/errors.hpp"
 #include "support.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace fs = std::filesystem;
 using quatvk_test::checkRejected;

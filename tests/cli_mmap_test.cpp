@@ -31,7 +31,7 @@
 #include "mapped_file.hpp"
 #include "quatvk/ops.hpp"
 #include "support.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 #include "vk/vk.hpp"
 
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "support.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 using quatvk_test::numbers;
 using quatvk_test::runCli;

@@ -19,7 +19,7 @@
 #include <unistd.h>
 
 #include "support.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace fs = std::filesystem;
 using quatvk_test::readFile;

@@ -22,7 +22,7 @@
 #include <sys/stat.h>
 
 #include "support.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace fs = std::filesystem;
 using namespace quatvk::cli;

@@ -15,7 +15,7 @@
 #include <unistd.h>
 
 #include "quatvk/errors.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace fs = std::filesystem;
 using quatvk::cli::parseCsv;

@@ -18,7 +18,7 @@
 #include "quatvk/slerp.hpp"
 #include "quatvk/tracks.hpp"
 #include "support.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 using quatvk::Extrapolate;
 using quatvk::Interp;

@@ -14,7 +14,7 @@
 #include "quatvk/errors.hpp"
 #include "quatvk/types.hpp"
 #include "output.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace quatvk::cli {
 

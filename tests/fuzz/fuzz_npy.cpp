@@ -9,7 +9,7 @@
 
 #include "quatvk/errors.hpp"
 #include "spec.hpp"
-#include "table.hpp"
+#include "io/table.hpp"
 
 using namespace quatvk::cli;
 

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "table.hpp"
+#include "io/table.hpp"
 
 namespace quatvk::cli {
 

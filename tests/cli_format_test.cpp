@@ -1,4 +1,4 @@
-// Tests for the CSV number formatter (host/cli/format_g9.*): the same characters as
+// Tests for the CSV number formatter (host/cli/io/format_g9.*): the same characters as
 // std::to_chars(double(v), general, 9) (= printf "%.9g") for every kind of float.
 #include <catch2/catch.hpp>
 
@@ -10,7 +10,7 @@
 #include <random>
 #include <string>
 
-#include "format_g9.hpp"
+#include "io/format_g9.hpp"
 
 namespace {
 

@@ -28,7 +28,7 @@
 #include <unistd.h>
 
 #include "commands.hpp"
-#include "mapped_file.hpp"
+#include "io/mapped_file.hpp"
 #include "quatvk/ops.hpp"
 #include "support.hpp"
 #include "io/table.hpp"

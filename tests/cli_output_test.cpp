@@ -1,4 +1,4 @@
-// The tool's one output writer (host/cli/output.*): closed or redirected stdout, write errors,
+// The tool's one output writer (host/cli/io/output.*): closed or redirected stdout, write errors,
 // special files, /dev/stdout appending, modes, read-only targets, symbolic links, and the named
 // temporary fallback. Every case runs the real binary through /bin/sh.
 #include <catch2/catch.hpp>

@@ -1,5 +1,5 @@
 #include "commands.hpp"
-#include "format_g9.hpp"
+#include "io/format_g9.hpp"
 
 #include <algorithm>
 #include <bit>

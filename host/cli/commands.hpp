@@ -13,7 +13,7 @@
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/types.hpp"
-#include "output.hpp"
+#include "io/output.hpp"
 #include "io/table.hpp"
 
 namespace quatvk::cli {

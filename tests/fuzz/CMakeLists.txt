@@ -9,9 +9,7 @@ endif()
 set(QUATVK_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
     -fno-omit-frame-pointer -g)
 file(GLOB QUATVK_FUZZ_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/cli/io/*.cpp)
-add_library(quatvk_fuzz_cli STATIC ${QUATVK_FUZZ_IO_SOURCES} ${CMAKE_SOURCE_DIR}/host/cli/args.cpp
-            ${CMAKE_SOURCE_DIR}/host/cli/output.cpp ${CMAKE_SOURCE_DIR}/host/cli/format_g9.cpp
-            ${CMAKE_SOURCE_DIR}/host/cli/mapped_file.cpp)
+add_library(quatvk_fuzz_cli STATIC ${QUATVK_FUZZ_IO_SOURCES} ${CMAKE_SOURCE_DIR}/host/cli/args.cpp)
 target_include_directories(quatvk_fuzz_cli PUBLIC ${CMAKE_SOURCE_DIR}/host/cli ${CMAKE_SOURCE_DIR}/host/include)
 target_compile_options(quatvk_fuzz_cli PUBLIC ${QUATVK_FUZZ_FLAGS})
 foreach(t csv npy args)

@@ -13,7 +13,7 @@
 #include <unistd.h>
 
 #include "bind.hpp"
-#include "solve/parallel.hpp"
+#include "common/parallel.hpp"
 #include "quatvk/validate.hpp"
 
 namespace quatvk::py_bind {
@@ -262,12 +262,12 @@ bool anyBadQuat(const float* d, std::size_t count) {
 }  // namespace
 
 /// The index of the first block of kCheckBlock items (of n) for which bad(first, count) holds, or
-/// n if none. From 2^19 items the blocks are scanned on the cores (solve::parallelFor: contiguous
+/// n if none. From 2^19 items the blocks are scanned on the cores (detail::parallelFor: contiguous
 /// slices; each stops at its first bad block, the smallest found wins).
 template <class Bad> std::size_t firstBadBlock(std::size_t n, const Bad& bad) {
     const std::size_t blocks = (n + kCheckBlock - 1) / kCheckBlock;
     std::atomic<std::size_t> first{blocks};
-    solve::parallelFor(blocks, (std::size_t(1) << 19) / kCheckBlock, [&](std::size_t b0, std::size_t b1) {
+    detail::parallelFor(blocks, (std::size_t(1) << 19) / kCheckBlock, [&](std::size_t b0, std::size_t b1) {
         for (std::size_t b = b0; b < b1 && b < first.load(std::memory_order_relaxed); ++b)
             if (bad(b * kCheckBlock, std::min(kCheckBlock, n - b * kCheckBlock))) {
                 std::size_t cur = first.load();

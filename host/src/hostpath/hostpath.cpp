@@ -2,7 +2,7 @@
 #include "hostpath/hostpath.hpp"
 
 #include "quatvk/cpu.hpp"
-#include "solve/parallel.hpp"
+#include "common/parallel.hpp"
 
 namespace quatvk::hostpath {
 namespace {
@@ -15,7 +15,7 @@ template <class T> std::span<T> part(std::span<T> s, std::size_t n, std::size_t 
 /// f(slices...) over [0, n) on the cores. Size errors are the cpu:: call's own (checked once,
 /// on the whole spans, before any thread starts: the slices always agree).
 template <class F> void slices(std::size_t n, F&& f) {
-    solve::parallelFor(n, kParallelFrom, [&](std::size_t i0, std::size_t i1) { f(i0, i1); });
+    detail::parallelFor(n, kParallelFrom, [&](std::size_t i0, std::size_t i1) { f(i0, i1); });
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
 #include "solve/finish.hpp"
-#include "solve/parallel.hpp"
+#include "common/parallel.hpp"
 
 namespace quatvk::gpu {
 namespace {
@@ -184,7 +184,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     std::vector<std::size_t> big;
     reduce::groups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
-                       solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                       detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
                            // Four groups at a time in vector lanes (distinct points counted on the device).
                            solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0, options.scale,
                                                     out.data() + first + i0);

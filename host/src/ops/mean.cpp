@@ -6,7 +6,7 @@
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
 #include "solve/finish.hpp"
-#include "solve/parallel.hpp"
+#include "common/parallel.hpp"
 
 namespace quatvk::gpu {
 namespace {
@@ -65,7 +65,7 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
     std::vector<std::size_t> big;
     reduce::groups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
-                       solve::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                       detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
                            // Four groups at a time in vector lanes.
                            solve::finishMeanGroups(part + i0 * solve::kMeanPartialFloats, offsets.data() + first + i0, i1 - i0,
                                                    out.data() + first + i0);

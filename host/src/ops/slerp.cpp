@@ -21,7 +21,7 @@
 #include "common/checks.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/slerp.hpp"
-#include "solve/parallel.hpp"
+#include "common/parallel.hpp"
 #include "vk/vk.hpp"
 
 namespace quatvk::gpu {
@@ -310,7 +310,7 @@ void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst
 void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
                      float* dst, bool endKeys) {
     const std::size_t nt = c.j1 - c.j0;
-    solve::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
+    detail::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
             const std::size_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
             const double base = tracks.times[k0], last = tracks.times[k1 - 1];

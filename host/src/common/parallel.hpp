@@ -1,5 +1,6 @@
-// A static parallel for over [0, n) for the host finish of many small problems. Each index is
-// independent and written by exactly one thread, so results do not depend on the thread count.
+// A static parallel for over [0, n) on the host: the finish of many small problems, the host path,
+// value scans. Each index is independent and written by exactly one thread, so results do not
+// depend on the thread count.
 #pragma once
 
 #include <algorithm>
@@ -8,7 +9,7 @@
 #include <thread>
 #include <vector>
 
-namespace quatvk::solve {
+namespace quatvk::detail {
 
 /// Calls fn(begin, end) on contiguous slices of [0, n): on the calling thread alone below
 /// `minParallel` items, else on up to hardware_concurrency() threads (at most 16).
@@ -43,4 +44,4 @@ template <class F> void parallelFor(std::size_t n, std::size_t minParallel, F&& 
         if (e) std::rethrow_exception(e);
 }
 
-}  // namespace quatvk::solve
+}  // namespace quatvk::detail

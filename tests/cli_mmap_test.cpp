@@ -268,7 +268,7 @@ TEST_CASE("npy mmap: odd header lengths, v1 v2 v3 headers, N = 0, 1, odd N, many
 
 TEST_CASE("npy mmap: the mapped input is imported by the device, not copied", "[gpu][import]") {
     auto& ctx = quatvk_test::gpu();
-    auto& impl = ctx.impl();
+    auto& impl = quatvk::detail::implOf(ctx);
     if (!impl.hostImport) SUCCEED("no VK_EXT_external_memory_host on this device: nothing to import");
     const std::string dir = tempDir("mmap_import");
     const std::size_t n = 200000, chunk = 65536;

@@ -221,7 +221,7 @@ TEST_CASE("gpu: the validation layer reports misuse (the tests would see it)", "
     Context ctx(o);
     auto before = ctx.validationErrors();
     // A buffer of size 0 is invalid usage (VUID-VkBufferCreateInfo-size-00912).
-    auto& impl = ctx.impl();
+    auto& impl = quatvk::detail::implOf(ctx);
     VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     bi.size = 0;
     bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
@@ -243,7 +243,7 @@ TEST_CASE("gpu: synchronization validation is on in the syncval run and reports 
     o.validation = true;
     o.onMessage = [&](const char* severity, const char* message) { seen.push_back(std::string(severity) + ": " + message); };
     Context ctx(o);
-    auto& impl = ctx.impl();
+    auto& impl = quatvk::detail::implOf(ctx);
     {
         vk::Batch batch(impl);
         vk::Buffer& b = batch.scratch(256);

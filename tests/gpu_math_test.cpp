@@ -31,7 +31,7 @@ TEST_CASE("gpu: own atan2 and sincos are accurate to float rounding, built-ins a
     vk::setTestSpirv({quatvk_spv_mathprobe, sizeof quatvk_spv_mathprobe / sizeof(std::uint32_t)});
     ops::ElementwiseCall call{vk::ShaderId::test, {}, {}, n, {}};
     call.streams = {{ab.data(), nullptr, n, 8}, {nullptr, out.data(), n, 24}};
-    ops::runElementwise(quatvk_test::gpu().impl(), call);
+    ops::runElementwise(quatvk::detail::implOf(quatvk_test::gpu()), call);
 
     double ownAtan = 0, builtinAtan = 0, ownSin = 0, builtinSin = 0, ownSinSmall = 0;
     for (std::size_t i = 0; i < n; ++i) {

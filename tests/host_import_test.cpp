@@ -76,7 +76,7 @@ std::vector<std::uint32_t> raggedOffsets(std::size_t groups, std::uint32_t maxSi
 struct Counter {
     Context::Impl& impl;
     std::uint64_t imports0, fallbacks0;
-    explicit Counter(Context& c) : impl(c.impl()), imports0(impl.hostImports), fallbacks0(impl.hostImportFallbacks) {}
+    explicit Counter(Context& c) : impl(quatvk::detail::implOf(c)), imports0(impl.hostImports), fallbacks0(impl.hostImportFallbacks) {}
     std::uint64_t imports() const { return impl.hostImports - imports0; }
     std::uint64_t fallbacks() const { return impl.hostImportFallbacks - fallbacks0; }
 };
@@ -95,7 +95,7 @@ bool aligned(const void* p, std::uint64_t a) { return reinterpret_cast<std::uint
 
 TEST_CASE("host import: on for direct devices that offer it, off by option and with staging", "[gpu][import]") {
     auto& ctx = quatvk_test::gpu();
-    auto& m = ctx.impl();
+    auto& m = quatvk::detail::implOf(ctx);
     if (isLavapipe(ctx)) {
         // lavapipe offers VK_EXT_external_memory_host: the zero-copy path must be live there.
         REQUIRE(m.direct);
@@ -107,11 +107,11 @@ TEST_CASE("host import: on for direct devices that offer it, off by option and w
         CHECK((m.importAlignment & (m.importAlignment - 1)) == 0);
     }
     Context off = quatvk_test::makeContext(noImport());
-    CHECK_FALSE(off.impl().hostImport);
+    CHECK_FALSE(quatvk::detail::implOf(off).hostImport);
     ContextOptions so;
     so.forceStaging = true;
     Context staged = quatvk_test::makeContext(so);
-    CHECK_FALSE(staged.impl().hostImport);
+    CHECK_FALSE(quatvk::detail::implOf(staged).hostImport);
     // Nothing to import: the counters stay put and nothing fails.
     Points p = makePoints(70000, 3);
     Counter co(off), cs(staged);
@@ -122,7 +122,7 @@ TEST_CASE("host import: on for direct devices that offer it, off by option and w
 TEST_CASE("host import: align, alignGroups, mean, meanGroups bitwise equal with the import on and off", "[gpu][import]") {
     auto& on = quatvk_test::gpu();
     Context off = quatvk_test::makeContext(noImport());
-    const bool expectImport = on.impl().hostImport;
+    const bool expectImport = quatvk::detail::implOf(on).hostImport;
     if (isLavapipe(on)) REQUIRE(expectImport);
     Counter con(on), coff(off);
 
@@ -185,8 +185,8 @@ TEST_CASE("host import: align, alignGroups, mean, meanGroups bitwise equal with 
 TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or import, same results", "[gpu][import]") {
     auto& on = quatvk_test::gpu();
     Context off = quatvk_test::makeContext(noImport());
-    const bool expectImport = on.impl().hostImport;
-    const std::uint64_t align = on.impl().limits.offsetAlignment;
+    const bool expectImport = quatvk::detail::implOf(on).hostImport;
+    const std::uint64_t align = quatvk::detail::implOf(on).limits.offsetAlignment;
     const std::size_t n = 60001;
     Points p = makePoints(n + 8, 21);
     std::vector<Vec3> bShifted{{0, 0, 0}};  // b[i + 1] = p.b[i]: b's spans start one element later
@@ -245,11 +245,11 @@ TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or
 TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pages in many batches", "[gpu][import]") {
     Context on = quatvk_test::makeContext({});
     Context off = quatvk_test::makeContext(noImport());
-    on.impl().importMinBytes = 0;  // import even a few bytes
-    const bool expectImport = on.impl().hostImport;
+    quatvk::detail::implOf(on).importMinBytes = 0;  // import even a few bytes
+    const bool expectImport = quatvk::detail::implOf(on).hostImport;
     if (isLavapipe(on)) REQUIRE(expectImport);
-    const std::uint64_t page = expectImport ? on.impl().importAlignment : 4096;
-    const std::uint64_t align = on.impl().limits.offsetAlignment;
+    const std::uint64_t page = expectImport ? quatvk::detail::implOf(on).importAlignment : 4096;
+    const std::uint64_t align = quatvk::detail::implOf(on).limits.offsetAlignment;
 
     Points p = makePoints(3 * 4096, 31);
     auto addr = [](const void* x) { return reinterpret_cast<std::uintptr_t>(x); };
@@ -299,7 +299,7 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
     so.maxBindingBytes = 4096;
     so.maxBatchBytes = 65536;
     Context small = quatvk_test::makeContext(so);
-    small.impl().importMinBytes = 0;
+    quatvk::detail::implOf(small).importMinBytes = 0;
     so.noHostImport = true;
     Context smallOff = quatvk_test::makeContext(so);
     Points big = makePoints(100000, 33);  // 1.2 MB per stream, 293 pages
@@ -344,8 +344,8 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
         CHECK(sameBits(x, y));
         if (expectImport) CHECK(c.imports() >= 2u * 20u);
     }
-    CHECK(off.impl().hostImports == 0);
-    CHECK(smallOff.impl().hostImports == 0);
+    CHECK(quatvk::detail::implOf(off).hostImports == 0);
+    CHECK(quatvk::detail::implOf(smallOff).hostImports == 0);
 }
 
 template <class T> bool sameBytes(const std::vector<T>& x, const std::vector<T>& y) {
@@ -359,10 +359,10 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
     so.maxBindingBytes = 4096;  // many dispatches and submits, each importing its own slice
     so.maxBatchBytes = 65536;
     Context small = quatvk_test::makeContext(so);
-    small.impl().importMinBytes = 0;  // its slices are below the default threshold
-    const bool expectImport = on.impl().hostImport;
+    quatvk::detail::implOf(small).importMinBytes = 0;  // its slices are below the default threshold
+    const bool expectImport = quatvk::detail::implOf(on).hostImport;
     if (isLavapipe(on)) REQUIRE(expectImport);
-    const std::uint64_t align = on.impl().limits.offsetAlignment;
+    const std::uint64_t align = quatvk::detail::implOf(on).limits.offsetAlignment;
     const std::size_t n = 50003;
     // Room for spans starting at element 0, 1 or 4.
     std::vector<Quat> q0 = quatvk_test::randomQuats(n + 4, 41), q1 = quatvk_test::randomQuats(n + 4, 42);
@@ -372,7 +372,7 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
 
     using quatvk::detail::SlerpPath;
     std::vector<SlerpPath> paths{SlerpPath::plain};
-    if (on.impl().shaderInt64) paths.push_back(SlerpPath::fast);
+    if (quatvk::detail::implOf(on).shaderInt64) paths.push_back(SlerpPath::fast);
     for (SlerpPath path : paths)
         for (int nl = 0; nl < 2; ++nl)
             for (std::size_t k : {0u, 1u}) {
@@ -467,7 +467,7 @@ TEST_CASE("alignGroups: ragged groups read in place go in one batch and one disp
     gpu::alignGroups(off, p.a, p.b, offs, y, p.w, {false, false});
     INFO("with import: " << submitsOn << " submits, " << dispatchesOn << " dispatches; without: " << off.lastSubmits() << ", "
                          << off.lastDispatches());
-    if (on.impl().hostImport) {
+    if (quatvk::detail::implOf(on).hostImport) {
         CHECK(submitsOn == 1);
         CHECK(dispatchesOn == 1);
     }
@@ -477,5 +477,5 @@ TEST_CASE("alignGroups: ragged groups read in place go in one batch and one disp
     CHECK(differ == 0);
     // The rmsd pass: one more dispatch over the same batch plan.
     gpu::alignGroups(on, p.a, p.b, offs, x, p.w);
-    if (on.impl().hostImport) CHECK(on.lastDispatches() == 2);
+    if (quatvk::detail::implOf(on).hostImport) CHECK(on.lastDispatches() == 2);
 }

@@ -186,7 +186,7 @@ Data makeUneven(bool outside, bool forSplines) {
 std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path, std::uint64_t& guessDispatches,
                       std::uint64_t* bucketDispatches = nullptr) {
     quatvk::Context ctx = quatvk_test::makeContext({});
-    ctx.impl().trackGuess = guess;
+    quatvk::detail::implOf(ctx).trackGuess = guess;
     KeyframeTracks tr{d.koff, d.times, d.keys};
     if (o.interp == Interp::cubicspline) {
         tr.inTangents = d.tin;
@@ -194,8 +194,8 @@ std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path,
     }
     std::vector<Quat> out(d.qt.size());
     quatvk::detail::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
-    guessDispatches = ctx.impl().trackGuessDispatches.load();
-    if (bucketDispatches) *bucketDispatches = ctx.impl().trackBucketDispatches.load();
+    guessDispatches = quatvk::detail::implOf(ctx).trackGuessDispatches.load();
+    if (bucketDispatches) *bucketDispatches = quatvk::detail::implOf(ctx).trackBucketDispatches.load();
     return out;
 }
 
@@ -216,12 +216,12 @@ void checkSplinesSameBits(const Data& d, const quatvk::RotationSplines& s, Slerp
     std::uint64_t dispatches[2];
     for (int g = 0; g < 2; ++g) {
         quatvk::Context ctx = quatvk_test::makeContext({});
-        ctx.impl().trackGuess = g == 0;
+        quatvk::detail::implOf(ctx).trackGuess = g == 0;
         out[g].resize(d.qt.size());
         rate[g].resize(d.qt.size());
         acc[g].resize(d.qt.size());
         quatvk::detail::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
-        dispatches[g] = (ctx.impl().*counter).load();
+        dispatches[g] = (quatvk::detail::implOf(ctx).*counter).load();
     }
     CHECK(dispatches[0] > 0);
     CHECK(dispatches[1] == 0);
@@ -312,12 +312,12 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
             INFO(name << " path " << int(path));
             quatvk::Context ctx = quatvk_test::makeContext(opt);
-            ctx.impl().importMinBytes = 0;  // every chunk's results written in place where it can be
+            quatvk::detail::implOf(ctx).importMinBytes = 0;  // every chunk's results written in place where it can be
             KeyframeTracks tr{d.koff, d.times, d.keys};
             std::vector<Quat> out(d.qt.size());
             quatvk::detail::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
-            CHECK(ctx.impl().trackBucketDispatches.load() > 1);
-            if (std::string(name) == "direct" && ctx.impl().hostImport) CHECK(ctx.impl().outputImports.load() > 1);
+            CHECK(quatvk::detail::implOf(ctx).trackBucketDispatches.load() > 1);
+            if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).hostImport) CHECK(quatvk::detail::implOf(ctx).outputImports.load() > 1);
             CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);
         }
     }
@@ -334,7 +334,7 @@ TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not 
             qt[k] = k + 1 < d.koff[j + 1] ? 0.5 * (d.times[k] + d.times[k + 1]) : d.times[k];
     }
     quatvk::Context ctx = quatvk_test::makeContext({});
-    ctx.impl().importMinBytes = 0;
+    quatvk::detail::implOf(ctx).importMinBytes = 0;
     const TrackOptions o{Interp::slerp, Extrapolate::error};
     std::vector<Quat> expect(qt.size()), buf = d.keys;
     quatvk::detail::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, d.keys}, qoff, qt, expect, o);

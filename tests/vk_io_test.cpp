@@ -71,7 +71,7 @@ TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is 
     ContextOptions o;
     o.noHostImport = true;  // copies only (an import would bind the caller's memory itself)
     Context ctx = quatvk_test::makeContext(o);
-    auto& m = ctx.impl();
+    auto& m = quatvk::detail::implOf(ctx);
     if (!m.direct) {
         SUCCEED("staging device: slots are not used");
         return;
@@ -124,7 +124,7 @@ TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is 
 
 TEST_CASE("vk batch: a finished batch's command pool, fence and descriptor pools serve the next batch", "[gpu][io]") {
     Context ctx = quatvk_test::makeContext({});
-    auto& m = ctx.impl();
+    auto& m = quatvk::detail::implOf(ctx);
     auto q = quatvk_test::randomQuats(1000, 43);
     std::vector<Mat3> first(q.size()), again(q.size());
     gpu::toMatrix(ctx, q, first);

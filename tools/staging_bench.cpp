@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
         ctxs.push_back(std::make_unique<Context>(o));
         if (auto at = c.find("depth="); at != std::string::npos) {
 #ifdef QVK_HAS_RING
-            ctxs.back()->impl().pipelineDepth = std::uint32_t(std::atoi(c.c_str() + at + 6));
+            quatvk::detail::implOf(*ctxs.back()).pipelineDepth = std::uint32_t(std::atoi(c.c_str() + at + 6));
 #else
             std::fprintf(stderr, "depth= needs a build with QVK_HAS_RING\n");
             return 2;
@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
         }
 #ifdef QVK_HAS_RING
         if (auto at = c.find("mib="); at != std::string::npos)
-            ctxs.back()->impl().pipelineBatchBytes = std::uint64_t(std::atoi(c.c_str() + at + 4)) << 20;
+            quatvk::detail::implOf(*ctxs.back()).pipelineBatchBytes = std::uint64_t(std::atoi(c.c_str() + at + 4)) << 20;
 #endif
     }
     std::mt19937 rng(1);

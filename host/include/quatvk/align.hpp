@@ -55,6 +55,10 @@
 
 namespace quatvk {
 
+namespace detail {
+struct ImplAccess;  // reaches Impl for the library's own code (internal)
+}  // namespace detail
+
 /// Bits of AlignResult::flags and MeanResult::flags (`quatvk align` prints them as an integer).
 /// 0 = a sound, unique answer. A flagged problem still returns the best answer it has.
 enum AlignFlags : std::uint32_t {
@@ -178,9 +182,9 @@ public:
     std::size_t bytes() const;
 
     struct Impl;
-    Impl& impl() { return *impl_; }
 
 private:
+    friend struct detail::ImplAccess;
     std::unique_ptr<Impl> impl_;
 };
 

@@ -10,6 +10,10 @@
 
 namespace quatvk {
 
+namespace detail {
+struct ImplAccess;  // reaches Impl for the library's own code (internal)
+}  // namespace detail
+
 /// Where operations run: `device` (every call on the Vulkan device) or `automatic` (an
 /// element-wise call below the crossover size of its operation on this kind of device runs on the
 /// host's cores instead: the CPU reference, float32 data, double arithmetic, on contiguous slices
@@ -137,9 +141,9 @@ public:
     static std::vector<DeviceInfo> enumerate();
 
     struct Impl;
-    Impl& impl() { return *impl_; }
 
 private:
+    friend struct detail::ImplAccess;
     std::unique_ptr<Impl> impl_;
 };
 

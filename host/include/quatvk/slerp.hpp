@@ -49,6 +49,10 @@
 
 namespace quatvk {
 
+namespace detail {
+struct ImplAccess;  // reaches Impl for the library's own code (internal)
+}  // namespace detail
+
 // kSlerpTol (the accuracy bound above) and kSlerpArcEps (the |dot| below which either arc is
 // accepted) are in quatvk/tolerances.hpp, included here.
 /// slerp / nlerp take times t with |t| <= kSlerpMaxT (2^16): a NaN, infinite or larger t is an
@@ -104,9 +108,9 @@ public:
     std::size_t bytes() const;
 
     struct Impl;
-    Impl& impl() { return *impl_; }
 
 private:
+    friend struct detail::ImplAccess;
     std::unique_ptr<Impl> impl_;
 };
 

@@ -27,9 +27,9 @@ void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> 
            std::array<std::uint32_t, 4> params = {}, hostpath::Op hostOp = hostpath::Op::count_,
            void (*host)(std::span<const In>, std::span<Out>) = nullptr, std::vector<std::int32_t> spec = {}) {
     detail::checkSize(name, "out", out.size(), in.size());
-    if (host && hostpath::onHost(ctx.impl(), hostOp, in.size())) return host(in, out);
+    if (host && hostpath::onHost(detail::implOf(ctx), hostOp, in.size())) return host(in, out);
     ops::ConvertCall call{op, in.size(), params, {input(in), {}}, {output(out), {}}, std::move(spec)};
-    ops::runConvert(ctx.impl(), call);
+    ops::runConvert(detail::implOf(ctx), call);
 }
 
 // ---- range reduction of large angles on the host ---------------------------------------------------
@@ -101,7 +101,7 @@ std::vector<std::int32_t> seqSpec(const EulerSeq& s) { return {std::int32_t(pack
 
 /// The automatic policy's host path for a call of n items (ContextOptions::policy): true where it ran.
 #define QVK_HOST_PATH(op, n, ...)                                                        \
-    if (hostpath::onHost(ctx.impl(), hostpath::Op::op, (n))) {                            \
+    if (hostpath::onHost(detail::implOf(ctx), hostpath::Op::op, (n))) {                            \
         hostpath::op(__VA_ARGS__);                                                        \
         return;                                                                           \
     }
@@ -122,7 +122,7 @@ void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, st
     detail::checkBroadcast("multiply", "b", b.size(), n);
     QVK_HOST_PATH(multiply, n, a, b, out)
     ops::ConvertCall call{QVK_OP_MULTIPLY, n, {}, {input(a), input(b)}, {output(out), {}}};
-    ops::runConvert(ctx.impl(), call);
+    ops::runConvert(detail::implOf(ctx), call);
 }
 
 void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std::span<Vec3> out) {
@@ -131,7 +131,7 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
     detail::checkBroadcast("rotate", "q", q.size(), n);
     QVK_HOST_PATH(rotate, n, q, p, out)
     ops::ConvertCall call{QVK_OP_ROTATE, n, {}, {input(q), input(p)}, {output(out), {}}};
-    ops::runConvert(ctx.impl(), call);
+    ops::runConvert(detail::implOf(ctx), call);
 }
 
 void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) {
@@ -171,7 +171,7 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
                           {input(q), {}},
                           {output(angles), ops::ElementStream{nullptr, gimbal.empty() ? nullptr : gimbal.data(), n, 1}},
                           seqSpec(seq)};
-    ops::runConvert(ctx.impl(), call);
+    ops::runConvert(detail::implOf(ctx), call);
 }
 
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out) {

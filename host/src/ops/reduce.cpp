@@ -277,7 +277,7 @@ void unscale(MeanResult& r, double f) {
 
 namespace quatvk::gpu {
 
-AlignWorkspace::AlignWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(ctx.impl())) {}
+AlignWorkspace::AlignWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(detail::implOf(ctx))) {}
 // The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
 AlignWorkspace::~AlignWorkspace() = default;
 AlignWorkspace::AlignWorkspace(AlignWorkspace&&) noexcept = default;

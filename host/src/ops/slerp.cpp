@@ -74,8 +74,8 @@ vk::PlanLimits limitsFor(const Context::Impl& m, bool fast) {
 
 /// The buffers of the caller's workspace, or `own` (buffers for this call only) if there is none.
 vk::Slots& slotsFor(Context::Impl& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr<vk::Slots>& own) {
-    if (ws && &ws->impl().slots.owner() != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
-    vk::Slots& s = ws ? ws->impl().slots : *(own = std::make_unique<vk::Slots>(ctx));
+    if (ws && &detail::implOf(*ws).slots.owner() != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
+    vk::Slots& s = ws ? detail::implOf(*ws).slots : *(own = std::make_unique<vk::Slots>(ctx));
     s.beginCall();  // the caller's memory may have changed since the last call
     return s;
 }
@@ -630,7 +630,7 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
                              {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
-SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(ctx.impl())) {}
+SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(detail::implOf(ctx))) {}
 // The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
 SlerpWorkspace::~SlerpWorkspace() = default;
 SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;

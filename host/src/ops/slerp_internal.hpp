@@ -7,6 +7,7 @@
 #include <span>
 #include <string>
 
+#include "common/impl_access.hpp"
 #include "quatvk/slerp.hpp"
 
 namespace quatvk::detail {
@@ -17,7 +18,7 @@ enum class SlerpPath { automatic, fast, plain };
 
 /// The path `automatic` resolves to on this context.
 SlerpPath resolveSlerpPath(const Context::Impl& ctx, SlerpPath path);
-inline SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) { return resolveSlerpPath(ctx.impl(), path); }
+inline SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) { return resolveSlerpPath(detail::implOf(ctx), path); }
 
 /// The GPU operations behind quatvk::gpu; ws = nullptr: fresh buffers per call. They take the
 /// Context::Impl (what a workspace holds: a move of the Context does not change it).
@@ -36,18 +37,18 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
 
 inline void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
                        std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr, bool checkTimes = true) {
-    slerpPairs(ctx.impl(), path, nlerp, q0, q1, t, out, ws, checkTimes);
+    slerpPairs(detail::implOf(ctx), path, nlerp, q0, q1, t, out, ws, checkTimes);
 }
 inline void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
                              std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                              std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr) {
-    sampleTracksWith(ctx.impl(), path, tracks, queryOffsets, queryTimes, out, options, ws);
+    sampleTracksWith(detail::implOf(ctx), path, tracks, queryOffsets, queryTimes, out, options, ws);
 }
 inline void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSplines& splines,
                               std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                               std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accelerations,
                               Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr) {
-    sampleSplinesWith(ctx.impl(), path, splines, queryOffsets, queryTimes, out, rates, accelerations, extrapolate, ws);
+    sampleSplinesWith(detail::implOf(ctx), path, splines, queryOffsets, queryTimes, out, rates, accelerations, extrapolate, ws);
 }
 
 }  // namespace quatvk::detail

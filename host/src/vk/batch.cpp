@@ -163,7 +163,7 @@ VkBufferView Batch::texelView(const Buffer& b, VkDeviceSize offset, VkDeviceSize
 void Batch::dispatch(Kernel& k, std::span<const Range> ranges, const void* push, std::uint32_t pushBytes,
                      std::uint32_t groupsX, std::span<const VkBufferView> texels) {
     beginDispatches();
-    ++ctx_.lastDispatches;
+    ++ctx_.stats().dispatches;
     auto& d = ctx_.vkd;
     VkDescriptorSet set = allocateSet(k);
     std::vector<VkDescriptorBufferInfo> infos(ranges.size());
@@ -266,7 +266,7 @@ void Batch::submit() {
             anySubmitted_ = true;
             fenceSubmitted_ = last;
         }
-        ++ctx_.lastSubmits;
+        ++ctx_.stats().submits;
     }
 }
 
@@ -281,7 +281,7 @@ void Batch::wait() {
                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
         std::uint64_t mask = ctx_.timestampValidBits >= 64 ? ~0ull : ((1ull << ctx_.timestampValidBits) - 1);
         std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
-        ctx_.lastDeviceTimeNs += double(dt) * ctx_.props.limits.timestampPeriod;
+        ctx_.stats().deviceNs += double(dt) * ctx_.props.limits.timestampPeriod;
     }
     io_.readBack();
     for (auto& f : then_) f();

@@ -15,6 +15,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "common/impl_access.hpp"
 #include "quatvk/context.hpp"
 #include "vk/buffer.hpp"
 #include "vk/check.hpp"
@@ -88,8 +89,7 @@ struct Context::Impl {
 
     /// Statistics of one operation (Context::lastDeviceTimeNs / lastSubmits / lastDispatches). They
     /// are kept per calling thread: operations from several threads on one Context run at the same
-    /// time, and each thread reads back its own last operation's figures (a shared counter was
-    /// reset and accumulated by concurrent batches: a data race, and wrong figures).
+    /// time, and each thread reads back its own last operation's figures.
     struct CallStats {
         double deviceNs = 0;
         std::uint64_t submits = 0, dispatches = 0;
@@ -104,23 +104,6 @@ struct Context::Impl {
         std::lock_guard lock(statsMutex);
         return statsByThread[std::this_thread::get_id()];
     }
-    /// Reads and writes one field of this thread's CallStats (the member names the operations
-    /// used when the figures were shared: `m.lastDeviceTimeNs += x` and so on).
-    template <class T, T CallStats::*F> class ThreadStat {
-    public:
-        explicit ThreadStat(Impl* c) : c_(c) {}
-        ThreadStat(const ThreadStat&) = delete;
-        ThreadStat& operator=(const ThreadStat&) = delete;
-        operator T() const { return c_->stats().*F; }
-        ThreadStat& operator=(T v) { c_->stats().*F = v; return *this; }
-        ThreadStat& operator+=(T v) { c_->stats().*F += v; return *this; }
-        ThreadStat& operator++() { ++(c_->stats().*F); return *this; }
-    private:
-        Impl* c_;
-    };
-    ThreadStat<double, &CallStats::deviceNs> lastDeviceTimeNs{this};
-    ThreadStat<std::uint64_t, &CallStats::submits> lastSubmits{this};
-    ThreadStat<std::uint64_t, &CallStats::dispatches> lastDispatches{this};
     /// Resets this thread's last-operation figures: called as each operation starts.
     void beginCall() {
         CallStats& s = stats();

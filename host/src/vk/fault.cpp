@@ -62,7 +62,7 @@ VKAPI_ATTR VkResult VKAPI_CALL waitHook(VkDevice d, uint32_t n, const VkFence* f
 void inject(Context& ctx, Site site, VkResult result, int skip, int count) {
     clear(ctx);
     State& s = state();
-    Context::Impl& m = ctx.impl();
+    Context::Impl& m = detail::implOf(ctx);
     std::lock_guard lock(s.mutex);
     s.ctx = &m;
     s.site = site;
@@ -81,10 +81,10 @@ void inject(Context& ctx, Site site, VkResult result, int skip, int count) {
 void clear(Context& ctx) {
     State& s = state();
     std::lock_guard lock(s.mutex);
-    if (s.ctx != &ctx.impl()) return;
-    ctx.impl().vkd.vkQueueSubmit = s.submit;
-    ctx.impl().vkd.vkAllocateMemory = s.allocate;
-    ctx.impl().vkd.vkWaitForFences = s.wait;
+    if (s.ctx != &detail::implOf(ctx)) return;
+    detail::implOf(ctx).vkd.vkQueueSubmit = s.submit;
+    detail::implOf(ctx).vkd.vkAllocateMemory = s.allocate;
+    detail::implOf(ctx).vkd.vkWaitForFences = s.wait;
     s.ctx = nullptr;
     s.count = 0;
 }

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "bench_lib.hpp"
-#include "output.hpp"
+#include "io/output.hpp"
 
 int main(int argc, char** argv) {
     quatvk::cli::initProcess();

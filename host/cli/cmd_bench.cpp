@@ -8,7 +8,7 @@
 
 #include "bench_lib.hpp"
 #include "commands.hpp"
-#include "output.hpp"
+#include "io/output.hpp"
 
 namespace quatvk::cli {
 

@@ -21,7 +21,7 @@
 #include "bvh.hpp"
 #include "bvh_take.hpp"
 #include "commands.hpp"
-#include "output.hpp"
+#include "io/output.hpp"
 #include "pipeline.hpp"
 #include "report.hpp"
 #include "take.hpp"

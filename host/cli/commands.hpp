@@ -13,8 +13,8 @@
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/types.hpp"
-#include "output.hpp"
-#include "table.hpp"
+#include "io/output.hpp"
+#include "io/table.hpp"
 
 namespace quatvk::cli {
 

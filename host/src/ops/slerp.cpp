@@ -22,7 +22,7 @@
 #include "common/checks.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/slerp.hpp"
-#include "solve/parallel.hpp"
+#include "common/parallel.hpp"
 #include "vk/vk.hpp"
 
 namespace quatvk::gpu {
@@ -75,8 +75,8 @@ vk::PlanLimits limitsFor(const Context::Impl& m, bool fast) {
 
 /// The buffers of the caller's workspace, or `own` (buffers for this call only) if there is none.
 vk::Slots& slotsFor(Context::Impl& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr<vk::Slots>& own) {
-    if (ws && &ws->impl().slots.owner() != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
-    vk::Slots& s = ws ? ws->impl().slots : *(own = std::make_unique<vk::Slots>(ctx));
+    if (ws && &detail::implOf(*ws).slots.owner() != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
+    vk::Slots& s = ws ? detail::implOf(*ws).slots : *(own = std::make_unique<vk::Slots>(ctx));
     s.beginCall();  // the caller's memory may have changed since the last call
     return s;
 }
@@ -317,7 +317,7 @@ void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst
 void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
                      float* dst, bool endKeys, HostTracks host) {
     const std::size_t nt = c.j1 - c.j0;
-    solve::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
+    detail::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
             const std::size_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
             const double base = tracks.times[k0], last = tracks.times[k1 - 1];
@@ -660,7 +660,7 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
                              {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
-SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(ctx.impl())) {}
+SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(detail::implOf(ctx))) {}
 // The buffers go back to the Context (paged in already): the next call, one-shot or not, reuses them.
 SlerpWorkspace::~SlerpWorkspace() = default;
 SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;

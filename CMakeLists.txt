@@ -45,10 +45,31 @@ endif()
 set(QVK_SH ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 file(GLOB QUATVK_SHADERS CONFIGURE_DEPENDS ${QVK_SH}/*.comp)
 list(REMOVE_ITEM QUATVK_SHADERS ${QVK_SH}/convert.comp ${QVK_SH}/slerp_pairs.comp ${QVK_SH}/slerp_tracks.comp)
-# convert.comp: one kernel per element-wise operation and variant (convert_<op>, convert_<op>_plain;
-# the order is the QVK_OP_* numbering of shaders/ops.h, which host/src/ops/elementwise.cpp relies on).
-set(QVK_CONVERT_OPS normalize conjugate inverse multiply rotate to_matrix from_matrix to_rotvec from_rotvec
-    to_axis_angle from_axis_angle to_euler from_euler)
+# convert.comp: one kernel per element-wise operation and variant (convert_<op>, convert_<op>_plain),
+# in the QVK_OP_* numbering of shaders/ops.h, read from its #define lines (host/src/ops/elementwise.cpp
+# relies on the order; host/src/catalog/catalog.hpp checks ops.h against the catalog).
+file(STRINGS ${QVK_SH}/ops.h QVK_OP_LINES REGEX "^#define QVK_OP_[A-Z0-9_]+ [0-9]+$")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${QVK_SH}/ops.h)
+set(QVK_CONVERT_OPS)
+foreach(line IN LISTS QVK_OP_LINES)
+  string(REGEX REPLACE "^#define QVK_OP_([A-Z0-9_]+) ([0-9]+)$" "\\1;\\2" def "${line}")
+  list(GET def 0 name)
+  list(GET def 1 id)
+  if(name STREQUAL "COUNT")
+    set(QVK_OP_COUNT ${id})
+    continue()
+  endif()
+  list(LENGTH QVK_CONVERT_OPS index)
+  if(NOT id EQUAL index)
+    message(FATAL_ERROR "shaders/ops.h: QVK_OP_${name} is ${id}, expected ${index} (ids in order from 0)")
+  endif()
+  string(TOLOWER ${name} name)
+  list(APPEND QVK_CONVERT_OPS ${name})
+endforeach()
+list(LENGTH QVK_CONVERT_OPS index)
+if(NOT DEFINED QVK_OP_COUNT OR NOT QVK_OP_COUNT EQUAL index)
+  message(FATAL_ERROR "shaders/ops.h: QVK_OP_COUNT must be the number of QVK_OP_* ids (${index})")
+endif()
 # generated/shaders/convert_ops.inc lists them once more for C++ (QUATVK_CONVERT_OP(op), same order).
 set(QVK_CONVERT_VARIANTS)
 set(QVK_CONVERT_INC "")

@@ -1,6 +1,7 @@
 // Element-wise operation ids: the one home of the numbering, included by shaders/convert.comp
-// (the OP specialization constant) and by host/src/ops/convert.cpp. Plain #defines, so that the
-// same file is valid GLSL and C++.
+// (the OP specialization constant) and by the C++ side. Plain #defines, so that the same file is
+// valid GLSL and C++. Each id has its row in host/src/catalog/elementwise.def, in the same order
+// (checked at build time); CMakeLists.txt reads the kernel list from these lines.
 #ifndef QUATVK_OPS_H
 #define QUATVK_OPS_H
 
@@ -17,5 +18,6 @@
 #define QVK_OP_FROM_AXIS_ANGLE 10
 #define QVK_OP_TO_EULER 11
 #define QVK_OP_FROM_EULER 12
+#define QVK_OP_COUNT 13
 
 #endif

@@ -5,7 +5,7 @@ include(Catch)
 file(GLOB QUATVK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(quatvk_tests main.cpp support.cpp ${QUATVK_TEST_SOURCES})
 target_link_libraries(quatvk_tests PRIVATE quatvk quatvk_cli_lib Catch2::Catch2 Eigen3::Eigen Vulkan::Headers)
-target_include_directories(quatvk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/host/src
+target_include_directories(quatvk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/host/src ${CMAKE_SOURCE_DIR}
                            ${CMAKE_BINARY_DIR}/generated ${VOLK_INCLUDE_DIR})
 target_compile_definitions(quatvk_tests PRIVATE VK_NO_PROTOTYPES
   QUATVK_CLI_PATH="$<TARGET_FILE:quatvk_cli>"

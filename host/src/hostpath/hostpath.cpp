@@ -26,15 +26,21 @@ template <class F> void slices(std::size_t n, F&& f) {
         slices(in.size(), [&](std::size_t a, std::size_t b) { cpu::name<float>(in.subspan(a, b - a), out.subspan(a, b - a)); }); \
     }
 
-QVK_HOST_UNARY(normalize, Quat, Quat)
-QVK_HOST_UNARY(conjugate, Quat, Quat)
-QVK_HOST_UNARY(inverse, Quat, Quat)
-QVK_HOST_UNARY(toMatrix, Quat, Mat3)
-QVK_HOST_UNARY(fromMatrix, Mat3, Quat)
-QVK_HOST_UNARY(toRotvec, Quat, Vec3)
-QVK_HOST_UNARY(fromRotvec, Vec3, Quat)
-QVK_HOST_UNARY(toAxisAngle, Quat, AxisAngle)
-QVK_HOST_UNARY(fromAxisAngle, AxisAngle, Quat)
+// The unary rows of the catalog (the host reduces large angles exactly itself); the other forms below.
+#define QVK_HOST_unary(name, In, Out) QVK_HOST_UNARY(name, In, Out)
+#define QVK_HOST_unary_angles(name, In, Out) QVK_HOST_UNARY(name, In, Out)
+#define QVK_HOST_multiply(name, In, Out)
+#define QVK_HOST_rotate(name, In, Out)
+#define QVK_HOST_to_euler(name, In, Out)
+#define QVK_HOST_from_euler(name, In, Out)
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_HOST_##form(api, In, Out)
+#include "catalog/elementwise.def"
+#undef QVK_HOST_unary
+#undef QVK_HOST_unary_angles
+#undef QVK_HOST_multiply
+#undef QVK_HOST_rotate
+#undef QVK_HOST_to_euler
+#undef QVK_HOST_from_euler
 #undef QVK_HOST_UNARY
 
 void multiply(std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out) {

@@ -16,18 +16,24 @@ namespace quatvk::hostpath {
 /// Items below which a call stays on the calling thread (a thread start costs more).
 constexpr std::size_t kParallelFrom = std::size_t(1) << 15;
 
-void normalize(std::span<const Quat> q, std::span<Quat> out);
-void conjugate(std::span<const Quat> q, std::span<Quat> out);
-void inverse(std::span<const Quat> q, std::span<Quat> out);
-void multiply(std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out);
-void rotate(std::span<const Quat> q, std::span<const Vec3> p, std::span<Vec3> out);
-void toMatrix(std::span<const Quat> q, std::span<Mat3> out);
-void fromMatrix(std::span<const Mat3> m, std::span<Quat> out);
-void toRotvec(std::span<const Quat> q, std::span<Vec3> out);
-void fromRotvec(std::span<const Vec3> v, std::span<Quat> out);
-void toAxisAngle(std::span<const Quat> q, std::span<AxisAngle> out);
-void fromAxisAngle(std::span<const AxisAngle> a, std::span<Quat> out);
-void toEuler(std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles, std::span<std::uint8_t> gimbal);
-void fromEuler(std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out);
+// One function per catalog row (catalog/elementwise.def), with the arguments of its form.
+#define QVK_HOST_DECL_unary(api, In, In2, Out) void api(std::span<const In> in, std::span<Out> out);
+#define QVK_HOST_DECL_unary_angles QVK_HOST_DECL_unary
+#define QVK_HOST_DECL_multiply(api, In, In2, Out) \
+    void api(std::span<const In> a, std::span<const In2> b, std::span<Out> out);
+#define QVK_HOST_DECL_rotate(api, In, In2, Out) \
+    void api(std::span<const In> q, std::span<const In2> p, std::span<Out> out);
+#define QVK_HOST_DECL_to_euler(api, In, In2, Out) \
+    void api(std::span<const In> q, EulerSeq seq, std::span<Out> angles, std::span<std::uint8_t> gimbal);
+#define QVK_HOST_DECL_from_euler(api, In, In2, Out) \
+    void api(std::span<const In> angles, EulerSeq seq, std::span<Out> out);
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_HOST_DECL_##form(api, In, In2, Out)
+#include "catalog/elementwise.def"
+#undef QVK_HOST_DECL_unary
+#undef QVK_HOST_DECL_unary_angles
+#undef QVK_HOST_DECL_multiply
+#undef QVK_HOST_DECL_rotate
+#undef QVK_HOST_DECL_to_euler
+#undef QVK_HOST_DECL_from_euler
 
 }  // namespace quatvk::hostpath

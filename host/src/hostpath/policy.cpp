@@ -1,30 +1,18 @@
 // The automatic device policy (see policy.hpp and docs/auto_policy.md).
 #include "hostpath/policy.hpp"
 
-#include <limits>
-
 #include "vk/vk.hpp"
 
 namespace quatvk::hostpath {
 
 std::uint64_t builtinCrossover(Op op, std::string_view type) {
-    constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
     if (type == "cpu") {
         // A CPU device (lavapipe, llvmpipe) runs the kernels on the same cores as the host path.
         // Measured per call, paired (docs/auto_policy.md: 2-core VM, Mesa 22.3 lavapipe, sizes
         // 1 .. 2^22): the first size from which the device won at every larger size, between the
-        // two measured sizes around it; kNever where the host won at the largest size too.
-        switch (op) {
-            case Op::normalize: case Op::conjugate: case Op::inverse: case Op::toMatrix: return kNever;
-            case Op::multiply: return std::uint64_t(1) << 19;
-            case Op::rotate: return std::uint64_t(1) << 17;
-            case Op::fromMatrix: case Op::toRotvec: case Op::toAxisAngle: case Op::fromEuler: return 8192;
-            case Op::fromRotvec: return 16384;
-            case Op::fromAxisAngle: return 32768;
-            case Op::toEuler: return 4096;
-            case Op::count_: break;
-        }
-        return kNever;
+        // two measured sizes around it; never where the host won at the largest size too. The
+        // values are the cpuCrossover column of catalog/elementwise.def.
+        return op < Op::count_ ? catalog::entry(op).cpuCrossover : catalog::kNever;
     }
     // Other devices: not measured on real hardware yet. A dispatch costs tens of microseconds and
     // the host path moves tens of millions of items a second, so below 2^16 items the host is

@@ -6,14 +6,13 @@
 #include <cstdint>
 #include <string_view>
 
+#include "catalog/catalog.hpp"
 #include "quatvk/context.hpp"
 
 namespace quatvk::hostpath {
 
-enum class Op : std::uint8_t {
-    normalize, conjugate, inverse, multiply, rotate, toMatrix, fromMatrix, toRotvec, fromRotvec,
-    toAxisAngle, fromAxisAngle, toEuler, fromEuler, count_
-};
+/// The element-wise operations (one per row of catalog/elementwise.def).
+using Op = catalog::Op;
 
 /// Items from which `op` runs on a device of `type` (DeviceInfo::type) under the automatic policy;
 /// below it the host path runs. docs/auto_policy.md says where each value comes from.

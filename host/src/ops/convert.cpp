@@ -106,15 +106,25 @@ std::vector<std::int32_t> seqSpec(const EulerSeq& s) { return {std::int32_t(pack
         return;                                                                           \
     }
 
-void normalize(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
-    unary(ctx, QVK_OP_NORMALIZE, "normalize", q, out, {}, hostpath::Op::normalize, hostpath::normalize);
-}
-void conjugate(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
-    unary(ctx, QVK_OP_CONJUGATE, "conjugate", q, out, {}, hostpath::Op::conjugate, hostpath::conjugate);
-}
-void inverse(Context& ctx, std::span<const Quat> q, std::span<Quat> out) {
-    unary(ctx, QVK_OP_INVERSE, "inverse", q, out, {}, hostpath::Op::inverse, hostpath::inverse);
-}
+// The unary rows of the catalog (catalog/elementwise.def): the size check, the automatic policy's
+// host path, the kernel. The other forms follow, written out.
+#define QVK_GPU_unary(ID, api, In, Out)                                                      \
+    void api(Context& ctx, std::span<const In> in, std::span<Out> out) {                     \
+        unary(ctx, QVK_OP_##ID, #api, in, out, {}, hostpath::Op::api, hostpath::api);        \
+    }
+#define QVK_GPU_unary_angles(ID, api, In, Out)
+#define QVK_GPU_multiply(ID, api, In, Out)
+#define QVK_GPU_rotate(ID, api, In, Out)
+#define QVK_GPU_to_euler(ID, api, In, Out)
+#define QVK_GPU_from_euler(ID, api, In, Out)
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_GPU_##form(ID, api, In, Out)
+#include "catalog/elementwise.def"
+#undef QVK_GPU_unary
+#undef QVK_GPU_unary_angles
+#undef QVK_GPU_multiply
+#undef QVK_GPU_rotate
+#undef QVK_GPU_to_euler
+#undef QVK_GPU_from_euler
 
 void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out) {
     std::size_t n = out.size();
@@ -134,23 +144,11 @@ void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std:
     ops::runConvert(ctx.impl(), call);
 }
 
-void toMatrix(Context& ctx, std::span<const Quat> q, std::span<Mat3> out) {
-    unary(ctx, QVK_OP_TO_MATRIX, "toMatrix", q, out, {}, hostpath::Op::toMatrix, hostpath::toMatrix);
-}
-void fromMatrix(Context& ctx, std::span<const Mat3> m, std::span<Quat> out) {
-    unary(ctx, QVK_OP_FROM_MATRIX, "fromMatrix", m, out, {}, hostpath::Op::fromMatrix, hostpath::fromMatrix);
-}
-void toRotvec(Context& ctx, std::span<const Quat> q, std::span<Vec3> out) {
-    unary(ctx, QVK_OP_TO_ROTVEC, "toRotvec", q, out, {}, hostpath::Op::toRotvec, hostpath::toRotvec);
-}
 void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     detail::checkSize("fromRotvec", "out", out.size(), v.size());
     QVK_HOST_PATH(fromRotvec, v.size(), v, out)  // (the host reduces large angles exactly itself)
     std::vector<Vec3> copy;
     unary(ctx, QVK_OP_FROM_ROTVEC, "fromRotvec", reducedRotvecs(v, copy), out);
-}
-void toAxisAngle(Context& ctx, std::span<const Quat> q, std::span<AxisAngle> out) {
-    unary(ctx, QVK_OP_TO_AXIS_ANGLE, "toAxisAngle", q, out, {}, hostpath::Op::toAxisAngle, hostpath::toAxisAngle);
 }
 void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> out) {
     detail::checkSize("fromAxisAngle", "out", out.size(), a.size());

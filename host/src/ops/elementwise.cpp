@@ -105,7 +105,7 @@ vk::ShaderId convertShader(std::int32_t op, bool fast) {
 #include "shaders/convert_ops.inc"
     };
 #undef QUATVK_CONVERT_OP
-    static_assert(std::size(kFast) == QVK_OP_FROM_EULER + 1 && std::size(kPlain) == std::size(kFast),
+    static_assert(std::size(kFast) == QVK_OP_COUNT && std::size(kPlain) == std::size(kFast),
                   "QVK_CONVERT_OPS (CMakeLists.txt) must list every QVK_OP_* of shaders/ops.h, in order");
     static_assert(kFast[QVK_OP_TO_MATRIX] == S::convert_to_matrix && kFast[QVK_OP_FROM_EULER] == S::convert_from_euler);
     if (op < 0 || std::size_t(op) >= std::size(kFast)) throw Error("quatvk internal: no element-wise operation " + std::to_string(op));

@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "catalog/catalog.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
@@ -95,6 +96,92 @@ std::vector<Quat> quatInputs(std::size_t n, std::mt19937_64& rng) {
 
 using Tracker = detail::RowTracker;
 Tracker track(const char* op, double tol) { return Tracker(op, tol); }
+
+// ---- the generic row of a unary catalog row (catalog/elementwise.def) without a row of its own ----
+template <class T> std::vector<T> itemsFrom(std::span<const Quat> q);
+template <> std::vector<Quat> itemsFrom<Quat>(std::span<const Quat> q) { return {q.begin(), q.end()}; }
+template <> std::vector<Mat3> itemsFrom<Mat3>(std::span<const Quat> q) {
+    std::vector<Mat3> m(q.size());
+    cpu::toMatrix<float>(q, m);
+    return m;
+}
+template <> std::vector<Vec3> itemsFrom<Vec3>(std::span<const Quat> q) {
+    std::vector<Vec3> v(q.size());
+    cpu::toRotvec<float>(q, v);
+    return v;
+}
+template <> std::vector<AxisAngle> itemsFrom<AxisAngle>(std::span<const Quat> q) {
+    std::vector<AxisAngle> a(q.size());
+    cpu::toAxisAngle<float>(q, a);
+    return a;
+}
+template <class T> QuatT<double> toD(const QuatT<T>& q) { return qd(q); }
+template <class T> Vec3T<double> toD(const Vec3T<T>& v) { return vd(v); }
+template <class T> Mat3T<double> toD(const Mat3T<T>& m) {
+    Mat3T<double> d;
+    for (int k = 0; k < 9; ++k) d.m[k] = m.m[k];
+    return d;
+}
+template <class T> AxisAngleT<double> toD(const AxisAngleT<T>& a) { return {a.x, a.y, a.z, a.angle}; }
+
+double errorOf(catalog::Metric m, const Quat& g, const Quatd& r) {
+    return compare::quat(g, r, m == catalog::Metric::quat_w);
+}
+double errorOf(catalog::Metric, const Mat3& g, const Mat3d& r) { return compare::matrix(g, r); }
+double errorOf(catalog::Metric m, const Vec3& g, const Vec3d& r) {
+    return m == catalog::Metric::rotvec ? compare::rotvec(g, r) : compare::point(g, r);
+}
+double errorOf(catalog::Metric, const AxisAngle& g, const AxisAngled& r) { return compare::axisAngle(g, r); }
+
+/// Whether rows has the row of `api` ("api" or "api (...)").
+bool hasRow(const std::vector<ValidationRow>& rows, const std::string& api) {
+    for (const auto& r : rows)
+        if (r.op == api || r.op.rfind(api + " ", 0) == 0) return true;
+    return false;
+}
+
+/// The row of catalog entry e from the inputs q converted to its item type, against the double
+/// reference, with the catalog's metric and tolerance.
+template <class In, class Out, class G, class C>
+void genericRow(std::vector<ValidationRow>& rows, const catalog::Entry& e, std::span<const Quat> q, G gpuFn, C cpuFn) {
+    using InD = decltype(toD(In{}));
+    using OutD = decltype(toD(Out{}));
+    const std::vector<In> in = itemsFrom<In>(q);
+    const std::size_t n = in.size();
+    std::vector<InD> ind(n);
+    for (std::size_t i = 0; i < n; ++i) ind[i] = toD(in[i]);
+    std::vector<Out> got(n);
+    std::vector<OutD> ref(n);
+    gpuFn(std::span<const In>(in), std::span<Out>(got));
+    cpuFn(std::span<const InD>(ind), std::span<OutD>(ref));
+    Tracker t = track(e.api, e.tolerance);
+    for (std::size_t i = 0; i < n; ++i)
+        t.add(errorOf(e.metric, got[i], ref[i]), i,
+              [&] { return "in " + fmt(in[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(ref[i]); });
+    rows.push_back(t.done(n));
+}
+
+void genericRows(Context& ctx, std::span<const Quat> q, std::vector<ValidationRow>& rows) {
+#define QVK_VALIDATE_unary(api, In, Out)                                                                               \
+    if (!hasRow(rows, #api))                                                                                           \
+        genericRow<In, Out>(                                                                                           \
+            rows, catalog::entry(catalog::Op::api), q,                                                                 \
+            [&](std::span<const In> i, std::span<Out> o) { gpu::api(ctx, i, o); },                                     \
+            [](std::span<const decltype(toD(In{}))> i, std::span<decltype(toD(Out{}))> o) { cpu::api<double>(i, o); });
+#define QVK_VALIDATE_unary_angles QVK_VALIDATE_unary
+#define QVK_VALIDATE_multiply(api, In, Out)
+#define QVK_VALIDATE_rotate(api, In, Out)
+#define QVK_VALIDATE_to_euler(api, In, Out)
+#define QVK_VALIDATE_from_euler(api, In, Out)
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_VALIDATE_##form(api, In, Out)
+#include "catalog/elementwise.def"
+#undef QVK_VALIDATE_unary
+#undef QVK_VALIDATE_unary_angles
+#undef QVK_VALIDATE_multiply
+#undef QVK_VALIDATE_rotate
+#undef QVK_VALIDATE_to_euler
+#undef QVK_VALIDATE_from_euler
+}
 
 }  // namespace
 
@@ -285,6 +372,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         rows.push_back(te.done(n * nseq));
         rows.push_back(tf.done(n * nseq));
     }
+    genericRows(ctx, qs, rows);  // unary catalog rows without a row above (none today)
     appendSlerpRows(ctx, opt, rows);  // SLERP, NLERP, keyframe tracks (validate_slerp.cpp)
     appendAlignRows(ctx, opt, rows);  // Horn alignment and rotation means (validate_align.cpp)
     return rows;

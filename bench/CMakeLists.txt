@@ -9,9 +9,13 @@ add_custom_target(quatvk_git_commit
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/git_commit.h
   COMMENT "git commit for the bench header" VERBATIM)
-add_library(quatvk_bench_lib STATIC bench_lib.cpp bench_svg.cpp git_commit.cpp)
+# bench/lib/: the runner, the report (JSON, SVG), the fixed costs and one file per case family (the
+# element-wise cases from the catalog host/src/catalog/elementwise.def).
+add_library(quatvk_bench_lib STATIC lib/runner.cpp lib/fixed_costs.cpp lib/report.cpp lib/svg.cpp lib/cases.cpp
+            lib/cases_elementwise.cpp lib/cases_slerp.cpp lib/cases_align.cpp git_commit.cpp)
 add_dependencies(quatvk_bench_lib quatvk_git_commit)
-target_include_directories(quatvk_bench_lib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_include_directories(quatvk_bench_lib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated
+                           ${CMAKE_SOURCE_DIR}/host/src ${CMAKE_SOURCE_DIR})  # the catalog, shaders/ops.h
 target_include_directories(quatvk_bench_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quatvk_bench_lib PUBLIC quatvk nlohmann_json::nlohmann_json PRIVATE Eigen3::Eigen)
 target_compile_options(quatvk_bench_lib PRIVATE ${QUATVK_WARNINGS})

@@ -44,7 +44,8 @@ set(QUATVK_PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE INTERNAL "")
 file(GLOB QUATVK_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 pybind11_add_module(quatvk_python MODULE ${QUATVK_PY_SOURCES})
 # solve/parallel.hpp (header-only): the library's parallel for, used by the value checks
-target_include_directories(quatvk_python PRIVATE ${CMAKE_SOURCE_DIR}/host/src)
+# catalog/catalog.hpp (header-only): the element-wise operations, with shaders/ops.h from the source root
+target_include_directories(quatvk_python PRIVATE ${CMAKE_SOURCE_DIR}/host/src ${CMAKE_SOURCE_DIR})
 target_link_libraries(quatvk_python PRIVATE quatvk)
 target_compile_options(quatvk_python PRIVATE ${QUATVK_WARNINGS})
 set_target_properties(quatvk_python PROPERTIES OUTPUT_NAME _quatvk

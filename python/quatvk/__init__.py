@@ -20,6 +20,7 @@ from ._quatvk import (  # noqa: F401
     AlignResult,
     Context,
     DeviceLostError,
+    ELEMENTWISE,
     MeanResult,
     NoDeviceError,
     NoLoaderError,
@@ -27,41 +28,31 @@ from ._quatvk import (  # noqa: F401
     VulkanError,
     align,
     align_groups,
-    conjugate,
     devices,
-    from_axis_angle,
-    from_euler,
-    from_matrix,
-    from_rotvec,
-    inverse,
     mean,
     mean_groups,
-    multiply,
     nlerp,
-    normalize,
-    rotate,
     RotationSplines,
     fit_rotation_splines,
     sample_rotation_splines,
     sample_tracks,
     slerp,
-    to_axis_angle,
-    to_euler,
-    to_matrix,
-    to_rotvec,
     validate,
 )
+from . import _quatvk
+
+# The element-wise functions: one per row of the library's catalog (ELEMENTWISE: name -> item
+# shape of the output).
+globals().update({_name: getattr(_quatvk, _name) for _name in ELEMENTWISE})
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "AlignResult", "Context", "DeviceLostError", "MeanResult", "NoDeviceError", "NoLoaderError",
-    "OutOfMemoryError", "VulkanError", "align", "align_groups", "conjugate", "devices",
-    "from_axis_angle", "from_euler", "from_matrix", "from_rotvec", "inverse", "mean", "mean_groups",
-    "multiply", "nlerp", "normalize", "rotate", "RotationSplines", "fit_rotation_splines",
-    "sample_rotation_splines", "sample_tracks", "slerp", "to_axis_angle",
-    "to_euler", "to_matrix", "to_rotvec", "validate",
-]
+    "AlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
+    "OutOfMemoryError", "VulkanError", "align", "align_groups", "devices", "mean", "mean_groups",
+    "nlerp", "RotationSplines", "fit_rotation_splines", "sample_rotation_splines", "sample_tracks", "slerp",
+    "validate",
+] + list(ELEMENTWISE)
 
 from .rotation import Rotation, RotationSpline, Slerp  # noqa: E402,F401
 

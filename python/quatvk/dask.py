@@ -26,19 +26,14 @@ import dask.array as da
 
 import quatvk
 
-__all__ = [
-    "elementwise", "align_groups", "mean_groups", "worker_context",
-    "normalize", "conjugate", "inverse", "multiply", "rotate", "to_matrix", "from_matrix",
-    "to_rotvec", "from_rotvec", "to_axis_angle", "from_axis_angle", "to_euler", "from_euler",
-    "slerp", "nlerp",
-]
+# Output item shape (after the first axis) of each element-wise function: the library's catalog
+# (quatvk.ELEMENTWISE), less the two that return a pair (their helpers below pack one array), plus
+# slerp and nlerp.
+_PAIRS = ("to_axis_angle", "to_euler")
+_ITEM = {name: shape for name, shape in quatvk.ELEMENTWISE.items() if name not in _PAIRS}
+_ITEM.update({"slerp": (4,), "nlerp": (4,)})
 
-# Output item shape (after the first axis) of each element-wise function.
-_ITEM = {
-    "normalize": (4,), "conjugate": (4,), "inverse": (4,), "multiply": (4,), "rotate": (3,),
-    "to_matrix": (3, 3), "from_matrix": (4,), "to_rotvec": (3,), "from_rotvec": (4,),
-    "from_axis_angle": (4,), "from_euler": (4,), "slerp": (4,), "nlerp": (4,),
-}
+__all__ = ["elementwise", "align_groups", "mean_groups", "worker_context"] + list(quatvk.ELEMENTWISE) + ["slerp", "nlerp"]
 
 _contexts = {}
 
@@ -135,16 +130,6 @@ def _unary(name):
     return f
 
 
-normalize = _unary("normalize")
-conjugate = _unary("conjugate")
-inverse = _unary("inverse")
-to_matrix = _unary("to_matrix")
-from_matrix = _unary("from_matrix")
-to_rotvec = _unary("to_rotvec")
-from_rotvec = _unary("from_rotvec")
-from_axis_angle = _unary("from_axis_angle")
-
-
 def from_euler(angles, seq, degrees=False, *, device=None):
     """quatvk.from_euler chunk by chunk."""
     return elementwise("from_euler", angles, seq=seq, degrees=degrees, device=device)
@@ -185,6 +170,12 @@ def to_euler(q, seq, degrees=False, *, device=None):
     """(angles, gimbal) as Dask arrays (N, 3) float32 and (N,) bool, from one chunked call."""
     packed = elementwise(_euler_packed, q, seq, degrees, item_shape=(4,), device=device)
     return packed[:, :3], packed[:, 3].astype(bool)
+
+
+# Every other element-wise function of the catalog takes one array: x -> elementwise(name, x).
+for _name in quatvk.ELEMENTWISE:
+    if _name not in globals():
+        globals()[_name] = _unary(_name)
 
 
 # ---- groups ---------------------------------------------------------------------------------------------

@@ -6,9 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "bind.hpp"
+#include "catalog/catalog.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/slerp.hpp"
@@ -78,10 +81,37 @@ const char* kQuatNote =
     "\nplace (no copy); any other array (float64, non-contiguous) is converted to float32 once."
     "\nReturns a new float32 array. Raises ValueError for a wrong shape, NaN/infinity or a zero quaternion.";
 
+/// The Python function of a unary catalog row that has none of its own above: quaternions to
+/// quaternions (q: (4,) or (N, 4)). A row of other item types needs its function in bindOps.
+template <class In, class Out, class F> void bindUnaryRow(py::module_& m, const char* snake, const char* api, F f) {
+    if (py::hasattr(m, snake)) return;
+    if constexpr (std::is_same_v<In, Quat> && std::is_same_v<Out, Quat>) {
+        m.def(snake, [snake, f](const py::object& q, const py::object& ctx) { return quatUnary(snake, q, ctx, f); },
+              py::arg("q"), py::kw_only(), py::arg("ctx") = py::none(),
+              (std::string("quatvk::gpu::") + api + " (quaternions in, quaternions out)." + kQuatNote).c_str());
+    } else {
+        throw std::logic_error(std::string("quatvk: the element-wise operation '") + snake +
+                               "' has no Python function (python/src/ops.cpp)");
+    }
+}
+
 }  // namespace
 
 void bindOps(py::module_& m) {
     auto kw = [] { return py::arg("ctx") = py::none(); };
+
+    // ELEMENTWISE = {name: item shape of the output}, one entry per row of the catalog
+    // (host/src/catalog/elementwise.def); quatvk.dask builds its helpers from it. Axis-angle items
+    // are 4 values (x, y, z, angle), as quatvk.dask packs to_axis_angle's (axis, angle).
+    py::dict table;
+    for (const catalog::Entry& e : catalog::kElementwise) {
+        switch (e.out) {
+            case catalog::Item::mat3: table[e.snake] = py::make_tuple(3, 3); break;
+            case catalog::Item::vec3: table[e.snake] = py::make_tuple(3); break;
+            default: table[e.snake] = py::make_tuple(catalog::floats(e.out)); break;
+        }
+    }
+    m.attr("ELEMENTWISE") = table;
 
     m.def("normalize", [](const py::object& q, const py::object& ctx) {
         return quatUnary("normalize", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, normalize, a, o); });
@@ -314,6 +344,24 @@ identity. Angles in radians.)doc");
     }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of Euler angles (3,) or (N, 3) in the sequence seq (scipy's names: 'xyz'
 extrinsic, R = Rz(c) Ry(b) Rx(a); 'XYZ' intrinsic, R = Rx(a) Ry(b) Rz(c); all 24 sequences of three axes).
 Radians unless degrees=True (then converted in a copy). float32 C-contiguous input is read in place.)doc");
+
+    // The unary catalog rows without a function above (none today).
+#define QVK_PY_unary(api, snake, In, Out)                                                                        \
+    bindUnaryRow<In, Out>(m, #snake, #api, [](const std::shared_ptr<QvkContext>& c, std::span<const In> a,       \
+                                              std::span<Out> o) { QVK_CALL(c, api, a, o); });
+#define QVK_PY_unary_angles(api, snake, In, Out)
+#define QVK_PY_multiply(api, snake, In, Out)
+#define QVK_PY_rotate(api, snake, In, Out)
+#define QVK_PY_to_euler(api, snake, In, Out)
+#define QVK_PY_from_euler(api, snake, In, Out)
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_PY_##form(api, snake, In, Out)
+#include "catalog/elementwise.def"
+#undef QVK_PY_unary
+#undef QVK_PY_unary_angles
+#undef QVK_PY_multiply
+#undef QVK_PY_rotate
+#undef QVK_PY_to_euler
+#undef QVK_PY_from_euler
 
     auto interp = [](const char* fn, bool nl) {
         return [fn, nl](const py::object& q0, const py::object& q1, const py::object& t, const py::object& ctx) {

@@ -1,7 +1,7 @@
 // bench_convert / bench_slerp / bench_align: thin wrappers over `quatvk bench` (bench_lib) for one
 // group of operations. QUATVK_BENCH_OPS (a compile definition) lists them.
 //   bench_NAME [out.json] [--quick]
-// The JSON goes through the tool's one output writer (host/cli/output.hpp), opened before the run.
+// The JSON goes through the tool's one output writer (host/cli/io/output.hpp), opened before the run.
 #include <cstdio>
 #include <cstring>
 #include <exception>

@@ -57,7 +57,7 @@ TEST_CASE("catalog: the automatic policy's crossovers are the catalog's") {
         CHECK(hostpath::builtinCrossover(e.op, "cpu") == e.cpuCrossover);
         CHECK(hostpath::builtinCrossover(e.op, "discrete-gpu") == (std::uint64_t(1) << 16));
     }
-    // The values docs/auto_policy.md gives (measured on lavapipe).
+    // The values docs/design/auto_policy.md gives (measured on lavapipe).
     using O = catalog::Op;
     CHECK(catalog::entry(O::normalize).cpuCrossover == catalog::kNever);
     CHECK(catalog::entry(O::multiply).cpuCrossover == std::uint64_t(1) << 19);

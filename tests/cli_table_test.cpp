@@ -1,4 +1,4 @@
-// Tests for the CLI's table reader/writer (host/cli/table.*).
+// Tests for the CLI's table reader/writer (host/cli/io/table.*).
 #include <catch2/catch.hpp>
 
 #include <cmath>

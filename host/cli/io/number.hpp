@@ -32,7 +32,7 @@ inline NumParse parseNumber(std::string_view tok, double& out) {
     // the common path; it reports no overflow or underflow, so an infinite or zero result is
     // parsed again by std::from_chars, which does ("1e999" is out of range, "inf" is not).
     // An underflow ("1e-400", 0.000...1 past double's subnormals) is the number it rounds to, a
-    // signed zero, as numpy and strtod read it (session 9; it was "out of range" while "1e-50"
+    // signed zero, as numpy and strtod read it (since 0.9.0; it was "out of range" while "1e-50"
     // was 0 for float32 data); an overflow ("1e999") stays out of range.
     double fv = 0;
     auto ff = fast_float::from_chars(b, e, fv, fast_float::chars_format::general);

@@ -19,24 +19,7 @@ PACKAGES=(build-essential cmake ninja-build pkg-config
           pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-dask python3-distributed
           nlohmann-json3-dev libfast-float-dev zlib1g-dev libxml2-utils chromium assimp-testmodels)
 
-install_missing() {
-    local missing=()
-    for p in "${PACKAGES[@]}"; do
-        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-    done
-    if ((${#missing[@]} == 0)); then
-        echo "quatvk: all build dependencies are installed"
-        return
-    fi
-    echo "quatvk: installing missing Debian packages: ${missing[*]}"
-    local sudo=()
-    if [[ $(id -u) != 0 ]]; then
-        command -v sudo >/dev/null || { echo "quatvk: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
-        sudo=(sudo)
-    fi
-    "${sudo[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
-}
+source scripts/install_packages.sh
 
 build() {  # build DIR TARGET [cmake args...]   (TARGET "all" = everything)
     local dir=$1 target=$2; shift 2
@@ -59,7 +42,7 @@ run_tests() {  # run_tests DIR [ctest arguments]
 
 cmd=${1:-demo}
 [[ $# -gt 0 ]] && shift
-install_missing
+install_packages quatvk "${PACKAGES[@]}"
 case "$cmd" in
     test)
         build "${BUILD_DIR:-build}" all -DQUATVK_BUILD_TESTS=ON -DQUATVK_SANITIZE=OFF

@@ -1,6 +1,6 @@
 // A float as CSV text: the characters of printf("%.9g", double(v)) (what
-// std::to_chars(p, end, double(v), std::chars_format::general, 9) writes), at about a tenth of
-// its cost.
+// std::to_chars(p, end, double(v), std::chars_format::general, 9) writes), faster (the measurement
+// is in docs/design/decisions.md).
 //
 // Why not a library: the CSV writer spent most of a large CSV output in std::to_chars with a
 // precision (libstdc++ takes Ryu's printf path, ~100-160 ns a number on the 2-core VM), and

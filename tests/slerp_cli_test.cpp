@@ -43,9 +43,12 @@ TEST_CASE("cli slerp: pairs with --check, nlerp, --device cpu, shortest arc, ext
     auto v = numbers(n.out);
     REQUIRE(v.size() == 4);
     CHECK(v[2] == Approx(0.25 / std::sqrt(0.25 * 0.25 + 0.75 * 0.75)).margin(1e-6));  // not sin(22.5 deg)
-    auto empty = runCli("slerp --pairs -", "");
-    CHECK(empty.rc == 0);
-    CHECK(empty.out.empty());
+    for (const char* in : {"", "# only a comment\n"}) {  // empty input is bad input, as for every other command
+        auto empty = runCli("slerp --pairs -", in);
+        CHECK(empty.rc == 2);
+        CHECK(empty.out.empty());
+        CHECK_THAT(empty.err, Catch::Contains("no rows"));
+    }
 }
 
 TEST_CASE("cli slerp: keyframes, tracks in T's order, clamp, .npy output", "[cli][gpu][slerp]") {

@@ -30,7 +30,7 @@ int runPairs(const Args& args, Backend& be) {
     // Chunk after chunk into a file (bounded memory; see docs/guide/cli.md), one pass to stdout or
     // to a .npy whose row count a CSV input only gives at its end.
     const std::string outPath = args.value("output", "-");
-    TableReader reader(args.required("pairs"), {{9}, false, true, "pairs (x0,y0,z0,w0,x1,y1,z1,w1,t)", false, 0});
+    TableReader reader(args.required("pairs"), {{9}, false, false, "pairs (x0,y0,z0,w0,x1,y1,z1,w1,t)", false, 0});
     const bool npyOut = TableWriter::isNpy(outPath);
     std::size_t chunk = streamChunkRows();
     if (!streamableOutput(outPath) || (npyOut && !reader.totalRows())) chunk = std::numeric_limits<std::size_t>::max();

@@ -80,6 +80,34 @@ TEST_CASE("bad input: align with points up to 3e37 (float32 sums would overflow)
     }
 }
 
+TEST_CASE("bad input: align with points down to 1e-35 (float32 products would underflow) gives the reference's answer",
+          "[gpu][badinput]") {
+    auto& ctx = quatvk_test::gpu();
+    for (double scale : {1e-12, 1e-19, 1e-21, 1e-23, 1e-30, 1e-35}) {
+        INFO("coordinates ~" << scale);
+        Pts p = points(500, scale, 7);
+        const AlignResult c = cpu::align<float>(p.a, p.b);
+        CHECK(c.flags == 0);
+        sameAlign(gpu::align(ctx, p.a, p.b), c);
+        sameAlign(gpu::align(ctx, p.a, p.b, {}, {true, true}), cpu::align<float>(p.a, p.b, {}, {true, true}));
+        // groups: a tiny one between normal ones
+        Pts q = points(100, 1.0, 8);
+        std::vector<Vec3> a = q.a, b = q.b;
+        a.insert(a.end(), p.a.begin(), p.a.end());
+        b.insert(b.end(), p.b.begin(), p.b.end());
+        a.insert(a.end(), q.a.begin(), q.a.end());
+        b.insert(b.end(), q.b.begin(), q.b.end());
+        std::vector<std::uint32_t> off{0, 100, 600, 700};
+        std::vector<AlignResult> g(3), cg(3);
+        gpu::alignGroups(ctx, a, b, off, g);
+        cpu::alignGroups<float>(a, b, off, cg);
+        for (int k = 0; k < 3; ++k) {
+            INFO("group " << k);
+            sameAlign(g[k], cg[k]);
+        }
+    }
+}
+
 TEST_CASE("bad input: NaN / infinity in points or weights, negative weights: the same flags on GPU and CPU", "[gpu][badinput]") {
     auto& ctx = quatvk_test::gpu();
     Pts p = points(50, 1.0, 5);

@@ -112,17 +112,24 @@ bool finiteInputs(const One& p) {
     return true;
 }
 
-/// A problem flagged kAlignNonFinite although all its inputs are finite: the points are so large
-/// (up to FLT_MAX) that the device's float32 sums overflowed. Solved again from copies of the
-/// points scaled by 2^-e (exact; the largest coordinate in [0.5, 1)), then translation and rmsd
-/// scaled back by 2^e and the eigenvalues by 2^2e (rotation and scale do not change), so the GPU
-/// gives the answer the double CPU reference gives. ws.beginCall() first: the copies are new
-/// host memory whose address may repeat.
-AlignResult alignScaled(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
+/// The largest |coordinate| of a problem's points.
+float maxCoordinate(const One& p) {
     float mx = 0;
     for (std::size_t i = 0; i < p.n; ++i)
         mx = std::max({mx, std::fabs(p.src[i].x), std::fabs(p.src[i].y), std::fabs(p.src[i].z), std::fabs(p.dst[i].x),
                        std::fabs(p.dst[i].y), std::fabs(p.dst[i].z)});
+    return mx;
+}
+
+/// A problem flagged kAlignNonFinite although all its inputs are finite: the points are so large
+/// (up to FLT_MAX) that the device's float32 sums overflowed; or so small that they underflowed
+/// (needsRescale). Solved again from copies of the points scaled by 2^-e (exact; the largest
+/// coordinate in [0.5, 1)), then translation and rmsd
+/// scaled back by 2^e and the eigenvalues by 2^2e (rotation and scale do not change), so the GPU
+/// gives the answer the double CPU reference gives. ws.beginCall() first: the copies are new
+/// host memory whose address may repeat.
+AlignResult alignScaled(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
+    const float mx = maxCoordinate(p);
     const int e = mx > 0 ? std::ilogb(mx) + 1 : 0;
     std::vector<Vec3> a(p.n), b(p.n);
     for (std::size_t i = 0; i < p.n; ++i) {
@@ -141,7 +148,21 @@ AlignResult alignScaled(Context::Impl& c, reduce::Buffers& ws, const One& p, con
     return r;
 }
 
-bool needsRescale(const AlignResult& r, const One& p) { return (r.flags & kAlignNonFinite) && p.n && finiteInputs(p); }
+/// Whether a problem is solved again by alignScaled: float32 sums that overflowed (finite points
+/// up to FLT_MAX), or products of coordinates so small (points below ~1e-12) that the sums lose
+/// digits to float32's underflow: Horn's eigenvalues (sums of products of centred coordinates) of
+/// at most 2^-80 per unit weight from points no larger than 2^-40. At 1e-21 the rotation was
+/// 2.5e-5 rad off with no flag, from 1e-23 on the identity flagged degenerate.
+bool needsRescale(const AlignResult& r, const One& p) {
+    if (!p.n) return false;
+    if (r.flags & kAlignNonFinite) return finiteInputs(p);
+    if ((r.flags & (kAlignFewPoints | kAlignBadWeight)) || !(r.weight > 0)) return false;
+    const double tiny = 0x1p-80 * r.weight;
+    for (double e : r.eigenvalues)
+        if (!(std::fabs(e) <= tiny)) return false;
+    const float mx = maxCoordinate(p);
+    return mx > 0 && mx < 0x1p-40f;
+}
 
 /// The double CPU reference for one problem (the weights as the device saw them).
 AlignResult alignDouble(const One& p, const AlignOptions& options) {

@@ -32,6 +32,15 @@ __all__ = ["Rotation", "Slerp", "RotationSpline"]
 _AXES = "xyz"
 
 
+def _real(a, name, dtype=None):
+    """np.asarray(a, dtype) that refuses complex data: numpy's cast to float drops the imaginary
+    parts with only a warning (a wrong answer with success)."""
+    arr = np.asarray(a)
+    if arr.dtype.kind == "c":
+        raise ValueError(f"`{name}` is complex (dtype {arr.dtype}); pass real numbers")
+    return arr if dtype is None else np.asarray(arr, dtype=dtype)
+
+
 def _check_seq(seq, need3=False):
     if not isinstance(seq, str) or not 1 <= len(seq) <= 3:
         raise ValueError(f"Expected axis specification to be a non-empty string of upto 3 characters, got {seq}")
@@ -69,7 +78,7 @@ class Rotation:
 
     def __init__(self, quat, normalize=True, copy=True, *, ctx=None):
         self._ctx = ctx
-        q = np.asarray(quat)
+        q = _real(quat, "quat")
         if q.ndim not in (1, 2) or q.shape[-1] != 4:
             raise ValueError(f"Expected `quat` to have shape (4,) or (N x 4), got {q.shape}.")
         self._single = q.ndim == 1
@@ -125,7 +134,7 @@ class Rotation:
         (w >= 0). angles: float / (N,) / (N, 1) for one axis, (k,) or (N, k) for k axes."""
         _check_seq(seq)
         k = len(seq)
-        a = np.asarray(angles)
+        a = _real(angles, "angles")
         if a.dtype != np.float32:
             a = a.astype(np.float64)
         if k == 1 and a.ndim <= 1:
@@ -184,8 +193,8 @@ class Rotation:
         """
         if return_sensitivity:
             raise NotImplementedError("quatvk.Rotation.align_vectors: return_sensitivity is not supported")
-        a = np.asarray(a)
-        b = np.asarray(b)
+        a = _real(a, "a")
+        b = _real(b, "b")
         if a.ndim != 2 or a.shape[-1] != 3:
             raise ValueError(f"Expected input `a` to have shape (N, 3), got {a.shape}")
         if b.ndim != 2 or b.shape[-1] != 3:
@@ -196,7 +205,7 @@ class Rotation:
         dst = np.concatenate([a, -a]).astype(np.float32)
         w = None
         if weights is not None:
-            weights = np.asarray(weights)
+            weights = _real(weights, "weights")
             if weights.ndim != 1 or weights.shape[0] != a.shape[0]:
                 raise ValueError(f"Expected `weights` to have shape (N,), got {weights.shape}")
             w = np.concatenate([weights, weights]).astype(np.float32)
@@ -282,7 +291,7 @@ class Rotation:
         """Markley's mean rotation (w >= 0), optionally weighted (N,) >= 0."""
         q = self._quat
         if weights is not None:
-            weights = np.asarray(weights)
+            weights = _real(weights, "weights")
             if weights.ndim != 1 or weights.shape[0] != len(q):
                 raise ValueError(f"Expected `weights` to have shape ({len(q)},), got {weights.shape}.")
             if np.any(weights < 0):
@@ -342,7 +351,7 @@ class Slerp:
             raise TypeError("`rotations` must be a `Rotation` instance.")
         if rotations.single or len(rotations) == 1:
             raise ValueError("`rotations` must be a sequence of at least 2 rotations.")
-        times = np.asarray(times, dtype=np.float64)
+        times = _real(times, "times", np.float64)
         if times.ndim != 1:
             raise ValueError(f"Expected times to be specified in a 1 dimensional array, got {times.ndim} dimensions.")
         if times.shape[0] != len(rotations):
@@ -357,7 +366,7 @@ class Slerp:
         self._offsets = np.array([0, len(times)], np.int64)
 
     def __call__(self, times):
-        t = np.asarray(times, dtype=np.float64)
+        t = _real(times, "times", np.float64)
         if t.ndim > 1:
             raise ValueError("`times` must be at most 1-dimensional.")
         single = t.ndim == 0
@@ -392,7 +401,7 @@ class RotationSpline:
             raise ValueError("`rotations` must be a sequence of rotations.")
         if len(rotations) == 1:
             raise ValueError("`rotations` must contain at least 2 rotations.")
-        times = np.asarray(times, dtype=np.float64)
+        times = _real(times, "times", np.float64)
         if times.ndim != 1:
             raise ValueError("`times` must be 1-dimensional.")
         if len(times) != len(rotations):
@@ -429,7 +438,7 @@ class RotationSpline:
     def __call__(self, times, order=0):
         if order not in [0, 1, 2]:
             raise ValueError("`order` must be 0, 1 or 2.")
-        t = np.asarray(times, dtype=np.float64)
+        t = _real(times, "times", np.float64)
         if t.ndim > 1:
             raise ValueError("`times` must be at most 1-dimensional.")
         single = t.ndim == 0

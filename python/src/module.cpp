@@ -151,6 +151,12 @@ std::string shapeString(const py::array& a) {
 }  // namespace
 
 py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std::string& fn, const std::string& name) {
+    // numpy's cast of a complex array to float drops the imaginary parts with only a warning: a
+    // wrong answer with success. (Lists of complex numbers fail the cast below.)
+    if (py::isinstance<py::array>(obj) && py::reinterpret_borrow<py::array>(obj).dtype().kind() == 'c')
+        throw InvalidArgument(fn + ": " + name + " is complex (dtype " +
+                              std::string(py::str(py::reinterpret_borrow<py::array>(obj).dtype())) +
+                              "); pass real numbers (numpy.real(a) if the imaginary parts are zero)");
     auto& api = py::detail::npy_api::get();
     PyObject* r = api.PyArray_FromAny_(obj.ptr(), py::dtype(dtype).release().ptr(), 0, 0,
                                        py::detail::npy_api::NPY_ARRAY_ENSUREARRAY_ | py::array::c_style | py::array::forcecast,

@@ -274,3 +274,30 @@ def test_composition_stays_unit(ctx, tol):
     a, b = Rotation.random(300, random_state=2, ctx=ctx), Rotation.random(300, random_state=3, ctx=ctx)
     ref = SR.from_quat(a.as_quat().astype(np.float64)) * SR.from_quat(b.as_quat().astype(np.float64))
     assert quat_err((a * b).as_quat(), ref.as_quat()) <= tol["kQuatTol"]
+
+
+def test_complex_inputs_are_refused(ctx):
+    # numpy's cast to float would drop the imaginary parts with only a warning
+    q = np.array([[0, 0, 0, 1], [0, 0, 1j, 1]])
+    with pytest.raises(ValueError, match="`quat` is complex"):
+        Rotation.from_quat(q, ctx=ctx)
+    with pytest.raises(ValueError, match="`quat` is complex"):
+        Rotation(q, normalize=False)
+    with pytest.raises(ValueError, match="`angles` is complex"):
+        Rotation.from_euler("xyz", np.array([0.1, 0.2, 0.3 + 1j]), ctx=ctx)
+    v = np.eye(3) * (1 + 1j)
+    with pytest.raises(ValueError, match="`a` is complex"):
+        Rotation.align_vectors(v, np.eye(3))
+    r = Rotation.from_quat(np.array([[0, 0, 0, 1.0], [0, 0, 1, 0]]), ctx=ctx)
+    with pytest.raises(ValueError, match="`weights` is complex"):
+        r.mean(np.array([1, 1j]))
+    with pytest.raises(ValueError, match="`times` is complex"):
+        Slerp(np.array([0, 1j]), r)
+    with pytest.raises(ValueError, match="`times` is complex"):
+        Slerp([0.0, 1.0], r)(np.array([0.5 + 0.5j]))
+    with pytest.raises(ValueError, match="`times` is complex"):
+        quatvk.RotationSpline(np.array([0, 1j]), r)
+    with pytest.raises(ValueError, match="`times` is complex"):
+        quatvk.RotationSpline([0.0, 1.0], r)(np.array([0.5j]))
+    with pytest.raises(ValueError, match="is complex"):
+        r.apply(np.array([1, 0, 1j]))

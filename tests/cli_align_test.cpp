@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -108,6 +109,8 @@ TEST_CASE("cli: align and mean reject bad input naming file and row, write nothi
     writeFile(f.dir, "g2.csv", "1,0,0,0\n1,1,0,0\n1,2,0,0\n");
     writeFile(f.dir, "g3.csv", "1,0,0,0\n2,1,0,0\n2,2,0,0\n");
     writeFile(f.dir, "frac.csv", "1.5,0,0,0\n");
+    writeFile(f.dir, "empty.csv", "");
+    writeFile(f.dir, "comments.csv", "# id,x,y,z\n");
     struct Case {
         const char* args;
         const char* message;
@@ -122,8 +125,15 @@ TEST_CASE("cli: align and mean reject bad input naming file and row, write nothi
         {"align --src g1.csv --dst g1.csv --groups -o out.csv", "g1.csv:3:1: group 1 appears again"},
         {"align --src g2.csv --dst g3.csv --groups -o out.csv", "g3.csv:2:1: group id 2 differs from 1"},
         {"align --src frac.csv --dst frac.csv --groups -o out.csv", "is not an integer"},
+        // empty input is bad input with --groups too (it was exit 0 with no rows or an empty .npy / JSON)
+        {"align --src empty.csv --dst empty.csv --groups -o out.csv", "empty.csv: no rows"},
+        {"align --src comments.csv --dst comments.csv --groups --json -o out.json", "comments.csv: no rows"},
+        {"align --src empty.csv --dst empty.csv --groups -o out.npy", "empty.csv: no rows"},
+        {"mean -i empty.csv --groups -o out.csv", "empty.csv: no rows"},
     };
     for (const auto& c : cases) quatvk_test::checkRejected(c.args, c.message, f.dir);
+    CHECK_FALSE(std::filesystem::exists(f.dir + "/out.npy"));
+    CHECK_FALSE(std::filesystem::exists(f.dir + "/out.json"));
     auto m = runCli("mean", "0,0,0,1\n0,0,0,0\n");
     CHECK(m.rc == 2);
     CHECK_THAT(m.err, Catch::Contains("<stdin>:2") && Catch::Contains("zero or non-finite norm"));

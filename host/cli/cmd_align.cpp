@@ -122,8 +122,8 @@ int cmdAlign(const std::vector<std::string>& argv) {
     Backend be(args);
     const std::size_t c0 = grouped ? 1 : 0;
     const char* what = grouped ? "points (id,x,y,z)" : "points (x,y,z)";
-    Table ta = readTable(pa, {{3 + c0}, false, grouped, what, false, c0});
-    Table tb = readTable(pb, {{3 + c0}, false, grouped, what, false, c0});
+    Table ta = readTable(pa, {{3 + c0}, false, false, what, false, c0});
+    Table tb = readTable(pb, {{3 + c0}, false, false, what, false, c0});
     sameRows(ta, tb, "source and target points");
     Groups g;
     if (grouped) {

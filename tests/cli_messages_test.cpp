@@ -307,6 +307,25 @@ TEST_CASE("cli contract: a non-finite result is never written with exit 0 (compo
     CHECK_THAT(r.err, Catch::Contains("its tangents cancel the keys"));
 }
 
+TEST_CASE("cli contract: a product below float32's normal range is refused like one beyond it (compose)", "[cli][gpu]") {
+    const std::string dir = tempDir("msg_underflow_result");
+    // |a| |b| = 2e-60 and 2e-40: zeros, and a subnormal with 5 digits left (it was written with exit 0)
+    writeFile(dir, "t.csv", "0,0,0,1\n0,0,1e-30,1e-30\n0,0,1e-20,1e-20\n");
+    writeFile(dir, "t3.csv", "0,0,0,1\n0,0,0.5,0.5\n0,0,1e-20,1e-20\n");
+    writeFile(dir, "ok.csv", "0,0,0,1\n0,0,1e-18,1e-18\n");
+    for (const char* dev : {"", " --device cpu"}) {
+        checkRejected(std::string("compose -a t.csv -b t.csv -o out.csv") + dev,
+                      "t.csv:2: the product is below float32's normal range (0, 0, 0, 0): |a| |b| underflows", dir);
+        checkRejected(std::string("compose -a t3.csv -b t3.csv -o out.csv") + dev, "t3.csv:3: the product is below", dir);
+        auto r = runCli(std::string("compose -a ok.csv -b ok.csv") + dev, "", dir);  // 2e-36 keeps its digits
+        INFO(r.err);
+        CHECK(r.rc == 0);
+        auto v = numbers(r.out);
+        REQUIRE(v.size() == 8);
+        CHECK(v[6] == Approx(2e-36).epsilon(1e-6));
+    }
+}
+
 TEST_CASE("cli contract: slerp --pairs names a t beyond +-65536 by file, line and column, streamed or not", "[cli][gpu]") {
     const std::string dir = tempDir("msg_slerp_t");
     std::string rows;

@@ -462,6 +462,7 @@ int cmdCompose(const std::vector<std::string>& argv) {
         f.clear();
         for (auto& q : out) f.insert(f.end(), {q.x, q.y, q.z, q.w});
         requireFinite(f, 4, lead, "product", "|a| |b| overflows float32 (3.4e38)");
+        requireNormalRows(f, 4, lead, "product", "|a| |b| underflows float32 (1.2e-38)");
         if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(pairedRows(ra, rb).value_or(n)) : std::nullopt);
         writer->append(f);
     });

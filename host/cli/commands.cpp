@@ -216,6 +216,21 @@ void requireFinite(std::span<const float> values, std::size_t cols, const Table&
     }
 }
 
+void requireNormalRows(std::span<const float> values, std::size_t cols, const Table& lead, const std::string& what,
+                       const std::string& why) {
+    for (std::size_t row = 0; row * cols < values.size(); ++row) {
+        std::uint32_t exps = 0;  // a row is refused when every value's exponent bits are zero
+        for (std::size_t k = 0; k < cols; ++k) exps |= std::bit_cast<std::uint32_t>(values[row * cols + k]) & 0x7f800000u;
+        if (exps) continue;
+        std::string nums;
+        for (std::size_t k = 0; k < cols; ++k) {
+            char buf[32];
+            nums += (k ? ", " : "") + std::string(buf, formatG9(buf, values[row * cols + k]));
+        }
+        throw InputError(lead.where(row) + ": the " + what + " is below float32's normal range (" + nums + "): " + why);
+    }
+}
+
 std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store) {
     store.clear();
     const std::span<const Mat3> v = f32Rows<Mat3>(t, 9);

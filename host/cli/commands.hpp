@@ -96,6 +96,11 @@ long long integerId(const Table& t, std::size_t r, const char* what);
 void requireFinite(std::span<const float> values, std::size_t cols, const Table& lead, const std::string& what,
                    const std::string& why);
 
+/// The same for rows whose values are all zero or subnormal (below float32's normal range,
+/// 1.2e-38): a result of non-zero inputs that underflowed, left without (all) its digits.
+void requireNormalRows(std::span<const float> values, std::size_t cols, const Table& lead, const std::string& what,
+                       const std::string& why);
+
 /// Prints help and returns true when --help was given.
 bool handleHelp(const std::vector<std::string>& argv, const std::string& usage, const std::vector<OptionSpec>& specs,
                 const std::string& description);

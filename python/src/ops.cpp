@@ -67,7 +67,35 @@ bool anyNonFinite(const float* f, std::size_t n) {
     return bad;
 }
 
+/// Whether some row of 4 floats at f has every value zero or subnormal (all exponent bits zero).
+bool anyTinyRow(const float* f, std::size_t rows) {
+    bool tiny = false;
+    for (std::size_t r = 0; r < rows; ++r) {
+        std::uint32_t e = 0;
+        for (int c = 0; c < 4; ++c) {
+            std::uint32_t u;
+            std::memcpy(&u, f + 4 * r + c, 4);
+            e |= u & 0x7f800000u;
+        }
+        tiny |= e == 0;
+    }
+    return tiny;
+}
+
+/// Products of finite, non-zero inputs: beyond float32 (OverflowError unless double fits, see
+/// above) or below its normal range, zero or subnormal in every component (|a| |b| < ~1.2e-38:
+/// no digits or only some left; ValueError naming the row, as the quatvk tool refuses them).
 void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> out) {
+    if (anyTinyRow(&out.data()->x, out.size())) {
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            if (!anyTinyRow(&out[i].x, 1)) continue;
+            const Quat& a = ia.at<Quat>(ia.n == 1 ? 0 : i);
+            const Quat& b = ib.at<Quat>(ib.n == 1 ? 0 : i);
+            throw InvalidArgument(std::string(fn) + ": row " + std::to_string(i) + ": the product of a = " + row<4>(&a.x) +
+                                  " and b = " + row<4>(&b.x) + " underflows float32 (|a| |b| below 1.2e-38); " +
+                                  "normalise the inputs");
+        }
+    }
     if (!anyNonFinite(&out.data()->x, out.size() * 4)) return;
     for (std::size_t i = 0; i < out.size(); ++i) {
         if (finiteRow<Quat, 4>(out[i])) continue;

@@ -497,3 +497,19 @@ def test_multiply_rotate_beyond_float32_raise_naming_the_row(gpu, cpu):
         r = quatvk.rotate(q[:1], np.array([[3e38, 0, 0]], np.float32), ctx=c)
         assert np.all(np.isfinite(r))
         np.testing.assert_allclose(r[0], [3e38 / np.sqrt(2), 3e38 / np.sqrt(2), 0], rtol=1e-5, atol=1e33)
+
+
+def test_multiply_below_float32_raises_naming_the_row(gpu, cpu):
+    """A product of non-zero inputs below float32's normal range (|a| |b| < 1.2e-38: zero, or
+    subnormal with digits lost) is a ValueError naming the row (it returned [0, 0, 0, 0])."""
+    a = np.array([[0, 0, 0, 1], [0, 0, 1e-30, 1e-30], [0, 0, 1e-20, 1e-20]], np.float32)
+    for c in (gpu, cpu):
+        with pytest.raises(ValueError, match=r"multiply: row 1: .*underflows float32"):
+            quatvk.multiply(a, a, ctx=c)
+        with pytest.raises(ValueError, match=r"multiply: row 1: .*underflows float32"):
+            quatvk.multiply(a[[0, 2]], a[[0, 2]], ctx=c)
+        with pytest.raises(ValueError, match="row 0"):
+            quatvk.multiply(a[1], a[1], ctx=c)
+        # Small products that keep float32's digits are returned as they are.
+        ok = quatvk.multiply(np.float32([0, 0, 1e-18, 1e-18]), np.float32([0, 0, 1e-18, 1e-18]), ctx=c)
+        np.testing.assert_allclose(ok, [0, 0, 2e-36, 0], rtol=1e-6, atol=1e-44)

@@ -18,7 +18,7 @@
 // components cost less than four 32-bit ones, and four less than two twice (measured:
 // docs/design/elementwise.md).
 // Host side: the fast kernels bind inputs as texel views (vk::Batch::texelView), the plain ones as
-// storage buffers; outputs are storage buffers in both (host/src/ops/elementwise.cpp, slerp.cpp).
+// storage buffers; outputs are storage buffers in both (host/src/ops/elementwise.cpp, slerp_pairs.cpp, tracks.cpp).
 #ifndef QUATVK_IO_GLSL
 #define QUATVK_IO_GLSL
 

@@ -14,7 +14,7 @@
 // QVK_FAST 1: inputs through RGBA32F storage texel buffers (imageLoad), results as u64vec2 stores
 // (shaderInt64); QVK_FAST 0: plain storage buffers only. The t values of a trailing partial group
 // of 4 (n % 4 items) come in the push constants, so no buffer needs padding.
-// Host side: host/src/ops/slerp.cpp.
+// Host side: host/src/ops/slerp_pairs.cpp.
 #include "io.glsl"
 #include "slerp.glsl"
 

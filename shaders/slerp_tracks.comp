@@ -22,7 +22,7 @@
 // A query outside its track's key range (Extrapolate::error) or with a NaN time writes NaNs and
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
-// Host side: host/src/ops/slerp.cpp.
+// Host side: host/src/ops/tracks.cpp, track_tables.cpp, splines.cpp.
 #include "io.glsl"
 #include "slerp.glsl"
 
@@ -194,7 +194,7 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     }
     // Bucket index (EVEN 2, tracks the host gave a table): bucket(x) = uint(min(max(x.x, 0), tb.x) * s)
     // with s = uintBitsToFloat(info.w) a power of two, so the product is exact and the host computes
-    // the same buckets (bucketTable in host/src/ops/slerp.cpp). bucket() is monotone in the pair
+    // the same buckets (bucketTable in host/src/ops/track_tables.cpp). bucket() is monotone in the pair
     // order, so every key of a lower bucket than t's is < t and every key of a higher one is > t:
     // with start[b] = the first key (of the track) whose bucket is >= b, keyTime(k0 + start[b] - 1)
     // <= t (or start[b] = 0) and keyTime(k0 + start[b + 1]) > t (or it is the last key). That is the
@@ -217,7 +217,7 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     vec4 q;
     if (INTERP == 4) {
         // RotationSpline: key_lo * exp(r(tau)); extend continues the end segment's cubic (scipy).
-        // The expansion about the nearer end of the segment (host/src/ops/slerp.cpp, sampleSplinesWith).
+        // The expansion about the nearer end of the segment (host/src/ops/splines.cpp, sampleSplinesWith).
         float tau = pairDiff(t, t0), sig = pairDiff(t, t1);
         uint c = 6u * lo;
         vec3 c3 = tanIn(c).xyz, r, rd, rdd;

@@ -167,7 +167,7 @@ Data makeUneven(bool outside, bool forSplines) {
         track(kt, grid(kt.front(), kt.back(), 2000));
     }
     // Keys on bucket boundaries and one float below them: 81 keys over 40 s make buckets of
-    // 0.25 s (host/src/ops/slerp.cpp, bucketTable), so the integers start buckets; a bucket off by
+    // 0.25 s (host/src/ops/track_tables.cpp, bucketTable), so the integers start buckets; a bucket off by
     // one float anywhere shows here.
     {
         std::vector<double> kt{1000.0};

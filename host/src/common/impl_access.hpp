@@ -9,7 +9,7 @@ struct ImplAccess {
     template <class T> static typename T::Impl& of(T& x) { return *x.impl_; }
 };
 
-/// x's Impl (Context::Impl: vk/context.hpp; SlerpWorkspace::Impl: ops/slerp.cpp;
+/// x's Impl (Context::Impl: vk/context.hpp; SlerpWorkspace::Impl: ops/slerp_common.hpp;
 /// AlignWorkspace::Impl: ops/reduce.hpp).
 template <class T> typename T::Impl& implOf(T& x) { return ImplAccess::of(x); }
 

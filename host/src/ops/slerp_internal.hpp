@@ -1,4 +1,4 @@
-// Internal parts of SLERP shared by the GPU path (ops/slerp.cpp), the CPU reference
+// Internal parts of SLERP shared by the GPU path (ops/slerp_pairs.cpp, tracks.cpp, splines.cpp), the CPU reference
 // (cpu/slerp.cpp), the tests and the benchmark: the shader-variant switch and the track checks.
 #pragma once
 
@@ -26,7 +26,7 @@ inline constexpr double kSplineMinSpacing = 1e-99, kSplineMaxSpacing = 1e99;
 void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, std::size_t g, double t, Extrapolate ex);
 void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate, Vec3d* acc);
 
-/// The device's double-float times (ops/slerp.cpp): a track of two or more keys is sampled on the
+/// The device's double-float times (ops/tracks.cpp): a track of two or more keys is sampled on the
 /// device where every key spacing is at least kDeviceMinSpacing and its span at most kDeviceMaxSpan
 /// (seconds); other tracks are sampled in double on the host (ops/track_range.cpp).
 inline constexpr double kDeviceMinSpacing = 1e-30, kDeviceMaxSpan = 1e30;

@@ -1,5 +1,5 @@
 // The GPU track samplers' range check on the host, before the upload, and the host evaluation of
-// what the device's float32 arithmetic cannot represent (ops/slerp.cpp calls these):
+// what the device's float32 arithmetic cannot represent (ops/tracks.cpp and ops/splines.cpp call these):
 //  - a track whose key times do not fit the device's double-float times (a key spacing below
 //    kDeviceMinSpacing, a span above kDeviceMaxSpan), a cubicspline track whose Hermite terms
 //    overflow float32, or a rotation-spline track whose segment cubics do not fit float32, is

@@ -94,7 +94,7 @@ struct Context::Impl {
         double deviceNs = 0;
         std::uint64_t submits = 0, dispatches = 0;
         CallPath path = CallPath::none;  ///< Context::lastPath
-        InputFlag input = InputFlag::notReported;  ///< Context::lastInputFlag (set by ops/slerp.cpp)
+        InputFlag input = InputFlag::notReported;  ///< Context::lastInputFlag (set by ops/slerp_pairs.cpp)
     };
     std::mutex statsMutex;
     std::unordered_map<std::thread::id, CallStats> statsByThread;

@@ -14,7 +14,7 @@
 //   0: input a (every op)          1: input b (multiply: Quat, rotate: Vec3; else a dummy)
 //   2: output (every op)           3: toEuler's gimbal flags, one byte per item (4 per uint; else a dummy)
 // A broadcast input (push constant bcast, bit 0: a, bit 1: b) is one record, used by every item.
-// Host side: host/src/ops/convert.cpp, host/src/ops/elementwise.cpp (runConvert).
+// Host side: host/src/ops/algebra.cpp, convert.cpp, elementwise.cpp (runConvert, the catalog's unary rows).
 #include "io.glsl"
 #include "ops.h"
 #include "common.glsl"

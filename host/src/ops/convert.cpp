@@ -1,4 +1,5 @@
-// GPU conversions and algebra: thin wrappers over shaders/convert.comp (op ids: shaders/ops.h).
+// GPU conversions (shaders/convert.comp; op ids: shaders/ops.h): the forms of their own (large angles
+// reduced on the host, Euler sequences); the unary rows of the catalog are ops/elementwise.cpp's.
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -10,27 +11,11 @@
 #include "hostpath/hostpath.hpp"
 #include "hostpath/policy.hpp"
 #include "ops/elementwise.hpp"
+#include "ops/gpu_wrappers.hpp"
 #include "shaders/ops.h"
 
 namespace quatvk::gpu {
 namespace {
-
-
-/// Record sizes as the kernel sees them.
-template <class T> ops::ElementStream input(std::span<const T> s) { return {s.data(), nullptr, s.size(), sizeof(T)}; }
-template <class T> ops::ElementStream output(std::span<T> s) { return {nullptr, s.data(), s.size(), sizeof(T)}; }
-
-/// One input, one output. `host`: the automatic policy's host path for this operation (nullptr:
-/// the caller has taken that decision already).
-template <class In, class Out>
-void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> in, std::span<Out> out,
-           std::array<std::uint32_t, 4> params = {}, hostpath::Op hostOp = hostpath::Op::count_,
-           void (*host)(std::span<const In>, std::span<Out>) = nullptr, std::vector<std::int32_t> spec = {}) {
-    detail::checkSize(name, "out", out.size(), in.size());
-    if (host && hostpath::onHost(detail::implOf(ctx), hostOp, in.size())) return host(in, out);
-    ops::ConvertCall call{op, in.size(), params, {input(in), {}}, {output(out), {}}, std::move(spec)};
-    ops::runConvert(detail::implOf(ctx), call);
-}
 
 // ---- range reduction of large angles on the host ---------------------------------------------------
 // The device reduces angles in float32 (Cody-Waite, pi/2 in three parts) and forms |v| of a
@@ -99,50 +84,9 @@ std::vector<std::int32_t> seqSpec(const EulerSeq& s) { return {std::int32_t(pack
 
 }  // namespace
 
-/// The automatic policy's host path for a call of n items (ContextOptions::policy): true where it ran.
-#define QVK_HOST_PATH(op, n, ...)                                                        \
-    if (hostpath::onHost(detail::implOf(ctx), hostpath::Op::op, (n))) {                            \
-        hostpath::op(__VA_ARGS__);                                                        \
-        return;                                                                           \
-    }
-
-// The unary rows of the catalog (catalog/elementwise.def): the size check, the automatic policy's
-// host path, the kernel. The other forms follow, written out.
-#define QVK_GPU_unary(ID, api, In, Out)                                                      \
-    void api(Context& ctx, std::span<const In> in, std::span<Out> out) {                     \
-        unary(ctx, QVK_OP_##ID, #api, in, out, {}, hostpath::Op::api, hostpath::api);        \
-    }
-#define QVK_GPU_unary_angles(ID, api, In, Out)
-#define QVK_GPU_multiply(ID, api, In, Out)
-#define QVK_GPU_rotate(ID, api, In, Out)
-#define QVK_GPU_to_euler(ID, api, In, Out)
-#define QVK_GPU_from_euler(ID, api, In, Out)
-#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_GPU_##form(ID, api, In, Out)
-#include "catalog/elementwise.def"
-#undef QVK_GPU_unary
-#undef QVK_GPU_unary_angles
-#undef QVK_GPU_multiply
-#undef QVK_GPU_rotate
-#undef QVK_GPU_to_euler
-#undef QVK_GPU_from_euler
-
-void multiply(Context& ctx, std::span<const Quat> a, std::span<const Quat> b, std::span<Quat> out) {
-    std::size_t n = out.size();
-    detail::checkBroadcast("multiply", "a", a.size(), n);
-    detail::checkBroadcast("multiply", "b", b.size(), n);
-    QVK_HOST_PATH(multiply, n, a, b, out)
-    ops::ConvertCall call{QVK_OP_MULTIPLY, n, {}, {input(a), input(b)}, {output(out), {}}};
-    ops::runConvert(detail::implOf(ctx), call);
-}
-
-void rotate(Context& ctx, std::span<const Quat> q, std::span<const Vec3> p, std::span<Vec3> out) {
-    std::size_t n = p.size();
-    detail::checkSize("rotate", "out", out.size(), n);
-    detail::checkBroadcast("rotate", "q", q.size(), n);
-    QVK_HOST_PATH(rotate, n, q, p, out)
-    ops::ConvertCall call{QVK_OP_ROTATE, n, {}, {input(q), input(p)}, {output(out), {}}};
-    ops::runConvert(detail::implOf(ctx), call);
-}
+using ops::input;
+using ops::output;
+using ops::unary;
 
 void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     detail::checkSize("fromRotvec", "out", out.size(), v.size());

@@ -1,4 +1,4 @@
-// The element-wise run loop (see elementwise.hpp).
+// The element-wise run loop (see elementwise.hpp), and the gpu:: functions of the catalog's unary rows.
 #include "ops/elementwise.hpp"
 
 #include <algorithm>
@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "ops/gpu_wrappers.hpp"
 #include "shaders/ops.h"
 
 namespace quatvk::ops {
@@ -271,3 +272,29 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
 }
 
 }  // namespace quatvk::ops
+
+namespace quatvk::gpu {
+
+using ops::unary;
+
+// The unary rows of the catalog (catalog/elementwise.def): the size check, the automatic policy's
+// host path, the kernel. The other forms are written out in ops/algebra.cpp and ops/convert.cpp.
+#define QVK_GPU_unary(ID, api, In, Out)                                                      \
+    void api(Context& ctx, std::span<const In> in, std::span<Out> out) {                     \
+        unary(ctx, QVK_OP_##ID, #api, in, out, {}, hostpath::Op::api, hostpath::api);        \
+    }
+#define QVK_GPU_unary_angles(ID, api, In, Out)
+#define QVK_GPU_multiply(ID, api, In, Out)
+#define QVK_GPU_rotate(ID, api, In, Out)
+#define QVK_GPU_to_euler(ID, api, In, Out)
+#define QVK_GPU_from_euler(ID, api, In, Out)
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, ...) QVK_GPU_##form(ID, api, In, Out)
+#include "catalog/elementwise.def"
+#undef QVK_GPU_unary
+#undef QVK_GPU_unary_angles
+#undef QVK_GPU_multiply
+#undef QVK_GPU_rotate
+#undef QVK_GPU_to_euler
+#undef QVK_GPU_from_euler
+
+}  // namespace quatvk::gpu

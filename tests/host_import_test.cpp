@@ -370,7 +370,7 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
     std::mt19937 rng(43);
     for (auto& e : t) e = float(rng() % 1001) / 1000.0f;
 
-    using quatvk::detail::SlerpPath;
+    using quatvk::ops::SlerpPath;
     std::vector<SlerpPath> paths{SlerpPath::plain};
     if (quatvk::detail::implOf(on).shaderInt64) paths.push_back(SlerpPath::fast);
     for (SlerpPath path : paths)
@@ -383,15 +383,15 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
                 std::vector<Quat> x(n), y(n), z(n), xb(n), yb(n);
                 Counter c(on), cs(small);
                 gpu::SlerpWorkspace ws(on);
-                quatvk::detail::slerpPairs(on, path, nl != 0, a, b, tt, x, &ws);
+                quatvk::ops::slerpPairs(on, path, nl != 0, a, b, tt, x, &ws);
                 const std::uint64_t imp = c.imports(), fb = c.fallbacks();
-                quatvk::detail::slerpPairs(off, path, nl != 0, a, b, tt, y);
-                quatvk::detail::slerpPairs(small, path, nl != 0, a, b, tt, z);
+                quatvk::ops::slerpPairs(off, path, nl != 0, a, b, tt, y);
+                quatvk::ops::slerpPairs(small, path, nl != 0, a, b, tt, z);
                 CHECK(sameBytes(x, y));
                 CHECK(sameBytes(x, z));
                 // Broadcast q1 and t: copied (one element), q0 read in place.
-                quatvk::detail::slerpPairs(on, path, nl != 0, a, b.first(1), tt.first(1), xb);
-                quatvk::detail::slerpPairs(off, path, nl != 0, a, b.first(1), tt.first(1), yb);
+                quatvk::ops::slerpPairs(on, path, nl != 0, a, b.first(1), tt.first(1), xb);
+                quatvk::ops::slerpPairs(off, path, nl != 0, a, b.first(1), tt.first(1), yb);
                 CHECK(sameBytes(xb, yb));
                 double worst = 0;
                 for (std::size_t i = 0; i < n; i += 7) {

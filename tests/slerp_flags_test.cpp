@@ -20,7 +20,7 @@
 
 using quatvk::InputFlag;
 using quatvk::Quat;
-using quatvk::detail::SlerpPath;
+using quatvk::ops::SlerpPath;
 namespace gpu = quatvk::gpu;
 
 namespace {
@@ -42,7 +42,7 @@ const char* flagName(InputFlag f) {
 InputFlag flagOf(quatvk::Context& ctx, SlerpPath path, bool nlerp, const std::vector<Quat>& q0, const std::vector<Quat>& q1,
                  const std::vector<float>& t, bool checkTimes = false, gpu::SlerpWorkspace* ws = nullptr) {
     std::vector<Quat> out(std::max({q0.size(), q1.size(), t.size()}));
-    quatvk::detail::slerpPairs(ctx, path, nlerp, q0, q1, t, out, ws, checkTimes);
+    quatvk::ops::slerpPairs(ctx, path, nlerp, q0, q1, t, out, ws, checkTimes);
     return ctx.lastInputFlag();
 }
 

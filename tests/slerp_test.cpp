@@ -26,7 +26,7 @@ using quatvk_test::toD;
 using quatvk_test::toF;
 namespace cpu = quatvk::cpu;
 namespace gpu = quatvk::gpu;
-using quatvk::detail::SlerpPath;
+using quatvk::ops::SlerpPath;
 
 namespace {
 
@@ -77,7 +77,7 @@ double worst(const std::vector<Quat>& got, const std::vector<Quat>& q0, const st
 std::vector<Quat> run(quatvk::Context& ctx, SlerpPath path, bool nlerp, const std::vector<Quat>& q0,
                       const std::vector<Quat>& q1, const std::vector<float>& t, gpu::SlerpWorkspace* ws = nullptr) {
     std::vector<Quat> out(std::max({q0.size(), q1.size(), t.size()}));
-    quatvk::detail::slerpPairs(ctx, path, nlerp, q0, q1, t, out, ws);
+    quatvk::ops::slerpPairs(ctx, path, nlerp, q0, q1, t, out, ws);
     return out;
 }
 
@@ -383,7 +383,7 @@ TEST_CASE("slerp gpu: a workspace reuses its buffers, grows, and gives the same 
     CHECK(worst(got, a, b, t, true) <= quatvk::kSlerpTol);
     CHECK(ws.bytes() == big);
     quatvk::Context other = quatvk_test::makeContext({});
-    CHECK_THROWS_AS(quatvk::detail::slerpPairs(other, SlerpPath::automatic, false, a, b, t, got, &ws), quatvk::InvalidArgument);
+    CHECK_THROWS_AS(quatvk::ops::slerpPairs(other, SlerpPath::automatic, false, a, b, t, got, &ws), quatvk::InvalidArgument);
 }
 
 TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it, zero quaternions give NaN", "[gpu][slerp]") {

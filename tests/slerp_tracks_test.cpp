@@ -23,7 +23,7 @@ using quatvk_test::toD;
 using quatvk_test::toF;
 namespace cpu = quatvk::cpu;
 namespace gpu = quatvk::gpu;
-using quatvk::detail::SlerpPath;
+using quatvk::ops::SlerpPath;
 
 namespace {
 
@@ -56,7 +56,7 @@ struct Tracks {
     }
     std::vector<Quat> gpu(quatvk::Context& ctx, SlerpPath p, bool clamp, gpu::SlerpWorkspace* ws = nullptr) const {
         std::vector<Quat> out(qt.size());
-        quatvk::detail::sampleTracksWith(ctx, p, view(), qoff, qt, out,
+        quatvk::ops::sampleTracksWith(ctx, p, view(), qoff, qt, out,
                                          {quatvk::Interp::slerp, clamp ? quatvk::Extrapolate::clamp : quatvk::Extrapolate::error}, ws);
         return out;
     }
@@ -225,7 +225,7 @@ TEST_CASE("slerp tracks gpu: the first query outside its range is reported with 
     for (SlerpPath p : kPaths) {
         std::vector<Quat> out(tr.qt.size());
         try {
-            quatvk::detail::sampleTracksWith(ctx, p, tr.view(), tr.qoff, tr.qt, out, {});
+            quatvk::ops::sampleTracksWith(ctx, p, tr.view(), tr.qoff, tr.qt, out, {});
             FAIL("no TrackRangeError");
         } catch (const quatvk::TrackRangeError& e) {
             CHECK(e.track == j2);

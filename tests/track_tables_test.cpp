@@ -8,7 +8,7 @@
 #include "ops/track_tables.hpp"
 
 using namespace quatvk;
-using namespace quatvk::detail;
+using namespace quatvk::ops;
 
 namespace {
 

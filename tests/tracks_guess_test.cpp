@@ -27,7 +27,7 @@ using quatvk::Interp;
 using quatvk::KeyframeTracks;
 using quatvk::Quat;
 using quatvk::TrackOptions;
-using quatvk::detail::SlerpPath;
+using quatvk::ops::SlerpPath;
 
 namespace {
 
@@ -198,7 +198,7 @@ std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path,
         tr.outTangents = d.tout;
     }
     std::vector<Quat> out(d.qt.size());
-    quatvk::detail::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
+    quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
     guessDispatches = quatvk::detail::implOf(ctx).trackGuessDispatches.load();
     if (bucketDispatches) *bucketDispatches = quatvk::detail::implOf(ctx).trackBucketDispatches.load();
     return out;
@@ -225,7 +225,7 @@ void checkSplinesSameBits(const Data& d, const quatvk::RotationSplines& s, Slerp
         out[g].resize(d.qt.size());
         rate[g].resize(d.qt.size());
         acc[g].resize(d.qt.size());
-        quatvk::detail::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
+        quatvk::ops::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
         dispatches[g] = (quatvk::detail::implOf(ctx).*counter).load();
     }
     CHECK(dispatches[0] > 0);
@@ -320,7 +320,7 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
             quatvk::detail::implOf(ctx).importMinBytes = 0;  // every chunk's results written in place where it can be
             KeyframeTracks tr{d.koff, d.times, d.keys};
             std::vector<Quat> out(d.qt.size());
-            quatvk::detail::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
+            quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
             CHECK(quatvk::detail::implOf(ctx).trackBucketDispatches.load() > 1);
             if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).hostImport) CHECK(quatvk::detail::implOf(ctx).outputImports.load() > 1);
             CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);
@@ -342,8 +342,8 @@ TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not 
     quatvk::detail::implOf(ctx).importMinBytes = 0;
     const TrackOptions o{Interp::slerp, Extrapolate::error};
     std::vector<Quat> expect(qt.size()), buf = d.keys;
-    quatvk::detail::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, d.keys}, qoff, qt, expect, o);
-    quatvk::detail::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, buf}, qoff, qt, buf, o);
+    quatvk::ops::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, d.keys}, qoff, qt, expect, o);
+    quatvk::ops::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, buf}, qoff, qt, buf, o);
     CHECK(std::memcmp(buf.data(), expect.data(), buf.size() * sizeof(Quat)) == 0);
     // SLERP pairs: out one element past q0 (each result overwrites the next pair's q0).
     const std::size_t n = 20000;
@@ -353,8 +353,8 @@ TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not 
     for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
         INFO("path " << int(path));
         std::vector<Quat> a = q;
-        quatvk::detail::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, ref);
-        quatvk::detail::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, std::span<Quat>(a.data() + 1, n));
+        quatvk::ops::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, ref);
+        quatvk::ops::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, std::span<Quat>(a.data() + 1, n));
         CHECK(std::memcmp(a.data() + 1, ref.data(), n * sizeof(Quat)) == 0);
     }
 }

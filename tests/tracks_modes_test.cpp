@@ -32,7 +32,7 @@ using quatvk_test::axisAngle;
 using quatvk_test::toD;
 using quatvk_test::toF;
 namespace cpu = quatvk::cpu;
-using quatvk::detail::SlerpPath;
+using quatvk::ops::SlerpPath;
 
 namespace {
 
@@ -86,7 +86,7 @@ struct Tracks {
     }
     std::vector<Quat> gpu(quatvk::Context& ctx, SlerpPath p, TrackOptions o) const {
         std::vector<Quat> out(qt.size());
-        quatvk::detail::sampleTracksWith(ctx, p, view(), qoff, qt, out, o);
+        quatvk::ops::sampleTracksWith(ctx, p, view(), qoff, qt, out, o);
         return out;
     }
 };
@@ -375,8 +375,8 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
         for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
             std::vector<Quat> g(qt.size()), g2(qt.size());
             std::vector<quatvk::Vec3> gw(qt.size()), ga(qt.size());
-            quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g, gw, ga, ex);
-            quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g2, {}, {}, ex);
+            quatvk::ops::sampleSplinesWith(ctx, p, s, qoff, qt, g, gw, ga, ex);
+            quatvk::ops::sampleSplinesWith(ctx, p, s, qoff, qt, g2, {}, {}, ex);
             CHECK(std::memcmp(g.data(), g2.data(), g.size() * sizeof(Quat)) == 0);  // rates change nothing
             double vsCpu = 0, vsScipy = 0, rateCpu = 0, rateScipy = 0;
             for (std::size_t r = 0; r < qt.size(); ++r) {
@@ -456,7 +456,7 @@ TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of on
         q.assign(n, Quat{});
         w.assign(n, quatvk::Vec3{});
         a.assign(n, quatvk::Vec3{});
-        quatvk::detail::sampleSplinesWith(ctx, p, rs, tr.qoff, tr.qt, q, w, a, Extrapolate::extend);
+        quatvk::ops::sampleSplinesWith(ctx, p, rs, tr.qoff, tr.qt, q, w, a, Extrapolate::extend);
     };
     for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
         std::vector<Quat> q0, q1;

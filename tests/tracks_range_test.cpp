@@ -25,7 +25,7 @@ using quatvk_test::axisAngle;
 using quatvk_test::toD;
 using quatvk_test::toF;
 namespace cpu = quatvk::cpu;
-using quatvk::detail::SlerpPath;
+using quatvk::ops::SlerpPath;
 
 namespace {
 
@@ -70,7 +70,7 @@ TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sample
                 cpu::sampleTracks<float>(tr, qoff, qt, ref, TrackOptions{in, ex});
                 for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
                     std::vector<Quat> g(qt.size());
-                    quatvk::detail::sampleTracksWith(ctx, p, tr, qoff, qt, g, TrackOptions{in, ex});
+                    quatvk::ops::sampleTracksWith(ctx, p, tr, qoff, qt, g, TrackOptions{in, ex});
                     double worst = 0;
                     for (std::size_t r = 0; r < qt.size(); ++r) {
                         REQUIRE(finite(g[r]));
@@ -129,7 +129,7 @@ TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference,
     for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
         std::vector<Quat> g(qt.size());
         std::vector<quatvk::Vec3> gw(qt.size()), ga(qt.size());
-        quatvk::detail::sampleSplinesWith(ctx, p, s, qoff, qt, g, gw, ga, Extrapolate::extend);
+        quatvk::ops::sampleSplinesWith(ctx, p, s, qoff, qt, g, gw, ga, Extrapolate::extend);
         for (std::size_t r = 0; r < qt.size(); ++r) {
             INFO("t = " << qt[r]);
             REQUIRE(finite(g[r]));

@@ -53,7 +53,7 @@ TEST_CASE("vk io: workspaces keep working after their Context is moved (construc
     CHECK(quatvk_test::sameBits(aws.align(src, dst), alignBefore));
     CHECK(quatvk_test::sameBits(aws.mean(a), meanBefore));
     // The moved-to Context is the workspace's Context (not "another Context").
-    CHECK_NOTHROW(detail::slerpPairs(moved, detail::SlerpPath::automatic, false, a, b, t, after, &sws));
+    CHECK_NOTHROW(ops::slerpPairs(moved, ops::SlerpPath::automatic, false, a, b, t, after, &sws));
     CHECK(sameBits(after, before));
 
     assigned = std::move(moved);  // the old Impl of `assigned` is destroyed, the workspaces' one moves in
@@ -63,7 +63,7 @@ TEST_CASE("vk io: workspaces keep working after their Context is moved (construc
     CHECK(sameBits(after, ref));
     CHECK(quatvk_test::sameBits(aws.align(src, dst), alignBefore));
     Context other = quatvk_test::makeContext({});
-    CHECK_THROWS_AS(detail::slerpPairs(other, detail::SlerpPath::automatic, false, a, b, t, after, &sws), InvalidArgument);
+    CHECK_THROWS_AS(ops::slerpPairs(other, ops::SlerpPath::automatic, false, a, b, t, after, &sws), InvalidArgument);
 }
 
 TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is reused with no copy, a new call copies",

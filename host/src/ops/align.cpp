@@ -16,8 +16,8 @@ namespace {
 
 constexpr std::uint32_t kParamFloats = 12;  // rows of s R with T in the fourth column
 
-reduce::Kernel alignKernel(bool weighted, bool residual, bool groups = false) {
-    reduce::Kernel k;
+ops::ReduceKernel alignKernel(bool weighted, bool residual, bool groups = false) {
+    ops::ReduceKernel k;
     k.shader = vk::ShaderId::align;
     k.streams = 3;
     k.partialFloats = residual ? solve::kHornResidualFloats : groups ? solve::kHornGroupPartialFloats : solve::kHornPartialFloats;
@@ -54,16 +54,16 @@ struct One {
 };
 
 /// The sums of one problem about (sa, sb) (default: shiftOf each).
-solve::HornSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const Vec3* shiftA = nullptr,
+solve::HornSums sumsOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, const Vec3* shiftA = nullptr,
                         const Vec3* shiftB = nullptr) {
     solve::HornSums s;
     if (p.n == 0) return s;
     Vec3 sa = shiftA ? *shiftA : shiftOf(p.src, p.n), sb = shiftB ? *shiftB : shiftOf(p.dst, p.n);
     const float p0[4] = {sa.x, sa.y, sa.z, 0}, p1[4] = {sb.x, sb.y, sb.z, 0};
-    const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
+    const ops::ReduceStream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
     s.shiftA = {sa.x, sa.y, sa.z};
     s.shiftB = {sb.x, sb.y, sb.z};
-    reduce::one(c, ws, alignKernel(p.w != nullptr, false), streams, p.n, p0, p1, {},
+    ops::reduceOne(c, ws, alignKernel(p.w != nullptr, false), streams, p.n, p0, p1, {},
                 [&](std::size_t, std::size_t count, const float* part) {
                     for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kHornPartialFloats);
                 });
@@ -86,15 +86,15 @@ void fitParams(const AlignResult& r, const Vec3d& shiftA, const Vec3d& shiftB, f
 
 
 /// The second pass for one problem (shift as in its sums).
-void residualOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const solve::HornSums& s, AlignResult& r) {
+void residualOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, const solve::HornSums& s, AlignResult& r) {
     if (p.n == 0 || !wantsResidual(r)) return;
     float prm[kParamFloats];
     fitParams(r, s.shiftA, s.shiftB, prm);
     const float p0[4] = {float(s.shiftA.x), float(s.shiftA.y), float(s.shiftA.z), 0};
     const float p1[4] = {float(s.shiftB.x), float(s.shiftB.y), float(s.shiftB.z), 0};
-    const reduce::Stream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
+    const ops::ReduceStream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
     double ss = 0;
-    reduce::one(c, ws, alignKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
+    ops::reduceOne(c, ws, alignKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
                 [&](std::size_t, std::size_t count, const float* part) {
                     for (std::size_t i = 0; i < count; ++i) ss += part[solve::kHornResidualFloats * i + 1];
                 });
@@ -118,7 +118,7 @@ bool finiteInputs(const One& p) {
 /// scaled back by 2^e and the eigenvalues by 2^2e (rotation and scale do not change), so the GPU
 /// gives the answer the double CPU reference gives. ws.beginCall() first: the copies are new
 /// host memory whose address may repeat.
-AlignResult alignScaled(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
+AlignResult alignScaled(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, const AlignOptions& options) {
     float mx = 0;
     for (std::size_t i = 0; i < p.n; ++i)
         mx = std::max({mx, std::fabs(p.src[i].x), std::fabs(p.src[i].y), std::fabs(p.src[i].z), std::fabs(p.dst[i].x),
@@ -154,7 +154,7 @@ AlignResult alignDouble(const One& p, const AlignOptions& options) {
 /// far from the weighted centroid), once more about the weighted centroid (rounded to float), and
 /// where that is not enough either, in double on the host. The rmsd pass, overflow rescaling as
 /// before.
-AlignResult solveOne(Context::Impl& c, reduce::Buffers& ws, const One& p, const AlignOptions& options) {
+AlignResult solveOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, const AlignOptions& options) {
     solve::HornSums s = sumsOne(c, ws, p);
     if (std::isfinite(s.w) && s.w > 0 && solve::cancellation(s) > solve::kMaxCancellation) {
         const double W = s.w;
@@ -179,10 +179,10 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
-    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), src.size());
+    const ops::WeightScale wsc = ops::scaleWeights(weights.empty() ? nullptr : weights.data(), src.size());
     One p{src.data(), dst.data(), wsc.data, src.size()};
     AlignResult r = solveOne(c, ws, p, options);
-    reduce::unscale(r, wsc.factor(0));
+    ops::unscale(r, wsc.factor(0));
     return r;
 }
 
@@ -196,13 +196,13 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     ws.beginCall();
     c.beginCall();
     const std::size_t G = out.size();
-    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), offsets);
+    const ops::WeightScale wsc = ops::scaleWeights(weights.empty() ? nullptr : weights.data(), offsets);
     const float* w = wsc.data;
     auto oneOf = [&](std::size_t g) {
         std::size_t b = offsets[g];
         return One{src.data() + b, dst.data() + b, w ? w + b : nullptr, offsets[g + 1] - b};
     };
-    const reduce::Stream streams[3] = {{src.data(), 12}, {dst.data(), 12}, {w, 4}};
+    const ops::ReduceStream streams[3] = {{src.data(), 12}, {dst.data(), 12}, {w, 4}};
     auto& fit = ws.fit;  // the fits in the kernel's frame, for the residual pass
     if (options.rmsdPass) fit.resize(G * kParamFloats);
     // Pass 1: the sums of every group; each chunk finished on the host as soon as it is back.
@@ -210,7 +210,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     // the running means) are solved in double on the host instead, rmsd included.
     std::vector<std::size_t> big;
     std::vector<char> exact(G, 0);
-    reduce::groups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
+    ops::reduceGroups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
                        detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
                            // Four groups at a time in vector lanes (distinct points counted on the device),
@@ -249,12 +249,12 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
         for (std::size_t g = 0; g < G; ++g)
             if (!exact[g] && needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
         if (!wsc.exp.empty())
-            for (std::size_t g = 0; g < G; ++g) reduce::unscale(out[g], wsc.factor(g));
+            for (std::size_t g = 0; g < G; ++g) ops::unscale(out[g], wsc.factor(g));
     };
     if (!options.rmsdPass) return unscaleAll();
     // Pass 2: the residuals of every fit.
     std::vector<std::size_t> big2;  // the same groups as `big`
-    reduce::groups(c, ws, alignKernel(w != nullptr, true), streams, offsets, big2, fit,
+    ops::reduceGroups(c, ws, alignKernel(w != nullptr, true), streams, offsets, big2, fit,
                    [&](std::size_t first, std::size_t count, const float* part) {
                        for (std::size_t i = 0; i < count; ++i) {
                            const std::size_t g = first + i;

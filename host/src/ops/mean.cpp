@@ -13,8 +13,8 @@ namespace {
 
 constexpr std::uint64_t kMeanGroupMaxItems = 4096;
 
-reduce::Kernel meanKernel(bool weighted) {
-    reduce::Kernel k;
+ops::ReduceKernel meanKernel(bool weighted) {
+    ops::ReduceKernel k;
     k.shader = vk::ShaderId::mean;
     k.streams = 2;
     k.partialFloats = solve::kMeanPartialFloats;
@@ -25,12 +25,12 @@ reduce::Kernel meanKernel(bool weighted) {
     return k;
 }
 
-solve::MeanSums sumsOne(Context::Impl& c, reduce::Buffers& ws, const Quat* q, const float* w, std::size_t n) {
+solve::MeanSums sumsOne(Context::Impl& c, ops::ReduceBuffers& ws, const Quat* q, const float* w, std::size_t n) {
     solve::MeanSums s;
     if (n == 0) return s;
     const float unused[4] = {0, 0, 0, 0};
-    const reduce::Stream streams[2] = {{q, 16}, {w, 4}};
-    reduce::one(c, ws, meanKernel(w != nullptr), streams, n, unused, unused, {},
+    const ops::ReduceStream streams[2] = {{q, 16}, {w, 4}};
+    ops::reduceOne(c, ws, meanKernel(w != nullptr), streams, n, unused, unused, {},
                 [&](std::size_t, std::size_t count, const float* part) {
                     for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kMeanPartialFloats);
                 });
@@ -45,9 +45,9 @@ MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> 
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
-    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), q.size());
+    const ops::WeightScale wsc = ops::scaleWeights(weights.empty() ? nullptr : weights.data(), q.size());
     MeanResult r = solve::finishMean(sumsOne(c, ws, q.data(), wsc.data, q.size()), q.size(), true);
-    reduce::unscale(r, wsc.factor(0));
+    ops::unscale(r, wsc.factor(0));
     return r;
 }
 
@@ -59,11 +59,11 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
     auto& ws = impl_->buffers;
     ws.beginCall();
     c.beginCall();
-    const reduce::WeightScale wsc = reduce::scaleWeights(weights.empty() ? nullptr : weights.data(), offsets);
+    const ops::WeightScale wsc = ops::scaleWeights(weights.empty() ? nullptr : weights.data(), offsets);
     const float* w = wsc.data;
-    const reduce::Stream streams[2] = {{q.data(), 16}, {w, 4}};
+    const ops::ReduceStream streams[2] = {{q.data(), 16}, {w, 4}};
     std::vector<std::size_t> big;
-    reduce::groups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
+    ops::reduceGroups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
                    [&](std::size_t first, std::size_t count, const float* part) {
                        detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
                            // Four groups at a time in vector lanes.
@@ -76,7 +76,7 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
         out[g] = solve::finishMean(sumsOne(c, ws, q.data() + b, w ? w + b : nullptr, n), n, true);
     }
     if (!wsc.exp.empty())
-        for (std::size_t g = 0; g + 1 < offsets.size(); ++g) reduce::unscale(out[g], wsc.factor(g));
+        for (std::size_t g = 0; g + 1 < offsets.size(); ++g) ops::unscale(out[g], wsc.factor(g));
 }
 
 MeanResult mean(Context& ctx, std::span<const Quat> q, std::span<const float> weights) {

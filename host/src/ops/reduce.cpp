@@ -8,10 +8,10 @@
 #include <numeric>
 #include <string>
 
-namespace quatvk::reduce {
+namespace quatvk::ops {
 namespace {
 
-vk::Kernel& pipeline(Context::Impl& c, const Kernel& k, bool groups) {
+vk::Kernel& pipeline(Context::Impl& c, const ReduceKernel& k, bool groups) {
     if (vk::layoutOf(k.shader).size() != 2 * k.streams + 3)
         throw Error("quatvk internal: the reduction's stream count does not match its shader's layout");
     return c.kernel(k.shader, k.workgroupSize,
@@ -28,7 +28,7 @@ struct Limits {
     std::uint64_t texelBytes;
 };
 
-Limits limitsFor(const Context::Impl& c, const Kernel& k) {
+Limits limitsFor(const Context::Impl& c, const ReduceKernel& k) {
     return {vk::limits(c, k.texelOnly ? vk::Binding::texelOnly : vk::Binding::texel), vk::texelViewBytes(c)};
 }
 
@@ -43,11 +43,11 @@ struct Uploads {
 };
 
 /// `align`: the binding offset alignment the chunks of the batch are planned for.
-Uploads uploadStreams(vk::Io& io, std::span<const Stream> streams, std::size_t first, std::size_t count, std::uint64_t align) {
+Uploads uploadStreams(vk::Io& io, std::span<const ReduceStream> streams, std::size_t first, std::size_t count, std::uint64_t align) {
     static const float zeros[4] = {0, 0, 0, 0};
     Uploads u;
     u.dummy = &io.in(zeros, sizeof zeros, true, true);
-    for (const Stream& s : streams) {
+    for (const ReduceStream& s : streams) {
         if (!s.data) {
             u.stream.push_back(nullptr);
             u.base.push_back(0);
@@ -62,8 +62,8 @@ Uploads uploadStreams(vk::Io& io, std::span<const Stream> streams, std::size_t f
 
 /// Records one dispatch over items [first, first + count) of the batch's uploads (item offsets
 /// relative to the batch), with the given offsets, parameters and partials ranges.
-void record(vk::Batch& b, vk::Kernel& k, const Kernel& kd, std::span<const Stream> streams, const Uploads& u,
-            std::size_t first, std::size_t count, vk::Range offsets, vk::Range params, vk::Range out, const Push& push,
+void record(vk::Batch& b, vk::Kernel& k, const ReduceKernel& kd, std::span<const ReduceStream> streams, const Uploads& u,
+            std::size_t first, std::size_t count, vk::Range offsets, vk::Range params, vk::Range out, const ReducePush& push,
             std::uint32_t groupsX) {
     std::vector<VkBufferView> views;
     std::vector<vk::Range> ranges;
@@ -89,13 +89,13 @@ void record(vk::Batch& b, vk::Kernel& k, const Kernel& kd, std::span<const Strea
 
 }  // namespace
 
-void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream> streams, std::size_t n,
-         const float p0[4], const float p1[4], std::span<const float> params, const Sink& sink) {
+void reduceOne(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std::span<const ReduceStream> streams, std::size_t n,
+         const float p0[4], const float p1[4], std::span<const float> params, const ReduceSink& sink) {
     if (n == 0) return;
     Limits L = limitsFor(c, kd);
     std::vector<std::uint32_t> elems;
     std::uint64_t maxElem = 1, perItem = 0;
-    for (const Stream& s : streams)
+    for (const ReduceStream& s : streams)
         if (s.data) {
             elems.push_back(s.elemBytes);
             maxElem = std::max<std::uint64_t>(maxElem, s.elemBytes);
@@ -124,7 +124,7 @@ void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream
         const vk::Buffer& out = io.out(outBytes);
         for (std::size_t i = 0; i < bp.chunks.size(); ++i) {
             const vk::Chunk& ch = bp.chunks[i];
-            Push push;
+            ReducePush push;
             push.n = std::uint32_t(ch.count);
             std::copy(p0, p0 + 4, push.p0);
             std::copy(p1, p1 + 4, push.p1);
@@ -141,9 +141,9 @@ void one(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream
     }
 }
 
-void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Stream> streams,
+void reduceGroups(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std::span<const ReduceStream> streams,
             std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
-            const Sink& sink) {
+            const ReduceSink& sink) {
     const std::size_t G = offsets.size() - 1;
     if (G == 0) return;
     const std::uint64_t pf = kd.partialFloats;
@@ -153,7 +153,7 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
     // (host import, see vk::Io::caller) take none, so on such devices the budget bounds only the
     // offsets and partials: 10^5 groups of up to 1000 points in one batch and one dispatch.
     vk::GroupCosts costs;
-    for (const Stream& s : streams)
+    for (const ReduceStream& s : streams)
         if (s.data) {
             costs.maxElemBytes = std::max<std::uint64_t>(costs.maxElemBytes, s.elemBytes);
             if (!c.importable(s.data, align)) costs.itemBytes += s.elemBytes;
@@ -203,7 +203,7 @@ void groups(Context::Impl& c, Buffers& ws, const Kernel& kd, std::span<const Str
         for (std::size_t i = 0; i < chunks.size(); ++i) {
             const vk::GroupChunk& ch = chunks[i];
             std::uint64_t items = offsets[ch.g1] - ch.p0;
-            Push push;
+            ReducePush push;
             push.n = std::uint32_t(items);
             push.groups = std::uint32_t(ch.g1 - ch.g0);
             push.base = std::uint32_t(ch.p0);
@@ -273,7 +273,7 @@ void unscale(MeanResult& r, double f) {
     for (double& e : r.eigenvalues) e *= f;
 }
 
-}  // namespace quatvk::reduce
+}  // namespace quatvk::ops
 
 namespace quatvk::gpu {
 

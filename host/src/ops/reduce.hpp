@@ -14,13 +14,13 @@
 #include "quatvk/align.hpp"
 #include "vk/vk.hpp"
 
-namespace quatvk::reduce {
+namespace quatvk::ops {
 
 /// What a workspace keeps from call to call: the device buffers (vk::Slots: reused across batches
 /// and calls, and a second pass over the same data in one call copies nothing) and host scratch
 /// (fresh host memory faults in just as slowly as fresh device memory).
-struct Buffers {
-    explicit Buffers(Context::Impl& ctx) : slots(ctx) {}
+struct ReduceBuffers {
+    explicit ReduceBuffers(Context::Impl& ctx) : slots(ctx) {}
     vk::Slots slots;
     std::vector<std::uint32_t> offsets;
     std::vector<float> params, fit;
@@ -29,7 +29,7 @@ struct Buffers {
 };
 
 /// One input stream; data == nullptr: absent (a dummy is bound; e.g. no weights).
-struct Stream {
+struct ReduceStream {
     const void* data = nullptr;
     std::uint32_t elemBytes = 0;
 };
@@ -38,7 +38,7 @@ struct Stream {
 /// streams as storage buffers (S .. 2S-1), the group offsets (2S), per-group parameters (2S+1),
 /// the partials (2S+2); spec constants GROUPS, WEIGHTED, BLOCKS (= itemsPerInvocation / 4),
 /// INNER, PASS.
-struct Kernel {
+struct ReduceKernel {
     vk::ShaderId shader;
     std::uint32_t streams = 0;
     std::uint32_t partialFloats = 0;
@@ -52,35 +52,35 @@ struct Kernel {
     /// rounded up to whole texels): chunks are cut by maxTexelBufferElements alone, not by
     /// maxStorageBufferRange, and the storage-buffer bindings of the streams get a dummy.
     bool texelOnly = false;
-    /// groups(): groups with more items than this (0: no limit) go to `big` (reduced by one(),
-    /// many partials combined in double) instead of one invocation's float sums, whose rounding
+    /// reduceGroups(): groups with more items than this (0: no limit) go to `big` (reduced by
+    /// reduceOne(), many partials combined in double) instead of one invocation's float sums, whose rounding
     /// grows with the group (a single mean group of 1M rotations was 2.6e-3 rad off).
     std::uint64_t maxGroupItems = 0;
 };
 
 /// Push constants of the reduction kernels.
-struct Push {
+struct ReducePush {
     std::uint32_t n = 0, groups = 0, base = 0, pad = 0;
     float p0[4] = {0, 0, 0, 0}, p1[4] = {0, 0, 0, 0};
 };
 
 /// Receives the partials of one chunk, right after its batch finished: `count` partials of
 /// kernel.partialFloats floats at `partials` (valid during the call only), numbered from `first`
-/// (one(): partial index, in order; groups(): group index). Chunks arrive in order.
-using Sink = std::function<void(std::size_t first, std::size_t count, const float* partials)>;
+/// (reduceOne(): partial index, in order; reduceGroups(): group index). Chunks arrive in order.
+using ReduceSink = std::function<void(std::size_t first, std::size_t count, const float* partials)>;
 
 /// One problem of n items (streams[s] holds n items each). p0, p1: the push-constant parameters;
 /// params: kernel.paramFloats floats (or empty).
-void one(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<const Stream> streams, std::size_t n,
-         const float p0[4], const float p1[4], std::span<const float> params, const Sink& sink);
+void reduceOne(Context::Impl& ctx, ReduceBuffers& ws, const ReduceKernel& kernel, std::span<const ReduceStream> streams, std::size_t n,
+         const float p0[4], const float p1[4], std::span<const float> params, const ReduceSink& sink);
 
 /// CSR groups over the streams (offsets: groups + 1 entries, checked by the caller): one partial
 /// per group. A group with more items than one chunk can hold (one binding, one batch) is not
 /// reduced (the sink never sees it) but listed in `big`, in order, for the caller to reduce with
-/// one(). params: kernel.paramFloats floats per group (or empty).
-void groups(Context::Impl& ctx, Buffers& ws, const Kernel& kernel, std::span<const Stream> streams,
+/// reduceOne(). params: kernel.paramFloats floats per group (or empty).
+void reduceGroups(Context::Impl& ctx, ReduceBuffers& ws, const ReduceKernel& kernel, std::span<const ReduceStream> streams,
             std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
-            const Sink& sink);
+            const ReduceSink& sink);
 
 /// Weights prepared for the device's float32 sums: where a problem's (group's)
 /// largest |w| lies outside [2^-20, 2^20], or it has a non-zero weight below 2^-100 (subnormal
@@ -100,14 +100,14 @@ WeightScale scaleWeights(const float* w, std::size_t n);  ///< one problem of n 
 void unscale(AlignResult& r, double factor);
 void unscale(MeanResult& r, double factor);
 
-}  // namespace quatvk::reduce
+}  // namespace quatvk::ops
 
 namespace quatvk::gpu {
 
 /// Holds the Context::Impl (through its buffers), which a move of the Context does not change.
 struct AlignWorkspace::Impl {
     explicit Impl(Context::Impl& c) : buffers(c) {}
-    reduce::Buffers buffers;
+    ops::ReduceBuffers buffers;
     Context::Impl& ctx() { return buffers.slots.owner(); }
 };
 

@@ -22,7 +22,7 @@ struct SlerpWorkspace::Impl {
 
 }  // namespace quatvk::gpu
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 
 constexpr std::uint32_t kWorkgroup = 64;
 constexpr std::uint32_t kPerInvocation = 4;
@@ -51,4 +51,4 @@ inline bool overlaps(const void* a, std::size_t na, const void* b, std::size_t n
     return na && nb && x < y + nb && y < x + na;
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops

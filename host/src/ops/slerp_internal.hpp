@@ -26,6 +26,10 @@ inline constexpr double kSplineMinSpacing = 1e-99, kSplineMaxSpacing = 1e99;
 void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, std::size_t g, double t, Extrapolate ex);
 void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate, Vec3d* acc);
 
+}  // namespace quatvk::detail
+
+namespace quatvk::ops {
+
 /// The device's double-float times (ops/tracks.cpp): a track of two or more keys is sampled on the
 /// device where every key spacing is at least kDeviceMinSpacing and its span at most kDeviceMaxSpan
 /// (seconds); other tracks are sampled in double on the host (ops/track_range.cpp).
@@ -89,4 +93,4 @@ inline void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSpline
     sampleSplinesWith(detail::implOf(ctx), path, splines, queryOffsets, queryTimes, out, rates, accelerations, extrapolate, ws);
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops

@@ -20,7 +20,7 @@
 #include "quatvk/slerp.hpp"
 #include "vk/vk.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 namespace {
 
 /// PairsPush::bcast bit 3: the dispatch that clears the flag words (shaders/slerp_pairs.comp).
@@ -54,13 +54,13 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
                 std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws, bool checkTimes) {
     const char* op = nlerp ? "nlerp" : "slerp";
     const std::size_t n = out.size();
-    checkBroadcast(op, "q0", q0.size(), n);
-    checkBroadcast(op, "q1", q1.size(), n);
-    checkBroadcast(op, "t", t.size(), n);
+    detail::checkBroadcast(op, "q0", q0.size(), n);
+    detail::checkBroadcast(op, "q1", q1.size(), n);
+    detail::checkBroadcast(op, "t", t.size(), n);
     Context::Impl& m = ctx;
     m.beginCall();
     if (n == 0) return;
-    if (checkTimes) checkSlerpTimes<float>(op, t);
+    if (checkTimes) detail::checkSlerpTimes<float>(op, t);
     std::unique_ptr<vk::Slots> own;
     vk::Slots& slots = slotsFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
@@ -168,16 +168,16 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     m.stats().input = flagged ? InputFlag::flagged : InputFlag::clean;
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops
 
 namespace quatvk::gpu {
 
 void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
-    detail::slerpPairs(ctx, detail::SlerpPath::automatic, false, q0, q1, t, out);
+    ops::slerpPairs(ctx, ops::SlerpPath::automatic, false, q0, q1, t, out);
 }
 
 void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
-    detail::slerpPairs(ctx, detail::SlerpPath::automatic, true, q0, q1, t, out);
+    ops::slerpPairs(ctx, ops::SlerpPath::automatic, true, q0, q1, t, out);
 }
 
 SlerpWorkspace::SlerpWorkspace(Context& ctx) : impl_(std::make_unique<Impl>(detail::implOf(ctx))) {}
@@ -187,11 +187,11 @@ SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;
 SlerpWorkspace& SlerpWorkspace::operator=(SlerpWorkspace&&) noexcept = default;
 
 void SlerpWorkspace::slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
-    detail::slerpPairs(impl_->slots.owner(), detail::SlerpPath::automatic, false, q0, q1, t, out, this);
+    ops::slerpPairs(impl_->slots.owner(), ops::SlerpPath::automatic, false, q0, q1, t, out, this);
 }
 
 void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
-    detail::slerpPairs(impl_->slots.owner(), detail::SlerpPath::automatic, true, q0, q1, t, out, this);
+    ops::slerpPairs(impl_->slots.owner(), ops::SlerpPath::automatic, true, q0, q1, t, out, this);
 }
 
 std::size_t SlerpWorkspace::bytes() const { return impl_->slots.bytes(); }

@@ -12,7 +12,7 @@
 #include "ops/tracks.hpp"
 #include "quatvk/tracks.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 
 void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
                        std::span<const double> qt, std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accel,
@@ -49,7 +49,7 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
         }
     };
     const KeyframeTracks view{s.keyOffsets, s.times, std::span<const Quat>(keys.get(), nk)};
-    checkTracks("sampleRotationSplines", view, qoff, qt.size(), out.size());
+    detail::checkTracks("sampleRotationSplines", view, qoff, qt.size(), out.size());
     for (std::size_t j = 0; j < nt; ++j)
         if (s.keyOffsets[j + 1] - s.keyOffsets[j] < 2)
             throw InvalidArgument("quatvk::sampleRotationSplines: track " + std::to_string(j) + " has one key");
@@ -67,7 +67,7 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
         const double ta = s.times[s.keyOffsets[j]], tb = s.times[s.keyOffsets[j + 1] - 1];
         for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
             const bool outside = !(qt[g] >= ta && qt[g] <= tb);
-            if (all || outside) checkSplineQuery("sampleRotationSplines", s, j, g, qt[g], extrapolate);
+            if (all || outside) detail::checkSplineQuery("sampleRotationSplines", s, j, g, qt[g], extrapolate);
             if (all || outside) hostQueries.push_back(g);
         }
     }
@@ -80,14 +80,14 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     }
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops
 
 namespace quatvk::gpu {
 
 void sampleRotationSplines(Context& ctx, const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
                            std::span<const double> queryTimes, std::span<Quat> out, std::span<Vec3> rates,
                            std::span<Vec3> accelerations, Extrapolate extrapolate) {
-    detail::sampleSplinesWith(ctx, detail::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, rates,
+    ops::sampleSplinesWith(ctx, ops::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, rates,
                               accelerations, extrapolate);
 }
 

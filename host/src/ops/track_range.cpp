@@ -19,7 +19,7 @@
 #include "ops/slerp_internal.hpp"
 #include "quatvk/tracks.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 
 namespace {
 
@@ -77,7 +77,7 @@ void sampleTracksOnHost(const KeyframeTracks& tracks, std::span<const std::uint3
         try {
             cpu::sampleTracks<float>(one, qo, qt.subspan(g0, nq), out.subspan(g0, nq), opt);
         } catch (const TrackRangeError& e) {  // named as in the whole call
-            throw trackRangeError("sampleTracks", tracks, j, g0 + e.query, e.time, e.fraction);
+            throw detail::trackRangeError("sampleTracks", tracks, j, g0 + e.query, e.time, e.fraction);
         }
     }
 }
@@ -136,7 +136,7 @@ void sampleSplineOnHost(const RotationSplines& s, std::size_t j, std::size_t g, 
                         Vec3* rate, Vec3* acc) {
     Quatd qd;
     Vec3d rd{0, 0, 0}, ad{0, 0, 0};
-    sampleSplineAt(s, j, t, ex, qd, rate ? &rd : nullptr, acc ? &ad : nullptr);
+    detail::sampleSplineAt(s, j, t, ex, qd, rate ? &rd : nullptr, acc ? &ad : nullptr);
     q = {float(qd.x), float(qd.y), float(qd.z), float(qd.w)};
     if (rate) *rate = {float(rd.x), float(rd.y), float(rd.z)};
     if (acc) *acc = {float(ad.x), float(ad.y), float(ad.z)};
@@ -154,4 +154,4 @@ void sampleSplineOnHost(const RotationSplines& s, std::size_t j, std::size_t g, 
     }
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops

@@ -12,7 +12,7 @@
 #include "common/parallel.hpp"
 #include "ops/slerp_common.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 
 using vk::TrackChunk;
 
@@ -134,4 +134,4 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
     return p;
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops

@@ -12,7 +12,7 @@
 #include "quatvk/tracks.hpp"
 #include "vk/plan.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 
 /// x as a double-float pair: hi = float(x), lo = float(x - hi).
 inline void splitTime(double x, float* dst) {
@@ -80,4 +80,4 @@ void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::
 PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const vk::TrackChunk& c,
                            std::uint64_t keyBytes, bool trackGuess, HostTracks host);
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops

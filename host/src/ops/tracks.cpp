@@ -15,7 +15,7 @@
 #include "quatvk/tracks.hpp"
 #include "vk/vk.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 namespace {
 
 struct TracksPush {
@@ -48,8 +48,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             const std::size_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
             if (k1 - k0 < 2) continue;
             for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
-                const double u = extendFraction(tracks.times, k0, k1, qt[g]);
-                if (beyondExtend(u)) throw trackRangeError("sampleTracks", tracks, j, g, qt[g], u);
+                const double u = detail::extendFraction(tracks.times, k0, k1, qt[g]);
+                if (detail::beyondExtend(u)) throw detail::trackRangeError("sampleTracks", tracks, j, g, qt[g], u);
             }
         }
     }
@@ -181,7 +181,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             const std::size_t g = chunks[i].g0 + f;
             // The track of query g: the last j with qoff[j] <= g (tracks without queries skipped).
             const std::size_t j = std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
-            throw trackRangeError(spline ? "sampleRotationSplines" : "sampleTracks", tracks, j, g, qt[g]);
+            throw detail::trackRangeError(spline ? "sampleRotationSplines" : "sampleTracks", tracks, j, g, qt[g]);
         }
         c0 = c1;
     }
@@ -189,31 +189,31 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
 
 void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                       std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
-    checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
+    detail::checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
     // Tracks beyond the device's float32 range: sampled in double on the host after the device's run.
     const std::vector<char> host = hostTracks(tracks, opt.interp);
     runTracks(ctx, path, tracks, qoff, qt, out, opt, ws, nullptr, {}, {}, &host);
     if (!host.empty()) sampleTracksOnHost(tracks, qoff, qt, out, opt, host);
 }
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops
 
 namespace quatvk::gpu {
 
 void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                   std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
-    detail::sampleTracksWith(ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options);
+    ops::sampleTracksWith(ctx, ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options);
 }
 
 void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                   std::span<const double> queryTimes, std::span<Quat> out, bool clamp) {
-    detail::sampleTracksWith(ctx, detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out,
+    ops::sampleTracksWith(ctx, ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out,
                              {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                                   std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
-    detail::sampleTracksWith(impl_->slots.owner(), detail::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
+    ops::sampleTracksWith(impl_->slots.owner(), ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,

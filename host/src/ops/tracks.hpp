@@ -11,7 +11,7 @@
 #include "quatvk/slerp.hpp"
 #include "quatvk/tracks.hpp"
 
-namespace quatvk::detail {
+namespace quatvk::ops {
 
 /// Writes the device layout of a rotation spline's coefficients, 24 floats per key, for keys
 /// [k0, k1) at d (every float, padding included).
@@ -24,4 +24,4 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
                const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}, HostTracks host = nullptr);
 
-}  // namespace quatvk::detail
+}  // namespace quatvk::ops

@@ -60,7 +60,7 @@ struct TrackCaps {
 };
 TrackCaps trackCaps(const PlanLimits& limits, std::uint64_t keyBytes, std::uint64_t queriesPerGroup);
 
-/// What a CSR group reduction needs per item, group and chunk (reduce::groups).
+/// What a CSR group reduction needs per item, group and chunk (ops::reduceGroups).
 struct GroupCosts {
     std::uint64_t maxElemBytes = 1;    ///< largest item of any stream (one binding per stream and chunk)
     std::uint64_t itemBytes = 0;       ///< batch memory per item (streams not read in place)

@@ -53,6 +53,27 @@ void sameAlign(const AlignResult& g, const AlignResult& c) {
     }
 }
 
+
+/// alignGroups of three groups, `mid` between two copies of ordinary points (seed `seed`), GPU
+/// against the CPU reference group by group.
+void sameGroupsAround(Context& ctx, const Pts& mid, unsigned seed) {
+    Pts q = points(100, 1.0, seed);
+    std::vector<Vec3> a = q.a, b = q.b;
+    a.insert(a.end(), mid.a.begin(), mid.a.end());
+    b.insert(b.end(), mid.b.begin(), mid.b.end());
+    a.insert(a.end(), q.a.begin(), q.a.end());
+    b.insert(b.end(), q.b.begin(), q.b.end());
+    const auto n = static_cast<std::uint32_t>(mid.a.size());
+    std::vector<std::uint32_t> off{0, 100, 100 + n, 200 + n};
+    std::vector<AlignResult> g(3), c(3);
+    gpu::alignGroups(ctx, a, b, off, g);
+    cpu::alignGroups<float>(a, b, off, c);
+    for (int k = 0; k < 3; ++k) {
+        INFO("group " << k);
+        sameAlign(g[k], c[k]);
+    }
+}
+
 }  // namespace
 
 TEST_CASE("bad input: align with points up to 3e37 (float32 sums would overflow) gives the reference's answer", "[gpu][badinput]") {
@@ -62,21 +83,7 @@ TEST_CASE("bad input: align with points up to 3e37 (float32 sums would overflow)
         Pts p = points(500, scale, 3);
         sameAlign(gpu::align(ctx, p.a, p.b), cpu::align<float>(p.a, p.b));
         sameAlign(gpu::align(ctx, p.a, p.b, {}, {true, true}), cpu::align<float>(p.a, p.b, {}, {true, true}));
-        // groups: a huge one between normal ones
-        Pts q = points(100, 1.0, 4);
-        std::vector<Vec3> a = q.a, b = q.b;
-        a.insert(a.end(), p.a.begin(), p.a.end());
-        b.insert(b.end(), p.b.begin(), p.b.end());
-        a.insert(a.end(), q.a.begin(), q.a.end());
-        b.insert(b.end(), q.b.begin(), q.b.end());
-        std::vector<std::uint32_t> off{0, 100, 600, 700};
-        std::vector<AlignResult> g(3), c(3);
-        gpu::alignGroups(ctx, a, b, off, g);
-        cpu::alignGroups<float>(a, b, off, c);
-        for (int k = 0; k < 3; ++k) {
-            INFO("group " << k);
-            sameAlign(g[k], c[k]);
-        }
+        sameGroupsAround(ctx, p, 4);  // groups: a huge one between normal ones
     }
 }
 
@@ -90,21 +97,7 @@ TEST_CASE("bad input: align with points down to 1e-35 (float32 products would un
         CHECK(c.flags == 0);
         sameAlign(gpu::align(ctx, p.a, p.b), c);
         sameAlign(gpu::align(ctx, p.a, p.b, {}, {true, true}), cpu::align<float>(p.a, p.b, {}, {true, true}));
-        // groups: a tiny one between normal ones
-        Pts q = points(100, 1.0, 8);
-        std::vector<Vec3> a = q.a, b = q.b;
-        a.insert(a.end(), p.a.begin(), p.a.end());
-        b.insert(b.end(), p.b.begin(), p.b.end());
-        a.insert(a.end(), q.a.begin(), q.a.end());
-        b.insert(b.end(), q.b.begin(), q.b.end());
-        std::vector<std::uint32_t> off{0, 100, 600, 700};
-        std::vector<AlignResult> g(3), cg(3);
-        gpu::alignGroups(ctx, a, b, off, g);
-        cpu::alignGroups<float>(a, b, off, cg);
-        for (int k = 0; k < 3; ++k) {
-            INFO("group " << k);
-            sameAlign(g[k], cg[k]);
-        }
+        sameGroupsAround(ctx, p, 8);  // groups: a tiny one between normal ones
     }
 }
 

@@ -10,6 +10,7 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "catalog/catalog.hpp"
+#include "catalog/metric.hpp"
 #include "lib/cases.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
@@ -293,14 +294,7 @@ template <> std::vector<AxisAngle> genericInputs<AxisAngle>(std::size_t n) {
     return a;
 }
 
-double errorOf(catalog::Metric m, const Quat& g, const Quatd& r) {
-    return compare::quat(g, r, m == catalog::Metric::quat_w);
-}
-double errorOf(catalog::Metric, const Mat3& g, const Mat3d& r) { return compare::matrix(g, r); }
-double errorOf(catalog::Metric m, const Vec3& g, const Vec3d& r) {
-    return m == catalog::Metric::rotvec ? compare::rotvec(g, r) : compare::point(g, r);
-}
-double errorOf(catalog::Metric, const AxisAngle& g, const AxisAngled& r) { return compare::axisAngle(g, r); }
+using catalog::errorOf;
 
 const char* whatOf(catalog::Metric m) {
     switch (m) {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "catalog/catalog.hpp"
+#include "catalog/metric.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
@@ -124,14 +125,7 @@ template <class T> Mat3T<double> toD(const Mat3T<T>& m) {
 }
 template <class T> AxisAngleT<double> toD(const AxisAngleT<T>& a) { return {a.x, a.y, a.z, a.angle}; }
 
-double errorOf(catalog::Metric m, const Quat& g, const Quatd& r) {
-    return compare::quat(g, r, m == catalog::Metric::quat_w);
-}
-double errorOf(catalog::Metric, const Mat3& g, const Mat3d& r) { return compare::matrix(g, r); }
-double errorOf(catalog::Metric m, const Vec3& g, const Vec3d& r) {
-    return m == catalog::Metric::rotvec ? compare::rotvec(g, r) : compare::point(g, r);
-}
-double errorOf(catalog::Metric, const AxisAngle& g, const AxisAngled& r) { return compare::axisAngle(g, r); }
+using catalog::errorOf;
 
 /// Whether rows has the row of `api` ("api" or "api (...)").
 bool hasRow(const std::vector<ValidationRow>& rows, const std::string& api) {

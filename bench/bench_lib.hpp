@@ -24,22 +24,22 @@ struct Record {
 struct PairedRatio {
     std::string op, baseline;
     double n = 0;
-    double vs_wall = 0;                  ///< baseline wall / GPU wall (the call), median of passes
-    std::optional<double> vs_device;     ///< baseline wall / GPU device time, median of passes
-    std::optional<double> vs_e2e;        ///< baseline wall / GPU end-to-end, median of passes
+    double vs_wall = 0;               ///< baseline wall / GPU wall (the call), median of passes
+    std::optional<double> vs_device;  ///< baseline wall / GPU device time, median of passes
+    std::optional<double> vs_e2e;     ///< baseline wall / GPU end-to-end, median of passes
     int passes = 0;
 };
 
 struct Options {
     bool quick = false;
-    std::vector<std::string> ops;     ///< empty = all (allOps())
-    std::vector<std::size_t> sizes;   ///< empty = the default sizes of the mode
-    std::string device;               ///< ContextOptions::device
-    bool fixedCosts = true;           ///< context creation, first dispatch, small-call, batching records
+    std::vector<std::string> ops;    ///< empty = all (allOps())
+    std::vector<std::size_t> sizes;  ///< empty = the default sizes of the mode
+    std::string device;              ///< ContextOptions::device
+    bool fixedCosts = true;          ///< context creation, first dispatch, small-call, batching records
     /// Path of the quatvk executable for the start-up records (a small `quatvk convert` with a
     /// cold and a warm driver cache); empty = no start-up records.
     std::string cliExe;
-    std::FILE* log = stdout;          ///< the table is printed here as the run goes (nullptr: quiet)
+    std::FILE* log = stdout;  ///< the table is printed here as the run goes (nullptr: quiet)
 };
 
 struct Report {

@@ -35,7 +35,8 @@ struct Groups {
     std::vector<Quatd> q;
 };
 
-Groups makeGroups(std::size_t G, double size, double centre, unsigned seed, std::size_t minN = 4, std::size_t maxN = 6) {
+Groups makeGroups(std::size_t G, double size, double centre, unsigned seed, std::size_t minN = 4,
+                  std::size_t maxN = 6) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(-0.5, 0.5);
     std::uniform_int_distribution<std::size_t> ni(minN, maxN);
@@ -51,7 +52,8 @@ Groups makeGroups(std::size_t G, double size, double centre, unsigned seed, std:
             const Vec3 af{float(c.x + size * u(rng)), float(c.y + size * u(rng)), float(c.z + size * u(rng))};
             const Vec3d r = rot(qs[g], {af.x, af.y, af.z});
             out.a.push_back(af);
-            out.b.push_back({float(r.x - rc.x + c.x + t.x), float(r.y - rc.y + c.y + t.y), float(r.z - rc.z + c.z + t.z)});
+            out.b.push_back(
+                {float(r.x - rc.x + c.x + t.x), float(r.y - rc.y + c.y + t.y), float(r.z - rc.z + c.z + t.z)});
         }
         out.offsets.push_back(out.offsets.back() + std::uint32_t(n));
         out.q.push_back(qs[g]);
@@ -91,8 +93,10 @@ Errors measure(const Groups& p, bool checkEigen) {
     Errors e;
     for (std::size_t g = 0; g < G; ++g) {
         const std::size_t b = p.offsets[g], end = p.offsets[g + 1];
-        const AlignResult c = cpu::align<float>(slice(p.a, b, end), slice(p.b, b, end), sliceW(p.w, b, end), {false, true});
-        const AlignResult s = gpu::align(ctx, slice(p.a, b, end), slice(p.b, b, end), sliceW(p.w, b, end), {false, true});
+        const AlignResult c =
+            cpu::align<float>(slice(p.a, b, end), slice(p.b, b, end), sliceW(p.w, b, end), {false, true});
+        const AlignResult s =
+            gpu::align(ctx, slice(p.a, b, end), slice(p.b, b, end), sliceW(p.w, b, end), {false, true});
         e.single = std::max(e.single, rotationDistance(s.q, c.q));
         e.grouped = std::max(e.grouped, rotationDistance(grouped[g].q, c.q));
         for (const AlignResult* r : {&s, static_cast<const AlignResult*>(&grouped[g])}) {
@@ -101,7 +105,8 @@ Errors measure(const Groups& p, bool checkEigen) {
                                          r->translation.z - c.translation.z);
             e.translation = std::max(e.translation, dt);
         }
-        if (checkEigen) e.eigen = std::max(e.eigen, rotationDistance(umeyamaQ(slice(p.a, b, end), slice(p.b, b, end)), c.q));
+        if (checkEigen)
+            e.eigen = std::max(e.eigen, rotationDistance(umeyamaQ(slice(p.a, b, end), slice(p.b, b, end)), c.q));
     }
     return e;
 }
@@ -145,7 +150,8 @@ Weighted makeWeighted(std::size_t n, double size, double centre, double heavy, s
     p.q = quatvk_test::randomQuatsd(1, seed + 5)[0];
     const Vec3d t{0.3 * centre + 1, -0.2 * centre, 2};
     for (std::size_t i = 0; i < n; ++i) {
-        const Vec3 af{float(centre + size * g(rng)), float(-centre + 0.7 * size * g(rng)), float(0.5 * centre + 0.4 * size * g(rng))};
+        const Vec3 af{float(centre + size * g(rng)), float(-centre + 0.7 * size * g(rng)),
+                      float(0.5 * centre + 0.4 * size * g(rng))};
         const Vec3d r = rot(p.q, {af.x, af.y, af.z});
         p.a.push_back(af);
         p.b.push_back({float(r.x + t.x), float(r.y + t.y), float(r.z + t.z)});
@@ -163,7 +169,8 @@ TEST_CASE("align gpu: one dominant weight (1e6, 1e10) or weights from 1e-6 to 1e
         for (double heavy : {0.0, 1e6, 1e10}) {
             for (std::size_t at : {std::size_t(0), std::size_t(617)}) {
                 const double size = centre > 0 ? 0.5 : 1.0;
-                const Weighted p = makeWeighted(1000, size, centre, heavy, at, unsigned(heavy > 0 ? std::log10(heavy) : 0) + unsigned(at));
+                const Weighted p = makeWeighted(1000, size, centre, heavy, at,
+                                                unsigned(heavy > 0 ? std::log10(heavy) : 0) + unsigned(at));
                 const AlignResult c = cpu::align<float>(p.a, p.b, p.w);
                 const AlignResult g = gpu::align(ctx, p.a, p.b, p.w);
                 // The same problem in groups of 1000 (the dominant point in one of them) and of 40.
@@ -182,9 +189,9 @@ TEST_CASE("align gpu: one dominant weight (1e6, 1e10) or weights from 1e-6 to 1e
                 for (std::uint32_t i = 0; i <= 1000; i += 40) off40.push_back(i);
                 std::vector<AlignResult> small(off40.size() - 1);
                 gpu::alignGroups(ctx, p.a, p.b, off40, small, p.w);
-                INFO("centre " << centre << " heavy " << heavy << " at " << at << ": single " << rotationDistance(g.q, c.q)
-                               << " grouped " << rotationDistance(grouped[1].q, c.q) << " rad; reference to truth "
-                               << rotationDistance(c.q, p.q));
+                INFO("centre " << centre << " heavy " << heavy << " at " << at << ": single "
+                               << rotationDistance(g.q, c.q) << " grouped " << rotationDistance(grouped[1].q, c.q)
+                               << " rad; reference to truth " << rotationDistance(c.q, p.q));
                 CHECK(c.flags == 0);
                 // The CPU reference itself, up to the float inputs' rounding (ulp(centre) / size).
                 CHECK(rotationDistance(c.q, p.q) <= 1e-6 + 4 * centre * 0x1p-23 / size);
@@ -198,8 +205,9 @@ TEST_CASE("align gpu: one dominant weight (1e6, 1e10) or weights from 1e-6 to 1e
                     CHECK(std::fabs(r.rmsd - c.rmsd) <= 1e-5 * size + 1e-4 * c.rmsd);
                 }
                 for (std::size_t k = 0; k + 1 < off40.size(); ++k) {
-                    const AlignResult ck = cpu::align<float>(slice(p.a, off40[k], off40[k + 1]), slice(p.b, off40[k], off40[k + 1]),
-                                                             sliceW(p.w, off40[k], off40[k + 1]));
+                    const AlignResult ck =
+                        cpu::align<float>(slice(p.a, off40[k], off40[k + 1]), slice(p.b, off40[k], off40[k + 1]),
+                                          sliceW(p.w, off40[k], off40[k + 1]));
                     const double relgap = (ck.eigenvalues[0] - ck.eigenvalues[1]) / ck.eigenvalues[0];
                     INFO("group " << k << " relgap " << relgap);
                     CHECK(small[k].flags == ck.flags);

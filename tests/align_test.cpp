@@ -54,7 +54,8 @@ Problem makeProblem(std::size_t n, unsigned seed, double spread = 1, Vec3d centr
         Vec3 af{float(a.x), float(a.y), float(a.z)};
         Vec3d ad{af.x, af.y, af.z};
         Vec3d r = rot(p.q, ad);
-        Vec3d b{scale * r.x + t.x + noise * g(rng), scale * r.y + t.y + noise * g(rng), scale * r.z + t.z + noise * g(rng)};
+        Vec3d b{scale * r.x + t.x + noise * g(rng), scale * r.y + t.y + noise * g(rng),
+                scale * r.z + t.z + noise * g(rng)};
         p.a.push_back(af);
         p.b.push_back({float(b.x), float(b.y), float(b.z)});
         if (weighted) p.w.push_back(float(u(rng)));
@@ -76,12 +77,12 @@ double det(const Mat3d& m) {
            m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
 }
 
-double dist(const Vec3d& a, const Vec3d& b) { return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z)); }
+double dist(const Vec3d& a, const Vec3d& b) {
+    return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+}
 double norm(const Vec3d& a) { return std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z); }
 
-AlignResult cpuAlign(const Problem& p, bool scale = false) {
-    return cpu::align<float>(p.a, p.b, p.w, {scale});
-}
+AlignResult cpuAlign(const Problem& p, bool scale = false) { return cpu::align<float>(p.a, p.b, p.w, {scale}); }
 
 /// The result is a proper rotation matching its quaternion, w >= 0.
 void requireSoundRotation(const AlignResult& r) {
@@ -91,14 +92,13 @@ void requireSoundRotation(const AlignResult& r) {
     REQUIRE(det(r.matrix) == Approx(1).margin(1e-12));
 }
 
-
 /// GPU result within the accuracy contract of the CPU reference: 2e-6 rad where the relative
 /// eigenvalue gap is at least 1/4 (well conditioned), else the error model 5e-7 / gap.
 void requireClose(const AlignResult& g, const AlignResult& c, double spread, double tScale) {
     double relgap = (c.eigenvalues[0] - c.eigenvalues[1]) / c.eigenvalues[0];
     double k = std::max(1.0, 0.25 / relgap);
-    INFO("gpu q (" << g.q.x << ", " << g.q.y << ", " << g.q.z << ", " << g.q.w << ") cpu q (" << c.q.x << ", " << c.q.y << ", "
-                   << c.q.z << ", " << c.q.w << ") flags " << g.flags << " / " << c.flags);
+    INFO("gpu q (" << g.q.x << ", " << g.q.y << ", " << g.q.z << ", " << g.q.w << ") cpu q (" << c.q.x << ", " << c.q.y
+                   << ", " << c.q.z << ", " << c.q.w << ") flags " << g.flags << " / " << c.flags);
     CHECK(g.flags == c.flags);
     CHECK(rotationDistance(g.q, c.q) <= 2e-6 * k);
     CHECK(dist(g.translation, c.translation) <= 2e-6 * k * tScale);
@@ -337,7 +337,8 @@ TEST_CASE("align gpu: matches the CPU reference (sizes, weights, scale)", "[gpu]
     }
 }
 
-TEST_CASE("align gpu: far centroid (1000x the spread), 10^6 points: rotation 1e-5 rad, translation 1e-5 relative", "[gpu][align]") {
+TEST_CASE("align gpu: far centroid (1000x the spread), 10^6 points: rotation 1e-5 rad, translation 1e-5 relative",
+          "[gpu][align]") {
     auto& ctx = quatvk_test::gpu();
     Problem p = makeProblem(1000000, 21, 1.0, {1000, -700, 400}, 0.0, 1.0, false, {1200, 300, -900});
     AlignResult r = gpu::align(ctx, p.a, p.b);
@@ -389,8 +390,7 @@ TEST_CASE("align gpu: degenerate problems flagged as on the CPU", "[gpu][align]"
     CHECK(r1.flags == (kAlignFewPoints | kAlignDegenerate));
     CHECK(dist(r1.translation, {3, 2, 1}) < 1e-6);
     std::vector<Vec3> same(7, Vec3{1, 2, 3});
-    CHECK(gpu::align(ctx, same, std::span<const Vec3>(lineB).first(7)).flags ==
-          (kAlignFewPoints | kAlignDegenerate));
+    CHECK(gpu::align(ctx, same, std::span<const Vec3>(lineB).first(7)).flags == (kAlignFewPoints | kAlignDegenerate));
     Problem p = makeProblem(100, 9);
     std::vector<float> zero(100, 0.0f);
     CHECK((gpu::align(ctx, p.a, p.b, zero).flags & kAlignBadWeight) != 0);
@@ -426,7 +426,8 @@ TEST_CASE("alignGroups gpu: fewer than 3 distinct points (counted on the device)
     std::vector<std::uint32_t> sizes{5, 3, 7, 2, 9, 6, 4, 11, 3};
     std::vector<std::uint32_t> off = offsetsOf(sizes);
     Problem p = makeProblem(off.back(), 31, 1.0, {1, 2, 3}, 0.0, 1.0, true);
-    auto setGroup = [&](std::size_t g, std::initializer_list<int> pattern) {  // point k of group g := base point pattern[k]
+    auto setGroup = [&](std::size_t g,
+                        std::initializer_list<int> pattern) {  // point k of group g := base point pattern[k]
         std::size_t k = 0;
         for (int b : pattern) {
             p.a[off[g] + k] = p.a[off[g] + std::size_t(b)];
@@ -438,9 +439,9 @@ TEST_CASE("alignGroups gpu: fewer than 3 distinct points (counted on the device)
     setGroup(2, {0, 1, 0, 1, 1, 0, 0});        // 2 distinct, spread over two blocks
     setGroup(4, {0, 1, 0, 1, 0, 1, 0, 1, 8});  // 3 distinct: the last point is new
     setGroup(5, {0, 1, 2, 0, 1, 2});
-    p.w[off[5] + 2] = 0;                       // the third distinct point weighs nothing
+    p.w[off[5] + 2] = 0;  // the third distinct point weighs nothing
     p.w[off[5] + 5] = 0;
-    setGroup(8, {0, 1, 1});                    // the last group, in the chunk's partial block
+    setGroup(8, {0, 1, 1});  // the last group, in the chunk's partial block
     for (int weighted = 0; weighted < 2; ++weighted) {
         std::span<const float> w = weighted ? std::span<const float>(p.w) : std::span<const float>();
         std::vector<AlignResult> c(sizes.size()), g(sizes.size());
@@ -521,7 +522,8 @@ TEST_CASE("alignGroups gpu: 10^5 groups of 3 to 40 points in one call", "[gpu][a
             worstWell = std::max(worstWell, e);
         }
     }
-    INFO("worst rotation difference " << worstWell << " over " << well << " well-conditioned groups; worst error x gap " << worstModel);
+    INFO("worst rotation difference " << worstWell << " over " << well << " well-conditioned groups; worst error x gap "
+                                      << worstModel);
     CHECK(flagsDiffer == 0);
     CHECK(well > 90000);
     CHECK(worstWell < 2e-6);

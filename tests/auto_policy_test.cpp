@@ -32,7 +32,8 @@ template <class T> bool sameBits(const std::vector<T>& a, const std::vector<T>& 
 
 }  // namespace
 
-TEST_CASE("auto policy: calls below the crossover run on the host, bitwise the CPU reference, larger on the device", "[gpu]") {
+TEST_CASE("auto policy: calls below the crossover run on the host, bitwise the CPU reference, larger on the device",
+          "[gpu]") {
     ContextOptions o;
     o.policy = DevicePolicy::automatic;
     o.autoCrossover = 100;  // a crossover the test chooses, so both paths are reached on any device
@@ -89,7 +90,8 @@ TEST_CASE("auto policy: calls below the crossover run on the host, bitwise the C
     CHECK(ctx.lastDispatches() == 0);
 }
 
-TEST_CASE("auto policy: device \"auto\" and QUATVK_DEVICE=auto select it, the default policy never uses the host", "[gpu]") {
+TEST_CASE("auto policy: device \"auto\" and QUATVK_DEVICE=auto select it, the default policy never uses the host",
+          "[gpu]") {
     ContextOptions o;
     o.device = "auto";
     Context a = quatvk_test::makeContext(o);

@@ -35,7 +35,8 @@ Pts points(std::size_t n, double scale, unsigned seed) {
     for (std::size_t i = 0; i < n; ++i) {
         double x = g(rng), y = g(rng), z = g(rng);
         p.a.push_back({float(x * scale), float(y * scale), float(z * scale)});
-        p.b.push_back({float((-y + 0.3 + 0.01 * g(rng)) * scale), float((x - 0.2) * scale), float((z + 0.1 + 0.01 * g(rng)) * scale)});
+        p.b.push_back({float((-y + 0.3 + 0.01 * g(rng)) * scale), float((x - 0.2) * scale),
+                       float((z + 0.1 + 0.01 * g(rng)) * scale)});
     }
     return p;
 }
@@ -44,7 +45,8 @@ void sameAlign(const AlignResult& g, const AlignResult& c) {
     CHECK(g.flags == c.flags);
     if (!(c.flags & (kAlignNonFinite | kAlignBadWeight))) {
         CHECK(rotationDistance(g.q, c.q) <= kAlignRotationTol);
-        double tn = std::sqrt(c.translation.x * c.translation.x + c.translation.y * c.translation.y + c.translation.z * c.translation.z);
+        double tn = std::sqrt(c.translation.x * c.translation.x + c.translation.y * c.translation.y +
+                              c.translation.z * c.translation.z);
         CHECK(std::fabs(g.translation.x - c.translation.x) <= 1e-5 * std::max(1.0, tn));
         CHECK(std::fabs(g.rmsd - c.rmsd) <= 1e-4 * c.rmsd + 1e-30);
     } else {
@@ -52,7 +54,6 @@ void sameAlign(const AlignResult& g, const AlignResult& c) {
         CHECK(c.q.w == 1);
     }
 }
-
 
 /// alignGroups of three groups, `mid` between two copies of ordinary points (seed `seed`), GPU
 /// against the CPU reference group by group.
@@ -76,7 +77,8 @@ void sameGroupsAround(Context& ctx, const Pts& mid, unsigned seed) {
 
 }  // namespace
 
-TEST_CASE("bad input: align with points up to 3e37 (float32 sums would overflow) gives the reference's answer", "[gpu][badinput]") {
+TEST_CASE("bad input: align with points up to 3e37 (float32 sums would overflow) gives the reference's answer",
+          "[gpu][badinput]") {
     auto& ctx = quatvk_test::gpu();
     for (double scale : {1e18, 1e25, 1e30, 1e37}) {
         INFO("coordinates ~" << scale);
@@ -101,7 +103,8 @@ TEST_CASE("bad input: align with points down to 1e-35 (float32 products would un
     }
 }
 
-TEST_CASE("bad input: NaN / infinity in points or weights, negative weights: the same flags on GPU and CPU", "[gpu][badinput]") {
+TEST_CASE("bad input: NaN / infinity in points or weights, negative weights: the same flags on GPU and CPU",
+          "[gpu][badinput]") {
     auto& ctx = quatvk_test::gpu();
     Pts p = points(50, 1.0, 5);
     std::vector<float> w(50, 1.0f);
@@ -148,7 +151,8 @@ TEST_CASE("bad input: NaN / infinity in points or weights, negative weights: the
     }
 }
 
-TEST_CASE("bad input: zero and NaN quaternions in a mean are flagged alike, element-wise a zero quaternion gives NaN", "[gpu][badinput]") {
+TEST_CASE("bad input: zero and NaN quaternions in a mean are flagged alike, element-wise a zero quaternion gives NaN",
+          "[gpu][badinput]") {
     auto& ctx = quatvk_test::gpu();
     std::vector<Quat> q = quatvk_test::randomQuats(40, 8);
     for (Quat bad : {Quat{0, 0, 0, 0}, Quat{kNan, 0, 0, 1}, Quat{0, kInf, 0, 1}}) {
@@ -178,7 +182,8 @@ TEST_CASE("bad input: zero and NaN quaternions in a mean are flagged alike, elem
     CHECK(std::isnan(cn[0].w));
 }
 
-TEST_CASE("bad input: non-orthogonal and reflection matrices give the same quaternion on GPU and CPU", "[gpu][badinput]") {
+TEST_CASE("bad input: non-orthogonal and reflection matrices give the same quaternion on GPU and CPU",
+          "[gpu][badinput]") {
     auto& ctx = quatvk_test::gpu();
     auto q = quatvk_test::randomQuats(400, 9);
     std::vector<Mat3> m(q.size());
@@ -220,8 +225,10 @@ TEST_CASE("bad input: NaN key or query times of tracks are an InvalidArgument on
     CHECK_THROWS_AS(cpu::sampleTracks<float>(KeyframeTracks{koff, badTimes, keys}, qoff, ok, out), InvalidArgument);
     CHECK_THROWS_AS(gpu::sampleTracks(ctx, KeyframeTracks{koff, times, keys}, qoff, queries, out), InvalidArgument);
     CHECK_THROWS_AS(cpu::sampleTracks<float>(KeyframeTracks{koff, times, keys}, qoff, queries, out), InvalidArgument);
-    CHECK_THROWS_AS(gpu::sampleTracks(ctx, KeyframeTracks{koff, times, keys}, qoff, queries, out, true), InvalidArgument);
-    CHECK_THROWS_AS(cpu::sampleTracks<float>(KeyframeTracks{koff, times, keys}, qoff, queries, out, true), InvalidArgument);
+    CHECK_THROWS_AS(gpu::sampleTracks(ctx, KeyframeTracks{koff, times, keys}, qoff, queries, out, true),
+                    InvalidArgument);
+    CHECK_THROWS_AS(cpu::sampleTracks<float>(KeyframeTracks{koff, times, keys}, qoff, queries, out, true),
+                    InvalidArgument);
 }
 
 TEST_CASE("bad input: size and offsets errors have one message style on GPU and CPU, naming the op and the argument",

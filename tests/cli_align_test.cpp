@@ -26,7 +26,8 @@ Files makeFiles() {
     Files f;
     f.dir = tempDir("align");
     std::string a, b, ga, gb;
-    const double pts[8][3] = {{1, 0, 0}, {0, 2, 0}, {0, 0, 3}, {1, 1, 0}, {-1, 2, 1}, {2, -1, 1}, {0.5, 0.5, -2}, {-2, -1, -1}};
+    const double pts[8][3] = {{1, 0, 0},  {0, 2, 0},  {0, 0, 3},      {1, 1, 0},
+                              {-1, 2, 1}, {2, -1, 1}, {0.5, 0.5, -2}, {-2, -1, -1}};
     for (int i = 0; i < 8; ++i) {
         const double* p = pts[i];
         char la[128], lb[128];
@@ -66,8 +67,9 @@ TEST_CASE("cli: align recovers a known motion (CSV row, --check, --device cpu, -
     auto j = runCli("align --src ga.csv --dst gb.csv --groups --json -o out.json", "", f.dir);
     REQUIRE(j.rc == 0);
     std::string json = quatvk_test::readFile(f.dir + "/out.json");
-    CHECK_THAT(json, Catch::Contains("\"group\": 10") && Catch::Contains("\"group\": 11") && Catch::Contains("\"matrix\"") &&
-                         Catch::Contains("\"eigenvalues\"") && Catch::Contains("\"flags\": 0"));
+    CHECK_THAT(json, Catch::Contains("\"group\": 10") && Catch::Contains("\"group\": 11") &&
+                         Catch::Contains("\"matrix\"") && Catch::Contains("\"eigenvalues\"") &&
+                         Catch::Contains("\"flags\": 0"));
     auto g = runCli("align --src ga.csv --dst gb.csv --groups", "", f.dir);
     REQUIRE(g.rc == 0);
     auto v = numbers(g.out);
@@ -166,7 +168,8 @@ TEST_CASE("cli: mean of +-90 degrees about y is the identity, groups, sign invar
     CHECK(wv[2] == Approx(0.38268343).margin(1e-6));
 }
 
-TEST_CASE("cli: align -w with one dominant weight (1e6, 1e10) gives the rotation of the double reference", "[cli][gpu]") {
+TEST_CASE("cli: align -w with one dominant weight (1e6, 1e10) gives the rotation of the double reference",
+          "[cli][gpu]") {
     std::string dir = tempDir("align_heavy");
     std::string a, b;
     std::uint64_t s = 12345;

@@ -11,12 +11,12 @@
 #include "quatvk/version.hpp"
 #include "support.hpp"
 
+using Catch::Matchers::Contains;
+using Catch::Matchers::Equals;
 using quatvk::cli::Args;
 using quatvk::cli::helpText;
 using quatvk::cli::OptionSpec;
 using quatvk::cli::UsageError;
-using Catch::Matchers::Contains;
-using Catch::Matchers::Equals;
 
 namespace {
 
@@ -102,7 +102,8 @@ TEST_CASE("args: rejections name the offending argument", "[cli]") {
         CHECK_THROWS_WITH(parse({"--angle"}), Contains("--angle VALUE"));
     }
     SECTION("empty values (a script's unset variable) are refused, never read as stdin or stdout") {
-        CHECK_THROWS_WITH(parse({"--from", ""}), Equals("option --from got an empty value (FILE; '-' means stdin or stdout)"));
+        CHECK_THROWS_WITH(parse({"--from", ""}),
+                          Equals("option --from got an empty value (FILE; '-' means stdin or stdout)"));
         CHECK_THROWS_WITH(parse({"-i", ""}), Contains("option --from got an empty value"));
         CHECK_THROWS_WITH(parse({"--from="}), Contains("option --from got an empty value"));
         CHECK_THROWS_WITH(parse({"-i="}), Contains("option --from got an empty value"));
@@ -114,7 +115,8 @@ TEST_CASE("args: rejections name the offending argument", "[cli]") {
     }
     SECTION("repeated options, also mixing long and short names") {
         CHECK_THROWS_WITH(parse({"--from", "a", "--from", "b"}), Contains("option --from given more than once"));
-        CHECK_THROWS_WITH(parse({"--from", "a", "-i", "b"}), Contains("--from given more than once") && Contains("'-i'"));
+        CHECK_THROWS_WITH(parse({"--from", "a", "-i", "b"}),
+                          Contains("--from given more than once") && Contains("'-i'"));
         CHECK_THROWS_WITH(parse({"-v", "--verbose"}), Contains("--verbose given more than once"));
     }
     SECTION("stray positional arguments") {
@@ -125,7 +127,8 @@ TEST_CASE("args: rejections name the offending argument", "[cli]") {
         CHECK_THROWS_WITH(parse({"-5"}), Equals("unexpected argument '-5'"));
     }
     SECTION("bad integers and numbers") {
-        CHECK_THROWS_WITH(parse({"-n", "abc"}).integer("count", 0), Equals("option --count expects an integer, got 'abc'"));
+        CHECK_THROWS_WITH(parse({"-n", "abc"}).integer("count", 0),
+                          Equals("option --count expects an integer, got 'abc'"));
         CHECK_THROWS_WITH(parse({"-n", "1.5"}).integer("count", 0), Contains("expects an integer, got '1.5'"));
         CHECK_THROWS_WITH(parse({"-n", ""}), Contains("option --count got an empty value"));
         CHECK_THROWS_WITH(parse({"-n", "+-1"}).integer("count", 0), Contains("expects an integer"));
@@ -156,9 +159,9 @@ TEST_CASE("args: help text", "[cli]") {
     CHECK(h.back() == '\n');
 
     // Long help is wrapped and aligned; '\n' starts a new line.
-    const std::vector<OptionSpec> s{{"x", 0, false, std::string(30, 'a') + " " + std::string(30, 'b') + " " +
-                                                         std::string(30, 'c') + "\nsecond",
-                                     ""}};
+    const std::vector<OptionSpec> s{
+        {"x", 0, false, std::string(30, 'a') + " " + std::string(30, 'b') + " " + std::string(30, 'c') + "\nsecond",
+         ""}};
     const std::string w = helpText("", s);
     CHECK(w.rfind("options:\n", 0) == 0);
     CHECK_THAT(w, Contains("  --x  ") && Contains("\n" + std::string(11, ' ') + std::string(30, 'c') + "\n") &&

@@ -52,7 +52,8 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
 
     // Records: exactly the nine fields, the types right, the backends from the documented set.
     REQUIRE(j["results"].is_array());
-    const std::set<std::string> fields = {"op", "backend", "n", "device_ms", "wall_ms", "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"};
+    const std::set<std::string> fields = {"op",     "backend",     "n",        "device_ms",        "wall_ms",
+                                          "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"};
     const std::set<std::string> backends = {"gpu", "cpu_ref", "glm", "eigen", "plain_loop"};
     std::set<std::string> ops, backendsAt1024;
     for (const auto& rec : j["results"]) {
@@ -80,8 +81,9 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
         }
     }
     CHECK(backendsAt1024 == std::set<std::string>{"gpu", "cpu_ref", "glm"});
-    for (const char* fixed : {"context_create", "empty_dispatch", "first_dispatch_to_matrix", "to_matrix_1000_calls_of_1000",
-                              "to_matrix_1_call_of_1000000", "cli_convert_cold_cache", "cli_convert_warm_cache"}) {
+    for (const char* fixed :
+         {"context_create", "empty_dispatch", "first_dispatch_to_matrix", "to_matrix_1000_calls_of_1000",
+          "to_matrix_1_call_of_1000000", "cli_convert_cold_cache", "cli_convert_warm_cache"}) {
         INFO(fixed);
         CHECK(ops.count(fixed) == 1);
     }
@@ -89,7 +91,8 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
     CHECK_THAT(quatvk_test::readFile(svg), Catch::StartsWith("<svg"));
 
     // The README's Performance table comes from this JSON through scripts/perf_table.py.
-    const std::string cmd = "/usr/bin/python3 " QUATVK_SOURCE_DIR "/scripts/perf_table.py " + json + " > " + dir + "/perf.md";
+    const std::string cmd =
+        "/usr/bin/python3 " QUATVK_SOURCE_DIR "/scripts/perf_table.py " + json + " > " + dir + "/perf.md";
     REQUIRE(std::system(cmd.c_str()) == 0);
     const std::string md = quatvk_test::readFile(dir + "/perf.md");
     CHECK_THAT(md, Catch::Contains("| to_matrix | 1,024 |"));
@@ -111,11 +114,13 @@ TEST_CASE("cli: bench rejects unknown ops and bad sizes, writing nothing", "[cli
     CHECK(!std::filesystem::exists(dir + "/x.json"));
 }
 
-TEST_CASE("cli: bench runs the track sampler modes and rotation splines, checked, with their baselines", "[cli][bench]") {
+TEST_CASE("cli: bench runs the track sampler modes and rotation splines, checked, with their baselines",
+          "[cli][bench]") {
     (void)quatvk_test::gpu();  // no device: exit 77 (skipped), never a pass
     const std::string dir = tempDir("bench_tracks");
     const std::string json = dir + "/t.json";
-    auto r = runCli("bench --quick --ops tracks_step,tracks_cubicspline,tracks_spline --sizes 1024 --no-fixed --json " + json);
+    auto r = runCli("bench --quick --ops tracks_step,tracks_cubicspline,tracks_spline --sizes 1024 --no-fixed --json " +
+                    json);
     INFO(r.err);
     REQUIRE(r.rc == 0);
     CHECK_THAT(r.out, Catch::Contains("check: step sample quaternion components max error"));
@@ -186,7 +191,8 @@ TEST_CASE("cli: bench writes through links and into device nodes and FIFOs, neve
     // user cannot replace.
     const bool node = ::mknod((dir + "/null").c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0;
     const std::string dev = node ? dir + "/null" : std::string("/dev/null");
-    struct stat before {}, st {};
+    struct stat before {
+    }, st{};
     REQUIRE(::stat(dev.c_str(), &before) == 0);
     REQUIRE(S_ISCHR(before.st_mode));
     // A symbolic link is written through (the file it names replaced, its mode kept); the device
@@ -198,7 +204,8 @@ TEST_CASE("cli: bench writes through links and into device nodes and FIFOs, neve
     INFO(r.out << r.err);
     REQUIRE(r.rc == 0);
     CHECK(std::filesystem::is_symlink(dir + "/link.json"));
-    CHECK(nlohmann::json::parse(quatvk_test::readFile(dir + "/real.json"))["header"]["ops"] == nlohmann::json::array({"to_matrix"}));
+    CHECK(nlohmann::json::parse(quatvk_test::readFile(dir + "/real.json"))["header"]["ops"] ==
+          nlohmann::json::array({"to_matrix"}));
     CHECK(benchModeOf(dir + "/real.json") == 0600u);
     REQUIRE(::lstat(dev.c_str(), &st) == 0);
     CHECK(S_ISCHR(st.st_mode));

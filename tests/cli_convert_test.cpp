@@ -2,8 +2,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <numbers>
 #include <filesystem>
+#include <numbers>
 #include <sstream>
 
 #include "support.hpp"
@@ -77,7 +77,9 @@ TEST_CASE("cli: bad input names file, line and column, exit 2, no output file", 
     writeFile(dir, "zero.csv", "0 0 0 1\n0 0 0 0\n");
     writeFile(dir, "empty.csv", "# nothing\n");
     writeFile(dir, "refl.csv", "1 0 0 0 1 0 0 0 -1\n");
-    struct Case { std::string args, message; };
+    struct Case {
+        std::string args, message;
+    };
     const Case cases[] = {
         {"convert --from quat --to matrix -i cols.csv -o out.csv", "cols.csv:2"},
         {"convert --from quat --to matrix -i text.csv -o out.csv", "text.csv:2:2"},
@@ -91,7 +93,9 @@ TEST_CASE("cli: bad input names file, line and column, exit 2, no output file", 
 }
 
 TEST_CASE("cli: usage errors exit 2 and say what is wrong", "[cli]") {
-    struct Case { std::string args, message; };
+    struct Case {
+        std::string args, message;
+    };
     const Case cases[] = {
         {"convert --from quat", "missing required option --to"},
         {"convert --from quaternion --to matrix", "unknown kind 'quaternion'"},
@@ -114,8 +118,8 @@ TEST_CASE("cli: usage errors exit 2 and say what is wrong", "[cli]") {
 
 TEST_CASE("cli: compose and rotate with broadcasting, row-count mismatch", "[cli][gpu]") {
     std::string dir = tempDir("compose");
-    writeFile(dir, "a.csv", "0 0 0.70710678 0.70710678\n");                       // Rz(90)
-    writeFile(dir, "b.csv", "0.70710678 0 0 0.70710678\n0 0 0 1\n");             // Rx(90), identity
+    writeFile(dir, "a.csv", "0 0 0.70710678 0.70710678\n");           // Rz(90)
+    writeFile(dir, "b.csv", "0.70710678 0 0 0.70710678\n0 0 0 1\n");  // Rx(90), identity
     writeFile(dir, "p.csv", "0 1 0\n1 0 0\n");
     auto c = runCli("compose -a a.csv -b b.csv -o ab.csv --check", "", dir);
     REQUIRE(c.rc == 0);
@@ -145,7 +149,8 @@ TEST_CASE("cli: validate, devices and demo", "[cli][gpu]") {
     CHECK_THAT(d.out, Catch::Contains("\"chosen\": true"));
     auto nodev = runCli("devices", "", "");
     CHECK(nodev.rc == 0);
-    auto demo = runCli("demo --seconds 0.5 --performers 1 --out " + tempDir("cli-demo") + "/out");  // the full check: demo_cli_test.cpp
+    auto demo = runCli("demo --seconds 0.5 --performers 1 --out " + tempDir("cli-demo") +
+                       "/out");  // the full check: demo_cli_test.cpp
     CHECK(demo.rc == 0);
     CHECK_THAT(demo.out, Catch::Contains("all stages ok"));
 }
@@ -159,8 +164,9 @@ TEST_CASE("cli: no matching device is a device error (exit 3) that lists the dev
 TEST_CASE("cli: without any Vulkan driver the error says how to install lavapipe (exit 3)", "[cli]") {
     auto r = runCli("convert --from quat --to matrix", "0 0 0 1\n", "");
     REQUIRE(r.rc == 0);  // sanity: works with the driver
-    auto none = quatvk_test::runCliEnv("QUATVK_VALIDATION=0 VK_ICD_FILENAMES=/nonexistent/icd.json VK_DRIVER_FILES=/nonexistent/icd.json",
-                                       "convert --from quat --to matrix", "0 0 0 1\n");
+    auto none = quatvk_test::runCliEnv(
+        "QUATVK_VALIDATION=0 VK_ICD_FILENAMES=/nonexistent/icd.json VK_DRIVER_FILES=/nonexistent/icd.json",
+        "convert --from quat --to matrix", "0 0 0 1\n");
     CHECK(none.rc == 3);
     CHECK_THAT(none.err, Catch::Contains("mesa-vulkan-drivers"));
     CHECK(none.out.empty());
@@ -188,8 +194,9 @@ TEST_CASE("cli convert: quaternions of any scale and either sign give the rotati
     // (each gives the rotation of q/|q|, the same for q and -q: the half-turn row 1,0,0,0 at
     // negative scales checks that toEuler gives pi, not -pi); quaternions out take the normalised
     // w >= 0 form. Every result must match the unit, w >= 0 form of each row.
-    const double rows[][4] = {{0.1, -0.2, 0.3, 0.9}, {0.5, 0.5, -0.5, 0.5}, {0.0, 0.0, 0.7071067811865476, 0.7071067811865476},
-                              {0.3, 0.1, -0.6, -0.2}, {1.0, 0.0, 0.0, 0.0}, {0.0, 0.6, 0.0, 0.8}};
+    const double rows[][4] = {
+        {0.1, -0.2, 0.3, 0.9},  {0.5, 0.5, -0.5, 0.5}, {0.0, 0.0, 0.7071067811865476, 0.7071067811865476},
+        {0.3, 0.1, -0.6, -0.2}, {1.0, 0.0, 0.0, 0.0},  {0.0, 0.6, 0.0, 0.8}};
     // 1e-30 and 1e30 as well: the CLI refuses only a zero norm, as the library and the Python
     // module (a threshold |q|^2 <= 1e-30 would refuse valid input).
     const double scales[] = {1e-30, -1e-20, 1e-7, -1e-7, 1.0, -1.0, 3e5, -3e5, 1e30};
@@ -226,7 +233,8 @@ TEST_CASE("cli: --sync and QUATVK_SYNC=1 write the same file as the default", "[
     writeFile(dir, "q.csv", "0.1,0.2,0.3,0.9\n0,0,1,0\n");
     auto plain = runCli("convert --from quat --to matrix -i q.csv -o a.npy", "", dir);
     auto sync = runCli("convert --from quat --to matrix --sync -i q.csv -o b.npy", "", dir);
-    auto env = quatvk_test::runCliEnv("QUATVK_SYNC=1", "convert --from quat --to matrix -i " + dir + "/q.csv -o " + dir + "/c.npy");
+    auto env = quatvk_test::runCliEnv("QUATVK_SYNC=1",
+                                      "convert --from quat --to matrix -i " + dir + "/q.csv -o " + dir + "/c.npy");
     REQUIRE(plain.rc == 0);
     REQUIRE(sync.rc == 0);
     REQUIRE(env.rc == 0);
@@ -244,7 +252,11 @@ TEST_CASE("cli convert: --degrees reduces large angles modulo 360 before roundin
     // 100000.5 deg = 277 turns + 280.5 deg = -79.5 deg: the half angle's sine and cosine to 1e-7
     // (float(100000.5 * pi / 180) was 1.3e-5 rad off, and --check passed: both paths shared it).
     const double h = -79.5 * std::numbers::pi / 360.0;
-    struct Case { const char* args; const char* row; std::vector<double> want; };
+    struct Case {
+        const char* args;
+        const char* row;
+        std::vector<double> want;
+    };
     const Case cases[] = {
         {"--from euler --seq xyz", "100000.5 0 0\n", {std::sin(h), 0, 0, std::cos(h)}},
         {"--from euler --seq ZYX", "0 0 -100000.5\n", {-std::sin(h), 0, 0, std::cos(h)}},

@@ -33,15 +33,20 @@ float fromBits(std::uint32_t u) {
 }  // namespace
 
 TEST_CASE("formatG9: the text of %.9g for named values (zeros, ties, decades, range ends, non-finite)") {
-    const float named[] = {0.0f, -0.0f, 1.0f, -1.0f, 0.1f, 0.5f, 1e-4f, 9.99999e-5f, 1e-5f, 123456789.0f, 1e9f, 999999999.0f,
-                           1e8f, 99999999.0f, 0.25f, 3.14159265f, -2.71828183f, 1e-19f, 1e36f, 1e38f, 3.4028235e38f,
-                           std::numeric_limits<float>::min(), std::numeric_limits<float>::denorm_min(), 1e-40f,
+    const float named[] = {0.0f, -0.0f, 1.0f, -1.0f, 0.1f, 0.5f, 1e-4f, 9.99999e-5f, 1e-5f, 123456789.0f, 1e9f,
+                           999999999.0f, 1e8f, 99999999.0f, 0.25f, 3.14159265f, -2.71828183f, 1e-19f, 1e36f, 1e38f,
+                           3.4028235e38f, std::numeric_limits<float>::min(), std::numeric_limits<float>::denorm_min(),
+                           1e-40f,
                            // exact ties at the 10th digit (2^-14 = 6.103515625e-05) and neighbours
-                           std::ldexp(1.0f, -14), std::ldexp(1.0f, -24), std::ldexp(3.0f, -15), 16777216.0f, 16777215.0f,
-                           std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                           std::ldexp(1.0f, -14), std::ldexp(1.0f, -24), std::ldexp(3.0f, -15), 16777216.0f,
+                           16777215.0f, std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
                            std::numeric_limits<float>::quiet_NaN()};
     for (float v : named) {
-        INFO("value bits " << std::hex << [&] { std::uint32_t u; std::memcpy(&u, &v, 4); return u; }());
+        INFO("value bits " << std::hex << [&] {
+            std::uint32_t u;
+            std::memcpy(&u, &v, 4);
+            return u;
+        }());
         CHECK(fast(v) == reference(v));
     }
     CHECK(fast(0.1f) == "0.100000001");
@@ -65,6 +70,6 @@ TEST_CASE("formatG9: the text of %.9g across every exponent (2^32 bit patterns, 
     for (std::uint32_t u = 0x38d1b717u; u < 0x38d1b717u + (1u << 18); ++u) check(u);
     for (std::uint32_t u = 0x4cbebc20u - (1u << 17); u < 0x4cbebc20u + (1u << 17); ++u) check(u);
     INFO("first differing bit pattern: " << std::hex << first << " (" << reference(fromBits(first)) << " vs "
-                                          << fast(fromBits(first)) << ")");
+                                         << fast(fromBits(first)) << ")");
     CHECK(differ == 0);
 }

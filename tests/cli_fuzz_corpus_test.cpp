@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "args.hpp"
-#include "quatvk/errors.hpp"
-#include "support.hpp"
 #include "fuzz/spec.hpp"
 #include "io/table.hpp"
+#include "quatvk/errors.hpp"
+#include "support.hpp"
 
 namespace fs = std::filesystem;
 using namespace quatvk::cli;
@@ -60,7 +60,8 @@ TEST_CASE("fuzz corpus: CSV and .npy seeds and regression inputs are accepted or
         const std::string bytes = quatvk_test::readFile(p.string());
         if (bytes.empty()) continue;
         const std::string_view body = std::string_view(bytes).substr(1);
-        const bool layout = acceptedOrInputError([&] { (void)parseNpyLayout(body, "fuzz.npy", fuzzReadSpec(bytes[0])); });
+        const bool layout =
+            acceptedOrInputError([&] { (void)parseNpyLayout(body, "fuzz.npy", fuzzReadSpec(bytes[0])); });
         const bool full = acceptedOrInputError([&] { (void)parseNpy(body, "fuzz.npy", fuzzReadSpec(bytes[0])); });
         CHECK((layout || !full));  // whatever parseNpy accepts, the header-only parse accepts
         npyAccepted += full;
@@ -74,9 +75,10 @@ TEST_CASE("fuzz corpus: CSV and .npy seeds and regression inputs are accepted or
 
 TEST_CASE("fuzz corpus: option-parser seeds and regression inputs parse or throw UsageError", "[cli]") {
     const std::vector<OptionSpec> specs = {
-        {"from", 0, true, "", ""},  {"to", 0, true, "", ""},  {"seq", 0, true, "", ""},   {"degrees", 0, false, "", ""},
-        {"input", 'i', true, "", ""}, {"output", 'o', true, "", ""}, {"n", 'n', true, "", ""}, {"angle", 'a', true, "", ""},
-        {"device", 0, true, "", ""}, {"check", 0, false, "", ""}, {"help", 'h', false, "", ""},
+        {"from", 0, true, "", ""},     {"to", 0, true, "", ""},      {"seq", 0, true, "", ""},
+        {"degrees", 0, false, "", ""}, {"input", 'i', true, "", ""}, {"output", 'o', true, "", ""},
+        {"n", 'n', true, "", ""},      {"angle", 'a', true, "", ""}, {"device", 0, true, "", ""},
+        {"check", 0, false, "", ""},   {"help", 'h', false, "", ""},
     };
     const auto files = inputs("args");
     REQUIRE(files.size() >= 10);
@@ -102,15 +104,12 @@ TEST_CASE("fuzz corpus: option-parser seeds and regression inputs parse or throw
                 if (!s.takesValue) continue;
                 try {
                     (void)args.integer(s.longName, 1);
-                } catch (const UsageError&) {
-                }
+                } catch (const UsageError&) {}
                 try {
                     (void)args.number(s.longName, 1);
-                } catch (const UsageError&) {
-                }
+                } catch (const UsageError&) {}
             }
-        } catch (const UsageError&) {
-        }
+        } catch (const UsageError&) {}
     }
     CHECK(parsed > 0);
     CHECK(parsed < files.size());

@@ -61,7 +61,8 @@ TEST_CASE("cli limits: a .npy header is checked against the file's real size fir
     writeFile(dir, "claim.npy", npyHeader("(1000000000, 4)"));  // says 32 GB, holds none
     auto t = timed("convert --from quat --to matrix --device cpu -i claim.npy -o out.csv", "", dir);
     CHECK(t.r.rc == 2);
-    CHECK_THAT(t.r.err, Catch::Contains("claim.npy: truncated .npy file (shape (1000000000, 4) float64 needs 32000000000 data bytes, the file has 0)"));
+    CHECK_THAT(t.r.err, Catch::Contains("claim.npy: truncated .npy file (shape (1000000000, 4) float64 needs "
+                                        "32000000000 data bytes, the file has 0)"));
     CHECK(t.seconds < 5);
     CHECK_FALSE(fs::exists(dir + "/out.csv"));
     // A file given as stdin is a file too; through a pipe there is no size to compare, so the
@@ -73,13 +74,18 @@ TEST_CASE("cli limits: a .npy header is checked against the file's real size fir
     const auto t0 = std::chrono::steady_clock::now();
     // (-o -: a whole-input read, which must fit in memory; streamed into a file, the same input
     // fails as truncated at its first chunk, below.)
-    const std::string cmd = "cd '" + dir + "' && cat claim2.npy | '" QUATVK_CLI_PATH "' convert --from quat --to matrix --device cpu -o - >/dev/null 2>pipe.err";
+    const std::string cmd = "cd '" + dir +
+                            "' && cat claim2.npy | '" QUATVK_CLI_PATH
+                            "' convert --from quat --to matrix --device cpu -o - >/dev/null 2>pipe.err";
     const int status = std::system(cmd.c_str());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 3));
-    CHECK_THAT(readFile(dir + "/pipe.err"), Catch::Contains("out of memory: reading <stdin> (shape (100000000000000, 4), float64) needs"));
+    CHECK_THAT(readFile(dir + "/pipe.err"),
+               Catch::Contains("out of memory: reading <stdin> (shape (100000000000000, 4), float64) needs"));
     CHECK(seconds < 5);
-    const std::string streamed = "cd '" + dir + "' && cat claim2.npy | '" QUATVK_CLI_PATH "' convert --from quat --to matrix --device cpu -o out.csv 2>pipe2.err";
+    const std::string streamed = "cd '" + dir +
+                                 "' && cat claim2.npy | '" QUATVK_CLI_PATH
+                                 "' convert --from quat --to matrix --device cpu -o out.csv 2>pipe2.err";
     const int status2 = std::system(streamed.c_str());
     CHECK((WIFEXITED(status2) && WEXITSTATUS(status2) == 2));
     CHECK_THAT(readFile(dir + "/pipe2.err"), Catch::Contains("<stdin>: truncated .npy file"));
@@ -90,7 +96,8 @@ TEST_CASE("cli limits: a .npy header is checked against the file's real size fir
     writeFile(dir, "v2.npy", v2 + "{}");
     auto h = timed("convert --from quat --to matrix --device cpu -i v2.npy -o out.csv", "", dir);
     CHECK(h.r.rc == 2);
-    CHECK_THAT(h.r.err, Catch::Contains("v2.npy: the .npy header claims 4294967295 bytes (at most 1048576 are accepted)"));
+    CHECK_THAT(h.r.err,
+               Catch::Contains("v2.npy: the .npy header claims 4294967295 bytes (at most 1048576 are accepted)"));
 }
 
 TEST_CASE("cli limits: a huge sparse .npy or CSV fails at once with out of memory (exit 3)", "[cli]") {

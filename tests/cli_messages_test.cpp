@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "io/table.hpp"
 #include "quatvk/align.hpp"
 #include "quatvk/errors.hpp"
 #include "support.hpp"
-#include "io/table.hpp"
 
 namespace fs = std::filesystem;
 using quatvk_test::checkRejected;
@@ -27,7 +27,8 @@ using quatvk_test::tempDir;
 using quatvk_test::writeFile;
 
 namespace {
-const char* kNoDriver = "QUATVK_VALIDATION=0 VK_ICD_FILENAMES=/nonexistent/icd.json VK_DRIVER_FILES=/nonexistent/icd.json";
+const char* kNoDriver =
+    "QUATVK_VALIDATION=0 VK_ICD_FILENAMES=/nonexistent/icd.json VK_DRIVER_FILES=/nonexistent/icd.json";
 const std::string kMatrix = "1,0,0,0,1,0,0,0,1\n-1,0,0,0,-1,0,0,0,1\n";
 }  // namespace
 
@@ -50,9 +51,11 @@ TEST_CASE("cli messages: a first line of binary garbage is not a header", "[cli]
     checkRejected("convert --from quat --to matrix --device cpu -i g.csv -o out.csv",
                   "g.csv:1:1: not a number: '\\x00\\x01\\x02' (and not a header line either", dir);
     writeFile(dir, "dash.csv", "-,-,-,-\n0,0,0,1\n");
-    checkRejected("convert --from quat --to matrix --device cpu -i dash.csv -o out.csv", "dash.csv:1:1: not a number: '-'", dir);
+    checkRejected("convert --from quat --to matrix --device cpu -i dash.csv -o out.csv",
+                  "dash.csv:1:1: not a number: '-'", dir);
     // Names are still headers: letters, digits, punctuation, UTF-8.
-    for (const char* header : {"x,y,z,w", "qx [1],qy,qz,qw", "q_x q_y q_z q_w", "\xCE\xB1,\xCE\xB2,\xCE\xB3,\xCE\xB4", "x1,y2,z3,w4"}) {
+    for (const char* header :
+         {"x,y,z,w", "qx [1],qy,qz,qw", "q_x q_y q_z q_w", "\xCE\xB1,\xCE\xB2,\xCE\xB3,\xCE\xB4", "x1,y2,z3,w4"}) {
         INFO(header);
         auto r = runCli("convert --from quat --to matrix --device cpu", std::string(header) + "\n0,0,0,1\n0,0,1,0\n");
         CHECK(r.rc == 0);
@@ -80,7 +83,8 @@ TEST_CASE("cli messages: singular and non-orthogonal matrices are described in p
     CHECK_THAT(r.err, Catch::Contains("huge.csv:1: matrix is not a rotation (|R^T R - I| = 1e+60 > 0.05)"));
     CHECK(r.err.size() < 200);  // not 79 digits
     writeFile(dir, "scaled.csv", "2,0,0,0,2,0,0,0,2\n");
-    checkRejected("convert --from matrix --to quat --device cpu -i scaled.csv -o out.csv", "(|R^T R - I| = 3 > 0.05)", dir);
+    checkRejected("convert --from matrix --to quat --device cpu -i scaled.csv -o out.csv", "(|R^T R - I| = 3 > 0.05)",
+                  dir);
 }
 
 TEST_CASE("cli messages: one 'quatvk CMD:' prefix on library errors", "[cli][gpu]") {
@@ -106,9 +110,10 @@ TEST_CASE("cli contract: QUATVK_DEVICE=cpu works like --device cpu, --device win
     writeFile(dir, "a.csv", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
     // No Vulkan driver at all: only the CPU path can answer.
     const std::string env = std::string(kNoDriver) + " QUATVK_DEVICE=cpu";
-    for (const std::string args : {"convert --from quat --to matrix -i " + dir + "/q.csv",
-                                   "compose -a " + dir + "/q.csv -b " + dir + "/q.csv --check",
-                                   "mean -i " + dir + "/q.csv", "align --src " + dir + "/a.csv --dst " + dir + "/a.csv"}) {
+    for (const std::string args :
+         {"convert --from quat --to matrix -i " + dir + "/q.csv",
+          "compose -a " + dir + "/q.csv -b " + dir + "/q.csv --check", "mean -i " + dir + "/q.csv",
+          "align --src " + dir + "/a.csv --dst " + dir + "/a.csv"}) {
         INFO(args);
         auto viaEnv = runCliEnv(env, args);
         auto viaOption = runCliEnv(kNoDriver, args + " --device cpu");
@@ -169,11 +174,13 @@ TEST_CASE("cli contract: group ids must lie below 2^53 in magnitude, never merge
     // 9007199254740993 reads as 9007199254740992: two groups would silently become one.
     writeFile(dir, "q.csv", "9007199254740993,0,0,0,1\n9007199254740992,0,0,1,0\n");
     checkRejected("mean --groups --device cpu -i q.csv -o out.csv",
-                  "q.csv:1:1: group id 9007199254740992 is too large: ids must lie strictly between -2^53 and 2^53", dir);
+                  "q.csv:1:1: group id 9007199254740992 is too large: ids must lie strictly between -2^53 and 2^53",
+                  dir);
     writeFile(dir, "neg.csv", "-9007199254740992,0,0,0,1\n");
     checkRejected("mean --groups --device cpu -i neg.csv -o out.csv", "group id -9007199254740992 is too large", dir);
     writeFile(dir, "pa.csv", "1e300,0,0,0\n1e300,1,0,0\n1e300,0,1,0\n");
-    checkRejected("align --groups --device cpu --src pa.csv --dst pa.csv -o out.csv", "pa.csv:1:1: group id 1.0000000000000001e+300 is too large", dir);
+    checkRejected("align --groups --device cpu --src pa.csv --dst pa.csv -o out.csv",
+                  "pa.csv:1:1: group id 1.0000000000000001e+300 is too large", dir);
     // The largest exact ids are fine, and stay apart.
     writeFile(dir, "ok.csv", "9007199254740991,0,0,0,1\n9007199254740990,0,0,1,0\n-9007199254740991,0,1,0,0\n");
     auto r = runCli("mean --groups --device cpu -i ok.csv", "", dir);
@@ -183,7 +190,8 @@ TEST_CASE("cli contract: group ids must lie below 2^53 in magnitude, never merge
     writeFile(dir, "kt.csv", "9007199254740993,0,0,0,0,1\n9007199254740993,1,0,0,1,0\n");
     writeFile(dir, "tt.csv", "9007199254740993,0.5\n");
     checkRejected("sample --tracks --device cpu --keys kt.csv --times tt.csv -o out.csv",
-                  "kt.csv:1:1: track id 9007199254740992 is too large: ids must lie strictly between -2^53 and 2^53", dir);
+                  "kt.csv:1:1: track id 9007199254740992 is too large: ids must lie strictly between -2^53 and 2^53",
+                  dir);
     writeFile(dir, "kt2.csv", "9007199254740991,0,0,0,0,1\n9007199254740991,1,0,0,1,0\n");
     writeFile(dir, "tt2.csv", "9007199254740991,0.5\n");
     CHECK(runCli("sample --tracks --device cpu --keys kt2.csv --times tt2.csv", "", dir).rc == 0);
@@ -211,7 +219,8 @@ TEST_CASE("cli contract: compose --check is relative for non-unit products", "[c
     writeFile(dir, "b.csv", b);
     auto r = runCli("compose -a a.csv -b b.csv --check --device cpu -o out.csv", "", dir);
     CHECK(r.rc == 0);
-    CHECK_THAT(r.err, Catch::Contains("check: quaternion components (relative to max(1, |a b|)) max error") && Catch::Contains(": ok"));
+    CHECK_THAT(r.err, Catch::Contains("check: quaternion components (relative to max(1, |a b|)) max error") &&
+                          Catch::Contains(": ok"));
     CHECK(fs::exists(dir + "/out.csv"));
 }
 
@@ -248,7 +257,9 @@ TEST_CASE("cli contract: mean --check has align's conditioning allowance", "[cli
     CHECK(raw <= quatvk::kAlignRotationTol * allowance);
 }
 
-TEST_CASE("cli contract: a value beyond float32 is refused with its place, from float64 .npy files and every command's CSV", "[cli]") {
+TEST_CASE(
+    "cli contract: a value beyond float32 is refused with its place, from float64 .npy files and every command's CSV",
+    "[cli]") {
     // The library takes these values as float: 1e39 would become infinity (NaN results with exit
     // 0 if float64 .npy inputs and align, mean and sample's CSV were not checked). Track ids
     // and clock times stay double: 1e300 as a key time is no float32 value.
@@ -267,9 +278,12 @@ TEST_CASE("cli contract: a value beyond float32 is refused with its place, from 
     writeFile(dir, "k.csv", "0,0,0,0,1\n1e300,0,0,1e39,0\n");
     writeFile(dir, "t.csv", "0.5\n");
     const std::string beyond = "number out of range: ";
-    checkRejected("convert --from rotvec --to quat -i rv.npy -o out.csv", "rv.npy:row 2, column 1: " + beyond + "1e+39 (beyond float32", dir);
-    checkRejected("convert --from rotvec --to quat --device cpu -i rv.npy -o out.csv", "rv.npy:row 2, column 1: " + beyond, dir);
-    checkRejected("convert --from axis-angle --to quat -i aa.npy -o out.csv", "aa.npy:row 2, column 4: " + beyond + "-3.5e+38", dir);
+    checkRejected("convert --from rotvec --to quat -i rv.npy -o out.csv",
+                  "rv.npy:row 2, column 1: " + beyond + "1e+39 (beyond float32", dir);
+    checkRejected("convert --from rotvec --to quat --device cpu -i rv.npy -o out.csv",
+                  "rv.npy:row 2, column 1: " + beyond, dir);
+    checkRejected("convert --from axis-angle --to quat -i aa.npy -o out.csv",
+                  "aa.npy:row 2, column 4: " + beyond + "-3.5e+38", dir);
     checkRejected("rotate --quat id.csv --points rv.npy -o out.csv", "rv.npy:row 2, column 1: " + beyond, dir);
     checkRejected("align --src a.csv --dst b.csv -o out.csv", "b.csv:3:3: " + beyond + "'1e39' (beyond float32", dir);
     checkRejected("align --src a.csv --dst b.csv --check -o out.csv", "b.csv:3:3: " + beyond, dir);
@@ -287,7 +301,8 @@ TEST_CASE("cli contract: a value beyond float32 is refused with its place, from 
     CHECK(r.rc == 0);
 }
 
-TEST_CASE("cli contract: a non-finite result is never written with exit 0 (compose, rotate, sample cubicspline)", "[cli][gpu]") {
+TEST_CASE("cli contract: a non-finite result is never written with exit 0 (compose, rotate, sample cubicspline)",
+          "[cli][gpu]") {
     const std::string dir = tempDir("msg_nonfinite_result");
     writeFile(dir, "h.csv", "0,0,0,1\n3e38,0,0,3e38\n");
     writeFile(dir, "q45.csv", "0,0,0.38268343,0.92387953\n");
@@ -296,8 +311,10 @@ TEST_CASE("cli contract: a non-finite result is never written with exit 0 (compo
     writeFile(dir, "cz.csv", "0,0,0,0,0,0,0,0,1,0,0,0,0\n1,0,0,0,0,0,0,0,-1,0,0,0,0\n");
     writeFile(dir, "th.csv", "0.25\n0.5\n");
     for (const char* dev : {"", " --device cpu"}) {
-        checkRejected(std::string("compose -a h.csv -b h.csv -o out.csv") + dev, "h.csv:2: the product is not finite (inf, ", dir);
-        checkRejected(std::string("rotate -q q45.csv -p p.csv -o out.csv") + dev, "p.csv:2: the rotated point is not finite (", dir);
+        checkRejected(std::string("compose -a h.csv -b h.csv -o out.csv") + dev,
+                      "h.csv:2: the product is not finite (inf, ", dir);
+        checkRejected(std::string("rotate -q q45.csv -p p.csv -o out.csv") + dev,
+                      "p.csv:2: the rotated point is not finite (", dir);
         checkRejected(std::string("sample --keys cz.csv --times th.csv --interp cubicspline -o out.csv") + dev,
                       "th.csv:2: the sampled quaternion is not finite (", dir);
     }
@@ -307,7 +324,8 @@ TEST_CASE("cli contract: a non-finite result is never written with exit 0 (compo
     CHECK_THAT(r.err, Catch::Contains("its tangents cancel the keys"));
 }
 
-TEST_CASE("cli contract: a product below float32's normal range is refused like one beyond it (compose)", "[cli][gpu]") {
+TEST_CASE("cli contract: a product below float32's normal range is refused like one beyond it (compose)",
+          "[cli][gpu]") {
     const std::string dir = tempDir("msg_underflow_result");
     // |a| |b| = 2e-60 and 2e-40: zeros, and a subnormal with 5 digits left (it was written with exit 0)
     writeFile(dir, "t.csv", "0,0,0,1\n0,0,1e-30,1e-30\n0,0,1e-20,1e-20\n");
@@ -316,7 +334,8 @@ TEST_CASE("cli contract: a product below float32's normal range is refused like 
     for (const char* dev : {"", " --device cpu"}) {
         checkRejected(std::string("compose -a t.csv -b t.csv -o out.csv") + dev,
                       "t.csv:2: the product is below float32's normal range (0, 0, 0, 0): |a| |b| underflows", dir);
-        checkRejected(std::string("compose -a t3.csv -b t3.csv -o out.csv") + dev, "t3.csv:3: the product is below", dir);
+        checkRejected(std::string("compose -a t3.csv -b t3.csv -o out.csv") + dev, "t3.csv:3: the product is below",
+                      dir);
         auto r = runCli(std::string("compose -a ok.csv -b ok.csv") + dev, "", dir);  // 2e-36 keeps its digits
         INFO(r.err);
         CHECK(r.rc == 0);
@@ -326,7 +345,8 @@ TEST_CASE("cli contract: a product below float32's normal range is refused like 
     }
 }
 
-TEST_CASE("cli contract: slerp --pairs names a t beyond +-65536 by file, line and column, streamed or not", "[cli][gpu]") {
+TEST_CASE("cli contract: slerp --pairs names a t beyond +-65536 by file, line and column, streamed or not",
+          "[cli][gpu]") {
     const std::string dir = tempDir("msg_slerp_t");
     std::string rows;
     for (int i = 0; i < 4; ++i) rows += "0,0,0,1,0,0,1,0,0.5\n";

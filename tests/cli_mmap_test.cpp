@@ -7,8 +7,8 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -29,9 +29,9 @@
 
 #include "commands.hpp"
 #include "io/mapped_file.hpp"
+#include "io/table.hpp"
 #include "quatvk/ops.hpp"
 #include "support.hpp"
-#include "io/table.hpp"
 #include "vk/vk.hpp"
 
 namespace fs = std::filesystem;
@@ -42,7 +42,6 @@ const auto entries = quatvk_test::dirEntries;
 using quatvk_test::runCliEnv;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
-
 
 namespace {
 
@@ -55,8 +54,8 @@ struct MmapSwitch {
 /// A .npy file of `vals` (rows x cols float32, C order) with a header of exactly `headerLen`
 /// bytes after a preamble of format `major` (1: 10 bytes, 2 and 3: 12), so that the data starts
 /// at any offset, aligned or not (numpy itself pads to 64; other writers need not).
-std::string npyBytes(const std::vector<float>& vals, std::size_t rows, std::size_t cols, std::size_t headerLen, int major = 1,
-                     bool oneDim = false) {
+std::string npyBytes(const std::vector<float>& vals, std::size_t rows, std::size_t cols, std::size_t headerLen,
+                     int major = 1, bool oneDim = false) {
     std::string dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(rows) +
                        (oneDim ? ",), }" : ", " + std::to_string(cols) + "), }");
     REQUIRE(dict.size() + 1 <= headerLen);
@@ -100,7 +99,8 @@ Chunks readAll(const std::string& path, std::size_t chunk, const ReadSpec& spec 
             c.rows.push_back(t.rows);
             c.firsts.push_back(t.firstRow);
             const char* p = reinterpret_cast<const char*>(t.f32.data());
-            c.allInMapping = c.allInMapping && !m.empty() && p >= m.data() && p + t.f32.size_bytes() <= m.data() + m.size();
+            c.allInMapping =
+                c.allInMapping && !m.empty() && p >= m.data() && p + t.f32.size_bytes() <= m.data() + m.size();
             for (std::size_t r = 0; r < t.rows; ++r)
                 for (std::size_t k = 0; k < t.cols; ++k) c.values.push_back(float(t.at(r, k)));
         }
@@ -122,8 +122,8 @@ std::size_t residentBytes(const void* p) {
     std::snprintf(start, sizeof start, "%lx-", static_cast<unsigned long>(reinterpret_cast<std::uintptr_t>(p)));
     bool inIt = false;
     while (std::getline(smaps, line)) {
-        if (!line.empty() && std::isxdigit(static_cast<unsigned char>(line[0])) && line.find('-') != std::string::npos &&
-            line.find(' ') > line.find('-'))
+        if (!line.empty() && std::isxdigit(static_cast<unsigned char>(line[0])) &&
+            line.find('-') != std::string::npos && line.find(' ') > line.find('-'))
             inIt = line.rfind(start, 0) == 0;
         if (inIt && line.rfind("Rss:", 0) == 0) return std::stoull(line.substr(4)) * 1024;
     }
@@ -207,13 +207,16 @@ TEST_CASE("npy mmap: odd header lengths, v1 v2 v3 headers, N = 0, 1, odd N, many
         int major;
     };
     // Data at 80, 87 (not float aligned: copied), 96, 100, 128, 130, 4096 (a page), 4098, 140 (v2), 200 (v3).
-    const Header headers[] = {{70, 1}, {77, 1}, {86, 1}, {90, 1}, {118, 1}, {120, 1}, {4086, 1}, {4088, 1}, {128, 2}, {188, 3}};
+    const Header headers[] = {{70, 1},  {77, 1},   {86, 1},   {90, 1},  {118, 1},
+                              {120, 1}, {4086, 1}, {4088, 1}, {128, 2}, {188, 3}};
     for (const Header& h : headers) {
         for (std::size_t n : {std::size_t(0), std::size_t(1), std::size_t(5), std::size_t(1023), std::size_t(70001)}) {
             const auto v = randomQuatFloats(n, unsigned(n + h.len));
-            const std::string name = "h" + std::to_string(h.len) + "_" + std::to_string(h.major) + "_" + std::to_string(n) + ".npy";
+            const std::string name =
+                "h" + std::to_string(h.len) + "_" + std::to_string(h.major) + "_" + std::to_string(n) + ".npy";
             writeFile(dir, name, npyBytes(v, n, 4, h.len, h.major));
-            for (std::size_t chunk : {std::size_t(1), std::size_t(4), std::size_t(4096), std::numeric_limits<std::size_t>::max()}) {
+            for (std::size_t chunk :
+                 {std::size_t(1), std::size_t(4), std::size_t(4096), std::numeric_limits<std::size_t>::max()}) {
                 if (chunk == 1 && n > 1023) continue;
                 INFO(name << ", chunks of " << chunk);
                 const Chunks on = readAll(dir + "/" + name, chunk);
@@ -333,14 +336,17 @@ TEST_CASE("npy mmap: quatvk convert, compose, rotate, slerp give the same bytes 
     for (std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(65537), std::size_t(200003)})
         for (const char* f : {"q", "u"})
             for (const char* out : {"out.npy", "out.csv", "-"}) {
-                if ((n == 200003 || *f == 'u') && std::string(out) != "out.npy") continue;  // (time: CSV of 1.8M numbers)
+                if ((n == 200003 || *f == 'u') && std::string(out) != "out.npy")
+                    continue;  // (time: CSV of 1.8M numbers)
                 cmds.push_back("convert --from quat --to matrix -i " + d + f + std::to_string(n) + ".npy' -o " +
                                (std::string(out) == "-" ? std::string("-") : d + out + "'"));
             }
     for (const char* from : {"matrix", "rotvec", "axis-angle"}) {
         const std::string file = std::string(from) == "matrix" ? "m" : std::string(from) == "rotvec" ? "r" : "a";
-        cmds.push_back(std::string("convert --from ") + from + " --to quat -i " + d + file + ".npy' -o " + d + "out.npy'");
-        cmds.push_back(std::string("convert --from ") + from + " --to euler --seq ZYX --degrees -i " + d + file + ".npy' -o " + d + "out.csv'");
+        cmds.push_back(std::string("convert --from ") + from + " --to quat -i " + d + file + ".npy' -o " + d +
+                       "out.npy'");
+        cmds.push_back(std::string("convert --from ") + from + " --to euler --seq ZYX --degrees -i " + d + file +
+                       ".npy' -o " + d + "out.csv'");
     }
     cmds.push_back("convert --from rotvec --to quat --degrees -i " + d + "r.npy' -o " + d + "out.npy'");
     cmds.push_back("convert --from quat --to matrix --device cpu -i " + d + "q65537.npy' -o " + d + "out.npy'");
@@ -403,7 +409,8 @@ bool leaseBreaking() {
 
 }  // namespace
 
-TEST_CASE("npy mmap: an input truncated while mapped ends the tool with a message, exit 2, nothing left", "[cli][gpu]") {
+TEST_CASE("npy mmap: an input truncated while mapped ends the tool with a message, exit 2, nothing left",
+          "[cli][gpu]") {
     const std::string dir = tempDir("mmap_shrink");
     const std::size_t n = 40000;  // 640 KB of quaternions, 480 KB of points
     const auto v = randomQuatFloats(n, 21);
@@ -425,7 +432,8 @@ TEST_CASE("npy mmap: an input truncated while mapped ends the tool with a messag
         {"lease: before chunk 1, O_TMPFILE output, target exists", "before:1", "quat", "", false, true, true},
         {"lease: before chunk 2, named temporary, new target", "before:2", "quat", "", true, false, true},
         {"lease: after chunk 1 of the points, the device reads them", "after:1:p.npy", "points", "", true, true, true},
-        {"lease: after chunk 0 of the points, lavapipe on 3 threads", "after:0:p.npy", "points", "", false, false, true},
+        {"lease: after chunk 0 of the points, lavapipe on 3 threads", "after:0:p.npy", "points", "", false, false,
+         true},
         {"no lease: before the first chunk", "before:0", "quat", "", false, false, false},
         {"no lease: before chunk 1, O_TMPFILE output, target exists", "before:1", "quat", "", false, true, false},
         {"no lease: before chunk 1, named temporary, target exists", "before:1", "quat", "", true, true, false},
@@ -479,9 +487,12 @@ TEST_CASE("npy mmap: an input truncated while mapped ends the tool with a messag
         CHECK(WEXITSTATUS(status) == 2);
         const std::string err = readFile(dir + "/.err");
         if (c.lease)
-            CHECK_THAT(err, Catch::Contains(in + ": the file was truncated or opened for writing by another process while being read"));
+            CHECK_THAT(err,
+                       Catch::Contains(
+                           in + ": the file was truncated or opened for writing by another process while being read"));
         else
-            CHECK_THAT(err, Catch::Contains("quatvk: error: input file '" + in + "' changed (shrank) while being read"));
+            CHECK_THAT(err,
+                       Catch::Contains("quatvk: error: input file '" + in + "' changed (shrank) while being read"));
         if (truncater > 0) {
             int ts = 0;
             REQUIRE(::waitpid(truncater, &ts, 0) == truncater);
@@ -507,7 +518,9 @@ TEST_CASE("npy mmap: a SIGBUS outside the mappings still kills the process", "[c
         const pid_t pid = ::fork();
         REQUIRE(pid >= 0);
         if (pid == 0) {
-            struct rlimit noCore {0, 0};
+            struct rlimit noCore {
+                0, 0
+            };
             ::setrlimit(RLIMIT_CORE, &noCore);
             ::signal(SIGBUS, SIG_DFL);
             const int fd = ::open((dir + "/other.bin").c_str(), O_RDONLY);

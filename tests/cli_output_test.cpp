@@ -122,9 +122,9 @@ TEST_CASE("cli output: a closed stdout does not take the output file", "[cli][gp
 TEST_CASE("cli output: write errors fail with exit 3 and a message, the target is left as it was", "[cli]") {
     const std::string dir = setup("out_errors");
     const char* cmds[] = {
-        "$Q convert --from quat --to matrix -i q.csv --device cpu",          // CSV to stdout
-        "$Q convert --from quat --to matrix -i q.csv --device cpu -o -",     // the same, spelled out
-        "$Q align --src a.csv --dst b.csv --json --device cpu",              // JSON to stdout
+        "$Q convert --from quat --to matrix -i q.csv --device cpu",       // CSV to stdout
+        "$Q convert --from quat --to matrix -i q.csv --device cpu -o -",  // the same, spelled out
+        "$Q align --src a.csv --dst b.csv --json --device cpu",           // JSON to stdout
         "$Q mean -i q.csv --device cpu",
         "$Q --help",
         "$Q convert --help",
@@ -157,7 +157,8 @@ TEST_CASE("cli output: write errors fail with exit 3 and a message, the target i
         CHECK(r.rc == 3);
         CHECK_THAT(r.err, Catch::Contains("cannot write keep.csv: File too large"));
         CHECK(readFile(dir + "/keep.csv") == "precious\n");
-        r = sh(dir, "trap '' XFSZ; ulimit -f 1; " + env + "$Q convert --from quat --to matrix -i big.csv --device cpu -o new.npy");
+        r = sh(dir, "trap '' XFSZ; ulimit -f 1; " + env +
+                        "$Q convert --from quat --to matrix -i big.csv --device cpu -o new.npy");
         CHECK(r.rc == 3);
         CHECK_FALSE(fs::exists(dir + "/new.npy"));
         CHECK(entries(dir) == plus(kInputs, {"keep.csv", "keep.json"}));
@@ -203,14 +204,17 @@ TEST_CASE("cli output: -o /dev/stdout, /dev/fd/N append where the shell appends"
     // '>' truncates, as the shell decided; /dev/stderr is fd 2.
     r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/stdout > log");
     CHECK(readFile(dir + "/log") == kMatrix);
-    r = sh(dir, "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/stderr 2>&1 >/dev/null | cat > viaerr");
+    r = sh(dir,
+           "$Q convert --from quat --to matrix -i q.csv --device cpu -o /dev/stderr 2>&1 >/dev/null | cat > viaerr");
     CHECK(readFile(dir + "/viaerr") == kMatrix);
 }
 
 TEST_CASE("cli output: special files are written in place, never replaced", "[cli]") {
     const std::string dir = setup("out_special");
     REQUIRE(::mkfifo((dir + "/fifo").c_str(), 0644) == 0);
-    auto r = sh(dir, "cat fifo > got & $Q convert --from quat --to matrix -i q.csv --device cpu -o fifo; rc=$?; wait; exit $rc");
+    auto r =
+        sh(dir,
+           "cat fifo > got & $Q convert --from quat --to matrix -i q.csv --device cpu -o fifo; rc=$?; wait; exit $rc");
     CHECK(r.rc == 0);
     CHECK(readFile(dir + "/got") == kMatrix);
     r = sh(dir, "cat fifo > got & $Q align --src a.csv --dst b.csv --json --device cpu -o fifo; rc=$?; wait; exit $rc");
@@ -295,8 +299,9 @@ TEST_CASE("cli output: a read-only file system is named as the cause, not the fi
         return;
     }
     fs::create_directory(dir + "/ro");
-    const std::string mount = "unshare -rm sh -c 'mount -t tmpfs -o size=1m none ro && echo keep > ro/out.json && "
-                              "chmod 0644 ro/out.json && mount -o remount,ro ro && ";
+    const std::string mount =
+        "unshare -rm sh -c 'mount -t tmpfs -o size=1m none ro && echo keep > ro/out.json && "
+        "chmod 0644 ro/out.json && mount -o remount,ro ro && ";
     for (const std::string cmd : {"$Q align --src a.csv --dst b.csv --json --device cpu -o ro/out.json",
                                   "$Q convert --from quat --to matrix -i q.csv --device cpu -o ro/out.json",
                                   "$Q convert --from quat --to matrix -i q.csv --device cpu -o ro/new.csv"}) {

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <string>
 
-#include "support.hpp"
 #include "io/table.hpp"
+#include "support.hpp"
 
 using quatvk_test::numbers;
 using quatvk_test::runCli;
@@ -34,7 +34,8 @@ double angleBetween(const double* a, const double* b) {
 
 }  // namespace
 
-TEST_CASE("cli sample: every mode with --check, slerp --keys is sample --interp slerp, --device cpu", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: every mode with --check, slerp --keys is sample --interp slerp, --device cpu",
+          "[cli][gpu][tracks]") {
     std::string dir = tempDir("sample");
     writeFile(dir, "k.csv", "600, 0,0,0,1\n600.001, 0,0,0.7071067812,0.7071067812\n600.003, 0,0,1,0\n");
     writeFile(dir, "t.csv", "600.002\n600\n600.001\n600.003\n600.0005\n");
@@ -51,7 +52,9 @@ TEST_CASE("cli sample: every mode with --check, slerp --keys is sample --interp 
     CHECK(v[18] == Approx(std::sin(3.14159265358979 / 8)).margin(1e-6));     // 45 deg at 600.0005 (0.5 ms)
     for (const char* m : {"slerp", "nlerp", "step"})
         for (const char* e : {"clamp", "extend"}) {
-            auto r = runCli(std::string("sample --keys k.csv --times far.csv --check --interp ") + m + " --extrapolate " + e, "", dir);
+            auto r =
+                runCli(std::string("sample --keys k.csv --times far.csv --check --interp ") + m + " --extrapolate " + e,
+                       "", dir);
             INFO(m << " " << e << ": " << r.err);
             CHECK(r.rc == 0);
             CHECK(numbers(r.out).size() == 8);
@@ -60,7 +63,7 @@ TEST_CASE("cli sample: every mode with --check, slerp --keys is sample --interp 
     REQUIRE(step.size() == 20);
     CHECK(step[2] == Approx(std::sqrt(0.5)).margin(1e-7));  // 600.002: the key at 600.001
     CHECK(step[3] == Approx(std::sqrt(0.5)).margin(1e-7));
-    CHECK(step[18] == 0.0);                                 // 600.0005: the first key
+    CHECK(step[18] == 0.0);  // 600.0005: the first key
     CHECK(step[19] == 1.0);
     auto ext = numbers(runCli("sample --keys k.csv --times far.csv --extrapolate extend --device cpu", "", dir).out);
     REQUIRE(ext.size() == 8);
@@ -81,7 +84,8 @@ TEST_CASE("cli sample: every mode with --check, slerp --keys is sample --interp 
     CHECK(cv[14] == Approx(std::sin(3.14159265358979 / 8)).margin(1e-6));  // symmetric: the midpoint
 }
 
-TEST_CASE("cli sample: spline --rates against scipy's RotationSpline, long take at 1e5 s against scipy's Slerp", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: spline --rates against scipy's RotationSpline, long take at 1e5 s against scipy's Slerp",
+          "[cli][gpu][tracks]") {
     std::string dir = tempDir("sample_spline");
     for (const char* dev : {"", " --device cpu"}) {
         auto r = runCli("sample --tracks --keys " + kFixtures + "spline_keys.csv --times " + kFixtures +
@@ -110,14 +114,16 @@ TEST_CASE("cli sample: spline --rates against scipy's RotationSpline, long take 
         CHECK(rel <= 1.0);
     }
     auto r = runCli("sample --keys " + kFixtures + "slerp_long_1e5_keys.csv --times " + kFixtures +
-                        "slerp_long_1e5_times.csv --check -o long.csv", "", dir);
+                        "slerp_long_1e5_times.csv --check -o long.csv",
+                    "", dir);
     INFO(r.err);
     REQUIRE(r.rc == 0);
     auto got = quatvk::cli::readTable(dir + "/long.csv", {{4}, false, false, "out"});
     auto want = quatvk::cli::readTable(kFixtures + "slerp_long_1e5_expect.csv", {{4}, false, false, "expect"});
     REQUIRE(got.rows == want.rows);
     double worst = 0;
-    for (std::size_t i = 0; i < got.rows; ++i) worst = std::max(worst, angleBetween(&got.values[4 * i], &want.values[4 * i]));
+    for (std::size_t i = 0; i < got.rows; ++i)
+        worst = std::max(worst, angleBetween(&got.values[4 * i], &want.values[4 * i]));
     INFO("long take at 1e5 s: " << worst << " rad");
     CHECK(worst <= 1e-6);
 }
@@ -139,18 +145,23 @@ TEST_CASE("cli sample: bad input names file, line, track and time, exit 2, no ou
         std::string args, message;
     };
     const Case cases[] = {
-        {"sample --keys unsorted.csv --times t.csv -o out.csv", "unsorted.csv:3:1: key time 1 is not after the previous key's 2"},
-        {"sample --tracks --keys dup.csv --times tt1.csv -o out.csv", "dup.csv:3:2: key time 0.5 is not after the previous key's 0.5 (dup.csv:2) of track 1"},
+        {"sample --keys unsorted.csv --times t.csv -o out.csv",
+         "unsorted.csv:3:1: key time 1 is not after the previous key's 2"},
+        {"sample --tracks --keys dup.csv --times tt1.csv -o out.csv",
+         "dup.csv:3:2: key time 0.5 is not after the previous key's 0.5 (dup.csv:2) of track 1"},
         {"sample --keys nan.csv --times t.csv -o out.csv", "nan.csv:2:1"},
         {"sample --keys k.csv --times tnan.csv -o out.csv", "tnan.csv:2:1"},
-        {"sample --keys k.csv --times far.csv -o out.csv", "far.csv:2:1: time 1.25 is outside the key range [0, 1] (k.csv:1-2); --extrapolate"},
+        {"sample --keys k.csv --times far.csv -o out.csv",
+         "far.csv:2:1: time 1.25 is outside the key range [0, 1] (k.csv:1-2); --extrapolate"},
         {"sample --keys k.csv --times far.csv --interp cubicspline -o out.csv", "k.csv:1"},  // 5 columns, 13 needed
         {"sample --tracks --keys one.csv --times tt.csv -o out.csv", "tt.csv:2:1: track 5 has no keys"},
         {"sample --tracks --keys one.csv --times tt1.csv --interp spline -o out.csv", "one.csv:1: track 1 has one key"},
         {"sample --keys k.csv --times far.csv --interp spline -o out.csv", "far.csv:2:1: time 1.25 is outside"},
         {"sample --keys k.csv --times toofar.csv --extrapolate extend -o out.csv",
-         "toofar.csv:2:1: time 65538 lies 65538 end intervals outside the key range [0, 1] (k.csv:1-2); --extrapolate extend reaches 65536"},
-        {"sample --keys k.csv --times toofar.csv --extrapolate extend --device cpu -o out.csv", "toofar.csv:2:1: time 65538 lies"},
+         "toofar.csv:2:1: time 65538 lies 65538 end intervals outside the key range [0, 1] (k.csv:1-2); --extrapolate "
+         "extend reaches 65536"},
+        {"sample --keys k.csv --times toofar.csv --extrapolate extend --device cpu -o out.csv",
+         "toofar.csv:2:1: time 65538 lies"},
         {"sample --keys k.csv --times t.csv --interp bezier -o out.csv", "unknown mode 'bezier'"},
         {"sample --keys k.csv --times t.csv --extrapolate wrap -o out.csv", "unknown value 'wrap'"},
         {"sample --keys k.csv --times t.csv --rates -o out.csv", "--rates goes with --interp spline"},
@@ -162,7 +173,8 @@ TEST_CASE("cli sample: bad input names file, line, track and time, exit 2, no ou
     CHECK_THAT(h.out, Catch::Contains("cubicspline") && Catch::Contains("--rates"));
 }
 
-TEST_CASE("cli sample: spline --rates --check passes where the acceleration is 0 and the rate is fast", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: spline --rates --check passes where the acceleration is 0 and the rate is fast",
+          "[cli][gpu][tracks]") {
     // A two-key track turns 2.65 rad in 0.05 s, at a constant 53 rad/s (acceleration 0): the GPU's
     // float32 acceleration is ~1e-7 |rate|^2, not 0, which the check's bound allows (the bound
     // against |acceleration| alone reported 82 of these 101 rows, 44 times over).
@@ -177,7 +189,9 @@ TEST_CASE("cli sample: spline --rates --check passes where the acceleration is 0
     CHECK_THAT(r.err, Catch::Contains("rates and accelerations"));
     const auto v = numbers(r.out);
     REQUIRE(v.size() == 101 * 10);
-    for (std::size_t i = 0; i < 101; ++i) CHECK(std::sqrt(v[10 * i + 4] * v[10 * i + 4] + v[10 * i + 5] * v[10 * i + 5] + v[10 * i + 6] * v[10 * i + 6]) > 50.0);
+    for (std::size_t i = 0; i < 101; ++i)
+        CHECK(std::sqrt(v[10 * i + 4] * v[10 * i + 4] + v[10 * i + 5] * v[10 * i + 5] + v[10 * i + 6] * v[10 * i + 6]) >
+              50.0);
 }
 
 TEST_CASE("cli sample: an empty or comments-only times file is exit 2, as for every data input", "[cli][gpu][tracks]") {
@@ -188,9 +202,10 @@ TEST_CASE("cli sample: an empty or comments-only times file is exit 2, as for ev
     writeFile(dir, "comments.csv", "# query times\n# none yet\n\n");
     for (const std::string dev : {"", " --device cpu"})
         for (const std::string t : {"empty.csv", "comments.csv"})
-            for (const std::string cmd : {"sample --keys k.csv --times ", "sample --interp spline --keys k.csv --times ",
-                                          "slerp --keys k.csv --times ", "sample --tracks --keys kt.csv --times ",
-                                          "sample --extrapolate clamp --keys k.csv --times "}) {
+            for (const std::string cmd :
+                 {"sample --keys k.csv --times ", "sample --interp spline --keys k.csv --times ",
+                  "slerp --keys k.csv --times ", "sample --tracks --keys kt.csv --times ",
+                  "sample --extrapolate clamp --keys k.csv --times "}) {
                 INFO(cmd << t << dev);
                 auto r = runCli(cmd + t + " -o out.csv" + dev, "", dir);
                 CHECK(r.rc == 2);
@@ -199,7 +214,8 @@ TEST_CASE("cli sample: an empty or comments-only times file is exit 2, as for ev
             }
 }
 
-TEST_CASE("cli sample: --extrapolate clamp (and slerp --clamp) takes +-inf times, NaN is refused by line", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: --extrapolate clamp (and slerp --clamp) takes +-inf times, NaN is refused by line",
+          "[cli][gpu][tracks]") {
     std::string dir = tempDir("sample_inf");
     writeFile(dir, "k.csv", "0, 0,0,0,1\n1, 0,0,1,0\n");
     writeFile(dir, "t.csv", "inf\n-inf\n0.5\n");
@@ -215,7 +231,7 @@ TEST_CASE("cli sample: --extrapolate clamp (and slerp --clamp) takes +-inf times
             REQUIRE(r.rc == 0);
             auto v = numbers(r.out);
             REQUIRE(v.size() == 12);
-            CHECK(std::fabs(v[2] - 1) < 1e-6);   // +inf: the last key (0,0,1,0)
+            CHECK(std::fabs(v[2] - 1) < 1e-6);  // +inf: the last key (0,0,1,0)
             CHECK(std::fabs(v[3]) < 1e-6);
             CHECK(std::fabs(v[7] - 1) < 1e-6);   // -inf: the first key (0,0,0,1)
             CHECK(std::fabs(v[10] - s) < 1e-6);  // 0.5: half way
@@ -233,10 +249,13 @@ TEST_CASE("cli sample: --extrapolate clamp (and slerp --clamp) takes +-inf times
     writeFile(dir, "nan.csv", "0.5\nnan\n");
     writeFile(dir, "tinf.csv", "inf, 0.5\n");
     const std::pair<std::string, std::string> bad[] = {
-        {"sample --extrapolate clamp --keys k.csv --times nan.csv", "nan.csv:2:1: non-finite value nan (NaN is not a time"},
+        {"sample --extrapolate clamp --keys k.csv --times nan.csv",
+         "nan.csv:2:1: non-finite value nan (NaN is not a time"},
         {"slerp --clamp --keys k.csv --times nan.csv", "nan.csv:2:1: non-finite value nan (NaN is not a time"},
-        {"sample --tracks --extrapolate clamp --keys kt.csv --times tinf.csv", "tinf.csv:1:1: non-finite value inf (a track id"},
-        {"sample --keys k.csv --times t.csv", "t.csv:1:1: non-finite value 'inf' (NaN and infinity are not allowed here)"},
+        {"sample --tracks --extrapolate clamp --keys kt.csv --times tinf.csv",
+         "tinf.csv:1:1: non-finite value inf (a track id"},
+        {"sample --keys k.csv --times t.csv",
+         "t.csv:1:1: non-finite value 'inf' (NaN and infinity are not allowed here)"},
         {"sample --extrapolate extend --keys k.csv --times t.csv", "t.csv:1:1: non-finite value 'inf'"},
     };
     for (const auto& [cmd, msg] : bad) {

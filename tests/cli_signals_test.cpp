@@ -18,8 +18,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "support.hpp"
 #include "io/table.hpp"
+#include "support.hpp"
 
 namespace fs = std::filesystem;
 using quatvk_test::readFile;
@@ -27,14 +27,13 @@ const auto entries = quatvk_test::dirEntries;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
 
-
 namespace {
 
 /// Starts quatvk with `args` in `dir` (quatvk_test::spawnCli); `noTmpfile` sets QUATVK_NO_TMPFILE=1
 /// (forces the named temporary).
 pid_t spawn(const std::string& dir, const std::vector<std::string>& args, bool noTmpfile, bool ignoreHup = false) {
-    return quatvk_test::spawnCli(dir, args, noTmpfile ? std::vector<std::string>{"QUATVK_NO_TMPFILE=1"} : std::vector<std::string>{},
-                                 ignoreHup);
+    return quatvk_test::spawnCli(
+        dir, args, noTmpfile ? std::vector<std::string>{"QUATVK_NO_TMPFILE=1"} : std::vector<std::string>{}, ignoreHup);
 }
 
 /// Waits until `pid` holds a file open under `dir` (its output temporary: O_TMPFILE shows as
@@ -87,10 +86,13 @@ TEST_CASE("cli signals: SIGINT, SIGTERM, SIGHUP, SIGKILL midway through writing 
                           {SIGINT, true},  {SIGTERM, true},  {SIGHUP, true}};
     for (const Case& c : cases) {
         for (bool existing : {false, true}) {
-            INFO("signal " << c.sig << (c.named ? ", named temporary" : ", O_TMPFILE") << (existing ? ", target exists" : ""));
+            INFO("signal " << c.sig << (c.named ? ", named temporary" : ", O_TMPFILE")
+                           << (existing ? ", target exists" : ""));
             if (existing) writeFile(dir, "out.csv", "old contents\n");
-            const pid_t pid = spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"},
-                                    c.named);
+            const pid_t pid = spawn(
+                dir,
+                {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"},
+                c.named);
             const bool writing = waitForTemp(pid, dir, c.named);
             REQUIRE(writing);  // killed while the output was being written, not before or after
             REQUIRE(::kill(pid, c.sig) == 0);
@@ -113,7 +115,9 @@ TEST_CASE("cli signals: SIGINT, SIGTERM, SIGHUP, SIGKILL midway through writing 
         }
     }
     // Not killed, the same run completes: the input is big enough, the output whole.
-    const pid_t pid = spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"}, false);
+    const pid_t pid =
+        spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"},
+              false);
     int status = 0;
     REQUIRE(::waitpid(pid, &status, 0) == pid);
     CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));
@@ -126,7 +130,9 @@ TEST_CASE("cli signals: a run blocked reading a FIFO exits 128 + signal and writ
     REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
     for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
         INFO("signal " << sig);
-        const pid_t pid = spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "in.csv", "-o", "out.csv"}, false);
+        const pid_t pid = spawn(
+            dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "in.csv", "-o", "out.csv"},
+            false);
         int w = -1;  // opens once the tool has opened the FIFO for reading
         for (int i = 0; i < 60000 && w < 0; ++i) {
             w = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
@@ -151,8 +157,9 @@ TEST_CASE("cli signals: a run blocked reading a FIFO exits 128 + signal and writ
 TEST_CASE("cli signals: under nohup (SIGHUP ignored at start) SIGHUP stays ignored", "[cli]") {
     const std::string dir = tempDir("signals_nohup");
     makeInput(dir + "/big.npy", 400000);
-    const pid_t pid = spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"},
-                            false, true);
+    const pid_t pid =
+        spawn(dir, {"convert", "--from", "quat", "--to", "matrix", "--device", "cpu", "-i", "big.npy", "-o", "out.csv"},
+              false, true);
     REQUIRE(waitForTemp(pid, dir, false));
     REQUIRE(::kill(pid, SIGHUP) == 0);
     int status = 0;

@@ -21,8 +21,8 @@
 
 #include <sys/stat.h>
 
-#include "support.hpp"
 #include "io/table.hpp"
+#include "support.hpp"
 
 namespace fs = std::filesystem;
 using namespace quatvk::cli;
@@ -82,7 +82,8 @@ std::string randomQuatCsv(std::size_t n, unsigned seed) {
 
 TEST_CASE("table reader: chunks of any size give the rows, lines and values of one pass", "[cli]") {
     const std::string dir = tempDir("stream_reader");
-    const std::string csv = "\xEF\xBB\xBFx,y,z\n# comment\n1,2,3\n\n4 5 6\n7,8,9\n10,11,12\n# end\n13,14,15\n16,17,18\n19,20,21";
+    const std::string csv =
+        "\xEF\xBB\xBFx,y,z\n# comment\n1,2,3\n\n4 5 6\n7,8,9\n10,11,12\n# end\n13,14,15\n16,17,18\n19,20,21";
     const std::string path = writeFile(dir, "p.csv", csv);
     const Table one = parseCsv(csv, path, spec({3}));
     REQUIRE(one.rows == 7);
@@ -122,15 +123,18 @@ TEST_CASE("table reader: a bad row in a later chunk names its line and column", 
     writeFile(dir, "text.csv", csv + "4,abc,6\n");
     writeFile(dir, "cols.csv", csv + "4,5\n");
     writeFile(dir, "nan.csv", csv + "4,5,nan\n");
-    CHECK_THROWS_WITH(readChunks(dir + "/text.csv", spec({3}), 4), Catch::Contains("text.csv:10:2: not a number: 'abc'"));
+    CHECK_THROWS_WITH(readChunks(dir + "/text.csv", spec({3}), 4),
+                      Catch::Contains("text.csv:10:2: not a number: 'abc'"));
     CHECK_THROWS_WITH(readChunks(dir + "/cols.csv", spec({3}), 4),
                       Catch::Contains("cols.csv:10: expected 3 columns for things (as in line 1), got 2"));
-    CHECK_THROWS_WITH(readChunks(dir + "/nan.csv", spec({3}), 4), Catch::Contains("nan.csv:10:3: non-finite value 'nan'"));
+    CHECK_THROWS_WITH(readChunks(dir + "/nan.csv", spec({3}), 4),
+                      Catch::Contains("nan.csv:10:3: non-finite value 'nan'"));
     // .npy: the row counts over the whole file, not the chunk.
     std::vector<double> d(10 * 3, 0.5);
     d[8 * 3 + 1] = std::nan("");
     writeTable(dir + "/nan.npy", 10, 3, d);
-    CHECK_THROWS_WITH(readChunks(dir + "/nan.npy", spec({3}), 4), Catch::Contains("nan.npy:row 9, column 2: non-finite value"));
+    CHECK_THROWS_WITH(readChunks(dir + "/nan.npy", spec({3}), 4),
+                      Catch::Contains("nan.npy:row 9, column 2: non-finite value"));
     // A truncated .npy is found before any row is read (the file's size against its header).
     const std::string npy = readFile(dir + "/nan.npy");
     writeFile(dir, "short.npy", npy.substr(0, npy.size() - 5));
@@ -140,7 +144,9 @@ TEST_CASE("table reader: a bad row in a later chunk names its line and column", 
 TEST_CASE("cli stream: convert in small chunks writes the bytes of one pass", "[cli][gpu]") {
     const std::string dir = tempDir("stream_convert");
     writeFile(dir, "q.csv", randomQuatCsv(1000, 7));
-    struct Case { std::string from, to, in, out, extra; };
+    struct Case {
+        std::string from, to, in, out, extra;
+    };
     const Case cases[] = {
         {"quat", "matrix", "q.csv", "m.csv", ""},
         {"quat", "matrix", "q.csv", "m.npy", ""},  // CSV in, .npy out: one pass (rows unknown before the end)
@@ -150,8 +156,8 @@ TEST_CASE("cli stream: convert in small chunks writes the bytes of one pass", "[
     for (const auto& c : cases) {
         for (const char* device : {"", "--device cpu"}) {
             INFO(c.from << " -> " << c.to << " " << c.out << " " << device);
-            const std::string args = "convert --from " + c.from + " --to " + c.to + " " + c.extra + " " + device + " --check -i '" +
-                                     dir + "/" + c.in + "' -o '" + dir + "/";
+            const std::string args = "convert --from " + c.from + " --to " + c.to + " " + c.extra + " " + device +
+                                     " --check -i '" + dir + "/" + c.in + "' -o '" + dir + "/";
             auto one = runCli(args + "one_" + c.out + "'");
             REQUIRE(one.rc == 0);
             auto many = runCliEnv("QUATVK_CHUNK_ROWS=7", args + "many_" + c.out + "'");
@@ -174,8 +180,8 @@ TEST_CASE("cli stream: convert in small chunks writes the bytes of one pass", "[
     for (int i = 0; i < 20; ++i) eul += "0.1 0.2 0.3\n";
     eul += "0.3 1.5707963267948966 0.2\n";
     writeFile(dir, "e.csv", eul);
-    auto g = runCliEnv("QUATVK_CHUNK_ROWS=6", "convert --from euler --to euler --seq xyz --device cpu -i '" + dir + "/e.csv' -o '" +
-                                                  dir + "/g.csv'");
+    auto g = runCliEnv("QUATVK_CHUNK_ROWS=6", "convert --from euler --to euler --seq xyz --device cpu -i '" + dir +
+                                                  "/e.csv' -o '" + dir + "/g.csv'");
     REQUIRE(g.rc == 0);
     CHECK_THAT(g.err, Catch::Contains("1 row(s) at gimbal lock") && Catch::Contains("e.csv:21"));
 }
@@ -190,7 +196,9 @@ TEST_CASE("cli stream: a bad row in a later chunk leaves nothing at the target",
     const std::string zeroText = readFile(dir + "/zero.csv");
     const std::string zeroLine = std::to_string(std::count(zeroText.begin(), zeroText.end(), '\n'));
     writeFile(dir, "old.csv", "keep me\n");
-    struct Case { std::string in, out, message; };
+    struct Case {
+        std::string in, out, message;
+    };
     const Case cases[] = {
         {"bad.csv", "new.csv", "bad.csv:" + std::to_string(lines + 2) + ":3: not a number: 'abc'"},
         {"bad.csv", "old.csv", "bad.csv:" + std::to_string(lines + 2) + ":3: not a number: 'abc'"},
@@ -199,8 +207,9 @@ TEST_CASE("cli stream: a bad row in a later chunk leaves nothing at the target",
     for (const auto& c : cases) {
         for (const char* device : {"", "--device cpu"}) {
             INFO(c.in << " -> " << c.out << " " << device);
-            auto r = runCliEnv("QUATVK_CHUNK_ROWS=8", "convert --from quat --to matrix " + std::string(device) + " -i '" + dir + "/" +
-                                                          c.in + "' -o '" + dir + "/" + c.out + "'");
+            auto r =
+                runCliEnv("QUATVK_CHUNK_ROWS=8", "convert --from quat --to matrix " + std::string(device) + " -i '" +
+                                                     dir + "/" + c.in + "' -o '" + dir + "/" + c.out + "'");
             CHECK(r.rc == 2);
             CHECK_THAT(r.err, Catch::Contains(c.message));
             CHECK_FALSE(fs::exists(dir + "/new.csv"));
@@ -254,10 +263,13 @@ TEST_CASE("cli stream: compose and rotate in small chunks write the bytes of one
     auto m = runCliEnv("QUATVK_CHUNK_ROWS=7", "compose -a " + d + "a.csv' -b " + d + "b61.csv' -o " + d + "m.csv'");
     CHECK(m.rc == 2);
     CHECK_THAT(m.err, Catch::Contains("a.csv has 60 rows and " + dir + "/b61.csv has 61; they must match"));
-    auto r = runCliEnv("QUATVK_CHUNK_ROWS=7", "rotate --quat " + d + "b61.csv' --points " + d + "p.csv' -o " + d + "m.csv'");
+    auto r =
+        runCliEnv("QUATVK_CHUNK_ROWS=7", "rotate --quat " + d + "b61.csv' --points " + d + "p.csv' -o " + d + "m.csv'");
     CHECK(r.rc == 2);
-    CHECK_THAT(r.err, Catch::Contains("b61.csv has 61 rows and " + dir + "/p.csv has 60; give one quaternion, or one per point"));
-    auto r1 = runCliEnv("QUATVK_CHUNK_ROWS=7", "rotate --quat " + d + "a.csv' --points " + d + "one.csv' -o " + d + "m.csv'");
+    CHECK_THAT(r.err, Catch::Contains("b61.csv has 61 rows and " + dir +
+                                      "/p.csv has 60; give one quaternion, or one per point"));
+    auto r1 =
+        runCliEnv("QUATVK_CHUNK_ROWS=7", "rotate --quat " + d + "a.csv' --points " + d + "one.csv' -o " + d + "m.csv'");
     CHECK(r1.rc == 2);  // one point is not broadcast over many quaternions (one.csv has 4 columns anyway)
     CHECK_FALSE(fs::exists(dir + "/m.csv"));
 }
@@ -267,14 +279,16 @@ TEST_CASE("cli stream: slerp --pairs in small chunks writes the bytes of one pas
     std::string pairs;
     for (int i = 0; i < 50; ++i) {
         const double a = 0.05 * i;
-        pairs += "0 0 " + std::to_string(std::sin(a)) + " " + std::to_string(std::cos(a)) + " " + std::to_string(std::sin(2 * a)) +
-                 " 0 0 " + std::to_string(std::cos(2 * a)) + " " + std::to_string(0.02 * i) + "\n";
+        pairs += "0 0 " + std::to_string(std::sin(a)) + " " + std::to_string(std::cos(a)) + " " +
+                 std::to_string(std::sin(2 * a)) + " 0 0 " + std::to_string(std::cos(2 * a)) + " " +
+                 std::to_string(0.02 * i) + "\n";
     }
     writeFile(dir, "pairs.csv", pairs);
     for (const char* ext : {".csv", ".npy"}) {
         for (const char* extra : {"", " --nlerp", " --device cpu"}) {
             INFO(ext << extra);
-            const std::string c = "slerp --pairs '" + dir + "/pairs.csv' --check" + std::string(extra) + " -o '" + dir + "/out";
+            const std::string c =
+                "slerp --pairs '" + dir + "/pairs.csv' --check" + std::string(extra) + " -o '" + dir + "/out";
             auto one = runCli(c + "_one" + ext + "'");
             REQUIRE(one.rc == 0);
             auto many = runCliEnv("QUATVK_CHUNK_ROWS=6", c + "_many" + ext + "'");
@@ -300,10 +314,11 @@ TEST_CASE("cli stream: a FIFO target is written in one pass, so a bad later row 
         // The shell opens both ends before anything runs (fd 3 read-write never blocks, then fd 4
         // read-only finds that writer), so no open can wait for a writer that came and went
         // (quatvk never opens f on bad input); cat reads fd 4, and sees EOF once fd 3 closes.
-        const std::string cmd = "cd '" + dir + "' && rm -f f got && mkfifo f && { exec 3<> f 4< f; "
+        const std::string cmd = "cd '" + dir +
+                                "' && rm -f f got && mkfifo f && { exec 3<> f 4< f; "
                                 "cat <&4 3>&- 4<&- > got & pid=$!; exec 4<&-; QUATVK_CHUNK_ROWS=7 '" QUATVK_CLI_PATH
-                                "' convert --from quat --to matrix --device cpu -i " + std::string(in) +
-                                " -o f 2>err 3>&-; echo $? > rc; exec 3>&-; wait $pid; }";
+                                "' convert --from quat --to matrix --device cpu -i " +
+                                std::string(in) + " -o f 2>err 3>&-; echo $? > rc; exec 3>&-; wait $pid; }";
         REQUIRE(std::system(cmd.c_str()) == 0);
         const std::string got = readFile(dir + "/got");
         if (std::string(in) == "bad.csv") {
@@ -323,7 +338,8 @@ TEST_CASE("table writer: CSV text is printf's %.9g, also when formatted on sever
     std::uniform_real_distribution<float> u(-1, 1);
     const std::size_t rows = 70000, cols = 9;  // several pieces of 16384 rows: the threaded path
     std::vector<float> v(rows * cols);
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = i % 97 == 0 ? 0.0f : i % 89 == 0 ? 1e-30f * u(rng) : u(rng) * (i % 7 == 0 ? 1e6f : 1.0f);
+    for (std::size_t i = 0; i < v.size(); ++i)
+        v[i] = i % 97 == 0 ? 0.0f : i % 89 == 0 ? 1e-30f * u(rng) : u(rng) * (i % 7 == 0 ? 1e6f : 1.0f);
     std::string want;
     char buf[64];
     for (std::size_t r = 0; r < rows; ++r)
@@ -372,7 +388,7 @@ TEST_CASE("table reader: CSV parsed on several threads gives the rows, lines and
     }
     // Bad lines far into the file: the first one in file order is named, whatever the pieces.
     std::string bad = csv;
-    const std::size_t at1 = bad.find('\n', bad.size() / 2) + 1;   // start of a line in the middle
+    const std::size_t at1 = bad.find('\n', bad.size() / 2) + 1;  // start of a line in the middle
     bad.insert(at1, "1,2,3,oops\n");
     const std::size_t line1 = static_cast<std::size_t>(std::count(bad.begin(), bad.begin() + at1, '\n')) + 1;
     bad += "1,2,3\n";  // a later error of another kind must not win
@@ -409,7 +425,8 @@ TEST_CASE("table reader: float32 .npy inputs as Table::f32 (ReadSpec::float32), 
     std::vector<float> bad = v;
     bad[777 * 4 + 2] = std::numeric_limits<float>::infinity();
     writeTable(dir + "/bad.npy", 1000, 4, std::span<const float>(bad));
-    CHECK_THROWS_WITH(readChunks(dir + "/bad.npy", s, 100), Catch::Contains("bad.npy:row 778, column 3: non-finite value inf"));
+    CHECK_THROWS_WITH(readChunks(dir + "/bad.npy", s, 100),
+                      Catch::Contains("bad.npy:row 778, column 3: non-finite value inf"));
     // float64 files still fill values (converted once, as always).
     std::vector<double> d(v.begin(), v.end());
     writeTable(dir + "/d.npy", 1000, 4, std::span<const double>(d));
@@ -417,7 +434,8 @@ TEST_CASE("table reader: float32 .npy inputs as Table::f32 (ReadSpec::float32), 
     CHECK(t.values == d);
     // A header whose length puts the data at an odd offset: the values are copied, not misread.
     std::string npy = readFile(dir + "/q.npy");
-    const std::size_t headerLen = std::size_t(static_cast<unsigned char>(npy[8])) | (std::size_t(static_cast<unsigned char>(npy[9])) << 8);
+    const std::size_t headerLen =
+        std::size_t(static_cast<unsigned char>(npy[8])) | (std::size_t(static_cast<unsigned char>(npy[9])) << 8);
     std::string odd = npy.substr(0, 10) + npy.substr(10, headerLen - 1) + " \n" + npy.substr(10 + headerLen);
     odd[8] = static_cast<char>((headerLen + 1) & 0xff);
     odd[9] = static_cast<char>((headerLen + 1) >> 8);
@@ -428,7 +446,8 @@ TEST_CASE("table reader: float32 .npy inputs as Table::f32 (ReadSpec::float32), 
     CHECK(std::vector<float>(c.f32.begin(), c.f32.end()) == v);
 }
 
-TEST_CASE("cli convert: a float32 .npy read from a FIFO (not a regular file), and one with bytes after its data", "[cli][gpu]") {
+TEST_CASE("cli convert: a float32 .npy read from a FIFO (not a regular file), and one with bytes after its data",
+          "[cli][gpu]") {
     const std::string dir = tempDir("stream_f32_pipe");
     std::vector<float> q(3000 * 4, 0.5f);
     writeTable(dir + "/q.npy", 3000, 4, std::span<const float>(q));
@@ -542,10 +561,13 @@ TEST_CASE("table reader: float32 CSV is parsed straight to the nearest float (no
     // Beyond float32 but not beyond double: out of range, with line and column (the double path
     // let it become an infinite float). Beyond double, non-finite and malformed tokens: the
     // messages of the double path.
-    struct Bad { std::string text, message; };
+    struct Bad {
+        std::string text, message;
+    };
     const Bad bad[] = {
         {"1 2 3 4\n0 0 1e39 1\n", "b.csv:2:3: number out of range: '1e39' (beyond float32: |x| > 3.40282347e+38)"},
-        {"1 2 3 4\n0 0 0 -3.5e38\n", "b.csv:2:4: number out of range: '-3.5e38' (beyond float32: |x| > 3.40282347e+38)"},
+        {"1 2 3 4\n0 0 0 -3.5e38\n",
+         "b.csv:2:4: number out of range: '-3.5e38' (beyond float32: |x| > 3.40282347e+38)"},
         {"1 2 3 4\n3.40282357e38 0 0 1\n", "b.csv:2:1: number out of range: '3.40282357e38' (beyond float32"},
         {"1 2 3 4\n0 0 1e999 1\n", "b.csv:2:3: number out of range: '1e999'"},
         {"1 2 3 4\n0 1e999 0 1\n", "b.csv:2:2: number out of range: '1e999'"},
@@ -560,7 +582,8 @@ TEST_CASE("table reader: float32 CSV is parsed straight to the nearest float (no
         CHECK_THROWS_WITH(readF32(dir + "/b.csv", 1000), Catch::Contains(dir + "/" + b.message));
     }
     // An underflow is the signed zero it rounds to (numpy's reading), in both parses; 1e999 is not.
-    writeFile(dir, "u.csv", "1 2 3 4\n0 1e-400 -1e-400 1\n0." + std::string(400, '0') + "1 0 0 1\n");  // 1e-401 written out
+    writeFile(dir, "u.csv",
+              "1 2 3 4\n0 1e-400 -1e-400 1\n0." + std::string(400, '0') + "1 0 0 1\n");  // 1e-401 written out
     const auto [uf, ul] = readF32(dir + "/u.csv", 1000);
     REQUIRE(uf.size() == 12);
     CHECK((uf[5] == 0.0f && !std::signbit(uf[5]) && uf[6] == 0.0f && std::signbit(uf[6]) && uf[8] == 0.0f));
@@ -581,7 +604,8 @@ TEST_CASE("table reader: float32 CSV is parsed straight to the nearest float (no
     CHECK(fl == qd.lines);
 }
 
-TEST_CASE("table reader: CSV on 1 to 7 threads gives the same floats and lines bit for bit, and the first error", "[cli]") {
+TEST_CASE("table reader: CSV on 1 to 7 threads gives the same floats and lines bit for bit, and the first error",
+          "[cli]") {
     const std::string dir = tempDir("csv_threads");
     const std::string big = plainCsv(1500000);  // about 30 MB: several 16 MiB reads, many parse pieces
     writeFile(dir, "big.csv", big);
@@ -612,7 +636,7 @@ TEST_CASE("table reader: CSV on 1 to 7 threads gives the same floats and lines b
         for (std::size_t l = 1; l < 1500000; ++l) at = bad.find('\n', at) + 1;
         return at;
     }();
-    REQUIRE(std::isdigit(static_cast<unsigned char>(bad[l15])));  // a data line, not a comment
+    REQUIRE(std::isdigit(static_cast<unsigned char>(bad[l15])));       // a data line, not a comment
     const std::size_t c3 = bad.find(',', bad.find(',', l15) + 1) + 1;  // the third field
     bad[c3] = 'x';
     const std::string tok = bad.substr(c3, bad.find(',', c3) - c3);
@@ -634,7 +658,9 @@ TEST_CASE("csv parse: an error on the first line of the second thread's piece, a
     const std::string text = plainCsv(200000);
     const std::size_t bodyAt = text.find('\n') + 1;
     const std::string_view body = std::string_view(text).substr(bodyAt);  // (the text ends in '\n')
-    auto pieceStart = [&](std::size_t k, std::size_t parts) { return bodyAt + body.find('\n', body.size() * k / parts) + 1; };
+    auto pieceStart = [&](std::size_t k, std::size_t parts) {
+        return bodyAt + body.find('\n', body.size() * k / parts) + 1;
+    };
     {
         CsvThreads t1(1);
         const Table one = parseCsv(text, "t.csv", spec({4}));
@@ -695,7 +721,8 @@ TEST_CASE("table writer: CSV formatted on 1 to 7 threads, whole or chunk after c
     const std::span<const float> all(v);
     auto streamed = [&](const std::string& path) {
         TableWriter w(path, cols, std::nullopt);
-        for (std::size_t r0 = 0; r0 < rows; r0 += 65536) w.append(all.subspan(r0 * cols, std::min<std::size_t>(65536, rows - r0) * cols));
+        for (std::size_t r0 = 0; r0 < rows; r0 += 65536)
+            w.append(all.subspan(r0 * cols, std::min<std::size_t>(65536, rows - r0) * cols));
         w.commit();
     };
     std::string one;
@@ -729,12 +756,14 @@ TEST_CASE("table writer: CSV formatted on 1 to 7 threads, whole or chunk after c
     CHECK(oneD == one);  // a float's %.9g is the same text either way
 }
 
-TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one thread, a late bad row names its line", "[cli][gpu]") {
+TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one thread, a late bad row names its line",
+          "[cli][gpu]") {
     const std::string dir = tempDir("csv_cli_threads");
     writeFile(dir, "q.csv", randomQuatCsv(150000, 41));  // about 6 MB: three chunks, several pieces each
     for (const char* device : {"--device auto", "--device cpu"}) {
         INFO(device);
-        const std::string args = std::string("convert --from quat --to matrix ") + device + " -i '" + dir + "/q.csv' -o '" + dir + "/";
+        const std::string args =
+            std::string("convert --from quat --to matrix ") + device + " -i '" + dir + "/q.csv' -o '" + dir + "/";
         REQUIRE(runCliEnv("QUATVK_CSV_THREADS=1", args + "one.csv'").rc == 0);
         REQUIRE(runCliEnv("QUATVK_CSV_THREADS=5", args + "five.csv'").rc == 0);
         REQUIRE(runCli(args + "dflt.csv'").rc == 0);
@@ -751,20 +780,29 @@ TEST_CASE("cli convert: CSV to CSV on several threads writes the bytes of one th
     const std::size_t line = lineOf(q, at);
     for (const char* threads : {"QUATVK_CSV_THREADS=1", "QUATVK_CSV_THREADS=4"}) {
         INFO(threads);
-        auto r = runCliEnv(threads, "convert --from quat --to matrix -i '" + dir + "/bad.csv' -o '" + dir + "/out.csv'");
+        auto r =
+            runCliEnv(threads, "convert --from quat --to matrix -i '" + dir + "/bad.csv' -o '" + dir + "/out.csv'");
         CHECK(r.rc == 2);
         CHECK_THAT(r.err, Catch::Contains("bad.csv:" + std::to_string(line) + ":4: not a number: '0.5.5'"));
         CHECK_FALSE(fs::exists(dir + "/out.csv"));
     }
 }
 
-TEST_CASE("csv parse: the one-pass path for later data lines keeps the values and messages of the full parser", "[cli]") {
+TEST_CASE("csv parse: the one-pass path for later data lines keeps the values and messages of the full parser",
+          "[cli]") {
     // Line 1 fixes the column count; line 2 takes the one-pass path where it can, the full
     // parser (and its messages) where it cannot.
-    struct Ok { std::string line; std::vector<double> values; };
+    struct Ok {
+        std::string line;
+        std::vector<double> values;
+    };
     const Ok ok[] = {
-        {" 1\t2   3 \r", {1, 2, 3}}, {"1 ,2, 3", {1, 2, 3}}, {"+1,2,3", {1, 2, 3}}, {"0,-0,1e-50", {0, -0.0, 1e-50}},
-        {".5,-.25,1e3", {0.5, -0.25, 1000}}, {"1e-45 2 3", {1e-45, 2, 3}},
+        {" 1\t2   3 \r", {1, 2, 3}},
+        {"1 ,2, 3", {1, 2, 3}},
+        {"+1,2,3", {1, 2, 3}},
+        {"0,-0,1e-50", {0, -0.0, 1e-50}},
+        {".5,-.25,1e3", {0.5, -0.25, 1000}},
+        {"1e-45 2 3", {1e-45, 2, 3}},
     };
     for (const auto& c : ok) {
         INFO(c.line);
@@ -773,7 +811,9 @@ TEST_CASE("csv parse: the one-pass path for later data lines keeps the values an
         CHECK(std::vector<double>(t.values.begin() + 3, t.values.end()) == c.values);
         CHECK(t.lines == std::vector<std::size_t>{1, 2});
     }
-    struct Bad { std::string line, message; };
+    struct Bad {
+        std::string line, message;
+    };
     const Bad bad[] = {
         {"1, ,2", "f.csv:2:2: empty field"},
         {"1,2,3,", "f.csv:2:4: empty field"},
@@ -795,14 +835,16 @@ TEST_CASE("csv parse: the one-pass path for later data lines keeps the values an
     // The float32 reader likewise (and its own range).
     const std::string dir = tempDir("csv_fast_f32");
     writeFile(dir, "f.csv", "7,8,9,1\n1 ,2, 3,1e39\n");
-    CHECK_THROWS_WITH(readF32(dir + "/f.csv", 100), Catch::Contains("f.csv:2:4: number out of range: '1e39' (beyond float32"));
+    CHECK_THROWS_WITH(readF32(dir + "/f.csv", 100),
+                      Catch::Contains("f.csv:2:4: number out of range: '1e39' (beyond float32"));
     writeFile(dir, "g.csv", "7,8,9,1\n\n# c\n 0.1\t-2 ,3e-3 1\n");
     const auto [v, lines] = readF32(dir + "/g.csv", 100);
     CHECK(v == std::vector<float>{7, 8, 9, 1, 0.1f, -2, 3e-3f, 1});
     CHECK(lines == std::vector<std::size_t>{1, 4});
 }
 
-TEST_CASE("table writer: CSV written on its own thread: write errors still thrown, nothing left without commit", "[cli]") {
+TEST_CASE("table writer: CSV written on its own thread: write errors still thrown, nothing left without commit",
+          "[cli]") {
     const std::string dir = tempDir("csv_async_writer");
     const std::size_t rows = 40000, cols = 9;  // several pieces: formatted on the threads, sent to the writer thread
     std::vector<float> v(rows * cols, 0.25f);
@@ -833,7 +875,8 @@ TEST_CASE("table writer: CSV written on its own thread: write errors still throw
     }
     TableWriter w(dir + "/mix.csv", cols, std::nullopt);
     std::size_t r0 = 0;
-    for (const std::size_t n : {std::size_t(5), std::size_t(33000), std::size_t(1), std::size_t(2), std::size_t(6992)}) {
+    for (const std::size_t n :
+         {std::size_t(5), std::size_t(33000), std::size_t(1), std::size_t(2), std::size_t(6992)}) {
         w.append(all.subspan(r0 * cols, n * cols));
         r0 += n;
     }

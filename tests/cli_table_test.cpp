@@ -14,14 +14,14 @@
 
 #include <unistd.h>
 
-#include "quatvk/errors.hpp"
 #include "io/table.hpp"
+#include "quatvk/errors.hpp"
 
 namespace fs = std::filesystem;
 using quatvk::cli::parseCsv;
 using quatvk::cli::parseNpy;
-using quatvk::cli::readTable;
 using quatvk::cli::ReadSpec;
+using quatvk::cli::readTable;
 using quatvk::cli::Table;
 using quatvk::cli::writeTable;
 
@@ -160,8 +160,8 @@ TEST_CASE("npy round trip float64 and float32", "[cli]") {
         CHECK((10 + hlen) % 64 == 0);
         CHECK(bytes.size() == 10 + hlen + vd.size() * 8);
         const std::string header = bytes.substr(10, hlen);
-        CHECK_THAT(header, Contains("'descr': '<f8'") && Contains("'fortran_order': False") &&
-                               Contains("'shape': (17, 9)"));
+        CHECK_THAT(header,
+                   Contains("'descr': '<f8'") && Contains("'fortran_order': False") && Contains("'shape': (17, 9)"));
         CHECK(header.back() == '\n');
 
         const Table t = readTable(path, spec({9}));
@@ -199,8 +199,9 @@ TEST_CASE("npy round trip float64 and float32", "[cli]") {
 TEST_CASE("npy reading: versions, 1-D arrays, Python 2 headers", "[cli]") {
     const std::vector<double> v{1.5, -2.0, 3.25};
     SECTION("v2.0 header") {
-        const Table t = parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (3, 1), }", f64Bytes(v), 2),
-                                 "a.npy", spec({1}));
+        const Table t =
+            parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (3, 1), }", f64Bytes(v), 2), "a.npy",
+                     spec({1}));
         CHECK(t.rows == 3);
         CHECK(t.values == v);
     }
@@ -224,16 +225,18 @@ TEST_CASE("npy reading: versions, 1-D arrays, Python 2 headers", "[cli]") {
                           Equals("a.npy: expected 4 columns for quaternions (x,y,z,w), got 3 (shape (1, 3))"));
     }
     SECTION("rows without columns are refused, not counted (fuzz_npy: (1357810937, 0) asked for 10 GB)") {
-        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1357810937, 0), }", ""),
-                                   "a.npy", {}),
-                          Equals("a.npy: a 2-D array needs at least one column, got shape (1357810937, 0)"));
+        CHECK_THROWS_WITH(
+            parseNpy(npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1357810937, 0), }", ""), "a.npy", {}),
+            Equals("a.npy: a 2-D array needs at least one column, got shape (1357810937, 0)"));
         ReadSpec empty = spec({});
         empty.allowEmpty = true;
-        CHECK(parseNpy(npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 0), }", ""), "a.npy", empty).rows == 0);
+        CHECK(parseNpy(npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 0), }", ""), "a.npy", empty)
+                  .rows == 0);
     }
     SECTION("NaN rejected with its position") {
         const std::vector<double> bad{1.0, 2.0, std::nan(""), 4.0};
-        const std::string bytes = npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f64Bytes(bad));
+        const std::string bytes =
+            npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }", f64Bytes(bad));
         CHECK_THROWS_WITH(parseNpy(bytes, "a.npy", spec({2})), Contains("a.npy:row 2, column 1: non-finite value"));
         ReadSpec s = spec({2});
         s.allowNaN = true;
@@ -251,20 +254,22 @@ TEST_CASE("npy rejections", "[cli]") {
     const std::string data = f64Bytes({1, 2, 3, 4, 5, 6});
     const ReadSpec s = spec({3});
     SECTION("fortran_order True") {
-        CHECK_THROWS_AS(parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }", data), "f.npy", s),
-                        quatvk::InputError);
-        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }", data), "f.npy", s),
-                          Contains("f.npy: ") && Contains("fortran_order True is not supported"));
+        CHECK_THROWS_AS(
+            parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }", data), "f.npy", s),
+            quatvk::InputError);
+        CHECK_THROWS_WITH(
+            parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }", data), "f.npy", s),
+            Contains("f.npy: ") && Contains("fortran_order True is not supported"));
     }
     SECTION("integer dtype") {
-        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", data),
-                                   "i.npy", s),
-                          Contains("i.npy: unsupported dtype '<i8'") && Contains("'<f4'") && Contains("'<f8'"));
+        CHECK_THROWS_WITH(
+            parseNpy(npyBytes("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", data), "i.npy", s),
+            Contains("i.npy: unsupported dtype '<i8'") && Contains("'<f4'") && Contains("'<f8'"));
     }
     SECTION("big-endian dtype") {
-        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '>f8', 'fortran_order': False, 'shape': (2, 3), }", data),
-                                   "b.npy", s),
-                          Contains("unsupported dtype '>f8'"));
+        CHECK_THROWS_WITH(
+            parseNpy(npyBytes("{'descr': '>f8', 'fortran_order': False, 'shape': (2, 3), }", data), "b.npy", s),
+            Contains("unsupported dtype '>f8'"));
     }
     SECTION("truncated data") {
         const std::string bytes =
@@ -285,11 +290,12 @@ TEST_CASE("npy rejections", "[cli]") {
         CHECK_THROWS_WITH(parseNpy("1,2,3\n4,5,6\n", "x.npy", s), Contains("x.npy: not a NumPy .npy file"));
     }
     SECTION("3-D and 0-D") {
-        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (1, 2, 3), }", data),
-                                   "d.npy", s),
-                          Contains("1-D or 2-D") && Contains("(1, 2, 3)"));
         CHECK_THROWS_WITH(
-            parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (), }", data.substr(0, 8)), "d.npy", s),
+            parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (1, 2, 3), }", data), "d.npy", s),
+            Contains("1-D or 2-D") && Contains("(1, 2, 3)"));
+        CHECK_THROWS_WITH(
+            parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (), }", data.substr(0, 8)), "d.npy",
+                     s),
             Contains("1-D or 2-D"));
     }
     SECTION("bad version and malformed header") {
@@ -298,9 +304,9 @@ TEST_CASE("npy rejections", "[cli]") {
         CHECK_THROWS_WITH(parseNpy(bytes, "v.npy", s), Contains("version 9.0"));
         CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': '<f8', 'shape': (2, 3), }", data), "h.npy", s),
                           Contains("h.npy: invalid .npy file"));
-        CHECK_THROWS_WITH(parseNpy(npyBytes("{'descr': [('a', '<f8')], 'fortran_order': False, 'shape': (2,), }", data),
-                                   "h.npy", s),
-                          Contains("structured"));
+        CHECK_THROWS_WITH(
+            parseNpy(npyBytes("{'descr': [('a', '<f8')], 'fortran_order': False, 'shape': (2,), }", data), "h.npy", s),
+            Contains("structured"));
     }
     SECTION("huge shape") {
         CHECK_THROWS_AS(parseNpy(npyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, "
@@ -324,7 +330,8 @@ TEST_CASE("CSV parsing: separators, comments, blank lines, CRLF, header", "[cli]
         CHECK(t.lines == std::vector<std::size_t>{2, 4});
     }
     SECTION("comments and blank lines keep line numbers") {
-        const Table t = parseCsv("# a comment\n\n   # indented comment\n1,2,3\n\n  \t\n4.5,-5e-3,6\n# end\n", "a.csv", s);
+        const Table t =
+            parseCsv("# a comment\n\n   # indented comment\n1,2,3\n\n  \t\n4.5,-5e-3,6\n# end\n", "a.csv", s);
         CHECK(t.values == expect);
         CHECK(t.lines == std::vector<std::size_t>{4, 7});
         CHECK(t.where(1, 2) == "a.csv:7:3");
@@ -336,7 +343,9 @@ TEST_CASE("CSV parsing: separators, comments, blank lines, CRLF, header", "[cli]
         CHECK(t.values == expect);
         CHECK(t.lines.front() == 3);
     }
-    SECTION("UTF-8 byte order mark") { CHECK(parseCsv("\xEF\xBB\xBFx,y,z\n1,2,3\n4.5,-5e-3,6\n", "a.csv", s).values == expect); }
+    SECTION("UTF-8 byte order mark") {
+        CHECK(parseCsv("\xEF\xBB\xBFx,y,z\n1,2,3\n4.5,-5e-3,6\n", "a.csv", s).values == expect);
+    }
     SECTION("no trailing newline") { CHECK(parseCsv("1,2,3\n4.5,-5e-3,6", "a.csv", s).rows == 2); }
     SECTION("any column count, but consistent") {
         const Table t = parseCsv("1 2\n3 4\n5 6\n", "a.csv", {});
@@ -349,7 +358,8 @@ TEST_CASE("CSV parsing: separators, comments, blank lines, CRLF, header", "[cli]
         ReadSpec s12 = spec({1, 2}, "angles");
         CHECK(parseCsv("1\n2\n", "a.csv", s12).cols == 1);
         CHECK(parseCsv("1 2\n", "a.csv", s12).cols == 2);
-        CHECK_THROWS_WITH(parseCsv("1 2 3\n", "a.csv", s12), Equals("a.csv:1: expected 1 or 2 columns for angles, got 3"));
+        CHECK_THROWS_WITH(parseCsv("1 2 3\n", "a.csv", s12),
+                          Equals("a.csv:1: expected 1 or 2 columns for angles, got 3"));
         CHECK_THROWS_WITH(parseCsv("1 2\n3\n", "a.csv", s12), Contains("a.csv:2: expected 2 columns"));
     }
 }
@@ -367,7 +377,8 @@ TEST_CASE("CSV errors name line and column", "[cli]") {
         CHECK_THROWS_WITH(parseCsv("1,2,3\n4,abc,6\n", "points.csv", s), Equals("points.csv:2:2: not a number: 'abc'"));
         CHECK_THROWS_WITH(parseCsv("1,2,3\n4,5,6x\n", "points.csv", s), Equals("points.csv:2:3: not a number: '6x'"));
         CHECK_THROWS_WITH(parseCsv("1,2,3\n4,0x10,6\n", "points.csv", s), Contains("points.csv:2:2: not a number"));
-        CHECK_THROWS_WITH(parseCsv("1,2,3\n4,5,6 # note\n", "points.csv", s), Contains("points.csv:2:4: not a number: '#'"));
+        CHECK_THROWS_WITH(parseCsv("1,2,3\n4,5,6 # note\n", "points.csv", s),
+                          Contains("points.csv:2:4: not a number: '#'"));
         CHECK_THROWS_WITH(parseCsv("1,2,3\n4,\x01\xff,6\n", "points.csv", s), Contains("'\\x01\\xff'"));
     }
     SECTION("first line mixing numbers and text is not a header") {

@@ -73,7 +73,8 @@ Inputs makeInputs() {
     }
     // meanGroups over q: groups of 1..40
     in.meanOff.push_back(0);
-    while (in.meanOff.back() < n) in.meanOff.push_back(std::min<std::uint32_t>(std::uint32_t(n), in.meanOff.back() + 1 + rng() % 40));
+    while (in.meanOff.back() < n)
+        in.meanOff.push_back(std::min<std::uint32_t>(std::uint32_t(n), in.meanOff.back() + 1 + rng() % 40));
     return in;
 }
 
@@ -113,29 +114,53 @@ struct Op {
 std::vector<Op> operations(const Inputs& in) {
     const std::size_t n = in.q.size();
     return {
-        {"toMatrix", [&in, n](Context& c) { std::vector<Mat3> o(n); gpu::toMatrix(c, in.q, o); return bytesOf(o); }},
-        {"fromRotvec", [&in, n](Context& c) { std::vector<Quat> o(n); gpu::fromRotvec(c, in.v, o); return bytesOf(o); }},
-        {"toEuler", [&in, n](Context& c) {
+        {"toMatrix",
+         [&in, n](Context& c) {
+             std::vector<Mat3> o(n);
+             gpu::toMatrix(c, in.q, o);
+             return bytesOf(o);
+         }},
+        {"fromRotvec",
+         [&in, n](Context& c) {
+             std::vector<Quat> o(n);
+             gpu::fromRotvec(c, in.v, o);
+             return bytesOf(o);
+         }},
+        {"toEuler",
+         [&in, n](Context& c) {
              std::vector<Vec3> o(n);
              std::vector<std::uint8_t> g(n);
              gpu::toEuler(c, in.q, EulerSeq::parse("ZYX"), o, g);
              return bytesOf(o) + bytesOf(g);
          }},
-        {"slerp", [&in, n](Context& c) { std::vector<Quat> o(n); gpu::slerp(c, in.q, in.q1, in.t, o); return bytesOf(o); }},
-        {"nlerp", [&in, n](Context& c) { std::vector<Quat> o(n); gpu::nlerp(c, in.q, in.q1, in.t, o); return bytesOf(o); }},
-        {"sampleTracks", [&in](Context& c) {
+        {"slerp",
+         [&in, n](Context& c) {
+             std::vector<Quat> o(n);
+             gpu::slerp(c, in.q, in.q1, in.t, o);
+             return bytesOf(o);
+         }},
+        {"nlerp",
+         [&in, n](Context& c) {
+             std::vector<Quat> o(n);
+             gpu::nlerp(c, in.q, in.q1, in.t, o);
+             return bytesOf(o);
+         }},
+        {"sampleTracks",
+         [&in](Context& c) {
              std::vector<Quat> o(in.queryTimes.size());
              KeyframeTracks tr{in.keyOff, in.keyTimes, in.keys};
              gpu::sampleTracks(c, tr, in.queryOff, in.queryTimes, o);
              return bytesOf(o);
          }},
-        {"alignGroups", [&in](Context& c) {
+        {"alignGroups",
+         [&in](Context& c) {
              std::vector<AlignResult> o(in.groupOff.size() - 1);
              gpu::alignGroups(c, in.a, in.b, in.groupOff, o);
              return bytesOf(o);
          }},
         {"mean", [&in](Context& c) { return bytesOf(gpu::mean(c, in.q)); }},
-        {"meanGroups", [&in](Context& c) {
+        {"meanGroups",
+         [&in](Context& c) {
              std::vector<MeanResult> o(in.meanOff.size() - 1);
              gpu::meanGroups(c, in.q, in.meanOff, o);
              return bytesOf(o);
@@ -145,7 +170,8 @@ std::vector<Op> operations(const Inputs& in) {
 
 }  // namespace
 
-TEST_CASE("threads: 8 threads of mixed operations on one Context give the one-thread results bit for bit", "[gpu][threads]") {
+TEST_CASE("threads: 8 threads of mixed operations on one Context give the one-thread results bit for bit",
+          "[gpu][threads]") {
     auto& ctx = quatvk_test::gpu();
     const Inputs in = makeInputs();
     const std::vector<Op> ops = operations(in);
@@ -179,11 +205,12 @@ TEST_CASE("threads: 8 threads of mixed operations on one Context give the one-th
                     const std::uint64_t s = ctx.lastSubmits(), d = ctx.lastDispatches();
                     std::lock_guard lock(mu);
                     ++perOp[i];
-                    if (got != ref[i].bytes) problems.push_back(std::string(ops[i].name) + ": result differs from one thread");
+                    if (got != ref[i].bytes)
+                        problems.push_back(std::string(ops[i].name) + ": result differs from one thread");
                     if (s != ref[i].submits || d != ref[i].dispatches)
-                        problems.push_back(std::string(ops[i].name) + ": lastSubmits/lastDispatches " + std::to_string(s) + "/" +
-                                           std::to_string(d) + ", expected " + std::to_string(ref[i].submits) + "/" +
-                                           std::to_string(ref[i].dispatches));
+                        problems.push_back(std::string(ops[i].name) + ": lastSubmits/lastDispatches " +
+                                           std::to_string(s) + "/" + std::to_string(d) + ", expected " +
+                                           std::to_string(ref[i].submits) + "/" + std::to_string(ref[i].dispatches));
                 } catch (const std::exception& e) {
                     std::lock_guard lock(mu);
                     problems.push_back(std::string(ops[i].name) + ": threw " + e.what());
@@ -194,9 +221,10 @@ TEST_CASE("threads: 8 threads of mixed operations on one Context give the one-th
     for (auto& t : threads) t.join();
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::string mix;
-    for (std::size_t i = 0; i < ops.size(); ++i) mix += std::string(i ? ", " : "") + ops[i].name + " " + std::to_string(perOp[i]);
-    std::printf("threads: %d threads x %zu operations, %llu calls in %.1f s (%s), %zu mismatches\n", kThreads, ops.size(),
-                (unsigned long long)done.load(), took, mix.c_str(), problems.size());
+    for (std::size_t i = 0; i < ops.size(); ++i)
+        mix += std::string(i ? ", " : "") + ops[i].name + " " + std::to_string(perOp[i]);
+    std::printf("threads: %d threads x %zu operations, %llu calls in %.1f s (%s), %zu mismatches\n", kThreads,
+                ops.size(), (unsigned long long)done.load(), took, mix.c_str(), problems.size());
     for (std::size_t i = 0; i < problems.size() && i < 20; ++i) UNSCOPED_INFO(problems[i]);
     CHECK(problems.empty());
     for (std::size_t i = 0; i < ops.size(); ++i) {
@@ -206,7 +234,8 @@ TEST_CASE("threads: 8 threads of mixed operations on one Context give the one-th
     CHECK(ctx.validationErrors() == 0);
 }
 
-TEST_CASE("threads: 4 threads on one staged Context with batches in flight give the one-thread results bit for bit", "[gpu][threads]") {
+TEST_CASE("threads: 4 threads on one staged Context with batches in flight give the one-thread results bit for bit",
+          "[gpu][threads]") {
     // forceStaging and 16 KiB batches: every thread's run loops keep up to 3 batches in flight
     // (vk::BatchRing) while the others submit to the same queue and share the free lists.
     ContextOptions o;
@@ -217,8 +246,8 @@ TEST_CASE("threads: 4 threads on one staged Context with batches in flight give 
     const std::vector<Op> all = operations(in);
     std::vector<Op> ops;
     for (const Op& op : all)
-        if (std::string(op.name) == "toMatrix" || std::string(op.name) == "toEuler" || std::string(op.name) == "slerp" ||
-            std::string(op.name) == "nlerp" || std::string(op.name) == "fromRotvec")
+        if (std::string(op.name) == "toMatrix" || std::string(op.name) == "toEuler" ||
+            std::string(op.name) == "slerp" || std::string(op.name) == "nlerp" || std::string(op.name) == "fromRotvec")
             ops.push_back(op);
     std::vector<std::string> ref;
     for (const Op& op : ops) ref.push_back(op.run(ctx));

@@ -234,8 +234,8 @@ TEST_CASE("algebra: size mismatches throw InvalidArgument naming the argument", 
     CHECK_THAT(m, Catch::Matchers::Contains("multiply") && Catch::Matchers::Contains("`a`") &&
                       Catch::Matchers::Contains("2") && Catch::Matchers::Contains("3"));
     m = messageOf([&] { cpu::rotate<double>(q3, p3, p2); });
-    CHECK_THAT(m, Catch::Matchers::Contains("`out`") && Catch::Matchers::Contains("2") &&
-                      Catch::Matchers::Contains("3"));
+    CHECK_THAT(m,
+               Catch::Matchers::Contains("`out`") && Catch::Matchers::Contains("2") && Catch::Matchers::Contains("3"));
 }
 
 TEST_CASE("algebra: N = 0 works", "[cpu]") {
@@ -266,9 +266,7 @@ TEST_CASE("algebra: float instantiation agrees with double", "[cpu]") {
     }
     std::vector<Quat> of(100);
     std::vector<Quatd> od(100);
-    auto close = [](const Quat& f, const Quatd& d) {
-        return maxAbsDiff(Quatd{f.x, f.y, f.z, f.w}, d) <= 1e-6;
-    };
+    auto close = [](const Quat& f, const Quatd& d) { return maxAbsDiff(Quatd{f.x, f.y, f.z, f.w}, d) <= 1e-6; };
     cpu::normalize<float>(qf, of);
     cpu::normalize<double>(qd, od);
     for (std::size_t i = 0; i < 100; ++i) CHECK(close(of[i], od[i]));

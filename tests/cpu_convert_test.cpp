@@ -337,8 +337,7 @@ TEST_CASE("conversions: size mismatches throw, N = 0 works", "[cpu]") {
     try {
         cpu::toRotvec<double>(q3, v2);
     } catch (const quatvk::InvalidArgument& e) {
-        CHECK_THAT(std::string(e.what()), Catch::Matchers::Contains("toRotvec") &&
-                                              Catch::Matchers::Contains("`out`") &&
+        CHECK_THAT(std::string(e.what()), Catch::Matchers::Contains("toRotvec") && Catch::Matchers::Contains("`out`") &&
                                               Catch::Matchers::Contains("2") && Catch::Matchers::Contains("3"));
     }
     CHECK_NOTHROW(cpu::toMatrix<double>(q0, m0));

@@ -61,7 +61,9 @@ Eigen::Matrix3d eigenEuler(const Vec3d& a, const EulerSeq& s) {
     return s.intrinsic ? Eigen::Matrix3d(r0 * r1 * r2) : Eigen::Matrix3d(r2 * r1 * r0);
 }
 
-Eigen::Matrix3d eigenMatrix(const Quatd& q) { return Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix(); }
+Eigen::Matrix3d eigenMatrix(const Quatd& q) {
+    return Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
+}
 
 /// |a - b| modulo 2 pi.
 double angleDiff(double a, double b) {
@@ -104,7 +106,8 @@ TEST_CASE("EulerSeq: parse, name and all()", "[cpu]") {
 }
 
 TEST_CASE("EulerSeq: bad sequences throw InvalidArgument naming them", "[cpu]") {
-    for (const char* bad : {"", "x", "xy", "xyzx", "xxy", "xyy", "yyy", "xYz", "Xyz", "abc", "xy ", "XXZ", "x-z", "wxy"}) {
+    for (const char* bad :
+         {"", "x", "xy", "xyzx", "xxy", "xyy", "yyy", "xYz", "Xyz", "abc", "xy ", "XXZ", "x-z", "wxy"}) {
         INFO("sequence '" << bad << "'");
         std::string msg;
         try {
@@ -125,7 +128,8 @@ TEST_CASE("EulerSeq: bad sequences throw InvalidArgument naming them", "[cpu]") 
 }
 
 TEST_CASE("fromEuler matches Eigen compositions in all 24 sequences", "[cpu]") {
-    const std::vector<Vec3d> angles{{0.1, 0.2, 0.3}, {-2.0, 1.1, 2.9}, {3.0, -0.4, -1.7}, {0.0, 0.0, 0.0}, {7.0, -5.0, 4.0}};
+    const std::vector<Vec3d> angles{
+        {0.1, 0.2, 0.3}, {-2.0, 1.1, 2.9}, {3.0, -0.4, -1.7}, {0.0, 0.0, 0.0}, {7.0, -5.0, 4.0}};
     for (const auto& s : allSeqs()) {
         for (const auto& a : angles) {
             INFO(s.name() << " angles " << a.x << " " << a.y << " " << a.z);
@@ -215,8 +219,7 @@ TEST_CASE("toEuler: round trip, ranges, sign invariance in all 24 sequences", "[
             if (!ok) {
                 ++bad;
                 UNSCOPED_INFO(s.name() << " index " << i << ": angles " << e[i].x << " " << e[i].y << " " << e[i].z
-                                       << " gimbal " << int(g[i]) << " distance "
-                                       << rotationDistance(q[i], back[i]));
+                                       << " gimbal " << int(g[i]) << " distance " << rotationDistance(q[i], back[i]));
             }
         }
         CHECK(bad == 0);
@@ -237,7 +240,8 @@ TEST_CASE("toEuler inverts fromEuler inside scipy's ranges", "[cpu]") {
             bool locked = true;
             Vec3d b = toEulerOne(fromEulerOne(a, s), s, &locked);
             // the outer angles lose digits as the middle angle nears lock: 1e-11 is ample at 0.01 rad
-            if (locked || std::fabs(a.x - b.x) > 1e-11 || std::fabs(a.y - b.y) > 1e-11 || std::fabs(a.z - b.z) > 1e-11) {
+            if (locked || std::fabs(a.x - b.x) > 1e-11 || std::fabs(a.y - b.y) > 1e-11 ||
+                std::fabs(a.z - b.z) > 1e-11) {
                 ++bad;
                 UNSCOPED_INFO(s.name() << " in " << a.x << " " << a.y << " " << a.z << " out " << b.x << " " << b.y
                                        << " " << b.z);
@@ -302,8 +306,8 @@ TEST_CASE("toEuler: gimbal may be empty, sizes must match, N = 0 works", "[cpu]"
     try {
         cpu::toEuler<double>(q, s, a, g4);
     } catch (const quatvk::InvalidArgument& ex) {
-        CHECK_THAT(std::string(ex.what()), Catch::Matchers::Contains("`gimbal`") &&
-                                               Catch::Matchers::Contains("4") && Catch::Matchers::Contains("5"));
+        CHECK_THAT(std::string(ex.what()), Catch::Matchers::Contains("`gimbal`") && Catch::Matchers::Contains("4") &&
+                                               Catch::Matchers::Contains("5"));
     }
     CHECK_NOTHROW(cpu::toEuler<double>(q0, s, e0, g0));
     CHECK_NOTHROW(cpu::fromEuler<double>(e0, s, q0));

@@ -5,16 +5,16 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <vector>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "bvh.hpp"
 #include "bvh_take.hpp"
 #include "pipeline.hpp"
 #include "qmath.hpp"
 #include "quatvk/cpu.hpp"
-#include "quatvk/slerp.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/slerp.hpp"
 #include "support.hpp"
 
 using namespace quatvk;
@@ -107,7 +107,8 @@ TEST_CASE("bvh: hierarchy, offsets, channel orders, frames, frame time", "[demo]
 TEST_CASE("bvh: bad input names the line", "[demo][bvh]") {
     std::string s = kSmall;
     rejects(s.substr(0, s.rfind("1.5")), "t.bvh:29: the motion is truncated: 1 of the 2 frames declared");
-    rejects(replaced(s, "1.5 2 3 0 0 0 5 -5 0 0", "1.5 2 3 0 0 0 5 -5 0"), "t.bvh:29: frame 2 has 9 values, expected 10");
+    rejects(replaced(s, "1.5 2 3 0 0 0 5 -5 0 0", "1.5 2 3 0 0 0 5 -5 0"),
+            "t.bvh:29: frame 2 has 9 values, expected 10");
     rejects(replaced(s, "1.5 2 3", "1.5 x 3"), "t.bvh:29: frame 2: value 2 is not a number: 'x'");
     rejects(replaced(s, "CHANNELS 3 Yrotation Xrotation Zrotation", "CHANNELS 3 Yrotation Wrotation Zrotation"),
             "t.bvh:9: unknown channel 'Wrotation'");
@@ -141,7 +142,7 @@ TEST_CASE("bvh take: forward kinematics on the GPU matches a direct double evalu
     CHECK(vnorm(vsub(t.trueT[t.group(0, 0, 0)], rp)) < 1e-9);
     Quatd spine = qmul(root, qaxis(0, 0, 1, 90 * d));
     CHECK(qangle(t.trueQ[t.group(0, 0, 1)], spine) < 1e-6);
-    Vec3d sp = vadd(rp, qrot(root, {0, 1.0, 0}));  // offset 10 units = 1 m
+    Vec3d sp = vadd(rp, qrot(root, {0, 1.0, 0}));              // offset 10 units = 1 m
     CHECK(vnorm(vsub(t.trueT[t.group(0, 0, 1)], sp)) < 1e-7);  // the angles go through float32 (as the GPU gets them)
     Quatd leg = qmul(root, qaxis(1, 0, 0, 45 * d));
     CHECK(qangle(t.trueQ[t.group(0, 0, 2)], leg) < 1e-6);
@@ -197,17 +198,27 @@ TEST_CASE("demo cli: --bvh on the CMU takes of assimp-testmodels (01_01, Boxing_
 TEST_CASE("bvh: joint names must be UTF-8 text without control characters (file, line, column)", "[demo][bvh]") {
     const std::string s = kSmall;
     rejects(replaced(s, "JOINT Spine", "JOINT Sp\x01ne"), "t.bvh:6:11: joint name 'Sp\\x01ne' has byte 0x01");
-    rejects(replaced(s, "JOINT Spine", std::string("JOINT Sp\0ne", 11)), "t.bvh:6:11: joint name 'Sp\\x00ne' has byte 0x00");
-    rejects(replaced(s, "ROOT Hips", "ROOT H\xfc" "fte"), "t.bvh:2:7: joint name 'H\\xFCfte' has byte 0xFC");  // Latin-1
+    rejects(replaced(s, "JOINT Spine", std::string("JOINT Sp\0ne", 11)),
+            "t.bvh:6:11: joint name 'Sp\\x00ne' has byte 0x00");
+    rejects(replaced(s, "ROOT Hips",
+                     "ROOT H\xfc"
+                     "fte"),
+            "t.bvh:2:7: joint name 'H\\xFCfte' has byte 0xFC");  // Latin-1
     rejects(replaced(s, "JOINT Leg", "JOINT L\x7f"), "t.bvh:15:10: joint name 'L\\x7F' has byte 0x7F");
-    rejects(replaced(s, "JOINT Leg", "JOINT L\xc2\x85g"), "has byte 0xC2");          // C1 control (NEL)
-    rejects(replaced(s, "JOINT Leg", "JOINT L\xed\xa0\x80g"), "has byte 0xED");      // a surrogate
-    rejects(replaced(s, "JOINT Leg", "JOINT L\xc0\xafg"), "has byte 0xC0");          // overlong '/'
-    rejects(replaced(s, "JOINT Leg", "JOINT L\xef\xbf\xbeg"), "has byte 0xEF");      // U+FFFE
-    rejects(replaced(s, "JOINT Leg", "JOINT Leg\xe2\x82"), "has byte 0xE2");         // cut short
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xc2\x85g"), "has byte 0xC2");      // C1 control (NEL)
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xed\xa0\x80g"), "has byte 0xED");  // a surrogate
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xc0\xafg"), "has byte 0xC0");      // overlong '/'
+    rejects(replaced(s, "JOINT Leg", "JOINT L\xef\xbf\xbeg"), "has byte 0xEF");  // U+FFFE
+    rejects(replaced(s, "JOINT Leg", "JOINT Leg\xe2\x82"), "has byte 0xE2");     // cut short
     // UTF-8 names (any script, tabs and spaces inside) stay as they are
-    Bvh b = parseBvh(replaced(replaced(s, "ROOT Hips", "ROOT H\xc3\xbc" "fte"), "JOINT Leg", "JOINT \xe8\x84\x9a\tleft \xf0\x9f\xa6\xb5"), "t.bvh");
-    CHECK(b.joints[0].name == "H\xc3\xbc" "fte");
+    Bvh b = parseBvh(replaced(replaced(s, "ROOT Hips",
+                                       "ROOT H\xc3\xbc"
+                                       "fte"),
+                              "JOINT Leg", "JOINT \xe8\x84\x9a\tleft \xf0\x9f\xa6\xb5"),
+                     "t.bvh");
+    CHECK(b.joints[0].name ==
+          "H\xc3\xbc"
+          "fte");
     CHECK(b.joints[2].name == "\xe8\x84\x9a\tleft \xf0\x9f\xa6\xb5");
 }
 
@@ -219,15 +230,19 @@ TEST_CASE("demo cli: what a BVH header claims is bounded before anything is allo
     // shadow memory needs the address space).
     std::string dir = quatvk_test::tempDir("demo-bvh-bounds");
     const std::string s = kSmall;
-    std::string wide = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+    std::string wide =
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+        "Yrotation\n";
     for (int j = 1; j < 100; ++j)
-        wide += "  JOINT J" + std::to_string(j) + "\n  {\n    OFFSET 0 1 0\n"
+        wide += "  JOINT J" + std::to_string(j) +
+                "\n  {\n    OFFSET 0 1 0\n"
                 "    CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  }\n";
     wide += "}\nMOTION\nFrames: 100000000\nFrame Time: 0.01\n";
     for (int c = 0; c < 600; ++c) wide += c ? " 0" : "0";
     quatvk_test::writeFile(dir, "frames.bvh", wide + "\n");
-    quatvk_test::writeFile(dir, "long.bvh", replaced(replaced(s, "Frames: 2", "Frames: 3"), "Frame Time: 0.01", "Frame Time: 1e9") +
-                                                "1 2 3 0 0 0 0 0 0 0\n");
+    quatvk_test::writeFile(dir, "long.bvh",
+                           replaced(replaced(s, "Frames: 2", "Frames: 3"), "Frame Time: 0.01", "Frame Time: 1e9") +
+                               "1 2 3 0 0 0 0 0 0 0\n");
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
     const std::string env = "cd '" + dir + "' && timeout 60";
 #else
@@ -240,8 +255,9 @@ TEST_CASE("demo cli: what a BVH header claims is bounded before anything is allo
     r = quatvk_test::runCliEnv(env, "demo --bvh long.bvh --out rep");
     INFO(r.out << r.err);
     CHECK(r.rc == 2);
-    CHECK_THAT(r.err, Catch::Contains("long.bvh:27: 3 frames of Frame Time: 1e+09 s make a take of 2e+09 s; resampled at 240 Hz "
-                                      "its 3 tracks (performers x joints) would need 1.44e+12 points, at most 2e+07"));
+    CHECK_THAT(r.err, Catch::Contains(
+                          "long.bvh:27: 3 frames of Frame Time: 1e+09 s make a take of 2e+09 s; resampled at 240 Hz "
+                          "its 3 tracks (performers x joints) would need 1.44e+12 points, at most 2e+07"));
     r = quatvk_test::runCliEnv(env, "demo --bvh long.bvh --performers 4000 --out rep");
     CHECK(r.rc == 2);
     CHECK_THAT(r.err, Catch::Contains("at most 2e+07"));
@@ -255,7 +271,10 @@ TEST_CASE("demo cli: joint names and file names cannot break the report's XML or
     const std::string s = kSmall;
     // a control character in a joint name: exit 2 naming file, line and column, nothing written
     quatvk_test::writeFile(dir, "ctl.bvh", replaced(s, "JOINT Spine", "JOINT Sp\x01ne"));
-    quatvk_test::writeFile(dir, "latin1.bvh", replaced(s, "ROOT Hips", "ROOT H\xfc" "fte"));
+    quatvk_test::writeFile(dir, "latin1.bvh",
+                           replaced(s, "ROOT Hips",
+                                    "ROOT H\xfc"
+                                    "fte"));
     for (const char* f : {"ctl.bvh", "latin1.bvh"}) {
         auto r = quatvk_test::runCli(std::string("demo --bvh ") + f + " --out rep", "", dir);
         INFO(r.err);
@@ -266,13 +285,17 @@ TEST_CASE("demo cli: joint names and file names cannot break the report's XML or
     }
 }
 
-TEST_CASE("demo cli: UTF-8 joint names and a Latin-1 file name give a well-formed report, --out DIR/ is DIR", "[cli][gpu][demo][bvh]") {
+TEST_CASE("demo cli: UTF-8 joint names and a Latin-1 file name give a well-formed report, --out DIR/ is DIR",
+          "[cli][gpu][demo][bvh]") {
     (void)quatvk_test::gpu();
     std::string dir = quatvk_test::tempDir("demo-bvh-utf8");
     const std::string s = kSmall;
     // H<u-umlaut>fte & <Spine>: UTF-8 and markup; the file's name is Latin-1 (not UTF-8), with a '<'
     quatvk_test::writeFile(dir, "caf\xe9<1>.bvh",
-                           replaced(replaced(s, "ROOT Hips", "ROOT H\xc3\xbc" "fte & co"), "JOINT Leg", "JOINT <Leg> \"l\""));
+                           replaced(replaced(s, "ROOT Hips",
+                                             "ROOT H\xc3\xbc"
+                                             "fte & co"),
+                                    "JOINT Leg", "JOINT <Leg> \"l\""));
     auto r = quatvk_test::runCli("demo --bvh 'caf\xe9<1>.bvh' --out rep/", "", dir);
     INFO(r.out << r.err);
     REQUIRE(r.rc == 0);

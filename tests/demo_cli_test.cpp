@@ -37,7 +37,8 @@ std::vector<std::string> entries(const std::string& dir) {
     return v;
 }
 
-const char* kStages[] = {"1 poses", "2 resample SLERP", "2 resample NLERP", "3 joints", "3 Euler", "4 means", "5 validation"};
+const char* kStages[] = {"1 poses", "2 resample SLERP", "2 resample NLERP", "3 joints",
+                         "3 Euler", "4 means",          "5 validation"};
 
 }  // namespace
 
@@ -54,7 +55,7 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
     CHECK(entries(dir) == std::vector<std::string>{"rep"});
     std::string rep = dir + "/rep";
     std::string html = readFile(rep + "/report.html");
-    CHECK(html.find("http") == std::string::npos);   // self-contained: no links, no fetches
+    CHECK(html.find("http") == std::string::npos);  // self-contained: no links, no fetches
     CHECK(html.find("<script") == std::string::npos);
     CHECK(html.find("<link") == std::string::npos);
     CHECK(html.find("<img") == std::string::npos);
@@ -84,7 +85,8 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
     for (const auto& s : j["stages"]) {
         INFO(s.dump());
         CHECK(s["verdict"] == "ok");
-        for (const char* k : {"name", "items", "gpu_ms", "cpu_ms", "max_err_vs_cpu", "truth_err_median", "truth_err_p99", "truth_err_max"})
+        for (const char* k : {"name", "items", "gpu_ms", "cpu_ms", "max_err_vs_cpu", "truth_err_median",
+                              "truth_err_p99", "truth_err_max"})
             CHECK(s.contains(k));
     }
     CHECK(j["take"]["performers"] == 2);
@@ -120,7 +122,9 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
         {"--out ''", "--out"},
     };
     for (const auto& [args, msg] : cases) {
-        auto r = runCli(std::string("demo ") + args + (std::string(args).find("--out") == std::string::npos ? " --out rep" : ""), "", dir);
+        auto r = runCli(
+            std::string("demo ") + args + (std::string(args).find("--out") == std::string::npos ? " --out rep" : ""),
+            "", dir);
         INFO(args << "\nstderr: " << r.err);
         CHECK(r.rc == 2);
         CHECK(r.err.find(msg) != std::string::npos);
@@ -129,7 +133,8 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
     {  // QUATVK_DEVICE=cpu (honoured by the data commands) is refused like --device cpu, and says so
         std::string sub = dir + "/envcpu";
         std::filesystem::create_directories(sub);
-        auto r = quatvk_test::runCliEnv("cd '" + sub + "' && QUATVK_DEVICE=cpu", "demo --seconds 0.5 --performers 1 --out rep");
+        auto r = quatvk_test::runCliEnv("cd '" + sub + "' && QUATVK_DEVICE=cpu",
+                                        "demo --seconds 0.5 --performers 1 --out rep");
         INFO("stderr: " << r.err);
         CHECK(r.rc == 2);
         CHECK(r.err.find("QUATVK_DEVICE=cpu") != std::string::npos);
@@ -146,7 +151,8 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
     CHECK(entries(dir + "/mine") == std::vector<std::string>{"keep.txt"});
     auto h = runCli("demo --help", "", dir);
     CHECK(h.rc == 0);
-    for (const char* o : {"--device", "--performers", "--seconds", "--segments", "--noise", "--seed", "--out", "--json", "--export"})
+    for (const char* o :
+         {"--device", "--performers", "--seconds", "--segments", "--noise", "--seed", "--out", "--json", "--export"})
         CHECK(h.out.find(o) != std::string::npos);
 }
 
@@ -156,13 +162,15 @@ TEST_CASE("demo cli: --export writes .npy files that the quatvk commands in the 
     INFO(r.err);
     REQUIRE(r.rc == 0);
     std::string rep = dir + "/rep";
-    for (const char* f : {"markers_src.npy", "markers_dst.npy", "marker_weights.npy", "poses.npy", "keys.npy", "queries.npy",
-                          "tracks_slerp.npy", "tracks_nlerp.npy", "nlerp_pairs.npy", "joint_parent_inv.npy", "joint_child.npy",
-                          "joints.npy", "euler_in.npy", "mean_in.npy"})
+    for (const char* f : {"markers_src.npy", "markers_dst.npy", "marker_weights.npy", "poses.npy", "keys.npy",
+                          "queries.npy", "tracks_slerp.npy", "tracks_nlerp.npy", "nlerp_pairs.npy",
+                          "joint_parent_inv.npy", "joint_child.npy", "joints.npy", "euler_in.npy", "mean_in.npy"})
         CHECK(fs::exists(rep + "/" + f));
     CHECK(readFile(rep + "/report.html").find("were written by <code>--export</code>") != std::string::npos);
     // stage 1 again through `quatvk align`: the same poses (CSV out, 10 columns per group)
-    auto a = runCli("align --groups --src markers_src.npy --dst markers_dst.npy --weights marker_weights.npy -o again.csv", "", rep);
+    auto a =
+        runCli("align --groups --src markers_src.npy --dst markers_dst.npy --weights marker_weights.npy -o again.csv",
+               "", rep);
     INFO(a.err);
     REQUIRE(a.rc == 0);
     auto again = quatvk_test::numbers(readFile(rep + "/again.csv"));
@@ -204,13 +212,16 @@ double nonBackgroundShare(const std::string& png, int& width, int& height) {
     const std::size_t stride = std::size_t(width) * bpp;
     std::vector<unsigned char> raw((stride + 1) * std::size_t(height));
     uLongf n = uLongf(raw.size());
-    if (uncompress(raw.data(), &n, reinterpret_cast<const Bytef*>(idat.data()), uLong(idat.size())) != Z_OK || n != raw.size()) return -1;
+    if (uncompress(raw.data(), &n, reinterpret_cast<const Bytef*>(idat.data()), uLong(idat.size())) != Z_OK ||
+        n != raw.size())
+        return -1;
     std::vector<unsigned char> img(stride * std::size_t(height)), prev(stride, 0);
     for (int y = 0; y < height; ++y) {
         const unsigned char* row = &raw[std::size_t(y) * (stride + 1)];
         unsigned char* out = &img[std::size_t(y) * stride];
         for (std::size_t x = 0; x < stride; ++x) {
-            int a = x >= std::size_t(bpp) ? out[x - bpp] : 0, b = prev[x], c = x >= std::size_t(bpp) ? prev[x - bpp] : 0, v = row[1 + x];
+            int a = x >= std::size_t(bpp) ? out[x - bpp] : 0, b = prev[x],
+                c = x >= std::size_t(bpp) ? prev[x - bpp] : 0, v = row[1 + x];
             switch (row[0]) {
                 case 0: break;
                 case 1: v += a; break;
@@ -228,7 +239,8 @@ double nonBackgroundShare(const std::string& png, int& width, int& height) {
         std::copy(out, out + stride, prev.begin());
     }
     std::map<std::uint32_t, std::size_t> hist;
-    for (std::size_t i = 0; i < img.size(); i += bpp) hist[(std::uint32_t(img[i]) << 16) | (std::uint32_t(img[i + 1]) << 8) | img[i + 2]]++;
+    for (std::size_t i = 0; i < img.size(); i += bpp)
+        hist[(std::uint32_t(img[i]) << 16) | (std::uint32_t(img[i + 1]) << 8) | img[i + 2]]++;
     std::size_t most = 0;
     for (const auto& [c, k] : hist) most = std::max(most, k);
     return 1.0 - double(most) / double(std::size_t(width) * std::size_t(height));
@@ -239,7 +251,9 @@ double nonBackgroundShare(const std::string& png, int& width, int& height) {
 // Not [gpu]: the synchronization-validation rerun adds nothing to a browser check.
 TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][browser]") {
     if (!fs::exists("/usr/bin/chromium")) {
-        std::fprintf(stderr, "SKIPPED: /usr/bin/chromium is not installed (Debian package chromium); the report is not rendered\n");
+        std::fprintf(
+            stderr,
+            "SKIPPED: /usr/bin/chromium is not installed (Debian package chromium); the report is not rendered\n");
         std::exit(77);  // CTest: skipped (SKIP_RETURN_CODE), never passed
     }
     std::string dir = tempDir("demo-browser");
@@ -249,11 +263,14 @@ TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][bro
         std::exit(77);
     }
     REQUIRE(r.rc == 0);
-    std::string flags = "--headless --no-sandbox --disable-gpu --disable-background-networking --disable-component-update "
-                        "--disable-sync --no-first-run --user-data-dir='" + dir + "/profile'";
+    std::string flags =
+        "--headless --no-sandbox --disable-gpu --disable-background-networking --disable-component-update "
+        "--disable-sync --no-first-run --user-data-dir='" +
+        dir + "/profile'";
     std::string url = "file://" + dir + "/rep/report.html";
     // the DOM the browser built: the five inline plots as svg elements with their lines, the table
-    REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags + " --dump-dom '" + url + "' >dom.html 2>/dev/null") == 0);
+    REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags + " --dump-dom '" + url +
+               "' >dom.html 2>/dev/null") == 0);
     std::string dom = readFile(dir + "/dom.html");
     std::size_t svg = 0, poly = 0;
     for (std::size_t p = dom.find("<svg"); p != std::string::npos; p = dom.find("<svg", p + 1)) ++svg;
@@ -263,8 +280,8 @@ TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][bro
     CHECK(dom.find("5 validation") != std::string::npos);
     CHECK(dom.find("</html>") != std::string::npos);
     // a screenshot: the page is drawn (not blank): a good share of pixels differ from the background
-    REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags + " --window-size=1280,2400 --screenshot='" + dir +
-               "/shot.png' '" + url + "' >/dev/null 2>&1") == 0);
+    REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags +
+               " --window-size=1280,2400 --screenshot='" + dir + "/shot.png' '" + url + "' >/dev/null 2>&1") == 0);
     int w = 0, h = 0;
     double share = nonBackgroundShare(readFile(dir + "/shot.png"), w, h);
     CHECK(w == 1280);
@@ -273,8 +290,8 @@ TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][bro
     CHECK(share > 0.05);
     // and a blank page does give a blank screenshot (the measure can fail)
     quatvk_test::writeFile(dir, "blank.html", "<!DOCTYPE html><html><body></body></html>");
-    REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags + " --window-size=400,300 --screenshot='" + dir +
-               "/blank.png' 'file://" + dir + "/blank.html' >/dev/null 2>&1") == 0);
+    REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags + " --window-size=400,300 --screenshot='" +
+               dir + "/blank.png' 'file://" + dir + "/blank.html' >/dev/null 2>&1") == 0);
     CHECK(nonBackgroundShare(readFile(dir + "/blank.png"), w, h) < 0.001);
 }
 
@@ -316,7 +333,8 @@ TEST_CASE("demo cli: an --out folder that cannot be written is exit 3 before the
     };
     for (const auto& [mnt, msg] : mounts) {
         INFO(mnt);
-        const int rc = sh("cd '" + dir + "' && unshare -rm sh -c '" + mnt + " && " + q + " >out.txt 2>err.txt; rc=$?; ls -A mnt >>err.txt; exit $rc'");
+        const int rc = sh("cd '" + dir + "' && unshare -rm sh -c '" + mnt + " && " + q +
+                          " >out.txt 2>err.txt; rc=$?; ls -A mnt >>err.txt; exit $rc'");
         const std::string err = readFile(dir + "/err.txt"), out = readFile(dir + "/out.txt");
         INFO(out << err);
         CHECK(rc == 3);

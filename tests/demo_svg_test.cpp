@@ -75,7 +75,8 @@ TEST_CASE("svg: a line plot has axes, ticks, labels with units, legend, broken l
     CHECK(s.find(">time (s)</text>") != std::string::npos);
     CHECK(s.find(">speed (deg/s)</text>") != std::string::npos);
     CHECK(s.find("t &lt;1&gt; &amp; &quot;q&quot;") != std::string::npos);  // escaped title
-    for (const char* l : {">first</text>", ">second</text>", ">dots</text>", ">occluded</text>"}) CHECK(s.find(l) != std::string::npos);
+    for (const char* l : {">first</text>", ">second</text>", ">dots</text>", ">occluded</text>"})
+        CHECK(s.find(l) != std::string::npos);
     CHECK(s.find(">0</text>") != std::string::npos);  // x tick labels 0..4
     CHECK(s.find(">4</text>") != std::string::npos);
     CHECK(s.find("fill-opacity=\"0.45\"") != std::string::npos);  // the band

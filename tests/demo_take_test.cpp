@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "pipeline.hpp"
-#include "quatvk/errors.hpp"
 #include "qmath.hpp"
+#include "quatvk/errors.hpp"
 #include "support.hpp"
 #include "take.hpp"
 
@@ -65,7 +65,8 @@ TEST_CASE("demo take: layout, markers fixed on their segments, truth consistent"
     CHECK(qangle(t3.trueQ[5], t.trueQ[5]) > 1e-3);
 }
 
-TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the truth within the noise bound", "[demo][gpu]") {
+TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the truth within the noise bound",
+          "[demo][gpu]") {
     const double noise = 0.001;
     Take t = tinyTake(noise);
     PipelineResult r = runPipeline(quatvk_test::gpu(), t);
@@ -88,7 +89,8 @@ TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the t
     std::vector<double> ratio;
     for (std::size_t g = 0; g < t.groups(); ++g) {
         if (r.flagged[g]) continue;
-        PoseBound b = poseBound(t.src.data() + t.offsets[g], t.weight.data() + t.offsets[g], t.offsets[g + 1] - t.offsets[g], noise);
+        PoseBound b = poseBound(t.src.data() + t.offsets[g], t.weight.data() + t.offsets[g],
+                                t.offsets[g + 1] - t.offsets[g], noise);
         double e = qangle(r.poseQ[g], t.trueQ[g]);
         CHECK(e <= b.rotation);
         ratio.push_back(e / (b.rotation / 7));
@@ -110,8 +112,8 @@ TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the t
     REQUIRE(r.rows.size() == 7);
     CHECK(r.rows[0].items == 363);
     CHECK(r.rows[1].items == r.gridQueries * 3 + few);  // 240 Hz grid per track + one fill per flagged frame
-    CHECK(r.rows[3].items == 121 * 2);                   // 2 joints per frame
-    CHECK(r.rows[5].items == 3 + 121);                   // 3 session means + 121 crowd means
+    CHECK(r.rows[3].items == 121 * 2);                  // 2 joints per frame
+    CHECK(r.rows[5].items == 3 + 121);                  // 3 session means + 121 crowd means
 }
 
 TEST_CASE("demo pipeline: without noise the recovery is exact to float precision", "[demo][gpu]") {

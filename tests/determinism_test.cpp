@@ -106,9 +106,11 @@ Data make() {
         for (int k = 0; k < 50; ++k) d.queryTimes.push_back(0.25 * double(j % 4) + 11 * double(u01(rng)));
         d.queryOff.push_back(std::uint32_t(d.queryTimes.size()));
     }
-    while (d.groups.back() < n) d.groups.push_back(std::min<std::uint32_t>(std::uint32_t(n), d.groups.back() + rng() % 300));
+    while (d.groups.back() < n)
+        d.groups.push_back(std::min<std::uint32_t>(std::uint32_t(n), d.groups.back() + rng() % 300));
     d.groups.back() = std::uint32_t(n);
-    while (d.meanGroups.back() < n) d.meanGroups.push_back(std::min<std::uint32_t>(std::uint32_t(n), d.meanGroups.back() + rng() % 6000));
+    while (d.meanGroups.back() < n)
+        d.meanGroups.push_back(std::min<std::uint32_t>(std::uint32_t(n), d.meanGroups.back() + rng() % 6000));
     return d;
 }
 
@@ -134,8 +136,9 @@ std::vector<std::pair<std::string, std::string>> runAll(Context& c, const Data& 
         gpu::fromAxisAngle(c, d.aa, o6);
         gpu::toEuler(c, d.q, EulerSeq::parse("XYZ"), e, g);
         gpu::fromEuler(c, d.v, EulerSeq::parse("zxz"), o7);
-        out.push_back({"conversions and algebra", bytes(o) + bytes(o2) + bytes(o3) + bytes(p) + bytes(m) + bytes(o4) + bytes(r) +
-                                                      bytes(o5) + bytes(aa) + bytes(o6) + bytes(e) + bytes(g) + bytes(o7)});
+        out.push_back({"conversions and algebra", bytes(o) + bytes(o2) + bytes(o3) + bytes(p) + bytes(m) + bytes(o4) +
+                                                      bytes(r) + bytes(o5) + bytes(aa) + bytes(o6) + bytes(e) +
+                                                      bytes(g) + bytes(o7)});
     }
     {
         std::vector<Quat> s(n), l(n), one(n);
@@ -149,7 +152,8 @@ std::vector<std::pair<std::string, std::string>> runAll(Context& c, const Data& 
         gpu::sampleTracks(c, KeyframeTracks{d.keyOff, d.keyTimes, d.keys}, d.queryOff, d.queryTimes, o);
         out.push_back({"sampleTracks", bytes(o)});
     }
-    out.push_back({"align (one problem)", bytes(gpu::align(c, d.a, d.b)) + bytes(gpu::align(c, d.a, d.b, d.w, {true, true}))});
+    out.push_back(
+        {"align (one problem)", bytes(gpu::align(c, d.a, d.b)) + bytes(gpu::align(c, d.a, d.b, d.w, {true, true}))});
     {
         std::vector<AlignResult> g(d.groups.size() - 1);
         gpu::alignGroups(c, d.a, d.b, d.groups, g, d.w);

@@ -29,9 +29,10 @@ namespace {
 /// A manifest that names a driver library which does not exist.
 std::string missingDriverManifest() {
     std::string dir = quatvk_test::tempDir("nodriver");
-    return quatvk_test::writeFile(dir, "missing_icd.json",
-                                  "{\"file_format_version\": \"1.0.0\", \"ICD\": {\"library_path\": \"/nonexistent/libvulkan_missing.so\", "
-                                  "\"api_version\": \"1.3.0\"}}\n");
+    return quatvk_test::writeFile(
+        dir, "missing_icd.json",
+        "{\"file_format_version\": \"1.0.0\", \"ICD\": {\"library_path\": \"/nonexistent/libvulkan_missing.so\", "
+        "\"api_version\": \"1.3.0\"}}\n");
 }
 
 /// Sets an environment variable for the scope, restoring the old value after.
@@ -71,15 +72,24 @@ std::vector<Call> calls() {
     static const auto q = quatvk_test::randomQuats(20000, 5), q1 = quatvk_test::randomQuats(20000, 6);
     static const std::vector<float> t(20000, 0.25f);
     return {
-        {"toMatrix", [](Context& c) { std::vector<Mat3> m(q.size()); gpu::toMatrix(c, q, m); }},
-        {"slerp", [](Context& c) { std::vector<Quat> o(q.size()); gpu::slerp(c, q, q1, t, o); }},
+        {"toMatrix",
+         [](Context& c) {
+             std::vector<Mat3> m(q.size());
+             gpu::toMatrix(c, q, m);
+         }},
+        {"slerp",
+         [](Context& c) {
+             std::vector<Quat> o(q.size());
+             gpu::slerp(c, q, q1, t, o);
+         }},
         {"mean", [](Context& c) { (void)gpu::mean(c, q); }},
     };
 }
 
 }  // namespace
 
-TEST_CASE("device faults: no driver gives NoDeviceError, the CLI exits 3 with advice, --device cpu works", "[gpu][faults]") {
+TEST_CASE("device faults: no driver gives NoDeviceError, the CLI exits 3 with advice, --device cpu works",
+          "[gpu][faults]") {
     const std::string manifest = missingDriverManifest();
     {
         // Validation off here: the loader itself reports the missing library through the messenger.
@@ -109,7 +119,8 @@ TEST_CASE("device faults: no driver gives NoDeviceError, the CLI exits 3 with ad
     CHECK(correctToMatrix(ok));
 }
 
-TEST_CASE("device faults: out of device memory at allocation -> OutOfMemoryError, the Context stays usable", "[gpu][faults]") {
+TEST_CASE("device faults: out of device memory at allocation -> OutOfMemoryError, the Context stays usable",
+          "[gpu][faults]") {
     int injected = 0;
     for (const Call& call : calls()) {
         INFO(call.name);
@@ -132,7 +143,8 @@ TEST_CASE("device faults: out of device memory at allocation -> OutOfMemoryError
     std::printf("device faults: %d injected VK_ERROR_OUT_OF_DEVICE_MEMORY at vkAllocateMemory\n", injected);
 }
 
-TEST_CASE("device faults: out of device memory at submit and at fence wait -> OutOfMemoryError, usable afterwards", "[gpu][faults]") {
+TEST_CASE("device faults: out of device memory at submit and at fence wait -> OutOfMemoryError, usable afterwards",
+          "[gpu][faults]") {
     int injected = 0;
     for (fault::Site site : {fault::Site::submit, fault::Site::wait})
         for (const Call& call : calls()) {
@@ -148,11 +160,13 @@ TEST_CASE("device faults: out of device memory at submit and at fence wait -> Ou
             CHECK(correctToMatrix(ctx));
         }
     CHECK(injected == 6);
-    std::printf("device faults: %d injected VK_ERROR_OUT_OF_DEVICE_MEMORY at vkQueueSubmit / vkWaitForFences\n", injected);
+    std::printf("device faults: %d injected VK_ERROR_OUT_OF_DEVICE_MEMORY at vkQueueSubmit / vkWaitForFences\n",
+                injected);
 }
 
-TEST_CASE("device faults: device lost at submit, allocation or fence wait -> DeviceLostError, the Context is then unusable",
-          "[gpu][faults]") {
+TEST_CASE(
+    "device faults: device lost at submit, allocation or fence wait -> DeviceLostError, the Context is then unusable",
+    "[gpu][faults]") {
     int injected = 0;
     for (fault::Site site : {fault::Site::submit, fault::Site::allocate, fault::Site::wait})
         for (const Call& call : calls()) {
@@ -176,7 +190,9 @@ TEST_CASE("device faults: device lost at submit, allocation or fence wait -> Dev
             CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count() < 1.0);
         }
     CHECK(injected >= 9);
-    std::printf("device faults: %d injected VK_ERROR_DEVICE_LOST at vkQueueSubmit / vkAllocateMemory / vkWaitForFences\n", injected);
+    std::printf(
+        "device faults: %d injected VK_ERROR_DEVICE_LOST at vkQueueSubmit / vkAllocateMemory / vkWaitForFences\n",
+        injected);
     // A new Context works.
     Context fresh = quatvk_test::makeContext({});
     CHECK(fresh.usable());

@@ -125,86 +125,113 @@ std::vector<Op> allOps() {
     std::vector<Op> ops;
     auto quatUnary = [&ops](const char* name, auto g, auto c) {
         ops.push_back({name, [g, c](Context& ctx, const Inputs& in, bool) {
-                           return check<Quat>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Quat>& o) { g(x, in.q, o); },
-                                              [&](std::vector<Quat>& o) { c(in.q, o); }, 2e-6);
+                           return check<Quat>(
+                               ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Quat>& o) { g(x, in.q, o); },
+                               [&](std::vector<Quat>& o) { c(in.q, o); }, 2e-6);
                        }});
     };
-    quatUnary("normalize", [](Context& x, auto& q, auto& o) { gpu::normalize(x, q, o); },
-              [](auto& q, auto& o) { cpu::normalize<float>(q, o); });
-    quatUnary("conjugate", [](Context& x, auto& q, auto& o) { gpu::conjugate(x, q, o); },
-              [](auto& q, auto& o) { cpu::conjugate<float>(q, o); });
-    quatUnary("inverse", [](Context& x, auto& q, auto& o) { gpu::inverse(x, q, o); },
-              [](auto& q, auto& o) { cpu::inverse<float>(q, o); });
-    ops.push_back({"multiply", [](Context& ctx, const Inputs& in, bool bc) {
-                       const std::size_t n = in.q.size();
-                       std::string r;
-                       // both per item; with broadcast: a broadcast, then b broadcast
-                       std::span<const Quat> a = in.q, b = in.q2;
-                       r += check<Quat>(ctx, n, in.nan, [&](Context& x, std::vector<Quat>& o) { gpu::multiply(x, a, b, o); },
-                                        [&](std::vector<Quat>& o) { cpu::multiply<float>(a, b, o); }, 1e-5);
-                       if (bc && n > 0) {
-                           std::vector<bool> nb = in.nan;
-                           for (std::size_t i = 0; i < n; ++i) nb[i] = in.nan[i] || in.nan[0];
-                           r += check<Quat>(ctx, n, nb, [&](Context& x, std::vector<Quat>& o) { gpu::multiply(x, a.first(1), b, o); },
-                                            [&](std::vector<Quat>& o) {
-                                                std::vector<Quat> aa(n, a[0]);
-                                                cpu::multiply<float>(aa, b, o);
-                                            }, 1e-5);
-                           r += check<Quat>(ctx, n, nb, [&](Context& x, std::vector<Quat>& o) { gpu::multiply(x, a, b.first(1), o); },
-                                            [&](std::vector<Quat>& o) {
-                                                std::vector<Quat> bb(n, b[0]);
-                                                cpu::multiply<float>(a, bb, o);
-                                            }, 1e-5);
-                       }
-                       return r;
-                   }});
+    quatUnary(
+        "normalize", [](Context& x, auto& q, auto& o) { gpu::normalize(x, q, o); },
+        [](auto& q, auto& o) { cpu::normalize<float>(q, o); });
+    quatUnary(
+        "conjugate", [](Context& x, auto& q, auto& o) { gpu::conjugate(x, q, o); },
+        [](auto& q, auto& o) { cpu::conjugate<float>(q, o); });
+    quatUnary(
+        "inverse", [](Context& x, auto& q, auto& o) { gpu::inverse(x, q, o); },
+        [](auto& q, auto& o) { cpu::inverse<float>(q, o); });
+    ops.push_back(
+        {"multiply", [](Context& ctx, const Inputs& in, bool bc) {
+             const std::size_t n = in.q.size();
+             std::string r;
+             // both per item; with broadcast: a broadcast, then b broadcast
+             std::span<const Quat> a = in.q, b = in.q2;
+             r += check<Quat>(
+                 ctx, n, in.nan, [&](Context& x, std::vector<Quat>& o) { gpu::multiply(x, a, b, o); },
+                 [&](std::vector<Quat>& o) { cpu::multiply<float>(a, b, o); }, 1e-5);
+             if (bc && n > 0) {
+                 std::vector<bool> nb = in.nan;
+                 for (std::size_t i = 0; i < n; ++i) nb[i] = in.nan[i] || in.nan[0];
+                 r += check<Quat>(
+                     ctx, n, nb, [&](Context& x, std::vector<Quat>& o) { gpu::multiply(x, a.first(1), b, o); },
+                     [&](std::vector<Quat>& o) {
+                         std::vector<Quat> aa(n, a[0]);
+                         cpu::multiply<float>(aa, b, o);
+                     },
+                     1e-5);
+                 r += check<Quat>(
+                     ctx, n, nb, [&](Context& x, std::vector<Quat>& o) { gpu::multiply(x, a, b.first(1), o); },
+                     [&](std::vector<Quat>& o) {
+                         std::vector<Quat> bb(n, b[0]);
+                         cpu::multiply<float>(a, bb, o);
+                     },
+                     1e-5);
+             }
+             return r;
+         }});
     ops.push_back({"rotate", [](Context& ctx, const Inputs& in, bool bc) {
                        const std::size_t n = in.q.size();
-                       std::string r = check<Vec3>(ctx, n, in.nan, [&](Context& x, std::vector<Vec3>& o) { gpu::rotate(x, in.q, in.p, o); },
-                                                   [&](std::vector<Vec3>& o) { cpu::rotate<float>(in.q, in.p, o); }, 5e-5);
+                       std::string r = check<Vec3>(
+                           ctx, n, in.nan, [&](Context& x, std::vector<Vec3>& o) { gpu::rotate(x, in.q, in.p, o); },
+                           [&](std::vector<Vec3>& o) { cpu::rotate<float>(in.q, in.p, o); }, 5e-5);
                        if (bc && n > 0) {
                            std::vector<bool> nb = in.nan;
                            for (std::size_t i = 0; i < n; ++i) nb[i] = in.nan[i] || in.nan[0];
-                           r += check<Vec3>(ctx, n, nb,
-                                            [&](Context& x, std::vector<Vec3>& o) { gpu::rotate(x, std::span<const Quat>(in.q).first(1), in.p, o); },
-                                            [&](std::vector<Vec3>& o) {
-                                                std::vector<Quat> qq(n, in.q[0]);
-                                                cpu::rotate<float>(qq, in.p, o);
-                                            }, 5e-5);
+                           r += check<Vec3>(
+                               ctx, n, nb,
+                               [&](Context& x, std::vector<Vec3>& o) {
+                                   gpu::rotate(x, std::span<const Quat>(in.q).first(1), in.p, o);
+                               },
+                               [&](std::vector<Vec3>& o) {
+                                   std::vector<Quat> qq(n, in.q[0]);
+                                   cpu::rotate<float>(qq, in.p, o);
+                               },
+                               5e-5);
                        }
                        return r;
                    }});
     ops.push_back({"toMatrix", [](Context& ctx, const Inputs& in, bool) {
-                       return check<Mat3>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Mat3>& o) { gpu::toMatrix(x, in.q, o); },
-                                          [&](std::vector<Mat3>& o) { cpu::toMatrix<float>(in.q, o); }, 2e-6);
+                       return check<Mat3>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<Mat3>& o) { gpu::toMatrix(x, in.q, o); },
+                           [&](std::vector<Mat3>& o) { cpu::toMatrix<float>(in.q, o); }, 2e-6);
                    }});
     ops.push_back({"fromMatrix", [](Context& ctx, const Inputs& in, bool) {
                        // sign-canonical on both sides (w >= 0)
-                       return check<Quat>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Quat>& o) { gpu::fromMatrix(x, in.m, o); },
-                                          [&](std::vector<Quat>& o) { cpu::fromMatrix<float>(in.m, o); }, 2e-6);
+                       return check<Quat>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<Quat>& o) { gpu::fromMatrix(x, in.m, o); },
+                           [&](std::vector<Quat>& o) { cpu::fromMatrix<float>(in.m, o); }, 2e-6);
                    }});
     ops.push_back({"toRotvec", [](Context& ctx, const Inputs& in, bool) {
-                       return check<Vec3>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Vec3>& o) { gpu::toRotvec(x, in.q, o); },
-                                          [&](std::vector<Vec3>& o) { cpu::toRotvec<float>(in.q, o); }, 1e-5);
+                       return check<Vec3>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<Vec3>& o) { gpu::toRotvec(x, in.q, o); },
+                           [&](std::vector<Vec3>& o) { cpu::toRotvec<float>(in.q, o); }, 1e-5);
                    }});
     ops.push_back({"fromRotvec", [](Context& ctx, const Inputs& in, bool) {
-                       return check<Quat>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Quat>& o) { gpu::fromRotvec(x, in.rv, o); },
-                                          [&](std::vector<Quat>& o) { cpu::fromRotvec<float>(in.rv, o); }, 2e-6);
+                       return check<Quat>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<Quat>& o) { gpu::fromRotvec(x, in.rv, o); },
+                           [&](std::vector<Quat>& o) { cpu::fromRotvec<float>(in.rv, o); }, 2e-6);
                    }});
     ops.push_back({"toAxisAngle", [](Context& ctx, const Inputs& in, bool) {
-                       return check<AxisAngle>(ctx, in.q.size(), in.nan,
-                                               [&](Context& x, std::vector<AxisAngle>& o) { gpu::toAxisAngle(x, in.q, o); },
-                                               [&](std::vector<AxisAngle>& o) { cpu::toAxisAngle<float>(in.q, o); }, 1e-5);
+                       return check<AxisAngle>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<AxisAngle>& o) { gpu::toAxisAngle(x, in.q, o); },
+                           [&](std::vector<AxisAngle>& o) { cpu::toAxisAngle<float>(in.q, o); }, 1e-5);
                    }});
     ops.push_back({"fromAxisAngle", [](Context& ctx, const Inputs& in, bool) {
-                       return check<Quat>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Quat>& o) { gpu::fromAxisAngle(x, in.aa, o); },
-                                          [&](std::vector<Quat>& o) { cpu::fromAxisAngle<float>(in.aa, o); }, 2e-6);
+                       return check<Quat>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<Quat>& o) { gpu::fromAxisAngle(x, in.aa, o); },
+                           [&](std::vector<Quat>& o) { cpu::fromAxisAngle<float>(in.aa, o); }, 2e-6);
                    }});
     ops.push_back({"toEuler", [seq](Context& ctx, const Inputs& in, bool) {
                        const std::size_t n = in.q.size();
                        std::vector<std::uint8_t> g(n, 0xee), gc(n);
-                       std::string r = check<Vec3>(ctx, n, in.nan, [&](Context& x, std::vector<Vec3>& o) { gpu::toEuler(x, in.q, seq, o, g); },
-                                                   [&](std::vector<Vec3>& o) { cpu::toEuler<float>(in.q, seq, o, gc); }, 2e-5);
+                       std::string r = check<Vec3>(
+                           ctx, n, in.nan, [&](Context& x, std::vector<Vec3>& o) { gpu::toEuler(x, in.q, seq, o, g); },
+                           [&](std::vector<Vec3>& o) { cpu::toEuler<float>(in.q, seq, o, gc); }, 2e-5);
                        for (std::size_t i = 0; i < n; ++i) CHECK(int(g[i]) == (in.nan[i] ? 0 : int(gc[i])));
                        // without gimbal flags: the same angles
                        std::vector<Vec3> a2(n);
@@ -213,16 +240,19 @@ std::vector<Op> allOps() {
                        return r + bytes(g);
                    }});
     ops.push_back({"fromEuler", [seq](Context& ctx, const Inputs& in, bool) {
-                       return check<Quat>(ctx, in.q.size(), in.nan, [&](Context& x, std::vector<Quat>& o) { gpu::fromEuler(x, in.eu, seq, o); },
-                                          [&](std::vector<Quat>& o) { cpu::fromEuler<float>(in.eu, seq, o); }, 2e-6);
+                       return check<Quat>(
+                           ctx, in.q.size(), in.nan,
+                           [&](Context& x, std::vector<Quat>& o) { gpu::fromEuler(x, in.eu, seq, o); },
+                           [&](std::vector<Quat>& o) { cpu::fromEuler<float>(in.eu, seq, o); }, 2e-6);
                    }});
     return ops;
 }
 
 }  // namespace
 
-TEST_CASE("element-wise: fast and plain kernels bitwise equal, every op, tails, chunks, broadcast, NaN, staging, no import",
-          "[gpu][convert][fastpath]") {
+TEST_CASE(
+    "element-wise: fast and plain kernels bitwise equal, every op, tails, chunks, broadcast, NaN, staging, no import",
+    "[gpu][convert][fastpath]") {
     ContextOptions o;
     Context direct = quatvk_test::makeContext(o);
     quatvk::detail::implOf(direct).importMinBytes = 0;  // import (inputs and outputs) even a few bytes
@@ -241,9 +271,11 @@ TEST_CASE("element-wise: fast and plain kernels bitwise equal, every op, tails, 
         const char* name;
         Context* ctx;
     };
-    const Ctx contexts[] = {{"direct", &direct}, {"small chunks", &small}, {"staging", &staged}, {"no import", &noImport}};
+    const Ctx contexts[] = {
+        {"direct", &direct}, {"small chunks", &small}, {"staging", &staged}, {"no import", &noImport}};
     const bool haveFast = ops::elementwiseFast(quatvk::detail::implOf(direct));
-    const bool haveInt64 = quatvk::detail::implOf(direct).shaderInt64, haveScalar = quatvk::detail::implOf(direct).scalarBlockLayout;
+    const bool haveInt64 = quatvk::detail::implOf(direct).shaderInt64,
+               haveScalar = quatvk::detail::implOf(direct).scalarBlockLayout;
     if (direct.device().type == "cpu") REQUIRE(haveFast);  // lavapipe: both variants are tested
     if (!haveFast) WARN("device without shaderInt64 or scalar block layout: only the plain variant runs here");
 
@@ -258,7 +290,8 @@ TEST_CASE("element-wise: fast and plain kernels bitwise equal, every op, tails, 
                     // plain 0: fast; 1: plain (no shaderInt64); 2: plain (shaderInt64 without scalar block layout)
                     for (int plain = 0; plain < (haveFast ? 3 : 1); ++plain) {
                         INFO(op.name << " n " << n << (withNaN ? " with NaN" : "") << ", " << c.name << ", "
-                                     << (plain || !haveFast ? "plain" : "fast") << (plain == 2 ? " (no scalar layout)" : ""));
+                                     << (plain || !haveFast ? "plain" : "fast")
+                                     << (plain == 2 ? " (no scalar layout)" : ""));
                         quatvk::detail::implOf(*c.ctx).shaderInt64 = haveFast && plain != 1;
                         quatvk::detail::implOf(*c.ctx).scalarBlockLayout = haveFast && plain != 2;
                         REQUIRE(ops::elementwiseFast(quatvk::detail::implOf(*c.ctx)) == (haveFast && !plain));
@@ -276,7 +309,8 @@ TEST_CASE("element-wise: fast and plain kernels bitwise equal, every op, tails, 
     CHECK(quatvk::detail::implOf(staged).outputImports == 0u);
 }
 
-TEST_CASE("element-wise: in-place output into the caller's array, and aliasing input and output", "[gpu][convert][fastpath]") {
+TEST_CASE("element-wise: in-place output into the caller's array, and aliasing input and output",
+          "[gpu][convert][fastpath]") {
     Context& ctx = quatvk_test::gpu();
     const std::size_t n = 100003;  // above the import threshold; a tail of 3
     std::vector<Quat> q = quatvk_test::randomQuats(n, 5), ref(n);

@@ -3,10 +3,10 @@
 // handed to the scalar path unchanged, and results independent of how the groups are sliced.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <algorithm>
 #include <limits>
 #include <random>
 #include <vector>
@@ -58,7 +58,6 @@ AlignResult scalar(const float* p, bool scale) {
     return solve::finishAlign(s, scale, distinct < 3, true);
 }
 
-
 /// The largest difference, each quantity on its own scale: q and the matrix absolute, the
 /// translation and scale relative, the eigenvalues relative to the largest, and the rmsd through
 /// rmsd^2 relative to the spread (it comes from the cancellation Sbb - 2 s lambda + s^2 Saa).
@@ -69,8 +68,10 @@ double maxDiff(const AlignResult& x, const AlignResult& y) {
     };
     put(x.q.x, y.q.x, 1), put(x.q.y, y.q.y, 1), put(x.q.z, y.q.z, 1), put(x.q.w, y.q.w, 1);
     for (int k = 0; k < 9; ++k) put(x.matrix.m[k], y.matrix.m[k], 1);
-    const double t = std::max({1.0, std::fabs(y.translation.x), std::fabs(y.translation.y), std::fabs(y.translation.z)});
-    put(x.translation.x, y.translation.x, t), put(x.translation.y, y.translation.y, t), put(x.translation.z, y.translation.z, t);
+    const double t =
+        std::max({1.0, std::fabs(y.translation.x), std::fabs(y.translation.y), std::fabs(y.translation.z)});
+    put(x.translation.x, y.translation.x, t), put(x.translation.y, y.translation.y, t),
+        put(x.translation.z, y.translation.z, t);
     put(x.scale, y.scale, std::max(1.0, std::fabs(y.scale)));
     const double e = std::max(1.0, std::fabs(y.eigenvalues[0]));
     for (int k = 0; k < 4; ++k) put(x.eigenvalues[k], y.eigenvalues[k], e);
@@ -89,26 +90,26 @@ TEST_CASE("finishAlignGroups: the vector lanes reproduce finishAlign, special ca
         return parts.data() + parts.size() - kF;
     };
     for (int i = 0; i < 40; ++i) makePartial(add(), rng, 3 + i % 20, i % 3 ? 1e-3 : 0.0, i % 2 ? 1.0 : 250.0);
-    makePartial(add(), rng, 10, 0.0, 1.0, true);           // flat points: a unique rotation still
-    makePartial(add(), rng, 2, 0.0, 1.0);                  // 2 points: few, degenerate
+    makePartial(add(), rng, 10, 0.0, 1.0, true);  // flat points: a unique rotation still
+    makePartial(add(), rng, 2, 0.0, 1.0);         // 2 points: few, degenerate
     float* p = add();
     makePartial(p, rng, 8, 0.0, 1.0);
-    p[1] = 2;                                              // the device found 2 distinct points
+    p[1] = 2;  // the device found 2 distinct points
     p = add();
     makePartial(p, rng, 8, 0.0, 1.0);
-    p[0] = 0;                                              // no weight
+    p[0] = 0;  // no weight
     p = add();
     makePartial(p, rng, 8, 0.0, 1.0);
-    p[5] = std::numeric_limits<float>::quiet_NaN();        // non-finite sums
+    p[5] = std::numeric_limits<float>::quiet_NaN();  // non-finite sums
     p = add();
     makePartial(p, rng, 8, 0.0, 1.0);
-    p[20] = std::numeric_limits<float>::infinity();        // non-finite mean
+    p[20] = std::numeric_limits<float>::infinity();  // non-finite mean
     p = add();
     makePartial(p, rng, 8, 0.0, 1.0);
-    for (int k = 2; k < 16; ++k) p[k] = 0;                 // zero spread
+    for (int k = 2; k < 16; ++k) p[k] = 0;  // zero spread
     p = add();
     makePartial(p, rng, 8, 0.0, 1.0);
-    for (int k = 4; k < 16; ++k) p[k] = 0;                 // no cross-covariance: every rotation ties
+    for (int k = 4; k < 16; ++k) p[k] = 0;  // no cross-covariance: every rotation ties
     // 180 degrees about x (w = 0: the canonical sign's tie rule), S = diag(1, -1, -1).
     p = add();
     std::memset(p, 0, kF * sizeof(float));
@@ -118,34 +119,34 @@ TEST_CASE("finishAlignGroups: the vector lanes reproduce finishAlign, special ca
     std::vector<int> isas{0};
     if (solve::finishAlignGroupsHasAvx2()) isas.push_back(1);
     for (int isa : isas)
-    for (int scale = 0; scale < 2; ++scale) {
-        INFO("isa " << isa);
-        std::vector<AlignResult> out(G), ref(G);
-        solve::finishAlignGroups(parts.data(), G, scale == 1, out.data(), isa);
-        std::size_t fast = 0;
-        for (std::size_t g = 0; g < G; ++g) {
-            ref[g] = scalar(parts.data() + g * kF, scale == 1);
-            INFO("group " << g << " scale " << scale);
-            CHECK(out[g].flags == ref[g].flags);
-            CHECK(maxDiff(out[g], ref[g]) < 1e-12);
-            if (!sameBits(out[g], ref[g])) ++fast;
+        for (int scale = 0; scale < 2; ++scale) {
+            INFO("isa " << isa);
+            std::vector<AlignResult> out(G), ref(G);
+            solve::finishAlignGroups(parts.data(), G, scale == 1, out.data(), isa);
+            std::size_t fast = 0;
+            for (std::size_t g = 0; g < G; ++g) {
+                ref[g] = scalar(parts.data() + g * kF, scale == 1);
+                INFO("group " << g << " scale " << scale);
+                CHECK(out[g].flags == ref[g].flags);
+                CHECK(maxDiff(out[g], ref[g]) < 1e-12);
+                if (!sameBits(out[g], ref[g])) ++fast;
+            }
+            // Most sound groups take the vector path (bits may differ from the scalar rounding there).
+            CHECK(fast > 0);
+            CHECK(ref[40].flags == 0);                                       // flat
+            for (std::size_t g = 41; g < 48; ++g) CHECK(ref[g].flags != 0);  // the special ones, flagged by finishAlign
+            CHECK(ref[48].flags == 0);                                       // the 180 degree turn: w = 0, x > 0
+            CHECK(ref[48].q.w == 0.0);
+            CHECK(ref[48].q.x == Approx(1.0));
+            for (std::size_t g = 41; g < G; ++g) CHECK(sameBits(out[g], ref[g]));  // the scalar path itself
+            // Any slicing (threads, counts not a multiple of 4): bitwise the same results.
+            for (std::size_t cut : {std::size_t(1), std::size_t(3), std::size_t(5), std::size_t(22)}) {
+                std::vector<AlignResult> sliced(G);
+                solve::finishAlignGroups(parts.data(), cut, scale == 1, sliced.data(), isa);
+                solve::finishAlignGroups(parts.data() + cut * kF, G - cut, scale == 1, sliced.data() + cut, isa);
+                for (std::size_t g = 0; g < G; ++g) CHECK(sameBits(sliced[g], out[g]));
+            }
         }
-        // Most sound groups take the vector path (bits may differ from the scalar rounding there).
-        CHECK(fast > 0);
-        CHECK(ref[40].flags == 0);                          // flat
-        for (std::size_t g = 41; g < 48; ++g) CHECK(ref[g].flags != 0);  // the special ones, flagged by finishAlign
-        CHECK(ref[48].flags == 0);                          // the 180 degree turn: w = 0, x > 0
-        CHECK(ref[48].q.w == 0.0);
-        CHECK(ref[48].q.x == Approx(1.0));
-        for (std::size_t g = 41; g < G; ++g) CHECK(sameBits(out[g], ref[g]));  // the scalar path itself
-        // Any slicing (threads, counts not a multiple of 4): bitwise the same results.
-        for (std::size_t cut : {std::size_t(1), std::size_t(3), std::size_t(5), std::size_t(22)}) {
-            std::vector<AlignResult> sliced(G);
-            solve::finishAlignGroups(parts.data(), cut, scale == 1, sliced.data(), isa);
-            solve::finishAlignGroups(parts.data() + cut * kF, G - cut, scale == 1, sliced.data() + cut, isa);
-            for (std::size_t g = 0; g < G; ++g) CHECK(sameBits(sliced[g], out[g]));
-        }
-    }
 }
 
 TEST_CASE("finishMeanGroups: the vector lanes reproduce finishMean, special cases included", "[cpu][mean]") {
@@ -176,15 +177,15 @@ TEST_CASE("finishMeanGroups: the vector lanes reproduce finishMean, special case
         return p;
     };
     for (int i = 0; i < 60; ++i) add(1 + i % 17, i % 3 ? 0.05 : 0.4, i % 4 ? 1.0 : 250.0);
-    add(1, 0.0);                                          // one quaternion: M has rank 1, still unique
+    add(1, 0.0);  // one quaternion: M has rank 1, still unique
     float* p = add(8, 0.1);
-    offsets.back() = offsets[offsets.size() - 2];         // no quaternions (count 0): flagged
+    offsets.back() = offsets[offsets.size() - 2];  // no quaternions (count 0): flagged
     p = add(8, 0.1);
-    p[0] = 0;                                             // no weight
+    p[0] = 0;  // no weight
     p = add(8, 0.1);
-    p[3] = std::numeric_limits<float>::quiet_NaN();       // non-finite sums
+    p[3] = std::numeric_limits<float>::quiet_NaN();  // non-finite sums
     p = add(8, 0.1);
-    for (int k = 1; k < 11; ++k) p[k] = 0;                // zero M: every rotation ties
+    for (int k = 1; k < 11; ++k) p[k] = 0;  // zero M: every rotation ties
     p = add(2, 0.0);
     const float half[10] = {0.5f, 0, 0, 0, 0, 0, 0, 0, 0, 0.5f};  // identity and 180 deg about x: a tie
     p[0] = 1;
@@ -196,8 +197,10 @@ TEST_CASE("finishMeanGroups: the vector lanes reproduce finishMean, special case
         return solve::finishMean(s, offsets[i + 1] - offsets[i], true);
     };
     auto diff = [](const quatvk::MeanResult& x, const quatvk::MeanResult& y) {
-        double d = std::max({std::fabs(x.q.x - y.q.x), std::fabs(x.q.y - y.q.y), std::fabs(x.q.z - y.q.z), std::fabs(x.q.w - y.q.w)});
-        for (int k = 0; k < 4; ++k) d = std::max(d, std::fabs(x.eigenvalues[k] - y.eigenvalues[k]) / std::max(1.0, y.weight));
+        double d = std::max(
+            {std::fabs(x.q.x - y.q.x), std::fabs(x.q.y - y.q.y), std::fabs(x.q.z - y.q.z), std::fabs(x.q.w - y.q.w)});
+        for (int k = 0; k < 4; ++k)
+            d = std::max(d, std::fabs(x.eigenvalues[k] - y.eigenvalues[k]) / std::max(1.0, y.weight));
         return std::max(d, std::fabs(x.weight - y.weight));
     };
     for (int isa : {0, 1}) {

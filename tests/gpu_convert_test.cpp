@@ -2,10 +2,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <numbers>
-#include <vector>
 #include <cstring>
+#include <numbers>
 #include <thread>
+#include <vector>
 
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
@@ -49,7 +49,8 @@ TEST_CASE("gpu: N = 0, 1, 255, 257 and 100000 elements", "[gpu][convert]") {
     for (std::size_t n : {0, 1, 63, 64, 65, 255, 257, 100000, 300, 2}) checkRoundTrip(G(), n, unsigned(n + 1));
 }
 
-TEST_CASE("gpu: more elements than one binding holds are chunked (injected 4 KiB binding limit)", "[gpu][convert][chunk]") {
+TEST_CASE("gpu: more elements than one binding holds are chunked (injected 4 KiB binding limit)",
+          "[gpu][convert][chunk]") {
     ContextOptions o;
     o.maxBindingBytes = 4096;  // 113 matrices or 256 quaternions per binding
     Context ctx = quatvk_test::makeContext(o);
@@ -167,12 +168,27 @@ TEST_CASE("gpu: closed forms", "[gpu][convert]") {
     CHECK(back.y == Approx(std::numbers::pi / 2).margin(1e-6));
 }
 
-TEST_CASE("gpu: toEuler gives q and -q the same angles bit for bit, w = 0 included, in all 24 sequences", "[gpu][convert]") {
+TEST_CASE("gpu: toEuler gives q and -q the same angles bit for bit, w = 0 included, in all 24 sequences",
+          "[gpu][convert]") {
     // Half-turns (w = +0 and -0), quarter-turn gimbal cases and random quaternions.
-    std::vector<Quat> q = {{1, 0, 0, 0},    {-1, 0, 0, 0},    {0, 1, 0, 0},     {0, -1, 0, 0},     {0, 0, 1, 0},
-                           {0, 0, -1, 0},   {0.6f, 0.8f, 0, 0}, {-0.6f, -0.8f, 0, 0}, {0, 0.6f, -0.8f, 0}, {0, -0.6f, 0.8f, 0},
-                           {0.6f, 0, -0.8f, 0}, {-0.6f, 0, 0.8f, 0}, {0.5f, -0.5f, 0.5f, 0}, {1, 0, 0, -0.0f}, {0, 0, -1, -0.0f},
-                           {0.7071068f, 0, 0, 0.7071068f}, {0, 0.7071068f, 0, -0.7071068f}, {0.5f, 0.5f, 0.5f, -0.5f}};
+    std::vector<Quat> q = {{1, 0, 0, 0},
+                           {-1, 0, 0, 0},
+                           {0, 1, 0, 0},
+                           {0, -1, 0, 0},
+                           {0, 0, 1, 0},
+                           {0, 0, -1, 0},
+                           {0.6f, 0.8f, 0, 0},
+                           {-0.6f, -0.8f, 0, 0},
+                           {0, 0.6f, -0.8f, 0},
+                           {0, -0.6f, 0.8f, 0},
+                           {0.6f, 0, -0.8f, 0},
+                           {-0.6f, 0, 0.8f, 0},
+                           {0.5f, -0.5f, 0.5f, 0},
+                           {1, 0, 0, -0.0f},
+                           {0, 0, -1, -0.0f},
+                           {0.7071068f, 0, 0, 0.7071068f},
+                           {0, 0.7071068f, 0, -0.7071068f},
+                           {0.5f, 0.5f, 0.5f, -0.5f}};
     const std::size_t nSpecial = q.size();
     for (const Quat& r : quatvk_test::randomQuats(1000, 41)) q.push_back(r);
     std::vector<Quat> neg(q.size());
@@ -198,7 +214,8 @@ TEST_CASE("gpu: toEuler gives q and -q the same angles bit for bit, w = 0 includ
         cpu::toEuler<double>(qd, seq, ref);
         double worst = 0;
         for (std::size_t i = 0; i < nSpecial; ++i)
-            worst = std::max({worst, std::fabs(a[i].x - ref[i].x), std::fabs(a[i].y - ref[i].y), std::fabs(a[i].z - ref[i].z)});
+            worst = std::max(
+                {worst, std::fabs(a[i].x - ref[i].x), std::fabs(a[i].y - ref[i].y), std::fabs(a[i].z - ref[i].z)});
         CHECK(worst <= kAngleTol);
     }
 }
@@ -217,7 +234,9 @@ TEST_CASE("gpu: the validation layer reports misuse (the tests would see it)", "
     std::vector<std::string> seen;
     ContextOptions o;
     o.validation = true;
-    o.onMessage = [&](const char* severity, const char* message) { seen.push_back(std::string(severity) + ": " + message); };
+    o.onMessage = [&](const char* severity, const char* message) {
+        seen.push_back(std::string(severity) + ": " + message);
+    };
     Context ctx(o);
     auto before = ctx.validationErrors();
     // A buffer of size 0 is invalid usage (VUID-VkBufferCreateInfo-size-00912).
@@ -233,7 +252,8 @@ TEST_CASE("gpu: the validation layer reports misuse (the tests would see it)", "
     CHECK_THAT(seen.front(), Catch::Contains("VkBufferCreateInfo") && Catch::Contains("size"));
 }
 
-TEST_CASE("gpu: synchronization validation is on in the syncval run and reports a missing barrier", "[gpu][validation]") {
+TEST_CASE("gpu: synchronization validation is on in the syncval run and reports a missing barrier",
+          "[gpu][validation]") {
     if (!std::getenv("QUATVK_SYNC_VALIDATION")) {
         SUCCEED("synchronization validation is checked in the syncval: run");
         return;
@@ -241,7 +261,9 @@ TEST_CASE("gpu: synchronization validation is on in the syncval run and reports 
     std::vector<std::string> seen;
     ContextOptions o;
     o.validation = true;
-    o.onMessage = [&](const char* severity, const char* message) { seen.push_back(std::string(severity) + ": " + message); };
+    o.onMessage = [&](const char* severity, const char* message) {
+        seen.push_back(std::string(severity) + ": " + message);
+    };
     Context ctx(o);
     auto& impl = quatvk::detail::implOf(ctx);
     {

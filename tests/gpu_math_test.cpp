@@ -6,8 +6,8 @@
 #include <numbers>
 #include <vector>
 
-#include "support.hpp"
 #include "ops/elementwise.hpp"
+#include "support.hpp"
 #include "tests/shaders/mathprobe.spv.h"  // quatvk_spv_mathprobe, from tests/shaders/mathprobe.comp
 
 using namespace quatvk;
@@ -42,12 +42,13 @@ TEST_CASE("gpu: own atan2 and sincos are accurate to float rounding, built-ins a
         double e = std::max(std::fabs(out[6 * i + 2] - std::sin(a)), std::fabs(out[6 * i + 3] - std::cos(a)));
         ownSin = std::max(ownSin, e);
         if (std::fabs(a) <= 8) ownSinSmall = std::max(ownSinSmall, e);
-        builtinSin = std::max({builtinSin, std::fabs(out[6 * i + 4] - std::sin(a)), std::fabs(out[6 * i + 5] - std::cos(a))});
+        builtinSin =
+            std::max({builtinSin, std::fabs(out[6 * i + 4] - std::sin(a)), std::fabs(out[6 * i + 5] - std::cos(a))});
     }
     WARN("max abs error on " << quatvk_test::gpu().device().name << ": own atan2 " << ownAtan << ", built-in atan "
                              << builtinAtan << "; own sin/cos " << ownSin << " (|x| <= 8: " << ownSinSmall
                              << "), built-in sin/cos " << builtinSin);
-    CHECK(ownAtan <= 4e-7);       // ~1.5 ulp of pi
-    CHECK(ownSinSmall <= 2e-7);   // angles of rotations
-    CHECK(ownSin <= 1e-6);        // |x| up to 100: the reduction by pi/2 in three parts
+    CHECK(ownAtan <= 4e-7);      // ~1.5 ulp of pi
+    CHECK(ownSinSmall <= 2e-7);  // angles of rotations
+    CHECK(ownSin <= 1e-6);       // |x| up to 100: the reduction by pi/2 in three parts
 }

@@ -27,8 +27,6 @@ namespace {
 
 using quatvk_test::sameBits;
 
-
-
 struct Points {
     std::vector<Vec3> a, b;
     std::vector<float> w;
@@ -47,7 +45,8 @@ Points makePoints(std::size_t n, unsigned seed) {
         Vec3d pp[1] = {a}, r[1];
         cpu::rotate<double>(qq, pp, r);
         p.a.push_back({float(a.x), float(a.y), float(a.z)});
-        p.b.push_back({float(r[0].x + 0.5 + 0.01 * g(rng)), float(r[0].y - 2 + 0.01 * g(rng)), float(r[0].z + 1 + 0.01 * g(rng))});
+        p.b.push_back({float(r[0].x + 0.5 + 0.01 * g(rng)), float(r[0].y - 2 + 0.01 * g(rng)),
+                       float(r[0].z + 1 + 0.01 * g(rng))});
         p.w.push_back(float(u(rng)));
     }
     return p;
@@ -60,7 +59,8 @@ std::vector<Quat> makeQuats(std::size_t n, unsigned seed) {
     std::vector<Quat> q(n);
     for (auto& e : q) {
         double s = (rng() & 1) ? -1 : 1;
-        e = {float(s * (c.x + g(rng))), float(s * (c.y + g(rng))), float(s * (c.z + g(rng))), float(s * (c.w + g(rng)))};
+        e = {float(s * (c.x + g(rng))), float(s * (c.y + g(rng))), float(s * (c.z + g(rng))),
+             float(s * (c.w + g(rng)))};
     }
     return q;
 }
@@ -76,7 +76,8 @@ std::vector<std::uint32_t> raggedOffsets(std::size_t groups, std::uint32_t maxSi
 struct Counter {
     Context::Impl& impl;
     std::uint64_t imports0, fallbacks0;
-    explicit Counter(Context& c) : impl(quatvk::detail::implOf(c)), imports0(impl.hostImports), fallbacks0(impl.hostImportFallbacks) {}
+    explicit Counter(Context& c)
+        : impl(quatvk::detail::implOf(c)), imports0(impl.hostImports), fallbacks0(impl.hostImportFallbacks) {}
     std::uint64_t imports() const { return impl.hostImports - imports0; }
     std::uint64_t fallbacks() const { return impl.hostImportFallbacks - fallbacks0; }
 };
@@ -119,7 +120,8 @@ TEST_CASE("host import: on for direct devices that offer it, off by option and w
     CHECK(co.imports() + co.fallbacks() + cs.imports() + cs.fallbacks() == 0);
 }
 
-TEST_CASE("host import: align, alignGroups, mean, meanGroups bitwise equal with the import on and off", "[gpu][import]") {
+TEST_CASE("host import: align, alignGroups, mean, meanGroups bitwise equal with the import on and off",
+          "[gpu][import]") {
     auto& on = quatvk_test::gpu();
     Context off = quatvk_test::makeContext(noImport());
     const bool expectImport = quatvk::detail::implOf(on).hostImport;
@@ -182,7 +184,8 @@ TEST_CASE("host import: align, alignGroups, mean, meanGroups bitwise equal with 
     if (expectImport) CHECK(con.imports() > 0);
 }
 
-TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or import, same results", "[gpu][import]") {
+TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or import, same results",
+          "[gpu][import]") {
     auto& on = quatvk_test::gpu();
     Context off = quatvk_test::makeContext(noImport());
     const bool expectImport = quatvk::detail::implOf(on).hostImport;
@@ -195,7 +198,8 @@ TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or
     for (std::size_t k : {0u, 1u, 2u, 3u, 4u, 5u}) {
         for (int weighted = 0; weighted < 2; ++weighted) {
             INFO("first element " << k << " weighted " << weighted);
-            std::span<const Vec3> a = std::span<const Vec3>(p.a).subspan(k, n), b = std::span<const Vec3>(bShifted).subspan(k + 1, n);
+            std::span<const Vec3> a = std::span<const Vec3>(p.a).subspan(k, n),
+                                  b = std::span<const Vec3>(bShifted).subspan(k + 1, n);
             std::span<const float> w = weighted ? std::span<const float>(p.w).subspan(k, n) : std::span<const float>();
             // The same values in fresh, aligned vectors: where the data lie must not matter.
             std::vector<Vec3> ac(a.begin(), a.end()), bc(b.begin(), b.end());
@@ -207,10 +211,11 @@ TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or
             CHECK(sameBits(x, y));
             CHECK(sameBits(x, z));
             CHECK(quatvk_test::rotationDistance(x.q, cpu::align<float>(a, b, w).q) < 2e-6);
-            bool allAligned = aligned(a.data(), align) && aligned(b.data(), align) && (w.empty() || aligned(w.data(), align));
+            bool allAligned =
+                aligned(a.data(), align) && aligned(b.data(), align) && (w.empty() || aligned(w.data(), align));
             if (expectImport) {
                 if (allAligned) CHECK(fb == 0);
-                else CHECK(fb > 0);  // at least one stream copied
+                else CHECK(fb > 0);                        // at least one stream copied
                 CHECK(imp + fb >= (w.empty() ? 4u : 6u));  // every stream of both passes tried
                 importedCalls += imp > 0;
                 fallbackCalls += fb > 0;
@@ -272,9 +277,11 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
         // to a suitable place of a second array.
         std::vector<Vec3> bStore(p.b.size());
         std::size_t ia = findStart(p.a, count, kind), ib = findStart(bStore, count, kind);
-        std::copy(p.b.begin() + std::ptrdiff_t(ia), p.b.begin() + std::ptrdiff_t(ia + count), bStore.begin() + std::ptrdiff_t(ib));
+        std::copy(p.b.begin() + std::ptrdiff_t(ia), p.b.begin() + std::ptrdiff_t(ia + count),
+                  bStore.begin() + std::ptrdiff_t(ib));
         INFO("kind " << kind << " a[" << ia << "] b[" << ib << "]");
-        std::span<const Vec3> a = std::span<const Vec3>(p.a).subspan(ia, count), b = std::span<const Vec3>(bStore).subspan(ib, count);
+        std::span<const Vec3> a = std::span<const Vec3>(p.a).subspan(ia, count),
+                              b = std::span<const Vec3>(bStore).subspan(ib, count);
         Counter c(on);
         AlignResult x = gpu::align(on, a, b);
         CHECK(sameBits(x, gpu::align(off, a, b)));
@@ -378,7 +385,8 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
             for (std::size_t k : {0u, 1u}) {
                 // k = 1: the quaternions stay 16-byte aligned (imported), t is 4 bytes off (copied).
                 INFO("path " << int(path) << " nlerp " << nl << " first element " << k);
-                std::span<const Quat> a = std::span<const Quat>(q0).subspan(k, n), b = std::span<const Quat>(q1).subspan(k, n);
+                std::span<const Quat> a = std::span<const Quat>(q0).subspan(k, n),
+                                      b = std::span<const Quat>(q1).subspan(k, n);
                 std::span<const float> tt = std::span<const float>(t).subspan(k, n);
                 std::vector<Quat> x(n), y(n), z(n), xb(n), yb(n);
                 Counter c(on), cs(small);
@@ -397,7 +405,8 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
                 for (std::size_t i = 0; i < n; i += 7) {
                     Quatd r = nl ? cpu::nlerpOne(quatvk_test::toD(a[i]), quatvk_test::toD(b[i]), tt[i])
                                  : cpu::slerpOne(quatvk_test::toD(a[i]), quatvk_test::toD(b[i]), tt[i]);
-                    worst = std::max({worst, std::abs(x[i].x - r.x), std::abs(x[i].y - r.y), std::abs(x[i].z - r.z), std::abs(x[i].w - r.w)});
+                    worst = std::max({worst, std::abs(x[i].x - r.x), std::abs(x[i].y - r.y), std::abs(x[i].z - r.z),
+                                      std::abs(x[i].w - r.w)});
                 }
                 CHECK(worst < 1e-6);
                 if (expectImport) {
@@ -465,8 +474,8 @@ TEST_CASE("alignGroups: ragged groups read in place go in one batch and one disp
     gpu::alignGroups(on, p.a, p.b, offs, x, p.w, {false, false});
     const std::uint64_t submitsOn = on.lastSubmits(), dispatchesOn = on.lastDispatches();
     gpu::alignGroups(off, p.a, p.b, offs, y, p.w, {false, false});
-    INFO("with import: " << submitsOn << " submits, " << dispatchesOn << " dispatches; without: " << off.lastSubmits() << ", "
-                         << off.lastDispatches());
+    INFO("with import: " << submitsOn << " submits, " << dispatchesOn << " dispatches; without: " << off.lastSubmits()
+                         << ", " << off.lastDispatches());
     if (quatvk::detail::implOf(on).hostImport) {
         CHECK(submitsOn == 1);
         CHECK(dispatchesOn == 1);

@@ -66,9 +66,11 @@ TEST_CASE("jacobi: random symmetric matrices: A v = lambda v, orthonormal, sorte
         Eigen::Matrix4d m;
         for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = a[i];
         Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(m);
-        for (int k = 0; k < 4; ++k) worstEig = std::max(worstEig, std::fabs(e.values[k] - es.eigenvalues()(3 - k)) / norm);
+        for (int k = 0; k < 4; ++k)
+            worstEig = std::max(worstEig, std::fabs(e.values[k] - es.eigenvalues()(3 - k)) / norm);
     }
-    INFO("residual " << worstRes << " orthogonality " << worstOrth << " eigenvalues vs Eigen " << worstEig << " sweeps " << maxSweeps);
+    INFO("residual " << worstRes << " orthogonality " << worstOrth << " eigenvalues vs Eigen " << worstEig << " sweeps "
+                     << maxSweeps);
     CHECK(worstRes < 1e-14);
     CHECK(worstOrth < 1e-14);
     CHECK(worstEig < 1e-14);
@@ -120,8 +122,8 @@ TEST_CASE("jacobi: deterministic, reads the upper triangle, NaN does not hang", 
     double a[16];
     randomSymmetric(rng, a, 1);
     auto same = [](const SymEigen4& x, const SymEigen4& y) {
-        return std::memcmp(x.values, y.values, sizeof x.values) == 0 && std::memcmp(x.vectors, y.vectors, sizeof x.vectors) == 0 &&
-               x.sweeps == y.sweeps;
+        return std::memcmp(x.values, y.values, sizeof x.values) == 0 &&
+               std::memcmp(x.vectors, y.vectors, sizeof x.vectors) == 0 && x.sweeps == y.sweeps;
     };
     SymEigen4 e1 = eigenSym4(a), e2 = eigenSym4(a);
     CHECK(same(e1, e2));
@@ -163,7 +165,8 @@ TEST_CASE("topEigenSym4: the fast path agrees with Jacobi, declines close pairs"
         for (int k = 0; k < 4; ++k) worstValue = std::max(worstValue, std::fabs(values[k] - e.values[k]) / norm);
         double d = v[0] * e.vectors[0][0] + v[1] * e.vectors[0][1] + v[2] * e.vectors[0][2] + v[3] * e.vectors[0][3];
         double chord = 0;  // |v - (+-u)|, the sign-aligned distance of the two unit vectors
-        for (int i = 0; i < 4; ++i) chord += (v[i] - (d < 0 ? -1 : 1) * e.vectors[0][i]) * (v[i] - (d < 0 ? -1 : 1) * e.vectors[0][i]);
+        for (int i = 0; i < 4; ++i)
+            chord += (v[i] - (d < 0 ? -1 : 1) * e.vectors[0][i]) * (v[i] - (d < 0 ? -1 : 1) * e.vectors[0][i]);
         worstVector = std::max(worstVector, std::sqrt(chord));
     }
     INFO("accepted " << accepted << " of 3000; eigenvalues " << worstValue << ", eigenvector distance " << worstVector);
@@ -184,9 +187,11 @@ TEST_CASE("topEigenSym4 with Horn's traces: tr N = 0, tr N^2 = 4|S|^2, tr N^3 = 
     for (int t = 0; t < 200; ++t) {
         double S[9];
         for (double& x : S) x = u(rng) * (t % 2 ? 1.0 : 1e3);
-        const double Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7], Szz = S[8];
-        const double N[16] = {Sxx - Syy - Szz, Sxy + Syx, Szx + Sxz, Syz - Szy,  Sxy + Syx, -Sxx + Syy - Szz, Syz + Szy, Szx - Sxz,
-                              Szx + Sxz, Syz + Szy, -Sxx - Syy + Szz, Sxy - Syx, Syz - Szy, Szx - Sxz, Sxy - Syx, Sxx + Syy + Szz};
+        const double Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7],
+                     Szz = S[8];
+        const double N[16] = {Sxx - Syy - Szz, Sxy + Syx, Szx + Sxz, Syz - Szy,      Sxy + Syx,        -Sxx + Syy - Szz,
+                              Syz + Szy,       Szx - Sxz, Szx + Sxz, Syz + Szy,      -Sxx - Syy + Szz, Sxy - Syx,
+                              Syz - Szy,       Szx - Sxz, Sxy - Syx, Sxx + Syy + Szz};
         double t1 = 0, t2 = 0, t3 = 0, s2 = 0;
         for (int i = 0; i < 4; ++i) {
             t1 += N[5 * i];
@@ -198,7 +203,8 @@ TEST_CASE("topEigenSym4 with Horn's traces: tr N = 0, tr N^2 = 4|S|^2, tr N^3 = 
             }
         }
         for (double x : S) s2 += x * x;
-        const double detS = Sxx * (Syy * Szz - Syz * Szy) - Sxy * (Syx * Szz - Syz * Szx) + Sxz * (Syx * Szy - Syy * Szx);
+        const double detS =
+            Sxx * (Syy * Szz - Syz * Szy) - Sxy * (Syx * Szz - Syz * Szx) + Sxz * (Syx * Szy - Syy * Szx);
         const double scale = t % 2 ? 1.0 : 1e3;
         CHECK(std::fabs(t1) <= 1e-14 * scale);
         CHECK(std::fabs(t2 - 4 * s2) <= 1e-13 * scale * scale);

@@ -33,37 +33,38 @@ std::vector<Quat> noisyCluster(const Quatd& q0, std::size_t n, double sigma, uns
 
 }  // namespace
 
-TEST_CASE("mean gpu: up to 1M noisy clustered rotations within the bound of the double reference", "[gpu][mean][large]") {
+TEST_CASE("mean gpu: up to 1M noisy clustered rotations within the bound of the double reference",
+          "[gpu][mean][large]") {
     auto& ctx = quatvk_test::gpu();
     for (const Quatd& q0 : {Quatd{0, 0, 0, 1}, quatvk_test::axisAngle(0.3, -0.5, 0.8, 2.1)})
-    for (std::size_t n : {std::size_t(230000), std::size_t(240000), std::size_t(1000000)}) {
-        auto q = noisyCluster(q0, n, 0.5, unsigned(n));
-        MeanResult g = gpu::mean(ctx, q);
-        MeanResult c = cpu::mean<float>(q);
-        double d = quatvk_test::rotationDistance(g.q, c.q);
-        // meanGroups: the set as one group, and next to small groups (the CLI's path).
-        const std::uint32_t nn = std::uint32_t(n);
-        std::vector<std::uint32_t> off{0, 3, nn / 2, nn - 5000, nn};
-        std::vector<MeanResult> gg(4), cg(4);
-        gpu::meanGroups(ctx, q, off, gg);
-        cpu::meanGroups<float>(q, off, cg);
-        std::vector<std::uint32_t> one{0, nn};
-        std::vector<MeanResult> g1(1);
-        gpu::meanGroups(ctx, q, one, g1);
-        double dg = quatvk_test::rotationDistance(g1[0].q, c.q);
-        for (int k = 0; k < 4; ++k) dg = std::max(dg, quatvk_test::rotationDistance(gg[k].q, cg[k].q));
-        std::printf("mean gpu vs cpu, %zu noisy rotations: mean %.3g rad, meanGroups %.3g rad (gap %.3g)\n", n, d, dg,
-                    (c.eigenvalues[0] - c.eigenvalues[1]) / c.eigenvalues[0]);
-        CHECK(d <= kAlignRotationTol);
-        CHECK(dg <= kAlignRotationTol);
-    }
+        for (std::size_t n : {std::size_t(230000), std::size_t(240000), std::size_t(1000000)}) {
+            auto q = noisyCluster(q0, n, 0.5, unsigned(n));
+            MeanResult g = gpu::mean(ctx, q);
+            MeanResult c = cpu::mean<float>(q);
+            double d = quatvk_test::rotationDistance(g.q, c.q);
+            // meanGroups: the set as one group, and next to small groups (the CLI's path).
+            const std::uint32_t nn = std::uint32_t(n);
+            std::vector<std::uint32_t> off{0, 3, nn / 2, nn - 5000, nn};
+            std::vector<MeanResult> gg(4), cg(4);
+            gpu::meanGroups(ctx, q, off, gg);
+            cpu::meanGroups<float>(q, off, cg);
+            std::vector<std::uint32_t> one{0, nn};
+            std::vector<MeanResult> g1(1);
+            gpu::meanGroups(ctx, q, one, g1);
+            double dg = quatvk_test::rotationDistance(g1[0].q, c.q);
+            for (int k = 0; k < 4; ++k) dg = std::max(dg, quatvk_test::rotationDistance(gg[k].q, cg[k].q));
+            std::printf("mean gpu vs cpu, %zu noisy rotations: mean %.3g rad, meanGroups %.3g rad (gap %.3g)\n", n, d,
+                        dg, (c.eigenvalues[0] - c.eigenvalues[1]) / c.eigenvalues[0]);
+            CHECK(d <= kAlignRotationTol);
+            CHECK(dg <= kAlignRotationTol);
+        }
     std::vector<Quat> same(300000, Quat{0.1f, 0.2f, 0.3f, 0.927361849f});
     MeanResult g = gpu::mean(ctx, same), c = cpu::mean<float>(same);
     std::vector<std::uint32_t> one{0, 300000};
     std::vector<MeanResult> g1(1);
     gpu::meanGroups(ctx, same, one, g1);
-    std::printf("mean gpu vs cpu, 300000 identical: mean %.3g rad, meanGroups %.3g rad\n", quatvk_test::rotationDistance(g.q, c.q),
-                quatvk_test::rotationDistance(g1[0].q, c.q));
+    std::printf("mean gpu vs cpu, 300000 identical: mean %.3g rad, meanGroups %.3g rad\n",
+                quatvk_test::rotationDistance(g.q, c.q), quatvk_test::rotationDistance(g1[0].q, c.q));
     CHECK(quatvk_test::rotationDistance(g.q, c.q) <= kAlignRotationTol);
     CHECK(quatvk_test::rotationDistance(g1[0].q, c.q) <= kAlignRotationTol);
 }

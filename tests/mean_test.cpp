@@ -45,7 +45,6 @@ std::vector<Quat> cluster(const Quatd& q0, std::size_t n, double spread, unsigne
     return out;
 }
 
-
 std::vector<std::uint32_t> offsetsOf(const std::vector<std::uint32_t>& sizes) {
     std::vector<std::uint32_t> o{0};
     for (auto s : sizes) o.push_back(o.back() + s);
@@ -57,7 +56,8 @@ const std::vector<Quat> kPlusMinus90Y{{0, float(kS), 0, float(kS)}, {0, -float(k
 
 }  // namespace
 
-TEST_CASE("mean cpu: +90 and -90 degrees about y average to the identity (averaged matrices are singular)", "[cpu][mean]") {
+TEST_CASE("mean cpu: +90 and -90 degrees about y average to the identity (averaged matrices are singular)",
+          "[cpu][mean]") {
     MeanResult r = cpu::mean<float>(kPlusMinus90Y);
     CHECK(rotationDistance(r.q, {0, 0, 0, 1}) < 1e-7);
     CHECK(r.q.w > 0.99999);
@@ -133,7 +133,8 @@ TEST_CASE("meanGroups cpu: one call per group", "[cpu][mean]") {
     std::vector<MeanResult> out(5);
     cpu::meanGroups<float>(q, off, out);
     CHECK(out[0].flags == (kAlignFewPoints | kAlignBadWeight));
-    for (std::size_t g = 1; g < 5; ++g) CHECK(sameBits(out[g], cpu::mean<float>(std::span(q).subspan(off[g], off[g + 1] - off[g]))));
+    for (std::size_t g = 1; g < 5; ++g)
+        CHECK(sameBits(out[g], cpu::mean<float>(std::span(q).subspan(off[g], off[g + 1] - off[g]))));
 }
 
 TEST_CASE("mean gpu: matches the CPU reference, sign invariance, +-90 degrees", "[gpu][mean]") {

@@ -61,7 +61,8 @@ const double kBigs[] = {1e-30, 1e-19, 1.0, 2e19, 1e30, 1e37, 3e38};
 
 }  // namespace
 
-TEST_CASE("numeric range: quaternions with components from 1e-30 to 3e38 give the rotation of the input", "[gpu][numeric]") {
+TEST_CASE("numeric range: quaternions with components from 1e-30 to 3e38 give the rotation of the input",
+          "[gpu][numeric]") {
     auto& ctx = quatvk_test::gpu();
     const std::size_t n = 300;
     const EulerSeq seq = EulerSeq::parse("ZYX");
@@ -110,9 +111,11 @@ TEST_CASE("numeric range: quaternions with components from 1e-30 to 3e38 give th
                            compare::axisAngle(ga[i], ca[i]),
                            compare::euler(ge[i], lock[i], ce[i], clock[i], seq),
                            compare::point(gp[i], cp[i]),
-                           compare::slerp(gs[i], qd[i], q1d[i], t[i]) / std::max({1.0, std::fabs(double(t[i])), std::fabs(1.0 - t[i])}),
+                           compare::slerp(gs[i], qd[i], q1d[i], t[i]) /
+                               std::max({1.0, std::fabs(double(t[i])), std::fabs(1.0 - t[i])}),
                            compare::nlerp(gl[i], qd[i], q1d[i], t[i])};
-            const double tol[8] = {kQuatTol, kMatrixTol, kAngleTol, kAngleTol, kAngleTol, kPointRelTol, kSlerpTol, kSlerpTol};
+            const double tol[8] = {kQuatTol,  kMatrixTol,   kAngleTol, kAngleTol,
+                                   kAngleTol, kPointRelTol, kSlerpTol, kSlerpTol};
             for (int k = 0; k < 8; ++k) {
                 INFO("measure " << k);
                 CHECK(e[k] <= tol[k]);
@@ -136,9 +139,10 @@ TEST_CASE("numeric range: quaternions with components from 1e-30 to 3e38 give th
         CHECK(quatvk_test::rotationDistance(gmn.q, cmn.q) <= kAlignRotationTol);
         CHECK(gmn.flags == cmn.flags);
     }
-    std::printf("numeric range, quaternions 1e-30..3e38, worst GPU-vs-CPU: normalize %.2g, toMatrix %.2g, toRotvec %.2g, "
-                "toAxisAngle %.2g, toEuler %.2g, rotate %.2g (rel), slerp %.2g, nlerp %.2g\n",
-                worst[0], worst[1], worst[2], worst[3], worst[4], worst[5], worst[6], worst[7]);
+    std::printf(
+        "numeric range, quaternions 1e-30..3e38, worst GPU-vs-CPU: normalize %.2g, toMatrix %.2g, toRotvec %.2g, "
+        "toAxisAngle %.2g, toEuler %.2g, rotate %.2g (rel), slerp %.2g, nlerp %.2g\n",
+        worst[0], worst[1], worst[2], worst[3], worst[4], worst[5], worst[6], worst[7]);
 }
 
 TEST_CASE("numeric range: points up to 1e38 rotate without overflow inside the kernel", "[gpu][numeric]") {
@@ -204,9 +208,10 @@ TEST_CASE("numeric range: angles up to 1e10 rad and beyond, axes of length 1e-30
                 CHECK(compare::quat(ge[i], ce[i], true) <= kQuatTol);
             }
         }
-        std::printf("numeric range, angles ~%.0e rad: worst GPU-vs-CPU quaternion component fromRotvec %.2g, "
-                    "fromAxisAngle %.2g, fromEuler %.2g\n",
-                    mag, wv, wa, we);
+        std::printf(
+            "numeric range, angles ~%.0e rad: worst GPU-vs-CPU quaternion component fromRotvec %.2g, "
+            "fromAxisAngle %.2g, fromEuler %.2g\n",
+            mag, wv, wa, we);
     }
     // Axis lengths of axis-angle pairs: the axis is scaled before its length is taken.
     for (double len : {1e-30, 1e-20, 1e20, 3e38}) {

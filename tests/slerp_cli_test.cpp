@@ -61,8 +61,8 @@ TEST_CASE("cli slerp: keyframes, tracks in T's order, clamp, .npy output", "[cli
     auto v = numbers(r.out);
     REQUIRE(v.size() == 16);
     CHECK(v[2] == Approx(std::sin(3 * 3.14159265358979 / 8)).margin(1e-6));  // t = 2: 135 degrees about z
-    CHECK(v[7] == Approx(1).margin(1e-6));                                     // t = 0: identity
-    CHECK(v[14] == Approx(1).margin(1e-6));                                    // t = 3: the last key
+    CHECK(v[7] == Approx(1).margin(1e-6));                                   // t = 0: identity
+    CHECK(v[14] == Approx(1).margin(1e-6));                                  // t = 3: the last key
 
     // Tracks: ids in K contiguous (in any order of ids), T in any order; a one-key track is constant.
     writeFile(dir, "kt.csv", "7, 0, 1,0,0,0\n3, 0, 0,0,0,1\n3, 2, 0,0,1,0\n");
@@ -111,10 +111,12 @@ TEST_CASE("cli slerp: bad input names file, line and column, exit 2, no output f
     const Case cases[] = {
         {"slerp --pairs zero.csv -o out.csv", "zero.csv:2:5: quaternion q1"},
         {"slerp --pairs cols.csv -o out.csv", "cols.csv:1"},
-        {"slerp --keys same.csv --times t.csv -o out.csv", "same.csv:3:1: key time 1 is not after the previous key's 1"},
+        {"slerp --keys same.csv --times t.csv -o out.csv",
+         "same.csv:3:1: key time 1 is not after the previous key's 1"},
         {"slerp --tracks --keys kt.csv --times tt.csv -o out.csv", "kt.csv:3:1: track 1 appears again after track 2"},
         {"slerp --tracks --keys kt2.csv --times tt.csv -o out.csv", "tt.csv:2:1: track 4 has no keys"},
-        {"slerp --tracks --keys kt2.csv --times tt2.csv -o out.csv", "tt2.csv:2:2: time 1.5 is outside the key range [0, 1] of track 1"},
+        {"slerp --tracks --keys kt2.csv --times tt2.csv -o out.csv",
+         "tt2.csv:2:2: time 1.5 is outside the key range [0, 1] of track 1"},
         {"slerp --tracks --keys kt3.csv --times tt.csv -o out.csv", "kt3.csv:1:1: track id 1.5 is not an integer"},
         {"slerp --keys k.csv --times tt.csv -o out.csv", "tt.csv:1"},  // two columns without --tracks
         {"slerp --pairs zero.csv --keys k.csv -o out.csv", "either --pairs"},

@@ -39,8 +39,9 @@ const char* flagName(InputFlag f) {
 
 /// Runs the pairs kernel (t unchecked on the host, so that a bad t reaches the kernel) and returns
 /// the flag it reported.
-InputFlag flagOf(quatvk::Context& ctx, SlerpPath path, bool nlerp, const std::vector<Quat>& q0, const std::vector<Quat>& q1,
-                 const std::vector<float>& t, bool checkTimes = false, gpu::SlerpWorkspace* ws = nullptr) {
+InputFlag flagOf(quatvk::Context& ctx, SlerpPath path, bool nlerp, const std::vector<Quat>& q0,
+                 const std::vector<Quat>& q1, const std::vector<float>& t, bool checkTimes = false,
+                 gpu::SlerpWorkspace* ws = nullptr) {
     std::vector<Quat> out(std::max({q0.size(), q1.size(), t.size()}));
     quatvk::ops::slerpPairs(ctx, path, nlerp, q0, q1, t, out, ws, checkTimes);
     return ctx.lastInputFlag();
@@ -92,7 +93,8 @@ bool hostRejectsT(float t) { return !std::isfinite(t); }
 
 }  // namespace
 
-TEST_CASE("slerp input flag: every kind of bad input at the first, a middle and the last index", "[gpu][slerp][flags]") {
+TEST_CASE("slerp input flag: every kind of bad input at the first, a middle and the last index",
+          "[gpu][slerp][flags]") {
     quatvk::Context& ctx = quatvk_test::gpu();
     // 1: N = 1; 4097: not a multiple of 4 (the last t comes in the push constants) nor of the
     // workgroup's 256 items; 1000: a multiple of 4, not of 256.
@@ -148,8 +150,9 @@ TEST_CASE("slerp input flag: clear for tiny, subnormal and huge finite quaternio
     quatvk::Context& ctx = quatvk_test::gpu();
     const float tiny = 1e-30f, sub = std::numeric_limits<float>::denorm_min(), big = 1e38f,
                 fmax = std::numeric_limits<float>::max();
-    const std::vector<Quat> normal{{tiny, -tiny, tiny, tiny}, {0, 0, 0, std::numeric_limits<float>::min()}, {big, big, -big, big},
-                                   {fmax, fmax, fmax, fmax}, {-fmax, 0, 0, 0}, {0, 0, tiny, 0}};
+    const std::vector<Quat> normal{{tiny, -tiny, tiny, tiny}, {0, 0, 0, std::numeric_limits<float>::min()},
+                                   {big, big, -big, big},     {fmax, fmax, fmax, fmax},
+                                   {-fmax, 0, 0, 0},          {0, 0, tiny, 0}};
     const std::vector<Quat> subnormal{{sub, 0, 0, 0}, {0, -sub, sub, 0}, {1e-40f, 1e-40f, 1e-40f, 1e-40f}};
     const std::vector<float> t{0.0f, 0.3f, 1.0f, -2.0f, 3.5f, std::numeric_limits<float>::max()};
     auto pairs = [](const std::vector<Quat>& v, std::vector<Quat>& q0, std::vector<Quat>& q1) {
@@ -183,9 +186,23 @@ TEST_CASE("slerp input flag: clear for tiny, subnormal and huge finite quaternio
 TEST_CASE("slerp input flag: a superset of (equal to) the host checks, value by value", "[gpu][slerp][flags]") {
     quatvk::Context& ctx = quatvk_test::gpu();
     const float sub = std::numeric_limits<float>::denorm_min();
-    const float values[] = {0.0f, -0.0f, sub, -sub, std::numeric_limits<float>::min(), 1e-30f, 1.0f, -3.0f,
-                            1e38f, std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
-                            kInf, -kInf, kNaN, -kNaN, std::bit_cast<float>(0x7f800001u), std::bit_cast<float>(0xffbfffffu)};
+    const float values[] = {0.0f,
+                            -0.0f,
+                            sub,
+                            -sub,
+                            std::numeric_limits<float>::min(),
+                            1e-30f,
+                            1.0f,
+                            -3.0f,
+                            1e38f,
+                            std::numeric_limits<float>::max(),
+                            -std::numeric_limits<float>::max(),
+                            kInf,
+                            -kInf,
+                            kNaN,
+                            -kNaN,
+                            std::bit_cast<float>(0x7f800001u),
+                            std::bit_cast<float>(0xffbfffffu)};
     // Quaternions (v, 0, 0, 0), (0, 0, 0, v), (v, v, v, v), (1e-30, v, 0, 0); t = v with good quaternions.
     std::vector<Quat> qs;
     for (float v : values) {
@@ -205,8 +222,8 @@ TEST_CASE("slerp input flag: a superset of (equal to) the host checks, value by 
             q1[200] = q;  // both sides at once, and each alone below
             const bool rejects = hostRejectsQuat(q);
             (rejects ? rejected : accepted)++;
-            INFO(pathName(p) << ", quaternion " << k << " (" << q.x << ", " << q.y << ", " << q.z << ", " << q.w << "), host rejects "
-                             << rejects);
+            INFO(pathName(p) << ", quaternion " << k << " (" << q.x << ", " << q.y << ", " << q.z << ", " << q.w
+                             << "), host rejects " << rejects);
             auto one0 = good;
             one0[299] = q;
             const InputFlag f0 = flagOf(ctx, p, false, one0, good, tg), f1 = flagOf(ctx, p, true, good, one0, tg);
@@ -215,7 +232,8 @@ TEST_CASE("slerp input flag: a superset of (equal to) the host checks, value by 
                 CHECK(f0 == InputFlag::flagged);
                 CHECK(f1 == InputFlag::flagged);
                 CHECK(both == InputFlag::flagged);
-            } else if (p == SlerpPath::plain || ctx.device().type == "cpu") {  // and nothing else (bits read as they are)
+            } else if (p == SlerpPath::plain ||
+                       ctx.device().type == "cpu") {  // and nothing else (bits read as they are)
                 CHECK(f0 == InputFlag::clean);
                 CHECK(f1 == InputFlag::clean);
                 CHECK(both == InputFlag::clean);
@@ -252,7 +270,8 @@ TEST_CASE("slerp input flag: several chunks and batches, staging, a workspace", 
             CHECK(flagOf(*ctx, p, false, a, b, t) == InputFlag::clean);
             CHECK(flagOf(*ctx, p, false, a, b, t, true, &ws) == InputFlag::clean);
             // A bad item in each chunk position: the first, one inside, the last chunk of the last batch.
-            for (std::size_t i : {std::size_t(0), std::size_t(255), std::size_t(256), std::size_t(1234), std::size_t(2047), n - 1}) {
+            for (std::size_t i :
+                 {std::size_t(0), std::size_t(255), std::size_t(256), std::size_t(1234), std::size_t(2047), n - 1}) {
                 INFO("zero q1 at " << i);
                 auto q1 = b;
                 q1[i] = {0, 0, 0, 0};

@@ -67,7 +67,8 @@ double worst(const std::vector<Quat>& got, const std::vector<Quat>& q0, const st
         const Quat& a = q0[q0.size() == 1 ? 0 : i];
         const Quat& b = q1[q1.size() == 1 ? 0 : i];
         const double ti = t[t.size() == 1 ? 0 : i];
-        double e = nlerp ? quatvk::compare::nlerp(got[i], toD(a), toD(b), ti) : quatvk::compare::slerp(got[i], toD(a), toD(b), ti);
+        double e = nlerp ? quatvk::compare::nlerp(got[i], toD(a), toD(b), ti)
+                         : quatvk::compare::slerp(got[i], toD(a), toD(b), ti);
         e /= std::max({1.0, std::fabs(ti), std::fabs(1 - ti)});
         if (!(e <= w)) w = e;  // NaN sticks
     }
@@ -111,7 +112,8 @@ TEST_CASE("slerp cpu: agrees with Eigen's Quaterniond::slerp", "[cpu][slerp]") {
     CHECK(w < 1e-12);
     // Eigen takes the shortest arc too: q1 and -q1 give the same result.
     Quatd q0 = axisAngle(0, 1, 0, 0.2), q1 = neg(axisAngle(1, 1, 0, 2.5));
-    Eigen::Quaterniond e = Eigen::Quaterniond(q0.w, q0.x, q0.y, q0.z).slerp(0.4, Eigen::Quaterniond(q1.w, q1.x, q1.y, q1.z));
+    Eigen::Quaterniond e =
+        Eigen::Quaterniond(q0.w, q0.x, q0.y, q0.z).slerp(0.4, Eigen::Quaterniond(q1.w, q1.x, q1.y, q1.z));
     CHECK(maxDiff(slerp1(q0, q1, 0.4), Quatd{e.x(), e.y(), e.z(), e.w()}) < 1e-12);
 }
 
@@ -120,12 +122,14 @@ TEST_CASE("slerp cpu: constant angular speed, nlerp is not, except at t = 0.5", 
     const int steps = 10;
     std::vector<double> sl, nl;
     for (int k = 0; k < steps; ++k) {
-        sl.push_back(quatvk_test::rotationDistance(slerp1(q0, q1, k / double(steps)), slerp1(q0, q1, (k + 1) / double(steps))));
-        nl.push_back(quatvk_test::rotationDistance(nlerp1(q0, q1, k / double(steps)), nlerp1(q0, q1, (k + 1) / double(steps))));
+        sl.push_back(
+            quatvk_test::rotationDistance(slerp1(q0, q1, k / double(steps)), slerp1(q0, q1, (k + 1) / double(steps))));
+        nl.push_back(
+            quatvk_test::rotationDistance(nlerp1(q0, q1, k / double(steps)), nlerp1(q0, q1, (k + 1) / double(steps))));
     }
     for (double s : sl) CHECK(s == Approx(2.8 / steps).margin(1e-12));
     double nmin = *std::min_element(nl.begin(), nl.end()), nmax = *std::max_element(nl.begin(), nl.end());
-    CHECK(nmax - nmin > 0.05);  // unequal steps
+    CHECK(nmax - nmin > 0.05);                                         // unequal steps
     CHECK(maxDiff(nlerp1(q0, q1, 0.5), slerp1(q0, q1, 0.5)) < 1e-15);  // the midpoint by symmetry
     CHECK(maxDiff(nlerp1(q0, q1, 0.25), slerp1(q0, q1, 0.25)) > 1e-3);
 }
@@ -201,7 +205,8 @@ TEST_CASE("slerp cpu: broadcast shapes and argument errors", "[cpu][slerp]") {
     for (std::size_t i = 0; i < 7; ++i) CHECK(maxDiff(of[i], slerp1(toD(af[i]), toD(bf[i]), tf[i])) < 6e-8);
     // Sizes.
     std::vector<Quatd> small(3);
-    CHECK_THROWS_WITH(cpu::slerp<double>(std::span(a).first(3), b, t, out), Catch::Contains("q0") && Catch::Contains("3 elements"));
+    CHECK_THROWS_WITH(cpu::slerp<double>(std::span(a).first(3), b, t, out),
+                      Catch::Contains("q0") && Catch::Contains("3 elements"));
     CHECK_THROWS_AS(cpu::nlerp<double>(a, b, std::span(t).first(2), out), quatvk::InvalidArgument);
     CHECK_THROWS_AS(gpu::slerp(quatvk_test::gpu(), af, std::span(bf).first(2), tf, of), quatvk::InvalidArgument);
     std::vector<Quatd> none;
@@ -210,7 +215,8 @@ TEST_CASE("slerp cpu: broadcast shapes and argument errors", "[cpu][slerp]") {
 
 // ---- the polynomial ------------------------------------------------------------------------------------
 
-TEST_CASE("slerp polynomial: the shipped coefficients approximate sin(t theta)/sin theta within 5.1e-8", "[cpu][slerp]") {
+TEST_CASE("slerp polynomial: the shipped coefficients approximate sin(t theta)/sin theta within 5.1e-8",
+          "[cpu][slerp]") {
     // Reads the constants from shaders/slerp.glsl itself, evaluates the nested form in double on a
     // fine grid (tau in [0, 2], half angle in [0, pi/4]) and compares with the exact weights.
     std::ifstream in(std::string(QUATVK_SOURCE_DIR) + "/shaders/slerp.glsl");
@@ -227,7 +233,8 @@ TEST_CASE("slerp polynomial: the shipped coefficients approximate sin(t theta)/s
     c["B2"] = 4 * c["A2"];
     auto F = [&](double tau, double u) {
         double t2 = tau * tau, acc = 1.0;
-        for (int i = 4; i >= 1; --i) acc = 1.0 + u * (c["A" + std::to_string(i)] * t2 - c["B" + std::to_string(i)]) * acc;
+        for (int i = 4; i >= 1; --i)
+            acc = 1.0 + u * (c["A" + std::to_string(i)] * t2 - c["B" + std::to_string(i)]) * acc;
         return tau * acc;
     };
     double w = 0;
@@ -271,7 +278,8 @@ TEST_CASE("slerp gpu: within 1e-6 of the reference on edge cases and random pair
     }
 }
 
-TEST_CASE("slerp gpu: t = 0 and t = 1 within a few ulp, exactly 180 degrees, identical and opposite inputs", "[gpu][slerp]") {
+TEST_CASE("slerp gpu: t = 0 and t = 1 within a few ulp, exactly 180 degrees, identical and opposite inputs",
+          "[gpu][slerp]") {
     auto& ctx = quatvk_test::gpu();
     auto a = quatvk_test::randomQuats(300, 5), b = quatvk_test::randomQuats(300, 6);
     for (SlerpPath p : kPaths) {
@@ -383,10 +391,12 @@ TEST_CASE("slerp gpu: a workspace reuses its buffers, grows, and gives the same 
     CHECK(worst(got, a, b, t, true) <= quatvk::kSlerpTol);
     CHECK(ws.bytes() == big);
     quatvk::Context other = quatvk_test::makeContext({});
-    CHECK_THROWS_AS(quatvk::ops::slerpPairs(other, SlerpPath::automatic, false, a, b, t, got, &ws), quatvk::InvalidArgument);
+    CHECK_THROWS_AS(quatvk::ops::slerpPairs(other, SlerpPath::automatic, false, a, b, t, got, &ws),
+                    quatvk::InvalidArgument);
 }
 
-TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it, zero quaternions give NaN", "[gpu][slerp]") {
+TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it, zero quaternions give NaN",
+          "[gpu][slerp]") {
     auto& ctx = quatvk_test::gpu();
     std::vector<Quat> a{{0, 0, 0, 1}, {0, 0, 0, 0}}, b{{0, 1, 0, 0}, {0, 1, 0, 0}};
     std::vector<float> t{0.25f, 0.5f};
@@ -394,7 +404,8 @@ TEST_CASE("slerp gpu: a NaN or too large t is an InvalidArgument naming it, zero
         auto g = run(ctx, p, false, a, b, t);
         CHECK(!std::isnan(g[0].w));
         CHECK(std::isnan(g[1].w));
-        for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), -1e30f, 65537.0f}) {
+        for (float bad :
+             {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), -1e30f, 65537.0f}) {
             std::vector<float> tb{0.5f, bad};
             for (bool nl : {false, true}) {
                 INFO("t " << bad << " nlerp " << nl);

@@ -56,8 +56,9 @@ struct Tracks {
     }
     std::vector<Quat> gpu(quatvk::Context& ctx, SlerpPath p, bool clamp, gpu::SlerpWorkspace* ws = nullptr) const {
         std::vector<Quat> out(qt.size());
-        quatvk::ops::sampleTracksWith(ctx, p, view(), qoff, qt, out,
-                                         {quatvk::Interp::slerp, clamp ? quatvk::Extrapolate::clamp : quatvk::Extrapolate::error}, ws);
+        quatvk::ops::sampleTracksWith(
+            ctx, p, view(), qoff, qt, out,
+            {quatvk::Interp::slerp, clamp ? quatvk::Extrapolate::clamp : quatvk::Extrapolate::error}, ws);
         return out;
     }
 };
@@ -122,8 +123,9 @@ TEST_CASE("slerp tracks cpu: non-uniform key times, queries on and between keys,
     CHECK(maxDiff(ref[11], axisAngle(0, 1, 0, 1.0)) < 1e-7);
     // A query exactly on an interior key returns that key itself (normalised, its sign as stored).
     Tracks s;
-    s.add({{0.0, axisAngle(0, 0, 1, 0)}, {1.0, {0, 0, -std::sqrt(0.5), -std::sqrt(0.5)}}, {2.0, axisAngle(0, 0, 1, kPi)}},
-          {1.0});
+    s.add(
+        {{0.0, axisAngle(0, 0, 1, 0)}, {1.0, {0, 0, -std::sqrt(0.5), -std::sqrt(0.5)}}, {2.0, axisAngle(0, 0, 1, kPi)}},
+        {1.0});
     Quatd k = toD(s.keys[1]);
     double nk = std::sqrt(k.x * k.x + k.y * k.y + k.z * k.z + k.w * k.w);
     CHECK(maxDiff(s.reference(false)[0], {k.x / nk, k.y / nk, k.z / nk, k.w / nk}) < 1e-15);
@@ -246,7 +248,8 @@ TEST_CASE("slerp tracks gpu: the first query outside its range is reported with 
                       Catch::Contains("query " + std::to_string(bad) + " "));
 }
 
-TEST_CASE("slerp tracks gpu: chunks of a small binding (tracks split across dispatches), batches, staging, workspace", "[gpu][slerp]") {
+TEST_CASE("slerp tracks gpu: chunks of a small binding (tracks split across dispatches), batches, staging, workspace",
+          "[gpu][slerp]") {
     quatvk::ContextOptions o;
     o.maxBindingBytes = 2048;  // 128 keys or queries per dispatch
     o.maxBatchBytes = 64 * 1024;
@@ -256,7 +259,7 @@ TEST_CASE("slerp tracks gpu: chunks of a small binding (tracks split across disp
     quatvk::Context staged = quatvk_test::makeContext(s);
     Tracks tr = ragged(60, 100, 30, 10, true);
     tr.add({{0.0, axisAngle(1, 1, 1, 0.1)}, {1.0, axisAngle(1, 1, 1, 2.0)}, {4.0, axisAngle(1, 0, 1, 1.0)}},
-           std::vector<double>(700, 2.5));  // 700 queries: split over 6 dispatches
+           std::vector<double>(700, 2.5));         // 700 queries: split over 6 dispatches
     tr.add({{0.0, axisAngle(0, 1, 1, 0.1)}}, {});  // no queries
     tr.add({{0.0, axisAngle(0, 1, 1, 0.1)}, {0.5, axisAngle(0, 1, 0, 0.4)}}, {0.25, 0.5});
     auto ref = tr.reference(true);

@@ -76,63 +76,90 @@ std::vector<Case> cases() {
         return t;
     };
     return {
-        {"normalize", [=](Context& c, std::size_t n) { auto q = quats(n, 1); std::vector<Quat> o(n); gpu::normalize(c, q, o); return bytesOf(o); }},
-        {"multiply", [=](Context& c, std::size_t n) {
+        {"normalize",
+         [=](Context& c, std::size_t n) {
+             auto q = quats(n, 1);
+             std::vector<Quat> o(n);
+             gpu::normalize(c, q, o);
+             return bytesOf(o);
+         }},
+        {"multiply",
+         [=](Context& c, std::size_t n) {
              auto a = quats(n, 2), b = quats(n, 3);
              std::vector<Quat> o(n);
              gpu::multiply(c, a, b, o);
              return bytesOf(o);
          }},
-        {"multiply by one", [=](Context& c, std::size_t n) {
+        {"multiply by one",
+         [=](Context& c, std::size_t n) {
              auto a = quats(n, 2), b = quats(1, 3);
              std::vector<Quat> o(n);
              gpu::multiply(c, a, b, o);
              return bytesOf(o);
          }},
-        {"rotate", [=](Context& c, std::size_t n) {
+        {"rotate",
+         [=](Context& c, std::size_t n) {
              auto q = quats(n, 4);
              auto p = vecs(n, 5);
              std::vector<Vec3> o(n);
              gpu::rotate(c, q, p, o);
              return bytesOf(o);
          }},
-        {"toMatrix", [=](Context& c, std::size_t n) { auto q = quats(n, 6); std::vector<Mat3> o(n); gpu::toMatrix(c, q, o); return bytesOf(o); }},
-        {"fromMatrix", [=](Context& c, std::size_t n) {
+        {"toMatrix",
+         [=](Context& c, std::size_t n) {
+             auto q = quats(n, 6);
+             std::vector<Mat3> o(n);
+             gpu::toMatrix(c, q, o);
+             return bytesOf(o);
+         }},
+        {"fromMatrix",
+         [=](Context& c, std::size_t n) {
              auto q = quats(n, 7);
              std::vector<Mat3> m(n);
              for (std::size_t i = 0; i < n; ++i) {  // a rotation matrix per item (on the host: inputs only)
                  const Quat& x = q[i];
-                 m[i] = Mat3{{1 - 2 * (x.y * x.y + x.z * x.z), 2 * (x.x * x.y - x.z * x.w), 2 * (x.x * x.z + x.y * x.w),
-                              2 * (x.x * x.y + x.z * x.w), 1 - 2 * (x.x * x.x + x.z * x.z), 2 * (x.y * x.z - x.x * x.w),
-                              2 * (x.x * x.z - x.y * x.w), 2 * (x.y * x.z + x.x * x.w), 1 - 2 * (x.x * x.x + x.y * x.y)}};
+                 m[i] =
+                     Mat3{{1 - 2 * (x.y * x.y + x.z * x.z), 2 * (x.x * x.y - x.z * x.w), 2 * (x.x * x.z + x.y * x.w),
+                           2 * (x.x * x.y + x.z * x.w), 1 - 2 * (x.x * x.x + x.z * x.z), 2 * (x.y * x.z - x.x * x.w),
+                           2 * (x.x * x.z - x.y * x.w), 2 * (x.y * x.z + x.x * x.w), 1 - 2 * (x.x * x.x + x.y * x.y)}};
              }
              std::vector<Quat> o(n);
              gpu::fromMatrix(c, m, o);
              return bytesOf(o);
          }},
-        {"toEuler", [=](Context& c, std::size_t n) {
+        {"toEuler",
+         [=](Context& c, std::size_t n) {
              auto q = quats(n, 8);
              std::vector<Vec3> o(n);
              std::vector<std::uint8_t> g(n);
              gpu::toEuler(c, q, EulerSeq::parse("ZYX"), o, g);
              return bytesOf(o) + bytesOf(g);
          }},
-        {"fromRotvec", [=](Context& c, std::size_t n) { auto v = vecs(n, 10); std::vector<Quat> o(n); gpu::fromRotvec(c, v, o); return bytesOf(o); }},
-        {"slerp", [=](Context& c, std::size_t n) {
+        {"fromRotvec",
+         [=](Context& c, std::size_t n) {
+             auto v = vecs(n, 10);
+             std::vector<Quat> o(n);
+             gpu::fromRotvec(c, v, o);
+             return bytesOf(o);
+         }},
+        {"slerp",
+         [=](Context& c, std::size_t n) {
              auto a = quats(n, 11), b = quats(n, 12);
              auto t = times(n, 0, 1);
              std::vector<Quat> o(n);
              gpu::slerp(c, a, b, t, o);
              return bytesOf(o) + char('0' + int(c.lastInputFlag()));
          }},
-        {"slerp extrapolating, q0 broadcast", [=](Context& c, std::size_t n) {
+        {"slerp extrapolating, q0 broadcast",
+         [=](Context& c, std::size_t n) {
              auto a = quats(1, 13), b = quats(n, 14);
              auto t = times(n, -0.5f, 1.5f);
              std::vector<Quat> o(n);
              gpu::slerp(c, a, b, t, o);
              return bytesOf(o) + char('0' + int(c.lastInputFlag()));
          }},
-        {"nlerp, t broadcast", [=](Context& c, std::size_t n) {
+        {"nlerp, t broadcast",
+         [=](Context& c, std::size_t n) {
              auto a = quats(n, 15), b = quats(n, 16);
              std::vector<float> t{0.25f};
              std::vector<Quat> o(n);
@@ -175,8 +202,8 @@ TEST_CASE("queue families: a single family (lavapipe, Intel) keeps the copies on
 TEST_CASE("queue families: empty families, graphics-only transfer and timestamps", "[queues]") {
     // A transfer-only family without queues is skipped, graphics+transfer is not a copy engine,
     // the first transfer-only family wins, and a compute family with timestamps beats one without.
-    const std::vector<VkQueueFamilyProperties> f{family(C | T, 2, 0), family(T, 0), family(G | T, 1), family(T, 1),
-                                                 family(C | T, 1, 48), family(T | S, 1)};
+    const std::vector<VkQueueFamilyProperties> f{family(C | T, 2, 0), family(T, 0),         family(G | T, 1),
+                                                 family(T, 1),        family(C | T, 1, 48), family(T | S, 1)};
     const vk::QueueFamilies q = vk::chooseQueueFamilies(f);
     CHECK(q.compute == 4);
     CHECK(q.transfer == 3);
@@ -186,7 +213,8 @@ TEST_CASE("queue families: empty families, graphics-only transfer and timestamps
     CHECK(vk::chooseQueueFamilies(copyOnly).transfer == 1);
 }
 
-TEST_CASE("staging pipeline: lavapipe has one queue family, staged Contexts keep 3 batches in flight, direct ones 1", "[gpu][staging]") {
+TEST_CASE("staging pipeline: lavapipe has one queue family, staged Contexts keep 3 batches in flight, direct ones 1",
+          "[gpu][staging]") {
     Context direct = quatvk_test::makeContext({});
     CHECK(direct.device().transferQueueFamily == -1);
     CHECK(quatvk::detail::implOf(direct).transferQueue == quatvk::detail::implOf(direct).queue);
@@ -205,7 +233,8 @@ TEST_CASE("staging pipeline: lavapipe has one queue family, staged Contexts keep
     CHECK(quatvk::detail::implOf(direct).maxBatchesInFlight == 1);
 }
 
-TEST_CASE("staging pipeline: element-wise ops and SLERP with batches in flight equal the direct path bit for bit", "[gpu][staging]") {
+TEST_CASE("staging pipeline: element-wise ops and SLERP with batches in flight equal the direct path bit for bit",
+          "[gpu][staging]") {
     Context direct = quatvk_test::makeContext({});
     const bool split = GENERATE(false, true);
     // About 2 KiB per batch: dozens of batches for a few thousand items; tails in most of them.
@@ -232,7 +261,8 @@ TEST_CASE("staging pipeline: element-wise ops and SLERP with batches in flight e
     CHECK(staged.validationWarnings() == 0);
 }
 
-TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches, results unchanged", "[gpu][staging]") {
+TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches, results unchanged",
+          "[gpu][staging]") {
     Context direct = quatvk_test::makeContext({});
     Context staged = stagedContext(0, false);
     quatvk::detail::implOf(staged).pipelineBatchBytes = 64 << 10;  // 64 KiB: about 40 batches for 50000 toMatrix items
@@ -246,7 +276,10 @@ TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches
     CHECK(quatvk::detail::implOf(staged).maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
 }
 
-TEST_CASE("staging pipeline: a failed submit or wait with batches in flight throws, waits for the rest, and the Context goes on", "[gpu][staging]") {
+TEST_CASE(
+    "staging pipeline: a failed submit or wait with batches in flight throws, waits for the rest, and the Context goes "
+    "on",
+    "[gpu][staging]") {
     // Out of device memory at the 1st, 2nd, 5th or 8th vkQueueSubmit / vkWaitForFences of a
     // call with dozens of batches: earlier batches are in flight (and, with split submits, a
     // batch may have its upload submitted but not its compute). The call throws, the ring

@@ -1,11 +1,16 @@
-#include <cstring>
 #include "support.hpp"
+#include <cstring>
 
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -13,11 +18,6 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
-#include <csignal>
-#include <fcntl.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <string>
 
 #include "quatvk/compare.hpp"
@@ -70,7 +70,8 @@ quatvk::Context& gpu() {
 int finish(int rc) {
     shared().reset();  // destroying the device and instance can report messages too
     if (gMessages > 0) {
-        std::fprintf(stderr, "FAILED: %llu Vulkan validation message(s), see above\n", (unsigned long long)gMessages.load());
+        std::fprintf(stderr, "FAILED: %llu Vulkan validation message(s), see above\n",
+                     (unsigned long long)gMessages.load());
         return rc ? rc : 1;
     }
     return rc;
@@ -133,8 +134,8 @@ namespace {
 CliResult runIn(const std::string& env, const std::string& args, const std::string& stdinText, const std::string& dir) {
     std::string work = dir.empty() ? tempDir("cli") : dir;
     std::string in = writeFile(work, ".stdin", stdinText);
-    std::string cmd = "cd '" + work + "' && " + env + " '" QUATVK_CLI_PATH "' " + args + " <'" + in + "' >'" + work + "/.stdout' 2>'" +
-                      work + "/.stderr'";
+    std::string cmd = "cd '" + work + "' && " + env + " '" QUATVK_CLI_PATH "' " + args + " <'" + in + "' >'" + work +
+                      "/.stdout' 2>'" + work + "/.stderr'";
     int status = std::system(cmd.c_str());
     CliResult r;
     r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -164,8 +165,7 @@ std::vector<quatvk::Quatd> randomQuatsd(std::size_t n, unsigned seed) {
 std::vector<quatvk::Quat> randomQuats(std::size_t n, unsigned seed) {
     auto d = randomQuatsd(n, seed);
     std::vector<quatvk::Quat> out(n);
-    for (std::size_t i = 0; i < n; ++i)
-        out[i] = {float(d[i].x), float(d[i].y), float(d[i].z), float(d[i].w)};
+    for (std::size_t i = 0; i < n; ++i) out[i] = {float(d[i].x), float(d[i].y), float(d[i].z), float(d[i].w)};
     return out;
 }
 
@@ -210,28 +210,33 @@ double maxAbsDiff(const quatvk::Mat3d& a, const quatvk::Mat3d& b) {
 double rotationDistance(const quatvk::Quatd& a, const quatvk::Quatd& b) {
     double na = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z + a.w * a.w);
     double nb = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z + b.w * b.w);
-    return quatvk::compare::rotationAngle({a.x / na, a.y / na, a.z / na, a.w / na}, {b.x / nb, b.y / nb, b.z / nb, b.w / nb});
+    return quatvk::compare::rotationAngle({a.x / na, a.y / na, a.z / na, a.w / na},
+                                          {b.x / nb, b.y / nb, b.z / nb, b.w / nb});
 }
 
 bool sameBits(const quatvk::AlignResult& x, const quatvk::AlignResult& y) {
     auto eq = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
     bool same = eq(x.q.x, y.q.x) && eq(x.q.y, y.q.y) && eq(x.q.z, y.q.z) && eq(x.q.w, y.q.w) && eq(x.scale, y.scale) &&
-                eq(x.rmsd, y.rmsd) && eq(x.weight, y.weight) && x.flags == y.flags && eq(x.translation.x, y.translation.x) &&
-                eq(x.translation.y, y.translation.y) && eq(x.translation.z, y.translation.z);
+                eq(x.rmsd, y.rmsd) && eq(x.weight, y.weight) && x.flags == y.flags &&
+                eq(x.translation.x, y.translation.x) && eq(x.translation.y, y.translation.y) &&
+                eq(x.translation.z, y.translation.z);
     for (int k = 0; k < 4; ++k) same = same && eq(x.eigenvalues[k], y.eigenvalues[k]);
     for (int k = 0; k < 9; ++k) same = same && eq(x.matrix.m[k], y.matrix.m[k]);
     return same;
 }
 
 bool sameBits(const quatvk::MeanResult& a, const quatvk::MeanResult& b) {
-    return std::memcmp(&a.q, &b.q, sizeof a.q) == 0 && std::memcmp(a.eigenvalues, b.eigenvalues, sizeof a.eigenvalues) == 0 &&
+    return std::memcmp(&a.q, &b.q, sizeof a.q) == 0 &&
+           std::memcmp(a.eigenvalues, b.eigenvalues, sizeof a.eigenvalues) == 0 &&
            std::memcmp(&a.weight, &b.weight, sizeof a.weight) == 0 && a.flags == b.flags;
 }
 
-int spawnCli(const std::string& dir, const std::vector<std::string>& args, const std::vector<std::string>& env, bool ignoreHup) {
+int spawnCli(const std::string& dir, const std::vector<std::string>& args, const std::vector<std::string>& env,
+             bool ignoreHup) {
     std::vector<std::string> vars;
     auto hook = [](const std::string& s) {
-        return s.rfind("QUATVK_NO_TMPFILE=", 0) == 0 || s.rfind("QUATVK_NPY_MMAP=", 0) == 0 || s.rfind("QUATVK_TEST_", 0) == 0;
+        return s.rfind("QUATVK_NO_TMPFILE=", 0) == 0 || s.rfind("QUATVK_NPY_MMAP=", 0) == 0 ||
+               s.rfind("QUATVK_TEST_", 0) == 0;
     };
     for (char** e = environ; *e; ++e) {
         const std::string s = *e;
@@ -248,7 +253,9 @@ int spawnCli(const std::string& dir, const std::vector<std::string>& args, const
     const std::string out = dir + "/.out", err = dir + "/.err";
     sigset_t none;
     sigemptyset(&none);
-    struct rlimit noCore {0, 0};
+    struct rlimit noCore {
+        0, 0
+    };
     const pid_t pid = ::fork();
     if (pid < 0) throw std::runtime_error("spawnCli: fork failed");
     if (pid == 0) {

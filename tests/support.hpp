@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "quatvk/context.hpp"
 #include "quatvk/align.hpp"
+#include "quatvk/context.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk_test {
@@ -82,7 +82,9 @@ std::vector<double> numbers(const std::string& csv);
 quatvk::Quatd axisAngle(double x, double y, double z, double angle);
 inline quatvk::Quat toF(const quatvk::Quatd& q) { return {float(q.x), float(q.y), float(q.z), float(q.w)}; }
 
-template <class T> quatvk::Quatd toD(const quatvk::QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
+template <class T> quatvk::Quatd toD(const quatvk::QuatT<T>& q) {
+    return {double(q.x), double(q.y), double(q.z), double(q.w)};
+}
 
 /// Every double and the flags of two results bitwise equal (determinism, import on/off, slicing).
 bool sameBits(const quatvk::AlignResult& x, const quatvk::AlignResult& y);

@@ -44,7 +44,9 @@ void addKeys(Data& d, const std::vector<double>& kt, unsigned seed, bool smooth 
     auto q = quatvk_test::randomQuats(kt.size(), unsigned(d.keys.size()) + seed);
     for (std::size_t k = 0; k < kt.size(); ++k) {
         d.times.push_back(kt[k]);
-        if (smooth) q[k] = quatvk_test::toF(quatvk_test::axisAngle(0.3, 1.0, 0.2 * std::sin(0.1 * double(k)), 0.4 * std::sin(0.7 * double(k))));
+        if (smooth)
+            q[k] = quatvk_test::toF(
+                quatvk_test::axisAngle(0.3, 1.0, 0.2 * std::sin(0.1 * double(k)), 0.4 * std::sin(0.7 * double(k))));
         d.keys.push_back(q[k]);
         d.tin.push_back({0.1f, -0.2f, 0.05f, 0.3f});
         d.tout.push_back({-0.1f, 0.2f, 0.15f, -0.3f});
@@ -69,16 +71,16 @@ Data makeData(bool outside) {
         for (std::size_t k = 0; k < n; ++k) v[k] = t0 + dt * double(k);
         return v;
     };
-    track(even(600, 0.0, 1.0 / 30), 3000);           // a fixed rate
-    track(even(300, 1e5, 1.0 / 120), 2000);          // long clock times
+    track(even(600, 0.0, 1.0 / 30), 3000);   // a fixed rate
+    track(even(300, 1e5, 1.0 / 120), 2000);  // long clock times
     auto jit = even(400, 3.0, 0.01);
     for (std::size_t k = 1; k + 1 < jit.size(); ++k) jit[k] += 0.004 * (u(rng) - 0.5);  // jitter
     track(jit, 2000);
     auto drop = even(200, 0.0, 0.05);
-    drop.erase(drop.begin() + 77);                   // one dropped key: still within one place
+    drop.erase(drop.begin() + 77);  // one dropped key: still within one place
     track(drop, 1500);
-    track({0.0, 1.0}, 50);                           // two keys (never flagged even)
-    track({2.0, 2.5, 3.0}, 50);                      // three keys
+    track({0.0, 1.0}, 50);       // two keys (never flagged even)
+    track({2.0, 2.5, 3.0}, 50);  // three keys
     std::vector<double> irr{0.0};
     for (int k = 0; k < 250; ++k) irr.push_back(irr.back() + 0.01 + 0.3 * u(rng) * u(rng));  // irregular
     track(irr, 2000);
@@ -101,7 +103,8 @@ Data makeUneven(bool outside, bool forSplines) {
         }
         // Far out: 60,000 end intervals (extend reaches 65,536: kSlerpMaxT), or 1e9 s on a one-key track.
         const std::size_t nk = kt.size();
-        const double farA = nk > 1 ? a - 6e4 * (kt[1] - kt[0]) : a - 1e9, farB = nk > 1 ? b + 6e4 * (b - kt[nk - 2]) : b + 1e9;
+        const double farA = nk > 1 ? a - 6e4 * (kt[1] - kt[0]) : a - 1e9,
+                     farB = nk > 1 ? b + 6e4 * (b - kt[nk - 2]) : b + 1e9;
         if (outside)
             for (double v : {farA, a - 1.0, b + 1.0, farB, std::nextafter(a, -1e300), std::nextafter(b, 1e300)})
                 qt.push_back(v);
@@ -150,7 +153,8 @@ Data makeUneven(bool outside, bool forSplines) {
         std::vector<double> kt{-5e6};
         // (splines: gaps of 0.1 .. 10 s; on gaps 1e8 times apart the rate iteration diverges)
         for (int k = 0; k < 300; ++k)
-            kt.push_back(kt.back() + (forSplines ? std::pow(10.0, -1.0 + 2.0 * u(rng) * u(rng)) : std::pow(10.0, -3.0 + 8.0 * u(rng) * u(rng))));
+            kt.push_back(kt.back() + (forSplines ? std::pow(10.0, -1.0 + 2.0 * u(rng) * u(rng))
+                                                 : std::pow(10.0, -3.0 + 8.0 * u(rng) * u(rng))));
         track(kt, grid(kt.front(), kt.back(), 3000));
     }
     // Key times equal as the kernel's pairs: clusters 3e-11 s apart (two doubles' ulps) up to
@@ -237,7 +241,8 @@ void checkSplinesSameBits(const Data& d, const quatvk::RotationSplines& s, Slerp
 
 }  // namespace
 
-TEST_CASE("tracks gpu: the evenly-spaced guess gives the bits of the plain search, every sampler, both kernels", "[gpu][slerp][tracks]") {
+TEST_CASE("tracks gpu: the evenly-spaced guess gives the bits of the plain search, every sampler, both kernels",
+          "[gpu][slerp][tracks]") {
     for (Extrapolate ex : {Extrapolate::error, Extrapolate::clamp, Extrapolate::extend}) {
         const Data d = makeData(ex != Extrapolate::error);
         for (Interp in : {Interp::slerp, Interp::nlerp, Interp::step, Interp::cubicspline})
@@ -254,14 +259,17 @@ TEST_CASE("tracks gpu: the evenly-spaced guess gives the bits of the plain searc
     }
 }
 
-TEST_CASE("tracks gpu: rotation splines with the evenly-spaced guess give the bits without it, rates too", "[gpu][slerp][tracks]") {
+TEST_CASE("tracks gpu: rotation splines with the evenly-spaced guess give the bits without it, rates too",
+          "[gpu][slerp][tracks]") {
     const Data d = makeData(true);
     const quatvk::RotationSplines s = splinesOf(d);
     for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain})
         checkSplinesSameBits(d, s, path, Extrapolate::extend, &quatvk::Context::Impl::trackGuessDispatches);
 }
 
-TEST_CASE("tracks gpu: the bucket index gives the bits of the plain search on uneven tracks, every sampler, both kernels", "[gpu][slerp][tracks]") {
+TEST_CASE(
+    "tracks gpu: the bucket index gives the bits of the plain search on uneven tracks, every sampler, both kernels",
+    "[gpu][slerp][tracks]") {
     for (Extrapolate ex : {Extrapolate::error, Extrapolate::clamp, Extrapolate::extend}) {
         const Data d = makeUneven(ex != Extrapolate::error, false);
         // The data has keys that are one and the same (hi, lo) pair to the kernel.
@@ -288,13 +296,15 @@ TEST_CASE("tracks gpu: the bucket index gives the bits of the plain search on un
                         ++differ;
                         first = std::min(first, i);
                     }
-                INFO(differ << " queries differ, the first " << first << " (time " << (first < a.size() ? d.qt[first] : 0.0) << ")");
+                INFO(differ << " queries differ, the first " << first << " (time "
+                            << (first < a.size() ? d.qt[first] : 0.0) << ")");
                 CHECK(differ == 0);
             }
     }
 }
 
-TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits without it on uneven tracks, rates too", "[gpu][slerp][tracks]") {
+TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits without it on uneven tracks, rates too",
+          "[gpu][slerp][tracks]") {
     for (Extrapolate ex : {Extrapolate::clamp, Extrapolate::extend}) {
         const Data d = makeUneven(true, true);
         const quatvk::RotationSplines s = splinesOf(d);
@@ -305,13 +315,15 @@ TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits with
     }
 }
 
-TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split tracks, many chunks a batch, and staged", "[gpu][slerp][tracks]") {
+TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split tracks, many chunks a batch, and staged",
+          "[gpu][slerp][tracks]") {
     const Data d = makeUneven(true, false);
     const TrackOptions o{Interp::slerp, Extrapolate::extend};
     std::uint64_t g = 0;
     const auto ref = run(false, d, o, SlerpPath::plain, g);  // the plain search, default limits
     for (const char* name : {"direct", "staged"}) {
-        quatvk::ContextOptions opt = std::string(name) == "staged" ? quatvk_test::contextOptions("staged") : quatvk::ContextOptions{};
+        quatvk::ContextOptions opt =
+            std::string(name) == "staged" ? quatvk_test::contextOptions("staged") : quatvk::ContextOptions{};
         opt.maxBindingBytes = 16384;  // 1024 keys or queries a dispatch: the 4801-query tracks are split
         opt.maxBatchBytes = 256 * 1024;
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
@@ -322,13 +334,15 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
             std::vector<Quat> out(d.qt.size());
             quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
             CHECK(quatvk::detail::implOf(ctx).trackBucketDispatches.load() > 1);
-            if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).hostImport) CHECK(quatvk::detail::implOf(ctx).outputImports.load() > 1);
+            if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).hostImport)
+                CHECK(quatvk::detail::implOf(ctx).outputImports.load() > 1);
             CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);
         }
     }
 }
 
-TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not written in place", "[gpu][slerp][tracks]") {
+TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not written in place",
+          "[gpu][slerp][tracks]") {
     // Tracks: out over the keys themselves (as many queries as keys).
     const Data d = makeUneven(false, false);
     std::vector<double> qt(d.keys.size());
@@ -354,7 +368,8 @@ TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not 
         INFO("path " << int(path));
         std::vector<Quat> a = q;
         quatvk::ops::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, ref);
-        quatvk::ops::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t, std::span<Quat>(a.data() + 1, n));
+        quatvk::ops::slerpPairs(ctx, path, false, std::span<const Quat>(a.data(), n), q1, t,
+                                std::span<Quat>(a.data() + 1, n));
         CHECK(std::memcmp(a.data() + 1, ref.data(), n * sizeof(Quat)) == 0);
     }
 }

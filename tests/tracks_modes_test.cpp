@@ -12,13 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "io/table.hpp"
 #include "ops/slerp_internal.hpp"
-#include "vk/vk.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tracks.hpp"
 #include "support.hpp"
-#include "io/table.hpp"
+#include "vk/vk.hpp"
 
 using quatvk::Extrapolate;
 using quatvk::Interp;
@@ -93,8 +93,8 @@ struct Tracks {
 
 /// Ragged tracks of 1..maxKeys keys (times from `offset`), queries inside and (outside) up to one
 /// end interval beyond the range; tangents small random quaternions.
-Tracks ragged(std::size_t tracks, int maxKeys, int maxQueries, unsigned seed, bool outside, double offset, int minKeys = 1,
-              double minGap = 0.001, double maxAngle = 2.0) {
+Tracks ragged(std::size_t tracks, int maxKeys, int maxQueries, unsigned seed, bool outside, double offset,
+              int minKeys = 1, double minGap = 0.001, double maxAngle = 2.0) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
     Tracks tr;
@@ -144,11 +144,12 @@ quatvk::cli::Table fixture(const std::string& name) {
 }
 
 const TrackOptions kAllModes[] = {
-    {Interp::slerp, Extrapolate::error},  {Interp::slerp, Extrapolate::clamp},  {Interp::slerp, Extrapolate::extend},
-    {Interp::nlerp, Extrapolate::error},  {Interp::nlerp, Extrapolate::clamp},  {Interp::nlerp, Extrapolate::extend},
-    {Interp::step, Extrapolate::error},   {Interp::step, Extrapolate::clamp},   {Interp::step, Extrapolate::extend},
-    {Interp::cubicspline, Extrapolate::error}, {Interp::cubicspline, Extrapolate::clamp},
-    {Interp::cubicspline, Extrapolate::extend},
+    {Interp::slerp, Extrapolate::error},       {Interp::slerp, Extrapolate::clamp},
+    {Interp::slerp, Extrapolate::extend},      {Interp::nlerp, Extrapolate::error},
+    {Interp::nlerp, Extrapolate::clamp},       {Interp::nlerp, Extrapolate::extend},
+    {Interp::step, Extrapolate::error},        {Interp::step, Extrapolate::clamp},
+    {Interp::step, Extrapolate::extend},       {Interp::cubicspline, Extrapolate::error},
+    {Interp::cubicspline, Extrapolate::clamp}, {Interp::cubicspline, Extrapolate::extend},
 };
 
 }  // namespace
@@ -198,23 +199,27 @@ TEST_CASE("tracks cpu: step, nlerp, cubicspline and extend against closed forms"
     }
     // CUBICSPLINE with tangents, the glTF formula written out (interval length d = 2 scales them).
     Tracks g;
-    const std::vector<Quatd> a{{0.1, 0, 0, 0}, {0, 0.2, 0, 0.1}, {0, 0, 0.3, 0}}, b{{0, 0.1, 0, 0}, {0.2, 0, 0.1, 0}, {0, 0, 0, 0.3}};
+    const std::vector<Quatd> a{{0.1, 0, 0, 0}, {0, 0.2, 0, 0.1}, {0, 0, 0.3, 0}},
+        b{{0, 0.1, 0, 0}, {0.2, 0, 0.1, 0}, {0, 0, 0, 0.3}};
     g.add(t, k, {12.5}, a, b);
     {
         const double u = 0.75, d = 2, u2 = u * u, u3 = u2 * u;
         const Quatd v0 = toD(g.keys[1]), v1 = toD(g.keys[2]), b0 = toD(g.tout[1]), a1 = toD(g.tin[2]);
         auto f = [&](double x0, double y0, double x1, double y1) {
-            return (2 * u3 - 3 * u2 + 1) * x0 + d * (u3 - 2 * u2 + u) * y0 + (-2 * u3 + 3 * u2) * x1 + d * (u3 - u2) * y1;
+            return (2 * u3 - 3 * u2 + 1) * x0 + d * (u3 - 2 * u2 + u) * y0 + (-2 * u3 + 3 * u2) * x1 +
+                   d * (u3 - u2) * y1;
         };
-        Quatd want = unit({f(v0.x, b0.x, v1.x, a1.x), f(v0.y, b0.y, v1.y, a1.y), f(v0.z, b0.z, v1.z, a1.z), f(v0.w, b0.w, v1.w, a1.w)});
+        Quatd want = unit({f(v0.x, b0.x, v1.x, a1.x), f(v0.y, b0.y, v1.y, a1.y), f(v0.z, b0.z, v1.z, a1.z),
+                           f(v0.w, b0.w, v1.w, a1.w)});
         CHECK(maxDiff(g.reference({Interp::cubicspline, Extrapolate::error})[0], want) < 1e-15);
     }
     // Missing tangents are an argument error naming them.
     std::vector<Quat> out(1);
     std::vector<std::uint32_t> ko{0, 3}, qo{0, 1};
     std::vector<double> qq{11};
-    CHECK_THROWS_WITH(cpu::sampleTracks<float>(KeyframeTracks{ko, tr.times, tr.keys}, qo, qq, out, {Interp::cubicspline}),
-                      Catch::Contains("in- and one out-tangent"));
+    CHECK_THROWS_WITH(
+        cpu::sampleTracks<float>(KeyframeTracks{ko, tr.times, tr.keys}, qo, qq, out, {Interp::cubicspline}),
+        Catch::Contains("in- and one out-tangent"));
     // The old bool overload still means clamp.
     std::vector<Quat> o1(q.size()), o2(q.size());
     cpu::sampleTracks<float>(tr.view(), tr.qoff, tr.qt, o1, true);
@@ -222,15 +227,18 @@ TEST_CASE("tracks cpu: step, nlerp, cubicspline and extend against closed forms"
     CHECK(std::memcmp(o1.data(), o2.data(), o1.size() * sizeof(Quat)) == 0);
 }
 
-TEST_CASE("tracks gpu: every mode and extrapolation vs the CPU reference, ragged tracks of 1..1000 keys, both kernels", "[gpu][tracks]") {
+TEST_CASE("tracks gpu: every mode and extrapolation vs the CPU reference, ragged tracks of 1..1000 keys, both kernels",
+          "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     for (const TrackOptions& o : kAllModes) {
         const bool outside = o.extrapolate != Extrapolate::error;
         Tracks tr = ragged(120, 60, 30, 11 + unsigned(o.interp) * 3 + unsigned(o.extrapolate), outside, 600);
         Tracks big = ragged(3, 1000, 400, 5, outside, 1e5, 1000);  // 1000 keys each
-        const double tol = o.interp == Interp::cubicspline || o.extrapolate == Extrapolate::extend ? 2e-6 : quatvk::kSlerpTol;
+        const double tol =
+            o.interp == Interp::cubicspline || o.extrapolate == Extrapolate::extend ? 2e-6 : quatvk::kSlerpTol;
         for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain}) {
-            INFO(quatvk::name(o.interp) << " / " << quatvk::name(o.extrapolate) << (p == SlerpPath::fast ? " fast" : " plain"));
+            INFO(quatvk::name(o.interp) << " / " << quatvk::name(o.extrapolate)
+                                        << (p == SlerpPath::fast ? " fast" : " plain"));
             CHECK(worst(tr.gpu(ctx, p, o), tr.reference(o)) <= tol);
             CHECK(worst(big.gpu(ctx, p, o), big.reference(o)) <= tol);
         }
@@ -268,7 +276,8 @@ TEST_CASE("tracks: long takes at 0, 600 and 1e5 s within 1e-6 rad of scipy's Sle
         tr.add(t, k, T.values);
         auto worstAngle = [&](auto&& get) {
             double w = 0;
-            for (std::size_t r = 0; r < T.rows; ++r) w = std::max(w, angleBetween(get(r), {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
+            for (std::size_t r = 0; r < T.rows; ++r)
+                w = std::max(w, angleBetween(get(r), {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
             return w;
         };
         auto ref = tr.reference({});
@@ -291,7 +300,8 @@ TEST_CASE("tracks: long takes at 0, 600 and 1e5 s within 1e-6 rad of scipy's Sle
     }
 }
 
-TEST_CASE("rotation splines cpu: scipy's RotationSpline (rotations, rates, accelerations, outside the range)", "[cpu][tracks]") {
+TEST_CASE("rotation splines cpu: scipy's RotationSpline (rotations, rates, accelerations, outside the range)",
+          "[cpu][tracks]") {
     auto K = fixture("spline_keys.csv"), T = fixture("spline_times.csv"), E = fixture("spline_expect.csv");
     std::vector<std::uint32_t> koff{0}, qoff{0};
     std::vector<double> times, qt;
@@ -317,11 +327,14 @@ TEST_CASE("rotation splines cpu: scipy's RotationSpline (rotations, rates, accel
         worstRot = std::max(worstRot, angleBetween(out[r], {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
         const double wv[3] = {w[r].x, w[r].y, w[r].z}, av[3] = {a[r].x, a[r].y, a[r].z};
         for (int c = 0; c < 3; ++c) {
-            worstRate = std::max(worstRate, std::fabs(wv[c] - E.at(r, 4 + c)) / (1e-6 + 1e-5 * std::fabs(E.at(r, 4 + c))));
-            worstAcc = std::max(worstAcc, std::fabs(av[c] - E.at(r, 7 + c)) / (1e-6 + 1e-5 * std::fabs(E.at(r, 7 + c))));
+            worstRate =
+                std::max(worstRate, std::fabs(wv[c] - E.at(r, 4 + c)) / (1e-6 + 1e-5 * std::fabs(E.at(r, 4 + c))));
+            worstAcc =
+                std::max(worstAcc, std::fabs(av[c] - E.at(r, 7 + c)) / (1e-6 + 1e-5 * std::fabs(E.at(r, 7 + c))));
         }
     }
-    INFO("rotation " << worstRot << " rad; rate, acceleration errors / (1e-6 + 1e-5 |ref|): " << worstRate << ", " << worstAcc);
+    INFO("rotation " << worstRot << " rad; rate, acceleration errors / (1e-6 + 1e-5 |ref|): " << worstRate << ", "
+                     << worstAcc);
     CHECK(worstRot <= 1e-6);
     CHECK(worstRate <= 1.0);
     CHECK(worstAcc <= 1.0);
@@ -344,7 +357,8 @@ TEST_CASE("rotation splines cpu: scipy's RotationSpline (rotations, rates, accel
                       Catch::Contains("track 0 has one key"));
 }
 
-TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the CPU, both kernels, extend and clamp", "[gpu][tracks]") {
+TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the CPU, both kernels, extend and clamp",
+          "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     auto K = fixture("spline_keys.csv"), T = fixture("spline_times.csv"), E = fixture("spline_expect.csv");
     std::vector<std::uint32_t> koff{0}, qoff{0};
@@ -381,16 +395,18 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
             double vsCpu = 0, vsScipy = 0, rateCpu = 0, rateScipy = 0;
             for (std::size_t r = 0; r < qt.size(); ++r) {
                 vsCpu = std::max(vsCpu, maxDiff(toD(g[r]), ref[r]));  // the same sign as the CPU
-                rateCpu = std::max({rateCpu, rel(gw[r], rw[r].x, rw[r].y, rw[r].z), rel(ga[r], ra[r].x, ra[r].y, ra[r].z)});
+                rateCpu =
+                    std::max({rateCpu, rel(gw[r], rw[r].x, rw[r].y, rw[r].z), rel(ga[r], ra[r].x, ra[r].y, ra[r].z)});
                 if (ex == Extrapolate::extend) {
-                    vsScipy = std::max(vsScipy, angleBetween(toD(g[r]), {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
+                    vsScipy =
+                        std::max(vsScipy, angleBetween(toD(g[r]), {E.at(r, 0), E.at(r, 1), E.at(r, 2), E.at(r, 3)}));
                     rateScipy = std::max({rateScipy, rel(gw[r], E.at(r, 4), E.at(r, 5), E.at(r, 6)),
                                           rel(ga[r], E.at(r, 7), E.at(r, 8), E.at(r, 9))});
                 }
             }
-            INFO(quatvk::name(ex) << (p == SlerpPath::fast ? " fast" : " plain") << ": vs cpu " << vsCpu << ", vs scipy "
-                                  << vsScipy << " rad; rates/accelerations vs cpu " << rateCpu << ", vs scipy " << rateScipy
-                                  << " of the tolerance");
+            INFO(quatvk::name(ex) << (p == SlerpPath::fast ? " fast" : " plain") << ": vs cpu " << vsCpu
+                                  << ", vs scipy " << vsScipy << " rad; rates/accelerations vs cpu " << rateCpu
+                                  << ", vs scipy " << rateScipy << " of the tolerance");
             CHECK(vsCpu <= 1e-6);
             CHECK(vsScipy <= 1e-6);
             CHECK(rateCpu <= 1.0);
@@ -400,7 +416,8 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
     std::vector<Quat> g(qt.size());
     CHECK_THROWS_AS(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g), quatvk::TrackRangeError);
     // The GPU path names itself, as the CPU path does (it said sampleTracks).
-    CHECK_THROWS_WITH(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g), Catch::StartsWith("quatvk::sampleRotationSplines"));
+    CHECK_THROWS_WITH(quatvk::gpu::sampleRotationSplines(ctx, s, qoff, qt, g),
+                      Catch::StartsWith("quatvk::sampleRotationSplines"));
     // Ragged: 200 tracks of 2..300 well-spaced keys (0.2 .. 0.7 s apart, up to 1.2 rad) at 1e5 s,
     // against the CPU. (Keys 1 ms apart next to keys 0.5 s apart make the rate iteration diverge,
     // in scipy as here.)
@@ -420,14 +437,16 @@ TEST_CASE("rotation splines gpu: rotations within 1e-6 rad of scipy and of the C
     CHECK(rates <= 1.0);
 }
 
-TEST_CASE("tracks gpu: keys and tangents read in place (host import) give the same bits as copies", "[gpu][tracks][import]") {
+TEST_CASE("tracks gpu: keys and tangents read in place (host import) give the same bits as copies",
+          "[gpu][tracks][import]") {
     auto& on = quatvk_test::gpu();
     quatvk::ContextOptions o;
     o.noHostImport = true;
     quatvk::Context off = quatvk_test::makeContext(o);
     // 400 tracks of up to 100 keys: ~20,000 keys (320 KB per stream), far above the import minimum.
     Tracks tr = ragged(400, 100, 20, 21, true, 600, 2);
-    for (const TrackOptions& opt : {TrackOptions{Interp::slerp, Extrapolate::extend}, TrackOptions{Interp::cubicspline, Extrapolate::clamp}}) {
+    for (const TrackOptions& opt :
+         {TrackOptions{Interp::slerp, Extrapolate::extend}, TrackOptions{Interp::cubicspline, Extrapolate::clamp}}) {
         const std::uint64_t i0 = quatvk::detail::implOf(on).hostImports;
         auto a = tr.gpu(on, SlerpPath::automatic, opt);
         const std::uint64_t imported = quatvk::detail::implOf(on).hostImports - i0;
@@ -439,7 +458,8 @@ TEST_CASE("tracks gpu: keys and tangents read in place (host import) give the sa
     }
 }
 
-TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of one pass, rates and accelerations too", "[gpu][tracks]") {
+TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of one pass, rates and accelerations too",
+          "[gpu][tracks]") {
     // The coefficients are written chunk by chunk into the device's buffers and the rates read
     // back per chunk: many small chunks and batches, and staging, must give the same bits.
     quatvk::ContextOptions o;
@@ -452,7 +472,8 @@ TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of on
     Tracks tr = ragged(120, 300, 60, 91, true, 600, 2, 0.2, 1.2);
     auto rs = cpu::fitRotationSplines(tr.view());
     const std::size_t n = tr.qt.size();
-    auto run = [&](quatvk::Context& ctx, SlerpPath p, std::vector<Quat>& q, std::vector<quatvk::Vec3>& w, std::vector<quatvk::Vec3>& a) {
+    auto run = [&](quatvk::Context& ctx, SlerpPath p, std::vector<Quat>& q, std::vector<quatvk::Vec3>& w,
+                   std::vector<quatvk::Vec3>& a) {
         q.assign(n, Quat{});
         w.assign(n, quatvk::Vec3{});
         a.assign(n, quatvk::Vec3{});
@@ -476,7 +497,8 @@ TEST_CASE("rotation splines gpu: chunks, batches and staging give the bits of on
     }
 }
 
-TEST_CASE("rotation splines gpu: accelerations near a natural end of unrelated, fast keys are within their bound", "[gpu][tracks]") {
+TEST_CASE("rotation splines gpu: accelerations near a natural end of unrelated, fast keys are within their bound",
+          "[gpu][tracks]") {
     // Keys are independent random rotations 0.05 .. 0.35 s apart: rates of tens of rad/s. Where
     // the acceleration is 0 (a two-key track turns at a constant rate; a natural end) its terms
     // quadratic in the rate are still large; float32 keeps ~1e-7 of those terms, so the error is
@@ -519,7 +541,8 @@ TEST_CASE("rotation splines gpu: accelerations near a natural end of unrelated, 
         acc = std::max(acc, quatvk::compare::splineAcceleration(ga[i], ra[i], rw[i]));
         pointwise = std::max(pointwise, quatvk::compare::splineRate(ga[i], ra[i]));  // |acceleration| alone
     }
-    INFO("rates " << rate << ", accelerations " << acc << " of their bounds; against |acceleration| alone " << pointwise);
+    INFO("rates " << rate << ", accelerations " << acc << " of their bounds; against |acceleration| alone "
+                  << pointwise);
     CHECK(rate <= 1.0);
     CHECK(acc <= 1.0);
     CHECK(pointwise > 1.0);  // the case the bound is for is in the data

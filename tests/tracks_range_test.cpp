@@ -37,9 +37,13 @@ double angleBetween(const Quatd& a, const Quatd& b) {
     return 2 * std::acos(std::min(1.0, d));
 }
 
-double unitNorm(const Quat& q) { return std::sqrt(toD(q).x * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w); }
+double unitNorm(const Quat& q) {
+    return std::sqrt(toD(q).x * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w);
+}
 
-bool finite(const Quat& q) { return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w); }
+bool finite(const Quat& q) {
+    return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w);
+}
 
 /// Three keys turning 0.4 and 0.9 rad.
 std::vector<Quat> threeKeys() {
@@ -48,7 +52,8 @@ std::vector<Quat> threeKeys() {
 
 }  // namespace
 
-TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sampled as the CPU reference, every mode", "[gpu][tracks]") {
+TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sampled as the CPU reference, every mode",
+          "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     const std::vector<Quat> k3 = threeKeys();
     const std::vector<Quat> tan(6, Quat{0.05f, -0.02f, 0.01f, 0.0f});
@@ -80,7 +85,8 @@ TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sample
                         CHECK(std::fabs(unitNorm(ref[r]) - 1) <= 1e-6);
                         worst = std::max(worst, angleBetween(toD(g[r]), toD(ref[r])));
                     }
-                    INFO("spacing " << h << ", " << quatvk::name(in) << ", " << quatvk::name(ex) << ": " << worst << " rad");
+                    INFO("spacing " << h << ", " << quatvk::name(in) << ", " << quatvk::name(ex) << ": " << worst
+                                    << " rad");
                     CHECK(worst <= 1e-6);
                 }
             }
@@ -113,7 +119,8 @@ TEST_CASE("tracks gpu: key spacings beyond float32 (1e-46 .. 1e300 s) are sample
     }
 }
 
-TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference, beyond extend's reach both refuse", "[gpu][tracks]") {
+TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference, beyond extend's reach both refuse",
+          "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     const std::vector<Quat> keys = threeKeys();
     const std::vector<double> times{0, 1, 2};
@@ -168,7 +175,8 @@ TEST_CASE("rotation splines: extend far past the ends, GPU as the CPU reference,
     }
 }
 
-TEST_CASE("rotation splines: key spacings beyond float32 sampled as the CPU reference, beyond double the fit refuses", "[gpu][tracks]") {
+TEST_CASE("rotation splines: key spacings beyond float32 sampled as the CPU reference, beyond double the fit refuses",
+          "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     const std::vector<Quat> keys = threeKeys();
     const std::vector<std::uint32_t> koff{0, 3};
@@ -194,16 +202,19 @@ TEST_CASE("rotation splines: key spacings beyond float32 sampled as the CPU refe
                       Catch::Contains("track 0: keys 0 and 1 are 1e+300 s apart"));
 }
 
-TEST_CASE("cli sample: spline extend far out and keys 1e300 s apart give the CPU's rows, beyond the reach exit 2", "[cli][gpu][tracks]") {
+TEST_CASE("cli sample: spline extend far out and keys 1e300 s apart give the CPU's rows, beyond the reach exit 2",
+          "[cli][gpu][tracks]") {
     const std::string dir = quatvk_test::tempDir("sample_range");
     quatvk_test::writeFile(dir, "k.csv", "0, 0,0,0.0499792,0.9987503\n1, 0.08,0.26,0.05,0.96\n2, 0.6,-0.2,0.3,0.71\n");
     quatvk_test::writeFile(dir, "t.csv", "0.5\n10\n100\n-30\n");
-    quatvk_test::writeFile(dir, "kh.csv", "1e300, 0,0,0.0499792,0.9987503\n2e300, 0.08,0.26,0.05,0.96\n3e300, 0.6,-0.2,0.3,0.71\n");
+    quatvk_test::writeFile(dir, "kh.csv",
+                           "1e300, 0,0,0.0499792,0.9987503\n2e300, 0.08,0.26,0.05,0.96\n3e300, 0.6,-0.2,0.3,0.71\n");
     quatvk_test::writeFile(dir, "th.csv", "1e300\n1.25e300\n2.5e300\n2.9e300\n");
     quatvk_test::writeFile(dir, "far.csv", "0.5\n1e5\n");
-    for (const std::string args : {std::string("--keys k.csv --times t.csv --interp spline --rates --extrapolate extend"),
-                                   std::string("--keys kh.csv --times th.csv"), std::string("--keys kh.csv --times th.csv --interp nlerp"),
-                                   std::string("--keys kh.csv --times th.csv --interp step")}) {
+    for (const std::string args :
+         {std::string("--keys k.csv --times t.csv --interp spline --rates --extrapolate extend"),
+          std::string("--keys kh.csv --times th.csv"), std::string("--keys kh.csv --times th.csv --interp nlerp"),
+          std::string("--keys kh.csv --times th.csv --interp step")}) {
         auto g = quatvk_test::runCli("sample " + args + " --check", "", dir);
         auto c = quatvk_test::runCli("sample " + args + " --device cpu", "", dir);
         INFO(args << ": " << g.err << c.err);

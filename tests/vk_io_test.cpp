@@ -35,7 +35,8 @@ TEST_CASE("vk io: workspaces keep working after their Context is moved (construc
         dst[i] = {src[i].y + 1.0f, -src[i].x, src[i].z + 2.0f};  // a rotation about z plus a shift
     }
 
-    Context assigned = quatvk_test::makeContext({});  // declared first: it ends up holding the workspaces' Impl and outlives them
+    Context assigned =
+        quatvk_test::makeContext({});  // declared first: it ends up holding the workspaces' Impl and outlives them
     Context first = quatvk_test::makeContext({});
     gpu::SlerpWorkspace sws(first);
     gpu::AlignWorkspace aws(first);
@@ -153,7 +154,8 @@ TEST_CASE("vk batch: a finished batch's command pool, fence and descriptor pools
     for (int round = 0; round < 2; ++round) {
         vk::Batch batch(m);
         vk::Buffer& scratch = batch.io().scratch(80);
-        const vk::Range r[5] = {{&scratch, 0, 16}, {&scratch, 16, 16}, {&scratch, 32, 16}, {&scratch, 48, 16}, {&scratch, 64, 16}};
+        const vk::Range r[5] = {
+            {&scratch, 0, 16}, {&scratch, 16, 16}, {&scratch, 32, 16}, {&scratch, 48, 16}, {&scratch, 64, 16}};
         for (int i = 0; i < 70; ++i) batch.dispatch(k, r, push, sizeof push, 0);
         batch.finish();
     }

@@ -77,7 +77,8 @@ VkPhysicalDeviceMemoryProperties props(std::initializer_list<std::pair<VkMemoryP
                                        std::initializer_list<std::pair<VkDeviceSize, bool>> heaps) {
     VkPhysicalDeviceMemoryProperties p{};
     for (auto& [f, h] : types) p.memoryTypes[p.memoryTypeCount++] = {f, h};
-    for (auto& [s, local] : heaps) p.memoryHeaps[p.memoryHeapCount++] = {s, local ? VkMemoryHeapFlags(VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) : 0u};
+    for (auto& [s, local] : heaps)
+        p.memoryHeaps[p.memoryHeapCount++] = {s, local ? VkMemoryHeapFlags(VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) : 0u};
     return p;
 }
 
@@ -91,11 +92,11 @@ TEST_CASE("memory types: discrete GPU stages, picks VRAM, write-combined upload,
     auto p = props({{DL, 0}, {HV | HC, 1}, {HV | HC | CA, 1}, {DL | HV | HC, 2}},
                    {{8ull << 30, true}, {32ull << 30, false}, {256ull << 20, true}});
     CHECK_FALSE(chooseDirectMapping(p, VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU));
-    CHECK(pickMemoryType(p, ~0u, 0, DL, HV) == 0);            // device buffers: VRAM, not BAR
-    CHECK(pickMemoryType(p, ~0u, HV, HC, DL | CA) == 1);      // upload staging
-    CHECK(pickMemoryType(p, ~0u, HV, CA | HC, DL) == 2);      // readback staging: cached
-    CHECK(pickMemoryType(p, 0b0001, HV, 0, 0) == -1);         // typeBits exclude host-visible types
-    CHECK(pickMemoryType(p, 0b1000, HV, HC, DL) == 3);        // only the BAR type allowed
+    CHECK(pickMemoryType(p, ~0u, 0, DL, HV) == 0);        // device buffers: VRAM, not BAR
+    CHECK(pickMemoryType(p, ~0u, HV, HC, DL | CA) == 1);  // upload staging
+    CHECK(pickMemoryType(p, ~0u, HV, CA | HC, DL) == 2);  // readback staging: cached
+    CHECK(pickMemoryType(p, 0b0001, HV, 0, 0) == -1);     // typeBits exclude host-visible types
+    CHECK(pickMemoryType(p, 0b1000, HV, HC, DL) == 3);    // only the BAR type allowed
     CHECK(largestDeviceLocalHeap(p) == (8ull << 30));
 }
 
@@ -105,7 +106,7 @@ TEST_CASE("memory types: integrated GPU and lavapipe map device memory directly"
     CHECK(pickMemoryType(integrated, ~0u, DL | HV, HC | CA, 0) == 2);
     auto lavapipe = props({{DL | HV | HC | CA, 0}}, {{8ull << 30, true}});
     CHECK(chooseDirectMapping(lavapipe, VK_PHYSICAL_DEVICE_TYPE_CPU));
-    CHECK(pickMemoryType(lavapipe, ~0u, 0, DL, HV) == 0);     // the only type, even if "avoided"
+    CHECK(pickMemoryType(lavapipe, ~0u, 0, DL, HV) == 0);  // the only type, even if "avoided"
     auto noHostVisibleLocal = props({{DL, 0}, {HV | HC, 1}}, {{4ull << 30, true}, {8ull << 30, false}});
     CHECK_FALSE(chooseDirectMapping(noHostVisibleLocal, VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU));
 }
@@ -130,9 +131,9 @@ void checkTracks(const std::vector<std::uint32_t>& ko, const std::vector<std::ui
         CHECK(c.g1 > c.g0);
         CHECK(c.g1 - c.g0 <= maxQueries);
         CHECK(c.j1 > c.j0);
-        CHECK(qo[c.j0] <= c.g0);        // the chunk starts inside its first track's queries
+        CHECK(qo[c.j0] <= c.g0);  // the chunk starts inside its first track's queries
         CHECK(c.g0 < qo[c.j0 + 1]);
-        CHECK(qo[c.j1] >= c.g1);        // and ends inside (or at the end of) its last track's
+        CHECK(qo[c.j1] >= c.g1);  // and ends inside (or at the end of) its last track's
         CHECK(ko[c.j1] - ko[c.j0] <= maxKeys);
         if (c.j1 - c.j0 > 1) CHECK(c.g1 == qo[c.j1]);  // several tracks: whole tracks only
         next = c.g1;
@@ -142,7 +143,8 @@ void checkTracks(const std::vector<std::uint32_t>& ko, const std::vector<std::ui
 
 /// Every group in exactly one chunk or in `big`, in order; chunks within the caps; batches within
 /// the budget; chunk starts aligned to the granule.
-void checkGroups(const std::vector<std::uint32_t>& off, std::uint64_t binding, std::uint64_t budget, const GroupCosts& k) {
+void checkGroups(const std::vector<std::uint32_t>& off, std::uint64_t binding, std::uint64_t budget,
+                 const GroupCosts& k) {
     const GroupPlan plan = planGroups(off, binding, budget, k);
     const std::size_t G = off.size() - 1;
     std::vector<int> seen(G, 0);
@@ -173,14 +175,15 @@ void checkGroups(const std::vector<std::uint32_t>& off, std::uint64_t binding, s
     for (std::size_t g = 0; g < G; ++g) CHECK(seen[g] == 1);
     for (std::size_t i = 1; i < plan.big.size(); ++i) CHECK(plan.big[i] > plan.big[i - 1]);
     for (std::size_t g : plan.big)
-        CHECK((off[g + 1] - (off[g] - off[g] % k.granule) > plan.capItems || (k.maxGroupItems && off[g + 1] - off[g] > k.maxGroupItems)));
+        CHECK((off[g + 1] - (off[g] - off[g] % k.granule) > plan.capItems ||
+               (k.maxGroupItems && off[g + 1] - off[g] > k.maxGroupItems)));
 }
 
 }  // namespace
 
 TEST_CASE("planTracks covers every query once within the key and query caps", "[cpu][plan]") {
-    CHECK(planTracks(csr({}), csr({}), 10, 8).empty());                   // no tracks
-    CHECK(planTracks(csr({3, 2}), csr({0, 0}), 10, 8).empty());           // no queries
+    CHECK(planTracks(csr({}), csr({}), 10, 8).empty());                                    // no tracks
+    CHECK(planTracks(csr({3, 2}), csr({0, 0}), 10, 8).empty());                            // no queries
     CHECK(planTracks(csr({1}), csr({1}), 1, 4) == std::vector<TrackChunk>{{0, 1, 0, 1}});  // N = 1
     // Small tracks share a chunk; tracks without queries are skipped.
     CHECK(planTracks(csr({2, 3, 1}), csr({1, 0, 2}), 10, 8) == std::vector<TrackChunk>{{0, 3, 0, 3}});

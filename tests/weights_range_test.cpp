@@ -35,9 +35,10 @@ Data make(const std::vector<std::uint32_t>& sizes, const std::vector<float>& sca
         Quatd r = quatvk_test::axisAngle(g(rng), g(rng), g(rng), 0.3 + 0.2 * double(k));
         for (std::uint32_t i = 0; i < sizes[k]; ++i) {
             Vec3d p{g(rng) * 2, g(rng), g(rng) * 0.5};
-            double c[3][3] = {{1 - 2 * (r.y * r.y + r.z * r.z), 2 * (r.x * r.y - r.z * r.w), 2 * (r.x * r.z + r.y * r.w)},
-                              {2 * (r.x * r.y + r.z * r.w), 1 - 2 * (r.x * r.x + r.z * r.z), 2 * (r.y * r.z - r.x * r.w)},
-                              {2 * (r.x * r.z - r.y * r.w), 2 * (r.y * r.z + r.x * r.w), 1 - 2 * (r.x * r.x + r.y * r.y)}};
+            double c[3][3] = {
+                {1 - 2 * (r.y * r.y + r.z * r.z), 2 * (r.x * r.y - r.z * r.w), 2 * (r.x * r.z + r.y * r.w)},
+                {2 * (r.x * r.y + r.z * r.w), 1 - 2 * (r.x * r.x + r.z * r.z), 2 * (r.y * r.z - r.x * r.w)},
+                {2 * (r.x * r.z - r.y * r.w), 2 * (r.y * r.z + r.x * r.w), 1 - 2 * (r.x * r.x + r.y * r.y)}};
             d.a.push_back({float(p.x), float(p.y), float(p.z)});
             d.b.push_back({float(c[0][0] * p.x + c[0][1] * p.y + c[0][2] * p.z + 1 + 0.01 * g(rng)),
                            float(c[1][0] * p.x + c[1][1] * p.y + c[1][2] * p.z - 2 + 0.01 * g(rng)),
@@ -82,7 +83,8 @@ TEST_CASE("weights gpu: subnormal, tiny and huge weights give the answer of the 
                 INFO("points " << n);
                 Data d = make({n}, {s}, exact);
                 checkAlign(gpu::align(ctx, d.a, d.b, d.w), cpu::align<float>(d.a, d.b, d.w));
-                checkAlign(gpu::align(ctx, d.a, d.b, d.w, {true, false}), cpu::align<float>(d.a, d.b, d.w, {true, false}), 5e-3);
+                checkAlign(gpu::align(ctx, d.a, d.b, d.w, {true, false}),
+                           cpu::align<float>(d.a, d.b, d.w, {true, false}), 5e-3);
                 checkMean(gpu::mean(ctx, d.q, d.w), cpu::mean<float>(d.q, d.w));
             }
         }

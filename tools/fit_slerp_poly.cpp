@@ -29,7 +29,8 @@ double exact(double tau, double phi) { return phi < 1e-12 ? tau : std::sin(tau *
 
 double model(double tau, double u, const std::vector<double>& a, const std::vector<double>& b) {
     double acc = 1.0;
-    for (int i = int(a.size()) - 1; i >= 0; --i) acc = 1.0 + u * (a[std::size_t(i)] * tau * tau - b[std::size_t(i)]) * acc;
+    for (int i = int(a.size()) - 1; i >= 0; --i)
+        acc = 1.0 + u * (a[std::size_t(i)] * tau * tau - b[std::size_t(i)]) * acc;
     return tau * acc;
 }
 
@@ -55,8 +56,8 @@ struct Params {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const int n = argc > 1 ? std::atoi(argv[1]) : 4;         // degree in u
-    const int grid = argc > 2 ? std::atoi(argv[2]) : 240;     // fit grid: (grid + 1)^2 points
+    const int n = argc > 1 ? std::atoi(argv[1]) : 4;       // degree in u
+    const int grid = argc > 2 ? std::atoi(argv[2]) : 240;  // fit grid: (grid + 1)^2 points
     const int iterations = argc > 3 ? std::atoi(argv[3]) : 800;
     std::vector<double> taus, us, fs, ws;
     for (int it = 0; it <= grid; ++it)
@@ -78,7 +79,8 @@ int main(int argc, char** argv) {
     auto residual = [&](const Eigen::VectorXd& q, Eigen::VectorXd& r) {
         P.unpack(q, a, b);
         r.resize(m);
-        for (int k = 0; k < m; ++k) r[k] = (model(taus[std::size_t(k)], us[std::size_t(k)], a, b) - fs[std::size_t(k)]) * ws[std::size_t(k)];
+        for (int k = 0; k < m; ++k)
+            r[k] = (model(taus[std::size_t(k)], us[std::size_t(k)], a, b) - fs[std::size_t(k)]) * ws[std::size_t(k)];
     };
     Eigen::VectorXd r, lambda = Eigen::VectorXd::Ones(m), best = p;
     double bestErr = 1e300;
@@ -112,7 +114,9 @@ int main(int argc, char** argv) {
             double tau = 2.0 * it / 1000, phi = kPi / 4 * ip / 1000, c = std::cos(phi);
             check = std::max(check, std::fabs(model(tau, c - 1, a, b) - exact(tau, phi)) / (2 * c));
         }
-    std::printf("degree %d: max |error of s0, s1| = %.4g on the fit grid, %.4g on a 1001 x 1001 check grid\n", n, bestErr, check);
-    for (int i = 0; i < n; ++i) std::printf("  A%d = %.17g   B%d = %.17g\n", i + 1, a[std::size_t(i)], i + 1, b[std::size_t(i)]);
+    std::printf("degree %d: max |error of s0, s1| = %.4g on the fit grid, %.4g on a 1001 x 1001 check grid\n", n,
+                bestErr, check);
+    for (int i = 0; i < n; ++i)
+        std::printf("  A%d = %.17g   B%d = %.17g\n", i + 1, a[std::size_t(i)], i + 1, b[std::size_t(i)]);
     return 0;
 }

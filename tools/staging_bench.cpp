@@ -3,7 +3,8 @@
 // interleaved call by call in one process, min and median wall time of each. With
 // QVK_HAS_RING (defined by CMakeLists.txt) "depth=K" sets Context::Impl::pipelineDepth (1: one
 // batch at a time). Built with -DQUATVK_BUILD_TOOLS=ON; not part of the default build.
-//   staging_bench to_matrix|slerp N REPS CONFIG...   CONFIG = direct | staged | staged:depth=K | staged:mib=M (pipelineBatchBytes)
+//   staging_bench to_matrix|slerp N REPS CONFIG...   CONFIG = direct | staged | staged:depth=K | staged:mib=M
+//   (pipelineBatchBytes)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -21,7 +22,9 @@ using namespace quatvk;
 
 int main(int argc, char** argv) {
     if (argc < 5) {
-        std::fprintf(stderr, "usage: staging_bench to_matrix|slerp N REPS CONFIG...  (CONFIG: direct, staged, staged:depth=K)\n");
+        std::fprintf(
+            stderr,
+            "usage: staging_bench to_matrix|slerp N REPS CONFIG...  (CONFIG: direct, staged, staged:depth=K)\n");
         return 2;
     }
     const std::string op = argv[1];
@@ -43,7 +46,8 @@ int main(int argc, char** argv) {
         }
 #ifdef QVK_HAS_RING
         if (auto at = c.find("mib="); at != std::string::npos)
-            quatvk::detail::implOf(*ctxs.back()).pipelineBatchBytes = std::uint64_t(std::atoi(c.c_str() + at + 4)) << 20;
+            quatvk::detail::implOf(*ctxs.back()).pipelineBatchBytes = std::uint64_t(std::atoi(c.c_str() + at + 4))
+                                                                      << 20;
 #endif
     }
     std::mt19937 rng(1);
@@ -51,7 +55,8 @@ int main(int argc, char** argv) {
     std::uniform_real_distribution<float> u(0, 1);
     std::vector<Quat> a(n), b(n), out(n);
     std::vector<float> t(n);
-    for (std::size_t i = 0; i < n; ++i) a[i] = {g(rng), g(rng), g(rng), g(rng)}, b[i] = {g(rng), g(rng), g(rng), g(rng)}, t[i] = u(rng);
+    for (std::size_t i = 0; i < n; ++i)
+        a[i] = {g(rng), g(rng), g(rng), g(rng)}, b[i] = {g(rng), g(rng), g(rng), g(rng)}, t[i] = u(rng);
     std::vector<Mat3> m(op == "to_matrix" ? n : 0);
     std::vector<std::vector<double>> ms(ctxs.size());
     for (int r = 0; r < reps + 1; ++r)  // the first round warms up (pipelines, buffers paged in)
@@ -65,8 +70,8 @@ int main(int argc, char** argv) {
     for (std::size_t c = 0; c < ctxs.size(); ++c) {
         auto v = ms[c];
         std::sort(v.begin(), v.end());
-        std::printf("%s n=%zu %-18s min %8.2f ms  median %8.2f ms  submits %llu\n", op.c_str(), n, names[c].c_str(), v.front(),
-                    v[v.size() / 2], (unsigned long long)ctxs[c]->lastSubmits());
+        std::printf("%s n=%zu %-18s min %8.2f ms  median %8.2f ms  submits %llu\n", op.c_str(), n, names[c].c_str(),
+                    v.front(), v[v.size() / 2], (unsigned long long)ctxs[c]->lastSubmits());
     }
     return 0;
 }

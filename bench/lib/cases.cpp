@@ -15,10 +15,17 @@ bool isGroupOp(const std::string& op) {
 
 double bytesPerItem(const std::string& op) {
     if (const catalog::Entry* e = catalog::find(op)) return e->bench ? e->bytesPerItem() : 0;
-    static const std::map<std::string, double> b = {
-        {"slerp", 52},        {"nlerp", 52},        {"tracks", 20},
-        {"tracks_step", 24},  {"tracks_cubicspline", 24}, {"tracks_spline", 48},
-        {"align", 24}, {"align_groups", 24 * 16}, {"align_groups_ragged", 0}, {"mean", 16}, {"mean_groups", 16 * 16}};
+    static const std::map<std::string, double> b = {{"slerp", 52},
+                                                    {"nlerp", 52},
+                                                    {"tracks", 20},
+                                                    {"tracks_step", 24},
+                                                    {"tracks_cubicspline", 24},
+                                                    {"tracks_spline", 48},
+                                                    {"align", 24},
+                                                    {"align_groups", 24 * 16},
+                                                    {"align_groups_ragged", 0},
+                                                    {"mean", 16},
+                                                    {"mean_groups", 16 * 16}};
     auto it = b.find(op);
     return it == b.end() ? 0 : it->second;
 }

@@ -108,14 +108,16 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         c.check = [p, &ctx] {
             AlignResult c0 = cpu::align<float>(p->a, p->b, {}, kSumsOnly);
             CheckResult w{0, kAlignRotationTol, "rotation angle vs the CPU reference (rad)"};
-            for (const AlignResult& g : {p->ws->align(p->a, p->b, {}, kSumsOnly), gpu::align(ctx, p->a, p->b, {}, kSumsOnly)}) {
+            for (const AlignResult& g :
+                 {p->ws->align(p->a, p->b, {}, kSumsOnly), gpu::align(ctx, p->a, p->b, {}, kSumsOnly)}) {
                 if (g.flags != c0.flags) w.worst = INFINITY;  // the same verdict on the problem
                 else if (c0.flags == 0) w.worst = std::max(w.worst, angle(g.q, c0.q));
             }
             return w;
         };
         c.baselines.push_back({"cpu_ref", [p] { gSink = gSink + cpu::align<float>(p->a, p->b, {}, kSumsOnly).q.w; }});
-        c.baselines.push_back({"plain_loop", [p] { gSink = gSink + plainSums(p->a.data(), p->b.data(), p->a.size()).sab[1]; }});
+        c.baselines.push_back(
+            {"plain_loop", [p] { gSink = gSink + plainSums(p->a.data(), p->b.data(), p->a.size()).sab[1]; }});
         return c;
     }
     if (op == "align_groups" || op == "align_groups_ragged") {
@@ -143,7 +145,8 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         c.gpuE2e = [p, &ctx] { gpu::alignGroups(ctx, p->a, p->b, p->off, p->g, {}, kSumsOnly); };
         c.check = [p, g = c.gpu, g2 = c.gpuE2e] {
             cpu::alignGroups<float>(p->a, p->b, p->off, p->c, {}, kSumsOnly);
-            CheckResult w{0, kAlignRotationTol, "rotation angle vs the CPU reference, groups with eigenvalue gap >= 1/4 (rad)"};
+            CheckResult w{0, kAlignRotationTol,
+                          "rotation angle vs the CPU reference, groups with eigenvalue gap >= 1/4 (rad)"};
             for (auto* f : {&g, &g2}) {
                 (*f)();
                 for (std::size_t k = 0; k < p->c.size(); ++k) {
@@ -159,7 +162,8 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         c.baselines.push_back({"eigen", [p] {
                                    for (std::size_t k = 0; k < p->sizes.size(); ++k) {
                                        const auto cols = Eigen::Index(p->sizes[k]);
-                                       Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> A(&p->a[p->off[k]].x, 3, cols),
+                                       Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> A(&p->a[p->off[k]].x,
+                                                                                                   3, cols),
                                            B(&p->b[p->off[k]].x, 3, cols);
                                        p->eig[k] = Eigen::umeyama(A.cast<double>(), B.cast<double>(), false);
                                    }
@@ -186,7 +190,9 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         c.keep = d;
         c.items = double(n);
         c.bytes = bpi * double(n);
-        auto okGap = [](const MeanResult& m) { return m.flags == 0 && (m.eigenvalues[0] - m.eigenvalues[1]) >= 0.25 * m.eigenvalues[0]; };
+        auto okGap = [](const MeanResult& m) {
+            return m.flags == 0 && (m.eigenvalues[0] - m.eigenvalues[1]) >= 0.25 * m.eigenvalues[0];
+        };
         if (!groups) {
             c.gpu = [p] { gSink = gSink + p->ws->mean(p->q).q.w; };
             c.gpuE2e = [p, &ctx] { gSink = gSink + gpu::mean(ctx, p->q).q.w; };
@@ -194,7 +200,8 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
                 MeanResult cr = cpu::mean<float>(p->q);
                 CheckResult w{0, kAlignRotationTol, "mean rotation angle vs the CPU reference (rad)"};
                 for (const MeanResult& g : {p->ws->mean(p->q), gpu::mean(ctx, p->q)})
-                    if (okGap(cr)) w.worst = std::max(w.worst, std::isnan(angle(g.q, cr.q)) ? INFINITY : angle(g.q, cr.q));
+                    if (okGap(cr))
+                        w.worst = std::max(w.worst, std::isnan(angle(g.q, cr.q)) ? INFINITY : angle(g.q, cr.q));
                 return w;
             };
             c.baselines.push_back({"cpu_ref", [p] { gSink = gSink + cpu::mean<float>(p->q).q.w; }});
@@ -218,7 +225,8 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
             c.baselines.push_back({"cpu_ref", [p] { cpu::meanGroups<float>(p->q, p->off, p->c); }});
             c.baselines.push_back({"plain_loop", [p] {  // the per-group sums only (no eigen solve)
                                        for (std::size_t k = 0; k + 1 < p->off.size(); ++k)
-                                           gSink = gSink + plainMeanSums(p->q.data() + p->off[k], p->off[k + 1] - p->off[k]);
+                                           gSink = gSink +
+                                                   plainMeanSums(p->q.data() + p->off[k], p->off[k + 1] - p->off[k]);
                                    }});
         }
         return c;

@@ -32,7 +32,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
             e = {u.x * s, u.y * s, u.z * s, u.w * s};
         }
         Case c = unaryCase<Quat, Quat>(
-            ctx, std::move(q), bpi, [](Context& cx, std::span<const Quat> i, std::span<Quat> o) { gpu::normalize(cx, i, o); },
+            ctx, std::move(q), bpi,
+            [](Context& cx, std::span<const Quat> i, std::span<Quat> o) { gpu::normalize(cx, i, o); },
             [](std::span<const Quat> i, std::span<Quat> o) { cpu::normalize<float>(i, o); },
             [](const std::vector<Quat>& in, const std::vector<std::size_t>& idx) {
                 auto qd = gather(in, idx, [](const Quat& x) { return D(x); });
@@ -40,7 +41,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
                 cpu::normalize<double>(qd, o);
                 return o;
             },
-            [](const Quat& g, const Quatd& rf) { return compare::quat(g, rf, false); }, kQuatTol, "quaternion components");
+            [](const Quat& g, const Quatd& rf) { return compare::quat(g, rf, false); }, kQuatTol,
+            "quaternion components");
         auto* p = static_cast<Unary<Quat, Quat>*>(c.keep.get());
         auto gq = std::make_shared<std::vector<glm::quat>>(), go = std::make_shared<std::vector<glm::quat>>(n);
         for (auto& e : p->in) gq->push_back(G(e));
@@ -58,7 +60,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
     }
     if (op == "to_matrix") {
         Case c = unaryCase<Quat, Mat3>(
-            ctx, quats(n, 12), bpi, [](Context& cx, std::span<const Quat> i, std::span<Mat3> o) { gpu::toMatrix(cx, i, o); },
+            ctx, quats(n, 12), bpi,
+            [](Context& cx, std::span<const Quat> i, std::span<Mat3> o) { gpu::toMatrix(cx, i, o); },
             [](std::span<const Quat> i, std::span<Mat3> o) { cpu::toMatrix<float>(i, o); },
             [](const std::vector<Quat>& in, const std::vector<std::size_t>& idx) {
                 auto qd = gather(in, idx, [](const Quat& x) { return D(x); });
@@ -89,7 +92,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
             gm->push_back(g);
         }
         Case c = unaryCase<Mat3, Quat>(
-            ctx, std::move(m), bpi, [](Context& cx, std::span<const Mat3> i, std::span<Quat> o) { gpu::fromMatrix(cx, i, o); },
+            ctx, std::move(m), bpi,
+            [](Context& cx, std::span<const Mat3> i, std::span<Quat> o) { gpu::fromMatrix(cx, i, o); },
             [](std::span<const Mat3> i, std::span<Quat> o) { cpu::fromMatrix<float>(i, o); },
             [](const std::vector<Mat3>& in, const std::vector<std::size_t>& idx) {
                 auto md = gather(in, idx, [](const Mat3& x) { return D(x); });
@@ -97,7 +101,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
                 cpu::fromMatrix<double>(md, o);
                 return o;
             },
-            [](const Quat& g, const Quatd& rf) { return compare::quat(g, rf, true); }, kQuatTol, "quaternion components");
+            [](const Quat& g, const Quatd& rf) { return compare::quat(g, rf, true); }, kQuatTol,
+            "quaternion components");
         auto go = std::make_shared<std::vector<glm::quat>>(n);
         c.baselines.push_back({"glm", [gm, go] {
                                    for (std::size_t i = 0; i < gm->size(); ++i) (*go)[i] = glm::quat_cast((*gm)[i]);
@@ -107,7 +112,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
     if (op == "to_rotvec" || op == "to_euler") {
         const bool rv = op == "to_rotvec";
         Case c = rv ? unaryCase<Quat, Vec3>(
-                          ctx, quats(n, 14), bpi, [](Context& cx, std::span<const Quat> i, std::span<Vec3> o) { gpu::toRotvec(cx, i, o); },
+                          ctx, quats(n, 14), bpi,
+                          [](Context& cx, std::span<const Quat> i, std::span<Vec3> o) { gpu::toRotvec(cx, i, o); },
                           [](std::span<const Quat> i, std::span<Vec3> o) { cpu::toRotvec<float>(i, o); },
                           [](const std::vector<Quat>& in, const std::vector<std::size_t>& idx) {
                               auto qd = gather(in, idx, [](const Quat& x) { return D(x); });
@@ -115,7 +121,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
                               cpu::toRotvec<double>(qd, o);
                               return o;
                           },
-                          [](const Vec3& g, const Vec3d& rf) { return compare::rotvec(g, rf); }, kAngleTol, "rotation vectors")
+                          [](const Vec3& g, const Vec3d& rf) { return compare::rotvec(g, rf); }, kAngleTol,
+                          "rotation vectors")
                     : unaryCase<Quat, Vec3>(
                           ctx, quats(n, 15), bpi,
                           [](Context& cx, std::span<const Quat> i, std::span<Vec3> o) { gpu::toEuler(cx, i, kSeq, o); },
@@ -147,7 +154,8 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
                                    }});
         else
             c.baselines.push_back({"glm", [gq, go] {  // glm's own angle convention (pitch, yaw, roll)
-                                       for (std::size_t i = 0; i < gq->size(); ++i) (*go)[i] = glm::eulerAngles((*gq)[i]);
+                                       for (std::size_t i = 0; i < gq->size(); ++i)
+                                           (*go)[i] = glm::eulerAngles((*gq)[i]);
                                    }});
         return c;
     }
@@ -164,27 +172,29 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
             }
         }
         auto err = [](const Quat& g, const Quatd& rf) { return compare::quat(g, rf, true); };
-        Case c = rv ? unaryCase<Vec3, Quat>(
-                          ctx, std::move(v), bpi, [](Context& cx, std::span<const Vec3> i, std::span<Quat> o) { gpu::fromRotvec(cx, i, o); },
-                          [](std::span<const Vec3> i, std::span<Quat> o) { cpu::fromRotvec<float>(i, o); },
-                          [](const std::vector<Vec3>& in, const std::vector<std::size_t>& idx) {
-                              auto vd = gather(in, idx, [](const Vec3& x) { return D(x); });
-                              std::vector<Quatd> o(vd.size());
-                              cpu::fromRotvec<double>(vd, o);
-                              return o;
-                          },
-                          err, kQuatTol, "quaternion components")
-                    : unaryCase<Vec3, Quat>(
-                          ctx, std::move(v), bpi,
-                          [](Context& cx, std::span<const Vec3> i, std::span<Quat> o) { gpu::fromEuler(cx, i, kSeq, o); },
-                          [](std::span<const Vec3> i, std::span<Quat> o) { cpu::fromEuler<float>(i, kSeq, o); },
-                          [](const std::vector<Vec3>& in, const std::vector<std::size_t>& idx) {
-                              auto vd = gather(in, idx, [](const Vec3& x) { return D(x); });
-                              std::vector<Quatd> o(vd.size());
-                              cpu::fromEuler<double>(vd, kSeq, o);
-                              return o;
-                          },
-                          err, kQuatTol, "quaternion components");
+        Case c =
+            rv ? unaryCase<Vec3, Quat>(
+                     ctx, std::move(v), bpi,
+                     [](Context& cx, std::span<const Vec3> i, std::span<Quat> o) { gpu::fromRotvec(cx, i, o); },
+                     [](std::span<const Vec3> i, std::span<Quat> o) { cpu::fromRotvec<float>(i, o); },
+                     [](const std::vector<Vec3>& in, const std::vector<std::size_t>& idx) {
+                         auto vd = gather(in, idx, [](const Vec3& x) { return D(x); });
+                         std::vector<Quatd> o(vd.size());
+                         cpu::fromRotvec<double>(vd, o);
+                         return o;
+                     },
+                     err, kQuatTol, "quaternion components")
+               : unaryCase<Vec3, Quat>(
+                     ctx, std::move(v), bpi,
+                     [](Context& cx, std::span<const Vec3> i, std::span<Quat> o) { gpu::fromEuler(cx, i, kSeq, o); },
+                     [](std::span<const Vec3> i, std::span<Quat> o) { cpu::fromEuler<float>(i, kSeq, o); },
+                     [](const std::vector<Vec3>& in, const std::vector<std::size_t>& idx) {
+                         auto vd = gather(in, idx, [](const Vec3& x) { return D(x); });
+                         std::vector<Quatd> o(vd.size());
+                         cpu::fromEuler<double>(vd, kSeq, o);
+                         return o;
+                     },
+                     err, kQuatTol, "quaternion components");
         auto* p = static_cast<Unary<Vec3, Quat>*>(c.keep.get());
         auto gv = std::make_shared<std::vector<glm::vec3>>();
         auto go = std::make_shared<std::vector<glm::quat>>(n);
@@ -232,8 +242,9 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
                 auto pd = gather(p->p, idx, [](const Vec3& x) { return D(x); });
                 std::vector<Vec3d> o(idx.size());
                 cpu::rotate<double>(qd, pd, o);
-                return worstOf(p->pout, idx, o, [](const Vec3& x, const Vec3d& y) { return compare::point(x, y); }, kPointRelTol,
-                               "rotated points (relative)");
+                return worstOf(
+                    p->pout, idx, o, [](const Vec3& x, const Vec3d& y) { return compare::point(x, y); }, kPointRelTol,
+                    "rotated points (relative)");
             };
             c.baselines.push_back({"cpu_ref", [p] { cpu::rotate<float>(p->a, p->p, p->pcout); }});
             c.baselines.push_back({"glm", [p] {
@@ -253,8 +264,9 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
                 auto bd = gather(p->b, idx, [](const Quat& x) { return D(x); });
                 std::vector<Quatd> o(idx.size());
                 cpu::multiply<double>(ad, bd, o);
-                return worstOf(p->out, idx, o, [](const Quat& x, const Quatd& y) { return compare::quat(x, y, false); }, kQuatTol,
-                               "quaternion components");
+                return worstOf(
+                    p->out, idx, o, [](const Quat& x, const Quatd& y) { return compare::quat(x, y, false); }, kQuatTol,
+                    "quaternion components");
             };
             c.baselines.push_back({"cpu_ref", [p] { cpu::multiply<float>(p->a, p->b, p->cout); }});
             c.baselines.push_back({"glm", [p] {
@@ -268,9 +280,7 @@ std::optional<Case> ownCase(const std::string& op, Context& ctx, std::size_t n) 
 
 // ---- generic cases of unary rows -------------------------------------------------------------------
 template <class T> struct Dbl;
-template <template <class> class X> struct Dbl<X<float>> {
-    using type = X<double>;
-};
+template <template <class> class X> struct Dbl<X<float>> { using type = X<double>; };
 template <class T> using DblT = typename Dbl<T>::type;
 
 template <class T> std::vector<T> genericInputs(std::size_t n);
@@ -298,7 +308,8 @@ using catalog::errorOf;
 
 const char* whatOf(catalog::Metric m) {
     switch (m) {
-        case catalog::Metric::quat: case catalog::Metric::quat_w: return "quaternion components";
+        case catalog::Metric::quat:
+        case catalog::Metric::quat_w: return "quaternion components";
         case catalog::Metric::matrix: return "matrix entries";
         case catalog::Metric::rotvec: return "rotation vectors";
         case catalog::Metric::axis_angle: return "axis-angle";
@@ -322,11 +333,11 @@ Case genericCase(const catalog::Entry& e, Context& ctx, std::size_t n, GF g, CF 
 }
 
 Case genericCase(const catalog::Entry& e, Context& ctx, std::size_t n) {
-#define QVK_BENCH_unary(api, In, Out)                                                                              \
-    case catalog::Op::api:                                                                                         \
-        return genericCase<In, Out>(                                                                               \
-            e, ctx, n, [](Context& cx, std::span<const In> i, std::span<Out> o) { gpu::api(cx, i, o); },           \
-            [](std::span<const In> i, std::span<Out> o) { cpu::api<float>(i, o); },                                \
+#define QVK_BENCH_unary(api, In, Out)                                                                    \
+    case catalog::Op::api:                                                                               \
+        return genericCase<In, Out>(                                                                     \
+            e, ctx, n, [](Context& cx, std::span<const In> i, std::span<Out> o) { gpu::api(cx, i, o); }, \
+            [](std::span<const In> i, std::span<Out> o) { cpu::api<float>(i, o); },                      \
             [](std::span<const DblT<In>> i, std::span<DblT<Out>> o) { cpu::api<double>(i, o); });
 #define QVK_BENCH_unary_angles QVK_BENCH_unary
 #define QVK_BENCH_multiply(api, In, Out)

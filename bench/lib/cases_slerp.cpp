@@ -33,7 +33,8 @@ void tracksCpuRef(TracksData& d) { cpu::sampleTracks<float>(tracksView(d), d.qof
 /// The double reference of the first `tracks` tracks.
 std::vector<Quatd> tracksRefD(const TracksData& d, std::size_t tracks) {
     const std::size_t nk = d.koff[tracks], nq = d.qoff[tracks];
-    std::vector<double> td(d.times.begin(), d.times.begin() + std::ptrdiff_t(nk)), qd(d.qt.begin(), d.qt.begin() + std::ptrdiff_t(nq));
+    std::vector<double> td(d.times.begin(), d.times.begin() + std::ptrdiff_t(nk)),
+        qd(d.qt.begin(), d.qt.begin() + std::ptrdiff_t(nq));
     std::vector<Quatd> kd(nk), out(nq);
     for (std::size_t i = 0; i < nk; ++i) kd[i] = D(d.keys[i]);
     std::span<const std::uint32_t> ko(d.koff.data(), tracks + 1), qo(d.qoff.data(), tracks + 1);
@@ -43,16 +44,16 @@ std::vector<Quatd> tracksRefD(const TracksData& d, std::size_t tracks) {
 
 // ---- tracks_step / tracks_cubicspline / tracks_spline: the sampler modes and rotation splines ----
 // ceil(n / 256) tracks of 64 keys from 600 s, 0.2 .. 0.7 s apart; the keys a random walk (steps of
-// up to maxStep rad, 1 or 0.5, so consecutive keys are sign-consistent: dot >= cos(maxStep / 2)), in- and out-tangents with
-// components in [-0.1, 0.1] (moderate, as exporters write them); n queries inside the ranges.
+// up to maxStep rad, 1 or 0.5, so consecutive keys are sign-consistent: dot >= cos(maxStep / 2)), in- and out-tangents
+// with components in [-0.1, 0.1] (moderate, as exporters write them); n queries inside the ranges.
 struct ModesData {
     std::vector<std::uint32_t> koff{0}, qoff{0};
     std::vector<double> times, qt;
     std::vector<Quat> keys, tin, tout, out, cout;
-    std::vector<Quatd> outd;                   // spline cpu_ref (double)
-    std::vector<Vec3> rates, acc;              // spline GPU
-    std::vector<Vec3d> ratesd, accd;           // spline cpu_ref
-    RotationSplines splines;                   // spline: fitted once on the host (not timed)
+    std::vector<Quatd> outd;          // spline cpu_ref (double)
+    std::vector<Vec3> rates, acc;     // spline GPU
+    std::vector<Vec3d> ratesd, accd;  // spline cpu_ref
+    RotationSplines splines;          // spline: fitted once on the host (not timed)
     std::unique_ptr<gpu::SlerpWorkspace> ws;
     KeyframeTracks view() const { return KeyframeTracks{koff, times, keys, tin, tout}; }
     /// The first tracks holding up to 2^20 queries (at least one): the checked part.
@@ -152,20 +153,22 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         };
         if (nl) {
             c.baselines.push_back({"cpu_ref", [p] { cpu::nlerp<float>(p->a, p->b, p->t, p->cout); }});
-            c.baselines.push_back({"plain_loop", [p] {  // shortest arc, lerp, normalise, float
-                                       for (std::size_t i = 0; i < p->a.size(); ++i) {
-                                           const Quat &a = p->a[i], &b = p->b[i];
-                                           const float t = p->t[i];
-                                           const float s = (a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w) < 0 ? -t : t, u = 1 - t;
-                                           Quat q{u * a.x + s * b.x, u * a.y + s * b.y, u * a.z + s * b.z, u * a.w + s * b.w};
-                                           const float k = 1.0f / std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
-                                           p->cout[i] = {q.x * k, q.y * k, q.z * k, q.w * k};
-                                       }
-                                   }});
+            c.baselines.push_back(
+                {"plain_loop", [p] {  // shortest arc, lerp, normalise, float
+                     for (std::size_t i = 0; i < p->a.size(); ++i) {
+                         const Quat &a = p->a[i], &b = p->b[i];
+                         const float t = p->t[i];
+                         const float s = (a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w) < 0 ? -t : t, u = 1 - t;
+                         Quat q{u * a.x + s * b.x, u * a.y + s * b.y, u * a.z + s * b.z, u * a.w + s * b.w};
+                         const float k = 1.0f / std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+                         p->cout[i] = {q.x * k, q.y * k, q.z * k, q.w * k};
+                     }
+                 }});
         } else {
             c.baselines.push_back({"cpu_ref", [p] { cpu::slerp<float>(p->a, p->b, p->t, p->cout); }});
             c.baselines.push_back({"glm", [p] {
-                                       for (std::size_t i = 0; i < p->ga.size(); ++i) p->gout[i] = glm::slerp(p->ga[i], p->gb[i], p->t[i]);
+                                       for (std::size_t i = 0; i < p->ga.size(); ++i)
+                                           p->gout[i] = glm::slerp(p->ga[i], p->gb[i], p->t[i]);
                                    }});
         }
         return c;
@@ -247,7 +250,8 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         // tracks.hpp: step <= kSlerpTol; cubicspline <= 2e-6 for sign-consistent keys, moderate tangents
         c.check = [p, o, cubic, g = c.gpu, g2 = c.gpuE2e] {
             auto ref = modesRefD(*p, p->checkedTracks(), o);
-            CheckResult w{0, cubic ? kSplineTol : kSlerpTol, cubic ? "cubicspline sample quaternion components" : "step sample quaternion components"};
+            CheckResult w{0, cubic ? kSplineTol : kSlerpTol,
+                          cubic ? "cubicspline sample quaternion components" : "step sample quaternion components"};
             for (auto* f : {&g, &g2}) {
                 (*f)();
                 for (std::size_t i = 0; i < ref.size(); ++i) {
@@ -259,36 +263,38 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
         };
         c.baselines.push_back({"cpu_ref", [p, o] { cpu::sampleTracks<float>(p->view(), p->qoff, p->qt, p->cout, o); }});
         if (!cubic) {
-            c.baselines.push_back({"plain_loop", [p] {  // per track: std::upper_bound, the key at or before, normalised (float)
-                                       for (std::size_t j = 0; j + 1 < p->koff.size(); ++j) {
-                                           const double* b = p->times.data() + p->koff[j];
-                                           const double* e = p->times.data() + p->koff[j + 1];
-                                           for (std::size_t g = p->qoff[j]; g < p->qoff[j + 1]; ++g) {
-                                               std::size_t i = std::size_t(std::upper_bound(b, e, p->qt[g]) - p->times.data()) - 1;
-                                               p->cout[g] = normalized(p->keys[i]);
-                                           }
-                                       }
-                                   }});
+            c.baselines.push_back(
+                {"plain_loop", [p] {  // per track: std::upper_bound, the key at or before, normalised (float)
+                     for (std::size_t j = 0; j + 1 < p->koff.size(); ++j) {
+                         const double* b = p->times.data() + p->koff[j];
+                         const double* e = p->times.data() + p->koff[j + 1];
+                         for (std::size_t g = p->qoff[j]; g < p->qoff[j + 1]; ++g) {
+                             std::size_t i = std::size_t(std::upper_bound(b, e, p->qt[g]) - p->times.data()) - 1;
+                             p->cout[g] = normalized(p->keys[i]);
+                         }
+                     }
+                 }});
         } else {
-            c.baselines.push_back({"plain_loop", [p] {  // per track: std::upper_bound, the glTF Hermite in float, normalised
-                                       for (std::size_t j = 0; j + 1 < p->koff.size(); ++j) {
-                                           const double* b = p->times.data() + p->koff[j];
-                                           const double* e = p->times.data() + p->koff[j + 1] - 1;
-                                           for (std::size_t g = p->qoff[j]; g < p->qoff[j + 1]; ++g) {
-                                               const double x = p->qt[g];
-                                               std::size_t i = std::size_t(std::upper_bound(b, e, x) - p->times.data()) - 1;
-                                               const double dt = p->times[i + 1] - p->times[i];
-                                               const float u = float((x - p->times[i]) / dt), len = float(dt), u2 = u * u, u3 = u2 * u;
-                                               const float h0 = 2 * u3 - 3 * u2 + 1, h1 = len * (u3 - 2 * u2 + u), h2 = -2 * u3 + 3 * u2,
-                                                           h3 = len * (u3 - u2);
-                                               const Quat &v0 = p->keys[i], &b0 = p->tout[i], &v1 = p->keys[i + 1], &a1 = p->tin[i + 1];
-                                               p->cout[g] = normalized({h0 * v0.x + h1 * b0.x + h2 * v1.x + h3 * a1.x,
-                                                                        h0 * v0.y + h1 * b0.y + h2 * v1.y + h3 * a1.y,
-                                                                        h0 * v0.z + h1 * b0.z + h2 * v1.z + h3 * a1.z,
-                                                                        h0 * v0.w + h1 * b0.w + h2 * v1.w + h3 * a1.w});
-                                           }
-                                       }
-                                   }});
+            c.baselines.push_back(
+                {"plain_loop", [p] {  // per track: std::upper_bound, the glTF Hermite in float, normalised
+                     for (std::size_t j = 0; j + 1 < p->koff.size(); ++j) {
+                         const double* b = p->times.data() + p->koff[j];
+                         const double* e = p->times.data() + p->koff[j + 1] - 1;
+                         for (std::size_t g = p->qoff[j]; g < p->qoff[j + 1]; ++g) {
+                             const double x = p->qt[g];
+                             std::size_t i = std::size_t(std::upper_bound(b, e, x) - p->times.data()) - 1;
+                             const double dt = p->times[i + 1] - p->times[i];
+                             const float u = float((x - p->times[i]) / dt), len = float(dt), u2 = u * u, u3 = u2 * u;
+                             const float h0 = 2 * u3 - 3 * u2 + 1, h1 = len * (u3 - 2 * u2 + u), h2 = -2 * u3 + 3 * u2,
+                                         h3 = len * (u3 - u2);
+                             const Quat &v0 = p->keys[i], &b0 = p->tout[i], &v1 = p->keys[i + 1], &a1 = p->tin[i + 1];
+                             p->cout[g] = normalized({h0 * v0.x + h1 * b0.x + h2 * v1.x + h3 * a1.x,
+                                                      h0 * v0.y + h1 * b0.y + h2 * v1.y + h3 * a1.y,
+                                                      h0 * v0.z + h1 * b0.z + h2 * v1.z + h3 * a1.z,
+                                                      h0 * v0.w + h1 * b0.w + h2 * v1.w + h3 * a1.w});
+                         }
+                     }
+                 }});
         }
         return c;
     }
@@ -321,19 +327,22 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
             s.coeffs.assign(p->splines.coeffs.begin(), p->splines.coeffs.begin() + std::ptrdiff_t(3 * (nk - tr)));
             std::vector<Quatd> ref(nq);
             std::vector<Vec3d> rw(nq), ra(nq);
-            cpu::sampleRotationSplines(s, std::span<const std::uint32_t>(p->qoff.data(), tr + 1), std::span<const double>(p->qt.data(), nq),
-                                       ref, rw, ra);
-            CheckResult w{0, 1.0, "spline (rotation components / 2e-6, rates and accelerations / their bounds) worst fraction"};
+            cpu::sampleRotationSplines(s, std::span<const std::uint32_t>(p->qoff.data(), tr + 1),
+                                       std::span<const double>(p->qt.data(), nq), ref, rw, ra);
+            CheckResult w{0, 1.0,
+                          "spline (rotation components / 2e-6, rates and accelerations / their bounds) worst fraction"};
             for (std::size_t i = 0; i < nq; ++i) {
-                double e = std::max({compare::quat(p->out[i], ref[i], false) / 2e-6, compare::splineRate(p->rates[i], rw[i]),
-                                     compare::splineAcceleration(p->acc[i], ra[i], rw[i])});
+                double e =
+                    std::max({compare::quat(p->out[i], ref[i], false) / 2e-6, compare::splineRate(p->rates[i], rw[i]),
+                              compare::splineAcceleration(p->acc[i], ra[i], rw[i])});
                 if (std::isnan(e) || e > w.worst) w.worst = std::isnan(e) ? INFINITY : e;
             }
             return w;
         };
         // The one-thread baseline is the CPU reference itself: cpu::sampleRotationSplines (double,
         // one thread, rotations + rates + accelerations); no separate plain loop.
-        c.baselines.push_back({"cpu_ref", [p] { cpu::sampleRotationSplines(p->splines, p->qoff, p->qt, p->outd, p->ratesd, p->accd); }});
+        c.baselines.push_back(
+            {"cpu_ref", [p] { cpu::sampleRotationSplines(p->splines, p->qoff, p->qt, p->outd, p->ratesd, p->accd); }});
         return c;
     }
     return std::nullopt;
@@ -342,7 +351,8 @@ std::optional<Case> build(const std::string& op, Context& ctx, std::size_t n) {
 }  // namespace
 
 const std::vector<std::string>& slerpOps() {
-    static const std::vector<std::string> ops = {"slerp", "nlerp", "tracks", "tracks_step", "tracks_cubicspline", "tracks_spline"};
+    static const std::vector<std::string> ops = {"slerp",        "nlerp", "tracks", "tracks_step", "tracks_cubicspline",
+                                                 "tracks_spline"};
     return ops;
 }
 

@@ -101,16 +101,17 @@ struct CheckResult {
 
 struct Case {
     double items = 0;
-    double bytes = 0;                 ///< bytes read + written by one call (float32 data)
-    std::function<void()> gpu;        ///< the call as a steady-state user makes it (workspace where the API has one)
-    std::function<void()> gpuE2e;     ///< the free function (fresh buffers); empty = gpu is already that call
+    double bytes = 0;              ///< bytes read + written by one call (float32 data)
+    std::function<void()> gpu;     ///< the call as a steady-state user makes it (workspace where the API has one)
+    std::function<void()> gpuE2e;  ///< the free function (fresh buffers); empty = gpu is already that call
     std::function<CheckResult()> check;
     std::vector<std::pair<std::string, std::function<void()>>> baselines;
-    std::shared_ptr<void> keep;       ///< the data the functions use
+    std::shared_ptr<void> keep;  ///< the data the functions use
 };
 
-template <class Got, class Ref, class E> CheckResult worstOf(const std::vector<Got>& got, const std::vector<std::size_t>& idx,
-                                                            const std::vector<Ref>& ref, E err, double tol, const char* what) {
+template <class Got, class Ref, class E>
+CheckResult worstOf(const std::vector<Got>& got, const std::vector<std::size_t>& idx, const std::vector<Ref>& ref,
+                    E err, double tol, const char* what) {
     CheckResult r{0, tol, what};
     for (std::size_t k = 0; k < idx.size(); ++k) {
         double e = err(got[idx[k]], ref[k]);
@@ -129,7 +130,8 @@ template <class In, class Out> struct Unary {
 };
 
 template <class In, class Out, class GF, class CF, class RF, class EF>
-Case unaryCase(Context& ctx, std::vector<In> input, double bytesPerItem, GF g, CF cf, RF ref, EF err, double tol, const char* what) {
+Case unaryCase(Context& ctx, std::vector<In> input, double bytesPerItem, GF g, CF cf, RF ref, EF err, double tol,
+               const char* what) {
     auto d = std::make_shared<Unary<In, Out>>();
     d->in = std::move(input);
     const std::size_t n = d->in.size();

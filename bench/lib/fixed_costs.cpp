@@ -40,7 +40,8 @@ double runProcess(const std::vector<std::string>& argv, const std::vector<std::s
     waitpid(pid, &status, 0);
     const double t = now() - t0;
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-        throw std::runtime_error("start-up record: `" + argv[0] + " " + argv[1] + " ...` failed (status " + std::to_string(status) + ")");
+        throw std::runtime_error("start-up record: `" + argv[0] + " " + argv[1] + " ...` failed (status " +
+                                 std::to_string(status) + ")");
     return t;
 }
 
@@ -90,7 +91,8 @@ void fixedCostsAfter(Runner& R, const ContextOptions& co, const std::vector<std:
     std::vector<double> many, one;
     for (int p = 0; p < 3; ++p) {
         double a = now();
-        for (std::size_t k = 0; k < 1000; ++k) gpu::toMatrix(ctx, qs.subspan(k * 1000, 1000), ms.subspan(k * 1000, 1000));
+        for (std::size_t k = 0; k < 1000; ++k)
+            gpu::toMatrix(ctx, qs.subspan(k * 1000, 1000), ms.subspan(k * 1000, 1000));
         many.push_back(now() - a);
         a = now();
         gpu::toMatrix(ctx, qs, ms);
@@ -115,8 +117,8 @@ void startupCosts(Runner& R) {
     std::vector<std::string> base;
     for (char** e = environ; *e; ++e) {
         std::string s = *e;
-        if (s.rfind("XDG_CACHE_HOME=", 0) == 0 || s.rfind("MESA_SHADER_CACHE", 0) == 0 || s.rfind("MESA_GLSL_CACHE", 0) == 0 ||
-            s.rfind("__GL_SHADER_DISK_CACHE", 0) == 0)
+        if (s.rfind("XDG_CACHE_HOME=", 0) == 0 || s.rfind("MESA_SHADER_CACHE", 0) == 0 ||
+            s.rfind("MESA_GLSL_CACHE", 0) == 0 || s.rfind("__GL_SHADER_DISK_CACHE", 0) == 0)
             continue;
         base.push_back(s);
     }
@@ -127,8 +129,11 @@ void startupCosts(Runner& R) {
         return e;
     };
     auto argv = [&](bool cpu) {
-        std::vector<std::string> a = {opt.cliExe, "convert", "--from", "quat", "--to", "matrix", "-i", (dir / "in.csv").string(),
-                                      "-o", (dir / "out.csv").string()};
+        std::vector<std::string> a = {opt.cliExe, "convert",
+                                      "--from",   "quat",
+                                      "--to",     "matrix",
+                                      "-i",       (dir / "in.csv").string(),
+                                      "-o",       (dir / "out.csv").string()};
         if (cpu) a.insert(a.end(), {"--device", "cpu"});
         else if (!opt.device.empty()) a.insert(a.end(), {"--device", opt.device});
         return a;
@@ -157,7 +162,8 @@ void startupCosts(Runner& R) {
             h += '\n';
             std::ofstream f(dir / "q.npy", std::ios::binary);
             const unsigned char pre[8] = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0};
-            const unsigned char len[2] = {static_cast<unsigned char>(h.size() & 0xff), static_cast<unsigned char>(h.size() >> 8)};
+            const unsigned char len[2] = {static_cast<unsigned char>(h.size() & 0xff),
+                                          static_cast<unsigned char>(h.size() >> 8)};
             f.write(reinterpret_cast<const char*>(pre), 8);
             f.write(reinterpret_cast<const char*>(len), 2);
             f.write(h.data(), std::streamsize(h.size()));
@@ -176,8 +182,10 @@ void startupCosts(Runner& R) {
             if (!f || !c) throw std::runtime_error("cannot write the convert_file inputs in " + dir.string());
         }
         auto fileArgv = [&](const char* ext, bool onCpu) {
-            const std::string in = (dir / (std::string("q.") + ext)).string(), out = (dir / (std::string("m.") + ext)).string();
-            std::vector<std::string> a = {opt.cliExe, "convert", "--from", "quat", "--to", "matrix", "-i", in, "-o", out};
+            const std::string in = (dir / (std::string("q.") + ext)).string(),
+                              out = (dir / (std::string("m.") + ext)).string();
+            std::vector<std::string> a = {opt.cliExe, "convert", "--from", "quat", "--to",
+                                          "matrix",   "-i",      in,       "-o",   out};
             if (onCpu) a.insert(a.end(), {"--device", "cpu"});
             else if (!opt.device.empty()) a.insert(a.end(), {"--device", opt.device});
             return a;
@@ -187,11 +195,13 @@ void startupCosts(Runner& R) {
         std::map<std::string, std::vector<double>> t;
         for (int r = 0; r < 3; ++r)
             for (const char* ext : {"npy", "csv"})
-                for (bool onCpu : {false, true}) t[std::string(ext) + (onCpu ? "1" : "0")].push_back(runProcess(fileArgv(ext, onCpu), env));
+                for (bool onCpu : {false, true})
+                    t[std::string(ext) + (onCpu ? "1" : "0")].push_back(runProcess(fileArgv(ext, onCpu), env));
         for (const char* ext : {"npy", "csv"})
             for (bool onCpu : {false, true})
-                R.fixed(std::string("convert_file_") + ext, double(kRows), median(t[std::string(ext) + (onCpu ? "1" : "0")]),
-                      std::nullopt, onCpu ? "cpu_ref" : "gpu", true);
+                R.fixed(std::string("convert_file_") + ext, double(kRows),
+                        median(t[std::string(ext) + (onCpu ? "1" : "0")]), std::nullopt, onCpu ? "cpu_ref" : "gpu",
+                        true);
     }
     std::error_code ec;
     fs::remove_all(dir, ec);

@@ -50,7 +50,11 @@ nlohmann::json toJson(const Report& rep) {
         for (auto it = v.rbegin(); it != v.rend() && it->second > 1; ++it) from = it->first;
         cross[op] = from ? nlohmann::json(std::llround(*from)) : nlohmann::json(nullptr);
     }
-    return {{"header", rep.header}, {"results", res}, {"paired_ratios", ratios}, {"crossover_vs_cpu_ref", cross}, {"bytes_per_item", bpi}};
+    return {{"header", rep.header},
+            {"results", res},
+            {"paired_ratios", ratios},
+            {"crossover_vs_cpu_ref", cross},
+            {"bytes_per_item", bpi}};
 }
 
 }  // namespace quatvk::bench

@@ -102,31 +102,33 @@ Report run(const Options& opt) {
     const DeviceInfo& dv = ctx.device();
     const char* lp = std::getenv("LP_NUM_THREADS");
     const char* val = std::getenv("QUATVK_VALIDATION");
-    rep.header = {{"tool", "quatvk bench"},
-                  {"schema", 1},
-                  {"device", dv.name},
-                  {"device_type", dv.type},
-                  {"driver", dv.driver},
-                  {"cpu_model", cpuModel()},
-                  {"threads", std::thread::hardware_concurrency()},
-                  {"lp_num_threads", lp ? nlohmann::json(lp) : nlohmann::json(nullptr)},
-                  {"validation", val && std::string(val) == "1"},
-                  {"memcpy_gb_per_s", R.memcpyGBs},
-                  {"device_copy_gb_per_s", R.deviceCopyGBs > 0 ? nlohmann::json(R.deviceCopyGBs) : nlohmann::json(nullptr)},
-                  {"device_copy_kernel", "gpu::conjugate (16 B read + 16 B written per item), device time"},
-                  {"date", utcNow()},
-                  {"git_commit", gitCommit()},
-                  {"version", kVersion},
-                  {"quick", opt.quick},
-                  {"sizes", sizes},
-                  {"ops", ops},
-                  {"group_count", groups},
-                  {"direct_mapping", ctx.directMapping()}};
-    R.log("quatvk bench on %s (%s, %s); CPU %s, %u threads; memcpy %.3g GB/s; device copy kernel %.3g GB/s%s\n", dv.name.c_str(),
-          dv.type.c_str(), dv.driver.c_str(), cpuModel().c_str(), std::thread::hardware_concurrency(), R.memcpyGBs, R.deviceCopyGBs,
+    rep.header = {
+        {"tool", "quatvk bench"},
+        {"schema", 1},
+        {"device", dv.name},
+        {"device_type", dv.type},
+        {"driver", dv.driver},
+        {"cpu_model", cpuModel()},
+        {"threads", std::thread::hardware_concurrency()},
+        {"lp_num_threads", lp ? nlohmann::json(lp) : nlohmann::json(nullptr)},
+        {"validation", val && std::string(val) == "1"},
+        {"memcpy_gb_per_s", R.memcpyGBs},
+        {"device_copy_gb_per_s", R.deviceCopyGBs > 0 ? nlohmann::json(R.deviceCopyGBs) : nlohmann::json(nullptr)},
+        {"device_copy_kernel", "gpu::conjugate (16 B read + 16 B written per item), device time"},
+        {"date", utcNow()},
+        {"git_commit", gitCommit()},
+        {"version", kVersion},
+        {"quick", opt.quick},
+        {"sizes", sizes},
+        {"ops", ops},
+        {"group_count", groups},
+        {"direct_mapping", ctx.directMapping()}};
+    R.log("quatvk bench on %s (%s, %s); CPU %s, %u threads; memcpy %.3g GB/s; device copy kernel %.3g GB/s%s\n",
+          dv.name.c_str(), dv.type.c_str(), dv.driver.c_str(), cpuModel().c_str(), std::thread::hardware_concurrency(),
+          R.memcpyGBs, R.deviceCopyGBs,
           val && std::string(val) == "1" ? "  [validation layer ON: timings are not representative]" : "");
-    R.log("%-30s %9s %-10s %10s %10s %10s %11s %8s %7s\n", "op", "n", "backend", "device ms", "wall ms", "e2e ms", "M items/s", "GB/s",
-          "roofline");
+    R.log("%-30s %9s %-10s %10s %10s %10s %11s %8s %7s\n", "op", "n", "backend", "device ms", "wall ms", "e2e ms",
+          "M items/s", "GB/s", "roofline");
 
     if (opt.fixedCosts) fixedCostsBefore(R, tEnum, tCtx);
 

@@ -39,7 +39,9 @@ struct Runner {
         add(r);
     }
 
-    static std::optional<double> pos(double v) { return v > 0 && std::isfinite(v) ? std::optional<double>(v) : std::nullopt; }
+    static std::optional<double> pos(double v) {
+        return v > 0 && std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
+    }
 
     void add(Record r) {
         auto f = [](const std::optional<double>& v, const char* fmt) {
@@ -50,8 +52,8 @@ struct Runner {
         };
         log("%-30s %9s %-10s %10s %10s %10s %11s %8s %7s\n", r.op.c_str(), f(r.n, "%.0f").c_str(), r.backend.c_str(),
             f(r.device_ms, "%.4g").c_str(), f(r.wall_ms, "%.4g").c_str(), f(r.e2e_ms, "%.4g").c_str(),
-            f(r.items_per_s ? std::optional<double>(*r.items_per_s / 1e6) : std::nullopt, "%.4g").c_str(), f(r.gb_per_s, "%.3g").c_str(),
-            f(r.roofline_fraction, "%.3f").c_str());
+            f(r.items_per_s ? std::optional<double>(*r.items_per_s / 1e6) : std::nullopt, "%.4g").c_str(),
+            f(r.gb_per_s, "%.3g").c_str(), f(r.roofline_fraction, "%.3f").c_str());
         rep.results.push_back(std::move(r));
     }
 
@@ -72,8 +74,8 @@ struct Runner {
         CheckResult cr = c.check();
         if (!(cr.worst <= cr.tol)) {
             char b[256];
-            std::snprintf(b, sizeof b, "%s, n = %.0f: GPU %s max error %.3g > tolerance %.3g (nothing timed)", op.c_str(), c.items,
-                          cr.what.c_str(), cr.worst, cr.tol);
+            std::snprintf(b, sizeof b, "%s, n = %.0f: GPU %s max error %.3g > tolerance %.3g (nothing timed)",
+                          op.c_str(), c.items, cr.what.c_str(), cr.worst, cr.tol);
             throw CheckError(b);
         }
         struct Fn {
@@ -160,8 +162,8 @@ struct Runner {
             pr.passes = passes;
             rep.ratios.push_back(pr);
         }
-        log("%-30s %9s check: %s max error %.3g (tolerance %.3g); %d passes; %s / gpu (paired, wall):", "", "", cr.what.c_str(), cr.worst,
-            cr.tol, passes, "baseline");
+        log("%-30s %9s check: %s max error %.3g (tolerance %.3g); %d passes; %s / gpu (paired, wall):", "", "",
+            cr.what.c_str(), cr.worst, cr.tol, passes, "baseline");
         for (auto& pr : rep.ratios)
             if (pr.op == op && pr.n == n) log(" %s %.3gx", pr.baseline.c_str(), pr.vs_wall);
         log("\n");

@@ -55,7 +55,8 @@ Args::Args(std::vector<std::string> argv, std::vector<OptionSpec> specs) : specs
         const OptionSpec& s = specs_[i];
         if (s.longName.empty()) throw std::logic_error("Args: an option without a long name");
         for (std::size_t j = 0; j < i; ++j) {
-            if (specs_[j].longName == s.longName) throw std::logic_error("Args: option --" + s.longName + " declared twice");
+            if (specs_[j].longName == s.longName)
+                throw std::logic_error("Args: option --" + s.longName + " declared twice");
             if (s.shortName && specs_[j].shortName == s.shortName)
                 throw std::logic_error(std::string("Args: option -") + s.shortName + " declared twice");
         }
@@ -126,7 +127,8 @@ Args::Args(std::vector<std::string> argv, std::vector<OptionSpec> specs) : specs
         std::string v = inlineValue ? std::move(*inlineValue) : argv[++i];
         // An empty value is never meant (a script's unset variable): no silent stdin or stdout.
         if (v.empty())
-            throw UsageError("option " + display(*s) + " got an empty value (" + metavar(*s) + "; '-' means stdin or stdout)");
+            throw UsageError("option " + display(*s) + " got an empty value (" + metavar(*s) +
+                             "; '-' means stdin or stdout)");
         given_.emplace(s->longName, std::move(v));
     }
 }
@@ -153,9 +155,7 @@ std::optional<std::string> Args::value(const std::string& name) const {
     return it->second;
 }
 
-std::string Args::value(const std::string& name, const std::string& dflt) const {
-    return value(name).value_or(dflt);
-}
+std::string Args::value(const std::string& name, const std::string& dflt) const { return value(name).value_or(dflt); }
 
 long long Args::integer(const std::string& name, long long dflt) const {
     const auto v = value(name);
@@ -163,7 +163,8 @@ long long Args::integer(const std::string& name, long long dflt) const {
     const char* b = v->data();
     const char* e = b + v->size();
     if (b != e && *b == '+') ++b;
-    if (b == e || *b == '+' || (b != v->data() && *b == '-')) throw UsageError("option --" + name + " expects an integer, got '" + *v + "'");
+    if (b == e || *b == '+' || (b != v->data() && *b == '-'))
+        throw UsageError("option --" + name + " expects an integer, got '" + *v + "'");
     long long out = 0;
     auto [p, ec] = std::from_chars(b, e, out);
     if (ec == std::errc::result_out_of_range && p == e)

@@ -24,11 +24,11 @@ public:
 };
 
 struct OptionSpec {
-    std::string longName;    ///< "from" for --from; the key for every query
-    char shortName = 0;      ///< 'i' for -i; 0 = none
+    std::string longName;  ///< "from" for --from; the key for every query
+    char shortName = 0;    ///< 'i' for -i; 0 = none
     bool takesValue = false;
-    std::string help;        ///< may contain '\n' for several lines
-    std::string metavar;     ///< shown in help text; "VALUE" if empty
+    std::string help;     ///< may contain '\n' for several lines
+    std::string metavar;  ///< shown in help text; "VALUE" if empty
 };
 
 class Args {

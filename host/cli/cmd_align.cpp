@@ -50,8 +50,9 @@ Groups readGroups(const Table& t) {
         if (r == 0 || id != g.ids.back()) {
             auto [it, fresh] = seen.emplace(id, r);
             if (!fresh)
-                throw InputError(t.where(r, 0) + ": group " + std::to_string(id) + " appears again after other groups (it began at " +
-                                 t.where(it->second) + "); the rows of a group must be contiguous");
+                throw InputError(t.where(r, 0) + ": group " + std::to_string(id) +
+                                 " appears again after other groups (it began at " + t.where(it->second) +
+                                 "); the rows of a group must be contiguous");
             if (r) g.offsets.push_back(std::uint32_t(r));
             g.ids.push_back(id);
         }
@@ -66,8 +67,8 @@ void sameGroups(const Table& a, const Table& b) {
     for (std::size_t r = 0; r < a.rows; ++r) {
         long long ia = groupId(a, r), ib = groupId(b, r);
         if (ia != ib)
-            throw InputError(b.where(r, 0) + ": group id " + std::to_string(ib) + " differs from " + std::to_string(ia) + " at " +
-                             a.where(r, 0) + "; the files must be row-aligned");
+            throw InputError(b.where(r, 0) + ": group id " + std::to_string(ib) + " differs from " +
+                             std::to_string(ia) + " at " + a.where(r, 0) + "; the files must be row-aligned");
     }
 }
 
@@ -75,8 +76,9 @@ void sameRows(const Table& a, const Table& b, const char* what) {
     if (a.rows == b.rows) return;
     const Table& longer = a.rows > b.rows ? a : b;
     const Table& shorter = a.rows > b.rows ? b : a;
-    throw InputError(b.source + " has " + std::to_string(b.rows) + " rows and " + a.source + " has " + std::to_string(a.rows) +
-                     "; " + what + " must be row-aligned (" + longer.where(shorter.rows) + " has no partner)");
+    throw InputError(b.source + " has " + std::to_string(b.rows) + " rows and " + a.source + " has " +
+                     std::to_string(a.rows) + "; " + what + " must be row-aligned (" + longer.where(shorter.rows) +
+                     " has no partner)");
 }
 
 std::vector<float> readWeights(const std::string& path, const Table& ref) {
@@ -101,18 +103,20 @@ int cmdAlign(const std::vector<std::string>& argv) {
         {"json", 0, false, "JSON instead of CSV: the same fields plus matrix, eigenvalues, weight, group id", ""},
         {"output", 'o', true, "output file ('-' or none = stdout; .npy for NumPy)", "OUT"},
     });
-    if (handleHelp(argv, "quatvk align --src A --dst B [--weights W] [--scale] [--groups] [--json] [-o OUT]", specs,
-                   std::string("Finds the rotation q, translation t and scale s (1 unless --scale) that minimise\n"
-                               "sum w |b - (s R(q) a + t)|^2 (Horn's closed form with quaternions; never a reflection).\n"
-                               "Output: one CSV row per problem (per group, in input order):\n"
-                               "  qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags\n"
-                               "with b ~= scale R(q) a + t, qw >= 0, rmsd = sqrt(sum w |b - (s R a + t)|^2 / sum w).\n"
-                               "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n") +
-                       kFlagsHelp))
+    if (handleHelp(
+            argv, "quatvk align --src A --dst B [--weights W] [--scale] [--groups] [--json] [-o OUT]", specs,
+            std::string("Finds the rotation q, translation t and scale s (1 unless --scale) that minimise\n"
+                        "sum w |b - (s R(q) a + t)|^2 (Horn's closed form with quaternions; never a reflection).\n"
+                        "Output: one CSV row per problem (per group, in input order):\n"
+                        "  qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags\n"
+                        "with b ~= scale R(q) a + t, qw >= 0, rmsd = sqrt(sum w |b - (s R a + t)|^2 / sum w).\n"
+                        "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n") +
+                kFlagsHelp))
         return kOk;
     Args args(argv, specs);
     std::string pa = args.required("src"), pb = args.required("dst");
-    if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("--src and --dst cannot both be stdin");
+    if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty()))
+        throw UsageError("--src and --dst cannot both be stdin");
     const bool grouped = args.flag("groups"), json = args.flag("json");
     if (json && TableWriter::isNpy(args.value("output", "-")))
         throw UsageError("--json writes JSON text: give a .json (or any non-.npy) output name, not '" +
@@ -131,7 +135,9 @@ int cmdAlign(const std::vector<std::string>& argv) {
         sameGroups(ta, tb);
     } else {
         if (ta.rows < 3)
-            throw InputError(ta.source + " has " + std::to_string(ta.rows) + " point(s); a rotation needs at least 3 (use --groups to get flagged answers for small groups)");
+            throw InputError(
+                ta.source + " has " + std::to_string(ta.rows) +
+                " point(s); a rotation needs at least 3 (use --groups to get flagged answers for small groups)");
         g.offsets = {0, std::uint32_t(ta.rows)};
         g.ids = {0};
     }
@@ -148,8 +154,8 @@ int cmdAlign(const std::vector<std::string>& argv) {
         Checker c("rotation (rad, per unit of conditioning)", kAlignRotationTol);
         for (std::size_t i = 0; i < G; ++i) {
             double e = out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
-                       : ref[i].flags ? 0.0
-                                      : compare::alignRotation(out[i].q, ref[i].q, ref[i].eigenvalues);
+                       : ref[i].flags               ? 0.0
+                                                    : compare::alignRotation(out[i].q, ref[i].q, ref[i].eigenvalues);
             c.add(e, g.offsets[i], ta.source);
         }
         c.finish();
@@ -158,8 +164,9 @@ int cmdAlign(const std::vector<std::string>& argv) {
     for (std::size_t i = 0; i < G; ++i)
         if (out[i].flags && !flagged++) first = i;
     if (flagged)
-        std::fprintf(stderr, "quatvk align: warning: %zu problem(s) flagged (see --help), first: %s, flags %u\n", flagged,
-                     grouped ? ("group " + std::to_string(g.ids[first])).c_str() : "the only one", out[first].flags);
+        std::fprintf(stderr, "quatvk align: warning: %zu problem(s) flagged (see --help), first: %s, flags %u\n",
+                     flagged, grouped ? ("group " + std::to_string(g.ids[first])).c_str() : "the only one",
+                     out[first].flags);
     const std::string outPath = args.value("output", "-");
     if (json) {
         std::string s = "[\n";
@@ -169,8 +176,10 @@ int cmdAlign(const std::vector<std::string>& argv) {
             if (grouped) s += "\"group\": " + std::to_string(g.ids[i]) + ", ";
             s += "\"q\": [" + num(r.q.x) + ", " + num(r.q.y) + ", " + num(r.q.z) + ", " + num(r.q.w) + "], ";
             s += "\"t\": [" + num(r.translation.x) + ", " + num(r.translation.y) + ", " + num(r.translation.z) + "], ";
-            s += "\"scale\": " + num(r.scale) + ", \"rmsd\": " + num(r.rmsd) + ", \"flags\": " + std::to_string(r.flags) + ", ";
-            s += "\"points\": " + std::to_string(g.offsets[i + 1] - g.offsets[i]) + ", \"weight\": " + num(r.weight) + ", ";
+            s += "\"scale\": " + num(r.scale) + ", \"rmsd\": " + num(r.rmsd) +
+                 ", \"flags\": " + std::to_string(r.flags) + ", ";
+            s += "\"points\": " + std::to_string(g.offsets[i + 1] - g.offsets[i]) + ", \"weight\": " + num(r.weight) +
+                 ", ";
             s += "\"matrix\": [";
             for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
             s += "], \"eigenvalues\": [";
@@ -184,8 +193,8 @@ int cmdAlign(const std::vector<std::string>& argv) {
         std::vector<double> v;
         v.reserve(G * 10);
         for (const AlignResult& r : out)
-            v.insert(v.end(), {r.q.x, r.q.y, r.q.z, r.q.w, r.translation.x, r.translation.y, r.translation.z, r.scale, r.rmsd,
-                               double(r.flags)});
+            v.insert(v.end(), {r.q.x, r.q.y, r.q.z, r.q.w, r.translation.x, r.translation.y, r.translation.z, r.scale,
+                               r.rmsd, double(r.flags)});
         writeTable(outPath, G, 10, v);
     }
     return kOk;
@@ -210,7 +219,9 @@ int cmdMean(const std::vector<std::string>& argv) {
     const bool grouped = args.flag("groups");
     Backend be(args);
     const std::size_t c0 = grouped ? 1 : 0;
-    Table tq = readTable(args.value("input", "-"), {{4 + c0}, false, false, grouped ? "quaternions (id,x,y,z,w)" : "quaternions (x,y,z,w)", false, c0});
+    Table tq =
+        readTable(args.value("input", "-"),
+                  {{4 + c0}, false, false, grouped ? "quaternions (id,x,y,z,w)" : "quaternions (x,y,z,w)", false, c0});
     Groups g;
     if (grouped) g = readGroups(tq);
     else g.offsets = {0, std::uint32_t(tq.rows)}, g.ids = {0};
@@ -227,15 +238,17 @@ int cmdMean(const std::vector<std::string>& argv) {
         Checker c("mean rotation (rad, per unit of conditioning)", kAlignRotationTol);
         for (std::size_t i = 0; i < G; ++i)
             c.add(out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
-                  : ref[i].flags                ? 0.0
-                                                : compare::alignRotation(out[i].q, ref[i].q, ref[i].eigenvalues),
+                  : ref[i].flags               ? 0.0
+                                               : compare::alignRotation(out[i].q, ref[i].q, ref[i].eigenvalues),
                   g.offsets[i], tq.source);
         c.finish();
     }
     for (std::size_t i = 0; i < G; ++i)
         if (out[i].flags)
-            std::fprintf(stderr, "quatvk mean: warning: %s: flags %u%s\n", grouped ? ("group " + std::to_string(g.ids[i])).c_str() : "the mean",
-                         out[i].flags, out[i].flags & kAlignDegenerate ? " (not unique: the candidate closest to the identity is given)" : "");
+            std::fprintf(
+                stderr, "quatvk mean: warning: %s: flags %u%s\n",
+                grouped ? ("group " + std::to_string(g.ids[i])).c_str() : "the mean", out[i].flags,
+                out[i].flags & kAlignDegenerate ? " (not unique: the candidate closest to the identity is given)" : "");
     std::vector<double> v;
     for (const MeanResult& r : out) v.insert(v.end(), {r.q.x, r.q.y, r.q.z, r.q.w});
     writeTable(args.value("output", "-"), G, 4, v);

@@ -1,10 +1,10 @@
 // quatvk bench: every operation against its CPU baselines in one run (bench/bench_lib.hpp).
+#include <unistd.h>
 #include <algorithm>
 #include <climits>
 #include <cstdio>
 #include <optional>
 #include <sstream>
-#include <unistd.h>
 
 #include "bench_lib.hpp"
 #include "commands.hpp"
@@ -61,11 +61,15 @@ int cmdBench(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> specs = {
         {"quick", 0, false, "small sizes, fewer passes, 10^4 groups (under 2 minutes on 2 cores)", ""},
         {"ops", 0, true, "comma-separated operations (default: all; see below)", "LIST"},
-        {"sizes", 0, true, "comma-separated element counts, e.g. 1,64,2^10,2^20 (default: 1, 64,\n2^10 ... 2^24 by 4x; quick: 1, 64, 2^10, 2^14, 2^18, 2^20)", "LIST"},
+        {"sizes", 0, true,
+         "comma-separated element counts, e.g. 1,64,2^10,2^20 (default: 1, 64,\n2^10 ... 2^24 by 4x; quick: 1, 64, "
+         "2^10, 2^14, 2^18, 2^20)",
+         "LIST"},
         {"json", 0, true, "write the header and the records as JSON (docs/performance.md)", "FILE"},
         {"svg", 0, true, "draw items/s against n per operation with baselines and ceilings", "FILE"},
         {"no-fixed", 0, false, "leave out the fixed-cost and start-up records", ""},
-        {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)", "NAME|INDEX"},
+        {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)",
+         "NAME|INDEX"},
         {"help", 'h', false, "show this help", ""},
     };
     std::string opsList;
@@ -79,7 +83,8 @@ int cmdBench(const std::vector<std::string>& argv) {
                    "1,000 vs one of 10^6, and a small `quatvk convert` process with a cold and a warm driver cache.\n"
                    "Group ops (align_groups: 16 points, align_groups_ragged: 3..1000, mean_groups: 16) run 10^5\n"
                    "groups (quick: 10^4) and ignore --sizes.\n"
-                   "ops: " + opsList))
+                   "ops: " +
+                       opsList))
         return kOk;
     Args args(argv, specs);
     bench::Options o;
@@ -115,9 +120,10 @@ int cmdBench(const std::vector<std::string>& argv) {
     if (svg) svg->write(bench::svg(rep));
     if (json) json->commit();
     if (svg) svg->commit();
-    std::printf("\nwall ms: the call (GPU: with a workspace where the API has one); e2e ms: from and to the caller's memory\n"
-                "with fresh buffers (the free function); M items/s, GB/s: GPU from device time, baselines from wall time;\n"
-                "roofline: GB/s over the device copy kernel (GPU) or memcpy (CPU). See docs/performance.md.\n");
+    std::printf(
+        "\nwall ms: the call (GPU: with a workspace where the API has one); e2e ms: from and to the caller's memory\n"
+        "with fresh buffers (the free function); M items/s, GB/s: GPU from device time, baselines from wall time;\n"
+        "roofline: GB/s over the device copy kernel (GPU) or memcpy (CPU). See docs/performance.md.\n");
     return kOk;
 }
 

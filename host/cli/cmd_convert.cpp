@@ -1,13 +1,13 @@
 // quatvk convert / compose / rotate.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <memory>
-#include <optional>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <type_traits>
 #include <utility>
@@ -29,7 +29,8 @@ Kind parseKind(const std::string& s, const char* opt) {
     if (s == "rotvec") return Kind::rotvec;
     if (s == "axis-angle") return Kind::axisAngle;
     if (s == "euler") return Kind::euler;
-    throw UsageError(std::string("--") + opt + ": unknown kind '" + s + "' (expected quat, matrix, rotvec, axis-angle or euler)");
+    throw UsageError(std::string("--") + opt + ": unknown kind '" + s +
+                     "' (expected quat, matrix, rotvec, axis-angle or euler)");
 }
 
 std::size_t columns(Kind k) {
@@ -83,8 +84,9 @@ void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
             if (degrees) {  // scaled in a copy, reduced modulo 360 degrees in double first (types.hpp)
                 if (in.vs.empty()) in.vs.assign(in.v.begin(), in.v.end());
                 for (auto& v : in.vs)
-                    v = kind == Kind::rotvec ? rotvecRadiansFromDegrees(v.x, v.y, v.z)
-                                             : Vec3{radiansFromDegrees(v.x), radiansFromDegrees(v.y), radiansFromDegrees(v.z)};
+                    v = kind == Kind::rotvec
+                            ? rotvecRadiansFromDegrees(v.x, v.y, v.z)
+                            : Vec3{radiansFromDegrees(v.x), radiansFromDegrees(v.y), radiansFromDegrees(v.z)};
                 in.v = in.vs;
             }
             break;
@@ -128,8 +130,12 @@ template <class T> struct NoInit : std::allocator<T> {
     template <class U> struct rebind { using other = NoInit<U>; };
     NoInit() = default;
     template <class U> NoInit(const NoInit<U>&) noexcept {}
-    template <class U> void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) { ::new (static_cast<void*>(p)) U; }
-    template <class U, class... A> void construct(U* p, A&&... a) { ::new (static_cast<void*>(p)) U(std::forward<A>(a)...); }
+    template <class U> void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... A> void construct(U* p, A&&... a) {
+        ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+    }
 };
 template <class T> using OutVec = std::vector<T, NoInit<T>>;
 
@@ -169,7 +175,8 @@ template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, c
         }
         case Kind::axisAngle: {
             std::vector<AxisAngleT<T>> a(in.a.size());
-            for (std::size_t i = 0; i < a.size(); ++i) a[i] = {T(in.a[i].x), T(in.a[i].y), T(in.a[i].z), T(in.a[i].angle)};
+            for (std::size_t i = 0; i < a.size(); ++i)
+                a[i] = {T(in.a[i].x), T(in.a[i].y), T(in.a[i].z), T(in.a[i].angle)};
             q.resize(a.size());
             cpu::fromAxisAngle<T>(a, q);
             break;
@@ -185,9 +192,18 @@ template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, c
     const std::size_t n = q.size();
     switch (to) {
         case Kind::quat: out.q.assign(q.begin(), q.end()); break;
-        case Kind::matrix: out.m.resize(n); cpu::toMatrix<T>(q, out.m); break;
-        case Kind::rotvec: out.v.resize(n); cpu::toRotvec<T>(q, out.v); break;
-        case Kind::axisAngle: out.a.resize(n); cpu::toAxisAngle<T>(q, out.a); break;
+        case Kind::matrix:
+            out.m.resize(n);
+            cpu::toMatrix<T>(q, out.m);
+            break;
+        case Kind::rotvec:
+            out.v.resize(n);
+            cpu::toRotvec<T>(q, out.v);
+            break;
+        case Kind::axisAngle:
+            out.a.resize(n);
+            cpu::toAxisAngle<T>(q, out.a);
+            break;
         case Kind::euler:
             out.v.resize(n);
             out.gimbal.resize(n);
@@ -228,17 +244,38 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
             gpu::normalize(ctx, in.q, q);
             for (auto& e : q) e = cpu::canonical(e);
             break;
-        case Kind::matrix: q.resize(in.m.size()); gpu::fromMatrix(ctx, in.m, q); break;
-        case Kind::rotvec: q.resize(in.v.size()); gpu::fromRotvec(ctx, in.v, q); break;
-        case Kind::axisAngle: q.resize(in.a.size()); gpu::fromAxisAngle(ctx, in.a, q); break;
-        case Kind::euler: q.resize(in.v.size()); gpu::fromEuler(ctx, in.v, seq, q); break;
+        case Kind::matrix:
+            q.resize(in.m.size());
+            gpu::fromMatrix(ctx, in.m, q);
+            break;
+        case Kind::rotvec:
+            q.resize(in.v.size());
+            gpu::fromRotvec(ctx, in.v, q);
+            break;
+        case Kind::axisAngle:
+            q.resize(in.a.size());
+            gpu::fromAxisAngle(ctx, in.a, q);
+            break;
+        case Kind::euler:
+            q.resize(in.v.size());
+            gpu::fromEuler(ctx, in.v, seq, q);
+            break;
     }
     const std::size_t n = q.size();
     switch (to) {
         case Kind::quat: out.q = std::move(q); break;
-        case Kind::matrix: out.m.resize(n); gpu::toMatrix(ctx, q, out.m); break;
-        case Kind::rotvec: out.v.resize(n); gpu::toRotvec(ctx, q, out.v); break;
-        case Kind::axisAngle: out.a.resize(n); gpu::toAxisAngle(ctx, q, out.a); break;
+        case Kind::matrix:
+            out.m.resize(n);
+            gpu::toMatrix(ctx, q, out.m);
+            break;
+        case Kind::rotvec:
+            out.v.resize(n);
+            gpu::toRotvec(ctx, q, out.v);
+            break;
+        case Kind::axisAngle:
+            out.a.resize(n);
+            gpu::toAxisAngle(ctx, q, out.a);
+            break;
         case Kind::euler:
             out.v.resize(n);
             out.gimbal.resize(n);
@@ -264,7 +301,8 @@ void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind
                      const std::string& source, Checker& c, std::size_t base) {
     switch (to) {
         case Kind::quat:
-            for (std::size_t i = 0; i < got.q.size(); ++i) c.add(compare::quat(got.q[i], ref.q[i], true), base + i, source);
+            for (std::size_t i = 0; i < got.q.size(); ++i)
+                c.add(compare::quat(got.q[i], ref.q[i], true), base + i, source);
             break;
         case Kind::matrix:
             for (std::size_t i = 0; i < got.m.size(); ++i) c.add(compare::matrix(got.m[i], ref.m[i]), base + i, source);
@@ -273,7 +311,8 @@ void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind
             for (std::size_t i = 0; i < got.v.size(); ++i) c.add(compare::rotvec(got.v[i], ref.v[i]), base + i, source);
             break;
         case Kind::axisAngle:
-            for (std::size_t i = 0; i < got.a.size(); ++i) c.add(compare::axisAngle(got.a[i], ref.a[i]), base + i, source);
+            for (std::size_t i = 0; i < got.a.size(); ++i)
+                c.add(compare::axisAngle(got.a[i], ref.a[i]), base + i, source);
             break;
         case Kind::euler:
             for (std::size_t i = 0; i < got.v.size(); ++i)
@@ -298,8 +337,12 @@ std::span<const float> flatten(const Outputs<float>& o, Kind to, bool degrees, s
         case Kind::quat:
         case Kind::matrix: break;
         case Kind::rotvec:
-        case Kind::euler: for (auto& v : o.v) f.insert(f.end(), {v.x * k, v.y * k, v.z * k}); break;
-        case Kind::axisAngle: for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * k}); break;
+        case Kind::euler:
+            for (auto& v : o.v) f.insert(f.end(), {v.x * k, v.y * k, v.z * k});
+            break;
+        case Kind::axisAngle:
+            for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * k});
+            break;
     }
     return f;
 }
@@ -352,7 +395,10 @@ int cmdConvert(const std::vector<std::string>& argv) {
     auto specs = withCommon({
         {"from", 0, true, "input kind: quat, matrix, rotvec, axis-angle, euler", "KIND"},
         {"to", 0, true, "output kind: quat, matrix, rotvec, axis-angle, euler", "KIND"},
-        {"seq", 0, true, "Euler sequence as scipy names it: xyz (extrinsic) or XYZ (intrinsic), any of\nthe 12 axis orders (e.g. zxz, ZYX); required with euler", "SEQ"},
+        {"seq", 0, true,
+         "Euler sequence as scipy names it: xyz (extrinsic) or XYZ (intrinsic), any of\nthe 12 axis orders (e.g. zxz, "
+         "ZYX); required with euler",
+         "SEQ"},
         {"degrees", 0, false, "angles (Euler, axis-angle, rotation vectors) in degrees, in and out", ""},
         {"input", 'i', true, "input file (.csv or .npy; '-' or none = stdin)", "IN"},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
@@ -392,7 +438,8 @@ int cmdConvert(const std::vector<std::string>& argv) {
     while (reader.next(t, chunk)) {
         readInputs(t, from, degrees, in);
         Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
-        if (checker) checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
+        if (checker)
+            checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
         for (std::size_t i = 0; i < out.gimbal.size(); ++i)
             if (out.gimbal[i] && !locked++) firstLocked = t.where(i);
         const std::span<const float> values = flatten(out, to, degrees, flat);
@@ -463,7 +510,9 @@ int cmdCompose(const std::vector<std::string>& argv) {
         for (auto& q : out) f.insert(f.end(), {q.x, q.y, q.z, q.w});
         requireFinite(f, 4, lead, "product", "|a| |b| overflows float32 (3.4e38)");
         requireNormalRows(f, 4, lead, "product", "|a| |b| underflows float32 (1.2e-38)");
-        if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(pairedRows(ra, rb).value_or(n)) : std::nullopt);
+        if (!writer)
+            writer = std::make_unique<TableWriter>(
+                outPath, 4, npyOut ? std::optional<std::size_t>(pairedRows(ra, rb).value_or(n)) : std::nullopt);
         writer->append(f);
     });
     if (checker) checker->finish(be.ranOn());
@@ -483,7 +532,8 @@ int cmdRotate(const std::vector<std::string>& argv) {
         return kOk;
     Args args(argv, specs);
     std::string pq = args.required("quat"), pp = args.required("points");
-    if ((pq == "-" || pq.empty()) && (pp == "-" || pp.empty())) throw UsageError("--quat and --points cannot both be stdin");
+    if ((pq == "-" || pq.empty()) && (pp == "-" || pp.empty()))
+        throw UsageError("--quat and --points cannot both be stdin");
     Backend be(args);
     const std::string outPath = args.value("output", "-");
     TableReader rq(pq, {{4}, false, false, "quaternions (x,y,z,w)", true});
@@ -510,12 +560,15 @@ int cmdRotate(const std::vector<std::string>& argv) {
         if (checker) {
             std::vector<Vec3d> ref(p.size());
             cpu::rotate<double>(cast<double>(q), cast<double>(p), ref);
-            for (std::size_t i = 0; i < p.size(); ++i) checker->add(compare::point(out[i], ref[i]), tp.firstRow + i, tp.source);
+            for (std::size_t i = 0; i < p.size(); ++i)
+                checker->add(compare::point(out[i], ref[i]), tp.firstRow + i, tp.source);
         }
         f.clear();
         for (auto& v : out) f.insert(f.end(), {v.x, v.y, v.z});
         requireFinite(f, 3, tp, "rotated point", "the point's coordinates overflow float32 (3.4e38) in the rotation");
-        if (!writer) writer = std::make_unique<TableWriter>(outPath, 3, npyOut ? std::optional<std::size_t>(pairedRows(rq, rp).value_or(p.size())) : std::nullopt);
+        if (!writer)
+            writer = std::make_unique<TableWriter>(
+                outPath, 3, npyOut ? std::optional<std::size_t>(pairedRows(rq, rp).value_or(p.size())) : std::nullopt);
         writer->append(f);
     });
     if (checker) checker->finish(be.ranOn());

@@ -6,17 +6,17 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <condition_variable>
-#include <mutex>
-#include <thread>
 #include <cmath>
-#include <functional>
-#include <optional>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <optional>
 #include <system_error>
+#include <thread>
 
 #include "bvh.hpp"
 #include "bvh_take.hpp"
@@ -45,9 +45,11 @@ DemoOptions parseOptions(const Args& args) {
     o.bvh = args.value("bvh", "");
     if (args.flag("bvh") && o.bvh.empty()) throw UsageError("--bvh needs a file name");
     const bool bvh = !o.bvh.empty();
-    if (bvh && args.flag("segments")) throw UsageError("--segments applies to the built-in skeleton; a BVH file brings its own");
+    if (bvh && args.flag("segments"))
+        throw UsageError("--segments applies to the built-in skeleton; a BVH file brings its own");
     long long performers = args.integer("performers", bvh ? 1 : 32);
-    if (performers < 1 || performers > 4096) throw UsageError("--performers must be 1..4096, got " + std::to_string(performers));
+    if (performers < 1 || performers > 4096)
+        throw UsageError("--performers must be 1..4096, got " + std::to_string(performers));
     o.take.performers = std::size_t(performers);
     double seconds = args.number("seconds", bvh ? 0 : 20);  // BVH: 0 = the whole take
     if (!(seconds >= 0.1 && seconds <= 600) && !(bvh && !args.flag("seconds")))
@@ -55,7 +57,8 @@ DemoOptions parseOptions(const Args& args) {
     o.take.seconds = seconds;
     long long segments = args.integer("segments", long(demo::kBuiltinSegments));
     if (segments < 2 || segments > long(demo::kBuiltinSegments))
-        throw UsageError("--segments must be 2.." + std::to_string(demo::kBuiltinSegments) + ", got " + std::to_string(segments));
+        throw UsageError("--segments must be 2.." + std::to_string(demo::kBuiltinSegments) + ", got " +
+                         std::to_string(segments));
     o.take.segments = std::size_t(segments);
     double noise = args.number("noise", 1.0);
     // The truth bound is first order in the noise: it holds while the noise is small against the
@@ -68,9 +71,13 @@ DemoOptions parseOptions(const Args& args) {
     o.out = args.value("out", "quatvk-demo");
     if (o.out.empty()) throw UsageError("--out needs a folder name");
     o.device = args.value("device", "");
-    if (o.device == "cpu") throw UsageError("--device cpu: the demo compares a Vulkan device with the CPU reference; name a Vulkan device");
+    if (o.device == "cpu")
+        throw UsageError(
+            "--device cpu: the demo compares a Vulkan device with the CPU reference; name a Vulkan device");
     if (const char* env = std::getenv("QUATVK_DEVICE"); o.device.empty() && env && std::string(env) == "cpu")
-        throw UsageError("QUATVK_DEVICE=cpu: the demo compares a Vulkan device with the CPU reference; unset it or give --device NAME|INDEX");
+        throw UsageError(
+            "QUATVK_DEVICE=cpu: the demo compares a Vulkan device with the CPU reference; unset it or give --device "
+            "NAME|INDEX");
     o.json = args.flag("json");
     o.exportNpy = args.flag("export");
     // about 10^7 pose problems at most (memory: ~0.5 KB per problem); a BVH take is checked once read
@@ -142,7 +149,8 @@ void probeOutput(const fs::path& out) {
 
 /// Writes everything into a temporary sibling folder (each file through the one output writer,
 /// output.hpp), then swaps it into place. Failures are SystemError (exit 3), the old folder kept.
-void writeOutput(const fs::path& out, const std::vector<demo::ReportFile>& files, const std::function<void(const fs::path&)>& extra) {
+void writeOutput(const fs::path& out, const std::vector<demo::ReportFile>& files,
+                 const std::function<void(const fs::path&)>& extra) {
     fs::path tmp = tempSibling(out, "tmp");
     fs::path old = tempSibling(out, "old");
     std::error_code ec;
@@ -198,16 +206,19 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
     for (std::size_t j = 0; j < T; ++j)
         for (std::uint32_t k = r.keyOffsets[j]; k < r.keyOffsets[j + 1]; ++k) {
             float* o = &v[6 * k];
-            o[0] = float(j), o[1] = float(r.keyTimes[k]), o[2] = r.keys[k].x, o[3] = r.keys[k].y, o[4] = r.keys[k].z, o[5] = r.keys[k].w;
+            o[0] = float(j), o[1] = float(r.keyTimes[k]), o[2] = r.keys[k].x, o[3] = r.keys[k].y, o[4] = r.keys[k].z,
+            o[5] = r.keys[k].w;
         }
     put("keys.npy", K, 6, v);
     v.assign(Q * 2, 0);
     for (std::size_t j = 0; j < T; ++j)
-        for (std::uint32_t i = r.queryOffsets[j]; i < r.queryOffsets[j + 1]; ++i) v[2 * i] = float(j), v[2 * i + 1] = float(r.queryTimes[i]);
+        for (std::uint32_t i = r.queryOffsets[j]; i < r.queryOffsets[j + 1]; ++i)
+            v[2 * i] = float(j), v[2 * i + 1] = float(r.queryTimes[i]);
     put("queries.npy", Q, 2, v);
     auto quats = [&](const std::vector<Quat>& q, const char* name) {
         v.resize(q.size() * 4);
-        for (std::size_t i = 0; i < q.size(); ++i) v[4 * i] = q[i].x, v[4 * i + 1] = q[i].y, v[4 * i + 2] = q[i].z, v[4 * i + 3] = q[i].w;
+        for (std::size_t i = 0; i < q.size(); ++i)
+            v[4 * i] = q[i].x, v[4 * i + 1] = q[i].y, v[4 * i + 2] = q[i].z, v[4 * i + 3] = q[i].w;
         put(name, q.size(), 4, v);
     };
     quats(r.slerpOut, "tracks_slerp.npy");
@@ -221,7 +232,8 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
     for (std::size_t i = 0; i < r.nlerpT.size(); ++i) {
         const Quat &a = r.nlerpQ0[i], &b = r.nlerpQ1[i];
         float* o = &v[9 * i];
-        o[0] = a.x, o[1] = a.y, o[2] = a.z, o[3] = a.w, o[4] = b.x, o[5] = b.y, o[6] = b.z, o[7] = b.w, o[8] = r.nlerpT[i];
+        o[0] = a.x, o[1] = a.y, o[2] = a.z, o[3] = a.w, o[4] = b.x, o[5] = b.y, o[6] = b.z, o[7] = b.w,
+        o[8] = r.nlerpT[i];
     }
     put("nlerp_pairs.npy", r.nlerpT.size(), 9, v);
     v.resize(r.meanIn.size() * 5);
@@ -238,19 +250,29 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
 
 int cmdDemo(const std::vector<std::string>& argv) {
     std::vector<OptionSpec> specs = {
-        {"bvh", 0, true, "process a BVH motion-capture file instead of the built-in crowd (virtual markers are placed on its skeleton)", "FILE"},
-        {"performers", 0, true, "performers in the built-in crowd (default 32; with --bvh: copies of the take with their own noise, default 1)", "N"},
-        {"seconds", 0, true, "length of the built-in take in seconds at 120 Hz (default 20; with --bvh: the first S seconds, default all)", "S"},
+        {"bvh", 0, true,
+         "process a BVH motion-capture file instead of the built-in crowd (virtual markers are placed on its skeleton)",
+         "FILE"},
+        {"performers", 0, true,
+         "performers in the built-in crowd (default 32; with --bvh: copies of the take with their own noise, default "
+         "1)",
+         "N"},
+        {"seconds", 0, true,
+         "length of the built-in take in seconds at 120 Hz (default 20; with --bvh: the first S seconds, default all)",
+         "S"},
         {"segments", 0, true, "segments per skeleton, 2..21 (default 21)", "N"},
         {"noise", 0, true, "marker noise, standard deviation per coordinate in mm, 0..5 (default 1)", "MM"},
         {"seed", 0, true, "random seed of the take (default 1)", "S"},
         {"out", 0, true, "report folder, replaced on each run (default quatvk-demo)", "DIR"},
         {"json", 0, false, "print summary.json instead of the table", ""},
         {"export", 0, false, "also write the take, poses and tracks as .npy files (the CLI's layouts)", ""},
-        {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)", "NAME|INDEX"},
+        {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)",
+         "NAME|INDEX"},
         {"help", 'h', false, "show this help", ""},
     };
-    if (handleHelp(argv, "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] [--out DIR] [--json] [--export] [--device D]",
+    if (handleHelp(argv,
+                   "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] "
+                   "[--out DIR] [--json] [--export] [--device D]",
                    specs,
                    "A motion-capture session of a crowd (built in, from the seed: ~20 rigid segments per\n"
                    "performer, 4-8 markers each, noise and occlusion) processed on the GPU in batched calls:\n"
@@ -269,8 +291,9 @@ int cmdDemo(const std::vector<std::string>& argv) {
     std::optional<demo::Bvh> bvh;
     if (!o.bvh.empty()) {
         bvh = demo::readBvh(o.bvh);  // bad input: InputError naming file and line (exit 2), nothing written
-        double frames = o.take.seconds > 0 ? std::min(double(bvh->frames), std::floor(o.take.seconds / bvh->frameTime + 1e-9) + 1)
-                                           : double(bvh->frames);
+        double frames = o.take.seconds > 0
+                            ? std::min(double(bvh->frames), std::floor(o.take.seconds / bvh->frameTime + 1e-9) + 1)
+                            : double(bvh->frames);
         if (double(o.take.performers) * frames * double(bvh->joints.size()) > 1e7)
             throw UsageError("the take would have more than 10^7 pose problems (performers x frames x joints)");
         // The 240 Hz resampling grid of stage 2 grows with the take's duration, which the header
@@ -279,10 +302,13 @@ int cmdDemo(const std::vector<std::string>& argv) {
         const double tracks = double(o.take.performers) * double(bvh->joints.size());
         if (const double grid = demo::gridQueries(tracks, seconds); !(grid <= demo::kMaxGridQueries)) {
             char b[400];
-            std::snprintf(b, sizeof b,
-                          "%s:%zu: %.0f frames of Frame Time: %.6g s make a take of %.6g s; resampled at 240 Hz its %.0f "
-                          "tracks (performers x joints) would need %.3g points, at most %.3g (--seconds S takes the first S seconds)",
-                          bvh->source.c_str(), bvh->frameTimeLine, frames, bvh->frameTime, seconds, tracks, grid, demo::kMaxGridQueries);
+            std::snprintf(
+                b, sizeof b,
+                "%s:%zu: %.0f frames of Frame Time: %.6g s make a take of %.6g s; resampled at 240 Hz its %.0f "
+                "tracks (performers x joints) would need %.3g points, at most %.3g (--seconds S takes the first S "
+                "seconds)",
+                bvh->source.c_str(), bvh->frameTimeLine, frames, bvh->frameTime, seconds, tracks, grid,
+                demo::kMaxGridQueries);
             throw InputError(b);
         }
     }
@@ -308,7 +334,8 @@ int cmdDemo(const std::vector<std::string>& argv) {
             std::unique_lock<std::mutex> lock(pm);
             while (!pcv.wait_for(lock, std::chrono::milliseconds(500), [&] { return finished; }))
                 if (since() > 1.0) {
-                    std::fprintf(stderr, "\r\033[Kquatvk demo: %3.0f%%  %6.1f s  %s", stageFraction * 100, since(), stageName.c_str());
+                    std::fprintf(stderr, "\r\033[Kquatvk demo: %3.0f%%  %6.1f s  %s", stageFraction * 100, since(),
+                                 stageName.c_str());
                     std::fflush(stderr);
                 }
             std::fprintf(stderr, "\r\033[K");
@@ -360,24 +387,32 @@ int cmdDemo(const std::vector<std::string>& argv) {
     info.seconds = since();
     progress("writing the report", 1);
     auto files = demo::buildReport(take, r, info);
-    writeOutput(out, files, o.exportNpy ? std::function<void(const fs::path&)>([&](const fs::path& d) { exportNpy(d, take, r); })
-                                         : std::function<void(const fs::path&)>());
+    writeOutput(out, files,
+                o.exportNpy ? std::function<void(const fs::path&)>([&](const fs::path& d) { exportNpy(d, take, r); })
+                            : std::function<void(const fs::path&)>());
     stopTicker.stop();  // before the table: stdout and stderr may share the terminal
     if (o.json) {
         std::fputs(files[0].contents.c_str(), stdout);
     } else {
-        std::printf("quatvk demo: %s: %zu performers x %zu segments x %zu frames at %.0f Hz (%.1f s), %zu marker points, noise %.2g mm\n",
-                    take.source.c_str(), take.performers, take.segments(), take.frames, take.rate, take.duration(), take.src.size(),
-                    take.noise * 1000);
+        std::printf(
+            "quatvk demo: %s: %zu performers x %zu segments x %zu frames at %.0f Hz (%.1f s), %zu marker points, noise "
+            "%.2g mm\n",
+            take.source.c_str(), take.performers, take.segments(), take.frames, take.rate, take.duration(),
+            take.src.size(), take.noise * 1000);
         if (!take.note.empty()) std::printf("%s\n", take.note.c_str());
-        std::printf("device: %s (%s); GPU ms = wall time of the stage's library calls, CPU ms = the double CPU reference, comp = quaternion component\n\n",
-                    info.device.c_str(), info.deviceType.c_str());
+        std::printf(
+            "device: %s (%s); GPU ms = wall time of the stage's library calls, CPU ms = the double CPU reference, comp "
+            "= quaternion component\n\n",
+            info.device.c_str(), info.deviceType.c_str());
         std::fputs(demo::stageTable(r).c_str(), stdout);
         std::printf("\n");
         for (const auto& s : r.rows)
-            std::printf("  %-17s %s%s%s\n", s.name.c_str(), s.calls.c_str(), s.note.empty() ? "" : ": ", s.note.c_str());
-        std::printf("\ntruth bound: stage 1 = 7 sigma / sqrt(lambda_min) of each problem's visible markers (sigma = noise + float32 "
-                    "rounding); later stages add their interpolation error and the bounds of their inputs\n");
+            std::printf("  %-17s %s%s%s\n", s.name.c_str(), s.calls.c_str(), s.note.empty() ? "" : ": ",
+                        s.note.c_str());
+        std::printf(
+            "\ntruth bound: stage 1 = 7 sigma / sqrt(lambda_min) of each problem's visible markers (sigma = noise + "
+            "float32 "
+            "rounding); later stages add their interpolation error and the bounds of their inputs\n");
         std::printf("%s in %.1f s; report: %s\n", r.ok ? "all stages ok" : "SOME STAGES FAILED", info.seconds,
                     (out / "report.html").string().c_str());
     }

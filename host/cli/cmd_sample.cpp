@@ -49,7 +49,8 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     const bool withIds = args.flag("tracks");
     const bool cubic = !mode.spline && mode.options.interp == Interp::cubicspline;
     const std::string pk = args.required("keys"), pt = args.required("times");
-    if ((pk == "-" || pk.empty()) && (pt == "-" || pt.empty())) throw UsageError("--keys and --times cannot both be stdin");
+    if ((pk == "-" || pk.empty()) && (pt == "-" || pt.empty()))
+        throw UsageError("--keys and --times cannot both be stdin");
     const std::size_t c0 = withIds ? 1 : 0;  // first column after the track id
     const std::size_t keyCols = c0 + (cubic ? 13 : 5);
     const std::string keyWhat = std::string("keys (") + (withIds ? "track," : "") +
@@ -106,7 +107,8 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     if (mode.spline)
         for (std::size_t j = 0; j < nt; ++j)
             if (koff[j + 1] - koff[j] < 2)
-                throw InputError(tk.where(firstRow[j]) + ": track" + (withIds ? " " + std::to_string(ids[j]) : std::string()) +
+                throw InputError(tk.where(firstRow[j]) + ": track" +
+                                 (withIds ? " " + std::to_string(ids[j]) : std::string()) +
                                  " has one key; a rotation spline needs at least two");
 
     // Queries grouped by track (stable), results scattered back to T's order.
@@ -138,12 +140,13 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     auto rangeError = [&](const TrackRangeError& e) {
         const std::size_t r = order[e.query], j = e.track;
         const std::size_t k0 = koff[j], k1 = koff[j + 1] - 1;
-        const std::string range = " the key range [" + num(times[k0]) + ", " + num(times[k1]) + "]" + trackName(ids[j]) +
-                                  " (" + tk.where(firstRow[j]) + "-" + std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) + ")";
+        const std::string range = " the key range [" + num(times[k0]) + ", " + num(times[k1]) + "]" +
+                                  trackName(ids[j]) + " (" + tk.where(firstRow[j]) + "-" +
+                                  std::to_string(tk.lines.empty() ? k1 + 1 : tk.lines[k1]) + ")";
         if (e.fraction != 0)
             return InputError(tq.where(r, c0) + ": time " + num(e.time) + " lies " + num(std::fabs(e.fraction)) +
-                              " end intervals outside" + range +
-                              "; --extrapolate extend reaches " + num(kSlerpMaxT) + " of them (beyond, float32 keeps no accuracy)");
+                              " end intervals outside" + range + "; --extrapolate extend reaches " + num(kSlerpMaxT) +
+                              " of them (beyond, float32 keeps no accuracy)");
         return InputError(tq.where(r, c0) + ": time " + num(e.time) + " is outside" + range + "; " + clampHint);
     };
 
@@ -157,13 +160,16 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         std::vector<Vec3d> w(mode.rates ? m : 0), a(mode.rates ? m : 0);
         std::vector<Vec3> gw(mode.rates ? m : 0), ga(mode.rates ? m : 0);
         try {
-            if (be.cpu() || be.check()) cpu::sampleRotationSplines(splines, qoff, qt, ref, w, a, mode.options.extrapolate);
-            if (!be.cpu()) gpu::sampleRotationSplines(be.ctx(), splines, qoff, qt, sorted, gw, ga, mode.options.extrapolate);
+            if (be.cpu() || be.check())
+                cpu::sampleRotationSplines(splines, qoff, qt, ref, w, a, mode.options.extrapolate);
+            if (!be.cpu())
+                gpu::sampleRotationSplines(be.ctx(), splines, qoff, qt, sorted, gw, ga, mode.options.extrapolate);
         } catch (const TrackRangeError& e) {
             throw rangeError(e);
         }
         if (be.cpu()) {
-            for (std::size_t s = 0; s < m; ++s) sorted[s] = {float(ref[s].x), float(ref[s].y), float(ref[s].z), float(ref[s].w)};
+            for (std::size_t s = 0; s < m; ++s)
+                sorted[s] = {float(ref[s].x), float(ref[s].y), float(ref[s].z), float(ref[s].w)};
             for (std::size_t s = 0; s < gw.size(); ++s) {
                 gw[s] = {float(w[s].x), float(w[s].y), float(w[s].z)};
                 ga[s] = {float(a[s].x), float(a[s].y), float(a[s].z)};
@@ -175,9 +181,13 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
             if (mode.rates) {
                 // max component |gpu - cpu| of the rate and of the acceleration over their bounds
                 // (compare::splineRate, splineAcceleration): tolerance 1.
-                Checker r("rates and accelerations (error / (1e-6 + 1e-5 |rate|), / (1e-6 + 1e-5 max(|acceleration|, |rate|^2)))", 1.0);
+                Checker r(
+                    "rates and accelerations (error / (1e-6 + 1e-5 |rate|), / (1e-6 + 1e-5 max(|acceleration|, "
+                    "|rate|^2)))",
+                    1.0);
                 for (std::size_t s = 0; s < m; ++s)
-                    r.add(std::max(compare::splineRate(gw[s], w[s]), compare::splineAcceleration(ga[s], a[s], w[s])), order[s], tq.source);
+                    r.add(std::max(compare::splineRate(gw[s], w[s]), compare::splineAcceleration(ga[s], a[s], w[s])),
+                          order[s], tq.source);
                 r.finish();
             }
         }
@@ -244,12 +254,16 @@ int cmdSample(const std::vector<std::string>& argv) {
     auto specs = withCommon({
         {"keys", 0, true,
          "keyframes: rows time,x,y,z,w (cubicspline: time,in_x..in_w,x..w,out_x..out_w; with --tracks a\n"
-         "track id first)", "K"},
+         "track id first)",
+         "K"},
         {"times", 0, true, "query times: rows time (with --tracks: track,time)", "T"},
-        {"tracks", 0, false, "K and T start with an integer track id; the rows of a track are contiguous in K, in any order in T", ""},
-        {"interp", 0, true, "slerp (default; glTF LINEAR), nlerp, step, cubicspline (glTF), spline (scipy's\nRotationSpline)", "MODE"},
+        {"tracks", 0, false,
+         "K and T start with an integer track id; the rows of a track are contiguous in K, in any order in T", ""},
+        {"interp", 0, true,
+         "slerp (default; glTF LINEAR), nlerp, step, cubicspline (glTF), spline (scipy's\nRotationSpline)", "MODE"},
         {"extrapolate", 0, true, "outside a track's key range: error (default), clamp, extend", "HOW"},
-        {"rates", 0, false, "spline only: rows x,y,z,w,wx,wy,wz,ax,ay,az (angular rate rad/s, acceleration rad/s^2)", ""},
+        {"rates", 0, false, "spline only: rows x,y,z,w,wx,wy,wz,ax,ay,az (angular rate rad/s, acceleration rad/s^2)",
+         ""},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
     if (handleHelp(argv,

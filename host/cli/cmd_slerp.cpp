@@ -25,7 +25,8 @@ std::vector<float> flatten(const std::vector<Quat>& q) {
 }
 
 int runPairs(const Args& args, Backend& be) {
-    if (args.flag("tracks") || args.flag("clamp")) throw UsageError("--tracks and --clamp go with --keys/--times, not --pairs");
+    if (args.flag("tracks") || args.flag("clamp"))
+        throw UsageError("--tracks and --clamp go with --keys/--times, not --pairs");
     const bool nlerp = args.flag("nlerp");
     // Chunk after chunk into a file (bounded memory; see docs/guide/cli.md), one pass to stdout or
     // to a .npy whose row count a CSV input only gives at its end.
@@ -35,7 +36,8 @@ int runPairs(const Args& args, Backend& be) {
     std::size_t chunk = streamChunkRows();
     if (!streamableOutput(outPath) || (npyOut && !reader.totalRows())) chunk = std::numeric_limits<std::size_t>::max();
     std::optional<Checker> checker;
-    if (be.check()) checker.emplace("quaternion components", kSlerpTol);  // extrapolated rows: error / max(1, |t|, |1 - t|)
+    if (be.check())
+        checker.emplace("quaternion components", kSlerpTol);  // extrapolated rows: error / max(1, |t|, |1 - t|)
     std::unique_ptr<TableWriter> writer;
     Table t;
     while (reader.next(t, chunk)) {
@@ -47,8 +49,8 @@ int runPairs(const Args& args, Backend& be) {
             q1[r] = quatAt(t, r, 4, "q1");
             const double tr = t.at(r, 8);
             if (!(std::fabs(tr) <= kSlerpMaxT))  // named here with its line (the library names t[i] of the chunk)
-                throw InputError(t.where(r, 8) + ": t = " + formatDouble(tr) + " is outside [-" + formatDouble(kSlerpMaxT) +
-                                 ", " + formatDouble(kSlerpMaxT) +
+                throw InputError(t.where(r, 8) + ": t = " + formatDouble(tr) + " is outside [-" +
+                                 formatDouble(kSlerpMaxT) + ", " + formatDouble(kSlerpMaxT) +
                                  "] (kSlerpMaxT: extrapolation beyond it has no float32 accuracy left)");
             tt[r] = float(tr);
         }
@@ -59,12 +61,16 @@ int runPairs(const Args& args, Backend& be) {
             for (std::size_t i = 0; i < n; ++i) {
                 double e = nlerp ? compare::nlerp(out[i], toD(q0[i]), toD(q1[i]), tt[i])
                                  : compare::slerp(out[i], toD(q0[i]), toD(q1[i]), tt[i]);
-                checker->add(e / std::max({1.0, std::fabs(double(tt[i])), std::fabs(1.0 - tt[i])}), t.firstRow + i, t.source);
+                checker->add(e / std::max({1.0, std::fabs(double(tt[i])), std::fabs(1.0 - tt[i])}), t.firstRow + i,
+                             t.source);
             }
         }
         const std::vector<float> rows = flatten(out);
-        requireFinite(rows, 4, t, std::string(nlerp ? "nlerp" : "slerp") + " result", "the pair's quaternions overflow float32 here");
-        if (!writer) writer = std::make_unique<TableWriter>(outPath, 4, npyOut ? std::optional<std::size_t>(reader.totalRows().value_or(n)) : std::nullopt);
+        requireFinite(rows, 4, t, std::string(nlerp ? "nlerp" : "slerp") + " result",
+                      "the pair's quaternions overflow float32 here");
+        if (!writer)
+            writer = std::make_unique<TableWriter>(
+                outPath, 4, npyOut ? std::optional<std::size_t>(reader.totalRows().value_or(n)) : std::nullopt);
         writer->append(rows);
     }
     if (checker) checker->finish();
@@ -74,7 +80,9 @@ int runPairs(const Args& args, Backend& be) {
 }
 
 int runTracks(const Args& args, Backend& be) {
-    if (args.flag("nlerp")) throw UsageError("--nlerp goes with --pairs; keyframe tracks are sampled by SLERP (quatvk sample --interp nlerp for NLERP)");
+    if (args.flag("nlerp"))
+        throw UsageError(
+            "--nlerp goes with --pairs; keyframe tracks are sampled by SLERP (quatvk sample --interp nlerp for NLERP)");
     SampleMode mode;
     mode.options = {Interp::slerp, args.flag("clamp") ? Extrapolate::clamp : Extrapolate::error};
     return runSample(args, be, mode, "--clamp clamps query times to the range");
@@ -88,11 +96,15 @@ int cmdSlerp(const std::vector<std::string>& argv) {
         {"nlerp", 0, false, "with --pairs: normalised linear interpolation instead (cheaper, not constant speed)", ""},
         {"keys", 0, true, "keyframes: rows time,x,y,z,w (with --tracks: track,time,x,y,z,w)", "K"},
         {"times", 0, true, "query times: rows time (with --tracks: track,time)", "T"},
-        {"tracks", 0, false, "K and T start with an integer track id; the rows of a track are contiguous in K, in any order in T", ""},
+        {"tracks", 0, false,
+         "K and T start with an integer track id; the rows of a track are contiguous in K, in any order in T", ""},
         {"clamp", 0, false, "clamp query times to their track's key range (default: an error)", ""},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
-    if (handleHelp(argv, "quatvk slerp --pairs P [--nlerp] [-o OUT]\n       quatvk slerp --keys K --times T [--tracks] [--clamp] [-o OUT]", specs,
+    if (handleHelp(argv,
+                   "quatvk slerp --pairs P [--nlerp] [-o OUT]\n       quatvk slerp --keys K --times T [--tracks] "
+                   "[--clamp] [-o OUT]",
+                   specs,
                    "Spherical linear interpolation: the great arc from q0 to q1 at constant angular speed,\n"
                    "one row x,y,z,w out per row in. Inputs are normalised first (a zero quaternion is an\n"
                    "error). Shortest arc: where dot(q0, q1) < 0 the path goes to -q1 (the same rotation);\n"

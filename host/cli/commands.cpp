@@ -7,19 +7,28 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <limits>
-#include <span>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <iostream>
+#include <limits>
+#include <new>
+#include <span>
 
 namespace quatvk::cli {
 
 std::vector<OptionSpec> withCommon(std::vector<OptionSpec> specs) {
-    specs.push_back({"device", 0, true, "Vulkan device: index, name substring, 'cpu' for the double CPU reference, or\n'auto' (the best device; element-wise calls below the crossover run on the host)\n(default: $QUATVK_DEVICE, else the best device)", "NAME|INDEX|cpu|auto"});
-    specs.push_back({"check", 0, false, "also run the CPU reference and exit 1 (writing nothing) if any element is\nout of tolerance", ""});
-    specs.push_back({"sync", 0, false, "fsync each output file and its directory before quatvk exits (survives a power\nloss; slower; default: $QUATVK_SYNC)", ""});
+    specs.push_back(
+        {"device", 0, true,
+         "Vulkan device: index, name substring, 'cpu' for the double CPU reference, or\n'auto' (the best device; "
+         "element-wise calls below the crossover run on the host)\n(default: $QUATVK_DEVICE, else the best device)",
+         "NAME|INDEX|cpu|auto"});
+    specs.push_back({"check", 0, false,
+                     "also run the CPU reference and exit 1 (writing nothing) if any element is\nout of tolerance",
+                     ""});
+    specs.push_back({"sync", 0, false,
+                     "fsync each output file and its directory before quatvk exits (survives a power\nloss; slower; "
+                     "default: $QUATVK_SYNC)",
+                     ""});
     specs.push_back({"help", 'h', false, "show this help", ""});
     return specs;
 }
@@ -67,8 +76,8 @@ void Checker::finish(const std::string& ranOn) const {
     std::snprintf(buf, sizeof buf, "check: %s max error %.3g (tolerance %.3g)", what_.c_str(), worst_, tol_);
     const std::string ran = ranOn.empty() ? "" : "; ran on: " + ranOn;
     if (bad_)
-        throw CheckFailure(std::string(buf) + ": " + std::to_string(bad_) + " element(s) out of tolerance, worst at " + where_ +
-                           ran + "; no output written");
+        throw CheckFailure(std::string(buf) + ": " + std::to_string(bad_) + " element(s) out of tolerance, worst at " +
+                           where_ + ran + "; no output written");
     std::fprintf(stderr, "%s: ok%s\n", buf, ran.c_str());
 }
 
@@ -76,7 +85,8 @@ namespace {
 
 void requireCols(const Table& t, std::size_t need) {
     if (t.cols < need)
-        throw InputError(t.source + ": expected at least " + std::to_string(need) + " columns, got " + std::to_string(t.cols));
+        throw InputError(t.source + ": expected at least " + std::to_string(need) + " columns, got " +
+                         std::to_string(t.cols));
 }
 
 }  // namespace
@@ -116,7 +126,8 @@ std::vector<Vec3> toVec3(const Table& t, std::size_t c0) {
         std::memcpy(v.data(), t.f32.data(), t.rows * sizeof(Vec3));
         return v;
     }
-    for (std::size_t r = 0; r < t.rows; ++r) v[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2))};
+    for (std::size_t r = 0; r < t.rows; ++r)
+        v[r] = {float(t.at(r, c0)), float(t.at(r, c0 + 1)), float(t.at(r, c0 + 2))};
     return v;
 }
 
@@ -132,18 +143,22 @@ void checkRotation(const Table& t, std::size_t r, const double* a) {
             for (int k = 0; k < 3; ++k) d += a[3 * k + i] * a[3 * k + j];
             worst = std::max(worst, std::fabs(d - (i == j ? 1.0 : 0.0)));
         }
-    double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
+    double det =
+        a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
     auto g = [](double v) {
         char b[32];
         std::snprintf(b, sizeof b, "%.6g", v);
         return std::string(b);
     };
     if (std::fabs(det) < 1e-12)
-        throw InputError(t.where(r) + ": matrix is singular (determinant " + g(det) + "); a rotation has determinant +1");
+        throw InputError(t.where(r) + ": matrix is singular (determinant " + g(det) +
+                         "); a rotation has determinant +1");
     if (det < 0)
-        throw InputError(t.where(r) + ": matrix has determinant " + g(det) + "; a rotation has +1 (a reflection is not a rotation)");
+        throw InputError(t.where(r) + ": matrix has determinant " + g(det) +
+                         "; a rotation has +1 (a reflection is not a rotation)");
     if (!(worst <= 0.05))
-        throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + g(worst) + " > 0.05); rows are 9 numbers, row-major");
+        throw InputError(t.where(r) + ": matrix is not a rotation (|R^T R - I| = " + g(worst) +
+                         " > 0.05); rows are 9 numbers, row-major");
 }
 
 /// Table::f32 as n-float rows of T, in place, where the floats are there and aligned for T.
@@ -175,7 +190,7 @@ std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store) {
     store.clear();
     const std::span<const Quat> v = f32Rows<Quat>(t, 4);
     if (!v.empty() && !anyBadNorm(v)) return v;  // toQuats' norm test on the floats in place
-    store = toQuats(t);  // the copy, and the message naming the bad row
+    store = toQuats(t);                          // the copy, and the message naming the bad row
     return store;
 }
 
@@ -220,7 +235,8 @@ void requireNormalRows(std::span<const float> values, std::size_t cols, const Ta
                        const std::string& why) {
     for (std::size_t row = 0; row * cols < values.size(); ++row) {
         std::uint32_t exps = 0;  // a row is refused when every value's exponent bits are zero
-        for (std::size_t k = 0; k < cols; ++k) exps |= std::bit_cast<std::uint32_t>(values[row * cols + k]) & 0x7f800000u;
+        for (std::size_t k = 0; k < cols; ++k)
+            exps |= std::bit_cast<std::uint32_t>(values[row * cols + k]) & 0x7f800000u;
         if (exps) continue;
         std::string nums;
         for (std::size_t k = 0; k < cols; ++k) {
@@ -280,19 +296,22 @@ const Command kCommands[] = {
     {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
     {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},
     {"sample", cmdSample, "keyframe tracks sampled at query times: slerp, nlerp, step, glTF cubicspline"},
-    {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"}, {"mean", cmdMean, "mean rotation of quaternions (Markley), per group"},
+    {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"},
+    {"mean", cmdMean, "mean rotation of quaternions (Markley), per group"},
     {"bench", cmdBench, "time every operation against CPU baselines in one run; JSON, SVG (docs/performance.md)"},
 };
 
 void usage(std::FILE* f) {
-    std::fprintf(f, "usage: quatvk <command> [options]   (quatvk <command> --help for its options;\n"
-                    "       quatvk --version prints the version)\n\ncommands:\n");
-    for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
     std::fprintf(f,
-                 "\nexit codes: 0 ok, 1 check or validation failure, 2 usage error or bad input, 3 Vulkan/device or\n"
-                 "system error (out of memory, output not writable); 128+N killed by signal N (130 SIGINT)\n"
-                 "files: .csv (comma or white space separated, # comments, optional header) or .npy (float32/64,\n"
-                 "2-D); '-' or no option = stdin/stdout as CSV. Quaternions are x,y,z,w; matrices 9 numbers row-major.\n");
+                 "usage: quatvk <command> [options]   (quatvk <command> --help for its options;\n"
+                 "       quatvk --version prints the version)\n\ncommands:\n");
+    for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
+    std::fprintf(
+        f,
+        "\nexit codes: 0 ok, 1 check or validation failure, 2 usage error or bad input, 3 Vulkan/device or\n"
+        "system error (out of memory, output not writable); 128+N killed by signal N (130 SIGINT)\n"
+        "files: .csv (comma or white space separated, # comments, optional header) or .npy (float32/64,\n"
+        "2-D); '-' or no option = stdin/stdout as CSV. Quaternions are x,y,z,w; matrices 9 numbers row-major.\n");
 }
 
 }  // namespace

@@ -10,11 +10,11 @@
 #include <vector>
 
 #include "args.hpp"
+#include "io/output.hpp"
+#include "io/table.hpp"
 #include "quatvk/context.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/types.hpp"
-#include "io/output.hpp"
-#include "io/table.hpp"
 
 namespace quatvk::cli {
 
@@ -42,6 +42,7 @@ public:
     /// Where the calls ran, for --check output: "CPU reference", "device", "host (auto policy)",
     /// or "device N calls, host M calls (auto policy)".
     std::string ranOn() const;
+
 private:
     bool cpu_ = false, check_ = false;
     std::string device_;
@@ -56,6 +57,7 @@ public:
     /// Prints "check: WHAT max error E (tolerance T): ok" to stderr (with "; ran on: RAN" where
     /// given), or throws CheckFailure.
     void finish(const std::string& ranOn = "") const;
+
 private:
     std::string what_;
     double tol_;
@@ -113,7 +115,7 @@ int cmdCompose(const std::vector<std::string>& argv);
 int cmdRotate(const std::vector<std::string>& argv);
 int cmdSlerp(const std::vector<std::string>& argv);
 int cmdSample(const std::vector<std::string>& argv);
-int cmdAlign(const std::vector<std::string>& argv), cmdMean(const std::vector<std::string>& argv);
+int cmdAlign(const std::vector<std::string>&argv), cmdMean(const std::vector<std::string>&argv);
 int cmdBench(const std::vector<std::string>& argv);
 
 /// Runs the tool: maps exceptions to messages and exit codes.

@@ -81,11 +81,13 @@ struct Lexer {
 
 BvhChannel channelOf(Lexer& lx, std::string_view w) {
     static const std::pair<const char*, BvhChannel> names[] = {
-        {"Xposition", BvhChannel::Xposition}, {"Yposition", BvhChannel::Yposition}, {"Zposition", BvhChannel::Zposition},
-        {"Xrotation", BvhChannel::Xrotation}, {"Yrotation", BvhChannel::Yrotation}, {"Zrotation", BvhChannel::Zrotation}};
+        {"Xposition", BvhChannel::Xposition}, {"Yposition", BvhChannel::Yposition},
+        {"Zposition", BvhChannel::Zposition}, {"Xrotation", BvhChannel::Xrotation},
+        {"Yrotation", BvhChannel::Yrotation}, {"Zrotation", BvhChannel::Zrotation}};
     for (const auto& [n, c] : names)
         if (w == n) return c;
-    lx.fail("unknown channel '" + std::string(w) + "' (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)");
+    lx.fail("unknown channel '" + std::string(w) +
+            "' (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)");
 }
 
 void parseJoint(Lexer& lx, Bvh& b, int parent, int depth) {
@@ -210,8 +212,8 @@ Bvh parseBvh(std::string_view text, const std::string& source) {
             if (ec != std::errc() || (q < end && !std::isspace(static_cast<unsigned char>(*q))) || !std::isfinite(v)) {
                 const char* t = p;
                 while (t < end && !std::isspace(static_cast<unsigned char>(*t))) ++t;
-                lx.fail("frame " + std::to_string(frame + 1) + ": value " + std::to_string(count + 1) + " is not a number: '" +
-                        std::string(p, std::size_t(t - p)) + "'");
+                lx.fail("frame " + std::to_string(frame + 1) + ": value " + std::to_string(count + 1) +
+                        " is not a number: '" + std::string(p, std::size_t(t - p)) + "'");
             }
             if (frame < b.frames) b.values.push_back(v);
             ++count;
@@ -219,7 +221,7 @@ Bvh parseBvh(std::string_view text, const std::string& source) {
         }
         lx.pos = e;
         if (count == 0) continue;  // blank line
-        if (frame >= b.frames) {  // some exporters write one more frame than they declare: ignored, counted
+        if (frame >= b.frames) {   // some exporters write one more frame than they declare: ignored, counted
             ++b.extraFrames;
             continue;
         }
@@ -229,7 +231,9 @@ Bvh parseBvh(std::string_view text, const std::string& source) {
         ++frame;
     }
     if (frame < b.frames)
-        lx.fail("the motion is truncated: " + std::to_string(frame) + " of the " + std::to_string(b.frames) + " frames declared", lx.line);
+        lx.fail("the motion is truncated: " + std::to_string(frame) + " of the " + std::to_string(b.frames) +
+                    " frames declared",
+                lx.line);
     return b;
 }
 

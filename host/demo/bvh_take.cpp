@@ -46,7 +46,8 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
     const std::size_t J = bvh.joints.size();
     std::size_t F = bvh.frames;
     const double rate = 1 / bvh.frameTime;
-    if (o.seconds > 0) F = std::size_t(std::min(double(F), std::floor(o.seconds * rate + 1e-9) + 1));  // in double: any rate
+    if (o.seconds > 0)
+        F = std::size_t(std::min(double(F), std::floor(o.seconds * rate + 1e-9) + 1));  // in double: any rate
     double unit = o.metresPerUnit;
     std::string unitNote;
     if (!(unit > 0)) {
@@ -54,7 +55,9 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
         if (!(h > 0)) throw InputError(bvh.source + ": the rest pose has no height; cannot guess the unit");
         unit = 1.75 / h;
         char b[200];
-        std::snprintf(b, sizeof b, "BVH units taken as %.4g m (rest-pose height %.4g units scaled to 1.75 m); Y-up turned to Z-up", unit, h);
+        std::snprintf(b, sizeof b,
+                      "BVH units taken as %.4g m (rest-pose height %.4g units scaled to 1.75 m); Y-up turned to Z-up",
+                      unit, h);
         unitNote = b;
     }
 
@@ -79,7 +82,8 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
         sk.bone.push_back(B.hasEnd ? vscale(B.endOffset, unit) : Vec3d{0, 0, 0});
     }
     for (std::size_t j = 0; j < J; ++j)
-        if (int p = sk.parent[j]; p >= 0 && vnorm(sk.offset[j]) > vnorm(sk.bone[std::size_t(p)])) sk.bone[std::size_t(p)] = sk.offset[j];
+        if (int p = sk.parent[j]; p >= 0 && vnorm(sk.offset[j]) > vnorm(sk.bone[std::size_t(p)]))
+            sk.bone[std::size_t(p)] = sk.offset[j];
     for (std::size_t j = 0; j < J; ++j) sk.radius.push_back(std::clamp(0.3 * vnorm(sk.bone[j]), 0.03, 0.10));
     // the skeleton in the demo's world is the BVH's turned Y-up -> Z-up; offsets stay in the joint frames
     const Quatd up = qaxis(1, 0, 0, std::numbers::pi / 2);  // (x, y, z) -> (x, -z, y)
@@ -96,9 +100,9 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
     std::map<std::string, std::vector<std::size_t>> byOrder;
     for (std::size_t j = 0; j < J; ++j)
         if (!bvh.joints[j].rotationOrder().empty()) byOrder[bvh.joints[j].rotationOrder()].push_back(j);
-    std::vector<Quat> local(J * F, Quat::identity());   // [j * F + f]
+    std::vector<Quat> local(J * F, Quat::identity());  // [j * F + f]
     std::vector<Quatd> localD(J * F, Quatd::identity());
-    std::vector<Vec3d> trans(J * F);                    // local translation (offset + position channels), metres
+    std::vector<Vec3d> trans(J * F);  // local translation (offset + position channels), metres
     StageRow row;
     row.name = "0 BVH -> poses";
     row.calls = "fromEuler, multiply, rotate";
@@ -218,7 +222,9 @@ Take takeFromBvh(Context& ctx, const Bvh& bvh, const BvhTakeOptions& o) {
     row.errUnit = "component";
     row.ok = worst <= 1;
     char nb[300];
-    std::snprintf(nb, sizeof nb, "%zu joints x %zu frames at %.4g Hz, %zu channel order(s), %d levels; joint positions max err vs CPU %.2g m%s%s",
+    std::snprintf(nb, sizeof nb,
+                  "%zu joints x %zu frames at %.4g Hz, %zu channel order(s), %d levels; joint positions max err vs CPU "
+                  "%.2g m%s%s",
                   J, F, rate, byOrder.size(), maxDepth + 1, errP, unitNote.empty() ? "" : "; ", unitNote.c_str());
     row.note = nb;
     if (!row.ok) row.note += "; OUT OF TOLERANCE vs the CPU reference";

@@ -13,9 +13,9 @@
 namespace quatvk::demo {
 
 struct BvhTakeOptions {
-    std::size_t performers = 1;   ///< copies of the take, each with its own marker noise and occlusion
-    double seconds = 0;           ///< 0 = the whole take, else its first `seconds`
-    double noise = 0.001;         ///< metres
+    std::size_t performers = 1;  ///< copies of the take, each with its own marker noise and occlusion
+    double seconds = 0;          ///< 0 = the whole take, else its first `seconds`
+    double noise = 0.001;        ///< metres
     std::uint64_t seed = 1;
     /// Metres per file unit; 0 = guess from the rest pose (its height taken as 1.75 m).
     double metresPerUnit = 0;

@@ -20,8 +20,8 @@ namespace quatvk::demo {
 
 // ---- the one place the demo calls gpu::sampleTracks (times are double in the library) -------------
 void sampleTracksGpu(Context& ctx, std::span<const std::uint32_t> keyOffsets, std::span<const double> keyTimes,
-                     std::span<const Quat> keys, std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
-                     std::span<Quat> out, bool clamp) {
+                     std::span<const Quat> keys, std::span<const std::uint32_t> queryOffsets,
+                     std::span<const double> queryTimes, std::span<Quat> out, bool clamp) {
     KeyframeTracks tracks{keyOffsets, keyTimes, keys};
     gpu::sampleTracks(ctx, tracks, queryOffsets, queryTimes, out, clamp);
 }
@@ -100,7 +100,8 @@ struct CpuAccum {  // GPU vs CPU errors against per-item tolerances
         row.errUnit = unit;
         if (over) {
             row.ok = false;
-            row.note += (row.note.empty() ? "" : "; ") + std::to_string(over) + " item(s) out of tolerance vs the CPU reference";
+            row.note += (row.note.empty() ? "" : "; ") + std::to_string(over) +
+                        " item(s) out of tolerance vs the CPU reference";
         }
     }
 };
@@ -223,12 +224,14 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
     c1.into(s1, kAlignRotationTol, "rad");
     if (flagMismatch) {
         s1.ok = false;
-        s1.note += (s1.note.empty() ? "" : "; ") + std::to_string(flagMismatch) + " flag(s) differ from the CPU reference";
+        s1.note +=
+            (s1.note.empty() ? "" : "; ") + std::to_string(flagMismatch) + " flag(s) differ from the CPU reference";
     }
     // Truth, flags vs visibility.
     Accum t1, t1t;
     double posMax = 0;
-    for (const auto& t : take.trueT) posMax = std::max(posMax, std::max({std::fabs(t.x), std::fabs(t.y), std::fabs(t.z)}) + 1.0);
+    for (const auto& t : take.trueT)
+        posMax = std::max(posMax, std::max({std::fabs(t.x), std::fabs(t.y), std::fabs(t.z)}) + 1.0);
     // float32 positions: rounding of up to 2^-24 |p| per coordinate (uniform: / sqrt 3), plus the
     // float sums of the GPU path: counted as another such rounding
     double sigmaEff = std::sqrt(sigma * sigma + 2 * std::pow(posMax * 0x1.0p-24, 2));
@@ -251,8 +254,8 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
         StageRow tmp;
         t1t.into(tmp);
         char buf[200];
-        std::snprintf(buf, sizeof buf, "translation error median %.2g m, max %.2g m (bound %.2g m)", tmp.truthMedian, tmp.truthMax,
-                      tmp.truthBoundMax);
+        std::snprintf(buf, sizeof buf, "translation error median %.2g m, max %.2g m (bound %.2g m)", tmp.truthMedian,
+                      tmp.truthMax, tmp.truthBoundMax);
         s1.note += (s1.note.empty() ? "" : "; ") + std::string(buf);
         if (!tmp.ok) s1.ok = false;
     }
@@ -273,8 +276,9 @@ void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, P
     const std::size_t T = P * S;
     // every step-th frame is a key (step in double first: a header may claim any frame rate)
     const double ratio = std::round(take.rate / opt.keyRate);
-    const std::size_t step = ratio >= double(std::max<std::size_t>(F, 1)) ? std::max<std::size_t>(F, 1)
-                                                                           : std::max<std::size_t>(1, std::size_t(ratio > 0 ? ratio : 1));
+    const std::size_t step = ratio >= double(std::max<std::size_t>(F, 1))
+                                 ? std::max<std::size_t>(F, 1)
+                                 : std::max<std::size_t>(1, std::size_t(ratio > 0 ? ratio : 1));
     R.keyRateActual = take.rate / double(step);
     const double dur = take.duration();
     const std::size_t Q = std::size_t(std::floor(dur * opt.queryRate + 1e-9)) + 1;
@@ -320,7 +324,9 @@ void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, P
     s2b.calls = "nlerp";
     s2a.items = s2b.items = NQ;
     R.slerpOut.resize(NQ);
-    s2a.gpuMs = timeMs([&] { sampleTracksGpu(ctx, R.keyOffsets, R.keyTimes, R.keys, R.queryOffsets, R.queryTimes, R.slerpOut, true); });
+    s2a.gpuMs = timeMs([&] {
+        sampleTracksGpu(ctx, R.keyOffsets, R.keyTimes, R.keys, R.queryOffsets, R.queryTimes, R.slerpOut, true);
+    });
     s2a.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
     // NLERP over the same key intervals (the host finds each query's interval).
     std::vector<Quat> q0(NQ), q1(NQ);
@@ -346,7 +352,8 @@ void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, P
     R.nlerpOut.resize(NQ);
     s2b.gpuMs = timeMs([&] { gpu::nlerp(ctx, q0, q1, u, R.nlerpOut); });
     s2b.deviceMs = ctx.lastDeviceTimeNs() / 1e6;
-    s2b.note = "the host's search of each query's key interval (" + std::to_string(int(std::lround(searchMs))) + " ms) is not counted";
+    s2b.note = "the host's search of each query's key interval (" + std::to_string(int(std::lround(searchMs))) +
+               " ms) is not counted";
     {
         std::vector<Quatd> keysD = toD(R.keys), ref(NQ);
         KeyframeTracksd tr{R.keyOffsets, R.keyTimes, keysD};
@@ -382,7 +389,8 @@ void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, P
         Accum ta, tb;
         for (std::size_t j = 0; j < T; ++j)
             for (std::size_t i = R.queryOffsets[j]; i < R.queryOffsets[j + 1]; ++i) {
-                ta.add(qangle(R.slerpOut[i], R.truthAtQuery[i]), qangle(interp[i], R.truthAtQuery[i]) + trackKeyBound[j]);
+                ta.add(qangle(R.slerpOut[i], R.truthAtQuery[i]),
+                       qangle(interp[i], R.truthAtQuery[i]) + trackKeyBound[j]);
                 std::uint32_t a = keyA[i], b = std::min(a + 1, R.keyOffsets[j + 1] - 1);
                 Quatd n = cpu::nlerpOne(trueKeys[a], trueKeys[b], double(u[i]));  // NLERP of the exact keys
                 tb.add(qangle(R.nlerpOut[i], R.truthAtQuery[i]), qangle(n, R.truthAtQuery[i]) + trackKeyBound[j]);
@@ -402,8 +410,9 @@ void stageResample(Context& ctx, const Take& take, const PipelineOptions& opt, P
                 }
     }
     char kr[200];
-    std::snprintf(kr, sizeof kr, "%zu tracks, keys at %.3g Hz (%zu, flagged frames dropped), %zu queries at %.0f Hz + %zu fills",
-                  T, R.keyRateActual, R.keys.size(), Q * T, opt.queryRate, NQ - Q * T);
+    std::snprintf(kr, sizeof kr,
+                  "%zu tracks, keys at %.3g Hz (%zu, flagged frames dropped), %zu queries at %.0f Hz + %zu fills", T,
+                  R.keyRateActual, R.keys.size(), Q * T, opt.queryRate, NQ - Q * T);
     s2a.note = std::string(kr) + (s2a.note.empty() ? "" : "; " + s2a.note);
     R.rows.push_back(s2a);
     R.rows.push_back(s2b);
@@ -464,7 +473,9 @@ void stageJoints(Context& ctx, const Take& take, const PipelineOptions& opt, Pip
     R.rows.push_back(s3a);
 
     // Euler angles of three joints.
-    EulerSeq seq = EulerSeq::parse(!opt.eulerSeq.empty() ? opt.eulerSeq : !take.eulerSeq.empty() ? take.eulerSeq : "YXZ");
+    EulerSeq seq = EulerSeq::parse(!opt.eulerSeq.empty()    ? opt.eulerSeq
+                                   : !take.eulerSeq.empty() ? take.eulerSeq
+                                                            : "YXZ");
     R.eulerSeq = seq.name();
     std::vector<int> pick = !opt.eulerJoints.empty() ? opt.eulerJoints : take.eulerSegments;
     if (pick.empty())
@@ -475,7 +486,8 @@ void stageJoints(Context& ctx, const Take& take, const PipelineOptions& opt, Pip
     if (pick.size() > 3) pick.resize(3);
     for (int s : pick) {
         auto it = std::find(R.jointSeg.begin(), R.jointSeg.end(), s);
-        if (it == R.jointSeg.end()) throw InvalidArgument("segment " + std::to_string(s) + " has no parent: not a joint");
+        if (it == R.jointSeg.end())
+            throw InvalidArgument("segment " + std::to_string(s) + " has no parent: not a joint");
         R.eulerJoints.push_back(int(it - R.jointSeg.begin()));
     }
     const std::size_t K = R.eulerJoints.size(), NE = K * P * F;
@@ -515,7 +527,8 @@ void stageJoints(Context& ctx, const Take& take, const PipelineOptions& opt, Pip
             double lock = seq.proper() ? std::fabs(std::sin(tru[i].y)) : std::fabs(std::cos(tru[i].y));
             R.nearLockCount += lock < std::sin(15 * std::numbers::pi / 180);
             // the first and third angles move by up to 1 / (distance to lock) of the rotation's error
-            t.add(compare::euler(R.euler[i], R.gimbal[i], tru[i], tl[i], seq), ebound[i] * (1 + 2 / std::max(lock, 1e-6)));
+            t.add(compare::euler(R.euler[i], R.gimbal[i], tru[i], tl[i], seq),
+                  ebound[i] * (1 + 2 / std::max(lock, 1e-6)));
         }
         c.into(s3b, kAngleTol, "rad");
         t.into(s3b);
@@ -607,8 +620,8 @@ void stageSummary(PipelineResult& R) {
     s5.maxErrVsCpu = s5.worstCpuRatio;
     s5.tolVsCpu = 1;
     s5.errUnit = "x tol";
-    s5.note = "worst error / tolerance vs CPU " + std::to_string(s5.worstCpuRatio).substr(0, 6) + ", worst truth error / bound " +
-              std::to_string(s5.worstTruthRatio).substr(0, 6);
+    s5.note = "worst error / tolerance vs CPU " + std::to_string(s5.worstCpuRatio).substr(0, 6) +
+              ", worst truth error / bound " + std::to_string(s5.worstTruthRatio).substr(0, 6);
     R.rows.push_back(s5);
     R.ok = s5.ok;
 }
@@ -621,10 +634,13 @@ double gridQueries(double tracks, double seconds, const PipelineOptions& opt) {
 
 PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions& opt) {
     if (take.segments() < 2) throw InvalidArgument("the pipeline needs at least 2 segments (a joint)");
-    if (const double q = gridQueries(double(take.performers) * double(take.segments()), take.duration(), opt); !(q <= kMaxGridQueries)) {
+    if (const double q = gridQueries(double(take.performers) * double(take.segments()), take.duration(), opt);
+        !(q <= kMaxGridQueries)) {
         char b[300];
-        std::snprintf(b, sizeof b, "the take lasts %.6g s: resampled at %.6g Hz, its %zu tracks would need %.3g grid points; at most %.3g",
-                      take.duration(), opt.queryRate, take.performers * take.segments(), q, kMaxGridQueries);
+        std::snprintf(
+            b, sizeof b,
+            "the take lasts %.6g s: resampled at %.6g Hz, its %zu tracks would need %.3g grid points; at most %.3g",
+            take.duration(), opt.queryRate, take.performers * take.segments(), q, kMaxGridQueries);
         throw InvalidArgument(b);
     }
     PipelineResult R;

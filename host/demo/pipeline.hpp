@@ -30,11 +30,10 @@
 
 namespace quatvk::demo {
 
-
 struct PipelineOptions {
-    double keyRate = 30;      ///< key frames per second (every round(rate / keyRate)-th frame)
-    double queryRate = 240;   ///< resampling rate
-    std::string eulerSeq;  ///< "" = the take's hint, else "YXZ" (flexion, abduction, twist of the built-in skeleton)
+    double keyRate = 30;     ///< key frames per second (every round(rate / keyRate)-th frame)
+    double queryRate = 240;  ///< resampling rate
+    std::string eulerSeq;    ///< "" = the take's hint, else "YXZ" (flexion, abduction, twist of the built-in skeleton)
     /// Up to three segments whose joint (relative to the parent) gets Euler angles; empty = the
     /// take's hint, else the built-in knee, hip and shoulder where present, else the first three joints.
     std::vector<int> eulerJoints;
@@ -49,10 +48,10 @@ struct PipelineResult {
     bool ok = true;
 
     // stage 1
-    std::vector<Quat> poseQ;               ///< per group (stage-1 result, unfilled)
+    std::vector<Quat> poseQ;  ///< per group (stage-1 result, unfilled)
     std::vector<Vec3> poseT;
-    std::vector<std::uint32_t> poseFlags;  ///< AlignFlags
-    std::vector<std::uint8_t> flagged;     ///< per group: not trusted (flags != 0)
+    std::vector<std::uint32_t> poseFlags;    ///< AlignFlags
+    std::vector<std::uint8_t> flagged;       ///< per group: not trusted (flags != 0)
     std::vector<double> poseErr, poseBound;  ///< per group: truth angle error and bound (rad); flagged: of the fill
     std::size_t flaggedCount = 0, fewMarkerCount = 0;
     bool flaggedMatchesVisibility = true;  ///< flagged <=> fewer than 3 visible markers
@@ -61,18 +60,18 @@ struct PipelineResult {
     std::vector<double> keyTimes, queryTimes;
     std::vector<Quat> keys, slerpOut, nlerpOut;
     std::vector<Quatd> truthAtQuery;
-    std::size_t gridQueries = 0;           ///< the first gridQueries of every track are the 240 Hz grid
-    std::vector<Quat> filled;              ///< per group: stage 1, flagged frames from the SLERP track
+    std::size_t gridQueries = 0;  ///< the first gridQueries of every track are the 240 Hz grid
+    std::vector<Quat> filled;     ///< per group: stage 1, flagged frames from the SLERP track
     // stage 3
-    std::vector<int> jointSeg;             ///< joint j -> segment (its parent is the skeleton's)
-    std::vector<Quat> relative;            ///< [(p * frames + f) * joints + j]
-    std::vector<int> eulerJoints;          ///< joint indices (into jointSeg)
+    std::vector<int> jointSeg;     ///< joint j -> segment (its parent is the skeleton's)
+    std::vector<Quat> relative;    ///< [(p * frames + f) * joints + j]
+    std::vector<int> eulerJoints;  ///< joint indices (into jointSeg)
     std::string eulerSeq;
-    std::vector<Vec3> euler, eulerTruth;   ///< [(k * performers + p) * frames + f]
+    std::vector<Vec3> euler, eulerTruth;  ///< [(k * performers + p) * frames + f]
     std::vector<std::uint8_t> gimbal;
     std::size_t gimbalCount = 0, nearLockCount = 0;
     // stage 4
-    std::vector<MeanResult> means;         ///< performers * segments session means, then frames crowd means
+    std::vector<MeanResult> means;  ///< performers * segments session means, then frames crowd means
     // stage inputs, with PipelineOptions::keepInputs
     std::vector<Quat> nlerpQ0, nlerpQ1, jointA, jointB, eulerIn, meanIn;
     std::vector<float> nlerpT;
@@ -103,7 +102,7 @@ PoseBound poseBound(const Vec3* src, const float* weight, std::size_t n, double 
 
 /// The one place where the demo calls gpu::sampleTracks (times in double, as the library takes them).
 void sampleTracksGpu(Context& ctx, std::span<const std::uint32_t> keyOffsets, std::span<const double> keyTimes,
-                     std::span<const Quat> keys, std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
-                     std::span<Quat> out, bool clamp);
+                     std::span<const Quat> keys, std::span<const std::uint32_t> queryOffsets,
+                     std::span<const double> queryTimes, std::span<Quat> out, bool clamp);
 
 }  // namespace quatvk::demo

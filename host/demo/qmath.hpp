@@ -44,8 +44,8 @@ template <class A, class B> double qangle(const A& a, const B& b) {
     double na = std::sqrt(qdot(a, a)), nb = std::sqrt(qdot(b, b));
     // 2 acos |d| loses accuracy near 0: use the difference form 4 asin(|a - b| / 2) on the near sign.
     double s = qdot(a, b) < 0 ? -1.0 : 1.0;
-    double dx = double(a.x) / na - s * b.x / nb, dy = double(a.y) / na - s * b.y / nb, dz = double(a.z) / na - s * b.z / nb,
-           dw = double(a.w) / na - s * b.w / nb;
+    double dx = double(a.x) / na - s * b.x / nb, dy = double(a.y) / na - s * b.y / nb,
+           dz = double(a.z) / na - s * b.z / nb, dw = double(a.w) / na - s * b.w / nb;
     double c = std::sqrt(dx * dx + dy * dy + dz * dz + dw * dw);
     return 4.0 * std::asin(std::min(1.0, c / 2));
 }

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <functional>
 #include <cstdio>
-#include <numbers>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "qmath.hpp"
 #include "svg.hpp"
@@ -88,17 +88,18 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
 std::string stageTable(const PipelineResult& r) {
     std::string out;
     char b[400];
-    std::snprintf(b, sizeof b, "%-17s %9s %8s %8s %8s  %-17s %-28s %s\n", "stage", "items", "GPU ms", "CPU ms", "speed-up",
-                  "max err vs CPU", "truth err deg: median/p99/max (bound)", "verdict");
+    std::snprintf(b, sizeof b, "%-17s %9s %8s %8s %8s  %-17s %-28s %s\n", "stage", "items", "GPU ms", "CPU ms",
+                  "speed-up", "max err vs CPU", "truth err deg: median/p99/max (bound)", "verdict");
     out += b;
     for (const auto& s : r.rows) {
         std::string unit = s.errUnit == "component" ? "comp" : s.errUnit;
         std::string err = fmt("%.1e", s.maxErrVsCpu) + " " + unit;
-        std::string truth = s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
-                                             fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
-                                       : (s.name.rfind("5", 0) == 0 ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
-        std::snprintf(b, sizeof b, "%-17s %9zu %8.1f %8.1f %7.1fx  %-17s %-37s %s\n", s.name.c_str(), s.items, s.gpuMs, s.cpuMs,
-                      s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
+        std::string truth =
+            s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
+                             fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
+                       : (s.name.rfind("5", 0) == 0 ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
+        std::snprintf(b, sizeof b, "%-17s %9zu %8.1f %8.1f %7.1fx  %-17s %-37s %s\n", s.name.c_str(), s.items, s.gpuMs,
+                      s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
         out += b;
     }
     return out;
@@ -106,7 +107,8 @@ std::string stageTable(const PipelineResult& r) {
 
 std::vector<std::pair<std::string, std::string>> reproduceCommands(const PipelineResult& r) {
     return {
-        {"1 poses", "quatvk align --groups --src markers_src.npy --dst markers_dst.npy --weights marker_weights.npy -o poses.npy"},
+        {"1 poses",
+         "quatvk align --groups --src markers_src.npy --dst markers_dst.npy --weights marker_weights.npy -o poses.npy"},
         {"2 resample SLERP", "quatvk slerp --tracks --keys keys.npy --times queries.npy --clamp -o tracks_slerp.npy"},
         {"2 resample NLERP", "quatvk slerp --pairs nlerp_pairs.npy --nlerp -o tracks_nlerp.npy"},
         {"3 joints", "quatvk compose -a joint_parent_inv.npy -b joint_child.npy -o joints.npy"},
@@ -115,13 +117,13 @@ std::vector<std::pair<std::string, std::string>> reproduceCommands(const Pipelin
     };
 }
 
-
 namespace {
 
 const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
 
 /// Spans of consecutive true entries as bands at x = index / rate (half a frame either side).
-void addSpans(std::vector<svg::Band>& bands, const std::vector<bool>& on, double rate, const std::string& name, const std::string& color) {
+void addSpans(std::vector<svg::Band>& bands, const std::vector<bool>& on, double rate, const std::string& name,
+              const std::string& color) {
     for (std::size_t i = 0; i < on.size();) {
         if (!on[i]) {
             ++i;
@@ -149,12 +151,14 @@ std::string plotSpeed(const Take& take, const PipelineResult& r, bool standalone
     int seg = take.skeleton.find("left_forearm");
     Window w = plotWindow(take.duration());
     const double qr = Q > 1 ? double(Q - 1) / take.duration() : 240;
-    std::size_t i0 = std::size_t(std::floor(w.t0 * qr + 1e-9)), i1 = std::min(Q - 1, std::size_t(std::floor(w.t1 * qr + 1e-9)));
+    std::size_t i0 = std::size_t(std::floor(w.t0 * qr + 1e-9)),
+                i1 = std::min(Q - 1, std::size_t(std::floor(w.t1 * qr + 1e-9)));
     if (seg < 0) {  // the segment of performer 0 that turns the most in the window
         double best = -1;
         for (std::size_t s = 0; s < S; ++s) {
             double tot = 0;
-            for (std::size_t i = i0; i < i1; ++i) tot += qangle(r.truthAtQuery[r.queryOffsets[s] + i], r.truthAtQuery[r.queryOffsets[s] + i + 1]);
+            for (std::size_t i = i0; i < i1; ++i)
+                tot += qangle(r.truthAtQuery[r.queryOffsets[s] + i], r.truthAtQuery[r.queryOffsets[s] + i + 1]);
             if (tot > best) best = tot, seg = int(s);
         }
     }
@@ -173,7 +177,13 @@ std::string plotSpeed(const Take& take, const PipelineResult& r, bool standalone
         sl.y.push_back(qangle(r.slerpOut[base + i], r.slerpOut[base + i + 1]) * qr * kDeg);
         nl.y.push_back(qangle(r.nlerpOut[base + i], r.nlerpOut[base + i + 1]) * qr * kDeg);
     }
-    svg::Series keys{"keys (" + fmt("%.3g", r.keyRateActual) + " Hz, flagged dropped)", {}, {}, svg::Series::Markers, "#000000", "", 2.5};
+    svg::Series keys{"keys (" + fmt("%.3g", r.keyRateActual) + " Hz, flagged dropped)",
+                     {},
+                     {},
+                     svg::Series::Markers,
+                     "#000000",
+                     "",
+                     2.5};
     for (std::uint32_t k = r.keyOffsets[std::size_t(seg)]; k < r.keyOffsets[std::size_t(seg) + 1]; ++k)
         if (r.keyTimes[k] >= w.t0 && r.keyTimes[k] <= w.t1) keys.x.push_back(r.keyTimes[k]), keys.y.push_back(0);
     p.series = {truth, nl, sl, keys};
@@ -207,8 +217,10 @@ std::string plotSpeed(const Take& take, const PipelineResult& r, bool standalone
     d.series = {dnl, dsl};
     if (caption)
         *caption = "(a) Angular speed of one segment's orientation track, keys at " + fmt("%.3g", r.keyRateActual) +
-                   " Hz (from the noisy stage-1 poses, flagged frames dropped), resampled at 240 Hz. Left: SLERP turns at constant "
-                   "speed within each key interval (flat steps; the steps jump with the key noise), the truth is smooth. Right: the "
+                   " Hz (from the noisy stage-1 poses, flagged frames dropped), resampled at 240 Hz. Left: SLERP turns "
+                   "at constant "
+                   "speed within each key interval (flat steps; the steps jump with the key noise), the truth is "
+                   "smooth. Right: the "
                    "speed minus its interval's mean: NLERP ripples (faster mid-interval), SLERP stays flat.";
     return svg::document({p, d}, 620, 360, "", standalone);
 }
@@ -228,7 +240,10 @@ std::string plotEuler(const Take& take, const PipelineResult& r, bool standalone
         svg::Series ang[3];
         std::vector<bool> near(F), flag(F);
         for (int c = 0; c < 3; ++c) {
-            ang[c].name = std::string(c == 0 ? "1st" : c == 1 ? "2nd" : "3rd") + " about " + char(std::toupper(axn[seq.axis[c]]));
+            ang[c].name = std::string(c == 0   ? "1st"
+                                      : c == 1 ? "2nd"
+                                               : "3rd") +
+                          " about " + char(std::toupper(axn[seq.axis[c]]));
             ang[c].color = kColors[c];
             ang[c].width = 1.3;
         }
@@ -250,9 +265,12 @@ std::string plotEuler(const Take& take, const PipelineResult& r, bool standalone
         panels.push_back(p);
     }
     if (caption)
-        *caption = "(b) Joint angles (" + r.eulerSeq + ", intrinsic when upper case) of three joints of performer 1 over the take, from "
-                   "parent^-1 * child; shaded: within 15 deg of gimbal lock (the first and third angles swing fast there), dots: "
-                   "frames toEuler flagged as locked (" + std::to_string(r.gimbalCount) + " in the whole crowd).";
+        *caption = "(b) Joint angles (" + r.eulerSeq +
+                   ", intrinsic when upper case) of three joints of performer 1 over the take, from "
+                   "parent^-1 * child; shaded: within 15 deg of gimbal lock (the first and third angles swing fast "
+                   "there), dots: "
+                   "frames toEuler flagged as locked (" +
+                   std::to_string(r.gimbalCount) + " in the whole crowd).";
     return svg::document(panels, 420, 340, "", standalone);
 }
 
@@ -285,9 +303,13 @@ std::string plotError(const Take& take, const PipelineResult& r, bool standalone
     p.series = {bound, mx, med};
     addSpans(p.bands, occ, take.rate, "a segment with < 3 visible markers (filled by SLERP)", "#f4a582");
     if (caption)
-        *caption = "(c) Rotation error of the recovered segment orientations against the ground truth, per frame (log scale), with "
-                   "marker noise " + fmt("%.2g", take.noise * 1000) + " mm; shaded: frames where a segment had fewer than 3 visible "
-                   "markers, so stage 1 flagged it and stage 2 filled it from the SLERP track.";
+        *caption =
+            "(c) Rotation error of the recovered segment orientations against the ground truth, per frame (log scale), "
+            "with "
+            "marker noise " +
+            fmt("%.2g", take.noise * 1000) +
+            " mm; shaded: frames where a segment had fewer than 3 visible "
+            "markers, so stage 1 flagged it and stage 2 filled it from the SLERP track.";
     return svg::document({p}, 900, 340, "", standalone);
 }
 
@@ -300,7 +322,8 @@ std::string plotFigure(const Take& take, const PipelineResult& r, bool standalon
         if (sk.parent[s] >= 0) hasChild[std::size_t(sk.parent[s])] = true;
     // size of the figure (for spacing): the spread of the truth at frame 0
     double extent = 0;
-    for (std::size_t s = 0; s < S; ++s) extent = std::max(extent, vnorm(vsub(take.trueT[take.group(0, 0, s)], take.trueT[take.group(0, 0, 0)])));
+    for (std::size_t s = 0; s < S; ++s)
+        extent = std::max(extent, vnorm(vsub(take.trueT[take.group(0, 0, s)], take.trueT[take.group(0, 0, 0)])));
     extent = std::max(extent, 0.3);
     const int instants = 4;
     svg::Plot side, front;
@@ -332,7 +355,9 @@ std::string plotFigure(const Take& take, const PipelineResult& r, bool standalon
             std::size_t g = g0 + s;
             pt[s] = take.trueT[g];
             qr[s] = toQd(r.filled[g]);
-            pr[s] = sk.parent[s] < 0 ? toVd(r.poseT[g]) : vadd(pr[std::size_t(sk.parent[s])], qrot(qr[std::size_t(sk.parent[s])], sk.offset[s]));
+            pr[s] = sk.parent[s] < 0
+                        ? toVd(r.poseT[g])
+                        : vadd(pr[std::size_t(sk.parent[s])], qrot(qr[std::size_t(sk.parent[s])], sk.offset[s]));
         }
         auto emit = [&](svg::Series* out, const Vec3d& a, const Vec3d& b) {
             Vec3d la = qrot(unyaw, vsub(a, origin)), lb = qrot(unyaw, vsub(b, origin));
@@ -361,8 +386,10 @@ std::string plotFigure(const Take& take, const PipelineResult& r, bool standalon
     side.y.lo = front.y.lo = -1.6 * extent;
     side.y.hi = front.y.hi = 1.3 * extent;
     if (caption)
-        *caption = "(d) Performer 1 at " + std::to_string(instants) + " instants, in its own heading frame: the recovered skeleton "
-                   "(forward kinematics of the recovered orientations from the recovered pelvis) over the ground truth.";
+        *caption =
+            "(d) Performer 1 at " + std::to_string(instants) +
+            " instants, in its own heading frame: the recovered skeleton "
+            "(forward kinematics of the recovered orientations from the recovered pelvis) over the ground truth.";
     return svg::document({side, front}, 560, 360, "", standalone);
 }
 
@@ -410,14 +437,16 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
     for (const auto& d : defs) {
         std::string caption;
         files.push_back({d.file, d.make(true, &caption)});
-        figures += "<figure>\n" + d.make(false, nullptr) + "<figcaption>" + htmlEscape(caption) + " (also <code>" + d.file +
-                   "</code>)</figcaption>\n</figure>\n";
+        figures += "<figure>\n" + d.make(false, nullptr) + "<figcaption>" + htmlEscape(caption) + " (also <code>" +
+                   d.file + "</code>)</figcaption>\n</figure>\n";
     }
     std::string h;
-    h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n<title>quatvk demo report</title>\n<style>\n"
+    h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n<title>quatvk demo "
+         "report</title>\n<style>\n"
          "body { font-family: sans-serif; margin: 2em auto; max-width: 1280px; color: #222; line-height: 1.4; }\n"
          "h1 { font-size: 1.6em; } h2 { font-size: 1.2em; margin-top: 1.6em; border-bottom: 1px solid #ddd; }\n"
-         "table { border-collapse: collapse; font-size: 0.9em; } td, th { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }\n"
+         "table { border-collapse: collapse; font-size: 0.9em; } td, th { border: 1px solid #ccc; padding: 3px 8px; "
+         "text-align: right; }\n"
          "th { background: #f0f0f0; } td.l, th.l { text-align: left; }\n"
          ".ok { color: #1a7f37; font-weight: bold; } .fail { color: #c00; font-weight: bold; }\n"
          "figure { margin: 1.2em 0; } figcaption { font-size: 0.9em; color: #444; max-width: 900px; }\n"
@@ -425,60 +454,80 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
          "</style>\n</head>\n<body>\n";
     h += "<h1>quatvk demo: " + htmlEscape(take.source) + "</h1>\n";
     char buf[600];
-    std::snprintf(buf, sizeof buf,
-                  "%zu performers &#215; %zu segments &#215; %zu frames at %.0f Hz (%.1f s): %zu pose problems from %zu marker points "
-                  "(noise %.2g mm per coordinate), processed on <b>%s</b> (%s) in %.1f s. Verdict: <span class=\"%s\">%s</span>.",
-                  take.performers, take.segments(), take.frames, take.rate, take.duration(), take.groups(), take.src.size(), take.noise * 1000,
-                  htmlEscape(info.device).c_str(), htmlEscape(info.deviceType).c_str(), info.seconds, r.ok ? "ok" : "fail",
-                  r.ok ? "every stage within tolerance" : "SOME STAGES FAILED");
+    std::snprintf(
+        buf, sizeof buf,
+        "%zu performers &#215; %zu segments &#215; %zu frames at %.0f Hz (%.1f s): %zu pose problems from %zu marker "
+        "points "
+        "(noise %.2g mm per coordinate), processed on <b>%s</b> (%s) in %.1f s. Verdict: <span class=\"%s\">%s</span>.",
+        take.performers, take.segments(), take.frames, take.rate, take.duration(), take.groups(), take.src.size(),
+        take.noise * 1000, htmlEscape(info.device).c_str(), htmlEscape(info.deviceType).c_str(), info.seconds,
+        r.ok ? "ok" : "fail", r.ok ? "every stage within tolerance" : "SOME STAGES FAILED");
     h += std::string("<p>") + buf + "</p>\n<p>Command: <code>" + htmlEscape(info.command) + "</code></p>\n";
-    h += "<h2>Stages</h2>\n<table>\n<tr><th class=\"l\">stage</th><th class=\"l\">library calls</th><th>items</th><th>GPU ms</th>"
-         "<th>of it device ms</th><th>CPU ms</th><th>speed-up</th><th>max err vs CPU</th><th>truth err median / p99 / max (deg)</th><th>bound (deg)</th>"
+    h += "<h2>Stages</h2>\n<table>\n<tr><th class=\"l\">stage</th><th class=\"l\">library "
+         "calls</th><th>items</th><th>GPU ms</th>"
+         "<th>of it device ms</th><th>CPU ms</th><th>speed-up</th><th>max err vs CPU</th><th>truth err median / p99 / "
+         "max (deg)</th><th>bound (deg)</th>"
          "<th>verdict</th></tr>\n";
     for (const auto& s : r.rows) {
-        std::snprintf(buf, sizeof buf,
-                      "<tr><td class=\"l\">%s</td><td class=\"l\">%s</td><td>%zu</td><td>%.1f</td><td>%.1f</td><td>%.1f</td><td>%.1fx</td><td>%.1e %s</td>",
-                      htmlEscape(s.name).c_str(), htmlEscape(s.calls).c_str(), s.items, s.gpuMs, s.deviceMs, s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0,
-                      s.maxErrVsCpu, htmlEscape(s.errUnit).c_str());
+        std::snprintf(
+            buf, sizeof buf,
+            "<tr><td class=\"l\">%s</td><td "
+            "class=\"l\">%s</td><td>%zu</td><td>%.1f</td><td>%.1f</td><td>%.1f</td><td>%.1fx</td><td>%.1e %s</td>",
+            htmlEscape(s.name).c_str(), htmlEscape(s.calls).c_str(), s.items, s.gpuMs, s.deviceMs, s.cpuMs,
+            s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, s.maxErrVsCpu, htmlEscape(s.errUnit).c_str());
         h += buf;
         if (s.hasTruth)
-            h += "<td>" + fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " + fmt("%.3g", s.truthMax * kDeg) +
-                 "</td><td>" + fmt("%.2g", s.truthBoundMax * kDeg) + "</td>";
+            h += "<td>" + fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
+                 fmt("%.3g", s.truthMax * kDeg) + "</td><td>" + fmt("%.2g", s.truthBoundMax * kDeg) + "</td>";
         else if (s.name.rfind("5", 0) == 0)
             h += "<td>" + fmt("%.2f", s.worstTruthRatio) + " of the bound (worst)</td><td>-</td>";
-        else
-            h += "<td>-</td><td>-</td>";
+        else h += "<td>-</td><td>-</td>";
         h += std::string("<td class=\"") + (s.ok ? "ok\">ok" : "fail\">FAIL") + "</td></tr>\n";
     }
     h += "</table>\n<ul>\n";
     for (const auto& s : r.rows)
         if (!s.note.empty()) h += "<li><b>" + htmlEscape(s.name) + "</b>: " + htmlEscape(s.note) + "</li>\n";
     h += "</ul>\n";
-    h += "<p>GPU ms: wall time of the stage's batched library calls (one call per operation, after a warm-up that compiles the "
-         "pipelines); device ms: the part the device spent in its kernels (timestamp queries), the rest is data movement "
-         "and the host's share of the work (Horn's 4x4 eigenproblems and the means' are finished on the host). CPU ms: the double-precision CPU reference (quatvk::cpu) on the same inputs. Max err vs CPU is held to the "
-         "library's tolerances (quaternion components 2e-6, angles 4e-6 rad, SLERP 1e-6, rotations from alignGroups 2e-6 rad, "
+    h += "<p>GPU ms: wall time of the stage's batched library calls (one call per operation, after a warm-up that "
+         "compiles the "
+         "pipelines); device ms: the part the device spent in its kernels (timestamp queries), the rest is data "
+         "movement "
+         "and the host's share of the work (Horn's 4x4 eigenproblems and the means' are finished on the host). CPU ms: "
+         "the double-precision CPU reference (quatvk::cpu) on the same inputs. Max err vs CPU is held to the "
+         "library's tolerances (quaternion components 2e-6, angles 4e-6 rad, SLERP 1e-6, rotations from alignGroups "
+         "2e-6 rad, "
          "from meanGroups 2e-6 rad scaled by conditioning as <code>quatvk validate</code> does). The truth error is "
-         "the rotation angle to the ground truth; each item is held to its own bound: stage 1 7&#963;/&#8730;&#955;<sub>min</sub> "
-         "of its visible markers' inertia (&#963; = the noise plus float32 rounding), stage 2 the interpolation error of the exact "
-         "keys plus the worst key bound of the track, stage 3 the sum of the two segments' bounds (Euler angles: divided by the "
+         "the rotation angle to the ground truth; each item is held to its own bound: stage 1 "
+         "7&#963;/&#8730;&#955;<sub>min</sub> "
+         "of its visible markers' inertia (&#963; = the noise plus float32 rounding), stage 2 the interpolation error "
+         "of the exact "
+         "keys plus the worst key bound of the track, stage 3 the sum of the two segments' bounds (Euler angles: "
+         "divided by the "
          "distance to gimbal lock), stage 4 4 &#215; the worst item bound / the relative eigenvalue gap.</p>\n";
     h += "<h2>Plots</h2>\n" + figures;
     h += "<h2>What each stage demonstrates</h2>\n<ol>\n"
-         "<li><b>Markers &#8594; segment poses</b> (<code>alignGroups</code>): every segment of every frame of every performer is one "
-         "weighted Horn problem (weights = visibility) in one call; frames with fewer than 3 visible markers come back flagged "
+         "<li><b>Markers &#8594; segment poses</b> (<code>alignGroups</code>): every segment of every frame of every "
+         "performer is one "
+         "weighted Horn problem (weights = visibility) in one call; frames with fewer than 3 visible markers come back "
+         "flagged "
          "(exactly those: checked) and are not trusted.</li>\n"
-         "<li><b>Poses &#8594; animation at another rate</b> (<code>sampleTracks</code>, <code>nlerp</code>): ragged keyframe tracks "
+         "<li><b>Poses &#8594; animation at another rate</b> (<code>sampleTracks</code>, <code>nlerp</code>): ragged "
+         "keyframe tracks "
          "(flagged frames dropped) resampled at 240 Hz; the flagged frames are filled from the SLERP track.</li>\n"
-         "<li><b>Joint angles</b> (<code>inverse</code>, <code>multiply</code>, <code>toEuler</code>): parent&#8315;&#185;&#183;child for every "
+         "<li><b>Joint angles</b> (<code>inverse</code>, <code>multiply</code>, <code>toEuler</code>): "
+         "parent&#8315;&#185;&#183;child for every "
          "joint, Euler angles of three joints with gimbal-lock flags.</li>\n"
-         "<li><b>Means</b> (<code>meanGroups</code>): the mean orientation of every segment over the session and of one segment over "
+         "<li><b>Means</b> (<code>meanGroups</code>): the mean orientation of every segment over the session and of "
+         "one segment over "
          "the crowd per frame, in one call.</li>\n"
          "<li><b>Validation</b>: every stage against the CPU reference and against the ground truth.</li>\n</ol>\n";
     h += "<h2>Reproduce a stage with the quatvk command</h2>\n<p>";
-    h += info.exported ? "The .npy files below were written by <code>--export</code> into this folder."
-                       : "Run the demo with <code>--export</code> to write the .npy files these commands read (into this folder).";
-    h += " Layouts are the CLI's own (<code>quatvk &lt;command&gt; --help</code>); ids are group or track indices.</p>\n<pre>";
+    h +=
+        info.exported
+            ? "The .npy files below were written by <code>--export</code> into this folder."
+            : "Run the demo with <code>--export</code> to write the .npy files these commands read (into this folder).";
+    h += " Layouts are the CLI's own (<code>quatvk &lt;command&gt; --help</code>); ids are group or track "
+         "indices.</p>\n<pre>";
     for (const auto& [stage, cmd] : reproduceCommands(r)) h += htmlEscape("# " + stage + "\n" + cmd + "\n");
     h += "</pre>\n</body>\n</html>\n";
     files.push_back({"report.html", h});

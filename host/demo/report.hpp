@@ -12,10 +12,10 @@ namespace quatvk::demo {
 
 struct RunInfo {
     std::string device, deviceType, driver;
-    std::string command;        ///< the command line that ran
-    double seconds = 0;         ///< wall time of the whole run
-    double generateMs = 0;      ///< building the take (generator or BVH + forward kinematics)
-    bool exported = false;      ///< --export wrote the .npy files
+    std::string command;    ///< the command line that ran
+    double seconds = 0;     ///< wall time of the whole run
+    double generateMs = 0;  ///< building the take (generator or BVH + forward kinematics)
+    bool exported = false;  ///< --export wrote the .npy files
 };
 
 /// summary.json: device, sizes, one object per stage (name, items, gpu_ms, cpu_ms,

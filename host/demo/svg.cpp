@@ -101,7 +101,8 @@ std::vector<double> niceTicks(double lo, double hi, int target) {
             step = m * mag;
             break;
         }
-    for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) t.push_back(std::fabs(v) < 1e-12 * step ? 0.0 : v);
+    for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step)
+        t.push_back(std::fabs(v) < 1e-12 * step ? 0.0 : v);
     return t;
 }
 
@@ -146,15 +147,15 @@ std::string Plot::render(double X, double Y, double W, double H) const {
     }
     Scale sx{xlo, xhi, px0, px1, x.log && !bars}, sy{ylo, yhi, py0, py1, y.log};
     std::string o = "<g class=\"plot\">\n";
-    o += "<rect x=\"" + num(px0) + "\" y=\"" + num(py1) + "\" width=\"" + num(px1 - px0) + "\" height=\"" + num(py0 - py1) +
-         "\" fill=\"#ffffff\" stroke=\"none\"/>\n";
+    o += "<rect x=\"" + num(px0) + "\" y=\"" + num(py1) + "\" width=\"" + num(px1 - px0) + "\" height=\"" +
+         num(py0 - py1) + "\" fill=\"#ffffff\" stroke=\"none\"/>\n";
     // bands
     std::map<std::string, std::string> legendBands;
     for (const auto& b : bands) {
         double a = std::clamp(sx(b.x0), px0, px1), c = std::clamp(sx(b.x1), px0, px1);
         if (c - a < 0.8) c = a + 0.8;
-        o += "<rect x=\"" + num(a) + "\" y=\"" + num(py1) + "\" width=\"" + num(c - a) + "\" height=\"" + num(py0 - py1) +
-             "\" fill=\"" + b.color + "\" fill-opacity=\"0.45\" stroke=\"none\"/>\n";
+        o += "<rect x=\"" + num(a) + "\" y=\"" + num(py1) + "\" width=\"" + num(c - a) + "\" height=\"" +
+             num(py0 - py1) + "\" fill=\"" + b.color + "\" fill-opacity=\"0.45\" stroke=\"none\"/>\n";
         if (!b.name.empty()) legendBands.emplace(b.name, b.color);
     }
     // grid and ticks
@@ -180,7 +181,8 @@ std::string Plot::render(double X, double Y, double W, double H) const {
     }
     if (!grid.empty()) o += "<path d=\"" + grid + "\" stroke=\"#e5e5e5\" stroke-width=\"1\" fill=\"none\"/>\n";
     // data
-    const std::size_t nb = std::max<std::size_t>(1, std::count_if(series.begin(), series.end(), [](const Series& s) { return s.kind == Series::Bars; }));
+    const std::size_t nb = std::max<std::size_t>(
+        1, std::count_if(series.begin(), series.end(), [](const Series& s) { return s.kind == Series::Bars; }));
     std::size_t bi = 0;
     o += "<g clip-path=\"none\">\n";
     for (const auto& s : series) {
@@ -188,8 +190,9 @@ std::string Plot::render(double X, double Y, double W, double H) const {
             std::string pts;
             auto flush = [&] {
                 if (pts.find(' ') != std::string::npos)
-                    o += "<polyline points=\"" + pts + "\" fill=\"none\" stroke=\"" + s.color + "\" stroke-width=\"" + num(s.width) + "\"" +
-                         (s.dash.empty() ? "" : " stroke-dasharray=\"" + s.dash + "\"") + " stroke-linejoin=\"round\"/>\n";
+                    o += "<polyline points=\"" + pts + "\" fill=\"none\" stroke=\"" + s.color + "\" stroke-width=\"" +
+                         num(s.width) + "\"" + (s.dash.empty() ? "" : " stroke-dasharray=\"" + s.dash + "\"") +
+                         " stroke-linejoin=\"round\"/>\n";
                 pts.clear();
             };
             for (std::size_t i = 0; i < s.y.size(); ++i) {
@@ -211,8 +214,8 @@ std::string Plot::render(double X, double Y, double W, double H) const {
                 if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || (y.log && s.y[i] <= 0)) continue;
                 double a = sx(s.x[i]), b = sy(s.y[i]);
                 if (a < px0 - 1 || a > px1 + 1 || b < py1 - 1 || b > py0 + 1) continue;
-                d += "M" + num(a - r) + " " + num(b) + "a" + num(r) + " " + num(r) + " 0 1 0 " + num(2 * r) + " 0a" + num(r) + " " + num(r) +
-                     " 0 1 0 " + num(-2 * r) + " 0";
+                d += "M" + num(a - r) + " " + num(b) + "a" + num(r) + " " + num(r) + " 0 1 0 " + num(2 * r) + " 0a" +
+                     num(r) + " " + num(r) + " 0 1 0 " + num(-2 * r) + " 0";
             }
             if (!d.empty()) o += "<path d=\"" + d + "\" fill=\"" + s.color + "\" stroke=\"none\"/>\n";
         } else {
@@ -221,31 +224,31 @@ std::string Plot::render(double X, double Y, double W, double H) const {
                 if (!std::isfinite(s.y[i]) || (y.log && s.y[i] <= 0)) continue;
                 double a = px0 + gw * double(i) + gw * 0.15 + bw * double(bi), top = std::max(sy(s.y[i]), py1);
                 double base = y.log ? py0 : sy(std::max(0.0, ylo));
-                o += "<rect x=\"" + num(a) + "\" y=\"" + num(top) + "\" width=\"" + num(bw) + "\" height=\"" + num(std::max(0.0, base - top)) +
-                     "\" fill=\"" + s.color + "\"/>\n";
+                o += "<rect x=\"" + num(a) + "\" y=\"" + num(top) + "\" width=\"" + num(bw) + "\" height=\"" +
+                     num(std::max(0.0, base - top)) + "\" fill=\"" + s.color + "\"/>\n";
             }
             ++bi;
         }
     }
     o += "</g>\n";
     for (const auto& l : labels)
-        o += "<text x=\"" + num(sx(l.x)) + "\" y=\"" + num(sy(l.y)) + "\" text-anchor=\"middle\" font-size=\"11\" fill=\"#333333\">" +
-             escape(l.text) + "</text>\n";
+        o += "<text x=\"" + num(sx(l.x)) + "\" y=\"" + num(sy(l.y)) +
+             "\" text-anchor=\"middle\" font-size=\"11\" fill=\"#333333\">" + escape(l.text) + "</text>\n";
     if (bars) {
         double gw = (px1 - px0) / double(categories.size());
         for (std::size_t i = 0; i < categories.size(); ++i)
-            o += "<text x=\"" + num(px0 + gw * (double(i) + 0.5)) + "\" y=\"" + num(py0 + 16) + "\" text-anchor=\"middle\" font-size=\"10\">" +
-                 escape(categories[i]) + "</text>\n";
+            o += "<text x=\"" + num(px0 + gw * (double(i) + 0.5)) + "\" y=\"" + num(py0 + 16) +
+                 "\" text-anchor=\"middle\" font-size=\"10\">" + escape(categories[i]) + "</text>\n";
     }
     // frame, ticks, titles
     o += "<path d=\"M" + num(px0) + " " + num(py1) + "V" + num(py0) + "H" + num(px1) + (ticks.empty() ? "" : ticks) +
          "\" stroke=\"#333333\" stroke-width=\"1\" fill=\"none\"/>\n";
-    o += "<text x=\"" + num((px0 + px1) / 2) + "\" y=\"" + num(Y + 18) + "\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">" +
-         escape(title) + "</text>\n";
-    o += "<text x=\"" + num((px0 + px1) / 2) + "\" y=\"" + num(Y + H - 8) + "\" text-anchor=\"middle\" font-size=\"12\">" + escape(axisTitle(x)) +
-         "</text>\n";
-    o += "<text transform=\"translate(" + num(X + 14) + " " + num((py0 + py1) / 2) + ") rotate(-90)\" text-anchor=\"middle\" font-size=\"12\">" +
-         escape(axisTitle(y)) + "</text>\n";
+    o += "<text x=\"" + num((px0 + px1) / 2) + "\" y=\"" + num(Y + 18) +
+         "\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">" + escape(title) + "</text>\n";
+    o += "<text x=\"" + num((px0 + px1) / 2) + "\" y=\"" + num(Y + H - 8) +
+         "\" text-anchor=\"middle\" font-size=\"12\">" + escape(axisTitle(x)) + "</text>\n";
+    o += "<text transform=\"translate(" + num(X + 14) + " " + num((py0 + py1) / 2) +
+         ") rotate(-90)\" text-anchor=\"middle\" font-size=\"12\">" + escape(axisTitle(y)) + "</text>\n";
     // legend (top right, inside)
     std::vector<std::pair<const Series*, std::pair<std::string, std::string>>> items;
     for (const auto& s : series)
@@ -263,31 +266,35 @@ std::string Plot::render(double X, double Y, double W, double H) const {
             const Series* s = items[i].first;
             const std::string& color = items[i].second.second;
             if (!s || s->kind == Series::Bars)
-                o += "<rect x=\"" + num(lx + 6) + "\" y=\"" + num(yy - 5) + "\" width=\"18\" height=\"9\" fill=\"" + color + "\"" +
-                     (s ? "" : " fill-opacity=\"0.45\"") + "/>\n";
+                o += "<rect x=\"" + num(lx + 6) + "\" y=\"" + num(yy - 5) + "\" width=\"18\" height=\"9\" fill=\"" +
+                     color + "\"" + (s ? "" : " fill-opacity=\"0.45\"") + "/>\n";
             else if (s->kind == Series::Markers)
                 o += "<circle cx=\"" + num(lx + 15) + "\" cy=\"" + num(yy) + "\" r=\"3\" fill=\"" + color + "\"/>\n";
             else
                 o += "<path d=\"M" + num(lx + 6) + " " + num(yy) + "h18\" stroke=\"" + color + "\" stroke-width=\"2\"" +
                      (s->dash.empty() ? "" : " stroke-dasharray=\"" + s->dash + "\"") + "/>\n";
-            o += "<text x=\"" + num(lx + 30) + "\" y=\"" + num(yy + 4) + "\" font-size=\"11\">" + escape(items[i].second.first) + "</text>\n";
+            o += "<text x=\"" + num(lx + 30) + "\" y=\"" + num(yy + 4) + "\" font-size=\"11\">" +
+                 escape(items[i].second.first) + "</text>\n";
         }
     }
     o += "</g>\n";
     return o;
 }
 
-std::string document(const std::vector<Plot>& panels, double panelWidth, double height, const std::string& title, bool standalone) {
+std::string document(const std::vector<Plot>& panels, double panelWidth, double height, const std::string& title,
+                     bool standalone) {
     double top = title.empty() ? 0 : 26;
     double W = panelWidth * double(panels.size()), H = height + top;
     std::string o;
     if (standalone) o += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-    o += "<svg" + std::string(standalone ? " xmlns=\"http://www.w3.org/2000/svg\"" : "") + " width=\"" + num(W) + "\" height=\"" + num(H) +
-         "\" viewBox=\"0 0 " + num(W) + " " + num(H) + "\" font-family=\"sans-serif\">\n";
+    o += "<svg" + std::string(standalone ? " xmlns=\"http://www.w3.org/2000/svg\"" : "") + " width=\"" + num(W) +
+         "\" height=\"" + num(H) + "\" viewBox=\"0 0 " + num(W) + " " + num(H) + "\" font-family=\"sans-serif\">\n";
     o += "<rect width=\"" + num(W) + "\" height=\"" + num(H) + "\" fill=\"#fafafa\"/>\n";
     if (!title.empty())
-        o += "<text x=\"" + num(W / 2) + "\" y=\"18\" text-anchor=\"middle\" font-size=\"15\" font-weight=\"bold\">" + escape(title) + "</text>\n";
-    for (std::size_t i = 0; i < panels.size(); ++i) o += panels[i].render(panelWidth * double(i), top, panelWidth, height);
+        o += "<text x=\"" + num(W / 2) + "\" y=\"18\" text-anchor=\"middle\" font-size=\"15\" font-weight=\"bold\">" +
+             escape(title) + "</text>\n";
+    for (std::size_t i = 0; i < panels.size(); ++i)
+        o += panels[i].render(panelWidth * double(i), top, panelWidth, height);
     o += "</svg>\n";
     return o;
 }

@@ -10,12 +10,12 @@ namespace quatvk::demo::svg {
 
 struct Series {
     enum Kind { Line, Markers, Bars };
-    std::string name;              ///< legend text ("" = not in the legend)
-    std::vector<double> x, y;      ///< a NaN in y (or x) breaks a line; Bars: y per category, x unused
+    std::string name;          ///< legend text ("" = not in the legend)
+    std::vector<double> x, y;  ///< a NaN in y (or x) breaks a line; Bars: y per category, x unused
     Kind kind = Line;
     std::string color = "#1f77b4";
-    std::string dash;              ///< stroke-dasharray, "" = solid
-    double width = 1.5;            ///< line width or marker radius
+    std::string dash;    ///< stroke-dasharray, "" = solid
+    double width = 1.5;  ///< line width or marker radius
 };
 
 /// A shaded vertical span x0..x1 (occlusion, gimbal-lock frames); the first of each name is in the legend.
@@ -30,9 +30,9 @@ struct Label {  ///< text at data coordinates
 };
 
 struct Axis {
-    std::string label, unit;       ///< shown as "label (unit)"
-    double lo = 0, hi = 0;         ///< lo == hi: from the data (padded, rounded to ticks)
-    bool log = false;              ///< log10 scale (values <= 0 are left out)
+    std::string label, unit;  ///< shown as "label (unit)"
+    double lo = 0, hi = 0;    ///< lo == hi: from the data (padded, rounded to ticks)
+    bool log = false;         ///< log10 scale (values <= 0 are left out)
 };
 
 struct Plot {

@@ -109,7 +109,9 @@ struct Performer {
     std::vector<Dof> dof;  // 3 per segment: flex (about y), abduction (about x), twist (about z)
 
     double gait(double t) const { return 2 * kPi * gaitFreq * t + gaitPhase0; }
-    double heading(double t) const { return heading0 + turnRate * t + turnAmp * std::sin(2 * kPi * turnFreq * t + turnPhase); }
+    double heading(double t) const {
+        return heading0 + turnRate * t + turnAmp * std::sin(2 * kPi * turnFreq * t + turnPhase);
+    }
     double reach(double t) const {  // smooth bumps of 2.4 s
         double r = 0;
         for (int k = 0; k < reaches; ++k) {
@@ -128,7 +130,8 @@ struct Motion {
     Quatd local(const Performer& P, std::size_t s, double t) const {
         double g = P.gait(t), r = P.reach(t);
         const Dof* d = &P.dof[3 * s];
-        Quatd q = qmul(qmul(qaxis(0, 1, 0, d[0].at(g, r, t)), qaxis(1, 0, 0, d[1].at(g, r, t))), qaxis(0, 0, 1, d[2].at(g, r, t)));
+        Quatd q = qmul(qmul(qaxis(0, 1, 0, d[0].at(g, r, t)), qaxis(1, 0, 0, d[1].at(g, r, t))),
+                       qaxis(0, 0, 1, d[2].at(g, r, t)));
         if (s == 0) q = qmul(qaxis(0, 0, 1, P.heading(t)), q);
         return q;
     }
@@ -167,7 +170,8 @@ Performer makePerformer(const Skeleton& sk, Rng& rng, std::size_t p, std::size_t
     std::size_t side = std::size_t(std::ceil(std::sqrt(double(count))));
     P.start = {3.0 * double(p % side), 3.0 * double(p / side), 0.95};
     P.reaches = 0;
-    for (double t0 = rng.uniform(0.0, 1.5); t0 < seconds && P.reaches < 8; t0 += rng.uniform(3.0, 6.0)) P.reachTimes[P.reaches++] = t0;
+    for (double t0 = rng.uniform(0.0, 1.5); t0 < seconds && P.reaches < 8; t0 += rng.uniform(3.0, 6.0))
+        P.reachTimes[P.reaches++] = t0;
     P.dof.resize(3 * sk.size());
     for (std::size_t s = 0; s < sk.size(); ++s) {
         const std::string& n = sk.names[s];
@@ -203,9 +207,9 @@ Performer makePerformer(const Skeleton& sk, Rng& rng, std::size_t p, std::size_t
             setDof(d[0], rng, 0.0, 0.35, side_phase + kPi, -2.8, 1.0, 0.06);
             setDof(d[1], rng, -0.2 * sgn, 0.05, side_phase, -1.6, 1.6, 0.06);
             setDof(d[2], rng, 0.1 * sgn, 0.1, side_phase, -1.2, 1.2, 0.08);
-            d[0].reachAmp = left ? -1.3 : -0.2;   // the left arm reaches forward (and the right a little)
-            d[1].reachAmp = left ? -2.2 : 0.0;    // and out to the side: the middle angle near -85 degrees
-        } else if (base == "forearm") {  // elbow: flexion forward is negative about y
+            d[0].reachAmp = left ? -1.3 : -0.2;  // the left arm reaches forward (and the right a little)
+            d[1].reachAmp = left ? -2.2 : 0.0;   // and out to the side: the middle angle near -85 degrees
+        } else if (base == "forearm") {          // elbow: flexion forward is negative about y
             setDof(d[0], rng, -0.4, 0.2, side_phase + kPi, -2.5, 0.0, 0.08);
             setDof(d[1], rng, 0, 0, 0, -0.05, 0.05, 0.01);
             setDof(d[2], rng, 0, 0.1, side_phase, -1.4, 1.4, 0.1);
@@ -231,8 +235,8 @@ Performer makePerformer(const Skeleton& sk, Rng& rng, std::size_t p, std::size_t
 
 Skeleton builtinSkeleton(std::size_t segments) {
     if (segments < 1 || segments > kBuiltinSegments)
-        throw InvalidArgument("the built-in skeleton has 1.." + std::to_string(kBuiltinSegments) + " segments, asked for " +
-                              std::to_string(segments));
+        throw InvalidArgument("the built-in skeleton has 1.." + std::to_string(kBuiltinSegments) +
+                              " segments, asked for " + std::to_string(segments));
     Skeleton sk;
     for (std::size_t s = 0; s < segments; ++s) {
         sk.names.push_back(kSegments[s].name);
@@ -257,7 +261,8 @@ Take generateTake(const TakeOptions& o) {
     auto motion = std::make_shared<Motion>();
     motion->skeleton = take.skeleton;
     Rng rng(o.seed);
-    for (std::size_t p = 0; p < o.performers; ++p) motion->perf.push_back(makePerformer(take.skeleton, rng, p, o.performers, o.seconds));
+    for (std::size_t p = 0; p < o.performers; ++p)
+        motion->perf.push_back(makePerformer(take.skeleton, rng, p, o.performers, o.seconds));
 
     const std::size_t S = take.segments(), F = take.frames;
     take.trueQ.resize(take.groups());
@@ -279,10 +284,10 @@ Take generateTake(const TakeOptions& o) {
             for (std::size_t s = 0; s < S; ++s) {
                 take.trueQ[g0 + s] = q[s];
                 int par = take.skeleton.parent[s];
-                if (par < 0)
-                    take.trueT[g0 + s] = {root.x, root.y, root.z + 0.02 * std::cos(2 * P.gait(t))};
+                if (par < 0) take.trueT[g0 + s] = {root.x, root.y, root.z + 0.02 * std::cos(2 * P.gait(t))};
                 else
-                    take.trueT[g0 + s] = vadd(take.trueT[g0 + std::size_t(par)], qrot(q[std::size_t(par)], take.skeleton.offset[s]));
+                    take.trueT[g0 + s] =
+                        vadd(take.trueT[g0 + std::size_t(par)], qrot(q[std::size_t(par)], take.skeleton.offset[s]));
             }
         }
     }
@@ -311,13 +316,15 @@ void placeMarkers(Take& take, std::uint64_t seed, double occlusionRate, double d
         for (int k = 0; k < m; ++k) {
             double phi = 2 * kPi * (k + rng.uniform(-0.2, 0.2)) / m;
             double u = (k % 2 ? 0.7 : 0.3) + rng.uniform(-0.1, 0.1);
-            take.markerLocal.push_back(vadd(vscale(bone, u), vadd(vscale(e1, r * std::cos(phi)), vscale(e2, r * std::sin(phi)))));
+            take.markerLocal.push_back(
+                vadd(vscale(bone, u), vadd(vscale(e1, r * std::cos(phi)), vscale(e2, r * std::sin(phi)))));
         }
         take.markerOffsets.push_back(std::uint32_t(take.markerLocal.size()));
     }
     const std::size_t perFrame = take.markerLocal.size();
     const std::size_t points = P * F * perFrame;
-    if (points > 0xFFFFFFF0ull) throw InvalidArgument("the take is too large: " + std::to_string(points) + " marker points (at most 2^32)");
+    if (points > 0xFFFFFFF0ull)
+        throw InvalidArgument("the take is too large: " + std::to_string(points) + " marker points (at most 2^32)");
     take.offsets.resize(take.groups() + 1);
     take.src.resize(points);
     take.dst.resize(points);
@@ -345,11 +352,14 @@ void placeMarkers(Take& take, std::uint64_t seed, double occlusionRate, double d
                 const Quatd& q = take.trueQ[g];
                 const Vec3d& T = take.trueT[g];
                 for (std::uint32_t k = take.markerOffsets[s]; k < take.markerOffsets[s + 1]; ++k, ++i) {
-                    if (t >= markerUntil[k] && occ.uniform() < occlusionRate * dt) markerUntil[k] = t + occ.uniform(0.03, 0.3);
-                    bool hidden = t < markerUntil[k] || (t < segUntil[s] && int(k - take.markerOffsets[s]) >= segKeep[s]);
+                    if (t >= markerUntil[k] && occ.uniform() < occlusionRate * dt)
+                        markerUntil[k] = t + occ.uniform(0.03, 0.3);
+                    bool hidden =
+                        t < markerUntil[k] || (t < segUntil[s] && int(k - take.markerOffsets[s]) >= segKeep[s]);
                     const Vec3d& a = take.markerLocal[k];
                     Vec3d b = vadd(T, qrot(q, a));
-                    b = {b.x + take.noise * rng.normal(), b.y + take.noise * rng.normal(), b.z + take.noise * rng.normal()};
+                    b = {b.x + take.noise * rng.normal(), b.y + take.noise * rng.normal(),
+                         b.z + take.noise * rng.normal()};
                     take.src[i] = toVf(a);
                     take.dst[i] = toVf(b);
                     take.weight[i] = hidden ? 0.0f : 1.0f;

@@ -21,10 +21,10 @@ namespace quatvk::demo {
 
 struct Skeleton {
     std::vector<std::string> names;
-    std::vector<int> parent;      ///< -1 for the root; a parent always comes before its children
-    std::vector<Vec3d> offset;    ///< the joint's position in the parent's frame (root: 0)
-    std::vector<Vec3d> bone;      ///< the segment's long axis in its own frame (to its first child)
-    std::vector<double> radius;   ///< marker distance from the bone axis
+    std::vector<int> parent;     ///< -1 for the root; a parent always comes before its children
+    std::vector<Vec3d> offset;   ///< the joint's position in the parent's frame (root: 0)
+    std::vector<Vec3d> bone;     ///< the segment's long axis in its own frame (to its first child)
+    std::vector<double> radius;  ///< marker distance from the bone axis
     std::size_t size() const { return names.size(); }
     /// Depth of each segment in the hierarchy (root 0).
     std::vector<int> depth() const;
@@ -40,19 +40,19 @@ inline constexpr std::size_t kBuiltinSegments = 21;
 using TruthFn = std::function<void(std::size_t performer, double t, Quatd* outSegments)>;
 
 struct Take {
-    std::string source;           ///< "built-in (seed 1)" or the BVH path
+    std::string source;  ///< "built-in (seed 1)" or the BVH path
     Skeleton skeleton;
     std::size_t performers = 0, frames = 0;
-    double rate = 120;            ///< frames per second
-    double noise = 0;             ///< marker noise, standard deviation per coordinate (metres)
+    double rate = 120;                         ///< frames per second
+    double noise = 0;                          ///< marker noise, standard deviation per coordinate (metres)
     std::vector<std::uint32_t> markerOffsets;  ///< CSR per segment into markerLocal
     std::vector<Vec3d> markerLocal;            ///< marker positions in their segment's frame
 
-    std::vector<std::uint32_t> offsets;        ///< groups + 1
+    std::vector<std::uint32_t> offsets;  ///< groups + 1
     std::vector<Vec3> src, dst;
     std::vector<float> weight;
-    std::vector<Quatd> trueQ;                  ///< per group
-    std::vector<Vec3d> trueT;                  ///< per group
+    std::vector<Quatd> trueQ;  ///< per group
+    std::vector<Vec3d> trueT;  ///< per group
     TruthFn truthAt;
 
     /// Rows of the work that built the take (BVH: Euler -> quaternions, forward kinematics), shown first.
@@ -60,7 +60,7 @@ struct Take {
     /// Hints for stage 3: Euler sequence and the segments whose joints get Euler angles ("" / empty: defaults).
     std::string eulerSeq;
     std::vector<int> eulerSegments;
-    std::string note;  ///< e.g. the unit assumed for a BVH file
+    std::string note;        ///< e.g. the unit assumed for a BVH file
     Vec3d forward{1, 0, 0};  ///< the direction the performer faces, in the root segment's frame (for the plots)
 
     std::size_t segments() const { return skeleton.size(); }
@@ -75,11 +75,11 @@ struct TakeOptions {
     std::size_t performers = 32;
     double seconds = 20;
     std::size_t segments = kBuiltinSegments;
-    double noise = 0.001;          ///< metres
+    double noise = 0.001;  ///< metres
     std::uint64_t seed = 1;
     double rate = 120;
-    double occlusionRate = 0.4;    ///< per marker: occlusion spells (0.03..0.3 s) starting per second
-    double dropoutRate = 0.04;     ///< per segment: spells (0.04..0.25 s) with only 0..2 markers visible, per second
+    double occlusionRate = 0.4;  ///< per marker: occlusion spells (0.03..0.3 s) starting per second
+    double dropoutRate = 0.04;   ///< per segment: spells (0.04..0.25 s) with only 0..2 markers visible, per second
 };
 
 /// The built-in crowd: every performer walks, turns and reaches with its own smooth joint angle
@@ -101,6 +101,7 @@ public:
     double uniform() { return double(next() >> 11) * 0x1.0p-53; }  ///< [0, 1)
     double uniform(double a, double b) { return a + (b - a) * uniform(); }
     double normal();
+
 private:
     std::uint64_t s_;
     bool have_ = false;

@@ -25,7 +25,7 @@ inline std::size_t xmlCharLength(std::string_view s, std::size_t i) {
         cp = (cp << 6) | (b(k) & 0x3f);
     }
     if ((n == 3 && cp < 0x800) || (n == 4 && (cp < 0x10000 || cp > 0x10ffff))) return 0;  // overlong, too large
-    if ((cp >= 0xd800 && cp <= 0xdfff) || cp == 0xfffe || cp == 0xffff) return 0;      // surrogates, non-characters
+    if ((cp >= 0xd800 && cp <= 0xdfff) || cp == 0xfffe || cp == 0xffff) return 0;         // surrogates, non-characters
     if (cp >= 0x80 && cp <= 0x9f) return 0;  // C1 controls: allowed by XML 1.0, but control characters
     return n;
 }

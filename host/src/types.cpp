@@ -14,9 +14,10 @@ namespace {
     msg.append(name);
     msg += "\": ";
     msg += why;
-    msg += "; expected 3 axes from x, y, z, all lower case (extrinsic, e.g. \"xyz\") or all upper"
-           " case (intrinsic, e.g. \"ZYX\"), with the middle axis different from the first and"
-           " the third (Tait-Bryan such as \"xyz\" or proper Euler such as \"zxz\")";
+    msg +=
+        "; expected 3 axes from x, y, z, all lower case (extrinsic, e.g. \"xyz\") or all upper"
+        " case (intrinsic, e.g. \"ZYX\"), with the middle axis different from the first and"
+        " the third (Tait-Bryan such as \"xyz\" or proper Euler such as \"zxz\")";
     throw InvalidArgument(msg);
 }
 

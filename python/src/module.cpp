@@ -158,9 +158,9 @@ py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std:
                               std::string(py::str(py::reinterpret_borrow<py::array>(obj).dtype())) +
                               "); pass real numbers (numpy.real(a) if the imaginary parts are zero)");
     auto& api = py::detail::npy_api::get();
-    PyObject* r = api.PyArray_FromAny_(obj.ptr(), py::dtype(dtype).release().ptr(), 0, 0,
-                                       py::detail::npy_api::NPY_ARRAY_ENSUREARRAY_ | py::array::c_style | py::array::forcecast,
-                                       nullptr);
+    PyObject* r = api.PyArray_FromAny_(
+        obj.ptr(), py::dtype(dtype).release().ptr(), 0, 0,
+        py::detail::npy_api::NPY_ARRAY_ENSUREARRAY_ | py::array::c_style | py::array::forcecast, nullptr);
     if (r) return py::reinterpret_steal<py::array>(r);
     if (PyErr_ExceptionMatches(PyExc_MemoryError)) {
         // numpy could not allocate the converted copy: a MemoryError naming the argument (and numpy's
@@ -168,7 +168,8 @@ py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std:
         py::error_already_set e;
         const std::string what = py::str(e.value());
         PyErr_SetString(PyExc_MemoryError, (fn + ": " + name + ": out of memory converting to a C-contiguous " +
-                                            std::string(py::str(py::handle(dtype))) + " array (" + what + ")").c_str());
+                                            std::string(py::str(py::handle(dtype))) + " array (" + what + ")")
+                                               .c_str());
         throw py::error_already_set();
     }
     PyErr_Clear();
@@ -209,7 +210,8 @@ In input(const py::handle& obj, const std::string& fn, const std::string& name, 
     switch (item) {
         case Item::quat:
         case Item::axisAngle:
-            if (!((nd == 1 || nd == 2) && a.shape(nd - 1) == 4)) throw bad(item == Item::quat ? "(4,) or (N, 4)" : "(4,) or (N, 4) [x, y, z, angle]");
+            if (!((nd == 1 || nd == 2) && a.shape(nd - 1) == 4))
+                throw bad(item == Item::quat ? "(4,) or (N, 4)" : "(4,) or (N, 4) [x, y, z, angle]");
             in.single = nd == 1;
             in.n = nd == 1 ? 1 : std::size_t(a.shape(0));
             break;
@@ -219,7 +221,8 @@ In input(const py::handle& obj, const std::string& fn, const std::string& name, 
             in.n = nd == 1 ? 1 : std::size_t(a.shape(0));
             break;
         case Item::mat3:
-            if (!((nd == 2 || nd == 3) && a.shape(nd - 1) == 3 && a.shape(nd - 2) == 3)) throw bad("(3, 3) or (N, 3, 3)");
+            if (!((nd == 2 || nd == 3) && a.shape(nd - 1) == 3 && a.shape(nd - 2) == 3))
+                throw bad("(3, 3) or (N, 3, 3)");
             in.single = nd == 2;
             in.n = nd == 2 ? 1 : std::size_t(a.shape(0));
             break;
@@ -238,7 +241,8 @@ In inputDouble(const py::handle& obj, const std::string& fn, const std::string& 
     In in;
     in.name = name;
     in.arr = asArray<double>(obj, fn, name);
-    if (in.arr.ndim() != 1) throw InvalidArgument(fn + ": " + name + " must have shape (N,), got " + shapeString(in.arr));
+    if (in.arr.ndim() != 1)
+        throw InvalidArgument(fn + ": " + name + " must have shape (N,), got " + shapeString(in.arr));
     in.n = std::size_t(in.arr.shape(0));
     in.ptr = in.arr.data();
     lastCall().pointers.push_back(reinterpret_cast<std::uintptr_t>(in.ptr));
@@ -249,7 +253,8 @@ std::vector<std::uint32_t> offsetsInput(const py::handle& obj, const std::string
                                         std::size_t total) {
     py::array any = py::array::ensure(obj);
     if (!any || any.ndim() != 1 || any.shape(0) < 1)
-        throw InvalidArgument(fn + ": " + name + " must be a 1-D integer array of groups + 1 offsets (CSR), starting at 0");
+        throw InvalidArgument(fn + ": " + name +
+                              " must be a 1-D integer array of groups + 1 offsets (CSR), starting at 0");
     const char kind = any.dtype().kind();
     if (kind != 'i' && kind != 'u')
         throw InvalidArgument(fn + ": " + name + " must be integers, got dtype " + std::string(py::str(any.dtype())));
@@ -264,8 +269,8 @@ std::vector<std::uint32_t> offsetsInput(const py::handle& obj, const std::string
         out[i] = std::uint32_t(v[i]);
     }
     if (out.back() != total)
-        throw InvalidArgument(fn + ": " + name + " ends at " + std::to_string(out.back()) + ", expected " + std::to_string(total) +
-                              " (the number of items)");
+        throw InvalidArgument(fn + ": " + name + " ends at " + std::to_string(out.back()) + ", expected " +
+                              std::to_string(total) + " (the number of items)");
     return out;
 }
 
@@ -327,9 +332,11 @@ bool anyNonFinite(const float* d, std::size_t count) {
 bool anyBadQuat(const float* d, std::size_t count) {
     std::uint32_t bad = 0;
     for (std::size_t i = 0; i < count; ++i) {
-        const std::uint32_t a = bitsAt(d, 4 * i), b = bitsAt(d, 4 * i + 1), c = bitsAt(d, 4 * i + 2), e = bitsAt(d, 4 * i + 3);
-        const std::uint32_t inf = std::uint32_t((a & 0x7f800000u) == 0x7f800000u) | std::uint32_t((b & 0x7f800000u) == 0x7f800000u) |
-                                  std::uint32_t((c & 0x7f800000u) == 0x7f800000u) | std::uint32_t((e & 0x7f800000u) == 0x7f800000u);
+        const std::uint32_t a = bitsAt(d, 4 * i), b = bitsAt(d, 4 * i + 1), c = bitsAt(d, 4 * i + 2),
+                            e = bitsAt(d, 4 * i + 3);
+        const std::uint32_t inf =
+            std::uint32_t((a & 0x7f800000u) == 0x7f800000u) | std::uint32_t((b & 0x7f800000u) == 0x7f800000u) |
+            std::uint32_t((c & 0x7f800000u) == 0x7f800000u) | std::uint32_t((e & 0x7f800000u) == 0x7f800000u);
         const std::uint32_t zero = std::uint32_t(((a | b | c | e) & 0x7fffffffu) == 0u);
         bad |= inf | zero;
     }
@@ -348,8 +355,7 @@ template <class Bad> std::size_t firstBadBlock(std::size_t n, const Bad& bad) {
         for (std::size_t b = b0; b < b1 && b < first.load(std::memory_order_relaxed); ++b)
             if (bad(b * kCheckBlock, std::min(kCheckBlock, n - b * kCheckBlock))) {
                 std::size_t cur = first.load();
-                while (b < cur && !first.compare_exchange_weak(cur, b)) {
-                }
+                while (b < cur && !first.compare_exchange_weak(cur, b)) {}
                 return;
             }
     });
@@ -358,7 +364,8 @@ template <class Bad> std::size_t firstBadBlock(std::size_t n, const Bad& bad) {
 
 void checkQuats(const In& in, const std::string& fn) {
     const float* d = static_cast<const float*>(in.ptr);
-    const std::size_t first = firstBadBlock(in.n, [d](std::size_t f, std::size_t c) { return anyBadQuat(d + 4 * f, c); });
+    const std::size_t first =
+        firstBadBlock(in.n, [d](std::size_t f, std::size_t c) { return anyBadQuat(d + 4 * f, c); });
     for (std::size_t i = first; i < std::min(in.n, first + kCheckBlock); ++i) {
         const float* q = d + 4 * i;
         const double n2 = double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] + double(q[3]) * q[3];
@@ -379,7 +386,8 @@ EulerSeq seqArg(const std::string& fn, const std::string& seq) {
 void checkFinite(const In& in, const std::string& fn) {
     const float* d = static_cast<const float*>(in.ptr);
     const std::size_t w = std::size_t(widthOf(in));
-    const std::size_t first = firstBadBlock(in.n, [d, w](std::size_t f, std::size_t c) { return anyNonFinite(d + w * f, w * c); });
+    const std::size_t first =
+        firstBadBlock(in.n, [d, w](std::size_t f, std::size_t c) { return anyNonFinite(d + w * f, w * c); });
     for (std::size_t i = first; i < std::min(in.n, first + kCheckBlock); ++i)
         for (std::size_t k = 0; k < w; ++k)
             if (!std::isfinite(d[w * i + k]))
@@ -392,7 +400,8 @@ void checkMatrices(const In& in, const std::string& fn) {
     for (std::size_t i = 0; i < in.n; ++i) {
         double m[9];
         for (int k = 0; k < 9; ++k) m[k] = d[9 * i + std::size_t(k)];
-        const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) + m[2] * (m[3] * m[7] - m[4] * m[6]);
+        const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                           m[2] * (m[3] * m[7] - m[4] * m[6]);
         double worst = 0;  // max |R^T R - I| entry, as the CLI checks
         for (int r = 0; r < 3; ++r)
             for (int c = 0; c < 3; ++c) {
@@ -433,9 +442,9 @@ namespace {
 // blocks of arrays that Python has freed kept (at most kPoolKeep bytes) for the next output of a
 // similar size, already paged in. The arrays are ordinary writeable numpy arrays whose base
 // object returns the block here when the last reference goes.
-constexpr std::size_t kPoolMin = std::size_t(1) << 20;      // below: numpy's own allocation
+constexpr std::size_t kPoolMin = std::size_t(1) << 20;  // below: numpy's own allocation
 constexpr std::size_t kHuge = std::size_t(2) << 20;
-constexpr std::size_t kPoolKeep = std::size_t(512) << 20;   // freed bytes kept for reuse
+constexpr std::size_t kPoolKeep = std::size_t(512) << 20;  // freed bytes kept for reuse
 
 struct Block {
     void* p = nullptr;
@@ -451,7 +460,8 @@ public:
             // The smallest kept block that fits and wastes at most half of itself.
             std::size_t best = free_.size();
             for (std::size_t i = 0; i < free_.size(); ++i)
-                if (free_[i].bytes >= bytes && free_[i].bytes / 2 <= bytes && (best == free_.size() || free_[i].bytes < free_[best].bytes))
+                if (free_[i].bytes >= bytes && free_[i].bytes / 2 <= bytes &&
+                    (best == free_.size() || free_[i].bytes < free_[best].bytes))
                     best = i;
             if (best != free_.size()) {
                 Block b = free_[best];
@@ -523,7 +533,8 @@ std::size_t broadcast(const std::string& fn, std::initializer_list<const In*> in
         }
     if (!ok) {
         std::string msg = fn + ": cannot broadcast";
-        for (const In* e : ins) msg += " " + e->name + " (" + (e->single ? std::string("one") : std::to_string(e->n)) + ")";
+        for (const In* e : ins)
+            msg += " " + e->name + " (" + (e->single ? std::string("one") : std::to_string(e->n)) + ")";
         throw InvalidArgument(msg + "; each must have N elements or one");
     }
     return n;
@@ -615,8 +626,10 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
         .def(py::init([](const py::object& device) {
                  std::string spec;
                  if (device.is_none()) spec = "";
-                 else if (py::isinstance<py::bool_>(device)) throw py::type_error("device must be None, a str or an int");
-                 else if (py::isinstance<py::int_>(device) || (!py::isinstance<py::str>(device) && PyIndex_Check(device.ptr()))) {
+                 else if (py::isinstance<py::bool_>(device))
+                     throw py::type_error("device must be None, a str or an int");
+                 else if (py::isinstance<py::int_>(device) ||
+                          (!py::isinstance<py::str>(device) && PyIndex_Check(device.ptr()))) {
                      // an int or any integer type (numpy's): its exact value, however large
                      const py::int_ index = py::reinterpret_steal<py::int_>(PyNumber_Index(device.ptr()));
                      if (!index) throw py::error_already_set();
@@ -631,125 +644,155 @@ the fork. Raises NoDeviceError / NoLoaderError (subclasses of VulkanError).)doc"
                      spec = std::to_string(i);
                  } else if (py::isinstance<py::str>(device)) {
                      spec = device.cast<std::string>();
-                     if (spec.empty()) throw py::value_error("device name must not be empty (use None for the default)");
+                     if (spec.empty())
+                         throw py::value_error("device name must not be empty (use None for the default)");
                  } else throw py::type_error("device must be None, a str or an int");
                  NoGil nogil;
                  return std::make_shared<QvkContext>(spec);
              }),
              py::arg("device") = py::none())
-        .def_property_readonly("device", [](QvkContext& c) -> py::dict {
-            if (c.cpu()) {
-                py::dict r;
-                r["index"] = py::none();
-                r["name"] = "cpu";
-                r["type"] = "reference";
-                r["api"] = "quatvk::cpu (double arithmetic)";
-                r["suitable"] = true;
-                r["rejected"] = "";
-                r["unifiedMemory"] = true;
-                return r;
-            }
-            return deviceDict(c.gpu().device());
-        }, "The device as a dict, with the keys of `quatvk devices --json` (index, name, type, ...).")
+        .def_property_readonly(
+            "device",
+            [](QvkContext& c) -> py::dict {
+                if (c.cpu()) {
+                    py::dict r;
+                    r["index"] = py::none();
+                    r["name"] = "cpu";
+                    r["type"] = "reference";
+                    r["api"] = "quatvk::cpu (double arithmetic)";
+                    r["suitable"] = true;
+                    r["rejected"] = "";
+                    r["unifiedMemory"] = true;
+                    return r;
+                }
+                return deviceDict(c.gpu().device());
+            },
+            "The device as a dict, with the keys of `quatvk devices --json` (index, name, type, ...).")
         .def_property_readonly("is_cpu", &QvkContext::cpu, "True for Context(\"cpu\"), the CPU reference.")
-        .def_property_readonly("direct_mapping", [](QvkContext& c) { return c.cpu() || c.gpu().directMapping(); },
-                               "Whether buffers live in host-visible memory (unified memory: no staging copies).")
-        .def_property_readonly("last_submits", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().lastSubmits(); },
-                               "Queue submissions of the last operation on this context (any thread).")
-        .def_property_readonly("last_dispatches", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().lastDispatches(); },
-                               "Compute dispatches of the last operation on this context (any thread).")
-        .def_property_readonly("policy", [](QvkContext& c) -> std::string {
-            if (c.cpu()) return "cpu";
-            return c.gpu().policy() == DevicePolicy::automatic ? "auto" : "device";
-        }, "'device' (every call on the Vulkan device), 'auto' (Context('auto'): element-wise calls below the\n"
-           "crossover size run on the host's cores) or 'cpu'.")
-        .def_property_readonly("last_path", [](QvkContext& c) -> std::string {
-            if (c.cpu()) return "cpu";
-            switch (c.gpu().lastPath()) {
-                case CallPath::device: return "device";
-                case CallPath::host: return "host";
-                case CallPath::none: break;
-            }
-            return "none";
-        }, "Where this thread's last operation on this context ran: 'device', 'host' (the auto policy kept it on\n"
-           "the CPU cores), 'none' (no operation yet), or 'cpu' for Context('cpu').")
-        .def_property_readonly("last_input_flag", [](QvkContext& c) -> std::string {
-            if (c.cpu()) return "not_reported";
-            switch (c.gpu().lastInputFlag()) {
-                case InputFlag::clean: return "clean";
-                case InputFlag::flagged: return "flagged";
-                case InputFlag::notReported: break;
-            }
-            return "not_reported";
-        }, "What the kernels of this thread's last operation on this context saw of its inputs (C++\n"
-           "Context::lastInputFlag): 'clean' or 'flagged' (a NaN, infinite or all-zero quaternion, a NaN or\n"
-           "infinite t) after slerp / nlerp on a device; 'not_reported' for every other operation, an empty call\n"
-           "and Context('cpu'). slerp / nlerp use it to skip their value scan when 'clean'.")
-        .def_property_readonly("validation_errors", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationErrors(); })
-        .def_property_readonly("validation_warnings", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationWarnings(); })
+        .def_property_readonly(
+            "direct_mapping", [](QvkContext& c) { return c.cpu() || c.gpu().directMapping(); },
+            "Whether buffers live in host-visible memory (unified memory: no staging copies).")
+        .def_property_readonly(
+            "last_submits", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().lastSubmits(); },
+            "Queue submissions of the last operation on this context (any thread).")
+        .def_property_readonly(
+            "last_dispatches", [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().lastDispatches(); },
+            "Compute dispatches of the last operation on this context (any thread).")
+        .def_property_readonly(
+            "policy",
+            [](QvkContext& c) -> std::string {
+                if (c.cpu()) return "cpu";
+                return c.gpu().policy() == DevicePolicy::automatic ? "auto" : "device";
+            },
+            "'device' (every call on the Vulkan device), 'auto' (Context('auto'): element-wise calls below the\n"
+            "crossover size run on the host's cores) or 'cpu'.")
+        .def_property_readonly(
+            "last_path",
+            [](QvkContext& c) -> std::string {
+                if (c.cpu()) return "cpu";
+                switch (c.gpu().lastPath()) {
+                    case CallPath::device: return "device";
+                    case CallPath::host: return "host";
+                    case CallPath::none: break;
+                }
+                return "none";
+            },
+            "Where this thread's last operation on this context ran: 'device', 'host' (the auto policy kept it on\n"
+            "the CPU cores), 'none' (no operation yet), or 'cpu' for Context('cpu').")
+        .def_property_readonly(
+            "last_input_flag",
+            [](QvkContext& c) -> std::string {
+                if (c.cpu()) return "not_reported";
+                switch (c.gpu().lastInputFlag()) {
+                    case InputFlag::clean: return "clean";
+                    case InputFlag::flagged: return "flagged";
+                    case InputFlag::notReported: break;
+                }
+                return "not_reported";
+            },
+            "What the kernels of this thread's last operation on this context saw of its inputs (C++\n"
+            "Context::lastInputFlag): 'clean' or 'flagged' (a NaN, infinite or all-zero quaternion, a NaN or\n"
+            "infinite t) after slerp / nlerp on a device; 'not_reported' for every other operation, an empty call\n"
+            "and Context('cpu'). slerp / nlerp use it to skip their value scan when 'clean'.")
+        .def_property_readonly("validation_errors",
+                               [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationErrors(); })
+        .def_property_readonly(
+            "validation_warnings",
+            [](QvkContext& c) -> std::uint64_t { return c.cpu() ? 0 : c.gpu().validationWarnings(); })
         .def("__repr__", [](QvkContext& c) {
             return c.cpu() ? std::string("quatvk.Context('cpu')") : "quatvk.Context(" + c.gpu().device().name + ")";
         });
 
-    m.def("devices", [] {
-        std::vector<DeviceInfo> devs;
-        std::string chosen;
-        {
-            NoGil nogil;
-            devs = Context::enumerate();
-            try {
-                QvkContext probe("");
-                chosen = probe.gpu().device().name;
-            } catch (const NoDeviceError&) {
+    m.def(
+        "devices",
+        [] {
+            std::vector<DeviceInfo> devs;
+            std::string chosen;
+            {
+                NoGil nogil;
+                devs = Context::enumerate();
+                try {
+                    QvkContext probe("");
+                    chosen = probe.gpu().device().name;
+                } catch (const NoDeviceError&) {}
             }
-        }
-        py::list out;
-        for (const auto& d : devs) {
-            py::dict r = deviceDict(d);
-            r["chosen"] = d.name == chosen;
-            out.append(r);
-        }
-        return out;
-    }, R"doc(Every Vulkan device as a dict (the keys of `quatvk devices --json`): index, name, type,
+            py::list out;
+            for (const auto& d : devs) {
+                py::dict r = deviceDict(d);
+                r["chosen"] = d.name == chosen;
+                out.append(r);
+            }
+            return out;
+        },
+        R"doc(Every Vulkan device as a dict (the keys of `quatvk devices --json`): index, name, type,
 api, suitable, rejected (why not suitable), limits, unifiedMemory, chosen (the device
 Context() would pick). Raises NoLoaderError without a Vulkan loader.)doc");
 
-    m.def("validate", [](std::size_t n, std::uint64_t seed, const py::object& ctx) {
-        auto c = resolve(ctx);
-        if (c->cpu()) throw py::value_error("validate: compares a Vulkan device with the CPU reference; Context('cpu') has no device");
-        std::vector<ValidationRow> rows;
-        if (n < 1) throw py::value_error("validate: n must be at least 1");
-        {
-            NoGil nogil;
-            rows = quatvk::validate(c->gpu(), {n, seed});
-        }
-        py::list out;
-        for (const auto& r : rows) {
-            py::dict d;
-            d["op"] = r.op;
-            d["n"] = r.n;
-            d["max_error"] = r.maxError;
-            d["tolerance"] = r.tolerance;
-            d["pass"] = r.pass;
-            d["worst"] = r.worst;
-            out.append(d);
-        }
-        return out;
-    }, py::arg("n") = 4096, py::arg("seed") = 1, py::kw_only(), py::arg("ctx") = py::none(),
-       R"doc(Runs every GPU operation against the double CPU reference on random and edge-case inputs
+    m.def(
+        "validate",
+        [](std::size_t n, std::uint64_t seed, const py::object& ctx) {
+            auto c = resolve(ctx);
+            if (c->cpu())
+                throw py::value_error(
+                    "validate: compares a Vulkan device with the CPU reference; Context('cpu') has no device");
+            std::vector<ValidationRow> rows;
+            if (n < 1) throw py::value_error("validate: n must be at least 1");
+            {
+                NoGil nogil;
+                rows = quatvk::validate(c->gpu(), {n, seed});
+            }
+            py::list out;
+            for (const auto& r : rows) {
+                py::dict d;
+                d["op"] = r.op;
+                d["n"] = r.n;
+                d["max_error"] = r.maxError;
+                d["tolerance"] = r.tolerance;
+                d["pass"] = r.pass;
+                d["worst"] = r.worst;
+                out.append(d);
+            }
+            return out;
+        },
+        py::arg("n") = 4096, py::arg("seed") = 1, py::kw_only(), py::arg("ctx") = py::none(),
+        R"doc(Runs every GPU operation against the double CPU reference on random and edge-case inputs
 (as `quatvk validate`): n random items per operation plus the edge cases. Returns a list of
 dicts: op, n, max_error, tolerance, pass, worst.)doc");
 
-    m.def("_check_offsets", [](const py::object& offsets, std::size_t total, const std::string& fn, const std::string& name) {
-        const auto off = offsetsInput(offsets, fn, name, total);
-        py::array_t<std::int64_t> a(py::ssize_t(off.size()));
-        std::copy(off.begin(), off.end(), a.mutable_data());
-        return a;
-    }, py::arg("offsets"), py::arg("total"), py::arg("fn"), py::arg("name") = "offsets",
-       "The CSR offsets check of align_groups, mean_groups and the tracks calls (ValueError with their message), for\n"
-       "callers that cut groups before calling them (quatvk.dask): the offsets as int64.");
-    m.def("_validation_messages", [] { return gValidationMessages.load(); },
-          "Validation-layer messages seen by every Context of this process so far.");
+    m.def(
+        "_check_offsets",
+        [](const py::object& offsets, std::size_t total, const std::string& fn, const std::string& name) {
+            const auto off = offsetsInput(offsets, fn, name, total);
+            py::array_t<std::int64_t> a(py::ssize_t(off.size()));
+            std::copy(off.begin(), off.end(), a.mutable_data());
+            return a;
+        },
+        py::arg("offsets"), py::arg("total"), py::arg("fn"), py::arg("name") = "offsets",
+        "The CSR offsets check of align_groups, mean_groups and the tracks calls (ValueError with their message), for\n"
+        "callers that cut groups before calling them (quatvk.dask): the offsets as int64.");
+    m.def(
+        "_validation_messages", [] { return gValidationMessages.load(); },
+        "Validation-layer messages seen by every Context of this process so far.");
     auto resetDefault = [] {
         std::shared_ptr<QvkContext> old;
         {
@@ -764,7 +807,8 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
         NoGil nogil;
         old.reset();
     };
-    m.def("_reset_default_context", resetDefault, "Destroys the per-process default context (a later call creates a new one).");
+    m.def("_reset_default_context", resetDefault,
+          "Destroys the per-process default context (a later call creates a new one).");
     // At exit: first no thread inside a library call (see NoGil), then the default context goes.
     py::module_::import("atexit").attr("register")(py::cpp_function([resetDefault] {
         waitForCallsAtExit();
@@ -772,14 +816,18 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     }));
     // A forked child has only the forking thread, which is never inside a call (it held the GIL).
     ::pthread_atfork(nullptr, nullptr, [] { gCallsInFlight = 0; });
-    m.def("_debug_last_call", [] {
-        py::dict d;
-        d["pointers"] = lastCall().pointers;
-        d["converted"] = lastCall().converted;
-        d["value_checks"] = std::string(lastCall().valueChecks);
-        return d;
-    }, "Debug hook: the data addresses the last call on this thread handed to the library, how many inputs it converted (copied), "
-       "and for slerp / nlerp when the value checks ran ('before', 'after', 'skipped').");
+    m.def(
+        "_debug_last_call",
+        [] {
+            py::dict d;
+            d["pointers"] = lastCall().pointers;
+            d["converted"] = lastCall().converted;
+            d["value_checks"] = std::string(lastCall().valueChecks);
+            return d;
+        },
+        "Debug hook: the data addresses the last call on this thread handed to the library, how many inputs it "
+        "converted (copied), "
+        "and for slerp / nlerp when the value checks ran ('before', 'after', 'skipped').");
 
     bindOps(m);
     bindAlign(m);
@@ -789,14 +837,15 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     // reads uninitialised memory. Context.__new__ therefore makes a whole Context (with the
     // arguments of Context(...); pybind11 ignores the __init__ that follows), and the classes
     // that only the library's calls return refuse __new__.
-    py::object instanceNew = py::reinterpret_borrow<py::object>(
-        reinterpret_cast<PyObject*>(py::detail::get_internals().instance_base)).attr("__new__");
+    py::object instanceNew =
+        py::reinterpret_borrow<py::object>(reinterpret_cast<PyObject*>(py::detail::get_internals().instance_base))
+            .attr("__new__");
     py::object context = m.attr("Context");
     py::object contextInit = context.attr("__init__");
     context.attr("__new__") = py::staticmethod(py::cpp_function(
         [instanceNew, context, contextInit](const py::object& cls, const py::args& args, const py::kwargs& kwargs) {
             if (!PyType_Check(cls.ptr()) || !PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(cls.ptr()),
-                                                               reinterpret_cast<PyTypeObject*>(context.ptr())))
+                                                              reinterpret_cast<PyTypeObject*>(context.ptr())))
                 throw py::type_error("Context.__new__(X): X must be quatvk.Context or a subclass");
             py::object self = instanceNew(cls);
             contextInit(self, *args, **kwargs);
@@ -806,8 +855,11 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     for (const char* name : {"AlignResult", "MeanResult", "RotationSplines"}) {
         std::string cls = name;
         std::string msg = "quatvk." + cls + " objects cannot be created directly; they are returned by " +
-                          (cls == "AlignResult" ? "quatvk.align" : cls == "MeanResult" ? "quatvk.mean" : "quatvk.fit_rotation_splines");
-        m.attr(name).attr("__new__") = py::staticmethod(py::cpp_function(
-            [msg](const py::args&, const py::kwargs&) -> py::object { throw py::type_error(msg); }, py::name("__new__")));
+                          (cls == "AlignResult"  ? "quatvk.align"
+                           : cls == "MeanResult" ? "quatvk.mean"
+                                                 : "quatvk.fit_rotation_splines");
+        m.attr(name).attr("__new__") = py::staticmethod(
+            py::cpp_function([msg](const py::args&, const py::kwargs&) -> py::object { throw py::type_error(msg); },
+                             py::name("__new__")));
     }
 }

@@ -7,10 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <stdexcept>
-#include <string>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -25,10 +24,10 @@ namespace quatvk::py_bind {
 namespace {
 
 /// One library call on the GPU (quatvk::gpu, Context first) or the CPU reference (quatvk::cpu<float>).
-#define QVK_CALL(c, fn, ...)                              \
-    do {                                                  \
+#define QVK_CALL(c, fn, ...)                                   \
+    do {                                                       \
         if ((c)->cpu()) ::quatvk::cpu::fn<float>(__VA_ARGS__); \
-        else ::quatvk::gpu::fn((c)->gpu(), __VA_ARGS__);  \
+        else ::quatvk::gpu::fn((c)->gpu(), __VA_ARGS__);       \
     } while (0)
 
 void begin() { lastCall() = {}; }
@@ -91,9 +90,9 @@ void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> o
             if (!anyTinyRow(&out[i].x, 1)) continue;
             const Quat& a = ia.at<Quat>(ia.n == 1 ? 0 : i);
             const Quat& b = ib.at<Quat>(ib.n == 1 ? 0 : i);
-            throw InvalidArgument(std::string(fn) + ": row " + std::to_string(i) + ": the product of a = " + row<4>(&a.x) +
-                                  " and b = " + row<4>(&b.x) + " underflows float32 (|a| |b| below 1.2e-38); " +
-                                  "normalise the inputs");
+            throw InvalidArgument(std::string(fn) + ": row " + std::to_string(i) +
+                                  ": the product of a = " + row<4>(&a.x) + " and b = " + row<4>(&b.x) +
+                                  " underflows float32 (|a| |b| below 1.2e-38); " + "normalise the inputs");
         }
     }
     if (!anyNonFinite(&out.data()->x, out.size() * 4)) return;
@@ -109,8 +108,9 @@ void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> o
             out[i] = p;
             continue;
         }
-        throw std::overflow_error(std::string(fn) + ": row " + std::to_string(i) + ": the product of a = " + row<4>(&a.x) +
-                                  " and b = " + row<4>(&b.x) + " overflows float32 (|a| |b| beyond 3.4e38)");
+        throw std::overflow_error(std::string(fn) + ": row " + std::to_string(i) +
+                                  ": the product of a = " + row<4>(&a.x) + " and b = " + row<4>(&b.x) +
+                                  " overflows float32 (|a| |b| beyond 3.4e38)");
     }
 }
 
@@ -128,8 +128,9 @@ void checkRotated(const char* fn, const In& iq, std::span<const Vec3> p, std::sp
             out[i] = r;
             continue;
         }
-        throw std::overflow_error(std::string(fn) + ": row " + std::to_string(i) + ": the rotated point of q = " + row<4>(&q.x) +
-                                  " and point " + row<3>(&p[i].x) + " overflows float32 (a coordinate beyond 3.4e38)");
+        throw std::overflow_error(std::string(fn) + ": row " + std::to_string(i) +
+                                  ": the rotated point of q = " + row<4>(&q.x) + " and point " + row<3>(&p[i].x) +
+                                  " overflows float32 (a coordinate beyond 3.4e38)");
     }
 }
 
@@ -190,9 +191,10 @@ const char* kQuatNote =
 template <class In, class Out, class F> void bindUnaryRow(py::module_& m, const char* snake, const char* api, F f) {
     if (py::hasattr(m, snake)) return;
     if constexpr (std::is_same_v<In, Quat> && std::is_same_v<Out, Quat>) {
-        m.def(snake, [snake, f](const py::object& q, const py::object& ctx) { return quatUnary(snake, q, ctx, f); },
-              py::arg("q"), py::kw_only(), py::arg("ctx") = py::none(),
-              (std::string("quatvk::gpu::") + api + " (quaternions in, quaternions out)." + kQuatNote).c_str());
+        m.def(
+            snake, [snake, f](const py::object& q, const py::object& ctx) { return quatUnary(snake, q, ctx, f); },
+            py::arg("q"), py::kw_only(), py::arg("ctx") = py::none(),
+            (std::string("quatvk::gpu::") + api + " (quaternions in, quaternions out)." + kQuatNote).c_str());
     } else {
         throw std::logic_error(std::string("quatvk: the element-wise operation '") + snake +
                                "' has no Python function (python/src/ops.cpp)");
@@ -217,246 +219,310 @@ void bindOps(py::module_& m) {
     }
     m.attr("ELEMENTWISE") = table;
 
-    m.def("normalize", [](const py::object& q, const py::object& ctx) {
-        return quatUnary("normalize", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, normalize, a, o); });
-    }, py::arg("q"), py::kw_only(), kw(), (std::string("q / |q| (the sign is kept).") + kQuatNote).c_str());
-    m.def("conjugate", [](const py::object& q, const py::object& ctx) {
-        return quatUnary("conjugate", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, conjugate, a, o); });
-    }, py::arg("q"), py::kw_only(), kw(), (std::string("(-x, -y, -z, w).") + kQuatNote).c_str());
-    m.def("inverse", [](const py::object& q, const py::object& ctx) {
-        return quatUnary("inverse", q, ctx, [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) { QVK_CALL(c, inverse, a, o); });
-    }, py::arg("q"), py::kw_only(), kw(), (std::string("conj(q) / |q|^2 (Hamilton).") + kQuatNote).c_str());
+    m.def(
+        "normalize",
+        [](const py::object& q, const py::object& ctx) {
+            return quatUnary("normalize", q, ctx,
+                             [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) {
+                                 QVK_CALL(c, normalize, a, o);
+                             });
+        },
+        py::arg("q"), py::kw_only(), kw(), (std::string("q / |q| (the sign is kept).") + kQuatNote).c_str());
+    m.def(
+        "conjugate",
+        [](const py::object& q, const py::object& ctx) {
+            return quatUnary("conjugate", q, ctx,
+                             [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) {
+                                 QVK_CALL(c, conjugate, a, o);
+                             });
+        },
+        py::arg("q"), py::kw_only(), kw(), (std::string("(-x, -y, -z, w).") + kQuatNote).c_str());
+    m.def(
+        "inverse",
+        [](const py::object& q, const py::object& ctx) {
+            return quatUnary("inverse", q, ctx,
+                             [](const std::shared_ptr<QvkContext>& c, std::span<const Quat> a, std::span<Quat> o) {
+                                 QVK_CALL(c, inverse, a, o);
+                             });
+        },
+        py::arg("q"), py::kw_only(), kw(), (std::string("conj(q) / |q|^2 (Hamilton).") + kQuatNote).c_str());
 
-    m.def("multiply", [](const py::object& a, const py::object& b, const py::object& ctx) {
-        const char* fn = "multiply";
-        begin();
-        auto c = resolve(ctx);
-        In ia = input(a, fn, "a", Item::quat), ib = input(b, fn, "b", Item::quat);
-        const std::size_t n = broadcast(fn, {&ia, &ib});
-        py::array out = output(ia.single && ib.single, n, {4});
-        Quat* o = outPtr<Quat>(out);
-        {
-            NoGil nogil;
-            checkQuats(ia, fn);
-            checkQuats(ib, fn);
-            QVK_CALL(c, multiply, ia.span<Quat>(), ib.span<Quat>(), std::span<Quat>(o, n));
-            checkProducts(fn, ia, ib, std::span<Quat>(o, n));
-        }
-        return out;
-    }, py::arg("a"), py::arg("b"), py::kw_only(), kw(), R"doc(Hamilton products a * b (b applied first, then a).
+    m.def(
+        "multiply",
+        [](const py::object& a, const py::object& b, const py::object& ctx) {
+            const char* fn = "multiply";
+            begin();
+            auto c = resolve(ctx);
+            In ia = input(a, fn, "a", Item::quat), ib = input(b, fn, "b", Item::quat);
+            const std::size_t n = broadcast(fn, {&ia, &ib});
+            py::array out = output(ia.single && ib.single, n, {4});
+            Quat* o = outPtr<Quat>(out);
+            {
+                NoGil nogil;
+                checkQuats(ia, fn);
+                checkQuats(ib, fn);
+                QVK_CALL(c, multiply, ia.span<Quat>(), ib.span<Quat>(), std::span<Quat>(o, n));
+                checkProducts(fn, ia, ib, std::span<Quat>(o, n));
+            }
+            return out;
+        },
+        py::arg("a"), py::arg("b"), py::kw_only(), kw(), R"doc(Hamilton products a * b (b applied first, then a).
 
 a, b: (4,) or (N, 4), x, y, z, w; either may be a single quaternion (broadcast to the other).
 The result is unbatched (4,) when both are. float32 C-contiguous inputs are read in place;
 others are converted once. Raises ValueError on shapes that do not broadcast, NaN, zero norm;
 OverflowError naming the row where a product exceeds float32 (|a| |b| beyond 3.4e38).)doc");
 
-    m.def("rotate", [](const py::object& q, const py::object& points, const py::object& ctx) {
-        const char* fn = "rotate";
-        begin();
-        auto c = resolve(ctx);
-        In iq = input(q, fn, "q", Item::quat), ip = input(points, fn, "points", Item::vec3);
-        const std::size_t n = broadcast(fn, {&iq, &ip});
-        py::array out = output(iq.single && ip.single, n, {3});
-        Vec3* o = outPtr<Vec3>(out);
-        {
-            NoGil nogil;
-            checkQuats(iq, fn);
-            checkFinite(ip, fn);
-            std::vector<Vec3> rep;  // one point for many rotations: repeated (a copy)
-            std::span<const Vec3> p = ip.span<Vec3>();
-            if (ip.n == 1 && n != 1) {
-                rep.assign(n, ip.at<Vec3>(0));
-                p = rep;
+    m.def(
+        "rotate",
+        [](const py::object& q, const py::object& points, const py::object& ctx) {
+            const char* fn = "rotate";
+            begin();
+            auto c = resolve(ctx);
+            In iq = input(q, fn, "q", Item::quat), ip = input(points, fn, "points", Item::vec3);
+            const std::size_t n = broadcast(fn, {&iq, &ip});
+            py::array out = output(iq.single && ip.single, n, {3});
+            Vec3* o = outPtr<Vec3>(out);
+            {
+                NoGil nogil;
+                checkQuats(iq, fn);
+                checkFinite(ip, fn);
+                std::vector<Vec3> rep;  // one point for many rotations: repeated (a copy)
+                std::span<const Vec3> p = ip.span<Vec3>();
+                if (ip.n == 1 && n != 1) {
+                    rep.assign(n, ip.at<Vec3>(0));
+                    p = rep;
+                }
+                QVK_CALL(c, rotate, iq.span<Quat>(), p, std::span<Vec3>(o, n));
+                checkRotated(fn, iq, p, std::span<Vec3>(o, n));
             }
-            QVK_CALL(c, rotate, iq.span<Quat>(), p, std::span<Vec3>(o, n));
-            checkRotated(fn, iq, p, std::span<Vec3>(o, n));
-        }
-        return out;
-    }, py::arg("q"), py::arg("points"), py::kw_only(), kw(), R"doc(Rotated points p' = q p q* (= R(q) p, column vectors), q normalised first.
+            return out;
+        },
+        py::arg("q"), py::arg("points"), py::kw_only(), kw(),
+        R"doc(Rotated points p' = q p q* (= R(q) p, column vectors), q normalised first.
 
 q: (4,) or (N, 4); points: (3,) or (N, 3). One quaternion for all points, one per point, or
 one point for N quaternions (that point is repeated: a copy). float32 C-contiguous inputs are
 read in place, others converted once. Raises OverflowError naming the row where a rotated
 coordinate exceeds float32 (3.4e38).)doc");
 
-    m.def("to_matrix", [](const py::object& q, const py::object& ctx) {
-        const char* fn = "to_matrix";
-        begin();
-        auto c = resolve(ctx);
-        In a = input(q, fn, "q", Item::quat);
-        py::array out = output(a.single, a.n, {3, 3});
-        Mat3* o = outPtr<Mat3>(out);
-        {
-            NoGil nogil;
-            checkQuats(a, fn);
-            QVK_CALL(c, toMatrix, a.span<Quat>(), std::span<Mat3>(o, a.n));
-        }
-        return out;
-    }, py::arg("q"), py::kw_only(), kw(), (std::string("Rotation matrices R(q / |q|): (3, 3) or (N, 3, 3), column vectors (p' = R p).") + kQuatNote).c_str());
+    m.def(
+        "to_matrix",
+        [](const py::object& q, const py::object& ctx) {
+            const char* fn = "to_matrix";
+            begin();
+            auto c = resolve(ctx);
+            In a = input(q, fn, "q", Item::quat);
+            py::array out = output(a.single, a.n, {3, 3});
+            Mat3* o = outPtr<Mat3>(out);
+            {
+                NoGil nogil;
+                checkQuats(a, fn);
+                QVK_CALL(c, toMatrix, a.span<Quat>(), std::span<Mat3>(o, a.n));
+            }
+            return out;
+        },
+        py::arg("q"), py::kw_only(), kw(),
+        (std::string("Rotation matrices R(q / |q|): (3, 3) or (N, 3, 3), column vectors (p' = R p).") + kQuatNote)
+            .c_str());
 
-    m.def("from_matrix", [](const py::object& mats, const py::object& ctx) {
-        const char* fn = "from_matrix";
-        begin();
-        auto c = resolve(ctx);
-        In a = input(mats, fn, "matrix", Item::mat3);
-        py::array out = output(a.single, a.n, {4});
-        Quat* o = outPtr<Quat>(out);
-        {
-            NoGil nogil;
-            checkMatrices(a, fn);
-            QVK_CALL(c, fromMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
-        }
-        return out;
-    }, py::arg("matrix"), py::kw_only(), kw(), R"doc(Quaternions (canonical sign, w >= 0) of rotation matrices.
+    m.def(
+        "from_matrix",
+        [](const py::object& mats, const py::object& ctx) {
+            const char* fn = "from_matrix";
+            begin();
+            auto c = resolve(ctx);
+            In a = input(mats, fn, "matrix", Item::mat3);
+            py::array out = output(a.single, a.n, {4});
+            Quat* o = outPtr<Quat>(out);
+            {
+                NoGil nogil;
+                checkMatrices(a, fn);
+                QVK_CALL(c, fromMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
+            }
+            return out;
+        },
+        py::arg("matrix"), py::kw_only(), kw(), R"doc(Quaternions (canonical sign, w >= 0) of rotation matrices.
 
 matrix: (3, 3) or (N, 3, 3), column vectors. Shepperd's branch on the largest of trace and
 diagonal, then normalised: a slightly non-orthogonal matrix gives a nearby rotation. Raises
 ValueError for NaN, det <= 0 (a reflection) or |R^T R - I| > 0.05 (not a rotation; scipy
 instead returns some rotation for any matrix).)doc");
 
-    m.def("to_rotvec", [](const py::object& q, bool degrees, const py::object& ctx) {
-        const char* fn = "to_rotvec";
-        begin();
-        auto c = resolve(ctx);
-        In a = input(q, fn, "q", Item::quat);
-        py::array out = output(a.single, a.n, {3});
-        Vec3* o = outPtr<Vec3>(out);
-        {
-            NoGil nogil;
-            checkQuats(a, fn);
-            QVK_CALL(c, toRotvec, a.span<Quat>(), std::span<Vec3>(o, a.n));
-            if (degrees) scaleInPlace(out, 1 / kDeg);
-        }
-        return out;
-    }, py::arg("q"), py::arg("degrees") = false, py::kw_only(), kw(),
-       (std::string("Rotation vectors (axis * angle, angle in [0, pi]; degrees if degrees=True): (3,) or (N, 3).") + kQuatNote).c_str());
+    m.def(
+        "to_rotvec",
+        [](const py::object& q, bool degrees, const py::object& ctx) {
+            const char* fn = "to_rotvec";
+            begin();
+            auto c = resolve(ctx);
+            In a = input(q, fn, "q", Item::quat);
+            py::array out = output(a.single, a.n, {3});
+            Vec3* o = outPtr<Vec3>(out);
+            {
+                NoGil nogil;
+                checkQuats(a, fn);
+                QVK_CALL(c, toRotvec, a.span<Quat>(), std::span<Vec3>(o, a.n));
+                if (degrees) scaleInPlace(out, 1 / kDeg);
+            }
+            return out;
+        },
+        py::arg("q"), py::arg("degrees") = false, py::kw_only(), kw(),
+        (std::string("Rotation vectors (axis * angle, angle in [0, pi]; degrees if degrees=True): (3,) or (N, 3).") +
+         kQuatNote)
+            .c_str());
 
-    m.def("from_rotvec", [](const py::object& v, bool degrees, const py::object& ctx) {
-        const char* fn = "from_rotvec";
-        begin();
-        auto c = resolve(ctx);
-        In a = input(v, fn, "rotvec", Item::vec3);
-        if (degrees) a = toRadians(a, true);
-        py::array out = output(a.single, a.n, {4});
-        Quat* o = outPtr<Quat>(out);
-        {
-            NoGil nogil;
-            checkFinite(a, fn);
-            QVK_CALL(c, fromRotvec, a.span<Vec3>(), std::span<Quat>(o, a.n));
-        }
-        return out;
-    }, py::arg("rotvec"), py::arg("degrees") = false, py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of rotation vectors (3,) or (N, 3) (radians; degrees=True: degrees, converted in a copy).
+    m.def(
+        "from_rotvec",
+        [](const py::object& v, bool degrees, const py::object& ctx) {
+            const char* fn = "from_rotvec";
+            begin();
+            auto c = resolve(ctx);
+            In a = input(v, fn, "rotvec", Item::vec3);
+            if (degrees) a = toRadians(a, true);
+            py::array out = output(a.single, a.n, {4});
+            Quat* o = outPtr<Quat>(out);
+            {
+                NoGil nogil;
+                checkFinite(a, fn);
+                QVK_CALL(c, fromRotvec, a.span<Vec3>(), std::span<Quat>(o, a.n));
+            }
+            return out;
+        },
+        py::arg("rotvec"), py::arg("degrees") = false, py::kw_only(), kw(),
+        R"doc(Quaternions (w >= 0) of rotation vectors (3,) or (N, 3) (radians; degrees=True: degrees, converted in a copy).
 
 float32 C-contiguous input is read in place (radians), others converted once.)doc");
 
-    m.def("to_axis_angle", [](const py::object& q, const py::object& ctx) {
-        const char* fn = "to_axis_angle";
-        begin();
-        auto c = resolve(ctx);
-        In a = input(q, fn, "q", Item::quat);
-        py::array out = output(a.single, a.n, {4});
-        AxisAngle* o = outPtr<AxisAngle>(out);
-        {
-            NoGil nogil;
-            checkQuats(a, fn);
-            QVK_CALL(c, toAxisAngle, a.span<Quat>(), std::span<AxisAngle>(o, a.n));
-        }
-        py::object ell = py::module_::import("builtins").attr("Ellipsis");
-        py::object axis = out[py::make_tuple(ell, py::slice(0, 3, 1))];
-        py::object angle = out[py::make_tuple(ell, py::int_(3))];
-        return py::make_tuple(axis, angle);
-    }, py::arg("q"), py::kw_only(), kw(),
-       (std::string("(axis, angle): unit axes (3,) or (N, 3) and angles in [0, pi] () or (N,); the identity's axis is (1, 0, 0).\n"
-                    "Both are views of one float32 (N, 4) array [x, y, z, angle] written by the library.") + kQuatNote).c_str());
-
-    m.def("from_axis_angle", [](const py::object& axis, const py::object& angle, const py::object& ctx) {
-        const char* fn = "from_axis_angle";
-        begin();
-        auto c = resolve(ctx);
-        In a;
-        if (angle.is_none()) {
-            a = input(axis, fn, "axis_angle", Item::axisAngle);
-        } else {
-            In ax = input(axis, fn, "axis", Item::vec3), an = input(angle, fn, "angle", Item::scalar);
-            const std::size_t n = broadcast(fn, {&ax, &an});
-            py::array_t<float> packed(std::vector<py::ssize_t>{py::ssize_t(n), 4});
-            float* d = packed.mutable_data();
-            for (std::size_t i = 0; i < n; ++i) {
-                const float* v = &ax.at<float>(3 * (ax.n == 1 ? 0 : i));
-                d[4 * i] = v[0], d[4 * i + 1] = v[1], d[4 * i + 2] = v[2];
-                d[4 * i + 3] = an.at<float>(an.n == 1 ? 0 : i);
+    m.def(
+        "to_axis_angle",
+        [](const py::object& q, const py::object& ctx) {
+            const char* fn = "to_axis_angle";
+            begin();
+            auto c = resolve(ctx);
+            In a = input(q, fn, "q", Item::quat);
+            py::array out = output(a.single, a.n, {4});
+            AxisAngle* o = outPtr<AxisAngle>(out);
+            {
+                NoGil nogil;
+                checkQuats(a, fn);
+                QVK_CALL(c, toAxisAngle, a.span<Quat>(), std::span<AxisAngle>(o, a.n));
             }
-            a.arr = packed;
-            a.ptr = packed.data();
-            a.n = n;
-            a.single = ax.single && an.single;
-            a.name = "(axis, angle)";  // messages name the pair: "(axis, angle)[i] = (x, y, z, angle)"
-            lastCall().converted++;
-            lastCall().pointers = {reinterpret_cast<std::uintptr_t>(a.ptr)};
-        }
-        py::array out = output(a.single, a.n, {4});
-        Quat* o = outPtr<Quat>(out);
-        {
-            NoGil nogil;
-            checkFinite(a, fn);
-            QVK_CALL(c, fromAxisAngle, a.span<AxisAngle>(), std::span<Quat>(o, a.n));
-        }
-        return out;
-    }, py::arg("axis"), py::arg("angle") = py::none(), py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of axis-angle pairs.
+            py::object ell = py::module_::import("builtins").attr("Ellipsis");
+            py::object axis = out[py::make_tuple(ell, py::slice(0, 3, 1))];
+            py::object angle = out[py::make_tuple(ell, py::int_(3))];
+            return py::make_tuple(axis, angle);
+        },
+        py::arg("q"), py::kw_only(), kw(),
+        (std::string("(axis, angle): unit axes (3,) or (N, 3) and angles in [0, pi] () or (N,); the identity's axis is "
+                     "(1, 0, 0).\n"
+                     "Both are views of one float32 (N, 4) array [x, y, z, angle] written by the library.") +
+         kQuatNote)
+            .c_str());
+
+    m.def(
+        "from_axis_angle",
+        [](const py::object& axis, const py::object& angle, const py::object& ctx) {
+            const char* fn = "from_axis_angle";
+            begin();
+            auto c = resolve(ctx);
+            In a;
+            if (angle.is_none()) {
+                a = input(axis, fn, "axis_angle", Item::axisAngle);
+            } else {
+                In ax = input(axis, fn, "axis", Item::vec3), an = input(angle, fn, "angle", Item::scalar);
+                const std::size_t n = broadcast(fn, {&ax, &an});
+                py::array_t<float> packed(std::vector<py::ssize_t>{py::ssize_t(n), 4});
+                float* d = packed.mutable_data();
+                for (std::size_t i = 0; i < n; ++i) {
+                    const float* v = &ax.at<float>(3 * (ax.n == 1 ? 0 : i));
+                    d[4 * i] = v[0], d[4 * i + 1] = v[1], d[4 * i + 2] = v[2];
+                    d[4 * i + 3] = an.at<float>(an.n == 1 ? 0 : i);
+                }
+                a.arr = packed;
+                a.ptr = packed.data();
+                a.n = n;
+                a.single = ax.single && an.single;
+                a.name = "(axis, angle)";  // messages name the pair: "(axis, angle)[i] = (x, y, z, angle)"
+                lastCall().converted++;
+                lastCall().pointers = {reinterpret_cast<std::uintptr_t>(a.ptr)};
+            }
+            py::array out = output(a.single, a.n, {4});
+            Quat* o = outPtr<Quat>(out);
+            {
+                NoGil nogil;
+                checkFinite(a, fn);
+                QVK_CALL(c, fromAxisAngle, a.span<AxisAngle>(), std::span<Quat>(o, a.n));
+            }
+            return out;
+        },
+        py::arg("axis"), py::arg("angle") = py::none(), py::kw_only(), kw(),
+        R"doc(Quaternions (w >= 0) of axis-angle pairs.
 
 from_axis_angle(axis_angle): (4,) or (N, 4) rows [x, y, z, angle], read in place if float32
 C-contiguous. from_axis_angle(axis, angle): axes (3,) / (N, 3) and angles () / (N,), packed
 into one array (a copy). The axis need not be unit (it is normalised); a zero axis gives the
 identity. Angles in radians.)doc");
 
-    m.def("to_euler", [](const py::object& q, const std::string& seq, bool degrees, const py::object& ctx) {
-        const char* fn = "to_euler";
-        begin();
-        auto c = resolve(ctx);
-        const EulerSeq s = seqArg(fn, seq);
-        In a = input(q, fn, "q", Item::quat);
-        py::array out = output(a.single, a.n, {3});
-        std::vector<py::ssize_t> gshape;
-        if (!a.single) gshape.push_back(py::ssize_t(a.n));
-        py::array_t<bool> gimbal(gshape);
-        Vec3* o = outPtr<Vec3>(out);
-        auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
-        static_assert(sizeof(bool) == 1);
-        {
-            NoGil nogil;
-            checkQuats(a, fn);
-            QVK_CALL(c, toEuler, a.span<Quat>(), s, std::span<Vec3>(o, a.n), std::span<std::uint8_t>(g, a.n));
-            if (degrees) scaleInPlace(out, 1 / kDeg);
-        }
-        return py::make_tuple(out, gimbal);
-    }, py::arg("q"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(),
-       (std::string("(angles, gimbal): Euler angles (3,) or (N, 3) in the sequence seq, scipy's names and ranges (lower case\n"
-                    "extrinsic 'xyz', upper case intrinsic 'XYZ'), and bool gimbal-lock flags () or (N,). At gimbal lock\n"
-                    "(middle angle within 1e-6 rad of its lock value) the third angle is 0 and the flag is set.") + kQuatNote).c_str());
+    m.def(
+        "to_euler",
+        [](const py::object& q, const std::string& seq, bool degrees, const py::object& ctx) {
+            const char* fn = "to_euler";
+            begin();
+            auto c = resolve(ctx);
+            const EulerSeq s = seqArg(fn, seq);
+            In a = input(q, fn, "q", Item::quat);
+            py::array out = output(a.single, a.n, {3});
+            std::vector<py::ssize_t> gshape;
+            if (!a.single) gshape.push_back(py::ssize_t(a.n));
+            py::array_t<bool> gimbal(gshape);
+            Vec3* o = outPtr<Vec3>(out);
+            auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
+            static_assert(sizeof(bool) == 1);
+            {
+                NoGil nogil;
+                checkQuats(a, fn);
+                QVK_CALL(c, toEuler, a.span<Quat>(), s, std::span<Vec3>(o, a.n), std::span<std::uint8_t>(g, a.n));
+                if (degrees) scaleInPlace(out, 1 / kDeg);
+            }
+            return py::make_tuple(out, gimbal);
+        },
+        py::arg("q"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(),
+        (std::string(
+             "(angles, gimbal): Euler angles (3,) or (N, 3) in the sequence seq, scipy's names and ranges (lower case\n"
+             "extrinsic 'xyz', upper case intrinsic 'XYZ'), and bool gimbal-lock flags () or (N,). At gimbal lock\n"
+             "(middle angle within 1e-6 rad of its lock value) the third angle is 0 and the flag is set.") +
+         kQuatNote)
+            .c_str());
 
-    m.def("from_euler", [](const py::object& angles, const std::string& seq, bool degrees, const py::object& ctx) {
-        const char* fn = "from_euler";
-        begin();
-        auto c = resolve(ctx);
-        const EulerSeq s = seqArg(fn, seq);
-        In a = input(angles, fn, "angles", Item::vec3);
-        if (degrees) a = toRadians(a, false);
-        py::array out = output(a.single, a.n, {4});
-        Quat* o = outPtr<Quat>(out);
-        {
-            NoGil nogil;
-            checkFinite(a, fn);
-            QVK_CALL(c, fromEuler, a.span<Vec3>(), s, std::span<Quat>(o, a.n));
-        }
-        return out;
-    }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(), R"doc(Quaternions (w >= 0) of Euler angles (3,) or (N, 3) in the sequence seq (scipy's names: 'xyz'
+    m.def(
+        "from_euler",
+        [](const py::object& angles, const std::string& seq, bool degrees, const py::object& ctx) {
+            const char* fn = "from_euler";
+            begin();
+            auto c = resolve(ctx);
+            const EulerSeq s = seqArg(fn, seq);
+            In a = input(angles, fn, "angles", Item::vec3);
+            if (degrees) a = toRadians(a, false);
+            py::array out = output(a.single, a.n, {4});
+            Quat* o = outPtr<Quat>(out);
+            {
+                NoGil nogil;
+                checkFinite(a, fn);
+                QVK_CALL(c, fromEuler, a.span<Vec3>(), s, std::span<Quat>(o, a.n));
+            }
+            return out;
+        },
+        py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, py::kw_only(), kw(),
+        R"doc(Quaternions (w >= 0) of Euler angles (3,) or (N, 3) in the sequence seq (scipy's names: 'xyz'
 extrinsic, R = Rz(c) Ry(b) Rx(a); 'XYZ' intrinsic, R = Rx(a) Ry(b) Rz(c); all 24 sequences of three axes).
 Radians unless degrees=True (then converted in a copy). float32 C-contiguous input is read in place.)doc");
 
     // The unary catalog rows without a function above (none today).
-#define QVK_PY_unary(api, snake, In, Out)                                                                        \
-    bindUnaryRow<In, Out>(m, #snake, #api, [](const std::shared_ptr<QvkContext>& c, std::span<const In> a,       \
-                                              std::span<Out> o) { QVK_CALL(c, api, a, o); });
+#define QVK_PY_unary(api, snake, In, Out)                                                                     \
+    bindUnaryRow<In, Out>(m, #snake, #api,                                                                    \
+                          [](const std::shared_ptr<QvkContext>& c, std::span<const In> a, std::span<Out> o) { \
+                              QVK_CALL(c, api, a, o);                                                         \
+                          });
 #define QVK_PY_unary_angles(api, snake, In, Out)
 #define QVK_PY_multiply(api, snake, In, Out)
 #define QVK_PY_rotate(api, snake, In, Out)
@@ -475,7 +541,8 @@ Radians unless degrees=True (then converted in a copy). float32 C-contiguous inp
         return [fn, nl](const py::object& q0, const py::object& q1, const py::object& t, const py::object& ctx) {
             begin();
             auto c = resolve(ctx);
-            In a = input(q0, fn, "q0", Item::quat), b = input(q1, fn, "q1", Item::quat), it = input(t, fn, "t", Item::scalar);
+            In a = input(q0, fn, "q0", Item::quat), b = input(q1, fn, "q1", Item::quat),
+               it = input(t, fn, "t", Item::scalar);
             const std::size_t n = broadcast(fn, {&a, &b, &it});
             py::array out = output(a.single && b.single && it.single, n, {4});
             Quat* o = outPtr<Quat>(out);
@@ -530,40 +597,46 @@ given); t outside [0, 1] extrapolates. float32 C-contiguous inputs are read in p
     m.def("slerp", interp("slerp", false), py::arg("q0"), py::arg("q1"), py::arg("t"), py::kw_only(), kw(),
           (std::string("Spherical linear interpolation, constant angular speed.") + interpDoc).c_str());
     m.def("nlerp", interp("nlerp", true), py::arg("q0"), py::arg("q1"), py::arg("t"), py::kw_only(), kw(),
-          (std::string("Normalised linear interpolation normalize((1 - t) q0 + t q1) (not constant speed; equals slerp at t = 0, 0.5, 1).") + interpDoc).c_str());
+          (std::string("Normalised linear interpolation normalize((1 - t) q0 + t q1) (not constant speed; equals slerp "
+                       "at t = 0, 0.5, 1).") +
+           interpDoc)
+              .c_str());
 
-    m.def("_time_cpp", [](const std::string& op, const py::object& a, const py::object& b, const py::object& t, int repeats,
-                          const py::object& ctx) {
-        // For bench/bench_python.py: the same library call timed in a C++ loop (no Python in between),
-        // seconds per call, to compare with the call from Python.
-        auto c = resolve(ctx);
-        In qa = input(a, "_time_cpp", "a", Item::quat);
-        std::vector<double> times;
-        std::vector<Quat> outq(qa.n);
-        std::vector<Mat3> outm(qa.n);
-        if (op == "slerp") {
-            In qb = input(b, "_time_cpp", "b", Item::quat), it = input(t, "_time_cpp", "t", Item::scalar);
-            const std::size_t n = broadcast("_time_cpp", {&qa, &qb, &it});
-            outq.resize(n);
-            NoGil nogil;
-            for (int r = 0; r < repeats; ++r) {
-                auto t0 = std::chrono::steady_clock::now();
-                QVK_CALL(c, slerp, qa.span<Quat>(), qb.span<Quat>(), it.span<float>(), std::span<Quat>(outq));
-                times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    m.def(
+        "_time_cpp",
+        [](const std::string& op, const py::object& a, const py::object& b, const py::object& t, int repeats,
+           const py::object& ctx) {
+            // For bench/bench_python.py: the same library call timed in a C++ loop (no Python in between),
+            // seconds per call, to compare with the call from Python.
+            auto c = resolve(ctx);
+            In qa = input(a, "_time_cpp", "a", Item::quat);
+            std::vector<double> times;
+            std::vector<Quat> outq(qa.n);
+            std::vector<Mat3> outm(qa.n);
+            if (op == "slerp") {
+                In qb = input(b, "_time_cpp", "b", Item::quat), it = input(t, "_time_cpp", "t", Item::scalar);
+                const std::size_t n = broadcast("_time_cpp", {&qa, &qb, &it});
+                outq.resize(n);
+                NoGil nogil;
+                for (int r = 0; r < repeats; ++r) {
+                    auto t0 = std::chrono::steady_clock::now();
+                    QVK_CALL(c, slerp, qa.span<Quat>(), qb.span<Quat>(), it.span<float>(), std::span<Quat>(outq));
+                    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+                }
+            } else if (op == "to_matrix") {
+                NoGil nogil;
+                for (int r = 0; r < repeats; ++r) {
+                    auto t0 = std::chrono::steady_clock::now();
+                    QVK_CALL(c, toMatrix, qa.span<Quat>(), std::span<Mat3>(outm));
+                    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+                }
+            } else {
+                throw py::value_error("_time_cpp: op is 'to_matrix' or 'slerp'");
             }
-        } else if (op == "to_matrix") {
-            NoGil nogil;
-            for (int r = 0; r < repeats; ++r) {
-                auto t0 = std::chrono::steady_clock::now();
-                QVK_CALL(c, toMatrix, qa.span<Quat>(), std::span<Mat3>(outm));
-                times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-            }
-        } else {
-            throw py::value_error("_time_cpp: op is 'to_matrix' or 'slerp'");
-        }
-        return times;
-    }, py::arg("op"), py::arg("a"), py::arg("b") = py::none(), py::arg("t") = py::none(), py::arg("repeats") = 100,
-       py::kw_only(), kw());
+            return times;
+        },
+        py::arg("op"), py::arg("a"), py::arg("b") = py::none(), py::arg("t") = py::none(), py::arg("repeats") = 100,
+        py::kw_only(), kw());
 }
 
 }  // namespace quatvk::py_bind

@@ -18,11 +18,16 @@ void check(bool ok) {
 
 const std::vector<OptionSpec>& specs() {
     static const std::vector<OptionSpec> s = {
-        {"from", 0, true, "input kind", "KIND"},       {"to", 0, true, "output kind", "KIND"},
-        {"seq", 0, true, "Euler sequence", "SEQ"},     {"degrees", 0, false, "degrees", ""},
-        {"input", 'i', true, "input file", "IN"},      {"output", 'o', true, "output file", "OUT"},
-        {"n", 'n', true, "count", "N"},                {"angle", 'a', true, "an angle", "RAD"},
-        {"device", 0, true, "device\nsecond line", ""}, {"check", 0, false, "check", ""},
+        {"from", 0, true, "input kind", "KIND"},
+        {"to", 0, true, "output kind", "KIND"},
+        {"seq", 0, true, "Euler sequence", "SEQ"},
+        {"degrees", 0, false, "degrees", ""},
+        {"input", 'i', true, "input file", "IN"},
+        {"output", 'o', true, "output file", "OUT"},
+        {"n", 'n', true, "count", "N"},
+        {"angle", 'a', true, "an angle", "RAD"},
+        {"device", 0, true, "device\nsecond line", ""},
+        {"check", 0, false, "check", ""},
         {"help", 'h', false, "help", ""},
     };
     return s;
@@ -66,8 +71,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 check(!given);
             }
         }
-    } catch (const UsageError&) {
-    }
+    } catch (const UsageError&) {}
     static const std::string help = helpText("quatvk convert --from KIND --to KIND", specs());
     check(!help.empty());
     return 0;

@@ -7,9 +7,9 @@
 #include <cstdlib>
 #include <string_view>
 
+#include "io/table.hpp"
 #include "quatvk/errors.hpp"
 #include "spec.hpp"
-#include "io/table.hpp"
 
 using namespace quatvk::cli;
 

@@ -7,9 +7,9 @@
 #include <cstdlib>
 #include <string_view>
 
+#include "io/table.hpp"
 #include "quatvk/errors.hpp"
 #include "spec.hpp"
-#include "io/table.hpp"
 
 using namespace quatvk::cli;
 
@@ -33,8 +33,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         layoutOk = true;
         check(layout.dataStart <= bytes.size());
         check(layout.dataBytes == layout.count * layout.itemSize);
-    } catch (const quatvk::InputError&) {
-    }
+    } catch (const quatvk::InputError&) {}
     try {
         const Table t = parseNpy(bytes, "fuzz.npy", spec);
         check(t.format == TableFormat::npy);
@@ -45,7 +44,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         check(t.values.size() * 4 <= bytes.size());
         for (std::size_t i = 0; i < t.values.size(); ++i) check(spec.allowNaN || std::isfinite(t.values[i]));
         check(layoutOk && layout.rows == t.rows && layout.dataStart + layout.dataBytes == bytes.size());
-    } catch (const quatvk::InputError&) {
-    }
+    } catch (const quatvk::InputError&) {}
     return 0;
 }

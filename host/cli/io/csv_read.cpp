@@ -27,7 +27,10 @@ bool printableText(std::string_view f, bool& letter) {
             ++i;
             continue;
         }
-        const std::size_t len = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+        const std::size_t len = c >= 0xc2 && c <= 0xdf   ? 2
+                                : c >= 0xe0 && c <= 0xef ? 3
+                                : c >= 0xf0 && c <= 0xf4 ? 4
+                                                         : 0;
         if (len == 0 || i + len > f.size()) return false;
         for (std::size_t k = 1; k < len; ++k)
             if ((static_cast<unsigned char>(f[i + k]) & 0xc0) != 0x80) return false;
@@ -213,8 +216,8 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
 }
 
 template <class T>
-void parseCsvLinesParallel(std::string_view text, CsvState& st, Table& t, std::vector<T>& vals, const std::string& source,
-                           const ReadSpec& spec) {
+void parseCsvLinesParallel(std::string_view text, CsvState& st, Table& t, std::vector<T>& vals,
+                           const std::string& source, const ReadSpec& spec) {
     const std::size_t parts = std::min(csvThreads(), text.size() / kParseBytesPerPiece);
     auto oneThread = [&] {
         std::size_t pos = 0;
@@ -272,8 +275,8 @@ template void csvLine<float>(std::string_view, CsvState&, Table&, std::vector<fl
                              const ReadSpec&);
 template void parseCsvLinesParallel<double>(std::string_view, CsvState&, Table&, std::vector<double>&,
                                             const std::string&, const ReadSpec&);
-template void parseCsvLinesParallel<float>(std::string_view, CsvState&, Table&, std::vector<float>&,
-                                           const std::string&, const ReadSpec&);
+template void parseCsvLinesParallel<float>(std::string_view, CsvState&, Table&, std::vector<float>&, const std::string&,
+                                           const ReadSpec&);
 
 }  // namespace quatvk::cli::io
 

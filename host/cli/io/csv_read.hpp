@@ -39,7 +39,7 @@ void csvLine(std::string_view line, CsvState& st, Table& t, std::vector<T>& vals
 /// the message is that of the first bad line in the file, with its exact line number (a piece
 /// cannot name its lines before the pieces ahead of it are counted, and an error is rare).
 template <class T>
-void parseCsvLinesParallel(std::string_view text, CsvState& st, Table& t, std::vector<T>& vals, const std::string& source,
-                           const ReadSpec& spec);
+void parseCsvLinesParallel(std::string_view text, CsvState& st, Table& t, std::vector<T>& vals,
+                           const std::string& source, const ReadSpec& spec);
 
 }  // namespace quatvk::cli::io

@@ -16,8 +16,7 @@ namespace {
 
 /// Appends whole rows of values to `buf` as CSV text: 9 significant digits (std::to_chars in
 /// the general format, the same text as printf's %.9g), ',' between values, '\n' after a row.
-template <class T>
-void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values) {
+template <class T> void formatCsvRows(std::string& buf, std::size_t cols, std::span<const T> values) {
     // A float or double in 9 digits takes at most 16 characters (formatG9's bound; to_chars'
     // longest is "-2.22507386e-308"), and one separator: the room of all rows is made at once
     // (one resize, not a zero-filled resize per row), then cut to what was written.
@@ -46,7 +45,8 @@ std::size_t csvPieces(std::size_t rows) { return std::min(csvThreads(), rows / k
 
 }  // namespace
 
-template <class T> std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small) {
+template <class T>
+std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small) {
     const std::size_t rows = cols ? values.size() / cols : 0;
     const std::size_t parts = csvPieces(rows);
     if (parts < 2) {
@@ -70,8 +70,7 @@ namespace {
 /// (formatCsvPieces); the pieces are written in order, so the bytes are those of one thread.
 /// `buf` holds text still to be written before these rows, and what is left of it afterwards
 /// (at most 1 MiB).
-template <class T>
-void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
+template <class T> void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<const T> values) {
     const std::size_t rows = cols ? values.size() / cols : 0;
     if (csvPieces(rows) < 2) {
         for (std::size_t r0 = 0; r0 < rows; r0 += kCsvRowsPerPiece) {
@@ -94,8 +93,7 @@ void appendCsv(OutputFile& out, std::string& buf, std::size_t cols, std::span<co
 
 }  // namespace
 
-template <class T>
-void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
+template <class T> void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
     std::string buf;
     buf.reserve(kChunk + 1024);
     appendCsv(out, buf, cols, values.first(rows * cols));

@@ -16,10 +16,10 @@ namespace quatvk::cli::io {
 /// CSV text of whole rows, formatted on the CSV threads in pieces of at least 16,384 rows (one
 /// string per piece, in order); under two pieces' worth, appended to `small` on this thread.
 /// Returns the pieces (empty when the rows went to `small`).
-template <class T> std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small);
+template <class T>
+std::vector<std::string> formatCsvPieces(std::size_t cols, std::span<const T> values, std::string& small);
 
 /// rows x cols values (row-major) as CSV text to `out`.
-template <class T>
-void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values);
+template <class T> void writeCsv(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values);
 
 }  // namespace quatvk::cli::io

@@ -24,7 +24,7 @@ struct Pow10 {
     }
 };
 constexpr Pow10 kPow10;
-constexpr double kPow10d[23] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
+constexpr double kPow10d[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 /// "00" "01" ... "99".
@@ -70,7 +70,7 @@ int digitsAt(double a, int k, std::uint32_t& n) {
     if (x >= 1e9L) return 0;
     if (x < 1e8L) return -1;
     const auto whole = static_cast<std::uint32_t>(static_cast<double>(x) - 0.5);  // floor(x) or one below
-    long double off = (x - static_cast<long double>(whole)) - 0.5L;                  // exact
+    long double off = (x - static_cast<long double>(whole)) - 0.5L;               // exact
     std::uint32_t w = whole;
     if (off >= 0.5L) {  // the double rounding of x went up past a whole number
         ++w;

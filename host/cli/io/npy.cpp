@@ -148,8 +148,9 @@ std::string shapeText(const std::vector<std::uint64_t>& shape) {
 
 void checkNpyDataSize(const NpyLayout& l, std::uint64_t have, const std::string& source) {
     if (have < l.dataBytes)
-        inputError(source + ": truncated .npy file (shape " + l.shape + " " + (l.itemSize == 8 ? "float64" : "float32") +
-                   " needs " + std::to_string(l.dataBytes) + " data bytes, the file has " + std::to_string(have) + ")");
+        inputError(source + ": truncated .npy file (shape " + l.shape + " " +
+                   (l.itemSize == 8 ? "float64" : "float32") + " needs " + std::to_string(l.dataBytes) +
+                   " data bytes, the file has " + std::to_string(have) + ")");
     if (have > l.dataBytes)
         inputError(source + ": " + std::to_string(have - l.dataBytes) +
                    " unexpected bytes after the array data (only one array per file is supported)");
@@ -194,8 +195,8 @@ void npyFloats(const char* data, std::size_t count, Table& t, const ReadSpec& sp
             if (!bad) continue;
             for (std::size_t i = first; i < first + n; ++i)
                 if (!std::isfinite(t.f32[i]))
-                    inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " + formatDouble(double(t.f32[i])) +
-                               " (NaN and infinity are not allowed here)");
+                    inputError(t.where(i / t.cols, i % t.cols) + ": non-finite value " +
+                               formatDouble(double(t.f32[i])) + " (NaN and infinity are not allowed here)");
         }
     }
     t.lines.resize(t.rows);
@@ -219,8 +220,7 @@ std::string npyHeaderBytes(std::size_t itemSize, std::size_t rows, std::size_t c
     return buf;
 }
 
-template <class T>
-void appendNpyData(OutputFile& out, std::span<const T> values) {
+template <class T> void appendNpyData(OutputFile& out, std::span<const T> values) {
     static_assert(sizeof(T) == 4 || sizeof(T) == 8);
     if constexpr (std::endian::native == std::endian::little) {
         out.write(std::string_view(reinterpret_cast<const char*>(values.data()), values.size_bytes()));
@@ -240,8 +240,7 @@ void appendNpyData(OutputFile& out, std::span<const T> values) {
     }
 }
 
-template <class T>
-void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
+template <class T> void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values) {
     out.write(npyHeaderBytes(sizeof(T), rows, cols));
     appendNpyData(out, values);
 }
@@ -273,8 +272,8 @@ NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, cons
         headerStart = 12;
         headerLen = static_cast<std::size_t>(loadLE(bytes.data() + 8, 4));
         if (headerLen > kNpyMaxHeader)
-            fail("the .npy header claims " + std::to_string(headerLen) + " bytes (at most " + std::to_string(kNpyMaxHeader) +
-                 " are accepted)");
+            fail("the .npy header claims " + std::to_string(headerLen) + " bytes (at most " +
+                 std::to_string(kNpyMaxHeader) + " are accepted)");
     } else {
         fail("unsupported .npy format version " + std::to_string(major) + "." + std::to_string(minor) +
              " (supported: 1.0, 2.0, 3.0)");
@@ -294,8 +293,7 @@ NpyLayout parseNpyLayout(std::string_view bytes, const std::string& source, cons
         fail("unsupported dtype " + quoteToken(h.descr) +
              " (need little-endian float32 '<f4' or float64 '<f8'; convert with a.astype(numpy.float64))");
     }
-    if (h.shape.size() > 2 || h.shape.empty())
-        fail("expected a 1-D or 2-D array, got shape " + shapeText(h.shape));
+    if (h.shape.size() > 2 || h.shape.empty()) fail("expected a 1-D or 2-D array, got shape " + shapeText(h.shape));
     if (h.fortran)
         fail("fortran_order True is not supported (save a C-ordered array, e.g. numpy.ascontiguousarray(a))");
 

@@ -51,11 +51,9 @@ std::string npyHeaderBytes(std::size_t itemSize, std::size_t rows, std::size_t c
 
 /// The array data of a .npy file: on a little-endian host the values' own bytes, written as
 /// they are (no copy); elsewhere converted in 1 MiB pieces.
-template <class T>
-void appendNpyData(OutputFile& out, std::span<const T> values);
+template <class T> void appendNpyData(OutputFile& out, std::span<const T> values);
 
 /// A whole .npy file: the header, then the data.
-template <class T>
-void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values);
+template <class T> void writeNpy(OutputFile& out, std::size_t rows, std::size_t cols, std::span<const T> values);
 
 }  // namespace quatvk::cli::io

@@ -179,7 +179,8 @@ OutputFile::OutputFile(const std::string& path) : path_(path), name_(isStdio(pat
         fd_ = fd;
         if (gInitDone && fd > 2 && (fd >= int(gInherited.size()) || !gInherited[std::size_t(fd)]))
             throw SystemError("cannot write " + path + ": descriptor " + std::to_string(fd) +
-                              " was not open when quatvk started (give it with the shell, e.g. " + std::to_string(fd) + ">file)");
+                              " was not open when quatvk started (give it with the shell, e.g. " + std::to_string(fd) +
+                              ">file)");
         if (fd == STDOUT_FILENO && std::fflush(stdout) != 0) fail(errno);  // keep the order of earlier text
         if (fd == STDERR_FILENO) std::fflush(stderr);
         const int fl = ::fcntl(fd, F_GETFL);
@@ -199,8 +200,9 @@ OutputFile::OutputFile(const std::string& path) : path_(path), name_(isStdio(pat
             const ssize_t n = ::readlink(path.c_str(), buf, sizeof buf - 1);
             const std::string dest = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string("?");
             if (err == ENOENT)
-                throw SystemError("cannot write " + path + ": it is a symbolic link to '" + dest +
-                                  "', which does not exist (quatvk writes through links but does not create their targets)");
+                throw SystemError(
+                    "cannot write " + path + ": it is a symbolic link to '" + dest +
+                    "', which does not exist (quatvk writes through links but does not create their targets)");
             fail(err);
         }
         target = real;
@@ -431,7 +433,8 @@ std::uint64_t availableMemory() {
     }
     for (int res : {RLIMIT_AS, RLIMIT_DATA}) {
         struct rlimit rl {};
-        if (::getrlimit(res, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) avail = std::min<std::uint64_t>(avail, rl.rlim_cur);
+        if (::getrlimit(res, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+            avail = std::min<std::uint64_t>(avail, rl.rlim_cur);
     }
     return avail;
 }

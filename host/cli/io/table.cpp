@@ -58,8 +58,9 @@ Table readFd(int fd, const std::string& path, bool npyName, const ReadSpec& spec
     std::uint64_t fileSize = 0;
     if (regular) {
         const off_t pos = ::lseek(fd, 0, SEEK_CUR);
-        fileSize = static_cast<std::uint64_t>(st.st_size) - std::min<std::uint64_t>(static_cast<std::uint64_t>(st.st_size),
-                                                                                     pos > 0 ? static_cast<std::uint64_t>(pos) : 0);
+        fileSize = static_cast<std::uint64_t>(st.st_size) -
+                   std::min<std::uint64_t>(static_cast<std::uint64_t>(st.st_size),
+                                           pos > 0 ? static_cast<std::uint64_t>(pos) : 0);
     }
 
     // The preamble first: a .npy header says how much memory the table needs before any of
@@ -71,14 +72,16 @@ Table readFd(int fd, const std::string& path, bool npyName, const ReadSpec& spec
     if (magic && data.size() >= 10) {
         const auto major = static_cast<unsigned char>(data[6]);
         const std::size_t headerEnd =
-            major == 1        ? 10 + static_cast<std::size_t>(loadLE(data.data() + 8, 2))
-            : data.size() >= 12 ? 12 + std::min<std::size_t>(static_cast<std::size_t>(loadLE(data.data() + 8, 4)), kNpyMaxHeader + 1)
-                                : 12;
+            major == 1 ? 10 + static_cast<std::size_t>(loadLE(data.data() + 8, 2))
+            : data.size() >= 12
+                ? 12 + std::min<std::size_t>(static_cast<std::size_t>(loadLE(data.data() + 8, 4)), kNpyMaxHeader + 1)
+                : 12;
         readUpTo(fd, data, headerEnd, path);
         const NpyLayout l = parseNpyLayout(data, path, spec);
         if (regular) checkNpyDataSize(l, fileSize - std::min<std::uint64_t>(fileSize, l.dataStart), path);
-        requireMemory(l.dataStart + l.dataBytes + npyTableBytes(l),
-                      "reading " + path + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")");
+        requireMemory(
+            l.dataStart + l.dataBytes + npyTableBytes(l),
+            "reading " + path + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")");
         // One byte more than the data: trailing bytes in a pipe are found too.
         const std::uint64_t want = l.dataStart + l.dataBytes + 1;
         data.reserve(static_cast<std::size_t>(want));

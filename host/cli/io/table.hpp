@@ -17,17 +17,17 @@ namespace quatvk::cli {
 enum class TableFormat { csv, npy };
 
 struct Table {
-    std::string source;             ///< name used in messages: the path as given, or "<stdin>"
+    std::string source;  ///< name used in messages: the path as given, or "<stdin>"
     TableFormat format = TableFormat::csv;
     std::size_t rows = 0, cols = 0;
-    std::vector<double> values;     ///< row-major, rows * cols (empty where f32 holds the values)
+    std::vector<double> values;  ///< row-major, rows * cols (empty where f32 holds the values)
     /// The values as float32, row-major, rows * cols, where a reader was asked for them
     /// (ReadSpec::float32) and the input is a float32 .npy (the bytes as read, no conversion) or
     /// CSV text (each number parsed straight to the nearest float).
     /// Valid until the reader that filled it reads again (or is destroyed).
     std::span<const float> f32;
-    std::vector<std::size_t> lines; ///< 1-based source line of each row (.npy: row index + 1)
-    std::size_t firstRow = 0;       ///< index of row 0 in the whole input (a chunk of a TableReader)
+    std::vector<std::size_t> lines;  ///< 1-based source line of each row (.npy: row index + 1)
+    std::size_t firstRow = 0;        ///< index of row 0 in the whole input (a chunk of a TableReader)
 
     /// values[r * cols + c] (or f32's); throws quatvk::InvalidArgument when out of range.
     double at(std::size_t r, std::size_t c) const;
@@ -103,6 +103,7 @@ public:
     /// Empty where the input is read with read().
     std::span<const char> mapping() const;
     struct State;
+
 private:
     std::unique_ptr<State> s_;
 };
@@ -121,6 +122,7 @@ public:
     void commit();
     /// Whether `path` is written as .npy (which needs the row count up front).
     static bool isNpy(const std::string& path);
+
 private:
     struct State;
     std::unique_ptr<State> s_;

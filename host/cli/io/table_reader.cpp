@@ -44,12 +44,12 @@ struct TableReader::State {
     std::uint64_t fileSize = 0;
     NpyLayout layout;
     std::uint64_t npyRowsLeft = 0, npyDataRead = 0;
-    std::string buf;      // bytes read and not yet parsed start at pos
+    std::string buf;  // bytes read and not yet parsed start at pos
     std::size_t pos = 0;
     CsvState csv;
     std::size_t rowsSoFar = 0;
-    std::vector<float> f32copy;  // Table::f32 of a chunk that was not aligned in buf
-    std::vector<float> csvF32;   // Table::f32 of a CSV chunk (ReadSpec::float32)
+    std::vector<float> f32copy;    // Table::f32 of a chunk that was not aligned in buf
+    std::vector<float> csvF32;     // Table::f32 of a CSV chunk (ReadSpec::float32)
     bool clearBeforeRead = false;  // buf holds the last chunk's data (Table::f32 of the caller)
     // Memory the whole input needs (checked at the first next() that reads it all at once).
     std::uint64_t wholeBytes = 0;
@@ -103,8 +103,9 @@ TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std
     s.regular = S_ISREG(st.st_mode);
     if (s.regular) {
         const off_t p = ::lseek(s.fd, 0, SEEK_CUR);
-        s.fileSize = static_cast<std::uint64_t>(st.st_size) -
-                     std::min<std::uint64_t>(static_cast<std::uint64_t>(st.st_size), p > 0 ? static_cast<std::uint64_t>(p) : 0);
+        s.fileSize =
+            static_cast<std::uint64_t>(st.st_size) -
+            std::min<std::uint64_t>(static_cast<std::uint64_t>(st.st_size), p > 0 ? static_cast<std::uint64_t>(p) : 0);
     }
     readUpTo(s.fd, s.buf, 12, s.source);
     const bool magic = std::string_view(s.buf).substr(0, 6) == kNpyMagic;
@@ -112,9 +113,10 @@ TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std
     if (magic && s.buf.size() >= 10) {
         const auto major = static_cast<unsigned char>(s.buf[6]);
         const std::size_t headerEnd =
-            major == 1         ? 10 + static_cast<std::size_t>(loadLE(s.buf.data() + 8, 2))
-            : s.buf.size() >= 12 ? 12 + std::min<std::size_t>(static_cast<std::size_t>(loadLE(s.buf.data() + 8, 4)), kNpyMaxHeader + 1)
-                                 : 12;
+            major == 1 ? 10 + static_cast<std::size_t>(loadLE(s.buf.data() + 8, 2))
+            : s.buf.size() >= 12
+                ? 12 + std::min<std::size_t>(static_cast<std::size_t>(loadLE(s.buf.data() + 8, 4)), kNpyMaxHeader + 1)
+                : 12;
         readUpTo(s.fd, s.buf, headerEnd, s.source);
         s.layout = parseNpyLayout(s.buf, s.source, spec);
         const NpyLayout& l = s.layout;
@@ -122,7 +124,8 @@ TableReader::TableReader(const std::string& path, const ReadSpec& spec) : s_(std
         // The memory check waits for the first next(): a whole-input read needs it all, a streamed
         // one a chunk's worth.
         s.wholeBytes = l.dataStart + l.dataBytes + npyTableBytes(l);
-        s.wholeWhat = "reading " + s.source + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")";
+        s.wholeWhat =
+            "reading " + s.source + " (shape " + l.shape + ", " + (l.itemSize == 8 ? "float64" : "float32") + ")";
         s.npyRowsLeft = l.rows;
         s.pos = l.dataStart;  // the data read with the header (if any) starts here
         // A named regular float32 file: mapped, its chunks handed out in place (no read(), no
@@ -267,7 +270,8 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
             // Under the lease a truncation waits for us: the chunks handed out so far were the
             // file's, the next ones would not be.
             if (s.map->changed())
-                inputError(s.source + ": the file was truncated or opened for writing by another process while being read");
+                inputError(s.source +
+                           ": the file was truncated or opened for writing by another process while being read");
             s.map->prefetch(at, at + bytes);
             t.rows = rows;
             const char* data = s.map->data() + at;
@@ -280,8 +284,7 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
             }
             if (s.spec.float32)
                 npyFloats(data, rows * t.cols, t, s.spec, s.f32copy);  // Table::f32 in the mapping (or the copy)
-            else
-                npyValues(data, rows * t.cols, l.itemSize, t, s.spec);
+            else npyValues(data, rows * t.cols, l.itemSize, t, s.spec);
             s.stopHook(true);
             ++s.chunksOut;
             s.npyRowsLeft -= rows;
@@ -307,10 +310,11 @@ bool TableReader::next(Table& t, std::size_t maxRows) {
             s.npyDataRead += bytes;
             s.rowsSoFar += rows;
             if (s.npyRowsLeft == 0 && !s.regular) {  // one byte more: trailing bytes in a pipe are found too
-                std::string more;  // (not into buf: it may hold this chunk's Table::f32)
+                std::string more;                    // (not into buf: it may hold this chunk's Table::f32)
                 readUpTo(s.fd, more, 1, s.source);
                 if (!more.empty())
-                    inputError(s.source + ": unexpected bytes after the array data (only one array per file is supported)");
+                    inputError(s.source +
+                               ": unexpected bytes after the array data (only one array per file is supported)");
             }
             return true;
         }

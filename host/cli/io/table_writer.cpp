@@ -69,7 +69,8 @@ void TableWriter::append(std::span<const float> values) {
                               " values are not whole rows of " + std::to_string(s.cols));
     const std::size_t rows = s.cols ? values.size() / s.cols : 0;
     if (s.rows && s.written + rows > *s.rows)
-        throw InvalidArgument("TableWriter(" + s.path + "): more than the " + std::to_string(*s.rows) + " rows announced");
+        throw InvalidArgument("TableWriter(" + s.path + "): more than the " + std::to_string(*s.rows) +
+                              " rows announced");
     s.written += rows;
     if (s.npy) {
         appendNpyData(s.out, values);

@@ -86,7 +86,7 @@ enum AlignFlags : std::uint32_t {
 // in quatvk/tolerances.hpp, included here.
 
 struct AlignOptions {
-    bool scale = false;    ///< also fit the scale s (else s = 1)
+    bool scale = false;  ///< also fit the scale s (else s = 1)
     /// rmsd from the residuals b - (s R a + t) themselves, in a second pass over the data once
     /// the fit is known (GPU: a second submit that uploads the data again). false: rmsd from the
     /// sums of the first pass alone (see AlignResult::rmsd), faster, coarse for tight fits.
@@ -94,17 +94,17 @@ struct AlignOptions {
 };
 
 struct AlignResult {
-    Quatd q{0, 0, 0, 1};        ///< the rotation, unit, canonical sign (w >= 0)
+    Quatd q{0, 0, 0, 1};                        ///< the rotation, unit, canonical sign (w >= 0)
     Mat3d matrix{{1, 0, 0, 0, 1, 0, 0, 0, 1}};  ///< R(q), row-major, column vectors: b = s R a + t
-    Vec3d translation{0, 0, 0};  ///< t = bbar - s R abar
-    double scale = 1;            ///< s (1 unless AlignOptions::scale)
-    double rmsd = 0;             ///< sqrt(sum w |b - (s R a + t)|^2 / sum w) (see below)
+    Vec3d translation{0, 0, 0};                 ///< t = bbar - s R abar
+    double scale = 1;                           ///< s (1 unless AlignOptions::scale)
+    double rmsd = 0;                            ///< sqrt(sum w |b - (s R a + t)|^2 / sum w) (see below)
     /// Eigenvalues of Horn's symmetric 4x4 matrix N of the centred weighted cross-covariance
     /// S = sum w (a - abar)(b - bbar)^T, descending. eigenvalues[0] = sum w (b - bbar).R(a - abar)
     /// at the optimum; eigenvalues[0] - eigenvalues[1] is the gap that decides uniqueness.
     double eigenvalues[4] = {0, 0, 0, 0};
-    double weight = 0;           ///< sum w (the point count without weights)
-    std::uint32_t flags = 0;     ///< AlignFlags bits
+    double weight = 0;        ///< sum w (the point count without weights)
+    std::uint32_t flags = 0;  ///< AlignFlags bits
 };
 // rmsd: with AlignOptions::rmsdPass (the default) it is summed from the residuals in a second
 // pass (GPU: float32 residuals of centred data, relative error ~1e-6 down to rmsd ~1e-7 times the
@@ -115,10 +115,10 @@ struct AlignResult {
 // coarse below.
 
 struct MeanResult {
-    Quatd q{0, 0, 0, 1};         ///< the mean rotation, unit, canonical sign (w >= 0)
+    Quatd q{0, 0, 0, 1};                   ///< the mean rotation, unit, canonical sign (w >= 0)
     double eigenvalues[4] = {0, 0, 0, 0};  ///< of M = sum w q q^T, descending (sum = total weight)
-    double weight = 0;           ///< sum w (the count without weights)
-    std::uint32_t flags = 0;     ///< AlignFlags bits
+    double weight = 0;                     ///< sum w (the count without weights)
+    std::uint32_t flags = 0;               ///< AlignFlags bits
 };
 
 namespace cpu {
@@ -144,15 +144,16 @@ void meanGroups(std::span<const QuatT<T>> q, std::span<const std::uint32_t> offs
 namespace gpu {
 
 /// As cpu::align, float32 data; any number of points (chunked across bindings and submits).
-AlignResult align(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const float> weights = {},
-                  AlignOptions options = {});
+AlignResult align(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
+                  std::span<const float> weights = {}, AlignOptions options = {});
 /// As cpu::alignGroups; one invocation per group, as many groups per dispatch as the limits allow.
-void alignGroups(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
-                 std::span<AlignResult> out, std::span<const float> weights = {}, AlignOptions options = {});
+void alignGroups(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
+                 std::span<const std::uint32_t> offsets, std::span<AlignResult> out,
+                 std::span<const float> weights = {}, AlignOptions options = {});
 
 MeanResult mean(Context& ctx, std::span<const Quat> q, std::span<const float> weights = {});
-void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
-                std::span<const float> weights = {});
+void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint32_t> offsets,
+                std::span<MeanResult> out, std::span<const float> weights = {});
 
 /// The same operations with device buffers kept from call to call, for repeated work. The free
 /// functions above get fresh device memory per call; on direct-mapped devices such as lavapipe

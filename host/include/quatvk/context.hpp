@@ -71,13 +71,13 @@ struct DeviceInfo {
     bool suitable = false;
     std::string rejected;  ///< why it is not suitable (empty if suitable)
     std::uint64_t maxStorageBufferRange = 0;
-    std::uint32_t maxComputeWorkGroupCount = 0;     ///< x dimension
+    std::uint32_t maxComputeWorkGroupCount = 0;  ///< x dimension
     std::uint32_t maxComputeWorkGroupInvocations = 0;
     std::uint32_t subgroupSize = 0;
-    std::uint64_t deviceLocalBytes = 0;             ///< size of the largest device-local heap
-    bool hostVisibleDeviceMemory = false;           ///< unified memory: no staging copies needed
+    std::uint64_t deviceLocalBytes = 0;    ///< size of the largest device-local heap
+    bool hostVisibleDeviceMemory = false;  ///< unified memory: no staging copies needed
     double timestampPeriodNs = 0;
-    std::uint32_t computeQueueFamily = 0;           ///< the family of the queue quatvk runs on
+    std::uint32_t computeQueueFamily = 0;  ///< the family of the queue quatvk runs on
     /// A dedicated transfer queue family (TRANSFER without GRAPHICS/COMPUTE: a copy engine), or -1.
     /// On devices that stage (hostVisibleDeviceMemory false) the staging copies run on a queue of
     /// it, overlapped with the compute of other batches; otherwise on the compute queue.

@@ -38,11 +38,9 @@ template <class T> void conjugate(std::span<const QuatT<T>> q, std::span<QuatT<T
 /// q* / |q|^2 (equals the conjugate for unit q). A zero quaternion gives NaNs.
 template <class T> void inverse(std::span<const QuatT<T>> q, std::span<QuatT<T>> out);
 /// Hamilton product a*b (applies b first, then a). a or b may have size 1 (broadcast).
-template <class T>
-void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::span<QuatT<T>> out);
+template <class T> void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::span<QuatT<T>> out);
 /// p' = q p q* for unit q (q is normalised first). q may have size 1 (broadcast to all points).
-template <class T>
-void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out);
+template <class T> void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out);
 
 template <class T> void toMatrix(std::span<const QuatT<T>> q, std::span<Mat3T<T>> out);
 /// Shepperd's method: branch on the largest of trace and the diagonal. A matrix that is not
@@ -64,8 +62,7 @@ template <class T> void fromAxisAngle(std::span<const AxisAngleT<T>> a, std::spa
 template <class T>
 void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angles,
              std::span<std::uint8_t> gimbal = {});
-template <class T>
-void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out);
+template <class T> void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out);
 
 /// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive.
 template <class T> QuatT<T> canonical(QuatT<T> q);

@@ -77,8 +77,10 @@ Quatd nlerpOne(const Quatd& q0, const Quatd& q1, double t, bool shortest = true)
 
 namespace quatvk::gpu {
 
-void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
-void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out);
+void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t,
+           std::span<Quat> out);
+void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t,
+           std::span<Quat> out);
 
 /// The same operations with device buffers kept from call to call, for repeated work (every frame
 /// of an animation, benchmarks). The free functions above allocate fresh buffers per call; on

@@ -26,10 +26,10 @@ inline constexpr double kAlignDegenerateGap = 1e-5;
 
 // ---- accuracy contract: max absolute error per component unless stated -------------------------
 
-inline constexpr double kQuatTol = 2e-6;     ///< quaternion components (unit quaternions)
-inline constexpr double kMatrixTol = 2e-6;   ///< rotation-matrix entries
-inline constexpr double kAngleTol = 4e-6;    ///< angles in radians (rotation vectors, axis-angle, Euler)
-inline constexpr double kPointRelTol = 2e-6; ///< rotated points, relative to max(1, |p|)
+inline constexpr double kQuatTol = 2e-6;      ///< quaternion components (unit quaternions)
+inline constexpr double kMatrixTol = 2e-6;    ///< rotation-matrix entries
+inline constexpr double kAngleTol = 4e-6;     ///< angles in radians (rotation vectors, axis-angle, Euler)
+inline constexpr double kPointRelTol = 2e-6;  ///< rotated points, relative to max(1, |p|)
 
 /// Within this many radians of pi a rotation vector v and -v (an axis-angle axis and its
 /// negation) describe the same rotation up to rounding; compare::rotvec / axisAngle accept either.

@@ -95,7 +95,8 @@ using KeyframeTracksd = KeyframeTracksT<double>;
 /// NaN time. Extrapolate::clamp takes every time but NaN, infinities included.
 class TrackRangeError : public InvalidArgument {
 public:
-    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime, double u = 0)
+    TrackRangeError(const std::string& what, std::size_t trackIndex, std::size_t queryIndex, double queryTime,
+                    double u = 0)
         : InvalidArgument(what), track(trackIndex), query(queryIndex), time(queryTime), fraction(u) {}
     std::size_t track;  ///< track index (0-based)
     std::size_t query;  ///< index into queryTimes
@@ -174,8 +175,7 @@ struct RotationSplines {
 namespace quatvk::cpu {
 
 /// Fits every track (InvalidArgument naming the track for fewer than two keys or bad times).
-template <class T>
-RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks);
+template <class T> RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks);
 
 /// Samples the splines: out[g] (and where not empty rates[g], accelerations[g], each of
 /// queryTimes.size() elements) for query g of its track (queryOffsets as for sampleTracks).

@@ -17,9 +17,7 @@ template <class T> struct QuatT {
     static constexpr QuatT identity() { return {T(0), T(0), T(0), T(1)}; }
 };
 
-template <class T> struct Vec3T {
-    T x, y, z;
-};
+template <class T> struct Vec3T { T x, y, z; };
 
 /// 3x3 rotation matrix, row-major: m[3*r + c]. Column vectors: p' = R p.
 template <class T> struct Mat3T {
@@ -29,9 +27,7 @@ template <class T> struct Mat3T {
 };
 
 /// Unit axis and angle in radians.
-template <class T> struct AxisAngleT {
-    T x, y, z, angle;
-};
+template <class T> struct AxisAngleT { T x, y, z, angle; };
 
 using Quat = QuatT<float>;
 using Quatd = QuatT<double>;

@@ -13,15 +13,15 @@ namespace quatvk {
 
 struct ValidationRow {
     std::string op;
-    std::size_t n = 0;        ///< items compared
-    double maxError = 0;      ///< worst error (units of the tolerance's quantity)
+    std::size_t n = 0;    ///< items compared
+    double maxError = 0;  ///< worst error (units of the tolerance's quantity)
     double tolerance = 0;
     bool pass = false;
-    std::string worst;        ///< the worst element: index, input and both results
+    std::string worst;  ///< the worst element: index, input and both results
 };
 
 struct ValidationOptions {
-    std::size_t n = 4096;     ///< random items per operation (edge cases are added on top)
+    std::size_t n = 4096;  ///< random items per operation (edge cases are added on top)
     std::uint64_t seed = 1;
 };
 

@@ -40,7 +40,8 @@ template <> constexpr Item itemOf<AxisAngle>() { return Item::axis_angle; }
 constexpr std::size_t floats(Item i) {
     switch (i) {
         case Item::none: return 0;
-        case Item::quat: case Item::axis_angle: return 4;
+        case Item::quat:
+        case Item::axis_angle: return 4;
         case Item::vec3: return 3;
         case Item::mat3: return 9;
     }
@@ -49,12 +50,12 @@ constexpr std::size_t floats(Item i) {
 
 struct Entry {
     Op op;
-    std::int32_t id;          ///< QVK_OP_* (shaders/ops.h)
-    const char* api;          ///< C++ name
-    const char* snake;        ///< snake_case name (Python, bench, shader)
+    std::int32_t id;    ///< QVK_OP_* (shaders/ops.h)
+    const char* api;    ///< C++ name
+    const char* snake;  ///< snake_case name (Python, bench, shader)
     Form form;
     Item in, in2, out;
-    double tolerance;         ///< quatvk/tolerances.hpp
+    double tolerance;  ///< quatvk/tolerances.hpp
     Metric metric;
     std::uint64_t cpuCrossover;  ///< items from which a CPU device runs the call; max() = never
     bool bench;                  ///< timed by `quatvk bench`
@@ -66,9 +67,19 @@ struct Entry {
 inline constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
 
 inline constexpr std::array<Entry, kCount> kElementwise = {{
-#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, tol, metric, cross, bench)                           \
-    {Op::api, QVK_OP_##ID, #api, #snake, Form::form, itemOf<In>(), itemOf<In2>(), itemOf<Out>(), tol, Metric::metric, \
-     std::uint64_t(cross) != 0 ? std::uint64_t(cross) : kNever, (bench) != 0},
+#define QVK_ELEMENTWISE(ID, api, snake, form, In, In2, Out, tol, metric, cross, bench) \
+    {Op::api,                                                                          \
+     QVK_OP_##ID,                                                                      \
+     #api,                                                                             \
+     #snake,                                                                           \
+     Form::form,                                                                       \
+     itemOf<In>(),                                                                     \
+     itemOf<In2>(),                                                                    \
+     itemOf<Out>(),                                                                    \
+     tol,                                                                              \
+     Metric::metric,                                                                   \
+     std::uint64_t(cross) != 0 ? std::uint64_t(cross) : kNever,                        \
+     (bench) != 0},
 #include "catalog/elementwise.def"
 }};
 

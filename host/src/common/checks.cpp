@@ -59,8 +59,7 @@ void checkTracks(const char* op, const KeyframeTracksT<T>& tracks, std::span<con
     if (outSize != queries)
         fail("out has " + std::to_string(outSize) + " elements, expected " + std::to_string(queries) +
              " (one per query time)");
-    if (tracks.keys.size() > 0xffffffffull || queries > 0xffffffffull)
-        fail("more than 2^32 - 1 keys or queries");
+    if (tracks.keys.size() > 0xffffffffull || queries > 0xffffffffull) fail("more than 2^32 - 1 keys or queries");
     if (ko.front() != 0 || ko.back() != tracks.keys.size())
         fail("keyOffsets must start at 0 and end at the number of keys (" + std::to_string(tracks.keys.size()) +
              "), got " + std::to_string(ko.front()) + " and " + std::to_string(ko.back()));
@@ -98,10 +97,11 @@ TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks
     if (std::isnan(time))
         std::snprintf(buf, sizeof buf, "quatvk::%s: query %zu of track %zu has a NaN time", op, query, track);
     else if (u != 0)
-        std::snprintf(buf, sizeof buf,
-                      "quatvk::%s: query %zu at time %.17g lies %.6g end intervals outside the key range [%.17g, %.17g] "
-                      "of track %zu: Extrapolate::extend reaches %.0f (kSlerpMaxT; beyond, extrapolation keeps no accuracy)",
-                      op, query, time, std::fabs(u), tracks.times[k0], tracks.times[k1 - 1], track, kSlerpMaxT);
+        std::snprintf(
+            buf, sizeof buf,
+            "quatvk::%s: query %zu at time %.17g lies %.6g end intervals outside the key range [%.17g, %.17g] "
+            "of track %zu: Extrapolate::extend reaches %.0f (kSlerpMaxT; beyond, extrapolation keeps no accuracy)",
+            op, query, time, std::fabs(u), tracks.times[k0], tracks.times[k1 - 1], track, kSlerpMaxT);
     else
         std::snprintf(buf, sizeof buf,
                       "quatvk::%s: query %zu at time %.17g is outside the key range [%.17g, %.17g] of track %zu "
@@ -110,10 +110,10 @@ TrackRangeError trackRangeError(const char* op, const KeyframeTracksT<T>& tracks
     return TrackRangeError(buf, track, query, time, u);
 }
 
-#define QUATVK_INSTANTIATE(T)                                                                                   \
-    template void checkTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>,       \
-                                 std::size_t, std::size_t, Interp);                                             \
-    template TrackRangeError trackRangeError<T>(const char*, const KeyframeTracksT<T>&, std::size_t, std::size_t, \
+#define QUATVK_INSTANTIATE(T)                                                                                         \
+    template void checkTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>, std::size_t, \
+                                 std::size_t, Interp);                                                                \
+    template TrackRangeError trackRangeError<T>(const char*, const KeyframeTracksT<T>&, std::size_t, std::size_t,     \
                                                 double, double);
 
 QUATVK_INSTANTIATE(float)

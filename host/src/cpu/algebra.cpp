@@ -11,7 +11,10 @@ using namespace detail;
 
 template <class T> void normalize(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
     checkSize("cpu::normalize", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = store<T>(finite(d) ? normalized(d) : nanQuat()); }
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        const Quatd d = load(q[i]);
+        out[i] = store<T>(finite(d) ? normalized(d) : nanQuat());
+    }
 }
 
 template <class T> void conjugate(std::span<const QuatT<T>> q, std::span<QuatT<T>> out) {
@@ -27,8 +30,7 @@ template <class T> void inverse(std::span<const QuatT<T>> q, std::span<QuatT<T>>
     }
 }
 
-template <class T>
-void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::span<QuatT<T>> out) {
+template <class T> void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::span<QuatT<T>> out) {
     const std::size_t n = out.size();
     checkBroadcast("cpu::multiply", "a", a.size(), n, "size of out");
     checkBroadcast("cpu::multiply", "b", b.size(), n, "size of out");
@@ -42,8 +44,7 @@ void multiply(std::span<const QuatT<T>> a, std::span<const QuatT<T>> b, std::spa
     }
 }
 
-template <class T>
-void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out) {
+template <class T> void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out) {
     const std::size_t n = p.size();
     checkBroadcast("cpu::rotate", "q", q.size(), n, "size of p");
     checkSize("cpu::rotate", "out", out.size(), n, "size of p");
@@ -59,13 +60,12 @@ void rotate(std::span<const QuatT<T>> q, std::span<const Vec3T<T>> p, std::span<
 
 template <class T> QuatT<T> canonical(QuatT<T> q) { return canonicalT(q); }
 
-#define QUATVK_INSTANTIATE(T)                                                                       \
-    template void normalize<T>(std::span<const QuatT<T>>, std::span<QuatT<T>>);                     \
-    template void conjugate<T>(std::span<const QuatT<T>>, std::span<QuatT<T>>);                     \
-    template void inverse<T>(std::span<const QuatT<T>>, std::span<QuatT<T>>);                       \
-    template void multiply<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>,                 \
-                              std::span<QuatT<T>>);                                                 \
-    template void rotate<T>(std::span<const QuatT<T>>, std::span<const Vec3T<T>>, std::span<Vec3T<T>>); \
+#define QUATVK_INSTANTIATE(T)                                                                             \
+    template void normalize<T>(std::span<const QuatT<T>>, std::span<QuatT<T>>);                           \
+    template void conjugate<T>(std::span<const QuatT<T>>, std::span<QuatT<T>>);                           \
+    template void inverse<T>(std::span<const QuatT<T>>, std::span<QuatT<T>>);                             \
+    template void multiply<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<QuatT<T>>); \
+    template void rotate<T>(std::span<const QuatT<T>>, std::span<const Vec3T<T>>, std::span<Vec3T<T>>);   \
     template QuatT<T> canonical<T>(QuatT<T>);
 
 QUATVK_INSTANTIATE(float)

@@ -48,7 +48,8 @@ AlignResult alignRange(const Vec3T<T>* src, const Vec3T<T>* dst, const T* w, std
             double wi = w ? double(w[i]) : 1.0;
             Vec3d a{double(src[i].x) - s.shiftA.x, double(src[i].y) - s.shiftA.y, double(src[i].z) - s.shiftA.z};
             Vec3d ma = detail::rotateUnit(r.q, a);
-            double d[3] = {double(dst[i].x) - s.shiftB.x - r.scale * ma.x - e.x, double(dst[i].y) - s.shiftB.y - r.scale * ma.y - e.y,
+            double d[3] = {double(dst[i].x) - s.shiftB.x - r.scale * ma.x - e.x,
+                           double(dst[i].y) - s.shiftB.y - r.scale * ma.y - e.y,
                            double(dst[i].z) - s.shiftB.z - r.scale * ma.z - e.z};
             ss += wi * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         }
@@ -63,7 +64,8 @@ template <class T>
 AlignResult align(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const T> weights,
                   AlignOptions options) {
     detail::checkSize("cpu::align", "dst", dst.size(), src.size(), "one per source point");
-    if (!weights.empty()) detail::checkSize("cpu::align", "weights", weights.size(), src.size(), "one per point, or none");
+    if (!weights.empty())
+        detail::checkSize("cpu::align", "weights", weights.size(), src.size(), "one per point, or none");
     return alignRange(src.data(), dst.data(), weights.empty() ? nullptr : weights.data(), src.size(), options);
 }
 
@@ -81,7 +83,8 @@ void alignGroups(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, s
 }
 
 template AlignResult align<float>(std::span<const Vec3>, std::span<const Vec3>, std::span<const float>, AlignOptions);
-template AlignResult align<double>(std::span<const Vec3d>, std::span<const Vec3d>, std::span<const double>, AlignOptions);
+template AlignResult align<double>(std::span<const Vec3d>, std::span<const Vec3d>, std::span<const double>,
+                                   AlignOptions);
 template void alignGroups<float>(std::span<const Vec3>, std::span<const Vec3>, std::span<const std::uint32_t>,
                                  std::span<AlignResult>, std::span<const float>, AlignOptions);
 template void alignGroups<double>(std::span<const Vec3d>, std::span<const Vec3d>, std::span<const std::uint32_t>,

@@ -82,10 +82,8 @@ Quatd rotvecToQuat(const Vec3d& v) {
     const double t2 = v.x * v.x + v.y * v.y + v.z * v.z;
     const double theta = std::sqrt(t2);
     double k;  // sin(theta/2)/theta
-    if (theta < kSmall)
-        k = 0.5 - t2 * (1.0 / 48.0 - t2 * (1.0 / 3840.0));
-    else
-        k = std::sin(0.5 * theta) / theta;
+    if (theta < kSmall) k = 0.5 - t2 * (1.0 / 48.0 - t2 * (1.0 / 3840.0));
+    else k = std::sin(0.5 * theta) / theta;
     return canonical(Quatd{k * v.x, k * v.y, k * v.z, std::cos(0.5 * theta)});
 }
 
@@ -114,8 +112,8 @@ Quatd axisAngleToQuat(const AxisAngled& a) {
 void requireValidSeq(const char* op, const EulerSeq& seq) {
     const auto* a = seq.axis;
     if (a[0] <= 2 && a[1] <= 2 && a[2] <= 2 && a[1] != a[0] && a[1] != a[2]) return;
-    throw InvalidArgument(std::string(op) + ": invalid Euler sequence (axes " + std::to_string(a[0]) +
-                          ", " + std::to_string(a[1]) + ", " + std::to_string(a[2]) +
+    throw InvalidArgument(std::string(op) + ": invalid Euler sequence (axes " + std::to_string(a[0]) + ", " +
+                          std::to_string(a[1]) + ", " + std::to_string(a[2]) +
                           "): each axis must be 0, 1 or 2 and the middle axis must differ from "
                           "the first and the third");
 }
@@ -136,7 +134,7 @@ bool quatToEuler(Quatd q, const EulerSeq& seq, Vec3d& out) {
     int i = seq.axis[0], j = seq.axis[1], k = seq.axis[2];
     if (!extrinsic) std::swap(i, k);
     const bool symmetric = i == k;
-    if (symmetric) k = 3 - i - j;  // the axis not used
+    if (symmetric) k = 3 - i - j;                      // the axis not used
     const int sign = (i - j) * (j - k) * (k - i) / 2;  // +1 even permutation, -1 odd
 
     const double qi = component(q, i), qj = component(q, j), qk = component(q, k) * sign;
@@ -200,37 +198,54 @@ Quatd eulerToQuat(const Vec3d& t, const EulerSeq& seq) {
 
 template <class T> void toMatrix(std::span<const QuatT<T>> q, std::span<Mat3T<T>> out) {
     checkSize("cpu::toMatrix", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeMat<T>(finite(d) ? quatToMatrix(d) : nanMat()); }
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        const Quatd d = load(q[i]);
+        out[i] = storeMat<T>(finite(d) ? quatToMatrix(d) : nanMat());
+    }
 }
 
 template <class T> void fromMatrix(std::span<const Mat3T<T>> m, std::span<QuatT<T>> out) {
     checkSize("cpu::fromMatrix", "out", out.size(), m.size(), "size of m");
-    for (std::size_t i = 0; i < m.size(); ++i) { const Mat3d d = load(m[i]); out[i] = store<T>(finite(d) ? matrixToQuat(d) : nanQuat()); }
+    for (std::size_t i = 0; i < m.size(); ++i) {
+        const Mat3d d = load(m[i]);
+        out[i] = store<T>(finite(d) ? matrixToQuat(d) : nanQuat());
+    }
 }
 
 template <class T> void toRotvec(std::span<const QuatT<T>> q, std::span<Vec3T<T>> out) {
     checkSize("cpu::toRotvec", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeVec<T>(finite(d) ? quatToRotvec(d) : nanVec()); }
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        const Quatd d = load(q[i]);
+        out[i] = storeVec<T>(finite(d) ? quatToRotvec(d) : nanVec());
+    }
 }
 
 template <class T> void fromRotvec(std::span<const Vec3T<T>> v, std::span<QuatT<T>> out) {
     checkSize("cpu::fromRotvec", "out", out.size(), v.size(), "size of v");
-    for (std::size_t i = 0; i < v.size(); ++i) { const Vec3d d = load(v[i]); out[i] = store<T>(finite(d) ? rotvecToQuat(d) : nanQuat()); }
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        const Vec3d d = load(v[i]);
+        out[i] = store<T>(finite(d) ? rotvecToQuat(d) : nanQuat());
+    }
 }
 
 template <class T> void toAxisAngle(std::span<const QuatT<T>> q, std::span<AxisAngleT<T>> out) {
     checkSize("cpu::toAxisAngle", "out", out.size(), q.size(), "size of q");
-    for (std::size_t i = 0; i < q.size(); ++i) { const Quatd d = load(q[i]); out[i] = storeAxisAngle<T>(finite(d) ? quatToAxisAngle(d) : nanAxisAngle()); }
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        const Quatd d = load(q[i]);
+        out[i] = storeAxisAngle<T>(finite(d) ? quatToAxisAngle(d) : nanAxisAngle());
+    }
 }
 
 template <class T> void fromAxisAngle(std::span<const AxisAngleT<T>> a, std::span<QuatT<T>> out) {
     checkSize("cpu::fromAxisAngle", "out", out.size(), a.size(), "size of a");
-    for (std::size_t i = 0; i < a.size(); ++i) { const AxisAngled d = load(a[i]); out[i] = store<T>(finite(d) ? axisAngleToQuat(d) : nanQuat()); }
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const AxisAngled d = load(a[i]);
+        out[i] = store<T>(finite(d) ? axisAngleToQuat(d) : nanQuat());
+    }
 }
 
 template <class T>
-void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angles,
-             std::span<std::uint8_t> gimbal) {
+void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angles, std::span<std::uint8_t> gimbal) {
     requireValidSeq("toEuler", seq);
     checkSize("cpu::toEuler", "angles", angles.size(), q.size(), "size of q");
     if (!gimbal.empty()) checkSize("cpu::toEuler", "gimbal", gimbal.size(), q.size(), "size of q, or empty");
@@ -243,22 +258,23 @@ void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angl
     }
 }
 
-template <class T>
-void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out) {
+template <class T> void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out) {
     requireValidSeq("fromEuler", seq);
     checkSize("cpu::fromEuler", "out", out.size(), angles.size(), "size of angles");
-    for (std::size_t i = 0; i < angles.size(); ++i) { const Vec3d d = load(angles[i]); out[i] = store<T>(finite(d) ? eulerToQuat(d, seq) : nanQuat()); }
+    for (std::size_t i = 0; i < angles.size(); ++i) {
+        const Vec3d d = load(angles[i]);
+        out[i] = store<T>(finite(d) ? eulerToQuat(d, seq) : nanQuat());
+    }
 }
 
-#define QUATVK_INSTANTIATE(T)                                                                       \
-    template void toMatrix<T>(std::span<const QuatT<T>>, std::span<Mat3T<T>>);                      \
-    template void fromMatrix<T>(std::span<const Mat3T<T>>, std::span<QuatT<T>>);                    \
-    template void toRotvec<T>(std::span<const QuatT<T>>, std::span<Vec3T<T>>);                      \
-    template void fromRotvec<T>(std::span<const Vec3T<T>>, std::span<QuatT<T>>);                    \
-    template void toAxisAngle<T>(std::span<const QuatT<T>>, std::span<AxisAngleT<T>>);              \
-    template void fromAxisAngle<T>(std::span<const AxisAngleT<T>>, std::span<QuatT<T>>);            \
-    template void toEuler<T>(std::span<const QuatT<T>>, EulerSeq, std::span<Vec3T<T>>,              \
-                             std::span<std::uint8_t>);                                              \
+#define QUATVK_INSTANTIATE(T)                                                                                    \
+    template void toMatrix<T>(std::span<const QuatT<T>>, std::span<Mat3T<T>>);                                   \
+    template void fromMatrix<T>(std::span<const Mat3T<T>>, std::span<QuatT<T>>);                                 \
+    template void toRotvec<T>(std::span<const QuatT<T>>, std::span<Vec3T<T>>);                                   \
+    template void fromRotvec<T>(std::span<const Vec3T<T>>, std::span<QuatT<T>>);                                 \
+    template void toAxisAngle<T>(std::span<const QuatT<T>>, std::span<AxisAngleT<T>>);                           \
+    template void fromAxisAngle<T>(std::span<const AxisAngleT<T>>, std::span<QuatT<T>>);                         \
+    template void toEuler<T>(std::span<const QuatT<T>>, EulerSeq, std::span<Vec3T<T>>, std::span<std::uint8_t>); \
     template void fromEuler<T>(std::span<const Vec3T<T>>, EulerSeq, std::span<QuatT<T>>);
 
 QUATVK_INSTANTIATE(float)

@@ -15,9 +15,7 @@ namespace quatvk::cpu::detail {
 
 // ---- loads and stores (float <-> double) ----------------------------------------------------------
 
-template <class T> inline Quatd load(const QuatT<T>& q) {
-    return {double(q.x), double(q.y), double(q.z), double(q.w)};
-}
+template <class T> inline Quatd load(const QuatT<T>& q) { return {double(q.x), double(q.y), double(q.z), double(q.w)}; }
 template <class T> inline Vec3d load(const Vec3T<T>& v) { return {double(v.x), double(v.y), double(v.z)}; }
 template <class T> inline Mat3d load(const Mat3T<T>& m) {
     Mat3d r{};
@@ -56,17 +54,15 @@ inline Quatd conj(const Quatd& q) { return {-q.x, -q.y, -q.z, q.w}; }
 
 /// Hamilton product a*b: the rotation b followed by the rotation a.
 inline Quatd mul(const Quatd& a, const Quatd& b) {
-    return {a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
-            a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
+    return {a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y, a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w, a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
 }
 
 /// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive. The flip is
 /// computed as 0 - c so that it never produces a negative zero.
 template <class T> inline QuatT<T> canonicalT(const QuatT<T>& q) {
-    bool flip = q.w < T(0) ||
-                (q.w == T(0) && (q.x < T(0) || (q.x == T(0) && (q.y < T(0) || (q.y == T(0) && q.z < T(0))))));
+    bool flip =
+        q.w < T(0) || (q.w == T(0) && (q.x < T(0) || (q.x == T(0) && (q.y < T(0) || (q.y == T(0) && q.z < T(0))))));
     if (!flip) return q;
     return {T(0) - q.x, T(0) - q.y, T(0) - q.z, T(0) - q.w};
 }
@@ -98,8 +94,7 @@ inline Vec3d rotateUnit(const Quatd& q, const Vec3d& p) {
     double ty = 2.0 * (q.z * p.x - q.x * p.z);
     double tz = 2.0 * (q.x * p.y - q.y * p.x);
     // p' = p + w t + u x t
-    return {p.x + q.w * tx + (q.y * tz - q.z * ty),
-            p.y + q.w * ty + (q.z * tx - q.x * tz),
+    return {p.x + q.w * tx + (q.y * tz - q.z * ty), p.y + q.w * ty + (q.z * tx - q.x * tz),
             p.z + q.w * tz + (q.x * ty - q.y * tx)};
 }
 

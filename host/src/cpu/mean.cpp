@@ -24,7 +24,8 @@ template <class T> MeanResult meanRange(const QuatT<T>* q, const T* w, std::size
 }  // namespace
 
 template <class T> MeanResult mean(std::span<const QuatT<T>> q, std::span<const T> weights) {
-    if (!weights.empty()) detail::checkSize("cpu::mean", "weights", weights.size(), q.size(), "one per quaternion, or none");
+    if (!weights.empty())
+        detail::checkSize("cpu::mean", "weights", weights.size(), q.size(), "one per quaternion, or none");
     return meanRange(q.data(), weights.empty() ? nullptr : weights.data(), q.size());
 }
 
@@ -42,7 +43,9 @@ void meanGroups(std::span<const QuatT<T>> q, std::span<const std::uint32_t> offs
 
 template MeanResult mean<float>(std::span<const Quat>, std::span<const float>);
 template MeanResult mean<double>(std::span<const Quatd>, std::span<const double>);
-template void meanGroups<float>(std::span<const Quat>, std::span<const std::uint32_t>, std::span<MeanResult>, std::span<const float>);
-template void meanGroups<double>(std::span<const Quatd>, std::span<const std::uint32_t>, std::span<MeanResult>, std::span<const double>);
+template void meanGroups<float>(std::span<const Quat>, std::span<const std::uint32_t>, std::span<MeanResult>,
+                                std::span<const float>);
+template void meanGroups<double>(std::span<const Quatd>, std::span<const std::uint32_t>, std::span<MeanResult>,
+                                 std::span<const double>);
 
 }  // namespace quatvk::cpu

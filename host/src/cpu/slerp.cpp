@@ -7,8 +7,8 @@
 #include <limits>
 #include <string>
 
-#include "cpu/detail.hpp"
 #include "common/checks.hpp"
+#include "cpu/detail.hpp"
 #include "quatvk/slerp.hpp"
 
 namespace quatvk::cpu {
@@ -81,18 +81,20 @@ Quatd nlerpOne(const Quatd& q0, const Quatd& q1, double t, bool shortest) {
 
 template <class T>
 void slerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out) {
-    pairs("cpu::slerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return slerpUnit(a, b, x, true); });
+    pairs("cpu::slerp", q0, q1, t, out,
+          [](const Quatd& a, const Quatd& b, double x) { return slerpUnit(a, b, x, true); });
 }
 
 template <class T>
 void nlerp(std::span<const QuatT<T>> q0, std::span<const QuatT<T>> q1, std::span<const T> t, std::span<QuatT<T>> out) {
-    pairs("cpu::nlerp", q0, q1, t, out, [](const Quatd& a, const Quatd& b, double x) { return nlerpUnit(a, b, x, true); });
+    pairs("cpu::nlerp", q0, q1, t, out,
+          [](const Quatd& a, const Quatd& b, double x) { return nlerpUnit(a, b, x, true); });
 }
 
-#define QUATVK_INSTANTIATE(T)                                                                              \
-    template void slerp<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<const T>,      \
-                           std::span<QuatT<T>>);                                                           \
-    template void nlerp<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<const T>,      \
+#define QUATVK_INSTANTIATE(T)                                                                        \
+    template void slerp<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<const T>, \
+                           std::span<QuatT<T>>);                                                     \
+    template void nlerp<T>(std::span<const QuatT<T>>, std::span<const QuatT<T>>, std::span<const T>, \
                            std::span<QuatT<T>>);
 
 QUATVK_INSTANTIATE(float)

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <string>
 
-#include "cpu/detail.hpp"
 #include "common/checks.hpp"
+#include "cpu/detail.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/tracks.hpp"
 
@@ -26,10 +26,13 @@ Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a.x - b.x, a.y - b.y, a.z - 
 Vec3d mulS(const Vec3d& a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 double dot3(const Vec3d& a, const Vec3d& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 double norm3(const Vec3d& a) { return std::sqrt(dot3(a, a)); }
-Vec3d cross(const Vec3d& a, const Vec3d& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+Vec3d cross(const Vec3d& a, const Vec3d& b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
 
 Vec3d mv(const M3& m, const Vec3d& v) {
-    return {m[0] * v.x + m[1] * v.y + m[2] * v.z, m[3] * v.x + m[4] * v.y + m[5] * v.z, m[6] * v.x + m[7] * v.y + m[8] * v.z};
+    return {m[0] * v.x + m[1] * v.y + m[2] * v.z, m[3] * v.x + m[4] * v.y + m[5] * v.z,
+            m[6] * v.x + m[7] * v.y + m[8] * v.z};
 }
 M3 mm(const M3& a, const M3& b) {
     M3 r{};
@@ -189,8 +192,7 @@ void fitTrack(const double* t, const Quatd* q, std::size_t n, Vec3d* coeff) {
 
 }  // namespace
 
-template <class T>
-RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks) {
+template <class T> RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks) {
     const std::size_t nk = tracks.keys.size();
     std::vector<std::uint32_t> noQueries(tracks.keyOffsets.size(), 0);
     quatvk::detail::checkTracks("fitRotationSplines", tracks, noQueries, 0, 0);
@@ -215,8 +217,8 @@ RotationSplines fitRotationSplines(const KeyframeTracksT<T>& tracks) {
                 std::snprintf(b, sizeof b,
                               "quatvk::fitRotationSplines: track %zu: keys %zu and %zu are %.9g s apart; a rotation "
                               "spline needs key spacings from %g to %g s (its cubic is per s^3: beyond, double "
-                              "overflows or underflows)", j, k, k + 1, dt, quatvk::detail::kSplineMinSpacing,
-                              quatvk::detail::kSplineMaxSpacing);
+                              "overflows or underflows)",
+                              j, k, k + 1, dt, quatvk::detail::kSplineMinSpacing, quatvk::detail::kSplineMaxSpacing);
                 throw InvalidArgument(b);
             }
         }
@@ -233,11 +235,15 @@ void sampleRotationSplines(const RotationSplines& s, std::span<const std::uint32
     const std::size_t nt = s.tracks(), m = qt.size();
     const char* op = "sampleRotationSplines";
     if (qoff.size() != nt + 1 || qoff.front() != 0 || qoff.back() != m)
-        throw InvalidArgument(std::string("quatvk::") + op + ": queryOffsets needs tracks + 1 entries from 0 to the number of queries");
+        throw InvalidArgument(std::string("quatvk::") + op +
+                              ": queryOffsets needs tracks + 1 entries from 0 to the number of queries");
     if (out.size() != m || (!rates.empty() && rates.size() != m) || (!accel.empty() && accel.size() != m))
-        throw InvalidArgument(std::string("quatvk::") + op + ": out (and rates, accelerations where given) need one element per query");
+        throw InvalidArgument(std::string("quatvk::") + op +
+                              ": out (and rates, accelerations where given) need one element per query");
     for (std::size_t j = 0; j < nt; ++j) {
-        if (qoff[j + 1] < qoff[j]) throw InvalidArgument(std::string("quatvk::") + op + ": queryOffsets decreases at track " + std::to_string(j));
+        if (qoff[j + 1] < qoff[j])
+            throw InvalidArgument(std::string("quatvk::") + op + ": queryOffsets decreases at track " +
+                                  std::to_string(j));
         for (std::size_t g = qoff[j]; g < qoff[j + 1]; ++g) {
             quatvk::detail::checkSplineQuery(op, s, j, g, qt[g], ex);
             quatvk::detail::sampleSplineAt(s, j, qt[g], ex, out[g], rates.empty() ? nullptr : &rates[g],
@@ -250,7 +256,8 @@ void sampleRotationSplines(const RotationSplines& s, std::span<const std::uint32
 
 namespace quatvk::detail {
 
-void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, std::size_t g, double t, Extrapolate ex) {
+void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, std::size_t g, double t,
+                      Extrapolate ex) {
     const std::size_t k0 = s.keyOffsets[j], k1 = s.keyOffsets[j + 1];
     const bool outside = !(t >= s.times[k0] && t <= s.times[k1 - 1]);
     if (!outside) return;
@@ -264,7 +271,8 @@ void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, s
     }
 }
 
-void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate, Vec3d* acc) {
+void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate,
+                    Vec3d* acc) {
     using namespace quatvk::cpu;
     using namespace quatvk::cpu::detail;
     const std::size_t k0 = s.keyOffsets[j], k1 = s.keyOffsets[j + 1];

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <string>
 
-#include "cpu/detail.hpp"
 #include "common/checks.hpp"
+#include "cpu/detail.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tracks.hpp"
 
@@ -41,7 +41,8 @@ namespace {
 
 /// glTF's cubic Hermite on the components (not normalised): v0, b0 (out-tangent of key k), v1, a1
 /// (in-tangent of key k + 1), interval length d, fraction u; times inv (1: the sum as glTF writes it).
-Quatd hermite(const Quatd& v0, const Quatd& b0, const Quatd& v1, const Quatd& a1, double d, double u, double inv = 1.0) {
+Quatd hermite(const Quatd& v0, const Quatd& b0, const Quatd& v1, const Quatd& a1, double d, double u,
+              double inv = 1.0) {
     const double u2 = u * u, u3 = u2 * u, di = d * inv;
     const double h00 = (2 * u3 - 3 * u2 + 1) * inv, h10 = di * (u3 - 2 * u2 + u), h01 = (-2 * u3 + 3 * u2) * inv,
                  h11 = di * (u3 - u2);
@@ -72,11 +73,14 @@ void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_
                 throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t);
             if (outside && opt.extrapolate == Extrapolate::extend && opt.interp != Interp::step) {
                 const double u = quatvk::detail::extendFraction(tracks.times, k0, k1, t);
-                if (quatvk::detail::beyondExtend(u)) throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t, u);
+                if (quatvk::detail::beyondExtend(u))
+                    throw quatvk::detail::trackRangeError("sampleTracks", tracks, j, g, t, u);
             }
-            if (opt.extrapolate == Extrapolate::clamp || (outside && opt.interp == Interp::step)) t = std::clamp(t, ta, tb);
+            if (opt.extrapolate == Extrapolate::clamp || (outside && opt.interp == Interp::step))
+                t = std::clamp(t, ta, tb);
             // The last key time <= t, but at most the second to last key (the first key before the range).
-            auto first = tracks.times.begin() + std::ptrdiff_t(k0), last = tracks.times.begin() + std::ptrdiff_t(k1 - 1);
+            auto first = tracks.times.begin() + std::ptrdiff_t(k0),
+                 last = tracks.times.begin() + std::ptrdiff_t(k1 - 1);
             std::size_t i = std::size_t(std::upper_bound(first, last, t) - tracks.times.begin());
             i = i > k0 ? i - 1 : k0;
             const double t0 = tracks.times[i], t1 = tracks.times[i + 1];
@@ -84,30 +88,31 @@ void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_
             Quatd q;
             if (u < 0 || u > 1) q = slerpOne(key(i), key(i + 1), u, true);  // extend
             else switch (opt.interp) {
-                case Interp::slerp: q = slerpOne(key(i), key(i + 1), u, true); break;
-                case Interp::nlerp: q = nlerpOne(key(i), key(i + 1), u, true); break;
-                case Interp::step: q = key(u >= 1 ? i + 1 : i); break;
-                case Interp::cubicspline: {
-                    const Quatd v0 = load(tracks.keys[i]), b0 = load(tracks.outTangents[i]), v1 = load(tracks.keys[i + 1]),
-                                a1 = load(tracks.inTangents[i + 1]);
-                    Quatd p = hermite(v0, b0, v1, a1, t1 - t0, u);
-                    auto size = [](const Quatd& x) {
-                        return std::max(std::max(std::fabs(x.x), std::fabs(x.y)), std::max(std::fabs(x.z), std::fabs(x.w)));
-                    };
-                    // A sum beyond 1e150 (long intervals times tangents; its square, the norm, overflows
-                    // double): the sum over the interval length, which normalising does not see; then
-                    // scaled by a power of two into a range where the norm is exact to rounding.
-                    if (!(size(p) <= 1e150)) p = hermite(v0, b0, v1, a1, t1 - t0, u, 1 / (t1 - t0));
-                    const double m = size(p);
-                    if (m > 0 && std::isfinite(m) && (m > 1e150 || m < 1e-150)) {
-                        int e = 0;
-                        std::frexp(m, &e);
-                        p = scale(p, std::ldexp(1.0, -e));
+                    case Interp::slerp: q = slerpOne(key(i), key(i + 1), u, true); break;
+                    case Interp::nlerp: q = nlerpOne(key(i), key(i + 1), u, true); break;
+                    case Interp::step: q = key(u >= 1 ? i + 1 : i); break;
+                    case Interp::cubicspline: {
+                        const Quatd v0 = load(tracks.keys[i]), b0 = load(tracks.outTangents[i]),
+                                    v1 = load(tracks.keys[i + 1]), a1 = load(tracks.inTangents[i + 1]);
+                        Quatd p = hermite(v0, b0, v1, a1, t1 - t0, u);
+                        auto size = [](const Quatd& x) {
+                            return std::max(std::max(std::fabs(x.x), std::fabs(x.y)),
+                                            std::max(std::fabs(x.z), std::fabs(x.w)));
+                        };
+                        // A sum beyond 1e150 (long intervals times tangents; its square, the norm, overflows
+                        // double): the sum over the interval length, which normalising does not see; then
+                        // scaled by a power of two into a range where the norm is exact to rounding.
+                        if (!(size(p) <= 1e150)) p = hermite(v0, b0, v1, a1, t1 - t0, u, 1 / (t1 - t0));
+                        const double m = size(p);
+                        if (m > 0 && std::isfinite(m) && (m > 1e150 || m < 1e-150)) {
+                            int e = 0;
+                            std::frexp(m, &e);
+                            p = scale(p, std::ldexp(1.0, -e));
+                        }
+                        q = normalized(p);
+                        break;
                     }
-                    q = normalized(p);
-                    break;
                 }
-            }
             out[g] = store<T>(q);
         }
     }
@@ -120,9 +125,9 @@ void sampleTracks(const KeyframeTracksT<T>& tracks, std::span<const std::uint32_
                     TrackOptions{Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
-#define QUATVK_INSTANTIATE(T)                                                                                 \
+#define QUATVK_INSTANTIATE(T)                                                                                         \
     template void sampleTracks<T>(const KeyframeTracksT<T>&, std::span<const std::uint32_t>, std::span<const double>, \
-                                  std::span<QuatT<T>>, TrackOptions);                                         \
+                                  std::span<QuatT<T>>, TrackOptions);                                                 \
     template void sampleTracks<T>(const KeyframeTracksT<T>&, std::span<const std::uint32_t>, std::span<const double>, \
                                   std::span<QuatT<T>>, bool);
 

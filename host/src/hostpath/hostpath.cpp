@@ -1,8 +1,8 @@
 // The host path of the `auto` device policy (see hostpath.hpp).
 #include "hostpath/hostpath.hpp"
 
-#include "quatvk/cpu.hpp"
 #include "common/parallel.hpp"
+#include "quatvk/cpu.hpp"
 
 namespace quatvk::hostpath {
 namespace {
@@ -20,10 +20,11 @@ template <class F> void slices(std::size_t n, F&& f) {
 
 }  // namespace
 
-#define QVK_HOST_UNARY(name, In, Out)                                                              \
-    void name(std::span<const In> in, std::span<Out> out) {                                        \
-        if (out.size() != in.size() || in.size() < kParallelFrom) return cpu::name<float>(in, out); \
-        slices(in.size(), [&](std::size_t a, std::size_t b) { cpu::name<float>(in.subspan(a, b - a), out.subspan(a, b - a)); }); \
+#define QVK_HOST_UNARY(name, In, Out)                                                                                 \
+    void name(std::span<const In> in, std::span<Out> out) {                                                           \
+        if (out.size() != in.size() || in.size() < kParallelFrom) return cpu::name<float>(in, out);                   \
+        slices(in.size(),                                                                                             \
+               [&](std::size_t a, std::size_t b) { cpu::name<float>(in.subspan(a, b - a), out.subspan(a, b - a)); }); \
     }
 
 // The unary rows of the catalog (the host reduces large angles exactly itself); the other forms below.

@@ -22,11 +22,14 @@ std::uint64_t builtinCrossover(Op op, std::string_view type) {
 
 bool onHost(Context::Impl& ctx, Op op, std::size_t n) {
     if (ctx.options.policy != DevicePolicy::automatic || n == 0) return false;  // (the device path records itself)
-    const std::uint64_t from = ctx.options.autoCrossover ? ctx.options.autoCrossover : builtinCrossover(op, ctx.info.type);
+    const std::uint64_t from =
+        ctx.options.autoCrossover ? ctx.options.autoCrossover : builtinCrossover(op, ctx.info.type);
     if (n >= from) return false;
     if (ctx.lost)  // as on the device path: a lost Context refuses every operation
-        throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
-                              "create a new Context", VK_ERROR_DEVICE_LOST);
+        throw DeviceLostError(
+            "quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
+            "create a new Context",
+            VK_ERROR_DEVICE_LOST);
     ctx.beginCall();
     --ctx.deviceCalls;
     ++ctx.hostCalls;

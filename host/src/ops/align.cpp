@@ -4,12 +4,12 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cpu/detail.hpp"
 #include "common/checks.hpp"
+#include "common/parallel.hpp"
+#include "cpu/detail.hpp"
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
 #include "solve/finish.hpp"
-#include "common/parallel.hpp"
 
 namespace quatvk::gpu {
 namespace {
@@ -20,7 +20,9 @@ ops::ReduceKernel alignKernel(bool weighted, bool residual, bool groups = false)
     ops::ReduceKernel k;
     k.shader = vk::ShaderId::align;
     k.streams = 3;
-    k.partialFloats = residual ? solve::kHornResidualFloats : groups ? solve::kHornGroupPartialFloats : solve::kHornPartialFloats;
+    k.partialFloats = residual ? solve::kHornResidualFloats
+                      : groups ? solve::kHornGroupPartialFloats
+                               : solve::kHornPartialFloats;
     k.weighted = weighted;
     k.pass = residual ? 1 : 0;
     k.paramFloats = residual ? kParamFloats : 0;
@@ -64,9 +66,9 @@ solve::HornSums sumsOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, 
     s.shiftA = {sa.x, sa.y, sa.z};
     s.shiftB = {sb.x, sb.y, sb.z};
     ops::reduceOne(c, ws, alignKernel(p.w != nullptr, false), streams, p.n, p0, p1, {},
-                [&](std::size_t, std::size_t count, const float* part) {
-                    for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kHornPartialFloats);
-                });
+                   [&](std::size_t, std::size_t count, const float* part) {
+                       for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kHornPartialFloats);
+                   });
     return s;
 }
 
@@ -84,7 +86,6 @@ void fitParams(const AlignResult& r, const Vec3d& shiftA, const Vec3d& shiftB, f
     }
 }
 
-
 /// The second pass for one problem (shift as in its sums).
 void residualOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, const solve::HornSums& s, AlignResult& r) {
     if (p.n == 0 || !wantsResidual(r)) return;
@@ -95,17 +96,17 @@ void residualOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, const s
     const ops::ReduceStream streams[3] = {{p.src, 12}, {p.dst, 12}, {p.w, 4}};
     double ss = 0;
     ops::reduceOne(c, ws, alignKernel(p.w != nullptr, true), streams, p.n, p0, p1, prm,
-                [&](std::size_t, std::size_t count, const float* part) {
-                    for (std::size_t i = 0; i < count; ++i) ss += part[solve::kHornResidualFloats * i + 1];
-                });
+                   [&](std::size_t, std::size_t count, const float* part) {
+                       for (std::size_t i = 0; i < count; ++i) ss += part[solve::kHornResidualFloats * i + 1];
+                   });
     r.rmsd = std::sqrt(std::max(ss, 0.0) / r.weight);
 }
 
 /// Whether every point and weight of a problem is finite.
 bool finiteInputs(const One& p) {
     for (std::size_t i = 0; i < p.n; ++i) {
-        if (!std::isfinite(p.src[i].x) || !std::isfinite(p.src[i].y) || !std::isfinite(p.src[i].z) || !std::isfinite(p.dst[i].x) ||
-            !std::isfinite(p.dst[i].y) || !std::isfinite(p.dst[i].z))
+        if (!std::isfinite(p.src[i].x) || !std::isfinite(p.src[i].y) || !std::isfinite(p.src[i].z) ||
+            !std::isfinite(p.dst[i].x) || !std::isfinite(p.dst[i].y) || !std::isfinite(p.dst[i].z))
             return false;
         if (p.w && !std::isfinite(p.w[i])) return false;
     }
@@ -179,8 +180,10 @@ AlignResult solveOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, con
     solve::HornSums s = sumsOne(c, ws, p);
     if (std::isfinite(s.w) && s.w > 0 && solve::cancellation(s) > solve::kMaxCancellation) {
         const double W = s.w;
-        const Vec3 ca{float(s.shiftA.x + s.sa[0] / W), float(s.shiftA.y + s.sa[1] / W), float(s.shiftA.z + s.sa[2] / W)};
-        const Vec3 cb{float(s.shiftB.x + s.sb[0] / W), float(s.shiftB.y + s.sb[1] / W), float(s.shiftB.z + s.sb[2] / W)};
+        const Vec3 ca{float(s.shiftA.x + s.sa[0] / W), float(s.shiftA.y + s.sa[1] / W),
+                      float(s.shiftA.z + s.sa[2] / W)};
+        const Vec3 cb{float(s.shiftB.x + s.sb[0] / W), float(s.shiftB.y + s.sb[1] / W),
+                      float(s.shiftB.z + s.sb[2] / W)};
         if (std::isfinite(ca.x + ca.y + ca.z + cb.x + cb.y + cb.z)) s = sumsOne(c, ws, p, &ca, &cb);
         if (solve::cancellation(s) > solve::kMaxCancellation && finiteInputs(p)) return alignDouble(p, options);
     }
@@ -207,8 +210,9 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     return r;
 }
 
-void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
-                                 std::span<AlignResult> out, std::span<const float> weights, AlignOptions options) {
+void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3> dst,
+                                 std::span<const std::uint32_t> offsets, std::span<AlignResult> out,
+                                 std::span<const float> weights, AlignOptions options) {
     detail::checkSize("alignGroups", "dst", dst.size(), src.size());
     if (!weights.empty()) detail::checkSize("alignGroups", "weights", weights.size(), src.size());
     detail::checkOffsets("quatvk::alignGroups", offsets, src.size(), out.size());
@@ -232,33 +236,34 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     std::vector<std::size_t> big;
     std::vector<char> exact(G, 0);
     ops::reduceGroups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
-                   [&](std::size_t first, std::size_t count, const float* part) {
-                       detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
-                           // Four groups at a time in vector lanes (distinct points counted on the device),
-                           // each group's means relative to its first points.
-                           const solve::GroupOrigins origins{src.data(), dst.data(), offsets.data() + first + i0};
-                           solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0, options.scale,
-                                                    out.data() + first + i0, -1, &origins);
-                           for (std::size_t i = i0; i < i1; ++i) {
-                               const std::size_t g = first + i;
-                               if (!(out[g].flags & solve::kAlignImprecise)) continue;
-                               out[g] = alignDouble(oneOf(g), options);
-                               exact[g] = 1;
-                           }
-                           if (!options.rmsdPass) return;
-                           for (std::size_t i = i0; i < i1; ++i) {
-                               const std::size_t g = first + i;
-                               One p = oneOf(g);
-                               float* f = &fit[g * kParamFloats];
-                               if (p.n && wantsResidual(out[g]) && !exact[g]) {
-                                   // The residual pass shifts by the group's first point.
-                                   fitParams(out[g], {p.src[0].x, p.src[0].y, p.src[0].z}, {p.dst[0].x, p.dst[0].y, p.dst[0].z}, f);
-                               } else {
-                                   std::fill(f, f + kParamFloats, 0.0f);
-                               }
-                           }
-                       });
-                   });
+                      [&](std::size_t first, std::size_t count, const float* part) {
+                          detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                              // Four groups at a time in vector lanes (distinct points counted on the device),
+                              // each group's means relative to its first points.
+                              const solve::GroupOrigins origins{src.data(), dst.data(), offsets.data() + first + i0};
+                              solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0,
+                                                       options.scale, out.data() + first + i0, -1, &origins);
+                              for (std::size_t i = i0; i < i1; ++i) {
+                                  const std::size_t g = first + i;
+                                  if (!(out[g].flags & solve::kAlignImprecise)) continue;
+                                  out[g] = alignDouble(oneOf(g), options);
+                                  exact[g] = 1;
+                              }
+                              if (!options.rmsdPass) return;
+                              for (std::size_t i = i0; i < i1; ++i) {
+                                  const std::size_t g = first + i;
+                                  One p = oneOf(g);
+                                  float* f = &fit[g * kParamFloats];
+                                  if (p.n && wantsResidual(out[g]) && !exact[g]) {
+                                      // The residual pass shifts by the group's first point.
+                                      fitParams(out[g], {p.src[0].x, p.src[0].y, p.src[0].z},
+                                                {p.dst[0].x, p.dst[0].y, p.dst[0].z}, f);
+                                  } else {
+                                      std::fill(f, f + kParamFloats, 0.0f);
+                                  }
+                              }
+                          });
+                      });
     // Groups too large for one chunk: reduced as single problems (their own shift and chunks, the
     // residual pass included; the grouped residual pass leaves them alone).
     for (std::size_t g : big) {
@@ -276,13 +281,14 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     // Pass 2: the residuals of every fit.
     std::vector<std::size_t> big2;  // the same groups as `big`
     ops::reduceGroups(c, ws, alignKernel(w != nullptr, true), streams, offsets, big2, fit,
-                   [&](std::size_t first, std::size_t count, const float* part) {
-                       for (std::size_t i = 0; i < count; ++i) {
-                           const std::size_t g = first + i;
-                           if (offsets[g + 1] > offsets[g] && wantsResidual(out[g]) && !exact[g])
-                               out[g].rmsd = std::sqrt(std::max(double(part[solve::kHornResidualFloats * i + 1]), 0.0) / out[g].weight);
-                       }
-                   });
+                      [&](std::size_t first, std::size_t count, const float* part) {
+                          for (std::size_t i = 0; i < count; ++i) {
+                              const std::size_t g = first + i;
+                              if (offsets[g + 1] > offsets[g] && wantsResidual(out[g]) && !exact[g])
+                                  out[g].rmsd = std::sqrt(
+                                      std::max(double(part[solve::kHornResidualFloats * i + 1]), 0.0) / out[g].weight);
+                          }
+                      });
     unscaleAll();
 }
 
@@ -292,8 +298,9 @@ AlignResult align(Context& ctx, std::span<const Vec3> src, std::span<const Vec3>
     return ws.align(src, dst, weights, options);
 }
 
-void alignGroups(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst, std::span<const std::uint32_t> offsets,
-                 std::span<AlignResult> out, std::span<const float> weights, AlignOptions options) {
+void alignGroups(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
+                 std::span<const std::uint32_t> offsets, std::span<AlignResult> out, std::span<const float> weights,
+                 AlignOptions options) {
     AlignWorkspace ws(ctx);
     ws.alignGroups(src, dst, offsets, out, weights, options);
 }

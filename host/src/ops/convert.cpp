@@ -6,12 +6,12 @@
 #include <vector>
 
 #include "common/checks.hpp"
-#include "quatvk/ops.hpp"
-#include "quatvk/tolerances.hpp"
 #include "hostpath/hostpath.hpp"
 #include "hostpath/policy.hpp"
 #include "ops/elementwise.hpp"
 #include "ops/gpu_wrappers.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/tolerances.hpp"
 #include "shaders/ops.h"
 
 namespace quatvk::gpu {
@@ -23,10 +23,10 @@ namespace {
 // but 0.01-1.5 rad off at 1e5..1e10 rad. Angles above kHostReduceAbove are therefore reduced on the
 // host in double, into a copy of the input (inputs without such angles are read in place as
 // before): r = atan2(sin x, cos x) in [-pi, pi] (glibc reduces every double exactly; error ~1e-16
-// rad for any finite float32 x up to FLT_MAX), |v| of a rotation vector from exact double squares. The device then converts the reduced
-// value (|r| <= pi). Non-finite angles are left alone (the result is NaN, as on the CPU).
-// 16 rad: below it the device's own float32 |v| (relative error ~1e-7) keeps the quaternion within
-// 8e-7 of the reference, and its three-part reduction is exact.
+// rad for any finite float32 x up to FLT_MAX), |v| of a rotation vector from exact double squares. The device then
+// converts the reduced value (|r| <= pi). Non-finite angles are left alone (the result is NaN, as on the CPU). 16 rad:
+// below it the device's own float32 |v| (relative error ~1e-7) keeps the quaternion within 8e-7 of the reference, and
+// its three-part reduction is exact.
 constexpr double kHostReduceAbove = 16.0;
 
 double reduce2Pi(double x) {
@@ -101,14 +101,16 @@ void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> o
     unary(ctx, QVK_OP_FROM_AXIS_ANGLE, "fromAxisAngle", reducedAxisAngles(a, copy), out);
 }
 
-void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles, std::span<std::uint8_t> gimbal) {
+void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles,
+             std::span<std::uint8_t> gimbal) {
     std::size_t n = q.size();
     detail::checkSize("toEuler", "angles", angles.size(), n);
     if (!gimbal.empty()) detail::checkSize("toEuler", "gimbal", gimbal.size(), n);
     QVK_HOST_PATH(toEuler, n, q, seq, angles, gimbal)
     // The gimbal flags, one byte per item, written by the kernel (into the caller's array where
     // it can be imported); computed and dropped where the caller wants none.
-    ops::ConvertCall call{QVK_OP_TO_EULER, n,
+    ops::ConvertCall call{QVK_OP_TO_EULER,
+                          n,
                           {0, 0, std::bit_cast<std::uint32_t>(float(kGimbalEps)), 0},
                           {input(q), {}},
                           {output(angles), ops::ElementStream{nullptr, gimbal.empty() ? nullptr : gimbal.data(), n, 1}},
@@ -120,8 +122,8 @@ void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::sp
     detail::checkSize("fromEuler", "out", out.size(), angles.size());
     QVK_HOST_PATH(fromEuler, angles.size(), angles, seq, out)
     std::vector<Vec3> copy;
-    unary<Vec3, Quat>(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {}, hostpath::Op::count_, nullptr,
-                      seqSpec(seq));
+    unary<Vec3, Quat>(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {}, hostpath::Op::count_,
+                      nullptr, seqSpec(seq));
 }
 
 #undef QVK_HOST_PATH

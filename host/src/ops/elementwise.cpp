@@ -21,8 +21,9 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
         const ElementStream& st = call.streams[s];
         if (st.count == call.n) perItem.push_back(st.elemBytes);
         else if (st.count == 1 && st.in) bcast |= 1u << s;
-        else throw InvalidArgument("quatvk internal: stream " + std::to_string(s) + " has " + std::to_string(st.count) +
-                                   " elements for " + std::to_string(call.n) + " items");
+        else
+            throw InvalidArgument("quatvk internal: stream " + std::to_string(s) + " has " + std::to_string(st.count) +
+                                  " elements for " + std::to_string(call.n) + " items");
     }
     std::uint32_t perGroup = call.workgroupSize * call.itemsPerInvocation;
     std::size_t nb = std::max<std::size_t>(call.bindingCount, call.streams.size());
@@ -48,7 +49,8 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
                 const VkDeviceSize bytes = bp.count * st.elemBytes;
                 bufs[s] = batch.import(src, bytes, ctx.limits.offsetAlignment, base[s]);
                 if (!bufs[s]) bufs[s] = &batch.upload(src, bytes);
-            } else bufs[s] = &batch.output(bp.count * st.elemBytes, static_cast<char*>(st.out) + bp.first * st.elemBytes);
+            } else
+                bufs[s] = &batch.output(bp.count * st.elemBytes, static_cast<char*>(st.out) + bp.first * st.elemBytes);
         }
         std::vector<vk::Range> ranges(nb);
         for (std::size_t s = call.streams.size(); s < nb; ++s) ranges[s] = {&batch.scratch(16), 0, 16};
@@ -58,7 +60,8 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
                 if (bcast & (1u << s)) ranges[s] = {bufs[s], 0, eb};
                 else ranges[s] = {bufs[s], base[s] + (c.first - bp.first) * eb, c.count * eb};
             }
-            ElementPush pc{std::uint32_t(c.count), bcast, {call.params[0], call.params[1], call.params[2], call.params[3]}};
+            ElementPush pc{
+                std::uint32_t(c.count), bcast, {call.params[0], call.params[1], call.params[2], call.params[3]}};
             std::uint32_t groups = std::uint32_t((c.count + perGroup - 1) / perGroup);
             batch.dispatch(*k, ranges, &pc, sizeof(pc), groups);
         }
@@ -109,7 +112,8 @@ vk::ShaderId convertShader(std::int32_t op, bool fast) {
     static_assert(std::size(kFast) == QVK_OP_COUNT && std::size(kPlain) == std::size(kFast),
                   "QVK_CONVERT_OPS (CMakeLists.txt) must list every QVK_OP_* of shaders/ops.h, in order");
     static_assert(kFast[QVK_OP_TO_MATRIX] == S::convert_to_matrix && kFast[QVK_OP_FROM_EULER] == S::convert_from_euler);
-    if (op < 0 || std::size_t(op) >= std::size(kFast)) throw Error("quatvk internal: no element-wise operation " + std::to_string(op));
+    if (op < 0 || std::size_t(op) >= std::size(kFast))
+        throw Error("quatvk internal: no element-wise operation " + std::to_string(op));
     return fast ? kFast[op] : kPlain[op];
 }
 
@@ -123,16 +127,19 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
     for (std::size_t s = 0; s < 2; ++s) {
         const ElementStream& st = call.inputs[s];
         if (!st.elemBytes) continue;
-        if (st.elemBytes > kMaxRecord || !st.in) throw InvalidArgument("quatvk internal: bad convert input " + std::to_string(s));
+        if (st.elemBytes > kMaxRecord || !st.in)
+            throw InvalidArgument("quatvk internal: bad convert input " + std::to_string(s));
         if (st.count == n) perItem.push_back(st.elemBytes);
         else if (st.count == 1 && st.elemBytes == 16) bcast |= 1u << s;
-        else throw InvalidArgument("quatvk internal: input " + std::to_string(s) + " has " + std::to_string(st.count) +
-                                   " elements for " + std::to_string(n) + " items");
+        else
+            throw InvalidArgument("quatvk internal: input " + std::to_string(s) + " has " + std::to_string(st.count) +
+                                  " elements for " + std::to_string(n) + " items");
     }
     for (std::size_t s = 0; s < 2; ++s) {
         const ElementStream& st = call.outputs[s];
         if (!st.elemBytes) continue;
-        if (st.elemBytes > kMaxRecord || st.count != n) throw InvalidArgument("quatvk internal: bad convert output " + std::to_string(s));
+        if (st.elemBytes > kMaxRecord || st.count != n)
+            throw InvalidArgument("quatvk internal: bad convert output " + std::to_string(s));
         perItem.push_back(st.elemBytes);
     }
     // Every binding offset 16-byte aligned at least and chunks cut at whole groups of 4 items: a
@@ -156,7 +163,8 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
         // every dispatch: shared, it would be a write-after-write hazard).
         const vk::Buffer& dummy = batch.scratch(16);
         std::size_t dispatches = 0;
-        for (const vk::Chunk& c : bp.chunks) dispatches += (c.count >= kItemsPerInvocation ? 1 : 0) + (c.count % kItemsPerInvocation ? 1 : 0);
+        for (const vk::Chunk& c : bp.chunks)
+            dispatches += (c.count >= kItemsPerInvocation ? 1 : 0) + (c.count % kItemsPerInvocation ? 1 : 0);
         const VkDeviceSize dummyStride = L.offsetAlignment;
         const vk::Buffer& dummyOut = batch.scratch(dispatches * dummyStride);
         std::size_t dispatchIndex = 0;
@@ -224,7 +232,8 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
             }
 
         auto dispatch = [&](std::array<vk::Range, 2> ins, std::array<vk::Range, 2> outs, std::size_t items) {
-            ElementPush pc{std::uint32_t(items), bcast, {call.params[0], call.params[1], call.params[2], call.params[3]}};
+            ElementPush pc{
+                std::uint32_t(items), bcast, {call.params[0], call.params[1], call.params[2], call.params[3]}};
             const std::uint32_t groups = std::uint32_t((items + perGroup - 1) / perGroup);
             if (fast) {
                 VkBufferView views[2] = {batch.texelView(*ins[0].buffer, ins[0].offset, ins[0].bytes),
@@ -244,8 +253,9 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
             for (std::size_t s = 0; s < 2; ++s) {
                 ins[s] = bcastOrDummy(s) ? vk::Range{in[s].buffer, 0, 16}
                                          : vk::Range{in[s].buffer, in[s].base + local * inBytes[s], full * inBytes[s]};
-                outs[s] = !call.outputs[s].elemBytes ? nextDummyOut()
-                                                     : vk::Range{out[s].buffer, out[s].base + local * outBytes[s], full * outBytes[s]};
+                outs[s] = !call.outputs[s].elemBytes
+                              ? nextDummyOut()
+                              : vk::Range{out[s].buffer, out[s].base + local * outBytes[s], full * outBytes[s]};
             }
             dispatch(ins, outs, full);
         }
@@ -263,7 +273,8 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
                     for (std::size_t s = 0; s < 2; ++s) {
                         const ElementStream& st = outputs[s];
                         if (st.elemBytes && st.out)
-                            std::memcpy(static_cast<char*>(st.out) + t.first * st.elemBytes, t.result[s].data(), t.count * st.elemBytes);
+                            std::memcpy(static_cast<char*>(st.out) + t.first * st.elemBytes, t.result[s].data(),
+                                        t.count * st.elemBytes);
                     }
             });
         ring.submit();
@@ -279,9 +290,9 @@ using ops::unary;
 
 // The unary rows of the catalog (catalog/elementwise.def): the size check, the automatic policy's
 // host path, the kernel. The other forms are written out in ops/algebra.cpp and ops/convert.cpp.
-#define QVK_GPU_unary(ID, api, In, Out)                                                      \
-    void api(Context& ctx, std::span<const In> in, std::span<Out> out) {                     \
-        unary(ctx, QVK_OP_##ID, #api, in, out, {}, hostpath::Op::api, hostpath::api);        \
+#define QVK_GPU_unary(ID, api, In, Out)                                               \
+    void api(Context& ctx, std::span<const In> in, std::span<Out> out) {              \
+        unary(ctx, QVK_OP_##ID, #api, in, out, {}, hostpath::Op::api, hostpath::api); \
     }
 #define QVK_GPU_unary_angles(ID, api, In, Out)
 #define QVK_GPU_multiply(ID, api, In, Out)

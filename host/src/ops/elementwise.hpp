@@ -12,23 +12,23 @@ namespace quatvk::ops {
 
 /// Push constants shared by the element-wise kernels (see shaders/common.glsl).
 struct ElementPush {
-    std::uint32_t n;        ///< items in this chunk
-    std::uint32_t bcast;    ///< bit b set: binding b holds one element for all items
-    std::uint32_t p[4];     ///< kernel-specific parameters
+    std::uint32_t n;      ///< items in this chunk
+    std::uint32_t bcast;  ///< bit b set: binding b holds one element for all items
+    std::uint32_t p[4];   ///< kernel-specific parameters
 };
 
 /// One data stream of an element-wise call: an input (in != nullptr) or an output.
 struct ElementStream {
     const void* in = nullptr;
     void* out = nullptr;
-    std::size_t count = 0;          ///< n, or 1 for a broadcast input
+    std::size_t count = 0;  ///< n, or 1 for a broadcast input
     std::uint32_t elemBytes = 0;
 };
 
 struct ElementwiseCall {
     vk::ShaderId shader;
-    std::vector<std::int32_t> spec;  ///< specialization constants 1.. (0 is the workgroup size)
-    std::vector<ElementStream> streams;     ///< bound at bindings 0, 1, ... in order
+    std::vector<std::int32_t> spec;      ///< specialization constants 1.. (0 is the workgroup size)
+    std::vector<ElementStream> streams;  ///< bound at bindings 0, 1, ... in order
     std::size_t n = 0;
     std::array<std::uint32_t, 4> params{};
     std::uint32_t itemsPerInvocation = 1;
@@ -44,7 +44,7 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call);
 /// One call of the conversion and algebra kernels (shaders/convert.comp): 4 items per invocation,
 /// bindings 0, 1 inputs and 2, 3 outputs (see the shader's header).
 struct ConvertCall {
-    std::int32_t op = 0;                   ///< QVK_OP_* (shaders/ops.h)
+    std::int32_t op = 0;  ///< QVK_OP_* (shaders/ops.h)
     std::size_t n = 0;
     std::array<std::uint32_t, 4> params{};  ///< push constants p0..p3
     /// Inputs at bindings 0, 1: count n, or 1 for a broadcast input (Quat only); elemBytes 0 = unused.

@@ -36,8 +36,8 @@ void unary(Context& ctx, std::int32_t op, const char* name, std::span<const In> 
 }  // namespace quatvk::ops
 
 /// The automatic policy's host path for a call of n items (ContextOptions::policy): true where it ran.
-#define QVK_HOST_PATH(op, n, ...)                                                        \
-    if (hostpath::onHost(detail::implOf(ctx), hostpath::Op::op, (n))) {                            \
-        hostpath::op(__VA_ARGS__);                                                        \
-        return;                                                                           \
+#define QVK_HOST_PATH(op, n, ...)                                       \
+    if (hostpath::onHost(detail::implOf(ctx), hostpath::Op::op, (n))) { \
+        hostpath::op(__VA_ARGS__);                                      \
+        return;                                                         \
     }

@@ -3,10 +3,10 @@
 #include <cmath>
 
 #include "common/checks.hpp"
+#include "common/parallel.hpp"
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
 #include "solve/finish.hpp"
-#include "common/parallel.hpp"
 
 namespace quatvk::gpu {
 namespace {
@@ -31,9 +31,9 @@ solve::MeanSums sumsOne(Context::Impl& c, ops::ReduceBuffers& ws, const Quat* q,
     const float unused[4] = {0, 0, 0, 0};
     const ops::ReduceStream streams[2] = {{q, 16}, {w, 4}};
     ops::reduceOne(c, ws, meanKernel(w != nullptr), streams, n, unused, unused, {},
-                [&](std::size_t, std::size_t count, const float* part) {
-                    for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kMeanPartialFloats);
-                });
+                   [&](std::size_t, std::size_t count, const float* part) {
+                       for (std::size_t i = 0; i < count; ++i) s.addPartial(part + i * solve::kMeanPartialFloats);
+                   });
     return s;
 }
 
@@ -51,8 +51,8 @@ MeanResult AlignWorkspace::mean(std::span<const Quat> q, std::span<const float> 
     return r;
 }
 
-void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
-                                std::span<const float> weights) {
+void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::uint32_t> offsets,
+                                std::span<MeanResult> out, std::span<const float> weights) {
     if (!weights.empty()) detail::checkSize("meanGroups", "weights", weights.size(), q.size());
     detail::checkOffsets("quatvk::meanGroups", offsets, q.size(), out.size());
     auto& c = impl_->ctx();
@@ -64,13 +64,13 @@ void AlignWorkspace::meanGroups(std::span<const Quat> q, std::span<const std::ui
     const ops::ReduceStream streams[2] = {{q.data(), 16}, {w, 4}};
     std::vector<std::size_t> big;
     ops::reduceGroups(c, ws, meanKernel(w != nullptr), streams, offsets, big, {},
-                   [&](std::size_t first, std::size_t count, const float* part) {
-                       detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
-                           // Four groups at a time in vector lanes.
-                           solve::finishMeanGroups(part + i0 * solve::kMeanPartialFloats, offsets.data() + first + i0, i1 - i0,
-                                                   out.data() + first + i0);
-                       });
-                   });
+                      [&](std::size_t first, std::size_t count, const float* part) {
+                          detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                              // Four groups at a time in vector lanes.
+                              solve::finishMeanGroups(part + i0 * solve::kMeanPartialFloats,
+                                                      offsets.data() + first + i0, i1 - i0, out.data() + first + i0);
+                          });
+                      });
     for (std::size_t g : big) {  // groups too large for one chunk: reduced as single problems
         std::size_t b = offsets[g], n = offsets[g + 1] - b;
         out[g] = solve::finishMean(sumsOne(c, ws, q.data() + b, w ? w + b : nullptr, n), n, true);
@@ -84,8 +84,8 @@ MeanResult mean(Context& ctx, std::span<const Quat> q, std::span<const float> we
     return ws.mean(q, weights);
 }
 
-void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint32_t> offsets, std::span<MeanResult> out,
-                std::span<const float> weights) {
+void meanGroups(Context& ctx, std::span<const Quat> q, std::span<const std::uint32_t> offsets,
+                std::span<MeanResult> out, std::span<const float> weights) {
     AlignWorkspace ws(ctx);
     ws.meanGroups(q, offsets, out, weights);
 }

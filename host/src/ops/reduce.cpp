@@ -43,7 +43,8 @@ struct Uploads {
 };
 
 /// `align`: the binding offset alignment the chunks of the batch are planned for.
-Uploads uploadStreams(vk::Io& io, std::span<const ReduceStream> streams, std::size_t first, std::size_t count, std::uint64_t align) {
+Uploads uploadStreams(vk::Io& io, std::span<const ReduceStream> streams, std::size_t first, std::size_t count,
+                      std::uint64_t align) {
     static const float zeros[4] = {0, 0, 0, 0};
     Uploads u;
     u.dummy = &io.in(zeros, sizeof zeros, true, true);
@@ -52,7 +53,8 @@ Uploads uploadStreams(vk::Io& io, std::span<const ReduceStream> streams, std::si
             u.stream.push_back(nullptr);
             u.base.push_back(0);
         } else {
-            vk::Io::Input in = io.caller(static_cast<const char*>(s.data) + first * s.elemBytes, count * s.elemBytes, true, align);
+            vk::Io::Input in =
+                io.caller(static_cast<const char*>(s.data) + first * s.elemBytes, count * s.elemBytes, true, align);
             u.stream.push_back(in.buffer);
             u.base.push_back(in.offset);
         }
@@ -62,9 +64,9 @@ Uploads uploadStreams(vk::Io& io, std::span<const ReduceStream> streams, std::si
 
 /// Records one dispatch over items [first, first + count) of the batch's uploads (item offsets
 /// relative to the batch), with the given offsets, parameters and partials ranges.
-void record(vk::Batch& b, vk::Kernel& k, const ReduceKernel& kd, std::span<const ReduceStream> streams, const Uploads& u,
-            std::size_t first, std::size_t count, vk::Range offsets, vk::Range params, vk::Range out, const ReducePush& push,
-            std::uint32_t groupsX) {
+void record(vk::Batch& b, vk::Kernel& k, const ReduceKernel& kd, std::span<const ReduceStream> streams,
+            const Uploads& u, std::size_t first, std::size_t count, vk::Range offsets, vk::Range params, vk::Range out,
+            const ReducePush& push, std::uint32_t groupsX) {
     std::vector<VkBufferView> views;
     std::vector<vk::Range> ranges;
     for (std::size_t s = 0; s < streams.size(); ++s) {
@@ -89,8 +91,9 @@ void record(vk::Batch& b, vk::Kernel& k, const ReduceKernel& kd, std::span<const
 
 }  // namespace
 
-void reduceOne(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std::span<const ReduceStream> streams, std::size_t n,
-         const float p0[4], const float p1[4], std::span<const float> params, const ReduceSink& sink) {
+void reduceOne(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std::span<const ReduceStream> streams,
+               std::size_t n, const float p0[4], const float p1[4], std::span<const float> params,
+               const ReduceSink& sink) {
     if (n == 0) return;
     Limits L = limitsFor(c, kd);
     std::vector<std::uint32_t> elems;
@@ -129,8 +132,8 @@ void reduceOne(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std:
             std::copy(p0, p0 + 4, push.p0);
             std::copy(p1, p1 + 4, push.p1);
             std::uint32_t groupsX = std::uint32_t((slots[i] + kd.workgroupSize - 1) / kd.workgroupSize);
-            record(b, k, kd, streams, u, ch.first - bp.first, ch.count, {u.dummy, 0, 16}, prm, {&out, outOff[i], slots[i] * pf * 4},
-                   push, groupsX);
+            record(b, k, kd, streams, u, ch.first - bp.first, ch.count, {u.dummy, 0, 16}, prm,
+                   {&out, outOff[i], slots[i] * pf * 4}, push, groupsX);
         }
         b.finish();
         const float* result = static_cast<const float*>(io.result(out));
@@ -142,8 +145,8 @@ void reduceOne(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std:
 }
 
 void reduceGroups(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, std::span<const ReduceStream> streams,
-            std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
-            const ReduceSink& sink) {
+                  std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
+                  const ReduceSink& sink) {
     const std::size_t G = offsets.size() - 1;
     if (G == 0) return;
     const std::uint64_t pf = kd.partialFloats;
@@ -165,7 +168,8 @@ void reduceGroups(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, s
     costs.chunkBytes = 6 * align + 64;
     costs.groupsPerChunk = std::uint64_t(L.plan.maxGroupsX) * kd.workgroupSize;
     costs.maxGroupItems = kd.maxGroupItems;
-    const vk::GroupPlan plan = vk::planGroups(offsets, std::min(L.plan.maxBindingBytes, L.texelBytes), L.plan.maxBatchBytes, costs);
+    const vk::GroupPlan plan =
+        vk::planGroups(offsets, std::min(L.plan.maxBindingBytes, L.texelBytes), L.plan.maxBatchBytes, costs);
     big.insert(big.end(), plan.big.begin(), plan.big.end());
     vk::Kernel& k = pipeline(c, kd, true);
 
@@ -188,13 +192,15 @@ void reduceGroups(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, s
         for (const vk::GroupChunk& ch : chunks) {
             offHost.resize(alignUp(offHost.size() * 4, align) / 4);
             offAt.push_back(offHost.size() * 4);
-            offHost.insert(offHost.end(), offsets.begin() + std::ptrdiff_t(ch.g0), offsets.begin() + std::ptrdiff_t(ch.g1 + 1));
+            offHost.insert(offHost.end(), offsets.begin() + std::ptrdiff_t(ch.g0),
+                           offsets.begin() + std::ptrdiff_t(ch.g1 + 1));
             outAt.push_back(outBytes);
             outBytes = alignUp(outBytes + (ch.g1 - ch.g0) * pf * 4, align);
             if (prmF) {
                 prmHost.resize(alignUp(prmHost.size() * 4, align) / 4);
                 prmAt.push_back(prmHost.size() * 4);
-                prmHost.insert(prmHost.end(), params.begin() + std::ptrdiff_t(ch.g0 * prmF), params.begin() + std::ptrdiff_t(ch.g1 * prmF));
+                prmHost.insert(prmHost.end(), params.begin() + std::ptrdiff_t(ch.g0 * prmF),
+                               params.begin() + std::ptrdiff_t(ch.g1 * prmF));
             }
         }
         const vk::Buffer& offBuf = io.in(offHost.data(), offHost.size() * 4, false, false);
@@ -215,7 +221,8 @@ void reduceGroups(Context::Impl& c, ReduceBuffers& ws, const ReduceKernel& kd, s
         }
         b.finish();
         const float* result = static_cast<const float*>(io.result(out));
-        for (std::size_t i = 0; i < chunks.size(); ++i) sink(chunks[i].g0, chunks[i].g1 - chunks[i].g0, result + outAt[i] / 4);
+        for (std::size_t i = 0; i < chunks.size(); ++i)
+            sink(chunks[i].g0, chunks[i].g1 - chunks[i].g0, result + outAt[i] / 4);
     }
 }
 

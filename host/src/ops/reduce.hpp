@@ -46,8 +46,8 @@ struct ReduceKernel {
     std::uint32_t itemsPerInvocation = 1024;  ///< one-problem mode, a multiple of 4
     std::uint32_t inner = 16;                 ///< blocks per local sum
     std::uint32_t workgroupSize = 64;
-    std::uint32_t pass = 0;                   ///< kernel-specific (align: 0 sums, 1 residuals)
-    std::uint32_t paramFloats = 0;            ///< parameters per group (one set in one-problem mode)
+    std::uint32_t pass = 0;         ///< kernel-specific (align: 0 sums, 1 residuals)
+    std::uint32_t paramFloats = 0;  ///< parameters per group (one set in one-problem mode)
     /// The kernel reads its streams only through the texel views (which then cover the data
     /// rounded up to whole texels): chunks are cut by maxTexelBufferElements alone, not by
     /// maxStorageBufferRange, and the storage-buffer bindings of the streams get a dummy.
@@ -71,16 +71,17 @@ using ReduceSink = std::function<void(std::size_t first, std::size_t count, cons
 
 /// One problem of n items (streams[s] holds n items each). p0, p1: the push-constant parameters;
 /// params: kernel.paramFloats floats (or empty).
-void reduceOne(Context::Impl& ctx, ReduceBuffers& ws, const ReduceKernel& kernel, std::span<const ReduceStream> streams, std::size_t n,
-         const float p0[4], const float p1[4], std::span<const float> params, const ReduceSink& sink);
+void reduceOne(Context::Impl& ctx, ReduceBuffers& ws, const ReduceKernel& kernel, std::span<const ReduceStream> streams,
+               std::size_t n, const float p0[4], const float p1[4], std::span<const float> params,
+               const ReduceSink& sink);
 
 /// CSR groups over the streams (offsets: groups + 1 entries, checked by the caller): one partial
 /// per group. A group with more items than one chunk can hold (one binding, one batch) is not
 /// reduced (the sink never sees it) but listed in `big`, in order, for the caller to reduce with
 /// reduceOne(). params: kernel.paramFloats floats per group (or empty).
-void reduceGroups(Context::Impl& ctx, ReduceBuffers& ws, const ReduceKernel& kernel, std::span<const ReduceStream> streams,
-            std::span<const std::uint32_t> offsets, std::vector<std::size_t>& big, std::span<const float> params,
-            const ReduceSink& sink);
+void reduceGroups(Context::Impl& ctx, ReduceBuffers& ws, const ReduceKernel& kernel,
+                  std::span<const ReduceStream> streams, std::span<const std::uint32_t> offsets,
+                  std::vector<std::size_t>& big, std::span<const float> params, const ReduceSink& sink);
 
 /// Weights prepared for the device's float32 sums: where a problem's (group's)
 /// largest |w| lies outside [2^-20, 2^20], or it has a non-zero weight below 2^-100 (subnormal

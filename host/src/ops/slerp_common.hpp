@@ -38,7 +38,8 @@ inline vk::PlanLimits limitsFor(const Context::Impl& m, bool fast) {
 
 /// The buffers of the caller's workspace, or `own` (buffers for this call only) if there is none.
 inline vk::Slots& slotsFor(Context::Impl& ctx, gpu::SlerpWorkspace* ws, std::unique_ptr<vk::Slots>& own) {
-    if (ws && &detail::implOf(*ws).slots.owner() != &ctx) throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
+    if (ws && &detail::implOf(*ws).slots.owner() != &ctx)
+        throw InvalidArgument("quatvk: SlerpWorkspace used with another Context");
     vk::Slots& s = ws ? detail::implOf(*ws).slots : *(own = std::make_unique<vk::Slots>(ctx));
     s.beginCall();  // the caller's memory may have changed since the last call
     return s;

@@ -24,7 +24,8 @@ inline constexpr double kSplineMinSpacing = 1e-99, kSplineMaxSpacing = 1e99;
 /// end intervals); sampleSplineAt evaluates a query that passed it, in double (rate, acc: where not
 /// null).
 void checkSplineQuery(const char* op, const RotationSplines& s, std::size_t j, std::size_t g, double t, Extrapolate ex);
-void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate, Vec3d* acc);
+void sampleSplineAt(const RotationSplines& s, std::size_t j, double t, Extrapolate ex, Quatd& q, Vec3d* rate,
+                    Vec3d* acc);
 
 }  // namespace quatvk::detail
 
@@ -67,7 +68,8 @@ inline SlerpPath resolveSlerpPath(Context& ctx, SlerpPath path) { return resolve
 /// checkTimes = false (tests only): skip the host's check of t (checkSlerpTimes), so that a
 /// non-finite t reaches the kernel and its input flag (Context::lastInputFlag).
 void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr, bool checkTimes = true);
+                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr,
+                bool checkTimes = true);
 void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                       std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                       std::span<Quat> out, TrackOptions options, gpu::SlerpWorkspace* ws = nullptr);
@@ -78,7 +80,8 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
                        Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr);
 
 inline void slerpPairs(Context& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                       std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr, bool checkTimes = true) {
+                       std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws = nullptr,
+                       bool checkTimes = true) {
     slerpPairs(detail::implOf(ctx), path, nlerp, q0, q1, t, out, ws, checkTimes);
 }
 inline void sampleTracksWith(Context& ctx, SlerpPath path, const KeyframeTracks& tracks,
@@ -90,7 +93,8 @@ inline void sampleSplinesWith(Context& ctx, SlerpPath path, const RotationSpline
                               std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
                               std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accelerations,
                               Extrapolate extrapolate, gpu::SlerpWorkspace* ws = nullptr) {
-    sampleSplinesWith(detail::implOf(ctx), path, splines, queryOffsets, queryTimes, out, rates, accelerations, extrapolate, ws);
+    sampleSplinesWith(detail::implOf(ctx), path, splines, queryOffsets, queryTimes, out, rates, accelerations,
+                      extrapolate, ws);
 }
 
 }  // namespace quatvk::ops

@@ -1,13 +1,12 @@
 // GPU SLERP / NLERP (shaders/slerp_pairs.comp: ShaderIds slerp, slerp_plain). Semantics: quatvk/slerp.hpp.
 //
-// Two kernel variants (docs/design/elementwise.md, "Which variant runs"): the fast one reads its inputs through RGBA32F storage texel
-// buffers and writes u64vec2 (needs shaderInt64), the plain one uses storage buffers only. Both
-// handle 4 items per invocation; t (or the query times) of a trailing partial group of 4 travel in
-// the push constants, so the caller's arrays are uploaded as they are (no padded copies).
-// lavapipe runs both sides of every branch, so the extrapolation code (t outside [0, 1]) is a
-// specialization constant, switched on only for chunks that need it.
-// The pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t):
-// one word per chunk, read back with the results, reported as Context::lastInputFlag.
+// Two kernel variants (docs/design/elementwise.md, "Which variant runs"): the fast one reads its inputs through RGBA32F
+// storage texel buffers and writes u64vec2 (needs shaderInt64), the plain one uses storage buffers only. Both handle 4
+// items per invocation; t (or the query times) of a trailing partial group of 4 travel in the push constants, so the
+// caller's arrays are uploaded as they are (no padded copies). lavapipe runs both sides of every branch, so the
+// extrapolation code (t outside [0, 1]) is a specialization constant, switched on only for chunks that need it. The
+// pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t): one word per chunk, read
+// back with the results, reported as Context::lastInputFlag.
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -76,8 +75,7 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     for (auto b : perItem) itemBytes += b;
     vk::PlanLimits L = limitsFor(m, fast);
     // Whole-buffer texel views of a batch's inputs stay within maxTexelBufferElements.
-    if (fast)
-        L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, vk::texelViewBytes(m) / 16 * itemBytes);
+    if (fast) L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, vk::texelViewBytes(m) / 16 * itemBytes);
 
     // Spec constants: OP (0 slerp, 1 nlerp), EXTRAP (the extrapolation code, only for chunks with a
     // t outside [0, 1]).
@@ -104,7 +102,8 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         vk::Io& io = batch.io();
         // Broadcast inputs (one element) are copied; per-item ones read in place where possible.
         auto in = [&](std::span<const Quat> q, bool bc) -> vk::Io::Input {
-            return bc ? vk::Io::Input{&io.in(q.data(), 16, fast), 0} : io.caller(q.data() + bp.first, bp.count * 16, fast, L.offsetAlignment);
+            return bc ? vk::Io::Input{&io.in(q.data(), 16, fast), 0}
+                      : io.caller(q.data() + bp.first, bp.count * 16, fast, L.offsetAlignment);
         };
         const vk::Io::Input bq0 = in(q0, b0), bq1 = in(q1, b1);
         const vk::Io::Input btb = bt ? bq0 : io.caller(t.data() + bp.first, bp.count * 4, fast, L.offsetAlignment);
@@ -113,7 +112,8 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         const bool alias = overlaps(out.data(), n * 16, q0.data(), q0.size() * 16) ||
                            overlaps(out.data(), n * 16, q1.data(), q1.size() * 16) ||
                            overlaps(out.data(), n * 16, t.data(), t.size() * 4);
-        const vk::Buffer* imported = alias ? nullptr : io.importOutput(out.data() + bp.first, bp.count * 16, L.offsetAlignment, outOff);
+        const vk::Buffer* imported =
+            alias ? nullptr : io.importOutput(out.data() + bp.first, bp.count * 16, L.offsetAlignment, outOff);
         const vk::Buffer& bo = imported ? *imported : io.out(bp.count * 16, out.data() + bp.first);
         // The flag words are read back into `flags`, kept until the batch's then() has read them.
         auto flagsHeld = std::make_shared<std::vector<std::uint32_t>>(bp.chunks.size() * flagStride, 0);
@@ -150,7 +150,8 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
             vk::Kernel& k = kernel(extrapolate);
             if (ci == 0 && !hostClear) {  // clear the batch's flag words on the device
                 const PairsPush init{std::uint32_t(flags.size()), kInitFlags, 0.0f, 0, {0, 0, 0, 0}};
-                run(c, k, init, std::uint32_t((flags.size() + kWorkgroup - 1) / kWorkgroup), {&bf, 0, flags.size() * 4});
+                run(c, k, init, std::uint32_t((flags.size() + kWorkgroup - 1) / kWorkgroup),
+                    {&bf, 0, flags.size() * 4});
                 batch.barrier();
             }
             PairsPush pc{std::uint32_t(c.count), bcast, bt ? t[0] : 0.0f, 0, {0, 0, 0, 0}};
@@ -172,11 +173,13 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
 
 namespace quatvk::gpu {
 
-void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+void slerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t,
+           std::span<Quat> out) {
     ops::slerpPairs(ctx, ops::SlerpPath::automatic, false, q0, q1, t, out);
 }
 
-void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+void nlerp(Context& ctx, std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t,
+           std::span<Quat> out) {
     ops::slerpPairs(ctx, ops::SlerpPath::automatic, true, q0, q1, t, out);
 }
 
@@ -186,11 +189,13 @@ SlerpWorkspace::~SlerpWorkspace() = default;
 SlerpWorkspace::SlerpWorkspace(SlerpWorkspace&&) noexcept = default;
 SlerpWorkspace& SlerpWorkspace::operator=(SlerpWorkspace&&) noexcept = default;
 
-void SlerpWorkspace::slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+void SlerpWorkspace::slerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t,
+                           std::span<Quat> out) {
     ops::slerpPairs(impl_->slots.owner(), ops::SlerpPath::automatic, false, q0, q1, t, out, this);
 }
 
-void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t, std::span<Quat> out) {
+void SlerpWorkspace::nlerp(std::span<const Quat> q0, std::span<const Quat> q1, std::span<const float> t,
+                           std::span<Quat> out) {
     ops::slerpPairs(impl_->slots.owner(), ops::SlerpPath::automatic, true, q0, q1, t, out, this);
 }
 

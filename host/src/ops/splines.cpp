@@ -14,15 +14,17 @@
 
 namespace quatvk::ops {
 
-void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines& s, std::span<const std::uint32_t> qoff,
-                       std::span<const double> qt, std::span<Quat> out, std::span<Vec3> rates, std::span<Vec3> accel,
-                       Extrapolate extrapolate, gpu::SlerpWorkspace* ws) {
+void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines& s,
+                       std::span<const std::uint32_t> qoff, std::span<const double> qt, std::span<Quat> out,
+                       std::span<Vec3> rates, std::span<Vec3> accel, Extrapolate extrapolate, gpu::SlerpWorkspace* ws) {
     const std::size_t nt = s.tracks(), nk = s.keys.size();
     if (s.keyOffsets.empty() || s.times.size() != nk || s.coeffs.size() != 3 * (nk - nt))
-        throw InvalidArgument("quatvk::sampleRotationSplines: the RotationSplines are not as fitRotationSplines makes them");
+        throw InvalidArgument(
+            "quatvk::sampleRotationSplines: the RotationSplines are not as fitRotationSplines makes them");
     // Keys as float32, not zero-filled first (every element is written).
     std::unique_ptr<Quat[]> keys(new Quat[nk]);
-    for (std::size_t k = 0; k < nk; ++k) keys[k] = {float(s.keys[k].x), float(s.keys[k].y), float(s.keys[k].z), float(s.keys[k].w)};
+    for (std::size_t k = 0; k < nk; ++k)
+        keys[k] = {float(s.keys[k].x), float(s.keys[k].y), float(s.keys[k].z), float(s.keys[k].w)};
     // Per key (the segment starting there), 6 texels: the cubic about tau = 0 (c3, c2, c1) and about
     // tau = dt (e2, e1, R: r(dt + s) = ((c3 s + e2) s + e1) s + R), so that the device evaluates
     // the expansion about the nearer end (smaller terms, less float32 cancellation). The last key
@@ -30,7 +32,9 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     // buffers (no host array of 96 bytes per key).
     std::vector<char> host;  // tracks sampled on the host (hostSplineTracks, after the checks below)
     const SplineWriter writeCoeffs = [&s, &host](std::size_t k0, std::size_t k1, float* dst) {
-        std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) - s.keyOffsets.begin()) - 1;
+        std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) -
+                                    s.keyOffsets.begin()) -
+                        1;
         for (std::size_t k = k0; k < k1; ++k) {
             while (k >= s.keyOffsets[j + 1]) ++j;
             float* d = dst + 24 * (k - k0);
@@ -54,7 +58,8 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
         if (s.keyOffsets[j + 1] - s.keyOffsets[j] < 2)
             throw InvalidArgument("quatvk::sampleRotationSplines: track " + std::to_string(j) + " has one key");
     if ((!rates.empty() && rates.size() != qt.size()) || (!accel.empty() && accel.size() != qt.size()))
-        throw InvalidArgument("quatvk::sampleRotationSplines: rates and accelerations, where given, need one element per query");
+        throw InvalidArgument(
+            "quatvk::sampleRotationSplines: rates and accelerations, where given, need one element per query");
     host = hostSplineTracks(s, !rates.empty() || !accel.empty());
     // Queries the host evaluates in double (after the device's run, which samples them at stand-in
     // times or as it can): every query of a track beyond the device's range, and with extend every
@@ -87,8 +92,8 @@ namespace quatvk::gpu {
 void sampleRotationSplines(Context& ctx, const RotationSplines& splines, std::span<const std::uint32_t> queryOffsets,
                            std::span<const double> queryTimes, std::span<Quat> out, std::span<Vec3> rates,
                            std::span<Vec3> accelerations, Extrapolate extrapolate) {
-    ops::sampleSplinesWith(ctx, ops::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, rates,
-                              accelerations, extrapolate);
+    ops::sampleSplinesWith(ctx, ops::SlerpPath::automatic, splines, queryOffsets, queryTimes, out, rates, accelerations,
+                           extrapolate);
 }
 
 }  // namespace quatvk::gpu

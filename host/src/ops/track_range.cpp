@@ -37,7 +37,8 @@ bool timesOnDevice(std::span<const double> t, std::size_t k0, std::size_t k1) {
 }
 
 double maxAbs(const Quat& q) {
-    return std::max(std::max(std::fabs(double(q.x)), std::fabs(double(q.y))), std::max(std::fabs(double(q.z)), std::fabs(double(q.w))));
+    return std::max(std::max(std::fabs(double(q.x)), std::fabs(double(q.y))),
+                    std::max(std::fabs(double(q.z)), std::fabs(double(q.w))));
 }
 
 }  // namespace
@@ -52,7 +53,8 @@ std::vector<char> hostTracks(const KeyframeTracks& tracks, Interp interp) {
             for (std::size_t k = k0; ok && k + 1 < k1; ++k) {
                 const double d = tracks.times[k + 1] - tracks.times[k];
                 ok = maxAbs(tracks.keys[k]) <= kDeviceMaxTerm && maxAbs(tracks.keys[k + 1]) <= kDeviceMaxTerm &&
-                     d * maxAbs(tracks.outTangents[k]) <= kDeviceMaxTerm && d * maxAbs(tracks.inTangents[k + 1]) <= kDeviceMaxTerm;
+                     d * maxAbs(tracks.outTangents[k]) <= kDeviceMaxTerm &&
+                     d * maxAbs(tracks.inTangents[k + 1]) <= kDeviceMaxTerm;
             }
         if (!ok) {
             if (host.empty()) host.assign(nt, 0);
@@ -85,7 +87,9 @@ void sampleTracksOnHost(const KeyframeTracks& tracks, std::span<const std::uint3
 void splineSegment(const RotationSplines& s, std::size_t j, std::size_t k, Vec3d all[6]) {
     const Vec3d* c = &s.coeffs[3 * (k - j)];
     const double h = s.times[k + 1] - s.times[k];
-    auto at = [&](auto f) { return Vec3d{f(c[0].x, c[1].x, c[2].x), f(c[0].y, c[1].y, c[2].y), f(c[0].z, c[1].z, c[2].z)}; };
+    auto at = [&](auto f) {
+        return Vec3d{f(c[0].x, c[1].x, c[2].x), f(c[0].y, c[1].y, c[2].y), f(c[0].z, c[1].z, c[2].z)};
+    };
     all[0] = c[0];
     all[1] = c[1];
     all[2] = c[2];
@@ -112,12 +116,14 @@ std::vector<char> hostSplineTracks(const RotationSplines& s, bool withRates) {
                     // Finite in float32 with room for the kernel's products; where float32 keeps
                     // less than its 24 bits (below 2^-100, a flushed subnormal at worst) the term
                     // must not matter (1e-9 rad).
-                    ok = ok && a <= kDeviceMaxTerm && term <= kDeviceMaxTerm && (a >= 0x1p-100 || term <= 1e-9 || a == 0);
+                    ok = ok && a <= kDeviceMaxTerm && term <= kDeviceMaxTerm &&
+                         (a >= 0x1p-100 || term <= 1e-9 || a == 0);
                 }
             if (ok && withRates) {  // the rate's and acceleration's terms (rad/s, rad/s^2) and the rate squared
                 double r1 = 0, r2 = 0;
                 for (int c = 0; c < 3; ++c) {
-                    const double c3 = std::fabs((&all[0].x)[c]), c2 = std::fabs((&all[1].x)[c]), c1 = std::fabs((&all[2].x)[c]);
+                    const double c3 = std::fabs((&all[0].x)[c]), c2 = std::fabs((&all[1].x)[c]),
+                                 c1 = std::fabs((&all[2].x)[c]);
                     r1 = std::max(r1, c1 + 2 * c2 * h + 3 * c3 * h * h);
                     r2 = std::max(r2, 2 * c2 + 6 * c3 * h);
                 }
@@ -149,7 +155,8 @@ void sampleSplineOnHost(const RotationSplines& s, std::size_t j, std::size_t g, 
         std::snprintf(b, sizeof b,
                       "quatvk::sampleRotationSplines: query %zu at time %.17g of track %zu (keys [%.17g, %.17g]): the "
                       "sample, its rate or acceleration does not fit float32 (3.4e38); cpu::sampleRotationSplines "
-                      "gives it in double", g, t, j, s.times[k0], s.times[k1 - 1]);
+                      "gives it in double",
+                      g, t, j, s.times[k0], s.times[k1 - 1]);
         throw InvalidArgument(b);
     }
 }

@@ -53,14 +53,15 @@ void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst
         const std::uint32_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
         const double base = tracks.times[k0];
         const bool stand = onHost(host, j);
-        for (std::uint32_t k = k0; k < k1; ++k) splitTime(stand ? double(k - k0) : tracks.times[k] - base, dst + 2 * (k - kb));
+        for (std::uint32_t k = k0; k < k1; ++k)
+            splitTime(stand ? double(k - k0) : tracks.times[k] - base, dst + 2 * (k - kb));
     }
     const std::size_t used = 2 * std::size_t(tracks.keyOffsets[c.j1] - kb);
     std::fill(dst + used, dst + floats, 0.0f);
 }
 
-void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const TrackChunk& c,
-                     float* dst, bool endKeys, HostTracks host) {
+void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt,
+                     const TrackChunk& c, float* dst, bool endKeys, HostTracks host) {
     const std::size_t nt = c.j1 - c.j0;
     detail::parallelFor(nt, c.g1 - c.g0 >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {

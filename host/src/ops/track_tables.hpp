@@ -35,9 +35,7 @@ bool evenlySpaced(const double* t, std::size_t n);
 /// The bucket of a rebased time whose high float is hi, as the kernel computes it: s is a power of
 /// two, so the product is exact (float on both sides), and the function is monotone in the
 /// (hi, lo) pair order.
-inline std::uint32_t bucketOf(float hi, float last, float s) {
-    return std::uint32_t(std::clamp(hi, 0.0f, last) * s);
-}
+inline std::uint32_t bucketOf(float hi, float last, float s) { return std::uint32_t(std::clamp(hi, 0.0f, last) * s); }
 
 /// A track's bucket table, appended to `dst`: start[b] (b = 0 .. nb) = the first key (of the
 /// track) whose bucket is >= b, start[nb] = n, with nb = bucket(last key) + 1 buckets of equal
@@ -53,10 +51,11 @@ float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::v
 /// written straight into the device buffers by writeKeyTimes / writeQueryTimes.
 struct PreparedChunk {
     std::vector<std::uint32_t> koff, qoff, groupTracks;
-    std::vector<std::uint32_t> trackData;  ///< per track: first key, key count | flags, bucket table, scale; then the tables
+    std::vector<std::uint32_t>
+        trackData;  ///< per track: first key, key count | flags, bucket table, scale; then the tables
     std::size_t keyTimeFloats = 0, queryTimeFloats = 0;
-    std::size_t evenQueries = 0;     ///< queries on tracks with evenly spaced keys
-    std::uint64_t bytes = 0;         ///< device memory the chunk needs
+    std::size_t evenQueries = 0;  ///< queries on tracks with evenly spaced keys
+    std::uint64_t bytes = 0;      ///< device memory the chunk needs
 };
 
 /// Per track, 1 where the host samples it (hostTracks); null or empty: none.
@@ -64,7 +63,8 @@ using HostTracks = const std::vector<char>*;
 inline bool onHost(HostTracks host, std::size_t j) { return host && !host->empty() && (*host)[j]; }
 
 /// A track the host samples gets stand-in key times 0, 1, 2, ... (its own need not fit float32).
-void writeKeyTimes(const KeyframeTracks& tracks, const vk::TrackChunk& c, float* dst, std::size_t floats, HostTracks host);
+void writeKeyTimes(const KeyframeTracks& tracks, const vk::TrackChunk& c, float* dst, std::size_t floats,
+                   HostTracks host);
 
 /// The query times, track by track, on several threads where the chunk has many queries (each
 /// query is written by one thread: the bytes do not depend on the thread count).
@@ -72,8 +72,8 @@ void writeKeyTimes(const KeyframeTracks& tracks, const vk::TrackChunk& c, float*
 /// one-key track), an infinite time is sent as one second outside the range: the kernel then gives
 /// the end key, as the CPU reference does (inf - base split into hi and lo was NaN: refused).
 /// The queries of a track the host samples are sent at its first (stand-in) key time.
-void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt, const vk::TrackChunk& c,
-                     float* dst, bool endKeys, HostTracks host);
+void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt,
+                     const vk::TrackChunk& c, float* dst, bool endKeys, HostTracks host);
 
 /// The tables of chunk c: keyBytes, the device bytes per key (keys and tangents); trackGuess: the
 /// evenly-spaced guess and the bucket tables (Context::Impl::trackGuess), never for tracks in `host`.

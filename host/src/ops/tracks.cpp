@@ -60,8 +60,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     // (on the tracks that have a table); 0 = the full binary search (Context::Impl::trackGuess
     // off). All give the same bits.
     auto kernelFor = [&](int search) -> vk::Kernel& {
-        const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
-                                             withRates ? 1 : 0, search};
+        const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp),
+                                             opt.extrapolate == Extrapolate::extend ? 1 : 0, withRates ? 1 : 0, search};
         return m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
     };
     // Results in place unless they alias what the kernel reads in place (keys, tangents).
@@ -78,7 +78,11 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
         std::uint64_t used = 0;
         std::size_t c1 = c0;
         while (c1 < chunks.size()) {
-            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1], spline ? 112 : cubic ? 48 : 16, m.trackGuess, host);
+            PreparedChunk p = prepareChunk(tracks, qoff, chunks[c1],
+                                           spline  ? 112
+                                           : cubic ? 48
+                                                   : 16,
+                                           m.trackGuess, host);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -101,12 +105,20 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 Bound b;
                 // Keys (and tangents) are read in place where the device can import them.
                 b.keys = io.caller(tracks.keys.data() + kb, nk * 16, fast, L.offsetAlignment);
-                b.tanIn = spline ? vk::Io::Input{&io.in(nk * 96, fast, [&](void* d) { (*spline)(kb, kb + nk, static_cast<float*>(d)); }), 0}
-                          : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
+                b.tanIn = spline
+                              ? vk::Io::Input{&io.in(nk * 96, fast,
+                                                     [&](void* d) { (*spline)(kb, kb + nk, static_cast<float*>(d)); }),
+                                              0}
+                          : cubic ? io.caller(tracks.inTangents.data() + kb, nk * 16, fast, L.offsetAlignment)
+                                  : b.keys;
                 b.tanOut = cubic ? io.caller(tracks.outTangents.data() + kb, nk * 16, fast, L.offsetAlignment) : b.keys;
                 // The times are split into (hi, lo) pairs straight into the device's buffers.
-                b.keyTimes = &io.in(p.keyTimeFloats * 4, fast, [&](void* d) { writeKeyTimes(tracks, c, static_cast<float*>(d), p.keyTimeFloats, host); });
-                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) { writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys, host); });
+                b.keyTimes = &io.in(p.keyTimeFloats * 4, fast, [&](void* d) {
+                    writeKeyTimes(tracks, c, static_cast<float*>(d), p.keyTimeFloats, host);
+                });
+                b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) {
+                    writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys, host);
+                });
                 b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
@@ -115,7 +127,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 VkDeviceSize outOff = 0;
                 const vk::Buffer* imported =
                     outAliases ? nullptr : io.importOutput(out.data() + c.g0, nq * 16, L.offsetAlignment, outOff);
-                b.out = imported ? vk::Io::Input{imported, outOff} : vk::Io::Input{&io.out(nq * 16, out.data() + c.g0), 0};
+                b.out =
+                    imported ? vk::Io::Input{imported, outOff} : vk::Io::Input{&io.out(nq * 16, out.data() + c.g0), 0};
                 b.rate = withRates ? vk::Io::Input{&io.out(nq * 16), 0} : b.out;  // else never written
                 b.acc = withRates ? vk::Io::Input{&io.out(nq * 16), 0} : b.out;
                 bound.push_back(b);
@@ -136,7 +149,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 std::vector<vk::Range> r;
                 std::vector<VkBufferView> views;
                 auto texel = [&](const vk::Io::Input& in, VkDeviceSize bytes) {
-                    if (fast) views.push_back(batch.texelView(*in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)));
+                    if (fast)
+                        views.push_back(batch.texelView(*in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)));
                     else r.push_back({in.buffer, in.offset, std::max<VkDeviceSize>(bytes, 16)});
                 };
                 texel(b.keys, nk * 16);
@@ -160,8 +174,12 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
                 const std::size_t nq = c.g1 - c.g0;
-                TracksPush pc{std::uint32_t(nq), std::uint32_t(c.j1 - c.j0),
-                              opt.extrapolate == Extrapolate::clamp ? 1u : 0u, std::uint32_t(i - c0), 0, {0, 0, 0}};
+                TracksPush pc{std::uint32_t(nq),
+                              std::uint32_t(c.j1 - c.j0),
+                              opt.extrapolate == Extrapolate::clamp ? 1u : 0u,
+                              std::uint32_t(i - c0),
+                              0,
+                              {0, 0, 0}};
                 dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
             }
             batch.finish();
@@ -180,15 +198,17 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             if (f == 0xffffffffu) continue;
             const std::size_t g = chunks[i].g0 + f;
             // The track of query g: the last j with qoff[j] <= g (tracks without queries skipped).
-            const std::size_t j = std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
+            const std::size_t j =
+                std::size_t(std::upper_bound(qoff.begin(), qoff.end(), std::uint32_t(g)) - qoff.begin()) - 1;
             throw detail::trackRangeError(spline ? "sampleRotationSplines" : "sampleTracks", tracks, j, g, qt[g]);
         }
         c0 = c1;
     }
 }
 
-void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
-                      std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws) {
+void sampleTracksWith(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
+                      std::span<const std::uint32_t> qoff, std::span<const double> qt, std::span<Quat> out,
+                      TrackOptions opt, gpu::SlerpWorkspace* ws) {
     detail::checkTracks("sampleTracks", tracks, qoff, qt.size(), out.size(), opt.interp);
     // Tracks beyond the device's float32 range: sampled in double on the host after the device's run.
     const std::vector<char> host = hostTracks(tracks, opt.interp);
@@ -208,17 +228,19 @@ void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const st
 void sampleTracks(Context& ctx, const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                   std::span<const double> queryTimes, std::span<Quat> out, bool clamp) {
     ops::sampleTracksWith(ctx, ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out,
-                             {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
+                          {Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                                   std::span<const double> queryTimes, std::span<Quat> out, TrackOptions options) {
-    ops::sampleTracksWith(impl_->slots.owner(), ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, options, this);
+    ops::sampleTracksWith(impl_->slots.owner(), ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out,
+                          options, this);
 }
 
 void SlerpWorkspace::sampleTracks(const KeyframeTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                                   std::span<const double> queryTimes, std::span<Quat> out, bool clamp) {
-    sampleTracks(tracks, queryOffsets, queryTimes, out, TrackOptions{Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
+    sampleTracks(tracks, queryOffsets, queryTimes, out,
+                 TrackOptions{Interp::slerp, clamp ? Extrapolate::clamp : Extrapolate::error});
 }
 
 }  // namespace quatvk::gpu

@@ -22,6 +22,7 @@ using SplineWriter = std::function<void(std::size_t k0, std::size_t k1, float* d
 /// normalised keys in float).
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {}, HostTracks host = nullptr);
+               const SplineWriter* spline, std::span<Vec3> rates = {}, std::span<Vec3> accel = {},
+               HostTracks host = nullptr);
 
 }  // namespace quatvk::ops

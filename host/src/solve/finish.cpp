@@ -44,7 +44,8 @@ Quatd unitCanonical(Quatd q) { return cpu::detail::canonical(cpu::detail::normal
 /// topEigenSym4 takes them, where the caller knows them.
 SymEigen4 eigen(const double a[16], double upper, bool fast, const Traces* traces = nullptr) {
     SymEigen4 e;  // not value-initialised: a memset of 168 bytes per call shows in the batched finish
-    if (fast && (traces ? topEigenSym4(a, upper, e.values, e.vectors[0], *traces) : topEigenSym4(a, upper, e.values, e.vectors[0]))) {
+    if (fast && (traces ? topEigenSym4(a, upper, e.values, e.vectors[0], *traces)
+                        : topEigenSym4(a, upper, e.values, e.vectors[0]))) {
         e.sweeps = -1;
         return e;
     }
@@ -91,12 +92,12 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
     const bool zeroA = zeroSpread(Saa, abar), zeroB = zeroSpread(Sbb, bbar);
 
     // Horn's matrix in (x, y, z, w) order: q^T N q = sum w (b - bbar) . R(q) (a - abar).
-    const double Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7], Szz = S[8];
+    const double Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7],
+                 Szz = S[8];
     const double N[16] = {
-        Sxx - Syy - Szz, Sxy + Syx,        Szx + Sxz,        Syz - Szy,
-        Sxy + Syx,       -Sxx + Syy - Szz, Syz + Szy,        Szx - Sxz,
-        Szx + Sxz,       Syz + Szy,        -Sxx - Syy + Szz, Sxy - Syx,
-        Syz - Szy,       Szx - Sxz,        Sxy - Syx,        Sxx + Syy + Szz,
+        Sxx - Syy - Szz, Sxy + Syx, Szx + Sxz, Syz - Szy,       Sxy + Syx,        -Sxx + Syy - Szz,
+        Syz + Szy,       Szx - Sxz, Szx + Sxz, Syz + Szy,       -Sxx - Syy + Szz, Sxy - Syx,
+        Syz - Szy,       Szx - Sxz, Sxy - Syx, Sxx + Syy + Szz,
     };
     // Every eigenvalue of N is at most (Saa + Sbb) / 2 (the rmsd formula is never negative).
     // N is traceless, tr N^2 = 4 |S|^2, tr N^3 = 24 det S: the fast path's traces for 3x3 work.
@@ -152,7 +153,8 @@ MeanResult finishMean(const MeanSums& s, std::size_t count, bool fast) {
         return r;
     }
     const double* m = s.m;  // xx xy xz xw yy yz yw zz zw ww
-    const double M[16] = {m[0], m[1], m[2], m[3], m[1], m[4], m[5], m[6], m[2], m[5], m[7], m[8], m[3], m[6], m[8], m[9]};
+    const double M[16] = {m[0], m[1], m[2], m[3], m[1], m[4], m[5], m[6],
+                          m[2], m[5], m[7], m[8], m[3], m[6], m[8], m[9]};
     SymEigen4 e = eigen(M, s.w, fast);  // M is positive semi-definite: trace bounds every eigenvalue
     for (int k = 0; k < 4; ++k) r.eigenvalues[k] = e.values[k];
     const double tol = kAlignDegenerateGap * s.w;  // trace M = total weight

@@ -15,11 +15,11 @@ namespace quatvk::solve {
 /// Weighted sums of one alignment problem, relative to shift points (any points; the closer to
 /// the centroids, the less the host's centring cancels): d_a = a - shiftA, d_b = b - shiftB.
 struct HornSums {
-    double w = 0;            ///< sum w
-    double sa[3] = {0, 0, 0};  ///< sum w d_a
-    double sb[3] = {0, 0, 0};  ///< sum w d_b
+    double w = 0;                                 ///< sum w
+    double sa[3] = {0, 0, 0};                     ///< sum w d_a
+    double sb[3] = {0, 0, 0};                     ///< sum w d_b
     double sab[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  ///< sum w d_a[k] d_b[l], at 3k + l
-    double saa = 0, sbb = 0;   ///< sum w |d_a|^2, sum w |d_b|^2
+    double saa = 0, sbb = 0;                      ///< sum w |d_a|^2, sum w |d_b|^2
     Vec3d shiftA{0, 0, 0}, shiftB{0, 0, 0};
 
     /// Adds a partial in the device layout (kHornPartialFloats floats, see shaders/align.comp).
@@ -94,8 +94,9 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
 
 /// Weighted sums of one mean problem over normalised quaternions q (x, y, z, w order).
 struct MeanSums {
-    double w = 0;                 ///< sum w
-    double m[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  ///< sum w q_i q_j, upper triangle row by row: xx xy xz xw yy yz yw zz zw ww
+    double w = 0;  ///< sum w
+    double m[10] = {0, 0, 0, 0, 0,
+                    0, 0, 0, 0, 0};  ///< sum w q_i q_j, upper triangle row by row: xx xy xz xw yy yz yw zz zw ww
 
     void addPartial(const float* p) {
         w += p[0];
@@ -123,7 +124,8 @@ void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, 
 /// offsets[g + 1] - offsets[g] quaternions, into out[0 .. count): four at a time in vector lanes
 /// (finish_batch.cpp), the rare ones that leave the fast path (flags, ties) through finishMean.
 /// isa as finishAlignGroups.
-void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::size_t count, MeanResult* out, int isa = -1);
+void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::size_t count, MeanResult* out,
+                      int isa = -1);
 /// Whether finishAlignGroups has an AVX2 build for this CPU.
 bool finishAlignGroupsHasAvx2();
 

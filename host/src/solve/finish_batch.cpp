@@ -52,7 +52,8 @@ QVK_INLINE bool none(const v4l& m) { return !(m[0] | m[1] | m[2] | m[3]); }
 
 /// det of the 3x3 of a at rows r0 < r1 < r2 and columns c0 < c1 < c2.
 QVK_INLINE v4d det3(const v4d a[4][4], int r0, int r1, int r2, int c0, int c1, int c2) {
-    return a[r0][c0] * (a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]) - a[r0][c1] * (a[r1][c0] * a[r2][c2] - a[r1][c2] * a[r2][c0]) +
+    return a[r0][c0] * (a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]) -
+           a[r0][c1] * (a[r1][c0] * a[r2][c2] - a[r1][c2] * a[r2][c0]) +
            a[r0][c2] * (a[r1][c0] * a[r2][c1] - a[r1][c1] * a[r2][c0]);
 }
 
@@ -81,8 +82,6 @@ QVK_INLINE void adjColumn(const v4d a[4][4], v4d v[4]) {
         }
     }
 }
-
-
 
 /// topEigenSym4's fast path in four lanes, on traceless symmetric B (lanes) with t2 = tr B^2,
 /// t3 = tr B^3 and `upper` an upper bound of the largest eigenvalue: the largest eigenvalue mu, the
@@ -148,7 +147,8 @@ QVK_INLINE void topEigen4(const v4d B[4][4], const v4d& t2, const v4d& t3, const
     const v4d vinv = 1.0 / sel(vn > 0.0, vn, splat(1.0));
     for (int i = 0; i < 4; ++i) v[i] *= vinv;
     v4d res = splat(0.0);
-    for (int i = 0; i < 4; ++i) res = vmax(res, vabs(B[i][0] * v[0] + B[i][1] * v[1] + B[i][2] * v[2] + B[i][3] * v[3] - mu * v[i]));
+    for (int i = 0; i < 4; ++i)
+        res = vmax(res, vabs(B[i][0] * v[0] + B[i][1] * v[1] + B[i][2] * v[2] + B[i][3] * v[3] - mu * v[i]));
     bad |= ~(res <= 1e-12 * norm);
 }
 
@@ -160,7 +160,8 @@ QVK_INLINE void unitCanonical4(const v4d v[4], v4l& bad, v4d& qx, v4d& qy, v4d& 
     qx = v[0] * qi, qy = v[1] * qi, qz = v[2] * qi, qw = v[3] * qi;
     bad |= qw == 0.0;
     const v4l flip = qw < 0.0;
-    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz), qw = sel(flip, 0.0 - qw, qw);
+    qx = sel(flip, 0.0 - qx, qx), qy = sel(flip, 0.0 - qy, qy), qz = sel(flip, 0.0 - qz, qz),
+    qw = sel(flip, 0.0 - qw, qw);
 }
 
 /// The fast path for the lanes of `n` (<= 4) groups; lanes that leave it are marked in `slow`.
@@ -191,7 +192,8 @@ QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n
     bad |= ~(Saa > 1e-20 * W * (A[0] * A[0] + A[1] * A[1] + A[2] * A[2]));
     bad |= ~(Sbb > 1e-20 * W * (B[0] * B[0] + B[1] * B[1] + B[2] * B[2]));
 
-    const v4d Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7], Szz = S[8];
+    const v4d Sxx = S[0], Sxy = S[1], Sxz = S[2], Syx = S[3], Syy = S[4], Syz = S[5], Szx = S[6], Szy = S[7],
+              Szz = S[8];
     v4d N[4][4];
     N[0][0] = Sxx - Syy - Szz, N[0][1] = Sxy + Syx, N[0][2] = Szx + Sxz, N[0][3] = Syz - Szy;
     N[1][1] = -Sxx + Syy - Szz, N[1][2] = Syz + Szy, N[1][3] = Szx - Sxz;
@@ -219,11 +221,10 @@ QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n
     v4d sc = fitScale ? vmax(lambda, splat(0.0)) / sel(Saa > 0.0, Saa, splat(1.0)) : splat(1.0);
     // Rotation matrix (cpu::detail::quatToMatrix) and R abar.
     const v4d s = 2.0 / (qx * qx + qy * qy + qz * qz + qw * qw);
-    const v4d xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz, xw = qx * qw, yw = qy * qw,
-              zw = qz * qw;
-    v4d M[9] = {1.0 - s * (yy + zz), s * (xy - zw),       s * (xz + yw),
-                s * (xy + zw),       1.0 - s * (xx + zz), s * (yz - xw),
-                s * (xz - yw),       s * (yz + xw),       1.0 - s * (xx + yy)};
+    const v4d xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz, xw = qx * qw,
+              yw = qy * qw, zw = qz * qw;
+    v4d M[9] = {1.0 - s * (yy + zz), s * (xy - zw), s * (xz + yw), s * (xy + zw),      1.0 - s * (xx + zz),
+                s * (yz - xw),       s * (xz - yw), s * (yz + xw), 1.0 - s * (xx + yy)};
     v4d ms = (Sbb - 2.0 * sc * lambda + sc * sc * Saa) / W;
     v4d rmsd = vsqrt(vmax(ms, splat(0.0)));
     for (int l = 0; l < n; ++l) {
@@ -247,7 +248,8 @@ QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n
 /// counts): M = sum w q q^T, its largest eigenvector through topEigen4; lanes that leave it (no
 /// quaternions, non-finite or weightless sums, a close eigenvalue pair or tie, w = 0) are marked
 /// in `slow`.
-QVK_INLINE void mean4(const float* const p[4], const std::uint32_t count[4], int n, MeanResult* const out[4], bool slow[4]) {
+QVK_INLINE void mean4(const float* const p[4], const std::uint32_t count[4], int n, MeanResult* const out[4],
+                      bool slow[4]) {
     v4d W, m[10];
     v4l bad = {0, 0, 0, 0};
     for (int l = 0; l < 4; ++l) {
@@ -287,18 +289,20 @@ QVK_INLINE void mean4(const float* const p[4], const std::uint32_t count[4], int
         if (slow[l]) continue;
         MeanResult& r = *out[l];
         r.q = {qx[l], qy[l], qz[l], qw[l]};
-        r.eigenvalues[0] = e0[l], r.eigenvalues[1] = e1[l], r.eigenvalues[2] = e2[l] + mean[l], r.eigenvalues[3] = e3[l] + mean[l];
+        r.eigenvalues[0] = e0[l], r.eigenvalues[1] = e1[l], r.eigenvalues[2] = e2[l] + mean[l],
+        r.eigenvalues[3] = e3[l] + mean[l];
         r.weight = W[l];
         r.flags = 0;
     }
 }
 
-void mean4Baseline(const float* const p[4], const std::uint32_t count[4], int n, MeanResult* const out[4], bool slow[4]) {
+void mean4Baseline(const float* const p[4], const std::uint32_t count[4], int n, MeanResult* const out[4],
+                   bool slow[4]) {
     mean4(p, count, n, out, slow);
 }
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2"))) void mean4Avx2(const float* const p[4], const std::uint32_t count[4], int n,
-                                                MeanResult* const out[4], bool slow[4]) {
+                                               MeanResult* const out[4], bool slow[4]) {
     mean4(p, count, n, out, slow);
 }
 #endif
@@ -312,7 +316,7 @@ void finish4Baseline(const float* const p[4], const Vec3d o[2][4], int n, bool f
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2"))) void finish4Avx2(const float* const p[4], const Vec3d o[2][4], int n, bool fitScale,
-                                                  AlignResult* const out[4], bool slow[4]) {
+                                                 AlignResult* const out[4], bool slow[4]) {
     finish4(p, o, n, fitScale, out, slow);
 }
 #endif
@@ -339,7 +343,8 @@ bool finishAlignGroupsHasAvx2() {
 #endif
 }
 
-void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::size_t count, MeanResult* out, int isa) {
+void finishMeanGroups(const float* partials, const std::uint32_t* offsets, std::size_t count, MeanResult* out,
+                      int isa) {
     auto lanes = mean4Baseline;
 #if defined(__x86_64__) && defined(__GNUC__)
     static const bool avx2 = __builtin_cpu_supports("avx2");

@@ -36,8 +36,9 @@ SymEigen4 eigenSym4(const double in[16]) {
                     continue;
                 }
                 double theta = (aqq - app) / (2.0 * apq);
-                double t = std::fabs(theta) > 1e150 ? 0.5 / theta
-                                                     : (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
+                double t = std::fabs(theta) > 1e150
+                               ? 0.5 / theta
+                               : (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
                 double c = 1.0 / std::sqrt(t * t + 1.0), s = t * c;
                 a[p][p] = app - t * apq;
                 a[q][q] = aqq + t * apq;
@@ -163,9 +164,9 @@ bool topEigenSym4(const double in[16], double upper, double values[4], double ve
     if (rr > 0) {
         const double arg = std::clamp(-qq / (2 * rr * rr * rr), -1.0, 1.0);
         const double phi = std::acos(arg) / 3, cphi = std::cos(phi), sphi = std::sin(phi);
-        y0 = 2 * rr * cphi;                                   // the largest
-        y1 = rr * (-cphi + std::sqrt(3.0) * sphi);            // 2 r cos(phi - 2 pi / 3)
-        y2 = rr * (-cphi - std::sqrt(3.0) * sphi);            // 2 r cos(phi + 2 pi / 3), the smallest
+        y0 = 2 * rr * cphi;                         // the largest
+        y1 = rr * (-cphi + std::sqrt(3.0) * sphi);  // 2 r cos(phi - 2 pi / 3)
+        y2 = rr * (-cphi - std::sqrt(3.0) * sphi);  // 2 r cos(phi + 2 pi / 3), the smallest
     }
     double nu = y0 - ca / 3;
     {

@@ -15,9 +15,9 @@
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
+#include "validate_align.hpp"
 #include "validate_row.hpp"
 #include "validate_slerp.hpp"
-#include "validate_align.hpp"
 
 namespace quatvk {
 namespace {
@@ -91,7 +91,8 @@ std::vector<Quat> quatInputs(std::size_t n, std::mt19937_64& rng) {
         qs.push_back({q.x * s, q.y * s, q.z * s, q.w * s});
     }
     std::vector<Quat> out(qs.size());
-    for (std::size_t i = 0; i < qs.size(); ++i) out[i] = {float(qs[i].x), float(qs[i].y), float(qs[i].z), float(qs[i].w)};
+    for (std::size_t i = 0; i < qs.size(); ++i)
+        out[i] = {float(qs[i].x), float(qs[i].y), float(qs[i].z), float(qs[i].w)};
     return out;
 }
 
@@ -156,12 +157,14 @@ void genericRow(std::vector<ValidationRow>& rows, const catalog::Entry& e, std::
 }
 
 void genericRows(Context& ctx, std::span<const Quat> q, std::vector<ValidationRow>& rows) {
-#define QVK_VALIDATE_unary(api, In, Out)                                                                               \
-    if (!hasRow(rows, #api))                                                                                           \
-        genericRow<In, Out>(                                                                                           \
-            rows, catalog::entry(catalog::Op::api), q,                                                                 \
-            [&](std::span<const In> i, std::span<Out> o) { gpu::api(ctx, i, o); },                                     \
-            [](std::span<const decltype(toD(In{}))> i, std::span<decltype(toD(Out{}))> o) { cpu::api<double>(i, o); });
+#define QVK_VALIDATE_unary(api, In, Out)                                                    \
+    if (!hasRow(rows, #api))                                                                \
+        genericRow<In, Out>(                                                                \
+            rows, catalog::entry(catalog::Op::api), q,                                      \
+            [&](std::span<const In> i, std::span<Out> o) { gpu::api(ctx, i, o); },          \
+            [](std::span<const decltype(toD(In{}))> i, std::span<decltype(toD(Out{}))> o) { \
+                cpu::api<double>(i, o);                                                     \
+            });
 #define QVK_VALIDATE_unary_angles QVK_VALIDATE_unary
 #define QVK_VALIDATE_multiply(api, In, Out)
 #define QVK_VALIDATE_rotate(api, In, Out)
@@ -202,9 +205,14 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
     auto quatRow = [&](const char* op, std::span<const Quat> in, bool relative, bool canonicalSign) {
         Tracker t = track(op, kQuatTol);
         for (std::size_t i = 0; i < gq.size(); ++i) {
-            double mag = relative ? std::max(1.0, std::sqrt(cq[i].x * cq[i].x + cq[i].y * cq[i].y + cq[i].z * cq[i].z + cq[i].w * cq[i].w)) : 1.0;
+            double mag = relative ? std::max(1.0, std::sqrt(cq[i].x * cq[i].x + cq[i].y * cq[i].y + cq[i].z * cq[i].z +
+                                                            cq[i].w * cq[i].w))
+                                  : 1.0;
             double e = compare::quat(gq[i], cq[i], canonicalSign) / mag;
-            t.add(e, i, [&] { return "in " + (in.empty() ? std::string("-") : fmt(in[i])) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            t.add(e, i, [&] {
+                return "in " + (in.empty() ? std::string("-") : fmt(in[i])) + " gpu " + fmt(gq[i]) + " cpu " +
+                       fmt(cq[i]);
+            });
         }
         rows.push_back(t.done(gq.size()));
     };
@@ -274,7 +282,8 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::fromMatrix<double>(md, cq);
         Tracker f = track("fromMatrix", kQuatTol);
         for (std::size_t i = 0; i < n; ++i)
-            f.add(compare::quat(gq[i], cq[i], true), i, [&] { return "m " + fmt(m[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            f.add(compare::quat(gq[i], cq[i], true), i,
+                  [&] { return "m " + fmt(m[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         rows.push_back(f.done(n));
     }
 
@@ -302,7 +311,8 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         cpu::fromRotvec<double>(vdv, cq);
         Tracker f = track("fromRotvec", kQuatTol);
         for (std::size_t i = 0; i < n; ++i)
-            f.add(compare::quat(gq[i], cq[i], true), i, [&] { return "v " + fmt(v[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            f.add(compare::quat(gq[i], cq[i], true), i,
+                  [&] { return "v " + fmt(v[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         rows.push_back(f.done(n));
 
         std::vector<AxisAngle> ga(n);
@@ -319,14 +329,16 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         std::vector<AxisAngled> aad(n);
         std::uniform_real_distribution<double> ang(-7, 7);
         for (std::size_t i = 0; i < n; ++i) {
-            aa[i] = {float(ca[i].x * 2), float(ca[i].y * 2), float(ca[i].z * 2), i % 2 ? float(ca[i].angle) : float(ang(rng))};
+            aa[i] = {float(ca[i].x * 2), float(ca[i].y * 2), float(ca[i].z * 2),
+                     i % 2 ? float(ca[i].angle) : float(ang(rng))};
             aad[i] = {aa[i].x, aa[i].y, aa[i].z, aa[i].angle};
         }
         gpu::fromAxisAngle(ctx, aa, gq);
         cpu::fromAxisAngle<double>(aad, cq);
         Tracker fa = track("fromAxisAngle", kQuatTol);
         for (std::size_t i = 0; i < n; ++i)
-            fa.add(compare::quat(gq[i], cq[i], true), i, [&] { return "a " + fmt(aa[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+            fa.add(compare::quat(gq[i], cq[i], true), i,
+                   [&] { return "a " + fmt(aa[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
         rows.push_back(fa.done(n));
     }
 
@@ -346,8 +358,8 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
             for (std::size_t i = 0; i < n; ++i) {
                 double e = compare::euler(ge[i], gg[i], ce[i], cg[i], seq);
                 te.add(e, i, [&] {
-                    return seq.name() + " q " + fmt(q[i]) + " gpu " + fmt(ge[i]) + (gg[i] ? " (gimbal)" : "") + " cpu " +
-                           fmt(ce[i]) + (cg[i] ? " (gimbal)" : "");
+                    return seq.name() + " q " + fmt(q[i]) + " gpu " + fmt(ge[i]) + (gg[i] ? " (gimbal)" : "") +
+                           " cpu " + fmt(ce[i]) + (cg[i] ? " (gimbal)" : "");
                 });
             }
             // fromEuler of the reference angles (rounded to float).
@@ -360,13 +372,14 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
             gpu::fromEuler(ctx, e, seq, gq);
             cpu::fromEuler<double>(ed, seq, cq);
             for (std::size_t i = 0; i < n; ++i)
-                tf.add(compare::quat(gq[i], cq[i], true), i,
-                       [&] { return seq.name() + " angles " + fmt(e[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]); });
+                tf.add(compare::quat(gq[i], cq[i], true), i, [&] {
+                    return seq.name() + " angles " + fmt(e[i]) + " gpu " + fmt(gq[i]) + " cpu " + fmt(cq[i]);
+                });
         }
         rows.push_back(te.done(n * nseq));
         rows.push_back(tf.done(n * nseq));
     }
-    genericRows(ctx, qs, rows);  // unary catalog rows without a row above (none today)
+    genericRows(ctx, qs, rows);       // unary catalog rows without a row above (none today)
     appendSlerpRows(ctx, opt, rows);  // SLERP, NLERP, keyframe tracks (validate_slerp.cpp)
     appendAlignRows(ctx, opt, rows);  // Horn alignment and rotation means (validate_align.cpp)
     return rows;

@@ -31,8 +31,8 @@ double conditioned(const AlignResult& g, const AlignResult& c) {
 
 std::string describe(const AlignResult& g, const AlignResult& c) {
     char b[256];
-    std::snprintf(b, sizeof b, "gpu q (%.9g, %.9g, %.9g, %.9g) flags %u, cpu q (%.9g, %.9g, %.9g, %.9g) flags %u", g.q.x, g.q.y,
-                  g.q.z, g.q.w, g.flags, c.q.x, c.q.y, c.q.z, c.q.w, c.flags);
+    std::snprintf(b, sizeof b, "gpu q (%.9g, %.9g, %.9g, %.9g) flags %u, cpu q (%.9g, %.9g, %.9g, %.9g) flags %u",
+                  g.q.x, g.q.y, g.q.z, g.q.w, g.flags, c.q.x, c.q.y, c.q.z, c.q.w, c.flags);
     return b;
 }
 
@@ -79,7 +79,8 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
             AlignResult g = gpu::align(ctx, a, b, wv, o), c = cpu::align<float>(a, b, wv, o);
             const char* names[3] = {"unweighted", "weighted", "with scale"};
             rot.add(conditioned(g, c), std::string(names[variant]) + ": " + describe(g, c));
-            rms.add(std::fabs(g.rmsd - c.rmsd) / c.rmsd, std::string(names[variant]) + ": gpu rmsd " + std::to_string(g.rmsd) + " cpu " + std::to_string(c.rmsd));
+            rms.add(std::fabs(g.rmsd - c.rmsd) / c.rmsd, std::string(names[variant]) + ": gpu rmsd " +
+                                                             std::to_string(g.rmsd) + " cpu " + std::to_string(c.rmsd));
             ++count;
         }
         rows.push_back(rot.done(count));
@@ -103,7 +104,8 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         gpu::alignGroups(ctx, a, b, off, g);
         cpu::alignGroups<float>(a, b, off, c);
         Row rot("alignGroups (0..64 pts)", kAlignRotationTol);
-        for (std::size_t i = 0; i < groups; ++i) rot.add(conditioned(g[i], c[i]), "group " + std::to_string(i) + ": " + describe(g[i], c[i]));
+        for (std::size_t i = 0; i < groups; ++i)
+            rot.add(conditioned(g[i], c[i]), "group " + std::to_string(i) + ": " + describe(g[i], c[i]));
         rows.push_back(rot.done(groups));
     }
     // Means: one set of quaternions (random signs) and ragged groups, plus the +-90 degree pair.
@@ -145,14 +147,17 @@ void appendAlignRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         cpu::meanGroups<float>(q, off, cm);
         Row mg("meanGroups", kAlignRotationTol), m1("mean (one set)", kAlignRotationTol);
         for (std::size_t i = 0; i < groups; ++i) {
-            double e = gm[i].flags != cm[i].flags ? std::numeric_limits<double>::infinity() : rotationAngle(gm[i].q, cm[i].q);
-            mg.add(e, "group " + std::to_string(i) + ": flags " + std::to_string(gm[i].flags) + " / " + std::to_string(cm[i].flags));
+            double e =
+                gm[i].flags != cm[i].flags ? std::numeric_limits<double>::infinity() : rotationAngle(gm[i].q, cm[i].q);
+            mg.add(e, "group " + std::to_string(i) + ": flags " + std::to_string(gm[i].flags) + " / " +
+                          std::to_string(cm[i].flags));
         }
         // The +-90 degree pair must average to the identity.
         mg.add(rotationAngle(gm.back().q, {0, 0, 0, 1}), "the mean of +-90 degrees about y is not the identity");
         rows.push_back(mg.done(groups));
         MeanResult g1 = gpu::mean(ctx, q), c1 = cpu::mean<float>(q);
-        m1.add(g1.flags != c1.flags ? std::numeric_limits<double>::infinity() : rotationAngle(g1.q, c1.q), "all quaternions");
+        m1.add(g1.flags != c1.flags ? std::numeric_limits<double>::infinity() : rotationAngle(g1.q, c1.q),
+               "all quaternions");
         rows.push_back(m1.done(q.size()));
     }
 }

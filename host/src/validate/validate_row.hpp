@@ -29,7 +29,8 @@ public:
     /// The same for element i; `describe` (inputs and both results) runs only for a new worst.
     void add(double err, std::size_t i, const std::function<std::string()>& describe) {
         if (std::isnan(row_.maxError)) return;
-        if (std::isnan(err) || err > row_.maxError || row_.worst.empty()) add(err, "index " + std::to_string(i) + ": " + describe());
+        if (std::isnan(err) || err > row_.maxError || row_.worst.empty())
+            add(err, "index " + std::to_string(i) + ": " + describe());
     }
     ValidationRow done(std::size_t n) {
         row_.n = n;

@@ -59,9 +59,9 @@ SlerpInputs slerpValidationPairs(std::size_t n, std::uint64_t seed) {
         in.t.push_back(float(t));
     };
     const double ts[] = {0.0, 1e-7, 0.25, 0.5, 0.75, 1.0 - 6e-8, 1.0};
-    const double angles[] = {0.0,        1e-7,        1e-5,        1e-3,     0.1,      1.0,      kPi / 2,
-                             2.0,        kPi - 1e-3,  kPi - 1e-5,  kPi - 1e-7, kPi,    kPi + 1e-7, kPi + 1e-5,
-                             kPi + 1e-3, 4.0,         2 * kPi - 1e-3, 2 * kPi - 1e-7, 2 * kPi};
+    const double angles[] = {0.0,        1e-7,       1e-5,           1e-3,           0.1,    1.0,        kPi / 2,
+                             2.0,        kPi - 1e-3, kPi - 1e-5,     kPi - 1e-7,     kPi,    kPi + 1e-7, kPi + 1e-5,
+                             kPi + 1e-3, 4.0,        2 * kPi - 1e-3, 2 * kPi - 1e-7, 2 * kPi};
     const Vec3d axes[] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}, {-1, 2, 0.5}};
     for (int base = 0; base < 3; ++base) {
         Quatd q0 = base == 0 ? Quatd{0, 0, 0, 1} : randomUnit(rng);
@@ -182,7 +182,7 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
             for (int i = 0; i < m; ++i) {
                 double r = u(rng);
                 double x;
-                if (r < 0.2) x = times[k0 + std::size_t(u(rng) * k) % std::size_t(k)];  // exactly on a key
+                if (r < 0.2) x = times[k0 + std::size_t(u(rng) * k) % std::size_t(k)];           // exactly on a key
                 else if (outside && r > 0.8) x = r > 0.9 ? ta - ga * u(rng) : tb + gb * u(rng);  // |u| <= 2
                 else x = ta + (tb - ta) * u(rng);
                 qt.push_back(x);
@@ -204,7 +204,8 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         for (std::size_t i = 0; i < qt.size(); ++i) {
             double e = std::max({std::fabs(got[i].x - ref[i].x), std::fabs(got[i].y - ref[i].y),
                                  std::fabs(got[i].z - ref[i].z), std::fabs(got[i].w - ref[i].w)});
-            r.add(e, i, [&] { return "time " + std::to_string(qt[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(qf(ref[i])); });
+            r.add(e, i,
+                  [&] { return "time " + std::to_string(qt[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(qf(ref[i])); });
         }
         rows.push_back(r.done(qt.size()));
     }
@@ -245,7 +246,8 @@ void appendSlerpRows(Context& ctx, const ValidationOptions& opt, std::vector<Val
         for (std::size_t i = 0; i < qt.size(); ++i) {
             double e = std::max({std::fabs(got[i].x - ref[i].x), std::fabs(got[i].y - ref[i].y),
                                  std::fabs(got[i].z - ref[i].z), std::fabs(got[i].w - ref[i].w)});
-            r.add(e, i, [&] { return "time " + std::to_string(qt[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(qf(ref[i])); });
+            r.add(e, i,
+                  [&] { return "time " + std::to_string(qt[i]) + " gpu " + fmt(got[i]) + " cpu " + fmt(qf(ref[i])); });
             rr.add(std::max(compare::splineRate(gw[i], rw[i]), compare::splineAcceleration(ga[i], ra[i], rw[i])), i,
                    [&] { return "time " + std::to_string(qt[i]); });
         }

@@ -8,7 +8,8 @@ namespace quatvk::vk {
 namespace {
 
 /// A command pool of queue family `family` and `count` primary command buffers from it.
-void commandBuffers(Context::Impl& ctx, std::uint32_t family, VkCommandPool& pool, VkCommandBuffer* cmds, std::uint32_t count) {
+void commandBuffers(Context::Impl& ctx, std::uint32_t family, VkCommandPool& pool, VkCommandBuffer* cmds,
+                    std::uint32_t count) {
     auto& d = ctx.vkd;
     VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
@@ -25,8 +26,10 @@ void commandBuffers(Context::Impl& ctx, std::uint32_t family, VkCommandPool& poo
 
 Batch::Batch(Context::Impl& ctx, Slots* slots) : ctx_(ctx), io_(ctx, slots) {
     if (ctx_.lost)
-        throw DeviceLostError("quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
-                              "create a new Context", VK_ERROR_DEVICE_LOST);
+        throw DeviceLostError(
+            "quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
+            "create a new Context",
+            VK_ERROR_DEVICE_LOST);
     auto& d = ctx_.vkd;
     {
         // The objects of an earlier batch, reset, where there are any.
@@ -80,14 +83,22 @@ Batch::~Batch() {
     // between the split submits leaves no fence to wait for: wait for the device).
     if (fenceSubmitted_ && !finished_) d.vkWaitForFences(ctx_.device, 1, &fence_, VK_TRUE, UINT64_MAX);
     else if (anySubmitted_ && !finished_) d.vkDeviceWaitIdle(ctx_.device);
-    Context::Impl::BatchObjects o{pool_, cmd_, fence_, queries_, std::move(pools_), transferPool_,
-                                  {transferCmd_[0], transferCmd_[1]}, {semaphores_[0], semaphores_[1]}};
+    Context::Impl::BatchObjects o{pool_,
+                                  cmd_,
+                                  fence_,
+                                  queries_,
+                                  std::move(pools_),
+                                  transferPool_,
+                                  {transferCmd_[0], transferCmd_[1]},
+                                  {semaphores_[0], semaphores_[1]}};
     // A finished batch's objects are reset and kept for the next batch (descriptor sets before
     // the views and buffers they refer to); after an error they are destroyed.
     bool keep = finished_ && !ctx_.lost;
     if (keep)
         for (auto p : o.descriptorPools) keep = keep && d.vkResetDescriptorPool(ctx_.device, p, 0) == VK_SUCCESS;
-    if (keep) keep = d.vkResetCommandPool(ctx_.device, o.pool, 0) == VK_SUCCESS && d.vkResetFences(ctx_.device, 1, &o.fence) == VK_SUCCESS;
+    if (keep)
+        keep = d.vkResetCommandPool(ctx_.device, o.pool, 0) == VK_SUCCESS &&
+               d.vkResetFences(ctx_.device, 1, &o.fence) == VK_SUCCESS;
     if (keep && o.transferPool) keep = d.vkResetCommandPool(ctx_.device, o.transferPool, 0) == VK_SUCCESS;
     if (keep) {
         std::lock_guard lock(ctx_.mutex);
@@ -195,8 +206,8 @@ void Batch::barrier() {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-    ctx_.vkd.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
-                                  &mb, 0, nullptr, 0, nullptr);
+    ctx_.vkd.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0,
+                                  1, &mb, 0, nullptr, 0, nullptr);
 }
 
 void Batch::submit() {
@@ -210,7 +221,8 @@ void Batch::submit() {
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = (split_ ? 0 : VK_ACCESS_TRANSFER_READ_BIT) | VK_ACCESS_HOST_READ_BIT;
     d.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                           (split_ ? 0 : VK_PIPELINE_STAGE_TRANSFER_BIT) | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+                           (split_ ? 0 : VK_PIPELINE_STAGE_TRANSFER_BIT) | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0,
+                           nullptr, 0, nullptr);
     VkCommandBuffer rb = split_ ? transferCmd_[1] : cmd_;
     const bool anyReadbacks = io_.recordReadbacks(rb);
     if (anyReadbacks) {
@@ -226,10 +238,12 @@ void Batch::submit() {
     // Split: [upload on the transfer queue] -> semaphore 0 -> compute -> semaphore 1 -> [readback
     // on the transfer queue], the fence on the last; the semaphores carry the memory dependencies
     // (the buffers are CONCURRENT: no ownership transfers). Otherwise one submit.
-    VkSubmitInfo si[3] = {{VK_STRUCTURE_TYPE_SUBMIT_INFO}, {VK_STRUCTURE_TYPE_SUBMIT_INFO}, {VK_STRUCTURE_TYPE_SUBMIT_INFO}};
+    VkSubmitInfo si[3] = {
+        {VK_STRUCTURE_TYPE_SUBMIT_INFO}, {VK_STRUCTURE_TYPE_SUBMIT_INFO}, {VK_STRUCTURE_TYPE_SUBMIT_INFO}};
     VkQueue queues[3] = {ctx_.queue, ctx_.queue, ctx_.queue};
     std::uint32_t count = 0;
-    const VkPipelineStageFlags waitCompute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, waitCopy = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    const VkPipelineStageFlags waitCompute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                               waitCopy = VK_PIPELINE_STAGE_TRANSFER_BIT;
     const bool uploadSubmit = split_ && anyUploads_, readbackSubmit = split_ && anyReadbacks;
     if (uploadSubmit) {
         si[count].commandBufferCount = 1;
@@ -278,7 +292,7 @@ void Batch::wait() {
     if (queries_) {
         std::uint64_t ts[2] = {0, 0};
         QVK_CHECK_ON(ctx_, d.vkGetQueryPoolResults(ctx_.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
-                                          VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+                                                   VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
         std::uint64_t mask = ctx_.timestampValidBits >= 64 ? ~0ull : ((1ull << ctx_.timestampValidBits) - 1);
         std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
         ctx_.stats().deviceNs += double(dt) * ctx_.props.limits.timestampPeriod;
@@ -297,7 +311,8 @@ BatchRing::~BatchRing() {
 }
 
 PlanLimits BatchRing::plan(PlanLimits L) const {
-    if (depth_ > 1) L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, std::max<std::uint64_t>(ctx_.pipelineBatchBytes, 1));
+    if (depth_ > 1)
+        L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, std::max<std::uint64_t>(ctx_.pipelineBatchBytes, 1));
     return L;
 }
 
@@ -315,8 +330,7 @@ void BatchRing::submit() {
     flight_.back()->submit();
     const std::uint64_t n = flight_.size();
     std::uint64_t seen = ctx_.maxBatchesInFlight.load();
-    while (n > seen && !ctx_.maxBatchesInFlight.compare_exchange_weak(seen, n)) {
-    }
+    while (n > seen && !ctx_.maxBatchesInFlight.compare_exchange_weak(seen, n)) {}
     if (depth_ == 1) retireOldest();
 }
 

@@ -37,7 +37,9 @@ public:
 
     // Shorthands of io() (the element-wise run loop uses them).
     /// Device buffer holding a copy of `bytes` of host data (staged if needed).
-    Buffer& upload(const void* data, VkDeviceSize bytes, bool texelView = false) { return io_.in(data, bytes, texelView); }
+    Buffer& upload(const void* data, VkDeviceSize bytes, bool texelView = false) {
+        return io_.in(data, bytes, texelView);
+    }
     /// The caller's host range [data, data + bytes), unchanged until finish(), as a device buffer
     /// with no copy (Context::Impl::importHost; direct devices only), kept until the batch ends.
     /// nullptr where it cannot be imported (the caller uploads instead); `offset` receives the
@@ -100,9 +102,9 @@ private:
     std::vector<VkBufferView> views_;
     std::uint32_t setsLeft_ = 0;
     bool recordingDispatches_ = false;
-    bool submitted_ = false;      ///< submit() was called
-    bool anySubmitted_ = false;   ///< some vkQueueSubmit of this batch succeeded
-    bool fenceSubmitted_ = false; ///< the submit that signals fence_ succeeded
+    bool submitted_ = false;       ///< submit() was called
+    bool anySubmitted_ = false;    ///< some vkQueueSubmit of this batch succeeded
+    bool fenceSubmitted_ = false;  ///< the submit that signals fence_ succeeded
     bool finished_ = false;
 
     VkDescriptorSet allocateSet(Kernel& k);

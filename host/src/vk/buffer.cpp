@@ -36,7 +36,8 @@ Buffer::~Buffer() {
     auto& d = owner->vkd;
     if (view) d.vkDestroyBufferView(owner->device, view, nullptr);
     if (buffer) d.vkDestroyBuffer(owner->device, buffer, nullptr);
-    if (memory) d.vkFreeMemory(owner->device, memory, nullptr);  // unmaps implicitly; an import leaves the host memory alone
+    if (memory)
+        d.vkFreeMemory(owner->device, memory, nullptr);  // unmaps implicitly; an import leaves the host memory alone
     owner = nullptr;
     buffer = VK_NULL_HANDLE;
     memory = VK_NULL_HANDLE;
@@ -104,7 +105,8 @@ vk::Buffer Context::Impl::createBuffer(VkDeviceSize bytes, Mem mem, bool texelVi
         case Mem::upload: type = vk::pickMemoryType(memProps, req.memoryTypeBits, HV, HC, DL | CA); break;
         case Mem::readback: type = vk::pickMemoryType(memProps, req.memoryTypeBits, HV, CA | HC, DL); break;
     }
-    if (type < 0) throw VulkanError("quatvk: no suitable memory type for a buffer of " + std::to_string(bytes) + " bytes", 0);
+    if (type < 0)
+        throw VulkanError("quatvk: no suitable memory type for a buffer of " + std::to_string(bytes) + " bytes", 0);
     VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     ai.allocationSize = req.size;
     ai.memoryTypeIndex = std::uint32_t(type);
@@ -210,8 +212,8 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
     vkd.vkGetBufferMemoryRequirements(device, b->buffer, &req);
     // A host-coherent type the pointer allows (lavapipe has one): the device then sees what the
     // host wrote before the submit with no flush (an imported allocation is never mapped).
-    int type = vk::pickMemoryType(memProps, req.memoryTypeBits & hp.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
-                                  VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0);
+    int type = vk::pickMemoryType(memProps, req.memoryTypeBits & hp.memoryTypeBits,
+                                  VK_MEMORY_PROPERTY_HOST_COHERENT_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0);
     if (type < 0 || req.size > size) return fallback();  // ~Buffer destroys the buffer
     VkImportMemoryHostPointerInfoEXT imp{VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT};
     imp.handleType = handle;

@@ -30,7 +30,8 @@ struct Buffer {
 
 /// Usage of buffers over imported host memory: read by the kernels as storage buffers and
 /// through texel views.
-constexpr VkBufferUsageFlags kImportUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
+constexpr VkBufferUsageFlags kImportUsage =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
 
 /// Storage-buffer binding of a byte range of a buffer.
 struct Range {

@@ -15,6 +15,7 @@
 namespace quatvk::vk {
 
 const char* resultName(VkResult r) {
+    // clang-format off
     switch (r) {
 #define QVK_R(x) case x: return #x;
         QVK_R(VK_SUCCESS) QVK_R(VK_NOT_READY) QVK_R(VK_TIMEOUT) QVK_R(VK_INCOMPLETE)
@@ -26,6 +27,7 @@ const char* resultName(VkResult r) {
 #undef QVK_R
         default: return "VkResult(unknown)";
     }
+    // clang-format on
 }
 
 void fail(VkResult r, const char* call, const char* file, int line) {
@@ -36,8 +38,7 @@ void fail(VkResult r, const char* call, const char* file, int line) {
     switch (r) {
         case VK_ERROR_DEVICE_LOST: throw DeviceLostError(os.str() + "; the device was lost (driver reset or crash)", r);
         case VK_ERROR_OUT_OF_DEVICE_MEMORY:
-        case VK_ERROR_OUT_OF_HOST_MEMORY:
-            throw OutOfMemoryError(os.str() + "; try a smaller input", r);
+        case VK_ERROR_OUT_OF_HOST_MEMORY: throw OutOfMemoryError(os.str() + "; try a smaller input", r);
         default: throw VulkanError(os.str(), r);
     }
 }
@@ -206,8 +207,10 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
     const char* exts[] = {VK_EXT_DEBUG_UTILS_EXTENSION_NAME, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME};
     if (validation) {
         if (!layerAvailable(layer))
-            throw VulkanError("quatvk: validation requested but VK_LAYER_KHRONOS_validation is not installed "
-                              "(sudo apt-get install vulkan-validationlayers)", VK_ERROR_LAYER_NOT_PRESENT);
+            throw VulkanError(
+                "quatvk: validation requested but VK_LAYER_KHRONOS_validation is not installed "
+                "(sudo apt-get install vulkan-validationlayers)",
+                VK_ERROR_LAYER_NOT_PRESENT);
         ci.enabledLayerCount = 1;
         ci.ppEnabledLayerNames = &layer;
         ci.enabledExtensionCount = 1;
@@ -229,12 +232,13 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
     VkResult r = vkCreateInstance(&ci, nullptr, &instance);
     if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
         throw NoDeviceError(std::string("quatvk: no Vulkan driver is installed (vkCreateInstance: "
-                                        "VK_ERROR_INCOMPATIBLE_DRIVER). ") + kInstallHint, r);
+                                        "VK_ERROR_INCOMPATIBLE_DRIVER). ") +
+                                kInstallHint,
+                            r);
     QVK_CHECK(r);
     volkLoadInstanceOnly(instance);
     return instance;
 }
-
 
 }  // namespace
 
@@ -288,7 +292,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     if (envTrue("QUATVK_VALIDATION")) m.options.validation = true;
     // "auto": the best device (or QUATVK_DEVICE's) with the automatic policy.
     if (m.options.device.empty())
-        if (const char* env = std::getenv("QUATVK_DEVICE"); env && std::string(env) == "auto") m.options.device = "auto";
+        if (const char* env = std::getenv("QUATVK_DEVICE"); env && std::string(env) == "auto")
+            m.options.device = "auto";
     if (m.options.device == "auto") {
         m.options.device.clear();
         m.options.policy = DevicePolicy::automatic;
@@ -296,7 +301,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     initLoader();
 
     VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-    mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
+    mi.messageSeverity =
+        VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
     mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
                      VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
     mi.pfnUserCallback = onDebugMessage;
@@ -318,7 +324,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     };
     const Candidate* chosen = nullptr;
     if (!want.empty()) {
-        bool numeric = std::all_of(want.begin(), want.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); });
+        bool numeric =
+            std::all_of(want.begin(), want.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); });
         for (auto& c : cands) {
             bool match = numeric ? std::to_string(c.info.index) == want
                                  : lower(c.info.name).find(lower(want)) != std::string::npos;
@@ -330,7 +337,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
         }
         if (!chosen)
             throw NoDeviceError("quatvk: no Vulkan device matches '" + want + "' (index or name substring). Devices:" +
-                                    (cands.empty() ? std::string(" none") : listing()), 0);
+                                    (cands.empty() ? std::string(" none") : listing()),
+                                0);
     } else {
         for (auto& c : cands)
             if (c.info.suitable) {
@@ -359,7 +367,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     }
 
     float priority = 1.0f;
-    VkDeviceQueueCreateInfo qi[2]{{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}, {VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}};
+    VkDeviceQueueCreateInfo qi[2]{{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO},
+                                  {VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}};
     qi[0].queueFamilyIndex = m.queueFamily;
     qi[0].queueCount = 1;
     qi[0].pQueuePriorities = &priority;
@@ -373,7 +382,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     std::vector<const char*> exts;
     // Scalar block layout: the element-wise fast kernels write 4 records at a time as u64vec4
     // at 16-byte offsets (shaders/io.glsl); devices without it run the plain kernels.
-    VkPhysicalDeviceScalarBlockLayoutFeaturesEXT scalar{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SCALAR_BLOCK_LAYOUT_FEATURES_EXT};
+    VkPhysicalDeviceScalarBlockLayoutFeaturesEXT scalar{
+        VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SCALAR_BLOCK_LAYOUT_FEATURES_EXT};
     if (hasDeviceExtension(m.physical, VK_EXT_SCALAR_BLOCK_LAYOUT_EXTENSION_NAME)) {
         VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &scalar};
         vkGetPhysicalDeviceFeatures2(m.physical, &f2);
@@ -382,22 +392,24 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
             m.scalarBlockLayout = true;
         }
     }
-    if (m.direct && !m.options.noHostImport && hasDeviceExtension(m.physical, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME)) {
+    if (m.direct && !m.options.noHostImport &&
+        hasDeviceExtension(m.physical, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME)) {
         VkPhysicalDeviceExternalBufferInfo ebi{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_BUFFER_INFO};
         ebi.usage = vk::kImportUsage;
         ebi.handleType = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
         VkExternalBufferProperties ebp{VK_STRUCTURE_TYPE_EXTERNAL_BUFFER_PROPERTIES};
         vkGetPhysicalDeviceExternalBufferProperties(m.physical, &ebi, &ebp);
         const VkExternalMemoryProperties& em = ebp.externalMemoryProperties;
-        VkPhysicalDeviceExternalMemoryHostPropertiesEXT hp{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_MEMORY_HOST_PROPERTIES_EXT};
+        VkPhysicalDeviceExternalMemoryHostPropertiesEXT hp{
+            VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_MEMORY_HOST_PROPERTIES_EXT};
         VkPhysicalDeviceProperties2 hp2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &hp};
         vkGetPhysicalDeviceProperties2(m.physical, &hp2);
         const VkDeviceSize a = hp.minImportedHostPointerAlignment;
         // importHost rounds a range out to this alignment: the rounded range is mapped memory only
         // where the alignment is at most the page size (pages are mapped whole).
         if ((em.externalMemoryFeatures & VK_EXTERNAL_MEMORY_FEATURE_IMPORTABLE_BIT) &&
-            (em.compatibleHandleTypes & VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT) && a && (a & (a - 1)) == 0 &&
-            a <= hostPageSize()) {
+            (em.compatibleHandleTypes & VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT) && a &&
+            (a & (a - 1)) == 0 && a <= hostPageSize()) {
             exts.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
             m.hostImport = true;
             m.importAlignment = a;
@@ -435,9 +447,11 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
 
     const VkPhysicalDeviceLimits& L = m.props.limits;
     m.limits.maxBindingBytes = L.maxStorageBufferRange;
-    if (m.options.maxBindingBytes) m.limits.maxBindingBytes = std::min<std::uint64_t>(m.limits.maxBindingBytes, m.options.maxBindingBytes);
+    if (m.options.maxBindingBytes)
+        m.limits.maxBindingBytes = std::min<std::uint64_t>(m.limits.maxBindingBytes, m.options.maxBindingBytes);
     m.limits.maxGroupsX = L.maxComputeWorkGroupCount[0];
-    m.limits.offsetAlignment = std::max<std::uint64_t>(L.minStorageBufferOffsetAlignment, L.minTexelBufferOffsetAlignment);
+    m.limits.offsetAlignment =
+        std::max<std::uint64_t>(L.minStorageBufferOffsetAlignment, L.minTexelBufferOffsetAlignment);
     // One submit uses at most a quarter of the device-local heap, 1 GiB, and one allocation.
     std::uint64_t heap = m.info.deviceLocalBytes ? m.info.deviceLocalBytes : (1ull << 30);
     VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};

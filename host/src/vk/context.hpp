@@ -56,21 +56,21 @@ struct Context::Impl {
     VkPhysicalDeviceMemoryProperties memProps{};
     std::uint32_t timestampValidBits = 0;
     bool direct = true;
-    bool shaderInt64 = false;   ///< enabled where supported (64-bit stores in the fast kernels)
+    bool shaderInt64 = false;  ///< enabled where supported (64-bit stores in the fast kernels)
     /// VK_EXT_scalar_block_layout, enabled where offered (the element-wise fast kernels' u64vec4 stores)
     bool scalarBlockLayout = false;
     /// Tracks kernel: the evenly-spaced guess or the bucket index before the key search (tests
     /// clear it to compare the kernels with the plain search bit for bit).
     bool trackGuess = true;
-    std::atomic<std::uint64_t> trackGuessDispatches{0};  ///< dispatches of the tracks kernel with the guess
+    std::atomic<std::uint64_t> trackGuessDispatches{0};   ///< dispatches of the tracks kernel with the guess
     std::atomic<std::uint64_t> trackBucketDispatches{0};  ///< dispatches of the tracks kernel with the bucket index
     vk::PlanLimits limits{};
 
     /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the
     /// extension with importable storage (texel) buffers, unless ContextOptions::noHostImport.
     bool hostImport = false;
-    VkDeviceSize importAlignment = 0;      ///< minImportedHostPointerAlignment
-    VkDeviceSize maxAllocationBytes = 0;   ///< maxMemoryAllocationSize (0: unknown)
+    VkDeviceSize importAlignment = 0;     ///< minImportedHostPointerAlignment
+    VkDeviceSize maxAllocationBytes = 0;  ///< maxMemoryAllocationSize (0: unknown)
     /// Inputs below this size are copied (a memcpy of a few KiB is cheaper than an import);
     /// tests set it to 0.
     VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
@@ -79,7 +79,7 @@ struct Context::Impl {
     /// The same for outputs written in place (Io::importOutput; the element-wise kernels).
     std::atomic<std::uint64_t> outputImports{0}, outputImportFallbacks{0};
 
-    std::mutex mutex;  ///< serialises queue submissions and the free list (each Batch has its own pools)
+    std::mutex mutex;        ///< serialises queue submissions and the free list (each Batch has its own pools)
     std::mutex kernelMutex;  ///< guards `kernels` (kernel() locks it itself)
     std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
 
@@ -93,7 +93,7 @@ struct Context::Impl {
     struct CallStats {
         double deviceNs = 0;
         std::uint64_t submits = 0, dispatches = 0;
-        CallPath path = CallPath::none;  ///< Context::lastPath
+        CallPath path = CallPath::none;            ///< Context::lastPath
         InputFlag input = InputFlag::notReported;  ///< Context::lastInputFlag (set by ops/slerp_pairs.cpp)
     };
     std::mutex statsMutex;
@@ -167,8 +167,8 @@ struct Context::Impl {
 
     /// Pipeline for a shader with the given descriptor types; spec constant 0 is the workgroup
     /// size, the others follow in order (ids 1, 2, ...). Thread-safe (locks kernelMutex).
-    vk::Kernel& kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings,
-                       std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec = {});
+    vk::Kernel& kernel(vk::ShaderId id, const std::vector<VkDescriptorType>& bindings, std::uint32_t workgroupSize,
+                       const std::vector<std::int32_t>& spec = {});
     /// The same with the shader's declared layout (vk::layoutOf).
     vk::Kernel& kernel(vk::ShaderId id, std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec = {});
 };

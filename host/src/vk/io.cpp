@@ -25,7 +25,9 @@ void invalidate(Context::Impl& c, const Buffer& b) {
 
 }  // namespace
 
-std::uint64_t texelViewBytes(const Context::Impl& ctx) { return std::uint64_t(ctx.props.limits.maxTexelBufferElements) * 16; }
+std::uint64_t texelViewBytes(const Context::Impl& ctx) {
+    return std::uint64_t(ctx.props.limits.maxTexelBufferElements) * 16;
+}
 
 PlanLimits limits(const Context::Impl& ctx, Binding binding) {
     PlanLimits L = ctx.limits;
@@ -36,7 +38,8 @@ PlanLimits limits(const Context::Impl& ctx, Binding binding) {
         case Binding::texelOnly:
             // Views reach 16 bytes past the data (the last, partial texel): keep that within the limit.
             L.maxBindingBytes = texel - 16;
-            if (ctx.options.maxBindingBytes) L.maxBindingBytes = std::min<std::uint64_t>(L.maxBindingBytes, ctx.options.maxBindingBytes);
+            if (ctx.options.maxBindingBytes)
+                L.maxBindingBytes = std::min<std::uint64_t>(L.maxBindingBytes, ctx.options.maxBindingBytes);
             break;
     }
     return L;
@@ -77,7 +80,8 @@ Slots::Slot& Io::slot(VkDeviceSize bytes, bool texel) {
             best = &s;
     if (!best) {
         for (auto& s : all)
-            if (!s.used && (!best || (s.buffer ? s.buffer->size : 0) > (best->buffer ? best->buffer->size : 0))) best = &s;
+            if (!s.used && (!best || (s.buffer ? s.buffer->size : 0) > (best->buffer ? best->buffer->size : 0)))
+                best = &s;
         if (!best) best = &all.emplace_back();
         ctx_.recycleBuffer(std::move(best->buffer));  // back to the Context's free list
         // Round up (1/8 spare) so that slowly growing calls do not reallocate every time.

@@ -36,9 +36,10 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::slerp_tracks_plain: return kTracksPlain;
         case ShaderId::align: return kAlign;
         case ShaderId::mean: return kMean;
-#define QUATVK_CONVERT_OP(op)                      \
+#define QUATVK_CONVERT_OP(op)                     \
     case ShaderId::convert_##op: return kConvert; \
-    case ShaderId::convert_##op##_plain: return kConvertPlain;
+    case ShaderId::convert_##op##_plain:          \
+        return kConvertPlain;
 #include "shaders/convert_ops.inc"
 #undef QUATVK_CONVERT_OP
         default: return {};
@@ -51,7 +52,8 @@ namespace quatvk {
 
 vk::Kernel& Context::Impl::kernel(vk::ShaderId id, std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec) {
     const auto layout = vk::layoutOf(id);
-    if (layout.empty()) throw Error("quatvk internal: no descriptor layout declared for shader " + std::to_string(std::uint32_t(id)));
+    if (layout.empty())
+        throw Error("quatvk internal: no descriptor layout declared for shader " + std::to_string(std::uint32_t(id)));
     return kernel(id, std::vector<VkDescriptorType>(layout.begin(), layout.end()), workgroupSize, spec);
 }
 
@@ -94,9 +96,16 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
     std::vector<VkSpecializationMapEntry> entries(values.size());
     for (std::size_t i = 0; i < values.size(); ++i)
         entries[i] = {std::uint32_t(i), std::uint32_t(i * sizeof(std::int32_t)), sizeof(std::int32_t)};
-    VkSpecializationInfo si{std::uint32_t(entries.size()), entries.data(), values.size() * sizeof(std::int32_t), values.data()};
+    VkSpecializationInfo si{std::uint32_t(entries.size()), entries.data(), values.size() * sizeof(std::int32_t),
+                            values.data()};
     VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", &si};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO,
+                nullptr,
+                0,
+                VK_SHADER_STAGE_COMPUTE_BIT,
+                module,
+                "main",
+                &si};
     ci.layout = k->layout;
     VkResult r = vkd.vkCreateComputePipelines(device, pipelineCache, 1, &ci, nullptr, &k->pipeline);
     vkd.vkDestroyShaderModule(device, module, nullptr);

@@ -5,8 +5,7 @@
 namespace quatvk::vk {
 
 int pickMemoryType(const VkPhysicalDeviceMemoryProperties& props, std::uint32_t typeBits,
-                   VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred,
-                   VkMemoryPropertyFlags avoided) {
+                   VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred, VkMemoryPropertyFlags avoided) {
     int best = -1, bestScore = 0;
     for (std::uint32_t i = 0; i < props.memoryTypeCount; ++i) {
         if (!(typeBits & (1u << i))) continue;

@@ -10,8 +10,7 @@ namespace quatvk::vk {
 /// Index of the memory type allowed by `typeBits` that has all `required` flags, the most of the
 /// `preferred` and the fewest of the `avoided` flags (ties: lowest index); -1 if none.
 int pickMemoryType(const VkPhysicalDeviceMemoryProperties& props, std::uint32_t typeBits,
-                   VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred,
-                   VkMemoryPropertyFlags avoided);
+                   VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred, VkMemoryPropertyFlags avoided);
 
 /// True where the device's buffers can live in host-visible device-local memory with no staging:
 /// CPU and integrated devices (unified memory) that expose such a type. Discrete GPUs stage

@@ -8,8 +8,8 @@
 
 namespace quatvk::vk {
 
-std::vector<BatchPlan> planChunks(std::size_t n, std::span<const std::uint32_t> elemBytes,
-                                  std::uint32_t itemsPerGroup, const PlanLimits& limits) {
+std::vector<BatchPlan> planChunks(std::size_t n, std::span<const std::uint32_t> elemBytes, std::uint32_t itemsPerGroup,
+                                  const PlanLimits& limits) {
     std::vector<BatchPlan> plan;
     if (n == 0) return plan;
     std::uint64_t align = std::max<std::uint64_t>(1, limits.offsetAlignment);
@@ -64,8 +64,9 @@ std::vector<TrackChunk> planTracks(std::span<const std::uint32_t> ko, std::span<
         if (j == nt) break;
         g = std::max<std::size_t>(g, qoff[j]);
         if (ko[j + 1] - ko[j] > maxKeys)
-            throw InvalidArgument(std::string(op) + ": track " + std::to_string(j) + " has " + std::to_string(ko[j + 1] - ko[j]) +
-                                  " keys, more than one binding holds (" + std::to_string(maxKeys) + ")");
+            throw InvalidArgument(std::string(op) + ": track " + std::to_string(j) + " has " +
+                                  std::to_string(ko[j + 1] - ko[j]) + " keys, more than one binding holds (" +
+                                  std::to_string(maxKeys) + ")");
         if (qoff[j + 1] - g > maxQueries) {
             out.push_back({j, j + 1, g, g + maxQueries});
             g += maxQueries;
@@ -86,7 +87,8 @@ TrackCaps trackCaps(const PlanLimits& L, std::uint64_t keyBytes, std::uint64_t q
     c.maxQueries = std::min<std::uint64_t>(L.maxBindingBytes / 16, std::uint64_t(L.maxGroupsX) * queriesPerGroup);
     c.maxQueries = std::min<std::uint64_t>(c.maxQueries, L.maxBatchBytes / 64);  // room for keys in a batch
     c.maxQueries -= c.maxQueries % 4;
-    if (c.maxQueries == 0) throw InvalidArgument("quatvk::sampleTracks: device limits too small for one group of 4 queries");
+    if (c.maxQueries == 0)
+        throw InvalidArgument("quatvk::sampleTracks: device limits too small for one group of 4 queries");
     return c;
 }
 
@@ -102,12 +104,14 @@ GroupPlan planGroups(std::span<const std::uint32_t> offsets, std::uint64_t maxBi
     else if (perItem) capItems = std::min(capItems, (batchBytes - perGroup - perChunk - 64) / perItem);
     capItems -= capItems % granule;
     if (capItems == 0)
-        throw InvalidArgument("quatvk: device limits too small for one group of " + std::to_string(granule) + " items (binding " +
-                              std::to_string(maxBindingBytes) + " bytes, batch " + std::to_string(batchBytes) + " bytes)");
+        throw InvalidArgument("quatvk: device limits too small for one group of " + std::to_string(granule) +
+                              " items (binding " + std::to_string(maxBindingBytes) + " bytes, batch " +
+                              std::to_string(batchBytes) + " bytes)");
     plan.capItems = capItems;
     auto down = [granule](std::uint64_t i) { return i - i % granule; };
     auto isBig = [&](std::size_t g) {
-        return offsets[g + 1] - down(offsets[g]) > capItems || (k.maxGroupItems && offsets[g + 1] - offsets[g] > k.maxGroupItems);
+        return offsets[g + 1] - down(offsets[g]) > capItems ||
+               (k.maxGroupItems && offsets[g + 1] - offsets[g] > k.maxGroupItems);
     };
     std::size_t g = 0;
     while (g < G) {
@@ -125,7 +129,8 @@ GroupPlan planGroups(std::span<const std::uint32_t> offsets, std::uint64_t maxBi
             while (g < G && !isBig(g)) {
                 const std::uint64_t pe = offsets[g + 1];
                 if (pe - p0 > capItems || g + 1 - gs > k.groupsPerChunk) break;
-                const std::uint64_t bytes = (pe - b.first) * perItem + (g + 1 - gB) * perGroup + (b.chunks.size() + 1) * perChunk;
+                const std::uint64_t bytes =
+                    (pe - b.first) * perItem + (g + 1 - gB) * perGroup + (b.chunks.size() + 1) * perChunk;
                 if (bytes > batchBytes) break;
                 ++g;
             }

@@ -13,10 +13,10 @@
 namespace quatvk::vk {
 
 struct PlanLimits {
-    std::uint64_t maxBindingBytes = 1ull << 27;   ///< maxStorageBufferRange (or a test cap)
+    std::uint64_t maxBindingBytes = 1ull << 27;  ///< maxStorageBufferRange (or a test cap)
     std::uint32_t maxGroupsX = 65535;            ///< maxComputeWorkGroupCount[0]
-    std::uint64_t maxBatchBytes = 1ull << 28;     ///< device memory one submit may use
-    std::uint64_t offsetAlignment = 256;          ///< minStorageBufferOffsetAlignment (and texel)
+    std::uint64_t maxBatchBytes = 1ull << 28;    ///< device memory one submit may use
+    std::uint64_t offsetAlignment = 256;         ///< minStorageBufferOffsetAlignment (and texel)
     /// Chunks and batches are cut at multiples of this many items wherever the limits hold that
     /// many (reductions: the items of one partial, so that partial sums, and with them results,
     /// do not depend on where chunks end).
@@ -35,8 +35,8 @@ struct BatchPlan {
 /// `elemBytes`: bytes per item of each per-item stream (broadcast streams excluded).
 /// `itemsPerGroup`: items one workgroup handles. Throws InvalidArgument if even one aligned
 /// granule of items does not fit the limits.
-std::vector<BatchPlan> planChunks(std::size_t n, std::span<const std::uint32_t> elemBytes,
-                                  std::uint32_t itemsPerGroup, const PlanLimits& limits);
+std::vector<BatchPlan> planChunks(std::size_t n, std::span<const std::uint32_t> elemBytes, std::uint32_t itemsPerGroup,
+                                  const PlanLimits& limits);
 
 /// One dispatch of the tracks kernel: tracks [j0, j1), queries [g0, g1) (a track with more queries
 /// than one dispatch takes is split over several chunks; tracks without queries are skipped).
@@ -49,8 +49,9 @@ struct TrackChunk {
 /// each, checked by the caller). A chunk holds at most maxKeys keys and maxQueries queries; every
 /// query is covered once, in order. Throws InvalidArgument naming the track (as `op`) if one
 /// track has more keys than maxKeys.
-std::vector<TrackChunk> planTracks(std::span<const std::uint32_t> keyOffsets, std::span<const std::uint32_t> queryOffsets,
-                                   std::uint64_t maxKeys, std::uint64_t maxQueries, const char* op = "quatvk::sampleTracks");
+std::vector<TrackChunk> planTracks(std::span<const std::uint32_t> keyOffsets,
+                                   std::span<const std::uint32_t> queryOffsets, std::uint64_t maxKeys,
+                                   std::uint64_t maxQueries, const char* op = "quatvk::sampleTracks");
 
 /// The caps of planTracks for keys of `keyBytes` bytes (one binding each) and query chunks of
 /// whole workgroups of `queriesPerGroup`, within `limits`; maxQueries a multiple of 4. Throws

@@ -8,8 +8,10 @@ QueueFamilies chooseQueueFamilies(std::span<const VkQueueFamilyProperties> famil
         const VkQueueFamilyProperties& p = families[f];
         if (p.queueCount == 0) continue;
         if (p.queueFlags & VK_QUEUE_COMPUTE_BIT) {
-            if (q.compute < 0 || (p.timestampValidBits && !families[std::size_t(q.compute)].timestampValidBits)) q.compute = int(f);
-        } else if ((p.queueFlags & VK_QUEUE_TRANSFER_BIT) && !(p.queueFlags & VK_QUEUE_GRAPHICS_BIT) && q.transfer < 0) {
+            if (q.compute < 0 || (p.timestampValidBits && !families[std::size_t(q.compute)].timestampValidBits))
+                q.compute = int(f);
+        } else if ((p.queueFlags & VK_QUEUE_TRANSFER_BIT) && !(p.queueFlags & VK_QUEUE_GRAPHICS_BIT) &&
+                   q.transfer < 0) {
             q.transfer = int(f);
         }
     }

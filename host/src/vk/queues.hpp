@@ -9,7 +9,7 @@
 namespace quatvk::vk {
 
 struct QueueFamilies {
-    int compute = -1;   ///< the family of the compute queue (-1: none; the device is unusable)
+    int compute = -1;  ///< the family of the compute queue (-1: none; the device is unusable)
     /// A dedicated transfer family (TRANSFER without GRAPHICS or COMPUTE: a copy engine), or -1:
     /// staging copies then run on the compute queue.
     int transfer = -1;

@@ -18,7 +18,8 @@ std::span<const std::uint32_t> spirv(ShaderId id) {
     switch (id) {
         case ShaderId::test: return testSpirv;
 #define QUATVK_SHADER(name) \
-    case ShaderId::name: return {spv::quatvk_spv_##name, sizeof(spv::quatvk_spv_##name) / sizeof(std::uint32_t)};
+    case ShaderId::name:    \
+        return {spv::quatvk_spv_##name, sizeof(spv::quatvk_spv_##name) / sizeof(std::uint32_t)};
 #include "shaders/all.inc"
 #undef QUATVK_SHADER
         default: return {};

@@ -55,39 +55,35 @@ template <int N> std::string row(const float* f) {
     return s + "]";
 }
 
-/// Whether any of the n floats at f is NaN or infinite (its exponent bits all ones).
-bool anyNonFinite(const float* f, std::size_t n) {
-    bool bad = false;
-    for (std::size_t i = 0; i < n; ++i) {
-        std::uint32_t u;
-        std::memcpy(&u, f + i, 4);
-        bad |= (u & 0x7f800000u) == 0x7f800000u;
-    }
-    return bad;
-}
-
-/// Whether some row of 4 floats at f has every value zero or subnormal (all exponent bits zero).
-bool anyTinyRow(const float* f, std::size_t rows) {
-    bool tiny = false;
+/// One pass over rows of N floats: whether some value is NaN or infinite (exponent bits all
+/// ones), and whether some row has every value zero or subnormal (exponent bits all zero).
+struct RowScan {
+    bool nonFinite = false, tinyRow = false;
+};
+template <int N> RowScan scanRows(const float* f, std::size_t rows) {
+    RowScan s;
     for (std::size_t r = 0; r < rows; ++r) {
-        std::uint32_t e = 0;
-        for (int c = 0; c < 4; ++c) {
+        std::uint32_t any = 0;
+        for (int c = 0; c < N; ++c) {
             std::uint32_t u;
-            std::memcpy(&u, f + 4 * r + c, 4);
-            e |= u & 0x7f800000u;
+            std::memcpy(&u, f + N * r + c, 4);
+            u &= 0x7f800000u;
+            any |= u;
+            s.nonFinite |= u == 0x7f800000u;
         }
-        tiny |= e == 0;
+        s.tinyRow |= any == 0;
     }
-    return tiny;
+    return s;
 }
 
 /// Products of finite, non-zero inputs: beyond float32 (OverflowError unless double fits, see
 /// above) or below its normal range, zero or subnormal in every component (|a| |b| < ~1.2e-38:
 /// no digits or only some left; ValueError naming the row, as the quatvk tool refuses them).
 void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> out) {
-    if (anyTinyRow(&out.data()->x, out.size())) {
+    const RowScan scan = scanRows<4>(&out.data()->x, out.size());
+    if (scan.tinyRow) {
         for (std::size_t i = 0; i < out.size(); ++i) {
-            if (!anyTinyRow(&out[i].x, 1)) continue;
+            if (!scanRows<4>(&out[i].x, 1).tinyRow) continue;
             const Quat& a = ia.at<Quat>(ia.n == 1 ? 0 : i);
             const Quat& b = ib.at<Quat>(ib.n == 1 ? 0 : i);
             throw InvalidArgument(std::string(fn) + ": row " + std::to_string(i) +
@@ -95,7 +91,7 @@ void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> o
                                   " underflows float32 (|a| |b| below 1.2e-38); " + "normalise the inputs");
         }
     }
-    if (!anyNonFinite(&out.data()->x, out.size() * 4)) return;
+    if (!scan.nonFinite) return;
     for (std::size_t i = 0; i < out.size(); ++i) {
         if (finiteRow<Quat, 4>(out[i])) continue;
         const Quat& a = ia.at<Quat>(ia.n == 1 ? 0 : i);
@@ -115,7 +111,7 @@ void checkProducts(const char* fn, const In& ia, const In& ib, std::span<Quat> o
 }
 
 void checkRotated(const char* fn, const In& iq, std::span<const Vec3> p, std::span<Vec3> out) {
-    if (!anyNonFinite(&out.data()->x, out.size() * 3)) return;
+    if (!scanRows<3>(&out.data()->x, out.size()).nonFinite) return;
     for (std::size_t i = 0; i < out.size(); ++i) {
         if (finiteRow<Vec3, 3>(out[i])) continue;
         const Quat& q = iq.at<Quat>(iq.n == 1 ? 0 : i);

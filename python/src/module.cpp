@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <thread>
@@ -72,7 +73,9 @@ NoGil::~NoGil() {
 // ---- contexts ---------------------------------------------------------------------------------------
 
 QvkContext::QvkContext(const std::string& spec) : spec_(spec), pid_(::getpid()) {
-    if (spec == "cpu") {
+    // "cpu", or no spec with QUATVK_DEVICE=cpu (as the CLI reads it): the CPU reference.
+    const char* env = std::getenv("QUATVK_DEVICE");
+    if (spec == "cpu" || (spec.empty() && env && std::string(env) == "cpu")) {
         cpu_ = true;
         return;
     }
@@ -609,7 +612,7 @@ PYBIND11_MODULE(_quatvk, m) {
 A quatvk device: one Vulkan instance, device and queue, or the double-precision CPU reference.
 
 Context(device=None)
-    device=None: the same choice as the quatvk CLI: $QUATVK_DEVICE if set, else the best
+    device=None: the same choice as the quatvk CLI: $QUATVK_DEVICE if set ("cpu" included), else the best
     device (discrete > integrated > virtual > CPU such as lavapipe).
     A str: "cpu" for the CPU reference (quatvk::cpu: float32 data, double arithmetic, no
     Vulkan); "auto" for the best device with the automatic policy (element-wise calls smaller

@@ -18,3 +18,15 @@ foreach(name test_functions test_threads test_tracks)
   set_tests_properties(python-syncval:${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
     ENVIRONMENT "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;QUATVK_SYNC_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# scipy's own tests of Rotation, Slerp and RotationSpline (from Debian's python3-scipy), unmodified,
+# against quatvk's classes: on the default device and on the CPU reference (scipy_referee/referee.py).
+foreach(device default cpu)
+  set(env "PYTHONPATH=${QUATVK_PYTHON_DIR};QUATVK_VALIDATION=1;PYTHONDONTWRITEBYTECODE=1")
+  if(device STREQUAL "cpu")
+    set(env "${env};QUATVK_DEVICE=cpu")
+  endif()
+  add_test(NAME python:scipy_referee_${device}
+    COMMAND ${QUATVK_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scipy_referee/run.py
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/scipy_referee)
+  set_tests_properties(python:scipy_referee_${device} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${env}")
+endforeach()

@@ -148,3 +148,15 @@ def test_interpolator_copy_and_pickle(kind, gpu):
     d = copy.deepcopy(f)
     d.times[0] = -1.0  # a deep copy owns its times
     assert f.times[0] == times[0]
+
+
+def test_default_context_follows_quatvk_device_cpu():
+    # As the CLI: QUATVK_DEVICE=cpu makes the default context the CPU reference.
+    code = textwrap.dedent("""
+        import quatvk
+        print(quatvk.Context().policy, quatvk.Context("cpu").policy)
+    """)
+    env = dict(os.environ, QUATVK_DEVICE="cpu")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[:2] == ["cpu", "cpu"]

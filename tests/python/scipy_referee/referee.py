@@ -1,0 +1,140 @@
+"""pytest plugin: scipy's own tests of Rotation, Slerp and RotationSpline, run against quatvk.
+
+The test files are the ones Debian's python3-scipy installs (scipy/spatial/transform/tests/),
+run unmodified. This plugin does two things and nothing else:
+
+1. After collection, it binds the names the test modules imported from scipy.spatial.transform
+   (Rotation, Slerp, RotationSpline) to quatvk's classes.
+2. It widens the float tolerances of numpy.testing's assert_allclose and
+   assert_array_almost_equal to the library's float32 contract:
+   atol = max(given, 4e-6 * max(1, M / pi)), M the largest finite magnitude compared.
+   A module's own float tolerance constant (test_rotation_groups.py's TOL = 1e-12, compared
+   with distances of points of magnitude <= 2) is widened the same way, to 4e-6.
+   Exact assertions (assert_equal, ==, pytest.raises) stay as they are.
+
+The tests that exercise only scipy's private helpers (no Rotation in them) are skipped by name,
+visibly (SKIPS below). Tests that quatvk does not pass yet are listed in KNOWN_FAILURES and marked
+xfail(strict=True): each shows in the summary, and one that starts passing fails the run until it
+is taken off the list.
+"""
+import math
+
+import numpy as np
+import numpy.testing as npt
+import pytest
+
+import quatvk
+
+FLOAT32_CONTRACT = 4e-6
+
+# Tests of scipy's private helpers only: nothing of Rotation, Slerp or RotationSpline runs in them.
+SKIPS = {
+    "test_rotation_spline.py::test_angular_rate_to_rotvec_conversions",
+    "test_rotation_spline.py::test_angular_rate_nonlinear_term",
+    "test_rotation_spline.py::test_create_block_3_diagonal_matrix",
+}
+
+# Tests quatvk does not pass yet (file::name, parametrised cases by their full id or by the bare
+# name for all of them). Each is reported as XFAIL; one that passes is an error (strict).
+KNOWN_FAILURES = {
+    "test_rotation.py::test_align_vectors_invalid_input",
+    "test_rotation.py::test_align_vectors_noise",
+    "test_rotation.py::test_align_vectors_scaled_weights",
+    "test_rotation.py::test_as_generic_mrp",
+    "test_rotation.py::test_as_mrp_single_1d_input",
+    "test_rotation.py::test_as_mrp_single_2d_input",
+    "test_rotation.py::test_from_1d_single_mrp",
+    "test_rotation.py::test_from_2d_single_mrp",
+    "test_rotation.py::test_from_generic_mrp",
+    "test_rotation.py::test_from_matrix_ortho_output",
+    "test_rotation.py::test_len_and_bool",
+    "test_rotation.py::test_malformed_1d_from_mrp",
+    "test_rotation.py::test_malformed_2d_from_mrp",
+    "test_rotation.py::test_mrp_calc_pipeline",
+    "test_rotation.py::test_past_180_degree_rotation",
+    "test_rotation.py::test_reduction_no_indices",
+    "test_rotation.py::test_reduction_none_indices",
+    "test_rotation.py::test_reduction_scalar_calculation",
+    "test_rotation.py::test_setitem_integer",
+    "test_rotation.py::test_setitem_single",
+    "test_rotation.py::test_setitem_slice",
+    "test_rotation.py::test_setitem_wrong_type",
+    "test_rotation.py::test_slerp_single_rot",
+    "test_rotation_groups.py::test_axis_valid",
+    "test_rotation_groups.py::test_cyclic",
+    "test_rotation_groups.py::test_dicyclic",
+    "test_rotation_groups.py::test_group_name",
+    "test_rotation_groups.py::test_group_no_duplicates",
+    "test_rotation_groups.py::test_group_order_positive",
+    "test_rotation_groups.py::test_group_sizes",
+    "test_rotation_groups.py::test_group_symmetry",
+    "test_rotation_groups.py::test_group_type",
+    "test_rotation_groups.py::test_icosahedral",
+    "test_rotation_groups.py::test_octahedral",
+    "test_rotation_groups.py::test_reduction",
+    "test_rotation_groups.py::test_single_reduction",
+    "test_rotation_groups.py::test_tetrahedral",
+}
+
+
+def _magnitude(*arrays):
+    m = 0.0
+    for a in arrays:
+        a = np.asarray(a)
+        if a.dtype.kind not in "fiuc" or a.size == 0:
+            continue
+        a = np.abs(a[np.isfinite(a)])
+        if a.size:
+            m = max(m, float(a.max()))
+    return m
+
+
+def _atol(given, *arrays):
+    return max(given, FLOAT32_CONTRACT * max(1.0, _magnitude(*arrays) / math.pi))
+
+
+def assert_allclose(actual, desired, rtol=1e-7, atol=0, equal_nan=True, err_msg="", verbose=True):
+    npt.assert_allclose(actual, desired, rtol=rtol, atol=_atol(atol, actual, desired), equal_nan=equal_nan,
+                        err_msg=err_msg, verbose=verbose)
+
+
+def assert_array_almost_equal(x, y, decimal=6, err_msg="", verbose=True):
+    # numpy's criterion is |x - y| < 1.5 * 10**-decimal
+    npt.assert_allclose(x, y, rtol=0, atol=_atol(1.5 * 10.0 ** (-decimal), x, y), err_msg=err_msg,
+                        verbose=verbose)
+
+
+_NAMES = {
+    "Rotation": quatvk.Rotation,
+    "Slerp": quatvk.Slerp,
+    "RotationSpline": quatvk.RotationSpline,
+    "assert_allclose": assert_allclose,
+    "assert_array_almost_equal": assert_array_almost_equal,
+}
+
+
+def _key(item):
+    return f"{item.path.name}::{item.name}"
+
+
+def pytest_collection_modifyitems(session, config, items):
+    for item in items:
+        module = item.module
+        if not getattr(module, "_quatvk_bound", False):
+            for name, value in _NAMES.items():
+                if hasattr(module, name):
+                    setattr(module, name, value)
+            if isinstance(getattr(module, "TOL", None), float):
+                module.TOL = max(module.TOL, FLOAT32_CONTRACT)
+            module._quatvk_bound = True
+        key = _key(item)
+        bare = f"{item.path.name}::{item.originalname}"
+        if key in SKIPS or bare in SKIPS:
+            item.add_marker(pytest.mark.skip(reason="tests only scipy's private helpers"))
+        elif key in KNOWN_FAILURES or bare in KNOWN_FAILURES:
+            item.add_marker(pytest.mark.xfail(strict=True, reason="not yet conformant"))
+
+
+def pytest_report_header(config):
+    return (f"quatvk {quatvk.__version__} bound as scipy.spatial.transform's Rotation, Slerp, RotationSpline; "
+            f"float tolerances widened to {FLOAT32_CONTRACT:g} * max(1, M/pi)")

@@ -272,7 +272,7 @@ TEST_CASE("npy mmap: odd header lengths, v1 v2 v3 headers, N = 0, 1, odd N, many
 TEST_CASE("npy mmap: the mapped input is imported by the device, not copied", "[gpu][import]") {
     auto& ctx = quatvk_test::gpu();
     auto& impl = quatvk::detail::implOf(ctx);
-    if (!impl.hostImport) SUCCEED("no VK_EXT_external_memory_host on this device: nothing to import");
+    if (!impl.dev.hostImport) SUCCEED("no VK_EXT_external_memory_host on this device: nothing to import");
     const std::string dir = tempDir("mmap_import");
     const std::size_t n = 200000, chunk = 65536;
     const auto v = randomQuatFloats(n, 5);
@@ -288,7 +288,7 @@ TEST_CASE("npy mmap: the mapped input is imported by the device, not copied", "[
     Table t;
     std::vector<Quat> out, store;
     std::size_t chunks = 0, big = 0;
-    const std::uint64_t imports0 = impl.hostImports, fallbacks0 = impl.hostImportFallbacks;
+    const std::uint64_t imports0 = impl.counters.hostImports, fallbacks0 = impl.counters.hostImportFallbacks;
     while (rd.next(t, chunk)) {
         const auto q = quatsView(t, store);
         REQUIRE(reinterpret_cast<const char*>(q.data()) >= m.data());
@@ -297,16 +297,16 @@ TEST_CASE("npy mmap: the mapped input is imported by the device, not copied", "[
         gpu::normalize(ctx, q, o);
         out.insert(out.end(), o.begin(), o.end());
         ++chunks;
-        big += q.size_bytes() >= impl.importMinBytes;  // (smaller inputs are copied: cheaper)
+        big += q.size_bytes() >= impl.tuning.importMinBytes;  // (smaller inputs are copied: cheaper)
     }
     REQUIRE(out.size() == n);
     CHECK(std::memcmp(out.data(), ref.data(), n * sizeof(Quat)) == 0);
-    if (impl.hostImport) {
+    if (impl.dev.hostImport) {
         // Every chunk's input of 64 KiB or more is the file's pages (page-rounded, bound at offset 128 + 1 MiB k).
         CHECK(chunks == 4);
         CHECK(big == 3);
-        CHECK(impl.hostImports - imports0 >= big);
-        CHECK(impl.hostImportFallbacks - fallbacks0 == 0);
+        CHECK(impl.counters.hostImports - imports0 >= big);
+        CHECK(impl.counters.hostImportFallbacks - fallbacks0 == 0);
     }
 }
 

@@ -251,7 +251,7 @@ TEST_CASE("threads: 4 threads on one staged Context with batches in flight give 
             ops.push_back(op);
     std::vector<std::string> ref;
     for (const Op& op : ops) ref.push_back(op.run(ctx));
-    REQUIRE(quatvk::detail::implOf(ctx).maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
+    REQUIRE(quatvk::detail::implOf(ctx).counters.maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
     double seconds = 1;
     if (const char* e = std::getenv("QUATVK_THREAD_SECONDS")) seconds = std::atof(e) / 2;
     std::mutex mu;

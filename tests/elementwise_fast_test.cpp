@@ -255,12 +255,12 @@ TEST_CASE(
     "[gpu][convert][fastpath]") {
     ContextOptions o;
     Context direct = quatvk_test::makeContext(o);
-    quatvk::detail::implOf(direct).importMinBytes = 0;  // import (inputs and outputs) even a few bytes
+    quatvk::detail::implOf(direct).tuning.importMinBytes = 0;  // import (inputs and outputs) even a few bytes
     ContextOptions so;
     so.maxBindingBytes = 2048;  // chunk boundaries at a few dozen items (Mat3: 48 per chunk)
     so.maxBatchBytes = 16384;   // and several batches
     Context small = quatvk_test::makeContext(so);
-    quatvk::detail::implOf(small).importMinBytes = 0;
+    quatvk::detail::implOf(small).tuning.importMinBytes = 0;
     ContextOptions st;
     st.forceStaging = true;
     Context staged = quatvk_test::makeContext(st);
@@ -274,12 +274,12 @@ TEST_CASE(
     const Ctx contexts[] = {
         {"direct", &direct}, {"small chunks", &small}, {"staging", &staged}, {"no import", &noImport}};
     const bool haveFast = ops::elementwiseFast(quatvk::detail::implOf(direct));
-    const bool haveInt64 = quatvk::detail::implOf(direct).shaderInt64,
-               haveScalar = quatvk::detail::implOf(direct).scalarBlockLayout;
+    const bool haveInt64 = quatvk::detail::implOf(direct).dev.shaderInt64,
+               haveScalar = quatvk::detail::implOf(direct).dev.scalarBlockLayout;
     if (direct.device().type == "cpu") REQUIRE(haveFast);  // lavapipe: both variants are tested
     if (!haveFast) WARN("device without shaderInt64 or scalar block layout: only the plain variant runs here");
 
-    const std::uint64_t outImports0 = quatvk::detail::implOf(direct).outputImports;
+    const std::uint64_t outImports0 = quatvk::detail::implOf(direct).counters.outputImports;
     const auto ops = allOps();
     for (std::size_t n : {0u, 1u, 3u, 4u, 5u, 63u, 257u, 1001u})
         for (bool withNaN : {false, true}) {
@@ -292,21 +292,21 @@ TEST_CASE(
                         INFO(op.name << " n " << n << (withNaN ? " with NaN" : "") << ", " << c.name << ", "
                                      << (plain || !haveFast ? "plain" : "fast")
                                      << (plain == 2 ? " (no scalar layout)" : ""));
-                        quatvk::detail::implOf(*c.ctx).shaderInt64 = haveFast && plain != 1;
-                        quatvk::detail::implOf(*c.ctx).scalarBlockLayout = haveFast && plain != 2;
+                        quatvk::detail::implOf(*c.ctx).dev.shaderInt64 = haveFast && plain != 1;
+                        quatvk::detail::implOf(*c.ctx).dev.scalarBlockLayout = haveFast && plain != 2;
                         REQUIRE(ops::elementwiseFast(quatvk::detail::implOf(*c.ctx)) == (haveFast && !plain));
                         const std::string r = op.gpu(*c.ctx, in, true);
-                        quatvk::detail::implOf(*c.ctx).shaderInt64 = haveInt64;
-                        quatvk::detail::implOf(*c.ctx).scalarBlockLayout = haveScalar;
+                        quatvk::detail::implOf(*c.ctx).dev.shaderInt64 = haveInt64;
+                        quatvk::detail::implOf(*c.ctx).dev.scalarBlockLayout = haveScalar;
                         if (reference.empty()) reference = r;
                         CHECK((r == reference));
                     }
             }
         }
     // Results went straight into the callers' arrays where the device imports host memory.
-    if (quatvk::detail::implOf(direct).hostImport) CHECK(quatvk::detail::implOf(direct).outputImports > outImports0);
-    CHECK(quatvk::detail::implOf(noImport).outputImports == 0u);
-    CHECK(quatvk::detail::implOf(staged).outputImports == 0u);
+    if (quatvk::detail::implOf(direct).dev.hostImport) CHECK(quatvk::detail::implOf(direct).counters.outputImports > outImports0);
+    CHECK(quatvk::detail::implOf(noImport).counters.outputImports == 0u);
+    CHECK(quatvk::detail::implOf(staged).counters.outputImports == 0u);
 }
 
 TEST_CASE("element-wise: in-place output into the caller's array, and aliasing input and output",
@@ -317,10 +317,10 @@ TEST_CASE("element-wise: in-place output into the caller's array, and aliasing i
     for (auto& e : q) e = {e.x * 2, e.y * 2, e.z * 2, e.w * 2};
     cpu::normalize<float>(q, ref);
     std::vector<Quat> out = sentinel<Quat>(n), alias = q;
-    const std::uint64_t imports0 = quatvk::detail::implOf(ctx).outputImports;
+    const std::uint64_t imports0 = quatvk::detail::implOf(ctx).counters.outputImports;
     gpu::normalize(ctx, q, out);
     CHECK_FALSE(unwritten(out));
-    if (quatvk::detail::implOf(ctx).hostImport) CHECK(quatvk::detail::implOf(ctx).outputImports == imports0 + 1);
+    if (quatvk::detail::implOf(ctx).dev.hostImport) CHECK(quatvk::detail::implOf(ctx).counters.outputImports == imports0 + 1);
     gpu::normalize(ctx, alias, alias);  // the same array as input and output
     CHECK(bytes(alias) == bytes(out));
     CHECK(maxDiff(fl(out), fl(ref), 4 * n, 4, std::vector<bool>(n, false)) <= 2e-6);

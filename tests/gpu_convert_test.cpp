@@ -245,8 +245,8 @@ TEST_CASE("gpu: the validation layer reports misuse (the tests would see it)", "
     bi.size = 0;
     bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
     VkBuffer buf = VK_NULL_HANDLE;
-    VkResult r = impl.vkd.vkCreateBuffer(impl.device, &bi, nullptr, &buf);
-    if (r == VK_SUCCESS && buf) impl.vkd.vkDestroyBuffer(impl.device, buf, nullptr);
+    VkResult r = impl.dev.vkd.vkCreateBuffer(impl.dev.device, &bi, nullptr, &buf);
+    if (r == VK_SUCCESS && buf) impl.dev.vkd.vkDestroyBuffer(impl.dev.device, buf, nullptr);
     CHECK(ctx.validationErrors() > before);
     REQUIRE_FALSE(seen.empty());
     CHECK_THAT(seen.front(), Catch::Contains("VkBufferCreateInfo") && Catch::Contains("size"));
@@ -271,8 +271,8 @@ TEST_CASE("gpu: synchronization validation is on in the syncval run and reports 
         vk::Buffer& b = batch.scratch(256);
         // Two writes of the same range with no barrier between them: a write-after-write hazard.
         VkCommandBuffer c = batch.commandBuffer();
-        impl.vkd.vkCmdFillBuffer(c, b.buffer, 0, 256, 1);
-        impl.vkd.vkCmdFillBuffer(c, b.buffer, 0, 256, 2);
+        impl.dev.vkd.vkCmdFillBuffer(c, b.buffer, 0, 256, 1);
+        impl.dev.vkd.vkCmdFillBuffer(c, b.buffer, 0, 256, 2);
         batch.finish();
     }
     bool hazard = false;

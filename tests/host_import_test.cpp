@@ -77,9 +77,9 @@ struct Counter {
     Context::Impl& impl;
     std::uint64_t imports0, fallbacks0;
     explicit Counter(Context& c)
-        : impl(quatvk::detail::implOf(c)), imports0(impl.hostImports), fallbacks0(impl.hostImportFallbacks) {}
-    std::uint64_t imports() const { return impl.hostImports - imports0; }
-    std::uint64_t fallbacks() const { return impl.hostImportFallbacks - fallbacks0; }
+        : impl(quatvk::detail::implOf(c)), imports0(impl.counters.hostImports), fallbacks0(impl.counters.hostImportFallbacks) {}
+    std::uint64_t imports() const { return impl.counters.hostImports - imports0; }
+    std::uint64_t fallbacks() const { return impl.counters.hostImportFallbacks - fallbacks0; }
 };
 
 bool isLavapipe(Context& c) { return c.device().type == "cpu"; }
@@ -99,20 +99,20 @@ TEST_CASE("host import: on for direct devices that offer it, off by option and w
     auto& m = quatvk::detail::implOf(ctx);
     if (isLavapipe(ctx)) {
         // lavapipe offers VK_EXT_external_memory_host: the zero-copy path must be live there.
-        REQUIRE(m.direct);
-        REQUIRE(m.hostImport);
+        REQUIRE(m.dev.direct);
+        REQUIRE(m.dev.hostImport);
     }
-    if (m.hostImport) {
-        CHECK(m.direct);
-        CHECK(m.importAlignment > 0);
-        CHECK((m.importAlignment & (m.importAlignment - 1)) == 0);
+    if (m.dev.hostImport) {
+        CHECK(m.dev.direct);
+        CHECK(m.dev.importAlignment > 0);
+        CHECK((m.dev.importAlignment & (m.dev.importAlignment - 1)) == 0);
     }
     Context off = quatvk_test::makeContext(noImport());
-    CHECK_FALSE(quatvk::detail::implOf(off).hostImport);
+    CHECK_FALSE(quatvk::detail::implOf(off).dev.hostImport);
     ContextOptions so;
     so.forceStaging = true;
     Context staged = quatvk_test::makeContext(so);
-    CHECK_FALSE(quatvk::detail::implOf(staged).hostImport);
+    CHECK_FALSE(quatvk::detail::implOf(staged).dev.hostImport);
     // Nothing to import: the counters stay put and nothing fails.
     Points p = makePoints(70000, 3);
     Counter co(off), cs(staged);
@@ -124,7 +124,7 @@ TEST_CASE("host import: align, alignGroups, mean, meanGroups bitwise equal with 
           "[gpu][import]") {
     auto& on = quatvk_test::gpu();
     Context off = quatvk_test::makeContext(noImport());
-    const bool expectImport = quatvk::detail::implOf(on).hostImport;
+    const bool expectImport = quatvk::detail::implOf(on).dev.hostImport;
     if (isLavapipe(on)) REQUIRE(expectImport);
     Counter con(on), coff(off);
 
@@ -188,8 +188,8 @@ TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or
           "[gpu][import]") {
     auto& on = quatvk_test::gpu();
     Context off = quatvk_test::makeContext(noImport());
-    const bool expectImport = quatvk::detail::implOf(on).hostImport;
-    const std::uint64_t align = quatvk::detail::implOf(on).limits.offsetAlignment;
+    const bool expectImport = quatvk::detail::implOf(on).dev.hostImport;
+    const std::uint64_t align = quatvk::detail::implOf(on).tuning.limits.offsetAlignment;
     const std::size_t n = 60001;
     Points p = makePoints(n + 8, 21);
     std::vector<Vec3> bShifted{{0, 0, 0}};  // b[i + 1] = p.b[i]: b's spans start one element later
@@ -250,11 +250,11 @@ TEST_CASE("host import: spans at odd elements (misaligned pointers) fall back or
 TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pages in many batches", "[gpu][import]") {
     Context on = quatvk_test::makeContext({});
     Context off = quatvk_test::makeContext(noImport());
-    quatvk::detail::implOf(on).importMinBytes = 0;  // import even a few bytes
-    const bool expectImport = quatvk::detail::implOf(on).hostImport;
+    quatvk::detail::implOf(on).tuning.importMinBytes = 0;  // import even a few bytes
+    const bool expectImport = quatvk::detail::implOf(on).dev.hostImport;
     if (isLavapipe(on)) REQUIRE(expectImport);
-    const std::uint64_t page = expectImport ? quatvk::detail::implOf(on).importAlignment : 4096;
-    const std::uint64_t align = quatvk::detail::implOf(on).limits.offsetAlignment;
+    const std::uint64_t page = expectImport ? quatvk::detail::implOf(on).dev.importAlignment : 4096;
+    const std::uint64_t align = quatvk::detail::implOf(on).tuning.limits.offsetAlignment;
 
     Points p = makePoints(3 * 4096, 31);
     auto addr = [](const void* x) { return reinterpret_cast<std::uintptr_t>(x); };
@@ -306,7 +306,7 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
     so.maxBindingBytes = 4096;
     so.maxBatchBytes = 65536;
     Context small = quatvk_test::makeContext(so);
-    quatvk::detail::implOf(small).importMinBytes = 0;
+    quatvk::detail::implOf(small).tuning.importMinBytes = 0;
     so.noHostImport = true;
     Context smallOff = quatvk_test::makeContext(so);
     Points big = makePoints(100000, 33);  // 1.2 MB per stream, 293 pages
@@ -351,8 +351,8 @@ TEST_CASE("host import: tiny inputs inside one page, page-aligned ends, many pag
         CHECK(sameBits(x, y));
         if (expectImport) CHECK(c.imports() >= 2u * 20u);
     }
-    CHECK(quatvk::detail::implOf(off).hostImports == 0);
-    CHECK(quatvk::detail::implOf(smallOff).hostImports == 0);
+    CHECK(quatvk::detail::implOf(off).counters.hostImports == 0);
+    CHECK(quatvk::detail::implOf(smallOff).counters.hostImports == 0);
 }
 
 template <class T> bool sameBytes(const std::vector<T>& x, const std::vector<T>& y) {
@@ -366,10 +366,10 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
     so.maxBindingBytes = 4096;  // many dispatches and submits, each importing its own slice
     so.maxBatchBytes = 65536;
     Context small = quatvk_test::makeContext(so);
-    quatvk::detail::implOf(small).importMinBytes = 0;  // its slices are below the default threshold
-    const bool expectImport = quatvk::detail::implOf(on).hostImport;
+    quatvk::detail::implOf(small).tuning.importMinBytes = 0;  // its slices are below the default threshold
+    const bool expectImport = quatvk::detail::implOf(on).dev.hostImport;
     if (isLavapipe(on)) REQUIRE(expectImport);
-    const std::uint64_t align = quatvk::detail::implOf(on).limits.offsetAlignment;
+    const std::uint64_t align = quatvk::detail::implOf(on).tuning.limits.offsetAlignment;
     const std::size_t n = 50003;
     // Room for spans starting at element 0, 1 or 4.
     std::vector<Quat> q0 = quatvk_test::randomQuats(n + 4, 41), q1 = quatvk_test::randomQuats(n + 4, 42);
@@ -379,7 +379,7 @@ TEST_CASE("host import: SLERP pairs and element-wise operations read the caller'
 
     using quatvk::ops::SlerpPath;
     std::vector<SlerpPath> paths{SlerpPath::plain};
-    if (quatvk::detail::implOf(on).shaderInt64) paths.push_back(SlerpPath::fast);
+    if (quatvk::detail::implOf(on).dev.shaderInt64) paths.push_back(SlerpPath::fast);
     for (SlerpPath path : paths)
         for (int nl = 0; nl < 2; ++nl)
             for (std::size_t k : {0u, 1u}) {
@@ -476,7 +476,7 @@ TEST_CASE("alignGroups: ragged groups read in place go in one batch and one disp
     gpu::alignGroups(off, p.a, p.b, offs, y, p.w, {false, false});
     INFO("with import: " << submitsOn << " submits, " << dispatchesOn << " dispatches; without: " << off.lastSubmits()
                          << ", " << off.lastDispatches());
-    if (quatvk::detail::implOf(on).hostImport) {
+    if (quatvk::detail::implOf(on).dev.hostImport) {
         CHECK(submitsOn == 1);
         CHECK(dispatchesOn == 1);
     }
@@ -486,5 +486,5 @@ TEST_CASE("alignGroups: ragged groups read in place go in one batch and one disp
     CHECK(differ == 0);
     // The rmsd pass: one more dispatch over the same batch plan.
     gpu::alignGroups(on, p.a, p.b, offs, x, p.w);
-    if (quatvk::detail::implOf(on).hostImport) CHECK(on.lastDispatches() == 2);
+    if (quatvk::detail::implOf(on).dev.hostImport) CHECK(on.lastDispatches() == 2);
 }

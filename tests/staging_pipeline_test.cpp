@@ -48,7 +48,7 @@ Context stagedContext(std::uint64_t batchBytes, bool split) {
     o.forceStaging = true;
     o.maxBatchBytes = batchBytes;
     Context ctx = quatvk_test::makeContext(o);
-    quatvk::detail::implOf(ctx).splitTransfers = split;
+    quatvk::detail::implOf(ctx).tuning.splitTransfers = split;
     return ctx;
 }
 
@@ -217,20 +217,20 @@ TEST_CASE("staging pipeline: lavapipe has one queue family, staged Contexts keep
           "[gpu][staging]") {
     Context direct = quatvk_test::makeContext({});
     CHECK(direct.device().transferQueueFamily == -1);
-    CHECK(quatvk::detail::implOf(direct).transferQueue == quatvk::detail::implOf(direct).queue);
-    CHECK(!quatvk::detail::implOf(direct).splitTransfers);
-    CHECK(quatvk::detail::implOf(direct).pipelineDepth == 1);
+    CHECK(quatvk::detail::implOf(direct).dev.transferQueue == quatvk::detail::implOf(direct).dev.queue);
+    CHECK(!quatvk::detail::implOf(direct).tuning.splitTransfers);
+    CHECK(quatvk::detail::implOf(direct).tuning.pipelineDepth == 1);
     Context staged = stagedContext(0, false);
-    CHECK(!quatvk::detail::implOf(staged).splitTransfers);
-    CHECK(quatvk::detail::implOf(staged).pipelineDepth == Context::Impl::kStagingPipelineDepth);
+    CHECK(!quatvk::detail::implOf(staged).tuning.splitTransfers);
+    CHECK(quatvk::detail::implOf(staged).tuning.pipelineDepth == Context::Impl::kStagingPipelineDepth);
     // A direct-mapped device waits for each batch even where a test asks for more (Slots are shared).
-    quatvk::detail::implOf(direct).pipelineDepth = 3;
-    quatvk::detail::implOf(direct).limits.maxBatchBytes = 4096;
+    quatvk::detail::implOf(direct).tuning.pipelineDepth = 3;
+    quatvk::detail::implOf(direct).tuning.limits.maxBatchBytes = 4096;
     auto q = quatvk_test::randomQuats(5000, 21);
     std::vector<Mat3> o(q.size());
     gpu::toMatrix(direct, q, o);
     CHECK(direct.lastSubmits() > 10);
-    CHECK(quatvk::detail::implOf(direct).maxBatchesInFlight == 1);
+    CHECK(quatvk::detail::implOf(direct).counters.maxBatchesInFlight == 1);
 }
 
 TEST_CASE("staging pipeline: element-wise ops and SLERP with batches in flight equal the direct path bit for bit",
@@ -240,7 +240,7 @@ TEST_CASE("staging pipeline: element-wise ops and SLERP with batches in flight e
     // About 2 KiB per batch: dozens of batches for a few thousand items; tails in most of them.
     Context staged = stagedContext(2048, split);
     Context serial = stagedContext(2048, split);
-    quatvk::detail::implOf(serial).pipelineDepth = 1;  // the batch-by-batch loop of before
+    quatvk::detail::implOf(serial).tuning.pipelineDepth = 1;  // the batch-by-batch loop of before
     for (const Case& c : cases())
         for (std::size_t n : {std::size_t(0), std::size_t(1), std::size_t(3), std::size_t(4), std::size_t(5),
                               std::size_t(257), std::size_t(4099)}) {
@@ -251,12 +251,12 @@ TEST_CASE("staging pipeline: element-wise ops and SLERP with batches in flight e
             CHECK(c.run(serial, n) == want);
             if (n == 4099) CHECK(staged.lastSubmits() >= 12);
         }
-    CHECK(quatvk::detail::implOf(staged).maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
-    CHECK(quatvk::detail::implOf(serial).maxBatchesInFlight == 1);
+    CHECK(quatvk::detail::implOf(staged).counters.maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
+    CHECK(quatvk::detail::implOf(serial).counters.maxBatchesInFlight == 1);
     // Split submits made (and kept) their transfer command buffers and semaphores; the others none.
-    REQUIRE(!quatvk::detail::implOf(staged).freeBatchObjects.empty());
-    CHECK((quatvk::detail::implOf(staged).freeBatchObjects.front().transferPool != VK_NULL_HANDLE) == split);
-    CHECK((quatvk::detail::implOf(staged).freeBatchObjects.front().semaphores[1] != VK_NULL_HANDLE) == split);
+    REQUIRE(!quatvk::detail::implOf(staged).pools.freeBatchObjects.empty());
+    CHECK((quatvk::detail::implOf(staged).pools.freeBatchObjects.front().transferPool != VK_NULL_HANDLE) == split);
+    CHECK((quatvk::detail::implOf(staged).pools.freeBatchObjects.front().semaphores[1] != VK_NULL_HANDLE) == split);
     CHECK(staged.validationErrors() == 0);
     CHECK(staged.validationWarnings() == 0);
 }
@@ -265,7 +265,7 @@ TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches
           "[gpu][staging]") {
     Context direct = quatvk_test::makeContext({});
     Context staged = stagedContext(0, false);
-    quatvk::detail::implOf(staged).pipelineBatchBytes = 64 << 10;  // 64 KiB: about 40 batches for 50000 toMatrix items
+    quatvk::detail::implOf(staged).tuning.pipelineBatchBytes = 64 << 10;  // 64 KiB: about 40 batches for 50000 toMatrix items
     const std::size_t n = 50001;
     for (const Case& c : cases()) {
         if (std::string(c.name) != "toMatrix" && std::string(c.name) != "slerp") continue;
@@ -273,7 +273,7 @@ TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches
         CHECK(c.run(staged, n) == c.run(direct, n));
         CHECK(staged.lastSubmits() >= 20);
     }
-    CHECK(quatvk::detail::implOf(staged).maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
+    CHECK(quatvk::detail::implOf(staged).counters.maxBatchesInFlight == Context::Impl::kStagingPipelineDepth);
 }
 
 TEST_CASE(

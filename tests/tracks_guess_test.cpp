@@ -195,7 +195,7 @@ Data makeUneven(bool outside, bool forSplines) {
 std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path, std::uint64_t& guessDispatches,
                       std::uint64_t* bucketDispatches = nullptr) {
     quatvk::Context ctx = quatvk_test::makeContext({});
-    quatvk::detail::implOf(ctx).trackGuess = guess;
+    quatvk::detail::implOf(ctx).tuning.trackGuess = guess;
     KeyframeTracks tr{d.koff, d.times, d.keys};
     if (o.interp == Interp::cubicspline) {
         tr.inTangents = d.tin;
@@ -203,8 +203,8 @@ std::vector<Quat> run(bool guess, const Data& d, TrackOptions o, SlerpPath path,
     }
     std::vector<Quat> out(d.qt.size());
     quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
-    guessDispatches = quatvk::detail::implOf(ctx).trackGuessDispatches.load();
-    if (bucketDispatches) *bucketDispatches = quatvk::detail::implOf(ctx).trackBucketDispatches.load();
+    guessDispatches = quatvk::detail::implOf(ctx).counters.trackGuessDispatches.load();
+    if (bucketDispatches) *bucketDispatches = quatvk::detail::implOf(ctx).counters.trackBucketDispatches.load();
     return out;
 }
 
@@ -219,18 +219,18 @@ quatvk::RotationSplines splinesOf(const Data& d) {
 /// shortcut's dispatches (`counter`) ran only with it on, and orientations, rates and
 /// accelerations are the same bits.
 void checkSplinesSameBits(const Data& d, const quatvk::RotationSplines& s, SlerpPath path, Extrapolate ex,
-                          std::atomic<std::uint64_t> quatvk::Context::Impl::*counter) {
+                          std::atomic<std::uint64_t> quatvk::Context::Impl::Counters::*counter) {
     std::vector<Quat> out[2];
     std::vector<quatvk::Vec3> rate[2], acc[2];
     std::uint64_t dispatches[2];
     for (int g = 0; g < 2; ++g) {
         quatvk::Context ctx = quatvk_test::makeContext({});
-        quatvk::detail::implOf(ctx).trackGuess = g == 0;
+        quatvk::detail::implOf(ctx).tuning.trackGuess = g == 0;
         out[g].resize(d.qt.size());
         rate[g].resize(d.qt.size());
         acc[g].resize(d.qt.size());
         quatvk::ops::sampleSplinesWith(ctx, path, s, d.qoff, d.qt, out[g], rate[g], acc[g], ex);
-        dispatches[g] = (quatvk::detail::implOf(ctx).*counter).load();
+        dispatches[g] = (quatvk::detail::implOf(ctx).counters.*counter).load();
     }
     CHECK(dispatches[0] > 0);
     CHECK(dispatches[1] == 0);
@@ -264,7 +264,7 @@ TEST_CASE("tracks gpu: rotation splines with the evenly-spaced guess give the bi
     const Data d = makeData(true);
     const quatvk::RotationSplines s = splinesOf(d);
     for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain})
-        checkSplinesSameBits(d, s, path, Extrapolate::extend, &quatvk::Context::Impl::trackGuessDispatches);
+        checkSplinesSameBits(d, s, path, Extrapolate::extend, &quatvk::Context::Impl::Counters::trackGuessDispatches);
 }
 
 TEST_CASE(
@@ -310,7 +310,7 @@ TEST_CASE("tracks gpu: rotation splines with the bucket index give the bits with
         const quatvk::RotationSplines s = splinesOf(d);
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
             INFO("extrapolate " << int(ex) << " path " << int(path));
-            checkSplinesSameBits(d, s, path, ex, &quatvk::Context::Impl::trackBucketDispatches);
+            checkSplinesSameBits(d, s, path, ex, &quatvk::Context::Impl::Counters::trackBucketDispatches);
         }
     }
 }
@@ -329,13 +329,13 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
             INFO(name << " path " << int(path));
             quatvk::Context ctx = quatvk_test::makeContext(opt);
-            quatvk::detail::implOf(ctx).importMinBytes = 0;  // every chunk's results written in place where it can be
+            quatvk::detail::implOf(ctx).tuning.importMinBytes = 0;  // every chunk's results written in place where it can be
             KeyframeTracks tr{d.koff, d.times, d.keys};
             std::vector<Quat> out(d.qt.size());
             quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
-            CHECK(quatvk::detail::implOf(ctx).trackBucketDispatches.load() > 1);
-            if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).hostImport)
-                CHECK(quatvk::detail::implOf(ctx).outputImports.load() > 1);
+            CHECK(quatvk::detail::implOf(ctx).counters.trackBucketDispatches.load() > 1);
+            if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).dev.hostImport)
+                CHECK(quatvk::detail::implOf(ctx).counters.outputImports.load() > 1);
             CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);
         }
     }
@@ -353,7 +353,7 @@ TEST_CASE("tracks and slerp gpu: results that alias an input are read back, not 
             qt[k] = k + 1 < d.koff[j + 1] ? 0.5 * (d.times[k] + d.times[k + 1]) : d.times[k];
     }
     quatvk::Context ctx = quatvk_test::makeContext({});
-    quatvk::detail::implOf(ctx).importMinBytes = 0;
+    quatvk::detail::implOf(ctx).tuning.importMinBytes = 0;
     const TrackOptions o{Interp::slerp, Extrapolate::error};
     std::vector<Quat> expect(qt.size()), buf = d.keys;
     quatvk::ops::sampleTracksWith(ctx, SlerpPath::plain, KeyframeTracks{d.koff, d.times, d.keys}, qoff, qt, expect, o);

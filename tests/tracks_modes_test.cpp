@@ -447,12 +447,12 @@ TEST_CASE("tracks gpu: keys and tangents read in place (host import) give the sa
     Tracks tr = ragged(400, 100, 20, 21, true, 600, 2);
     for (const TrackOptions& opt :
          {TrackOptions{Interp::slerp, Extrapolate::extend}, TrackOptions{Interp::cubicspline, Extrapolate::clamp}}) {
-        const std::uint64_t i0 = quatvk::detail::implOf(on).hostImports;
+        const std::uint64_t i0 = quatvk::detail::implOf(on).counters.hostImports;
         auto a = tr.gpu(on, SlerpPath::automatic, opt);
-        const std::uint64_t imported = quatvk::detail::implOf(on).hostImports - i0;
+        const std::uint64_t imported = quatvk::detail::implOf(on).counters.hostImports - i0;
         auto b = tr.gpu(off, SlerpPath::automatic, opt);
         INFO(quatvk::name(opt.interp) << ": " << imported << " streams imported");
-        if (quatvk::detail::implOf(on).hostImport) CHECK(imported >= (opt.interp == Interp::cubicspline ? 3u : 1u));
+        if (quatvk::detail::implOf(on).dev.hostImport) CHECK(imported >= (opt.interp == Interp::cubicspline ? 3u : 1u));
         CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)) == 0);
         CHECK(worst(a, tr.reference(opt)) <= 2e-6);
     }

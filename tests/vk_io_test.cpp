@@ -73,7 +73,7 @@ TEST_CASE("vk io: a slot holding the caller's bytes from earlier in the call is 
     o.noHostImport = true;  // copies only (an import would bind the caller's memory itself)
     Context ctx = quatvk_test::makeContext(o);
     auto& m = quatvk::detail::implOf(ctx);
-    if (!m.direct) {
+    if (!m.dev.direct) {
         SUCCEED("staging device: slots are not used");
         return;
     }
@@ -129,24 +129,24 @@ TEST_CASE("vk batch: a finished batch's command pool, fence and descriptor pools
     auto q = quatvk_test::randomQuats(1000, 43);
     std::vector<Mat3> first(q.size()), again(q.size());
     gpu::toMatrix(ctx, q, first);
-    REQUIRE(m.freeBatchObjects.size() == 1);  // kept, reset
-    const VkCommandPool pool = m.freeBatchObjects[0].pool;
-    const VkFence fence = m.freeBatchObjects[0].fence;
+    REQUIRE(m.pools.freeBatchObjects.size() == 1);  // kept, reset
+    const VkCommandPool pool = m.pools.freeBatchObjects[0].pool;
+    const VkFence fence = m.pools.freeBatchObjects[0].fence;
     for (int i = 0; i < 3; ++i) {
         gpu::toMatrix(ctx, q, again);
         CHECK(std::memcmp(first.data(), again.data(), first.size() * sizeof(Mat3)) == 0);
     }
-    REQUIRE(m.freeBatchObjects.size() == 1);  // one batch at a time: one set, reused
-    CHECK(m.freeBatchObjects[0].pool == pool);
-    CHECK(m.freeBatchObjects[0].fence == fence);
+    REQUIRE(m.pools.freeBatchObjects.size() == 1);  // one batch at a time: one set, reused
+    CHECK(m.pools.freeBatchObjects[0].pool == pool);
+    CHECK(m.pools.freeBatchObjects[0].fence == fence);
     {
         // Two batches at once take two sets; both come back.
         vk::Batch a(m), b(m);
-        CHECK(m.freeBatchObjects.empty());
+        CHECK(m.pools.freeBatchObjects.empty());
         a.finish();
         b.finish();
     }
-    CHECK(m.freeBatchObjects.size() == 2);
+    CHECK(m.pools.freeBatchObjects.size() == 2);
     // More than 64 dispatches in one batch take a second descriptor pool (64 sets each); the next
     // batch gets both back, reset, and needs no third.
     vk::Kernel& k = m.kernel(vk::ShaderId::slerp_plain, 64, {0, 0});
@@ -159,9 +159,9 @@ TEST_CASE("vk batch: a finished batch's command pool, fence and descriptor pools
         for (int i = 0; i < 70; ++i) batch.dispatch(k, r, push, sizeof push, 0);
         batch.finish();
     }
-    CHECK(m.freeBatchObjects.size() == 2);
-    CHECK(m.freeBatchObjects.back().descriptorPools.size() == 2);
+    CHECK(m.pools.freeBatchObjects.size() == 2);
+    CHECK(m.pools.freeBatchObjects.back().descriptorPools.size() == 2);
     // A batch destroyed unfinished (an exception in flight) destroys its objects instead.
     { vk::Batch dropped(m); }
-    CHECK(m.freeBatchObjects.size() == 1);
+    CHECK(m.pools.freeBatchObjects.size() == 1);
 }

@@ -25,14 +25,14 @@ bool onHost(Context::Impl& ctx, Op op, std::size_t n) {
     const std::uint64_t from =
         ctx.options.autoCrossover ? ctx.options.autoCrossover : builtinCrossover(op, ctx.info.type);
     if (n >= from) return false;
-    if (ctx.lost)  // as on the device path: a lost Context refuses every operation
+    if (ctx.dev.lost)  // as on the device path: a lost Context refuses every operation
         throw DeviceLostError(
             "quatvk: the Vulkan device of this Context was lost earlier (Context::usable() is false); "
             "create a new Context",
             VK_ERROR_DEVICE_LOST);
     ctx.beginCall();
-    --ctx.deviceCalls;
-    ++ctx.hostCalls;
+    --ctx.counters.deviceCalls;
+    ++ctx.counters.hostCalls;
     ctx.stats().path = CallPath::host;
     return true;
 }

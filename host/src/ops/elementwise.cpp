@@ -36,7 +36,7 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
     // Batches in flight (vk::BatchRing): on devices that stage, the copies of one overlap the
     // compute of another; on direct-mapped ones each is waited for before the next.
     vk::BatchRing ring(ctx);
-    for (const vk::BatchPlan& bp : vk::planChunks(call.n, perItem, perGroup, ring.plan(ctx.limits))) {
+    for (const vk::BatchPlan& bp : vk::planChunks(call.n, perItem, perGroup, ring.plan(ctx.tuning.limits))) {
         vk::Batch& batch = ring.next();
         std::vector<const vk::Buffer*> bufs(call.streams.size());
         std::vector<VkDeviceSize> base(call.streams.size(), 0);  // byte offset of the batch's first item
@@ -47,7 +47,7 @@ void runElementwise(Context::Impl& ctx, const ElementwiseCall& call) {
                 // The caller's input in place where the device can import it, else a copy.
                 const void* src = static_cast<const char*>(st.in) + bp.first * st.elemBytes;
                 const VkDeviceSize bytes = bp.count * st.elemBytes;
-                bufs[s] = batch.import(src, bytes, ctx.limits.offsetAlignment, base[s]);
+                bufs[s] = batch.import(src, bytes, ctx.tuning.limits.offsetAlignment, base[s]);
                 if (!bufs[s]) bufs[s] = &batch.upload(src, bytes);
             } else
                 bufs[s] = &batch.output(bp.count * st.elemBytes, static_cast<char*>(st.out) + bp.first * st.elemBytes);

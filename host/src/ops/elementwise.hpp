@@ -65,7 +65,7 @@ vk::ShaderId convertShader(std::int32_t op, bool fast);
 /// RGBA32F storage texel buffers of the loads every Vulkan device has). Tests force the plain
 /// variant by clearing Context::Impl::shaderInt64 (which sends SLERP's automatic path to plain as
 /// well) or Context::Impl::scalarBlockLayout (element-wise only).
-inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.shaderInt64 && ctx.scalarBlockLayout; }
+inline bool elementwiseFast(const Context::Impl& ctx) { return ctx.dev.shaderInt64 && ctx.dev.scalarBlockLayout; }
 
 /// Runs a ConvertCall: chunks on whole 4-item groups (whole texels for every record size) within
 /// the binding, texel and group-count limits, batches within the memory budget, one submit per

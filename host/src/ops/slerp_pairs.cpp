@@ -43,8 +43,8 @@ bool anyOutside01(const float* t, std::size_t n) {
 }  // namespace
 
 SlerpPath resolveSlerpPath(const Context::Impl& ctx, SlerpPath path) {
-    if (path == SlerpPath::automatic) return ctx.shaderInt64 ? SlerpPath::fast : SlerpPath::plain;
-    if (path == SlerpPath::fast && !ctx.shaderInt64)
+    if (path == SlerpPath::automatic) return ctx.dev.shaderInt64 ? SlerpPath::fast : SlerpPath::plain;
+    if (path == SlerpPath::fast && !ctx.dev.shaderInt64)
         throw InvalidArgument("quatvk: the fast SLERP kernels need shaderInt64, which this device lacks");
     return path;
 }
@@ -119,7 +119,7 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         auto flagsHeld = std::make_shared<std::vector<std::uint32_t>>(bp.chunks.size() * flagStride, 0);
         std::vector<std::uint32_t>& flags = *flagsHeld;
         vk::Buffer& bf = io.out(flags.size() * 4, flags.data());
-        const bool hostClear = m.direct && bf.mapped && bf.coherent;
+        const bool hostClear = m.dev.direct && bf.mapped && bf.coherent;
         if (hostClear) std::memset(bf.mapped, 0, flags.size() * 4);
         // One dispatch over chunk c's bindings with the flag range `flag`.
         auto run = [&](const vk::Chunk& c, vk::Kernel& k, const PairsPush& pc, std::uint32_t groups, vk::Range flag) {

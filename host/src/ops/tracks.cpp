@@ -82,7 +82,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                                            spline  ? 112
                                            : cubic ? 48
                                                    : 16,
-                                           m.trackGuess, host);
+                                           m.tuning.trackGuess, host);
             if (!prep.empty() && used + p.bytes > L.maxBatchBytes) break;
             used += p.bytes;
             prep.push_back(std::move(p));
@@ -141,9 +141,9 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 // The evenly-spaced guess where most queries are on even tracks, else the bucket
                 // index (tracks without a table get the full search in that kernel too; one kernel
                 // for the rest, so that a warm-up call compiles the one later calls use).
-                const int search = pc.mode != 0 || !m.trackGuess ? 0 : 2 * p.evenQueries > chunkQueries ? 1 : 2;
-                if (search == 1) ++m.trackGuessDispatches;
-                if (search == 2) ++m.trackBucketDispatches;
+                const int search = pc.mode != 0 || !m.tuning.trackGuess ? 0 : 2 * p.evenQueries > chunkQueries ? 1 : 2;
+                if (search == 1) ++m.counters.trackGuessDispatches;
+                if (search == 2) ++m.counters.trackBucketDispatches;
                 vk::Kernel& k = kernelFor(search);
                 const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;

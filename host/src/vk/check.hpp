@@ -25,7 +25,7 @@ const char* resultName(VkResult r);
     do {                                                            \
         VkResult qvk_r_ = (call);                                   \
         if (qvk_r_ != VK_SUCCESS) {                                 \
-            if (qvk_r_ == VK_ERROR_DEVICE_LOST) (impl).lost = true; \
+            if (qvk_r_ == VK_ERROR_DEVICE_LOST) (impl).dev.lost = true; \
             ::quatvk::vk::fail(qvk_r_, #call, __FILE__, __LINE__);  \
         }                                                           \
     } while (0)

@@ -88,10 +88,10 @@ VKAPI_ATTR VkBool32 VKAPI_CALL onDebugMessage(VkDebugUtilsMessageSeverityFlagBit
     const char* sev = "info";
     if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
         sev = "error";
-        impl->errors++;
+        impl->counters.errors++;
     } else if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
         sev = "warning";
-        impl->warnings++;
+        impl->counters.warnings++;
     }
     const char* msg = data && data->pMessage ? data->pMessage : "";
     if (impl->options.onMessage) impl->options.onMessage(sev, msg);
@@ -243,33 +243,33 @@ VkInstance createInstance(bool validation, VkDebugUtilsMessengerCreateInfoEXT* m
 }  // namespace
 
 void Context::Impl::destroy(BatchObjects& o) {
-    for (auto p : o.descriptorPools) vkd.vkDestroyDescriptorPool(device, p, nullptr);
-    if (o.queries) vkd.vkDestroyQueryPool(device, o.queries, nullptr);
-    if (o.fence) vkd.vkDestroyFence(device, o.fence, nullptr);
+    for (auto p : o.descriptorPools) dev.vkd.vkDestroyDescriptorPool(dev.device, p, nullptr);
+    if (o.queries) dev.vkd.vkDestroyQueryPool(dev.device, o.queries, nullptr);
+    if (o.fence) dev.vkd.vkDestroyFence(dev.device, o.fence, nullptr);
     for (auto sem : o.semaphores)
-        if (sem) vkd.vkDestroySemaphore(device, sem, nullptr);
-    if (o.pool) vkd.vkDestroyCommandPool(device, o.pool, nullptr);  // frees the command buffer
-    if (o.transferPool) vkd.vkDestroyCommandPool(device, o.transferPool, nullptr);
+        if (sem) dev.vkd.vkDestroySemaphore(dev.device, sem, nullptr);
+    if (o.pool) dev.vkd.vkDestroyCommandPool(dev.device, o.pool, nullptr);  // frees the command buffer
+    if (o.transferPool) dev.vkd.vkDestroyCommandPool(dev.device, o.transferPool, nullptr);
     o = {};
 }
 
 Context::Impl::~Impl() {
-    if (device) {
-        vkd.vkDeviceWaitIdle(device);
-        for (auto& o : freeBatchObjects) destroy(o);
-        freeBatchObjects.clear();
-        for (auto& pool : freeBuffers) pool.clear();
-        for (auto& [key, k] : kernels) {
-            vkd.vkDestroyPipeline(device, k->pipeline, nullptr);
-            vkd.vkDestroyPipelineLayout(device, k->layout, nullptr);
-            vkd.vkDestroyDescriptorSetLayout(device, k->setLayout, nullptr);
+    if (dev.device) {
+        dev.vkd.vkDeviceWaitIdle(dev.device);
+        for (auto& o : pools.freeBatchObjects) destroy(o);
+        pools.freeBatchObjects.clear();
+        for (auto& pool : pools.freeBuffers) pool.clear();
+        for (auto& [key, k] : pools.kernels) {
+            dev.vkd.vkDestroyPipeline(dev.device, k->pipeline, nullptr);
+            dev.vkd.vkDestroyPipelineLayout(dev.device, k->layout, nullptr);
+            dev.vkd.vkDestroyDescriptorSetLayout(dev.device, k->setLayout, nullptr);
         }
-        kernels.clear();
-        if (pipelineCache) vkd.vkDestroyPipelineCache(device, pipelineCache, nullptr);
-        vkd.vkDestroyDevice(device, nullptr);
+        pools.kernels.clear();
+        if (dev.pipelineCache) dev.vkd.vkDestroyPipelineCache(dev.device, dev.pipelineCache, nullptr);
+        dev.vkd.vkDestroyDevice(dev.device, nullptr);
     }
-    if (messenger) vkDestroyDebugUtilsMessengerEXT(instance, messenger, nullptr);
-    if (instance) vkDestroyInstance(instance, nullptr);
+    if (dev.messenger) vkDestroyDebugUtilsMessengerEXT(dev.instance, dev.messenger, nullptr);
+    if (dev.instance) vkDestroyInstance(dev.instance, nullptr);
 }
 
 std::vector<DeviceInfo> Context::enumerate() {
@@ -307,10 +307,10 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
                      VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
     mi.pfnUserCallback = onDebugMessage;
     mi.pUserData = &m;
-    m.instance = createInstance(m.options.validation, &mi);
-    if (m.options.validation) QVK_CHECK(vkCreateDebugUtilsMessengerEXT(m.instance, &mi, nullptr, &m.messenger));
+    m.dev.instance = createInstance(m.options.validation, &mi);
+    if (m.options.validation) QVK_CHECK(vkCreateDebugUtilsMessengerEXT(m.dev.instance, &mi, nullptr, &m.dev.messenger));
 
-    auto cands = describeDevices(m.instance);
+    auto cands = describeDevices(m.dev.instance);
     std::string want = m.options.device;
     if (want.empty())
         if (const char* env = std::getenv("QUATVK_DEVICE"); env && std::string(env) != "auto") want = env;
@@ -353,30 +353,30 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
                                     "\n" + kInstallHint,
                                 0);
     }
-    m.physical = chosen->dev;
+    m.dev.physical = chosen->dev;
     m.info = chosen->info;
-    m.queueFamily = chosen->family;
-    vkGetPhysicalDeviceProperties(m.physical, &m.props);
-    vkGetPhysicalDeviceMemoryProperties(m.physical, &m.memProps);
+    m.dev.queueFamily = chosen->family;
+    vkGetPhysicalDeviceProperties(m.dev.physical, &m.dev.props);
+    vkGetPhysicalDeviceMemoryProperties(m.dev.physical, &m.dev.memProps);
     {
         std::uint32_t nf = 0;
-        vkGetPhysicalDeviceQueueFamilyProperties(m.physical, &nf, nullptr);
+        vkGetPhysicalDeviceQueueFamilyProperties(m.dev.physical, &nf, nullptr);
         std::vector<VkQueueFamilyProperties> fams(nf);
-        vkGetPhysicalDeviceQueueFamilyProperties(m.physical, &nf, fams.data());
-        m.timestampValidBits = fams[m.queueFamily].timestampValidBits;
+        vkGetPhysicalDeviceQueueFamilyProperties(m.dev.physical, &nf, fams.data());
+        m.dev.timestampValidBits = fams[m.dev.queueFamily].timestampValidBits;
     }
 
     float priority = 1.0f;
     VkDeviceQueueCreateInfo qi[2]{{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO},
                                   {VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}};
-    qi[0].queueFamilyIndex = m.queueFamily;
+    qi[0].queueFamilyIndex = m.dev.queueFamily;
     qi[0].queueCount = 1;
     qi[0].pQueuePriorities = &priority;
     VkPhysicalDeviceFeatures have{}, enable{};
-    vkGetPhysicalDeviceFeatures(m.physical, &have);
+    vkGetPhysicalDeviceFeatures(m.dev.physical, &have);
     enable.shaderInt64 = have.shaderInt64;  // the 64-bit stores of the fast kernels; no shader uses float64
-    m.shaderInt64 = have.shaderInt64;
-    m.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
+    m.dev.shaderInt64 = have.shaderInt64;
+    m.dev.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
     // Zero-copy inputs on direct devices: VK_EXT_external_memory_host, where storage (texel)
     // buffers over host allocations are importable.
     std::vector<const char*> exts;
@@ -384,26 +384,26 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     // at 16-byte offsets (shaders/io.glsl); devices without it run the plain kernels.
     VkPhysicalDeviceScalarBlockLayoutFeaturesEXT scalar{
         VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SCALAR_BLOCK_LAYOUT_FEATURES_EXT};
-    if (hasDeviceExtension(m.physical, VK_EXT_SCALAR_BLOCK_LAYOUT_EXTENSION_NAME)) {
+    if (hasDeviceExtension(m.dev.physical, VK_EXT_SCALAR_BLOCK_LAYOUT_EXTENSION_NAME)) {
         VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &scalar};
-        vkGetPhysicalDeviceFeatures2(m.physical, &f2);
+        vkGetPhysicalDeviceFeatures2(m.dev.physical, &f2);
         if (scalar.scalarBlockLayout) {
             exts.push_back(VK_EXT_SCALAR_BLOCK_LAYOUT_EXTENSION_NAME);
-            m.scalarBlockLayout = true;
+            m.dev.scalarBlockLayout = true;
         }
     }
-    if (m.direct && !m.options.noHostImport &&
-        hasDeviceExtension(m.physical, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME)) {
+    if (m.dev.direct && !m.options.noHostImport &&
+        hasDeviceExtension(m.dev.physical, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME)) {
         VkPhysicalDeviceExternalBufferInfo ebi{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_BUFFER_INFO};
         ebi.usage = vk::kImportUsage;
         ebi.handleType = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
         VkExternalBufferProperties ebp{VK_STRUCTURE_TYPE_EXTERNAL_BUFFER_PROPERTIES};
-        vkGetPhysicalDeviceExternalBufferProperties(m.physical, &ebi, &ebp);
+        vkGetPhysicalDeviceExternalBufferProperties(m.dev.physical, &ebi, &ebp);
         const VkExternalMemoryProperties& em = ebp.externalMemoryProperties;
         VkPhysicalDeviceExternalMemoryHostPropertiesEXT hp{
             VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_MEMORY_HOST_PROPERTIES_EXT};
         VkPhysicalDeviceProperties2 hp2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &hp};
-        vkGetPhysicalDeviceProperties2(m.physical, &hp2);
+        vkGetPhysicalDeviceProperties2(m.dev.physical, &hp2);
         const VkDeviceSize a = hp.minImportedHostPointerAlignment;
         // importHost rounds a range out to this alignment: the rounded range is mapped memory only
         // where the alignment is at most the page size (pages are mapped whole).
@@ -411,13 +411,13 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
             (em.compatibleHandleTypes & VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT) && a &&
             (a & (a - 1)) == 0 && a <= hostPageSize()) {
             exts.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
-            m.hostImport = true;
-            m.importAlignment = a;
+            m.dev.hostImport = true;
+            m.dev.importAlignment = a;
         }
     }
     // Devices that stage: a queue on the dedicated transfer family, where there is one, for the
     // staging copies (docs/design/architecture.md, "Data path"). Untested on lavapipe (one family).
-    const bool dedicatedTransfer = !m.direct && m.info.transferQueueFamily >= 0;
+    const bool dedicatedTransfer = !m.dev.direct && m.info.transferQueueFamily >= 0;
     if (dedicatedTransfer) {
         qi[1].queueFamilyIndex = std::uint32_t(m.info.transferQueueFamily);
         qi[1].queueCount = 1;
@@ -427,41 +427,41 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     di.queueCreateInfoCount = dedicatedTransfer ? 2 : 1;
     di.pQueueCreateInfos = qi;
     di.pEnabledFeatures = &enable;
-    if (m.scalarBlockLayout) di.pNext = &scalar;  // scalar.scalarBlockLayout = VK_TRUE (queried above), nothing chained
+    if (m.dev.scalarBlockLayout) di.pNext = &scalar;  // scalar.scalarBlockLayout = VK_TRUE (queried above), nothing chained
     di.enabledExtensionCount = std::uint32_t(exts.size());
     di.ppEnabledExtensionNames = exts.empty() ? nullptr : exts.data();
-    QVK_CHECK(vkCreateDevice(m.physical, &di, nullptr, &m.device));
-    volkLoadDeviceTable(&m.vkd, m.device);
-    m.vkd.vkGetDeviceQueue(m.device, m.queueFamily, 0, &m.queue);
-    m.transferQueue = m.queue;
-    m.transferFamily = m.queueFamily;
+    QVK_CHECK(vkCreateDevice(m.dev.physical, &di, nullptr, &m.dev.device));
+    volkLoadDeviceTable(&m.dev.vkd, m.dev.device);
+    m.dev.vkd.vkGetDeviceQueue(m.dev.device, m.dev.queueFamily, 0, &m.dev.queue);
+    m.dev.transferQueue = m.dev.queue;
+    m.dev.transferFamily = m.dev.queueFamily;
     if (dedicatedTransfer) {
-        m.transferFamily = std::uint32_t(m.info.transferQueueFamily);
-        m.vkd.vkGetDeviceQueue(m.device, m.transferFamily, 0, &m.transferQueue);
-        m.splitTransfers = true;
+        m.dev.transferFamily = std::uint32_t(m.info.transferQueueFamily);
+        m.dev.vkd.vkGetDeviceQueue(m.dev.device, m.dev.transferFamily, 0, &m.dev.transferQueue);
+        m.tuning.splitTransfers = true;
     }
-    if (!m.direct) m.pipelineDepth = Context::Impl::kStagingPipelineDepth;
+    if (!m.dev.direct) m.tuning.pipelineDepth = Context::Impl::kStagingPipelineDepth;
 
     VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
-    QVK_CHECK(m.vkd.vkCreatePipelineCache(m.device, &ci, nullptr, &m.pipelineCache));
+    QVK_CHECK(m.dev.vkd.vkCreatePipelineCache(m.dev.device, &ci, nullptr, &m.dev.pipelineCache));
 
-    const VkPhysicalDeviceLimits& L = m.props.limits;
-    m.limits.maxBindingBytes = L.maxStorageBufferRange;
+    const VkPhysicalDeviceLimits& L = m.dev.props.limits;
+    m.tuning.limits.maxBindingBytes = L.maxStorageBufferRange;
     if (m.options.maxBindingBytes)
-        m.limits.maxBindingBytes = std::min<std::uint64_t>(m.limits.maxBindingBytes, m.options.maxBindingBytes);
-    m.limits.maxGroupsX = L.maxComputeWorkGroupCount[0];
-    m.limits.offsetAlignment =
+        m.tuning.limits.maxBindingBytes = std::min<std::uint64_t>(m.tuning.limits.maxBindingBytes, m.options.maxBindingBytes);
+    m.tuning.limits.maxGroupsX = L.maxComputeWorkGroupCount[0];
+    m.tuning.limits.offsetAlignment =
         std::max<std::uint64_t>(L.minStorageBufferOffsetAlignment, L.minTexelBufferOffsetAlignment);
     // One submit uses at most a quarter of the device-local heap, 1 GiB, and one allocation.
     std::uint64_t heap = m.info.deviceLocalBytes ? m.info.deviceLocalBytes : (1ull << 30);
     VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
     VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3};
-    vkGetPhysicalDeviceProperties2(m.physical, &p2);
+    vkGetPhysicalDeviceProperties2(m.dev.physical, &p2);
     std::uint64_t budget = std::min<std::uint64_t>(heap / 4, 1ull << 30);
     if (m3.maxMemoryAllocationSize) budget = std::min<std::uint64_t>(budget, m3.maxMemoryAllocationSize);
-    m.maxAllocationBytes = m3.maxMemoryAllocationSize;
+    m.dev.maxAllocationBytes = m3.maxMemoryAllocationSize;
     if (m.options.maxBatchBytes) budget = std::min<std::uint64_t>(budget, m.options.maxBatchBytes);
-    m.limits.maxBatchBytes = budget;
+    m.tuning.limits.maxBatchBytes = budget;
 }
 
 Context::~Context() = default;
@@ -469,16 +469,16 @@ Context::Context(Context&&) noexcept = default;
 Context& Context::operator=(Context&&) noexcept = default;
 
 const DeviceInfo& Context::device() const { return impl_->info; }
-bool Context::directMapping() const { return impl_->direct; }
-bool Context::usable() const { return !impl_->lost; }
-std::uint64_t Context::validationErrors() const { return impl_->errors; }
-std::uint64_t Context::validationWarnings() const { return impl_->warnings; }
+bool Context::directMapping() const { return impl_->dev.direct; }
+bool Context::usable() const { return !impl_->dev.lost; }
+std::uint64_t Context::validationErrors() const { return impl_->counters.errors; }
+std::uint64_t Context::validationWarnings() const { return impl_->counters.warnings; }
 double Context::lastDeviceTimeNs() const { return impl_->stats().deviceNs; }
 std::uint64_t Context::lastSubmits() const { return impl_->stats().submits; }
 std::uint64_t Context::lastDispatches() const { return impl_->stats().dispatches; }
 CallPath Context::lastPath() const { return impl_->stats().path; }
 InputFlag Context::lastInputFlag() const { return impl_->stats().input; }
 DevicePolicy Context::policy() const { return impl_->options.policy; }
-Context::PathCounts Context::pathCounts() const { return {impl_->deviceCalls.load(), impl_->hostCalls.load()}; }
+Context::PathCounts Context::pathCounts() const { return {impl_->counters.deviceCalls.load(), impl_->counters.hostCalls.load()}; }
 
 }  // namespace quatvk

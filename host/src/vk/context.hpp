@@ -1,6 +1,8 @@
-// Context::Impl: the instance, device, queue, limits, import state, the buffer free list, the
-// kernel cache and the per-thread call statistics of one Context. Internal: operations reach it
-// through vk::Batch / vk::Io and Context::Impl::kernel.
+// Context::Impl: the state of one Context in named parts: `dev` (the Vulkan objects and what the
+// device offers), `tuning` (how calls are planned; tests set it), `counters` (counts over the
+// Context's life), `pools` (kernel cache, batch objects, buffer free list) and the per-thread
+// statistics of the last call. Internal: operations reach it through vk::Batch / vk::Io and
+// Context::Impl::kernel.
 #pragma once
 
 #include <volk.h>
@@ -27,65 +29,76 @@ namespace quatvk {
 struct Context::Impl {
     ContextOptions options;
     DeviceInfo info;
-    VkInstance instance = VK_NULL_HANDLE;
-    VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
-    VkPhysicalDevice physical = VK_NULL_HANDLE;
-    VkDevice device = VK_NULL_HANDLE;
-    VolkDeviceTable vkd{};
-    VkQueue queue = VK_NULL_HANDLE;
-    std::uint32_t queueFamily = 0;
-    /// The queue of the staging copies: a queue of the dedicated transfer family on devices that
-    /// stage and have one (DeviceInfo::transferQueueFamily), else `queue` itself.
-    VkQueue transferQueue = VK_NULL_HANDLE;
-    std::uint32_t transferFamily = 0;
-    /// Staging copies in submits of their own on transferQueue (upload -> compute -> readback,
-    /// joined by semaphores) instead of in the compute command buffer. On where transferQueue is
-    /// a dedicated family's; tests set it on lavapipe (then all three submits go to `queue`).
-    bool splitTransfers = false;
-    /// Batches a run loop keeps in flight (vk::BatchRing): kStagingPipelineDepth on devices that
-    /// stage, 1 on direct-mapped ones (there the loops wait for each batch as before). Tests set it.
-    std::uint32_t pipelineDepth = 1;
+
+    /// The Vulkan objects of this context and what the device offers: set while the Context is
+    /// made, fixed after (except `lost`).
+    struct Device {
+        VkInstance instance = VK_NULL_HANDLE;
+        VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+        VkPhysicalDevice physical = VK_NULL_HANDLE;
+        VkDevice device = VK_NULL_HANDLE;
+        VolkDeviceTable vkd{};
+        VkQueue queue = VK_NULL_HANDLE;
+        std::uint32_t queueFamily = 0;
+        /// The queue of the staging copies: a queue of the dedicated transfer family on devices that
+        /// stage and have one (DeviceInfo::transferQueueFamily), else `queue` itself.
+        VkQueue transferQueue = VK_NULL_HANDLE;
+        std::uint32_t transferFamily = 0;
+        VkPipelineCache pipelineCache = VK_NULL_HANDLE;
+        VkPhysicalDeviceProperties props{};
+        VkPhysicalDeviceMemoryProperties memProps{};
+        std::uint32_t timestampValidBits = 0;
+        bool direct = true;
+        bool shaderInt64 = false;  ///< enabled where supported (64-bit stores in the fast kernels)
+        /// VK_EXT_scalar_block_layout, enabled where offered (the element-wise fast kernels' u64vec4 stores)
+        bool scalarBlockLayout = false;
+        /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the
+        /// extension with importable storage (texel) buffers, unless ContextOptions::noHostImport.
+        bool hostImport = false;
+        VkDeviceSize importAlignment = 0;     ///< minImportedHostPointerAlignment
+        VkDeviceSize maxAllocationBytes = 0;  ///< maxMemoryAllocationSize (0: unknown)
+        /// Set when a call on the device returned VK_ERROR_DEVICE_LOST (see Context::usable).
+        std::atomic<bool> lost{false};
+    } dev;
+
+    /// How calls are planned: defaults derived from the device while the Context is made; tests
+    /// set them to reach paths a device would not take by itself.
+    struct Tuning {
+        vk::PlanLimits limits{};
+        /// Staging copies in submits of their own on transferQueue (upload -> compute -> readback,
+        /// joined by semaphores) instead of in the compute command buffer. On where transferQueue is
+        /// a dedicated family's; tests set it on lavapipe (then all three submits go to `queue`).
+        bool splitTransfers = false;
+        /// Batches a run loop keeps in flight (vk::BatchRing): kStagingPipelineDepth on devices that
+        /// stage, 1 on direct-mapped ones (there the loops wait for each batch as before).
+        std::uint32_t pipelineDepth = 1;
+        /// With pipelineDepth > 1, the device memory one batch may use (limits.maxBatchBytes still
+        /// bounds it): a call of more is cut into batches whose copies overlap the others' compute.
+        std::uint64_t pipelineBatchBytes = std::uint64_t(32) << 20;
+        /// Tracks kernel: the evenly-spaced guess or the bucket index before the key search (tests
+        /// clear it to compare the kernels with the plain search bit for bit).
+        bool trackGuess = true;
+        /// Inputs below this size are copied, not imported (a memcpy of a few KiB is cheaper than
+        /// an import); tests set it to 0.
+        VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
+    } tuning;
     static constexpr std::uint32_t kStagingPipelineDepth = 3;
-    /// With pipelineDepth > 1, the device memory one batch may use (limits.maxBatchBytes still
-    /// bounds it): a call of more is cut into batches whose copies overlap the others' compute.
-    std::uint64_t pipelineBatchBytes = std::uint64_t(32) << 20;
-    /// The most batches one vk::BatchRing had in flight at once (tests read it).
-    std::atomic<std::uint64_t> maxBatchesInFlight{0};
-    VkPipelineCache pipelineCache = VK_NULL_HANDLE;
-    VkPhysicalDeviceProperties props{};
-    VkPhysicalDeviceMemoryProperties memProps{};
-    std::uint32_t timestampValidBits = 0;
-    bool direct = true;
-    bool shaderInt64 = false;  ///< enabled where supported (64-bit stores in the fast kernels)
-    /// VK_EXT_scalar_block_layout, enabled where offered (the element-wise fast kernels' u64vec4 stores)
-    bool scalarBlockLayout = false;
-    /// Tracks kernel: the evenly-spaced guess or the bucket index before the key search (tests
-    /// clear it to compare the kernels with the plain search bit for bit).
-    bool trackGuess = true;
-    std::atomic<std::uint64_t> trackGuessDispatches{0};   ///< dispatches of the tracks kernel with the guess
-    std::atomic<std::uint64_t> trackBucketDispatches{0};  ///< dispatches of the tracks kernel with the bucket index
-    vk::PlanLimits limits{};
 
-    /// Zero-copy inputs (VK_EXT_external_memory_host): enabled on direct devices that offer the
-    /// extension with importable storage (texel) buffers, unless ContextOptions::noHostImport.
-    bool hostImport = false;
-    VkDeviceSize importAlignment = 0;     ///< minImportedHostPointerAlignment
-    VkDeviceSize maxAllocationBytes = 0;  ///< maxMemoryAllocationSize (0: unknown)
-    /// Inputs below this size are copied (a memcpy of a few KiB is cheaper than an import);
-    /// tests set it to 0.
-    VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;
-    /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
-    std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
-    /// The same for outputs written in place (Io::importOutput; the element-wise kernels).
-    std::atomic<std::uint64_t> outputImports{0}, outputImportFallbacks{0};
-
-    std::mutex mutex;        ///< serialises queue submissions and the free list (each Batch has its own pools)
-    std::mutex kernelMutex;  ///< guards `kernels` (kernel() locks it itself)
-    std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
-
-    std::atomic<std::uint64_t> errors{0}, warnings{0};
-    /// Set when a call on the device returned VK_ERROR_DEVICE_LOST (see Context::usable).
-    std::atomic<bool> lost{false};
+    /// Counts over the life of the Context (validation messages, paths taken, imports made):
+    /// Context's accessors and the tests read them.
+    struct Counters {
+        std::atomic<std::uint64_t> errors{0}, warnings{0};
+        /// Context::pathCounts (the host path counts itself: hostpath::onHost).
+        std::atomic<std::uint64_t> deviceCalls{0}, hostCalls{0};
+        /// The most batches one vk::BatchRing had in flight at once.
+        std::atomic<std::uint64_t> maxBatchesInFlight{0};
+        std::atomic<std::uint64_t> trackGuessDispatches{0};   ///< dispatches of the tracks kernel with the guess
+        std::atomic<std::uint64_t> trackBucketDispatches{0};  ///< dispatches of the tracks kernel with the bucket index
+        /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
+        std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
+        /// The same for outputs written in place (Io::importOutput; the element-wise kernels).
+        std::atomic<std::uint64_t> outputImports{0}, outputImportFallbacks{0};
+    } counters;
 
     /// Statistics of one operation (Context::lastDeviceTimeNs / lastSubmits / lastDispatches). They
     /// are kept per calling thread: operations from several threads on one Context run at the same
@@ -109,10 +122,36 @@ struct Context::Impl {
         CallStats& s = stats();
         s = CallStats{};
         s.path = CallPath::device;
-        ++deviceCalls;
+        ++counters.deviceCalls;
     }
-    /// Context::pathCounts (the host path counts itself: hostpath::onHost).
-    std::atomic<std::uint64_t> deviceCalls{0}, hostCalls{0};
+
+    /// The objects of a finished batch, reset, kept for the next one (creating a command pool,
+    /// fence, query pool and descriptor pool per batch dominated small calls).
+    struct BatchObjects {
+        VkCommandPool pool = VK_NULL_HANDLE;
+        VkCommandBuffer cmd = VK_NULL_HANDLE;
+        VkFence fence = VK_NULL_HANDLE;
+        VkQueryPool queries = VK_NULL_HANDLE;
+        std::vector<VkDescriptorPool> descriptorPools;
+        /// splitTransfers: upload and readback command buffers (transferFamily) and the
+        /// semaphores upload -> compute, compute -> readback.
+        VkCommandPool transferPool = VK_NULL_HANDLE;
+        VkCommandBuffer transferCmd[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+        VkSemaphore semaphores[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+    };
+    static constexpr std::size_t kMaxFreeBatchObjects = 8;
+
+    /// What calls reuse: the kernel cache, finished batches' objects, the buffer free list.
+    struct Pools {
+        std::mutex kernelMutex;  ///< guards `kernels` (Impl::kernel() locks it itself)
+        std::map<std::pair<vk::ShaderId, std::vector<std::int32_t>>, std::unique_ptr<vk::Kernel>> kernels;
+        /// At most kMaxFreeBatchObjects (about one per thread that runs batches at once); guarded by Impl::mutex.
+        std::vector<BatchObjects> freeBatchObjects;
+        /// Buffers by memory class (Mem), guarded by Impl::mutex.
+        std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
+        VkDeviceSize freeBytes = 0;
+    } pools;
+    std::mutex mutex;  ///< serialises queue submissions and the free lists of `pools` (each Batch has its own pools)
 
     Impl() = default;
     ~Impl();
@@ -140,30 +179,12 @@ struct Context::Impl {
     /// (the import is on and p's offset in its page is aligned): what planners may count as read
     /// in place. Size and driver refusals are importHost's alone (then it copies).
     bool importable(const void* p, VkDeviceSize offsetAlignment) const {
-        if (!hostImport || !direct || !p) return false;
+        if (!dev.hostImport || !dev.direct || !p) return false;
         const auto at = reinterpret_cast<std::uintptr_t>(p);
-        return (at & (std::uintptr_t(importAlignment) - 1)) % std::max<VkDeviceSize>(offsetAlignment, 1) == 0;
+        return (at & (std::uintptr_t(dev.importAlignment) - 1)) % std::max<VkDeviceSize>(offsetAlignment, 1) == 0;
     }
-    /// The objects of a finished batch, reset, kept for the next one (creating a command pool,
-    /// fence, query pool and descriptor pool per batch dominated small calls). Guarded by mutex;
-    /// at most kMaxFreeBatchObjects (about one per thread that runs batches at once).
-    struct BatchObjects {
-        VkCommandPool pool = VK_NULL_HANDLE;
-        VkCommandBuffer cmd = VK_NULL_HANDLE;
-        VkFence fence = VK_NULL_HANDLE;
-        VkQueryPool queries = VK_NULL_HANDLE;
-        std::vector<VkDescriptorPool> descriptorPools;
-        /// splitTransfers: upload and readback command buffers (transferFamily) and the
-        /// semaphores upload -> compute, compute -> readback.
-        VkCommandPool transferPool = VK_NULL_HANDLE;
-        VkCommandBuffer transferCmd[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
-        VkSemaphore semaphores[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
-    };
-    static constexpr std::size_t kMaxFreeBatchObjects = 8;
-    std::vector<BatchObjects> freeBatchObjects;
+    /// Destroys the Vulkan objects of one BatchObjects entry.
     void destroy(BatchObjects& o);
-    std::vector<std::unique_ptr<vk::Buffer>> freeBuffers[3];
-    VkDeviceSize freeBytes = 0;
 
     /// Pipeline for a shader with the given descriptor types; spec constant 0 is the workgroup
     /// size, the others follow in order (ids 1, 2, ...). Thread-safe (locks kernelMutex).

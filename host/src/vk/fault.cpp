@@ -70,21 +70,21 @@ void inject(Context& ctx, Site site, VkResult result, int skip, int count) {
     s.skip = skip;
     s.count = count;
     g_injected = 0;
-    s.submit = m.vkd.vkQueueSubmit;
-    s.allocate = m.vkd.vkAllocateMemory;
-    s.wait = m.vkd.vkWaitForFences;
-    m.vkd.vkQueueSubmit = submitHook;
-    m.vkd.vkAllocateMemory = allocateHook;
-    m.vkd.vkWaitForFences = waitHook;
+    s.submit = m.dev.vkd.vkQueueSubmit;
+    s.allocate = m.dev.vkd.vkAllocateMemory;
+    s.wait = m.dev.vkd.vkWaitForFences;
+    m.dev.vkd.vkQueueSubmit = submitHook;
+    m.dev.vkd.vkAllocateMemory = allocateHook;
+    m.dev.vkd.vkWaitForFences = waitHook;
 }
 
 void clear(Context& ctx) {
     State& s = state();
     std::lock_guard lock(s.mutex);
     if (s.ctx != &detail::implOf(ctx)) return;
-    detail::implOf(ctx).vkd.vkQueueSubmit = s.submit;
-    detail::implOf(ctx).vkd.vkAllocateMemory = s.allocate;
-    detail::implOf(ctx).vkd.vkWaitForFences = s.wait;
+    detail::implOf(ctx).dev.vkd.vkQueueSubmit = s.submit;
+    detail::implOf(ctx).dev.vkd.vkAllocateMemory = s.allocate;
+    detail::implOf(ctx).dev.vkd.vkWaitForFences = s.wait;
     s.ctx = nullptr;
     s.count = 0;
 }

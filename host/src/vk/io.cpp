@@ -14,23 +14,23 @@ VkDeviceSize ceil16(VkDeviceSize v) { return (v + 15) / 16 * 16; }
 void flush(Context::Impl& c, const Buffer& b) {
     if (b.coherent) return;
     VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, b.memory, 0, VK_WHOLE_SIZE};
-    QVK_CHECK_ON(c, c.vkd.vkFlushMappedMemoryRanges(c.device, 1, &r));
+    QVK_CHECK_ON(c, c.dev.vkd.vkFlushMappedMemoryRanges(c.dev.device, 1, &r));
 }
 
 void invalidate(Context::Impl& c, const Buffer& b) {
     if (b.coherent) return;
     VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE, nullptr, b.memory, 0, VK_WHOLE_SIZE};
-    QVK_CHECK_ON(c, c.vkd.vkInvalidateMappedMemoryRanges(c.device, 1, &r));
+    QVK_CHECK_ON(c, c.dev.vkd.vkInvalidateMappedMemoryRanges(c.dev.device, 1, &r));
 }
 
 }  // namespace
 
 std::uint64_t texelViewBytes(const Context::Impl& ctx) {
-    return std::uint64_t(ctx.props.limits.maxTexelBufferElements) * 16;
+    return std::uint64_t(ctx.dev.props.limits.maxTexelBufferElements) * 16;
 }
 
 PlanLimits limits(const Context::Impl& ctx, Binding binding) {
-    PlanLimits L = ctx.limits;
+    PlanLimits L = ctx.tuning.limits;
     const std::uint64_t texel = texelViewBytes(ctx);
     switch (binding) {
         case Binding::storage: break;
@@ -55,7 +55,7 @@ std::size_t Slots::bytes() const {
     return n;
 }
 
-Io::Io(Context::Impl& ctx, Slots* slots) : ctx_(ctx), slots_(ctx.direct ? slots : nullptr) {
+Io::Io(Context::Impl& ctx, Slots* slots) : ctx_(ctx), slots_(ctx.dev.direct ? slots : nullptr) {
     if (slots_)
         for (auto& s : slots_->slots_) s.used = false;
 }
@@ -126,7 +126,7 @@ Buffer& Io::in(VkDeviceSize bytes, bool texel, const std::function<void(void*)>&
         dev = target = s.buffer.get();
     } else {
         dev = target = &take(ctx_.acquireBuffer(texel ? ceil16(bytes) : bytes, Context::Impl::Mem::device, texel));
-        if (!ctx_.direct) {
+        if (!ctx_.dev.direct) {
             target = &take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::upload, false));
             uploads_.push_back({target, dev, bytes});
         }
@@ -152,7 +152,7 @@ const Buffer* Io::importOutput(void* dst, VkDeviceSize bytes, VkDeviceSize align
 
 Io::Input Io::caller(const void* src, VkDeviceSize bytes, bool texel, VkDeviceSize align) {
     VkDeviceSize offset = 0;
-    if (ctx_.direct)
+    if (ctx_.dev.direct)
         if (const Buffer* b = import(src, bytes, align, offset)) return {b, offset};
     return {&in(src, bytes, texel, true), 0};
 }
@@ -164,7 +164,7 @@ Buffer& Io::out(VkDeviceSize bytes, void* dst) {
         dev = slot(bytes, false).buffer.get();
     } else {
         dev = &take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::device, false));
-        if (!ctx_.direct) staging = &take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::readback, false));
+        if (!ctx_.dev.direct) staging = &take(ctx_.acquireBuffer(bytes, Context::Impl::Mem::readback, false));
     }
     readbacks_.push_back({dev, staging, dst, bytes});
     return *dev;
@@ -182,7 +182,7 @@ bool Io::recordUploads(VkCommandBuffer cmd) {
     sealed_ = true;
     for (const Copy& c : uploads_) {
         VkBufferCopy region{0, 0, c.bytes ? c.bytes : 16};
-        ctx_.vkd.vkCmdCopyBuffer(cmd, c.staging->buffer, c.device->buffer, 1, &region);
+        ctx_.dev.vkd.vkCmdCopyBuffer(cmd, c.staging->buffer, c.device->buffer, 1, &region);
     }
     return !uploads_.empty();
 }
@@ -192,7 +192,7 @@ bool Io::recordReadbacks(VkCommandBuffer cmd) {
     for (const Readback& r : readbacks_)
         if (r.staging) {
             VkBufferCopy region{0, 0, r.bytes ? r.bytes : 16};
-            ctx_.vkd.vkCmdCopyBuffer(cmd, r.device->buffer, r.staging->buffer, 1, &region);
+            ctx_.dev.vkd.vkCmdCopyBuffer(cmd, r.device->buffer, r.staging->buffer, 1, &region);
             any = true;
         }
     return any;

@@ -61,9 +61,9 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
                                   std::uint32_t workgroupSize, const std::vector<std::int32_t>& spec) {
     std::vector<std::int32_t> key = spec;
     key.push_back(std::int32_t(workgroupSize));
-    std::lock_guard lock(kernelMutex);
-    auto it = kernels.find({id, key});
-    if (it != kernels.end()) return *it->second;
+    std::lock_guard lock(pools.kernelMutex);
+    auto it = pools.kernels.find({id, key});
+    if (it != pools.kernels.end()) return *it->second;
 
     auto k = std::make_unique<vk::Kernel>();
     k->bindings = bindings;
@@ -74,21 +74,21 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
     VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     li.bindingCount = std::uint32_t(lb.size());
     li.pBindings = lb.data();
-    QVK_CHECK_ON(*this, vkd.vkCreateDescriptorSetLayout(device, &li, nullptr, &k->setLayout));
+    QVK_CHECK_ON(*this, dev.vkd.vkCreateDescriptorSetLayout(dev.device, &li, nullptr, &k->setLayout));
     VkPushConstantRange pcr{VK_SHADER_STAGE_COMPUTE_BIT, 0, 64};
     VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     pli.setLayoutCount = 1;
     pli.pSetLayouts = &k->setLayout;
     pli.pushConstantRangeCount = 1;
     pli.pPushConstantRanges = &pcr;
-    QVK_CHECK_ON(*this, vkd.vkCreatePipelineLayout(device, &pli, nullptr, &k->layout));
+    QVK_CHECK_ON(*this, dev.vkd.vkCreatePipelineLayout(dev.device, &pli, nullptr, &k->layout));
 
     auto code = vk::spirv(id);
     VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     mi.codeSize = code.size_bytes();
     mi.pCode = code.data();
     VkShaderModule module = VK_NULL_HANDLE;
-    QVK_CHECK_ON(*this, vkd.vkCreateShaderModule(device, &mi, nullptr, &module));
+    QVK_CHECK_ON(*this, dev.vkd.vkCreateShaderModule(dev.device, &mi, nullptr, &module));
 
     std::vector<std::int32_t> values;
     values.push_back(std::int32_t(workgroupSize));
@@ -107,10 +107,10 @@ vk::Kernel& Context::Impl::kernel(vk::ShaderId id, const std::vector<VkDescripto
                 "main",
                 &si};
     ci.layout = k->layout;
-    VkResult r = vkd.vkCreateComputePipelines(device, pipelineCache, 1, &ci, nullptr, &k->pipeline);
-    vkd.vkDestroyShaderModule(device, module, nullptr);
+    VkResult r = dev.vkd.vkCreateComputePipelines(dev.device, dev.pipelineCache, 1, &ci, nullptr, &k->pipeline);
+    dev.vkd.vkDestroyShaderModule(dev.device, module, nullptr);
     QVK_CHECK_ON(*this, r);
-    return *kernels.emplace(std::make_pair(id, key), std::move(k)).first->second;
+    return *pools.kernels.emplace(std::make_pair(id, key), std::move(k)).first->second;
 }
 
 }  // namespace quatvk

@@ -4,7 +4,7 @@
     /usr/bin/python3 scripts/perf_table.py bench.json [--n N] [--summary] > perf.md
 
 --summary prints only the first part (the run's header line and the throughput table): the
-README's table. Without it the small-call, crossover and fixed-cost tables follow
+README's table. Without it the small-call, host-share, crossover and fixed-cost tables follow
 (docs/performance.md).
 
 Per operation, at the largest n measured (or --n N where measured): throughput of the GPU
@@ -85,6 +85,25 @@ def main():
                 g, c = rec.get((op, n, "gpu")), rec.get((op, n, "cpu_ref"))
                 cells.append(f"{ms(g['wall_ms']) if g else '–'} / {ms(c['wall_ms']) if c else '–'}")
             if any(c != "– / –" for c in cells):
+                out.append(f"| {op} | " + " | ".join(cells) + " |")
+        out.append("")
+    # The host's share of each GPU call at the two largest sizes measured: on a real GPU the device
+    # part shrinks 10-100x and the host part stays (records without host_ms: older JSON files).
+    big = sorted({r["n"] for r in res if r["backend"] == "gpu" and r["op"] in ops and r["n"]})[-2:]
+    if big and any("host_ms" in r for r in res):
+        out.append("The host's share of the GPU call (host = wall − device):")
+        out.append("")
+        out.append("| operation | " + " | ".join(f"n = {n:,}: device / wall ms | host share" for n in big) + " |")
+        out.append("|---|" + "---:|---:|" * len(big))
+        for op in ops:
+            cells = []
+            for n in big:
+                g = rec.get((op, n, "gpu"))
+                if g and g.get("host_ms") is not None and g["wall_ms"]:
+                    cells.append(f"{g['device_ms']:.3g} / {g['wall_ms']:.3g} | {100 * g['host_ms'] / g['wall_ms']:.0f} %")
+                else:
+                    cells.append("– | –")
+            if any(c != "– | –" for c in cells):
                 out.append(f"| {op} | " + " | ".join(cells) + " |")
         out.append("")
     cross = d.get("crossover_vs_cpu_ref", {})

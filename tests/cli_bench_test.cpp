@@ -50,9 +50,9 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
     CHECK(h["ops"] == nlohmann::json::array({"to_matrix"}));
     CHECK(h["sizes"] == nlohmann::json::array({1024}));
 
-    // Records: exactly the nine fields, the types right, the backends from the documented set.
+    // Records: exactly the ten fields, the types right, the backends from the documented set.
     REQUIRE(j["results"].is_array());
-    const std::set<std::string> fields = {"op",     "backend",     "n",        "device_ms",        "wall_ms",
+    const std::set<std::string> fields = {"op",     "backend",     "n",        "device_ms",        "wall_ms", "host_ms",
                                           "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"};
     const std::set<std::string> backends = {"gpu", "cpu_ref", "glm", "eigen", "plain_loop"};
     std::set<std::string> ops, backendsAt1024;
@@ -67,8 +67,15 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
         REQUIRE(rec["backend"].is_string());
         CHECK(backends.count(rec["backend"].get<std::string>()) == 1);
         CHECK((rec["n"].is_null() || (rec["n"].is_number_integer() && rec["n"].get<long long>() >= 1)));
-        for (const char* k : {"device_ms", "wall_ms", "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"})
+        for (const char* k :
+             {"device_ms", "wall_ms", "host_ms", "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"})
             CHECK((rec[k].is_null() || (rec[k].is_number() && rec[k].get<double>() >= 0)));
+        // host_ms is wall - device wherever both are known, else null
+        if (rec["device_ms"].is_number())
+            CHECK(rec["host_ms"].get<double>() ==
+                  Approx(std::max(0.0, rec["wall_ms"].get<double>() - rec["device_ms"].get<double>())));
+        else
+            CHECK(rec["host_ms"].is_null());
         CHECK(rec["wall_ms"].is_number());  // every record has a measured time
         ops.insert(rec["op"].get<std::string>());
         if (rec["op"] == "to_matrix") {

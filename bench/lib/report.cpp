@@ -16,12 +16,19 @@ namespace quatvk::bench {
 nlohmann::json toJson(const Report& rep) {
     auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
     nlohmann::json res = nlohmann::json::array();
+    // host_ms: the part of a GPU call's wall time outside the device's own timestamps (checks,
+    // preparation, submission, fence wait, copies out): wall - device, where both were measured.
+    auto hostMs = [](const Record& r) -> std::optional<double> {
+        if (!r.device_ms || !r.wall_ms) return std::nullopt;
+        return std::max(0.0, *r.wall_ms - *r.device_ms);
+    };
     for (const auto& r : rep.results)
         res.push_back({{"op", r.op},
                        {"backend", r.backend},
                        {"n", r.n ? nlohmann::json(std::llround(*r.n)) : nlohmann::json(nullptr)},
                        {"device_ms", opt(r.device_ms)},
                        {"wall_ms", opt(r.wall_ms)},
+                       {"host_ms", opt(hostMs(r))},
                        {"e2e_ms", opt(r.e2e_ms)},
                        {"items_per_s", opt(r.items_per_s)},
                        {"gb_per_s", opt(r.gb_per_s)},

@@ -25,6 +25,8 @@ constexpr VkDescriptorType kMean[] = {TX, TX, SB, SB, SB, SB, SB};
 // convert.comp: inputs a and b (texel views in the fast variant), output, gimbal flags.
 constexpr VkDescriptorType kConvert[] = {TX, TX, SB, SB};
 constexpr VkDescriptorType kConvertPlain[] = {SB, SB, SB, SB};
+// reduce_rotations.comp: p, left, right, out, left indices, right indices.
+constexpr VkDescriptorType kReduceRotations[] = {SB, SB, SB, SB, SB, SB};
 
 }  // namespace
 
@@ -36,6 +38,7 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::slerp_tracks_plain: return kTracksPlain;
         case ShaderId::align: return kAlign;
         case ShaderId::mean: return kMean;
+        case ShaderId::reduce_rotations: return kReduceRotations;
 #define QUATVK_CONVERT_OP(op)                     \
     case ShaderId::convert_##op: return kConvert; \
     case ShaderId::convert_##op##_plain:          \

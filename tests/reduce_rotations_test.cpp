@@ -151,7 +151,8 @@ TEST_CASE("reduceRotations: the generated groups have their orders", "[cpu][redu
     CHECK(icosahedral().size() == 60);
 }
 
-TEST_CASE("reduceRotations cpu: brute force over every pair, random rotations, the tie rule", "[cpu][reduce_rotations]") {
+TEST_CASE("reduceRotations cpu: brute force over every pair, random rotations, the tie rule",
+          "[cpu][reduce_rotations]") {
     auto p = quatvk_test::randomQuats(200, 1), l = quatvk_test::randomQuats(9, 2), r = quatvk_test::randomQuats(7, 3);
     checkBrute(runCpu(p, l, r), p, l, r, 1e-12, 1e-7);
     // Exact ties: l = r^-1 for every pair gives the same rotation p; the first pair (0, 0) wins.
@@ -172,7 +173,8 @@ TEST_CASE("reduceRotations cpu: brute force over every pair, random rotations, t
     CHECK(ri[0] == f.ri[0]);
 }
 
-TEST_CASE("reduceRotations gpu: against the CPU and the brute force, N = 0, 1, 63, 65, 1000", "[gpu][reduce_rotations]") {
+TEST_CASE("reduceRotations gpu: against the CPU and the brute force, N = 0, 1, 63, 65, 1000",
+          "[gpu][reduce_rotations]") {
     Context& ctx = quatvk_test::gpu();
     auto l = quatvk_test::randomQuats(9, 12), r = quatvk_test::randomQuats(5, 13);
     for (std::size_t n : {0u, 1u, 63u, 65u, 1000u}) {
@@ -236,8 +238,8 @@ TEST_CASE("reduceRotations: q and -q, and non-unit inputs, give the same result 
 
 TEST_CASE("reduceRotations: the rotation groups C_n, D_n, T, O, I (GPU and CPU)", "[gpu][reduce_rotations]") {
     Context& ctx = quatvk_test::gpu();
-    const std::vector<std::vector<Quat>> groups{cyclic(1), cyclic(5), dihedral(1), dihedral(4), tetrahedral(),
-                                                octahedral(), icosahedral()};
+    const std::vector<std::vector<Quat>> groups{cyclic(1),     cyclic(5),    dihedral(1),  dihedral(4),
+                                                tetrahedral(), octahedral(), icosahedral()};
     std::vector<Quat> id{Quat::identity()};
     auto p = quatvk_test::randomQuats(150, 41);
     for (const auto& g : groups) {

@@ -25,7 +25,8 @@ static_assert(sizeof(ReducePush) == 16);
 
 std::vector<Quat> unitCopy(std::span<const Quat> q) {
     std::vector<Quat> u(q.size());
-    for (std::size_t i = 0; i < q.size(); ++i) u[i] = cpu::detail::store<float>(cpu::detail::normalized(cpu::detail::load(q[i])));
+    for (std::size_t i = 0; i < q.size(); ++i)
+        u[i] = cpu::detail::store<float>(cpu::detail::normalized(cpu::detail::load(q[i])));
     return u;
 }
 
@@ -63,7 +64,8 @@ void reduceRotations(Context& ctx, std::span<const Quat> p, std::span<const Quat
         const vk::Buffer& br = io.in(ru.data(), ru.size() * 16, false, true);
         const vk::Io::Input bpq = io.caller(p.data() + bp.first, bp.count * 16, false, L.offsetAlignment);
         const vk::Buffer& bo = io.out(bp.count * 16, out.data() + bp.first);
-        const vk::Buffer& bli = leftIndex.empty() ? io.scratch(bp.count * 4) : io.out(bp.count * 4, leftIndex.data() + bp.first);
+        const vk::Buffer& bli =
+            leftIndex.empty() ? io.scratch(bp.count * 4) : io.out(bp.count * 4, leftIndex.data() + bp.first);
         const vk::Buffer& bri =
             rightIndex.empty() ? io.scratch(bp.count * 4) : io.out(bp.count * 4, rightIndex.data() + bp.first);
         for (const vk::Chunk& c : bp.chunks) {

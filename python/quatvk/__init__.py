@@ -66,3 +66,6 @@ __all__ = [
 from .rotation import Rotation, RotationSpline, Slerp  # noqa: E402,F401
 
 __all__ += ["Rotation", "Slerp", "RotationSpline"]
+
+from ._quatvk import reduce_rotations  # noqa: E402,F401
+__all__ += ["reduce_rotations"]

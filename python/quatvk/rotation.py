@@ -15,9 +15,12 @@ Differences from scipy (see docs/guide/python.md):
   (|R^T R - I| > 0.05); scipy returns some rotation for any matrix.
 - Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning
   and rule (third angle 0).
-- Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
-  ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator``
-  (a PPoly in scipy; quatvk keeps the fit in a RotationSplines).
+- ``reduce`` gives w >= 0 (scipy: the product's sign); ties are broken by a rule of its own (the
+  first pair in l-major order within 2e-6 of the largest |w|). ``create_group``'s elements come
+  in an order of their own (the same rotations as scipy's).
+- Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``__pow__``,
+  ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator`` (a PPoly in scipy;
+  quatvk keeps the fit in a RotationSplines).
 - ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
 """
 import copy
@@ -25,6 +28,7 @@ import warnings
 
 import numpy as np
 
+from . import _groups
 from . import _quatvk as _q
 
 __all__ = ["Rotation", "Slerp", "RotationSpline"]
@@ -174,6 +178,12 @@ class Rotation:
         return cls(sample, normalize=True, ctx=ctx)
 
     @classmethod
+    def create_group(cls, group, axis="Z", *, ctx=None):
+        """The rotation group "I" (60), "O" (24), "T" (12), "Cn" or "Dn" (n >= 1, about `axis`), as
+        scipy's (w >= 0; the elements' order may differ). See quatvk/_groups.py."""
+        return cls._wrap(_groups.group_quats(group, axis), ctx, single=False)
+
+    @classmethod
     def concatenate(cls, rotations):
         """One Rotation of all the given ones, in order."""
         rotations = list(rotations)
@@ -298,6 +308,13 @@ class Rotation:
                 raise ValueError("`weights` must be non-negative.")
         r = _q.mean(q, weights, ctx=self._ctx)
         return Rotation._wrap(r.quat.astype(np.float32), self._ctx)
+
+    def reduce(self, left=None, right=None, return_indices=False):
+        """For each rotation p, l * p * r with the pair of `left` x `right` (Rotations; None: the
+        identity) that maximises |w| (one batched call, quatvk.reduce_rotations; w >= 0; ties: the
+        first pair in l-major order within 2e-6 of the largest |w|). return_indices: also the indices
+        into left and right (scipy's: both None when both sides are None, zeros for the side that is)."""
+        return _groups.reduce(self, left, right, return_indices)
 
     # ---- container ----------------------------------------------------------------------------------
 

@@ -1,6 +1,7 @@
 // CPU reference of reduceRotations (quatvk/symmetry.hpp), in double: for each p, |w| of
 // l/|l| p/|p| r/|r| for every pair, then the first pair in l-major order within kReduceTieTol of
 // the largest. Independent of the shader (shaders/reduce_rotations.comp).
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -20,7 +21,9 @@ void reduceRotations(std::span<const QuatT<T>> p, std::span<const QuatT<T>> left
     for (std::size_t i = 0; i < l.size(); ++i) l[i] = detail::normalized(detail::load(left[i]));
     for (std::size_t j = 0; j < r.size(); ++j) r[j] = detail::normalized(detail::load(right[j]));
     const std::size_t nr = r.size(), pairs = l.size() * nr;
-    quatvk::detail::parallelFor(p.size(), 256, [&](std::size_t b, std::size_t e) {
+    // threads where the call has some 65536 pairs' work or more
+    const std::size_t minParallel = std::max<std::size_t>(1, (std::size_t(1) << 16) / pairs);
+    quatvk::detail::parallelFor(p.size(), minParallel, [&](std::size_t b, std::size_t e) {
         std::vector<double> w(pairs);  // |w| of every pair, l-major
         for (std::size_t k = b; k < e; ++k) {
             const Quatd u = detail::normalized(detail::load(p[k]));

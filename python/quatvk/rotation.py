@@ -15,8 +15,11 @@ Differences from scipy (see docs/guide/python.md):
   (|R^T R - I| > 0.05); scipy returns some rotation for any matrix.
 - Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning
   and rule (third angle 0).
-- Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
-  ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator``
+- scipy 1.16's ``from_quat(scalar_first=)``, ``as_quat(canonical=, scalar_first=)``, ``r ** p``,
+  ``approx_equal``, ``random(rng=)``, ``from_davenport`` and ``as_davenport`` are provided
+  (python/quatvk/_scipy116.py).
+- Not provided: ``as_mrp``/``from_mrp``, ``reduce``, ``create_group``,
+  ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator``
   (a PPoly in scipy; quatvk keeps the fit in a RotationSplines).
 - ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
 """
@@ -26,6 +29,7 @@ import warnings
 import numpy as np
 
 from . import _quatvk as _q
+from . import _scipy116 as _s116
 
 __all__ = ["Rotation", "Slerp", "RotationSpline"]
 
@@ -107,9 +111,10 @@ class Rotation:
     # ---- construction ---------------------------------------------------------------------------
 
     @classmethod
-    def from_quat(cls, quat, *, ctx=None):
-        """From quaternions (4,) or (N, 4), scalar last; normalised (the sign is kept)."""
-        return cls(quat, normalize=True, ctx=ctx)
+    def from_quat(cls, quat, *, scalar_first=False, ctx=None):
+        """From quaternions (4,) or (N, 4), scalar last (w, x, y, z if scalar_first); normalised (the sign
+        is kept)."""
+        return _s116.from_quat(cls, quat, scalar_first, ctx)
 
     @classmethod
     def from_matrix(cls, matrix, *, ctx=None):
@@ -161,17 +166,17 @@ class Rotation:
         return cls._wrap(q[0] if num is None else q, ctx)
 
     @classmethod
-    def random(cls, num=None, random_state=None, *, ctx=None):
+    def random(cls, num=None, random_state=None, *, rng=None, ctx=None):
         """Uniformly distributed random rotations (normal samples of R^4, normalised, as scipy:
-        the same random_state gives scipy's rotations, in float32)."""
-        if random_state is None:
-            rs = np.random.mtrand._rand
-        elif isinstance(random_state, (int, np.integer)):
-            rs = np.random.RandomState(random_state)
-        else:
-            rs = random_state
-        sample = rs.normal(size=(num, 4) if num is not None else 4)
-        return cls(sample, normalize=True, ctx=ctx)
+        the same random_state (a seed or RandomState) or rng (a numpy Generator, or a seed for
+        numpy.random.default_rng) gives scipy's rotations, in float32). Give one of the two."""
+        return _s116.random(cls, num, random_state, rng, ctx)
+
+    @classmethod
+    def from_davenport(cls, axes, order, angles, degrees=False, *, ctx=None):
+        """From Davenport angles about axes (3,) or (k, 3), k = 1..3 (axes[1] orthogonal to axes[0] and
+        axes[2]; any length), order 'e'/'extrinsic' or 'i'/'intrinsic' (w >= 0)."""
+        return _s116.from_davenport(cls, axes, order, angles, degrees, ctx)
 
     @classmethod
     def concatenate(cls, rotations):
@@ -218,9 +223,10 @@ class Rotation:
 
     # ---- conversion -------------------------------------------------------------------------------
 
-    def as_quat(self):
-        """Quaternions (4,) or (N, 4), x, y, z, w, float32 (a copy)."""
-        return self._out(self._quat).copy()
+    def as_quat(self, canonical=False, *, scalar_first=False):
+        """Quaternions (4,) or (N, 4), x, y, z, w (w, x, y, z if scalar_first), float32 (a copy);
+        canonical: w > 0, or for w == 0 the first non-zero component positive."""
+        return _s116.as_quat(self, canonical, scalar_first)
 
     def as_matrix(self):
         """Rotation matrices (3, 3) or (N, 3, 3), column vectors."""
@@ -239,6 +245,11 @@ class Rotation:
             warnings.warn("Gimbal lock detected. Setting third angle to zero since it is not possible to uniquely "
                           "determine all angles.", UserWarning, stacklevel=2)
         return angles
+
+    def as_davenport(self, axes, order, degrees=False):
+        """Davenport angles (3,) or (N, 3) about axes (3, 3) (axes[1] orthogonal to axes[0] and axes[2]),
+        order 'e'/'extrinsic' or 'i'/'intrinsic': scipy's ranges and gimbal-lock rule and warning."""
+        return _s116.as_davenport(self, axes, order, degrees)
 
     def magnitude(self):
         """Rotation angles in radians, in [0, pi]: a float32 scalar (single rotation, as scipy's
@@ -286,6 +297,16 @@ class Rotation:
         # ulp, and chains (r = r * dr, rs *= q * rs) would compound it
         q = _q.normalize(_q.multiply(self._arg(), other._arg(), ctx=self._ctx), ctx=self._ctx)
         return Rotation._wrap(q, self._ctx)
+
+    def __pow__(self, n, modulus=None):
+        """The rotation about the same axis by n times the angle (n = 0: identity, -1: inv(), 1: a copy;
+        scipy's principal angle in [0, pi], at a half turn the stored axis)."""
+        return _s116.power(self, n, modulus)
+
+    def approx_equal(self, other, atol=None, degrees=False):
+        """Whether other * self.inv() turns by less than atol (default 1e-8 rad): bool for two single
+        rotations, else (N,); either side may hold one rotation."""
+        return _s116.approx_equal(self, other, atol, degrees)
 
     def mean(self, weights=None):
         """Markley's mean rotation (w >= 0), optionally weighted (N,) >= 0."""

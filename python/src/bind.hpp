@@ -139,5 +139,6 @@ Extrapolate parseExtrapolate(const std::string& fn, const std::string& s);
 void bindOps(py::module_& m);
 void bindAlign(py::module_& m);
 void bindTracks(py::module_& m);
+void bindDavenport(py::module_& m);
 
 }  // namespace quatvk::py_bind

@@ -835,6 +835,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     bindOps(m);
     bindAlign(m);
     bindTracks(m);
+    bindDavenport(m);
 
     // pybind11 lets cls.__new__(cls) make an instance without its C++ object, whose first use
     // reads uninitialised memory. Context.__new__ therefore makes a whole Context (with the

@@ -239,6 +239,13 @@ TEST_CASE("gpu: toDavenport matches the CPU reference (N = 0, 1, around the work
         for (double b : {-lam, kPi - lam, lam, lam - kPi})
             for (double a : {-2.5, 0.3, 1.9}) locked.push_back(quatvk_test::toF(compose(ax, {a, b, 0.7})));
         checkGpu(ctx, locked, ax);
+        // next to the locks the outer angles are atan2 of small components: the kernel's compensated
+        // products keep them within the contract (a plain float dot product was 6e-5 rad off)
+        std::vector<Quat> near;
+        for (double b : {-lam, kPi - lam, lam, lam - kPi})
+            for (double delta : {-3e-2, -1e-2, -1e-3, 1e-4, 1e-3, 1e-2, 3e-2})
+                for (double a : {-2.5, 1.9}) near.push_back(quatvk_test::toF(compose(ax, {a, b + delta, -0.7})));
+        checkGpu(ctx, near, ax);
         std::vector<Vec3> got(locked.size());
         std::vector<std::uint8_t> gg(locked.size()), gr(locked.size());
         std::vector<Vec3> ref(locked.size());

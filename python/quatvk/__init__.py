@@ -46,6 +46,7 @@ from ._quatvk import (  # noqa: F401
     sample_rotation_splines,
     sample_tracks,
     slerp,
+    to_davenport,
     validate,
 )
 from . import _quatvk
@@ -60,7 +61,7 @@ __all__ = [
     "AlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
     "OutOfMemoryError", "VulkanError", "align", "align_groups", "devices", "mean", "mean_groups",
     "nlerp", "RotationSplines", "fit_rotation_splines", "sample_rotation_splines", "sample_tracks", "slerp",
-    "validate",
+    "to_davenport", "validate",
 ] + list(ELEMENTWISE)
 
 from .rotation import Rotation, RotationSpline, Slerp  # noqa: E402,F401

@@ -179,7 +179,8 @@ def approx_equal(rot, other, atol, degrees):
 
 def random(cls, num, random_state, rng, ctx):
     if rng is not None and random_state is not None:
-        raise TypeError("random() got both `rng` and `random_state`; give one of them")
+        raise TypeError("random() got multiple values for argument now known as `rng`. Specify one of `rng` or "
+                        "`random_state`.")
     if rng is not None:
         gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     elif random_state is None:

@@ -435,3 +435,24 @@ def test_davenport_bad_input(ctx):
         Rotation.from_davenport(axes, "e", [1, 2j, 3], ctx=ctx)
     with pytest.raises(ValueError, match="axes"):
         Rotation.from_davenport([EZ, [0, 0, 0]], "e", [1, 2], ctx=ctx)
+
+
+def test_to_davenport_function(gpu, cpu, tol):
+    q = rnd(257, 7).astype(np.float32)
+    axes = random_axes(np.random.default_rng(2))
+    a, lock = quatvk.to_davenport(q, axes, "intrinsic", ctx=gpu)
+    b, lock_c = quatvk.to_davenport(q, axes, "intrinsic", ctx=cpu)
+    assert a.shape == (257, 3) and a.dtype == np.float32 and lock.shape == (257,) and lock.dtype == bool
+    assert not lock.any() and not lock_c.any()
+    assert wrap_err(a, b) <= tol["kAngleTol"]
+    d, _ = quatvk.to_davenport(q[0], axes, "i", degrees=True)
+    assert d.shape == (3,) and wrap_err(np.deg2rad(d.astype(np.float64)), b[0]) <= 2 * tol["kAngleTol"]
+    assert quatvk.to_davenport(q[:0], axes, ctx=gpu)[0].shape == (0, 3)
+    with pytest.raises(ValueError, match="shape"):
+        quatvk.to_davenport(q, axes[:2])
+    with pytest.raises(ValueError, match="orthogonal"):
+        quatvk.to_davenport(q, [EX, [1, 1, 0], EZ])
+    with pytest.raises(ValueError, match="order"):
+        quatvk.to_davenport(q, axes, "sideways")
+    with pytest.raises(ValueError):
+        quatvk.to_davenport(np.full((2, 4), np.nan, np.float32), axes)

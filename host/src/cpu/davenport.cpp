@@ -98,6 +98,15 @@ DavenportFrame davenportFrame(const char* op, const DavenportAxes& axes) {
     f.lambda = lambda;
     const double s = std::sin(0.5 * lambda);
     f.qLambda = {s * n2.x, s * n2.y, s * n2.z, std::cos(0.5 * lambda)};
+    for (int k = 0; k < 4; ++k) {  // the columns of m: the images of the basis quaternions
+        Quatd e{k == 0 ? 1.0 : 0.0, k == 1 ? 1.0 : 0.0, k == 2 ? 1.0 : 0.0, k == 3 ? 1.0 : 0.0};
+        const Quatd t = mul(f.qLambda, e);
+        const Vec3d v{t.x, t.y, t.z};
+        f.m[0][k] = t.w;
+        f.m[1][k] = dot3(v, n1);
+        f.m[2][k] = dot3(v, n2);
+        f.m[3][k] = dot3(v, nc);
+    }
     return f;
 }
 
@@ -110,7 +119,8 @@ void toDavenport(std::span<const QuatT<T>> q, const DavenportAxes& axes, std::sp
                  std::span<std::uint8_t> gimbal) {
     const detail::DavenportFrame f = detail::davenportFrame("toDavenport", axes);
     quatvk::detail::checkSize("cpu::toDavenport", "angles", angles.size(), q.size(), "size of q");
-    if (!gimbal.empty()) quatvk::detail::checkSize("cpu::toDavenport", "gimbal", gimbal.size(), q.size(), "size of q, or empty");
+    if (!gimbal.empty())
+        quatvk::detail::checkSize("cpu::toDavenport", "gimbal", gimbal.size(), q.size(), "size of q, or empty");
     for (std::size_t i = 0; i < q.size(); ++i) {
         Vec3d e = detail::nanVec();
         const Quatd d = detail::load(q[i]);

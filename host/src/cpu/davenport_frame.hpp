@@ -15,6 +15,9 @@ struct DavenportFrame {
     Quatd qLambda;         ///< rotation by lambda about n2
     bool flip = false;     ///< the sequence was odd: n2 negated, the second angle is negated at the end
     bool extrinsic = true;
+    /// (a, b, c, d) = m (x, y, z, w): t = qLambda q, a = t.w, b = t.v . n1, c = t.v . n2, d = t.v . ncross
+    /// (linear in q; the GPU path evaluates it in compensated float arithmetic).
+    double m[4][4] = {};
 };
 
 /// Checks the axes (checkDavenportAxes) and builds the frame.

@@ -1,8 +1,8 @@
 // GPU Davenport angles (shaders/davenport.comp, ShaderId davenport; semantics: quatvk/davenport.hpp).
 // The frame of the axes (lambda, the rotation onto a symmetric sequence) is computed once in double
 // on the host (cpu::detail::davenportFrame) and bound as one broadcast element; the shader does the
-// per-rotation work in float32. Items run through ops::runElementwise (storage buffers, chunks and
-// batches within the device's limits).
+// per-rotation work in float32, the frame's products compensated (see the shader). Items run through
+// ops::runElementwise (storage buffers, chunks and batches within the device's limits).
 #include <bit>
 #include <cstdint>
 #include <vector>
@@ -23,10 +23,17 @@ void toDavenport(Context& ctx, std::span<const Quat> q, const DavenportAxes& axe
     const std::size_t n = q.size();
     detail::checkSize("toDavenport", "angles", angles.size(), n, "size of q");
     if (!gimbal.empty()) detail::checkSize("toDavenport", "gimbal", gimbal.size(), n, "size of q, or empty");
-    const float frame[16] = {float(f.qLambda.x), float(f.qLambda.y), float(f.qLambda.z), float(f.qLambda.w),
-                             float(f.n1.x),      float(f.n1.y),      float(f.n1.z),      float(f.lambda),
-                             float(f.n2.x),      float(f.n2.y),      float(f.n2.z),      f.flip ? 1.0f : 0.0f,
-                             float(f.ncross.x),  float(f.ncross.y),  float(f.ncross.z),  f.extrinsic ? 1.0f : 0.0f};
+    // the frame's matrix and lambda as float pairs hi + lo (the shader's compensated products)
+    float frame[36] = {};
+    for (int j = 0; j < 4; ++j)
+        for (int k = 0; k < 4; ++k) {
+            frame[4 * j + k] = float(f.m[j][k]);
+            frame[16 + 4 * j + k] = float(f.m[j][k] - double(float(f.m[j][k])));
+        }
+    frame[32] = float(f.lambda);
+    frame[33] = float(f.lambda - double(float(f.lambda)));
+    frame[34] = f.flip ? 1.0f : 0.0f;
+    frame[35] = f.extrinsic ? 1.0f : 0.0f;
     std::vector<std::uint32_t> flags(n);
     ops::ElementwiseCall call{vk::ShaderId::davenport, {}, {}, n, {}};
     call.streams = {{q.data(), nullptr, n, 16},

@@ -263,7 +263,7 @@ TEST_CASE("gpu: toDavenport matches the CPU reference (N = 0, 1, around the work
     }
 }
 
-TEST_CASE("gpu: toDavenport over many chunks and without a gimbal span; bad axes refused", "[gpu][davenport]") {
+TEST_CASE("gpu: toDavenport over many chunks, without a gimbal span, and bad axes refused", "[gpu][davenport]") {
     quatvk::Context small = quatvk_test::makeContext(quatvk_test::contextOptions("small"));
     std::mt19937 rng(9);
     const DavenportAxes ax = randomAxes(rng, true);

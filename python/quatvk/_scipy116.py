@@ -234,7 +234,8 @@ def from_davenport(cls, axes, order, angles, degrees, ctx):
     for i in range(k):
         ri = cls._wrap(_q.from_rotvec(a[:, i:i + 1] * ax[i], ctx=ctx), ctx, single=False)
         r = ri if r is None else (ri * r if extrinsic else r * ri)
-    return cls._wrap(r._quat[0] if single else r._quat, ctx, single=single)
+    q = canonical(r._quat)  # w >= 0, as the library's other conversions to quaternions
+    return cls._wrap(q[0] if single else q, ctx, single=single)
 
 
 def as_davenport(rot, axes, order, degrees):

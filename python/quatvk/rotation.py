@@ -8,9 +8,13 @@ Differences from scipy (see docs/guide/python.md):
 
 - Data are float32 (scipy: float64); results carry float32 rounding, within the library's
   tolerances (2e-6 per quaternion or matrix component, 4e-6 rad per angle).
-- ``from_matrix``, ``from_rotvec``, ``from_euler``, ``mean`` and ``align_vectors`` give the
-  canonical sign w >= 0; scipy's sign may differ (the same rotation). ``from_quat``, ``inv``,
-  ``*`` and ``Slerp`` keep the signs as scipy does.
+- ``from_matrix``, ``from_rotvec``, ``from_euler``, ``from_davenport``, ``mean``, ``align_vectors``
+  and ``r ** p`` (p other than 0, 1, -1) give the canonical sign w >= 0; scipy's sign may differ
+  (the same rotation). ``from_quat``, ``inv``, ``*`` and ``Slerp`` keep the signs as scipy does.
+- Gimbal lock in ``as_davenport`` is detected as in ``as_euler`` (below); its axes check is
+  |n1 . n2|, |n2 . n3| < 1e-7 (scipy 1.16 tests the signed dot products there).
+- ``approx_equal`` compares in double from the stored float32 quaternions: two rotations computed
+  separately differ by float32 rounding (about 1e-7 rad), above the default atol of 1e-8 rad.
 - ``from_matrix`` raises ValueError for a reflection (det <= 0) or a matrix far from a rotation
   (|R^T R - I| > 0.05); scipy returns some rotation for any matrix.
 - Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning

@@ -293,6 +293,7 @@ def test_from_davenport_reference(ctx, tol, order):
     for _ in range(3):
         axes = random_axes(rng)
         got = Rotation.from_davenport(axes, order, angles, ctx=ctx).as_quat()
+        assert np.all(got[:, 3] >= 0)
         assert float(rot_angle_err(got, ref_from_davenport(axes, order, angles)).max()) <= 3 * tol["kAngleTol"]
     # basis axes: from_euler of the matching sequence
     seq = "zxz" if order[0] == "e" else "ZXZ"

@@ -140,5 +140,6 @@ void bindOps(py::module_& m);
 void bindAlign(py::module_& m);
 void bindTracks(py::module_& m);
 void bindSymmetry(py::module_& m);
+void bindDavenport(py::module_& m);
 
 }  // namespace quatvk::py_bind

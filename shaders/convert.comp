@@ -122,7 +122,36 @@ void toMatrix1(vec4 q, out float m[9]) {
     if (bad4(q))
         for (int c = 0; c < 9; ++c) m[c] = qnan();
 }
-vec4 fromMatrix1(float m[9]) { return nan4(bad9(m), qvk_from_matrix(m)); }
+#if QVK_IS(FROM_MATRIX)
+// MATRIX_ANY = 1 (gpu::fromAnyMatrix): scipy 1.10's from_matrix of any finite matrix. The case is the
+// first largest of m00, m11, m22 and the exact trace (scipy's argmax), the quaternion scipy's (no square
+// root: the chosen component is 1 - tr + 2 m_ii or 1 + tr, >= 1), then normalised, w >= 0. Entries
+// above 2^64 are scaled by 2^-64 with the 1 of the formula (exact: the same direction; no sum
+// overflows float32). 0 (gpu::fromMatrix): qvk_from_matrix, unchanged.
+layout(constant_id = 3) const uint MATRIX_ANY = 0u;
+vec4 fromAnyMatrix(float m[9]) {
+    float amax = 0.0;
+    for (int c = 0; c < 9; ++c) amax = max(amax, abs(m[c]));
+    float one = 1.0;
+    if (amax > 18446744073709551616.0) {
+        for (int c = 0; c < 9; ++c) m[c] *= 5.42101086242752217e-20;
+        one = 5.42101086242752217e-20;
+    }
+    // m_ii >= tr tested as m_jj + m_kk <= 0: one rounded sum keeps the exact sign, so the choice is
+    // exact (the CPU reference's, whatever the rounding of tr).
+    bool cx = m[0] >= m[4] && m[0] >= m[8] && m[4] + m[8] <= 0.0;
+    bool cy = !cx && m[4] >= m[8] && m[0] + m[8] <= 0.0;
+    bool cz = !cx && !cy && m[0] + m[4] <= 0.0;
+    bool cw = !cx && !cy && !cz;
+    float tr = m[0] + m[4] + m[8];
+    float d = cw ? one + tr : one - tr + 2.0 * (cx ? m[0] : cy ? m[4] : m[8]);
+    float a = m[7] - m[5], b = m[2] - m[6], c = m[3] - m[1];
+    float e = m[1] + m[3], f = m[2] + m[6], g = m[5] + m[7];
+    vec4 q = cw ? vec4(a, b, c, d) : cx ? vec4(d, e, f, a) : cy ? vec4(e, d, g, b) : vec4(f, g, d, c);
+    return qvk_canonical(qvk_normalize(q));
+}
+vec4 fromMatrix1(float m[9]) { return nan4(bad9(m), MATRIX_ANY != 0u ? fromAnyMatrix(m) : qvk_from_matrix(m)); }
+#endif
 
 // ---- groups of 4 items ---------------------------------------------------------------------------------
 #if QVK_IS(TO_MATRIX)

@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "quatvk/compare.hpp"
+#include "quatvk/any_matrix.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
@@ -67,17 +68,19 @@ struct Inputs {
     std::vector<Mat3> ms;
     std::vector<Vec3> vs;
     std::vector<AxisAngle> as;
+    bool anyMatrix = false;  ///< --any-matrix: matrices are not checked, fromAnyMatrix (scipy's rotation of any matrix)
 };
 
 /// Reads the input of `kind` (angles converted to radians), checking what rotations require.
-void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
+void readInputs(const Table& t, Kind kind, bool degrees, bool anyMatrix, Inputs& in) {
     in.q = {};
     in.m = {};
     in.v = {};
     in.a = {};
+    in.anyMatrix = anyMatrix;
     switch (kind) {
         case Kind::quat: in.q = quatsView(t, in.qs); break;
-        case Kind::matrix: in.m = matricesView(t, in.ms); break;
+        case Kind::matrix: in.m = matricesView(t, in.ms, !anyMatrix); break;
         case Kind::rotvec:
         case Kind::euler:
             in.v = vec3View(t, in.vs);
@@ -164,7 +167,8 @@ template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, c
             for (std::size_t i = 0; i < m.size(); ++i)
                 for (int k = 0; k < 9; ++k) m[i].m[k] = T(in.m[i].m[k]);
             q.resize(m.size());
-            cpu::fromMatrix<T>(m, q);
+            if (in.anyMatrix) cpu::fromAnyMatrix<T>(m, q);
+            else cpu::fromMatrix<T>(m, q);
             break;
         }
         case Kind::rotvec: {
@@ -246,7 +250,8 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, co
             break;
         case Kind::matrix:
             q.resize(in.m.size());
-            gpu::fromMatrix(ctx, in.m, q);
+            if (in.anyMatrix) gpu::fromAnyMatrix(ctx, in.m, q);
+            else gpu::fromMatrix(ctx, in.m, q);
             break;
         case Kind::rotvec:
             q.resize(in.v.size());
@@ -400,10 +405,15 @@ int cmdConvert(const std::vector<std::string>& argv) {
          "ZYX); required with euler",
          "SEQ"},
         {"degrees", 0, false, "angles (Euler, axis-angle, rotation vectors) in degrees, in and out", ""},
+        {"any-matrix", 0, false,
+         "with --from matrix: accept any finite matrix and give scipy's rotation of it\n(default: a matrix that is "
+         "not a rotation within 0.05 is an error)",
+         ""},
         {"input", 'i', true, "input file (.csv or .npy; '-' or none = stdin)", "IN"},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
-    if (handleHelp(argv, "quatvk convert --from KIND --to KIND [--seq SEQ] [--degrees] [-i IN] [-o OUT]", specs,
+    if (handleHelp(argv, "quatvk convert --from KIND --to KIND [--seq SEQ] [--degrees] [--any-matrix] [-i IN] [-o OUT]",
+                   specs,
                    "Rows in, rows out, in order. Quaternions are x,y,z,w and come out with w >= 0;\n"
                    "matrices are 9 numbers, row-major (p' = R p). Euler angles follow scipy: first and\n"
                    "third in [-pi, pi], second in [-pi/2, pi/2] (Tait-Bryan) or [0, pi] (proper); at gimbal\n"
@@ -418,6 +428,8 @@ int cmdConvert(const std::vector<std::string>& argv) {
     auto angles = [](Kind k) { return k == Kind::euler || k == Kind::rotvec || k == Kind::axisAngle; };
     if (degrees && !angles(from) && !angles(to))
         throw UsageError("--degrees is only used with Euler angles, rotation vectors or axis-angle (--from or --to)");
+    const bool anyMatrix = args.flag("any-matrix");
+    if (anyMatrix && from != Kind::matrix) throw UsageError("--any-matrix is only used with --from matrix");
     Backend be(args);
 
     const std::string outPath = args.value("output", "-");
@@ -436,7 +448,7 @@ int cmdConvert(const std::vector<std::string>& argv) {
     std::size_t locked = 0;
     std::string firstLocked;
     while (reader.next(t, chunk)) {
-        readInputs(t, from, degrees, in);
+        readInputs(t, from, degrees, anyMatrix, in);
         Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
         if (checker)
             checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);

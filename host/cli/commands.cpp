@@ -172,7 +172,7 @@ template <class T> std::span<const T> f32Rows(const Table& t, std::size_t cols) 
 
 }  // namespace
 
-std::vector<Mat3> toMatrices(const Table& t) {
+std::vector<Mat3> toMatrices(const Table& t, bool checkRotations) {
     requireCols(t, 9);
     std::vector<Mat3> m(t.rows);
     for (std::size_t r = 0; r < t.rows; ++r) {
@@ -181,7 +181,7 @@ std::vector<Mat3> toMatrices(const Table& t) {
             a[k] = t.at(r, std::size_t(k));
             m[r].m[k] = float(a[k]);
         }
-        checkRotation(t, r, a);
+        if (checkRotations) checkRotation(t, r, a);
     }
     return m;
 }
@@ -247,13 +247,14 @@ void requireNormalRows(std::span<const float> values, std::size_t cols, const Ta
     }
 }
 
-std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store) {
+std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store, bool checkRotations) {
     store.clear();
     const std::span<const Mat3> v = f32Rows<Mat3>(t, 9);
     if (v.empty()) {
-        store = toMatrices(t);
+        store = toMatrices(t, checkRotations);
         return store;
     }
+    if (!checkRotations) return v;
     for (std::size_t r = 0; r < v.size(); ++r) {
         double a[9];
         for (int k = 0; k < 9; ++k) a[k] = double(v[r].m[k]);  // toMatrices' values: float(a[k]) is m[k]

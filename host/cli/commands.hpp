@@ -78,14 +78,14 @@ inline bool rotationNorm(double n2) { return n2 > 0.0 && finiteNorm(n2); }
 /// Typed views of input tables; each checks what the numbers must satisfy and names the cell.
 std::vector<Quat> toQuats(const Table& t, std::size_t firstCol = 0);
 std::vector<Vec3> toVec3(const Table& t, std::size_t firstCol = 0);
-std::vector<Mat3> toMatrices(const Table& t);
+std::vector<Mat3> toMatrices(const Table& t, bool checkRotations = true);
 std::vector<float> column(const Table& t, std::size_t col);
 /// The same checks and messages, with no copy where the table's values are float32 rows of the
 /// type (Table::f32: a .npy chunk, in a mapped file or the read buffer): a view of them, valid
 /// as long as Table::f32 is; otherwise the to*() copy, kept in `store`.
 std::span<const Quat> quatsView(const Table& t, std::vector<Quat>& store);
 std::span<const Vec3> vec3View(const Table& t, std::vector<Vec3>& store);
-std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store);
+std::span<const Mat3> matricesView(const Table& t, std::vector<Mat3>& store, bool checkRotations = true);
 
 /// The integer id in column 0 of row r (what: "group id", "track id"): an integer strictly
 /// between -2^53 and 2^53, where a double holds every integer (9007199254740993 reads as ...992:

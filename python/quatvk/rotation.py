@@ -11,12 +11,12 @@ Differences from scipy (see docs/guide/python.md):
 - ``from_matrix``, ``from_rotvec``, ``from_euler``, ``mean`` and ``align_vectors`` give the
   canonical sign w >= 0; scipy's sign may differ (the same rotation). ``from_quat``, ``inv``,
   ``*`` and ``Slerp`` keep the signs as scipy does.
-- ``from_matrix`` raises ValueError for a reflection (det <= 0) or a matrix far from a rotation
-  (|R^T R - I| > 0.05); scipy returns some rotation for any matrix.
+- ``from_matrix`` of a matrix that is not a rotation gives scipy's rotation of it (scipy 1.10's
+  normalised quaternion of the raw entries), computed from the float32 matrix.
 - Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning
   and rule (third angle 0).
-- Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
-  ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator``
+- Not provided: ``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
+  ``__pow__``; ``RotationSpline.interpolator``
   (a PPoly in scipy; quatvk keeps the fit in a RotationSplines).
 - ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
 """
@@ -26,6 +26,7 @@ import warnings
 import numpy as np
 
 from . import _quatvk as _q
+from ._align_stats import align_stats as _align_stats
 
 __all__ = ["Rotation", "Slerp", "RotationSpline"]
 
@@ -113,12 +114,13 @@ class Rotation:
 
     @classmethod
     def from_matrix(cls, matrix, *, ctx=None):
-        """From rotation matrices (3, 3) or (N, 3, 3) (w >= 0). Reflections and matrices far from a
-        rotation raise ValueError."""
+        """From matrices (3, 3) or (N, 3, 3) (w >= 0): scipy's rotation of any finite matrix (a
+        rotation's own, else scipy 1.10's normalised Shepperd quaternion of the raw entries; see
+        quatvk.from_matrix(any_matrix=True)). NaN or infinite entries raise ValueError."""
         m = np.asarray(matrix)
         if m.ndim not in (2, 3) or m.shape[-2:] != (3, 3):
             raise ValueError(f"Expected `matrix` to have shape (3, 3), or (N, 3, 3), got {m.shape}")
-        return cls._wrap(_q.from_matrix(m, ctx=ctx), ctx)
+        return cls._wrap(_q.from_matrix(m, any_matrix=True, ctx=ctx), ctx)
 
     @classmethod
     def from_rotvec(cls, rotvec, degrees=False, *, ctx=None):
@@ -186,35 +188,42 @@ class Rotation:
     @classmethod
     def align_vectors(cls, a, b, weights=None, return_sensitivity=False, *, ctx=None):
         """The rotation that best maps the vectors b onto a (scipy's meaning: minimises
-        1/2 sum w |a_i - R b_i|^2, no translation), and scipy's rmsd = sqrt(sum w |a - R b|^2).
+        1/2 sum w |a_i - R b_i|^2, no translation) and scipy's rmsd = sqrt(2 * minimum loss)
+        = sqrt(sum w |a - R b|^2); with return_sensitivity=True also scipy's sensitivity matrix
+        mean(w) / zeta * (kappa I + B B^T) (B = sum w a b^T, s its singular values, sign-corrected as
+        in Kabsch's algorithm: zeta = (s0 + s1)(s1 + s2)(s2 + s0), kappa = s0 s1 + s1 s2 + s2 s0).
 
-        One call of quatvk.align on the vectors and their negatives (centroid 0: Horn's fit then
-        has no translation and the same optimum). Warns as scipy where the rotation is not unique.
+        The rotation is one call of quatvk.align on the vectors and their negatives (centroid 0:
+        Horn's fit then has no translation and the same optimum); rmsd and sensitivity are computed
+        in double on the host. Warns as scipy where the rotation is not unique.
         """
-        if return_sensitivity:
-            raise NotImplementedError("quatvk.Rotation.align_vectors: return_sensitivity is not supported")
         a = _real(a, "a")
         b = _real(b, "b")
         if a.ndim != 2 or a.shape[-1] != 3:
             raise ValueError(f"Expected input `a` to have shape (N, 3), got {a.shape}")
         if b.ndim != 2 or b.shape[-1] != 3:
-            raise ValueError(f"Expected input `b` to have shape (N, 3), got {b.shape}")
+            raise ValueError(f"Expected input `b` to have shape (N, 3), got {b.shape}.")
         if a.shape != b.shape:
             raise ValueError(f"Expected inputs `a` and `b` to have same shapes, got {a.shape} and {b.shape} respectively.")
-        src = np.concatenate([b, -b]).astype(np.float32)
-        dst = np.concatenate([a, -a]).astype(np.float32)
         w = None
         if weights is not None:
             weights = _real(weights, "weights")
-            if weights.ndim != 1 or weights.shape[0] != a.shape[0]:
-                raise ValueError(f"Expected `weights` to have shape (N,), got {weights.shape}")
+            if weights.ndim != 1:
+                raise ValueError(f"Expected `weights` to be 1 dimensional, got shape {weights.shape}.")
+            if weights.shape[0] != b.shape[0]:
+                raise ValueError("Expected `weights` to have number of values equal to number of input vectors, got "
+                                 f"{weights.shape[0]} values and {b.shape[0]} vectors.")
+            if np.any(weights < 0):
+                raise ValueError("`weights` may not contain negative values")
             w = np.concatenate([weights, weights]).astype(np.float32)
+        src = np.concatenate([b, -b]).astype(np.float32)
+        dst = np.concatenate([a, -a]).astype(np.float32)
         r = _q.align(src, dst, w, ctx=ctx)
         if r.flags & 2:
             warnings.warn("Optimal rotation is not uniquely or poorly defined for the given sets of vectors.",
                           UserWarning, stacklevel=2)
-        rmsd = float(r.rmsd * np.sqrt(r.weight / 2))
-        return cls._wrap(r.quat.astype(np.float32), ctx), rmsd
+        est = cls._wrap(r.quat.astype(np.float32), ctx)
+        return (est,) + _align_stats(r.quat, a, b, weights, return_sensitivity)
 
     # ---- conversion -------------------------------------------------------------------------------
 
@@ -229,6 +238,14 @@ class Rotation:
     def as_rotvec(self, degrees=False):
         """Rotation vectors (3,) or (N, 3), angle in [0, pi] (degrees if degrees=True)."""
         return _q.to_rotvec(self._arg(), degrees=degrees, ctx=self._ctx)
+
+    def as_mrp(self):
+        """Modified Rodrigues parameters (3,) or (N, 3), float64, scipy's: the representative with
+        |p| <= 1 (rotation angle <= pi), p = sign(w) (x, y, z) / (1 + |w|), from the stored
+        quaternions on the host (no library call)."""
+        q = self._out(self._quat).astype(np.float64)
+        sign = np.where(q[..., 3:] < 0, -1.0, 1.0)
+        return sign * q[..., :3] / (1 + sign * q[..., 3:])
 
     def as_euler(self, seq, degrees=False):
         """Euler angles (3,) or (N, 3) in a 3-axis sequence, scipy's ranges; at gimbal lock the
@@ -308,7 +325,7 @@ class Rotation:
 
     def __len__(self):
         if self._single:
-            raise TypeError("Single rotation has no len")
+            raise TypeError("Single rotation has no len().")
         return len(self._quat)
 
     def __getitem__(self, indexer):
@@ -317,7 +334,19 @@ class Rotation:
         q = self._quat[indexer]
         return Rotation._wrap(np.ascontiguousarray(q), self._ctx)
 
+    def __setitem__(self, indexer, value):
+        """r[indexer] = value (a Rotation; numpy's indexing and broadcasting). The quaternions are
+        replaced by a modified copy: rotations that share them (slices, copies, a Slerp) keep theirs."""
+        if self._single:
+            raise TypeError("Single rotation is not subscriptable.")
+        if not isinstance(value, Rotation):
+            raise TypeError("value must be a Rotation object")
+        q = self._quat.copy()
+        q[indexer] = value._out(value._quat)
+        self._quat = q
+
     def __bool__(self):
+        """Always True, as scipy's (an empty Rotation too)."""
         return True
 
     def __repr__(self):
@@ -350,7 +379,7 @@ class Slerp:
         if not isinstance(rotations, Rotation):
             raise TypeError("`rotations` must be a `Rotation` instance.")
         if rotations.single or len(rotations) == 1:
-            raise ValueError("`rotations` must be a sequence of at least 2 rotations.")
+            raise ValueError("`rotations` must be a sequence of rotations.")
         times = _real(times, "times", np.float64)
         if times.ndim != 1:
             raise ValueError(f"Expected times to be specified in a 1 dimensional array, got {times.ndim} dimensions.")

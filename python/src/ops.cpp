@@ -15,6 +15,7 @@
 
 #include "bind.hpp"
 #include "catalog/catalog.hpp"
+#include "quatvk/any_matrix.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/slerp.hpp"
@@ -324,7 +325,7 @@ coordinate exceeds float32 (3.4e38).)doc");
 
     m.def(
         "from_matrix",
-        [](const py::object& mats, const py::object& ctx) {
+        [](const py::object& mats, bool anyMatrix, const py::object& ctx) {
             const char* fn = "from_matrix";
             begin();
             auto c = resolve(ctx);
@@ -333,17 +334,25 @@ coordinate exceeds float32 (3.4e38).)doc");
             Quat* o = outPtr<Quat>(out);
             {
                 NoGil nogil;
-                checkMatrices(a, fn);
-                QVK_CALL(c, fromMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
+                if (anyMatrix) {
+                    checkFinite(a, fn);
+                    QVK_CALL(c, fromAnyMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
+                } else {
+                    checkMatrices(a, fn);
+                    QVK_CALL(c, fromMatrix, a.span<Mat3>(), std::span<Quat>(o, a.n));
+                }
             }
             return out;
         },
-        py::arg("matrix"), py::kw_only(), kw(), R"doc(Quaternions (canonical sign, w >= 0) of rotation matrices.
+        py::arg("matrix"), py::kw_only(), py::arg("any_matrix") = false, kw(),
+        R"doc(Quaternions (canonical sign, w >= 0) of rotation matrices.
 
 matrix: (3, 3) or (N, 3, 3), column vectors. Shepperd's branch on the largest of trace and
 diagonal, then normalised: a slightly non-orthogonal matrix gives a nearby rotation. Raises
-ValueError for NaN, det <= 0 (a reflection) or |R^T R - I| > 0.05 (not a rotation; scipy
-instead returns some rotation for any matrix).)doc");
+ValueError for NaN, det <= 0 (a reflection) or |R^T R - I| > 0.05 (not a rotation).
+any_matrix=True: any finite matrix is accepted and gives scipy's rotation (scipy 1.10's
+from_matrix: the first largest of m00, m11, m22 and the trace picks the formula, the result is
+normalised; e.g. the zero matrix gives (1, 0, 0, 0)); only NaN or infinite entries raise.)doc");
 
     m.def(
         "to_rotvec",

@@ -53,8 +53,10 @@ def test_matrix(ctx, tol):
     assert Rotation.from_matrix(m[0], ctx=ctx).single and r[0].as_matrix().shape == (3, 3)
     with pytest.raises(ValueError):
         Rotation.from_matrix(np.ones((2, 3)), ctx=ctx)
-    with pytest.raises(ValueError):
-        Rotation.from_matrix(np.diag([1.0, 1.0, -1.0]), ctx=ctx)  # reflection: quatvk refuses (scipy does not)
+    flip = np.diag([1.0, 1.0, -1.0])  # a reflection: scipy's rotation of it, as scipy
+    assert quat_err(Rotation.from_matrix(flip, ctx=ctx).as_quat(), SR.from_matrix(flip).as_quat()) <= tol["kQuatTol"]
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        Rotation.from_matrix(np.full((3, 3), np.nan), ctx=ctx)
 
 
 def test_rotvec(ctx, tol):

@@ -3,7 +3,8 @@ classes (scipy 1.10 API) on quatvk's batched calls, so that ``from quatvk import
 ``from scipy.spatial.transform import Rotation, Slerp, RotationSpline`` for batched work.
 
 A Rotation holds a batch of float32 unit quaternions (x, y, z, w) and an optional Context; every
-method is one batched library call (``apply(..., inverse=True)`` is two: conjugate, rotate).
+method is one batched library call (``apply(..., inverse=True)`` is two: conjugate, rotate;
+``as_mrp``, item assignment and align_vectors' rmsd and sensitivity are host arithmetic).
 Differences from scipy (see docs/guide/python.md):
 
 - Data are float32 (scipy: float64); results carry float32 rounding, within the library's

@@ -170,8 +170,8 @@ TEST_CASE("cli: convert --from matrix refuses a non-rotation, --any-matrix gives
     quatvk_test::checkRejected("convert --from matrix --to quat -i zero.csv -o out.csv", "zero.csv:2", dir);
     quatvk_test::checkRejected("convert --from matrix --to quat -i zero.csv -o out.csv", "singular", dir);
     for (const char* device : {"", " --device cpu", " --check"}) {
-        auto r = quatvk_test::runCli(std::string("convert --from matrix --to quat --any-matrix -i zero.csv") + device, "",
-                                     dir);
+        const std::string args = std::string("convert --from matrix --to quat --any-matrix -i zero.csv") + device;
+        auto r = quatvk_test::runCli(args, "", dir);
         INFO("device:" << device << " stderr: " << r.err);
         REQUIRE(r.rc == 0);
         const auto v = quatvk_test::numbers(r.out);
@@ -182,7 +182,8 @@ TEST_CASE("cli: convert --from matrix refuses a non-rotation, --any-matrix gives
     }
     // Non-finite entries stay errors naming the cell; the flag is for --from matrix only.
     quatvk_test::writeFile(dir, "nan.csv", "1,0,0,0,1,0,0,0,nan\n");
-    quatvk_test::checkRejected("convert --from matrix --to quat --any-matrix -i nan.csv -o out.csv", "nan.csv:1:9", dir);
+    quatvk_test::checkRejected("convert --from matrix --to quat --any-matrix -i nan.csv -o out.csv", "nan.csv:1:9",
+                               dir);
     quatvk_test::checkRejected("convert --from quat --to matrix --any-matrix -i zero.csv -o out.csv",
                                "--any-matrix is only used with --from matrix", dir);
 }

@@ -10,7 +10,10 @@
 // reference); for any other matrix it is the rotation scipy returns (not the nearest rotation), e.g.
 // (1, 0, 0, 0) for the zero matrix, as scipy's. The chosen component is >= 1 for every finite matrix
 // (no zero-norm result); entries of any size are exact-scaled by a power of two first (no overflow).
-// A matrix with a NaN or an infinity gives all NaN, as every conversion.
+// A matrix with a NaN or an infinity gives all NaN, as every conversion. The case is decided
+// exactly (m_ii >= tr as m_jj + m_kk <= 0), so the GPU and the CPU reference take the same one; only
+// a matrix whose entries are all subnormal (below 1.2e-38) may differ on a device that flushes them
+// to zero (it sees the zero matrix).
 //
 // fromMatrix differs from it only off the rotations: its tie-breaking prefers the trace, and it is
 // bitwise unchanged. The CLI (`convert --from matrix`) and Python's quatvk.from_matrix refuse a

@@ -37,26 +37,12 @@ SKIPS = {
 # Tests quatvk does not pass yet (file::name, parametrised cases by their full id or by the bare
 # name for all of them). Each is reported as XFAIL; one that passes is an error (strict).
 KNOWN_FAILURES = {
-    "test_rotation.py::test_align_vectors_invalid_input",
-    "test_rotation.py::test_align_vectors_noise",
-    "test_rotation.py::test_align_vectors_scaled_weights",
-    "test_rotation.py::test_as_generic_mrp",
-    "test_rotation.py::test_as_mrp_single_1d_input",
-    "test_rotation.py::test_as_mrp_single_2d_input",
     "test_rotation.py::test_from_1d_single_mrp",
     "test_rotation.py::test_from_2d_single_mrp",
     "test_rotation.py::test_from_generic_mrp",
-    "test_rotation.py::test_from_matrix_ortho_output",
-    "test_rotation.py::test_len_and_bool",
     "test_rotation.py::test_malformed_1d_from_mrp",
     "test_rotation.py::test_malformed_2d_from_mrp",
     "test_rotation.py::test_mrp_calc_pipeline",
-    "test_rotation.py::test_past_180_degree_rotation",
-    "test_rotation.py::test_setitem_integer",
-    "test_rotation.py::test_setitem_single",
-    "test_rotation.py::test_setitem_slice",
-    "test_rotation.py::test_setitem_wrong_type",
-    "test_rotation.py::test_slerp_single_rot",
 }
 
 

@@ -1,26 +1,44 @@
 #!/usr/bin/env python3
-"""Python call overhead and throughput of the quatvk module.
+"""quatvk's Rotation, Slerp and RotationSpline against scipy's, method by method; and the call overhead.
 
-    PYTHONPATH=build/python /usr/bin/python3 bench/bench_python.py [--quick] [--device D]
+    PYTHONPATH=build/python /usr/bin/python3 bench/bench_python.py [--n N] [--passes P] [--json FILE]
+        [--device D] [--float32] [--only REGEX] [--table-only] [--quick]
 
-Measures, in one process, medians of interleaved repetitions:
-  1. a one-element to_matrix from Python vs the same library call in a C++ loop (the binding's
-     _time_cpp hook: no Python between calls), and scipy's Rotation.from_quat(q).as_matrix() of
-     one rotation; the same call on Context("auto") (the host path);
-  2. slerp of 4,194,304 pairs from numpy vs the same call from C++;
-  3. to_matrix of 2,000,000 quaternions from a numpy array vs scipy's
-     Rotation.from_quat(q).as_matrix().
-Writes bench_python.json into the current folder. Run it on a quiet machine: timings taken
-while other work runs on the same cores mean nothing.
+1. The table: every Rotation method a user calls in bulk, on N rotations (default 1,000,000) —
+   from/as quat, matrix, rotvec, euler ("xyz"), mrp, davenport (the x, y, z axes, extrinsic);
+   apply, `*`, inv, magnitude, mean, reduce (left = the octahedral group), Slerp and RotationSpline
+   (N keys, fitted and sampled at N times, in one timed step). Both libraries get the same float64
+   inputs (--float32: quatvk gets float32 copies, its in-place input type). Each pass times scipy
+   and quatvk once each, back to back (the order alternating from pass to pass); the table gives
+   the median over the passes of each time and of the per-pass ratio scipy ms / quatvk ms (> 1:
+   quatvk is faster). A method either library lacks is reported as "missing" (never left out,
+   never estimated; the other library's time is still measured, without a ratio); a method that
+   raises, as "error" with the message in the JSON. Before the
+   timed passes both results are compared on their first 1,000 items ("max diff": rotations by
+   their matrices, quaternions up to sign, arrays as they are) to show that both did the same work.
+2. The call overhead (unless --table-only): a one-element to_matrix from Python against the same
+   library call in a C++ loop (the binding's _time_cpp hook) and against scipy; slerp of 4,194,304
+   pairs from numpy against C++; to_matrix of 2,000,000 quaternions against scipy (--quick: 65,536).
+
+Writes the table to stdout and everything to --json FILE (default bench_python.json; written to a
+temporary file next to it, then renamed: never half-written). Run it on a quiet machine: timings
+taken while other work runs on the same cores mean nothing; a small --n only checks that it works.
 """
 import argparse
+import inspect
 import json
+import os
+import re
 import statistics
+import sys
+import tempfile
 import time
 
 import numpy as np
 
 import quatvk
+
+CHECK_ITEMS = 1000
 
 
 def median_time(fn, repeats):
@@ -32,16 +50,171 @@ def median_time(fn, repeats):
     return statistics.median(times)
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run, not for figures)")
-    ap.add_argument("--device", default=None)
-    args = ap.parse_args()
-    ctx = quatvk.Context(args.device)
-    rng = np.random.default_rng(1)
-    results = {"device": ctx.device["name"], "quick": args.quick}
+# ---- 1. the Rotation table -------------------------------------------------------------------------
 
-    # 1. one element
+class Lib:
+    """One library's classes, its rotations and its inputs (the same data for both libraries)."""
+
+    def __init__(self, name, rotation, slerp, spline, data, ctx=None, float32=False):
+        self.name, self.Rotation, self.Slerp, self.RotationSpline = name, rotation, slerp, spline
+        self.ctx = ctx
+        cast = (lambda a: np.ascontiguousarray(a, np.float32)) if float32 else (lambda a: a)
+        self.d = {k: (cast(v) if k not in ("times", "sample_times") else v) for k, v in data.items()}
+        self.r = self.call("from_quat", self.d["quat"])
+        self.r2 = self.call("from_quat", self.d["quat2"])
+
+    def has(self, attr):
+        owner, _, name = attr.rpartition(".")
+        obj = getattr(self, owner or "Rotation", None) if owner else self.Rotation
+        return obj is not None and hasattr(obj, name)
+
+    def call(self, method, *args, **kwargs):
+        """Rotation.<method>(*args) with ctx= where the method takes it (quatvk's classmethods)."""
+        fn = getattr(self.Rotation, method)
+        if self.ctx is not None:
+            try:
+                if "ctx" in inspect.signature(fn).parameters:
+                    kwargs["ctx"] = self.ctx
+            except (TypeError, ValueError):
+                pass
+        return fn(*args, **kwargs)
+
+    def group(self, name):
+        if hasattr(self.Rotation, "create_group"):
+            return self.call("create_group", name)
+        from scipy.spatial.transform import Rotation as SR  # quatvk without create_group: scipy's group
+        return self.call("from_quat", SR.create_group(name).as_quat())
+
+
+AXES = np.eye(3)
+# name, the attributes it needs (on Rotation unless "Slerp." / "RotationSpline."), the timed call,
+# the kind of result (for the agreement check): rot (a Rotation), quat (up to sign), array.
+CASES = [
+    ("from_quat", ["from_quat"], lambda L: lambda: L.call("from_quat", L.d["quat"]), "rot"),
+    ("as_quat", ["as_quat"], lambda L: lambda: L.r.as_quat(), "quat"),
+    ("from_matrix", ["from_matrix"], lambda L: lambda: L.call("from_matrix", L.d["matrix"]), "rot"),
+    ("as_matrix", ["as_matrix"], lambda L: lambda: L.r.as_matrix(), "array"),
+    ("from_rotvec", ["from_rotvec"], lambda L: lambda: L.call("from_rotvec", L.d["rotvec"]), "rot"),
+    ("as_rotvec", ["as_rotvec"], lambda L: lambda: L.r.as_rotvec(), "array"),
+    ("from_euler xyz", ["from_euler"], lambda L: lambda: L.call("from_euler", "xyz", L.d["euler"]), "rot"),
+    ("as_euler xyz", ["as_euler"], lambda L: lambda: L.r.as_euler("xyz"), "array"),
+    ("from_mrp", ["from_mrp"], lambda L: lambda: L.call("from_mrp", L.d["mrp"]), "rot"),
+    ("as_mrp", ["as_mrp"], lambda L: lambda: L.r.as_mrp(), "array"),
+    ("from_davenport", ["from_davenport"],
+     lambda L: lambda: L.call("from_davenport", AXES, "extrinsic", L.d["euler"]), "rot"),
+    ("as_davenport", ["as_davenport"], lambda L: lambda: L.r.as_davenport(AXES, "extrinsic"), "array"),
+    ("apply", ["apply"], lambda L: lambda: L.r.apply(L.d["vectors"]), "array"),
+    ("* (compose)", ["__mul__"], lambda L: lambda: L.r * L.r2, "rot"),
+    ("inv", ["inv"], lambda L: lambda: L.r.inv(), "rot"),
+    ("magnitude", ["magnitude"], lambda L: lambda: L.r.magnitude(), "array"),
+    ("mean", ["mean"], lambda L: lambda: L.r.mean(), "rot"),
+    ("reduce (left=O)", ["reduce"], lambda L: (lambda g: lambda: L.r.reduce(left=g))(L.group("O")), "rot"),
+    ("Slerp (fit + call)", ["Slerp.__call__"],
+     lambda L: lambda: L.Slerp(L.d["times"], L.r)(L.d["sample_times"]), "rot"),
+    ("RotationSpline (fit + call)", ["RotationSpline.__call__"],
+     lambda L: lambda: L.RotationSpline(L.d["times"], L.r)(L.d["sample_times"]), "rot"),
+]
+
+
+def max_diff(a, b, kind):
+    if kind == "rot":
+        a, b = a.as_matrix(), b.as_matrix()
+    a = np.asarray(a, np.float64)[:CHECK_ITEMS]
+    b = np.asarray(b, np.float64)[:CHECK_ITEMS]
+    if a.shape != b.shape:
+        return f"shapes differ: {a.shape} and {b.shape}"
+    if kind == "quat":
+        return float(np.minimum(np.abs(a - b).max(axis=-1), np.abs(a + b).max(axis=-1)).max())
+    return float(np.abs(a - b).max())
+
+
+def prepare(lib, name, needs, build):
+    """The timed call of lib for a case, or ("missing", what) / ("error", message)."""
+    lacking = [a for a in needs if not lib.has(a)]
+    if lacking:
+        return "missing", f"{lib.name} has no {', '.join(lacking)}"
+    try:
+        fn = build(lib)
+        return "ok", (fn, fn())  # the first, untimed call: warm-up, and the result to compare
+    except Exception as e:  # noqa: BLE001  (reported, never timed)
+        return "error", f"{type(e).__name__}: {e}"
+
+
+def rotation_table(args, ctx):
+    from scipy.spatial.transform import Rotation as SR, RotationSpline as SS, Slerp as SSl
+    n = args.n
+    rng = np.random.default_rng(1)
+    q = rng.normal(size=(n, 4))
+    q2 = rng.normal(size=(n, 4))
+    sr = SR.from_quat(q)
+    data = {"quat": q, "quat2": q2, "matrix": sr.as_matrix(), "rotvec": sr.as_rotvec(),
+            "euler": sr.as_euler("xyz"), "mrp": sr.as_mrp() if hasattr(sr, "as_mrp") else None,
+            "vectors": rng.normal(size=(n, 3)), "times": np.arange(n, dtype=np.float64),
+            "sample_times": np.sort(rng.uniform(0, n - 1, size=n))}
+    if data["mrp"] is None:  # scipy without MRPs: tan(angle / 4) times the axis, from the rotation vector
+        ang = np.linalg.norm(data["rotvec"], axis=1, keepdims=True)
+        data["mrp"] = data["rotvec"] * np.divide(np.tan(ang / 4), ang, out=np.full_like(ang, 0.25), where=ang > 0)
+    libs = [Lib("scipy", SR, SSl, SS, data),
+            Lib("quatvk", quatvk.Rotation, getattr(quatvk, "Slerp", None), getattr(quatvk, "RotationSpline", None),
+                data, ctx=ctx, float32=args.float32)]
+    only = re.compile(args.only) if args.only else None
+    rows = []
+    for name, needs, build, kind in CASES:
+        if only and not only.search(name):
+            continue
+        row = {"method": name}
+        prepared = [prepare(lib, name, needs, build) for lib in libs]
+        for lib, (status, what) in zip(libs, prepared):
+            row[lib.name] = {"status": status}
+            if status != "ok":
+                row[lib.name]["reason"] = what
+        ok = [i for i, (status, _) in enumerate(prepared) if status == "ok"]
+        if len(ok) == 2:
+            row["max_diff"] = max_diff(prepared[0][1][1], prepared[1][1][1], kind)
+        times = [[], []]
+        for p in range(args.passes):  # scipy and quatvk back to back, the order alternating
+            for i in (ok if p % 2 == 0 else ok[::-1]):
+                fn = prepared[i][1][0]
+                t0 = time.perf_counter()
+                fn()
+                times[i].append(time.perf_counter() - t0)
+        for i in ok:
+            row[libs[i].name]["ms"] = 1e3 * statistics.median(times[i])
+            row[libs[i].name]["passes_ms"] = [1e3 * x for x in times[i]]
+        if len(ok) == 2:  # the median of the per-pass ratios (each pass pairs two neighbouring timings)
+            ratios = [a / b for a, b in zip(times[0], times[1])]
+            row["ratio"] = statistics.median(ratios)
+            row["passes_ratio"] = ratios
+        rows.append(row)
+        print_row(row, libs)
+        sys.stdout.flush()
+    return rows
+
+
+def cell(entry):
+    if "ms" not in entry:
+        return entry["status"]
+    ms = entry["ms"]
+    return f"{ms:.1f}" if ms >= 10 else f"{ms:.3g}"
+
+
+def print_header():
+    print(f"{'method':<28} {'scipy ms':>10} {'quatvk ms':>10} {'ratio':>8}  {'max diff':>9}")
+
+
+def print_row(row, libs):
+    ratio = f"{row['ratio']:.3g}x" if "ratio" in row else "-"
+    diff = row.get("max_diff", "-")
+    diff = f"{diff:.1e}" if isinstance(diff, float) else str(diff)
+    print(f"{row['method']:<28} {cell(row['scipy']):>10} {cell(row['quatvk']):>10} {ratio:>8}  {diff:>9}")
+
+
+# ---- 2. the call overhead -------------------------------------------------------------------------
+
+def call_overhead(args, ctx):
+    rng = np.random.default_rng(1)
+    results = {}
+    # one element
     q1 = quatvk.normalize(rng.normal(size=(1, 4)).astype(np.float32), ctx=ctx)
     reps = 200 if args.quick else 5000
     rounds = 3 if args.quick else 7
@@ -51,23 +224,19 @@ def main():
         cpp.append(statistics.median(quatvk._quatvk._time_cpp("to_matrix", q1, repeats=reps, ctx=ctx)))
     one = {"python_us": 1e6 * statistics.median(py), "cpp_us": 1e6 * statistics.median(cpp)}
     one["overhead_us"] = one["python_us"] - one["cpp_us"]
-    try:
-        from scipy.spatial.transform import Rotation as R
-        q64 = q1[0].astype(np.float64)
-        one["scipy_us"] = 1e6 * median_time(lambda: R.from_quat(q64).as_matrix(), reps)
-    except ImportError:
-        R = None
+    from scipy.spatial.transform import Rotation as R
+    q64 = q1[0].astype(np.float64)
+    one["scipy_us"] = 1e6 * median_time(lambda: R.from_quat(q64).as_matrix(), reps)
     # the same call with the auto policy (Context("auto")): a one-element call stays on the host
     auto = quatvk.Context("auto" if args.device is None else args.device)
     if auto.policy == "auto":
         quatvk.to_matrix(q1, ctx=auto)
         one["auto_us"] = 1e6 * median_time(lambda: quatvk.to_matrix(q1, ctx=auto), reps)
         one["auto_path"] = auto.last_path
-        if "scipy_us" in one:
-            one["auto_over_scipy"] = one["auto_us"] / one["scipy_us"]
+        one["auto_over_scipy"] = one["auto_us"] / one["scipy_us"]
     results["one_element_to_matrix"] = one
 
-    # 2. slerp of 4,194,304 pairs
+    # slerp of 4,194,304 pairs
     n = 1 << 16 if args.quick else 4_194_304
     a = quatvk.normalize(rng.normal(size=(n, 4)).astype(np.float32), ctx=ctx)
     b = quatvk.normalize(rng.normal(size=(n, 4)).astype(np.float32), ctx=ctx)
@@ -84,7 +253,7 @@ def main():
     s["python_over_cpp"] = s["python_ms"] / s["cpp_ms"]
     results["slerp_pairs"] = s
 
-    # 3. to_matrix of 2,000,000 vs scipy
+    # to_matrix of 2,000,000 vs scipy
     n = 1 << 16 if args.quick else 2_000_000
     q = quatvk.normalize(rng.normal(size=(n, 4)).astype(np.float32), ctx=ctx)
     quatvk.to_matrix(q, ctx=ctx)
@@ -92,17 +261,63 @@ def main():
     q64 = q.astype(np.float64)
     for _ in range(rounds):
         ours.append(median_time(lambda: quatvk.to_matrix(q, ctx=ctx), 3))
-        if R is not None:
-            theirs.append(median_time(lambda: R.from_quat(q64).as_matrix(), 3))
-    m = {"n": n, "quatvk_ms": 1e3 * statistics.median(ours)}
-    if theirs:
-        m["scipy_ms"] = 1e3 * statistics.median(theirs)
-        m["speedup"] = m["scipy_ms"] / m["quatvk_ms"]
+        theirs.append(median_time(lambda: R.from_quat(q64).as_matrix(), 3))
+    m = {"n": n, "quatvk_ms": 1e3 * statistics.median(ours), "scipy_ms": 1e3 * statistics.median(theirs)}
+    m["speedup"] = m["scipy_ms"] / m["quatvk_ms"]
     results["to_matrix_vs_scipy"] = m
+    return results
 
-    print(json.dumps(results, indent=2))
-    with open("bench_python.json", "w") as f:
-        json.dump(results, f, indent=2)
+
+def write_json(path, results):
+    """Writes results to path through a temporary file in the same folder, renamed when complete."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".part", dir=folder)
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(results, f, indent=2)
+            f.write("\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=None, help="rotations per call in the table (default 1,000,000; "
+                    "--quick: 65,536)")
+    ap.add_argument("--passes", type=int, default=5, help="timed passes per method (default 5)")
+    ap.add_argument("--json", default="bench_python.json", metavar="FILE", help="where to write the results "
+                    "(default bench_python.json)")
+    ap.add_argument("--device", default=None, help="quatvk's device (Context(D)); default: the default context")
+    ap.add_argument("--float32", action="store_true", help="quatvk gets float32 copies of the inputs")
+    ap.add_argument("--only", default=None, metavar="REGEX", help="only the table's methods matching REGEX")
+    ap.add_argument("--table-only", action="store_true", help="skip the call-overhead measurements")
+    ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run, not for figures)")
+    args = ap.parse_args()
+    if args.n is None:
+        args.n = 1 << 16 if args.quick else 1_000_000
+    if args.n < 2 or args.passes < 1:
+        ap.error("--n must be at least 2 and --passes at least 1")
+    if not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
+        ap.error(f"--json {args.json}: no such folder")
+    import scipy
+    ctx = quatvk.Context(args.device)
+    results = {"device": ctx.device["name"], "quatvk": quatvk.__version__, "scipy": scipy.__version__,
+               "numpy": np.__version__, "n": args.n, "passes": args.passes, "float32": args.float32,
+               "quick": args.quick}
+    print(f"quatvk {quatvk.__version__} on {ctx.device['name']} against scipy {scipy.__version__}: "
+          f"{args.n} rotations, median of {args.passes} paired passes, ratio = scipy ms / quatvk ms")
+    print_header()
+    results["rotation"] = rotation_table(args, ctx)
+    if not args.table_only:
+        results.update(call_overhead(args, ctx))
+        print(json.dumps({k: results[k] for k in ("one_element_to_matrix", "slerp_pairs", "to_matrix_vs_scipy")},
+                         indent=2))
+    write_json(args.json, results)
+    print(f"wrote {args.json}")
 
 
 if __name__ == "__main__":

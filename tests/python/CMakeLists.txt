@@ -30,3 +30,7 @@ foreach(device default cpu)
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/scipy_referee)
   set_tests_properties(python:scipy_referee_${device} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${env}")
 endforeach()
+# `pip install <source>` into a venv, import, `pip uninstall` (pip_roundtrip.py): builds the module
+# once more from a copy of the tree, in a temporary folder (with ccache where installed).
+add_test(NAME python:pip_install COMMAND ${QUATVK_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/pip_roundtrip.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(python:pip_install PROPERTIES TIMEOUT 1500 PROCESSORS 2 ENVIRONMENT "QUATVK_VALIDATION=1")

@@ -7,7 +7,7 @@
 1. The table: every Rotation method a user calls in bulk, on N rotations (default 1,000,000) —
    from/as quat, matrix, rotvec, euler ("xyz"), mrp, davenport (the x, y, z axes, extrinsic);
    apply, `*`, inv, magnitude, mean, reduce (left = the octahedral group), Slerp and RotationSpline
-   (N keys, fitted and sampled at N times, in one timed step). Both libraries get the same float64
+   (N keys of a smooth motion, one a second, fitted and sampled at N random times, in one timed step). Both libraries get the same float64
    inputs (--float32: quatvk gets float32 copies, its in-place input type). Each pass times scipy
    and quatvk once each, back to back (the order alternating from pass to pass); the table gives
    the median over the passes of each time and of the per-pass ratio scipy ms / quatvk ms (> 1:
@@ -62,6 +62,7 @@ class Lib:
         self.d = {k: (cast(v) if k not in ("times", "sample_times") else v) for k, v in data.items()}
         self.r = self.call("from_quat", self.d["quat"])
         self.r2 = self.call("from_quat", self.d["quat2"])
+        self.track = self.call("from_quat", self.d["track"])
 
     def has(self, attr):
         owner, _, name = attr.rpartition(".")
@@ -110,9 +111,9 @@ CASES = [
     ("mean", ["mean"], lambda L: lambda: L.r.mean(), "rot"),
     ("reduce (left=O)", ["reduce"], lambda L: (lambda g: lambda: L.r.reduce(left=g))(L.group("O")), "rot"),
     ("Slerp (fit + call)", ["Slerp.__call__"],
-     lambda L: lambda: L.Slerp(L.d["times"], L.r)(L.d["sample_times"]), "rot"),
+     lambda L: lambda: L.Slerp(L.d["times"], L.track)(L.d["sample_times"]), "rot"),
     ("RotationSpline (fit + call)", ["RotationSpline.__call__"],
-     lambda L: lambda: L.RotationSpline(L.d["times"], L.r)(L.d["sample_times"]), "rot"),
+     lambda L: lambda: L.RotationSpline(L.d["times"], L.track)(L.d["sample_times"]), "rot"),
 ]
 
 
@@ -150,7 +151,9 @@ def rotation_table(args, ctx):
     data = {"quat": q, "quat2": q2, "matrix": sr.as_matrix(), "rotvec": sr.as_rotvec(),
             "euler": sr.as_euler("xyz"), "mrp": sr.as_mrp() if hasattr(sr, "as_mrp") else None,
             "vectors": rng.normal(size=(n, 3)), "times": np.arange(n, dtype=np.float64),
-            "sample_times": np.sort(rng.uniform(0, n - 1, size=n))}
+            "sample_times": np.sort(rng.uniform(0, n - 1, size=n)),
+            # Slerp's and RotationSpline's keys: a smooth motion (Euler angles as a random walk), one key per second
+            "track": SR.from_euler("xyz", np.cumsum(rng.normal(scale=0.02, size=(n, 3)), axis=0)).as_quat()}
     if data["mrp"] is None:  # scipy without MRPs: tan(angle / 4) times the axis, from the rotation vector
         ang = np.linalg.norm(data["rotvec"], axis=1, keepdims=True)
         data["mrp"] = data["rotvec"] * np.divide(np.tan(ang / 4), ang, out=np.full_like(ang, 0.25), where=ang > 0)

@@ -152,7 +152,7 @@ def _package_files(package_dir):
         if os.path.isfile(path) and (name.endswith((".py", ".pyi")) or name == "py.typed"
                                      or (name.startswith("_quatvk.") and name.endswith(".so"))):
             files[name] = path
-    if not any(n.startswith("_quatvk.") for n in files) or "__init__.py" not in files:
+    if not any(n.startswith("_quatvk.") and n.endswith(".so") for n in files) or "__init__.py" not in files:
         raise RuntimeError(f"quatvk: the build left no compiled extension _quatvk or no __init__.py in {package_dir}")
     return files
 

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 #include <mutex>
 #include <vector>
 
@@ -58,12 +60,41 @@ py::array convertArray(const py::handle& obj, const py::dtype& dtype, const std:
 
 namespace {
 
+// float64 inputs of at least this many numbers are cast to float32 on the host's cores.
+constexpr std::size_t kParallelCastMin = std::size_t(1) << 18;
+
 template <class T> py::array asArray(const py::handle& obj, const std::string& fn, const std::string& name) {
     using Exact = py::array_t<T, py::array::c_style>;
     constexpr int kAligned = py::detail::npy_api::NPY_ARRAY_ALIGNED_;
     if (py::isinstance<Exact>(obj)) {
         auto a = py::reinterpret_borrow<py::array>(obj);
         if (a.flags() & kAligned) return a;
+    }
+    if constexpr (std::is_same_v<T, float>) {
+        // A large C-contiguous float64 array (what scipy users pass): cast on the host's cores, the
+        // values numpy's astype(float32) gives (round to nearest; beyond float32's range +-inf, as
+        // numpy's cast, refused later by the value checks).
+        if (py::isinstance<py::array_t<double, py::array::c_style>>(obj)) {
+            auto src = py::reinterpret_borrow<py::array>(obj);
+            const auto count = std::size_t(src.size());
+            if ((src.flags() & kAligned) && count >= kParallelCastMin) {
+                py::array_t<float, py::array::c_style> out(
+                    std::vector<py::ssize_t>(src.shape(), src.shape() + src.ndim()));
+                const double* from = static_cast<const double*>(src.data());
+                float* to = out.mutable_data();
+                detail::parallelFor(count, kParallelCastMin, [&](std::size_t b, std::size_t e) {
+                    for (std::size_t i = b; i < e; ++i) {
+                        const double v = from[i];
+                        to[i] = std::fabs(v) <= double(std::numeric_limits<float>::max()) || std::isnan(v)
+                                    ? float(v)
+                                    : (v > 0 ? std::numeric_limits<float>::infinity()
+                                             : -std::numeric_limits<float>::infinity());
+                    }
+                });
+                lastCall().converted++;
+                return out;
+            }
+        }
     }
     // Converted once: float64 or other dtypes, non-contiguous or misaligned arrays, lists.
     py::array a = convertArray(obj, py::dtype::of<T>(), fn, name);

@@ -156,3 +156,29 @@ def test_auto_context_runs_small_element_wise_calls_on_the_host():
     quatvk.to_matrix(q, ctx=dev)
     assert dev.policy == "device" and dev.last_path == "device"
     assert quatvk.Context("cpu").last_path == "cpu"
+
+
+@pytest.mark.parametrize("name", ["to_matrix", "from_rotvec", "from_matrix"])
+def test_large_float64_inputs_cast_on_the_cores_as_numpy_casts(name):
+    # float64 arrays of 2^18 numbers and more are cast to float32 by the binding on the host's cores:
+    # the same values as numpy's astype(float32), so the same results bit for bit; values beyond
+    # float32's range become +-inf there, as in numpy's cast, and are refused naming the row.
+    rng = np.random.default_rng(7)
+    if name == "to_matrix":
+        arg, call = rng.normal(size=(1 << 16, 4)), quatvk.to_matrix  # exactly 2^18 numbers
+    elif name == "from_rotvec":
+        arg = rng.normal(size=(100_003, 3)) * np.exp(rng.uniform(-30, 30, size=(100_003, 1)))
+        call = quatvk.from_rotvec
+    else:
+        arg = quatvk.to_matrix(rng.normal(size=(40_001, 4)).astype(np.float32)).astype(np.float64)
+        arg += rng.normal(scale=1e-3, size=arg.shape)
+        call = lambda m: quatvk.from_matrix(m, any_matrix=True)  # noqa: E731
+    got = call(arg)
+    assert quatvk._quatvk._debug_last_call()["converted"] == 1
+    want = call(arg.astype(np.float32))
+    assert quatvk._quatvk._debug_last_call()["converted"] == 0
+    np.testing.assert_array_equal(got.view(np.uint32), want.view(np.uint32))
+    big = arg.copy()
+    big[7].flat[1] = -1e300
+    with pytest.raises(ValueError, match=r"\[7\]"):
+        call(big)

@@ -122,6 +122,8 @@ file(GLOB QUATVK_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/
 list(FILTER QUATVK_CLI_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(quatvk_cli_lib STATIC ${QUATVK_CLI_SOURCES})
 target_include_directories(quatvk_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/cli)
+# catalog/catalog.hpp (header-only; the kinds of `quatvk convert`), with shaders/ops.h from the source root
+target_include_directories(quatvk_cli_lib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quatvk_cli_lib PUBLIC quatvk quatvk_demo)
 target_compile_options(quatvk_cli_lib PRIVATE ${QUATVK_WARNINGS})
 add_executable(quatvk_cli host/cli/main.cpp)

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "commands.hpp"
+#include "convert_kinds.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
@@ -20,97 +21,6 @@
 
 namespace quatvk::cli {
 namespace {
-
-enum class Kind { quat, matrix, rotvec, axisAngle, euler };
-
-Kind parseKind(const std::string& s, const char* opt) {
-    if (s == "quat") return Kind::quat;
-    if (s == "matrix") return Kind::matrix;
-    if (s == "rotvec") return Kind::rotvec;
-    if (s == "axis-angle") return Kind::axisAngle;
-    if (s == "euler") return Kind::euler;
-    throw UsageError(std::string("--") + opt + ": unknown kind '" + s +
-                     "' (expected quat, matrix, rotvec, axis-angle or euler)");
-}
-
-std::size_t columns(Kind k) {
-    switch (k) {
-        case Kind::quat: return 4;
-        case Kind::matrix: return 9;
-        case Kind::rotvec: return 3;
-        case Kind::axisAngle: return 4;
-        case Kind::euler: return 3;
-    }
-    return 0;
-}
-
-const char* describe(Kind k) {
-    switch (k) {
-        case Kind::quat: return "quaternions (x,y,z,w)";
-        case Kind::matrix: return "rotation matrices (9 numbers, row-major)";
-        case Kind::rotvec: return "rotation vectors (x,y,z)";
-        case Kind::axisAngle: return "axis-angle rows (ax,ay,az,angle)";
-        case Kind::euler: return "Euler angles (3 per row)";
-    }
-    return "";
-}
-
-/// One chunk's input: views of the table's float32 rows where they can be used as they are (a
-/// float32 .npy: the mapped file itself, imported by the device with no copy), else the copies
-/// in the *s vectors.
-struct Inputs {
-    std::span<const Quat> q;
-    std::span<const Mat3> m;
-    std::span<const Vec3> v;  // rotvec or euler (radians)
-    std::span<const AxisAngle> a;
-    std::vector<Quat> qs;
-    std::vector<Mat3> ms;
-    std::vector<Vec3> vs;
-    std::vector<AxisAngle> as;
-};
-
-/// Reads the input of `kind` (angles converted to radians), checking what rotations require.
-void readInputs(const Table& t, Kind kind, bool degrees, Inputs& in) {
-    in.q = {};
-    in.m = {};
-    in.v = {};
-    in.a = {};
-    switch (kind) {
-        case Kind::quat: in.q = quatsView(t, in.qs); break;
-        case Kind::matrix: in.m = matricesView(t, in.ms); break;
-        case Kind::rotvec:
-        case Kind::euler:
-            in.v = vec3View(t, in.vs);
-            if (degrees) {  // scaled in a copy, reduced modulo 360 degrees in double first (types.hpp)
-                if (in.vs.empty()) in.vs.assign(in.v.begin(), in.v.end());
-                for (auto& v : in.vs)
-                    v = kind == Kind::rotvec
-                            ? rotvecRadiansFromDegrees(v.x, v.y, v.z)
-                            : Vec3{radiansFromDegrees(v.x), radiansFromDegrees(v.y), radiansFromDegrees(v.z)};
-                in.v = in.vs;
-            }
-            break;
-        case Kind::axisAngle: {
-            static_assert(sizeof(AxisAngle) == 4 * sizeof(float) && alignof(AxisAngle) == alignof(float));
-            const bool view = !degrees && !t.f32.empty() && t.cols == 4 && t.f32.size() == t.rows * 4 &&
-                              reinterpret_cast<std::uintptr_t>(t.f32.data()) % alignof(AxisAngle) == 0;
-            in.as.clear();
-            if (view) {
-                in.a = {reinterpret_cast<const AxisAngle*>(t.f32.data()), t.rows};
-            } else {
-                in.as.resize(t.rows);
-                for (std::size_t r = 0; r < t.rows; ++r)
-                    in.as[r] = {float(t.at(r, 0)), float(t.at(r, 1)), float(t.at(r, 2)),
-                                degrees ? radiansFromDegrees(t.at(r, 3)) : float(t.at(r, 3))};
-                in.a = in.as;
-            }
-            for (std::size_t r = 0; r < in.a.size(); ++r)
-                if (in.a[r].x == 0 && in.a[r].y == 0 && in.a[r].z == 0 && in.a[r].angle != 0)
-                    throw InputError(t.where(r, 0) + ": axis is zero but the angle is not; the rotation is undefined");
-            break;
-        }
-    }
-}
 
 template <class T> std::vector<QuatT<T>> cast(std::span<const Quat> q) {
     std::vector<QuatT<T>> o(q.size());
@@ -123,228 +33,48 @@ template <class T> std::vector<Vec3T<T>> cast(std::span<const Vec3> v) {
     return o;
 }
 
-/// An allocator whose resize() leaves new elements default-initialised (for these trivial types:
-/// not written), so an output vector is not zero-filled before the device or the CPU path
-/// overwrites every element of it.
-template <class T> struct NoInit : std::allocator<T> {
-    template <class U> struct rebind { using other = NoInit<U>; };
-    NoInit() = default;
-    template <class U> NoInit(const NoInit<U>&) noexcept {}
-    template <class U> void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
-        ::new (static_cast<void*>(p)) U;
-    }
-    template <class U, class... A> void construct(U* p, A&&... a) {
-        ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-    }
-};
-template <class T> using OutVec = std::vector<T, NoInit<T>>;
+/// Reads the input of `kind` (angles converted to radians), checking what rotations require.
+void readInputs(const Table& t, const KindInfo& kind, bool degrees, Inputs& in) {
+    in.q = {};
+    in.m = {};
+    in.v = {};
+    in.a = {};
+    kind.read(t, degrees, in);
+}
 
-/// Everything that comes out of a conversion (one of the vectors is used).
-template <class T> struct Outputs {
-    OutVec<QuatT<T>> q;
-    OutVec<Mat3T<T>> m;
-    OutVec<Vec3T<T>> v;
-    OutVec<AxisAngleT<T>> a;
-    OutVec<std::uint8_t> gimbal;
-};
-
-/// The conversion on the CPU reference in precision T (float: --device cpu; double: --check).
-template <class T> Outputs<T> convertCpu(const Inputs& in, Kind from, Kind to, const EulerSeq& seq) {
-    std::vector<QuatT<T>> q;
-    switch (from) {
-        case Kind::quat: {
-            auto qq = cast<T>(in.q);
-            q.resize(qq.size());
-            cpu::normalize<T>(qq, q);
-            for (auto& e : q) e = cpu::canonical(e);
-            break;
-        }
-        case Kind::matrix: {
-            std::vector<Mat3T<T>> m(in.m.size());
-            for (std::size_t i = 0; i < m.size(); ++i)
-                for (int k = 0; k < 9; ++k) m[i].m[k] = T(in.m[i].m[k]);
-            q.resize(m.size());
-            cpu::fromMatrix<T>(m, q);
-            break;
-        }
-        case Kind::rotvec: {
-            auto v = cast<T>(in.v);
-            q.resize(v.size());
-            cpu::fromRotvec<T>(v, q);
-            break;
-        }
-        case Kind::axisAngle: {
-            std::vector<AxisAngleT<T>> a(in.a.size());
-            for (std::size_t i = 0; i < a.size(); ++i)
-                a[i] = {T(in.a[i].x), T(in.a[i].y), T(in.a[i].z), T(in.a[i].angle)};
-            q.resize(a.size());
-            cpu::fromAxisAngle<T>(a, q);
-            break;
-        }
-        case Kind::euler: {
-            auto v = cast<T>(in.v);
-            q.resize(v.size());
-            cpu::fromEuler<T>(v, seq, q);
-            break;
-        }
-    }
-    Outputs<T> out;
-    const std::size_t n = q.size();
-    switch (to) {
-        case Kind::quat: out.q.assign(q.begin(), q.end()); break;
-        case Kind::matrix:
-            out.m.resize(n);
-            cpu::toMatrix<T>(q, out.m);
-            break;
-        case Kind::rotvec:
-            out.v.resize(n);
-            cpu::toRotvec<T>(q, out.v);
-            break;
-        case Kind::axisAngle:
-            out.a.resize(n);
-            cpu::toAxisAngle<T>(q, out.a);
-            break;
-        case Kind::euler:
-            out.v.resize(n);
-            out.gimbal.resize(n);
-            cpu::toEuler<T>(q, seq, out.v, out.gimbal);
-            break;
-    }
+/// The conversion on the CPU reference in float (--device cpu).
+Outputs<float> convertCpuFloat(const Inputs& in, const KindInfo& from, const KindInfo& to, const EulerSeq& seq) {
+    std::vector<Quat> q;
+    from.toQuatF(in, seq, q);
+    Outputs<float> out;
+    to.fromQuatF(q, seq, out);
+    return out;
+}
+/// The reference of --check, in double.
+Outputs<double> convertCpuDouble(const Inputs& in, const KindInfo& from, const KindInfo& to, const EulerSeq& seq) {
+    std::vector<Quatd> q;
+    from.toQuatD(in, seq, q);
+    Outputs<double> out;
+    to.fromQuatD(q, seq, out);
     return out;
 }
 
-Outputs<float> convertGpu(Context& ctx, const Inputs& in, Kind from, Kind to, const EulerSeq& seq) {
+Outputs<float> convertGpu(Context& ctx, const Inputs& in, const KindInfo& from, const KindInfo& to,
+                          const EulerSeq& seq) {
     Outputs<float> out;
-    // Quaternions to matrices, rotation vectors, axis-angle or Euler angles: converted as they
-    // are, with no normalising pass. Each gives the rotation of q/|q|, and the same result for q
-    // and -q (toMatrix: every term is a product of two components; toRotvec, toAxisAngle, toEuler:
-    // the w >= 0 representative, bit for bit the same angles for -q).
-    if (from == Kind::quat && to != Kind::quat) {
-        const std::size_t n = in.q.size();
-        if (to == Kind::matrix) {
-            out.m.resize(n);
-            gpu::toMatrix(ctx, in.q, out.m);
-        } else if (to == Kind::rotvec) {
-            out.v.resize(n);
-            gpu::toRotvec(ctx, in.q, out.v);
-        } else if (to == Kind::axisAngle) {
-            out.a.resize(n);
-            gpu::toAxisAngle(ctx, in.q, out.a);
-        } else {
-            out.v.resize(n);
-            out.gimbal.resize(n);
-            gpu::toEuler(ctx, in.q, seq, out.v, out.gimbal);
-        }
+    // Quaternions to another kind: converted as they are, with no normalising pass. Each gives the
+    // rotation of q/|q|, and the same result for q and -q (toMatrix: every term is a product of two
+    // components; toRotvec, toAxisAngle, toEuler: the w >= 0 representative, bit for bit the same
+    // angles for -q).
+    if (from.quaternion && !to.quaternion) {
+        to.fromQuatGpu(ctx, in.q, seq, out);
         return out;
     }
     OutVec<Quat> q;
-    switch (from) {
-        case Kind::quat:  // normalised, with the canonical sign (w >= 0)
-            q.resize(in.q.size());
-            gpu::normalize(ctx, in.q, q);
-            for (auto& e : q) e = cpu::canonical(e);
-            break;
-        case Kind::matrix:
-            q.resize(in.m.size());
-            gpu::fromMatrix(ctx, in.m, q);
-            break;
-        case Kind::rotvec:
-            q.resize(in.v.size());
-            gpu::fromRotvec(ctx, in.v, q);
-            break;
-        case Kind::axisAngle:
-            q.resize(in.a.size());
-            gpu::fromAxisAngle(ctx, in.a, q);
-            break;
-        case Kind::euler:
-            q.resize(in.v.size());
-            gpu::fromEuler(ctx, in.v, seq, q);
-            break;
-    }
-    const std::size_t n = q.size();
-    switch (to) {
-        case Kind::quat: out.q = std::move(q); break;
-        case Kind::matrix:
-            out.m.resize(n);
-            gpu::toMatrix(ctx, q, out.m);
-            break;
-        case Kind::rotvec:
-            out.v.resize(n);
-            gpu::toRotvec(ctx, q, out.v);
-            break;
-        case Kind::axisAngle:
-            out.a.resize(n);
-            gpu::toAxisAngle(ctx, q, out.a);
-            break;
-        case Kind::euler:
-            out.v.resize(n);
-            out.gimbal.resize(n);
-            gpu::toEuler(ctx, q, seq, out.v, out.gimbal);
-            break;
-    }
+    from.toQuatGpu(ctx, in, seq, q);
+    if (to.quaternion) out.q = std::move(q);
+    else to.fromQuatGpu(ctx, q, seq, out);
     return out;
-}
-
-Checker makeChecker(Kind to) {
-    switch (to) {
-        case Kind::quat: return Checker("quaternion components", kQuatTol);
-        case Kind::matrix: return Checker("matrix entries", kMatrixTol);
-        case Kind::rotvec: return Checker("rotation vectors (rad)", kAngleTol);
-        case Kind::axisAngle: return Checker("axis-angle", kAngleTol);
-        case Kind::euler: break;
-    }
-    return Checker("Euler angles (rad)", kAngleTol);
-}
-
-/// Adds one chunk's errors to `c`; `base` is the index of the chunk's first row in the input.
-void checkConversion(const Outputs<float>& got, const Outputs<double>& ref, Kind to, const EulerSeq& seq,
-                     const std::string& source, Checker& c, std::size_t base) {
-    switch (to) {
-        case Kind::quat:
-            for (std::size_t i = 0; i < got.q.size(); ++i)
-                c.add(compare::quat(got.q[i], ref.q[i], true), base + i, source);
-            break;
-        case Kind::matrix:
-            for (std::size_t i = 0; i < got.m.size(); ++i) c.add(compare::matrix(got.m[i], ref.m[i]), base + i, source);
-            break;
-        case Kind::rotvec:
-            for (std::size_t i = 0; i < got.v.size(); ++i) c.add(compare::rotvec(got.v[i], ref.v[i]), base + i, source);
-            break;
-        case Kind::axisAngle:
-            for (std::size_t i = 0; i < got.a.size(); ++i)
-                c.add(compare::axisAngle(got.a[i], ref.a[i]), base + i, source);
-            break;
-        case Kind::euler:
-            for (std::size_t i = 0; i < got.v.size(); ++i)
-                c.add(compare::euler(got.v[i], got.gimbal[i], ref.v[i], ref.gimbal[i], seq), base + i, source);
-            break;
-    }
-}
-
-/// The rows of `o` as floats: a view of o itself where the values go out as they are
-/// (quaternions, matrices, radians), else converted into `f`.
-std::span<const float> flatten(const Outputs<float>& o, Kind to, bool degrees, std::vector<float>& f) {
-    auto floats = [](const auto& v, std::size_t per) {
-        return std::span<const float>(reinterpret_cast<const float*>(v.data()), v.size() * per);
-    };
-    static_assert(sizeof(Mat3) == 36 && sizeof(Vec3) == 12 && sizeof(AxisAngle) == 16);
-    if (to == Kind::quat) return floats(o.q, 4);
-    if (to == Kind::matrix) return floats(o.m, 9);
-    if (!degrees) return to == Kind::axisAngle ? floats(o.a, 4) : floats(o.v, 3);
-    f.clear();
-    const float k = float(180.0 / std::numbers::pi);
-    switch (to) {
-        case Kind::quat:
-        case Kind::matrix: break;
-        case Kind::rotvec:
-        case Kind::euler:
-            for (auto& v : o.v) f.insert(f.end(), {v.x * k, v.y * k, v.z * k});
-            break;
-        case Kind::axisAngle:
-            for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * k});
-            break;
-    }
-    return f;
 }
 
 /// Two inputs read in step, chunk after chunk (the same number of rows from each; a reader
@@ -393,8 +123,8 @@ std::optional<std::size_t> pairedRows(const TableReader& ra, const TableReader& 
 
 int cmdConvert(const std::vector<std::string>& argv) {
     auto specs = withCommon({
-        {"from", 0, true, "input kind: quat, matrix, rotvec, axis-angle, euler", "KIND"},
-        {"to", 0, true, "output kind: quat, matrix, rotvec, axis-angle, euler", "KIND"},
+        {"from", 0, true, "input kind: " + kindNames(", ", ", "), "KIND"},
+        {"to", 0, true, "output kind: " + kindNames(", ", ", "), "KIND"},
         {"seq", 0, true,
          "Euler sequence as scipy names it: xyz (extrinsic) or XYZ (intrinsic), any of\nthe 12 axis orders (e.g. zxz, "
          "ZYX); required with euler",
@@ -410,25 +140,25 @@ int cmdConvert(const std::vector<std::string>& argv) {
                    "lock the third angle is 0 and a warning counts the rows."))
         return kOk;
     Args args(argv, specs);
-    Kind from = parseKind(args.required("from"), "from"), to = parseKind(args.required("to"), "to");
+    const KindInfo& from = parseKind(args.required("from"), "from");
+    const KindInfo& to = parseKind(args.required("to"), "to");
     EulerSeq seq;
-    if (from == Kind::euler || to == Kind::euler) seq = EulerSeq::parse(args.required("seq"));
+    if (from.euler || to.euler) seq = EulerSeq::parse(args.required("seq"));
     else if (args.flag("seq")) throw UsageError("--seq is only used with --from euler or --to euler");
     bool degrees = args.flag("degrees");
-    auto angles = [](Kind k) { return k == Kind::euler || k == Kind::rotvec || k == Kind::axisAngle; };
-    if (degrees && !angles(from) && !angles(to))
+    if (degrees && from.degrees == Degrees::none && to.degrees == Degrees::none)
         throw UsageError("--degrees is only used with Euler angles, rotation vectors or axis-angle (--from or --to)");
     Backend be(args);
 
     const std::string outPath = args.value("output", "-");
-    TableReader reader(args.value("input", "-"), {{columns(from)}, false, false, describe(from), true});
+    TableReader reader(args.value("input", "-"), {{from.columns()}, false, false, from.description, true});
     // Chunk after chunk (bounded memory) into a file; one pass where the output is a stream, or
     // a .npy whose row count is only known at the end of a CSV input.
     const bool npyOut = TableWriter::isNpy(outPath);
     std::size_t chunk = streamChunkRows();
     if (!streamableOutput(outPath) || (npyOut && !reader.totalRows())) chunk = std::numeric_limits<std::size_t>::max();
     std::optional<Checker> checker;
-    if (be.check()) checker.emplace(makeChecker(to));
+    if (be.check()) checker.emplace(to.checkWhat, to.tolerance());
     std::unique_ptr<TableWriter> writer;
     Table t;
     Inputs in;
@@ -437,16 +167,15 @@ int cmdConvert(const std::vector<std::string>& argv) {
     std::string firstLocked;
     while (reader.next(t, chunk)) {
         readInputs(t, from, degrees, in);
-        Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
-        if (checker)
-            checkConversion(out, convertCpu<double>(in, from, to, seq), to, seq, t.source, *checker, t.firstRow);
+        Outputs<float> out = be.cpu() ? convertCpuFloat(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
+        if (checker) checkRows(to, out, convertCpuDouble(in, from, to, seq), seq, t.source, *checker, t.firstRow);
         for (std::size_t i = 0; i < out.gimbal.size(); ++i)
             if (out.gimbal[i] && !locked++) firstLocked = t.where(i);
-        const std::span<const float> values = flatten(out, to, degrees, flat);
+        const std::span<const float> values = flatten(to, out, degrees, flat);
         if (!writer) {
             std::optional<std::size_t> rows;
             if (npyOut) rows = reader.totalRows() ? *reader.totalRows() : t.rows;
-            writer = std::make_unique<TableWriter>(outPath, columns(to), rows);
+            writer = std::make_unique<TableWriter>(outPath, to.columns(), rows);
         }
         writer->append(values);
     }
@@ -454,7 +183,7 @@ int cmdConvert(const std::vector<std::string>& argv) {
     if (locked)
         std::fprintf(stderr, "quatvk convert: warning: %zu row(s) at gimbal lock (third angle set to 0), first at %s\n",
                      locked, firstLocked.c_str());
-    if (!writer) writer = std::make_unique<TableWriter>(outPath, columns(to), std::optional<std::size_t>(0));
+    if (!writer) writer = std::make_unique<TableWriter>(outPath, to.columns(), std::optional<std::size_t>(0));
     writer->commit();
     return kOk;
 }

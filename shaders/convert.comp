@@ -29,7 +29,7 @@ QVK_IN4(0, inA)
 QVK_IN4(1, inB)
 #if QVK_IS(TO_MATRIX)
 QVK_OUT_MAT3X4(2, outM)
-#elif QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER)
+#elif QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER) || QVK_IS(TO_MRP)
 QVK_OUT_VEC3X4(2, outV)
 #else
 QVK_OUT_QUAT4(2, outQ)
@@ -65,7 +65,7 @@ vec4 quatB(uint g, uint k) { return (pc.bcast & 2u) != 0u ? inB(0u) : inB(4u * g
 // The four Vec3 of group g of input a or b.
 void vec3A(uint g, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) { qvk_unpack3(inA(3u * g), inA(3u * g + 1u), inA(3u * g + 2u), v0, v1, v2, v3); }
 void vec3B(uint g, out vec3 v0, out vec3 v1, out vec3 v2, out vec3 v3) { qvk_unpack3(inB(3u * g), inB(3u * g + 1u), inB(3u * g + 2u), v0, v1, v2, v3); }
-#if QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER)
+#if QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER) || QVK_IS(TO_MRP)
 void storeVec3(uint g, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
     vec4 a, b, c;
     qvk_pack3(v0, v1, v2, v3, a, b, c);
@@ -99,10 +99,12 @@ vec4 quat1(vec4 q) {
 #endif
 }
 #endif
-#if QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER)
+#if QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER) || QVK_IS(FROM_MRP)
 vec4 fromVec3(vec3 v) {
 #if QVK_IS(FROM_ROTVEC)
     return nan4(bad3(v), qvk_from_rotvec(v));
+#elif QVK_IS(FROM_MRP)
+    return nan4(bad3(v), qvk_from_mrp(v));
 #else
     return nan4(bad3(v), qvk_from_euler(v, axes(), intrinsicSeq()));
 #endif
@@ -110,6 +112,7 @@ vec4 fromVec3(vec3 v) {
 #endif
 vec3 rotate1(vec4 q, vec3 p) { return nan3(bad4(q) || bad3(p), qvk_rotate(q, p)); }
 vec3 toRotvec1(vec4 q) { return nan3(bad4(q), qvk_to_rotvec(q)); }
+vec3 toMrp1(vec4 q) { return nan3(bad4(q), qvk_to_mrp(q)); }
 vec3 toEuler1(vec4 q, out uint flag) {
     uint g;
     vec3 e = qvk_to_euler(q, axes(), intrinsicSeq(), uintBitsToFloat(pc.p2), g);
@@ -180,13 +183,15 @@ void main() {
     fromMatrix4(g);
 #elif QVK_IS(TO_ROTVEC)
     storeVec3(g, toRotvec1(quatA(g, 0u)), toRotvec1(quatA(g, 1u)), toRotvec1(quatA(g, 2u)), toRotvec1(quatA(g, 3u)));
+#elif QVK_IS(TO_MRP)
+    storeVec3(g, toMrp1(quatA(g, 0u)), toMrp1(quatA(g, 1u)), toMrp1(quatA(g, 2u)), toMrp1(quatA(g, 3u)));
 #elif QVK_IS(TO_EULER)
     uint f0, f1, f2, f3;
     vec3 e0 = toEuler1(quatA(g, 0u), f0), e1 = toEuler1(quatA(g, 1u), f1), e2 = toEuler1(quatA(g, 2u), f2),
          e3 = toEuler1(quatA(g, 3u), f3);
     storeVec3(g, e0, e1, e2, e3);
     flags[g] = f0 | (f1 << 8) | (f2 << 16) | (f3 << 24);
-#elif QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER)
+#elif QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER) || QVK_IS(FROM_MRP)
     vec3 v0, v1, v2, v3;
     vec3A(g, v0, v1, v2, v3);
     outQ(g, fromVec3(v0), fromVec3(v1), fromVec3(v2), fromVec3(v3));

@@ -18,6 +18,8 @@
 #define QVK_OP_FROM_AXIS_ANGLE 10
 #define QVK_OP_TO_EULER 11
 #define QVK_OP_FROM_EULER 12
-#define QVK_OP_COUNT 13
+#define QVK_OP_FROM_MRP 13
+#define QVK_OP_TO_MRP 14
+#define QVK_OP_COUNT 15
 
 #endif

@@ -251,6 +251,30 @@ vec4 qvk_from_rotvec(vec3 v) {
     return qvk_canonical(vec4(v * k, sc.y));
 }
 
+// Modified Rodrigues parameters p = axis * tan(angle / 4) of q/|q| with |p| <= 1 (scipy's as_mrp):
+// xyz / (|q| + w) of the canonical sign (w >= 0). No cancellation at any angle: at 180 degrees
+// (w -> 0) the denominator tends to |q|, at 0 to 2|q|. A zero quaternion gives NaN (0 / 0).
+vec3 qvk_to_mrp(vec4 q) {
+    q = qvk_rescale_ratio_canonical(q);  // largest component in [0.5, 4): |q|^2 cannot overflow
+    return q.xyz / (length(q) + q.w);
+}
+
+// The quaternion (w >= 0) of the MRP p: (2p, 1 - |p|^2) / (1 + |p|^2). Where |p| > 1 (angles
+// beyond 180 degrees) the shadow parameters -p / |p|^2 (the same rotation, length 1 / |p|) are used,
+// with |p| found from p scaled to a largest component of 1, so that no square overflows; |p|
+// beyond FLT_MAX gives a shadow of 0, the identity (the rotation by 360 degrees less 4 / |p| rad).
+vec4 qvk_from_mrp(vec3 p) {
+    float m = max(max(abs(p.x), abs(p.y)), abs(p.z));
+    if (m > 1.0) {
+        vec3 u = p / m;     // largest component 1
+        float l = length(u);  // in [1, sqrt 3]
+        float n = m * l;      // |p|
+        if (n > 1.0) p = -(u / l) / n;
+    }
+    float s = dot(p, p);  // <= 3
+    return qvk_canonical(vec4(2.0 * p, 1.0 - s) / (1.0 + s));
+}
+
 vec4 qvk_to_axis_angle(vec4 q) {
     q = qvk_rescale_ratio_canonical(q);
     float s = length(q.xyz);

@@ -291,7 +291,7 @@ const Command kCommands[] = {
     {"demo", cmdDemo, "a motion-capture session (or a BVH take) processed on the GPU, checked, with a report"},
     {"devices", cmdDevices, "list Vulkan devices, their limits, and the one quatvk would choose"},
     {"validate", cmdValidate, "run every GPU operation against the CPU reference; exit 1 if out of tolerance"},
-    {"convert", cmdConvert, "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles"},
+    {"convert", cmdConvert, "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles, MRPs"},
     {"compose", cmdCompose, "quaternion products a*b (b applied first)"},
     {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
     {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},

@@ -185,6 +185,9 @@ const KindInfo kKinds[] = {
      catalog::entry(Op::toEuler).metric, Degrees::each, false, true, readVec3<Degrees::each>, eulerToQuatGpu,
      eulerToQuatCpu<float>, eulerToQuatCpu<double>, eulerFromQuatGpu, eulerFromQuatCpu<float>,
      eulerFromQuatCpu<double>},
+    {"mrp", "modified Rodrigues parameters (x,y,z)", "MRP components", Op::fromMrp, Op::toMrp,
+     catalog::entry(Op::toMrp).metric, Degrees::none, false, false, readVec3<Degrees::none>,
+     QVK_KIND_TO(Vec3, fromMrp), QVK_KIND_FROM(Vec3, toMrp)},
 };
 // clang-format on
 

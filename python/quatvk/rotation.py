@@ -15,7 +15,7 @@ Differences from scipy (see docs/guide/python.md):
   (|R^T R - I| > 0.05); scipy returns some rotation for any matrix.
 - Gimbal lock in ``as_euler`` is detected within 1e-6 rad (scipy: 1e-7), with scipy's warning
   and rule (third angle 0).
-- Not provided: ``as_mrp``/``from_mrp``, ``approx_equal``, ``reduce``, ``create_group``,
+- Not provided: ``approx_equal``, ``reduce``, ``create_group``,
   ``__pow__``, ``align_vectors(return_sensitivity=True)``; ``RotationSpline.interpolator``
   (a PPoly in scipy; quatvk keeps the fit in a RotationSplines).
 - ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
@@ -26,6 +26,7 @@ import warnings
 import numpy as np
 
 from . import _quatvk as _q
+from . import _mrp
 
 __all__ = ["Rotation", "Slerp", "RotationSpline"]
 
@@ -129,6 +130,12 @@ class Rotation:
         return cls._wrap(_q.from_rotvec(v, degrees=degrees, ctx=ctx), ctx)
 
     @classmethod
+    def from_mrp(cls, mrp, *, ctx=None):
+        """From modified Rodrigues parameters (3,) or (N, 3), any finite p; scipy's sign (w < 0
+        beyond 180 degrees, |p| > 1). NaN or infinity raise ValueError."""
+        return cls._wrap(_mrp.quat_from_mrp(_real(mrp, "mrp"), ctx), ctx)
+
+    @classmethod
     def from_euler(cls, seq, angles, degrees=False, *, ctx=None):
         """From Euler angles, scipy's sequences: 1 to 3 axes, 'xyz' extrinsic, 'XYZ' intrinsic
         (w >= 0). angles: float / (N,) / (N, 1) for one axis, (k,) or (N, k) for k axes."""
@@ -229,6 +236,10 @@ class Rotation:
     def as_rotvec(self, degrees=False):
         """Rotation vectors (3,) or (N, 3), angle in [0, pi] (degrees if degrees=True)."""
         return _q.to_rotvec(self._arg(), degrees=degrees, ctx=self._ctx)
+
+    def as_mrp(self):
+        """Modified Rodrigues parameters (3,) or (N, 3), |p| <= 1 (scipy's as_mrp)."""
+        return _mrp.mrp_of(self._arg(), self._ctx)
 
     def as_euler(self, seq, degrees=False):
         """Euler angles (3,) or (N, 3) in a 3-axis sequence, scipy's ranges; at gimbal lock the

@@ -137,6 +137,7 @@ Interp parseInterp(const std::string& fn, const std::string& s);
 Extrapolate parseExtrapolate(const std::string& fn, const std::string& s);
 
 void bindOps(py::module_& m);
+void bindMrp(py::module_& m);  ///< to_mrp, from_mrp (before bindOps: it binds the catalog rows without one)
 void bindAlign(py::module_& m);
 void bindTracks(py::module_& m);
 

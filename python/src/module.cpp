@@ -832,6 +832,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
         "converted (copied), "
         "and for slerp / nlerp when the value checks ran ('before', 'after', 'skipped').");
 
+    bindMrp(m);
     bindOps(m);
     bindAlign(m);
     bindTracks(m);

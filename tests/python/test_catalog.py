@@ -37,7 +37,7 @@ def _one_input(name):
     q /= np.linalg.norm(q)
     if name.startswith("from_matrix"):
         return (quatvk.to_matrix(q),)
-    if name in ("from_rotvec", "from_euler"):
+    if name in ("from_rotvec", "from_euler", "from_mrp"):
         return (np.array([[0.1, 0.2, 0.3]], np.float32),) + (("xyz",) if name == "from_euler" else ())
     if name == "from_axis_angle":
         return (np.array([[1, 0, 0, 0.5]], np.float32),)

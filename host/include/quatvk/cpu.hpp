@@ -64,6 +64,14 @@ void toEuler(std::span<const QuatT<T>> q, EulerSeq seq, std::span<Vec3T<T>> angl
              std::span<std::uint8_t> gimbal = {});
 template <class T> void fromEuler(std::span<const Vec3T<T>> angles, EulerSeq seq, std::span<QuatT<T>> out);
 
+/// Modified Rodrigues parameters p = axis * tan(angle / 4) of q/|q| (scipy's as_mrp): the
+/// rotation's parameters with |p| <= 1, those of the canonical sign (w >= 0): xyz / (1 + w) of the
+/// unit quaternion. At 180 degrees |p| = 1 (w = 0: the canonical rule picks between p and -p).
+template <class T> void toMrp(std::span<const QuatT<T>> q, std::span<Vec3T<T>> out);
+/// The unit quaternion (w >= 0) of the modified Rodrigues parameters p (scipy's from_mrp, then
+/// the canonical sign): (2p, 1 - |p|^2) / (1 + |p|^2). Any finite p: |p| > 1 is a rotation beyond
+/// 180 degrees (p and its shadow -p / |p|^2 give the same rotation).
+template <class T> void fromMrp(std::span<const Vec3T<T>> p, std::span<QuatT<T>> out);
 /// Canonical sign: w > 0, or for w == 0 the first non-zero of x, y, z positive.
 template <class T> QuatT<T> canonical(QuatT<T> q);
 

@@ -27,5 +27,9 @@ void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> o
 void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles,
              std::span<std::uint8_t> gimbal = {});
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out);
+/// Modified Rodrigues parameters of q/|q| with |p| <= 1 (cpu::toMrp).
+void toMrp(Context& ctx, std::span<const Quat> q, std::span<Vec3> out);
+/// Quaternions (w >= 0) of modified Rodrigues parameters, any finite p (cpu::fromMrp).
+void fromMrp(Context& ctx, std::span<const Vec3> p, std::span<Quat> out);
 
 }  // namespace quatvk::gpu

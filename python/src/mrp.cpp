@@ -1,0 +1,67 @@
+// quatvk.to_mrp / quatvk.from_mrp: modified Rodrigues parameters (the catalog rows toMrp, fromMrp).
+#include <string>
+
+#include "bind.hpp"
+#include "quatvk/cpu.hpp"
+#include "quatvk/ops.hpp"
+
+namespace quatvk::py_bind {
+
+void bindMrp(py::module_& m) {
+    auto call = [](const std::shared_ptr<QvkContext>& c, auto gpuFn, auto cpuFn) {
+        if (c->cpu()) cpuFn();
+        else gpuFn(c->gpu());
+    };
+    m.def(
+        "to_mrp",
+        [call](const py::object& q, const py::object& ctx) {
+            const char* fn = "to_mrp";
+            lastCall() = {};
+            auto c = resolve(ctx);
+            In a = input(q, fn, "q", Item::quat);
+            py::array out = output(a.single, a.n, {3});
+            const std::span<Vec3> o(outPtr<Vec3>(out), a.n);
+            {
+                NoGil nogil;
+                checkQuats(a, fn);
+                call(
+                    c, [&](Context& g) { gpu::toMrp(g, a.span<Quat>(), o); },
+                    [&] { cpu::toMrp<float>(a.span<Quat>(), o); });
+            }
+            return out;
+        },
+        py::arg("q"), py::kw_only(), py::arg("ctx") = py::none(),
+        R"doc(Modified Rodrigues parameters p = axis * tan(angle / 4) of quaternions q (4,) or (N, 4): (3,) or (N, 3).
+
+The parameters with |p| <= 1 (scipy's as_mrp), of the canonical sign (w >= 0): xyz / (1 + w) of
+the unit quaternion; at 180 degrees (w = 0) |p| = 1, and of p and -p (the same rotation) the one
+whose first non-zero component is positive. Raises ValueError for NaN/infinity or a zero
+quaternion. float32 C-contiguous input is read in place.)doc");
+    m.def(
+        "from_mrp",
+        [call](const py::object& p, const py::object& ctx) {
+            const char* fn = "from_mrp";
+            lastCall() = {};
+            auto c = resolve(ctx);
+            In a = input(p, fn, "mrp", Item::vec3);
+            py::array out = output(a.single, a.n, {4});
+            const std::span<Quat> o(outPtr<Quat>(out), a.n);
+            {
+                NoGil nogil;
+                checkFinite(a, fn);
+                call(
+                    c, [&](Context& g) { gpu::fromMrp(g, a.span<Vec3>(), o); },
+                    [&] { cpu::fromMrp<float>(a.span<Vec3>(), o); });
+            }
+            return out;
+        },
+        py::arg("mrp"), py::kw_only(), py::arg("ctx") = py::none(),
+        R"doc(Quaternions (w >= 0) of modified Rodrigues parameters mrp (3,) or (N, 3): (4,) or (N, 4).
+
+(2p, 1 - |p|^2) / (1 + |p|^2) (scipy's from_mrp), then the canonical sign. Any finite p: |p| > 1
+is a rotation beyond 180 degrees (scipy's from_mrp then gives w < 0; quatvk.Rotation.from_mrp
+keeps scipy's sign). Raises ValueError for NaN or infinity, naming the row. float32 C-contiguous
+input is read in place.)doc");
+}
+
+}  // namespace quatvk::py_bind

@@ -46,7 +46,7 @@ double diff(const Quatd& a, const Quatd& b) {
 
 }  // namespace
 
-TEST_CASE("cpu: MRP closed forms at 0, 1e-7 rad, 90 and 180 degrees, |p| = 1", "[cpu][mrp]") {
+TEST_CASE("cpu: MRP closed forms at 0 and 1e-7 rad and 90 and 180 degrees and |p| = 1", "[cpu][mrp]") {
     CHECK(diff(mrpOf({0, 0, 0, 1}), {0, 0, 0}) == 0);
     CHECK(diff(mrpOf({0, 0, 0, -1}), {0, 0, 0}) == 0);
     // 1e-7 rad about x: p = tan(2.5e-8), relative accuracy kept (no 1 - cos cancellation).
@@ -56,7 +56,7 @@ TEST_CASE("cpu: MRP closed forms at 0, 1e-7 rad, 90 and 180 degrees, |p| = 1", "
     CHECK(tiny.z == 0);
     const Quatd qt = quatOf({2.5e-8, 0, 0});
     CHECK(qt.x == Approx(std::sin(5e-8)).epsilon(1e-14));
-    CHECK(qt.w == Approx(1).epsilon(1e-15));
+    CHECK(qt.w == Approx(std::cos(5e-8)).epsilon(1e-15));
     // 90 degrees about z: p = tan(pi / 8) z.
     CHECK(diff(mrpOf(about(0, 0, 1, kPi / 2)), {0, 0, std::tan(kPi / 8)}) <= 1e-15);
     CHECK(diff(quatOf({0, 0, std::tan(kPi / 8)}), about(0, 0, 1, kPi / 2)) <= 1e-15);
@@ -70,7 +70,7 @@ TEST_CASE("cpu: MRP closed forms at 0, 1e-7 rad, 90 and 180 degrees, |p| = 1", "
     CHECK(near.z == Approx(1 - 1e-9).epsilon(1e-15));
 }
 
-TEST_CASE("cpu: MRP of q and -q agree; fromMrp(toMrp(q)) is the canonical q; beyond 180 degrees", "[cpu][mrp]") {
+TEST_CASE("cpu: MRP of q and -q agree and fromMrp(toMrp(q)) is the canonical q even beyond 180 degrees", "[cpu][mrp]") {
     for (const Quatd& q : quatvk_test::randomQuatsd(200, 41)) {
         const Vec3d p = mrpOf(q), pn = mrpOf({-q.x, -q.y, -q.z, -q.w});
         CHECK(diff(p, pn) == 0);
@@ -90,7 +90,7 @@ TEST_CASE("cpu: MRP of q and -q agree; fromMrp(toMrp(q)) is the canonical q; bey
     CHECK(diff(quatOf({3e38, 3e38, 3e38}), {0, 0, 0, 1}) <= 1e-15);
 }
 
-TEST_CASE("cpu: MRP of non-finite input is NaN, of a zero quaternion NaN; sizes are checked", "[cpu][mrp]") {
+TEST_CASE("cpu: MRP of non-finite input or a zero quaternion is NaN and sizes are checked", "[cpu][mrp]") {
     const double inf = std::numeric_limits<double>::infinity(), nan = std::nan("");
     CHECK(std::isnan(quatOf({inf, 0, 0}).w));
     CHECK(std::isnan(quatOf({0, nan, 0}).x));
@@ -130,7 +130,7 @@ std::vector<Vec3> mrps(std::size_t n, unsigned seed) {
 
 }  // namespace
 
-TEST_CASE("gpu: toMrp and fromMrp against the CPU reference, N = 0, 1 and not a multiple of the group",
+TEST_CASE("gpu: toMrp and fromMrp against the CPU reference for N = 0 or 1 or not a multiple of the group",
           "[gpu][mrp]") {
     Context& ctx = quatvk_test::gpu();
     for (std::size_t n : {0, 1, 3, 5, 255, 256, 257, 1000}) {
@@ -158,7 +158,7 @@ TEST_CASE("gpu: toMrp and fromMrp against the CPU reference, N = 0, 1 and not a 
     }
 }
 
-TEST_CASE("gpu: MRP of q and -q are the same bits; non-finite input gives NaN", "[gpu][mrp]") {
+TEST_CASE("gpu: MRP of q and -q are the same bits and non-finite input gives NaN", "[gpu][mrp]") {
     Context& ctx = quatvk_test::gpu();
     std::vector<Quat> q = quatvk_test::randomQuats(300, 77), qn(q.size());
     for (std::size_t i = 0; i < q.size(); ++i) qn[i] = {-q[i].x, -q[i].y, -q[i].z, -q[i].w};

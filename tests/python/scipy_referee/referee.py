@@ -42,7 +42,6 @@ KNOWN_FAILURES = {
     "test_rotation.py::test_align_vectors_scaled_weights",
     "test_rotation.py::test_from_matrix_ortho_output",
     "test_rotation.py::test_len_and_bool",
-    "test_rotation.py::test_past_180_degree_rotation",
     "test_rotation.py::test_reduction_no_indices",
     "test_rotation.py::test_reduction_none_indices",
     "test_rotation.py::test_reduction_scalar_calculation",

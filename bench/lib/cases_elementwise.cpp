@@ -315,6 +315,7 @@ const char* whatOf(catalog::Metric m) {
         case catalog::Metric::axis_angle: return "axis-angle";
         case catalog::Metric::euler: return "Euler angles (xyz)";
         case catalog::Metric::point: return "rotated points (relative)";
+        case catalog::Metric::mrp: return "MRP components";
     }
     return "values";
 }

@@ -27,7 +27,7 @@ enum class Form : std::uint8_t { unary, unary_angles, multiply, rotate, to_euler
 /// An item type of an input or output; none: no second input.
 enum class Item : std::uint8_t { none, quat, vec3, mat3, axis_angle };
 /// The error measure (quatvk::compare): quat (either sign), quat_w (canonical sign), ...
-enum class Metric : std::uint8_t { quat, quat_w, matrix, rotvec, axis_angle, euler, point };
+enum class Metric : std::uint8_t { quat, quat_w, matrix, rotvec, axis_angle, euler, point, mrp };
 
 template <class T> constexpr Item itemOf();
 template <> constexpr Item itemOf<void>() { return Item::none; }

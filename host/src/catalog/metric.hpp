@@ -11,6 +11,7 @@ namespace quatvk::catalog {
 inline double errorOf(Metric m, const Quat& g, const Quatd& r) { return compare::quat(g, r, m == Metric::quat_w); }
 inline double errorOf(Metric, const Mat3& g, const Mat3d& r) { return compare::matrix(g, r); }
 inline double errorOf(Metric m, const Vec3& g, const Vec3d& r) {
+    // mrp: compare::point, absolute for toMrp's |p| <= 1
     return m == Metric::rotvec ? compare::rotvec(g, r) : compare::point(g, r);
 }
 inline double errorOf(Metric, const AxisAngle& g, const AxisAngled& r) { return compare::axisAngle(g, r); }

@@ -25,7 +25,7 @@ Differences from scipy (see docs/guide/python.md):
 - scipy 1.16's ``from_quat(scalar_first=)``, ``as_quat(canonical=, scalar_first=)``, ``r ** p``,
   ``approx_equal``, ``random(rng=)``, ``from_davenport`` and ``as_davenport`` are provided
   (python/quatvk/_scipy116.py).
-- Not provided: ``from_mrp``; ``RotationSpline.interpolator`` (a PPoly in scipy; quatvk keeps
+- Not provided: ``RotationSpline.interpolator`` (a PPoly in scipy; quatvk keeps
   the fit in a RotationSplines).
 - ``RotationSpline`` raises ValueError for a NaN query time (scipy returns NaN).
 """
@@ -38,6 +38,7 @@ from . import _groups
 from . import _quatvk as _q
 from . import _scipy116 as _s116
 from ._align_stats import align_stats as _align_stats
+from . import _mrp
 
 __all__ = ["Rotation", "Slerp", "RotationSpline"]
 
@@ -141,6 +142,12 @@ class Rotation:
         if v.ndim not in (1, 2) or v.shape[-1] != 3:
             raise ValueError(f"Expected `rot_vec` to have shape (3,) or (N, 3), got {v.shape}")
         return cls._wrap(_q.from_rotvec(v, degrees=degrees, ctx=ctx), ctx)
+
+    @classmethod
+    def from_mrp(cls, mrp, *, ctx=None):
+        """From modified Rodrigues parameters (3,) or (N, 3), any finite p; scipy's sign (w < 0
+        beyond 180 degrees, |p| > 1). NaN or infinity raise ValueError."""
+        return cls._wrap(_mrp.quat_from_mrp(_real(mrp, "mrp"), ctx), ctx)
 
     @classmethod
     def from_euler(cls, seq, angles, degrees=False, *, ctx=None):
@@ -259,12 +266,8 @@ class Rotation:
         return _q.to_rotvec(self._arg(), degrees=degrees, ctx=self._ctx)
 
     def as_mrp(self):
-        """Modified Rodrigues parameters (3,) or (N, 3), float64, scipy's: the representative with
-        |p| <= 1 (rotation angle <= pi), p = sign(w) (x, y, z) / (1 + |w|), from the stored
-        quaternions on the host (no library call)."""
-        q = self._out(self._quat).astype(np.float64)
-        sign = np.where(q[..., 3:] < 0, -1.0, 1.0)
-        return sign * q[..., :3] / (1 + sign * q[..., 3:])
+        """Modified Rodrigues parameters (3,) or (N, 3), |p| <= 1 (scipy's as_mrp)."""
+        return _mrp.mrp_of(self._arg(), self._ctx)
 
     def as_euler(self, seq, degrees=False):
         """Euler angles (3,) or (N, 3) in a 3-axis sequence, scipy's ranges; at gimbal lock the

@@ -37,12 +37,6 @@ SKIPS = {
 # Tests quatvk does not pass yet (file::name, parametrised cases by their full id or by the bare
 # name for all of them). Each is reported as XFAIL; one that passes is an error (strict).
 KNOWN_FAILURES = {
-    "test_rotation.py::test_from_1d_single_mrp",
-    "test_rotation.py::test_from_2d_single_mrp",
-    "test_rotation.py::test_from_generic_mrp",
-    "test_rotation.py::test_malformed_1d_from_mrp",
-    "test_rotation.py::test_malformed_2d_from_mrp",
-    "test_rotation.py::test_mrp_calc_pipeline",
 }
 
 

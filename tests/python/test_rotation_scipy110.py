@@ -124,7 +124,7 @@ def test_as_mrp_as_scipy(ctx):
     q[:3] = [[1, 0, 0, 0], [0, 0, 0, -1], [0, 0.6, 0, -0.8]]  # 180 degrees, identity with w < 0, w < 0
     r = Rotation.from_quat(q, ctx=ctx)
     mrp = r.as_mrp()
-    assert mrp.shape == (100, 3) and mrp.dtype == np.float64
-    np.testing.assert_allclose(mrp, SR.from_quat(q).as_mrp(), atol=4e-7)
-    assert np.all(np.linalg.norm(mrp, axis=1) <= 1 + 1e-7)
+    assert mrp.shape == (100, 3) and mrp.dtype == np.float32  # float32 as the other as_* (kMrpTol)
+    np.testing.assert_allclose(mrp, SR.from_quat(q).as_mrp(), atol=2e-6)
+    assert np.all(np.linalg.norm(mrp, axis=1) <= 1 + 2e-6)
     assert r[5].as_mrp().shape == (3,)

@@ -36,8 +36,7 @@ SKIPS = {
 
 # Tests quatvk does not pass yet (file::name, parametrised cases by their full id or by the bare
 # name for all of them). Each is reported as XFAIL; one that passes is an error (strict).
-KNOWN_FAILURES = {
-}
+KNOWN_FAILURES = set()  # every test passes on the default device and on the CPU reference
 
 
 def _magnitude(*arrays):

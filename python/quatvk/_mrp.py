@@ -1,6 +1,5 @@
 """Modified Rodrigues parameters for ``Rotation.from_mrp`` / ``Rotation.as_mrp`` (scipy 1.10): the
 library's ``from_mrp`` / ``to_mrp`` (canonical sign, w >= 0), with scipy's signs put back."""
-import numpy as np
 
 from . import _quatvk as _q
 
@@ -10,24 +9,11 @@ def quat_from_mrp(mrp, ctx):
     xyz points along p (w < 0 for |p| > 1, a rotation beyond 180 degrees)."""
     if mrp.ndim not in (1, 2) or mrp.shape[-1] != 3:
         raise ValueError(f"Expected `mrp` to have shape (3,) or (N, 3), got {mrp.shape}")
-    q = _q.from_mrp(mrp, ctx=ctx)
-    p = mrp.reshape(-1, 3).astype(np.float64)
-    rows = q.reshape(-1, 4)
-    along = np.einsum("ij,ij->i", rows[:, :3].astype(np.float64), p)
-    # xyz of a huge |p| may round to 0: then scipy's w = -1
-    flip = (along < 0) | ((along == 0) & (np.einsum("ij,ij->i", p, p) > 1))
-    rows[flip] *= -1
-    return q
+    return _q.from_mrp(mrp, scipy_sign=True, ctx=ctx)
 
 
 def mrp_of(quat, ctx):
     """MRPs (|p| <= 1) of quaternions (4,) or (N, 4) as scipy's as_mrp gives them: of the sign with
     w >= 0; at w == 0 (180 degrees, p and -p the same rotation) xyz as stored (to_mrp's canonical
     rule may pick -xyz there)."""
-    p = _q.to_mrp(quat, ctx=ctx)
-    rows, prow = quat.reshape(-1, 4), p.reshape(-1, 3)
-    half = rows[:, 3] == 0
-    if half.any():
-        flip = half & (np.einsum("ij,ij->i", prow.astype(np.float64), rows[:, :3].astype(np.float64)) < 0)
-        prow[flip] *= -1
-    return p
+    return _q.to_mrp(quat, scipy_sign=True, ctx=ctx)

@@ -52,8 +52,8 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
 
     // Records: exactly the ten fields, the types right, the backends from the documented set.
     REQUIRE(j["results"].is_array());
-    const std::set<std::string> fields = {"op",     "backend",     "n",        "device_ms",        "wall_ms", "host_ms",
-                                          "e2e_ms", "items_per_s", "gb_per_s", "roofline_fraction"};
+    const std::set<std::string> fields = {"op",      "backend", "n",           "device_ms", "wall_ms",
+                                          "host_ms", "e2e_ms",  "items_per_s", "gb_per_s",  "roofline_fraction"};
     const std::set<std::string> backends = {"gpu", "cpu_ref", "glm", "eigen", "plain_loop"};
     std::set<std::string> ops, backendsAt1024;
     for (const auto& rec : j["results"]) {
@@ -74,8 +74,7 @@ TEST_CASE("cli: bench --quick --ops to_matrix --sizes 1024 writes the documented
         if (rec["device_ms"].is_number())
             CHECK(rec["host_ms"].get<double>() ==
                   Approx(std::max(0.0, rec["wall_ms"].get<double>() - rec["device_ms"].get<double>())));
-        else
-            CHECK(rec["host_ms"].is_null());
+        else CHECK(rec["host_ms"].is_null());
         CHECK(rec["wall_ms"].is_number());  // every record has a measured time
         ops.insert(rec["op"].get<std::string>());
         if (rec["op"] == "to_matrix") {

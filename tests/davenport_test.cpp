@@ -119,8 +119,8 @@ TEST_CASE("cpu: Davenport angles of basis axes are the Euler angles of the seque
         for (std::size_t i = 0; i < in.size(); ++i) {
             INFO(seq.name() << " item " << i);
             REQUIRE(gd[i] == ge[i]);
-            worst = std::max({worst, wrapDiff(dav[i].x, eul[i].x), wrapDiff(dav[i].y, eul[i].y),
-                              wrapDiff(dav[i].z, eul[i].z)});
+            worst = std::max(
+                {worst, wrapDiff(dav[i].x, eul[i].x), wrapDiff(dav[i].y, eul[i].y), wrapDiff(dav[i].z, eul[i].z)});
         }
         INFO(seq.name());
         CHECK(worst <= 1e-12);

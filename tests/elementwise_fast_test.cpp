@@ -304,7 +304,8 @@ TEST_CASE(
             }
         }
     // Results went straight into the callers' arrays where the device imports host memory.
-    if (quatvk::detail::implOf(direct).dev.hostImport) CHECK(quatvk::detail::implOf(direct).counters.outputImports > outImports0);
+    if (quatvk::detail::implOf(direct).dev.hostImport)
+        CHECK(quatvk::detail::implOf(direct).counters.outputImports > outImports0);
     CHECK(quatvk::detail::implOf(noImport).counters.outputImports == 0u);
     CHECK(quatvk::detail::implOf(staged).counters.outputImports == 0u);
 }
@@ -320,7 +321,8 @@ TEST_CASE("element-wise: in-place output into the caller's array, and aliasing i
     const std::uint64_t imports0 = quatvk::detail::implOf(ctx).counters.outputImports;
     gpu::normalize(ctx, q, out);
     CHECK_FALSE(unwritten(out));
-    if (quatvk::detail::implOf(ctx).dev.hostImport) CHECK(quatvk::detail::implOf(ctx).counters.outputImports == imports0 + 1);
+    if (quatvk::detail::implOf(ctx).dev.hostImport)
+        CHECK(quatvk::detail::implOf(ctx).counters.outputImports == imports0 + 1);
     gpu::normalize(ctx, alias, alias);  // the same array as input and output
     CHECK(bytes(alias) == bytes(out));
     CHECK(maxDiff(fl(out), fl(ref), 4 * n, 4, std::vector<bool>(n, false)) <= 2e-6);

@@ -77,7 +77,9 @@ struct Counter {
     Context::Impl& impl;
     std::uint64_t imports0, fallbacks0;
     explicit Counter(Context& c)
-        : impl(quatvk::detail::implOf(c)), imports0(impl.counters.hostImports), fallbacks0(impl.counters.hostImportFallbacks) {}
+        : impl(quatvk::detail::implOf(c)),
+          imports0(impl.counters.hostImports),
+          fallbacks0(impl.counters.hostImportFallbacks) {}
     std::uint64_t imports() const { return impl.counters.hostImports - imports0; }
     std::uint64_t fallbacks() const { return impl.counters.hostImportFallbacks - fallbacks0; }
 };

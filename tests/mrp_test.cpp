@@ -107,9 +107,17 @@ namespace {
 /// Quaternions that stress toMrp: random ones, of either sign and any scale, and w near 0 and 1.
 std::vector<Quat> mrpQuats(std::size_t n, unsigned seed) {
     std::vector<Quat> q = quatvk_test::randomQuats(n, seed);
-    const Quat special[] = {{0, 0, 0, 1},    {0, 0, 0, -1},       {1, 0, 0, 0},     {-1, 0, 0, 0},
-                            {0, 0.6f, -0.8f, 0}, {0, 0, 1, 1e-7f}, {0, 0, 1, -1e-7f}, {1e-7f, 0, 0, 1},
-                            {0.5f, 0.5f, 0.5f, 0.5f}, {3e30f, 1e30f, 0, 2e30f}, {3e-30f, 0, 1e-30f, -2e-30f}};
+    const Quat special[] = {{0, 0, 0, 1},
+                            {0, 0, 0, -1},
+                            {1, 0, 0, 0},
+                            {-1, 0, 0, 0},
+                            {0, 0.6f, -0.8f, 0},
+                            {0, 0, 1, 1e-7f},
+                            {0, 0, 1, -1e-7f},
+                            {1e-7f, 0, 0, 1},
+                            {0.5f, 0.5f, 0.5f, 0.5f},
+                            {3e30f, 1e30f, 0, 2e30f},
+                            {3e-30f, 0, 1e-30f, -2e-30f}};
     for (std::size_t i = 0; i < n && i < std::size(special); ++i) q[i * 7 % n] = special[i];
     for (std::size_t i = 1; i < n; i += 3) q[i] = {-q[i].x, -q[i].y, -q[i].z, -q[i].w};
     return q;

@@ -265,7 +265,8 @@ TEST_CASE("staging pipeline: large calls are cut into pipelineBatchBytes batches
           "[gpu][staging]") {
     Context direct = quatvk_test::makeContext({});
     Context staged = stagedContext(0, false);
-    quatvk::detail::implOf(staged).tuning.pipelineBatchBytes = 64 << 10;  // 64 KiB: about 40 batches for 50000 toMatrix items
+    quatvk::detail::implOf(staged).tuning.pipelineBatchBytes =
+        64 << 10;  // 64 KiB: about 40 batches for 50000 toMatrix items
     const std::size_t n = 50001;
     for (const Case& c : cases()) {
         if (std::string(c.name) != "toMatrix" && std::string(c.name) != "slerp") continue;

@@ -329,7 +329,8 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
             INFO(name << " path " << int(path));
             quatvk::Context ctx = quatvk_test::makeContext(opt);
-            quatvk::detail::implOf(ctx).tuning.importMinBytes = 0;  // every chunk's results written in place where it can be
+            quatvk::detail::implOf(ctx).tuning.importMinBytes =
+                0;  // every chunk's results written in place where it can be
             KeyframeTracks tr{d.koff, d.times, d.keys};
             std::vector<Quat> out(d.qt.size());
             quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);

@@ -28,9 +28,8 @@ template <Degrees D> void readVec3(const Table& t, bool degrees, Inputs& in) {
         if (!degrees) return;
         if (in.vs.empty()) in.vs.assign(in.v.begin(), in.v.end());
         for (auto& v : in.vs)
-            v = D == Degrees::rotvec
-                    ? rotvecRadiansFromDegrees(v.x, v.y, v.z)
-                    : Vec3{radiansFromDegrees(v.x), radiansFromDegrees(v.y), radiansFromDegrees(v.z)};
+            v = D == Degrees::rotvec ? rotvecRadiansFromDegrees(v.x, v.y, v.z)
+                                     : Vec3{radiansFromDegrees(v.x), radiansFromDegrees(v.y), radiansFromDegrees(v.z)};
         in.v = in.vs;
     }
 }
@@ -116,33 +115,33 @@ template <class T> void quatFromQuatCpu(std::span<const QuatT<T>> q, const Euler
 
 /// The three conversions (GPU, CPU float, CPU double) of a kind whose rows are items I (O) converted
 /// to (from) quaternions by the unary catalog operation `api` (gpu::api, cpu::api<T>).
-#define QVK_KIND_TO(I, api)                                                                         \
-    [](Context& ctx, const Inputs& in, const EulerSeq&, OutVec<Quat>& q) {                          \
-        q.resize(view<I>(in).size());                                                               \
-        gpu::api(ctx, view<I>(in), q);                                                              \
-    },                                                                                              \
-        [](const Inputs& in, const EulerSeq&, std::vector<Quat>& q) {                               \
-            auto x = cast<float>(view<I>(in));                                                      \
-            q.resize(x.size());                                                                     \
-            cpu::api<float>(x, q);                                                                  \
-        },                                                                                          \
-        [](const Inputs& in, const EulerSeq&, std::vector<Quatd>& q) {                              \
-            auto x = cast<double>(view<I>(in));                                                     \
-            q.resize(x.size());                                                                     \
-            cpu::api<double>(x, q);                                                                 \
+#define QVK_KIND_TO(I, api)                                                \
+    [](Context& ctx, const Inputs& in, const EulerSeq&, OutVec<Quat>& q) { \
+        q.resize(view<I>(in).size());                                      \
+        gpu::api(ctx, view<I>(in), q);                                     \
+    },                                                                     \
+        [](const Inputs& in, const EulerSeq&, std::vector<Quat>& q) {      \
+            auto x = cast<float>(view<I>(in));                             \
+            q.resize(x.size());                                            \
+            cpu::api<float>(x, q);                                         \
+        },                                                                 \
+        [](const Inputs& in, const EulerSeq&, std::vector<Quatd>& q) {     \
+            auto x = cast<double>(view<I>(in));                            \
+            q.resize(x.size());                                            \
+            cpu::api<double>(x, q);                                        \
         }
-#define QVK_KIND_FROM(O, api)                                                                       \
-    [](Context& ctx, std::span<const Quat> q, const EulerSeq&, Outputs<float>& out) {               \
-        slot<O>(out).resize(q.size());                                                              \
-        gpu::api(ctx, q, slot<O>(out));                                                             \
-    },                                                                                              \
-        [](std::span<const Quat> q, const EulerSeq&, Outputs<float>& out) {                         \
-            slot<O>(out).resize(q.size());                                                          \
-            cpu::api<float>(q, slot<O>(out));                                                       \
-        },                                                                                          \
-        [](std::span<const Quatd> q, const EulerSeq&, Outputs<double>& out) {                       \
-            slot<O>(out).resize(q.size());                                                          \
-            cpu::api<double>(q, slot<O>(out));                                                      \
+#define QVK_KIND_FROM(O, api)                                                         \
+    [](Context& ctx, std::span<const Quat> q, const EulerSeq&, Outputs<float>& out) { \
+        slot<O>(out).resize(q.size());                                                \
+        gpu::api(ctx, q, slot<O>(out));                                               \
+    },                                                                                \
+        [](std::span<const Quat> q, const EulerSeq&, Outputs<float>& out) {           \
+            slot<O>(out).resize(q.size());                                            \
+            cpu::api<float>(q, slot<O>(out));                                         \
+        },                                                                            \
+        [](std::span<const Quatd> q, const EulerSeq&, Outputs<double>& out) {         \
+            slot<O>(out).resize(q.size());                                            \
+            cpu::api<double>(q, slot<O>(out));                                        \
         }
 
 void eulerToQuatGpu(Context& ctx, const Inputs& in, const EulerSeq& seq, OutVec<Quat>& q) {
@@ -211,8 +210,9 @@ const KindInfo kKinds[] = {
 // clang-format on
 
 /// The error of output row i against its reference by the kind's metric.
-template <class O> void addErrors(const KindInfo& k, const OutVec<O>& got, const auto& ref, const std::string& source,
-                                  Checker& c, std::size_t base) {
+template <class O>
+void addErrors(const KindInfo& k, const OutVec<O>& got, const auto& ref, const std::string& source, Checker& c,
+               std::size_t base) {
     for (std::size_t i = 0; i < got.size(); ++i) c.add(catalog::errorOf(k.metric, got[i], ref[i]), base + i, source);
 }
 
@@ -231,8 +231,7 @@ std::string kindNames(const char* sep, const char* last) {
 const KindInfo& parseKind(const std::string& s, const char* opt) {
     for (const KindInfo& k : kinds())
         if (s == k.name) return k;
-    throw UsageError(std::string("--") + opt + ": unknown kind '" + s + "' (expected " + kindNames(", ", " or ") +
-                     ")");
+    throw UsageError(std::string("--") + opt + ": unknown kind '" + s + "' (expected " + kindNames(", ", " or ") + ")");
 }
 
 void checkRows(const KindInfo& k, const Outputs<float>& got, const Outputs<double>& ref, const EulerSeq& seq,

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
-#include <type_traits>
 #include <mutex>
+#include <type_traits>
 #include <vector>
 
 #include <sys/mman.h>

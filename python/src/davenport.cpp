@@ -16,8 +16,10 @@ DavenportAxes axesArg(const char* fn, const py::object& axes, const std::string&
     if (order == "e" || order == "extrinsic") a.intrinsic = false;
     else if (order == "i" || order == "intrinsic") a.intrinsic = true;
     else
-        throw InvalidArgument(std::string(fn) + ": order should be 'e'/'extrinsic' for extrinsic sequences or "
-                              "'i'/'intrinsic' for intrinsic sequences, got " + order);
+        throw InvalidArgument(std::string(fn) +
+                              ": order should be 'e'/'extrinsic' for extrinsic sequences or "
+                              "'i'/'intrinsic' for intrinsic sequences, got " +
+                              order);
     py::array arr = convertArray(axes, py::dtype::of<double>(), fn, "axes");
     if (arr.ndim() != 2 || arr.shape(0) != 3 || arr.shape(1) != 3)
         throw InvalidArgument(std::string(fn) + ": axes must have shape (3, 3), three axes of length 3");
@@ -31,8 +33,7 @@ DavenportAxes axesArg(const char* fn, const py::object& axes, const std::string&
 void bindDavenport(py::module_& m) {
     m.def(
         "to_davenport",
-        [](const py::object& q, const py::object& axes, const std::string& order, bool degrees,
-           const py::object& ctx) {
+        [](const py::object& q, const py::object& axes, const std::string& order, bool degrees, const py::object& ctx) {
             const char* fn = "to_davenport";
             lastCall() = {};
             auto c = resolve(ctx);

@@ -35,10 +35,8 @@ void bindSymmetry(py::module_& m) {
                 checkQuats(l, fn);
                 checkQuats(r, fn);
                 std::span<Quat> out(outPtr<Quat>(q), a.n);
-                if (c->cpu())
-                    cpu::reduceRotations<float>(a.span<Quat>(), l.span<Quat>(), r.span<Quat>(), out, li, ri);
-                else
-                    gpu::reduceRotations(c->gpu(), a.span<Quat>(), l.span<Quat>(), r.span<Quat>(), out, li, ri);
+                if (c->cpu()) cpu::reduceRotations<float>(a.span<Quat>(), l.span<Quat>(), r.span<Quat>(), out, li, ri);
+                else gpu::reduceRotations(c->gpu(), a.span<Quat>(), l.span<Quat>(), r.span<Quat>(), out, li, ri);
             }
             std::vector<py::ssize_t> shape;
             if (!a.single) shape.push_back(py::ssize_t(a.n));

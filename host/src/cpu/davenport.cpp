@@ -71,7 +71,8 @@ bool davenportAngles(const cpu::detail::DavenportFrame& f, Quatd q, Vec3d& out) 
 void checkDavenportAxes(const char* op, const DavenportAxes& axes) {
     const Vec3d n1 = unit(op, axes.axis[0], 0), n2 = unit(op, axes.axis[1], 1), n3 = unit(op, axes.axis[2], 2);
     if (std::fabs(dot3(n1, n2)) >= 1e-7 || std::fabs(dot3(n2, n3)) >= 1e-7)
-        throw InvalidArgument(std::string(op) + ": Consecutive axes must be orthogonal (axes[1] must be "
+        throw InvalidArgument(std::string(op) +
+                              ": Consecutive axes must be orthogonal (axes[1] must be "
                               "orthogonal to axes[0] and axes[2])");
 }
 
@@ -124,15 +125,14 @@ void toDavenport(std::span<const QuatT<T>> q, const DavenportAxes& axes, std::sp
     for (std::size_t i = 0; i < q.size(); ++i) {
         Vec3d e = detail::nanVec();
         const Quatd d = detail::load(q[i]);
-        const bool locked = detail::finite(d) && (d.x != 0 || d.y != 0 || d.z != 0 || d.w != 0) &&
-                            davenportAngles(f, d, e);
+        const bool locked =
+            detail::finite(d) && (d.x != 0 || d.y != 0 || d.z != 0 || d.w != 0) && davenportAngles(f, d, e);
         angles[i] = detail::storeVec<T>(e);
         if (!gimbal.empty()) gimbal[i] = locked ? 1 : 0;
     }
 }
 
-template void toDavenport<float>(std::span<const Quat>, const DavenportAxes&, std::span<Vec3>,
-                                 std::span<std::uint8_t>);
+template void toDavenport<float>(std::span<const Quat>, const DavenportAxes&, std::span<Vec3>, std::span<std::uint8_t>);
 template void toDavenport<double>(std::span<const Quatd>, const DavenportAxes&, std::span<Vec3d>,
                                   std::span<std::uint8_t>);
 

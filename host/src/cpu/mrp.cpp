@@ -50,8 +50,8 @@ template <class T> void fromMrp(std::span<const Vec3T<T>> p, std::span<QuatT<T>>
     }
 }
 
-#define QUATVK_INSTANTIATE(T)                                                 \
-    template void toMrp<T>(std::span<const QuatT<T>>, std::span<Vec3T<T>>);   \
+#define QUATVK_INSTANTIATE(T)                                               \
+    template void toMrp<T>(std::span<const QuatT<T>>, std::span<Vec3T<T>>); \
     template void fromMrp<T>(std::span<const Vec3T<T>>, std::span<QuatT<T>>);
 
 QUATVK_INSTANTIATE(float)

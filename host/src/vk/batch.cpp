@@ -206,8 +206,8 @@ void Batch::barrier() {
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-    ctx_.dev.vkd.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0,
-                                  1, &mb, 0, nullptr, 0, nullptr);
+    ctx_.dev.vkd.vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                      0, 1, &mb, 0, nullptr, 0, nullptr);
 }
 
 void Batch::submit() {
@@ -291,8 +291,9 @@ void Batch::wait() {
     finished_ = true;
     if (queries_) {
         std::uint64_t ts[2] = {0, 0};
-        QVK_CHECK_ON(ctx_, d.vkGetQueryPoolResults(ctx_.dev.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
-                                                   VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+        QVK_CHECK_ON(ctx_,
+                     d.vkGetQueryPoolResults(ctx_.dev.device, queries_, 0, 2, sizeof(ts), ts, sizeof(std::uint64_t),
+                                             VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
         std::uint64_t mask = ctx_.dev.timestampValidBits >= 64 ? ~0ull : ((1ull << ctx_.dev.timestampValidBits) - 1);
         std::uint64_t dt = ((ts[1] & mask) - (ts[0] & mask)) & mask;
         ctx_.stats().deviceNs += double(dt) * ctx_.dev.props.limits.timestampPeriod;
@@ -312,7 +313,8 @@ BatchRing::~BatchRing() {
 
 PlanLimits BatchRing::plan(PlanLimits L) const {
     if (depth_ > 1)
-        L.maxBatchBytes = std::min<std::uint64_t>(L.maxBatchBytes, std::max<std::uint64_t>(ctx_.tuning.pipelineBatchBytes, 1));
+        L.maxBatchBytes =
+            std::min<std::uint64_t>(L.maxBatchBytes, std::max<std::uint64_t>(ctx_.tuning.pipelineBatchBytes, 1));
     return L;
 }
 

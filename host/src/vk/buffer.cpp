@@ -37,7 +37,8 @@ Buffer::~Buffer() {
     if (view) d.vkDestroyBufferView(owner->dev.device, view, nullptr);
     if (buffer) d.vkDestroyBuffer(owner->dev.device, buffer, nullptr);
     if (memory)
-        d.vkFreeMemory(owner->dev.device, memory, nullptr);  // unmaps implicitly; an import leaves the host memory alone
+        d.vkFreeMemory(owner->dev.device, memory,
+                       nullptr);  // unmaps implicitly; an import leaves the host memory alone
     owner = nullptr;
     buffer = VK_NULL_HANDLE;
     memory = VK_NULL_HANDLE;
@@ -191,7 +192,8 @@ std::unique_ptr<vk::Buffer> Context::Impl::importHost(const void* p, VkDeviceSiz
     if (dev.maxAllocationBytes && size > dev.maxAllocationBytes) return fallback();
     void* host = reinterpret_cast<void*>(base);
     VkMemoryHostPointerPropertiesEXT hp{VK_STRUCTURE_TYPE_MEMORY_HOST_POINTER_PROPERTIES_EXT};
-    if (dev.vkd.vkGetMemoryHostPointerPropertiesEXT(dev.device, handle, host, &hp) != VK_SUCCESS || hp.memoryTypeBits == 0)
+    if (dev.vkd.vkGetMemoryHostPointerPropertiesEXT(dev.device, handle, host, &hp) != VK_SUCCESS ||
+        hp.memoryTypeBits == 0)
         return fallback();
 
     auto b = std::make_unique<vk::Buffer>();

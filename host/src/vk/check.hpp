@@ -21,13 +21,13 @@ const char* resultName(VkResult r);
 
 /// QVK_CHECK for calls on a Context's device: a VK_ERROR_DEVICE_LOST also marks the Context
 /// lost (Context::usable() false; later operations throw DeviceLostError at once).
-#define QVK_CHECK_ON(impl, call)                                    \
-    do {                                                            \
-        VkResult qvk_r_ = (call);                                   \
-        if (qvk_r_ != VK_SUCCESS) {                                 \
+#define QVK_CHECK_ON(impl, call)                                        \
+    do {                                                                \
+        VkResult qvk_r_ = (call);                                       \
+        if (qvk_r_ != VK_SUCCESS) {                                     \
             if (qvk_r_ == VK_ERROR_DEVICE_LOST) (impl).dev.lost = true; \
-            ::quatvk::vk::fail(qvk_r_, #call, __FILE__, __LINE__);  \
-        }                                                           \
+            ::quatvk::vk::fail(qvk_r_, #call, __FILE__, __LINE__);      \
+        }                                                               \
     } while (0)
 
 }  // namespace quatvk::vk

@@ -427,7 +427,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     di.queueCreateInfoCount = dedicatedTransfer ? 2 : 1;
     di.pQueueCreateInfos = qi;
     di.pEnabledFeatures = &enable;
-    if (m.dev.scalarBlockLayout) di.pNext = &scalar;  // scalar.scalarBlockLayout = VK_TRUE (queried above), nothing chained
+    if (m.dev.scalarBlockLayout)
+        di.pNext = &scalar;  // scalar.scalarBlockLayout = VK_TRUE (queried above), nothing chained
     di.enabledExtensionCount = std::uint32_t(exts.size());
     di.ppEnabledExtensionNames = exts.empty() ? nullptr : exts.data();
     QVK_CHECK(vkCreateDevice(m.dev.physical, &di, nullptr, &m.dev.device));
@@ -448,7 +449,8 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     const VkPhysicalDeviceLimits& L = m.dev.props.limits;
     m.tuning.limits.maxBindingBytes = L.maxStorageBufferRange;
     if (m.options.maxBindingBytes)
-        m.tuning.limits.maxBindingBytes = std::min<std::uint64_t>(m.tuning.limits.maxBindingBytes, m.options.maxBindingBytes);
+        m.tuning.limits.maxBindingBytes =
+            std::min<std::uint64_t>(m.tuning.limits.maxBindingBytes, m.options.maxBindingBytes);
     m.tuning.limits.maxGroupsX = L.maxComputeWorkGroupCount[0];
     m.tuning.limits.offsetAlignment =
         std::max<std::uint64_t>(L.minStorageBufferOffsetAlignment, L.minTexelBufferOffsetAlignment);
@@ -479,6 +481,8 @@ std::uint64_t Context::lastDispatches() const { return impl_->stats().dispatches
 CallPath Context::lastPath() const { return impl_->stats().path; }
 InputFlag Context::lastInputFlag() const { return impl_->stats().input; }
 DevicePolicy Context::policy() const { return impl_->options.policy; }
-Context::PathCounts Context::pathCounts() const { return {impl_->counters.deviceCalls.load(), impl_->counters.hostCalls.load()}; }
+Context::PathCounts Context::pathCounts() const {
+    return {impl_->counters.deviceCalls.load(), impl_->counters.hostCalls.load()};
+}
 
 }  // namespace quatvk

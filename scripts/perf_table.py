@@ -87,23 +87,22 @@ def main():
             if any(c != "– / –" for c in cells):
                 out.append(f"| {op} | " + " | ".join(cells) + " |")
         out.append("")
-    # The host's share of each GPU call at the two largest sizes measured: on a real GPU the device
-    # part shrinks 10-100x and the host part stays (records without host_ms: older JSON files).
-    big = sorted({r["n"] for r in res if r["backend"] == "gpu" and r["op"] in ops and r["n"]})[-2:]
-    if big and any("host_ms" in r for r in res):
-        out.append("The host's share of the GPU call (host = wall − device):")
+    # The host's share of each GPU call at the two largest sizes measured for the op: on a real GPU
+    # the device part shrinks 10-100x and the host part stays (older JSON files have no host_ms).
+    if any("host_ms" in r for r in res):
+        out.append("The host's share of the GPU call (host = wall − device), at the two largest sizes of each operation:")
         out.append("")
-        out.append("| operation | " + " | ".join(f"n = {n:,}: device / wall ms | host share" for n in big) + " |")
-        out.append("|---|" + "---:|---:|" * len(big))
+        out.append("| operation | n | device ms | wall ms | host share | n | device ms | wall ms | host share |")
+        out.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
         for op in ops:
+            sizes = sorted({r["n"] for r in res if r["op"] == op and r["backend"] == "gpu" and r["n"]})[-2:]
             cells = []
-            for n in big:
+            for n in sizes:
                 g = rec.get((op, n, "gpu"))
                 if g and g.get("host_ms") is not None and g["wall_ms"]:
-                    cells.append(f"{g['device_ms']:.3g} / {g['wall_ms']:.3g} | {100 * g['host_ms'] / g['wall_ms']:.0f} %")
-                else:
-                    cells.append("– | –")
-            if any(c != "– | –" for c in cells):
+                    cells.append(f"{n:,} | {g['device_ms']:.3g} | {g['wall_ms']:.3g} | "
+                                 f"{100 * g['host_ms'] / g['wall_ms']:.0f} %")
+            if cells:
                 out.append(f"| {op} | " + " | ".join(cells) + " |")
         out.append("")
     cross = d.get("crossover_vs_cpu_ref", {})

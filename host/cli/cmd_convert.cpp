@@ -22,16 +22,6 @@
 namespace quatvk::cli {
 namespace {
 
-template <class T> std::vector<QuatT<T>> cast(std::span<const Quat> q) {
-    std::vector<QuatT<T>> o(q.size());
-    for (std::size_t i = 0; i < q.size(); ++i) o[i] = {T(q[i].x), T(q[i].y), T(q[i].z), T(q[i].w)};
-    return o;
-}
-template <class T> std::vector<Vec3T<T>> cast(std::span<const Vec3> v) {
-    std::vector<Vec3T<T>> o(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) o[i] = {T(v[i].x), T(v[i].y), T(v[i].z)};
-    return o;
-}
 
 /// Reads the input of `kind` (angles converted to radians), checking what rotations require.
 void readInputs(const Table& t, const KindInfo& kind, bool degrees, Inputs& in) {

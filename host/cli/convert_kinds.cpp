@@ -55,22 +55,6 @@ void readAxisAngles(const Table& t, bool degrees, Inputs& in) {
 
 // ---- the element types in precision T --------------------------------------------------------------
 
-template <class T> std::vector<QuatT<T>> cast(std::span<const Quat> q) {
-    std::vector<QuatT<T>> o(q.size());
-    for (std::size_t i = 0; i < q.size(); ++i) o[i] = {T(q[i].x), T(q[i].y), T(q[i].z), T(q[i].w)};
-    return o;
-}
-template <class T> std::vector<Vec3T<T>> cast(std::span<const Vec3> v) {
-    std::vector<Vec3T<T>> o(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) o[i] = {T(v[i].x), T(v[i].y), T(v[i].z)};
-    return o;
-}
-template <class T> std::vector<Mat3T<T>> cast(std::span<const Mat3> m) {
-    std::vector<Mat3T<T>> o(m.size());
-    for (std::size_t i = 0; i < m.size(); ++i)
-        for (int k = 0; k < 9; ++k) o[i].m[k] = T(m[i].m[k]);
-    return o;
-}
 template <class T> std::vector<AxisAngleT<T>> cast(std::span<const AxisAngle> a) {
     std::vector<AxisAngleT<T>> o(a.size());
     for (std::size_t i = 0; i < a.size(); ++i) o[i] = {T(a[i].x), T(a[i].y), T(a[i].z), T(a[i].angle)};

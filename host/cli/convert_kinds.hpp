@@ -19,6 +19,24 @@
 
 namespace quatvk::cli {
 
+/// The rows of float32 items in precision T (the CPU reference's input in float or double).
+template <class T> std::vector<QuatT<T>> cast(std::span<const Quat> q) {
+    std::vector<QuatT<T>> o(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i) o[i] = {T(q[i].x), T(q[i].y), T(q[i].z), T(q[i].w)};
+    return o;
+}
+template <class T> std::vector<Vec3T<T>> cast(std::span<const Vec3> v) {
+    std::vector<Vec3T<T>> o(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) o[i] = {T(v[i].x), T(v[i].y), T(v[i].z)};
+    return o;
+}
+template <class T> std::vector<Mat3T<T>> cast(std::span<const Mat3> m) {
+    std::vector<Mat3T<T>> o(m.size());
+    for (std::size_t i = 0; i < m.size(); ++i)
+        for (int k = 0; k < 9; ++k) o[i].m[k] = T(m[i].m[k]);
+    return o;
+}
+
 /// One chunk's input: views of the table's float32 rows where they can be used as they are (a
 /// float32 .npy: the mapped file itself, imported by the device with no copy), else the copies
 /// in the *s vectors. The kind's item type decides which view is used.

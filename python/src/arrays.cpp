@@ -63,7 +63,10 @@ namespace {
 // float64 inputs of at least this many numbers are cast to float32 on the host's cores.
 constexpr std::size_t kParallelCastMin = std::size_t(1) << 18;
 
-template <class T> py::array asArray(const py::handle& obj, const std::string& fn, const std::string& name) {
+/// obj as a C-contiguous aligned array of T; *finite is set where the conversion saw every value
+/// finite on the way (the parallel float64 cast), else left alone.
+template <class T>
+py::array asArray(const py::handle& obj, const std::string& fn, const std::string& name, bool* finite = nullptr) {
     using Exact = py::array_t<T, py::array::c_style>;
     constexpr int kAligned = py::detail::npy_api::NPY_ARRAY_ALIGNED_;
     if (py::isinstance<Exact>(obj)) {
@@ -82,15 +85,20 @@ template <class T> py::array asArray(const py::handle& obj, const std::string& f
                     std::vector<py::ssize_t>(src.shape(), src.shape() + src.ndim()));
                 const double* from = static_cast<const double*>(src.data());
                 float* to = out.mutable_data();
+                std::atomic<bool> anyBad{false};
                 detail::parallelFor(count, kParallelCastMin, [&](std::size_t b, std::size_t e) {
+                    std::uint32_t bad = 0;  // a NaN or infinity among the cast values
                     for (std::size_t i = b; i < e; ++i) {
                         const double v = from[i];
                         to[i] = std::fabs(v) <= double(std::numeric_limits<float>::max()) || std::isnan(v)
                                     ? float(v)
                                     : (v > 0 ? std::numeric_limits<float>::infinity()
                                              : -std::numeric_limits<float>::infinity());
+                        bad |= std::uint32_t(!std::isfinite(to[i]));
                     }
+                    if (bad) anyBad = true;
                 });
+                if (finite && !anyBad) *finite = true;
                 lastCall().converted++;
                 return out;
             }
@@ -112,7 +120,7 @@ template <class T> py::array asArray(const py::handle& obj, const std::string& f
 In input(const py::handle& obj, const std::string& fn, const std::string& name, Item item) {
     In in;
     in.name = name;
-    in.arr = asArray<float>(obj, fn, name);
+    in.arr = asArray<float>(obj, fn, name, &in.finite);
     const py::array& a = in.arr;
     const auto nd = a.ndim();
     auto bad = [&](const char* want) {
@@ -295,6 +303,7 @@ EulerSeq seqArg(const std::string& fn, const std::string& seq) {
 }
 
 void checkFinite(const In& in, const std::string& fn) {
+    if (in.finite) return;  // seen while casting
     const float* d = static_cast<const float*>(in.ptr);
     const std::size_t w = std::size_t(widthOf(in));
     const std::size_t first =

@@ -93,6 +93,7 @@ struct In {
     const void* ptr = nullptr;
     std::size_t n = 0;    ///< elements (quaternions, vectors, matrices, scalars)
     bool single = false;  ///< an unbatched input: (4,), (3,), (3, 3) or a scalar
+    bool finite = false;  ///< every value is known to be finite (seen while casting): checkFinite has nothing to scan
     std::string name;
     template <class T> std::span<const T> span() const { return {static_cast<const T*>(ptr), n}; }
     template <class T> const T& at(std::size_t i) const { return static_cast<const T*>(ptr)[i]; }

@@ -152,6 +152,7 @@ In toRadians(const In& in, bool rotvec) {
     In r = in;
     r.arr = a;
     r.ptr = a.data();
+    r.finite = false;  // checked again on the converted values
     lastCall().converted++;
     lastCall().pointers.back() = reinterpret_cast<std::uintptr_t>(r.ptr);
     return r;

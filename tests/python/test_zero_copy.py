@@ -178,7 +178,8 @@ def test_large_float64_inputs_cast_on_the_cores_as_numpy_casts(name):
     want = call(arg.astype(np.float32))
     assert quatvk._quatvk._debug_last_call()["converted"] == 0
     np.testing.assert_array_equal(got.view(np.uint32), want.view(np.uint32))
-    big = arg.copy()
-    big[7].flat[1] = -1e300
-    with pytest.raises(ValueError, match=r"\[7\]"):
-        call(big)
+    for bad in (-1e300, np.nan, np.inf):  # the cast sees them: the value check names the row
+        big = arg.copy()
+        big[7].flat[1] = bad
+        with pytest.raises(ValueError, match=r"\[7\]"):
+            call(big)

@@ -22,7 +22,6 @@
 namespace quatvk::cli {
 namespace {
 
-
 /// Reads the input of `kind` (angles converted to radians), checking what rotations require.
 void readInputs(const Table& t, const KindInfo& kind, bool degrees, Inputs& in) {
     in.q = {};

@@ -53,13 +53,7 @@ void readAxisAngles(const Table& t, bool degrees, Inputs& in) {
             throw InputError(t.where(r, 0) + ": axis is zero but the angle is not; the rotation is undefined");
 }
 
-// ---- the element types in precision T --------------------------------------------------------------
-
-template <class T> std::vector<AxisAngleT<T>> cast(std::span<const AxisAngle> a) {
-    std::vector<AxisAngleT<T>> o(a.size());
-    for (std::size_t i = 0; i < a.size(); ++i) o[i] = {T(a[i].x), T(a[i].y), T(a[i].z), T(a[i].angle)};
-    return o;
-}
+// ---- the element types ------------------------------------------------------------------------------
 
 /// The input view of item type I.
 template <class I> std::span<const I> view(const Inputs& in) {

@@ -36,6 +36,11 @@ template <class T> std::vector<Mat3T<T>> cast(std::span<const Mat3> m) {
         for (int k = 0; k < 9; ++k) o[i].m[k] = T(m[i].m[k]);
     return o;
 }
+template <class T> std::vector<AxisAngleT<T>> cast(std::span<const AxisAngle> a) {
+    std::vector<AxisAngleT<T>> o(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) o[i] = {T(a[i].x), T(a[i].y), T(a[i].z), T(a[i].angle)};
+    return o;
+}
 
 /// One chunk's input: views of the table's float32 rows where they can be used as they are (a
 /// float32 .npy: the mapped file itself, imported by the device with no copy), else the copies

@@ -81,8 +81,8 @@ py::array asArray(const py::handle& obj, const std::string& fn, const std::strin
             auto src = py::reinterpret_borrow<py::array>(obj);
             const auto count = std::size_t(src.size());
             if ((src.flags() & kAligned) && count >= kParallelCastMin) {
-                py::array_t<float, py::array::c_style> out(
-                    std::vector<py::ssize_t>(src.shape(), src.shape() + src.ndim()));
+                // (from the output pool: paged in already where a block is reused)
+                py::array_t<float> out = pooledFloats(std::vector<py::ssize_t>(src.shape(), src.shape() + src.ndim()));
                 const double* from = static_cast<const double*>(src.data());
                 float* to = out.mutable_data();
                 std::atomic<bool> anyBad{false};
@@ -431,6 +431,10 @@ py::array_t<float> output(bool single, std::size_t n, std::vector<py::ssize_t> i
     std::vector<py::ssize_t> shape;
     if (!single) shape.push_back(py::ssize_t(n));
     shape.insert(shape.end(), item.begin(), item.end());
+    return pooledFloats(shape);
+}
+
+py::array_t<float> pooledFloats(const std::vector<py::ssize_t>& shape) {
     std::size_t count = 1;
     for (py::ssize_t d : shape) count *= std::size_t(d);
     if (count * sizeof(float) < kPoolMin) return py::array_t<float>(shape);

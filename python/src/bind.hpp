@@ -127,6 +127,9 @@ void checkWeights(const In& in, const std::string& fn);
 
 /// A fresh float32 array of n items of the given trailing shape (no leading axis if single).
 py::array_t<float> output(bool single, std::size_t n, std::vector<py::ssize_t> item);
+/// A fresh C-contiguous float32 array of this shape: from the output pool from 1 MB (blocks kept
+/// after Python frees them, paged in already), else numpy's own allocation.
+py::array_t<float> pooledFloats(const std::vector<py::ssize_t>& shape);
 template <class T> T* outPtr(py::array& a) { return static_cast<T*>(a.mutable_data()); }
 
 /// Broadcast size of inputs that each have N elements or one; throws ValueError otherwise.

@@ -12,7 +12,8 @@
 // texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
 // the last n % 4 items of a chunk as a padded group of their own). Bindings:
 //   0: input a (every op)          1: input b (multiply: Quat, rotate: Vec3; else a dummy)
-//   2: output (every op)           3: toEuler's gimbal flags, one byte per item (4 per uint; else a dummy)
+//   2: output (every op)           3: toEuler's gimbal flags, one byte per item (4 per uint); fromRotvec's,
+//                                     fromEuler's, fromAxisAngle's large-angle marks, the same layout; else a dummy
 // A broadcast input (push constant bcast, bit 0: a, bit 1: b) is one record, used by every item.
 // Host side: host/src/ops/algebra.cpp, convert.cpp, elementwise.cpp (runConvert, the catalog's unary rows).
 #include "io.glsl"
@@ -98,6 +99,18 @@ vec4 quat1(vec4 q) {
     return nan4(bad4(q), qvk_from_axis_angle(q));
 #endif
 }
+#endif
+// fromRotvec, fromEuler, fromAxisAngle: 1 where the item has an angle the host reduces in double
+// (ops/convert.cpp: kHostReduceAbove = 16 rad), one byte per item at binding 3. A superset of the
+// host's test: |a| > 16 for Euler and axis-angle angles (the same float32 compare); |v|^2 > 255 in
+// float32 for a rotation vector (the host's |v|^2 > 256 is taken in double). Infinities are marked
+// too (the host leaves them alone). Where any item is marked the host reduces and runs the call again.
+#if QVK_IS(FROM_ROTVEC)
+uint bigAngle(vec3 v) { return dot(v, v) > 255.0 ? 1u : 0u; }
+#elif QVK_IS(FROM_EULER)
+uint bigAngle(vec3 v) { return any(greaterThan(abs(v), vec3(16.0))) ? 1u : 0u; }
+#elif QVK_IS(FROM_AXIS_ANGLE)
+uint bigAngle(vec4 a) { return abs(a.w) > 16.0 ? 1u : 0u; }
 #endif
 #if QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER) || QVK_IS(FROM_MRP)
 vec4 fromVec3(vec3 v) {
@@ -224,6 +237,13 @@ void main() {
     vec3 v0, v1, v2, v3;
     vec3A(g, v0, v1, v2, v3);
     outQ(g, fromVec3(v0), fromVec3(v1), fromVec3(v2), fromVec3(v3));
+#if QVK_IS(FROM_ROTVEC) || QVK_IS(FROM_EULER)
+    flags[g] = bigAngle(v0) | (bigAngle(v1) << 8) | (bigAngle(v2) << 16) | (bigAngle(v3) << 24);
+#endif
+#elif QVK_IS(FROM_AXIS_ANGLE)
+    vec4 a0 = quatA(g, 0u), a1 = quatA(g, 1u), a2 = quatA(g, 2u), a3 = quatA(g, 3u);
+    outQ(g, quat1(a0), quat1(a1), quat1(a2), quat1(a3));
+    flags[g] = bigAngle(a0) | (bigAngle(a1) << 8) | (bigAngle(a2) << 16) | (bigAngle(a3) << 24);
 #else  // normalize, conjugate, inverse, toAxisAngle, fromAxisAngle: Quat -> Quat
     outQ(g, quat1(quatA(g, 0u)), quat1(quatA(g, 1u)), quat1(quatA(g, 2u)), quat1(quatA(g, 3u)));
 #endif

@@ -11,8 +11,11 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
+#include <optional>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "quatvk/align.hpp"
@@ -326,6 +329,75 @@ TEST_CASE("numeric range: a NaN or infinity in an element-wise input gives a non
             CHECK(!anyNonFinite({g[0].x, g[0].y, g[0].z, g[0].w}));
             CHECK(anyNonFinite({g[1].x, g[1].y, g[1].z, g[1].w}));
             CHECK(anyNonFinite({c[1].x, c[1].y, c[1].z, c[1].w}));
+        }
+    }
+}
+
+TEST_CASE("numeric range: one large angle anywhere in a call is reduced on the host, the others are not",
+          "[gpu][numeric]") {
+    // The kernel marks the items the host must reduce (fromRotvec, fromAxisAngle, fromEuler); one such
+    // item, first, in a later dispatch or batch, or in the padded tail, makes the call take the host's
+    // reduction; items just inside the bound (|v| = 15.99: marked by the kernel's margin, not reduced)
+    // and infinities (marked, left alone) keep the direct results.
+    for (const char* ctxName : {"default", "small"}) {
+        INFO("context " << ctxName);
+        std::optional<Context> own;
+        if (std::string(ctxName) == "small")
+            own.emplace(quatvk_test::makeContext(quatvk_test::contextOptions("small")));
+        Context& ctx = own ? *own : quatvk_test::gpu();
+        const std::size_t n = 1027;  // chunks of 256 in "small", and a tail of 3
+        for (std::size_t at : {std::size_t(0), std::size_t(600), n - 1, n}) {  // n: none large
+            for (double big : {15.99, 1e10, 1e38}) {
+                INFO("large angle " << big << " at " << at);
+                std::mt19937_64 rng(at + 7);
+                std::uniform_real_distribution<double> u(-3, 3);
+                std::vector<Vec3> v(n), eul(n);
+                std::vector<AxisAngle> aa(n);
+                for (std::size_t i = 0; i < n; ++i) {
+                    v[i] = {float(u(rng)), float(u(rng)), float(u(rng))};
+                    eul[i] = {float(u(rng)), float(u(rng)), float(u(rng))};
+                    aa[i] = {float(u(rng)), float(u(rng)), 1.0f, float(u(rng))};
+                }
+                if (at < n) {
+                    v[at] = {float(big), 0.0f, 0.0f};
+                    eul[at].y = float(big);
+                    aa[at].angle = float(-big);
+                }
+                const EulerSeq seq = EulerSeq::parse("ZYX");
+                std::vector<Quat> gv(n), ga(n), ge(n);
+                gpu::fromRotvec(ctx, v, gv);
+                gpu::fromAxisAngle(ctx, aa, ga);
+                gpu::fromEuler(ctx, eul, seq, ge);
+                std::vector<Quatd> cv(n), ca(n), ce(n);
+                std::vector<AxisAngled> aad;
+                for (auto& a : aa) aad.push_back({a.x, a.y, a.z, a.angle});
+                cpu::fromRotvec<double>(toDs(v), cv);
+                cpu::fromAxisAngle<double>(aad, ca);
+                cpu::fromEuler<double>(toDs(eul), seq, ce);
+                for (std::size_t i = 0; i < n; ++i) {
+                    INFO("row " << i);
+                    CHECK(compare::quat(gv[i], cv[i], true) <= kQuatTol);
+                    CHECK(compare::quat(ga[i], ca[i], true) <= kQuatTol);
+                    CHECK(compare::quat(ge[i], ce[i], true) <= kQuatTol);
+                }
+                // Rows other than the large one: the bits of a call without it (the direct kernel).
+                if (at < n) {
+                    std::vector<Vec3> v2 = v, e2 = eul;
+                    std::vector<AxisAngle> a2 = aa;
+                    v2[at] = {0.5f, 0, 0}, e2[at].y = 0.5f, a2[at].angle = 0.5f;
+                    std::vector<Quat> hv(n), ha(n), he(n);
+                    gpu::fromRotvec(ctx, v2, hv);
+                    gpu::fromAxisAngle(ctx, a2, ha);
+                    gpu::fromEuler(ctx, e2, seq, he);
+                    for (std::size_t i = 0; i < n; ++i)
+                        if (i != at) {
+                            INFO("row " << i);
+                            CHECK(std::memcmp(&gv[i], &hv[i], sizeof(Quat)) == 0);
+                            CHECK(std::memcmp(&ga[i], &ha[i], sizeof(Quat)) == 0);
+                            CHECK(std::memcmp(&ge[i], &he[i], sizeof(Quat)) == 0);
+                        }
+                }
+            }
         }
     }
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <vector>
 
 #include "common/checks.hpp"
@@ -21,12 +23,12 @@ namespace {
 // The device reduces angles in float32 (Cody-Waite, pi/2 in three parts) and forms |v| of a
 // rotation vector in float32: both lose about 1e-7 of the angle, fine for angles of a few radians
 // but 0.01-1.5 rad off at 1e5..1e10 rad. Angles above kHostReduceAbove are therefore reduced on the
-// host in double, into a copy of the input (inputs without such angles are read in place as
-// before): r = atan2(sin x, cos x) in [-pi, pi] (glibc reduces every double exactly; error ~1e-16
-// rad for any finite float32 x up to FLT_MAX), |v| of a rotation vector from exact double squares. The device then
-// converts the reduced value (|r| <= pi). Non-finite angles are left alone (the result is NaN, as on the CPU). 16 rad:
-// below it the device's own float32 |v| (relative error ~1e-7) keeps the quaternion within 8e-7 of the reference, and
-// its three-part reduction is exact.
+// host in double, into a copy of the input; the kernel itself tells whether a call has any
+// (convertReducing: no pass of the host over inputs without them): r = atan2(sin x, cos x) in [-pi, pi] (glibc reduces
+// every double exactly; error ~1e-16 rad for any finite float32 x up to FLT_MAX), |v| of a rotation vector from exact
+// double squares. The device then converts the reduced value (|r| <= pi). Non-finite angles are left alone (the result
+// is NaN, as on the CPU). 16 rad: below it the device's own float32 |v| (relative error ~1e-7) keeps the quaternion
+// within 8e-7 of the reference, and its three-part reduction is exact.
 constexpr double kHostReduceAbove = 16.0;
 
 double reduce2Pi(double x) {
@@ -76,6 +78,40 @@ std::span<const Vec3> reducedEuler(std::span<const Vec3> in, std::vector<Vec3>& 
     return copy;
 }
 
+/// Whether any of the bytes b[0 .. n) is non-zero.
+bool anyMarked(const std::uint8_t* b, std::size_t n) {
+    std::uint64_t acc = 0;
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        std::uint64_t w;
+        std::memcpy(&w, b + i, 8);
+        acc |= w;
+    }
+    for (; i < n; ++i) acc |= b[i];
+    return acc != 0;
+}
+
+/// The conversion of `in` with the host's range reduction only where it is needed: the kernel runs
+/// on the input as it is and marks (one byte per item, convert.comp's bigAngle) every item whose
+/// angle the host would reduce (a superset of `reduce`'s test). Where none is marked, that is the
+/// result: the reduction would have returned the input itself. Where one is, `reduce` makes the
+/// reduced copy and the call runs again on it: the results of the reducing path, bit for bit.
+template <class In, class Reduce>
+void convertReducing(Context& ctx, std::int32_t op, std::span<const In> in, std::span<Quat> out,
+                     std::vector<std::int32_t> spec, Reduce reduce) {
+    const std::size_t n = in.size();
+    std::unique_ptr<std::uint8_t[]> marks(new std::uint8_t[n]);  // every byte written by the kernel
+    ops::ConvertCall call{
+        op, n, {}, {ops::input(in), {}}, {ops::output(out), ops::ElementStream{nullptr, marks.get(), n, 1}}, spec};
+    ops::runConvert(detail::implOf(ctx), call);
+    if (!anyMarked(marks.get(), n)) return;
+    std::vector<In> copy;
+    const std::span<const In> reduced = reduce(in, copy);
+    if (reduced.data() == in.data()) return;  // marked by the margin or an infinity only: nothing reduced
+    ops::ConvertCall again{op, n, {}, {ops::input(reduced), {}}, {ops::output(out), {}}, std::move(spec)};
+    ops::runConvert(detail::implOf(ctx), again);
+}
+
 std::uint32_t packAxes(const EulerSeq& s) {
     return std::uint32_t(s.axis[0]) | std::uint32_t(s.axis[1]) << 2 | std::uint32_t(s.axis[2]) << 4;
 }
@@ -91,14 +127,12 @@ using ops::unary;
 void fromRotvec(Context& ctx, std::span<const Vec3> v, std::span<Quat> out) {
     detail::checkSize("fromRotvec", "out", out.size(), v.size());
     QVK_HOST_PATH(fromRotvec, v.size(), v, out)  // (the host reduces large angles exactly itself)
-    std::vector<Vec3> copy;
-    unary(ctx, QVK_OP_FROM_ROTVEC, "fromRotvec", reducedRotvecs(v, copy), out);
+    convertReducing<Vec3>(ctx, QVK_OP_FROM_ROTVEC, v, out, {}, reducedRotvecs);
 }
 void fromAxisAngle(Context& ctx, std::span<const AxisAngle> a, std::span<Quat> out) {
     detail::checkSize("fromAxisAngle", "out", out.size(), a.size());
     QVK_HOST_PATH(fromAxisAngle, a.size(), a, out)
-    std::vector<AxisAngle> copy;
-    unary(ctx, QVK_OP_FROM_AXIS_ANGLE, "fromAxisAngle", reducedAxisAngles(a, copy), out);
+    convertReducing<AxisAngle>(ctx, QVK_OP_FROM_AXIS_ANGLE, a, out, {}, reducedAxisAngles);
 }
 
 void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3> angles,
@@ -121,9 +155,7 @@ void toEuler(Context& ctx, std::span<const Quat> q, EulerSeq seq, std::span<Vec3
 void fromEuler(Context& ctx, std::span<const Vec3> angles, EulerSeq seq, std::span<Quat> out) {
     detail::checkSize("fromEuler", "out", out.size(), angles.size());
     QVK_HOST_PATH(fromEuler, angles.size(), angles, seq, out)
-    std::vector<Vec3> copy;
-    unary<Vec3, Quat>(ctx, QVK_OP_FROM_EULER, "fromEuler", reducedEuler(angles, copy), out, {}, hostpath::Op::count_,
-                      nullptr, seqSpec(seq));
+    convertReducing<Vec3>(ctx, QVK_OP_FROM_EULER, angles, out, seqSpec(seq), reducedEuler);
 }
 
 #undef QVK_HOST_PATH

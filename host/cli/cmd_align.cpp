@@ -184,6 +184,12 @@ int cmdAlign(const std::vector<std::string>& argv) {
             for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
             s += "], \"eigenvalues\": [";
             for (int k = 0; k < 4; ++k) s += (k ? ", " : "") + num(r.eigenvalues[k]);
+            s += "], \"covariance\": [";  // 6 rows of 6: dtheta (rad), dt; null where not formed
+            for (int k = 0; k < 6; ++k) {
+                s += k ? ", [" : "[";
+                for (int j = 0; j < 6; ++j) s += (j ? ", " : "") + num(r.covariance[6 * k + j]);
+                s += "]";
+            }
             s += "]}";
             s += i + 1 < G ? ",\n" : "\n";
         }

@@ -75,6 +75,13 @@ void bindAlign(py::module_& m) {
         .def_property_readonly(
             "eigenvalues", [](const AlignResult& r) { return vec(r.eigenvalues, 4); },
             "of Horn's 4x4 matrix, descending")
+        .def_property_readonly(
+            "covariance",
+            [](const AlignResult& r) {
+                py::array_t<double> a = vec(r.covariance, 36);
+                return a.reshape({6, 6});
+            },
+            "first-order covariance (6, 6) of (dtheta, dt): b = (I + [dtheta]x) s R a + t + dt; NaN if not formed")
         .def_readonly("weight", &AlignResult::weight, "sum of the weights (the point count without)")
         .def_readonly("flags", &AlignResult::flags,
                       "bits: 1 fewer than 3 distinct points, 2 degenerate (not unique), 4 total weight <= 0")
@@ -148,8 +155,11 @@ Raises ValueError for shapes, NaN/infinity, negative weights.)doc");
             py::array_t<std::uint32_t> flags(G);
             double *pq = q.mutable_data(), *pt = t.mutable_data(), *ps = s.mutable_data(), *pr = rmsd.mutable_data();
             std::uint32_t* pf = flags.mutable_data();
+            py::array_t<double> cov({G, py::ssize_t(6), py::ssize_t(6)});
+            double* pc = cov.mutable_data();
             for (std::size_t i = 0; i < g; ++i) {
                 const auto& r = res[i];
+                for (int k = 0; k < 36; ++k) pc[36 * i + k] = r.covariance[k];
                 pq[4 * i] = r.q.x, pq[4 * i + 1] = r.q.y, pq[4 * i + 2] = r.q.z, pq[4 * i + 3] = r.q.w;
                 pt[3 * i] = r.translation.x, pt[3 * i + 1] = r.translation.y, pt[3 * i + 2] = r.translation.z;
                 ps[i] = r.scale, pr[i] = r.rmsd, pf[i] = r.flags;
@@ -160,6 +170,7 @@ Raises ValueError for shapes, NaN/infinity, negative weights.)doc");
             d["scale"] = s;
             d["rmsd"] = rmsd;
             d["flags"] = flags;
+            d["covariance"] = cov;
             return d;
         },
         py::arg("src"), py::arg("dst"), py::arg("offsets"), py::arg("weights") = py::none(), py::arg("scale") = false,
@@ -168,7 +179,8 @@ Raises ValueError for shapes, NaN/infinity, negative weights.)doc");
 
 src, dst: (N, 3); offsets: (G + 1,) integers from 0 to N, non-decreasing (empty groups are
 flagged); weights: None or (N,). Returns a dict of float64 arrays: quat (G, 4), translation
-(G, 3), scale (G,), rmsd (G,), and flags (G,) uint32. A group's result does not depend on how
+(G, 3), scale (G,), rmsd (G,), covariance (G, 6, 6) (see AlignResult.covariance), and flags (G,)
+uint32. A group's result does not depend on how
 the groups are cut into calls (bit for bit).)doc");
 
     m.def(

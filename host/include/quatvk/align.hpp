@@ -78,6 +78,11 @@ enum AlignFlags : std::uint32_t {
     /// NaN or infinity in the input (the sums are not finite); the answer is the identity, zero
     /// translation, scale 1, rmsd and eigenvalues NaN.
     kAlignNonFinite = 1u << 3,
+    /// The covariance could not be formed although no other flag is set: fewer than 3 points in
+    /// all, a non-finite rmsd, or a singular (or nearly singular) information matrix. The
+    /// covariance is all NaN here and wherever kAlignFewPoints, kAlignDegenerate, kAlignBadWeight or
+    /// kAlignNonFinite is set (those flags are not joined by this one).
+    kAlignNoCovariance = 1u << 4,
 };
 
 // kAlignDegenerateGap (the gap of kAlignDegenerate) and kAlignRotationTol (the accuracy contract
@@ -105,7 +110,24 @@ struct AlignResult {
     double eigenvalues[4] = {0, 0, 0, 0};
     double weight = 0;        ///< sum w (the point count without weights)
     std::uint32_t flags = 0;  ///< AlignFlags bits
+    /// First-order 6x6 covariance of (dtheta, dt), row-major, rows and columns dtheta_x, dtheta_y,
+    /// dtheta_z (rad^2), dt_x, dt_y, dt_z (see below). All NaN where it cannot be formed (flags).
+    double covariance[36] = {};
 };
+// covariance: the perturbation is b = (I + [dtheta]x) s R a + t + dt, i.e. J_i = [-[p_i - c]x, I]
+// about the reference point c = t (p_i = s R a_i + t): dtheta is a small rotation vector in the
+// destination frame and dt the error of the translation t exactly as returned, so
+// R_fit ~ exp([dtheta]x) R_true and t_fit ~ t_true + dt (to first order).
+// cov = sigma^2 H^-1, H = sum w J^T J, except that the rotation block's centred
+// sum w (p - pbar)(p - pbar)^T is taken as sym(sum w (b - bbar)(p - pbar)^T) (the exact Hessian of the
+// cost, the same to first order; it comes from the fit's own sums: no extra pass over the data).
+// sigma^2 = sum w |b - (s R a + t)|^2 / (3N - 6) = W rmsd^2 / (3N - 6), N the number of points given
+// (zero weights included), the weights taken as relative inverse variances (the covariance does not
+// change when all weights are multiplied by one number; with unit weights sigma^2 =
+// sum |r|^2 / (3N - 6)). With AlignOptions::scale the 6x6 is conditional on the fitted s: the
+// scale's own uncertainty is not included. Same formula on both paths (double, on the host); GPU
+// and CPU agree within the float32 sums' effects. Without AlignOptions::rmsdPass the rmsd of the
+// sums is used (coarse for tight fits, see rmsd).
 // rmsd: with AlignOptions::rmsdPass (the default) it is summed from the residuals in a second
 // pass (GPU: float32 residuals of centred data, relative error ~1e-6 down to rmsd ~1e-7 times the
 // spread). Without it, rmsd = sqrt((Sbb - 2 s lambda0 + s^2 Saa) / W) from the first pass's sums

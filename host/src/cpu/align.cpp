@@ -5,6 +5,7 @@
 
 #include "cpu/detail.hpp"
 #include "quatvk/align.hpp"
+#include "solve/covariance.hpp"
 #include "solve/finish.hpp"
 
 namespace quatvk::cpu {
@@ -55,6 +56,7 @@ AlignResult alignRange(const Vec3T<T>* src, const Vec3T<T>* dst, const T* w, std
         }
         r.rmsd = std::sqrt(std::max(ss, 0.0) / r.weight);
     }
+    solve::finishCovariance(r, n);
     return r;
 }
 

@@ -9,6 +9,7 @@
 #include "cpu/detail.hpp"
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
+#include "solve/covariance.hpp"
 #include "solve/finish.hpp"
 
 namespace quatvk::gpu {
@@ -143,6 +144,8 @@ AlignResult alignScaled(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, 
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(q.src, q.w, q.n), true);
     if (options.rmsdPass) residualOne(c, ws, q, s, r);
     const double k = std::ldexp(1.0, e);
+    solve::finishCovariance(r, q.n);
+    solve::scaleCovariance(r, k);
     r.translation = {r.translation.x * k, r.translation.y * k, r.translation.z * k};
     r.rmsd *= k;
     for (double& v : r.eigenvalues) v *= k * k;
@@ -207,6 +210,7 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     One p{src.data(), dst.data(), wsc.data, src.size()};
     AlignResult r = solveOne(c, ws, p, options);
     ops::unscale(r, wsc.factor(0));
+    solve::finishCovariance(r, p.n);
     return r;
 }
 
@@ -276,6 +280,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
             if (!exact[g] && needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
         if (!wsc.exp.empty())
             for (std::size_t g = 0; g < G; ++g) ops::unscale(out[g], wsc.factor(g));
+        for (std::size_t g = 0; g < G; ++g) solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
     };
     if (!options.rmsdPass) return unscaleAll();
     // Pass 2: the residuals of every fit.

@@ -8,6 +8,7 @@
 
 #include "cpu/detail.hpp"
 #include "quatvk/cpu.hpp"
+#include "solve/covariance.hpp"
 #include "solve/jacobi.hpp"
 
 namespace quatvk::solve {
@@ -68,10 +69,12 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
         r.flags |= kAlignNonFinite;
         r.rmsd = kNaN;
         for (double& e : r.eigenvalues) e = kNaN;
+        prepareCovariance(s, r);
         return r;
     }
     if (!(s.w > 0)) {
         r.flags |= kAlignBadWeight;
+        prepareCovariance(s, r);
         return r;
     }
     const double W = s.w;
@@ -136,6 +139,7 @@ AlignResult finishAlign(const HornSums& s, bool fitScale, bool fewPoints, bool f
     r.translation = {bbar.x - sc * ra.x, bbar.y - sc * ra.y, bbar.z - sc * ra.z};
     double ms = (Sbb - 2 * sc * lambda + sc * sc * Saa) / W;
     r.rmsd = std::sqrt(std::max(ms, 0.0));
+    prepareCovariance(s, r);
     return r;
 }
 

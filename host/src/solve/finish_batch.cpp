@@ -19,6 +19,7 @@
 #include <cstring>
 
 #include "cpu/detail.hpp"
+#include "solve/covariance.hpp"
 #include "solve/finish.hpp"
 #include "solve/minors.hpp"
 
@@ -393,6 +394,9 @@ void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, 
                 int distinct = 0;
                 const HornSums s = groupSums(p[l], distinct, org[0][l], org[1][l]);
                 *o[l] = finishAlign(s, fitScale, distinct < 3, true);
+            } else {
+                int distinct = 0;
+                prepareCovariance(groupSums(p[l], distinct, org[0][l], org[1][l]), *o[l]);
             }
             // The centring cancelled too much (raw: the block sums before centring, see
             // kHornGroupPartialFloats): float32 kept too few digits of the spread.

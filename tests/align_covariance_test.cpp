@@ -7,6 +7,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "quatvk/align.hpp"
@@ -255,4 +257,49 @@ TEST_CASE("align covariance gpu: matches the CPU reference, single and grouped",
             CHECK(allNaN(go[2]));
             CHECK(allNaN(co[1]));
         }
+}
+
+TEST_CASE("cli: align --json writes the covariance (6 rows of 6, null where not formed)", "[cli][gpu]") {
+    Problem p = makeProblem(12, 9, 0.05);
+    std::string a, b;
+    std::vector<Vec3> fa, fb;
+    for (std::size_t i = 0; i < p.a.size(); ++i) {
+        char la[160], lb[160];
+        std::snprintf(la, sizeof la, "%.9g,%.9g,%.9g\n", p.a[i].x, p.a[i].y, p.a[i].z);
+        std::snprintf(lb, sizeof lb, "%.9g,%.9g,%.9g\n", p.b[i].x, p.b[i].y, p.b[i].z);
+        a += la, b += lb;
+        fa.push_back({float(p.a[i].x), float(p.a[i].y), float(p.a[i].z)});
+        fb.push_back({float(p.b[i].x), float(p.b[i].y), float(p.b[i].z)});
+    }
+    const std::string dir = quatvk_test::tempDir("align_cov");
+    quatvk_test::writeFile(dir, "a.csv", a);
+    quatvk_test::writeFile(dir, "b.csv", b);
+    quatvk_test::writeFile(dir, "la.csv", "0,0,0\n1,0,0\n2,0,0\n3,0,0\n");
+    const AlignResult ref = cpu::align<float>(fa, fb);
+    REQUIRE(ref.flags == 0);
+    for (const char* device : {"--device cpu", ""}) {
+        auto r = quatvk_test::runCli(std::string("align --src a.csv --dst b.csv --json -o out.json ") + device, "", dir);
+        INFO(device << ": " << r.err);
+        REQUIRE(r.rc == 0);
+        const std::string json = quatvk_test::readFile(dir + "/out.json");
+        const auto at = json.find("\"covariance\": [[");
+        REQUIRE(at != std::string::npos);
+        const auto end = json.find("]]", at);
+        REQUIRE(end != std::string::npos);
+        std::string body = json.substr(at + 16, end - at - 16);
+        for (char& ch : body)
+            if (ch == '[' || ch == ']' || ch == ',') ch = ' ';
+        std::vector<double> v;
+        std::istringstream in(body);
+        for (double x; in >> x;) v.push_back(x);
+        REQUIRE(v.size() == 36);
+        for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+                CHECK(std::fabs(v[6 * i + j] - ref.covariance[6 * i + j]) <=
+                      1e-3 * std::sqrt(ref.covariance[7 * i] * ref.covariance[7 * j]));
+    }
+    auto d = quatvk_test::runCli("align --src la.csv --dst la.csv --json -o line.json", "", dir);
+    CHECK(d.rc == 0);  // flagged, with a warning
+    const std::string json = quatvk_test::readFile(dir + "/line.json");
+    CHECK_THAT(json, Catch::Contains("\"covariance\": [[null, null, null, null, null, null], [null"));
 }

@@ -24,7 +24,9 @@ const char* kFlagsHelp =
     "     for a unique answer (the mean of +90 and -90 degrees about y, say); the rotation given is\n"
     "     the optimal one closest to the identity\n"
     "  4  total weight not positive: identity, zero translation\n"
-    "  8  NaN or infinity in the data (never from files: those are rejected)\n";
+    "  8  NaN or infinity in the data (never from files: those are rejected)\n"
+    " 16  no covariance although no other flag is set (singular information); --json's covariance\n"
+    "     is null wherever any flag is set\n";
 
 std::string num(double v) {
     if (!std::isfinite(v)) return "null";

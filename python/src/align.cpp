@@ -84,7 +84,8 @@ void bindAlign(py::module_& m) {
             "first-order covariance (6, 6) of (dtheta, dt): b = (I + [dtheta]x) s R a + t + dt; NaN if not formed")
         .def_readonly("weight", &AlignResult::weight, "sum of the weights (the point count without)")
         .def_readonly("flags", &AlignResult::flags,
-                      "bits: 1 fewer than 3 distinct points, 2 degenerate (not unique), 4 total weight <= 0")
+                      "bits: 1 fewer than 3 distinct points, 2 degenerate (not unique), 4 total weight <= 0, "
+                      "16 no covariance (singular information, no other flag)")
         .def("__repr__", [](const AlignResult& r) {
             return "AlignResult(quat=[" + std::to_string(r.q.x) + ", " + std::to_string(r.q.y) + ", " +
                    std::to_string(r.q.z) + ", " + std::to_string(r.q.w) + "], rmsd=" + std::to_string(r.rmsd) +

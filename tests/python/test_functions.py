@@ -336,7 +336,7 @@ def test_align_groups(ctx, gpu, cpu, tol):
     dst = np.concatenate([rots[g].apply(src[off[g]:off[g + 1]].astype(float)) + 0.01 * g
                           + rng.normal(scale=1e-3, size=(sizes[g], 3)) for g in range(len(sizes))]).astype(np.float32)
     out = quatvk.align_groups(src, dst, off, ctx=ctx)
-    assert set(out) == {"quat", "translation", "scale", "rmsd", "flags"}
+    assert set(out) == {"quat", "translation", "scale", "rmsd", "flags", "covariance"}
     assert out["quat"].shape == (len(sizes), 4) and out["flags"].shape == (len(sizes),)
     assert out["flags"][5] & 1 and out["flags"][9] & 1
     good = out["flags"] == 0

@@ -251,10 +251,11 @@ def align_groups(src, dst, offsets, weights=None, scale=False, *, points_per_chu
     src, dst: (N, 3) numpy or Dask arrays; offsets: (G + 1,) numpy CSR offsets (known on the
     client: they decide the chunks); weights: None or (N,). Chunks hold whole groups, about
     points_per_chunk points each (default: src's chunk size, or 2^20). Returns a dict of Dask
-    arrays as quatvk.align_groups: quat (G, 4), translation (G, 3), scale, rmsd (G,), flags (G,).
+    arrays as quatvk.align_groups: quat (G, 4), translation (G, 3), scale, rmsd (G,), flags (G,),
+    covariance (G, 6, 6).
     """
     fields = {"quat": ((4,), np.float64), "translation": ((3,), np.float64), "scale": ((), np.float64),
-              "rmsd": ((), np.float64), "flags": ((), np.uint32)}
+              "rmsd": ((), np.float64), "flags": ((), np.uint32), "covariance": ((6, 6), np.float64)}
     return _groups("align_groups", [src, dst], offsets, weights, points_per_chunk, device, {"scale": scale}, fields,
                    pad_to=_ALIGN_POINTS)
 

@@ -115,7 +115,7 @@ def test_align_groups_over_chunks_bit_for_bit(client):
     ref = quatvk.align_groups(src, dst, off, w)
     assert set(got) == set(ref)
     for k in ref:
-        assert got[k].dtype == ref[k].dtype and np.array_equal(got[k], ref[k]), k
+        assert got[k].dtype == ref[k].dtype and np.array_equal(got[k], ref[k], equal_nan=k == "covariance"), k
     mq = rot.as_quat()
     mres = dask.compute(qd.mean_groups(np.repeat(mq, sizes, axis=0), off, points_per_chunk=n // 6))[0]
     mref = quatvk.mean_groups(np.repeat(mq, sizes, axis=0), off)

@@ -56,6 +56,7 @@ AlignResult alignRange(const Vec3T<T>* src, const Vec3T<T>* dst, const T* w, std
         }
         r.rmsd = std::sqrt(std::max(ss, 0.0) / r.weight);
     }
+    r.flags |= solve::kAlignCovariancePending;
     solve::finishCovariance(r, n);
     return r;
 }

@@ -142,6 +142,7 @@ AlignResult alignScaled(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, 
     const One q{a.data(), b.data(), p.w, p.n};
     solve::HornSums s = sumsOne(c, ws, q);
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(q.src, q.w, q.n), true);
+    r.flags |= solve::kAlignCovariancePending;
     if (options.rmsdPass) residualOne(c, ws, q, s, r);
     const double k = std::ldexp(1.0, e);
     solve::finishCovariance(r, q.n);
@@ -191,6 +192,7 @@ AlignResult solveOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, con
         if (solve::cancellation(s) > solve::kMaxCancellation && finiteInputs(p)) return alignDouble(p, options);
     }
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+    r.flags |= solve::kAlignCovariancePending;
     if (options.rmsdPass) residualOne(c, ws, p, s, r);
     if (needsRescale(r, p)) r = alignScaled(c, ws, p, options);
     return r;
@@ -249,7 +251,10 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                                                        options.scale, out.data() + first + i0, -1, &origins);
                               for (std::size_t i = i0; i < i1; ++i) {
                                   const std::size_t g = first + i;
-                                  if (!(out[g].flags & solve::kAlignImprecise)) continue;
+                                  if (!(out[g].flags & solve::kAlignImprecise)) {
+                                      out[g].flags |= solve::kAlignCovariancePending;
+                                      continue;
+                                  }
                                   out[g] = alignDouble(oneOf(g), options);
                                   exact[g] = 1;
                               }

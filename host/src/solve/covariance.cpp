@@ -27,7 +27,6 @@ void fillNaN(AlignResult& r) {
 }  // namespace
 
 void prepareCovariance(const HornSums& s, AlignResult& r) {
-    r.flags |= kAlignCovariancePending;
     if (r.flags & (kAlignNonFinite | kAlignBadWeight) || !(s.w > 0)) {
         fillNaN(r);
         return;

@@ -24,7 +24,9 @@ const char* kFlagsHelp =
     "     for a unique answer (the mean of +90 and -90 degrees about y, say); the rotation given is\n"
     "     the optimal one closest to the identity\n"
     "  4  total weight not positive: identity, zero translation\n"
-    "  8  NaN or infinity in the data (never from files: those are rejected)\n";
+    "  8  NaN or infinity in the data (never from files: those are rejected)\n"
+    " 16  no covariance although no other flag is set (singular information); --json's covariance\n"
+    "     is null wherever any flag is set\n";
 
 std::string num(double v) {
     if (!std::isfinite(v)) return "null";
@@ -184,6 +186,12 @@ int cmdAlign(const std::vector<std::string>& argv) {
             for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
             s += "], \"eigenvalues\": [";
             for (int k = 0; k < 4; ++k) s += (k ? ", " : "") + num(r.eigenvalues[k]);
+            s += "], \"covariance\": [";  // 6 rows of 6: dtheta (rad), dt; null where not formed
+            for (int k = 0; k < 6; ++k) {
+                s += k ? ", [" : "[";
+                for (int j = 0; j < 6; ++j) s += (j ? ", " : "") + num(r.covariance[6 * k + j]);
+                s += "]";
+            }
             s += "]}";
             s += i + 1 < G ? ",\n" : "\n";
         }

@@ -9,6 +9,7 @@
 #include "cpu/detail.hpp"
 #include "ops/reduce.hpp"
 #include "quatvk/align.hpp"
+#include "solve/covariance.hpp"
 #include "solve/finish.hpp"
 
 namespace quatvk::gpu {
@@ -141,8 +142,11 @@ AlignResult alignScaled(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, 
     const One q{a.data(), b.data(), p.w, p.n};
     solve::HornSums s = sumsOne(c, ws, q);
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(q.src, q.w, q.n), true);
+    r.flags |= solve::kAlignCovariancePending;
     if (options.rmsdPass) residualOne(c, ws, q, s, r);
     const double k = std::ldexp(1.0, e);
+    solve::finishCovariance(r, q.n);
+    solve::scaleCovariance(r, k);
     r.translation = {r.translation.x * k, r.translation.y * k, r.translation.z * k};
     r.rmsd *= k;
     for (double& v : r.eigenvalues) v *= k * k;
@@ -188,6 +192,7 @@ AlignResult solveOne(Context::Impl& c, ops::ReduceBuffers& ws, const One& p, con
         if (solve::cancellation(s) > solve::kMaxCancellation && finiteInputs(p)) return alignDouble(p, options);
     }
     AlignResult r = solve::finishAlign(s, options.scale, !solve::threeDistinct(p.src, p.w, p.n), true);
+    r.flags |= solve::kAlignCovariancePending;
     if (options.rmsdPass) residualOne(c, ws, p, s, r);
     if (needsRescale(r, p)) r = alignScaled(c, ws, p, options);
     return r;
@@ -207,6 +212,7 @@ AlignResult AlignWorkspace::align(std::span<const Vec3> src, std::span<const Vec
     One p{src.data(), dst.data(), wsc.data, src.size()};
     AlignResult r = solveOne(c, ws, p, options);
     ops::unscale(r, wsc.factor(0));
+    solve::finishCovariance(r, p.n);
     return r;
 }
 
@@ -245,7 +251,10 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                                                        options.scale, out.data() + first + i0, -1, &origins);
                               for (std::size_t i = i0; i < i1; ++i) {
                                   const std::size_t g = first + i;
-                                  if (!(out[g].flags & solve::kAlignImprecise)) continue;
+                                  if (!(out[g].flags & solve::kAlignImprecise)) {
+                                      out[g].flags |= solve::kAlignCovariancePending;
+                                      continue;
+                                  }
                                   out[g] = alignDouble(oneOf(g), options);
                                   exact[g] = 1;
                               }
@@ -276,6 +285,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
             if (!exact[g] && needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
         if (!wsc.exp.empty())
             for (std::size_t g = 0; g < G; ++g) ops::unscale(out[g], wsc.factor(g));
+        for (std::size_t g = 0; g < G; ++g) solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
     };
     if (!options.rmsdPass) return unscaleAll();
     // Pass 2: the residuals of every fit.

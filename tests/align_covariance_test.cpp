@@ -187,7 +187,8 @@ TEST_CASE("align covariance: predicts the spread of 500 noisy fits", "[cpu][alig
 }
 
 TEST_CASE("align covariance: degenerate problems give NaN and a flag", "[cpu][align]") {
-    std::vector<Vec3d> a = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}}, b = {{1, 1, 0}, {1, 2, 0}, {1, 3, 0}, {1, 4.01, 0}};
+    std::vector<Vec3d> a = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}},
+                       b = {{1, 1, 0}, {1, 2, 0}, {1, 3, 0}, {1, 4.01, 0}};
     AlignResult r = cpu::align<double>(a, b);
     CHECK((r.flags & kAlignDegenerate));
     CHECK(allNaN(r));
@@ -278,7 +279,8 @@ TEST_CASE("cli: align --json writes the covariance (6 rows of 6, null where not 
     const AlignResult ref = cpu::align<float>(fa, fb);
     REQUIRE(ref.flags == 0);
     for (const char* device : {"--device cpu", ""}) {
-        auto r = quatvk_test::runCli(std::string("align --src a.csv --dst b.csv --json -o out.json ") + device, "", dir);
+        auto r =
+            quatvk_test::runCli(std::string("align --src a.csv --dst b.csv --json -o out.json ") + device, "", dir);
         INFO(device << ": " << r.err);
         REQUIRE(r.rc == 0);
         const std::string json = quatvk_test::readFile(dir + "/out.json");

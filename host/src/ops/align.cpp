@@ -15,7 +15,8 @@
 namespace quatvk::gpu {
 namespace {
 
-constexpr std::uint32_t kParamFloats = 12;  // rows of s R with T in the fourth column
+constexpr std::uint32_t kParamFloats = 12;        // rows of s R with T in the fourth column
+constexpr std::size_t kParallelFinishMin = 4096;  // groups: from here the covariances on the host's cores
 
 ops::ReduceKernel alignKernel(bool weighted, bool residual, bool groups = false) {
     ops::ReduceKernel k;
@@ -285,7 +286,9 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
             if (!exact[g] && needsRescale(out[g], oneOf(g))) out[g] = alignScaled(c, ws, oneOf(g), options);
         if (!wsc.exp.empty())
             for (std::size_t g = 0; g < G; ++g) ops::unscale(out[g], wsc.factor(g));
-        for (std::size_t g = 0; g < G; ++g) solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
+        detail::parallelFor(G, kParallelFinishMin, [&](std::size_t b, std::size_t e) {
+            for (std::size_t g = b; g < e; ++g) solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
+        });
     };
     if (!options.rmsdPass) return unscaleAll();
     // Pass 2: the residuals of every fit.

@@ -88,6 +88,9 @@ def pytest_collection_modifyitems(session, config, items):
                     setattr(module, name, value)
             if isinstance(getattr(module, "TOL", None), float):
                 module.TOL = max(module.TOL, FLOAT32_CONTRACT)
+            # Every test module uses Rotation: one still holding scipy's would test scipy itself.
+            if getattr(module, "Rotation", None) is not quatvk.Rotation:
+                raise pytest.UsageError(f"{item.path.name}: Rotation is not bound to quatvk's")
             module._quatvk_bound = True
         key = _key(item)
         bare = f"{item.path.name}::{item.originalname}"

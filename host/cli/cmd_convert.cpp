@@ -31,20 +31,18 @@ void readInputs(const Table& t, const KindInfo& kind, bool degrees, Inputs& in) 
     kind.read(t, degrees, in);
 }
 
-/// The conversion on the CPU reference in float (--device cpu).
-Outputs<float> convertCpuFloat(const Inputs& in, const KindInfo& from, const KindInfo& to, const EulerSeq& seq) {
-    std::vector<Quat> q;
-    from.toQuatF(in, seq, q);
-    Outputs<float> out;
-    to.fromQuatF(q, seq, out);
-    return out;
-}
-/// The reference of --check, in double.
-Outputs<double> convertCpuDouble(const Inputs& in, const KindInfo& from, const KindInfo& to, const EulerSeq& seq) {
-    std::vector<Quatd> q;
-    from.toQuatD(in, seq, q);
-    Outputs<double> out;
-    to.fromQuatD(q, seq, out);
+/// The conversion on the CPU reference in precision T: float (--device cpu) or double (--check's reference).
+template <class T>
+Outputs<T> convertCpu(const Inputs& in, const KindInfo& from, const KindInfo& to, const EulerSeq& seq) {
+    std::vector<QuatT<T>> q;
+    Outputs<T> out;
+    if constexpr (std::is_same_v<T, float>) {
+        from.toQuatF(in, seq, q);
+        to.fromQuatF(q, seq, out);
+    } else {
+        from.toQuatD(in, seq, q);
+        to.fromQuatD(q, seq, out);
+    }
     return out;
 }
 
@@ -165,8 +163,8 @@ int cmdConvert(const std::vector<std::string>& argv) {
     std::string firstLocked;
     while (reader.next(t, chunk)) {
         readInputs(t, from, degrees, in);
-        Outputs<float> out = be.cpu() ? convertCpuFloat(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
-        if (checker) checkRows(to, out, convertCpuDouble(in, from, to, seq), seq, t.source, *checker, t.firstRow);
+        Outputs<float> out = be.cpu() ? convertCpu<float>(in, from, to, seq) : convertGpu(be.ctx(), in, from, to, seq);
+        if (checker) checkRows(to, out, convertCpu<double>(in, from, to, seq), seq, t.source, *checker, t.firstRow);
         for (std::size_t i = 0; i < out.gimbal.size(); ++i)
             if (out.gimbal[i] && !locked++) firstLocked = t.where(i);
         const std::span<const float> values = flatten(to, out, degrees, flat);

@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 
 from . import _quatvk as _q
+from ._angles import angle_rows
 
 _ORDER_MSG = ("order should be 'e'/'extrinsic' for extrinsic sequences or 'i'/'intrinsic' for intrinsic "
               "sequences, got {}")
@@ -198,17 +199,11 @@ def random(cls, num, random_state, rng, ctx):
 def _davenport_angles(angles, k):
     """Angles (N, k) float64 and whether one rotation was given (scipy's accepted shapes)."""
     a = _floats(angles, "angles")
-    if k == 1 and a.ndim <= 1:
-        single = a.ndim == 0
-        a = a.reshape(-1, 1)
-    elif a.ndim == 1 and a.shape[0] == k:
-        single = True
-        a = a.reshape(1, k)
-    elif a.ndim == 2 and a.shape[1] == k:
-        single = False
-    else:
+    rows = angle_rows(a, k)
+    if rows is None:
         raise ValueError(f"Expected `angles` to match number of axes, got {a.shape} angles and {k} axes "
                          f"(shape ({k},) or (N, {k}); for one axis also a float or (N,)).")
+    a, single = rows
     if not np.all(np.isfinite(a)):
         i = int(np.nonzero(~np.all(np.isfinite(a), axis=1))[0][0])
         raise ValueError(f"`angles` must be finite, got {a[i].tolist()} in row {i}")

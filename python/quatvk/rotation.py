@@ -35,6 +35,7 @@ import warnings
 import numpy as np
 
 from . import _groups
+from ._angles import angle_rows
 from . import _quatvk as _q
 from . import _scipy116 as _s116
 from ._align_stats import align_stats as _align_stats
@@ -158,16 +159,10 @@ class Rotation:
         a = _real(angles, "angles")
         if a.dtype != np.float32:
             a = a.astype(np.float64)
-        if k == 1 and a.ndim <= 1:
-            single = a.ndim == 0
-            a = a.reshape(-1, 1)
-        elif a.ndim == 1 and a.shape[0] == k:
-            single = True
-            a = a.reshape(1, k)
-        elif a.ndim == 2 and a.shape[1] == k:
-            single = False
-        else:
+        rows = angle_rows(a, k)
+        if rows is None:
             raise ValueError(f"Expected angles to have shape (N, {k}) or ({k},) for a {k}-axis sequence, got {a.shape}.")
+        a, single = rows
         if k < 3:
             a = np.concatenate([a, np.zeros((a.shape[0], 3 - k), a.dtype)], axis=1)
             seq = _pad(seq)

@@ -464,4 +464,16 @@ std::size_t broadcast(const std::string& fn, std::initializer_list<const In*> in
     return n;
 }
 
+void scaleInPlace(py::array& a, double k) {
+    float* d = static_cast<float*>(a.mutable_data());
+    for (py::ssize_t i = 0; i < a.size(); ++i) d[i] = float(double(d[i]) * k);
+}
+
+py::array_t<bool> gimbalOutput(const In& a) {
+    static_assert(sizeof(bool) == 1);  // written through a uint8_t span
+    std::vector<py::ssize_t> shape;
+    if (!a.single) shape.push_back(py::ssize_t(a.n));
+    return py::array_t<bool>(shape);
+}
+
 }  // namespace quatvk::py_bind

@@ -131,6 +131,10 @@ py::array_t<float> output(bool single, std::size_t n, std::vector<py::ssize_t> i
 /// after Python frees them, paged in already), else numpy's own allocation.
 py::array_t<float> pooledFloats(const std::vector<py::ssize_t>& shape);
 template <class T> T* outPtr(py::array& a) { return static_cast<T*>(a.mutable_data()); }
+/// The per-item gimbal-lock flags beside a (N, 3) angle output: (N,) bool, or () for a single input.
+py::array_t<bool> gimbalOutput(const In& a);
+/// a's float32 values times k (in double, rounded once): radians to degrees and back.
+void scaleInPlace(py::array& a, double k);
 
 /// Broadcast size of inputs that each have N elements or one; throws ValueError otherwise.
 std::size_t broadcast(const std::string& fn, std::initializer_list<const In*> ins);

@@ -40,12 +40,9 @@ void bindDavenport(py::module_& m) {
             const DavenportAxes ax = axesArg(fn, axes, order);
             In a = input(q, fn, "q", Item::quat);
             py::array out = output(a.single, a.n, {3});
-            std::vector<py::ssize_t> gshape;
-            if (!a.single) gshape.push_back(py::ssize_t(a.n));
-            py::array_t<bool> gimbal(gshape);
+            py::array_t<bool> gimbal = gimbalOutput(a);
             Vec3* o = outPtr<Vec3>(out);
             auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
-            static_assert(sizeof(bool) == 1);
             {
                 NoGil nogil;
                 checkQuats(a, fn);
@@ -53,10 +50,7 @@ void bindDavenport(py::module_& m) {
                 const std::span<std::uint8_t> gs(g, a.n);
                 if (c->cpu()) cpu::toDavenport<float>(a.span<Quat>(), ax, os, gs);
                 else gpu::toDavenport(c->gpu(), a.span<Quat>(), ax, os, gs);
-                if (degrees) {
-                    float* f = reinterpret_cast<float*>(o);
-                    for (std::size_t i = 0; i < 3 * a.n; ++i) f[i] = float(double(f[i]) * (180.0 / std::numbers::pi));
-                }
+                if (degrees) scaleInPlace(out, 180.0 / std::numbers::pi);
             }
             return py::make_tuple(out, gimbal);
         },

@@ -158,11 +158,6 @@ In toRadians(const In& in, bool rotvec) {
     return r;
 }
 
-void scaleInPlace(py::array& a, double k) {
-    float* d = static_cast<float*>(a.mutable_data());
-    for (py::ssize_t i = 0; i < a.size(); ++i) d[i] = float(double(d[i]) * k);
-}
-
 using Unary = void (*)(const std::shared_ptr<QvkContext>&, std::span<const Quat>, std::span<Quat>);
 
 py::array quatUnary(const char* fn, const py::object& q, const py::object& ctx, Unary op) {
@@ -478,12 +473,9 @@ identity. Angles in radians.)doc");
             const EulerSeq s = seqArg(fn, seq);
             In a = input(q, fn, "q", Item::quat);
             py::array out = output(a.single, a.n, {3});
-            std::vector<py::ssize_t> gshape;
-            if (!a.single) gshape.push_back(py::ssize_t(a.n));
-            py::array_t<bool> gimbal(gshape);
+            py::array_t<bool> gimbal = gimbalOutput(a);
             Vec3* o = outPtr<Vec3>(out);
             auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
-            static_assert(sizeof(bool) == 1);
             {
                 NoGil nogil;
                 checkQuats(a, fn);

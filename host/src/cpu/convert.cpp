@@ -118,12 +118,6 @@ void requireValidSeq(const char* op, const EulerSeq& seq) {
                           "the first and the third");
 }
 
-double wrapPi(double a) {
-    if (a < -kPi) return a + 2.0 * kPi;
-    if (a > kPi) return a - 2.0 * kPi;
-    return a;
-}
-
 /// Bernardes & Viollet (2022), direct from the quaternion, with scipy's conventions. Returns true
 /// at gimbal lock.
 bool quatToEuler(Quatd q, const EulerSeq& seq, Vec3d& out) {
@@ -159,28 +153,14 @@ bool quatToEuler(Quatd q, const EulerSeq& seq, Vec3d& out) {
     d += 0.0;
 
     double ang[3];
-    ang[1] = 2.0 * std::atan2(std::hypot(c, d), std::hypot(a, b));  // in [0, pi]
-    int lockCase = 0;
-    if (std::fabs(ang[1]) <= kGimbalEps) lockCase = 1;
-    else if (std::fabs(ang[1] - kPi) <= kGimbalEps) lockCase = 2;
-
-    const double halfSum = std::atan2(b, a), halfDiff = std::atan2(d, c);
-    const int first = extrinsic ? 0 : 2, third = extrinsic ? 2 : 0;
-    if (lockCase == 0) {
-        ang[first] = halfSum - halfDiff;
-        ang[third] = halfSum + halfDiff;
-    } else {
-        // Only the sum (lock at 0) or the difference (lock at pi) of the outer angles is defined:
-        // the third angle of the output is 0 and the first one takes the whole rotation.
-        ang[2] = 0.0;
-        ang[0] = lockCase == 1 ? 2.0 * halfSum : 2.0 * halfDiff * (extrinsic ? -1.0 : 1.0);
-    }
+    const bool locked = halfAngleAngles(a, b, c, d, extrinsic, ang);
+    const int third = extrinsic ? 2 : 0;
     if (!symmetric) {
         ang[third] *= sign;
         ang[1] -= 0.5 * kPi;
     }
     out = {wrapPi(ang[0]), wrapPi(ang[1]), wrapPi(ang[2])};
-    return lockCase != 0;
+    return locked;
 }
 
 /// Extrinsic "abc" (t0, t1, t2): R = R_c(t2) R_b(t1) R_a(t0); intrinsic "ABC": R = R_a(t0) R_b(t1) R_c(t2).

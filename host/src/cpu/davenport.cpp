@@ -31,12 +31,6 @@ Vec3d unit(const char* op, const Vec3d& a, int i) {
     return {a.x / n, a.y / n, a.z / n};
 }
 
-double wrapPi(double a) {
-    if (a < -kPi) return a + 2.0 * kPi;
-    if (a > kPi) return a - 2.0 * kPi;
-    return a;
-}
-
 /// The angles of one rotation (unit or not, any sign); returns true at gimbal lock.
 bool davenportAngles(const cpu::detail::DavenportFrame& f, Quatd q, Vec3d& out) {
     using namespace cpu::detail;
@@ -46,24 +40,12 @@ bool davenportAngles(const cpu::detail::DavenportFrame& f, Quatd q, Vec3d& out) 
     // -0 becomes +0 (as in toEuler): exact half-turns give +pi whatever the zeros' signs
     const double a = t.w + 0.0, b = dot3(v, f.n1) + 0.0, c = dot3(v, f.n2) + 0.0, d = dot3(v, f.ncross) + 0.0;
     double ang[3];
-    ang[1] = 2.0 * std::atan2(std::hypot(c, d), std::hypot(a, b));  // in [0, pi]
-    int lockCase = 0;
-    if (std::fabs(ang[1]) <= kGimbalEps) lockCase = 1;
-    else if (std::fabs(ang[1] - kPi) <= kGimbalEps) lockCase = 2;
-    const double halfSum = std::atan2(b, a), halfDiff = std::atan2(d, c);
-    const int first = f.extrinsic ? 0 : 2, third = f.extrinsic ? 2 : 0;
-    if (lockCase == 0) {
-        ang[first] = halfSum - halfDiff;
-        ang[third] = halfSum + halfDiff;
-    } else {  // only the sum or the difference of the outer angles is defined: the third one is 0
-        ang[2] = 0.0;
-        ang[0] = lockCase == 1 ? 2.0 * halfSum : 2.0 * halfDiff * (f.extrinsic ? -1.0 : 1.0);
-    }
+    const bool locked = halfAngleAngles(a, b, c, d, f.extrinsic, ang);
     ang[1] -= f.lambda;
     for (double& x : ang) x = wrapPi(x);
     if (f.flip) ang[1] = -ang[1];
     out = {ang[0], ang[1], ang[2]};
-    return lockCase != 0;
+    return locked;
 }
 
 }  // namespace

@@ -5,10 +5,12 @@
 
 #include <cmath>
 #include <cstddef>
+#include <numbers>
 #include <string>
 
 #include "common/checks.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/tolerances.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk::cpu::detail {
@@ -140,6 +142,41 @@ inline Mat3d nanMat() {
 inline double maxNan(double a, double b) { return (a != a || b != b) ? a + b : (a < b ? b : a); }
 /// min(a, b) that keeps a NaN: an alternative answer never hides a NaN.
 inline double minNan(double a, double b) { return (a != a || b != b) ? a + b : (b < a ? b : a); }
+
+// ---- angles from the half-angle form (toEuler, toDavenport) ------------------------------------------
+
+/// a in [-pi, pi] for a in [-3 pi, 3 pi].
+inline double wrapPi(double a) {
+    constexpr double pi = std::numbers::pi;
+    if (a < -pi) return a + 2.0 * pi;
+    if (a > pi) return a - 2.0 * pi;
+    return a;
+}
+
+/// The three angles of a rotation written as (a, b, c, d) = the quaternion in the frame of the
+/// sequence's axes (Bernardes & Viollet; Shuster & Markley for Davenport axes; signed zeros made
+/// +0 by the caller): the middle angle in [0, pi] and the outer ones from the half sum atan2(b, a)
+/// and half difference atan2(d, c), ang[first] being the first rotation applied (0 extrinsic, 2
+/// intrinsic). At gimbal lock (middle angle within kGimbalEps of 0 or pi) only their sum or
+/// difference is defined: the third output angle is 0 and the first takes the whole rotation.
+/// Returns whether the rotation is at gimbal lock. Not wrapped: the caller offsets and wraps.
+inline bool halfAngleAngles(double a, double b, double c, double d, bool extrinsic, double ang[3]) {
+    constexpr double pi = std::numbers::pi;
+    ang[1] = 2.0 * std::atan2(std::hypot(c, d), std::hypot(a, b));  // in [0, pi]
+    int lockCase = 0;
+    if (std::fabs(ang[1]) <= kGimbalEps) lockCase = 1;
+    else if (std::fabs(ang[1] - pi) <= kGimbalEps) lockCase = 2;
+    const double halfSum = std::atan2(b, a), halfDiff = std::atan2(d, c);
+    const int first = extrinsic ? 0 : 2, third = extrinsic ? 2 : 0;
+    if (lockCase == 0) {
+        ang[first] = halfSum - halfDiff;
+        ang[third] = halfSum + halfDiff;
+    } else {
+        ang[2] = 0.0;
+        ang[0] = lockCase == 1 ? 2.0 * halfSum : 2.0 * halfDiff * (extrinsic ? -1.0 : 1.0);
+    }
+    return lockCase != 0;
+}
 
 // ---- argument checks: common/checks.hpp, one helper for the GPU and the CPU entry points ----------
 

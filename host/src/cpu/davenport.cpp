@@ -14,8 +14,6 @@
 namespace quatvk {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 double dot3(const Vec3d& a, const Vec3d& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 Vec3d cross3(const Vec3d& a, const Vec3d& b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};

@@ -41,6 +41,12 @@ run_tests() {  # run_tests DIR [ctest arguments]
     (cd "$dir" && ctest -j "${JOBS:-$(nproc)}" --output-on-failure --timeout 600 --no-tests=error "$@")
 }
 
+# The sanitizer builds: -O1 (what the sanitizers' documentation advises) and line tables only (-g1:
+# file and line in every report, no variable info). Against -O2 -g this halves their compile time
+# (an ASan + UBSan test file: 39 s -> 19 s; docs/contributing.md, "Where CI's time goes").
+SANITIZED_BUILD=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
+    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG")
+
 cmd=${1:-demo}
 [[ $# -gt 0 ]] && shift
 install_packages quatvk "${PACKAGES[@]}"
@@ -51,7 +57,7 @@ case "$cmd" in
         ;;
     sanitize)
         build "${BUILD_DIR:-build-asan}" all -DQUATVK_SANITIZE=ON -DQUATVK_BUILD_TESTS=ON -DQUATVK_BUILD_BENCH=OFF \
-            -DCMAKE_BUILD_TYPE=RelWithDebInfo
+            "${SANITIZED_BUILD[@]}"
         # lavapipe and the validation layer are not built with ASan: leak checks would report
         # their allocations, so only errors in quatvk's own code stop the run.
         # The "syncval:" copies of the GPU tests run the same quatvk code as the plain ones, only the
@@ -61,7 +67,7 @@ case "$cmd" in
         ;;
     tsan)
         build "${BUILD_DIR:-build-tsan}" quatvk_tests -DQUATVK_SANITIZE=thread -DQUATVK_BUILD_TESTS=ON -DQUATVK_BUILD_BENCH=OFF \
-            -DCMAKE_BUILD_TYPE=RelWithDebInfo
+            "${SANITIZED_BUILD[@]}"
         # Reports from inside lavapipe, the loader and the validation layer (not built with TSan,
         # so their own locking is invisible to it) are suppressed by tests/tsan.supp; a report in
         # quatvk's code fails the run (halt_on_error, exitcode 66).

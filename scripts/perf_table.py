@@ -17,6 +17,10 @@ import json
 import sys
 
 
+HBM_TBPS = 3.35  # H100 SXM5 HBM3, NVIDIA's data sheet
+PCIE_GBPS = 64.0  # PCIe 5.0 x16, one direction, before protocol overhead
+
+
 def mps(items_per_s):
     return "–" if items_per_s is None else f"{items_per_s / 1e6:.3g} M/s"
 
@@ -104,6 +108,30 @@ def main():
                                  f"{100 * g['host_ms'] / g['wall_ms']:.0f} %")
             if cells:
                 out.append(f"| {op} | " + " | ".join(cells) + " |")
+        out.append("")
+    # A model of the same calls on a real GPU (until one is measured): the host part measured here
+    # stays, the device part becomes the bytes moved at an H100's HBM bandwidth, and the bytes cross
+    # PCIe unless they already live on the device. The largest of the three names the bottleneck.
+    bpi = d.get("bytes_per_item", {})
+    if any("host_ms" in r for r in res) and bpi:
+        out.append(f"A model of a real GPU (H100 SXM: HBM {HBM_TBPS} TB/s, PCIe 5 x16 {PCIE_GBPS} GB/s), at the largest "
+                   "size of each operation: the host part measured here, the device part predicted from the bytes "
+                   "moved (bytes_per_item of this run):")
+        out.append("")
+        out.append("| operation | n | bytes/item | host ns/item (measured) | HBM ns/item (model) | PCIe ns/item (model) "
+                   "| bottleneck |")
+        out.append("|---|---:|---:|---:|---:|---:|---|")
+        for op in ops:
+            sizes = sorted({r["n"] for r in res if r["op"] == op and r["backend"] == "gpu" and r["n"]})
+            g = rec.get((op, sizes[-1], "gpu")) if sizes else None
+            if not g or g.get("host_ms") is None or op not in bpi:
+                continue
+            n, b = sizes[-1], bpi[op]
+            host = max(g["host_ms"], 0.0) * 1e6 / n
+            hbm = b / (HBM_TBPS * 1e3)
+            pcie = b / PCIE_GBPS
+            name = max((host, "host"), (hbm, "HBM"), (pcie, "PCIe"))[1]
+            out.append(f"| {op} | {n:,} | {b:.0f} | {host:.3g} | {hbm:.3g} | {pcie:.3g} | {name} |")
         out.append("")
     cross = d.get("crossover_vs_cpu_ref", {})
     if cross:

@@ -228,6 +228,22 @@ QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n
                 s * (yz - xw),       s * (xz - yw), s * (yz + xw), 1.0 - s * (xx + yy)};
     v4d ms = (Sbb - 2.0 * sc * lambda + sc * sc * Saa) / W;
     v4d rmsd = vsqrt(vmax(ms, splat(0.0)));
+    // prepareCovariance on the lanes' sums, its arithmetic in its order (a lane on this path has
+    // no flag and W > 0; the grouped sums have sa = sb = 0, so its means are 0 / W):
+    // K = tr(Bc) I - sym(Bc) with Bc = s S^T R^T / W, into covariance slots 0..8.
+    const v4d m0 = splat(0.0) / W;
+    v4d Sc[9], Bc[9], K[9];
+    for (int k = 0; k < 9; ++k) Sc[k] = S[k] - W * m0 * m0;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            v4d acc = splat(0.0);
+            for (int k = 0; k < 3; ++k) acc += Sc[3 * k + i] * M[3 * j + k];
+            Bc[3 * i + j] = sc * acc / W;
+        }
+    const v4d trB = Bc[0] + Bc[4] + Bc[8];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            K[3 * i + j] = (i == j ? trB : splat(0.0)) - 0.5 * (Bc[3 * i + j] + Bc[3 * j + i]);
     for (int l = 0; l < n; ++l) {
         slow[l] = bad[l] != 0;
         if (slow[l]) continue;
@@ -242,6 +258,10 @@ QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n
         r.eigenvalues[0] = e0[l], r.eigenvalues[1] = e1[l], r.eigenvalues[2] = e2[l], r.eigenvalues[3] = e3[l];
         r.weight = W[l];
         r.flags = 0;
+        for (int k = 0; k < 9; ++k) r.covariance[k] = K[k][l];
+        r.covariance[9] = B[0][l] + m0[l] - r.translation.x;  // bbar - t = s R abar
+        r.covariance[10] = B[1][l] + m0[l] - r.translation.y;
+        r.covariance[11] = B[2][l] + m0[l] - r.translation.z;
     }
 }
 
@@ -394,9 +414,6 @@ void finishAlignGroups(const float* partials, std::size_t count, bool fitScale, 
                 int distinct = 0;
                 const HornSums s = groupSums(p[l], distinct, org[0][l], org[1][l]);
                 *o[l] = finishAlign(s, fitScale, distinct < 3, true);
-            } else {
-                int distinct = 0;
-                prepareCovariance(groupSums(p[l], distinct, org[0][l], org[1][l]), *o[l]);
             }
             // The centring cancelled too much (raw: the block sums before centring, see
             // kHornGroupPartialFloats): float32 kept too few digits of the spread.

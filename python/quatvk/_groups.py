@@ -107,10 +107,10 @@ def _side(rot, name):
 def reduce(p, left, right, return_indices):
     """Rotation.reduce: (reduced, left indices, right indices) or reduced (see rotation.py)."""
     if left is None and right is None:
-        reduced = type(p)._wrap(p._quat.copy(), p._ctx, single=p._single)
+        reduced = type(p)._wrap(p._quat.copy(), p._ctx, single=p._single, checked=getattr(p, "_checked", False))
         return (reduced, None, None) if return_indices else reduced
     lq, rq = _side(left, "left"), _side(right, "right")
-    q, li, ri = _q.reduce_rotations(p._quat, lq, rq, ctx=p._ctx)
+    q, li, ri = _q.reduce_rotations(p._quat, lq, rq, ctx=p._ctx, _checked=getattr(p, "_checked", False))
     if p._single:
         q, li, ri = q[0], li[0], ri[0]
     reduced = type(p)._wrap(q, p._ctx, single=p._single)

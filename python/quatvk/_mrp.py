@@ -12,8 +12,8 @@ def quat_from_mrp(mrp, ctx):
     return _q.from_mrp(mrp, scipy_sign=True, ctx=ctx)
 
 
-def mrp_of(quat, ctx):
+def mrp_of(quat, ctx, checked=False):
     """MRPs (|p| <= 1) of quaternions (4,) or (N, 4) as scipy's as_mrp gives them: of the sign with
     w >= 0; at w == 0 (180 degrees, p and -p the same rotation) xyz as stored (to_mrp's canonical
     rule may pick -xyz there)."""
-    return _q.to_mrp(quat, scipy_sign=True, ctx=ctx)
+    return _q.to_mrp(quat, scipy_sign=True, ctx=ctx, _checked=checked)

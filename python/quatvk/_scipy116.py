@@ -136,7 +136,7 @@ def power(rot, n, modulus):
         with np.errstate(invalid="ignore", divide="ignore"):
             k = np.where(angle > 0, reduced / np.where(angle > 0, angle, 1.0), 0.0)
         out = _q.from_rotvec(v * k[:, None], ctx=ctx)
-    return cls._wrap(out, ctx, single=rot._single)
+    return cls._wrap(out, ctx, single=rot._single, checked=p != 1 or getattr(rot, "_checked", False))
 
 
 # ---- comparison ----------------------------------------------------------------------------------------------
@@ -243,7 +243,7 @@ def as_davenport(rot, axes, order, degrees):
     ax = _unit_axes(ax)
     _check_orthogonal(ax)
     angles, lock = _q.to_davenport(rot._arg(), np.ascontiguousarray(ax), "extrinsic" if extrinsic else "intrinsic",
-                                   degrees=degrees, ctx=rot._ctx)
+                                   degrees=degrees, ctx=rot._ctx, _checked=getattr(rot, "_checked", False))
     if np.any(lock):
         warnings.warn(_GIMBAL_MSG, UserWarning, stacklevel=3)
     return angles

@@ -82,6 +82,11 @@ def _pad(seq):
     return low.upper() if seq.isupper() else low
 
 
+def _checked(r):
+    """Whether r's quaternions are known finite and non-zero (see Rotation._wrap)."""
+    return getattr(r, "_checked", False)
+
+
 class Rotation:
     """Rotations in 3 dimensions, a batch of float32 unit quaternions (scipy 1.10's API).
 
@@ -101,12 +106,17 @@ class Rotation:
         else:
             q = np.array(q, dtype=np.float32, copy=copy, order="C")
         self._quat = q.reshape(-1, 4)
+        self._checked = bool(normalize)  # see _wrap
 
     @classmethod
-    def _wrap(cls, quat, ctx, single=None):
-        """A Rotation around a float32 array the library wrote (no copy, no normalisation)."""
+    def _wrap(cls, quat, ctx, single=None, checked=True):
+        """A Rotation around a float32 array the library wrote (no copy, no normalisation). checked:
+        the quaternions are known finite and non-zero (written by the library from checked input, or
+        taken from a checked Rotation); the library's functions then skip their value scan of them
+        (_checked=True). False where they may hold what Rotation(q, normalize=False) was given."""
         r = cls.__new__(cls)
         r._ctx = ctx
+        r._checked = checked
         r._single = quat.ndim == 1 if single is None else single
         r._quat = quat.reshape(-1, 4)
         return r
@@ -203,7 +213,7 @@ class Rotation:
             raise TypeError("input must contain Rotation objects only")
         ctx = rotations[0]._ctx if rotations else None
         q = np.concatenate([r._quat for r in rotations]) if rotations else np.zeros((0, 4), np.float32)
-        return cls._wrap(q, ctx, single=False)
+        return cls._wrap(q, ctx, single=False, checked=all(_checked(r) for r in rotations))
 
     @classmethod
     def align_vectors(cls, a, b, weights=None, return_sensitivity=False, *, ctx=None):
@@ -262,7 +272,7 @@ class Rotation:
 
     def as_mrp(self):
         """Modified Rodrigues parameters (3,) or (N, 3), |p| <= 1 (scipy's as_mrp)."""
-        return _mrp.mrp_of(self._arg(), self._ctx)
+        return _mrp.mrp_of(self._arg(), self._ctx, _checked(self))
 
     def as_euler(self, seq, degrees=False):
         """Euler angles (3,) or (N, 3) in a 3-axis sequence, scipy's ranges; at gimbal lock the
@@ -310,7 +320,7 @@ class Rotation:
         """The inverse rotations with scipy's sign: (x, y, z, -w) (= -conjugate, the same rotation)."""
         q = _q.conjugate(self._arg(), ctx=self._ctx)
         np.negative(q, out=q)
-        return Rotation._wrap(q, self._ctx)
+        return Rotation._wrap(q, self._ctx, checked=_checked(self))
 
     def __mul__(self, other):
         """Composition: (p * q).apply(v) = p.apply(q.apply(v)). Either side may hold one rotation.
@@ -345,7 +355,7 @@ class Rotation:
                 raise ValueError(f"Expected `weights` to have shape ({len(q)},), got {weights.shape}.")
             if np.any(weights < 0):
                 raise ValueError("`weights` must be non-negative.")
-        r = _q.mean(q, weights, ctx=self._ctx)
+        r = _q.mean(q, weights, ctx=self._ctx, _checked=_checked(self))
         return Rotation._wrap(r.quat.astype(np.float32), self._ctx)
 
     def reduce(self, left=None, right=None, return_indices=False):
@@ -371,7 +381,7 @@ class Rotation:
         if self._single:
             raise TypeError("Single rotation is not subscriptable.")
         q = self._quat[indexer]
-        return Rotation._wrap(np.ascontiguousarray(q), self._ctx)
+        return Rotation._wrap(np.ascontiguousarray(q), self._ctx, checked=_checked(self))
 
     def __setitem__(self, indexer, value):
         """r[indexer] = value (a Rotation; numpy's indexing and broadcasting). The quaternions are
@@ -383,6 +393,7 @@ class Rotation:
         q = self._quat.copy()
         q[indexer] = value._out(value._quat)
         self._quat = q
+        self._checked = _checked(self) and _checked(value)
 
     def __bool__(self):
         """Always True, as scipy's (an empty Rotation too)."""
@@ -398,12 +409,13 @@ class Rotation:
 
     def __setstate__(self, state):
         self._quat, self._single, self._ctx = state["quat"], state["single"], None
+        self._checked = False  # any pickle: the library checks the quaternions when it reads them
 
     def __copy__(self):
-        return Rotation._wrap(self._quat, self._ctx, single=self._single)
+        return Rotation._wrap(self._quat, self._ctx, single=self._single, checked=_checked(self))
 
     def __deepcopy__(self, memo):
-        return Rotation._wrap(self._quat.copy(), self._ctx, single=self._single)
+        return Rotation._wrap(self._quat.copy(), self._ctx, single=self._single, checked=_checked(self))
 
 
 class Slerp:
@@ -431,6 +443,7 @@ class Slerp:
         self.timedelta = np.diff(times)
         self.rotations = rotations
         self._keys = rotations._quat
+        self._keys_checked = _checked(rotations)
         self._offsets = np.array([0, len(times)], np.int64)
 
     def __call__(self, times):
@@ -443,7 +456,7 @@ class Slerp:
             raise ValueError(f"Interpolation times must be within the range [{self.times[0]}, {self.times[-1]}], "
                              "both inclusive.")
         q = _q.sample_tracks(self._offsets, self.times, self._keys, np.array([0, len(t)], np.int64), t,
-                             ctx=self.rotations._ctx)
+                             ctx=self.rotations._ctx, _checked=self._keys_checked)
         return Rotation._wrap(q[0] if single else q, self.rotations._ctx)
 
 

@@ -186,7 +186,7 @@ the groups are cut into calls (bit for bit).)doc");
 
     m.def(
         "mean",
-        [](const py::object& q, const py::object& weights, const py::object& ctx) {
+        [](const py::object& q, const py::object& weights, const py::object& ctx, bool checked) {
             const char* fn = "mean";
             lastCall() = {};
             auto c = resolve(ctx);
@@ -201,15 +201,16 @@ the groups are cut into calls (bit for bit).)doc");
             MeanResult r;
             {
                 NoGil nogil;
-                checkQuats(a, fn);
+                if (!checked) checkQuats(a, fn);
                 if (w.ptr) checkWeights(w, fn);
                 r = QVK_CALL_R(c, mean, a.span<Quat>(), w.ptr ? w.span<float>() : std::span<const float>());
             }
             return r;
         },
-        py::arg("q"), py::arg("weights") = py::none(), py::kw_only(), kw(),
+        py::arg("q"), py::arg("weights") = py::none(), py::kw_only(), kw(), py::arg("_checked") = false,
         R"doc(Markley's mean rotation of q (N, 4) (normalised first; q and -q count the same), optionally
-weighted (N,) >= 0. Returns a MeanResult (quat float64 with w >= 0, eigenvalues, weight, flags).)doc");
+weighted (N,) >= 0. Returns a MeanResult (quat float64 with w >= 0, eigenvalues, weight, flags).
+_checked=True (internal: quatvk.Rotation's own quaternions, already checked) skips the value scan.)doc");
 
     m.def(
         "mean_groups",

@@ -33,7 +33,8 @@ DavenportAxes axesArg(const char* fn, const py::object& axes, const std::string&
 void bindDavenport(py::module_& m) {
     m.def(
         "to_davenport",
-        [](const py::object& q, const py::object& axes, const std::string& order, bool degrees, const py::object& ctx) {
+        [](const py::object& q, const py::object& axes, const std::string& order, bool degrees, const py::object& ctx,
+           bool checked) {
             const char* fn = "to_davenport";
             lastCall() = {};
             auto c = resolve(ctx);
@@ -45,7 +46,7 @@ void bindDavenport(py::module_& m) {
             auto* g = reinterpret_cast<std::uint8_t*>(gimbal.mutable_data());
             {
                 NoGil nogil;
-                checkQuats(a, fn);
+                if (!checked) checkQuats(a, fn);
                 const std::span<Vec3> os(o, a.n);
                 const std::span<std::uint8_t> gs(g, a.n);
                 if (c->cpu()) cpu::toDavenport<float>(a.span<Quat>(), ax, os, gs);
@@ -55,12 +56,13 @@ void bindDavenport(py::module_& m) {
             return py::make_tuple(out, gimbal);
         },
         py::arg("q"), py::arg("axes"), py::arg("order") = "extrinsic", py::arg("degrees") = false, py::kw_only(),
-        py::arg("ctx") = py::none(),
+        py::arg("ctx") = py::none(), py::arg("_checked") = false,
         "(angles, gimbal): Davenport angles (3,) or (N, 3) of the rotations q about the axes (3, 3) (any length,\n"
         "axes[1] orthogonal to axes[0] and axes[2]), order 'e'/'extrinsic' or 'i'/'intrinsic', and bool gimbal-lock\n"
         "flags () or (N,). Ranges: first and third angle in [-pi, pi], second in [-lambda, pi - lambda] (lambda: the\n"
         "angle between axes[0] and axes[2]). At gimbal lock the third angle is 0 and the flag is set (scipy's rule).\n"
-        "For basis axes the angles are to_euler's of the matching sequence.");
+        "For basis axes the angles are to_euler's of the matching sequence.\n"
+        "_checked=True (internal: quatvk.Rotation's own quaternions, already checked) skips the value scan.");
 }
 
 }  // namespace quatvk::py_bind

@@ -19,7 +19,7 @@ void bindMrp(py::module_& m) {
     };
     m.def(
         "to_mrp",
-        [call](const py::object& q, bool scipySign, const py::object& ctx) {
+        [call](const py::object& q, bool scipySign, const py::object& ctx, bool checked) {
             const char* fn = "to_mrp";
             lastCall() = {};
             auto c = resolve(ctx);
@@ -28,7 +28,7 @@ void bindMrp(py::module_& m) {
             const std::span<Vec3> o(outPtr<Vec3>(out), a.n);
             {
                 NoGil nogil;
-                checkQuats(a, fn);
+                if (!checked) checkQuats(a, fn);
                 call(
                     c, [&](Context& g) { gpu::toMrp(g, a.span<Quat>(), o); },
                     [&] { cpu::toMrp<float>(a.span<Quat>(), o); });
@@ -47,13 +47,15 @@ void bindMrp(py::module_& m) {
             return out;
         },
         py::arg("q"), py::kw_only(), py::arg("scipy_sign") = false, py::arg("ctx") = py::none(),
+        py::arg("_checked") = false,
         R"doc(Modified Rodrigues parameters p = axis * tan(angle / 4) of quaternions q (4,) or (N, 4): (3,) or (N, 3).
 
 The parameters with |p| <= 1 (scipy's as_mrp), of the canonical sign (w >= 0): xyz / (1 + w) of
 the unit quaternion; at 180 degrees (w = 0) |p| = 1, and of p and -p (the same rotation) the one
 whose first non-zero component is positive. Raises ValueError for NaN/infinity or a zero
 quaternion. float32 C-contiguous input is read in place. scipy_sign=True: at exactly 180 degrees
-(w == 0) the sign of xyz as stored (scipy's as_mrp) instead of the canonical pick.)doc");
+(w == 0) the sign of xyz as stored (scipy's as_mrp) instead of the canonical pick.
+_checked=True (internal: quatvk.Rotation's own quaternions, already checked) skips the value scan.)doc");
     m.def(
         "from_mrp",
         [call](const py::object& p, bool scipySign, const py::object& ctx) {

@@ -13,7 +13,7 @@ namespace quatvk::py_bind {
 void bindSymmetry(py::module_& m) {
     m.def(
         "reduce_rotations",
-        [](const py::object& p, const py::object& left, const py::object& right, const py::object& ctx) {
+        [](const py::object& p, const py::object& left, const py::object& right, const py::object& ctx, bool checked) {
             const std::string fn = "reduce_rotations";
             lastCall() = {};
             auto c = resolve(ctx);
@@ -31,7 +31,7 @@ void bindSymmetry(py::module_& m) {
             std::vector<std::uint32_t> li(a.n), ri(a.n);
             {
                 NoGil nogil;
-                checkQuats(a, fn);
+                if (!checked) checkQuats(a, fn);
                 checkQuats(l, fn);
                 checkQuats(r, fn);
                 std::span<Quat> out(outPtr<Quat>(q), a.n);
@@ -46,6 +46,7 @@ void bindSymmetry(py::module_& m) {
             return py::make_tuple(q, lo, ro);
         },
         py::arg("p"), py::arg("left"), py::arg("right"), py::kw_only(), py::arg("ctx") = py::none(),
+        py::arg("_checked") = false,
         R"doc(Reduction of rotations by symmetry (scipy's Rotation.reduce, batched): for each p, the pair
 (left[i], right[j]) maximising |w| of left[i] * p * right[j] (Hamilton product; all normalised first).
 
@@ -53,7 +54,8 @@ p: (4,) or (N, 4); left, right: (4,) or (M, 4), at least one each (pass the iden
 at most 2^20 pairs. Returns (q, i, j): q the canonical (w >= 0) unit quaternions of the products,
 float32 (4,) or (N, 4); i, j the indices, int64 () or (N,). Ties: the first pair in l-major order
 (i * len(right) + j) whose |w| is within 2e-6 of the largest. Raises ValueError for shapes, empty
-left or right, NaN, infinite or zero quaternions.)doc");
+left or right, NaN, infinite or zero quaternions. _checked=True (internal: p is quatvk.Rotation's own
+quaternions, already checked) skips the value scan of p.)doc");
 }
 
 }  // namespace quatvk::py_bind

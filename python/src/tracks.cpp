@@ -101,7 +101,7 @@ void bindTracks(py::module_& m) {
         [](const py::object& keyOffsets, const py::object& keyTimes, const py::object& keys,
            const py::object& queryOffsets, const py::object& queryTimes, const py::object& clamp,
            const std::string& interp, const py::object& extrapolate, const py::object& inTangents,
-           const py::object& outTangents, const py::object& ctx) {
+           const py::object& outTangents, const py::object& ctx, bool checked) {
             const std::string fn = "sample_tracks";
             lastCall() = {};
             TrackOptions opt;
@@ -150,7 +150,7 @@ void bindTracks(py::module_& m) {
             Quat* o = outPtr<Quat>(out);
             {
                 NoGil nogil;
-                checkQuats(k, fn);
+                if (!checked) checkQuats(k, fn);
                 if (cubic) {
                     checkFinite(ti, fn);
                     checkFinite(to, fn);
@@ -168,6 +168,7 @@ void bindTracks(py::module_& m) {
         py::arg("key_offsets"), py::arg("key_times"), py::arg("keys"), py::arg("query_offsets"), py::arg("query_times"),
         py::arg("clamp") = py::none(), py::kw_only(), py::arg("interp") = "slerp", py::arg("extrapolate") = py::none(),
         py::arg("in_tangents") = py::none(), py::arg("out_tangents") = py::none(), py::arg("ctx") = py::none(),
+        py::arg("_checked") = false,
         R"doc(Keyframe tracks sampled by SLERP, NLERP, STEP or glTF CUBICSPLINE (many tracks in one call).
 
 T tracks in CSR layout: key_offsets (T + 1,) integers from 0 to K; key_times (K,) strictly
@@ -183,7 +184,8 @@ track, query and time), 'clamp' (the end key), 'extend' (the end interval's SLER
 constant angular velocity; for step the end key). clamp=True is extrapolate='clamp' (kept from
 the first API); giving both in contradiction raises ValueError. A NaN time is always an error.
 Times are float64 (the library's time type: long takes keep their precision); keys and
-tangents are read in place if float32 C-contiguous. Semantics: docs/guide/tracks.md.)doc");
+tangents are read in place if float32 C-contiguous. Semantics: docs/guide/tracks.md. _checked=True
+(internal: keys are quatvk.Rotation's own quaternions, already checked) skips the value scan of keys.)doc");
 
     py::class_<RotationSplines, std::shared_ptr<RotationSplines>>(m, "RotationSplines", R"doc(
 Rotation splines fitted to T keyframe tracks by fit_rotation_splines (scipy's RotationSpline,

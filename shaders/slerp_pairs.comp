@@ -7,7 +7,9 @@
 //   4: flag (uint): this chunk's own word (flags[0] of the bound range), ORed with 1 where an item
 //      has an unusable input (slerp.glsl qvk_slerp_magnitudes / qvk_slerp_unusable: NaN or infinity
 //      in q0, q1 or t, or an all-zero q0 or q1). The host reads it with the results
-//      (Context::lastInputFlag).
+//      (Context::lastInputFlag); ORed with 2 where a t is outside [0, 1] or NaN (the chunk needs
+//      EXTRAP: the host runs it again with it) and with 4 where |t| > maxT or t is NaN (the host's
+//      range check then runs, to name the first such t). Read in bits: never folded by a compiler.
 // bcast bit 3 (kInitFlags): the flag-clearing dispatch (flags[0 .. n) = 0, one word per
 // invocation) that a batch runs before its chunks, with a barrier in between, on devices where the
 // host cannot clear the words in mapped memory (staging, non-coherent memory).
@@ -28,7 +30,7 @@ layout(push_constant) uniform Push {
     uint n;      // items in this chunk
     uint bcast;  // bit 0: q0 is one element for all items, bit 1: q1, bit 2: t (value in tconst)
     float tconst;
-    uint pad;
+    uint maxT;   // the bits of float(kSlerpMaxT) (quatvk/slerp.hpp)
     vec4 tail;   // t of items 4 * (n / 4) ... n - 1
 } pc;
 
@@ -55,6 +57,7 @@ void main() {
     bool b0 = (pc.bcast & 1u) != 0u, b1 = (pc.bcast & 2u) != 0u;
     vec4 c0 = b0 ? loadQ0(0u) : vec4(0.0), c1 = b1 ? loadQ1(0u) : vec4(0.0);
     uvec2 seen = uvec2(0u, 0xffffffffu);  // the input flag's fold (slerp.glsl)
+    uint tflags = 0u;
     for (uint k = 0u; k < 4u; ++k) {
         uint e = base + k;
         if (e < pc.n) {
@@ -62,8 +65,12 @@ void main() {
             vec4 b = b1 ? c1 : loadQ1(e);
             uvec2 m = qvk_slerp_magnitudes(a, b, t4[k]);
             seen = uvec2(max(seen.x, m.x), min(seen.y, m.y));
+            uint u = floatBitsToUint(t4[k]);  // outside [0, 1]: above 1.0's bits, -0.0 excepted
+            if (u > 0x3f800000u && u != 0x80000000u) tflags |= 2u;
+            if ((u & 0x7fffffffu) > pc.maxT) tflags |= 4u;
             store(e, interp(a, b, t4[k]));
         }
     }
-    if (qvk_slerp_unusable(seen)) atomicOr(flags[0], 1u);
+    uint f = (qvk_slerp_unusable(seen) ? 1u : 0u) | tflags;
+    if (f != 0u) atomicOr(flags[0], f);
 }

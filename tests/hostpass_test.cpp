@@ -1,6 +1,8 @@
 // Work moved off the host passes, results bitwise the same: the covariance information of the
 // grouped Horn finish formed in the vector lanes (host/src/solve/finish_batch.cpp) against
-// prepareCovariance on the group's sums (what the finish did before, after the lanes).
+// prepareCovariance on the group's sums (what the finish did before, after the lanes); SLERP's t
+// scans reported by the kernel (host/src/ops/slerp_pairs.cpp) against the host's scans (the path
+// that results over an input still take), errors named as the host's range check names them.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -8,10 +10,17 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
+#include "common/checks.hpp"
+#include "ops/slerp_internal.hpp"
+#include "quatvk/errors.hpp"
+#include "quatvk/ops.hpp"
+#include "quatvk/slerp.hpp"
 #include "solve/covariance.hpp"
 #include "solve/finish.hpp"
+#include "support.hpp"
 
 using quatvk::AlignResult;
 namespace solve = quatvk::solve;
@@ -126,4 +135,100 @@ TEST_CASE("hostpass: the grouped finish forms the covariance information in its 
                 CHECK(out[G - 1].flags != 0);
                 CHECK(std::isnan(out[9].covariance[0]));
             }
+}
+
+namespace {
+
+using quatvk::Quat;
+using quatvk::ops::SlerpPath;
+
+/// out = slerp / nlerp of (q0, q1, t) on the kernel-flag path (results in their own memory).
+std::vector<Quat> pairs(quatvk::Context& ctx, SlerpPath p, bool nlerp, const std::vector<Quat>& q0,
+                        const std::vector<Quat>& q1, const std::vector<float>& t) {
+    std::vector<Quat> out(q0.size());
+    quatvk::ops::slerpPairs(ctx, p, nlerp, q0, q1, t, out);
+    return out;
+}
+
+/// The same on the path of the host's t scans (results over q0: the host scans t first).
+std::vector<Quat> pairsHostScan(quatvk::Context& ctx, SlerpPath p, bool nlerp, const std::vector<Quat>& q0,
+                                const std::vector<Quat>& q1, const std::vector<float>& t) {
+    std::vector<Quat> x = q0;
+    quatvk::ops::slerpPairs(ctx, p, nlerp, x, q1, t, x);
+    return x;
+}
+
+bool sameQuats(const std::vector<Quat>& a, const std::vector<Quat>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)) == 0;
+}
+
+/// The message of the host's range check of t (what slerp raised before for this t).
+std::string hostMessage(const char* op, const std::vector<float>& t) {
+    try {
+        quatvk::detail::checkSlerpTimes<float>(op, std::span<const float>(t));
+    } catch (const quatvk::InvalidArgument& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST_CASE("hostpass: slerp's t scans reported by the kernel, results bitwise the host scans', errors as before",
+          "[gpu][slerp]") {
+    quatvk::ContextOptions o;
+    o.maxBindingBytes = 4096;  // 256 quaternions per binding: many chunks
+    o.maxBatchBytes = 40000;   // several batches
+    quatvk::Context small = quatvk_test::makeContext(o);
+    quatvk::ContextOptions s;
+    s.forceStaging = true;
+    s.maxBindingBytes = 4096;
+    quatvk::Context staged = quatvk_test::makeContext(s);
+    quatvk::Context plain = quatvk_test::makeContext({});
+    const std::size_t n = 3001;  // the last chunk partial, a tail of 1 past the groups of 4
+    const auto a = quatvk_test::randomQuats(n, 16), b = quatvk_test::randomQuats(n, 17);
+    std::vector<float> t(n);
+    for (std::size_t i = 0; i < n; ++i) t[i] = float((i * 37) % 101) / 100.0f;
+    std::vector<float> ext = t;  // extrapolation in the first chunk, a later one and the tail
+    ext[0] = -0.25f, ext[1234] = 1.5f, ext[n - 1] = 3.0f, ext[700] = -0.0f, ext[701] = 1.0f;
+    for (quatvk::Context* ctx : {&small, &staged, &plain})
+        for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain})
+            for (bool nlerp : {false, true}) {
+                INFO((ctx == &staged ? "staging" : ctx == &small ? "small limits" : "default") << " path "
+                                                                                              << int(p) << " nlerp "
+                                                                                              << nlerp);
+                for (const std::vector<float>* tt : {&t, &ext}) {
+                    const std::vector<Quat> got = pairs(*ctx, p, nlerp, a, b, *tt);
+                    CHECK(ctx->lastInputFlag() == quatvk::InputFlag::clean);
+                    CHECK(sameQuats(got, pairsHostScan(*ctx, p, nlerp, a, b, *tt)));
+                }
+                // The extrapolated items differ from what the interpolating kernel alone gives.
+                if (!nlerp) CHECK(!sameQuats(pairs(*ctx, p, nlerp, a, b, ext), pairs(*ctx, p, nlerp, a, b, t)));
+                const char* op = nlerp ? "nlerp" : "slerp";
+                for (std::size_t i : {std::size_t(0), std::size_t(1234), n - 1})
+                    for (float bad : {float(quatvk::kSlerpMaxT) * 1.001f, -1e30f, std::nanf(""),
+                                      -std::numeric_limits<float>::infinity()}) {
+                        std::vector<float> tb = ext;
+                        tb[i] = bad;
+                        if (i == 0) tb[2000] = 1e9f;  // two bad times: the first is named
+                        const std::string want = hostMessage(op, tb);
+                        INFO("bad t " << bad << " at " << i << ": " << want);
+                        REQUIRE(want.find("t[" + std::to_string(i) + "]") != std::string::npos);
+                        std::vector<Quat> out(n);
+                        try {
+                            quatvk::ops::slerpPairs(*ctx, p, nlerp, a, b, tb, out);
+                            FAIL("no error");
+                        } catch (const quatvk::InvalidArgument& e) {
+                            CHECK(std::string(e.what()) == want);
+                        }
+                    }
+                // kSlerpMaxT itself is allowed (extrapolated): the range test is the host's, to the bit.
+                std::vector<float> edge = ext;
+                edge[5] = float(quatvk::kSlerpMaxT), edge[6] = -float(quatvk::kSlerpMaxT);
+                CHECK(sameQuats(pairs(*ctx, p, nlerp, a, b, edge), pairsHostScan(*ctx, p, nlerp, a, b, edge)));
+            }
+    // The public API: the same bits.
+    std::vector<Quat> out(n);
+    quatvk::gpu::slerp(plain, a, b, ext, out);
+    CHECK(sameQuats(out, pairsHostScan(plain, SlerpPath::automatic, false, a, b, ext)));
 }

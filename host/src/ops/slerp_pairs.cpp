@@ -6,8 +6,11 @@
 // caller's arrays are uploaded as they are (no padded copies). lavapipe runs both sides of every branch, so the
 // extrapolation code (t outside [0, 1]) is a specialization constant, switched on only for chunks that need it. The
 // pairs kernels also flag unusable inputs (NaN / infinite / all-zero q0 or q1, non-finite t): one word per chunk, read
-// back with the results, reported as Context::lastInputFlag.
+// back with the results, reported as Context::lastInputFlag. The same word reports the t scans (a t outside [0, 1]:
+// the chunk runs again with the extrapolation code; a t beyond +-kSlerpMaxT: the host's range check runs to name it),
+// so that the host reads t only where the kernel raised one (per-item t; else the host scans t first).
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -28,10 +31,25 @@ constexpr std::uint32_t kInitFlags = 8;
 struct PairsPush {
     std::uint32_t n, bcast;
     float tconst;
-    std::uint32_t pad;
+    std::uint32_t maxT;  ///< kMaxTBits
     float tail[4];
 };
 static_assert(sizeof(PairsPush) == 32);
+
+/// Flag word bits (shaders/slerp_pairs.comp): an unusable input, a t outside [0, 1] (or NaN), a t
+/// outside +-kSlerpMaxT (or NaN).
+constexpr std::uint32_t kFlagUnusable = 1, kFlagExtrapolate = 2, kFlagRange = 4;
+/// The push constant's maxT: float(kSlerpMaxT) in bits.
+constexpr std::uint32_t kMaxTBits = std::bit_cast<std::uint32_t>(float(kSlerpMaxT));
+
+/// Which chunks of a pass run the EXTRAP kernel: none (the kernel flags those that need it), those
+/// whose t the host finds outside [0, 1], all.
+enum class Extrap { none, hostScan, all };
+/// A chunk of a pass: its items and the flag word it reported.
+struct ChunkFlags {
+    std::size_t first, count;
+    std::uint32_t bits;
+};
 
 /// Whether any t is outside [0, 1] or NaN (a loop the compiler vectorises).
 bool anyOutside01(const float* t, std::size_t n) {
@@ -49,17 +67,16 @@ SlerpPath resolveSlerpPath(const Context::Impl& ctx, SlerpPath path) {
     return path;
 }
 
-void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
-                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws, bool checkTimes) {
-    const char* op = nlerp ? "nlerp" : "slerp";
+namespace {
+
+/// One pass of the pairs kernels over out (n > 0 items; inputs broadcast as in slerpPairs). extrap:
+/// which chunks run the EXTRAP kernel. Appends each chunk's first item, count and flag word to
+/// `chunks`.
+void pairsPass(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+               std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws, Extrap extrap,
+               std::vector<ChunkFlags>& chunks) {
     const std::size_t n = out.size();
-    detail::checkBroadcast(op, "q0", q0.size(), n);
-    detail::checkBroadcast(op, "q1", q1.size(), n);
-    detail::checkBroadcast(op, "t", t.size(), n);
     Context::Impl& m = ctx;
-    m.beginCall();
-    if (n == 0) return;
-    if (checkTimes) detail::checkSlerpTimes<float>(op, t);
     std::unique_ptr<vk::Slots> own;
     vk::Slots& slots = slotsFor(ctx, ws, own);
     const bool fast = resolveSlerpPath(ctx, path) == SlerpPath::fast;
@@ -93,11 +110,15 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
     // Batches in flight (vk::BatchRing): on devices that stage, the copies of one overlap the
     // compute of another; on direct-mapped ones each is waited for before the next (they share
     // the Slots).
-    bool flagged = false;
     const std::size_t flagStride = std::size_t(L.offsetAlignment / 4);  // words
     vk::BatchRing ring(m);
     L = ring.plan(L);
-    for (const vk::BatchPlan& bp : vk::planChunks(n, perItem, kPerGroup, L)) {
+    const std::vector<vk::BatchPlan> plans = vk::planChunks(n, perItem, kPerGroup, L);
+    const std::size_t chunk0 = chunks.size();
+    for (const vk::BatchPlan& bp : plans)
+        for (const vk::Chunk& c : bp.chunks) chunks.push_back({c.first, c.count, 0});
+    std::size_t chunkAt = chunk0;
+    for (const vk::BatchPlan& bp : plans) {
         vk::Batch& batch = ring.next(&slots);
         vk::Io& io = batch.io();
         // Broadcast inputs (one element) are copied; per-item ones read in place where possible.
@@ -146,26 +167,71 @@ void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const 
         for (std::size_t ci = 0; ci < bp.chunks.size(); ++ci) {
             const vk::Chunk& c = bp.chunks[ci];
             const std::size_t full4 = c.count / 4;
-            const bool extrapolate = bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count);
+            const bool extrapolate =
+                extrap == Extrap::all ||
+                (extrap == Extrap::hostScan &&
+                 (bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count)));
             vk::Kernel& k = kernel(extrapolate);
             if (ci == 0 && !hostClear) {  // clear the batch's flag words on the device
-                const PairsPush init{std::uint32_t(flags.size()), kInitFlags, 0.0f, 0, {0, 0, 0, 0}};
+                const PairsPush init{std::uint32_t(flags.size()), kInitFlags, 0.0f, kMaxTBits, {0, 0, 0, 0}};
                 run(c, k, init, std::uint32_t((flags.size() + kWorkgroup - 1) / kWorkgroup),
                     {&bf, 0, flags.size() * 4});
                 batch.barrier();
             }
-            PairsPush pc{std::uint32_t(c.count), bcast, bt ? t[0] : 0.0f, 0, {0, 0, 0, 0}};
+            PairsPush pc{std::uint32_t(c.count), bcast, bt ? t[0] : 0.0f, kMaxTBits, {0, 0, 0, 0}};
             if (!bt)
                 for (std::size_t e = 4 * full4; e < c.count; ++e) pc.tail[e - 4 * full4] = t[c.first + e];
             const std::uint32_t groups = std::uint32_t((c.count + kPerGroup - 1) / kPerGroup);
             run(c, k, pc, groups, {&bf, ci * flagStride * 4, 4});
         }
-        batch.then([flagsHeld, flagStride, chunks = bp.chunks.size(), &flagged] {
-            for (std::size_t ci = 0; ci < chunks; ++ci) flagged |= (*flagsHeld)[ci * flagStride] != 0;
+        batch.then([flagsHeld, flagStride, count = bp.chunks.size(), at = chunkAt, &chunks] {
+            for (std::size_t ci = 0; ci < count; ++ci) chunks[at + ci].bits = (*flagsHeld)[ci * flagStride];
         });
+        chunkAt += bp.chunks.size();
         ring.submit();
     }
     ring.drain();
+}
+
+}  // namespace
+
+void slerpPairs(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Quat> q0, std::span<const Quat> q1,
+                std::span<const float> t, std::span<Quat> out, gpu::SlerpWorkspace* ws, bool checkTimes) {
+    const char* op = nlerp ? "nlerp" : "slerp";
+    const std::size_t n = out.size();
+    detail::checkBroadcast(op, "q0", q0.size(), n);
+    detail::checkBroadcast(op, "q1", q1.size(), n);
+    detail::checkBroadcast(op, "t", t.size(), n);
+    Context::Impl& m = ctx;
+    m.beginCall();
+    if (n == 0) return;
+    // t per item, results not over an input: the kernel reports the t scans (range, EXTRAP) in its
+    // flag words and the host looks at t only where one is raised. Else (a broadcast t: one value;
+    // results over an input, which a second pass would read) the host scans t first.
+    const bool alias = overlaps(out.data(), n * 16, q0.data(), q0.size() * 16) ||
+                       overlaps(out.data(), n * 16, q1.data(), q1.size() * 16) ||
+                       overlaps(out.data(), n * 16, t.data(), t.size() * 4);
+    const bool deviceScan = t.size() == n && n > 1 && !alias;
+    if (checkTimes && !deviceScan) detail::checkSlerpTimes<float>(op, t);
+    std::vector<ChunkFlags> chunks;
+    pairsPass(ctx, path, nlerp, q0, q1, t, out, ws, deviceScan ? Extrap::none : Extrap::hostScan, chunks);
+    bool flagged = false, range = false;
+    for (const ChunkFlags& c : chunks) flagged |= (c.bits & kFlagUnusable) != 0, range |= (c.bits & kFlagRange) != 0;
+    if (deviceScan) {
+        // The first t out of range, named as before (the kernel's test is the host's, in bits).
+        if (checkTimes && range) detail::checkSlerpTimes<float>(op, t);
+        // The chunks with a t outside [0, 1] again with the extrapolation code: each chunk's items
+        // get the kernel the host's scan chose for them before.
+        if (!nlerp) {
+            std::vector<ChunkFlags> again;
+            for (const ChunkFlags& c : chunks) {
+                if (!(c.bits & kFlagExtrapolate)) continue;
+                auto part = [&c](std::span<const Quat> q) { return q.size() == 1 ? q : q.subspan(c.first, c.count); };
+                pairsPass(ctx, path, nlerp, part(q0), part(q1), t.subspan(c.first, c.count),
+                          out.subspan(c.first, c.count), ws, Extrap::all, again);
+            }
+        }
+    }
     m.stats().input = flagged ? InputFlag::flagged : InputFlag::clean;
 }
 

@@ -86,3 +86,25 @@ def test_unchecked_rotations_raise_as_before(ctx, row, value):
     want_t = message(quatvk.sample_tracks, np.array([0, N]), times, q, np.array([0, 2]), t, ctx=ctx)
     assert f"keys[{row}]" in want_t
     assert message(Slerp(times, raw), t) == want_t
+
+
+@pytest.mark.parametrize("row", BAD_ROWS)
+@pytest.mark.parametrize("bad", [1e9, -7e4, np.nan, -np.inf])
+@pytest.mark.parametrize("fn", ["slerp", "nlerp"])
+def test_slerp_times_checked_by_the_kernel_raise_as_before(gpu, cpu, row, bad, fn):
+    """The range check of t (now reported by the kernel, the host naming the first bad t only then)
+    gives the CPU reference's error (its op named without cpu::) (whose checks all run before it); good times give the bits of
+    the host-checked path (a broadcast t is scanned on the host as before)."""
+    f = getattr(quatvk, fn)
+    a, b = good(seed=1), good(seed=2)
+    t = (np.arange(N) % 101 / 100.0).astype(np.float32)
+    t[[3, BLOCK + 1, N - 2]] = [-0.5, 1.75, 4.0]  # extrapolated, in several chunks
+    out = f(a, b, t, ctx=gpu)
+    each = np.stack([f(a[i], b[i], t[i], ctx=gpu) for i in (3, BLOCK + 1, N - 2, 0, N - 1)])
+    assert np.array_equal(out[[3, BLOCK + 1, N - 2, 0, N - 1]], each)  # one item, t broadcast: host-scanned
+    t[row] = bad
+    if row == 0:
+        t[2000] = 1e9  # a second bad time: the first is named
+    want = message(f, a, b, t, ctx=cpu).replace("quatvk::cpu::", "quatvk::")  # the device's op name
+    assert f"t[{row}]" in want
+    assert message(f, a, b, t, ctx=gpu) == want

@@ -101,7 +101,8 @@ def test_slerp_times_checked_by_the_kernel_raise_as_before(gpu, cpu, row, bad, f
     t[[3, BLOCK + 1, N - 2]] = [-0.5, 1.75, 4.0]  # extrapolated, in several chunks
     out = f(a, b, t, ctx=gpu)
     each = np.stack([f(a[i], b[i], t[i], ctx=gpu) for i in (3, BLOCK + 1, N - 2, 0, N - 1)])
-    assert np.array_equal(out[[3, BLOCK + 1, N - 2, 0, N - 1]], each)  # one item, t broadcast: host-scanned
+    # one item each (t broadcast: scanned on the host, as before): the same bits
+    assert np.array_equal(out[[3, BLOCK + 1, N - 2, 0, N - 1]], each)
     t[row] = bad
     if row == 0:
         t[2000] = 1e9  # a second bad time: the first is named

@@ -93,8 +93,8 @@ def test_unchecked_rotations_raise_as_before(ctx, row, value):
 @pytest.mark.parametrize("fn", ["slerp", "nlerp"])
 def test_slerp_times_checked_by_the_kernel_raise_as_before(gpu, cpu, row, bad, fn):
     """The range check of t (now reported by the kernel, the host naming the first bad t only then)
-    gives the CPU reference's error (its op named without cpu::) (whose checks all run before it); good times give the bits of
-    the host-checked path (a broadcast t is scanned on the host as before)."""
+    gives the CPU reference's error (whose checks all run first; its op named without cpu::); good
+    times give the bits of the host-checked path."""
     f = getattr(quatvk, fn)
     a, b = good(seed=1), good(seed=2)
     t = (np.arange(N) % 101 / 100.0).astype(np.float32)

@@ -10,7 +10,7 @@
 namespace quatvk::bench {
 
 bool isGroupOp(const std::string& op) {
-    return op == "align_groups" || op == "align_groups_ragged" || op == "mean_groups";
+    return op == "align_groups" || op == "align_groups_ragged" || op == "mean_groups" || op == "align_ransac";
 }
 
 double bytesPerItem(const std::string& op) {
@@ -32,7 +32,9 @@ double bytesPerItem(const std::string& op) {
 
 Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
     Case c;
-    if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c)) return c;
+    if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c) ||
+        ransacCase(op, ctx, n, c))
+        return c;
     throw std::invalid_argument("unknown op '" + op + "'");
 }
 
@@ -40,6 +42,7 @@ const std::vector<std::string>& allOps() {
     static const std::vector<std::string> ops = [] {
         std::vector<std::string> v = elementwiseOps();
         for (const auto* family : {&slerpOps(), &alignOps()}) v.insert(v.end(), family->begin(), family->end());
+        v.push_back("align_ransac");
         return v;
     }();
     return ops;

@@ -96,6 +96,8 @@ std::vector<float> readWeights(const std::string& path, const Table& ref) {
 }  // namespace
 
 int cmdAlign(const std::vector<std::string>& argv) {
+    for (const std::string& a : argv)
+        if (a == "--ransac") return cmdAlignRansac(argv);  // cmd_align_ransac.cpp
     auto specs = withCommon({
         {"src", 0, true, "source points a (x,y,z per row; with --groups: id,x,y,z)", "A"},
         {"dst", 0, true, "target points b, row-aligned with A", "B"},
@@ -112,7 +114,8 @@ int cmdAlign(const std::vector<std::string>& argv) {
                         "Output: one CSV row per problem (per group, in input order):\n"
                         "  qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags\n"
                         "with b ~= scale R(q) a + t, qw >= 0, rmsd = sqrt(sum w |b - (s R a + t)|^2 / sum w).\n"
-                        "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n") +
+                        "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n"
+                        "With gross outliers: --ransac --threshold T (see quatvk align --ransac --help).\n") +
                 kFlagsHelp))
         return kOk;
     Args args(argv, specs);

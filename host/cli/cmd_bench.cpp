@@ -82,7 +82,8 @@ int cmdBench(const std::vector<std::string>& argv) {
                    "Plus fixed costs: Context creation, first dispatch per kernel, a 1-element call, 1,000 calls of\n"
                    "1,000 vs one of 10^6, and a small `quatvk convert` process with a cold and a warm driver cache.\n"
                    "Group ops (align_groups: 16 points, align_groups_ragged: 3..1000, mean_groups: 16) run 10^5\n"
-                   "groups (quick: 10^4) and ignore --sizes.\n"
+                   "groups (quick: 10^4) and ignore --sizes; align_ransac: a tenth as many problems of 64 points, 256\n"
+                   "hypotheses each.\n"
                    "ops: " +
                        opsList))
         return kOk;

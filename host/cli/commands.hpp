@@ -116,6 +116,7 @@ int cmdRotate(const std::vector<std::string>& argv);
 int cmdSlerp(const std::vector<std::string>& argv);
 int cmdSample(const std::vector<std::string>& argv);
 int cmdAlign(const std::vector<std::string>&argv), cmdMean(const std::vector<std::string>&argv);
+int cmdAlignRansac(const std::vector<std::string>& argv);  ///< quatvk align --ransac
 int cmdBench(const std::vector<std::string>& argv);
 
 /// Runs the tool: maps exceptions to messages and exit codes.

@@ -27,6 +27,8 @@ constexpr VkDescriptorType kConvert[] = {TX, TX, SB, SB};
 constexpr VkDescriptorType kConvertPlain[] = {SB, SB, SB, SB};
 // reduce_rotations.comp: p, left, right, out, left indices, right indices.
 constexpr VkDescriptorType kReduceRotations[] = {SB, SB, SB, SB, SB, SB};
+// align_ransac.comp: src, dst, problems, scores.
+constexpr VkDescriptorType kAlignRansac[] = {SB, SB, SB, SB};
 
 }  // namespace
 
@@ -39,6 +41,7 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::align: return kAlign;
         case ShaderId::mean: return kMean;
         case ShaderId::reduce_rotations: return kReduceRotations;
+        case ShaderId::align_ransac: return kAlignRansac;
 #define QUATVK_CONVERT_OP(op)                     \
     case ShaderId::convert_##op: return kConvert; \
     case ShaderId::convert_##op##_plain:          \

@@ -13,6 +13,7 @@
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/ransac.hpp"
+#include "solve/ransac.hpp"
 #include "support.hpp"
 
 using namespace quatvk;
@@ -214,6 +215,31 @@ TEST_CASE("ransac: GPU against the CPU reference (same inlier sets, rotations wi
         CHECK(g.out[p].weight == c.out[p].weight);
     }
     CHECK(same >= 95);
+}
+
+TEST_CASE("ransac: the device's scores pick the reference's hypotheses (same samples, same ties)", "[gpu][ransac]") {
+    // 150 problems of 1..80 points (the first ones below 3), 30 % outliers, 97 hypotheses; seeds
+    // with a high word. A sample hash of the shader that differs from ransacSample picks other
+    // hypotheses almost everywhere.
+    for (std::uint64_t seed : {0ull, 0x123456789abcull}) {
+        Batch B = makeBatch(150, 40, 0.3, unsigned(seed % 1000) + 2);
+        std::vector<std::uint32_t> off{0};
+        for (std::size_t p = 0; p < 150; ++p) off.push_back(off.back() + std::uint32_t((p * 37) % 41));  // 0 .. 40
+        B.a.resize(off.back()), B.b.resize(off.back());
+        RansacOptions o = opts(97, seed);
+        const auto g = solve::ransacBestGpu(quatvk_test::gpu(), B.a, B.b, off, o);
+        const auto c = solve::ransacBestCpu<float>(B.a, B.b, off, o);
+        REQUIRE(g.size() == 150);
+        std::size_t same = 0, found = 0;
+        for (std::size_t p = 0; p < 150; ++p) {
+            const std::uint32_t n = off[p + 1] - off[p];
+            if (n < 3) CHECK(g[p] == -1);
+            same += g[p] == c[p];
+            found += c[p] >= 0;
+        }
+        CHECK(found >= 100);
+        CHECK(same >= 145);
+    }
 }
 
 TEST_CASE("ransac: problems of 0, 2, 3 points, empty groups, collinear points", "[gpu][ransac]") {

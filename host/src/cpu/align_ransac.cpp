@@ -5,15 +5,14 @@
 #include "quatvk/ransac.hpp"
 #include "solve/ransac.hpp"
 
-namespace quatvk::cpu {
+namespace quatvk {
 
 template <class T>
-void alignRansac(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const std::uint32_t> offsets,
-                 std::span<AlignResult> out, std::span<std::uint8_t> inliers, const RansacOptions& options) {
-    solve::checkRansac<T>("cpu::alignRansac", src, dst, offsets, out.size(), inliers.size(), options);
+std::vector<std::int64_t> solve::ransacBestCpu(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst,
+                                               std::span<const std::uint32_t> offsets, const RansacOptions& options) {
     const double thr2 = options.threshold * options.threshold;
-    std::vector<std::int64_t> best(out.size(), -1);
-    for (std::size_t g = 0; g < out.size(); ++g) {
+    std::vector<std::int64_t> best(offsets.size() - 1, -1);
+    for (std::size_t g = 0; g + 1 < offsets.size(); ++g) {
         const std::uint32_t b = offsets[g], n = offsets[g + 1] - b;
         if (n < 3) continue;
         const Vec3T<T>* a = src.data() + b;
@@ -35,6 +34,16 @@ void alignRansac(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, s
         }
         if (s.count >= 3) best[g] = s.index;
     }
+    return best;
+}
+
+namespace cpu {
+
+template <class T>
+void alignRansac(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const std::uint32_t> offsets,
+                 std::span<AlignResult> out, std::span<std::uint8_t> inliers, const RansacOptions& options) {
+    solve::checkRansac<T>("cpu::alignRansac", src, dst, offsets, out.size(), inliers.size(), options);
+    const std::vector<std::int64_t> best = solve::ransacBestCpu<T>(src, dst, offsets, options);
     solve::ransacRefine<T>(src, dst, offsets, best, options, out, inliers,
                            [](std::span<const Vec3T<T>> a, std::span<const Vec3T<T>> d,
                               std::span<const std::uint32_t> off, std::span<AlignResult> res) {
@@ -47,4 +56,11 @@ template void alignRansac<float>(std::span<const Vec3>, std::span<const Vec3>, s
 template void alignRansac<double>(std::span<const Vec3d>, std::span<const Vec3d>, std::span<const std::uint32_t>,
                                   std::span<AlignResult>, std::span<std::uint8_t>, const RansacOptions&);
 
-}  // namespace quatvk::cpu
+}  // namespace cpu
+
+template std::vector<std::int64_t> solve::ransacBestCpu<float>(std::span<const Vec3>, std::span<const Vec3>,
+                                                               std::span<const std::uint32_t>, const RansacOptions&);
+template std::vector<std::int64_t> solve::ransacBestCpu<double>(std::span<const Vec3d>, std::span<const Vec3d>,
+                                                                std::span<const std::uint32_t>, const RansacOptions&);
+
+}  // namespace quatvk

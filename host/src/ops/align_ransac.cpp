@@ -12,7 +12,7 @@
 #include "solve/ransac.hpp"
 #include "vk/vk.hpp"
 
-namespace quatvk::gpu {
+namespace quatvk {
 namespace {
 
 constexpr std::uint32_t kWorkgroup = 64;
@@ -30,14 +30,12 @@ struct Problem {
 
 }  // namespace
 
-void alignRansac(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
-                 std::span<const std::uint32_t> offsets, std::span<AlignResult> out, std::span<std::uint8_t> inliers,
-                 const RansacOptions& options) {
+std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
+                                               std::span<const std::uint32_t> offsets, const RansacOptions& options) {
     const char* op = "alignRansac";
-    solve::checkRansac<float>(op, src, dst, offsets, out.size(), inliers.size(), options);
     Context::Impl& m = detail::implOf(ctx);
     m.beginCall();
-    const std::size_t G = out.size();
+    const std::size_t G = offsets.size() - 1;
     const std::uint32_t H = options.hypotheses;
     const vk::PlanLimits L = vk::limits(m, vk::Binding::storage);
     std::vector<Problem> todo;
@@ -102,9 +100,21 @@ void alignRansac(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> 
         }
         p0 = p1;
     }
-    solve::ransacRefine<float>(src, dst, offsets, best, options, out, inliers,
-                               [&](std::span<const Vec3> a, std::span<const Vec3> d, std::span<const std::uint32_t> off,
-                                   std::span<AlignResult> res) { alignGroups(ctx, a, d, off, res); });
+    return best;
 }
 
-}  // namespace quatvk::gpu
+namespace gpu {
+
+void alignRansac(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
+                 std::span<const std::uint32_t> offsets, std::span<AlignResult> out, std::span<std::uint8_t> inliers,
+                 const RansacOptions& options) {
+    solve::checkRansac<float>("alignRansac", src, dst, offsets, out.size(), inliers.size(), options);
+    const std::vector<std::int64_t> best = solve::ransacBestGpu(ctx, src, dst, offsets, options);
+    solve::ransacRefine<float>(src, dst, offsets, best, options, out, inliers,
+                               [&](std::span<const Vec3> a, std::span<const Vec3> d, std::span<const std::uint32_t> off,
+                                   std::span<AlignResult> res) { gpu::alignGroups(ctx, a, d, off, res); });
+}
+
+}  // namespace gpu
+
+}  // namespace quatvk

@@ -115,6 +115,15 @@ std::uint32_t selectInliers(const Vec3T<T>* a, const Vec3T<T>* bp, std::size_t n
     return c;
 }
 
+/// The best hypothesis of every problem (-1: none with 3 or more inliers), options checked by the
+/// caller: the CPU reference's scores in double (cpu/align_ransac.cpp), the device's in float32
+/// (ops/align_ransac.cpp). Both draw the same samples and break ties alike.
+template <class T>
+std::vector<std::int64_t> ransacBestCpu(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst,
+                                        std::span<const std::uint32_t> offsets, const RansacOptions& o);
+std::vector<std::int64_t> ransacBestGpu(Context& ctx, std::span<const Vec3> src, std::span<const Vec3> dst,
+                                        std::span<const std::uint32_t> offsets, const RansacOptions& o);
+
 /// The result of a problem without consensus.
 inline AlignResult noConsensus() {
     AlignResult r;

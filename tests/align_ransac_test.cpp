@@ -114,6 +114,19 @@ bool sameRuns(const Run& x, const Run& y) {
     return true;
 }
 
+/// Refined until the set stopped changing: the inliers of problem p are the points within the
+/// threshold of the returned fit (but for residuals at the threshold itself).
+bool fixedPoint(const Batch& B, const Run& r, std::size_t p, double thr) {
+    const AlignResult& x = r.out[p];
+    for (std::uint32_t i = B.offsets[p]; i < B.offsets[p + 1]; ++i) {
+        const Vec3d ra = rot(x.q, {B.a[i].x, B.a[i].y, B.a[i].z});
+        const double d = std::hypot(B.b[i].x - ra.x - x.translation.x, B.b[i].y - ra.y - x.translation.y,
+                                    B.b[i].z - ra.z - x.translation.z);
+        if (std::fabs(d - thr) > 1e-6 && (d <= thr) != (r.inliers[i] == 1)) return false;
+    }
+    return true;
+}
+
 void checkRecovery(bool gpu) {
     const Batch B = makeBatch(200, 100, 0.7, 11);
     const Run r256 = run(gpu, B, opts(256));
@@ -126,7 +139,7 @@ void checkRecovery(bool gpu) {
     CHECK(ok512 >= 198);
     // A recovered problem: the inliers found are (almost exactly) the true ones, the result is the
     // Horn fit over them (rmsd about the noise, weight = inlier count), no outlier flagged inlier.
-    std::size_t exact = 0;
+    std::size_t exact = 0, notFixed = 0;
     for (std::size_t p = 0; p < 200; ++p) {
         const AlignResult& x = r512.out[p];
         if (x.flags & kAlignNoConsensus) {
@@ -141,6 +154,7 @@ void checkRecovery(bool gpu) {
             missed += !r512.inliers[i] && B.truth[i];
         }
         CHECK(double(count) == x.weight);
+        notFixed += !fixedPoint(B, r512, p, 0.025);
         CHECK(wrongIn <= 1);
         exact += missed == 0 && wrongIn == 0;
         CHECK(x.rmsd > 0.002);
@@ -149,6 +163,7 @@ void checkRecovery(bool gpu) {
         CHECK(std::isfinite(x.covariance[0]));
     }
     CHECK(exact >= 190);
+    CHECK(notFixed <= 2);
 }
 
 }  // namespace
@@ -183,6 +198,19 @@ TEST_CASE("ransac cpu: 70% outliers, 256 hypotheses recover >= 95%, 512 >= 99% o
 
 TEST_CASE("ransac gpu: 70% outliers, 256 hypotheses recover >= 95%, 512 >= 99% of 200 problems", "[gpu][ransac]") {
     checkRecovery(true);
+}
+
+TEST_CASE("ransac: the refinement ends at a fixed point (the inliers of the final fit)", "[gpu][ransac]") {
+    // A threshold of about 2 sigma of the residual norm: the hypothesis' inliers and those of the
+    // Horn fit differ; the refinement goes on until they no longer do.
+    const Batch B = makeBatch(100, 100, 0.5, 17);
+    for (bool gpu : {false, true}) {
+        INFO((gpu ? "gpu" : "cpu"));
+        const Run r = run(gpu, B, opts(256, 0, 0.012));
+        std::size_t notFixed = 0;
+        for (std::size_t p = 0; p < 100; ++p) notFixed += !fixedPoint(B, r, p, 0.012);
+        CHECK(notFixed <= 2);
+    }
 }
 
 TEST_CASE("ransac: the same seed gives the same bits, run to run (GPU and CPU)", "[gpu][ransac]") {
@@ -237,8 +265,9 @@ TEST_CASE("ransac: the device's scores pick the reference's hypotheses (same sam
             same += g[p] == c[p];
             found += c[p] >= 0;
         }
+        INFO("same hypothesis in " << same << " of 150 problems");
         CHECK(found >= 100);
-        CHECK(same >= 145);
+        CHECK(same >= 147);
     }
 }
 
@@ -288,7 +317,13 @@ TEST_CASE("ransac: problems of 0, 2, 3 points, empty groups, collinear points", 
 }
 
 TEST_CASE("ransac: problem count not a multiple of the workgroup size; one problem", "[gpu][ransac]") {
-    // 13 problems x 5 hypotheses = 65 invocations: one past a workgroup of 64.
+    // 65 problems x 1 hypothesis, no outliers: the last invocation is one past a workgroup of 64,
+    // and every problem is solved by its one sample.
+    const Batch C = makeBatch(65, 30, 0.0, 22, 0.0005);
+    const Run one1 = run(true, C, opts(1, 3));
+    CHECK(recovered(C, one1) == 65);
+    CHECK(!(one1.out[64].flags & kAlignNoConsensus));
+    // 13 problems x 5 hypotheses = 65 invocations.
     const Batch B = makeBatch(13, 30, 0.2, 21);
     const Run g = run(true, B, opts(5, 1)), c = run(false, B, opts(5, 1));
     std::size_t same = 0;

@@ -37,6 +37,8 @@ from ._quatvk import (  # noqa: F401
     VulkanError,
     align,
     align_groups,
+    align_ransac,
+    RansacResult,
     devices,
     mean,
     mean_groups,
@@ -59,7 +61,8 @@ from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `qu
 
 __all__ = [
     "AlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
-    "OutOfMemoryError", "VulkanError", "align", "align_groups", "devices", "mean", "mean_groups",
+    "OutOfMemoryError", "VulkanError", "align", "align_groups", "align_ransac", "RansacResult", "devices", "mean",
+    "mean_groups",
     "nlerp", "RotationSplines", "fit_rotation_splines", "sample_rotation_splines", "sample_tracks", "slerp",
     "to_davenport", "validate",
 ] + list(ELEMENTWISE)

@@ -147,6 +147,7 @@ Extrapolate parseExtrapolate(const std::string& fn, const std::string& s);
 void bindOps(py::module_& m);
 void bindMrp(py::module_& m);  ///< to_mrp, from_mrp (before bindOps: it binds the catalog rows without one)
 void bindAlign(py::module_& m);
+void bindAlignRansac(py::module_& m);  ///< align_ransac, RansacResult (after bindAlign: derives AlignResult)
 void bindTracks(py::module_& m);
 void bindSymmetry(py::module_& m);
 void bindDavenport(py::module_& m);

@@ -14,6 +14,7 @@
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/ransac.hpp"
+#include "lib/cases.hpp"
 #include "solve/ransac.hpp"
 #include "support.hpp"
 
@@ -426,4 +427,14 @@ TEST_CASE("cli: align --ransac finds the motion among outliers, prints the inlie
     quatvk_test::writeFile(dir, "two.csv", "0,0,0\n1,0,0\n");
     quatvk_test::checkRejected("align --ransac --src two.csv --dst two.csv --threshold 0.1 -o out.csv", "no consensus",
                                dir);
+}
+
+TEST_CASE("bench: the align_ransac case builds, checks and runs its baselines at a tiny size", "[gpu][ransac]") {
+    quatvk::bench::Case c = quatvk::bench::makeCase("align_ransac", quatvk_test::gpu(), 40);  // 4 problems
+    CHECK(c.items == 4);
+    const quatvk::bench::CheckResult w = c.check();
+    CHECK(w.worst <= w.tol);
+    c.gpu();
+    REQUIRE(c.baselines.size() == 2);
+    for (auto& b : c.baselines) b.second();
 }

@@ -318,7 +318,7 @@ TEST_CASE("ransac: problems of 0, 2, 3 points, empty groups, collinear points", 
     }
 }
 
-TEST_CASE("ransac: problem count not a multiple of the workgroup size; one problem", "[gpu][ransac]") {
+TEST_CASE("ransac: problem count not a multiple of the workgroup size, and one problem", "[gpu][ransac]") {
     // 65 problems x 1 hypothesis, no outliers: the last invocation is one past a workgroup of 64,
     // and every problem is solved by its one sample.
     const Batch C = makeBatch(65, 30, 0.0, 22, 0.0005);

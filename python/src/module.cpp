@@ -457,10 +457,11 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
             return self;
         },
         py::name("__new__")));
-    for (const char* name : {"AlignResult", "MeanResult", "RotationSplines"}) {
+    for (const char* name : {"AlignResult", "MeanResult", "RotationSplines", "RansacResult"}) {
         std::string cls = name;
         std::string msg = "quatvk." + cls + " objects cannot be created directly; they are returned by " +
-                          (cls == "AlignResult"  ? "quatvk.align"
+                          (cls == "AlignResult"    ? "quatvk.align"
+                           : cls == "RansacResult" ? "quatvk.align_ransac"
                            : cls == "MeanResult" ? "quatvk.mean"
                                                  : "quatvk.fit_rotation_splines");
         m.attr(name).attr("__new__") = py::staticmethod(

@@ -129,3 +129,8 @@ def test_bad_arguments(gpu):
     bad[3, 1] = np.nan
     with pytest.raises(ValueError):
         quatvk.align_ransac(bad, dst, threshold=0.1, ctx=gpu)
+
+
+def test_result_class_is_not_constructible():
+    with pytest.raises(TypeError, match="align_ransac"):
+        quatvk.RansacResult()

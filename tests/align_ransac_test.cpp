@@ -318,6 +318,23 @@ TEST_CASE("ransac: problems of 0, 2, 3 points, empty groups, collinear points", 
     }
 }
 
+TEST_CASE("ransac: points with NaN or infinity are never inliers", "[gpu][ransac]") {
+    Batch B = makeBatch(2, 40, 0.25, 12);
+    B.a[3].y = std::nanf("");
+    B.b[45].x = INFINITY;
+    B.a[0].z = std::nanf("");  // sample points may hold them too
+    for (bool gpu : {false, true}) {
+        INFO((gpu ? "gpu" : "cpu"));
+        const Run r = run(gpu, B, opts(128));
+        CHECK(r.inliers[0] == 0);
+        CHECK(r.inliers[3] == 0);
+        CHECK(r.inliers[45] == 0);
+        CHECK(recovered(B, r) == 2);
+        CHECK(r.out[0].flags == 0);
+        CHECK(std::isfinite(r.out[1].rmsd));
+    }
+}
+
 TEST_CASE("ransac: problem count not a multiple of the workgroup size, and one problem", "[gpu][ransac]") {
     // 65 problems x 1 hypothesis, no outliers: the last invocation is one past a workgroup of 64,
     // and every problem is solved by its one sample.

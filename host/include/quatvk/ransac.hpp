@@ -87,8 +87,8 @@ namespace cpu {
 
 /// Problems in ragged groups (CSR offsets as alignGroups; one problem: offsets {0, N}); out has one
 /// entry per group; inliers: empty (not wanted) or one flag per point (1 = inlier of its problem's
-/// result). The double-precision reference. Throws InvalidArgument (a std::invalid_argument)
-/// naming the option or argument that is wrong.
+/// result). The double-precision reference. Throws quatvk::InvalidArgument naming the option or
+/// argument that is wrong (RansacOptions::threshold, ::hypotheses, ::refineIterations; dst, inliers, offsets).
 template <class T>
 void alignRansac(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, std::span<const std::uint32_t> offsets,
                  std::span<AlignResult> out, std::span<std::uint8_t> inliers, const RansacOptions& options);

@@ -147,6 +147,7 @@ Extrapolate parseExtrapolate(const std::string& fn, const std::string& s);
 void bindOps(py::module_& m);
 void bindMrp(py::module_& m);  ///< to_mrp, from_mrp (before bindOps: it binds the catalog rows without one)
 void bindAlign(py::module_& m);
+void bindAlignRobust(py::module_& m);  ///< _align_robust, _align_groups_robust (after bindAlign)
 void bindTracks(py::module_& m);
 void bindSymmetry(py::module_& m);
 void bindDavenport(py::module_& m);

@@ -433,6 +433,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     bindMrp(m);
     bindOps(m);
     bindAlign(m);
+    bindAlignRobust(m);
     bindTracks(m);
     bindSymmetry(m);
     bindDavenport(m);

@@ -83,6 +83,9 @@ enum AlignFlags : std::uint32_t {
     /// covariance is all NaN here and wherever kAlignFewPoints, kAlignDegenerate, kAlignBadWeight or
     /// kAlignNonFinite is set (those flags are not joined by this one).
     kAlignNoCovariance = 1u << 4,
+    /// A robust fit (quatvk/align_robust.hpp) could not be made: fewer than 3 points, a plain fit
+    /// flagged kAlignNonFinite or kAlignBadWeight, or every point rejected; the result is the plain fit.
+    kAlignRobustFailed = 1u << 5,
 };
 
 // kAlignDegenerateGap (the gap of kAlignDegenerate) and kAlignRotationTol (the accuracy contract

@@ -37,6 +37,7 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::slerp_tracks: return kTracks;
         case ShaderId::slerp_tracks_plain: return kTracksPlain;
         case ShaderId::align: return kAlign;
+        case ShaderId::align_irls: return kAlign;
         case ShaderId::mean: return kMean;
         case ShaderId::reduce_rotations: return kReduceRotations;
 #define QUATVK_CONVERT_OP(op)                     \

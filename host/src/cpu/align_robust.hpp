@@ -1,0 +1,19 @@
+// The CPU reference's robust alignment of one problem, also used by the GPU path for the problems
+// it solves on the host. Internal.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "quatvk/align_robust.hpp"
+
+namespace quatvk::cpu::detail {
+
+/// The robust fit of points [a, a + n) (w0: prior weights or null) from its plain fit, into out and
+/// the per-point outputs (null: not wanted). robust.loss != none, options checked.
+template <class T>
+void robustRange(const Vec3T<T>* a, const Vec3T<T>* b, const T* w0, std::size_t n, const AlignOptions& options,
+                 const RobustOptions& robust, const AlignResult& plain, AlignResult& out, double* wOut,
+                 std::uint8_t* inOut);
+
+}  // namespace quatvk::cpu::detail

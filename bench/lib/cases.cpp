@@ -10,7 +10,7 @@
 namespace quatvk::bench {
 
 bool isGroupOp(const std::string& op) {
-    return op == "align_groups" || op == "align_groups_ragged" || op == "mean_groups";
+    return op == "align_groups" || op == "align_groups_ragged" || op == "mean_groups" || op == "align_irls";
 }
 
 double bytesPerItem(const std::string& op) {
@@ -24,6 +24,7 @@ double bytesPerItem(const std::string& op) {
                                                     {"align", 24},
                                                     {"align_groups", 24 * 16},
                                                     {"align_groups_ragged", 0},
+                                                    {"align_irls", 24 * 16},
                                                     {"mean", 16},
                                                     {"mean_groups", 16 * 16}};
     auto it = b.find(op);
@@ -32,14 +33,16 @@ double bytesPerItem(const std::string& op) {
 
 Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
     Case c;
-    if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c)) return c;
+    if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c) ||
+        alignIrlsCase(op, ctx, n, c))
+        return c;
     throw std::invalid_argument("unknown op '" + op + "'");
 }
 
 const std::vector<std::string>& allOps() {
     static const std::vector<std::string> ops = [] {
         std::vector<std::string> v = elementwiseOps();
-        for (const auto* family : {&slerpOps(), &alignOps()}) v.insert(v.end(), family->begin(), family->end());
+        for (const auto* family : {&slerpOps(), &alignOps(), &alignIrlsOps()}) v.insert(v.end(), family->begin(), family->end());
         return v;
     }();
     return ops;

@@ -22,6 +22,8 @@ bool slerpCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 /// align, align_groups, align_groups_ragged, mean, mean_groups.
 const std::vector<std::string>& alignOps();
 bool alignCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
+const std::vector<std::string>& alignIrlsOps();  ///< align_irls (cases_align_irls.cpp)
+bool alignIrlsCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 
 /// The operations timed on one count of groups rather than on the sweep of sizes.
 bool isGroupOp(const std::string& op);

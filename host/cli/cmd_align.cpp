@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "quatvk/align.hpp"
+#include "quatvk/align_robust.hpp"
 #include "quatvk/compare.hpp"
 
 namespace quatvk::cli {
@@ -26,7 +27,8 @@ const char* kFlagsHelp =
     "  4  total weight not positive: identity, zero translation\n"
     "  8  NaN or infinity in the data (never from files: those are rejected)\n"
     " 16  no covariance although no other flag is set (singular information); --json's covariance\n"
-    "     is null wherever any flag is set\n";
+    "     is null wherever any flag is set\n"
+    " 32  --robust: no robust fit (fewer than 3 points or every point rejected); the plain fit is given\n";
 
 std::string num(double v) {
     if (!std::isfinite(v)) return "null";
@@ -103,16 +105,23 @@ int cmdAlign(const std::vector<std::string>& argv) {
         {"scale", 0, false, "also fit the scale s (Umeyama's least-squares scale)", ""},
         {"groups", 0, false, "a leading integer group id per row: one problem per group (groups contiguous)", ""},
         {"json", 0, false, "JSON instead of CSV: the same fields plus matrix, eigenvalues, weight, group id", ""},
+        {"robust", 0, true, "robust loss by IRLS: huber, cauchy, geman_mcclure or tls (default: none)", "LOSS"},
+        {"threshold", 0, true, "the robust loss's scale in the data's units (default: from the residuals' MAD)", "T"},
         {"output", 'o', true, "output file ('-' or none = stdout; .npy for NumPy)", "OUT"},
     });
     if (handleHelp(
-            argv, "quatvk align --src A --dst B [--weights W] [--scale] [--groups] [--json] [-o OUT]", specs,
+            argv,
+            "quatvk align --src A --dst B [--weights W] [--scale] [--groups] [--robust LOSS [--threshold T]] "
+            "[--json] [-o OUT]",
+            specs,
             std::string("Finds the rotation q, translation t and scale s (1 unless --scale) that minimise\n"
                         "sum w |b - (s R(q) a + t)|^2 (Horn's closed form with quaternions; never a reflection).\n"
                         "Output: one CSV row per problem (per group, in input order):\n"
                         "  qx,qy,qz,qw,tx,ty,tz,scale,rmsd,flags\n"
                         "with b ~= scale R(q) a + t, qw >= 0, rmsd = sqrt(sum w |b - (s R a + t)|^2 / sum w).\n"
-                        "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n") +
+                        "Without --groups A needs at least 3 rows; a group with fewer points is flagged.\n"
+                        "--robust: iteratively reweighted least squares of the residual norms (tls: from a Huber\n"
+                        "warm start); --json adds each problem's inlier count (residual <= threshold).\n") +
                 kFlagsHelp))
         return kOk;
     Args args(argv, specs);
@@ -125,6 +134,24 @@ int cmdAlign(const std::vector<std::string>& argv) {
                          args.value("output", "-") + "'");
     AlignOptions options;
     options.scale = args.flag("scale");
+    RobustOptions robust;
+    if (auto r = args.value("robust")) {
+        try {
+            robust.loss = robustLossFromName(r->c_str());
+        } catch (const InvalidArgument& e) {
+            throw UsageError(std::string("--robust: ") + e.what());
+        }
+    }
+    if (auto t = args.value("threshold")) {
+        if (robust.loss == RobustLoss::none) throw UsageError("--threshold needs --robust LOSS");
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(t->c_str(), &end);
+        if (t->empty() || *end || errno || !std::isfinite(v) || !(v > 0))
+            throw UsageError("--threshold: expected a finite number > 0, got '" + *t + "'");
+        robust.threshold = v;
+    }
+    const bool isRobust = robust.loss != RobustLoss::none;
     Backend be(args);
     const std::size_t c0 = grouped ? 1 : 0;
     const char* what = grouped ? "points (id,x,y,z)" : "points (x,y,z)";
@@ -148,12 +175,17 @@ int cmdAlign(const std::vector<std::string>& argv) {
     if (auto pw = args.value("weights")) w = readWeights(*pw, ta);
     const std::size_t G = g.ids.size();
     std::vector<AlignResult> out(G);
-    if (be.cpu()) cpu::alignGroups<float>(a, b, g.offsets, out, w, options);
+    std::vector<std::uint8_t> inliers(isRobust ? a.size() : 0);
+    if (isRobust && be.cpu()) cpu::alignGroupsRobust<float>(a, b, g.offsets, out, w, options, robust, {}, inliers);
+    else if (isRobust) gpu::alignGroupsRobust(be.ctx(), a, b, g.offsets, out, w, options, robust, {}, inliers);
+    else if (be.cpu()) cpu::alignGroups<float>(a, b, g.offsets, out, w, options);
     else gpu::alignGroups(be.ctx(), a, b, g.offsets, out, w, options);
     if (be.check()) {
         std::vector<AlignResult> ref(G);
-        cpu::alignGroups<float>(a, b, g.offsets, ref, w, options);
-        Checker c("rotation (rad, per unit of conditioning)", kAlignRotationTol);
+        if (isRobust) cpu::alignGroupsRobust<float>(a, b, g.offsets, ref, w, options, robust);
+        else cpu::alignGroups<float>(a, b, g.offsets, ref, w, options);
+        // robust: the GPU's IRLS stops at 1e-6 rad of change (quatvk/align_robust.hpp)
+        Checker c("rotation (rad, per unit of conditioning)", isRobust ? 10 * kAlignRotationTol : kAlignRotationTol);
         for (std::size_t i = 0; i < G; ++i) {
             double e = out[i].flags != ref[i].flags ? std::numeric_limits<double>::infinity()
                        : ref[i].flags               ? 0.0
@@ -182,6 +214,11 @@ int cmdAlign(const std::vector<std::string>& argv) {
                  ", \"flags\": " + std::to_string(r.flags) + ", ";
             s += "\"points\": " + std::to_string(g.offsets[i + 1] - g.offsets[i]) + ", \"weight\": " + num(r.weight) +
                  ", ";
+            if (isRobust) {
+                std::size_t k = 0;
+                for (std::size_t j = g.offsets[i]; j < g.offsets[i + 1]; ++j) k += inliers[j];
+                s += "\"inliers\": " + std::to_string(k) + ", ";
+            }
             s += "\"matrix\": [";
             for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
             s += "], \"eigenvalues\": [";

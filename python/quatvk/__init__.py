@@ -50,6 +50,8 @@ from ._quatvk import (  # noqa: F401
     validate,
 )
 from . import _quatvk
+from ._quatvk import RobustAlignResult  # noqa: F401
+from ._align_robust import align, align_groups  # noqa: F401,F811  (the native calls plus robust=)
 
 # The element-wise functions: one per row of the library's catalog (ELEMENTWISE: name -> item
 # shape of the output).
@@ -58,7 +60,7 @@ globals().update({_name: getattr(_quatvk, _name) for _name in ELEMENTWISE})
 from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `quatvk --version`)
 
 __all__ = [
-    "AlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
+    "AlignResult", "RobustAlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
     "OutOfMemoryError", "VulkanError", "align", "align_groups", "devices", "mean", "mean_groups",
     "nlerp", "RotationSplines", "fit_rotation_splines", "sample_rotation_splines", "sample_tracks", "slerp",
     "to_davenport", "validate",

@@ -66,6 +66,15 @@ class AlignResult:
     def flags(self) -> int: ...
 
 
+class RobustAlignResult(AlignResult):
+    @property
+    def inliers(self) -> np.ndarray: ...  # bool (N,): residual norm <= threshold under the final fit
+    @property
+    def weights(self) -> F64: ...  # (N,): the final IRLS weights
+    @property
+    def threshold(self) -> float: ...  # the threshold given (NaN: estimated)
+
+
 class MeanResult:
     @property
     def quat(self) -> F64: ...
@@ -137,10 +146,18 @@ def sample_rotation_splines(splines: RotationSplines, query_offsets: ArrayLike, 
 def sample_rotation_splines(splines: RotationSplines, query_offsets: ArrayLike, query_times: ArrayLike,
                             order: Literal[2], *, extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
                             ctx: Optional[Context] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+@overload
 def align(src: ArrayLike, dst: ArrayLike, weights: Optional[ArrayLike] = None, scale: bool = False, *,
+          robust: None = None, threshold: None = None, max_iterations: int = 50,
           ctx: Optional[Context] = None) -> AlignResult: ...
+@overload
+def align(src: ArrayLike, dst: ArrayLike, weights: Optional[ArrayLike] = None, scale: bool = False, *,
+          robust: Literal["huber", "cauchy", "geman_mcclure", "tls"], threshold: Optional[float] = None,
+          max_iterations: int = 50, ctx: Optional[Context] = None) -> RobustAlignResult: ...
 def align_groups(src: ArrayLike, dst: ArrayLike, offsets: ArrayLike, weights: Optional[ArrayLike] = None,
-                 scale: bool = False, *, ctx: Optional[Context] = None) -> Dict[str, np.ndarray]: ...
+                 scale: bool = False, *, robust: Optional[Literal["huber", "cauchy", "geman_mcclure", "tls"]] = None,
+                 threshold: Optional[float] = None, max_iterations: int = 50,
+                 ctx: Optional[Context] = None) -> Dict[str, np.ndarray]: ...
 def mean(q: ArrayLike, weights: Optional[ArrayLike] = None, *, ctx: Optional[Context] = None) -> MeanResult: ...
 def mean_groups(q: ArrayLike, offsets: ArrayLike, weights: Optional[ArrayLike] = None, *,
                 ctx: Optional[Context] = None) -> Dict[str, np.ndarray]: ...

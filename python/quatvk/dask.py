@@ -245,18 +245,23 @@ def _group_call(func, device, kwargs, local_offsets, pad, weights, *blocks):
     return {k: v[1:] for k, v in out.items()} if pad else out
 
 
-def align_groups(src, dst, offsets, weights=None, scale=False, *, points_per_chunk=None, device=None):
+def align_groups(src, dst, offsets, weights=None, scale=False, *, robust=None, threshold=None, points_per_chunk=None,
+                 device=None):
     """quatvk.align_groups over chunks of whole groups.
 
     src, dst: (N, 3) numpy or Dask arrays; offsets: (G + 1,) numpy CSR offsets (known on the
     client: they decide the chunks); weights: None or (N,). Chunks hold whole groups, about
     points_per_chunk points each (default: src's chunk size, or 2^20). Returns a dict of Dask
     arrays as quatvk.align_groups: quat (G, 4), translation (G, 3), scale, rmsd (G,), flags (G,),
-    covariance (G, 6, 6).
+    covariance (G, 6, 6). robust, threshold: as quatvk.align_groups (the per-group fields only; the
+    per-point inliers and weights are not returned here).
     """
+    kwargs = {"scale": scale}
+    if robust is not None or threshold is not None:
+        kwargs.update(robust=robust, threshold=threshold)
     fields = {"quat": ((4,), np.float64), "translation": ((3,), np.float64), "scale": ((), np.float64),
               "rmsd": ((), np.float64), "flags": ((), np.uint32), "covariance": ((6, 6), np.float64)}
-    return _groups("align_groups", [src, dst], offsets, weights, points_per_chunk, device, {"scale": scale}, fields,
+    return _groups("align_groups", [src, dst], offsets, weights, points_per_chunk, device, kwargs, fields,
                    pad_to=_ALIGN_POINTS)
 
 

@@ -14,10 +14,15 @@
 // than 1e-8 (GPU: 1e-5) from one iteration to the next, or after maxIterations refits (each phase
 // of tls counts its own).
 // Threshold c: RobustOptions::threshold in the data's units, or (none given) k * 1.4826 * MAD,
-// MAD = the median of the residual norms r_i of the plain fit (their deviation from zero), per
-// problem, at least 1e-6 of the target points' rms spread (so that an exact fit of most points
-// keeps a positive c).
-//
+// MAD = the median of the residual norms r_i (their deviation from zero) under the current fit,
+// re-estimated before every refit (the first from the plain fit) and once more from the final fit
+// (the c of the outputs), per problem, at least 1e-6 of the target points' rms spread (so that an
+// exact fit of most points keeps a positive c). (Estimated from the plain fit alone, c stays at the
+// size of the plain fit's errors, which gross outliers make large: with 16 points and a quarter of
+// outliers 5 to 10 spreads away no loss recovered the groups.) Re-estimated, Geman-McClure recovered
+// every such group and Cauchy and TLS about 99 in 100, Huber (influence bounded, never zero) stays
+// biased: give a threshold where the noise level is known (a few sigma of the residual norm). On
+// the GPU path the estimate costs a host pass over the residuals per iteration.
 // The result (AlignResult) is the last weighted fit: q, matrix, translation, scale, eigenvalues
 // as of the weighted Horn problem; the per-point outputs are taken under that fit:
 //   weights[i]  w0_i psi(r_i) / r_i (the final IRLS weights), inliers[i]  r_i <= c;

@@ -110,13 +110,14 @@ void robustRange(const Vec3T<T>* a, const Vec3T<T>* b, const T* w0, std::size_t 
     if (n < 3 || (plain.flags & (kAlignNonFinite | kAlignBadWeight)))
         return solve::robustFail(out, plain, wOut, inOut, n);
     std::vector<double> scratch;
-    const double c = solve::robustThreshold(robust, plain, a, b, n, scratch);
+    double c = solve::robustThreshold(robust, plain, a, b, n, scratch);
     std::vector<double> w(n), f(n), fPrev(n);
     AlignResult fit = plain;
     auto phase = [&](RobustLoss loss) {
         bool havePrev = false;
         for (int it = 0; it < robust.maxIterations; ++it) {
             double delta = 0;
+            if (!robust.threshold) c = solve::robustThreshold(robust, fit, a, b, n, scratch);  // re-estimated
             for (std::size_t i = 0; i < n; ++i) {
                 f[i] = solve::robustFactor(loss, solve::residualNorm(fit, a[i], b[i]), c);
                 w[i] = (w0 ? double(w0[i]) : 1.0) * f[i];
@@ -133,6 +134,7 @@ void robustRange(const Vec3T<T>* a, const Vec3T<T>* b, const T* w0, std::size_t 
         return true;
     };
     bool ok = robust.loss == RobustLoss::tls ? phase(RobustLoss::huber) && phase(RobustLoss::tls) : phase(robust.loss);
+    if (ok && !robust.threshold) c = solve::robustThreshold(robust, fit, a, b, n, scratch);
     if (!ok || !solve::robustFinish(fit, a, b, w0, n, robust.loss, c, wOut, inOut))
         return solve::robustFail(out, plain, wOut, inOut, n);
     out = fit;

@@ -114,6 +114,18 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
             p[24] = float(thr[g]);
         }
         for (int it = 0; it < robust.maxIterations && left; ++it) {
+            if (!robust.threshold) {  // the threshold re-estimated from the current fit's residuals
+                detail::parallelFor(G, 256, [&](std::size_t g0, std::size_t g1) {
+                    std::vector<double> sc;
+                    for (std::size_t g = g0; g < g1; ++g) {
+                        if (!active[g]) continue;
+                        const std::size_t b = offsets[g];
+                        thr[g] = solve::robustThreshold(robust, fit[g], src.data() + b, dst.data() + b,
+                                                        offsets[g + 1] - b, sc);
+                        prm[g * kIrlsParamFloats + 24] = float(thr[g]);
+                    }
+                });
+            }
             std::vector<std::size_t> big;
             ops::reduceGroups(c, wi.buffers, irlsKernel(w != nullptr, loss), streams, offsets, big, prm,
                               [&](std::size_t first, std::size_t count, const float* part) {
@@ -165,8 +177,14 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
             std::uint8_t* iog = io ? io + b : nullptr;
             if (mode[g] == Mode::host) {
                 cpu::detail::robustRange<float>(a, d, w0, n, options, robust, plain[g], out[g], wog, iog);
-            } else if (mode[g] == Mode::fail ||
-                       !solve::robustFinish(fit[g], a, d, w0, n, robust.loss, thr[g], wog, iog)) {
+                continue;
+            }
+            if (mode[g] == Mode::device && !robust.threshold) {
+                std::vector<double> sc;
+                thr[g] = solve::robustThreshold(robust, fit[g], a, d, n, sc);
+            }
+            if (mode[g] == Mode::fail ||
+                !solve::robustFinish(fit[g], a, d, w0, n, robust.loss, thr[g], wog, iog)) {
                 solve::robustFail(out[g], plain[g], wog, iog, n);
             } else {
                 out[g] = fit[g];

@@ -10,6 +10,7 @@
 #include "quatvk/errors.hpp"
 #include <vector>
 
+#include "lib/cases.hpp"
 #include "quatvk/align_robust.hpp"
 #include "support.hpp"
 
@@ -329,4 +330,14 @@ TEST_CASE("align robust: one problem as the groups call", "[cpu][gpu][align]") {
         CHECK(angle(c.q, d.truth[0]) < boundOf(l));
         CHECK(angle(g.q, c.q) < 2e-5);
     }
+}
+
+TEST_CASE("bench case align_irls: builds, checks and runs at a tiny size", "[gpu][align]") {
+    quatvk::bench::Case c = quatvk::bench::makeCase("align_irls", quatvk_test::gpu(), 50);
+    const quatvk::bench::CheckResult r = c.check();
+    INFO(r.what);
+    CHECK(r.worst <= r.tol);
+    c.gpu();
+    REQUIRE(c.baselines.size() == 2);
+    for (auto& b : c.baselines) b.second();
 }

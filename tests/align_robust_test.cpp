@@ -341,3 +341,30 @@ TEST_CASE("bench case align_irls: builds, checks and runs at a tiny size", "[gpu
     REQUIRE(c.baselines.size() == 2);
     for (auto& b : c.baselines) b.second();
 }
+
+TEST_CASE("align robust: prior weights and scale, GPU against the CPU reference", "[gpu][align]") {
+    Data d = makeData(100, 16, 4, 21);
+    std::vector<float> w0(d.a.size());
+    for (std::size_t i = 0; i < w0.size(); ++i) w0[i] = 0.5f + float(i % 5) * 0.25f;
+    for (Vec3& b : d.b) b = {1.5f * b.x, 1.5f * b.y, 1.5f * b.z};  // scale 1.5 (and the translation)
+    AlignOptions ao;
+    ao.scale = true;
+    for (RobustLoss l : kLosses) {
+        INFO("loss " << int(l));
+        std::vector<AlignResult> g(100), c(100);
+        std::vector<double> gw(d.a.size()), cw(d.a.size());
+        gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, g, w0, ao, opts(l, 1.5 * kThreshold), gw);
+        cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, c, w0, ao, opts(l, 1.5 * kThreshold), cw);
+        for (std::size_t k = 0; k < 100; ++k) {
+            INFO("group " << k);
+            CHECK(c[k].flags == 0);
+            CHECK(g[k].flags == c[k].flags);
+            CHECK(angle(c[k].q, d.truth[k]) < boundOf(l));
+            CHECK(angle(g[k].q, c[k].q) < 2e-5);
+            CHECK(std::fabs(c[k].scale - 1.5) < (l == RobustLoss::huber ? 0.1 : 0.03));
+            CHECK(std::fabs(g[k].scale - c[k].scale) < 1e-5);
+        }
+        // the prior weights carry through: an inlier's weight is w0 times its factor (<= w0)
+        for (std::size_t i = 0; i < d.a.size(); ++i) CHECK(cw[i] <= double(w0[i]) * (1 + 1e-12));
+    }
+}

@@ -80,6 +80,13 @@ void bindAlignRobust(py::module_& m) {
         .def_readonly("inliers", &RobustAlignResult::inliers, "residual norm under the final fit <= threshold")
         .def_readonly("weights", &RobustAlignResult::weights, "the final IRLS weights w0 psi(r)/r, float64")
         .def_readonly("threshold", &RobustAlignResult::threshold, "the threshold given (NaN: estimated)");
+    // As the other result classes (module.cpp): no instance without its C++ object.
+    m.attr("RobustAlignResult").attr("__new__") = py::staticmethod(py::cpp_function(
+        [](const py::args&, const py::kwargs&) -> py::object {
+            throw py::type_error("quatvk.RobustAlignResult objects cannot be created directly; they are returned by "
+                                 "quatvk.align(..., robust=...)");
+        },
+        py::name("__new__")));
 
     m.def(
         "_align_robust",

@@ -42,7 +42,8 @@ Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
 const std::vector<std::string>& allOps() {
     static const std::vector<std::string> ops = [] {
         std::vector<std::string> v = elementwiseOps();
-        for (const auto* family : {&slerpOps(), &alignOps(), &alignIrlsOps()}) v.insert(v.end(), family->begin(), family->end());
+        for (const auto* family : {&slerpOps(), &alignOps(), &alignIrlsOps()})
+            v.insert(v.end(), family->begin(), family->end());
         return v;
     }();
     return ops;

@@ -81,8 +81,9 @@ int cmdBench(const std::vector<std::string>& argv) {
                    "and to the caller's memory; items/s, GB/s and the fraction of the memcpy / device copy ceiling.\n"
                    "Plus fixed costs: Context creation, first dispatch per kernel, a 1-element call, 1,000 calls of\n"
                    "1,000 vs one of 10^6, and a small `quatvk convert` process with a cold and a warm driver cache.\n"
-                   "Group ops (align_groups: 16 points, align_groups_ragged: 3..1000, mean_groups: 16) run 10^5\n"
-                   "groups (quick: 10^4) and ignore --sizes.\n"
+                   "Group ops (align_groups: 16 points, align_groups_ragged: 3..1000, mean_groups: 16, align_irls:\n"
+                   "16 points with a quarter of outliers, 10 Cauchy IRLS iterations) run 10^5 groups (quick: 10^4)\n"
+                   "and ignore --sizes.\n"
                    "ops: " +
                        opsList))
         return kOk;

@@ -60,8 +60,8 @@ globals().update({_name: getattr(_quatvk, _name) for _name in ELEMENTWISE})
 from ._quatvk import __version__  # noqa: F401  (CMake's project version, as `quatvk --version`)
 
 __all__ = [
-    "AlignResult", "RobustAlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
-    "OutOfMemoryError", "VulkanError", "align", "align_groups", "devices", "mean", "mean_groups",
+    "AlignResult", "Context", "DeviceLostError", "ELEMENTWISE", "MeanResult", "NoDeviceError", "NoLoaderError",
+    "OutOfMemoryError", "RobustAlignResult", "VulkanError", "align", "align_groups", "devices", "mean", "mean_groups",
     "nlerp", "RotationSplines", "fit_rotation_splines", "sample_rotation_splines", "sample_tracks", "slerp",
     "to_davenport", "validate",
 ] + list(ELEMENTWISE)

@@ -368,3 +368,43 @@ TEST_CASE("align robust: prior weights and scale, GPU against the CPU reference"
         for (std::size_t i = 0; i < d.a.size(); ++i) CHECK(cw[i] <= double(w0[i]) * (1 + 1e-12));
     }
 }
+
+TEST_CASE("align robust: a given start (as from RANSAC), tls without the warm start", "[cpu][gpu][align]") {
+    const Data d = makeData(50, 16, 4, 33);
+    // Start: each group's fit of its first six inliers (as a RANSAC hypothesis refit on its inliers).
+    std::vector<AlignResult> start(50);
+    for (std::size_t g = 0; g < 50; ++g) {
+        std::vector<Vec3> a, b;
+        for (std::size_t i = d.offsets[g]; i < d.offsets[g + 1] && a.size() < 6; ++i)
+            if (!d.outlier[i]) a.push_back(d.a[i]), b.push_back(d.b[i]);
+        start[g] = cpu::align<float>(a, b);
+    }
+    start[7].q = {std::nan(""), 0, 0, 1};  // not a usable fit: the plain fit instead
+    RobustOptions o = opts(RobustLoss::tls);
+    o.start = start;
+    const auto c = run(false, d, o);
+    const auto g = run(true, d, o);
+    for (std::size_t k = 0; k < 50; ++k) {
+        INFO("group " << k);
+        CHECK(std::isfinite(c[k].q.x + c[k].q.y + c[k].q.z + c[k].q.w));
+        if (k == 7) continue;  // the plain fit without the warm start may fail: only finite
+        CHECK(c[k].flags == 0);
+        CHECK(angle(c[k].q, d.truth[k]) < 0.02);
+        CHECK(angle(g[k].q, c[k].q) < 2e-5);
+    }
+    // One refit from the start is already within the noise (from the plain fit it is not): the start is used.
+    o.maxIterations = 1;
+    const auto one = run(false, d, o);
+    RobustOptions plainStart = o;
+    plainStart.start = {};
+    const auto fromPlain = run(false, d, plainStart);
+    std::size_t far = 0;
+    for (std::size_t k = 0; k < 50; ++k) {
+        if (k != 7) CHECK(angle(one[k].q, d.truth[k]) < 0.02);
+        far += angle(fromPlain[k].q, d.truth[k]) > 0.02;
+    }
+    CHECK(far > 10);
+    o.start = std::span<const AlignResult>(start).first(49);
+    CHECK_THROWS_AS(run(false, d, o), InvalidArgument);
+    CHECK_THROWS_AS(run(true, d, o), InvalidArgument);
+}

@@ -8,8 +8,9 @@
 //   cauchy         w/w0 = 1 / (1 + u^2)                        (k = 2.385)
 //   gemanMcClure   w/w0 = 1 / (1 + u^2)^2                      (k = 2.0)
 //   tls            w/w0 = 1 for r <= c, 0 beyond (truncated least squares, k = 2.0)
-// Start: the plain fit. tls is started from the Huber fit with the same c (a warm start: from the
-// plain fit it loses groups with a quarter of outliers), then iterated itself. Stop per problem
+// Start: the plain fit (or RobustOptions::start). tls is started from the Huber fit with the same c
+// (a warm start: from the plain fit it loses groups with a quarter of outliers), then iterated
+// itself; from a given start it runs directly. Stop per problem
 // when the rotation changes by at most 1e-9 rad (GPU: 1e-6) and no weight factor psi(r)/r by more
 // than 1e-8 (GPU: 1e-5) from one iteration to the next, or after maxIterations refits (each phase
 // of tls counts its own).
@@ -39,7 +40,8 @@
 // inliers false; never a NaN rotation.
 // RobustLoss::none: the plain call (align / alignGroups), bit for bit; weights = the given
 // weights (1 without), inliers all true.
-// Bad options: an unknown loss, a threshold <= 0 or not finite, maxIterations < 1:
+// Bad options: an unknown loss, a threshold <= 0 or not finite, maxIterations < 1, a start of
+// another size than the problems:
 // quatvk::InvalidArgument.
 //
 // quatvk::gpu: each iteration is one dispatch over all problems (shaders/align_irls.comp: the
@@ -64,6 +66,11 @@ struct RobustOptions {
     RobustLoss loss = RobustLoss::none;
     std::optional<double> threshold;  ///< c in the data's units; none: k * 1.4826 * MAD (see above)
     int maxIterations = 50;           ///< refits per phase, >= 1
+    /// Empty: IRLS starts from the plain fit. Else one fit per problem (e.g. a RANSAC hypothesis'
+    /// refit) to start from instead: the estimated threshold comes from its residuals and tls runs
+    /// without the Huber warm start. A start that is not a usable fit (flags kAlignNonFinite or
+    /// kAlignBadWeight, a non-finite rotation or translation) is replaced by the plain fit.
+    std::span<const AlignResult> start;
 };
 
 /// The tuning constant k of a loss (1.345, 2.385, 2.0, 2.0; none: 0).

@@ -34,13 +34,16 @@ RobustLoss robustLossFromName(const char* name) {
 
 namespace solve {
 
-void checkRobust(const char* op, const RobustOptions& o) {
+void checkRobust(const char* op, const RobustOptions& o, std::size_t groups) {
     const auto l = std::uint32_t(o.loss);
     if (l > std::uint32_t(RobustLoss::tls))
         throw InvalidArgument(std::string(op) + ": unknown robust loss " + std::to_string(l));
     if (o.threshold && !(std::isfinite(*o.threshold) && *o.threshold > 0))
         throw InvalidArgument(std::string(op) + ": the robust threshold must be finite and > 0, got " +
                                     std::to_string(*o.threshold));
+    if (!o.start.empty() && o.start.size() != groups)
+        throw InvalidArgument(std::string(op) + ": start has " + std::to_string(o.start.size()) +
+                              " fits for " + std::to_string(groups) + " problems (one per problem, or none)");
     if (o.maxIterations < 1)
         throw InvalidArgument(std::string(op) + ": maxIterations must be >= 1, got " +
                                     std::to_string(o.maxIterations));
@@ -105,14 +108,14 @@ AlignResult fitWeighted(const Vec3T<T>* src, const Vec3T<T>* dst, const double* 
 
 template <class T>
 void robustRange(const Vec3T<T>* a, const Vec3T<T>* b, const T* w0, std::size_t n, const AlignOptions& options,
-                 const RobustOptions& robust, const AlignResult& plain, AlignResult& out, double* wOut,
-                 std::uint8_t* inOut) {
+                 const RobustOptions& robust, const AlignResult& plain, const AlignResult& start, bool warm,
+                 AlignResult& out, double* wOut, std::uint8_t* inOut) {
     if (n < 3 || (plain.flags & (kAlignNonFinite | kAlignBadWeight)))
         return solve::robustFail(out, plain, wOut, inOut, n);
     std::vector<double> scratch;
-    double c = solve::robustThreshold(robust, plain, a, b, n, scratch);
+    double c = solve::robustThreshold(robust, start, a, b, n, scratch);
     std::vector<double> w(n), f(n), fPrev(n);
-    AlignResult fit = plain;
+    AlignResult fit = start;
     auto phase = [&](RobustLoss loss) {
         bool havePrev = false;
         for (int it = 0; it < robust.maxIterations; ++it) {
@@ -133,7 +136,8 @@ void robustRange(const Vec3T<T>* a, const Vec3T<T>* b, const T* w0, std::size_t 
         }
         return true;
     };
-    bool ok = robust.loss == RobustLoss::tls ? phase(RobustLoss::huber) && phase(RobustLoss::tls) : phase(robust.loss);
+    bool ok = robust.loss == RobustLoss::tls && warm ? phase(RobustLoss::huber) && phase(RobustLoss::tls)
+                                                     : phase(robust.loss);
     if (ok && !robust.threshold) c = solve::robustThreshold(robust, fit, a, b, n, scratch);
     if (!ok || !solve::robustFinish(fit, a, b, w0, n, robust.loss, c, wOut, inOut))
         return solve::robustFail(out, plain, wOut, inOut, n);
@@ -141,9 +145,11 @@ void robustRange(const Vec3T<T>* a, const Vec3T<T>* b, const T* w0, std::size_t 
 }
 
 template void robustRange<float>(const Vec3*, const Vec3*, const float*, std::size_t, const AlignOptions&,
-                                 const RobustOptions&, const AlignResult&, AlignResult&, double*, std::uint8_t*);
+                                 const RobustOptions&, const AlignResult&, const AlignResult&, bool, AlignResult&,
+                                 double*, std::uint8_t*);
 template void robustRange<double>(const Vec3d*, const Vec3d*, const double*, std::size_t, const AlignOptions&,
-                                  const RobustOptions&, const AlignResult&, AlignResult&, double*, std::uint8_t*);
+                                  const RobustOptions&, const AlignResult&, const AlignResult&, bool, AlignResult&,
+                                  double*, std::uint8_t*);
 
 }  // namespace detail
 
@@ -180,7 +186,7 @@ void alignGroupsRobust(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> 
                        AlignOptions options, RobustOptions robust, std::span<double> weightsOut,
                        std::span<std::uint8_t> inliersOut) {
     const char* op = "cpu::alignGroupsRobust";
-    solve::checkRobust(op, robust);
+    solve::checkRobust(op, robust, out.size());
     checkOut(op, weightsOut.size(), inliersOut.size(), src.size());
     alignGroups<T>(src, dst, offsets, out, weights, options);  // the plain fits (checks the input)
     const T* w = weights.empty() ? nullptr : weights.data();
@@ -193,8 +199,9 @@ void alignGroupsRobust(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> 
             continue;
         }
         const AlignResult plain = out[g];
-        detail::robustRange(src.data() + b, dst.data() + b, w ? w + b : nullptr, n, options, robust, plain, out[g],
-                            wo ? wo + b : nullptr, io ? io + b : nullptr);
+        detail::robustRange(src.data() + b, dst.data() + b, w ? w + b : nullptr, n, options, robust, plain,
+                            solve::robustStart(robust, g, plain), robust.start.empty(), out[g], wo ? wo + b : nullptr,
+                            io ? io + b : nullptr);
     }
 }
 

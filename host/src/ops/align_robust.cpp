@@ -56,7 +56,7 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                        std::span<const float> weights, AlignOptions options, RobustOptions robust,
                        std::span<double> weightsOut, std::span<std::uint8_t> inliersOut) {
     const char* op = "alignGroupsRobust";
-    solve::checkRobust(op, robust);
+    solve::checkRobust(op, robust, out.size());
     if (!weightsOut.empty()) detail::checkSize(op, "weightsOut", weightsOut.size(), src.size());
     if (!inliersOut.empty()) detail::checkSize(op, "inliersOut", inliersOut.size(), src.size());
     AlignWorkspace ws(ctx);
@@ -93,10 +93,12 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
             mode[g] = Mode::host;
             continue;
         }
-        thr[g] = solve::robustThreshold(robust, plain[g], src.data() + b, dst.data() + b, n, scratch);
+        thr[g] = solve::robustThreshold(robust, solve::robustStart(robust, g, plain[g]), src.data() + b,
+                                        dst.data() + b, n, scratch);
     }
     // IRLS on the device: fit[g] the current fit, prm the kernel's parameters.
-    std::vector<AlignResult> fit(plain), next(G);
+    std::vector<AlignResult> fit(G), next(G);
+    for (std::size_t g = 0; g < G; ++g) fit[g] = solve::robustStart(robust, g, plain[g]);
     std::vector<float> prm(G * kIrlsParamFloats, 0.0f);
     auto& wi = detail::implOf(ws);
     auto& c = wi.ctx();
@@ -164,7 +166,7 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                 if (!active[g]) std::fill(&prm[g * kIrlsParamFloats], &prm[g * kIrlsParamFloats] + 24, 0.0f);
         }
     };
-    if (robust.loss == RobustLoss::tls) phase(RobustLoss::huber);
+    if (robust.loss == RobustLoss::tls && robust.start.empty()) phase(RobustLoss::huber);
     phase(robust.loss);
     // The outputs, on the host's cores.
     detail::parallelFor(G, 256, [&](std::size_t g0, std::size_t g1) {
@@ -176,7 +178,9 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
             double* wog = wo ? wo + b : nullptr;
             std::uint8_t* iog = io ? io + b : nullptr;
             if (mode[g] == Mode::host) {
-                cpu::detail::robustRange<float>(a, d, w0, n, options, robust, plain[g], out[g], wog, iog);
+                cpu::detail::robustRange<float>(a, d, w0, n, options, robust, plain[g],
+                                                solve::robustStart(robust, g, plain[g]), robust.start.empty(), out[g],
+                                                wog, iog);
                 continue;
             }
             if (mode[g] == Mode::device && !robust.threshold) {
@@ -200,7 +204,7 @@ AlignResult alignRobust(Context& ctx, std::span<const Vec3> src, std::span<const
     const std::uint32_t offsets[2] = {0, std::uint32_t(src.size())};
     AlignResult r;
     if (robust.loss == RobustLoss::none) {
-        solve::checkRobust("alignRobust", robust);
+        solve::checkRobust("alignRobust", robust, 1);
         if (!weightsOut.empty()) detail::checkSize("alignRobust", "weightsOut", weightsOut.size(), src.size());
         if (!inliersOut.empty()) detail::checkSize("alignRobust", "inliersOut", inliersOut.size(), src.size());
         r = align(ctx, src, dst, weights, options);  // the plain one-problem call, bit for bit

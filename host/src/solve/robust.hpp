@@ -19,8 +19,9 @@ namespace quatvk::solve {
 inline constexpr double kRobustRotationTolCpu = 1e-9, kRobustWeightTolCpu = 1e-8;
 inline constexpr double kRobustRotationTolGpu = 1e-6, kRobustWeightTolGpu = 1e-5;
 
-/// quatvk::InvalidArgument for an unknown loss, a threshold <= 0 or not finite, maxIterations < 1.
-void checkRobust(const char* op, const RobustOptions& o);
+/// quatvk::InvalidArgument for an unknown loss, a threshold <= 0 or not finite, maxIterations < 1,
+/// a start of another size than `groups`.
+void checkRobust(const char* op, const RobustOptions& o, std::size_t groups);
 
 /// psi(r) / r of the loss at threshold c (1 at r = 0).
 inline double robustFactor(RobustLoss loss, double r, double c) {
@@ -86,6 +87,16 @@ inline double quatAngle(const Quatd& p, const Quatd& q) {
     const double f = std::sqrt((p.x + q.x) * (p.x + q.x) + (p.y + q.y) * (p.y + q.y) + (p.z + q.z) * (p.z + q.z) +
                                (p.w + q.w) * (p.w + q.w));
     return 4.0 * std::atan2(std::min(e, f), std::max(e, f));
+}
+
+/// The fit IRLS starts problem g from: RobustOptions::start[g] where given and usable, else the plain fit.
+inline const AlignResult& robustStart(const RobustOptions& o, std::size_t g, const AlignResult& plain) {
+    if (o.start.empty()) return plain;
+    const AlignResult& s = o.start[g];
+    const bool usable = !(s.flags & (kAlignNonFinite | kAlignBadWeight)) &&
+                        std::isfinite(s.q.x + s.q.y + s.q.z + s.q.w + s.scale + s.translation.x + s.translation.y +
+                                      s.translation.z);
+    return usable ? s : plain;
 }
 
 /// A problem without a robust fit: the plain fit, kAlignRobustFailed, weights 0, inliers false.

@@ -16,7 +16,7 @@
 // of tls counts its own).
 // Threshold c: RobustOptions::threshold in the data's units, or (none given) k * 1.4826 * MAD,
 // MAD = the median of the residual norms r_i (their deviation from zero) under the current fit,
-// re-estimated before every refit (the first from the plain fit) and once more from the final fit
+// re-estimated before every refit (the first from the start fit) and once more from the final fit
 // (the c of the outputs), per problem, at least 1e-6 of the target points' rms spread (so that an
 // exact fit of most points keeps a positive c). (Estimated from the plain fit alone, c stays at the
 // size of the plain fit's errors, which gross outliers make large: with 16 points and a quarter of
@@ -24,6 +24,9 @@
 // every such group and Cauchy and TLS about 99 in 100, Huber (influence bounded, never zero) stays
 // biased: give a threshold where the noise level is known (a few sigma of the residual norm). On
 // the GPU path the estimate costs a host pass over the residuals per iteration.
+// IRLS is a local method: from a plain fit far off it can settle in a wrong minimum (with a 5-sigma
+// threshold 1 group in 3000 of such data did, on both paths alike); where that matters, start from
+// a RANSAC fit (RobustOptions::start).
 // The result (AlignResult) is the last weighted fit: q, matrix, translation, scale, eigenvalues
 // as of the weighted Horn problem; the per-point outputs are taken under that fit:
 //   weights[i]  w0_i psi(r_i) / r_i (the final IRLS weights), inliers[i]  r_i <= c;
@@ -41,14 +44,14 @@
 // RobustLoss::none: the plain call (align / alignGroups), bit for bit; weights = the given
 // weights (1 without), inliers all true.
 // Bad options: an unknown loss, a threshold <= 0 or not finite, maxIterations < 1, a start of
-// another size than the problems:
-// quatvk::InvalidArgument.
+// another size than the problems, weightsOut / inliersOut not one per point: quatvk::InvalidArgument.
 //
 // quatvk::gpu: each iteration is one dispatch over all problems (shaders/align_irls.comp: the
 // residuals under the current fit, the new weights and the weighted sums in one read), the 4x4
 // finish on the host in double. Problems the device's float32 sums cannot hold as the plain path
 // does (above 4096 points, weights or coordinates that the plain path rescales, sums that
-// cancelled) are solved by the double reference on the host, as are the per-point outputs.
+// cancelled) are solved by the double reference on the host, as are the per-point outputs. GPU
+// and CPU rotations agree within the stopping tolerance plus kAlignRotationTol (tests: 2e-5 rad).
 // quatvk::cpu: the double reference, the same rules in double.
 #pragma once
 

@@ -24,6 +24,8 @@ const std::vector<std::string>& alignOps();
 bool alignCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 /// align_ransac: n / 10 problems of 64 points, 256 hypotheses (cases_ransac.cpp).
 bool ransacCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
+const std::vector<std::string>& alignIrlsOps();  ///< align_irls (cases_align_irls.cpp)
+bool alignIrlsCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 
 /// The operations timed on one count of groups rather than on the sweep of sizes.
 bool isGroupOp(const std::string& op);

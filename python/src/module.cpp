@@ -434,6 +434,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     bindOps(m);
     bindAlign(m);
     bindAlignRansac(m);
+    bindAlignRobust(m);
     bindTracks(m);
     bindSymmetry(m);
     bindDavenport(m);

@@ -39,6 +39,7 @@ std::span<const VkDescriptorType> layoutOf(ShaderId id) {
         case ShaderId::slerp_tracks: return kTracks;
         case ShaderId::slerp_tracks_plain: return kTracksPlain;
         case ShaderId::align: return kAlign;
+        case ShaderId::align_irls: return kAlign;
         case ShaderId::mean: return kMean;
         case ShaderId::reduce_rotations: return kReduceRotations;
         case ShaderId::align_ransac: return kAlignRansac;

@@ -25,21 +25,26 @@ double bytesPerItem(const std::string& op) {
                                                     {"align_groups", 24 * 16},
                                                     {"align_groups_ragged", 0},
                                                     {"mean", 16},
-                                                    {"mean_groups", 16 * 16}};
+                                                    {"mean_groups", 16 * 16},
+                                                    {"skin_lbs", 56},
+                                                    {"skin_dqs", 56}};
     auto it = b.find(op);
     return it == b.end() ? 0 : it->second;
 }
 
 Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
     Case c;
-    if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c)) return c;
+    if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c) ||
+        skinCase(op, ctx, n, c))
+        return c;
     throw std::invalid_argument("unknown op '" + op + "'");
 }
 
 const std::vector<std::string>& allOps() {
     static const std::vector<std::string> ops = [] {
         std::vector<std::string> v = elementwiseOps();
-        for (const auto* family : {&slerpOps(), &alignOps()}) v.insert(v.end(), family->begin(), family->end());
+        for (const auto* family : {&slerpOps(), &alignOps(), &skinOps()})
+            v.insert(v.end(), family->begin(), family->end());
         return v;
     }();
     return ops;

@@ -23,6 +23,10 @@ bool slerpCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 const std::vector<std::string>& alignOps();
 bool alignCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 
+/// skin_lbs, skin_dqs (cases_skin.cpp).
+const std::vector<std::string>& skinOps();
+bool skinCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
+
 /// The operations timed on one count of groups rather than on the sweep of sizes.
 bool isGroupOp(const std::string& op);
 /// Bytes read + written per item (for the ceiling lines of the SVG); 0 where unknown.

@@ -299,6 +299,7 @@ const Command kCommands[] = {
     {"sample", cmdSample, "keyframe tracks sampled at query times: slerp, nlerp, step, glTF cubicspline"},
     {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"},
     {"mean", cmdMean, "mean rotation of quaternions (Markley), per group"},
+    {"skin", cmdSkin, "linear-blend or dual-quaternion skinning of vertices by bone transforms"},
     {"bench", cmdBench, "time every operation against CPU baselines in one run; JSON, SVG (docs/performance.md)"},
 };
 

@@ -117,6 +117,7 @@ int cmdSlerp(const std::vector<std::string>& argv);
 int cmdSample(const std::vector<std::string>& argv);
 int cmdAlign(const std::vector<std::string>&argv), cmdMean(const std::vector<std::string>&argv);
 int cmdBench(const std::vector<std::string>& argv);
+int cmdSkin(const std::vector<std::string>& argv);
 
 /// Runs the tool: maps exceptions to messages and exit codes.
 int run(int argc, char** argv);

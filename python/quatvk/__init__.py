@@ -70,3 +70,6 @@ __all__ += ["Rotation", "Slerp", "RotationSpline"]
 
 from ._quatvk import reduce_rotations  # noqa: E402,F401
 __all__ += ["reduce_rotations"]
+
+from ._quatvk import skin  # noqa: E402,F401
+__all__ += ["skin"]

@@ -150,5 +150,6 @@ void bindAlign(py::module_& m);
 void bindTracks(py::module_& m);
 void bindSymmetry(py::module_& m);
 void bindDavenport(py::module_& m);
+void bindSkin(py::module_& m);
 
 }  // namespace quatvk::py_bind

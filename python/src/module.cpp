@@ -436,6 +436,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     bindTracks(m);
     bindSymmetry(m);
     bindDavenport(m);
+    bindSkin(m);
 
     // pybind11 lets cls.__new__(cls) make an instance without its C++ object, whose first use
     // reads uninitialised memory. Context.__new__ therefore makes a whole Context (with the

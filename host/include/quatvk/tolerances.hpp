@@ -31,6 +31,7 @@ inline constexpr double kMatrixTol = 2e-6;    ///< rotation-matrix entries
 inline constexpr double kAngleTol = 4e-6;     ///< angles in radians (rotation vectors, axis-angle, Euler)
 inline constexpr double kPointRelTol = 2e-6;  ///< rotated points, relative to max(1, |p|)
 inline constexpr double kMrpTol = 2e-6;       ///< modified Rodrigues parameters (|p| <= 1) of toMrp
+inline constexpr double kSkinRelTol = 2e-6;  ///< skinned points (skin.hpp), relative to max(1, |p|)
 
 /// Within this many radians of pi a rotation vector v and -v (an axis-angle axis and its
 /// negation) describe the same rotation up to rounding; compare::rotvec / axisAngle accept either.

@@ -141,6 +141,7 @@ TEST_CASE("skin: closed forms: one bone, equal bones and identity bones (GPU and
         }
         // identity bones (any translation 0, quaternion (0, 0, 0, 2)): the vertices
         Rig r = randomRig(200, 4, 3, 4);
+        std::fill(r.w.begin(), r.w.end(), 0.25f);  // weights that sum to 1 exactly: the vertices come back as they are
         const std::vector<float> id = {0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0};
         const auto g = runGpu(ctx, m, r, id), c = runCpu(m, r, id);
         double eg = 0, ec = 0;
@@ -215,7 +216,8 @@ TEST_CASE("skin dqs: q and -q, antipodal influences and a dot product of exactly
     std::vector<float> anti = randomPoses(1, 44);
     anti.insert(anti.end(), anti.begin(), anti.end());
     for (int j = 0; j < 4; ++j) anti[7 + j] = -anti[j];
-    for (const auto& got : {runGpu(ctx, SkinMethod::dualQuaternion, a, anti), runCpu(SkinMethod::dualQuaternion, a, anti)}) {
+    const SkinMethod dqs = SkinMethod::dualQuaternion;
+    for (const auto& got : {runGpu(ctx, dqs, a, anti), runCpu(dqs, a, anti)}) {
         double e = 0;
         for (std::size_t i = 0; i < a.v.size(); ++i) e = std::max(e, relErr(got[i], applyPose(anti.data(), a.v[i])));
         CHECK(e <= kSkinRelTol);
@@ -230,7 +232,7 @@ TEST_CASE("skin dqs: q and -q, antipodal influences and a dot product of exactly
         o.w[2 * i] = o.w[2 * i + 1] = 0.5f;
     }
     const float plus90[7] = {float(std::sqrt(0.5)), 0, 0, float(std::sqrt(0.5)), 0, 0, 0};
-    for (const auto& got : {runGpu(ctx, SkinMethod::dualQuaternion, o, orth), runCpu(SkinMethod::dualQuaternion, o, orth)}) {
+    for (const auto& got : {runGpu(ctx, dqs, o, orth), runCpu(dqs, o, orth)}) {
         double e = 0;
         for (std::size_t i = 0; i < o.v.size(); ++i) e = std::max(e, relErr(got[i], applyPose(plus90, o.v[i])));
         CHECK(e <= kSkinRelTol);
@@ -259,7 +261,8 @@ TEST_CASE("skin: the candy-wrapper effect: a cylinder twisted 180 degrees collap
     for (bool useGpu : {true, false}) {
         INFO((useGpu ? "gpu" : "cpu"));
         const auto lbs = useGpu ? runGpu(ctx, SkinMethod::linear, r, t) : runCpu(SkinMethod::linear, r, t);
-        const auto dqs = useGpu ? runGpu(ctx, SkinMethod::dualQuaternion, r, t) : runCpu(SkinMethod::dualQuaternion, r, t);
+        const auto dqs =
+            useGpu ? runGpu(ctx, SkinMethod::dualQuaternion, r, t) : runCpu(SkinMethod::dualQuaternion, r, t);
         double lbsJoint = 0, dqsMin = 10, dqsMax = 0;
         for (std::size_t i = 0; i < r.v.size(); ++i) {
             if (std::fabs(r.v[i].x) < 1e-6) lbsJoint = std::max(lbsJoint, radius(lbs[i]));

@@ -37,7 +37,8 @@ std::shared_ptr<SkinData> makeSkin(std::size_t n) {
     for (std::size_t b = 0; b < kB; ++b) {
         const Quatd q = unitd(r);
         const double t[3] = {r.s(), r.s(), r.s()};
-        d->t.insert(d->t.end(), {float(q.x), float(q.y), float(q.z), float(q.w), float(t[0]), float(t[1]), float(t[2])});
+        d->t.insert(d->t.end(),
+                    {float(q.x), float(q.y), float(q.z), float(q.w), float(t[0]), float(t[1]), float(t[2])});
         const double x = q.x, y = q.y, z = q.z, w = q.w;
         const double m[12] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w), t[0],
                               2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), t[1],
@@ -60,7 +61,8 @@ void plainLbs(SkinData& d) {
         for (std::size_t k = 0; k < kK; ++k) {
             const float* m = d.mat.data() + 12 * d.idx[i * kK + k];
             const float w = d.w[i * kK + k];
-            for (int r = 0; r < 3; ++r) p[r] += w * (m[4 * r] * v.x + m[4 * r + 1] * v.y + m[4 * r + 2] * v.z + m[4 * r + 3]);
+            for (int r = 0; r < 3; ++r)
+                p[r] += w * (m[4 * r] * v.x + m[4 * r + 1] * v.y + m[4 * r + 2] * v.z + m[4 * r + 3]);
         }
         d.c[i] = {p[0], p[1], p[2]};
     }
@@ -82,7 +84,8 @@ void plainDqs(SkinData& d) {
         const Vec3 v = d.v[i];
         const float x = b[0], y = b[1], z = b[2], w = b[3];
         // v + 2 u x (u x v + w v), then 2 (w d - dw u + u x d)
-        const float cx = y * v.z - z * v.y + w * v.x, cy = z * v.x - x * v.z + w * v.y, cz = x * v.y - y * v.x + w * v.z;
+        const float cx = y * v.z - z * v.y + w * v.x, cy = z * v.x - x * v.z + w * v.y;
+        const float cz = x * v.y - y * v.x + w * v.z;
         const float tx = 2 * (w * b[4] - b[7] * x + y * b[6] - z * b[5]);
         const float ty = 2 * (w * b[5] - b[7] * y + z * b[4] - x * b[6]);
         const float tz = 2 * (w * b[6] - b[7] * z + x * b[5] - y * b[4]);

@@ -121,14 +121,16 @@ int cmdSkin(const std::vector<std::string>& argv) {
         Checker ck("skinned points (per max(1, |p|))", kSkinRelTol);
         for (std::size_t i = 0; i < C * V; ++i) {
             const Vec3d& p = ref[i];
-            const double e = std::max({std::fabs(out[i].x - p.x), std::fabs(out[i].y - p.y), std::fabs(out[i].z - p.z)});
+            const double e =
+                std::max({std::fabs(out[i].x - p.x), std::fabs(out[i].y - p.y), std::fabs(out[i].z - p.z)});
             ck.add(e / std::max(1.0, std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z)), i % std::max<std::size_t>(V, 1),
                    tv.source);
         }
         ck.finish(be.ranOn());
     }
     std::vector<float> rows(C * V * 3);
-    for (std::size_t i = 0; i < C * V; ++i) rows[3 * i] = out[i].x, rows[3 * i + 1] = out[i].y, rows[3 * i + 2] = out[i].z;
+    for (std::size_t i = 0; i < C * V; ++i)
+        rows[3 * i] = out[i].x, rows[3 * i + 1] = out[i].y, rows[3 * i + 2] = out[i].z;
     writeTable(outPath, C * V, 3, rows);
     return kOk;
 }

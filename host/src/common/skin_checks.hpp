@@ -52,7 +52,8 @@ std::size_t checkSkinSizes(const char* op, const SkinRigT<T>& rig, std::size_t t
 
 /// Every value of a skinning call: transforms, vertices, then the influences row by row.
 template <class T>
-void checkSkinValues(const char* op, const SkinRigT<T>& rig, std::span<const T> transforms, const SkinArgNames& n = {}) {
+void checkSkinValues(const char* op, const SkinRigT<T>& rig, std::span<const T> transforms,
+                     const SkinArgNames& n = {}) {
     const std::size_t poses = transforms.size() / kSkinPoseSize, B = rig.bones, K = rig.influences;
     for (std::size_t i = 0; i < poses; ++i) {
         const T* p = transforms.data() + i * kSkinPoseSize;

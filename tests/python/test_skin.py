@@ -108,7 +108,11 @@ def test_dqs_signs_and_collapse(ctx):
     i2 = np.tile([0, 1], (16, 1))
     w2 = np.full((16, 2), 0.5, np.float32)
     assert np.linalg.norm(quatvk.skin(ring, i2, w2, bones, "lbs", ctx=ctx)[:, 1:], axis=1).max() <= 1e-6
-    assert np.allclose(np.linalg.norm(quatvk.skin(ring, i2, w2, bones, "dqs", ctx=ctx)[:, 1:], axis=1), 1, atol=1e-6)
+    dqs = quatvk.skin(ring, i2, w2, bones, "dqs", ctx=ctx)
+    assert np.allclose(np.linalg.norm(dqs[:, 1:], axis=1), 1, atol=1e-6)
+    # the real parts' dot product is exactly 0 there: nothing flips, the blend turns by +90 degrees
+    assert _err(dqs, reference(ring, i2, w2, bones[None], "dqs")[0]) <= TOL["kSkinRelTol"]
+    assert np.allclose(dqs, np.stack([np.zeros(16), -np.sin(a), np.cos(a)], 1), atol=1e-6)
 
 
 def test_bad_input(ctx):

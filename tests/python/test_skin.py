@@ -194,3 +194,34 @@ def test_cli_round_trip(tmp_path, method, gpu):
     assert r.returncode == 2
     assert "W.npy:row 4" in r.stderr and "sum to" in r.stderr
     assert out.read_bytes() == before
+
+
+def test_cli_errors_name_the_file(tmp_path):
+    exe = _cli()
+    v, idx, w, t = rig(6, 2, 3, 1, seed=22)
+    i2 = idx.astype(np.float64)
+    i2[4, 1] = 1.5
+    files = {"V": v, "I": i2, "W": w, "T": t[0]}
+    for name, a in files.items():
+        np.save(tmp_path / f"{name}.npy", a)
+    out = tmp_path / "out.npy"
+
+    def run(**over):
+        paths = {k: str(tmp_path / f"{k}.npy") for k in files}
+        paths.update(over)
+        return subprocess.run([str(exe), "skin", "--vertices", paths["V"], "--indices", paths["I"], "--weights",
+                               paths["W"], "--transforms", paths["T"], "-o", str(out)], capture_output=True, text=True,
+                              timeout=120)
+
+    r = run()
+    assert r.returncode == 2 and "I.npy:row 5, column 2" in r.stderr and "bone index 1.5" in r.stderr, r.stderr
+    np.save(tmp_path / "I.npy", idx[:5].astype(np.float64))
+    r = run()
+    assert r.returncode == 2 and "I.npy has 5 rows" in r.stderr, r.stderr
+    t0 = t[0].copy()
+    t0[1, :4] = 0
+    np.save(tmp_path / "T0.npy", t0)
+    np.save(tmp_path / "I.npy", idx.astype(np.float64))
+    r = run(T=str(tmp_path / "T0.npy"))
+    assert r.returncode == 2 and "T0.npy:row 2" in r.stderr and "zero" in r.stderr, r.stderr
+    assert not out.exists()

@@ -196,6 +196,23 @@ TEST_CASE("skin gpu: chunked, staged and copied inputs give the same as the defa
     }
 }
 
+TEST_CASE("skin gpu: 130 characters (more than one group of characters a batch), against the reference",
+          "[gpu][skin]") {
+    const Rig r = randomRig(70, 3, 5, 33);
+    const std::vector<float> t = randomPoses(130 * 5, 34);
+    for (SkinMethod m : kMethods) {
+        INFO(name(m));
+        const auto g = runGpu(quatvk_test::gpu(), m, r, t);
+        CHECK(maxRelErr(g, runRef(m, r, t)) <= kSkinRelTol);
+        Context small = quatvk_test::makeContext(quatvk_test::contextOptions("small"));
+        const auto s = runGpu(small, m, r, t);
+        bool same = true;
+        for (std::size_t i = 0; i < g.size(); ++i)
+            same = same && s[i].x == g[i].x && s[i].y == g[i].y && s[i].z == g[i].z;
+        CHECK(same);
+    }
+}
+
 TEST_CASE("skin dqs: q and -q, antipodal influences and a dot product of exactly 0 (GPU and CPU)", "[gpu][skin]") {
     Context& ctx = quatvk_test::gpu();
     const Rig r = randomRig(300, 4, 6, 41);

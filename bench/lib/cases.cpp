@@ -27,7 +27,9 @@ double bytesPerItem(const std::string& op) {
                                                     {"align_groups_ragged", 0},
                                                     {"align_irls", 24 * 16},
                                                     {"mean", 16},
-                                                    {"mean_groups", 16 * 16}};
+                                                    {"mean_groups", 16 * 16},
+                                                    {"skin_lbs", 56},
+                                                    {"skin_dqs", 56}};
     auto it = b.find(op);
     return it == b.end() ? 0 : it->second;
 }
@@ -35,7 +37,7 @@ double bytesPerItem(const std::string& op) {
 Case makeCase(const std::string& op, Context& ctx, std::size_t n) {
     Case c;
     if (elementwiseCase(op, ctx, n, c) || slerpCase(op, ctx, n, c) || alignCase(op, ctx, n, c) ||
-        ransacCase(op, ctx, n, c) || alignIrlsCase(op, ctx, n, c))
+        ransacCase(op, ctx, n, c) || alignIrlsCase(op, ctx, n, c) || skinCase(op, ctx, n, c))
         return c;
     throw std::invalid_argument("unknown op '" + op + "'");
 }
@@ -46,6 +48,7 @@ const std::vector<std::string>& allOps() {
         for (const auto* family : {&slerpOps(), &alignOps(), &alignIrlsOps()})
             v.insert(v.end(), family->begin(), family->end());
         v.push_back("align_ransac");
+        v.insert(v.end(), skinOps().begin(), skinOps().end());
         return v;
     }();
     return ops;

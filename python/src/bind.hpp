@@ -152,5 +152,6 @@ void bindAlignRobust(py::module_& m);  ///< _align_robust, _align_groups_robust 
 void bindTracks(py::module_& m);
 void bindSymmetry(py::module_& m);
 void bindDavenport(py::module_& m);
+void bindSkin(py::module_& m);
 
 }  // namespace quatvk::py_bind

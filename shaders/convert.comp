@@ -11,7 +11,8 @@
 // consecutive items, so that every record size fills whole 16-byte texels (4 Quat / AxisAngle = 4
 // texels, 4 Vec3 = 3, 4 Mat3 = 9, row-major); n is a multiple of 4 in every dispatch (the host runs
 // the last n % 4 items of a chunk as a padded group of their own). Bindings:
-//   0: input a (every op)          1: input b (multiply: Quat, rotate: Vec3; else a dummy)
+//   0: input a (every op)          1: input b (multiply: Quat, rotate: Vec3, poseApply*: Vec3,
+//                                     poseCompose: Pose; else a dummy)
 //   2: output (every op)           3: toEuler's gimbal flags, one byte per item (4 per uint); fromRotvec's,
 //                                     fromEuler's, fromAxisAngle's large-angle marks, the same layout; else a dummy
 // A broadcast input (push constant bcast, bit 0: a, bit 1: b) is one record, used by every item.
@@ -25,6 +26,8 @@
 #error "QVK_OP must be defined (one of the QVK_OP_* ids of ops.h)"
 #endif
 #define QVK_IS(name) (QVK_OP == QVK_OP_##name)
+// The rigid-transform ops (pose.glsl): records of 3, 6, 7, 8 or 16 floats, written texel by texel.
+#define QVK_POSE_OP (QVK_OP >= QVK_OP_POSE_APPLY && QVK_OP <= QVK_OP_POSE_FROM_DUAL_QUAT)
 
 QVK_IN4(0, inA)
 QVK_IN4(1, inB)
@@ -32,6 +35,8 @@ QVK_IN4(1, inB)
 QVK_OUT_MAT3X4(2, outM)
 #elif QVK_IS(ROTATE) || QVK_IS(TO_ROTVEC) || QVK_IS(TO_EULER) || QVK_IS(TO_MRP)
 QVK_OUT_VEC3X4(2, outV)
+#elif QVK_POSE_OP
+QVK_OUT4(2, outT)
 #else
 QVK_OUT_QUAT4(2, outQ)
 #endif
@@ -138,7 +143,7 @@ void toMatrix1(vec4 q, out float m[9]) {
     if (bad4(q))
         for (int c = 0; c < 9; ++c) m[c] = qnan();
 }
-#if QVK_IS(FROM_MATRIX)
+#if QVK_IS(FROM_MATRIX) || QVK_IS(POSE_FROM_MATRIX4)
 // MATRIX_ANY = 1 (gpu::fromAnyMatrix): scipy 1.10's from_matrix of any finite matrix. The case is the
 // first largest of m00, m11, m22 and the exact trace (scipy's argmax), the quaternion scipy's (no square
 // root: the chosen component is 1 - tr + 2 m_ii or 1 + tr, >= 1), then normalised, w >= 0. Entries
@@ -204,6 +209,10 @@ void fromMatrix4(uint g) {
 }
 #endif
 
+#if QVK_POSE_OP
+#include "pose.glsl"
+#endif
+
 void main() {
     uint g = gl_GlobalInvocationID.x;
     if (4u * g >= pc.n) return;
@@ -244,6 +253,8 @@ void main() {
     vec4 a0 = quatA(g, 0u), a1 = quatA(g, 1u), a2 = quatA(g, 2u), a3 = quatA(g, 3u);
     outQ(g, quat1(a0), quat1(a1), quat1(a2), quat1(a3));
     flags[g] = bigAngle(a0) | (bigAngle(a1) << 8) | (bigAngle(a2) << 16) | (bigAngle(a3) << 24);
+#elif QVK_POSE_OP
+    qvk_pose_group(g);
 #else  // normalize, conjugate, inverse, toAxisAngle, fromAxisAngle: Quat -> Quat
     outQ(g, quat1(quatA(g, 0u)), quat1(quatA(g, 1u)), quat1(quatA(g, 2u)), quat1(quatA(g, 3u)));
 #endif

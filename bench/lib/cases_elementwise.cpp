@@ -15,6 +15,7 @@
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
+#include "quatvk/pose.hpp"
 #include "quatvk/tolerances.hpp"
 
 namespace quatvk::bench {
@@ -304,6 +305,39 @@ template <> std::vector<AxisAngle> genericInputs<AxisAngle>(std::size_t n) {
     return a;
 }
 
+// Rigid transforms (quatvk/pose.hpp): random unit rotations with translations in [-10, 10]^3.
+template <> std::vector<Pose> genericInputs<Pose>(std::size_t n) {
+    std::vector<Quat> q = quats(n, 25);
+    Rng r{26};
+    std::vector<Pose> p(n);
+    for (std::size_t i = 0; i < n; ++i) p[i] = {q[i], {float(10 * r.s()), float(10 * r.s()), float(10 * r.s())}};
+    return p;
+}
+template <> std::vector<Mat4> genericInputs<Mat4>(std::size_t n) {
+    std::vector<Mat4> m(n);
+    cpu::poseToMatrix4<float>(genericInputs<Pose>(n), m);
+    return m;
+}
+template <> std::vector<ExpCoords> genericInputs<ExpCoords>(std::size_t n) {
+    std::vector<ExpCoords> e(n);
+    cpu::poseToExpCoords<float>(genericInputs<Pose>(n), e);
+    return e;
+}
+template <> std::vector<DualQuat> genericInputs<DualQuat>(std::size_t n) {
+    std::vector<DualQuat> d(n);
+    cpu::poseToDualQuat<float>(genericInputs<Pose>(n), d);
+    return d;
+}
+using bench::D;  // the item types' overloads of common.hpp beside these
+Posed D(const Pose& p) { return {bench::D(p.q), bench::D(p.t)}; }
+Mat4d D(const Mat4& m) {
+    Mat4d d;
+    for (int k = 0; k < 16; ++k) d.m[k] = m.m[k];
+    return d;
+}
+ExpCoordsd D(const ExpCoords& e) { return {bench::D(e.rotvec), bench::D(e.v)}; }
+DualQuatd D(const DualQuat& d) { return {bench::D(d.real), bench::D(d.dual)}; }
+
 using catalog::errorOf;
 
 const char* whatOf(catalog::Metric m) {
@@ -316,6 +350,10 @@ const char* whatOf(catalog::Metric m) {
         case catalog::Metric::euler: return "Euler angles (xyz)";
         case catalog::Metric::point: return "rotated points (relative)";
         case catalog::Metric::mrp: return "MRP components";
+        case catalog::Metric::pose: return "poses (translation relative)";
+        case catalog::Metric::matrix4: return "4x4 matrix entries (translation relative)";
+        case catalog::Metric::exp_coords: return "exponential coordinates";
+        case catalog::Metric::dual_quat: return "dual quaternion components";
     }
     return "values";
 }

@@ -145,6 +145,21 @@ def rotate(q, points, *, device=None):
     return elementwise("rotate", q, points, device=device)
 
 
+def pose_apply(pose, points, *, device=None):
+    """quatvk.pose_apply chunk by chunk (pose may be a single numpy pose)."""
+    return elementwise("pose_apply", pose, points, device=device)
+
+
+def pose_apply_inverse(pose, points, *, device=None):
+    """quatvk.pose_apply_inverse chunk by chunk (pose may be a single numpy pose)."""
+    return elementwise("pose_apply_inverse", pose, points, device=device)
+
+
+def pose_compose(a, b, *, device=None):
+    """quatvk.pose_compose chunk by chunk (either side may be a single numpy pose)."""
+    return elementwise("pose_compose", a, b, device=device)
+
+
 def slerp(q0, q1, t, *, device=None):
     """quatvk.slerp chunk by chunk (any of q0, q1, t may be a single value)."""
     return elementwise("slerp", q0, q1, t, device=device)

@@ -431,6 +431,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
         "and for slerp / nlerp when the value checks ran ('before', 'after', 'skipped').");
 
     bindMrp(m);
+    bindPose(m);
     bindOps(m);
     bindAlign(m);
     bindTracks(m);

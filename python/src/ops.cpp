@@ -206,6 +206,7 @@ void bindOps(py::module_& m) {
     for (const catalog::Entry& e : catalog::kElementwise) {
         switch (e.out) {
             case catalog::Item::mat3: table[e.snake] = py::make_tuple(3, 3); break;
+            case catalog::Item::mat4: table[e.snake] = py::make_tuple(4, 4); break;
             case catalog::Item::vec3: table[e.snake] = py::make_tuple(3); break;
             default: table[e.snake] = py::make_tuple(catalog::floats(e.out)); break;
         }

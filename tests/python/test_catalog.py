@@ -47,6 +47,14 @@ def _one_input(name):
         return (q, q)
     if name == "to_euler":
         return (q, "xyz")
+    if name.startswith("pose_"):
+        pose = np.concatenate([q, np.array([[1, -2, 0.5]], np.float32)], axis=1)
+        return {"pose_apply": (pose, np.array([[1, 2, 3]], np.float32)),
+                "pose_apply_inverse": (pose, np.array([[1, 2, 3]], np.float32)),
+                "pose_compose": (pose, pose),
+                "pose_from_matrix4": (quatvk.pose_to_matrix4(pose),),
+                "pose_from_exp_coords": (quatvk.pose_to_exp_coords(pose),),
+                "pose_from_dual_quat": (quatvk.pose_to_dual_quat(pose),)}.get(name, (pose,))
     return (q,)
 
 

@@ -31,6 +31,13 @@ inline constexpr double kMatrixTol = 2e-6;    ///< rotation-matrix entries
 inline constexpr double kAngleTol = 4e-6;     ///< angles in radians (rotation vectors, axis-angle, Euler)
 inline constexpr double kPointRelTol = 2e-6;  ///< rotated points, relative to max(1, |p|)
 inline constexpr double kMrpTol = 2e-6;       ///< modified Rodrigues parameters (|p| <= 1) of toMrp
+/// Rigid transforms (quatvk/pose.hpp): quaternion components and rotation entries absolute,
+/// translations relative to max(1, |t|) (compare::pose, matrix4, dualQuat). poseApply and
+/// poseApplyInverse are held to kPointRelTol: relative to max(1, |p'|).
+inline constexpr double kPoseTol = 2e-6;
+/// Exponential coordinates of poseToExpCoords: the rotation vector in radians (as kAngleTol), the
+/// translation part relative to max(1, |v|) (compare::expCoords).
+inline constexpr double kExpCoordsTol = 4e-6;
 
 /// Within this many radians of pi a rotation vector v and -v (an axis-angle axis and its
 /// negation) describe the same rotation up to rounding; compare::rotvec / axisAngle accept either.

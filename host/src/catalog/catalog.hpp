@@ -8,6 +8,7 @@
 #include <limits>
 #include <string_view>
 
+#include "quatvk/pose.hpp"
 #include "quatvk/tolerances.hpp"
 #include "quatvk/types.hpp"
 #include "shaders/ops.h"
@@ -25,9 +26,22 @@ inline constexpr std::size_t kCount = std::size_t(Op::count_);
 /// The call's shape (elementwise.def: form).
 enum class Form : std::uint8_t { unary, unary_angles, multiply, rotate, to_euler, from_euler };
 /// An item type of an input or output; none: no second input.
-enum class Item : std::uint8_t { none, quat, vec3, mat3, axis_angle };
+enum class Item : std::uint8_t { none, quat, vec3, mat3, axis_angle, pose, mat4, exp_coords, dual_quat };
 /// The error measure (quatvk::compare): quat (either sign), quat_w (canonical sign), ...
-enum class Metric : std::uint8_t { quat, quat_w, matrix, rotvec, axis_angle, euler, point, mrp };
+enum class Metric : std::uint8_t {
+    quat,
+    quat_w,
+    matrix,
+    rotvec,
+    axis_angle,
+    euler,
+    point,
+    mrp,
+    pose,
+    matrix4,
+    exp_coords,
+    dual_quat
+};
 
 template <class T> constexpr Item itemOf();
 template <> constexpr Item itemOf<void>() { return Item::none; }
@@ -35,6 +49,10 @@ template <> constexpr Item itemOf<Quat>() { return Item::quat; }
 template <> constexpr Item itemOf<Vec3>() { return Item::vec3; }
 template <> constexpr Item itemOf<Mat3>() { return Item::mat3; }
 template <> constexpr Item itemOf<AxisAngle>() { return Item::axis_angle; }
+template <> constexpr Item itemOf<Pose>() { return Item::pose; }
+template <> constexpr Item itemOf<Mat4>() { return Item::mat4; }
+template <> constexpr Item itemOf<ExpCoords>() { return Item::exp_coords; }
+template <> constexpr Item itemOf<DualQuat>() { return Item::dual_quat; }
 
 /// float32 values in one item (0 for none).
 constexpr std::size_t floats(Item i) {
@@ -44,6 +62,10 @@ constexpr std::size_t floats(Item i) {
         case Item::axis_angle: return 4;
         case Item::vec3: return 3;
         case Item::mat3: return 9;
+        case Item::pose: return 7;
+        case Item::mat4: return 16;
+        case Item::exp_coords: return 6;
+        case Item::dual_quat: return 8;
     }
     return 0;
 }

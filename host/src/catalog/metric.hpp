@@ -4,6 +4,7 @@
 
 #include "catalog/catalog.hpp"
 #include "quatvk/compare.hpp"
+#include "quatvk/pose.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk::catalog {
@@ -15,5 +16,9 @@ inline double errorOf(Metric m, const Vec3& g, const Vec3d& r) {
     return m == Metric::rotvec ? compare::rotvec(g, r) : compare::point(g, r);
 }
 inline double errorOf(Metric, const AxisAngle& g, const AxisAngled& r) { return compare::axisAngle(g, r); }
+inline double errorOf(Metric, const Pose& g, const Posed& r) { return compare::pose(g, r); }
+inline double errorOf(Metric, const Mat4& g, const Mat4d& r) { return compare::matrix4(g, r); }
+inline double errorOf(Metric, const ExpCoords& g, const ExpCoordsd& r) { return compare::expCoords(g, r); }
+inline double errorOf(Metric, const DualQuat& g, const DualQuatd& r) { return compare::dualQuat(g, r); }
 
 }  // namespace quatvk::catalog

@@ -3,6 +3,7 @@
 
 #include "common/parallel.hpp"
 #include "quatvk/cpu.hpp"
+#include "quatvk/pose.hpp"
 
 namespace quatvk::hostpath {
 namespace {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <span>
 
+#include "quatvk/pose.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk::hostpath {

@@ -77,7 +77,7 @@ namespace {
 
 constexpr std::uint32_t kConvertWorkgroup = 64;
 constexpr std::uint32_t kItemsPerInvocation = 4;
-constexpr std::size_t kMaxRecord = 36;  // Mat3
+constexpr std::size_t kMaxRecord = 64;  // Mat4
 
 /// A device range bound to one binding for a batch: buffer and the byte offset of the batch's first item.
 struct Bound {
@@ -130,7 +130,7 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
         if (st.elemBytes > kMaxRecord || !st.in)
             throw InvalidArgument("quatvk internal: bad convert input " + std::to_string(s));
         if (st.count == n) perItem.push_back(st.elemBytes);
-        else if (st.count == 1 && st.elemBytes == 16) bcast |= 1u << s;
+        else if (st.count == 1 && (st.elemBytes == 16 || st.elemBytes == 28)) bcast |= 1u << s;  // Quat, Pose
         else
             throw InvalidArgument("quatvk internal: input " + std::to_string(s) + " has " + std::to_string(st.count) +
                                   " elements for " + std::to_string(n) + " items");
@@ -176,8 +176,10 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
                 continue;
             }
             inBytes[s] = st.elemBytes;
-            if (bcast & (1u << s)) {
-                in[s] = {&batch.upload(st.in, st.elemBytes), 0};
+            if (bcast & (1u << s)) {  // the one record, zero-padded to whole texels
+                std::array<unsigned char, kMaxRecord> pad{};
+                std::memcpy(pad.data(), st.in, st.elemBytes);
+                in[s] = {&batch.upload(pad.data(), (st.elemBytes + 15) / 16 * 16), 0};
                 continue;
             }
             // The caller's input in place where the device can import it, else a copy.
@@ -246,12 +248,14 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
             ++dispatchIndex;
         };
         auto bcastOrDummy = [&](std::size_t s) { return !call.inputs[s].elemBytes || (bcast & (1u << s)); };
+        // The bytes bound for a dummy (16) or broadcast input (its record in whole texels).
+        auto oneBytes = [&](std::size_t s) { return std::max<VkDeviceSize>(16, (inBytes[s] + 15) / 16 * 16); };
         for (const vk::Chunk& c : bp.chunks) {
             const std::size_t full = c.count - c.count % kItemsPerInvocation, local = c.first - bp.first;
             if (!full) continue;
             std::array<vk::Range, 2> ins, outs;
             for (std::size_t s = 0; s < 2; ++s) {
-                ins[s] = bcastOrDummy(s) ? vk::Range{in[s].buffer, 0, 16}
+                ins[s] = bcastOrDummy(s) ? vk::Range{in[s].buffer, 0, oneBytes(s)}
                                          : vk::Range{in[s].buffer, in[s].base + local * inBytes[s], full * inBytes[s]};
                 outs[s] = !call.outputs[s].elemBytes
                               ? nextDummyOut()
@@ -262,7 +266,7 @@ void runConvert(Context::Impl& ctx, const ConvertCall& call) {
         for (const Tail& t : tails) {
             std::array<vk::Range, 2> ins, outs;
             for (std::size_t s = 0; s < 2; ++s) {
-                ins[s] = bcastOrDummy(s) ? vk::Range{t.in[s], 0, 16} : vk::Range{t.in[s], 0, 4 * inBytes[s]};
+                ins[s] = bcastOrDummy(s) ? vk::Range{t.in[s], 0, oneBytes(s)} : vk::Range{t.in[s], 0, 4 * inBytes[s]};
                 outs[s] = !call.outputs[s].elemBytes ? nextDummyOut() : vk::Range{t.out[s], 0, 4 * outBytes[s]};
             }
             dispatch(ins, outs, kItemsPerInvocation);

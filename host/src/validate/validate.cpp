@@ -16,6 +16,7 @@
 #include "quatvk/ops.hpp"
 #include "quatvk/tolerances.hpp"
 #include "validate_align.hpp"
+#include "validate_pose.hpp"
 #include "validate_row.hpp"
 #include "validate_slerp.hpp"
 
@@ -116,6 +117,26 @@ template <> std::vector<AxisAngle> itemsFrom<AxisAngle>(std::span<const Quat> q)
     std::vector<AxisAngle> a(q.size());
     cpu::toAxisAngle<float>(q, a);
     return a;
+}
+// The rigid transforms' items (validate_pose.cpp): poses of the inputs, and their conversions.
+template <> std::vector<Pose> itemsFrom<Pose>(std::span<const Quat> q) { return validationPoses(q); }
+template <> std::vector<Mat4> itemsFrom<Mat4>(std::span<const Quat> q) {
+    std::vector<Pose> p = validationPoses(q);
+    std::vector<Mat4> m(q.size());
+    cpu::poseToMatrix4<float>(p, m);
+    return m;
+}
+template <> std::vector<ExpCoords> itemsFrom<ExpCoords>(std::span<const Quat> q) {
+    std::vector<Pose> p = validationPoses(q);
+    std::vector<ExpCoords> e(q.size());
+    cpu::poseToExpCoords<float>(p, e);
+    return e;
+}
+template <> std::vector<DualQuat> itemsFrom<DualQuat>(std::span<const Quat> q) {
+    std::vector<Pose> p = validationPoses(q);
+    std::vector<DualQuat> d(q.size());
+    cpu::poseToDualQuat<float>(p, d);
+    return d;
 }
 template <class T> QuatT<double> toD(const QuatT<T>& q) { return qd(q); }
 template <class T> Vec3T<double> toD(const Vec3T<T>& v) { return vd(v); }
@@ -379,7 +400,8 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         rows.push_back(te.done(n * nseq));
         rows.push_back(tf.done(n * nseq));
     }
-    genericRows(ctx, qs, rows);       // unary catalog rows without a row above (none today)
+    appendPoseRows(ctx, q, rows);     // poseApply, poseApplyInverse, poseCompose (validate_pose.cpp)
+    genericRows(ctx, qs, rows);       // unary catalog rows without a row above (the pose conversions)
     appendSlerpRows(ctx, opt, rows);  // SLERP, NLERP, keyframe tracks (validate_slerp.cpp)
     appendAlignRows(ctx, opt, rows);  // Horn alignment and rotation means (validate_align.cpp)
     return rows;

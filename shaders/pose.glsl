@@ -123,7 +123,8 @@ void qvk_pose_group(uint g) {
         vec3 p = vec3(b[0], b[1], b[2]);
         vec3 y = QVK_IS(POSE_APPLY) ? qvk_pose_apply(q, t, p) : qvk_pose_apply_inverse(q, t, p);
         r[0] = y.x; r[1] = y.y; r[2] = y.z;
-#elif QVK_IS(POSE_COMPOSE) || QVK_IS(POSE_INVERSE) || QVK_IS(POSE_FROM_MATRIX4) || QVK_IS(POSE_FROM_EXP_COORDS) || QVK_IS(POSE_FROM_DUAL_QUAT)
+#elif QVK_IS(POSE_COMPOSE) || QVK_IS(POSE_INVERSE) || QVK_IS(POSE_FROM_MATRIX4) || QVK_IS(POSE_FROM_EXP_COORDS) || \
+    QVK_IS(POSE_FROM_DUAL_QUAT)
         vec4 qo;
         vec3 to;
 #if QVK_IS(POSE_COMPOSE)

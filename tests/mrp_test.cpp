@@ -231,5 +231,7 @@ TEST_CASE("cli: convert --from mrp / --to mrp with --check", "[cli][gpu][mrp]") 
     CHECK_THAT(deg.err, Catch::Contains("--degrees is only used with"));
     auto unknown = runCli("convert --from mrps --to quat", "0,0,0\n");
     CHECK(unknown.rc == 2);
-    CHECK_THAT(unknown.err, Catch::Contains("(expected quat, matrix, rotvec, axis-angle, euler or mrp)"));
+    CHECK_THAT(unknown.err,
+               Catch::Contains("(expected quat, matrix, rotvec, axis-angle, euler, mrp, pose, matrix4, exp or "
+                               "dualquat)"));
 }

@@ -71,7 +71,9 @@ Eigen::Isometry3d iso(const Posed& p) {
 Eigen::Vector3d ev(const Vec3d& v) { return {v.x, v.y, v.z}; }
 double diffV(const Vec3d& a, const Eigen::Vector3d& b) { return (ev(a) - b).cwiseAbs().maxCoeff(); }
 /// The pose error against an Eigen isometry: matrices of both.
-double diffIso(const Posed& p, const Eigen::Isometry3d& m) { return (iso(p).matrix() - m.matrix()).cwiseAbs().maxCoeff(); }
+double diffIso(const Posed& p, const Eigen::Isometry3d& m) {
+    return (iso(p).matrix() - m.matrix()).cwiseAbs().maxCoeff();
+}
 
 /// J_l(phi) from its closed form in axis and angle (Barfoot's form, not the library's):
 /// sin(th)/th I + (1 - sin(th)/th) u u^T + (1 - cos(th))/th [u]x; the identity at 0.
@@ -268,7 +270,8 @@ TEST_CASE("cpu: dual quaternions: 1/2 t q, q and -q, any scale, zero real part r
     cpu::poseToDualQuat<double>(std::span(&pm, 1), std::span(&b, 1));
     CHECK(quatDiff(a.dual, b.dual) == 0);
     CHECK(a.dual.x == b.dual.x);
-    std::vector<DualQuat> bad = {{{0, 0, 0, 1}, {0, 0, 0, 0}}, {{0, 0, 0, 1}, {1, 0, 0, 0}}, {{0, 0, 0, 0}, {1, 0, 0, 0}}};
+    std::vector<DualQuat> bad = {
+        {{0, 0, 0, 1}, {0, 0, 0, 0}}, {{0, 0, 0, 1}, {1, 0, 0, 0}}, {{0, 0, 0, 0}, {1, 0, 0, 0}}};
     std::vector<Pose> out(3, Pose::identity());
     REQUIRE_THROWS_WITH(cpu::poseFromDualQuat<float>(bad, out), Catch::Contains("`d[2]`") && Catch::Contains("zero"));
     CHECK(out[0].q.w == 1);  // nothing written
@@ -496,10 +499,12 @@ TEST_CASE("gpu: poseFromMatrix4 and poseFromDualQuat refuse bad elements naming 
     std::vector<Pose> out(70, Pose::identity());
     m[66].m[12] = 1;
     REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out),
-                        Catch::Contains("poseFromMatrix4") && Catch::Contains("`m[66]`") && Catch::Contains("last row"));
+                        Catch::Contains("poseFromMatrix4") && Catch::Contains("`m[66]`") &&
+                            Catch::Contains("last row"));
     m[66].m[12] = 0;
     for (int c = 0; c < 3; ++c) m[65].m[4 * c + 1] = -m[65].m[4 * c + 1];
-    REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out), Catch::Contains("`m[65]`") && Catch::Contains("determinant"));
+    REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out),
+                        Catch::Contains("`m[65]`") && Catch::Contains("determinant"));
     m[65] = m[64];
     m[3].m[5] = float(kNan);
     REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out), Catch::Contains("`m[3]`") && Catch::Contains("non-finite"));
@@ -508,4 +513,66 @@ TEST_CASE("gpu: poseFromMatrix4 and poseFromDualQuat refuse bad elements naming 
     d[4].real.w = 0;
     std::vector<Pose> od(5, Pose::identity());
     REQUIRE_THROWS_WITH(gpu::poseFromDualQuat(ctx, d, od), Catch::Contains("`d[4]`") && Catch::Contains("zero real"));
+}
+
+// ---- quatvk convert --from / --to pose, matrix4, exp, dualquat -------------------------------------------
+
+TEST_CASE("cli: convert among pose, matrix4, exp and dualquat with --check", "[cli][gpu][pose]") {
+    using quatvk_test::numbers;
+    using quatvk_test::runCli;
+    // 90 degrees about z, translation (1, 2, 3); a pose with -q (the same transform, w < 0).
+    const double h = std::sqrt(0.5);
+    const std::string poses = "0,0," + std::to_string(h) + "," + std::to_string(h) + ",1,2,3\n0,0,-" +
+                              std::to_string(h) + ",-" + std::to_string(h) + ",1,2,3\n";
+    auto m = runCli("convert --from pose --to matrix4 --check", poses);
+    REQUIRE(m.rc == 0);
+    CHECK_THAT(m.err, Catch::Contains("check: 4x4 matrix entries max error"));
+    auto v = numbers(m.out);
+    REQUIRE(v.size() == 32);
+    const double want[16] = {0, -1, 0, 1, 1, 0, 0, 2, 0, 0, 1, 3, 0, 0, 0, 1};
+    for (int k = 0; k < 32; ++k) CHECK(v[k] == Approx(want[k % 16]).margin(1e-6));
+
+    auto e = runCli("convert --from pose --to exp --check --device cpu", poses);
+    REQUIRE(e.rc == 0);
+    auto ev6 = numbers(e.out);
+    REQUIRE(ev6.size() == 12);
+    CHECK(ev6[2] == Approx(kPi / 2).margin(1e-6));
+    // v = J_l^-1 t, and t = J_l v (the closed form): check t back through the exp kind.
+    auto back = runCli("convert --from exp --to pose --check", e.out);
+    REQUIRE(back.rc == 0);
+    auto p = numbers(back.out);
+    REQUIRE(p.size() == 14);
+    for (int k = 0; k < 14; ++k) CHECK(p[k] == Approx(std::vector<double>{0, 0, h, h, 1, 2, 3}[k % 7]).margin(2e-6));
+
+    auto d = runCli("convert --from matrix4 --to dualquat --check", m.out);
+    REQUIRE(d.rc == 0);
+    auto dq = numbers(d.out);
+    REQUIRE(dq.size() == 16);
+    // dual = 1/2 (t, 0) q: with q = (0, 0, h, h), t = (1, 2, 3): 1/2 (h (1 + 2), h (2 - 1), 3h, -3h).
+    const double wantD[8] = {0, 0, h, h, 1.5 * h, 0.5 * h, 1.5 * h, -1.5 * h};
+    for (int k = 0; k < 16; ++k) CHECK(dq[k] == Approx(wantD[k % 8]).margin(1e-6));
+    auto pd = runCli("convert --from dualquat --to pose --check", d.out);
+    REQUIRE(pd.rc == 0);
+    CHECK(numbers(pd.out).size() == 14);
+
+    auto badRow = runCli("convert --from matrix4 --to pose",
+                         "1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1\n1,0,0,0,0,1,0,0,0,0,1,0,0,0,1,1\n");
+    CHECK(badRow.rc == 2);
+    CHECK_THAT(badRow.err, Catch::Contains("<stdin>:2") && Catch::Contains("last row"));
+    CHECK(badRow.out.empty());
+    auto refl = runCli("convert --from matrix4 --to pose", "-1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1\n");
+    CHECK(refl.rc == 2);
+    CHECK_THAT(refl.err, Catch::Contains("<stdin>:1") && Catch::Contains("determinant"));
+    auto zero = runCli("convert --from dualquat --to pose", "0,0,0,0,1,0,0,0\n");
+    CHECK(zero.rc == 2);
+    CHECK_THAT(zero.err, Catch::Contains("<stdin>:1") && Catch::Contains("real part"));
+    auto zq = runCli("convert --from pose --to exp", "0,0,0,1,1,2,3\n0,0,0,0,1,2,3\n");
+    CHECK(zq.rc == 2);
+    CHECK_THAT(zq.err, Catch::Contains("<stdin>:2") && Catch::Contains("zero"));
+    auto mixed = runCli("convert --from pose --to quat", "0,0,0,1,1,2,3\n");
+    CHECK(mixed.rc == 2);
+    CHECK_THAT(mixed.err, Catch::Contains("convert only among themselves"));
+    auto cols = runCli("convert --from pose --to matrix4", "0,0,0,1\n");
+    CHECK(cols.rc == 2);
+    CHECK_THAT(cols.err, Catch::Contains("poses"));
 }

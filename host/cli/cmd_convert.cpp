@@ -36,6 +36,17 @@ template <class T>
 Outputs<T> convertCpu(const Inputs& in, const KindInfo& from, const KindInfo& to, const EulerSeq& seq) {
     std::vector<QuatT<T>> q;
     Outputs<T> out;
+    if (from.rigid) {  // rigid transforms: through poses
+        std::vector<PoseT<T>> p;
+        if constexpr (std::is_same_v<T, float>) {
+            from.toPoseF(in, p);
+            to.fromPoseF(p, out);
+        } else {
+            from.toPoseD(in, p);
+            to.fromPoseD(p, out);
+        }
+        return out;
+    }
     if constexpr (std::is_same_v<T, float>) {
         from.toQuatF(in, seq, q);
         to.fromQuatF(q, seq, out);
@@ -49,6 +60,12 @@ Outputs<T> convertCpu(const Inputs& in, const KindInfo& from, const KindInfo& to
 Outputs<float> convertGpu(Context& ctx, const Inputs& in, const KindInfo& from, const KindInfo& to,
                           const EulerSeq& seq) {
     Outputs<float> out;
+    if (from.rigid) {  // rigid transforms: through poses
+        OutVec<Pose> p;
+        from.toPoseGpu(ctx, in, p);
+        to.fromPoseGpu(ctx, p, out);
+        return out;
+    }
     // Quaternions to another kind: converted as they are, with no normalising pass. Each gives the
     // rotation of q/|q|, and the same result for q and -q (toMatrix: every term is a product of two
     // components; toRotvec, toAxisAngle, toEuler: the w >= 0 representative, bit for bit the same
@@ -129,11 +146,16 @@ int cmdConvert(const std::vector<std::string>& argv) {
                    "Rows in, rows out, in order. Quaternions are x,y,z,w and come out with w >= 0;\n"
                    "matrices are 9 numbers, row-major (p' = R p). Euler angles follow scipy: first and\n"
                    "third in [-pi, pi], second in [-pi/2, pi/2] (Tait-Bryan) or [0, pi] (proper); at gimbal\n"
-                   "lock the third angle is 0 and a warning counts the rows."))
+                   "lock the third angle is 0 and a warning counts the rows. Rigid transforms convert among\n"
+                   "themselves: pose (x,y,z,w,tx,ty,tz: p' = R p + t), matrix4 (16, row-major, last row 0 0 0 1),\n"
+                   "exp (rotation vector, then J_l^-1 t) and dualquat (real x,y,z,w, then dual x,y,z,w)."))
         return kOk;
     Args args(argv, specs);
     const KindInfo& from = parseKind(args.required("from"), "from");
     const KindInfo& to = parseKind(args.required("to"), "to");
+    if (from.rigid != to.rigid)
+        throw UsageError(std::string("--from ") + from.name + " --to " + to.name +
+                         ": rigid transforms (pose, matrix4, exp, dualquat) convert only among themselves");
     EulerSeq seq;
     if (from.euler || to.euler) seq = EulerSeq::parse(args.required("seq"));
     else if (args.flag("seq")) throw UsageError("--seq is only used with --from euler or --to euler");

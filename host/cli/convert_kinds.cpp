@@ -1,7 +1,10 @@
 // The kinds of `quatvk convert`: the table kKinds (convert_kinds.hpp says what a row holds).
 #include "convert_kinds.hpp"
 
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <numbers>
 
 #include "catalog/metric.hpp"
@@ -9,6 +12,7 @@
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
+#include "quatvk/pose.hpp"
 
 namespace quatvk::cli {
 namespace {
@@ -142,6 +146,128 @@ template <class T> void eulerFromQuatCpu(std::span<const QuatT<T>> q, const Eule
     cpu::toEuler<T>(q, seq, out.v, out.gimbal);
 }
 
+// ---- rigid transforms (through poses) ------------------------------------------------------------------
+
+/// N finite numbers a row into items of N floats; InputError naming the cell otherwise.
+template <class I> void readRows(const Table& t, std::vector<I>& out) {
+    constexpr std::size_t n = sizeof(I) / sizeof(float);
+    out.resize(t.rows);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        float f[n];
+        for (std::size_t c = 0; c < n; ++c) {
+            const double x = t.at(r, c);
+            if (!std::isfinite(x)) throw InputError(t.where(r, c) + ": not a finite number");
+            f[c] = float(x);
+        }
+        std::memcpy(&out[r], f, sizeof f);
+    }
+}
+void readPoses(const Table& t, bool, Inputs& in) {
+    readRows(t, in.ps);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        const Quat& q = in.ps[r].q;
+        if (q.x == 0 && q.y == 0 && q.z == 0 && q.w == 0)
+            throw InputError(t.where(r) + ": the quaternion (x,y,z,w) of the pose is zero; it is not a rotation");
+    }
+}
+void readMatrices4(const Table& t, bool, Inputs& in) {
+    readRows(t, in.m4s);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        const float* e = in.m4s[r].m;
+        if (!(e[12] == 0 && e[13] == 0 && e[14] == 0 && e[15] == 1))
+            throw InputError(t.where(r) + ": the last row of the 4x4 matrix must be 0 0 0 1 (a rigid transform)");
+        const double det = double(e[0]) * (double(e[5]) * e[10] - double(e[6]) * e[9]) -
+                           double(e[1]) * (double(e[4]) * e[10] - double(e[6]) * e[8]) +
+                           double(e[2]) * (double(e[4]) * e[9] - double(e[5]) * e[8]);
+        if (!(det > 0)) {
+            char b[64];
+            std::snprintf(b, sizeof b, "%.9g", det);
+            throw InputError(t.where(r) + ": the 3x3 part has determinant " + b +
+                             " (<= 0: a reflection or singular, not a rotation)");
+        }
+    }
+}
+void readExpCoords(const Table& t, bool, Inputs& in) { readRows(t, in.es); }
+void readDualQuats(const Table& t, bool, Inputs& in) {
+    readRows(t, in.ds);
+    for (std::size_t r = 0; r < t.rows; ++r) {
+        const Quat& q = in.ds[r].real;
+        if (q.x == 0 && q.y == 0 && q.z == 0 && q.w == 0)
+            throw InputError(t.where(r) +
+                             ": the real part of the dual quaternion is zero; it is not a rigid transform");
+    }
+}
+
+/// A pose row as the pivot: its quaternion normalised with the canonical sign (w >= 0), as the
+/// quat kind's, in precision T.
+template <class T> PoseT<T> pivotPose(const Pose& p) {
+    const double n = std::sqrt(double(p.q.x) * p.q.x + double(p.q.y) * p.q.y + double(p.q.z) * p.q.z +
+                               double(p.q.w) * p.q.w);
+    Quatd q{p.q.x / n, p.q.y / n, p.q.z / n, p.q.w / n};
+    q = cpu::canonical(q);
+    return {{T(q.x), T(q.y), T(q.z), T(q.w)}, {T(p.t.x), T(p.t.y), T(p.t.z)}};
+}
+template <class T> void poseToPose(const Inputs& in, std::vector<PoseT<T>>& p) {
+    p.resize(in.ps.size());
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = pivotPose<T>(in.ps[i]);
+}
+template <class T> void poseFromPose(std::span<const PoseT<T>> p, Outputs<T>& out) {
+    out.pose.assign(p.begin(), p.end());
+}
+
+/// The rows of a rigid kind as items of precision T.
+template <class T, class I> auto castItems(const std::vector<I>& v) {
+    using D = std::conditional_t<std::is_same_v<I, Mat4>, Mat4T<T>,
+                                 std::conditional_t<std::is_same_v<I, ExpCoords>, ExpCoordsT<T>, DualQuatT<T>>>;
+    constexpr std::size_t n = sizeof(I) / sizeof(float);
+    std::vector<D> o(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        const float* f = reinterpret_cast<const float*>(&v[i]);
+        T* d = reinterpret_cast<T*>(&o[i]);
+        for (std::size_t c = 0; c < n; ++c) d[c] = T(f[c]);
+    }
+    return o;
+}
+template <class I> const std::vector<I>& rows(const Inputs& in) {
+    if constexpr (std::is_same_v<I, Mat4>) return in.m4s;
+    else if constexpr (std::is_same_v<I, ExpCoords>) return in.es;
+    else return in.ds;
+}
+template <class O, class T> auto& poseSlot(Outputs<T>& o) {
+    if constexpr (std::is_same_v<O, Mat4>) return o.m4;
+    else if constexpr (std::is_same_v<O, ExpCoords>) return o.e;
+    else return o.d;
+}
+/// The conversions (GPU, CPU float, CPU double) of a rigid kind of items I to poses and back.
+#define QVK_RIGID_TO(I, api)                                                     \
+    [](Context& ctx, const Inputs& in, OutVec<Pose>& p) {                        \
+        p.resize(rows<I>(in).size());                                            \
+        gpu::api(ctx, std::span<const I>(rows<I>(in)), std::span<Pose>(p));      \
+    },                                                                           \
+        [](const Inputs& in, std::vector<Pose>& p) {                             \
+            p.resize(rows<I>(in).size());                                        \
+            cpu::api<float>(std::span<const I>(rows<I>(in)), std::span<Pose>(p)); \
+        },                                                                       \
+        [](const Inputs& in, std::vector<Posed>& p) {                            \
+            auto x = castItems<double>(rows<I>(in));                             \
+            p.resize(x.size());                                                  \
+            cpu::api<double>(x, p);                                              \
+        }
+#define QVK_RIGID_FROM(O, api)                                                \
+    [](Context& ctx, std::span<const Pose> p, Outputs<float>& out) {          \
+        poseSlot<O>(out).resize(p.size());                                    \
+        gpu::api(ctx, p, poseSlot<O>(out));                                   \
+    },                                                                        \
+        [](std::span<const Pose> p, Outputs<float>& out) {                    \
+            poseSlot<O>(out).resize(p.size());                                \
+            cpu::api<float>(p, poseSlot<O>(out));                             \
+        },                                                                    \
+        [](std::span<const Posed> p, Outputs<double>& out) {                  \
+            poseSlot<O>(out).resize(p.size());                                \
+            cpu::api<double>(p, poseSlot<O>(out));                            \
+        }
+#define QVK_NO_QUAT nullptr, nullptr, nullptr, nullptr, nullptr, nullptr
+
 // clang-format off
 /// The kinds. toQuat / fromQuat name the catalog rows whose item types, tolerance and metric the
 /// kind has; the conversions call the same operations.
@@ -184,6 +310,28 @@ const KindInfo kKinds[] = {
     {"mrp", "modified Rodrigues parameters (x,y,z)", "MRP components", Op::fromMrp, Op::toMrp,
      catalog::entry(Op::toMrp).metric, Degrees::none, false, false, readVec3<Degrees::none>,
      QVK_KIND_TO(Vec3, fromMrp), QVK_KIND_FROM(Vec3, toMrp)},
+    // Rigid transforms (toQuat / fromQuat: the rows kind -> pose and pose -> kind; the pose kind
+    // names poseFromMatrix4 for its item type, Pose).
+    {"pose", "poses (x,y,z,w,tx,ty,tz)", "pose components", Op::poseFromMatrix4, Op::poseFromMatrix4,
+     catalog::Metric::pose, Degrees::none, false, false, readPoses, QVK_NO_QUAT, true,
+     [](Context&, const Inputs& in, OutVec<Pose>& p) {
+         p.resize(in.ps.size());
+         for (std::size_t i = 0; i < p.size(); ++i) p[i] = pivotPose<float>(in.ps[i]);
+     },
+     poseToPose<float>, poseToPose<double>,
+     [](Context&, std::span<const Pose> p, Outputs<float>& out) { out.pose.assign(p.begin(), p.end()); },
+     poseFromPose<float>, poseFromPose<double>},
+    {"matrix4", "4x4 matrices (16 numbers, row-major, last row 0 0 0 1)", "4x4 matrix entries",
+     Op::poseFromMatrix4, Op::poseToMatrix4, catalog::entry(Op::poseToMatrix4).metric, Degrees::none, false, false,
+     readMatrices4, QVK_NO_QUAT, true, QVK_RIGID_TO(Mat4, poseFromMatrix4), QVK_RIGID_FROM(Mat4, poseToMatrix4)},
+    {"exp", "exponential coordinates (rotation vector, then J_l^-1 t: 6 numbers)", "exponential coordinates",
+     Op::poseFromExpCoords, Op::poseToExpCoords, catalog::entry(Op::poseToExpCoords).metric, Degrees::none, false,
+     false, readExpCoords, QVK_NO_QUAT, true, QVK_RIGID_TO(ExpCoords, poseFromExpCoords),
+     QVK_RIGID_FROM(ExpCoords, poseToExpCoords)},
+    {"dualquat", "dual quaternions (real x,y,z,w, then dual x,y,z,w)", "dual quaternion components",
+     Op::poseFromDualQuat, Op::poseToDualQuat, catalog::entry(Op::poseToDualQuat).metric, Degrees::none, false, false,
+     readDualQuats, QVK_NO_QUAT, true, QVK_RIGID_TO(DualQuat, poseFromDualQuat),
+     QVK_RIGID_FROM(DualQuat, poseToDualQuat)},
 };
 // clang-format on
 
@@ -224,6 +372,10 @@ void checkRows(const KindInfo& k, const Outputs<float>& got, const Outputs<doubl
         case catalog::Item::mat3: addErrors(k, got.m, ref.m, source, c, base); break;
         case catalog::Item::vec3: addErrors(k, got.v, ref.v, source, c, base); break;
         case catalog::Item::axis_angle: addErrors(k, got.a, ref.a, source, c, base); break;
+        case catalog::Item::pose: addErrors(k, got.pose, ref.pose, source, c, base); break;
+        case catalog::Item::mat4: addErrors(k, got.m4, ref.m4, source, c, base); break;
+        case catalog::Item::exp_coords: addErrors(k, got.e, ref.e, source, c, base); break;
+        case catalog::Item::dual_quat: addErrors(k, got.d, ref.d, source, c, base); break;
         case catalog::Item::none: break;
     }
 }
@@ -248,6 +400,10 @@ std::span<const float> flatten(const KindInfo& k, const Outputs<float>& o, bool 
             f.clear();
             for (auto& a : o.a) f.insert(f.end(), {a.x, a.y, a.z, a.angle * d});
             return f;
+        case catalog::Item::pose: return floats(o.pose, 7);
+        case catalog::Item::mat4: return floats(o.m4, 16);
+        case catalog::Item::exp_coords: return floats(o.e, 6);
+        case catalog::Item::dual_quat: return floats(o.d, 8);
         case catalog::Item::none: break;
     }
     return {};

@@ -15,6 +15,7 @@
 
 #include "catalog/catalog.hpp"
 #include "commands.hpp"
+#include "quatvk/pose.hpp"
 #include "quatvk/types.hpp"
 
 namespace quatvk::cli {
@@ -54,6 +55,11 @@ struct Inputs {
     std::vector<Mat3> ms;
     std::vector<Vec3> vs;
     std::vector<AxisAngle> as;
+    /// The rigid-transform kinds (pose, matrix4, exp, dualquat): their rows, read as copies.
+    std::vector<Pose> ps;
+    std::vector<Mat4> m4s;
+    std::vector<ExpCoords> es;
+    std::vector<DualQuat> ds;
     /// --any-matrix: matrices are not checked for being rotations; fromAnyMatrix (scipy's rotation of any matrix)
     bool anyMatrix = false;
 };
@@ -82,6 +88,10 @@ template <class T> struct Outputs {
     OutVec<Vec3T<T>> v;
     OutVec<AxisAngleT<T>> a;
     OutVec<std::uint8_t> gimbal;
+    OutVec<PoseT<T>> pose;
+    OutVec<Mat4T<T>> m4;
+    OutVec<ExpCoordsT<T>> e;
+    OutVec<DualQuatT<T>> d;
 };
 
 /// How --degrees applies to a kind: not at all, to every number of a row, to a rotation vector
@@ -108,6 +118,16 @@ struct KindInfo {
     void (*fromQuatGpu)(Context& ctx, std::span<const Quat> q, const EulerSeq& seq, Outputs<float>& out);
     void (*fromQuatF)(std::span<const Quat> q, const EulerSeq& seq, Outputs<float>& out);
     void (*fromQuatD)(std::span<const Quatd> q, const EulerSeq& seq, Outputs<double>& out);
+    /// A rigid-transform kind: converted through poses (the *Pose* functions; the *Quat* ones are
+    /// null), only to and from the other rigid-transform kinds. toQuat / fromQuat name its catalog
+    /// rows kind -> pose and pose -> kind.
+    bool rigid = false;
+    void (*toPoseGpu)(Context& ctx, const Inputs& in, OutVec<Pose>& p) = nullptr;
+    void (*toPoseF)(const Inputs& in, std::vector<Pose>& p) = nullptr;
+    void (*toPoseD)(const Inputs& in, std::vector<Posed>& p) = nullptr;
+    void (*fromPoseGpu)(Context& ctx, std::span<const Pose> p, Outputs<float>& out) = nullptr;
+    void (*fromPoseF)(std::span<const Pose> p, Outputs<float>& out) = nullptr;
+    void (*fromPoseD)(std::span<const Posed> p, Outputs<double>& out) = nullptr;
 
     /// Numbers per row (the item type of its catalog conversion from quaternions).
     std::size_t columns() const { return catalog::floats(catalog::entry(fromQuat).out); }

@@ -31,11 +31,12 @@ template <class T> void checkPoseMatrices(const char* op, std::span<const Mat4T<
         }
         const double a00 = e[0], a01 = e[1], a02 = e[2], a10 = e[4], a11 = e[5], a12 = e[6], a20 = e[8], a21 = e[9],
                      a22 = e[10];
-        const double det = a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20);
+        const double det =
+            a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20);
         if (!(det > 0)) {
             char b[160];
-            std::snprintf(b, sizeof b, ": the 3x3 part has determinant %.9g (<= 0: a reflection or singular, not a rotation)",
-                          det);
+            std::snprintf(b, sizeof b,
+                          ": the 3x3 part has determinant %.9g (<= 0: a reflection or singular, not a rotation)", det);
             failArgument(op, at + b);
         }
     }

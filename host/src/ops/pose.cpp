@@ -21,7 +21,8 @@ template <class T> std::span<T> part(std::span<T> s, std::size_t n, std::size_t 
 
 void poseApply(std::span<const Pose> q, std::span<const Vec3> p, std::span<Vec3> out) {
     const std::size_t n = p.size();
-    if (out.size() != n || !(q.size() == n || q.size() == 1) || n < kParallelFrom) return cpu::poseApply<float>(q, p, out);
+    if (out.size() != n || !(q.size() == n || q.size() == 1) || n < kParallelFrom)
+        return cpu::poseApply<float>(q, p, out);
     detail::parallelFor(n, kParallelFrom, [&](std::size_t i0, std::size_t i1) {
         cpu::poseApply<float>(part(q, n, i0, i1), p.subspan(i0, i1 - i0), out.subspan(i0, i1 - i0));
     });

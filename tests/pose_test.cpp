@@ -158,7 +158,7 @@ TEST_CASE("cpu: one pose broadcast to many points and poses, as rotate and multi
     CHECK_THROWS_AS(cpu::poseApply<double>(std::span(a).first(2), p, std::span(o2)), InvalidArgument);
 }
 
-TEST_CASE("cpu: non-unit quaternions rotate as q/|q|; compose multiplies as given; inverse conjugates",
+TEST_CASE("cpu: non-unit quaternions rotate as q/|q|, compose multiplies as given, inverse conjugates",
           "[cpu][pose]") {
     const Posed a{{0.2 * 3, -0.4 * 3, 0.1 * 3, 0.8 * 3}, {1, 2, 3}};  // |q| = 3 * 0.9220
     const Posed unit{{0.2, -0.4, 0.1, 0.8}, {1, 2, 3}};
@@ -316,7 +316,7 @@ TEST_CASE("cpu: poseFromMatrix4 refuses a bad last row, det <= 0 and non-finite 
     CHECK(quatDiff(o[1].q, poses[1].q) < 1e-13);
 }
 
-TEST_CASE("cpu: non-finite pose input gives NaN; sizes are checked", "[cpu][pose]") {
+TEST_CASE("cpu: non-finite pose input gives NaN and sizes are checked", "[cpu][pose]") {
     std::vector<Pose> p = {{{0, 0, 0, 1}, {float(kNan), 0, 0}}, {{0, 0, 0, 1}, {1, 2, 3}}};
     std::vector<Pose> o(2);
     cpu::poseInverse<float>(p, o);
@@ -437,7 +437,7 @@ TEST_CASE("gpu: every pose operation against the CPU reference, N = 0, 1, 3, 63,
     for (std::size_t n : {0, 1, 3, 63, 65, 257}) gpuAgainstCpu(n, unsigned(10 + n));
 }
 
-TEST_CASE("gpu: pose conversions of q and -q agree; edge angles round trip; non-finite gives NaN", "[gpu][pose]") {
+TEST_CASE("gpu: pose conversions of q and -q agree, edge angles round trip, non-finite gives NaN", "[gpu][pose]") {
     Context& ctx = quatvk_test::gpu();
     std::vector<Pose> p = toF(posesD(40, 20));
     std::vector<Pose> m(p.size());

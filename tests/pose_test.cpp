@@ -5,12 +5,14 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "ops/elementwise.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
@@ -575,4 +577,53 @@ TEST_CASE("cli: convert among pose, matrix4, exp and dualquat with --check", "[c
     auto cols = runCli("convert --from pose --to matrix4", "0,0,0,1\n");
     CHECK(cols.rc == 2);
     CHECK_THAT(cols.err, Catch::Contains("poses"));
+}
+
+TEST_CASE("gpu: pose kernels give the same bytes fast and plain, in small chunks and batches, staged",
+          "[gpu][pose][fastpath]") {
+    ContextOptions so;
+    so.maxBindingBytes = 2048;  // chunk boundaries at a few dozen items (Mat4: 32 per chunk)
+    so.maxBatchBytes = 16384;   // and several batches
+    Context small = quatvk_test::makeContext(so);
+    ContextOptions st;
+    st.forceStaging = true;
+    Context staged = quatvk_test::makeContext(st);
+    Context& direct = quatvk_test::gpu();
+    auto& impl = quatvk::detail::implOf(direct);
+    const bool haveInt64 = impl.dev.shaderInt64, haveScalar = impl.dev.scalarBlockLayout;
+    for (std::size_t n : {5, 257, 1001}) {
+        const std::vector<Pose> a = toF(posesD(n, unsigned(40 + n))), b = toF(posesD(n, unsigned(41 + n)));
+        std::vector<Vec3> p(n);
+        for (std::size_t i = 0; i < n; ++i) p[i] = {float(i % 7) - 3, float(i % 5) * 0.5f, -float(i % 3)};
+        auto run = [&](Context& ctx) {
+            std::vector<Vec3> y(n), yb(n);
+            std::vector<Pose> c(n), cb(n), fe(n);
+            std::vector<Mat4> m(n);
+            std::vector<ExpCoords> e(n);
+            std::vector<DualQuat> d(n);
+            gpu::poseApply(ctx, a, p, y);
+            gpu::poseApplyInverse(ctx, std::span<const Pose>(a).first(1), p, yb);
+            gpu::poseCompose(ctx, a, b, c);
+            gpu::poseCompose(ctx, a, std::span<const Pose>(b).first(1), cb);
+            gpu::poseToMatrix4(ctx, a, m);
+            gpu::poseToExpCoords(ctx, a, e);
+            gpu::poseFromExpCoords(ctx, e, fe);
+            gpu::poseToDualQuat(ctx, a, d);
+            std::string bytes;
+            auto add = [&](const auto& v) {
+                bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
+            };
+            add(y), add(yb), add(c), add(cb), add(m), add(e), add(fe), add(d);
+            return bytes;
+        };
+        INFO("n = " << n);
+        const std::string ref = run(direct);
+        CHECK(run(small) == ref);
+        CHECK(run(staged) == ref);
+        impl.dev.shaderInt64 = false;  // the plain variant
+        const std::string plain = run(direct);
+        impl.dev.shaderInt64 = haveInt64;
+        impl.dev.scalarBlockLayout = haveScalar;
+        CHECK(plain == ref);
+    }
 }

@@ -627,3 +627,38 @@ TEST_CASE("gpu: pose kernels give the same bytes fast and plain, in small chunks
         CHECK(plain == ref);
     }
 }
+
+TEST_CASE("cli: rotate --pose applies rigid transforms, one pose or one per point, with --check", "[cli][gpu][pose]") {
+    using quatvk_test::numbers;
+    using quatvk_test::runCli;
+    const std::string dir = quatvk_test::tempDir("pose_rotate");
+    const double h = std::sqrt(0.5);
+    // 90 degrees about z, then (1, 2, 3): (1, 0, 0) -> (1, 3, 3); (0, 1, 0) -> (0, 2, 3).
+    const std::string pose = quatvk_test::writeFile(dir, "pose.csv", "0,0," + std::to_string(h) + "," +
+                                                                         std::to_string(h) + ",1,2,3\n");
+    const std::string two = quatvk_test::writeFile(dir, "two.csv", "0,0," + std::to_string(h) + "," +
+                                                                       std::to_string(h) + ",1,2,3\n0,0,0,1,0,0,0\n");
+    auto r = runCli("rotate --pose " + pose + " --points - --check", "1,0,0\n0,1,0\n");
+    REQUIRE(r.rc == 0);
+    CHECK_THAT(r.err, Catch::Contains("check: points (relative)"));
+    auto v = numbers(r.out);
+    REQUIRE(v.size() == 6);
+    const double want[6] = {1, 3, 3, 0, 2, 3};
+    for (int k = 0; k < 6; ++k) CHECK(v[k] == Approx(want[k]).margin(1e-6));
+    auto each = runCli("rotate --pose " + two + " --points - --device cpu", "1,0,0\n5,6,7\n");
+    REQUIRE(each.rc == 0);
+    auto w = numbers(each.out);
+    REQUIRE(w.size() == 6);
+    CHECK(w[3] == 5);
+    CHECK(w[5] == 7);
+    auto both = runCli("rotate --pose " + pose + " --quat " + pose + " --points -", "1,0,0\n");
+    CHECK(both.rc == 2);
+    CHECK_THAT(both.err, Catch::Contains("one of --quat and --pose"));
+    const std::string zero = quatvk_test::writeFile(dir, "zero.csv", "0,0,0,0,1,2,3\n");
+    auto z = runCli("rotate --pose " + zero + " --points -", "1,0,0\n");
+    CHECK(z.rc == 2);
+    CHECK_THAT(z.err, Catch::Contains("zero.csv:1") && Catch::Contains("zero"));
+    auto rows = runCli("rotate --pose " + two + " --points -", "1,0,0\n1,0,0\n1,0,0\n");
+    CHECK(rows.rc == 2);
+    CHECK_THAT(rows.err, Catch::Contains("give one pose, or one per point"));
+}

@@ -17,6 +17,7 @@
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
+#include "quatvk/pose.hpp"
 #include "quatvk/tolerances.hpp"
 
 namespace quatvk::cli {
@@ -271,26 +272,32 @@ int cmdCompose(const std::vector<std::string>& argv) {
 int cmdRotate(const std::vector<std::string>& argv) {
     auto specs = withCommon({
         {"quat", 'q', true, "quaternions (x,y,z,w): one row for all points, or one per point", "Q"},
+        {"pose", 0, true, "poses (x,y,z,w,tx,ty,tz) instead of --quat: p' = R p + t", "POSE"},
         {"points", 'p', true, "points (x,y,z)", "P"},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
-    if (handleHelp(argv, "quatvk rotate --quat Q --points P [-o OUT]", specs,
-                   "Rotated points p' = q p q* (q normalised first), one row x,y,z per point."))
+    if (handleHelp(argv, "quatvk rotate (--quat Q | --pose POSE) --points P [-o OUT]", specs,
+                   "Rotated points p' = q p q* (q normalised first), one row x,y,z per point; with --pose\n"
+                   "the rigid transforms p' = R p + t of poses x,y,z,w,tx,ty,tz."))
         return kOk;
     Args args(argv, specs);
-    std::string pq = args.required("quat"), pp = args.required("points");
+    const bool posed = args.flag("pose");
+    if (posed == args.flag("quat")) throw UsageError("give one of --quat and --pose");
+    std::string pq = posed ? args.required("pose") : args.required("quat"), pp = args.required("points");
+    const char* qopt = posed ? "--pose" : "--quat";
     if ((pq == "-" || pq.empty()) && (pp == "-" || pp.empty()))
-        throw UsageError("--quat and --points cannot both be stdin");
+        throw UsageError(std::string(qopt) + " and --points cannot both be stdin");
     Backend be(args);
     const std::string outPath = args.value("output", "-");
-    TableReader rq(pq, {{4}, false, false, "quaternions (x,y,z,w)", true});
+    TableReader rq(pq, posed ? ReadSpec{{7}, false, false, "poses (x,y,z,w,tx,ty,tz)", true}
+                             : ReadSpec{{4}, false, false, "quaternions (x,y,z,w)", true});
     TableReader rp(pp, {{3}, false, true, "points (x,y,z)", true});
     const bool npyOut = TableWriter::isNpy(outPath);
     std::size_t chunk = streamChunkRows();
     if (!streamableOutput(outPath) || (npyOut && !pairedRows(rq, rp))) chunk = std::numeric_limits<std::size_t>::max();
     auto mismatch = [&](std::size_t nq, std::size_t np) {
         return rq.source() + " has " + std::to_string(nq) + " rows and " + rp.source() + " has " + std::to_string(np) +
-               "; give one quaternion, or one per point";
+               (posed ? "; give one pose, or one per point" : "; give one quaternion, or one per point");
     };
     std::optional<Checker> checker;
     if (be.check()) checker.emplace("points (relative)", kPointRelTol);
@@ -299,14 +306,36 @@ int cmdRotate(const std::vector<std::string>& argv) {
     pairedChunks(rq, rp, chunk, false, mismatch, [&](const Table& tq, const Table& tp, bool, bool) {
         std::vector<Quat> qs;
         std::vector<Vec3> ps;
-        const std::span<const Quat> q = quatsView(tq, qs);
+        std::vector<Pose> poses;
+        const std::span<const Quat> q = posed ? std::span<const Quat>() : quatsView(tq, qs);
+        if (posed) {
+            poses.resize(tq.rows);
+            for (std::size_t r = 0; r < tq.rows; ++r) {
+                float v[7];
+                for (std::size_t c = 0; c < 7; ++c) v[c] = float(tq.at(r, c));
+                if (v[0] == 0 && v[1] == 0 && v[2] == 0 && v[3] == 0)
+                    throw InputError(tq.where(r) +
+                                     ": the quaternion (x,y,z,w) of the pose is zero; it is not a rotation");
+                poses[r] = {{v[0], v[1], v[2], v[3]}, {v[4], v[5], v[6]}};
+            }
+        }
         const std::span<const Vec3> p = vec3View(tp, ps);
         std::vector<Vec3> out(p.size());
-        if (be.cpu()) cpu::rotate<float>(q, p, out);
+        if (posed && be.cpu()) cpu::poseApply<float>(poses, p, out);
+        else if (posed) gpu::poseApply(be.ctx(), poses, p, out);
+        else if (be.cpu()) cpu::rotate<float>(q, p, out);
         else gpu::rotate(be.ctx(), q, p, out);
         if (checker) {
             std::vector<Vec3d> ref(p.size());
-            cpu::rotate<double>(cast<double>(q), cast<double>(p), ref);
+            if (posed) {
+                std::vector<Posed> pd(poses.size());
+                for (std::size_t i = 0; i < poses.size(); ++i)
+                    pd[i] = {{poses[i].q.x, poses[i].q.y, poses[i].q.z, poses[i].q.w},
+                             {poses[i].t.x, poses[i].t.y, poses[i].t.z}};
+                cpu::poseApply<double>(pd, cast<double>(p), ref);
+            } else {
+                cpu::rotate<double>(cast<double>(q), cast<double>(p), ref);
+            }
             for (std::size_t i = 0; i < p.size(); ++i)
                 checker->add(compare::point(out[i], ref[i]), tp.firstRow + i, tp.source);
         }

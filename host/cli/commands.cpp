@@ -292,9 +292,11 @@ const Command kCommands[] = {
     {"demo", cmdDemo, "a motion-capture session (or a BVH take) processed on the GPU, checked, with a report"},
     {"devices", cmdDevices, "list Vulkan devices, their limits, and the one quatvk would choose"},
     {"validate", cmdValidate, "run every GPU operation against the CPU reference; exit 1 if out of tolerance"},
-    {"convert", cmdConvert, "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles, MRPs"},
+    {"convert", cmdConvert,
+     "convert between quaternions, matrices, rotation vectors, axis-angle, Euler angles, MRPs (or poses, 4x4 "
+     "matrices, exp coordinates, dual quaternions)"},
     {"compose", cmdCompose, "quaternion products a*b (b applied first)"},
-    {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*)"},
+    {"rotate", cmdRotate, "rotate points by quaternions (p' = q p q*) or poses (p' = R p + t)"},
     {"slerp", cmdSlerp, "spherical linear interpolation of pairs, or keyframe tracks sampled at query times"},
     {"sample", cmdSample, "keyframe tracks sampled at query times: slerp, nlerp, step, glTF cubicspline"},
     {"align", cmdAlign, "rotation, translation (and scale) from point correspondences (Horn); groups"},

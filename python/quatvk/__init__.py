@@ -12,8 +12,8 @@ float32 C-contiguous inputs are handed to the library in place, without a copy; 
 (float64, non-contiguous) are converted to float32 once. Outputs are new arrays. The GIL is
 released during every library call.
 
-``Rotation``, ``Slerp`` and ``RotationSpline`` mirror scipy.spatial.transform's; ``quatvk.dask`` applies the
-functions to Dask arrays chunk by chunk. See docs/guide/python.md.
+``Rotation``, ``Slerp``, ``RotationSpline`` and ``RigidTransform`` mirror scipy.spatial.transform's;
+``quatvk.dask`` applies the functions to Dask arrays chunk by chunk. See docs/guide/python.md.
 """
 
 import importlib.util as _util
@@ -70,3 +70,6 @@ __all__ += ["Rotation", "Slerp", "RotationSpline"]
 
 from ._quatvk import reduce_rotations  # noqa: E402,F401
 __all__ += ["reduce_rotations"]
+
+from ._rigid import RigidTransform  # noqa: E402,F401
+__all__ += ["RigidTransform"]

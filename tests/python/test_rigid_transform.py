@@ -171,6 +171,17 @@ def test_round_trips(ctx):
     assert RigidTransform.from_dual_quat(one.as_dual_quat()).single
 
 
+def test_quaternions_have_the_canonical_sign(ctx):
+    r = Rotation.from_quat([[0, 0, -0.6, -0.8], [0.6, 0, 0, -0.8]], ctx=ctx)
+    tf = RigidTransform.from_components([1, 2, 3], r)
+    want = np.array([[0, 0, 0.6, 0.8], [-0.6, 0, 0, 0.8]])
+    assert np.allclose(tf.rotation.as_quat(), want, atol=TOL)
+    assert np.allclose(tf.as_components()[1].as_quat(), want, atol=TOL)
+    assert np.allclose(tf.as_dual_quat()[:, :4], want, atol=TOL)
+    assert np.all((tf * tf).rotation.as_quat()[:, 3] >= 0) and np.all(tf.inv().rotation.as_quat()[:, 3] >= 0)
+    assert np.allclose(tf.as_matrix()[:, :3, :3], r.as_matrix(), atol=TOL)
+
+
 def test_zero_real_part_is_the_identity_rotation_as_scipy():
     tf = RigidTransform.from_dual_quat([0, 0, 0, 0, 1, 2, 3, 4])
     assert np.allclose(tf.as_matrix(), hom(np.eye(3), [2, 4, 6]), atol=TOL)
@@ -195,12 +206,15 @@ def test_compose_apply_inverse_against_numpy(ctx):
     assert rel_err(ta.apply(pts), want) <= 4 * TOL
     inv = (np.linalg.inv(a) @ np.c_[pts, np.ones(300)][:, :, None])[:, :3, 0]
     assert rel_err(ta.apply(pts, inverse=True), inv) <= 4 * TOL
-    # long chains stay rigid (the composed quaternions are normalised)
+    # long chains stay rigid: the composed quaternions are normalised (without, |q| drifts by 2e-6 here)
+    acc = ta
+    for _ in range(50):
+        acc = acc * ta
+    assert np.max(np.abs(np.linalg.norm(acc.rotation.as_quat().astype(np.float64), axis=1) - 1)) < 4e-7
     step = RigidTransform.from_exp_coords([0.01, -0.02, 0.03, 0.1, 0.0, -0.1], ctx=ctx)
     acc = RigidTransform.identity(ctx=ctx)
     for _ in range(200):
         acc = acc * step
-    assert abs(np.linalg.norm(acc.rotation.as_quat()) - 1) < 1e-6
     assert mat_err(acc.as_matrix(), np.linalg.matrix_power(step.as_matrix().astype(np.float64), 200)) <= 2e-4
 
 

@@ -566,3 +566,21 @@ def test_scipy_documentation_snippets():
     assert np.allclose(tf[[0, 2]].translation, [[0., 0., 0.], [2., 0., 0.]])
     tf[0] = Tf.from_translation([9, 9, 9])
     assert np.allclose(tf.translation, [[9., 9., 9.], [1., 0., 0.], [2., 0., 0.]])
+
+
+# ---- the arithmetic runs in the library ---------------------------------------------------------------
+
+def test_exported_and_every_method_dispatches_on_the_device(gpu):
+    assert quatvk.RigidTransform is RigidTransform and "RigidTransform" in quatvk.__all__
+    tf = RigidTransform.from_matrix(random_matrices(8, 17), ctx=gpu)
+    assert gpu.last_path == "device" and gpu.last_dispatches >= 1  # pose_from_matrix4
+    calls = [lambda: tf.apply([1, 2, 3]), lambda: tf.apply(np.ones((8, 3)), inverse=True), lambda: tf * tf,
+             lambda: tf.inv(), lambda: tf ** 0.3, lambda: tf.as_matrix(), lambda: tf.as_exp_coords(),
+             lambda: tf.as_dual_quat(), lambda: RigidTransform.from_exp_coords(np.ones(6), ctx=gpu),
+             lambda: RigidTransform.from_dual_quat(np.ones(8), ctx=gpu), lambda: tf.mean(),
+             lambda: tf.approx_equal(tf)]
+    for i, call in enumerate(calls):
+        quatvk.normalize(np.zeros((0, 4), np.float32), ctx=gpu)  # an empty call: no dispatch
+        assert gpu.last_dispatches == 0
+        call()
+        assert gpu.last_path == "device" and gpu.last_dispatches >= 1, i

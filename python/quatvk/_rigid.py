@@ -37,6 +37,14 @@ def _finite_rows(a, name, what):
         raise ValueError(f"Expected `{name}` to be finite, got a non-finite value in {what} {i}: {a[i].tolist()}.")
 
 
+def _check_last_rows(m3):
+    ok = np.all(m3[:, 3, :] == np.array([0, 0, 0, 1]), axis=1)
+    if not np.all(ok):
+        i = int(np.nonzero(~ok)[0][0])
+        raise ValueError(f"Expected last row of transformation matrix {i} to be exactly [0, 0, 0, 1], got "
+                         f"{m3[i, 3, :]}.")
+
+
 def _translations(translation):
     t = _floats(translation, "translation")
     if t.ndim not in (1, 2) or t.shape[-1] != 3:
@@ -70,8 +78,9 @@ class RigidTransform:
       quaternion of its raw entries (scipy 1.10's from_matrix rule; scipy 1.16 takes the nearest
       rotation by SVD: the same rotation for a rotation matrix, a different one otherwise).
     - Non-finite values raise ValueError naming the item (matrices, translations, exponential
-      coordinates, dual quaternions); a 3x3 part with determinant <= 0 raises scipy's
-      ValueError with normalize=False too.
+      coordinates, dual quaternions; scipy computes with them). A 3x3 part with determinant <= 0
+      raises scipy's ValueError with normalize=False too (the determinant of the float32 matrix;
+      the last row must be exactly (0, 0, 0, 1) in the caller's dtype, as scipy's).
     - Quaternions of ``rotation``, ``as_components`` and ``as_dual_quat`` have the canonical sign
       (w >= 0); scipy's sign may differ (the same transform).
     - ``mean`` and ``approx_equal`` are provided (scipy 1.16's RigidTransform has neither): see
@@ -85,18 +94,20 @@ class RigidTransform:
             raise ValueError(_MATRIX_SHAPE.format(m.shape))
         self._single = m.ndim == 2
         m3 = m.reshape(-1, 4, 4)
-        ok = np.all(m3[:, 3, :] == np.array([0, 0, 0, 1]), axis=1)
-        if not np.all(ok):
-            i = int(np.nonzero(~ok)[0][0])
-            raise ValueError(f"Expected last row of transformation matrix {i} to be exactly [0, 0, 0, 1], got "
-                             f"{m3[i, 3, :]}.")
-        _finite_rows(m3, "matrix", "transformation matrix")
-        dets = np.linalg.det(m3[:, :3, :3].astype(np.float64))
-        if np.any(dets <= 0):
-            i = int(np.nonzero(dets <= 0)[0][0])
-            raise ValueError("Non-positive determinant (left-handed or null coordinate frame) in rotation matrix "
-                             f"{i}: {m3[i, :3, :3]}.")
-        self._pose = _q.pose_from_matrix4(m3, ctx=ctx)
+        if m3.dtype != np.float32:
+            _check_last_rows(m3)  # exactly (0, 0, 0, 1) before the float32 rounding
+        try:
+            # the library checks the float32 matrices: finite, last row (0, 0, 0, 1), determinant > 0
+            self._pose = _q.pose_from_matrix4(m3, ctx=ctx)
+        except ValueError:
+            _check_last_rows(m3)  # scipy's messages, where they apply
+            _finite_rows(m3, "matrix", "transformation matrix")
+            dets = np.linalg.det(m3[:, :3, :3].astype(np.float64))
+            if np.any(dets <= 0):
+                i = int(np.nonzero(dets <= 0)[0][0])
+                raise ValueError("Non-positive determinant (left-handed or null coordinate frame) in rotation "
+                                 f"matrix {i}: {m3[i, :3, :3]}.") from None
+            raise
 
     @classmethod
     def _wrap(cls, pose, ctx, single=None):

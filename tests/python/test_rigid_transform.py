@@ -415,10 +415,19 @@ def test_bad_matrices_are_refused_as_scipy():
     with pytest.raises(ValueError, match="last row of transformation matrix 0"):
         RigidTransform(np.diag([1, 1, 1, 2.0]), normalize=False)
     bad = m.copy()
+    bad[3, 3, 0] = 1e-50  # 0 in float32: refused before the conversion
+    with pytest.raises(ValueError, match="last row of transformation matrix 3"):
+        RigidTransform.from_matrix(bad)
+    bad[3, 3, 0] = 1e-20
+    with pytest.raises(ValueError, match="last row of transformation matrix 3"):
+        RigidTransform.from_matrix(bad.astype(np.float32))
+    bad = m.copy()
     bad[1, :3, 0] *= -1  # a reflection
     with pytest.raises(ValueError, match=r"Non-positive determinant \(left-handed or null coordinate frame\) in "
                                          r"rotation matrix 1"):
         RigidTransform.from_matrix(bad)
+    with pytest.raises(ValueError, match="Non-positive determinant.*rotation matrix 1"):
+        RigidTransform.from_matrix(bad.astype(np.float32))
     with pytest.raises(ValueError, match="Non-positive determinant"):
         RigidTransform(np.diag([0, 0, 0, 1.0]), normalize=False)
     for value in (np.nan, np.inf):

@@ -314,7 +314,9 @@ class RigidTransform:
         """The mean transform (single): the rotation is Rotation.mean(weights) of the rotations
         (Markley's, w >= 0), the translation the weighted mean sum(w t) / sum(w) of the translations
         (a numpy reduction in float64). weights: (N,) >= 0, None = all 1. Not in scipy 1.16."""
-        r = self.rotation.mean(weights)  # checks the weights as Rotation.mean; raises for no transforms
+        if not self._single and len(self._pose) == 0:
+            raise ValueError("The mean of no transforms is undefined (the RigidTransform is empty).")
+        r = self.rotation.mean(weights)  # checks the weights as Rotation.mean
         t = self._pose[:, 4:].astype(np.float64)
         if weights is None:
             tm = t.mean(axis=0)
@@ -383,7 +385,7 @@ class RigidTransform:
     def __repr__(self):
         prefix = "quatvk.RigidTransform.from_matrix("
         m = repr(self.as_matrix()).splitlines()
-        m[1:] = [" " * len(prefix) + line for line in m[1:]]
+        m[1:] = [" " * len(prefix) + line if line else line for line in m[1:]]
         return prefix + "\n".join(m) + ")"
 
     # Pickling keeps the poses (a Context cannot be pickled: the restored transform uses the default

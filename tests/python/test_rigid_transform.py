@@ -111,8 +111,8 @@ def test_closed_forms(ctx):
     both = RigidTransform.from_components([1, 2, 3], r, ctx=ctx)
     assert np.allclose(both.apply([1, 0, 0]), [1, 3, 3], atol=TOL * 4)
     th = np.pi / 2
-    jl = np.eye(3) + (1 - np.cos(th)) / th * hat(np.array([0, 0, 1.0, 0, 0, 0]))[:3, :3] + \
-        (th - np.sin(th)) / th * (hat(np.array([0, 0, 1.0, 0, 0, 0]))[:3, :3] @ hat(np.array([0, 0, 1.0, 0, 0, 0]))[:3, :3])
+    K = hat(np.array([0, 0, 1.0, 0, 0, 0]))[:3, :3]  # [z]x
+    jl = np.eye(3) + (1 - np.cos(th)) / th * K + (th - np.sin(th)) / th * (K @ K)
     want_v = np.linalg.solve(jl, [1, 2, 3])
     assert np.allclose(both.as_exp_coords(), np.r_[0, 0, th, want_v], atol=EXP_TOL * 4)
     ident = RigidTransform.identity(ctx=ctx)
@@ -262,6 +262,10 @@ def test_mean_against_markley(ctx):
         tf.mean(np.ones(29))
     with pytest.raises(ValueError, match="non-negative"):
         tf.mean(-w)
+    with pytest.raises(ValueError, match="positive sum"):
+        tf.mean(np.zeros(30))
+    with pytest.raises(ValueError, match="empty"):
+        RigidTransform.identity(0).mean()
 
 
 def test_matrices_against_transforms3d():
@@ -370,6 +374,7 @@ def test_concatenate_copy_pickle_repr():
     for other in (pickle.loads(pickle.dumps(tf)), copy.deepcopy(tf), copy.copy(tf)):
         assert np.array_equal(other.as_matrix(), tf.as_matrix()) and not other.single
     assert pickle.loads(pickle.dumps(tf[1])).single
+    assert not any(line.endswith(" ") for line in repr(tf).splitlines())
     text = repr(tf[1])
     assert text.startswith("quatvk.RigidTransform.from_matrix(array(")
     back = eval(text, {"quatvk": quatvk, "array": np.array, "float32": np.float32})  # noqa: S307

@@ -194,7 +194,7 @@ class RigidTransform:
             d = np.array(d.reshape(-1, 8))
             d[zero, :4] = [1, 0, 0, 0] if scalar_first else [0, 0, 0, 1]
             d = d.reshape(np.shape(dual_quat))
-        return cls._wrap(_q.pose_from_dual_quat(d, scalar_first, ctx=ctx), ctx)
+        return cls._wrap(_q.pose_from_dual_quat(d, bool(scalar_first), ctx=ctx), ctx)
 
     @classmethod
     def identity(cls, num=None, *, ctx=None):

@@ -226,8 +226,10 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
                 std::size_t g = g0 + i;
                 if (ref[i].flags != R.poseFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
-                // The library's bound, wherever the marker cluster sits (the sums are centred exactly).
-                c1.add(qangle(R.poseQ[g], ref[i].q), kAlignRotationTol);
+                // The library's bound, wherever the marker cluster sits (the sums are centred exactly);
+                // with marker faults scaled by the problem's conditioning, as quatvk validate does.
+                c1.add(qangle(R.poseQ[g], ref[i].q),
+                       kAlignRotationTol * (take.faulty(g) ? compare::alignAllowance(ref[i].eigenvalues) : 1.0));
             }
         }
     }

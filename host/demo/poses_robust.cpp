@@ -8,6 +8,7 @@
 
 #include "qmath.hpp"
 #include "quatvk/align_robust.hpp"
+#include "quatvk/compare.hpp"
 #include "quatvk/tolerances.hpp"
 
 namespace quatvk::demo {
@@ -71,6 +72,7 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
     }
     // The CPU twin in slices, held to the plain fit's bound (and the same flags).
     std::size_t over = 0, flagMismatch = 0;
+    double worstCpu = 0;
     {
         const std::size_t slice = 1 << 16;
         std::vector<AlignResult> ref;
@@ -90,14 +92,17 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
                 std::size_t g = g0 + i;
                 if (ref[i].flags != R.robustFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
+                // the plain fit's bound: with marker faults scaled by the conditioning of the weighted problem
                 double e = qangle(R.poseQ[g], ref[i].q);
+                double tol = kAlignRotationTol * (take.faulty(g) ? compare::alignAllowance(ref[i].eigenvalues) : 1.0);
                 if (!(e <= s.maxErrVsCpu)) s.maxErrVsCpu = e;
-                if (!(e <= kAlignRotationTol)) ++over;
+                if (!(e / tol <= worstCpu)) worstCpu = e / tol;
+                if (!(e <= tol)) ++over;
             }
         }
     }
     s.tolVsCpu = kAlignRotationTol;
-    s.worstCpuRatio = s.maxErrVsCpu / kAlignRotationTol;
+    s.worstCpuRatio = worstCpu;
     s.errUnit = "rad";
     std::string notes;
     auto note = [&](const std::string& t) { notes += (notes.empty() ? "" : "; ") + t; };

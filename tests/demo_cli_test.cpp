@@ -94,6 +94,14 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
     }
     CHECK(j["take"]["performers"] == 2);
     CHECK(j["take"]["frames"] == 121);
+    // --faults 0: no faults, and the plain and robust fits agree (every stage ok)
+    auto r0 = runCli("demo --seconds 0.5 --performers 1 --faults 0 --out rep0 --json", "", dir);
+    REQUIRE(r0.rc == 0);
+    auto j0 = nlohmann::json::parse(r0.out);
+    CHECK(j0["take"]["label_swaps"] == 0);
+    CHECK(j0["take"]["ghost_markers"] == 0);
+    CHECK(j0["take"]["groups_with_faults"] == 0);
+    fs::remove_all(dir + "/rep0");
     CHECK(j["device"]["name"].get<std::string>().size() > 0);
 
     // a second run replaces the folder (a stray file in it is gone)
@@ -119,6 +127,10 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
         {"--noise -1", "--noise"},
         {"--noise 6", "--noise (mm) must be 0..5"},
         {"--seed -3", "--seed must be"},
+        {"--faults 21", "--faults (% of segment frames) must be 0..20"},
+        {"--faults -1", "--faults"},
+        {"--faults nan", "--faults"},
+        {"--bvh x.bvh --faults 1", "--faults applies to the built-in take"},
         {"--device cpu", "--device cpu"},
         {"--bogus", "--bogus"},
         {"--performers 4000 --seconds 600", "at most 10^7"},

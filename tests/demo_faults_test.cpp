@@ -131,7 +131,8 @@ TEST_CASE("demo pipeline: with marker faults the robust fit stays within the noi
     RunInfo info;
     info.device = "test", info.deviceType = "cpu";
     auto files = buildReport(t, r, info);
-    auto it = std::find_if(files.begin(), files.end(), [](const ReportFile& f) { return f.name == "f_fit_errors.svg"; });
+    auto it =
+        std::find_if(files.begin(), files.end(), [](const ReportFile& f) { return f.name == "f_fit_errors.svg"; });
     REQUIRE(it != files.end());
     for (const char* s : {"plain, all trusted groups", "robust, all trusted groups", "plain, groups with faults",
                           "robust, groups with faults"})

@@ -280,7 +280,8 @@ int cmdDemo(const std::vector<std::string>& argv) {
         {"help", 'h', false, "show this help", ""},
     };
     if (handleHelp(argv,
-                   "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--faults PCT] [--seed S] "
+                   "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--faults PCT] "
+                   "[--seed S] "
                    "[--out DIR] [--json] [--export] [--device D]",
                    specs,
                    "A motion-capture session of a crowd (built in, from the seed: ~20 rigid segments per\n"
@@ -423,7 +424,8 @@ int cmdDemo(const std::vector<std::string>& argv) {
         std::printf(
             "\ntruth bound: stage 1 = 7 sigma / sqrt(lambda_min) of each problem's visible markers (sigma = noise + "
             "float32 "
-            "rounding; plain fit: groups without faults; robust fit: the clean markers it kept); later stages add their interpolation error and the bounds of their inputs\n");
+            "rounding; plain fit: groups without faults; robust fit: the clean markers it kept); later stages add "
+            "their interpolation error and the bounds of their inputs\n");
         std::printf("%s in %.1f s; report: %s\n", r.ok ? "all stages ok" : "SOME STAGES FAILED", info.seconds,
                     (out / "report.html").string().c_str());
     }

@@ -52,7 +52,7 @@ struct PipelineResult {
     std::vector<Quat> poseQ;  ///< per group (stage-1 robust result, unfilled)
     std::vector<Vec3> poseT;
     std::vector<std::uint32_t> poseFlags;    ///< AlignFlags of the plain fit
-    std::vector<std::uint8_t> flagged;       ///< per group: not trusted (plain or robust flags, < 3 inliers, unfittable)
+    std::vector<std::uint8_t> flagged;  ///< per group: not trusted (plain or robust flags, < 3 inliers, unfittable)
     std::vector<double> poseErr, poseBound;  ///< per group: truth angle error and bound (rad); flagged: of the fill
     std::size_t flaggedCount = 0, fewMarkerCount = 0;
     bool flaggedMatchesVisibility = true;  ///< plain fit flagged <=> fewer than 3 visible markers

@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "lib/cases.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/ransac.hpp"
-#include "lib/cases.hpp"
 #include "solve/ransac.hpp"
 #include "support.hpp"
 
@@ -94,8 +94,8 @@ std::size_t recovered(const Batch& B, const Run& r) {
     std::size_t ok = 0;
     for (std::size_t p = 0; p < r.out.size(); ++p) {
         const AlignResult& x = r.out[p];
-        const double dt = std::hypot(x.translation.x - B.t[p].x, x.translation.y - B.t[p].y,
-                                     x.translation.z - B.t[p].z);
+        const double dt =
+            std::hypot(x.translation.x - B.t[p].x, x.translation.y - B.t[p].y, x.translation.z - B.t[p].z);
         if (!(x.flags & kAlignNoConsensus) && rotationDistance(x.q, B.q[p]) < 0.01 && dt < 0.01) ++ok;
     }
     return ok;
@@ -420,9 +420,8 @@ TEST_CASE("cli: align --ransac finds the motion among outliers, prints the inlie
     for (std::size_t i = 0; i < 50; ++i) truth += B.truth[i];
     for (const char* device : {"", " --device cpu"}) {
         INFO("device:" << device);
-        auto r = quatvk_test::runCli(std::string("align --ransac --src a.csv --dst b.csv --threshold 0.025 --seed 4") +
-                                         device,
-                                     "", dir);
+        auto r = quatvk_test::runCli(
+            std::string("align --ransac --src a.csv --dst b.csv --threshold 0.025 --seed 4") + device, "", dir);
         REQUIRE(r.rc == 0);
         const std::vector<double> v = quatvk_test::numbers(r.out);
         REQUIRE(v.size() == 10);  // qx,qy,qz,qw,tx,ty,tz,rmsd,inliers,flags

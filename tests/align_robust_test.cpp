@@ -7,8 +7,8 @@
 #include <cstring>
 #include <limits>
 #include <random>
-#include "quatvk/errors.hpp"
 #include <vector>
+#include "quatvk/errors.hpp"
 
 #include "lib/cases.hpp"
 #include "quatvk/align_robust.hpp"
@@ -111,10 +111,8 @@ std::vector<AlignResult> run(bool onGpu, const Data& d, RobustOptions o, std::ve
     std::vector<AlignResult> out(d.offsets.size() - 1);
     std::vector<double> ws(d.a.size());
     std::vector<std::uint8_t> is(d.a.size());
-    if (onGpu)
-        gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, out, {}, ao, o, ws, is);
-    else
-        cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, out, {}, ao, o, ws, is);
+    if (onGpu) gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, out, {}, ao, o, ws, is);
+    else cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, out, {}, ao, o, ws, is);
     if (w) *w = ws;
     if (in) *in = is;
     return out;
@@ -261,10 +259,8 @@ TEST_CASE("align robust: bad options throw", "[cpu][gpu][align]") {
     const double bad[] = {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()};
     for (bool onGpu : {false, true}) {
         auto call = [&](RobustOptions o) {
-            if (onGpu)
-                gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, out, {}, {}, o);
-            else
-                cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, out, {}, {}, o);
+            if (onGpu) gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, out, {}, {}, o);
+            else cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, out, {}, {}, o);
         };
         for (double t : bad) CHECK_THROWS_AS(call(opts(RobustLoss::huber, t)), InvalidArgument);
         CHECK_THROWS_AS(call(opts(RobustLoss(9))), InvalidArgument);
@@ -272,11 +268,11 @@ TEST_CASE("align robust: bad options throw", "[cpu][gpu][align]") {
         o.maxIterations = 0;
         CHECK_THROWS_AS(call(o), InvalidArgument);
         std::vector<double> shortW(3);
-        CHECK_THROWS_AS(onGpu ? gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, out, {}, {},
-                                                       opts(RobustLoss::huber), shortW)
-                              : cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, out, {}, {},
-                                                              opts(RobustLoss::huber), shortW),
-                        InvalidArgument);
+        CHECK_THROWS_AS(
+            onGpu ? gpu::alignGroupsRobust(quatvk_test::gpu(), d.a, d.b, d.offsets, out, {}, {},
+                                           opts(RobustLoss::huber), shortW)
+                  : cpu::alignGroupsRobust<float>(d.a, d.b, d.offsets, out, {}, {}, opts(RobustLoss::huber), shortW),
+            InvalidArgument);
     }
     CHECK_THROWS_AS(robustLossFromName("bisquare"), InvalidArgument);
     CHECK(robustLossFromName("geman_mcclure") == RobustLoss::gemanMcClure);

@@ -92,7 +92,7 @@ TEST_CASE("cli: align rejects bad robust options with exit 2", "[cli]") {
         auto r = runCli(std::string("align --src a.csv --dst b.csv ") + bad, "", dir);
         CHECK(r.rc == 2);
         CHECK(r.out.empty());
-        CHECK_THAT(r.err, Catch::Contains(std::string(bad).find("threshold") != std::string::npos ? "threshold"
-                                                                                                  : "robust"));
+        CHECK_THAT(r.err,
+                   Catch::Contains(std::string(bad).find("threshold") != std::string::npos ? "threshold" : "robust"));
     }
 }

@@ -110,8 +110,7 @@ TEST_CASE("demo pipeline: with marker faults the robust fit stays within the noi
         ++fittable;
         // the bound of the clean visible markers, recomputed here
         std::vector<float> w(t.offsets[g + 1] - t.offsets[g]);
-        for (std::size_t i = 0; i < w.size(); ++i)
-            w[i] = t.fault[t.offsets[g] + i] ? 0.0f : t.weight[t.offsets[g] + i];
+        for (std::size_t i = 0; i < w.size(); ++i) w[i] = t.fault[t.offsets[g] + i] ? 0.0f : t.weight[t.offsets[g] + i];
         PoseBound b = poseBound(t.src.data() + t.offsets[g], w.data(), w.size(), t.noise);
         double e = qangle(r.poseQ[g], t.trueQ[g]);
         CHECK(e <= b.rotation);

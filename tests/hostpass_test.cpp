@@ -38,9 +38,9 @@ void randomPartial(float* p, std::mt19937_64& rng, int n, const double oa[3], co
     const double qn = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     for (double& v : q) v /= qn;
     const double x = q[0], y = q[1], z = q[2], w = q[3];
-    const double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-                         2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-                         2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)};
+    const double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w),     2 * (x * z + y * w),
+                         2 * (x * y + z * w),     1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                         2 * (x * z - y * w),     2 * (y * z + x * w),     1 - 2 * (x * x + y * y)};
     const double spread = std::exp(3 * u(rng)), sc = std::exp(u(rng)), noise = 1e-3 * spread * (1 + u(rng));
     const double t[3] = {5 * u(rng), 5 * u(rng), 5 * u(rng)};
     std::vector<double> a(3 * std::size_t(n)), b(3 * std::size_t(n)), wt(static_cast<std::size_t>(n));
@@ -100,9 +100,9 @@ TEST_CASE("hostpass: the grouped finish forms the covariance information in its 
     }
     offsets[G] = std::uint32_t(G);
     // The special groups go through the scalar finishAlign (its own prepareCovariance).
-    parts[5 * kF + 0] = 0;                                            // no weight
-    parts[9 * kF + 5] = std::numeric_limits<float>::quiet_NaN();      // non-finite sums
-    parts[(G - 1) * kF + 1] = 2;                                      // two distinct points
+    parts[5 * kF + 0] = 0;                                        // no weight
+    parts[9 * kF + 5] = std::numeric_limits<float>::quiet_NaN();  // non-finite sums
+    parts[(G - 1) * kF + 1] = 2;                                  // two distinct points
     const solve::GroupOrigins origins{a.data(), b.data(), offsets.data()};
     std::vector<int> isas{0};
     if (solve::finishAlignGroupsHasAvx2()) isas.push_back(1);
@@ -194,9 +194,10 @@ TEST_CASE("hostpass: slerp's t scans reported by the kernel, results bitwise the
     for (quatvk::Context* ctx : {&small, &staged, &plain})
         for (SlerpPath p : {SlerpPath::fast, SlerpPath::plain})
             for (bool nlerp : {false, true}) {
-                INFO((ctx == &staged ? "staging" : ctx == &small ? "small limits" : "default") << " path "
-                                                                                              << int(p) << " nlerp "
-                                                                                              << nlerp);
+                INFO((ctx == &staged  ? "staging"
+                      : ctx == &small ? "small limits"
+                                      : "default")
+                     << " path " << int(p) << " nlerp " << nlerp);
                 for (const std::vector<float>* tt : {&t, &ext}) {
                     const std::vector<Quat> got = pairs(*ctx, p, nlerp, a, b, *tt);
                     CHECK(ctx->lastInputFlag() == quatvk::InputFlag::clean);

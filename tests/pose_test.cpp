@@ -108,8 +108,7 @@ template <class T, class U> double quatDiff(const QuatT<T>& a, const QuatT<U>& b
 
 }  // namespace
 
-TEST_CASE("cpu: poseApply, poseApplyInverse, poseCompose, poseInverse and 4x4 matrices against Eigen",
-          "[cpu][pose]") {
+TEST_CASE("cpu: poseApply, poseApplyInverse, poseCompose, poseInverse and 4x4 matrices against Eigen", "[cpu][pose]") {
     const auto a = posesD(200, 1), b = posesD(200, 2);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-20, 20);
@@ -160,8 +159,7 @@ TEST_CASE("cpu: one pose broadcast to many points and poses, as rotate and multi
     CHECK_THROWS_AS(cpu::poseApply<double>(std::span(a).first(2), p, std::span(o2)), InvalidArgument);
 }
 
-TEST_CASE("cpu: non-unit quaternions rotate as q/|q|, compose multiplies as given, inverse conjugates",
-          "[cpu][pose]") {
+TEST_CASE("cpu: non-unit quaternions rotate as q/|q|, compose multiplies as given, inverse conjugates", "[cpu][pose]") {
     const Posed a{{0.2 * 3, -0.4 * 3, 0.1 * 3, 0.8 * 3}, {1, 2, 3}};  // |q| = 3 * 0.9220
     const Posed unit{{0.2, -0.4, 0.1, 0.8}, {1, 2, 3}};
     Vec3d p{4, -1, 2}, y, yu;
@@ -177,9 +175,10 @@ TEST_CASE("cpu: non-unit quaternions rotate as q/|q|, compose multiplies as give
     CHECK(diffIso(inv, iso(unit).inverse()) < 1e-14);
 }
 
-TEST_CASE("cpu: exponential coordinates against the Jacobian's closed form and series, round trips at 0, 1e-7, "
-          "pi - 1e-6 and pi",
-          "[cpu][pose]") {
+TEST_CASE(
+    "cpu: exponential coordinates against the Jacobian's closed form and series, round trips at 0, 1e-7, "
+    "pi - 1e-6 and pi",
+    "[cpu][pose]") {
     const auto poses = posesD(300, 6);
     std::vector<ExpCoordsd> e(poses.size());
     std::vector<Posed> back(poses.size());
@@ -500,9 +499,9 @@ TEST_CASE("gpu: poseFromMatrix4 and poseFromDualQuat refuse bad elements naming 
     cpu::poseToMatrix4<float>(toF(posesD(70, 30)), m);
     std::vector<Pose> out(70, Pose::identity());
     m[66].m[12] = 1;
-    REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out),
-                        Catch::Contains("poseFromMatrix4") && Catch::Contains("`m[66]`") &&
-                            Catch::Contains("last row"));
+    REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out), Catch::Contains("poseFromMatrix4") &&
+                                                               Catch::Contains("`m[66]`") &&
+                                                               Catch::Contains("last row"));
     m[66].m[12] = 0;
     for (int c = 0; c < 3; ++c) m[65].m[4 * c + 1] = -m[65].m[4 * c + 1];
     REQUIRE_THROWS_WITH(gpu::poseFromMatrix4(ctx, m, out),
@@ -634,10 +633,10 @@ TEST_CASE("cli: rotate --pose applies rigid transforms, one pose or one per poin
     const std::string dir = quatvk_test::tempDir("pose_rotate");
     const double h = std::sqrt(0.5);
     // 90 degrees about z, then (1, 2, 3): (1, 0, 0) -> (1, 3, 3); (0, 1, 0) -> (0, 2, 3).
-    const std::string pose = quatvk_test::writeFile(dir, "pose.csv", "0,0," + std::to_string(h) + "," +
-                                                                         std::to_string(h) + ",1,2,3\n");
-    const std::string two = quatvk_test::writeFile(dir, "two.csv", "0,0," + std::to_string(h) + "," +
-                                                                       std::to_string(h) + ",1,2,3\n0,0,0,1,0,0,0\n");
+    const std::string pose =
+        quatvk_test::writeFile(dir, "pose.csv", "0,0," + std::to_string(h) + "," + std::to_string(h) + ",1,2,3\n");
+    const std::string two = quatvk_test::writeFile(
+        dir, "two.csv", "0,0," + std::to_string(h) + "," + std::to_string(h) + ",1,2,3\n0,0,0,1,0,0,0\n");
     auto r = runCli("rotate --pose " + pose + " --points - --check", "1,0,0\n0,1,0\n");
     REQUIRE(r.rc == 0);
     CHECK_THAT(r.err, Catch::Contains("check: points (relative)"));

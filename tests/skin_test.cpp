@@ -155,8 +155,7 @@ TEST_CASE("skin: closed forms: one bone, equal bones and identity bones (GPU and
     }
 }
 
-TEST_CASE("skin gpu: against the double reference, K = 1, 4, 8, C = 1, 3, V = 0, 1, 63, 65, 1000",
-          "[gpu][skin]") {
+TEST_CASE("skin gpu: against the double reference, K = 1, 4, 8, C = 1, 3, V = 0, 1, 63, 65, 1000", "[gpu][skin]") {
     Context& ctx = quatvk_test::gpu();
     double worst[2] = {0, 0};
     for (SkinMethod m : kMethods)
@@ -175,8 +174,8 @@ TEST_CASE("skin gpu: against the double reference, K = 1, 4, 8, C = 1, 3, V = 0,
                     CHECK(maxRelErr(runCpu(m, r, t), ref) <= 1e-7);
                     worst[m == SkinMethod::dualQuaternion] = std::max(worst[m == SkinMethod::dualQuaternion], e);
                 }
-    WARN("skin: largest GPU error / max(1, |p|): lbs " << worst[0] << ", dqs " << worst[1] << " (bound "
-                                                        << kSkinRelTol << ")");
+    WARN("skin: largest GPU error / max(1, |p|): lbs " << worst[0] << ", dqs " << worst[1] << " (bound " << kSkinRelTol
+                                                       << ")");
 }
 
 TEST_CASE("skin gpu: chunked, staged and copied inputs give the same as the default context", "[gpu][skin]") {

@@ -29,8 +29,8 @@ RobustOptions irlsOptions() {
 /// One group's IRLS in Eigen: the weighted Umeyama fit (centred weighted cross-covariance, SVD),
 /// kIterations times with Cauchy weights of the residuals.
 double eigenIrls(const Vec3* a, const Vec3* b, std::size_t n) {
-    Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> Af(&a[0].x, 3, Eigen::Index(n)), Bf(&b[0].x, 3,
-                                                                                                   Eigen::Index(n));
+    Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> Af(&a[0].x, 3, Eigen::Index(n)),
+        Bf(&b[0].x, 3, Eigen::Index(n));
     const Eigen::Matrix3Xd A = Af.cast<double>(), B = Bf.cast<double>();
     Eigen::VectorXd w = Eigen::VectorXd::Ones(Eigen::Index(n));
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();

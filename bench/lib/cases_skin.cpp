@@ -40,9 +40,9 @@ std::shared_ptr<SkinData> makeSkin(std::size_t n) {
         d->t.insert(d->t.end(),
                     {float(q.x), float(q.y), float(q.z), float(q.w), float(t[0]), float(t[1]), float(t[2])});
         const double x = q.x, y = q.y, z = q.z, w = q.w;
-        const double m[12] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w), t[0],
-                              2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), t[1],
-                              2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y), t[2]};
+        const double m[12] = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w),     2 * (x * z + y * w),     t[0],
+                              2 * (x * y + z * w),     1 - 2 * (x * x + z * z), 2 * (y * z - x * w),     t[1],
+                              2 * (x * z - y * w),     2 * (y * z + x * w),     1 - 2 * (x * x + y * y), t[2]};
         for (double e : m) d->mat.push_back(float(e));
         // dual part 0.5 (t, 0) q
         const double dx = 0.5 * (t[0] * w + t[1] * z - t[2] * y), dy = 0.5 * (-t[0] * z + t[1] * w + t[2] * x),

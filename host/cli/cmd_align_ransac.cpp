@@ -51,8 +51,9 @@ int cmdAlignRansac(const std::vector<std::string>& argv) {
         {"json", 0, false, "JSON instead of CSV: the same fields plus matrix, points, group id", ""},
         {"output", 'o', true, "output file ('-' or none = stdout; .npy for NumPy)", "OUT"},
     });
-    if (handleHelp(argv, "quatvk align --ransac --src A --dst B --threshold T [--hypotheses H] [--seed S] [--groups] "
-                         "[--json] [-o OUT]",
+    if (handleHelp(argv,
+                   "quatvk align --ransac --src A --dst B --threshold T [--hypotheses H] [--seed S] [--groups] "
+                   "[--json] [-o OUT]",
                    specs,
                    "Rigid fit b ~= R(q) a + t robust to gross outliers: per problem, H samples of 3 points are\n"
                    "fitted exactly and scored by the number of points with |b - (R a + t)| <= T; the best is\n"

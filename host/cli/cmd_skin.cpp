@@ -84,8 +84,8 @@ int cmdSkin(const std::vector<std::string>& argv) {
         for (std::size_t k = 0; k < K; ++k) {
             const double i = ti.at(r, k);
             if (!(i >= 0 && i < double(B) && i == std::floor(i)))
-                throw InputError(ti.where(r, k) + ": bone index " + num(i) + " is not a whole number 0 <= i < B = " +
-                                 std::to_string(B));
+                throw InputError(ti.where(r, k) + ": bone index " + num(i) +
+                                 " is not a whole number 0 <= i < B = " + std::to_string(B));
             idx[r * K + k] = std::uint32_t(i);
             w[r * K + k] = float(tw.at(r, k));
             sum += double(w[r * K + k]);

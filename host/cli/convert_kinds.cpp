@@ -201,8 +201,8 @@ void readDualQuats(const Table& t, bool, Inputs& in) {
 /// A pose row as the pivot: its quaternion normalised with the canonical sign (w >= 0), as the
 /// quat kind's, in precision T.
 template <class T> PoseT<T> pivotPose(const Pose& p) {
-    const double n = std::sqrt(double(p.q.x) * p.q.x + double(p.q.y) * p.q.y + double(p.q.z) * p.q.z +
-                               double(p.q.w) * p.q.w);
+    const double n =
+        std::sqrt(double(p.q.x) * p.q.x + double(p.q.y) * p.q.y + double(p.q.z) * p.q.z + double(p.q.w) * p.q.w);
     Quatd q{p.q.x / n, p.q.y / n, p.q.z / n, p.q.w / n};
     q = cpu::canonical(q);
     return {{T(q.x), T(q.y), T(q.z), T(q.w)}, {T(p.t.x), T(p.t.y), T(p.t.z)}};
@@ -239,32 +239,32 @@ template <class O, class T> auto& poseSlot(Outputs<T>& o) {
     else return o.d;
 }
 /// The conversions (GPU, CPU float, CPU double) of a rigid kind of items I to poses and back.
-#define QVK_RIGID_TO(I, api)                                                     \
-    [](Context& ctx, const Inputs& in, OutVec<Pose>& p) {                        \
-        p.resize(rows<I>(in).size());                                            \
-        gpu::api(ctx, std::span<const I>(rows<I>(in)), std::span<Pose>(p));      \
-    },                                                                           \
-        [](const Inputs& in, std::vector<Pose>& p) {                             \
-            p.resize(rows<I>(in).size());                                        \
+#define QVK_RIGID_TO(I, api)                                                      \
+    [](Context& ctx, const Inputs& in, OutVec<Pose>& p) {                         \
+        p.resize(rows<I>(in).size());                                             \
+        gpu::api(ctx, std::span<const I>(rows<I>(in)), std::span<Pose>(p));       \
+    },                                                                            \
+        [](const Inputs& in, std::vector<Pose>& p) {                              \
+            p.resize(rows<I>(in).size());                                         \
             cpu::api<float>(std::span<const I>(rows<I>(in)), std::span<Pose>(p)); \
-        },                                                                       \
-        [](const Inputs& in, std::vector<Posed>& p) {                            \
-            auto x = castItems<double>(rows<I>(in));                             \
-            p.resize(x.size());                                                  \
-            cpu::api<double>(x, p);                                              \
+        },                                                                        \
+        [](const Inputs& in, std::vector<Posed>& p) {                             \
+            auto x = castItems<double>(rows<I>(in));                              \
+            p.resize(x.size());                                                   \
+            cpu::api<double>(x, p);                                               \
         }
-#define QVK_RIGID_FROM(O, api)                                                \
-    [](Context& ctx, std::span<const Pose> p, Outputs<float>& out) {          \
-        poseSlot<O>(out).resize(p.size());                                    \
-        gpu::api(ctx, p, poseSlot<O>(out));                                   \
-    },                                                                        \
-        [](std::span<const Pose> p, Outputs<float>& out) {                    \
-            poseSlot<O>(out).resize(p.size());                                \
-            cpu::api<float>(p, poseSlot<O>(out));                             \
-        },                                                                    \
-        [](std::span<const Posed> p, Outputs<double>& out) {                  \
-            poseSlot<O>(out).resize(p.size());                                \
-            cpu::api<double>(p, poseSlot<O>(out));                            \
+#define QVK_RIGID_FROM(O, api)                                       \
+    [](Context& ctx, std::span<const Pose> p, Outputs<float>& out) { \
+        poseSlot<O>(out).resize(p.size());                           \
+        gpu::api(ctx, p, poseSlot<O>(out));                          \
+    },                                                               \
+        [](std::span<const Pose> p, Outputs<float>& out) {           \
+            poseSlot<O>(out).resize(p.size());                       \
+            cpu::api<float>(p, poseSlot<O>(out));                    \
+        },                                                           \
+        [](std::span<const Posed> p, Outputs<double>& out) {         \
+            poseSlot<O>(out).resize(p.size());                       \
+            cpu::api<double>(p, poseSlot<O>(out));                   \
         }
 #define QVK_NO_QUAT nullptr, nullptr, nullptr, nullptr, nullptr, nullptr
 

@@ -51,16 +51,16 @@ struct PipelineResult {
     // stage 1: the plain fit (alignGroups) and the robust one (alignGroupsRobust); later stages use the robust one
     std::vector<Quat> poseQ;  ///< per group (stage-1 robust result, unfilled)
     std::vector<Vec3> poseT;
-    std::vector<std::uint32_t> poseFlags;    ///< AlignFlags of the plain fit
-    std::vector<std::uint8_t> flagged;  ///< per group: not trusted (plain or robust flags, < 3 inliers, unfittable)
+    std::vector<std::uint32_t> poseFlags;  ///< AlignFlags of the plain fit
+    std::vector<std::uint8_t> flagged;     ///< per group: not trusted (plain or robust flags, < 3 inliers, unfittable)
     std::vector<double> poseErr, poseBound;  ///< per group: truth angle error and bound (rad); flagged: of the fill
     std::size_t flaggedCount = 0, fewMarkerCount = 0;
-    bool flaggedMatchesVisibility = true;  ///< plain fit flagged <=> fewer than 3 visible markers
-    std::vector<Quat> plainQ;              ///< per group: the plain fit
-    std::vector<double> plainErr;          ///< per group: the plain fit's truth angle error (rad; NaN: flagged)
-    std::vector<std::uint32_t> robustFlags;     ///< AlignFlags of the robust fit
-    std::vector<std::uint8_t> faultyGroup;      ///< per group: a visible marker carries a fault (Take::fault)
-    std::vector<std::uint8_t> unfittable;       ///< per group: faults leave < 3 clean markers or no 2:1 majority
+    bool flaggedMatchesVisibility = true;    ///< plain fit flagged <=> fewer than 3 visible markers
+    std::vector<Quat> plainQ;                ///< per group: the plain fit
+    std::vector<double> plainErr;            ///< per group: the plain fit's truth angle error (rad; NaN: flagged)
+    std::vector<std::uint32_t> robustFlags;  ///< AlignFlags of the robust fit
+    std::vector<std::uint8_t> faultyGroup;   ///< per group: a visible marker carries a fault (Take::fault)
+    std::vector<std::uint8_t> unfittable;    ///< per group: faults leave < 3 clean markers or no 2:1 majority
     std::size_t faultyCount = 0, unfittableCount = 0, robustFlaggedCount = 0;
     double robustThreshold = 0;  ///< the robust loss's threshold c (m)
     // stage 2 (tracks = performer * segments + segment)

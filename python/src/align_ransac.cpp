@@ -69,10 +69,8 @@ void bindAlignRansac(py::module_& m) {
                 NoGil nogil;
                 checkFinite(a, fn);
                 checkFinite(b, fn);
-                if (c->cpu())
-                    cpu::alignRansac<float>(a.span<Vec3>(), b.span<Vec3>(), off, res, inl, o);
-                else
-                    gpu::alignRansac(c->gpu(), a.span<Vec3>(), b.span<Vec3>(), off, res, inl, o);
+                if (c->cpu()) cpu::alignRansac<float>(a.span<Vec3>(), b.span<Vec3>(), off, res, inl, o);
+                else gpu::alignRansac(c->gpu(), a.span<Vec3>(), b.span<Vec3>(), off, res, inl, o);
             }
             if (!grouped) {
                 if (res[0].flags & kAlignNoConsensus)
@@ -108,7 +106,7 @@ void bindAlignRansac(py::module_& m) {
             d["flags"] = flags;
             d["covariance"] = cov;
             d["inliers"] = boolArray(inl);
-            return std::move(d);
+            return d;
         },
         py::arg("src"), py::arg("dst"), py::arg("offsets") = py::none(), py::kw_only(), py::arg("threshold"),
         py::arg("hypotheses") = 256, py::arg("seed") = 0, py::arg("ctx") = py::none(),

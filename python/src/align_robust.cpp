@@ -42,8 +42,7 @@ Inputs inputs(const char* fn, const py::object& src, const py::object& dst, cons
     return p;
 }
 
-RobustOptions robustOptions(const char* fn, const std::string& loss, const py::object& threshold,
-                            int maxIterations) {
+RobustOptions robustOptions(const char* fn, const std::string& loss, const py::object& threshold, int maxIterations) {
     RobustOptions o;
     try {
         o.loss = robustLossFromName(loss.c_str());
@@ -83,8 +82,9 @@ void bindAlignRobust(py::module_& m) {
     // As the other result classes (module.cpp): no instance without its C++ object.
     m.attr("RobustAlignResult").attr("__new__") = py::staticmethod(py::cpp_function(
         [](const py::args&, const py::kwargs&) -> py::object {
-            throw py::type_error("quatvk.RobustAlignResult objects cannot be created directly; they are returned by "
-                                 "quatvk.align(..., robust=...)");
+            throw py::type_error(
+                "quatvk.RobustAlignResult objects cannot be created directly; they are returned by "
+                "quatvk.align(..., robust=...)");
         },
         py::name("__new__")));
 
@@ -108,15 +108,13 @@ void bindAlignRobust(py::module_& m) {
                 checkFinite(p.dst, fn);
                 if (p.weighted) checkWeights(p.w, fn);
                 std::span<const float> ws = p.weighted ? p.w.span<float>() : std::span<const float>();
-                AlignResult a = c->cpu() ? cpu::alignRobust<float>(p.src.span<Vec3>(), p.dst.span<Vec3>(), ws, o, ro,
-                                                                   w, in)
-                                         : gpu::alignRobust(c->gpu(), p.src.span<Vec3>(), p.dst.span<Vec3>(), ws, o,
-                                                            ro, w, in);
+                AlignResult a =
+                    c->cpu() ? cpu::alignRobust<float>(p.src.span<Vec3>(), p.dst.span<Vec3>(), ws, o, ro, w, in)
+                             : gpu::alignRobust(c->gpu(), p.src.span<Vec3>(), p.dst.span<Vec3>(), ws, o, ro, w, in);
                 static_cast<AlignResult&>(r) = a;
             }
             if (r.flags & kAlignRobustFailed)
-                throw InvalidArgument(std::string(fn) + ": no robust fit of " + std::to_string(p.src.n) +
-                                      " points: " +
+                throw InvalidArgument(std::string(fn) + ": no robust fit of " + std::to_string(p.src.n) + " points: " +
                                       (p.src.n < 3 ? "fewer than 3 points"
                                        : (r.flags & (kAlignNonFinite | kAlignBadWeight))
                                            ? "the total weight is not positive"

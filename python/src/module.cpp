@@ -465,8 +465,8 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
         std::string msg = "quatvk." + cls + " objects cannot be created directly; they are returned by " +
                           (cls == "AlignResult"    ? "quatvk.align"
                            : cls == "RansacResult" ? "quatvk.align_ransac"
-                           : cls == "MeanResult" ? "quatvk.mean"
-                                                 : "quatvk.fit_rotation_splines");
+                           : cls == "MeanResult"   ? "quatvk.mean"
+                                                   : "quatvk.fit_rotation_splines");
         m.attr(name).attr("__new__") = py::staticmethod(
             py::cpp_function([msg](const py::args&, const py::kwargs&) -> py::object { throw py::type_error(msg); },
                              py::name("__new__")));

@@ -109,14 +109,14 @@ void swapDual(float* f, std::size_t n, bool toScalarLast) {
         float* q = f + 4 * i;
         const float a = q[0], b = q[1], c = q[2], d = q[3];
         if (toScalarLast) q[0] = b, q[1] = c, q[2] = d, q[3] = a;  // w x y z -> x y z w
-        else q[0] = d, q[1] = a, q[2] = b, q[3] = c;                // x y z w -> w x y z
+        else q[0] = d, q[1] = a, q[2] = b, q[3] = c;               // x y z w -> w x y z
     }
 }
 
-#define QVK_POSE_CALL(c, fn, ...)                                  \
-    do {                                                           \
-        if ((c)->cpu()) ::quatvk::cpu::fn<float>(__VA_ARGS__);     \
-        else ::quatvk::gpu::fn((c)->gpu(), __VA_ARGS__);           \
+#define QVK_POSE_CALL(c, fn, ...)                              \
+    do {                                                       \
+        if ((c)->cpu()) ::quatvk::cpu::fn<float>(__VA_ARGS__); \
+        else ::quatvk::gpu::fn((c)->gpu(), __VA_ARGS__);       \
     } while (0)
 
 const char* kPoseNote = R"doc(
@@ -136,8 +136,9 @@ void bindPose(py::module_& m) {
             auto c = resolve(ctx);
             Rows a = rows(pose, fn, "pose", {7}), p = rows(points, fn, "points", {3});
             const std::size_t n = pair(fn, a, "pose", p, "points");
-            if (p.n != n) throw InvalidArgument(std::string(fn) + ": one point for " + std::to_string(a.n) +
-                                                " poses; give a point per pose");
+            if (p.n != n)
+                throw InvalidArgument(std::string(fn) + ": one point for " + std::to_string(a.n) +
+                                      " poses; give a point per pose");
             py::array out = output(a.single && p.single, n, {3});
             {
                 NoGil nogil;
@@ -200,21 +201,25 @@ void bindPose(py::module_& m) {
         };
     };
     using C = std::shared_ptr<QvkContext>;
-    m.def("pose_inverse", unary("pose_inverse", "pose", {7}, {7}, true, [](const C& c, const Rows& r, py::array& o) {
-              QVK_POSE_CALL(c, poseInverse, r.span<Pose>(), std::span<Pose>(outPtr<Pose>(o), r.n));
-          }),
+    m.def("pose_inverse",
+          unary("pose_inverse", "pose", {7}, {7}, true,
+                [](const C& c, const Rows& r, py::array& o) {
+                    QVK_POSE_CALL(c, poseInverse, r.span<Pose>(), std::span<Pose>(outPtr<Pose>(o), r.n));
+                }),
           py::arg("pose"), py::kw_only(), kw(),
           (std::string("The inverse transforms (conj(q), -R^T t) of poses (7,) or (N, 7).") + kPoseNote).c_str());
     m.def("pose_to_matrix4",
-          unary("pose_to_matrix4", "pose", {7}, {4, 4}, true, [](const C& c, const Rows& r, py::array& o) {
-              QVK_POSE_CALL(c, poseToMatrix4, r.span<Pose>(), std::span<Mat4>(outPtr<Mat4>(o), r.n));
-          }),
+          unary("pose_to_matrix4", "pose", {7}, {4, 4}, true,
+                [](const C& c, const Rows& r, py::array& o) {
+                    QVK_POSE_CALL(c, poseToMatrix4, r.span<Pose>(), std::span<Mat4>(outPtr<Mat4>(o), r.n));
+                }),
           py::arg("pose"), py::kw_only(), kw(),
           (std::string("Homogeneous matrices [R t; 0 0 0 1] (4, 4) or (N, 4, 4) of poses.") + kPoseNote).c_str());
     m.def("pose_from_matrix4",
-          unary("pose_from_matrix4", "matrix", {4, 4}, {7}, false, [](const C& c, const Rows& r, py::array& o) {
-              QVK_POSE_CALL(c, poseFromMatrix4, r.span<Mat4>(), std::span<Pose>(outPtr<Pose>(o), r.n));
-          }),
+          unary("pose_from_matrix4", "matrix", {4, 4}, {7}, false,
+                [](const C& c, const Rows& r, py::array& o) {
+                    QVK_POSE_CALL(c, poseFromMatrix4, r.span<Mat4>(), std::span<Pose>(outPtr<Pose>(o), r.n));
+                }),
           py::arg("matrix"), py::kw_only(), kw(),
           R"doc(Poses (7,) or (N, 7) of homogeneous matrices (4, 4) or (N, 4, 4), row-major, column vectors.
 
@@ -222,18 +227,20 @@ The rotation of the 3x3 part as scipy's from_matrix gives it (the quaternion for
 w >= 0), the translation column as it is. ValueError naming the row for a non-finite entry, a last
 row other than exactly (0, 0, 0, 1), or a 3x3 part with determinant <= 0.)doc");
     m.def("pose_to_exp_coords",
-          unary("pose_to_exp_coords", "pose", {7}, {6}, true, [](const C& c, const Rows& r, py::array& o) {
-              QVK_POSE_CALL(c, poseToExpCoords, r.span<Pose>(), std::span<ExpCoords>(outPtr<ExpCoords>(o), r.n));
-          }),
+          unary("pose_to_exp_coords", "pose", {7}, {6}, true,
+                [](const C& c, const Rows& r, py::array& o) {
+                    QVK_POSE_CALL(c, poseToExpCoords, r.span<Pose>(), std::span<ExpCoords>(outPtr<ExpCoords>(o), r.n));
+                }),
           py::arg("pose"), py::kw_only(), kw(),
           (std::string("Exponential coordinates (6,) or (N, 6) of poses, as scipy's RigidTransform.as_exp_coords: the "
                        "rotation vector (angle in [0, pi]), then J_l(rotvec)^-1 t.") +
            kPoseNote)
               .c_str());
     m.def("pose_from_exp_coords",
-          unary("pose_from_exp_coords", "exp_coords", {6}, {7}, false, [](const C& c, const Rows& r, py::array& o) {
-              QVK_POSE_CALL(c, poseFromExpCoords, r.span<ExpCoords>(), std::span<Pose>(outPtr<Pose>(o), r.n));
-          }),
+          unary("pose_from_exp_coords", "exp_coords", {6}, {7}, false,
+                [](const C& c, const Rows& r, py::array& o) {
+                    QVK_POSE_CALL(c, poseFromExpCoords, r.span<ExpCoords>(), std::span<Pose>(outPtr<Pose>(o), r.n));
+                }),
           py::arg("exp_coords"), py::kw_only(), kw(),
           R"doc(Poses (7,) or (N, 7) of exponential coordinates (6,) or (N, 6) (scipy's from_exp_coords): q of
 the rotation vector (w >= 0; any angle), t = J_l(rotvec) v.)doc");

@@ -45,8 +45,8 @@ std::vector<std::uint32_t> indices(const py::handle& obj, const std::string& fn,
     std::vector<std::uint32_t> out(n);
     auto bad = [&](std::size_t i, const std::string& v, const char* why) {
         return InvalidArgument(fn + ": bone_indices[" + std::to_string(k ? i / k : 0) + ", " +
-                               std::to_string(k ? i % k : 0) + "] = " + v + " " + why + " (B = " +
-                               std::to_string(bones) + ")");
+                               std::to_string(k ? i % k : 0) + "] = " + v + " " + why +
+                               " (B = " + std::to_string(bones) + ")");
     };
     if (kind == 'i') {
         py::array a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(arr);
@@ -84,8 +84,10 @@ void bindSkin(py::module_& m) {
             auto c = resolve(ctx);
             py::array t = floats(transforms, fn, "transforms");
             if (!((t.ndim() == 2 || t.ndim() == 3) && t.shape(t.ndim() - 1) == 7))
-                throw InvalidArgument(fn + ": transforms must have shape (B, 7) or (C, B, 7) [x, y, z, w, tx, ty, tz], "
-                                      "got " + shapeOf(t));
+                throw InvalidArgument(fn +
+                                      ": transforms must have shape (B, 7) or (C, B, 7) [x, y, z, w, tx, ty, tz], "
+                                      "got " +
+                                      shapeOf(t));
             const bool single = t.ndim() == 2;
             const std::size_t nc = single ? 1 : std::size_t(t.shape(0)), nb = std::size_t(t.shape(t.ndim() - 2));
             if (nb == 0) throw InvalidArgument(fn + ": transforms has no bones: at least one is needed");
@@ -106,8 +108,8 @@ void bindSkin(py::module_& m) {
             if (k == 0 || k > kSkinMaxInfluences)
                 throw InvalidArgument(fn + ": K = " + std::to_string(k) + " influences per vertex, must be 1 to " +
                                       std::to_string(kSkinMaxInfluences));
-            const SkinRig rig{{static_cast<const Vec3*>(v.data()), nv}, idx,
-                              {static_cast<const float*>(w.data()), nv * k}, k, nb};
+            const SkinRig rig{
+                {static_cast<const Vec3*>(v.data()), nv}, idx, {static_cast<const float*>(w.data()), nv * k}, k, nb};
             const std::span<const float> ts(static_cast<const float*>(t.data()), nc * nb * kSkinPoseSize);
             std::vector<py::ssize_t> shape;
             if (!single) shape.push_back(py::ssize_t(nc));

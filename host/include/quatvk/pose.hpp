@@ -70,14 +70,12 @@ static_assert(sizeof(DualQuat) == 32 && offsetof(DualQuat, dual) == 16);
 namespace quatvk::cpu {
 
 /// p' = R p + t. pose may have size 1 (one pose for every point).
-template <class T>
-void poseApply(std::span<const PoseT<T>> pose, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out);
+template <class T> void poseApply(std::span<const PoseT<T>> pose, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out);
 /// p' = R^T (p - t), the inverse transform. pose may have size 1.
 template <class T>
 void poseApplyInverse(std::span<const PoseT<T>> pose, std::span<const Vec3T<T>> p, std::span<Vec3T<T>> out);
 /// a o b (b first, then a): q = qa qb, t = ta + Ra tb. a or b may have size 1 (broadcast).
-template <class T>
-void poseCompose(std::span<const PoseT<T>> a, std::span<const PoseT<T>> b, std::span<PoseT<T>> out);
+template <class T> void poseCompose(std::span<const PoseT<T>> a, std::span<const PoseT<T>> b, std::span<PoseT<T>> out);
 /// The inverse transform: q' = conj(q), t' = -R^T t.
 template <class T> void poseInverse(std::span<const PoseT<T>> pose, std::span<PoseT<T>> out);
 /// [R t; 0 0 0 1], row-major.

@@ -31,7 +31,7 @@ inline constexpr double kMatrixTol = 2e-6;    ///< rotation-matrix entries
 inline constexpr double kAngleTol = 4e-6;     ///< angles in radians (rotation vectors, axis-angle, Euler)
 inline constexpr double kPointRelTol = 2e-6;  ///< rotated points, relative to max(1, |p|)
 inline constexpr double kMrpTol = 2e-6;       ///< modified Rodrigues parameters (|p| <= 1) of toMrp
-inline constexpr double kSkinRelTol = 2e-6;  ///< skinned points (skin.hpp), relative to max(1, |p|)
+inline constexpr double kSkinRelTol = 2e-6;   ///< skinned points (skin.hpp), relative to max(1, |p|)
 /// Rigid transforms (quatvk/pose.hpp): quaternion components and rotation entries absolute,
 /// translations relative to max(1, |t|) (compare::pose, matrix4, dualQuat). poseApply and
 /// poseApplyInverse are held to kPointRelTol: relative to max(1, |p'|).

@@ -65,8 +65,8 @@ void checkSkinValues(const char* op, const SkinRigT<T>& rig, std::span<const T> 
             for (std::size_t j = 0; j < kSkinPoseSize; ++j) vals += (j ? ", " : "") + skinNumber(double(p[j]));
             failArgument(op, std::string("`") + n.transforms + "[" + std::to_string(i) + "]` (character " +
                                  std::to_string(i / B) + ", bone " + std::to_string(i % B) + ") = (" + vals +
-                                 ") is not a bone transform (" +
-                                 (!finite ? "NaN or infinite" : "zero quaternion") + ")");
+                                 ") is not a bone transform (" + (!finite ? "NaN or infinite" : "zero quaternion") +
+                                 ")");
         }
     }
     for (std::size_t i = 0; i < rig.vertices.size(); ++i) {
@@ -90,8 +90,8 @@ void checkSkinValues(const char* op, const SkinRigT<T>& rig, std::span<const T> 
             sum += double(w);
         }
         if (!(std::fabs(sum - 1.0) <= kSkinWeightSumTol))
-            failArgument(op, std::string("`") + n.weights + "[" + std::to_string(i) + "]` sums to " +
-                                 skinNumber(sum) + ", not 1 (within " + skinNumber(kSkinWeightSumTol) + ")");
+            failArgument(op, std::string("`") + n.weights + "[" + std::to_string(i) + "]` sums to " + skinNumber(sum) +
+                                 ", not 1 (within " + skinNumber(kSkinWeightSumTol) + ")");
     }
 }
 

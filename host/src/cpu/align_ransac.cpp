@@ -44,11 +44,10 @@ void alignRansac(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, s
                  std::span<AlignResult> out, std::span<std::uint8_t> inliers, const RansacOptions& options) {
     solve::checkRansac<T>("cpu::alignRansac", src, dst, offsets, out.size(), inliers.size(), options);
     const std::vector<std::int64_t> best = solve::ransacBestCpu<T>(src, dst, offsets, options);
-    solve::ransacRefine<T>(src, dst, offsets, best, options, out, inliers,
-                           [](std::span<const Vec3T<T>> a, std::span<const Vec3T<T>> d,
-                              std::span<const std::uint32_t> off, std::span<AlignResult> res) {
-                               alignGroups<T>(a, d, off, res);
-                           });
+    solve::ransacRefine<T>(
+        src, dst, offsets, best, options, out, inliers,
+        [](std::span<const Vec3T<T>> a, std::span<const Vec3T<T>> d, std::span<const std::uint32_t> off,
+           std::span<AlignResult> res) { alignGroups<T>(a, d, off, res); });
 }
 
 template void alignRansac<float>(std::span<const Vec3>, std::span<const Vec3>, std::span<const std::uint32_t>,

@@ -1,9 +1,9 @@
 // CPU reference of the robust alignment (quatvk/align_robust.hpp): IRLS in double, each refit a
 // weighted Horn problem of exactly centred data (as cpu/align.cpp), the shared host finish.
 #include <cmath>
-#include "quatvk/errors.hpp"
 #include <string>
 #include <vector>
+#include "quatvk/errors.hpp"
 
 #include "cpu/align_robust.hpp"
 #include "cpu/detail.hpp"
@@ -40,13 +40,12 @@ void checkRobust(const char* op, const RobustOptions& o, std::size_t groups) {
         throw InvalidArgument(std::string(op) + ": unknown robust loss " + std::to_string(l));
     if (o.threshold && !(std::isfinite(*o.threshold) && *o.threshold > 0))
         throw InvalidArgument(std::string(op) + ": the robust threshold must be finite and > 0, got " +
-                                    std::to_string(*o.threshold));
+                              std::to_string(*o.threshold));
     if (!o.start.empty() && o.start.size() != groups)
-        throw InvalidArgument(std::string(op) + ": start has " + std::to_string(o.start.size()) +
-                              " fits for " + std::to_string(groups) + " problems (one per problem, or none)");
+        throw InvalidArgument(std::string(op) + ": start has " + std::to_string(o.start.size()) + " fits for " +
+                              std::to_string(groups) + " problems (one per problem, or none)");
     if (o.maxIterations < 1)
-        throw InvalidArgument(std::string(op) + ": maxIterations must be >= 1, got " +
-                                    std::to_string(o.maxIterations));
+        throw InvalidArgument(std::string(op) + ": maxIterations must be >= 1, got " + std::to_string(o.maxIterations));
 }
 
 }  // namespace solve
@@ -155,8 +154,7 @@ template void robustRange<double>(const Vec3d*, const Vec3d*, const double*, std
 
 namespace {
 
-template <class T>
-void noneOutputs(const T* w, std::size_t n, double* wOut, std::uint8_t* inOut) {
+template <class T> void noneOutputs(const T* w, std::size_t n, double* wOut, std::uint8_t* inOut) {
     for (std::size_t i = 0; i < n; ++i) {
         if (wOut) wOut[i] = w ? double(w[i]) : 1.0;
         if (inOut) inOut[i] = 1;

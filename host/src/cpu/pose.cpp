@@ -39,8 +39,8 @@ ExpCoordsd toExp(const Posed& p) {
     const double h = std::atan2(s, u.w), th = 2 * h, t2 = th * th;
     const Vec3d phi = s > 0 ? Vec3d{u.x * (th / s), u.y * (th / s), u.z * (th / s)} : Vec3d{0, 0, 0};
     // c2 = (1 - (theta/2) cot(theta/2)) / theta^2; the series below 1e-2 rad (truncation < 1e-17).
-    const double c2 = th < 1e-2 ? 1.0 / 12 + t2 * (1.0 / 720 + t2 * (1.0 / 30240 + t2 / 1209600))
-                                : (1 - h * u.w / s) / t2;
+    const double c2 =
+        th < 1e-2 ? 1.0 / 12 + t2 * (1.0 / 720 + t2 * (1.0 / 30240 + t2 / 1209600)) : (1 - h * u.w / s) / t2;
     const Vec3d& t = p.t;
     const Vec3d v = add(sub(t, mulv(0.5, cross(phi, t))), mulv(c2, sub(mulv(dot3(phi, t), phi), mulv(t2, t))));
     return {phi, v};
@@ -98,8 +98,7 @@ void poseApplyInverse(std::span<const PoseT<T>> pose, std::span<const Vec3T<T>> 
     }
 }
 
-template <class T>
-void poseCompose(std::span<const PoseT<T>> a, std::span<const PoseT<T>> b, std::span<PoseT<T>> out) {
+template <class T> void poseCompose(std::span<const PoseT<T>> a, std::span<const PoseT<T>> b, std::span<PoseT<T>> out) {
     const std::size_t n = out.size();
     checkBroadcast("cpu::poseCompose", "a", a.size(), n, "size of out");
     checkBroadcast("cpu::poseCompose", "b", b.size(), n, "size of out");
@@ -108,8 +107,8 @@ void poseCompose(std::span<const PoseT<T>> a, std::span<const PoseT<T>> b, std::
     const Posed a0 = load(a[0]), b0 = load(b[0]);
     for (std::size_t i = 0; i < n; ++i) {
         const Posed pa = bcA ? a0 : load(a[i]), pb = bcB ? b0 : load(b[i]);
-        out[i] = storePose<T>(finite(pa) && finite(pb) ? Posed{mul(pa.q, pb.q), add(pa.t, rot(pa.q, pb.t))}
-                                                       : nanPose());
+        out[i] =
+            storePose<T>(finite(pa) && finite(pb) ? Posed{mul(pa.q, pb.q), add(pa.t, rot(pa.q, pb.t))} : nanPose());
     }
 }
 

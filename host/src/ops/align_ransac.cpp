@@ -83,8 +83,9 @@ std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec
             const vk::Buffer& bo = io.out(np * H * 8, scores.data());
             const vk::Range r[4] = {
                 {&bs, 0, points * 12}, {&bd, 0, points * 12}, {&bp, 0, np * sizeof(Problem)}, {&bo, 0, np * H * 8}};
-            const RansacPush pc{std::uint32_t(np * H), H, std::uint32_t(options.seed),
-                                std::uint32_t(options.seed >> 32), thr2, float(kRansacCollinear)};
+            const RansacPush pc{
+                std::uint32_t(np * H),  H, std::uint32_t(options.seed), std::uint32_t(options.seed >> 32), thr2,
+                float(kRansacCollinear)};
             batch.dispatch(k, r, &pc, sizeof pc, std::uint32_t((np * H + kWorkgroup - 1) / kWorkgroup));
             batch.finish();
         }

@@ -93,8 +93,8 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
             mode[g] = Mode::host;
             continue;
         }
-        thr[g] = solve::robustThreshold(robust, solve::robustStart(robust, g, plain[g]), src.data() + b,
-                                        dst.data() + b, n, scratch);
+        thr[g] = solve::robustThreshold(robust, solve::robustStart(robust, g, plain[g]), src.data() + b, dst.data() + b,
+                                        n, scratch);
     }
     // IRLS on the device: fit[g] the current fit, prm the kernel's parameters.
     std::vector<AlignResult> fit(G), next(G);
@@ -129,38 +129,38 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                 });
             }
             std::vector<std::size_t> big;
-            ops::reduceGroups(c, wi.buffers, irlsKernel(w != nullptr, loss), streams, offsets, big, prm,
-                              [&](std::size_t first, std::size_t count, const float* part) {
-                                  const solve::GroupOrigins origins{src.data(), dst.data(), offsets.data() + first};
-                                  solve::finishAlignGroups(part, count, options.scale, next.data() + first, -1,
-                                                           &origins);
-                                  for (std::size_t i = 0; i < count; ++i) {
-                                      const std::size_t g = first + i;
-                                      if (!active[g]) continue;
-                                      AlignResult& r = next[g];
-                                      if (r.flags & solve::kAlignImprecise) {
-                                          mode[g] = Mode::host, active[g] = 0, --left;
-                                          continue;
-                                      }
-                                      if (r.flags & (kAlignBadWeight | kAlignNonFinite)) {  // every point rejected
-                                          mode[g] = Mode::fail, active[g] = 0, --left;
-                                          continue;
-                                      }
-                                      r.flags |= solve::kAlignCovariancePending;
-                                      const double delta = part[i * solve::kHornGroupPartialFloats + kDeltaSlot];
-                                      const double angle = solve::quatAngle(r.q, fit[g].q);
-                                      const bool conv = havePrev[g] && delta <= solve::kRobustWeightTolGpu &&
-                                                        angle <= solve::kRobustRotationTolGpu;
-                                      float* p = &prm[g * kIrlsParamFloats];
-                                      std::copy(p, p + kFitFloats, p + kFitFloats);  // the previous fit
-                                      fit[g] = r;
-                                      const std::size_t b = offsets[g];
-                                      fitParams(r, src[b], dst[b], p);
-                                      p[25] = 1.0f;
-                                      havePrev[g] = 1;
-                                      if (conv) active[g] = 0, --left;
-                                  }
-                              });
+            ops::reduceGroups(
+                c, wi.buffers, irlsKernel(w != nullptr, loss), streams, offsets, big, prm,
+                [&](std::size_t first, std::size_t count, const float* part) {
+                    const solve::GroupOrigins origins{src.data(), dst.data(), offsets.data() + first};
+                    solve::finishAlignGroups(part, count, options.scale, next.data() + first, -1, &origins);
+                    for (std::size_t i = 0; i < count; ++i) {
+                        const std::size_t g = first + i;
+                        if (!active[g]) continue;
+                        AlignResult& r = next[g];
+                        if (r.flags & solve::kAlignImprecise) {
+                            mode[g] = Mode::host, active[g] = 0, --left;
+                            continue;
+                        }
+                        if (r.flags & (kAlignBadWeight | kAlignNonFinite)) {  // every point rejected
+                            mode[g] = Mode::fail, active[g] = 0, --left;
+                            continue;
+                        }
+                        r.flags |= solve::kAlignCovariancePending;
+                        const double delta = part[i * solve::kHornGroupPartialFloats + kDeltaSlot];
+                        const double angle = solve::quatAngle(r.q, fit[g].q);
+                        const bool conv =
+                            havePrev[g] && delta <= solve::kRobustWeightTolGpu && angle <= solve::kRobustRotationTolGpu;
+                        float* p = &prm[g * kIrlsParamFloats];
+                        std::copy(p, p + kFitFloats, p + kFitFloats);  // the previous fit
+                        fit[g] = r;
+                        const std::size_t b = offsets[g];
+                        fitParams(r, src[b], dst[b], p);
+                        p[25] = 1.0f;
+                        havePrev[g] = 1;
+                        if (conv) active[g] = 0, --left;
+                    }
+                });
             // `big` stays empty: groups above kIrlsMaxGroupItems went to the host.
             for (std::size_t g = 0; g < G; ++g)
                 if (!active[g]) std::fill(&prm[g * kIrlsParamFloats], &prm[g * kIrlsParamFloats] + 24, 0.0f);
@@ -187,8 +187,7 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                 std::vector<double> sc;
                 thr[g] = solve::robustThreshold(robust, fit[g], a, d, n, sc);
             }
-            if (mode[g] == Mode::fail ||
-                !solve::robustFinish(fit[g], a, d, w0, n, robust.loss, thr[g], wog, iog)) {
+            if (mode[g] == Mode::fail || !solve::robustFinish(fit[g], a, d, w0, n, robust.loss, thr[g], wog, iog)) {
                 solve::robustFail(out[g], plain[g], wog, iog, n);
             } else {
                 out[g] = fit[g];

@@ -29,8 +29,8 @@ static_assert(sizeof(SkinPush) == 12);
 
 /// The kernel's bones of every transform: `stride` vec4 (16 bytes) per bone, bones of character c
 /// starting at c * block floats (block: the character's bones padded to the binding alignment).
-std::vector<float> boneData(SkinMethod method, std::span<const float> transforms, std::size_t poses,
-                            std::size_t bones, std::size_t block) {
+std::vector<float> boneData(SkinMethod method, std::span<const float> transforms, std::size_t poses, std::size_t bones,
+                            std::size_t block) {
     const std::size_t stride = method == SkinMethod::linear ? 12 : 8;
     std::vector<float> out((poses / bones) * block, 0.0f);
     for (std::size_t i = 0; i < poses; ++i) {
@@ -55,8 +55,7 @@ std::vector<float> boneData(SkinMethod method, std::span<const float> transforms
 
 }  // namespace
 
-void skin(Context& ctx, SkinMethod method, const SkinRig& rig, std::span<const float> transforms,
-          std::span<Vec3> out) {
+void skin(Context& ctx, SkinMethod method, const SkinRig& rig, std::span<const float> transforms, std::span<Vec3> out) {
     const char* op = "skin";
     const std::size_t C = detail::checkSkinSizes(op, rig, transforms.size(), out.size());
     detail::checkSkinValues(op, rig, transforms);
@@ -90,8 +89,7 @@ void skin(Context& ctx, SkinMethod method, const SkinRig& rig, std::span<const f
         for (const vk::BatchPlan& bp : vk::planChunks(V, perItem, kWorkgroup, planned)) {
             vk::Batch& batch = ring.next(&slots);
             vk::Io& io = batch.io();
-            const vk::Io::Input bv =
-                io.caller(rig.vertices.data() + bp.first, bp.count * 12, false, L.offsetAlignment);
+            const vk::Io::Input bv = io.caller(rig.vertices.data() + bp.first, bp.count * 12, false, L.offsetAlignment);
             const vk::Io::Input bi =
                 io.caller(rig.boneIndex.data() + bp.first * K, bp.count * K * 4, false, L.offsetAlignment);
             const vk::Io::Input bw =

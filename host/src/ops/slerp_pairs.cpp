@@ -168,9 +168,8 @@ void pairsPass(Context::Impl& ctx, SlerpPath path, bool nlerp, std::span<const Q
             const vk::Chunk& c = bp.chunks[ci];
             const std::size_t full4 = c.count / 4;
             const bool extrapolate =
-                extrap == Extrap::all ||
-                (extrap == Extrap::hostScan &&
-                 (bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count)));
+                extrap == Extrap::all || (extrap == Extrap::hostScan &&
+                                          (bt ? anyOutside01(t.data(), 1) : anyOutside01(t.data() + c.first, c.count)));
             vk::Kernel& k = kernel(extrapolate);
             if (ci == 0 && !hostClear) {  // clear the batch's flag words on the device
                 const PairsPush init{std::uint32_t(flags.size()), kInitFlags, 0.0f, kMaxTBits, {0, 0, 0, 0}};

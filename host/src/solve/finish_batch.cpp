@@ -242,8 +242,7 @@ QVK_INLINE void finish4(const float* const p[4], const Vec3d origin[2][4], int n
         }
     const v4d trB = Bc[0] + Bc[4] + Bc[8];
     for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            K[3 * i + j] = (i == j ? trB : splat(0.0)) - 0.5 * (Bc[3 * i + j] + Bc[3 * j + i]);
+        for (int j = 0; j < 3; ++j) K[3 * i + j] = (i == j ? trB : splat(0.0)) - 0.5 * (Bc[3 * i + j] + Bc[3 * j + i]);
     for (int l = 0; l < n; ++l) {
         slow[l] = bad[l] != 0;
         if (slow[l]) continue;

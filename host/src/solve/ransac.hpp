@@ -26,14 +26,14 @@ void checkRansac(const char* op, std::span<const Vec3T<T>> src, std::span<const 
     if (inliers) detail::checkSize(op, "inliers", inliers, src.size(), "one per point, or none");
     detail::checkOffsets(op, offsets, src.size(), groups);
     if (!(std::isfinite(o.threshold) && o.threshold > 0))
-        detail::failArgument(op, "RansacOptions::threshold = " + std::to_string(o.threshold) +
-                                     " must be a finite residual norm > 0");
+        detail::failArgument(
+            op, "RansacOptions::threshold = " + std::to_string(o.threshold) + " must be a finite residual norm > 0");
     if (o.hypotheses < 1 || o.hypotheses > kRansacMaxHypotheses)
         detail::failArgument(op, "RansacOptions::hypotheses = " + std::to_string(o.hypotheses) + " must be 1 .. " +
                                      std::to_string(kRansacMaxHypotheses));
     if (o.refineIterations < 1 || o.refineIterations > 100)
-        detail::failArgument(op, "RansacOptions::refineIterations = " + std::to_string(o.refineIterations) +
-                                     " must be 1 .. 100");
+        detail::failArgument(
+            op, "RansacOptions::refineIterations = " + std::to_string(o.refineIterations) + " must be 1 .. 100");
 }
 
 /// The exact rigid fit of three point pairs (triad): b - cb = R (a - ca). false: degenerate.
@@ -173,8 +173,8 @@ void ransacRefine(std::span<const Vec3T<T>> src, std::span<const Vec3T<T>> dst, 
             const std::uint32_t b = offsets[g], n = offsets[g + 1] - b;
             out[g] = res[k];
             if (res[k].flags & (kAlignNonFinite | kAlignBadWeight)) continue;  // keep the set fitted
-            const std::uint32_t c = selectInliers(src.data() + b, dst.data() + b, n, triadOf(res[k]), thr2,
-                                                  next.data() + b);
+            const std::uint32_t c =
+                selectInliers(src.data() + b, dst.data() + b, n, triadOf(res[k]), thr2, next.data() + b);
             if (c < 3 || std::equal(next.begin() + b, next.begin() + b + n, sel.begin() + b)) continue;
             if (it + 1 == o.refineIterations) continue;  // the last fit: its set is the one reported
             std::copy(next.begin() + b, next.begin() + b + n, sel.begin() + b);

@@ -93,9 +93,9 @@ inline double quatAngle(const Quatd& p, const Quatd& q) {
 inline const AlignResult& robustStart(const RobustOptions& o, std::size_t g, const AlignResult& plain) {
     if (o.start.empty()) return plain;
     const AlignResult& s = o.start[g];
-    const bool usable = !(s.flags & (kAlignNonFinite | kAlignBadWeight)) &&
-                        std::isfinite(s.q.x + s.q.y + s.q.z + s.q.w + s.scale + s.translation.x + s.translation.y +
-                                      s.translation.z);
+    const bool usable =
+        !(s.flags & (kAlignNonFinite | kAlignBadWeight)) &&
+        std::isfinite(s.q.x + s.q.y + s.q.z + s.q.w + s.scale + s.translation.x + s.translation.y + s.translation.z);
     return usable ? s : plain;
 }
 

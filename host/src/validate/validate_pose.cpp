@@ -36,8 +36,9 @@ std::vector<Pose> validationPoses(std::span<const Quat> q) {
     std::vector<Pose> p(q.size());
     for (std::size_t i = 0; i < q.size(); ++i) {
         const double k = i % 5 == 0 ? 0.0 : std::pow(10.0, double(i % 7) / 4 - 0.5);  // 0, 0.3 .. 10
-        p[i] = {q[i], {float(k * std::sin(0.7 * double(i))), float(-k * std::cos(1.3 * double(i))),
-                       float(k * std::sin(2.1 * double(i) + 0.4))}};
+        p[i] = {q[i],
+                {float(k * std::sin(0.7 * double(i))), float(-k * std::cos(1.3 * double(i))),
+                 float(k * std::sin(2.1 * double(i) + 0.4))}};
     }
     return p;
 }

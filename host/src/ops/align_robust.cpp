@@ -103,8 +103,32 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
     auto& wi = detail::implOf(ws);
     auto& c = wi.ctx();
     const ops::ReduceStream streams[3] = {{src.data(), 12}, {dst.data(), 12}, {w, 4}};
+    // The groups read by an iteration once some have converged: their points gathered in order.
+    struct ReadSet {
+        std::vector<std::size_t> ids;  ///< the groups, ascending (empty: all groups, the caller's arrays)
+        std::vector<Vec3> a, b;
+        std::vector<float> w, prm;
+        std::vector<std::uint32_t> off;
+    };
+    std::vector<AlignResult> scratchNext;
     auto phase = [&](RobustLoss loss) {
         std::vector<char> active(G, 0), havePrev(G, 0);
+        ReadSet set;
+        auto gatherSet = [&](const std::vector<char>& act, std::size_t count) {
+            set.ids.clear(), set.a.clear(), set.b.clear(), set.w.clear(), set.off.assign(1, 0);
+            set.ids.reserve(count);
+            for (std::size_t g = 0; g < G; ++g) {
+                if (!act[g]) continue;
+                const std::size_t b = offsets[g], e = offsets[g + 1];
+                set.ids.push_back(g);
+                set.a.insert(set.a.end(), src.begin() + b, src.begin() + e);
+                set.b.insert(set.b.end(), dst.begin() + b, dst.begin() + e);
+                if (w) set.w.insert(set.w.end(), w + b, w + e);
+                set.off.push_back(std::uint32_t(set.a.size()));
+            }
+            set.prm.assign(set.ids.size() * kIrlsParamFloats, 0.0f);
+        };
+
         std::size_t left = 0;
         for (std::size_t g = 0; g < G; ++g) {
             const std::size_t b = offsets[g];
@@ -128,15 +152,31 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                     }
                 });
             }
+            // Converged groups are not read again: once a quarter of the groups read last time
+            // have converged, the active ones are gathered into arrays of their own (the set read).
+            if (left * 4 <= (set.ids.empty() ? G : set.ids.size()) * 3) gatherSet(active, left);
+            const bool gathered = !set.ids.empty();
+            if (gathered)
+                for (std::size_t k = 0; k < set.ids.size(); ++k)
+                    std::copy_n(&prm[set.ids[k] * kIrlsParamFloats], kIrlsParamFloats, &set.prm[k * kIrlsParamFloats]);
+            const ops::ReduceStream setStreams[3] = {
+                {set.a.data(), 12}, {set.b.data(), 12}, {w ? set.w.data() : nullptr, 4}};
             std::vector<std::size_t> big;
             ops::reduceGroups(
-                c, wi.buffers, irlsKernel(w != nullptr, loss), streams, offsets, big, prm,
+                c, wi.buffers, irlsKernel(w != nullptr, loss),
+                std::span<const ops::ReduceStream>(gathered ? setStreams : streams, 3),
+                gathered ? std::span<const std::uint32_t>(set.off) : offsets, big,
+                gathered ? std::span<const float>(set.prm) : std::span<const float>(prm),
                 [&](std::size_t first, std::size_t count, const float* part) {
-                    const solve::GroupOrigins origins{src.data(), dst.data(), offsets.data() + first};
-                    solve::finishAlignGroups(part, count, options.scale, next.data() + first, -1, &origins);
+                    const solve::GroupOrigins origins =
+                        gathered ? solve::GroupOrigins{set.a.data(), set.b.data(), set.off.data() + first}
+                                 : solve::GroupOrigins{src.data(), dst.data(), offsets.data() + first};
+                    scratchNext.resize(count);
+                    solve::finishAlignGroups(part, count, options.scale, scratchNext.data(), -1, &origins);
                     for (std::size_t i = 0; i < count; ++i) {
-                        const std::size_t g = first + i;
+                        const std::size_t g = gathered ? set.ids[first + i] : first + i;
                         if (!active[g]) continue;
+                        next[g] = scratchNext[i];
                         AlignResult& r = next[g];
                         if (r.flags & solve::kAlignImprecise) {
                             mode[g] = Mode::host, active[g] = 0, --left;

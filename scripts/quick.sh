@@ -17,7 +17,7 @@ PACKAGES=(build-essential cmake ninja-build pkg-config
           libvulkan-dev libvulkan-volk-dev mesa-vulkan-drivers vulkan-validationlayers
           glslang-tools libglm-dev catch2 libeigen3-dev
           pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-dask python3-distributed
-          python3-pip python3-setuptools python3-wheel python3-venv
+          python3-pip python3-setuptools python3-wheel python3-venv python3-transforms3d
           nlohmann-json3-dev libfast-float-dev zlib1g-dev libxml2-utils chromium assimp-testmodels)
 
 source scripts/install_packages.sh

@@ -25,13 +25,16 @@ py::array_t<double> vec(const double* v, py::ssize_t n) {
     return a;
 }
 
-struct Points {
-    In src, dst, w;
-    bool weighted = false;
-};
+void checkPoints(const AlignPoints& p, const char* fn) {
+    checkFinite(p.src, fn);
+    checkFinite(p.dst, fn);
+    if (p.weighted) checkWeights(p.w, fn);
+}
 
-Points points(const char* fn, const py::object& src, const py::object& dst, const py::object& weights) {
-    Points p;
+}  // namespace
+
+AlignPoints alignPoints(const char* fn, const py::object& src, const py::object& dst, const py::object& weights) {
+    AlignPoints p;
     p.src = input(src, fn, "src", Item::vec3);
     p.dst = input(dst, fn, "dst", Item::vec3);
     if (p.src.single || p.dst.single) throw InvalidArgument(std::string(fn) + ": src and dst must have shape (N, 3)");
@@ -48,13 +51,30 @@ Points points(const char* fn, const py::object& src, const py::object& dst, cons
     return p;
 }
 
-void checkPoints(const Points& p, const char* fn) {
-    checkFinite(p.src, fn);
-    checkFinite(p.dst, fn);
-    if (p.weighted) checkWeights(p.w, fn);
+py::dict alignGroupsDict(std::span<const AlignResult> res) {
+    const auto G = py::ssize_t(res.size());
+    py::array_t<double> q({G, py::ssize_t(4)}), t({G, py::ssize_t(3)}), s(G), rmsd(G);
+    py::array_t<double> cov({G, py::ssize_t(6), py::ssize_t(6)});
+    py::array_t<std::uint32_t> flags(G);
+    double *pq = q.mutable_data(), *pt = t.mutable_data(), *ps = s.mutable_data(), *pr = rmsd.mutable_data();
+    double* pc = cov.mutable_data();
+    std::uint32_t* pf = flags.mutable_data();
+    for (std::size_t i = 0; i < res.size(); ++i) {
+        const AlignResult& r = res[i];
+        std::memcpy(pc + 36 * i, r.covariance, sizeof r.covariance);
+        pq[4 * i] = r.q.x, pq[4 * i + 1] = r.q.y, pq[4 * i + 2] = r.q.z, pq[4 * i + 3] = r.q.w;
+        pt[3 * i] = r.translation.x, pt[3 * i + 1] = r.translation.y, pt[3 * i + 2] = r.translation.z;
+        ps[i] = r.scale, pr[i] = r.rmsd, pf[i] = r.flags;
+    }
+    py::dict d;
+    d["quat"] = q;
+    d["translation"] = t;
+    d["scale"] = s;
+    d["rmsd"] = rmsd;
+    d["flags"] = flags;
+    d["covariance"] = cov;
+    return d;
 }
-
-}  // namespace
 
 void bindAlign(py::module_& m) {
     auto kw = [] { return py::arg("ctx") = py::none(); };
@@ -110,7 +130,7 @@ void bindAlign(py::module_& m) {
             const char* fn = "align";
             lastCall() = {};
             auto c = resolve(ctx);
-            Points p = points(fn, src, dst, weights);
+            AlignPoints p = alignPoints(fn, src, dst, weights);
             AlignOptions o;
             o.scale = scale;
             AlignResult r;
@@ -138,7 +158,7 @@ Raises ValueError for shapes, NaN/infinity, negative weights.)doc");
             const char* fn = "align_groups";
             lastCall() = {};
             auto c = resolve(ctx);
-            Points p = points(fn, src, dst, weights);
+            AlignPoints p = alignPoints(fn, src, dst, weights);
             auto off = offsetsInput(offsets, fn, "offsets", p.src.n);
             const std::size_t g = off.size() - 1;
             AlignOptions o;
@@ -151,28 +171,7 @@ Raises ValueError for shapes, NaN/infinity, negative weights.)doc");
                 QVK_CALL_V(c, alignGroups, p.src.span<Vec3>(), p.dst.span<Vec3>(), off, std::span<AlignResult>(res), w,
                            o);
             }
-            const auto G = py::ssize_t(g);
-            py::array_t<double> q({G, py::ssize_t(4)}), t({G, py::ssize_t(3)}), s(G), rmsd(G);
-            py::array_t<std::uint32_t> flags(G);
-            double *pq = q.mutable_data(), *pt = t.mutable_data(), *ps = s.mutable_data(), *pr = rmsd.mutable_data();
-            std::uint32_t* pf = flags.mutable_data();
-            py::array_t<double> cov({G, py::ssize_t(6), py::ssize_t(6)});
-            double* pc = cov.mutable_data();
-            for (std::size_t i = 0; i < g; ++i) {
-                const auto& r = res[i];
-                for (int k = 0; k < 36; ++k) pc[36 * i + k] = r.covariance[k];
-                pq[4 * i] = r.q.x, pq[4 * i + 1] = r.q.y, pq[4 * i + 2] = r.q.z, pq[4 * i + 3] = r.q.w;
-                pt[3 * i] = r.translation.x, pt[3 * i + 1] = r.translation.y, pt[3 * i + 2] = r.translation.z;
-                ps[i] = r.scale, pr[i] = r.rmsd, pf[i] = r.flags;
-            }
-            py::dict d;
-            d["quat"] = q;
-            d["translation"] = t;
-            d["scale"] = s;
-            d["rmsd"] = rmsd;
-            d["flags"] = flags;
-            d["covariance"] = cov;
-            return d;
+            return alignGroupsDict(res);
         },
         py::arg("src"), py::arg("dst"), py::arg("offsets"), py::arg("weights") = py::none(), py::arg("scale") = false,
         py::kw_only(), kw(),

@@ -84,27 +84,7 @@ void bindAlignRansac(py::module_& m) {
                 r.inliers = std::move(inl);
                 return py::cast(std::move(r));
             }
-            const auto Gs = py::ssize_t(G);
-            py::array_t<double> q({Gs, py::ssize_t(4)}), t({Gs, py::ssize_t(3)}), s(Gs), rmsd(Gs),
-                cov({Gs, py::ssize_t(6), py::ssize_t(6)});
-            py::array_t<std::uint32_t> flags(Gs);
-            double *pq = q.mutable_data(), *pt = t.mutable_data(), *ps = s.mutable_data(), *pr = rmsd.mutable_data();
-            double* pc = cov.mutable_data();
-            std::uint32_t* pf = flags.mutable_data();
-            for (std::size_t i = 0; i < G; ++i) {
-                const AlignResult& r = res[i];
-                std::memcpy(pc + 36 * i, r.covariance, 36 * sizeof(double));
-                pq[4 * i] = r.q.x, pq[4 * i + 1] = r.q.y, pq[4 * i + 2] = r.q.z, pq[4 * i + 3] = r.q.w;
-                pt[3 * i] = r.translation.x, pt[3 * i + 1] = r.translation.y, pt[3 * i + 2] = r.translation.z;
-                ps[i] = r.scale, pr[i] = r.rmsd, pf[i] = r.flags;
-            }
-            py::dict d;
-            d["quat"] = q;
-            d["translation"] = t;
-            d["scale"] = s;
-            d["rmsd"] = rmsd;
-            d["flags"] = flags;
-            d["covariance"] = cov;
+            py::dict d = alignGroupsDict(res);
             d["inliers"] = boolArray(inl);
             return d;
         },

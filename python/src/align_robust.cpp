@@ -19,29 +19,6 @@ struct RobustAlignResult : AlignResult {
     double threshold = 0;
 };
 
-struct Inputs {
-    In src, dst, w;
-    bool weighted = false;
-};
-
-Inputs inputs(const char* fn, const py::object& src, const py::object& dst, const py::object& weights) {
-    Inputs p;
-    p.src = input(src, fn, "src", Item::vec3);
-    p.dst = input(dst, fn, "dst", Item::vec3);
-    if (p.src.single || p.dst.single) throw InvalidArgument(std::string(fn) + ": src and dst must have shape (N, 3)");
-    if (p.src.n != p.dst.n)
-        throw InvalidArgument(std::string(fn) + ": src has " + std::to_string(p.src.n) + " points and dst " +
-                              std::to_string(p.dst.n));
-    if (!weights.is_none()) {
-        p.w = input(weights, fn, "weights", Item::scalar);
-        if (p.w.single || p.w.n != p.src.n)
-            throw InvalidArgument(std::string(fn) + ": weights must have shape (" + std::to_string(p.src.n) +
-                                  ",), one per point");
-        p.weighted = true;
-    }
-    return p;
-}
-
 RobustOptions robustOptions(const char* fn, const std::string& loss, const py::object& threshold, int maxIterations) {
     RobustOptions o;
     try {
@@ -96,7 +73,7 @@ void bindAlignRobust(py::module_& m) {
             lastCall() = {};
             const RobustOptions ro = robustOptions(fn, robust, threshold, maxIterations);
             auto c = resolve(ctx);
-            Inputs p = inputs(fn, src, dst, weights);
+            AlignPoints p = alignPoints(fn, src, dst, weights);
             AlignOptions o;
             o.scale = scale;
             RobustAlignResult r;
@@ -138,7 +115,7 @@ void bindAlignRobust(py::module_& m) {
             lastCall() = {};
             const RobustOptions ro = robustOptions(fn, robust, threshold, maxIterations);
             auto c = resolve(ctx);
-            Inputs p = inputs(fn, src, dst, weights);
+            AlignPoints p = alignPoints(fn, src, dst, weights);
             auto off = offsetsInput(offsets, fn, "offsets", p.src.n);
             const std::size_t g = off.size() - 1;
             AlignOptions o;
@@ -158,29 +135,11 @@ void bindAlignRobust(py::module_& m) {
                     gpu::alignGroupsRobust(c->gpu(), p.src.span<Vec3>(), p.dst.span<Vec3>(), off, res, ws, o, ro, w,
                                            in);
             }
-            const auto G = py::ssize_t(g);
-            py::array_t<double> q({G, py::ssize_t(4)}), t({G, py::ssize_t(3)}), s(G), rmsd(G);
-            py::array_t<double> cov({G, py::ssize_t(6), py::ssize_t(6)});
-            py::array_t<std::uint32_t> flags(G);
-            for (std::size_t i = 0; i < g; ++i) {
-                const auto& r = res[i];
-                std::memcpy(cov.mutable_data() + 36 * i, r.covariance, sizeof r.covariance);
-                std::memcpy(q.mutable_data() + 4 * i, &r.q.x, 4 * sizeof(double));
-                double* pt = t.mutable_data() + 3 * i;
-                pt[0] = r.translation.x, pt[1] = r.translation.y, pt[2] = r.translation.z;
-                s.mutable_data()[i] = r.scale, rmsd.mutable_data()[i] = r.rmsd, flags.mutable_data()[i] = r.flags;
-            }
+            py::dict d = alignGroupsDict(res);
             py::array_t<bool> inl(py::ssize_t(p.src.n));
             py::array_t<double> wts(py::ssize_t(p.src.n));
             for (std::size_t i = 0; i < p.src.n; ++i) inl.mutable_data()[i] = in[i] != 0;
             if (p.src.n) std::memcpy(wts.mutable_data(), w.data(), sizeof(double) * p.src.n);
-            py::dict d;
-            d["quat"] = q;
-            d["translation"] = t;
-            d["scale"] = s;
-            d["rmsd"] = rmsd;
-            d["flags"] = flags;
-            d["covariance"] = cov;
             d["inliers"] = inl;
             d["weights"] = wts;
             return d;

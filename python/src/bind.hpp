@@ -21,6 +21,10 @@
 #include "quatvk/tracks.hpp"
 #include "quatvk/types.hpp"
 
+namespace quatvk {
+struct AlignResult;
+}  // namespace quatvk
+
 namespace quatvk::py_bind {
 
 namespace py = pybind11;
@@ -124,6 +128,16 @@ void checkFinite(const In& in, const std::string& fn);
 EulerSeq seqArg(const std::string& fn, const std::string& seq);
 void checkMatrices(const In& in, const std::string& fn);
 void checkWeights(const In& in, const std::string& fn);
+/// The points of an alignment (align.cpp): src and dst (N, 3), weights None or (N,); the
+/// messages name the function, the argument and the shapes.
+struct AlignPoints {
+    In src, dst, w;
+    bool weighted = false;
+};
+AlignPoints alignPoints(const char* fn, const py::object& src, const py::object& dst, const py::object& weights);
+/// align_groups' dict of per-group results (align.cpp): quat (G, 4), translation (G, 3), scale, rmsd,
+/// flags (G,) and covariance (G, 6, 6).
+py::dict alignGroupsDict(std::span<const AlignResult> res);
 
 /// A fresh float32 array of n items of the given trailing shape (no leading axis if single).
 py::array_t<float> output(bool single, std::size_t n, std::vector<py::ssize_t> item);

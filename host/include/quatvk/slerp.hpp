@@ -14,6 +14,8 @@
 //    (in practice a few float ulp), not bit for bit: the inputs are normalised in float32.
 //  - t outside [0, 1] extrapolates along the same great arc (constant angular speed); t must be
 //    finite with |t| <= kSlerpMaxT, else InvalidArgument naming the index (both paths).
+//    On the GPU with a t per item the kernel checks t (the host reads t only where it reports
+//    one out of range), so when that error is thrown `out` may already hold results.
 //  - Quaternion components of any finite float32 size are fine (scaled before squaring).
 //  - NLERP: normalize((1 - t) a + t b) of the normalised inputs with the same shortest-arc rule.
 //    Cheaper than SLERP but NOT constant speed (equal steps in t give unequal angles, except

@@ -4,10 +4,10 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
-#include <map>
 #include <string>
 #include <vector>
 
+#include "align_common.hpp"
 #include "commands.hpp"
 #include "quatvk/align.hpp"
 #include "quatvk/align_robust.hpp"
@@ -30,41 +30,7 @@ const char* kFlagsHelp =
     "     is null wherever any flag is set\n"
     " 32  --robust: no robust fit (fewer than 3 points or every point rejected); the plain fit is given\n";
 
-std::string num(double v) {
-    if (!std::isfinite(v)) return "null";
-    char b[40];
-    std::snprintf(b, sizeof b, "%.10g", v);
-    return b;
-}
-
-/// Group structure of a table whose first column is an integer group id: offsets (CSR) and the
-/// ids in order. Groups must be contiguous.
-struct Groups {
-    std::vector<std::uint32_t> offsets{0};
-    std::vector<long long> ids;
-};
-
 long long groupId(const Table& t, std::size_t r) { return integerId(t, r, "group id"); }
-
-Groups readGroups(const Table& t) {
-    Groups g;
-    std::map<long long, std::size_t> seen;  // id -> first row
-    for (std::size_t r = 0; r < t.rows; ++r) {
-        long long id = groupId(t, r);
-        if (r == 0 || id != g.ids.back()) {
-            auto [it, fresh] = seen.emplace(id, r);
-            if (!fresh)
-                throw InputError(t.where(r, 0) + ": group " + std::to_string(id) +
-                                 " appears again after other groups (it began at " + t.where(it->second) +
-                                 "); the rows of a group must be contiguous");
-            if (r) g.offsets.push_back(std::uint32_t(r));
-            g.ids.push_back(id);
-        }
-    }
-    g.offsets.push_back(std::uint32_t(t.rows));
-    if (t.rows == 0) g.offsets.assign(1, 0);
-    return g;
-}
 
 /// Both tables list the same groups, row by row.
 void sameGroups(const Table& a, const Table& b) {
@@ -91,7 +57,7 @@ std::vector<float> readWeights(const std::string& path, const Table& ref) {
     std::vector<float> w = column(tw, 0);
     for (std::size_t r = 0; r < tw.rows; ++r)
         if (w[r] < 0)
-            throw InputError(tw.where(r, 0) + ": negative weight " + num(tw.at(r, 0)) + "; weights must be >= 0");
+            throw InputError(tw.where(r, 0) + ": negative weight " + jsonNum(tw.at(r, 0)) + "; weights must be >= 0");
     return w;
 }
 
@@ -211,28 +177,21 @@ int cmdAlign(const std::vector<std::string>& argv) {
             const AlignResult& r = out[i];
             s += "  {";
             if (grouped) s += "\"group\": " + std::to_string(g.ids[i]) + ", ";
-            s += "\"q\": [" + num(r.q.x) + ", " + num(r.q.y) + ", " + num(r.q.z) + ", " + num(r.q.w) + "], ";
-            s += "\"t\": [" + num(r.translation.x) + ", " + num(r.translation.y) + ", " + num(r.translation.z) + "], ";
-            s += "\"scale\": " + num(r.scale) + ", \"rmsd\": " + num(r.rmsd) +
+            s += "\"q\": [" + jsonNum(r.q.x) + ", " + jsonNum(r.q.y) + ", " + jsonNum(r.q.z) + ", " + jsonNum(r.q.w) +
+                 "], ";
+            s += "\"t\": [" + jsonNum(r.translation.x) + ", " + jsonNum(r.translation.y) + ", " +
+                 jsonNum(r.translation.z) + "], ";
+            s += "\"scale\": " + jsonNum(r.scale) + ", \"rmsd\": " + jsonNum(r.rmsd) +
                  ", \"flags\": " + std::to_string(r.flags) + ", ";
-            s += "\"points\": " + std::to_string(g.offsets[i + 1] - g.offsets[i]) + ", \"weight\": " + num(r.weight) +
-                 ", ";
+            s += "\"points\": " + std::to_string(g.offsets[i + 1] - g.offsets[i]) +
+                 ", \"weight\": " + jsonNum(r.weight) + ", ";
             if (isRobust) {
                 std::size_t k = 0;
                 for (std::size_t j = g.offsets[i]; j < g.offsets[i + 1]; ++j) k += inliers[j];
                 s += "\"inliers\": " + std::to_string(k) + ", ";
             }
-            s += "\"matrix\": [";
-            for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
-            s += "], \"eigenvalues\": [";
-            for (int k = 0; k < 4; ++k) s += (k ? ", " : "") + num(r.eigenvalues[k]);
-            s += "], \"covariance\": [";  // 6 rows of 6: dtheta (rad), dt; null where not formed
-            for (int k = 0; k < 6; ++k) {
-                s += k ? ", [" : "[";
-                for (int j = 0; j < 6; ++j) s += (j ? ", " : "") + num(r.covariance[6 * k + j]);
-                s += "]";
-            }
-            s += "]}";
+            s += "\"matrix\": " + jsonList(r.matrix.m, 9) + ", \"eigenvalues\": " + jsonList(r.eigenvalues, 4);
+            s += ", \"covariance\": " + jsonCovariance(r.covariance) + "}";  // dtheta (rad), dt
             s += i + 1 < G ? ",\n" : "\n";
         }
         s += "]\n";

@@ -1,43 +1,14 @@
 // quatvk align --ransac: RANSAC rigid alignment with gross outliers (quatvk/ransac.hpp).
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <string>
 #include <vector>
 
+#include "align_common.hpp"
 #include "commands.hpp"
 #include "quatvk/ransac.hpp"
 
 namespace quatvk::cli {
-namespace {
-
-std::string num(double v) {
-    if (!std::isfinite(v)) return "null";
-    char b[40];
-    std::snprintf(b, sizeof b, "%.10g", v);
-    return b;
-}
-
-/// CSR offsets and ids of a table whose first column is a contiguous integer group id.
-void readGroups(const Table& t, std::vector<std::uint32_t>& offsets, std::vector<long long>& ids) {
-    std::map<long long, std::size_t> seen;
-    offsets.assign(1, 0);
-    for (std::size_t r = 0; r < t.rows; ++r) {
-        const long long id = integerId(t, r, "group id");
-        if (r == 0 || id != ids.back()) {
-            auto [it, fresh] = seen.emplace(id, r);
-            if (!fresh)
-                throw InputError(t.where(r, 0) + ": group " + std::to_string(id) +
-                                 " appears again after other groups (it began at " + t.where(it->second) +
-                                 "); the rows of a group must be contiguous");
-            if (r) offsets.push_back(std::uint32_t(r));
-            ids.push_back(id);
-        }
-    }
-    if (t.rows) offsets.push_back(std::uint32_t(t.rows));
-}
-
-}  // namespace
 
 int cmdAlignRansac(const std::vector<std::string>& argv) {
     auto specs = withCommon({
@@ -93,16 +64,16 @@ int cmdAlignRansac(const std::vector<std::string>& argv) {
     if (ta.rows != tb.rows)
         throw InputError(tb.source + " has " + std::to_string(tb.rows) + " rows and " + ta.source + " has " +
                          std::to_string(ta.rows) + "; source and target points must be row-aligned");
-    std::vector<std::uint32_t> offsets{0, std::uint32_t(ta.rows)};
-    std::vector<long long> ids{0};
+    Groups g{{0, std::uint32_t(ta.rows)}, {0}};
     if (grouped) {
-        ids.clear();
-        readGroups(ta, offsets, ids);
+        g = readGroups(ta);
         for (std::size_t r = 0; r < tb.rows; ++r)
             if (integerId(tb, r, "group id") != integerId(ta, r, "group id"))
                 throw InputError(tb.where(r, 0) + ": group id differs from " + ta.where(r, 0) +
                                  "; the files must be row-aligned");
     }
+    const std::vector<std::uint32_t>& offsets = g.offsets;
+    const std::vector<long long>& ids = g.ids;
     std::vector<Vec3> a = toVec3(ta, c0), b = toVec3(tb, c0);
     const std::size_t G = ids.size();
     std::vector<AlignResult> out(G);
@@ -131,19 +102,14 @@ int cmdAlignRansac(const std::vector<std::string>& argv) {
             const AlignResult& r = out[i];
             s += "  {";
             if (grouped) s += "\"group\": " + std::to_string(ids[i]) + ", ";
-            s += "\"q\": [" + num(r.q.x) + ", " + num(r.q.y) + ", " + num(r.q.z) + ", " + num(r.q.w) + "], ";
-            s += "\"t\": [" + num(r.translation.x) + ", " + num(r.translation.y) + ", " + num(r.translation.z) + "], ";
-            s += "\"rmsd\": " + num(r.rmsd) + ", \"inliers\": " + std::to_string(count[i]) +
+            s += "\"q\": [" + jsonNum(r.q.x) + ", " + jsonNum(r.q.y) + ", " + jsonNum(r.q.z) + ", " + jsonNum(r.q.w) +
+                 "], ";
+            s += "\"t\": [" + jsonNum(r.translation.x) + ", " + jsonNum(r.translation.y) + ", " +
+                 jsonNum(r.translation.z) + "], ";
+            s += "\"rmsd\": " + jsonNum(r.rmsd) + ", \"inliers\": " + std::to_string(count[i]) +
                  ", \"flags\": " + std::to_string(r.flags) + ", ";
-            s += "\"points\": " + std::to_string(offsets[i + 1] - offsets[i]) + ", \"matrix\": [";
-            for (int k = 0; k < 9; ++k) s += (k ? ", " : "") + num(r.matrix.m[k]);
-            s += "], \"covariance\": [";
-            for (int k = 0; k < 6; ++k) {
-                s += k ? ", [" : "[";
-                for (int j = 0; j < 6; ++j) s += (j ? ", " : "") + num(r.covariance[6 * k + j]);
-                s += "]";
-            }
-            s += "]}";
+            s += "\"points\": " + std::to_string(offsets[i + 1] - offsets[i]) +
+                 ", \"matrix\": " + jsonList(r.matrix.m, 9) + ", \"covariance\": " + jsonCovariance(r.covariance) + "}";
             s += i + 1 < G ? ",\n" : "\n";
         }
         s += "]\n";

@@ -25,12 +25,6 @@ py::array_t<double> vec(const double* v, py::ssize_t n) {
     return a;
 }
 
-void checkPoints(const AlignPoints& p, const char* fn) {
-    checkFinite(p.src, fn);
-    checkFinite(p.dst, fn);
-    if (p.weighted) checkWeights(p.w, fn);
-}
-
 }  // namespace
 
 AlignPoints alignPoints(const char* fn, const py::object& src, const py::object& dst, const py::object& weights) {
@@ -49,6 +43,12 @@ AlignPoints alignPoints(const char* fn, const py::object& src, const py::object&
         p.weighted = true;
     }
     return p;
+}
+
+void checkPoints(const AlignPoints& p, const char* fn) {
+    checkFinite(p.src, fn);
+    checkFinite(p.dst, fn);
+    if (p.weighted) checkWeights(p.w, fn);
 }
 
 py::dict alignGroupsDict(std::span<const AlignResult> res) {

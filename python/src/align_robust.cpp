@@ -81,9 +81,7 @@ void bindAlignRobust(py::module_& m) {
             std::vector<std::uint8_t> in(p.src.n);
             {
                 NoGil nogil;
-                checkFinite(p.src, fn);
-                checkFinite(p.dst, fn);
-                if (p.weighted) checkWeights(p.w, fn);
+                checkPoints(p, fn);
                 std::span<const float> ws = p.weighted ? p.w.span<float>() : std::span<const float>();
                 AlignResult a =
                     c->cpu() ? cpu::alignRobust<float>(p.src.span<Vec3>(), p.dst.span<Vec3>(), ws, o, ro, w, in)
@@ -125,9 +123,7 @@ void bindAlignRobust(py::module_& m) {
             std::vector<std::uint8_t> in(p.src.n);
             {
                 NoGil nogil;
-                checkFinite(p.src, fn);
-                checkFinite(p.dst, fn);
-                if (p.weighted) checkWeights(p.w, fn);
+                checkPoints(p, fn);
                 std::span<const float> ws = p.weighted ? p.w.span<float>() : std::span<const float>();
                 if (c->cpu())
                     cpu::alignGroupsRobust<float>(p.src.span<Vec3>(), p.dst.span<Vec3>(), off, res, ws, o, ro, w, in);

@@ -135,6 +135,8 @@ struct AlignPoints {
     bool weighted = false;
 };
 AlignPoints alignPoints(const char* fn, const py::object& src, const py::object& dst, const py::object& weights);
+/// Every point finite and, where given, every weight finite and >= 0 (ValueError naming the row).
+void checkPoints(const AlignPoints& p, const char* fn);
 /// align_groups' dict of per-group results (align.cpp): quat (G, 4), translation (G, 3), scale, rmsd,
 /// flags (G,) and covariance (G, 6, 6).
 py::dict alignGroupsDict(std::span<const AlignResult> res);

@@ -177,7 +177,7 @@ TEST_CASE("demo cli: --bvh on the CMU takes of assimp-testmodels (01_01, Boxing_
         CHECK(j["take"]["frames"] == w.frames);
         CHECK(j["take"]["segments"] == w.joints);
         CHECK(j["take"]["rate_hz"].get<double>() == Approx(w.rate).epsilon(1e-4));
-        CHECK(j["stages"].size() == 8);
+        CHECK(j["stages"].size() == 9);
         for (const auto& s : j["stages"]) CHECK(s["verdict"] == "ok");
         CHECK(fs::exists(dir + "/rep/report.html"));
     }

@@ -37,8 +37,8 @@ std::vector<std::string> entries(const std::string& dir) {
     return v;
 }
 
-const char* kStages[] = {"1 poses", "2 resample SLERP", "2 resample NLERP", "3 joints",
-                         "3 Euler", "4 means",          "5 validation"};
+const char* kStages[] = {"1 poses",  "1 poses robust", "2 resample SLERP", "2 resample NLERP",
+                         "3 joints", "3 Euler",        "4 means",          "5 validation"};
 
 }  // namespace
 
@@ -61,7 +61,7 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
     CHECK(html.find("<img") == std::string::npos);
     std::size_t inlineSvg = 0;
     for (std::size_t p = html.find("<svg"); p != std::string::npos; p = html.find("<svg", p + 1)) ++inlineSvg;
-    CHECK(inlineSvg == 5);
+    CHECK(inlineSvg == 6);
     for (const char* s : kStages) CHECK(html.find(std::string("<td class=\"l\">") + s) != std::string::npos);
     CHECK(html.find("quatvk align --groups") != std::string::npos);  // the reproducing commands
     std::size_t svgs = 0;
@@ -73,7 +73,9 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
         CHECK((s.find("<polyline") != std::string::npos || s.find("<path") != std::string::npos));
         CHECK(s.find("xmlns=\"http://www.w3.org/2000/svg\"") != std::string::npos);
     }
-    CHECK(svgs == 5);
+    CHECK(svgs == 6);
+    CHECK(fs::exists(rep + "/f_fit_errors.svg"));
+    CHECK(html.find("rotation error vs truth, plain (alignGroups) and robust") != std::string::npos);
     if (haveXmllint()) {  // well-formed XML (report.html is written as XHTML-compatible HTML5)
         CHECK(sh("xmllint --noout '" + rep + "/report.html'") == 0);
         CHECK(sh("xmllint --noout '" + rep + "'/*.svg") == 0);
@@ -81,7 +83,8 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
         WARN("xmllint not installed (Debian libxml2-utils): XML well-formedness not checked");
     }
     auto j = nlohmann::json::parse(readFile(rep + "/summary.json"));
-    REQUIRE(j["stages"].size() == 7);
+    REQUIRE(j["stages"].size() == 8);
+    CHECK(j["take"]["label_swaps"].get<int>() > 0);  // faults on by default
     for (const auto& s : j["stages"]) {
         INFO(s.dump());
         CHECK(s["verdict"] == "ok");
@@ -91,6 +94,14 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
     }
     CHECK(j["take"]["performers"] == 2);
     CHECK(j["take"]["frames"] == 121);
+    // --faults 0: no faults, and the plain and robust fits agree (every stage ok)
+    auto r0 = runCli("demo --seconds 0.5 --performers 1 --faults 0 --out rep0 --json", "", dir);
+    REQUIRE(r0.rc == 0);
+    auto j0 = nlohmann::json::parse(r0.out);
+    CHECK(j0["take"]["label_swaps"] == 0);
+    CHECK(j0["take"]["ghost_markers"] == 0);
+    CHECK(j0["take"]["groups_with_faults"] == 0);
+    fs::remove_all(dir + "/rep0");
     CHECK(j["device"]["name"].get<std::string>().size() > 0);
 
     // a second run replaces the folder (a stray file in it is gone)
@@ -116,6 +127,10 @@ TEST_CASE("demo cli: bad options exit 2 and write nothing", "[cli][demo]") {
         {"--noise -1", "--noise"},
         {"--noise 6", "--noise (mm) must be 0..5"},
         {"--seed -3", "--seed must be"},
+        {"--faults 21", "--faults (% of segment frames) must be 0..20"},
+        {"--faults -1", "--faults"},
+        {"--faults nan", "--faults"},
+        {"--bvh x.bvh --faults 1", "--faults applies to the built-in take"},
         {"--device cpu", "--device cpu"},
         {"--bogus", "--bogus"},
         {"--performers 4000 --seconds 600", "at most 10^7"},
@@ -275,7 +290,7 @@ TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][bro
     std::size_t svg = 0, poly = 0;
     for (std::size_t p = dom.find("<svg"); p != std::string::npos; p = dom.find("<svg", p + 1)) ++svg;
     for (std::size_t p = dom.find("<polyline"); p != std::string::npos; p = dom.find("<polyline", p + 1)) ++poly;
-    CHECK(svg == 5);
+    CHECK(svg == 6);
     CHECK(poly >= 10);
     CHECK(dom.find("5 validation") != std::string::npos);
     CHECK(dom.find("</html>") != std::string::npos);

@@ -23,6 +23,7 @@ Take tinyTake(double noise, double dropoutRate = 3.0) {
     o.noise = noise;
     o.seed = 7;
     o.dropoutRate = dropoutRate;  // many spells with 0..2 visible markers, so some frames are flagged
+    o.faultRate = 0;              // the fault-free take (demo_faults_test.cpp has the faults)
     return generateTake(o);
 }
 
@@ -109,11 +110,12 @@ TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the t
         CHECK(row.worstCpuRatio <= 1.0);
         if (row.hasTruth) CHECK(row.truthOver == 0);
     }
-    REQUIRE(r.rows.size() == 7);
+    REQUIRE(r.rows.size() == 8);
     CHECK(r.rows[0].items == 363);
-    CHECK(r.rows[1].items == r.gridQueries * 3 + few);  // 240 Hz grid per track + one fill per flagged frame
-    CHECK(r.rows[3].items == 121 * 2);                  // 2 joints per frame
-    CHECK(r.rows[5].items == 3 + 121);                  // 3 session means + 121 crowd means
+    CHECK(r.rows[1].items == 363);
+    CHECK(r.rows[2].items == r.gridQueries * 3 + few);  // 240 Hz grid per track + one fill per flagged frame
+    CHECK(r.rows[4].items == 121 * 2);                  // 2 joints per frame
+    CHECK(r.rows[6].items == 3 + 121);                  // 3 session means + 121 crowd means
 }
 
 TEST_CASE("demo pipeline: without noise the recovery is exact to float precision", "[demo][gpu]") {
@@ -125,6 +127,7 @@ TEST_CASE("demo pipeline: without noise the recovery is exact to float precision
         if (!r.flagged[g]) worst = std::max(worst, qangle(r.poseQ[g], t.trueQ[g]));
     CHECK(worst < 2e-5);
     CHECK(r.rows[0].truthMax < 2e-5);
+    CHECK(r.rows[1].truthMax < 2e-5);
 }
 
 TEST_CASE("demo pipeline: a truth error beyond the noise bound fails the stage", "[demo][gpu]") {
@@ -135,6 +138,7 @@ TEST_CASE("demo pipeline: a truth error beyond the noise bound fails the stage",
     CHECK_FALSE(r.ok);
     CHECK_FALSE(r.rows[0].ok);
     CHECK(r.rows[0].truthOver > 0);
+    CHECK_FALSE(r.rows[1].ok);  // the robust fit: its threshold (5 sigma) rejects the markers, or the bound fails
 }
 
 TEST_CASE("demo: poseBound from the markers' geometry", "[demo]") {

@@ -65,6 +65,11 @@ DemoOptions parseOptions(const Args& args) {
     // marker clusters (radius 2.5..13 cm); at 10 mm it was measured to fail now and then.
     if (!(noise >= 0 && noise <= 5)) throw UsageError("--noise (mm) must be 0..5, got " + args.value("noise", ""));
     o.take.noise = noise / 1000;
+    if (bvh && args.flag("faults")) throw UsageError("--faults applies to the built-in take");
+    double faults = args.number("faults", 2.0);
+    if (!(faults >= 0 && faults <= 20))
+        throw UsageError("--faults (% of segment frames) must be 0..20, got " + args.value("faults", ""));
+    o.take.faultRate = faults / 100;
     long long seed = args.integer("seed", 1);
     if (seed < 0) throw UsageError("--seed must be >= 0, got " + std::to_string(seed));
     o.take.seed = std::uint64_t(seed);
@@ -262,6 +267,10 @@ int cmdDemo(const std::vector<std::string>& argv) {
          "S"},
         {"segments", 0, true, "segments per skeleton, 2..21 (default 21)", "N"},
         {"noise", 0, true, "marker noise, standard deviation per coordinate in mm, 0..5 (default 1)", "MM"},
+        {"faults", 0, true,
+         "marker faults of the built-in take: label swaps of two neighbouring markers in PCT % of the segment frames, "
+         "ghost markers at PCT/4 % of the visible markers, 0..20 (default 2; 0 = none)",
+         "PCT"},
         {"seed", 0, true, "random seed of the take (default 1)", "S"},
         {"out", 0, true, "report folder, replaced on each run (default quatvk-demo)", "DIR"},
         {"json", 0, false, "print summary.json instead of the table", ""},
@@ -271,12 +280,15 @@ int cmdDemo(const std::vector<std::string>& argv) {
         {"help", 'h', false, "show this help", ""},
     };
     if (handleHelp(argv,
-                   "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] "
+                   "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--faults PCT] "
+                   "[--seed S] "
                    "[--out DIR] [--json] [--export] [--device D]",
                    specs,
                    "A motion-capture session of a crowd (built in, from the seed: ~20 rigid segments per\n"
-                   "performer, 4-8 markers each, noise and occlusion) processed on the GPU in batched calls:\n"
-                   "  1 poses     markers -> segment poses (alignGroups, weights = visibility)\n"
+                   "performer, 4-8 markers each, noise, occlusion, label swaps and ghost markers) processed on the\n"
+                   "GPU in batched calls:\n"
+                   "  1 poses     markers -> segment poses (alignGroups, weights = visibility; alignGroupsRobust,\n"
+                   "              TLS at 5 sigma: its poses feed stages 2-4)\n"
                    "  2 resample  keyframe tracks at 30 Hz -> 240 Hz (sampleTracks SLERP, nlerp NLERP)\n"
                    "  3 joints    parent^-1 * child (inverse, multiply), Euler angles of three joints\n"
                    "  4 means     mean orientation per segment and over the crowd (meanGroups)\n"
@@ -412,7 +424,8 @@ int cmdDemo(const std::vector<std::string>& argv) {
         std::printf(
             "\ntruth bound: stage 1 = 7 sigma / sqrt(lambda_min) of each problem's visible markers (sigma = noise + "
             "float32 "
-            "rounding); later stages add their interpolation error and the bounds of their inputs\n");
+            "rounding; plain fit: groups without faults; robust fit: the clean markers it kept); later stages add "
+            "their interpolation error and the bounds of their inputs\n");
         std::printf("%s in %.1f s; report: %s\n", r.ok ? "all stages ok" : "SOME STAGES FAILED", info.seconds,
                     (out / "report.html").string().c_str());
     }

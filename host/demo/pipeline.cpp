@@ -7,8 +7,10 @@
 #include <limits>
 #include <numbers>
 
+#include "poses_robust.hpp"
 #include "qmath.hpp"
 #include "quatvk/align.hpp"
+#include "quatvk/align_robust.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
@@ -58,6 +60,9 @@ struct Accum {  // truth errors against per-item bounds
     std::size_t over = 0;
     void add(double e, double bound) {
         err.push_back(e);
+        check(e, bound);
+    }
+    void check(double e, double bound) {
         boundMax = std::max(boundMax, bound);
         double r = bound > 0 ? e / bound : (e > 0 ? kInf : 0);
         if (!(r <= 1)) ++over;
@@ -153,6 +158,10 @@ void warmUp(Context& ctx) {
         AlignOptions ao;
         ao.rmsdPass = false;
         gpu::alignGroups(ctx, a, a, off, ar, {}, ao);
+        RobustOptions ro;
+        ro.loss = RobustLoss::tls;
+        ro.threshold = 1e-3;
+        gpu::alignGroupsRobust(ctx, a, a, off, ar, {}, ao, ro);
         std::vector<Quat> q = {Quat::identity()}, o(1);
         std::vector<float> t = {0.5f};
         gpu::nlerp(ctx, q, q, t, o);
@@ -184,6 +193,7 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
     R.flagged.resize(G);
     R.poseErr.assign(G, 0);
     R.poseBound.assign(G, 0);
+    R.plainErr.assign(G, std::numeric_limits<double>::quiet_NaN());
     AlignOptions ao;
     ao.rmsdPass = false;
     {
@@ -216,8 +226,10 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
                 std::size_t g = g0 + i;
                 if (ref[i].flags != R.poseFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
-                // The library's bound, wherever the marker cluster sits (the sums are centred exactly).
-                c1.add(qangle(R.poseQ[g], ref[i].q), kAlignRotationTol);
+                // The library's bound, wherever the marker cluster sits (the sums are centred exactly);
+                // with marker faults scaled by the problem's conditioning, as quatvk validate does.
+                c1.add(qangle(R.poseQ[g], ref[i].q),
+                       kAlignRotationTol * (take.faulty(g) ? compare::alignAllowance(ref[i].eigenvalues) : 1.0));
             }
         }
     }
@@ -227,8 +239,9 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
         s1.note +=
             (s1.note.empty() ? "" : "; ") + std::to_string(flagMismatch) + " flag(s) differ from the CPU reference";
     }
-    // Truth, flags vs visibility.
+    // Truth, flags vs visibility. Groups with marker faults: the error counts, the bound is not held.
     Accum t1, t1t;
+    std::size_t faulty = 0;
     double posMax = 0;
     for (const auto& t : take.trueT)
         posMax = std::max(posMax, std::max({std::fabs(t.x), std::fabs(t.y), std::fabs(t.z)}) + 1.0);
@@ -245,11 +258,20 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
         if (R.flagged[g]) continue;
         PoseBound b = poseBound(take.src.data() + take.offsets[g], take.weight.data() + take.offsets[g], n, sigmaEff);
         double e = qangle(R.poseQ[g], take.trueQ[g]);
-        R.poseErr[g] = e;
+        R.poseErr[g] = R.plainErr[g] = e;
         R.poseBound[g] = b.rotation;
+        double et = vnorm(vsub(toVd(R.poseT[g]), take.trueT[g]));
+        if (take.faulty(g)) {
+            ++faulty;
+            t1.err.push_back(e), t1t.err.push_back(et);
+            continue;
+        }
         t1.add(e, b.rotation);
-        t1t.add(vnorm(vsub(toVd(R.poseT[g]), take.trueT[g])), b.translation);
+        t1t.add(et, b.translation);
     }
+    if (faulty)
+        s1.note += (s1.note.empty() ? "" : "; ") + std::to_string(faulty) +
+                   " groups with marker faults: errors counted, not held to the bound";
     {
         StageRow tmp;
         t1t.into(tmp);
@@ -268,6 +290,8 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
         if (!R.flaggedMatchesVisibility) s1.ok = false;
     }
     R.rows.push_back(s1);
+    R.plainQ = R.poseQ;
+    stagePosesRobust(ctx, take, ao, sigmaEff, R);  // replaces the poses (and flags) that stages 2-4 use
 }
 
 /// Stage 2: keyframe tracks at ~30 Hz resampled at 240 Hz (SLERP, NLERP); fills the flagged frames.
@@ -649,7 +673,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
         if (opt.progress) opt.progress(name, done / 4.0);
     };
     warmUp(ctx);
-    progress("1 poses (alignGroups)", 0);
+    progress("1 poses (alignGroups, alignGroupsRobust)", 0);
     stagePoses(ctx, take, R);
     progress("2 resample (sampleTracks, nlerp)", 1);
     stageResample(ctx, take, opt, R);

@@ -1,7 +1,8 @@
 // The demo's pipeline: a motion-capture take processed by batched quatvk calls, stage by stage,
 // each stage re-run on the CPU reference and compared with it and with the ground truth.
 //
-//  1 poses     alignGroups: every segment of every frame of every performer (weights = visibility)
+//  1 poses     alignGroups: every segment of every frame of every performer (weights = visibility),
+//              and alignGroupsRobust (TLS, threshold 5 sigma) on the same problems: its poses feed stages 2-4
 //  2 resample  per-segment keyframe tracks (keys at ~30 Hz from stage 1, flagged frames dropped)
 //              sampled at 240 Hz with sampleTracks (SLERP) and, with the same key intervals,
 //              nlerp (NLERP); flagged stage-1 frames are filled from the SLERP track
@@ -47,14 +48,21 @@ struct PipelineResult {
     std::vector<StageRow> rows;  ///< stages 1-4 (several rows per stage) and "5 validation"
     bool ok = true;
 
-    // stage 1
-    std::vector<Quat> poseQ;  ///< per group (stage-1 result, unfilled)
+    // stage 1: the plain fit (alignGroups) and the robust one (alignGroupsRobust); later stages use the robust one
+    std::vector<Quat> poseQ;  ///< per group (stage-1 robust result, unfilled)
     std::vector<Vec3> poseT;
-    std::vector<std::uint32_t> poseFlags;    ///< AlignFlags
-    std::vector<std::uint8_t> flagged;       ///< per group: not trusted (flags != 0)
+    std::vector<std::uint32_t> poseFlags;  ///< AlignFlags of the plain fit
+    std::vector<std::uint8_t> flagged;     ///< per group: not trusted (plain or robust flags, < 3 inliers, unfittable)
     std::vector<double> poseErr, poseBound;  ///< per group: truth angle error and bound (rad); flagged: of the fill
     std::size_t flaggedCount = 0, fewMarkerCount = 0;
-    bool flaggedMatchesVisibility = true;  ///< flagged <=> fewer than 3 visible markers
+    bool flaggedMatchesVisibility = true;    ///< plain fit flagged <=> fewer than 3 visible markers
+    std::vector<Quat> plainQ;                ///< per group: the plain fit
+    std::vector<double> plainErr;            ///< per group: the plain fit's truth angle error (rad; NaN: flagged)
+    std::vector<std::uint32_t> robustFlags;  ///< AlignFlags of the robust fit
+    std::vector<std::uint8_t> faultyGroup;   ///< per group: a visible marker carries a fault (Take::fault)
+    std::vector<std::uint8_t> unfittable;    ///< per group: faults leave < 3 clean markers or no 2:1 majority
+    std::size_t faultyCount = 0, unfittableCount = 0, robustFlaggedCount = 0;
+    double robustThreshold = 0;  ///< the robust loss's threshold c (m)
     // stage 2 (tracks = performer * segments + segment)
     std::vector<std::uint32_t> keyOffsets, queryOffsets;
     std::vector<double> keyTimes, queryTimes;

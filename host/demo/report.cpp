@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "plot_fits.hpp"
 #include "qmath.hpp"
 #include "svg.hpp"
 
@@ -43,6 +44,11 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
                  {"pose_problems", take.groups()},
                  {"noise_m", take.noise},
                  {"flagged_frames", r.flaggedCount},
+                 {"label_swaps", take.swapCount},
+                 {"ghost_markers", take.ghostCount},
+                 {"groups_with_faults", r.faultyCount},
+                 {"unfittable_groups", r.unfittableCount},
+                 {"robust_threshold_m", r.robustThreshold},
                  {"frames_with_fewer_than_3_markers", r.fewMarkerCount},
                  {"key_rate_hz", r.keyRateActual},
                  {"euler_sequence", r.eulerSeq},
@@ -430,6 +436,7 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
         {"c_recovery_error.svg", [&](bool sa, std::string* c) { return plotError(take, r, sa, c); }},
         {"d_stick_figure.svg", [&](bool sa, std::string* c) { return plotFigure(take, r, sa, c); }},
         {"e_throughput.svg", [&](bool sa, std::string* c) { return plotThroughput(r, info, sa, c); }},
+        {"f_fit_errors.svg", [&](bool sa, std::string* c) { return plotFitErrors(take, r, sa, c); }},
     };
     std::vector<ReportFile> files;
     files.push_back({"summary.json", summaryJson(take, r, info)});
@@ -499,7 +506,8 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
          "from meanGroups 2e-6 rad scaled by conditioning as <code>quatvk validate</code> does). The truth error is "
          "the rotation angle to the ground truth; each item is held to its own bound: stage 1 "
          "7&#963;/&#8730;&#955;<sub>min</sub> "
-         "of its visible markers' inertia (&#963; = the noise plus float32 rounding), stage 2 the interpolation error "
+         "of its visible markers' inertia (&#963; = the noise plus float32 rounding; the plain fit: groups without "
+         "marker faults, the robust fit: the clean markers it kept), stage 2 the interpolation error "
          "of the exact "
          "keys plus the worst key bound of the track, stage 3 the sum of the two segments' bounds (Euler angles: "
          "divided by the "
@@ -510,7 +518,10 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
          "performer is one "
          "weighted Horn problem (weights = visibility) in one call; frames with fewer than 3 visible markers come back "
          "flagged "
-         "(exactly those: checked) and are not trusted.</li>\n"
+         "(exactly those: checked) and are not trusted. The take's markers carry faults (label swaps between "
+         "neighbouring markers, ghost markers far off): <code>alignGroupsRobust</code> (truncated least squares, "
+         "threshold 5&#963;) fits the same problems; its poses, within the noise bound of the clean markers, feed the "
+         "later stages, and plot (f) compares both fits' errors.</li>\n"
          "<li><b>Poses &#8594; animation at another rate</b> (<code>sampleTracks</code>, <code>nlerp</code>): ragged "
          "keyframe tracks "
          "(flagged frames dropped) resampled at 240 Hz; the flagged frames are filled from the SLERP track.</li>\n"

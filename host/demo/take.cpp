@@ -293,6 +293,7 @@ Take generateTake(const TakeOptions& o) {
     }
     take.truthAt = [motion](std::size_t p, double t, Quatd* out) { motion->orientations(p, t, out); };
     placeMarkers(take, o.seed ^ 0x5eedull, o.occlusionRate, o.dropoutRate);
+    if (o.faultRate > 0) injectFaults(take, o.seed ^ 0xfa017ull, o.faultRate, o.faultRate / 4);
     return take;
 }
 

@@ -51,6 +51,11 @@ struct Take {
     std::vector<std::uint32_t> offsets;  ///< groups + 1
     std::vector<Vec3> src, dst;
     std::vector<float> weight;
+    /// Marker faults per point (kFaultSwap, kFaultGhost; empty: none), the rates they were drawn at
+    /// and how many there are (swapped groups, ghost markers). See injectFaults.
+    std::vector<std::uint8_t> fault;
+    double swapRate = 0, ghostRate = 0;
+    std::size_t swapCount = 0, ghostCount = 0;
     std::vector<Quatd> trueQ;  ///< per group
     std::vector<Vec3d> trueT;  ///< per group
     TruthFn truthAt;
@@ -69,7 +74,11 @@ struct Take {
     double duration() const { return frames ? double(frames - 1) / rate : 0; }
     /// Visible markers of group g.
     std::size_t visible(std::size_t g) const;
+    /// Visible markers of group g that carry a fault (swapped label or ghost).
+    std::size_t faulty(std::size_t g) const;
 };
+
+inline constexpr std::uint8_t kFaultSwap = 1, kFaultGhost = 2;
 
 struct TakeOptions {
     std::size_t performers = 32;
@@ -80,6 +89,9 @@ struct TakeOptions {
     double rate = 120;
     double occlusionRate = 0.4;  ///< per marker: occlusion spells (0.03..0.3 s) starting per second
     double dropoutRate = 0.04;   ///< per segment: spells (0.04..0.25 s) with only 0..2 markers visible, per second
+    /// Marker faults (injectFaults): this fraction of the segment frames get a label swap, a
+    /// quarter of it of the visible markers become ghosts; 0 = none.
+    double faultRate = 0.02;
 };
 
 /// The built-in crowd: every performer walks, turns and reaches with its own smooth joint angle
@@ -92,6 +104,14 @@ Take generateTake(const TakeOptions& options);
 /// weight, offsets of `take` from take.trueQ / take.trueT with noise and occlusion.
 /// take.skeleton, performers, frames, rate, noise, trueQ and trueT must be set.
 void placeMarkers(Take& take, std::uint64_t seed, double occlusionRate = 0.4, double dropoutRate = 0.04);
+
+/// Marker faults, deterministic for the seed, on the visible markers of take.dst (take.fault records them):
+///  label swap  in swapRate of the groups (segment frames) with at least 2 visible markers, a visible
+///              marker and its neighbour (the next visible one around the segment) trade positions;
+///  ghost       each visible marker, with probability ghostRate, is replaced by a far-off point
+///              (0.3..1 m from where it is, in a random direction).
+/// The truth (trueQ, trueT) is unchanged. Rates in [0, 1].
+void injectFaults(Take& take, std::uint64_t seed, double swapRate, double ghostRate);
 
 /// Deterministic random numbers (splitmix64), the same on every platform.
 class Rng {

@@ -14,6 +14,7 @@
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
+#include "quatvk/ransac.hpp"
 #include "quatvk/ops.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tolerances.hpp"
@@ -162,6 +163,9 @@ void warmUp(Context& ctx) {
         ro.loss = RobustLoss::tls;
         ro.threshold = 1e-3;
         gpu::alignGroupsRobust(ctx, a, a, off, ar, {}, ao, ro);
+        RansacOptions rs;
+        rs.threshold = 1e-3;
+        gpu::alignRansac(ctx, a, a, off, ar, {}, rs);
         std::vector<Quat> q = {Quat::identity()}, o(1);
         std::vector<float> t = {0.5f};
         gpu::nlerp(ctx, q, q, t, o);
@@ -227,9 +231,9 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
                 if (ref[i].flags != R.poseFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
                 // The library's bound, wherever the marker cluster sits (the sums are centred exactly);
-                // with marker faults scaled by the problem's conditioning, as quatvk validate does.
+                // with marker faults scaled by the problem's conditioning (hornAllowance).
                 c1.add(qangle(R.poseQ[g], ref[i].q),
-                       kAlignRotationTol * (take.faulty(g) ? compare::alignAllowance(ref[i].eigenvalues) : 1.0));
+                       kAlignRotationTol * (take.faulty(g) ? hornAllowance(ref[i].eigenvalues) : 1.0));
             }
         }
     }
@@ -241,7 +245,7 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
     }
     // Truth, flags vs visibility. Groups with marker faults: the error counts, the bound is not held.
     Accum t1, t1t;
-    std::size_t faulty = 0;
+    std::vector<double> faultyErr, faultyErrT;
     double posMax = 0;
     for (const auto& t : take.trueT)
         posMax = std::max(posMax, std::max({std::fabs(t.x), std::fabs(t.y), std::fabs(t.z)}) + 1.0);
@@ -262,16 +266,12 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
         R.poseBound[g] = b.rotation;
         double et = vnorm(vsub(toVd(R.poseT[g]), take.trueT[g]));
         if (take.faulty(g)) {
-            ++faulty;
-            t1.err.push_back(e), t1t.err.push_back(et);
+            faultyErr.push_back(e), faultyErrT.push_back(et);
             continue;
         }
         t1.add(e, b.rotation);
         t1t.add(et, b.translation);
     }
-    if (faulty)
-        s1.note += (s1.note.empty() ? "" : "; ") + std::to_string(faulty) +
-                   " groups with marker faults: errors counted, not held to the bound";
     {
         StageRow tmp;
         t1t.into(tmp);
@@ -281,6 +281,10 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
         s1.note += (s1.note.empty() ? "" : "; ") + std::string(buf);
         if (!tmp.ok) s1.ok = false;
     }
+    if (!faultyErr.empty())  // what the faults do to a plain fit: reported, not held to the noise bound
+        s1.note += (s1.note.empty() ? "" : "; ") + std::string("truth error of the ") +
+                   std::to_string(faultyErr.size()) + " groups with marker faults (not in the truth columns): " +
+                   describeAngles(faultyErr) + ", translation " + describeMetres(faultyErrT);
     t1.into(s1);
     {
         char buf[160];

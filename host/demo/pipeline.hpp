@@ -2,7 +2,8 @@
 // each stage re-run on the CPU reference and compared with it and with the ground truth.
 //
 //  1 poses     alignGroups: every segment of every frame of every performer (weights = visibility),
-//              and alignGroupsRobust (TLS, threshold 5 sigma) on the same problems: its poses feed stages 2-4
+//              and, where a marker lies beyond 5 sigma of the plain fit, alignRansac + alignGroupsRobust
+//              (TLS, threshold 5 sigma, from the RANSAC fit): these robust poses feed stages 2-4
 //  2 resample  per-segment keyframe tracks (keys at ~30 Hz from stage 1, flagged frames dropped)
 //              sampled at 240 Hz with sampleTracks (SLERP) and, with the same key intervals,
 //              nlerp (NLERP); flagged stage-1 frames are filled from the SLERP track
@@ -60,8 +61,11 @@ struct PipelineResult {
     std::vector<double> plainErr;            ///< per group: the plain fit's truth angle error (rad; NaN: flagged)
     std::vector<std::uint32_t> robustFlags;  ///< AlignFlags of the robust fit
     std::vector<std::uint8_t> faultyGroup;   ///< per group: a visible marker carries a fault (Take::fault)
-    std::vector<std::uint8_t> unfittable;    ///< per group: faults leave < 3 clean markers or no 2:1 majority
-    std::size_t faultyCount = 0, unfittableCount = 0, robustFlaggedCount = 0;
+    std::vector<std::uint8_t> unfittable;    ///< per group: faults leave < 3 clean visible markers
+    std::vector<std::uint8_t> robustRefit;   ///< per group: refitted (a visible marker beyond the threshold)
+    std::vector<std::uint8_t> robustAmbiguous;  ///< per group: another rigid fit explains as many markers (flagged)
+    std::size_t ambiguousCount = 0;
+    std::size_t faultyCount = 0, unfittableCount = 0, robustFlaggedCount = 0, robustRefitCount = 0;
     double robustThreshold = 0;  ///< the robust loss's threshold c (m)
     // stage 2 (tracks = performer * segments + segment)
     std::vector<std::uint32_t> keyOffsets, queryOffsets;

@@ -61,9 +61,12 @@ std::string plotFitErrors(const Take& take, const PipelineResult& r, bool standa
                       "of the plain weighted Horn fit and of the robust one (truncated least squares, threshold %.3g "
                       "mm = 5 sigma), over %zu and %zu trusted groups; dashed: the %zu groups with marker faults "
                       "(label swaps in %.3g%% of the segment frames, ghost markers at %.3g%% of the visible markers). "
-                      "Stages 2-4 use the robust poses.",
+                      "The robust fit refits the %zu groups with a marker beyond the threshold (RANSAC, then TLS); the "
+                      "others keep the plain fit. Not trusted, so not shown: %zu ambiguous groups (another rigid fit "
+                      "explains as many markers), %zu with fewer than 3 clean markers. Stages 2-4 use the robust "
+                      "poses.",
                       r.robustThreshold * 1000, plain.size(), robust.size(), r.faultyCount, take.swapRate * 100,
-                      take.ghostRate * 100);
+                      take.ghostRate * 100, r.robustRefitCount, r.ambiguousCount, r.unfittableCount);
         *caption = buf;
     }
     return svg::document({p}, 900, 360, "", standalone);

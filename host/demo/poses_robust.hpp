@@ -1,6 +1,10 @@
-// Stage 1's robust fit (pipeline.cpp runs it after the plain one): alignGroupsRobust with a
-// truncated least squares loss, checked against cpu::alignGroupsRobust and against the truth.
+// Stage 1's robust fit (pipeline.cpp runs it after the plain one): the groups whose plain fit leaves a
+// visible marker beyond the threshold are fitted again by RANSAC and alignGroupsRobust (truncated least
+// squares from the RANSAC fit), checked against cpu::alignGroupsRobust and against the truth.
 #pragma once
+
+#include <string>
+#include <vector>
 
 #include "pipeline.hpp"
 
@@ -11,8 +15,20 @@ namespace quatvk::demo {
 /// beyond 5 sigma with probability 1.5e-5; a fault moves a marker by centimetres or more.
 inline constexpr double kRobustSigmas = 5.0;
 
+/// The accuracy allowance of an align rotation against the double reference (docs/guide/align.md,
+/// Accuracy): max(1, 0.25 / relative gap), the gap lambda0 - lambda1 of Horn's 4x4 matrix relative to
+/// its norm max |lambda_i| (float32 sums perturb the matrix in proportion to its norm). Where the best
+/// proper rotation fits poorly (swapped labels: det S < 0) the norm is |lambda3|, not lambda0, which
+/// compare::alignAllowance divides by.
+double hornAllowance(const double* eigenvalues);
+
+/// "median a / p99 b / max c deg" of angles in radians ("none" when empty).
+std::string describeAngles(std::vector<double> rad);
+/// "median a / max b m" of distances in metres ("none" when empty).
+std::string describeMetres(std::vector<double> m);
+
 /// Fits take's groups robustly, checks them, and replaces R's poses (poseQ, poseT, flagged, poseErr,
-/// poseBound) with the robust ones. R.poseFlags (the plain fit's) must be set. Appends its row.
+/// poseBound) with the robust ones. R.poseQ / poseT / poseFlags must hold the plain fit. Appends its row.
 void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, double sigmaEff, PipelineResult& R);
 
 }  // namespace quatvk::demo

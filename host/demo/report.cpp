@@ -48,6 +48,9 @@ std::string summaryJson(const Take& take, const PipelineResult& r, const RunInfo
                  {"ghost_markers", take.ghostCount},
                  {"groups_with_faults", r.faultyCount},
                  {"unfittable_groups", r.unfittableCount},
+                 {"robust_refitted_groups", r.robustRefitCount},
+                 {"ambiguous_groups", r.ambiguousCount},
+                 {"robust_flagged_groups", r.robustFlaggedCount},
                  {"robust_threshold_m", r.robustThreshold},
                  {"frames_with_fewer_than_3_markers", r.fewMarkerCount},
                  {"key_rate_hz", r.keyRateActual},
@@ -519,9 +522,11 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
          "weighted Horn problem (weights = visibility) in one call; frames with fewer than 3 visible markers come back "
          "flagged "
          "(exactly those: checked) and are not trusted. The take's markers carry faults (label swaps between "
-         "neighbouring markers, ghost markers far off): <code>alignGroupsRobust</code> (truncated least squares, "
-         "threshold 5&#963;) fits the same problems; its poses, within the noise bound of the clean markers, feed the "
-         "later stages, and plot (f) compares both fits' errors.</li>\n"
+         "neighbouring markers, ghost markers far off): the groups with a visible marker beyond 5&#963; of the plain "
+         "fit are fitted again, by <code>alignRansac</code> and then <code>alignGroupsRobust</code> (truncated least "
+         "squares, threshold 5&#963;) from the RANSAC fit; a group where another rigid fit explains as many markers "
+         "is ambiguous and flagged. These poses, within the noise bound of the clean markers, feed the later stages, "
+         "and plot (f) compares both fits' errors.</li>\n"
          "<li><b>Poses &#8594; animation at another rate</b> (<code>sampleTracks</code>, <code>nlerp</code>): ragged "
          "keyframe tracks "
          "(flagged frames dropped) resampled at 240 Hz; the flagged frames are filled from the SLERP track.</li>\n"

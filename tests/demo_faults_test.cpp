@@ -296,8 +296,12 @@ TEST_CASE("demo pipeline: with marker faults the robust fit stays within the noi
     std::vector<double> plain, robust;
     std::size_t plainOver = 0, fittable = 0;
     for (std::size_t g = 0; g < t.groups(); ++g) {
-        // unfittable groups (too few clean markers) are flagged, not counted as fitted
+        // unfittable groups (too few clean markers) are flagged, not counted as fitted; any group with 3 clean
+        // visible markers is fittable (a group the data leave ambiguous is flagged by the stage, not from the truth)
         if (r.unfittable[g]) CHECK(r.flagged[g]);
+        std::size_t clean = 0;
+        for (std::uint32_t i = t.offsets[g]; i < t.offsets[g + 1]; ++i) clean += t.weight[i] > 0 && !t.fault[i];
+        CHECK(bool(r.unfittable[g]) == (r.faultyGroup[g] && clean < 3 && t.visible(g) >= 3));
         if (!r.faultyGroup[g] || r.flagged[g] || std::isnan(r.plainErr[g])) continue;
         ++fittable;
         // the bound of the clean visible markers, recomputed here

@@ -40,7 +40,8 @@ std::string plotFitErrors(const Take& take, const PipelineResult& r, bool standa
         }
     }
     svg::Plot p;
-    p.title = "stage 1: rotation error vs truth, plain (alignGroups) and robust (alignRansac, alignGroupsRobust TLS) fits";
+    p.title =
+        "stage 1: rotation error vs truth, plain (alignGroups) and robust (alignRansac, alignGroupsRobust TLS) fits";
     p.x = {"rotation error vs truth", "deg"};
     p.x.log = true;
     p.y = {"fraction of groups with a smaller error", ""};

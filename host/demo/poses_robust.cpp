@@ -180,19 +180,28 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
                     }
         }
         rivalTriples = tgroup.size();
-        std::vector<AlignResult> tr(rivalTriples);
-        if (rivalTriples) cpu::alignGroups<float>(ts, td, toff, tr, {}, ao);  // a check of the data, in double
-        for (std::size_t t = 0; t < rivalTriples; ++t) {
-            const std::size_t j = tgroup[t];
-            if (tr[t].flags || ambiguous[j]) continue;
-            const Rigid fit(tr[t].q, tr[t].translation);
-            std::uint32_t k = 0, count = 0;
-            bool same = true;
-            for (std::uint32_t i = off[j]; i < off[j + 1]; ++i) {
-                const bool in = fit.residual2(src[i], dst[i]) <= c * c;
-                k += subInl[i] != 0, count += in, same = same && in == (subInl[i] != 0);
+        // in slices: an AlignResult is about 0.5 kB
+        const std::size_t slice = 1 << 14;
+        std::vector<AlignResult> tr(std::min(slice, rivalTriples));
+        std::vector<std::uint32_t> soff;
+        for (std::size_t t0 = 0; t0 < rivalTriples; t0 += slice) {
+            const std::size_t nt = std::min(slice, rivalTriples - t0);
+            soff.assign(nt + 1, 0);
+            for (std::size_t i = 0; i <= nt; ++i) soff[i] = toff[t0 + i] - toff[t0];
+            std::span<const Vec3> a(ts.data() + toff[t0], 3 * nt), d(td.data() + toff[t0], 3 * nt);
+            cpu::alignGroups<float>(a, d, soff, std::span(tr.data(), nt), {}, ao);  // a check of the data, in double
+            for (std::size_t u = 0; u < nt; ++u) {
+                const std::size_t j = tgroup[t0 + u];
+                if (tr[u].flags || ambiguous[j]) continue;
+                const Rigid fit(tr[u].q, tr[u].translation);
+                std::uint32_t k = 0, count = 0;
+                bool same = true;
+                for (std::uint32_t i = off[j]; i < off[j + 1]; ++i) {
+                    const bool in = fit.residual2(src[i], dst[i]) <= c * c;
+                    k += subInl[i] != 0, count += in, same = same && in == (subInl[i] != 0);
+                }
+                if (!same && count >= k) ambiguous[j] = 1;
             }
-            if (!same && count >= k) ambiguous[j] = 1;
         }
         ambiguityMs = ms(t1);
     }

@@ -32,6 +32,8 @@ layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP 
 layout(constant_id = 3) const int RATES = 0;   // rotation spline: 1 = also angular rate and acceleration
 layout(constant_id = 4) const int EVEN = 0;    // 1: the evenly-spaced guess on tracks flagged even;
                                                // 2: the bucket index on tracks that have one
+layout(constant_id = 5) const int VECTOR = 0;  // 1: a translation channel (host/src/ops/rigid_tracks.cpp): keys
+                                               // (x, y, z, 0), INTERP 0 linear, 2 step, 3 cubicspline, not normalised
 #define QVK_TRACK_STEPS 2  // key steps tried from the evenly-spaced guess before the binary search
 
 layout(push_constant) uniform Push {
@@ -152,7 +154,7 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     ok = !isnan(t.x) && !isnan(t.y);
     rate = vec3(0.0);
     acc = vec3(0.0);
-    if (info.y == 1u) return qvk_normalize(key(k0));  // a constant track
+    if (info.y == 1u) return VECTOR != 0 ? key(k0) : qvk_normalize(key(k0));  // a constant track
     vec2 ta = keyTime(k0), tb = keyTime(k1 - 1u);
     bool before = !pairLE(ta, t), after = !pairLE(t, tb);
     bool held = pc.clampMode != 0u && (before || after);  // clamped: zero rate and acceleration
@@ -215,6 +217,19 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     float u = pairDiff(t, t0) / d;
     vec4 a = key(lo), b = key(hi);
     vec4 q;
+    if (VECTOR != 0) {
+        // Translations (quatvk/rigid_tracks.hpp): (1 - u) a + u b, exact on the keys; extend continues
+        // the interval's line (cubicspline too); step holds the key (t was clamped for extend).
+        if (INTERP == 2) return u >= 1.0 ? b : a;
+        float s = clamp(u, 0.0, 1.0);
+        if (EXTEND != 0 && (before || after)) s = u;
+        if (INTERP == 3 && !(before || after)) {
+            float s2 = s * s, s3 = s2 * s;
+            return (2.0 * s3 - 3.0 * s2 + 1.0) * a + (d * (s3 - 2.0 * s2 + s)) * tanOut(lo) +
+                   (3.0 * s2 - 2.0 * s3) * b + (d * (s3 - s2)) * tanIn(hi);
+        }
+        return (1.0 - s) * a + s * b;
+    }
     if (INTERP == 4) {
         // RotationSpline: key_lo * exp(r(tau)); extend continues the end segment's cubic (scipy).
         // The expansion about the nearer end of the segment (host/src/ops/splines.cpp, sampleSplinesWith).

@@ -81,3 +81,6 @@ __all__ += ["skin"]
 
 from ._rigid import RigidTransform  # noqa: E402,F401
 __all__ += ["RigidTransform"]
+
+from ._quatvk import sample_rigid_tracks  # noqa: E402,F401
+__all__ += ["sample_rigid_tracks"]

@@ -133,6 +133,16 @@ def sample_tracks(key_offsets: ArrayLike, key_times: ArrayLike, keys: ArrayLike,
                   extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
                   in_tangents: Optional[ArrayLike] = None, out_tangents: Optional[ArrayLike] = None,
                   ctx: Optional[Context] = None) -> F32: ...
+def sample_rigid_tracks(key_offsets: ArrayLike, key_times: ArrayLike, keys: ArrayLike,
+                        translation_offsets: ArrayLike, translation_times: ArrayLike, translations: ArrayLike,
+                        query_offsets: ArrayLike, query_times: ArrayLike, *,
+                        interp: Literal["slerp", "nlerp", "step", "cubicspline"] = "slerp",
+                        translation_interp: Literal["linear", "step", "cubicspline"] = "linear",
+                        extrapolate: Optional[Literal["error", "clamp", "extend"]] = None,
+                        in_tangents: Optional[ArrayLike] = None, out_tangents: Optional[ArrayLike] = None,
+                        translation_in_tangents: Optional[ArrayLike] = None,
+                        translation_out_tangents: Optional[ArrayLike] = None,
+                        ctx: Optional[Context] = None) -> F32: ...
 
 
 class RotationSplines:

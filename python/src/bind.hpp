@@ -167,6 +167,7 @@ void bindAlign(py::module_& m);
 void bindAlignRansac(py::module_& m);  ///< align_ransac, RansacResult (after bindAlign: derives AlignResult)
 void bindAlignRobust(py::module_& m);  ///< _align_robust, _align_groups_robust (after bindAlign)
 void bindTracks(py::module_& m);
+void bindRigidTracks(py::module_& m);  ///< sample_rigid_tracks (rigid_tracks.cpp)
 void bindSymmetry(py::module_& m);
 void bindDavenport(py::module_& m);
 void bindSkin(py::module_& m);

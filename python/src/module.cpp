@@ -437,6 +437,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
     bindAlignRansac(m);
     bindAlignRobust(m);
     bindTracks(m);
+    bindRigidTracks(m);
     bindSymmetry(m);
     bindDavenport(m);
     bindSkin(m);

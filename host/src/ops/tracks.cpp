@@ -29,7 +29,8 @@ using vk::TrackChunk;
 
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const SplineWriter* spline, std::span<Vec3> rates, std::span<Vec3> accel, HostTracks host) {
+               const SplineWriter* spline, std::span<Vec3> rates, std::span<Vec3> accel, HostTracks host,
+               bool vector) {
     Context::Impl& m = ctx;
     m.beginCall();
     if (qt.empty()) return;
@@ -60,8 +61,9 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     // (on the tracks that have a table); 0 = the full binary search (Context::Impl::trackGuess
     // off). All give the same bits.
     auto kernelFor = [&](int search) -> vk::Kernel& {
-        const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp),
-                                             opt.extrapolate == Extrapolate::extend ? 1 : 0, withRates ? 1 : 0, search};
+        std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
+                                       withRates ? 1 : 0, search};
+        if (vector) spec.push_back(1);  // VECTOR (the rotation kernels keep their four constants)
         return m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
     };
     // Results in place unless they alias what the kernel reads in place (keys, tangents).

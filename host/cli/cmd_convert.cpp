@@ -13,7 +13,9 @@
 #include <utility>
 
 #include "commands.hpp"
+#include "compose_rigid.hpp"
 #include "convert_kinds.hpp"
+#include "paired_chunks.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/ops.hpp"
@@ -80,48 +82,6 @@ Outputs<float> convertGpu(Context& ctx, const Inputs& in, const KindInfo& from, 
     if (to.quaternion) out.q = std::move(q);
     else to.fromQuatGpu(ctx, q, seq, out);
     return out;
-}
-
-/// Two inputs read in step, chunk after chunk (the same number of rows from each; a reader
-/// returns fewer than asked only at its end): rows pair up, or an input of a single row (`a`
-/// always may be one, `b` when bMayBroadcast) goes with every row of the other. body(a, b, aOne,
-/// bOne) gets each pair of chunks. Rows that do not pair up throw InputError(mismatch(rows of a,
-/// rows of b)), the totals counted to the end of both inputs.
-template <class Mismatch, class Body>
-void pairedChunks(TableReader& ra, TableReader& rb, std::size_t chunk, bool bMayBroadcast, const Mismatch& mismatch,
-                  const Body& body) {
-    const auto ta = ra.totalRows(), tb = rb.totalRows();
-    if (ta && tb && *ta != *tb && *ta != 1 && !(bMayBroadcast && *tb == 1)) throw InputError(mismatch(*ta, *tb));
-    Table a, b;
-    bool ha = ra.next(a, chunk), hb = rb.next(b, chunk);
-    auto fail = [&]() {
-        std::size_t na = a.firstRow + a.rows, nb = b.firstRow + b.rows;
-        Table rest;
-        while (ra.next(rest, chunk)) na += rest.rows;
-        while (rb.next(rest, chunk)) nb += rest.rows;
-        throw InputError(mismatch(na, nb));
-    };
-    const bool aOne = ha && a.rows == 1 && chunk > 1;  // fewer rows than asked: the whole input
-    const bool bOne = bMayBroadcast && hb && b.rows == 1 && chunk > 1;
-    if (aOne) {
-        for (; hb; hb = rb.next(b, chunk)) body(a, b, true, bOne);
-    } else if (bOne) {
-        for (; ha; ha = ra.next(a, chunk)) body(a, b, false, true);
-    } else {
-        while (ha || hb) {
-            if (!ha || !hb || a.rows != b.rows) fail();
-            body(a, b, false, false);
-            ha = ra.next(a, chunk);
-            hb = rb.next(b, chunk);
-        }
-    }
-}
-
-/// Rows of a paired output for a .npy header (known when both inputs are .npy).
-std::optional<std::size_t> pairedRows(const TableReader& ra, const TableReader& rb) {
-    const auto ta = ra.totalRows(), tb = rb.totalRows();
-    if (!ta || !tb) return std::nullopt;
-    return *ta == 1 ? *tb : *ta;
 }
 
 }  // namespace
@@ -209,19 +169,29 @@ int cmdConvert(const std::vector<std::string>& argv) {
 
 int cmdCompose(const std::vector<std::string>& argv) {
     auto specs = withCommon({
-        {"a", 'a', true, "quaternions a (x,y,z,w), one row or one per row of b", "A"},
-        {"b", 'b', true, "quaternions b (x,y,z,w), one row or one per row of a", "B"},
+        {"a", 'a', true, "quaternions a (x,y,z,w), one row or one per row of b (--kind: rows of that kind)", "A"},
+        {"b", 'b', true, "quaternions b (x,y,z,w), one row or one per row of a (--kind: rows of that kind)", "B"},
+        {"kind", 0, true, "quat (default), or a rigid transform: pose, matrix4, exp, dualquat", "KIND"},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
-    if (handleHelp(argv, "quatvk compose -a A -b B [-o OUT]", specs,
+    if (handleHelp(argv, "quatvk compose [--kind quat|pose|matrix4|exp|dualquat] -a A -b B [-o OUT]", specs,
                    "Hamilton products a*b: the rotation that applies b first, then a. A file of one\n"
-                   "row is used for every row of the other. Products are not renormalised."))
+                   "row is used for every row of the other. Products are not renormalised.\n"
+                   "--kind pose|matrix4|exp|dualquat: rigid composition a*b (b applied first:\n"
+                   "p' = R_a (R_b p + t_b) + t_a), rows in and out as quatvk convert reads and writes that kind:\n"
+                   "pose (x,y,z,w,tx,ty,tz), matrix4 (16, row-major), exp (rotation vector, then J_l^-1 t),\n"
+                   "dualquat (real x,y,z,w, then dual x,y,z,w); input quaternions are normalised."))
         return kOk;
     Args args(argv, specs);
     std::string pa = args.required("a"), pb = args.required("b");
     if ((pa == "-" || pa.empty()) && (pb == "-" || pb.empty())) throw UsageError("-a and -b cannot both be stdin");
+    const KindInfo& kind = parseKind(args.value("kind", "quat"), "kind");
+    if (!kind.rigid && !kind.quaternion)
+        throw UsageError(std::string("--kind ") + kind.name +
+                         ": compose takes quat or a rigid transform (pose, matrix4, exp, dualquat)");
     Backend be(args);
     const std::string outPath = args.value("output", "-");
+    if (kind.rigid) return composeRigid(be, kind, pa, pb, outPath);
     TableReader ra(pa, {{4}, false, false, "quaternions (x,y,z,w)", true});
     TableReader rb(pb, {{4}, false, false, "quaternions (x,y,z,w)", true});
     const bool npyOut = TableWriter::isNpy(outPath);

@@ -52,9 +52,12 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     if ((pk == "-" || pk.empty()) && (pt == "-" || pt.empty()))
         throw UsageError("--keys and --times cannot both be stdin");
     const std::size_t c0 = withIds ? 1 : 0;  // first column after the track id
-    const std::size_t keyCols = c0 + (cubic ? 13 : 5);
+    const bool tcubic = mode.pose && mode.translation == TranslationInterp::cubicspline;
+    const std::size_t tcol = c0 + (cubic ? 13 : 5);  // --kind pose: the first translation column
+    const std::size_t keyCols = tcol + (mode.pose ? (tcubic ? 9 : 3) : 0);
     const std::string keyWhat = std::string("keys (") + (withIds ? "track," : "") +
-                                (cubic ? "time,in_x,in_y,in_z,in_w,x,y,z,w,out_x,out_y,out_z,out_w)" : "time,x,y,z,w)");
+                                (cubic ? "time,in_x,in_y,in_z,in_w,x,y,z,w,out_x,out_y,out_z,out_w" : "time,x,y,z,w") +
+                                (mode.pose ? translationColumns(tcubic) : std::string()) + ")";
     Table tk = readTable(pk, {{keyCols}, false, false, keyWhat, false, c0 + 1});  // quaternions after the time
     // An empty times file is bad input (exit 2), as for every command that reads data. clamp
     // takes +-inf times (the end keys; quatvk/tracks.hpp): read with infinities allowed, then
@@ -76,6 +79,12 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
     std::vector<std::uint32_t> koff{0};
     std::vector<double> times(tk.rows);
     std::vector<Quat> keys(tk.rows), tin(cubic ? tk.rows : 0), tout(cubic ? tk.rows : 0);
+    PoseKeys poseKeys;  // --kind pose
+    if (mode.pose) {
+        poseKeys.values.resize(tk.rows);
+        poseKeys.tin.resize(tcubic ? tk.rows : 0);
+        poseKeys.tout.resize(tcubic ? tk.rows : 0);
+    }
     auto trackName = [&](long long id) { return withIds ? " of track " + std::to_string(id) : std::string(); };
     for (std::size_t r = 0; r < tk.rows; ++r) {
         const long long id = withIds ? trackId(tk, r) : 0;
@@ -97,6 +106,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         } else {
             keys[r] = quatAt(tk, r, c0 + 1, "(x,y,z,w)");
         }
+        if (mode.pose) readTranslationRow(tk, r, tcol, tcubic, poseKeys);
         if (r > firstRow.back() && !(times[r] > times[r - 1]))
             throw InputError(tk.where(r, c0) + ": key time " + num(times[r]) + " is not after the previous key's " +
                              num(times[r - 1]) + " (" + tk.where(r - 1) + ")" + trackName(id) +
@@ -207,6 +217,7 @@ int runSample(const Args& args, Backend& be, const SampleMode& mode, const char*
         writeTable(args.value("output", "-"), m, outCols, sortedVals);
         return kOk;
     }
+    if (mode.pose) return samplePoses(args, be, mode, tracks, poseKeys, qoff, qt, order, tq, rangeError);
     try {
         if (be.cpu()) cpu::sampleTracks<float>(tracks, qoff, qt, sorted, mode.options);
         else gpu::sampleTracks(be.ctx(), tracks, qoff, qt, sorted, mode.options);
@@ -264,11 +275,17 @@ int cmdSample(const std::vector<std::string>& argv) {
         {"extrapolate", 0, true, "outside a track's key range: error (default), clamp, extend", "HOW"},
         {"rates", 0, false, "spline only: rows x,y,z,w,wx,wy,wz,ax,ay,az (angular rate rad/s, acceleration rad/s^2)",
          ""},
+        {"kind", 0, true,
+         "rotation (default) or pose: K rows end with translation columns tx,ty,tz\n(--translation-interp "
+         "cubicspline: in_tx,in_ty,in_tz,tx,ty,tz,out_tx,out_ty,out_tz); rows\nx,y,z,w,tx,ty,tz out",
+         "KIND"},
+        {"translation-interp", 0, true, "--kind pose: linear (default; glTF LINEAR), step, cubicspline (glTF)", "MODE"},
         {"output", 'o', true, "output file (.csv or .npy; '-' or none = stdout)", "OUT"},
     });
     if (handleHelp(argv,
                    "quatvk sample --keys K --times T [--tracks] [--interp slerp|nlerp|step|cubicspline|spline]\n"
-                   "              [--extrapolate error|clamp|extend] [--rates] [-o OUT]",
+                   "              [--extrapolate error|clamp|extend] [--rates]\n"
+                   "              [--kind rotation|pose] [--translation-interp linear|step|cubicspline] [-o OUT]",
                    specs,
                    "Samples keyframe tracks at query times, one output row x,y,z,w per row of T in T's order.\n"
                    "Times are read and kept as double. Key times strictly increasing per track.\n"
@@ -282,7 +299,14 @@ int cmdSample(const std::vector<std::string>& argv) {
                    "Outside a track's range: error (names the row), clamp (the end key), extend (the end\n"
                    "interval's motion continued at constant angular velocity; step holds the end key;\n"
                    "spline continues the end segment's cubic, as scipy does; clamp gives zero rates).\n"
-                   "A track with one key is constant (spline: two keys at least). Guide: docs/guide/tracks.md."))
+                   "A track with one key is constant (spline: two keys at least).\n"
+                   "--kind pose: rigid-motion tracks (glTF TRS rotation and translation, sharing each key row's\n"
+                   "time): the translation columns follow the rotation's, interpolated by --translation-interp\n"
+                   "  linear       (1 - u) a + u b between the keys around the query\n"
+                   "  step         the key at or before the query\n"
+                   "  cubicspline  glTF's cubic Hermite with the in/out tangents scaled by the interval length\n"
+                   "with the same --extrapolate (extend: the end interval's line; step holds the end key).\n"
+                   "Guide: docs/guide/tracks.md."))
         return kOk;
     Args args(argv, specs);
     SampleMode mode;
@@ -294,6 +318,15 @@ int cmdSample(const std::vector<std::string>& argv) {
     else if (interp == "spline") mode.spline = true;
     else throw UsageError("--interp: unknown mode '" + interp + "' (slerp, nlerp, step, cubicspline, spline)");
     mode.rates = args.flag("rates");
+    const std::string kind = args.value("kind", "rotation"), ti = args.value("translation-interp", "linear");
+    if (kind == "pose") mode.pose = true;
+    else if (kind != "rotation") throw UsageError("--kind: unknown kind '" + kind + "' (rotation, pose)");
+    if (ti == "linear") mode.translation = TranslationInterp::linear;
+    else if (ti == "step") mode.translation = TranslationInterp::step;
+    else if (ti == "cubicspline") mode.translation = TranslationInterp::cubicspline;
+    else throw UsageError("--translation-interp: unknown mode '" + ti + "' (linear, step, cubicspline)");
+    if (args.flag("translation-interp") && !mode.pose) throw UsageError("--translation-interp goes with --kind pose");
+    if (mode.pose && mode.spline) throw UsageError("--kind pose takes the glTF modes, not --interp spline");
     if (mode.rates && !mode.spline) throw UsageError("--rates goes with --interp spline");
     if (ex == "error") mode.options.extrapolate = Extrapolate::error;
     else if (ex == "clamp") mode.options.extrapolate = Extrapolate::clamp;

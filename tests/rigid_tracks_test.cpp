@@ -248,7 +248,8 @@ TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the dou
                 quatvk::gpu::sampleRigidTracks(ctx, s.f(), s.qoff, s.qt, got, opt);
                 cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, ref, opt);
                 std::vector<Quat> rot(s.qt.size());
-                quatvk::gpu::sampleTracks(ctx, s.f().rotation, s.qoff, s.qt, rot, quatvk::TrackOptions{Interp::slerp, ex});
+                quatvk::gpu::sampleTracks(ctx, s.f().rotation, s.qoff, s.qt, rot,
+                                          quatvk::TrackOptions{Interp::slerp, ex});
                 double worst = 0;
                 for (std::size_t j = 0; j + 1 < s.qoff.size(); ++j) {
                     const std::size_t k0 = s.tko[j], k1 = s.tko[j + 1];

@@ -117,7 +117,7 @@ void bindRigidTracks(py::module_& m) {
         py::arg("extrapolate") = py::none(), py::arg("in_tangents") = py::none(),
         py::arg("out_tangents") = py::none(), py::arg("translation_in_tangents") = py::none(),
         py::arg("translation_out_tangents") = py::none(), py::arg("ctx") = py::none(),
-        R"doc(Rigid-motion keyframe tracks (glTF TRS rotation + translation) sampled into poses, many tracks in one call.
+        R"doc(Rigid-motion keyframe tracks (glTF TRS rotation and translation) sampled into poses, many tracks per call.
 
 T tracks, two channels in CSR layout with their own key times: rotations key_offsets (T + 1,),
 key_times (K,), keys (K, 4) as for sample_tracks; translations translation_offsets (T + 1,),

@@ -111,7 +111,8 @@ template <class T>
 void sampleRigidTracks(const RigidTracksT<T>& tracks, std::span<const std::uint32_t> queryOffsets,
                        std::span<const double> queryTimes, std::span<PoseT<T>> out, RigidTrackOptions opt) {
     quatvk::detail::checkRigidTracks("cpu::sampleRigidTracks", tracks);
-    const quatvk::detail::PaddedTranslations<T> p(tracks.translation, opt.translation == TranslationInterp::cubicspline);
+    const bool cubic = opt.translation == TranslationInterp::cubicspline;
+    const quatvk::detail::PaddedTranslations<T> p(tracks.translation, cubic);
     // Both channels' structure checked before any sample (the rotation's first).
     quatvk::detail::checkTracks("cpu::sampleRigidTracks", tracks.rotation, queryOffsets, queryTimes.size(), out.size(),
                                 opt.rotation);

@@ -228,7 +228,7 @@ TEST_CASE("rigid tracks cpu: poses are the rotation sampler's quaternions and th
 }
 
 TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the double reference, ragged tracks, "
-          "rotations bit for bit the rotation sampler's",
+          "rotations bit for bit the rotation sampler's, range errors, host-sampled tracks",
           "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     for (double base : {0.0, 1e5}) {
@@ -289,38 +289,37 @@ TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the dou
                 }
         }
     }
-}
-
-TEST_CASE("rigid tracks gpu: range errors name the channel, track and query, NaN, host-sampled tiny key spacings",
-          "[gpu][tracks]") {
-    auto& ctx = quatvk_test::gpu();
-    const Set s = randomSet(5, 40, 0, 9);
-    std::vector<Pose> got(s.qt.size());
-    try {
-        quatvk::gpu::sampleRigidTracks(ctx, s.f(), s.qoff, s.qt, got);
-        FAIL("no TrackRangeError");
-    } catch (const quatvk::TrackRangeError& e) {
-        std::vector<Posed> ref(s.qt.size());
+    // Range errors name the channel as the CPU reference does; NaN; a track sampled on the host.
+    {
+        const Set s = randomSet(5, 40, 0, 9);
+        std::vector<Pose> got(s.qt.size());
         try {
-            cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, ref);
-            FAIL("no CPU TrackRangeError");
-        } catch (const quatvk::TrackRangeError& c) {
-            CHECK(std::string(e.what()).find("channel") != std::string::npos);
-            CHECK(e.track == c.track);
+            quatvk::gpu::sampleRigidTracks(ctx, s.f(), s.qoff, s.qt, got);
+            FAIL("no TrackRangeError");
+        } catch (const quatvk::TrackRangeError& e) {
+            std::vector<Posed> ref(s.qt.size());
+            try {
+                cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, ref);
+                FAIL("no CPU TrackRangeError");
+            } catch (const quatvk::TrackRangeError& c) {
+                CHECK(std::string(e.what()).find("channel") != std::string::npos);
+                CHECK(e.track == c.track);
+            }
         }
+        // A translation track with keys 1e-31 s apart (beyond the device's pairs) is sampled on the host.
+        const std::vector<std::uint32_t> ko{0, 2}, qo{0, 4};
+        const std::vector<double> kt{0.0, 1e-31}, qt{0.0, 2.0, -1.0, 0.5e-31};
+        const std::vector<Vec3> v{{1, 2, 3}, {5, 6, 7}};
+        std::vector<Vec3> out(4);
+        quatvk::gpu::sampleTranslationTracks(ctx, {ko, kt, v}, qo, qt, out, TranslationInterp::linear,
+                                             Extrapolate::clamp);
+        CHECK(maxDiff(d3(out[0]), d3(v[0])) == 0);
+        CHECK(maxDiff(d3(out[1]), d3(v[1])) == 0);
+        CHECK(maxDiff(d3(out[2]), d3(v[0])) == 0);
+        CHECK(maxDiff(d3(out[3]), Vec3d{3, 4, 5}) <= 1e-6);
+        const std::vector<double> nan{0.5, std::nan(""), 0.5, 0.5};
+        CHECK_THROWS_WITH(quatvk::gpu::sampleTranslationTracks(ctx, {ko, kt, v}, qo, nan, out,
+                                                               TranslationInterp::linear, Extrapolate::clamp),
+                          Catch::Contains("query 1") && Catch::Contains("NaN"));
     }
-    // A translation track with keys 1e-31 s apart (beyond the device's pairs) is sampled on the host.
-    const std::vector<std::uint32_t> ko{0, 2}, qo{0, 3};
-    const std::vector<double> kt{0.0, 1e-31}, qt{0.0, 2.0, -1.0};
-    const std::vector<Vec3> v{{1, 2, 3}, {5, 6, 7}};
-    std::vector<Vec3> out(3);
-    quatvk::gpu::sampleTranslationTracks(ctx, {ko, kt, v}, qo, qt, out, TranslationInterp::linear,
-                                         Extrapolate::clamp);
-    CHECK(maxDiff(d3(out[0]), d3(v[0])) == 0);
-    CHECK(maxDiff(d3(out[1]), d3(v[1])) == 0);
-    CHECK(maxDiff(d3(out[2]), d3(v[0])) == 0);
-    const std::vector<double> nan{0.5, std::nan(""), 0.5};
-    CHECK_THROWS_WITH(quatvk::gpu::sampleTranslationTracks(ctx, {ko, kt, v}, qo, nan, out, TranslationInterp::linear,
-                                                           Extrapolate::clamp),
-                      Catch::Contains("query 1") && Catch::Contains("NaN"));
 }

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "ops/rigid_tracks.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/rigid_tracks.hpp"
 #include "quatvk/slerp.hpp"
@@ -275,6 +276,17 @@ TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the dou
                 }
                 INFO("worst " << worst);
                 CHECK(worst <= 2e-6);
+            }
+        // Both kernel variants (texel loads, storage buffers) give the same bits.
+        if (base == 0)
+            for (TranslationInterp t : {TranslationInterp::linear, TranslationInterp::cubicspline}) {
+                std::vector<Vec3> fast(s.qt.size()), plain(s.qt.size());
+                const quatvk::TranslationTracks tr = s.f().translation;
+                quatvk::ops::sampleTranslationTracksWith(ctx, quatvk::ops::SlerpPath::fast, tr, s.qoff, s.qt, fast, t,
+                                                         Extrapolate::extend);
+                quatvk::ops::sampleTranslationTracksWith(ctx, quatvk::ops::SlerpPath::plain, tr, s.qoff, s.qt, plain,
+                                                         t, Extrapolate::extend);
+                CHECK(std::memcmp(fast.data(), plain.data(), fast.size() * sizeof(Vec3)) == 0);
             }
         // Exactly on the translation keys (every 11th query): linear and step give the key itself.
         for (TranslationInterp t : {TranslationInterp::linear, TranslationInterp::step}) {

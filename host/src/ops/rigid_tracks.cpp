@@ -9,6 +9,7 @@
 #include "common/checks.hpp"
 #include "common/impl_access.hpp"
 #include "common/vector_tracks.hpp"
+#include "ops/rigid_tracks.hpp"
 #include "ops/slerp_internal.hpp"
 #include "ops/tracks.hpp"
 #include "quatvk/rigid_tracks.hpp"
@@ -18,11 +19,12 @@ namespace {
 
 /// The translation channel on the device (padded view p; checked by the caller), into out.
 void runTranslations(Context::Impl& ctx, const KeyframeTracks& p, std::span<const std::uint32_t> qoff,
-                     std::span<const double> qt, std::span<Vec3> out, Interp interp, Extrapolate ex, const char* op) {
+                     std::span<const double> qt, std::span<Vec3> out, Interp interp, Extrapolate ex, const char* op,
+                     SlerpPath path = SlerpPath::automatic) {
     const std::vector<char> host = hostTracks(p, interp);
     std::vector<Quat> q4(qt.size());
     try {
-        runTracks(ctx, SlerpPath::automatic, p, qoff, qt, q4, TrackOptions{interp, ex}, nullptr, nullptr, {}, {},
+        runTracks(ctx, path, p, qoff, qt, q4, TrackOptions{interp, ex}, nullptr, nullptr, {}, {},
                   &host, true);
     } catch (const TrackRangeError& e) {  // named as the translation channel
         throw detail::trackRangeError(op, p, e.track, e.query, e.time, e.fraction);
@@ -47,6 +49,17 @@ void runTranslations(Context::Impl& ctx, const KeyframeTracks& p, std::span<cons
 }
 
 }  // namespace
+
+void sampleTranslationTracksWith(Context& ctx, SlerpPath path, const TranslationTracks& tracks,
+                                 std::span<const std::uint32_t> queryOffsets, std::span<const double> queryTimes,
+                                 std::span<Vec3> out, TranslationInterp interp, Extrapolate extrapolate) {
+    const char* op = "sampleTranslationTracks";
+    const detail::PaddedTranslations<float> p(tracks, interp == TranslationInterp::cubicspline);
+    const Interp mode = detail::asInterp(interp);
+    detail::checkTracks(op, p.view, queryOffsets, queryTimes.size(), out.size(), mode);
+    runTranslations(detail::implOf(ctx), p.view, queryOffsets, queryTimes, out, mode, extrapolate, op, path);
+}
+
 }  // namespace quatvk::ops
 
 namespace quatvk::gpu {
@@ -54,11 +67,8 @@ namespace quatvk::gpu {
 void sampleTranslationTracks(Context& ctx, const TranslationTracks& tracks, std::span<const std::uint32_t> queryOffsets,
                              std::span<const double> queryTimes, std::span<Vec3> out, TranslationInterp interp,
                              Extrapolate extrapolate) {
-    const char* op = "sampleTranslationTracks";
-    const detail::PaddedTranslations<float> p(tracks, interp == TranslationInterp::cubicspline);
-    const Interp mode = detail::asInterp(interp);
-    detail::checkTracks(op, p.view, queryOffsets, queryTimes.size(), out.size(), mode);
-    ops::runTranslations(detail::implOf(ctx), p.view, queryOffsets, queryTimes, out, mode, extrapolate, op);
+    ops::sampleTranslationTracksWith(ctx, ops::SlerpPath::automatic, tracks, queryOffsets, queryTimes, out, interp,
+                                     extrapolate);
 }
 
 void sampleRigidTracks(Context& ctx, const RigidTracks& tracks, std::span<const std::uint32_t> queryOffsets,

@@ -1,5 +1,6 @@
 """Rigid-motion tracks from Python: sample_rigid_tracks (rotation channel as sample_tracks, translation
-channel linear / step / glTF cubicspline) against closed forms, GPU vs Context("cpu"), and bad input."""
+channel linear / step / glTF cubicspline) against closed forms on the GPU and on Context("cpu"), and bad
+input (the GPU against the double reference on ragged tracks: tests/rigid_tracks_test.cpp)."""
 import numpy as np
 import pytest
 
@@ -55,31 +56,6 @@ def test_translation_modes_against_closed_forms(ctx):
     ext = quatvk.sample_rigid_tracks(ko, kt, keys, to, tt, tv, np.array([0, 1, 1]), np.array([604.0]),
                                      extrapolate="extend", ctx=ctx)
     np.testing.assert_allclose(ext[0, 4:], v[1] + 1.5 * (v[2] - v[1]), atol=1e-5)
-
-
-def test_gpu_matches_cpu_reference(gpu, cpu):
-    rng = np.random.default_rng(5)
-    nt, nq = 9, 301
-    kc = rng.integers(1, 12, nt)
-    tc = rng.integers(1, 12, nt)
-    ko = np.concatenate([[0], np.cumsum(kc)])
-    to = np.concatenate([[0], np.cumsum(tc)])
-    kt = np.concatenate([np.cumsum(rng.uniform(0.1, 1, k)) for k in kc]) + 1e5
-    tt = np.concatenate([np.cumsum(rng.uniform(0.1, 1, k)) for k in tc]) + 1e5
-    keys = rng.normal(size=(ko[-1], 4)).astype(np.float32)
-    tv = rng.uniform(-5, 5, (to[-1], 3)).astype(np.float32)
-    tin = rng.uniform(-1, 1, (to[-1], 3)).astype(np.float32)
-    tout = rng.uniform(-1, 1, (to[-1], 3)).astype(np.float32)
-    qo = np.linspace(0, nq, nt + 1).astype(np.int64)
-    qt = 1e5 + rng.uniform(-1, 13, nq)
-    for mode in ["linear", "step", "cubicspline"]:
-        kw = dict(translation_interp=mode, extrapolate="clamp")
-        if mode == "cubicspline":
-            kw.update(translation_in_tangents=tin, translation_out_tangents=tout)
-        g = quatvk.sample_rigid_tracks(ko, kt, keys, to, tt, tv, qo, qt, ctx=gpu, **kw)
-        c = quatvk.sample_rigid_tracks(ko, kt, keys, to, tt, tv, qo, qt, ctx=cpu, **kw)
-        np.testing.assert_allclose(g[:, 4:], c[:, 4:], atol=2e-6 * 5)
-        np.testing.assert_allclose(np.abs(np.sum(g[:, :4] * c[:, :4], axis=1)), 1, atol=2e-6)
 
 
 def test_bad_input(ctx):

@@ -25,9 +25,11 @@
 // Errors: the rotation channel's first, then the translation channel's; a translation error's
 // message names "translation". On error `out` is unspecified.
 //
-// Accuracy of the GPU translation against the double reference, per component: <= 2e-6 x the
-// largest |component| of the two keys around the query (cubicspline: also d x the tangents), at
-// least 2e-6 (compare::translation); extend: times max(1, |u|). Rotations: quatvk/tracks.hpp.
+// Accuracy of the GPU translation against the double reference, per component: <= 2e-6 x
+// max(1, the largest |component| of the track's keys, and for cubicspline of d x its tangents);
+// extend: times max(1, |u|) (as `quatvk sample --check` measures it). Rotations: quatvk/tracks.hpp.
+// The GPU path runs the tracks kernel once per channel (shaders/slerp_tracks.comp, VECTOR 1 for
+// translations); the rotation half of each pose is bit for bit gpu::sampleTracks' result.
 #pragma once
 
 #include <cstddef>

@@ -37,7 +37,7 @@ struct DemoOptions {
     std::string bvh;
     std::string out = "quatvk-demo";
     std::string device;
-    bool json = false, exportNpy = false;
+    bool json = false, exportNpy = false, skin = true;
 };
 
 DemoOptions parseOptions(const Args& args) {
@@ -80,6 +80,7 @@ DemoOptions parseOptions(const Args& args) {
             "NAME|INDEX");
     o.json = args.flag("json");
     o.exportNpy = args.flag("export");
+    o.skin = !args.flag("no-skin");
     // about 10^7 pose problems at most (memory: ~0.5 KB per problem); a BVH take is checked once read
     double groups = bvh ? 0 : double(o.take.performers) * (o.take.seconds * o.take.rate + 1) * double(o.take.segments);
     if (groups > 1e7)
@@ -266,13 +267,14 @@ int cmdDemo(const std::vector<std::string>& argv) {
         {"out", 0, true, "report folder, replaced on each run (default quatvk-demo)", "DIR"},
         {"json", 0, false, "print summary.json instead of the table", ""},
         {"export", 0, false, "also write the take, poses and tracks as .npy files (the CLI's layouts)", ""},
+        {"no-skin", 0, false, "leave out stage 5 (skinning a mesh per performer by LBS and DQS)", ""},
         {"device", 0, true, "Vulkan device: index or name substring (default: $QUATVK_DEVICE, else the best)",
          "NAME|INDEX"},
         {"help", 'h', false, "show this help", ""},
     };
     if (handleHelp(argv,
                    "quatvk demo [--bvh FILE] [--performers N] [--seconds S] [--segments N] [--noise MM] [--seed S] "
-                   "[--out DIR] [--json] [--export] [--device D]",
+                   "[--out DIR] [--json] [--export] [--no-skin] [--device D]",
                    specs,
                    "A motion-capture session of a crowd (built in, from the seed: ~20 rigid segments per\n"
                    "performer, 4-8 markers each, noise and occlusion) processed on the GPU in batched calls:\n"
@@ -280,7 +282,8 @@ int cmdDemo(const std::vector<std::string>& argv) {
                    "  2 resample  keyframe tracks at 30 Hz -> 240 Hz (sampleTracks SLERP, nlerp NLERP)\n"
                    "  3 joints    parent^-1 * child (inverse, multiply), Euler angles of three joints\n"
                    "  4 means     mean orientation per segment and over the crowd (meanGroups)\n"
-                   "  5 validate  every stage against the CPU reference and the ground truth\n"
+                   "  5 skin      a capsule mesh per performer, every few frames, by LBS and DQS (skin)\n"
+                   "  6 validate  every stage against the CPU reference and the ground truth\n"
                    "Prints one line per stage; writes DIR/report.html, the plots as .svg, summary.json.\n"
                    "Exit 1 if any stage is out of tolerance (vs the CPU or beyond the noise bound)."))
         return kOk;
@@ -377,6 +380,7 @@ int cmdDemo(const std::vector<std::string>& argv) {
     demo::PipelineOptions po;
     po.progress = progress;
     po.keepInputs = o.exportNpy;
+    po.skin.enabled = o.skin;
     demo::PipelineResult r = demo::runPipeline(ctx, take, po);
     info.device = ctx.device().name;
     info.deviceType = ctx.device().type;

@@ -605,7 +605,7 @@ void stageMeans(Context& ctx, const Take& take, const PipelineOptions& opt, Pipe
 /// Stage 5: the validation summary over every row.
 void stageSummary(PipelineResult& R) {
     StageRow s5;
-    s5.name = "5 validation";
+    s5.name = "6 validation";
     s5.calls = "CPU reference + truth";
     for (const auto& r : R.rows) {
         s5.items += r.items;
@@ -646,7 +646,7 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     PipelineResult R;
     R.rows = take.prepRows;
     auto progress = [&](const char* name, int done) {
-        if (opt.progress) opt.progress(name, done / 4.0);
+        if (opt.progress) opt.progress(name, done / 5.0);
     };
     warmUp(ctx);
     progress("1 poses (alignGroups)", 0);
@@ -657,8 +657,10 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     stageJoints(ctx, take, opt, R);
     progress("4 means (meanGroups)", 3);
     stageMeans(ctx, take, opt, R);
+    progress("5 skin (skin: LBS, DQS)", 4);
+    if (opt.skin.enabled) stageSkin(ctx, take, opt.skin, R);
     stageSummary(R);
-    progress("done", 4);
+    progress("done", 5);
     return R;
 }
 

@@ -9,7 +9,8 @@
 //              joints with gimbal-lock flags
 //  4 means     meanGroups: every segment over the session and one segment over the performers
 //              per frame (one call)
-//  5 validate  (part of every stage above) the CPU reference on the same inputs, compared with
+//  5 skin      a capsule mesh per performer skinned by LBS and DQS (skin), every few frames (skin_stage.hpp)
+//  6 validate  (part of every stage above) the CPU reference on the same inputs, compared with
 //              the library's tolerances; the recovery error against the ground truth, compared
 //              with the bound the marker noise explains (see truthBound in each row)
 #pragma once
@@ -25,6 +26,7 @@
 #include "quatvk/align.hpp"
 #include "quatvk/context.hpp"
 #include "quatvk/types.hpp"
+#include "skin_stage.hpp"
 #include "stage.hpp"
 #include "take.hpp"
 
@@ -41,10 +43,11 @@ struct PipelineOptions {
     bool keepInputs = false;
     /// Called at the start of every stage (name) and at its end (fraction of all stages done).
     std::function<void(std::string_view stage, double fraction)> progress;
+    SkinOptions skin;  ///< stage 5 (skin_stage.hpp)
 };
 
 struct PipelineResult {
-    std::vector<StageRow> rows;  ///< stages 1-4 (several rows per stage) and "5 validation"
+    std::vector<StageRow> rows;  ///< stages 1-5 (several rows per stage) and "6 validation"
     bool ok = true;
 
     // stage 1
@@ -78,6 +81,7 @@ struct PipelineResult {
     std::vector<std::uint32_t> meanOffsets;
     int crowdSegment = 0;
     double keyRateActual = 0;
+    SkinResult skin;  ///< stage 5
 };
 
 /// Stage 2's resampling grid: queries per track (duration x queryRate + 1) times the tracks

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "plot_skin.hpp"
 #include "qmath.hpp"
 #include "svg.hpp"
 
@@ -97,7 +98,7 @@ std::string stageTable(const PipelineResult& r) {
         std::string truth =
             s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
                              fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
-                       : (s.name.rfind("5", 0) == 0 ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
+                       : (&s == &r.rows.back() ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
         std::snprintf(b, sizeof b, "%-17s %9zu %8.1f %8.1f %7.1fx  %-17s %-37s %s\n", s.name.c_str(), s.items, s.gpuMs,
                       s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
         out += b;
@@ -403,7 +404,7 @@ std::string plotThroughput(const PipelineResult& r, const RunInfo& info, bool st
     svg::Series g{"quatvk::gpu (" + info.deviceType + " device)", {}, {}, svg::Series::Bars, kColors[0]};
     svg::Series c{"quatvk::cpu reference (double)", {}, {}, svg::Series::Bars, "#aaaaaa"};
     for (const auto& s : r.rows) {
-        if (s.name.rfind("5", 0) == 0) continue;
+        if (&s == &r.rows.back()) continue;  // the validation summary
         p.categories.push_back(s.name);
         g.y.push_back(s.gpuMs > 0 ? double(s.items) / (s.gpuMs / 1000) : NAN);
         c.y.push_back(s.cpuMs > 0 ? double(s.items) / (s.cpuMs / 1000) : NAN);
@@ -431,6 +432,8 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
         {"d_stick_figure.svg", [&](bool sa, std::string* c) { return plotFigure(take, r, sa, c); }},
         {"e_throughput.svg", [&](bool sa, std::string* c) { return plotThroughput(r, info, sa, c); }},
     };
+    if (r.skin.ran && r.skin.joint >= 0)
+        defs.push_back({"f_skinning.svg", [&](bool sa, std::string* c) { return plotSkin(take, r, sa, c); }});
     std::vector<ReportFile> files;
     files.push_back({"summary.json", summaryJson(take, r, info)});
     std::string figures;
@@ -479,7 +482,7 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
         if (s.hasTruth)
             h += "<td>" + fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
                  fmt("%.3g", s.truthMax * kDeg) + "</td><td>" + fmt("%.2g", s.truthBoundMax * kDeg) + "</td>";
-        else if (s.name.rfind("5", 0) == 0)
+        else if (&s == &r.rows.back())
             h += "<td>" + fmt("%.2f", s.worstTruthRatio) + " of the bound (worst)</td><td>-</td>";
         else h += "<td>-</td><td>-</td>";
         h += std::string("<td class=\"") + (s.ok ? "ok\">ok" : "fail\">FAIL") + "</td></tr>\n";
@@ -496,7 +499,8 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
          "the double-precision CPU reference (quatvk::cpu) on the same inputs. Max err vs CPU is held to the "
          "library's tolerances (quaternion components 2e-6, angles 4e-6 rad, SLERP 1e-6, rotations from alignGroups "
          "2e-6 rad, "
-         "from meanGroups 2e-6 rad scaled by conditioning as <code>quatvk validate</code> does). The truth error is "
+         "from meanGroups 2e-6 rad scaled by conditioning as <code>quatvk validate</code> does, skinned points "
+         "2e-6 &#215; max(1, |p|)). The truth error is "
          "the rotation angle to the ground truth; each item is held to its own bound: stage 1 "
          "7&#963;/&#8730;&#955;<sub>min</sub> "
          "of its visible markers' inertia (&#963; = the noise plus float32 rounding), stage 2 the interpolation error "
@@ -520,6 +524,8 @@ std::vector<ReportFile> buildReport(const Take& take, const PipelineResult& r, c
          "<li><b>Means</b> (<code>meanGroups</code>): the mean orientation of every segment over the session and of "
          "one segment over "
          "the crowd per frame, in one call.</li>\n"
+         "<li><b>Skinning</b> (<code>skin</code>): a capsule mesh around the skeleton moved by every performer's "
+         "poses, by linear blending and by dual quaternions, many characters per call.</li>\n"
          "<li><b>Validation</b>: every stage against the CPU reference and against the ground truth.</li>\n</ol>\n";
     h += "<h2>Reproduce a stage with the quatvk command</h2>\n<p>";
     h +=

@@ -168,7 +168,9 @@ TEST_CASE("demo cli: --bvh on the CMU takes of assimp-testmodels (01_01, Boxing_
         double rate;
     };
     for (const Want& w : {Want{kCmu, 2752, 31, 120}, Want{kBoxing, 3069, 21, 100}}) {
-        auto r = quatvk_test::runCli(std::string("demo --bvh ") + w.path + " --out rep", "", dir);
+        const bool skin = w.path == kBoxing;  // stage 5 on one of them (it adds about a second)
+        auto r = quatvk_test::runCli(std::string("demo --bvh ") + w.path + (skin ? "" : " --no-skin") + " --out rep", "",
+                                     dir);
         INFO(w.path << "\n" << r.out << r.err);
         REQUIRE(r.rc == 0);
         CHECK(r.out.find("\n0 BVH -> poses") != std::string::npos);
@@ -177,7 +179,7 @@ TEST_CASE("demo cli: --bvh on the CMU takes of assimp-testmodels (01_01, Boxing_
         CHECK(j["take"]["frames"] == w.frames);
         CHECK(j["take"]["segments"] == w.joints);
         CHECK(j["take"]["rate_hz"].get<double>() == Approx(w.rate).epsilon(1e-4));
-        CHECK(j["stages"].size() == 8);
+        CHECK(j["stages"].size() == (skin ? 10u : 8u));
         for (const auto& s : j["stages"]) CHECK(s["verdict"] == "ok");
         CHECK(fs::exists(dir + "/rep/report.html"));
     }

@@ -37,8 +37,8 @@ std::vector<std::string> entries(const std::string& dir) {
     return v;
 }
 
-const char* kStages[] = {"1 poses", "2 resample SLERP", "2 resample NLERP", "3 joints",
-                         "3 Euler", "4 means",          "5 validation"};
+const char* kStages[] = {"1 poses", "2 resample SLERP", "2 resample NLERP", "3 joints",   "3 Euler",
+                         "4 means", "5 skin LBS",       "5 skin DQS",       "6 validation"};
 
 }  // namespace
 
@@ -61,7 +61,7 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
     CHECK(html.find("<img") == std::string::npos);
     std::size_t inlineSvg = 0;
     for (std::size_t p = html.find("<svg"); p != std::string::npos; p = html.find("<svg", p + 1)) ++inlineSvg;
-    CHECK(inlineSvg == 5);
+    CHECK(inlineSvg == 6);
     for (const char* s : kStages) CHECK(html.find(std::string("<td class=\"l\">") + s) != std::string::npos);
     CHECK(html.find("quatvk align --groups") != std::string::npos);  // the reproducing commands
     std::size_t svgs = 0;
@@ -73,7 +73,7 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
         CHECK((s.find("<polyline") != std::string::npos || s.find("<path") != std::string::npos));
         CHECK(s.find("xmlns=\"http://www.w3.org/2000/svg\"") != std::string::npos);
     }
-    CHECK(svgs == 5);
+    CHECK(svgs == 6);
     if (haveXmllint()) {  // well-formed XML (report.html is written as XHTML-compatible HTML5)
         CHECK(sh("xmllint --noout '" + rep + "/report.html'") == 0);
         CHECK(sh("xmllint --noout '" + rep + "'/*.svg") == 0);
@@ -81,7 +81,7 @@ TEST_CASE("demo cli: --seconds 1 --performers 2 writes the report folder", "[cli
         WARN("xmllint not installed (Debian libxml2-utils): XML well-formedness not checked");
     }
     auto j = nlohmann::json::parse(readFile(rep + "/summary.json"));
-    REQUIRE(j["stages"].size() == 7);
+    REQUIRE(j["stages"].size() == 9);
     for (const auto& s : j["stages"]) {
         INFO(s.dump());
         CHECK(s["verdict"] == "ok");
@@ -268,16 +268,17 @@ TEST_CASE("demo cli: report.html renders in headless Chromium", "[cli][demo][bro
         "--disable-sync --no-first-run --user-data-dir='" +
         dir + "/profile'";
     std::string url = "file://" + dir + "/rep/report.html";
-    // the DOM the browser built: the five inline plots as svg elements with their lines, the table
+    // the DOM the browser built: the six inline plots as svg elements with their lines, the table
     REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags + " --dump-dom '" + url +
                "' >dom.html 2>/dev/null") == 0);
     std::string dom = readFile(dir + "/dom.html");
     std::size_t svg = 0, poly = 0;
     for (std::size_t p = dom.find("<svg"); p != std::string::npos; p = dom.find("<svg", p + 1)) ++svg;
     for (std::size_t p = dom.find("<polyline"); p != std::string::npos; p = dom.find("<polyline", p + 1)) ++poly;
-    CHECK(svg == 5);
+    CHECK(svg == 6);
     CHECK(poly >= 10);
-    CHECK(dom.find("5 validation") != std::string::npos);
+    CHECK(dom.find("6 validation") != std::string::npos);
+    CHECK(dom.find("twist sweep") != std::string::npos);  // the skinning plot
     CHECK(dom.find("</html>") != std::string::npos);
     // a screenshot: the page is drawn (not blank): a good share of pixels differ from the background
     REQUIRE(sh("cd '" + dir + "' && timeout 120 /usr/bin/chromium " + flags +

@@ -109,7 +109,7 @@ TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the t
         CHECK(row.worstCpuRatio <= 1.0);
         if (row.hasTruth) CHECK(row.truthOver == 0);
     }
-    REQUIRE(r.rows.size() == 7);
+    REQUIRE(r.rows.size() == 9);  // and stage 5's two rows, the summary last
     CHECK(r.rows[0].items == 363);
     CHECK(r.rows[1].items == r.gridQueries * 3 + few);  // 240 Hz grid per track + one fill per flagged frame
     CHECK(r.rows[3].items == 121 * 2);                  // 2 joints per frame

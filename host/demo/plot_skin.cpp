@@ -43,7 +43,7 @@ std::string plotSkin(const Take& take, const PipelineResult& r, bool standalone,
     s.x = {"twist angle", "deg"};
     s.y = {"relative to rest", ""};
     s.x.lo = 0, s.x.hi = 180;
-    s.y.lo = 0, s.y.hi = 1.5;  // room for the legend above the lines
+    s.y.lo = 0, s.y.hi = 1.3;  // room for the legend above the lines
     s.legendBottom = false;
     std::vector<double> deg, theory;
     for (double a : k.sweepAngle) {
@@ -54,13 +54,10 @@ std::string plotSkin(const Take& take, const PipelineResult& r, bool standalone,
     svg::Series th{"theory: LBS ring = cos(twist / 2)", deg, theory, svg::Series::Line, "#999999", "4,3", 1.2};
     svg::Series ls{"LBS ring radius", deg, k.sweepLbs, svg::Series::Line, "#d62728", "", 1.8};
     svg::Series ds{"DQS ring radius", deg, k.sweepDqs, svg::Series::Line, "#1f77b4", "", 1.8};
-    svg::Series lv{"LBS volume of the " + (k.joint >= 0 ? sk.names[std::size_t(k.joint)] : std::string("child")),
-                   deg, k.sweepLbsVol, svg::Series::Line, "#d62728", "2,2", 1.2};
-    svg::Series dv{"DQS volume", deg, k.sweepDqsVol, svg::Series::Line, "#1f77b4", "2,2", 1.2};
     svg::Series pts{"the take's characters (LBS ring)", {}, {}, svg::Series::Markers, "#ff7f0e", "", 1.6};
     const std::size_t n = k.allTwist.size(), step = n > 600 ? (n + 599) / 600 : 1;  // at most ~600 dots
     for (std::size_t i = 0; i < n; i += step) pts.x.push_back(k.allTwist[i] * kDeg), pts.y.push_back(k.allLbs[i]);
-    s.series = {th, lv, dv, ls, ds, pts};
+    s.series = {th, ls, ds, pts};
     if (caption) {
         *caption = "(f) Skinning a capsule mesh (" + std::to_string(k.vertices) + " vertices, " +
                    std::to_string(k.influences) + " influences weighted by distance) with every performer's poses (" +
@@ -70,7 +67,8 @@ std::string plotSkin(const Take& take, const PipelineResult& r, bool standalone,
                    "). Left: over performer 1's take (twist up to " + fmt("%.0f", k.maxTwist * kDeg) +
                    " deg): LBS shrinks the ring wherever the joint turns, never below the bound the bones' angle "
                    "sets; DQS keeps it. Right: the rest pose with the child segment twisted about its bone: LBS "
-                   "collapses the ring to a point at 180 deg (the candy wrapper) and loses volume, DQS keeps both.";
+                   "collapses the ring to a point at 180 deg (the candy wrapper), DQS keeps its radius, and with it the "
+                   "area of the cross-section (the volume near the joint).";
     }
     return svg::document({t, s}, 620, 380, "", standalone);
 }

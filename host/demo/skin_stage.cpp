@@ -166,6 +166,14 @@ double meshVolume(const SkinMesh& m, std::size_t t0, std::size_t t1, const Vec3*
     return v / 6;
 }
 
+double lbsLow(double w, double angle) {
+    return std::sqrt(std::max(0.0, w * w + (1 - w) * (1 - w) + 2 * w * (1 - w) * std::cos(angle)));
+}
+
+double ringAllowance(double pmax, double rest) {
+    return 2 * std::sqrt(3.0) * kSkinRelTol * std::max(1.0, pmax) / rest + 1e-5;
+}
+
 double ringRadius(const Vec3* ring, std::size_t n) {
     Vec3d c{0, 0, 0};
     for (std::size_t j = 0; j < n; ++j) c = vadd(c, toVd(ring[j]));
@@ -225,12 +233,6 @@ void relativeAngles(const Quatd& parent, const Quatd& child, const Vec3d& axis, 
     angle = 2 * std::atan2(std::sqrt(r.x * r.x + r.y * r.y + r.z * r.z), r.w);
 }
 
-/// LBS's ring radius at a joint whose two bones' rotations are `angle` apart, the ring weighted
-/// w on one: the least over directions in the ring (exact for a pure twist).
-double lbsLow(double w, double angle) {
-    return std::sqrt(std::max(0.0, w * w + (1 - w) * (1 - w) + 2 * w * (1 - w) * std::cos(angle)));
-}
-
 double relErr(const Vec3& a, const Vec3d& b) {
     const double n = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
     return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z)}) / std::max(1.0, n);
@@ -254,10 +256,12 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
     out.vertices = V, out.influences = K, out.bones = S;
     // frames: performer 1 every stride1-th frame (a third of the budget: the plot's curve), the others
     // every stride-th, each stride the smallest that keeps its characters x V within its share
+    // (and at most opt.maxRate frames per second)
+    const double minStride = opt.maxRate > 0 ? std::round(take.rate / opt.maxRate) : 1;
     auto strideFor = [&](double performers, double share) {
         const double all = performers * double(F) * double(V);
-        const std::size_t k = all <= share ? 1 : std::size_t(std::ceil(all / std::max(share, 1.0)));
-        return std::min(k, std::max<std::size_t>(F, 1));
+        const double k = std::max({1.0, minStride, std::ceil(all / std::max(share, 1.0))});
+        return k >= double(std::max<std::size_t>(F, 1)) ? std::max<std::size_t>(F, 1) : std::size_t(k);
     };
     const std::size_t stride1 = strideFor(1, P > 1 ? opt.budget / 3 : opt.budget);
     const std::size_t stride = P > 1 ? strideFor(double(P - 1), opt.budget * 2 / 3) : stride1;
@@ -305,9 +309,6 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
             if (mesh.boneIndex[r0 * K + k] == std::uint32_t(J)) out.ringWeight += mesh.boneWeight[r0 * K + k];
     }
     const Vec3d axisJ = J >= 0 ? unit(sk.bone[std::size_t(J)]) : Vec3d{0, 0, 1};
-    const std::size_t volT0 = J >= 0 ? mesh.segmentTriangles[std::size_t(J)] : 0,
-                      volT1 = J >= 0 ? mesh.segmentTriangles[std::size_t(J) + 1] : 0;
-    const double restVolume = meshVolume(mesh, volT0, volT1, mesh.vertices.data());
 
     // the rig, in float (GPU) and double (CPU reference on the same values)
     const SkinRig rig{mesh.vertices, mesh.boneIndex, mesh.boneWeight, K, S};
@@ -406,9 +407,7 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
                 ratio[m] = ringRadius(ring, mesh.ringSize) / out.ringRest;
                 for (std::size_t j = 0; j < mesh.ringSize; ++j) pmax = std::max(pmax, vnorm(oc[m][c * V + r0 + j]));
             }
-            // the GPU's tolerance carried to the radius (a centroid and a distance, each point within
-            // sqrt(3) kSkinRelTol max(1, |p|)), and the float32 rounding of the rest ring
-            const double eps = 2 * std::sqrt(3.0) * kSkinRelTol * pmax / out.ringRest + 1e-5;
+            const double eps = ringAllowance(pmax, out.ringRest);
             const bool sweep = ch >= takeChars;
             const double lo = charLow[c];
             const double devL = sweep ? std::fabs(ratio[0] - lo) : std::max({lo - ratio[0], ratio[0] - 1, 0.0});
@@ -438,8 +437,6 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
                 out.sweepAngle.push_back(charTwist[c]);
                 out.sweepLbs.push_back(ratio[0]);
                 out.sweepDqs.push_back(ratio[1]);
-                out.sweepLbsVol.push_back(meshVolume(mesh, volT0, volT1, og[0].data() + c * V) / restVolume);
-                out.sweepDqsVol.push_back(meshVolume(mesh, volT0, volT1, og[1].data() + c * V) / restVolume);
             }
         }
     }

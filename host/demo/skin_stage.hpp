@@ -65,10 +65,21 @@ double meshVolume(const SkinMesh& mesh, std::size_t t0, std::size_t t1, const Ve
 /// The ring radius measure: the mean distance of ring points from their centroid.
 double ringRadius(const Vec3* ring, std::size_t n);
 
+/// LBS's ring radius (relative to rest) at a joint whose two bones' rotations are `angle` apart,
+/// the ring weighted w and 1 - w on them: the least over the ring's directions, which all take it
+/// where the rotation between the bones is a pure twist about the ring's axis.
+double lbsLow(double w, double angle);
+
+/// What a ring radius (relative to rest) may be off by: the GPU's tolerance carried to it (a
+/// centroid and a distance, each point within sqrt(3) kSkinRelTol max(1, |p|); pmax: the largest
+/// |p| on the ring), and 1e-5 for the float32 rounding of the rest ring.
+double ringAllowance(double pmax, double restRadius);
+
 struct SkinOptions {
     bool enabled = true;
     /// characters x vertices at most for the take (the sweep comes on top); sets the frame strides.
     double budget = 2.5e6;
+    double maxRate = 30;  ///< frames per second at most (0: every frame)
     std::size_t around = 12;
     double spacing = 1.2;
 };
@@ -87,7 +98,7 @@ struct SkinResult {
     // every skinned character of the take (for the scatter): |twist|, LBS ring
     std::vector<double> allTwist, allLbs;
     // the sweep
-    std::vector<double> sweepAngle, sweepLbs, sweepDqs, sweepLbsVol, sweepDqsVol;
+    std::vector<double> sweepAngle, sweepLbs, sweepDqs;
     double lbsRingMin = 1, dqsRingDev = 0;  ///< over the take's characters
     std::size_t ringFailures = 0;
 };

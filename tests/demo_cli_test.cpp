@@ -184,6 +184,17 @@ TEST_CASE("demo cli: --export writes .npy files that the quatvk commands in the 
     auto m = runCli("mean --groups -i mean_in.npy -o again_means.csv", "", rep);
     CHECK(m.rc == 0);
     CHECK(quatvk_test::numbers(readFile(rep + "/again_means.csv")).size() == 4 * (3 + 61));
+    // stage 5 through `quatvk skin`, as the report gives it: a point per vertex per character
+    const std::string html = readFile(rep + "/report.html"), skin = "quatvk skin --vertices";
+    const std::size_t at = html.find(skin);
+    REQUIRE(at != std::string::npos);
+    std::string cmd = html.substr(at + 7, html.find('\n', at) - at - 7);
+    cmd.replace(cmd.find("skin_lbs.npy"), 12, "again_skin.csv");
+    auto k = runCli(cmd, "", rep);
+    INFO(cmd << "\n" << k.err);
+    REQUIRE(k.rc == 0);
+    const std::size_t points = j["stages"][6]["items"];
+    CHECK(quatvk_test::numbers(readFile(rep + "/again_skin.csv")).size() == 3 * points);
 }
 
 namespace {

@@ -245,6 +245,12 @@ void exportNpy(const fs::path& dir, const demo::Take& take, const demo::Pipeline
             o[0] = float(m), o[1] = q.x, o[2] = q.y, o[3] = q.z, o[4] = q.w;
         }
     put("mean_in.npy", r.meanIn.size(), 5, v);
+    if (const demo::SkinResult& k = r.skin; k.ran) {  // stage 5: the rig and every character's bone transforms
+        put("skin_vertices.npy", k.vertices, 3, k.rigVertices);
+        put("skin_indices.npy", k.vertices, k.influences, k.rigIndices);
+        put("skin_weights.npy", k.vertices, k.influences, k.rigWeights);
+        put("skin_transforms.npy", k.characters * k.bones, 7, k.transforms);
+    }
 }
 
 }  // namespace

@@ -658,7 +658,9 @@ PipelineResult runPipeline(Context& ctx, const Take& take, const PipelineOptions
     progress("4 means (meanGroups)", 3);
     stageMeans(ctx, take, opt, R);
     progress("5 skin (skin: LBS, DQS)", 4);
-    if (opt.skin.enabled) stageSkin(ctx, take, opt.skin, R);
+    SkinOptions so = opt.skin;
+    so.keepInputs = so.keepInputs || opt.keepInputs;
+    if (so.enabled) stageSkin(ctx, take, so, R);
     stageSummary(R);
     progress("done", 5);
     return R;

@@ -107,7 +107,10 @@ std::string stageTable(const PipelineResult& r) {
 }
 
 std::vector<std::pair<std::string, std::string>> reproduceCommands(const PipelineResult& r) {
-    return {
+    const std::string skin = "quatvk skin --vertices skin_vertices.npy --indices skin_indices.npy --weights "
+                             "skin_weights.npy --transforms skin_transforms.npy --bones " +
+                             std::to_string(r.skin.bones) + " --method ";
+    std::vector<std::pair<std::string, std::string>> v = {
         {"1 poses",
          "quatvk align --groups --src markers_src.npy --dst markers_dst.npy --weights marker_weights.npy -o poses.npy"},
         {"2 resample SLERP", "quatvk slerp --tracks --keys keys.npy --times queries.npy --clamp -o tracks_slerp.npy"},
@@ -116,6 +119,11 @@ std::vector<std::pair<std::string, std::string>> reproduceCommands(const Pipelin
         {"3 Euler", "quatvk convert --from quat --to euler --seq " + r.eulerSeq + " -i euler_in.npy -o euler.npy"},
         {"4 means", "quatvk mean --groups -i mean_in.npy -o means.npy"},
     };
+    if (r.skin.ran) {
+        v.push_back({"5 skin LBS", skin + "lbs -o skin_lbs.npy"});
+        v.push_back({"5 skin DQS", skin + "dqs -o skin_dqs.npy"});
+    }
+    return v;
 }
 
 namespace {

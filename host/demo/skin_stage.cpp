@@ -328,6 +328,11 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
         gpu::skin(ctx, SkinMethod::dualQuaternion, small, t, o);
     }
 
+    if (opt.keepInputs) {
+        for (const Vec3& v : mesh.vertices) out.rigVertices.insert(out.rigVertices.end(), {v.x, v.y, v.z});
+        out.rigIndices.assign(mesh.boneIndex.begin(), mesh.boneIndex.end());
+        out.rigWeights = mesh.boneWeight;
+    }
     StageRow rl, rd;
     rl.name = "5 skin LBS";
     rd.name = "5 skin DQS";
@@ -379,6 +384,7 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
                 charLow[c] = lbsLow(out.ringWeight, th);
             }
         }
+        if (opt.keepInputs) out.transforms.insert(out.transforms.end(), tf.begin(), tf.end());
         td.assign(tf.begin(), tf.end());
         for (int m = 0; m < 2; ++m) {
             const SkinMethod sm = m == 0 ? SkinMethod::linear : SkinMethod::dualQuaternion;

@@ -80,6 +80,7 @@ struct SkinOptions {
     /// characters x vertices at most for the take (the sweep comes on top); sets the frame strides.
     double budget = 2.5e6;
     double maxRate = 30;  ///< frames per second at most (0: every frame)
+    bool keepInputs = false;  ///< keep the rig and the transforms in the result (for --export)
     std::size_t around = 12;
     double spacing = 1.2;
 };
@@ -101,6 +102,8 @@ struct SkinResult {
     std::vector<double> sweepAngle, sweepLbs, sweepDqs;
     double lbsRingMin = 1, dqsRingDev = 0;  ///< over the take's characters
     std::size_t ringFailures = 0;
+    // with SkinOptions::keepInputs: the rig (V x 3, V x K, V x K) and the transforms (C x B x 7)
+    std::vector<float> rigVertices, rigIndices, rigWeights, transforms;
 };
 
 /// Runs the stage on R's stage-1 poses and stage-2 fills; appends its rows to R.rows, fills R.skin.

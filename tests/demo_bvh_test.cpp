@@ -169,8 +169,8 @@ TEST_CASE("demo cli: --bvh on the CMU takes of assimp-testmodels (01_01, Boxing_
     };
     for (const Want& w : {Want{kCmu, 2752, 31, 120}, Want{kBoxing, 3069, 21, 100}}) {
         const bool skin = w.path == kBoxing;  // stage 5 on one of them (it adds about a second)
-        auto r = quatvk_test::runCli(std::string("demo --bvh ") + w.path + (skin ? "" : " --no-skin") + " --out rep", "",
-                                     dir);
+        const std::string cmd = std::string("demo --bvh ") + w.path + (skin ? "" : " --no-skin") + " --out rep";
+        auto r = quatvk_test::runCli(cmd, "", dir);
         INFO(w.path << "\n" << r.out << r.err);
         REQUIRE(r.rc == 0);
         CHECK(r.out.find("\n0 BVH -> poses") != std::string::npos);

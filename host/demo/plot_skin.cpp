@@ -62,13 +62,14 @@ std::string plotSkin(const Take& take, const PipelineResult& r, bool standalone,
         *caption = "(f) Skinning a capsule mesh (" + std::to_string(k.vertices) + " vertices, " +
                    std::to_string(k.influences) + " influences weighted by distance) with every performer's poses (" +
                    std::to_string(k.characters) + " characters: performer 1 at " + std::to_string(k.framesSkinned1) +
-                   " frames, the others at " + std::to_string(k.framesSkinned) + " each, and the sweep), LBS and DQS on the GPU. The radius of the mesh ring on the " + joint +
+                   " frames, the others at " + std::to_string(k.framesSkinned) +
+                   " each, and the sweep), LBS and DQS on the GPU. The radius of the mesh ring on the " + joint +
                    " joint relative to its rest radius (ring weights " + fmt("%.2f", w) + "/" + fmt("%.2f", 1 - w) +
                    "). Left: over performer 1's take (twist up to " + fmt("%.0f", k.maxTwist * kDeg) +
                    " deg): LBS shrinks the ring wherever the joint turns, never below the bound the bones' angle "
                    "sets; DQS keeps it. Right: the rest pose with the child segment twisted about its bone: LBS "
-                   "collapses the ring to a point at 180 deg (the candy wrapper), DQS keeps its radius, and with it the "
-                   "area of the cross-section (the volume near the joint).";
+                   "collapses the ring to a point at 180 deg (the candy wrapper), DQS keeps its radius, and with it "
+                   "the area of the cross-section (the volume near the joint).";
     }
     return svg::document({t, s}, 620, 380, "", standalone);
 }

@@ -60,7 +60,8 @@ SkinMesh buildSkinMesh(const Skeleton& sk, std::size_t around, double spacing) {
         }
         const std::size_t first = pts.size() + 1 + levels.size() * M;  // the ring on the joint (u = 0)
         const std::size_t rings = L > 0 ? std::max<std::size_t>(3, std::size_t(std::ceil(L / (spacing * r))) + 1) : 1;
-        for (std::size_t i = 0; i < rings; ++i) levels.push_back({rings > 1 ? L * double(i) / double(rings - 1) : 0, r});
+        for (std::size_t i = 0; i < rings; ++i)
+            levels.push_back({rings > 1 ? L * double(i) / double(rings - 1) : 0, r});
         for (int k = 1; k <= capLevels; ++k) {
             const double phi = kPi / 2 * k / (capLevels + 1);
             levels.push_back({L + r * std::sin(phi), r * std::cos(phi)});
@@ -70,7 +71,8 @@ SkinMesh buildSkinMesh(const Skeleton& sk, std::size_t around, double spacing) {
         for (const auto& [u, rho] : levels)
             for (std::size_t j = 0; j < M; ++j) {
                 const double al = 2 * kPi * double(j) / double(M);
-                pts.push_back(vadd(vadd(c, vscale(a, u)), vadd(vscale(e1, rho * std::cos(al)), vscale(e2, rho * std::sin(al)))));
+                const Vec3d around = vadd(vscale(e1, rho * std::cos(al)), vscale(e2, rho * std::sin(al)));
+                pts.push_back(vadd(vadd(c, vscale(a, u)), around));
             }
         pts.push_back(vadd(c, vscale(a, L + r)));
         owner.resize(pts.size(), std::uint32_t(s));
@@ -463,7 +465,8 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
     };
     std::string who = "performer 1: " + std::to_string(n1) + " frames (" + nth(stride1) + " frame)";
     if (P > 1)
-        who += (P == 2 ? std::string(", performer 2: ") : ", performers 2-" + std::to_string(P) + ": ") + std::to_string(frames.size()) + " frames each (" +
+        who += (P == 2 ? std::string(", performer 2: ") : ", performers 2-" + std::to_string(P) + ": ") +
+               std::to_string(frames.size()) + " frames each (" +
                nth(stride) + " frame)";
     char b[500];
     std::snprintf(b, sizeof b,

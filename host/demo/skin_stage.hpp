@@ -8,8 +8,9 @@
 //    inverse bind: q = the pose's rotation, t = t_pose - R restJoint.
 //  - A character is one (performer, frame). The stage skins every frameStride1-th frame of
 //    performer 1 and every frameStride-th of the others, each stride the smallest that keeps its
-//    characters x vertices within its share of the budget (a third, two thirds), and a twist sweep: the rest pose with the measured joint's child segment turned about its own bone
-//    by 0..180 degrees.
+//    characters x vertices within its share of the budget (a third, two thirds) and at most
+//    SkinOptions::maxRate frames a second; and a twist sweep: the rest pose with the measured
+//    joint's child segment turned about its own bone by 0..180 degrees.
 //  - Checks: every skinned point within kSkinRelTol x max(1, |p|) of the CPU reference; at the
 //    measured joint (a joint between two collinear bones whose parent has no other child, the one
 //    that twists most in performer 1's take), the radius of the mesh ring on the joint relative

@@ -71,8 +71,8 @@ SkinMesh buildSkinMesh(const Skeleton& sk, std::size_t around, double spacing) {
         for (const auto& [u, rho] : levels)
             for (std::size_t j = 0; j < M; ++j) {
                 const double al = 2 * kPi * double(j) / double(M);
-                const Vec3d around = vadd(vscale(e1, rho * std::cos(al)), vscale(e2, rho * std::sin(al)));
-                pts.push_back(vadd(vadd(c, vscale(a, u)), around));
+                const Vec3d out = vadd(vscale(e1, rho * std::cos(al)), vscale(e2, rho * std::sin(al)));
+                pts.push_back(vadd(vadd(c, vscale(a, u)), out));
             }
         pts.push_back(vadd(c, vscale(a, L + r)));
         owner.resize(pts.size(), std::uint32_t(s));

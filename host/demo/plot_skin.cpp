@@ -1,5 +1,6 @@
 #include "plot_skin.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -37,6 +38,13 @@ std::string plotSkin(const Take& take, const PipelineResult& r, bool standalone,
     svg::Series lt{"LBS (linear blend)", k.time, k.lbsRing, svg::Series::Line, "#d62728", "", 1.6};
     svg::Series dt{"DQS (dual quaternion)", k.time, k.dqsRing, svg::Series::Line, "#1f77b4", "", 1.6};
     t.series = {low, lt, dt};
+    {  // the curves in the upper part, the legend below them
+        double lo = 1;
+        for (const auto* v : {&k.lbsLow, &k.lbsRing, &k.dqsRing})
+            for (double x : *v) lo = std::isfinite(x) ? std::min(lo, x) : lo;
+        const double span = std::max(1 - lo, 1e-3);
+        t.y.lo = lo - 0.6 * span, t.y.hi = 1 + 0.1 * span;
+    }
     // right: the twist sweep, with the take's characters as dots
     svg::Plot s;
     s.title = "twist sweep at the " + joint + " joint (rest pose, child turned)";

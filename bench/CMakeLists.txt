@@ -13,7 +13,7 @@ add_custom_target(quatvk_git_commit
 # element-wise cases from the catalog host/src/catalog/elementwise.def).
 add_library(quatvk_bench_lib STATIC lib/runner.cpp lib/fixed_costs.cpp lib/report.cpp lib/svg.cpp lib/cases.cpp
             lib/cases_elementwise.cpp lib/cases_slerp.cpp lib/cases_align.cpp lib/cases_ransac.cpp
-            lib/cases_align_irls.cpp lib/cases_skin.cpp git_commit.cpp)
+            lib/cases_align_irls.cpp lib/cases_skin.cpp lib/cases_pose.cpp git_commit.cpp)
 add_dependencies(quatvk_bench_lib quatvk_git_commit)
 target_include_directories(quatvk_bench_lib PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated
                            ${CMAKE_SOURCE_DIR}/host/src ${CMAKE_SOURCE_DIR})  # the catalog, shaders/ops.h

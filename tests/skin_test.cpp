@@ -359,3 +359,38 @@ TEST_CASE("skin: bad input is InvalidArgument naming the argument and the row (G
                       Catch::Contains("`vertices[1]` for character 0 has a zero real part"));
     CHECK_NOTHROW(gpu::skin(ctx, SkinMethod::linear, z.rig(), zt, zo));
 }
+
+TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail, of a later character, is named "
+          "(every context)",
+          "[gpu][skin]") {
+    // K = 3, B = 3: every vertex on bone 0 but one, on bones 1 and 2 with weights 0.5 each. Character 0:
+    // identity bones; character 1: bones 1 and 2 are 180 degrees about x and about -x (each
+    // orthogonal to bone 0: not flipped), so that vertex's blend cancels for character 1 only.
+    const std::size_t nv = 4099;
+    const std::vector<float> t = {0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0,
+                                  0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 0};
+    for (std::size_t bad : {std::size_t(2050), nv - 1}) {
+        Rig r;
+        r.k = 3;
+        r.b = 3;
+        for (std::size_t i = 0; i < nv; ++i) {
+            r.v.push_back({float(i % 7), 1, -2});
+            r.idx.insert(r.idx.end(), {0, 1, 2});
+            if (i == bad) r.w.insert(r.w.end(), {0, 0.5f, 0.5f});
+            else r.w.insert(r.w.end(), {1, 0, 0});
+        }
+        for (const auto& named : quatvk_test::contextMatrix()) {
+            INFO(bad << " " << named.name);
+            Context ctx = quatvk_test::makeContext(named.options);
+            std::vector<Vec3> out(2 * nv);
+            CHECK_THROWS_WITH(gpu::skin(ctx, SkinMethod::dualQuaternion, r.rig(), t, out),
+                              Catch::Contains("`vertices[" + std::to_string(bad) +
+                                              "]` for character 1 has a zero real part"));
+            // the same context again with character 0 alone: no flag left over from the failed call
+            std::vector<Vec3> one(nv);
+            REQUIRE_NOTHROW(gpu::skin(ctx, SkinMethod::dualQuaternion, r.rig(), std::span(t).first(21), one));
+            CHECK(one[bad].x == float(bad % 7));
+            CHECK(one[bad].z == -2.0f);
+        }
+    }
+}

@@ -14,6 +14,9 @@ namespace quatvk::bench {
 std::vector<std::string> elementwiseOps();
 /// n items of an element-wise operation of the catalog (false: op is no catalog row).
 bool elementwiseCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
+/// The benched pose rows: pose_apply, pose_compose, pose_to_exp_coords, pose_from_exp_coords
+/// (cases_pose.cpp; false: op is none of them).
+bool poseCase(const std::string& op, Context& ctx, std::size_t n, Case& out);
 
 /// slerp, nlerp, tracks, tracks_step, tracks_cubicspline, tracks_spline.
 const std::vector<std::string>& slerpOps();

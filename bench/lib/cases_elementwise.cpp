@@ -411,7 +411,7 @@ bool elementwiseCase(const std::string& op, Context& ctx, std::size_t n, Case& o
     const catalog::Entry* e = catalog::find(op);
     if (!e || !e->bench) return false;
     if (std::optional<Case> c = ownCase(op, ctx, n)) out = std::move(*c);
-    else out = genericCase(*e, ctx, n);
+    else if (!poseCase(op, ctx, n, out)) out = genericCase(*e, ctx, n);
     return true;
 }
 

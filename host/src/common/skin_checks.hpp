@@ -3,11 +3,14 @@
 // the message style of common/checks.hpp. Internal.
 #pragma once
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
+#include <type_traits>
 
 #include "common/checks.hpp"
 #include "quatvk/skin.hpp"
@@ -50,6 +53,47 @@ std::size_t checkSkinSizes(const char* op, const SkinRigT<T>& rig, std::size_t t
     return c;
 }
 
+/// Whether every vertex is finite and every influence row has its indices below B and its weights
+/// summing (in double, as below) to 1 within kSkinWeightSumTol: one pass without branches, so
+/// that the call with good input pays for no more (a NaN or infinite weight makes its sum fail).
+/// Where it fails, checkSkinValues's loops find and name the first bad value.
+template <class T, std::size_t K> bool skinRowsPass(const SkinRigT<T>& rig) {
+    using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+    constexpr Bits kAbs = ~Bits(0) >> 1, kExp = sizeof(T) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
+    const std::size_t V = rig.vertices.size(), B = rig.bones;
+    Bits top = 0;
+    for (const Vec3T<T>& v : rig.vertices)
+        top = std::max({top, Bits(std::bit_cast<Bits>(v.x) & kAbs), Bits(std::bit_cast<Bits>(v.y) & kAbs),
+                        Bits(std::bit_cast<Bits>(v.z) & kAbs)});
+    const std::uint32_t* idx = rig.boneIndex.data();
+    const T* w = rig.boneWeight.data();
+    std::uint32_t bmax = 0;
+    bool ok = true;
+    for (std::size_t i = 0; i < V; ++i) {
+        double sum = 0;
+        for (std::size_t k = 0; k < K; ++k) {
+            bmax = std::max(bmax, idx[i * K + k]);
+            sum += double(w[i * K + k]);
+        }
+        ok &= std::fabs(sum - 1.0) <= kSkinWeightSumTol;
+    }
+    return ok && top < kExp && (V == 0 || bmax < B);
+}
+
+template <class T> bool skinRowsPass(const SkinRigT<T>& rig) {
+    switch (rig.influences) {
+        case 1: return skinRowsPass<T, 1>(rig);
+        case 2: return skinRowsPass<T, 2>(rig);
+        case 3: return skinRowsPass<T, 3>(rig);
+        case 4: return skinRowsPass<T, 4>(rig);
+        case 5: return skinRowsPass<T, 5>(rig);
+        case 6: return skinRowsPass<T, 6>(rig);
+        case 7: return skinRowsPass<T, 7>(rig);
+        case 8: return skinRowsPass<T, 8>(rig);
+        default: return false;
+    }
+}
+
 /// Every value of a skinning call: transforms, vertices, then the influences row by row.
 template <class T>
 void checkSkinValues(const char* op, const SkinRigT<T>& rig, std::span<const T> transforms,
@@ -69,6 +113,7 @@ void checkSkinValues(const char* op, const SkinRigT<T>& rig, std::span<const T> 
                                  ")");
         }
     }
+    if (skinRowsPass(rig)) return;
     for (std::size_t i = 0; i < rig.vertices.size(); ++i) {
         const Vec3T<T>& v = rig.vertices[i];
         if (!(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)))

@@ -11,8 +11,9 @@
 // n is a multiple of 4 except in the one padded group of a chunk's last n % 4 vertices.
 // Bindings, in order:
 //   0: vertices (texels), 1: bone indices (texels, uint bits), 2: weights (texels),
-//   3: the bones of the call's group of characters (texels: 3 per bone [R | t] rows, or 2 per bone
-//      real, dual), the character's first at texel pc.bone, 4: out (4 Vec3 per invocation),
+//   3: the bones of the call's group of characters (2 texels a bone: the unit quaternion and
+//      (t, 0), or the real and dual parts), the character's first at texel pc.bone,
+//   4: out (4 Vec3 per invocation),
 //   5: flag: this dispatch's word, ORed with 1 where a skinned point of the first n is not finite
 //      (a dual-quaternion blend with a zero real part writes NaN; large inputs overflow float32).
 #define QVK_FAST 1
@@ -40,13 +41,16 @@ bool bad3(vec3 v) {
     return max(max(a.x, a.y), a.z) >= 0x7f800000u;
 }
 
+// Linear blend: sum w_k (R_k v + t_k), R_k v as q_k v q_k* (2 texels a bone where the 3 x 4 matrix
+// takes 3: on lavapipe a texel load costs more than the rotation's arithmetic).
 vec3 skinLbs(vec3 v, uint f0, float iv[32], float wv[32]) {
     vec3 p = vec3(0.0);
     for (uint k = 0u; k < K; ++k) {
-        uint b = pc.bone + 3u * floatBitsToUint(iv[f0 + k]);
+        uint b = pc.bone + 2u * floatBitsToUint(iv[f0 + k]);
         float w = wv[f0 + k];
-        vec4 r0 = inB(b), r1 = inB(b + 1u), r2 = inB(b + 2u);
-        p += w * vec3(dot(r0.xyz, v) + r0.w, dot(r1.xyz, v) + r1.w, dot(r2.xyz, v) + r2.w);
+        vec4 q = inB(b), t = inB(b + 1u);
+        vec3 u = 2.0 * cross(q.xyz, v);
+        p += w * (v + q.w * u + cross(q.xyz, u) + t.xyz);
     }
     return p;
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "bench_lib.hpp"
+#include "lib/cases.hpp"
 #include "catalog/catalog.hpp"
 #include "hostpath/policy.hpp"
 #include "ops/elementwise.hpp"
@@ -17,9 +18,6 @@
 
 using namespace quatvk;
 
-namespace quatvk::bench {
-double bytesPerItem(const std::string& op);  // bench/lib/cases.hpp
-}
 
 TEST_CASE("catalog: one row per shader op id, each with its own kernels, in the CMake order") {
     REQUIRE(catalog::kCount == std::size_t(QVK_OP_COUNT));
@@ -82,6 +80,25 @@ TEST_CASE("catalog: the bench times the catalog rows marked bench, first, in cat
     CHECK(bench::bytesPerItem("rotate") == 40);
     CHECK(bench::bytesPerItem("to_matrix") == 52);
     CHECK(bench::bytesPerItem("from_euler") == 28);
+}
+
+TEST_CASE("catalog: the bench's pose rows hold the catalog's tolerance, with a one-thread baseline", "[gpu][bench]") {
+    const std::pair<const char*, const char*> rows[] = {{"pose_apply", "glm"},
+                                                        {"pose_compose", "glm"},
+                                                        {"pose_to_exp_coords", "plain_loop"},
+                                                        {"pose_from_exp_coords", "plain_loop"}};
+    for (const auto& [op, loop] : rows) {
+        INFO(op);
+        bench::Case c = bench::makeCase(op, quatvk_test::gpu(), 1027);
+        const bench::CheckResult r = c.check();
+        CHECK(r.tol == catalog::find(op)->tolerance);
+        CHECK(r.worst <= r.tol);
+        REQUIRE(c.baselines.size() == 2);
+        CHECK(c.baselines[0].first == "cpu_ref");
+        CHECK(c.baselines[1].first == loop);
+        CHECK(c.bytes == bench::bytesPerItem(op) * 1027);
+        for (const auto& b : c.baselines) b.second();
+    }
 }
 
 TEST_CASE("catalog: every row has its validation row, held to the catalog's tolerance", "[gpu][validate]") {

@@ -147,33 +147,6 @@ TEST_CASE("cli: bench runs the track sampler modes and rotation splines, checked
     CHECK(backends.size() == 3);  // --no-fixed: no fixed-cost records
 }
 
-TEST_CASE("cli: bench runs the pose rows (apply, compose, exp coordinates both ways), checked, with their baselines",
-          "[cli][bench]") {
-    (void)quatvk_test::gpu();  // no device: exit 77 (skipped), never a pass
-    const std::string dir = tempDir("bench_pose");
-    const std::string json = dir + "/p.json";
-    auto r = runCli("bench --quick --ops pose_apply,pose_compose,pose_to_exp_coords,pose_from_exp_coords --sizes 1027 "
-                    "--no-fixed --json " + json);
-    INFO(r.err);
-    REQUIRE(r.rc == 0);
-    CHECK_THAT(r.out, Catch::Contains("check: transformed points (relative) max error"));
-    CHECK_THAT(r.out, Catch::Contains("check: exponential coordinates max error"));
-    auto j = nlohmann::json::parse(quatvk_test::readFile(json));
-    std::map<std::string, std::set<std::string>> backends;
-    for (const auto& rec : j["results"]) {
-        INFO(rec.dump());
-        CHECK(rec["n"] == 1027);
-        CHECK(rec["wall_ms"].is_number());
-        backends[rec["op"].get<std::string>()].insert(rec["backend"].get<std::string>());
-    }
-    const std::set<std::string> glm = {"gpu", "cpu_ref", "glm"}, loop = {"gpu", "cpu_ref", "plain_loop"};
-    CHECK(backends["pose_apply"] == glm);
-    CHECK(backends["pose_compose"] == glm);
-    CHECK(backends["pose_to_exp_coords"] == loop);
-    CHECK(backends["pose_from_exp_coords"] == loop);
-    CHECK(backends.size() == 4);
-}
-
 namespace {
 
 unsigned benchModeOf(const std::string& path) {

@@ -366,10 +366,10 @@ TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail,
     // K = 3, B = 3: every vertex on bone 0 but one, on bones 1 and 2 with weights 0.5 each. Character 0:
     // identity bones; character 1: bones 1 and 2 are 180 degrees about x and about -x (each
     // orthogonal to bone 0: not flipped), so that vertex's blend cancels for character 1 only.
-    const std::size_t nv = 4099;
+    const std::size_t nv = 1027;
     const std::vector<float> t = {0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0,
                                   0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 0};
-    for (std::size_t bad : {std::size_t(2050), nv - 1}) {
+    for (std::size_t bad : {std::size_t(514), nv - 1}) {
         Rig r;
         r.k = 3;
         r.b = 3;

@@ -1,13 +1,13 @@
 // GPU skinning (quatvk/skin.hpp; shaders/skin_fast.comp, the fast data path: 4 vertices an
 // invocation, texel loads, 64-bit stores; shaders/skin.comp, the plain one: a vertex an invocation,
 // storage buffers). The bone transforms are turned into what the kernel reads here, in double,
-// rounded to float32 once per call: a 3 x 4 matrix [R | t] per bone (linear blend) or the unit dual
-// quaternion (dual quaternion). Characters go in groups (at most kGroupCharacters a group): each
-// batch binds a chunk of the vertices, their influences and the group's bones once, and dispatches
-// the chunk once per character, writing each character's rows of out. The fast kernel flags a
-// non-finite result (a dual-quaternion blend with a zero real part writes NaN) in a word per
-// dispatch; the results are scanned for the first one only where a word is set (the plain path
-// always scans).
+// rounded to float32 once per call: for linear blend a 3 x 4 matrix [R | t] per bone (plain) or the
+// unit quaternion and t (fast), for dual quaternion the unit dual quaternion. Characters go in
+// groups (at most kGroupCharacters a group): each batch binds a chunk of the vertices, their
+// influences and the group's bones once, and dispatches the chunk once per character, writing each
+// character's rows of out. The fast kernel flags a non-finite result (a dual-quaternion blend with
+// a zero real part writes NaN) in a word per dispatch; the results are scanned for the first one
+// only where a word is set (the plain path always scans).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -35,16 +35,22 @@ static_assert(sizeof(SkinPush) == 12);
 
 /// The kernel's bones of every transform: `stride` vec4 (16 bytes) per bone, bones of character c
 /// starting at c * block floats (block: the character's bones padded to the binding alignment).
-std::vector<float> boneData(SkinMethod method, std::span<const float> transforms, std::size_t poses, std::size_t bones,
-                            std::size_t block) {
-    const std::size_t stride = method == SkinMethod::linear ? 12 : 8;
+/// rotTrans (the fast kernel's linear blend): the unit quaternion and (t, 0), 2 vec4 a bone, in
+/// place of the 3 x 4 matrix.
+std::vector<float> boneData(SkinMethod method, bool rotTrans, std::span<const float> transforms, std::size_t poses,
+                            std::size_t bones, std::size_t block) {
+    const bool matrix = method == SkinMethod::linear && !rotTrans;
+    const std::size_t stride = matrix ? 12 : 8;
     std::vector<float> out((poses / bones) * block, 0.0f);
     for (std::size_t i = 0; i < poses; ++i) {
         const float* p = transforms.data() + i * kSkinPoseSize;
         const Quatd q = cpu::detail::normalized(Quatd{double(p[0]), double(p[1]), double(p[2]), double(p[3])});
         const double t[3] = {double(p[4]), double(p[5]), double(p[6])};
         float* o = out.data() + (i / bones) * block + (i % bones) * stride;
-        if (method == SkinMethod::linear) {
+        if (rotTrans) {
+            const double v[8] = {q.x, q.y, q.z, q.w, t[0], t[1], t[2], 0.0};
+            for (int j = 0; j < 8; ++j) o[j] = float(v[j]);
+        } else if (matrix) {
             const Mat3d m = cpu::detail::quatToMatrix(q);
             for (int r = 0; r < 3; ++r) {
                 for (int c = 0; c < 3; ++c) o[4 * r + c] = float(m(r, c));
@@ -222,18 +228,25 @@ void skin(Context& ctx, SkinMethod method, const SkinRig& rig, std::span<const f
     if (V == 0 || C == 0) return;
     vk::PlanLimits L = vk::limits(m, vk::Binding::storage);
     L.offsetAlignment = std::max<std::uint64_t>(L.offsetAlignment, 16);
-    const std::size_t boneBytes = B * (method == SkinMethod::linear ? 48 : 32);
-    if (boneBytes > L.maxBindingBytes)
+    const std::size_t plainBoneBytes = B * (method == SkinMethod::linear ? 48 : 32);
+    if (plainBoneBytes > L.maxBindingBytes)
         detail::failArgument(op, "B = " + std::to_string(B) +
                                      " bones are more than one storage binding of this device holds (" +
-                                     std::to_string(L.maxBindingBytes / (boneBytes / B)) + ")");
-    const std::size_t blockBytes = (boneBytes + L.offsetAlignment - 1) / L.offsetAlignment * L.offsetAlignment;
-    const std::vector<float> bones = boneData(method, transforms, C * B, B, blockBytes / 4);
+                                     std::to_string(L.maxBindingBytes / (plainBoneBytes / B)) + ")");
+    auto padded = [&L](std::size_t bytes) {
+        return (bytes + L.offsetAlignment - 1) / L.offsetAlignment * L.offsetAlignment;
+    };
+    // The fast kernel reads 2 texels a bone for either method (linear blend: q and t; it rotates by q).
+    const bool fast =
+        ops::elementwiseFast(m) && std::min(C, kGroupCharacters) * padded(B * 32) <= vk::texelViewBytes(m);
+    const std::size_t boneBytes = fast ? B * 32 : plainBoneBytes, blockBytes = padded(boneBytes);
+    const std::vector<float> bones =
+        boneData(method, fast && method == SkinMethod::linear, transforms, C * B, B, blockBytes / 4);
     const std::size_t groupBytes = std::min(C, kGroupCharacters) * blockBytes + 4 * L.offsetAlignment;
     auto leaveBones = [groupBytes](vk::PlanLimits& l) {
         l.maxBatchBytes = l.maxBatchBytes > 2 * groupBytes ? l.maxBatchBytes - groupBytes : l.maxBatchBytes / 2;
     };
-    if (ops::elementwiseFast(m) && std::min(C, kGroupCharacters) * blockBytes <= vk::texelViewBytes(m)) {
+    if (fast) {
         vk::PlanLimits T = vk::limits(m, vk::Binding::texel);
         T.offsetAlignment = std::max<std::uint64_t>(T.offsetAlignment, 16);
         leaveBones(T);

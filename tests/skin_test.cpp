@@ -2,7 +2,8 @@
 // the GPU against the double CPU reference for linear-blend and dual-quaternion skinning (K = 1,
 // 4, 8; C = 1, 3; V = 0, 1, 63, 65, 1000; chunked, staged and copied contexts), the sign handling
 // of dual quaternions (q and -q, antipodal influences, a dot product of exactly 0), the
-// candy-wrapper effect of a twisted cylinder, and bad input naming the row.
+// candy-wrapper effect of a twisted cylinder, bad input naming the row, the fast kernel's flag of a
+// zero real part (whole groups and tails, every context) and the plain variant.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include "quatvk/errors.hpp"
 #include "quatvk/skin.hpp"
 #include "support.hpp"
+#include "vk/vk.hpp"
 
 using namespace quatvk;
 
@@ -361,14 +363,18 @@ TEST_CASE("skin: bad input is InvalidArgument naming the argument and the row (G
 }
 
 TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail, of a later character, is named "
-          "(every context)",
-          "[gpu][skin]") {
+          "(chunked, staged, plain variant)",
+          "[gpu][skin][fastpath]") {
     // K = 3, B = 3: every vertex on bone 0 but one, on bones 1 and 2 with weights 0.5 each. Character 0:
     // identity bones; character 1: bones 1 and 2 are 180 degrees about x and about -x (each
     // orthogonal to bone 0: not flipped), so that vertex's blend cancels for character 1 only.
     const std::size_t nv = 1027;
     const std::vector<float> t = {0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0,
                                   0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 0};
+    // small chunks (a tail in every chunk; flags cleared in mapped memory) and staging (flags cleared
+    // by a dispatch)
+    Context small = quatvk_test::makeContext(quatvk_test::contextOptions("small"));
+    Context staged = quatvk_test::makeContext(quatvk_test::contextOptions("staged"));
     for (std::size_t bad : {std::size_t(514), nv - 1}) {
         Rig r;
         r.k = 3;
@@ -379,9 +385,9 @@ TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail,
             if (i == bad) r.w.insert(r.w.end(), {0, 0.5f, 0.5f});
             else r.w.insert(r.w.end(), {1, 0, 0});
         }
-        for (const auto& named : quatvk_test::contextMatrix()) {
-            INFO(bad << " " << named.name);
-            Context ctx = quatvk_test::makeContext(named.options);
+        for (Context* c : {&small, &staged}) {
+            INFO(bad << (c == &small ? " small" : " staged"));
+            Context& ctx = *c;
             std::vector<Vec3> out(2 * nv);
             CHECK_THROWS_WITH(gpu::skin(ctx, SkinMethod::dualQuaternion, r.rig(), t, out),
                               Catch::Contains("`vertices[" + std::to_string(bad) +
@@ -392,5 +398,29 @@ TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail,
             CHECK(one[bad].x == float(bad % 7));
             CHECK(one[bad].z == -2.0f);
         }
+    }
+    // the plain variant (no 64-bit stores: skin.comp) against the reference, and its zero real part
+    {
+        Context& ctx = quatvk_test::gpu();
+        auto& impl = quatvk::detail::implOf(ctx);
+        const bool haveInt64 = impl.dev.shaderInt64;
+        const Rig rp = randomRig(67, 3, 6, 61);
+        const std::vector<float> tp = randomPoses(2 * 6, 62);
+        impl.dev.shaderInt64 = false;  // the plain variant
+        for (SkinMethod m : kMethods) {
+            INFO(name(m));
+            CHECK(maxRelErr(runGpu(ctx, m, rp, tp), runRef(m, rp, tp)) <= kSkinRelTol);
+        }
+        Rig z;
+        z.k = 3;
+        z.b = 3;
+        z.v = {{1, 2, 3}, {0.5f, 0, 0}};
+        z.idx = {0, 1, 2, 0, 1, 2};
+        z.w = {1, 0, 0, 0, 0.5f, 0.5f};
+        const std::vector<float> zt = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 0};
+        std::vector<Vec3> zo(2);
+        CHECK_THROWS_WITH(gpu::skin(ctx, SkinMethod::dualQuaternion, z.rig(), zt, zo),
+                          Catch::Contains("`vertices[1]` for character 0 has a zero real part"));
+        impl.dev.shaderInt64 = haveInt64;
     }
 }

@@ -1,8 +1,8 @@
 // pose.glsl: rigid transforms (quatvk/pose.hpp), included by convert.comp for the QVK_OP_POSE_* ops.
-// A pose is 7 floats x, y, z, w, tx, ty, tz: p' = R(q/|q|) p + t. Records of any size are read a
-// float at a time from the texel streams (item k of group g starts at float F (4g + k); a broadcast
-// input's one record at float 0) and the group's results, 4 F floats = F whole texels, are written
-// texel by texel. The host side: host/src/ops/pose.cpp; the CPU reference: host/src/cpu/pose.cpp.
+// A pose is 7 floats x, y, z, w, tx, ty, tz: p' = R(q/|q|) p + t. A group's 4 records of F floats
+// are its F whole texels of the stream, each loaded once (item k of group g starts at float
+// F (4g + k); a broadcast input's one record at float 0), and the group's results, 4 F floats = F
+// whole texels, are written texel by texel. The host side: host/src/ops/pose.cpp; the CPU reference: host/src/cpu/pose.cpp.
 #ifndef QUATVK_POSE_GLSL
 #define QUATVK_POSE_GLSL
 
@@ -94,27 +94,34 @@ const uint QVK_FA = 7u, QVK_FB = 0u, QVK_FO = 8u;
 const uint QVK_FA = 8u, QVK_FB = 0u, QVK_FO = 7u;
 #endif
 
-// Float c of item k of group g of input a / b.
-float poseA(uint g, uint k, uint c) {
-    uint i = ((pc.bcast & 1u) != 0u ? 0u : QVK_FA * (4u * g + k)) + c;
-    return inA(i >> 2u)[i & 3u];
+// The group's texels of input a / b, loaded once each (a record's floats straddle texels: read
+// float by float, 4 items of F floats would load each texel up to 4 times). A broadcast input is
+// its one record in whole texels at texel 0 (the loads past it are clamped to its last texel).
+void poseTexels(uint g, out float fa[4u * QVK_FA], out float fb[4u * QVK_FB + 4u]) {
+    bool ba = (pc.bcast & 1u) != 0u, bb = (pc.bcast & 2u) != 0u;
+    for (uint j = 0u; j < QVK_FA; ++j) {
+        vec4 x = inA(ba ? min(j, (QVK_FA + 3u) / 4u - 1u) : QVK_FA * g + j);
+        fa[4u * j] = x.x, fa[4u * j + 1u] = x.y, fa[4u * j + 2u] = x.z, fa[4u * j + 3u] = x.w;
+    }
+    for (uint j = 0u; j < QVK_FB; ++j) {
+        vec4 x = inB(bb ? min(j, (QVK_FB + 3u) / 4u - 1u) : QVK_FB * g + j);
+        fb[4u * j] = x.x, fb[4u * j + 1u] = x.y, fb[4u * j + 2u] = x.z, fb[4u * j + 3u] = x.w;
+    }
 }
-float poseB(uint g, uint k, uint c) {
-    uint i = ((pc.bcast & 2u) != 0u ? 0u : QVK_FB * (4u * g + k)) + c;
-    return inB(i >> 2u)[i & 3u];
-}
-
 void qvk_pose_group(uint g) {
     float o[64];
+    float fa[4u * QVK_FA], fb[4u * QVK_FB + 4u];
+    poseTexels(g, fa, fb);
+    bool ba = (pc.bcast & 1u) != 0u, bb = (pc.bcast & 2u) != 0u;
     for (uint k = 0u; k < 4u; ++k) {
         float a[16], b[7], r[16];
         uint bits = 0u;  // the largest magnitude bits of the inputs (non-finite: >= 0x7f800000)
         for (uint c = 0u; c < QVK_FA; ++c) {
-            a[c] = poseA(g, k, c);
+            a[c] = ba ? fa[c] : fa[QVK_FA * k + c];  // float c of item k (of the one record)
             bits = max(bits, floatBitsToUint(a[c]) & 0x7fffffffu);
         }
         for (uint c = 0u; c < QVK_FB; ++c) {
-            b[c] = poseB(g, k, c);
+            b[c] = bb ? fb[c] : fb[QVK_FB * k + c];
             bits = max(bits, floatBitsToUint(b[c]) & 0x7fffffffu);
         }
         vec4 q = vec4(a[0], a[1], a[2], a[3]);

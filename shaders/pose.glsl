@@ -2,7 +2,8 @@
 // A pose is 7 floats x, y, z, w, tx, ty, tz: p' = R(q/|q|) p + t. A group's 4 records of F floats
 // are its F whole texels of the stream, each loaded once (item k of group g starts at float
 // F (4g + k); a broadcast input's one record at float 0), and the group's results, 4 F floats = F
-// whole texels, are written texel by texel. The host side: host/src/ops/pose.cpp; the CPU reference: host/src/cpu/pose.cpp.
+// whole texels, are written texel by texel. The host side: host/src/ops/pose.cpp; the CPU
+// reference: host/src/cpu/pose.cpp.
 #ifndef QUATVK_POSE_GLSL
 #define QUATVK_POSE_GLSL
 
@@ -108,62 +109,68 @@ void poseTexels(uint g, out float fa[4u * QVK_FA], out float fb[4u * QVK_FB + 4u
         fb[4u * j] = x.x, fb[4u * j + 1u] = x.y, fb[4u * j + 2u] = x.z, fb[4u * j + 3u] = x.w;
     }
 }
+// Item k of the group, called with k = 0, 1, 2, 3: after inlining every array index is a constant
+// (a loop over k this large is not unrolled, and lavapipe keeps indirectly indexed arrays in memory).
+void poseItem(uint k, bool ba, bool bb, float fa[4u * QVK_FA], float fb[4u * QVK_FB + 4u], inout float o[64]) {
+    float a[16], b[7], r[16];
+    uint bits = 0u;  // the largest magnitude bits of the inputs (non-finite: >= 0x7f800000)
+    for (uint c = 0u; c < QVK_FA; ++c) {
+        a[c] = ba ? fa[c] : fa[QVK_FA * k + c];  // float c of item k (of the one record)
+        bits = max(bits, floatBitsToUint(a[c]) & 0x7fffffffu);
+    }
+    for (uint c = 0u; c < QVK_FB; ++c) {
+        b[c] = bb ? fb[c] : fb[QVK_FB * k + c];
+        bits = max(bits, floatBitsToUint(b[c]) & 0x7fffffffu);
+    }
+    vec4 q = vec4(a[0], a[1], a[2], a[3]);
+    vec3 t = vec3(a[4], a[5], a[6]);
+#if QVK_IS(POSE_APPLY) || QVK_IS(POSE_APPLY_INVERSE)
+    vec3 p = vec3(b[0], b[1], b[2]);
+    vec3 y = QVK_IS(POSE_APPLY) ? qvk_pose_apply(q, t, p) : qvk_pose_apply_inverse(q, t, p);
+    r[0] = y.x; r[1] = y.y; r[2] = y.z;
+#elif QVK_IS(POSE_COMPOSE) || QVK_IS(POSE_INVERSE) || QVK_IS(POSE_FROM_MATRIX4) || QVK_IS(POSE_FROM_EXP_COORDS) || \
+QVK_IS(POSE_FROM_DUAL_QUAT)
+    vec4 qo;
+    vec3 to;
+#if QVK_IS(POSE_COMPOSE)
+    qvk_pose_compose(q, t, vec4(b[0], b[1], b[2], b[3]), vec3(b[4], b[5], b[6]), qo, to);
+#elif QVK_IS(POSE_INVERSE)
+    qo = qvk_conj(q);
+    to = -qvk_rotate(qo, t);
+#elif QVK_IS(POSE_FROM_MATRIX4)
+    qo = fromAnyMatrix(float[9](a[0], a[1], a[2], a[4], a[5], a[6], a[8], a[9], a[10]));
+    to = vec3(a[3], a[7], a[11]);
+#elif QVK_IS(POSE_FROM_EXP_COORDS)
+    qvk_pose_from_exp(vec3(a[0], a[1], a[2]), vec3(a[3], a[4], a[5]), qo, to);
+#else
+    qvk_pose_from_dual(vec4(a[0], a[1], a[2], a[3]), vec4(a[4], a[5], a[6], a[7]), qo, to);
+#endif
+    r[0] = qo.x; r[1] = qo.y; r[2] = qo.z; r[3] = qo.w; r[4] = to.x; r[5] = to.y; r[6] = to.z;
+#elif QVK_IS(POSE_TO_MATRIX4)
+    float m[9];
+    qvk_to_matrix(q, m);
+    r = float[16](m[0], m[1], m[2], t.x, m[3], m[4], m[5], t.y, m[6], m[7], m[8], t.z, 0.0, 0.0, 0.0, 1.0);
+#elif QVK_IS(POSE_TO_EXP_COORDS)
+    vec3 phi, v;
+    qvk_pose_to_exp(q, t, phi, v);
+    r[0] = phi.x; r[1] = phi.y; r[2] = phi.z; r[3] = v.x; r[4] = v.y; r[5] = v.z;
+#else  // POSE_TO_DUAL_QUAT
+    vec4 dr, dd;
+    qvk_pose_to_dual(q, t, dr, dd);
+    r[0] = dr.x; r[1] = dr.y; r[2] = dr.z; r[3] = dr.w; r[4] = dd.x; r[5] = dd.y; r[6] = dd.z; r[7] = dd.w;
+#endif
+    bool bad = bits >= 0x7f800000u;
+    for (uint c = 0u; c < QVK_FO; ++c) o[QVK_FO * k + c] = bad ? qnan() : r[c];
+}
 void qvk_pose_group(uint g) {
     float o[64];
     float fa[4u * QVK_FA], fb[4u * QVK_FB + 4u];
     poseTexels(g, fa, fb);
     bool ba = (pc.bcast & 1u) != 0u, bb = (pc.bcast & 2u) != 0u;
-    for (uint k = 0u; k < 4u; ++k) {
-        float a[16], b[7], r[16];
-        uint bits = 0u;  // the largest magnitude bits of the inputs (non-finite: >= 0x7f800000)
-        for (uint c = 0u; c < QVK_FA; ++c) {
-            a[c] = ba ? fa[c] : fa[QVK_FA * k + c];  // float c of item k (of the one record)
-            bits = max(bits, floatBitsToUint(a[c]) & 0x7fffffffu);
-        }
-        for (uint c = 0u; c < QVK_FB; ++c) {
-            b[c] = bb ? fb[c] : fb[QVK_FB * k + c];
-            bits = max(bits, floatBitsToUint(b[c]) & 0x7fffffffu);
-        }
-        vec4 q = vec4(a[0], a[1], a[2], a[3]);
-        vec3 t = vec3(a[4], a[5], a[6]);
-#if QVK_IS(POSE_APPLY) || QVK_IS(POSE_APPLY_INVERSE)
-        vec3 p = vec3(b[0], b[1], b[2]);
-        vec3 y = QVK_IS(POSE_APPLY) ? qvk_pose_apply(q, t, p) : qvk_pose_apply_inverse(q, t, p);
-        r[0] = y.x; r[1] = y.y; r[2] = y.z;
-#elif QVK_IS(POSE_COMPOSE) || QVK_IS(POSE_INVERSE) || QVK_IS(POSE_FROM_MATRIX4) || QVK_IS(POSE_FROM_EXP_COORDS) || \
-    QVK_IS(POSE_FROM_DUAL_QUAT)
-        vec4 qo;
-        vec3 to;
-#if QVK_IS(POSE_COMPOSE)
-        qvk_pose_compose(q, t, vec4(b[0], b[1], b[2], b[3]), vec3(b[4], b[5], b[6]), qo, to);
-#elif QVK_IS(POSE_INVERSE)
-        qo = qvk_conj(q);
-        to = -qvk_rotate(qo, t);
-#elif QVK_IS(POSE_FROM_MATRIX4)
-        qo = fromAnyMatrix(float[9](a[0], a[1], a[2], a[4], a[5], a[6], a[8], a[9], a[10]));
-        to = vec3(a[3], a[7], a[11]);
-#elif QVK_IS(POSE_FROM_EXP_COORDS)
-        qvk_pose_from_exp(vec3(a[0], a[1], a[2]), vec3(a[3], a[4], a[5]), qo, to);
-#else
-        qvk_pose_from_dual(vec4(a[0], a[1], a[2], a[3]), vec4(a[4], a[5], a[6], a[7]), qo, to);
-#endif
-        r[0] = qo.x; r[1] = qo.y; r[2] = qo.z; r[3] = qo.w; r[4] = to.x; r[5] = to.y; r[6] = to.z;
-#elif QVK_IS(POSE_TO_MATRIX4)
-        float m[9];
-        qvk_to_matrix(q, m);
-        r = float[16](m[0], m[1], m[2], t.x, m[3], m[4], m[5], t.y, m[6], m[7], m[8], t.z, 0.0, 0.0, 0.0, 1.0);
-#elif QVK_IS(POSE_TO_EXP_COORDS)
-        vec3 phi, v;
-        qvk_pose_to_exp(q, t, phi, v);
-        r[0] = phi.x; r[1] = phi.y; r[2] = phi.z; r[3] = v.x; r[4] = v.y; r[5] = v.z;
-#else  // POSE_TO_DUAL_QUAT
-        vec4 dr, dd;
-        qvk_pose_to_dual(q, t, dr, dd);
-        r[0] = dr.x; r[1] = dr.y; r[2] = dr.z; r[3] = dr.w; r[4] = dd.x; r[5] = dd.y; r[6] = dd.z; r[7] = dd.w;
-#endif
-        bool bad = bits >= 0x7f800000u;
-        for (uint c = 0u; c < QVK_FO; ++c) o[QVK_FO * k + c] = bad ? qnan() : r[c];
-    }
+    poseItem(0u, ba, bb, fa, fb, o);
+    poseItem(1u, ba, bb, fa, fb, o);
+    poseItem(2u, ba, bb, fa, fb, o);
+    poseItem(3u, ba, bb, fa, fb, o);
     for (uint j = 0u; j < QVK_FO; ++j)
         outT(QVK_FO * g + j, vec4(o[4u * j], o[4u * j + 1u], o[4u * j + 2u], o[4u * j + 3u]));
 }

@@ -75,6 +75,10 @@ vec3 skinDqs(vec3 v, uint f0, float iv[32], float wv[32]) {
     return v + r.w * t + cross(r.xyz, t) + 2.0 * (r.w * d.xyz - d.w * r.xyz + cross(r.xyz, d.xyz));
 }
 
+vec3 skinOne(vec3 v, uint f0, float iv[32], float wv[32]) {
+    return METHOD == 0u ? skinLbs(v, f0, iv, wv) : skinDqs(v, f0, iv, wv);
+}
+
 void main() {
     uint g = gl_GlobalInvocationID.x;
     if (pc.clear != 0u) {
@@ -91,14 +95,14 @@ void main() {
         iv[4u * j] = ti.x, iv[4u * j + 1u] = ti.y, iv[4u * j + 2u] = ti.z, iv[4u * j + 3u] = ti.w;
         wv[4u * j] = tw.x, wv[4u * j + 1u] = tw.y, wv[4u * j + 2u] = tw.z, wv[4u * j + 3u] = tw.w;
     }
-    vec3 p[4];
-    bool bad = false;
-    for (uint e = 0u; e < 4u; ++e) {
-        p[e] = METHOD == 0u ? skinLbs(v[e], e * K, iv, wv) : skinDqs(v[e], e * K, iv, wv);
-        bad = bad || (4u * g + e < pc.n && bad3(p[e]));
-    }
+    // Vertex by vertex, written out (not a loop: one this large is not unrolled, and lavapipe keeps
+    // indirectly indexed arrays in memory), so that every array index is a constant.
+    vec3 p0 = skinOne(v[0], 0u, iv, wv), p1 = skinOne(v[1], K, iv, wv);
+    vec3 p2 = skinOne(v[2], 2u * K, iv, wv), p3 = skinOne(v[3], 3u * K, iv, wv);
+    uint e = pc.n - 4u * g;  // vertices of this group within n (n - 4 g > 0)
+    bool bad = bad3(p0) || (e > 1u && bad3(p1)) || (e > 2u && bad3(p2)) || (e > 3u && bad3(p3));
     vec4 a, b, c;
-    qvk_pack3(p[0], p[1], p[2], p[3], a, b, c);
+    qvk_pack3(p0, p1, p2, p3, a, b, c);
     outV(g, a, b, c);
     if (bad) atomicOr(flags[0], 1u);
 }

@@ -273,6 +273,28 @@ TEST_CASE("ransac: the device's scores pick the reference's hypotheses (same sam
     }
 }
 
+TEST_CASE("ransac: more hypotheses than one workgroup scores: the blocks merge as the reference picks",
+          "[gpu][ransac]") {
+    // 600 hypotheses = 3 workgroups per problem (256 each, the last partly empty), problems of
+    // 5..44 points at offsets that are no multiple of 4 (blocks masked at both ends). A merge that
+    // dropped a block, or broke ties by block instead of index, would differ in most problems.
+    Batch B = makeBatch(60, 44, 0.6, 41);
+    std::vector<std::uint32_t> off{0};
+    for (std::size_t p = 0; p < 60; ++p) off.push_back(off.back() + 5 + std::uint32_t((p * 13) % 40));
+    B.a.resize(off.back()), B.b.resize(off.back());
+    const RansacOptions o = opts(600, 9);
+    const auto g = solve::ransacBestGpu(quatvk_test::gpu(), B.a, B.b, off, o);
+    const auto c = solve::ransacBestCpu<float>(B.a, B.b, off, o);
+    std::size_t same = 0, late = 0;
+    for (std::size_t p = 0; p < 60; ++p) {
+        same += g[p] == c[p];
+        late += c[p] >= 256;
+    }
+    INFO("same hypothesis in " << same << " of 60 problems, " << late << " picked past the first 256");
+    CHECK(late >= 20);
+    CHECK(same >= 56);
+}
+
 TEST_CASE("ransac: problems of 0, 2, 3 points, empty groups, collinear points", "[gpu][ransac]") {
     // Groups: empty, 2 points, 3 points (an exact fit), empty, 10 collinear points, 4 coincident.
     const Quatd q = quatvk_test::axisAngle(0.3, -0.5, 0.8, 1.1);

@@ -1,8 +1,9 @@
-// GPU RANSAC alignment (quatvk/ransac.hpp): every (problem, hypothesis) scored by one invocation of
-// shaders/align_ransac.comp, all in one dispatch where the device's limits allow (else chunks cut
-// between problems); the best hypothesis of each problem picked on the host (more inliers, then a
-// lower MSAC cost, then the lower index), then the shared refinement (solve/ransac.hpp) with
-// gpu::alignGroups, all problems in each fit.
+// GPU RANSAC alignment (quatvk/ransac.hpp): every hypothesis of every problem scored by
+// shaders/align_ransac.comp (a workgroup per problem and 256 hypotheses, which keeps its best),
+// all in one dispatch where the device's limits allow (else chunks cut between problems); a
+// problem's blocks merged on the host (more inliers, then a lower MSAC cost, then the lower
+// index), then the shared refinement (solve/ransac.hpp) with gpu::alignGroups, all problems in
+// each fit.
 #include <algorithm>
 #include <cstring>
 #include <vector>
@@ -15,13 +16,15 @@
 namespace quatvk {
 namespace {
 
-constexpr std::uint32_t kWorkgroup = 64;
+constexpr std::uint32_t kWorkgroup = 32;               // shaders/align_ransac.comp's WG
+constexpr std::uint32_t kPerWorkgroup = kWorkgroup * 8;  // hypotheses per workgroup (WG * K)
 
 struct RansacPush {
-    std::uint32_t total, H, seedLo, seedHi;
+    std::uint32_t points, H, seedLo, seedHi;
     float thr2, collinear;
+    std::uint32_t blocks, pad;
 };
-static_assert(sizeof(RansacPush) == 24);
+static_assert(sizeof(RansacPush) == 32);
 
 /// The problems with at least 3 points, as the shader reads them.
 struct Problem {
@@ -37,34 +40,34 @@ std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec
     m.beginCall();
     const std::size_t G = offsets.size() - 1;
     const std::uint32_t H = options.hypotheses;
-    const vk::PlanLimits L = vk::limits(m, vk::Binding::storage);
+    const std::uint32_t B = (H + kPerWorkgroup - 1) / kPerWorkgroup;  // workgroups per problem
+    const vk::PlanLimits L = vk::limits(m, vk::Binding::texelOnly);
+    const std::uint64_t align = std::max<std::uint64_t>(1, L.offsetAlignment);
     std::vector<Problem> todo;
     for (std::size_t g = 0; g < G; ++g) {
         const std::uint32_t n = offsets[g + 1] - offsets[g];
         if (n < 3) continue;
-        if (std::uint64_t(n) * 12 > L.maxBindingBytes)
+        if (std::uint64_t(n) * 12 + 16 > L.maxBindingBytes)
             detail::failArgument(op, "group " + std::to_string(g) + " has " + std::to_string(n) +
-                                         " points, more than one storage binding of this device holds (" +
-                                         std::to_string(L.maxBindingBytes / 12) + ")");
+                                         " points, more than one texel binding of this device holds (" +
+                                         std::to_string((L.maxBindingBytes - 16) / 12) + ")");
         todo.push_back({offsets[g], n, std::uint32_t(g), 0});
     }
     std::vector<std::int64_t> best(G, -1);
     const float thr2 = float(options.threshold * options.threshold);
-    const std::uint64_t maxInvocations = std::uint64_t(L.maxGroupsX) * kWorkgroup;
     vk::Kernel& k = m.kernel(vk::ShaderId::align_ransac, kWorkgroup);
     vk::Slots slots(m);
     slots.beginCall();
-    std::vector<std::uint32_t> scores;
     for (std::size_t p0 = 0; p0 < todo.size();) {
-        // As many problems as one binding of points, one batch and one dispatch hold.
+        // As many problems as one view of points, one batch and one dispatch hold.
         std::size_t p1 = p0;
         std::uint64_t points = 0;
         while (p1 < todo.size()) {
             const std::uint64_t pts = std::uint64_t(todo[p1].first) + todo[p1].n - todo[p0].first;
             const std::uint64_t np = p1 - p0 + 1;
-            const std::uint64_t bytes = 24 * pts + 16 * np + 8 * np * H;
-            if (p1 > p0 && (pts * 12 > L.maxBindingBytes || np * H > maxInvocations || 8 * np * H > L.maxBindingBytes ||
-                            bytes > L.maxBatchBytes))
+            const std::uint64_t bytes = 24 * pts + 32 + 16 * np + 16 * np * B + 4 * align;
+            if (p1 > p0 && (pts * 12 + 16 > L.maxBindingBytes || np * B > L.maxGroupsX ||
+                            16 * np * B > L.maxBindingBytes || bytes > L.maxBatchBytes))
                 break;
             points = pts;
             ++p1;
@@ -73,29 +76,28 @@ std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec
         const std::uint32_t base = todo[p0].first;
         std::vector<Problem> chunk(todo.begin() + std::ptrdiff_t(p0), todo.begin() + std::ptrdiff_t(p1));
         for (Problem& p : chunk) p.first -= base;
-        scores.assign(2 * np * H, 0);
-        {
-            vk::Batch batch(m, &slots);
-            vk::Io& io = batch.io();
-            const vk::Buffer& bs = io.in(src.data() + base, points * 12, false, true);
-            const vk::Buffer& bd = io.in(dst.data() + base, points * 12, false, true);
-            const vk::Buffer& bp = io.in(chunk.data(), np * sizeof(Problem), false);
-            const vk::Buffer& bo = io.out(np * H * 8, scores.data());
-            const vk::Range r[4] = {
-                {&bs, 0, points * 12}, {&bd, 0, points * 12}, {&bp, 0, np * sizeof(Problem)}, {&bo, 0, np * H * 8}};
-            const RansacPush pc{
-                std::uint32_t(np * H),  H, std::uint32_t(options.seed), std::uint32_t(options.seed >> 32), thr2,
-                float(kRansacCollinear)};
-            batch.dispatch(k, r, &pc, sizeof pc, std::uint32_t((np * H + kWorkgroup - 1) / kWorkgroup));
-            batch.finish();
-        }
+        vk::Batch batch(m, &slots);
+        vk::Io& io = batch.io();
+        const std::uint64_t viewBytes = (points * 12 + 15) / 16 * 16;
+        const vk::Io::Input is = io.caller(src.data() + base, points * 12, true, align);
+        const vk::Io::Input id = io.caller(dst.data() + base, points * 12, true, align);
+        const VkBufferView views[2] = {batch.texelView(*is.buffer, is.offset, viewBytes),
+                                       batch.texelView(*id.buffer, id.offset, viewBytes)};
+        const vk::Buffer& bp = io.in(chunk.data(), np * sizeof(Problem), false);
+        const vk::Buffer& bo = io.out(np * B * 16);
+        const vk::Range r[2] = {{&bp, 0, np * sizeof(Problem)}, {&bo, 0, np * B * 16}};
+        const RansacPush pc{std::uint32_t(points), H, std::uint32_t(options.seed), std::uint32_t(options.seed >> 32),
+                            thr2, float(kRansacCollinear), B, 0};
+        batch.dispatch(k, r, &pc, sizeof pc, std::uint32_t(np * B), views);
+        batch.finish();
+        const std::uint32_t* picks = static_cast<const std::uint32_t*>(io.result(bo));
         for (std::size_t i = 0; i < np; ++i) {
-            solve::Score s;
-            for (std::uint32_t h = 0; h < H; ++h) {
-                const std::uint32_t* sc = &scores[2 * (i * H + h)];
+            solve::Score s;  // the blocks in order: each holds the best of its (ascending) hypotheses
+            for (std::uint32_t j = 0; j < B; ++j) {
+                const std::uint32_t* sc = &picks[4 * (i * B + j)];
                 float cost;
                 std::memcpy(&cost, &sc[1], 4);
-                s.offer(sc[0], double(cost), h);
+                if (sc[2] != 0xffffffffu) s.offer(sc[0], double(cost), sc[2]);
             }
             if (s.count >= 3) best[chunk[i].index] = s.index;
         }

@@ -27,8 +27,8 @@ constexpr VkDescriptorType kConvert[] = {TX, TX, SB, SB};
 constexpr VkDescriptorType kConvertPlain[] = {SB, SB, SB, SB};
 // reduce_rotations.comp: p, left, right, out, left indices, right indices.
 constexpr VkDescriptorType kReduceRotations[] = {SB, SB, SB, SB, SB, SB};
-// align_ransac.comp: src, dst, problems, scores.
-constexpr VkDescriptorType kAlignRansac[] = {SB, SB, SB, SB};
+// align_ransac.comp: src, dst (texel views), problems, best hypotheses.
+constexpr VkDescriptorType kAlignRansac[] = {TX, TX, SB, SB};
 
 }  // namespace
 

@@ -36,8 +36,18 @@ ops::ReduceKernel irlsKernel(bool weighted, RobustLoss loss) {
     return k;
 }
 
+/// The pose of a fit, all an iteration reads of it (an AlignResult is large: copying whole ones
+/// per group and iteration cost more than the device's work).
+struct Pose {
+    Quatd q;
+    Mat3d matrix;
+    Vec3d translation;
+    double scale;
+    static Pose of(const AlignResult& r) { return {r.q, r.matrix, r.translation, r.scale}; }
+};
+
 /// The fit in the kernel's frame: d_b - (M d_a + T) = b - (s R a + t), d = p - (the group's first point).
-void fitParams(const AlignResult& r, const Vec3& a0, const Vec3& b0, float* out) {
+void fitParams(const Pose& r, const Vec3& a0, const Vec3& b0, float* out) {
     const Vec3d ra = cpu::detail::rotateUnit(r.q, {a0.x, a0.y, a0.z});
     const double T[3] = {r.translation.x + r.scale * ra.x - b0.x, r.translation.y + r.scale * ra.y - b0.y,
                          r.translation.z + r.scale * ra.z - b0.z};
@@ -96,9 +106,10 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
         thr[g] = solve::robustThreshold(robust, solve::robustStart(robust, g, plain[g]), src.data() + b, dst.data() + b,
                                         n, scratch);
     }
-    // IRLS on the device: fit[g] the current fit, prm the kernel's parameters.
-    std::vector<AlignResult> fit(G), next(G);
-    for (std::size_t g = 0; g < G; ++g) fit[g] = solve::robustStart(robust, g, plain[g]);
+    // IRLS on the device: fit[g] the current pose, prm the kernel's parameters; a group's last
+    // refit of a phase goes to out[g] whole.
+    std::vector<Pose> fit(G);
+    for (std::size_t g = 0; g < G; ++g) fit[g] = Pose::of(solve::robustStart(robust, g, plain[g]));
     std::vector<float> prm(G * kIrlsParamFloats, 0.0f);
     auto& wi = detail::implOf(ws);
     auto& c = wi.ctx();
@@ -110,7 +121,7 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
         std::vector<float> w, prm;
         std::vector<std::uint32_t> off;
     };
-    std::vector<AlignResult> scratchNext;
+    std::vector<AlignResult> scratchNext;  // one chunk's refits (reused: AlignResult is large)
     auto phase = [&](RobustLoss loss) {
         std::vector<char> active(G, 0), havePrev(G, 0);
         ReadSet set;
@@ -171,13 +182,17 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                     const solve::GroupOrigins origins =
                         gathered ? solve::GroupOrigins{set.a.data(), set.b.data(), set.off.data() + first}
                                  : solve::GroupOrigins{src.data(), dst.data(), offsets.data() + first};
-                    scratchNext.resize(count);
-                    solve::finishAlignGroups(part, count, options.scale, scratchNext.data(), -1, &origins);
+                    if (scratchNext.size() < count) scratchNext.resize(count);
+                    // The 4x4 finish on the host's cores (each group on its own: the same bits).
+                    detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                        const solve::GroupOrigins o{origins.a, origins.b, origins.offsets + i0};
+                        solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0, options.scale,
+                                                 scratchNext.data() + i0, -1, &o);
+                    });
                     for (std::size_t i = 0; i < count; ++i) {
                         const std::size_t g = gathered ? set.ids[first + i] : first + i;
                         if (!active[g]) continue;
-                        next[g] = scratchNext[i];
-                        AlignResult& r = next[g];
+                        AlignResult& r = scratchNext[i];
                         if (r.flags & solve::kAlignImprecise) {
                             mode[g] = Mode::host, active[g] = 0, --left;
                             continue;
@@ -193,9 +208,10 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                             havePrev[g] && delta <= solve::kRobustWeightTolGpu && angle <= solve::kRobustRotationTolGpu;
                         float* p = &prm[g * kIrlsParamFloats];
                         std::copy(p, p + kFitFloats, p + kFitFloats);  // the previous fit
-                        fit[g] = r;
+                        fit[g] = Pose::of(r);
+                        if (conv || it + 1 == robust.maxIterations) out[g] = r;  // the phase's last refit
                         const std::size_t b = offsets[g];
-                        fitParams(r, src[b], dst[b], p);
+                        fitParams(fit[g], src[b], dst[b], p);
                         p[25] = 1.0f;
                         havePrev[g] = 1;
                         if (conv) active[g] = 0, --left;
@@ -227,11 +243,8 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
                 std::vector<double> sc;
                 thr[g] = solve::robustThreshold(robust, fit[g], a, d, n, sc);
             }
-            if (mode[g] == Mode::fail || !solve::robustFinish(fit[g], a, d, w0, n, robust.loss, thr[g], wog, iog)) {
+            if (mode[g] == Mode::fail || !solve::robustFinish(out[g], a, d, w0, n, robust.loss, thr[g], wog, iog))
                 solve::robustFail(out[g], plain[g], wog, iog, n);
-            } else {
-                out[g] = fit[g];
-            }
         }
     });
 }

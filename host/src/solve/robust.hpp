@@ -38,8 +38,8 @@ inline double robustFactor(RobustLoss loss, double r, double c) {
     }
 }
 
-/// |b - (s R a + t)| under the fit, in double.
-template <class T> double residualNorm(const AlignResult& f, const Vec3T<T>& a, const Vec3T<T>& b) {
+/// |b - (s R a + t)| under the fit (an AlignResult, or any type with its matrix, translation, scale), in double.
+template <class T, class Fit> double residualNorm(const Fit& f, const Vec3T<T>& a, const Vec3T<T>& b) {
     const double p[3] = {double(a.x), double(a.y), double(a.z)};
     const double q[3] = {double(b.x), double(b.y), double(b.z)};
     const double t[3] = {f.translation.x, f.translation.y, f.translation.z};
@@ -55,8 +55,8 @@ template <class T> double residualNorm(const AlignResult& f, const Vec3T<T>& a, 
 
 /// The threshold of one problem: given, or k * 1.4826 * median r_i under the plain fit, at least
 /// 1e-6 of the target points' rms spread (and positive).
-template <class T>
-double robustThreshold(const RobustOptions& o, const AlignResult& plain, const Vec3T<T>* a, const Vec3T<T>* b,
+template <class T, class Fit>
+double robustThreshold(const RobustOptions& o, const Fit& plain, const Vec3T<T>* a, const Vec3T<T>* b,
                        std::size_t n, std::vector<double>& scratch) {
     if (o.threshold) return *o.threshold;
     scratch.resize(n);

@@ -241,7 +241,7 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
     // Groups whose float32 sums cancelled too much (kAlignImprecise: a dominant weight far from
     // the running means) are solved in double on the host instead, rmsd included.
     std::vector<std::size_t> big;
-    std::vector<char> exact(G, 0);
+    std::vector<char> exact(G, 0), again(G, 0);  // again: solved again by alignScaled
     ops::reduceGroups(c, ws, alignKernel(w != nullptr, false, true), streams, offsets, big, {},
                       [&](std::size_t first, std::size_t count, const float* part) {
                           detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
@@ -259,7 +259,17 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
                                   out[g] = alignDouble(oneOf(g), options);
                                   exact[g] = 1;
                               }
-                              if (!options.rmsdPass) return;
+                              if (!options.rmsdPass) {
+                                  // Without a residual pass the results are final here: the
+                                  // covariances now, while the results are in cache (they do not
+                                  // depend on the weights' scale); rescaled problems after the pass.
+                                  for (std::size_t i = i0; i < i1; ++i) {
+                                      const std::size_t g = first + i;
+                                      if (!exact[g] && needsRescale(out[g], oneOf(g))) again[g] = 1;
+                                      else solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
+                                  }
+                                  return;
+                              }
                               for (std::size_t i = i0; i < i1; ++i) {
                                   const std::size_t g = first + i;
                                   One p = oneOf(g);
@@ -290,7 +300,14 @@ void AlignWorkspace::alignGroups(std::span<const Vec3> src, std::span<const Vec3
             for (std::size_t g = b; g < e; ++g) solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
         });
     };
-    if (!options.rmsdPass) return unscaleAll();
+    if (!options.rmsdPass) {  // the covariances are done, but for the big groups and those solved again
+        for (std::size_t g : big) solve::finishCovariance(out[g], offsets[g + 1] - offsets[g]);
+        for (std::size_t g = 0; g < G; ++g)
+            if (again[g]) out[g] = alignScaled(c, ws, oneOf(g), options);
+        if (!wsc.exp.empty())
+            for (std::size_t g = 0; g < G; ++g) ops::unscale(out[g], wsc.factor(g));
+        return;
+    }
     // Pass 2: the residuals of every fit.
     std::vector<std::size_t> big2;  // the same groups as `big`
     ops::reduceGroups(c, ws, alignKernel(w != nullptr, true), streams, offsets, big2, fit,

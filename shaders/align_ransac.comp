@@ -89,9 +89,8 @@ vec3 ca[K], cb[K];
 uint count[K];
 float cost[K];
 
-// Scores the points of block k (points 4k .. 4k+3) for every hypothesis of the invocation;
-// masked: only those in [i0, i1).
-void scoreBlock(uint k, uint i0, uint i1, int last, bool masked) {
+// Scores the points of block k (points 4k .. 4k+3) in [i0, i1) for every hypothesis of the invocation.
+void scoreBlock(uint k, uint i0, uint i1, int last) {
     int t = int(3u * k), t1 = min(t + 1, last), t2 = min(t + 2, last);
     vec4 x0 = imageLoad(srcTex, t), x1 = imageLoad(srcTex, t1), x2 = imageLoad(srcTex, t2);
     vec4 y0 = imageLoad(dstTex, t), y1 = imageLoad(dstTex, t1), y2 = imageLoad(dstTex, t2);
@@ -99,7 +98,7 @@ void scoreBlock(uint k, uint i0, uint i1, int last, bool masked) {
     vec3 B[4] = vec3[4](y0.xyz, vec3(y0.w, y1.xy), vec3(y1.zw, y2.x), y2.yzw);
     for (uint p = 0u; p < 4u; ++p) {
         uint i = 4u * k + p;
-        bool use = !masked || (i >= i0 && i < i1);
+        bool use = i >= i0 && i < i1;
         for (uint j = 0u; j < K; ++j) {
             vec3 r = (B[p] - cb[j]) - R[j] * (A[p] - ca[j]);
             float r2 = dot(r, r);
@@ -138,14 +137,11 @@ void main() {
         cb[j] = (b0 + b1 + b2) / 3.0;
     }
     for (uint j = 0u; j < K; ++j) count[j] = 0u, cost[j] = 0.0;
-    // Every block that holds a point of the problem, in point order: the whole blocks as they
-    // are, the blocks at the problem's ends with the points outside it masked.
+    // Every block that holds a point of the problem, in point order, the points outside it
+    // masked (one loop: the kernel compiles in a third of the time of a split one, as fast).
     uint k0 = b >> 2, k1 = (b + n + 3u) >> 2;
-    uint f0 = (b + 3u) >> 2, f1 = (b + n) >> 2;  // whole blocks [f0, f1)
     int last = int((3u * pc.points + 3u) >> 2) - 1;
-    for (uint k = k0; k < min(f0, k1); ++k) scoreBlock(k, b, b + n, last, true);
-    for (uint k = f0; k < f1; ++k) scoreBlock(k, b, b + n, last, false);
-    for (uint k = max(f1, f0); k < k1; ++k) scoreBlock(k, b, b + n, last, true);
+    for (uint k = k0; k < k1; ++k) scoreBlock(k, b, b + n, last);
     uvec4 mine = uvec4(0u, 0x7f800000u, 0xffffffffu, 0u);  // none: 0 inliers, +inf
     for (uint j = 0u; j < K; ++j) {
         uvec4 s = uvec4(count[j], floatBitsToUint(cost[j]), hyp[j], 0u);

@@ -293,6 +293,12 @@ TEST_CASE("ransac: more hypotheses than one workgroup scores: the blocks merge a
     INFO("same hypothesis in " << same << " of 60 problems, " << late << " picked past the first 256");
     CHECK(late >= 20);
     CHECK(same >= 56);
+    // Cut into many batches and dispatches (a few problems each): the same picks.
+    ContextOptions co;
+    co.maxBatchBytes = 4096;
+    Context small = quatvk_test::makeContext(co);
+    CHECK(solve::ransacBestGpu(small, B.a, B.b, off, o) == g);
+    CHECK(small.lastSubmits() >= 5);
 }
 
 TEST_CASE("ransac: problems of 0, 2, 3 points, empty groups, collinear points", "[gpu][ransac]") {

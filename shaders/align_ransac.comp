@@ -1,8 +1,9 @@
 #version 450
 // RANSAC hypotheses of rigid alignment (quatvk/ransac.hpp; host side: host/src/ops/align_ransac.cpp).
-// One workgroup of 32 invocations per (problem, block of 256 hypotheses): workgroup w scores
-// hypotheses [256 (w % B), 256 (w % B + 1)) of problem w / B of the chunk (B = pc.blocks), each
-// invocation K = 8 of them (h = 256 (w % B) + 32 j + local id, j < K) in one read of the points.
+// One workgroup of 32 invocations per (problem, block of 32 K hypotheses, K = 8 from 256 on):
+// workgroup w scores hypotheses [32 K (w % B), 32 K (w % B + 1)) of problem w / B of the chunk
+// (B = pc.blocks), each invocation K of them (h = 32 K (w % B) + 32 j + local id, j < K) in one
+// read of the points.
 // Each hypothesis draws 3 distinct indices with the hash of quatvk::ransacSample (bit for bit the
 // host's), fits them exactly by the triad method in float32 (b - cb = R (a - ca), centred on the
 // sample's centroids), and counts the points with |r|^2 <= T^2 over the whole problem, with the
@@ -33,7 +34,10 @@ layout(binding = 1, rgba32f) uniform readonly imageBuffer dstTex;
 layout(std430, binding = 2) readonly buffer P { uvec4 problems[]; };
 layout(std430, binding = 3) writeonly buffer O { uvec4 best[]; };
 
-const uint WG = 32u, K = 8u;
+// K: hypotheses per invocation, 1 .. KMAX (the host's, from H: no workgroup scores many more
+// hypotheses than a problem has).
+layout(constant_id = 1) const uint K = 8u;
+const uint WG = 32u, KMAX = 8u;
 shared uvec4 pick[WG];
 
 uint mixBits(uint x) {
@@ -84,10 +88,10 @@ bool better(uvec4 a, uvec4 b) {
     return a.z < b.z;
 }
 
-mat3 R[K];
-vec3 ca[K], cb[K];
-uint count[K];
-float cost[K];
+mat3 R[KMAX];
+vec3 ca[KMAX], cb[KMAX];
+uint count[KMAX];
+float cost[KMAX];
 
 // Scores the points of block k (points 4k .. 4k+3) in [i0, i1) for every hypothesis of the invocation.
 void scoreBlock(uint k, uint i0, uint i1, int last) {
@@ -114,8 +118,8 @@ void main() {
     uint lp = wg / pc.blocks, blk = wg - lp * pc.blocks;
     uvec4 pr = problems[lp];
     uint b = pr.x, n = pr.y;
-    bool ok[K];
-    uint hyp[K];
+    bool ok[KMAX];
+    uint hyp[KMAX];
     for (uint j = 0u; j < K; ++j) {
         uint h = blk * (WG * K) + j * WG + lid;
         hyp[j] = h;

@@ -1,5 +1,5 @@
 // GPU RANSAC alignment (quatvk/ransac.hpp): every hypothesis of every problem scored by
-// shaders/align_ransac.comp (a workgroup per problem and 256 hypotheses, which keeps its best),
+// shaders/align_ransac.comp (a workgroup per problem and up to 256 hypotheses keeps its best),
 // all in one dispatch where the device's limits allow (else chunks cut between problems); a
 // problem's blocks merged on the host (more inliers, then a lower MSAC cost, then the lower
 // index), then the shared refinement (solve/ransac.hpp) with gpu::alignGroups, all problems in
@@ -16,8 +16,8 @@
 namespace quatvk {
 namespace {
 
-constexpr std::uint32_t kWorkgroup = 32;               // shaders/align_ransac.comp's WG
-constexpr std::uint32_t kPerWorkgroup = kWorkgroup * 8;  // hypotheses per workgroup (WG * K)
+constexpr std::uint32_t kWorkgroup = 32;  // shaders/align_ransac.comp's WG
+constexpr std::uint32_t kMaxPerInvocation = 8;  // its KMAX
 
 struct RansacPush {
     std::uint32_t points, H, seedLo, seedHi;
@@ -40,7 +40,9 @@ std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec
     m.beginCall();
     const std::size_t G = offsets.size() - 1;
     const std::uint32_t H = options.hypotheses;
-    const std::uint32_t B = (H + kPerWorkgroup - 1) / kPerWorkgroup;  // workgroups per problem
+    // K hypotheses per invocation (8 from 256 hypotheses on, fewer below), B workgroups per problem.
+    const std::uint32_t K = std::min(kMaxPerInvocation, (H + kWorkgroup - 1) / kWorkgroup);
+    const std::uint32_t B = (H + kWorkgroup * K - 1) / (kWorkgroup * K);
     const vk::PlanLimits L = vk::limits(m, vk::Binding::texelOnly);
     const std::uint64_t align = std::max<std::uint64_t>(1, L.offsetAlignment);
     std::vector<Problem> todo;
@@ -55,7 +57,7 @@ std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec
     }
     std::vector<std::int64_t> best(G, -1);
     const float thr2 = float(options.threshold * options.threshold);
-    vk::Kernel& k = m.kernel(vk::ShaderId::align_ransac, kWorkgroup);
+    vk::Kernel& k = m.kernel(vk::ShaderId::align_ransac, kWorkgroup, {std::int32_t(K)});
     vk::Slots slots(m);
     slots.beginCall();
     for (std::size_t p0 = 0; p0 < todo.size();) {

@@ -22,6 +22,9 @@
 // A query outside its track's key range (Extrapolate::error) or with a NaN time writes NaNs and
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
+// mode 2 (EVEN 2 only) builds the bucket tables of binding 3, whose places and scales the host set
+// (prepareChunk), from the key times: n = the chunk's keys, one invocation per key (strided); the
+// samples follow after a barrier.
 // Host side: host/src/ops/tracks.cpp, track_tables.cpp, splines.cpp.
 #include "io.glsl"
 #include "slerp.glsl"
@@ -39,7 +42,7 @@ layout(push_constant) uniform Push {
     uint nTracks;
     uint clampMode;  // 1: clamp query times to the track's key range
     uint flagIndex;
-    uint mode;       // 0: sample, 1: initialise the flags
+    uint mode;       // 0: sample, 1: initialise the flags, 2: build the bucket tables
     uint pad0, pad1, pad2;
 } pc;
 
@@ -55,7 +58,7 @@ layout(binding = 2, rgba32f) uniform readonly imageBuffer inTimes;
 layout(std430, binding = 1) readonly buffer InKeyTimes { vec2 inKeyTimes[]; };
 layout(std430, binding = 2) readonly buffer InTimes { vec2 inTimes[]; };
 #endif
-layout(std430, binding = 3) readonly buffer InTracks { uint trackData[]; };
+layout(std430, binding = 3) buffer InTracks { uint trackData[]; };  // written by mode 2 only
 layout(std430, binding = 4) readonly buffer QueryOffsets { uint queryOffsets[]; };
 layout(std430, binding = 5) readonly buffer GroupTracks { uint groupTracks[]; };
 layout(std430, binding = 7) buffer Flags { uint flags[]; };
@@ -254,11 +257,38 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     return q;
 }
 
+// Mode 2: key k's entries of its track's bucket table, start[b] = the first key whose bucket is >= b
+// (bucketTable in host/src/ops/track_tables.cpp states the same table): key i of the track writes
+// the buckets after its predecessor's up to its own, the last key also start[nb] = n. Every entry
+// is written once; the buckets are the samples' (same high floats, same exact product).
+void bucketKey(uint k) {
+    uint lo = 0u, hi = pc.nTracks;  // the track: the last j whose first key is <= k
+    while (hi - lo > 1u) {
+        uint mid = (lo + hi) >> 1;
+        if (trackData[4u * mid] <= k) lo = mid;
+        else hi = mid;
+    }
+    uint count = trackData[4u * lo + 1u];
+    if ((count & 0x40000000u) == 0u) return;
+    uint k0 = trackData[4u * lo], n = count & 0x3fffffffu, at = trackData[4u * lo + 2u];
+    float s = uintBitsToFloat(trackData[4u * lo + 3u]), last = keyTime(k0 + n - 1u).x;
+    uint i = k - k0;
+    uint bk = uint(clamp(keyTime(k).x, 0.0, last) * s);
+    uint b = i == 0u ? 0u : uint(clamp(keyTime(k - 1u).x, 0.0, last) * s) + 1u;
+    for (; b <= bk; ++b) trackData[at + b] = i;
+    if (i + 1u == n) trackData[at + bk + 1u] = n;
+}
+
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (pc.mode == 1u) {
         if (i == 0u)
             for (uint k = 0u; k < pc.n; ++k) flags[k] = 0xffffffffu;
+        return;
+    }
+    if (pc.mode == 2u) {
+        if (EVEN == 2)
+            for (uint k = i; k < pc.n; k += gl_NumWorkGroups.x * gl_WorkGroupSize.x) bucketKey(k);
         return;
     }
     uint base = 4u * i;

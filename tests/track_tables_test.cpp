@@ -74,13 +74,16 @@ TEST_CASE("track tables: prepareChunk of two tracks", "[tracks]") {
     CHECK(p.queryTimeFloats == 16);  // 5 queries padded to 8: 4 texels
     CHECK(p.evenQueries == 3);
     CHECK(p.groupTracks == std::vector<std::uint32_t>{0, 1});  // one workgroup, starting on track 0
-    REQUIRE(p.trackData.size() == 8 + 8 + 8);
+    // The track table: 8 words from the host, then two tables of 8 the kernel builds (as withBucketTables).
+    REQUIRE(p.trackData.size() == 8);
+    REQUIRE(p.trackWords == 8 + 8 + 8);
+    const std::vector<std::uint32_t> all = withBucketTables(tracks, {0, 2, 0, 5}, p);
     // Track 0: keys 0 .. 3 s, s = 2 (last * s = 6 in (4, 8]): 7 buckets of 0.5 s, start[b] = ceil(b / 2).
     CHECK(p.trackData[0] == 0);
     CHECK(p.trackData[1] == (4u | kEvenKeys | kBucketKeys));
     CHECK(p.trackData[2] == 8);
     CHECK(scaleOf(p.trackData[3]) == 2.0f);
-    CHECK(std::vector<std::uint32_t>(p.trackData.begin() + 8, p.trackData.begin() + 16) ==
+    CHECK(std::vector<std::uint32_t>(all.begin() + 8, all.begin() + 16) ==
           std::vector<std::uint32_t>{0, 1, 1, 2, 2, 3, 3, 4});
     // Track 1: rebased keys 0, 0.5, 1, 6 s, s = 1 (last * s = 6 in (4, 8]): 7 buckets of 1 s, keys 0
     // and 1 in bucket 0, key 2 in bucket 1, key 3 in bucket 6.
@@ -88,7 +91,7 @@ TEST_CASE("track tables: prepareChunk of two tracks", "[tracks]") {
     CHECK(p.trackData[5] == (4u | kBucketKeys));
     CHECK(p.trackData[6] == 16);
     CHECK(scaleOf(p.trackData[7]) == 1.0f);
-    CHECK(std::vector<std::uint32_t>(p.trackData.begin() + 16, p.trackData.end()) ==
+    CHECK(std::vector<std::uint32_t>(all.begin() + 16, all.end()) ==
           std::vector<std::uint32_t>{0, 2, 3, 3, 3, 3, 3, 4});
 
     // A chunk of track 1's second query only: offsets rebased to the chunk.
@@ -101,6 +104,7 @@ TEST_CASE("track tables: prepareChunk of two tracks", "[tracks]") {
     // Without the guess: no flags, no tables; a track sampled on the host gets none either.
     const PreparedChunk plain = prepareChunk(tracks, t.queryOffsets, {0, 2, 0, 5}, 16, false, nullptr);
     REQUIRE(plain.trackData.size() == 8);
+    CHECK(plain.trackWords == 8);
     CHECK(plain.trackData[1] == 4);
     CHECK(plain.trackData[2] == 0);
     CHECK(scaleOf(plain.trackData[3]) == 0.0f);

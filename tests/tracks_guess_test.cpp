@@ -335,6 +335,8 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
             std::vector<Quat> out(d.qt.size());
             quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
             CHECK(quatvk::detail::implOf(ctx).counters.trackBucketDispatches.load() > 1);
+            // The chunks' bucket tables are built by the kernel (mode 2), not on the host.
+            CHECK(quatvk::detail::implOf(ctx).counters.trackTableDispatches.load() > 1);
             if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).dev.hostImport)
                 CHECK(quatvk::detail::implOf(ctx).counters.outputImports.load() > 1);
             CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);

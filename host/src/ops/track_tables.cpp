@@ -26,16 +26,25 @@ bool evenlySpaced(const double* t, std::size_t n) {
     return true;
 }
 
-float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::vector<std::uint32_t>& dst) {
+float bucketScale(float last, std::size_t n, std::uint32_t& nb) {
+    nb = 0;
     if (n < 3 || n > (1u << 22)) return 0.0f;
-    const float last = hiOf[(n - 1) * hiStride];
     if (!(last > 1e-30f) || !std::isfinite(last)) return 0.0f;
     // s = 2^e with last * s in (n, 2n]: nb in (n, 2n + 1].
     int e = 0;
     std::frexp(double(n) / double(last), &e);  // n / last = m * 2^e, m in [0.5, 1)
     const float s = float(std::ldexp(1.0, e));
     if (!(s > 0.0f) || !std::isfinite(s) || !std::isnormal(s)) return 0.0f;
-    const std::uint32_t nb = bucketOf(last, last, s) + 1;
+    nb = bucketOf(last, last, s) + 1;
+    return s;
+}
+
+float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::vector<std::uint32_t>& dst) {
+    if (n < 3) return 0.0f;
+    const float last = hiOf[(n - 1) * hiStride];
+    std::uint32_t nb = 0;
+    const float s = bucketScale(last, n, nb);
+    if (s == 0.0f) return 0.0f;
     const std::size_t at = dst.size();
     dst.resize(at + nb + 1);
     std::uint32_t b = 0;  // buckets [0, b) have their start
@@ -45,6 +54,22 @@ float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::v
     }
     while (b <= nb) dst[at + b++] = std::uint32_t(n);
     return s;
+}
+
+std::vector<std::uint32_t> withBucketTables(const KeyframeTracks& tracks, const TrackChunk& c, const PreparedChunk& p) {
+    std::vector<std::uint32_t> all(p.trackWords, 0);
+    std::copy(p.trackData.begin(), p.trackData.end(), all.begin());
+    std::vector<float> hi;
+    for (std::size_t i = 0; i < c.j1 - c.j0; ++i) {
+        if (!(p.trackData[4 * i + 1] & kBucketKeys)) continue;
+        const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
+        hi.resize(k1 - k0);
+        for (std::uint32_t k = k0; k < k1; ++k) hi[k - k0] = float(tracks.times[k] - tracks.times[k0]);
+        std::vector<std::uint32_t> table;
+        bucketTable(hi.data(), 1, hi.size(), table);
+        std::copy(table.begin(), table.end(), all.begin() + p.trackData[4 * i + 2]);
+    }
+    return all;
 }
 
 void writeKeyTimes(const KeyframeTracks& tracks, const TrackChunk& c, float* dst, std::size_t floats, HostTracks host) {
@@ -96,7 +121,7 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
     const std::size_t nk = p.koff[nt];
     p.keyTimeFloats = (nk + 1) / 2 * 4;
     p.queryTimeFloats = (nq + 3) / 4 * 8;
-    std::vector<float> hi;  // one track's rebased high floats, as the kernel sees them
+    std::size_t words = 4 * nt;  // the track table, then the bucket tables (the device builds them)
     for (std::size_t i = 0; i < nt; ++i) {
         const std::uint32_t k0 = tracks.keyOffsets[c.j0 + i], k1 = tracks.keyOffsets[c.j0 + i + 1];
         const std::size_t queries = p.qoff[i + 1] - p.qoff[i];
@@ -107,20 +132,21 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
         const bool guess = trackGuess && !onHost(host, c.j0 + i);  // stand-in times: the full search
         const bool even = guess && evenlySpaced(tracks.times.data() + k0, k1 - k0);
         float scale = 0.0f;
+        info[2] = 0;
         if (guess && queries > 0 && k1 - k0 >= 3) {
-            hi.resize(k1 - k0);
-            const double base = tracks.times[k0];
-            for (std::uint32_t k = k0; k < k1; ++k) hi[k - k0] = float(tracks.times[k] - base);
-            info[2] = std::uint32_t(p.trackData.size());
-            scale = bucketTable(hi.data(), 1, hi.size(), p.trackData);
-            info = &p.trackData[4 * i];  // the table may have moved the vector
+            // The last key's rebased high float, as the kernel reads it (writeKeyTimes).
+            std::uint32_t nb = 0;
+            scale = bucketScale(float(tracks.times[k1 - 1] - tracks.times[k0]), k1 - k0, nb);
+            if (scale > 0.0f) {
+                info[2] = std::uint32_t(words);
+                words += nb + 1;
+            }
         }
         info[1] = (k1 - k0) | (even ? kEvenKeys : 0u) | (scale > 0.0f ? kBucketKeys : 0u);
-        if (scale == 0.0f) info[2] = 0;
         std::memcpy(&info[3], &scale, 4);
         if (even) p.evenQueries += queries;
     }
-    p.trackData.resize((p.trackData.size() + 3) / 4 * 4);  // whole 16-byte units
+    p.trackWords = (words + 3) / 4 * 4;  // whole 16-byte units
     const std::size_t groups = (nq + kPerGroup - 1) / kPerGroup;
     p.groupTracks.resize(groups + 1);
     std::size_t j = 0;
@@ -131,7 +157,7 @@ PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::ui
     }
     p.groupTracks[groups] = std::uint32_t(nt - 1);
     p.bytes = nk * keyBytes + p.keyTimeFloats * 4 + p.queryTimeFloats * 4 + nq * 16 +
-              (p.trackData.size() + 2 * nt + 1 + groups + 1) * 4 + 64;
+              (p.trackWords + 2 * nt + 1 + groups + 1) * 4 + 64;
     return p;
 }
 

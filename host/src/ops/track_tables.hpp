@@ -43,16 +43,25 @@ inline std::uint32_t bucketOf(float hi, float last, float s) { return std::uint3
 /// docs/guide/tracks.md, "Uneven keys"). The kernel looks up the bucket of a query
 /// and searches only between start[b] - 1 and start[b + 1] (shaders/slerp_tracks.comp). Returns
 /// the scale s (0: no table, the track is searched in full). hi: the keys' high floats, rebased.
+/// The kernel builds these tables itself (shaders/slerp_tracks.comp, mode 2) from the key times it
+/// reads; this is the host's statement of the same table (the tests compare them).
 float bucketTable(const float* hiOf, std::size_t hiStride, std::size_t n, std::vector<std::uint32_t>& dst);
 
+/// The scale s of a track of n keys whose last rebased high float is `last` (0: no table), and
+/// nb, its bucket count (the table has nb + 1 entries): what bucketTable uses.
+float bucketScale(float last, std::size_t n, std::uint32_t& nb);
+
 /// Host-side tables of one chunk: offsets rebased to the chunk, the first track of each
-/// workgroup's queries, the track table (+ bucket tables). The key and query times, (hi, lo)
+/// workgroup's queries, the track table (its bucket tables placed, and built by the kernel: mode 2
+/// of shaders/slerp_tracks.comp, before the samples). The key and query times, (hi, lo)
 /// pairs rebased on their track's first key time (in double) and padded to whole texels, are
 /// written straight into the device buffers by writeKeyTimes / writeQueryTimes.
 struct PreparedChunk {
     std::vector<std::uint32_t> koff, qoff, groupTracks;
-    std::vector<std::uint32_t>
-        trackData;  ///< per track: first key, key count | flags, bucket table, scale; then the tables
+    /// Per track: first key, key count | flags, bucket table offset (in words of the device's
+    /// track table), scale. The device's table has trackWords words: these, then the bucket tables.
+    std::vector<std::uint32_t> trackData;
+    std::size_t trackWords = 0;
     std::size_t keyTimeFloats = 0, queryTimeFloats = 0;
     std::size_t evenQueries = 0;  ///< queries on tracks with evenly spaced keys
     std::uint64_t bytes = 0;      ///< device memory the chunk needs
@@ -74,6 +83,10 @@ void writeKeyTimes(const KeyframeTracks& tracks, const vk::TrackChunk& c, float*
 /// The queries of a track the host samples are sent at its first (stand-in) key time.
 void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::span<const double> qt,
                      const vk::TrackChunk& c, float* dst, bool endKeys, HostTracks host);
+
+/// The track table of chunk c with its bucket tables filled in as the kernel builds them (for tests).
+std::vector<std::uint32_t> withBucketTables(const KeyframeTracks& tracks, const vk::TrackChunk& c,
+                                            const PreparedChunk& p);
 
 /// The tables of chunk c: keyBytes, the device bytes per key (keys and tangents); trackGuess: the
 /// evenly-spaced guess and the bucket tables (Context::Impl::trackGuess), never for tracks in `host`.

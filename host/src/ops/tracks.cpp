@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <vector>
 
@@ -119,7 +120,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) {
                     writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys, host);
                 });
-                b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
+                // The track table; the bucket tables after it are the kernel's to fill (mode 2).
+                b.trackInfo = &io.in(p.trackWords * 4, false, [&](void* d) {
+                    std::memcpy(d, p.trackData.data(), p.trackData.size() * 4);
+                });
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
                 // Results straight into the caller's memory where the device can import it (no
@@ -134,16 +138,19 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 bound.push_back(b);
             }
             vk::Buffer& flagBuf = io.out(flags.size() * 4, flags.data());
-            auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups) {
+            // The evenly-spaced guess where most queries are on even tracks, else the bucket index
+            // (tracks without a table get the full search in that kernel too; one kernel for the
+            // rest, so that a warm-up call compiles the one later calls use).
+            auto searchOf = [&](std::size_t i) {
+                const std::size_t chunkQueries = chunks[c0 + i].g1 - chunks[c0 + i].g0;
+                return !m.tuning.trackGuess ? 0 : 2 * prep[i].evenQueries > chunkQueries ? 1 : 2;
+            };
+            auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups, int search) {
                 const Bound& b = bound[i];
                 const PreparedChunk& p = prep[i];
-                const std::size_t chunkQueries = chunks[c0 + i].g1 - chunks[c0 + i].g0;
-                // The evenly-spaced guess where most queries are on even tracks, else the bucket
-                // index (tracks without a table get the full search in that kernel too; one kernel
-                // for the rest, so that a warm-up call compiles the one later calls use).
-                const int search = pc.mode != 0 || !m.tuning.trackGuess ? 0 : 2 * p.evenQueries > chunkQueries ? 1 : 2;
-                if (search == 1) ++m.counters.trackGuessDispatches;
-                if (search == 2) ++m.counters.trackBucketDispatches;
+                if (pc.mode == 0 && search == 1) ++m.counters.trackGuessDispatches;
+                if (pc.mode == 0 && search == 2) ++m.counters.trackBucketDispatches;
+                if (pc.mode == 2) ++m.counters.trackTableDispatches;
                 vk::Kernel& k = kernelFor(search);
                 const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;
@@ -156,7 +163,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 texel(b.keys, nk * 16);
                 texel({b.keyTimes, 0}, p.keyTimeFloats * 4);
                 texel({b.times, 0}, p.queryTimeFloats * 4);
-                r.push_back({b.trackInfo, 0, p.trackData.size() * 4});
+                r.push_back({b.trackInfo, 0, p.trackWords * 4});
                 r.push_back({b.qoff, 0, p.qoff.size() * 4});
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
                 r.push_back({b.out.buffer, b.out.offset, std::max<VkDeviceSize>(nq * 16, 16)});
@@ -167,9 +174,18 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 r.push_back({b.acc.buffer, b.acc.offset, std::max<VkDeviceSize>(nq * 16, 16)});
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
-            // Initialise the error flags, then sample every chunk.
+            // Initialise the error flags and build the bucket tables of the chunks that use them,
+            // then sample every chunk.
             TracksPush init{std::uint32_t(flags.size()), 0, 0, 0, 1, {0, 0, 0}};
-            dispatch(0, init, 1);
+            dispatch(0, init, 1, 0);
+            for (std::size_t i = c0; i < c1; ++i) {
+                const PreparedChunk& p = prep[i - c0];
+                if (searchOf(i - c0) != 2 || p.trackWords == p.trackData.size()) continue;
+                const std::size_t nk = p.koff.back();
+                const std::uint64_t groups = std::min<std::uint64_t>((nk + kWorkgroup - 1) / kWorkgroup, L.maxGroupsX);
+                TracksPush tables{std::uint32_t(nk), std::uint32_t(chunks[i].j1 - chunks[i].j0), 0, 0, 2, {0, 0, 0}};
+                dispatch(i - c0, tables, std::uint32_t(groups), 2);
+            }
             batch.barrier();
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
@@ -180,7 +196,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                               std::uint32_t(i - c0),
                               0,
                               {0, 0, 0}};
-                dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
+                dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup), searchOf(i - c0));
             }
             batch.finish();
             if (withRates)

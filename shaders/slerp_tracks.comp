@@ -23,7 +23,7 @@
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
 // mode 2 (EVEN 2 only) builds the bucket tables of binding 3, whose places and scales the host set
-// (prepareChunk), from the key times: n = the chunk's keys, one invocation per key (strided); the
+// (prepareChunk), from the key times: n = the chunk's keys, 32 keys per invocation (strided); the
 // samples follow after a barrier.
 // Host side: host/src/ops/tracks.cpp, track_tables.cpp, splines.cpp.
 #include "io.glsl"
@@ -257,26 +257,40 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     return q;
 }
 
-// Mode 2: key k's entries of its track's bucket table, start[b] = the first key whose bucket is >= b
-// (bucketTable in host/src/ops/track_tables.cpp states the same table): key i of the track writes
-// the buckets after its predecessor's up to its own, the last key also start[nb] = n. Every entry
-// is written once; the buckets are the samples' (same high floats, same exact product).
-void bucketKey(uint k) {
-    uint lo = 0u, hi = pc.nTracks;  // the track: the last j whose first key is <= k
+// Mode 2: the bucket tables, start[b] = the first key whose bucket is >= b (bucketTable in
+// host/src/ops/track_tables.cpp states the same table), for keys [k, end) of the chunk: key i of a
+// track writes the buckets after its predecessor's up to its own, the last key also start[nb] = n.
+// Every entry is written once; the buckets are the samples' (same high floats, same exact product).
+#define QVK_TABLE_KEYS 32u  // keys per invocation: one track search, each key time read once
+void bucketKeys(uint k, uint end) {
+    uint lo = 0u, hi = pc.nTracks;  // the track of key k: the last j whose first key is <= k
     while (hi - lo > 1u) {
         uint mid = (lo + hi) >> 1;
         if (trackData[4u * mid] <= k) lo = mid;
         else hi = mid;
     }
-    uint count = trackData[4u * lo + 1u];
-    if ((count & 0x40000000u) == 0u) return;
-    uint k0 = trackData[4u * lo], n = count & 0x3fffffffu, at = trackData[4u * lo + 2u];
-    float s = uintBitsToFloat(trackData[4u * lo + 3u]), last = keyTime(k0 + n - 1u).x;
-    uint i = k - k0;
-    uint bk = uint(clamp(keyTime(k).x, 0.0, last) * s);
-    uint b = i == 0u ? 0u : uint(clamp(keyTime(k - 1u).x, 0.0, last) * s) + 1u;
-    for (; b <= bk; ++b) trackData[at + b] = i;
-    if (i + 1u == n) trackData[at + bk + 1u] = n;
+    uint j = lo, k0 = 0u, n = 0u, at = 0u, prev = 0u;
+    float s = 0.0, last = 0.0;
+    bool table = false;
+    for (; k < end; ++k) {
+        if (k == k0 + n || n == 0u) {  // the track's first key (or the first of this invocation)
+            j = n == 0u ? j : j + 1u;
+            k0 = trackData[4u * j];
+            uint count = trackData[4u * j + 1u];
+            n = count & 0x3fffffffu;
+            table = (count & 0x40000000u) != 0u;
+            at = trackData[4u * j + 2u];
+            s = uintBitsToFloat(trackData[4u * j + 3u]);
+            last = table ? keyTime(k0 + n - 1u).x : 0.0;
+            if (table && k > k0) prev = uint(clamp(keyTime(k - 1u).x, 0.0, last) * s);
+        }
+        if (!table) continue;
+        uint i = k - k0;
+        uint bk = uint(clamp(keyTime(k).x, 0.0, last) * s);
+        for (uint b = i == 0u ? 0u : prev + 1u; b <= bk; ++b) trackData[at + b] = i;
+        if (i + 1u == n) trackData[at + bk + 1u] = n;
+        prev = bk;
+    }
 }
 
 void main() {
@@ -288,7 +302,8 @@ void main() {
     }
     if (pc.mode == 2u) {
         if (EVEN == 2)
-            for (uint k = i; k < pc.n; k += gl_NumWorkGroups.x * gl_WorkGroupSize.x) bucketKey(k);
+            for (uint k = i * QVK_TABLE_KEYS; k < pc.n; k += gl_NumWorkGroups.x * gl_WorkGroupSize.x * QVK_TABLE_KEYS)
+                bucketKeys(k, min(k + QVK_TABLE_KEYS, pc.n));
         return;
     }
     uint base = 4u * i;

@@ -78,6 +78,11 @@ TEST_CASE("track tables: prepareChunk of two tracks", "[tracks]") {
     REQUIRE(p.trackData.size() == 8);
     REQUIRE(p.trackWords == 8 + 8 + 8);
     const std::vector<std::uint32_t> all = withBucketTables(tracks, {0, 2, 0, 5}, p);
+    // The host's fill of the device's table (CPU devices) gives the same words.
+    std::vector<std::uint32_t> filled(p.trackWords, 7);
+    std::copy(p.trackData.begin(), p.trackData.end(), filled.begin());
+    writeBucketTables(tracks, {0, 2, 0, 5}, p, filled.data());
+    CHECK(filled == all);
     // Track 0: keys 0 .. 3 s, s = 2 (last * s = 6 in (4, 8]): 7 buckets of 0.5 s, start[b] = ceil(b / 2).
     CHECK(p.trackData[0] == 0);
     CHECK(p.trackData[1] == (4u | kEvenKeys | kBucketKeys));

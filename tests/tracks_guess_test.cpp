@@ -327,16 +327,19 @@ TEST_CASE("tracks gpu: the bucket index with results imported per chunk, split t
         opt.maxBindingBytes = 16384;  // 1024 keys or queries a dispatch: the 4801-query tracks are split
         opt.maxBatchBytes = 256 * 1024;
         for (SlerpPath path : {SlerpPath::fast, SlerpPath::plain}) {
-            INFO(name << " path " << int(path));
+            // The bucket tables built by the kernel (mode 2) or by the host, two of the four runs each.
+            const bool tablesOnDevice = (path == SlerpPath::fast) == (std::string(name) == "direct");
+            INFO(name << " path " << int(path) << " tables on the device " << tablesOnDevice);
             quatvk::Context ctx = quatvk_test::makeContext(opt);
+            quatvk::detail::implOf(ctx).tuning.trackTablesOnDevice = tablesOnDevice;
             quatvk::detail::implOf(ctx).tuning.importMinBytes =
                 0;  // every chunk's results written in place where it can be
             KeyframeTracks tr{d.koff, d.times, d.keys};
             std::vector<Quat> out(d.qt.size());
             quatvk::ops::sampleTracksWith(ctx, path, tr, d.qoff, d.qt, out, o);
             CHECK(quatvk::detail::implOf(ctx).counters.trackBucketDispatches.load() > 1);
-            // The chunks' bucket tables are built by the kernel (mode 2), not on the host.
-            CHECK(quatvk::detail::implOf(ctx).counters.trackTableDispatches.load() > 1);
+            if (tablesOnDevice) CHECK(quatvk::detail::implOf(ctx).counters.trackTableDispatches.load() > 1);
+            else CHECK(quatvk::detail::implOf(ctx).counters.trackTableDispatches.load() == 0);
             if (std::string(name) == "direct" && quatvk::detail::implOf(ctx).dev.hostImport)
                 CHECK(quatvk::detail::implOf(ctx).counters.outputImports.load() > 1);
             CHECK(std::memcmp(out.data(), ref.data(), out.size() * sizeof(Quat)) == 0);

@@ -106,6 +106,27 @@ void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::
     std::fill(dst + used, dst + p.queryTimeFloats, 0.0f);
 }
 
+void writeBucketTables(const KeyframeTracks& tracks, const TrackChunk& c, const PreparedChunk& p, std::uint32_t* dst) {
+    const std::size_t nt = c.j1 - c.j0, nk = p.koff[nt];
+    detail::parallelFor(nt, nk >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t i0, std::size_t i1) {
+        for (std::size_t i = i0; i < i1; ++i) {
+            const std::uint32_t count = p.trackData[4 * i + 1];
+            if (!(count & kBucketKeys)) continue;
+            const std::uint32_t n = count & (kBucketKeys - 1), k0 = tracks.keyOffsets[c.j0 + i];
+            const double* t = tracks.times.data() + k0;
+            const float last = float(t[n - 1] - t[0]);
+            float s;
+            std::memcpy(&s, &p.trackData[4 * i + 3], 4);
+            std::uint32_t* table = dst + p.trackData[4 * i + 2];
+            const std::uint32_t nb = bucketOf(last, last, s) + 1;
+            std::uint32_t b = 0;  // buckets [0, b) have their start
+            for (std::uint32_t k = 0; k < n; ++k)
+                for (const std::uint32_t bk = bucketOf(float(t[k] - t[0]), last, s); b <= bk;) table[b++] = k;
+            while (b <= nb) table[b++] = n;
+        }
+    });
+}
+
 PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const TrackChunk& c,
                            std::uint64_t keyBytes, bool trackGuess, HostTracks host) {
     PreparedChunk p;

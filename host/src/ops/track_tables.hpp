@@ -88,6 +88,12 @@ void writeQueryTimes(const KeyframeTracks& tracks, const PreparedChunk& p, std::
 std::vector<std::uint32_t> withBucketTables(const KeyframeTracks& tracks, const vk::TrackChunk& c,
                                             const PreparedChunk& p);
 
+/// The bucket tables of chunk c written by the host (two threads on large chunks) into dst, the
+/// device's track table (trackWords words; the places and scales of p.trackData), as the kernel's
+/// mode 2 builds them (Context::Impl::Tuning::trackTablesOnDevice off).
+void writeBucketTables(const KeyframeTracks& tracks, const vk::TrackChunk& c, const PreparedChunk& p,
+                       std::uint32_t* dst);
+
 /// The tables of chunk c: keyBytes, the device bytes per key (keys and tangents); trackGuess: the
 /// evenly-spaced guess and the bucket tables (Context::Impl::trackGuess), never for tracks in `host`.
 PreparedChunk prepareChunk(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, const vk::TrackChunk& c,

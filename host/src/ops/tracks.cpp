@@ -123,6 +123,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 // The track table; the bucket tables after it are the kernel's to fill (mode 2).
                 b.trackInfo = &io.in(p.trackWords * 4, false, [&](void* d) {
                     std::memcpy(d, p.trackData.data(), p.trackData.size() * 4);
+                    if (!m.tuning.trackTablesOnDevice) writeBucketTables(tracks, c, p, static_cast<std::uint32_t*>(d));
                 });
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
@@ -180,9 +181,10 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             dispatch(0, init, 1, 0);
             for (std::size_t i = c0; i < c1; ++i) {
                 const PreparedChunk& p = prep[i - c0];
-                if (searchOf(i - c0) != 2 || p.trackWords == p.trackData.size()) continue;
+                if (!m.tuning.trackTablesOnDevice || searchOf(i - c0) != 2 || p.trackWords == p.trackData.size()) continue;
                 const std::size_t nk = p.koff.back();
-                const std::uint64_t groups = std::min<std::uint64_t>((nk + kWorkgroup - 1) / kWorkgroup, L.maxGroupsX);
+                const std::uint64_t perGroup = kWorkgroup * 32;  // QVK_TABLE_KEYS keys per invocation
+                const std::uint64_t groups = std::min<std::uint64_t>((nk + perGroup - 1) / perGroup, L.maxGroupsX);
                 TracksPush tables{std::uint32_t(nk), std::uint32_t(chunks[i].j1 - chunks[i].j0), 0, 0, 2, {0, 0, 0}};
                 dispatch(i - c0, tables, std::uint32_t(groups), 2);
             }

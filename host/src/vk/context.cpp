@@ -377,6 +377,7 @@ Context::Context(ContextOptions options) : impl_(std::make_unique<Impl>()) {
     enable.shaderInt64 = have.shaderInt64;  // the 64-bit stores of the fast kernels; no shader uses float64
     m.dev.shaderInt64 = have.shaderInt64;
     m.dev.direct = m.info.hostVisibleDeviceMemory && !m.options.forceStaging;
+    m.tuning.trackTablesOnDevice = m.info.type != "cpu";
     // Zero-copy inputs on direct devices: VK_EXT_external_memory_host, where storage (texel)
     // buffers over host allocations are importable.
     std::vector<const char*> exts;

@@ -78,6 +78,10 @@ struct Context::Impl {
         /// Tracks kernel: the evenly-spaced guess or the bucket index before the key search (tests
         /// clear it to compare the kernels with the plain search bit for bit).
         bool trackGuess = true;
+        /// Tracks kernel: its bucket tables built by the kernel (mode 2) rather than by the host into
+        /// the upload. Off on CPU devices (lavapipe), where the kernel's scattered stores cost more
+        /// than the host's two-thread fill; tests set it there to check the kernel's tables.
+        bool trackTablesOnDevice = true;
         /// Inputs below this size are copied, not imported (a memcpy of a few KiB is cheaper than
         /// an import); tests set it to 0.
         VkDeviceSize importMinBytes = VkDeviceSize(64) << 10;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/checks.hpp"
+#include "common/parallel.hpp"
 #include "ops/slerp_internal.hpp"
 #include "ops/tracks.hpp"
 #include "quatvk/tracks.hpp"
@@ -31,26 +32,31 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     // of a track starts no segment: zeros. Written chunk by chunk straight into the device's
     // buffers (no host array of 96 bytes per key).
     std::vector<char> host;  // tracks sampled on the host (hostSplineTracks, after the checks below)
-    const SplineWriter writeCoeffs = [&s, &host](std::size_t k0, std::size_t k1, float* dst) {
-        std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) -
-                                    s.keyOffsets.begin()) -
-                        1;
-        for (std::size_t k = k0; k < k1; ++k) {
-            while (k >= s.keyOffsets[j + 1]) ++j;
-            float* d = dst + 24 * (k - k0);
-            if (k + 1 >= s.keyOffsets[j + 1] || (!host.empty() && host[j])) {  // no segment, or sampled on the host
-                std::fill(d, d + 24, 0.0f);
-                continue;
+    // Two threads on large chunks (each key's texels are written by one: the bytes do not depend on it).
+    const SplineWriter writeCoeffs = [&s, &host](std::size_t kc0, std::size_t kc1, float* dst) {
+        detail::parallelFor(kc1 - kc0, std::size_t(1) << 16, [&](std::size_t i0, std::size_t i1) {
+            const std::size_t k0 = kc0 + i0, k1 = kc0 + i1;
+            std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(),
+                                                         std::uint32_t(k0)) -
+                                        s.keyOffsets.begin()) -
+                            1;
+            for (std::size_t k = k0; k < k1; ++k) {
+                while (k >= s.keyOffsets[j + 1]) ++j;
+                float* d = dst + 24 * (k - kc0);
+                if (k + 1 >= s.keyOffsets[j + 1] || (!host.empty() && host[j])) {  // no segment, or on the host
+                    std::fill(d, d + 24, 0.0f);
+                    continue;
+                }
+                Vec3d all[6];
+                splineSegment(s, j, k, all);
+                for (int i = 0; i < 6; ++i) {
+                    d[4 * i] = float(all[i].x);
+                    d[4 * i + 1] = float(all[i].y);
+                    d[4 * i + 2] = float(all[i].z);
+                    d[4 * i + 3] = 0.0f;
+                }
             }
-            Vec3d all[6];
-            splineSegment(s, j, k, all);
-            for (int i = 0; i < 6; ++i) {
-                d[4 * i] = float(all[i].x);
-                d[4 * i + 1] = float(all[i].y);
-                d[4 * i + 2] = float(all[i].z);
-                d[4 * i + 3] = 0.0f;
-            }
-        }
+        });
     };
     const KeyframeTracks view{s.keyOffsets, s.times, std::span<const Quat>(keys.get(), nk)};
     detail::checkTracks("sampleRotationSplines", view, qoff, qt.size(), out.size());

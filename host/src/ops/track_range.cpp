@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/checks.hpp"
+#include "common/parallel.hpp"
 #include "ops/slerp_internal.hpp"
 #include "quatvk/tracks.hpp"
 
@@ -41,12 +42,21 @@ double maxAbs(const Quat& q) {
                     std::max(std::fabs(double(q.z)), std::fabs(double(q.w))));
 }
 
+
+/// Tracks [0, nt) where bad(j): empty where none is (two threads from 2^16 keys).
+template <class F> std::vector<char> flagTracks(std::size_t nt, std::size_t keys, F bad) {
+    std::vector<char> host(nt, 0);
+    detail::parallelFor(nt, keys >= (std::size_t(1) << 16) ? 2 : nt + 1, [&](std::size_t j0, std::size_t j1) {
+        for (std::size_t j = j0; j < j1; ++j) host[j] = bad(j) ? 1 : 0;
+    });
+    if (std::find(host.begin(), host.end(), 1) == host.end()) host.clear();
+    return host;
+}
+
 }  // namespace
 
 std::vector<char> hostTracks(const KeyframeTracks& tracks, Interp interp) {
-    const std::size_t nt = tracks.tracks();
-    std::vector<char> host;
-    for (std::size_t j = 0; j < nt; ++j) {
+    return flagTracks(tracks.tracks(), tracks.keys.size(), [&](std::size_t j) {
         const std::size_t k0 = tracks.keyOffsets[j], k1 = tracks.keyOffsets[j + 1];
         bool ok = timesOnDevice(tracks.times, k0, k1);
         if (ok && interp == Interp::cubicspline && k1 - k0 >= 2)
@@ -56,12 +66,8 @@ std::vector<char> hostTracks(const KeyframeTracks& tracks, Interp interp) {
                      d * maxAbs(tracks.outTangents[k]) <= kDeviceMaxTerm &&
                      d * maxAbs(tracks.inTangents[k + 1]) <= kDeviceMaxTerm;
             }
-        if (!ok) {
-            if (host.empty()) host.assign(nt, 0);
-            host[j] = 1;
-        }
-    }
-    return host;
+        return !ok;
+    });
 }
 
 void sampleTracksOnHost(const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff, std::span<const double> qt,
@@ -99,11 +105,9 @@ void splineSegment(const RotationSplines& s, std::size_t j, std::size_t k, Vec3d
 }
 
 std::vector<char> hostSplineTracks(const RotationSplines& s, bool withRates) {
-    const std::size_t nt = s.tracks();
-    std::vector<char> host;
     // The powers of the segment time multiplying each of the 6 device vectors (c3, c2, c1, e2, e1, R).
     const int power[6] = {3, 2, 1, 2, 1, 0};
-    for (std::size_t j = 0; j < nt; ++j) {
+    return flagTracks(s.tracks(), s.keys.size(), [&](std::size_t j) {
         const std::size_t k0 = s.keyOffsets[j], k1 = s.keyOffsets[j + 1];
         bool ok = timesOnDevice(s.times, k0, k1);
         for (std::size_t k = k0; ok && k + 1 < k1; ++k) {
@@ -130,12 +134,8 @@ std::vector<char> hostSplineTracks(const RotationSplines& s, bool withRates) {
                 ok = r1 * r1 <= 1e36 && r2 <= 1e36;
             }
         }
-        if (!ok) {
-            if (host.empty()) host.assign(nt, 0);
-            host[j] = 1;
-        }
-    }
-    return host;
+        return !ok;
+    });
 }
 
 void sampleSplineOnHost(const RotationSplines& s, std::size_t j, std::size_t g, double t, Extrapolate ex, Quat& q,

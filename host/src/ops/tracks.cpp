@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/checks.hpp"
+#include "common/parallel.hpp"
 #include "ops/slerp_common.hpp"
 #include "ops/slerp_internal.hpp"
 #include "ops/track_tables.hpp"
@@ -181,7 +182,8 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
             dispatch(0, init, 1, 0);
             for (std::size_t i = c0; i < c1; ++i) {
                 const PreparedChunk& p = prep[i - c0];
-                if (!m.tuning.trackTablesOnDevice || searchOf(i - c0) != 2 || p.trackWords == p.trackData.size()) continue;
+                const bool hasTables = p.trackWords > p.trackData.size();
+                if (!m.tuning.trackTablesOnDevice || searchOf(i - c0) != 2 || !hasTables) continue;
                 const std::size_t nk = p.koff.back();
                 const std::uint64_t perGroup = kWorkgroup * 32;  // QVK_TABLE_KEYS keys per invocation
                 const std::uint64_t groups = std::min<std::uint64_t>((nk + perGroup - 1) / perGroup, L.maxGroupsX);
@@ -205,10 +207,14 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 for (std::size_t i = c0; i < c1; ++i) {
                     const float* r4 = static_cast<const float*>(io.result(*bound[i - c0].rate.buffer));
                     const float* a4 = static_cast<const float*>(io.result(*bound[i - c0].acc.buffer));
-                    for (std::size_t g = chunks[i].g0, at = 0; g < chunks[i].g1; ++g, at += 4) {
-                        if (!rates.empty()) rates[g] = {r4[at], r4[at + 1], r4[at + 2]};
-                        if (!accel.empty()) accel[g] = {a4[at], a4[at + 1], a4[at + 2]};
-                    }
+                    const std::size_t g0 = chunks[i].g0, nq = chunks[i].g1 - g0;
+                    detail::parallelFor(nq, std::size_t(1) << 16, [&](std::size_t q0, std::size_t q1) {
+                        for (std::size_t q = q0; q < q1; ++q) {
+                            const std::size_t at = 4 * q;
+                            if (!rates.empty()) rates[g0 + q] = {r4[at], r4[at + 1], r4[at + 2]};
+                            if (!accel.empty()) accel[g0 + q] = {a4[at], a4[at + 1], a4[at + 2]};
+                        }
+                    });
                 }
         }
         for (std::size_t i = c0; i < c1; ++i) {

@@ -22,6 +22,9 @@
 // A query outside its track's key range (Extrapolate::error) or with a NaN time writes NaNs and
 // records its index in flags[flagIndex]; the host turns that into an error naming track and time.
 // mode 1 initialises flags[0 .. n) to 0xffffffff (one invocation; dispatched before the samples).
+// mode 2 (EVEN 2 only) builds the bucket tables of binding 3, whose places and scales the host set
+// (prepareChunk), from the key times: n = the chunk's keys, 32 keys per invocation (strided); the
+// samples follow after a barrier.
 // Host side: host/src/ops/tracks.cpp, track_tables.cpp, splines.cpp.
 #include "io.glsl"
 #include "slerp.glsl"
@@ -32,6 +35,8 @@ layout(constant_id = 2) const int EXTEND = 0;  // 1: Extrapolate::extend (SLERP 
 layout(constant_id = 3) const int RATES = 0;   // rotation spline: 1 = also angular rate and acceleration
 layout(constant_id = 4) const int EVEN = 0;    // 1: the evenly-spaced guess on tracks flagged even;
                                                // 2: the bucket index on tracks that have one
+layout(constant_id = 5) const int VECTOR = 0;  // 1: a translation channel (host/src/ops/rigid_tracks.cpp): keys
+                                               // (x, y, z, 0), INTERP 0 linear, 2 step, 3 cubicspline, not normalised
 #define QVK_TRACK_STEPS 2  // key steps tried from the evenly-spaced guess before the binary search
 
 layout(push_constant) uniform Push {
@@ -39,7 +44,7 @@ layout(push_constant) uniform Push {
     uint nTracks;
     uint clampMode;  // 1: clamp query times to the track's key range
     uint flagIndex;
-    uint mode;       // 0: sample, 1: initialise the flags
+    uint mode;       // 0: sample, 1: initialise the flags, 2: build the bucket tables
     uint pad0, pad1, pad2;
 } pc;
 
@@ -55,7 +60,7 @@ layout(binding = 2, rgba32f) uniform readonly imageBuffer inTimes;
 layout(std430, binding = 1) readonly buffer InKeyTimes { vec2 inKeyTimes[]; };
 layout(std430, binding = 2) readonly buffer InTimes { vec2 inTimes[]; };
 #endif
-layout(std430, binding = 3) readonly buffer InTracks { uint trackData[]; };
+layout(std430, binding = 3) buffer InTracks { uint trackData[]; };  // written by mode 2 only
 layout(std430, binding = 4) readonly buffer QueryOffsets { uint queryOffsets[]; };
 layout(std430, binding = 5) readonly buffer GroupTracks { uint groupTracks[]; };
 layout(std430, binding = 7) buffer Flags { uint flags[]; };
@@ -152,7 +157,7 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     ok = !isnan(t.x) && !isnan(t.y);
     rate = vec3(0.0);
     acc = vec3(0.0);
-    if (info.y == 1u) return qvk_normalize(key(k0));  // a constant track
+    if (info.y == 1u) return VECTOR != 0 ? key(k0) : qvk_normalize(key(k0));  // a constant track
     vec2 ta = keyTime(k0), tb = keyTime(k1 - 1u);
     bool before = !pairLE(ta, t), after = !pairLE(t, tb);
     bool held = pc.clampMode != 0u && (before || after);  // clamped: zero rate and acceleration
@@ -215,6 +220,19 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     float u = pairDiff(t, t0) / d;
     vec4 a = key(lo), b = key(hi);
     vec4 q;
+    if (VECTOR != 0) {
+        // Translations (quatvk/rigid_tracks.hpp): (1 - u) a + u b, exact on the keys; extend continues
+        // the interval's line (cubicspline too); step holds the key (t was clamped for extend).
+        if (INTERP == 2) return u >= 1.0 ? b : a;
+        float s = clamp(u, 0.0, 1.0);
+        if (EXTEND != 0 && (before || after)) s = u;
+        if (INTERP == 3 && !(before || after)) {
+            float s2 = s * s, s3 = s2 * s;
+            return (2.0 * s3 - 3.0 * s2 + 1.0) * a + (d * (s3 - 2.0 * s2 + s)) * tanOut(lo) +
+                   (3.0 * s2 - 2.0 * s3) * b + (d * (s3 - s2)) * tanIn(hi);
+        }
+        return (1.0 - s) * a + s * b;
+    }
     if (INTERP == 4) {
         // RotationSpline: key_lo * exp(r(tau)); extend continues the end segment's cubic (scipy).
         // The expansion about the nearer end of the segment (host/src/ops/splines.cpp, sampleSplinesWith).
@@ -254,11 +272,53 @@ vec4 sampleTrack(uint j, vec2 t, out bool ok, out vec3 rate, out vec3 acc) {
     return q;
 }
 
+// Mode 2: the bucket tables, start[b] = the first key whose bucket is >= b (bucketTable in
+// host/src/ops/track_tables.cpp states the same table), for keys [k, end) of the chunk: key i of a
+// track writes the buckets after its predecessor's up to its own, the last key also start[nb] = n.
+// Every entry is written once; the buckets are the samples' (same high floats, same exact product).
+#define QVK_TABLE_KEYS 32u  // keys per invocation: one track search, each key time read once
+void bucketKeys(uint k, uint end) {
+    uint lo = 0u, hi = pc.nTracks;  // the track of key k: the last j whose first key is <= k
+    while (hi - lo > 1u) {
+        uint mid = (lo + hi) >> 1;
+        if (trackData[4u * mid] <= k) lo = mid;
+        else hi = mid;
+    }
+    uint j = lo, k0 = 0u, n = 0u, at = 0u, prev = 0u;
+    float s = 0.0, last = 0.0;
+    bool table = false;
+    for (; k < end; ++k) {
+        if (k == k0 + n || n == 0u) {  // the track's first key (or the first of this invocation)
+            j = n == 0u ? j : j + 1u;
+            k0 = trackData[4u * j];
+            uint count = trackData[4u * j + 1u];
+            n = count & 0x3fffffffu;
+            table = (count & 0x40000000u) != 0u;
+            at = trackData[4u * j + 2u];
+            s = uintBitsToFloat(trackData[4u * j + 3u]);
+            last = table ? keyTime(k0 + n - 1u).x : 0.0;
+            if (table && k > k0) prev = uint(clamp(keyTime(k - 1u).x, 0.0, last) * s);
+        }
+        if (!table) continue;
+        uint i = k - k0;
+        uint bk = uint(clamp(keyTime(k).x, 0.0, last) * s);
+        for (uint b = i == 0u ? 0u : prev + 1u; b <= bk; ++b) trackData[at + b] = i;
+        if (i + 1u == n) trackData[at + bk + 1u] = n;
+        prev = bk;
+    }
+}
+
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (pc.mode == 1u) {
         if (i == 0u)
             for (uint k = 0u; k < pc.n; ++k) flags[k] = 0xffffffffu;
+        return;
+    }
+    if (pc.mode == 2u) {
+        if (EVEN == 2)
+            for (uint k = i * QVK_TABLE_KEYS; k < pc.n; k += gl_NumWorkGroups.x * gl_WorkGroupSize.x * QVK_TABLE_KEYS)
+                bucketKeys(k, min(k + QVK_TABLE_KEYS, pc.n));
         return;
     }
     uint base = 4u * i;

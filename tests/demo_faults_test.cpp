@@ -327,13 +327,13 @@ TEST_CASE("demo pipeline: with marker faults the robust fit stays within the noi
     info.device = "test", info.deviceType = "cpu";
     auto files = buildReport(t, r, info);
     auto it =
-        std::find_if(files.begin(), files.end(), [](const ReportFile& f) { return f.name == "f_fit_errors.svg"; });
+        std::find_if(files.begin(), files.end(), [](const ReportFile& f) { return f.name == "g_fit_errors.svg"; });
     REQUIRE(it != files.end());
     for (const char* s : {"plain, all trusted groups", "robust, all trusted groups", "plain, groups with faults",
                           "robust, groups with faults"})
         CHECK(it->contents.find(s) != std::string::npos);
     const std::string& html = files.back().contents;
-    CHECK(html.find("(also <code>f_fit_errors.svg</code>)") != std::string::npos);
+    CHECK(html.find("(also <code>g_fit_errors.svg</code>)") != std::string::npos);
 }
 
 TEST_CASE("demo pipeline: without faults the robust fit agrees with the plain one", "[demo][gpu]") {

@@ -110,7 +110,7 @@ TEST_CASE("demo pipeline: tiny take (1 performer, 3 segments, 1 s) matches the t
         CHECK(row.worstCpuRatio <= 1.0);
         if (row.hasTruth) CHECK(row.truthOver == 0);
     }
-    REQUIRE(r.rows.size() == 8);
+    REQUIRE(r.rows.size() == 10);  // stage 1's two rows, stage 5's two, the summary last
     CHECK(r.rows[0].items == 363);
     CHECK(r.rows[1].items == 363);
     CHECK(r.rows[2].items == r.gridQueries * 3 + few);  // 240 Hz grid per track + one fill per flagged frame

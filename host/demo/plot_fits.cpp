@@ -58,7 +58,7 @@ std::string plotFitErrors(const Take& take, const PipelineResult& r, bool standa
     if (caption) {
         char buf[900];
         std::snprintf(buf, sizeof buf,
-                      "(f) Cumulative distribution of the stage-1 rotation error against the ground truth (log scale) "
+                      "(g) Cumulative distribution of the stage-1 rotation error against the ground truth (log scale) "
                       "of the plain weighted Horn fit and of the robust one (truncated least squares, threshold %.3g "
                       "mm = 5 sigma), over %zu and %zu trusted groups; dashed: the %zu groups with marker faults "
                       "(label swaps in %.3g%% of the segment frames, ghost markers at %.3g%% of the visible markers). "

@@ -98,6 +98,9 @@ TEST_CASE("compare: rotationAngle is the sign-insensitive angle of a^-1 b, align
     CHECK(compare::alignAllowance(nullptr) == 1);
     CHECK(compare::alignAllowance(wellConditioned) == 1);
     CHECK(std::fabs(compare::alignAllowance(poor) - 25) < 1e-9);
+    // The gap relative to the norm max |lambda_i|: |lambda3| where a reflection fits better.
+    const double reflectionFitsBetter[4] = {1, 0.5, -0.6, -2.5};
+    CHECK(std::fabs(compare::alignAllowance(reflectionFitsBetter) - 1.25) < 1e-12);
     CHECK(std::fabs(compare::alignRotation(id, q, poor) - a / 25) < 1e-12);
     CHECK(compare::alignRotation(id, q, nullptr) == compare::rotationAngle(id, q));
 }

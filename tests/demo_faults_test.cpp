@@ -237,6 +237,8 @@ TEST_CASE("demo stage 1: the align allowance of swapped-label problems holds wit
     std::vector<AlignResult> got(G), ref(G);
     gpu::alignGroups(quatvk_test::gpu(), src, dst, off, got, w, ao);
     cpu::alignGroups<float>(src, dst, off, ref, w, ao);
+    // The allowance with the gap relative to lambda0 alone (before 0.13.0): too tight here.
+    auto relativeToLambda0 = [](const double* ev) { return std::max(1.0, 0.25 * ev[0] / (ev[0] - ev[1])); };
     std::size_t beyondLambda0 = 0;
     double worst = 0;
     for (std::size_t g = 0; g < G; ++g) {
@@ -245,20 +247,19 @@ TEST_CASE("demo stage 1: the align allowance of swapped-label problems holds wit
         REQUIRE(got[g].flags == 0);
         const double* ev = ref[g].eigenvalues;
         CHECK(-ev[3] > 1.5 * ev[0]);  // the norm is |lambda3|
-        const double allowance = hornAllowance(ev);
+        const double allowance = compare::alignAllowance(ev);
         CHECK(allowance == Approx(std::max(1.0, 0.25 * -ev[3] / (ev[0] - ev[1]))).epsilon(1e-12));
-        CHECK(allowance > compare::alignAllowance(ev));
+        CHECK(allowance > relativeToLambda0(ev));
         const double e = qangle(got[g].q, ref[g].q);
         CHECK(e <= kAlignRotationTol * allowance);
         worst = std::max(worst, e / (kAlignRotationTol * allowance));
-        beyondLambda0 += e > kAlignRotationTol * compare::alignAllowance(ev);
+        beyondLambda0 += e > kAlignRotationTol * relativeToLambda0(ev);
     }
-    // With the gap relative to lambda0 the demo counted these as out of tolerance (all 23 on lavapipe).
     WARN(beyondLambda0 << " of " << G << " beyond the allowance relative to lambda0; worst " << worst
                        << " of the allowance relative to the norm");
     // a well-conditioned problem: the norm is lambda0 and both agree
     const double clean[4] = {1.0, 0.5, -0.6, -0.9};
-    CHECK(hornAllowance(clean) == compare::alignAllowance(clean));
+    CHECK(compare::alignAllowance(clean) == relativeToLambda0(clean));
 }
 
 TEST_CASE("demo pipeline: with marker faults the robust fit stays within the noise bound, the plain one does not",

@@ -231,9 +231,9 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
                 if (ref[i].flags != R.poseFlags[g]) ++flagMismatch;
                 if (ref[i].flags) continue;
                 // The library's bound, wherever the marker cluster sits (the sums are centred exactly);
-                // with marker faults scaled by the problem's conditioning (hornAllowance).
+                // with marker faults scaled by the problem's conditioning (compare::alignAllowance).
                 c1.add(qangle(R.poseQ[g], ref[i].q),
-                       kAlignRotationTol * (take.faulty(g) ? hornAllowance(ref[i].eigenvalues) : 1.0));
+                       kAlignRotationTol * (take.faulty(g) ? compare::alignAllowance(ref[i].eigenvalues) : 1.0));
             }
         }
     }

@@ -65,13 +65,6 @@ struct Rigid {
 
 }  // namespace
 
-double hornAllowance(const double* eigenvalues) {
-    double norm = 0;
-    for (int k = 0; k < 4; ++k) norm = std::max(norm, std::fabs(eigenvalues[k]));
-    const double relgap = (eigenvalues[0] - eigenvalues[1]) / std::max(norm, 1e-300);
-    return std::max(1.0, kAlignWellConditionedGap / std::max(relgap, 1e-300));
-}
-
 std::string describeAngles(std::vector<double> rad) {
     if (rad.empty()) return "none";
     Quantiles q = quantiles(std::move(rad));
@@ -224,7 +217,7 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
 
     // The CPU twin on the same problems from the same start, held to the plain fit's bound with the
     // conditioning allowance of the weighted problem it ends at (and the same flags).
-    std::size_t over = 0, flagMismatch = 0, beyondLambda0 = 0;
+    std::size_t over = 0, flagMismatch = 0;
     double worstCpu = 0;
     if (M) {
         std::vector<AlignResult> ref(M);
@@ -235,11 +228,10 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
             if (ref[j].flags != res[j].flags) ++flagMismatch;
             if (ref[j].flags) continue;
             double e = qangle(res[j].q, ref[j].q);
-            double tol = kAlignRotationTol * hornAllowance(ref[j].eigenvalues);
+            double tol = kAlignRotationTol * compare::alignAllowance(ref[j].eigenvalues);
             if (!(e <= s.maxErrVsCpu)) s.maxErrVsCpu = e;
             if (!(e / tol <= worstCpu)) worstCpu = e / tol;
             if (!(e <= tol)) ++over;
-            beyondLambda0 += e > kAlignRotationTol * compare::alignAllowance(ref[j].eigenvalues);
         }
     }
     s.tolVsCpu = kAlignRotationTol;
@@ -257,9 +249,6 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
         note(b);
     }
     if (over) s.ok = false, note(std::to_string(over) + " item(s) out of tolerance vs the CPU reference");
-    if (beyondLambda0)
-        note(std::to_string(beyondLambda0) + " item(s) beyond the allowance with the gap relative to lambda0, within "
-                                             "it relative to the norm max |lambda|");
     if (flagMismatch) s.ok = false, note(std::to_string(flagMismatch) + " flag(s) differ from the CPU reference");
 
     // Truth: each trusted robust pose within the noise bound of the clean markers it kept. Groups with

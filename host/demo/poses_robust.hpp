@@ -15,13 +15,6 @@ namespace quatvk::demo {
 /// beyond 5 sigma with probability 1.5e-5; a fault moves a marker by centimetres or more.
 inline constexpr double kRobustSigmas = 5.0;
 
-/// The accuracy allowance of an align rotation against the double reference (docs/guide/align.md,
-/// Accuracy): max(1, 0.25 / relative gap), the gap lambda0 - lambda1 of Horn's 4x4 matrix relative to
-/// its norm max |lambda_i| (float32 sums perturb the matrix in proportion to its norm). Where the best
-/// proper rotation fits poorly (swapped labels: det S < 0) the norm is |lambda3|, not lambda0, which
-/// compare::alignAllowance divides by.
-double hornAllowance(const double* eigenvalues);
-
 /// "median a / p99 b / max c deg" of angles in radians ("none" when empty).
 std::string describeAngles(std::vector<double> rad);
 /// "median a / max b m" of distances in metres ("none" when empty).

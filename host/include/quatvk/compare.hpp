@@ -24,8 +24,9 @@ double point(const Vec3& got, const Vec3d& ref);
 /// Accurate near 0, where 2 acos(|dot|) is not. NaN in, NaN out.
 double rotationAngle(const Quatd& a, const Quatd& b);
 /// The conditioning allowance of align and mean: max(1, kAlignWellConditionedGap / relgap) with
-/// relgap = (eigenvalues[0] - eigenvalues[1]) / |eigenvalues[0]| (descending eigenvalues of the
-/// reference); kAlignRotationTol times it bounds the rotation error. Null: 1.
+/// relgap = (eigenvalues[0] - eigenvalues[1]) / max_i |eigenvalues[i]| (descending eigenvalues of
+/// the reference; the norm is eigenvalues[0] unless a reflection fits better than any rotation, as
+/// with swapped point labels); kAlignRotationTol times it bounds the rotation error. Null: 1.
 double alignAllowance(const double* eigenvalues);
 /// rotationAngle(got, ref) / alignAllowance(eigenvalues): an align / mean rotation error in units
 /// that kAlignRotationTol bounds (eigenvalues: the reference's; null: no allowance).

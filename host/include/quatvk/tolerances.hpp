@@ -60,7 +60,8 @@ inline constexpr double kRateAbsTol = 1e-6;
 inline constexpr double kRateRelTol = 1e-5;
 
 /// align / mean rotations, in radians, where the problem is well conditioned: a relative
-/// eigenvalue gap (lambda0 - lambda1) / |lambda0| of at least kAlignWellConditionedGap. Below it
+/// eigenvalue gap (lambda0 - lambda1) / max |lambda_i| (the norm of Horn's 4x4 matrix: lambda0
+/// unless a reflection fits better than any rotation) of at least kAlignWellConditionedGap. Below it
 /// the float32 sums move the answer by about 5e-7 rad / (relative gap): the bound is multiplied by
 /// the conditioning allowance max(1, kAlignWellConditionedGap / relative gap)
 /// (compare::alignAllowance, compare::alignRotation). Means of rotations: the same.

@@ -89,7 +89,12 @@ double rotationAngle(const Quatd& a, const Quatd& b) {
 
 double alignAllowance(const double* eigenvalues) {
     if (!eigenvalues) return 1.0;
-    const double relgap = (eigenvalues[0] - eigenvalues[1]) / std::max(std::fabs(eigenvalues[0]), 1e-300);
+    // The gap relative to the matrix's norm max |lambda_i|: float32 sums perturb Horn's matrix in
+    // proportion to its norm, and the eigenvector moves by about perturbation / gap. The norm is
+    // lambda0 unless a reflection fits better than any rotation (swapped labels: |lambda3| > lambda0).
+    double norm = 0;
+    for (int k = 0; k < 4; ++k) norm = std::max(norm, std::fabs(eigenvalues[k]));
+    const double relgap = (eigenvalues[0] - eigenvalues[1]) / std::max(norm, 1e-300);
     return std::max(1.0, kAlignWellConditionedGap / std::max(relgap, 1e-300));
 }
 

@@ -38,20 +38,24 @@ void qvk_pose_to_exp(vec4 q, vec3 t, out vec3 phi, out vec3 v) {
 // A = (1 - cos theta) / theta = 2 sin^2(theta/2) / theta, B = 1 - sin(theta) / theta; below 0.25 rad
 // the series in phi itself: A u x v = (1/2 - theta^2/24 + theta^4/720) phi x v,
 // B (u (u . v) - v) = (1/6 - theta^2/120 + theta^4/5040) (phi (phi . v) - theta^2 v).
-void qvk_pose_from_exp(vec3 phi, vec3 v, out vec4 q, out vec3 t) {
-    q = qvk_from_rotvec(phi);
+// J_l(phi) v (the translation of qvk_pose_from_exp; pose_sclerp.comp too).
+vec3 qvk_pose_jl(vec3 phi, vec3 v) {
     float th = length(phi);
     float t2 = th * th;
     if (th < 0.25) {
         float a = 0.5 - t2 * ((1.0 / 24.0) - t2 * (1.0 / 720.0));
         float b = (1.0 / 6.0) - t2 * ((1.0 / 120.0) - t2 * (1.0 / 5040.0));
-        t = v + a * cross(phi, v) + b * (phi * dot(phi, v) - t2 * v);
-    } else {
-        vec2 sc = qvk_sincos(0.5 * th);
-        vec3 u = phi / th;
-        float a = 2.0 * sc.x * sc.x / th, b = 1.0 - 2.0 * sc.x * sc.y / th;
-        t = v + a * cross(u, v) + b * (u * dot(u, v) - v);
+        return v + a * cross(phi, v) + b * (phi * dot(phi, v) - t2 * v);
     }
+    vec2 sc = qvk_sincos(0.5 * th);
+    vec3 u = phi / th;
+    float a = 2.0 * sc.x * sc.x / th, b = 1.0 - 2.0 * sc.x * sc.y / th;
+    return v + a * cross(u, v) + b * (u * dot(u, v) - v);
+}
+
+void qvk_pose_from_exp(vec3 phi, vec3 v, out vec4 q, out vec3 t) {
+    q = qvk_from_rotvec(phi);
+    t = qvk_pose_jl(phi, v);
 }
 
 // Unit dual quaternion (real part q/|q| with w >= 0, dual part 1/2 (t, 0) * real).
@@ -72,7 +76,8 @@ void qvk_pose_from_dual(vec4 r, vec4 d, out vec4 q, out vec3 t) {
     t = 2.0 * qvk_mul(d, qvk_conj(r)).xyz / n2;
 }
 
-// ---- groups of 4 items -----------------------------------------------------------------------------
+// ---- groups of 4 items (convert.comp; not with QVK_POSE_MATH_ONLY) -----------------------------------
+#ifndef QVK_POSE_MATH_ONLY
 
 #if QVK_IS(POSE_APPLY) || QVK_IS(POSE_APPLY_INVERSE)
 const uint QVK_FA = 7u, QVK_FB = 3u, QVK_FO = 3u;
@@ -160,5 +165,7 @@ void qvk_pose_group(uint g) {
     for (uint j = 0u; j < QVK_FO; ++j)
         outT(QVK_FO * g + j, vec4(o[4u * j], o[4u * j + 1u], o[4u * j + 2u], o[4u * j + 3u]));
 }
+
+#endif  // QVK_POSE_MATH_ONLY
 
 #endif

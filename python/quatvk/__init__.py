@@ -81,3 +81,6 @@ __all__ += ["skin"]
 
 from ._rigid import RigidTransform  # noqa: E402,F401
 __all__ += ["RigidTransform"]
+
+from ._quatvk import pose_mean, pose_pow, pose_sclerp  # noqa: E402,F401
+__all__ += ["pose_mean", "pose_pow", "pose_sclerp"]

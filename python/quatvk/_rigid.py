@@ -10,10 +10,13 @@ import numpy as np
 from . import _quatvk as _q
 from . import _scipy116 as _s116
 from .rotation import Rotation
+from .rotation import _real as _rotation_real
 
 __all__ = ["RigidTransform"]
 
 _MATRIX_SHAPE = "Expected `matrix` to have shape (4, 4), or (N, 4, 4), got {}."
+# The largest |n| of `**` that one quatvk.pose_pow call takes (its t bound, slerp's kSlerpMaxT).
+_MAX_POWER = 65536.0
 _COUNT_MSG = ("Expected equal number of transforms in both or a single transform in either object, got {} "
               "transforms in first and {} transforms in second object.")
 
@@ -292,7 +295,8 @@ class RigidTransform:
 
     def __pow__(self, n, modulus=None):
         """The transform composed with itself n times, any real n, by screw motion:
-        from_exp_coords(n * as_exp_coords()) (n = 0: identity, -1: inv(), 1: a copy), as scipy."""
+        from_exp_coords(n * as_exp_coords()) (n = 0: identity, -1: inv(), 1: a copy), as scipy;
+        quatvk.pose_pow for |n| <= 65536."""
         if modulus is not None:
             raise NotImplementedError("modulus not supported")
         p = _s116._exponent(n)
@@ -305,28 +309,31 @@ class RigidTransform:
             return self.inv()
         elif p == 1:
             pose = self._pose.copy()
-        else:
+        elif abs(p) <= _MAX_POWER:
+            pose = _q.pose_pow(self._pose, p, ctx=self._ctx)  # one batched call (screw motion)
+        else:  # beyond pose_pow's range of t: the exponential coordinates scaled in float64
             e = _q.pose_to_exp_coords(self._pose, ctx=self._ctx).astype(np.float64)
             pose = _q.pose_from_exp_coords(e * p, ctx=self._ctx)
         return RigidTransform._wrap(pose, self._ctx, single=self._single)
 
     def mean(self, weights=None):
-        """The mean transform (single): the rotation is Rotation.mean(weights) of the rotations
-        (Markley's, w >= 0), the translation the weighted mean sum(w t) / sum(w) of the translations
-        (a numpy reduction in float64). weights: (N,) >= 0, None = all 1. Not in scipy 1.16."""
+        """The mean transform (single): the rotation is Markley's mean of the rotations (as
+        Rotation.mean(weights), w >= 0), the translation the weighted mean sum(w t) / sum(w) of the
+        translations (in double): one call of quatvk.pose_mean. weights: (N,) >= 0, None = all 1.
+        Not in scipy 1.16."""
         if not self._single and len(self._pose) == 0:
             raise ValueError("The mean of no transforms is undefined (the RigidTransform is empty).")
-        r = self.rotation.mean(weights)  # checks the weights as Rotation.mean
-        t = self._pose[:, 4:].astype(np.float64)
-        if weights is None:
-            tm = t.mean(axis=0)
-        else:
-            w = np.asarray(weights, np.float64)
-            if not w.sum() > 0:
-                raise ValueError("`weights` must have a positive sum.")
-            tm = (w @ t) / w.sum()
-        pose = np.concatenate([r._quat[0], tm.astype(np.float32)])
-        return RigidTransform._wrap(pose, self._ctx, single=True)
+        n = len(self._pose)
+        if weights is not None:
+            weights = _rotation_real(weights, "weights")
+            if weights.ndim != 1 or weights.shape[0] != n:
+                raise ValueError(f"Expected `weights` to have shape ({n},), got {weights.shape}.")
+            if np.any(weights < 0):
+                raise ValueError("`weights` must be non-negative.")
+        r = _q.pose_mean(self._pose, weights, ctx=self._ctx)  # weights finite and >= 0: ValueError
+        if weights is not None and not weights.astype(np.float64).sum() > 0:
+            raise ValueError("`weights` must have a positive sum.")
+        return RigidTransform._wrap(r["pose"].astype(np.float32), self._ctx, single=True)
 
     def approx_equal(self, other, atol=None, rtol=None):
         """Whether the 4x4 matrices agree entry by entry within atol + rtol * |other's entry|

@@ -432,6 +432,7 @@ dicts: op, n, max_error, tolerance, pass, worst.)doc");
 
     bindMrp(m);
     bindPose(m);
+    bindPoseMotion(m);
     bindOps(m);
     bindAlign(m);
     bindAlignRansac(m);

@@ -401,6 +401,7 @@ std::vector<ValidationRow> validate(Context& ctx, const ValidationOptions& opt) 
         rows.push_back(tf.done(n * nseq));
     }
     appendPoseRows(ctx, q, rows);     // poseApply, poseApplyInverse, poseCompose (validate_pose.cpp)
+    appendSclerpRows(ctx, q, rows);   // poseSclerp, posePow (validate_pose_motion.cpp)
     genericRows(ctx, qs, rows);       // unary catalog rows without a row above (the pose conversions)
     appendSlerpRows(ctx, opt, rows);  // SLERP, NLERP, keyframe tracks (validate_slerp.cpp)
     appendAlignRows(ctx, opt, rows);  // Horn alignment and rotation means (validate_align.cpp)

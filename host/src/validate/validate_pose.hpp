@@ -33,5 +33,7 @@ std::string fmt(const DualQuatd& d);
 /// The rows of poseApply, poseApplyInverse and poseCompose (each also with one pose broadcast),
 /// and poseFromExpCoords of long rotation vectors (the host's large angles).
 void appendPoseRows(Context& ctx, std::span<const Quat> q, std::vector<ValidationRow>& rows);
+/// The rows of poseSclerp (t in [0, 1]; outside) and posePow (validate_pose_motion.cpp).
+void appendSclerpRows(Context& ctx, std::span<const Quat> q, std::vector<ValidationRow>& rows);
 
 }  // namespace quatvk

@@ -161,7 +161,7 @@ TEST_CASE("cpu: poseSclerp ends, q and -q, symmetry, nearly equal and half-turn 
     CHECK(poseErr(o, {aa(1, 0, 0, -kPi / 2), {0, 0, 0}}) <= 1e-15);
 }
 
-TEST_CASE("cpu: posePow is from_exp_coords(t * as_exp_coords): integer powers compose, inverse, roots",
+TEST_CASE("cpu: posePow is from_exp_coords of t times as_exp_coords, integer powers compose, inverse, roots",
           "[cpu][pose]") {
     std::vector<Posed> a, b;
     pairs(12, 5, a, b);
@@ -296,7 +296,8 @@ TEST_CASE("gpu: poseSclerp of q and -q, half-turns, nearly equal poses, non-fini
     CHECK_THROWS_AS(gpu::poseSclerp(ctx, a, b, std::vector<float>{0, 0, 0}, g1), InvalidArgument);
 }
 
-TEST_CASE("poseMean: Markley's rotation and the weighted translation, grouped, flags; gpu and cpu", "[gpu][pose]") {
+TEST_CASE("gpu: poseMean is the Markley rotation mean and the weighted translation mean, grouped, with flags",
+          "[gpu][pose]") {
     Context& ctx = quatvk_test::gpu();
     std::vector<Posed> ad, bd;
     pairs(30, 9, ad, bd);
@@ -344,7 +345,7 @@ TEST_CASE("poseMean: Markley's rotation and the weighted translation, grouped, f
     CHECK_THROWS_AS(cpu::poseMean<float>(p, std::span<const float>(w).first(3)), InvalidArgument);
 }
 
-TEST_CASE("poseFromAlign: the rigid fit as a pose; a fitted scale is refused", "[cpu][pose]") {
+TEST_CASE("cpu: poseFromAlign gives the rigid fit as a pose and refuses a fitted scale", "[cpu][pose]") {
     const Posed truth{aa(1, -1, 2, 0.9), {0.5, -2, 3}};
     std::vector<Vec3d> src{{1, 0, 0}, {0, 2, 0}, {0, 0, 3}, {1, 1, 1}, {-1, 2, -0.5}}, dst(src.size());
     cpu::poseApply<double>(std::span(&truth, 1), src, dst);

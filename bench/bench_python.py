@@ -16,6 +16,8 @@
    raises, as "error" with the message in the JSON. Before the
    timed passes both results are compared on their first 1,000 items ("max diff": rotations by
    their matrices, quaternions up to sign, arrays as they are) to show that both did the same work.
+   Then RigidTransform ** 0.37 and mean(weights) of N transforms against a float64 numpy reference
+   written here (its time in the "scipy ms" column: scipy 1.10 has no RigidTransform).
 2. The call overhead (unless --table-only): a one-element to_matrix from Python against the same
    library call in a C++ loop (the binding's _time_cpp hook) and against scipy; slerp of 4,194,304
    pairs from numpy against C++; to_matrix of 2,000,000 quaternions against scipy (--quick: 65,536).
@@ -212,6 +214,70 @@ def print_row(row, libs):
     print(f"{row['method']:<28} {cell(row['scipy']):>10} {cell(row['quatvk']):>10} {ratio:>8}  {diff:>9}")
 
 
+# ---- 1b. RigidTransform against a float64 numpy reference (scipy 1.10 has no RigidTransform) -----------
+
+def _np_pow(pose, p):
+    """T^p for poses (N, 7) in float64 numpy: exp(p log T) in scipy's exponential coordinates."""
+    q = pose[:, :4] * np.where(pose[:, 3:4] < 0, -1.0, 1.0)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    t = pose[:, 4:]
+    s = np.linalg.norm(q[:, :3], axis=1)
+    h = np.arctan2(s, q[:, 3])
+    th = 2 * h
+    u = q[:, :3] / np.where(s > 0, s, 1)[:, None]
+    phi = th[:, None] * u
+    th2 = th * th
+    c2 = np.where(th < 1e-2, 1 / 12 + th2 / 720, (1 - h * q[:, 3] / np.where(s > 0, s, 1)) / np.where(th > 0, th2, 1))
+    v = t - 0.5 * np.cross(phi, t) + c2[:, None] * (phi * np.sum(phi * t, 1)[:, None] - th2[:, None] * t)
+    thp = abs(p) * th
+    a = np.where(thp < 1e-4, 0.5 * thp, (1 - np.cos(thp)) / np.where(thp > 0, thp, 1))
+    b = np.where(thp < 1e-4, thp * thp / 6, 1 - np.sin(thp) / np.where(thp > 0, thp, 1))
+    V, w = p * v, np.sign(p) * u
+    tp = V + a[:, None] * np.cross(w, V) + b[:, None] * (w * np.sum(w * V, 1)[:, None] - V)
+    return np.concatenate([np.sin(p * h)[:, None] * u, np.cos(p * h)[:, None], tp], 1)
+
+
+def _np_mean(pose, w):
+    """Markley's mean rotation and the weighted mean translation, float64 numpy."""
+    q = pose[:, :4] / np.linalg.norm(pose[:, :4], axis=1, keepdims=True)
+    vals, vecs = np.linalg.eigh((q * w[:, None]).T @ q)
+    m = vecs[:, -1] * (1 if vecs[3, -1] >= 0 else -1)
+    return np.concatenate([m, w @ pose[:, 4:] / w.sum()])
+
+
+def rigid_rows(args, ctx):
+    """RigidTransform ** 0.37 and mean(weights) of N transforms against the numpy reference
+    (column "scipy ms" holds the reference's time; ratio = reference ms / quatvk ms)."""
+    rng = np.random.default_rng(2)
+    pose = np.concatenate([rng.normal(size=(args.n, 4)), rng.uniform(-5, 5, (args.n, 3))], 1)
+    pose[:, :4] /= np.linalg.norm(pose[:, :4], axis=1, keepdims=True)
+    w = rng.uniform(0, 2, args.n)
+    tf = quatvk.RigidTransform.from_matrix(quatvk.pose_to_matrix4(pose, ctx=ctx), ctx=ctx)
+    cases = [("RigidTransform ** 0.37", lambda: _np_pow(pose, 0.37), lambda: (tf ** 0.37)._pose),
+             ("RigidTransform.mean", lambda: _np_mean(pose, w)[None], lambda: tf.mean(w)._pose)]
+    only = re.compile(args.only) if args.only else None
+    rows = []
+    for name, ref, ours in cases:
+        if only and not only.search(name):
+            continue
+        a, b = ref(), ours()
+        sign = np.where(np.sum(a[:CHECK_ITEMS, :4] * b[:CHECK_ITEMS, :4], 1) < 0, -1.0, 1.0)[:, None]
+        diff = np.abs(np.concatenate([a[:CHECK_ITEMS, :4] * sign, a[:CHECK_ITEMS, 4:]], 1) - b[:CHECK_ITEMS])
+        row = {"method": name, "max_diff": float(diff.max()), "scipy": {"status": "ok", "reference": "numpy float64"},
+               "quatvk": {"status": "ok"}}
+        times = [[], []]
+        for p in range(args.passes):
+            for i in ((0, 1) if p % 2 == 0 else (1, 0)):
+                t0 = time.perf_counter()
+                (ref, ours)[i]()
+                times[i].append(time.perf_counter() - t0)
+        row["scipy"]["ms"], row["quatvk"]["ms"] = (1e3 * statistics.median(x) for x in times)
+        row["ratio"] = statistics.median(a / b for a, b in zip(*times))
+        rows.append(row)
+        print_row(row, None)
+    return rows
+
+
 # ---- 2. the call overhead -------------------------------------------------------------------------
 
 def call_overhead(args, ctx):
@@ -315,6 +381,7 @@ def main():
           f"{args.n} rotations, median of {args.passes} paired passes, ratio = scipy ms / quatvk ms")
     print_header()
     results["rotation"] = rotation_table(args, ctx)
+    results["rigid"] = rigid_rows(args, ctx)  # the "scipy ms" column: a float64 numpy reference
     if not args.table_only:
         results.update(call_overhead(args, ctx))
         print(json.dumps({k: results[k] for k in ("one_element_to_matrix", "slerp_pairs", "to_matrix_vs_scipy")},

@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -357,4 +358,27 @@ TEST_CASE("cpu: poseFromAlign gives the rigid fit as a pose and refuses a fitted
     const AlignResult s = cpu::align<double>(src, dst, {}, o);
     CHECK_THROWS_AS(poseFromAlign(s), InvalidArgument);
     CHECK_THROWS_WITH(poseFromAlign(s), Catch::Contains("scale"));
+}
+
+TEST_CASE("gpu: poseSclerp gives the same bytes in small chunks and batches, staged, without import, in place",
+          "[gpu][pose]") {
+    std::vector<Posed> ad, bd;
+    pairs(700, 21, ad, bd);
+    std::vector<Pose> a(ad.size()), b(bd.size());
+    std::vector<float> t(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i)
+        a[i] = toF(ad[i]), b[i] = toF(bd[i]), t[i] = i % 50 == 0 ? 9.5f : float(i % 13) / 8 - 0.4f;
+    std::vector<Pose> want(a.size());
+    gpu::poseSclerp(quatvk_test::gpu(), a, b, t, want);
+    for (const auto& [name, options] : quatvk_test::contextMatrix()) {
+        INFO(name);
+        Context ctx = quatvk_test::makeContext(options);
+        std::vector<Pose> got(a.size());
+        gpu::poseSclerp(ctx, a, b, t, got);
+        CHECK(std::memcmp(got.data(), want.data(), got.size() * sizeof(Pose)) == 0);
+    }
+    // results over an input (the host's items of |t| > 4 read their inputs before the kernel runs)
+    std::vector<Pose> over = b;
+    gpu::poseSclerp(quatvk_test::gpu(), a, over, t, over);
+    CHECK(std::memcmp(over.data(), want.data(), over.size() * sizeof(Pose)) == 0);
 }

@@ -259,12 +259,10 @@ void gpuSclerp(std::size_t n, unsigned seed) {
 
 }  // namespace
 
-TEST_CASE("gpu: poseSclerp and posePow against the CPU reference, N = 0, 1, 3, 63, 65, 257, broadcast a and t",
+TEST_CASE("gpu: poseSclerp and posePow against the CPU, N = 0 .. 257, broadcast, q and -q, half-turns, bad input",
           "[gpu][pose]") {
     for (std::size_t n : {0, 1, 3, 63, 65, 257}) gpuSclerp(n, unsigned(40 + n));
-}
-
-TEST_CASE("gpu: poseSclerp of q and -q, half-turns, nearly equal poses, non-finite input, bad t", "[gpu][pose]") {
+    // q and -q, a half-turn, nearly equal poses (1e-7 rad), non-finite input, a bad t
     Context& ctx = quatvk_test::gpu();
     const std::vector<Pose> a{{{0, 0, 0, 1}, {0, 0, 0}}, {{0.6f, 0, 0, 0.8f}, {1, 2, 3}}};
     const std::vector<Pose> am{{{0, 0, 0, -1}, {0, 0, 0}}, {{-0.6f, 0, 0, -0.8f}, {1, 2, 3}}};
@@ -297,8 +295,29 @@ TEST_CASE("gpu: poseSclerp of q and -q, half-turns, nearly equal poses, non-fini
     CHECK_THROWS_AS(gpu::poseSclerp(ctx, a, b, std::vector<float>{0, 0, 0}, g1), InvalidArgument);
 }
 
-TEST_CASE("gpu: poseMean is the Markley rotation mean and the weighted translation mean, grouped, with flags",
+TEST_CASE("gpu: poseSclerp bytes chunked, staged and in place, and poseMean with weights, groups and flags",
           "[gpu][pose]") {
+    {
+        std::vector<Posed> ad, bd;
+        pairs(700, 21, ad, bd);
+        std::vector<Pose> a(ad.size()), b(bd.size());
+        std::vector<float> t(a.size());
+        for (std::size_t i = 0; i < a.size(); ++i)
+            a[i] = toF(ad[i]), b[i] = toF(bd[i]), t[i] = i % 50 == 0 ? 9.5f : float(i % 13) / 8 - 0.4f;
+        std::vector<Pose> want(a.size());
+        gpu::poseSclerp(quatvk_test::gpu(), a, b, t, want);
+        for (const auto& [name, options] : quatvk_test::contextMatrix()) {
+            INFO(name);
+            Context ctx = quatvk_test::makeContext(options);
+            std::vector<Pose> got(a.size());
+            gpu::poseSclerp(ctx, a, b, t, got);
+            CHECK(std::memcmp(got.data(), want.data(), got.size() * sizeof(Pose)) == 0);
+        }
+        // results over an input (the host's items of |t| > 4 read their inputs before the kernel runs)
+        std::vector<Pose> over = b;
+        gpu::poseSclerp(quatvk_test::gpu(), a, over, t, over);
+        CHECK(std::memcmp(over.data(), want.data(), over.size() * sizeof(Pose)) == 0);
+    }
     Context& ctx = quatvk_test::gpu();
     std::vector<Posed> ad, bd;
     pairs(30, 9, ad, bd);
@@ -358,27 +377,4 @@ TEST_CASE("cpu: poseFromAlign gives the rigid fit as a pose and refuses a fitted
     const AlignResult s = cpu::align<double>(src, dst, {}, o);
     CHECK_THROWS_AS(poseFromAlign(s), InvalidArgument);
     CHECK_THROWS_WITH(poseFromAlign(s), Catch::Contains("scale"));
-}
-
-TEST_CASE("gpu: poseSclerp gives the same bytes in small chunks and batches, staged, without import, in place",
-          "[gpu][pose]") {
-    std::vector<Posed> ad, bd;
-    pairs(700, 21, ad, bd);
-    std::vector<Pose> a(ad.size()), b(bd.size());
-    std::vector<float> t(a.size());
-    for (std::size_t i = 0; i < a.size(); ++i)
-        a[i] = toF(ad[i]), b[i] = toF(bd[i]), t[i] = i % 50 == 0 ? 9.5f : float(i % 13) / 8 - 0.4f;
-    std::vector<Pose> want(a.size());
-    gpu::poseSclerp(quatvk_test::gpu(), a, b, t, want);
-    for (const auto& [name, options] : quatvk_test::contextMatrix()) {
-        INFO(name);
-        Context ctx = quatvk_test::makeContext(options);
-        std::vector<Pose> got(a.size());
-        gpu::poseSclerp(ctx, a, b, t, got);
-        CHECK(std::memcmp(got.data(), want.data(), got.size() * sizeof(Pose)) == 0);
-    }
-    // results over an input (the host's items of |t| > 4 read their inputs before the kernel runs)
-    std::vector<Pose> over = b;
-    gpu::poseSclerp(quatvk_test::gpu(), a, over, t, over);
-    CHECK(std::memcmp(over.data(), want.data(), over.size() * sizeof(Pose)) == 0);
 }

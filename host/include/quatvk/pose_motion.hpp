@@ -49,9 +49,8 @@
 
 namespace quatvk {
 
-/// On the GPU, poseSclerp / posePow items with |t| above this are computed on the host in double
-/// (float32 rounding of the angle grows with |t|; the accuracy bound stays kPoseTol * 5).
-inline constexpr double kSclerpDeviceMaxT = 4.0;
+// kSclerpDeviceMaxT (the |t| above which the GPU path computes an item on the host in double) is
+// in quatvk/tolerances.hpp, included here.
 
 /// The weighted mean of poses: the pose (rotation: Markley's mean, unit, w >= 0; translation: the
 /// weighted mean) and the rotation mean's details (eigenvalues, total weight, AlignFlags).

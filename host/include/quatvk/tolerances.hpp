@@ -24,6 +24,11 @@ inline constexpr double kGimbalEps = 1e-6;
 /// this sits 100x above them; it flags points within about 0.2 % of their spread from a line.
 inline constexpr double kAlignDegenerateGap = 1e-5;
 
+/// poseSclerp / posePow (quatvk/pose_motion.hpp) on the GPU: items with |t| above this are computed
+/// on the host in double (the float32 rounding of the interpolated angle grows with |t|), so the
+/// GPU's bound kPoseTol * max(1, |t|, |1 - t|) never exceeds 5 kPoseTol.
+inline constexpr double kSclerpDeviceMaxT = 4.0;
+
 // ---- accuracy contract: max absolute error per component unless stated -------------------------
 
 inline constexpr double kQuatTol = 2e-6;      ///< quaternion components (unit quaternions)

@@ -84,3 +84,6 @@ __all__ += ["RigidTransform"]
 
 from ._quatvk import pose_mean, pose_pow, pose_sclerp  # noqa: E402,F401
 __all__ += ["pose_mean", "pose_pow", "pose_sclerp"]
+
+from ._quatvk import sample_rigid_tracks  # noqa: E402,F401
+__all__ += ["sample_rigid_tracks"]

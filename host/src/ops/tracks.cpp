@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <vector>
 
 #include "common/checks.hpp"
+#include "common/parallel.hpp"
 #include "ops/slerp_common.hpp"
 #include "ops/slerp_internal.hpp"
 #include "ops/track_tables.hpp"
@@ -29,7 +31,8 @@ using vk::TrackChunk;
 
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const SplineWriter* spline, std::span<Vec3> rates, std::span<Vec3> accel, HostTracks host) {
+               const SplineWriter* spline, std::span<Vec3> rates, std::span<Vec3> accel, HostTracks host,
+               bool vector) {
     Context::Impl& m = ctx;
     m.beginCall();
     if (qt.empty()) return;
@@ -60,8 +63,9 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
     // (on the tracks that have a table); 0 = the full binary search (Context::Impl::trackGuess
     // off). All give the same bits.
     auto kernelFor = [&](int search) -> vk::Kernel& {
-        const std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp),
-                                             opt.extrapolate == Extrapolate::extend ? 1 : 0, withRates ? 1 : 0, search};
+        std::vector<std::int32_t> spec{spline ? 4 : int(opt.interp), opt.extrapolate == Extrapolate::extend ? 1 : 0,
+                                       withRates ? 1 : 0, search};
+        if (vector) spec.push_back(1);  // VECTOR (the rotation kernels keep their four constants)
         return m.kernel(fast ? vk::ShaderId::slerp_tracks : vk::ShaderId::slerp_tracks_plain, kWorkgroup, spec);
     };
     // Results in place unless they alias what the kernel reads in place (keys, tangents).
@@ -119,7 +123,11 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 b.times = &io.in(p.queryTimeFloats * 4, fast, [&](void* d) {
                     writeQueryTimes(tracks, p, qt, c, static_cast<float*>(d), endKeys, host);
                 });
-                b.trackInfo = &io.in(p.trackData.data(), p.trackData.size() * 4, false);
+                // The track table; the bucket tables after it are the kernel's to fill (mode 2).
+                b.trackInfo = &io.in(p.trackWords * 4, false, [&](void* d) {
+                    std::memcpy(d, p.trackData.data(), p.trackData.size() * 4);
+                    if (!m.tuning.trackTablesOnDevice) writeBucketTables(tracks, c, p, static_cast<std::uint32_t*>(d));
+                });
                 b.qoff = &io.in(p.qoff.data(), p.qoff.size() * 4, false);
                 b.groupTracks = &io.in(p.groupTracks.data(), p.groupTracks.size() * 4, false);
                 // Results straight into the caller's memory where the device can import it (no
@@ -134,16 +142,19 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 bound.push_back(b);
             }
             vk::Buffer& flagBuf = io.out(flags.size() * 4, flags.data());
-            auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups) {
+            // The evenly-spaced guess where most queries are on even tracks, else the bucket index
+            // (tracks without a table get the full search in that kernel too; one kernel for the
+            // rest, so that a warm-up call compiles the one later calls use).
+            auto searchOf = [&](std::size_t i) {
+                const std::size_t chunkQueries = chunks[c0 + i].g1 - chunks[c0 + i].g0;
+                return !m.tuning.trackGuess ? 0 : 2 * prep[i].evenQueries > chunkQueries ? 1 : 2;
+            };
+            auto dispatch = [&](std::size_t i, const TracksPush& pc, std::uint32_t groups, int search) {
                 const Bound& b = bound[i];
                 const PreparedChunk& p = prep[i];
-                const std::size_t chunkQueries = chunks[c0 + i].g1 - chunks[c0 + i].g0;
-                // The evenly-spaced guess where most queries are on even tracks, else the bucket
-                // index (tracks without a table get the full search in that kernel too; one kernel
-                // for the rest, so that a warm-up call compiles the one later calls use).
-                const int search = pc.mode != 0 || !m.tuning.trackGuess ? 0 : 2 * p.evenQueries > chunkQueries ? 1 : 2;
-                if (search == 1) ++m.counters.trackGuessDispatches;
-                if (search == 2) ++m.counters.trackBucketDispatches;
+                if (pc.mode == 0 && search == 1) ++m.counters.trackGuessDispatches;
+                if (pc.mode == 0 && search == 2) ++m.counters.trackBucketDispatches;
+                if (pc.mode == 2) ++m.counters.trackTableDispatches;
                 vk::Kernel& k = kernelFor(search);
                 const std::size_t nq = chunks[c0 + i].g1 - chunks[c0 + i].g0, nk = p.koff.back();
                 std::vector<vk::Range> r;
@@ -156,7 +167,7 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 texel(b.keys, nk * 16);
                 texel({b.keyTimes, 0}, p.keyTimeFloats * 4);
                 texel({b.times, 0}, p.queryTimeFloats * 4);
-                r.push_back({b.trackInfo, 0, p.trackData.size() * 4});
+                r.push_back({b.trackInfo, 0, p.trackWords * 4});
                 r.push_back({b.qoff, 0, p.qoff.size() * 4});
                 r.push_back({b.groupTracks, 0, p.groupTracks.size() * 4});
                 r.push_back({b.out.buffer, b.out.offset, std::max<VkDeviceSize>(nq * 16, 16)});
@@ -167,9 +178,20 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                 r.push_back({b.acc.buffer, b.acc.offset, std::max<VkDeviceSize>(nq * 16, 16)});
                 batch.dispatch(k, r, &pc, sizeof pc, groups, views);
             };
-            // Initialise the error flags, then sample every chunk.
+            // Initialise the error flags and build the bucket tables of the chunks that use them,
+            // then sample every chunk.
             TracksPush init{std::uint32_t(flags.size()), 0, 0, 0, 1, {0, 0, 0}};
-            dispatch(0, init, 1);
+            dispatch(0, init, 1, 0);
+            for (std::size_t i = c0; i < c1; ++i) {
+                const PreparedChunk& p = prep[i - c0];
+                const bool hasTables = p.trackWords > p.trackData.size();
+                if (!m.tuning.trackTablesOnDevice || searchOf(i - c0) != 2 || !hasTables) continue;
+                const std::size_t nk = p.koff.back();
+                const std::uint64_t perGroup = kWorkgroup * 32;  // QVK_TABLE_KEYS keys per invocation
+                const std::uint64_t groups = std::min<std::uint64_t>((nk + perGroup - 1) / perGroup, L.maxGroupsX);
+                TracksPush tables{std::uint32_t(nk), std::uint32_t(chunks[i].j1 - chunks[i].j0), 0, 0, 2, {0, 0, 0}};
+                dispatch(i - c0, tables, std::uint32_t(groups), 2);
+            }
             batch.barrier();
             for (std::size_t i = c0; i < c1; ++i) {
                 const TrackChunk& c = chunks[i];
@@ -180,17 +202,21 @@ void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks,
                               std::uint32_t(i - c0),
                               0,
                               {0, 0, 0}};
-                dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup));
+                dispatch(i - c0, pc, std::uint32_t((nq + kPerGroup - 1) / kPerGroup), searchOf(i - c0));
             }
             batch.finish();
             if (withRates)
                 for (std::size_t i = c0; i < c1; ++i) {
                     const float* r4 = static_cast<const float*>(io.result(*bound[i - c0].rate.buffer));
                     const float* a4 = static_cast<const float*>(io.result(*bound[i - c0].acc.buffer));
-                    for (std::size_t g = chunks[i].g0, at = 0; g < chunks[i].g1; ++g, at += 4) {
-                        if (!rates.empty()) rates[g] = {r4[at], r4[at + 1], r4[at + 2]};
-                        if (!accel.empty()) accel[g] = {a4[at], a4[at + 1], a4[at + 2]};
-                    }
+                    const std::size_t g0 = chunks[i].g0, nq = chunks[i].g1 - g0;
+                    detail::parallelFor(nq, std::size_t(1) << 16, [&](std::size_t q0, std::size_t q1) {
+                        for (std::size_t q = q0; q < q1; ++q) {
+                            const std::size_t at = 4 * q;
+                            if (!rates.empty()) rates[g0 + q] = {r4[at], r4[at + 1], r4[at + 2]};
+                            if (!accel.empty()) accel[g0 + q] = {a4[at], a4[at + 1], a4[at + 2]};
+                        }
+                    });
                 }
         }
         for (std::size_t i = c0; i < c1; ++i) {

@@ -9,15 +9,14 @@
 #include <string>
 
 #include "bench_lib.hpp"
-#include "lib/cases.hpp"
 #include "catalog/catalog.hpp"
 #include "hostpath/policy.hpp"
+#include "lib/cases.hpp"
 #include "ops/elementwise.hpp"
 #include "quatvk/validate.hpp"
 #include "support.hpp"
 
 using namespace quatvk;
-
 
 TEST_CASE("catalog: one row per shader op id, each with its own kernels, in the CMake order") {
     REQUIRE(catalog::kCount == std::size_t(QVK_OP_COUNT));

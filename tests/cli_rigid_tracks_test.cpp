@@ -12,15 +12,15 @@
 #include "quatvk/pose.hpp"
 #include "support.hpp"
 
+using quatvk::DualQuatd;
+using quatvk::ExpCoordsd;
+using quatvk::Mat4d;
+using quatvk::Posed;
 using quatvk_test::checkRejected;
 using quatvk_test::numbers;
 using quatvk_test::runCli;
 using quatvk_test::tempDir;
 using quatvk_test::writeFile;
-using quatvk::DualQuatd;
-using quatvk::ExpCoordsd;
-using quatvk::Mat4d;
-using quatvk::Posed;
 namespace cpu = quatvk::cpu;
 
 namespace {
@@ -47,8 +47,8 @@ TEST_CASE("cli sample --kind pose: linear, step and cubicspline translations aga
               "7,600, 0,0,0,1, 1,2,3\n7,601, 0,0,0.7071067812,0.7071067812, 3,-2,5\n7,603, 0,0,1,0, -1,0,1\n"
               "2,5, 1,0,0,0, 9,8,7\n");
     writeFile(dir, "t.csv", "7,600.25\n2,1e6\n7,601\n7,602.5\n7,603\n7,599.5\n");
-    auto lin = runCli(
-        "sample --tracks --kind pose --keys k.csv --times t.csv --extrapolate clamp --device cpu --check", "", dir);
+    auto lin = runCli("sample --tracks --kind pose --keys k.csv --times t.csv --extrapolate clamp --device cpu --check",
+                      "", dir);
     INFO(lin.err);
     REQUIRE(lin.rc == 0);
     std::vector<double> v = numbers(lin.out);
@@ -57,9 +57,10 @@ TEST_CASE("cli sample --kind pose: linear, step and cubicspline translations aga
     for (int r = 0; r < 6; ++r)
         for (int c = 0; c < 3; ++c) CHECK(v[7 * r + 4 + c] == Approx(want[r][c]).margin(2e-6));
     CHECK(v[7 * 2 + 2] == Approx(std::sqrt(0.5)).margin(1e-6));  // the rotation at 601: 90 degrees about z
-    auto step = runCli("sample --tracks --kind pose --translation-interp step --keys k.csv --times t.csv "
-                       "--extrapolate clamp --device cpu --check",
-                       "", dir);
+    auto step = runCli(
+        "sample --tracks --kind pose --translation-interp step --keys k.csv --times t.csv "
+        "--extrapolate clamp --device cpu --check",
+        "", dir);
     INFO(step.err);
     REQUIRE(step.rc == 0);
     v = numbers(step.out);
@@ -72,9 +73,10 @@ TEST_CASE("cli sample --kind pose: linear, step and cubicspline translations aga
               "600, 0,0,0,1, 0.5,0,-1, 1,2,3, 0,1,2\n601, 0,0,0,1, 1,1,0, 3,-2,5, -1,0.25,1\n"
               "603, 0,0,0,1, -2,0.5,0, -1,0,1, 0.5,0.5,0.5\n");
     writeFile(dir, "ct.csv", "600.25\n602.5\n603\n604\n");
-    auto cub = runCli("sample --kind pose --translation-interp cubicspline --keys c.csv --times ct.csv "
-                      "--extrapolate extend --check",
-                      "", dir);
+    auto cub = runCli(
+        "sample --kind pose --translation-interp cubicspline --keys c.csv --times ct.csv "
+        "--extrapolate extend --check",
+        "", dir);
     INFO(cub.err);
     REQUIRE(cub.rc == 0);
     v = numbers(cub.out);
@@ -88,9 +90,10 @@ TEST_CASE("cli sample --kind pose: linear, step and cubicspline translations aga
         CHECK(v[21 + 4 + c] == Approx(v2[c] + 0.5 * (v2[c] - v1[c])).margin(1e-5));  // u = 1.5
     }
     // --device cpu: the reference, within the tolerance of the device's result (the run above).
-    auto cpu = runCli("sample --kind pose --translation-interp cubicspline --keys c.csv --times ct.csv "
-                      "--extrapolate extend --device cpu",
-                      "", dir);
+    auto cpu = runCli(
+        "sample --kind pose --translation-interp cubicspline --keys c.csv --times ct.csv "
+        "--extrapolate extend --device cpu",
+        "", dir);
     REQUIRE(cpu.rc == 0);
     const std::vector<double> w = numbers(cpu.out);
     REQUIRE(w.size() == v.size());

@@ -6,10 +6,10 @@
 
 #include "pipeline.hpp"
 #include "poses_robust.hpp"
+#include "qmath.hpp"
 #include "quatvk/align.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/tolerances.hpp"
-#include "qmath.hpp"
 #include "report.hpp"
 #include "support.hpp"
 #include "take.hpp"

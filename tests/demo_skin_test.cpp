@@ -169,7 +169,7 @@ TEST_CASE("demo skin: stage 5 on a small take, the plot, and without it", "[demo
     CHECK(k.allTwist.size() == 16);
     REQUIRE(k.sweepLbs.size() == 37);
     CHECK(std::fabs(k.sweepLbs[18] - std::cos(kPi / 4)) < 1e-3);  // 90 deg
-    CHECK(k.sweepLbs.back() < 1e-3);                               // 180 deg: the candy wrapper
+    CHECK(k.sweepLbs.back() < 1e-3);                              // 180 deg: the candy wrapper
     for (double x : k.sweepDqs) CHECK(std::fabs(x - 1) < 1e-3);
     for (std::size_t i = 0; i < k.time.size(); ++i) {
         CHECK(k.lbsRing[i] >= k.lbsLow[i] - 1e-3);

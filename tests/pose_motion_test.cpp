@@ -85,14 +85,17 @@ void pairs(std::size_t n, unsigned seed, std::vector<Posed>& a, std::vector<Pose
     b.clear();
     for (std::size_t i = 0; i < n; ++i) {
         const Quatd qa = aa(g(rng), g(rng), g(rng), 3 * std::fabs(g(rng)));
-        const double angle = i % 6 == 0 ? 1e-7 : i % 6 == 1 ? kPi : i % 6 == 2 ? kPi - 1e-6 : i % 6 == 3 ? 0.0
-                                                                                           : 3 * std::fabs(g(rng));
+        const double angle = i % 6 == 0   ? 1e-7
+                             : i % 6 == 1 ? kPi
+                             : i % 6 == 2 ? kPi - 1e-6
+                             : i % 6 == 3 ? 0.0
+                                          : 3 * std::fabs(g(rng));
         Quatd qb = mulq(qa, aa(g(rng), g(rng), g(rng), angle));
         if (i % 4 == 0) qb = neg(qb);
         a.push_back({qa, {u(rng), u(rng), u(rng)}});
         // nearly equal poses: nearly equal translations too
-        const Vec3d tb = i % 6 == 0 ? Vec3d{a.back().t.x + 1e-7, a.back().t.y, a.back().t.z - 2e-7}
-                                    : Vec3d{u(rng), u(rng), u(rng)};
+        const Vec3d tb =
+            i % 6 == 0 ? Vec3d{a.back().t.x + 1e-7, a.back().t.y, a.back().t.z - 2e-7} : Vec3d{u(rng), u(rng), u(rng)};
         b.push_back({qb, tb});
     }
 }
@@ -219,8 +222,11 @@ void gpuSclerp(std::size_t n, unsigned seed) {
     std::vector<float> t(n);
     // the ends, inside, outside [0, 1], and beyond kSclerpDeviceMaxT (the host's double)
     for (std::size_t i = 0; i < n; ++i)
-        t[i] = i % 7 == 0 ? 0.0f : i % 7 == 1 ? 1.0f : i % 7 == 2 ? float(-2 + 5 * u(rng)) : i % 7 == 3 ? -37.5f
-                                                                                             : float(u(rng));
+        t[i] = i % 7 == 0   ? 0.0f
+               : i % 7 == 1 ? 1.0f
+               : i % 7 == 2 ? float(-2 + 5 * u(rng))
+               : i % 7 == 3 ? -37.5f
+                            : float(u(rng));
     auto check = [&](std::span<const Pose> ga, std::span<const float> gt, const char* what) {
         INFO(what);
         std::vector<Pose> got(n);
@@ -233,8 +239,8 @@ void gpuSclerp(std::size_t n, unsigned seed) {
             CHECK(compare::sclerp(got[i], toD(pa), toD(b[i]), ti) <= tol);
             if (ti == 0) CHECK(compare::pose(got[i], {cpu::canonical(toD(pa).q), toD(pa).t}) <= kPoseTol);
             if (ti == 1) {
-                const double w = toD(pa).q.x * b[i].q.x + toD(pa).q.y * b[i].q.y + toD(pa).q.z * b[i].q.z +
-                                 toD(pa).q.w * b[i].q.w;
+                const double w =
+                    toD(pa).q.x * b[i].q.x + toD(pa).q.y * b[i].q.y + toD(pa).q.z * b[i].q.z + toD(pa).q.w * b[i].q.w;
                 if (std::fabs(w) > kSlerpArcEps)
                     CHECK(compare::pose(got[i], {cpu::canonical(toD(b[i]).q), toD(b[i]).t}) <= kPoseTol);
             }

@@ -85,8 +85,8 @@ Set randomSet(std::size_t nt, std::size_t queries, double base, unsigned seed) {
         const double tlo = std::min(lo, s.tt[s.tko[j]]), thi = std::max(hi, s.tt.back());
         const std::size_t nq = queries / nt + (j < queries % nt ? 1 : 0);
         std::uniform_real_distribution<double> Q(tlo - 2, thi + 2);
-        for (std::size_t g = 0; g < nq; ++g) s.qt.push_back(g % 11 == 0 ? s.tt[s.tko[j] + g % (s.tko[j + 1] - s.tko[j])]
-                                                                        : Q(rng));
+        for (std::size_t g = 0; g < nq; ++g)
+            s.qt.push_back(g % 11 == 0 ? s.tt[s.tko[j] + g % (s.tko[j + 1] - s.tko[j])] : Q(rng));
         s.qoff.push_back(std::uint32_t(s.qt.size()));
     }
     for (auto& q : s.keys) s.keysd.push_back(quatvk_test::toD(q));
@@ -108,8 +108,8 @@ TEST_CASE("rigid tracks cpu: translations against closed forms, one key, on the 
         const std::vector<Vec3d> a{{0.5, 0, -1}, {1, 1, 0}, {-2, 0.5, 0}, {0, 0, 0}};
         const std::vector<Vec3d> b{{0, 1, 2}, {-1, 0.25, 1}, {0.5, 0.5, 0.5}, {0, 0, 0}};
         const std::vector<std::uint32_t> ko{0, 3, 4};
-        const std::vector<double> qt{base - 0.0, base + 0.25, base + 1, base + 2.5, base + 3, base + 1e-3,
-                                     base - 0.5, base + 4, base + 1e9, base - 1e9};
+        const std::vector<double> qt{base - 0.0,  base + 0.25, base + 1, base + 2.5, base + 3,
+                                     base + 1e-3, base - 0.5,  base + 4, base + 1e9, base - 1e9};
         const std::vector<std::uint32_t> qoff{0, 8, 10};  // queries 6, 7 of track 0 outside; 8, 9 of track 1
         quatvk::TranslationTracksd tracks{ko, tt, v, a, b};
         auto expect = [&](TranslationInterp mode, double t) -> Vec3d {
@@ -123,8 +123,8 @@ TEST_CASE("rigid tracks cpu: translations against closed forms, one key, on the 
                     hermite(v[i].y, b[i].y, v[i + 1].y, a[i + 1].y, d, u),
                     hermite(v[i].z, b[i].z, v[i + 1].z, a[i + 1].z, d, u)};
         };
-        for (TranslationInterp mode : {TranslationInterp::linear, TranslationInterp::step,
-                                       TranslationInterp::cubicspline}) {
+        for (TranslationInterp mode :
+             {TranslationInterp::linear, TranslationInterp::step, TranslationInterp::cubicspline}) {
             CAPTURE(quatvk::name(mode));
             // Inside the range, error mode: the first 6 queries of track 0 (track 1 queried inside only).
             const std::vector<std::uint32_t> qin{0, 6, 6};
@@ -185,23 +185,21 @@ TEST_CASE("rigid tracks cpu: translations against closed forms, one key, on the 
     const std::vector<Vec3d> v{{0, 0, 0}, {1, 1, 1}};
     const std::vector<std::uint32_t> ko{0, 2}, qo{0, 1};
     std::vector<Vec3d> o(1);
-    CHECK_THROWS_WITH(cpu::sampleTranslationTracks<double>({ko, tt, v}, qo, q, o, TranslationInterp::linear,
-                                                           Extrapolate::clamp),
-                      Catch::Contains("NaN"));
+    CHECK_THROWS_WITH(
+        cpu::sampleTranslationTracks<double>({ko, tt, v}, qo, q, o, TranslationInterp::linear, Extrapolate::clamp),
+        Catch::Contains("NaN"));
     Set s = randomSet(3, 20, 0, 7);
     std::vector<Posed> poses(s.qt.size());
-    CHECK_THROWS_WITH(cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, poses),
-                      Catch::Contains("channel"));
+    CHECK_THROWS_WITH(cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, poses), Catch::Contains("channel"));
     // cubicspline without tangents, and channels of different track counts: InvalidArgument.
     s.tind.clear();
-    CHECK_THROWS_WITH(cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, poses,
-                                                     {Interp::slerp, TranslationInterp::cubicspline,
-                                                      Extrapolate::clamp}),
-                      Catch::Contains("tangent"));
+    CHECK_THROWS_WITH(
+        cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, poses,
+                                       {Interp::slerp, TranslationInterp::cubicspline, Extrapolate::clamp}),
+        Catch::Contains("tangent"));
     s.tko.pop_back();
-    CHECK_THROWS_AS(cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, poses, {Interp::slerp,
-                                                                                 TranslationInterp::linear,
-                                                                                 Extrapolate::clamp}),
+    CHECK_THROWS_AS(cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, poses,
+                                                   {Interp::slerp, TranslationInterp::linear, Extrapolate::clamp}),
                     quatvk::InvalidArgument);
 }
 
@@ -228,9 +226,10 @@ TEST_CASE("rigid tracks cpu: poses are the rotation sampler's quaternions and th
         }
 }
 
-TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the double reference, ragged tracks, "
-          "rotations bit for bit the rotation sampler's, range errors, host-sampled tracks",
-          "[gpu][tracks]") {
+TEST_CASE(
+    "rigid tracks gpu: every translation mode and extrapolation vs the double reference, ragged tracks, "
+    "rotations bit for bit the rotation sampler's, range errors, host-sampled tracks",
+    "[gpu][tracks]") {
     auto& ctx = quatvk_test::gpu();
     for (double base : {0.0, 1e5}) {
         const Set s = randomSet(37, 1001, base, base == 0 ? 3 : 5);  // 1001 queries: not whole workgroups
@@ -242,41 +241,39 @@ TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the dou
                     {TranslationInterp::cubicspline, Extrapolate::clamp},
                     {TranslationInterp::cubicspline, Extrapolate::extend}};
         for (const auto& [t, ex] : runs) {
-                CAPTURE(base, quatvk::name(t), quatvk::name(ex));
-                const RigidTrackOptions opt{Interp::slerp, t, ex};
-                std::vector<Pose> got(s.qt.size());
-                std::vector<Posed> ref(s.qt.size());
-                quatvk::gpu::sampleRigidTracks(ctx, s.f(), s.qoff, s.qt, got, opt);
-                cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, ref, opt);
-                std::vector<Quat> rot(s.qt.size());
-                quatvk::gpu::sampleTracks(ctx, s.f().rotation, s.qoff, s.qt, rot,
-                                          quatvk::TrackOptions{Interp::slerp, ex});
-                double worst = 0;
-                for (std::size_t j = 0; j + 1 < s.qoff.size(); ++j) {
-                    const std::size_t k0 = s.tko[j], k1 = s.tko[j + 1];
-                    for (std::size_t g = s.qoff[j]; g < s.qoff[j + 1]; ++g) {
-                        REQUIRE(std::memcmp(&got[g].q, &rot[g], sizeof(Quat)) == 0);
-                        // The scale of the bound: the track's keys (d x tangents are below 1); extend: |u|.
-                        double scale = 1, u = 1;
-                        for (std::size_t k = k0; k < k1; ++k)
-                            scale = std::max({scale, std::fabs(s.valsd[k].x), std::fabs(s.valsd[k].y),
-                                              std::fabs(s.valsd[k].z)});
-                        if (ex == Extrapolate::extend && k1 - k0 > 1) {
-                            if (s.qt[g] < s.tt[k0]) u = 1 + (s.tt[k0] - s.qt[g]) / (s.tt[k0 + 1] - s.tt[k0]);
-                            if (s.qt[g] > s.tt[k1 - 1])
-                                u = 1 + (s.qt[g] - s.tt[k1 - 1]) / (s.tt[k1 - 1] - s.tt[k1 - 2]);
-                        }
-                        const double err = maxDiff(d3(got[g].t), ref[g].t) / (scale * u);
-                        worst = std::max(worst, err);
-                        if (err > 2e-6) {
-                            CAPTURE(j, g, s.qt[g]);
-                            REQUIRE(err <= 2e-6);
-                        }
+            CAPTURE(base, quatvk::name(t), quatvk::name(ex));
+            const RigidTrackOptions opt{Interp::slerp, t, ex};
+            std::vector<Pose> got(s.qt.size());
+            std::vector<Posed> ref(s.qt.size());
+            quatvk::gpu::sampleRigidTracks(ctx, s.f(), s.qoff, s.qt, got, opt);
+            cpu::sampleRigidTracks<double>(s.d(), s.qoff, s.qt, ref, opt);
+            std::vector<Quat> rot(s.qt.size());
+            quatvk::gpu::sampleTracks(ctx, s.f().rotation, s.qoff, s.qt, rot, quatvk::TrackOptions{Interp::slerp, ex});
+            double worst = 0;
+            for (std::size_t j = 0; j + 1 < s.qoff.size(); ++j) {
+                const std::size_t k0 = s.tko[j], k1 = s.tko[j + 1];
+                for (std::size_t g = s.qoff[j]; g < s.qoff[j + 1]; ++g) {
+                    REQUIRE(std::memcmp(&got[g].q, &rot[g], sizeof(Quat)) == 0);
+                    // The scale of the bound: the track's keys (d x tangents are below 1); extend: |u|.
+                    double scale = 1, u = 1;
+                    for (std::size_t k = k0; k < k1; ++k)
+                        scale = std::max(
+                            {scale, std::fabs(s.valsd[k].x), std::fabs(s.valsd[k].y), std::fabs(s.valsd[k].z)});
+                    if (ex == Extrapolate::extend && k1 - k0 > 1) {
+                        if (s.qt[g] < s.tt[k0]) u = 1 + (s.tt[k0] - s.qt[g]) / (s.tt[k0 + 1] - s.tt[k0]);
+                        if (s.qt[g] > s.tt[k1 - 1]) u = 1 + (s.qt[g] - s.tt[k1 - 1]) / (s.tt[k1 - 1] - s.tt[k1 - 2]);
+                    }
+                    const double err = maxDiff(d3(got[g].t), ref[g].t) / (scale * u);
+                    worst = std::max(worst, err);
+                    if (err > 2e-6) {
+                        CAPTURE(j, g, s.qt[g]);
+                        REQUIRE(err <= 2e-6);
                     }
                 }
-                INFO("worst " << worst);
-                CHECK(worst <= 2e-6);
             }
+            INFO("worst " << worst);
+            CHECK(worst <= 2e-6);
+        }
         // Both kernel variants (texel loads, storage buffers) give the same bits.
         if (base == 0)
             for (TranslationInterp t : {TranslationInterp::linear, TranslationInterp::cubicspline}) {
@@ -284,8 +281,8 @@ TEST_CASE("rigid tracks gpu: every translation mode and extrapolation vs the dou
                 const quatvk::TranslationTracks tr = s.f().translation;
                 quatvk::ops::sampleTranslationTracksWith(ctx, quatvk::ops::SlerpPath::fast, tr, s.qoff, s.qt, fast, t,
                                                          Extrapolate::extend);
-                quatvk::ops::sampleTranslationTracksWith(ctx, quatvk::ops::SlerpPath::plain, tr, s.qoff, s.qt, plain,
-                                                         t, Extrapolate::extend);
+                quatvk::ops::sampleTranslationTracksWith(ctx, quatvk::ops::SlerpPath::plain, tr, s.qoff, s.qt, plain, t,
+                                                         Extrapolate::extend);
                 CHECK(std::memcmp(fast.data(), plain.data(), fast.size() * sizeof(Vec3)) == 0);
             }
         // Exactly on the translation keys (every 11th query): linear and step give the key itself.

@@ -362,14 +362,15 @@ TEST_CASE("skin: bad input is InvalidArgument naming the argument and the row (G
     CHECK_NOTHROW(gpu::skin(ctx, SkinMethod::linear, z.rig(), zt, zo));
 }
 
-TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail, of a later character, is named "
-          "(chunked, staged, plain variant)",
-          "[gpu][skin][fastpath]") {
+TEST_CASE(
+    "skin gpu dqs: a zero real part in a whole group or in a chunk's tail, of a later character, is named "
+    "(chunked, staged, plain variant)",
+    "[gpu][skin][fastpath]") {
     // K = 3, B = 3: every vertex on bone 0 but one, on bones 1 and 2 with weights 0.5 each. Character 0:
     // identity bones; character 1: bones 1 and 2 are 180 degrees about x and about -x (each
     // orthogonal to bone 0: not flipped), so that vertex's blend cancels for character 1 only.
     const std::size_t nv = 1027;
-    const std::vector<float> t = {0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0,
+    const std::vector<float> t = {0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0,  0, 0, 1, 0, 0, 0,
                                   0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 0};
     // small chunks (a tail in every chunk; flags cleared in mapped memory) and staging (flags cleared
     // by a dispatch)
@@ -389,9 +390,9 @@ TEST_CASE("skin gpu dqs: a zero real part in a whole group or in a chunk's tail,
             INFO(bad << (c == &small ? " small" : " staged"));
             Context& ctx = *c;
             std::vector<Vec3> out(2 * nv);
-            CHECK_THROWS_WITH(gpu::skin(ctx, SkinMethod::dualQuaternion, r.rig(), t, out),
-                              Catch::Contains("`vertices[" + std::to_string(bad) +
-                                              "]` for character 1 has a zero real part"));
+            CHECK_THROWS_WITH(
+                gpu::skin(ctx, SkinMethod::dualQuaternion, r.rig(), t, out),
+                Catch::Contains("`vertices[" + std::to_string(bad) + "]` for character 1 has a zero real part"));
             // the same context again with character 0 alone: no flag left over from the failed call
             std::vector<Vec3> one(nv);
             REQUIRE_NOTHROW(gpu::skin(ctx, SkinMethod::dualQuaternion, r.rig(), std::span(t).first(21), one));

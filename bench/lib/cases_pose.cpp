@@ -102,8 +102,8 @@ bool poseCase(const std::string& op, Context& ctx, std::size_t n, Case& out) {
             std::vector<Vec3d> o(idx.size());
             cpu::poseApply<double>(ad, pd, o);
             return worstOf(
-                p->out, idx, o, [metric](const Vec3& x, const Vec3d& y) { return catalog::errorOf(metric, x, y); },
-                tol, "transformed points (relative)");
+                p->out, idx, o, [metric](const Vec3& x, const Vec3d& y) { return catalog::errorOf(metric, x, y); }, tol,
+                "transformed points (relative)");
         };
         c.baselines.push_back({"cpu_ref", [p] { cpu::poseApply<float>(p->a, p->p, p->cout); }});
         c.baselines.push_back({"glm", [p] {
@@ -135,8 +135,8 @@ bool poseCase(const std::string& op, Context& ctx, std::size_t n, Case& out) {
             std::vector<Posed> o(idx.size());
             cpu::poseCompose<double>(ad, bd, o);
             return worstOf(
-                p->out, idx, o, [metric](const Pose& x, const Posed& y) { return catalog::errorOf(metric, x, y); },
-                tol, "poses (translation relative)");
+                p->out, idx, o, [metric](const Pose& x, const Posed& y) { return catalog::errorOf(metric, x, y); }, tol,
+                "poses (translation relative)");
         };
         c.baselines.push_back({"cpu_ref", [p] { cpu::poseCompose<float>(p->a, p->b, p->cout); }});
         c.baselines.push_back({"glm", [p] {

@@ -14,8 +14,8 @@
 #include "quatvk/compare.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/errors.hpp"
-#include "quatvk/ransac.hpp"
 #include "quatvk/ops.hpp"
+#include "quatvk/ransac.hpp"
 #include "quatvk/slerp.hpp"
 #include "quatvk/tolerances.hpp"
 
@@ -283,8 +283,9 @@ void stagePoses(Context& ctx, const Take& take, PipelineResult& R) {
     }
     if (!faultyErr.empty())  // what the faults do to a plain fit: reported, not held to the noise bound
         s1.note += (s1.note.empty() ? "" : "; ") + std::string("truth error of the ") +
-                   std::to_string(faultyErr.size()) + " groups with marker faults (not in the truth columns): " +
-                   describeAngles(faultyErr) + ", translation " + describeMetres(faultyErrT);
+                   std::to_string(faultyErr.size()) +
+                   " groups with marker faults (not in the truth columns): " + describeAngles(faultyErr) +
+                   ", translation " + describeMetres(faultyErrT);
     t1.into(s1);
     {
         char buf[160];

@@ -59,13 +59,13 @@ struct PipelineResult {
     std::vector<std::uint8_t> flagged;     ///< per group: not trusted (plain or robust flags, < 3 inliers, unfittable)
     std::vector<double> poseErr, poseBound;  ///< per group: truth angle error and bound (rad); flagged: of the fill
     std::size_t flaggedCount = 0, fewMarkerCount = 0;
-    bool flaggedMatchesVisibility = true;    ///< plain fit flagged <=> fewer than 3 visible markers
-    std::vector<Quat> plainQ;                ///< per group: the plain fit
-    std::vector<double> plainErr;            ///< per group: the plain fit's truth angle error (rad; NaN: flagged)
-    std::vector<std::uint32_t> robustFlags;  ///< AlignFlags of the robust fit
-    std::vector<std::uint8_t> faultyGroup;   ///< per group: a visible marker carries a fault (Take::fault)
-    std::vector<std::uint8_t> unfittable;    ///< per group: faults leave < 3 clean visible markers
-    std::vector<std::uint8_t> robustRefit;   ///< per group: refitted (a visible marker beyond the threshold)
+    bool flaggedMatchesVisibility = true;       ///< plain fit flagged <=> fewer than 3 visible markers
+    std::vector<Quat> plainQ;                   ///< per group: the plain fit
+    std::vector<double> plainErr;               ///< per group: the plain fit's truth angle error (rad; NaN: flagged)
+    std::vector<std::uint32_t> robustFlags;     ///< AlignFlags of the robust fit
+    std::vector<std::uint8_t> faultyGroup;      ///< per group: a visible marker carries a fault (Take::fault)
+    std::vector<std::uint8_t> unfittable;       ///< per group: faults leave < 3 clean visible markers
+    std::vector<std::uint8_t> robustRefit;      ///< per group: refitted (a visible marker beyond the threshold)
     std::vector<std::uint8_t> robustAmbiguous;  ///< per group: another rigid fit explains as many markers (flagged)
     std::size_t ambiguousCount = 0;
     std::size_t faultyCount = 0, unfittableCount = 0, robustFlaggedCount = 0, robustRefitCount = 0;

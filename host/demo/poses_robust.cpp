@@ -334,8 +334,7 @@ void stagePosesRobust(Context& ctx, const Take& take, const AlignOptions& ao, do
         if (double(rejectedClean) > 0.01 * double(trustedClean) ||
             double(rejectedFaulty) > 0.25 * double(fittableFaulty))
             s.ok = false, note(std::string(b) + ": TOO MANY");
-        else if (rejected)
-            note(b);
+        else if (rejected) note(b);
     }
     if (lost) note(std::to_string(lost) + " fit(s) kept fewer than 3 clean markers");
     if (truthOver) note(std::to_string(truthOver) + " fit(s) beyond the noise bound of the clean markers kept");

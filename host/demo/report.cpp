@@ -104,10 +104,10 @@ std::string stageTable(const PipelineResult& r) {
     for (const auto& s : r.rows) {
         std::string unit = s.errUnit == "component" ? "comp" : s.errUnit;
         std::string err = fmt("%.1e", s.maxErrVsCpu) + " " + unit;
-        std::string truth =
-            s.hasTruth ? fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
-                             fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
-                       : (&s == &r.rows.back() ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
+        std::string truth = s.hasTruth
+                                ? fmt("%.3g", s.truthMedian * kDeg) + " / " + fmt("%.3g", s.truthP99 * kDeg) + " / " +
+                                      fmt("%.3g", s.truthMax * kDeg) + " (" + fmt("%.2g", s.truthBoundMax * kDeg) + ")"
+                                : (&s == &r.rows.back() ? fmt("worst %.2f of the bounds", s.worstTruthRatio) : "-");
         std::snprintf(b, sizeof b, "%-17s %9zu %8.1f %8.1f %7.1fx  %-17s %-37s %s\n", s.name.c_str(), s.items, s.gpuMs,
                       s.cpuMs, s.gpuMs > 0 ? s.cpuMs / s.gpuMs : 0.0, err.c_str(), truth.c_str(), s.ok ? "ok" : "FAIL");
         out += b;
@@ -116,9 +116,10 @@ std::string stageTable(const PipelineResult& r) {
 }
 
 std::vector<std::pair<std::string, std::string>> reproduceCommands(const PipelineResult& r) {
-    const std::string skin = "quatvk skin --vertices skin_vertices.npy --indices skin_indices.npy --weights "
-                             "skin_weights.npy --transforms skin_transforms.npy --bones " +
-                             std::to_string(r.skin.bones) + " --method ";
+    const std::string skin =
+        "quatvk skin --vertices skin_vertices.npy --indices skin_indices.npy --weights "
+        "skin_weights.npy --transforms skin_transforms.npy --bones " +
+        std::to_string(r.skin.bones) + " --method ";
     std::vector<std::pair<std::string, std::string>> v = {
         {"1 poses",
          "quatvk align --groups --src markers_src.npy --dst markers_dst.npy --weights marker_weights.npy -o poses.npy"},

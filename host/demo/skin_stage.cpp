@@ -203,8 +203,8 @@ void frameTranslations(const Take& take, const PipelineResult& R, std::size_t p,
         const int par = take.skeleton.parent[s];
         if (!R.flagged[g]) t[s] = toVd(R.poseT[g]);
         else if (par >= 0)
-            t[s] = vadd(t[std::size_t(par)], qrot(qnormalized(toQd(R.filled[take.group(p, f, std::size_t(par))])),
-                                                  take.skeleton.offset[s]));
+            t[s] = vadd(t[std::size_t(par)],
+                        qrot(qnormalized(toQd(R.filled[take.group(p, f, std::size_t(par))])), take.skeleton.offset[s]));
         else {
             t[s] = {0, 0, 0};
             for (std::size_t d = 1; d < F; ++d) {
@@ -288,8 +288,8 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
             double most = 0;
             for (std::size_t f : frames1) {
                 double tw, an;
-                relativeAngles(toQd(R.filled[take.group(0, f, p)]), toQd(R.filled[take.group(0, f, std::size_t(c))]),
-                               a, tw, an);
+                relativeAngles(toQd(R.filled[take.group(0, f, p)]), toQd(R.filled[take.group(0, f, std::size_t(c))]), a,
+                               tw, an);
                 most = std::max(most, std::fabs(tw));
             }
             if (most > best) best = most, out.joint = c;
@@ -466,8 +466,7 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
     std::string who = "performer 1: " + std::to_string(n1) + " frames (" + nth(stride1) + " frame)";
     if (P > 1)
         who += (P == 2 ? std::string(", performer 2: ") : ", performers 2-" + std::to_string(P) + ": ") +
-               std::to_string(frames.size()) + " frames each (" +
-               nth(stride) + " frame)";
+               std::to_string(frames.size()) + " frames each (" + nth(stride) + " frame)";
     char b[500];
     std::snprintf(b, sizeof b,
                   "%zu characters (%s%s) x %zu vertices (a capsule per segment, %zu influences, weights by distance), "
@@ -478,13 +477,12 @@ void stageSkin(Context& ctx, const Take& take, const SkinOptions& opt, PipelineR
     if (J >= 0) {
         const std::string jn = sk.names[std::size_t(sk.parent[std::size_t(J)])] + "/" + sk.names[std::size_t(J)];
         const double sweep90 = out.sweepLbs.size() > 18 ? out.sweepLbs[18] : NAN;
-        std::string lbs = "ring on the " + jn + " joint (largest twist of performer 1, " +
-                          fmt("%.0f", out.maxTwist * 180 / kPi) + " deg at most in the take): radius down to " +
-                          fmt("%.3f", out.lbsRingMin) + " of its rest, " + fmt("%.3f", sweep90) +
-                          " at a 90 deg twist (sweep; theory " + fmt("%.3f", lbsLow(out.ringWeight, kPi / 2)) +
-                          "), " + fmt("%.3f", out.sweepLbs.empty() ? NAN : out.sweepLbs.back()) +
-                          " at 180 deg (the candy wrapper); worst deviation " + fmt("%.2g", ringWorst[0]) +
-                          " of its allowance";
+        std::string lbs =
+            "ring on the " + jn + " joint (largest twist of performer 1, " + fmt("%.0f", out.maxTwist * 180 / kPi) +
+            " deg at most in the take): radius down to " + fmt("%.3f", out.lbsRingMin) + " of its rest, " +
+            fmt("%.3f", sweep90) + " at a 90 deg twist (sweep; theory " + fmt("%.3f", lbsLow(out.ringWeight, kPi / 2)) +
+            "), " + fmt("%.3f", out.sweepLbs.empty() ? NAN : out.sweepLbs.back()) +
+            " at 180 deg (the candy wrapper); worst deviation " + fmt("%.2g", ringWorst[0]) + " of its allowance";
         std::string dqs = "ring on the " + jn + " joint: radius within " + fmt("%.1e", out.dqsRingDev) +
                           " of its rest in the take and the sweep to 180 deg; worst deviation " +
                           fmt("%.2g", ringWorst[1]) + " of its allowance";

@@ -80,7 +80,7 @@ struct SkinOptions {
     bool enabled = true;
     /// characters x vertices at most for the take (the sweep comes on top); sets the frame strides.
     double budget = 2.5e6;
-    double maxRate = 30;  ///< frames per second at most (0: every frame)
+    double maxRate = 30;      ///< frames per second at most (0: every frame)
     bool keepInputs = false;  ///< keep the rig and the transforms in the result (for --export)
     std::size_t around = 12;
     double spacing = 1.2;
@@ -91,10 +91,10 @@ struct SkinResult {
     std::size_t vertices = 0, influences = 0, bones = 0, characters = 0;
     std::size_t frameStride1 = 1, framesSkinned1 = 0;  ///< performer 1
     std::size_t frameStride = 1, framesSkinned = 0;    ///< each other performer
-    int joint = -1;        ///< the measured joint's child segment (-1: none qualifies)
-    double ringRest = 0;   ///< its ring's rest radius (as measured on the rest mesh)
-    double ringWeight = 0.5;  ///< the ring's weight on the child segment
-    double maxTwist = 0;   ///< largest |twist| at the joint over all skinned characters (rad)
+    int joint = -1;                                    ///< the measured joint's child segment (-1: none qualifies)
+    double ringRest = 0;                               ///< its ring's rest radius (as measured on the rest mesh)
+    double ringWeight = 0.5;                           ///< the ring's weight on the child segment
+    double maxTwist = 0;  ///< largest |twist| at the joint over all skinned characters (rad)
     // performer 1 at each skinned frame
     std::vector<double> time, twist, lbsRing, dqsRing, lbsLow;
     // every skinned character of the take (for the scatter): |twist|, LBS ring

@@ -161,8 +161,8 @@ Interp parseInterp(const std::string& fn, const std::string& s);
 Extrapolate parseExtrapolate(const std::string& fn, const std::string& s);
 
 void bindOps(py::module_& m);
-void bindMrp(py::module_& m);   ///< to_mrp, from_mrp (before bindOps: it binds the catalog rows without one)
-void bindPose(py::module_& m);  ///< pose_apply .. pose_from_dual_quat (before bindOps, as bindMrp)
+void bindMrp(py::module_& m);         ///< to_mrp, from_mrp (before bindOps: it binds the catalog rows without one)
+void bindPose(py::module_& m);        ///< pose_apply .. pose_from_dual_quat (before bindOps, as bindMrp)
 void bindPoseMotion(py::module_& m);  ///< pose_sclerp, pose_pow, pose_mean (pose_motion.cpp)
 void bindAlign(py::module_& m);
 void bindAlignRansac(py::module_& m);  ///< align_ransac, RansacResult (after bindAlign: derives AlignResult)

@@ -30,8 +30,7 @@ Poses poses(const py::object& obj, const std::string& fn, const std::string& nam
     if (!((nd == 1 || nd == 2) && r.arr.shape(nd - 1) == 7)) {
         std::string s = "(";
         for (py::ssize_t d = 0; d < nd; ++d) s += (d ? ", " : "") + std::to_string(r.arr.shape(d));
-        throw InvalidArgument(fn + ": " + name + " must have shape (7,) or (N, 7), got " + s +
-                              (nd == 1 ? ",)" : ")"));
+        throw InvalidArgument(fn + ": " + name + " must have shape (7,) or (N, 7), got " + s + (nd == 1 ? ",)" : ")"));
     }
     r.single = nd == 1;
     r.n = r.single ? 1 : std::size_t(r.arr.shape(0));
@@ -53,9 +52,9 @@ void checkPoses(const Poses& p, const std::string& fn, const std::string& name) 
             std::snprintf(b, sizeof b, "%s%.9g", c ? ", " : "", double(f[c]));
             row += b;
         }
-        throw InvalidArgument(fn + ": " + (p.single ? name : name + "[" + std::to_string(i) + "]") + " = " + row +
-                              "]" + (finite ? ": the quaternion (x, y, z, w) is zero; it is not a rotation"
-                                            : " has a non-finite value"));
+        throw InvalidArgument(
+            fn + ": " + (p.single ? name : name + "[" + std::to_string(i) + "]") + " = " + row + "]" +
+            (finite ? ": the quaternion (x, y, z, w) is zero; it is not a rotation" : " has a non-finite value"));
     }
 }
 

@@ -23,8 +23,7 @@ TranslationInterp parseTranslationInterp(const std::string& fn, const std::strin
 void tangentArgs(const std::string& fn, bool cubic, const char* mode, const char* in, const char* out,
                  const py::object& a, const py::object& b, const char* shape) {
     if (cubic && (a.is_none() || b.is_none()))
-        throw InvalidArgument(fn + ": " + mode + "='cubicspline' needs " + in + " and " + out + ", " + shape +
-                              " each");
+        throw InvalidArgument(fn + ": " + mode + "='cubicspline' needs " + in + " and " + out + ", " + shape + " each");
     if (!cubic && (!a.is_none() || !b.is_none()))
         throw InvalidArgument(fn + ": " + in + " and " + out + " are used only with " + mode + "='cubicspline'");
 }
@@ -32,8 +31,7 @@ void tangentArgs(const std::string& fn, bool cubic, const char* mode, const char
 void sameRows(const std::string& fn, const In& a, const In& b, const char* what) {
     if (a.single || b.single || a.n != b.n)
         throw InvalidArgument(fn + ": " + a.name + " and " + b.name + " must have one row per " + what + " (" +
-                              std::to_string(b.single ? 1 : b.n) + " rows), got " +
-                              std::to_string(a.single ? 1 : a.n));
+                              std::to_string(b.single ? 1 : b.n) + " rows), got " + std::to_string(a.single ? 1 : a.n));
 }
 
 }  // namespace
@@ -114,9 +112,9 @@ void bindRigidTracks(py::module_& m) {
         py::arg("key_offsets"), py::arg("key_times"), py::arg("keys"), py::arg("translation_offsets"),
         py::arg("translation_times"), py::arg("translations"), py::arg("query_offsets"), py::arg("query_times"),
         py::kw_only(), py::arg("interp") = "slerp", py::arg("translation_interp") = "linear",
-        py::arg("extrapolate") = py::none(), py::arg("in_tangents") = py::none(),
-        py::arg("out_tangents") = py::none(), py::arg("translation_in_tangents") = py::none(),
-        py::arg("translation_out_tangents") = py::none(), py::arg("ctx") = py::none(),
+        py::arg("extrapolate") = py::none(), py::arg("in_tangents") = py::none(), py::arg("out_tangents") = py::none(),
+        py::arg("translation_in_tangents") = py::none(), py::arg("translation_out_tangents") = py::none(),
+        py::arg("ctx") = py::none(),
         R"doc(Rigid-motion keyframe tracks (glTF TRS rotation and translation) sampled into poses, many tracks per call.
 
 T tracks, two channels in CSR layout with their own key times: rotations key_offsets (T + 1,),

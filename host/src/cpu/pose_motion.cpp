@@ -110,8 +110,7 @@ template <class T> std::vector<QuatT<T>> quats(std::span<const PoseT<T>> p) {
 }  // namespace
 
 template <class T> PoseMeanResult poseMean(std::span<const PoseT<T>> pose, std::span<const T> weights) {
-    if (!weights.empty())
-        checkSize("cpu::poseMean", "weights", weights.size(), pose.size(), "one per pose, or none");
+    if (!weights.empty()) checkSize("cpu::poseMean", "weights", weights.size(), pose.size(), "one per pose, or none");
     const std::vector<QuatT<T>> q = quats(pose);
     const MeanResult m = mean<T>(q, weights);
     return finishPoseMean(m, pose.data(), weights.empty() ? nullptr : weights.data(), pose.size());
@@ -128,13 +127,12 @@ void poseMeanGroups(std::span<const PoseT<T>> pose, std::span<const std::uint32_
     meanGroups<T>(q, offsets, m, weights);
     for (std::size_t g = 0; g < out.size(); ++g) {
         const std::size_t b = offsets[g];
-        out[g] = finishPoseMean(m[g], pose.data() + b, weights.empty() ? nullptr : weights.data() + b,
-                                offsets[g + 1] - b);
+        out[g] =
+            finishPoseMean(m[g], pose.data() + b, weights.empty() ? nullptr : weights.data() + b, offsets[g + 1] - b);
     }
 }
 
-template void poseSclerp<float>(std::span<const Pose>, std::span<const Pose>, std::span<const float>,
-                                std::span<Pose>);
+template void poseSclerp<float>(std::span<const Pose>, std::span<const Pose>, std::span<const float>, std::span<Pose>);
 template void poseSclerp<double>(std::span<const Posed>, std::span<const Posed>, std::span<const double>,
                                  std::span<Posed>);
 template void posePow<float>(std::span<const Pose>, std::span<const float>, std::span<Pose>);
@@ -143,8 +141,8 @@ template PoseMeanResult poseMean<float>(std::span<const Pose>, std::span<const f
 template PoseMeanResult poseMean<double>(std::span<const Posed>, std::span<const double>);
 template void poseMeanGroups<float>(std::span<const Pose>, std::span<const std::uint32_t>, std::span<PoseMeanResult>,
                                     std::span<const float>);
-template void poseMeanGroups<double>(std::span<const Posed>, std::span<const std::uint32_t>,
-                                     std::span<PoseMeanResult>, std::span<const double>);
+template void poseMeanGroups<double>(std::span<const Posed>, std::span<const std::uint32_t>, std::span<PoseMeanResult>,
+                                     std::span<const double>);
 
 }  // namespace quatvk::cpu
 

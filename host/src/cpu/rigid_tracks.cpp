@@ -84,9 +84,9 @@ template <class T> void checkRigidTracks(const char* op, const RigidTracksT<T>& 
                              "; both need tracks + 1 (the same tracks)");
 }
 
-#define QUATVK_INSTANTIATE(T)                                                                                      \
-    template void sampleVectorTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>,    \
-                                        std::span<const double>, std::span<Vec3T<T>>, Interp, Extrapolate);       \
+#define QUATVK_INSTANTIATE(T)                                                                                   \
+    template void sampleVectorTracks<T>(const char*, const KeyframeTracksT<T>&, std::span<const std::uint32_t>, \
+                                        std::span<const double>, std::span<Vec3T<T>>, Interp, Extrapolate);     \
     template void checkRigidTracks<T>(const char*, const RigidTracksT<T>&);
 
 QUATVK_INSTANTIATE(float)
@@ -131,11 +131,11 @@ void sampleRigidTracks(const RigidTracksT<T>& tracks, std::span<const std::uint3
     for (std::size_t g = 0; g < out.size(); ++g) out[g] = {q[g], t[g]};
 }
 
-#define QUATVK_INSTANTIATE(T)                                                                                       \
-    template void sampleTranslationTracks<T>(const TranslationTracksT<T>&, std::span<const std::uint32_t>,          \
-                                             std::span<const double>, std::span<Vec3T<T>>, TranslationInterp,       \
-                                             Extrapolate);                                                          \
-    template void sampleRigidTracks<T>(const RigidTracksT<T>&, std::span<const std::uint32_t>,                      \
+#define QUATVK_INSTANTIATE(T)                                                                                 \
+    template void sampleTranslationTracks<T>(const TranslationTracksT<T>&, std::span<const std::uint32_t>,    \
+                                             std::span<const double>, std::span<Vec3T<T>>, TranslationInterp, \
+                                             Extrapolate);                                                    \
+    template void sampleRigidTracks<T>(const RigidTracksT<T>&, std::span<const std::uint32_t>,                \
                                        std::span<const double>, std::span<PoseT<T>>, RigidTrackOptions);
 
 QUATVK_INSTANTIATE(float)

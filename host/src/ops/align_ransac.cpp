@@ -16,7 +16,7 @@
 namespace quatvk {
 namespace {
 
-constexpr std::uint32_t kWorkgroup = 32;  // shaders/align_ransac.comp's WG
+constexpr std::uint32_t kWorkgroup = 32;        // shaders/align_ransac.comp's WG
 constexpr std::uint32_t kMaxPerInvocation = 8;  // its KMAX
 
 struct RansacPush {
@@ -88,8 +88,14 @@ std::vector<std::int64_t> solve::ransacBestGpu(Context& ctx, std::span<const Vec
         const vk::Buffer& bp = io.in(chunk.data(), np * sizeof(Problem), false);
         const vk::Buffer& bo = io.out(np * B * 16);
         const vk::Range r[2] = {{&bp, 0, np * sizeof(Problem)}, {&bo, 0, np * B * 16}};
-        const RansacPush pc{std::uint32_t(points), H, std::uint32_t(options.seed), std::uint32_t(options.seed >> 32),
-                            thr2, float(kRansacCollinear), B, 0};
+        const RansacPush pc{std::uint32_t(points),
+                            H,
+                            std::uint32_t(options.seed),
+                            std::uint32_t(options.seed >> 32),
+                            thr2,
+                            float(kRansacCollinear),
+                            B,
+                            0};
         batch.dispatch(k, r, &pc, sizeof pc, std::uint32_t(np * B), views);
         batch.finish();
         const std::uint32_t* picks = static_cast<const std::uint32_t*>(io.result(bo));

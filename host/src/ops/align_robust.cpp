@@ -173,50 +173,49 @@ void alignGroupsRobust(Context& ctx, std::span<const Vec3> src, std::span<const 
             const ops::ReduceStream setStreams[3] = {
                 {set.a.data(), 12}, {set.b.data(), 12}, {w ? set.w.data() : nullptr, 4}};
             std::vector<std::size_t> big;
-            ops::reduceGroups(
-                c, wi.buffers, irlsKernel(w != nullptr, loss),
-                std::span<const ops::ReduceStream>(gathered ? setStreams : streams, 3),
-                gathered ? std::span<const std::uint32_t>(set.off) : offsets, big,
-                gathered ? std::span<const float>(set.prm) : std::span<const float>(prm),
-                [&](std::size_t first, std::size_t count, const float* part) {
-                    const solve::GroupOrigins origins =
-                        gathered ? solve::GroupOrigins{set.a.data(), set.b.data(), set.off.data() + first}
-                                 : solve::GroupOrigins{src.data(), dst.data(), offsets.data() + first};
-                    if (scratchNext.size() < count) scratchNext.resize(count);
-                    // The 4x4 finish on the host's cores (each group on its own: the same bits).
-                    detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
-                        const solve::GroupOrigins o{origins.a, origins.b, origins.offsets + i0};
-                        solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0, options.scale,
-                                                 scratchNext.data() + i0, -1, &o);
-                    });
-                    for (std::size_t i = 0; i < count; ++i) {
-                        const std::size_t g = gathered ? set.ids[first + i] : first + i;
-                        if (!active[g]) continue;
-                        AlignResult& r = scratchNext[i];
-                        if (r.flags & solve::kAlignImprecise) {
-                            mode[g] = Mode::host, active[g] = 0, --left;
-                            continue;
-                        }
-                        if (r.flags & (kAlignBadWeight | kAlignNonFinite)) {  // every point rejected
-                            mode[g] = Mode::fail, active[g] = 0, --left;
-                            continue;
-                        }
-                        r.flags |= solve::kAlignCovariancePending;
-                        const double delta = part[i * solve::kHornGroupPartialFloats + kDeltaSlot];
-                        const double angle = solve::quatAngle(r.q, fit[g].q);
-                        const bool conv =
-                            havePrev[g] && delta <= solve::kRobustWeightTolGpu && angle <= solve::kRobustRotationTolGpu;
-                        float* p = &prm[g * kIrlsParamFloats];
-                        std::copy(p, p + kFitFloats, p + kFitFloats);  // the previous fit
-                        fit[g] = Pose::of(r);
-                        if (conv || it + 1 == robust.maxIterations) out[g] = r;  // the phase's last refit
-                        const std::size_t b = offsets[g];
-                        fitParams(fit[g], src[b], dst[b], p);
-                        p[25] = 1.0f;
-                        havePrev[g] = 1;
-                        if (conv) active[g] = 0, --left;
-                    }
-                });
+            ops::reduceGroups(c, wi.buffers, irlsKernel(w != nullptr, loss),
+                              std::span<const ops::ReduceStream>(gathered ? setStreams : streams, 3),
+                              gathered ? std::span<const std::uint32_t>(set.off) : offsets, big,
+                              gathered ? std::span<const float>(set.prm) : std::span<const float>(prm),
+                              [&](std::size_t first, std::size_t count, const float* part) {
+                                  const solve::GroupOrigins origins =
+                                      gathered ? solve::GroupOrigins{set.a.data(), set.b.data(), set.off.data() + first}
+                                               : solve::GroupOrigins{src.data(), dst.data(), offsets.data() + first};
+                                  if (scratchNext.size() < count) scratchNext.resize(count);
+                                  // The 4x4 finish on the host's cores (each group on its own: the same bits).
+                                  detail::parallelFor(count, 4096, [&](std::size_t i0, std::size_t i1) {
+                                      const solve::GroupOrigins o{origins.a, origins.b, origins.offsets + i0};
+                                      solve::finishAlignGroups(part + i0 * solve::kHornGroupPartialFloats, i1 - i0,
+                                                               options.scale, scratchNext.data() + i0, -1, &o);
+                                  });
+                                  for (std::size_t i = 0; i < count; ++i) {
+                                      const std::size_t g = gathered ? set.ids[first + i] : first + i;
+                                      if (!active[g]) continue;
+                                      AlignResult& r = scratchNext[i];
+                                      if (r.flags & solve::kAlignImprecise) {
+                                          mode[g] = Mode::host, active[g] = 0, --left;
+                                          continue;
+                                      }
+                                      if (r.flags & (kAlignBadWeight | kAlignNonFinite)) {  // every point rejected
+                                          mode[g] = Mode::fail, active[g] = 0, --left;
+                                          continue;
+                                      }
+                                      r.flags |= solve::kAlignCovariancePending;
+                                      const double delta = part[i * solve::kHornGroupPartialFloats + kDeltaSlot];
+                                      const double angle = solve::quatAngle(r.q, fit[g].q);
+                                      const bool conv = havePrev[g] && delta <= solve::kRobustWeightTolGpu &&
+                                                        angle <= solve::kRobustRotationTolGpu;
+                                      float* p = &prm[g * kIrlsParamFloats];
+                                      std::copy(p, p + kFitFloats, p + kFitFloats);  // the previous fit
+                                      fit[g] = Pose::of(r);
+                                      if (conv || it + 1 == robust.maxIterations) out[g] = r;  // the phase's last refit
+                                      const std::size_t b = offsets[g];
+                                      fitParams(fit[g], src[b], dst[b], p);
+                                      p[25] = 1.0f;
+                                      havePrev[g] = 1;
+                                      if (conv) active[g] = 0, --left;
+                                  }
+                              });
             // `big` stays empty: groups above kIrlsMaxGroupItems went to the host.
             for (std::size_t g = 0; g < G; ++g)
                 if (!active[g]) std::fill(&prm[g * kIrlsParamFloats], &prm[g * kIrlsParamFloats] + 24, 0.0f);

@@ -18,8 +18,8 @@ namespace quatvk::gpu {
 
 namespace {
 
-void sclerpRun(Context& ctx, const char* op, std::span<const Pose> a, std::span<const Pose> b,
-               std::span<const float> t, std::span<Pose> out) {
+void sclerpRun(Context& ctx, const char* op, std::span<const Pose> a, std::span<const Pose> b, std::span<const float> t,
+               std::span<Pose> out) {
     const std::size_t n = out.size();
     detail::checkBroadcast(op, "a", a.size(), n, "size of out");
     detail::checkBroadcast(op, "b", b.size(), n, "size of out");
@@ -79,8 +79,7 @@ PoseMeanResult poseMean(Context& ctx, std::span<const Pose> pose, std::span<cons
         detail::checkSize("poseMean", "weights", weights.size(), pose.size(), "one per pose, or none");
     const std::vector<Quat> q = quats(pose);
     const MeanResult m = mean(ctx, q, weights);
-    return cpu::detail::finishPoseMean<float>(m, pose.data(), weights.empty() ? nullptr : weights.data(),
-                                              pose.size());
+    return cpu::detail::finishPoseMean<float>(m, pose.data(), weights.empty() ? nullptr : weights.data(), pose.size());
 }
 
 void poseMeanGroups(Context& ctx, std::span<const Pose> pose, std::span<const std::uint32_t> offsets,

@@ -24,8 +24,7 @@ void runTranslations(Context::Impl& ctx, const KeyframeTracks& p, std::span<cons
     const std::vector<char> host = hostTracks(p, interp);
     std::vector<Quat> q4(qt.size());
     try {
-        runTracks(ctx, path, p, qoff, qt, q4, TrackOptions{interp, ex}, nullptr, nullptr, {}, {},
-                  &host, true);
+        runTracks(ctx, path, p, qoff, qt, q4, TrackOptions{interp, ex}, nullptr, nullptr, {}, {}, &host, true);
     } catch (const TrackRangeError& e) {  // named as the translation channel
         throw detail::trackRangeError(op, p, e.track, e.query, e.time, e.fraction);
     }

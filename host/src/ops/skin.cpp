@@ -90,15 +90,15 @@ struct SkinTail {
 
 /// The fast path (skin_fast.comp): the skinned points into out; whether a dispatch flagged a
 /// non-finite one.
-bool skinFast(Context::Impl& m, SkinMethod method, const SkinRig& rig, const std::vector<float>& bones,
-              std::size_t C, std::size_t blockBytes, vk::PlanLimits L, std::span<Vec3> out) {
+bool skinFast(Context::Impl& m, SkinMethod method, const SkinRig& rig, const std::vector<float>& bones, std::size_t C,
+              std::size_t blockBytes, vk::PlanLimits L, std::span<Vec3> out) {
     const std::size_t V = rig.vertices.size(), K = rig.influences;
     const std::vector<VkDescriptorType> layout = {
         VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
         VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    vk::Kernel& k = m.kernel(vk::ShaderId::skin_fast, layout, kWorkgroup,
-                             {std::int32_t(K), method == SkinMethod::linear ? 0 : 1});
+    vk::Kernel& k =
+        m.kernel(vk::ShaderId::skin_fast, layout, kWorkgroup, {std::int32_t(K), method == SkinMethod::linear ? 0 : 1});
     L.itemMultiple = 4;  // chunks of whole groups: every stream's chunk starts on a texel
     vk::Slots slots(m);
     slots.beginCall();
@@ -171,8 +171,7 @@ bool skinFast(Context::Impl& m, SkinMethod method, const SkinRig& rig, const std
                 const VkBufferView views[4] = {vv, vi, vw, vb};
                 const vk::Range r[2] = {o, {&bf, di * flagStride * 4, 4}};
                 const SkinFastPush pc{std::uint32_t(n), std::uint32_t(c * blockBytes / 16), 0};
-                batch.dispatch(k, r, &pc, sizeof pc, std::uint32_t((n + 4 * kWorkgroup - 1) / (4 * kWorkgroup)),
-                               views);
+                batch.dispatch(k, r, &pc, sizeof pc, std::uint32_t((n + 4 * kWorkgroup - 1) / (4 * kWorkgroup)), views);
                 ++di;
             };
             std::size_t ti = 0;

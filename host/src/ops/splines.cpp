@@ -36,8 +36,7 @@ void sampleSplinesWith(Context::Impl& ctx, SlerpPath path, const RotationSplines
     const SplineWriter writeCoeffs = [&s, &host](std::size_t kc0, std::size_t kc1, float* dst) {
         detail::parallelFor(kc1 - kc0, std::size_t(1) << 16, [&](std::size_t i0, std::size_t i1) {
             const std::size_t k0 = kc0 + i0, k1 = kc0 + i1;
-            std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(),
-                                                         std::uint32_t(k0)) -
+            std::size_t j = std::size_t(std::upper_bound(s.keyOffsets.begin(), s.keyOffsets.end(), std::uint32_t(k0)) -
                                         s.keyOffsets.begin()) -
                             1;
             for (std::size_t k = k0; k < k1; ++k) {

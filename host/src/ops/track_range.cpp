@@ -42,7 +42,6 @@ double maxAbs(const Quat& q) {
                     std::max(std::fabs(double(q.z)), std::fabs(double(q.w))));
 }
 
-
 /// Tracks [0, nt) where bad(j): empty where none is (two threads from 2^16 keys).
 template <class F> std::vector<char> flagTracks(std::size_t nt, std::size_t keys, F bad) {
     std::vector<char> host(nt, 0);

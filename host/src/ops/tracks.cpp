@@ -31,8 +31,7 @@ using vk::TrackChunk;
 
 void runTracks(Context::Impl& ctx, SlerpPath path, const KeyframeTracks& tracks, std::span<const std::uint32_t> qoff,
                std::span<const double> qt, std::span<Quat> out, TrackOptions opt, gpu::SlerpWorkspace* ws,
-               const SplineWriter* spline, std::span<Vec3> rates, std::span<Vec3> accel, HostTracks host,
-               bool vector) {
+               const SplineWriter* spline, std::span<Vec3> rates, std::span<Vec3> accel, HostTracks host, bool vector) {
     Context::Impl& m = ctx;
     m.beginCall();
     if (qt.empty()) return;

@@ -56,8 +56,8 @@ template <class T, class Fit> double residualNorm(const Fit& f, const Vec3T<T>& 
 /// The threshold of one problem: given, or k * 1.4826 * median r_i under the plain fit, at least
 /// 1e-6 of the target points' rms spread (and positive).
 template <class T, class Fit>
-double robustThreshold(const RobustOptions& o, const Fit& plain, const Vec3T<T>* a, const Vec3T<T>* b,
-                       std::size_t n, std::vector<double>& scratch) {
+double robustThreshold(const RobustOptions& o, const Fit& plain, const Vec3T<T>* a, const Vec3T<T>* b, std::size_t n,
+                       std::vector<double>& scratch) {
     if (o.threshold) return *o.threshold;
     scratch.resize(n);
     double m[3] = {0, 0, 0};

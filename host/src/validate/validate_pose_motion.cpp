@@ -18,8 +18,11 @@ Pose partner(const Pose& a, std::size_t i, std::mt19937_64& rng) {
     std::normal_distribution<double> g(0, 1);
     std::uniform_real_distribution<double> u(-10, 10);
     const double kPi = 3.14159265358979323846;
-    const double angle = i % 5 == 0 ? 1e-7 : i % 5 == 1 ? kPi : i % 5 == 2 ? kPi - 1e-6 : i % 5 == 3 ? 0.0
-                                                                                     : 3 * std::fabs(g(rng));
+    const double angle = i % 5 == 0   ? 1e-7
+                         : i % 5 == 1 ? kPi
+                         : i % 5 == 2 ? kPi - 1e-6
+                         : i % 5 == 3 ? 0.0
+                                      : 3 * std::fabs(g(rng));
     const double x = g(rng), y = g(rng), z = g(rng), n = std::sqrt(x * x + y * y + z * z);
     const double s = std::sin(angle / 2) / n;
     const Quatd r{x * s, y * s, z * s, std::cos(angle / 2)};
@@ -45,7 +48,9 @@ void appendSclerpRows(Context& ctx, std::span<const Quat> q, std::vector<Validat
         std::vector<float> t(n);
         for (std::size_t i = 0; i < n; ++i)
             t[i] = outside ? float(i % 9 == 0 ? 40 * ext(rng) : ext(rng))
-                           : (i % 7 == 0 ? 0.0f : i % 7 == 1 ? 1.0f : float(u01(rng)));
+                           : (i % 7 == 0   ? 0.0f
+                              : i % 7 == 1 ? 1.0f
+                                           : float(u01(rng)));
         std::vector<Pose> got(n);
         gpu::poseSclerp(ctx, a, b, t, got);
         // held to kPoseTol * max(1, |t|, |1 - t|): the row shows the error in those units

@@ -98,7 +98,7 @@ struct Context::Impl {
         std::atomic<std::uint64_t> maxBatchesInFlight{0};
         std::atomic<std::uint64_t> trackGuessDispatches{0};   ///< dispatches of the tracks kernel with the guess
         std::atomic<std::uint64_t> trackBucketDispatches{0};  ///< dispatches of the tracks kernel with the bucket index
-        std::atomic<std::uint64_t> trackTableDispatches{0};  ///< dispatches building bucket tables (mode 2)
+        std::atomic<std::uint64_t> trackTableDispatches{0};   ///< dispatches building bucket tables (mode 2)
         /// Imports made, and attempts that fell back to the copy (misaligned pointer, driver refusal).
         std::atomic<std::uint64_t> hostImports{0}, hostImportFallbacks{0};
         /// The same for outputs written in place (Io::importOutput; the element-wise kernels).

@@ -62,7 +62,9 @@ fuzz_one() {  # fuzz_one TARGET: replays the kept inputs, fuzzes; writes $build/
         >"$build/fuzz-$t.summary"
 }
 
-parallel=${JOBS:-$(nproc)}
+# All targets at once by default (FUZZ_PARALLEL to change it): on a 2-core CI machine three targets
+# side by side for 60 s each take 60 s of wall time instead of 120 (each still gets ~40 s of CPU).
+parallel=${FUZZ_PARALLEL:-${#targets[@]}}
 failed=0
 for ((i = 0; i < ${#targets[@]}; i += parallel)); do
     pids=()

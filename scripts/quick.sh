@@ -62,8 +62,10 @@ case "$cmd" in
         # their allocations, so only errors in quatvk's own code stop the run.
         # The "syncval:" copies of the GPU tests run the same quatvk code as the plain ones, only the
         # validation layer differs; the plain build runs both, this one the plain ones under ASan.
+        # The report's rendering in headless Chromium is the browser's work, not quatvk's: the demo's
+        # other tests run its code under ASan, the plain build checks the rendering.
         ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 run_tests "${BUILD_DIR:-build-asan}" \
-            -E '^(syncval|python-syncval):'
+            -E '^(syncval|python-syncval):|renders in headless Chromium'
         ;;
     tsan)
         build "${BUILD_DIR:-build-tsan}" quatvk_tests -DQUATVK_SANITIZE=thread -DQUATVK_BUILD_TESTS=ON -DQUATVK_BUILD_BENCH=OFF \

@@ -17,6 +17,9 @@ if(QUATVK_SANITIZE STREQUAL "thread")
   set(QUATVK_TEST_SOURCES ${tsan_sources})
 endif()
 add_executable(quatvk_tests main.cpp support.cpp ${QUATVK_TEST_SOURCES})
+# main.cpp holds Catch2's whole runner (CATCH_CONFIG_RUNNER): its speed does not matter, its compile
+# time does (39 s at -O1 under ASan + UBSan, the longest file of that build); the last -O wins.
+set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS "-O0")
 target_link_libraries(quatvk_tests PRIVATE quatvk quatvk_cli_lib Catch2::Catch2 Eigen3::Eigen Vulkan::Headers)
 target_include_directories(quatvk_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/host/src ${CMAKE_SOURCE_DIR}
                            ${CMAKE_BINARY_DIR}/generated ${VOLK_INCLUDE_DIR})

@@ -168,7 +168,7 @@ TEST_CASE("cli output: write errors fail with exit 3 and a message, the target i
 TEST_CASE("cli output: validate, devices and demo check stdout too", "[cli][gpu]") {
     const std::string dir = setup("out_text");
     for (const char* c : {"$Q validate --n 20 --json", "$Q validate --n 20", "$Q devices", "$Q devices --json",
-                          "$Q demo --seconds 1 --performers 1 --out demo-out"}) {
+                          "$Q demo --seconds 1 --performers 1 --faults 0 --no-skin --out demo-out"}) {
         INFO(c);
         auto ok = sh(dir, std::string(c) + " >/dev/null");
         CHECK(ok.rc == 0);

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(quatvk VERSION 0.12.0 LANGUAGES C CXX)  # the one place the version is set (CHANGELOG.md)
+project(quatvk VERSION 0.13.0 LANGUAGES C CXX)  # the one place the version is set (CHANGELOG.md)
 
 option(QUATVK_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(QUATVK_BUILD_BENCH "Build the benchmarks in bench/" ON)

@@ -31,13 +31,6 @@ void sampleTracksGpu(Context& ctx, std::span<const std::uint32_t> keyOffsets, st
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-template <class F> double timeMs(F&& f) {
-    auto t0 = Clock::now();
-    f();
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kSigmas = 7.0;
 

@@ -187,13 +187,6 @@ double ringRadius(const Vec3* ring, std::size_t n) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-template <class F> double timeMs(F&& f) {
-    auto t0 = Clock::now();
-    f();
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 /// The world translation of every segment of (p, f): stage 1's, or where stage 1 flagged the
 /// segment, its joint carried from the parent (the root: the nearest unflagged frame's).
 void frameTranslations(const Take& take, const PipelineResult& R, std::size_t p, std::size_t f, Vec3d* t) {

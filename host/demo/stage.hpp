@@ -1,6 +1,7 @@
 // One line of the demo's table: a stage (or part of one), its size, timings and verdicts.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <string>
 
@@ -24,5 +25,12 @@ struct StageRow {
     std::string note;
     bool ok = true;
 };
+
+/// The wall time of f() in milliseconds.
+template <class F> double timeMs(F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
 
 }  // namespace quatvk::demo

@@ -6,6 +6,7 @@
 
 #include "cpu/detail.hpp"
 #include "cpu/pose_checks.hpp"
+#include "cpu/vec3d.hpp"
 #include "quatvk/any_matrix.hpp"
 #include "quatvk/cpu.hpp"
 #include "quatvk/pose.hpp"
@@ -16,13 +17,6 @@ using namespace detail;
 
 namespace {
 
-Vec3d add(const Vec3d& a, const Vec3d& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3d mulv(double s, const Vec3d& a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot3(const Vec3d& a, const Vec3d& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
 bool finite(const Posed& p) { return detail::finite(p.q) && detail::finite(p.t); }
 
 template <class T> Posed load(const PoseT<T>& p) { return {detail::load(p.q), detail::load(p.t)}; }

@@ -9,6 +9,7 @@
 #include "common/checks.hpp"
 #include "cpu/detail.hpp"
 #include "cpu/pose_mean.hpp"
+#include "cpu/vec3d.hpp"
 #include "quatvk/compare.hpp"
 #include "quatvk/errors.hpp"
 #include "quatvk/pose_motion.hpp"
@@ -19,13 +20,6 @@ using namespace detail;
 
 namespace {
 
-Vec3d add(const Vec3d& a, const Vec3d& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3d mulv(double s, const Vec3d& a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot3(const Vec3d& a, const Vec3d& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
 template <class T> Posed loadPose(const PoseT<T>& p) { return {load(p.q), load(p.t)}; }
 template <class T> PoseT<T> storePose(const Posed& p) { return {store<T>(p.q), storeVec<T>(p.t)}; }
 

@@ -30,13 +30,9 @@ Vec3d rot(const Quatd& q, const Vec3d& p) { return rotateUnit(normalized(q), p);
 ExpCoordsd toExp(const Posed& p) {
     const Quatd u = canonical(normalized(p.q));
     const double s = std::sqrt(u.x * u.x + u.y * u.y + u.z * u.z);
-    const double h = std::atan2(s, u.w), th = 2 * h, t2 = th * th;
+    const double h = std::atan2(s, u.w), th = 2 * h;
     const Vec3d phi = s > 0 ? Vec3d{u.x * (th / s), u.y * (th / s), u.z * (th / s)} : Vec3d{0, 0, 0};
-    // c2 = (1 - (theta/2) cot(theta/2)) / theta^2; the series below 1e-2 rad (truncation < 1e-17).
-    const double c2 =
-        th < 1e-2 ? 1.0 / 12 + t2 * (1.0 / 720 + t2 * (1.0 / 30240 + t2 / 1209600)) : (1 - h * u.w / s) / t2;
-    const Vec3d& t = p.t;
-    const Vec3d v = add(sub(t, mulv(0.5, cross(phi, t))), mulv(c2, sub(mulv(dot3(phi, t), phi), mulv(t2, t))));
+    const Vec3d v = leftJacobianInverseTimes(phi, h, u.w, s, p.t);
     return {phi, v};
 }
 
@@ -46,17 +42,7 @@ Posed fromExp(const ExpCoordsd& e) {
     const Vec3d& v = e.v;
     Quatd q;
     fromRotvec<double>(std::span(&phi, 1), std::span(&q, 1));
-    const double th = std::sqrt(dot3(phi, phi)), t2 = th * th;
-    Vec3d t;
-    if (th < 1e-2) {
-        const double a = 0.5 - t2 * (1.0 / 24 - t2 * (1.0 / 720 - t2 / 40320));
-        const double b = 1.0 / 6 - t2 * (1.0 / 120 - t2 * (1.0 / 5040 - t2 / 362880));
-        t = add(add(v, mulv(a, cross(phi, v))), mulv(b, sub(mulv(dot3(phi, v), phi), mulv(t2, v))));
-    } else {
-        const Vec3d u = mulv(1 / th, phi);
-        const double a = (1 - std::cos(th)) / th, b = 1 - std::sin(th) / th;
-        t = add(add(v, mulv(a, cross(u, v))), mulv(b, sub(mulv(dot3(u, v), u), v)));
-    }
+    const Vec3d t = leftJacobianTimes(phi, std::sqrt(dot3(phi, phi)), v);
     return {q, t};
 }
 

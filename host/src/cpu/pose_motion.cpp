@@ -27,28 +27,15 @@ template <class T> PoseT<T> storePose(const Posed& p) { return {store<T>(p.q), s
 /// translation td: exp(t log d) in scipy's exponential coordinates.
 Posed powUnit(const Quatd& qd, const Vec3d& td, double t) {
     const double s = std::sqrt(qd.x * qd.x + qd.y * qd.y + qd.z * qd.z);
-    const double h = std::atan2(s, qd.w), th = 2 * h, t2 = th * th;
+    const double h = std::atan2(s, qd.w), th = 2 * h;
     const Vec3d u = s > 0 ? Vec3d{qd.x / s, qd.y / s, qd.z / s} : Vec3d{0, 0, 0};
     const Vec3d phi = mulv(th, u);
-    // v = J_l(phi)^-1 td, c2 = (1 - (theta/2) cot(theta/2)) / theta^2 (the series below 1e-2 rad)
-    const double c2 =
-        th < 1e-2 ? 1.0 / 12 + t2 * (1.0 / 720 + t2 * (1.0 / 30240 + t2 / 1209600)) : (1 - h * qd.w / s) / t2;
-    const Vec3d v = add(sub(td, mulv(0.5, cross(phi, td))), mulv(c2, sub(mulv(dot3(phi, td), phi), mulv(t2, td))));
+    const Vec3d v = leftJacobianInverseTimes(phi, h, qd.w, s, td);  // v = J_l(phi)^-1 td
     // the power: the rotation by t theta about u, and J_l(t phi) (t v)
     const double hp = t * h;
     const Quatd q{std::sin(hp) * u.x, std::sin(hp) * u.y, std::sin(hp) * u.z, std::cos(hp)};
     const Vec3d P = mulv(t, phi), V = mulv(t, v);
-    const double thp = std::fabs(t) * th, p2 = thp * thp;
-    Vec3d tp;
-    if (thp < 1e-2) {
-        const double a = 0.5 - p2 * (1.0 / 24 - p2 * (1.0 / 720 - p2 / 40320));
-        const double b = 1.0 / 6 - p2 * (1.0 / 120 - p2 * (1.0 / 5040 - p2 / 362880));
-        tp = add(add(V, mulv(a, cross(P, V))), mulv(b, sub(mulv(dot3(P, V), P), mulv(p2, V))));
-    } else {
-        const Vec3d w = mulv(1 / thp, P);
-        const double a = (1 - std::cos(thp)) / thp, b = 1 - std::sin(thp) / thp;
-        tp = add(add(V, mulv(a, cross(w, V))), mulv(b, sub(mulv(dot3(w, V), w), V)));
-    }
+    const Vec3d tp = leftJacobianTimes(P, std::fabs(t) * th, V);
     return {q, tp};
 }
 
